@@ -1,0 +1,1 @@
+//! hw-sim (work in progress).

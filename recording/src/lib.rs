@@ -1,0 +1,1 @@
+//! Recording format (work in progress).
