@@ -1,1 +1,72 @@
-//! Estimator core (work in progress).
+//! # estimator
+//!
+//! The estimation core of stampd: from the time stamps of the last encoder transitions to
+//! position, velocity and acceleration at the control sample. Pure, allocation-free and
+//! bounded in work per call, so the daemon's servo loop and the offline tools run the same
+//! code.
+//!
+//! ## The method
+//! The device stores, for each of the last few transitions, the count after it and a time
+//! stamp on its 50 ns clock. A transition's position is exact: count `c` is the cell centred
+//! on `c`, so the transition into `c` from below lies at `c - 0.5` and from above at
+//! `c + 0.5` ([`Stamp::position`], decoded in both directions and at reversals by
+//! [`StampHistory`]). A least-squares polynomial of order `m` through the newest `n` stamps
+//! ([`PolyFit`], in scaled local time so it stays exact after 10^6 s of device clock) is
+//! extrapolated to the freeze time. Then [`TimeStampEstimator`] keeps it honest: never
+//! outside the current count's cell, and no faster than the time since the last
+//! transition allows (velocity decays to zero at standstill).
+//!
+//! The baselines implement the same [`PositionEstimator`] trait, for comparison everywhere:
+//! [`CountEstimator`], [`FiniteDifference`], [`InverseTime`], [`Hostmot2`] and
+//! [`KalmanEstimator`].
+//!
+//! Raw device registers (32-bit counts, 50-bit stamps, five deep) are turned into new
+//! transitions by [`RegisterDecoder`].
+//!
+//! ## Example
+//! ```
+//! use estimator::{FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition};
+//!
+//! // Order 2 through the last 3 stamps, 20 MHz stamp clock.
+//! let mut fit: TimeStampEstimator<5> = TimeStampEstimator::new(FitConfig::default())?;
+//! // The shaft moves up at 10,000 counts/s: a transition every 2000 ticks.
+//! for k in 0..5u64 {
+//!     fit.push(Transition { t: 1_000_000 + 2000 * k, count: k as i64 + 1 })?;
+//! }
+//! // Freeze 500 ticks after the last transition, into count 5 at position 4.5.
+//! let e = fit.estimate(Sample { t: 1_008_500, count: 5, horizon: 0 });
+//! assert!((e.position - 4.75).abs() < 1e-9);
+//! assert!((e.velocity - 10_000.0).abs() < 1e-6);
+//! # Ok::<(), estimator::EstimatorError>(())
+//! ```
+
+mod baselines;
+mod cell_guard;
+mod error;
+mod estimate;
+mod fit_config;
+mod flags;
+mod history;
+mod poly_fit;
+mod position_estimator;
+mod register_decoder;
+mod time_stamp_estimator;
+mod transition;
+mod trigger_mode;
+mod unwrap;
+
+pub use baselines::{
+    CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
+};
+pub use error::EstimatorError;
+pub use estimate::{Estimate, Quality, Sample};
+pub use fit_config::FitConfig;
+pub use flags::Flags;
+pub use history::{PushOutcome, StampHistory, MAX_STAMPS};
+pub use poly_fit::{PolyFit, PolyValue, MAX_ORDER};
+pub use position_estimator::PositionEstimator;
+pub use register_decoder::{Decoded, RawPair, RegisterDecoder, REGISTER_DEPTH};
+pub use time_stamp_estimator::TimeStampEstimator;
+pub use transition::{Direction, Stamp, Transition};
+pub use trigger_mode::TriggerMode;
+pub use unwrap::{CountUnwrapper, TickUnwrapper, Unwrapper};

@@ -1,0 +1,125 @@
+//! The estimator this project is about: a polynomial through the last time stamps,
+//! extrapolated to the freeze time.
+
+use crate::cell_guard::{guard, RawPrediction};
+use crate::history::MAX_STAMPS;
+use crate::{
+    Estimate, EstimatorError, FitConfig, Flags, PolyFit, PositionEstimator, Quality, Sample, Stamp,
+    StampHistory, Transition,
+};
+
+/// Least-squares polynomial of order `m` through the newest `n` of the last `N` stamps,
+/// extrapolated to the freeze time and kept within the current count's cell.
+#[derive(Clone, Copy, Debug)]
+pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
+    config: FitConfig,
+    history: StampHistory<N>,
+    pending: Flags,
+}
+
+impl<const N: usize> TimeStampEstimator<N> {
+    /// A new estimator; an error if `config` is inconsistent or does not fit in `N`.
+    pub fn new(config: FitConfig) -> Result<Self, EstimatorError> {
+        config.validate(N)?;
+        Ok(TimeStampEstimator {
+            config,
+            history: StampHistory::new(config.mode),
+            pending: Flags::NONE,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &FitConfig {
+        &self.config
+    }
+
+    /// The stamps held.
+    pub fn history(&self) -> &StampHistory<N> {
+        &self.history
+    }
+
+    /// The newest `n` stamps, newest first, copied into a fixed array.
+    fn window(&self) -> ([Stamp; MAX_STAMPS], usize) {
+        let mut out = [Stamp::default(); MAX_STAMPS];
+        let n = usize::from(self.config.stamps).min(self.history.len());
+        for (k, slot) in out.iter_mut().enumerate().take(n) {
+            if let Some(s) = self.history.newest(k) {
+                *slot = *s;
+            }
+        }
+        (out, n)
+    }
+
+    /// The highest order up to the configured one that the window supports.
+    fn fit_window(&self, window: &[Stamp]) -> Option<PolyFit> {
+        let highest = self.config.order.min(window.len().saturating_sub(1) as u8);
+        (0..=highest)
+            .rev()
+            .find_map(|order| PolyFit::fit(window, order))
+    }
+
+    fn estimate_from_fit(&self, fit: &PolyFit, sample: &Sample, newest: &Stamp) -> Estimate {
+        let hz = self.config.clock_hz;
+        let now = fit.eval(sample.t);
+        let ahead = fit.eval(sample.t.saturating_add(sample.horizon));
+        let raw = RawPrediction {
+            x: now.x,
+            x_ahead: ahead.x,
+            v_ahead: ahead.dx * hz,
+            a_ahead: ahead.ddx * hz * hz,
+        };
+        let age = sample.t.saturating_sub(newest.t);
+        let g = guard(raw, sample, newest.position(), age as f64 / hz);
+        let mut flags = g.flags;
+        if fit.order() < self.config.order || fit.stamps() < self.config.stamps {
+            flags |= Flags::REDUCED_ORDER;
+        }
+        Estimate {
+            position: g.x,
+            velocity: g.v,
+            acceleration: g.a,
+            quality: Quality {
+                residual: fit.residual(),
+                stamps_used: fit.stamps(),
+                order: fit.order(),
+                age,
+                flags,
+            },
+        }
+    }
+}
+
+impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
+    fn name(&self) -> &'static str {
+        "fit"
+    }
+
+    fn push(&mut self, transition: Transition) -> Result<(), EstimatorError> {
+        let outcome = self.history.push(transition)?;
+        if outcome.lost > 0 {
+            self.pending |= Flags::LOST_TRANSITIONS;
+        }
+        if outcome.guessed {
+            self.pending |= Flags::DIRECTION_GUESSED;
+        }
+        Ok(())
+    }
+
+    fn estimate(&mut self, sample: Sample) -> Estimate {
+        let (window, n) = self.window();
+        let pending = core::mem::take(&mut self.pending);
+        let fit = self.fit_window(&window[..n]);
+        let mut estimate = match fit {
+            Some(fit) => self.estimate_from_fit(&fit, &sample, &window[0]),
+            None => Estimate::from_count(sample.count, Flags::NO_STAMPS),
+        };
+        estimate.quality.flags |= pending;
+        self.history.observe_count(sample.t, sample.count);
+        estimate
+    }
+
+    fn reset(&mut self) {
+        self.history.clear();
+        self.pending = Flags::NONE;
+    }
+}

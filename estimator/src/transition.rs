@@ -1,0 +1,63 @@
+//! Transitions as the device reports them, and stamps as the fit uses them.
+
+/// One stored encoder transition, as the device reports it after unwrapping: the time
+/// stamp and the count *after* the transition.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Transition {
+    /// Time stamp, device clock ticks, unwrapped.
+    pub t: u64,
+    /// Quadrature count after the transition, unwrapped.
+    pub count: i64,
+}
+
+/// The direction in which the shaft crossed a cell edge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Direction {
+    /// Counting up: the transition from `c - 1` into `c`, at position `c - 0.5`.
+    #[default]
+    Up,
+    /// Counting down: the transition from `c + 1` into `c`, at position `c + 0.5`.
+    Down,
+}
+
+impl Direction {
+    /// The opposite direction.
+    pub const fn reversed(self) -> Direction {
+        match self {
+            Direction::Up => Direction::Down,
+            Direction::Down => Direction::Up,
+        }
+    }
+
+    /// +1 for up, -1 for down.
+    pub const fn sign(self) -> f64 {
+        match self {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        }
+    }
+}
+
+/// A decoded time stamp: where the transition lies and when.
+///
+/// The position follows the recording-format convention: count `c` is the cell centred on
+/// `c`, so a transition into `c` from below lies at `c - 0.5` and one from above at
+/// `c + 0.5`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Stamp {
+    /// Time stamp, device clock ticks, unwrapped.
+    pub t: u64,
+    /// Count after the transition.
+    pub count: i64,
+    /// The direction of the transition.
+    pub direction: Direction,
+    /// Whether the direction had to be guessed (the count equalled the previous one).
+    pub guessed: bool,
+}
+
+impl Stamp {
+    /// Position of the transition, counts: the edge between the cell it left and `count`.
+    pub fn position(&self) -> f64 {
+        self.count as f64 - 0.5 * self.direction.sign()
+    }
+}
