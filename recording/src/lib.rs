@@ -1,1 +1,94 @@
-//! Recording format (work in progress).
+//! # recording: the `stampd-recording/1` format
+//!
+//! The one reader ([`Recording::read`]) and the one writer ([`RecordingWriter`]) of the
+//! workspace's interchange format for measurements. `hw-sim record`, `stampctl log` and anyone
+//! with their own rig write it; `stamp-lab` reads it. The contract is
+//! `contracts/recording-format.md`; the project's documentation of it is `recording/FORMAT.md`.
+//!
+//! ## Files
+//! A recording is a directory:
+//!
+//! | file | what | Rust |
+//! |---|---|---|
+//! | `meta.toml` | what the numbers mean; written first | [`Meta`] |
+//! | `cycles.csv` | one row per servo cycle: what the daemon saw at each freeze | [`Cycle`] |
+//! | `edges.csv` | one row per stored transition, all channels, in time order | [`EdgeRow`] |
+//!
+//! Readers ignore files, keys and columns they do not know; columns may come in any order and
+//! empty cells of optional columns mean `None`. A simulator's truth lives *beside* the
+//! directory, never inside: `REC.truth.csv` and `REC.truth-edges.csv` ([`truth_paths`],
+//! [`TruthWriter`], [`Truth`]).
+//!
+//! ## Units and conventions
+//! - Time `t`: device clock ticks (`u64`, [`Meta::clock_hz`] per second), unwrapped, never
+//!   decreasing.
+//! - Counts: quadrature counts (4 per line), `i64`, unwrapped.
+//! - Count `c` is the cell centred on `c`: the transition from `c-1` to `c` lies at `c - 0.5`
+//!   ([`Recording::edge_positions`]).
+//! - Commands `u`: volts at the DAC. Estimates: counts, counts/s, counts/s².
+//!
+//! ## Guarantees
+//! - The writer writes `meta.toml` complete and synced before anything else, and rows only in
+//!   whole lines; it refuses (with an error, writing nothing) every row the reader would refuse.
+//! - The reader checks the contract and names file, line and problem in every
+//!   [`RecordingError`]: missing files, keys and columns, a wrong `format`, malformed cells,
+//!   decreasing `t`, count jumps larger than `skip + 1` on a channel that stores all its
+//!   transitions, truncated rows. Gaps in `cycle` (lost cycles) are not errors: they are
+//!   reported in [`Recording::gaps`]. [`Recording::read_lenient`] drops a truncated final row
+//!   (what a killed writer may leave) and returns it as a [`DroppedRow`] warning.
+//! - Floats round-trip exactly (shortest representation that parses back to the same `f64`).
+//!
+//! ## Example
+//! ```
+//! use recording::{Channel1Meta, Cycle, CycleColumns, EdgeRow, Meta, Recording, RecordingWriter,
+//!                 SourceKind};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let tmp = tempfile::tempdir()?;
+//! let dir = tmp.path().join("run1");
+//! let meta = Meta::new(20e6, 1000.0, Channel1Meta { counts_per_rev: 400, skip: 0 },
+//!                      SourceKind::External);
+//! let columns = CycleColumns { u: true, ..CycleColumns::NONE };
+//!
+//! let mut w = RecordingWriter::create(&dir, &meta, columns)?;
+//! for (t, count) in [(1_000, 1), (9_000, 2), (15_000, 1)] {
+//!     w.write_edge(EdgeRow { t, ch: 1, count })?;
+//! }
+//! w.write_cycle(Cycle { cycle: 0, t: 20_000, ch1: 1, u: Some(0.25), ..Cycle::default() })?;
+//! w.write_cycle(Cycle { cycle: 2, t: 60_000, ch1: 1, u: Some(-0.5), ..Cycle::default() })?;
+//! w.finish()?;
+//!
+//! let rec = Recording::read(&dir)?;
+//! assert_eq!(rec.meta, meta);
+//! assert_eq!(rec.cycles[1].u, Some(-0.5));
+//! assert_eq!(rec.gaps[0].first_missing, 1); // cycle 1 was lost
+//! let pos: Vec<_> = rec.edge_positions(1).iter().map(|p| p.position).collect();
+//! assert_eq!(pos, [None, Some(1.5), Some(1.5)]); // up into 2, then down into 1
+//! # Ok(())
+//! # }
+//! ```
+
+mod csv_table;
+mod edge_position;
+mod error;
+mod files;
+mod line_file;
+mod meta;
+mod meta_read;
+mod order;
+mod recording;
+mod rows;
+mod truth;
+mod writer;
+
+pub use csv_table::{DroppedRow, ReadMode};
+pub use edge_position::{position, EdgePosition};
+pub use error::RecordingError;
+pub use files::{truth_paths, TruthPaths, CYCLES_FILE, EDGES_FILE, META_FILE};
+pub use meta::{
+    Channel1Meta, Channel2Meta, Meta, SourceKind, SourceMeta, UnknownSourceKind, FORMAT,
+};
+pub use recording::{CycleGap, Recording};
+pub use rows::{Cycle, CycleColumns, EdgeRow};
+pub use truth::{Truth, TruthCycle, TruthEdge, TruthWriter};
+pub use writer::RecordingWriter;

@@ -1,0 +1,159 @@
+//! [`Recording`]: the one reader of `stampd-recording/1`.
+
+use std::path::Path;
+
+use crate::csv_table::{CsvFile, DroppedRow, ReadMode};
+use crate::edge_position::{positions, EdgePosition};
+use crate::files::{CYCLES_FILE, EDGES_FILE};
+use crate::order::{CycleOrder, EdgeOrder};
+use crate::{Cycle, EdgeRow, Meta, RecordingError};
+
+/// Cycles missing from `cycles.csv`: `missing` cycles from `first_missing` on were lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct CycleGap {
+    /// The first missing cycle number.
+    pub first_missing: u64,
+    /// How many consecutive cycles are missing.
+    pub missing: u64,
+    /// The line of `cycles.csv` holding the first cycle after the gap.
+    pub line: u64,
+}
+
+/// A whole recording in memory, checked against the contract.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recording {
+    /// `meta.toml`.
+    pub meta: Meta,
+    /// `cycles.csv`, in file order.
+    pub cycles: Vec<Cycle>,
+    /// `edges.csv`, in file (time) order, all channels.
+    pub edges: Vec<EdgeRow>,
+    /// Lost cycles, in order (a recording starts at cycle 0, so a first row with cycle 5 is a gap
+    /// of 5).
+    pub gaps: Vec<CycleGap>,
+}
+
+impl Recording {
+    /// Reads the recording in `dir` strictly: any departure from the contract, including a
+    /// truncated final row, is an error naming file and line.
+    pub fn read(dir: &Path) -> Result<Recording, RecordingError> {
+        Self::read_with(dir, ReadMode::Strict).map(|(rec, _)| rec)
+    }
+
+    /// Reads like [`Recording::read`] but drops a truncated final row of `cycles.csv` or
+    /// `edges.csv` (what a killed writer may leave), returning what was dropped as warnings.
+    pub fn read_lenient(dir: &Path) -> Result<(Recording, Vec<DroppedRow>), RecordingError> {
+        Self::read_with(dir, ReadMode::Lenient)
+    }
+
+    /// Reads with the given [`ReadMode`]; the warnings are empty in strict mode.
+    pub fn read_with(
+        dir: &Path,
+        mode: ReadMode,
+    ) -> Result<(Recording, Vec<DroppedRow>), RecordingError> {
+        let meta = Meta::read(dir)?;
+        let mut warnings = Vec::new();
+        let cycles_file = CsvFile::load(dir.join(CYCLES_FILE))?;
+        warnings.extend(cycles_file.tail(mode)?);
+        let (cycles, gaps) = read_cycles(&cycles_file, &meta)?;
+        drop(cycles_file);
+        let edges_file = CsvFile::load(dir.join(EDGES_FILE))?;
+        warnings.extend(edges_file.tail(mode)?);
+        let edges = read_edges(&edges_file, &meta)?;
+        let rec = Recording {
+            meta,
+            cycles,
+            edges,
+            gaps,
+        };
+        Ok((rec, warnings))
+    }
+
+    /// The edges of channel `ch` (1 or 2), in time order.
+    pub fn edges_of(&self, ch: u8) -> impl Iterator<Item = &EdgeRow> + '_ {
+        self.edges.iter().filter(move |e| e.ch == ch)
+    }
+
+    /// Positions of the stored transitions of channel `ch`, per the contract: `count - 0.5` when
+    /// the channel moved up into `count`, `count + 0.5` when it moved down, the direction taken
+    /// from the previous row of the same channel. The first row has `None` (it only gives the
+    /// starting count), and so does a row whose count equals the previous one (possible with
+    /// `skip > 0`: the direction of the last transition is unknown).
+    pub fn edge_positions(&self, ch: u8) -> Vec<EdgePosition> {
+        positions(self.edges_of(ch))
+    }
+
+    /// Duration covered by `cycles.csv` in seconds (first to last freeze), 0 if fewer than two.
+    pub fn duration_s(&self) -> f64 {
+        match (self.cycles.first(), self.cycles.last()) {
+            (Some(a), Some(b)) => b.t.saturating_sub(a.t) as f64 / self.meta.clock_hz,
+            _ => 0.0,
+        }
+    }
+}
+
+fn read_cycles(file: &CsvFile, meta: &Meta) -> Result<(Vec<Cycle>, Vec<CycleGap>), RecordingError> {
+    let mut rows = file.rows()?;
+    let c_cycle = rows.required("cycle")?;
+    let c_t = rows.required("t")?;
+    let c_ch1 = rows.required("ch1")?;
+    let c_ch2 = rows.optional("ch2")?;
+    let c_u = rows.optional("u")?;
+    let c_x = rows.optional("x_est")?;
+    let c_v = rows.optional("v_est")?;
+    let c_a = rows.optional("a_est")?;
+    let c_flags = rows.optional("flags")?;
+    let mut cycles = Vec::with_capacity(file.line_count());
+    let mut gaps = Vec::new();
+    let mut order = CycleOrder::default();
+    let has_ch2 = meta.ch2.is_some();
+    while let Some(row) = rows.next_row()? {
+        let c = Cycle {
+            cycle: row.u64(c_cycle, "cycle")?,
+            t: row.u64(c_t, "t")?,
+            ch1: row.i64(c_ch1, "ch1")?,
+            ch2: row.opt_i64(c_ch2, "ch2")?,
+            u: row.opt_f64(c_u, "u")?,
+            x_est: row.opt_f64(c_x, "x_est")?,
+            v_est: row.opt_f64(c_v, "v_est")?,
+            a_est: row.opt_f64(c_a, "a_est")?,
+            flags: row.opt_u32(c_flags, "flags")?,
+        };
+        if c.ch2.is_some() && !has_ch2 {
+            return Err(RecordingError::UnknownChannel {
+                path: file.path.clone(),
+                line: row.line,
+                column: "ch2",
+                ch: 2,
+            });
+        }
+        if let Some((first_missing, missing)) = order.accept(c.cycle, c.t, &file.path, row.line)? {
+            gaps.push(CycleGap {
+                first_missing,
+                missing,
+                line: row.line,
+            });
+        }
+        cycles.push(c);
+    }
+    Ok((cycles, gaps))
+}
+
+fn read_edges(file: &CsvFile, meta: &Meta) -> Result<Vec<EdgeRow>, RecordingError> {
+    let mut rows = file.rows()?;
+    let c_t = rows.required("t")?;
+    let c_ch = rows.required("ch")?;
+    let c_count = rows.required("count")?;
+    let mut edges = Vec::with_capacity(file.line_count());
+    let mut order = EdgeOrder::new(meta);
+    while let Some(row) = rows.next_row()? {
+        let e = EdgeRow {
+            t: row.u64(c_t, "t")?,
+            ch: row.channel(c_ch, "ch")?,
+            count: row.i64(c_count, "count")?,
+        };
+        order.accept(&e, &file.path, row.line)?;
+        edges.push(e);
+    }
+    Ok(edges)
+}
