@@ -1,0 +1,283 @@
+//! C ABI in the style of the TUeDACS/1 vendor library, over a simulator on the monotonic clock.
+//!
+//! The thesis's program (appendix C.1) calls these without a device handle: the library talks
+//! to the one device it opened. So does this one: a process has at most one open simulated
+//! device, shared by all threads (calls are serialised by a lock).
+//!
+//! ```c
+//! typedef unsigned short UWORD;   /* 16 bits */
+//! typedef unsigned int   ULONG;   /* 32 bits */
+//! int tdOpen(void);                             /* open the simulated device       */
+//! int tdClose(void);                            /* close it                        */
+//! int tdPutWord(UWORD addr, UWORD value);       /* write a 16-bit register         */
+//! int tdSetBitsWord(UWORD addr, UWORD mask);    /* OR mask into a 16-bit register  */
+//! int tdGetWord(UWORD addr, UWORD *value);      /* read a 16-bit register / half   */
+//! int tdGetLong(UWORD addr, ULONG *value);      /* read a 32-bit register          */
+//! ```
+//!
+//! Every call returns a status (see [`td_status`]): `0` is success, negative values are
+//! errors; on error the output is not written. Registers are those of
+//! [`crate::register_map`]. The device's true time is `CLOCK_MONOTONIC` since `tdOpen`:
+//! each call first advances the simulated world to "now". No call panics across the boundary:
+//! an internal panic becomes [`td_status::TD_ERR_INTERNAL`].
+//!
+//! Configuration, read by `tdOpen`:
+//! - `HW_SIM_DEVICE`: path of a TOML file holding a [`DeviceConfig`](crate::DeviceConfig)
+//!   (clock, drift, start tick, channel modes, fault schedule); default settings without it.
+//! - `HW_SIM_SCENARIO`: path of a scenario TOML naming the plant. Scenario loading is not
+//!   wired in yet: with the variable set, `tdOpen` fails with
+//!   [`td_status::TD_ERR_CONFIG`]. Without it the plant turns channel 1 at a constant
+//!   700 counts/s and channel 2 at 35 000 counts/s (a 100-line and a 5000-line encoder on one
+//!   shaft, as in the thesis).
+//!
+//! Configuration errors are also reported on standard error, naming the variable and file.
+
+use std::ffi::c_int;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard, PoisonError};
+
+use crate::clock::MonotonicClock;
+use crate::device::{ConfigError, DeviceConfig, DeviceError, MicroGiant, ScriptedPlant};
+use crate::plant::{Edge, Plant};
+use crate::simulator::Simulator;
+
+/// Status codes returned by the C ABI.
+pub mod td_status {
+    use std::ffi::c_int;
+
+    /// Success.
+    pub const TD_OK: c_int = 0;
+    /// No device is open (call `tdOpen` first).
+    pub const TD_ERR_NOT_OPEN: c_int = -1;
+    /// `tdOpen` while a device is already open; the open one is kept.
+    pub const TD_ERR_ALREADY_OPEN: c_int = -2;
+    /// An output pointer is null.
+    pub const TD_ERR_NULL_POINTER: c_int = -3;
+    /// No register at the address.
+    pub const TD_ERR_UNKNOWN_ADDRESS: c_int = -4;
+    /// Write to a read-only register, or read of a write-only one.
+    pub const TD_ERR_ACCESS: c_int = -5;
+    /// A value the register does not accept.
+    pub const TD_ERR_INVALID_VALUE: c_int = -6;
+    /// 32-bit read at the high word of a 32-bit register.
+    pub const TD_ERR_MISALIGNED: c_int = -7;
+    /// USB transfer failed (retry may succeed).
+    pub const TD_ERR_TRANSFER: c_int = -8;
+    /// Device disconnected.
+    pub const TD_ERR_DISCONNECTED: c_int = -9;
+    /// `tdOpen`: the configuration (environment variables, files) is invalid.
+    pub const TD_ERR_CONFIG: c_int = -10;
+    /// An internal error of the simulator (a caught panic).
+    pub const TD_ERR_INTERNAL: c_int = -11;
+}
+
+use td_status::*;
+
+/// Environment variable naming a scenario TOML (plant) for `tdOpen`.
+pub const SCENARIO_ENV: &str = "HW_SIM_SCENARIO";
+/// Environment variable naming a [`DeviceConfig`] TOML for `tdOpen`.
+pub const DEVICE_ENV: &str = "HW_SIM_DEVICE";
+
+/// A boxed plant (the concrete plant is chosen at run time).
+struct BoxedPlant(Box<dyn Plant + Send>);
+
+impl Plant for BoxedPlant {
+    fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
+        self.0.advance(t_end_s, dac_volts, sink);
+    }
+    fn time_s(&self) -> f64 {
+        self.0.time_s()
+    }
+    fn truth_counts(&self) -> [f64; 2] {
+        self.0.truth_counts()
+    }
+    fn counts(&self) -> [i64; 2] {
+        self.0.counts()
+    }
+}
+
+type OpenSimulator = Simulator<BoxedPlant, MonotonicClock>;
+
+static DEVICE: Mutex<Option<OpenSimulator>> = Mutex::new(None);
+
+/// Why `tdOpen` could not build the simulator.
+#[derive(Debug, thiserror::Error)]
+enum OpenError {
+    #[error("{var}={path:?}: cannot read: {source}")]
+    Read {
+        var: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{var}={path:?}: invalid TOML for a device config: {source}")]
+    Parse {
+        var: &'static str,
+        path: PathBuf,
+        source: Box<toml::de::Error>,
+    },
+    #[error("{var}={path:?}: {source}")]
+    Device {
+        var: &'static str,
+        path: PathBuf,
+        source: ConfigError,
+    },
+    #[error("{var}={path:?}: scenario loading is not available in this build yet")]
+    ScenarioUnsupported { var: &'static str, path: PathBuf },
+    #[error("default device: {0}")]
+    Default(String),
+}
+
+/// The plant `tdOpen` simulates. This is the seam for scenario loading: with
+/// [`SCENARIO_ENV`] set, the scenario's plant belongs here.
+fn plant_from_env() -> Result<Box<dyn Plant + Send>, OpenError> {
+    if let Some(path) = std::env::var_os(SCENARIO_ENV) {
+        return Err(OpenError::ScenarioUnsupported {
+            var: SCENARIO_ENV,
+            path: path.into(),
+        });
+    }
+    ScriptedPlant::constant_velocity([700.0, 35_000.0])
+        .map(|p| Box::new(p) as Box<dyn Plant + Send>)
+        .map_err(|e| OpenError::Default(e.to_string()))
+}
+
+/// The device settings `tdOpen` uses: [`DEVICE_ENV`]'s file, or the defaults.
+fn device_config_from_env() -> Result<DeviceConfig, OpenError> {
+    let Some(path) = std::env::var_os(DEVICE_ENV) else {
+        return Ok(DeviceConfig::default());
+    };
+    let path = PathBuf::from(path);
+    let var = DEVICE_ENV;
+    let text = std::fs::read_to_string(&path).map_err(|source| OpenError::Read {
+        var,
+        path: path.clone(),
+        source,
+    })?;
+    let config: DeviceConfig = toml::from_str(&text).map_err(|e| OpenError::Parse {
+        var,
+        path: path.clone(),
+        source: Box::new(e),
+    })?;
+    config
+        .validate()
+        .map_err(|source| OpenError::Device { var, path, source })?;
+    Ok(config)
+}
+
+fn open_from_env() -> Result<OpenSimulator, OpenError> {
+    let config = device_config_from_env()?;
+    let plant = plant_from_env()?;
+    let device = MicroGiant::new(config).map_err(|e| OpenError::Default(e.to_string()))?;
+    Ok(Simulator::new(
+        device,
+        BoxedPlant(plant),
+        MonotonicClock::new(),
+    ))
+}
+
+fn lock() -> MutexGuard<'static, Option<OpenSimulator>> {
+    // A panic inside a call is caught and leaves the simulator usable; keep going.
+    DEVICE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn guarded(f: impl FnOnce() -> c_int) -> c_int {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or(TD_ERR_INTERNAL)
+}
+
+fn with_open(f: impl FnOnce(&mut OpenSimulator) -> Result<(), DeviceError>) -> c_int {
+    guarded(|| match lock().as_mut() {
+        None => TD_ERR_NOT_OPEN,
+        Some(sim) => f(sim).map_or_else(status_of, |()| TD_OK),
+    })
+}
+
+fn status_of(error: DeviceError) -> c_int {
+    match error {
+        DeviceError::UnknownAddress { .. } | DeviceError::NoSuchChannel { .. } => {
+            TD_ERR_UNKNOWN_ADDRESS
+        }
+        DeviceError::Misaligned { .. } => TD_ERR_MISALIGNED,
+        DeviceError::ReadOnly { .. } | DeviceError::WriteOnly { .. } => TD_ERR_ACCESS,
+        DeviceError::InvalidValue { .. } => TD_ERR_INVALID_VALUE,
+        DeviceError::TransferFailed => TD_ERR_TRANSFER,
+        DeviceError::Disconnected => TD_ERR_DISCONNECTED,
+    }
+}
+
+/// Opens the simulated device (see the module docs for configuration). Returns `TD_OK`,
+/// `TD_ERR_ALREADY_OPEN` or `TD_ERR_CONFIG`.
+#[no_mangle]
+pub extern "C" fn tdOpen() -> c_int {
+    guarded(|| {
+        let mut slot = lock();
+        if slot.is_some() {
+            return TD_ERR_ALREADY_OPEN;
+        }
+        match open_from_env() {
+            Ok(sim) => {
+                *slot = Some(sim);
+                TD_OK
+            }
+            Err(e) => {
+                eprintln!("hw-sim tdOpen: {e}");
+                TD_ERR_CONFIG
+            }
+        }
+    })
+}
+
+/// Closes the simulated device. Returns `TD_OK` or `TD_ERR_NOT_OPEN`.
+#[no_mangle]
+pub extern "C" fn tdClose() -> c_int {
+    guarded(|| match lock().take() {
+        Some(_) => TD_OK,
+        None => TD_ERR_NOT_OPEN,
+    })
+}
+
+/// Writes a 16-bit register.
+#[no_mangle]
+pub extern "C" fn tdPutWord(addr: u16, value: u16) -> c_int {
+    with_open(|sim| sim.put_word(addr, value))
+}
+
+/// Sets bits `mask` in a 16-bit register.
+#[no_mangle]
+pub extern "C" fn tdSetBitsWord(addr: u16, mask: u16) -> c_int {
+    with_open(|sim| sim.set_bits_word(addr, mask))
+}
+
+/// Reads a 16-bit register (or one half of a 32-bit one) into `*value`.
+///
+/// # Safety
+/// `value` must be null or valid for writing a `u16`.
+#[no_mangle]
+pub unsafe extern "C" fn tdGetWord(addr: u16, value: *mut u16) -> c_int {
+    if value.is_null() {
+        return TD_ERR_NULL_POINTER;
+    }
+    with_open(|sim| {
+        let word = sim.get_word(addr)?;
+        // SAFETY: non-null, and the caller promises it is valid for a write.
+        unsafe { value.write_unaligned(word) };
+        Ok(())
+    })
+}
+
+/// Reads a 32-bit register (or a 16-bit one, zero-extended) into `*value`.
+///
+/// # Safety
+/// `value` must be null or valid for writing a `u32`.
+#[no_mangle]
+pub unsafe extern "C" fn tdGetLong(addr: u16, value: *mut u32) -> c_int {
+    if value.is_null() {
+        return TD_ERR_NULL_POINTER;
+    }
+    with_open(|sim| {
+        let long = sim.get_long(addr)?;
+        // SAFETY: non-null, and the caller promises it is valid for a write.
+        unsafe { value.write_unaligned(long) };
+        Ok(())
+    })
+}

@@ -1,0 +1,114 @@
+//! The device and the world together, driven by a clock.
+
+use crate::clock::{Clock, VirtualClock};
+use crate::device::{DeviceError, MicroGiant};
+use crate::plant::Plant;
+
+/// A [`MicroGiant`] wired to a [`Plant`]: DAC output 1 drives the plant, the plant's encoder
+/// transitions feed the device's counters and stamp registers.
+///
+/// Drive it explicitly with [`Simulator::advance_to`] / [`Simulator::step`], or through the
+/// register accessors, which first bring the world up to the clock's "now" (with a
+/// [`MonotonicClock`](crate::MonotonicClock) that makes the device run in real time).
+#[derive(Debug)]
+pub struct Simulator<P: Plant, C: Clock = VirtualClock> {
+    device: MicroGiant,
+    plant: P,
+    clock: C,
+}
+
+impl<P: Plant, C: Clock> Simulator<P, C> {
+    /// Wires `device` to `plant`; the device's counters start at the plant's counts and its
+    /// time at the plant's time.
+    pub fn new(mut device: MicroGiant, plant: P, clock: C) -> Self {
+        device.set_counts(plant.counts());
+        device.set_time(plant.time_s());
+        Simulator {
+            device,
+            plant,
+            clock,
+        }
+    }
+
+    /// True time of the world, seconds.
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_s()
+    }
+
+    /// Advances the world to true time `t_s` with the DAC held at its current value, feeding
+    /// every transition to the device. A time not after the current one does nothing.
+    pub fn advance_to(&mut self, t_s: f64) {
+        if t_s.is_nan() || t_s <= self.plant.time_s() {
+            return;
+        }
+        let device = &mut self.device;
+        let dac_volts = device.dac_volts(0);
+        self.plant
+            .advance(t_s, dac_volts, &mut |edge| device.on_edge(edge));
+        self.device.set_time(t_s);
+    }
+
+    /// Advances the world by `dt_s` seconds.
+    pub fn step(&mut self, dt_s: f64) {
+        self.advance_to(self.plant.time_s() + dt_s);
+    }
+
+    /// Brings the world up to the clock's "now" (nothing when the world is already there).
+    pub fn sync(&mut self) {
+        self.advance_to(self.clock.now_s());
+    }
+
+    /// The device.
+    pub fn device(&self) -> &MicroGiant {
+        &self.device
+    }
+
+    /// The device, mutably (plant-side inputs such as ADC values, the stored-transition tap).
+    pub fn device_mut(&mut self) -> &mut MicroGiant {
+        &mut self.device
+    }
+
+    /// The plant.
+    pub fn plant(&self) -> &P {
+        &self.plant
+    }
+
+    /// The plant, mutably.
+    pub fn plant_mut(&mut self) -> &mut P {
+        &mut self.plant
+    }
+
+    /// The clock.
+    pub fn clock(&self) -> &C {
+        &self.clock
+    }
+
+    /// The clock, mutably (to advance a [`VirtualClock`]).
+    pub fn clock_mut(&mut self) -> &mut C {
+        &mut self.clock
+    }
+
+    /// [`MicroGiant::put_word`] at the clock's "now".
+    pub fn put_word(&mut self, addr: u16, value: u16) -> Result<(), DeviceError> {
+        self.sync();
+        self.device.put_word(addr, value)
+    }
+
+    /// [`MicroGiant::set_bits_word`] at the clock's "now".
+    pub fn set_bits_word(&mut self, addr: u16, mask: u16) -> Result<(), DeviceError> {
+        self.sync();
+        self.device.set_bits_word(addr, mask)
+    }
+
+    /// [`MicroGiant::get_word`] at the clock's "now".
+    pub fn get_word(&mut self, addr: u16) -> Result<u16, DeviceError> {
+        self.sync();
+        self.device.get_word(addr)
+    }
+
+    /// [`MicroGiant::get_long`] at the clock's "now".
+    pub fn get_long(&mut self, addr: u16) -> Result<u32, DeviceError> {
+        self.sync();
+        self.device.get_long(addr)
+    }
+}
