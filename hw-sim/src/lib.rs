@@ -35,6 +35,7 @@ mod ffi;
 mod plant;
 pub mod register_map;
 mod simulator;
+mod world;
 
 pub use clock::{Clock, MonotonicClock, VirtualClock};
 pub use device::{
@@ -45,3 +46,8 @@ pub use device::{
 pub use ffi::{td_status, DEVICE_ENV, SCENARIO_ENV};
 pub use plant::{Edge, Plant};
 pub use simulator::Simulator;
+pub use world::{
+    Analog, Chirp, Cogging, Command, Eccentricity, EdgeTruth, EncoderConfig, EncodersConfig,
+    Jitter, LineErrors, LoadConfig, MotorConfig, Mount, PlantConfig, PlantKind, ProfileConfig,
+    Quadrature, SegmentConfig, ShaftConfig, SineTerm, World, WorldError,
+};

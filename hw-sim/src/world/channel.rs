@@ -1,0 +1,149 @@
+//! One encoder channel while the world runs: where its disk is, which count it shows, and
+//! the transitions generated but not yet handed to the device.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::encoder::{EncoderConfig, Mount, Thresholds};
+use super::error::WorldError;
+use super::gaussian::standard_normal;
+use super::trajectory::{crossing_time, Trajectory};
+
+/// A generated transition waiting to be emitted.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pending {
+    pub(crate) time_s: f64,
+    pub(crate) count: i64,
+    pub(crate) x_true: f64,
+}
+
+#[derive(Clone, Debug)]
+struct JitterSource {
+    sigma: f64,
+    rng: ChaCha8Rng,
+}
+
+/// The running state of one channel.
+#[derive(Clone, Debug)]
+pub(crate) struct Channel {
+    thresholds: Thresholds,
+    pub(crate) counts_per_rad: f64,
+    pub(crate) offset: f64,
+    pub(crate) mount: Mount,
+    /// Count at the current true position.
+    count: i64,
+    /// True position at the current time, counts.
+    pub(crate) x: f64,
+    /// Count after the last emitted transition.
+    pub(crate) emitted_count: i64,
+    pub(crate) pending: VecDeque<Pending>,
+    last_queued: f64,
+    jitter: Option<JitterSource>,
+}
+
+impl Channel {
+    /// A channel whose disk starts at shaft angle `theta0` rad.
+    pub(crate) fn new(
+        cfg: &EncoderConfig,
+        key: &str,
+        seed: u64,
+        theta0: f64,
+    ) -> Result<Self, WorldError> {
+        let thresholds = Thresholds::new(cfg, key, seed)?;
+        if !cfg.offset.is_finite() {
+            return Err(WorldError::invalid(
+                format!("{key}.offset"),
+                "must be finite",
+            ));
+        }
+        let jitter = match cfg.jitter {
+            Some(j) if !(j.sigma.is_finite() && j.sigma >= 0.0) => {
+                return Err(WorldError::invalid(
+                    format!("{key}.jitter.sigma"),
+                    "must be a finite number >= 0 (seconds)",
+                ))
+            }
+            Some(j) if j.sigma > 0.0 => Some(JitterSource {
+                sigma: j.sigma,
+                rng: ChaCha8Rng::seed_from_u64(j.seed.unwrap_or(seed ^ 0x6a09_e667_f3bc_c909)),
+            }),
+            _ => None,
+        };
+        let counts_per_rad = f64::from(cfg.counts_per_rev()) / std::f64::consts::TAU;
+        let x = counts_per_rad * theta0 + cfg.offset;
+        let count = thresholds.count_at(x);
+        Ok(Self {
+            thresholds,
+            counts_per_rad,
+            offset: cfg.offset,
+            mount: cfg.mount,
+            count,
+            x,
+            emitted_count: count,
+            pending: VecDeque::with_capacity(4096),
+            last_queued: f64::NEG_INFINITY,
+            jitter,
+        })
+    }
+
+    /// Largest jitter the channel can add or remove, s.
+    pub(crate) fn jitter_reach(&self) -> f64 {
+        self.jitter.as_ref().map_or(0.0, |j| 4.0 * j.sigma)
+    }
+
+    /// Position in counts of a shaft-end angle.
+    #[inline]
+    pub(crate) fn to_counts(&self, theta: f64) -> f64 {
+        self.counts_per_rad * theta + self.offset
+    }
+
+    /// Queues every transition of `path` over `[ta, tb]`, on which it is monotone and ends
+    /// at `xb` (it starts at the channel's current position). `floor` is the earliest time
+    /// a queued transition may carry (the last time already emitted).
+    #[inline]
+    pub(crate) fn cross<T: Trajectory>(&mut self, path: &T, ta: f64, tb: f64, xb: f64, floor: f64) {
+        // Successive roots of a monotone path are ordered: each one brackets the next.
+        let (mut lo, mut x_lo) = (ta, self.x);
+        loop {
+            let up = self.thresholds.level(self.count + 1);
+            let level = if up <= xb {
+                self.count += 1;
+                up
+            } else {
+                let down = self.thresholds.level(self.count);
+                if down <= xb {
+                    break;
+                }
+                self.count -= 1;
+                down
+            };
+            let t = crossing_time(path, level, lo, tb, x_lo - level, xb - level);
+            self.queue(path, t, level, floor);
+            (lo, x_lo) = (t, level);
+        }
+        self.x = xb;
+    }
+
+    #[inline]
+    fn queue<T: Trajectory>(&mut self, path: &T, t: f64, level: f64, floor: f64) {
+        let (time_s, x_true) = match &mut self.jitter {
+            None => (t.max(self.last_queued).max(floor), level),
+            Some(j) => {
+                let noise =
+                    (j.sigma * standard_normal(&mut j.rng)).clamp(-4.0 * j.sigma, 4.0 * j.sigma);
+                let tj = (t + noise).max(self.last_queued).max(floor);
+                // The true position at the jittered time, to first order.
+                let (_, v) = path.eval(t);
+                (tj, level + v * (tj - t))
+            }
+        };
+        self.last_queued = time_s;
+        self.pending.push_back(Pending {
+            time_s,
+            count: self.count,
+            x_true,
+        });
+    }
+}

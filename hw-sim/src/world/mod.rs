@@ -1,0 +1,23 @@
+//! The physical world behind the device: motion (prescribed or driven dynamics), encoders
+//! and their imperfections, and the exact time of every transition.
+
+mod channel;
+mod command;
+mod config;
+mod dynamics;
+mod effects;
+mod encoder;
+mod error;
+mod gaussian;
+mod profile;
+mod trajectory;
+mod world_plant;
+
+pub use command::Command;
+pub use config::{EncodersConfig, PlantConfig, PlantKind};
+pub use dynamics::{Cogging, LoadConfig, MotorConfig, ShaftConfig};
+pub use effects::{Analog, Eccentricity, Jitter, LineErrors, Quadrature};
+pub use encoder::{EncoderConfig, Mount};
+pub use error::WorldError;
+pub use profile::{Chirp, ProfileConfig, SegmentConfig, SineTerm};
+pub use world_plant::{EdgeTruth, World};
