@@ -61,10 +61,17 @@ impl Meta {
     /// Parses the text of a `meta.toml`; `path` is used in errors only.
     pub fn parse(text: &str, path: &Path) -> Result<Meta, RecordingError> {
         let lines = LineFinder { text };
-        let de = |e: toml::de::Error| RecordingError::MetaSyntax {
-            path: path.to_path_buf(),
-            line: e.span().map(|s| lines.line(&s)),
-            message: e.message().trim().to_string(),
+        let de = |e: toml::de::Error| {
+            let line = e.span().map(|s| lines.line(&s));
+            let mut message = e.message().trim().to_string();
+            if let Some(text) = line.and_then(|l| lines.text_of(l)) {
+                message.push_str(&format!(", in `{text}`"));
+            }
+            RecordingError::MetaSyntax {
+                path: path.to_path_buf(),
+                line,
+                message,
+            }
         };
         check_format(
             toml::from_str::<FormatOnly>(text).map_err(de)?,
@@ -180,6 +187,15 @@ impl LineFinder<'_> {
             .iter()
             .filter(|&&b| b == b'\n')
             .count() as u64
+    }
+
+    /// The trimmed text of 1-based `line`, if not empty.
+    fn text_of(&self, line: u64) -> Option<&str> {
+        let text = self
+            .text
+            .lines()
+            .nth(usize::try_from(line).ok()?.checked_sub(1)?)?;
+        Some(text.trim()).filter(|t| !t.is_empty())
     }
 
     /// Best-effort line of a dotted key for value errors found after parsing: the first line,
