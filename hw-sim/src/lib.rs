@@ -34,6 +34,7 @@ mod device;
 mod ffi;
 mod plant;
 pub mod register_map;
+mod scenario;
 mod simulator;
 mod world;
 
@@ -45,6 +46,7 @@ pub use device::{
 };
 pub use ffi::{td_status, DEVICE_ENV, SCENARIO_ENV};
 pub use plant::{Edge, Plant};
+pub use scenario::{record, DeviceSettings, RecordError, RecordSummary, Scenario, ScenarioError};
 pub use simulator::Simulator;
 pub use world::{
     Analog, Chirp, Cogging, Command, Eccentricity, EdgeTruth, EncoderConfig, EncodersConfig,
