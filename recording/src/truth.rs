@@ -57,10 +57,13 @@ pub struct TruthWriter {
 }
 
 impl TruthWriter {
-    /// Creates `REC.truth.csv` and `REC.truth-edges.csv` next to `rec_dir` and writes their
-    /// headers. The directory holding them must exist.
+    /// Creates `REC.truth.csv` and `REC.truth-edges.csv` next to `rec_dir` (creating the parent
+    /// directory if needed, but not `rec_dir` itself) and writes their headers.
     pub fn create(rec_dir: &Path) -> Result<Self, RecordingError> {
         let paths = truth_paths(rec_dir);
+        if let Some(parent) = paths.cycles.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
+        }
         Ok(Self {
             cycles: LineFile::create(paths.cycles, &["cycle", "t", "x_true", "x2_true"])?,
             edges: LineFile::create(paths.edges, &["t", "ch", "count", "x_true"])?,

@@ -5,16 +5,22 @@ mod common;
 use common::{assert_at, raw, CYCLES, EDGES, META};
 use recording::{Recording, RecordingError};
 
-fn read_err(meta: Option<&str>, cycles: Option<&str>, edges: Option<&str>) -> RecordingError {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = raw(tmp.path(), meta, cycles, edges);
-    Recording::read(&dir).unwrap_err()
+/// The error reading a recording made of these texts (a read that succeeds gives `None`).
+fn try_read_err(
+    meta: Option<&str>,
+    cycles: Option<&str>,
+    edges: Option<&str>,
+) -> std::io::Result<Option<RecordingError>> {
+    let tmp = tempfile::tempdir()?;
+    let dir = raw(tmp.path(), meta, cycles, edges)?;
+    Ok(Recording::read(&dir).err())
 }
 
 #[test]
 fn the_fixture_itself_reads() {
     let tmp = tempfile::tempdir().unwrap();
-    let rec = Recording::read(&raw(tmp.path(), Some(META), Some(CYCLES), Some(EDGES))).unwrap();
+    let rec =
+        Recording::read(&raw(tmp.path(), Some(META), Some(CYCLES), Some(EDGES)).unwrap()).unwrap();
     assert_eq!(rec.cycles.len(), 2);
     assert_eq!(rec.edges.len(), 3);
 }
@@ -26,7 +32,7 @@ fn missing_files_are_named() {
         (Some(META), None, Some(EDGES), "cycles.csv"),
         (Some(META), Some(CYCLES), None, "edges.csv"),
     ] {
-        let e = read_err(meta, cycles, edges);
+        let e = try_read_err(meta, cycles, edges).unwrap().unwrap();
         assert!(matches!(e, RecordingError::MissingFile { .. }), "{e}");
         assert_at(&e, file, None);
         assert!(e.to_string().contains("missing file"));
@@ -42,7 +48,9 @@ fn missing_required_keys_are_named() {
             .filter(|l| !(l.starts_with(key) && !l.contains("20000\"") && !l.ends_with("20000")))
             .map(|l| format!("{l}\n"))
             .collect();
-        let e = read_err(Some(&meta), Some(CYCLES), Some(EDGES));
+        let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
+            .unwrap()
+            .unwrap();
         match &e {
             RecordingError::MissingKey { key: k, .. } => assert!(k.ends_with(key), "{e}"),
             other => panic!("expected MissingKey {key}, got {other}"),
@@ -55,7 +63,9 @@ fn missing_required_keys_are_named() {
 #[test]
 fn ch2_without_counts_per_rev_is_a_missing_key() {
     let meta = META.replace("counts_per_rev = 20000", "all_edges = true");
-    let e = read_err(Some(&meta), Some(CYCLES), Some(EDGES));
+    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
+        .unwrap()
+        .unwrap();
     assert!(
         matches!(
             e,
@@ -74,7 +84,9 @@ fn bad_format_string_names_line() {
         "# a comment\n{}",
         META.replace("recording/1", "recording/2")
     );
-    let e = read_err(Some(&meta), Some(CYCLES), Some(EDGES));
+    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
+        .unwrap()
+        .unwrap();
     assert!(matches!(e, RecordingError::BadFormat { .. }), "{e}");
     assert_at(&e, "meta.toml", Some(2));
     assert!(e.to_string().contains("stampd-recording/2"));
@@ -91,7 +103,9 @@ fn wrong_typed_and_impossible_meta_values_name_line() {
         ("[ch2]", "[ch2", 6),
     ];
     for (from, to, line) in cases {
-        let e = read_err(Some(&META.replace(from, to)), Some(CYCLES), Some(EDGES));
+        let e = try_read_err(Some(&META.replace(from, to)), Some(CYCLES), Some(EDGES))
+            .unwrap()
+            .unwrap();
         assert!(
             matches!(
                 e,
@@ -113,7 +127,9 @@ fn missing_columns_are_named() {
             .filter(|c| *c != column)
             .collect();
         let cycles = format!("{}\n0,100\n", header.join(","));
-        let e = read_err(Some(META), Some(&cycles), Some(EDGES));
+        let e = try_read_err(Some(META), Some(&cycles), Some(EDGES))
+            .unwrap()
+            .unwrap();
         assert!(
             matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column),
             "{e}"
@@ -126,7 +142,9 @@ fn missing_columns_are_named() {
             .filter(|c| *c != column)
             .collect();
         let edges = format!("{}\n1,1\n", header.join(","));
-        let e = read_err(Some(META), Some(CYCLES), Some(&edges));
+        let e = try_read_err(Some(META), Some(CYCLES), Some(&edges))
+            .unwrap()
+            .unwrap();
         assert!(
             matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column),
             "{e}"
@@ -137,24 +155,30 @@ fn missing_columns_are_named() {
 
 #[test]
 fn empty_csv_has_no_header() {
-    let e = read_err(Some(META), Some(""), Some(EDGES));
+    let e = try_read_err(Some(META), Some(""), Some(EDGES))
+        .unwrap()
+        .unwrap();
     assert!(matches!(e, RecordingError::MissingHeader { .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(1));
 }
 
 #[test]
 fn duplicate_known_column_is_refused() {
-    let e = read_err(Some(META), Some("cycle,t,ch1,t\n0,1,2,3\n"), Some(EDGES));
+    let e = try_read_err(Some(META), Some("cycle,t,ch1,t\n0,1,2,3\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
     assert!(matches!(e, RecordingError::DuplicateColumn { .. }), "{e}");
 }
 
 #[test]
 fn decreasing_t_names_line() {
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some("cycle,t,ch1\n0,100,0\n1,200,0\n2,199,0\n"),
         Some(EDGES),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(
             e,
@@ -168,11 +192,13 @@ fn decreasing_t_names_line() {
     );
     assert_at(&e, "cycles.csv", Some(4));
 
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some(CYCLES),
         Some("t,ch,count\n50,1,1\n60,2,5\n55,1,2\n"),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(
             e,
@@ -191,17 +217,20 @@ fn decreasing_t_names_line() {
 fn equal_t_is_allowed() {
     let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count\n50,1,1\n50,2,7\n50,1,2\n";
-    let rec = Recording::read(&raw(tmp.path(), Some(META), Some(CYCLES), Some(edges))).unwrap();
+    let rec =
+        Recording::read(&raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap()).unwrap();
     assert_eq!(rec.edges.len(), 3);
 }
 
 #[test]
 fn repeated_or_decreasing_cycle_names_line() {
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some("cycle,t,ch1\n0,100,0\n0,200,0\n"),
         Some(EDGES),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(
             e,
@@ -219,11 +248,13 @@ fn repeated_or_decreasing_cycle_names_line() {
 #[test]
 fn count_jump_on_all_edges_channel_names_line() {
     // ch1, skip 0: a jump of 2.
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some(CYCLES),
         Some("t,ch,count\n1,1,5\n2,1,6\n3,1,8\n"),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(
             e,
@@ -239,11 +270,13 @@ fn count_jump_on_all_edges_channel_names_line() {
     );
     assert_at(&e, "edges.csv", Some(4));
     // ch2 defaults to all_edges = true; ch1 rows in between do not reset its history.
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some(CYCLES),
         Some("t,ch,count\n1,2,5\n2,1,0\n3,2,3\n"),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(e, RecordingError::CountJump { ch: 2, max: 1, .. }),
         "{e}"
@@ -276,9 +309,13 @@ fn malformed_values_name_line_and_column() {
     ];
     for (file, text, line, column) in cases {
         let e = if file == "cycles.csv" {
-            read_err(Some(META), Some(text), Some(EDGES))
+            try_read_err(Some(META), Some(text), Some(EDGES))
+                .unwrap()
+                .unwrap()
         } else {
-            read_err(Some(META), Some(CYCLES), Some(text))
+            try_read_err(Some(META), Some(CYCLES), Some(text))
+                .unwrap()
+                .unwrap()
         };
         assert!(
             matches!(&e, RecordingError::Malformed { column: c, .. } if *c == column),
@@ -291,11 +328,13 @@ fn malformed_values_name_line_and_column() {
 
 #[test]
 fn short_row_in_the_middle_is_a_field_count_error() {
-    let e = read_err(
+    let e = try_read_err(
         Some(META),
         Some("cycle,t,ch1\n0,100\n1,200,1\n"),
         Some(EDGES),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(
             e,
@@ -312,7 +351,9 @@ fn short_row_in_the_middle_is_a_field_count_error() {
 
 #[test]
 fn unknown_channel_is_refused() {
-    let e = read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,3,0\n"));
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,3,0\n"))
+        .unwrap()
+        .unwrap();
     assert!(
         matches!(e, RecordingError::UnknownChannel { ch: 3, .. }),
         "{e}"
@@ -320,21 +361,25 @@ fn unknown_channel_is_refused() {
     assert_at(&e, "edges.csv", Some(2));
     // No [ch2] in meta: channel-2 data is refused, in edges and in cycles.
     let meta = META.replace("[ch2]\ncounts_per_rev = 20000\n", "");
-    let e = read_err(
+    let e = try_read_err(
         Some(&meta),
         Some(CYCLES),
         Some("t,ch,count\n1,1,0\n2,2,0\n"),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(e, RecordingError::UnknownChannel { ch: 2, .. }),
         "{e}"
     );
     assert_at(&e, "edges.csv", Some(3));
-    let e = read_err(
+    let e = try_read_err(
         Some(&meta),
         Some("cycle,t,ch1,ch2\n0,1,0,\n1,2,0,7\n"),
         Some(EDGES),
-    );
+    )
+    .unwrap()
+    .unwrap();
     assert!(
         matches!(e, RecordingError::UnknownChannel { column: "ch2", .. }),
         "{e}"
@@ -344,14 +389,18 @@ fn unknown_channel_is_refused() {
 
 #[test]
 fn truncated_last_row_names_line() {
-    let e = read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,20"), Some(EDGES));
+    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,20"), Some(EDGES))
+        .unwrap()
+        .unwrap();
     assert!(
         matches!(&e, RecordingError::Truncated { text, .. } if text == "1,20"),
         "{e}"
     );
     assert_at(&e, "cycles.csv", Some(3));
     // Even when the truncated row happens to parse.
-    let e = read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,1,2"));
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,1,2"))
+        .unwrap()
+        .unwrap();
     assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(3));
 }

@@ -20,19 +20,24 @@ pub const CYCLES: &str = "cycle,t,ch1\n0,100,0\n1,200,1\n";
 pub const EDGES: &str = "t,ch,count\n50,1,1\n60,1,0\n150,1,1\n";
 
 /// Writes a recording from raw texts into `tmp/rec`; `None` leaves a file out.
-pub fn raw(tmp: &Path, meta: Option<&str>, cycles: Option<&str>, edges: Option<&str>) -> PathBuf {
+pub fn raw(
+    tmp: &Path,
+    meta: Option<&str>,
+    cycles: Option<&str>,
+    edges: Option<&str>,
+) -> std::io::Result<PathBuf> {
     let dir = tmp.join("rec");
-    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::create_dir_all(&dir)?;
     for (name, text) in [
         ("meta.toml", meta),
         ("cycles.csv", cycles),
         ("edges.csv", edges),
     ] {
         if let Some(text) = text {
-            std::fs::write(dir.join(name), text).unwrap();
+            std::fs::write(dir.join(name), text)?;
         }
     }
-    dir
+    Ok(dir)
 }
 
 /// Asserts that `err` names `file` (last path component) and `line`, in the value and the message.
