@@ -3,7 +3,8 @@
 //! The one reader ([`Recording::read`]) and the one writer ([`RecordingWriter`]) of the
 //! workspace's interchange format for measurements. `hw-sim record`, `stampctl log` and anyone
 //! with their own rig write it; `stamp-lab` reads it. The contract is
-//! `contracts/recording-format.md`; the project's documentation of it is `recording/FORMAT.md`.
+//! `contracts/recording-format.md`; the project's documentation of it is `recording/FORMAT.md`,
+//! rendered here as [`format`]: read it for the details this page summarises.
 //!
 //! ## Files
 //! A recording is a directory:
@@ -92,3 +93,7 @@ pub use recording::{CycleGap, Recording};
 pub use rows::{Cycle, CycleColumns, EdgeRow};
 pub use truth::{Truth, TruthCycle, TruthEdge, TruthWriter};
 pub use writer::RecordingWriter;
+
+/// The format in full: `recording/FORMAT.md`, the project's documentation of the contract.
+#[doc = include_str!("../FORMAT.md")]
+pub mod format {}

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use crate::csv_table::{CsvFile, DroppedRow, ReadMode};
+use crate::csv_table::{CsvFile, DroppedRow, ReadMode, Row, Rows};
 use crate::edge_position::{positions, EdgePosition};
 use crate::files::{CYCLES_FILE, EDGES_FILE};
 use crate::order::{CycleOrder, EdgeOrder};
@@ -94,32 +94,13 @@ impl Recording {
 
 fn read_cycles(file: &CsvFile, meta: &Meta) -> Result<(Vec<Cycle>, Vec<CycleGap>), RecordingError> {
     let mut rows = file.rows()?;
-    let c_cycle = rows.required("cycle")?;
-    let c_t = rows.required("t")?;
-    let c_ch1 = rows.required("ch1")?;
-    let c_ch2 = rows.optional("ch2")?;
-    let c_u = rows.optional("u")?;
-    let c_x = rows.optional("x_est")?;
-    let c_v = rows.optional("v_est")?;
-    let c_a = rows.optional("a_est")?;
-    let c_flags = rows.optional("flags")?;
+    let cells = CycleCells::find(&rows)?;
     let mut cycles = Vec::with_capacity(file.line_count());
     let mut gaps = Vec::new();
     let mut order = CycleOrder::default();
-    let has_ch2 = meta.ch2.is_some();
     while let Some(row) = rows.next_row()? {
-        let c = Cycle {
-            cycle: row.u64(c_cycle, "cycle")?,
-            t: row.u64(c_t, "t")?,
-            ch1: row.i64(c_ch1, "ch1")?,
-            ch2: row.opt_i64(c_ch2, "ch2")?,
-            u: row.opt_f64(c_u, "u")?,
-            x_est: row.opt_f64(c_x, "x_est")?,
-            v_est: row.opt_f64(c_v, "v_est")?,
-            a_est: row.opt_f64(c_a, "a_est")?,
-            flags: row.opt_u32(c_flags, "flags")?,
-        };
-        if c.ch2.is_some() && !has_ch2 {
+        let c = cells.parse(&row)?;
+        if c.ch2.is_some() && meta.ch2.is_none() {
             return Err(RecordingError::UnknownChannel {
                 path: file.path.clone(),
                 line: row.line,
@@ -137,6 +118,49 @@ fn read_cycles(file: &CsvFile, meta: &Meta) -> Result<(Vec<Cycle>, Vec<CycleGap>
         cycles.push(c);
     }
     Ok((cycles, gaps))
+}
+
+/// Where each column of `cycles.csv` is in this file's header.
+struct CycleCells {
+    cycle: usize,
+    t: usize,
+    ch1: usize,
+    ch2: Option<usize>,
+    u: Option<usize>,
+    x_est: Option<usize>,
+    v_est: Option<usize>,
+    a_est: Option<usize>,
+    flags: Option<usize>,
+}
+
+impl CycleCells {
+    fn find(rows: &Rows<'_>) -> Result<Self, RecordingError> {
+        Ok(Self {
+            cycle: rows.required("cycle")?,
+            t: rows.required("t")?,
+            ch1: rows.required("ch1")?,
+            ch2: rows.optional("ch2")?,
+            u: rows.optional("u")?,
+            x_est: rows.optional("x_est")?,
+            v_est: rows.optional("v_est")?,
+            a_est: rows.optional("a_est")?,
+            flags: rows.optional("flags")?,
+        })
+    }
+
+    fn parse(&self, row: &Row<'_>) -> Result<Cycle, RecordingError> {
+        Ok(Cycle {
+            cycle: row.u64(self.cycle, "cycle")?,
+            t: row.u64(self.t, "t")?,
+            ch1: row.i64(self.ch1, "ch1")?,
+            ch2: row.opt_i64(self.ch2, "ch2")?,
+            u: row.opt_f64(self.u, "u")?,
+            x_est: row.opt_f64(self.x_est, "x_est")?,
+            v_est: row.opt_f64(self.v_est, "v_est")?,
+            a_est: row.opt_f64(self.a_est, "a_est")?,
+            flags: row.opt_u32(self.flags, "flags")?,
+        })
+    }
 }
 
 fn read_edges(file: &CsvFile, meta: &Meta) -> Result<Vec<EdgeRow>, RecordingError> {
