@@ -4,7 +4,7 @@
 //! workspace's interchange format for measurements. `hw-sim record`, `stampctl log` and anyone
 //! with their own rig write it; `stamp-lab` reads it. The contract is
 //! `contracts/recording-format.md`; the project's documentation of it is `recording/FORMAT.md`,
-//! rendered here as [`format`]: read it for the details this page summarises.
+//! rendered here as [`format`](mod@format): read it for the details this page summarises.
 //!
 //! ## Files
 //! A recording is a directory:
