@@ -13,7 +13,6 @@ use recording::{
     RecordingWriter, SourceKind,
 };
 
-const CYCLES: u64 = 600_000;
 /// Ticks per cycle at 20 MHz and 1 kHz.
 const PERIOD: u64 = 20_000;
 
@@ -36,10 +35,10 @@ fn meta() -> Meta {
 
 /// A shaft going back and forth, reversing every 1000 cycles: one ch1 and one ch2 edge per
 /// cycle, so 1.2 M edge rows.
-fn write(dir: &Path) -> Result<(), RecordingError> {
+fn write(dir: &Path, cycles: u64) -> Result<(), RecordingError> {
     let mut w = RecordingWriter::create(dir, &meta(), CycleColumns::ALL)?;
     let mut count = 0i64;
-    for k in 0..CYCLES {
+    for k in 0..cycles {
         let t = k * PERIOD;
         let up = (k / 1000) % 2 == 0;
         count += if up { 1 } else { -1 };
@@ -70,9 +69,15 @@ fn write(dir: &Path) -> Result<(), RecordingError> {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
+    // `cargo bench` passes --bench; `cargo test --benches` does not and only smoke-tests.
+    let cycles = if std::env::args().any(|a| a == "--bench") {
+        600_000
+    } else {
+        1_000
+    };
     let tmp = tempfile::tempdir()?;
     let dir = tmp.path().join("long");
-    write(&dir)?;
+    write(&dir, cycles)?;
     let rec = Recording::read(&dir)?;
     println!("{} cycles, {} edges", rec.cycles.len(), rec.edges.len());
 
@@ -88,7 +93,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         b.iter(|| {
             n += 1;
             let d = tmp.path().join(format!("w{n}"));
-            let r = write(&d);
+            let r = write(&d, cycles);
             let _ = std::fs::remove_dir_all(&d);
             black_box(r.is_ok())
         })
