@@ -5,8 +5,8 @@ mod device_support;
 
 use device_support::*;
 use hw_sim::{
-    register_map as reg, Clock, DeviceConfig, Edge, MicroGiant, MonotonicClock, Plant,
-    ScriptError, ScriptedPlant, Simulator, StoredTransition, TapOverflow, VirtualClock,
+    register_map as reg, Clock, DeviceConfig, Edge, MicroGiant, MonotonicClock, Plant, ScriptError,
+    ScriptedPlant, Simulator, StoredTransition, TapOverflow, VirtualClock,
 };
 
 /// A plant that records the DAC voltage of each advance and emits one edge per advance.
@@ -20,7 +20,11 @@ impl Plant for DacProbe {
     fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
         self.seen.push((t_end_s, dac_volts));
         self.count += 1;
-        sink(Edge { channel: 0, time_s: t_end_s, count: self.count });
+        sink(Edge {
+            channel: 0,
+            time_s: t_end_s,
+            count: self.count,
+        });
         self.time_s = t_end_s;
     }
     fn time_s(&self) -> f64 {
@@ -66,7 +70,10 @@ fn scripted_edges_must_be_ordered_and_on_real_channels() {
     let bad_channel = vec![edge(2, 1_000, 1)];
     assert!(matches!(
         ScriptedPlant::from_edges(bad_channel),
-        Err(ScriptError::EdgeChannel { index: 0, channel: 2 })
+        Err(ScriptError::EdgeChannel {
+            index: 0,
+            channel: 2
+        })
     ));
     assert!(ScriptedPlant::constant_velocity([f64::NAN, 0.0]).is_err());
 }
@@ -74,7 +81,11 @@ fn scripted_edges_must_be_ordered_and_on_real_channels() {
 #[test]
 fn the_plant_sees_the_dac_output_held_over_each_interval() {
     let device = MicroGiant::new(DeviceConfig::default()).unwrap();
-    let probe = DacProbe { time_s: 0.0, seen: Vec::new(), count: 0 };
+    let probe = DacProbe {
+        time_s: 0.0,
+        seen: Vec::new(),
+        count: 0,
+    };
     let mut s = Simulator::new(device, probe, VirtualClock::new());
     s.step(0.001);
     s.device_mut().put_word(reg::DAC_OUT[0], 0x4000).unwrap();
@@ -115,18 +126,33 @@ fn the_simulator_starts_the_counters_at_the_plants_counts() {
 
 #[test]
 fn the_tap_yields_exactly_the_stored_transitions_in_time_order() {
-    let mut config = DeviceConfig { tap_capacity: 16, ..DeviceConfig::default() };
+    let mut config = DeviceConfig {
+        tap_capacity: 16,
+        ..DeviceConfig::default()
+    };
     config.channels[1].mode = hw_sim::TriggerMode::Skip;
     config.channels[1].skip_delay = 1;
     // Channel 2 skips every other transition: its count 2 is not stored.
-    let edges =
-        vec![edge(0, 100, 1), edge(1, 150, 1), edge(1, 160, 2), edge(0, 200, 2), edge(1, 300, 3)];
+    let edges = vec![
+        edge(0, 100, 1),
+        edge(1, 150, 1),
+        edge(1, 160, 2),
+        edge(0, 200, 2),
+        edge(1, 300, 3),
+    ];
     let mut s = sim(config, edges);
     s.advance_to(0.001);
     let mut out = Vec::new();
     s.device_mut().take_stored(&mut out).unwrap();
-    let st = |channel, tick, count| StoredTransition { channel, tick, count };
-    assert_eq!(out, [st(0, 100, 1), st(1, 150, 1), st(0, 200, 2), st(1, 300, 3)]);
+    let st = |channel, tick, count| StoredTransition {
+        channel,
+        tick,
+        count,
+    };
+    assert_eq!(
+        out,
+        [st(0, 100, 1), st(1, 150, 1), st(0, 200, 2), st(1, 300, 3)]
+    );
     out.clear();
     s.device_mut().take_stored(&mut out).unwrap();
     assert!(out.is_empty(), "taken transitions are gone");
@@ -134,11 +160,17 @@ fn the_tap_yields_exactly_the_stored_transitions_in_time_order() {
 
 #[test]
 fn a_full_tap_drops_and_reports_what_did_not_fit() {
-    let config = DeviceConfig { tap_capacity: 2, ..DeviceConfig::default() };
+    let config = DeviceConfig {
+        tap_capacity: 2,
+        ..DeviceConfig::default()
+    };
     let mut s = sim(config, rising(&[1, 2, 3, 4, 5]));
     s.advance_to(0.001);
     let mut out = Vec::new();
-    assert_eq!(s.device_mut().take_stored(&mut out), Err(TapOverflow { lost: 3 }));
+    assert_eq!(
+        s.device_mut().take_stored(&mut out),
+        Err(TapOverflow { lost: 3 })
+    );
     assert_eq!(out.len(), 2);
     assert_eq!(s.device_mut().take_stored(&mut out), Ok(()));
 }
@@ -146,7 +178,11 @@ fn a_full_tap_drops_and_reports_what_did_not_fit() {
 #[test]
 fn two_runs_are_identical() {
     let run = || {
-        let config = DeviceConfig { tap_capacity: 100_000, drift_ppm: 13.0, ..Default::default() };
+        let config = DeviceConfig {
+            tap_capacity: 100_000,
+            drift_ppm: 13.0,
+            ..Default::default()
+        };
         let device = MicroGiant::new(config).unwrap();
         let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0]).unwrap();
         let mut s = Simulator::new(device, plant, VirtualClock::new());
