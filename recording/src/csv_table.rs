@@ -39,7 +39,7 @@ pub(crate) struct CsvFile {
 
 impl CsvFile {
     pub(crate) fn load(path: PathBuf) -> Result<Self, RecordingError> {
-        let bytes = std::fs::read(&path).map_err(|e| RecordingError::io(&path, "read", e))?;
+        let bytes = std::fs::read(&path).map_err(|e| RecordingError::read(&path, e))?;
         let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
         Ok(Self {
             path,

@@ -270,18 +270,24 @@ impl RecordingError {
         }
     }
 
-    /// An [`RecordingError::Io`], or [`RecordingError::MissingFile`] when the file is not found.
+    /// An [`RecordingError::Io`].
     pub(crate) fn io(path: &Path, action: &'static str, source: io::Error) -> Self {
-        if source.kind() == io::ErrorKind::NotFound && action == "read" {
+        Self::Io {
+            path: path.to_path_buf(),
+            action,
+            source,
+        }
+    }
+
+    /// The error for reading a required file: [`RecordingError::MissingFile`] when it is not
+    /// there, [`RecordingError::Io`] otherwise.
+    pub(crate) fn read(path: &Path, source: io::Error) -> Self {
+        if source.kind() == io::ErrorKind::NotFound {
             Self::MissingFile {
                 path: path.to_path_buf(),
             }
         } else {
-            Self::Io {
-                path: path.to_path_buf(),
-                action,
-                source,
-            }
+            Self::io(path, "read", source)
         }
     }
 }

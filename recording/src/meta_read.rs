@@ -53,8 +53,7 @@ impl Meta {
     /// Reads `dir/meta.toml`.
     pub fn read(dir: &Path) -> Result<Meta, RecordingError> {
         let path = dir.join(META_FILE);
-        let text =
-            std::fs::read_to_string(&path).map_err(|e| RecordingError::io(&path, "read", e))?;
+        let text = std::fs::read_to_string(&path).map_err(|e| RecordingError::read(&path, e))?;
         Meta::parse(&text, &path)
     }
 
