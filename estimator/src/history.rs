@@ -30,6 +30,7 @@ pub struct StampHistory<const N: usize> {
     newest: usize,
     len: usize,
     reference: Option<Transition>,
+    newest_pushed: Option<u64>,
     last_direction: Direction,
     mode: TriggerMode,
 }
@@ -51,6 +52,7 @@ impl<const N: usize> StampHistory<N> {
             newest: 0,
             len: 0,
             reference: None,
+            newest_pushed: None,
             last_direction: Direction::Up,
             mode,
         }
@@ -100,14 +102,12 @@ impl<const N: usize> StampHistory<N> {
 
     /// Adds a stored transition. Transitions must come in time order.
     pub fn push(&mut self, tr: Transition) -> Result<PushOutcome, EstimatorError> {
-        if let Some(s) = self.newest(0) {
-            if tr.t < s.t {
-                return Err(EstimatorError::TimeWentBackwards {
-                    newest: s.t,
-                    got: tr.t,
-                });
+        if let Some(newest) = self.newest_pushed {
+            if tr.t < newest {
+                return Err(EstimatorError::TimeWentBackwards { newest, got: tr.t });
             }
         }
+        self.newest_pushed = Some(tr.t);
         let Some(reference) = self.reference.filter(|r| r.t <= tr.t) else {
             self.reference = Some(tr);
             return Ok(PushOutcome {

@@ -1,7 +1,7 @@
 //! The estimator this project is about: a polynomial through the last time stamps,
 //! extrapolated to the freeze time.
 
-use crate::cell_guard::{guard, RawPrediction};
+use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::history::MAX_STAMPS;
 use crate::{
     Estimate, EstimatorError, FitConfig, Flags, PolyFit, PositionEstimator, Quality, Sample, Stamp,
@@ -69,7 +69,12 @@ impl<const N: usize> TimeStampEstimator<N> {
             a_ahead: ahead.ddx * hz * hz,
         };
         let age = sample.t.saturating_sub(newest.t);
-        let g = guard(raw, sample, newest.position(), age as f64 / hz);
+        let last = LastEdge {
+            t: newest.t,
+            position: newest.position(),
+            direction: newest.direction.sign(),
+        };
+        let g = guard(raw, sample, last, hz, |t| fit.eval(t).x);
         let mut flags = g.flags;
         if fit.order() < self.config.order || fit.stamps() < self.config.stamps {
             flags |= Flags::REDUCED_ORDER;
@@ -110,6 +115,11 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
         let pending = core::mem::take(&mut self.pending);
         let fit = self.fit_window(&window[..n]);
         let mut estimate = match fit {
+            // A constant through edge positions is worse than the cell centre: when only
+            // order 0 is possible but more was asked for, the count is the better answer.
+            Some(fit) if fit.order() == 0 && self.config.order > 0 => {
+                Estimate::from_count(sample.count, Flags::REDUCED_ORDER)
+            }
             Some(fit) => self.estimate_from_fit(&fit, &sample, &window[0]),
             None => Estimate::from_count(sample.count, Flags::NO_STAMPS),
         };

@@ -1,7 +1,7 @@
 //! LinuxCNC hostmot2-style velocity: Δcount/Δt between time-stamped transitions of
 //! successive samples, with the one-count bound when nothing moved.
 
-use crate::cell_guard::{guard, RawPrediction};
+use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::{
     Estimate, EstimatorError, Flags, PositionEstimator, Quality, Sample, Stamp, StampHistory,
     Transition, TriggerMode,
@@ -70,7 +70,15 @@ impl PositionEstimator for Hostmot2 {
             v_ahead: self.velocity,
             a_ahead: 0.0,
         };
-        let g = guard(raw, &sample, newest.position(), dt);
+        let last = LastEdge {
+            t: newest.t,
+            position: newest.position(),
+            direction: newest.direction.sign(),
+        };
+        let (v, hz) = (self.velocity, self.clock_hz);
+        let g = guard(raw, &sample, last, hz, |t| {
+            last.position + v * t.saturating_sub(last.t) as f64 / hz
+        });
         Estimate {
             position: g.x,
             velocity: g.v,

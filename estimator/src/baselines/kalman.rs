@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
-use crate::cell_guard::{guard, RawPrediction};
+use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::{
     Estimate, EstimatorError, Flags, PositionEstimator, Quality, Sample, Stamp, StampHistory,
     Transition, TriggerMode,
@@ -148,12 +148,14 @@ impl PositionEstimator for KalmanEstimator {
             a_ahead: ahead[2],
         };
         let age = sample.t.saturating_sub(newest.t);
-        let g = guard(
-            raw,
-            &sample,
-            newest.position(),
-            age as f64 / self.config.clock_hz,
-        );
+        let last = LastEdge {
+            t: newest.t,
+            position: newest.position(),
+            direction: newest.direction.sign(),
+        };
+        let g = guard(raw, &sample, last, self.config.clock_hz, |t| {
+            self.predict(t_last, t)[0]
+        });
         Estimate {
             position: g.x,
             velocity: g.v,
