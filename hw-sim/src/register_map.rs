@@ -38,7 +38,11 @@
 //!
 //! Skip / delay count `s`: in skip mode, after a stored transition the next `s` transitions are
 //! not stored and the `(s+1)`-th is; in delay mode, transitions are not stored for
-//! `s × delay resolution` after a stored one (see [`DeviceConfig`](crate::DeviceConfig)).
+//! `s × delay resolution` after a stored one (see [`DeviceConfig`](crate::DeviceConfig) and
+//! [`TriggerMode`](crate::TriggerMode)). Writing the mode, the skip / delay count or the
+//! enable bit restarts the pattern: the next transition is stored. The register is 16 bits, so
+//! the thesis's skip value 65536 and delay value 65536 (6.7 s at the manual's 102.4 µs) are
+//! out of reach: the largest is 65535.
 
 /// Number of (count, stamp) register pairs per channel.
 pub const STAMP_SLOTS: usize = 5;

@@ -151,6 +151,21 @@ fn a_stamped_glitch_is_stored_as_a_bogus_transition() {
 }
 
 #[test]
+fn a_nan_time_fires_no_glitch() {
+    let glitch = Fault::Glitch {
+        channel: 0,
+        jump: 3,
+        stamped: false,
+    };
+    let faults = FaultSchedule::none().with(time_window(1.0, 0.0), glitch);
+    let mut dev = MicroGiant::new(with_faults(faults)).unwrap();
+    dev.set_time(f64::NAN);
+    assert_eq!(dev.counter(0), Some(0));
+    dev.set_time(1.0);
+    assert_eq!(dev.counter(0), Some(3));
+}
+
+#[test]
 fn an_access_triggered_glitch_fires_at_that_access() {
     let glitch = Fault::Glitch {
         channel: 1,

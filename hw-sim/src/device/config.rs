@@ -6,6 +6,11 @@ use super::faults::FaultSchedule;
 use crate::register_map::{CHANNELS, STAMP_BITS};
 
 /// What a channel stores: every transition, every `(s+1)`-th, or the first after a delay.
+///
+/// The pattern starts with a stored transition: the first transition after power-on, after
+/// enabling the channel, or after writing its trigger mode or skip / delay register is stored.
+/// In delay mode the delay is counted on the stamp clock, `round(s × delay_resolution_s ×
+/// clock_hz)` ticks, and a transition exactly that many ticks after the stored one is stored.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TriggerMode {

@@ -90,8 +90,11 @@ impl MicroGiant {
     }
 
     /// Plant side: true time has reached `t_s` (timed glitches up to it fire). Time never
-    /// goes back: an earlier `t_s` is ignored.
+    /// goes back: an earlier (or NaN) `t_s` is ignored.
     pub fn set_time(&mut self, t_s: f64) {
+        if t_s.is_nan() {
+            return;
+        }
         self.fire_timed_glitches(t_s);
         if t_s > self.now_s {
             self.now_s = t_s;
