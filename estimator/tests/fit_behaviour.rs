@@ -1,5 +1,7 @@
 //! The behaviours the thesis got wrong, each tested where it went wrong.
 
+#![allow(clippy::unwrap_used)]
+
 mod support;
 
 use estimator::{

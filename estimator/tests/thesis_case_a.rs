@@ -1,6 +1,8 @@
 //! Chapter 4's first simulation (case a): the fit's RMS error must come out as an
 //! independent implementation found it, within 20 %.
 
+#![allow(clippy::unwrap_used)]
+
 mod support;
 
 use estimator::{FitConfig, TimeStampEstimator, TriggerMode};

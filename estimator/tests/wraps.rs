@@ -1,5 +1,7 @@
 //! The device's 32-bit counter and 50-bit stamp clock wrap; the estimate must not notice.
 
+#![allow(clippy::unwrap_used)]
+
 mod support;
 
 use estimator::{

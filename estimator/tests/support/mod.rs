@@ -3,7 +3,7 @@
 //!
 //! Shared by the integration tests and the `thesis_study` example (via `#[path]`), so
 //! both judge the estimator on the same simulated device.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::unwrap_used)]
 
 use estimator::{Estimate, PositionEstimator, Sample, Transition, TriggerMode};
 

@@ -1,0 +1,96 @@
+//! Property: on any smooth trajectory that does not turn, the fit's error never exceeds
+//! half a count (the count's own worst case), at any sampling phase and absolute time.
+
+#![allow(clippy::unwrap_used)]
+
+mod support;
+
+use estimator::{FitConfig, TimeStampEstimator, TriggerMode};
+use proptest::prelude::*;
+use support::*;
+
+#[derive(Clone, Debug)]
+struct Trajectory {
+    x0: f64,
+    v: f64,
+    ripple: Vec<(f64, f64, f64)>,
+}
+
+impl Trajectory {
+    fn x(&self, t: f64) -> f64 {
+        let w = |f: f64| 2.0 * std::f64::consts::PI * f;
+        self.x0
+            + self.v * t
+            + self
+                .ripple
+                .iter()
+                .map(|&(a, f, p)| a * (w(f) * t + p).sin())
+                .sum::<f64>()
+    }
+
+    fn v(&self, t: f64) -> f64 {
+        let w = |f: f64| 2.0 * std::f64::consts::PI * f;
+        self.v
+            + self
+                .ripple
+                .iter()
+                .map(|&(a, f, p)| a * w(f) * (w(f) * t + p).cos())
+                .sum::<f64>()
+    }
+}
+
+/// A base speed of 300 to 20,000 counts/s either way, with up to three sinusoids whose
+/// velocity ripple adds up to less than 60 % of it (never reversing), each slow enough to
+/// span at least 20 transitions a period ("smooth" as the stamps see it: a ripple that
+/// turns between a handful of transitions is beyond any fit through them).
+fn trajectory() -> impl Strategy<Value = Trajectory> {
+    let ripple = (0.0f64..1.0, 0.0f64..1.0, 0.0f64..6.28);
+    (
+        -0.5f64..0.5,
+        300.0f64..20_000.0,
+        any::<bool>(),
+        prop::collection::vec(ripple, 0..=3),
+    )
+        .prop_map(|(x0, speed, down, parts)| {
+            let v = if down { -speed } else { speed };
+            let share = 0.6 / parts.len().max(1) as f64;
+            let ripple = parts
+                .into_iter()
+                .map(|(frac, f_frac, p)| {
+                    let f = 5.0 + f_frac * (speed / 20.0 - 5.0).clamp(0.0, 295.0);
+                    // Velocity amplitude frac * share * speed at frequency f.
+                    let a = frac * share * speed / (2.0 * std::f64::consts::PI * f);
+                    (a, f, p)
+                })
+                .collect();
+            Trajectory { x0, v, ripple }
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn error_never_exceeds_half_a_count(
+        traj in trajectory(),
+        (order, stamps) in prop_oneof![Just((2u8, 3u8)), Just((2, 4)), Just((3, 4)), Just((3, 5))],
+        fs in prop_oneof![Just(1_000.0), Just(4_000.0), Just(10_000.0)],
+        phase in 0.0f64..1e-3,
+        epoch in prop_oneof![Just(0u64), Just(20_000_000_000_000u64)],
+    ) {
+        let x = |t: f64| traj.x(t);
+        let v = |t: f64| traj.v(t);
+        let duration = 0.04;
+        let dt = 0.2 / (1.6 * traj.v.abs());
+        let all = exact_transitions(&x, 0.0, duration, dt);
+        let st = stored(&all, TriggerMode::Normal, epoch);
+        let cycles = ((duration - 0.006 - phase) * fs) as usize;
+        let times = sample_times(0.005 + phase, fs, cycles);
+        let cfg = FitConfig { order, stamps, ..FitConfig::default() };
+        let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
+        let rows = run(&mut est, &x, &v, &all, &st, &times, 5, epoch);
+        for r in &rows {
+            let err = (r.x_true - r.estimate.position).abs();
+            prop_assert!(err <= 0.5, "error {} at t = {} ({:?})", err, r.t, r.estimate.quality);
+        }
+    }
+}
