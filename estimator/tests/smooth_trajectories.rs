@@ -44,7 +44,7 @@ impl Trajectory {
 /// span at least 20 transitions a period ("smooth" as the stamps see it: a ripple that
 /// turns between a handful of transitions is beyond any fit through them).
 fn trajectory() -> impl Strategy<Value = Trajectory> {
-    let ripple = (0.0f64..1.0, 0.0f64..1.0, 0.0f64..6.28);
+    let ripple = (0.0f64..1.0, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU);
     (
         -0.5f64..0.5,
         300.0f64..20_000.0,
