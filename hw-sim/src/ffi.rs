@@ -22,13 +22,15 @@
 //! an internal panic becomes [`td_status::TD_ERR_INTERNAL`].
 //!
 //! Configuration, read by `tdOpen`:
-//! - `HW_SIM_DEVICE`: path of a TOML file holding a [`DeviceConfig`](crate::DeviceConfig)
-//!   (clock, drift, start tick, channel modes, fault schedule); default settings without it.
-//! - `HW_SIM_SCENARIO`: path of a scenario TOML naming the plant. Scenario loading is not
-//!   wired in yet: with the variable set, `tdOpen` fails with
-//!   [`td_status::TD_ERR_CONFIG`]. Without it the plant turns channel 1 at a constant
-//!   700 counts/s and channel 2 at 35 000 counts/s (a 100-line and a 5000-line encoder on one
-//!   shaft, as in the thesis).
+//! - `HW_SIM_SCENARIO`: path of a [`Scenario`](crate::Scenario) TOML: its plant and encoders
+//!   become the simulated world, its `[device]` the device settings. The scenario's
+//!   `[command]`, `servo_hz` and `duration` are not used: the host drives the DAC and the
+//!   world runs until `tdClose`. Without it the plant turns channel 1 at a constant 700
+//!   counts/s and channel 2 at 35 000 counts/s (a 100-line and a 5000-line encoder on one
+//!   shaft, as in the thesis) and ignores the DAC.
+//! - `HW_SIM_DEVICE`: path of a TOML file holding a whole [`DeviceConfig`](crate::DeviceConfig)
+//!   (clock, drift, start tick, channel modes, fault schedule); it replaces the scenario's
+//!   `[device]`. Default settings when neither gives them.
 //!
 //! Configuration errors are also reported on standard error, naming the variable and file.
 
@@ -38,8 +40,9 @@ use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use crate::clock::MonotonicClock;
-use crate::device::{ConfigError, DeviceConfig, DeviceError, MicroGiant, ScriptedPlant};
+use crate::device::{DeviceConfig, DeviceError, MicroGiant, ScriptedPlant};
 use crate::plant::{Edge, Plant};
+use crate::scenario::Scenario;
 use crate::simulator::Simulator;
 
 /// Status codes returned by the C ABI.
@@ -116,38 +119,75 @@ enum OpenError {
         path: PathBuf,
         source: Box<toml::de::Error>,
     },
-    #[error("{var}={path:?}: {source}")]
-    Device {
+    #[error("{var}={path:?}: {message}")]
+    Invalid {
         var: &'static str,
         path: PathBuf,
-        source: ConfigError,
+        message: String,
     },
-    #[error("{var}={path:?}: scenario loading is not available in this build yet")]
-    ScenarioUnsupported { var: &'static str, path: PathBuf },
-    #[error("default device: {0}")]
-    Default(String),
 }
 
-/// The plant `tdOpen` simulates. This is the seam for scenario loading: with
-/// [`SCENARIO_ENV`] set, the scenario's plant belongs here.
-fn plant_from_env() -> Result<Box<dyn Plant + Send>, OpenError> {
-    if let Some(path) = std::env::var_os(SCENARIO_ENV) {
-        return Err(OpenError::ScenarioUnsupported {
-            var: SCENARIO_ENV,
-            path: path.into(),
-        });
-    }
-    ScriptedPlant::constant_velocity([700.0, 35_000.0])
-        .map(|p| Box::new(p) as Box<dyn Plant + Send>)
-        .map_err(|e| OpenError::Default(e.to_string()))
-}
-
-/// The device settings `tdOpen` uses: [`DEVICE_ENV`]'s file, or the defaults.
-fn device_config_from_env() -> Result<DeviceConfig, OpenError> {
-    let Some(path) = std::env::var_os(DEVICE_ENV) else {
-        return Ok(DeviceConfig::default());
+/// The scenario named by [`SCENARIO_ENV`], if set.
+fn scenario_from_env() -> Result<Option<(PathBuf, Scenario)>, OpenError> {
+    let Some(path) = std::env::var_os(SCENARIO_ENV).map(PathBuf::from) else {
+        return Ok(None);
     };
-    let path = PathBuf::from(path);
+    match Scenario::load(&path, &[]) {
+        Ok(scenario) => Ok(Some((path, scenario))),
+        Err(e) => Err(OpenError::Invalid {
+            var: SCENARIO_ENV,
+            path,
+            message: e.to_string(),
+        }),
+    }
+}
+
+/// The plant `tdOpen` simulates: the scenario's world, or the default constant-velocity plant.
+fn plant_from_env(
+    scenario: Option<&(PathBuf, Scenario)>,
+) -> Result<Box<dyn Plant + Send>, OpenError> {
+    let Some((path, scenario)) = scenario else {
+        return default_plant();
+    };
+    match scenario.world() {
+        Ok(world) => Ok(Box::new(world)),
+        Err(e) => Err(OpenError::Invalid {
+            var: SCENARIO_ENV,
+            path: path.clone(),
+            message: e.to_string(),
+        }),
+    }
+}
+
+fn default_plant() -> Result<Box<dyn Plant + Send>, OpenError> {
+    match ScriptedPlant::constant_velocity([700.0, 35_000.0]) {
+        Ok(plant) => Ok(Box::new(plant)),
+        Err(e) => Err(OpenError::Invalid {
+            var: SCENARIO_ENV,
+            path: PathBuf::new(),
+            message: e.to_string(),
+        }),
+    }
+}
+
+/// The device settings `tdOpen` uses: [`DEVICE_ENV`]'s file, else the scenario's `[device]`,
+/// else the defaults.
+fn device_config_from_env(
+    scenario: Option<&(PathBuf, Scenario)>,
+) -> Result<DeviceConfig, OpenError> {
+    let Some(path) = std::env::var_os(DEVICE_ENV).map(PathBuf::from) else {
+        return match scenario {
+            None => Ok(DeviceConfig::default()),
+            Some((path, scenario)) => scenario.device.to_device_config(0).map_err(|(key, why)| {
+                let message = format!("{key}: {why}");
+                OpenError::Invalid {
+                    var: SCENARIO_ENV,
+                    path: path.clone(),
+                    message,
+                }
+            }),
+        };
+    };
     let var = DEVICE_ENV;
     let text = std::fs::read_to_string(&path).map_err(|source| OpenError::Read {
         var,
@@ -159,16 +199,23 @@ fn device_config_from_env() -> Result<DeviceConfig, OpenError> {
         path: path.clone(),
         source: Box::new(e),
     })?;
-    config
-        .validate()
-        .map_err(|source| OpenError::Device { var, path, source })?;
+    config.validate().map_err(|e| OpenError::Invalid {
+        var,
+        path,
+        message: e.to_string(),
+    })?;
     Ok(config)
 }
 
 fn open_from_env() -> Result<OpenSimulator, OpenError> {
-    let config = device_config_from_env()?;
-    let plant = plant_from_env()?;
-    let device = MicroGiant::new(config).map_err(|e| OpenError::Default(e.to_string()))?;
+    let scenario = scenario_from_env()?;
+    let config = device_config_from_env(scenario.as_ref())?;
+    let plant = plant_from_env(scenario.as_ref())?;
+    let device = MicroGiant::new(config).map_err(|e| OpenError::Invalid {
+        var: DEVICE_ENV,
+        path: PathBuf::new(),
+        message: e.to_string(),
+    })?;
     Ok(Simulator::new(
         device,
         BoxedPlant(plant),

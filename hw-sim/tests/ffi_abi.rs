@@ -206,4 +206,49 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     assert_eq!(td.long(0xA4), Ok(0), "no freeze yet");
     assert_eq!(td.word(0x51), Ok(0), "normal mode by default");
     assert_eq!(td.close(), TD_OK);
+
+    // A scenario supplies the world and the device settings.
+    let scenario = dir.path().join("cruise.toml");
+    std::fs::write(&scenario, CRUISE).unwrap();
+    std::env::set_var("HW_SIM_SCENARIO", &scenario);
+    assert_eq!(td.open(), TD_OK);
+    assert_eq!(
+        td.word(0x52),
+        Ok(1),
+        "channel 2 in skip mode, from the scenario"
+    );
+    assert_eq!(td.word(0xD1), Ok(9));
+    std::thread::sleep(Duration::from_millis(10));
+    assert_eq!(td.put(0xA2, 1), TD_OK);
+    let qd1 = td.long(0x40).unwrap();
+    assert!(qd1 > 0 && qd1 < 1 << 31, "turning forwards: {qd1}");
+    let newest = td.stamp(0xB4, 0xB6);
+    assert!(newest > 0 && newest <= td.stamp(0xA4, 0xA6));
+    assert_eq!(td.close(), TD_OK);
+    std::env::remove_var("HW_SIM_SCENARIO");
 }
+
+/// A constant 50 rad/s on a 100-line encoder (about 3200 counts/s), 5000 lines at the load.
+const CRUISE: &str = r#"
+servo_hz = 1000.0
+duration = 1.0
+seed = 1
+
+[device.ch2]
+mode = "skip"
+skip_delay = 9
+
+[plant]
+kind = "profile"
+
+[plant.profile]
+velocity = 50.0
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+
+[encoders.ch2]
+lines = 5000
+mount = "load"
+"#;
