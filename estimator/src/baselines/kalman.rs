@@ -23,11 +23,14 @@ pub struct KalmanConfig {
 }
 
 impl Default for KalmanConfig {
+    /// 20 MHz clock, normal mode, and a jerk intensity that suits a 400 counts/rev encoder
+    /// near 100 rad/s with a 10 % velocity ripple at 200 Hz (the thesis' case (a)); tune
+    /// `jerk_psd` to the motion at hand (the thesis study picks it from a grid).
     fn default() -> Self {
         KalmanConfig {
             clock_hz: 20e6,
             mode: TriggerMode::Normal,
-            jerk_psd: 1e12,
+            jerk_psd: 1e16,
             measurement_var: 1e-4,
         }
     }

@@ -1,0 +1,67 @@
+//! One update (push one transition) plus one estimate, per fit setting and baseline.
+//!
+//! ```text
+//! cargo bench -p estimator --bench update
+//! ```
+
+#![allow(clippy::unwrap_used)]
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use estimator::{
+    FitConfig, KalmanConfig, KalmanEstimator, PositionEstimator, Sample, TimeStampEstimator,
+    Transition,
+};
+
+/// Transitions of a rippled cruise at ~6000 counts/s, far from time zero.
+fn transitions(n: usize) -> Vec<Transition> {
+    let mut out = Vec::with_capacity(n);
+    let mut t = 20_000_000_000_000u64;
+    for k in 0..n {
+        t += 3000 + (k % 7) as u64 * 150;
+        out.push(Transition {
+            t,
+            count: k as i64 + 1,
+        });
+    }
+    out
+}
+
+fn bench_one(c: &mut Criterion, name: &str, est: &mut dyn PositionEstimator) {
+    let trs = transitions(4096);
+    let mut k = 0usize;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let i = k % trs.len();
+            k += 1;
+            if i == 0 {
+                est.reset();
+            }
+            let tr = trs[i];
+            est.push(black_box(tr)).unwrap();
+            black_box(est.estimate(Sample {
+                t: tr.t + 1200,
+                count: tr.count,
+                horizon: 0,
+            }))
+        })
+    });
+}
+
+fn update(c: &mut Criterion) {
+    for (order, stamps) in [(1u8, 3u8), (2, 3), (2, 5), (3, 5)] {
+        let cfg = FitConfig {
+            order,
+            stamps,
+            ..FitConfig::default()
+        };
+        let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
+        bench_one(c, &format!("fit order {order}, {stamps} stamps"), &mut est);
+    }
+    let mut kalman = KalmanEstimator::new(KalmanConfig::default()).unwrap();
+    bench_one(c, "kalman", &mut kalman);
+}
+
+criterion_group!(benches, update);
+criterion_main!(benches);
