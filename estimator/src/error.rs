@@ -68,3 +68,12 @@ impl fmt::Display for EstimatorError {
 }
 
 impl core::error::Error for EstimatorError {}
+
+/// Checks a stamp clock frequency: finite and positive.
+pub(crate) fn check_clock(clock_hz: f64) -> Result<(), EstimatorError> {
+    if clock_hz.is_finite() && clock_hz > 0.0 {
+        Ok(())
+    } else {
+        Err(EstimatorError::BadClock)
+    }
+}

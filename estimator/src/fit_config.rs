@@ -46,9 +46,7 @@ impl FitConfig {
                 capacity: capacity as u8,
             });
         }
-        if !(self.clock_hz.is_finite() && self.clock_hz > 0.0) {
-            return Err(EstimatorError::BadClock);
-        }
+        crate::error::check_clock(self.clock_hz)?;
         Ok(())
     }
 }

@@ -14,9 +14,7 @@ pub struct FiniteDifference {
 impl FiniteDifference {
     /// A finite-difference estimator on a stamp clock of `clock_hz`.
     pub fn new(clock_hz: f64) -> Result<Self, EstimatorError> {
-        if !(clock_hz.is_finite() && clock_hz > 0.0) {
-            return Err(EstimatorError::BadClock);
-        }
+        crate::error::check_clock(clock_hz)?;
         Ok(FiniteDifference {
             clock_hz,
             previous: None,

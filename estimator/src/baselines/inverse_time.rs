@@ -18,9 +18,7 @@ pub struct InverseTime {
 impl InverseTime {
     /// An inverse-time estimator on a stamp clock of `clock_hz` for a device in `mode`.
     pub fn new(clock_hz: f64, mode: TriggerMode) -> Result<Self, EstimatorError> {
-        if !(clock_hz.is_finite() && clock_hz > 0.0) {
-            return Err(EstimatorError::BadClock);
-        }
+        crate::error::check_clock(clock_hz)?;
         Ok(InverseTime {
             clock_hz,
             history: StampHistory::new(mode),

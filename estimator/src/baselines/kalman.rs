@@ -51,9 +51,7 @@ pub struct KalmanEstimator {
 impl KalmanEstimator {
     /// A Kalman estimator; an error if a parameter is not finite and positive.
     pub fn new(config: KalmanConfig) -> Result<Self, EstimatorError> {
-        if !(config.clock_hz.is_finite() && config.clock_hz > 0.0) {
-            return Err(EstimatorError::BadClock);
-        }
+        crate::error::check_clock(config.clock_hz)?;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if !positive(config.jerk_psd) || !positive(config.measurement_var) {
             return Err(EstimatorError::BadParameter);
