@@ -1,0 +1,88 @@
+//! The names of the daemon's iceoryx2 services.
+
+/// The service-name prefix of the simulated device's daemon, the default everywhere.
+pub const DEFAULT_PREFIX: &str = "stampd/sim0";
+
+/// The event id the daemon's notifier sends on [`Service::EstimateEvent`] after each
+/// published estimate.
+pub const EVENT_NEW_ESTIMATE: usize = 1;
+
+/// One of the daemon's services. Every one lives under a prefix, normally
+/// `stampd/<device>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Service {
+    /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample); the daemon publishes.
+    Estimate,
+    /// Publish-subscribe of [`RawSnapshot`](crate::RawSnapshot); the daemon publishes.
+    Raw,
+    /// Publish-subscribe of [`Stats`](crate::Stats); the daemon publishes.
+    Stats,
+    /// Publish-subscribe of [`Command`](crate::Command); one controller publishes, the
+    /// daemon subscribes.
+    Command,
+    /// Event: [`EVENT_NEW_ESTIMATE`] after each estimate, for clients that block.
+    EstimateEvent,
+}
+
+impl Service {
+    /// Every service, in a fixed order.
+    pub const ALL: [Service; 5] = [
+        Service::Estimate,
+        Service::Raw,
+        Service::Stats,
+        Service::Command,
+        Service::EstimateEvent,
+    ];
+
+    /// The last path element of the service's name: `estimate`, `raw`, `stats`, `command`,
+    /// `estimate-event`.
+    pub const fn suffix(self) -> &'static str {
+        match self {
+            Service::Estimate => "estimate",
+            Service::Raw => "raw",
+            Service::Stats => "stats",
+            Service::Command => "command",
+            Service::EstimateEvent => "estimate-event",
+        }
+    }
+}
+
+/// The full iceoryx2 service name: `<prefix>/<suffix>` (a trailing `/` of the prefix is not
+/// doubled). Allocates: call it at start-up, never per cycle.
+pub fn service_name(prefix: &str, which: Service) -> String {
+    let prefix = prefix.strip_suffix('/').unwrap_or(prefix);
+    let mut name = String::with_capacity(prefix.len() + 1 + which.suffix().len());
+    name.push_str(prefix);
+    name.push('/');
+    name.push_str(which.suffix());
+    name
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_prefix_slash_suffix() {
+        assert_eq!(
+            service_name(DEFAULT_PREFIX, Service::Estimate),
+            "stampd/sim0/estimate"
+        );
+        assert_eq!(service_name("stampd/mg1/", Service::Raw), "stampd/mg1/raw");
+        assert_eq!(service_name("p", Service::Stats), "p/stats");
+        assert_eq!(service_name("p", Service::Command), "p/command");
+        assert_eq!(
+            service_name("p", Service::EstimateEvent),
+            "p/estimate-event"
+        );
+    }
+
+    #[test]
+    fn names_are_distinct() {
+        for a in Service::ALL {
+            for b in Service::ALL {
+                assert_eq!(a == b, service_name("x", a) == service_name("x", b));
+            }
+        }
+    }
+}
