@@ -29,6 +29,8 @@
 //! # }
 //! ```
 
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 mod clock;
 mod device;
 mod ffi;

@@ -69,6 +69,8 @@
 //! # }
 //! ```
 
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 mod csv_table;
 mod edge_position;
 mod error;
