@@ -48,6 +48,7 @@ impl<const N: usize> StampHistory<N> {
                 count: 0,
                 direction: Direction::Up,
                 guessed: false,
+                offset: 0.0,
             }; N],
             newest: 0,
             len: 0,
@@ -129,6 +130,7 @@ impl<const N: usize> StampHistory<N> {
             count: tr.count,
             direction,
             guessed,
+            offset: 0.0,
         });
         self.last_direction = direction;
         self.reference = Some(tr);

@@ -44,6 +44,7 @@
 
 mod baselines;
 mod cell_guard;
+mod corrections;
 mod error;
 mod estimate;
 mod fit_config;
@@ -60,6 +61,7 @@ mod unwrap;
 pub use baselines::{
     CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
 };
+pub use corrections::{CellMap, Corrections, Operating, SideTracker};
 pub use error::EstimatorError;
 pub use estimate::{Estimate, Quality, Sample};
 pub use fit_config::FitConfig;

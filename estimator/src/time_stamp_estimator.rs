@@ -4,8 +4,8 @@
 use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::history::MAX_STAMPS;
 use crate::{
-    Estimate, EstimatorError, FitConfig, Flags, PolyFit, PositionEstimator, Quality, Sample, Stamp,
-    StampHistory, Transition,
+    CellMap, Corrections, Estimate, EstimatorError, FitConfig, Flags, Operating, PolyFit,
+    PositionEstimator, Quality, Sample, Stamp, StampHistory, Transition,
 };
 
 /// Least-squares polynomial of order `m` through the newest `n` of the last `N` stamps,
@@ -58,31 +58,40 @@ impl<const N: usize> TimeStampEstimator<N> {
             .find_map(|order| PolyFit::fit(window, order))
     }
 
-    fn estimate_from_fit(&self, fit: &PolyFit, sample: &Sample, newest: &Stamp) -> Estimate {
+    /// The guarded estimate from `fit`; `cell` maps the fit's (corrected) positions to the
+    /// nominal ones the guard reasons in, and back.
+    fn estimate_from_fit(
+        &self,
+        fit: &PolyFit,
+        sample: &Sample,
+        newest: &Stamp,
+        cell: &CellMap,
+    ) -> Estimate {
         let hz = self.config.clock_hz;
         let now = fit.eval(sample.t);
         let ahead = fit.eval(sample.t.saturating_add(sample.horizon));
+        let slope = cell.slope();
         let raw = RawPrediction {
-            x: now.x,
-            x_ahead: ahead.x,
-            v_ahead: ahead.dx * hz,
-            a_ahead: ahead.ddx * hz * hz,
+            x: cell.to_nominal(now.x),
+            x_ahead: cell.to_nominal(ahead.x),
+            v_ahead: ahead.dx * hz / slope,
+            a_ahead: ahead.ddx * hz * hz / slope,
         };
         let age = sample.t.saturating_sub(newest.t);
         let last = LastEdge {
             t: newest.t,
-            position: newest.position(),
+            position: newest.nominal_position(),
             direction: newest.direction.sign(),
         };
-        let g = guard(raw, sample, last, hz, |t| fit.eval(t).x);
+        let g = guard(raw, sample, last, hz, |t| cell.to_nominal(fit.eval(t).x));
         let mut flags = g.flags;
         if fit.order() < self.config.order || fit.stamps() < self.config.stamps {
             flags |= Flags::REDUCED_ORDER;
         }
         Estimate {
-            position: g.x,
-            velocity: g.v,
-            acceleration: g.a,
+            position: cell.to_true(g.x),
+            velocity: g.v * slope,
+            acceleration: g.a * slope,
             quality: Quality {
                 residual: fit.residual(),
                 stamps_used: fit.stamps(),
@@ -91,6 +100,49 @@ impl<const N: usize> TimeStampEstimator<N> {
                 flags,
             },
         }
+    }
+}
+
+impl<const N: usize> TimeStampEstimator<N> {
+    /// The estimate for `sample` with `corrections` applied: each stamp's position gets the
+    /// correction of its edge before the fit, the cell guard works on the corrected cell,
+    /// and the estimate gets the dynamic correction for `operating` and moves ahead by the
+    /// stamps' delay. Use a [`FitConfig::clock_hz`] from [`Corrections::clock_hz`] to
+    /// correct clock drift. Allocation-free, like [`PositionEstimator::estimate`].
+    pub fn estimate_corrected(
+        &mut self,
+        sample: Sample,
+        corrections: &Corrections,
+        operating: &Operating,
+    ) -> Estimate {
+        let (mut window, n) = self.window();
+        for s in window.iter_mut().take(n) {
+            s.offset = corrections.stamp(s);
+        }
+        let cell = corrections.cell(sample.count);
+        let mut e = self.estimate_window(&sample, &window[..n], &cell);
+        e.position += corrections.dynamic(operating) + e.velocity * corrections.delay();
+        e
+    }
+
+    fn estimate_window(&mut self, sample: &Sample, window: &[Stamp], cell: &CellMap) -> Estimate {
+        let pending = core::mem::take(&mut self.pending);
+        let fit = self.fit_window(window);
+        let mut estimate = match (fit, window.first()) {
+            // A constant through edge positions is worse than the cell centre: when only
+            // order 0 is possible but more was asked for, the count is the better answer.
+            (Some(fit), _) if fit.order() == 0 && self.config.order > 0 => {
+                Estimate::from_count(sample.count, Flags::REDUCED_ORDER)
+            }
+            (Some(fit), Some(newest)) => self.estimate_from_fit(&fit, sample, newest, cell),
+            _ => Estimate::from_count(sample.count, Flags::NO_STAMPS),
+        };
+        if estimate.quality.age == u64::MAX {
+            estimate.position = cell.to_true(estimate.position);
+        }
+        estimate.quality.flags |= pending;
+        self.history.observe_count(sample.t, sample.count);
+        estimate
     }
 }
 
@@ -112,20 +164,7 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
 
     fn estimate(&mut self, sample: Sample) -> Estimate {
         let (window, n) = self.window();
-        let pending = core::mem::take(&mut self.pending);
-        let fit = self.fit_window(&window[..n]);
-        let mut estimate = match fit {
-            // A constant through edge positions is worse than the cell centre: when only
-            // order 0 is possible but more was asked for, the count is the better answer.
-            Some(fit) if fit.order() == 0 && self.config.order > 0 => {
-                Estimate::from_count(sample.count, Flags::REDUCED_ORDER)
-            }
-            Some(fit) => self.estimate_from_fit(&fit, &sample, &window[0]),
-            None => Estimate::from_count(sample.count, Flags::NO_STAMPS),
-        };
-        estimate.quality.flags |= pending;
-        self.history.observe_count(sample.t, sample.count);
-        estimate
+        self.estimate_window(&sample, &window[..n], &CellMap::identity(sample.count))
     }
 
     fn reset(&mut self) {

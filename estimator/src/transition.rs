@@ -53,11 +53,30 @@ pub struct Stamp {
     pub direction: Direction,
     /// Whether the direction had to be guessed (the count equalled the previous one).
     pub guessed: bool,
+    /// Correction added to the edge position, counts: 0 as decoded, set from a model by
+    /// [`TimeStampEstimator::estimate_corrected`](crate::TimeStampEstimator::estimate_corrected).
+    pub offset: f64,
 }
 
 impl Stamp {
-    /// Position of the transition, counts: the edge between the cell it left and `count`.
+    /// Position of the transition, counts: the edge between the cell it left and `count`,
+    /// plus [`offset`](Self::offset).
     pub fn position(&self) -> f64 {
+        self.nominal_position() + self.offset
+    }
+
+    /// Position of the edge between the cell it left and `count`, counts, without
+    /// [`offset`](Self::offset).
+    pub fn nominal_position(&self) -> f64 {
         self.count as f64 - 0.5 * self.direction.sign()
+    }
+
+    /// The edge crossed: `e` is the edge between counts `e - 1` and `e`, at nominal
+    /// position `e - 0.5`.
+    pub fn edge(&self) -> i64 {
+        match self.direction {
+            Direction::Up => self.count,
+            Direction::Down => self.count + 1,
+        }
     }
 }

@@ -51,6 +51,7 @@ fn least_squares_fit_recovers_a_polynomial_exactly() {
                 count: 0,
                 direction: estimator::Direction::Up,
                 guessed: false,
+                offset: 0.0,
             }
         })
         .collect();
