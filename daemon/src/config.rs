@@ -1,0 +1,543 @@
+//! The daemon's configuration: one TOML file (`deploy/stampd.toml` documents every key),
+//! validated at start with errors that name the key and the reason.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::device::{RegisterMap, VendorSymbols};
+
+/// Lowest servo rate, Hz.
+pub const MIN_RATE_HZ: f64 = 100.0;
+/// Highest servo rate, Hz.
+pub const MAX_RATE_HZ: f64 = 20_000.0;
+
+/// A configuration that cannot run.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{path:?}: cannot read: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for a configuration (unknown key, wrong type, ...).
+    #[error("{origin}: {message}")]
+    Parse {
+        /// The file, or `<string>`.
+        origin: String,
+        /// The parser's message (names the key and the line).
+        message: String,
+    },
+    /// A value is out of range or inconsistent.
+    #[error("{origin}: {key}: {reason}")]
+    Invalid {
+        /// The file, or `<string>`.
+        origin: String,
+        /// The key, dotted (`loop.rate_hz`).
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Which device the daemon drives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// hw-sim in-process, in real time.
+    #[default]
+    Sim,
+    /// hw-sim in-process on a virtual clock, back to back, deterministic.
+    Virtual,
+    /// The vendor library, loaded at start.
+    Vendor,
+}
+
+impl std::str::FromStr for Backend {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sim" => Ok(Backend::Sim),
+            "virtual" => Ok(Backend::Virtual),
+            "vendor" => Ok(Backend::Vendor),
+            other => Err(format!(
+                "unknown backend {other:?} (expected sim, virtual or vendor)"
+            )),
+        }
+    }
+}
+
+/// How a channel stores transitions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum StorageMode {
+    /// Every transition.
+    #[default]
+    Normal,
+    /// Every `(skip + 1)`-th.
+    Skip,
+    /// The first after `skip_delay` delay units.
+    Delay,
+}
+
+/// `[loop]`: timing of the servo loop.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LoopSection {
+    /// Servo rate, Hz, 100 to 20 000.
+    pub rate_hz: f64,
+    /// Busy-wait this long before each deadline instead of sleeping through it, µs.
+    pub spin_us: u32,
+    /// Prediction horizon: estimate for the freeze time plus this, µs.
+    pub horizon_us: f64,
+    /// Publish statistics every this many cycles.
+    pub stats_every: u32,
+    /// Stop after this many cycles (0: run until SIGTERM).
+    pub max_cycles: u64,
+    /// Synchronous mode (virtual backend): wait for the controller's answer each cycle.
+    pub sync: bool,
+    /// Synchronous mode: longest wait for a command, ms.
+    pub sync_timeout_ms: u32,
+}
+
+impl Default for LoopSection {
+    fn default() -> Self {
+        LoopSection {
+            rate_hz: 1000.0,
+            spin_us: 0,
+            horizon_us: 0.0,
+            stats_every: 1000,
+            max_cycles: 0,
+            sync: false,
+            sync_timeout_ms: 100,
+        }
+    }
+}
+
+/// `[estimator]`: the time-stamp fit.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EstimatorSection {
+    /// Polynomial order.
+    pub order: u8,
+    /// Stamps in the fit window (≥ order + 1, ≤ 5).
+    pub stamps: u8,
+    /// Device stamp clock, Hz.
+    pub clock_hz: f64,
+}
+
+impl Default for EstimatorSection {
+    fn default() -> Self {
+        EstimatorSection {
+            order: 2,
+            stamps: 3,
+            clock_hz: 20e6,
+        }
+    }
+}
+
+/// `[channels]`: which encoder is estimated, which is the reference, how they store.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ChannelsSection {
+    /// The estimated channel, 1 or 2.
+    pub estimate: u8,
+    /// The reference channel, 1 or 2, or 0 for none.
+    pub reference: u8,
+    /// Storage mode of the estimated channel.
+    pub mode: StorageMode,
+    /// Skip count or delay units.
+    pub skip_delay: u16,
+    /// Delay-mode resolution, seconds per delay unit.
+    pub delay_resolution_s: f64,
+    /// A count change larger than this in one cycle is a glitch.
+    pub glitch_counts: u32,
+    /// Counts per revolution of channel 1 (4 × lines), for recordings.
+    pub ch1_counts_per_rev: u32,
+    /// Counts per revolution of channel 2, for recordings.
+    pub ch2_counts_per_rev: u32,
+}
+
+impl Default for ChannelsSection {
+    fn default() -> Self {
+        ChannelsSection {
+            estimate: 1,
+            reference: 2,
+            mode: StorageMode::Normal,
+            skip_delay: 0,
+            delay_resolution_s: 25e-6,
+            glitch_counts: 10_000,
+            ch1_counts_per_rev: 400,
+            ch2_counts_per_rev: 20_000,
+        }
+    }
+}
+
+/// `[device.vendor]`: the vendor library.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct VendorSection {
+    /// Path of the vendor library (required with `backend = "vendor"`).
+    pub library: Option<PathBuf>,
+    /// Symbol names and status codes.
+    pub symbols: VendorSymbols,
+    /// Register map (default: the MicroGiant's).
+    pub registers: RegisterMap,
+}
+
+/// `[device]`: the backend.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DeviceSection {
+    /// `sim`, `virtual` or `vendor`.
+    pub backend: Backend,
+    /// Simulated backends: an hw-sim scenario TOML for the world (default: constant
+    /// velocities, 700 and 35 000 counts/s).
+    pub scenario: Option<PathBuf>,
+    /// Simulated backends: an hw-sim `DeviceConfig` TOML (clock, drift, faults).
+    pub sim_device: Option<PathBuf>,
+    /// Device errors: first reconnect attempt after this many cycles; doubles each failure.
+    pub reconnect_initial_cycles: u32,
+    /// Device errors: the longest back-off between attempts, cycles.
+    pub reconnect_max_cycles: u32,
+    /// The vendor library.
+    pub vendor: VendorSection,
+}
+
+/// `[output]`: the DAC.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OutputSection {
+    /// Commands are clamped to ±this, volts (0 < limit ≤ 10).
+    pub limit_volts: f64,
+    /// With a controller attached, no fresh command for this many cycles → 0 V.
+    pub watchdog_cycles: u32,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection {
+            limit_volts: 10.0,
+            watchdog_cycles: 3,
+        }
+    }
+}
+
+/// `[realtime]`: scheduling and memory.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RealtimeSection {
+    /// Try to get SCHED_FIFO, memory locking and affinity.
+    pub enabled: bool,
+    /// SCHED_FIFO priority, 1 to 99.
+    pub priority: u8,
+    /// Pin the loop thread to this CPU (`-1`: no pinning).
+    pub cpu: i32,
+    /// Lock all memory (`mlockall`).
+    pub lock_memory: bool,
+    /// Touch this much stack before the loop starts, KiB.
+    pub prefault_stack_kib: u32,
+    /// Exit with an error when real-time scheduling is not obtained.
+    pub require: bool,
+}
+
+impl Default for RealtimeSection {
+    fn default() -> Self {
+        RealtimeSection {
+            enabled: true,
+            priority: 80,
+            cpu: -1,
+            lock_memory: true,
+            prefault_stack_kib: 256,
+            require: false,
+        }
+    }
+}
+
+/// `[ipc]`: shared-memory services.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IpcSection {
+    /// Service name prefix: services are `<prefix>/estimate`, `/raw`, `/stats`, `/command`.
+    pub prefix: String,
+    /// iceoryx2 root path (empty: iceoryx2's default).
+    pub root: String,
+}
+
+impl Default for IpcSection {
+    fn default() -> Self {
+        IpcSection {
+            prefix: "stampd/mg0".into(),
+            root: String::new(),
+        }
+    }
+}
+
+/// `[model]`: a model file from the analysis tools, applied to the stamps.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSection {
+    /// Path of the model file (none: stamps are used as read).
+    pub path: Option<PathBuf>,
+}
+
+/// `[record]`: what the housekeeping thread writes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct RecordSection {
+    /// Write a `stampd-recording/1` of every cycle to this directory (none: no recording).
+    pub dir: Option<PathBuf>,
+}
+
+/// The whole configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// `[loop]`.
+    #[serde(rename = "loop")]
+    pub servo: LoopSection,
+    /// `[estimator]`.
+    pub estimator: EstimatorSection,
+    /// `[channels]`.
+    pub channels: ChannelsSection,
+    /// `[device]`.
+    pub device: DeviceSection,
+    /// `[output]`.
+    pub output: OutputSection,
+    /// `[realtime]`.
+    pub realtime: RealtimeSection,
+    /// `[ipc]`.
+    pub ipc: IpcSection,
+    /// `[model]`.
+    pub model: ModelSection,
+    /// `[record]`.
+    pub record: RecordSection,
+}
+
+impl Config {
+    /// Reads and validates the file at `path`.
+    pub fn load(path: &Path) -> Result<Config, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Config::parse(&text, &path.display().to_string())
+    }
+
+    /// Parses and validates TOML `text`; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
+        let config: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        config.validate(origin)?;
+        Ok(config)
+    }
+
+    /// Checks every value; the first problem found is returned, naming its key.
+    pub fn validate(&self, origin: &str) -> Result<(), ConfigError> {
+        self.check().map_err(|(key, reason)| ConfigError::Invalid {
+            origin: origin.to_string(),
+            key,
+            reason,
+        })
+    }
+
+    /// The servo period, ns.
+    pub fn period_ns(&self) -> u64 {
+        (1e9 / self.servo.rate_hz).round() as u64
+    }
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        self.check_loop()?;
+        self.check_estimator()?;
+        self.check_channels()?;
+        self.check_device()?;
+        self.check_output_and_rt()
+    }
+
+    fn check_loop(&self) -> Result<(), (&'static str, String)> {
+        let l = &self.servo;
+        if !(l.rate_hz.is_finite() && (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&l.rate_hz)) {
+            return Err((
+                "loop.rate_hz",
+                format!(
+                    "{} Hz is out of range ({MIN_RATE_HZ} to {MAX_RATE_HZ} Hz)",
+                    l.rate_hz
+                ),
+            ));
+        }
+        let period_us = 1e6 / l.rate_hz;
+        if f64::from(l.spin_us) >= period_us {
+            return Err((
+                "loop.spin_us",
+                format!(
+                    "{} µs is not shorter than the period of {period_us} µs",
+                    l.spin_us
+                ),
+            ));
+        }
+        if !(l.horizon_us.is_finite() && (0.0..=1e6).contains(&l.horizon_us)) {
+            return Err(("loop.horizon_us", "must be between 0 and 1e6 µs".into()));
+        }
+        if l.stats_every == 0 {
+            return Err(("loop.stats_every", "must be at least 1 cycle".into()));
+        }
+        if l.sync && self.device.backend != Backend::Virtual {
+            return Err((
+                "loop.sync",
+                "the synchronous mode needs device.backend = \"virtual\"".into(),
+            ));
+        }
+        if l.sync_timeout_ms == 0 {
+            return Err(("loop.sync_timeout_ms", "must be at least 1 ms".into()));
+        }
+        Ok(())
+    }
+
+    fn check_estimator(&self) -> Result<(), (&'static str, String)> {
+        let e = &self.estimator;
+        if e.order > estimator::MAX_ORDER {
+            return Err((
+                "estimator.order",
+                format!(
+                    "{} is above the highest order {}",
+                    e.order,
+                    estimator::MAX_ORDER
+                ),
+            ));
+        }
+        if e.stamps < e.order + 1 {
+            return Err((
+                "estimator.stamps",
+                format!(
+                    "order {} needs at least {} stamps (order + 1), got {}",
+                    e.order,
+                    e.order + 1,
+                    e.stamps
+                ),
+            ));
+        }
+        if usize::from(e.stamps) > estimator::REGISTER_DEPTH {
+            return Err((
+                "estimator.stamps",
+                format!(
+                    "{} is more than the device's {} stamp registers",
+                    e.stamps,
+                    estimator::REGISTER_DEPTH
+                ),
+            ));
+        }
+        if !(e.clock_hz.is_finite() && e.clock_hz > 0.0) {
+            return Err(("estimator.clock_hz", "must be positive".into()));
+        }
+        Ok(())
+    }
+
+    fn check_channels(&self) -> Result<(), (&'static str, String)> {
+        let c = &self.channels;
+        if !(1..=2).contains(&c.estimate) {
+            return Err(("channels.estimate", format!("{} is not 1 or 2", c.estimate)));
+        }
+        if c.reference > 2 {
+            return Err((
+                "channels.reference",
+                format!("{} is not 0 (none), 1 or 2", c.reference),
+            ));
+        }
+        if c.reference == c.estimate {
+            return Err((
+                "channels.reference",
+                "must differ from channels.estimate".into(),
+            ));
+        }
+        if !(c.delay_resolution_s.is_finite() && c.delay_resolution_s > 0.0) {
+            return Err(("channels.delay_resolution_s", "must be positive".into()));
+        }
+        if c.ch1_counts_per_rev == 0 || c.ch2_counts_per_rev == 0 {
+            return Err((
+                "channels.ch1_counts_per_rev",
+                "counts per revolution must be at least 1".into(),
+            ));
+        }
+        if c.glitch_counts == 0 {
+            return Err(("channels.glitch_counts", "must be at least 1".into()));
+        }
+        Ok(())
+    }
+
+    fn check_device(&self) -> Result<(), (&'static str, String)> {
+        let d = &self.device;
+        if d.backend == Backend::Vendor && d.vendor.library.is_none() {
+            return Err((
+                "device.vendor.library",
+                "required with device.backend = \"vendor\"".into(),
+            ));
+        }
+        if d.backend == Backend::Vendor && (d.scenario.is_some() || d.sim_device.is_some()) {
+            return Err((
+                "device.scenario",
+                "only the simulated backends (sim, virtual) take a scenario".into(),
+            ));
+        }
+        if d.reconnect_initial_cycles == 0 {
+            return Err((
+                "device.reconnect_initial_cycles",
+                "must be at least 1".into(),
+            ));
+        }
+        if d.reconnect_max_cycles < d.reconnect_initial_cycles {
+            return Err((
+                "device.reconnect_max_cycles",
+                "must not be below device.reconnect_initial_cycles".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_output_and_rt(&self) -> Result<(), (&'static str, String)> {
+        let o = &self.output;
+        if !(o.limit_volts.is_finite() && o.limit_volts > 0.0 && o.limit_volts <= 10.0) {
+            return Err((
+                "output.limit_volts",
+                format!("{} V is not in (0, 10] V", o.limit_volts),
+            ));
+        }
+        if o.watchdog_cycles == 0 {
+            return Err(("output.watchdog_cycles", "must be at least 1 cycle".into()));
+        }
+        let r = &self.realtime;
+        if !(1..=99).contains(&r.priority) {
+            return Err((
+                "realtime.priority",
+                format!("{} is not a SCHED_FIFO priority (1 to 99)", r.priority),
+            ));
+        }
+        if r.cpu < -1 {
+            return Err(("realtime.cpu", "must be a CPU number or -1".into()));
+        }
+        if self.ipc.prefix.is_empty() || self.ipc.prefix.ends_with('/') {
+            return Err((
+                "ipc.prefix",
+                "must be non-empty and not end with '/'".into(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Default for DeviceSection {
+    fn default() -> Self {
+        DeviceSection {
+            backend: Backend::Sim,
+            scenario: None,
+            sim_device: None,
+            reconnect_initial_cycles: 1,
+            reconnect_max_cycles: 1000,
+            vendor: VendorSection::default(),
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! The data-acquisition device behind one trait, and its backends.
+//!
+//! Every backend talks registers ([`RegisterBus`]); [`RegisterDevice`] turns a bus and a
+//! [`RegisterMap`] into a [`Device`]: freeze, read the snapshot, write the DAC, configure
+//! the trigger mode.
+
+mod error;
+mod register_device;
+mod register_map;
+mod sim;
+mod snapshot;
+mod vendor;
+
+pub use error::DeviceError;
+pub use register_device::{RegisterBus, RegisterDevice};
+pub use register_map::{ChannelRegisters, RegisterMap};
+pub use sim::{BoxedPlant, SimBus, SimDevice, VirtualDevice, VirtualTime};
+pub use snapshot::{ChannelSetup, ChannelSnapshot, Snapshot};
+pub use vendor::{VendorBus, VendorDevice, VendorLoadError, VendorSymbols};
+
+/// A MicroGiant-like device as the servo loop uses it.
+///
+/// Calls are short and allocate nothing; errors are small `Copy` values.
+pub trait Device: Send {
+    /// A short name for logs (`"sim"`, `"virtual"`, `"vendor"`).
+    fn name(&self) -> &'static str;
+    /// Sets each channel's trigger mode and enables time stamping.
+    fn configure(&mut self, setup: &[ChannelSetup; 2]) -> Result<(), DeviceError>;
+    /// Sets DAC output 1, volts (clamped to the converter's range).
+    fn write_dac(&mut self, volts: f64) -> Result<(), DeviceError>;
+    /// Reads DAC output 1 back, volts.
+    fn read_dac(&mut self) -> Result<f64, DeviceError>;
+    /// Freezes the device and reads system time and both channels into `out`.
+    fn freeze_read(&mut self, out: &mut Snapshot) -> Result<(), DeviceError>;
+    /// Tries to get a working connection again after an error.
+    fn reconnect(&mut self) -> Result<(), DeviceError>;
+    /// Virtual-clock backends: moves the device's time to `t_ns` since the loop started.
+    /// Real-time backends ignore it.
+    fn set_virtual_time(&mut self, _t_ns: u64) {}
+    /// Whether the device runs on the virtual clock (the loop then runs back to back).
+    fn is_virtual(&self) -> bool {
+        false
+    }
+    /// Simulated backends: the true position of both encoder disks, counts.
+    fn truth(&self) -> Option<[f64; 2]> {
+        None
+    }
+}
+
+impl<D: Device + ?Sized> Device for Box<D> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn configure(&mut self, setup: &[ChannelSetup; 2]) -> Result<(), DeviceError> {
+        (**self).configure(setup)
+    }
+    fn write_dac(&mut self, volts: f64) -> Result<(), DeviceError> {
+        (**self).write_dac(volts)
+    }
+    fn read_dac(&mut self) -> Result<f64, DeviceError> {
+        (**self).read_dac()
+    }
+    fn freeze_read(&mut self, out: &mut Snapshot) -> Result<(), DeviceError> {
+        (**self).freeze_read(out)
+    }
+    fn reconnect(&mut self) -> Result<(), DeviceError> {
+        (**self).reconnect()
+    }
+    fn set_virtual_time(&mut self, t_ns: u64) {
+        (**self).set_virtual_time(t_ns)
+    }
+    fn is_virtual(&self) -> bool {
+        (**self).is_virtual()
+    }
+    fn truth(&self) -> Option<[f64; 2]> {
+        (**self).truth()
+    }
+}

@@ -1,0 +1,75 @@
+//! What the servo loop tells the housekeeping thread, through a bounded queue: plain
+//! `Copy` values, so sending allocates nothing.
+
+use estimator::{Transition, REGISTER_DEPTH};
+
+use crate::device::DeviceError;
+use crate::samples::{EstimateSample, Stats};
+
+/// The data of one cycle, for file output (recordings).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleRecord {
+    /// The estimate published.
+    pub sample: EstimateSample,
+    /// New stored transitions of the estimated channel, oldest first.
+    pub transitions: [Transition; REGISTER_DEPTH],
+    /// How many of `transitions` are valid.
+    pub new_transitions: u8,
+    /// Simulated backends: true position of both disks at the freeze, counts.
+    pub truth: Option<[f64; 2]>,
+}
+
+/// One event of the loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Event {
+    /// The first sample was published (systemd READY=1).
+    FirstPublished {
+        /// Its cycle.
+        cycle: u64,
+    },
+    /// Statistics were published.
+    Stats(Stats),
+    /// The device failed; the DAC was set to 0 V.
+    DeviceError {
+        /// The cycle.
+        cycle: u64,
+        /// What failed.
+        error: DeviceError,
+    },
+    /// A reconnect attempt failed; the next is after `backoff_cycles`.
+    ReconnectFailed {
+        /// The cycle.
+        cycle: u64,
+        /// Cycles until the next attempt.
+        backoff_cycles: u32,
+    },
+    /// The device works again.
+    Reconnected {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// The command watchdog tripped: DAC at 0 V.
+    WatchdogTripped {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// Fresh commands again after a trip.
+    WatchdogCleared {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// Deadlines were missed.
+    Overrun {
+        /// The cycle that ran late.
+        cycle: u64,
+        /// Deadlines skipped.
+        missed: u64,
+    },
+    /// A glitch was detected.
+    Glitch {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// One cycle's data, for file output.
+    Cycle(CycleRecord),
+}

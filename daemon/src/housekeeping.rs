@@ -1,0 +1,179 @@
+//! The housekeeping thread: everything the loop must not do itself. It drains the loop's
+//! bounded event queue, logs, pings systemd and writes files.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::Receiver;
+
+use crate::events::Event;
+use crate::recorder::Recorder;
+use crate::samples::Stats;
+use crate::sd_notify::Notifier;
+
+/// What the housekeeping thread is given.
+#[derive(Debug)]
+pub struct HousekeepingSetup {
+    /// The service manager connection.
+    pub notifier: Notifier,
+    /// systemd's watchdog interval; pings go out at half of it while the loop advances.
+    pub watchdog: Option<Duration>,
+    /// File output.
+    pub recorder: Option<Recorder>,
+    /// Poll period of the queue.
+    pub poll: Duration,
+}
+
+/// What the housekeeping thread saw, returned when it ends.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HousekeepingSummary {
+    /// The newest statistics.
+    pub last_stats: Option<Stats>,
+    /// Events handled.
+    pub events: u64,
+    /// Watchdog pings sent.
+    pub watchdog_pings: u64,
+    /// Whether READY=1 was sent.
+    pub ready_sent: bool,
+    /// Recording rows refused by the writer.
+    pub rows_refused: u64,
+}
+
+/// A running housekeeping thread.
+#[derive(Debug)]
+pub struct Housekeeping {
+    handle: JoinHandle<HousekeepingSummary>,
+    done: Arc<AtomicBool>,
+}
+
+impl Housekeeping {
+    /// Starts the thread on `events`; `progress` is the loop's published-sample counter.
+    pub fn spawn(
+        setup: HousekeepingSetup,
+        events: Receiver<Event>,
+        progress: Arc<AtomicU64>,
+    ) -> std::io::Result<Housekeeping> {
+        let done = Arc::new(AtomicBool::new(false));
+        let done2 = Arc::clone(&done);
+        let handle = std::thread::Builder::new()
+            .name("stampd-housekeeping".into())
+            .spawn(move || run(setup, &events, &progress, &done2))?;
+        Ok(Housekeeping { handle, done })
+    }
+
+    /// Tells the thread the loop has ended; it drains the queue, sends STOPPING=1, closes
+    /// files and returns its summary.
+    pub fn finish(self) -> HousekeepingSummary {
+        self.done.store(true, Ordering::Release);
+        self.handle.join().unwrap_or_default()
+    }
+}
+
+struct State {
+    setup: HousekeepingSetup,
+    summary: HousekeepingSummary,
+}
+
+fn run(
+    setup: HousekeepingSetup,
+    events: &Receiver<Event>,
+    progress: &AtomicU64,
+    done: &AtomicBool,
+) -> HousekeepingSummary {
+    let ping_every = setup.watchdog.map(|w| w / 2);
+    let poll = setup.poll;
+    let mut st = State {
+        setup,
+        summary: HousekeepingSummary::default(),
+    };
+    let mut last_progress = 0;
+    let mut last_ping = Instant::now();
+    loop {
+        // Polling, not blocking: a blocked receiver would make the loop's sends wake it
+        // through a lock.
+        let finished = done.load(Ordering::Acquire);
+        while let Ok(event) = events.try_recv() {
+            st.handle(event);
+        }
+        if let Some(every) = ping_every {
+            let now = progress.load(Ordering::Acquire);
+            if now != last_progress && last_ping.elapsed() >= every {
+                last_progress = now;
+                last_ping = Instant::now();
+                if st.setup.notifier.watchdog().is_ok() {
+                    st.summary.watchdog_pings += 1;
+                }
+            }
+        }
+        if finished {
+            break;
+        }
+        std::thread::sleep(poll);
+    }
+    if let Err(e) = st.setup.notifier.stopping() {
+        tracing::warn!("sd_notify STOPPING=1: {e}");
+    }
+    if let Some(rec) = st.setup.recorder.take() {
+        st.summary.rows_refused = rec.rows_refused();
+        if let Err(e) = rec.finish() {
+            tracing::error!("recording: {e}");
+        }
+    }
+    st.summary
+}
+
+impl State {
+    fn handle(&mut self, event: Event) {
+        self.summary.events += 1;
+        match event {
+            Event::FirstPublished { cycle } => {
+                tracing::info!("first sample published (cycle {cycle})");
+                match self.setup.notifier.ready("publishing") {
+                    Ok(()) => self.summary.ready_sent = true,
+                    Err(e) => tracing::warn!("sd_notify READY=1: {e}"),
+                }
+            }
+            Event::Stats(s) => {
+                self.summary.last_stats = Some(s);
+                tracing::debug!(
+                    "cycles {} overruns {} device errors {} latency p99 {} ns max {} ns",
+                    s.cycles,
+                    s.overruns,
+                    s.device_errors,
+                    s.latency_ns[2],
+                    s.latency_ns[4]
+                );
+            }
+            Event::DeviceError { cycle, error } => {
+                tracing::warn!("cycle {cycle}: device error: {error}; DAC to 0 V, reconnecting")
+            }
+            Event::ReconnectFailed {
+                cycle,
+                backoff_cycles,
+            } => tracing::warn!(
+                "cycle {cycle}: reconnect failed; next attempt in {backoff_cycles} cycles"
+            ),
+            Event::Reconnected { cycle } => tracing::info!("cycle {cycle}: device reconnected"),
+            Event::WatchdogTripped { cycle } => tracing::warn!(
+                "cycle {cycle}: command watchdog tripped: no fresh command, DAC at 0 V"
+            ),
+            Event::WatchdogCleared { cycle } => {
+                tracing::info!("cycle {cycle}: commands again, watchdog cleared")
+            }
+            Event::Overrun { cycle, missed } => {
+                tracing::debug!("cycle {cycle}: overrun, {missed} deadline(s) missed")
+            }
+            Event::Glitch { cycle } => tracing::warn!("cycle {cycle}: count glitch"),
+            Event::Cycle(record) => {
+                if let Some(rec) = self.setup.recorder.as_mut() {
+                    if let Err(e) = rec.write(&record) {
+                        tracing::error!("recording: {e}; recording stopped");
+                        self.setup.recorder = None;
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! The client's side: what a controller, a logger or a monitor opens. `client-lib` builds on
+//! it; it depends only on `shm-schema`, iceoryx2 and the rest of this module, so it can move
+//! into its own crate unchanged.
+
+use core::time::Duration;
+
+use iceoryx2::node::Node;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::{BackpressureStrategy, PortFactory};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
+
+use super::services::{self, Event, Ipc, PubSub};
+use super::{IpcConfig, IpcError, IpcSetupError};
+
+/// Which optional ports a client wants.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ClientRole {
+    /// Subscribe to the raw snapshots (a logger). Each raw subscriber holds
+    /// `raw_buffer` samples of the daemon's shared memory.
+    pub raw: bool,
+    /// Take the command service (a controller). Only one client at a time may.
+    pub controller: bool,
+}
+
+/// A client's iceoryx2 node and ports on one daemon's services. Not `Send`: keep it on the
+/// thread that opened it.
+#[derive(Debug)]
+pub struct ClientPorts {
+    estimate: Subscriber<Ipc, EstimateSample, ()>,
+    raw: Option<Subscriber<Ipc, RawSnapshot, ()>>,
+    stats: Subscriber<Ipc, Stats, ()>,
+    listener: Listener<Ipc>,
+    command: Option<Publisher<Ipc, Command, ()>>,
+    estimate_service: PubSub<EstimateSample>,
+    _raw_service: Option<PubSub<RawSnapshot>>,
+    _stats_service: PubSub<Stats>,
+    _command_service: Option<PubSub<Command>>,
+    _event_service: Event,
+    _node: Node<Ipc>,
+}
+
+impl ClientPorts {
+    /// Opens the services of the daemon under `config.prefix`. Fails with
+    /// [`IpcSetupError::NoDaemon`] when there is none, and, for a controller, with
+    /// [`IpcSetupError::ControllerBusy`] when another controller is attached.
+    pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
+        let node = services::create_node(config, "stampd-client")?;
+        let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
+        let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
+        let event_service = services::client_event(&node, config)?;
+        let estimate = estimate_service
+            .subscriber_builder()
+            .history_request(1)
+            .create()
+            .map_err(|e| port_error("subscriber", config, Service::Estimate, e))?;
+        let stats = stats_service
+            .subscriber_builder()
+            .history_request(1)
+            .create()
+            .map_err(|e| port_error("subscriber", config, Service::Stats, e))?;
+        let listener = event_service
+            .listener_builder()
+            .create()
+            .map_err(|e| port_error("listener", config, Service::EstimateEvent, e))?;
+        let (raw_service, raw) = if role.raw {
+            let service = services::client_pubsub::<RawSnapshot>(&node, config, Service::Raw)?;
+            let subscriber = service
+                .subscriber_builder()
+                .create()
+                .map_err(|e| port_error("subscriber", config, Service::Raw, e))?;
+            (Some(service), Some(subscriber))
+        } else {
+            (None, None)
+        };
+        let (command_service, command) = if role.controller {
+            let service = services::client_pubsub::<Command>(&node, config, Service::Command)?;
+            let publisher = command_publisher(&service, config)?;
+            (Some(service), Some(publisher))
+        } else {
+            (None, None)
+        };
+        Ok(ClientPorts {
+            estimate,
+            raw,
+            stats,
+            listener,
+            command,
+            estimate_service,
+            _raw_service: raw_service,
+            _stats_service: stats_service,
+            _command_service: command_service,
+            _event_service: event_service,
+            _node: node,
+        })
+    }
+
+    /// The oldest estimate not received yet, or `None`.
+    pub fn receive_estimate(&mut self) -> Result<Option<EstimateSample>, IpcError> {
+        receive(&self.estimate)
+    }
+
+    /// The newest estimate not received yet, dropping older ones, or `None`.
+    pub fn latest_estimate(&mut self) -> Result<Option<EstimateSample>, IpcError> {
+        let mut newest = None;
+        while let Some(sample) = receive(&self.estimate)? {
+            newest = Some(sample);
+        }
+        Ok(newest)
+    }
+
+    /// The oldest raw snapshot not received yet, or `None` (always `None` without the
+    /// [`ClientRole::raw`] role).
+    pub fn receive_raw(&mut self) -> Result<Option<RawSnapshot>, IpcError> {
+        match &self.raw {
+            Some(raw) => receive(raw),
+            None => Ok(None),
+        }
+    }
+
+    /// The newest statistics not received yet, or `None`.
+    pub fn latest_stats(&mut self) -> Result<Option<Stats>, IpcError> {
+        let mut newest = None;
+        while let Some(stats) = receive(&self.stats)? {
+            newest = Some(stats);
+        }
+        Ok(newest)
+    }
+
+    /// Blocks until the daemon signals a new estimate or `timeout` passes; `true` when it
+    /// signalled (then [`receive_estimate`](Self::receive_estimate) has something). Signals
+    /// that arrived before the call count.
+    pub fn wait_estimate_event(&mut self, timeout: Duration) -> Result<bool, IpcError> {
+        let n = self
+            .listener
+            .timed_wait(|_| (), timeout)
+            .map_err(|_| IpcError::Wait)?;
+        Ok(n > 0)
+    }
+
+    /// Consumes the estimate signals already pending, without blocking; `true` when any was.
+    pub fn try_estimate_event(&mut self) -> Result<bool, IpcError> {
+        let n = self.listener.try_wait(|_| ()).map_err(|_| IpcError::Wait)?;
+        Ok(n > 0)
+    }
+
+    /// Sends a command (controllers only: [`IpcError::Send`] without the role).
+    pub fn send_command(&mut self, command: &Command) -> Result<(), IpcError> {
+        let publisher = self.command.as_ref().ok_or(IpcError::Send)?;
+        let sample = publisher.loan_uninit().map_err(|_| IpcError::Loan)?;
+        sample
+            .write_payload(*command)
+            .send()
+            .map_err(|_| IpcError::Send)?;
+        Ok(())
+    }
+
+    /// Whether this client holds the command service.
+    pub fn is_controller(&self) -> bool {
+        self.command.is_some()
+    }
+
+    /// Whether a daemon publishes estimates right now (its publisher is registered). A
+    /// daemon killed with `kill -9` counts until a dead-node sweep removes it.
+    pub fn daemon_present(&self) -> bool {
+        self.estimate_service.dynamic_config().number_of_publishers() > 0
+    }
+}
+
+fn receive<T: Copy + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+    subscriber: &Subscriber<Ipc, T, ()>,
+) -> Result<Option<T>, IpcError> {
+    match subscriber.receive() {
+        Ok(Some(sample)) => Ok(Some(*sample.payload())),
+        Ok(None) => Ok(None),
+        Err(_) => Err(IpcError::Receive),
+    }
+}
+
+fn command_publisher(
+    service: &PubSub<Command>,
+    config: &IpcConfig,
+) -> Result<Publisher<Ipc, Command, ()>, IpcSetupError> {
+    service
+        .publisher_builder()
+        .max_loaned_samples(1)
+        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .create()
+        .map_err(|e| match e {
+            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcSetupError::ControllerBusy {
+                service: config.service_name(Service::Command),
+            },
+            e => port_error("command publisher", config, Service::Command, e),
+        })
+}
+
+fn port_error(
+    port: &'static str,
+    config: &IpcConfig,
+    which: Service,
+    e: impl core::fmt::Debug,
+) -> IpcSetupError {
+    IpcSetupError::Port {
+        port,
+        service: config.service_name(which),
+        reason: format!("{e:?}"),
+    }
+}

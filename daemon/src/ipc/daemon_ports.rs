@@ -1,0 +1,196 @@
+//! The daemon's side: publish estimates, raw snapshots and stats, signal the estimate event,
+//! take the controller's commands.
+
+use iceoryx2::node::Node;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ZeroCopySend};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
+
+use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
+use super::services::{self, Event, Ipc, PubSub};
+use super::{IpcConfig, IpcError, IpcSetupError};
+
+/// The daemon's iceoryx2 node, services and ports, created once at start-up.
+///
+/// The hot-path calls ([`publish_estimate`](Self::publish_estimate),
+/// [`publish_raw`](Self::publish_raw), [`publish_stats`](Self::publish_stats),
+/// [`take_latest_command`](Self::take_latest_command)) never block and never grow anything;
+/// what they allocate is stated in the [module documentation](crate::ipc).
+///
+/// Not `Send`: iceoryx2's single-threaded ports stay on the thread that created them, so
+/// create `DaemonPorts` on the servo thread (pass it the [`IpcConfig`], which is `Send`).
+#[derive(Debug)]
+pub struct DaemonPorts {
+    // Ports first: fields drop in order, ports before their services, services before the node.
+    estimate: Publisher<Ipc, EstimateSample, ()>,
+    raw: Publisher<Ipc, RawSnapshot, ()>,
+    stats: Publisher<Ipc, Stats, ()>,
+    notifier: Notifier<Ipc>,
+    command: Subscriber<Ipc, Command, ()>,
+    estimate_service: PubSub<EstimateSample>,
+    raw_service: PubSub<RawSnapshot>,
+    _stats_service: PubSub<Stats>,
+    command_service: PubSub<Command>,
+    _event_service: Event,
+    _node: Node<Ipc>,
+    cleanup_at_start: DeadNodeCleanup,
+    receive_errors: u64,
+}
+
+impl DaemonPorts {
+    /// Removes dead nodes, then opens or creates every service under `config.prefix` and the
+    /// daemon's ports. Fails with [`IpcSetupError::AlreadyRunning`] when another daemon
+    /// publishes under the same prefix.
+    pub fn new(config: &IpcConfig) -> Result<DaemonPorts, IpcSetupError> {
+        config.limits.validate()?;
+        let cleanup_at_start = remove_dead_nodes(config)?;
+        let node = services::create_node(config, "stampd")?;
+        let estimate_service = services::daemon_pubsub(&node, config, Service::Estimate)?;
+        let raw_service = services::daemon_pubsub(&node, config, Service::Raw)?;
+        let stats_service = services::daemon_pubsub(&node, config, Service::Stats)?;
+        let command_service = services::daemon_pubsub(&node, config, Service::Command)?;
+        let event_service = services::daemon_event(&node, config)?;
+
+        let estimate = daemon_publisher(&estimate_service, config, Service::Estimate)?;
+        let raw = daemon_publisher(&raw_service, config, Service::Raw)?;
+        let stats = daemon_publisher(&stats_service, config, Service::Stats)?;
+        let notifier = event_service
+            .notifier_builder()
+            .default_event_id(services::new_estimate_event())
+            .create()
+            .map_err(|e| port_error("notifier", config, Service::EstimateEvent, e))?;
+        let command = command_service
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error("command subscriber", config, Service::Command, e))?;
+        Ok(DaemonPorts {
+            estimate,
+            raw,
+            stats,
+            notifier,
+            command,
+            estimate_service,
+            raw_service,
+            _stats_service: stats_service,
+            command_service,
+            _event_service: event_service,
+            _node: node,
+            cleanup_at_start,
+            receive_errors: 0,
+        })
+    }
+
+    /// Publishes one estimate, then notifies the clients waiting on the estimate event.
+    pub fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), IpcError> {
+        publish(&self.estimate, sample)?;
+        self.notifier.notify().map_err(|_| IpcError::Notify)?;
+        Ok(())
+    }
+
+    /// Publishes one raw snapshot. A logger whose buffer is full does not get it (it sees
+    /// the gap in `sequence`); the call never waits for it.
+    pub fn publish_raw(&mut self, snapshot: &RawSnapshot) -> Result<(), IpcError> {
+        publish(&self.raw, snapshot)
+    }
+
+    /// Publishes statistics.
+    pub fn publish_stats(&mut self, stats: &Stats) -> Result<(), IpcError> {
+        publish(&self.stats, stats)
+    }
+
+    /// The newest command received since the previous call (older ones are dropped), or
+    /// `None` when none arrived. A receive failure ends the drain early; it is counted in
+    /// [`receive_errors`](Self::receive_errors).
+    pub fn take_latest_command(&mut self) -> Option<Command> {
+        let mut newest = None;
+        loop {
+            match self.command.receive() {
+                Ok(Some(sample)) => newest = Some(*sample.payload()),
+                Ok(None) => return newest,
+                Err(_) => {
+                    self.receive_errors += 1;
+                    return newest;
+                }
+            }
+        }
+    }
+
+    /// Whether a controller (a command publisher) is attached. A controller that died is
+    /// counted until [`remove_dead_nodes`] runs (or a new node is created).
+    pub fn controller_attached(&self) -> bool {
+        self.controllers() > 0
+    }
+
+    /// Command publishers attached: 0 or 1.
+    pub fn controllers(&self) -> usize {
+        self.command_service.dynamic_config().number_of_publishers()
+    }
+
+    /// Estimate subscribers attached.
+    pub fn estimate_subscribers(&self) -> usize {
+        self.estimate_service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Raw subscribers (loggers) attached.
+    pub fn raw_subscribers(&self) -> usize {
+        self.raw_service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Failed command receives so far.
+    pub fn receive_errors(&self) -> u64 {
+        self.receive_errors
+    }
+
+    /// What the dead-node sweep at start-up found and removed.
+    pub fn cleanup_at_start(&self) -> DeadNodeCleanup {
+        self.cleanup_at_start
+    }
+}
+
+/// Loans an uninitialised sample, writes `value` into it and sends it: one copy, straight
+/// into shared memory.
+fn publish<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    publisher: &Publisher<Ipc, T, ()>,
+    value: &T,
+) -> Result<(), IpcError> {
+    let sample = publisher.loan_uninit().map_err(|_| IpcError::Loan)?;
+    sample
+        .write_payload(*value)
+        .send()
+        .map_err(|_| IpcError::Send)?;
+    Ok(())
+}
+
+fn daemon_publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
+    service: &PubSub<T>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<Publisher<Ipc, T, ()>, IpcSetupError> {
+    service
+        .publisher_builder()
+        .max_loaned_samples(1)
+        // Only consulted without safe overflow (raw): a full logger loses the new sample.
+        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .create()
+        .map_err(|e| match e {
+            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcSetupError::AlreadyRunning {
+                service: config.service_name(which),
+            },
+            e => port_error("publisher", config, which, e),
+        })
+}
+
+fn port_error(
+    port: &'static str,
+    config: &IpcConfig,
+    which: Service,
+    e: impl core::fmt::Debug,
+) -> IpcSetupError {
+    IpcSetupError::Port {
+        port,
+        service: config.service_name(which),
+        reason: format!("{e:?}"),
+    }
+}

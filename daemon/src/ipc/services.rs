@@ -1,0 +1,222 @@
+//! The daemon's services and their quality-of-service settings, in one place so that the
+//! daemon creates them and clients open them alike.
+
+use core::fmt::Debug;
+
+use iceoryx2::node::Node;
+use iceoryx2::prelude::{
+    ipc, EventId, NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend,
+};
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+use shm_schema::{Service, EVENT_NEW_ESTIMATE};
+
+use super::{IpcConfig, IpcLimits, IpcSetupError};
+
+/// The iceoryx2 service flavour: inter-process, single-threaded ports (no locks; the ports
+/// are not `Send` and stay on the thread that created them).
+pub(crate) type Ipc = ipc::Service;
+/// A publish-subscribe service of `T`.
+pub(crate) type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
+/// An event service.
+pub(crate) type Event = event::PortFactory<Ipc>;
+
+/// The settings of one publish-subscribe service.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Qos {
+    pub max_publishers: usize,
+    pub max_subscribers: usize,
+    pub buffer: usize,
+    pub history: usize,
+    /// `true`: a full subscriber buffer drops its oldest sample. `false`: the daemon's
+    /// publisher discards the new sample for that subscriber (never blocks).
+    pub safe_overflow: bool,
+}
+
+impl Qos {
+    /// The settings of `which`; [`Service::EstimateEvent`] is an event, not covered here.
+    pub(crate) fn of(which: Service, limits: &IpcLimits) -> Qos {
+        match which {
+            // Controllers want the newest estimate: drop the oldest when one lags.
+            Service::Estimate => Qos {
+                max_publishers: 1,
+                max_subscribers: limits.max_clients,
+                buffer: limits.estimate_buffer,
+                history: 1,
+                safe_overflow: true,
+            },
+            // Loggers want everything in order: a lagging logger loses the newest samples
+            // (a gap in `sequence`) and keeps the contiguous run it already has.
+            Service::Raw => Qos {
+                max_publishers: 1,
+                max_subscribers: limits.max_loggers,
+                buffer: limits.raw_buffer,
+                history: 0,
+                safe_overflow: false,
+            },
+            Service::Stats => Qos {
+                max_publishers: 1,
+                max_subscribers: limits.max_clients,
+                buffer: 4,
+                history: 1,
+                safe_overflow: true,
+            },
+            // One controller publishes, only the daemon subscribes and keeps the newest.
+            Service::Command | Service::EstimateEvent => Qos {
+                max_publishers: 1,
+                max_subscribers: 1,
+                buffer: limits.command_buffer,
+                history: 0,
+                safe_overflow: true,
+            },
+        }
+    }
+}
+
+/// Nodes that may open one service: every client, every logger, the daemon, and one spare
+/// for a node that died and is not cleaned up yet.
+fn max_nodes(limits: &IpcLimits) -> usize {
+    limits.max_clients + limits.max_loggers + 2
+}
+
+/// A node under `config`, with iceoryx2's signal handling off (the daemon handles SIGINT and
+/// SIGTERM itself: the DAC goes to 0 V first).
+pub(crate) fn create_node(config: &IpcConfig, name: &str) -> Result<Node<Ipc>, IpcSetupError> {
+    let iox = config.iceoryx_config()?;
+    let node_name =
+        NodeName::new(name).map_err(|e| IpcSetupError::Node(format!("node name `{name}`: {e:?}")))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(&iox)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Ipc>()
+        .map_err(|e| IpcSetupError::Node(format!("{e:?}")))
+}
+
+/// Opens or creates a publish-subscribe service with the daemon's settings. Opening (a
+/// previous daemon's service still held by its clients) requires at least these settings.
+pub(crate) fn daemon_pubsub<T: Debug + ZeroCopySend + 'static>(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<PubSub<T>, IpcSetupError> {
+    let name = config.iox_service_name(which)?;
+    let qos = Qos::of(which, &config.limits);
+    node.service_builder(&name)
+        .publish_subscribe::<T>()
+        .max_publishers(qos.max_publishers)
+        .max_subscribers(qos.max_subscribers)
+        .subscriber_max_buffer_size(qos.buffer)
+        .history_size(qos.history)
+        .enable_safe_overflow(qos.safe_overflow)
+        .subscriber_max_borrowed_samples(2)
+        .max_nodes(max_nodes(&config.limits))
+        .open_or_create()
+        .map_err(|e| open_or_create_error(config.service_name(which), e))
+}
+
+/// Opens a publish-subscribe service the daemon created, with whatever settings it has.
+pub(crate) fn client_pubsub<T: Debug + ZeroCopySend + 'static>(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<PubSub<T>, IpcSetupError> {
+    let name = config.iox_service_name(which)?;
+    node.service_builder(&name)
+        .publish_subscribe::<T>()
+        .open()
+        .map_err(|e| open_error(config.service_name(which), e))
+}
+
+/// Opens or creates the estimate event service (daemon side).
+pub(crate) fn daemon_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event, IpcSetupError> {
+    let which = Service::EstimateEvent;
+    let name = config.iox_service_name(which)?;
+    node.service_builder(&name)
+        .event()
+        .max_notifiers(1)
+        .max_listeners(config.limits.max_clients)
+        .event_id_max_value(EVENT_NEW_ESTIMATE)
+        .max_nodes(max_nodes(&config.limits))
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event()
+        .disable_notifier_dead_event()
+        .open_or_create()
+        .map_err(|e| match e {
+            EventOpenOrCreateError::EventOpenError(EventOpenError::IncompatibleMessagingPattern) => {
+                IpcSetupError::Incompatible {
+                    service: config.service_name(which),
+                    reason: format!("{e:?}"),
+                }
+            }
+            e => IpcSetupError::Service {
+                service: config.service_name(which),
+                reason: format!("{e:?}"),
+            },
+        })
+}
+
+/// Opens the estimate event service (client side).
+pub(crate) fn client_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event, IpcSetupError> {
+    let which = Service::EstimateEvent;
+    let name = config.iox_service_name(which)?;
+    node.service_builder(&name)
+        .event()
+        .open()
+        .map_err(|e| match e {
+            EventOpenError::DoesNotExist => IpcSetupError::NoDaemon {
+                service: config.service_name(which),
+            },
+            e => IpcSetupError::Service {
+                service: config.service_name(which),
+                reason: format!("{e:?}"),
+            },
+        })
+}
+
+/// The event id of "a new estimate was published".
+pub(crate) fn new_estimate_event() -> EventId {
+    EventId::new(EVENT_NEW_ESTIMATE)
+}
+
+fn open_error(service: String, e: PublishSubscribeOpenError) -> IpcSetupError {
+    use PublishSubscribeOpenError as E;
+    match e {
+        E::DoesNotExist => IpcSetupError::NoDaemon { service },
+        E::IncompatibleTypes
+        | E::IncompatibleMessagingPattern
+        | E::IncompatibleAttributes
+        | E::IncompatibleOverflowBehavior => {
+            IpcSetupError::Incompatible {
+                service,
+                reason: format!("{e:?}"),
+            }
+        }
+        e => IpcSetupError::Service {
+            service,
+            reason: format!("{e:?}"),
+        },
+    }
+}
+
+fn open_or_create_error(service: String, e: PublishSubscribeOpenOrCreateError) -> IpcSetupError {
+    match e {
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open) => {
+            match open_error(service, open) {
+                // The service exists, so "does not exist" cannot mean "no daemon" here.
+                IpcSetupError::NoDaemon { service } => IpcSetupError::Service {
+                    service,
+                    reason: format!("{open:?}"),
+                },
+                other => other,
+            }
+        }
+        e => IpcSetupError::Service {
+            service,
+            reason: format!("{e:?}"),
+        },
+    }
+}

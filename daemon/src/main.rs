@@ -1,0 +1,184 @@
+//! `stampd`: the servo-loop daemon. See the `daemon` crate for the library behind it.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use daemon::{Backend, Config, MemoryPublisher};
+
+/// stampd: polls the MicroGiant at the servo rate, fits the encoder time stamps and
+/// publishes position and velocity every cycle.
+#[derive(Debug, Parser)]
+#[command(name = "stampd", version)]
+struct Cli {
+    /// The configuration file (default: built-in defaults, the simulated device).
+    #[arg(short, long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Check a configuration file and exit (0: valid; 2: invalid, the error names the key).
+    #[arg(long, value_name = "FILE")]
+    check_config: Option<PathBuf>,
+    #[command(flatten)]
+    overrides: Overrides,
+    #[command(subcommand)]
+    command: Option<Cmd>,
+}
+
+/// Command-line overrides of common configuration keys.
+#[derive(Debug, clap::Args)]
+struct Overrides {
+    /// Overrides `device.backend` (sim, virtual, vendor).
+    #[arg(long)]
+    backend: Option<Backend>,
+    /// Overrides `loop.rate_hz`.
+    #[arg(long, value_name = "HZ")]
+    rate: Option<f64>,
+    /// Overrides `loop.max_cycles` (stop after N cycles).
+    #[arg(long, value_name = "N")]
+    max_cycles: Option<u64>,
+    /// Overrides `device.scenario` (an hw-sim scenario for the simulated backends).
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Overrides `device.vendor.library`.
+    #[arg(long, value_name = "FILE")]
+    vendor_library: Option<PathBuf>,
+    /// Overrides `ipc.prefix`.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Overrides `record.dir`: write a recording of every cycle.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
+    /// Exit with an error when real-time scheduling is not obtained (`realtime.require`).
+    #[arg(long)]
+    require_rt: bool,
+    /// Do not try real-time scheduling (`realtime.enabled = false`).
+    #[arg(long, conflicts_with = "require_rt")]
+    no_rt: bool,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Runs the daemon on the simulated device with a PID client and a logger for a few
+    /// seconds, then prints the estimation error against the reference encoder.
+    Demo(daemon_demo::DemoArgs),
+}
+
+mod daemon_demo {
+    //! `stampd demo` arguments (the demo itself lives in the library).
+    use std::path::PathBuf;
+
+    /// Arguments of `stampd demo`.
+    #[derive(Debug, clap::Args)]
+    pub struct DemoArgs {
+        /// How long to run, seconds.
+        #[arg(long, default_value_t = 5.0)]
+        pub seconds: f64,
+        /// Where to leave the recording (default: a new directory under the system's temp dir).
+        #[arg(long, value_name = "DIR")]
+        pub out: Option<PathBuf>,
+    }
+}
+
+impl Overrides {
+    fn apply(&self, c: &mut Config) {
+        if let Some(b) = self.backend {
+            c.device.backend = b;
+        }
+        if let Some(r) = self.rate {
+            c.servo.rate_hz = r;
+        }
+        if let Some(n) = self.max_cycles {
+            c.servo.max_cycles = n;
+        }
+        if let Some(s) = &self.scenario {
+            c.device.scenario = Some(s.clone());
+        }
+        if let Some(l) = &self.vendor_library {
+            c.device.vendor.library = Some(l.clone());
+        }
+        if let Some(p) = &self.prefix {
+            c.ipc.prefix = p.clone();
+        }
+        if let Some(d) = &self.record {
+            c.record.dir = Some(d.clone());
+        }
+        if self.require_rt {
+            c.realtime.require = true;
+        }
+        if self.no_rt {
+            c.realtime.enabled = false;
+        }
+    }
+}
+
+fn init_logging() {
+    let filter = tracing_subscriber::filter::LevelFilter::INFO;
+    tracing_subscriber::fmt()
+        .with_max_level(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .init();
+}
+
+fn load_config(cli: &Cli) -> anyhow::Result<Config> {
+    let mut config = match &cli.config {
+        Some(path) => Config::load(path)?,
+        None => Config::default(),
+    };
+    cli.overrides.apply(&mut config);
+    config
+        .validate("command line")
+        .context("invalid configuration after command-line overrides")?;
+    Ok(config)
+}
+
+fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
+    let config = load_config(cli)?;
+    let stop = daemon::safety::install_stop_handlers().context("installing signal handlers")?;
+    tracing::info!(
+        "stampd: {} backend at {} Hz",
+        match config.device.backend {
+            Backend::Sim => "sim",
+            Backend::Virtual => "virtual",
+            Backend::Vendor => "vendor",
+        },
+        config.servo.rate_hz
+    );
+    let summary = daemon::run(&config, || Ok(MemoryPublisher::new(0)), stop)?;
+    let dac = summary
+        .final_dac
+        .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
+    println!(
+        "stampd: stopped after {} cycles ({} overruns, {} device errors); DAC at {:.3} V",
+        summary.counters.cycles, summary.counters.overruns, summary.counters.device_errors, dac
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(path) = &cli.check_config {
+        return match daemon::check_config(path) {
+            Ok(_) => {
+                println!("{}: valid", path.display());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("stampd: {e}");
+                ExitCode::from(2)
+            }
+        };
+    }
+    init_logging();
+    let result = match &cli.command {
+        None => run_daemon(&cli),
+        Some(Cmd::Demo(_args)) => Err(anyhow::anyhow!("demo: not built yet")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("stampd: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

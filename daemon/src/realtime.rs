@@ -1,0 +1,165 @@
+//! Real-time set-up of the loop thread: SCHED_FIFO, CPU affinity, `mlockall`, a
+//! prefaulted stack. Without the rights the daemon runs best effort and says so (once);
+//! [`RealtimeSection::require`](crate::config::RealtimeSection::require) turns that into an
+//! error.
+
+use thread_priority::{
+    set_thread_priority_and_policy, thread_native_id, RealtimeThreadSchedulePolicy, ThreadPriority,
+    ThreadPriorityValue, ThreadSchedulePolicy,
+};
+
+use crate::config::RealtimeSection;
+
+/// What the set-up obtained, and what it did not (one message per failed step).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RealtimeReport {
+    /// SCHED_FIFO at the configured priority.
+    pub fifo: bool,
+    /// Memory locked.
+    pub memory_locked: bool,
+    /// Pinned to the configured CPU.
+    pub pinned: bool,
+    /// Why a step failed (empty when all succeeded or real time was disabled).
+    pub problems: Vec<String>,
+}
+
+impl RealtimeReport {
+    /// Whether everything asked for was obtained.
+    pub fn obtained(&self) -> bool {
+        self.problems.is_empty()
+    }
+}
+
+/// Real-time scheduling was required but not obtained.
+#[derive(Debug, thiserror::Error)]
+#[error("real-time scheduling required (--require-rt / realtime.require) but not obtained: {}", .0.join("; "))]
+pub struct RealtimeRequired(pub Vec<String>);
+
+/// Sets up the calling thread as configured; call it on the loop thread before the loop.
+pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
+    let mut report = RealtimeReport::default();
+    if !rt.enabled {
+        report
+            .problems
+            .push("real time disabled in the configuration".into());
+        return report;
+    }
+    match set_fifo(rt.priority) {
+        Ok(()) => report.fifo = true,
+        Err(e) => report.problems.push(format!(
+            "SCHED_FIFO priority {}: {e} (needs CAP_SYS_NICE or LimitRTPRIO)",
+            rt.priority
+        )),
+    }
+    if rt.cpu >= 0 {
+        match pin_to_cpu(rt.cpu as usize) {
+            Ok(()) => report.pinned = true,
+            Err(e) => report
+                .problems
+                .push(format!("CPU affinity {}: {e}", rt.cpu)),
+        }
+    }
+    if rt.lock_memory {
+        match lock_memory() {
+            Ok(()) => report.memory_locked = true,
+            Err(e) => report.problems.push(format!(
+                "mlockall: {e} (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)"
+            )),
+        }
+    }
+    prefault_stack(rt.prefault_stack_kib as usize * 1024);
+    report
+}
+
+/// Checks a report against `require`.
+pub fn check(report: &RealtimeReport, require: bool) -> Result<(), RealtimeRequired> {
+    if require && !report.obtained() {
+        return Err(RealtimeRequired(report.problems.clone()));
+    }
+    Ok(())
+}
+
+fn set_fifo(priority: u8) -> Result<(), String> {
+    let value = ThreadPriorityValue::try_from(priority)?;
+    set_thread_priority_and_policy(
+        thread_native_id(),
+        ThreadPriority::Crossplatform(value),
+        ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+    )
+    .map_err(|e| format!("{e:?}"))
+}
+
+fn pin_to_cpu(cpu: usize) -> Result<(), std::io::Error> {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
+    let rc = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+fn lock_memory() -> Result<(), std::io::Error> {
+    // SAFETY: plain syscall with flags.
+    let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Touches `bytes` of stack so the loop never page-faults on it.
+#[inline(never)]
+fn prefault_stack(bytes: usize) {
+    const CHUNK: usize = 16 * 1024;
+    fn touch(left: usize) {
+        let mut buf = [0u8; CHUNK];
+        std::hint::black_box(&mut buf);
+        if left > CHUNK {
+            touch(left - CHUNK);
+        }
+    }
+    if bytes > 0 {
+        touch(bytes);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disabled_real_time_is_reported_and_required_fails() {
+        let rt = RealtimeSection {
+            enabled: false,
+            ..RealtimeSection::default()
+        };
+        let report = setup_current_thread(&rt);
+        assert!(!report.obtained());
+        assert!(!report.fifo);
+        assert!(check(&report, false).is_ok());
+        let err = check(&report, true).unwrap_err().to_string();
+        assert!(err.contains("required"), "{err}");
+    }
+
+    #[test]
+    fn an_impossible_cpu_is_a_problem_not_a_crash() {
+        let rt = RealtimeSection {
+            cpu: 1000,
+            lock_memory: false,
+            priority: 1,
+            ..RealtimeSection::default()
+        };
+        let report = setup_current_thread(&rt);
+        assert!(!report.pinned);
+        assert!(report
+            .problems
+            .iter()
+            .any(|p| p.contains("CPU affinity 1000")));
+    }
+}

@@ -1,0 +1,226 @@
+//! Putting the daemon together: open the device the configuration names, start the
+//! housekeeping thread, run the loop on its own (real-time) thread until stopped, and set
+//! the DAC to 0 V before returning.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
+
+use crate::config::{Backend, Config};
+use crate::device::{Device, DeviceError, SimDevice, VendorDevice, VendorLoadError, VirtualDevice};
+use crate::housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
+use crate::model::{ModelError, StampModel};
+use crate::publisher::Publisher;
+use crate::realtime::{self, RealtimeReport};
+use crate::recorder::Recorder;
+use crate::samples::Stats;
+use crate::sd_notify::{self, Notifier};
+use crate::servo_loop::{Counters, LoopError, LoopSettings, ServoLoop};
+use crate::timer::{MonotonicTimer, Timer, VirtualTimer};
+
+/// Capacity of the loop's event queue.
+pub const EVENT_QUEUE: usize = 8192;
+
+/// Why the daemon could not start or run.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The simulated world could not be built.
+    #[error("device.scenario {path:?}: {message}")]
+    Scenario {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The simulated device's settings are invalid.
+    #[error("device: {0}")]
+    SimDevice(String),
+    /// The vendor library could not be loaded.
+    #[error(transparent)]
+    Vendor(#[from] VendorLoadError),
+    /// The model file is unusable.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The loop could not start.
+    #[error(transparent)]
+    Loop(#[from] LoopError),
+    /// Real time was required and not obtained.
+    #[error(transparent)]
+    Realtime(#[from] realtime::RealtimeRequired),
+    /// The publisher could not be created.
+    #[error("ipc: {0}")]
+    Publisher(String),
+    /// A thread could not be started, or a file written.
+    #[error("{0}")]
+    Io(String),
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// The loop's counters.
+    pub counters: Counters,
+    /// The final statistics.
+    pub stats: Stats,
+    /// The DAC read back after the final 0 V write (an error when the device is gone).
+    pub final_dac: Result<f64, DeviceError>,
+    /// What real-time set-up obtained.
+    pub realtime: RealtimeReport,
+    /// What the housekeeping thread saw.
+    pub housekeeping: HousekeepingSummary,
+}
+
+fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
+    let d = &config.device;
+    let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
+        Some(path) => {
+            let bad = |message: String| RunError::Scenario {
+                path: path.clone(),
+                message,
+            };
+            let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
+            let world = scenario.world().map_err(|e| bad(e.to_string()))?;
+            let device = scenario
+                .device
+                .to_device_config(0)
+                .map_err(|(key, why)| bad(format!("{key}: {why}")))?;
+            (Box::new(world), device)
+        }
+        None => {
+            let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0])
+                .map_err(|e| RunError::SimDevice(e.to_string()))?;
+            (Box::new(plant), DeviceConfig::default())
+        }
+    };
+    if let Some(path) = &d.sim_device {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| RunError::SimDevice(format!("device.sim_device {path:?}: {e}")))?;
+        device = toml::from_str(&text).map_err(|e| {
+            RunError::SimDevice(format!(
+                "device.sim_device {path:?}: {}",
+                e.to_string().trim_end()
+            ))
+        })?;
+    }
+    Ok((plant, device))
+}
+
+/// Opens the device the configuration names.
+pub fn open_device(config: &Config) -> Result<Box<dyn Device>, RunError> {
+    let d = &config.device;
+    if d.backend == Backend::Vendor {
+        let Some(path) = d.vendor.library.as_deref() else {
+            return Err(RunError::SimDevice(
+                "device.vendor.library is not set".into(),
+            ));
+        };
+        let dev = VendorDevice::load(path, &d.vendor.symbols, d.vendor.registers)?;
+        return Ok(Box::new(dev));
+    }
+    let (plant, device_config) = plant_and_device(config)?;
+    let device = MicroGiant::new(device_config).map_err(|e| RunError::SimDevice(e.to_string()))?;
+    Ok(match d.backend {
+        Backend::Virtual => Box::new(VirtualDevice::virtual_clock(device, plant)),
+        _ => Box::new(SimDevice::sim(device, plant)),
+    })
+}
+
+/// The model the configuration names, or the identity.
+pub fn load_model(config: &Config) -> Result<StampModel, RunError> {
+    Ok(match &config.model.path {
+        Some(path) => StampModel::load(path, config.estimator.clock_hz)?,
+        None => StampModel::identity(),
+    })
+}
+
+impl Timer for Box<dyn Timer + Send> {
+    fn now_ns(&self) -> u64 {
+        (**self).now_ns()
+    }
+    fn wait_until(&mut self, deadline_ns: u64) -> u64 {
+        (**self).wait_until(deadline_ns)
+    }
+}
+
+/// Runs the daemon until `stop` is set (or `loop.max_cycles`): opens the device, starts
+/// housekeeping, runs the loop on a thread of its own with the real-time set-up, and sets
+/// the DAC to 0 V at the end. The publisher is made on the loop thread by `make_publisher`.
+pub fn run<P, F>(
+    config: &Config,
+    make_publisher: F,
+    stop: &AtomicBool,
+) -> Result<RunSummary, RunError>
+where
+    P: Publisher,
+    F: FnOnce() -> Result<P, String> + Send,
+{
+    let device = open_device(config)?;
+    let model = load_model(config)?;
+    let settings = LoopSettings::from_config(config);
+    let recorder = match &config.record.dir {
+        Some(dir) => Some(
+            Recorder::create(dir, config, config.device.backend != Backend::Vendor)
+                .map_err(|e| RunError::Io(format!("record.dir: {e}")))?,
+        ),
+        None => None,
+    };
+    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
+    let setup = HousekeepingSetup {
+        notifier,
+        watchdog: sd_notify::watchdog_interval(),
+        recorder,
+        poll: std::time::Duration::from_millis(5),
+    };
+    let (tx, rx) = crossbeam_channel::bounded(EVENT_QUEUE);
+    let rt = config.realtime;
+    let spin_ns = u64::from(config.servo.spin_us) * 1000;
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("stampd-loop".into())
+            .spawn_scoped(scope, move || {
+                let report = realtime::setup_current_thread(&rt);
+                realtime::check(&report, rt.require)?;
+                if !report.obtained() {
+                    tracing::warn!(
+                        "running best effort, without real-time guarantees: {}",
+                        report.problems.join("; ")
+                    );
+                }
+                let timer: Box<dyn Timer + Send> = if device.is_virtual() {
+                    Box::new(VirtualTimer::new())
+                } else {
+                    Box::new(MonotonicTimer::new(spin_ns))
+                };
+                let publisher = make_publisher().map_err(RunError::Publisher)?;
+                let mut servo = ServoLoop::new(settings, device, publisher, timer)?
+                    .with_events(tx)
+                    .with_model(model)
+                    .with_realtime(report.fifo && (report.memory_locked || !rt.lock_memory));
+                let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
+                    .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
+                servo.run(stop);
+                let final_dac = servo.safe_stop();
+                let stats = servo.stats();
+                let counters = *servo.counters();
+                drop(servo);
+                let housekeeping = housekeeping.finish();
+                Ok(RunSummary {
+                    counters,
+                    stats,
+                    final_dac,
+                    realtime: report,
+                    housekeeping,
+                })
+            })
+            .map_err(|e| RunError::Io(format!("loop thread: {e}")))?;
+        handle
+            .join()
+            .unwrap_or_else(|_| Err(RunError::Io("the loop thread panicked".into())))
+    })
+}
+
+/// Checks a configuration file without starting: parses, validates, and opens nothing.
+pub fn check_config(path: &Path) -> Result<Config, crate::config::ConfigError> {
+    Config::load(path)
+}

@@ -1,0 +1,713 @@
+//! The servo loop: wake, command, freeze, fit, publish, account. Nothing in
+//! [`ServoLoop::run_cycle`] allocates, locks, logs or makes a syscall beyond the device,
+//! the clock and the publisher.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use crossbeam_channel::Sender;
+use estimator::{
+    FitConfig, Flags, PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator, Transition,
+    TriggerMode, REGISTER_DEPTH,
+};
+use hw_sim::register_map::STATUS_OVERRUN;
+
+use crate::config::{Backend, Config, StorageMode};
+use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
+use crate::events::{CycleRecord, Event};
+use crate::histogram::LatencyHistogram;
+use crate::model::StampModel;
+use crate::publisher::Publisher;
+use crate::samples::{
+    Command, CommandFlags, EstimateSample, RawChannel, RawPair, RawSnapshot, SampleFlags, Stats,
+};
+use crate::timer::Timer;
+
+/// Everything the loop needs from the configuration, copied once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopSettings {
+    /// Servo period, ns.
+    pub period_ns: u64,
+    /// Prediction horizon, device ticks.
+    pub horizon_ticks: u64,
+    /// Statistics every this many cycles.
+    pub stats_every: u32,
+    /// Stop after this many cycles (0: no limit).
+    pub max_cycles: u64,
+    /// Wait for each cycle's command (synchronous lockstep).
+    pub sync: bool,
+    /// Longest wait in synchronous mode.
+    pub sync_timeout: Duration,
+    /// The estimator's fit.
+    pub fit: FitConfig,
+    /// Estimated channel index (0 or 1).
+    pub estimate_channel: usize,
+    /// Reference channel index, if any.
+    pub reference_channel: Option<usize>,
+    /// Trigger mode of both channels (the estimated one as configured, the reference in
+    /// normal mode).
+    pub setup: [ChannelSetup; 2],
+    /// Count change per cycle above which a glitch is flagged.
+    pub glitch_counts: u64,
+    /// Output limit, volts.
+    pub limit_volts: f64,
+    /// Command watchdog, cycles.
+    pub watchdog_cycles: u32,
+    /// First reconnect back-off, cycles.
+    pub reconnect_initial_cycles: u32,
+    /// Longest reconnect back-off, cycles.
+    pub reconnect_max_cycles: u32,
+    /// Send a [`Event::Cycle`] each cycle (file output).
+    pub record_cycles: bool,
+}
+
+impl LoopSettings {
+    /// The loop settings of a validated configuration.
+    pub fn from_config(c: &Config) -> Self {
+        let ch = &c.channels;
+        let delay_ticks = (f64::from(ch.skip_delay) * ch.delay_resolution_s * c.estimator.clock_hz)
+            .round() as u64;
+        let mode = match ch.mode {
+            StorageMode::Normal => TriggerMode::Normal,
+            StorageMode::Skip => TriggerMode::Skip(u32::from(ch.skip_delay)),
+            StorageMode::Delay => TriggerMode::Delay(delay_ticks),
+        };
+        let estimate_channel = usize::from(ch.estimate - 1);
+        let mut setup = [ChannelSetup::default(); 2];
+        setup[estimate_channel] = ChannelSetup {
+            mode,
+            delay_units: ch.skip_delay,
+        };
+        LoopSettings {
+            period_ns: c.period_ns(),
+            horizon_ticks: (c.servo.horizon_us * 1e-6 * c.estimator.clock_hz).round() as u64,
+            stats_every: c.servo.stats_every,
+            max_cycles: c.servo.max_cycles,
+            sync: c.servo.sync && c.device.backend == Backend::Virtual,
+            sync_timeout: Duration::from_millis(u64::from(c.servo.sync_timeout_ms)),
+            fit: FitConfig {
+                order: c.estimator.order,
+                stamps: c.estimator.stamps,
+                clock_hz: c.estimator.clock_hz,
+                mode,
+            },
+            estimate_channel,
+            reference_channel: (ch.reference > 0).then(|| usize::from(ch.reference - 1)),
+            setup,
+            glitch_counts: u64::from(ch.glitch_counts),
+            limit_volts: c.output.limit_volts,
+            watchdog_cycles: c.output.watchdog_cycles,
+            reconnect_initial_cycles: c.device.reconnect_initial_cycles,
+            reconnect_max_cycles: c.device.reconnect_max_cycles,
+            record_cycles: c.record.dir.is_some(),
+        }
+    }
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        LoopSettings::from_config(&Config::default())
+    }
+}
+
+/// Counters of the loop's life.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Deadlines missed.
+    pub overruns: u64,
+    /// Cycles with a device error.
+    pub device_errors: u64,
+    /// Successful reconnects.
+    pub reconnects: u64,
+    /// Cycles with the watchdog tripped.
+    pub watchdog_cycles: u64,
+    /// Cycles with lost stamps.
+    pub lost_stamp_cycles: u64,
+    /// Glitches.
+    pub glitches: u64,
+    /// Failed publishes.
+    pub publish_errors: u64,
+    /// Events dropped because the housekeeping queue was full.
+    pub events_dropped: u64,
+}
+
+/// What one cycle did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleOutcome {
+    /// The sample published.
+    pub sample: EstimateSample,
+    /// Whether the device answered.
+    pub device_ok: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Link {
+    Up,
+    Down { retry_at: u64, backoff: u32 },
+}
+
+/// Command and watchdog state.
+#[derive(Clone, Copy, Debug)]
+struct CommandState {
+    last: Option<Command>,
+    cycles_without: u32,
+    tripped: bool,
+}
+
+/// The servo loop over a device `D`, a publisher `P` and a timer `T`.
+pub struct ServoLoop<D, P, T> {
+    s: LoopSettings,
+    device: D,
+    publisher: P,
+    timer: T,
+    events: Option<Sender<Event>>,
+    model: StampModel,
+    estimator: TimeStampEstimator<REGISTER_DEPTH>,
+    decoders: [RegisterDecoder; 2],
+    snapshot: Snapshot,
+    start_ns: u64,
+    next_cycle: u64,
+    sequence: u64,
+    raw_sequence: u64,
+    stats_sequence: u64,
+    pending_flags: u32,
+    rt_flags: u32,
+    link: Link,
+    command: CommandState,
+    last_position: f64,
+    last_count: Option<i64>,
+    last_published_cycle: Option<u64>,
+    counters: Counters,
+    latency: LatencyHistogram,
+    compute: LatencyHistogram,
+    progress: Arc<AtomicU64>,
+    started: bool,
+    freeze_ns: u64,
+    record_new: ([Transition; REGISTER_DEPTH], u8),
+}
+
+impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ServoLoop")
+            .field("settings", &self.s)
+            .field("next_cycle", &self.next_cycle)
+            .field("counters", &self.counters)
+            .finish_non_exhaustive()
+    }
+}
+
+/// Why the loop could not start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LoopError {
+    /// The fit configuration is invalid.
+    #[error("estimator: {0}")]
+    Estimator(estimator::EstimatorError),
+    /// The device could not be configured.
+    #[error("device: {0}")]
+    Device(DeviceError),
+}
+
+impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
+    /// A loop over `device`, configured to the settings `s` (trigger modes written, DAC at
+    /// 0 V). Everything the loop needs is allocated here.
+    pub fn new(s: LoopSettings, mut device: D, publisher: P, timer: T) -> Result<Self, LoopError> {
+        let estimator = TimeStampEstimator::new(s.fit).map_err(LoopError::Estimator)?;
+        device.configure(&s.setup).map_err(LoopError::Device)?;
+        device.write_dac(0.0).map_err(LoopError::Device)?;
+        Ok(ServoLoop {
+            s,
+            device,
+            publisher,
+            timer,
+            events: None,
+            model: StampModel::identity(),
+            estimator,
+            decoders: [RegisterDecoder::new(); 2],
+            snapshot: Snapshot::default(),
+            start_ns: 0,
+            next_cycle: 0,
+            sequence: 0,
+            raw_sequence: 0,
+            stats_sequence: 0,
+            pending_flags: 0,
+            rt_flags: 0,
+            link: Link::Up,
+            command: CommandState {
+                last: None,
+                cycles_without: 0,
+                tripped: false,
+            },
+            last_position: 0.0,
+            last_count: None,
+            last_published_cycle: None,
+            counters: Counters::default(),
+            latency: LatencyHistogram::new(),
+            compute: LatencyHistogram::new(),
+            progress: Arc::new(AtomicU64::new(0)),
+            started: false,
+            freeze_ns: 0,
+            record_new: Default::default(),
+        })
+    }
+
+    /// Sends events to the housekeeping thread through `tx` (bounded; full means dropped
+    /// and counted).
+    pub fn with_events(mut self, tx: Sender<Event>) -> Self {
+        self.events = Some(tx);
+        self
+    }
+
+    /// Applies `model` to every stamp.
+    pub fn with_model(mut self, model: StampModel) -> Self {
+        self.model = model;
+        self
+    }
+
+    /// Marks every sample with [`SampleFlags::RT_NOT_OBTAINED`] when `obtained` is false.
+    pub fn with_realtime(mut self, obtained: bool) -> Self {
+        self.rt_flags = if obtained {
+            0
+        } else {
+            SampleFlags::RT_NOT_OBTAINED
+        };
+        self
+    }
+
+    /// The counter of published samples, for a watchdog outside the loop.
+    pub fn progress(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.progress)
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Wake-up latency histogram.
+    pub fn latency(&self) -> &LatencyHistogram {
+        &self.latency
+    }
+
+    /// Compute-time histogram.
+    pub fn compute(&self) -> &LatencyHistogram {
+        &self.compute
+    }
+
+    /// The publisher.
+    pub fn publisher(&self) -> &P {
+        &self.publisher
+    }
+
+    /// The publisher, mutably.
+    pub fn publisher_mut(&mut self) -> &mut P {
+        &mut self.publisher
+    }
+
+    /// The device.
+    pub fn device(&self) -> &D {
+        &self.device
+    }
+
+    /// The device, mutably.
+    pub fn device_mut(&mut self) -> &mut D {
+        &mut self.device
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LoopSettings {
+        &self.s
+    }
+
+    /// Runs cycles until `stop` is set or `max_cycles` have run.
+    pub fn run(&mut self, stop: &AtomicBool) {
+        while !stop.load(Ordering::Relaxed) {
+            if self.s.max_cycles > 0 && self.counters.cycles >= self.s.max_cycles {
+                return;
+            }
+            self.run_cycle();
+        }
+    }
+
+    /// Sets the DAC to 0 V and reads it back: the last thing before exit.
+    pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
+        self.device.write_dac(0.0)?;
+        self.device.read_dac()
+    }
+
+    /// Runs one cycle: waits for its deadline, applies the command, freezes, estimates and
+    /// publishes.
+    pub fn run_cycle(&mut self) -> CycleOutcome {
+        if !self.started {
+            self.started = true;
+            self.start_ns = self.timer.now_ns();
+        }
+        let cycle = self.next_cycle;
+        let deadline = self.start_ns + cycle * self.s.period_ns;
+        let wake = self.timer.wait_until(deadline);
+        self.device.set_virtual_time(wake - self.start_ns);
+        let latency_ns = wake.saturating_sub(deadline);
+        self.latency.record(latency_ns);
+
+        let mut flags = core::mem::take(&mut self.pending_flags) | self.rt_flags;
+        let (volts, command_cycle) = self.next_command(cycle, &mut flags);
+        let device_ok = self.device_cycle(cycle, volts, &mut flags);
+        let mut sample = if device_ok {
+            self.process_snapshot(cycle, &mut flags)
+        } else {
+            self.failed_sample(cycle)
+        };
+        sample.flags |= flags;
+        if self.s.horizon_ticks > 0 && device_ok {
+            sample.flags |= SampleFlags::PREDICTED;
+        }
+        sample.wake_latency_ns = latency_ns as i64;
+        sample.command_volts = if device_ok { volts } else { 0.0 };
+        sample.command_cycle = command_cycle;
+        self.publish(cycle, &mut sample, device_ok);
+        self.account(cycle, wake);
+        CycleOutcome { sample, device_ok }
+    }
+
+    /// The voltage for this cycle and the cycle its command answered.
+    fn next_command(&mut self, cycle: u64, flags: &mut u32) -> (f64, u64) {
+        let attached = self.publisher.controller_attached();
+        let fresh = match (self.s.sync, self.last_published_cycle) {
+            (true, Some(answering)) if attached => {
+                self.publisher.wait_command(answering, self.s.sync_timeout)
+            }
+            _ => self.publisher.take_latest_command(),
+        };
+        let st = &mut self.command;
+        match fresh {
+            Some(c) => {
+                st.last = Some(c);
+                st.cycles_without = 0;
+            }
+            None => st.cycles_without = st.cycles_without.saturating_add(1),
+        }
+        if !attached {
+            st.last = None;
+            *flags |= SampleFlags::NO_CONTROLLER;
+            return (0.0, u64::MAX);
+        }
+        let expired = st.cycles_without >= self.s.watchdog_cycles;
+        let Some(c) = st.last.filter(|_| !expired) else {
+            *flags |= SampleFlags::WATCHDOG;
+            self.counters.watchdog_cycles += 1;
+            if !st.tripped {
+                st.tripped = true;
+                send(
+                    &self.events,
+                    &mut self.counters,
+                    Event::WatchdogTripped { cycle },
+                );
+            }
+            return (0.0, u64::MAX);
+        };
+        if st.tripped {
+            st.tripped = false;
+            send(
+                &self.events,
+                &mut self.counters,
+                Event::WatchdogCleared { cycle },
+            );
+        }
+        let limit = self.s.limit_volts;
+        let enabled = c.flags & CommandFlags::ENABLE != 0 && c.flags & CommandFlags::ZERO == 0;
+        let asked = if enabled { c.volts } else { 0.0 };
+        let volts = if asked.is_nan() { 0.0 } else { asked };
+        let clamped = volts.clamp(-limit, limit);
+        if clamped.to_bits() != asked.to_bits() {
+            *flags |= SampleFlags::OUTPUT_CLAMPED;
+        }
+        (clamped, c.cycle_answered)
+    }
+
+    /// Writes the DAC and reads the device; handles errors and reconnects. Whether the
+    /// snapshot is fresh.
+    fn device_cycle(&mut self, cycle: u64, volts: f64, flags: &mut u32) -> bool {
+        if let Link::Down { retry_at, backoff } = self.link {
+            if cycle < retry_at {
+                *flags |= SampleFlags::DEVICE_ERROR;
+                return false;
+            }
+            if !self.try_reconnect(cycle, backoff, flags) {
+                return false;
+            }
+        }
+        let result = self.device.write_dac(volts).and_then(|()| {
+            self.freeze_ns = self.timer.now_ns();
+            self.device.freeze_read(&mut self.snapshot)
+        });
+        match result {
+            Ok(()) => true,
+            Err(error) => {
+                // Safe output first; if even that fails the reconnect path retries it.
+                let _ = self.device.write_dac(0.0);
+                let backoff = self.s.reconnect_initial_cycles;
+                self.link = Link::Down {
+                    retry_at: cycle + u64::from(backoff),
+                    backoff,
+                };
+                self.counters.device_errors += 1;
+                *flags |= SampleFlags::DEVICE_ERROR;
+                send(
+                    &self.events,
+                    &mut self.counters,
+                    Event::DeviceError { cycle, error },
+                );
+                false
+            }
+        }
+    }
+
+    fn try_reconnect(&mut self, cycle: u64, backoff: u32, flags: &mut u32) -> bool {
+        let result = self
+            .device
+            .reconnect()
+            .and_then(|()| self.device.configure(&self.s.setup))
+            .and_then(|()| self.device.write_dac(0.0));
+        if result.is_ok() {
+            self.link = Link::Up;
+            self.decoders = [RegisterDecoder::new(); 2];
+            self.estimator.reset();
+            self.last_count = None;
+            self.counters.reconnects += 1;
+            *flags |= SampleFlags::RECONNECTED;
+            send(
+                &self.events,
+                &mut self.counters,
+                Event::Reconnected { cycle },
+            );
+            return true;
+        }
+        let next = backoff.saturating_mul(2).min(self.s.reconnect_max_cycles);
+        self.link = Link::Down {
+            retry_at: cycle + u64::from(next),
+            backoff: next,
+        };
+        self.counters.device_errors += 1;
+        *flags |= SampleFlags::DEVICE_ERROR;
+        send(
+            &self.events,
+            &mut self.counters,
+            Event::ReconnectFailed {
+                cycle,
+                backoff_cycles: next,
+            },
+        );
+        false
+    }
+
+    /// Decodes the snapshot, feeds the estimator and estimates.
+    fn process_snapshot(&mut self, cycle: u64, flags: &mut u32) -> EstimateSample {
+        let ch = self.s.estimate_channel;
+        let regs = self.snapshot.channels[ch];
+        let dec = &mut self.decoders[ch];
+        let freeze_ticks = dec.unwrap_time(self.snapshot.system_time).unwrap_or(0);
+        let mut new = [Transition::default(); REGISTER_DEPTH];
+        let decoded = dec.decode(&regs.pairs, &mut new);
+        let count = dec.unwrap_count(regs.counter);
+        let n = match decoded {
+            Ok(d) => d.new,
+            Err(_) => {
+                *flags |= SampleFlags::GLITCH;
+                0
+            }
+        };
+        if regs.status & STATUS_OVERRUN != 0 {
+            *flags |= SampleFlags::LOST_STAMPS;
+            self.counters.lost_stamp_cycles += 1;
+        }
+        for tr in new.iter_mut().take(n) {
+            *tr = self.model.apply(*tr);
+            if self.estimator.push(*tr).is_err() {
+                *flags |= SampleFlags::GLITCH;
+            }
+        }
+        self.detect_glitch(cycle, count, &new[..n], flags);
+        let reference_count = self.s.reference_channel.map_or(0, |r| {
+            self.decoders[r].unwrap_count(self.snapshot.channels[r].counter)
+        });
+        let e = self.estimator.estimate(Sample {
+            t: freeze_ticks,
+            count,
+            horizon: self.s.horizon_ticks,
+        });
+        self.last_position = e.position;
+        if self.s.record_cycles {
+            self.record_new = (new, n as u8);
+        }
+        EstimateSample {
+            cycle,
+            freeze_ticks,
+            position: e.position,
+            velocity: e.velocity,
+            acceleration: e.acceleration,
+            count,
+            reference_count,
+            residual: e.quality.residual,
+            age_ticks: e.quality.age,
+            flags: e.quality.flags.bits(),
+            stamps_used: e.quality.stamps_used,
+            order: e.quality.order,
+            ..EstimateSample::default()
+        }
+    }
+
+    /// A count jump beyond the glitch limit, or (normal mode) a counter that disagrees with
+    /// the newest stamp although no transition is missing.
+    fn detect_glitch(&mut self, cycle: u64, count: i64, new: &[Transition], flags: &mut u32) {
+        let jumped = self
+            .last_count
+            .is_some_and(|last| count.abs_diff(last) > self.s.glitch_counts);
+        let stamped_count = new.last().map(|t| t.count);
+        let unstamped =
+            self.s.fit.mode == TriggerMode::Normal && stamped_count.is_some_and(|c| c != count);
+        self.last_count = Some(count);
+        if jumped || unstamped {
+            *flags |= SampleFlags::GLITCH;
+            self.counters.glitches += 1;
+            send(&self.events, &mut self.counters, Event::Glitch { cycle });
+        }
+    }
+
+    /// The sample of a cycle without a device: last position, no motion.
+    fn failed_sample(&mut self, cycle: u64) -> EstimateSample {
+        EstimateSample {
+            cycle,
+            position: self.last_position,
+            count: self.last_count.unwrap_or(0),
+            age_ticks: u64::MAX,
+            flags: (Flags::NO_STAMPS | Flags::NO_VELOCITY).bits(),
+            ..EstimateSample::default()
+        }
+    }
+
+    fn publish(&mut self, cycle: u64, sample: &mut EstimateSample, device_ok: bool) {
+        sample.sequence = self.sequence;
+        sample.freeze_ns = self.freeze_ns;
+        sample.publish_ns = self.timer.now_ns();
+        if self.publisher.publish_estimate(sample).is_err() {
+            self.counters.publish_errors += 1;
+        }
+        self.sequence += 1;
+        self.last_published_cycle = Some(cycle);
+        if device_ok {
+            let raw = self.raw_snapshot(cycle, sample);
+            if self.publisher.publish_raw(&raw).is_err() {
+                self.counters.publish_errors += 1;
+            }
+            self.raw_sequence += 1;
+        }
+        if self.sequence == 1 {
+            send(
+                &self.events,
+                &mut self.counters,
+                Event::FirstPublished { cycle },
+            );
+        }
+        if self.s.record_cycles {
+            let (transitions, new_transitions) = core::mem::take(&mut self.record_new);
+            let record = CycleRecord {
+                sample: *sample,
+                transitions,
+                new_transitions,
+                truth: self.device.truth(),
+            };
+            send(&self.events, &mut self.counters, Event::Cycle(record));
+        }
+        self.progress.store(self.sequence, Ordering::Release);
+    }
+
+    fn raw_snapshot(&self, cycle: u64, sample: &EstimateSample) -> RawSnapshot {
+        let mut channels = [RawChannel::default(); 2];
+        for (out, ch) in channels.iter_mut().zip(&self.snapshot.channels) {
+            out.status = ch.status;
+            out.counter = ch.counter;
+            for (p, q) in out.pairs.iter_mut().zip(&ch.pairs) {
+                *p = RawPair {
+                    count: q.count,
+                    reserved: 0,
+                    stamp: q.stamp,
+                };
+            }
+        }
+        RawSnapshot {
+            sequence: self.raw_sequence,
+            cycle,
+            freeze_ns: sample.freeze_ns,
+            system_time: self.snapshot.system_time,
+            command_volts_bits: sample.command_volts.to_bits(),
+            flags: sample.flags & 0xFFFF_0000,
+            reserved: 0,
+            channels,
+        }
+    }
+
+    /// Compute time, overruns, statistics; picks the next deadline on the original grid.
+    fn account(&mut self, cycle: u64, wake: u64) {
+        self.counters.cycles += 1;
+        let done = self.timer.now_ns();
+        self.compute.record(done.saturating_sub(wake));
+        let next_deadline = self.start_ns + (cycle + 1) * self.s.period_ns;
+        let missed = if done > next_deadline {
+            (done - next_deadline) / self.s.period_ns + 1
+        } else {
+            0
+        };
+        if missed > 0 {
+            self.counters.overruns += missed;
+            self.pending_flags |= SampleFlags::OVERRUN;
+            send(
+                &self.events,
+                &mut self.counters,
+                Event::Overrun { cycle, missed },
+            );
+        }
+        self.next_cycle = cycle + 1 + missed;
+        if self.counters.cycles % u64::from(self.s.stats_every) == 0 {
+            self.publish_stats();
+        }
+    }
+
+    /// The statistics so far.
+    pub fn stats(&self) -> Stats {
+        let c = &self.counters;
+        Stats {
+            sequence: self.stats_sequence,
+            cycles: c.cycles,
+            overruns: c.overruns,
+            device_errors: c.device_errors,
+            reconnects: c.reconnects,
+            watchdog_cycles: c.watchdog_cycles,
+            lost_stamp_cycles: c.lost_stamp_cycles,
+            glitches: c.glitches,
+            latency_ns: self.latency.summary(),
+            compute_ns: [self.compute.quantile_ns(0.5), self.compute.max_ns()],
+            flags: self.rt_flags,
+            reserved: 0,
+        }
+    }
+
+    fn publish_stats(&mut self) {
+        let stats = self.stats();
+        if self.publisher.publish_stats(&stats).is_err() {
+            self.counters.publish_errors += 1;
+        }
+        self.stats_sequence += 1;
+        send(&self.events, &mut self.counters, Event::Stats(stats));
+    }
+}
+
+/// Sends without blocking; a full queue drops the event and counts it.
+fn send(events: &Option<Sender<Event>>, counters: &mut Counters, event: Event) {
+    if let Some(tx) = events {
+        if tx.try_send(event).is_err() {
+            counters.events_dropped += 1;
+        }
+    }
+}
