@@ -44,6 +44,7 @@ mod device;
 mod events;
 mod histogram;
 mod housekeeping;
+pub mod ipc;
 mod model;
 mod publisher;
 pub mod realtime;

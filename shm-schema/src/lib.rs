@@ -66,6 +66,8 @@
 //!
 //! [iceoryx2]: https://docs.rs/iceoryx2/0.10.0
 
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 mod command;
 mod estimate_sample;
 mod flags;

@@ -1,8 +1,6 @@
 //! `include/stampd.h` against the Rust layout: a C program compiled with the system's `cc`
 //! prints sizeof, alignment, and every field's offset and size; each must match Rust's.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
-
 use std::collections::BTreeMap;
 use std::mem::{align_of, offset_of, size_of};
 use std::path::Path;

@@ -11,7 +11,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{BackpressureStrategy, PortFactory};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
 
-use super::services::{self, Event, Ipc, PubSub};
+use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
 
 /// Which optional ports a client wants.
@@ -164,7 +164,10 @@ impl ClientPorts {
     /// Whether a daemon publishes estimates right now (its publisher is registered). A
     /// daemon killed with `kill -9` counts until a dead-node sweep removes it.
     pub fn daemon_present(&self) -> bool {
-        self.estimate_service.dynamic_config().number_of_publishers() > 0
+        self.estimate_service
+            .dynamic_config()
+            .number_of_publishers()
+            > 0
     }
 }
 
@@ -193,17 +196,4 @@ fn command_publisher(
             },
             e => port_error("command publisher", config, Service::Command, e),
         })
-}
-
-fn port_error(
-    port: &'static str,
-    config: &IpcConfig,
-    which: Service,
-    e: impl core::fmt::Debug,
-) -> IpcSetupError {
-    IpcSetupError::Port {
-        port,
-        service: config.service_name(which),
-        reason: format!("{e:?}"),
-    }
 }

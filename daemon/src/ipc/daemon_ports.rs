@@ -9,7 +9,7 @@ use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
-use super::services::{self, Event, Ipc, PubSub};
+use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
 
 /// The daemon's iceoryx2 node, services and ports, created once at start-up.
@@ -130,7 +130,9 @@ impl DaemonPorts {
 
     /// Estimate subscribers attached.
     pub fn estimate_subscribers(&self) -> usize {
-        self.estimate_service.dynamic_config().number_of_subscribers()
+        self.estimate_service
+            .dynamic_config()
+            .number_of_subscribers()
     }
 
     /// Raw subscribers (loggers) attached.
@@ -180,17 +182,4 @@ fn daemon_publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
             },
             e => port_error("publisher", config, which, e),
         })
-}
-
-fn port_error(
-    port: &'static str,
-    config: &IpcConfig,
-    which: Service,
-    e: impl core::fmt::Debug,
-) -> IpcSetupError {
-    IpcSetupError::Port {
-        port,
-        service: config.service_name(which),
-        reason: format!("{e:?}"),
-    }
 }

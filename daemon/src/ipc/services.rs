@@ -4,9 +4,7 @@
 use core::fmt::Debug;
 
 use iceoryx2::node::Node;
-use iceoryx2::prelude::{
-    ipc, EventId, NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend,
-};
+use iceoryx2::prelude::{ipc, EventId, NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend};
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -86,8 +84,8 @@ fn max_nodes(limits: &IpcLimits) -> usize {
 /// SIGTERM itself: the DAC goes to 0 V first).
 pub(crate) fn create_node(config: &IpcConfig, name: &str) -> Result<Node<Ipc>, IpcSetupError> {
     let iox = config.iceoryx_config()?;
-    let node_name =
-        NodeName::new(name).map_err(|e| IpcSetupError::Node(format!("node name `{name}`: {e:?}")))?;
+    let node_name = NodeName::new(name)
+        .map_err(|e| IpcSetupError::Node(format!("node name `{name}`: {e:?}")))?;
     NodeBuilder::new()
         .name(&node_name)
         .config(&iox)
@@ -146,12 +144,12 @@ pub(crate) fn daemon_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event
         .disable_notifier_dead_event()
         .open_or_create()
         .map_err(|e| match e {
-            EventOpenOrCreateError::EventOpenError(EventOpenError::IncompatibleMessagingPattern) => {
-                IpcSetupError::Incompatible {
-                    service: config.service_name(which),
-                    reason: format!("{e:?}"),
-                }
-            }
+            EventOpenOrCreateError::EventOpenError(
+                EventOpenError::IncompatibleMessagingPattern,
+            ) => IpcSetupError::Incompatible {
+                service: config.service_name(which),
+                reason: format!("{e:?}"),
+            },
             e => IpcSetupError::Service {
                 service: config.service_name(which),
                 reason: format!("{e:?}"),
@@ -189,12 +187,10 @@ fn open_error(service: String, e: PublishSubscribeOpenError) -> IpcSetupError {
         E::IncompatibleTypes
         | E::IncompatibleMessagingPattern
         | E::IncompatibleAttributes
-        | E::IncompatibleOverflowBehavior => {
-            IpcSetupError::Incompatible {
-                service,
-                reason: format!("{e:?}"),
-            }
-        }
+        | E::IncompatibleOverflowBehavior => IpcSetupError::Incompatible {
+            service,
+            reason: format!("{e:?}"),
+        },
         e => IpcSetupError::Service {
             service,
             reason: format!("{e:?}"),
@@ -218,5 +214,19 @@ fn open_or_create_error(service: String, e: PublishSubscribeOpenOrCreateError) -
             service,
             reason: format!("{e:?}"),
         },
+    }
+}
+
+/// A port that could not be created, with the service it was for.
+pub(crate) fn port_error(
+    port: &'static str,
+    config: &IpcConfig,
+    which: Service,
+    e: impl Debug,
+) -> IpcSetupError {
+    IpcSetupError::Port {
+        port,
+        service: config.service_name(which),
+        reason: format!("{e:?}"),
     }
 }

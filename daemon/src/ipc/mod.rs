@@ -1,0 +1,62 @@
+//! The daemon's iceoryx2 layer: the services of `shm-schema`, created and served by the
+//! daemon ([`DaemonPorts`]) and opened by clients ([`ClientPorts`]).
+//!
+//! ## Services and their settings
+//! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
+//! |---|---|---|---|---|
+//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (16), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
+//! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
+//! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
+//! | `estimate-event` | the only notifier | up to `max_clients` listeners | — | — |
+//!
+//! The daemon's publishers never block: safe overflow replaces the oldest sample, and the
+//! raw service's `DiscardData` back-pressure drops the new sample for a full subscriber
+//! without retrying. The raw service is lossless for a logger that drains its buffer
+//! faster than the daemon fills it (it may stall for `raw_buffer / rate`: 4 s at 1 kHz,
+//! 0.4 s at 10 kHz); a logger that falls further behind keeps the contiguous run it has and
+//! sees the gap in [`RawSnapshot::sequence`](shm_schema::RawSnapshot::sequence), never a
+//! silent drop. Every service allows one publisher, so a second daemon on the same prefix
+//! fails with [`IpcSetupError::AlreadyRunning`] and a second controller with
+//! [`IpcSetupError::ControllerBusy`].
+//!
+//! ## Configuration and isolation
+//! [`IpcConfig`] (prefix, iceoryx2 root path, [`IpcLimits`]) builds the iceoryx2 `Config` in
+//! code: no config file is searched, so iceoryx2's "No config file was loaded" warning never
+//! appears. Tests use a unique prefix and a temporary root each. iceoryx2's own signal
+//! handling is disabled: the daemon handles SIGINT and SIGTERM.
+//!
+//! ## Crashed processes
+//! [`remove_dead_nodes`] lists the iceoryx2 nodes and removes the stale resources of dead
+//! ones (ports, service registrations, shared memory). [`DaemonPorts::new`] runs it before
+//! creating anything; the daemon's housekeeping thread should run it periodically, off the
+//! servo loop, so that a controller killed with `kill -9` frees the command service for the
+//! next one (a new client's node creation also sweeps dead nodes).
+//!
+//! ## Permissions
+//! iceoryx2 resources are owner-only: the daemon and its clients run as one service user.
+//!
+//! ## Allocation per cycle
+//! ALLOCATION-NOTES
+//!
+//! ## Threads
+//! iceoryx2's single-threaded ports are not `Send`: create [`DaemonPorts`] on the servo
+//! thread and [`ClientPorts`] on the thread that uses them.
+//!
+//! ## For client-lib
+//! [`ClientPorts`] depends only on `shm-schema`, iceoryx2 and this module's configuration
+//! and service definitions, so `client-lib` can reuse it (or move this module into a crate of
+//! its own) without pulling in the daemon's loop.
+
+mod cleanup;
+mod client_ports;
+mod config;
+mod daemon_ports;
+mod error;
+mod services;
+
+pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};
+pub use client_ports::{ClientPorts, ClientRole};
+pub use config::{IpcConfig, IpcLimits};
+pub use daemon_ports::DaemonPorts;
+pub use error::{IpcError, IpcSetupError};
