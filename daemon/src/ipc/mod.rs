@@ -37,7 +37,27 @@
 //! iceoryx2 resources are owner-only: the daemon and its clients run as one service user.
 //!
 //! ## Allocation per cycle
-//! ALLOCATION-NOTES
+//! Measured with a counting global allocator (test `ipc_allocation`), in steady state:
+//!
+//! | call | allocations | bytes | freed |
+//! |---|---|---|---|
+//! | [`DaemonPorts::publish_estimate`] (loan, write, send, notify) | 1 | 48 | yes, at send |
+//! | [`DaemonPorts::publish_raw`] | 1 | 48 | yes |
+//! | [`DaemonPorts::publish_stats`] (every N cycles) | 1 | 48 | yes |
+//! | [`DaemonPorts::take_latest_command`], connection counts | 0 | 0 | — |
+//! | [`ClientPorts`] receive, event wait | 0 | 0 | — |
+//! | [`ClientPorts::send_command`] | 1 | 48 | yes |
+//!
+//! So the daemon's cycle makes **2 allocations of 48 bytes** (estimate and raw), plus one
+//! more on the cycles that publish stats, each freed before the call returns. They are all
+//! inside iceoryx2 0.10's loan: every loaned sample gets an `Rc` of its shared state
+//! (`ChunkMutSharedState`, the `SingleThreaded` policy of `ipc::Service`). There is no
+//! non-allocating send path: `send_copy` and `loan` go through the same loan (checked by
+//! the same test), and the thread-safe service flavour allocates an `Arc` plus a mutex
+//! instead. The notifier, the receive side and the command drain allocate nothing. What
+//! remains is a same-size malloc/free pair, which glibc serves from the thread's tcache
+//! (no lock, no system call; the block is reused every cycle). The test fails if any call
+//! allocates more than stated.
 //!
 //! ## Threads
 //! iceoryx2's single-threaded ports are not `Send`: create [`DaemonPorts`] on the servo
