@@ -85,3 +85,19 @@ fn a_lagging_controller_loses_the_oldest_estimates() {
         assert_eq!(seen, (50 - BUFFER as u64..50).collect::<Vec<_>>());
     });
 }
+
+#[test]
+fn a_client_that_never_waits_on_the_event_does_not_block_the_daemon() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("deaf");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        // Far more notifications than a socket buffer holds: each notify must still return.
+        for seq in 0..20_000 {
+            daemon.publish_estimate(&estimate(seq)).unwrap();
+        }
+        // The pending signal is still there, and the newest estimate with it.
+        assert!(client.wait_estimate_event(Duration::from_secs(5)).unwrap());
+        assert_eq!(client.latest_estimate().unwrap(), Some(estimate(19_999)));
+    });
+}

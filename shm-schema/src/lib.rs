@@ -30,10 +30,13 @@
 //! (16..=31: `FLAG_DEADLINE_MISSED`, `FLAG_WATCHDOG_TRIPPED`, ...). [`FLAG_NAMES`] names them.
 //!
 //! ## Permissions
-//! iceoryx2 creates its shared memory, event and node files owner-only (mode 0600 / 0700):
-//! a client running as another user cannot open the daemon's services. The daemon and all
-//! its clients therefore run as one service user (the systemd unit's dedicated user); a
-//! developer running the demo runs everything as themselves.
+//! iceoryx2 creates the shared memory, event and node files of services and ports
+//! owner-only (mode 0600): a client running as another user cannot open the daemon's
+//! services. The daemon and all its clients therefore run as one service user (the systemd
+//! unit's dedicated user, with `RemoveIPC=no` so systemd does not delete the segments); a
+//! developer running the demo runs everything as themselves. (iceoryx2 also keeps one
+//! 16-byte global management segment in `/dev/shm`, shared by all its users; it holds no
+//! data of ours. Its `dev_permissions` feature, which opens everything up, is not used.)
 //!
 //! ## Example
 //! ```

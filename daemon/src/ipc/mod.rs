@@ -34,7 +34,8 @@
 //! next one (a new client's node creation also sweeps dead nodes).
 //!
 //! ## Permissions
-//! iceoryx2 resources are owner-only: the daemon and its clients run as one service user.
+//! iceoryx2 resources are owner-only (see `shm_schema`'s front page): the daemon and its
+//! clients run as one service user. A client of another user fails to open the services.
 //!
 //! ## Allocation per cycle
 //! Measured with a counting global allocator (test `ipc_allocation`), in steady state:
