@@ -1,6 +1,41 @@
 //! The daemon's iceoryx2 layer: the services of `shm-schema`, created and served by the
 //! daemon ([`DaemonPorts`]) and opened by clients ([`ClientPorts`]).
 //!
+//! ## Example
+//! A daemon's ports and a client's, in one process for the example:
+//! ```
+//! use std::time::Duration;
+//!
+//! use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
+//! use shm_schema::{Command, EstimateSample, COMMAND_ENABLE};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let root = tempfile::tempdir()?; // isolation: a private iceoryx2 root and prefix
+//! let mut config = IpcConfig::with_prefix(&format!("stampd-doc/{}", std::process::id()));
+//! config.root = Some(root.path().to_path_buf());
+//!
+//! let mut daemon = DaemonPorts::new(&config)?;
+//! let role = ClientRole { raw: false, controller: true };
+//! let mut controller = ClientPorts::open(&config, role)?;
+//!
+//! let sample = EstimateSample { cycle: 7, position: 1.5, ..EstimateSample::default() };
+//! daemon.publish_estimate(&sample)?;
+//! assert!(controller.wait_estimate_event(Duration::from_secs(5))?);
+//! let estimate = controller.receive_estimate()?.ok_or("no estimate")?;
+//! assert_eq!(estimate.position, 1.5);
+//!
+//! let command = Command {
+//!     cycle_answered: estimate.cycle,
+//!     volts: 0.25,
+//!     flags: COMMAND_ENABLE,
+//!     ..Command::default()
+//! };
+//! controller.send_command(&command)?;
+//! assert_eq!(daemon.take_latest_command(), Some(command));
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
