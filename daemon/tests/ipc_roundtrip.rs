@@ -5,7 +5,7 @@ mod ipc_common;
 
 use std::time::Duration;
 
-use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcSetupError};
+use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
 use ipc_common::{estimate, isolated, raw, within};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 
@@ -107,6 +107,11 @@ fn commands_reach_the_daemon_newest_kept() {
         let mut daemon = DaemonPorts::new(&config).unwrap();
         assert!(!daemon.controller_attached());
         assert_eq!(daemon.take_latest_command(), None);
+        // A client without the controller role cannot command.
+        let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert!(!monitor.is_controller());
+        let refused = monitor.send_command(&Command::default());
+        assert_eq!(refused, Err(IpcError::NotController));
         let mut controller = ClientPorts::open(
             &config,
             ClientRole {

@@ -6,9 +6,9 @@ use core::time::Duration;
 
 use iceoryx2::node::Node;
 use iceoryx2::port::listener::Listener;
-use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{BackpressureStrategy, PortFactory};
+use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
 
 use super::services::{self, port_error, Event, Ipc, PubSub};
@@ -50,41 +50,30 @@ impl ClientPorts {
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = services::client_event(&node, config)?;
-        let estimate = estimate_service
-            .subscriber_builder()
-            .history_request(1)
-            .create()
-            .map_err(|e| port_error("subscriber", config, Service::Estimate, e))?;
-        let stats = stats_service
-            .subscriber_builder()
-            .history_request(1)
-            .create()
-            .map_err(|e| port_error("subscriber", config, Service::Stats, e))?;
         let listener = event_service
             .listener_builder()
             .create()
             .map_err(|e| port_error("listener", config, Service::EstimateEvent, e))?;
         let (raw_service, raw) = if role.raw {
-            let service = services::client_pubsub::<RawSnapshot>(&node, config, Service::Raw)?;
-            let subscriber = service
-                .subscriber_builder()
-                .create()
-                .map_err(|e| port_error("subscriber", config, Service::Raw, e))?;
+            let service = services::client_pubsub(&node, config, Service::Raw)?;
+            let subscriber = subscriber(&service, config, Service::Raw, 0)?;
             (Some(service), Some(subscriber))
         } else {
             (None, None)
         };
         let (command_service, command) = if role.controller {
-            let service = services::client_pubsub::<Command>(&node, config, Service::Command)?;
-            let publisher = command_publisher(&service, config)?;
+            let service = services::client_pubsub(&node, config, Service::Command)?;
+            let publisher = services::single_publisher(&service, config, Service::Command, |s| {
+                IpcSetupError::ControllerBusy { service: s }
+            })?;
             (Some(service), Some(publisher))
         } else {
             (None, None)
         };
         Ok(ClientPorts {
-            estimate,
+            estimate: subscriber(&estimate_service, config, Service::Estimate, 1)?,
             raw,
-            stats,
+            stats: subscriber(&stats_service, config, Service::Stats, 1)?,
             listener,
             command,
             estimate_service,
@@ -145,9 +134,9 @@ impl ClientPorts {
         Ok(n > 0)
     }
 
-    /// Sends a command (controllers only: [`IpcError::Send`] without the role).
+    /// Sends a command (controllers only: [`IpcError::NotController`] without the role).
     pub fn send_command(&mut self, command: &Command) -> Result<(), IpcError> {
-        let publisher = self.command.as_ref().ok_or(IpcError::Send)?;
+        let publisher = self.command.as_ref().ok_or(IpcError::NotController)?;
         let sample = publisher.loan_uninit().map_err(|_| IpcError::Loan)?;
         sample
             .write_payload(*command)
@@ -171,7 +160,7 @@ impl ClientPorts {
     }
 }
 
-fn receive<T: Copy + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
+fn receive<T: Copy + core::fmt::Debug + ZeroCopySend>(
     subscriber: &Subscriber<Ipc, T, ()>,
 ) -> Result<Option<T>, IpcError> {
     match subscriber.receive() {
@@ -181,19 +170,16 @@ fn receive<T: Copy + core::fmt::Debug + iceoryx2::prelude::ZeroCopySend>(
     }
 }
 
-fn command_publisher(
-    service: &PubSub<Command>,
+/// A subscriber with the service's full buffer, asking for `history` past samples.
+fn subscriber<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<T>,
     config: &IpcConfig,
-) -> Result<Publisher<Ipc, Command, ()>, IpcSetupError> {
+    which: Service,
+    history: usize,
+) -> Result<Subscriber<Ipc, T, ()>, IpcSetupError> {
     service
-        .publisher_builder()
-        .max_loaned_samples(1)
-        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .subscriber_builder()
+        .history_request(history)
         .create()
-        .map_err(|e| match e {
-            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcSetupError::ControllerBusy {
-                service: config.service_name(Service::Command),
-            },
-            e => port_error("command publisher", config, Service::Command, e),
-        })
+        .map_err(|e| port_error("subscriber", config, which, e))
 }

@@ -3,9 +3,9 @@
 
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
-use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{BackpressureStrategy, PortFactory, ZeroCopySend};
+use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
@@ -170,16 +170,7 @@ fn daemon_publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
     config: &IpcConfig,
     which: Service,
 ) -> Result<Publisher<Ipc, T, ()>, IpcSetupError> {
-    service
-        .publisher_builder()
-        .max_loaned_samples(1)
-        // Only consulted without safe overflow (raw): a full logger loses the new sample.
-        .backpressure_strategy(BackpressureStrategy::DiscardData)
-        .create()
-        .map_err(|e| match e {
-            PublisherCreateError::ExceedsMaxSupportedPublishers => IpcSetupError::AlreadyRunning {
-                service: config.service_name(which),
-            },
-            e => port_error("publisher", config, which, e),
-        })
+    services::single_publisher(service, config, which, |service| {
+        IpcSetupError::AlreadyRunning { service }
+    })
 }

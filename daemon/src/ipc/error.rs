@@ -22,6 +22,9 @@ pub enum IpcError {
     /// Waiting on the estimate event failed (interrupted by a signal, or an internal error).
     #[error("waiting for the estimate event failed")]
     Wait,
+    /// A command was sent by a client opened without the controller role.
+    #[error("this client is not the controller: open it with `ClientRole::controller`")]
+    NotController,
 }
 
 /// Why the ports could not be set up. Names the service and the reason.

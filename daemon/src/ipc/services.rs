@@ -4,7 +4,10 @@
 use core::fmt::Debug;
 
 use iceoryx2::node::Node;
-use iceoryx2::prelude::{ipc, EventId, NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend};
+use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
+use iceoryx2::prelude::{
+    ipc, BackpressureStrategy, EventId, NodeBuilder, NodeName, SignalHandlingMode, ZeroCopySend,
+};
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -229,4 +232,26 @@ pub(crate) fn port_error(
         service: config.service_name(which),
         reason: format!("{e:?}"),
     }
+}
+
+/// The one publisher a service allows, loaning one sample at a time and never blocking:
+/// without safe overflow (raw) a full subscriber loses the new sample. When the slot is
+/// taken, `taken` names the error (another daemon, another controller).
+pub(crate) fn single_publisher<T: Debug + ZeroCopySend + 'static>(
+    service: &PubSub<T>,
+    config: &IpcConfig,
+    which: Service,
+    taken: fn(String) -> IpcSetupError,
+) -> Result<Publisher<Ipc, T, ()>, IpcSetupError> {
+    service
+        .publisher_builder()
+        .max_loaned_samples(1)
+        .backpressure_strategy(BackpressureStrategy::DiscardData)
+        .create()
+        .map_err(|e| match e {
+            PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                taken(config.service_name(which))
+            }
+            e => port_error("publisher", config, which, e),
+        })
 }
