@@ -20,7 +20,7 @@ velocity = 20.0
 lines = 100
 mount = "motor"
 [encoders.ch2]
-lines = 5000
+lines = 1000
 mount = "load"
 "#;
 

@@ -29,7 +29,7 @@ damping = 9e-4
 lines = 100
 mount = "motor"
 [encoders.ch2]
-lines = 5000
+lines = 1000
 mount = "load"
 "#;
 
@@ -81,7 +81,7 @@ backlash = 0.05
 lines = 100
 mount = "motor"
 [encoders.ch2]
-lines = 5000
+lines = 1000
 mount = "load"
 "#;
 

@@ -86,7 +86,11 @@ impl Scenario {
                     .map_err(|e: toml::de::Error| set_err(e.to_string().trim_end().to_string()))?;
             }
         }
-        scenario.validate(origin)?;
+        if sets.is_empty() {
+            scenario.validate(origin)?;
+        } else {
+            scenario.validate(&format!("{origin} (with --set overrides)"))?;
+        }
         Ok(scenario)
     }
 

@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::encoder::{EncoderConfig, Mount, Thresholds};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
-use super::trajectory::{crossing_time, Trajectory};
+use super::trajectory::Crossings;
 
 /// A generated transition waiting to be emitted.
 #[derive(Clone, Copy, Debug)]
@@ -103,39 +103,44 @@ impl Channel {
     /// at `xb` (it starts at the channel's current position). `floor` is the earliest time
     /// a queued transition may carry (the last time already emitted).
     #[inline]
-    pub(crate) fn cross<T: Trajectory>(&mut self, path: &T, ta: f64, tb: f64, xb: f64, floor: f64) {
-        // Successive roots of a monotone path are ordered: each one brackets the next.
-        let (mut lo, mut x_lo) = (ta, self.x);
-        loop {
-            let up = self.thresholds.level(self.count + 1);
-            let level = if up <= xb {
+    pub(crate) fn cross<P: Crossings>(&mut self, path: &P, ta: f64, tb: f64, xb: f64, floor: f64) {
+        // Each root is bracketed by the whole piece, so the solves do not depend on one
+        // another (the processor overlaps them) and their order follows from monotonicity.
+        let piece = path.piece(ta, tb, self.x, xb);
+        if xb >= self.x {
+            loop {
+                let level = self.thresholds.level(self.count + 1);
+                if level > xb {
+                    break;
+                }
                 self.count += 1;
-                up
-            } else {
-                let down = self.thresholds.level(self.count);
-                if down <= xb {
+                let t = path.crossing(&piece, level);
+                self.queue(path, t, level, floor);
+            }
+        } else {
+            loop {
+                let level = self.thresholds.level(self.count);
+                if level <= xb {
                     break;
                 }
                 self.count -= 1;
-                down
-            };
-            let t = crossing_time(path, level, lo, tb, x_lo - level, xb - level);
-            self.queue(path, t, level, floor);
-            (lo, x_lo) = (t, level);
+                let t = path.crossing(&piece, level);
+                self.queue(path, t, level, floor);
+            }
         }
         self.x = xb;
     }
 
     #[inline]
-    fn queue<T: Trajectory>(&mut self, path: &T, t: f64, level: f64, floor: f64) {
+    fn queue<P: Crossings>(&mut self, path: &P, t: f64, level: f64, floor: f64) {
         let (time_s, x_true) = match &mut self.jitter {
-            None => (t.max(self.last_queued).max(floor), level),
+            None => (not_before(not_before(t, self.last_queued), floor), level),
             Some(j) => {
                 let noise =
                     (j.sigma * standard_normal(&mut j.rng)).clamp(-4.0 * j.sigma, 4.0 * j.sigma);
-                let tj = (t + noise).max(self.last_queued).max(floor);
+                let tj = not_before(not_before(t + noise, self.last_queued), floor);
                 // The true position at the jittered time, to first order.
-                let (_, v) = path.eval(t);
+                let v = path.velocity(t);
                 (tj, level + v * (tj - t))
             }
         };
@@ -145,5 +150,15 @@ impl Channel {
             count: self.count,
             x_true,
         });
+    }
+}
+
+/// `t`, or `earliest` when `t` is before it (plain compare: cheaper than `f64::max`).
+#[inline(always)]
+fn not_before(t: f64, earliest: f64) -> f64 {
+    if t < earliest {
+        earliest
+    } else {
+        t
     }
 }

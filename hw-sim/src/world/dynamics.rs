@@ -92,6 +92,12 @@ pub(crate) struct Dynamics {
     /// Load inertia and friction (merged into the motor when the shaft is rigid).
     load: Option<LoadConfig>,
     shaft: Option<ShaftConfig>,
+    /// 1 / motor inertia (rigid: of motor and load together).
+    inv_jm: f64,
+    /// 1 / load inertia (compliant shaft only).
+    inv_jl: f64,
+    /// External torque on the load.
+    ext: f64,
 }
 
 impl Dynamics {
@@ -137,7 +143,18 @@ impl Dynamics {
             (None, None) => {}
         }
         check_friction_step(&motor, step)?;
-        Ok(Self { motor, load, shaft })
+        let inv_jl = match (&shaft, &load) {
+            (Some(_), Some(l)) => 1.0 / l.inertia,
+            _ => 0.0,
+        };
+        Ok(Self {
+            inv_jm: 1.0 / motor.inertia,
+            inv_jl,
+            ext: load.map_or(0.0, |l| l.torque),
+            motor,
+            load,
+            shaft,
+        })
     }
 
     /// Whether motor and load are separate bodies.
@@ -155,6 +172,7 @@ impl Dynamics {
     }
 
     /// Shaft torque from motor to load, N·m.
+    #[inline(always)]
     pub(crate) fn shaft_torque(&self, s: &State) -> f64 {
         let Some(sh) = &self.shaft else {
             return 0.0;
@@ -171,31 +189,26 @@ impl Dynamics {
         sh.stiffness * spring + sh.damping * (s[1] - s[3])
     }
 
+    #[inline(always)]
     fn derivative(&self, s: &State, drive: f64) -> State {
         let m = &self.motor;
-        let friction =
-            m.viscous * s[1] + m.coulomb * (s[1] / m.coulomb_velocity).tanh() + self.cogging(s[0]);
-        let ext = self.load.map_or(0.0, |l| l.torque);
-        if !self.compliant() {
-            let acc = (drive - friction + ext) / m.inertia;
+        let motor_friction =
+            friction(m.viscous, m.coulomb, m.coulomb_velocity, s[1]) + self.cogging(s[0]);
+        let (Some(l), true) = (&self.load, self.compliant()) else {
+            let acc = (drive - motor_friction + self.ext) * self.inv_jm;
             return [s[1], acc, s[1], acc];
-        }
+        };
         let ts = self.shaft_torque(s);
-        let l = self.load.unwrap_or(LoadConfig {
-            inertia: 1.0,
-            viscous: 0.0,
-            coulomb: 0.0,
-            torque: 0.0,
-        });
-        let load_friction = l.viscous * s[3] + l.coulomb * (s[3] / m.coulomb_velocity).tanh();
+        let load_friction = friction(l.viscous, l.coulomb, m.coulomb_velocity, s[3]);
         [
             s[1],
-            (drive - friction - ts) / m.inertia,
+            (drive - motor_friction - ts) * self.inv_jm,
             s[3],
-            (ts - load_friction + ext) / l.inertia,
+            (ts - load_friction + self.ext) * self.inv_jl,
         ]
     }
 
+    #[inline(always)]
     fn cogging(&self, theta: f64) -> f64 {
         self.motor.cogging.map_or(0.0, |c| {
             c.amplitude * (f64::from(c.periods) * theta + c.phase).sin()
@@ -214,6 +227,16 @@ impl Dynamics {
             out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         out
+    }
+}
+
+/// Viscous plus (tanh-smoothed) Coulomb friction torque at velocity `w`.
+#[inline]
+fn friction(viscous: f64, coulomb: f64, coulomb_velocity: f64, w: f64) -> f64 {
+    if coulomb == 0.0 {
+        viscous * w
+    } else {
+        viscous * w + coulomb * (w / coulomb_velocity).tanh()
     }
 }
 

@@ -31,9 +31,23 @@ impl Cubic {
     }
 
     /// The times in `(t0, t0 + h)` where the velocity changes sign, in order.
+    #[inline]
     pub(crate) fn turning_points(&self, h: f64) -> ([f64; 2], usize) {
         // v(τ) = c1 + 2 c2 τ + 3 c3 τ²
         let (a, b, c) = (3.0 * self.c[3], 2.0 * self.c[2], self.c[1]);
+        let v1 = c + h * (b + h * a);
+        // Quick exit, the common case: v keeps its sign at both ends and at its extremum
+        // τ* = -b / 2a (interior when 0 < -b·sgn(a) < 2|a|h; tested without dividing).
+        let same_sign = |v: f64| (v > 0.0) == (c > 0.0) && v != 0.0;
+        let nb = -b * a.signum();
+        let interior = a != 0.0 && nb > 0.0 && nb < 2.0 * a.abs() * h;
+        if c != 0.0 && same_sign(v1) && (!interior || same_sign(c - b * b / (4.0 * a))) {
+            return ([0.0; 2], 0);
+        }
+        self.turning_points_slow(h, a, b, c)
+    }
+
+    fn turning_points_slow(&self, h: f64, a: f64, b: f64, c: f64) -> ([f64; 2], usize) {
         let mut out = [0.0; 2];
         let mut n = 0;
         let mut push = |tau: f64| {
@@ -75,24 +89,47 @@ impl Trajectory for Cubic {
 
 /// The time in `(lo, hi)` at which a path that is monotone over the bracket reaches
 /// `level`, given `f_lo = x(lo) - level` and `f_hi = x(hi) - level` of opposite signs
-/// (`f_hi` may be zero). Bracketed Newton with bisection fallback.
+/// (`f_hi` may be zero). Bracketed Newton with bisection fallback, from the secant guess.
 #[inline]
 pub(crate) fn crossing_time<T: Trajectory>(
     path: &T,
     level: f64,
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     f_lo: f64,
     f_hi: f64,
 ) -> f64 {
-    let rising = f_lo < 0.0;
     // Secant first guess: for short steps it is already close.
-    let mut t = lo + (hi - lo) * (f_lo / (f_lo - f_hi));
-    if !(t > lo && t < hi) {
-        t = 0.5 * (lo + hi);
-    }
-    let tol = 1e-13 + 4.0 * f64::EPSILON * hi.abs();
-    for _ in 0..64 {
+    let inv_slope = (hi - lo) / (f_hi - f_lo);
+    let t = lo - f_lo * inv_slope;
+    crossing_from(path, level, lo, hi, f_lo < 0.0, t, inv_slope)
+}
+
+/// Like [`crossing_time`], starting at `start` (clamped into the bracket); `rising` says
+/// whether the path goes up through `level`, `inv_slope` is the inverse chord slope of the
+/// bracket (s per count).
+///
+/// The first two corrections use the chord slope (no division: on a short, nearly straight
+/// piece they converge as fast as Newton's), then Newton's method, always kept inside the
+/// shrinking bracket (bisection when a step would leave it).
+#[inline]
+pub(crate) fn crossing_from<T: Trajectory>(
+    path: &T,
+    level: f64,
+    mut lo: f64,
+    mut hi: f64,
+    rising: bool,
+    start: f64,
+    inv_slope: f64,
+) -> f64 {
+    let mut t = if start > lo && start < hi {
+        start
+    } else {
+        0.5 * (lo + hi)
+    };
+    // Far below the 50 ns stamp tick; relative part for long runs.
+    let tol = 1e-12 + 4.0 * f64::EPSILON * hi.abs();
+    for iter in 0..64 {
         let (x, v) = path.eval(t);
         let f = x - level;
         if f == 0.0 {
@@ -107,8 +144,12 @@ pub(crate) fn crossing_time<T: Trajectory>(
         if hi - lo <= tol {
             break;
         }
-        let newton = t - f / v;
-        let next = if v != 0.0 && newton > lo && newton < hi {
+        let newton = if iter < 2 {
+            t - f * inv_slope
+        } else {
+            t - f / v
+        };
+        let next = if newton > lo && newton < hi {
             newton
         } else {
             0.5 * (lo + hi)
@@ -118,7 +159,152 @@ pub(crate) fn crossing_time<T: Trajectory>(
         }
         t = next;
     }
-    hi
+    0.5 * (lo + hi)
+}
+
+/// One monotone piece `[lo, hi]` of a cubic, expanded around `lo`:
+/// `x(lo + s) = x_lo + a1 s + a2 s² + a3 s³`, for roots by series reversion.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Piece {
+    lo: f64,
+    hi: f64,
+    x_lo: f64,
+    x_hi: f64,
+    inv_a1: f64,
+    p: f64,
+    q: f64,
+}
+
+impl Piece {
+    /// The root for `level` by reverting the series, when its truncation error is provably
+    /// below 1e-13 s; `None` sends the caller to the iterative solver.
+    #[inline(always)]
+    fn series_root(&self, level: f64) -> Option<f64> {
+        let u = (level - self.x_lo) * self.inv_a1;
+        let (pu, qu2) = (self.p * u, self.q * u * u);
+        // s = u - p u² + (2p² - q) u³ + (5pq - 5p³) u⁴ + ...: keep three terms when the
+        // fourth is negligible and the series converges fast.
+        let next = 5.0 * pu.abs() * (pu * pu + qu2.abs()) * u.abs();
+        if !(pu.abs() < 0.05 && qu2.abs() < 0.05 && next < 1e-13) {
+            return None;
+        }
+        let s = u * (1.0 - pu + (2.0 * pu * pu - qu2));
+        let t = self.lo + s;
+        (t > self.lo && t <= self.hi).then_some(t)
+    }
+
+    /// The root for `level` on `cubic`: series reversion, or bracketed iteration.
+    #[inline(always)]
+    fn cubic_root(&self, cubic: &Cubic, level: f64) -> f64 {
+        match self.series_root(level) {
+            Some(t) => t,
+            None => self.iterate(cubic, level),
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn iterate(&self, cubic: &Cubic, level: f64) -> f64 {
+        crossing_time(
+            cubic,
+            level,
+            self.lo,
+            self.hi,
+            self.x_lo - level,
+            self.x_hi - level,
+        )
+    }
+}
+
+impl Cubic {
+    /// The piece `[lo, hi]` of this cubic, on which it is monotone from `x_lo` to `x_hi`.
+    #[inline]
+    pub(crate) fn piece(&self, lo: f64, hi: f64, x_lo: f64, x_hi: f64) -> Piece {
+        let tau = lo - self.t0;
+        let [_, c1, c2, c3] = self.c;
+        let a1 = c1 + tau * (2.0 * c2 + tau * 3.0 * c3);
+        let a2 = c2 + 3.0 * c3 * tau;
+        let inv_a1 = if a1 != 0.0 { 1.0 / a1 } else { 0.0 };
+        Piece {
+            lo,
+            hi,
+            x_lo,
+            x_hi,
+            inv_a1,
+            // A piece starting at a turning point (a1 = 0) always takes the iterative path.
+            p: if a1 != 0.0 {
+                a2 * inv_a1
+            } else {
+                f64::INFINITY
+            },
+            q: c3 * inv_a1,
+        }
+    }
+}
+
+/// A path over one monotone piece that can locate its level crossings.
+pub(crate) trait Crossings {
+    /// The piece `[lo, hi]`, monotone from `x_lo` to `x_hi`.
+    fn piece(&self, lo: f64, hi: f64, x_lo: f64, x_hi: f64) -> Piece;
+    /// The time in the piece where the path reaches `level` (strictly between its ends'
+    /// positions, or at `x_hi`).
+    fn crossing(&self, piece: &Piece, level: f64) -> f64;
+    /// Velocity at `t`, counts/s.
+    fn velocity(&self, t: f64) -> f64;
+}
+
+impl Crossings for Cubic {
+    #[inline]
+    fn piece(&self, lo: f64, hi: f64, x_lo: f64, x_hi: f64) -> Piece {
+        Cubic::piece(self, lo, hi, x_lo, x_hi)
+    }
+
+    #[inline]
+    fn crossing(&self, piece: &Piece, level: f64) -> f64 {
+        piece.cubic_root(self, level)
+    }
+
+    #[inline]
+    fn velocity(&self, t: f64) -> f64 {
+        self.eval(t).1
+    }
+}
+
+/// An analytic path with its Hermite cubic over the piece: the cubic's (cheap) root is the
+/// starting point of Newton's iteration on the analytic function, which gives the answer.
+pub(crate) struct Polished<'a, T> {
+    /// Hermite interpolant of `exact` over the piece.
+    pub(crate) cubic: Cubic,
+    /// The analytic path.
+    pub(crate) exact: &'a T,
+}
+
+impl<T: Trajectory> Crossings for Polished<'_, T> {
+    #[inline]
+    fn piece(&self, lo: f64, hi: f64, x_lo: f64, x_hi: f64) -> Piece {
+        self.cubic.piece(lo, hi, x_lo, x_hi)
+    }
+
+    #[inline]
+    fn crossing(&self, piece: &Piece, level: f64) -> f64 {
+        let guess = piece.cubic_root(&self.cubic, level);
+        let (f_lo, f_hi) = (piece.x_lo - level, piece.x_hi - level);
+        let inv_slope = (piece.hi - piece.lo) / (f_hi - f_lo);
+        crossing_from(
+            self.exact,
+            level,
+            piece.lo,
+            piece.hi,
+            f_lo < 0.0,
+            guess,
+            inv_slope,
+        )
+    }
+
+    #[inline]
+    fn velocity(&self, t: f64) -> f64 {
+        self.exact.eval(t).1
+    }
 }
 
 #[cfg(test)]

@@ -2,13 +2,13 @@
 
 use crate::plant::{Edge, Plant};
 
-use super::channel::Channel;
+use super::channel::{Channel, Pending};
 use super::config::{EncodersConfig, PlantConfig, PlantKind};
 use super::dynamics::{Dynamics, State};
 use super::encoder::Mount;
 use super::error::WorldError;
 use super::profile::Profile;
-use super::trajectory::{crossing_time, Cubic, Trajectory};
+use super::trajectory::{crossing_time, Cubic, Polished, Trajectory};
 
 /// A transition as the world emitted it, with the true position of its encoder at the
 /// emitted time (that channel's counts, effects excluded).
@@ -19,6 +19,9 @@ pub struct EdgeTruth {
     /// True position of the channel's disk at `edge.time_s`, counts.
     pub x_true: f64,
 }
+
+/// Queued transitions of a channel that trigger a hand-over before the end of `advance`.
+const FLUSH_BATCH: usize = 1024;
 
 #[derive(Clone, Debug)]
 enum Motion {
@@ -129,34 +132,48 @@ impl World {
     /// Emits queued transitions up to `limit`, merged across channels in time order.
     fn flush(&mut self, limit: f64, sink: &mut dyn FnMut(Edge)) {
         loop {
-            let mut best: Option<(usize, f64)> = None;
-            for (i, ch) in self.channels.iter().enumerate() {
-                if let Some(p) = ch.pending.front() {
-                    if p.time_s <= limit && best.is_none_or(|(_, t)| p.time_s < t) {
-                        best = Some((i, p.time_s));
-                    }
-                }
-            }
-            let Some((i, _)) = best else { break };
-            let ch = &mut self.channels[i];
-            let Some(p) = ch.pending.pop_front() else {
+            let head = |ch: Option<&Channel>| {
+                ch.and_then(|c| c.pending.front())
+                    .map_or(f64::INFINITY, |p| p.time_s)
+            };
+            let (t0, t1) = (head(self.channels.first()), head(self.channels.get(1)));
+            // Ties go to channel 1, as a stable merge would.
+            let (i, t) = if t1 < t0 { (1, t1) } else { (0, t0) };
+            if t > limit {
                 break;
-            };
-            ch.emitted_count = p.count;
-            self.last_emitted = p.time_s;
-            let edge = Edge {
-                channel: i as u8,
-                time_s: p.time_s,
-                count: p.count,
-            };
-            if let Some(log) = &mut self.log {
-                log.push(EdgeTruth {
-                    edge,
-                    x_true: p.x_true,
-                });
             }
-            sink(edge);
+            let other = if i == 0 { t1 } else { t0 };
+            // Emit the run of this channel that comes before the other's next transition.
+            while let Some(p) = self.channels[i].pending.front().copied() {
+                let first = if i == 0 {
+                    p.time_s <= other
+                } else {
+                    p.time_s < other
+                };
+                if !(first && p.time_s <= limit) {
+                    break;
+                }
+                self.channels[i].pending.pop_front();
+                self.emit(i, p, sink);
+            }
         }
+    }
+
+    fn emit(&mut self, i: usize, p: Pending, sink: &mut dyn FnMut(Edge)) {
+        self.channels[i].emitted_count = p.count;
+        self.last_emitted = p.time_s;
+        let edge = Edge {
+            channel: i as u8,
+            time_s: p.time_s,
+            count: p.count,
+        };
+        if let Some(log) = &mut self.log {
+            log.push(EdgeTruth {
+                edge,
+                x_true: p.x_true,
+            });
+        }
+        sink(edge);
     }
 }
 
@@ -178,7 +195,10 @@ impl Plant for World {
                 t0 + (i + 1) as f64 * h
             };
             self.step_once(ta, tb, dac_volts);
-            self.flush(tb - self.horizon, sink);
+            // Hand over in batches: merging long runs is cheaper than every step.
+            if self.channels.iter().any(|c| c.pending.len() >= FLUSH_BATCH) {
+                self.flush(tb - self.horizon, sink);
+            }
         }
         self.flush(t_end_s, sink);
     }
@@ -319,15 +339,31 @@ fn profile_interval(p: &Profile, channels: &mut [Channel], ta: f64, tb: f64, flo
     }
     cuts[n] = tb;
     n += 1;
+    // Angle and velocity at every cut, shared by the channels.
+    let mut at = [(0.0, 0.0); 4];
+    for (a, &t) in at.iter_mut().zip(&cuts[..n]) {
+        let (x, v, _) = p.eval(t);
+        *a = (x, v);
+    }
     for ch in channels.iter_mut() {
         let path = ProfilePath {
             profile: p,
             k: ch.counts_per_rad,
             offset: ch.offset,
         };
-        for w in cuts[..n].windows(2) {
-            let xb = path.eval(w[1]).0;
-            ch.cross(&path, w[0], w[1], xb, floor);
+        for i in 0..n - 1 {
+            let (t0, t1) = (cuts[i], cuts[i + 1]);
+            let x0 = ch.x;
+            let (x1, v0, v1) = (
+                ch.to_counts(at[i + 1].0),
+                ch.counts_per_rad * at[i].1,
+                ch.counts_per_rad * at[i + 1].1,
+            );
+            let polished = Polished {
+                cubic: Cubic::hermite(t0, t1 - t0, x0, v0, x1, v1),
+                exact: &path,
+            };
+            ch.cross(&polished, t0, t1, x1, floor);
         }
     }
 }

@@ -109,25 +109,22 @@ pub fn sine_fit(samples: &[(f64, f64)]) -> (f64, f64, f64) {
     ((x[0] * x[0] + x[1] * x[1]).sqrt(), x[1].atan2(x[0]), x[2])
 }
 
-fn solve3(mut m: [[f64; 3]; 3], mut r: [f64; 3]) -> [f64; 3] {
-    for i in 0..3 {
-        let p = (i..3)
-            .max_by(|&a, &b| m[a][i].abs().total_cmp(&m[b][i].abs()))
-            .unwrap();
-        m.swap(i, p);
-        r.swap(i, p);
-        for k in i + 1..3 {
-            let f = m[k][i] / m[i][i];
-            for c in i..3 {
-                m[k][c] -= f * m[i][c];
-            }
-            r[k] -= f * r[i];
-        }
-    }
+/// Solves the 3×3 system `m x = r` by Cramer's rule (the normal equations are well
+/// conditioned here).
+fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> [f64; 3] {
+    let det = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1])
+            - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(m);
     let mut x = [0.0; 3];
-    for i in (0..3).rev() {
-        let s: f64 = (i + 1..3).map(|c| m[i][c] * x[c]).sum();
-        x[i] = (r[i] - s) / m[i][i];
+    for (col, xi) in x.iter_mut().enumerate() {
+        let mut a = m;
+        for (row, ri) in r.iter().enumerate() {
+            a[row][col] = *ri;
+        }
+        *xi = det(a) / d;
     }
     x
 }
