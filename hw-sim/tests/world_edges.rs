@@ -4,7 +4,8 @@
 use std::f64::consts::{PI, TAU};
 
 use hw_sim::{
-    Edge, EncoderConfig, EncodersConfig, Mount, Plant, PlantConfig, ProfileConfig, SineTerm, World,
+    Edge, EncoderConfig, EncodersConfig, Jitter, Mount, Plant, PlantConfig, ProfileConfig,
+    SineTerm, World,
 };
 
 fn run(world: &mut World, t_end: f64, servo_hz: f64) -> Vec<Edge> {
@@ -171,4 +172,60 @@ fn truth_counts_follow_the_profile() {
     let expected = (0.3 + 1.0) * 400.0 / TAU;
     assert!((world.truth_counts()[0] - expected).abs() < 1e-9);
     assert_eq!(world.counts()[0], (expected + 0.5).floor() as i64);
+}
+
+#[test]
+fn jittered_edges_stay_in_order_and_never_precede_a_freeze() {
+    let mut encoders = EncodersConfig {
+        ch1: EncoderConfig::ideal(100, Mount::Motor),
+        ch2: Some(EncoderConfig::ideal(5000, Mount::Load)),
+    };
+    for ch in [Some(&mut encoders.ch1), encoders.ch2.as_mut()]
+        .into_iter()
+        .flatten()
+    {
+        ch.jitter = Some(Jitter {
+            sigma: 2e-6,
+            seed: None,
+        });
+    }
+    let cfg = PlantConfig::profile(ProfileConfig {
+        velocity: 50.0,
+        ..ProfileConfig::default()
+    });
+    let mut world = World::new(&cfg, &encoders, 7).unwrap();
+    let mut all = Vec::new();
+    let mut t_prev = 0.0;
+    for k in 1..=200 {
+        let t = k as f64 * 1e-4;
+        let mut edges = Vec::new();
+        world.advance(t, 0.0, &mut |e| edges.push(e));
+        assert!(
+            edges.iter().all(|e| e.time_s >= t_prev && e.time_s <= t),
+            "cycle {k}"
+        );
+        t_prev = t;
+        all.extend(edges);
+    }
+    assert!(all.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+    for ch in [0, 1] {
+        let counts: Vec<i64> = all
+            .iter()
+            .filter(|e| e.channel == ch)
+            .map(|e| e.count)
+            .collect();
+        assert!(
+            counts.windows(2).all(|w| w[1] == w[0] + 1),
+            "channel {ch} counts in order"
+        );
+        assert_eq!(*counts.last().unwrap(), world.counts()[ch as usize]);
+    }
+    // The noise is there: channel 1's stamps are not the ideal (c - 0.5) / v.
+    let k = 400.0 / TAU;
+    let off: f64 = all
+        .iter()
+        .filter(|e| e.channel == 0)
+        .map(|e| (e.time_s - (e.count as f64 - 0.5) / (50.0 * k)).abs())
+        .fold(0.0, f64::max);
+    assert!(off > 1e-6 && off <= 8e-6 + 1e-9, "largest offset {off}");
 }

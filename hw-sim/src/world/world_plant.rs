@@ -114,8 +114,14 @@ impl World {
         }
     }
 
-    fn step_once(&mut self, ta: f64, tb: f64, u: f64) {
-        let floor = self.last_emitted;
+    /// One integration step; `handed` is the time up to which the device has been told
+    /// everything (no new transition may come before it).
+    fn step_once(&mut self, ta: f64, tb: f64, u: f64, handed: f64) {
+        let floor = if self.last_emitted > handed {
+            self.last_emitted
+        } else {
+            handed
+        };
         match &mut self.motion {
             Motion::Profile(p) => step_profile(p, &mut self.channels, ta, tb, floor),
             Motion::Dynamics { model, state } => {
@@ -194,7 +200,7 @@ impl Plant for World {
             } else {
                 t0 + (i + 1) as f64 * h
             };
-            self.step_once(ta, tb, dac_volts);
+            self.step_once(ta, tb, dac_volts, t0);
             // Hand over in batches: merging long runs is cheaper than every step.
             if self.channels.iter().any(|c| c.pending.len() >= FLUSH_BATCH) {
                 self.flush(tb - self.horizon, sink);
