@@ -6,6 +6,33 @@ use estimator::{Transition, REGISTER_DEPTH};
 use crate::device::DeviceError;
 use crate::samples::{EstimateSample, Stats};
 
+/// The part of [`Stats`] the housekeeping thread logs (the whole is 648 bytes).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StatsSummary {
+    /// Cycles run.
+    pub cycles: u64,
+    /// Deadlines missed.
+    pub overruns: u64,
+    /// Cycles with a device error.
+    pub device_errors: u64,
+    /// Mean wake-up latency, ns.
+    pub wake_latency_mean_ns: f64,
+    /// Largest wake-up latency, ns.
+    pub wake_latency_max_ns: i64,
+}
+
+impl From<&Stats> for StatsSummary {
+    fn from(s: &Stats) -> Self {
+        StatsSummary {
+            cycles: s.cycles,
+            overruns: s.overruns,
+            device_errors: s.device_errors,
+            wake_latency_mean_ns: s.wake_latency_mean_ns,
+            wake_latency_max_ns: s.wake_latency_max_ns,
+        }
+    }
+}
+
 /// The data of one cycle, for file output (recordings).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CycleRecord {
@@ -20,6 +47,9 @@ pub struct CycleRecord {
 }
 
 /// One event of the loop.
+// Boxing the large cycle record would allocate in the loop: the queue's slots are sized for
+// it instead, once, at start.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event {
     /// The first sample was published (systemd READY=1).
@@ -28,7 +58,7 @@ pub enum Event {
         cycle: u64,
     },
     /// Statistics were published.
-    Stats(Stats),
+    Stats(StatsSummary),
     /// The device failed; the DAC was set to 0 V.
     DeviceError {
         /// The cycle.

@@ -10,7 +10,7 @@ use crossbeam_channel::Receiver;
 
 use crate::events::Event;
 use crate::recorder::Recorder;
-use crate::samples::Stats;
+use crate::events::StatsSummary;
 use crate::sd_notify::Notifier;
 
 /// What the housekeeping thread is given.
@@ -30,7 +30,7 @@ pub struct HousekeepingSetup {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct HousekeepingSummary {
     /// The newest statistics.
-    pub last_stats: Option<Stats>,
+    pub last_stats: Option<StatsSummary>,
     /// Events handled.
     pub events: u64,
     /// Watchdog pings sent.
@@ -138,12 +138,12 @@ impl State {
             Event::Stats(s) => {
                 self.summary.last_stats = Some(s);
                 tracing::debug!(
-                    "cycles {} overruns {} device errors {} latency p99 {} ns max {} ns",
+                    "cycles {} overruns {} device errors {} latency mean {:.0} ns max {} ns",
                     s.cycles,
                     s.overruns,
                     s.device_errors,
-                    s.latency_ns[2],
-                    s.latency_ns[4]
+                    s.wake_latency_mean_ns,
+                    s.wake_latency_max_ns
                 );
             }
             Event::DeviceError { cycle, error } => {

@@ -45,6 +45,7 @@ mod events;
 mod histogram;
 mod housekeeping;
 pub mod ipc;
+mod ipc_publisher;
 mod model;
 mod publisher;
 pub mod realtime;
@@ -62,15 +63,19 @@ pub use device::{
     RegisterDevice, RegisterMap, SimBus, SimDevice, Snapshot, VendorBus, VendorDevice,
     VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime,
 };
-pub use events::{CycleRecord, Event};
+pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
+pub use ipc_publisher::ipc_config;
 pub use model::{ModelError, StampModel, MODEL_FORMAT};
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
 pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
-    Command, CommandFlags, EstimateSample, RawChannel, RawPair, RawSnapshot, SampleFlags, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
+    FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NO_CONTROLLER, FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED,
+    FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_AGE, NO_CYCLE,
 };
 pub use servo_loop::{Counters, CycleOutcome, LoopError, LoopSettings, ServoLoop};
 pub use timer::{monotonic_ns, MonotonicTimer, Timer, VirtualTimer};

@@ -30,6 +30,14 @@ pub trait Publisher {
     fn take_latest_command(&mut self) -> Option<Command>;
     /// Whether a controller is attached (a command publisher exists).
     fn controller_attached(&self) -> bool;
+    /// Estimate subscribers attached (for statistics; 0 when unknown).
+    fn estimate_subscribers(&self) -> u32 {
+        0
+    }
+    /// Raw subscribers (loggers) attached (for statistics; 0 when unknown).
+    fn raw_subscribers(&self) -> u32 {
+        0
+    }
     /// Waits until a command answering `cycle` (or a later one) arrives, at most `timeout`;
     /// the synchronous mode's lockstep. The default polls [`Publisher::take_latest_command`].
     fn wait_command(&mut self, cycle: u64, timeout: Duration) -> Option<Command> {

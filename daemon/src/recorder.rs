@@ -9,7 +9,7 @@ use recording::{
 
 use crate::config::Config;
 use crate::events::CycleRecord;
-use crate::samples::SampleFlags;
+use crate::samples::{FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED};
 
 /// Writes cycles and stored transitions of the estimated channel as a recording, and the
 /// simulator's truth beside it when there is one.
@@ -76,10 +76,10 @@ impl Recorder {
     /// writer refuses (lost stamps make count jumps) are counted, not fatal.
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
         let s = &r.sample;
-        if s.flags & SampleFlags::DEVICE_ERROR != 0 {
+        if s.flags & FLAG_DEVICE_ERROR != 0 {
             return Ok(());
         }
-        if s.flags & SampleFlags::RECONNECTED != 0 {
+        if s.flags & FLAG_DEVICE_RECONNECTED != 0 {
             // The count history restarts: edges from before are not comparable.
             self.last_edge_t = None;
         }

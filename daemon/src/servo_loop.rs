@@ -11,16 +11,20 @@ use estimator::{
     FitConfig, Flags, PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator, Transition,
     TriggerMode, REGISTER_DEPTH,
 };
-use hw_sim::register_map::STATUS_OVERRUN;
+use hw_sim::register_map::{STATUS_ENABLE, STATUS_OVERRUN};
 
 use crate::config::{Backend, Config, StorageMode};
 use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
-use crate::events::{CycleRecord, Event};
+use crate::events::{CycleRecord, Event, StatsSummary};
 use crate::histogram::LatencyHistogram;
 use crate::model::StampModel;
 use crate::publisher::Publisher;
 use crate::samples::{
-    Command, CommandFlags, EstimateSample, RawChannel, RawPair, RawSnapshot, SampleFlags, Stats,
+    latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
+    Stats, COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, FLAG_DEADLINE_MISSED,
+    FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NO_CONTROLLER,
+    FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_WATCHDOG_TRIPPED,
+    LATENCY_BUCKETS, NO_AGE, NO_CYCLE, TRIGGER_DELAY, TRIGGER_NORMAL, TRIGGER_SKIP,
 };
 use crate::timer::Timer;
 
@@ -124,6 +128,8 @@ pub struct Counters {
     pub reconnects: u64,
     /// Cycles with the watchdog tripped.
     pub watchdog_cycles: u64,
+    /// Times the watchdog tripped.
+    pub watchdog_trips: u64,
     /// Cycles with lost stamps.
     pub lost_stamp_cycles: u64,
     /// Glitches.
@@ -179,6 +185,7 @@ pub struct ServoLoop<D, P, T> {
     command: CommandState,
     last_position: f64,
     last_count: Option<i64>,
+    newest_stamp_count: Option<i64>,
     last_published_cycle: Option<u64>,
     counters: Counters,
     latency: LatencyHistogram,
@@ -186,6 +193,12 @@ pub struct ServoLoop<D, P, T> {
     progress: Arc<AtomicU64>,
     started: bool,
     freeze_ns: u64,
+    raw_counts: [i64; 2],
+    raw_new: [u8; 2],
+    raw_freeze_ticks: u64,
+    latency_sum_ns: u64,
+    compute_sum_ns: u64,
+    wake_histogram: [u64; LATENCY_BUCKETS],
     record_new: ([Transition; REGISTER_DEPTH], u8),
 }
 
@@ -242,6 +255,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             },
             last_position: 0.0,
             last_count: None,
+            newest_stamp_count: None,
             last_published_cycle: None,
             counters: Counters::default(),
             latency: LatencyHistogram::new(),
@@ -249,6 +263,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             progress: Arc::new(AtomicU64::new(0)),
             started: false,
             freeze_ns: 0,
+            raw_counts: [0; 2],
+            raw_new: [0; 2],
+            raw_freeze_ticks: 0,
+            latency_sum_ns: 0,
+            compute_sum_ns: 0,
+            wake_histogram: [0; LATENCY_BUCKETS],
             record_new: Default::default(),
         })
     }
@@ -266,13 +286,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self
     }
 
-    /// Marks every sample with [`SampleFlags::RT_NOT_OBTAINED`] when `obtained` is false.
+    /// Marks every sample with [`FLAG_RT_NOT_OBTAINED`] when `obtained` is false.
     pub fn with_realtime(mut self, obtained: bool) -> Self {
-        self.rt_flags = if obtained {
-            0
-        } else {
-            SampleFlags::RT_NOT_OBTAINED
-        };
+        self.rt_flags = if obtained { 0 } else { FLAG_RT_NOT_OBTAINED };
         self
     }
 
@@ -350,6 +366,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.device.set_virtual_time(wake - self.start_ns);
         let latency_ns = wake.saturating_sub(deadline);
         self.latency.record(latency_ns);
+        self.latency_sum_ns += latency_ns;
+        self.wake_histogram[latency_bucket(latency_ns as i64)] += 1;
 
         let mut flags = core::mem::take(&mut self.pending_flags) | self.rt_flags;
         let (volts, command_cycle) = self.next_command(cycle, &mut flags);
@@ -361,7 +379,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         };
         sample.flags |= flags;
         if self.s.horizon_ticks > 0 && device_ok {
-            sample.flags |= SampleFlags::PREDICTED;
+            sample.flags |= FLAG_PREDICTED;
         }
         sample.wake_latency_ns = latency_ns as i64;
         sample.command_volts = if device_ok { volts } else { 0.0 };
@@ -390,22 +408,23 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
         if !attached {
             st.last = None;
-            *flags |= SampleFlags::NO_CONTROLLER;
-            return (0.0, u64::MAX);
+            *flags |= FLAG_NO_CONTROLLER;
+            return (0.0, NO_CYCLE);
         }
         let expired = st.cycles_without >= self.s.watchdog_cycles;
         let Some(c) = st.last.filter(|_| !expired) else {
-            *flags |= SampleFlags::WATCHDOG;
+            *flags |= FLAG_WATCHDOG_TRIPPED;
             self.counters.watchdog_cycles += 1;
             if !st.tripped {
                 st.tripped = true;
+                self.counters.watchdog_trips += 1;
                 send(
                     &self.events,
                     &mut self.counters,
                     Event::WatchdogTripped { cycle },
                 );
             }
-            return (0.0, u64::MAX);
+            return (0.0, NO_CYCLE);
         };
         if st.tripped {
             st.tripped = false;
@@ -416,12 +435,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         let limit = self.s.limit_volts;
-        let enabled = c.flags & CommandFlags::ENABLE != 0 && c.flags & CommandFlags::ZERO == 0;
+        let enabled = c.flags & COMMAND_ENABLE != 0 && c.flags & COMMAND_ZERO == 0;
         let asked = if enabled { c.volts } else { 0.0 };
         let volts = if asked.is_nan() { 0.0 } else { asked };
         let clamped = volts.clamp(-limit, limit);
         if clamped.to_bits() != asked.to_bits() {
-            *flags |= SampleFlags::OUTPUT_CLAMPED;
+            *flags |= FLAG_OUTPUT_CLAMPED;
         }
         (clamped, c.cycle_answered)
     }
@@ -431,7 +450,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     fn device_cycle(&mut self, cycle: u64, volts: f64, flags: &mut u32) -> bool {
         if let Link::Down { retry_at, backoff } = self.link {
             if cycle < retry_at {
-                *flags |= SampleFlags::DEVICE_ERROR;
+                *flags |= FLAG_DEVICE_ERROR;
                 return false;
             }
             if !self.try_reconnect(cycle, backoff, flags) {
@@ -453,7 +472,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                     backoff,
                 };
                 self.counters.device_errors += 1;
-                *flags |= SampleFlags::DEVICE_ERROR;
+                *flags |= FLAG_DEVICE_ERROR;
                 send(
                     &self.events,
                     &mut self.counters,
@@ -475,8 +494,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.decoders = [RegisterDecoder::new(); 2];
             self.estimator.reset();
             self.last_count = None;
+            self.newest_stamp_count = None;
             self.counters.reconnects += 1;
-            *flags |= SampleFlags::RECONNECTED;
+            *flags |= FLAG_DEVICE_RECONNECTED;
             send(
                 &self.events,
                 &mut self.counters,
@@ -490,7 +510,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             backoff: next,
         };
         self.counters.device_errors += 1;
-        *flags |= SampleFlags::DEVICE_ERROR;
+        *flags |= FLAG_DEVICE_ERROR;
         send(
             &self.events,
             &mut self.counters,
@@ -514,24 +534,32 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let n = match decoded {
             Ok(d) => d.new,
             Err(_) => {
-                *flags |= SampleFlags::GLITCH;
+                *flags |= FLAG_GLITCH;
                 0
             }
         };
         if regs.status & STATUS_OVERRUN != 0 {
-            *flags |= SampleFlags::LOST_STAMPS;
+            *flags |= FLAG_LOST_STAMPS;
             self.counters.lost_stamp_cycles += 1;
         }
         for tr in new.iter_mut().take(n) {
             *tr = self.model.apply(*tr);
             if self.estimator.push(*tr).is_err() {
-                *flags |= SampleFlags::GLITCH;
+                *flags |= FLAG_GLITCH;
             }
         }
         self.detect_glitch(cycle, count, &new[..n], flags);
         let reference_count = self.s.reference_channel.map_or(0, |r| {
             self.decoders[r].unwrap_count(self.snapshot.channels[r].counter)
         });
+        self.raw_counts = [0; 2];
+        self.raw_counts[ch] = count;
+        if let Some(r) = self.s.reference_channel {
+            self.raw_counts[r] = reference_count;
+        }
+        self.raw_new = [0; 2];
+        self.raw_new[ch] = n as u8;
+        self.raw_freeze_ticks = freeze_ticks;
         let e = self.estimator.estimate(Sample {
             t: freeze_ticks,
             count,
@@ -549,27 +577,33 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             acceleration: e.acceleration,
             count,
             reference_count,
-            residual: e.quality.residual,
-            age_ticks: e.quality.age,
+            reference_valid: u8::from(self.s.reference_channel.is_some()),
+            quality: SampleQuality {
+                residual: e.quality.residual,
+                age_ticks: e.quality.age,
+                stamps_used: e.quality.stamps_used,
+                order: e.quality.order,
+                _reserved: [0; 6],
+            },
             flags: e.quality.flags.bits(),
-            stamps_used: e.quality.stamps_used,
-            order: e.quality.order,
             ..EstimateSample::default()
         }
     }
 
-    /// A count jump beyond the glitch limit, or (normal mode) a counter that disagrees with
-    /// the newest stamp although no transition is missing.
+    /// A count jump beyond the glitch limit, or (normal mode, where every transition is
+    /// stamped) a counter that disagrees with the newest stamp's count.
     fn detect_glitch(&mut self, cycle: u64, count: i64, new: &[Transition], flags: &mut u32) {
         let jumped = self
             .last_count
             .is_some_and(|last| count.abs_diff(last) > self.s.glitch_counts);
-        let stamped_count = new.last().map(|t| t.count);
-        let unstamped =
-            self.s.fit.mode == TriggerMode::Normal && stamped_count.is_some_and(|c| c != count);
+        if let Some(t) = new.last() {
+            self.newest_stamp_count = Some(t.count);
+        }
+        let unstamped = self.s.fit.mode == TriggerMode::Normal
+            && self.newest_stamp_count.is_some_and(|c| c != count);
         self.last_count = Some(count);
         if jumped || unstamped {
-            *flags |= SampleFlags::GLITCH;
+            *flags |= FLAG_GLITCH;
             self.counters.glitches += 1;
             send(&self.events, &mut self.counters, Event::Glitch { cycle });
         }
@@ -581,7 +615,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             cycle,
             position: self.last_position,
             count: self.last_count.unwrap_or(0),
-            age_ticks: u64::MAX,
+            quality: SampleQuality {
+                age_ticks: NO_AGE,
+                ..SampleQuality::default()
+            },
             flags: (Flags::NO_STAMPS | Flags::NO_VELOCITY).bits(),
             ..EstimateSample::default()
         }
@@ -625,26 +662,41 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
 
     fn raw_snapshot(&self, cycle: u64, sample: &EstimateSample) -> RawSnapshot {
         let mut channels = [RawChannel::default(); 2];
-        for (out, ch) in channels.iter_mut().zip(&self.snapshot.channels) {
-            out.status = ch.status;
-            out.counter = ch.counter;
-            for (p, q) in out.pairs.iter_mut().zip(&ch.pairs) {
-                *p = RawPair {
-                    count: q.count,
-                    reserved: 0,
-                    stamp: q.stamp,
-                };
-            }
+        for (k, (out, ch)) in channels.iter_mut().zip(&self.snapshot.channels).enumerate() {
+            let setup = &self.s.setup[k];
+            let (mode, skip_delay) = match setup.mode {
+                TriggerMode::Normal => (TRIGGER_NORMAL, 0),
+                TriggerMode::Skip(s) => (TRIGGER_SKIP, s.min(u32::from(u16::MAX)) as u16),
+                TriggerMode::Delay(_) => (TRIGGER_DELAY, setup.delay_units),
+            };
+            *out = RawChannel {
+                count: self.raw_counts[k],
+                counter_raw: ch.counter,
+                status: ch.status,
+                skip_delay,
+                pairs: ch.pairs.map(|p| RawStampPair {
+                    count: p.count,
+                    _reserved: 0,
+                    stamp: p.stamp,
+                }),
+                trigger_mode: mode,
+                new_transitions: self.raw_new[k],
+                lost: u8::from(ch.status & STATUS_OVERRUN != 0),
+                enabled: u8::from(ch.status & STATUS_ENABLE != 0),
+                _reserved: [0; 4],
+            };
         }
         RawSnapshot {
             sequence: self.raw_sequence,
             cycle,
+            freeze_ticks: self.raw_freeze_ticks,
+            system_time_raw: self.snapshot.system_time,
             freeze_ns: sample.freeze_ns,
-            system_time: self.snapshot.system_time,
-            command_volts_bits: sample.command_volts.to_bits(),
-            flags: sample.flags & 0xFFFF_0000,
-            reserved: 0,
             channels,
+            dac_volts: sample.command_volts,
+            adc_raw: [0; 4],
+            flags: sample.flags & DAEMON_FLAGS_MASK,
+            _reserved: 0,
         }
     }
 
@@ -652,7 +704,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     fn account(&mut self, cycle: u64, wake: u64) {
         self.counters.cycles += 1;
         let done = self.timer.now_ns();
-        self.compute.record(done.saturating_sub(wake));
+        let compute = done.saturating_sub(wake);
+        self.compute.record(compute);
+        self.compute_sum_ns += compute;
         let next_deadline = self.start_ns + (cycle + 1) * self.s.period_ns;
         let missed = if done > next_deadline {
             (done - next_deadline) / self.s.period_ns + 1
@@ -661,7 +715,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         };
         if missed > 0 {
             self.counters.overruns += missed;
-            self.pending_flags |= SampleFlags::OVERRUN;
+            self.pending_flags |= FLAG_DEADLINE_MISSED;
             send(
                 &self.events,
                 &mut self.counters,
@@ -677,19 +731,29 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// The statistics so far.
     pub fn stats(&self) -> Stats {
         let c = &self.counters;
+        let n = c.cycles.max(1) as f64;
         Stats {
             sequence: self.stats_sequence,
             cycles: c.cycles,
             overruns: c.overruns,
             device_errors: c.device_errors,
             reconnects: c.reconnects,
-            watchdog_cycles: c.watchdog_cycles,
-            lost_stamp_cycles: c.lost_stamp_cycles,
+            watchdog_trips: c.watchdog_trips,
             glitches: c.glitches,
-            latency_ns: self.latency.summary(),
-            compute_ns: [self.compute.quantile_ns(0.5), self.compute.max_ns()],
-            flags: self.rt_flags,
-            reserved: 0,
+            lost_stamp_cycles: c.lost_stamp_cycles,
+            wake_latency_min_ns: self.latency.min_ns() as i64,
+            wake_latency_max_ns: self.latency.max_ns() as i64,
+            wake_latency_mean_ns: self.latency_sum_ns as f64 / n,
+            compute_max_ns: self.compute.max_ns(),
+            compute_mean_ns: self.compute_sum_ns as f64 / n,
+            rate_hz: 1e9 / self.s.period_ns as f64,
+            uptime_ns: self.timer.now_ns().saturating_sub(self.start_ns),
+            controllers: u32::from(self.publisher.controller_attached()),
+            estimate_subscribers: self.publisher.estimate_subscribers(),
+            raw_subscribers: self.publisher.raw_subscribers(),
+            rt_obtained: u8::from(self.rt_flags == 0),
+            _reserved: [0; 3],
+            wake_latency_histogram: self.wake_histogram,
         }
     }
 
@@ -699,7 +763,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.counters.publish_errors += 1;
         }
         self.stats_sequence += 1;
-        send(&self.events, &mut self.counters, Event::Stats(stats));
+        send(&self.events, &mut self.counters, Event::Stats(StatsSummary::from(&stats)));
     }
 }
 

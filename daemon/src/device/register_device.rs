@@ -121,8 +121,12 @@ impl<B: RegisterBus> Device for RegisterDevice<B> {
     }
 
     fn reconnect(&mut self) -> Result<(), DeviceError> {
+        // A probe read first: a transfer error may have passed without re-opening (which
+        // would reset a real device's session).
+        if self.bus.get_long(self.map.dac).is_ok() {
+            return Ok(());
+        }
         self.bus.reconnect()?;
-        // A probe read proves the link works.
         self.bus.get_long(self.map.dac).map(|_| ())
     }
 

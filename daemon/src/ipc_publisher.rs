@@ -1,0 +1,54 @@
+//! The servo loop's [`Publisher`] over iceoryx2: the IPC layer's [`DaemonPorts`].
+
+use crate::config::Config;
+use crate::ipc::{DaemonPorts, IpcConfig, IpcError};
+use crate::publisher::{PublishError, Publisher};
+use crate::samples::{Command, EstimateSample, RawSnapshot, Stats};
+
+impl From<IpcError> for PublishError {
+    fn from(e: IpcError) -> Self {
+        match e {
+            IpcError::Loan => PublishError::NoSlot,
+            _ => PublishError::Transport,
+        }
+    }
+}
+
+impl Publisher for DaemonPorts {
+    fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), PublishError> {
+        Ok(DaemonPorts::publish_estimate(self, sample)?)
+    }
+
+    fn publish_raw(&mut self, raw: &RawSnapshot) -> Result<(), PublishError> {
+        Ok(DaemonPorts::publish_raw(self, raw)?)
+    }
+
+    fn publish_stats(&mut self, stats: &Stats) -> Result<(), PublishError> {
+        Ok(DaemonPorts::publish_stats(self, stats)?)
+    }
+
+    fn take_latest_command(&mut self) -> Option<Command> {
+        DaemonPorts::take_latest_command(self)
+    }
+
+    fn controller_attached(&self) -> bool {
+        DaemonPorts::controller_attached(self)
+    }
+
+    fn estimate_subscribers(&self) -> u32 {
+        self.estimate_subscribers() as u32
+    }
+
+    fn raw_subscribers(&self) -> u32 {
+        DaemonPorts::raw_subscribers(self) as u32
+    }
+}
+
+/// The IPC configuration of a daemon configuration (`[ipc]`).
+pub fn ipc_config(config: &Config) -> IpcConfig {
+    let mut ipc = IpcConfig::with_prefix(&config.ipc.prefix);
+    if !config.ipc.root.is_empty() {
+        ipc.root = Some(config.ipc.root.clone().into());
+    }
+    ipc
+}

@@ -1,0 +1,94 @@
+//! The servo loop's own code allocates nothing per cycle: a counting global allocator,
+//! armed on the loop's thread only, over 20 000 cycles on the virtual backend with the
+//! in-memory publisher, a controller, the event queue and statistics.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use daemon::MemoryPublisher;
+use hw_sim::FaultSchedule;
+
+struct Counting;
+
+thread_local! {
+    static ARMED: Cell<bool> = const { Cell::new(false) };
+    // Per thread, so tests running in parallel do not see each other's allocations.
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn count() {
+    if ARMED.try_with(Cell::get).unwrap_or(false) {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+    }
+}
+
+fn allocations() -> u64 {
+    COUNT.with(Cell::get)
+}
+
+fn reset() {
+    COUNT.with(|c| c.set(0));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn the_loop_allocates_nothing_per_cycle() {
+    let s = common::settings("[loop]\nstats_every = 100\n[record]\ndir = \"/nonexistent\"\n");
+    assert!(s.record_cycles, "cycle records exercise the event path too");
+    let publisher = MemoryPublisher::new(256)
+        .with_responder(common::responder(|e| Some(0.001 * (e.cycle % 7) as f64)));
+    let dev = common::device(common::constant(3000.0), FaultSchedule::none());
+    let (tx, rx) = crossbeam_channel::bounded(1024);
+    let mut servo = common::virtual_loop(s, dev, publisher).with_events(tx);
+    // Warm up: rings fill, decoders prime.
+    for _ in 0..1000 {
+        servo.run_cycle();
+    }
+    reset();
+    ARMED.with(|a| a.set(true));
+    for k in 0..20_000 {
+        servo.run_cycle();
+        // Drain part of the time, so both a full and a draining queue are exercised.
+        if k % 3000 == 0 {
+            ARMED.with(|a| a.set(false));
+            while rx.try_recv().is_ok() {}
+            ARMED.with(|a| a.set(true));
+        }
+    }
+    ARMED.with(|a| a.set(false));
+    let n = allocations();
+    assert_eq!(n, 0, "{n} allocations in 20 000 cycles");
+    let last = servo.publisher().estimates().last().copied().unwrap();
+    assert_eq!(last.cycle, 20_999);
+    assert!(servo.counters().events_dropped > 0, "the queue filled up");
+    // And the loop really did its work: 3000 counts/s.
+    assert!((last.velocity - 3000.0).abs() < 1.0, "{}", last.velocity);
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    reset();
+    ARMED.with(|a| a.set(true));
+    let v = std::hint::black_box(vec![1u8; 10]);
+    ARMED.with(|a| a.set(false));
+    drop(v);
+    assert!(allocations() >= 1);
+}

@@ -1,0 +1,215 @@
+//! The real `stampd` binary: start, publish, stop on SIGTERM with the DAC at 0 V; the
+//! sd_notify protocol against a fake NOTIFY_SOCKET; `--check-config`. Every wait has a
+//! timeout; nothing depends on how fast the machine is.
+
+use std::io::Read;
+use std::os::unix::net::UnixDatagram;
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
+const TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Waits for the child, killing it after `TIMEOUT`.
+fn wait_with_timeout(mut child: Child) -> Output {
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if start.elapsed() > TIMEOUT {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "stampd did not exit within {TIMEOUT:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn sigterm(child: &Child) {
+    // SAFETY: plain kill(2) on our own child.
+    let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
+    assert_eq!(rc, 0);
+}
+
+fn recv(socket: &UnixDatagram) -> String {
+    let mut buf = [0u8; 512];
+    let n = socket
+        .recv(&mut buf)
+        .expect("a notify message within the timeout");
+    String::from_utf8_lossy(&buf[..n]).into_owned()
+}
+
+fn notify_socket(dir: &Path) -> UnixDatagram {
+    let socket = UnixDatagram::bind(dir.join("notify")).unwrap();
+    socket.set_read_timeout(Some(TIMEOUT)).unwrap();
+    socket
+}
+
+#[test]
+fn starts_publishes_notifies_and_stops_on_sigterm_with_the_dac_at_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let socket = notify_socket(dir.path());
+    let rec = dir.path().join("rec");
+    let child = Command::new(STAMPD)
+        .args(["--backend", "sim", "--no-rt", "--record"])
+        .arg(&rec)
+        .env("NOTIFY_SOCKET", dir.path().join("notify"))
+        .env("WATCHDOG_USEC", "100000")
+        .env_remove("WATCHDOG_PID")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // READY=1 comes after the first published cycle, then watchdog pings while it runs.
+    let ready = recv(&socket);
+    assert!(ready.starts_with("READY=1"), "{ready}");
+    for _ in 0..2 {
+        assert_eq!(recv(&socket), "WATCHDOG=1");
+    }
+    sigterm(&child);
+    let mut stopping = recv(&socket);
+    while stopping == "WATCHDOG=1" {
+        stopping = recv(&socket);
+    }
+    assert_eq!(stopping, "STOPPING=1");
+    let out = wait_with_timeout(child);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "stdout:\n{stdout}\nstderr:\n{stderr}");
+    assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
+    // It published: the recording holds the cycles, at 700 counts/s on channel 1.
+    let recording = recording::Recording::read(&rec).unwrap();
+    assert!(recording.cycles.len() >= 3, "{}", recording.cycles.len());
+    let last = recording.cycles.last().unwrap();
+    let t = last.t as f64 / 20e6;
+    let x = last.x_est.unwrap();
+    assert!((x - 700.0 * t).abs() < 2.0, "x {x} at {t} s");
+    assert!(stderr.contains("best effort"), "{stderr}");
+}
+
+#[test]
+fn sigint_also_stops_it_and_max_cycles_ends_a_virtual_run() {
+    let child = Command::new(STAMPD)
+        .args(["--backend", "virtual", "--no-rt", "--max-cycles", "2000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = wait_with_timeout(child);
+    assert!(out.status.success());
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("stopped after 2000 cycles"), "{stdout}");
+
+    let dir = tempfile::tempdir().unwrap();
+    let socket = notify_socket(dir.path());
+    let child = Command::new(STAMPD)
+        .args(["--no-rt"])
+        .env("NOTIFY_SOCKET", dir.path().join("notify"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert!(recv(&socket).starts_with("READY=1"));
+    // SAFETY: kill(2) on our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let out = wait_with_timeout(child);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("DAC at 0.000 V"));
+}
+
+#[test]
+fn check_config_names_the_key_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[loop]\nrate_hz = 50000.0\n").unwrap();
+    let out = Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("loop.rate_hz") && stderr.contains("out of range"),
+        "{stderr}"
+    );
+
+    let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/stampd.toml");
+    let out = Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(&good)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+
+    // A bad override is an error too, naming the key.
+    let out = Command::new(STAMPD)
+        .args(["--rate", "5", "--no-rt"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let mut stderr = String::new();
+    out.stderr.as_slice().read_to_string(&mut stderr).unwrap();
+    assert!(stderr.contains("loop.rate_hz"), "{stderr}");
+}
+
+#[test]
+fn require_rt_fails_clearly_when_real_time_is_disabled() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("c.toml");
+    std::fs::write(&cfg, "[realtime]\nenabled = false\nrequire = true\n").unwrap();
+    let child = Command::new(STAMPD)
+        .arg("--config")
+        .arg(&cfg)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = wait_with_timeout(child);
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("real-time scheduling required"), "{stderr}");
+}
+
+#[test]
+fn the_systemd_unit_verifies_where_systemd_analyze_is_installed() {
+    let Ok(probe) = Command::new("systemd-analyze").arg("--version").output() else {
+        eprintln!("systemd-analyze not installed: unit not verified");
+        return;
+    };
+    assert!(probe.status.success());
+    let unit = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/stampd.service"),
+    )
+    .unwrap();
+    for key in [
+        "Type=notify",
+        "WatchdogSec=",
+        "LimitRTPRIO=",
+        "LimitMEMLOCK=",
+        "RemoveIPC=no",
+        "User=stampd",
+    ] {
+        assert!(unit.contains(key), "{key}");
+    }
+    // Verify against the binary just built.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("stampd.service");
+    std::fs::write(&path, unit.replace("/usr/local/bin/stampd", STAMPD)).unwrap();
+    let out = Command::new("systemd-analyze")
+        .args(["verify", "--man=no"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && stderr.trim().is_empty(), "{stderr}");
+}

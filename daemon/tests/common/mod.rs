@@ -1,0 +1,65 @@
+//! Helpers shared by the daemon's tests.
+#![allow(dead_code)]
+
+use daemon::{
+    Command, Config, LoopSettings, MemoryPublisher, Responder, ServoLoop, VirtualDevice,
+    VirtualTimer, COMMAND_ENABLE,
+};
+use hw_sim::{DeviceConfig, FaultSchedule, MicroGiant, Plant, ScriptedPlant};
+
+/// Loop settings of the default configuration on the virtual backend, with `extra` TOML.
+pub fn settings(extra: &str) -> LoopSettings {
+    let text = format!("[device]\nbackend = \"virtual\"\n{extra}");
+    LoopSettings::from_config(&Config::parse(&text, "<test>").unwrap())
+}
+
+/// A virtual device on `plant` with `faults`.
+pub fn device(plant: Box<dyn Plant + Send>, faults: FaultSchedule) -> VirtualDevice {
+    let config = DeviceConfig {
+        faults,
+        ..DeviceConfig::default()
+    };
+    VirtualDevice::virtual_clock(MicroGiant::new(config).unwrap(), plant)
+}
+
+/// Channel 1 at `v` counts/s, channel 2 at 50 × `v`.
+pub fn constant(v: f64) -> Box<dyn Plant + Send> {
+    Box::new(ScriptedPlant::constant_velocity([v, 50.0 * v]).unwrap())
+}
+
+/// An enabled command for `cycle`.
+pub fn command(sequence: u64, cycle: u64, volts: f64) -> Command {
+    Command {
+        sequence,
+        cycle_answered: cycle,
+        volts,
+        flags: COMMAND_ENABLE,
+        _reserved: 0,
+    }
+}
+
+/// A controller that answers every estimate with `volts(sample)`.
+pub fn responder(
+    mut volts: impl FnMut(&daemon::EstimateSample) -> Option<f64> + Send + 'static,
+) -> Responder {
+    let mut seq = 0;
+    Box::new(move |s| {
+        let v = volts(s)?;
+        seq += 1;
+        Some(command(seq, s.cycle, v))
+    })
+}
+
+/// A loop on the virtual device.
+pub fn virtual_loop(
+    s: LoopSettings,
+    dev: VirtualDevice,
+    publisher: MemoryPublisher,
+) -> ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer> {
+    ServoLoop::new(s, dev, publisher, VirtualTimer::new()).unwrap()
+}
+
+/// The DAC voltage the simulated device outputs.
+pub fn dac(servo: &ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer>) -> f64 {
+    servo.device().bus().simulator().device().dac_volts(0)
+}
