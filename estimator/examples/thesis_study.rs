@@ -297,10 +297,13 @@ fn markdown(rows: &[Result1]) -> Result<String> {
         ),
         (
             "d",
-            "(d) skip 0-10 and delay 0-1 ms on the profiles of appendix B, order 3, 5 stamps",
+            "(d) skip 0-10 and delay 0-1 ms on the profiles of appendix B, orders 3 and 4, 5 stamps",
         ),
     ] {
         writeln!(s, "## {title}\n\n![{case}](case_{case}.png)\n")?;
+        if case == "d" {
+            s += "![d, delay](case_d_delay.png)\n\n";
+        }
         s += header;
         for r in rows.iter().filter(|r| r.case == case) {
             let p = r.profile;
@@ -449,29 +452,40 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
         &by_setting(rows, "c", |r| r.profile.f),
         true,
     )?;
-    let d: Vec<Series> =
-        rows.iter()
-            .filter(|r| r.case == "d")
-            .fold(Vec::<Series>::new(), |mut acc, r| {
-                let name = format!(
-                    "v={} A={:.2} f={}",
-                    r.profile.v,
-                    r.profile.dv / (2.0 * std::f64::consts::PI * r.profile.f),
-                    r.profile.f
-                );
-                if r.delay_s == 0.0 {
-                    match acc.iter_mut().find(|(n, _)| *n == name) {
-                        Some((_, p)) => p.push((r.skip as f64, r.rms_position)),
-                        None => acc.push((name, vec![(r.skip as f64, r.rms_position)])),
-                    }
-                }
-                acc
-            });
+    let series_d = |use_delay: bool| -> Vec<Series> {
+        let mut acc: Vec<Series> = Vec::new();
+        for r in rows.iter().filter(|r| r.case == "d") {
+            let x = if use_delay {
+                r.delay_s * 1e3
+            } else {
+                r.skip as f64
+            };
+            let normal = r.skip == 0 && r.delay_s == 0.0;
+            if !normal && use_delay != (r.delay_s > 0.0) {
+                continue;
+            }
+            let p = r.profile;
+            let a = p.dv / (2.0 * std::f64::consts::PI * p.f);
+            let name = format!("v={} A={a:.2} f={} order {}", p.v, p.f, r.order);
+            match acc.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, points)) => points.push((x, r.rms_position)),
+                None => acc.push((name, vec![(x, r.rms_position)])),
+            }
+        }
+        acc
+    };
     plot(
         &dir.join("case_d.png"),
-        "(d) skip mode, order 3, 5 stamps",
+        "(d) skip mode, 5 stamps",
         "skip",
-        &d,
+        &series_d(false),
+        false,
+    )?;
+    plot(
+        &dir.join("case_d_delay.png"),
+        "(d) delay mode, 5 stamps",
+        "delay [ms]",
+        &series_d(true),
         false,
     )?;
     Ok(())
