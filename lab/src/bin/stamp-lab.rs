@@ -1,0 +1,250 @@
+//! `stamp-lab`: compare the model with the measurements, see where it fails, find the
+//! missing physical effect, add it, watch the error fall. See `lab/README.md`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use lab::{Effect, Progress, ReplayConfig, StoreMode};
+
+#[derive(Parser)]
+#[command(
+    name = "stamp-lab",
+    version,
+    about = "Compare an encoder model with recordings, find and add the missing effect"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Residual of the channel-1 transitions against the model's prediction from the reference.
+    Compare {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Model file (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write PNG plots and index.md into this directory.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Rank the effects missing from the model by the residual they explain (cross-validated).
+    Diagnose {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Model file (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit an effect jointly with the model's and write the new model.
+    Add {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Model file (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// The effect to add.
+        #[arg(long)]
+        effect: Effect,
+        /// The new model file.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+    },
+    /// Run the real-time estimator offline with the model's corrections.
+    Replay {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Model file (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Polynomial order.
+        #[arg(long, default_value_t = 2)]
+        order: u8,
+        /// Stamps in the fit window.
+        #[arg(long, default_value_t = 3)]
+        stamps: u8,
+        /// Store only every (S+1)-th transition.
+        #[arg(long, conflicts_with = "delay")]
+        skip: Option<u32>,
+        /// After a stored transition store none for D seconds.
+        #[arg(long)]
+        delay: Option<f64>,
+        /// Output CSV, one row per cycle.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The error after each step: ideal → +A → +A+B ...
+    Steps {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Starting model (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Effects to add, in order.
+        #[arg(long, required = true)]
+        effect: Vec<Effect>,
+        /// Write the plot here (PNG).
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Inputs with more transitions than this show a progress bar.
+const LONG_INPUT: usize = 200_000;
+
+fn open(rec: &Path, model: Option<&Path>) -> Result<(recording::Recording, lab::Data, lab::Model)> {
+    let bar = Progress::new("reading", 2, true);
+    let (r, data) = lab::open(rec).with_context(|| format!("recording {}", rec.display()))?;
+    bar.finish();
+    let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
+    Ok((r, data, m))
+}
+
+fn print_json(v: &impl serde::Serialize) -> Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Compare {
+            rec,
+            model,
+            json,
+            report,
+        } => {
+            let (_, data, m) = open(&rec, model.as_deref())?;
+            let c = lab::compare(&data, &m);
+            if let Some(dir) = report {
+                lab::write_report(&dir, &data, &m, &c)?;
+                eprintln!("report written to {}", dir.join("index.md").display());
+            }
+            if json {
+                print_json(&c)?;
+            } else {
+                print!("{}", c.text());
+            }
+        }
+        Command::Diagnose { rec, model, json } => {
+            let (_, data, m) = open(&rec, model.as_deref())?;
+            let bar = Progress::new("diagnosing", 1, data.edges.len() > LONG_INPUT);
+            let d = lab::diagnose(&data, &m);
+            bar.finish();
+            if json {
+                print_json(&d)?;
+            } else {
+                print!("{}", d.text());
+            }
+        }
+        Command::Add {
+            rec,
+            model,
+            effect,
+            out,
+        } => {
+            let (_, data, m) = open(&rec, model.as_deref())?;
+            let before = lab::compare(&data, &m);
+            let new = lab::add(&data, &m, effect)?;
+            new.save(&out)?;
+            let after = lab::compare(&data, &new);
+            println!(
+                "added {effect}: residual rms {:.5} -> {:.5} counts; freeze rms {:.2} -> {:.2} ticks; wrote {}",
+                before.rms,
+                after.rms,
+                before.freeze.rms_ticks,
+                after.freeze.rms_ticks,
+                out.display()
+            );
+            println!("{}", new.params_json(effect));
+        }
+        Command::Replay {
+            rec,
+            model,
+            order,
+            stamps,
+            skip,
+            delay,
+            out,
+            json,
+        } => {
+            let r = recording::Recording::read(&rec)
+                .with_context(|| format!("recording {}", rec.display()))?;
+            let data = match lab::Data::new(&r) {
+                Ok(d) => Some(d),
+                Err(lab::LabError::NoReference) => None,
+                Err(e) => return Err(e.into()),
+            };
+            let m = lab::load_model(model.as_deref(), r.meta.ch1.counts_per_rev)?;
+            let mode = match (skip, delay) {
+                (Some(s), _) => StoreMode::Skip(s),
+                (None, Some(d)) => StoreMode::Delay(d),
+                _ => StoreMode::Recorded,
+            };
+            let cfg = ReplayConfig {
+                order,
+                stamps,
+                mode,
+            };
+            let bar = Progress::new(
+                "replaying",
+                r.cycles.len() as u64,
+                r.cycles.len() > LONG_INPUT,
+            );
+            let (rows, summary) =
+                lab::replay(&r, data.as_ref(), &m, &cfg, &mut |k, _| bar.set(k as u64))?;
+            bar.finish();
+            lab::write_csv(&out, &rows)?;
+            if json {
+                print_json(&summary)?;
+            } else {
+                let f = |v: Option<f64>| {
+                    v.map(|x| format!("{x:.6}"))
+                        .unwrap_or_else(|| "n/a (no reference)".into())
+                };
+                println!(
+                    "rms_position {} counts\nrms_velocity {} counts/s\nrms_quantized {} counts\n{} cycles written to {}",
+                    f(summary.rms_position),
+                    f(summary.rms_velocity),
+                    f(summary.rms_quantized),
+                    rows.len(),
+                    out.display()
+                );
+            }
+        }
+        Command::Steps {
+            rec,
+            model,
+            effect,
+            plot,
+            json,
+        } => {
+            let (r, data, m) = open(&rec, model.as_deref())?;
+            let steps = lab::steps(&r, &data, &m, &effect, &ReplayConfig::default())?;
+            if let Some(p) = plot {
+                lab::write_steps_plot(&p, &steps)?;
+            }
+            if json {
+                print_json(&steps)?;
+            } else {
+                print!("{}", lab::steps_table(&steps));
+            }
+        }
+    }
+    Ok(())
+}

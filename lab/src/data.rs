@@ -1,0 +1,352 @@
+//! The operating data of a recording: every channel-1 transition with the reference's
+//! position, velocity, acceleration, the command and the side of the play at its time.
+
+use estimator::SideTracker;
+use recording::Recording;
+
+use crate::LabError;
+
+/// Where the reference position comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceKind {
+    /// Channel 2's time stamps, interpolated linearly between its transitions.
+    Stamps,
+    /// Channel 2's per-cycle counts, interpolated linearly between freezes.
+    Counts,
+}
+
+impl ReferenceKind {
+    /// A short name for reports and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            ReferenceKind::Stamps => "ch2 stamps",
+            ReferenceKind::Counts => "ch2 counts",
+        }
+    }
+}
+
+/// One column per quantity, one row per channel-1 transition with a known position inside
+/// the reference's coverage.
+#[derive(Clone, Debug, Default)]
+pub struct Edges {
+    /// Time, s since the first freeze (device clock).
+    pub t: Vec<f64>,
+    /// The edge crossed: `e` lies between counts `e - 1` and `e`.
+    pub edge: Vec<i64>,
+    /// Nominal position `e - 0.5`, counts.
+    pub position: Vec<f64>,
+    /// Reference position, channel-1 counts.
+    pub reference: Vec<f64>,
+    /// Reference velocity, counts/s.
+    pub velocity: Vec<f64>,
+    /// Reference acceleration, counts/s².
+    pub acceleration: Vec<f64>,
+    /// Command during the transition's cycle, V (0 without commands).
+    pub command: Vec<f64>,
+    /// Side of the play, ±1 (0 before the first drive).
+    pub side: Vec<f64>,
+    /// `sin` and `cos` of the edge's angle over a revolution.
+    pub sin: Vec<f64>,
+    /// See [`Edges::sin`].
+    pub cos: Vec<f64>,
+    /// Whether the reference reverses within 5 ms.
+    pub near_reversal: Vec<bool>,
+}
+
+impl Edges {
+    /// Number of transitions.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether there is none.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// The ideal model's residual: measured position minus reference, counts.
+    pub fn residual(&self, i: usize) -> f64 {
+        self.position[i] - self.reference[i]
+    }
+}
+
+/// Per-cycle reference and timing.
+#[derive(Clone, Debug, Default)]
+pub struct Cycles {
+    /// Freeze tick.
+    pub tick: Vec<u64>,
+    /// Cycle number.
+    pub cycle: Vec<u64>,
+    /// Channel-1 count at the freeze.
+    pub ch1: Vec<i64>,
+    /// Reference position at the freeze, channel-1 counts.
+    pub reference: Vec<f64>,
+    /// Reference velocity, counts per true second (the servo rate's second).
+    pub velocity: Vec<f64>,
+    /// Reference acceleration, counts/s².
+    pub acceleration: Vec<f64>,
+    /// Command, V (0 without).
+    pub command: Vec<f64>,
+}
+
+/// A recording prepared for the analysis.
+#[derive(Clone, Debug)]
+pub struct Data {
+    /// The recording's meta.
+    pub meta: recording::Meta,
+    /// Channel-1 counts per revolution.
+    pub counts_per_rev: u32,
+    /// Where the reference comes from.
+    pub reference: ReferenceKind,
+    /// Whether the recording has commands.
+    pub has_command: bool,
+    /// The transitions.
+    pub edges: Edges,
+    /// The cycles.
+    pub cycles: Cycles,
+    /// The reference's own quantization, channel-1 counts (one reference count).
+    pub reference_step: f64,
+}
+
+/// Time over which the reference velocity is differenced, s.
+const VELOCITY_SPAN_S: f64 = 0.002;
+/// Time over which the reference acceleration is differenced, s.
+const ACCELERATION_SPAN_S: f64 = 0.004;
+/// Half-width of the window counted as "near a reversal", s.
+const REVERSAL_WINDOW_S: f64 = 0.005;
+
+impl Data {
+    /// Prepares `rec`; an error if it has no reference channel or too few transitions.
+    pub fn new(rec: &Recording) -> Result<Data, LabError> {
+        let meta = rec.meta.clone();
+        let Some(ch2) = meta.ch2 else {
+            return Err(LabError::NoReference);
+        };
+        if rec.cycles.len() < 3 {
+            return Err(LabError::TooShort("fewer than 3 cycles".into()));
+        }
+        let ratio = f64::from(meta.ch1.counts_per_rev) / f64::from(ch2.counts_per_rev);
+        let ch2_edges: Vec<(u64, f64)> = rec
+            .edge_positions(2)
+            .iter()
+            .filter_map(|p| p.position.map(|x| (p.t, x * ratio)))
+            .collect();
+        let kind = if ch2_edges.len() >= 2 {
+            ReferenceKind::Stamps
+        } else if rec.cycles.iter().all(|c| c.ch2.is_some()) {
+            ReferenceKind::Counts
+        } else {
+            return Err(LabError::NoReference);
+        };
+        let cycles = cycles(rec, kind, &ch2_edges, ratio);
+        let has_command = rec.cycles.iter().any(|c| c.u.is_some());
+        let edges = edges(rec, kind, &ch2_edges, &cycles, has_command);
+        if edges.len() < 10 {
+            return Err(LabError::TooShort(format!(
+                "only {} channel-1 transitions inside the reference's coverage",
+                edges.len()
+            )));
+        }
+        Ok(Data {
+            counts_per_rev: meta.ch1.counts_per_rev,
+            meta,
+            reference: kind,
+            has_command,
+            edges,
+            cycles,
+            reference_step: ratio,
+        })
+    }
+
+    /// True seconds per device tick, from the freeze times and the nominal servo rate.
+    pub fn seconds_per_tick(&self) -> f64 {
+        crate::freeze::seconds_per_tick(&self.cycles, self.meta.servo_hz, self.meta.clock_hz)
+    }
+}
+
+/// Linear interpolation through `(tick, x)` points in time order, with a moving cursor.
+struct Interpolator<'a> {
+    points: &'a [(u64, f64)],
+    i: usize,
+}
+
+impl<'a> Interpolator<'a> {
+    fn new(points: &'a [(u64, f64)]) -> Self {
+        Interpolator { points, i: 0 }
+    }
+
+    /// The position at `t`, `None` outside the points' span. Calls must come in time order.
+    fn at(&mut self, t: u64) -> Option<f64> {
+        let p = self.points;
+        if p.len() < 2 || t < p[0].0 || t > p[p.len() - 1].0 {
+            return None;
+        }
+        while self.i + 2 < p.len() && p[self.i + 1].0 < t {
+            self.i += 1;
+        }
+        let (a, b) = (p[self.i], p[self.i + 1]);
+        if b.0 == a.0 {
+            return Some(b.1);
+        }
+        let f = (t - a.0) as f64 / (b.0 - a.0) as f64;
+        Some(a.1 + f * (b.1 - a.1))
+    }
+}
+
+fn cycles(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], ratio: f64) -> Cycles {
+    let n = rec.cycles.len();
+    let mut out = Cycles {
+        tick: Vec::with_capacity(n),
+        cycle: Vec::with_capacity(n),
+        ch1: Vec::with_capacity(n),
+        reference: Vec::with_capacity(n),
+        ..Cycles::default()
+    };
+    let mut interp = Interpolator::new(ch2);
+    let mut last = ch2.first().map(|p| p.1).unwrap_or(0.0);
+    for c in &rec.cycles {
+        let x = match kind {
+            ReferenceKind::Stamps => match interp.at(c.t) {
+                Some(x) => x,
+                // Before the first or after the last reference edge: hold what is known.
+                None if ch2.last().is_some_and(|l| c.t > l.0) => ch2[ch2.len() - 1].1,
+                None => last,
+            },
+            ReferenceKind::Counts => c.ch2.unwrap_or(0) as f64 * ratio,
+        };
+        last = x;
+        out.tick.push(c.t);
+        out.cycle.push(c.cycle);
+        out.ch1.push(c.ch1);
+        out.reference.push(x);
+        out.command.push(c.u.unwrap_or(0.0));
+    }
+    let spt = crate::freeze::seconds_per_tick(&out, rec.meta.servo_hz, rec.meta.clock_hz);
+    let span = |s: f64| ((s * rec.meta.servo_hz).round() as usize).max(1);
+    out.velocity = derivative(&out.tick, &out.reference, span(VELOCITY_SPAN_S / 2.0), spt);
+    out.acceleration = derivative(
+        &out.tick,
+        &out.velocity,
+        span(ACCELERATION_SPAN_S / 2.0),
+        spt,
+    );
+    out
+}
+
+/// Central difference of `x` over `±w` samples, per second (`spt` seconds per tick).
+fn derivative(tick: &[u64], x: &[f64], w: usize, spt: f64) -> Vec<f64> {
+    let n = x.len();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(w), (k + w).min(n - 1));
+            let dt = tick[b].saturating_sub(tick[a]) as f64 * spt;
+            if dt > 0.0 {
+                (x[b] - x[a]) / dt
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn edges(
+    rec: &Recording,
+    kind: ReferenceKind,
+    ch2: &[(u64, f64)],
+    cycles: &Cycles,
+    has_command: bool,
+) -> Edges {
+    let cpr = rec.meta.ch1.counts_per_rev;
+    let t0 = cycles.tick[0];
+    let clock = rec.meta.clock_hz;
+    let per_cycle: Vec<(u64, f64)> = cycles
+        .tick
+        .iter()
+        .copied()
+        .zip(cycles.reference.iter().copied())
+        .collect();
+    let mut reference = Interpolator::new(match kind {
+        ReferenceKind::Stamps => ch2,
+        ReferenceKind::Counts => &per_cycle,
+    });
+    let sides = sides(cycles, has_command);
+    let reversals = reversal_mask(cycles, rec.meta.servo_hz);
+    let mut out = Edges::default();
+    let mut k = 0usize;
+    for p in rec.edge_positions(1) {
+        let Some(pos) = p.position else { continue };
+        let Some(x) = reference.at(p.t) else { continue };
+        if p.t < t0 {
+            continue;
+        }
+        // The cycle whose freeze is the last at or before the transition.
+        while k + 1 < cycles.tick.len() && cycles.tick[k + 1] <= p.t {
+            k += 1;
+        }
+        let j = (k + 1).min(cycles.tick.len() - 1);
+        let f = if cycles.tick[j] > cycles.tick[k] {
+            ((p.t.saturating_sub(cycles.tick[k])) as f64 / (cycles.tick[j] - cycles.tick[k]) as f64)
+                .min(1.0)
+        } else {
+            0.0
+        };
+        let lerp = |v: &[f64]| v[k] + f * (v[j] - v[k]);
+        let edge = (pos + 0.5).round() as i64;
+        let theta = crate::model::angle(edge, cpr);
+        out.t.push((p.t - t0) as f64 / clock);
+        out.edge.push(edge);
+        out.position.push(pos);
+        out.reference.push(x);
+        out.velocity.push(lerp(&cycles.velocity));
+        out.acceleration.push(lerp(&cycles.acceleration));
+        out.command.push(cycles.command[k]);
+        out.side.push(sides[k]);
+        out.sin.push(theta.sin());
+        out.cos.push(theta.cos());
+        out.near_reversal.push(reversals[k]);
+    }
+    out
+}
+
+/// The side of the play per cycle: from the command when there is one, else the velocity.
+fn sides(cycles: &Cycles, has_command: bool) -> Vec<f64> {
+    let drive = if has_command {
+        &cycles.command
+    } else {
+        &cycles.velocity
+    };
+    let peak = drive.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut tracker = SideTracker::new(0.05 * peak);
+    drive.iter().map(|d| tracker.update(*d)).collect()
+}
+
+/// Whether the reference velocity changes sign within the reversal window of each cycle.
+fn reversal_mask(cycles: &Cycles, servo_hz: f64) -> Vec<bool> {
+    let v = &cycles.velocity;
+    let n = v.len();
+    let peak = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let w = ((REVERSAL_WINDOW_S * servo_hz).round() as usize).max(1);
+    let mut flips = vec![false; n];
+    let mut last_sign = 0.0;
+    for k in 0..n {
+        // Signs only count beyond a small dead band, so standstill noise is no reversal.
+        if v[k].abs() > 0.02 * peak {
+            let s = v[k].signum();
+            if last_sign != 0.0 && s != last_sign {
+                flips[k] = true;
+            }
+            last_sign = s;
+        }
+    }
+    let mut mask = vec![false; n];
+    for k in (0..n).filter(|k| flips[*k]) {
+        for m in mask
+            .iter_mut()
+            .take((k + w).min(n - 1) + 1)
+            .skip(k.saturating_sub(w))
+        {
+            *m = true;
+        }
+    }
+    mask
+}

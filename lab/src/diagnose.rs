@@ -1,0 +1,525 @@
+//! `diagnose`: which effects missing from the model explain the residual, measured on data
+//! they were not fitted on.
+//!
+//! The transitions are split into two folds: alternate revolutions when the recording covers
+//! at least four, else alternate stretches of time. An effect is fitted (jointly with the
+//! model's) on one fold and scored on the other, and the other way round; its `explained`
+//! is the fraction of the held-out residual variance it removes. The line table can only
+//! win where the specific effects (alone or in pairs) leave a part unexplained.
+
+use serde::Serialize;
+
+use crate::compare::{noise_floor, residuals};
+use crate::data::{Data, Edges};
+use crate::fit::{self, columns, dense, Gram};
+use crate::{freeze, Effect, Model};
+
+/// Least held-out fraction of the residual variance an effect must explain to be reported.
+pub const MIN_EXPLAINED: f64 = 0.02;
+/// A pair must beat its best member by this much to be proposed as a pair.
+const PAIR_MARGIN: f64 = 0.02;
+/// The specific effects are preferred while they explain at least this fraction of what the
+/// line table explains.
+const NEARLY: f64 = 0.9;
+/// Held-out improvement must exceed this many standard deviations of what fitting noise
+/// gives (`sqrt(2 p)` residual variances for `p` parameters).
+const SIGMA: f64 = 6.0;
+/// Among single effects explaining within this of the best, the one with the fewest
+/// parameters is preferred.
+const OCCAM: f64 = 0.03;
+/// Fits closer than this are equal.
+const TIE: f64 = 0.005;
+/// Which of two equally good single effects is proposed first.
+const PREFERENCE: [Effect; 5] = [
+    Effect::Eccentricity,
+    Effect::QuadraturePhase,
+    Effect::Backlash,
+    Effect::Torsion,
+    Effect::Delay,
+];
+
+/// One proposed effect.
+#[derive(Clone, Debug, Serialize)]
+pub struct Candidate {
+    /// The effect's name.
+    pub effect: String,
+    /// Held-out fraction of the current residual variance it explains, 0 to 1 (for
+    /// `line_errors` after specific effects ranked above it: what they leave).
+    pub explained: f64,
+    /// The residual RMS left after adding it and every candidate above it, counts (for
+    /// `clock_drift`: the freeze-time RMS left, ticks).
+    pub rms_after: f64,
+    /// The fitted parameters, as in the model file.
+    pub params: serde_json::Value,
+    /// The likely physical cause.
+    pub cause: String,
+}
+
+/// The diagnosis; its JSON is `stamp-lab diagnose --json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Diagnosis {
+    /// Residual RMS under the model, counts.
+    pub rms_before: f64,
+    /// White part of the residual, counts.
+    pub noise_floor: f64,
+    /// How the folds were formed.
+    pub folds: &'static str,
+    /// Significant candidates, the preferred first.
+    pub candidates: Vec<Candidate>,
+    /// Effects tried but not proposed, each with what it would explain alone.
+    pub insignificant: Vec<Candidate>,
+    /// One sentence: the verdict.
+    pub verdict: String,
+}
+
+struct Folds {
+    fold: Vec<bool>,
+    name: &'static str,
+}
+
+fn folds(d: &Edges, cpr: u32) -> Folds {
+    let (lo, hi) = d
+        .position
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    let revs = (hi - lo) / f64::from(cpr);
+    if revs >= 4.0 {
+        let fold = d
+            .position
+            .iter()
+            .map(|p| (p / f64::from(cpr)).floor() as i64 % 2 == 0)
+            .collect();
+        return Folds {
+            fold,
+            name: "alternate revolutions",
+        };
+    }
+    let (t0, t1) = (d.t[0], d.t[d.len() - 1]);
+    let w = ((t1 - t0) / 10.0).max(1e-9);
+    let fold =
+        d.t.iter()
+            .map(|t| (((t - t0) / w) as i64) % 2 == 0)
+            .collect();
+    Folds {
+        fold,
+        name: "alternate tenths of the recording",
+    }
+}
+
+/// Cross-validated scores of dense fits, from per-fold normal equations.
+struct Scorer<'a> {
+    data: &'a Data,
+    y: Vec<f64>,
+    folds: Folds,
+    grams: [Gram; 2],
+}
+
+impl<'a> Scorer<'a> {
+    fn new(data: &'a Data, y: Vec<f64>) -> Self {
+        let d = &data.edges;
+        let folds = folds(d, data.counts_per_rev);
+        let grams = [
+            Gram::new(d, &y, |i| folds.fold[i]),
+            Gram::new(d, &y, |i| !folds.fold[i]),
+        ];
+        Scorer {
+            data,
+            y,
+            folds,
+            grams,
+        }
+    }
+
+    /// Held-out sum of squares of a dense set of effects.
+    fn cv(&self, effects: &[Effect]) -> f64 {
+        let cols = columns(effects, self.data.has_command);
+        (0..2)
+            .map(|f| match self.grams[f].solve(&cols) {
+                Some(beta) => self.grams[1 - f].sse(&beta),
+                None => self.grams[1 - f].sse(&[0.0; fit::COLS]),
+            })
+            .sum()
+    }
+
+    /// Held-out sum of squares of a dense set plus a line table.
+    fn cv_table(&self, effects: &[Effect]) -> f64 {
+        let d = &self.data.edges;
+        let cpr = self.data.counts_per_rev;
+        let cols = columns(effects, self.data.has_command);
+        let mut with_table = effects.to_vec();
+        with_table.push(Effect::LineErrors);
+        let mut total = 0.0;
+        for f in 0..2 {
+            let in_fit = |i: usize| self.folds.fold[i] == (f == 0);
+            let beta = self.grams[f].solve(&cols).unwrap_or([0.0; fit::COLS]);
+            let t = fit::table(
+                d,
+                cpr,
+                |i| self.y[i] - dense(d, i, &beta),
+                in_fit,
+                &with_table,
+            );
+            total += (0..d.len())
+                .filter(|i| !in_fit(*i))
+                .map(|i| {
+                    let e = self.y[i]
+                        - dense(d, i, &beta)
+                        - t[d.edge[i].rem_euclid(i64::from(cpr)) as usize];
+                    e * e
+                })
+                .sum::<f64>();
+        }
+        total
+    }
+}
+
+/// A scored set of effects.
+#[derive(Clone, Debug)]
+struct Score {
+    effects: Vec<Effect>,
+    explained: f64,
+    significant: bool,
+}
+
+/// Diagnoses the recording's residual under `model`.
+pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
+    let d = &data.edges;
+    let cpr = data.counts_per_rev;
+    let current = residuals(data, model);
+    let n = current.len();
+    let rms_before = (current.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
+    // What is refitted: the model's dense effects with the candidates; a line table already
+    // in the model is held fixed.
+    let held = model.line_errors.is_some();
+    let y: Vec<f64> = (0..n)
+        .map(|i| {
+            let fixed = if held {
+                model.edge_residual(d.edge[i], cpr)
+                    - model
+                        .without(Effect::LineErrors)
+                        .edge_residual(d.edge[i], cpr)
+            } else {
+                0.0
+            };
+            d.residual(i) - fixed
+        })
+        .collect();
+    let base: Vec<Effect> = model
+        .effects()
+        .into_iter()
+        .filter(|e| !matches!(e, Effect::LineErrors | Effect::ClockDrift))
+        .collect();
+    let scorer = Scorer::new(data, y);
+    let base_sse = scorer.cv(&base);
+    let score = |extra: &[Effect], sse: f64| {
+        let explained = if base_sse > 0.0 {
+            1.0 - sse / base_sse
+        } else {
+            0.0
+        };
+        let p: usize = extra
+            .iter()
+            .map(|e| parameters(*e, cpr, data.has_command))
+            .sum();
+        let noise = sse / n.max(1) as f64;
+        let significant =
+            explained >= MIN_EXPLAINED && base_sse - sse > SIGMA * (2.0 * p as f64).sqrt() * noise;
+        Score {
+            effects: extra.to_vec(),
+            explained,
+            significant,
+        }
+    };
+    let with = |extra: &[Effect]| {
+        let mut s = base.clone();
+        s.extend_from_slice(extra);
+        s
+    };
+    let specific: Vec<Effect> = [
+        Effect::Eccentricity,
+        Effect::QuadraturePhase,
+        Effect::Delay,
+        Effect::Torsion,
+        Effect::Backlash,
+    ]
+    .into_iter()
+    .filter(|e| !model.has(*e))
+    .collect();
+    let singles: Vec<Score> = specific
+        .iter()
+        .map(|e| score(&[*e], scorer.cv(&with(&[*e]))))
+        .collect();
+    let solo = |e: Effect| {
+        singles
+            .iter()
+            .find(|s| s.effects == [e])
+            .map(|s| s.explained)
+            .unwrap_or(0.0)
+    };
+    let mut best_set = simplest_best(&singles, cpr, data.has_command);
+    for (a, ea) in specific.iter().enumerate() {
+        for eb in &specific[a + 1..] {
+            let pair = score(&[*ea, *eb], scorer.cv(&with(&[*ea, *eb])));
+            let both_help = pair.explained - solo(*ea) >= PAIR_MARGIN
+                && pair.explained - solo(*eb) >= PAIR_MARGIN;
+            let better = best_set
+                .as_ref()
+                .is_none_or(|b| pair.explained > b.explained + PAIR_MARGIN);
+            if pair.significant && both_help && better {
+                best_set = Some(pair);
+            }
+        }
+    }
+    let table_alone = (!held).then(|| score(&[Effect::LineErrors], scorer.cv_table(&base)));
+    let set_explained = best_set.as_ref().map(|s| s.explained).unwrap_or(0.0);
+    let mut set_members: Vec<Effect> = best_set
+        .as_ref()
+        .map(|s| s.effects.clone())
+        .unwrap_or_default();
+    set_members.sort_by(|a, b| solo(*b).total_cmp(&solo(*a)));
+    let noise_test = |before: f64, after: f64, p: usize| {
+        (before - after) / base_sse >= MIN_EXPLAINED
+            && before - after > SIGMA * (2.0 * p as f64).sqrt() * after / n.max(1) as f64
+    };
+    let mut chosen: Vec<(Effect, f64)> = Vec::new();
+    let table_first = table_alone
+        .as_ref()
+        .is_some_and(|t| t.significant && set_explained < NEARLY * t.explained);
+    if table_first {
+        chosen.push((
+            Effect::LineErrors,
+            table_alone.as_ref().map(|t| t.explained).unwrap_or(0.0),
+        ));
+    }
+    // The specific set, each member with what it explains beyond those before it.
+    let mut dense_chosen: Vec<Effect> = Vec::new();
+    let mut last = if table_first {
+        scorer.cv_table(&base)
+    } else {
+        base_sse
+    };
+    for e in &set_members {
+        dense_chosen.push(*e);
+        let now = if table_first {
+            scorer.cv_table(&with(&dense_chosen))
+        } else {
+            scorer.cv(&with(&dense_chosen))
+        };
+        chosen.push((*e, (last - now) / base_sse));
+        last = now;
+    }
+    if !table_first && !held && !set_members.is_empty() {
+        // What the table adds to the specific effects: only what they leave unexplained.
+        let rest = scorer.cv_table(&with(&dense_chosen));
+        if noise_test(
+            last,
+            rest,
+            parameters(Effect::LineErrors, cpr, data.has_command),
+        ) {
+            chosen.push((Effect::LineErrors, (last - rest) / base_sse));
+            last = rest;
+        }
+    }
+    // Further single effects, by what each explains beyond those chosen.
+    let has_table = chosen.iter().any(|c| c.0 == Effect::LineErrors);
+    let mut others: Vec<(Effect, f64)> = Vec::new();
+    for s in singles
+        .iter()
+        .filter(|s| !dense_chosen.contains(&s.effects[0]))
+    {
+        let mut set = dense_chosen.clone();
+        set.push(s.effects[0]);
+        let now = if has_table {
+            scorer.cv_table(&with(&set))
+        } else {
+            scorer.cv(&with(&set))
+        };
+        if noise_test(last, now, parameters(s.effects[0], cpr, data.has_command)) {
+            others.push((s.effects[0], (last - now) / base_sse));
+        }
+    }
+    others.sort_by(|a, b| b.1.total_cmp(&a.1));
+    chosen.extend(others);
+    let mut cumulative = 0.0;
+    let mut candidates: Vec<Candidate> = chosen
+        .iter()
+        .map(|(e, x)| {
+            cumulative += x;
+            let mut c = candidate(data, model, &base, *e, *x, rms_before);
+            c.rms_after = rms_before * (1.0 - cumulative.clamp(0.0, 1.0)).sqrt();
+            c
+        })
+        .collect();
+    let mut insignificant: Vec<Candidate> = singles
+        .iter()
+        .filter(|s| !chosen.iter().any(|c| c.0 == s.effects[0]))
+        .map(|s| candidate(data, model, &base, s.effects[0], s.explained, rms_before))
+        .collect();
+    if let Some(t) = table_alone.filter(|_| !chosen.iter().any(|c| c.0 == Effect::LineErrors)) {
+        insignificant.push(candidate(
+            data,
+            model,
+            &base,
+            Effect::LineErrors,
+            t.explained,
+            rms_before,
+        ));
+    }
+    clock_candidate(data, model, &mut candidates, &mut insignificant);
+    let verdict = match candidates.first() {
+        None => "no significant missing effect".to_string(),
+        Some(c) => format!(
+            "{} explains {:.1} % of the residual: {}",
+            c.effect,
+            100.0 * c.explained,
+            c.cause
+        ),
+    };
+    Diagnosis {
+        rms_before,
+        noise_floor: noise_floor(&current),
+        folds: scorer.folds.name,
+        candidates,
+        insignificant,
+        verdict,
+    }
+}
+
+/// The best significant single effect, preferring fewer parameters among those within
+/// [`OCCAM`] of the best (a square-wave command makes play and twist look alike).
+fn simplest_best(singles: &[Score], cpr: u32, has_command: bool) -> Option<Score> {
+    let best = singles
+        .iter()
+        .filter(|s| s.significant)
+        .map(|s| s.explained)
+        .fold(f64::MIN, f64::max);
+    singles
+        .iter()
+        .filter(|s| s.significant && s.explained >= best - OCCAM)
+        .min_by(|a, b| {
+            let p = |s: &Score| parameters(s.effects[0], cpr, has_command);
+            // Equal fits (a square-wave command makes `u` and its sign the same column): the
+            // more specific cause first.
+            let tie = (a.explained - b.explained).abs() < TIE;
+            let rank = |s: &Score| {
+                PREFERENCE
+                    .iter()
+                    .position(|e| *e == s.effects[0])
+                    .unwrap_or(PREFERENCE.len())
+            };
+            p(a).cmp(&p(b)).then(if tie {
+                rank(a).cmp(&rank(b))
+            } else {
+                b.explained.total_cmp(&a.explained)
+            })
+        })
+        .cloned()
+}
+
+/// Parameters an effect adds.
+fn parameters(e: Effect, cpr: u32, has_command: bool) -> usize {
+    match e {
+        Effect::LineErrors => cpr as usize,
+        Effect::ClockDrift => 1,
+        e => fit::columns_of(e, has_command).len(),
+    }
+}
+
+fn candidate(
+    data: &Data,
+    model: &Model,
+    base: &[Effect],
+    e: Effect,
+    explained: f64,
+    rms_before: f64,
+) -> Candidate {
+    let mut set = base.to_vec();
+    set.push(e);
+    let params = fit::fit_model(data, &set, None)
+        .map(|m| m.params_json(e))
+        .unwrap_or(serde_json::Value::Null);
+    let _ = model;
+    Candidate {
+        effect: e.name().to_string(),
+        explained: explained.clamp(0.0, 1.0),
+        rms_after: rms_before * (1.0 - explained.clamp(0.0, 1.0)).sqrt(),
+        params,
+        cause: e.cause().to_string(),
+    }
+}
+
+fn clock_candidate(
+    data: &Data,
+    model: &Model,
+    candidates: &mut Vec<Candidate>,
+    insignificant: &mut Vec<Candidate>,
+) {
+    if model.clock_drift.is_some() {
+        return;
+    }
+    let c = &data.cycles;
+    let Some((explained, ppm)) =
+        freeze::drift_candidate(c, data.meta.servo_hz, data.meta.clock_hz, 0.0)
+    else {
+        return;
+    };
+    let timing = freeze::timing(c, data.meta.servo_hz, data.meta.clock_hz, ppm);
+    let cand = Candidate {
+        effect: Effect::ClockDrift.name().to_string(),
+        explained: explained.clamp(0.0, 1.0),
+        rms_after: timing.rms_ticks,
+        params: serde_json::json!({ "ppm": ppm }),
+        cause: Effect::ClockDrift.cause().to_string(),
+    };
+    // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
+    if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
+        let at = candidates
+            .iter()
+            .position(|x| x.explained < cand.explained)
+            .unwrap_or(candidates.len());
+        candidates.insert(at, cand);
+    } else {
+        insignificant.push(cand);
+    }
+}
+
+impl Diagnosis {
+    /// A human-readable summary.
+    pub fn text(&self) -> String {
+        let mut s = format!(
+            "residual rms {:.5} counts (noise floor {:.5}); cross-validation over {}\n",
+            self.rms_before, self.noise_floor, self.folds
+        );
+        if self.candidates.is_empty() {
+            s += "no significant missing effect\n";
+        }
+        for (k, c) in self.candidates.iter().enumerate() {
+            s += &format!(
+                "{}. {:<17} explains {:5.1} %  rms after {:.5}  {}\n   {}\n",
+                k + 1,
+                c.effect,
+                100.0 * c.explained,
+                c.rms_after,
+                short_params(&c.params),
+                c.cause
+            );
+        }
+        if !self.insignificant.is_empty() {
+            s += "not proposed (alone they would explain):";
+            for c in &self.insignificant {
+                s += &format!(" {} ({:.1} %)", c.effect, 100.0 * c.explained);
+            }
+            s += "\n";
+        }
+        s
+    }
+}
+
+fn short_params(p: &serde_json::Value) -> String {
+    let mut s = p.to_string();
+    if s.len() > 120 {
+        s.truncate(117);
+        s += "...";
+    }
+    s
+}

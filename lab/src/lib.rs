@@ -1,0 +1,122 @@
+//! # lab: stamp-lab's library
+//!
+//! Compare a model of the encoder and the shaft with measurements, see where it fails, find
+//! the missing physical effect, add it, and watch the error fall — in the residuals and in
+//! the real-time estimator's own estimates. The binary `stamp-lab` is a thin front end
+//! (`lab/README.md`); the model file format is documented in `lab/MODEL.md`.
+//!
+//! - [`Model`]: the effects ([`Effect`]) and their parameters, read from and written to
+//!   TOML; [`Model::corrections`] turns it into the [`estimator::Corrections`] the daemon
+//!   and [`replay`] apply to the stamps.
+//! - [`Data`]: a recording's channel-1 transitions with the reference (channel 2) and the
+//!   operating condition at each.
+//! - [`compare`](compare()): the residual under a model and where it fails.
+//! - [`diagnose`](diagnose()): which missing effects explain the residual, cross-validated.
+//! - [`add`]: fit an effect jointly with the model's.
+//! - [`replay`](replay()): the estimator run offline with the model's corrections.
+//! - [`steps`](steps()): the error after each added effect.
+//!
+//! Without the default `cli` feature the library needs no plotting or terminal crates, so
+//! the daemon can load model files with it.
+//!
+//! ## Example
+//! ```
+//! use lab::{Effect, Model};
+//!
+//! let text = r#"
+//! format = "stamp-lab-model/1"
+//! counts_per_rev = 400
+//! [eccentricity]
+//! amplitude = 0.1
+//! phase = 0.0
+//! [delay]
+//! seconds = 2e-6
+//! "#;
+//! let model = Model::parse(text, "model.toml".as_ref())?;
+//! assert_eq!(model.effects(), [Effect::Eccentricity, Effect::Delay]);
+//! // The residual a quarter revolution in (edge 100 of 400 at angle 2π·99.5/400).
+//! assert!((model.edge_residual(100, 400) - 0.1 * (std::f64::consts::TAU * 99.5 / 400.0).sin()).abs() < 1e-12);
+//! // The estimator adds the negated prediction to each stamp.
+//! let corrections = model.corrections(400)?;
+//! assert!((corrections.edge(100) + model.edge_residual(100, 400)).abs() < 1e-12);
+//! assert_eq!(corrections.delay(), 2e-6);
+//! # Ok::<(), lab::LabError>(())
+//! ```
+
+mod compare;
+mod data;
+mod diagnose;
+mod effect;
+mod error;
+mod fit;
+mod freeze;
+mod model;
+#[cfg(feature = "cli")]
+mod progress;
+mod replay;
+#[cfg(feature = "cli")]
+mod report;
+mod steps;
+
+use std::path::Path;
+
+pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
+pub use data::{Cycles, Data, Edges, ReferenceKind};
+pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED};
+pub use effect::{Effect, UnknownEffect};
+pub use error::LabError;
+pub use freeze::FreezeTiming;
+pub use model::{
+    angle, Backlash, ClockDrift, Delay, Eccentricity, LineErrors, Model, ModelError,
+    QuadraturePhase, Torsion, MODEL_FORMAT,
+};
+#[cfg(feature = "cli")]
+pub use progress::Progress;
+pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
+#[cfg(feature = "cli")]
+pub use report::{write_report, write_steps_plot};
+pub use steps::{steps, table as steps_table, Step};
+
+/// Reads the recording in `dir` strictly and prepares it for the analysis.
+pub fn open(dir: &Path) -> Result<(recording::Recording, Data), LabError> {
+    let rec = recording::Recording::read(dir)?;
+    let data = Data::new(&rec)?;
+    Ok((rec, data))
+}
+
+/// The model in `path`, or the ideal model; checked against the recording's resolution.
+pub fn load_model(path: Option<&Path>, counts_per_rev: u32) -> Result<Model, LabError> {
+    let model = match path {
+        Some(p) => Model::load(p)?,
+        None => Model::default(),
+    };
+    model
+        .check_counts_per_rev(counts_per_rev)
+        .map_err(|e| match (e, path) {
+            (ModelError::Invalid { key, reason, .. }, Some(p)) => ModelError::Invalid {
+                path: p.to_path_buf(),
+                line: 0,
+                key,
+                reason,
+            },
+            (e, _) => e,
+        })?;
+    Ok(model)
+}
+
+/// The model with `effect` added, all its effects refitted jointly on `data`.
+pub fn add(data: &Data, model: &Model, effect: Effect) -> Result<Model, LabError> {
+    let mut effects: Vec<Effect> = model
+        .effects()
+        .into_iter()
+        .filter(|e| *e != Effect::ClockDrift)
+        .collect();
+    let mut ppm = model.clock_drift.map(|c| c.ppm);
+    if effect == Effect::ClockDrift {
+        let t = freeze::timing(&data.cycles, data.meta.servo_hz, data.meta.clock_hz, 0.0);
+        ppm = Some(t.measured_ppm);
+    } else if !effects.contains(&effect) {
+        effects.push(effect);
+    }
+    fit::fit_model(data, &effects, ppm).ok_or_else(|| LabError::Fit(effect.name().to_string()))
+}

@@ -1,0 +1,478 @@
+//! The model file: effects and their parameters (`lab/MODEL.md` documents every key).
+//!
+//! Every effect predicts a *residual*: the measured channel-1 transition position minus the
+//! reference position at the same time, in channel-1 counts. The estimator corrections are
+//! the negated predictions.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::Effect;
+
+/// The `format` string of model files.
+pub const MODEL_FORMAT: &str = "stamp-lab-model/1";
+
+fn format_default() -> String {
+    MODEL_FORMAT.to_string()
+}
+
+/// A model of the encoder and the shaft. `Model::default()` is the ideal model: a perfect
+/// encoder on a rigid shaft.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Always [`MODEL_FORMAT`].
+    #[serde(default = "format_default")]
+    pub format: String,
+    /// Channel-1 counts per revolution the model was fitted for (absent: any).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub counts_per_rev: Option<u32>,
+    /// Constant offset of the reference found by the last fit, counts (the counters'
+    /// arbitrary alignment: refitted on every recording, never corrected for).
+    #[serde(default)]
+    pub reference_offset: f64,
+    /// `[eccentricity]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity: Option<Eccentricity>,
+    /// `[quadrature_phase]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub quadrature_phase: Option<QuadraturePhase>,
+    /// `[line_errors]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub line_errors: Option<LineErrors>,
+    /// `[delay]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delay: Option<Delay>,
+    /// `[torsion]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub torsion: Option<Torsion>,
+    /// `[backlash]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backlash: Option<Backlash>,
+    /// `[clock_drift]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clock_drift: Option<ClockDrift>,
+}
+
+/// Residual `amplitude · sin(2π (e - 0.5) / counts_per_rev + phase)` at edge `e`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Eccentricity {
+    /// Counts, ≥ 0.
+    pub amplitude: f64,
+    /// Radians, at channel-1 count 0.
+    pub phase: f64,
+}
+
+/// Residual `offsets[e mod 4]` at edge `e` (the edge into count `e` when counting up).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadraturePhase {
+    /// Counts; they sum to zero.
+    pub offsets: [f64; 4],
+}
+
+/// Residual `offsets[e mod counts_per_rev]` at edge `e`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineErrors {
+    /// Counts, one per transition over a revolution; they sum to zero.
+    pub offsets: Vec<f64>,
+}
+
+/// Residual `-velocity · seconds`: the stamps lag the reference.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Delay {
+    /// Seconds (positive: the stamps are late).
+    pub seconds: f64,
+}
+
+/// Residual `counts_per_volt · u + counts_per_acceleration · a`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Torsion {
+    /// Counts per volt of command.
+    #[serde(default)]
+    pub counts_per_volt: f64,
+    /// Counts per count/s² of the reference's acceleration.
+    #[serde(default)]
+    pub counts_per_acceleration: f64,
+}
+
+/// Residual `gap / 2 · side`, `side` ±1 the sign of the last command (or, without one, of the
+/// velocity).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Backlash {
+    /// Counts (negative when the encoder trails the reference on the driving side).
+    pub gap: f64,
+}
+
+/// The stamp clock runs `ppm` parts per million fast.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClockDrift {
+    /// Parts per million, positive when the clock runs fast.
+    pub ppm: f64,
+}
+
+/// A model file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file cannot be read or written.
+    #[error("{}: {action}: {source}", path.display())]
+    Io {
+        /// The model file.
+        path: PathBuf,
+        /// "read" or "write".
+        action: &'static str,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for a model.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        /// The model file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{}:{line}: `{key}`: {reason}", path.display())]
+    Invalid {
+        /// The model file (empty when the model did not come from a file).
+        path: PathBuf,
+        /// 1-based line of the key (0 when unknown).
+        line: usize,
+        /// The dotted key.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Model {
+            format: format_default(),
+            counts_per_rev: None,
+            reference_offset: 0.0,
+            eccentricity: None,
+            quadrature_phase: None,
+            line_errors: None,
+            delay: None,
+            torsion: None,
+            backlash: None,
+            clock_drift: None,
+        }
+    }
+}
+
+impl Model {
+    /// Reads and checks a model file.
+    pub fn load(path: &Path) -> Result<Model, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
+        Model::parse(&text, path)
+    }
+
+    /// Parses and checks model TOML `text`; `path` names it in errors.
+    pub fn parse(text: &str, path: &Path) -> Result<Model, ModelError> {
+        let model: Model = toml::from_str(text).map_err(|e| ModelError::Parse {
+            path: path.to_path_buf(),
+            line: e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
+                .unwrap_or(0),
+            message: e.message().trim_end().to_string(),
+        })?;
+        model.check().map_err(|(key, reason)| ModelError::Invalid {
+            path: path.to_path_buf(),
+            line: line_of(text, &key),
+            key,
+            reason,
+        })?;
+        Ok(model)
+    }
+
+    /// Writes the model file.
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        let text = self.to_toml();
+        std::fs::write(path, text).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            action: "write",
+            source,
+        })
+    }
+
+    /// The model as TOML text.
+    pub fn to_toml(&self) -> String {
+        let mut s = String::from("# stamp-lab model: see lab/MODEL.md for every key\n");
+        s.push_str(&toml::to_string(self).unwrap_or_default());
+        s
+    }
+
+    /// The effects the model holds.
+    pub fn effects(&self) -> Vec<Effect> {
+        Effect::ALL.into_iter().filter(|e| self.has(*e)).collect()
+    }
+
+    /// Whether the model holds `effect`.
+    pub fn has(&self, effect: Effect) -> bool {
+        match effect {
+            Effect::Eccentricity => self.eccentricity.is_some(),
+            Effect::QuadraturePhase => self.quadrature_phase.is_some(),
+            Effect::LineErrors => self.line_errors.is_some(),
+            Effect::Delay => self.delay.is_some(),
+            Effect::Torsion => self.torsion.is_some(),
+            Effect::Backlash => self.backlash.is_some(),
+            Effect::ClockDrift => self.clock_drift.is_some(),
+        }
+    }
+
+    /// The parameters of `effect` as JSON (`null` when absent).
+    pub fn params_json(&self, effect: Effect) -> serde_json::Value {
+        let v = match effect {
+            Effect::Eccentricity => serde_json::to_value(self.eccentricity),
+            Effect::QuadraturePhase => serde_json::to_value(self.quadrature_phase),
+            Effect::LineErrors => serde_json::to_value(&self.line_errors),
+            Effect::Delay => serde_json::to_value(self.delay),
+            Effect::Torsion => serde_json::to_value(self.torsion),
+            Effect::Backlash => serde_json::to_value(self.backlash),
+            Effect::ClockDrift => serde_json::to_value(self.clock_drift),
+        };
+        v.unwrap_or(serde_json::Value::Null)
+    }
+
+    /// Checks the model against a recording's channel-1 resolution.
+    pub fn check_counts_per_rev(&self, counts_per_rev: u32) -> Result<(), ModelError> {
+        let invalid = |key: &str, reason: String| ModelError::Invalid {
+            path: PathBuf::new(),
+            line: 0,
+            key: key.to_string(),
+            reason,
+        };
+        if let Some(c) = self.counts_per_rev.filter(|c| *c != counts_per_rev) {
+            return Err(invalid(
+                "counts_per_rev",
+                format!("the model is for {c} counts per revolution, the recording has {counts_per_rev}"),
+            ));
+        }
+        if let Some(t) = &self.line_errors {
+            if t.offsets.len() != counts_per_rev as usize {
+                return Err(invalid(
+                    "line_errors.offsets",
+                    format!(
+                        "has {} entries, the recording has {counts_per_rev} counts per revolution",
+                        t.offsets.len()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The static residual at edge `e` (between counts `e - 1` and `e`): eccentricity,
+    /// quadrature and line errors, without the reference offset.
+    pub fn edge_residual(&self, edge: i64, counts_per_rev: u32) -> f64 {
+        let cpr = i64::from(counts_per_rev.max(1));
+        let mut r = 0.0;
+        if let Some(e) = &self.eccentricity {
+            let theta = angle(edge, counts_per_rev);
+            r += e.amplitude * (theta + e.phase).sin();
+        }
+        if let Some(q) = &self.quadrature_phase {
+            r += q.offsets[edge.rem_euclid(4) as usize];
+        }
+        if let Some(t) = &self.line_errors {
+            if let Some(v) = t.offsets.get(edge.rem_euclid(cpr) as usize) {
+                r += v;
+            }
+        }
+        r
+    }
+
+    /// The residual that depends on the operating condition at one transition: delay,
+    /// torsion and play.
+    pub fn dynamic_residual(
+        &self,
+        velocity: f64,
+        command: f64,
+        acceleration: f64,
+        side: f64,
+    ) -> f64 {
+        let mut r = 0.0;
+        if let Some(d) = &self.delay {
+            r -= velocity * d.seconds;
+        }
+        if let Some(t) = &self.torsion {
+            r += t.counts_per_volt * command + t.counts_per_acceleration * acceleration;
+        }
+        if let Some(b) = &self.backlash {
+            r += 0.5 * b.gap * side;
+        }
+        r
+    }
+
+    /// The estimator corrections for channel 1 of `counts_per_rev` counts: every prediction
+    /// negated (the reference offset is not corrected: it is the counters' alignment).
+    pub fn corrections(&self, counts_per_rev: u32) -> Result<estimator::Corrections, ModelError> {
+        self.check_counts_per_rev(counts_per_rev)?;
+        let bad = |key: &str, e: estimator::EstimatorError| ModelError::Invalid {
+            path: PathBuf::new(),
+            line: 0,
+            key: key.to_string(),
+            reason: format!("cannot be applied by the estimator: {e}"),
+        };
+        let mut c =
+            estimator::Corrections::new(counts_per_rev).map_err(|e| bad("counts_per_rev", e))?;
+        let edges: Vec<f64> = (0..i64::from(counts_per_rev))
+            .map(|e| -self.edge_residual(e, counts_per_rev))
+            .collect();
+        c.set_edges(&edges).map_err(|e| bad("line_errors", e))?;
+        if let Some(d) = &self.delay {
+            c.set_delay(d.seconds)
+                .map_err(|e| bad("delay.seconds", e))?;
+        }
+        if let Some(t) = &self.torsion {
+            c.set_torsion(-t.counts_per_volt, -t.counts_per_acceleration)
+                .map_err(|e| bad("torsion", e))?;
+        }
+        if let Some(b) = &self.backlash {
+            c.set_backlash(-0.5 * b.gap)
+                .map_err(|e| bad("backlash.gap", e))?;
+        }
+        if let Some(d) = &self.clock_drift {
+            c.set_clock_drift(d.ppm)
+                .map_err(|e| bad("clock_drift.ppm", e))?;
+        }
+        Ok(c)
+    }
+
+    /// The model without `effect`.
+    pub fn without(&self, effect: Effect) -> Model {
+        let mut m = self.clone();
+        match effect {
+            Effect::Eccentricity => m.eccentricity = None,
+            Effect::QuadraturePhase => m.quadrature_phase = None,
+            Effect::LineErrors => m.line_errors = None,
+            Effect::Delay => m.delay = None,
+            Effect::Torsion => m.torsion = None,
+            Effect::Backlash => m.backlash = None,
+            Effect::ClockDrift => m.clock_drift = None,
+        }
+        m
+    }
+
+    fn check(&self) -> Result<(), (String, String)> {
+        let fault = |k: &str, r: &str| Err((k.to_string(), r.to_string()));
+        if self.format != MODEL_FORMAT {
+            return Err((
+                "format".into(),
+                format!("is {:?}, expected {MODEL_FORMAT:?}", self.format),
+            ));
+        }
+        if self.counts_per_rev == Some(0) {
+            return fault("counts_per_rev", "must be at least 1");
+        }
+        let finite = |k: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err((k.to_string(), format!("{v} is not a finite number")))
+            }
+        };
+        finite("reference_offset", self.reference_offset)?;
+        if let Some(e) = &self.eccentricity {
+            finite("eccentricity.amplitude", e.amplitude)?;
+            finite("eccentricity.phase", e.phase)?;
+            if e.amplitude < 0.0 {
+                return fault(
+                    "eccentricity.amplitude",
+                    "must be ≥ 0 (use the phase for the sign)",
+                );
+            }
+        }
+        if let Some(q) = &self.quadrature_phase {
+            for v in q.offsets {
+                finite("quadrature_phase.offsets", v)?;
+            }
+        }
+        if let Some(t) = &self.line_errors {
+            if t.offsets.is_empty() {
+                return fault(
+                    "line_errors.offsets",
+                    "must hold one offset per count of a revolution",
+                );
+            }
+            if let Some(c) = self
+                .counts_per_rev
+                .filter(|c| *c as usize != t.offsets.len())
+            {
+                return Err((
+                    "line_errors.offsets".into(),
+                    format!("has {} entries but counts_per_rev is {c}", t.offsets.len()),
+                ));
+            }
+            for v in &t.offsets {
+                finite("line_errors.offsets", *v)?;
+            }
+        }
+        if let Some(d) = &self.delay {
+            finite("delay.seconds", d.seconds)?;
+        }
+        if let Some(t) = &self.torsion {
+            finite("torsion.counts_per_volt", t.counts_per_volt)?;
+            finite("torsion.counts_per_acceleration", t.counts_per_acceleration)?;
+        }
+        if let Some(b) = &self.backlash {
+            finite("backlash.gap", b.gap)?;
+        }
+        if let Some(d) = &self.clock_drift {
+            finite("clock_drift.ppm", d.ppm)?;
+            if d.ppm.abs() >= 1e5 {
+                return fault("clock_drift.ppm", "must be within ±100000 ppm");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The angle of edge `e` over a revolution, radians: `2π (e - 0.5) / counts_per_rev`.
+pub fn angle(edge: i64, counts_per_rev: u32) -> f64 {
+    let cpr = i64::from(counts_per_rev.max(1));
+    let k = edge.rem_euclid(cpr) as f64;
+    std::f64::consts::TAU * (k - 0.5) / cpr as f64
+}
+
+/// The line of `text` where dotted `key` is set (its last component after its table header),
+/// 0 when not found.
+fn line_of(text: &str, key: &str) -> usize {
+    let (table, leaf) = match key.rsplit_once('.') {
+        Some((t, l)) => (Some(t), l),
+        None => (None, key),
+    };
+    let mut in_table = table.is_none();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            in_table = table.is_some_and(|t| l.trim_matches(|c| c == '[' || c == ']').trim() == t);
+            if in_table && l.contains(leaf) {
+                return i + 1;
+            }
+            continue;
+        }
+        let name = l.split('=').next().unwrap_or("").trim();
+        if in_table && name == leaf {
+            return i + 1;
+        }
+    }
+    0
+}

@@ -1,0 +1,267 @@
+//! `replay`: the real-time estimator run offline over a recording, with the model's
+//! corrections applied to the stamps, scored against the reference.
+
+use std::path::Path;
+
+use estimator::{
+    FitConfig, Operating, PositionEstimator, Sample, SideTracker, TimeStampEstimator, Transition,
+    TriggerMode,
+};
+use recording::Recording;
+use serde::Serialize;
+
+use crate::data::Data;
+use crate::{LabError, Model};
+
+/// Which transitions the replayed device stores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StoreMode {
+    /// As recorded (`ch1.skip` of the recording).
+    Recorded,
+    /// Store every `(s + 1)`-th transition (needs a recording of every transition).
+    Skip(u32),
+    /// After a stored transition store none for this many seconds.
+    Delay(f64),
+}
+
+/// How to replay.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayConfig {
+    /// Polynomial order.
+    pub order: u8,
+    /// Stamps in the fit window.
+    pub stamps: u8,
+    /// Which transitions are stored.
+    pub mode: StoreMode,
+}
+
+impl Default for ReplayConfig {
+    fn default() -> Self {
+        ReplayConfig {
+            order: 2,
+            stamps: 3,
+            mode: StoreMode::Recorded,
+        }
+    }
+}
+
+/// One cycle of the replay (a row of OUT.csv).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ReplayRow {
+    /// Cycle number.
+    pub cycle: u64,
+    /// Freeze tick.
+    pub t: u64,
+    /// Channel-1 count.
+    pub ch1: i64,
+    /// Estimated position, counts.
+    pub x_est: f64,
+    /// Estimated velocity, counts/s.
+    pub v_est: f64,
+    /// Estimated acceleration, counts/s².
+    pub a_est: f64,
+    /// Reference position, channel-1 counts, aligned to channel 1 (empty without one).
+    pub x_ref: Option<f64>,
+    /// Reference velocity, counts/s.
+    pub v_ref: Option<f64>,
+    /// Estimate flags.
+    pub flags: u32,
+}
+
+/// The replay's errors against the reference; its JSON is `stamp-lab replay --json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ReplaySummary {
+    /// RMS position error of the estimates, counts (constant alignment removed).
+    pub rms_position: Option<f64>,
+    /// RMS velocity error of the estimates, counts/s.
+    pub rms_velocity: Option<f64>,
+    /// RMS error of the plain count, counts (constant alignment removed).
+    pub rms_quantized: Option<f64>,
+    /// Cycles replayed.
+    pub cycles: usize,
+    /// Cycles scored.
+    pub scored: usize,
+    /// The effects whose corrections were applied.
+    pub model: Vec<String>,
+    /// Polynomial order.
+    pub order: u8,
+    /// Stamps in the window.
+    pub stamps: u8,
+}
+
+/// Transitions skipped at each end before scoring (the estimator and the reference's
+/// differences settle).
+const SETTLE: usize = 10;
+
+/// Replays `rec` (prepared as `data` when it has a reference).
+pub fn replay(
+    rec: &Recording,
+    data: Option<&Data>,
+    model: &Model,
+    cfg: &ReplayConfig,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<(Vec<ReplayRow>, ReplaySummary), LabError> {
+    let meta = &rec.meta;
+    let corrections = model.corrections(meta.ch1.counts_per_rev)?;
+    let (edges, mode) = stored(rec, cfg.mode)?;
+    let fit = FitConfig {
+        order: cfg.order,
+        stamps: cfg.stamps,
+        clock_hz: corrections.clock_hz(meta.clock_hz),
+        mode,
+    };
+    let mut est: TimeStampEstimator<{ estimator::MAX_STAMPS }> = TimeStampEstimator::new(fit)
+        .map_err(|e| LabError::Config(format!("--order/--stamps: {e}")))?;
+    let n = rec.cycles.len();
+    let has_command = rec.cycles.iter().any(|c| c.u.is_some());
+    let drive_peak = match (has_command, data) {
+        (true, _) => rec
+            .cycles
+            .iter()
+            .filter_map(|c| c.u)
+            .fold(0.0f64, |m, u| m.max(u.abs())),
+        (false, Some(d)) => d.cycles.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        (false, None) => 0.0,
+    };
+    let mut side = SideTracker::new(0.05 * drive_peak);
+    let w = ((0.004 * meta.servo_hz).round() as usize).max(1);
+    let mut rows: Vec<ReplayRow> = Vec::with_capacity(n);
+    let mut next = 0usize;
+    let mut u_prev = 0.0;
+    for (k, c) in rec.cycles.iter().enumerate() {
+        while next < edges.len() && edges[next].t <= c.t {
+            est.push(edges[next])
+                .map_err(|e| LabError::Config(format!("edge at tick {}: {e}", edges[next].t)))?;
+            next += 1;
+        }
+        // Only what the daemon knows at this freeze: the command applied since the last
+        // one, and the previous estimates.
+        let v_at = |back: usize| k.checked_sub(back).map(|j| rows[j].v_est).unwrap_or(0.0);
+        let drive = if has_command { u_prev } else { v_at(1) };
+        let op = Operating {
+            command: u_prev,
+            acceleration: (v_at(1) - v_at(1 + w)) * meta.servo_hz / w as f64,
+            side: side.update(drive),
+        };
+        let sample = Sample {
+            t: c.t,
+            count: c.ch1,
+            horizon: 0,
+        };
+        let e = est.estimate_corrected(sample, &corrections, &op);
+        u_prev = c.u.unwrap_or(0.0);
+        rows.push(ReplayRow {
+            cycle: c.cycle,
+            t: c.t,
+            ch1: c.ch1,
+            x_est: e.position,
+            v_est: e.velocity,
+            a_est: e.acceleration,
+            x_ref: data.map(|d| d.cycles.reference[k]),
+            v_ref: data.map(|d| d.cycles.velocity[k]),
+            flags: e.quality.flags.bits(),
+        });
+        if k % 4096 == 0 {
+            progress(k, n);
+        }
+    }
+    progress(n, n);
+    let summary = score(&mut rows, model, cfg);
+    Ok((rows, summary))
+}
+
+/// The transitions the replayed device stores, and the estimator's trigger mode.
+fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerMode), LabError> {
+    let all: Vec<Transition> = rec
+        .edges_of(1)
+        .map(|e| Transition {
+            t: e.t,
+            count: e.count,
+        })
+        .collect();
+    let recorded = rec.meta.ch1.skip;
+    match mode {
+        StoreMode::Recorded if recorded == 0 => Ok((all, TriggerMode::Normal)),
+        StoreMode::Recorded => Ok((all, TriggerMode::Skip(recorded))),
+        StoreMode::Skip(_) | StoreMode::Delay(_) if recorded != 0 => Err(LabError::Config(format!(
+            "--skip/--delay need a recording of every transition; this one has ch1.skip = {recorded}"
+        ))),
+        StoreMode::Skip(s) => Ok((
+            all.into_iter().step_by(s as usize + 1).collect(),
+            TriggerMode::Skip(s),
+        )),
+        StoreMode::Delay(seconds) => {
+            if !(seconds.is_finite() && seconds >= 0.0) {
+                return Err(LabError::Config(format!("--delay {seconds}: must be ≥ 0 s")));
+            }
+            let ticks = (seconds * rec.meta.clock_hz).round() as u64;
+            let mut out: Vec<Transition> = Vec::new();
+            for e in all {
+                if out.last().is_none_or(|l| e.t >= l.t + ticks) {
+                    out.push(e);
+                }
+            }
+            Ok((out, TriggerMode::Delay(ticks)))
+        }
+    }
+}
+
+fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySummary {
+    let n = rows.len();
+    let idx: Vec<usize> = (SETTLE..n.saturating_sub(SETTLE))
+        .filter(|k| rows[*k].x_ref.is_some())
+        .collect();
+    // The counters' alignment is arbitrary: remove the constant difference of the count.
+    let align = mean(
+        idx.iter()
+            .map(|k| rows[*k].ch1 as f64 - rows[*k].x_ref.unwrap_or(0.0)),
+    );
+    for r in rows.iter_mut() {
+        r.x_ref = r.x_ref.map(|x| x + align.unwrap_or(0.0));
+    }
+    let err = |f: &dyn Fn(&ReplayRow) -> f64| -> Option<f64> {
+        let m = mean(idx.iter().map(|k| f(&rows[*k])))?;
+        let v = mean(idx.iter().map(|k| (f(&rows[*k]) - m).powi(2)))?;
+        Some(v.sqrt())
+    };
+    let rms_v = mean(
+        idx.iter()
+            .map(|k| (rows[*k].v_est - rows[*k].v_ref.unwrap_or(0.0)).powi(2)),
+    )
+    .map(f64::sqrt);
+    ReplaySummary {
+        rms_position: err(&|r| r.x_est - r.x_ref.unwrap_or(0.0)),
+        rms_velocity: rms_v,
+        rms_quantized: err(&|r| r.ch1 as f64 - r.x_ref.unwrap_or(0.0)),
+        cycles: n,
+        scored: idx.len(),
+        model: model
+            .effects()
+            .iter()
+            .map(|e| e.name().to_string())
+            .collect(),
+        order: cfg.order,
+        stamps: cfg.stamps,
+    }
+}
+
+fn mean(it: impl Iterator<Item = f64>) -> Option<f64> {
+    let (s, n) = it.fold((0.0, 0usize), |(s, n), v| (s + v, n + 1));
+    (n > 0).then(|| s / n as f64)
+}
+
+/// Writes the replay rows as CSV.
+pub fn write_csv(path: &Path, rows: &[ReplayRow]) -> Result<(), LabError> {
+    let io = |e: csv::Error| LabError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let mut w = csv::Writer::from_path(path).map_err(io)?;
+    for r in rows {
+        w.serialize(r).map_err(io)?;
+    }
+    w.flush().map_err(|e| LabError::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}

@@ -1,0 +1,100 @@
+//! Recordings for the tests, made by hw-sim's library: short runs with edge jitter and the
+//! reference's own quantization (a 5000-line channel 2), so that nothing is exact.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use recording::{CycleColumns, Recording, RecordingWriter};
+
+/// A plain 2 s run at 20 rad/s (about 6 revolutions) with 100 ns jitter on both channels;
+/// `extra_ch1` is appended to channel 1's table, `extra` to the file.
+pub fn scenario(plant: &str, extra_ch1: &str, extra: &str) -> String {
+    format!(
+        r#"
+servo_hz = 1000.0
+duration = 2.0
+seed = 7
+{plant}
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+{extra_ch1}
+
+[encoders.ch1.jitter]
+sigma = 100e-9
+
+[encoders.ch2]
+lines = 5000
+mount = "load"
+
+[encoders.ch2.jitter]
+sigma = 20e-9
+{extra}
+"#
+    )
+}
+
+/// Constant 20 rad/s with a 10 rad/s, 2 Hz velocity swing (so velocity-dependent effects
+/// are visible).
+pub const PROFILE: &str = r#"
+[plant]
+kind = "profile"
+
+[plant.profile]
+velocity = 20.0
+
+[[plant.profile.sine]]
+velocity_amplitude = 10.0
+frequency = 2.0
+"#;
+
+/// Records the scenario `text` into `dir/name` and returns the recording's path.
+pub fn record(text: &str, dir: &Path, name: &str) -> PathBuf {
+    let scenario = hw_sim::Scenario::parse(text, name, &[]).unwrap();
+    let out = dir.join(name);
+    hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
+    out
+}
+
+/// A copy of recording `src` whose channel-1 stamps come `delay_s` late (as through a slow
+/// line receiver), with the cycle counts following the late stamps.
+pub fn delayed(src: &Path, dir: &Path, name: &str, delay_s: f64) -> PathBuf {
+    let rec = Recording::read(src).unwrap();
+    let ticks = (delay_s * rec.meta.clock_hz).round() as u64;
+    let mut edges = rec.edges.clone();
+    for e in edges.iter_mut().filter(|e| e.ch == 1) {
+        e.t += ticks;
+    }
+    edges.sort_by_key(|e| e.t);
+    let out = dir.join(name);
+    let columns = CycleColumns {
+        ch2: true,
+        u: rec.cycles.iter().any(|c| c.u.is_some()),
+        ..CycleColumns::NONE
+    };
+    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    let ch1: Vec<&recording::EdgeRow> = edges.iter().filter(|e| e.ch == 1).collect();
+    let mut k = 0;
+    let mut count = rec.cycles[0].ch1;
+    let mut next = 0;
+    for c in &rec.cycles {
+        while next < edges.len() && edges[next].t <= c.t {
+            w.write_edge(edges[next]).unwrap();
+            next += 1;
+        }
+        while k < ch1.len() && ch1[k].t <= c.t {
+            count = ch1[k].count;
+            k += 1;
+        }
+        let mut c2 = *c;
+        c2.ch1 = count;
+        w.write_cycle(c2).unwrap();
+    }
+    while next < edges.len() {
+        w.write_edge(edges[next]).unwrap();
+        next += 1;
+    }
+    w.finish().unwrap();
+    out
+}
