@@ -17,7 +17,7 @@ use super::{IpcConfig, IpcError, IpcSetupError};
 /// The hot-path calls ([`publish_estimate`](Self::publish_estimate),
 /// [`publish_raw`](Self::publish_raw), [`publish_stats`](Self::publish_stats),
 /// [`take_latest_command`](Self::take_latest_command)) never block and never grow anything;
-/// what they allocate is stated in the [module documentation](crate::ipc).
+/// what they allocate is stated in the [module documentation](crate).
 ///
 /// Not `Send`: iceoryx2's single-threaded ports stay on the thread that created them, so
 /// create `DaemonPorts` on the servo thread (pass it the [`IpcConfig`], which is `Send`).

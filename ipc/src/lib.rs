@@ -1,12 +1,17 @@
-//! The daemon's iceoryx2 layer: the services of `shm-schema`, created and served by the
-//! daemon ([`DaemonPorts`]) and opened by clients ([`ClientPorts`]).
+//! # stampd-ipc: stampd's iceoryx2 layer
+//!
+//! The services of `shm-schema`, created and served by the daemon ([`DaemonPorts`]) and
+//! opened by clients ([`ClientPorts`]). Both sides need the same service names, settings and
+//! iceoryx2 configuration, so they live here, in one small crate that depends only on
+//! `shm-schema` and iceoryx2: the daemon builds its loop on [`DaemonPorts`], `client-lib`
+//! builds its client API on [`ClientPorts`], and neither depends on the other.
 //!
 //! ## Example
 //! A daemon's ports and a client's, in one process for the example:
 //! ```
 //! use std::time::Duration;
 //!
-//! use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
+//! use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 //! use shm_schema::{Command, EstimateSample, COMMAND_ENABLE};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -99,10 +104,8 @@
 //! iceoryx2's single-threaded ports are not `Send`: create [`DaemonPorts`] on the servo
 //! thread and [`ClientPorts`] on the thread that uses them.
 //!
-//! ## For client-lib
-//! [`ClientPorts`] depends only on `shm-schema`, iceoryx2 and this module's configuration
-//! and service definitions, so `client-lib` can reuse it (or move this module into a crate of
-//! its own) without pulling in the daemon's loop.
+
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod cleanup;
 mod client_ports;

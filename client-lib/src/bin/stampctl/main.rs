@@ -1,0 +1,2 @@
+//! `stampctl`: the clients that come with stampd.
+fn main() {}
