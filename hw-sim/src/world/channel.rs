@@ -1,14 +1,13 @@
 //! One encoder channel while the world runs: where its disk is, which count it shows, and
 //! the transitions generated but not yet handed to the device.
 
-use std::collections::VecDeque;
-
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::encoder::{EncoderConfig, Mount, Thresholds};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
+use super::pending_queue::PendingQueue;
 use super::trajectory::Crossings;
 
 /// A generated transition waiting to be emitted.
@@ -38,7 +37,7 @@ pub(crate) struct Channel {
     pub(crate) x: f64,
     /// Count after the last emitted transition.
     pub(crate) emitted_count: i64,
-    pub(crate) pending: VecDeque<Pending>,
+    pub(crate) pending: PendingQueue,
     last_queued: f64,
     jitter: Option<JitterSource>,
 }
@@ -82,7 +81,7 @@ impl Channel {
             count,
             x,
             emitted_count: count,
-            pending: VecDeque::with_capacity(4096),
+            pending: PendingQueue::with_capacity(4096),
             last_queued: f64::NEG_INFINITY,
             jitter,
         })
@@ -145,7 +144,7 @@ impl Channel {
             }
         };
         self.last_queued = time_s;
-        self.pending.push_back(Pending {
+        self.pending.push(Pending {
             time_s,
             count: self.count,
             x_true,

@@ -9,6 +9,7 @@ mod effects;
 mod encoder;
 mod error;
 mod gaussian;
+mod pending_queue;
 mod profile;
 mod trajectory;
 mod world_plant;

@@ -21,9 +21,15 @@ pub(crate) struct Cubic {
 impl Cubic {
     /// The Hermite cubic through `(x0, v0)` at `t0` and `(x1, v1)` at `t0 + h`.
     pub(crate) fn hermite(t0: f64, h: f64, x0: f64, v0: f64, x1: f64, v1: f64) -> Self {
-        let slope = (x1 - x0) / h;
-        let c2 = (3.0 * slope - 2.0 * v0 - v1) / h;
-        let c3 = (v0 + v1 - 2.0 * slope) / (h * h);
+        Self::hermite_inv(t0, 1.0 / h, x0, v0, x1, v1)
+    }
+
+    /// [`Cubic::hermite`] given `1 / h` (one division per step instead of three per cubic).
+    #[inline]
+    pub(crate) fn hermite_inv(t0: f64, inv_h: f64, x0: f64, v0: f64, x1: f64, v1: f64) -> Self {
+        let slope = (x1 - x0) * inv_h;
+        let c2 = (3.0 * slope - 2.0 * v0 - v1) * inv_h;
+        let c3 = (v0 + v1 - 2.0 * slope) * (inv_h * inv_h);
         Self {
             t0,
             c: [x0, v0, c2, c3],

@@ -126,8 +126,9 @@ impl World {
             Motion::Profile(p) => step_profile(p, &mut self.channels, ta, tb, floor),
             Motion::Dynamics { model, state } => {
                 let next = model.rk4(state, u, tb - ta);
+                let inv_h = 1.0 / (tb - ta);
                 for ch in &mut self.channels {
-                    step_cubic(ch, state, &next, ta, tb, floor);
+                    step_cubic(ch, state, &next, ta, tb, inv_h, floor);
                 }
                 *state = next;
             }
@@ -150,13 +151,13 @@ impl World {
             }
             let other = if i == 0 { t1 } else { t0 };
             // Emit the run of this channel that comes before the other's next transition.
-            while let Some(p) = self.channels[i].pending.front().copied() {
-                let first = if i == 0 {
-                    p.time_s <= other
-                } else {
-                    p.time_s < other
+            let bound = if other < limit { other } else { limit };
+            let strict = i == 1 && other <= limit;
+            loop {
+                let Some(&p) = self.channels[i].pending.front() else {
+                    break;
                 };
-                if !(first && p.time_s <= limit) {
+                if p.time_s > bound || (strict && p.time_s == bound) {
                     break;
                 }
                 self.channels[i].pending.pop_front();
@@ -165,6 +166,7 @@ impl World {
         }
     }
 
+    #[inline]
     fn emit(&mut self, i: usize, p: Pending, sink: &mut dyn FnMut(Edge)) {
         self.channels[i].emitted_count = p.count;
         self.last_emitted = p.time_s;
@@ -391,7 +393,7 @@ fn acceleration_zero(p: &Profile, mut ta: f64, mut tb: f64, aa: f64) -> f64 {
     0.5 * (ta + tb)
 }
 
-fn step_cubic(ch: &mut Channel, s0: &State, s1: &State, ta: f64, tb: f64, floor: f64) {
+fn step_cubic(ch: &mut Channel, s0: &State, s1: &State, ta: f64, tb: f64, inv_h: f64, floor: f64) {
     let (i, j) = match ch.mount {
         Mount::Motor => (0, 1),
         Mount::Load => (2, 3),
@@ -399,7 +401,7 @@ fn step_cubic(ch: &mut Channel, s0: &State, s1: &State, ta: f64, tb: f64, floor:
     let h = tb - ta;
     let k = ch.counts_per_rad;
     let x1 = ch.to_counts(s1[i]);
-    let cubic = Cubic::hermite(ta, h, ch.x, k * s0[j], x1, k * s1[j]);
+    let cubic = Cubic::hermite_inv(ta, inv_h, ch.x, k * s0[j], x1, k * s1[j]);
     let (turns, n) = cubic.turning_points(h);
     let mut lo = ta;
     for &tt in &turns[..n] {
