@@ -153,10 +153,7 @@ impl World {
             // Emit the run of this channel that comes before the other's next transition.
             let bound = if other < limit { other } else { limit };
             let strict = i == 1 && other <= limit;
-            loop {
-                let Some(&p) = self.channels[i].pending.front() else {
-                    break;
-                };
+            while let Some(&p) = self.channels[i].pending.front() {
                 if p.time_s > bound || (strict && p.time_s == bound) {
                     break;
                 }
