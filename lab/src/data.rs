@@ -51,6 +51,8 @@ pub struct Edges {
     pub cos: Vec<f64>,
     /// Whether the reference reverses within 5 ms.
     pub near_reversal: Vec<bool>,
+    /// Index (into [`Cycles`]) of the transition's cycle: the last freeze at or before it.
+    pub cycle: Vec<usize>,
 }
 
 impl Edges {
@@ -106,6 +108,11 @@ pub struct Data {
     pub cycles: Cycles,
     /// The reference's own quantization, channel-1 counts (one reference count).
     pub reference_step: f64,
+    /// The lag from a change of sign of the drive to the change of [`Edges::side`], s:
+    /// the time to cross the play, found as the lag that best explains the residual.
+    pub side_lag_s: f64,
+    /// The side of the play per cycle before the lag, ±1 (see [`Edges::side`]).
+    pub drive_side: Vec<f64>,
 }
 
 /// Time over which the reference velocity is differenced, s.
@@ -140,7 +147,12 @@ impl Data {
         };
         let cycles = cycles(rec, kind, &ch2_edges, ratio);
         let has_command = rec.cycles.iter().any(|c| c.u.is_some());
-        let edges = edges(rec, kind, &ch2_edges, &cycles, has_command);
+        let mut edges = edges(rec, kind, &ch2_edges, &cycles);
+        let drive_side = sides(&cycles, has_command);
+        let lag = best_lag(&edges, &drive_side, rec.meta.servo_hz);
+        for i in 0..edges.len() {
+            edges.side[i] = drive_side[edges.cycle[i].saturating_sub(lag)];
+        }
         if edges.len() < 10 {
             return Err(LabError::TooShort(format!(
                 "only {} channel-1 transitions inside the reference's coverage",
@@ -155,6 +167,8 @@ impl Data {
             edges,
             cycles,
             reference_step: ratio,
+            side_lag_s: lag as f64 / rec.meta.servo_hz,
+            drive_side,
         })
     }
 
@@ -254,7 +268,6 @@ fn edges(
     kind: ReferenceKind,
     ch2: &[(u64, f64)],
     cycles: &Cycles,
-    has_command: bool,
 ) -> Edges {
     let cpr = rec.meta.ch1.counts_per_rev;
     let t0 = cycles.tick[0];
@@ -269,7 +282,6 @@ fn edges(
         ReferenceKind::Stamps => ch2,
         ReferenceKind::Counts => &per_cycle,
     });
-    let sides = sides(cycles, has_command);
     let reversals = reversal_mask(cycles, rec.meta.servo_hz);
     let mut out = Edges::default();
     let mut k = 0usize;
@@ -300,7 +312,8 @@ fn edges(
         out.velocity.push(lerp(&cycles.velocity));
         out.acceleration.push(lerp(&cycles.acceleration));
         out.command.push(cycles.command[k]);
-        out.side.push(sides[k]);
+        out.side.push(0.0);
+        out.cycle.push(k);
         out.sin.push(theta.sin());
         out.cos.push(theta.cos());
         out.near_reversal.push(reversals[k]);
@@ -318,6 +331,38 @@ fn sides(cycles: &Cycles, has_command: bool) -> Vec<f64> {
     let peak = drive.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut tracker = SideTracker::new(0.05 * peak);
     drive.iter().map(|d| tracker.update(*d)).collect()
+}
+
+/// Longest lag tried from the drive's change of sign to the change of side, s.
+const MAX_SIDE_LAG_S: f64 = 0.2;
+
+/// The lag, in cycles, of the side that best explains the ideal residual (largest
+/// explained variance of a one-column fit with a constant).
+fn best_lag(d: &Edges, side: &[f64], servo_hz: f64) -> usize {
+    let n = d.len();
+    if n == 0 || side.iter().all(|s| *s == side[0]) {
+        return 0;
+    }
+    let r_mean = (0..n).map(|i| d.residual(i)).sum::<f64>() / n as f64;
+    let max = (MAX_SIDE_LAG_S * servo_hz).round() as usize;
+    let explained = |lag: usize| {
+        let s = |i: usize| side[d.cycle[i].saturating_sub(lag)];
+        let s_mean = (0..n).map(s).sum::<f64>() / n as f64;
+        let (mut sxy, mut sxx) = (0.0, 0.0);
+        for i in 0..n {
+            let x = s(i) - s_mean;
+            sxy += x * (d.residual(i) - r_mean);
+            sxx += x * x;
+        }
+        if sxx > 0.0 {
+            sxy * sxy / sxx
+        } else {
+            0.0
+        }
+    };
+    // 1 ms steps at most 200 tries, whatever the servo rate.
+    let step = ((servo_hz / 1000.0).round() as usize).max(1);
+    (0..=max).step_by(step).map(|l| (l, explained(l))).fold((0, f64::MIN), |b, c| if c.1 > b.1 { c } else { b }).0
 }
 
 /// Whether the reference velocity changes sign within the reversal window of each cycle.

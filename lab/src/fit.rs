@@ -16,7 +16,7 @@ use crate::model::{
 use crate::Effect;
 
 /// Number of dense columns.
-pub(crate) const COLS: usize = 10;
+pub(crate) const COLS: usize = 11;
 const CONSTANT: usize = 0;
 const ECC: [usize; 2] = [1, 2];
 const QUAD: [usize; 3] = [3, 4, 5];
@@ -24,6 +24,7 @@ const DELAY: usize = 6;
 const TORSION_U: usize = 7;
 const TORSION_A: usize = 8;
 const BACKLASH: usize = 9;
+const TORSION_V: usize = 10;
 
 /// The dense columns of `effect` (none for the line table and the clock).
 pub(crate) fn columns_of(effect: Effect, has_command: bool) -> Vec<usize> {
@@ -31,8 +32,10 @@ pub(crate) fn columns_of(effect: Effect, has_command: bool) -> Vec<usize> {
         Effect::Eccentricity => ECC.to_vec(),
         Effect::QuadraturePhase => QUAD.to_vec(),
         Effect::Delay => vec![DELAY],
-        Effect::Torsion if has_command => vec![TORSION_U],
-        Effect::Torsion => vec![TORSION_A],
+        // Twist follows the shaft torque: the command (or, without one, the load's
+        // acceleration) and the load's viscous friction, which also takes the damping's lag.
+        Effect::Torsion if has_command => vec![TORSION_U, TORSION_V],
+        Effect::Torsion => vec![TORSION_A, TORSION_V],
         Effect::Backlash => vec![BACKLASH],
         Effect::LineErrors | Effect::ClockDrift => Vec::new(),
     }
@@ -64,6 +67,7 @@ fn row(d: &Edges, i: usize) -> [f64; COLS] {
         d.command[i],
         d.acceleration[i],
         d.side[i],
+        d.velocity[i],
     ]
 }
 
@@ -249,7 +253,7 @@ pub(crate) fn fit(
 }
 
 /// Writes the fitted parameters of `effects` into `model` (other effects untouched).
-pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], cpr: u32) {
+pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], cpr: u32, data_lag: f64) {
     let b = &f.beta;
     let mut constant = b[CONSTANT];
     for e in effects {
@@ -277,11 +281,13 @@ pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], cpr: u32)
                 model.torsion = Some(Torsion {
                     counts_per_volt: b[TORSION_U],
                     counts_per_acceleration: b[TORSION_A],
+                    counts_per_velocity: b[TORSION_V],
                 })
             }
             Effect::Backlash => {
                 model.backlash = Some(Backlash {
                     gap: 2.0 * b[BACKLASH],
+                    lag_s: data_lag,
                 })
             }
             Effect::ClockDrift => {}
@@ -302,7 +308,7 @@ pub fn fit_model(data: &Data, effects: &[Effect], clock_ppm: Option<f64>) -> Opt
     let y = ideal_residual(&data.edges);
     let f = fit(data, &y, effects, &|_| true)?;
     let mut m = Model::default();
-    apply(&mut m, &f, effects, data.counts_per_rev);
+    apply(&mut m, &f, effects, data.counts_per_rev, data.side_lag_s);
     m.clock_drift = clock_ppm.map(|ppm| model::ClockDrift { ppm });
     Some(m)
 }

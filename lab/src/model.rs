@@ -89,7 +89,7 @@ pub struct Delay {
     pub seconds: f64,
 }
 
-/// Residual `counts_per_volt · u + counts_per_acceleration · a`.
+/// Residual `counts_per_volt · u + counts_per_acceleration · a + counts_per_velocity · v`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Torsion {
@@ -99,15 +99,22 @@ pub struct Torsion {
     /// Counts per count/s² of the reference's acceleration.
     #[serde(default)]
     pub counts_per_acceleration: f64,
+    /// Counts per count/s of the reference's velocity (twist from the load's viscous
+    /// friction and the shaft's damping).
+    #[serde(default)]
+    pub counts_per_velocity: f64,
 }
 
-/// Residual `gap / 2 · side`, `side` ±1 the sign of the last command (or, without one, of the
-/// velocity).
+/// Residual `gap / 2 · side`, `side` ±1 the sign of the command `lag_s` earlier (or, without
+/// one, of the velocity): the time the motor takes to cross the gap.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Backlash {
     /// Counts (negative when the encoder trails the reference on the driving side).
     pub gap: f64,
+    /// Seconds from a change of sign of the drive to the change of side, ≥ 0.
+    #[serde(default)]
+    pub lag_s: f64,
 }
 
 /// The stamp clock runs `ppm` parts per million fast.
@@ -313,7 +320,9 @@ impl Model {
             r -= velocity * d.seconds;
         }
         if let Some(t) = &self.torsion {
-            r += t.counts_per_volt * command + t.counts_per_acceleration * acceleration;
+            r += t.counts_per_volt * command
+                + t.counts_per_acceleration * acceleration
+                + t.counts_per_velocity * velocity;
         }
         if let Some(b) = &self.backlash {
             r += 0.5 * b.gap * side;
@@ -431,9 +440,14 @@ impl Model {
         if let Some(t) = &self.torsion {
             finite("torsion.counts_per_volt", t.counts_per_volt)?;
             finite("torsion.counts_per_acceleration", t.counts_per_acceleration)?;
+            finite("torsion.counts_per_velocity", t.counts_per_velocity)?;
         }
         if let Some(b) = &self.backlash {
             finite("backlash.gap", b.gap)?;
+            finite("backlash.lag_s", b.lag_s)?;
+            if b.lag_s < 0.0 {
+                return fault("backlash.lag_s", "must be ≥ 0 s");
+            }
         }
         if let Some(d) = &self.clock_drift {
             finite("clock_drift.ppm", d.ppm)?;

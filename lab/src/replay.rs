@@ -124,6 +124,9 @@ pub fn replay(
         (false, None) => 0.0,
     };
     let mut side = SideTracker::new(0.05 * drive_peak);
+    let lag = model.backlash.map(|b| (b.lag_s * meta.servo_hz).round() as usize).unwrap_or(0);
+    // The side of each cycle from its drive, before the crossing lag.
+    let mut sides: Vec<f64> = Vec::with_capacity(n);
     let w = ((0.004 * meta.servo_hz).round() as usize).max(1);
     let mut rows: Vec<ReplayRow> = Vec::with_capacity(n);
     let mut next = 0usize;
@@ -137,11 +140,13 @@ pub fn replay(
         // Only what the daemon knows at this freeze: the command applied since the last
         // one, and the previous estimates.
         let v_at = |back: usize| k.checked_sub(back).map(|j| rows[j].v_est).unwrap_or(0.0);
-        let drive = if has_command { u_prev } else { v_at(1) };
+        if k > 0 {
+            sides.push(side.update(if has_command { u_prev } else { v_at(1) }));
+        }
         let op = Operating {
             command: u_prev,
             acceleration: (v_at(1) - v_at(1 + w)) * meta.servo_hz / w as f64,
-            side: side.update(drive),
+            side: sides.len().checked_sub(1 + lag).map(|j| sides[j]).unwrap_or(0.0),
         };
         let sample = Sample {
             t: c.t,
