@@ -74,17 +74,8 @@ impl Scenario {
         // Straight from the text first, so file errors carry line numbers.
         let mut scenario: Scenario = toml::from_str(text).map_err(parse_err)?;
         if !sets.is_empty() {
-            let mut table: toml::Table = text.parse().map_err(parse_err)?;
-            for arg in sets {
-                let set_err = |message: String| ScenarioError::Set {
-                    arg: arg.clone(),
-                    message,
-                };
-                overrides::apply(&mut table, arg).map_err(set_err)?;
-                scenario = toml::Value::Table(table.clone())
-                    .try_into()
-                    .map_err(|e: toml::de::Error| set_err(e.to_string().trim_end().to_string()))?;
-            }
+            let table: toml::Table = text.parse().map_err(parse_err)?;
+            scenario = with_overrides(&table, sets)?;
         }
         if sets.is_empty() {
             scenario.validate(origin)?;
@@ -135,6 +126,44 @@ impl Scenario {
         self.world().map_err(|e| invalid(e.key(), reason_of(&e)))?;
         Ok(())
     }
+}
+
+/// Applies every override to `table`, then reads the scenario from it. Overrides act
+/// together (`--set command.kind=constant --set command.volts=1` replaces a sine command);
+/// when the result is not a scenario, the blame goes to the first override that is wrong on
+/// its own, else to all of them.
+fn with_overrides(table: &toml::Table, sets: &[String]) -> Result<Scenario, ScenarioError> {
+    let read = |t: toml::Table| -> Result<Scenario, String> {
+        toml::Value::Table(t)
+            .try_into()
+            .map_err(|e: toml::de::Error| e.to_string().trim_end().to_string())
+    };
+    let mut all = table.clone();
+    for arg in sets {
+        overrides::apply(&mut all, arg).map_err(|message| ScenarioError::Set {
+            arg: arg.clone(),
+            message,
+        })?;
+    }
+    let message = match read(all) {
+        Ok(scenario) => return Ok(scenario),
+        Err(message) => message,
+    };
+    for arg in sets {
+        let mut one = table.clone();
+        if overrides::apply(&mut one, arg).is_ok() {
+            if let Err(message) = read(one) {
+                return Err(ScenarioError::Set {
+                    arg: arg.clone(),
+                    message,
+                });
+            }
+        }
+    }
+    Err(ScenarioError::Set {
+        arg: sets.join(" --set "),
+        message,
+    })
 }
 
 fn reason_of(e: &WorldError) -> String {

@@ -8,7 +8,7 @@ use super::encoder::{EncoderConfig, Mount, Thresholds};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
 use super::pending_queue::PendingQueue;
-use super::trajectory::Crossings;
+use super::trajectory::{Crossings, Piece};
 
 /// A generated transition waiting to be emitted.
 #[derive(Clone, Copy, Debug)]
@@ -105,29 +105,48 @@ impl Channel {
     pub(crate) fn cross<P: Crossings>(&mut self, path: &P, ta: f64, tb: f64, xb: f64, floor: f64) {
         // Each root is bracketed by the whole piece, so the solves do not depend on one
         // another (the processor overlaps them) and their order follows from monotonicity.
-        let piece = path.piece(ta, tb, self.x, xb);
-        if xb >= self.x {
-            loop {
-                let level = self.thresholds.level(self.count + 1);
-                if level > xb {
-                    break;
-                }
-                self.count += 1;
-                let t = path.crossing(&piece, level);
-                self.queue(path, t, level, floor);
-            }
+        // Most steps of a coarse channel cross nothing: check before preparing the piece.
+        let up = xb >= self.x;
+        let first = if up {
+            self.thresholds.level(self.count + 1) <= xb
         } else {
-            loop {
-                let level = self.thresholds.level(self.count);
-                if level <= xb {
-                    break;
-                }
-                self.count -= 1;
-                let t = path.crossing(&piece, level);
-                self.queue(path, t, level, floor);
+            self.thresholds.level(self.count) > xb
+        };
+        if first {
+            let piece = path.piece(ta, tb, self.x, xb);
+            if up {
+                self.cross_up(path, &piece, xb, floor);
+            } else {
+                self.cross_down(path, &piece, xb, floor);
             }
         }
         self.x = xb;
+    }
+
+    #[inline]
+    fn cross_up<P: Crossings>(&mut self, path: &P, piece: &Piece, xb: f64, floor: f64) {
+        loop {
+            let level = self.thresholds.level(self.count + 1);
+            if level > xb {
+                break;
+            }
+            self.count += 1;
+            let t = path.crossing(piece, level);
+            self.queue(path, t, level, floor);
+        }
+    }
+
+    #[inline]
+    fn cross_down<P: Crossings>(&mut self, path: &P, piece: &Piece, xb: f64, floor: f64) {
+        loop {
+            let level = self.thresholds.level(self.count);
+            if level <= xb {
+                break;
+            }
+            self.count -= 1;
+            let t = path.crossing(piece, level);
+            self.queue(path, t, level, floor);
+        }
     }
 
     #[inline]
