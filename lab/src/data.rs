@@ -263,12 +263,7 @@ fn derivative(tick: &[u64], x: &[f64], w: usize, spt: f64) -> Vec<f64> {
         .collect()
 }
 
-fn edges(
-    rec: &Recording,
-    kind: ReferenceKind,
-    ch2: &[(u64, f64)],
-    cycles: &Cycles,
-) -> Edges {
+fn edges(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], cycles: &Cycles) -> Edges {
     let cpr = rec.meta.ch1.counts_per_rev;
     let t0 = cycles.tick[0];
     let clock = rec.meta.clock_hz;
@@ -362,7 +357,11 @@ fn best_lag(d: &Edges, side: &[f64], servo_hz: f64) -> usize {
     };
     // 1 ms steps at most 200 tries, whatever the servo rate.
     let step = ((servo_hz / 1000.0).round() as usize).max(1);
-    (0..=max).step_by(step).map(|l| (l, explained(l))).fold((0, f64::MIN), |b, c| if c.1 > b.1 { c } else { b }).0
+    (0..=max)
+        .step_by(step)
+        .map(|l| (l, explained(l)))
+        .fold((0, f64::MIN), |b, c| if c.1 > b.1 { c } else { b })
+        .0
 }
 
 /// Whether the reference velocity changes sign within the reversal window of each cycle.

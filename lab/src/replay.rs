@@ -124,7 +124,10 @@ pub fn replay(
         (false, None) => 0.0,
     };
     let mut side = SideTracker::new(0.05 * drive_peak);
-    let lag = model.backlash.map(|b| (b.lag_s * meta.servo_hz).round() as usize).unwrap_or(0);
+    let lag = model
+        .backlash
+        .map(|b| (b.lag_s * meta.servo_hz).round() as usize)
+        .unwrap_or(0);
     // The side of each cycle from its drive, before the crossing lag.
     let mut sides: Vec<f64> = Vec::with_capacity(n);
     let w = ((0.004 * meta.servo_hz).round() as usize).max(1);
@@ -146,7 +149,11 @@ pub fn replay(
         let op = Operating {
             command: u_prev,
             acceleration: (v_at(1) - v_at(1 + w)) * meta.servo_hz / w as f64,
-            side: sides.len().checked_sub(1 + lag).map(|j| sides[j]).unwrap_or(0.0),
+            side: sides
+                .len()
+                .checked_sub(1 + lag)
+                .map(|j| sides[j])
+                .unwrap_or(0.0),
         };
         let sample = Sample {
             t: c.t,
