@@ -9,8 +9,8 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::Receiver;
 
 use crate::events::Event;
-use crate::recorder::Recorder;
 use crate::events::StatsSummary;
+use crate::recorder::Recorder;
 use crate::sd_notify::Notifier;
 
 /// What the housekeeping thread is given.
@@ -24,6 +24,9 @@ pub struct HousekeepingSetup {
     pub recorder: Option<Recorder>,
     /// Poll period of the queue.
     pub poll: Duration,
+    /// The daemon's services: dead clients' resources are swept every second, off the loop,
+    /// so a controller killed with `kill -9` frees the command service.
+    pub ipc: Option<stampd_ipc::IpcConfig>,
 }
 
 /// What the housekeeping thread saw, returned when it ends.
@@ -90,6 +93,7 @@ fn run(
     };
     let mut last_progress = 0;
     let mut last_ping = Instant::now();
+    let mut last_sweep = Instant::now();
     loop {
         // Polling, not blocking: a blocked receiver would make the loop's sends wake it
         // through a lock.
@@ -106,6 +110,10 @@ fn run(
                     st.summary.watchdog_pings += 1;
                 }
             }
+        }
+        if last_sweep.elapsed() >= Duration::from_secs(1) {
+            last_sweep = Instant::now();
+            st.sweep_dead_nodes();
         }
         if finished {
             break;
@@ -125,6 +133,17 @@ fn run(
 }
 
 impl State {
+    fn sweep_dead_nodes(&mut self) {
+        let Some(ipc) = &self.setup.ipc else {
+            return;
+        };
+        match stampd_ipc::remove_dead_nodes(ipc) {
+            Ok(r) if r.removed > 0 => tracing::info!("removed {} dead client node(s)", r.removed),
+            Ok(_) => {}
+            Err(e) => tracing::warn!("dead-node sweep: {e}"),
+        }
+    }
+
     fn handle(&mut self, event: Event) {
         self.summary.events += 1;
         match event {

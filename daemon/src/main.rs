@@ -5,7 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use daemon::{Backend, Config, MemoryPublisher};
+use daemon::ipc::DaemonPorts;
+use daemon::{Backend, Config};
+
+mod cli;
 
 /// stampd: polls the MicroGiant at the servo rate, fits the encoder time stamps and
 /// publishes position and velocity every cycle.
@@ -45,6 +48,9 @@ struct Overrides {
     /// Overrides `ipc.prefix`.
     #[arg(long)]
     prefix: Option<String>,
+    /// Overrides `ipc.root` (the iceoryx2 root path).
+    #[arg(long, value_name = "DIR")]
+    ipc_root: Option<PathBuf>,
     /// Overrides `record.dir`: write a recording of every cycle.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
@@ -58,25 +64,16 @@ struct Overrides {
 
 #[derive(Debug, Subcommand)]
 enum Cmd {
-    /// Runs the daemon on the simulated device with a PID client and a logger for a few
-    /// seconds, then prints the estimation error against the reference encoder.
-    Demo(daemon_demo::DemoArgs),
-}
-
-mod daemon_demo {
-    //! `stampd demo` arguments (the demo itself lives in the library).
-    use std::path::PathBuf;
-
-    /// Arguments of `stampd demo`.
-    #[derive(Debug, clap::Args)]
-    pub struct DemoArgs {
-        /// How long to run, seconds.
-        #[arg(long, default_value_t = 5.0)]
-        pub seconds: f64,
-        /// Where to leave the recording (default: a new directory under the system's temp dir).
-        #[arg(long, value_name = "DIR")]
-        pub out: Option<PathBuf>,
-    }
+    /// Runs the daemon on the simulated device with a PID client and a logger as separate
+    /// processes for a few seconds, then prints the estimation error against the reference
+    /// encoder. Needs no configuration and no root.
+    Demo(cli::demo::DemoArgs),
+    /// The demo's PID controller (started by `stampd demo`).
+    #[command(hide = true)]
+    DemoController(cli::clients::ClientArgs),
+    /// The demo's logger (started by `stampd demo`).
+    #[command(hide = true)]
+    DemoLogger(cli::clients::LoggerArgs),
 }
 
 impl Overrides {
@@ -98,6 +95,9 @@ impl Overrides {
         }
         if let Some(p) = &self.prefix {
             c.ipc.prefix = p.clone();
+        }
+        if let Some(r) = &self.ipc_root {
+            c.ipc.root = r.display().to_string();
         }
         if let Some(d) = &self.record {
             c.record.dir = Some(d.clone());
@@ -144,7 +144,12 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         },
         config.servo.rate_hz
     );
-    let summary = daemon::run(&config, || Ok(MemoryPublisher::new(0)), stop)?;
+    let ipc = daemon::ipc_config(&config);
+    let summary = daemon::run(
+        &config,
+        || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
+        stop,
+    )?;
     let dac = summary
         .final_dac
         .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
@@ -172,7 +177,9 @@ fn main() -> ExitCode {
     init_logging();
     let result = match &cli.command {
         None => run_daemon(&cli),
-        Some(Cmd::Demo(_args)) => Err(anyhow::anyhow!("demo: not built yet")),
+        Some(Cmd::Demo(args)) => cli::demo::run(args),
+        Some(Cmd::DemoController(args)) => cli::clients::controller(args),
+        Some(Cmd::DemoLogger(args)) => cli::clients::logger(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

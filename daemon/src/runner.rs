@@ -69,6 +69,10 @@ pub struct RunSummary {
     pub realtime: RealtimeReport,
     /// What the housekeeping thread saw.
     pub housekeeping: HousekeepingSummary,
+    /// Wake-up latency, ns: minimum, median, 99th and 99.9th percentile, maximum.
+    pub latency_ns: [u64; 5],
+    /// Compute time per cycle, ns: median and maximum.
+    pub compute_ns: [u64; 2],
 }
 
 fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
@@ -171,6 +175,7 @@ where
         watchdog: sd_notify::watchdog_interval(),
         recorder,
         poll: std::time::Duration::from_millis(5),
+        ipc: Some(crate::ipc_config(config)),
     };
     let (tx, rx) = crossbeam_channel::bounded(EVENT_QUEUE);
     let rt = config.realtime;
@@ -203,6 +208,8 @@ where
                 let final_dac = servo.safe_stop();
                 let stats = servo.stats();
                 let counters = *servo.counters();
+                let latency_ns = servo.latency().summary();
+                let compute_ns = [servo.compute().quantile_ns(0.5), servo.compute().max_ns()];
                 drop(servo);
                 let housekeeping = housekeeping.finish();
                 Ok(RunSummary {
@@ -211,6 +218,8 @@ where
                     final_dac,
                     realtime: report,
                     housekeeping,
+                    latency_ns,
+                    compute_ns,
                 })
             })
             .map_err(|e| RunError::Io(format!("loop thread: {e}")))?;

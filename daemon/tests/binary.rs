@@ -44,6 +44,18 @@ fn recv(socket: &UnixDatagram) -> String {
     String::from_utf8_lossy(&buf[..n]).into_owned()
 }
 
+/// `stampd` with its services isolated under a unique prefix and a private iceoryx2 root.
+fn stampd(dir: &Path, name: &str) -> Command {
+    let mut cmd = Command::new(STAMPD);
+    cmd.args([
+        "--prefix",
+        &format!("stampd-test/{}-{name}", std::process::id()),
+    ])
+    .arg("--ipc-root")
+    .arg(dir.join("iox"));
+    cmd
+}
+
 fn notify_socket(dir: &Path) -> UnixDatagram {
     let socket = UnixDatagram::bind(dir.join("notify")).unwrap();
     socket.set_read_timeout(Some(TIMEOUT)).unwrap();
@@ -55,7 +67,7 @@ fn starts_publishes_notifies_and_stops_on_sigterm_with_the_dac_at_zero() {
     let dir = tempfile::tempdir().unwrap();
     let socket = notify_socket(dir.path());
     let rec = dir.path().join("rec");
-    let child = Command::new(STAMPD)
+    let child = stampd(dir.path(), "sigterm")
         .args(["--backend", "sim", "--no-rt", "--record"])
         .arg(&rec)
         .env("NOTIFY_SOCKET", dir.path().join("notify"))
@@ -94,7 +106,8 @@ fn starts_publishes_notifies_and_stops_on_sigterm_with_the_dac_at_zero() {
 
 #[test]
 fn sigint_also_stops_it_and_max_cycles_ends_a_virtual_run() {
-    let child = Command::new(STAMPD)
+    let dir = tempfile::tempdir().unwrap();
+    let child = stampd(dir.path(), "virtual")
         .args(["--backend", "virtual", "--no-rt", "--max-cycles", "2000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -105,9 +118,8 @@ fn sigint_also_stops_it_and_max_cycles_ends_a_virtual_run() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("stopped after 2000 cycles"), "{stdout}");
 
-    let dir = tempfile::tempdir().unwrap();
     let socket = notify_socket(dir.path());
-    let child = Command::new(STAMPD)
+    let child = stampd(dir.path(), "sigint")
         .args(["--no-rt"])
         .env("NOTIFY_SOCKET", dir.path().join("notify"))
         .stdout(Stdio::piped())
@@ -167,7 +179,7 @@ fn require_rt_fails_clearly_when_real_time_is_disabled() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("c.toml");
     std::fs::write(&cfg, "[realtime]\nenabled = false\nrequire = true\n").unwrap();
-    let child = Command::new(STAMPD)
+    let child = stampd(dir.path(), "require-rt")
         .arg("--config")
         .arg(&cfg)
         .stdout(Stdio::piped())

@@ -1,0 +1,152 @@
+//! The `vendor` backend against hw-sim's cdylib, which exports the vendor library's C ABI
+//! (`tdOpen`, `tdPutWord`, `tdGetLong`, ...) over a simulator on the monotonic clock.
+//!
+//! One test function: the library holds one global device per process.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use daemon::{
+    Config, Device, LoopSettings, MemoryPublisher, MonotonicTimer, RegisterMap, ServoLoop,
+    VendorDevice, VendorSymbols, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
+};
+
+/// hw-sim's cdylib, built with this test (cargo builds a dependency's cdylib beside it).
+fn library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    for dir in [deps, deps.parent().unwrap()] {
+        let lib = dir.join("libhw_sim.so");
+        if lib.exists() {
+            return lib;
+        }
+    }
+    panic!(
+        "libhw_sim.so not found beside {}: build hw-sim first",
+        deps.display()
+    );
+}
+
+fn settings() -> LoopSettings {
+    let mut s = LoopSettings::from_config(&Config::default());
+    s.reconnect_initial_cycles = 2;
+    s.reconnect_max_cycles = 16;
+    s
+}
+
+fn run(
+    device: VendorDevice,
+    cycles: usize,
+) -> ServoLoop<VendorDevice, MemoryPublisher, MonotonicTimer> {
+    let mut servo = ServoLoop::new(
+        settings(),
+        device,
+        MemoryPublisher::new(cycles),
+        MonotonicTimer::new(0),
+    )
+    .unwrap();
+    for _ in 0..cycles {
+        servo.run_cycle();
+    }
+    servo
+}
+
+#[test]
+fn the_vendor_backend_drives_hw_sims_c_abi() {
+    let lib = library();
+    std::env::remove_var(hw_sim::DEVICE_ENV);
+    std::env::remove_var(hw_sim::SCENARIO_ENV);
+
+    // A missing symbol names its configuration key.
+    let bad = VendorSymbols {
+        get_long: "tdGetLongg".into(),
+        ..VendorSymbols::default()
+    };
+    let err = VendorDevice::load(&lib, &bad, RegisterMap::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("device.vendor.symbols.get_long") && err.contains("tdGetLongg"),
+        "{err}"
+    );
+    let err = VendorDevice::load(
+        &PathBuf::from("/nonexistent/libx.so"),
+        &VendorSymbols::default(),
+        RegisterMap::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("device.vendor.library"), "{err}");
+
+    // The default world: channel 1 at 700 counts/s, channel 2 at 35 000 counts/s.
+    let dev = VendorDevice::load(&lib, &VendorSymbols::default(), RegisterMap::default()).unwrap();
+    let mut servo = run(dev, 300);
+    let last = *servo.publisher().estimates().last().unwrap();
+    assert_eq!(last.flags & FLAG_DEVICE_ERROR, 0);
+    assert!((last.velocity - 700.0).abs() < 7.0, "{}", last.velocity);
+    let t = last.freeze_ticks as f64 / 20e6;
+    assert!(
+        (last.position - 700.0 * t).abs() < 0.1,
+        "{} at {t} s",
+        last.position
+    );
+    assert!((last.reference_count as f64 - 35_000.0 * t).abs() <= 1.0);
+    // The DAC register is written and read back through the library.
+    servo.device_mut().write_dac(2.5).unwrap();
+    assert!((servo.device_mut().read_dac().unwrap() - 2.5).abs() < 1e-3);
+    assert_eq!(servo.safe_stop().unwrap(), 0.0);
+    drop(servo);
+
+    // Read failures from 0.1 s to 0.15 s: safe output, then recovery.
+    let dir = tempfile::tempdir().unwrap();
+    let device_toml = dir.path().join("device.toml");
+    std::fs::write(
+        &device_toml,
+        "[[faults]]\nwhen = { time = { start_s = 0.1, duration_s = 0.05 } }\nfault = \"read_failure\"\n",
+    )
+    .unwrap();
+    std::env::set_var(hw_sim::DEVICE_ENV, &device_toml);
+    let dev = VendorDevice::load(&lib, &VendorSymbols::default(), RegisterMap::default()).unwrap();
+    std::env::remove_var(hw_sim::DEVICE_ENV);
+    let servo = run(dev, 400);
+    let samples: Vec<_> = servo.publisher().estimates().copied().collect();
+    let failed = samples
+        .iter()
+        .filter(|s| s.flags & FLAG_DEVICE_ERROR != 0)
+        .count();
+    assert!(failed > 0, "the fault window produced no error");
+    for s in samples.iter().filter(|s| s.flags & FLAG_DEVICE_ERROR != 0) {
+        assert_eq!(s.command_volts, 0.0);
+    }
+    assert!(samples
+        .iter()
+        .any(|s| s.flags & FLAG_DEVICE_RECONNECTED != 0));
+    let last = samples.last().unwrap();
+    assert_eq!(last.flags & FLAG_DEVICE_ERROR, 0);
+    assert!((last.velocity - 700.0).abs() < 7.0, "{}", last.velocity);
+    drop(servo);
+
+    // The real binary on the vendor backend.
+    let out = Command::new(env!("CARGO_BIN_EXE_stampd"))
+        .args(["--backend", "vendor", "--no-rt", "--max-cycles", "200"])
+        .args([
+            "--prefix",
+            &format!("stampd-test/{}-vendor", std::process::id()),
+        ])
+        .arg("--ipc-root")
+        .arg(dir.path().join("iox"))
+        .arg("--vendor-library")
+        .arg(&lib)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("stopped after 200 cycles") && stdout.contains("DAC at 0.000 V"),
+        "{stdout}"
+    );
+}
