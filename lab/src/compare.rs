@@ -210,7 +210,7 @@ fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
     let (lo, hi) = x
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
-    if r.is_empty() || !(hi > lo) {
+    if r.is_empty() || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![group(
             format!("{name} = {lo:.4e}"),
             r,

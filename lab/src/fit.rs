@@ -96,9 +96,11 @@ impl Gram {
                 }
             }
         }
-        for a in 0..=COLS {
-            for b in 0..a {
-                m[a][b] = m[b][a];
+        // Mirror the upper triangle.
+        for a in 1..=COLS {
+            let (upper, lower) = m.split_at_mut(a);
+            for (b, row) in upper.iter().enumerate() {
+                lower[0][b] = row[a];
             }
         }
         Gram { m }

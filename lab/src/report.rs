@@ -10,6 +10,9 @@ use crate::data::Data;
 use crate::steps::Step;
 use crate::{LabError, Model};
 
+/// A plot: file, x label, points, bars or scatter.
+type Plot<'a> = (&'a str, &'a str, Vec<(f64, f64)>, bool);
+
 /// Most points drawn in one scatter plot (evenly subsampled beyond).
 const MAX_POINTS: usize = 20_000;
 
@@ -35,7 +38,7 @@ pub fn write_report(
         let step = (r.len() / MAX_POINTS).max(1);
         (0..r.len()).step_by(step).map(|i| (x(i), r[i])).collect()
     };
-    let plots: Vec<(&str, &str, Vec<(f64, f64)>, bool)> = vec![
+    let plots: Vec<Plot<'_>> = vec![
         ("residual_vs_time.png", "time [s]", pts(&|i| d.t[i]), false),
         (
             "residual_vs_angle.png",
