@@ -2,15 +2,45 @@
 //!
 //! Polls a MicroGiant (real, through the vendor library, or simulated by hw-sim) at the
 //! servo rate, freezes its clock, reads the last five time stamps per channel, fits them
-//! with the [`estimator`] and publishes position, velocity and acceleration every cycle;
-//! takes the controller's command and applies it to the DAC, safely.
+//! with the [`estimator`] and publishes position, velocity and acceleration every cycle
+//! over iceoryx2; takes the controller's command and applies it to the DAC, safely.
 //!
-//! - [`Config`]: the one TOML file, validated with errors naming key and reason.
-//! - [`Device`]: the device trait; backends `sim` ([`SimDevice`]), `virtual`
-//!   ([`VirtualDevice`], deterministic, back to back) and `vendor` ([`VendorDevice`]).
-//! - [`ServoLoop`]: the allocation-free cycle, over a [`Publisher`] and a [`Timer`].
-//! - [`realtime`], [`sd_notify`], [`safety`]: SCHED_FIFO and memory locking, the systemd
-//!   protocol, signals.
+//! - [`Config`]: the one TOML file (`deploy/stampd.toml` documents every key), validated
+//!   with errors naming key and reason; `stampd --check-config FILE`.
+//! - [`Device`]: freeze and read a [`Snapshot`], write the DAC, configure the trigger mode.
+//!   Backends: `sim` ([`SimDevice`], hw-sim in the process on the monotonic clock),
+//!   `virtual` ([`VirtualDevice`], on a virtual clock, back to back, deterministic; with
+//!   `loop.sync` it waits for each cycle's command) and `vendor` ([`VendorDevice`], the
+//!   vendor library loaded with `libloading`, configurable symbols and register map).
+//! - [`ServoLoop`]: one cycle = wake at an absolute deadline ([`Timer`]), apply the newest
+//!   command (watchdog, output limit), freeze and read, decode and fit, publish estimate and
+//!   raw snapshot ([`Publisher`]; iceoryx2's `DaemonPorts`, or [`MemoryPublisher`] in
+//!   tests), account latency, compute time and overruns, statistics every N cycles.
+//! - [`run`]: the daemon as `stampd` runs it: device, [`Housekeeping`] thread (logging,
+//!   systemd pings, recordings, dead-node sweeps, fed through a bounded queue), the loop on
+//!   its own thread with [`realtime`] set-up, and 0 V on the DAC at the end ([`safety`]).
+//! - [`sd_notify`]: `READY=1` after the first published cycle, `WATCHDOG=1` while the loop
+//!   advances, `STOPPING=1` at shutdown, written by hand to `$NOTIFY_SOCKET`.
+//!
+//! ## What the loop does not do
+//! After start, [`ServoLoop::run_cycle`] allocates nothing, takes no lock, logs nothing and
+//! makes no system call beyond the device, the clock and iceoryx2 (test `allocation`:
+//! 20 000 cycles, 0 allocations). iceoryx2 0.10 itself allocates 48 bytes per loaned
+//! sample (2 per cycle, 3 on statistics cycles), freed before the call returns: there is
+//! no non-allocating send path (measured and documented in `stampd-ipc`).
+//!
+//! ## Safety
+//! The DAC is at 0 V at start, without a controller, when the command watchdog trips
+//! (no fresh command for `output.watchdog_cycles` while a controller is attached), on a
+//! device error (then the loop reconnects with back-off and resumes), and on SIGTERM or
+//! SIGINT before exit. Commands are clamped to `output.limit_volts`. Every case is flagged
+//! in the samples (`FLAG_*`).
+//!
+//! ## Permissions
+//! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
+//! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
+//! `LimitMEMLOCK` (or root); without them the daemon says so once, runs best effort and
+//! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!
 //! ## Example
 //! Ten cycles on the virtual device, with the in-memory publisher:

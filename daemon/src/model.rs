@@ -117,3 +117,45 @@ impl StampModel {
         self.delay_ticks
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Result<StampModel, ModelError> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("model.toml");
+        std::fs::write(&path, text).unwrap();
+        StampModel::load(&path, 20e6)
+    }
+
+    #[test]
+    fn a_delay_shifts_every_stamp() {
+        let m = load("format = \"stampd-model/0\"\ndelay_s = 2.5e-6\n").unwrap();
+        assert_eq!(m.delay_ticks(), 50);
+        let t = m.apply(Transition { t: 1000, count: 3 });
+        assert_eq!(t, Transition { t: 950, count: 3 });
+        assert_eq!(StampModel::identity().apply(t), t);
+    }
+
+    #[test]
+    fn bad_and_unsupported_models_name_the_key() {
+        let e = load("format = \"other\"\n").unwrap_err().to_string();
+        assert!(e.contains("format"), "{e}");
+        let e = load("format = \"stampd-model/0\"\ndelay_s = -1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("delay_s"), "{e}");
+        let e = load("format = \"stampd-model/0\"\ncorrections = [0.1, -0.1]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("corrections") && e.contains("not applied"),
+            "{e}"
+        );
+        let e = load("format = \"stampd-model/0\"\nfoo = 1\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("foo"), "{e}");
+    }
+}

@@ -71,6 +71,14 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
     report
 }
 
+/// The report of a thread that did not ask for real time, and why.
+pub fn not_requested(why: &str) -> RealtimeReport {
+    RealtimeReport {
+        problems: vec![why.to_string()],
+        ..RealtimeReport::default()
+    }
+}
+
 /// Checks a report against `require`.
 pub fn check(report: &RealtimeReport, require: bool) -> Result<(), RealtimeRequired> {
     if require && !report.obtained() {

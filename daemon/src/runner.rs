@@ -184,7 +184,13 @@ where
         let handle = std::thread::Builder::new()
             .name("stampd-loop".into())
             .spawn_scoped(scope, move || {
-                let report = realtime::setup_current_thread(&rt);
+                // Back to back on the virtual clock, SCHED_FIFO would take a CPU from
+                // everything else for the whole run: the virtual backend runs without it.
+                let report = if device.is_virtual() {
+                    realtime::not_requested("the virtual backend runs without real time")
+                } else {
+                    realtime::setup_current_thread(&rt)
+                };
                 realtime::check(&report, rt.require)?;
                 if !report.obtained() {
                     tracing::warn!(

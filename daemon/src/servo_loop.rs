@@ -23,8 +23,9 @@ use crate::samples::{
     latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
     Stats, COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, FLAG_DEADLINE_MISSED,
     FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NO_CONTROLLER,
-    FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_WATCHDOG_TRIPPED,
-    LATENCY_BUCKETS, NO_AGE, NO_CYCLE, TRIGGER_DELAY, TRIGGER_NORMAL, TRIGGER_SKIP,
+    FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING,
+    FLAG_WATCHDOG_TRIPPED, LATENCY_BUCKETS, NO_AGE, NO_CYCLE, TRIGGER_DELAY, TRIGGER_NORMAL,
+    TRIGGER_SKIP,
 };
 use crate::timer::Timer;
 
@@ -347,10 +348,29 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
     }
 
-    /// Sets the DAC to 0 V and reads it back: the last thing before exit.
+    /// Sets the DAC to 0 V, reads it back and publishes a last sample flagged
+    /// [`FLAG_STOPPING`](crate::FLAG_STOPPING) with the voltage read back: the last thing
+    /// before exit.
     pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
-        self.device.write_dac(0.0)?;
-        self.device.read_dac()
+        let result = self
+            .device
+            .write_dac(0.0)
+            .and_then(|()| self.device.read_dac());
+        let mut sample = self.failed_sample(self.next_cycle);
+        sample.flags |= FLAG_STOPPING | self.rt_flags;
+        if result.is_err() {
+            sample.flags |= FLAG_DEVICE_ERROR;
+        }
+        sample.command_volts = *result.as_ref().unwrap_or(&0.0);
+        sample.command_cycle = NO_CYCLE;
+        sample.sequence = self.sequence;
+        sample.freeze_ns = self.timer.now_ns();
+        sample.publish_ns = sample.freeze_ns;
+        if self.publisher.publish_estimate(&sample).is_err() {
+            self.counters.publish_errors += 1;
+        }
+        self.sequence += 1;
+        result
     }
 
     /// Runs one cycle: waits for its deadline, applies the command, freezes, estimates and
@@ -763,7 +783,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.counters.publish_errors += 1;
         }
         self.stats_sequence += 1;
-        send(&self.events, &mut self.counters, Event::Stats(StatsSummary::from(&stats)));
+        send(
+            &self.events,
+            &mut self.counters,
+            Event::Stats(StatsSummary::from(&stats)),
+        );
     }
 }
 

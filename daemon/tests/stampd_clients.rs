@@ -7,7 +7,9 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
-use daemon::{EstimateSample, FLAG_WATCHDOG_TRIPPED, NO_CYCLE};
+use daemon::{
+    EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
+};
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
 const TIMEOUT: Duration = Duration::from_secs(60);
@@ -119,8 +121,17 @@ fn a_subscriber_receives_every_cycle_in_order() {
         assert!(e.sequence > last.sequence && e.cycle > last.cycle);
         last = e;
     }
+    // Started with --no-rt: every sample says so.
+    assert_ne!(last.flags & FLAG_RT_NOT_OBTAINED, 0);
     let stdout = daemon.stop();
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
+    // The last sample announces the stop, with the DAC read back at 0 V.
+    let mut final_sample = last;
+    while let Some(e) = ports.receive_estimate().unwrap() {
+        final_sample = e;
+    }
+    assert_ne!(final_sample.flags & FLAG_STOPPING, 0, "{final_sample:?}");
+    assert_eq!(final_sample.command_volts, 0.0);
 }
 
 #[test]
