@@ -61,7 +61,11 @@ impl Client {
     /// and returns the newest one (older ones that arrived meanwhile are counted in
     /// [`skipped`](Self::skipped)). Fails with [`ClientError::Timeout`] when none came but
     /// the daemon is there, and [`ClientError::DaemonGone`] when it is not.
-    pub fn wait(&mut self, timeout: Duration, mode: WaitMode) -> Result<EstimateSample, ClientError> {
+    pub fn wait(
+        &mut self,
+        timeout: Duration,
+        mode: WaitMode,
+    ) -> Result<EstimateSample, ClientError> {
         let deadline = Instant::now() + timeout;
         loop {
             if let Some(sample) = self.take_newest()? {
@@ -229,7 +233,11 @@ impl Client {
         let due = self
             .last_sweep
             .is_none_or(|t| t.elapsed() >= SWEEP_INTERVAL);
-        let present = if due { self.check_daemon() } else { self.daemon_present() };
+        let present = if due {
+            self.check_daemon()
+        } else {
+            self.daemon_present()
+        };
         if present {
             ClientError::Timeout
         } else {

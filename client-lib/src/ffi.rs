@@ -236,7 +236,9 @@ pub extern "C" fn stampd_status_str(status: stampd_status_t) -> *const c_char {
         STAMPD_NO_DATA => c"nothing received yet",
         STAMPD_NO_DAEMON => c"no stampd serves this prefix (or it is gone)",
         STAMPD_CONTROLLER_BUSY => c"another controller holds the command service",
-        STAMPD_INVALID_ARGUMENT => c"invalid argument (null pointer, bad prefix or root, not the controller)",
+        STAMPD_INVALID_ARGUMENT => {
+            c"invalid argument (null pointer, bad prefix or root, not the controller)"
+        }
         STAMPD_INCOMPATIBLE => c"the daemon's types are another layout version",
         STAMPD_IPC_ERROR => c"iceoryx2 failed",
         _ => c"unknown stampd status",

@@ -1,2 +1,62 @@
-//! `stampctl`: the clients that come with stampd.
-fn main() {}
+//! `stampctl`: the clients that come with stampd, one process per use.
+//!
+//! - `stampctl pid`: a position or velocity PID controller on the estimate.
+//! - `stampctl log`: records the raw and estimate services into a recording directory.
+//! - `stampctl latency`: a latency measurement run (wake-up, IPC, command round trip).
+//! - `stampctl status`: whether stampd runs, its rate, clients and device state.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod connect;
+mod cyclictest;
+mod latency;
+mod latency_plot;
+mod latency_report;
+mod log;
+mod log_writer;
+mod pid;
+mod pid_law;
+mod setpoint;
+mod signals;
+mod snapshot_decoder;
+mod status;
+mod tracking;
+
+/// stampctl: clients of a running stampd.
+#[derive(Debug, Parser)]
+#[command(name = "stampctl", version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Position or velocity PID control through the daemon's DAC.
+    Pid(pid::PidArgs),
+    /// Record the daemon's raw and estimate services into a recording directory.
+    Log(log::LogArgs),
+    /// Measure wake-up, publish→receive and command round-trip latencies.
+    Latency(latency::LatencyArgs),
+    /// Tell whether stampd runs, and how.
+    Status(status::StatusArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Cmd::Pid(a) => pid::run(a).map(|()| ExitCode::SUCCESS),
+        Cmd::Log(a) => log::run(a).map(|()| ExitCode::SUCCESS),
+        Cmd::Latency(a) => latency::run(a).map(|()| ExitCode::SUCCESS),
+        Cmd::Status(a) => status::run(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("stampctl: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
