@@ -18,9 +18,10 @@ use crate::{freeze, Effect, Model};
 pub const MIN_EXPLAINED: f64 = 0.02;
 /// A pair must beat its best member by this much to be proposed as a pair.
 const PAIR_MARGIN: f64 = 0.02;
-/// The specific effects are preferred while they explain at least this fraction of what the
-/// line table explains.
-const NEARLY: f64 = 0.9;
+/// The specific effects come first while they explain at least this fraction of what the
+/// line table explains (at 0.9 they explain "nearly as much"; down to half, they still name
+/// the main cause and the table follows for what they leave).
+const NEARLY: f64 = 0.5;
 /// Held-out improvement must exceed this many standard deviations of what fitting noise
 /// gives (`sqrt(2 p)` residual variances for `p` parameters).
 const SIGMA: f64 = 6.0;
