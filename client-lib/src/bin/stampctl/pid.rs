@@ -79,6 +79,10 @@ pub struct PidArgs {
     /// How long to wait for a daemon that went away to come back, s.
     #[arg(long, default_value_t = 5.0)]
     reconnect_timeout: f64,
+    /// The device stamp clock, Hz: time is taken from the device's freeze times (so a
+    /// virtual-clock daemon runs the profile in device time).
+    #[arg(long, default_value_t = 20e6)]
+    clock_hz: f64,
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
@@ -149,7 +153,11 @@ fn control(
     let mut pid = Pid::new(gains);
     let mut summary = Summary::default();
     let mut start: Option<EstimateSample> = None;
-    let mut prev_ns = 0u64;
+    let mut prev_ticks = 0u64;
+    if !(args.clock_hz.is_finite() && args.clock_hz > 0.0) {
+        anyhow::bail!("--clock-hz: {} must be a frequency > 0", args.clock_hz);
+    }
+    let tick = 1.0 / args.clock_hz;
     let mut restarts = 0;
     let settle_from = duration.map(|d| d.saturating_sub(settle).as_secs_f64());
     let begun = Instant::now();
@@ -180,16 +188,16 @@ fn control(
             pid.reset();
         }
         let first = *start.get_or_insert(sample);
-        let t = sample.freeze_ns.saturating_sub(first.freeze_ns) as f64 * 1e-9;
+        let t = sample.freeze_ticks.saturating_sub(first.freeze_ticks) as f64 * tick;
         if duration.is_some_and(|d| t >= d.as_secs_f64()) {
             break;
         }
-        let dt = if prev_ns == 0 || sample.freeze_ns <= prev_ns {
+        let dt = if prev_ticks == 0 || sample.freeze_ticks <= prev_ticks {
             0.0
         } else {
-            (sample.freeze_ns - prev_ns) as f64 * 1e-9
+            (sample.freeze_ticks - prev_ticks) as f64 * tick
         };
-        prev_ns = sample.freeze_ns;
+        prev_ticks = sample.freeze_ticks;
         let (mut r, r_rate) = profile.at(t);
         let (y, y_rate) = match args.mode {
             Mode::Position => {
