@@ -25,6 +25,9 @@ const NEARLY: f64 = 0.5;
 /// Held-out improvement must exceed this many standard deviations of what fitting noise
 /// gives (`sqrt(2 p)` residual variances for `p` parameters).
 const SIGMA: f64 = 6.0;
+/// Least RMS, counts, of what an effect explains: below a thousandth of a count no estimator
+/// can tell (it is round-off of an ideal recording, not a physical effect).
+pub const MIN_RMS: f64 = 1e-3;
 /// Among single effects explaining within this of the best, the one with the fewest
 /// parameters is preferred.
 const OCCAM: f64 = 0.03;
@@ -223,8 +226,9 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
             .map(|e| parameters(*e, cpr, data.has_command))
             .sum();
         let noise = sse / n.max(1) as f64;
-        let significant =
-            explained >= MIN_EXPLAINED && base_sse - sse > SIGMA * (2.0 * p as f64).sqrt() * noise;
+        let significant = explained >= MIN_EXPLAINED
+            && base_sse - sse > SIGMA * (2.0 * p as f64).sqrt() * noise
+            && base_sse - sse >= MIN_RMS * MIN_RMS * n as f64;
         Score {
             effects: extra.to_vec(),
             explained,
@@ -281,6 +285,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     let noise_test = |before: f64, after: f64, p: usize| {
         (before - after) / base_sse >= MIN_EXPLAINED
             && before - after > SIGMA * (2.0 * p as f64).sqrt() * after / n.max(1) as f64
+            && before - after >= MIN_RMS * MIN_RMS * n as f64
     };
     let mut chosen: Vec<(Effect, f64)> = Vec::new();
     let table_first = table_alone

@@ -62,7 +62,7 @@ use std::path::Path;
 
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
-pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED};
+pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS};
 pub use effect::{Effect, UnknownEffect};
 pub use error::LabError;
 pub use freeze::FreezeTiming;
