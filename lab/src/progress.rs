@@ -26,6 +26,8 @@ impl Progress {
             bar.set_style(style.progress_chars("=> "));
         }
         bar.set_message(what.to_string());
+        // Redrawn on a timer, so a long phase without steps still shows it is alive.
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
         Progress { bar }
     }
 

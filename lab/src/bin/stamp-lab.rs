@@ -104,15 +104,30 @@ enum Command {
     },
 }
 
-/// Inputs with more transitions than this show a progress bar.
-const LONG_INPUT: usize = 200_000;
+/// Inputs larger than this (bytes of `cycles.csv` and `edges.csv`) show a progress bar.
+const LONG_INPUT: u64 = 20_000_000;
 
-fn open(rec: &Path, model: Option<&Path>) -> Result<(recording::Recording, lab::Data, lab::Model)> {
-    let bar = Progress::new("reading", 2, true);
-    let (r, data) = lab::open(rec).with_context(|| format!("recording {}", rec.display()))?;
-    bar.finish();
+/// Whether the recording in `dir` is long enough for a progress bar.
+fn is_long(dir: &Path) -> bool {
+    let size = |f: &str| std::fs::metadata(dir.join(f)).map(|m| m.len()).unwrap_or(0);
+    size(recording::CYCLES_FILE) + size(recording::EDGES_FILE) > LONG_INPUT
+}
+
+/// Reads and prepares the recording and the model; the progress bar (phases: reading,
+/// preparing, then the caller's `what`) is left for the caller to finish.
+fn open(
+    rec: &Path,
+    model: Option<&Path>,
+    what: &str,
+) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
+    let bar = Progress::new("reading", 3, is_long(rec));
+    let context = || format!("recording {}", rec.display());
+    let r = recording::Recording::read(rec).with_context(context)?;
+    bar.phase("preparing", 1);
+    let data = lab::Data::new(&r).with_context(context)?;
+    bar.phase(what, 2);
     let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
-    Ok((r, data, m))
+    Ok((r, data, m, bar))
 }
 
 fn print_json(v: &impl serde::Serialize) -> Result<()> {
@@ -129,12 +144,15 @@ fn main() -> Result<()> {
             json,
             report,
         } => {
-            let (_, data, m) = open(&rec, model.as_deref())?;
+            let (_, data, m, bar) = open(&rec, model.as_deref(), "comparing")?;
             let c = lab::compare(&data, &m);
             if let Some(dir) = report {
+                bar.phase("plotting", 2);
                 lab::write_report(&dir, &data, &m, &c)?;
+                bar.finish();
                 eprintln!("report written to {}", dir.join("index.md").display());
             }
+            bar.finish();
             if json {
                 print_json(&c)?;
             } else {
@@ -142,8 +160,7 @@ fn main() -> Result<()> {
             }
         }
         Command::Diagnose { rec, model, json } => {
-            let (_, data, m) = open(&rec, model.as_deref())?;
-            let bar = Progress::new("diagnosing", 1, data.edges.len() > LONG_INPUT);
+            let (_, data, m, bar) = open(&rec, model.as_deref(), "diagnosing")?;
             let d = lab::diagnose(&data, &m);
             bar.finish();
             if json {
@@ -158,9 +175,10 @@ fn main() -> Result<()> {
             effect,
             out,
         } => {
-            let (_, data, m) = open(&rec, model.as_deref())?;
+            let (_, data, m, bar) = open(&rec, model.as_deref(), "fitting")?;
             let before = lab::compare(&data, &m);
             let new = lab::add(&data, &m, effect)?;
+            bar.finish();
             new.save(&out)?;
             let after = lab::compare(&data, &new);
             println!(
@@ -201,11 +219,7 @@ fn main() -> Result<()> {
                 stamps,
                 mode,
             };
-            let bar = Progress::new(
-                "replaying",
-                r.cycles.len() as u64,
-                r.cycles.len() > LONG_INPUT,
-            );
+            let bar = Progress::new("replaying", r.cycles.len() as u64, is_long(&rec));
             let (rows, summary) =
                 lab::replay(&r, data.as_ref(), &m, &cfg, &mut |k, _| bar.set(k as u64))?;
             bar.finish();
@@ -234,8 +248,9 @@ fn main() -> Result<()> {
             plot,
             json,
         } => {
-            let (r, data, m) = open(&rec, model.as_deref())?;
+            let (r, data, m, bar) = open(&rec, model.as_deref(), "stepping")?;
             let steps = lab::steps(&r, &data, &m, &effect, &ReplayConfig::default())?;
+            bar.finish();
             if let Some(p) = plot {
                 lab::write_steps_plot(&p, &steps)?;
             }
