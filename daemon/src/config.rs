@@ -270,7 +270,7 @@ pub struct IpcSection {
 impl Default for IpcSection {
     fn default() -> Self {
         IpcSection {
-            prefix: "stampd/mg0".into(),
+            prefix: shm_schema::DEFAULT_PREFIX.into(),
             root: String::new(),
         }
     }

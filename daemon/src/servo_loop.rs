@@ -432,6 +432,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             return (0.0, NO_CYCLE);
         }
         let expired = st.cycles_without >= self.s.watchdog_cycles;
+        if st.last.is_none() && !expired {
+            // Attached, first command not here yet: 0 V, and the watchdog's window runs.
+            return (0.0, NO_CYCLE);
+        }
         let Some(c) = st.last.filter(|_| !expired) else {
             *flags |= FLAG_WATCHDOG_TRIPPED;
             self.counters.watchdog_cycles += 1;
@@ -633,6 +637,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     fn failed_sample(&mut self, cycle: u64) -> EstimateSample {
         EstimateSample {
             cycle,
+            // Time never goes back in the stream: the last freeze time seen.
+            freeze_ticks: self.raw_freeze_ticks,
             position: self.last_position,
             count: self.last_count.unwrap_or(0),
             quality: SampleQuality {

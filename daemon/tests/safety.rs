@@ -32,15 +32,19 @@ fn the_watchdog_zeroes_the_dac_after_the_configured_cycles() {
     // The controller stays attached but goes quiet.
     silent.store(true, Ordering::Relaxed);
     let quiet: Vec<_> = (0..6).map(|_| servo.run_cycle().sample).collect();
-    // The last command is still fresh for 2 cycles, stale at the 3rd.
-    assert_eq!(quiet[0].command_volts, 2.5);
-    assert_eq!(quiet[1].command_volts, 2.5);
-    for s in &quiet[2..] {
+    // The command answering the last loud estimate is applied fresh; then 2 cycles without
+    // a fresh command keep it, the 3rd trips the watchdog.
+    for s in &quiet[..3] {
+        assert_eq!(s.command_volts, 2.5);
+        assert_eq!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
+    }
+    for s in &quiet[3..] {
         assert_eq!(s.command_volts, 0.0);
         assert_ne!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
     }
     assert_eq!(common::dac(&servo), 0.0);
-    assert_eq!(servo.counters().watchdog_cycles, 4);
+    assert_eq!(servo.counters().watchdog_cycles, 3);
+    assert_eq!(servo.counters().watchdog_trips, 1);
     // Fresh commands clear it.
     silent.store(false, Ordering::Relaxed);
     servo.run_cycle();

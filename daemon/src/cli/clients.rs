@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
-use daemon::{Command, EstimateSample, COMMAND_ENABLE, FLAG_DEVICE_ERROR};
+use daemon::{Command, EstimateSample, COMMAND_ENABLE, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use estimator::{RawPair, RegisterDecoder, Transition, REGISTER_DEPTH};
 use recording::{
     Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, RecordingWriter, SourceKind,
@@ -215,7 +215,10 @@ pub fn logger(args: &LoggerArgs) -> anyhow::Result<()> {
         }
         while let Some(e) = ports.receive_estimate()? {
             got = true;
-            if last_cycle.is_some_and(|c| e.cycle <= c) {
+            // No measurement in these: the stop announcement and device errors.
+            if last_cycle.is_some_and(|c| e.cycle <= c)
+                || e.flags & (FLAG_STOPPING | FLAG_DEVICE_ERROR) != 0
+            {
                 continue;
             }
             last_cycle = Some(e.cycle);

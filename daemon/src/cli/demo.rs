@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use daemon::ipc::{ClientRole, DaemonPorts};
-use daemon::{Backend, Config, RunSummary};
+use daemon::{Backend, Config, RunSummary, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use recording::Recording;
 
 use super::clients::{self, ClientArgs};
@@ -76,7 +76,7 @@ fn demo_config(dir: &Path, args: &DemoArgs) -> anyhow::Result<Config> {
     c.device.backend = Backend::Sim;
     c.device.scenario = Some(scenario);
     c.servo.rate_hz = args.rate;
-    c.servo.stats_every = (args.rate as u32).max(1);
+    c.servo.stats_every = (args.rate as u32 / 10).max(1);
     // The controller is an ordinary process on a shared machine: allow it 20 cycles.
     c.output.watchdog_cycles = 20;
     c.output.limit_volts = 5.0;
@@ -142,19 +142,23 @@ fn monitor(client: &ClientArgs, seconds: f64, stop: &AtomicBool) -> anyhow::Resu
     let mut next = 1.0;
     let mut fit = ErrorStats::default();
     let mut count = ErrorStats::default();
+    let mut cycle = 0;
     while start.elapsed().as_secs_f64() < seconds {
         std::thread::sleep(Duration::from_millis(5));
         while let Some(e) = ports.receive_estimate()? {
+            if e.flags & (FLAG_STOPPING | FLAG_DEVICE_ERROR) != 0 {
+                continue;
+            }
+            cycle = e.cycle;
             let reference = e.reference_count as f64 / REFERENCE_RATIO;
             fit.add(e.position - reference);
             count.add(e.count as f64 - reference);
         }
         if start.elapsed().as_secs_f64() >= next {
             next += 1.0;
-            let stats = ports.latest_stats()?;
-            let (cycles, overruns) = stats.map_or((0, 0), |s| (s.cycles, s.overruns));
+            let overruns = ports.latest_stats()?.map_or(0, |s| s.overruns);
             println!(
-                "{:>3.0} s  cycles {cycles:>6}  overruns {overruns:>3}  error vs reference: fit {:.4} counts RMS, count {:.4} counts RMS",
+                "{:>3.0} s  cycle {cycle:>6}  overruns {overruns:>3}  error vs reference: fit {:.4} counts RMS, count {:.4} counts RMS",
                 start.elapsed().as_secs_f64(),
                 fit.rms(),
                 count.rms()

@@ -9,8 +9,15 @@ use hw_sim::{DeviceConfig, FaultSchedule, MicroGiant, Plant, ScriptedPlant};
 
 /// Loop settings of the default configuration on the virtual backend, with `extra` TOML.
 pub fn settings(extra: &str) -> LoopSettings {
-    let text = format!("[device]\nbackend = \"virtual\"\n{extra}");
-    LoopSettings::from_config(&Config::parse(&text, "<test>").unwrap())
+    let mut table: toml::Table = extra.parse().unwrap();
+    let device = table
+        .entry("device")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    device
+        .as_table_mut()
+        .unwrap()
+        .insert("backend".into(), "virtual".into());
+    LoopSettings::from_config(&Config::parse(&table.to_string(), "<test>").unwrap())
 }
 
 /// A virtual device on `plant` with `faults`.
