@@ -146,7 +146,7 @@ impl Data {
             return Err(LabError::NoReference);
         };
         let cycles = cycles(rec, kind, &ch2_edges, ratio);
-        let has_command = rec.cycles.iter().any(|c| c.u.is_some());
+        let has_command = crate::data::has_command(rec);
         let mut edges = edges(rec, kind, &ch2_edges, &cycles);
         let drive_side = sides(&cycles, has_command);
         let lag = best_lag(&edges, &drive_side, rec.meta.servo_hz);
@@ -393,4 +393,10 @@ fn reversal_mask(cycles: &Cycles, servo_hz: f64) -> Vec<bool> {
         }
     }
     mask
+}
+
+/// Whether the recording has commands that say anything: a `u` column with a non-zero value
+/// (an all-zero column is no drive to tell the side of the play from).
+pub(crate) fn has_command(rec: &Recording) -> bool {
+    rec.cycles.iter().any(|c| c.u.is_some_and(|u| u != 0.0))
 }

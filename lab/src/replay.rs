@@ -87,6 +87,8 @@ pub struct ReplaySummary {
     pub order: u8,
     /// Stamps in the window.
     pub stamps: u8,
+    /// The estimator's trigger mode: `"normal"`, `"skip S"` or `"delay T ticks"`.
+    pub mode: String,
 }
 
 /// Transitions skipped at each end before scoring (the estimator and the reference's
@@ -113,7 +115,7 @@ pub fn replay(
     let mut est: TimeStampEstimator<{ estimator::MAX_STAMPS }> = TimeStampEstimator::new(fit)
         .map_err(|e| LabError::Config(format!("--order/--stamps: {e}")))?;
     let n = rec.cycles.len();
-    let has_command = rec.cycles.iter().any(|c| c.u.is_some());
+    let has_command = crate::data::has_command(rec);
     let drive_peak = match (has_command, data) {
         (true, _) => rec
             .cycles
@@ -178,7 +180,12 @@ pub fn replay(
         }
     }
     progress(n, n);
-    let summary = score(&mut rows, model, cfg);
+    let mut summary = score(&mut rows, model, cfg);
+    summary.mode = match mode {
+        TriggerMode::Normal => "normal".into(),
+        TriggerMode::Skip(s) => format!("skip {s}"),
+        TriggerMode::Delay(t) => format!("delay {t} ticks"),
+    };
     Ok((rows, summary))
 }
 
@@ -254,6 +261,7 @@ fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySum
             .collect(),
         order: cfg.order,
         stamps: cfg.stamps,
+        mode: String::new(),
     }
 }
 
