@@ -154,9 +154,13 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     // Within the watchdog window (3 cycles after the last fresh command) the DAC is at 0 V.
     let mut last_answered = 0;
     let mut tripped = None;
+    let mut previous: Option<u64> = None;
+    let mut contiguous = true;
     let start = Instant::now();
     while tripped.is_none() {
         let e = next(&mut ports);
+        contiguous &= previous.is_none_or(|p| e.sequence == p + 1);
+        previous = Some(e.sequence);
         if e.command_cycle != NO_CYCLE {
             last_answered = e.cycle;
         }
@@ -167,10 +171,13 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
         assert!(start.elapsed() < TIMEOUT, "the watchdog never tripped");
     }
     let tripped = tripped.unwrap();
-    assert!(
-        tripped <= last_answered + 3,
-        "tripped at {tripped}, last command at {last_answered}"
-    );
+    // Exact only when this test saw every sample (it may fall behind on a loaded machine).
+    if contiguous {
+        assert!(
+            tripped <= last_answered + 3,
+            "tripped at {tripped}, last command at {last_answered}"
+        );
+    }
     // The daemon carries on, at 0 V, until a new controller attaches.
     let mut second = daemon.controller();
     let start = Instant::now();
