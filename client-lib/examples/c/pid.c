@@ -49,9 +49,13 @@ int main(int argc, char **argv) {
     stampd_estimate_sample_t s;
     double integral = 0.0, target = 0.0, sum_err = 0.0, max_err = 0.0;
     uint64_t prev_ticks = 0;
-    long tail = 0;
+    long tail = 0, timeouts = 0;
     for (long k = 0; k < cycles; k++) {
-        st = stampd_wait(client, 2000000000ull, STAMPD_WAIT_EVENT, &s);
+        st = stampd_wait(client, 1000000000ull, STAMPD_WAIT_EVENT, &s);
+        if (st == STAMPD_TIMEOUT && ++timeouts < 10) {
+            k--; /* a slow daemon: wait again, at most 10 s in all */
+            continue;
+        }
         if (st != STAMPD_OK) {
             fprintf(stderr, "stampd_wait: %s\n", stampd_status_str(st));
             stampd_close(client);

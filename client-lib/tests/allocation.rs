@@ -1,0 +1,104 @@
+//! No allocation per cycle: the client's receive side allocates nothing, a sent command
+//! only iceoryx2 0.10's documented 48 bytes inside its loan. Measured with a counting
+//! allocator against a daemon's ports in this process.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::Duration;
+
+use shm_schema::{EstimateSample, Stats, COMMAND_ENABLE};
+use stampd_client::{Client, ClientRole, IpcConfig, WaitMode};
+use stampd_ipc::DaemonPorts;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<(u64, u64)> = const { Cell::new((0, 0)) };
+}
+
+// SAFETY: forwards to the system allocator; only counts (per thread, so other test
+// threads do not disturb the measurement).
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = COUNT.try_with(|c| {
+            let (n, bytes) = c.get();
+            c.set((n + 1, bytes + layout.size() as u64));
+        });
+        // SAFETY: the caller's layout is passed on unchanged.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+fn counted<R>(f: impl FnOnce() -> R) -> (R, u64, u64) {
+    let before = COUNT.with(Cell::get);
+    let r = f();
+    let after = COUNT.with(Cell::get);
+    (r, after.0 - before.0, after.1 - before.1)
+}
+
+#[test]
+fn receiving_allocates_nothing_and_a_command_only_the_loan() {
+    let root = tempfile::tempdir().unwrap();
+    let mut config = IpcConfig::with_prefix(&format!("stampd-test/alloc-{}", std::process::id()));
+    config.root = Some(root.path().to_path_buf());
+    let mut daemon = DaemonPorts::new(&config).unwrap();
+    let role = ClientRole {
+        raw: false,
+        controller: true,
+    };
+    let mut client = Client::open(config, role).unwrap();
+    daemon.publish_stats(&Stats::ZERO).unwrap();
+    // Warm up: the first receive and send set up connections.
+    for cycle in 0..10 {
+        let sample = EstimateSample {
+            sequence: cycle,
+            cycle,
+            ..EstimateSample::default()
+        };
+        daemon.publish_estimate(&sample).unwrap();
+        client
+            .wait(Duration::from_secs(5), WaitMode::Event)
+            .unwrap();
+        client.send_command(cycle, 0.0, COMMAND_ENABLE).unwrap();
+        daemon.take_latest_command();
+    }
+    let mut sequence = 10;
+    for cycle in 10..1010u64 {
+        for mode in [WaitMode::Event, WaitMode::Spin] {
+            let sample = EstimateSample {
+                sequence,
+                cycle,
+                ..EstimateSample::default()
+            };
+            sequence += 1;
+            daemon.publish_estimate(&sample).unwrap();
+            let (got, n, bytes) = counted(|| client.wait(Duration::from_secs(5), mode));
+            assert_eq!(got.unwrap().sequence, sample.sequence);
+            assert_eq!(
+                (n, bytes),
+                (0, 0),
+                "wait ({mode:?}) allocated {n} times, {bytes} B"
+            );
+        }
+        let (_, n, bytes) = counted(|| client.latest().unwrap());
+        assert_eq!((n, bytes), (0, 0), "latest allocated");
+        let (_, n, bytes) = counted(|| client.stats().unwrap());
+        assert_eq!((n, bytes), (0, 0), "stats allocated");
+        let (sent, n, bytes) = counted(|| client.send_command(cycle, 0.5, COMMAND_ENABLE));
+        sent.unwrap();
+        assert!(
+            n <= 1 && bytes <= 48,
+            "send_command allocated {n} times, {bytes} B"
+        );
+        daemon.take_latest_command();
+    }
+    assert_eq!(client.restarts(), 0);
+    assert_eq!(client.skipped(), 0);
+}

@@ -1,0 +1,263 @@
+//! Shared by the cross-process tests: the real `stampd` and `stampctl` binaries, each test
+//! with its own iceoryx2 root and prefix, everything killed and removed at the end, and
+//! every wait bounded.
+//!
+//! `stampd` comes from the daemon package. `cargo test --workspace` builds every binary of
+//! the workspace before running tests; with `cargo test -p client-lib` build it first:
+//! `cargo build -p daemon --bin stampd` (same profile).
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use stampd_client::{Client, ClientError, ClientRole, IpcConfig};
+
+/// `stampctl`, built by Cargo for this package's tests.
+pub fn stampctl() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_stampctl"))
+}
+
+/// The target directory of this profile (`target/<profile>`), from the test binary's path
+/// (`target/<profile>/deps/<test>`).
+pub fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
+}
+
+/// `stampd`, from the daemon package, in this profile's target directory.
+pub fn stampd() -> PathBuf {
+    let path = profile_dir().join("stampd");
+    assert!(
+        path.exists(),
+        "{} is missing: build the daemon first (`cargo build -p daemon --bin stampd`, same \
+         profile as the tests), or run `cargo test --workspace`, which builds every binary",
+        path.display()
+    );
+    path
+}
+
+static NEXT: AtomicU32 = AtomicU32::new(0);
+
+/// A private iceoryx2 root and prefix, and a scratch directory.
+pub struct Sandbox {
+    pub dir: tempfile::TempDir,
+    pub prefix: String,
+}
+
+impl Sandbox {
+    pub fn new(name: &str) -> Sandbox {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("iox")).unwrap();
+        let n = NEXT.fetch_add(1, Ordering::SeqCst);
+        let prefix = format!("stampd-test/{name}-{}-{n}", std::process::id());
+        Sandbox { dir, prefix }
+    }
+
+    pub fn root(&self) -> PathBuf {
+        self.dir.path().join("iox")
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    pub fn ipc(&self) -> IpcConfig {
+        let mut c = IpcConfig::with_prefix(&self.prefix);
+        c.root = Some(self.root());
+        c
+    }
+
+    /// `--prefix P --root R` for stampctl.
+    pub fn connect_args(&self) -> Vec<String> {
+        vec![
+            "--prefix".into(),
+            self.prefix.clone(),
+            "--root".into(),
+            self.root().display().to_string(),
+        ]
+    }
+
+    /// Writes a daemon configuration: `extra` TOML sections plus this sandbox's `[ipc]`.
+    pub fn config(&self, name: &str, extra: &str) -> PathBuf {
+        let path = self.path(name);
+        let text = format!(
+            "{extra}\n[ipc]\nprefix = \"{}\"\nroot = \"{}\"\n",
+            self.prefix,
+            self.root().display()
+        );
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    /// A simulated DC motor driven from the DAC (100-line encoder on the motor, 5000-line
+    /// reference on the load), as an hw-sim scenario file.
+    pub fn motor_scenario(&self) -> PathBuf {
+        let path = self.path("motor.toml");
+        std::fs::write(&path, MOTOR).unwrap();
+        path
+    }
+}
+
+const MOTOR: &str = r#"
+description = "DC motor with friction and cogging, driven from the DAC"
+servo_hz = 1000.0
+duration = 1.0
+seed = 1
+
+[plant]
+kind = "dynamics"
+
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 2e-5
+viscous = 1e-4
+coulomb = 2e-3
+coulomb_velocity = 0.5
+
+[plant.motor.cogging]
+amplitude = 1e-3
+periods = 12
+
+[plant.load]
+inertia = 3e-5
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+
+[encoders.ch2]
+lines = 5000
+mount = "load"
+"#;
+
+/// A running `stampd`, killed when dropped.
+pub struct Daemon {
+    pub child: Child,
+    pub stderr: PathBuf,
+}
+
+impl Daemon {
+    /// Starts `stampd -c config --no-rt` and waits (at most 30 s) until a client can open
+    /// its services.
+    pub fn start(sandbox: &Sandbox, config: &Path) -> Daemon {
+        let stderr = sandbox.path(&format!(
+            "stampd-{}.err",
+            NEXT.fetch_add(1, Ordering::SeqCst)
+        ));
+        let child = Command::new(stampd())
+            .arg("-c")
+            .arg(config)
+            .arg("--no-rt")
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .unwrap();
+        let mut d = Daemon { child, stderr };
+        d.wait_ready(sandbox);
+        d
+    }
+
+    fn wait_ready(&mut self, sandbox: &Sandbox) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            match Client::open(sandbox.ipc(), ClientRole::default()) {
+                Ok(_) => return,
+                Err(ClientError::NoDaemon { .. }) => (),
+                Err(e) => panic!("opening the daemon's services: {e}"),
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("stampd exited early ({status}): {}", self.log());
+            }
+            assert!(
+                Instant::now() < deadline,
+                "stampd did not come up in 30 s: {}",
+                self.log()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+
+    pub fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+
+    /// `kill -9`, and reaps it.
+    pub fn kill9(&mut self) {
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(self.pid(), libc::SIGKILL) };
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then at most 10 s for it to exit.
+    pub fn stop(&mut self) {
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(self.pid(), libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if self.child.try_wait().unwrap().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.kill9();
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            self.stop();
+        }
+    }
+}
+
+/// Runs `cmd` to completion, killed after `timeout` (then the test fails).
+pub fn run(mut cmd: Command, timeout: Duration) -> Output {
+    let shown = format!("{cmd:?}");
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "{shown} did not finish in {timeout:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// `stampctl ARGS` with the sandbox's prefix and root after the subcommand.
+pub fn stampctl_cmd(sandbox: &Sandbox, sub: &str, args: &[&str]) -> Command {
+    let mut cmd = Command::new(stampctl());
+    cmd.arg(sub).args(sandbox.connect_args()).args(args);
+    cmd
+}
+
+/// The last line of stdout parsed as JSON, after checking the run succeeded.
+pub fn json_output(out: &Output) -> serde_json::Value {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "failed ({}): stdout {stdout}\nstderr {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {stdout}"))
+}

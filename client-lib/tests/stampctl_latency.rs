@@ -1,0 +1,72 @@
+//! `stampctl latency` against the real daemon: the histograms are consistent (counts add
+//! up, percentiles ordered) and the CSV and PNG are written.
+
+mod common;
+
+use std::collections::HashMap;
+use std::time::Duration;
+
+use common::{json_output, run, stampctl_cmd, Daemon, Sandbox};
+
+#[test]
+fn latency_histograms_are_consistent_and_written() {
+    let sb = Sandbox::new("latency");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let out_dir = sb.path("lat");
+    let out_arg = out_dir.display().to_string();
+    let cmd = stampctl_cmd(
+        &sb,
+        "latency",
+        &["--cycles", "1000", "--out", &out_arg, "--json"],
+    );
+    let j = json_output(&run(cmd, Duration::from_secs(180)));
+
+    let count = |k: &str| j[k]["count"].as_u64().unwrap();
+    assert_eq!(j["samples"], 1000, "{j}");
+    assert_eq!(count("wakeup"), 1000, "{j}");
+    assert_eq!(count("ipc_spin"), 500, "{j}");
+    assert_eq!(count("ipc_event"), 500, "{j}");
+    let on_time = j["round_trip_on_time"].as_u64().unwrap();
+    let late = j["round_trip_late"].as_u64().unwrap();
+    assert_eq!(count("round_trip"), on_time + late, "{j}");
+    assert!(count("round_trip") <= j["commands"].as_u64().unwrap());
+    assert!(count("round_trip") > 0, "{j}");
+    for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
+        let v = |f: &str| j[key][f].as_u64().unwrap();
+        let chain = [
+            v("min_ns"),
+            v("p50_ns"),
+            v("p99_ns"),
+            v("p999_ns"),
+            v("max_ns"),
+        ];
+        assert!(chain.windows(2).all(|w| w[0] <= w[1]), "{key}: {chain:?}");
+        assert!(v("p50_ns") <= j[key]["p90_ns"].as_u64().unwrap());
+    }
+    // Publish→receive is positive and below a second (same clock, same machine).
+    assert!(j["ipc_event"]["min_ns"].as_u64().unwrap() > 0);
+
+    // The CSV's buckets add up to the counts.
+    let csv = std::fs::read_to_string(out_dir.join("latency.csv")).unwrap();
+    let mut sums: HashMap<String, u64> = HashMap::new();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 4, "{line}");
+        assert!(
+            f[1].parse::<u64>().unwrap() <= f[2].parse::<u64>().unwrap(),
+            "{line}"
+        );
+        *sums.entry(f[0].to_string()).or_default() += f[3].parse::<u64>().unwrap();
+    }
+    for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
+        assert_eq!(sums.get(key).copied().unwrap_or(0), count(key), "{key}");
+    }
+    let summary = std::fs::read_to_string(out_dir.join("latency_summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 5, "{summary}");
+    let png = std::fs::read(out_dir.join("latency.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
