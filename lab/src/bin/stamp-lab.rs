@@ -130,9 +130,17 @@ fn open(
     Ok((r, data, m, bar))
 }
 
+/// Writes `text` to stdout; a closed pipe (`stamp-lab ... | head`) is not an error.
+fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
 fn print_json(v: &impl serde::Serialize) -> Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
-    Ok(())
+    emit(&(serde_json::to_string_pretty(v)? + "\n"))
 }
 
 fn main() -> Result<()> {
@@ -156,7 +164,7 @@ fn main() -> Result<()> {
             if json {
                 print_json(&c)?;
             } else {
-                print!("{}", c.text());
+                emit(&c.text())?;
             }
         }
         Command::Diagnose { rec, model, json } => {
@@ -166,7 +174,7 @@ fn main() -> Result<()> {
             if json {
                 print_json(&d)?;
             } else {
-                print!("{}", d.text());
+                emit(&d.text())?;
             }
         }
         Command::Add {
@@ -181,15 +189,15 @@ fn main() -> Result<()> {
             bar.finish();
             new.save(&out)?;
             let after = lab::compare(&data, &new);
-            println!(
-                "added {effect}: residual rms {:.5} -> {:.5} counts; freeze rms {:.2} -> {:.2} ticks; wrote {}",
+            emit(&format!(
+                "added {effect}: residual rms {:.5} -> {:.5} counts; freeze rms {:.2} -> {:.2} ticks; wrote {}\n",
                 before.rms,
                 after.rms,
                 before.freeze.rms_ticks,
                 after.freeze.rms_ticks,
                 out.display()
-            );
-            println!("{}", new.params_json(effect));
+            ))?;
+            emit(&format!("{}\n", new.params_json(effect)))?;
         }
         Command::Replay {
             rec,
@@ -231,14 +239,14 @@ fn main() -> Result<()> {
                     v.map(|x| format!("{x:.6}"))
                         .unwrap_or_else(|| "n/a (no reference)".into())
                 };
-                println!(
-                    "rms_position {} counts\nrms_velocity {} counts/s\nrms_quantized {} counts\n{} cycles written to {}",
+                emit(&format!(
+                    "rms_position {} counts\nrms_velocity {} counts/s\nrms_quantized {} counts\n{} cycles written to {}\n",
                     f(summary.rms_position),
                     f(summary.rms_velocity),
                     f(summary.rms_quantized),
                     rows.len(),
                     out.display()
-                );
+                ))?;
             }
         }
         Command::Steps {
@@ -257,7 +265,7 @@ fn main() -> Result<()> {
             if json {
                 print_json(&steps)?;
             } else {
-                print!("{}", lab::steps_table(&steps));
+                emit(&lab::steps_table(&steps))?;
             }
         }
     }
