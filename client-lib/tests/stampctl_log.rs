@@ -4,6 +4,7 @@
 
 mod common;
 
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -25,7 +26,7 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
         "stampd.toml",
         "[loop]\nrate_hz = 5000.0\nstats_every = 500\n",
     );
-    let _d = Daemon::start(&sb, &config);
+    let _d = Daemon::start_rt(&sb, &config);
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
     let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
@@ -64,40 +65,57 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     assert_eq!(cycles, j["snapshots"].as_u64().unwrap(), "{j}");
     assert!(cycles > 1000, "{j}");
 
-    let rec = Recording::read(&dir).unwrap();
-    assert_eq!(rec.cycles.len() as u64, cycles);
-    assert_eq!(rec.meta.servo_hz, 5000.0);
-    assert_eq!(rec.cycles[0].cycle, 0);
-    // Every missing cycle number is a deadline the daemon missed (it says so in the next
-    // sample), never a cycle the logger lost.
-    for gap in &rec.gaps {
-        let after = rec
+    // One recording, unless the device lost channel-1 transitions (a daemon stalled for
+    // more than five transitions): then the next segment starts there.
+    let segments: Vec<PathBuf> = j["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| PathBuf::from(d.as_str().unwrap()))
+        .collect();
+    assert_eq!(segments[0], dir);
+    let (mut rows, mut marked) = (0u64, 0u64);
+    for (i, seg) in segments.iter().enumerate() {
+        let rec = Recording::read(seg).unwrap();
+        rows += rec.cycles.len() as u64;
+        assert_eq!(rec.meta.servo_hz, 5000.0);
+        assert_eq!(rec.cycles[0].cycle, 0);
+        // Every missing cycle number is a deadline the daemon missed (it says so in the next
+        // sample), never a cycle the logger lost.
+        for gap in &rec.gaps {
+            let after = rec
+                .cycles
+                .iter()
+                .find(|c| c.cycle == gap.first_missing + gap.missing);
+            let flags = after.unwrap().flags.unwrap();
+            assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
+        }
+        // Channel 1 moves up: every transition once, one count apart, in time order, up to
+        // the count at the last freeze; the first recording from its first freeze on.
+        let ch1: Vec<_> = rec.edges_of(1).collect();
+        assert!(ch1
+            .windows(2)
+            .all(|w| w[1].t > w[0].t && w[1].count == w[0].count + 1));
+        let last = rec.cycles.last().unwrap().ch1;
+        assert_eq!(ch1.last().unwrap().count, last, "segment {i}");
+        if i == 0 {
+            assert_eq!(
+                ch1.len() as i64,
+                last - rec.cycles[0].ch1,
+                "edges of channel 1"
+            );
+        }
+        assert!(rec.edges_of(2).count() > 0);
+        marked += rec
             .cycles
             .iter()
-            .find(|c| c.cycle == gap.first_missing + gap.missing)
-            .unwrap();
-        assert!(
-            after.flags.unwrap() & FLAG_DEADLINE_MISSED != 0,
-            "unexplained gap {gap:?}"
-        );
+            .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
+            .count() as u64;
     }
-    // Channel 1: every transition between the first and the last freeze exactly once.
-    let first = rec.cycles.first().unwrap().ch1;
-    let last = rec.cycles.last().unwrap().ch1;
-    let ch1: Vec<_> = rec.edges_of(1).collect();
-    assert_eq!(ch1.len() as i64, last - first, "edges of channel 1");
-    assert!(ch1
-        .windows(2)
-        .all(|w| w[1].t > w[0].t && w[1].count == w[0].count + 1));
+    assert_eq!(rows, cycles);
     // The reference outruns its registers: those cycles are marked, and counted.
-    let marked = rec
-        .cycles
-        .iter()
-        .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
-        .count();
-    assert_eq!(marked as u64, j["lost_cycles"].as_u64().unwrap(), "{j}");
+    assert_eq!(marked, j["lost_cycles"].as_u64().unwrap(), "{j}");
     assert!(marked > 0, "{j}");
-    assert!(rec.edges_of(2).count() > 0);
 }
 
 fn wait_with_timeout(mut child: std::process::Child, timeout: Duration) -> std::process::Output {

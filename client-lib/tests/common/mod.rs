@@ -144,6 +144,16 @@ impl Daemon {
     /// Starts `stampd -c config --no-rt` and waits (at most 30 s) until a client can open
     /// its services.
     pub fn start(sandbox: &Sandbox, config: &Path) -> Daemon {
+        Daemon::spawn(sandbox, config, &["--no-rt"])
+    }
+
+    /// Starts `stampd -c config` with real-time scheduling where this user may have it
+    /// (best effort otherwise), and waits like [`Daemon::start`].
+    pub fn start_rt(sandbox: &Sandbox, config: &Path) -> Daemon {
+        Daemon::spawn(sandbox, config, &[])
+    }
+
+    fn spawn(sandbox: &Sandbox, config: &Path, args: &[&str]) -> Daemon {
         let stderr = sandbox.path(&format!(
             "stampd-{}.err",
             NEXT.fetch_add(1, Ordering::SeqCst)
@@ -151,7 +161,7 @@ impl Daemon {
         let child = Command::new(stampd())
             .arg("-c")
             .arg(config)
-            .arg("--no-rt")
+            .args(args)
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(&stderr).unwrap())
             .spawn()

@@ -163,9 +163,7 @@ fn receive(
             got.end = End::Duration;
             break;
         }
-        while let Some(e) = client.receive_estimate()? {
-            pairing[(e.cycle as usize) % PAIRING] = Some(e);
-        }
+        drain_estimates(client, &mut pairing)?;
         let mut any = false;
         while let Some(raw) = client.receive_raw()? {
             any = true;
@@ -181,7 +179,12 @@ fn receive(
             }
             last_seq = Some(raw.sequence);
             got.snapshots += 1;
-            let estimate = pairing[(raw.cycle as usize) % PAIRING].filter(|e| e.cycle == raw.cycle);
+            let slot = (raw.cycle as usize) % PAIRING;
+            if pairing[slot].is_none_or(|e| e.cycle != raw.cycle) {
+                // Its estimate may have come after the last drain.
+                drain_estimates(client, &mut pairing)?;
+            }
+            let estimate = pairing[slot].filter(|e| e.cycle == raw.cycle);
             if estimate.is_none() {
                 got.unpaired += 1;
             }
@@ -200,6 +203,16 @@ fn receive(
         let _ = client.wait_event(Duration::from_millis(20));
     }
     Ok(got)
+}
+
+fn drain_estimates(
+    client: &mut Client,
+    pairing: &mut [Option<EstimateSample>; PAIRING],
+) -> anyhow::Result<()> {
+    while let Some(e) = client.receive_estimate()? {
+        pairing[(e.cycle as usize) % PAIRING] = Some(e);
+    }
+    Ok(())
 }
 
 fn note_gap(got: &mut Received, prev: u64, raw: &RawSnapshot) {

@@ -42,7 +42,7 @@ pub struct LogSetup {
 }
 
 /// What the writer wrote.
-#[derive(Debug, Default, Clone, Copy)]
+#[derive(Debug, Default, Clone)]
 pub struct Written {
     /// Rows of cycles.csv.
     pub cycles: u64,
@@ -52,8 +52,20 @@ pub struct Written {
     pub lost_cycles: u64,
     /// Cycles left out because the device failed in them (no measurement).
     pub device_error_cycles: u64,
-    /// Edges the recording format refused (count jumps after lost transitions on channel 1).
+    /// Edges the recording format refused (none unless the device misbehaves: a loss on
+    /// channel 1 starts a new segment instead).
     pub edges_refused: u64,
+    /// The recording directories written: the first is `--out`; each loss of channel-1
+    /// transitions starts the next, `<out>.1`, `<out>.2`, ...
+    pub segments: Vec<PathBuf>,
+}
+
+/// The recording being written and where the next segment goes.
+struct Segment {
+    writer: RecordingWriter,
+    /// The daemon cycle of the segment's cycle 0.
+    first_cycle: u64,
+    has_ch2: bool,
 }
 
 /// Writes every message until the channel closes, then finishes the recording. Nothing is
@@ -63,28 +75,44 @@ pub fn run(setup: LogSetup, rx: Receiver<Message>) -> anyhow::Result<Written> {
     let Ok(first) = rx.recv() else {
         anyhow::bail!("no raw snapshot arrived: nothing recorded");
     };
-    let has_ch2 = first.raw.channels[1].enabled != 0;
-    let mut writer =
-        RecordingWriter::create(&setup.dir, &meta(&setup, &first.raw), columns(has_ch2))?;
+    let mut segment = open_segment(&setup, &first.raw, &mut written)?;
     let mut decoder = SnapshotDecoder::new();
-    let first_cycle = first.raw.cycle;
     let mut last_flush = Instant::now();
     for m in std::iter::once(first).chain(rx.iter()) {
-        write_one(
-            &mut writer,
-            &mut decoder,
-            &m,
-            first_cycle,
-            has_ch2,
-            &mut written,
-        )?;
+        write_one(&setup, &mut segment, &mut decoder, &m, &mut written)?;
         if last_flush.elapsed() >= FLUSH_EVERY {
-            writer.flush()?;
+            segment.writer.flush()?;
             last_flush = Instant::now();
         }
     }
-    writer.finish()?;
+    segment.writer.finish()?;
     Ok(written)
+}
+
+/// Creates the next recording directory, starting at `raw`'s cycle.
+fn open_segment(
+    setup: &LogSetup,
+    raw: &RawSnapshot,
+    written: &mut Written,
+) -> anyhow::Result<Segment> {
+    let n = written.segments.len();
+    let dir = if n == 0 {
+        setup.dir.clone()
+    } else {
+        PathBuf::from(format!("{}.{n}", setup.dir.display()))
+    };
+    let has_ch2 = raw.channels[1].enabled != 0;
+    let mut meta = meta(setup, raw);
+    meta.source
+        .extra
+        .insert("segment".into(), (n as i64).into());
+    let writer = RecordingWriter::create(&dir, &meta, columns(has_ch2))?;
+    written.segments.push(dir);
+    Ok(Segment {
+        writer,
+        first_cycle: raw.cycle,
+        has_ch2,
+    })
 }
 
 fn meta(setup: &LogSetup, first: &RawSnapshot) -> Meta {
@@ -121,11 +149,10 @@ fn columns(has_ch2: bool) -> CycleColumns {
 }
 
 fn write_one(
-    writer: &mut RecordingWriter,
+    setup: &LogSetup,
+    segment: &mut Segment,
     decoder: &mut SnapshotDecoder,
     m: &Message,
-    first_cycle: u64,
-    has_ch2: bool,
     written: &mut Written,
 ) -> anyhow::Result<()> {
     let raw = &m.raw;
@@ -134,10 +161,33 @@ fn write_one(
         return Ok(());
     }
     let decoded = decoder.decode(raw)?;
+    if decoded.lost[0] {
+        // Channel 1 stores every transition: lost ones would be a count jump, which the
+        // format forbids. The recording ends at the previous cycle and the next one starts
+        // here (its first edge only gives the starting count again).
+        let next = open_segment(setup, raw, written)?;
+        let done = std::mem::replace(segment, next);
+        done.writer.finish()?;
+        eprintln!(
+            "stampctl log: channel 1 lost transitions at cycle {}: continuing in {}",
+            raw.cycle,
+            written
+                .segments
+                .last()
+                .map_or(String::new(), |d| d.display().to_string())
+        );
+    }
+    let (writer, first_cycle, has_ch2) =
+        (&mut segment.writer, segment.first_cycle, segment.has_ch2);
     for edge in decoded.edges() {
         match writer.write_edge(edge) {
             Ok(()) => written.edges += 1,
-            Err(_) => written.edges_refused += 1,
+            Err(e) => {
+                if written.edges_refused == 0 {
+                    eprintln!("stampctl log: an edge was refused (reported once): {e}");
+                }
+                written.edges_refused += 1;
+            }
         }
     }
     let lost = decoded.lost.iter().any(|&l| l);
@@ -165,9 +215,11 @@ fn write_one(
 
 /// Prints what a logger run did.
 pub fn print_summary(dir: &Path, r: &Received, w: &Written, json: bool) {
+    let segments: Vec<String> = w.segments.iter().map(|d| d.display().to_string()).collect();
     if json {
         let j = serde_json::json!({
             "dir": dir.display().to_string(),
+            "segments": segments,
             "end": format!("{:?}", r.end),
             "snapshots": r.snapshots,
             "gaps": r.gaps,
@@ -197,4 +249,11 @@ pub fn print_summary(dir: &Path, r: &Received, w: &Written, json: bool) {
         "  {} cycles with lost transitions, {} device-error cycles left out, {} edges refused",
         w.lost_cycles, w.device_error_cycles, w.edges_refused
     );
+    if segments.len() > 1 {
+        println!(
+            "  channel 1 lost transitions: {} segments: {}",
+            segments.len(),
+            segments.join(", ")
+        );
+    }
 }
