@@ -132,8 +132,8 @@ impl Data {
         if rec.cycles.len() < 3 {
             return Err(LabError::TooShort("fewer than 3 cycles".into()));
         }
-        let ratio = f64::from(meta.ch1.counts_per_rev) / f64::from(ch2.counts_per_rev);
-        let ch2_edges: Vec<(u64, f64)> = rec
+        let mut ratio = f64::from(meta.ch1.counts_per_rev) / f64::from(ch2.counts_per_rev);
+        let mut ch2_edges: Vec<(u64, f64)> = rec
             .edge_positions(2)
             .iter()
             .filter_map(|p| p.position.map(|x| (p.t, x * ratio)))
@@ -145,7 +145,14 @@ impl Data {
         } else {
             return Err(LabError::NoReference);
         };
-        let cycles = cycles(rec, kind, &ch2_edges, ratio);
+        let mut cycles = cycles(rec, kind, &ch2_edges, ratio);
+        if counts_against(&cycles) {
+            // The reference is mounted the other way round: it counts down when channel 1
+            // counts up.
+            ratio = -ratio;
+            ch2_edges.iter_mut().for_each(|p| p.1 = -p.1);
+            cycles = self::cycles(rec, kind, &ch2_edges, ratio);
+        }
         let has_command = crate::data::has_command(rec);
         let mut edges = edges(rec, kind, &ch2_edges, &cycles);
         let drive_side = sides(&cycles, has_command);
@@ -245,6 +252,15 @@ fn cycles(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], ratio: f64) 
         spt,
     );
     out
+}
+
+/// Whether the reference moves against channel 1 (summed products of their per-cycle steps
+/// are negative).
+fn counts_against(c: &Cycles) -> bool {
+    let s: f64 = (1..c.ch1.len())
+        .map(|k| (c.ch1[k] - c.ch1[k - 1]) as f64 * (c.reference[k] - c.reference[k - 1]))
+        .sum();
+    s < 0.0
 }
 
 /// Central difference of `x` over `±w` samples, per second (`spt` seconds per tick).

@@ -269,3 +269,18 @@ fn two_hidden_effects_are_found_in_two_rounds() {
     let rms2 = lab::compare(&data, &model).rms;
     assert!(rms2 * 5.0 < rms0, "residual {rms0} -> {rms2}");
 }
+
+#[test]
+fn a_reference_mounted_the_other_way_round_is_followed() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.15\nphase = 0.7\n";
+    let rec = common::record(
+        &common::scenario(common::PROFILE, ch1, ""),
+        tmp.path(),
+        "ecc",
+    );
+    let rec = common::mirrored(&rec, tmp.path(), "mirrored");
+    let o = run(&rec, Effect::Eccentricity);
+    assert_found(&o, Effect::Eccentricity);
+    assert_position_error_falls(&o, 3.0);
+}

@@ -98,3 +98,29 @@ pub fn delayed(src: &Path, dir: &Path, name: &str, delay_s: f64) -> PathBuf {
     w.finish().unwrap();
     out
 }
+
+/// A copy of recording `src` whose reference counts the other way (mounted mirrored).
+pub fn mirrored(src: &Path, dir: &Path, name: &str) -> PathBuf {
+    let rec = Recording::read(src).unwrap();
+    let out = dir.join(name);
+    let columns = CycleColumns {
+        ch2: true,
+        u: rec.cycles.iter().any(|c| c.u.is_some()),
+        ..CycleColumns::NONE
+    };
+    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    for e in &rec.edges {
+        let mut e = *e;
+        if e.ch == 2 {
+            e.count = -e.count;
+        }
+        w.write_edge(e).unwrap();
+    }
+    for c in &rec.cycles {
+        let mut c = *c;
+        c.ch2 = c.ch2.map(|x| -x);
+        w.write_cycle(c).unwrap();
+    }
+    w.finish().unwrap();
+    out
+}
