@@ -98,6 +98,55 @@ fn spawn_client(sub: &str, client: &ClientArgs, extra: &[String]) -> anyhow::Res
         .with_context(|| format!("starting stampd {sub}"))
 }
 
+/// `stampctl` (client-lib's clients) next to this executable, when it was built.
+fn stampctl() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let ctl = exe.with_file_name("stampctl");
+    ctl.is_file().then_some(ctl)
+}
+
+/// The demo controller as `stampctl pid`: the in-tree controller's gains and set point
+/// (one revolution each way at 0.5 Hz; `stampctl pid` has no second sine for the ripple).
+fn stampctl_pid_args() -> Vec<String> {
+    let args = [
+        "--kp",
+        "0.024",
+        "--ki",
+        "0.1",
+        "--kd",
+        "3.9e-4",
+        "--limit",
+        "5",
+        "--profile",
+        "sine",
+        "--amplitude",
+        "400",
+        "--frequency",
+        "0.5",
+        "--absolute",
+        "--exit-when-gone",
+    ];
+    args.iter().map(|a| a.to_string()).collect()
+}
+
+fn spawn_stampctl(
+    ctl: &Path,
+    sub: &str,
+    client: &ClientArgs,
+    extra: &[String],
+) -> anyhow::Result<Child> {
+    let mut cmd = Command::new(ctl);
+    cmd.arg(sub).args(["--prefix", &client.prefix]);
+    if let Some(root) = &client.root {
+        cmd.arg("--root").arg(root);
+    }
+    cmd.args(["--connect-timeout", "10"])
+        .args(extra)
+        .stdin(Stdio::null());
+    cmd.spawn()
+        .with_context(|| format!("starting {} {sub}", ctl.display()))
+}
+
 fn wait_child(mut child: Child, name: &str, timeout: Duration) -> anyhow::Result<()> {
     let start = Instant::now();
     loop {
@@ -264,8 +313,20 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
             "--rate-hz".to_string(),
             args.rate.to_string(),
         ];
-        let logger = spawn_client("demo-logger", &client, &extra)?;
-        let controller = spawn_client("demo-controller", &client, &[])?;
+        let (logger, controller) = match stampctl() {
+            Some(ctl) => {
+                let log = ["--out".to_string(), rec_dir.display().to_string()];
+                let log = [&log[..], &["--rate".to_string(), args.rate.to_string()]].concat();
+                (
+                    spawn_stampctl(&ctl, "log", &client, &log)?,
+                    spawn_stampctl(&ctl, "pid", &client, &stampctl_pid_args())?,
+                )
+            }
+            None => (
+                spawn_client("demo-logger", &client, &extra)?,
+                spawn_client("demo-controller", &client, &[])?,
+            ),
+        };
         let monitored = monitor(&client, args.seconds, &stop);
         stop.store(true, Ordering::SeqCst);
         let summary = daemon

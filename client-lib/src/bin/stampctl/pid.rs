@@ -76,6 +76,10 @@ pub struct PidArgs {
     /// Busy-poll for estimates instead of blocking on the daemon's event.
     #[arg(long)]
     spin: bool,
+    /// End normally (with the summary) when the daemon goes away, instead of waiting for it
+    /// to come back.
+    #[arg(long)]
+    exit_when_gone: bool,
     /// How long to wait for a daemon that went away to come back, s.
     #[arg(long, default_value_t = 5.0)]
     reconnect_timeout: f64,
@@ -173,6 +177,7 @@ fn control(
         let sample = match client.wait(Duration::from_millis(200), mode) {
             Ok(s) => s,
             Err(ClientError::Timeout) | Err(ClientError::Ipc(_)) => continue,
+            Err(ClientError::DaemonGone) if args.exit_when_gone => break,
             Err(ClientError::DaemonGone) => {
                 reconnect(client, args.reconnect_timeout)?;
                 last_seen = Instant::now();
@@ -278,7 +283,12 @@ fn print_summary(args: &PidArgs, s: &Summary) {
         "tracking error ({unit}):  {:>10} {:>10} {:>10} {:>10}",
         "rms", "mean", "max|e|", "last"
     );
-    for (name, t) in [("whole run", &s.all), ("settled", &s.settled)] {
+    let settled = format!("last {} s", args.settle_window);
+    let mut rows = vec![("whole run", &s.all)];
+    if args.duration.is_some() {
+        rows.push((settled.as_str(), &s.settled));
+    }
+    for (name, t) in rows {
         println!(
             "  {name:<20} {:>10.3} {:>10.3} {:>10.3} {:>10.3}",
             t.rms(),
