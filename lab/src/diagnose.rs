@@ -304,6 +304,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     } else {
         base_sse
     };
+    let mut contained: Vec<Effect> = Vec::new();
     for e in &set_members {
         dense_chosen.push(*e);
         let now = if table_first {
@@ -311,6 +312,13 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         } else {
             scorer.cv(&with(&dense_chosen))
         };
+        let p = parameters(*e, cpr, data.has_command);
+        if table_first && !noise_test(last, now, p) {
+            // The table already holds it: say so with the table rather than list it.
+            dense_chosen.pop();
+            contained.push(*e);
+            continue;
+        }
         chosen.push((*e, (last - now) / base_sse));
         last = now;
     }
@@ -353,6 +361,14 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
             cumulative += x;
             let mut c = candidate(data, model, &base, *e, *x, rms_before);
             c.rms_after = rms_before * (1.0 - cumulative.clamp(0.0, 1.0)).sqrt();
+            if *e == Effect::LineErrors {
+                for inner in &contained {
+                    c.cause += &format!(
+                        " The table contains {inner}, which alone explains {:.1} % (add {inner} first to name it).",
+                        100.0 * solo(*inner)
+                    );
+                }
+            }
             c
         })
         .collect();
