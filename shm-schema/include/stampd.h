@@ -209,7 +209,8 @@ typedef enum stampd_status {
     STAMPD_NO_DATA = 2,           /* nothing received yet */
     STAMPD_NO_DAEMON = -1,        /* no daemon serves this prefix (or it is gone) */
     STAMPD_CONTROLLER_BUSY = -2,  /* another controller holds the command service */
-    STAMPD_INVALID_ARGUMENT = -3, /* null pointer, bad prefix */
+    STAMPD_INVALID_ARGUMENT = -3, /* null pointer, bad prefix or root, bad mode, or a command
+                                     from a client opened without `controller` */
     STAMPD_INCOMPATIBLE = -4,     /* the daemon's types are another layout version */
     STAMPD_IPC_ERROR = -5         /* iceoryx2 failed */
 } stampd_status_t;

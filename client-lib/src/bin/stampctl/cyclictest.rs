@@ -27,7 +27,7 @@ impl Cyclictest {
     /// when it is not installed.
     pub fn start(interval_us: u64, priority: u8, loops: u64) -> anyhow::Result<Option<Self>> {
         let mut cmd = Command::new("cyclictest");
-        cmd.args(["-q", "-n", "-m"])
+        cmd.args(["-q", "-m"])
             .arg(format!("-i{interval_us}"))
             .arg(format!("-p{priority}"))
             .arg(format!("-l{loops}"))
