@@ -359,7 +359,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         .iter()
         .map(|(e, x)| {
             cumulative += x;
-            let mut c = candidate(data, model, &base, *e, *x, rms_before);
+            let mut c = candidate(data, model, *e, *x, rms_before);
             c.rms_after = rms_before * (1.0 - cumulative.clamp(0.0, 1.0)).sqrt();
             if *e == Effect::LineErrors {
                 for inner in &contained {
@@ -375,13 +375,12 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     let mut insignificant: Vec<Candidate> = singles
         .iter()
         .filter(|s| !chosen.iter().any(|c| c.0 == s.effects[0]))
-        .map(|s| candidate(data, model, &base, s.effects[0], s.explained, rms_before))
+        .map(|s| candidate(data, model, s.effects[0], s.explained, rms_before))
         .collect();
     if let Some(t) = table_alone.filter(|_| !chosen.iter().any(|c| c.0 == Effect::LineErrors)) {
         insignificant.push(candidate(
             data,
             model,
-            &base,
             Effect::LineErrors,
             t.explained,
             rms_before,
@@ -447,20 +446,11 @@ fn parameters(e: Effect, cpr: u32, has_command: bool) -> usize {
     }
 }
 
-fn candidate(
-    data: &Data,
-    model: &Model,
-    base: &[Effect],
-    e: Effect,
-    explained: f64,
-    rms_before: f64,
-) -> Candidate {
-    let mut set = base.to_vec();
-    set.push(e);
-    let params = fit::fit_model(data, &set, None)
+/// A candidate with its parameters fitted jointly with the model's effects on all the data.
+fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: f64) -> Candidate {
+    let params = crate::add(data, model, e)
         .map(|m| m.params_json(e))
         .unwrap_or(serde_json::Value::Null);
-    let _ = model;
     Candidate {
         effect: e.name().to_string(),
         explained: explained.clamp(0.0, 1.0),
