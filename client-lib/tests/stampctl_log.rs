@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::{json_output, stampctl_cmd, Daemon, Sandbox};
 use recording::Recording;
@@ -53,7 +53,7 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     load.join().unwrap();
     // SAFETY: signalling our own child.
     unsafe { libc::kill(logger.id() as i32, libc::SIGTERM) };
-    let out = wait_with_timeout(logger, Duration::from_secs(120));
+    let out = common::wait_output(logger, Duration::from_secs(120));
     let j = json_output(&out);
 
     assert_eq!(j["end"], "Signal", "{j}");
@@ -116,18 +116,6 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     // The reference outruns its registers: those cycles are marked, and counted.
     assert_eq!(marked, j["lost_cycles"].as_u64().unwrap(), "{j}");
     assert!(marked > 0, "{j}");
-}
-
-fn wait_with_timeout(mut child: std::process::Child, timeout: Duration) -> std::process::Output {
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            panic!("the logger did not stop within {timeout:?} of SIGTERM");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
 }
 
 #[test]
