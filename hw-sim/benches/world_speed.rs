@@ -4,12 +4,16 @@
 //!
 //! `cargo bench -p hw-sim --bench world_speed`. Each iteration simulates 0.1 s of virtual
 //! time (1000 servo cycles with a freeze and 8 register reads each); real-time factor =
-//! 0.1 s / time per iteration.
+//! 0.1 s / time per iteration. Group `wall` measures wall-clock time (criterion's default);
+//! group `cpu` measures the benchmark thread's CPU time, which is the same on an idle machine
+//! and does not count the time other processes take on a shared one.
 
 use std::f64::consts::TAU;
 use std::hint::black_box;
+use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hw_sim::{
     register_map as reg, DeviceConfig, EncoderConfig, EncodersConfig, MicroGiant, MotorConfig,
     Mount, PlantConfig, PlantKind, ProfileConfig, Simulator, SineTerm, VirtualClock, World,
@@ -40,13 +44,14 @@ fn profile() -> PlantConfig {
     })
 }
 
-/// A motor already at speed, held there by a DAC voltage against viscous friction.
-fn dynamics() -> (PlantConfig, f64) {
+/// A motor already at speed, held there by a DAC voltage against viscous friction,
+/// integrated with RK4 steps of `step` seconds.
+fn dynamics(step: f64) -> (PlantConfig, f64) {
     let viscous = 1e-4;
     let gain_kt = 2.0 * 0.05;
     let cfg = PlantConfig {
         kind: PlantKind::Dynamics,
-        step: 10e-6,
+        step,
         profile: None,
         motor: Some(MotorConfig {
             amplifier_gain: 2.0,
@@ -96,19 +101,115 @@ fn servo_run(plant: &PlantConfig, volts: f64) -> u64 {
     acc
 }
 
-fn bench(c: &mut Criterion) {
-    let mut g = c.benchmark_group("servo_10khz_0.1s_virtual");
+fn bench<M: Measurement>(c: &mut Criterion<M>, name: &str) {
+    let mut g = c.benchmark_group(name);
     g.sample_size(20);
     let prof = profile();
     g.bench_function("profile_cruise_ripple", |b| {
         b.iter(|| black_box(servo_run(&prof, 0.0)))
     });
-    let (dyn_cfg, volts) = dynamics();
+    let (dyn_cfg, volts) = dynamics(10e-6);
     g.bench_function("motor_dynamics", |b| {
+        b.iter(|| black_box(servo_run(&dyn_cfg, volts)))
+    });
+    let (dyn_cfg, volts) = dynamics(20e-6);
+    g.bench_function("motor_dynamics_step_20us", |b| {
         b.iter(|| black_box(servo_run(&dyn_cfg, volts)))
     });
     g.finish();
 }
 
-criterion_group!(benches, bench);
-criterion_main!(benches);
+fn wall(c: &mut Criterion<WallTime>) {
+    bench(c, "wall/servo_10khz_0.1s_virtual");
+}
+
+fn cpu(c: &mut Criterion<ThreadCpuTime>) {
+    bench(c, "cpu/servo_10khz_0.1s_virtual");
+}
+
+/// CPU time of the calling thread (`CLOCK_THREAD_CPUTIME_ID`).
+struct ThreadCpuTime;
+
+fn thread_cpu_time() -> Duration {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return Duration::ZERO;
+    }
+    Duration::new(ts.tv_sec as u64, ts.tv_nsec as u32)
+}
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = Duration;
+    type Value = Duration;
+
+    fn start(&self) -> Duration {
+        thread_cpu_time()
+    }
+
+    fn end(&self, started: Duration) -> Duration {
+        thread_cpu_time().saturating_sub(started)
+    }
+
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+
+    fn to_f64(&self, value: &Duration) -> f64 {
+        value.as_nanos() as f64
+    }
+
+    fn formatter(&self) -> &dyn ValueFormatter {
+        &CpuFormatter
+    }
+}
+
+/// Formats nanoseconds of CPU time.
+struct CpuFormatter;
+
+impl ValueFormatter for CpuFormatter {
+    fn scale_values(&self, typical_ns: f64, values: &mut [f64]) -> &'static str {
+        let (div, unit) = if typical_ns >= 1e6 {
+            (1e6, "ms (cpu)")
+        } else {
+            (1e3, "µs (cpu)")
+        };
+        for v in values {
+            *v /= div;
+        }
+        unit
+    }
+
+    fn scale_throughputs(&self, _typical: f64, t: &Throughput, values: &mut [f64]) -> &'static str {
+        let n = match t {
+            Throughput::Elements(n) | Throughput::Bytes(n) | Throughput::BytesDecimal(n) => {
+                *n as f64
+            }
+            _ => 1.0,
+        };
+        for v in values {
+            *v = n * 1e9 / *v;
+        }
+        "per cpu-s"
+    }
+
+    fn scale_for_machines(&self, _values: &mut [f64]) -> &'static str {
+        "ns"
+    }
+}
+
+criterion_group!(wall_benches, wall);
+criterion_group! {
+    name = cpu_benches;
+    config = Criterion::default().with_measurement(ThreadCpuTime);
+    targets = cpu
+}
+criterion_main!(wall_benches, cpu_benches);

@@ -218,6 +218,9 @@ impl Dynamics {
     /// One classical RK4 step of length `h` with DAC voltage `u` held.
     pub(crate) fn rk4(&self, s: &State, u: f64, h: f64) -> State {
         let drive = self.drive_torque(u);
+        if !self.compliant() {
+            return self.rk4_rigid(s, drive, h);
+        }
         let k1 = self.derivative(s, drive);
         let k2 = self.derivative(&axpy(s, 0.5 * h, &k1), drive);
         let k3 = self.derivative(&axpy(s, 0.5 * h, &k2), drive);
@@ -237,6 +240,30 @@ fn friction(viscous: f64, coulomb: f64, coulomb_velocity: f64, w: f64) -> f64 {
         viscous * w
     } else {
         viscous * w + coulomb * (w / coulomb_velocity).tanh()
+    }
+}
+
+impl Dynamics {
+    /// RK4 of the rigid shaft: one angle and velocity, mirrored to the load end.
+    #[inline]
+    fn rk4_rigid(&self, s: &State, drive: f64, h: f64) -> State {
+        let m = &self.motor;
+        let acc = |th: f64, w: f64| {
+            (drive - friction(m.viscous, m.coulomb, m.coulomb_velocity, w) - self.cogging(th)
+                + self.ext)
+                * self.inv_jm
+        };
+        let (th, w) = (s[0], s[1]);
+        let a1 = acc(th, w);
+        let (th2, w2) = (th + 0.5 * h * w, w + 0.5 * h * a1);
+        let a2 = acc(th2, w2);
+        let (th3, w3) = (th + 0.5 * h * w2, w + 0.5 * h * a2);
+        let a3 = acc(th3, w3);
+        let (th4, w4) = (th + h * w3, w + h * a3);
+        let a4 = acc(th4, w4);
+        let th_next = th + h / 6.0 * (w + 2.0 * w2 + 2.0 * w3 + w4);
+        let w_next = w + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+        [th_next, w_next, th_next, w_next]
     }
 }
 

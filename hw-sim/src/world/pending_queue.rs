@@ -22,7 +22,11 @@ impl PendingQueue {
     /// Appends a transition.
     #[inline]
     pub(crate) fn push(&mut self, p: Pending) {
-        if self.head > 0 && self.head == self.items.len() {
+        if self.head == 0 {
+            self.items.push(p);
+            return;
+        }
+        if self.head == self.items.len() {
             self.items.clear();
             self.head = 0;
         } else if self.head >= 4096 && self.head * 2 >= self.items.len() {

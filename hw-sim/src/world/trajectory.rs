@@ -47,7 +47,9 @@ impl Cubic {
         let same_sign = |v: f64| (v > 0.0) == (c > 0.0) && v != 0.0;
         let nb = -b * a.signum();
         let interior = a != 0.0 && nb > 0.0 && nb < 2.0 * a.abs() * h;
-        if c != 0.0 && same_sign(v1) && (!interior || same_sign(c - b * b / (4.0 * a))) {
+        // v(τ*) = (4ac - b²) / 4a: its sign without the division.
+        let at_vertex = (4.0 * a * c - b * b) * a.signum();
+        if c != 0.0 && same_sign(v1) && (!interior || same_sign(at_vertex)) {
             return ([0.0; 2], 0);
         }
         self.turning_points_slow(h, a, b, c)
