@@ -28,6 +28,12 @@
 //! The service names, settings and ports are in the `stampd-ipc` crate, shared with the
 //! daemon: this crate depends on it and on `shm-schema`, never on the daemon.
 //!
+//! ## Tests
+//! The integration tests spawn the real `stampd` (from the daemon package) and `stampctl`,
+//! each with its own iceoryx2 root and prefix. `cargo test --workspace` builds every binary
+//! first; `cargo test -p client-lib` alone needs `cargo build -p daemon --bin stampd` (same
+//! profile) before, and says so when it is missing. The C example is compiled with `cc`.
+//!
 //! ## Example
 //! A controller's loop, against a daemon's ports opened in the same process for the example
 //! (a real controller connects to a running `stampd` the same way):
