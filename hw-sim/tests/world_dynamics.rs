@@ -136,3 +136,34 @@ fn torsion_twists_in_proportion_to_the_load_acceleration() {
         assert!((seen - twist).abs() < 1e-3 * twist);
     }
 }
+
+#[test]
+fn cogging_torque_keeps_the_energy_balance() {
+    // J ω' = T - A sin(Nθ + φ): ½Jω² - Tθ - (A/N)(cos(Nθ + φ) - cos φ) stays constant.
+    let (j, t_drive, a, n, phase) = (1e-4, 0.05 * 2.0 * 0.2, 5e-3, 12.0, 0.3);
+    let mut m = motor(j);
+    m.cogging = Some(hw_sim::Cogging {
+        amplitude: a,
+        periods: 12,
+        phase,
+    });
+    let mut world = World::new(&dynamics(m, None, None, 5.0), &both_ends(), 0).unwrap();
+    let invariant = |s: [f64; 4]| {
+        0.5 * j * s[1] * s[1] - t_drive * s[0] - a / n * ((n * s[0] + phase).cos() - phase.cos())
+    };
+    let i0 = invariant(world.shaft_state());
+    let mut worst_without = 0.0_f64;
+    for k in 1..=200 {
+        world.advance(k as f64 * 1e-3, 0.2, &mut |_| {});
+        let s = world.shaft_state();
+        assert!(
+            (invariant(s) - i0).abs() < 1e-9,
+            "at {k} ms: {}",
+            invariant(s) - i0
+        );
+        let without = 0.5 * j * s[1] * s[1] - t_drive * s[0] - 0.5 * j * 25.0;
+        worst_without = worst_without.max(without.abs());
+    }
+    // Without the cogging term the balance is off by up to 2A/N: the torque is really there.
+    assert!(worst_without > 0.5 * a / n, "{worst_without}");
+}
