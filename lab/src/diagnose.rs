@@ -185,187 +185,227 @@ struct Score {
     significant: bool,
 }
 
-/// Diagnoses the recording's residual under `model`.
-pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
+/// The specific effects diagnose tries, alone and in pairs.
+const SPECIFIC: [Effect; 5] = [
+    Effect::Eccentricity,
+    Effect::QuadraturePhase,
+    Effect::Delay,
+    Effect::Torsion,
+    Effect::Backlash,
+];
+
+/// Scores of effect sets against the model's refitted effects (`base`).
+struct Ranker<'a> {
+    data: &'a Data,
+    scorer: Scorer<'a>,
+    base: Vec<Effect>,
+    base_sse: f64,
+    n: usize,
+}
+
+impl Ranker<'_> {
+    fn with(&self, extra: &[Effect]) -> Vec<Effect> {
+        let mut s = self.base.clone();
+        s.extend_from_slice(extra);
+        s
+    }
+
+    /// Held-out sum of squares of the base with `extra`, with or without a line table.
+    fn cv(&self, extra: &[Effect], table: bool) -> f64 {
+        if table {
+            self.scorer.cv_table(&self.with(extra))
+        } else {
+            self.scorer.cv(&self.with(extra))
+        }
+    }
+
+    fn parameters(&self, e: Effect) -> usize {
+        parameters(e, self.data.counts_per_rev, self.data.has_command)
+    }
+
+    /// Whether going from `before` to `after` held-out sum of squares with `p` more
+    /// parameters is significant: a fraction of the current residual, beyond what fitting
+    /// noise gives, and of a size that matters.
+    fn significant(&self, before: f64, after: f64, p: usize) -> bool {
+        let gain = before - after;
+        let n = self.n.max(1) as f64;
+        gain / self.base_sse >= MIN_EXPLAINED
+            && gain > SIGMA * (2.0 * p as f64).sqrt() * after / n
+            && gain >= MIN_RMS * MIN_RMS * n
+    }
+
+    fn score(&self, extra: &[Effect], sse: f64) -> Score {
+        let p = extra.iter().map(|e| self.parameters(*e)).sum();
+        Score {
+            effects: extra.to_vec(),
+            explained: if self.base_sse > 0.0 {
+                1.0 - sse / self.base_sse
+            } else {
+                0.0
+            },
+            significant: self.significant(self.base_sse, sse, p),
+        }
+    }
+
+    /// The best specific set: the simplest good single, or a pair that beats it and whose
+    /// members both help.
+    fn best_set(&self, specific: &[Effect], singles: &[Score]) -> Option<Score> {
+        let solo = |e: Effect| solo(singles, e);
+        let mut best = simplest_best(singles, self.data.counts_per_rev, self.data.has_command);
+        for (a, ea) in specific.iter().enumerate() {
+            for eb in &specific[a + 1..] {
+                let pair = self.score(&[*ea, *eb], self.cv(&[*ea, *eb], false));
+                let both_help = pair.explained - solo(*ea) >= PAIR_MARGIN
+                    && pair.explained - solo(*eb) >= PAIR_MARGIN;
+                let better = best
+                    .as_ref()
+                    .is_none_or(|b| pair.explained > b.explained + PAIR_MARGIN);
+                if pair.significant && both_help && better {
+                    best = Some(pair);
+                }
+            }
+        }
+        best
+    }
+}
+
+/// What diagnose proposes, in order, each with what it explains beyond those before it;
+/// and the specific effects a leading line table already holds.
+#[derive(Default)]
+struct Chosen {
+    list: Vec<(Effect, f64)>,
+    contained: Vec<Effect>,
+}
+
+fn solo(singles: &[Score], e: Effect) -> f64 {
+    singles
+        .iter()
+        .find(|s| s.effects == [e])
+        .map(|s| s.explained)
+        .unwrap_or(0.0)
+}
+
+/// Orders the proposals: the table first only when the specific set explains less than
+/// [`NEARLY`] of what it explains; otherwise the set, then the table for what it leaves;
+/// then further single effects by what each adds.
+fn choose(r: &Ranker<'_>, singles: &[Score], set: Option<Score>, table: Option<&Score>) -> Chosen {
+    let mut members: Vec<Effect> = set.as_ref().map(|s| s.effects.clone()).unwrap_or_default();
+    members.sort_by(|a, b| solo(singles, *b).total_cmp(&solo(singles, *a)));
+    let set_explained = set.map(|s| s.explained).unwrap_or(0.0);
+    let table_first = table.is_some_and(|t| t.significant && set_explained < NEARLY * t.explained);
+    let mut out = Chosen::default();
+    if let Some(t) = table.filter(|_| table_first) {
+        out.list.push((Effect::LineErrors, t.explained));
+    }
+    let mut dense: Vec<Effect> = Vec::new();
+    let mut last = if table_first {
+        r.cv(&[], true)
+    } else {
+        r.base_sse
+    };
+    for e in members {
+        dense.push(e);
+        let now = r.cv(&dense, table_first);
+        if table_first && !r.significant(last, now, r.parameters(e)) {
+            // The table already holds it: say so with the table rather than list it.
+            dense.pop();
+            out.contained.push(e);
+            continue;
+        }
+        out.list.push((e, (last - now) / r.base_sse));
+        last = now;
+    }
+    if !table_first && table.is_some() && !dense.is_empty() {
+        // What the table adds to the specific effects: only what they leave unexplained.
+        let rest = r.cv(&dense, true);
+        if r.significant(last, rest, r.parameters(Effect::LineErrors)) {
+            out.list
+                .push((Effect::LineErrors, (last - rest) / r.base_sse));
+            last = rest;
+        }
+    }
+    let has_table = out.list.iter().any(|c| c.0 == Effect::LineErrors);
+    let mut others: Vec<(Effect, f64)> = Vec::new();
+    for e in singles
+        .iter()
+        .map(|s| s.effects[0])
+        .filter(|e| !dense.contains(e))
+    {
+        let mut set = dense.clone();
+        set.push(e);
+        let now = r.cv(&set, has_table);
+        if r.significant(last, now, r.parameters(e)) {
+            others.push((e, (last - now) / r.base_sse));
+        }
+    }
+    others.sort_by(|a, b| b.1.total_cmp(&a.1));
+    out.list.extend(others);
+    out
+}
+
+/// The target the candidates are fitted to: the ideal residual, less a line table the
+/// model already holds (kept fixed; the model's dense effects are refitted with each
+/// candidate).
+fn target(data: &Data, model: &Model) -> Vec<f64> {
     let d = &data.edges;
     let cpr = data.counts_per_rev;
-    let current = residuals(data, model);
-    let n = current.len();
-    let rms_before = (current.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
-    // What is refitted: the model's dense effects with the candidates; a line table already
-    // in the model is held fixed.
-    let held = model.line_errors.is_some();
-    let y: Vec<f64> = (0..n)
+    let without = model.without(Effect::LineErrors);
+    (0..d.len())
         .map(|i| {
-            let fixed = if held {
-                model.edge_residual(d.edge[i], cpr)
-                    - model
-                        .without(Effect::LineErrors)
-                        .edge_residual(d.edge[i], cpr)
+            let fixed = if model.line_errors.is_some() {
+                model.edge_residual(d.edge[i], cpr) - without.edge_residual(d.edge[i], cpr)
             } else {
                 0.0
             };
             d.residual(i) - fixed
         })
-        .collect();
+        .collect()
+}
+
+/// Diagnoses the recording's residual under `model`.
+pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
+    let current = residuals(data, model);
+    let n = current.len();
+    let rms_before = (current.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
     let base: Vec<Effect> = model
         .effects()
         .into_iter()
         .filter(|e| !matches!(e, Effect::LineErrors | Effect::ClockDrift))
         .collect();
-    let scorer = Scorer::new(data, y);
+    let scorer = Scorer::new(data, target(data, model));
     let base_sse = scorer.cv(&base);
-    let score = |extra: &[Effect], sse: f64| {
-        let explained = if base_sse > 0.0 {
-            1.0 - sse / base_sse
-        } else {
-            0.0
-        };
-        let p: usize = extra
-            .iter()
-            .map(|e| parameters(*e, cpr, data.has_command))
-            .sum();
-        let noise = sse / n.max(1) as f64;
-        let significant = explained >= MIN_EXPLAINED
-            && base_sse - sse > SIGMA * (2.0 * p as f64).sqrt() * noise
-            && base_sse - sse >= MIN_RMS * MIN_RMS * n as f64;
-        Score {
-            effects: extra.to_vec(),
-            explained,
-            significant,
-        }
+    let r = Ranker {
+        data,
+        scorer,
+        base,
+        base_sse,
+        n,
     };
-    let with = |extra: &[Effect]| {
-        let mut s = base.clone();
-        s.extend_from_slice(extra);
-        s
-    };
-    let specific: Vec<Effect> = [
-        Effect::Eccentricity,
-        Effect::QuadraturePhase,
-        Effect::Delay,
-        Effect::Torsion,
-        Effect::Backlash,
-    ]
-    .into_iter()
-    .filter(|e| !model.has(*e))
-    .collect();
+    let specific: Vec<Effect> = SPECIFIC.into_iter().filter(|e| !model.has(*e)).collect();
     let singles: Vec<Score> = specific
         .iter()
-        .map(|e| score(&[*e], scorer.cv(&with(&[*e]))))
+        .map(|e| r.score(&[*e], r.cv(&[*e], false)))
         .collect();
-    let solo = |e: Effect| {
-        singles
-            .iter()
-            .find(|s| s.effects == [e])
-            .map(|s| s.explained)
-            .unwrap_or(0.0)
-    };
-    let mut best_set = simplest_best(&singles, cpr, data.has_command);
-    for (a, ea) in specific.iter().enumerate() {
-        for eb in &specific[a + 1..] {
-            let pair = score(&[*ea, *eb], scorer.cv(&with(&[*ea, *eb])));
-            let both_help = pair.explained - solo(*ea) >= PAIR_MARGIN
-                && pair.explained - solo(*eb) >= PAIR_MARGIN;
-            let better = best_set
-                .as_ref()
-                .is_none_or(|b| pair.explained > b.explained + PAIR_MARGIN);
-            if pair.significant && both_help && better {
-                best_set = Some(pair);
-            }
-        }
-    }
-    let table_alone = (!held).then(|| score(&[Effect::LineErrors], scorer.cv_table(&base)));
-    let set_explained = best_set.as_ref().map(|s| s.explained).unwrap_or(0.0);
-    let mut set_members: Vec<Effect> = best_set
-        .as_ref()
-        .map(|s| s.effects.clone())
-        .unwrap_or_default();
-    set_members.sort_by(|a, b| solo(*b).total_cmp(&solo(*a)));
-    let noise_test = |before: f64, after: f64, p: usize| {
-        (before - after) / base_sse >= MIN_EXPLAINED
-            && before - after > SIGMA * (2.0 * p as f64).sqrt() * after / n.max(1) as f64
-            && before - after >= MIN_RMS * MIN_RMS * n as f64
-    };
-    let mut chosen: Vec<(Effect, f64)> = Vec::new();
-    let table_first = table_alone
-        .as_ref()
-        .is_some_and(|t| t.significant && set_explained < NEARLY * t.explained);
-    if table_first {
-        chosen.push((
-            Effect::LineErrors,
-            table_alone.as_ref().map(|t| t.explained).unwrap_or(0.0),
-        ));
-    }
-    // The specific set, each member with what it explains beyond those before it.
-    let mut dense_chosen: Vec<Effect> = Vec::new();
-    let mut last = if table_first {
-        scorer.cv_table(&base)
-    } else {
-        base_sse
-    };
-    let mut contained: Vec<Effect> = Vec::new();
-    for e in &set_members {
-        dense_chosen.push(*e);
-        let now = if table_first {
-            scorer.cv_table(&with(&dense_chosen))
-        } else {
-            scorer.cv(&with(&dense_chosen))
-        };
-        let p = parameters(*e, cpr, data.has_command);
-        if table_first && !noise_test(last, now, p) {
-            // The table already holds it: say so with the table rather than list it.
-            dense_chosen.pop();
-            contained.push(*e);
-            continue;
-        }
-        chosen.push((*e, (last - now) / base_sse));
-        last = now;
-    }
-    if !table_first && !held && !set_members.is_empty() {
-        // What the table adds to the specific effects: only what they leave unexplained.
-        let rest = scorer.cv_table(&with(&dense_chosen));
-        if noise_test(
-            last,
-            rest,
-            parameters(Effect::LineErrors, cpr, data.has_command),
-        ) {
-            chosen.push((Effect::LineErrors, (last - rest) / base_sse));
-            last = rest;
-        }
-    }
-    // Further single effects, by what each explains beyond those chosen.
-    let has_table = chosen.iter().any(|c| c.0 == Effect::LineErrors);
-    let mut others: Vec<(Effect, f64)> = Vec::new();
-    for s in singles
-        .iter()
-        .filter(|s| !dense_chosen.contains(&s.effects[0]))
-    {
-        let mut set = dense_chosen.clone();
-        set.push(s.effects[0]);
-        let now = if has_table {
-            scorer.cv_table(&with(&set))
-        } else {
-            scorer.cv(&with(&set))
-        };
-        if noise_test(last, now, parameters(s.effects[0], cpr, data.has_command)) {
-            others.push((s.effects[0], (last - now) / base_sse));
-        }
-    }
-    others.sort_by(|a, b| b.1.total_cmp(&a.1));
-    chosen.extend(others);
+    let set = r.best_set(&specific, &singles);
+    let table = model
+        .line_errors
+        .is_none()
+        .then(|| r.score(&[Effect::LineErrors], r.cv(&[], true)));
+    let chosen = choose(&r, &singles, set, table.as_ref());
+    let proposed = |e: Effect| chosen.list.iter().any(|c| c.0 == e);
     let mut cumulative = 0.0;
     let mut candidates: Vec<Candidate> = chosen
+        .list
         .iter()
         .map(|(e, x)| {
             cumulative += x;
             let mut c = candidate(data, model, *e, *x, rms_before);
             c.rms_after = rms_before * (1.0 - cumulative.clamp(0.0, 1.0)).sqrt();
             if *e == Effect::LineErrors {
-                for inner in &contained {
+                for inner in &chosen.contained {
                     c.cause += &format!(
                         " The table contains {inner}, which alone explains {:.1} % (add {inner} first to name it).",
-                        100.0 * solo(*inner)
+                        100.0 * solo(&singles, *inner)
                     );
                 }
             }
@@ -374,10 +414,10 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         .collect();
     let mut insignificant: Vec<Candidate> = singles
         .iter()
-        .filter(|s| !chosen.iter().any(|c| c.0 == s.effects[0]))
+        .filter(|s| !proposed(s.effects[0]))
         .map(|s| candidate(data, model, s.effects[0], s.explained, rms_before))
         .collect();
-    if let Some(t) = table_alone.filter(|_| !chosen.iter().any(|c| c.0 == Effect::LineErrors)) {
+    if let Some(t) = table.filter(|_| !proposed(Effect::LineErrors)) {
         insignificant.push(candidate(
             data,
             model,
@@ -399,7 +439,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     Diagnosis {
         rms_before,
         noise_floor: noise_floor(&current),
-        folds: scorer.folds.name,
+        folds: r.scorer.folds.name,
         candidates,
         insignificant,
         verdict,

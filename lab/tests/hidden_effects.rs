@@ -284,3 +284,35 @@ fn a_reference_mounted_the_other_way_round_is_followed() {
     assert_found(&o, Effect::Eccentricity);
     assert_position_error_falls(&o, 3.0);
 }
+
+#[test]
+fn specific_effects_lead_and_the_table_takes_only_what_they_leave() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.1\nphase = 0.0\n\n[encoders.ch1.line_errors]\nsigma = 0.02\nseed = 5\n";
+    let rec = common::record(
+        &common::scenario(common::PROFILE, ch1, ""),
+        tmp.path(),
+        "both",
+    );
+    let (_, data) = lab::open(&rec).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    let names: Vec<&str> = d.candidates.iter().map(|c| c.effect.as_str()).collect();
+    assert_eq!(names, ["eccentricity", "line_errors"], "{:?}", d.candidates);
+    let total: f64 = d.candidates.iter().map(|c| c.explained).sum();
+    assert!(total > 0.95 && total <= 1.0 + 1e-9, "explained {total}");
+    // With the random pitch errors much larger, the table leads and says what it holds.
+    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.03\nphase = 0.0\n\n[encoders.ch1.line_errors]\nsigma = 0.08\nseed = 5\n";
+    let rec = common::record(
+        &common::scenario(common::PROFILE, ch1, ""),
+        tmp.path(),
+        "table",
+    );
+    let (_, data) = lab::open(&rec).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    assert_eq!(d.candidates[0].effect, "line_errors", "{:?}", d.candidates);
+    assert!(
+        d.candidates[0].cause.contains("contains eccentricity"),
+        "{}",
+        d.candidates[0].cause
+    );
+}
