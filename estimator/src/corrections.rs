@@ -303,6 +303,68 @@ mod tests {
         assert!(worst_plain > 0.05, "plain error {worst_plain}");
     }
 
+    /// Counts this thread's heap allocations, so the check below holds while other tests run.
+    struct Counting;
+
+    std::thread_local! {
+        static ALLOCATIONS: core::cell::Cell<usize> = const { core::cell::Cell::new(0) };
+    }
+
+    unsafe impl std::alloc::GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
+            ALLOCATIONS.with(|a| a.set(a.get() + 1));
+            unsafe { std::alloc::System.alloc(layout) }
+        }
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
+            unsafe { std::alloc::System.dealloc(ptr, layout) }
+        }
+    }
+
+    #[global_allocator]
+    static GLOBAL: Counting = Counting;
+
+    #[test]
+    fn corrected_estimates_allocate_nothing() {
+        use crate::{FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition};
+        let mut c = Corrections::new(400).unwrap();
+        let table: Vec<f64> = (0..400).map(|k| 0.05 * (k as f64 * 0.1).sin()).collect();
+        c.set_edges(&table).unwrap();
+        c.set_delay(1e-6).unwrap();
+        c.set_torsion(2.0, 1e-4).unwrap();
+        c.set_backlash(0.5).unwrap();
+        let mut est: TimeStampEstimator<16> =
+            TimeStampEstimator::new(FitConfig::default()).unwrap();
+        let mut side = SideTracker::new(0.1);
+        let before = ALLOCATIONS.with(|a| a.get());
+        for k in 1..20_000i64 {
+            est.push(Transition {
+                t: 1000 * k as u64,
+                count: k,
+            })
+            .unwrap();
+            let op = Operating {
+                command: 0.3,
+                acceleration: 10.0,
+                side: side.update(0.3),
+            };
+            let e = est.estimate_corrected(
+                Sample {
+                    t: 1000 * k as u64 + 500,
+                    count: k,
+                    horizon: 0,
+                },
+                &c,
+                &op,
+            );
+            assert!(e.position.is_finite());
+        }
+        assert_eq!(
+            ALLOCATIONS.with(|a| a.get()),
+            before,
+            "estimate_corrected allocated"
+        );
+    }
+
     #[test]
     fn side_tracker_holds_between_thresholds() {
         let mut s = SideTracker::new(0.1);
