@@ -1,5 +1,7 @@
 //! The servo loop's [`Publisher`] over iceoryx2: the IPC layer's [`DaemonPorts`].
 
+use std::time::{Duration, Instant};
+
 use crate::config::Config;
 use crate::ipc::{DaemonPorts, IpcConfig, IpcError};
 use crate::publisher::{PublishError, Publisher};
@@ -33,6 +35,26 @@ impl Publisher for DaemonPorts {
 
     fn controller_attached(&self) -> bool {
         DaemonPorts::controller_attached(self)
+    }
+
+    /// The default lockstep wait, plus connecting new subscribers: a controller that just
+    /// attached has not received the estimate it must answer until the publisher connects
+    /// to it (otherwise the first exchange stalls for the whole timeout).
+    fn wait_command(&mut self, cycle: u64, timeout: Duration) -> Option<Command> {
+        let start = Instant::now();
+        loop {
+            // A failed connection is retried on the next round.
+            let _ = DaemonPorts::update_connections(self);
+            if let Some(c) = DaemonPorts::take_latest_command(self) {
+                if c.cycle_answered >= cycle {
+                    return Some(c);
+                }
+            }
+            if !DaemonPorts::controller_attached(self) || start.elapsed() >= timeout {
+                return None;
+            }
+            std::thread::yield_now();
+        }
     }
 
     fn estimate_subscribers(&self) -> u32 {

@@ -5,6 +5,7 @@ use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
 
@@ -121,6 +122,17 @@ impl DaemonPorts {
     /// counted until [`remove_dead_nodes`] runs (or a new node is created).
     pub fn controller_attached(&self) -> bool {
         self.controllers() > 0
+    }
+
+    /// Connects the estimate publisher to subscribers that appeared since its last send, so
+    /// that a new client gets its history sample (the newest estimate) without waiting for
+    /// the next one. Sending does this too; call it while waiting without sending (the
+    /// synchronous mode waits for a new controller's first answer). Cheap when nothing
+    /// changed: one comparison of the subscriber list's state.
+    pub fn update_connections(&self) -> Result<(), IpcError> {
+        self.estimate
+            .update_connections()
+            .map_err(|_| IpcError::Send)
     }
 
     /// Command publishers attached: 0 or 1.
