@@ -323,7 +323,13 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
                 )
             }
             None => (
-                spawn_client("demo-logger", &client, &extra)?,
+                {
+                    eprintln!(
+                        "stampd demo: stampctl is not next to stampd (`cargo build -p client-lib`); \
+                         using the built-in minimal controller and logger"
+                    );
+                    spawn_client("demo-logger", &client, &extra)?
+                },
                 spawn_client("demo-controller", &client, &[])?,
             ),
         };
