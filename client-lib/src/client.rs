@@ -28,6 +28,8 @@ pub struct Client {
     stats: Option<Stats>,
     skipped: u64,
     restarts: u64,
+    /// The daemon was seen gone since the last sample: the next sample is a new run.
+    gone_seen: bool,
     commands_sent: u64,
     last_sweep: Option<Instant>,
 }
@@ -47,6 +49,7 @@ impl Client {
             stats: None,
             skipped: 0,
             restarts: 0,
+            gone_seen: false,
             commands_sent: 0,
             last_sweep: None,
         })
@@ -178,7 +181,8 @@ impl Client {
         self.skipped
     }
 
-    /// How often the daemon restarted under this client (its sample sequence started over).
+    /// How often the daemon restarted under this client: samples came again after it was
+    /// seen gone, or its sample sequence started over.
     pub fn restarts(&self) -> u64 {
         self.restarts
     }
@@ -218,13 +222,14 @@ impl Client {
     /// Books a received sample: restart and gap detection by sequence.
     fn note(&mut self, sample: EstimateSample) {
         if let Some(prev) = self.last {
-            if sample.sequence <= prev.sequence {
+            if self.gone_seen || sample.sequence <= prev.sequence {
                 self.restarts += 1;
             } else {
                 // Samples between the previous one and this one, not returned here.
                 self.skipped += sample.sequence - prev.sequence - 1;
             }
         }
+        self.gone_seen = false;
         self.last = Some(sample);
     }
 
@@ -241,6 +246,7 @@ impl Client {
         if present {
             ClientError::Timeout
         } else {
+            self.gone_seen = true;
             ClientError::DaemonGone
         }
     }

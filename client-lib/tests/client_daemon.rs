@@ -92,7 +92,7 @@ fn a_killed_daemon_is_gone_and_a_new_one_is_found_again() {
     let config = sb.config("stampd.toml", SIM_1KHZ);
     let mut d = Daemon::start(&sb, &config);
     let mut c = Client::open(sb.ipc(), CONTROLLER).unwrap();
-    let before = c.wait(Duration::from_secs(5), WaitMode::Event).unwrap();
+    c.wait(Duration::from_secs(5), WaitMode::Event).unwrap();
     d.kill9();
     let deadline = Instant::now() + Duration::from_secs(20);
     loop {
@@ -118,8 +118,13 @@ fn a_killed_daemon_is_gone_and_a_new_one_is_found_again() {
         std::thread::sleep(Duration::from_millis(50));
     }
     assert!(c.is_controller(), "the controller role is taken back");
+    assert_eq!(c.restarts(), 0);
     let after = c.wait(Duration::from_secs(5), WaitMode::Event).unwrap();
-    assert!(after.sequence < before.sequence + 100_000);
+    assert_eq!(
+        c.restarts(),
+        1,
+        "the new daemon's samples count as a restart"
+    );
     c.send_command(after.cycle, 0.0, COMMAND_ENABLE).unwrap();
 }
 
