@@ -2,12 +2,12 @@
 //! it has and then sees a gap in `sequence`, never a silent drop. A controller that lags on
 //! the estimate service loses the oldest estimates instead.
 
-mod ipc_common;
+mod common;
 
 use std::time::Duration;
 
-use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
-use ipc_common::{estimate, isolated, raw, within};
+use common::{estimate, isolated, raw, within};
+use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
 
 const LIMIT: Duration = Duration::from_secs(30);
 const BUFFER: usize = 8;

@@ -3,13 +3,13 @@
 //! appears (checked in a child process, whose stderr is captured; a control run that asks
 //! iceoryx2 for its global config shows the warning does appear when a file is looked up).
 
-mod ipc_common;
+mod common;
 
 use std::process::Command as Process;
 use std::time::Duration;
 
-use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
-use ipc_common::{estimate, isolated, within};
+use common::{estimate, isolated, within};
+use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 
 const MODE: &str = "STAMPD_IPC_TEST_CONFIG_MODE";
 const PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";

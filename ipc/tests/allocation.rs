@@ -2,16 +2,16 @@
 //! allocator. The numbers asserted here are the ones documented in `daemon::ipc` ("Allocation
 //! per cycle"): a regression in iceoryx2 or in our code fails this test.
 
-mod ipc_common;
+mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
-use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts};
-use ipc_common::{estimate, isolated, raw, within};
+use common::{estimate, isolated, raw, within};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
+use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts};
 
 struct Counting;
 
@@ -131,7 +131,7 @@ fn one_cycle(
     let (r, t) = measure(|| daemon.publish_raw(&raw(k)));
     r.unwrap();
     totals.raw += t;
-    if k % 10 == 0 {
+    if k.is_multiple_of(10) {
         let stats = Stats {
             sequence: k / 10,
             cycles: k,
@@ -159,7 +159,7 @@ fn one_cycle(
     assert_eq!(got.0, Some(estimate(k)));
     assert_eq!(got.1, Some(raw(k)));
     assert_eq!(got.2, Some(estimate(k)));
-    assert_eq!(got.3.is_some(), k % 10 == 0);
+    assert_eq!(got.3.is_some(), k.is_multiple_of(10));
     totals.client_receive += t;
     let command = Command {
         sequence: k,

@@ -1,13 +1,13 @@
 //! Daemon ports to client ports and back: every sample arrives, in order; the event wakes
 //! a waiting client; commands reach the daemon, newest kept.
 
-mod ipc_common;
+mod common;
 
 use std::time::Duration;
 
-use daemon::ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
-use ipc_common::{estimate, isolated, raw, within};
+use common::{estimate, isolated, raw, within};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
+use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
 
 const LIMIT: Duration = Duration::from_secs(30);
 

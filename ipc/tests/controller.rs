@@ -2,16 +2,16 @@
 //! that crashed (no clean-up of its own) is removed by the dead-node sweep so the next one
 //! can attach, without restarting the daemon.
 
-mod ipc_common;
+mod common;
 
 use std::process::{Command as Process, Stdio};
 use std::time::{Duration, Instant};
 
-use daemon::ipc::{
+use common::{isolated, within};
+use shm_schema::{Command, COMMAND_ENABLE};
+use stampd_ipc::{
     remove_dead_nodes, ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcSetupError,
 };
-use ipc_common::{isolated, within};
-use shm_schema::{Command, COMMAND_ENABLE};
 
 const LIMIT: Duration = Duration::from_secs(60);
 const CHILD_PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";
@@ -125,10 +125,10 @@ fn a_crashed_controller_is_swept_and_replaced() {
         assert_eq!(daemon.take_latest_command(), Some(command(8)));
         // The daemon was unaffected: it still publishes.
         let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        daemon.publish_estimate(&ipc_common::estimate(1)).unwrap();
+        daemon.publish_estimate(&common::estimate(1)).unwrap();
         assert_eq!(
             client.receive_estimate().unwrap(),
-            Some(ipc_common::estimate(1))
+            Some(common::estimate(1))
         );
     });
 }
