@@ -100,3 +100,40 @@ fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
     assert!(field("mean_error").abs() < 0.5, "{stdout}");
     assert!(stdout.contains("daemon: 1000.0 Hz"), "{stdout}");
 }
+
+#[test]
+fn the_c_example_links_against_the_shared_library_too() {
+    let sb = Sandbox::new("c-shared");
+    let dir = profile_dir();
+    assert!(
+        dir.join("libstampd_client.so").exists(),
+        "libstampd_client.so is missing: `cargo build -p client-lib` builds it"
+    );
+    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let exe = sb.path("pid_so");
+    let mut cc = Command::new("cc");
+    cc.args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(manifest.join("../shm-schema/include"))
+        .arg(manifest.join("examples/c/pid.c"))
+        .arg("-L")
+        .arg(&dir)
+        .arg(format!("-Wl,-rpath,{}", dir.display()))
+        .args(["-lstampd_client", "-lm", "-o"])
+        .arg(&exe);
+    let built = run(cc, Duration::from_secs(120));
+    assert!(
+        built.status.success(),
+        "cc failed: {}",
+        String::from_utf8_lossy(&built.stderr)
+    );
+    // No daemon under this prefix: the library's status text comes back.
+    let mut pid = Command::new(&exe);
+    pid.arg(&sb.prefix).arg(sb.root()).args(["10", "1"]);
+    let out = run(pid, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("stampd_open: no stampd serves this prefix"),
+        "{err}"
+    );
+}
