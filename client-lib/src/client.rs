@@ -63,7 +63,9 @@ impl Client {
     /// Waits at most `timeout` for an estimate newer than the last one this client returned,
     /// and returns the newest one (older ones that arrived meanwhile are counted in
     /// [`skipped`](Self::skipped)). Fails with [`ClientError::Timeout`] when none came but
-    /// the daemon is there, and [`ClientError::DaemonGone`] when it is not.
+    /// the daemon is there, and [`ClientError::DaemonGone`] when it is not; a blocking wait
+    /// interrupted by a signal returns [`ClientError::Ipc`] (check your stop flag, call
+    /// again).
     pub fn wait(
         &mut self,
         timeout: Duration,
