@@ -115,7 +115,10 @@ impl Channel {
             }
         };
         if store {
-            self.slots.copy_within(0..STAMP_SLOTS - 1, 1);
+            // An unrolled shift of five slots; `copy_within` would call memmove.
+            for k in (1..STAMP_SLOTS).rev() {
+                self.slots[k] = self.slots[k - 1];
+            }
             self.slots[0] = Slot {
                 count: self.count,
                 tick,

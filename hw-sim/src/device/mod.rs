@@ -81,7 +81,9 @@ impl MicroGiant {
     /// The unwrapped stamp tick at true time `t_s`.
     #[inline]
     pub fn tick_at(&self, t_s: f64) -> u64 {
-        self.config.start_tick + (t_s * self.ticks_per_s).floor() as u64
+        // The cast truncates, which is the floor for the non-negative times it sees (and
+        // saturates a negative one to 0 as floor would), without a libm call per edge.
+        self.config.start_tick + (t_s * self.ticks_per_s) as u64
     }
 
     /// The device's current true time, seconds.
