@@ -8,7 +8,7 @@ use std::ffi::{CStr, CString};
 use std::process::Command;
 use std::time::Duration;
 
-use common::{profile_dir, run, Daemon, Sandbox};
+use common::{library_dir, run, Daemon, Sandbox};
 use shm_schema::EstimateSample;
 use stampd_client::{
     stampd_close, stampd_latest, stampd_open, stampd_status_str, stampd_wait,
@@ -50,7 +50,7 @@ fn bad_arguments_and_a_missing_daemon_get_their_codes() {
 #[test]
 fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
     let sb = Sandbox::new("c-pid");
-    let staticlib = profile_dir().join("libstampd_client.a");
+    let staticlib = library_dir("libstampd_client.a").join("libstampd_client.a");
     assert!(
         staticlib.exists(),
         "{} is missing: `cargo build -p client-lib` builds it",
@@ -104,7 +104,7 @@ fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
 #[test]
 fn the_c_example_links_against_the_shared_library_too() {
     let sb = Sandbox::new("c-shared");
-    let dir = profile_dir();
+    let dir = library_dir("libstampd_client.so");
     assert!(
         dir.join("libstampd_client.so").exists(),
         "libstampd_client.so is missing: `cargo build -p client-lib` builds it"

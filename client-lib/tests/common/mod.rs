@@ -27,6 +27,18 @@ pub fn profile_dir() -> PathBuf {
     exe.parent().and_then(Path::parent).unwrap().to_path_buf()
 }
 
+/// The directory holding the library artefact `file` (`libstampd_client.a` / `.so`):
+/// `cargo build` puts it in the profile directory, `cargo test` only in its `deps/`.
+pub fn library_dir(file: &str) -> PathBuf {
+    let profile = profile_dir();
+    let deps = profile.join("deps");
+    if profile.join(file).exists() || !deps.join(file).exists() {
+        profile
+    } else {
+        deps
+    }
+}
+
 /// `stampd`, from the daemon package, in this profile's target directory.
 pub fn stampd() -> PathBuf {
     let path = profile_dir().join("stampd");
