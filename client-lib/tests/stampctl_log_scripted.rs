@@ -77,7 +77,16 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
     };
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
-    let args = ["--out", &dir_arg, "--gone-after", "0.3", "--json"];
+    // The rate is given: a stats sample sent before the logger connected may never reach it.
+    let args = [
+        "--out",
+        &dir_arg,
+        "--gone-after",
+        "2",
+        "--rate",
+        "1000",
+        "--json",
+    ];
     let mut cmd = stampctl_cmd(&sb, "log", &args);
     let logger = cmd
         .stdout(Stdio::piped())
@@ -108,7 +117,8 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
         };
         daemon.publish_estimate(&estimate).unwrap();
         daemon.publish_raw(&raw).unwrap();
-        // Far slower than the logger drains: it keeps up.
+        // Paced like a daemon; the raw buffer holds every snapshot, so nothing here depends
+        // on the logger keeping up.
         std::thread::sleep(Duration::from_micros(500));
     }
     drop(daemon);
@@ -130,6 +140,7 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
     let starts = [0, GAP.end, BURST];
     let ends = [GAP.start - 1, BURST - 1, CYCLES - 1];
     let mut edges = 0;
+    let mut unpaired = 0u64;
     for (i, seg) in segments.iter().enumerate() {
         let rec = Recording::read(std::path::Path::new(seg.as_str().unwrap())).unwrap();
         assert!(rec.gaps.is_empty(), "segment {i}: {:?}", rec.gaps);
@@ -156,11 +167,11 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
             .collect();
         // A segment after a loss starts with the cycle that lost them (its cycle 0).
         assert_eq!(marked, if i == 0 { vec![] } else { vec![0] }, "segment {i}");
-        assert!(
-            rec.cycles.iter().all(|c| c.x_est.is_some()),
-            "every cycle paired"
-        );
+        // Estimates are not lossless (a lagging client loses its oldest): a loaded machine
+        // may leave some cycles without one, and the logger must count exactly those.
+        unpaired += rec.cycles.iter().filter(|c| c.x_est.is_none()).count() as u64;
     }
+    assert_eq!(j["unpaired"], unpaired, "{j}");
     // First segment: every transition after its first freeze. Later ones: the five kept
     // at the loss, then every one.
     let expected = (GAP.start - 1) + (5 + BURST - 1 - GAP.end) + (5 + CYCLES - 1 - BURST);
