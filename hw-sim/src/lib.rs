@@ -37,6 +37,9 @@
 //! ([`MotorConfig`], [`LoadConfig`], [`ShaftConfig`]); two encoders ([`EncoderConfig`]) on
 //! either end, each with optional eccentricity, line errors, quadrature phase and duty-cycle
 //! errors and edge jitter. Every transition is timed by root-finding, never by sampling.
+//! Channel 1's encoder may have an analog sin/cos output ([`Analog`]): offsets, amplitude
+//! mismatch, phase error, harmonics and per-track noise, sampled by the two 12-bit ADCs at
+//! every freeze, with its comparators driving channel 1's counter.
 //!
 //! ```
 //! use hw_sim::{EncoderConfig, EncodersConfig, Mount, Plant, PlantConfig, ProfileConfig, World};

@@ -34,4 +34,10 @@ pub trait Plant {
 
     /// The current count of each channel (what the device's counters hold, unwrapped).
     fn counts(&self) -> [i64; 2];
+
+    /// Both ADC inputs sampled at once at the current time, raw 12-bit codes; `None` (the
+    /// default) when the plant drives no ADC input. The simulator calls it at every freeze.
+    fn sample_adc(&mut self) -> Option<[u16; 2]> {
+        None
+    }
 }

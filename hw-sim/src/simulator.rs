@@ -3,6 +3,7 @@
 use crate::clock::{Clock, VirtualClock};
 use crate::device::{DeviceError, MicroGiant};
 use crate::plant::Plant;
+use crate::register_map as reg;
 
 /// A [`MicroGiant`] wired to a [`Plant`]: DAC output 1 drives the plant, the plant's encoder
 /// transitions feed the device's counters and stamp registers.
@@ -88,16 +89,32 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
         &mut self.clock
     }
 
-    /// [`MicroGiant::put_word`] at the clock's "now".
+    /// [`MicroGiant::put_word`] at the clock's "now". A write to the freeze register first
+    /// samples the plant's ADC inputs ([`Plant::sample_adc`]), so both ADCs hold the values at
+    /// the freeze.
     pub fn put_word(&mut self, addr: u16, value: u16) -> Result<(), DeviceError> {
         self.sync();
+        self.sample_adc_at(addr)?;
         self.device.put_word(addr, value)
     }
 
-    /// [`MicroGiant::set_bits_word`] at the clock's "now".
+    /// [`MicroGiant::set_bits_word`] at the clock's "now" (sampling the ADCs on a freeze, as
+    /// [`Simulator::put_word`]).
     pub fn set_bits_word(&mut self, addr: u16, mask: u16) -> Result<(), DeviceError> {
         self.sync();
+        self.sample_adc_at(addr)?;
         self.device.set_bits_word(addr, mask)
+    }
+
+    fn sample_adc_at(&mut self, addr: u16) -> Result<(), DeviceError> {
+        if addr == reg::FREEZE {
+            if let Some(raw) = self.plant.sample_adc() {
+                for (ch, v) in raw.into_iter().enumerate() {
+                    self.device.set_adc(ch, v)?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// [`MicroGiant::get_word`] at the clock's "now".

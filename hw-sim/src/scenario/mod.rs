@@ -1,6 +1,7 @@
 //! Scenarios: a TOML file describing a whole simulated run (servo rate, duration, seed,
 //! device settings, plant, command, encoders), `--set` overrides, and `hw-sim record`.
 
+mod analog_files;
 mod device_settings;
 mod error;
 mod overrides;

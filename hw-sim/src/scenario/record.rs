@@ -9,6 +9,7 @@ use recording::{
     RecordingWriter, SourceKind, TruthCycle, TruthEdge, TruthWriter,
 };
 
+use super::analog_files::{AnalogFiles, AnalogRow};
 use super::Scenario;
 use crate::clock::VirtualClock;
 use crate::device::{DeviceError, MicroGiant, StoredTransition, TapOverflow};
@@ -65,7 +66,9 @@ pub enum RecordError {
 }
 
 /// Runs `scenario` and writes the recording to `out` (which must not hold one yet) and
-/// its truth beside it (`OUT.truth.csv`, `OUT.truth-edges.csv`). `progress` is called after
+/// its truth beside it (`OUT.truth.csv`, `OUT.truth-edges.csv`). With an analog channel
+/// (`encoders.ch1.analog`) the ADC samples of every freeze go to `OUT/analog.csv` and their
+/// truth to `OUT.truth-analog.csv` (see `recording/FORMAT.md`). `progress` is called after
 /// every cycle with (cycles done, cycles in total).
 pub fn record(
     scenario: &Scenario,
@@ -88,9 +91,15 @@ pub fn record(
         u: scenario.command.is_some(),
         ..CycleColumns::NONE
     };
+    let rec = RecordingWriter::create(out, &meta, columns)?;
+    let analog = match scenario.encoders.ch1.analog {
+        Some(_) => Some(AnalogFiles::create(out)?),
+        None => None,
+    };
     let mut files = Files {
-        rec: RecordingWriter::create(out, &meta, columns)?,
+        rec,
         truth: TruthWriter::create(out)?,
+        analog,
         has_ch2: meta.ch2.is_some(),
         has_u: columns.u,
         edges: [0; 2],
@@ -99,6 +108,9 @@ pub fn record(
     let edges = files.edges;
     files.rec.finish()?;
     files.truth.finish()?;
+    if let Some(a) = files.analog {
+        a.finish()?;
+    }
     Ok(RecordSummary {
         dir: out.to_path_buf(),
         cycles,
@@ -131,11 +143,16 @@ fn meta(scenario: &Scenario, skip: u32) -> Meta {
 trait Output {
     fn edge(&mut self, row: EdgeRow, truth: TruthEdge) -> Result<(), RecordError>;
     fn cycle(&mut self, row: Cycle, truth: TruthCycle) -> Result<(), RecordError>;
+    /// The ADC samples of a freeze, with the true line phase (analog channel only).
+    fn analog(&mut self, _row: &AnalogRow) -> Result<(), RecordError> {
+        Ok(())
+    }
 }
 
 struct Files {
     rec: RecordingWriter,
     truth: TruthWriter,
+    analog: Option<AnalogFiles>,
     has_ch2: bool,
     has_u: bool,
     edges: [u64; 2],
@@ -163,6 +180,13 @@ impl Output for Files {
         self.rec.write_cycle(row)?;
         self.truth.write_cycle(truth)?;
         Ok(())
+    }
+
+    fn analog(&mut self, row: &AnalogRow) -> Result<(), RecordError> {
+        match &mut self.analog {
+            Some(a) => Ok(a.write(row)?),
+            None => Ok(()),
+        }
     }
 }
 
@@ -214,6 +238,19 @@ fn run(
         advance_chunked(&mut sim, t_k, &mut matcher, out)?;
         let frozen = reader.freeze(&mut sim)?;
         let truth = sim.plant().truth_counts();
+        if let Some(line_true) = sim.plant().analog_line_truth() {
+            let d = sim.device_mut();
+            let mut adc = [0; 2];
+            for (v, addr) in adc.iter_mut().zip(reg::ADC_IN) {
+                *v = (d.get_long(addr)? & u32::from(reg::ADC_MAX)) as u16;
+            }
+            out.analog(&AnalogRow {
+                cycle: k,
+                t: frozen.tick,
+                adc,
+                line_true,
+            })?;
+        }
         let u = match &scenario.command {
             Some(c) => Some(write_dac(&mut sim, c.volts(t_k))?),
             None => None,
@@ -300,8 +337,9 @@ impl FreezeReader {
     }
 
     fn freeze(&mut self, sim: &mut Simulator<World>) -> Result<Frozen, RecordError> {
+        // Through the simulator, so the ADCs are sampled at the freeze.
+        sim.put_word(reg::FREEZE, 1)?;
         let d = sim.device_mut();
-        d.put_word(reg::FREEZE, 1)?;
         let hi = u64::from(d.get_long(reg::SYSTEM_TIME_HI)?);
         let lo = u64::from(d.get_long(reg::SYSTEM_TIME_LO)?);
         let raw = ((hi << 32) | lo) & reg::STAMP_MASK;

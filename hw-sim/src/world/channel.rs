@@ -4,6 +4,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+use super::analog::AnalogSource;
 use super::encoder::{EncoderConfig, Mount, Thresholds};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
@@ -40,6 +41,8 @@ pub(crate) struct Channel {
     pub(crate) pending: PendingQueue,
     last_queued: f64,
     jitter: Option<JitterSource>,
+    /// The analog sin/cos output, when the encoder has one.
+    pub(crate) analog: Option<AnalogSource>,
 }
 
 impl Channel {
@@ -70,6 +73,16 @@ impl Channel {
             }),
             _ => None,
         };
+        let analog = match &cfg.analog {
+            Some(a) => Some(AnalogSource::new(
+                a,
+                &format!("{key}.analog"),
+                cfg.counts_per_rev(),
+                cfg.eccentricity,
+                seed,
+            )?),
+            None => None,
+        };
         let counts_per_rad = f64::from(cfg.counts_per_rev()) / std::f64::consts::TAU;
         let x = counts_per_rad * theta0 + cfg.offset;
         let count = thresholds.count_at(x);
@@ -84,6 +97,7 @@ impl Channel {
             pending: PendingQueue::with_capacity(4096),
             last_queued: f64::NEG_INFINITY,
             jitter,
+            analog,
         })
     }
 

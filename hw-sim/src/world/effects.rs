@@ -95,36 +95,3 @@ pub struct Jitter {
     #[serde(default)]
     pub seed: Option<u64>,
 }
-
-/// Reserved for analog sin/cos channels; every key is accepted by the parser so scenario
-/// files can be written ahead, but a non-zero value is rejected until the model exists.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Analog {
-    /// Offset of each track, fraction of the amplitude.
-    #[serde(default)]
-    pub offset: [f64; 2],
-    /// Amplitude mismatch of track B relative to A, fraction.
-    #[serde(default)]
-    pub amplitude_mismatch: f64,
-    /// Phase error between the tracks, electrical degrees.
-    #[serde(default)]
-    pub phase_error_deg: f64,
-    /// Relative amplitudes of harmonics 2, 3, ...
-    #[serde(default)]
-    pub harmonics: Vec<f64>,
-    /// ADC noise, standard deviation in fractions of the amplitude.
-    #[serde(default)]
-    pub adc_noise: f64,
-}
-
-impl Analog {
-    /// Whether every parameter is at its ideal value.
-    pub fn is_ideal(&self) -> bool {
-        self.offset == [0.0; 2]
-            && self.amplitude_mismatch == 0.0
-            && self.phase_error_deg == 0.0
-            && self.harmonics.iter().all(|h| *h == 0.0)
-            && self.adc_noise == 0.0
-    }
-}

@@ -5,7 +5,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::effects::{Analog, Eccentricity, Jitter, LineErrors, Quadrature};
+use super::analog::Analog;
+use super::effects::{Eccentricity, Jitter, LineErrors, Quadrature};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
 
@@ -42,7 +43,8 @@ pub struct EncoderConfig {
     /// Edge-time jitter.
     #[serde(default)]
     pub jitter: Option<Jitter>,
-    /// Reserved analog-channel imperfections.
+    /// An analog sin/cos output whose comparators drive this channel's counter (channel 1
+    /// only: the device has two ADC inputs).
     #[serde(default)]
     pub analog: Option<Analog>,
 }
@@ -86,14 +88,6 @@ impl Thresholds {
                 format!("{key}.lines"),
                 "must be between 1 and 2^28",
             ));
-        }
-        if let Some(a) = &cfg.analog {
-            if !a.is_ideal() {
-                return Err(WorldError::invalid(
-                    format!("{key}.analog"),
-                    "analog channels are not simulated yet; leave every value at zero",
-                ));
-            }
         }
         let cpr = i64::from(cfg.counts_per_rev());
         let shifts = transition_shifts(cfg, key, seed)?;
@@ -172,7 +166,7 @@ fn transition_shifts(
     key: &str,
     seed: u64,
 ) -> Result<Option<Vec<f64>>, WorldError> {
-    if cfg.line_errors.is_none() && cfg.quadrature.is_none() {
+    if cfg.line_errors.is_none() && cfg.quadrature.is_none() && cfg.analog.is_none() {
         return Ok(None);
     }
     let cpr = cfg.counts_per_rev() as usize;
@@ -199,6 +193,15 @@ fn transition_shifts(
             q.pattern()
         }
         None => [0.0; 4],
+    };
+    // The comparators on the analog signals switch where those signals cross their
+    // threshold, not on the ideal quarters.
+    let pattern = match &cfg.analog {
+        Some(a) => {
+            let s = a.comparator_shifts(&format!("{key}.analog"))?;
+            [0, 1, 2, 3].map(|i| pattern[i] + s[i])
+        }
+        None => pattern,
     };
     let shifts = (0..cpr)
         .map(|j| {

@@ -1,6 +1,7 @@
 //! The physical world behind the device: motion (prescribed or driven dynamics), encoders
 //! and their imperfections, and the exact time of every transition.
 
+mod analog;
 mod channel;
 mod command;
 mod config;
@@ -14,10 +15,11 @@ mod profile;
 mod trajectory;
 mod world_plant;
 
+pub use analog::Analog;
 pub use command::Command;
 pub use config::{EncodersConfig, PlantConfig, PlantKind};
 pub use dynamics::{Cogging, LoadConfig, MotorConfig, ShaftConfig};
-pub use effects::{Analog, Eccentricity, Jitter, LineErrors, Quadrature};
+pub use effects::{Eccentricity, Jitter, LineErrors, Quadrature};
 pub use encoder::{EncoderConfig, Mount};
 pub use error::WorldError;
 pub use profile::{Chirp, ProfileConfig, SegmentConfig, SineTerm};

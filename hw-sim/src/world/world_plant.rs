@@ -67,6 +67,13 @@ impl World {
             theta0,
         )?];
         if let Some(ch2) = &encoders.ch2 {
+            if ch2.analog.is_some() {
+                return Err(WorldError::invalid(
+                    "encoders.ch2.analog",
+                    "the device has two ADC inputs, read by one sin/cos pair: only channel 1 \
+                     may have an analog output",
+                ));
+            }
             channels.push(Channel::new(ch2, "encoders.ch2", mix(seed, 2), theta0)?);
         }
         let horizon = channels
@@ -95,6 +102,13 @@ impl World {
         if let Some(log) = &mut self.log {
             out.append(log);
         }
+    }
+
+    /// Truth of the analog channel: the true line phase of channel 1's analog output at the
+    /// current time, lines, unwrapped (see [`Analog`](super::Analog)); `None` without one.
+    pub fn analog_line_truth(&self) -> Option<f64> {
+        let ch = self.channels.first()?;
+        ch.analog.as_ref().map(|a| a.line_truth(ch.x))
     }
 
     /// Number of encoder channels (1 or 2).
@@ -226,6 +240,12 @@ impl Plant for World {
             *o = ch.emitted_count;
         }
         out
+    }
+
+    fn sample_adc(&mut self) -> Option<[u16; 2]> {
+        let ch = self.channels.first_mut()?;
+        let x = ch.x;
+        ch.analog.as_mut().map(|a| a.sample(x))
     }
 }
 
