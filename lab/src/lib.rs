@@ -15,6 +15,8 @@
 //! - [`add`]: fit an effect jointly with the model's.
 //! - [`replay`](replay()): the estimator run offline with the model's corrections.
 //! - [`steps`](steps()): the error after each added effect.
+//! - [`analog`]: analog sin/cos encoders — the in-place Kalman calibration of the
+//!   interpolation between lines and the plant model's own diagnosis (`lab/ANALOG.md`).
 //!
 //! Without the default `cli` feature the library needs no plotting or terminal crates, so
 //! the daemon can load model files with it.
@@ -43,6 +45,7 @@
 //! # Ok::<(), lab::LabError>(())
 //! ```
 
+pub mod analog;
 mod compare;
 mod data;
 mod diagnose;

@@ -102,6 +102,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Analog encoders: calibrate-analog, diagnose-plant, add-plant (lab/ANALOG.md).
+    #[command(flatten)]
+    Analog(lab::analog::AnalogCommand),
 }
 
 /// Inputs larger than this (bytes of `cycles.csv` and `edges.csv`) show a progress bar.
@@ -146,6 +149,7 @@ fn print_json(v: &impl serde::Serialize) -> Result<()> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Analog(c) => emit(&c.run()?)?,
         Command::Compare {
             rec,
             model,

@@ -1,0 +1,150 @@
+//! The analog subcommands of `stamp-lab`: `calibrate-analog`, `diagnose-plant`, `add-plant`.
+
+use std::path::{Path, PathBuf};
+
+use super::{
+    add_plant, calibrate, diagnose_plant, verify, AnalogError, AnalogInput, Plant, PlantEffect,
+    TableConfig, Verification,
+};
+
+/// The analog encoder's subcommands (flattened into `stamp-lab`'s).
+#[derive(Debug, clap::Subcommand)]
+pub enum AnalogCommand {
+    /// Calibrate an analog sin/cos encoder in place: Kalman smoother over the rough position, table ε(τa).
+    CalibrateAnalog {
+        /// Recording directory with analog.csv.
+        rec: PathBuf,
+        /// Plant file (default: the seed's table 2).
+        #[arg(long)]
+        plant: Option<PathBuf>,
+        /// The table file to write.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+        /// Write PNG plots and index.md (with the sensitivity study) into this directory.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Print the verification as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Rank the plant effects missing from the plant model by the smoother's disturbance they explain.
+    DiagnosePlant {
+        /// Recording directory with analog.csv.
+        rec: PathBuf,
+        /// Plant file (default: the seed's table 2).
+        #[arg(long)]
+        plant: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit a plant effect (coulomb, viscous, torque_ratio, cogging) into the plant and write it.
+    AddPlant {
+        /// Recording directory with analog.csv.
+        rec: PathBuf,
+        /// Plant file (default: the seed's table 2).
+        #[arg(long)]
+        plant: Option<PathBuf>,
+        /// The effect: coulomb, viscous, torque_ratio or cogging.
+        #[arg(long, value_parser = parse_effect)]
+        effect: PlantEffect,
+        /// The new plant file.
+        #[arg(short = 'o', long = "out")]
+        out: PathBuf,
+    },
+}
+
+fn parse_effect(s: &str) -> Result<PlantEffect, String> {
+    PlantEffect::parse(s).ok_or_else(|| {
+        format!("unknown plant effect `{s}` (coulomb, viscous, torque_ratio, cogging)")
+    })
+}
+
+fn load(rec: &Path, plant: Option<&Path>) -> Result<(AnalogInput, Plant), AnalogError> {
+    let p = match plant {
+        Some(path) => Plant::load(path)?,
+        None => Plant::default(),
+    };
+    Ok((AnalogInput::read(rec, p.current_per_volt)?, p))
+}
+
+impl AnalogCommand {
+    /// Runs the command; what it prints is returned.
+    pub fn run(&self) -> Result<String, AnalogError> {
+        let cfg = TableConfig::default();
+        match self {
+            AnalogCommand::CalibrateAnalog {
+                rec,
+                plant,
+                out,
+                report,
+                json,
+            } => {
+                let (input, p) = load(rec, plant.as_deref())?;
+                let cal = calibrate(&input, &p, &cfg)?;
+                cal.table.save(out)?;
+                let v = verify(&input, &p, &cfg, &cal, report.is_some())?;
+                if let Some(dir) = report {
+                    super::report::write(dir, &input, &cal, &v)?;
+                }
+                Ok(if *json {
+                    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+                } else {
+                    summary(&v, out)
+                })
+            }
+            AnalogCommand::DiagnosePlant { rec, plant, json } => {
+                let (input, p) = load(rec, plant.as_deref())?;
+                let d = diagnose_plant(&input, &p, &cfg)?;
+                Ok(if *json {
+                    serde_json::to_string_pretty(&d).unwrap_or_default() + "\n"
+                } else {
+                    d.text()
+                })
+            }
+            AnalogCommand::AddPlant {
+                rec,
+                plant,
+                effect,
+                out,
+            } => {
+                let (input, p) = load(rec, plant.as_deref())?;
+                let before = verify(&input, &p, &cfg, &calibrate(&input, &p, &cfg)?, false)?;
+                let new = add_plant(&input, &p, *effect, &cfg)?;
+                let after = verify(&input, &new, &cfg, &calibrate(&input, &new, &cfg)?, false)?;
+                new.save(out)?;
+                Ok(format!(
+                    "added {}: smoothed-minus-corrected residual rms {:.5} -> {:.5} lines; wrote {}\n{}",
+                    effect.name(),
+                    before.residual_after.rms,
+                    after.residual_after.rms,
+                    out.display(),
+                    new.to_toml()
+                ))
+            }
+        }
+    }
+}
+
+/// The text summary of a calibration.
+fn summary(v: &Verification, out: &Path) -> String {
+    let mut s = format!(
+        "table written to {}\n{} samples, {} in the table\nresidual (smoothed − position): rough ±{:.4} (rms {:.4}) -> corrected ±{:.4} (rms {:.4}) lines\nfirst-difference velocity minus smoothed: rough rms {:.2} -> corrected rms {:.2} lines/s\n",
+        out.display(),
+        v.samples,
+        v.kept,
+        v.residual_before.max,
+        v.residual_before.rms,
+        v.residual_after.max,
+        v.residual_after.rms,
+        v.velocity_before.rms,
+        v.velocity_after.rms
+    );
+    if let Some(t) = &v.truth {
+        s += &format!(
+            "against the truth: rough ±{:.4} (rms {:.4}) -> corrected ±{:.4} (rms {:.4}) lines; table error {:.4} lines (means removed)\n",
+            t.rough_error.max, t.rough_error.rms, t.corrected_error.max, t.corrected_error.rms, t.table_error
+        );
+    }
+    s
+}

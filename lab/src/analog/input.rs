@@ -1,0 +1,330 @@
+//! The calibration's input: the recording's commands and counts with `analog.csv` beside
+//! them, checked (saturation, a dead channel, a vanishing radius), and the simulator's truth
+//! where it is beside the recording.
+
+use std::collections::HashMap;
+use std::f64::consts::TAU;
+use std::path::{Path, PathBuf};
+
+use super::AnalogError;
+
+/// The analog samples file inside a recording directory.
+pub const ANALOG_FILE: &str = "analog.csv";
+/// Largest ADC code (12 bits).
+pub const ADC_MAX: f64 = 4095.0;
+/// The ADC code of zero volts: the centre of the Lissajous figure τa is measured about.
+pub const ADC_CENTER: f64 = 2048.0;
+/// A channel whose standard deviation is below this (ADC units) is dead.
+pub const DEAD_CHANNEL_SD: f64 = 5.0;
+/// A sample whose radius is below this fraction of the median radius has no usable angle.
+pub const MIN_RADIUS_FRACTION: f64 = 0.2;
+
+/// One analog sample per servo cycle with what the calibration needs beside it.
+#[derive(Debug, Clone, Default)]
+pub struct AnalogInput {
+    /// Encoder lines (channel 1's counts per revolution / 4).
+    pub lines: u32,
+    /// Sampling interval, s.
+    pub ts: f64,
+    /// ADC code of signal a (the cosine-like one).
+    pub a: Vec<f64>,
+    /// ADC code of signal b (the sine-like one).
+    pub b: Vec<f64>,
+    /// Channel 1's digital count at the sample (quadrature counts).
+    pub count: Vec<i64>,
+    /// Motor current during the cycle, A (command × current per volt).
+    pub current: Vec<f64>,
+    /// True position in lines at each sample, when a simulator's truth is beside the recording.
+    pub truth: Option<Vec<f64>>,
+}
+
+impl AnalogInput {
+    /// The rough intra-line position τa = atan2(b, a)/2π in [0, 1) about [`ADC_CENTER`].
+    pub fn tau_a(&self) -> Vec<f64> {
+        self.a
+            .iter()
+            .zip(&self.b)
+            .map(|(a, b)| super::table::fract01((b - ADC_CENTER).atan2(a - ADC_CENTER) / TAU))
+            .collect()
+    }
+
+    /// Reads recording `dir` (its `cycles.csv` needs the command `u`) and `dir/analog.csv`,
+    /// with `REC.truth.csv` if present; `current_per_volt` turns commands into amperes.
+    pub fn read(dir: &Path, current_per_volt: f64) -> Result<AnalogInput, AnalogError> {
+        let rec = recording::Recording::read(dir)?;
+        let cycles_path = dir.join(recording::CYCLES_FILE);
+        let cpr = rec.meta.ch1.counts_per_rev;
+        if cpr % 4 != 0 {
+            return Err(AnalogError::input(
+                &dir.join(recording::META_FILE),
+                0,
+                format!("ch1.counts_per_rev = {cpr} is not 4 per line"),
+            ));
+        }
+        let by_cycle: HashMap<u64, (i64, Option<f64>)> =
+            rec.cycles.iter().map(|c| (c.cycle, (c.ch1, c.u))).collect();
+        let path = dir.join(ANALOG_FILE);
+        let rows = read_rows(&path)?;
+        let mut input = AnalogInput {
+            lines: cpr / 4,
+            ts: 1.0 / rec.meta.servo_hz,
+            ..AnalogInput::default()
+        };
+        for row in &rows {
+            let Some(&(count, u)) = by_cycle.get(&row.cycle) else {
+                return Err(AnalogError::input(
+                    &path,
+                    row.line,
+                    format!("cycle {} is not in {}", row.cycle, cycles_path.display()),
+                ));
+            };
+            let Some(u) = u else {
+                return Err(AnalogError::input(
+                    &cycles_path,
+                    0,
+                    format!(
+                        "cycle {} has no command u: the calibration needs the motor current",
+                        row.cycle
+                    ),
+                ));
+            };
+            input.a.push(row.a);
+            input.b.push(row.b);
+            input.count.push(count);
+            input.current.push(u * current_per_volt);
+        }
+        check_signals(&path, &rows)?;
+        input.truth = read_truth(dir, &rows)?;
+        Ok(input)
+    }
+}
+
+/// One row of `analog.csv` and its line in the file.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Row {
+    pub line: u64,
+    pub cycle: u64,
+    pub a: f64,
+    pub b: f64,
+}
+
+fn read_rows(path: &Path) -> Result<Vec<Row>, AnalogError> {
+    let text = std::fs::read_to_string(path).map_err(|e| AnalogError::io(path, e))?;
+    let mut lines = text.lines().enumerate();
+    let Some((_, header)) = lines.next() else {
+        return Err(AnalogError::input(
+            path,
+            1,
+            "empty file: expected the header cycle,t,adc_a,adc_b",
+        ));
+    };
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let col = |name: &str| {
+        names.iter().position(|n| *n == name).ok_or_else(|| {
+            AnalogError::input(
+                path,
+                1,
+                format!("missing column `{name}` (header: {header})"),
+            )
+        })
+    };
+    let (ic, it, ia, ib) = (col("cycle")?, col("t")?, col("adc_a")?, col("adc_b")?);
+    let mut rows = Vec::new();
+    let mut last_cycle: Option<u64> = None;
+    for (k, text_line) in lines {
+        let line = k as u64 + 1;
+        if text_line.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = text_line.split(',').map(str::trim).collect();
+        if cells.len() != names.len() {
+            return Err(AnalogError::input(
+                path,
+                line,
+                format!("{} cells where the header has {}", cells.len(), names.len()),
+            ));
+        }
+        let num = |i: usize| -> Result<f64, AnalogError> {
+            cells[i]
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    AnalogError::input(
+                        path,
+                        line,
+                        format!("{}: `{}` is not a number", names[i], cells[i]),
+                    )
+                })
+        };
+        let cycle = cells[ic].parse::<u64>().map_err(|_| {
+            AnalogError::input(
+                path,
+                line,
+                format!("cycle: `{}` is not a cycle number", cells[ic]),
+            )
+        })?;
+        cells[it].parse::<u64>().map_err(|_| {
+            AnalogError::input(
+                path,
+                line,
+                format!("t: `{}` is not a tick count", cells[it]),
+            )
+        })?;
+        if last_cycle.is_some_and(|c| cycle <= c) {
+            return Err(AnalogError::input(
+                path,
+                line,
+                format!("cycle {cycle} does not increase"),
+            ));
+        }
+        last_cycle = Some(cycle);
+        rows.push(Row {
+            line,
+            cycle,
+            a: num(ia)?,
+            b: num(ib)?,
+        });
+    }
+    if rows.len() < 50 {
+        return Err(AnalogError::input(
+            path,
+            0,
+            format!("{} samples: too few to calibrate", rows.len()),
+        ));
+    }
+    Ok(rows)
+}
+
+/// Saturated codes, a dead channel and a vanishing radius are errors: each would give a wrong
+/// position without notice.
+pub(crate) fn check_signals(path: &Path, rows: &[Row]) -> Result<(), AnalogError> {
+    let saturated: Vec<&Row> = rows
+        .iter()
+        .filter(|r| [r.a, r.b].iter().any(|v| *v <= 0.0 || *v >= ADC_MAX))
+        .collect();
+    if let Some(first) = saturated.first() {
+        return Err(AnalogError::input(
+            path,
+            first.line,
+            format!(
+                "ADC saturated (code 0 or {ADC_MAX}) in {} of {} samples, first here: reduce the signal gain",
+                saturated.len(),
+                rows.len()
+            ),
+        ));
+    }
+    for (name, v) in [
+        ("adc_a", rows.iter().map(|r| r.a).collect::<Vec<_>>()),
+        ("adc_b", rows.iter().map(|r| r.b).collect()),
+    ] {
+        let sd = std_dev(&v);
+        if sd < DEAD_CHANNEL_SD {
+            return Err(AnalogError::input(
+                path,
+                0,
+                format!("{name} is dead: its standard deviation is {sd:.2} ADC units (below {DEAD_CHANNEL_SD})"),
+            ));
+        }
+    }
+    let radius: Vec<f64> = rows
+        .iter()
+        .map(|r| (r.a - ADC_CENTER).hypot(r.b - ADC_CENTER))
+        .collect();
+    let mut sorted = radius.clone();
+    sorted.sort_by(f64::total_cmp);
+    let median = sorted[sorted.len() / 2];
+    if let Some(k) = radius
+        .iter()
+        .position(|r| *r < MIN_RADIUS_FRACTION * median)
+    {
+        return Err(AnalogError::input(
+            path,
+            rows[k].line,
+            format!(
+                "radius {:.1} ADC units about ({ADC_CENTER}, {ADC_CENTER}) is below {MIN_RADIUS_FRACTION} of the median {median:.1}: the angle is undefined",
+                radius[k]
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn std_dev(v: &[f64]) -> f64 {
+    let m = v.iter().sum::<f64>() / v.len() as f64;
+    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// `REC.truth-analog.csv`: the simulator's true line position (`line_true`, lines) per analog sample.
+pub fn truth_analog_path(dir: &Path) -> PathBuf {
+    let cycles = recording::truth_paths(dir).cycles.into_os_string();
+    let text = cycles.to_string_lossy();
+    let base = text.strip_suffix(".truth.csv").unwrap_or(&text);
+    PathBuf::from(format!("{base}.truth-analog.csv"))
+}
+
+/// The truth beside the recording, if any, as the true position in lines per analog sample:
+/// `REC.truth-analog.csv` (`line_true`), else `REC.truth.csv` (`x_true` / 4).
+fn read_truth(dir: &Path, rows: &[Row]) -> Result<Option<Vec<f64>>, AnalogError> {
+    let analog = truth_analog_path(dir);
+    let by_cycle: HashMap<u64, f64> = if analog.exists() {
+        read_line_truth(&analog)?
+    } else if recording::truth_paths(dir).cycles.exists() {
+        let truth = recording::Truth::read(dir)?;
+        truth
+            .cycles
+            .iter()
+            .map(|c| (c.cycle, c.x_true / 4.0))
+            .collect()
+    } else {
+        return Ok(None);
+    };
+    let path = if analog.exists() {
+        analog
+    } else {
+        recording::truth_paths(dir).cycles
+    };
+    rows.iter()
+        .map(|r| {
+            by_cycle.get(&r.cycle).copied().ok_or_else(|| {
+                AnalogError::input(&path, 0, format!("no truth for cycle {}", r.cycle))
+            })
+        })
+        .collect::<Result<Vec<f64>, _>>()
+        .map(Some)
+}
+
+fn read_line_truth(path: &Path) -> Result<HashMap<u64, f64>, AnalogError> {
+    let text = std::fs::read_to_string(path).map_err(|e| AnalogError::io(path, e))?;
+    let mut lines = text.lines().enumerate();
+    let header: Vec<&str> = lines
+        .next()
+        .map(|(_, h)| h.split(',').map(str::trim).collect())
+        .unwrap_or_default();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| AnalogError::input(path, 1, format!("missing column `{name}`")))
+    };
+    let (ic, il) = (col("cycle")?, col("line_true")?);
+    let mut out = HashMap::new();
+    for (k, l) in lines {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
+        let bad = || AnalogError::input(path, k as u64 + 1, format!("malformed row `{l}`"));
+        let cycle = cells
+            .get(ic)
+            .and_then(|c| c.parse::<u64>().ok())
+            .ok_or_else(bad)?;
+        let line = cells
+            .get(il)
+            .and_then(|c| c.parse::<f64>().ok())
+            .filter(|v| v.is_finite())
+            .ok_or_else(bad)?;
+        out.insert(cycle, line);
+    }
+    Ok(out)
+}

@@ -1,0 +1,227 @@
+//! `calibrate-analog --report DIR`: the seed's verification plots and a Markdown page.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{AnalogError, AnalogInput, Calibration, Verification};
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+type Series<'a> = (&'a str, Vec<(f64, f64)>, RGBColor);
+
+/// Writes `index.md` and the plots into `dir`.
+pub fn write(
+    dir: &Path,
+    input: &AnalogInput,
+    cal: &Calibration,
+    v: &Verification,
+) -> Result<(), AnalogError> {
+    std::fs::create_dir_all(dir).map_err(|e| AnalogError::io(dir, e))?;
+    let s = &cal.smoothed;
+    let corrected = cal.corrected();
+    let t = |k: usize| k as f64 * input.ts;
+    let n = cal.rough.len();
+    let before: Vec<(f64, f64)> = (0..n)
+        .map(|k| (t(k), s.position[k] - cal.rough[k]))
+        .collect();
+    let after: Vec<(f64, f64)> = (0..n)
+        .map(|k| (t(k), s.position[k] - corrected[k]))
+        .collect();
+    let fd = |x: &[f64]| -> Vec<(f64, f64)> {
+        (1..n)
+            .map(|k| (t(k), (x[k] - x[k - 1]) / input.ts))
+            .collect()
+    };
+    let mut plots: Vec<(&str, &str, &str, &str, Vec<Series<'_>>)> = vec![
+        (
+            "residual.png",
+            "Smoothed minus position (fig. 5.1)",
+            "time [s]",
+            "lines",
+            vec![("rough", before, RED), ("corrected", after, BLUE)],
+        ),
+        (
+            "velocity.png",
+            "Velocity from first differences (fig. 5.2)",
+            "time [s]",
+            "lines/s",
+            vec![
+                ("rough", fd(&cal.rough), RED),
+                ("corrected", fd(&corrected), BLUE),
+                (
+                    "smoothed",
+                    (0..n).map(|k| (t(k), s.velocity[k])).collect(),
+                    BLACK,
+                ),
+            ],
+        ),
+    ];
+    let table = |tb: &super::Table| -> Vec<(f64, f64)> {
+        let m = tb.mean();
+        tb.points
+            .iter()
+            .enumerate()
+            .map(|(k, e)| (k as f64 / tb.points.len() as f64, e - m))
+            .collect()
+    };
+    let mut tables = vec![("Kalman", table(&cal.table), BLUE)];
+    if let Some(tc) = &v.truth {
+        tables.push(("physical (truth)", table(&tc.physical), RED));
+    }
+    plots.push((
+        "table.png",
+        "Calibration table ε(τa), mean removed (fig. 5.6)",
+        "τa [lines]",
+        "ε [lines]",
+        tables,
+    ));
+    for (name, par) in [
+        ("sensitivity_j.png", "j"),
+        ("sensitivity_b_f.png", "b_f"),
+        ("sensitivity_k_t.png", "k_t"),
+    ] {
+        let pts: Vec<(f64, f64)> = v
+            .sensitivity
+            .iter()
+            .filter(|r| r.parameter == par && r.table_error.is_finite())
+            .map(|r| (r.factor, r.table_error))
+            .collect();
+        if !pts.is_empty() {
+            plots.push((
+                name,
+                "Table error against parameter error (figs. 5.9-5.11)",
+                "factor",
+                "table error [lines]",
+                vec![(par, pts, BLUE)],
+            ));
+        }
+    }
+    for (file, title, x, y, series) in &plots {
+        let path = dir.join(file);
+        draw(&path, title, x, y, series).map_err(|e| AnalogError::io(&path, e))?;
+    }
+    let md = dir.join("index.md");
+    std::fs::write(
+        &md,
+        markdown(v, &plots.iter().map(|p| p.0).collect::<Vec<_>>()),
+    )
+    .map_err(|e| AnalogError::io(&md, e))
+}
+
+fn markdown(v: &Verification, files: &[&str]) -> String {
+    let mut s = String::from("# Analog calibration\n\n");
+    let _ = writeln!(s, "{} samples, {} in the table.\n", v.samples, v.kept);
+    s += "| quantity | before | after |\n|---|---|---|\n";
+    let _ = writeln!(
+        s,
+        "| smoothed − position, max (lines) | {:.4} | {:.4} |",
+        v.residual_before.max, v.residual_after.max
+    );
+    let _ = writeln!(
+        s,
+        "| smoothed − position, rms (lines) | {:.4} | {:.4} |",
+        v.residual_before.rms, v.residual_after.rms
+    );
+    let _ = writeln!(
+        s,
+        "| first-difference velocity − smoothed, rms (lines/s) | {:.3} | {:.3} |",
+        v.velocity_before.rms, v.velocity_after.rms
+    );
+    if let Some(t) = &v.truth {
+        let _ = writeln!(
+            s,
+            "| position − truth, max (lines) | {:.4} | {:.4} |",
+            t.rough_error.max, t.corrected_error.max
+        );
+        let _ = writeln!(
+            s,
+            "| position − truth, rms (lines) | {:.4} | {:.4} |",
+            t.rough_error.rms, t.corrected_error.rms
+        );
+        let _ = writeln!(s, "\nTable against the physical calibration (truth), means removed: largest difference {:.4} lines.", t.table_error);
+    }
+    if !v.sensitivity.is_empty() {
+        let reference = if v.truth.is_some() {
+            "the physical calibration"
+        } else {
+            "the nominal plant's table"
+        };
+        let _ = writeln!(
+            s,
+            "\n## Sensitivity (largest table difference from {reference}, lines)\n"
+        );
+        s += "| factor | J | B_F | K_T |\n|---|---|---|---|\n";
+        for f in super::SENSITIVITY_FACTORS {
+            let get = |p: &str| {
+                v.sensitivity
+                    .iter()
+                    .find(|r| r.parameter == p && r.factor == f)
+                    .map(|r| format!("{:.4}", r.table_error))
+                    .unwrap_or_default()
+            };
+            let _ = writeln!(
+                s,
+                "| {f} | {} | {} | {} |",
+                get("j"),
+                get("b_f"),
+                get("k_t")
+            );
+        }
+    }
+    s += "\n";
+    for f in files {
+        let _ = writeln!(s, "![{f}]({f})\n");
+    }
+    s
+}
+
+fn draw(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series<'_>],
+) -> DrawResult {
+    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let all = || series.iter().flat_map(|s| s.1.iter());
+    let (x0, x1) = range(all().map(|p| p.0));
+    let (y0, y1) = range(all().map(|p| p.1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()?;
+    for (name, pts, colour) in series {
+        let c = *colour;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(1)))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v
+        .filter(|x| x.is_finite())
+        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+    if lo > hi {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
