@@ -276,11 +276,13 @@ impl Default for IpcSection {
     }
 }
 
-/// `[model]`: a model file from the analysis tools, applied to the stamps.
+/// `[model]`: a stamp-lab model file (`stamp-lab-model/1`, `lab/MODEL.md`) whose
+/// corrections the loop applies live.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
 pub struct ModelSection {
-    /// Path of the model file (none: stamps are used as read).
+    /// Path of the model file (none: the ideal model, stamps used as read). Read and
+    /// converted at start (and by `--check-config`).
     pub path: Option<PathBuf>,
 }
 

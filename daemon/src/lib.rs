@@ -19,6 +19,11 @@
 //! - [`run`]: the daemon as `stampd` runs it: device, [`Housekeeping`] thread (logging,
 //!   systemd pings, recordings, dead-node sweeps, fed through a bounded queue), the loop on
 //!   its own thread with [`realtime`] set-up, and 0 V on the DAC at the end ([`safety`]).
+//! - [`LiveModel`]: the stamp-lab model file `model.path` names (`stamp-lab-model/1`,
+//!   `lab/MODEL.md`), read and converted to [`estimator::Corrections`] at start, applied
+//!   every cycle by [`TimeStampEstimator::estimate_corrected`](estimator::TimeStampEstimator::estimate_corrected)
+//!   with the operating condition [`OperatingTracker`] builds from the previous cycle's
+//!   command and estimates (see [Models](#models)).
 //! - [`sd_notify`]: `READY=1` after the first published cycle, `WATCHDOG=1` while the loop
 //!   advances, `STOPPING=1` at shutdown, written by hand to `$NOTIFY_SOCKET`.
 //!
@@ -28,6 +33,24 @@
 //! 20 000 cycles, 0 allocations). iceoryx2 0.10 itself allocates 48 bytes per loaned
 //! sample (2 per cycle, 3 on statistics cycles), freed before the call returns: there is
 //! no non-allocating send path (measured and documented in `stampd-ipc`).
+//!
+//! ## Models
+//! The flow is recordings → stamp-lab → model → back into the estimator: `stampctl log`
+//! (or `hw-sim record`) writes a recording, `stamp-lab diagnose`/`add` finds and fits the
+//! missing effects and writes the model file, and the daemon loads that file
+//! (`model.path`, `--model`) and applies its corrections live, as `stamp-lab replay` does
+//! offline. The daemon therefore depends on the `lab` library, the one home of the model
+//! format and of its conversion to corrections, without its `cli` feature (no plotting,
+//! terminal or argument-parsing crates). Errors in the model file stop the daemon at start,
+//! and `stampd --check-config`, naming the file, the line and the key. The per-transition
+//! table and the cycle's operating history are allocated at start; nothing per cycle.
+//!
+//! What the corrections assume: the table is indexed by the count modulo a revolution, so
+//! the model only holds while count 0 is where it was in the recording it was fitted on
+//! (the same daemon run, or a device whose counter starts at the same angle; there is no
+//! index pulse yet). The side of the play uses 5 % of the largest drive seen *so far* as its
+//! threshold (replay knows the whole recording's). `torsion.counts_per_velocity` is not
+//! applied: [`estimator::Corrections`] has no velocity term (neither has replay).
 //!
 //! ## Safety
 //! The DAC is at 0 V at start, without a controller, when the command watchdog trips
@@ -77,6 +100,7 @@ mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
+mod operating;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -97,7 +121,8 @@ pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::ipc_config;
-pub use model::{ModelError, StampModel, MODEL_FORMAT};
+pub use model::LiveModel;
+pub use operating::OperatingTracker;
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
 pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};

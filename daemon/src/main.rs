@@ -18,7 +18,8 @@ struct Cli {
     /// The configuration file (default: built-in defaults, the simulated device).
     #[arg(short, long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Check a configuration file and exit (0: valid; 2: invalid, the error names the key).
+    /// Check a configuration file and the model file it names, and exit (0: valid;
+    /// 2: invalid, the error names the key, or the model file, line and key).
     #[arg(long, value_name = "FILE")]
     check_config: Option<PathBuf>,
     #[command(flatten)]
@@ -51,6 +52,9 @@ struct Overrides {
     /// Overrides `ipc.root` (the iceoryx2 root path).
     #[arg(long, value_name = "DIR")]
     ipc_root: Option<PathBuf>,
+    /// Overrides `model.path`: a stamp-lab model file whose corrections are applied live.
+    #[arg(long, value_name = "FILE")]
+    model: Option<PathBuf>,
     /// Overrides `record.dir`: write a recording of every cycle.
     #[arg(long, value_name = "DIR")]
     record: Option<PathBuf>,
@@ -98,6 +102,9 @@ impl Overrides {
         }
         if let Some(r) = &self.ipc_root {
             c.ipc.root = r.display().to_string();
+        }
+        if let Some(m) = &self.model {
+            c.model.path = Some(m.clone());
         }
         if let Some(d) = &self.record {
             c.record.dir = Some(d.clone());

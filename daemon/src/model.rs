@@ -1,161 +1,171 @@
-//! The seam for models from the analysis tools: corrections applied to each stamp before
-//! the fit.
+//! The model file from stamp-lab (`stamp-lab-model/1`, `lab/MODEL.md`), loaded at start
+//! and turned into the estimator's [`Corrections`], which the loop applies live.
 //!
-//! The model file format belongs to stamp-lab (later). This daemon reads the part it can
-//! apply today, a signal-path delay (`delay_s`), and refuses the parts it cannot apply yet
-//! (`corrections`, `torsion`, `backlash`) with an error naming the key, rather than
-//! silently ignoring them.
+//! The daemon depends on the `lab` library (without its `cli` feature: no plotting or
+//! terminal crates) because the model format lives there: recordings go into stamp-lab,
+//! stamp-lab fits a model, and the model comes back into the estimator here. One parser,
+//! one conversion ([`lab::Model::corrections`]), so `stamp-lab replay` and the daemon apply
+//! exactly the same corrections.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use estimator::Transition;
-use serde::Deserialize;
+use estimator::Corrections;
+use lab::{Effect, Model, ModelError};
 
-/// A model that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ModelError {
-    /// The file could not be read.
-    #[error("model.path {path:?}: cannot read: {source}")]
-    Read {
-        /// The file.
-        path: std::path::PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The file is not a model.
-    #[error("model.path {path:?}: {message}")]
-    Invalid {
-        /// The file.
-        path: std::path::PathBuf,
-        /// What is wrong, naming the key.
-        message: String,
-    },
+/// A model file ready for the loop: its corrections for the estimated channel, and what
+/// the loop needs to build the operating condition each cycle. Everything is allocated
+/// here, at start.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LiveModel {
+    path: PathBuf,
+    effects: Vec<Effect>,
+    corrections: Corrections,
+    backlash_lag_s: f64,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ModelFile {
-    format: String,
-    #[serde(default)]
-    delay_s: f64,
-    #[serde(default)]
-    corrections: Vec<f64>,
-    #[serde(default)]
-    torsion: Option<toml::Value>,
-    #[serde(default)]
-    backlash: Option<toml::Value>,
-}
-
-/// The model format this daemon reads.
-pub const MODEL_FORMAT: &str = "stampd-model/0";
-
-/// Corrections applied to every stamp, allocation-free.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct StampModel {
-    /// Signal-path delay, ticks: the transition happened this long before its stamp.
-    delay_ticks: u64,
-}
-
-impl StampModel {
-    /// No correction.
-    pub fn identity() -> Self {
-        StampModel::default()
-    }
-
-    /// A model with a signal-path delay of `delay_s` at `clock_hz`.
-    pub fn with_delay(delay_s: f64, clock_hz: f64) -> Self {
-        StampModel {
-            delay_ticks: (delay_s * clock_hz).round().max(0.0) as u64,
-        }
-    }
-
-    /// Reads a model file.
-    pub fn load(path: &Path, clock_hz: f64) -> Result<Self, ModelError> {
-        let invalid = |message: String| ModelError::Invalid {
+impl LiveModel {
+    /// Reads the model file at `path` for an estimated channel of `counts_per_rev` counts
+    /// per revolution (`key` names the configuration key holding that resolution, for the
+    /// error). Errors name the file, the line and the model key.
+    pub fn load(path: &Path, counts_per_rev: u32, key: &str) -> Result<Self, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
             path: path.to_path_buf(),
-            message,
-        };
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Read {
-            path: path.to_path_buf(),
+            action: "read",
             source,
         })?;
-        let file: ModelFile =
-            toml::from_str(&text).map_err(|e| invalid(e.to_string().trim_end().to_string()))?;
-        if file.format != MODEL_FORMAT {
-            return Err(invalid(format!(
-                "format: {:?} is not {MODEL_FORMAT:?}",
-                file.format
-            )));
-        }
-        if !(file.delay_s.is_finite() && file.delay_s >= 0.0) {
-            return Err(invalid("delay_s: must be finite and not negative".into()));
-        }
-        let unsupported = [
-            ("corrections", !file.corrections.is_empty()),
-            ("torsion", file.torsion.is_some()),
-            ("backlash", file.backlash.is_some()),
-        ];
-        if let Some((key, _)) = unsupported.iter().find(|(_, given)| *given) {
-            return Err(invalid(format!(
-                "{key}: not applied by this version of stampd yet"
-            )));
-        }
-        Ok(StampModel::with_delay(file.delay_s, clock_hz))
+        let model = Model::parse(&text, path)?;
+        check_resolution(&model, &text, path, counts_per_rev, key)?;
+        let corrections = model
+            .corrections(counts_per_rev)
+            .map_err(|e| locate(e, &text, path))?;
+        Ok(LiveModel {
+            path: path.to_path_buf(),
+            effects: model.effects(),
+            corrections,
+            backlash_lag_s: model.backlash.map_or(0.0, |b| b.lag_s),
+        })
     }
 
-    /// The corrected transition.
-    #[inline]
-    pub fn apply(&self, tr: Transition) -> Transition {
-        Transition {
-            t: tr.t.saturating_sub(self.delay_ticks),
-            count: tr.count,
-        }
+    /// The file the model came from.
+    pub fn path(&self) -> &Path {
+        &self.path
     }
 
-    /// The delay, ticks.
-    pub fn delay_ticks(&self) -> u64 {
-        self.delay_ticks
+    /// The effects the model holds, in [`Effect::ALL`] order.
+    pub fn effects(&self) -> &[Effect] {
+        &self.effects
     }
+
+    /// The corrections the estimator applies.
+    pub fn corrections(&self) -> &Corrections {
+        &self.corrections
+    }
+
+    /// `backlash.lag_s`: the side of the play is the drive's sign this long ago, s.
+    pub fn backlash_lag_s(&self) -> f64 {
+        self.backlash_lag_s
+    }
+
+    /// The effects as text, for the start-up log: `"eccentricity, delay"` or `"ideal"`.
+    pub fn describe(&self) -> String {
+        if self.effects.is_empty() {
+            return "ideal (no effect)".into();
+        }
+        let names: Vec<&str> = self.effects.iter().map(|e| e.name()).collect();
+        names.join(", ")
+    }
+}
+
+/// The model must be for the estimated encoder's resolution.
+fn check_resolution(
+    model: &Model,
+    text: &str,
+    path: &Path,
+    counts_per_rev: u32,
+    key: &str,
+) -> Result<(), ModelError> {
+    let invalid = |model_key: &str, reason: String| ModelError::Invalid {
+        path: path.to_path_buf(),
+        line: line_of(text, model_key),
+        key: model_key.to_string(),
+        reason,
+    };
+    if let Some(c) = model.counts_per_rev.filter(|c| *c != counts_per_rev) {
+        return Err(invalid(
+            "counts_per_rev",
+            format!(
+                "the model is for {c} counts per revolution, the estimated encoder has \
+                 {counts_per_rev} ({key})"
+            ),
+        ));
+    }
+    if let Some(t) = model
+        .line_errors
+        .as_ref()
+        .filter(|t| t.offsets.len() != counts_per_rev as usize)
+    {
+        return Err(invalid(
+            "line_errors.offsets",
+            format!(
+                "has {} entries, the estimated encoder has {counts_per_rev} counts per \
+                 revolution ({key})",
+                t.offsets.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A conversion error (which knows the key but not the file) with the file and line.
+fn locate(e: ModelError, text: &str, path: &Path) -> ModelError {
+    match e {
+        ModelError::Invalid { key, reason, .. } => ModelError::Invalid {
+            path: path.to_path_buf(),
+            line: line_of(text, &key),
+            key,
+            reason,
+        },
+        other => other,
+    }
+}
+
+/// The 1-based line where dotted `key` is set (under its table header), or where its table
+/// starts; 0 when it is not in the file.
+fn line_of(text: &str, key: &str) -> usize {
+    let (table, leaf) = match key.rsplit_once('.') {
+        Some((t, l)) => (Some(t), l),
+        None => (None, key),
+    };
+    let mut in_table = table.is_none();
+    let mut header = 0;
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if l.starts_with('[') {
+            let name = l.trim_matches(|c| c == '[' || c == ']').trim();
+            in_table = table == Some(name);
+            if in_table {
+                header = i + 1;
+            }
+            continue;
+        }
+        let name = l.split('=').next().unwrap_or("").trim();
+        if in_table && name == leaf {
+            return i + 1;
+        }
+    }
+    header
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn load(text: &str) -> Result<StampModel, ModelError> {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("model.toml");
-        std::fs::write(&path, text).unwrap();
-        StampModel::load(&path, 20e6)
-    }
-
     #[test]
-    fn a_delay_shifts_every_stamp() {
-        let m = load("format = \"stampd-model/0\"\ndelay_s = 2.5e-6\n").unwrap();
-        assert_eq!(m.delay_ticks(), 50);
-        let t = m.apply(Transition { t: 1000, count: 3 });
-        assert_eq!(t, Transition { t: 950, count: 3 });
-        assert_eq!(StampModel::identity().apply(t), t);
-    }
-
-    #[test]
-    fn bad_and_unsupported_models_name_the_key() {
-        let e = load("format = \"other\"\n").unwrap_err().to_string();
-        assert!(e.contains("format"), "{e}");
-        let e = load("format = \"stampd-model/0\"\ndelay_s = -1.0\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("delay_s"), "{e}");
-        let e = load("format = \"stampd-model/0\"\ncorrections = [0.1, -0.1]\n")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("corrections") && e.contains("not applied"),
-            "{e}"
-        );
-        let e = load("format = \"stampd-model/0\"\nfoo = 1\n")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("foo"), "{e}");
+    fn line_of_finds_keys_under_their_table() {
+        let text = "format = \"x\"\ncounts_per_rev = 4\n[delay]\nseconds = 1.0\n[backlash]\n";
+        assert_eq!(line_of(text, "counts_per_rev"), 2);
+        assert_eq!(line_of(text, "delay.seconds"), 4);
+        assert_eq!(line_of(text, "backlash.gap"), 5);
+        assert_eq!(line_of(text, "torsion.counts_per_volt"), 0);
     }
 }

@@ -10,7 +10,7 @@ use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
 use crate::config::{Backend, Config};
 use crate::device::{Device, DeviceError, SimDevice, VendorDevice, VendorLoadError, VirtualDevice};
 use crate::housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-use crate::model::{ModelError, StampModel};
+use crate::model::LiveModel;
 use crate::publisher::Publisher;
 use crate::realtime::{self, RealtimeReport};
 use crate::recorder::Recorder;
@@ -39,9 +39,12 @@ pub enum RunError {
     /// The vendor library could not be loaded.
     #[error(transparent)]
     Vendor(#[from] VendorLoadError),
-    /// The model file is unusable.
+    /// The configuration file is invalid.
     #[error(transparent)]
-    Model(#[from] ModelError),
+    Config(#[from] crate::config::ConfigError),
+    /// The model file is unusable (the error names the file, the line and the key).
+    #[error("model.path: {0}")]
+    Model(#[from] lab::ModelError),
     /// The loop could not start.
     #[error(transparent)]
     Loop(#[from] LoopError),
@@ -130,12 +133,18 @@ pub fn open_device(config: &Config) -> Result<Box<dyn Device>, RunError> {
     })
 }
 
-/// The model the configuration names, or the identity.
-pub fn load_model(config: &Config) -> Result<StampModel, RunError> {
-    Ok(match &config.model.path {
-        Some(path) => StampModel::load(path, config.estimator.clock_hz)?,
-        None => StampModel::identity(),
-    })
+/// The model file `model.path` names, converted to corrections for the estimated
+/// channel's resolution; `None` without one.
+pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
+    let Some(path) = &config.model.path else {
+        return Ok(None);
+    };
+    let ch = &config.channels;
+    let (counts_per_rev, key) = match ch.estimate {
+        2 => (ch.ch2_counts_per_rev, "channels.ch2_counts_per_rev"),
+        _ => (ch.ch1_counts_per_rev, "channels.ch1_counts_per_rev"),
+    };
+    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
 }
 
 impl Timer for Box<dyn Timer + Send> {
@@ -159,8 +168,9 @@ where
     P: Publisher,
     F: FnOnce() -> Result<P, String> + Send,
 {
-    let device = open_device(config)?;
+    // The model first: a bad model file must not leave a device opened.
     let model = load_model(config)?;
+    let device = open_device(config)?;
     let settings = LoopSettings::from_config(config);
     let recorder = match &config.record.dir {
         Some(dir) => Some(
@@ -206,8 +216,11 @@ where
                 let publisher = make_publisher().map_err(RunError::Publisher)?;
                 let mut servo = ServoLoop::new(settings, device, publisher, timer)?
                     .with_events(tx)
-                    .with_model(model)
                     .with_realtime(report.fifo && (report.memory_locked || !rt.lock_memory));
+                if let Some(model) = model {
+                    tracing::info!("model {}: {}", model.path().display(), model.describe());
+                    servo = servo.with_model(model)?;
+                }
                 let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
                     .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
                 servo.run(stop);
@@ -235,7 +248,10 @@ where
     })
 }
 
-/// Checks a configuration file without starting: parses, validates, and opens nothing.
-pub fn check_config(path: &Path) -> Result<Config, crate::config::ConfigError> {
-    Config::load(path)
+/// Checks a configuration file without starting: parses, validates, and loads the model
+/// file it names; opens no device.
+pub fn check_config(path: &Path) -> Result<Config, RunError> {
+    let config = Config::load(path)?;
+    load_model(&config)?;
+    Ok(config)
 }

@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use crossbeam_channel::Sender;
 use estimator::{
-    FitConfig, Flags, PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator, Transition,
-    TriggerMode, REGISTER_DEPTH,
+    Estimate, FitConfig, Flags, PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator,
+    Transition, TriggerMode, REGISTER_DEPTH,
 };
 use hw_sim::register_map::{STATUS_ENABLE, STATUS_OVERRUN};
 
@@ -17,7 +17,8 @@ use crate::config::{Backend, Config, StorageMode};
 use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
 use crate::events::{CycleRecord, Event, StatsSummary};
 use crate::histogram::LatencyHistogram;
-use crate::model::StampModel;
+use crate::model::LiveModel;
+use crate::operating::OperatingTracker;
 use crate::publisher::Publisher;
 use crate::samples::{
     latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
@@ -171,7 +172,7 @@ pub struct ServoLoop<D, P, T> {
     publisher: P,
     timer: T,
     events: Option<Sender<Event>>,
-    model: StampModel,
+    model: Option<ModelState>,
     estimator: TimeStampEstimator<REGISTER_DEPTH>,
     decoders: [RegisterDecoder; 2],
     snapshot: Snapshot,
@@ -213,6 +214,13 @@ impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
     }
 }
 
+/// A model applied live: its corrections and the operating condition they need.
+#[derive(Clone, Debug)]
+struct ModelState {
+    model: LiveModel,
+    operating: OperatingTracker,
+}
+
 /// Why the loop could not start.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum LoopError {
@@ -237,7 +245,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             publisher,
             timer,
             events: None,
-            model: StampModel::identity(),
+            model: None,
             estimator,
             decoders: [RegisterDecoder::new(); 2],
             snapshot: Snapshot::default(),
@@ -281,10 +289,23 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self
     }
 
-    /// Applies `model` to every stamp.
-    pub fn with_model(mut self, model: StampModel) -> Self {
-        self.model = model;
-        self
+    /// Applies the corrections of `model` to every estimate (stamps, cell, dynamic
+    /// corrections, delay) and runs the fit on the model's stamp clock (clock drift). Its
+    /// history of the operating condition is allocated here.
+    pub fn with_model(mut self, model: LiveModel) -> Result<Self, LoopError> {
+        let mut fit = self.s.fit;
+        fit.clock_hz = model.corrections().clock_hz(self.s.fit.clock_hz);
+        self.estimator = TimeStampEstimator::new(fit).map_err(LoopError::Estimator)?;
+        self.s.fit = fit;
+        let servo_hz = 1e9 / self.s.period_ns as f64;
+        let operating = OperatingTracker::new(servo_hz, model.backlash_lag_s());
+        self.model = Some(ModelState { model, operating });
+        Ok(self)
+    }
+
+    /// The model applied, if any.
+    pub fn model(&self) -> Option<&LiveModel> {
+        self.model.as_ref().map(|m| &m.model)
     }
 
     /// Marks every sample with [`FLAG_RT_NOT_OBTAINED`] when `obtained` is false.
@@ -393,7 +414,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let (volts, command_cycle) = self.next_command(cycle, &mut flags);
         let device_ok = self.device_cycle(cycle, volts, &mut flags);
         let mut sample = if device_ok {
-            self.process_snapshot(cycle, &mut flags)
+            self.process_snapshot(cycle, volts, &mut flags)
         } else {
             self.failed_sample(cycle)
         };
@@ -517,6 +538,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.link = Link::Up;
             self.decoders = [RegisterDecoder::new(); 2];
             self.estimator.reset();
+            if let Some(m) = &mut self.model {
+                m.operating.reset();
+            }
             self.last_count = None;
             self.newest_stamp_count = None;
             self.counters.reconnects += 1;
@@ -546,8 +570,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         false
     }
 
-    /// Decodes the snapshot, feeds the estimator and estimates.
-    fn process_snapshot(&mut self, cycle: u64, flags: &mut u32) -> EstimateSample {
+    /// Decodes the snapshot, feeds the estimator and estimates (`volts`: this cycle's
+    /// command, for the model's operating condition).
+    fn process_snapshot(&mut self, cycle: u64, volts: f64, flags: &mut u32) -> EstimateSample {
         let ch = self.s.estimate_channel;
         let regs = self.snapshot.channels[ch];
         let dec = &mut self.decoders[ch];
@@ -566,8 +591,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             *flags |= FLAG_LOST_STAMPS;
             self.counters.lost_stamp_cycles += 1;
         }
-        for tr in new.iter_mut().take(n) {
-            *tr = self.model.apply(*tr);
+        for tr in new.iter().take(n) {
             if self.estimator.push(*tr).is_err() {
                 *flags |= FLAG_GLITCH;
             }
@@ -584,11 +608,14 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.raw_new = [0; 2];
         self.raw_new[ch] = n as u8;
         self.raw_freeze_ticks = freeze_ticks;
-        let e = self.estimator.estimate(Sample {
-            t: freeze_ticks,
-            count,
-            horizon: self.s.horizon_ticks,
-        });
+        let e = self.estimate(
+            Sample {
+                t: freeze_ticks,
+                count,
+                horizon: self.s.horizon_ticks,
+            },
+            volts,
+        );
         self.last_position = e.position;
         if self.s.record_cycles {
             self.record_new = (new, n as u8);
@@ -612,6 +639,21 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             flags: e.quality.flags.bits(),
             ..EstimateSample::default()
         }
+    }
+
+    /// The estimate for `sample`, with the model's corrections when there is one; then the
+    /// model's operating history takes this cycle (its estimate and `volts`).
+    #[inline]
+    fn estimate(&mut self, sample: Sample, volts: f64) -> Estimate {
+        let Some(m) = &mut self.model else {
+            return self.estimator.estimate(sample);
+        };
+        let op = m.operating.operating();
+        let e = self
+            .estimator
+            .estimate_corrected(sample, m.model.corrections(), &op);
+        m.operating.observe(e.velocity, volts);
+        e
     }
 
     /// A count jump beyond the glitch limit, or (normal mode, where every transition is

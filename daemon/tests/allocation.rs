@@ -1,6 +1,7 @@
 //! The servo loop's own code allocates nothing per cycle: a counting global allocator,
 //! armed on the loop's thread only, over 20 000 cycles on the virtual backend with the
-//! in-memory publisher, a controller, the event queue and statistics.
+//! in-memory publisher, a controller, the event queue and statistics; and again with a
+//! stamp-lab model applied live.
 
 mod common;
 
@@ -81,6 +82,79 @@ fn the_loop_allocates_nothing_per_cycle() {
     assert!(servo.counters().events_dropped > 0, "the queue filled up");
     // And the loop really did its work: 3000 counts/s.
     assert!((last.velocity - 3000.0).abs() < 1.0, "{}", last.velocity);
+}
+
+/// Every effect stamp-lab fits: a per-transition table, delay, torsion, play with a lag,
+/// clock drift.
+const MODEL: &str = r#"
+format = "stamp-lab-model/1"
+counts_per_rev = 400
+[eccentricity]
+amplitude = 0.1
+phase = 0.7
+[quadrature_phase]
+offsets = [0.004, -0.002, 0.002, -0.004]
+[delay]
+seconds = 2e-6
+[torsion]
+counts_per_volt = 0.5
+counts_per_acceleration = 1e-5
+[backlash]
+gap = -0.3
+lag_s = 0.005
+[clock_drift]
+ppm = 50.0
+"#;
+
+#[test]
+fn the_loop_with_a_model_allocates_nothing_per_cycle() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("model.toml");
+    std::fs::write(&path, MODEL).unwrap();
+    let mut config = daemon::Config::default();
+    config.model.path = Some(path);
+    let model = daemon::load_model(&config).unwrap().unwrap();
+    assert_eq!(model.effects().len(), 6);
+    // A command that changes sign every 50 cycles: the side of the play flips, torsion and
+    // acceleration terms move.
+    let make = || {
+        let publisher = MemoryPublisher::new(256).with_responder(common::responder(|e| {
+            Some(if (e.cycle / 50) % 2 == 0 { 0.4 } else { -0.4 })
+        }));
+        let dev = common::device(common::constant(3000.0), FaultSchedule::none());
+        common::virtual_loop(common::settings(""), dev, publisher)
+    };
+    let mut servo = make().with_model(model).unwrap();
+    for _ in 0..1000 {
+        servo.run_cycle();
+    }
+    reset();
+    ARMED.with(|a| a.set(true));
+    for _ in 0..20_000 {
+        servo.run_cycle();
+    }
+    ARMED.with(|a| a.set(false));
+    let n = allocations();
+    assert_eq!(n, 0, "{n} allocations in 20 000 cycles with a model");
+    // The loop did its work: 3000 counts/s (the model's per-transition table is not this
+    // ideal encoder's, so the velocity is off by a little).
+    let last = servo.publisher().estimates().last().copied().unwrap();
+    assert!((last.velocity - 3000.0).abs() < 100.0, "{}", last.velocity);
+    // The corrections were applied: the same run without the model estimates otherwise.
+    let mut plain = make();
+    for _ in 0..21_000 {
+        plain.run_cycle();
+    }
+    let moved = servo
+        .publisher()
+        .estimates()
+        .zip(plain.publisher().estimates())
+        .map(|(a, b)| (a.position - b.position).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        moved > 0.1,
+        "the model moved the estimates by {moved} at most"
+    );
 }
 
 #[test]
