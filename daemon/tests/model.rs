@@ -134,6 +134,28 @@ fn the_model_stamp_lab_fits_lowers_the_live_estimation_error() {
         fixed < plain / 3.0,
         "with the model {fixed}, without {plain}"
     );
+
+    // The daemon applied what `stamp-lab replay` applies: replaying the daemon's own
+    // recording with the model gives its live estimates.
+    let (rec, data) = lab::open(&dir.path().join("model")).unwrap();
+    let (rows, _) = lab::replay(
+        &rec,
+        Some(&data),
+        &model,
+        &lab::ReplayConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    assert_eq!(rows.len(), rec.cycles.len());
+    let worst = rows
+        .iter()
+        .zip(&rec.cycles)
+        .map(|(r, c)| (r.x_est - c.x_est.unwrap()).abs())
+        .fold(0.0f64, f64::max);
+    assert!(
+        worst < 1e-9,
+        "live and replayed estimates differ by {worst}"
+    );
 }
 
 /// A configuration naming the model file `text`.
