@@ -26,9 +26,9 @@ pub struct AnalogInput {
     pub lines: u32,
     /// Sampling interval, s.
     pub ts: f64,
-    /// ADC code of signal a (the cosine-like one).
+    /// ADC code of signal a (the sine-like one: `a ∝ sin 2πτ`).
     pub a: Vec<f64>,
-    /// ADC code of signal b (the sine-like one).
+    /// ADC code of signal b (the cosine-like one).
     pub b: Vec<f64>,
     /// Channel 1's digital count at the sample (quadrature counts).
     pub count: Vec<i64>,
@@ -39,12 +39,13 @@ pub struct AnalogInput {
 }
 
 impl AnalogInput {
-    /// The rough intra-line position τa = atan2(b, a)/2π in [0, 1) about [`ADC_CENTER`].
+    /// The rough intra-line position τa = atan2(a, b)/2π in [0, 1) of the signals about
+    /// [`ADC_CENTER`] (as the real-time side, `estimator`'s analog module, computes it).
     pub fn tau_a(&self) -> Vec<f64> {
         self.a
             .iter()
             .zip(&self.b)
-            .map(|(a, b)| super::table::fract01((b - ADC_CENTER).atan2(a - ADC_CENTER) / TAU))
+            .map(|(a, b)| rough_tau(*a, *b))
             .collect()
     }
 
@@ -96,6 +97,16 @@ impl AnalogInput {
         check_signals(&path, &rows)?;
         input.truth = read_truth(dir, &rows)?;
         Ok(input)
+    }
+}
+
+/// τa = atan2(a − centre, b − centre)/2π in [0, 1) for ADC codes `a` (sine-like) and `b`.
+pub fn rough_tau(a: f64, b: f64) -> f64 {
+    let t = super::table::fract01((a - ADC_CENTER).atan2(b - ADC_CENTER) / TAU);
+    if t >= 1.0 {
+        0.0
+    } else {
+        t
     }
 }
 

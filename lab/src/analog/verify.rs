@@ -36,6 +36,8 @@ pub struct TruthCheck {
     pub rough_error: Spread,
     /// Corrected position minus truth, lines.
     pub corrected_error: Spread,
+    /// Smoothed position minus truth (the smoother's estimate), lines.
+    pub smoothed_error: Spread,
     /// Largest |Kalman table − physical table| after removing the means, lines.
     pub table_error: f64,
     /// The physical calibration (truth minus τa, binned like the Kalman table).
@@ -127,7 +129,7 @@ pub fn verify(
 }
 
 /// The physical calibration from the truth (truth's fraction minus τa over every sample),
-/// built like the Kalman table but without the moving average.
+/// built like the Kalman table with `cfg` (the report uses no moving average: `kernel` 1).
 pub fn physical_table(
     truth: &[f64],
     tau_a: &[f64],
@@ -145,7 +147,7 @@ pub fn physical_table(
         .zip(tau_a)
         .map(|(p, t)| (*t, wrap(fract01(*p) - t - delta)))
         .collect();
-    Table::from_pairs(lines, &mut pairs, &TableConfig { kernel: 1, ..*cfg })
+    Table::from_pairs(lines, &mut pairs, cfg)
 }
 
 fn truth_check(
@@ -156,11 +158,13 @@ fn truth_check(
     range: &[usize],
 ) -> TruthCheck {
     let err = |x: &[f64]| -> Vec<f64> { range.iter().map(|&k| x[k] - truth[k]).collect() };
-    let physical = physical_table(truth, &cal.tau_a, cal.table.lines, cfg)
+    let raw = TableConfig { kernel: 1, ..*cfg };
+    let physical = physical_table(truth, &cal.tau_a, cal.table.lines, &raw)
         .unwrap_or_else(|| cal.table.clone());
     TruthCheck {
         rough_error: Spread::of(&err(&cal.rough)),
         corrected_error: Spread::of(&err(corrected)),
+        smoothed_error: Spread::of(&err(&cal.smoothed.position)),
         table_error: cal.table.max_difference(&physical),
         physical,
     }

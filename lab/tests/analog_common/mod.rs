@@ -52,8 +52,8 @@ const COUNT_SHIFT: f64 = 0.3;
 pub fn signals(tau: f64) -> (f64, f64) {
     let x = TAU * tau;
     let phase = 12f64.to_radians();
-    let a = MID + 40.0 + AMPLITUDE * 1.08 * (x.cos() + 0.05 * (3.0 * x).cos());
-    let b = MID - 25.0 + AMPLITUDE * 0.92 * ((x + phase).sin() + 0.05 * (3.0 * (x + phase)).sin());
+    let a = MID + 40.0 + AMPLITUDE * 1.08 * (x.sin() + 0.05 * (3.0 * x).sin());
+    let b = MID - 25.0 + AMPLITUDE * 0.92 * ((x + phase).cos() + 0.05 * (3.0 * (x + phase)).cos());
     (a, b)
 }
 
@@ -64,7 +64,7 @@ pub fn exact_table(points: usize) -> lab::analog::Table {
         .map(|k| {
             let tau = k as f64 / m as f64;
             let (a, b) = signals(tau);
-            let ta = lab::analog::fract01((b - MID).atan2(a - MID) / TAU);
+            let ta = lab::analog::rough_tau(a, b);
             (ta, lab::analog::wrap(tau - ta))
         })
         .collect();
