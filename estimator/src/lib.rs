@@ -23,6 +23,30 @@
 //! Raw device registers (32-bit counts, 50-bit stamps, five deep) are turned into new
 //! transitions by [`RegisterDecoder`].
 //!
+//! ## Analog encoders
+//! [`AnalogInterpolator`] interpolates between the lines of an analog sin/cos encoder (the
+//! second seed thesis): `τa = atan2(a, b) / 2π` of the normalised ADC samples, unwrapped with
+//! the thresholded digital count ([`merge_with_count`], eq. 4-1 for any counter alignment),
+//! corrected by a [`CalibrationTable`] `ε(τa)`; bad samples (saturated, a dead channel, zero
+//! radius) are flagged ([`AnalogFlags`]), never passed off as a position.
+//!
+//! ```
+//! use estimator::{AnalogConfig, AnalogFlags, AnalogInterpolator, CalibrationTable};
+//!
+//! let mut interp = AnalogInterpolator::new(AnalogConfig::default(), CalibrationTable::none())?;
+//! // 12.3 lines: τ = 0.3 (second quadrant, count 4·12 + 1), signals of 1800 codes about 2048.
+//! let tau = 0.3 * std::f64::consts::TAU;
+//! let adc = [(2048.0 + 1800.0 * tau.sin()).round() as u16, (2048.0 + 1800.0 * tau.cos()).round() as u16];
+//! let e = interp.update(adc, 49);
+//! assert!((e.position - 12.3).abs() < 1e-3);
+//! assert_eq!(e.flags, AnalogFlags::UNCALIBRATED);
+//! // The signals at the centre: no angle, flagged, the digital position instead.
+//! let e = interp.update([2048, 2048], 49);
+//! assert!(e.flags.contains(AnalogFlags::ZERO_RADIUS | AnalogFlags::INVALID));
+//! assert_eq!(e.position, 12.375);
+//! # Ok::<(), estimator::EstimatorError>(())
+//! ```
+//!
 //! ## Example
 //! ```
 //! use estimator::{FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition};
@@ -42,6 +66,7 @@
 
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod analog;
 mod baselines;
 mod cell_guard;
 mod corrections;
@@ -58,6 +83,10 @@ mod transition;
 mod trigger_mode;
 mod unwrap;
 
+pub use analog::{
+    digital_lines, lines_to_counts, merge_with_count, rough_tau, AnalogConfig, AnalogEstimate,
+    AnalogFlags, AnalogInterpolator, CalibrationTable, MAX_CALIBRATION_POINTS,
+};
 pub use baselines::{
     CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
 };
