@@ -1,0 +1,127 @@
+//! The calibration on hw-sim's recording of the seed's set-up (`hw-sim/scenarios/analog-seed.toml`),
+//! against the simulator's truth (`REC.truth-analog.csv`), and through the command line.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use lab::analog::{calibrate, verify, AnalogInput, Plant, TableConfig};
+
+fn seed_recording(dir: &Path) -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let scenario = hw_sim::Scenario::parse(&text, "analog-seed", &[]).unwrap();
+    let out = dir.join("seed");
+    hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
+    out
+}
+
+#[test]
+fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = seed_recording(dir.path());
+    let plant = Plant::default();
+    let cfg = TableConfig::default();
+    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    let cal = calibrate(&input, &plant, &cfg).unwrap();
+    let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
+    let t = v
+        .truth
+        .as_ref()
+        .expect("hw-sim writes the truth beside the recording");
+    eprintln!("{}", serde_json::to_string_pretty(&v).unwrap());
+    assert!(t.table_error <= 0.005, "table error {}", t.table_error);
+    assert!(
+        t.corrected_error.rms <= t.rough_error.rms / 5.0,
+        "{:?} vs {:?}",
+        t.corrected_error,
+        t.rough_error
+    );
+}
+
+#[test]
+fn command_line_writes_table_plant_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = seed_recording(dir.path());
+    let table = dir.path().join("table.toml");
+    let report = dir.path().join("report");
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args([
+            "calibrate-analog".as_ref(),
+            rec.as_os_str(),
+            "-o".as_ref(),
+            table.as_os_str(),
+            "--report".as_ref(),
+            report.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("against the truth"), "{text}");
+    let t = lab::analog::Table::load(&table).unwrap();
+    assert_eq!((t.lines, t.points.len()), (1000, 600));
+    let toml = std::fs::read_to_string(&table).unwrap();
+    assert!(toml.starts_with("[analog_calibration]"), "{toml}");
+    for f in [
+        "index.md",
+        "residual.png",
+        "velocity.png",
+        "table.png",
+        "sensitivity_j.png",
+        "sensitivity_b_f.png",
+        "sensitivity_k_t.png",
+    ] {
+        assert!(report.join(f).exists(), "{f}");
+    }
+    let md = std::fs::read_to_string(report.join("index.md")).unwrap();
+    assert!(
+        md.contains("## Sensitivity") && md.contains("| 2 |"),
+        "{md}"
+    );
+
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args(["diagnose-plant".as_ref(), rec.as_os_str()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("explained"));
+
+    let plant = dir.path().join("p.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args([
+            "add-plant".as_ref(),
+            rec.as_os_str(),
+            "--effect".as_ref(),
+            "coulomb".as_ref(),
+            "-o".as_ref(),
+            plant.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Plant::load(&plant).unwrap();
+
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args([
+            "calibrate-analog".as_ref(),
+            dir.path().join("nowhere").as_os_str(),
+            "-o".as_ref(),
+            table.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
+}
