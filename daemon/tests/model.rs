@@ -1,6 +1,7 @@
 //! The stamp-lab model applied live: a model fitted by the lab library on an hw-sim
 //! recording lowers the real `stampd`'s estimation error on the same world; model files
-//! that cannot be used stop the daemon at start with the file, the line and the key.
+//! that cannot be used stop the daemon at start with the file, the line and the key; the
+//! dynamic corrections (torsion, play) lower the error in closed loop.
 //! Every wait has a timeout; nothing depends on how fast the machine is.
 
 use std::path::{Path, PathBuf};
@@ -267,4 +268,83 @@ fn check_config_and_start_refuse_a_bad_model() {
         "{stderr}"
     );
     assert!(!stderr.contains("stopped after"), "{stderr}");
+}
+
+/// Estimation error, RMS against the reference (alignment removed), of a daemon loop on
+/// the virtual backend running the shipped `scenario` with a controller that applies the
+/// scenario's own command, with the model at `model` if any.
+fn closed_loop_error(scenario: &Path, model: Option<&Path>, cycles: u64) -> f64 {
+    let mut config = Config::parse("[device]\nbackend = \"virtual\"\n", "<test>").unwrap();
+    config.device.scenario = Some(scenario.to_path_buf());
+    config.model.path = model.map(Path::to_path_buf);
+    let command = hw_sim::Scenario::load(scenario, &[])
+        .unwrap()
+        .command
+        .unwrap();
+    let mut seq = 0;
+    // The answer to cycle k's estimate is applied in cycle k + 1, at (k + 1) ms.
+    let responder: daemon::Responder = Box::new(move |s| {
+        seq += 1;
+        Some(daemon::Command {
+            sequence: seq,
+            cycle_answered: s.cycle,
+            volts: command.volts((s.cycle + 1) as f64 * 1e-3),
+            flags: daemon::COMMAND_ENABLE,
+            _reserved: 0,
+        })
+    });
+    let publisher = daemon::MemoryPublisher::new(cycles as usize).with_responder(responder);
+    let device = daemon::open_device(&config).unwrap();
+    let mut servo = daemon::ServoLoop::new(
+        daemon::LoopSettings::from_config(&config),
+        device,
+        publisher,
+        daemon::VirtualTimer::new(),
+    )
+    .unwrap();
+    if let Some(m) = daemon::load_model(&config).unwrap() {
+        servo = servo.with_model(m).unwrap();
+    }
+    for _ in 0..cycles {
+        servo.run_cycle();
+    }
+    let scale = f64::from(config.channels.ch1_counts_per_rev)
+        / f64::from(config.channels.ch2_counts_per_rev);
+    let errors: Vec<f64> = servo
+        .publisher()
+        .estimates()
+        .skip(100)
+        .map(|s| s.position - s.reference_count as f64 * scale)
+        .collect();
+    let n = errors.len() as f64;
+    let mean = errors.iter().sum::<f64>() / n;
+    (errors.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / n).sqrt()
+}
+
+/// The dynamic corrections (torsion from the command, play from the drive's side) need the
+/// operating condition the loop builds each cycle: a model fitted by the lab library on an
+/// hw-sim recording lowers the live error in closed loop.
+#[test]
+fn dynamic_corrections_lower_the_live_error_in_closed_loop() {
+    let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios");
+    for (name, effect) in [("torsion", Effect::Torsion), ("backlash", Effect::Backlash)] {
+        let dir = tempfile::tempdir().unwrap();
+        let scenario = scenarios.join(format!("{name}.toml"));
+        let s = hw_sim::Scenario::load(&scenario, &[]).unwrap();
+        let rec = dir.path().join("rec");
+        hw_sim::record(&s, &rec, &mut |_, _| {}).unwrap();
+        let (_, data) = lab::open(&rec).unwrap();
+        let model = lab::add(&data, &Model::default(), effect).unwrap();
+        let path = dir.path().join("model.toml");
+        model.save(&path).unwrap();
+        let plain = closed_loop_error(&scenario, None, 2000);
+        let fixed = closed_loop_error(&scenario, Some(&path), 2000);
+        eprintln!(
+            "{name}: RMS estimation error {plain:.4} counts without the model, {fixed:.4} with it"
+        );
+        assert!(
+            fixed < plain / 4.0,
+            "{name}: with the model {fixed}, without {plain}"
+        );
+    }
 }
