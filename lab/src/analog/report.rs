@@ -157,7 +157,7 @@ fn markdown(v: &Verification, files: &[&str]) -> String {
                 v.sensitivity
                     .iter()
                     .find(|r| r.parameter == p && r.factor == f)
-                    .map(|r| format!("{:.4}", r.table_error))
+                    .map(|r| format!("{:.5}", r.table_error))
                     .unwrap_or_default()
             };
             let _ = writeln!(
