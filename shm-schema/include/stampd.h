@@ -4,8 +4,8 @@
  * The structs mirror the Rust types of the `shm-schema` crate exactly (same field names,
  * order, sizes, alignments and offsets; shm-schema's tests compile this header and compare
  * every field against the Rust layout). Every `_reserved` field is padding made explicit and
- * is written as zero. Layout version: v1 (the iceoryx2 type names are
- * "stampd::EstimateSample::v1", ...).
+ * is written as zero. Layout versions: EstimateSample v2 (analog fields), every other type v1
+ * (the iceoryx2 type names are "stampd::EstimateSample::v2", "stampd::RawSnapshot::v1", ...).
  *
  * The functions at the end are implemented by client-lib (libstampd_client, built as a
  * static and a shared library); this header only declares them.
@@ -62,6 +62,14 @@ extern "C" {
 #define STAMPD_FLAG_PREDICTED (1u << 25)
 #define STAMPD_FLAG_STOPPING (1u << 26)
 
+/* EstimateSample.analog_flags */
+#define STAMPD_ANALOG_SATURATED (1u << 0)            /* an ADC sample at the end of its range */
+#define STAMPD_ANALOG_DEAD_CHANNEL (1u << 1)         /* a channel's code stands still */
+#define STAMPD_ANALOG_ZERO_RADIUS (1u << 2)          /* signals at the centre: no angle */
+#define STAMPD_ANALOG_DISAGREES_WITH_COUNT (1u << 3) /* analog and digital disagree */
+#define STAMPD_ANALOG_UNCALIBRATED (1u << 4)         /* no table: the rough position */
+#define STAMPD_ANALOG_INVALID (1u << 5)              /* unusable: the digital position */
+
 /* Command.flags */
 #define STAMPD_COMMAND_ENABLE (1u << 0)
 #define STAMPD_COMMAND_ZERO (1u << 1)
@@ -97,6 +105,11 @@ typedef struct stampd_estimate_sample {
     int64_t wake_latency_ns; /* wake time - deadline */
     double command_volts;    /* volts applied to the DAC this cycle */
     uint64_t command_cycle;  /* cycle the applied command answered (STAMPD_NO_CYCLE: none) */
+    double analog_position;  /* analog sin/cos interpolation, counts, table-corrected */
+    double analog_rough;     /* the same before the calibration table, counts */
+    uint32_t analog_flags;   /* STAMPD_ANALOG_* */
+    uint8_t analog_enabled;  /* 1 when the daemon runs the analog interpolator */
+    uint8_t _reserved_analog[3];
 } stampd_estimate_sample_t;
 
 /* One (count, stamp) register pair as read. */
@@ -181,7 +194,7 @@ typedef struct stampd_command {
     STAMPD_STATIC_ASSERT(STAMPD_ALIGNOF(type) == 8, #type " has the wrong alignment")
 
 STAMPD_CHECK_LAYOUT(stampd_sample_quality_t, 24);
-STAMPD_CHECK_LAYOUT(stampd_estimate_sample_t, 136);
+STAMPD_CHECK_LAYOUT(stampd_estimate_sample_t, 160);
 STAMPD_CHECK_LAYOUT(stampd_raw_stamp_pair_t, 16);
 STAMPD_CHECK_LAYOUT(stampd_raw_channel_t, 104);
 STAMPD_CHECK_LAYOUT(stampd_raw_snapshot_t, 272);

@@ -38,7 +38,7 @@ const _: () = assert!(align_of::<SampleQuality>() == 8);
 /// `CLOCK_MONOTONIC` nanoseconds, comparable with the client's own monotonic clock.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("stampd::EstimateSample::v1")]
+#[type_name("stampd::EstimateSample::v2")]
 pub struct EstimateSample {
     /// Estimate samples published by this daemon run, from 0, without gaps: a gap seen by a
     /// client means the client lost samples.
@@ -78,9 +78,23 @@ pub struct EstimateSample {
     pub command_volts: f64,
     /// The cycle the applied command answered ([`NO_CYCLE`] when none was applied).
     pub command_cycle: u64,
+    /// High-resolution position from the analog sin/cos interpolator at the freeze, counts
+    /// of channel 1 (count `c` the cell centred on `c`), corrected by the calibration table;
+    /// with [`ANALOG_INVALID`](crate::ANALOG_INVALID) the centre of the counter's quarter
+    /// line. 0 when [`analog_enabled`](Self::analog_enabled) is 0.
+    pub analog_position: f64,
+    /// The same before the calibration table (the rough position of the seed's eq. 4-1),
+    /// counts.
+    pub analog_rough: f64,
+    /// What is wrong with the analog sample: the `ANALOG_*` constants.
+    pub analog_flags: u32,
+    /// 1 when the daemon runs the analog interpolator (`[analog]` in its configuration).
+    pub analog_enabled: u8,
+    /// Zero.
+    pub _reserved_analog: [u8; 3],
 }
 
-const _: () = assert!(size_of::<EstimateSample>() == 136);
+const _: () = assert!(size_of::<EstimateSample>() == 160);
 const _: () = assert!(align_of::<EstimateSample>() == 8);
 
 impl EstimateSample {

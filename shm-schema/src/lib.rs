@@ -2,7 +2,7 @@
 //!
 //! The plain data that the stampd daemon shares over [iceoryx2] shared memory, and the names
 //! of the services it lives on. Every type is `#[repr(C)]`, `Copy`, [`ZeroCopySend`] with an
-//! explicit versioned type name (`stampd::EstimateSample::v1`, ...), and its size, alignment
+//! explicit versioned type name (`stampd::EstimateSample::v2`, ...), and its size, alignment
 //! and padding are fixed at compile time: no implicit padding, every hole is a `_reserved`
 //! field that is written as zero. iceoryx2 compares type name, size and alignment when a
 //! client opens a service, so a client built against another version of a type is refused
@@ -71,6 +71,7 @@
 
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod analog_flags;
 mod command;
 mod estimate_sample;
 mod flags;
@@ -78,6 +79,10 @@ mod raw_snapshot;
 mod service;
 mod stats;
 
+pub use analog_flags::{
+    ANALOG_DEAD_CHANNEL, ANALOG_DISAGREES_WITH_COUNT, ANALOG_FLAG_NAMES, ANALOG_INVALID,
+    ANALOG_SATURATED, ANALOG_UNCALIBRATED, ANALOG_ZERO_RADIUS,
+};
 pub use command::Command;
 pub use estimate_sample::{EstimateSample, SampleQuality, NO_AGE, NO_CYCLE};
 pub use flags::{

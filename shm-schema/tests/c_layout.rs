@@ -83,6 +83,11 @@ fn report() -> Report {
             wake_latency_ns,
             command_volts,
             command_cycle,
+            analog_position,
+            analog_rough,
+            analog_flags,
+            analog_enabled,
+            _reserved_analog,
         ]
     );
     layout!(
@@ -285,6 +290,11 @@ fn header_constants_match_rust() {
             "  printf(\"STAMPD_FLAG_{name} %llu\\n\", (unsigned long long)(STAMPD_FLAG_{name}));\n"
         );
     }
+    // And every analog flag (its names already carry the `ANALOG_` prefix).
+    for (_, name) in shm_schema::ANALOG_FLAG_NAMES {
+        body +=
+            &format!("  printf(\"STAMPD_{name} %llu\\n\", (unsigned long long)(STAMPD_{name}));\n");
+    }
     body += "  printf(\"STAMPD_DEFAULT_PREFIX %s\\n\", STAMPD_DEFAULT_PREFIX);\n";
     let source = format!(
         "#include <stdio.h>\n#include \"stampd.h\"\nint main(void) {{\n{body}  return 0;\n}}\n"
@@ -305,5 +315,8 @@ fn header_constants_match_rust() {
     }
     for (bit, name) in shm_schema::FLAG_NAMES {
         assert_eq!(c[&format!("STAMPD_FLAG_{name}")], u64::from(bit), "{name}");
+    }
+    for (bit, name) in shm_schema::ANALOG_FLAG_NAMES {
+        assert_eq!(c[&format!("STAMPD_{name}")], u64::from(bit), "{name}");
     }
 }
