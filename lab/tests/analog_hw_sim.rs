@@ -4,11 +4,22 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use lab::analog::{calibrate, verify, AnalogInput, Plant, TableConfig};
+use lab::analog::{
+    add_plant, calibrate, diagnose_plant, verify, AnalogInput, Plant, PlantEffect, TableConfig,
+};
 
 fn seed_recording(dir: &Path) -> PathBuf {
+    seed_recording_with(dir, "")
+}
+
+/// The seed's scenario with `motor` appended to `[plant.motor]`.
+fn seed_recording_with(dir: &Path, motor: &str) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
     let text = std::fs::read_to_string(&path).unwrap();
+    let text = text.replace(
+        "viscous = 0.0001\n",
+        &format!("viscous = 0.0001\n{motor}\n"),
+    );
     let scenario = hw_sim::Scenario::parse(&text, "analog-seed", &[]).unwrap();
     let out = dir.join("seed");
     hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
@@ -124,4 +135,72 @@ fn command_line_writes_table_plant_and_report() {
         .unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
+}
+
+/// The real-time side (`estimator::AnalogInterpolator`) with the table this calibration wrote:
+/// its position against the truth is as good as the lab's corrected one.
+#[test]
+fn the_estimator_applies_the_table_as_the_lab_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = seed_recording(dir.path());
+    let plant = Plant::default();
+    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    let cal = calibrate(&input, &plant, &TableConfig::default()).unwrap();
+    let table = estimator::CalibrationTable::new(&cal.table.points).unwrap();
+    let mut rt =
+        estimator::AnalogInterpolator::new(estimator::AnalogConfig::default(), table).unwrap();
+    let truth = input.truth.as_ref().unwrap();
+    let (mut rough, mut corrected) = (Vec::new(), Vec::new());
+    for k in 0..truth.len() {
+        let adc = [input.a[k] as u16, input.b[k] as u16];
+        let e = rt.update(adc, input.count[k]);
+        assert!(e.flags.is_empty(), "sample {k}: {:?}", e.flags);
+        assert!(
+            (e.tau_a - cal.tau_a[k]).abs() < 1e-12 || (e.tau_a - cal.tau_a[k]).abs() > 1.0 - 1e-12
+        );
+        rough.push(e.rough - truth[k]);
+        corrected.push(e.position - truth[k]);
+    }
+    let (r, c) = (
+        lab::analog::Spread::of(&rough),
+        lab::analog::Spread::of(&corrected),
+    );
+    eprintln!("estimator: rough {r:?} corrected {c:?}");
+    assert!(c.rms <= r.rms / 5.0, "{c:?} vs {r:?}");
+}
+
+/// A Coulomb friction hw-sim has and the default plant does not is found without channel 2.
+#[test]
+fn hidden_coulomb_friction_in_hw_sim_is_found() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = seed_recording_with(dir.path(), "coulomb = 0.0001");
+    let plant = Plant::default();
+    let cfg = TableConfig::default();
+    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
+    eprintln!("{}", d.text());
+    assert_eq!(
+        d.best().map(|b| b.effect),
+        Some(PlantEffect::Coulomb),
+        "{}",
+        d.text()
+    );
+    let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
+    assert!(
+        (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
+        "{}",
+        fitted.coulomb
+    );
+    let smoothed_error = |p: &Plant| {
+        let cal = calibrate(&input, p, &cfg).unwrap();
+        verify(&input, p, &cfg, &cal, false)
+            .unwrap()
+            .truth
+            .unwrap()
+            .smoothed_error
+            .rms
+    };
+    let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
+    eprintln!("smoothed position error rms {before:.6} -> {after:.6}");
+    assert!(after < before, "{before} -> {after}");
 }
