@@ -268,6 +268,22 @@ fn check_config_and_start_refuse_a_bad_model() {
         "{stderr}"
     );
     assert!(!stderr.contains("stopped after"), "{stderr}");
+    // Fixed, it checks.
+    std::fs::write(
+        &model,
+        "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = 2.0\n",
+    )
+    .unwrap();
+    let out = Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(&cfg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Estimation error, RMS against the reference (alignment removed), of a daemon loop on
@@ -347,4 +363,59 @@ fn dynamic_corrections_lower_the_live_error_in_closed_loop() {
             "{name}: with the model {fixed}, without {plain}"
         );
     }
+}
+
+/// `clock_drift` runs the fit on the true stamp clock: at constant velocity the live
+/// velocity estimate is off by the drift without the model and right with it.
+#[test]
+fn clock_drift_corrects_the_fit_clock() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("drift.toml");
+    std::fs::write(
+        &scenario,
+        "servo_hz = 1000.0\nduration = 1.0\n[device]\ndrift_ppm = 200.0\n\
+         [plant]\nkind = \"profile\"\n[plant.profile]\nvelocity = 20.0\n\
+         [encoders.ch1]\nlines = 100\nmount = \"motor\"\n\
+         [encoders.ch2]\nlines = 5000\nmount = \"load\"\n",
+    )
+    .unwrap();
+    let model = dir.path().join("model.toml");
+    std::fs::write(
+        &model,
+        "format = \"stamp-lab-model/1\"\n[clock_drift]\nppm = 200.0\n",
+    )
+    .unwrap();
+    let truth = 20.0 * 400.0 / std::f64::consts::TAU;
+    let mean_velocity = |model: Option<&Path>| {
+        let mut config = Config::parse("[device]\nbackend = \"virtual\"\n", "<test>").unwrap();
+        config.device.scenario = Some(scenario.clone());
+        config.model.path = model.map(Path::to_path_buf);
+        let mut servo = daemon::ServoLoop::new(
+            daemon::LoopSettings::from_config(&config),
+            daemon::open_device(&config).unwrap(),
+            daemon::MemoryPublisher::new(1000),
+            daemon::VirtualTimer::new(),
+        )
+        .unwrap();
+        if let Some(m) = daemon::load_model(&config).unwrap() {
+            servo = servo.with_model(m).unwrap();
+        }
+        for _ in 0..1000 {
+            servo.run_cycle();
+        }
+        let v: Vec<f64> = servo
+            .publisher()
+            .estimates()
+            .skip(100)
+            .map(|s| s.velocity)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let plain = mean_velocity(None) / truth - 1.0;
+    let fixed = mean_velocity(Some(&model)) / truth - 1.0;
+    assert!(
+        (plain + 200e-6).abs() < 20e-6,
+        "without the model: {plain:e}"
+    );
+    assert!(fixed.abs() < 20e-6, "with the model: {fixed:e}");
 }
