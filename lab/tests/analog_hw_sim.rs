@@ -151,15 +151,15 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
         estimator::AnalogInterpolator::new(estimator::AnalogConfig::default(), table).unwrap();
     let truth = input.truth.as_ref().unwrap();
     let (mut rough, mut corrected) = (Vec::new(), Vec::new());
-    for k in 0..truth.len() {
+    for (k, t) in truth.iter().enumerate() {
         let adc = [input.a[k] as u16, input.b[k] as u16];
         let e = rt.update(adc, input.count[k]);
         assert!(e.flags.is_empty(), "sample {k}: {:?}", e.flags);
         assert!(
             (e.tau_a - cal.tau_a[k]).abs() < 1e-12 || (e.tau_a - cal.tau_a[k]).abs() > 1.0 - 1e-12
         );
-        rough.push(e.rough - truth[k]);
-        corrected.push(e.position - truth[k]);
+        rough.push(e.rough - t);
+        corrected.push(e.position - t);
     }
     let (r, c) = (
         lab::analog::Spread::of(&rough),
