@@ -8,6 +8,32 @@
 //! - [`calibrate`]: rough position, forward / backward filter and smoother, table ε(τa).
 //! - [`verify`]: residuals, first-difference velocity, truth, sensitivity.
 //! - [`diagnose_plant`] and [`add_plant`]: missing plant effects from the smoother's disturbance.
+//!
+//! ## Example
+//! ```
+//! use lab::analog::{smooth, Plant, Table, TableConfig};
+//!
+//! // The seed's plant at 1 kHz for a 1000-line encoder, discretised by Van Loan's method.
+//! let plant = Plant::default();
+//! let d = plant.discretise(1e-3, 1000);
+//! assert!((d.phi[(1, 1)] - (-plant.b_f * 1e-3 / plant.j).exp()).abs() < 1e-12);
+//!
+//! // A shaft at a steady 100 lines/s seen through an encoder whose rough position is off by
+//! // ε(τ) = 0.02 sin 2πτ; the smoother recovers the true position, the table the error.
+//! let n = 2000;
+//! let truth: Vec<f64> = (0..n).map(|k| 100.0 * k as f64 * 1e-3).collect();
+//! let rough: Vec<f64> = truth.iter().map(|p| p - 0.02 * (std::f64::consts::TAU * p).sin()).collect();
+//! let s = smooth(&d, &rough, &vec![0.0; n], plant.r);
+//! let mut pairs: Vec<(f64, f64)> = (100..n - 100)
+//!     .map(|k| (rough[k].rem_euclid(1.0), s.position[k] - rough[k]))
+//!     .collect();
+//! let table = Table::from_pairs(1000, &mut pairs, &TableConfig::default()).unwrap();
+//! // Corrected: τa + ε(τa) is within a few thousandths of a line of the truth.
+//! let worst = (100..n - 100)
+//!     .map(|k| (rough[k] + table.epsilon(rough[k]) - truth[k]).abs())
+//!     .fold(0.0, f64::max);
+//! assert!(worst < 0.003, "{worst}");
+//! ```
 
 mod calibrate;
 #[cfg(feature = "cli")]
