@@ -70,3 +70,61 @@ fn latency_histograms_are_consistent_and_written() {
     let png = std::fs::read(out_dir.join("latency.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+/// Whether rt-tests' cyclictest is on the PATH.
+fn cyclictest_installed() -> bool {
+    std::process::Command::new("cyclictest")
+        .arg("--help")
+        .output()
+        .is_ok()
+}
+
+#[test]
+fn latency_compares_with_cyclictest_in_the_same_run() {
+    if !cyclictest_installed() {
+        // CI installs rt-tests (.ci/run), so there the comparison is always checked.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "cyclictest (Debian package rt-tests) is not installed, but CI must check it"
+        );
+        eprintln!("cyclictest is not installed: comparison not checked here");
+        return;
+    }
+    let sb = Sandbox::new("latency-cyclictest");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let out_dir = sb.path("lat");
+    let out_arg = out_dir.display().to_string();
+    let cmd = stampctl_cmd(
+        &sb,
+        "latency",
+        &[
+            "--cycles",
+            "500",
+            "--out",
+            &out_arg,
+            "--compare-cyclictest",
+            "--json",
+        ],
+    );
+    let j = json_output(&run(cmd, Duration::from_secs(180)));
+    let floor = &j["cyclictest"];
+    let us = |k: &str| {
+        floor[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("no cyclictest.{k}: {j}"))
+    };
+    assert!(
+        us("min_us") <= us("avg_us") && us("avg_us") <= us("max_us"),
+        "{j}"
+    );
+    let ratio = j["wakeup_max_ratio"].as_f64().unwrap();
+    let wake_max_us = j["wakeup"]["max_ns"].as_u64().unwrap() as f64 / 1000.0;
+    assert!(
+        (ratio - wake_max_us / us("max_us").max(1e-3)).abs() < 1e-6 * ratio.max(1.0),
+        "{j}"
+    );
+}
