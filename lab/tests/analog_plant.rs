@@ -112,3 +112,42 @@ fn a_wrong_torque_constant_is_named_with_its_ambiguity() {
         "{fitted:?}"
     );
 }
+
+/// A once-per-revolution torque ripple on a run over several revolutions: found as cogging
+/// of order 1, and diagnose says that an eccentric disk would look the same.
+#[test]
+fn once_per_revolution_ripple_is_named_with_the_eccentricity_ambiguity() {
+    let dir = tempfile::tempdir().unwrap();
+    let setup = Setup {
+        initial_velocity: 6.0,
+        ripple: 0.0002,
+        samples: 4000,
+        command_scale: 0.3,
+        ..Setup::default()
+    };
+    let rec = record(&setup, dir.path(), "ripple");
+    let plant = Plant::default();
+    let cfg = TableConfig::default();
+    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
+    eprintln!("{}", d.text());
+    let best = d.best().expect("significant");
+    assert_eq!(
+        (best.effect, best.order),
+        (PlantEffect::Cogging, 1),
+        "{}",
+        d.text()
+    );
+    assert!(
+        best.ambiguity.as_deref().unwrap().contains("eccentric"),
+        "{}",
+        d.text()
+    );
+    let fitted = add_plant(&input, &plant, PlantEffect::Cogging, &cfg).unwrap();
+    assert_eq!(fitted.cogging.order, 1);
+    assert!(
+        (fitted.cogging.amplitude - 0.0002).abs() < 0.2 * 0.0002,
+        "{:?}",
+        fitted.cogging
+    );
+}

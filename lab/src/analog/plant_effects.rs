@@ -66,8 +66,10 @@ pub struct PlantCandidate {
     pub order: u32,
     /// Fraction of the held-out disturbance variance it explains.
     pub explained: f64,
-    /// Whether it passes [`MIN_PLANT_EXPLAINED`].
+    /// Whether it passes [`MIN_PLANT_EXPLAINED`] (below the leader: on what the leader leaves).
     pub significant: bool,
+    /// Below the leader: the fraction of what the leader leaves that it explains (jointly fitted).
+    pub beyond_best: Option<f64>,
     /// What it means physically, with the fitted size.
     pub cause: String,
     /// What it cannot be told apart from, if anything.
@@ -79,8 +81,13 @@ pub struct PlantCandidate {
 pub struct PlantDiagnosis {
     /// RMS of the smoother's disturbance, lines/s².
     pub disturbance_rms: f64,
+    /// Lag-1 autocorrelation of the forward filter's innovations (white: near 0). For
+    /// information: the rough position's own error ε(τa) colours them too.
+    pub innovation_lag1: f64,
     /// Candidates, best first.
     pub candidates: Vec<PlantCandidate>,
+    /// What the ranking cannot separate, if anything.
+    pub note: Option<String>,
 }
 
 impl PlantDiagnosis {
@@ -99,9 +106,16 @@ impl PlantDiagnosis {
             Some(b) => s += &format!("missing plant effect: {} — {}\n", b.effect.name(), b.cause),
             None => s += "no significant missing plant effect\n",
         }
+        if let Some(n) = &self.note {
+            s += &format!("note: {n}\n");
+        }
         for c in &self.candidates {
+            let beyond = c
+                .beyond_best
+                .map(|b| format!(" (beyond the leader {:.1} %)", 100.0 * b))
+                .unwrap_or_default();
             s += &format!(
-                "  {:<13} order {:>2}  explained {:>6.1} %{}  {}\n",
+                "  {:<13} order {:>2}  explained {:>6.1} %{beyond}{}  {}\n",
                 c.effect.name(),
                 c.order,
                 100.0 * c.explained,
@@ -214,10 +228,46 @@ pub fn diagnose_plant(
         candidates.push(c);
     }
     candidates.sort_by(|a, b| b.explained.total_cmp(&a.explained));
+    let note = score_beyond_best(&d, &mut candidates, lines);
     let rms = (d.y.iter().map(|y| y * y).sum::<f64>() / d.y.len().max(1) as f64).sqrt();
+    let nu = &cal.smoothed.innovation;
+    let (num, den) = (1..nu.len()).fold((0.0, 0.0), |(a, b), k| {
+        (a + nu[k] * nu[k - 1], b + nu[k] * nu[k])
+    });
     Ok(PlantDiagnosis {
         disturbance_rms: rms,
+        innovation_lag1: if den > 0.0 { num / den } else { 0.0 },
         candidates,
+        note,
+    })
+}
+
+/// Below the leading significant candidate, each other one is scored on what the leader
+/// leaves (fitted jointly with it); one that explains nearly as much alone but adds nothing
+/// is the same signature, and the note says so.
+fn score_beyond_best(d: &Design, candidates: &mut [PlantCandidate], lines: u32) -> Option<String> {
+    let best = candidates.first().filter(|c| c.significant)?.clone();
+    let best_cols = columns(d, best.effect, best.order, lines);
+    let mut same = Vec::new();
+    for c in candidates.iter_mut().skip(1) {
+        let mut cols = best_cols.clone();
+        cols.extend(columns(d, c.effect, c.order, lines));
+        let joint = explained(&d.y, &cols).max(best.explained);
+        let beyond = (joint - best.explained) / (1.0 - best.explained).max(1e-12);
+        c.beyond_best = Some(beyond);
+        c.significant = beyond >= MIN_PLANT_EXPLAINED;
+        if !c.significant && c.explained >= 0.5 * best.explained {
+            same.push(c.effect.name());
+        }
+    }
+    (!same.is_empty()).then(|| {
+        format!(
+            "{} alone also explain{} much of it (correlated with {} on this motion) but add{} nothing beyond it",
+            same.join(", "),
+            if same.len() == 1 { "s" } else { "" },
+            best.effect.name(),
+            if same.len() == 1 { "s" } else { "" }
+        )
     })
 }
 
@@ -249,6 +299,7 @@ fn candidate(
         order,
         explained,
         significant: explained >= MIN_PLANT_EXPLAINED,
+        beyond_best: None,
         cause,
         ambiguity,
     }
@@ -299,7 +350,11 @@ fn describe(old: &Plant, new: &Plant, effect: PlantEffect, order: u32) -> (Strin
             Some("a wrong torque constant K_T and a wrong inertia J look the same: only K_T/J is observable from current and motion".into()),
         ),
         PlantEffect::Cogging => (
-            format!("a torque {order} times per revolution, {:.3e} N·m", new.cogging.amplitude),
+            format!(
+                "a torque {} per revolution, {:.3e} N·m",
+                if order == 1 { "once".to_string() } else { format!("{order} times") },
+                new.cogging.amplitude
+            ),
             Some(if order == 1 {
                 "once per revolution: an eccentric disk gives the same velocity ripple as a torque ripple; without a reference encoder they cannot be told apart".into()
             } else {

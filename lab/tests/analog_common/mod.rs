@@ -22,6 +22,12 @@ pub struct Setup {
     pub gain: f64,
     /// Make the radius collapse to zero at this sample.
     pub zero_radius_at: Option<usize>,
+    /// Initial velocity, rad/s.
+    pub initial_velocity: f64,
+    /// Once-per-revolution torque amplitude, N·m.
+    pub ripple: f64,
+    /// Scale of the triangle command (1: the seed's ±0.33 V).
+    pub command_scale: f64,
 }
 
 impl Default for Setup {
@@ -33,6 +39,9 @@ impl Default for Setup {
             dead_b: false,
             gain: 1.0,
             zero_radius_at: None,
+            initial_velocity: -0.5,
+            ripple: 0.0,
+            command_scale: 1.0,
         }
     }
 }
@@ -105,19 +114,19 @@ fn command(t: f64) -> f64 {
 
 /// True positions (lines) and commands (V) per sample.
 fn simulate(s: &Setup) -> (Vec<f64>, Vec<f64>) {
-    let (mut theta, mut omega) = (0.0f64, -0.5f64);
+    let (mut theta, mut omega) = (0.0f64, s.initial_velocity);
     let sub = 20;
     let h = 1e-3 / sub as f64;
     let mut pos = Vec::with_capacity(s.samples);
     let mut cmd = Vec::with_capacity(s.samples);
     for k in 0..s.samples {
         pos.push(theta * f64::from(LINES) / TAU + 3.25);
-        let u = command(k as f64 * 1e-3);
+        let u = s.command_scale * command(k as f64 * 1e-3);
         cmd.push(u);
         let i = u * AMPS_PER_VOLT;
         for _ in 0..sub {
             let friction = s.coulomb * (omega / 1e-3).clamp(-1.0, 1.0);
-            let acc = (K_T * i - B_F * omega - friction) / J;
+            let acc = (K_T * i - B_F * omega - friction + s.ripple * (theta + 0.7).sin()) / J;
             omega += acc * h;
             theta += omega * h;
         }
