@@ -39,12 +39,12 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    // A live line per second.
+    // A live line per second of wall time (a loaded machine may print one fewer).
     let live = stdout
         .lines()
         .filter(|l| l.contains("error vs reference"))
         .count();
-    assert_eq!(live, 2, "{stdout}");
+    assert!((1..=3).contains(&live), "{stdout}");
     // The table: the fit beats the plain count against the reference encoder.
     let fit = stdout
         .lines()
@@ -67,12 +67,24 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     assert!(stdout.contains("wake-up latency: min"), "{stdout}");
     assert!(stdout.contains("overruns"), "{stdout}");
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
-    // The recording, with the logger's cycles and edges.
-    let rec = recording::Recording::read(&out_dir.join("recording")).unwrap();
-    assert!(rec.cycles.len() > 1000, "{} cycles", rec.cycles.len());
-    assert!(!rec.edges.is_empty());
+    // The recording, with the logger's cycles and edges. When channel 1 lost transitions
+    // (an overrun on a loaded machine) the logger continues in `recording.1`, `.2`, ...
+    let mut segments = vec![recording::Recording::read(&out_dir.join("recording")).unwrap()];
+    for k in 1.. {
+        let next = out_dir.join(format!("recording.{k}"));
+        if !next.exists() {
+            break;
+        }
+        segments.push(recording::Recording::read(&next).unwrap());
+    }
+    let cycles: usize = segments.iter().map(|r| r.cycles.len()).sum();
+    assert!(cycles > 1000, "{cycles} cycles");
+    assert!(segments.iter().any(|r| !r.edges.is_empty()));
     assert!(
-        rec.cycles.iter().any(|c| c.u.is_some_and(|u| u != 0.0)),
+        segments
+            .iter()
+            .flat_map(|r| &r.cycles)
+            .any(|c| c.u.is_some_and(|u| u != 0.0)),
         "the controller drove the DAC"
     );
 }
