@@ -82,6 +82,7 @@ fn command_line_writes_table_plant_and_report() {
         "residual.png",
         "velocity.png",
         "table.png",
+        "disturbance.png",
         "sensitivity_j.png",
         "sensitivity_b_f.png",
         "sensitivity_k_t.png",
@@ -90,7 +91,7 @@ fn command_line_writes_table_plant_and_report() {
     }
     let md = std::fs::read_to_string(report.join("index.md")).unwrap();
     assert!(
-        md.contains("## Sensitivity") && md.contains("| 2 |"),
+        md.contains("## Sensitivity") && md.contains("| 2 |") && md.contains("## Plant diagnosis"),
         "{md}"
     );
 

@@ -85,7 +85,8 @@ impl AnalogCommand {
                 cal.table.save(out)?;
                 let v = verify(&input, &p, &cfg, &cal, report.is_some())?;
                 if let Some(dir) = report {
-                    super::report::write(dir, &input, &cal, &v)?;
+                    let d = diagnose_plant(&input, &p, &cfg)?;
+                    super::report::write(dir, &input, &cal, &v, &d)?;
                 }
                 Ok(if *json {
                     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"

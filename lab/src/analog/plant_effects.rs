@@ -99,8 +99,8 @@ impl PlantDiagnosis {
     /// A human-readable summary.
     pub fn text(&self) -> String {
         let mut s = format!(
-            "smoother disturbance rms {:.3} lines/s²\n",
-            self.disturbance_rms
+            "smoother disturbance rms {:.3} lines/s²; innovation lag-1 autocorrelation {:.2}\n",
+            self.disturbance_rms, self.innovation_lag1
         );
         match self.best() {
             Some(b) => s += &format!("missing plant effect: {} — {}\n", b.effect.name(), b.cause),

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{AnalogError, AnalogInput, Calibration, Verification};
+use super::{AnalogError, AnalogInput, Calibration, PlantDiagnosis, Verification};
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 type Series<'a> = (&'a str, Vec<(f64, f64)>, RGBColor);
@@ -16,6 +16,7 @@ pub fn write(
     input: &AnalogInput,
     cal: &Calibration,
     v: &Verification,
+    diagnosis: &PlantDiagnosis,
 ) -> Result<(), AnalogError> {
     std::fs::create_dir_all(dir).map_err(|e| AnalogError::io(dir, e))?;
     let s = &cal.smoothed;
@@ -97,6 +98,19 @@ pub fn write(
             ));
         }
     }
+    let dist: Vec<(f64, f64)> = s
+        .disturbance
+        .iter()
+        .enumerate()
+        .map(|(k, a)| (t(k), *a))
+        .collect();
+    plots.push((
+        "disturbance.png",
+        "Smoother's disturbance: what the plant model leaves",
+        "time [s]",
+        "lines/s²",
+        vec![("disturbance", dist, BLUE)],
+    ));
     for (file, title, x, y, series) in &plots {
         let path = dir.join(file);
         draw(&path, title, x, y, series).map_err(|e| AnalogError::io(&path, e))?;
@@ -104,12 +118,12 @@ pub fn write(
     let md = dir.join("index.md");
     std::fs::write(
         &md,
-        markdown(v, &plots.iter().map(|p| p.0).collect::<Vec<_>>()),
+        markdown(v, diagnosis, &plots.iter().map(|p| p.0).collect::<Vec<_>>()),
     )
     .map_err(|e| AnalogError::io(&md, e))
 }
 
-fn markdown(v: &Verification, files: &[&str]) -> String {
+fn markdown(v: &Verification, diagnosis: &PlantDiagnosis, files: &[&str]) -> String {
     let mut s = String::from("# Analog calibration\n\n");
     let _ = writeln!(s, "{} samples, {} in the table.\n", v.samples, v.kept);
     s += "| quantity | before | after |\n|---|---|---|\n";
@@ -169,6 +183,11 @@ fn markdown(v: &Verification, files: &[&str]) -> String {
             );
         }
     }
+    let _ = writeln!(
+        s,
+        "\n## Plant diagnosis (diagnose-plant)\n\n```text\n{}```",
+        diagnosis.text()
+    );
     s += "\n";
     for f in files {
         let _ = writeln!(s, "![{f}]({f})\n");
