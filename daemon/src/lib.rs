@@ -59,6 +59,13 @@
 //! SIGINT before exit. Commands are clamped to `output.limit_volts`. Every case is flagged
 //! in the samples (`FLAG_*`).
 //!
+//! ## Analog encoders
+//! With `[analog]` enabled the device also reads ADC inputs 1 and 2 at each freeze and the
+//! loop runs the estimator's [`AnalogInterpolator`](estimator::AnalogInterpolator) on the
+//! estimated channel's count, corrected by stamp-lab's calibration table
+//! ([`load_analog`]); every sample carries `analog_position`, `analog_rough`,
+//! `analog_flags` and `analog_enabled` beside the time-stamp estimate.
+//!
 //! ## Permissions
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
 //! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
@@ -92,6 +99,7 @@
 //! # }
 //! ```
 
+mod analog;
 pub mod config;
 mod device;
 mod events;
@@ -111,7 +119,8 @@ pub mod sd_notify;
 mod servo_loop;
 mod timer;
 
-pub use config::{Backend, Config, ConfigError};
+pub use analog::{load_analog, load_table, AnalogSetupError};
+pub use config::{AnalogSection, Backend, Config, ConfigError};
 pub use device::{
     BoxedPlant, ChannelRegisters, ChannelSetup, ChannelSnapshot, Device, DeviceError, RegisterBus,
     RegisterDevice, RegisterMap, SimBus, SimDevice, Snapshot, VendorBus, VendorDevice,

@@ -45,6 +45,9 @@ pub enum RunError {
     /// The model file is unusable (the error names the file, the line and the key).
     #[error("model.path: {0}")]
     Model(#[from] lab::ModelError),
+    /// The analog interpolator's calibration table is unusable.
+    #[error(transparent)]
+    Analog(#[from] crate::analog::AnalogSetupError),
     /// The loop could not start.
     #[error(transparent)]
     Loop(#[from] LoopError),
@@ -168,8 +171,9 @@ where
     P: Publisher,
     F: FnOnce() -> Result<P, String> + Send,
 {
-    // The model first: a bad model file must not leave a device opened.
+    // The model and the analog table first: a bad file must not leave a device opened.
     let model = load_model(config)?;
+    let analog = crate::analog::load_analog(config)?;
     let device = open_device(config)?;
     let settings = LoopSettings::from_config(config);
     let recorder = match &config.record.dir {
@@ -221,6 +225,13 @@ where
                     tracing::info!("model {}: {}", model.path().display(), model.describe());
                     servo = servo.with_model(model)?;
                 }
+                if let Some(analog) = analog {
+                    tracing::info!(
+                        "analog interpolator: calibration table of {} points",
+                        analog.table().len()
+                    );
+                    servo = servo.with_analog(analog);
+                }
                 let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
                     .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
                 servo.run(stop);
@@ -249,9 +260,10 @@ where
 }
 
 /// Checks a configuration file without starting: parses, validates, and loads the model
-/// file it names; opens no device.
+/// file and the analog calibration table it names; opens no device.
 pub fn check_config(path: &Path) -> Result<Config, RunError> {
     let config = Config::load(path)?;
     load_model(&config)?;
+    crate::analog::load_analog(&config)?;
     Ok(config)
 }

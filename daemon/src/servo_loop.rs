@@ -8,8 +8,9 @@ use std::time::Duration;
 
 use crossbeam_channel::Sender;
 use estimator::{
-    Estimate, FitConfig, Flags, PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator,
-    Transition, TriggerMode, REGISTER_DEPTH,
+    lines_to_counts, AnalogFlags, AnalogInterpolator, Estimate, FitConfig, Flags,
+    PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator, Transition, TriggerMode,
+    REGISTER_DEPTH,
 };
 use hw_sim::register_map::{STATUS_ENABLE, STATUS_OVERRUN};
 
@@ -173,6 +174,8 @@ pub struct ServoLoop<D, P, T> {
     timer: T,
     events: Option<Sender<Event>>,
     model: Option<ModelState>,
+    // Boxed: the calibration table is a fixed array of 8 KiB.
+    analog: Option<Box<AnalogInterpolator>>,
     estimator: TimeStampEstimator<REGISTER_DEPTH>,
     decoders: [RegisterDecoder; 2],
     snapshot: Snapshot,
@@ -246,6 +249,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             timer,
             events: None,
             model: None,
+            analog: None,
             estimator,
             decoders: [RegisterDecoder::new(); 2],
             snapshot: Snapshot::default(),
@@ -301,6 +305,20 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let operating = OperatingTracker::new(servo_hz, model.backlash_lag_s());
         self.model = Some(ModelState { model, operating });
         Ok(self)
+    }
+
+    /// Runs `analog` on the estimated channel every cycle: the device reads ADC inputs 1
+    /// and 2 at each freeze, and every sample carries the interpolated position
+    /// (`analog_*` fields). Allocated here.
+    pub fn with_analog(mut self, analog: AnalogInterpolator) -> Self {
+        self.device.set_read_adc(true);
+        self.analog = Some(Box::new(analog));
+        self
+    }
+
+    /// The analog interpolator, if any.
+    pub fn analog(&self) -> Option<&AnalogInterpolator> {
+        self.analog.as_deref()
     }
 
     /// The model applied, if any.
@@ -541,6 +559,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             if let Some(m) = &mut self.model {
                 m.operating.reset();
             }
+            if let Some(a) = &mut self.analog {
+                a.reset();
+            }
             self.last_count = None;
             self.newest_stamp_count = None;
             self.counters.reconnects += 1;
@@ -620,7 +641,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         if self.s.record_cycles {
             self.record_new = (new, n as u8);
         }
-        EstimateSample {
+        let mut sample = EstimateSample {
             cycle,
             freeze_ticks,
             position: e.position,
@@ -638,7 +659,23 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             },
             flags: e.quality.flags.bits(),
             ..EstimateSample::default()
-        }
+        };
+        self.interpolate(count, &mut sample);
+        sample
+    }
+
+    /// The analog interpolation of this freeze's ADC samples, into `sample`.
+    #[inline]
+    fn interpolate(&mut self, count: i64, sample: &mut EstimateSample) {
+        let Some(a) = &mut self.analog else {
+            return;
+        };
+        let e = a.update(self.snapshot.adc, count);
+        let k = a.config().first_quadrant_count;
+        sample.analog_position = lines_to_counts(e.position, k);
+        sample.analog_rough = lines_to_counts(e.rough, k);
+        sample.analog_flags = e.flags.bits();
+        sample.analog_enabled = 1;
     }
 
     /// The estimate for `sample`, with the model's corrections when there is one; then the
@@ -688,6 +725,15 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 ..SampleQuality::default()
             },
             flags: (Flags::NO_STAMPS | Flags::NO_VELOCITY).bits(),
+            // No ADC samples either: the analog position is flagged as not measured.
+            analog_position: self.last_position,
+            analog_rough: self.last_position,
+            analog_flags: if self.analog.is_some() {
+                AnalogFlags::INVALID.bits()
+            } else {
+                0
+            },
+            analog_enabled: u8::from(self.analog.is_some()),
             ..EstimateSample::default()
         }
     }
@@ -762,7 +808,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             freeze_ns: sample.freeze_ns,
             channels,
             dac_volts: sample.command_volts,
-            adc_raw: [0; 4],
+            adc_raw: [self.snapshot.adc[0], self.snapshot.adc[1], 0, 0],
             flags: sample.flags & DAEMON_FLAGS_MASK,
             _reserved: 0,
         }

@@ -127,9 +127,13 @@ pub struct AnalogConfig {
     /// Smallest normalised radius `√(a² + b²)` taken as a signal (ideal: 1).
     pub min_radius: f64,
     /// A channel whose code has not changed for this many samples is dead (0: never by
-    /// time alone; a channel that stays put while the counter moves two counts is dead
-    /// anyway).
+    /// time alone). A live ADC has noise: with the seed's variances the same code comes
+    /// back with a probability of about 0.2, so 20 samples in a row do not happen by
+    /// chance. A channel that stays put while the counter moves two counts is dead too.
     pub stuck_samples: u32,
+    /// Largest deviation of the normalised radius from 1 before the sample is taken as
+    /// distorted (a stuck or mis-scaled channel, interference), fraction.
+    pub max_radius_error: f64,
     /// Largest distance, lines, of the analog position from the centre of the counter's
     /// quarter line before the two are said to disagree (ideal: at most 0.125).
     pub max_disagreement: f64,
@@ -144,7 +148,8 @@ impl Default for AnalogConfig {
             first_quadrant_count: 0,
             adc_max: 4095,
             min_radius: 0.25,
-            stuck_samples: 100,
+            stuck_samples: 20,
+            max_radius_error: 0.35,
             max_disagreement: 0.3,
         }
     }
@@ -158,6 +163,8 @@ impl AnalogConfig {
             && self.adc_max > 0
             && self.min_radius.is_finite()
             && self.min_radius >= 0.0
+            && self.max_radius_error.is_finite()
+            && self.max_radius_error > 0.0
             && self.max_disagreement.is_finite()
             && self.max_disagreement > 0.125
             && self.max_disagreement < 0.5;
@@ -188,9 +195,12 @@ impl AnalogFlags {
     pub const DISAGREES_WITH_COUNT: AnalogFlags = AnalogFlags(1 << 3);
     /// The calibration table is empty: the position is the rough one.
     pub const UNCALIBRATED: AnalogFlags = AnalogFlags(1 << 4);
-    /// The analog position is not usable (any of the flags above except `UNCALIBRATED`):
-    /// the position is the digital one, the centre of the counter's quarter line.
+    /// The analog position is not usable (any other flag except `UNCALIBRATED`): the
+    /// position is the digital one, the centre of the counter's quarter line.
     pub const INVALID: AnalogFlags = AnalogFlags(1 << 5);
+    /// The normalised radius is further than `max_radius_error` from 1 (but not at the
+    /// centre): a stuck or mis-scaled channel, or interference.
+    pub const BAD_RADIUS: AnalogFlags = AnalogFlags(1 << 6);
 
     /// The raw bits.
     pub const fn bits(self) -> u32 {
@@ -226,13 +236,14 @@ impl BitOrAssign for AnalogFlags {
     }
 }
 
-const NAMES: [(AnalogFlags, &str); 6] = [
+const NAMES: [(AnalogFlags, &str); 7] = [
     (AnalogFlags::SATURATED, "SATURATED"),
     (AnalogFlags::DEAD_CHANNEL, "DEAD_CHANNEL"),
     (AnalogFlags::ZERO_RADIUS, "ZERO_RADIUS"),
     (AnalogFlags::DISAGREES_WITH_COUNT, "DISAGREES_WITH_COUNT"),
     (AnalogFlags::UNCALIBRATED, "UNCALIBRATED"),
     (AnalogFlags::INVALID, "INVALID"),
+    (AnalogFlags::BAD_RADIUS, "BAD_RADIUS"),
 ];
 
 impl fmt::Debug for AnalogFlags {
@@ -323,6 +334,8 @@ impl AnalogInterpolator {
         let radius = a.hypot(b);
         if radius < c.min_radius {
             flags |= AnalogFlags::ZERO_RADIUS;
+        } else if (radius - 1.0).abs() > c.max_radius_error {
+            flags |= AnalogFlags::BAD_RADIUS;
         }
         let tau_a = rough_tau(a, b);
         let k = c.first_quadrant_count;

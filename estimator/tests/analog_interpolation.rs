@@ -260,6 +260,20 @@ fn signals_at_the_centre_are_flagged() {
 }
 
 #[test]
+fn a_distorted_radius_is_flagged() {
+    let mut it = interp(0, CalibrationTable::none());
+    // Track a at 1.5 times its amplitude (a mis-scaled channel), b at zero.
+    let e = it.update([(MID + 1.5 * AMP).round() as u16, MID as u16], 2);
+    assert_invalid(&e, AnalogFlags::BAD_RADIUS, 2);
+    assert!((e.radius - 1.5).abs() < 1e-3);
+    // Within the band (a 30% mismatch) it is a position.
+    let p = 0.6;
+    let s = signals(p, 0.0);
+    let e = it.update(adc([0.7 * s[0], s[1]]), count_at(p, 0));
+    assert!(!e.flags.contains(AnalogFlags::INVALID), "{:?}", e.flags);
+}
+
+#[test]
 fn a_dead_channel_is_flagged_once_the_counter_moves_or_time_passes() {
     // Channel b stuck at 3000 while the shaft turns: flagged once the counter has moved two
     // counts since b last changed.

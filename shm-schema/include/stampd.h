@@ -69,6 +69,7 @@ extern "C" {
 #define STAMPD_ANALOG_DISAGREES_WITH_COUNT (1u << 3) /* analog and digital disagree */
 #define STAMPD_ANALOG_UNCALIBRATED (1u << 4)         /* no table: the rough position */
 #define STAMPD_ANALOG_INVALID (1u << 5)              /* unusable: the digital position */
+#define STAMPD_ANALOG_BAD_RADIUS (1u << 6)           /* radius out of band: distorted */
 
 /* Command.flags */
 #define STAMPD_COMMAND_ENABLE (1u << 0)

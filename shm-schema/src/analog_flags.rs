@@ -14,15 +14,18 @@ pub const ANALOG_DISAGREES_WITH_COUNT: u32 = 1 << 3;
 pub const ANALOG_UNCALIBRATED: u32 = 1 << 4;
 /// The analog position is unusable; `analog_position` is the digital one.
 pub const ANALOG_INVALID: u32 = 1 << 5;
+/// The signals' radius is out of its band (a stuck or mis-scaled channel, interference).
+pub const ANALOG_BAD_RADIUS: u32 = 1 << 6;
 
 /// Every analog flag with its name, in bit order.
-pub const ANALOG_FLAG_NAMES: [(u32, &str); 6] = [
+pub const ANALOG_FLAG_NAMES: [(u32, &str); 7] = [
     (ANALOG_SATURATED, "ANALOG_SATURATED"),
     (ANALOG_DEAD_CHANNEL, "ANALOG_DEAD_CHANNEL"),
     (ANALOG_ZERO_RADIUS, "ANALOG_ZERO_RADIUS"),
     (ANALOG_DISAGREES_WITH_COUNT, "ANALOG_DISAGREES_WITH_COUNT"),
     (ANALOG_UNCALIBRATED, "ANALOG_UNCALIBRATED"),
     (ANALOG_INVALID, "ANALOG_INVALID"),
+    (ANALOG_BAD_RADIUS, "ANALOG_BAD_RADIUS"),
 ];
 
 #[cfg(test)]
@@ -38,6 +41,6 @@ mod tests {
             assert!(name.starts_with("ANALOG_"), "{name}");
             seen |= bit;
         }
-        assert_eq!(seen, 0x3F);
+        assert_eq!(seen, 0x7F);
     }
 }

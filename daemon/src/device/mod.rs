@@ -30,8 +30,13 @@ pub trait Device: Send {
     fn write_dac(&mut self, volts: f64) -> Result<(), DeviceError>;
     /// Reads DAC output 1 back, volts.
     fn read_dac(&mut self) -> Result<f64, DeviceError>;
-    /// Freezes the device and reads system time and both channels into `out`.
+    /// Freezes the device and reads system time and both channels into `out` (and ADC
+    /// inputs 1 and 2, after [`Device::set_read_adc`]).
     fn freeze_read(&mut self, out: &mut Snapshot) -> Result<(), DeviceError>;
+    /// Whether [`Device::freeze_read`] also reads ADC inputs 1 and 2 (the analog encoder).
+    /// Devices without ADC inputs ignore it; their snapshot's `adc` stays 0, which the
+    /// analog interpolator flags as signals at the centre.
+    fn set_read_adc(&mut self, _on: bool) {}
     /// Tries to get a working connection again after an error.
     fn reconnect(&mut self) -> Result<(), DeviceError>;
     /// Virtual-clock backends: moves the device's time to `t_ns` since the loop started.
@@ -62,6 +67,9 @@ impl<D: Device + ?Sized> Device for Box<D> {
     }
     fn freeze_read(&mut self, out: &mut Snapshot) -> Result<(), DeviceError> {
         (**self).freeze_read(out)
+    }
+    fn set_read_adc(&mut self, on: bool) {
+        (**self).set_read_adc(on)
     }
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         (**self).reconnect()

@@ -1,7 +1,9 @@
 //! A [`Device`] over any register bus: the one implementation of freeze-and-read.
 
 use estimator::{RawPair, TriggerMode, REGISTER_DEPTH};
-use hw_sim::register_map::{DAC_FULL_SCALE_V, MODE_DELAY, MODE_NORMAL, MODE_SKIP, STATUS_ENABLE};
+use hw_sim::register_map::{
+    ADC_MAX, DAC_FULL_SCALE_V, MODE_DELAY, MODE_NORMAL, MODE_SKIP, STATUS_ENABLE,
+};
 
 use super::{ChannelSetup, Device, DeviceError, RegisterMap, Snapshot};
 
@@ -33,12 +35,18 @@ pub struct RegisterDevice<B> {
     bus: B,
     map: RegisterMap,
     name: &'static str,
+    read_adc: bool,
 }
 
 impl<B: RegisterBus> RegisterDevice<B> {
     /// A device called `name` on `bus` with register map `map`.
     pub fn new(bus: B, map: RegisterMap, name: &'static str) -> Self {
-        RegisterDevice { bus, map, name }
+        RegisterDevice {
+            bus,
+            map,
+            name,
+            read_adc: false,
+        }
     }
 
     /// The bus.
@@ -117,7 +125,16 @@ impl<B: RegisterBus> Device for RegisterDevice<B> {
                     self.read_stamp(first, regs.stamp_hi_offset, regs.stamp_lo_offset)?;
             }
         }
+        if self.read_adc {
+            for (v, addr) in out.adc.iter_mut().zip(self.map.adc) {
+                *v = (self.bus.get_long(addr)? & u32::from(ADC_MAX)) as u16;
+            }
+        }
         Ok(())
+    }
+
+    fn set_read_adc(&mut self, on: bool) {
+        self.read_adc = on;
     }
 
     fn reconnect(&mut self) -> Result<(), DeviceError> {

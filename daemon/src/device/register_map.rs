@@ -41,6 +41,14 @@ pub struct RegisterMap {
     pub dac: u16,
     /// Channels 1 and 2.
     pub channels: [ChannelRegisters; 2],
+    /// ADC inputs 1 and 2 (12-bit raw values in bits 11..0), read after the freeze when the
+    /// analog interpolator runs.
+    #[serde(default = "default_adc")]
+    pub adc: [u16; 2],
+}
+
+fn default_adc() -> [u16; 2] {
+    mg::ADC_IN
 }
 
 impl Default for RegisterMap {
@@ -62,6 +70,7 @@ impl Default for RegisterMap {
             system_time_lo: mg::SYSTEM_TIME_LO,
             dac: mg::DAC_OUT[0],
             channels: [channel(0), channel(1)],
+            adc: mg::ADC_IN,
         }
     }
 }

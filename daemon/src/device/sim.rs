@@ -27,6 +27,9 @@ impl Plant for BoxedPlant {
     fn counts(&self) -> [i64; 2] {
         self.0.counts()
     }
+    fn sample_adc(&mut self) -> Option<[u16; 2]> {
+        self.0.sample_adc()
+    }
 }
 
 /// hw-sim's simulator as a register bus.

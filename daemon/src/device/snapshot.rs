@@ -20,6 +20,9 @@ pub struct Snapshot {
     pub system_time: u64,
     /// Channels 1 and 2.
     pub channels: [ChannelSnapshot; 2],
+    /// ADC inputs 1 and 2, raw 12-bit codes sampled at the freeze (0 unless the device was
+    /// asked to read them, [`Device::set_read_adc`](super::Device::set_read_adc)).
+    pub adc: [u16; 2],
 }
 
 /// How one channel stores transitions.
