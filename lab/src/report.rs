@@ -236,7 +236,7 @@ fn scatter(
     Ok(())
 }
 
-fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
+pub(crate) fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     if !(lo.is_finite() && hi.is_finite()) {
         return (-1.0, 1.0);

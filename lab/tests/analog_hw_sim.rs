@@ -49,29 +49,41 @@ fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
     );
 }
 
+/// Runs `stamp-lab` with `args`: success, stdout, stderr.
+fn stamp_lab(args: &[&std::ffi::OsStr]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args(args)
+        .output()
+        .unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.success(), text(&out.stdout), text(&out.stderr))
+}
+
+/// Runs `stamp-lab` with `args`, which must succeed; its stdout.
+fn ok(args: &[&std::ffi::OsStr]) -> String {
+    let (success, stdout, stderr) = stamp_lab(args);
+    assert!(success, "{stderr}");
+    stdout
+}
+
 #[test]
 fn command_line_writes_table_plant_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let rec = seed_recording(dir.path());
-    let table = dir.path().join("table.toml");
-    let report = dir.path().join("report");
-    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-        .args([
-            "calibrate-analog".as_ref(),
-            rec.as_os_str(),
-            "-o".as_ref(),
-            table.as_os_str(),
-            "--report".as_ref(),
-            report.as_os_str(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let (table, report, plant) = (
+        dir.path().join("table.toml"),
+        dir.path().join("report"),
+        dir.path().join("p.toml"),
     );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let os = |s: &'static str| std::ffi::OsStr::new(s);
+    let text = ok(&[
+        os("calibrate-analog"),
+        rec.as_os_str(),
+        os("-o"),
+        table.as_os_str(),
+        os("--report"),
+        report.as_os_str(),
+    ]);
     assert!(text.contains("against the truth"), "{text}");
     let t = lab::analog::Table::load(&table).unwrap();
     assert_eq!((t.lines, t.points.len()), (1000, 600));
@@ -95,47 +107,51 @@ fn command_line_writes_table_plant_and_report() {
         "{md}"
     );
 
-    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-        .args(["diagnose-plant".as_ref(), rec.as_os_str()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("explained"));
-
-    let plant = dir.path().join("p.toml");
-    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-        .args([
-            "add-plant".as_ref(),
-            rec.as_os_str(),
-            "--effect".as_ref(),
-            "coulomb".as_ref(),
-            "-o".as_ref(),
-            plant.as_os_str(),
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(ok(&[os("diagnose-plant"), rec.as_os_str()]).contains("explained"));
+    ok(&[
+        os("add-plant"),
+        rec.as_os_str(),
+        os("--effect"),
+        os("coulomb"),
+        os("-o"),
+        plant.as_os_str(),
+    ]);
     Plant::load(&plant).unwrap();
+    let json = ok(&[
+        os("calibrate-analog"),
+        rec.as_os_str(),
+        os("--plant"),
+        plant.as_os_str(),
+        os("-o"),
+        table.as_os_str(),
+        os("--json"),
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(
+        v["truth"]["table_error"].as_f64().unwrap() < 0.005,
+        "{json}"
+    );
 
-    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-        .args([
-            "calibrate-analog".as_ref(),
-            dir.path().join("nowhere").as_os_str(),
-            "-o".as_ref(),
-            table.as_os_str(),
-        ])
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("nowhere"));
+    let nowhere = dir.path().join("nowhere");
+    let (success, _, stderr) = stamp_lab(&[
+        os("calibrate-analog"),
+        nowhere.as_os_str(),
+        os("-o"),
+        table.as_os_str(),
+    ]);
+    assert!(!success && stderr.contains("nowhere"), "{stderr}");
+    let (success, _, stderr) = stamp_lab(&[
+        os("add-plant"),
+        rec.as_os_str(),
+        os("--effect"),
+        os("stiction"),
+        os("-o"),
+        plant.as_os_str(),
+    ]);
+    assert!(
+        !success && stderr.contains("unknown plant effect `stiction`"),
+        "{stderr}"
+    );
 }
 
 /// The real-time side (`estimator::AnalogInterpolator`) with the table this calibration wrote:

@@ -5,6 +5,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+use crate::report::range;
+
 use super::{AnalogError, AnalogInput, Calibration, PlantDiagnosis, Verification};
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
@@ -232,15 +234,4 @@ fn draw(
         .draw()?;
     root.present()?;
     Ok(())
-}
-
-fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = v
-        .filter(|x| x.is_finite())
-        .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-    if lo > hi {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-9);
-    (lo - pad, hi + pad)
 }
