@@ -44,6 +44,8 @@ pub struct CycleRecord {
     pub new_transitions: u8,
     /// Simulated backends: true position of both disks at the freeze, counts.
     pub truth: Option<[f64; 2]>,
+    /// With `[analog]`: ADC inputs 1 and 2 at the freeze, raw 12-bit codes.
+    pub adc: Option<[u16; 2]>,
 }
 
 /// One event of the loop.

@@ -1,6 +1,8 @@
 //! File output: a `stampd-recording/1` of every cycle, written by the housekeeping thread.
 
-use std::path::Path;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 use recording::{
     Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, RecordingError,
@@ -12,11 +14,13 @@ use crate::events::CycleRecord;
 use crate::samples::{FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED};
 
 /// Writes cycles and stored transitions of the estimated channel as a recording, and the
-/// simulator's truth beside it when there is one.
+/// simulator's truth beside it when there is one. With `[analog]` the ADC samples of every
+/// cycle go to `analog.csv` in the recording (`recording/FORMAT.md`).
 #[derive(Debug)]
 pub struct Recorder {
     writer: RecordingWriter,
     truth: Option<TruthWriter>,
+    analog: Option<AnalogCsv>,
     has_reference: bool,
     estimate: usize,
     reference: usize,
@@ -61,9 +65,15 @@ impl Recorder {
         } else {
             None
         };
+        let analog = if config.analog.enabled {
+            Some(AnalogCsv::create(&dir.join(ANALOG_FILE))?)
+        } else {
+            None
+        };
         Ok(Recorder {
             writer,
             truth,
+            analog,
             has_reference,
             estimate: usize::from(ch.estimate - 1),
             reference: usize::from(ch.reference.max(1) - 1),
@@ -112,6 +122,9 @@ impl Recorder {
             self.rows_refused += 1;
             return Ok(());
         }
+        if let (Some(analog), Some(adc)) = (self.analog.as_mut(), r.adc) {
+            analog.write(s.cycle, s.freeze_ticks, adc)?;
+        }
         if let (Some(truth), Some(x)) = (self.truth.as_mut(), r.truth) {
             truth.write_cycle(TruthCycle {
                 cycle: s.cycle,
@@ -134,6 +147,52 @@ impl Recorder {
         if let Some(truth) = self.truth {
             truth.finish()?;
         }
+        if let Some(analog) = self.analog {
+            analog.finish()?;
+        }
         Ok(())
+    }
+}
+
+/// The optional `analog.csv` of a recording: `cycle,t,adc_a,adc_b` (the name and columns
+/// `hw-sim record` writes and stamp-lab reads).
+const ANALOG_FILE: &str = "analog.csv";
+
+#[derive(Debug)]
+struct AnalogCsv {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl AnalogCsv {
+    fn create(path: &Path) -> Result<Self, RecordingError> {
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(|e| io(path, e))?;
+        let mut out = BufWriter::new(file);
+        writeln!(out, "cycle,t,adc_a,adc_b").map_err(|e| io(path, e))?;
+        Ok(AnalogCsv {
+            path: path.to_path_buf(),
+            out,
+        })
+    }
+
+    fn write(&mut self, cycle: u64, t: u64, adc: [u16; 2]) -> Result<(), RecordingError> {
+        writeln!(self.out, "{cycle},{t},{},{}", adc[0], adc[1]).map_err(|e| io(&self.path, e))
+    }
+
+    fn finish(mut self) -> Result<(), RecordingError> {
+        self.out.flush().map_err(|e| io(&self.path, e))?;
+        self.out.get_ref().sync_all().map_err(|e| io(&self.path, e))
+    }
+}
+
+fn io(path: &Path, source: std::io::Error) -> RecordingError {
+    RecordingError::Io {
+        path: path.to_path_buf(),
+        action: "write",
+        source,
     }
 }

@@ -768,6 +768,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 transitions,
                 new_transitions,
                 truth: self.device.truth(),
+                adc: self.analog.is_some().then_some(self.snapshot.adc),
             };
             send(&self.events, &mut self.counters, Event::Cycle(record));
         }

@@ -381,3 +381,38 @@ fn without_analog_the_fields_stay_zero() {
         (0, 0, 0.0)
     );
 }
+
+#[test]
+fn recordings_carry_the_adc_samples_for_stamp_lab() {
+    let scenario = seed_scenario(&[]);
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let mut cfg = config("");
+    cfg.record.dir = Some(rec.clone());
+    let mut recorder = daemon::Recorder::create(&rec, &cfg, true).unwrap();
+    let (tx, rx) = crossbeam_channel::bounded(4096);
+    let mut servo = seed_loop(&scenario, &cfg, FaultSchedule::none()).with_events(tx);
+    let mut adc = Vec::new();
+    for _ in 0..600 {
+        servo.run_cycle();
+        while let Ok(e) = rx.try_recv() {
+            if let daemon::Event::Cycle(r) = e {
+                adc.push(r.adc.unwrap());
+                recorder.write(&r).unwrap();
+            }
+        }
+    }
+    recorder.finish().unwrap();
+    assert_eq!(adc.len(), 600);
+    let text = std::fs::read_to_string(rec.join("analog.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("cycle,t,adc_a,adc_b"));
+    assert_eq!(lines.count(), 600);
+    // stamp-lab reads the daemon's recording as it reads hw-sim's.
+    let input = lab::analog::AnalogInput::read(&rec, 0.1).unwrap();
+    assert_eq!(input.a.len(), 600);
+    assert_eq!(input.lines, 1000);
+    for (k, (a, b)) in input.a.iter().zip(&input.b).enumerate() {
+        assert_eq!([*a as u16, *b as u16], adc[k]);
+    }
+}
