@@ -132,6 +132,23 @@ fn command_line_writes_table_plant_and_report() {
         "{json}"
     );
 
+    let (success, _, stderr) = stamp_lab(&[
+        os("diagnose-plant"),
+        rec.as_os_str(),
+        os("--center"),
+        os("2048"),
+    ]);
+    assert!(!success && stderr.contains("--center"), "{stderr}");
+    assert!(ok(&[
+        os("diagnose-plant"),
+        rec.as_os_str(),
+        os("--center"),
+        os("2048,2047"),
+        os("--amplitude"),
+        os("1800,1790")
+    ])
+    .contains("explained"));
+
     let nowhere = dir.path().join("nowhere");
     let (success, _, stderr) = stamp_lab(&[
         os("calibrate-analog"),
@@ -161,11 +178,18 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
     let dir = tempfile::tempdir().unwrap();
     let rec = seed_recording(dir.path());
     let plant = Plant::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    // Settings other than the defaults on both sides: the normalisation must be the same.
+    let (center, amplitude) = ([2050.0, 2040.0], [1750.0, 1850.0]);
+    let signals = lab::analog::Signals { center, amplitude };
+    let input = AnalogInput::read_with(&rec, plant.current_per_volt, signals).unwrap();
     let cal = calibrate(&input, &plant, &TableConfig::default()).unwrap();
     let table = estimator::CalibrationTable::new(&cal.table.points).unwrap();
-    let mut rt =
-        estimator::AnalogInterpolator::new(estimator::AnalogConfig::default(), table).unwrap();
+    let cfg = estimator::AnalogConfig {
+        center,
+        amplitude,
+        ..estimator::AnalogConfig::default()
+    };
+    let mut rt = estimator::AnalogInterpolator::new(cfg, table).unwrap();
     let truth = input.truth.as_ref().unwrap();
     let (mut rough, mut corrected) = (Vec::new(), Vec::new());
     for (k, t) in truth.iter().enumerate() {

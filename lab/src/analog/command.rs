@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use super::{
     add_plant, calibrate, diagnose_plant, verify, AnalogError, AnalogInput, Plant, PlantEffect,
-    TableConfig, Verification,
+    Signals, TableConfig, Verification,
 };
 
 /// The analog encoder's subcommands (flattened into `stamp-lab`'s).
@@ -17,6 +17,9 @@ pub enum AnalogCommand {
         /// Plant file (default: the seed's table 2).
         #[arg(long)]
         plant: Option<PathBuf>,
+        /// How the ADC codes are normalised (as the estimator's `[analog]` settings).
+        #[command(flatten)]
+        signals: SignalArgs,
         /// The table file to write.
         #[arg(short = 'o', long = "out")]
         out: PathBuf,
@@ -34,6 +37,9 @@ pub enum AnalogCommand {
         /// Plant file (default: the seed's table 2).
         #[arg(long)]
         plant: Option<PathBuf>,
+        /// How the ADC codes are normalised (as the estimator's `[analog]` settings).
+        #[command(flatten)]
+        signals: SignalArgs,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -45,6 +51,9 @@ pub enum AnalogCommand {
         /// Plant file (default: the seed's table 2).
         #[arg(long)]
         plant: Option<PathBuf>,
+        /// How the ADC codes are normalised (as the estimator's `[analog]` settings).
+        #[command(flatten)]
+        signals: SignalArgs,
         /// The effect: coulomb, viscous, torque_ratio or cogging.
         #[arg(long, value_parser = parse_effect)]
         effect: PlantEffect,
@@ -54,18 +63,51 @@ pub enum AnalogCommand {
     },
 }
 
+/// The normalisation of the ADC codes: it must match the real-time side's for the table to hold.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SignalArgs {
+    /// ADC codes of the signals' zeros, `A,B` (default 2048,2048).
+    #[arg(long, value_delimiter = ',', num_args = 1, value_name = "A,B")]
+    center: Option<Vec<f64>>,
+    /// Amplitudes of the signals in ADC codes, `A,B` (default 1800,1800).
+    #[arg(long, value_delimiter = ',', num_args = 1, value_name = "A,B")]
+    amplitude: Option<Vec<f64>>,
+}
+
+impl SignalArgs {
+    fn signals(&self) -> Result<Signals, AnalogError> {
+        let pair = |v: &Option<Vec<f64>>, name: &str, default: [f64; 2]| match v.as_deref() {
+            None => Ok(default),
+            Some([a, b]) => Ok([*a, *b]),
+            Some(other) => Err(AnalogError::Calibration(format!(
+                "--{name}: expected two numbers A,B, got {other:?}"
+            ))),
+        };
+        let d = Signals::default();
+        Ok(Signals {
+            center: pair(&self.center, "center", d.center)?,
+            amplitude: pair(&self.amplitude, "amplitude", d.amplitude)?,
+        })
+    }
+}
+
 fn parse_effect(s: &str) -> Result<PlantEffect, String> {
     PlantEffect::parse(s).ok_or_else(|| {
         format!("unknown plant effect `{s}` (coulomb, viscous, torque_ratio, cogging)")
     })
 }
 
-fn load(rec: &Path, plant: Option<&Path>) -> Result<(AnalogInput, Plant), AnalogError> {
+fn load(
+    rec: &Path,
+    plant: Option<&Path>,
+    signals: &SignalArgs,
+) -> Result<(AnalogInput, Plant), AnalogError> {
     let p = match plant {
         Some(path) => Plant::load(path)?,
         None => Plant::default(),
     };
-    Ok((AnalogInput::read(rec, p.current_per_volt)?, p))
+    let input = AnalogInput::read_with(rec, p.current_per_volt, signals.signals()?)?;
+    Ok((input, p))
 }
 
 impl AnalogCommand {
@@ -76,11 +118,12 @@ impl AnalogCommand {
             AnalogCommand::CalibrateAnalog {
                 rec,
                 plant,
+                signals,
                 out,
                 report,
                 json,
             } => {
-                let (input, p) = load(rec, plant.as_deref())?;
+                let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let cal = calibrate(&input, &p, &cfg)?;
                 cal.table.save(out)?;
                 let v = verify(&input, &p, &cfg, &cal, report.is_some())?;
@@ -94,8 +137,13 @@ impl AnalogCommand {
                     summary(&v, out)
                 })
             }
-            AnalogCommand::DiagnosePlant { rec, plant, json } => {
-                let (input, p) = load(rec, plant.as_deref())?;
+            AnalogCommand::DiagnosePlant {
+                rec,
+                plant,
+                signals,
+                json,
+            } => {
+                let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let d = diagnose_plant(&input, &p, &cfg)?;
                 Ok(if *json {
                     serde_json::to_string_pretty(&d).unwrap_or_default() + "\n"
@@ -106,10 +154,11 @@ impl AnalogCommand {
             AnalogCommand::AddPlant {
                 rec,
                 plant,
+                signals,
                 effect,
                 out,
             } => {
-                let (input, p) = load(rec, plant.as_deref())?;
+                let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let before = verify(&input, &p, &cfg, &calibrate(&input, &p, &cfg)?, false)?;
                 let new = add_plant(&input, &p, *effect, &cfg)?;
                 let after = verify(&input, &new, &cfg, &calibrate(&input, &new, &cfg)?, false)?;

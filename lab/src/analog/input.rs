@@ -19,6 +19,62 @@ pub const DEAD_CHANNEL_SD: f64 = 5.0;
 /// A sample whose radius is below this fraction of the median radius has no usable angle.
 pub const MIN_RADIUS_FRACTION: f64 = 0.2;
 
+/// How the ADC codes are normalised before the angle is taken, as the real-time side's
+/// `estimator::AnalogConfig` (`center`, `amplitude`) does: the table is only valid with the
+/// same normalisation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signals {
+    /// ADC code of each signal's zero, `[a, b]`.
+    pub center: [f64; 2],
+    /// Amplitude of each signal, ADC codes.
+    pub amplitude: [f64; 2],
+}
+
+impl Default for Signals {
+    /// The estimator's default: centred at [`ADC_CENTER`], amplitudes of 1800 codes.
+    fn default() -> Self {
+        Signals {
+            center: [ADC_CENTER; 2],
+            amplitude: [1800.0; 2],
+        }
+    }
+}
+
+impl Signals {
+    /// τa = atan2(a', b')/2π in [0, 1) of the normalised codes `a' = (a − center)/amplitude`.
+    pub fn tau(&self, a: f64, b: f64) -> f64 {
+        let (x, y) = self.normalise(a, b);
+        let t = super::table::fract01(x.atan2(y) / TAU);
+        if t >= 1.0 {
+            0.0
+        } else {
+            t
+        }
+    }
+
+    /// The normalised codes.
+    pub fn normalise(&self, a: f64, b: f64) -> (f64, f64) {
+        (
+            (a - self.center[0]) / self.amplitude[0],
+            (b - self.center[1]) / self.amplitude[1],
+        )
+    }
+
+    /// Why the settings are unusable, if they are.
+    pub fn check(&self) -> Result<(), String> {
+        let ok = self.center.iter().all(|c| c.is_finite())
+            && self.amplitude.iter().all(|a| a.is_finite() && *a > 0.0);
+        if ok {
+            Ok(())
+        } else {
+            Err(format!(
+                "signals: centre {:?} and amplitude {:?} must be finite, the amplitudes positive",
+                self.center, self.amplitude
+            ))
+        }
+    }
+}
+
 /// One analog sample per servo cycle with what the calibration needs beside it.
 #[derive(Debug, Clone, Default)]
 pub struct AnalogInput {
@@ -36,22 +92,34 @@ pub struct AnalogInput {
     pub current: Vec<f64>,
     /// True position in lines at each sample, when a simulator's truth is beside the recording.
     pub truth: Option<Vec<f64>>,
+    /// How τa is taken from the codes.
+    pub signals: Signals,
 }
 
 impl AnalogInput {
-    /// The rough intra-line position τa = atan2(a, b)/2π in [0, 1) of the signals about
-    /// [`ADC_CENTER`] (as the real-time side, `estimator`'s analog module, computes it).
+    /// The rough intra-line position τa = atan2(a, b)/2π in [0, 1) of the normalised signals
+    /// ([`Signals::tau`], as the real-time side, `estimator`'s analog module, computes it).
     pub fn tau_a(&self) -> Vec<f64> {
         self.a
             .iter()
             .zip(&self.b)
-            .map(|(a, b)| rough_tau(*a, *b))
+            .map(|(a, b)| self.signals.tau(*a, *b))
             .collect()
     }
 
     /// Reads recording `dir` (its `cycles.csv` needs the command `u`) and `dir/analog.csv`,
     /// with `REC.truth.csv` if present; `current_per_volt` turns commands into amperes.
     pub fn read(dir: &Path, current_per_volt: f64) -> Result<AnalogInput, AnalogError> {
+        Self::read_with(dir, current_per_volt, Signals::default())
+    }
+
+    /// [`read`](Self::read) with the codes normalised by `signals` (the estimator's settings).
+    pub fn read_with(
+        dir: &Path,
+        current_per_volt: f64,
+        signals: Signals,
+    ) -> Result<AnalogInput, AnalogError> {
+        signals.check().map_err(AnalogError::Calibration)?;
         let rec = recording::Recording::read(dir)?;
         let cycles_path = dir.join(recording::CYCLES_FILE);
         let cpr = rec.meta.ch1.counts_per_rev;
@@ -69,6 +137,7 @@ impl AnalogInput {
         let mut input = AnalogInput {
             lines: cpr / 4,
             ts: 1.0 / rec.meta.servo_hz,
+            signals,
             ..AnalogInput::default()
         };
         for row in &rows {
@@ -94,20 +163,16 @@ impl AnalogInput {
             input.count.push(count);
             input.current.push(u * current_per_volt);
         }
-        check_signals(&path, &rows)?;
+        check_signals(&path, &rows, &signals)?;
         input.truth = read_truth(dir, &rows)?;
         Ok(input)
     }
 }
 
-/// τa = atan2(a − centre, b − centre)/2π in [0, 1) for ADC codes `a` (sine-like) and `b`.
+/// τa = atan2(a − centre, b − centre)/2π in [0, 1) for ADC codes `a` (sine-like) and `b`,
+/// with the default [`Signals`].
 pub fn rough_tau(a: f64, b: f64) -> f64 {
-    let t = super::table::fract01((a - ADC_CENTER).atan2(b - ADC_CENTER) / TAU);
-    if t >= 1.0 {
-        0.0
-    } else {
-        t
-    }
+    Signals::default().tau(a, b)
 }
 
 /// One row of `analog.csv` and its line in the file.
@@ -209,7 +274,11 @@ fn read_rows(path: &Path) -> Result<Vec<Row>, AnalogError> {
 
 /// Saturated codes, a dead channel and a vanishing radius are errors: each would give a wrong
 /// position without notice.
-pub(crate) fn check_signals(path: &Path, rows: &[Row]) -> Result<(), AnalogError> {
+pub(crate) fn check_signals(
+    path: &Path,
+    rows: &[Row],
+    signals: &Signals,
+) -> Result<(), AnalogError> {
     let saturated: Vec<&Row> = rows
         .iter()
         .filter(|r| [r.a, r.b].iter().any(|v| *v <= 0.0 || *v >= ADC_MAX))
@@ -240,7 +309,10 @@ pub(crate) fn check_signals(path: &Path, rows: &[Row]) -> Result<(), AnalogError
     }
     let radius: Vec<f64> = rows
         .iter()
-        .map(|r| (r.a - ADC_CENTER).hypot(r.b - ADC_CENTER))
+        .map(|r| {
+            let (x, y) = signals.normalise(r.a, r.b);
+            x.hypot(y)
+        })
         .collect();
     let mut sorted = radius.clone();
     sorted.sort_by(f64::total_cmp);
@@ -253,8 +325,8 @@ pub(crate) fn check_signals(path: &Path, rows: &[Row]) -> Result<(), AnalogError
             path,
             rows[k].line,
             format!(
-                "radius {:.1} ADC units about ({ADC_CENTER}, {ADC_CENTER}) is below {MIN_RADIUS_FRACTION} of the median {median:.1}: the angle is undefined",
-                radius[k]
+                "normalised radius {:.3} about {:?} is below {MIN_RADIUS_FRACTION} of the median {median:.3}: the angle is undefined",
+                radius[k], signals.center
             ),
         ));
     }

@@ -53,8 +53,8 @@ pub use calibrate::{calibrate, correct, rough_position, Calibration, MAX_MERGE_D
 pub use command::AnalogCommand;
 pub use error::AnalogError;
 pub use input::{
-    rough_tau, truth_analog_path, AnalogInput, ADC_CENTER, ADC_MAX, ANALOG_FILE, DEAD_CHANNEL_SD,
-    MIN_RADIUS_FRACTION,
+    rough_tau, truth_analog_path, AnalogInput, Signals, ADC_CENTER, ADC_MAX, ANALOG_FILE,
+    DEAD_CHANNEL_SD, MIN_RADIUS_FRACTION,
 };
 pub use plant::{Cogging, Discrete, Plant, COULOMB_SMOOTHING};
 pub use plant_effects::{
