@@ -13,6 +13,9 @@ pub enum ReferenceKind {
     Stamps,
     /// Channel 2's per-cycle counts, interpolated linearly between freezes.
     Counts,
+    /// No second encoder: a smoother over channel 1's own stamps driven by the plant model
+    /// with the recorded command (`lab/README.md`, "Without channel 2").
+    Plant,
 }
 
 impl ReferenceKind {
@@ -21,6 +24,7 @@ impl ReferenceKind {
         match self {
             ReferenceKind::Stamps => "ch2 stamps",
             ReferenceKind::Counts => "ch2 counts",
+            ReferenceKind::Plant => "plant smoother over ch1 stamps",
         }
     }
 }
@@ -106,7 +110,8 @@ pub struct Data {
     pub edges: Edges,
     /// The cycles.
     pub cycles: Cycles,
-    /// The reference's own quantization, channel-1 counts (one reference count).
+    /// The reference's own quantization, channel-1 counts (one reference count; 0 for the
+    /// plant reference).
     pub reference_step: f64,
     /// The lag from a change of sign of the drive to the change of [`Edges::side`], s:
     /// the time to cross the play, found as the lag that best explains the residual.
@@ -153,8 +158,33 @@ impl Data {
             ch2_edges.iter_mut().for_each(|p| p.1 = -p.1);
             cycles = self::cycles(rec, kind, &ch2_edges, ratio);
         }
+        Self::finish(rec, kind, &ch2_edges, cycles, ratio)
+    }
+
+    /// Prepares `rec` with the plant reference in place of channel 2 (whether or not the
+    /// recording has one): a fixed-interval smoother over channel 1's stamps driven by
+    /// `plant` with the recorded command.
+    pub fn with_plant(rec: &Recording, plant: &crate::analog::Plant) -> Result<Data, LabError> {
+        let points = crate::plant_reference::plant_points(rec, plant)?;
+        let cycles = cycles(rec, ReferenceKind::Stamps, &points, 1.0);
+        let mut data = Self::finish(rec, ReferenceKind::Stamps, &points, cycles, 1.0)?;
+        data.reference = ReferenceKind::Plant;
+        // A smoother has no quantization of its own.
+        data.reference_step = 0.0;
+        Ok(data)
+    }
+
+    /// The transitions and the side of the play, once the per-cycle reference is known.
+    fn finish(
+        rec: &Recording,
+        kind: ReferenceKind,
+        ch2_edges: &[(u64, f64)],
+        cycles: Cycles,
+        ratio: f64,
+    ) -> Result<Data, LabError> {
+        let meta = rec.meta.clone();
         let has_command = crate::data::has_command(rec);
-        let mut edges = edges(rec, kind, &ch2_edges, &cycles);
+        let mut edges = edges(rec, kind, ch2_edges, &cycles);
         let drive_side = sides(&cycles, has_command);
         let lag = best_lag(&edges, &drive_side, rec.meta.servo_hz);
         for i in 0..edges.len() {
@@ -227,7 +257,7 @@ fn cycles(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], ratio: f64) 
     let mut last = ch2.first().map(|p| p.1).unwrap_or(0.0);
     for c in &rec.cycles {
         let x = match kind {
-            ReferenceKind::Stamps => match interp.at(c.t) {
+            ReferenceKind::Stamps | ReferenceKind::Plant => match interp.at(c.t) {
                 Some(x) => x,
                 // Before the first or after the last reference edge: hold what is known.
                 None if ch2.last().is_some_and(|l| c.t > l.0) => ch2[ch2.len() - 1].1,
@@ -290,7 +320,7 @@ fn edges(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], cycles: &Cycl
         .zip(cycles.reference.iter().copied())
         .collect();
     let mut reference = Interpolator::new(match kind {
-        ReferenceKind::Stamps => ch2,
+        ReferenceKind::Stamps | ReferenceKind::Plant => ch2,
         ReferenceKind::Counts => &per_cycle,
     });
     let reversals = reversal_mask(cycles, rec.meta.servo_hz);

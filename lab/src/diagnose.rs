@@ -10,7 +10,7 @@
 use serde::Serialize;
 
 use crate::compare::{noise_floor, residuals};
-use crate::data::{Data, Edges};
+use crate::data::{Data, Edges, ReferenceKind};
 use crate::fit::{self, columns, dense, Gram};
 use crate::{freeze, Effect, Model};
 
@@ -57,6 +57,10 @@ pub struct Candidate {
     pub params: serde_json::Value,
     /// The likely physical cause.
     pub cause: String,
+    /// With the plant reference (no channel 2): the other physical cause the same residual
+    /// can have, which one encoder cannot tell apart unless the plant model is trusted.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ambiguous_with: Option<String>,
 }
 
 /// The diagnosis; its JSON is `stamp-lab diagnose --json`.
@@ -68,6 +72,8 @@ pub struct Diagnosis {
     pub noise_floor: f64,
     /// How the folds were formed.
     pub folds: &'static str,
+    /// Where the reference comes from ([`crate::ReferenceKind::name`]).
+    pub reference: &'static str,
     /// Significant candidates, the preferred first.
     pub candidates: Vec<Candidate>,
     /// Effects tried but not proposed, each with what it would explain alone.
@@ -427,7 +433,12 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         ));
     }
     clock_candidate(data, model, &mut candidates, &mut insignificant);
-    let verdict = match candidates.first() {
+    if data.reference == ReferenceKind::Plant {
+        for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
+            c.ambiguous_with = ambiguity(&c.effect).map(str::to_string);
+        }
+    }
+    let mut verdict = match candidates.first() {
         None => "no significant missing effect".to_string(),
         Some(c) => format!(
             "{} explains {:.1} % of the residual: {}",
@@ -436,10 +447,16 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
             c.cause
         ),
     };
+    if let Some(a) = candidates.first().and_then(|c| c.ambiguous_with.as_ref()) {
+        verdict += &format!(
+            " Ambiguous without a reference encoder: it can equally be {a}; only trusting the plant model tells them apart."
+        );
+    }
     Diagnosis {
         rms_before,
         noise_floor: noise_floor(&current),
         folds: r.scorer.folds.name,
+        reference: data.reference.name(),
         candidates,
         insignificant,
         verdict,
@@ -497,6 +514,24 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         rms_after: rms_before * (1.0 - explained.clamp(0.0, 1.0)).sqrt(),
         params,
         cause: e.cause().to_string(),
+        ambiguous_with: None,
+    }
+}
+
+/// What else an encoder effect found against the plant reference can be: a torque or a
+/// velocity the plant model lacks that moves the shaft with the same pattern.
+fn ambiguity(effect: &str) -> Option<&'static str> {
+    match effect {
+        "eccentricity" => Some(
+            "a once-per-revolution velocity ripple (a once-per-revolution torque ripple or an unbalanced load moving the shaft)",
+        ),
+        "line_errors" => Some(
+            "a torque periodic in the angle (cogging or torque ripple) moving the shaft with the same orders",
+        ),
+        "delay" | "torsion" => Some(
+            "an error in the plant model (inertia, torque constant, friction) that shifts the smoothed motion",
+        ),
+        _ => None,
     }
 }
 
@@ -522,6 +557,7 @@ fn clock_candidate(
         rms_after: timing.rms_ticks,
         params: serde_json::json!({ "ppm": ppm }),
         cause: Effect::ClockDrift.cause().to_string(),
+        ambiguous_with: None,
     };
     // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
     if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
@@ -539,8 +575,8 @@ impl Diagnosis {
     /// A human-readable summary.
     pub fn text(&self) -> String {
         let mut s = format!(
-            "residual rms {:.5} counts (noise floor {:.5}); cross-validation over {}\n",
-            self.rms_before, self.noise_floor, self.folds
+            "reference: {}\nresidual rms {:.5} counts (noise floor {:.5}); cross-validation over {}\n",
+            self.reference, self.rms_before, self.noise_floor, self.folds
         );
         if self.candidates.is_empty() {
             s += "no significant missing effect\n";
@@ -555,6 +591,11 @@ impl Diagnosis {
                 short_params(&c.params),
                 c.cause
             );
+            if let Some(a) = &c.ambiguous_with {
+                s += &format!(
+                    "   ambiguous: without a reference encoder this can equally be {a}; only trusting the plant model tells them apart\n"
+                );
+            }
         }
         if !self.insignificant.is_empty() {
             s += "not proposed (alone they would explain):";

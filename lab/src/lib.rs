@@ -8,8 +8,9 @@
 //! - [`Model`]: the effects ([`Effect`]) and their parameters, read from and written to
 //!   TOML; [`Model::corrections`] turns it into the [`estimator::Corrections`] the daemon
 //!   and [`replay`] apply to the stamps.
-//! - [`Data`]: a recording's channel-1 transitions with the reference (channel 2) and the
-//!   operating condition at each.
+//! - [`Data`]: a recording's channel-1 transitions with the reference (channel 2, or without
+//!   it [`Data::with_plant`]: a smoother over channel 1's stamps driven by the plant model)
+//!   and the operating condition at each.
 //! - [`compare`](compare()): the residual under a model and where it fails.
 //! - [`diagnose`](diagnose()): which missing effects explain the residual, cross-validated.
 //! - [`add`]: fit an effect jointly with the model's.
@@ -54,6 +55,7 @@ mod error;
 mod fit;
 mod freeze;
 mod model;
+mod plant_reference;
 #[cfg(feature = "cli")]
 mod progress;
 mod replay;

@@ -24,6 +24,8 @@ enum Command {
     Compare {
         /// Recording directory.
         rec: PathBuf,
+        #[command(flatten)]
+        reference: ReferenceArgs,
         /// Model file (default: the ideal model).
         #[arg(long)]
         model: Option<PathBuf>,
@@ -38,6 +40,8 @@ enum Command {
     Diagnose {
         /// Recording directory.
         rec: PathBuf,
+        #[command(flatten)]
+        reference: ReferenceArgs,
         /// Model file (default: the ideal model).
         #[arg(long)]
         model: Option<PathBuf>,
@@ -49,6 +53,8 @@ enum Command {
     Add {
         /// Recording directory.
         rec: PathBuf,
+        #[command(flatten)]
+        reference: ReferenceArgs,
         /// Model file (default: the ideal model).
         #[arg(long)]
         model: Option<PathBuf>,
@@ -107,6 +113,27 @@ enum Command {
     Analog(lab::analog::AnalogCommand),
 }
 
+/// Which reference the residual is taken against.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Reference {
+    /// Channel 2 when the recording has it, else the plant smoother (needs `--plant`).
+    Auto,
+    /// Channel 2 only.
+    Ch2,
+    /// The plant smoother over channel 1's stamps, even when channel 2 is there.
+    Plant,
+}
+
+#[derive(clap::Args)]
+struct ReferenceArgs {
+    /// The reference: channel 2, or a smoother over channel 1's stamps driven by the plant model.
+    #[arg(long, value_enum, default_value_t = Reference::Auto)]
+    reference: Reference,
+    /// Plant file (`[plant]`, lab/ANALOG.md) for the plant reference.
+    #[arg(long)]
+    plant: Option<PathBuf>,
+}
+
 /// Inputs larger than this (bytes of `cycles.csv` and `edges.csv`) show a progress bar.
 const LONG_INPUT: u64 = 20_000_000;
 
@@ -121,16 +148,42 @@ fn is_long(dir: &Path) -> bool {
 fn open(
     rec: &Path,
     model: Option<&Path>,
+    reference: &ReferenceArgs,
     what: &str,
 ) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
     let bar = Progress::new("reading", 3, is_long(rec));
     let context = || format!("recording {}", rec.display());
     let r = recording::Recording::read(rec).with_context(context)?;
     bar.phase("preparing", 1);
-    let data = lab::Data::new(&r).with_context(context)?;
+    let data = prepare(&r, reference).with_context(context)?;
     bar.phase(what, 2);
     let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
     Ok((r, data, m, bar))
+}
+
+/// The data against the chosen reference: channel 2, or the plant smoother.
+fn prepare(r: &recording::Recording, reference: &ReferenceArgs) -> Result<lab::Data> {
+    let plant = || -> Result<lab::Data> {
+        let Some(p) = &reference.plant else {
+            anyhow::bail!(
+                "the plant reference needs --plant P.toml (the recording has no channel 2, or --reference plant was given)"
+            );
+        };
+        let plant = lab::analog::Plant::load(p)?;
+        Ok(lab::Data::with_plant(r, &plant)?)
+    };
+    match reference.reference {
+        Reference::Plant => plant(),
+        Reference::Ch2 => Ok(lab::Data::new(r)?),
+        Reference::Auto => match lab::Data::new(r) {
+            Err(lab::LabError::NoReference) if reference.plant.is_some() => plant(),
+            Err(lab::LabError::NoReference) => Err(anyhow::anyhow!(
+                "{}; give --plant P.toml to use a smoother over channel 1's stamps driven by the plant model as the reference",
+                lab::LabError::NoReference
+            )),
+            d => Ok(d?),
+        },
+    }
 }
 
 /// Writes `text` to stdout; a closed pipe (`stamp-lab ... | head`) is not an error.
@@ -152,11 +205,12 @@ fn main() -> Result<()> {
         Command::Analog(c) => emit(&c.run()?)?,
         Command::Compare {
             rec,
+            reference,
             model,
             json,
             report,
         } => {
-            let (_, data, m, bar) = open(&rec, model.as_deref(), "comparing")?;
+            let (_, data, m, bar) = open(&rec, model.as_deref(), &reference, "comparing")?;
             let c = lab::compare(&data, &m);
             if let Some(dir) = report {
                 bar.phase("plotting", 2);
@@ -171,8 +225,13 @@ fn main() -> Result<()> {
                 emit(&c.text())?;
             }
         }
-        Command::Diagnose { rec, model, json } => {
-            let (_, data, m, bar) = open(&rec, model.as_deref(), "diagnosing")?;
+        Command::Diagnose {
+            rec,
+            reference,
+            model,
+            json,
+        } => {
+            let (_, data, m, bar) = open(&rec, model.as_deref(), &reference, "diagnosing")?;
             let d = lab::diagnose(&data, &m);
             bar.finish();
             if json {
@@ -183,11 +242,12 @@ fn main() -> Result<()> {
         }
         Command::Add {
             rec,
+            reference,
             model,
             effect,
             out,
         } => {
-            let (_, data, m, bar) = open(&rec, model.as_deref(), "fitting")?;
+            let (_, data, m, bar) = open(&rec, model.as_deref(), &reference, "fitting")?;
             let before = lab::compare(&data, &m);
             let new = lab::add(&data, &m, effect)?;
             bar.finish();
@@ -260,7 +320,15 @@ fn main() -> Result<()> {
             plot,
             json,
         } => {
-            let (r, data, m, bar) = open(&rec, model.as_deref(), "stepping")?;
+            let (r, data, m, bar) = open(
+                &rec,
+                model.as_deref(),
+                &ReferenceArgs {
+                    reference: Reference::Ch2,
+                    plant: None,
+                },
+                "stepping",
+            )?;
             let steps = lab::steps(&r, &data, &m, &effect, &ReplayConfig::default())?;
             bar.finish();
             if let Some(p) = plot {
