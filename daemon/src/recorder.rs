@@ -1,12 +1,10 @@
 //! File output: a `stampd-recording/1` of every cycle, written by the housekeeping thread.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use recording::{
-    Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, RecordingError,
-    RecordingWriter, SourceKind, TruthCycle, TruthWriter,
+    AnalogSample, AnalogWriter, Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta,
+    RecordingError, RecordingWriter, SourceKind, TruthCycle, TruthWriter,
 };
 
 use crate::config::Config;
@@ -20,7 +18,7 @@ use crate::samples::{FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED};
 pub struct Recorder {
     writer: RecordingWriter,
     truth: Option<TruthWriter>,
-    analog: Option<AnalogCsv>,
+    analog: Option<AnalogWriter>,
     has_reference: bool,
     estimate: usize,
     reference: usize,
@@ -66,7 +64,7 @@ impl Recorder {
             None
         };
         let analog = if config.analog.enabled {
-            Some(AnalogCsv::create(&dir.join(ANALOG_FILE))?)
+            Some(AnalogWriter::create(dir)?)
         } else {
             None
         };
@@ -123,7 +121,12 @@ impl Recorder {
             return Ok(());
         }
         if let (Some(analog), Some(adc)) = (self.analog.as_mut(), r.adc) {
-            analog.write(s.cycle, s.freeze_ticks, adc)?;
+            analog.write(&AnalogSample {
+                cycle: s.cycle,
+                t: s.freeze_ticks,
+                adc_a: adc[0],
+                adc_b: adc[1],
+            })?;
         }
         if let (Some(truth), Some(x)) = (self.truth.as_mut(), r.truth) {
             truth.write_cycle(TruthCycle {
@@ -151,48 +154,5 @@ impl Recorder {
             analog.finish()?;
         }
         Ok(())
-    }
-}
-
-/// The optional `analog.csv` of a recording: `cycle,t,adc_a,adc_b` (the name and columns
-/// `hw-sim record` writes and stamp-lab reads).
-const ANALOG_FILE: &str = "analog.csv";
-
-#[derive(Debug)]
-struct AnalogCsv {
-    path: PathBuf,
-    out: BufWriter<File>,
-}
-
-impl AnalogCsv {
-    fn create(path: &Path) -> Result<Self, RecordingError> {
-        let file = File::options()
-            .write(true)
-            .create_new(true)
-            .open(path)
-            .map_err(|e| io(path, e))?;
-        let mut out = BufWriter::new(file);
-        writeln!(out, "cycle,t,adc_a,adc_b").map_err(|e| io(path, e))?;
-        Ok(AnalogCsv {
-            path: path.to_path_buf(),
-            out,
-        })
-    }
-
-    fn write(&mut self, cycle: u64, t: u64, adc: [u16; 2]) -> Result<(), RecordingError> {
-        writeln!(self.out, "{cycle},{t},{},{}", adc[0], adc[1]).map_err(|e| io(&self.path, e))
-    }
-
-    fn finish(mut self) -> Result<(), RecordingError> {
-        self.out.flush().map_err(|e| io(&self.path, e))?;
-        self.out.get_ref().sync_all().map_err(|e| io(&self.path, e))
-    }
-}
-
-fn io(path: &Path, source: std::io::Error) -> RecordingError {
-    RecordingError::Io {
-        path: path.to_path_buf(),
-        action: "write",
-        source,
     }
 }

@@ -191,6 +191,7 @@ pub(crate) struct Row<'r> {
 const U64: &str = "an unsigned 64-bit integer";
 const I64: &str = "a signed 64-bit integer";
 const U32: &str = "an unsigned 32-bit integer";
+const U16: &str = "an unsigned 16-bit integer";
 const U8: &str = "a channel number (1 or 2)";
 const F64: &str = "a number";
 
@@ -219,6 +220,12 @@ impl Row<'_> {
 
     pub(crate) fn f64(&self, i: usize, column: &'static str) -> Result<f64, RecordingError> {
         parse_f64(self.cell(i)).ok_or_else(|| self.malformed(i, column, F64))
+    }
+
+    pub(crate) fn u16(&self, i: usize, column: &'static str) -> Result<u16, RecordingError> {
+        parse_u64(self.cell(i))
+            .and_then(|v| u16::try_from(v).ok())
+            .ok_or_else(|| self.malformed(i, column, U16))
     }
 
     pub(crate) fn channel(&self, i: usize, column: &'static str) -> Result<u8, RecordingError> {

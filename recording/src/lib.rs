@@ -14,11 +14,13 @@
 //! | `meta.toml` | what the numbers mean; written first | [`Meta`] |
 //! | `cycles.csv` | one row per servo cycle: what the daemon saw at each freeze | [`Cycle`] |
 //! | `edges.csv` | one row per stored transition, all channels, in time order | [`EdgeRow`] |
+//! | `analog.csv` | optional: the two ADC codes of each freeze ([`AnalogWriter`], [`read_analog`]) | [`AnalogSample`] |
 //!
 //! Readers ignore files, keys and columns they do not know; columns may come in any order and
 //! empty cells of optional columns mean `None`. A simulator's truth lives *beside* the
 //! directory, never inside: `REC.truth.csv` and `REC.truth-edges.csv` ([`truth_paths`],
-//! [`TruthWriter`], [`Truth`]).
+//! [`TruthWriter`], [`Truth`]), and with an analog channel `REC.truth-analog.csv`
+//! ([`truth_analog_path`], [`AnalogTruthWriter`], [`read_analog_truth`]).
 //!
 //! ## Units and conventions
 //! - Time `t`: device clock ticks (`u64`, [`Meta::clock_hz`] per second), unwrapped, never
@@ -71,6 +73,7 @@
 
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
+mod analog;
 mod csv_table;
 mod edge_position;
 mod error;
@@ -84,6 +87,10 @@ mod rows;
 mod truth;
 mod writer;
 
+pub use analog::{
+    read_analog, read_analog_truth, truth_analog_path, AnalogSample, AnalogTruthSample,
+    AnalogTruthWriter, AnalogWriter, ANALOG_FILE,
+};
 pub use csv_table::{DroppedRow, ReadMode};
 pub use edge_position::{position, EdgePosition};
 pub use error::RecordingError;

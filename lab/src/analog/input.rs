@@ -4,12 +4,11 @@
 
 use std::collections::HashMap;
 use std::f64::consts::TAU;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::AnalogError;
 
-/// The analog samples file inside a recording directory.
-pub const ANALOG_FILE: &str = "analog.csv";
+pub use recording::{truth_analog_path, ANALOG_FILE};
 /// Largest ADC code (12 bits).
 pub const ADC_MAX: f64 = 4095.0;
 /// The ADC code of zero volts: the centre of the Lissajous figure τa is measured about.
@@ -133,7 +132,7 @@ impl AnalogInput {
         let by_cycle: HashMap<u64, (i64, Option<f64>)> =
             rec.cycles.iter().map(|c| (c.cycle, (c.ch1, c.u))).collect();
         let path = dir.join(ANALOG_FILE);
-        let rows = read_rows(&path)?;
+        let rows = read_rows(dir, &path)?;
         let mut input = AnalogInput {
             lines: cpr / 4,
             ts: 1.0 / rec.meta.servo_hz,
@@ -184,84 +183,27 @@ pub(crate) struct Row {
     pub b: f64,
 }
 
-fn read_rows(path: &Path) -> Result<Vec<Row>, AnalogError> {
-    let text = std::fs::read_to_string(path).map_err(|e| AnalogError::io(path, e))?;
-    let mut lines = text.lines().enumerate();
-    let Some((_, header)) = lines.next() else {
+/// The rows of `analog.csv`, read by the `recording` crate (format errors name file, line and
+/// problem there); the lab adds only what the calibration needs: the file exists and has
+/// enough samples.
+fn read_rows(dir: &Path, path: &Path) -> Result<Vec<Row>, AnalogError> {
+    let Some(samples) = recording::read_analog(dir)? else {
         return Err(AnalogError::input(
             path,
-            1,
-            "empty file: expected the header cycle,t,adc_a,adc_b",
+            0,
+            "missing file: the calibration needs the ADC samples (cycle,t,adc_a,adc_b)",
         ));
     };
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let col = |name: &str| {
-        names.iter().position(|n| *n == name).ok_or_else(|| {
-            AnalogError::input(
-                path,
-                1,
-                format!("missing column `{name}` (header: {header})"),
-            )
-        })
-    };
-    let (ic, it, ia, ib) = (col("cycle")?, col("t")?, col("adc_a")?, col("adc_b")?);
-    let mut rows = Vec::new();
-    let mut last_cycle: Option<u64> = None;
-    for (k, text_line) in lines {
-        let line = k as u64 + 1;
-        if text_line.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = text_line.split(',').map(str::trim).collect();
-        if cells.len() != names.len() {
-            return Err(AnalogError::input(
-                path,
-                line,
-                format!("{} cells where the header has {}", cells.len(), names.len()),
-            ));
-        }
-        let num = |i: usize| -> Result<f64, AnalogError> {
-            cells[i]
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    AnalogError::input(
-                        path,
-                        line,
-                        format!("{}: `{}` is not a number", names[i], cells[i]),
-                    )
-                })
-        };
-        let cycle = cells[ic].parse::<u64>().map_err(|_| {
-            AnalogError::input(
-                path,
-                line,
-                format!("cycle: `{}` is not a cycle number", cells[ic]),
-            )
-        })?;
-        cells[it].parse::<u64>().map_err(|_| {
-            AnalogError::input(
-                path,
-                line,
-                format!("t: `{}` is not a tick count", cells[it]),
-            )
-        })?;
-        if last_cycle.is_some_and(|c| cycle <= c) {
-            return Err(AnalogError::input(
-                path,
-                line,
-                format!("cycle {cycle} does not increase"),
-            ));
-        }
-        last_cycle = Some(cycle);
-        rows.push(Row {
+    let rows: Vec<Row> = samples
+        .iter()
+        .zip(2u64..) // the header is line 1; the writer writes no blank lines
+        .map(|(s, line)| Row {
             line,
-            cycle,
-            a: num(ia)?,
-            b: num(ib)?,
-        });
-    }
+            cycle: s.cycle,
+            a: f64::from(s.adc_a),
+            b: f64::from(s.adc_b),
+        })
+        .collect();
     if rows.len() < 50 {
         return Err(AnalogError::input(
             path,
@@ -338,20 +280,12 @@ fn std_dev(v: &[f64]) -> f64 {
     (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / v.len() as f64).sqrt()
 }
 
-/// `REC.truth-analog.csv`: the simulator's true line position (`line_true`, lines) per analog sample.
-pub fn truth_analog_path(dir: &Path) -> PathBuf {
-    let cycles = recording::truth_paths(dir).cycles.into_os_string();
-    let text = cycles.to_string_lossy();
-    let base = text.strip_suffix(".truth.csv").unwrap_or(&text);
-    PathBuf::from(format!("{base}.truth-analog.csv"))
-}
-
 /// The truth beside the recording, if any, as the true position in lines per analog sample:
 /// `REC.truth-analog.csv` (`line_true`), else `REC.truth.csv` (`x_true` / 4).
 fn read_truth(dir: &Path, rows: &[Row]) -> Result<Option<Vec<f64>>, AnalogError> {
     let analog = truth_analog_path(dir);
     let by_cycle: HashMap<u64, f64> = if analog.exists() {
-        read_line_truth(&analog)?
+        read_line_truth(dir)?
     } else if recording::truth_paths(dir).cycles.exists() {
         let truth = recording::Truth::read(dir)?;
         truth
@@ -377,37 +311,7 @@ fn read_truth(dir: &Path, rows: &[Row]) -> Result<Option<Vec<f64>>, AnalogError>
         .map(Some)
 }
 
-fn read_line_truth(path: &Path) -> Result<HashMap<u64, f64>, AnalogError> {
-    let text = std::fs::read_to_string(path).map_err(|e| AnalogError::io(path, e))?;
-    let mut lines = text.lines().enumerate();
-    let header: Vec<&str> = lines
-        .next()
-        .map(|(_, h)| h.split(',').map(str::trim).collect())
-        .unwrap_or_default();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|n| *n == name)
-            .ok_or_else(|| AnalogError::input(path, 1, format!("missing column `{name}`")))
-    };
-    let (ic, il) = (col("cycle")?, col("line_true")?);
-    let mut out = HashMap::new();
-    for (k, l) in lines {
-        if l.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-        let bad = || AnalogError::input(path, k as u64 + 1, format!("malformed row `{l}`"));
-        let cycle = cells
-            .get(ic)
-            .and_then(|c| c.parse::<u64>().ok())
-            .ok_or_else(bad)?;
-        let line = cells
-            .get(il)
-            .and_then(|c| c.parse::<f64>().ok())
-            .filter(|v| v.is_finite())
-            .ok_or_else(bad)?;
-        out.insert(cycle, line);
-    }
-    Ok(out)
+fn read_line_truth(dir: &Path) -> Result<HashMap<u64, f64>, AnalogError> {
+    let rows = recording::read_analog_truth(dir)?.unwrap_or_default();
+    Ok(rows.iter().map(|r| (r.cycle, r.line_true)).collect())
 }
