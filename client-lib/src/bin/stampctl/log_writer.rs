@@ -5,7 +5,8 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::Receiver;
 use recording::{
-    Channel1Meta, Channel2Meta, Cycle, CycleColumns, Meta, RecordingWriter, SourceKind,
+    AnalogSample, AnalogWriter, Channel1Meta, Channel2Meta, Cycle, CycleColumns, Meta,
+    RecordingWriter, SourceKind,
 };
 use shm_schema::{EstimateSample, RawSnapshot, FLAG_DEVICE_ERROR, FLAG_LOST_STAMPS, TRIGGER_SKIP};
 
@@ -62,10 +63,50 @@ pub struct Written {
 
 /// The recording being written and where the next segment goes.
 struct Segment {
+    dir: PathBuf,
     writer: RecordingWriter,
+    /// `analog.csv`, from the first cycle whose estimate says the daemon's analog input is
+    /// enabled (the raw snapshot carries the ADC codes but not whether they mean anything).
+    analog: Option<AnalogWriter>,
     /// The daemon cycle of the segment's cycle 0.
     first_cycle: u64,
     has_ch2: bool,
+}
+
+impl Segment {
+    /// Hands the rows written so far to the OS.
+    fn flush(&mut self) -> anyhow::Result<()> {
+        self.writer.flush()?;
+        if let Some(a) = self.analog.as_mut() {
+            a.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Flushes, syncs and closes the segment's files.
+    fn finish(self) -> anyhow::Result<()> {
+        self.writer.finish()?;
+        if let Some(a) = self.analog {
+            a.finish()?;
+        }
+        Ok(())
+    }
+
+    /// Appends the cycle's ADC codes to `analog.csv` when the daemon's analog input is on.
+    fn write_analog(&mut self, m: &Message, cycle: u64) -> anyhow::Result<()> {
+        if self.analog.is_none() && m.estimate.is_some_and(|e| e.analog_enabled != 0) {
+            self.analog = Some(AnalogWriter::create(&self.dir)?);
+        }
+        if let Some(a) = self.analog.as_mut() {
+            a.write(&AnalogSample {
+                cycle,
+                t: m.raw.freeze_ticks,
+                adc_a: m.raw.adc_raw[0],
+                adc_b: m.raw.adc_raw[1],
+            })?;
+        }
+        Ok(())
+    }
 }
 
 /// Writes every message until the channel closes, then finishes the recording. Nothing is
@@ -81,11 +122,11 @@ pub fn run(setup: LogSetup, rx: Receiver<Message>) -> anyhow::Result<Written> {
     for m in std::iter::once(first).chain(rx.iter()) {
         write_one(&setup, &mut segment, &mut decoder, &m, &mut written)?;
         if last_flush.elapsed() >= FLUSH_EVERY {
-            segment.writer.flush()?;
+            segment.flush()?;
             last_flush = Instant::now();
         }
     }
-    segment.writer.finish()?;
+    segment.finish()?;
     Ok(written)
 }
 
@@ -107,9 +148,11 @@ fn open_segment(
         .extra
         .insert("segment".into(), (n as i64).into());
     let writer = RecordingWriter::create(&dir, &meta, columns(has_ch2))?;
-    written.segments.push(dir);
+    written.segments.push(dir.clone());
     Ok(Segment {
+        dir,
         writer,
+        analog: None,
         first_cycle: raw.cycle,
         has_ch2,
     })
@@ -167,7 +210,7 @@ fn write_one(
         // here (its first edge only gives the starting count again).
         let next = open_segment(setup, raw, written)?;
         let done = std::mem::replace(segment, next);
-        done.writer.finish()?;
+        done.finish()?;
         eprintln!(
             "stampctl log: channel 1 lost transitions at cycle {}: continuing in {}",
             raw.cycle,
@@ -197,9 +240,10 @@ fn write_one(
         written.lost_cycles += 1;
     }
     let e = m.estimate;
+    // A recording starts at cycle 0: cycles count from the first one recorded.
+    let cycle = raw.cycle - first_cycle;
     writer.write_cycle(Cycle {
-        // A recording starts at cycle 0: cycles count from the first one recorded.
-        cycle: raw.cycle - first_cycle,
+        cycle,
         t: raw.freeze_ticks,
         ch1: raw.channels[0].count,
         ch2: has_ch2.then_some(raw.channels[1].count),
@@ -209,6 +253,7 @@ fn write_one(
         a_est: e.map(|e| e.acceleration),
         flags: Some(flags),
     })?;
+    segment.write_analog(m, cycle)?;
     written.cycles += 1;
     Ok(())
 }
