@@ -41,7 +41,7 @@ use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use crate::clock::MonotonicClock;
 use crate::device::{DeviceConfig, DeviceError, MicroGiant, ScriptedPlant};
-use crate::plant::{Edge, Plant};
+use crate::plant::Plant;
 use crate::scenario::Scenario;
 use crate::simulator::Simulator;
 
@@ -82,28 +82,7 @@ pub const SCENARIO_ENV: &str = "HW_SIM_SCENARIO";
 /// Environment variable naming a [`DeviceConfig`] TOML for `tdOpen`.
 pub const DEVICE_ENV: &str = "HW_SIM_DEVICE";
 
-/// A boxed plant (the concrete plant is chosen at run time).
-struct BoxedPlant(Box<dyn Plant + Send>);
-
-impl Plant for BoxedPlant {
-    fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
-        self.0.advance(t_end_s, dac_volts, sink);
-    }
-    fn time_s(&self) -> f64 {
-        self.0.time_s()
-    }
-    fn truth_counts(&self) -> [f64; 2] {
-        self.0.truth_counts()
-    }
-    fn counts(&self) -> [i64; 2] {
-        self.0.counts()
-    }
-    fn sample_adc(&mut self) -> Option<[u16; 2]> {
-        self.0.sample_adc()
-    }
-}
-
-type OpenSimulator = Simulator<BoxedPlant, MonotonicClock>;
+type OpenSimulator = Simulator<Box<dyn Plant + Send>, MonotonicClock>;
 
 static DEVICE: Mutex<Option<OpenSimulator>> = Mutex::new(None);
 
@@ -219,11 +198,7 @@ fn open_from_env() -> Result<OpenSimulator, OpenError> {
         path: PathBuf::new(),
         message: e.to_string(),
     })?;
-    Ok(Simulator::new(
-        device,
-        BoxedPlant(plant),
-        MonotonicClock::new(),
-    ))
+    Ok(Simulator::new(device, plant, MonotonicClock::new()))
 }
 
 fn lock() -> MutexGuard<'static, Option<OpenSimulator>> {

@@ -41,3 +41,23 @@ pub trait Plant {
         None
     }
 }
+
+/// A boxed plant is a plant, so the concrete plant can be chosen at run time
+/// (`Simulator<Box<dyn Plant + Send>>`).
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
+        (**self).advance(t_end_s, dac_volts, sink);
+    }
+    fn time_s(&self) -> f64 {
+        (**self).time_s()
+    }
+    fn truth_counts(&self) -> [f64; 2] {
+        (**self).truth_counts()
+    }
+    fn counts(&self) -> [i64; 2] {
+        (**self).counts()
+    }
+    fn sample_adc(&mut self) -> Option<[u16; 2]> {
+        (**self).sample_adc()
+    }
+}

@@ -1,42 +1,27 @@
 //! The simulated backends: hw-sim's [`Simulator`] in the process, on the monotonic clock
 //! (`sim`) or on a virtual clock the loop advances (`virtual`).
 
-use hw_sim::{Clock, Edge, MicroGiant, MonotonicClock, Plant, Simulator, VirtualClock};
+use hw_sim::{Clock, MicroGiant, MonotonicClock, Plant, Simulator, VirtualClock};
 
 use super::{DeviceError, RegisterBus, RegisterDevice, RegisterMap};
 
-/// A plant chosen at run time.
-pub struct BoxedPlant(pub Box<dyn Plant + Send>);
-
-impl std::fmt::Debug for BoxedPlant {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("BoxedPlant")
-    }
-}
-
-impl Plant for BoxedPlant {
-    fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
-        self.0.advance(t_end_s, dac_volts, sink);
-    }
-    fn time_s(&self) -> f64 {
-        self.0.time_s()
-    }
-    fn truth_counts(&self) -> [f64; 2] {
-        self.0.truth_counts()
-    }
-    fn counts(&self) -> [i64; 2] {
-        self.0.counts()
-    }
-    fn sample_adc(&mut self) -> Option<[u16; 2]> {
-        self.0.sample_adc()
-    }
-}
+/// The plant behind a simulated device, chosen at run time (a scenario's world, or a
+/// scripted plant); hw-sim implements `Plant` for boxes.
+pub type BoxedPlant = Box<dyn Plant + Send>;
 
 /// hw-sim's simulator as a register bus.
-#[derive(Debug)]
 pub struct SimBus<P: Plant, C: Clock> {
     sim: Simulator<P, C>,
     virtual_clock: bool,
+}
+
+impl<P: Plant, C: Clock> std::fmt::Debug for SimBus<P, C> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimBus")
+            .field("time_s", &self.sim.time_s())
+            .field("virtual_clock", &self.virtual_clock)
+            .finish()
+    }
 }
 
 /// The `sim` backend: the simulator on the host's monotonic clock.
@@ -59,7 +44,7 @@ impl<P: Plant, C: Clock> SimBus<P, C> {
 impl SimDevice {
     /// A `sim` device: `device` wired to `plant`, in real time from now.
     pub fn sim(device: MicroGiant, plant: Box<dyn Plant + Send>) -> Self {
-        let sim = Simulator::new(device, BoxedPlant(plant), MonotonicClock::new());
+        let sim = Simulator::new(device, plant, MonotonicClock::new());
         let bus = SimBus {
             sim,
             virtual_clock: false,
@@ -71,7 +56,7 @@ impl SimDevice {
 impl VirtualDevice {
     /// A `virtual` device: `device` wired to `plant`, at virtual time zero.
     pub fn virtual_clock(device: MicroGiant, plant: Box<dyn Plant + Send>) -> Self {
-        let sim = Simulator::new(device, BoxedPlant(plant), VirtualClock::new());
+        let sim = Simulator::new(device, plant, VirtualClock::new());
         let bus = SimBus {
             sim,
             virtual_clock: true,
