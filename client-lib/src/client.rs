@@ -15,7 +15,7 @@ const SWEEP_INTERVAL: Duration = Duration::from_secs(1);
 /// A connection to the stampd serving one prefix and iceoryx2 root.
 ///
 /// Per-cycle calls ([`wait`](Self::wait), [`latest`](Self::latest),
-/// [`send_command`](Self::send_command), [`stats`](Self::stats),
+/// [`answer`](Self::answer), [`send_command`](Self::send_command), [`stats`](Self::stats),
 /// [`receive_raw`](Self::receive_raw)) do not allocate, except the 48 bytes iceoryx2 0.10
 /// allocates and frees inside each sent sample's loan (see the crate docs). Not `Send`:
 /// iceoryx2's single-threaded ports stay on the thread that opened them.
@@ -97,7 +97,9 @@ impl Client {
     }
 
     /// Sends a command answering the estimate of `cycle_answered` (controllers only); the
-    /// daemon applies it at the start of its next cycle and reports `cycle_answered` back in
+    /// daemon applies it at the start of its next cycle (same-cycle mode: in that cycle when
+    /// it arrives before the command deadline, see [`answer`](Self::answer)) and reports
+    /// `cycle_answered` back in
     /// [`EstimateSample::command_cycle`]. `flags`: [`COMMAND_ENABLE`](shm_schema::COMMAND_ENABLE),
     /// [`COMMAND_ZERO`](shm_schema::COMMAND_ZERO).
     pub fn send_command(
@@ -116,6 +118,17 @@ impl Client {
         self.ports_mut()?.send_command(&command)?;
         self.commands_sent += 1;
         Ok(())
+    }
+
+    /// Answers `estimate` with `volts` (enabled): the way to write a controller's loop,
+    /// `wait` then `answer`. With the daemon's same-cycle command on, an answer sent before
+    /// the estimate's [`command_deadline_ns`](EstimateSample::command_deadline_ns) is
+    /// written to the DAC in the estimate's own cycle; a later one at the next cycle, and
+    /// the daemon counts it late. Returns whether this answer was in time (always `true` in
+    /// the next-cycle mode, where every answer is applied at the start of the next cycle).
+    pub fn answer(&mut self, estimate: &EstimateSample, volts: f64) -> Result<bool, ClientError> {
+        self.send_command(estimate.cycle, volts, shm_schema::COMMAND_ENABLE)?;
+        Ok(in_time(estimate, monotonic_ns()))
     }
 
     /// The newest statistics the daemon published (it publishes every N cycles), `None`
@@ -252,6 +265,22 @@ impl Client {
             ClientError::DaemonGone
         }
     }
+}
+
+/// Whether an answer sent at host monotonic `now_ns` makes `estimate`'s command deadline.
+pub(crate) fn in_time(estimate: &EstimateSample, now_ns: u64) -> bool {
+    estimate.command_deadline_ns == 0 || now_ns < estimate.command_deadline_ns
+}
+
+/// `CLOCK_MONOTONIC` now, ns: the daemon's time base.
+fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// Opens the ports; services that outlived their daemon (held open by other clients) count

@@ -22,6 +22,9 @@ pub const STAMPD_OK: stampd_status_t = 0;
 pub const STAMPD_TIMEOUT: stampd_status_t = 1;
 /// Nothing received yet.
 pub const STAMPD_NO_DATA: stampd_status_t = 2;
+/// `stampd_answer`: sent, but after the estimate's command deadline (same-cycle mode): the
+/// daemon applies it at the next cycle.
+pub const STAMPD_LATE: stampd_status_t = 3;
 /// No daemon serves this prefix (or it is gone).
 pub const STAMPD_NO_DAEMON: stampd_status_t = -1;
 /// Another controller holds the command service.
@@ -188,6 +191,29 @@ pub unsafe extern "C" fn stampd_send_command(
     }
 }
 
+/// Answers the estimate `*estimate` with `volts` (enabled): `STAMPD_OK` when sent before
+/// its command deadline (or in the next-cycle mode), `STAMPD_LATE` when sent after it.
+///
+/// # Safety
+/// `client` is null or from [`stampd_open`] and not closed; `estimate` is null or points
+/// to a readable estimate.
+#[no_mangle]
+pub unsafe extern "C" fn stampd_answer(
+    client: *mut stampd_client_t,
+    estimate: *const EstimateSample,
+    volts: f64,
+) -> stampd_status_t {
+    // SAFETY: the caller's contract.
+    let (Some(c), Some(e)) = (unsafe { client.as_mut() }, unsafe { estimate.as_ref() }) else {
+        return STAMPD_INVALID_ARGUMENT;
+    };
+    match c.client.answer(e, volts) {
+        Ok(true) => STAMPD_OK,
+        Ok(false) => STAMPD_LATE,
+        Err(e) => status_of(&e),
+    }
+}
+
 /// Copies the newest statistics to `*out` (`STAMPD_NO_DATA` before the first).
 ///
 /// # Safety
@@ -234,6 +260,7 @@ pub extern "C" fn stampd_status_str(status: stampd_status_t) -> *const c_char {
         STAMPD_OK => c"ok",
         STAMPD_TIMEOUT => c"no new estimate within the timeout",
         STAMPD_NO_DATA => c"nothing received yet",
+        STAMPD_LATE => c"answered after the command deadline: applied at the next cycle",
         STAMPD_NO_DAEMON => c"no stampd serves this prefix (or it is gone)",
         STAMPD_CONTROLLER_BUSY => c"another controller holds the command service",
         STAMPD_INVALID_ARGUMENT => {

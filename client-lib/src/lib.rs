@@ -9,7 +9,7 @@
 //!
 //! The same calls are a C library (this crate builds as a `staticlib` and a `cdylib`,
 //! `libstampd_client.a` / `.so`), declared in `shm-schema/include/stampd.h`:
-//! `stampd_open`, `stampd_wait`, `stampd_latest`, `stampd_send_command`, `stampd_stats`,
+//! `stampd_open`, `stampd_wait`, `stampd_answer`, `stampd_latest`, `stampd_send_command`, `stampd_stats`,
 //! `stampd_close`, `stampd_status_str`. `examples/c/pid.c` is a C controller over it.
 //!
 //! The `stampctl` binary of this package holds the clients that come with stampd: `pid`
@@ -40,7 +40,7 @@
 //! ```
 //! use std::time::Duration;
 //!
-//! use shm_schema::{EstimateSample, COMMAND_ENABLE};
+//! use shm_schema::EstimateSample;
 //! use stampd_client::{Client, ClientRole, IpcConfig, WaitMode};
 //! use stampd_ipc::DaemonPorts;
 //!
@@ -56,7 +56,8 @@
 //!
 //! let estimate = client.wait(Duration::from_secs(5), WaitMode::Event)?;
 //! let volts = 0.01 * (12.0 - estimate.position); // a P controller towards 12 counts
-//! client.send_command(estimate.cycle, volts, COMMAND_ENABLE)?;
+//! let in_time = client.answer(&estimate, volts)?; // wait, then answer: one cycle's work
+//! assert!(in_time, "no command deadline: the daemon runs the next-cycle mode");
 //!
 //! let command = daemon.take_latest_command().ok_or("no command")?;
 //! assert_eq!(command.cycle_answered, 3);
@@ -75,10 +76,10 @@ mod wait_mode;
 pub use client::Client;
 pub use error::ClientError;
 pub use ffi::{
-    stampd_client_t, stampd_close, stampd_latest, stampd_open, stampd_send_command, stampd_stats,
-    stampd_status_str, stampd_status_t, stampd_wait, STAMPD_CONTROLLER_BUSY, STAMPD_INCOMPATIBLE,
-    STAMPD_INVALID_ARGUMENT, STAMPD_IPC_ERROR, STAMPD_NO_DAEMON, STAMPD_NO_DATA, STAMPD_OK,
-    STAMPD_TIMEOUT, STAMPD_WAIT_EVENT, STAMPD_WAIT_SPIN,
+    stampd_answer, stampd_client_t, stampd_close, stampd_latest, stampd_open, stampd_send_command,
+    stampd_stats, stampd_status_str, stampd_status_t, stampd_wait, STAMPD_CONTROLLER_BUSY,
+    STAMPD_INCOMPATIBLE, STAMPD_INVALID_ARGUMENT, STAMPD_IPC_ERROR, STAMPD_LATE, STAMPD_NO_DAEMON,
+    STAMPD_NO_DATA, STAMPD_OK, STAMPD_TIMEOUT, STAMPD_WAIT_EVENT, STAMPD_WAIT_SPIN,
 };
 pub use stampd_ipc::{ClientRole, IpcConfig, IpcLimits};
 pub use wait_mode::WaitMode;

@@ -156,7 +156,18 @@ fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
     let mut cmd = stampctl_cmd(
         &sb,
         "pid",
-        &["--profile", "constant", "--offset", "50", "--json"],
+        // Given gains: SIGTERM lands in the control loop, not in the identification.
+        &[
+            "--kp",
+            "0.01",
+            "--kd",
+            "0.0004",
+            "--profile",
+            "constant",
+            "--offset",
+            "50",
+            "--json",
+        ],
     );
     let child = cmd
         .stdout(std::process::Stdio::piped())

@@ -101,6 +101,15 @@ pub struct LoopSection {
     pub sync: bool,
     /// Synchronous mode: longest wait for a command, ms.
     pub sync_timeout_ms: u32,
+    /// Same-cycle command: after publishing a cycle's estimate the loop waits for the
+    /// answer to it until the command deadline and writes it in the same cycle.
+    pub same_cycle: bool,
+    /// Same-cycle command: the command deadline, as a fraction of the period after the
+    /// cycle's deadline (0.01 to 0.5).
+    pub command_deadline: f64,
+    /// Predict the estimate to the time the DAC is written (the horizon adds one period in
+    /// the next-cycle mode, the command deadline in the same-cycle mode).
+    pub horizon_to_dac: bool,
 }
 
 impl Default for LoopSection {
@@ -113,6 +122,9 @@ impl Default for LoopSection {
             max_cycles: 0,
             sync: false,
             sync_timeout_ms: 100,
+            same_cycle: false,
+            command_deadline: 0.2,
+            horizon_to_dac: false,
         }
     }
 }
@@ -213,8 +225,11 @@ pub struct DeviceSection {
 pub struct OutputSection {
     /// Commands are clamped to ±this, volts (0 < limit ≤ 10).
     pub limit_volts: f64,
-    /// With a controller attached, no fresh command for this many cycles → 0 V.
+    /// With a controller commanding, no fresh command for this many cycles → 0 V.
     pub watchdog_cycles: u32,
+    /// ... and for at least this long, ms (so a fast loop does not trip on an ordinary
+    /// scheduling delay of the controller).
+    pub watchdog_ms: f64,
 }
 
 impl Default for OutputSection {
@@ -222,6 +237,7 @@ impl Default for OutputSection {
         OutputSection {
             limit_volts: 10.0,
             watchdog_cycles: 3,
+            watchdog_ms: 2.0,
         }
     }
 }
@@ -522,6 +538,15 @@ impl Config {
         if l.sync_timeout_ms == 0 {
             return Err(("loop.sync_timeout_ms", "must be at least 1 ms".into()));
         }
+        if !(l.command_deadline.is_finite() && (0.01..=0.5).contains(&l.command_deadline)) {
+            return Err((
+                "loop.command_deadline",
+                format!(
+                    "{} is not a fraction of the period between 0.01 and 0.5",
+                    l.command_deadline
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -635,6 +660,12 @@ impl Config {
         }
         if o.watchdog_cycles == 0 {
             return Err(("output.watchdog_cycles", "must be at least 1 cycle".into()));
+        }
+        if !(o.watchdog_ms.is_finite() && (0.0..=10_000.0).contains(&o.watchdog_ms)) {
+            return Err((
+                "output.watchdog_ms",
+                format!("{} ms is not between 0 and 10000 ms", o.watchdog_ms),
+            ));
         }
         let r = &self.realtime;
         if !(1..=99).contains(&r.priority) {

@@ -100,6 +100,7 @@
 //! ```
 
 mod analog;
+mod command_watchdog;
 pub mod config;
 mod device;
 mod events;

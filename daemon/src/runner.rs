@@ -157,6 +157,9 @@ impl Timer for Box<dyn Timer + Send> {
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
         (**self).wait_until(deadline_ns)
     }
+    fn pause(&mut self, until_ns: u64) {
+        (**self).pause(until_ns)
+    }
 }
 
 /// Runs the daemon until `stop` is set (or `loop.max_cycles`): opens the device, starts

@@ -14,6 +14,7 @@ use estimator::{
 };
 use hw_sim::register_map::{STATUS_ENABLE, STATUS_OVERRUN};
 
+use crate::command_watchdog::{window_cycles, CommandWatchdog, Decision};
 use crate::config::{Backend, Config, StorageMode};
 use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
 use crate::events::{CycleRecord, Event, StatsSummary};
@@ -59,8 +60,15 @@ pub struct LoopSettings {
     pub glitch_counts: u64,
     /// Output limit, volts.
     pub limit_volts: f64,
-    /// Command watchdog, cycles.
+    /// Command watchdog window, cycles (the longer of `output.watchdog_cycles` and
+    /// `output.watchdog_ms`).
     pub watchdog_cycles: u32,
+    /// Same-cycle command: wait for the answer to each estimate until the command deadline
+    /// and write it in the same cycle.
+    pub same_cycle: bool,
+    /// Same-cycle command: the deadline, ns after the cycle's deadline (less than half the
+    /// period).
+    pub command_deadline_ns: u64,
     /// First reconnect back-off, cycles.
     pub reconnect_initial_cycles: u32,
     /// Longest reconnect back-off, cycles.
@@ -86,9 +94,19 @@ impl LoopSettings {
             mode,
             delay_units: ch.skip_delay,
         };
+        let period_ns = c.period_ns();
+        let command_deadline_ns = (c.servo.command_deadline * period_ns as f64).round() as u64;
+        // Predicting to the DAC write: one period later in the next-cycle mode, the command
+        // deadline in the same-cycle mode (the latest the answer is written).
+        let to_dac_ns = match (c.servo.horizon_to_dac, c.servo.same_cycle) {
+            (false, _) => 0,
+            (true, false) => period_ns,
+            (true, true) => command_deadline_ns,
+        };
+        let horizon_s = c.servo.horizon_us * 1e-6 + to_dac_ns as f64 * 1e-9;
         LoopSettings {
-            period_ns: c.period_ns(),
-            horizon_ticks: (c.servo.horizon_us * 1e-6 * c.estimator.clock_hz).round() as u64,
+            period_ns,
+            horizon_ticks: (horizon_s * c.estimator.clock_hz).round() as u64,
             stats_every: c.servo.stats_every,
             max_cycles: c.servo.max_cycles,
             sync: c.servo.sync && c.device.backend == Backend::Virtual,
@@ -104,7 +122,13 @@ impl LoopSettings {
             setup,
             glitch_counts: u64::from(ch.glitch_counts),
             limit_volts: c.output.limit_volts,
-            watchdog_cycles: c.output.watchdog_cycles,
+            watchdog_cycles: window_cycles(
+                c.output.watchdog_cycles,
+                c.output.watchdog_ms,
+                period_ns,
+            ),
+            same_cycle: c.servo.same_cycle,
+            command_deadline_ns,
             reconnect_initial_cycles: c.device.reconnect_initial_cycles,
             reconnect_max_cycles: c.device.reconnect_max_cycles,
             record_cycles: c.record.dir.is_some(),
@@ -133,6 +157,10 @@ pub struct Counters {
     pub watchdog_cycles: u64,
     /// Times the watchdog tripped.
     pub watchdog_trips: u64,
+    /// Cycles whose command was late (held, or answering an older estimate), not tripped.
+    pub commands_late: u64,
+    /// Cycles whose command answered the same cycle's estimate (same-cycle mode).
+    pub commands_same_cycle: u64,
     /// Cycles with lost stamps.
     pub lost_stamp_cycles: u64,
     /// Glitches.
@@ -158,12 +186,20 @@ enum Link {
     Down { retry_at: u64, backoff: u32 },
 }
 
-/// Command and watchdog state.
-#[derive(Clone, Copy, Debug)]
-struct CommandState {
-    last: Option<Command>,
-    cycles_without: u32,
-    tripped: bool,
+/// What is on the DAC: the voltage, the cycle its command answered, when it was written.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DacState {
+    volts: f64,
+    cycle: u64,
+    written_ns: u64,
+}
+
+impl DacState {
+    const ZERO: DacState = DacState {
+        volts: 0.0,
+        cycle: NO_CYCLE,
+        written_ns: 0,
+    };
 }
 
 /// The servo loop over a device `D`, a publisher `P` and a timer `T`.
@@ -187,7 +223,8 @@ pub struct ServoLoop<D, P, T> {
     pending_flags: u32,
     rt_flags: u32,
     link: Link,
-    command: CommandState,
+    watchdog: CommandWatchdog,
+    dac: DacState,
     last_position: f64,
     last_count: Option<i64>,
     newest_stamp_count: Option<i64>,
@@ -261,11 +298,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             pending_flags: 0,
             rt_flags: 0,
             link: Link::Up,
-            command: CommandState {
-                last: None,
-                cycles_without: 0,
-                tripped: false,
-            },
+            watchdog: CommandWatchdog::new(s.watchdog_cycles),
+            dac: DacState::ZERO,
             last_position: 0.0,
             last_count: None,
             newest_stamp_count: None,
@@ -413,7 +447,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     }
 
     /// Runs one cycle: waits for its deadline, applies the command, freezes, estimates and
-    /// publishes.
+    /// publishes. In the same-cycle mode it freezes, estimates and publishes first, then
+    /// waits (at most until the command deadline) for the answer to this estimate and
+    /// writes it.
     pub fn run_cycle(&mut self) -> CycleOutcome {
         if !self.started {
             self.started = true;
@@ -429,10 +465,17 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.wake_histogram[latency_bucket(latency_ns as i64)] += 1;
 
         let mut flags = core::mem::take(&mut self.pending_flags) | self.rt_flags;
-        let (volts, command_cycle) = self.next_command(cycle, &mut flags);
-        let device_ok = self.device_cycle(cycle, volts, &mut flags);
+        let device_ok = if self.s.same_cycle {
+            self.link_ready(cycle, &mut flags) && self.freeze(cycle, &mut flags)
+        } else {
+            let expected = self.last_published_cycle;
+            let (volts, answered) = self.command(cycle, expected, None, &mut flags);
+            self.link_ready(cycle, &mut flags)
+                && self.write_dac(cycle, volts, answered, &mut flags)
+                && self.freeze(cycle, &mut flags)
+        };
         let mut sample = if device_ok {
-            self.process_snapshot(cycle, volts, &mut flags)
+            self.process_snapshot(cycle, self.dac.volts, &mut flags)
         } else {
             self.failed_sample(cycle)
         };
@@ -441,62 +484,128 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             sample.flags |= FLAG_PREDICTED;
         }
         sample.wake_latency_ns = latency_ns as i64;
-        sample.command_volts = if device_ok { volts } else { 0.0 };
-        sample.command_cycle = command_cycle;
+        let dac = if device_ok { self.dac } else { DacState::ZERO };
+        sample.command_volts = dac.volts;
+        sample.command_cycle = dac.cycle;
+        sample.command_ns = dac.written_ns;
+        let command_deadline = deadline + self.s.command_deadline_ns;
+        if self.s.same_cycle {
+            sample.command_deadline_ns = command_deadline;
+        }
         self.publish(cycle, &mut sample, device_ok);
+        if self.s.same_cycle {
+            self.answer_same_cycle(cycle, command_deadline);
+        }
         self.account(cycle, wake);
         CycleOutcome { sample, device_ok }
     }
 
-    /// The voltage for this cycle and the cycle its command answered.
-    fn next_command(&mut self, cycle: u64, flags: &mut u32) -> (f64, u64) {
+    /// Same-cycle mode, after the publish: waits for the answer to `cycle` until
+    /// `command_deadline` (never longer: the rest of the cycle is bounded work), and writes
+    /// it, or the fallback the watchdog picks. Its flags go with the next sample, the first
+    /// to see this voltage on the DAC.
+    fn answer_same_cycle(&mut self, cycle: u64, command_deadline: u64) {
+        let answer = self.await_answer(cycle, command_deadline);
+        let mut flags = 0;
+        let (volts, answered) = self.command(cycle, Some(cycle), Some(answer), &mut flags);
+        if self.link == Link::Up {
+            let now = self.timer.now_ns();
+            self.device
+                .set_virtual_time(now.saturating_sub(self.start_ns));
+            self.write_dac(cycle, volts, answered, &mut flags);
+        }
+        self.pending_flags |= flags;
+    }
+
+    /// The newest command received until `until_ns` or until one answers `cycle`. In the
+    /// synchronous (lockstep) mode the wait is the lockstep's instead.
+    fn await_answer(&mut self, cycle: u64, until_ns: u64) -> Option<Command> {
+        if !self.publisher.controller_attached() {
+            return self.publisher.take_latest_command();
+        }
+        if self.s.sync {
+            return self.publisher.wait_command(cycle, self.s.sync_timeout);
+        }
+        let mut newest = None;
+        loop {
+            if let Some(c) = self.publisher.take_latest_command() {
+                newest = Some(c);
+                if c.cycle_answered >= cycle {
+                    return newest;
+                }
+            }
+            if self.timer.now_ns() >= until_ns {
+                return newest;
+            }
+            self.timer.pause(until_ns);
+        }
+    }
+
+    /// The voltage to write for `cycle` (next-cycle mode: taken from the publisher here;
+    /// same-cycle mode: `answer`, awaited), after the watchdog and the output limit.
+    /// `expected` is the cycle an on-time command answers. Returns the voltage and the
+    /// cycle its command answered.
+    fn command(
+        &mut self,
+        cycle: u64,
+        expected: Option<u64>,
+        answer: Option<Option<Command>>,
+        flags: &mut u32,
+    ) -> (f64, u64) {
         let attached = self.publisher.controller_attached();
-        let fresh = match (self.s.sync, self.last_published_cycle) {
-            (true, Some(answering)) if attached => {
-                self.publisher.wait_command(answering, self.s.sync_timeout)
-            }
-            _ => self.publisher.take_latest_command(),
+        let fresh = match answer {
+            Some(a) => a,
+            None => match (self.s.sync, expected) {
+                (true, Some(answering)) if attached => {
+                    self.publisher.wait_command(answering, self.s.sync_timeout)
+                }
+                _ => self.publisher.take_latest_command(),
+            },
         };
-        let st = &mut self.command;
-        match fresh {
-            Some(c) => {
-                st.last = Some(c);
-                st.cycles_without = 0;
+        let (volts, answered) = match self.watchdog.step(attached, fresh, expected) {
+            Decision::NoController => {
+                *flags |= FLAG_NO_CONTROLLER;
+                (0.0, NO_CYCLE)
             }
-            None => st.cycles_without = st.cycles_without.saturating_add(1),
-        }
-        if !attached {
-            st.last = None;
-            *flags |= FLAG_NO_CONTROLLER;
-            return (0.0, NO_CYCLE);
-        }
-        let expired = st.cycles_without >= self.s.watchdog_cycles;
-        if st.last.is_none() && !expired {
-            // Attached, first command not here yet: 0 V, and the watchdog's window runs.
-            return (0.0, NO_CYCLE);
-        }
-        let Some(c) = st.last.filter(|_| !expired) else {
-            *flags |= FLAG_WATCHDOG_TRIPPED;
-            self.counters.watchdog_cycles += 1;
-            if !st.tripped {
-                st.tripped = true;
-                self.counters.watchdog_trips += 1;
-                send(
-                    &self.events,
-                    &mut self.counters,
-                    Event::WatchdogTripped { cycle },
-                );
+            Decision::Waiting => (0.0, NO_CYCLE),
+            Decision::Tripped { new } => {
+                *flags |= FLAG_WATCHDOG_TRIPPED;
+                self.counters.watchdog_cycles += 1;
+                if new {
+                    self.counters.watchdog_trips += 1;
+                    send(
+                        &self.events,
+                        &mut self.counters,
+                        Event::WatchdogTripped { cycle },
+                    );
+                }
+                (0.0, NO_CYCLE)
             }
-            return (0.0, NO_CYCLE);
+            Decision::Apply {
+                command,
+                late,
+                cleared,
+            } => {
+                if cleared {
+                    send(
+                        &self.events,
+                        &mut self.counters,
+                        Event::WatchdogCleared { cycle },
+                    );
+                }
+                if late {
+                    self.counters.commands_late += 1;
+                } else if command.cycle_answered == cycle {
+                    self.counters.commands_same_cycle += 1;
+                }
+                (self.limit(&command, flags), command.cycle_answered)
+            }
         };
-        if st.tripped {
-            st.tripped = false;
-            send(
-                &self.events,
-                &mut self.counters,
-                Event::WatchdogCleared { cycle },
-            );
-        }
+        (volts, answered)
+    }
+
+    /// The command's voltage within the output limit (0 V unless enabled, NaN as 0 V).
+    fn limit(&self, c: &Command, flags: &mut u32) -> f64 {
         let limit = self.s.limit_volts;
         let enabled = c.flags & COMMAND_ENABLE != 0 && c.flags & COMMAND_ZERO == 0;
         let asked = if enabled { c.volts } else { 0.0 };
@@ -505,12 +614,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         if clamped.to_bits() != asked.to_bits() {
             *flags |= FLAG_OUTPUT_CLAMPED;
         }
-        (clamped, c.cycle_answered)
+        clamped
     }
 
-    /// Writes the DAC and reads the device; handles errors and reconnects. Whether the
-    /// snapshot is fresh.
-    fn device_cycle(&mut self, cycle: u64, volts: f64, flags: &mut u32) -> bool {
+    /// Whether the device link is up (reconnecting with back-off when it is down).
+    fn link_ready(&mut self, cycle: u64, flags: &mut u32) -> bool {
         if let Link::Down { retry_at, backoff } = self.link {
             if cycle < retry_at {
                 *flags |= FLAG_DEVICE_ERROR;
@@ -520,30 +628,55 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 return false;
             }
         }
-        let result = self.device.write_dac(volts).and_then(|()| {
-            self.freeze_ns = self.timer.now_ns();
-            self.device.freeze_read(&mut self.snapshot)
-        });
-        match result {
-            Ok(()) => true,
-            Err(error) => {
-                // Safe output first; if even that fails the reconnect path retries it.
-                let _ = self.device.write_dac(0.0);
-                let backoff = self.s.reconnect_initial_cycles;
-                self.link = Link::Down {
-                    retry_at: cycle + u64::from(backoff),
-                    backoff,
+        true
+    }
+
+    /// Writes `volts` (answering cycle `answered`) to the DAC; on failure the link goes down.
+    fn write_dac(&mut self, cycle: u64, volts: f64, answered: u64, flags: &mut u32) -> bool {
+        match self.device.write_dac(volts) {
+            Ok(()) => {
+                self.dac = DacState {
+                    volts,
+                    cycle: answered,
+                    written_ns: self.timer.now_ns(),
                 };
-                self.counters.device_errors += 1;
-                *flags |= FLAG_DEVICE_ERROR;
-                send(
-                    &self.events,
-                    &mut self.counters,
-                    Event::DeviceError { cycle, error },
-                );
+                true
+            }
+            Err(error) => {
+                self.device_failed(cycle, error, flags);
                 false
             }
         }
+    }
+
+    /// Freezes and reads the device; on failure the link goes down.
+    fn freeze(&mut self, cycle: u64, flags: &mut u32) -> bool {
+        self.freeze_ns = self.timer.now_ns();
+        match self.device.freeze_read(&mut self.snapshot) {
+            Ok(()) => true,
+            Err(error) => {
+                self.device_failed(cycle, error, flags);
+                false
+            }
+        }
+    }
+
+    fn device_failed(&mut self, cycle: u64, error: DeviceError, flags: &mut u32) {
+        // Safe output first; if even that fails the reconnect path retries it.
+        let _ = self.device.write_dac(0.0);
+        self.dac = DacState::ZERO;
+        let backoff = self.s.reconnect_initial_cycles;
+        self.link = Link::Down {
+            retry_at: cycle + u64::from(backoff),
+            backoff,
+        };
+        self.counters.device_errors += 1;
+        *flags |= FLAG_DEVICE_ERROR;
+        send(
+            &self.events,
+            &mut self.counters,
+            Event::DeviceError { cycle, error },
+        );
     }
 
     fn try_reconnect(&mut self, cycle: u64, backoff: u32, flags: &mut u32) -> bool {
@@ -554,6 +687,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             .and_then(|()| self.device.write_dac(0.0));
         if result.is_ok() {
             self.link = Link::Up;
+            self.dac = DacState::ZERO;
             self.decoders = [RegisterDecoder::new(); 2];
             self.estimator.reset();
             if let Some(m) = &mut self.model {
@@ -854,6 +988,17 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             device_errors: c.device_errors,
             reconnects: c.reconnects,
             watchdog_trips: c.watchdog_trips,
+            commands_late: c.commands_late,
+            commands_same_cycle: c.commands_same_cycle,
+            watchdog_cycles: c.watchdog_cycles,
+            command_deadline_ns: if self.s.same_cycle {
+                self.s.command_deadline_ns
+            } else {
+                0
+            },
+            time_stuck_cycles: 0,
+            time_stuck_episodes: 0,
+            nonfinite_cycles: 0,
             glitches: c.glitches,
             lost_stamp_cycles: c.lost_stamp_cycles,
             wake_latency_min_ns: self.latency.min_ns() as i64,

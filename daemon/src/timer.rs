@@ -8,6 +8,13 @@ pub trait Timer {
     /// Waits until `deadline_ns` (returns at once when it has passed) and returns the
     /// wake-up time.
     fn wait_until(&mut self, deadline_ns: u64) -> u64;
+    /// A short pause inside a busy wait that ends by `until_ns` (the same-cycle command's
+    /// wait): a spin-loop hint in real time; virtual time jumps to `until_ns`, since nothing
+    /// else can happen meanwhile on a virtual clock.
+    fn pause(&mut self, until_ns: u64) {
+        let _ = until_ns;
+        std::hint::spin_loop();
+    }
 }
 
 /// `CLOCK_MONOTONIC` now, ns.
@@ -98,5 +105,9 @@ impl Timer for VirtualTimer {
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
         self.now_ns = self.now_ns.max(deadline_ns);
         self.now_ns
+    }
+
+    fn pause(&mut self, until_ns: u64) {
+        self.now_ns = self.now_ns.max(until_ns);
     }
 }

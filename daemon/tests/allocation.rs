@@ -84,6 +84,33 @@ fn the_loop_allocates_nothing_per_cycle() {
     assert!((last.velocity - 3000.0).abs() < 1.0, "{}", last.velocity);
 }
 
+#[test]
+fn the_same_cycle_loop_allocates_nothing_per_cycle() {
+    let s = common::settings("[loop]\nstats_every = 100\nsame_cycle = true\n");
+    assert!(s.same_cycle);
+    // Answers two cycles in three: the wait runs to the command deadline on the third.
+    let publisher = MemoryPublisher::new(256).with_responder(common::responder(|e| {
+        (e.cycle % 3 != 0).then_some(0.001 * (e.cycle % 7) as f64)
+    }));
+    let dev = common::device(common::constant(3000.0), FaultSchedule::none());
+    let mut servo = common::virtual_loop(s, dev, publisher);
+    for _ in 0..1000 {
+        servo.run_cycle();
+    }
+    reset();
+    ARMED.with(|a| a.set(true));
+    for _ in 0..20_000 {
+        servo.run_cycle();
+    }
+    ARMED.with(|a| a.set(false));
+    let n = allocations();
+    assert_eq!(n, 0, "{n} allocations in 20 000 cycles");
+    let c = servo.counters();
+    assert!(c.commands_same_cycle > 10_000, "{c:?}");
+    assert!(c.commands_late > 5_000, "{c:?}");
+    assert_eq!(c.overruns, 0);
+}
+
 /// Every effect stamp-lab fits: a per-transition table, delay, torsion, play with a lag,
 /// clock drift.
 const MODEL: &str = r#"

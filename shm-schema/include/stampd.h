@@ -4,8 +4,9 @@
  * The structs mirror the Rust types of the `shm-schema` crate exactly (same field names,
  * order, sizes, alignments and offsets; shm-schema's tests compile this header and compare
  * every field against the Rust layout). Every `_reserved` field is padding made explicit and
- * is written as zero. Layout versions: EstimateSample v2 (analog fields), every other type v1
- * (the iceoryx2 type names are "stampd::EstimateSample::v2", "stampd::RawSnapshot::v1", ...).
+ * is written as zero. Layout versions: EstimateSample v3 (analog fields, command
+ * times), Stats v2 (command and time-register counters), every other type v1 (the iceoryx2
+ * type names are "stampd::EstimateSample::v3", "stampd::RawSnapshot::v1", ...).
  *
  * The functions at the end are implemented by client-lib (libstampd_client, built as a
  * static and a shared library); this header only declares them.
@@ -104,13 +105,16 @@ typedef struct stampd_estimate_sample {
     uint8_t reference_valid;
     uint8_t _reserved[3];
     int64_t wake_latency_ns; /* wake time - deadline */
-    double command_volts;    /* volts applied to the DAC this cycle */
-    uint64_t command_cycle;  /* cycle the applied command answered (STAMPD_NO_CYCLE: none) */
+    double command_volts;    /* volts on the DAC at this freeze */
+    uint64_t command_cycle;  /* cycle that command answered (STAMPD_NO_CYCLE: none) */
     double analog_position;  /* analog sin/cos interpolation, counts, table-corrected */
     double analog_rough;     /* the same before the calibration table, counts */
     uint32_t analog_flags;   /* STAMPD_ANALOG_* */
     uint8_t analog_enabled;  /* 1 when the daemon runs the analog interpolator */
     uint8_t _reserved_analog[3];
+    uint64_t command_ns;          /* host monotonic ns the DAC was written with command_volts */
+    uint64_t command_deadline_ns; /* same-cycle mode: an answer before this (host monotonic
+                                     ns) is applied in this cycle; 0: next-cycle mode */
 } stampd_estimate_sample_t;
 
 /* One (count, stamp) register pair as read. */
@@ -172,6 +176,13 @@ typedef struct stampd_stats {
     uint8_t rt_obtained;
     uint8_t _reserved[3];
     uint64_t wake_latency_histogram[STAMPD_LATENCY_BUCKETS];
+    uint64_t commands_late;       /* cycles whose command was late (not watchdog trips) */
+    uint64_t commands_same_cycle; /* cycles whose command answered the same cycle */
+    uint64_t watchdog_cycles;     /* cycles at 0 V with the watchdog tripped */
+    uint64_t command_deadline_ns; /* same-cycle mode's deadline after the cycle start; 0: off */
+    uint64_t time_stuck_cycles;   /* cycles whose freeze time did not advance */
+    uint64_t time_stuck_episodes; /* stuck system-time episodes */
+    uint64_t nonfinite_cycles;    /* cycles whose estimate was not finite */
 } stampd_stats_t;
 
 /* A controller's command ("<prefix>/command"). */
@@ -195,11 +206,11 @@ typedef struct stampd_command {
     STAMPD_STATIC_ASSERT(STAMPD_ALIGNOF(type) == 8, #type " has the wrong alignment")
 
 STAMPD_CHECK_LAYOUT(stampd_sample_quality_t, 24);
-STAMPD_CHECK_LAYOUT(stampd_estimate_sample_t, 160);
+STAMPD_CHECK_LAYOUT(stampd_estimate_sample_t, 176);
 STAMPD_CHECK_LAYOUT(stampd_raw_stamp_pair_t, 16);
 STAMPD_CHECK_LAYOUT(stampd_raw_channel_t, 104);
 STAMPD_CHECK_LAYOUT(stampd_raw_snapshot_t, 272);
-STAMPD_CHECK_LAYOUT(stampd_stats_t, 648);
+STAMPD_CHECK_LAYOUT(stampd_stats_t, 704);
 STAMPD_CHECK_LAYOUT(stampd_command_t, 32);
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, quality) == 80, "estimate quality offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, flags) == 104, "estimate flags offset");
@@ -221,6 +232,8 @@ typedef enum stampd_status {
     STAMPD_OK = 0,
     STAMPD_TIMEOUT = 1,           /* no new estimate within the timeout */
     STAMPD_NO_DATA = 2,           /* nothing received yet */
+    STAMPD_LATE = 3,              /* stampd_answer: sent after the estimate's command deadline;
+                                     the daemon applies it at the next cycle */
     STAMPD_NO_DAEMON = -1,        /* no daemon serves this prefix (or it is gone) */
     STAMPD_CONTROLLER_BUSY = -2,  /* another controller holds the command service */
     STAMPD_INVALID_ARGUMENT = -3, /* null pointer, bad prefix or root, bad mode, or a command
@@ -246,6 +259,13 @@ stampd_status_t stampd_open(const char *prefix, const char *root, int controller
  * copies it to *out. mode: STAMPD_WAIT_EVENT or STAMPD_WAIT_SPIN. Does not allocate. */
 stampd_status_t stampd_wait(stampd_client_t *client, uint64_t timeout_ns, int mode,
                             stampd_estimate_sample_t *out);
+
+/* Answers the estimate *estimate with `volts` (enabled; controllers only): wait, then
+ * answer. STAMPD_OK when sent before the estimate's command_deadline_ns (same-cycle mode:
+ * written to the DAC in the estimate's own cycle) or in the next-cycle mode; STAMPD_LATE
+ * when sent after it (applied at the next cycle). */
+stampd_status_t stampd_answer(stampd_client_t *client, const stampd_estimate_sample_t *estimate,
+                              double volts);
 
 /* Copies the newest estimate received so far to *out, without waiting. */
 stampd_status_t stampd_latest(stampd_client_t *client, stampd_estimate_sample_t *out);

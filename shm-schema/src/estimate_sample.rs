@@ -38,7 +38,7 @@ const _: () = assert!(align_of::<SampleQuality>() == 8);
 /// `CLOCK_MONOTONIC` nanoseconds, comparable with the client's own monotonic clock.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
-#[type_name("stampd::EstimateSample::v2")]
+#[type_name("stampd::EstimateSample::v3")]
 pub struct EstimateSample {
     /// Estimate samples published by this daemon run, from 0, without gaps: a gap seen by a
     /// client means the client lost samples.
@@ -74,9 +74,12 @@ pub struct EstimateSample {
     pub _reserved: [u8; 3],
     /// Wake-up latency of this cycle (wake time − deadline), ns, as cyclictest measures it.
     pub wake_latency_ns: i64,
-    /// The voltage applied to the DAC in this cycle (after clamping, 0 V when forced off).
+    /// The voltage on the DAC at this freeze (after clamping, 0 V when forced off): in the
+    /// next-cycle command mode the command written just before this freeze, in the
+    /// same-cycle mode the one written in the previous cycle, after its estimate.
     pub command_volts: f64,
-    /// The cycle the applied command answered ([`NO_CYCLE`] when none was applied).
+    /// The cycle the command in [`command_volts`](Self::command_volts) answered ([`NO_CYCLE`]
+    /// when none was applied).
     pub command_cycle: u64,
     /// High-resolution position from the analog sin/cos interpolator at the freeze, counts
     /// of channel 1 (count `c` the cell centred on `c`), corrected by the calibration table;
@@ -92,9 +95,18 @@ pub struct EstimateSample {
     pub analog_enabled: u8,
     /// Zero.
     pub _reserved_analog: [u8; 3],
+    /// Host monotonic time the DAC was written with [`command_volts`](Self::command_volts),
+    /// ns (0 when it was not written): the command round trip is this minus the
+    /// [`publish_ns`](Self::publish_ns) of the estimate of
+    /// [`command_cycle`](Self::command_cycle).
+    pub command_ns: u64,
+    /// Same-cycle command mode: an answer to this estimate that arrives before this host
+    /// monotonic time, ns, is written to the DAC in this cycle; a later one in the next.
+    /// 0 in the next-cycle mode (every answer is applied at the start of the next cycle).
+    pub command_deadline_ns: u64,
 }
 
-const _: () = assert!(size_of::<EstimateSample>() == 160);
+const _: () = assert!(size_of::<EstimateSample>() == 176);
 const _: () = assert!(align_of::<EstimateSample>() == 8);
 
 impl EstimateSample {

@@ -2,7 +2,7 @@
 //!
 //! The plain data that the stampd daemon shares over [iceoryx2] shared memory, and the names
 //! of the services it lives on. Every type is `#[repr(C)]`, `Copy`, [`ZeroCopySend`] with an
-//! explicit versioned type name (`stampd::EstimateSample::v2`, ...), and its size, alignment
+//! explicit versioned type name (`stampd::EstimateSample::v3`, ...), and its size, alignment
 //! and padding are fixed at compile time: no implicit padding, every hole is a `_reserved`
 //! field that is written as zero. iceoryx2 compares type name, size and alignment when a
 //! client opens a service, so a client built against another version of a type is refused

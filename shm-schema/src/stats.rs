@@ -47,7 +47,7 @@ pub const fn latency_bucket(ns: i64) -> usize {
 /// every N cycles (configured in the daemon).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("stampd::Stats::v1")]
+#[type_name("stampd::Stats::v2")]
 pub struct Stats {
     /// Stats samples published by this daemon run, from 0.
     pub sequence: u64,
@@ -91,9 +91,25 @@ pub struct Stats {
     pub _reserved: [u8; 3],
     /// Wake-up latency histogram: cycles per bucket, edges as in [`latency_bucket_lower_ns`].
     pub wake_latency_histogram: [u64; LATENCY_BUCKETS],
+    /// Cycles whose command was late: no answer to the newest estimate had arrived in time,
+    /// so an older command was held or applied (counted apart from watchdog trips).
+    pub commands_late: u64,
+    /// Cycles whose command answered the estimate of the same cycle (same-cycle mode).
+    pub commands_same_cycle: u64,
+    /// Cycles with the DAC forced to 0 V by the tripped watchdog.
+    pub watchdog_cycles: u64,
+    /// Same-cycle command mode: the command deadline, ns after each cycle's deadline
+    /// (0: next-cycle mode).
+    pub command_deadline_ns: u64,
+    /// Cycles whose freeze time did not advance (a stuck system-time register).
+    pub time_stuck_cycles: u64,
+    /// Episodes of a stuck system-time register (each counted once).
+    pub time_stuck_episodes: u64,
+    /// Cycles whose estimate was not finite and was replaced by the count.
+    pub nonfinite_cycles: u64,
 }
 
-const _: () = assert!(size_of::<Stats>() == 648);
+const _: () = assert!(size_of::<Stats>() == 704);
 const _: () = assert!(align_of::<Stats>() == 8);
 
 impl Stats {
@@ -120,6 +136,13 @@ impl Stats {
         rt_obtained: 0,
         _reserved: [0; 3],
         wake_latency_histogram: [0; LATENCY_BUCKETS],
+        commands_late: 0,
+        commands_same_cycle: 0,
+        watchdog_cycles: 0,
+        command_deadline_ns: 0,
+        time_stuck_cycles: 0,
+        time_stuck_episodes: 0,
+        nonfinite_cycles: 0,
     };
 }
 

@@ -88,6 +88,8 @@ fn report() -> Report {
             analog_flags,
             analog_enabled,
             _reserved_analog,
+            command_ns,
+            command_deadline_ns,
         ]
     );
     layout!(
@@ -156,6 +158,13 @@ fn report() -> Report {
             rt_obtained,
             _reserved,
             wake_latency_histogram,
+            commands_late,
+            commands_same_cycle,
+            watchdog_cycles,
+            command_deadline_ns,
+            time_stuck_cycles,
+            time_stuck_episodes,
+            nonfinite_cycles,
         ]
     );
     layout!(

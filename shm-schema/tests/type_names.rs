@@ -13,11 +13,11 @@ fn name<T: ZeroCopySend>() -> &'static str {
 
 #[test]
 fn every_type_has_its_versioned_name() {
-    assert_eq!(name::<EstimateSample>(), "stampd::EstimateSample::v2");
+    assert_eq!(name::<EstimateSample>(), "stampd::EstimateSample::v3");
     assert_eq!(name::<SampleQuality>(), "stampd::SampleQuality::v1");
     assert_eq!(name::<RawSnapshot>(), "stampd::RawSnapshot::v1");
     assert_eq!(name::<RawChannel>(), "stampd::RawChannel::v1");
     assert_eq!(name::<RawStampPair>(), "stampd::RawStampPair::v1");
-    assert_eq!(name::<Stats>(), "stampd::Stats::v1");
+    assert_eq!(name::<Stats>(), "stampd::Stats::v2");
     assert_eq!(name::<Command>(), "stampd::Command::v1");
 }

@@ -49,7 +49,7 @@ int main(int argc, char **argv) {
     stampd_estimate_sample_t s;
     double integral = 0.0, target = 0.0, sum_err = 0.0, max_err = 0.0;
     uint64_t prev_ticks = 0;
-    long tail = 0, timeouts = 0;
+    long tail = 0, timeouts = 0, late = 0;
     for (long k = 0; k < cycles; k++) {
         st = stampd_wait(client, 1000000000ull, STAMPD_WAIT_EVENT, &s);
         if (st == STAMPD_TIMEOUT && ++timeouts < 10) {
@@ -74,9 +74,13 @@ int main(int argc, char **argv) {
         if (out == u || (e > 0) != (u > 0)) {
             integral = candidate; /* anti-windup: no integration into the limit */
         }
-        st = stampd_send_command(client, s.cycle, out, STAMPD_COMMAND_ENABLE);
-        if (st != STAMPD_OK) {
-            fprintf(stderr, "stampd_send_command: %s\n", stampd_status_str(st));
+        /* wait, then answer: with the daemon's same-cycle command on, an answer before the
+         * estimate's command deadline reaches the DAC in the same cycle */
+        st = stampd_answer(client, &s, out);
+        if (st == STAMPD_LATE) {
+            late++;
+        } else if (st != STAMPD_OK) {
+            fprintf(stderr, "stampd_answer: %s\n", stampd_status_str(st));
             stampd_close(client);
             return 1;
         }
@@ -93,8 +97,8 @@ int main(int argc, char **argv) {
     if (st == STAMPD_OK) {
         printf("daemon: %.1f Hz, %llu cycles\n", stats.rate_hz, (unsigned long long)stats.cycles);
     }
-    printf("mean_error=%.6f max_error=%.6f cycles=%ld\n", tail ? sum_err / tail : 0.0, max_err,
-           cycles);
+    printf("mean_error=%.6f max_error=%.6f cycles=%ld late=%ld\n", tail ? sum_err / tail : 0.0,
+           max_err, cycles, late);
     stampd_close(client);
     return 0;
 }

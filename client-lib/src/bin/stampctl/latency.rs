@@ -4,14 +4,16 @@
 //! estimate gives the daemon's wake-up latency (`wake_latency_ns`) and the publish→receive
 //! latency (the daemon's `publish_ns` to this process's receive time, both
 //! `CLOCK_MONOTONIC`). As the controller, the run also answers every estimate with a 0 V
-//! command; the round trip is the time from the publication of estimate k to the freeze of
-//! the cycle that applied the command answering k (k + 1 when on time).
+//! command; the round trip is the time from the publication of estimate k to the DAC write
+//! of the command answering k (`command_ns` of the sample that reports it: k + 1 when on
+//! time, in the next-cycle mode written at the start of cycle k + 1, in the same-cycle mode
+//! during cycle k).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
-use shm_schema::{EstimateSample, COMMAND_ENABLE, COMMAND_ZERO, NO_CYCLE};
+use shm_schema::{EstimateSample, COMMAND_ZERO, NO_CYCLE};
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 use crate::connect::{monotonic_ns, seconds, Connect};
@@ -192,7 +194,7 @@ fn measure(
         lat.record(Metric::Wakeup, s.wake_latency_ns);
         round_trip(&s, &sent, &mut matched, lat, counts);
         if controller {
-            client.send_command(s.cycle, 0.0, COMMAND_ENABLE)?;
+            client.answer(&s, 0.0)?;
             sent[(s.cycle as usize) % SENT] = (s.cycle, s.publish_ns);
             counts.commands += 1;
         }
@@ -217,7 +219,13 @@ fn round_trip(
         return;
     }
     *matched = k;
-    lat.record(Metric::RoundTrip, s.freeze_ns as i64 - published as i64);
+    // When the DAC was written; daemons before EstimateSample v3 wrote it at the freeze.
+    let applied = if s.command_ns != 0 {
+        s.command_ns
+    } else {
+        s.freeze_ns
+    };
+    lat.record(Metric::RoundTrip, applied as i64 - published as i64);
     if s.cycle == k + 1 {
         counts.on_time += 1;
     } else {

@@ -14,6 +14,9 @@ pub struct Gains {
     pub kff: f64,
     /// Output limit, V (the command is clamped to ±limit).
     pub limit: f64,
+    /// The integrator only integrates while |error| is below this (0: always): a large
+    /// error (a step) must not wind it up into an overshoot.
+    pub integral_band: f64,
 }
 
 impl Gains {
@@ -29,6 +32,9 @@ impl Gains {
                 anyhow::bail!("{name}: {v} is not a finite number");
             }
         }
+        if !(self.integral_band.is_finite() && self.integral_band >= 0.0) {
+            anyhow::bail!("--integral-band: {} must be >= 0", self.integral_band);
+        }
         if !(self.limit.is_finite() && self.limit > 0.0) {
             anyhow::bail!("--limit: {} V must be a finite number > 0", self.limit);
         }
@@ -43,6 +49,8 @@ pub struct Pid {
     integral: f64,
     /// Cycles in which the output was at its limit.
     pub saturated: u64,
+    /// Whether the last output was at its limit.
+    pub saturated_now: bool,
 }
 
 impl Pid {
@@ -52,6 +60,7 @@ impl Pid {
             gains,
             integral: 0.0,
             saturated: 0,
+            saturated_now: false,
         }
     }
 
@@ -69,10 +78,13 @@ impl Pid {
     /// the whole output range.
     pub fn update(&mut self, error: f64, error_rate: f64, velocity: f64, dt: f64) -> f64 {
         let g = &self.gains;
-        let candidate = (self.integral + g.ki * error * dt).clamp(-g.limit, g.limit);
+        let outside = g.integral_band > 0.0 && error.abs() > g.integral_band;
+        let step = if outside { 0.0 } else { g.ki * error * dt };
+        let candidate = (self.integral + step).clamp(-g.limit, g.limit);
         let unclamped = g.kp * error + candidate + g.kd * error_rate + g.kff * velocity;
         let out = unclamped.clamp(-g.limit, g.limit);
         let winding_up = out != unclamped && error.signum() == unclamped.signum();
+        self.saturated_now = out != unclamped;
         if winding_up {
             self.saturated += 1;
         } else {
@@ -95,6 +107,7 @@ mod tests {
         kd: 0.0,
         kff: 0.0,
         limit: 2.0,
+        integral_band: 0.0,
     };
 
     #[test]
@@ -120,6 +133,17 @@ mod tests {
     }
 
     #[test]
+    fn the_integrator_rests_outside_its_band() {
+        let mut pid = Pid::new(Gains {
+            kp: 0.0,
+            integral_band: 1.0,
+            ..G
+        });
+        assert_eq!(pid.update(5.0, 0.0, 0.0, 1e-3), 0.0);
+        assert!(pid.update(0.5, 0.0, 0.0, 1e-3) > 0.0);
+    }
+
+    #[test]
     fn feed_forward_and_derivative_add() {
         let mut pid = Pid::new(Gains {
             kp: 0.0,
@@ -127,6 +151,7 @@ mod tests {
             kd: 0.5,
             kff: 0.01,
             limit: 10.0,
+            integral_band: 0.0,
         });
         assert!((pid.update(0.0, 2.0, 100.0, 1e-3) - 2.0).abs() < 1e-12);
     }
