@@ -3,8 +3,8 @@
 //!
 //! The table file is stamp-lab's (`stamp-lab calibrate-analog -o TABLE.toml`):
 //! `[analog_calibration]` with `lines` (the encoder's) and `points`, the N equally spaced
-//! values of `ε(τa)` over `τa ∈ [0, 1)`, lines. It is read by the lab library's parser
-//! ([`lab::analog::Table::load`]), the one the calibration writes with, and copied into the
+//! values of `ε(τa)` over `τa ∈ [0, 1)`, lines. It is read by the `model` crate's parser
+//! ([`model::Table::load`]), the one the calibration writes with, and copied into the
 //! estimator's fixed-size [`CalibrationTable`] (at most
 //! [`MAX_CALIBRATION_POINTS`](estimator::MAX_CALIBRATION_POINTS) points, each within ±½ line).
 
@@ -45,7 +45,7 @@ pub fn load_table(
     lines: u32,
     key: &str,
 ) -> Result<CalibrationTable, AnalogSetupError> {
-    let t = lab::analog::Table::load(path).map_err(|e| AnalogSetupError(e.to_string()))?;
+    let t = model::Table::load(path).map_err(|e| AnalogSetupError(e.to_string()))?;
     let at = path.display();
     if t.lines != lines {
         return Err(AnalogSetupError(format!(

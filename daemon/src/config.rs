@@ -338,7 +338,7 @@ impl AnalogSection {
             center: self.center,
             amplitude: self.amplitude,
             first_quadrant_count: self.first_quadrant_count,
-            adc_max: hw_sim::register_map::ADC_MAX,
+            adc_max: microgiant::ADC_MAX,
             min_radius: self.min_radius,
             stuck_samples: self.stuck_samples,
             max_radius_error: self.max_radius_error,

@@ -22,7 +22,7 @@
 //! - [`LiveModel`]: the stamp-lab model file `model.path` names (`stamp-lab-model/1`,
 //!   `lab/MODEL.md`), read and converted to [`estimator::Corrections`] at start, applied
 //!   every cycle by [`TimeStampEstimator::estimate_corrected`](estimator::TimeStampEstimator::estimate_corrected)
-//!   with the operating condition [`OperatingTracker`] builds from the previous cycle's
+//!   with the operating condition [`OperatingTracker`](::model::OperatingTracker) builds from the previous cycle's
 //!   command and estimates (see [Models](#models)).
 //! - [`sd_notify`]: `READY=1` after the first published cycle, `WATCHDOG=1` while the loop
 //!   advances, `STOPPING=1` at shutdown, written by hand to `$NOTIFY_SOCKET`.
@@ -39,9 +39,8 @@
 //! (or `hw-sim record`) writes a recording, `stamp-lab diagnose`/`add` finds and fits the
 //! missing effects and writes the model file, and the daemon loads that file
 //! (`model.path`, `--model`) and applies its corrections live, as `stamp-lab replay` does
-//! offline. The daemon therefore depends on the `lab` library, the one home of the model
-//! format and of its conversion to corrections, without its `cli` feature (no plotting,
-//! terminal or argument-parsing crates). Errors in the model file stop the daemon at start,
+//! offline. Both read it with the `model` crate's one loader, the one home of the model
+//! format and of the terms the estimator applies. Errors in the model file stop the daemon at start,
 //! and `stampd --check-config`, naming the file, the line and the key. The per-transition
 //! table and the cycle's operating history are allocated at start; nothing per cycle.
 //!
@@ -108,7 +107,6 @@ mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
-mod operating;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -131,7 +129,6 @@ pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::ipc_config;
 pub use model::LiveModel;
-pub use operating::OperatingTracker;
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
 pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};

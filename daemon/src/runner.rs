@@ -44,7 +44,7 @@ pub enum RunError {
     Config(#[from] crate::config::ConfigError),
     /// The model file is unusable (the error names the file, the line and the key).
     #[error("model.path: {0}")]
-    Model(#[from] lab::ModelError),
+    Model(#[from] ::model::ModelError),
     /// The analog interpolator's calibration table is unusable.
     #[error(transparent)]
     Analog(#[from] crate::analog::AnalogSetupError),

@@ -12,14 +12,14 @@ use estimator::{
     PositionEstimator, RegisterDecoder, Sample, TimeStampEstimator, Transition, TriggerMode,
     REGISTER_DEPTH,
 };
-use hw_sim::register_map::{STATUS_ENABLE, STATUS_OVERRUN};
+use microgiant::{STATUS_ENABLE, STATUS_OVERRUN};
 
 use crate::config::{Backend, Config, StorageMode};
 use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
 use crate::events::{CycleRecord, Event, StatsSummary};
 use crate::histogram::LatencyHistogram;
+use crate::model::estimator_operating;
 use crate::model::LiveModel;
-use crate::operating::OperatingTracker;
 use crate::publisher::Publisher;
 use crate::samples::{
     latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
@@ -30,6 +30,7 @@ use crate::samples::{
     TRIGGER_SKIP,
 };
 use crate::timer::Timer;
+use ::model::OperatingTracker;
 
 /// Everything the loop needs from the configuration, copied once.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -685,7 +686,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let Some(m) = &mut self.model else {
             return self.estimator.estimate(sample);
         };
-        let op = m.operating.operating();
+        let op = estimator_operating(&m.operating);
         let e = self
             .estimator
             .estimate_corrected(sample, m.model.corrections(), &op);

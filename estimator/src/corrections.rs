@@ -15,7 +15,8 @@ pub struct Operating {
     pub command: f64,
     /// Acceleration, counts/s² (for example the previous estimates', smoothed).
     pub acceleration: f64,
-    /// Which side of the play the motor drives: +1 or -1 (0: unknown), see [`SideTracker`].
+    /// Which side of the play the motor drives: +1 or -1 (0: unknown), as the `model`
+    /// crate's `SideTracker` follows it.
     pub side: f64,
 }
 
@@ -211,39 +212,6 @@ impl CellMap {
     }
 }
 
-/// Which side of the play the motor drives, from a drive signal (the command, or without
-/// one the velocity): the sign of the last drive beyond `±threshold`, held in between.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct SideTracker {
-    threshold: f64,
-    side: f64,
-}
-
-impl SideTracker {
-    /// A tracker that changes side when the drive passes `±threshold` (`threshold ≥ 0`).
-    pub fn new(threshold: f64) -> Self {
-        SideTracker {
-            threshold: threshold.abs(),
-            side: 0.0,
-        }
-    }
-
-    /// Feeds one drive value; returns the side: +1, -1, or 0 before any drive was seen.
-    pub fn update(&mut self, drive: f64) -> f64 {
-        if drive > self.threshold {
-            self.side = 1.0;
-        } else if drive < -self.threshold {
-            self.side = -1.0;
-        }
-        self.side
-    }
-
-    /// The current side.
-    pub fn side(&self) -> f64 {
-        self.side
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -334,7 +302,6 @@ mod tests {
         c.set_backlash(0.5).unwrap();
         let mut est: TimeStampEstimator<16> =
             TimeStampEstimator::new(FitConfig::default()).unwrap();
-        let mut side = SideTracker::new(0.1);
         let before = ALLOCATIONS.with(|a| a.get());
         for k in 1..20_000i64 {
             est.push(Transition {
@@ -345,7 +312,7 @@ mod tests {
             let op = Operating {
                 command: 0.3,
                 acceleration: 10.0,
-                side: side.update(0.3),
+                side: 1.0,
             };
             let e = est.estimate_corrected(
                 Sample {
@@ -363,14 +330,5 @@ mod tests {
             before,
             "estimate_corrected allocated"
         );
-    }
-
-    #[test]
-    fn side_tracker_holds_between_thresholds() {
-        let mut s = SideTracker::new(0.1);
-        assert_eq!(s.update(0.05), 0.0);
-        assert_eq!(s.update(0.2), 1.0);
-        assert_eq!(s.update(-0.05), 1.0);
-        assert_eq!(s.update(-0.2), -1.0);
     }
 }

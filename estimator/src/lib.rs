@@ -90,7 +90,7 @@ pub use analog::{
 pub use baselines::{
     CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
 };
-pub use corrections::{CellMap, Corrections, Operating, SideTracker};
+pub use corrections::{CellMap, Corrections, Operating};
 pub use error::EstimatorError;
 pub use estimate::{Estimate, Quality, Sample};
 pub use fit_config::FitConfig;

@@ -1,7 +1,7 @@
 //! The operating data of a recording: every channel-1 transition with the reference's
 //! position, velocity, acceleration, the command and the side of the play at its time.
 
-use estimator::SideTracker;
+use ::model::SideTracker;
 use recording::Recording;
 
 use crate::LabError;

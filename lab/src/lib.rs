@@ -6,8 +6,8 @@
 //! (`lab/README.md`); the model file format is documented in `lab/MODEL.md`.
 //!
 //! - [`Model`]: the effects ([`Effect`]) and their parameters, read from and written to
-//!   TOML; [`Model::corrections`] turns it into the [`estimator::Corrections`] the daemon
-//!   and [`replay`] apply to the stamps.
+//!   TOML (the `model` crate, re-exported here); [`corrections`](corrections()) turns it into
+//!   the [`estimator::Corrections`] that [`replay`] applies to the stamps, as the daemon does.
 //! - [`Data`]: a recording's channel-1 transitions with the reference (channel 2, or without
 //!   it [`Data::with_plant`]: a smoother over channel 1's stamps driven by the plant model)
 //!   and the operating condition at each.
@@ -19,12 +19,11 @@
 //! - [`analog`]: analog sin/cos encoders — the in-place Kalman calibration of the
 //!   interpolation between lines and the plant model's own diagnosis (`lab/ANALOG.md`).
 //!
-//! Without the default `cli` feature the library needs no plotting or terminal crates, so
-//! the daemon can load model files with it.
+//! Without the default `cli` feature the library needs no plotting or terminal crates.
 //!
 //! ## Example
 //! ```
-//! use lab::{Effect, Model};
+//! use lab::{corrections, Effect, Model};
 //!
 //! let text = r#"
 //! format = "stamp-lab-model/1"
@@ -40,7 +39,7 @@
 //! // The residual a quarter revolution in (edge 100 of 400 at angle 2π·99.5/400).
 //! assert!((model.edge_residual(100, 400) - 0.1 * (std::f64::consts::TAU * 99.5 / 400.0).sin()).abs() < 1e-12);
 //! // The estimator adds the negated prediction to each stamp.
-//! let corrections = model.corrections(400)?;
+//! let corrections = corrections(&model, 400)?;
 //! assert!((corrections.edge(100) + model.edge_residual(100, 400)).abs() < 1e-12);
 //! assert_eq!(corrections.delay(), 2e-6);
 //! # Ok::<(), lab::LabError>(())
@@ -48,13 +47,16 @@
 
 pub mod analog;
 mod compare;
+mod corrections;
 mod data;
 mod diagnose;
-mod effect;
 mod error;
 mod fit;
 mod freeze;
-mod model;
+/// The model's types under the path the lab's modules name them by.
+mod model {
+    pub(crate) use ::model::*;
+}
 mod plant_reference;
 #[cfg(feature = "cli")]
 mod progress;
@@ -65,16 +67,16 @@ mod steps;
 
 use std::path::Path;
 
+pub use ::model::{
+    angle, Backlash, ClockDrift, Delay, Eccentricity, Effect, LineErrors, Model, ModelError,
+    QuadraturePhase, Torsion, UnknownEffect, MODEL_FORMAT,
+};
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
+pub use corrections::{corrections, estimator_corrections};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS};
-pub use effect::{Effect, UnknownEffect};
 pub use error::LabError;
 pub use freeze::FreezeTiming;
-pub use model::{
-    angle, Backlash, ClockDrift, Delay, Eccentricity, LineErrors, Model, ModelError,
-    QuadraturePhase, Torsion, MODEL_FORMAT,
-};
 #[cfg(feature = "cli")]
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
@@ -91,22 +93,10 @@ pub fn open(dir: &Path) -> Result<(recording::Recording, Data), LabError> {
 
 /// The model in `path`, or the ideal model; checked against the recording's resolution.
 pub fn load_model(path: Option<&Path>, counts_per_rev: u32) -> Result<Model, LabError> {
-    let model = match path {
-        Some(p) => Model::load(p)?,
+    Ok(match path {
+        Some(p) => Model::load_for(p, counts_per_rev, "the recording")?,
         None => Model::default(),
-    };
-    model
-        .check_counts_per_rev(counts_per_rev)
-        .map_err(|e| match (e, path) {
-            (ModelError::Invalid { key, reason, .. }, Some(p)) => ModelError::Invalid {
-                path: p.to_path_buf(),
-                line: 0,
-                key,
-                reason,
-            },
-            (e, _) => e,
-        })?;
-    Ok(model)
+    })
 }
 
 /// The model with `effect` added, all its effects refitted jointly on `data`.

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
+use ::model::{Drive, OperatingTracker};
 use estimator::{
-    FitConfig, Operating, PositionEstimator, Sample, SideTracker, TimeStampEstimator, Transition,
-    TriggerMode,
+    FitConfig, Operating, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
 };
 use recording::Recording;
 use serde::Serialize;
@@ -104,7 +104,7 @@ pub fn replay(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<ReplayRow>, ReplaySummary), LabError> {
     let meta = &rec.meta;
-    let corrections = model.corrections(meta.ch1.counts_per_rev)?;
+    let corrections = crate::corrections(model, meta.ch1.counts_per_rev)?;
     let (edges, mode) = stored(rec, cfg.mode)?;
     let fit = FitConfig {
         order: cfg.order,
@@ -125,17 +125,15 @@ pub fn replay(
         (false, Some(d)) => d.cycles.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())),
         (false, None) => 0.0,
     };
-    let mut side = SideTracker::new(0.05 * drive_peak);
-    let lag = model
-        .backlash
-        .map(|b| (b.lag_s * meta.servo_hz).round() as usize)
-        .unwrap_or(0);
-    // The side of each cycle from its drive, before the crossing lag.
-    let mut sides: Vec<f64> = Vec::with_capacity(n);
-    let w = ((0.004 * meta.servo_hz).round() as usize).max(1);
+    let drive = if has_command {
+        Drive::Command
+    } else {
+        Drive::Velocity
+    };
+    let lag_s = model.backlash.map_or(0.0, |b| b.lag_s);
+    let mut tracker = OperatingTracker::offline(meta.servo_hz, lag_s, drive, drive_peak);
     let mut rows: Vec<ReplayRow> = Vec::with_capacity(n);
     let mut next = 0usize;
-    let mut u_prev = 0.0;
     for (k, c) in rec.cycles.iter().enumerate() {
         while next < edges.len() && edges[next].t <= c.t {
             est.push(edges[next])
@@ -144,18 +142,10 @@ pub fn replay(
         }
         // Only what the daemon knows at this freeze: the command applied since the last
         // one, and the previous estimates.
-        let v_at = |back: usize| k.checked_sub(back).map(|j| rows[j].v_est).unwrap_or(0.0);
-        if k > 0 {
-            sides.push(side.update(if has_command { u_prev } else { v_at(1) }));
-        }
         let op = Operating {
-            command: u_prev,
-            acceleration: (v_at(1) - v_at(1 + w)) * meta.servo_hz / w as f64,
-            side: sides
-                .len()
-                .checked_sub(1 + lag)
-                .map(|j| sides[j])
-                .unwrap_or(0.0),
+            command: tracker.command(),
+            acceleration: tracker.acceleration(),
+            side: tracker.side(),
         };
         let sample = Sample {
             t: c.t,
@@ -163,7 +153,7 @@ pub fn replay(
             horizon: 0,
         };
         let e = est.estimate_corrected(sample, &corrections, &op);
-        u_prev = c.u.unwrap_or(0.0);
+        tracker.observe(e.velocity, c.u.unwrap_or(0.0));
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,

@@ -1,9 +1,7 @@
 //! A [`Device`] over any register bus: the one implementation of freeze-and-read.
 
 use estimator::{RawPair, TriggerMode, REGISTER_DEPTH};
-use hw_sim::register_map::{
-    ADC_MAX, DAC_FULL_SCALE_V, MODE_DELAY, MODE_NORMAL, MODE_SKIP, STATUS_ENABLE,
-};
+use microgiant::{ADC_MAX, DAC_FULL_SCALE_V, MODE_DELAY, MODE_NORMAL, MODE_SKIP, STATUS_ENABLE};
 
 use super::{ChannelSetup, Device, DeviceError, RegisterMap, Snapshot};
 

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use hw_sim::register_map as mg;
+use microgiant as mg;
 
 /// One channel's register addresses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

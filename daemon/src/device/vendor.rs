@@ -39,8 +39,8 @@ impl Default for VendorSymbols {
             put_word: "tdPutWord".into(),
             set_bits_word: "tdSetBitsWord".into(),
             get_long: "tdGetLong".into(),
-            transfer_status: hw_sim::td_status::TD_ERR_TRANSFER,
-            disconnected_status: hw_sim::td_status::TD_ERR_DISCONNECTED,
+            transfer_status: microgiant::td_status::TD_ERR_TRANSFER,
+            disconnected_status: microgiant::td_status::TD_ERR_DISCONNECTED,
         }
     }
 }

@@ -3,7 +3,9 @@
 use super::input::AnalogInput;
 use super::plant::Plant;
 use super::smoother::{smooth, Smoothed};
-use super::table::{fract01, wrap, Table, TableConfig};
+use ::model::{fract01, wrap, Table};
+
+use super::table::{table_from_pairs, TableConfig};
 use super::AnalogError;
 
 /// Largest |τa − digital position| (lines, after the alignment) that the merge accepts: the
@@ -99,7 +101,7 @@ pub fn calibrate(
         .map(|k| (tau_a[k], wrap(fract01(smoothed.position[k]) - tau_a[k])))
         .collect();
     let kept = pairs.len();
-    let table = Table::from_pairs(input.lines, &mut pairs, cfg).ok_or_else(|| {
+    let table = table_from_pairs(input.lines, &mut pairs, cfg).ok_or_else(|| {
         AnalogError::Calibration(format!(
             "only {kept} samples faster than {} lines/s away from the ends: move faster or longer",
             cfg.min_speed

@@ -9,6 +9,9 @@ pub enum AnalogError {
     /// The recording itself breaks the format.
     #[error(transparent)]
     Recording(#[from] recording::RecordingError),
+    /// The calibration table file cannot be read, written or used.
+    #[error(transparent)]
+    Table(#[from] ::model::ModelError),
     /// A file cannot be read or written.
     #[error("{}: {message}", path.display())]
     Io {

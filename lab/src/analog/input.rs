@@ -43,7 +43,7 @@ impl Signals {
     /// τa = atan2(a', b')/2π in [0, 1) of the normalised codes `a' = (a − center)/amplitude`.
     pub fn tau(&self, a: f64, b: f64) -> f64 {
         let (x, y) = self.normalise(a, b);
-        let t = super::table::fract01(x.atan2(y) / TAU);
+        let t = ::model::fract01(x.atan2(y) / TAU);
         if t >= 1.0 {
             0.0
         } else {

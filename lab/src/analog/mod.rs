@@ -5,13 +5,14 @@
 //! - [`AnalogInput::read`]: a recording with `analog.csv`, checked.
 //! - [`Plant`]: J, B_F, K_T, current scaling, Q, R (and the fitted Coulomb friction and cogging);
 //!   [`Plant::discretise`] by Van Loan's matrix exponential.
-//! - [`calibrate`]: rough position, forward / backward filter and smoother, table ε(τa).
+//! - [`calibrate`]: rough position, forward / backward filter and smoother, table ε(τa)
+//!   ([`Table`], whose file format is the `model` crate's).
 //! - [`verify`]: residuals, first-difference velocity, truth, sensitivity.
 //! - [`diagnose_plant`] and [`add_plant`]: missing plant effects from the smoother's disturbance.
 //!
 //! ## Example
 //! ```
-//! use lab::analog::{smooth, Plant, Table, TableConfig};
+//! use lab::analog::{smooth, table_from_pairs, Plant, TableConfig};
 //!
 //! // The seed's plant at 1 kHz for a 1000-line encoder, discretised by Van Loan's method.
 //! let plant = Plant::default();
@@ -27,7 +28,7 @@
 //! let mut pairs: Vec<(f64, f64)> = (100..n - 100)
 //!     .map(|k| (rough[k].rem_euclid(1.0), s.position[k] - rough[k]))
 //!     .collect();
-//! let table = Table::from_pairs(1000, &mut pairs, &TableConfig::default()).unwrap();
+//! let table = table_from_pairs(1000, &mut pairs, &TableConfig::default()).unwrap();
 //! // Corrected: τa + ε(τa) is within a few thousandths of a line of the truth.
 //! let worst = (100..n - 100)
 //!     .map(|k| (rough[k] + table.epsilon(rough[k]) - truth[k]).abs())
@@ -48,6 +49,7 @@ mod smoother;
 mod table;
 mod verify;
 
+pub use ::model::{fract01, wrap, Table};
 pub use calibrate::{calibrate, correct, rough_position, Calibration, MAX_MERGE_DISAGREEMENT};
 #[cfg(feature = "cli")]
 pub use command::AnalogCommand;
@@ -61,7 +63,7 @@ pub use plant_effects::{
     add_plant, diagnose_plant, PlantCandidate, PlantDiagnosis, PlantEffect, MIN_PLANT_EXPLAINED,
 };
 pub use smoother::{smooth, Smoothed};
-pub use table::{fract01, wrap, Table, TableConfig};
+pub use table::{table_from_pairs, TableConfig};
 pub use verify::{
     physical_table, sensitivity_study, verify, Sensitivity, Spread, TruthCheck, Verification,
     SENSITIVITY_FACTORS,

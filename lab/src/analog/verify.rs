@@ -7,7 +7,9 @@ use serde::Serialize;
 use super::calibrate::{calibrate, Calibration};
 use super::input::AnalogInput;
 use super::plant::Plant;
-use super::table::{fract01, wrap, Table, TableConfig};
+use ::model::{fract01, wrap, Table};
+
+use super::table::{table_from_pairs, TableConfig};
 use super::AnalogError;
 
 /// RMS and largest magnitude of a signal after removing its mean.
@@ -147,7 +149,7 @@ pub fn physical_table(
         .zip(tau_a)
         .map(|(p, t)| (*t, wrap(fract01(*p) - t - delta)))
         .collect();
-    Table::from_pairs(lines, &mut pairs, cfg)
+    table_from_pairs(lines, &mut pairs, cfg)
 }
 
 fn truth_check(

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::Effect;
+use crate::locate::{line_at, line_of};
+use crate::{CorrectionTerms, Effect, ModelError};
 
 /// The `format` string of model files.
 pub const MODEL_FORMAT: &str = "stamp-lab-model/1";
@@ -125,43 +126,6 @@ pub struct ClockDrift {
     pub ppm: f64,
 }
 
-/// A model file that cannot be used.
-#[derive(Debug, thiserror::Error)]
-pub enum ModelError {
-    /// The file cannot be read or written.
-    #[error("{}: {action}: {source}", path.display())]
-    Io {
-        /// The model file.
-        path: PathBuf,
-        /// "read" or "write".
-        action: &'static str,
-        /// The OS error.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML for a model.
-    #[error("{}:{line}: {message}", path.display())]
-    Parse {
-        /// The model file.
-        path: PathBuf,
-        /// 1-based line of the problem.
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
-    /// A value is out of range.
-    #[error("{}:{line}: `{key}`: {reason}", path.display())]
-    Invalid {
-        /// The model file (empty when the model did not come from a file).
-        path: PathBuf,
-        /// 1-based line of the key (0 when unknown).
-        line: usize,
-        /// The dotted key.
-        key: String,
-        /// What is wrong.
-        reason: String,
-    },
-}
-
 impl Default for Model {
     fn default() -> Self {
         Model {
@@ -194,10 +158,7 @@ impl Model {
     pub fn parse(text: &str, path: &Path) -> Result<Model, ModelError> {
         let model: Model = toml::from_str(text).map_err(|e| ModelError::Parse {
             path: path.to_path_buf(),
-            line: e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1))
-                .unwrap_or(0),
+            line: e.span().map_or(0, |s| line_at(text, s.start)),
             message: e.message().trim_end().to_string(),
         })?;
         model.check().map_err(|(key, reason)| ModelError::Invalid {
@@ -258,30 +219,65 @@ impl Model {
         v.unwrap_or(serde_json::Value::Null)
     }
 
+    /// Reads and checks a model file for an encoder of `counts_per_rev` counts per
+    /// revolution; `encoder` names where that resolution comes from, for the error ("the
+    /// recording", "the estimated encoder (ch1.counts_per_rev)"). The one loader of the
+    /// daemon and stamp-lab: every error names the file, the line and the key.
+    pub fn load_for(path: &Path, counts_per_rev: u32, encoder: &str) -> Result<Model, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            action: "read",
+            source,
+        })?;
+        let model = Model::parse(&text, path)?;
+        model
+            .check_resolution(counts_per_rev, encoder)
+            .map_err(|(key, reason)| ModelError::Invalid {
+                path: path.to_path_buf(),
+                line: line_of(&text, key),
+                key: key.to_string(),
+                reason,
+            })?;
+        Ok(model)
+    }
+
     /// Checks the model against a recording's channel-1 resolution.
     pub fn check_counts_per_rev(&self, counts_per_rev: u32) -> Result<(), ModelError> {
-        let invalid = |key: &str, reason: String| ModelError::Invalid {
-            path: PathBuf::new(),
-            line: 0,
-            key: key.to_string(),
-            reason,
-        };
+        self.check_resolution(counts_per_rev, "the recording")
+            .map_err(|(key, reason)| ModelError::Invalid {
+                path: PathBuf::new(),
+                line: 0,
+                key: key.to_string(),
+                reason,
+            })
+    }
+
+    /// The key and the reason when the model is not for `counts_per_rev` counts.
+    fn check_resolution(
+        &self,
+        counts_per_rev: u32,
+        encoder: &str,
+    ) -> Result<(), (&'static str, String)> {
         if let Some(c) = self.counts_per_rev.filter(|c| *c != counts_per_rev) {
-            return Err(invalid(
+            return Err((
                 "counts_per_rev",
-                format!("the model is for {c} counts per revolution, the recording has {counts_per_rev}"),
+                format!(
+                    "the model is for {c} counts per revolution, {encoder} has {counts_per_rev}"
+                ),
             ));
         }
-        if let Some(t) = &self.line_errors {
-            if t.offsets.len() != counts_per_rev as usize {
-                return Err(invalid(
-                    "line_errors.offsets",
-                    format!(
-                        "has {} entries, the recording has {counts_per_rev} counts per revolution",
-                        t.offsets.len()
-                    ),
-                ));
-            }
+        if let Some(t) = self
+            .line_errors
+            .as_ref()
+            .filter(|t| t.offsets.len() != counts_per_rev as usize)
+        {
+            return Err((
+                "line_errors.offsets",
+                format!(
+                    "has {} entries, {encoder} has {counts_per_rev} counts per revolution",
+                    t.offsets.len()
+                ),
+            ));
         }
         Ok(())
     }
@@ -330,39 +326,22 @@ impl Model {
         r
     }
 
-    /// The estimator corrections for channel 1 of `counts_per_rev` counts: every prediction
-    /// negated (the reference offset is not corrected: it is the counters' alignment).
-    pub fn corrections(&self, counts_per_rev: u32) -> Result<estimator::Corrections, ModelError> {
+    /// The corrections for channel 1 of `counts_per_rev` counts, for the estimator: every
+    /// prediction negated (the reference offset is not corrected: it is the counters'
+    /// alignment).
+    pub fn correction_terms(&self, counts_per_rev: u32) -> Result<CorrectionTerms, ModelError> {
         self.check_counts_per_rev(counts_per_rev)?;
-        let bad = |key: &str, e: estimator::EstimatorError| ModelError::Invalid {
-            path: PathBuf::new(),
-            line: 0,
-            key: key.to_string(),
-            reason: format!("cannot be applied by the estimator: {e}"),
-        };
-        let mut c =
-            estimator::Corrections::new(counts_per_rev).map_err(|e| bad("counts_per_rev", e))?;
-        let edges: Vec<f64> = (0..i64::from(counts_per_rev))
-            .map(|e| -self.edge_residual(e, counts_per_rev))
-            .collect();
-        c.set_edges(&edges).map_err(|e| bad("line_errors", e))?;
-        if let Some(d) = &self.delay {
-            c.set_delay(d.seconds)
-                .map_err(|e| bad("delay.seconds", e))?;
-        }
-        if let Some(t) = &self.torsion {
-            c.set_torsion(-t.counts_per_volt, -t.counts_per_acceleration)
-                .map_err(|e| bad("torsion", e))?;
-        }
-        if let Some(b) = &self.backlash {
-            c.set_backlash(-0.5 * b.gap)
-                .map_err(|e| bad("backlash.gap", e))?;
-        }
-        if let Some(d) = &self.clock_drift {
-            c.set_clock_drift(d.ppm)
-                .map_err(|e| bad("clock_drift.ppm", e))?;
-        }
-        Ok(c)
+        Ok(CorrectionTerms {
+            counts_per_rev,
+            edges: (0..i64::from(counts_per_rev))
+                .map(|e| -self.edge_residual(e, counts_per_rev))
+                .collect(),
+            delay_s: self.delay.map_or(0.0, |d| d.seconds),
+            per_volt: self.torsion.map_or(0.0, |t| -t.counts_per_volt),
+            per_acceleration: self.torsion.map_or(0.0, |t| -t.counts_per_acceleration),
+            half_gap: self.backlash.map_or(0.0, |b| -0.5 * b.gap),
+            drift_ppm: self.clock_drift.map_or(0.0, |d| d.ppm),
+        })
     }
 
     /// The model without `effect`.
@@ -464,29 +443,4 @@ pub fn angle(edge: i64, counts_per_rev: u32) -> f64 {
     let cpr = i64::from(counts_per_rev.max(1));
     let k = edge.rem_euclid(cpr) as f64;
     std::f64::consts::TAU * (k - 0.5) / cpr as f64
-}
-
-/// The line of `text` where dotted `key` is set (its last component after its table header),
-/// 0 when not found.
-fn line_of(text: &str, key: &str) -> usize {
-    let (table, leaf) = match key.rsplit_once('.') {
-        Some((t, l)) => (Some(t), l),
-        None => (None, key),
-    };
-    let mut in_table = table.is_none();
-    for (i, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if l.starts_with('[') {
-            in_table = table.is_some_and(|t| l.trim_matches(|c| c == '[' || c == ']').trim() == t);
-            if in_table && l.contains(leaf) {
-                return i + 1;
-            }
-            continue;
-        }
-        let name = l.split('=').next().unwrap_or("").trim();
-        if in_table && name == leaf {
-            return i + 1;
-        }
-    }
-    0
 }

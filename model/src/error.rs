@@ -1,0 +1,40 @@
+//! What can go wrong reading a model or a calibration table.
+
+use std::path::PathBuf;
+
+/// A model file that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The file cannot be read or written.
+    #[error("{}: {action}: {source}", path.display())]
+    Io {
+        /// The model file.
+        path: PathBuf,
+        /// "read" or "write".
+        action: &'static str,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for a model.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        /// The model file.
+        path: PathBuf,
+        /// 1-based line of the problem.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value is out of range.
+    #[error("{}:{line}: `{key}`: {reason}", path.display())]
+    Invalid {
+        /// The model file (empty when the model did not come from a file).
+        path: PathBuf,
+        /// 1-based line of the key (0 when unknown).
+        line: usize,
+        /// The dotted key.
+        key: String,
+        /// What is wrong.
+        reason: String,
+    },
+}

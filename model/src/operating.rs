@@ -1,0 +1,251 @@
+//! The operating condition the model's dynamic corrections need each cycle, from what the
+//! loop knows at the freeze: the command of the previous cycle and the previous estimates.
+//!
+//! The one tracker for the daemon and `stamp-lab replay` (and `lab/MODEL.md`), so that the
+//! daemon applies a model exactly as the offline tools score it:
+//! - `command`: the volts applied in the previous cycle (held on the DAC up to this freeze);
+//! - `acceleration`: the difference of the previous cycle's velocity estimate and the one
+//!   4 ms before it, over those 4 ms;
+//! - `side`: the sign of the last drive beyond 5 % of its largest value so far (the drive
+//!   is the command once a non-zero command was applied, else the velocity estimate),
+//!   held in between and taken `backlash.lag_s` earlier.
+//!
+//! The daemon cannot know a run's largest drive in advance, so its tracker
+//! ([`OperatingTracker::new`]) is causal: the 5 % threshold grows with the largest drive seen
+//! so far, and the drive is the velocity until the first non-zero command. A replay knows the
+//! whole recording: [`OperatingTracker::offline`] takes the drive and its largest value.
+//! Both histories are rings allocated at start; [`OperatingTracker::observe`] and the
+//! accessors allocate nothing.
+
+use crate::SideTracker;
+
+/// Window of the acceleration estimate, s (as `stamp-lab replay`).
+const ACCELERATION_WINDOW_S: f64 = 0.004;
+/// A drive beyond this fraction of the largest one sets the side of the play.
+const SIDE_FRACTION: f64 = 0.05;
+
+/// A fixed-size history, newest last, allocated once.
+#[derive(Clone, Debug, PartialEq)]
+struct Ring {
+    values: Box<[f64]>,
+    pushed: usize,
+}
+
+impl Ring {
+    /// Room for `len` values (at least one).
+    fn new(len: usize) -> Self {
+        Ring {
+            values: vec![0.0; len.max(1)].into_boxed_slice(),
+            pushed: 0,
+        }
+    }
+
+    fn push(&mut self, v: f64) {
+        let n = self.values.len();
+        self.values[self.pushed % n] = v;
+        self.pushed += 1;
+    }
+
+    /// The value pushed `back` pushes ago (0: the newest), 0 before any was.
+    fn back(&self, back: usize) -> f64 {
+        let n = self.values.len();
+        if back >= self.pushed || back >= n {
+            return 0.0;
+        }
+        self.values[(self.pushed - 1 - back) % n]
+    }
+
+    fn clear(&mut self) {
+        self.pushed = 0;
+    }
+}
+
+/// Which signal sets the side of the play.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Drive {
+    /// The velocity estimate until the first non-zero command, the command from then on.
+    Auto,
+    /// Always the command (a recording with a command column).
+    Command,
+    /// Always the velocity estimate (a recording without one).
+    Velocity,
+}
+
+/// The operating condition, cycle by cycle: [`command`](Self::command),
+/// [`acceleration`](Self::acceleration) and [`side`](Self::side) are what the estimator's
+/// `Operating` holds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OperatingTracker {
+    servo_hz: f64,
+    window: usize,
+    lag: usize,
+    velocities: Ring,
+    sides: Ring,
+    last_command: f64,
+    commanded: bool,
+    peak: f64,
+    side: SideTracker,
+    drive: Drive,
+    /// `Some(t)`: a fixed side threshold `t` (offline); `None`: 5 % of the largest drive so far.
+    threshold: Option<f64>,
+}
+
+impl OperatingTracker {
+    /// The causal tracker for a loop at `servo_hz` and a play whose side lags the drive by
+    /// `lag_s`.
+    pub fn new(servo_hz: f64, lag_s: f64) -> Self {
+        let window = ((ACCELERATION_WINDOW_S * servo_hz).round() as usize).max(1);
+        let lag = (lag_s * servo_hz).round().max(0.0) as usize;
+        OperatingTracker {
+            servo_hz,
+            window,
+            lag,
+            velocities: Ring::new(window + 1),
+            sides: Ring::new(lag + 1),
+            last_command: 0.0,
+            commanded: false,
+            peak: 0.0,
+            // Threshold 0: `observe` passes only drives beyond the growing threshold.
+            side: SideTracker::new(0.0),
+            drive: Drive::Auto,
+            threshold: None,
+        }
+    }
+
+    /// The tracker of a replay that knows the whole run: `drive` sets the side, which
+    /// changes when it passes 5 % of `drive_peak` (its largest magnitude over the run).
+    pub fn offline(servo_hz: f64, lag_s: f64, drive: Drive, drive_peak: f64) -> Self {
+        let threshold = SIDE_FRACTION * drive_peak;
+        OperatingTracker {
+            drive,
+            threshold: Some(threshold),
+            side: SideTracker::new(threshold),
+            ..OperatingTracker::new(servo_hz, lag_s)
+        }
+    }
+
+    /// The command for this cycle's estimate: the volts applied in the previous cycle.
+    #[inline]
+    pub fn command(&self) -> f64 {
+        self.last_command
+    }
+
+    /// The acceleration for this cycle's estimate, counts/s².
+    #[inline]
+    pub fn acceleration(&self) -> f64 {
+        let w = self.window;
+        let dv = self.velocities.back(0) - self.velocities.back(w);
+        dv * self.servo_hz / w as f64
+    }
+
+    /// The side of the play for this cycle's estimate: +1, -1, or 0 before any drive.
+    #[inline]
+    pub fn side(&self) -> f64 {
+        self.sides.back(self.lag)
+    }
+
+    /// Records this cycle: its velocity estimate and the volts applied.
+    #[inline]
+    pub fn observe(&mut self, velocity: f64, command: f64) {
+        self.velocities.push(velocity);
+        self.last_command = command;
+        let drive = match self.drive {
+            Drive::Auto => self.auto_drive(velocity, command),
+            Drive::Command => command,
+            Drive::Velocity => velocity,
+        };
+        if self.threshold.is_some() {
+            self.side.update(drive);
+        } else if drive.is_finite() {
+            self.peak = self.peak.max(drive.abs());
+            if drive.abs() > SIDE_FRACTION * self.peak {
+                self.side.update(drive);
+            }
+        }
+        self.sides.push(self.side.side());
+    }
+
+    /// The velocity until the first non-zero command, the command from then on.
+    fn auto_drive(&mut self, velocity: f64, command: f64) -> f64 {
+        if command != 0.0 && !self.commanded {
+            // From now on the command drives the play: its scale is not the velocity's.
+            self.commanded = true;
+            self.peak = 0.0;
+            self.side = SideTracker::new(0.0);
+        }
+        if self.commanded {
+            command
+        } else {
+            velocity
+        }
+    }
+
+    /// Forgets the history (after a reconnect the estimator starts over too).
+    pub fn reset(&mut self) {
+        self.velocities.clear();
+        self.sides.clear();
+        self.last_command = 0.0;
+        self.commanded = false;
+        self.peak = 0.0;
+        self.side = SideTracker::new(self.threshold.unwrap_or(0.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn acceleration_is_the_velocity_change_over_four_ms() {
+        let mut t = OperatingTracker::new(1000.0, 0.0);
+        // 500 counts/s² : +0.5 counts/s per 1 ms cycle.
+        for k in 0..10 {
+            t.observe(100.0 + 0.5 * k as f64, 0.0);
+        }
+        assert!((t.acceleration() - 500.0).abs() < 1e-9);
+        assert_eq!(t.command(), 0.0);
+    }
+
+    #[test]
+    fn command_is_the_previous_cycles_and_drives_the_side() {
+        let mut t = OperatingTracker::new(1000.0, 0.0);
+        t.observe(50.0, 0.0);
+        assert_eq!(t.side(), 1.0, "velocity drives before any command");
+        t.observe(50.0, -2.0);
+        assert_eq!(t.command(), -2.0);
+        assert_eq!(t.side(), -1.0);
+        // Below 5 % of the largest command the side holds.
+        t.observe(50.0, 0.05);
+        assert_eq!(t.side(), -1.0);
+        t.observe(50.0, 0.5);
+        assert_eq!(t.side(), 1.0);
+    }
+
+    #[test]
+    fn the_side_lags_by_backlash_lag() {
+        let mut t = OperatingTracker::new(1000.0, 0.003);
+        t.observe(0.0, 1.0);
+        for _ in 0..3 {
+            t.observe(0.0, -1.0);
+        }
+        assert_eq!(t.side(), 1.0, "3 ms later: still the old side");
+        t.observe(0.0, -1.0);
+        assert_eq!(t.side(), -1.0);
+        t.reset();
+        assert_eq!((t.command(), t.acceleration(), t.side()), (0.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn offline_tracker_uses_the_given_drive_and_threshold() {
+        let mut t = OperatingTracker::offline(1000.0, 0.0, Drive::Command, 2.0);
+        t.observe(50.0, 0.0);
+        assert_eq!(t.side(), 0.0, "the velocity never drives it");
+        t.observe(50.0, 0.05);
+        assert_eq!(t.side(), 0.0, "below 5 % of the run's peak");
+        t.observe(50.0, -0.2);
+        assert_eq!(t.side(), -1.0);
+        let mut v = OperatingTracker::offline(1000.0, 0.0, Drive::Velocity, 100.0);
+        v.observe(6.0, -3.0);
+        assert_eq!(v.side(), 1.0);
+    }
+}
