@@ -56,6 +56,7 @@ impl Recorder {
             u: true,
             estimates: true,
             flags: true,
+            lost: false,
         };
         let writer = RecordingWriter::create(dir, &meta, columns)?;
         let truth = if simulated {
@@ -99,6 +100,7 @@ impl Recorder {
                 t: tr.t,
                 ch: 1,
                 count: tr.count,
+                gap: false,
             };
             match self.writer.write_edge(edge) {
                 Ok(()) => self.last_edge_t = Some(tr.t),
@@ -115,6 +117,7 @@ impl Recorder {
             v_est: Some(s.velocity),
             a_est: Some(s.acceleration),
             flags: Some(s.flags),
+            lost: None,
         };
         if self.writer.write_cycle(cycle).is_err() {
             self.rows_refused += 1;

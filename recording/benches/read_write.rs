@@ -46,11 +46,13 @@ fn write(dir: &Path, cycles: u64) -> Result<(), RecordingError> {
             t: t + 7,
             ch: 1,
             count,
+            gap: false,
         })?;
         w.write_edge(EdgeRow {
             t: t + 11,
             ch: 2,
             count: count * 50,
+            gap: false,
         })?;
         let x = count as f64 + 0.123_456_789;
         w.write_cycle(Cycle {
@@ -63,6 +65,7 @@ fn write(dir: &Path, cycles: u64) -> Result<(), RecordingError> {
             v_est: Some(x * 1000.0 / 3.0),
             a_est: Some(-x / 7.0),
             flags: Some((k % 4) as u32),
+            lost: None,
         })?;
     }
     w.finish()

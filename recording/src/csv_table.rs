@@ -194,6 +194,7 @@ const U32: &str = "an unsigned 32-bit integer";
 const U16: &str = "an unsigned 16-bit integer";
 const U8: &str = "a channel number (1 or 2)";
 const F64: &str = "a number";
+const FLAG: &str = "0, 1 or empty";
 
 impl Row<'_> {
     fn cell(&self, i: usize) -> &[u8] {
@@ -253,6 +254,30 @@ impl Row<'_> {
         column: &'static str,
     ) -> Result<Option<f64>, RecordingError> {
         self.none(i).map(|i| self.f64(i, column)).transpose()
+    }
+
+    pub(crate) fn opt_u64(
+        &self,
+        i: Option<usize>,
+        column: &'static str,
+    ) -> Result<Option<u64>, RecordingError> {
+        self.none(i).map(|i| self.u64(i, column)).transpose()
+    }
+
+    /// An optional 0/1 cell: absent column, empty cell and `0` are `false`.
+    pub(crate) fn flag(
+        &self,
+        i: Option<usize>,
+        column: &'static str,
+    ) -> Result<bool, RecordingError> {
+        match self.none(i) {
+            None => Ok(false),
+            Some(i) => match self.cell(i) {
+                b"0" => Ok(false),
+                b"1" => Ok(true),
+                _ => Err(self.malformed(i, column, FLAG)),
+            },
+        }
     }
 
     pub(crate) fn opt_u32(

@@ -10,8 +10,8 @@ pub struct EdgePosition {
     /// Count after the transition.
     pub count: i64,
     /// Where the transition lies, in counts: `count - 0.5` moving up, `count + 0.5` moving down;
-    /// `None` for the channel's first row, or when the count did not change since the previous
-    /// row (direction unknown).
+    /// `None` for the channel's first row, a row after a gap (`gap = 1`), or when the count did
+    /// not change since the previous row (direction unknown).
     pub position: Option<f64>,
 }
 
@@ -20,7 +20,10 @@ pub(crate) fn positions<'a>(edges: impl Iterator<Item = &'a EdgeRow>) -> Vec<Edg
     let mut previous: Option<i64> = None;
     edges
         .map(|e| {
-            let position = previous.and_then(|p| position(p, e.count));
+            // After lost transitions the direction into this count is unknown.
+            let position = previous
+                .filter(|_| !e.gap)
+                .and_then(|p| position(p, e.count));
             previous = Some(e.count);
             EdgePosition {
                 t: e.t,

@@ -36,8 +36,13 @@
 //! - The reader checks the contract and names file, line and problem in every
 //!   [`RecordingError`]: missing files, keys and columns, a wrong `format`, malformed cells,
 //!   decreasing `t`, count jumps larger than `skip + 1` on a channel that stores all its
-//!   transitions, truncated rows. Gaps in `cycle` (lost cycles) are not errors: they are
-//!   reported in [`Recording::gaps`]. [`Recording::read_lenient`] drops a truncated final row
+//!   transitions (unless the later row is marked `gap = 1`), truncated rows. Losses are not
+//!   errors, they are reported: gaps in `cycle` (lost cycles) in [`Recording::gaps`], rows
+//!   after lost transitions in [`Recording::edge_gaps`], both in words by
+//!   [`Recording::gap_report`]; the optional `lost` column of `cycles.csv` is [`Cycle::lost`].
+//! - The writer refuses a directory that already exists (a recording is one new directory) and
+//!   removes what it created when it fails; [`RecordingWriter::discard`] removes a recording
+//!   whose run failed to start. [`Recording::read_lenient`] drops a truncated final row
 //!   (what a killed writer may leave) and returns it as a [`DroppedRow`] warning.
 //! - Floats round-trip exactly (shortest representation that parses back to the same `f64`).
 //!
@@ -55,8 +60,10 @@
 //!
 //! let mut w = RecordingWriter::create(&dir, &meta, columns)?;
 //! for (t, count) in [(1_000, 1), (9_000, 2), (15_000, 1)] {
-//!     w.write_edge(EdgeRow { t, ch: 1, count })?;
+//!     w.write_edge(EdgeRow::new(t, 1, count))?;
 //! }
+//! // Transitions were lost here (more than the device keeps): the row says so.
+//! w.write_edge(EdgeRow::after_gap(40_000, 1, 7))?;
 //! w.write_cycle(Cycle { cycle: 0, t: 20_000, ch1: 1, u: Some(0.25), ..Cycle::default() })?;
 //! w.write_cycle(Cycle { cycle: 2, t: 60_000, ch1: 1, u: Some(-0.5), ..Cycle::default() })?;
 //! w.finish()?;
@@ -66,7 +73,11 @@
 //! assert_eq!(rec.cycles[1].u, Some(-0.5));
 //! assert_eq!(rec.gaps[0].first_missing, 1); // cycle 1 was lost
 //! let pos: Vec<_> = rec.edge_positions(1).iter().map(|p| p.position).collect();
-//! assert_eq!(pos, [None, Some(1.5), Some(1.5)]); // up into 2, then down into 1
+//! assert_eq!(pos, [None, Some(1.5), Some(1.5), None]); // up into 2, down into 1, a gap
+//! assert_eq!(rec.edge_gaps[0].before, Some((15_000, 1)));
+//! for line in rec.gap_report() {
+//!     println!("{line}"); // where and how much was lost
+//! }
 //! # Ok(())
 //! # }
 //! ```
@@ -98,7 +109,7 @@ pub use files::{truth_paths, TruthPaths, CYCLES_FILE, EDGES_FILE, META_FILE};
 pub use meta::{
     Channel1Meta, Channel2Meta, Meta, SourceKind, SourceMeta, UnknownSourceKind, FORMAT,
 };
-pub use recording::{CycleGap, Recording};
+pub use recording::{CycleGap, EdgeGap, Recording};
 pub use rows::{Cycle, CycleColumns, EdgeRow};
 pub use truth::{Truth, TruthCycle, TruthEdge, TruthWriter};
 pub use writer::RecordingWriter;

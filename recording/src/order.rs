@@ -45,7 +45,8 @@ impl CycleOrder {
 }
 
 /// Checks consecutive edge rows: `t` non-decreasing, channel known, and on channels that store
-/// all their transitions, counts that move by at most `skip + 1`.
+/// all their transitions, counts that move by at most `skip + 1` (any amount on a row marked
+/// `gap`: transitions were lost before it).
 #[derive(Debug, Clone)]
 pub(crate) struct EdgeOrder {
     /// Per channel (index ch-1): `None` if the channel is absent, `Some(None)` if any jump is
@@ -89,7 +90,9 @@ impl EdgeOrder {
             check_time(last_t, e.t, path, line)?;
         }
         let i = usize::from(e.ch - 1);
-        if let (Some(previous), Some(Some(max))) = (self.last_count[i], self.max_jump[i]) {
+        if let (Some(previous), Some(Some(max)), false) =
+            (self.last_count[i], self.max_jump[i], e.gap)
+        {
             if previous.abs_diff(e.count) > max {
                 return Err(RecordingError::CountJump {
                     path: path.to_path_buf(),

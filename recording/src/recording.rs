@@ -19,6 +19,36 @@ pub struct CycleGap {
     pub line: u64,
 }
 
+/// A row of `edges.csv` marked `gap = 1`: transitions of channel `ch` were lost before it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct EdgeGap {
+    /// The channel, 1 or 2.
+    pub ch: u8,
+    /// Index of the row in [`Recording::edges`].
+    pub index: usize,
+    /// The line of `edges.csv` holding the row.
+    pub line: u64,
+    /// The channel's previous row before the gap, (`t`, `count`), if there was one.
+    pub before: Option<(u64, i64)>,
+    /// The row after the gap, (`t`, `count`).
+    pub after: (u64, i64),
+}
+
+impl EdgeGap {
+    /// Device ticks between the last stored transition before the gap and the first after it
+    /// (`None` for a gap before the channel's first row).
+    pub fn ticks(&self) -> Option<u64> {
+        self.before.map(|(t, _)| self.after.0.saturating_sub(t))
+    }
+
+    /// Fewest transitions that can have been lost: the counts' difference less the one
+    /// transition stored (0 when the counts say nothing, e.g. after a device reconnect).
+    pub fn min_lost(&self) -> u64 {
+        self.before
+            .map_or(0, |(_, c)| c.abs_diff(self.after.1).saturating_sub(1))
+    }
+}
+
 /// A whole recording in memory, checked against the contract.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recording {
@@ -31,6 +61,8 @@ pub struct Recording {
     /// Lost cycles, in order (a recording starts at cycle 0, so a first row with cycle 5 is a gap
     /// of 5).
     pub gaps: Vec<CycleGap>,
+    /// Rows of `edges.csv` after lost transitions (`gap = 1`), in order, all channels.
+    pub edge_gaps: Vec<EdgeGap>,
 }
 
 impl Recording {
@@ -59,12 +91,13 @@ impl Recording {
         drop(cycles_file);
         let edges_file = CsvFile::load(dir.join(EDGES_FILE))?;
         warnings.extend(edges_file.tail(mode)?);
-        let edges = read_edges(&edges_file, &meta)?;
+        let (edges, edge_gaps) = read_edges(&edges_file, &meta)?;
         let rec = Recording {
             meta,
             cycles,
             edges,
             gaps,
+            edge_gaps,
         };
         Ok((rec, warnings))
     }
@@ -81,6 +114,48 @@ impl Recording {
     /// `skip > 0`: the direction of the last transition is unknown).
     pub fn edge_positions(&self, ch: u8) -> Vec<EdgePosition> {
         positions(self.edges_of(ch))
+    }
+
+    /// The gaps of channel `ch`'s edges, in order.
+    pub fn edge_gaps_of(&self, ch: u8) -> impl Iterator<Item = &EdgeGap> + '_ {
+        self.edge_gaps.iter().filter(move |g| g.ch == ch)
+    }
+
+    /// Cycles lost in all cycle gaps.
+    pub fn cycles_missing(&self) -> u64 {
+        self.gaps.iter().map(|g| g.missing).sum()
+    }
+
+    /// One line per gap, cycles and edges, for a user to read (empty without gaps).
+    pub fn gap_report(&self) -> Vec<String> {
+        let s = |ticks: u64| ticks as f64 / self.meta.clock_hz;
+        let cycles = self.gaps.iter().map(|g| {
+            format!(
+                "cycles.csv:{}: {} cycle(s) missing from cycle {}",
+                g.line, g.missing, g.first_missing
+            )
+        });
+        let edges = self.edge_gaps.iter().map(|g| {
+            let (t, count) = g.after;
+            match g.before {
+                Some((t0, c0)) => format!(
+                    "edges.csv:{}: channel {} lost transitions between t = {:.6} s (count {c0}) \
+                     and t = {:.6} s (count {count}), at least {}",
+                    g.line,
+                    g.ch,
+                    s(t0),
+                    s(t),
+                    g.min_lost()
+                ),
+                None => format!(
+                    "edges.csv:{}: channel {} lost transitions before its first row (t = {:.6} s)",
+                    g.line,
+                    g.ch,
+                    s(t)
+                ),
+            }
+        });
+        cycles.chain(edges).collect()
     }
 
     /// Duration covered by `cycles.csv` in seconds (first to last freeze), 0 if fewer than two.
@@ -131,6 +206,7 @@ struct CycleCells {
     v_est: Option<usize>,
     a_est: Option<usize>,
     flags: Option<usize>,
+    lost: Option<usize>,
 }
 
 impl CycleCells {
@@ -145,6 +221,7 @@ impl CycleCells {
             v_est: rows.optional("v_est")?,
             a_est: rows.optional("a_est")?,
             flags: rows.optional("flags")?,
+            lost: rows.optional("lost")?,
         })
     }
 
@@ -159,25 +236,42 @@ impl CycleCells {
             v_est: row.opt_f64(self.v_est, "v_est")?,
             a_est: row.opt_f64(self.a_est, "a_est")?,
             flags: row.opt_u32(self.flags, "flags")?,
+            lost: row.opt_u64(self.lost, "lost")?,
         })
     }
 }
 
-fn read_edges(file: &CsvFile, meta: &Meta) -> Result<Vec<EdgeRow>, RecordingError> {
+fn read_edges(file: &CsvFile, meta: &Meta) -> Result<(Vec<EdgeRow>, Vec<EdgeGap>), RecordingError> {
     let mut rows = file.rows()?;
     let c_t = rows.required("t")?;
     let c_ch = rows.required("ch")?;
     let c_count = rows.required("count")?;
+    let c_gap = rows.optional("gap")?;
     let mut edges = Vec::with_capacity(file.line_count());
+    let mut gaps = Vec::new();
+    let mut last: [Option<(u64, i64)>; 2] = [None, None];
     let mut order = EdgeOrder::new(meta);
     while let Some(row) = rows.next_row()? {
         let e = EdgeRow {
             t: row.u64(c_t, "t")?,
             ch: row.channel(c_ch, "ch")?,
             count: row.i64(c_count, "count")?,
+            gap: row.flag(c_gap, "gap")?,
         };
         order.accept(&e, &file.path, row.line)?;
+        // `accept` knows the channel: 1 or 2.
+        let slot = &mut last[usize::from(e.ch.clamp(1, 2) - 1)];
+        if e.gap {
+            gaps.push(EdgeGap {
+                ch: e.ch,
+                index: edges.len(),
+                line: row.line,
+                before: *slot,
+                after: (e.t, e.count),
+            });
+        }
+        *slot = Some((e.t, e.count));
         edges.push(e);
     }
-    Ok(edges)
+    Ok((edges, gaps))
 }

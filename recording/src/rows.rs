@@ -21,6 +21,8 @@ pub struct Cycle {
     pub a_est: Option<f64>,
     /// Estimate flags.
     pub flags: Option<u32>,
+    /// Transitions of channel 1 the device lost before this freeze, where known.
+    pub lost: Option<u64>,
 }
 
 /// One row of `edges.csv`: one stored transition.
@@ -32,6 +34,31 @@ pub struct EdgeRow {
     pub ch: u8,
     /// Count after the transition.
     pub count: i64,
+    /// Transitions of this channel were lost just before this row: its count may differ from
+    /// the channel's previous row by any amount, and it only gives a count (no position).
+    pub gap: bool,
+}
+
+impl EdgeRow {
+    /// A stored transition that follows the channel's previous row without a loss.
+    pub const fn new(t: u64, ch: u8, count: i64) -> Self {
+        Self {
+            t,
+            ch,
+            count,
+            gap: false,
+        }
+    }
+
+    /// The first row after lost transitions of its channel (`gap = 1`).
+    pub const fn after_gap(t: u64, ch: u8, count: i64) -> Self {
+        Self {
+            t,
+            ch,
+            count,
+            gap: true,
+        }
+    }
 }
 
 /// Which optional columns of `cycles.csv` a writer writes (`cycle`, `t`, `ch1` always are).
@@ -45,6 +72,8 @@ pub struct CycleColumns {
     pub estimates: bool,
     /// `flags`.
     pub flags: bool,
+    /// `lost`.
+    pub lost: bool,
 }
 
 impl CycleColumns {
@@ -54,6 +83,7 @@ impl CycleColumns {
         u: true,
         estimates: true,
         flags: true,
+        lost: true,
     };
     /// No optional column.
     pub const NONE: CycleColumns = CycleColumns {
@@ -61,6 +91,7 @@ impl CycleColumns {
         u: false,
         estimates: false,
         flags: false,
+        lost: false,
     };
 
     /// The header, in the order the writer writes it.
@@ -77,6 +108,9 @@ impl CycleColumns {
         }
         if self.flags {
             h.push("flags");
+        }
+        if self.lost {
+            h.push("lost");
         }
         h
     }

@@ -72,6 +72,19 @@ impl TruthWriter {
         })
     }
 
+    /// Removes both truth files (a start that failed after they were created).
+    pub fn discard(self) -> Result<(), RecordingError> {
+        let paths = [
+            self.cycles.path().to_path_buf(),
+            self.edges.path().to_path_buf(),
+        ];
+        drop(self);
+        for p in paths {
+            std::fs::remove_file(&p).map_err(|e| RecordingError::io(&p, "remove", e))?;
+        }
+        Ok(())
+    }
+
     /// Appends one row to `REC.truth.csv` (accepts `TruthCycle` or `&TruthCycle`).
     pub fn write_cycle(&mut self, cycle: impl Borrow<TruthCycle>) -> Result<(), RecordingError> {
         let c = cycle.borrow();

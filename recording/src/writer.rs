@@ -35,8 +35,10 @@ pub struct RecordingWriter {
 
 impl RecordingWriter {
     /// Creates the recording directory `dir` (and its parents) and writes `meta.toml` and the
-    /// CSV headers. Refuses to overwrite an existing recording and refuses an invalid `meta`
-    /// (non-positive rates, zero counts per revolution, `kind` among the extra source keys).
+    /// CSV headers. Refuses a `dir` that already exists (a recording is one new directory, never
+    /// files scattered into an existing one) and an invalid `meta` (non-positive rates, zero
+    /// counts per revolution, `kind` among the extra source keys). When it fails after creating
+    /// `dir`, it removes `dir` again, so a retry is not refused.
     pub fn create(dir: &Path, meta: &Meta, columns: CycleColumns) -> Result<Self, RecordingError> {
         let meta_path = dir.join(META_FILE);
         meta.check()
@@ -46,23 +48,45 @@ impl RecordingWriter {
                 key,
                 message,
             })?;
-        std::fs::create_dir_all(dir).map_err(|e| RecordingError::io(dir, "create", e))?;
-        for name in [META_FILE, CYCLES_FILE, EDGES_FILE] {
-            let path = dir.join(name);
-            if path.exists() {
-                return Err(RecordingError::AlreadyExists { path });
-            }
+        if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
         }
-        write_meta(dir, &meta_path, meta)?;
+        std::fs::create_dir(dir).map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => RecordingError::AlreadyExists {
+                path: dir.to_path_buf(),
+            },
+            _ => RecordingError::io(dir, "create", e),
+        })?;
+        Self::start(dir, &meta_path, meta, columns).inspect_err(|_| {
+            let _ = std::fs::remove_dir_all(dir);
+        })
+    }
+
+    /// Writes `meta.toml` and the headers into the new, empty `dir`.
+    fn start(
+        dir: &Path,
+        meta_path: &Path,
+        meta: &Meta,
+        columns: CycleColumns,
+    ) -> Result<Self, RecordingError> {
+        write_meta(dir, meta_path, meta)?;
         Ok(Self {
             dir: dir.to_path_buf(),
             columns,
             has_ch2: meta.ch2.is_some(),
             cycles: LineFile::create(dir.join(CYCLES_FILE), &columns.header())?,
-            edges: LineFile::create(dir.join(EDGES_FILE), &["t", "ch", "count"])?,
+            edges: LineFile::create(dir.join(EDGES_FILE), &["t", "ch", "count", "gap"])?,
             cycle_order: CycleOrder::default(),
             edge_order: EdgeOrder::new(meta),
         })
+    }
+
+    /// Removes the recording directory and everything in it: for a start that failed after the
+    /// writer was created, so that nothing half-made is left behind.
+    pub fn discard(self) -> Result<(), RecordingError> {
+        let dir = self.dir.clone();
+        drop(self);
+        std::fs::remove_dir_all(&dir).map_err(|e| RecordingError::io(&dir, "remove", e))
     }
 
     /// The recording directory.
@@ -100,6 +124,9 @@ impl RecordingWriter {
         if cols.flags {
             f.opt_u64(c.flags.map(u64::from));
         }
+        if cols.lost {
+            f.opt_u64(c.lost);
+        }
         f.end_row()
     }
 
@@ -111,6 +138,7 @@ impl RecordingWriter {
         self.edges.u64(e.t);
         self.edges.u64(u64::from(e.ch));
         self.edges.i64(e.count);
+        self.edges.u64(u64::from(e.gap));
         self.edges.end_row()
     }
 
@@ -141,6 +169,7 @@ impl RecordingWriter {
             ("v_est", c.v_est.is_some(), cols.estimates),
             ("a_est", c.a_est.is_some(), cols.estimates),
             ("flags", c.flags.is_some(), cols.flags),
+            ("lost", c.lost.is_some(), cols.lost),
         ];
         let path = || self.cycles.path().to_path_buf();
         let line = self.cycles.next_line();

@@ -54,14 +54,20 @@ fn meta() -> impl Strategy<Value = Meta> {
 }
 
 fn columns() -> impl Strategy<Value = CycleColumns> {
-    (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
-        |(ch2, u, estimates, flags)| CycleColumns {
+    (
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(|(ch2, u, estimates, flags, lost)| CycleColumns {
             ch2,
             u,
             estimates,
             flags,
-        },
-    )
+            lost,
+        })
 }
 
 type RawCycle = (
@@ -109,6 +115,7 @@ fn cycles(raw: Vec<RawCycle>, cols: CycleColumns, has_ch2: bool) -> Vec<Cycle> {
                 v_est: v.filter(|_| cols.estimates),
                 a_est: a.filter(|_| cols.estimates),
                 flags: flags.filter(|_| cols.flags),
+                lost: flags.map(u64::from).filter(|_| cols.lost),
             }
         })
         .collect()
@@ -129,11 +136,18 @@ fn edges(steps: Vec<(u64, bool, i64)>, meta: &Meta) -> Vec<EdgeRow> {
                 _ => 1000,
             };
             let i = usize::from(ch - 1);
-            count[i] += step.clamp(-max, max);
+            // Some rows come after lost transitions: any jump, marked.
+            let gap = step.abs() > 900;
+            count[i] += if gap {
+                -step.abs()
+            } else {
+                step.clamp(-max, max)
+            };
             EdgeRow {
                 t,
                 ch,
                 count: count[i],
+                gap,
             }
         })
         .collect()
@@ -177,6 +191,9 @@ proptest! {
             prop_assert_eq!(bits(got), bits(want));
             prop_assert_eq!(got, want);
         }
+        let marked: Vec<usize> = (0..edges.len()).filter(|&i| edges[i].gap).collect();
+        let reported: Vec<usize> = rec.edge_gaps.iter().map(|g| g.index).collect();
+        prop_assert_eq!(reported, marked);
         let missing: u64 = rec.gaps.iter().map(|g| g.missing).sum();
         let expected = cycles.last().map_or(0, |c| c.cycle + 1 - cycles.len() as u64);
         prop_assert_eq!(missing, expected);
@@ -211,18 +228,21 @@ fn extreme_values_round_trip() {
         v_est: Some(f64::MAX),
         a_est: Some(0.1 + 0.2),
         flags: Some(u32::MAX),
+        lost: None,
     };
     w.write_cycle(c).unwrap();
     w.write_edge(EdgeRow {
         t: u64::MAX,
         ch: 2,
         count: i64::MIN,
+        gap: false,
     })
     .unwrap();
     w.write_edge(EdgeRow {
         t: u64::MAX,
         ch: 2,
         count: i64::MAX,
+        gap: false,
     })
     .unwrap();
     w.finish().unwrap();

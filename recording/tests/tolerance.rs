@@ -51,6 +51,7 @@ fn columns_may_come_in_any_order() {
         v_est: Some(2000.0),
         a_est: Some(-1.5),
         flags: Some(3),
+        lost: None,
     };
     assert_eq!(rec.cycles, [want]);
     assert_eq!(rec.edges[1].ch, 2);

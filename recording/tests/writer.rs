@@ -59,7 +59,7 @@ fn create_alone_writes_complete_meta_and_headers() {
         lines(&dir.join("cycles.csv")).unwrap(),
         ["cycle,t,ch1,x_est,v_est,a_est"]
     );
-    assert_eq!(lines(&dir.join("edges.csv")).unwrap(), ["t,ch,count"]);
+    assert_eq!(lines(&dir.join("edges.csv")).unwrap(), ["t,ch,count,gap"]);
     let rec = Recording::read(&dir).unwrap();
     assert!(rec.cycles.is_empty() && rec.edges.is_empty());
     assert!(!dir.join(".meta.toml.partial").exists());
@@ -160,6 +160,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
         t: 10,
         ch: 1,
         count: 0,
+        gap: false,
     })
     .unwrap();
     let e = w
@@ -167,6 +168,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
             t: 9,
             ch: 1,
             count: 1,
+            gap: false,
         })
         .unwrap_err();
     assert!(matches!(e, RecordingError::TimeDecreasing { .. }), "{e}");
@@ -176,6 +178,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
             t: 11,
             ch: 1,
             count: 2,
+            gap: false,
         })
         .unwrap_err();
     assert!(matches!(e, RecordingError::CountJump { .. }), "{e}");
@@ -184,6 +187,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
             t: 11,
             ch: 2,
             count: 0,
+            gap: false,
         })
         .unwrap_err();
     assert!(
@@ -195,6 +199,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
             t: 11,
             ch: 0,
             count: 0,
+            gap: false,
         })
         .unwrap_err();
     assert!(
@@ -205,6 +210,7 @@ fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
         t: 11,
         ch: 1,
         count: -1,
+        gap: false,
     })
     .unwrap();
     w.finish().unwrap();
@@ -258,13 +264,15 @@ fn ch2_needs_meta_ch2() {
         t: 1,
         ch: 2,
         count: 3,
+        gap: false,
     })
     .unwrap();
     assert!(w
         .write_edge(EdgeRow {
             t: 1,
             ch: 2,
-            count: 5
+            count: 5,
+            gap: false,
         })
         .is_err());
     w.finish().unwrap();
@@ -291,6 +299,7 @@ fn a_killed_writer_leaves_whole_rows() {
             t: k * 20_000,
             ch: 1,
             count: (k % 2) as i64,
+            gap: false,
         })
         .unwrap();
     }

@@ -166,6 +166,7 @@ fn cycle_row(e: &EstimateSample) -> Cycle {
         v_est: Some(e.velocity),
         a_est: Some(e.acceleration),
         flags: Some(e.flags),
+        lost: None,
     }
 }
 
@@ -206,6 +207,7 @@ pub fn logger(args: &LoggerArgs) -> anyhow::Result<()> {
                     t: tr.t,
                     ch: 1,
                     count: tr.count,
+                    gap: false,
                 })
                 .is_ok()
                 {

@@ -401,6 +401,7 @@ impl TruthMatcher {
                 t: st.tick,
                 ch: st.channel + 1,
                 count: st.count,
+                gap: false,
             };
             out.edge(
                 row,

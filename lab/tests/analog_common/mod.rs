@@ -164,6 +164,7 @@ pub fn record(s: &Setup, dir: &Path, name: &str) -> PathBuf {
         t: 0,
         ch: 1,
         count: last,
+        gap: false,
     })
     .unwrap();
     for k in 0..s.samples {
@@ -175,6 +176,7 @@ pub fn record(s: &Setup, dir: &Path, name: &str) -> PathBuf {
                 t: t - 10_000,
                 ch: 1,
                 count: last,
+                gap: false,
             })
             .unwrap();
         }

@@ -252,6 +252,7 @@ fn write_one(
         v_est: e.map(|e| e.velocity),
         a_est: e.map(|e| e.acceleration),
         flags: Some(flags),
+        lost: None,
     })?;
     segment.write_analog(m, cycle)?;
     written.cycles += 1;

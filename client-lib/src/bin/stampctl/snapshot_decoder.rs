@@ -71,6 +71,7 @@ impl SnapshotDecoder {
                     t: tr.t,
                     ch: i as u8 + 1,
                     count: tr.count,
+                    gap: false,
                 };
                 out.len += 1;
             }
