@@ -54,7 +54,7 @@ fn update(c: &mut Criterion) {
         let cfg = FitConfig {
             order,
             stamps,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         bench_one(c, &format!("fit order {order}, {stamps} stamps"), &mut est);

@@ -99,7 +99,7 @@ impl Simulated {
             order,
             stamps,
             mode,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         };
         let mut fit: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         let rows = self.run(&mut fit, &stored);

@@ -1,24 +1,21 @@
 //! Least-squares polynomial through a window of stamps, well conditioned at any absolute
-//! time.
+//! time and count.
 
-use nalgebra::{Cholesky, SMatrix, SVector};
-
+use crate::moments::{Moments, Solution, MAX_TERMS};
 use crate::Stamp;
 
 /// The highest polynomial order supported.
 pub const MAX_ORDER: u8 = 4;
-const MAX_TERMS: usize = MAX_ORDER as usize + 1;
-
-type Gram = SMatrix<f64, MAX_TERMS, MAX_TERMS>;
-type Terms = SVector<f64, MAX_TERMS>;
 
 /// A polynomial fitted through stamps, in a local, scaled time.
 ///
-/// Time is taken relative to the newest stamp as an exact integer number of ticks, then
-/// mapped affinely onto `τ ∈ [-1, 1]` over the window; positions are taken relative to the
-/// newest stamp's. So the normal equations stay well conditioned whether the device clock
-/// has run for a millisecond or for 10^6 s, and an exact fit passes through its stamps to
-/// round-off.
+/// Time is taken relative to the newest stamp as an exact integer number of ticks and
+/// scaled by the window's span onto `u ∈ [-1, 0]`; positions are taken relative to the
+/// newest stamp's, as integer count differences. So the normal equations hold small,
+/// exact numbers whether the device clock has run for a millisecond or for 10^6 s and
+/// whether the count is 10 or 2^40, and an exact fit passes through its stamps to
+/// round-off (of the relative positions: the absolute ones are f64, whose spacing at
+/// 2^40 counts is 1.2e-4 counts).
 #[derive(Clone, Copy, Debug)]
 pub struct PolyFit {
     coeffs: [f64; MAX_TERMS],
@@ -26,7 +23,7 @@ pub struct PolyFit {
     stamps: u8,
     t_newest: u64,
     x_newest: f64,
-    half_span: f64,
+    scale: f64,
     residual: f64,
 }
 
@@ -47,122 +44,77 @@ impl PolyFit {
     /// Returns `None` when the window holds fewer than `order + 1` stamps, spans no time,
     /// or is numerically degenerate; callers then try a lower order.
     pub fn fit(window: &[Stamp], order: u8) -> Option<PolyFit> {
-        let terms = usize::from(order) + 1;
-        if order > MAX_ORDER || window.len() < terms || window.is_empty() {
-            return None;
+        let newest = window.first()?;
+        let oldest = window.last()?;
+        let span = newest.t.checked_sub(oldest.t)?;
+        let scale = if span > 0 { span as f64 } else { 1.0 };
+        let mut m = Moments::default();
+        for s in window {
+            m.add(local_time(s.t, newest.t, scale), s.position_from(newest));
         }
-        let t_newest = window[0].t;
-        let x_newest = window[0].position();
-        let oldest = window[window.len() - 1].t;
-        let span = t_newest.checked_sub(oldest)? as f64;
-        if span <= 0.0 && order > 0 {
-            return None;
-        }
-        let half_span = if span > 0.0 { span / 2.0 } else { 1.0 };
-        let mut fit = PolyFit {
-            coeffs: [0.0; MAX_TERMS],
-            order,
-            stamps: window.len() as u8,
-            t_newest,
-            x_newest,
-            half_span,
-            residual: 0.0,
-        };
-        fit.coeffs = fit.solve(window, terms)?;
-        fit.residual = fit.rms_residual(window);
+        let mut fit = PolyFit::from_moments(&m, order, window.len(), newest, scale)?;
+        fit.residual = fit.rms_residual(window.iter().map(|s| (s.t, s.position_from(newest))));
         Some(fit)
     }
 
-    fn solve(&self, window: &[Stamp], terms: usize) -> Option<[f64; MAX_TERMS]> {
-        let (gram, rhs) = self.normal_equations(window, terms);
-        let chol = Cholesky::new(gram)?;
-        let mut c = chol.solve(&rhs);
-        // One step of iterative refinement recovers what forming the normal equations lost.
-        let (_, residual_rhs) = self.normal_equations_of_residual(window, terms, &c);
-        c += chol.solve(&residual_rhs);
-        let mut out = [0.0; MAX_TERMS];
-        for (k, o) in out.iter_mut().enumerate().take(terms) {
-            *o = c[k];
+    /// The fit of `order` from the sums `m` of `stamps` stamps (times in ticks over
+    /// `scale`, positions relative to `newest`'s); `None` if too few or degenerate. The
+    /// residual is left at 0: see [`rms_residual`](Self::rms_residual).
+    pub(crate) fn from_moments(
+        m: &Moments,
+        order: u8,
+        stamps: usize,
+        newest: &Stamp,
+        scale: f64,
+    ) -> Option<PolyFit> {
+        if order > MAX_ORDER || stamps < usize::from(order) + 1 {
+            return None;
         }
-        out.iter().all(|v| v.is_finite()).then_some(out)
+        let sol = Solution::new(m, order)?;
+        Some(PolyFit {
+            coeffs: sol.c,
+            order,
+            stamps: stamps as u8,
+            t_newest: newest.t,
+            x_newest: newest.position(),
+            scale,
+            residual: 0.0,
+        })
     }
 
-    fn normal_equations(&self, window: &[Stamp], terms: usize) -> (Gram, Terms) {
-        let mut gram = Gram::zeros();
-        let mut rhs = Terms::zeros();
-        for s in window {
-            let powers = self.powers(self.tau(s.t));
-            let y = s.position() - self.x_newest;
-            for i in 0..terms {
-                rhs[i] += powers[i] * y;
-                for j in 0..terms {
-                    gram[(i, j)] += powers[i] * powers[j];
-                }
-            }
+    /// Root-mean-square distance of the points `(t, y)` (`y` relative to the newest stamp's
+    /// position) from the polynomial, counts; stored as [`residual`](Self::residual).
+    pub(crate) fn rms_residual(&mut self, points: impl Iterator<Item = (u64, f64)>) -> f64 {
+        let (mut sum, mut n) = (0.0, 0usize);
+        for (t, y) in points {
+            let r = y - self.relative(local_time(t, self.t_newest, self.scale));
+            sum += r * r;
+            n += 1;
         }
-        // Unused terms get an identity block, so one fixed-size solve serves every order.
-        for k in terms..MAX_TERMS {
-            gram[(k, k)] = 1.0;
-        }
-        (gram, rhs)
+        self.residual = if n == 0 { 0.0 } else { (sum / n as f64).sqrt() };
+        self.residual
     }
 
-    fn normal_equations_of_residual(
-        &self,
-        window: &[Stamp],
-        terms: usize,
-        c: &Terms,
-    ) -> (Gram, Terms) {
-        let mut rhs = Terms::zeros();
-        for s in window {
-            let powers = self.powers(self.tau(s.t));
-            let mut model = 0.0;
-            for k in 0..terms {
-                model += c[k] * powers[k];
-            }
-            let r = (s.position() - self.x_newest) - model;
-            for i in 0..terms {
-                rhs[i] += powers[i] * r;
-            }
+    /// The polynomial at local time `u`, relative to the newest stamp's position.
+    fn relative(&self, u: f64) -> f64 {
+        let mut x = 0.0;
+        for k in (0..=usize::from(self.order)).rev() {
+            x = x * u + self.coeffs[k];
         }
-        (Gram::zeros(), rhs)
-    }
-
-    fn tau(&self, t: u64) -> f64 {
-        let dt = (i128::from(t) - i128::from(self.t_newest)) as f64;
-        (dt + self.half_span) / self.half_span
-    }
-
-    fn powers(&self, tau: f64) -> [f64; MAX_TERMS] {
-        let mut p = [1.0; MAX_TERMS];
-        for k in 1..MAX_TERMS {
-            p[k] = p[k - 1] * tau;
-        }
-        p
-    }
-
-    fn rms_residual(&self, window: &[Stamp]) -> f64 {
-        let sum: f64 = window
-            .iter()
-            .map(|s| {
-                let r = s.position() - self.eval(s.t).x;
-                r * r
-            })
-            .sum();
-        (sum / window.len() as f64).sqrt()
+        x
     }
 
     /// Evaluates the polynomial and its first two derivatives at time `t` (ticks).
     pub fn eval(&self, t: u64) -> PolyValue {
-        let tau = self.tau(t);
+        let u = local_time(t, self.t_newest, self.scale);
         let (mut x, mut dx, mut ddx) = (0.0, 0.0, 0.0);
         // Horner's scheme for the value and both derivatives at once.
         for k in (0..=usize::from(self.order)).rev() {
-            ddx = ddx * tau + 2.0 * dx;
-            dx = dx * tau + x;
-            x = x * tau + self.coeffs[k];
+            ddx = ddx * u + 2.0 * dx;
+            dx = dx * u + x;
+            x = x * u + self.coeffs[k];
         }
-        let h = self.half_span;
+        let h = self.scale;
         PolyValue {
             x: self.x_newest + x,
             dx: dx / h,
@@ -189,4 +141,10 @@ impl PolyFit {
     pub fn t_newest(&self) -> u64 {
         self.t_newest
     }
+}
+
+/// `(t - t_newest) / scale`, the difference taken exactly in integers.
+#[inline]
+pub(crate) fn local_time(t: u64, t_newest: u64, scale: f64) -> f64 {
+    (i128::from(t) - i128::from(t_newest)) as f64 / scale
 }

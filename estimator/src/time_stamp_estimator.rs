@@ -1,30 +1,78 @@
 //! The estimator this project is about: a polynomial through the last time stamps,
-//! extrapolated to the freeze time.
+//! extrapolated to the freeze time, its order and window fixed or chosen each cycle.
 
 use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::history::MAX_STAMPS;
+use crate::moments::Moments;
+use crate::poly_fit::local_time;
+use crate::selector::{Prefix, Selector};
 use crate::{
     CellMap, Corrections, Estimate, EstimatorError, FitConfig, Flags, Operating, PolyFit,
     PositionEstimator, Quality, Sample, Stamp, StampHistory, Transition,
 };
 
-/// Least-squares polynomial of order `m` through the newest `n` of the last `N` stamps,
-/// extrapolated to the freeze time and kept within the current count's cell.
+/// How many times its measured rms miss the guard allows a prediction to be off (rule 4
+/// of the cell guard), at the newest interval's distance from the newest stamp.
+const UNCERTAINTY_K: f64 = 2.0;
+
+/// Least-squares polynomial through the newest stamps of the last `N`, extrapolated to the
+/// freeze time and kept within the current count's cell.
+///
+/// Fixed ([`FitConfig::fixed`]): order `m` through `n` stamps. Adaptive (the default
+/// [`FitConfig`]): each new stamp scores every candidate order (1–3) and window (2–16) by
+/// how far its fit through the older stamps missed the new one; the position comes from
+/// the candidate with the least mean square miss, the velocity from the one with the
+/// least estimated slope error (see the selector's notes in the crate's source). Work per
+/// cycle is bounded (at most 24 candidates of at most 4 terms) and nothing allocates.
+///
+/// What it guarantees at every cycle: the position lies in the freeze count's cell (so it
+/// is off by less than one count plus the distance the shaft moved within a stamp tick),
+/// the speed is at most the cell's far edge over the time since the newest stamp, and the
+/// position is the middle of what the prediction's measured uncertainty and the cell leave
+/// possible. On trajectories that do not reverse between stamps, with edges jittered by
+/// σ counts rms, the position error stays below half a count plus 3σ: the property
+/// `tests/guard_guarantee.rs` checks on random noisy trajectories.
 #[derive(Clone, Copy, Debug)]
 pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     config: FitConfig,
     history: StampHistory<N>,
     pending: Flags,
+    selector: Selector,
+}
+
+/// The sums of the newest stamps, one prefix per window.
+struct Sums {
+    sums: [Moments; MAX_STAMPS + 2],
+    span: [u64; MAX_STAMPS + 1],
+    depth: usize,
+    base: f64,
+}
+
+impl Sums {
+    fn prefix(&self) -> Prefix<'_> {
+        Prefix {
+            sums: &self.sums[..=self.depth],
+            span: &self.span[..self.depth],
+            base: self.base,
+        }
+    }
 }
 
 impl<const N: usize> TimeStampEstimator<N> {
     /// A new estimator; an error if `config` is inconsistent or does not fit in `N`.
     pub fn new(config: FitConfig) -> Result<Self, EstimatorError> {
         config.validate(N)?;
+        let window = config.stamps.min(N as u8);
+        let selector = if config.adaptive {
+            Selector::adaptive(config.order, window)
+        } else {
+            Selector::fixed(config.order, config.stamps)
+        };
         Ok(TimeStampEstimator {
             config,
             history: StampHistory::new(config.mode),
             pending: Flags::NONE,
+            selector,
         })
     }
 
@@ -38,56 +86,191 @@ impl<const N: usize> TimeStampEstimator<N> {
         &self.history
     }
 
-    /// The newest `n` stamps, newest first, copied into a fixed array.
-    fn window(&self) -> ([Stamp; MAX_STAMPS], usize) {
-        let mut out = [Stamp::default(); MAX_STAMPS];
-        let n = usize::from(self.config.stamps).min(self.history.len());
-        for (k, slot) in out.iter_mut().enumerate().take(n) {
-            if let Some(s) = self.history.newest(k) {
-                *slot = *s;
+    /// The estimated timing noise of the edges, counts rms (adaptive: the least residual
+    /// of the overdetermined candidates, smoothed; 0 before it is known or when fixed).
+    pub fn edge_noise(&self) -> f64 {
+        self.selector.noise_rms()
+    }
+
+    /// The `k`-th newest stamp with its offset set by `offset`.
+    fn stamp(&self, k: usize, offset: &impl Fn(&Stamp) -> f64) -> Option<Stamp> {
+        self.history.newest(k).map(|s| Stamp {
+            offset: offset(s),
+            ..*s
+        })
+    }
+
+    /// One pass over the newest stamps (one more than the largest window, for scoring).
+    fn sums(&self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) -> Sums {
+        let depth = self
+            .history
+            .len()
+            .min(self.selector.max_stamps().min(N) + 1);
+        let oldest = self.history.newest(depth - 1).map_or(newest.t, |s| s.t);
+        let base = newest.t.saturating_sub(oldest).max(1) as f64;
+        let mut out = Sums {
+            sums: [Moments::default(); MAX_STAMPS + 2],
+            span: [0; MAX_STAMPS + 1],
+            depth,
+            base,
+        };
+        for k in 0..depth {
+            let Some(s) = self.stamp(k, offset) else {
+                break;
+            };
+            out.span[k] = newest.t.saturating_sub(s.t);
+            let mut m = out.sums[k];
+            m.add(local_time(s.t, newest.t, base), s.position_from(newest));
+            out.sums[k + 1] = m;
+        }
+        out
+    }
+
+    /// The fit of the newest `n` stamps at `order`, or the highest lower order that is not
+    /// degenerate.
+    fn fit(&self, sums: &Sums, order: u8, n: usize, newest: &Stamp) -> Option<PolyFit> {
+        let prefix = sums.prefix();
+        let (m, scale) = prefix.window(n);
+        (0..=order)
+            .rev()
+            .find_map(|o| PolyFit::from_moments(&m, o, n, newest, scale))
+    }
+
+    /// The estimate from the stamps, before the pending flags and the count observation.
+    fn estimate_stamps(
+        &mut self,
+        sample: &Sample,
+        offset: &impl Fn(&Stamp) -> f64,
+        cell: &CellMap,
+    ) -> Estimate {
+        let Some(newest) = self.stamp(0, offset) else {
+            return Estimate::from_count(sample.count, Flags::NO_STAMPS);
+        };
+        let sums = self.sums(&newest, offset);
+        let interval = if sums.depth >= 2 { sums.span[1] } else { 0 };
+        if sums.depth >= 2 {
+            self.selector
+                .score((newest.t, newest.count), &sums.prefix(), interval);
+        }
+        let available = sums.depth.min(self.selector.max_stamps());
+        let (order, n, score, mut flags) = self.choose(available);
+        let Some(mut fit) = self.fit(&sums, order, n, &newest) else {
+            return Estimate::from_count(sample.count, Flags::NO_STAMPS);
+        };
+        // A constant through edge positions is worse than the cell centre: when only order
+        // 0 is possible but more was asked for, the count is the better answer.
+        if fit.order() == 0 && self.config.order > 0 {
+            return Estimate::from_count(sample.count, Flags::REDUCED_ORDER);
+        }
+        if fit.order() < order {
+            flags |= Flags::REDUCED_ORDER;
+        }
+        let velocity_fit = self
+            .config
+            .adaptive
+            .then(|| self.selector.best_velocity(available))
+            .flatten()
+            .filter(|c| (c.order, usize::from(c.stamps)) != (fit.order(), n))
+            .and_then(|c| self.fit(&sums, c.order, usize::from(c.stamps), &newest));
+        fit.rms_residual((0..n).filter_map(|k| {
+            self.stamp(k, offset)
+                .map(|s| (s.t, s.position_from(&newest)))
+        }));
+        let age = sample.t.saturating_sub(newest.t);
+        let missed = match score {
+            Some(s) if interval > 0 => {
+                let reach = (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1);
+                s.sqrt() * reach
+            }
+            _ => 0.0,
+        };
+        let truncation = self.order_error(&sums, &fit, &newest, sample.t);
+        let uncertainty = UNCERTAINTY_K * missed.max(truncation);
+        let mut e = self.estimate_from_fit(
+            &fit,
+            velocity_fit.as_ref(),
+            sample,
+            &newest,
+            cell,
+            uncertainty,
+        );
+        e.quality.flags |= flags;
+        e
+    }
+
+    /// How much the next higher order (through the same window, or one stamp more where the
+    /// window holds no more than the order needs) moves the prediction at `t`: the
+    /// embedded estimate of the error of truncating the motion at this order, as in
+    /// Richardson extrapolation. A quadratic trajectory gives 0 for order 2; a ripple
+    /// turning faster than the window can see gives the size of what the order misses.
+    fn order_error(&self, sums: &Sums, fit: &PolyFit, newest: &Stamp, t: u64) -> f64 {
+        let order = fit.order() + 1;
+        let n = usize::from(fit.stamps()).max(usize::from(order) + 1);
+        if order > crate::MAX_ORDER || n > sums.depth {
+            return 0.0;
+        }
+        let prefix = sums.prefix();
+        let (m, scale) = prefix.window(n);
+        PolyFit::from_moments(&m, order, n, newest, scale)
+            .map_or(0.0, |higher| (higher.eval(t).x - fit.eval(t).x).abs())
+    }
+
+    /// Order, window, its score (if any) and flags for this cycle.
+    fn choose(&self, available: usize) -> (u8, usize, Option<f64>, Flags) {
+        if !self.config.adaptive {
+            let n = usize::from(self.config.stamps).min(available);
+            let order = self.config.order.min(n.saturating_sub(1) as u8);
+            let reduced = n < usize::from(self.config.stamps) || order < self.config.order;
+            let score = (!reduced).then(|| self.selector.first_score()).flatten();
+            let flags = if reduced {
+                Flags::REDUCED_ORDER
+            } else {
+                Flags::NONE
+            };
+            return (order, n, score, flags);
+        }
+        match self.selector.best_position(available) {
+            Some((c, s)) => (c.order, usize::from(c.stamps), Some(s), Flags::NONE),
+            // Too few stamps scored yet: the thesis' order 2 through 3.
+            None => {
+                let n = available.min(3);
+                let order = 2.min(n.saturating_sub(1) as u8);
+                (order, n, None, Flags::REDUCED_ORDER)
             }
         }
-        (out, n)
     }
 
-    /// The highest order up to the configured one that the window supports.
-    fn fit_window(&self, window: &[Stamp]) -> Option<PolyFit> {
-        let highest = self.config.order.min(window.len().saturating_sub(1) as u8);
-        (0..=highest)
-            .rev()
-            .find_map(|order| PolyFit::fit(window, order))
-    }
-
-    /// The guarded estimate from `fit`; `cell` maps the fit's (corrected) positions to the
-    /// nominal ones the guard reasons in, and back.
+    /// The guarded estimate from `fit` (velocity and acceleration from `velocity_fit` if
+    /// given); `cell` maps the fit's (corrected) positions to the nominal ones the guard
+    /// reasons in, and back.
     fn estimate_from_fit(
         &self,
         fit: &PolyFit,
+        velocity_fit: Option<&PolyFit>,
         sample: &Sample,
         newest: &Stamp,
         cell: &CellMap,
+        uncertainty: f64,
     ) -> Estimate {
         let hz = self.config.clock_hz;
+        let at = sample.t.saturating_add(sample.horizon);
         let now = fit.eval(sample.t);
-        let ahead = fit.eval(sample.t.saturating_add(sample.horizon));
+        let ahead = fit.eval(at);
+        let motion = velocity_fit.map_or(ahead, |v| v.eval(at));
         let slope = cell.slope();
         let raw = RawPrediction {
             x: cell.to_nominal(now.x),
             x_ahead: cell.to_nominal(ahead.x),
-            v_ahead: ahead.dx * hz / slope,
-            a_ahead: ahead.ddx * hz * hz / slope,
+            v_ahead: motion.dx * hz / slope,
+            a_ahead: motion.ddx * hz * hz / slope,
+            uncertainty: uncertainty / slope,
         };
-        let age = sample.t.saturating_sub(newest.t);
         let last = LastEdge {
             t: newest.t,
             position: newest.nominal_position(),
             direction: newest.direction.sign(),
         };
         let g = guard(raw, sample, last, hz, |t| cell.to_nominal(fit.eval(t).x));
-        let mut flags = g.flags;
-        if fit.order() < self.config.order || fit.stamps() < self.config.stamps {
-            flags |= Flags::REDUCED_ORDER;
-        }
         Estimate {
             position: cell.to_true(g.x),
             velocity: g.v * slope,
@@ -96,14 +279,12 @@ impl<const N: usize> TimeStampEstimator<N> {
                 residual: fit.residual(),
                 stamps_used: fit.stamps(),
                 order: fit.order(),
-                age,
-                flags,
+                age: sample.t.saturating_sub(newest.t),
+                flags: g.flags,
             },
         }
     }
-}
 
-impl<const N: usize> TimeStampEstimator<N> {
     /// The estimate for `sample` with `corrections` applied: each stamp's position gets the
     /// correction of its edge before the fit, the cell guard works on the corrected cell,
     /// and the estimate gets the dynamic correction for `operating` and moves ahead by the
@@ -115,28 +296,20 @@ impl<const N: usize> TimeStampEstimator<N> {
         corrections: &Corrections,
         operating: &Operating,
     ) -> Estimate {
-        let (mut window, n) = self.window();
-        for s in window.iter_mut().take(n) {
-            s.offset = corrections.stamp(s);
-        }
         let cell = corrections.cell(sample.count);
-        let mut e = self.estimate_window(&sample, &window[..n], &cell);
+        let mut e = self.estimate_with(&sample, &|s: &Stamp| corrections.stamp(s), &cell);
         e.position += corrections.dynamic(operating) + e.velocity * corrections.delay();
         e
     }
 
-    fn estimate_window(&mut self, sample: &Sample, window: &[Stamp], cell: &CellMap) -> Estimate {
+    fn estimate_with(
+        &mut self,
+        sample: &Sample,
+        offset: &impl Fn(&Stamp) -> f64,
+        cell: &CellMap,
+    ) -> Estimate {
         let pending = core::mem::take(&mut self.pending);
-        let fit = self.fit_window(window);
-        let mut estimate = match (fit, window.first()) {
-            // A constant through edge positions is worse than the cell centre: when only
-            // order 0 is possible but more was asked for, the count is the better answer.
-            (Some(fit), _) if fit.order() == 0 && self.config.order > 0 => {
-                Estimate::from_count(sample.count, Flags::REDUCED_ORDER)
-            }
-            (Some(fit), Some(newest)) => self.estimate_from_fit(&fit, sample, newest, cell),
-            _ => Estimate::from_count(sample.count, Flags::NO_STAMPS),
-        };
+        let mut estimate = self.estimate_stamps(sample, offset, cell);
         if estimate.quality.age == u64::MAX {
             estimate.position = cell.to_true(estimate.position);
         }
@@ -163,12 +336,12 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
     }
 
     fn estimate(&mut self, sample: Sample) -> Estimate {
-        let (window, n) = self.window();
-        self.estimate_window(&sample, &window[..n], &CellMap::identity(sample.count))
+        self.estimate_with(&sample, &|_: &Stamp| 0.0, &CellMap::identity(sample.count))
     }
 
     fn reset(&mut self) {
         self.history.clear();
         self.pending = Flags::NONE;
+        self.selector.reset();
     }
 }

@@ -71,6 +71,14 @@ impl Stamp {
         self.count as f64 - 0.5 * self.direction.sign()
     }
 
+    /// Position relative to `origin`'s, counts, from the integer count difference (exact
+    /// at any count, where `position() - origin.position()` loses digits beyond 2^30).
+    pub fn position_from(&self, origin: &Stamp) -> f64 {
+        let counts = (i128::from(self.count) - i128::from(origin.count)) as f64;
+        counts - 0.5 * (self.direction.sign() - origin.direction.sign())
+            + (self.offset - origin.offset)
+    }
+
     /// The edge crossed: `e` is the edge between counts `e - 1` and `e`, at nominal
     /// position `e - 0.5`.
     pub fn edge(&self) -> i64 {

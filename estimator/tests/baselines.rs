@@ -115,7 +115,7 @@ fn kalman_tracks_a_rippled_cruise_and_the_fit_beats_every_baseline_but_it() {
     let cfg = FitConfig {
         order: 3,
         stamps: 5,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let fit = rms_position(&cruise_rows(
         &mut TimeStampEstimator::<5>::new(cfg).unwrap(),

@@ -97,7 +97,7 @@ fn reversal(amplitude: f64) -> Vec<(u8, u8, f64, f64, f64)> {
         let cfg = FitConfig {
             order,
             stamps,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         let rows = run(&mut est, &x, &v, &all, &st, &times, 5, LATE);
@@ -187,7 +187,7 @@ fn at_standstill_velocity_decays_to_zero_and_position_stays_in_the_cell() {
     let cfg = FitConfig {
         order: 2,
         stamps: 3,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     let rows = run(&mut est, &x, &v, &all, &st, &times, 5, 0);
@@ -226,7 +226,7 @@ fn at_high_speed_with_lost_stamps_the_newest_are_used() {
     let cfg = FitConfig {
         order: 2,
         stamps: 5,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     let rows = run(&mut est, &x, &v, &all, &st, &times, 5, LATE);
@@ -250,7 +250,7 @@ fn skip_and_delay_modes_decode_and_estimate() {
             order: 3,
             stamps: 5,
             mode,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         let rows = run(&mut est, &x, &v, &all, &st, &times, 5, LATE);
@@ -286,7 +286,7 @@ fn horizon_predicts_ahead() {
     let cfg = FitConfig {
         order: 1,
         stamps: 3,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     for k in 0..4u64 {
@@ -315,21 +315,21 @@ fn bad_configurations_are_refused() {
         FitConfig {
             order: 5,
             stamps: 6,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         },
         FitConfig {
             order: 3,
             stamps: 3,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         },
         FitConfig {
             order: 1,
             stamps: 6,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         },
         FitConfig {
             clock_hz: 0.0,
-            ..FitConfig::default()
+            ..FitConfig::fixed(2, 3)
         },
     ];
     for cfg in bad {

@@ -68,7 +68,7 @@ fn trajectory() -> impl Strategy<Value = Trajectory> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(256))]
     #[test]
     fn error_never_exceeds_half_a_count(
         traj in trajectory(),
@@ -85,7 +85,7 @@ proptest! {
         let st = stored(&all, TriggerMode::Normal, epoch);
         let cycles = ((duration - 0.006 - phase) * fs) as usize;
         let times = sample_times(0.005 + phase, fs, cycles);
-        let cfg = FitConfig { order, stamps, ..FitConfig::default() };
+        let cfg = FitConfig { order, stamps, ..FitConfig::fixed(2, 3) };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         let rows = run(&mut est, &x, &v, &all, &st, &times, 5, epoch);
         for r in &rows {

@@ -16,7 +16,7 @@ fn case_a(order: u8, stamps: u8) -> (f64, f64) {
     let cfg = FitConfig {
         order,
         stamps,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     let rows = run(&mut est, &x, &v, &all, &st, &times, 5, 0);

@@ -85,7 +85,7 @@ fn estimate_is_seamless_across_both_wraps() {
     let cfg = FitConfig {
         order: 3,
         stamps: 5,
-        ..FitConfig::default()
+        ..FitConfig::fixed(2, 3)
     };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     let mut dec = RegisterDecoder::new();

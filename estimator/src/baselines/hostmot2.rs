@@ -67,6 +67,7 @@ impl PositionEstimator for Hostmot2 {
             x_ahead: newest.position() + self.velocity * ahead,
             v_ahead: self.velocity,
             a_ahead: 0.0,
+            uncertainty: 0.0,
         };
         let last = LastEdge {
             t: newest.t,

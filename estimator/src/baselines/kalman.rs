@@ -147,6 +147,7 @@ impl PositionEstimator for KalmanEstimator {
             x_ahead: ahead[0],
             v_ahead: ahead[1],
             a_ahead: ahead[2],
+            uncertainty: 0.0,
         };
         let age = sample.t.saturating_sub(newest.t);
         let last = LastEdge {

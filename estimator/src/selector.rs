@@ -1,0 +1,238 @@
+//! Choosing the fit each cycle: every candidate order and window is scored by how well it
+//! foresaw the newest stamp, and the best one for position (and, separately, for
+//! velocity) is used.
+//!
+//! Why this criterion: what the servo loop needs is an *extrapolation*, from the newest
+//! stamp to the freeze, at most about one transition interval ahead. Each new stamp is a
+//! free, exact test of exactly that: the fit of each candidate through the stamps before it,
+//! extrapolated over the last interval, either lands on the new stamp or misses it. The
+//! exponentially weighted mean square miss (a prequential, one-step-ahead prediction error,
+//! the predictive form of cross-validation) measures bias and noise together, in counts,
+//! with no model of the trajectory: a long window wins when edge noise dominates (it
+//! averages), a short high-order one when the motion curves (it follows), and the choice
+//! moves with speed, ripple and noise as they change. Merry et al. (2010) extend the
+//! observation interval for the same reason (longer baselines cut the noise of velocity by
+//! 54 % on their set-up), and the seed thesis finds that the best window depends on speed
+//! and disturbance frequency: here the stamps themselves decide.
+//!
+//! Velocity is chosen by the estimated mean square error of the slope: the variance the
+//! candidate's window gives the slope for the estimated edge noise (from the least
+//! residual of the well-overdetermined candidates), plus the square of its position bias
+//! (the miss not explained by noise) over the interval, times `order + 1` (the slope of an
+//! extrapolation error that grows as `age^(order+1)`).
+
+use crate::moments::{Moments, Solution};
+
+/// The most candidates a selector holds.
+pub(crate) const MAX_CANDIDATES: usize = 24;
+/// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
+const LADDER: [u8; 10] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16];
+/// Weight of the newest miss in a score: a memory of about four stamps.
+const SCORE_GAIN: f64 = 0.25;
+/// Weight of the newest noise sample: a memory of about twenty stamps.
+const NOISE_GAIN: f64 = 0.05;
+
+/// One fit setting and how well it has predicted.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Candidate {
+    pub order: u8,
+    pub stamps: u8,
+    /// Mean square one-interval miss, counts² (`NaN` before the first).
+    score: f64,
+    /// Estimated mean square velocity error, (counts/tick)².
+    vscore: f64,
+}
+
+/// A scored set of candidates.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Selector {
+    cands: [Candidate; MAX_CANDIDATES],
+    len: usize,
+    /// Estimated variance of a stamp's position, counts² (`NaN` before the first).
+    noise: f64,
+    /// The newest stamp last scored against: (time, count).
+    scored: Option<(u64, i64)>,
+}
+
+/// What the scoring pass needs of the history: the prefix sums in one base time scale and
+/// the spans (newest to the `k`-th newest) in ticks.
+pub(crate) struct Prefix<'a> {
+    pub sums: &'a [Moments],
+    pub span: &'a [u64],
+    pub base: f64,
+}
+
+impl Prefix<'_> {
+    /// Stamps in the history the prefix covers.
+    pub fn depth(&self) -> usize {
+        self.sums.len() - 1
+    }
+
+    /// The sums of the newest `n` stamps in their own time scale (span), and that scale.
+    pub fn window(&self, n: usize) -> (Moments, f64) {
+        let span = self.span[n - 1];
+        let scale = if span > 0 { span as f64 } else { 1.0 };
+        (self.sums[n].scaled(self.base / scale), scale)
+    }
+}
+
+impl Selector {
+    /// The one fixed setting `order` through `stamps`.
+    pub fn fixed(order: u8, stamps: u8) -> Selector {
+        let mut s = Selector::empty();
+        s.cands[0] = Candidate::new(order, stamps);
+        s.len = 1;
+        s
+    }
+
+    /// Every order from 1 to `max_order` (at most 3) with every window of the ladder up to
+    /// `max_stamps`.
+    pub fn adaptive(max_order: u8, max_stamps: u8) -> Selector {
+        let mut s = Selector::empty();
+        for order in 1..=max_order.min(3) {
+            for &n in LADDER.iter().filter(|&&n| n > order && n <= max_stamps) {
+                if s.len < MAX_CANDIDATES {
+                    s.cands[s.len] = Candidate::new(order, n);
+                    s.len += 1;
+                }
+            }
+        }
+        s
+    }
+
+    fn empty() -> Selector {
+        Selector {
+            cands: [Candidate::default(); MAX_CANDIDATES],
+            len: 0,
+            noise: f64::NAN,
+            scored: None,
+        }
+    }
+
+    /// The candidates.
+    pub fn candidates(&self) -> &[Candidate] {
+        &self.cands[..self.len]
+    }
+
+    /// Forgets every score.
+    pub fn reset(&mut self) {
+        for c in &mut self.cands[..self.len] {
+            c.score = f64::NAN;
+            c.vscore = f64::NAN;
+        }
+        self.noise = f64::NAN;
+        self.scored = None;
+    }
+
+    /// The largest window any candidate uses.
+    pub fn max_stamps(&self) -> usize {
+        self.candidates()
+            .iter()
+            .map(|c| usize::from(c.stamps))
+            .max()
+            .unwrap_or(1)
+    }
+
+    /// Estimated edge noise, counts rms (0 before it is known).
+    pub fn noise_rms(&self) -> f64 {
+        if self.noise.is_nan() {
+            0.0
+        } else {
+            self.noise.sqrt()
+        }
+    }
+
+    /// Scores every candidate against the newest stamp `(t, count)` once: the fit of its
+    /// window through the stamps before the newest, extrapolated to it. `interval` is the
+    /// newest interval, ticks.
+    pub fn score(&mut self, newest: (u64, i64), prefix: &Prefix<'_>, interval: u64) {
+        if self.scored == Some(newest) {
+            return;
+        }
+        self.scored = Some(newest);
+        let mut least_noise = f64::INFINITY;
+        let mut fresh = [(f64::NAN, 0.0, 0.0); MAX_CANDIDATES];
+        for (c, f) in self.cands[..self.len].iter_mut().zip(fresh.iter_mut()) {
+            let n = usize::from(c.stamps);
+            if n + 1 > prefix.depth() {
+                continue;
+            }
+            let (m, scale) = prefix.window(n + 1);
+            let Some(sol) = Solution::new(&m.without_newest(), c.order) else {
+                continue;
+            };
+            // The fit through the older stamps, in the newest stamp's frame: at u = 0 it
+            // predicts c0 where the stamp is at 0.
+            let miss = sol.c[0];
+            c.score = if c.score.is_nan() {
+                miss * miss
+            } else {
+                c.score + SCORE_GAIN * (miss * miss - c.score)
+            };
+            let dof = n - usize::from(c.order) - 1;
+            if dof >= 2 {
+                least_noise = least_noise.min(sol.rss / dof as f64);
+            }
+            *f = (
+                sol.variance_factor(0),
+                sol.variance_factor(1) / (scale * scale),
+                0.0,
+            );
+        }
+        if least_noise.is_finite() {
+            self.noise = if self.noise.is_nan() {
+                least_noise
+            } else {
+                self.noise + NOISE_GAIN * (least_noise - self.noise)
+            };
+        }
+        let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
+        let l = interval.max(1) as f64;
+        for (c, &(q0, q1, _)) in self.cands[..self.len].iter_mut().zip(fresh.iter()) {
+            if q0.is_nan() || c.score.is_nan() {
+                continue;
+            }
+            let bias2 = (c.score - noise * (1.0 + q0)).max(0.0);
+            let k = f64::from(c.order) + 1.0;
+            c.vscore = bias2 * k * k / (l * l) + noise * q1;
+        }
+    }
+
+    /// The best candidate for position among those that fit in `available` stamps, with its
+    /// score; `None` before any is scored.
+    pub fn best_position(&self, available: usize) -> Option<(Candidate, f64)> {
+        self.best(available, |c| c.score).map(|c| (c, c.score))
+    }
+
+    /// The best candidate for velocity among those that fit in `available` stamps.
+    pub fn best_velocity(&self, available: usize) -> Option<Candidate> {
+        self.best(available, |c| c.vscore)
+    }
+
+    /// The score of the first candidate (a fixed setting's), `None` before it is scored.
+    pub fn first_score(&self) -> Option<f64> {
+        self.candidates()
+            .first()
+            .map(|c| c.score)
+            .filter(|s| !s.is_nan())
+    }
+
+    fn best(&self, available: usize, key: impl Fn(&Candidate) -> f64) -> Option<Candidate> {
+        self.candidates()
+            .iter()
+            .filter(|c| usize::from(c.stamps) <= available && !key(c).is_nan())
+            .min_by(|a, b| key(a).total_cmp(&key(b)))
+            .copied()
+    }
+}
+
+impl Candidate {
+    fn new(order: u8, stamps: u8) -> Candidate {
+        Candidate {
+            order,
+            stamps,
+            score: f64::NAN,
+            vscore: f64::NAN,
+        }
+    }
+}
