@@ -10,7 +10,10 @@
 //! The same calls are a C library (this crate builds as a `staticlib` and a `cdylib`,
 //! `libstampd_client.a` / `.so`), declared in `shm-schema/include/stampd.h`:
 //! `stampd_open`, `stampd_wait`, `stampd_latest`, `stampd_send_command`, `stampd_stats`,
-//! `stampd_close`, `stampd_status_str`. `examples/c/pid.c` is a C controller over it.
+//! `stampd_close`, `stampd_status_str`. `examples/c/pid.c` is a C controller over it,
+//! `examples/cpp/` a C++ one built with CMake; `packaging/` holds the pkg-config file and
+//! the CMake package. The `cli` feature (on by default) is `stampctl`'s: without it
+//! (`--no-default-features`) the library builds with no plotting or CLI crates.
 //!
 //! The `stampctl` binary of this package holds the clients that come with stampd: `pid`
 //! (a PID controller), `log` (a lossless recorder), `latency` (a latency measurement run)
