@@ -12,6 +12,32 @@ pub const MIN_RATE_HZ: f64 = 100.0;
 /// Highest servo rate, Hz.
 pub const MAX_RATE_HZ: f64 = 20_000.0;
 
+/// Largest configuration file, bytes (the shipped one is 8 KiB).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest `realtime.prefault_stack_kib`, KiB: the loop thread's stack is this much larger
+/// than the prefaulted part, and all of it is locked in memory.
+pub const MAX_PREFAULT_STACK_KIB: u32 = 64 * 1024;
+/// Highest CPU number the affinity call can name (`CPU_SETSIZE - 1`).
+pub const MAX_CPU: i32 = 1023;
+/// Plausible device stamp clocks, Hz (the MicroGiant's is 20 MHz).
+pub const CLOCK_HZ_RANGE: std::ops::RangeInclusive<f64> = 1e3..=1e10;
+
+/// Reads at most [`MAX_CONFIG_BYTES`] of the file at `path`; a larger one is an error
+/// (nothing unbounded is read into memory).
+fn read_bounded(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_CONFIG_BYTES} bytes: not a stampd configuration"),
+        ));
+    }
+    Ok(text)
+}
+
 /// A configuration that cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
@@ -385,7 +411,7 @@ pub struct Config {
 impl Config {
     /// Reads and validates the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let text = read_bounded(path).map_err(|source| ConfigError::Read {
             path: path.to_path_buf(),
             source,
         })?;
@@ -396,7 +422,8 @@ impl Config {
     pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let config: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            // The parser quotes the offending line: a short excerpt of it.
+            message: crate::excerpt::shorten(e.to_string().trim_end()),
         })?;
         config.validate(origin)?;
         Ok(config)
@@ -558,8 +585,16 @@ impl Config {
                 ),
             ));
         }
-        if !(e.clock_hz.is_finite() && e.clock_hz > 0.0) {
-            return Err(("estimator.clock_hz", "must be positive".into()));
+        if !(e.clock_hz.is_finite() && CLOCK_HZ_RANGE.contains(&e.clock_hz)) {
+            return Err((
+                "estimator.clock_hz",
+                format!(
+                    "{} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
+                    e.clock_hz,
+                    CLOCK_HZ_RANGE.start(),
+                    CLOCK_HZ_RANGE.end()
+                ),
+            ));
         }
         Ok(())
     }
@@ -643,13 +678,38 @@ impl Config {
                 format!("{} is not a SCHED_FIFO priority (1 to 99)", r.priority),
             ));
         }
-        if r.cpu < -1 {
-            return Err(("realtime.cpu", "must be a CPU number or -1".into()));
+        if !(-1..=MAX_CPU).contains(&r.cpu) {
+            return Err((
+                "realtime.cpu",
+                format!("{} is not a CPU number (0 to {MAX_CPU}) or -1", r.cpu),
+            ));
         }
+        if r.prefault_stack_kib > MAX_PREFAULT_STACK_KIB {
+            return Err((
+                "realtime.prefault_stack_kib",
+                format!(
+                    "{} KiB is more than {MAX_PREFAULT_STACK_KIB} KiB",
+                    r.prefault_stack_kib
+                ),
+            ));
+        }
+        self.check_ipc()
+    }
+
+    fn check_ipc(&self) -> Result<(), (&'static str, String)> {
         if self.ipc.prefix.is_empty() || self.ipc.prefix.ends_with('/') {
             return Err((
                 "ipc.prefix",
                 "must be non-empty and not end with '/'".into(),
+            ));
+        }
+        if !self.ipc.root.is_empty() && !Path::new(&self.ipc.root).is_absolute() {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{:?} is relative: give an absolute path (or none for iceoryx2's default)",
+                    crate::excerpt::cut(&self.ipc.root, 80)
+                ),
             ));
         }
         Ok(())

@@ -103,12 +103,14 @@ mod analog;
 pub mod config;
 mod device;
 mod events;
+mod excerpt;
 mod histogram;
 mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
 mod operating;
+mod preflight;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -134,7 +136,10 @@ pub use model::LiveModel;
 pub use operating::OperatingTracker;
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
-pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};
+pub use preflight::{
+    check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
+};
+pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,

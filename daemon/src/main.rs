@@ -18,8 +18,9 @@ struct Cli {
     /// The configuration file (default: built-in defaults, the simulated device).
     #[arg(short, long, value_name = "FILE")]
     config: Option<PathBuf>,
-    /// Check a configuration file and the model file it names, and exit (0: valid;
-    /// 2: invalid, the error names the key, or the model file, line and key).
+    /// Check a configuration file with every check the start runs short of opening the
+    /// device (the files it names, the vendor library's symbols, paths, CPU, sizes), and
+    /// exit (0: valid; 2: invalid, the error names the key, or the file, line and key).
     #[arg(long, value_name = "FILE")]
     check_config: Option<PathBuf>,
     #[command(flatten)]
@@ -176,7 +177,8 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(e) => {
-                eprintln!("stampd: {e}");
+                // Printed as the start prints it: the check and the start give one message.
+                eprintln!("stampd: {:#}", anyhow::Error::from(e));
                 ExitCode::from(2)
             }
         };

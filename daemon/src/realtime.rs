@@ -98,6 +98,13 @@ fn set_fifo(priority: u8) -> Result<(), String> {
 }
 
 fn pin_to_cpu(cpu: usize) -> Result<(), std::io::Error> {
+    // CPU_SET panics beyond the set's size.
+    if cpu >= libc::CPU_SETSIZE as usize {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("CPU {cpu} is beyond the {} an affinity set holds", libc::CPU_SETSIZE),
+        ));
+    }
     // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
     let rc = unsafe {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
@@ -169,5 +176,7 @@ mod tests {
             .problems
             .iter()
             .any(|p| p.contains("CPU affinity 1000")));
+        let report = setup_current_thread(&RealtimeSection { cpu: 4096, ..rt });
+        assert!(!report.pinned);
     }
 }

@@ -5,12 +5,10 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
-
 use crate::config::{Backend, Config};
-use crate::device::{Device, DeviceError, SimDevice, VendorDevice, VendorLoadError, VirtualDevice};
+use crate::device::{Device, DeviceError, VendorLoadError};
 use crate::housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-use crate::model::LiveModel;
+use crate::preflight::{preflight, Prepared};
 use crate::publisher::Publisher;
 use crate::realtime::{self, RealtimeReport};
 use crate::recorder::Recorder;
@@ -21,6 +19,8 @@ use crate::timer::{MonotonicTimer, Timer, VirtualTimer};
 
 /// Capacity of the loop's event queue.
 pub const EVENT_QUEUE: usize = 8192;
+/// Stack of the loop thread beyond the prefaulted part, bytes.
+const LOOP_STACK_BYTES: usize = 2 << 20;
 
 /// Why the daemon could not start or run.
 #[derive(Debug, thiserror::Error)]
@@ -48,6 +48,15 @@ pub enum RunError {
     /// The analog interpolator's calibration table is unusable.
     #[error(transparent)]
     Analog(#[from] crate::analog::AnalogSetupError),
+    /// A value the start checks against the machine or the file system (CPU, paths,
+    /// files, sizes) is unusable.
+    #[error("{key}: {reason}")]
+    Check {
+        /// The configuration key, dotted.
+        key: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
     /// The loop could not start.
     #[error(transparent)]
     Loop(#[from] LoopError),
@@ -81,73 +90,9 @@ pub struct RunSummary {
     pub compute_ns: [u64; 2],
 }
 
-fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
-    let d = &config.device;
-    let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
-        Some(path) => {
-            let bad = |message: String| RunError::Scenario {
-                path: path.clone(),
-                message,
-            };
-            let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
-            let world = scenario.world().map_err(|e| bad(e.to_string()))?;
-            let device = scenario
-                .device
-                .to_device_config(0)
-                .map_err(|(key, why)| bad(format!("{key}: {why}")))?;
-            (Box::new(world), device)
-        }
-        None => {
-            let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0])
-                .map_err(|e| RunError::SimDevice(e.to_string()))?;
-            (Box::new(plant), DeviceConfig::default())
-        }
-    };
-    if let Some(path) = &d.sim_device {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| RunError::SimDevice(format!("device.sim_device {path:?}: {e}")))?;
-        device = toml::from_str(&text).map_err(|e| {
-            RunError::SimDevice(format!(
-                "device.sim_device {path:?}: {}",
-                e.to_string().trim_end()
-            ))
-        })?;
-    }
-    Ok((plant, device))
-}
-
-/// Opens the device the configuration names.
+/// Opens the device the configuration names, after the checks of [`preflight`].
 pub fn open_device(config: &Config) -> Result<Box<dyn Device>, RunError> {
-    let d = &config.device;
-    if d.backend == Backend::Vendor {
-        let Some(path) = d.vendor.library.as_deref() else {
-            return Err(RunError::SimDevice(
-                "device.vendor.library is not set".into(),
-            ));
-        };
-        let dev = VendorDevice::load(path, &d.vendor.symbols, d.vendor.registers)?;
-        return Ok(Box::new(dev));
-    }
-    let (plant, device_config) = plant_and_device(config)?;
-    let device = MicroGiant::new(device_config).map_err(|e| RunError::SimDevice(e.to_string()))?;
-    Ok(match d.backend {
-        Backend::Virtual => Box::new(VirtualDevice::virtual_clock(device, plant)),
-        _ => Box::new(SimDevice::sim(device, plant)),
-    })
-}
-
-/// The model file `model.path` names, converted to corrections for the estimated
-/// channel's resolution; `None` without one.
-pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
-    let Some(path) = &config.model.path else {
-        return Ok(None);
-    };
-    let ch = &config.channels;
-    let (counts_per_rev, key) = match ch.estimate {
-        2 => (ch.ch2_counts_per_rev, "channels.ch2_counts_per_rev"),
-        _ => (ch.ch1_counts_per_rev, "channels.ch1_counts_per_rev"),
-    };
-    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
+    preflight(config)?.device.open()
 }
 
 impl Timer for Box<dyn Timer + Send> {
@@ -171,10 +116,14 @@ where
     P: Publisher,
     F: FnOnce() -> Result<P, String> + Send,
 {
-    // The model and the analog table first: a bad file must not leave a device opened.
-    let model = load_model(config)?;
-    let analog = crate::analog::load_analog(config)?;
-    let device = open_device(config)?;
+    // Every check first (the same function as `--check-config`): a bad file must not
+    // leave a device opened.
+    let Prepared {
+        model,
+        analog,
+        device,
+    } = preflight(config)?;
+    let is_virtual = device.is_virtual();
     let settings = LoopSettings::from_config(config);
     let recorder = match &config.record.dir {
         Some(dir) => Some(
@@ -194,13 +143,16 @@ where
     let (tx, rx) = crossbeam_channel::bounded(EVENT_QUEUE);
     let rt = config.realtime;
     let spin_ns = u64::from(config.servo.spin_us) * 1000;
+    // The prefaulted stack must fit in the thread's stack, with room for the loop itself.
+    let stack_bytes = rt.prefault_stack_kib as usize * 1024 + LOOP_STACK_BYTES;
     std::thread::scope(|scope| {
         let handle = std::thread::Builder::new()
             .name("stampd-loop".into())
+            .stack_size(stack_bytes)
             .spawn_scoped(scope, move || {
                 // Back to back on the virtual clock, SCHED_FIFO would take a CPU from
                 // everything else for the whole run: the virtual backend runs without it.
-                let report = if device.is_virtual() {
+                let report = if is_virtual {
                     realtime::not_requested("the virtual backend runs without real time")
                 } else {
                     realtime::setup_current_thread(&rt)
@@ -212,12 +164,15 @@ where
                         report.problems.join("; ")
                     );
                 }
-                let timer: Box<dyn Timer + Send> = if device.is_virtual() {
+                let timer: Box<dyn Timer + Send> = if is_virtual {
                     Box::new(VirtualTimer::new())
                 } else {
                     Box::new(MonotonicTimer::new(spin_ns))
                 };
+                // The services before the device: a second daemon on the same services is
+                // refused here, before it opens (and resets) the device the first one drives.
                 let publisher = make_publisher().map_err(RunError::Publisher)?;
+                let device = device.open()?;
                 let mut servo = ServoLoop::new(settings, device, publisher, timer)?
                     .with_events(tx)
                     .with_realtime(report.fifo && (report.memory_locked || !rt.lock_memory));
@@ -259,11 +214,10 @@ where
     })
 }
 
-/// Checks a configuration file without starting: parses, validates, and loads the model
-/// file and the analog calibration table it names; opens no device.
+/// Checks a configuration file without starting: [`Config::load`], then [`preflight`], the
+/// checks the start runs; opens no device.
 pub fn check_config(path: &Path) -> Result<Config, RunError> {
     let config = Config::load(path)?;
-    load_model(&config)?;
-    crate::analog::load_analog(&config)?;
+    preflight(&config)?;
     Ok(config)
 }

@@ -103,6 +103,18 @@ impl IpcConfig {
         Ok(config)
     }
 
+    /// Checks what the daemon's start checks about these settings before it creates
+    /// anything: the limits, the root path and every service's name (a prefix too long for
+    /// iceoryx2 is refused here, not half-way through creating the services).
+    pub fn validate(&self) -> Result<(), IpcSetupError> {
+        self.limits.validate()?;
+        self.iceoryx_config()?;
+        for which in Service::ALL {
+            self.iox_service_name(which)?;
+        }
+        Ok(())
+    }
+
     /// The full name of one service.
     pub fn service_name(&self, which: Service) -> String {
         service_name(&self.prefix, which)
@@ -118,6 +130,12 @@ impl IpcConfig {
     }
 }
 
+/// Longest iceoryx2 root path, bytes with the trailing `/`. iceoryx2 builds file paths of
+/// up to 255 bytes from it: `<root>nodes/<node id, up to 39 digits>/iox2_<40 hex>.service_tag`
+/// is the root plus 103 bytes, and iceoryx2 panics on a longer one (measured with 0.10:
+/// a 165-byte root panics while creating the first service). 150 leaves a small margin.
+pub const MAX_ROOT_BYTES: usize = 150;
+
 fn root_path(root: &std::path::Path) -> Result<IoxPath, IpcSetupError> {
     let invalid = |reason: &str| IpcSetupError::InvalidRoot {
         path: root.to_path_buf(),
@@ -130,6 +148,12 @@ fn root_path(root: &std::path::Path) -> Result<IoxPath, IpcSetupError> {
     let mut text = text.to_string();
     if !text.ends_with('/') {
         text.push('/');
+    }
+    if text.len() > MAX_ROOT_BYTES {
+        return Err(invalid(&format!(
+            "it is {} bytes, longer than the {MAX_ROOT_BYTES} iceoryx2's file paths leave room for",
+            text.len()
+        )));
     }
     IoxPath::new(text.as_bytes()).map_err(|e| invalid(&format!("iceoryx2 refuses it ({e:?})")))
 }
@@ -149,6 +173,12 @@ mod tests {
         c.root = Some(PathBuf::from("/tmp/stampd-test-root"));
         let iox = c.iceoryx_config().unwrap();
         assert_eq!(iox.global.root_path().to_string(), "/tmp/stampd-test-root/");
+        // iceoryx2 panics on a 165-byte root: refused here, with the reason.
+        c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(159))));
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("165 bytes"), "{err}");
+        c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(MAX_ROOT_BYTES - 6))));
+        assert!(c.validate().is_ok());
     }
 
     #[test]

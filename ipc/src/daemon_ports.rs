@@ -45,7 +45,7 @@ impl DaemonPorts {
     /// daemon's ports. Fails with [`IpcSetupError::AlreadyRunning`] when another daemon
     /// publishes under the same prefix.
     pub fn new(config: &IpcConfig) -> Result<DaemonPorts, IpcSetupError> {
-        config.limits.validate()?;
+        config.validate()?;
         let cleanup_at_start = remove_dead_nodes(config)?;
         let node = services::create_node(config, "stampd")?;
         let estimate_service = services::daemon_pubsub(&node, config, Service::Estimate)?;

@@ -116,6 +116,6 @@ mod services;
 
 pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};
 pub use client_ports::{ClientPorts, ClientRole};
-pub use config::{IpcConfig, IpcLimits};
+pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};

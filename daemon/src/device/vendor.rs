@@ -126,13 +126,23 @@ fn symbol<T: Copy>(
 impl VendorBus {
     /// Loads the library at `path`, resolves the symbols and opens the device.
     pub fn load(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
+        let mut bus = Self::resolve(path, symbols)?;
+        bus.open(&symbols.open)?;
+        Ok(bus)
+    }
+
+    /// Loads the library at `path` and resolves the symbols, without opening the device:
+    /// what `stampd --check-config` checks, and what the start does before anything else
+    /// can refuse it (another daemon on the same services), so that a refused start never
+    /// touches the device.
+    pub fn resolve(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
         // SAFETY: loading runs the library's initialisers; the operator names the vendor
         // library in the configuration and trusts it like the daemon itself.
         let lib = unsafe { Library::new(path) }.map_err(|source| VendorLoadError::Load {
             path: path.to_path_buf(),
             source,
         })?;
-        let bus = VendorBus {
+        Ok(VendorBus {
             open: symbol(&lib, "open", &symbols.open, path)?,
             close: symbol(&lib, "close", &symbols.close, path)?,
             put_word: symbol(&lib, "put_word", &symbols.put_word, path)?,
@@ -142,18 +152,26 @@ impl VendorBus {
             disconnected_status: symbols.disconnected_status,
             open_now: false,
             _library: lib,
-        };
-        let mut bus = bus;
+        })
+    }
+
+    /// Opens the device (the library's `open`, named `name` in the configuration).
+    pub fn open(&mut self, name: &str) -> Result<(), VendorLoadError> {
         // SAFETY: `open` has the signature `int(void)`.
-        let status = unsafe { (bus.open)() };
+        let status = unsafe { (self.open)() };
         if status != 0 {
             return Err(VendorLoadError::Open {
-                name: symbols.open.clone(),
+                name: name.to_string(),
                 status,
             });
         }
-        bus.open_now = true;
-        Ok(bus)
+        self.open_now = true;
+        Ok(())
+    }
+
+    /// Whether the device is open.
+    pub fn is_open(&self) -> bool {
+        self.open_now
     }
 
     fn check(&self, call: &'static str, status: c_int) -> Result<(), DeviceError> {

@@ -1,0 +1,339 @@
+//! The start's checks, in one function: [`preflight`] is what `stampd --check-config` runs
+//! and what the start runs before it opens the device, so the two cannot disagree. It does
+//! everything short of opening the real device: reads and checks the scenario, the
+//! simulated device's settings, the model and the calibration table; loads the vendor
+//! library and resolves its symbols; checks the iceoryx2 names and paths, the CPU against
+//! the machine, the recording directory, and the sizes of everything it allocates.
+
+use std::path::Path;
+
+use estimator::{AnalogInterpolator, TimeStampEstimator};
+use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
+
+use crate::config::{Backend, Config};
+use crate::device::{Device, RegisterMap, SimDevice, VendorBus, VendorDevice, VirtualDevice};
+use crate::excerpt::shorten;
+use crate::ipc::IpcSetupError;
+use crate::model::LiveModel;
+use crate::runner::RunError;
+use crate::servo_loop::{LoopError, LoopSettings};
+
+/// Largest input file the daemon reads (configuration, scenario, device settings, model,
+/// calibration table), bytes: each is a few KiB; anything near this is not one of them.
+pub const MAX_INPUT_BYTES: u64 = 4 << 20;
+/// Largest stored-transition tap of a simulated device (`tap_capacity` in
+/// `device.sim_device`), transitions. The daemon never reads the tap; it exists for
+/// `hw-sim record`, and each entry costs 24 bytes.
+pub const MAX_TAP_CAPACITY: usize = 1 << 20;
+
+/// What the start needs, checked: the model, the analog interpolator and the device, not
+/// yet opened.
+pub struct Prepared {
+    /// The model's corrections (`model.path`).
+    pub model: Option<LiveModel>,
+    /// The analog interpolator (`[analog]`).
+    pub analog: Option<AnalogInterpolator>,
+    /// The device, ready to open.
+    pub device: DeviceRecipe,
+}
+
+impl std::fmt::Debug for Prepared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Prepared")
+            .field("model", &self.model.is_some())
+            .field("analog", &self.analog.is_some())
+            .field("virtual", &self.device.is_virtual())
+            .finish()
+    }
+}
+
+/// A device whose settings and library are checked, not yet opened.
+pub enum DeviceRecipe {
+    /// hw-sim in the process: the device built from its settings, and its world.
+    Simulated {
+        /// The simulated MicroGiant.
+        device: MicroGiant,
+        /// The world it measures.
+        plant: Box<dyn Plant + Send>,
+        /// On the virtual clock (`virtual`) or in real time (`sim`).
+        virtual_clock: bool,
+    },
+    /// The vendor library, loaded, its symbols resolved; the device not opened.
+    Vendor {
+        /// The library's calls.
+        bus: VendorBus,
+        /// The configured name of its open call.
+        open: String,
+        /// The register map.
+        map: RegisterMap,
+    },
+}
+
+impl DeviceRecipe {
+    /// Whether the device runs on the virtual clock.
+    pub fn is_virtual(&self) -> bool {
+        matches!(
+            self,
+            DeviceRecipe::Simulated {
+                virtual_clock: true,
+                ..
+            }
+        )
+    }
+
+    /// Opens the device: the vendor's open call, or the simulator's clock starts now.
+    pub fn open(self) -> Result<Box<dyn Device>, RunError> {
+        Ok(match self {
+            DeviceRecipe::Simulated {
+                device,
+                plant,
+                virtual_clock: true,
+            } => Box::new(VirtualDevice::virtual_clock(device, plant)),
+            DeviceRecipe::Simulated { device, plant, .. } => Box::new(SimDevice::sim(device, plant)),
+            DeviceRecipe::Vendor {
+                mut bus, open, map, ..
+            } => {
+                bus.open(&open)?;
+                Box::new(VendorDevice::new(bus, map, "vendor"))
+            }
+        })
+    }
+}
+
+/// Every check of the start short of opening the device, on a configuration that
+/// [`Config::validate`] accepted; returns what the start needs.
+pub fn preflight(config: &Config) -> Result<Prepared, RunError> {
+    check_cpu(config.realtime.cpu)?;
+    check_ipc(config)?;
+    check_record_dir(config)?;
+    let model = load_model(config)?;
+    if let Some(path) = &config.analog.calibration {
+        check_file("analog.calibration", path)?;
+    }
+    let analog = crate::analog::load_analog(config)?;
+    check_fit(config, model.as_ref())?;
+    let device = prepare_device(config)?;
+    Ok(Prepared {
+        model,
+        analog,
+        device,
+    })
+}
+
+/// The model file `model.path` names, converted to corrections for the estimated
+/// channel's resolution; `None` without one.
+pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
+    let Some(path) = &config.model.path else {
+        return Ok(None);
+    };
+    check_file("model.path", path)?;
+    let (counts_per_rev, key) = config.estimated_counts_per_rev();
+    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
+}
+
+fn invalid(key: &'static str, reason: String) -> RunError {
+    RunError::Check { key, reason }
+}
+
+/// `path` exists, is a regular file and is not larger than [`MAX_INPUT_BYTES`].
+pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
+    let meta = std::fs::metadata(path)
+        .map_err(|e| invalid(key, format!("{}: {e}", path.display())))?;
+    if !meta.is_file() {
+        return Err(invalid(
+            key,
+            format!("{}: not a regular file", path.display()),
+        ));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(invalid(
+            key,
+            format!(
+                "{}: {} bytes, more than the {MAX_INPUT_BYTES} such a file may have",
+                path.display(),
+                meta.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The CPU `realtime.cpu` names is one this process may run on.
+fn check_cpu(cpu: i32) -> Result<(), RunError> {
+    let Ok(cpu) = usize::try_from(cpu) else {
+        return Ok(());
+    };
+    let allowed = allowed_cpus().map_err(|e| {
+        invalid(
+            "realtime.cpu",
+            format!("cannot read this process's CPU affinity: {e}"),
+        )
+    })?;
+    if allowed.contains(&cpu) {
+        return Ok(());
+    }
+    let list: Vec<String> = allowed.iter().map(usize::to_string).collect();
+    Err(invalid(
+        "realtime.cpu",
+        format!(
+            "CPU {cpu} is not one this process may run on (allowed: {})",
+            list.join(", ")
+        ),
+    ))
+}
+
+/// The CPUs this process may run on (its affinity mask).
+fn allowed_cpus() -> Result<Vec<usize>, std::io::Error> {
+    // SAFETY: a zeroed cpu_set_t is the empty set; sched_getaffinity fills at most its size,
+    // and CPU_ISSET reads within it (the index is below CPU_SETSIZE).
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        Ok((0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect())
+    }
+}
+
+/// The service names and the root path make valid iceoryx2 names and paths.
+fn check_ipc(config: &Config) -> Result<(), RunError> {
+    crate::ipc_config(config).validate().map_err(|e| {
+        let key = match e {
+            IpcSetupError::InvalidRoot { .. } => "ipc.root",
+            IpcSetupError::InvalidPrefix { .. } => "ipc.prefix",
+            _ => "ipc",
+        };
+        invalid(key, shorten(&e.to_string()))
+    })
+}
+
+/// The recording directory can be created and holds no recording yet.
+fn check_record_dir(config: &Config) -> Result<(), RunError> {
+    let Some(dir) = &config.record.dir else {
+        return Ok(());
+    };
+    let at = dir.display();
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(invalid("record.dir", format!("{at}: not a directory")));
+        }
+        for name in ["meta.toml", "cycles.csv", "edges.csv"] {
+            if dir.join(name).exists() {
+                return Err(invalid(
+                    "record.dir",
+                    format!("{at}: already holds a recording ({name}); refusing to overwrite it"),
+                ));
+            }
+        }
+        return Ok(());
+    }
+    // The nearest existing ancestor must be a directory (create_dir_all makes the rest).
+    let mut ancestor = dir.parent();
+    while let Some(a) = ancestor {
+        if a.as_os_str().is_empty() || a.exists() {
+            break;
+        }
+        ancestor = a.parent();
+    }
+    match ancestor {
+        Some(a) if !a.as_os_str().is_empty() && !a.is_dir() => Err(invalid(
+            "record.dir",
+            format!("{at}: {} is not a directory", a.display()),
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// The estimator accepts the fit, with the model's clock correction applied.
+fn check_fit(config: &Config, model: Option<&LiveModel>) -> Result<(), RunError> {
+    let mut fit = LoopSettings::from_config(config).fit;
+    if let Some(model) = model {
+        fit.clock_hz = model.corrections().clock_hz(fit.clock_hz);
+    }
+    TimeStampEstimator::<{ estimator::REGISTER_DEPTH }>::new(fit)
+        .map(drop)
+        .map_err(|e| RunError::Loop(LoopError::Estimator(e)))
+}
+
+fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
+    let d = &config.device;
+    if d.backend == Backend::Vendor {
+        let Some(path) = d.vendor.library.as_deref() else {
+            return Err(invalid(
+                "device.vendor.library",
+                "required with device.backend = \"vendor\"".into(),
+            ));
+        };
+        let bus = VendorBus::resolve(path, &d.vendor.symbols)?;
+        return Ok(DeviceRecipe::Vendor {
+            bus,
+            open: d.vendor.symbols.open.clone(),
+            map: d.vendor.registers,
+        });
+    }
+    let (plant, device_config) = plant_and_device(config)?;
+    if device_config.tap_capacity > MAX_TAP_CAPACITY {
+        return Err(invalid(
+            "device.sim_device",
+            format!(
+                "tap_capacity: {} is more than {MAX_TAP_CAPACITY} transitions",
+                device_config.tap_capacity
+            ),
+        ));
+    }
+    let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
+    Ok(DeviceRecipe::Simulated {
+        device,
+        plant,
+        virtual_clock: d.backend == Backend::Virtual,
+    })
+}
+
+fn sim_device_error(config: &Config, e: impl std::fmt::Display) -> RunError {
+    match &config.device.sim_device {
+        Some(path) => RunError::SimDevice(format!("device.sim_device {}: {e}", path.display())),
+        None => match &config.device.scenario {
+            Some(path) => RunError::Scenario {
+                path: path.clone(),
+                message: shorten(&e.to_string()),
+            },
+            None => RunError::SimDevice(e.to_string()),
+        },
+    }
+}
+
+fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
+    let d = &config.device;
+    let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
+        Some(path) => {
+            let bad = |message: String| RunError::Scenario {
+                path: path.clone(),
+                message: shorten(&message),
+            };
+            check_file("device.scenario", path)?;
+            let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
+            let world = scenario.world().map_err(|e| bad(e.to_string()))?;
+            let device = scenario
+                .device
+                .to_device_config(0)
+                .map_err(|(key, why)| bad(format!("{key}: {why}")))?;
+            (Box::new(world), device)
+        }
+        None => {
+            let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0])
+                .map_err(|e| RunError::SimDevice(e.to_string()))?;
+            (Box::new(plant), DeviceConfig::default())
+        }
+    };
+    if let Some(path) = &d.sim_device {
+        check_file("device.sim_device", path)?;
+        let bad = |e: String| {
+            RunError::SimDevice(format!("device.sim_device {}: {}", path.display(), shorten(&e)))
+        };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
+        device = toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+    }
+    Ok((plant, device))
+}
