@@ -102,11 +102,13 @@ mod analog;
 pub mod config;
 mod device;
 mod events;
+mod excerpt;
 mod histogram;
 mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
+mod preflight;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -131,7 +133,10 @@ pub use ipc_publisher::ipc_config;
 pub use model::LiveModel;
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
-pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};
+pub use preflight::{
+    check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
+};
+pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
