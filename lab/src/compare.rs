@@ -127,7 +127,7 @@ pub fn compare(data: &Data, model: &Model) -> Comparison {
         rms: rms(&r, &all),
         max: r.iter().fold(0.0f64, |m, v| m.max(v.abs())),
         edges: r.len(),
-        noise_floor: noise_floor(&r),
+        noise_floor: crate::noise::floor(d, &r),
         reference: data.reference.name(),
         model: model
             .effects()
@@ -193,16 +193,6 @@ fn group(label: String, r: &[f64], idx: &[usize]) -> Group {
         },
         rms: rms(r, idx),
     }
-}
-
-/// The white part of the residual: neighbouring transitions' residual differences, which a
-/// slowly varying error cancels, `sqrt(mean(Δr²) / 2)`.
-pub fn noise_floor(r: &[f64]) -> f64 {
-    if r.len() < 2 {
-        return 0.0;
-    }
-    let s: f64 = r.windows(2).map(|w| (w[1] - w[0]).powi(2)).sum();
-    (s / (2.0 * (r.len() - 1) as f64)).sqrt()
 }
 
 /// Equal-width bins of `x`.

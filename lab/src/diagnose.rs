@@ -9,9 +9,10 @@
 
 use serde::Serialize;
 
-use crate::compare::{noise_floor, residuals};
+use crate::compare::residuals;
 use crate::data::{Data, Edges, ReferenceKind};
 use crate::fit::{self, columns, dense, Gram};
+use crate::noise::{self, Place};
 use crate::{freeze, Effect, Model};
 
 /// Least held-out fraction of the residual variance an effect must explain to be reported.
@@ -61,6 +62,10 @@ pub struct Candidate {
     /// can have, which one encoder cannot tell apart unless the plant model is trusted.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ambiguous_with: Option<String>,
+    /// Present when the fitted parameters are physically implausible (a negative delay, an
+    /// amplitude beyond the cell, a gap larger than the motion): what they would mean.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub implausible: Option<String>,
 }
 
 /// The diagnosis; its JSON is `stamp-lab diagnose --json`.
@@ -68,8 +73,11 @@ pub struct Candidate {
 pub struct Diagnosis {
     /// Residual RMS under the model, counts.
     pub rms_before: f64,
-    /// White part of the residual, counts.
+    /// White part of the residual left by the proposed effects, counts: never above that
+    /// residual's RMS ([`NOISE_FLOOR_METHOD`]).
     pub noise_floor: f64,
+    /// How the noise floor was estimated.
+    pub noise_floor_method: &'static str,
     /// How the folds were formed.
     pub folds: &'static str,
     /// Where the reference comes from ([`crate::ReferenceKind::name`]).
@@ -78,9 +86,28 @@ pub struct Diagnosis {
     pub candidates: Vec<Candidate>,
     /// Effects tried but not proposed, each with what it would explain alone.
     pub insignificant: Vec<Candidate>,
-    /// One sentence: the verdict.
+    /// `explained` (the proposed effects bring the residual to the noise floor), `partly
+    /// explained` (they leave it clearly above), `unexplained` (no effect in the library
+    /// explains it) or `clean` (the residual is at the noise floor already).
+    pub outcome: &'static str,
+    /// The residual RMS left after fitting every proposed effect jointly on all the data,
+    /// counts.
+    pub rms_left: f64,
+    /// Where what is left lives (by angle, count mod 4, velocity, acceleration, direction,
+    /// time), the largest first; empty when it is at the noise floor.
+    pub left_structure: Vec<Place>,
+    /// The verdict.
     pub verdict: String,
 }
+
+/// How [`Diagnosis::noise_floor`] is estimated.
+pub const NOISE_FLOOR_METHOD: &str = "the smaller of sqrt(mean(dr^2)/2) over neighbouring transitions and over neighbouring transitions of the same count mod 4, of the residual the proposed effects leave, capped at that residual's rms";
+
+/// The residual is "clearly above" the floor beyond this ratio.
+const CLEARLY_ABOVE: f64 = 1.5;
+/// Below this fraction of the residual variance explained, the best candidates are no
+/// explanation: the library lacks the effect.
+const CONFIDENT: f64 = 0.5;
 
 struct Folds {
     fold: Vec<bool>,
@@ -438,28 +465,186 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
             c.ambiguous_with = ambiguity(&c.effect).map(str::to_string);
         }
     }
-    let mut verdict = match candidates.first() {
-        None => "no significant missing effect".to_string(),
-        Some(c) => format!(
-            "{} explains {:.1} % of the residual: {}",
-            c.effect,
-            100.0 * c.explained,
-            c.cause
-        ),
-    };
-    if let Some(a) = candidates.first().and_then(|c| c.ambiguous_with.as_ref()) {
-        verdict += &format!(
-            " Ambiguous without a reference encoder: it can equally be {a}; only trusting the plant model tells them apart."
-        );
+    for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
+        if let Ok(e) = c.effect.parse::<Effect>() {
+            c.implausible = implausible(data, e, &c.params);
+        }
     }
+    let proposed: Vec<Effect> = candidates
+        .iter()
+        .filter_map(|c| c.effect.parse().ok())
+        .filter(|e| *e != Effect::ClockDrift)
+        .collect();
+    let left = left_residual(data, model, &proposed).unwrap_or(current);
+    let rms_left = noise::rms(&left);
+    let floor = noise::floor(&data.edges, &left);
+    let above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
+    let left_structure = if above {
+        noise::structure(&data.edges, &left, data.counts_per_rev)
+    } else {
+        Vec::new()
+    };
+    let explained = 1.0 - (rms_left / rms_before.max(f64::MIN_POSITIVE)).powi(2);
+    let (outcome, verdict) = verdict(
+        &candidates,
+        explained,
+        above,
+        rms_left,
+        floor,
+        &left_structure,
+    );
     Diagnosis {
         rms_before,
-        noise_floor: noise_floor(&current),
+        noise_floor: floor,
+        noise_floor_method: NOISE_FLOOR_METHOD,
         folds: r.scorer.folds.name,
         reference: data.reference.name(),
         candidates,
         insignificant,
+        outcome,
+        rms_left,
+        left_structure,
         verdict,
+    }
+}
+
+/// The residual left after fitting `effects` (and the model's) jointly on all transitions.
+fn left_residual(data: &Data, model: &Model, effects: &[Effect]) -> Option<Vec<f64>> {
+    let mut m = model.clone();
+    for e in effects {
+        m = crate::add(data, &m, *e).ok()?;
+    }
+    Some(residuals(data, &m))
+}
+
+/// The outcome and the verdict's sentences.
+fn verdict(
+    candidates: &[Candidate],
+    explained: f64,
+    above: bool,
+    rms_left: f64,
+    floor: f64,
+    places: &[Place],
+) -> (&'static str, String) {
+    let left = format!("{rms_left:.5} counts rms are left against a noise floor of {floor:.5}");
+    let lives = if places.is_empty() {
+        " and show no structure by angle, count mod 4, velocity, acceleration, direction or time"
+            .to_string()
+    } else {
+        format!(
+            "; what is left lives in {}",
+            places
+                .iter()
+                .map(|p| format!("{} ({:.0} %: {})", p.axis, 100.0 * p.fraction, p.detail))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
+    };
+    let names = |only_plausible: bool| {
+        candidates
+            .iter()
+            .filter(|c| !only_plausible || c.implausible.is_none())
+            .map(|c| c.effect.as_str())
+            .collect::<Vec<_>>()
+            .join(" + ")
+    };
+    let Some(first) = candidates.first() else {
+        if above {
+            return (
+                "unexplained",
+                format!("no effect in the library explains it: {left}{lives}."),
+            );
+        }
+        return ("clean", "no significant missing effect".to_string());
+    };
+    let mut s = format!(
+        "{} explains {:.1} % of the residual: {}",
+        first.effect,
+        100.0 * first.explained,
+        first.cause
+    );
+    if let Some(why) = &first.implausible {
+        s = format!(
+            "the best fit, {}, is implausible: {why} It explains {:.1} % of the residual, but not as the effect it names.",
+            first.effect,
+            100.0 * first.explained
+        );
+    }
+    if let Some(a) = &first.ambiguous_with {
+        s += &format!(
+            " Ambiguous without a reference encoder: it can equally be {a}; only trusting the plant model tells them apart."
+        );
+    }
+    let all_implausible = candidates.iter().all(|c| c.implausible.is_some());
+    if !above && !all_implausible {
+        return ("explained", s);
+    }
+    if explained < CONFIDENT || all_implausible {
+        return (
+            "unexplained",
+            format!(
+                "no effect in the library explains it: the best set ({}) explains only {:.1} %{}; {left}{lives}. {s}",
+                names(false),
+                100.0 * explained.max(0.0),
+                if all_implausible { " with implausible parameters" } else { "" },
+            ),
+        );
+    }
+    (
+        "partly explained",
+        format!(
+            "partly explained: {} explain {:.1} %; {left}{lives}. {s}",
+            names(true),
+            100.0 * explained,
+        ),
+    )
+}
+
+/// Why the parameters `p` of `effect` are physically implausible on this recording, if
+/// they are: what they would mean.
+fn implausible(data: &Data, effect: Effect, p: &serde_json::Value) -> Option<String> {
+    let get = |k: &str| p.get(k).and_then(serde_json::Value::as_f64);
+    let motion = {
+        let r = &data.edges.reference;
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+        (hi - lo).max(0.0)
+    };
+    let beyond_cell = |v: &[f64]| v.iter().any(|x| x.abs() >= 0.5);
+    let list = |k: &str| -> Vec<f64> {
+        p.get(k)
+            .and_then(serde_json::Value::as_array)
+            .map(|a| a.iter().filter_map(serde_json::Value::as_f64).collect())
+            .unwrap_or_default()
+    };
+    match effect {
+        Effect::Delay => get("seconds").filter(|d| *d < 0.0).map(|d| {
+            format!(
+                "a delay of {:.2} µs is a lead: the stamps would come before the shaft reaches the angle, which no filter, cable or receiver does. A residual that grows with velocity in the direction of motion is more likely a twist from a viscous load (torsion, the encoder on the driving side) or play whose side follows the motion (hysteresis).",
+                d * 1e6
+            )
+        }),
+        Effect::QuadraturePhase if beyond_cell(&list("offsets")) => Some(
+            "an offset of half a count or more would put transitions out of order, and the counter would miscount; the pattern in count mod 4 has another cause.".to_string(),
+        ),
+        Effect::LineErrors if beyond_cell(&list("offsets")) => Some(
+            "a line offset of half a count or more would put transitions out of order, and the counter would miscount; the pattern over the angle has another cause.".to_string(),
+        ),
+        Effect::Eccentricity => get("amplitude")
+            .filter(|a| *a >= f64::from(data.counts_per_rev) / std::f64::consts::TAU)
+            .map(|a| {
+                format!(
+                    "an amplitude of {a:.1} counts would make the reading run backwards over part of each revolution; a disk that far off-centre could not be read."
+                )
+            }),
+        Effect::Backlash => get("gap").filter(|g| g.abs() > motion).map(|g| {
+            format!(
+                "a gap of {:.2} counts is larger than the whole motion ({motion:.2} counts): the motor would never close the play, so there would be nothing to cross.",
+                g.abs()
+            )
+        }),
+        _ => None,
     }
 }
 
@@ -515,6 +700,7 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         params,
         cause: e.cause().to_string(),
         ambiguous_with: None,
+        implausible: None,
     }
 }
 
@@ -558,6 +744,7 @@ fn clock_candidate(
         params: serde_json::json!({ "ppm": ppm }),
         cause: Effect::ClockDrift.cause().to_string(),
         ambiguous_with: None,
+        implausible: None,
     };
     // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
     if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
@@ -578,9 +765,6 @@ impl Diagnosis {
             "reference: {}\nresidual rms {:.5} counts (noise floor {:.5}); cross-validation over {}\n",
             self.reference, self.rms_before, self.noise_floor, self.folds
         );
-        if self.candidates.is_empty() {
-            s += "no significant missing effect\n";
-        }
         for (k, c) in self.candidates.iter().enumerate() {
             s += &format!(
                 "{}. {:<17} explains {:5.1} %  rms after {:.5}  {}\n   {}\n",
@@ -591,6 +775,9 @@ impl Diagnosis {
                 short_params(&c.params),
                 c.cause
             );
+            if let Some(why) = &c.implausible {
+                s += &format!("   IMPLAUSIBLE: {why}\n");
+            }
             if let Some(a) = &c.ambiguous_with {
                 s += &format!(
                     "   ambiguous: without a reference encoder this can equally be {a}; only trusting the plant model tells them apart\n"
@@ -604,6 +791,19 @@ impl Diagnosis {
             }
             s += "\n";
         }
+        s += &format!(
+            "left after the proposed effects: {:.5} counts rms\n",
+            self.rms_left
+        );
+        for p in &self.left_structure {
+            s += &format!(
+                "   lives in {:<16} {:4.0} %  {}\n",
+                p.axis,
+                100.0 * p.fraction,
+                p.detail
+            );
+        }
+        s += &format!("verdict ({}): {}\n", self.outcome, self.verdict);
         s
     }
 }

@@ -55,6 +55,7 @@ mod error;
 mod fit;
 mod freeze;
 mod model;
+mod noise;
 mod plant_reference;
 #[cfg(feature = "cli")]
 mod progress;
@@ -67,7 +68,7 @@ use std::path::Path;
 
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
-pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS};
+pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
 pub use effect::{Effect, UnknownEffect};
 pub use error::LabError;
 pub use freeze::FreezeTiming;
@@ -75,6 +76,7 @@ pub use model::{
     angle, Backlash, ClockDrift, Delay, Eccentricity, LineErrors, Model, ModelError,
     QuadraturePhase, Torsion, MODEL_FORMAT,
 };
+pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
