@@ -95,7 +95,6 @@ impl LoopSettings {
             sync: c.servo.sync && c.device.backend == Backend::Virtual,
             sync_timeout: Duration::from_millis(u64::from(c.servo.sync_timeout_ms)),
             fit: FitConfig {
-                adaptive: false,
                 order: c.estimator.order,
                 stamps: c.estimator.stamps,
                 clock_hz: c.estimator.clock_hz,

@@ -107,7 +107,6 @@ pub fn replay(
     let corrections = crate::corrections(model, meta.ch1.counts_per_rev)?;
     let (edges, mode) = stored(rec, cfg.mode)?;
     let fit = FitConfig {
-        adaptive: false,
         order: cfg.order,
         stamps: cfg.stamps,
         clock_hz: corrections.clock_hz(meta.clock_hz),
