@@ -75,9 +75,11 @@ mod estimate;
 mod fit_config;
 mod flags;
 mod history;
+mod moments;
 mod poly_fit;
 mod position_estimator;
 mod register_decoder;
+mod selector;
 mod time_stamp_estimator;
 mod transition;
 mod trigger_mode;
@@ -90,7 +92,7 @@ pub use analog::{
 pub use baselines::{
     CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
 };
-pub use corrections::{CellMap, Corrections, Operating, SideTracker};
+pub use corrections::{CellMap, Corrections, Operating};
 pub use error::EstimatorError;
 pub use estimate::{Estimate, Quality, Sample};
 pub use fit_config::FitConfig;
