@@ -97,8 +97,34 @@ pub enum Event {
         /// Deadlines skipped.
         missed: u64,
     },
-    /// A glitch was detected.
+    /// A glitch was detected: the first cycle of an episode (later glitching cycles of the
+    /// same episode send nothing).
     Glitch {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// A glitch episode ended (a cycle without a glitch).
+    GlitchEnded {
+        /// The first cycle without one.
+        cycle: u64,
+        /// Cycles the episode lasted.
+        cycles: u64,
+    },
+    /// The device's freeze time stopped advancing (a stuck system-time register): the first
+    /// cycle of an episode.
+    TimeStuck {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// The freeze time advances again.
+    TimeStuckEnded {
+        /// The first cycle it advanced.
+        cycle: u64,
+        /// Cycles it stood still.
+        cycles: u64,
+    },
+    /// An estimate was not finite and was replaced by the count (first of an episode).
+    NotFinite {
         /// The cycle.
         cycle: u64,
     },

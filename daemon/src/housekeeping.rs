@@ -184,7 +184,21 @@ impl State {
             Event::Overrun { cycle, missed } => {
                 tracing::debug!("cycle {cycle}: overrun, {missed} deadline(s) missed")
             }
-            Event::Glitch { cycle } => tracing::warn!("cycle {cycle}: count glitch"),
+            Event::Glitch { cycle } => {
+                tracing::warn!("cycle {cycle}: count glitch (logged once per episode)")
+            }
+            Event::GlitchEnded { cycle, cycles } => {
+                tracing::info!("cycle {cycle}: the count glitch episode ended after {cycles} cycles")
+            }
+            Event::TimeStuck { cycle } => tracing::warn!(
+                "cycle {cycle}: the device's system-time register is stuck (the freeze time does not advance); publishing the plain count, flagged TIME_STUCK"
+            ),
+            Event::TimeStuckEnded { cycle, cycles } => tracing::warn!(
+                "cycle {cycle}: the system-time register advances again after {cycles} stuck cycles"
+            ),
+            Event::NotFinite { cycle } => tracing::warn!(
+                "cycle {cycle}: the estimate was not finite; publishing the plain count, flagged NOT_FINITE (logged once per episode)"
+            ),
             Event::Cycle(record) => {
                 if let Some(rec) = self.setup.recorder.as_mut() {
                     if let Err(e) = rec.write(&record) {

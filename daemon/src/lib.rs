@@ -102,6 +102,7 @@ mod analog;
 mod command_watchdog;
 pub mod config;
 mod device;
+mod episode;
 mod events;
 mod excerpt;
 mod histogram;
@@ -132,17 +133,18 @@ pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::ipc_config;
 pub use model::LiveModel;
-pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
-pub use recorder::Recorder;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
 };
+pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
+pub use recorder::Recorder;
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
-    FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NO_CONTROLLER, FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED,
-    FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_AGE, NO_CYCLE,
+    FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NOT_FINITE, FLAG_NO_CONTROLLER, FLAG_OUTPUT_CLAMPED,
+    FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_TIME_STUCK, FLAG_WATCHDOG_TRIPPED,
+    NO_AGE, NO_CYCLE,
 };
 pub use servo_loop::{Counters, CycleOutcome, LoopError, LoopSettings, ServoLoop};
 pub use timer::{monotonic_ns, MonotonicTimer, Timer, VirtualTimer};

@@ -17,6 +17,7 @@ use microgiant::{STATUS_ENABLE, STATUS_OVERRUN};
 use crate::command_watchdog::{window_cycles, CommandWatchdog, Decision};
 use crate::config::{Backend, Config, StorageMode};
 use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
+use crate::episode::{Edge, Episode};
 use crate::events::{CycleRecord, Event, StatsSummary};
 use crate::histogram::LatencyHistogram;
 use crate::model::estimator_operating;
@@ -25,10 +26,10 @@ use crate::publisher::Publisher;
 use crate::samples::{
     latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
     Stats, COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, FLAG_DEADLINE_MISSED,
-    FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NO_CONTROLLER,
-    FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING,
-    FLAG_WATCHDOG_TRIPPED, LATENCY_BUCKETS, NO_AGE, NO_CYCLE, TRIGGER_DELAY, TRIGGER_NORMAL,
-    TRIGGER_SKIP,
+    FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NOT_FINITE,
+    FLAG_NO_CONTROLLER, FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING,
+    FLAG_TIME_STUCK, FLAG_WATCHDOG_TRIPPED, LATENCY_BUCKETS, NO_AGE, NO_CYCLE, TRIGGER_DELAY,
+    TRIGGER_NORMAL, TRIGGER_SKIP,
 };
 use crate::timer::Timer;
 use ::model::OperatingTracker;
@@ -229,6 +230,11 @@ pub struct ServoLoop<D, P, T> {
     dac: DacState,
     last_position: f64,
     last_count: Option<i64>,
+    last_freeze_ticks: Option<u64>,
+    last_velocity: f64,
+    glitching: Episode,
+    time_stuck: Episode,
+    not_finite: Episode,
     newest_stamp_count: Option<i64>,
     last_published_cycle: Option<u64>,
     counters: Counters,
@@ -304,6 +310,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             dac: DacState::ZERO,
             last_position: 0.0,
             last_count: None,
+            last_freeze_ticks: None,
+            last_velocity: 0.0,
+            glitching: Episode::default(),
+            time_stuck: Episode::default(),
+            not_finite: Episode::default(),
             newest_stamp_count: None,
             last_published_cycle: None,
             counters: Counters::default(),
@@ -699,6 +710,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 a.reset();
             }
             self.last_count = None;
+            self.last_freeze_ticks = None;
             self.newest_stamp_count = None;
             self.counters.reconnects += 1;
             *flags |= FLAG_DEVICE_RECONNECTED;
@@ -765,14 +777,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.raw_new = [0; 2];
         self.raw_new[ch] = n as u8;
         self.raw_freeze_ticks = freeze_ticks;
-        let e = self.estimate(
-            Sample {
-                t: freeze_ticks,
-                count,
-                horizon: self.s.horizon_ticks,
-            },
-            volts,
-        );
+        let e = self.checked_estimate(cycle, freeze_ticks, count, volts, flags);
         self.last_position = e.position;
         if self.s.record_cycles {
             self.record_new = (new, n as u8);
@@ -798,6 +803,76 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         };
         self.interpolate(count, &mut sample);
         sample
+    }
+
+    /// The estimate, never silently wrong: a freeze time that did not advance (a stuck
+    /// system-time register) gives the plain count with the last velocity, flagged
+    /// [`FLAG_TIME_STUCK`]; a non-finite estimate gives the plain count at rest, flagged
+    /// [`FLAG_NOT_FINITE`]. Each is reported once per episode.
+    fn checked_estimate(
+        &mut self,
+        cycle: u64,
+        freeze_ticks: u64,
+        count: i64,
+        volts: f64,
+        flags: &mut u32,
+    ) -> Estimate {
+        let stuck = self.last_freeze_ticks.is_some_and(|t| freeze_ticks <= t);
+        self.last_freeze_ticks = Some(
+            self.last_freeze_ticks
+                .map_or(freeze_ticks, |t| t.max(freeze_ticks)),
+        );
+        let edge = self.time_stuck.observe(stuck);
+        self.report(
+            edge,
+            cycle,
+            |cycle| Event::TimeStuck { cycle },
+            |cycle, cycles| Some(Event::TimeStuckEnded { cycle, cycles }),
+        );
+        let mut e = if stuck {
+            *flags |= FLAG_TIME_STUCK;
+            // The stamps still are right, but the time to extrapolate to is not: the count
+            // is all there is; the last velocity is the best guess of the motion.
+            let mut e = Estimate::from_count(count, Flags::NO_STAMPS);
+            e.velocity = self.last_velocity;
+            e
+        } else {
+            self.estimate(
+                Sample {
+                    t: freeze_ticks,
+                    count,
+                    horizon: self.s.horizon_ticks,
+                },
+                volts,
+            )
+        };
+        let finite = e.position.is_finite() && e.velocity.is_finite() && e.acceleration.is_finite();
+        let edge = self.not_finite.observe(!finite);
+        self.report(edge, cycle, |cycle| Event::NotFinite { cycle }, |_, _| None);
+        if !finite {
+            *flags |= FLAG_NOT_FINITE;
+            e = Estimate::from_count(count, Flags::NO_STAMPS | Flags::NO_VELOCITY);
+        }
+        self.last_velocity = e.velocity;
+        e
+    }
+
+    /// Sends the event of an episode's edge, if it has one.
+    fn report(
+        &mut self,
+        edge: Edge,
+        cycle: u64,
+        began: impl Fn(u64) -> Event,
+        ended: impl Fn(u64, u64) -> Option<Event>,
+    ) {
+        let event = match edge {
+            Edge::Same => None,
+            Edge::Began => Some(began(cycle)),
+            Edge::Ended { cycles } => ended(cycle, cycles),
+        };
+        if let Some(event) = event {
+            send(&self.events, &mut self.counters, event);
+        }
     }
 
     /// The analog interpolation of this freeze's ADC samples, into `sample`.
@@ -841,11 +916,19 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let unstamped = self.s.fit.mode == TriggerMode::Normal
             && self.newest_stamp_count.is_some_and(|c| c != count);
         self.last_count = Some(count);
-        if jumped || unstamped {
+        let glitched = jumped || unstamped;
+        if glitched {
             *flags |= FLAG_GLITCH;
             self.counters.glitches += 1;
-            send(&self.events, &mut self.counters, Event::Glitch { cycle });
         }
+        // A stuck counter glitches every cycle: one event at each end of the episode.
+        let edge = self.glitching.observe(glitched);
+        self.report(
+            edge,
+            cycle,
+            |cycle| Event::Glitch { cycle },
+            |cycle, cycles| Some(Event::GlitchEnded { cycle, cycles }),
+        );
     }
 
     /// The sample of a cycle without a device: last position, no motion.
@@ -974,7 +1057,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         self.next_cycle = cycle + 1 + missed;
-        if self.counters.cycles % u64::from(self.s.stats_every) == 0 {
+        if self
+            .counters
+            .cycles
+            .is_multiple_of(u64::from(self.s.stats_every))
+        {
             self.publish_stats();
         }
     }
@@ -998,9 +1085,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             } else {
                 0
             },
-            time_stuck_cycles: 0,
-            time_stuck_episodes: 0,
-            nonfinite_cycles: 0,
+            time_stuck_cycles: self.time_stuck.cycles,
+            time_stuck_episodes: self.time_stuck.episodes,
+            nonfinite_cycles: self.not_finite.cycles,
             glitches: c.glitches,
             lost_stamp_cycles: c.lost_stamp_cycles,
             wake_latency_min_ns: self.latency.min_ns() as i64,

@@ -62,6 +62,8 @@ extern "C" {
 #define STAMPD_FLAG_DEVICE_RECONNECTED (1u << 24)
 #define STAMPD_FLAG_PREDICTED (1u << 25)
 #define STAMPD_FLAG_STOPPING (1u << 26)
+#define STAMPD_FLAG_TIME_STUCK (1u << 27) /* freeze time did not advance: count published */
+#define STAMPD_FLAG_NOT_FINITE (1u << 28) /* estimate not finite: count published */
 
 /* EstimateSample.analog_flags */
 #define STAMPD_ANALOG_SATURATED (1u << 0)            /* an ADC sample at the end of its range */

@@ -52,10 +52,16 @@ pub const FLAG_DEVICE_RECONNECTED: u32 = 1 << 24;
 pub const FLAG_PREDICTED: u32 = 1 << 25;
 /// Daemon: the daemon is shutting down; this is one of its last samples and the DAC is at 0 V.
 pub const FLAG_STOPPING: u32 = 1 << 26;
+/// Daemon: the device's freeze time did not advance (a stuck system-time register); the
+/// position is the plain count and the velocity the last one estimated.
+pub const FLAG_TIME_STUCK: u32 = 1 << 27;
+/// Daemon: the estimate was not a finite number; the position is the plain count and the
+/// velocity and acceleration are 0.
+pub const FLAG_NOT_FINITE: u32 = 1 << 28;
 
 /// Every defined flag with its name (without the `FLAG_` prefix), lowest bit first: for
 /// printing flags in status lines and logs.
-pub const FLAG_NAMES: [(u32, &str); 18] = [
+pub const FLAG_NAMES: [(u32, &str); 20] = [
     (FLAG_NO_STAMPS, "NO_STAMPS"),
     (FLAG_CLAMPED, "CLAMPED"),
     (FLAG_VELOCITY_BOUNDED, "VELOCITY_BOUNDED"),
@@ -74,6 +80,8 @@ pub const FLAG_NAMES: [(u32, &str); 18] = [
     (FLAG_DEVICE_RECONNECTED, "DEVICE_RECONNECTED"),
     (FLAG_PREDICTED, "PREDICTED"),
     (FLAG_STOPPING, "STOPPING"),
+    (FLAG_TIME_STUCK, "TIME_STUCK"),
+    (FLAG_NOT_FINITE, "NOT_FINITE"),
 ];
 
 /// [`Command::flags`](crate::Command::flags): apply [`Command::volts`](crate::Command::volts).

@@ -260,7 +260,7 @@ fn header_compiles_as_cpp_too() {
 
 #[test]
 fn header_constants_match_rust() {
-    let checks: [(&str, u64); 12] = [
+    let checks: [(&str, u64); 14] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
         (
             "STAMPD_FLAG_NO_VELOCITY",
@@ -279,6 +279,8 @@ fn header_constants_match_rust() {
             shm_schema::FLAG_NO_CONTROLLER.into(),
         ),
         ("STAMPD_FLAG_STOPPING", shm_schema::FLAG_STOPPING.into()),
+        ("STAMPD_FLAG_TIME_STUCK", shm_schema::FLAG_TIME_STUCK.into()),
+        ("STAMPD_FLAG_NOT_FINITE", shm_schema::FLAG_NOT_FINITE.into()),
         ("STAMPD_COMMAND_ENABLE", shm_schema::COMMAND_ENABLE.into()),
         ("STAMPD_COMMAND_ZERO", shm_schema::COMMAND_ZERO.into()),
         (
