@@ -112,19 +112,31 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
     );
     let j = json_output(&run(cmd, Duration::from_secs(180)));
     let floor = &j["cyclictest"];
-    let us = |k: &str| {
-        floor[k]
-            .as_f64()
-            .unwrap_or_else(|| panic!("no cyclictest.{k}: {j}"))
+    let ns = |v: &serde_json::Value, k: &str| {
+        v[k].as_u64()
+            .unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
     };
+    // cyclictest ran as long as the daemon was measured, with its histogram.
+    assert!(ns(floor, "count") >= 500, "{j}");
     assert!(
-        us("min_us") <= us("avg_us") && us("avg_us") <= us("max_us"),
+        ns(floor, "p50_ns") <= ns(floor, "p99_ns")
+            && ns(floor, "p99_ns") <= ns(floor, "p999_ns")
+            && ns(floor, "p999_ns") <= ns(floor, "max_ns"),
         "{j}"
     );
-    let ratio = j["wakeup_max_ratio"].as_f64().unwrap();
-    let wake_max_us = j["wakeup"]["max_ns"].as_u64().unwrap() as f64 / 1000.0;
-    assert!(
-        (ratio - wake_max_us / us("max_us").max(1e-3)).abs() < 1e-6 * ratio.max(1.0),
-        "{j}"
-    );
+    // The ratios are the daemon's wake-up percentiles over cyclictest's, key by key.
+    for k in ["p50_ns", "p99_ns", "p999_ns", "max_ns"] {
+        let theirs = ns(floor, k);
+        if theirs == 0 {
+            assert!(j["ratios"][k].is_null(), "{j}");
+            continue;
+        }
+        let ratio = j["ratios"][k].as_f64().unwrap();
+        let expected = ns(&j["wakeup"], k) as f64 / theirs as f64;
+        assert!(
+            (ratio - expected).abs() < 1e-9 * expected.max(1.0),
+            "{k}: {j}"
+        );
+    }
+    assert!(out_dir.join("latency_vs_cyclictest.png").is_file());
 }

@@ -17,7 +17,7 @@ use shm_schema::{EstimateSample, COMMAND_ZERO, NO_CYCLE};
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 use crate::connect::{monotonic_ns, seconds, Connect};
-use crate::cyclictest::{Cyclictest, Floor};
+use crate::cyclictest::{Cyclictest, Distribution, Percentiles};
 use crate::latency_plot;
 use crate::latency_report::{Latencies, Metric};
 use crate::signals;
@@ -42,12 +42,16 @@ pub struct LatencyArgs {
     /// Do not take the command service (no round trip; for a daemon with a controller).
     #[arg(long)]
     no_round_trip: bool,
-    /// Also run rt-tests' cyclictest at the daemon's interval and `--priority`.
+    /// Also run rt-tests' cyclictest with its histogram at the daemon's interval,
+    /// `--priority` and `--cpu`, concurrently, and compare percentile by percentile.
     #[arg(long)]
     compare_cyclictest: bool,
     /// The daemon's SCHED_FIFO priority, for cyclictest.
     #[arg(long, default_value_t = 80)]
     priority: u8,
+    /// The daemon's CPU (its `realtime.cpu`), for cyclictest (default: no affinity).
+    #[arg(long)]
+    cpu: Option<u32>,
     /// Print the summary as JSON.
     #[arg(long)]
     json: bool,
@@ -83,7 +87,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let planned = duration.map_or(args.cycles, |d| (d.as_secs_f64() * rate) as u64);
     let cyclic = if args.compare_cyclictest {
         let interval_us = (1e6 / rate).round() as u64;
-        let started = Cyclictest::start(interval_us, args.priority, planned)?;
+        let started = Cyclictest::start(interval_us, args.priority, args.cpu, planned)?;
         if started.is_none() {
             eprintln!("stampctl latency: cyclictest is not installed (rt-tests); no comparison");
         }
@@ -120,6 +124,9 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let floor = cyclic.map(Cyclictest::finish).transpose()?;
     lat.write_csv(&args.out.join("latency.csv"))?;
     latency_plot::draw(&lat, &args.out.join("latency.png"))?;
+    if let Some(f) = &floor {
+        latency_plot::draw_comparison(&lat, f, &args.out.join("latency_vs_cyclictest.png"))?;
+    }
     report(args, &lat, counts, client.skipped(), floor);
     Ok(())
 }
@@ -233,9 +240,27 @@ fn round_trip(
     }
 }
 
-fn report(args: &LatencyArgs, lat: &Latencies, c: Counts, skipped: u64, floor: Option<Floor>) {
-    let wake = lat.summary(Metric::Wakeup as usize);
-    let ratio = floor.map(|f| (wake.max as f64 / 1000.0) / f.max_us.max(1e-3));
+/// The daemon's wake-up percentiles, comparable with cyclictest's.
+fn wake_percentiles(lat: &Latencies) -> Percentiles {
+    let w = lat.summary(Metric::Wakeup as usize);
+    Percentiles {
+        p50_ns: w.p50,
+        p99_ns: w.p99,
+        p999_ns: w.p999,
+        max_ns: w.max,
+        count: w.count,
+    }
+}
+
+fn report(
+    args: &LatencyArgs,
+    lat: &Latencies,
+    c: Counts,
+    skipped: u64,
+    floor: Option<Distribution>,
+) {
+    let daemon = wake_percentiles(lat);
+    let cyclic = floor.as_ref().map(Distribution::percentiles);
     if args.json {
         let mut j = lat.json();
         j.insert("samples".into(), c.samples.into());
@@ -243,14 +268,18 @@ fn report(args: &LatencyArgs, lat: &Latencies, c: Counts, skipped: u64, floor: O
         j.insert("commands".into(), c.commands.into());
         j.insert("round_trip_on_time".into(), c.on_time.into());
         j.insert("round_trip_late".into(), c.late.into());
-        j.insert(
-            "cyclictest".into(),
-            floor.map_or(
-                serde_json::Value::Null,
-                |f| serde_json::json!({"min_us": f.min_us, "avg_us": f.avg_us, "max_us": f.max_us}),
-            ),
-        );
-        j.insert("wakeup_max_ratio".into(), ratio.into());
+        let (cyclictest, ratios) = match (&floor, &cyclic) {
+            (Some(f), Some(p)) => {
+                let mut cj = p.json();
+                cj["min_ns"] = (f.min_us * 1000).into();
+                cj["avg_ns"] = (f.avg_us * 1000).into();
+                cj["overflows"] = f.overflows.into();
+                (cj, daemon.ratios(p))
+            }
+            _ => (serde_json::Value::Null, serde_json::Value::Null),
+        };
+        j.insert("cyclictest".into(), cyclictest);
+        j.insert("ratios".into(), ratios);
         println!("{}", serde_json::Value::Object(j));
         return;
     }
@@ -259,11 +288,46 @@ fn report(args: &LatencyArgs, lat: &Latencies, c: Counts, skipped: u64, floor: O
         c.samples, skipped, c.commands, c.on_time, c.late
     );
     lat.print();
-    if let (Some(f), Some(r)) = (floor, ratio) {
-        println!(
-            "cyclictest: min {:.1} µs, avg {:.1} µs, max {:.1} µs; daemon wake-up max / cyclictest max = {r:.2}",
-            f.min_us, f.avg_us, f.max_us
-        );
+    if let Some(p) = cyclic {
+        print_comparison(&daemon, &p);
     }
     println!("wrote {}", args.out.join("latency.csv").display());
+}
+
+/// The daemon's wake-up against cyclictest's, percentile by percentile.
+fn print_comparison(daemon: &Percentiles, cyclic: &Percentiles) {
+    println!(
+        "wake-up vs cyclictest (µs)   {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "count", "p50", "p99", "p99.9", "max"
+    );
+    let us = |v: u64| v as f64 / 1000.0;
+    for (name, p) in [("daemon", daemon), ("cyclictest", cyclic)] {
+        println!(
+            "  {name:<26} {:>9} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            p.count,
+            us(p.p50_ns),
+            us(p.p99_ns),
+            us(p.p999_ns),
+            us(p.max_ns)
+        );
+    }
+    let ratio = |a: u64, b: u64| {
+        if b == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.2}", a as f64 / b as f64)
+        }
+    };
+    let cells: Vec<String> = daemon
+        .values()
+        .iter()
+        .zip(cyclic.values())
+        .map(|((_, a), (_, b))| format!("{:>9}", ratio(*a, b)))
+        .collect();
+    println!(
+        "  {:<26} {:>9} {}",
+        "daemon / cyclictest",
+        "",
+        cells.join(" ")
+    );
 }

@@ -6,7 +6,8 @@ use std::path::Path;
 use hdrhistogram::Histogram;
 use plotters::prelude::*;
 
-use crate::latency_report::{Latencies, KEYS};
+use crate::cyclictest::Distribution;
+use crate::latency_report::{Latencies, Metric, KEYS};
 
 /// First bin's upper edge, ns.
 const FIRST_BIN_NS: f64 = 1000.0;
@@ -47,6 +48,117 @@ pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
     }
     root.present().map_err(plot_err)?;
     Ok(())
+}
+
+/// Draws the daemon's wake-up distribution over cyclictest's, in the same logarithmic bins
+/// as fractions of each run's wake-ups (the runs need not be equally long), with the p50,
+/// p99, p99.9 and max of each marked.
+pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> anyhow::Result<()> {
+    let h = &lat.hists[Metric::Wakeup as usize];
+    let daemon = fractions(log_bins(h));
+    let mut ch = Histogram::<u64>::new_with_bounds(1, 10_000_000_000, 3)
+        .map_err(|e| anyhow::anyhow!("creating a histogram: {e}"))?;
+    for (us, &c) in cyclic.buckets.iter().enumerate() {
+        if c > 0 {
+            // The bucket's centre: cyclictest rounds down to the µs.
+            let _ = ch.record_n(us as u64 * 1000 + 500, c);
+        }
+    }
+    if cyclic.overflows > 0 {
+        let _ = ch.record_n(cyclic.max_us * 1000, cyclic.overflows);
+    }
+    let theirs = fractions(log_bins(&ch));
+    let x_max = daemon
+        .iter()
+        .chain(&theirs)
+        .map(|p| p.0)
+        .fold(2.0, f64::max)
+        * 1.3;
+    let y_min = daemon
+        .iter()
+        .chain(&theirs)
+        .map(|p| p.1)
+        .fold(1.0, f64::min)
+        .max(1e-7)
+        / 2.0;
+    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "wake-up latency: daemon (n = {}) vs cyclictest (n = {}), same interval and priority",
+                h.len(),
+                cyclic.count()
+            ),
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((0.8..x_max).log_scale(), (y_min..1.5).log_scale())
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("latency, µs (bins 25 % wide)")
+        .y_desc("fraction of wake-ups")
+        .draw()
+        .map_err(plot_err)?;
+    let p = crate::cyclictest::Percentiles {
+        p50_ns: h.value_at_quantile(0.5),
+        p99_ns: h.value_at_quantile(0.99),
+        p999_ns: h.value_at_quantile(0.999),
+        max_ns: h.max(),
+        count: h.len(),
+    };
+    for (name, points, colour, marks) in [
+        ("daemon", &daemon, BLUE, p),
+        ("cyclictest", &theirs, RED, cyclic.percentiles()),
+    ] {
+        let steps = step_line(points);
+        chart
+            .draw_series(LineSeries::new(steps, colour.stroke_width(2)))
+            .map_err(plot_err)?
+            .label(format!(
+                "{name}: p50 {:.1}, p99 {:.1}, p99.9 {:.1}, max {:.1} µs",
+                marks.p50_ns as f64 / 1e3,
+                marks.p99_ns as f64 / 1e3,
+                marks.p999_ns as f64 / 1e3,
+                marks.max_ns as f64 / 1e3
+            ))
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        for (_, ns) in marks.values() {
+            let x = (ns as f64 / 1e3).max(0.9);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    [(x, y_min), (x, 1.5)],
+                    colour.mix(0.35).stroke_width(1),
+                )))
+                .map_err(plot_err)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Counts as fractions of their sum.
+fn fractions(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
+    let total: f64 = points.iter().map(|p| p.1).sum::<f64>().max(1.0);
+    points.into_iter().map(|(x, y)| (x, y / total)).collect()
+}
+
+/// A histogram's outline: flat across each bin.
+fn step_line(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    points
+        .iter()
+        .flat_map(|&(x, y)| [(x / BIN_GROWTH, y), (x, y)])
+        .collect()
 }
 
 /// (upper edge µs, count) of each non-empty logarithmic bin (empty ones are left out: no

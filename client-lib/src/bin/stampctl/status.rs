@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use shm_schema::{EstimateSample, Stats, FLAG_NAMES};
+use shm_schema::{latency_bucket_lower_ns, EstimateSample, Stats, FLAG_NAMES, LATENCY_BUCKETS};
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 use crate::connect::{seconds, Connect};
@@ -128,10 +128,36 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
             "  device: {} errors, {} reconnects, {} watchdog trips, {} glitches, {} cycles with lost stamps",
             s.device_errors, s.reconnects, s.watchdog_trips, s.glitches, s.lost_stamp_cycles
         );
+        let [p50, p99, p999] = wake_percentiles(s);
+        let us = |ns: u64| ns as f64 / 1000.0;
         println!(
-            "  wake-up latency: min {} ns, mean {:.0} ns, max {} ns; compute max {} ns",
-            s.wake_latency_min_ns, s.wake_latency_mean_ns, s.wake_latency_max_ns, s.compute_max_ns
+            "  wake-up latency: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs (bucket edges, 4 per octave), max {:.1} µs; min {} ns, mean {:.0} ns; compute max {} ns",
+            us(p50),
+            us(p99),
+            us(p999),
+            us(s.wake_latency_max_ns.max(0) as u64),
+            s.wake_latency_min_ns,
+            s.wake_latency_mean_ns,
+            s.compute_max_ns
         );
+        let mode = if s.command_deadline_ns > 0 {
+            format!(
+                "same-cycle, deadline {:.1} µs after the cycle start",
+                us(s.command_deadline_ns)
+            )
+        } else {
+            "next-cycle".to_string()
+        };
+        println!(
+            "  commands: {mode}; {} cycles with a same-cycle answer, {} late, {} at 0 V by the watchdog",
+            s.commands_same_cycle, s.commands_late, s.watchdog_cycles
+        );
+        if s.time_stuck_cycles > 0 || s.nonfinite_cycles > 0 {
+            println!(
+                "  estimates replaced by the count: {} cycles with the system time stuck ({} episodes), {} not finite",
+                s.time_stuck_cycles, s.time_stuck_episodes, s.nonfinite_cycles
+            );
+        }
     } else {
         println!("  no statistics received yet");
     }
@@ -160,6 +186,16 @@ fn running_json(
             "raw_subscribers": s.raw_subscribers, "device_errors": s.device_errors,
             "reconnects": s.reconnects, "watchdog_trips": s.watchdog_trips,
             "wake_latency_max_ns": s.wake_latency_max_ns,
+            "wake_latency": {
+                "p50_ns": wake_percentiles(s)[0], "p99_ns": wake_percentiles(s)[1],
+                "p999_ns": wake_percentiles(s)[2], "max_ns": s.wake_latency_max_ns.max(0),
+                "count": s.wake_latency_histogram.iter().sum::<u64>(),
+            },
+            "commands_late": s.commands_late, "commands_same_cycle": s.commands_same_cycle,
+            "watchdog_cycles": s.watchdog_cycles, "command_deadline_ns": s.command_deadline_ns,
+            "time_stuck_cycles": s.time_stuck_cycles,
+            "time_stuck_episodes": s.time_stuck_episodes,
+            "nonfinite_cycles": s.nonfinite_cycles,
         })
     });
     let estimate = e.map(|e| {
@@ -171,4 +207,57 @@ fn running_json(
     serde_json::json!({
         "running": true, "prefix": args.connect.prefix, "stats": stats, "estimate": estimate,
     })
+}
+
+/// p50, p99 and p99.9 of the daemon's wake-up histogram, ns: the upper edge of the bucket
+/// each falls in (a bucket is a quarter octave, so within 19 %), never above the maximum.
+fn wake_percentiles(s: &Stats) -> [u64; 3] {
+    let h = &s.wake_latency_histogram;
+    let n: u64 = h.iter().sum();
+    let max = s.wake_latency_max_ns.max(0) as u64;
+    [0.5, 0.99, 0.999].map(|q| {
+        if n == 0 {
+            return 0;
+        }
+        let rank = ((q * n as f64).ceil() as u64).clamp(1, n);
+        let mut seen = 0;
+        for (k, c) in h.iter().enumerate() {
+            seen += c;
+            if seen >= rank {
+                let upper = if k + 1 < LATENCY_BUCKETS {
+                    latency_bucket_lower_ns(k + 1)
+                } else {
+                    max
+                };
+                return upper.min(max);
+            }
+        }
+        max
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentiles_come_from_the_histogram_and_stay_below_the_maximum() {
+        let mut s = Stats::ZERO;
+        // 90 wake-ups in [20480, 24576) ns, 9 in [81920, 98304), 1 at 5 ms.
+        s.wake_latency_histogram[shm_schema::latency_bucket(21_000)] = 90;
+        s.wake_latency_histogram[shm_schema::latency_bucket(90_000)] = 9;
+        s.wake_latency_histogram[shm_schema::latency_bucket(5_000_000)] = 1;
+        s.wake_latency_max_ns = 5_000_000;
+        let [p50, p99, p999] = wake_percentiles(&s);
+        assert_eq!(
+            p50,
+            latency_bucket_lower_ns(shm_schema::latency_bucket(21_000) + 1)
+        );
+        assert_eq!(
+            p99,
+            latency_bucket_lower_ns(shm_schema::latency_bucket(90_000) + 1)
+        );
+        assert_eq!(p999, 5_000_000);
+        assert_eq!(wake_percentiles(&Stats::ZERO), [0, 0, 0]);
+    }
 }
