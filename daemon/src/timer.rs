@@ -28,6 +28,9 @@ pub fn monotonic_ns() -> u64 {
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
+/// The step of [`MonotonicTimer`]'s pause in the same-cycle command wait, ns.
+pub const PAUSE_NS: u64 = 10_000;
+
 /// Real time: `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)` to the deadline (minus the
 /// spin), then a busy-wait for the last `spin_ns`.
 #[derive(Clone, Copy, Debug, Default)]
@@ -67,6 +70,16 @@ fn sleep_until_abs(t_ns: u64) {
 impl Timer for MonotonicTimer {
     fn now_ns(&self) -> u64 {
         monotonic_ns()
+    }
+
+    /// Sleeps a short step (at most [`PAUSE_NS`]) instead of spinning: the controller the
+    /// loop waits for may share this CPU, and a SCHED_FIFO loop spinning would keep it from
+    /// running until the command deadline.
+    fn pause(&mut self, until_ns: u64) {
+        let now = monotonic_ns();
+        if now < until_ns {
+            sleep_until_abs(until_ns.min(now + PAUSE_NS));
+        }
     }
 
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {

@@ -114,7 +114,7 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         ("daemon", &daemon, BLUE, p),
         ("cyclictest", &theirs, RED, cyclic.percentiles()),
     ] {
-        let steps = step_line(points);
+        let steps = step_line(points, y_min);
         chart
             .draw_series(LineSeries::new(steps, colour.stroke_width(2)))
             .map_err(plot_err)?
@@ -153,12 +153,20 @@ fn fractions(points: Vec<(f64, f64)>) -> Vec<(f64, f64)> {
     points.into_iter().map(|(x, y)| (x, y / total)).collect()
 }
 
-/// A histogram's outline: flat across each bin.
-fn step_line(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
-    points
-        .iter()
-        .flat_map(|&(x, y)| [(x / BIN_GROWTH, y), (x, y)])
-        .collect()
+/// A histogram's outline: flat across each bin, down to `floor` across empty bins.
+fn step_line(points: &[(f64, f64)], floor: f64) -> Vec<(f64, f64)> {
+    let mut line = Vec::with_capacity(4 * points.len());
+    for (k, &(x, y)) in points.iter().enumerate() {
+        let lower = x / BIN_GROWTH;
+        let gap = k > 0 && lower > points[k - 1].0 * 1.01;
+        if gap {
+            line.push((points[k - 1].0, floor));
+            line.push((lower, floor));
+        }
+        line.push((lower, y));
+        line.push((x, y));
+    }
+    line
 }
 
 /// (upper edge µs, count) of each non-empty logarithmic bin (empty ones are left out: no
