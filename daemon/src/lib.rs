@@ -52,11 +52,36 @@
 //! applied: [`estimator::Corrections`] has no velocity term (neither has replay).
 //!
 //! ## Safety
-//! The DAC is at 0 V at start, without a controller, when the command watchdog trips
-//! (no fresh command for `output.watchdog_cycles` while a controller is attached), on a
-//! device error (then the loop reconnects with back-off and resumes), and on SIGTERM or
-//! SIGINT before exit. Commands are clamped to `output.limit_volts`. Every case is flagged
-//! in the samples (`FLAG_*`).
+//! The DAC is at 0 V at start, without a controller, until the controller's first command,
+//! when the command watchdog trips, on a device error (then the loop reconnects with
+//! back-off and resumes), and on SIGTERM or SIGINT before exit. Commands are clamped to
+//! `output.limit_volts`. Every case is flagged in the samples (`FLAG_*`).
+//!
+//! The watchdog arms at the controller's first command (not when it attaches) and disarms
+//! when it detaches or sends `COMMAND_ZERO`. A cycle without the answer to the newest
+//! estimate holds the previous command and is counted *late* (`Stats::commands_late`); only
+//! a silence of the whole window trips it: `output.watchdog_cycles`, but at least
+//! `output.watchdog_ms` (2 ms: 20 cycles at 10 kHz, so an ordinary scheduling delay of the
+//! controller is not a trip).
+//!
+//! A published estimate is never silently wrong: a freeze time that does not advance (a
+//! stuck system-time register) gives the plain count, flagged `FLAG_TIME_STUCK`; a
+//! non-finite estimate gives the count, flagged `FLAG_NOT_FINITE`; a counter that jumps or
+//! disagrees with its stamps is flagged `FLAG_GLITCH`. Each is logged once per episode, at
+//! its start and its end with its length, by the housekeeping thread (never by the loop).
+//!
+//! ## Command timing
+//! By default the command answering cycle k is written at the start of cycle k + 1 (one
+//! period of dead time). With `loop.same_cycle` the loop publishes cycle k's estimate, then
+//! waits for the answer to it until the command deadline (`loop.command_deadline`, a
+//! fraction of the period, at most half) and writes it in cycle k; an answer after the
+//! deadline is written in cycle k + 1 and counted late. The wait never passes the deadline,
+//! so a controller that never answers cannot make the loop overrun; in real time it sleeps
+//! in 10 µs steps, leaving the CPU to a controller that shares it. Each estimate carries
+//! `command_deadline_ns`, and `command_ns` tells when the DAC got the command it reports.
+//! `loop.horizon_to_dac` predicts the estimate to the DAC write (one period, or the command
+//! deadline). The mode is off by default until it measures well on a quiet machine (on the
+//! loaded development machine most answers missed a 200 µs deadline).
 //!
 //! ## Analog encoders
 //! With `[analog]` enabled the device also reads ADC inputs 1 and 2 at each freeze and the

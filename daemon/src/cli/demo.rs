@@ -266,11 +266,12 @@ fn report(rec_dir: &Path, summary: &RunSummary, seconds: f64, rate: f64) -> anyh
         us(l[4])
     );
     println!(
-        "cycles {}, overruns {}, device errors {}, watchdog trips {}, real time {}",
+        "cycles {}, overruns {}, device errors {}, watchdog trips {}, late commands {}, real time {}",
         c.cycles,
         c.overruns,
         c.device_errors,
         c.watchdog_trips,
+        c.commands_late,
         if summary.realtime.obtained() {
             "obtained"
         } else {

@@ -78,9 +78,11 @@ pub struct Plant {
     pub residual: f64,
     /// Residual without the command's term, counts RMS.
     pub residual_without_command: f64,
-    /// Loop delay seen: estimate freeze to the DAC write of its answer, s (mean).
+    /// Loop delay seen: estimate freeze to the DAC write of its answer, s (95th
+    /// percentile).
     pub delay_s: f64,
-    /// Servo period, s (mean freeze spacing).
+    /// Spacing of the estimates answered, s (95th percentile: the servo period, or more
+    /// when estimates were skipped).
     pub period_s: f64,
 }
 
@@ -201,24 +203,37 @@ fn double_integral(samples: &[EstimateSample], secs: impl Fn(u64) -> f64) -> Vec
     out
 }
 
-/// Mean freeze-to-DAC delay of the answers and mean period.
+/// The loop's timing as this controller saw it, at the 95th percentile (a design for the
+/// typical delay would be too fast for the slow cycles): the delay from an estimate's freeze
+/// to the DAC write of its answer, and the spacing of the estimates it answered (longer than
+/// the servo period when it skipped some).
 fn timing(samples: &[EstimateSample]) -> (f64, f64) {
-    let n = samples.len() as f64 - 1.0;
-    let span = samples[samples.len() - 1]
-        .freeze_ns
-        .saturating_sub(samples[0].freeze_ns) as f64;
-    let period = span / n * 1e-9;
-    let mut sum = 0.0;
-    let mut k = 0.0;
+    let mut delays: Vec<f64> = Vec::with_capacity(samples.len());
+    let mut spacings: Vec<f64> = Vec::with_capacity(samples.len());
     for w in samples.windows(2) {
+        spacings.push(w[1].freeze_ns.saturating_sub(w[0].freeze_ns) as f64 * 1e-9);
         // Sample k + 1 reports the DAC write of the answer to k.
         if w[1].command_cycle == w[0].cycle && w[1].command_ns >= w[0].freeze_ns {
-            sum += (w[1].command_ns - w[0].freeze_ns) as f64 * 1e-9;
-            k += 1.0;
+            delays.push((w[1].command_ns - w[0].freeze_ns) as f64 * 1e-9);
         }
     }
-    let delay = if k > 0.0 { sum / k } else { period };
+    let period = percentile(&mut spacings, 0.95);
+    let delay = if delays.is_empty() {
+        period
+    } else {
+        percentile(&mut delays, 0.95)
+    };
     (delay, period)
+}
+
+/// The `q` quantile of `v` (sorted here), 0 when empty.
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    v[k]
 }
 
 struct Fit {
