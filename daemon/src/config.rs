@@ -19,8 +19,21 @@ pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 pub const MAX_PREFAULT_STACK_KIB: u32 = 64 * 1024;
 /// Highest CPU number the affinity call can name (`CPU_SETSIZE - 1`).
 pub const MAX_CPU: i32 = 1023;
+/// Longest `ipc.prefix`, bytes: iceoryx2 service names are at most 255 bytes, and the
+/// longest of ours is `<prefix>/estimate-event`.
+pub const MAX_PREFIX_BYTES: usize = 255 - "/estimate-event".len();
 /// Plausible device stamp clocks, Hz (the MicroGiant's is 20 MHz).
 pub const CLOCK_HZ_RANGE: std::ops::RangeInclusive<f64> = 1e3..=1e10;
+
+/// `x` for a message: plain when short, in exponent form when plain would be long (1e300
+/// has 301 digits).
+fn number(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
 
 /// Reads at most [`MAX_CONFIG_BYTES`] of the file at `path`; a larger one is an error
 /// (nothing unbounded is read into memory).
@@ -42,12 +55,12 @@ fn read_bounded(path: &Path) -> std::io::Result<String> {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{path:?}: cannot read: {source}")]
+    #[error("{path:?}: cannot read: {error}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, not a `source`: it would be printed twice).
+        error: std::io::Error,
     },
     /// The file is not valid TOML for a configuration (unknown key, wrong type, ...).
     #[error("{origin}: {message}")]
@@ -411,9 +424,9 @@ pub struct Config {
 impl Config {
     /// Reads and validates the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = read_bounded(path).map_err(|source| ConfigError::Read {
+        let text = read_bounded(path).map_err(|error| ConfigError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Config::parse(&text, &path.display().to_string())
     }
@@ -520,7 +533,7 @@ impl Config {
                 "loop.rate_hz",
                 format!(
                     "{} Hz is out of range ({MIN_RATE_HZ} to {MAX_RATE_HZ} Hz)",
-                    l.rate_hz
+                    number(l.rate_hz)
                 ),
             ));
         }
@@ -590,7 +603,7 @@ impl Config {
                 "estimator.clock_hz",
                 format!(
                     "{} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
-                    e.clock_hz,
+                    number(e.clock_hz),
                     CLOCK_HZ_RANGE.start(),
                     CLOCK_HZ_RANGE.end()
                 ),
@@ -665,7 +678,7 @@ impl Config {
         if !(o.limit_volts.is_finite() && o.limit_volts > 0.0 && o.limit_volts <= 10.0) {
             return Err((
                 "output.limit_volts",
-                format!("{} V is not in (0, 10] V", o.limit_volts),
+                format!("{} V is not in (0, 10] V", number(o.limit_volts)),
             ));
         }
         if o.watchdog_cycles == 0 {
@@ -701,6 +714,28 @@ impl Config {
             return Err((
                 "ipc.prefix",
                 "must be non-empty and not end with '/'".into(),
+            ));
+        }
+        let prefix_len = self.ipc.prefix.len();
+        if prefix_len > MAX_PREFIX_BYTES {
+            return Err((
+                "ipc.prefix",
+                format!(
+                    "{prefix_len} bytes, more than {MAX_PREFIX_BYTES} (iceoryx2 service names, \
+                     `<prefix>/estimate-event` the longest, are at most 255 bytes)"
+                ),
+            ));
+        }
+        // iceoryx2 adds `/` when it is missing.
+        let root_len = self.ipc.root.trim_end_matches('/').len() + 1;
+        if !self.ipc.root.is_empty() && root_len > crate::ipc::MAX_ROOT_BYTES {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{root_len} bytes with the final '/', more than {} (iceoryx2 builds paths of \
+                     at most 255 bytes on it)",
+                    crate::ipc::MAX_ROOT_BYTES
+                ),
             ));
         }
         if !self.ipc.root.is_empty() && !Path::new(&self.ipc.root).is_absolute() {

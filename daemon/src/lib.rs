@@ -134,11 +134,11 @@ pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::ipc_config;
 pub use model::LiveModel;
 pub use operating::OperatingTracker;
-pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
-pub use recorder::Recorder;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
 };
+pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
+pub use recorder::Recorder;
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,

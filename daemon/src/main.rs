@@ -1,6 +1,6 @@
 //! `stampd`: the servo-loop daemon. See the `daemon` crate for the library behind it.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
@@ -140,6 +140,17 @@ fn load_config(cli: &Cli) -> anyhow::Result<Config> {
     Ok(config)
 }
 
+/// A check's or a start's error, named by the configuration file it is about (errors of the
+/// file itself name it already).
+fn in_file(config: Option<&Path>, e: daemon::RunError) -> anyhow::Error {
+    match (config, e) {
+        (Some(path), e) if !matches!(e, daemon::RunError::Config(_)) => {
+            anyhow::Error::from(e).context(path.display().to_string())
+        }
+        (_, e) => e.into(),
+    }
+}
+
 fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
     let config = load_config(cli)?;
     let stop = daemon::safety::install_stop_handlers().context("installing signal handlers")?;
@@ -157,7 +168,8 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         &config,
         || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
         stop,
-    )?;
+    )
+    .map_err(|e| in_file(cli.config.as_deref(), e))?;
     let dac = summary
         .final_dac
         .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
@@ -178,7 +190,7 @@ fn main() -> ExitCode {
             }
             Err(e) => {
                 // Printed as the start prints it: the check and the start give one message.
-                eprintln!("stampd: {:#}", anyhow::Error::from(e));
+                eprintln!("stampd: {:#}", in_file(Some(path), e));
                 ExitCode::from(2)
             }
         };

@@ -158,3 +158,175 @@ fn walk(table: &toml::Table, f: &mut dyn FnMut(&str)) {
         }
     }
 }
+
+// --- `--check-config` is the gate: the check and the start refuse alike -----------------
+
+const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
+
+/// hw-sim's cdylib, built with the tests (cargo builds a dependency's cdylib beside them).
+fn hw_sim_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    [deps, deps.parent().unwrap()]
+        .iter()
+        .map(|d| d.join("libhw_sim.so"))
+        .find(|p| p.exists())
+        .expect("libhw_sim.so beside the test binary")
+}
+
+/// A configuration that runs 20 virtual cycles under its own services, plus `extra`.
+fn config_file(dir: &std::path::Path, name: &str, extra: &str) -> PathBuf {
+    let base = format!(
+        "[loop]\nmax_cycles = 20\n[ipc]\nprefix = \"stampd-test/{}-{name}\"\nroot = \"{}\"\n",
+        std::process::id(),
+        dir.join("iox").display()
+    );
+    // `extra` may reopen [loop] or [ipc]: put its sections first, then the base's missing ones.
+    let text = merge(&base, extra);
+    let path = dir.join(format!("config-{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// `extra` over `base`, both small TOML documents (tables of tables), as TOML text.
+fn merge(base: &str, extra: &str) -> String {
+    let mut table: toml::Table = toml::from_str(base).unwrap();
+    let Ok(over) = toml::from_str::<toml::Table>(extra) else {
+        // Not TOML on purpose: appended as is.
+        return format!("{}\n{extra}", toml::to_string(&table).unwrap());
+    };
+    for (k, v) in over {
+        match (table.get_mut(&k), v) {
+            (Some(toml::Value::Table(t)), toml::Value::Table(o)) => t.extend(o),
+            (_, v) => {
+                table.insert(k, v);
+            }
+        }
+    }
+    toml::to_string(&table).unwrap()
+}
+
+/// The binary's error: `stderr` from its last line that starts with `stampd: `.
+fn error_line(stderr: &[u8]) -> String {
+    let text = String::from_utf8_lossy(stderr);
+    assert!(!text.contains("panicked"), "{text}");
+    let at = text
+        .rfind("\nstampd: ")
+        .map(|i| i + 1)
+        .or_else(|| text.starts_with("stampd: ").then_some(0))
+        .unwrap_or_else(|| panic!("no error line in:\n{text}"));
+    text[at..].trim_end().to_string()
+}
+
+/// Runs `--check-config` and the start on `path`; both must refuse, with one message.
+fn check_and_start(path: &std::path::Path) -> String {
+    let check = std::process::Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(path)
+        .output()
+        .unwrap();
+    assert_eq!(
+        check.status.code(),
+        Some(2),
+        "{}",
+        error_line(&check.stderr)
+    );
+    let start = std::process::Command::new(STAMPD)
+        .arg("--config")
+        .arg(path)
+        .env_remove("NOTIFY_SOCKET")
+        .output()
+        .unwrap();
+    assert!(!start.status.success(), "the start accepted {path:?}");
+    let (c, s) = (error_line(&check.stderr), error_line(&start.stderr));
+    assert_eq!(c, s, "check and start disagree on {path:?}");
+    assert!(c.len() < 700, "{} bytes: {c}", c.len());
+    c
+}
+
+#[test]
+fn the_base_of_the_refused_configurations_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = config_file(dir.path(), "base", "[device]\nbackend = \"virtual\"\n");
+    let check = std::process::Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(check.status.success(), "{}", error_line(&check.stderr));
+    let start = std::process::Command::new(STAMPD)
+        .arg("--config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&start.stdout);
+    assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
+}
+
+/// Every configuration of issue 11 the start refused and the check passed, and the ones that
+/// crashed the daemon: refused by both, with the same message naming the key (and the file).
+#[test]
+fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let bad_scenario = write("bad-scenario.toml", "[plant\nkind = 1\n");
+    let bad_device = write("bad-device.toml", "clock_hz = \"fast\"\n");
+    let bad_fault = write(
+        "bad-fault.toml",
+        "[[faults]]\nwhen = { time = { start_s = -1.0, duration_s = 1.0 } }\nfault = \"read_failure\"\n",
+    );
+    let tap_1e12 = write("tap-1e12.toml", "tap_capacity = 1000000000000\n");
+    let tap_max = write("tap-max.toml", &format!("tap_capacity = {}\n", i64::MAX));
+    let not_a_library = write("not-a-library.so", "this is text\n");
+    let recording = d.join("old-recording");
+    std::fs::create_dir(&recording).unwrap();
+    std::fs::write(recording.join("meta.toml"), "").unwrap();
+    let lib = hw_sim_library();
+    let long_root = format!("/tmp/{}", "r".repeat(200));
+    let huge_value = format!("[loop]\nrate_hz = \"{}\"\n", "x".repeat(1 << 19));
+    let cases: Vec<(&str, String, &str)> = vec![
+        ("missing-scenario", "[device]\nbackend = \"virtual\"\nscenario = \"/nonexistent/s.toml\"\n".into(), "device.scenario"),
+        ("malformed-scenario", format!("[device]\nbackend = \"virtual\"\nscenario = \"{bad_scenario}\"\n"), "device.scenario"),
+        ("missing-sim-device", "[device]\nsim_device = \"/nonexistent/d.toml\"\n".into(), "device.sim_device"),
+        ("malformed-sim-device", format!("[device]\nsim_device = \"{bad_device}\"\n"), "device.sim_device"),
+        ("bad-fault", format!("[device]\nsim_device = \"{bad_fault}\"\n"), "fault 0"),
+        ("missing-library", "[device]\nbackend = \"vendor\"\nvendor.library = \"/nonexistent/libtd.so\"\n".into(), "device.vendor.library"),
+        ("not-a-library", format!("[device]\nbackend = \"vendor\"\nvendor.library = \"{not_a_library}\"\n"), "device.vendor.library"),
+        ("missing-symbol", format!("[device]\nbackend = \"vendor\"\nvendor.library = \"{}\"\nvendor.symbols.get_long = \"tdNope\"\n", lib.display()), "device.vendor.symbols.get_long"),
+        ("relative-root", "[ipc]\nroot = \"relative/iox\"\n".into(), "ipc.root"),
+        ("long-root", format!("[ipc]\nroot = \"{long_root}\"\n"), "ipc.root"),
+        ("long-prefix", format!("[ipc]\nprefix = \"{}\"\n", "p".repeat(300)), "ipc.prefix"),
+        ("cpu-4096", "[realtime]\ncpu = 4096\n".into(), "realtime.cpu"),
+        ("cpu-1000", "[realtime]\ncpu = 1000\n".into(), "realtime.cpu"),
+        ("tap-1e12", format!("[device]\nsim_device = \"{tap_1e12}\"\n"), "tap_capacity"),
+        ("tap-i64-max", format!("[device]\nsim_device = \"{tap_max}\"\n"), "tap_capacity"),
+        ("huge-stack", "[realtime]\nprefault_stack_kib = 4000000000\n".into(), "realtime.prefault_stack_kib"),
+        ("clock-1e300", "[estimator]\nclock_hz = 1e300\n".into(), "estimator.clock_hz"),
+        ("recording-exists", format!("[record]\ndir = \"{}\"\n", recording.display()), "record.dir"),
+        ("missing-model", "[model]\npath = \"/nonexistent/m.toml\"\n".into(), "model.path"),
+        ("huge-line", huge_value, "rate_hz"),
+    ];
+    for (name, extra, key) in cases {
+        let path = config_file(d, name, &extra);
+        let message = check_and_start(&path);
+        eprintln!("{name}: {message}");
+        assert!(message.contains(key), "{name}: {message}");
+    }
+}
+
+/// A configuration file far larger than any configuration is refused without reading it.
+#[test]
+fn an_oversized_configuration_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.toml");
+    let mut text = String::from("# ");
+    text.push_str(&"x".repeat(2 << 20));
+    std::fs::write(&path, text).unwrap();
+    let message = check_and_start(&path);
+    assert!(message.contains("larger than"), "{message}");
+}

@@ -54,6 +54,20 @@ pub enum IpcSetupError {
         /// What is wrong with it.
         reason: String,
     },
+    /// This process may not use iceoryx2's files under the root path: the daemon's files
+    /// are its user's alone (iceoryx2 0.10 creates every resource owner-only).
+    #[error(
+        "permission denied on {} (running as uid {uid}): iceoryx2's files are the daemon's \
+         user's alone; run this client as that user (for example `sudo -u stampd ...`, \
+         README: Permissions)",
+        path.display()
+    )]
+    PermissionDenied {
+        /// The directory or service that could not be used.
+        path: PathBuf,
+        /// This process's effective user id.
+        uid: u32,
+    },
     /// The iceoryx2 node could not be created.
     #[error("cannot create the iceoryx2 node: {0}")]
     Node(String),

@@ -2,6 +2,7 @@
 //! daemon creates them and clients open them alike.
 
 use core::fmt::Debug;
+use std::path::PathBuf;
 
 use iceoryx2::node::Node;
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
@@ -94,7 +95,41 @@ pub(crate) fn create_node(config: &IpcConfig, name: &str) -> Result<Node<Ipc>, I
         .config(&iox)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<Ipc>()
-        .map_err(|e| IpcSetupError::Node(format!("{e:?}")))
+        .map_err(|e| {
+            // iceoryx2 reports a directory it may not write as an "InternalError": say what
+            // it is.
+            let root = PathBuf::from(iox.global.root_path().to_string());
+            match denied_dir(&root) {
+                Some(path) => permission_denied(path),
+                None => IpcSetupError::Node(format!("{e:?}")),
+            }
+        })
+}
+
+/// The first of the root path and its node and service directories that exists and this
+/// process may not read, write and enter.
+fn denied_dir(root: &std::path::Path) -> Option<PathBuf> {
+    use std::os::unix::ffi::OsStrExt;
+    [
+        root.to_path_buf(),
+        root.join("nodes"),
+        root.join("services"),
+    ]
+    .into_iter()
+    .filter(|dir| dir.exists())
+    .find(|dir| {
+        let Ok(c) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+            return false;
+        };
+        // SAFETY: access(2) reads the NUL-terminated path, which lives for the call.
+        unsafe { libc::access(c.as_ptr(), libc::R_OK | libc::W_OK | libc::X_OK) != 0 }
+    })
+}
+
+fn permission_denied(path: PathBuf) -> IpcSetupError {
+    // SAFETY: geteuid cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    IpcSetupError::PermissionDenied { path, uid }
 }
 
 /// Opens or creates a publish-subscribe service with the daemon's settings. Opening (a
@@ -171,6 +206,9 @@ pub(crate) fn client_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event
             EventOpenError::DoesNotExist => IpcSetupError::NoDaemon {
                 service: config.service_name(which),
             },
+            EventOpenError::InsufficientPermissions => {
+                permission_denied(PathBuf::from(config.service_name(which)))
+            }
             e => IpcSetupError::Service {
                 service: config.service_name(which),
                 reason: format!("{e:?}"),
@@ -187,6 +225,7 @@ fn open_error(service: String, e: PublishSubscribeOpenError) -> IpcSetupError {
     use PublishSubscribeOpenError as E;
     match e {
         E::DoesNotExist => IpcSetupError::NoDaemon { service },
+        E::InsufficientPermissions => permission_denied(PathBuf::from(service)),
         E::IncompatibleTypes
         | E::IncompatibleMessagingPattern
         | E::IncompatibleAttributes

@@ -49,15 +49,18 @@ impl Default for VendorSymbols {
 #[derive(Debug, thiserror::Error)]
 pub enum VendorLoadError {
     /// The library could not be loaded.
-    #[error("device.vendor.library {path:?}: cannot load: {source}")]
+    #[error("device.vendor.library {path:?}: cannot load: {}", chain(error))]
     Load {
         /// The path given.
         path: PathBuf,
-        /// The loader's error.
-        source: libloading::Error,
+        /// The loader's error (in the message, not a `source`: it would be printed twice).
+        error: libloading::Error,
     },
     /// A symbol is missing.
-    #[error("device.vendor.symbols.{key}: symbol {name:?} not found in {path:?}: {source}")]
+    #[error(
+        "device.vendor.symbols.{key}: symbol {name:?} not found in {path:?}: {}",
+        chain(error)
+    )]
     Symbol {
         /// The configuration key.
         key: &'static str,
@@ -65,8 +68,8 @@ pub enum VendorLoadError {
         name: String,
         /// The library.
         path: PathBuf,
-        /// The loader's error.
-        source: libloading::Error,
+        /// The loader's error (in the message, not a `source`: it would be printed twice).
+        error: libloading::Error,
     },
     /// The open call failed.
     #[error("device.vendor: {name}() returned status {status}")]
@@ -76,6 +79,16 @@ pub enum VendorLoadError {
         /// Its status.
         status: i32,
     },
+}
+
+/// The loader's error with its cause (libloading's message is only "dlopen failed"; the
+/// cause holds `dlerror()`'s text).
+fn chain(error: &libloading::Error) -> String {
+    use std::error::Error;
+    match error.source() {
+        Some(cause) => format!("{error}: {cause}"),
+        None => error.to_string(),
+    }
 }
 
 type VoidFn = unsafe extern "C" fn() -> c_int;
@@ -115,11 +128,11 @@ fn symbol<T: Copy>(
 ) -> Result<T, VendorLoadError> {
     // SAFETY: the caller names the C signature `T` the vendor library documents for it.
     let sym = unsafe { lib.get::<T>(name.as_bytes()) };
-    sym.map(|s| *s).map_err(|source| VendorLoadError::Symbol {
+    sym.map(|s| *s).map_err(|error| VendorLoadError::Symbol {
         key,
         name: name.to_string(),
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
@@ -138,9 +151,9 @@ impl VendorBus {
     pub fn resolve(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
         // SAFETY: loading runs the library's initialisers; the operator names the vendor
         // library in the configuration and trusts it like the daemon itself.
-        let lib = unsafe { Library::new(path) }.map_err(|source| VendorLoadError::Load {
+        let lib = unsafe { Library::new(path) }.map_err(|error| VendorLoadError::Load {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Ok(VendorBus {
             open: symbol(&lib, "open", &symbols.open, path)?,
