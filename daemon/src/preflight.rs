@@ -52,7 +52,7 @@ pub enum DeviceRecipe {
     /// hw-sim in the process: the device built from its settings, and its world.
     Simulated {
         /// The simulated MicroGiant.
-        device: MicroGiant,
+        device: Box<MicroGiant>,
         /// The world it measures.
         plant: Box<dyn Plant + Send>,
         /// On the virtual clock (`virtual`) or in real time (`sim`).
@@ -287,7 +287,7 @@ fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
     }
     let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
     Ok(DeviceRecipe::Simulated {
-        device,
+        device: Box::new(device),
         plant,
         virtual_clock: d.backend == Backend::Virtual,
     })
