@@ -88,9 +88,9 @@ impl DeviceRecipe {
                 device,
                 plant,
                 virtual_clock: true,
-            } => Box::new(VirtualDevice::virtual_clock(device, plant)),
+            } => Box::new(VirtualDevice::virtual_clock(*device, plant)),
             DeviceRecipe::Simulated { device, plant, .. } => {
-                Box::new(SimDevice::sim(device, plant))
+                Box::new(SimDevice::sim(*device, plant))
             }
             DeviceRecipe::Vendor {
                 mut bus, open, map, ..
