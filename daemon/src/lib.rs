@@ -68,7 +68,16 @@
 //!
 //! ## Permissions
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
-//! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
+//! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
+//! it, README "Deployment and permissions"). A client without access is told so
+//! ([`ipc::IpcSetupError::PermissionDenied`]).
+//!
+//! ## The start's checks
+//! [`preflight`] is every check of the start short of opening the device; `stampd
+//! --check-config` runs it and [`run`] runs it first, so the two refuse the same
+//! configurations with the same message (test `config_errors`). [`run`] then creates the
+//! iceoryx2 services before it opens the device: a second daemon on the same services is
+//! refused without touching the device the first one drives. Real time needs `LimitRTPRIO` and
 //! `LimitMEMLOCK` (or root); without them the daemon says so once, runs best effort and
 //! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!

@@ -192,17 +192,37 @@ fn require_rt_fails_clearly_when_real_time_is_disabled() {
     assert!(stderr.contains("real-time scheduling required"), "{stderr}");
 }
 
+/// `systemd-analyze`, or `None` where it is not installed; under CI (`CI=true`, where
+/// `.ci/run` installs it) a missing one is a failure, not a skip.
+fn systemd_analyze() -> Option<()> {
+    match Command::new("systemd-analyze").arg("--version").output() {
+        Ok(probe) => {
+            assert!(probe.status.success());
+            Some(())
+        }
+        Err(e) => {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "systemd-analyze is required under CI (.ci/run installs it): {e}"
+            );
+            eprintln!("systemd-analyze not installed: unit not verified");
+            None
+        }
+    }
+}
+
+fn deploy(file: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../deploy")
+        .join(file)
+}
+
 #[test]
 fn the_systemd_unit_verifies_where_systemd_analyze_is_installed() {
-    let Ok(probe) = Command::new("systemd-analyze").arg("--version").output() else {
-        eprintln!("systemd-analyze not installed: unit not verified");
+    if systemd_analyze().is_none() {
         return;
-    };
-    assert!(probe.status.success());
-    let unit = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/stampd.service"),
-    )
-    .unwrap();
+    }
+    let unit = std::fs::read_to_string(deploy("stampd.service")).unwrap();
     for key in [
         "Type=notify",
         "WatchdogSec=",
@@ -210,6 +230,10 @@ fn the_systemd_unit_verifies_where_systemd_analyze_is_installed() {
         "LimitMEMLOCK=",
         "RemoveIPC=no",
         "User=stampd",
+        "NoNewPrivileges=yes",
+        "CapabilityBoundingSet=CAP_SYS_NICE CAP_IPC_LOCK",
+        "AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK",
+        "RestrictAddressFamilies=AF_UNIX",
     ] {
         assert!(unit.contains(key), "{key}");
     }
@@ -224,4 +248,184 @@ fn the_systemd_unit_verifies_where_systemd_analyze_is_installed() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success() && stderr.trim().is_empty(), "{stderr}");
+}
+
+/// The exposure score of `systemd-analyze security --offline=yes` is at most 3.0.
+#[test]
+fn the_systemd_unit_scores_at_most_3_in_systemd_analyze_security() {
+    if systemd_analyze().is_none() {
+        return;
+    }
+    let out = Command::new("systemd-analyze")
+        .args(["security", "--offline=yes"])
+        .arg(deploy("stampd.service"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("Overall exposure level"))
+        .unwrap_or_else(|| panic!("no score in:\n{stdout}"));
+    let score: f64 = line
+        .rsplit(':')
+        .next()
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("unparsable score line {line:?}"));
+    assert!(score <= 3.0, "{line}");
+}
+
+/// sysusers.d and tmpfiles.d create the user, the group and the directories the unit names.
+#[test]
+fn sysusers_and_tmpfiles_create_the_user_and_the_directories_the_unit_uses() {
+    let sysusers = std::fs::read_to_string(deploy("stampd.sysusers")).unwrap();
+    assert!(
+        sysusers.lines().any(|l| l.starts_with("u stampd ")),
+        "{sysusers}"
+    );
+    let tmpfiles = std::fs::read_to_string(deploy("stampd.tmpfiles")).unwrap();
+    let unit = std::fs::read_to_string(deploy("stampd.service")).unwrap();
+    let config = std::fs::read_to_string(deploy("stampd.toml")).unwrap();
+    // The iceoryx2 root the shipped configuration names is made, for the stampd group.
+    let root = config
+        .lines()
+        .find_map(|l| l.strip_prefix("root = \""))
+        .and_then(|r| r.strip_suffix('"'))
+        .filter(|r| !r.is_empty());
+    if let Some(root) = root {
+        assert!(
+            tmpfiles
+                .lines()
+                .any(|l| l.starts_with("d ") && l.contains(root) && l.contains("stampd stampd")),
+            "{root} not in {tmpfiles}"
+        );
+        assert!(
+            unit.contains(root),
+            "the unit must let the daemon write {root}"
+        );
+    }
+}
+
+/// hw-sim's cdylib, built with the tests (cargo builds a dependency's cdylib beside them).
+fn hw_sim_library() -> std::path::PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let deps = exe.parent().unwrap();
+    [deps, deps.parent().unwrap()]
+        .iter()
+        .map(|d| d.join("libhw_sim.so"))
+        .find(|p| p.exists())
+        .expect("libhw_sim.so beside the test binary")
+}
+
+/// A vendor-backend daemon on hw-sim's library whose `tdOpen` fails loudly ("hw-sim
+/// tdOpen: ..." on stderr): whether the device was opened shows in its output.
+fn vendor_daemon(dir: &Path, prefix: &str) -> Output {
+    let child = Command::new(STAMPD)
+        .args(["--backend", "vendor", "--no-rt", "--prefix", prefix])
+        .arg("--vendor-library")
+        .arg(hw_sim_library())
+        .arg("--ipc-root")
+        .arg(dir.join("iox"))
+        .env(hw_sim::DEVICE_ENV, dir.join("no-such-device.toml"))
+        .env_remove(hw_sim::SCENARIO_ENV)
+        .env_remove("NOTIFY_SOCKET")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_with_timeout(child)
+}
+
+#[test]
+fn a_second_daemon_on_the_same_services_is_refused_before_it_opens_the_device() {
+    let dir = tempfile::tempdir().unwrap();
+    let prefix = format!("stampd-test/{}-second", std::process::id());
+    // Without a first daemon, the vendor daemon opens the device (and fails there).
+    let alone = vendor_daemon(dir.path(), &format!("{prefix}-alone"));
+    let stderr = String::from_utf8_lossy(&alone.stderr);
+    assert!(!alone.status.success());
+    assert!(stderr.contains("hw-sim tdOpen"), "{stderr}");
+
+    let socket = notify_socket(dir.path());
+    let first = Command::new(STAMPD)
+        .args(["--no-rt", "--prefix", &prefix])
+        .arg("--ipc-root")
+        .arg(dir.path().join("iox"))
+        .env("NOTIFY_SOCKET", dir.path().join("notify"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert!(recv(&socket).starts_with("READY=1"));
+    let second = vendor_daemon(dir.path(), &prefix);
+    sigterm(&first);
+    let first = wait_with_timeout(first);
+    assert!(first.status.success());
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success());
+    assert!(
+        stderr.contains("another stampd already publishes"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("hw-sim tdOpen"),
+        "the device was opened:\n{stderr}"
+    );
+}
+
+/// A client that may not use the daemon's iceoryx2 files is told so (not "InternalError").
+/// As root, the client runs as `nobody` (setpriv); otherwise the daemon's root is closed to
+/// this user with chmod.
+#[test]
+fn a_client_without_permission_is_told_so() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    // Others may enter the temporary directory (it is 0700): the iceoryx2 root stops them.
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let socket = notify_socket(dir.path());
+    let root = dir.path().join("iox");
+    let prefix = format!("stampd-test/{}-perm", std::process::id());
+    let daemon = Command::new(STAMPD)
+        .args(["--no-rt", "--prefix", &prefix])
+        .arg("--ipc-root")
+        .arg(&root)
+        .env("NOTIFY_SOCKET", dir.path().join("notify"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    assert!(recv(&socket).starts_with("READY=1"));
+    // SAFETY: geteuid cannot fail.
+    let as_root = unsafe { libc::geteuid() } == 0;
+    let mut client = if as_root {
+        let mut c = Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups", STAMPD]);
+        c
+    } else {
+        std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o000)).unwrap();
+        Command::new(STAMPD)
+    };
+    let out = client
+        .args([
+            "demo-controller",
+            "--prefix",
+            &prefix,
+            "--connect-timeout",
+            "0.5",
+        ])
+        .arg("--root")
+        .arg(&root)
+        .output()
+        .unwrap();
+    if !as_root {
+        std::fs::set_permissions(&root, std::fs::Permissions::from_mode(0o750)).unwrap();
+    }
+    sigterm(&daemon);
+    assert!(wait_with_timeout(daemon).status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("permission denied") && !stderr.contains("InternalError"),
+        "{stderr}"
+    );
 }

@@ -110,9 +110,13 @@ fn deploy_toml() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../deploy/stampd.toml")
 }
 
+/// The shipped file holds the defaults, but for the iceoryx2 root the unit's
+/// `deploy/stampd.tmpfiles` makes (its /tmp is private).
 #[test]
 fn the_shipped_config_is_valid_and_holds_the_defaults() {
-    let c = Config::load(&deploy_toml()).unwrap();
+    let mut c = Config::load(&deploy_toml()).unwrap();
+    assert_eq!(c.ipc.root, "/run/stampd/iceoryx2");
+    c.ipc.root = String::new();
     assert_eq!(c, Config::default());
 }
 

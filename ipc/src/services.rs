@@ -106,8 +106,8 @@ pub(crate) fn create_node(config: &IpcConfig, name: &str) -> Result<Node<Ipc>, I
         })
 }
 
-/// The first of the root path and its node and service directories that exists and this
-/// process may not read, write and enter.
+/// The first of the root path and its node and service directories that this process may
+/// not read, write and enter (or not even look at: a parent closed to it).
 fn denied_dir(root: &std::path::Path) -> Option<PathBuf> {
     use std::os::unix::ffi::OsStrExt;
     [
@@ -116,13 +116,14 @@ fn denied_dir(root: &std::path::Path) -> Option<PathBuf> {
         root.join("services"),
     ]
     .into_iter()
-    .filter(|dir| dir.exists())
     .find(|dir| {
         let Ok(c) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
             return false;
         };
         // SAFETY: access(2) reads the NUL-terminated path, which lives for the call.
-        unsafe { libc::access(c.as_ptr(), libc::R_OK | libc::W_OK | libc::X_OK) != 0 }
+        let rc = unsafe { libc::access(c.as_ptr(), libc::R_OK | libc::W_OK | libc::X_OK) };
+        // ENOENT: not made yet, iceoryx2 makes it; EACCES: no permission.
+        rc != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::EACCES)
     })
 }
 
