@@ -2,45 +2,19 @@
 //! only iceoryx2 0.10's documented 48 bytes inside its loan. Measured with a counting
 //! allocator against a daemon's ports in this process.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::time::Duration;
 
 use shm_schema::{EstimateSample, Stats, COMMAND_ENABLE};
 use stampd_client::{Client, ClientRole, IpcConfig, WaitMode};
 use stampd_ipc::DaemonPorts;
 
-struct Counting;
-
-thread_local! {
-    static COUNT: Cell<(u64, u64)> = const { Cell::new((0, 0)) };
-}
-
-// SAFETY: forwards to the system allocator; only counts (per thread, so other test
-// threads do not disturb the measurement).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = COUNT.try_with(|c| {
-            let (n, bytes) = c.get();
-            c.set((n + 1, bytes + layout.size() as u64));
-        });
-        // SAFETY: the caller's layout is passed on unchanged.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
+// Counts per thread, so other test threads do not disturb the measurement.
 #[global_allocator]
-static ALLOC: Counting = Counting;
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
 fn counted<R>(f: impl FnOnce() -> R) -> (R, u64, u64) {
-    let before = COUNT.with(Cell::get);
-    let r = f();
-    let after = COUNT.with(Cell::get);
-    (r, after.0 - before.0, after.1 - before.1)
+    let (r, tally) = testkit::measure(f);
+    (r, tally.allocs, tally.bytes)
 }
 
 #[test]

@@ -5,50 +5,12 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use daemon::MemoryPublisher;
 use hw_sim::FaultSchedule;
 
-struct Counting;
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    // Per thread, so tests running in parallel do not see each other's allocations.
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    }
-}
-
-fn allocations() -> u64 {
-    COUNT.with(Cell::get)
-}
-
-fn reset() {
-    COUNT.with(|c| c.set(0));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// Counts per thread, so tests running in parallel do not see each other's allocations.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
 #[test]
 fn the_loop_allocates_nothing_per_cycle() {
@@ -63,19 +25,15 @@ fn the_loop_allocates_nothing_per_cycle() {
     for _ in 0..1000 {
         servo.run_cycle();
     }
-    reset();
-    ARMED.with(|a| a.set(true));
+    let mut n = 0;
     for k in 0..20_000 {
-        servo.run_cycle();
-        // Drain part of the time, so both a full and a draining queue are exercised.
+        n += testkit::measure(|| servo.run_cycle()).1.allocs;
+        // Drain part of the time (not counted), so both a full and a draining queue are
+        // exercised.
         if k % 3000 == 0 {
-            ARMED.with(|a| a.set(false));
             while rx.try_recv().is_ok() {}
-            ARMED.with(|a| a.set(true));
         }
     }
-    ARMED.with(|a| a.set(false));
-    let n = allocations();
     assert_eq!(n, 0, "{n} allocations in 20 000 cycles");
     let last = servo.publisher().estimates().last().copied().unwrap();
     assert_eq!(last.cycle, 20_999);
@@ -128,13 +86,12 @@ fn the_loop_with_a_model_allocates_nothing_per_cycle() {
     for _ in 0..1000 {
         servo.run_cycle();
     }
-    reset();
-    ARMED.with(|a| a.set(true));
-    for _ in 0..20_000 {
-        servo.run_cycle();
-    }
-    ARMED.with(|a| a.set(false));
-    let n = allocations();
+    let ((), tally) = testkit::measure(|| {
+        for _ in 0..20_000 {
+            servo.run_cycle();
+        }
+    });
+    let n = tally.allocs;
     assert_eq!(n, 0, "{n} allocations in 20 000 cycles with a model");
     // The loop did its work: 3000 counts/s (the model's per-transition table is not this
     // ideal encoder's, so the velocity is off by a little).
@@ -159,10 +116,7 @@ fn the_loop_with_a_model_allocates_nothing_per_cycle() {
 
 #[test]
 fn the_counter_sees_an_allocation() {
-    reset();
-    ARMED.with(|a| a.set(true));
-    let v = std::hint::black_box(vec![1u8; 10]);
-    ARMED.with(|a| a.set(false));
+    let (v, tally) = testkit::measure(|| std::hint::black_box(vec![1u8; 10]));
     drop(v);
-    assert!(allocations() >= 1);
+    assert!(tally.allocs >= 1);
 }

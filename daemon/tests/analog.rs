@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::{Path, PathBuf};
 
 use daemon::{Config, MemoryPublisher, ServoLoop, VirtualDevice, VirtualTimer};
@@ -15,35 +13,9 @@ use hw_sim::{
     Analog, DeviceConfig, Fault, FaultSchedule, FaultTrigger, MicroGiant, Plant, Scenario,
 };
 
-struct Counting;
-
-thread_local! {
-    static ARMED: Cell<bool> = const { Cell::new(false) };
-    static COUNT: Cell<u64> = const { Cell::new(0) };
-}
-
-fn count() {
-    if ARMED.try_with(Cell::get).unwrap_or(false) {
-        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// Counts per thread, so tests running in parallel do not see each other's allocations.
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
 type Loop = ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer>;
 
@@ -356,14 +328,13 @@ fn the_loop_with_the_analog_interpolator_allocates_nothing_per_cycle() {
     for _ in 0..200 {
         servo.run_cycle();
     }
-    COUNT.with(|c| c.set(0));
-    ARMED.with(|a| a.set(true));
     let mut last = None;
-    for _ in 0..2000 {
-        last = Some(servo.run_cycle().sample);
-    }
-    ARMED.with(|a| a.set(false));
-    let n = COUNT.with(Cell::get);
+    let ((), tally) = testkit::measure(|| {
+        for _ in 0..2000 {
+            last = Some(servo.run_cycle().sample);
+        }
+    });
+    let n = tally.allocs;
     assert_eq!(n, 0, "{n} allocations in 2000 cycles");
     let last = last.unwrap();
     assert_eq!(last.analog_enabled, 1);

@@ -271,25 +271,9 @@ mod tests {
         assert!(worst_plain > 0.05, "plain error {worst_plain}");
     }
 
-    /// Counts this thread's heap allocations, so the check below holds while other tests run.
-    struct Counting;
-
-    std::thread_local! {
-        static ALLOCATIONS: core::cell::Cell<usize> = const { core::cell::Cell::new(0) };
-    }
-
-    unsafe impl std::alloc::GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-            ALLOCATIONS.with(|a| a.set(a.get() + 1));
-            unsafe { std::alloc::System.alloc(layout) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
-            unsafe { std::alloc::System.dealloc(ptr, layout) }
-        }
-    }
-
+    // Counts per thread, so the check below holds while other tests run.
     #[global_allocator]
-    static GLOBAL: Counting = Counting;
+    static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
     #[test]
     fn corrected_estimates_allocate_nothing() {
@@ -302,7 +286,7 @@ mod tests {
         c.set_backlash(0.5).unwrap();
         let mut est: TimeStampEstimator<16> =
             TimeStampEstimator::new(FitConfig::default()).unwrap();
-        let before = ALLOCATIONS.with(|a| a.get());
+        let before = testkit::Tally::current().allocs;
         for k in 1..20_000i64 {
             est.push(Transition {
                 t: 1000 * k as u64,
@@ -326,7 +310,7 @@ mod tests {
             assert!(e.position.is_finite());
         }
         assert_eq!(
-            ALLOCATIONS.with(|a| a.get()),
+            testkit::Tally::current().allocs,
             before,
             "estimate_corrected allocated"
         );

@@ -5,9 +5,6 @@
 
 mod support;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use estimator::{
     CountEstimator, FiniteDifference, FitConfig, Hostmot2, InverseTime, KalmanConfig,
     KalmanEstimator, PositionEstimator, RawPair, RegisterDecoder, Sample, TimeStampEstimator,
@@ -15,26 +12,8 @@ use estimator::{
 };
 use support::*;
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
 #[test]
 fn one_hundred_thousand_updates_allocate_nothing() {
@@ -63,7 +42,7 @@ fn one_hundred_thousand_updates_allocate_nothing() {
     let mut out = [Transition::default(); REGISTER_DEPTH];
     let mut checksum = 0.0;
 
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let before = testkit::Tally::current().allocs;
     for tr in st {
         regs.copy_within(0..REGISTER_DEPTH - 1, 1);
         regs[0] = RawPair {
@@ -83,7 +62,7 @@ fn one_hundred_thousand_updates_allocate_nothing() {
             checksum += e.estimate(sample).position;
         }
     }
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let after = testkit::Tally::current().allocs;
     assert!(checksum.is_finite());
     assert_eq!(
         after - before,

@@ -4,92 +4,17 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use common::{estimate, isolated, raw, within};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts};
+use testkit::{measure, Tally};
 
-struct Counting;
-
-static ALLOCS: AtomicU64 = AtomicU64::new(0);
-static BYTES: AtomicU64 = AtomicU64::new(0);
-static FREES: AtomicU64 = AtomicU64::new(0);
-
-thread_local! {
-    // Only the measuring thread counts (the test harness has threads of its own).
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn counting() -> bool {
-    COUNTING.try_with(|c| c.get()).unwrap_or(false)
-}
-
-// SAFETY: forwards every call to the system allocator unchanged; only counts.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(layout.size() as u64, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        if counting() {
-            FREES.fetch_add(1, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if counting() {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-            BYTES.fetch_add(new_size as u64, Ordering::Relaxed);
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// Counts per thread: each test measures only its own thread, so the tests of this file may
+// run in parallel (they used to share global counters).
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-/// Allocations, bytes and frees of `f`, counted on this thread only.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-struct Tally {
-    allocs: u64,
-    bytes: u64,
-    frees: u64,
-}
-
-impl std::ops::AddAssign for Tally {
-    fn add_assign(&mut self, o: Tally) {
-        self.allocs += o.allocs;
-        self.bytes += o.bytes;
-        self.frees += o.frees;
-    }
-}
-
-fn measure<R>(f: impl FnOnce() -> R) -> (R, Tally) {
-    let before = (
-        ALLOCS.load(Ordering::Relaxed),
-        BYTES.load(Ordering::Relaxed),
-        FREES.load(Ordering::Relaxed),
-    );
-    COUNTING.with(|c| c.set(true));
-    let r = f();
-    COUNTING.with(|c| c.set(false));
-    let tally = Tally {
-        allocs: ALLOCS.load(Ordering::Relaxed) - before.0,
-        bytes: BYTES.load(Ordering::Relaxed) - before.1,
-        frees: FREES.load(Ordering::Relaxed) - before.2,
-    };
-    (r, tally)
-}
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
 /// The documented bound: one 48-byte allocation (and its free) per sample sent, inside
 /// iceoryx2's `loan_uninit` (the `Rc` of the sample's shared state). Receiving, notifying,
