@@ -27,8 +27,14 @@ use crate::moments::{Moments, Solution};
 pub(crate) const MAX_CANDIDATES: usize = 24;
 /// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
 const LADDER: [u8; 10] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16];
-/// Weight of the newest miss in a score: a memory of about four stamps.
-const SCORE_GAIN: f64 = 0.25;
+/// Weight of the newest miss in a score: a memory of about ten stamps.
+const SCORE_GAIN: f64 = 0.1;
+/// Weight of the slope's noise variance against its bias in the velocity choice. 1 would
+/// be the plain mean square error; the least residual underestimates the noise the slope
+/// sees (it is the luckiest candidate's), and on the study's noisy rows 16 gave the least
+/// velocity error (4: 10-40 % more, 1: up to 2.5 times the best fixed setting's). Tuned,
+/// not derived: see docs/thesis-study.md.
+const SLOPE_VARIANCE_WEIGHT: f64 = 16.0;
 /// Weight of the newest noise sample: a memory of about twenty stamps.
 const NOISE_GAIN: f64 = 0.05;
 
@@ -194,7 +200,7 @@ impl Selector {
             }
             let bias2 = (c.score - noise * (1.0 + q0)).max(0.0);
             let k = f64::from(c.order) + 1.0;
-            c.vscore = bias2 * k * k / (l * l) + noise * q1;
+            c.vscore = bias2 * k * k / (l * l) + SLOPE_VARIANCE_WEIGHT * noise * q1;
         }
     }
 

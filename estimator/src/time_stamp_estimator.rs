@@ -14,6 +14,8 @@ use crate::{
 /// How many times its measured rms miss the guard allows a prediction to be off (rule 4
 /// of the cell guard), at the newest interval's distance from the newest stamp.
 const UNCERTAINTY_K: f64 = 2.0;
+/// How many noise rms a higher order's prediction may differ by from noise alone.
+const NOISE_K: f64 = 3.0;
 
 /// Least-squares polynomial through the newest stamps of the last `N`, extrapolated to the
 /// freeze time and kept within the current count's cell.
@@ -177,14 +179,17 @@ impl<const N: usize> TimeStampEstimator<N> {
                 .map(|s| (s.t, s.position_from(&newest)))
         }));
         let age = sample.t.saturating_sub(newest.t);
+        // What noise explains is no error of the prediction: count only the rest.
+        let noise = self.selector.noise_rms();
         let missed = match score {
             Some(s) if interval > 0 => {
                 let reach = (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1);
-                s.sqrt() * reach
+                (s - noise * noise).max(0.0).sqrt() * reach
             }
             _ => 0.0,
         };
-        let truncation = self.order_error(&sums, &fit, &newest, sample.t);
+        let truncation =
+            (self.order_error(&sums, &fit, &newest, sample.t) - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let mut e = self.estimate_from_fit(
             &fit,

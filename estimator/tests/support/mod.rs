@@ -192,3 +192,50 @@ pub fn ripple(
     let v = move |t: f64| (v_rad_s + a * w * (w * t).cos()) * COUNTS_PER_RAD;
     (x, v)
 }
+
+/// A deterministic normal deviate stream (xorshift64* and Box–Muller), so noisy studies
+/// and property tests are repeatable without a random-number crate.
+pub struct Normal(u64);
+
+impl Normal {
+    pub fn new(seed: u64) -> Normal {
+        Normal(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        let bits = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
+        (bits as f64 + 0.5) / (1u64 << 53) as f64
+    }
+
+    pub fn sample(&mut self) -> f64 {
+        let (u1, u2) = (self.uniform(), self.uniform());
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// The transitions of `all` with each edge displaced by normal noise of `sigma` counts rms
+/// (the edge's timing noise in counts: each crossing moves by `noise / |v|` in time, kept
+/// between its neighbours so the order of the transitions is that of the counts).
+pub fn jittered(all: &[Exact], v: &dyn Fn(f64) -> f64, sigma: f64, seed: u64) -> Vec<Exact> {
+    if sigma == 0.0 {
+        return all.to_vec();
+    }
+    let mut rng = Normal::new(seed);
+    let mut out: Vec<Exact> = Vec::with_capacity(all.len());
+    for (k, e) in all.iter().enumerate() {
+        let shift = sigma * rng.sample() / v(e.t).abs().max(1e-9);
+        let lo = if k > 0 {
+            0.5 * (all[k - 1].t + e.t)
+        } else {
+            f64::MIN
+        };
+        let hi = all.get(k + 1).map_or(f64::MAX, |n| 0.5 * (e.t + n.t));
+        let t = (e.t + shift).clamp(lo, hi);
+        let t = out.last().map_or(t, |p| t.max(p.t));
+        out.push(Exact { t, count: e.count });
+    }
+    out
+}

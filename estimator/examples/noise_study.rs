@@ -1,0 +1,166 @@
+//! The noise axis of the study: edge timing noise 0 to 0.05 counts rms on three
+//! trajectories at 4 kHz, the adaptive default against every fixed order (1–3) and window
+//! (2–16 stamps), the tuned Kalman filter, finite differences and the count.
+//!
+//! ```text
+//! cargo run --release -p estimator --example noise_study
+//! ```
+//!
+//! Prints the markdown tables of docs/thesis-study.md's noise section and writes
+//! `target/thesis_study/noise.csv`.
+
+#![allow(clippy::unwrap_used)]
+
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+use std::fmt::Write as _;
+
+use estimator::{
+    FiniteDifference, FitConfig, KalmanConfig, KalmanEstimator, PositionEstimator,
+    TimeStampEstimator, TriggerMode,
+};
+use support::*;
+
+const FS: f64 = 4_000.0;
+const NOISE: [f64; 5] = [0.0, 0.005, 0.01, 0.02, 0.05];
+const WINDOWS: [u8; 9] = [2, 3, 4, 5, 6, 8, 10, 12, 16];
+
+type Traj = (
+    &'static str,
+    Box<dyn Fn(f64) -> f64>,
+    Box<dyn Fn(f64) -> f64>,
+);
+
+fn trajectories() -> Vec<Traj> {
+    let tau = 2.0 * std::f64::consts::PI;
+    vec![
+        (
+            "sweep (reversals, cruise)",
+            Box::new(move |t: f64| 1500.0 * t - 6000.0 / (tau * 2.0) * (tau * 2.0 * t).cos()),
+            Box::new(move |t: f64| 1500.0 + 6000.0 * (tau * 2.0 * t).sin()),
+        ),
+        (
+            "reversals only",
+            Box::new(move |t: f64| 200.0 * (tau * 5.0 * t).cos()),
+            Box::new(move |t: f64| -200.0 * tau * 5.0 * (tau * 5.0 * t).sin()),
+        ),
+        (
+            "cruise with ripple",
+            Box::new(move |t: f64| 6366.0 * t + 636.6 / (tau * 50.0) * (tau * 50.0 * t).sin()),
+            Box::new(move |t: f64| 6366.0 + 636.6 * (tau * 50.0 * t).cos()),
+        ),
+    ]
+}
+
+/// What one estimator did on one row.
+#[derive(Clone, Debug)]
+struct Score {
+    name: String,
+    rms_x: f64,
+    max_x: f64,
+    rms_v: f64,
+    max_v: f64,
+    /// Share of cycles more than 0.05 counts worse than the count.
+    worse: f64,
+}
+
+fn score(name: String, rows: &[Row]) -> Score {
+    let ex = rows.iter().map(|r| (r.x_true - r.estimate.position).abs());
+    let ev = rows.iter().map(|r| (r.v_true - r.estimate.velocity).abs());
+    let worse = rows
+        .iter()
+        .filter(|r| {
+            (r.x_true - r.estimate.position).abs() > (r.x_true - r.count as f64).abs() + 0.05
+        })
+        .count();
+    Score {
+        name,
+        rms_x: rms(rows.iter().map(|r| r.x_true - r.estimate.position)),
+        max_x: ex.fold(0.0, f64::max),
+        rms_v: rms_velocity(rows),
+        max_v: ev.fold(0.0, f64::max),
+        worse: worse as f64 / rows.len().max(1) as f64,
+    }
+}
+
+fn main() -> anyhow::Result<()> {
+    let mut md = String::new();
+    let mut csv = String::from("trajectory,noise,estimator,rms_x,max_x,rms_v,max_v,worse\n");
+    let mut summary = String::from(
+        "| trajectory | noise | adaptive x / best fixed x | adaptive v / best fixed v | adaptive worse than count by > 0.05 | v improvement over FD |\n|---|---|---|---|---|---|\n",
+    );
+    for (name, x, v) in trajectories() {
+        for (i, &sigma) in NOISE.iter().enumerate() {
+            let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
+            let all = jittered(&exact, &*v, sigma, 17 + i as u64);
+            let st = stored(&all, TriggerMode::Normal, 1 << 40);
+            let times = sample_times(0.02, FS, (1.0 * FS) as usize);
+            let go =
+                |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
+            let mut scores = Vec::new();
+            let mut adaptive: TimeStampEstimator<16> =
+                TimeStampEstimator::new(FitConfig::default()).unwrap();
+            scores.push(score("adaptive".into(), &go(&mut adaptive)));
+            for order in 1..=3u8 {
+                for &n in WINDOWS.iter().filter(|&&n| n > order) {
+                    let mut e: TimeStampEstimator<16> =
+                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
+                    scores.push(score(format!("fixed {order}/{n}"), &go(&mut e)));
+                }
+            }
+            let kalman = (8..=18)
+                .step_by(2)
+                .map(|exp| {
+                    let cfg = KalmanConfig {
+                        jerk_psd: 10f64.powi(exp),
+                        measurement_var: (sigma * sigma).max(1e-6),
+                        ..KalmanConfig::default()
+                    };
+                    let mut k = KalmanEstimator::new(cfg).unwrap();
+                    score("Kalman (tuned)".into(), &go(&mut k))
+                })
+                .min_by(|a, b| a.rms_x.total_cmp(&b.rms_x))
+                .unwrap();
+            scores.push(kalman);
+            let mut fd = FiniteDifference::new(CLOCK_HZ).unwrap();
+            scores.push(score("finite difference".into(), &go(&mut fd)));
+            let fixed = || scores.iter().filter(|s| s.name.starts_with("fixed"));
+            let best_x = fixed().min_by(|a, b| a.rms_x.total_cmp(&b.rms_x)).unwrap();
+            let best_v = fixed().min_by(|a, b| a.rms_v.total_cmp(&b.rms_v)).unwrap();
+            let a = &scores[0];
+            let fd = scores.last().unwrap();
+            writeln!(
+                summary,
+                "| {name} | {sigma} | {:.5} / {:.5} ({}) = {:.2} | {:.1} / {:.1} ({}) = {:.2} | {:.2} % | {:.1} % |",
+                a.rms_x, best_x.rms_x, best_x.name, a.rms_x / best_x.rms_x,
+                a.rms_v, best_v.rms_v, best_v.name, a.rms_v / best_v.rms_v,
+                100.0 * a.worse, 100.0 * (1.0 - a.rms_v / fd.rms_v)
+            )?;
+            writeln!(md, "\n### {name}, edge noise {sigma} counts rms\n")?;
+            md += "| estimator | x rms | x max | v rms | v max | cycles > count + 0.05 |\n|---|---|---|---|---|---|\n";
+            for s in &scores {
+                writeln!(
+                    md,
+                    "| {} | {:.5} | {:.4} | {:.1} | {:.0} | {:.2} % |",
+                    s.name,
+                    s.rms_x,
+                    s.max_x,
+                    s.rms_v,
+                    s.max_v,
+                    100.0 * s.worse
+                )?;
+                writeln!(
+                    csv,
+                    "{name},{sigma},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                    s.name, s.rms_x, s.max_x, s.rms_v, s.max_v, s.worse
+                )?;
+            }
+        }
+    }
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/thesis_study");
+    std::fs::create_dir_all(&dir)?;
+    std::fs::write(dir.join("noise.csv"), csv)?;
+    println!("{summary}\n{md}");
+    Ok(())
+}
