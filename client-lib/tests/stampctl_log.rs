@@ -4,7 +4,6 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -12,7 +11,7 @@ use std::time::Duration;
 
 use common::{json_output, stampctl_cmd, Daemon, Sandbox};
 use recording::Recording;
-use shm_schema::{FLAG_DEADLINE_MISSED, FLAG_LOST_STAMPS};
+use shm_schema::FLAG_DEADLINE_MISSED;
 
 /// How long the logger records.
 const SECONDS: u64 = 30;
@@ -59,63 +58,72 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     assert_eq!(j["end"], "Signal", "{j}");
     assert_eq!(j["gaps"], 0, "the raw service lost nothing: {j}");
     assert_eq!(j["missing"], 0, "{j}");
-    assert_eq!(j["edges_refused"], 0, "{j}");
-    assert_eq!(j["device_error_cycles"], 0, "{j}");
+    assert_eq!(j["refused_edges"], 0, "{j}");
+    assert_eq!(j["refused_cycles"], 0, "{j}");
+    assert_eq!(j["unpaired"], 0, "every row has its estimate: {j}");
     let cycles = j["cycles"].as_u64().unwrap();
     assert_eq!(cycles, j["snapshots"].as_u64().unwrap(), "{j}");
     assert!(cycles > 1000, "{j}");
 
-    // One recording, unless the device lost channel-1 transitions (a daemon stalled for
-    // more than five transitions): then the next segment starts there.
-    let segments: Vec<PathBuf> = j["segments"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|d| PathBuf::from(d.as_str().unwrap()))
-        .collect();
-    assert_eq!(segments[0], dir);
-    let (mut rows, mut marked) = (0u64, 0u64);
-    for (i, seg) in segments.iter().enumerate() {
-        let rec = Recording::read(seg).unwrap();
-        rows += rec.cycles.len() as u64;
-        assert_eq!(rec.meta.servo_hz, 5000.0);
-        assert_eq!(rec.cycles[0].cycle, 0);
-        // Every missing cycle number is a deadline the daemon missed (it says so in the next
-        // sample), never a cycle the logger lost.
-        for gap in &rec.gaps {
-            let after = rec
-                .cycles
-                .iter()
-                .find(|c| c.cycle == gap.first_missing + gap.missing);
-            let flags = after.unwrap().flags.unwrap();
-            assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
-        }
-        // Channel 1 moves up: every transition once, one count apart, in time order, up to
-        // the count at the last freeze; the first recording from its first freeze on.
-        let ch1: Vec<_> = rec.edges_of(1).collect();
-        assert!(ch1
-            .windows(2)
-            .all(|w| w[1].t > w[0].t && w[1].count == w[0].count + 1));
-        let last = rec.cycles.last().unwrap().ch1;
-        assert_eq!(ch1.last().unwrap().count, last, "segment {i}");
-        if i == 0 {
-            assert_eq!(
-                ch1.len() as i64,
-                last - rec.cycles[0].ch1,
-                "edges of channel 1"
-            );
-        }
-        assert!(rec.edges_of(2).count() > 0);
-        marked += rec
+    // One recording for the whole run, whatever was lost on the way.
+    let rec = Recording::read(&dir).unwrap();
+    assert_eq!(rec.cycles.len() as u64, cycles);
+    assert_eq!(rec.meta.servo_hz, 5000.0);
+    assert_eq!(rec.cycles[0].cycle, 0);
+    assert!(
+        rec.cycles[0].x_est.is_some(),
+        "an estimate from the first cycle"
+    );
+    // Every missing cycle number is a deadline the daemon missed (it says so in the next
+    // sample), never a cycle the logger lost; the summary counts them all.
+    for gap in &rec.gaps {
+        let after = rec
             .cycles
             .iter()
-            .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
-            .count() as u64;
+            .find(|c| c.cycle == gap.first_missing + gap.missing);
+        let flags = after.unwrap().flags.unwrap();
+        assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
     }
-    assert_eq!(rows, cycles);
-    // The reference outruns its registers: those cycles are marked, and counted.
-    assert_eq!(marked, j["lost_cycles"].as_u64().unwrap(), "{j}");
-    assert!(marked > 0, "{j}");
+    assert_eq!(
+        rec.cycles_missing(),
+        j["lost_cycles"].as_u64().unwrap(),
+        "{j}"
+    );
+    assert_eq!(
+        rec.cycles_missing(),
+        j["skipped_by_daemon"].as_u64().unwrap(),
+        "{j}"
+    );
+    // Channel 1 moves up: every transition once, one count apart, in time order, up to the
+    // count at the last freeze, except across a marked gap (a daemon stalled for more than
+    // five transitions), which the summary counts.
+    let ch1: Vec<_> = rec.edges_of(1).collect();
+    assert!(ch1
+        .windows(2)
+        .all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
+    let marked = ch1.iter().filter(|e| e.gap).count() as u64;
+    assert_eq!(marked, j["edge_gaps_ch1"].as_u64().unwrap(), "{j}");
+    let last = rec.cycles.last().unwrap().ch1;
+    assert_eq!(ch1.last().unwrap().count, last);
+    if marked == 0 {
+        assert_eq!(
+            ch1.len() as i64,
+            last - rec.cycles[0].ch1,
+            "edges of channel 1"
+        );
+    }
+    // The reference outruns its registers: it is recorded, its losses marked and counted.
+    assert!(rec.edges_of(2).count() > 0);
+    assert!(rec.edge_gaps_of(2).count() > 0);
+    let lost_ch1 = rec
+        .cycles
+        .iter()
+        .filter(|c| c.lost.is_some_and(|l| l > 0))
+        .count() as u64;
+    assert!(
+        lost_ch1 <= j["lost_transition_cycles"].as_u64().unwrap(),
+        "{j}"
+    );
 }
 
 #[test]

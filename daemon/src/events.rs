@@ -1,10 +1,8 @@
 //! What the servo loop tells the housekeeping thread, through a bounded queue: plain
 //! `Copy` values, so sending allocates nothing.
 
-use estimator::{Transition, REGISTER_DEPTH};
-
 use crate::device::DeviceError;
-use crate::samples::{EstimateSample, Stats};
+use crate::samples::{EstimateSample, RawSnapshot, Stats};
 
 /// The part of [`Stats`] the housekeeping thread logs (the whole is 648 bytes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -38,14 +36,11 @@ impl From<&Stats> for StatsSummary {
 pub struct CycleRecord {
     /// The estimate published.
     pub sample: EstimateSample,
-    /// New stored transitions of the estimated channel, oldest first.
-    pub transitions: [Transition; REGISTER_DEPTH],
-    /// How many of `transitions` are valid.
-    pub new_transitions: u8,
+    /// The raw snapshot published with it (its registers, counts and ADC codes); `None` in a
+    /// cycle without a device.
+    pub raw: Option<RawSnapshot>,
     /// Simulated backends: true position of both disks at the freeze, counts.
     pub truth: Option<[f64; 2]>,
-    /// With `[analog]`: ADC inputs 1 and 2 at the freeze, raw 12-bit codes.
-    pub adc: Option<[u16; 2]>,
 }
 
 /// One event of the loop.

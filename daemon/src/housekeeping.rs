@@ -125,8 +125,9 @@ fn run(
     }
     if let Some(rec) = st.setup.recorder.take() {
         st.summary.rows_refused = rec.rows_refused();
-        if let Err(e) = rec.finish() {
-            tracing::error!("recording: {e}");
+        match rec.finish() {
+            Ok(counts) => tracing::info!("recording: {}", counts.summary()),
+            Err(e) => tracing::error!("recording: {e}"),
         }
     }
     st.summary

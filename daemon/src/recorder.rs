@@ -1,41 +1,44 @@
-//! File output: a `stampd-recording/1` of every cycle, written by the housekeeping thread.
+//! File output: a `stampd-recording/1` of the whole run, written by the housekeeping thread
+//! (never the loop) with the one recorder `stampctl log` uses too ([`SnapshotRecorder`]).
 
 use std::path::Path;
 
 use recording::{
-    AnalogSample, AnalogWriter, Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta,
-    RecordingError, RecordingWriter, SourceKind, TruthCycle, TruthWriter,
+    Channel1Meta, Channel2Meta, Meta, RecordingError, SourceKind, TruthCycle, TruthWriter,
 };
+use stampd_recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 
 use crate::config::Config;
 use crate::events::CycleRecord;
-use crate::samples::{FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED};
 
-/// Writes cycles and stored transitions of the estimated channel as a recording, and the
-/// simulator's truth beside it when there is one. With `[analog]` the ADC samples of every
-/// cycle go to `analog.csv` in the recording (`recording/FORMAT.md`).
+/// Writes every cycle of the run as a recording (both channels' transitions, losses marked),
+/// and on simulated backends the truth of each freeze beside it. A cycle without a device has
+/// no row: the recording shows it as a gap in `cycle`.
 #[derive(Debug)]
 pub struct Recorder {
-    writer: RecordingWriter,
+    rows: SnapshotRecorder,
     truth: Option<TruthWriter>,
-    analog: Option<AnalogWriter>,
     has_reference: bool,
     estimate: usize,
     reference: usize,
-    rows_refused: u64,
-    last_edge_t: Option<u64>,
+    truth_refused: u64,
 }
 
 impl Recorder {
-    /// Creates the recording `dir` for a daemon running `config`.
+    /// Creates the recording `dir` (which must not exist) for a daemon running `config`; with
+    /// `simulated` the truth files beside it too. On failure nothing it created is left.
     pub fn create(dir: &Path, config: &Config, simulated: bool) -> Result<Self, RecordingError> {
         let ch = &config.channels;
         let skip = match ch.mode {
             crate::config::StorageMode::Skip => u32::from(ch.skip_delay),
             _ => 0,
         };
+        let (estimate_cpr, reference_cpr) = match ch.estimate {
+            2 => (ch.ch2_counts_per_rev, ch.ch1_counts_per_rev),
+            _ => (ch.ch1_counts_per_rev, ch.ch2_counts_per_rev),
+        };
         let ch1 = Channel1Meta {
-            counts_per_rev: ch.ch1_counts_per_rev,
+            counts_per_rev: estimate_cpr,
             skip,
         };
         let mut meta = Meta::new(
@@ -46,116 +49,93 @@ impl Recorder {
         );
         let has_reference = ch.reference > 0;
         if has_reference {
+            // A fast reference outruns the five registers: only some of its transitions are
+            // kept (each loss is still marked).
             meta.ch2 = Some(Channel2Meta {
-                counts_per_rev: ch.ch2_counts_per_rev,
-                all_edges: true,
+                counts_per_rev: reference_cpr,
+                all_edges: false,
             });
         }
-        let columns = CycleColumns {
-            ch2: has_reference,
-            u: true,
-            estimates: true,
-            flags: true,
-            lost: false,
+        meta.source
+            .extra
+            .insert("writer".into(), "stampd [record]".into());
+        let estimate = usize::from(ch.estimate.max(1) - 1);
+        let reference = usize::from(ch.reference.max(1) - 1);
+        let options = RecorderOptions {
+            estimate,
+            reference: has_reference.then_some(reference),
+            cycle_origin: Some(0),
+            flush_every: FLUSH_EVERY,
         };
-        let writer = RecordingWriter::create(dir, &meta, columns)?;
+        let rows = SnapshotRecorder::create(dir, &meta, options)?;
         let truth = if simulated {
-            Some(TruthWriter::create(dir)?)
-        } else {
-            None
-        };
-        let analog = if config.analog.enabled {
-            Some(AnalogWriter::create(dir)?)
+            match TruthWriter::create(dir) {
+                Ok(t) => Some(t),
+                Err(e) => {
+                    let _ = rows.discard();
+                    return Err(e);
+                }
+            }
         } else {
             None
         };
         Ok(Recorder {
-            writer,
+            rows,
             truth,
-            analog,
             has_reference,
-            estimate: usize::from(ch.estimate - 1),
-            reference: usize::from(ch.reference.max(1) - 1),
-            rows_refused: 0,
-            last_edge_t: None,
+            estimate,
+            reference,
+            truth_refused: 0,
         })
     }
 
-    /// Writes one cycle; a cycle without a device is left out (a gap in `cycle`). Rows the
-    /// writer refuses (lost stamps make count jumps) are counted, not fatal.
+    /// Writes one cycle. Rows that cannot be written are counted, not fatal.
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
-        let s = &r.sample;
-        if s.flags & FLAG_DEVICE_ERROR != 0 {
+        let Some(raw) = &r.raw else {
+            self.rows.device_error();
             return Ok(());
-        }
-        if s.flags & FLAG_DEVICE_RECONNECTED != 0 {
-            // The count history restarts: edges from before are not comparable.
-            self.last_edge_t = None;
-        }
-        for tr in &r.transitions[..usize::from(r.new_transitions)] {
-            if self.last_edge_t.is_some_and(|t| tr.t < t) {
-                continue;
-            }
-            let edge = EdgeRow {
-                t: tr.t,
-                ch: 1,
-                count: tr.count,
-                gap: false,
-            };
-            match self.writer.write_edge(edge) {
-                Ok(()) => self.last_edge_t = Some(tr.t),
-                Err(_) => self.rows_refused += 1,
-            }
-        }
-        let cycle = Cycle {
-            cycle: s.cycle,
-            t: s.freeze_ticks,
-            ch1: s.count,
-            ch2: self.has_reference.then_some(s.reference_count),
-            u: Some(s.command_volts),
-            x_est: Some(s.position),
-            v_est: Some(s.velocity),
-            a_est: Some(s.acceleration),
-            flags: Some(s.flags),
-            lost: None,
         };
-        if self.writer.write_cycle(cycle).is_err() {
-            self.rows_refused += 1;
+        let Recorded::Row(row) = self.rows.record(raw, Some(&r.sample)) else {
             return Ok(());
-        }
-        if let (Some(analog), Some(adc)) = (self.analog.as_mut(), r.adc) {
-            analog.write(&AnalogSample {
-                cycle: s.cycle,
-                t: s.freeze_ticks,
-                adc_a: adc[0],
-                adc_b: adc[1],
-            })?;
-        }
+        };
         if let (Some(truth), Some(x)) = (self.truth.as_mut(), r.truth) {
-            truth.write_cycle(TruthCycle {
-                cycle: s.cycle,
-                t: s.freeze_ticks,
+            let written = truth.write_cycle(TruthCycle {
+                cycle: row.cycle,
+                t: row.t,
                 x_true: x[self.estimate],
                 x2_true: self.has_reference.then_some(x[self.reference]),
-            })?;
+            });
+            if written.is_err() {
+                self.truth_refused += 1;
+            }
         }
         Ok(())
     }
 
-    /// Rows the writer refused.
-    pub fn rows_refused(&self) -> u64 {
-        self.rows_refused
+    /// What was written so far.
+    pub fn counts(&self) -> &RecorderCounts {
+        self.rows.counts()
     }
 
-    /// Flushes and syncs everything.
-    pub fn finish(self) -> Result<(), RecordingError> {
-        self.writer.finish()?;
+    /// Rows that could not be written so far (recording and truth).
+    pub fn rows_refused(&self) -> u64 {
+        self.rows.counts().refused() + self.truth_refused
+    }
+
+    /// Removes the recording and its truth (a start that failed).
+    pub fn discard(self) -> Result<(), RecordingError> {
+        if let Some(t) = self.truth {
+            t.discard()?;
+        }
+        self.rows.discard()
+    }
+
+    /// Flushes, syncs and closes everything; returns the counts.
+    pub fn finish(self) -> Result<RecorderCounts, RecordingError> {
+        let counts = self.rows.finish()?;
         if let Some(truth) = self.truth {
             truth.finish()?;
         }
-        if let Some(analog) = self.analog {
-            analog.finish()?;
-        }
-        Ok(())
+        Ok(counts)
     }
 }

@@ -176,6 +176,7 @@ where
     let analog = crate::analog::load_analog(config)?;
     let device = open_device(config)?;
     let settings = LoopSettings::from_config(config);
+    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
     let recorder = match &config.record.dir {
         Some(dir) => Some(
             Recorder::create(dir, config, config.device.backend != Backend::Vendor)
@@ -183,7 +184,6 @@ where
         ),
         None => None,
     };
-    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
     let setup = HousekeepingSetup {
         notifier,
         watchdog: sd_notify::watchdog_interval(),
@@ -198,6 +198,7 @@ where
         let handle = std::thread::Builder::new()
             .name("stampd-loop".into())
             .spawn_scoped(scope, move || {
+                let mut pending = PendingSetup(Some(setup));
                 // Back to back on the virtual clock, SCHED_FIFO would take a CPU from
                 // everything else for the whole run: the virtual backend runs without it.
                 let report = if device.is_virtual() {
@@ -232,6 +233,10 @@ where
                     );
                     servo = servo.with_analog(analog);
                 }
+                let setup = pending
+                    .0
+                    .take()
+                    .ok_or_else(|| RunError::Io("housekeeping set-up already taken".into()))?;
                 let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
                     .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
                 servo.run(stop);
@@ -257,6 +262,20 @@ where
             .join()
             .unwrap_or_else(|_| Err(RunError::Io("the loop thread panicked".into())))
     })
+}
+
+/// The housekeeping set-up until the loop starts: a start that fails before removes the
+/// recording it created (a retry would otherwise be refused by the directory it left).
+struct PendingSetup(Option<HousekeepingSetup>);
+
+impl Drop for PendingSetup {
+    fn drop(&mut self) {
+        if let Some(rec) = self.0.take().and_then(|s| s.recorder) {
+            if let Err(e) = rec.discard() {
+                tracing::warn!("removing the recording of a failed start: {e}");
+            }
+        }
+    }
 }
 
 /// Checks a configuration file without starting: parses, validates, and loads the model

@@ -204,7 +204,8 @@ pub struct ServoLoop<D, P, T> {
     latency_sum_ns: u64,
     compute_sum_ns: u64,
     wake_histogram: [u64; LATENCY_BUCKETS],
-    record_new: ([Transition; REGISTER_DEPTH], u8),
+    /// Simulated backends, with file output: the true positions read right at the freeze.
+    freeze_truth: Option<[f64; 2]>,
 }
 
 impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
@@ -282,7 +283,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             latency_sum_ns: 0,
             compute_sum_ns: 0,
             wake_histogram: [0; LATENCY_BUCKETS],
-            record_new: Default::default(),
+            freeze_truth: None,
         })
     }
 
@@ -524,6 +525,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.freeze_ns = self.timer.now_ns();
             self.device.freeze_read(&mut self.snapshot)
         });
+        if self.s.record_cycles {
+            // The truth of this freeze, not of some later instant (the sim runs on).
+            self.freeze_truth = self.device.truth();
+        }
         match result {
             Ok(()) => true,
             Err(error) => {
@@ -638,9 +643,6 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             volts,
         );
         self.last_position = e.position;
-        if self.s.record_cycles {
-            self.record_new = (new, n as u8);
-        }
         let mut sample = EstimateSample {
             cycle,
             freeze_ticks,
@@ -747,9 +749,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
         self.sequence += 1;
         self.last_published_cycle = Some(cycle);
-        if device_ok {
-            let raw = self.raw_snapshot(cycle, sample);
-            if self.publisher.publish_raw(&raw).is_err() {
+        let raw = device_ok.then(|| self.raw_snapshot(cycle, sample));
+        if let Some(raw) = &raw {
+            if self.publisher.publish_raw(raw).is_err() {
                 self.counters.publish_errors += 1;
             }
             self.raw_sequence += 1;
@@ -762,13 +764,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         if self.s.record_cycles {
-            let (transitions, new_transitions) = core::mem::take(&mut self.record_new);
             let record = CycleRecord {
                 sample: *sample,
-                transitions,
-                new_transitions,
-                truth: self.device.truth(),
-                adc: self.analog.is_some().then_some(self.snapshot.adc),
+                raw,
+                truth: self.freeze_truth.filter(|_| device_ok),
             };
             send(&self.events, &mut self.counters, Event::Cycle(record));
         }

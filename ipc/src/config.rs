@@ -29,7 +29,9 @@ pub struct IpcLimits {
 impl Default for IpcLimits {
     fn default() -> Self {
         IpcLimits {
-            estimate_buffer: 16,
+            // As deep as the raw buffer: a logger pairs every snapshot with its estimate even
+            // when it lags (controllers take the newest and are not slowed by the depth).
+            estimate_buffer: 4096,
             raw_buffer: 4096,
             max_clients: 16,
             max_loggers: 4,

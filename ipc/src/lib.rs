@@ -44,7 +44,7 @@
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
-//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (16), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |

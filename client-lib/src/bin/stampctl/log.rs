@@ -20,8 +20,9 @@ use crate::signals;
 
 /// Samples between the receiver and the writer (about 1.6 s at 10 kHz).
 const QUEUE: usize = 16_384;
-/// Estimates kept to pair with their raw snapshot (by cycle).
-const PAIRING: usize = 64;
+/// Estimates kept to pair with their raw snapshot (by cycle): as deep as the raw buffer, so an
+/// estimate that arrived is never overwritten before its snapshot is taken.
+const PAIRING: usize = 4096;
 
 /// `stampctl log` arguments.
 #[derive(Debug, clap::Args)]
@@ -65,6 +66,12 @@ pub struct Received {
     pub missing: u64,
     /// Raw snapshots without their estimate (written with empty estimate columns).
     pub unpaired: u64,
+    /// Cycles the daemon published no snapshot for (its overruns skip cycles; a failed
+    /// device read has no snapshot): gaps in the cycle numbers the logger did not cause.
+    pub skipped_by_daemon: u64,
+    /// Snapshots from before the first cycle with an estimate, not recorded (the recording
+    /// starts where both are there).
+    pub before_start: u64,
     /// Why the recording ended.
     pub end: End,
 }
@@ -79,7 +86,8 @@ pub enum End {
     Signal,
     /// The daemon went away.
     DaemonGone,
-    /// The daemon restarted (a new run starts over at cycle 0: another recording).
+    /// The daemon restarted (a new run starts over at cycle 0: another recording, so this one
+    /// ends).
     DaemonRestarted,
 }
 
@@ -151,8 +159,9 @@ fn receive(
 ) -> anyhow::Result<Received> {
     let start = Instant::now();
     let mut got = Received::default();
-    let mut pairing: [Option<EstimateSample>; PAIRING] = [None; PAIRING];
+    let mut pairing: Vec<Option<EstimateSample>> = vec![None; PAIRING];
     let mut last_seq: Option<u64> = None;
+    let mut last_cycle: Option<u64> = None;
     let mut last_data = Instant::now();
     loop {
         if signals::stopping() {
@@ -167,6 +176,12 @@ fn receive(
         let mut any = false;
         while let Some(raw) = client.receive_raw()? {
             any = true;
+            if let Some(prev_cycle) = last_cycle {
+                let skipped = raw.cycle.saturating_sub(prev_cycle + 1);
+                let lost_here = last_seq.map_or(0, |p| raw.sequence.saturating_sub(p + 1));
+                got.skipped_by_daemon += skipped.saturating_sub(lost_here);
+            }
+            last_cycle = Some(raw.cycle);
             if let Some(prev) = last_seq {
                 if raw.sequence <= prev {
                     got.end = End::DaemonRestarted;
@@ -185,6 +200,14 @@ fn receive(
                 drain_estimates(client, &mut pairing)?;
             }
             let estimate = pairing[slot].filter(|e| e.cycle == raw.cycle);
+            if got.snapshots == 1 && estimate.is_none() && newest_estimate(&pairing) > raw.cycle {
+                // Buffered while the logger started (the raw service keeps more than the
+                // estimate service): the recording starts at the first cycle that has both.
+                got.snapshots -= 1;
+                got.before_start += 1;
+                last_cycle = None;
+                continue;
+            }
             if estimate.is_none() {
                 got.unpaired += 1;
             }
@@ -207,12 +230,17 @@ fn receive(
 
 fn drain_estimates(
     client: &mut Client,
-    pairing: &mut [Option<EstimateSample>; PAIRING],
+    pairing: &mut [Option<EstimateSample>],
 ) -> anyhow::Result<()> {
     while let Some(e) = client.receive_estimate()? {
         pairing[(e.cycle as usize) % PAIRING] = Some(e);
     }
     Ok(())
+}
+
+/// The newest cycle with an estimate waiting to be paired (0 without one).
+fn newest_estimate(pairing: &[Option<EstimateSample>]) -> u64 {
+    pairing.iter().flatten().map(|e| e.cycle).max().unwrap_or(0)
 }
 
 fn note_gap(got: &mut Received, prev: u64, raw: &RawSnapshot) {

@@ -20,7 +20,6 @@ mod pid;
 mod pid_law;
 mod setpoint;
 mod signals;
-mod snapshot_decoder;
 mod status;
 mod tracking;
 

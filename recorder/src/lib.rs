@@ -1,0 +1,77 @@
+//! # stampd-recorder: the one recorder
+//!
+//! The daemon's `[record]` and `stampctl log` turn the daemon's raw snapshots into a
+//! `stampd-recording/1` with this one piece of code, so both write the same rows for the same
+//! run. It sits between the shared-memory schema and the recording format in the data flow
+//! (device → daemon → shared memory → clients → recordings): it depends on `shm-schema` (the
+//! snapshot), `estimator` (the register decoder) and `recording` (the writer), and on nothing
+//! that depends on it; `recording` itself stays free of our other crates.
+//!
+//! What [`SnapshotRecorder`] guarantees (the contract's "Losses are marked, never hidden"):
+//! - one directory for the whole run, whatever is lost on the way;
+//! - each channel's transitions exactly once, from the five-deep registers of consecutive
+//!   snapshots ([`SnapshotDecoder`]); the first row after lost transitions (more than the
+//!   device keeps, a missed snapshot that hid some, a reconnect) is marked `gap = 1`, and
+//!   `cycles.csv`'s `lost` says how many channel-1 transitions were lost, where the counts tell;
+//! - missing cycles (a failed device read, an overrun, a logger that fell behind) are left out
+//!   and show as gaps in `cycle`;
+//! - a device whose clock restarts after a reconnect is continued on one monotonic time line
+//!   ([`TimeLine`]) instead of dropping rows until the clock catches up;
+//! - a row that cannot be written is counted ([`RecorderCounts`]), never silently dropped and
+//!   never fatal; rows reach the OS at least every [`FLUSH_EVERY`], which bounds what a
+//!   `kill -9` loses.
+//!
+//! ## Example
+//! ```
+//! use recording::{Channel1Meta, Meta, Recording, SourceKind};
+//! use shm_schema::{RawChannel, RawSnapshot, RawStampPair};
+//! use stampd_recorder::{RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
+//!
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let tmp = tempfile::tempdir()?;
+//! let dir = tmp.path().join("run");
+//! let ch1 = Channel1Meta { counts_per_rev: 400, skip: 0 };
+//! let meta = Meta::new(20e6, 1000.0, ch1, SourceKind::Stampd);
+//! let options = RecorderOptions {
+//!     estimate: 0,
+//!     reference: None,
+//!     cycle_origin: Some(0),
+//!     flush_every: FLUSH_EVERY,
+//! };
+//! let mut rec = SnapshotRecorder::create(&dir, &meta, options)?;
+//! // One transition per cycle into count `c`, stamped at 100 c ticks; cycle 2 is lost.
+//! for c in [0u64, 1, 3, 4] {
+//!     let mut ch = RawChannel { enabled: 1, count: c as i64, ..RawChannel::default() };
+//!     for k in 0..5u64 {
+//!         let n = (c + 5).saturating_sub(k);
+//!         ch.pairs[k as usize] = RawStampPair { count: n as u32, _reserved: 0, stamp: 100 * n };
+//!     }
+//!     let raw = RawSnapshot {
+//!         cycle: c,
+//!         freeze_ticks: 100 * (c + 5) + 50,
+//!         channels: [ch, RawChannel::default()],
+//!         ..RawSnapshot::default()
+//!     };
+//!     rec.record(&raw, None);
+//! }
+//! let counts = rec.finish()?;
+//! assert_eq!((counts.cycles, counts.lost_cycles, counts.refused()), (4, 1, 0));
+//! let back = Recording::read(&dir)?;
+//! assert_eq!(back.gaps[0].first_missing, 2);
+//! assert_eq!(back.edges.len(), 4); // the first snapshot only primes the decoder
+//! assert!(back.edge_gaps.is_empty()); // the registers overlapped: no transition lost
+//! # Ok(())
+//! # }
+//! ```
+
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod counts;
+mod decoder;
+mod recorder;
+mod time_line;
+
+pub use counts::RecorderCounts;
+pub use decoder::{SnapshotDecoder, SnapshotEdges, MAX_EDGES};
+pub use recorder::{Recorded, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
+pub use time_line::TimeLine;

@@ -1,0 +1,296 @@
+//! [`SnapshotRecorder`]: raw snapshots (and their estimates) into a recording.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use recording::{
+    AnalogSample, AnalogWriter, Cycle, CycleColumns, EdgeRow, Meta, RecordingError, RecordingWriter,
+};
+use shm_schema::{
+    EstimateSample, RawSnapshot, FLAG_DEVICE_RECONNECTED, FLAG_LOST_STAMPS, RAW_CHANNELS,
+};
+
+use crate::{RecorderCounts, SnapshotDecoder, TimeLine};
+
+/// How often rows are handed to the OS by default: a killed recorder loses at most this much.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(200);
+
+/// Which device channels become the recording's channels, and how cycles are numbered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecorderOptions {
+    /// Device channel (0 or 1) recorded as channel 1, the estimated one.
+    pub estimate: usize,
+    /// Device channel recorded as channel 2 (the reference), if any; the meta must then have
+    /// a `[ch2]`.
+    pub reference: Option<usize>,
+    /// The daemon cycle written as cycle 0: `Some(0)` for a recording of the whole run (the
+    /// daemon's own), `None` for the first snapshot's cycle (a logger that joins later).
+    pub cycle_origin: Option<u64>,
+    /// Rows are handed to the OS at least this often.
+    pub flush_every: Duration,
+}
+
+/// What became of one snapshot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Recorded {
+    /// Its row of `cycles.csv` (cycle number and `t` as written).
+    Row(Cycle),
+    /// Its row could not be written (counted).
+    Refused,
+}
+
+/// Turns the daemon's raw snapshots into a `stampd-recording/1`, the same way for the daemon's
+/// `[record]` and for `stampctl log`: the five-deep registers decoded without duplicates, both
+/// channels' transitions, losses marked (`gap = 1` on the row after lost transitions, `lost`
+/// per cycle, cycle gaps left as gaps), a device clock that restarts continued on one
+/// monotonic time line, and every row that cannot be written counted, never fatal.
+#[derive(Debug)]
+pub struct SnapshotRecorder {
+    writer: RecordingWriter,
+    analog: Option<AnalogWriter>,
+    decoder: SnapshotDecoder,
+    time: TimeLine,
+    options: RecorderOptions,
+    clock_hz: f64,
+    origin: Option<u64>,
+    last_cycle: Option<u64>,
+    last_flush: Instant,
+    counts: RecorderCounts,
+}
+
+impl SnapshotRecorder {
+    /// Creates the recording `dir` (which must not exist) with `meta`; `cycles.csv` gets every
+    /// column (`ch2` with a reference).
+    pub fn create(
+        dir: &Path,
+        meta: &Meta,
+        options: RecorderOptions,
+    ) -> Result<Self, RecordingError> {
+        let columns = CycleColumns {
+            ch2: options.reference.is_some(),
+            ..CycleColumns::ALL
+        };
+        Ok(Self {
+            writer: RecordingWriter::create(dir, meta, columns)?,
+            analog: None,
+            decoder: SnapshotDecoder::new(),
+            time: TimeLine::new(),
+            options,
+            clock_hz: meta.clock_hz,
+            origin: options.cycle_origin,
+            last_cycle: None,
+            last_flush: Instant::now(),
+            counts: RecorderCounts::default(),
+        })
+    }
+
+    /// The recording directory.
+    pub fn dir(&self) -> &Path {
+        self.writer.dir()
+    }
+
+    /// What was written so far.
+    pub fn counts(&self) -> &RecorderCounts {
+        &self.counts
+    }
+
+    /// Notes a cycle in which the device failed: it has no snapshot, so no row.
+    pub fn device_error(&mut self) {
+        self.counts.device_error_cycles += 1;
+        self.flush_if_due();
+    }
+
+    /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago.
+    pub fn flush_if_due(&mut self) {
+        if self.last_flush.elapsed() >= self.options.flush_every {
+            self.flush();
+        }
+    }
+
+    /// Records one snapshot with its estimate (same cycle) when there is one. Row errors are
+    /// counted, not returned: a recording goes on after a refused row.
+    pub fn record(&mut self, raw: &RawSnapshot, estimate: Option<&EstimateSample>) -> Recorded {
+        let origin = *self.origin.get_or_insert(raw.cycle);
+        let Some(cycle) = raw.cycle.checked_sub(origin) else {
+            self.refuse_cycle(format!("cycle {} is before cycle 0 ({origin})", raw.cycle));
+            return Recorded::Refused;
+        };
+        if self.last_cycle.is_some_and(|last| cycle <= last) {
+            self.refuse_cycle(format!(
+                "cycle {} does not follow {:?}",
+                cycle, self.last_cycle
+            ));
+            return Recorded::Refused;
+        }
+        self.count_cycle_gap(cycle);
+        let restarted = self
+            .time
+            .freeze(raw.freeze_ticks, raw.freeze_ns, self.clock_hz);
+        if restarted {
+            self.counts.clock_restarts += 1;
+        }
+        if restarted || raw.flags & FLAG_DEVICE_RECONNECTED != 0 {
+            self.decoder.restart();
+        }
+        let lost = self.write_edges(raw);
+        let row = self.cycle_row(cycle, raw, estimate, lost);
+        self.last_cycle = Some(cycle);
+        let out = match self.writer.write_cycle(row) {
+            Ok(()) => {
+                self.counts.cycles += 1;
+                Recorded::Row(row)
+            }
+            Err(e) => {
+                self.refuse_cycle(e.to_string());
+                Recorded::Refused
+            }
+        };
+        self.write_analog(raw, estimate, &row);
+        self.flush_if_due();
+        out
+    }
+
+    /// Hands every complete row to the OS now (a failure is counted at the next row).
+    pub fn flush(&mut self) {
+        self.last_flush = Instant::now();
+        let result = self.writer.flush().and_then(|()| match &mut self.analog {
+            Some(a) => a.flush(),
+            None => Ok(()),
+        });
+        if let Err(e) = result {
+            self.counts.first_refusal.get_or_insert(e.to_string());
+        }
+    }
+
+    /// Flushes, syncs and closes the files; returns the counts.
+    pub fn finish(self) -> Result<RecorderCounts, RecordingError> {
+        self.writer.finish()?;
+        if let Some(a) = self.analog {
+            a.finish()?;
+        }
+        Ok(self.counts)
+    }
+
+    /// Removes the recording (a run that failed to start).
+    pub fn discard(self) -> Result<(), RecordingError> {
+        drop(self.analog);
+        self.writer.discard()
+    }
+
+    fn count_cycle_gap(&mut self, cycle: u64) {
+        let expected = self.last_cycle.map_or(0, |c| c + 1);
+        if cycle > expected {
+            self.counts.cycle_gaps += 1;
+            self.counts.lost_cycles += cycle - expected;
+        }
+    }
+
+    /// Writes the snapshot's new transitions; whether channel 1 lost some, and how many.
+    fn write_edges(&mut self, raw: &RawSnapshot) -> (bool, Option<u64>) {
+        let decoded = match self.decoder.decode(raw) {
+            Ok(d) => d,
+            Err(_) => {
+                self.counts.undecodable += 1;
+                self.decoder.restart();
+                return (true, None);
+            }
+        };
+        for e in decoded.edges() {
+            let Some(ch) = self.recording_channel(usize::from(e.ch) - 1) else {
+                continue;
+            };
+            let t = self.time.map(e.t);
+            let row = EdgeRow { t, ch, ..*e };
+            match self.writer.write_edge(row) {
+                Ok(()) => {
+                    self.counts.edges += 1;
+                    if row.gap {
+                        self.counts.edge_gaps[usize::from(ch) - 1] += 1;
+                    }
+                }
+                Err(err) => {
+                    self.counts.refused_edges += 1;
+                    self.counts.first_refusal.get_or_insert(err.to_string());
+                }
+            }
+        }
+        let est = self.options.estimate.min(RAW_CHANNELS - 1);
+        if decoded.lost[est] {
+            self.counts.lost_transition_cycles += 1;
+        }
+        (decoded.lost[est], decoded.lost_transitions[est])
+    }
+
+    /// The recording's channel (1 or 2) for device channel `i`, if it is recorded.
+    fn recording_channel(&self, i: usize) -> Option<u8> {
+        if i == self.options.estimate {
+            Some(1)
+        } else if Some(i) == self.options.reference {
+            Some(2)
+        } else {
+            None
+        }
+    }
+
+    fn cycle_row(
+        &self,
+        cycle: u64,
+        raw: &RawSnapshot,
+        e: Option<&EstimateSample>,
+        (lost, lost_transitions): (bool, Option<u64>),
+    ) -> Cycle {
+        let est = self.options.estimate.min(RAW_CHANNELS - 1);
+        let mut flags = e.map_or(raw.flags, |e| e.flags);
+        if lost {
+            flags |= FLAG_LOST_STAMPS;
+        }
+        Cycle {
+            cycle,
+            t: self.time.map(raw.freeze_ticks),
+            ch1: raw.channels[est].count,
+            ch2: self
+                .options
+                .reference
+                .map(|r| raw.channels[r.min(RAW_CHANNELS - 1)].count),
+            u: Some(raw.dac_volts),
+            x_est: e.map(|e| e.position),
+            v_est: e.map(|e| e.velocity),
+            a_est: e.map(|e| e.acceleration),
+            flags: Some(flags),
+            lost: lost_transitions,
+        }
+    }
+
+    /// `analog.csv`, from the first cycle whose estimate says the daemon's analog input is
+    /// enabled (the raw snapshot carries the ADC codes but not whether they mean anything).
+    fn write_analog(&mut self, raw: &RawSnapshot, e: Option<&EstimateSample>, row: &Cycle) {
+        if self.analog.is_none() && e.is_some_and(|e| e.analog_enabled != 0) {
+            match AnalogWriter::create(self.writer.dir()) {
+                Ok(a) => self.analog = Some(a),
+                Err(err) => {
+                    self.counts.refused_analog += 1;
+                    self.counts.first_refusal.get_or_insert(err.to_string());
+                    return;
+                }
+            }
+        }
+        let Some(a) = self.analog.as_mut() else {
+            return;
+        };
+        let sample = AnalogSample {
+            cycle: row.cycle,
+            t: row.t,
+            adc_a: raw.adc_raw[0],
+            adc_b: raw.adc_raw[1],
+        };
+        if let Err(err) = a.write(&sample) {
+            self.counts.refused_analog += 1;
+            self.counts.first_refusal.get_or_insert(err.to_string());
+        }
+    }
+
+    fn refuse_cycle(&mut self, why: String) {
+        self.counts.refused_cycles += 1;
+        self.counts.first_refusal.get_or_insert(why);
+    }
+}
