@@ -96,19 +96,21 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
 fn with_the_analog_input_enabled_the_logger_writes_the_adc_codes_of_every_cycle() {
     let sb = Sandbox::new("log-analog");
     let (dir, j) = log(&sb, 1);
-    assert_eq!(j["cycles"], CYCLES, "{j}");
+    // The recording starts at the first cycle with its estimate (snapshots buffered before
+    // the logger's estimate subscription are reported, not recorded without one).
+    let before = j["before_start"].as_u64().unwrap();
+    assert_eq!(j["cycles"].as_u64().unwrap() + before, CYCLES, "{j}");
+    assert_eq!(j["unpaired"], 0, "{j}");
     let rec = Recording::read(&dir).unwrap();
+    let first = rec.meta.source.extra["first_cycle"].as_integer().unwrap() as u64;
+    assert_eq!(first, FIRST + before);
     let samples = read_analog(&dir).unwrap().expect("analog.csv is written");
-    // From the first cycle whose estimate arrived (normally the first), every cycle once,
-    // numbered and timed as in cycles.csv, with the codes of ADC inputs 1 and 2.
-    assert!(
-        samples.len() as u64 >= CYCLES - j["unpaired"].as_u64().unwrap(),
-        "{j}"
-    );
-    let skipped = rec.cycles.len() - samples.len();
-    for (s, c) in samples.iter().zip(&rec.cycles[skipped..]) {
+    // Every cycle once, numbered and timed as in cycles.csv, with the codes of ADC inputs 1
+    // and 2.
+    assert_eq!(samples.len(), rec.cycles.len(), "{j}");
+    for (s, c) in samples.iter().zip(&rec.cycles) {
         assert_eq!((s.cycle, s.t), (c.cycle, c.t));
-        assert_eq!([s.adc_a, s.adc_b], adc(FIRST + s.cycle));
+        assert_eq!([s.adc_a, s.adc_b], adc(first + s.cycle));
     }
 }
 
@@ -116,7 +118,8 @@ fn with_the_analog_input_enabled_the_logger_writes_the_adc_codes_of_every_cycle(
 fn with_the_analog_input_disabled_there_is_no_analog_file() {
     let sb = Sandbox::new("log-no-analog");
     let (dir, j) = log(&sb, 0);
-    assert_eq!(j["cycles"], CYCLES, "{j}");
+    let before = j["before_start"].as_u64().unwrap();
+    assert_eq!(j["cycles"].as_u64().unwrap() + before, CYCLES, "{j}");
     assert!(Recording::read(&dir).is_ok());
     assert!(!Path::new(&dir).join("analog.csv").exists());
     assert_eq!(read_analog(&dir).unwrap(), None);

@@ -1,7 +1,8 @@
 //! `stampctl log` against scripted raw snapshots (this test publishes them with the
 //! daemon's own ports): a gap in the sequence is reported, every transition is written
 //! once from the overlapping five-deep registers, and where the device lost transitions the
-//! cycle is marked and the recording continues in a new segment.
+//! cycle is marked, the next edge carries `gap = 1`, and the recording continues in the same
+//! directory.
 
 mod common;
 
@@ -68,7 +69,7 @@ fn snapshot(k: u64, all: &[(u64, i64)]) -> RawSnapshot {
 }
 
 #[test]
-fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
+fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     let sb = Sandbox::new("log-scripted");
     let mut daemon = DaemonPorts::new(&sb.ipc()).unwrap();
     let stats = Stats {
@@ -130,50 +131,67 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_and_split() {
     assert_eq!(j["gaps"], 1, "{j}");
     assert_eq!(j["missing"], GAP.end - GAP.start, "{j}");
     assert!(stderr.contains("gap: 50 raw snapshots lost"), "{stderr}");
-    assert_eq!(j["snapshots"], CYCLES - (GAP.end - GAP.start), "{j}");
-    assert_eq!(j["edges_refused"], 0, "{j}");
+    // The recording starts at the first cycle with its estimate: `b` snapshots buffered before
+    // the logger's estimate subscription are reported, not recorded.
+    let b = j["before_start"].as_u64().unwrap();
+    assert!(b < GAP.start, "{j}");
+    assert_eq!(j["snapshots"], CYCLES - (GAP.end - GAP.start) - b, "{j}");
+    assert_eq!(j["refused_edges"], 0, "{j}");
+    assert_eq!(j["refused_cycles"], 0, "{j}");
     // Lost transitions: after the gap (51 happened, five kept) and in the burst.
-    assert_eq!(j["lost_cycles"], 2, "{j}");
-    let segments = j["segments"].as_array().unwrap();
-    assert_eq!(segments.len(), 3, "{j}");
+    assert_eq!(j["lost_transition_cycles"], 2, "{j}");
+    assert_eq!(j["edge_gaps_ch1"], 2, "{j}");
+    assert_eq!(j["lost_cycles"], GAP.end - GAP.start, "{j}");
 
-    let starts = [0, GAP.end, BURST];
-    let ends = [GAP.start - 1, BURST - 1, CYCLES - 1];
-    let mut edges = 0;
-    let mut unpaired = 0u64;
-    for (i, seg) in segments.iter().enumerate() {
-        let rec = Recording::read(std::path::Path::new(seg.as_str().unwrap())).unwrap();
-        assert!(rec.gaps.is_empty(), "segment {i}: {:?}", rec.gaps);
-        let n = ends[i] - starts[i] + 1;
-        assert_eq!(rec.cycles.len() as u64, n, "segment {i}");
-        let ch1: Vec<_> = rec.edges_of(1).collect();
-        // Each transition once, with its own time stamp.
-        for e in &ch1 {
-            assert!(
-                all.contains(&(e.t, e.count)),
-                "segment {i}: {e:?} was never a transition"
-            );
-        }
-        assert!(ch1
-            .windows(2)
-            .all(|w| w[1].count == w[0].count + 1 && w[1].t > w[0].t));
-        assert_eq!(ch1.last().unwrap().count, rec.cycles.last().unwrap().ch1);
-        edges += ch1.len();
-        let marked: Vec<u64> = rec
-            .cycles
-            .iter()
-            .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
-            .map(|c| c.cycle)
-            .collect();
-        // A segment after a loss starts with the cycle that lost them (its cycle 0).
-        assert_eq!(marked, if i == 0 { vec![] } else { vec![0] }, "segment {i}");
-        // Estimates are not lossless (a lagging client loses its oldest): a loaded machine
-        // may leave some cycles without one, and the logger must count exactly those.
-        unpaired += rec.cycles.iter().filter(|c| c.x_est.is_none()).count() as u64;
+    // One directory: the cycle gap reported, every published cycle present.
+    let dir = sb.path("rec");
+    let rec = Recording::read(&dir).unwrap();
+    assert_eq!(rec.cycles.len() as u64, CYCLES - (GAP.end - GAP.start) - b);
+    assert_eq!(rec.gaps.len(), 1);
+    assert_eq!(
+        (rec.gaps[0].first_missing, rec.gaps[0].missing),
+        (GAP.start - b, 50)
+    );
+    let ch1: Vec<_> = rec.edges_of(1).collect();
+    // Each transition once, with its own time stamp.
+    for e in &ch1 {
+        assert!(
+            all.contains(&(e.t, e.count)),
+            "{e:?} was never a transition"
+        );
     }
+    // Consecutive, except the two rows marked as after lost transitions.
+    for w in ch1.windows(2) {
+        assert!(w[1].t > w[0].t);
+        assert!(w[1].gap || w[1].count == w[0].count + 1, "{w:?}");
+    }
+    let gaps: Vec<(u64, u64)> = rec
+        .edge_gaps_of(1)
+        .map(|g| (g.min_lost(), g.after.0))
+        .collect();
+    // After the gap: 51 transitions happened between the stored ones, 5 kept: 46 lost; the
+    // burst: 7 happened, 5 kept, 2 lost.
+    assert_eq!(
+        gaps.iter().map(|g| g.0).collect::<Vec<_>>(),
+        [46, 2],
+        "{gaps:?}"
+    );
+    assert_eq!(ch1.last().unwrap().count, rec.cycles.last().unwrap().ch1);
+    let marked: Vec<u64> = rec
+        .cycles
+        .iter()
+        .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
+        .map(|c| c.cycle)
+        .collect();
+    assert_eq!(marked, [GAP.end - b, BURST - b]);
+    let lost: Vec<Option<u64>> = [GAP.end - b, BURST - b]
+        .iter()
+        .map(|k| rec.cycles.iter().find(|c| c.cycle == *k).unwrap().lost)
+        .collect();
+    assert_eq!(lost, [Some(46), Some(2)]);
+    let unpaired = rec.cycles.iter().filter(|c| c.x_est.is_none()).count() as u64;
     assert_eq!(j["unpaired"], unpaired, "{j}");
-    // First segment: every transition after its first freeze. Later ones: the five kept
-    // at the loss, then every one.
-    let expected = (GAP.start - 1) + (5 + BURST - 1 - GAP.end) + (5 + CYCLES - 1 - BURST);
-    assert_eq!(edges as u64, expected);
+    // Every transition after the first freeze, except those lost in the gap and the burst.
+    let expected = (GAP.start - 1 - b) + (5 + BURST - 1 - GAP.end) + (5 + CYCLES - 1 - BURST);
+    assert_eq!(ch1.len() as u64, expected);
 }
