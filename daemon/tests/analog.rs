@@ -368,7 +368,8 @@ fn recordings_carry_the_adc_samples_for_stamp_lab() {
         servo.run_cycle();
         while let Ok(e) = rx.try_recv() {
             if let daemon::Event::Cycle(r) = e {
-                adc.push(r.adc.unwrap());
+                let codes = r.raw.unwrap().adc_raw;
+                adc.push([codes[0], codes[1]]);
                 recorder.write(&r).unwrap();
             }
         }
