@@ -1,0 +1,53 @@
+"""Print stampd's estimates as they come, and count the ones this client missed.
+
+    python3 subscriber.py [--prefix stampd/sim0] [--root DIR] [--count N]
+
+Blocks on the daemon's estimate event (no polling), reads every estimate in order and
+checks ``sequence`` has no gaps. The last line is a summary: ``received=N gaps=G``.
+"""
+
+import argparse
+import sys
+
+import iceoryx2 as iox2
+
+import stampd
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--prefix", default=stampd.DEFAULT_PREFIX, help="the daemon's service prefix")
+    parser.add_argument("--root", help="the daemon's iceoryx2 root ([ipc] root)")
+    parser.add_argument("--count", type=int, default=1000, help="estimates to receive")
+    parser.add_argument("--every", type=int, default=100, help="print every N-th estimate")
+    args = parser.parse_args()
+
+    node = stampd.node(args.root)
+    try:
+        estimates = stampd.open_estimates(node, args.prefix)
+        event = stampd.open_estimate_event(node, args.prefix)
+    except iox2.PublishSubscribeOpenError as e:
+        sys.exit(f"subscriber: no stampd serves {args.prefix} ({e})")
+
+    received, gaps, last = 0, 0, None
+    timeout = iox2.Duration.from_secs(5)
+    while received < args.count:
+        if not event.timed_wait(timeout):
+            sys.exit(f"subscriber: no estimate for 5 s after {received}")
+        for s in stampd.receive_all(estimates):
+            if last is not None and s.sequence != last + 1:
+                gaps += s.sequence - last - 1
+            last = s.sequence
+            received += 1
+            if received % args.every == 0:
+                flags = ",".join(stampd.flag_names(s.flags)) or "-"
+                print(
+                    f"cycle {s.cycle:7d}  position {s.position:10.3f} counts  "
+                    f"velocity {s.velocity:9.1f} counts/s  "
+                    f"wake-up {s.wake_latency_ns / 1000:7.1f} µs  flags {flags}"
+                )
+    print(f"received={received} gaps={gaps}")
+
+
+if __name__ == "__main__":
+    main()
