@@ -349,14 +349,19 @@ fn write_recording(dir: &Path) -> Recording {
     });
     let mut w = RecordingWriter::create(dir, &meta, CycleColumns::ALL).unwrap();
     let (mut c1, mut c2) = (0i64, 0i64);
-    // A deterministic walk: up, down, and turns on both channels.
+    // A deterministic walk: up, down, and turns on both channels, and one loss on channel 1.
     for k in 0..200u64 {
-        let step1 = [1, 1, -1, 1, -1, -1, 1, 1][(k % 8) as usize];
-        c1 += step1;
+        let gap = k == 120;
+        c1 += if gap {
+            7
+        } else {
+            [1, 1, -1, 1, -1, -1, 1, 1][(k % 8) as usize]
+        };
         w.write_edge(EdgeRow {
             t: 1_000 + 20_000 * k,
             ch: 1,
             count: c1,
+            gap,
         })
         .unwrap();
         c2 += [1, -1, -1, 1, 1][(k % 5) as usize];
@@ -364,6 +369,7 @@ fn write_recording(dir: &Path) -> Recording {
             t: 1_000 + 20_000 * k + 7,
             ch: 2,
             count: c2,
+            gap: false,
         })
         .unwrap();
         w.write_cycle(Cycle {
@@ -376,6 +382,7 @@ fn write_recording(dir: &Path) -> Recording {
             v_est: Some(-3.5),
             a_est: None,
             flags: Some(if k % 4 == 0 { 0b10 | (1 << 25) } else { 0 }),
+            lost: Some(u64::from(gap) * 6),
         })
         .unwrap();
     }
@@ -472,6 +479,7 @@ fn the_recording_loader_agrees_with_the_recording_crate() {
             .map(|(_, p)| *p)
             .collect();
         assert_eq!(python, rust, "channel {ch}");
+        assert_eq!(rec.edge_gaps.len(), 1);
         assert!(rust.iter().filter(|p| p.is_some()).count() > 100);
         let rust_seconds: Vec<Option<f64>> =
             rec.edges_of(ch).map(|e| Some(e.t as f64 / clock)).collect();

@@ -11,8 +11,9 @@ What it adds to the CSV files (recording/FORMAT.md is the format):
 - ``seconds``: ``t / clock_hz`` (``t``, device ticks, stays: it is exact, seconds are not);
 - ``edges.position``: where the transition lies, by the direction rule: ``count - 0.5``
   when the channel moved up into ``count``, ``count + 0.5`` when it moved down, the
-  direction from the previous row of the same channel; NaN for each channel's first row
-  and where two rows carry the same count (skip mode: the direction is unknown);
+  direction from the previous row of the same channel; NaN for each channel's first row,
+  a row marked ``gap`` (transitions were lost before it) and where two rows carry the same
+  count (skip mode): there the direction is unknown;
 - ``estimate_flags`` instead of ``flags`` (``DataFrame.flags`` is a pandas attribute), and
   one boolean column ``flag_<name>`` per flag (names in ``stampd.FLAGS``);
 - ``analog``: ``analog.csv`` when the recording has one, else None;
@@ -44,14 +45,14 @@ class Recording:
 
 
 def edge_positions(edges):
-    """The direction rule on ``edges`` (columns ``ch``, ``count``, in file order)."""
+    """The direction rule on ``edges`` (columns ``ch``, ``count``, optional ``gap``, in file
+    order)."""
     previous = edges.groupby("ch")["count"].shift(1)
     step = edges["count"] - previous
-    return pd.Series(
-        np.where(step > 0, edges["count"] - 0.5, np.where(step < 0, edges["count"] + 0.5, np.nan)),
-        index=edges.index,
-        name="position",
-    )
+    position = np.where(step > 0, edges["count"] - 0.5, np.where(step < 0, edges["count"] + 0.5, np.nan))
+    if "gap" in edges:
+        position = np.where(edges["gap"].fillna(0).astype(int) == 1, np.nan, position)
+    return pd.Series(position, index=edges.index, name="position")
 
 
 def _decode_flags(cycles):
@@ -73,12 +74,14 @@ def load(path):
     clock_hz = float(meta["clock_hz"])
 
     # Nullable integer columns: an empty cell (no reference, no command) stays missing.
-    integers = {"cycle": "UInt64", "t": "UInt64", "ch1": "Int64", "ch2": "Int64", "flags": "UInt32"}
+    integers = {"cycle": "UInt64", "t": "UInt64", "ch1": "Int64", "ch2": "Int64", "flags": "UInt32", "lost": "UInt64"}
     cycles = pd.read_csv(os.path.join(path, "cycles.csv"), dtype=integers)
     cycles.insert(cycles.columns.get_loc("t") + 1, "seconds", cycles["t"].astype(float) / clock_hz)
     cycles = _decode_flags(cycles)
 
-    edges = pd.read_csv(os.path.join(path, "edges.csv"), dtype={"t": "uint64", "ch": "uint8", "count": "int64"})
+    edges = pd.read_csv(
+        os.path.join(path, "edges.csv"), dtype={"t": "uint64", "ch": "uint8", "count": "int64", "gap": "UInt8"}
+    )
     edges.insert(edges.columns.get_loc("t") + 1, "seconds", edges["t"] / clock_hz)
     edges["position"] = edge_positions(edges)
 
