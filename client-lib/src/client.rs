@@ -3,7 +3,7 @@
 use core::time::Duration;
 use std::time::Instant;
 
-use shm_schema::{Command, EstimateSample, RawSnapshot, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Stats, Units};
 use stampd_ipc::{remove_dead_nodes, ClientPorts, ClientRole, IpcConfig};
 
 use crate::{ClientError, WaitMode};
@@ -26,6 +26,7 @@ pub struct Client {
     ports: Option<ClientPorts>,
     last: Option<EstimateSample>,
     stats: Option<Stats>,
+    units: Units,
     skipped: u64,
     restarts: u64,
     /// The daemon was seen gone since the last sample: the next sample is a new run.
@@ -47,6 +48,7 @@ impl Client {
             ports: Some(ports),
             last: None,
             stats: None,
+            units: Units::default(),
             skipped: 0,
             restarts: 0,
             gone_seen: false,
@@ -125,6 +127,17 @@ impl Client {
             self.stats = Some(stats);
         }
         Ok(self.stats)
+    }
+
+    /// The daemon's units (its `[units]` configuration): counts until they arrive, which is
+    /// right after opening (they are the service's history sample). Convert with
+    /// [`Units::position`], [`Units::counts`] and [`Units::rate`]; estimates and commands
+    /// stay in counts.
+    pub fn units(&mut self) -> Result<Units, ClientError> {
+        if let Some(units) = self.ports_mut()?.latest_units()? {
+            self.units = units;
+        }
+        Ok(self.units)
     }
 
     /// The oldest raw snapshot not received yet (loggers: open with [`ClientRole::raw`]),

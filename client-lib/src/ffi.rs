@@ -9,7 +9,7 @@ use core::ffi::{c_char, c_int, CStr};
 use core::time::Duration;
 use std::path::PathBuf;
 
-use shm_schema::{EstimateSample, Stats, DEFAULT_PREFIX};
+use shm_schema::{EstimateSample, Stats, Units, DEFAULT_PREFIX};
 
 use crate::{Client, ClientError, ClientRole, IpcConfig, WaitMode};
 
@@ -211,6 +211,33 @@ pub unsafe extern "C" fn stampd_stats(
             STAMPD_OK
         }
         Ok(None) => STAMPD_NO_DATA,
+        Err(e) => status_of(&e),
+    }
+}
+
+/// Copies the daemon's units (its `[units]` configuration) to `*out`: plain counts (scale 1,
+/// offset 0, named "counts") until they arrive, right after opening.
+///
+/// # Safety
+/// `client` is null or from [`stampd_open`] and not closed; `out` is null or writable.
+#[no_mangle]
+pub unsafe extern "C" fn stampd_units(
+    client: *mut stampd_client_t,
+    out: *mut Units,
+) -> stampd_status_t {
+    // SAFETY: the caller's contract.
+    let Some(c) = (unsafe { client.as_mut() }) else {
+        return STAMPD_INVALID_ARGUMENT;
+    };
+    if out.is_null() {
+        return STAMPD_INVALID_ARGUMENT;
+    }
+    match c.client.units() {
+        Ok(units) => {
+            // SAFETY: `out` is non-null and writable.
+            unsafe { out.write(units) };
+            STAMPD_OK
+        }
         Err(e) => status_of(&e),
     }
 }

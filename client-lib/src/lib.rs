@@ -79,9 +79,9 @@ pub use client::Client;
 pub use error::ClientError;
 pub use ffi::{
     stampd_client_t, stampd_close, stampd_latest, stampd_open, stampd_send_command, stampd_stats,
-    stampd_status_str, stampd_status_t, stampd_wait, STAMPD_CONTROLLER_BUSY, STAMPD_INCOMPATIBLE,
-    STAMPD_INVALID_ARGUMENT, STAMPD_IPC_ERROR, STAMPD_NO_DAEMON, STAMPD_NO_DATA, STAMPD_OK,
-    STAMPD_TIMEOUT, STAMPD_WAIT_EVENT, STAMPD_WAIT_SPIN,
+    stampd_status_str, stampd_status_t, stampd_units, stampd_wait, STAMPD_CONTROLLER_BUSY,
+    STAMPD_INCOMPATIBLE, STAMPD_INVALID_ARGUMENT, STAMPD_IPC_ERROR, STAMPD_NO_DAEMON,
+    STAMPD_NO_DATA, STAMPD_OK, STAMPD_TIMEOUT, STAMPD_WAIT_EVENT, STAMPD_WAIT_SPIN,
 };
 pub use stampd_ipc::{ClientRole, IpcConfig, IpcLimits};
 pub use wait_mode::WaitMode;

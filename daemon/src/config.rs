@@ -355,6 +355,47 @@ pub struct RecordSection {
     pub dir: Option<PathBuf>,
 }
 
+/// `[units]`: the user's units, carried to clients (`<prefix>/units`); estimates, commands
+/// and recordings stay in counts. `value = offset + counts * per_count`, as LinuxCNC's
+/// `scale` (inverted: this is units per count).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UnitsSection {
+    /// The unit's name, 1 to 24 bytes (`"mm"`, `"deg"`).
+    pub name: String,
+    /// Units per count of the estimated channel (finite, not zero; negative reverses).
+    pub per_count: f64,
+    /// The value, in units, at count 0.
+    pub offset: f64,
+}
+
+impl Default for UnitsSection {
+    fn default() -> Self {
+        UnitsSection {
+            name: "counts".into(),
+            per_count: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+impl UnitsSection {
+    /// The units as the daemon publishes them; the error names the key.
+    pub fn to_units(&self) -> Result<shm_schema::Units, (&'static str, String)> {
+        if !(self.per_count.is_finite() && self.per_count != 0.0) {
+            return Err((
+                "units.per_count",
+                format!("{} is not a finite, non-zero number", self.per_count),
+            ));
+        }
+        if !self.offset.is_finite() {
+            return Err(("units.offset", format!("{} is not finite", self.offset)));
+        }
+        shm_schema::Units::new(&self.name, self.per_count, self.offset)
+            .map_err(|e| ("units.name", format!("`{}`: {e}", self.name)))
+    }
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -380,6 +421,8 @@ pub struct Config {
     pub record: RecordSection,
     /// `[analog]`.
     pub analog: AnalogSection,
+    /// `[units]`.
+    pub units: UnitsSection,
 }
 
 impl Config {
@@ -422,6 +465,7 @@ impl Config {
         self.check_channels()?;
         self.check_device()?;
         self.check_output_and_rt()?;
+        self.units.to_units()?;
         self.check_analog()
     }
 

@@ -127,7 +127,7 @@ pub use device::{
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-pub use ipc_publisher::ipc_config;
+pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;

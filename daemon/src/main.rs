@@ -152,11 +152,7 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         config.servo.rate_hz
     );
     let ipc = daemon::ipc_config(&config);
-    let summary = daemon::run(
-        &config,
-        || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
-        stop,
-    )?;
+    let summary = daemon::run(&config, || daemon::open_ports(&config), stop)?;
     let dac = summary
         .final_dac
         .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;

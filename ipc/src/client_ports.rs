@@ -9,7 +9,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::{PortFactory, ZeroCopySend};
-use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats, Units};
 
 use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
@@ -33,10 +33,12 @@ pub struct ClientPorts {
     stats: Subscriber<Ipc, Stats, ()>,
     listener: Listener<Ipc>,
     command: Option<Publisher<Ipc, Command, ()>>,
+    units: Option<Subscriber<Ipc, Units, ()>>,
     estimate_service: PubSub<EstimateSample>,
     _raw_service: Option<PubSub<RawSnapshot>>,
     _stats_service: PubSub<Stats>,
     _command_service: Option<PubSub<Command>>,
+    _units_service: Option<PubSub<Units>>,
     _event_service: Event,
     _node: Node<Ipc>,
 }
@@ -70,12 +72,24 @@ impl ClientPorts {
         } else {
             (None, None)
         };
+        // A daemon from before the units service has none: its clients see counts.
+        let (units_service, units) =
+            match services::client_pubsub::<Units>(&node, config, Service::Units) {
+                Ok(service) => {
+                    let subscriber = subscriber(&service, config, Service::Units, 1)?;
+                    (Some(service), Some(subscriber))
+                }
+                Err(IpcSetupError::NoDaemon { .. }) => (None, None),
+                Err(e) => return Err(e),
+            };
         Ok(ClientPorts {
             estimate: subscriber(&estimate_service, config, Service::Estimate, 1)?,
             raw,
             stats: subscriber(&stats_service, config, Service::Stats, 1)?,
             listener,
             command,
+            units,
+            _units_service: units_service,
             estimate_service,
             _raw_service: raw_service,
             _stats_service: stats_service,
@@ -113,6 +127,19 @@ impl ClientPorts {
         let mut newest = None;
         while let Some(stats) = receive(&self.stats)? {
             newest = Some(stats);
+        }
+        Ok(newest)
+    }
+
+    /// The daemon's units, when they arrived since the last call (once, soon after
+    /// opening), or `None`.
+    pub fn latest_units(&mut self) -> Result<Option<Units>, IpcError> {
+        let Some(units) = &self.units else {
+            return Ok(None);
+        };
+        let mut newest = None;
+        while let Some(u) = receive(units)? {
+            newest = Some(u);
         }
         Ok(newest)
     }

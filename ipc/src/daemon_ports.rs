@@ -7,7 +7,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::{PortFactory, ZeroCopySend};
-use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats, Units};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
 use super::services::{self, port_error, Event, Ipc, PubSub};
@@ -30,10 +30,12 @@ pub struct DaemonPorts {
     stats: Publisher<Ipc, Stats, ()>,
     notifier: Notifier<Ipc>,
     command: Subscriber<Ipc, Command, ()>,
+    units: Publisher<Ipc, Units, ()>,
     estimate_service: PubSub<EstimateSample>,
     raw_service: PubSub<RawSnapshot>,
     _stats_service: PubSub<Stats>,
     command_service: PubSub<Command>,
+    _units_service: PubSub<Units>,
     _event_service: Event,
     _node: Node<Ipc>,
     cleanup_at_start: DeadNodeCleanup,
@@ -53,8 +55,10 @@ impl DaemonPorts {
         let stats_service = services::daemon_pubsub(&node, config, Service::Stats)?;
         let command_service = services::daemon_pubsub(&node, config, Service::Command)?;
         let event_service = services::daemon_event(&node, config)?;
+        let units_service = services::daemon_pubsub(&node, config, Service::Units)?;
 
         let estimate = daemon_publisher(&estimate_service, config, Service::Estimate)?;
+        let units = daemon_publisher(&units_service, config, Service::Units)?;
         let raw = daemon_publisher(&raw_service, config, Service::Raw)?;
         let stats = daemon_publisher(&stats_service, config, Service::Stats)?;
         let notifier = event_service
@@ -72,10 +76,12 @@ impl DaemonPorts {
             stats,
             notifier,
             command,
+            units,
             estimate_service,
             raw_service,
             _stats_service: stats_service,
             command_service,
+            _units_service: units_service,
             _event_service: event_service,
             _node: node,
             cleanup_at_start,
@@ -96,9 +102,18 @@ impl DaemonPorts {
         publish(&self.raw, snapshot)
     }
 
-    /// Publishes statistics.
+    /// Publishes statistics, and hands the units (history 1) to clients that connected
+    /// since the last call.
     pub fn publish_stats(&mut self, stats: &Stats) -> Result<(), IpcError> {
-        publish(&self.stats, stats)
+        publish(&self.stats, stats)?;
+        self.units.update_connections().map_err(|_| IpcError::Send)
+    }
+
+    /// Publishes the user's units; call it once at start. Clients that connect later get
+    /// them as the service's history sample ([`publish_stats`](Self::publish_stats) and
+    /// [`update_connections`](Self::update_connections) deliver it).
+    pub fn publish_units(&mut self, units: &Units) -> Result<(), IpcError> {
+        publish(&self.units, units)
     }
 
     /// The newest command received since the previous call (older ones are dropped), or
@@ -132,6 +147,7 @@ impl DaemonPorts {
     pub fn update_connections(&self) -> Result<(), IpcError> {
         self.estimate
             .update_connections()
+            .and_then(|()| self.units.update_connections())
             .map_err(|_| IpcError::Send)
     }
 

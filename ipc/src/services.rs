@@ -65,6 +65,14 @@ impl Qos {
                 history: 1,
                 safe_overflow: true,
             },
+            // Published once; history 1 gives it to every client that connects later.
+            Service::Units => Qos {
+                max_publishers: 1,
+                max_subscribers: limits.max_clients + limits.max_loggers,
+                buffer: 1,
+                history: 1,
+                safe_overflow: true,
+            },
             // One controller publishes, only the daemon subscribes and keeps the newest.
             Service::Command | Service::EstimateEvent => Qos {
                 max_publishers: 1,

@@ -183,6 +183,16 @@ typedef struct stampd_command {
     uint32_t _reserved;
 } stampd_command_t;
 
+/* The user's units ("<prefix>/units", published once, history 1): the daemon's [units].
+ * value = offset + counts * per_count; velocities scale by per_count alone. Estimates,
+ * commands and recordings stay in counts: convert with the inline functions below. */
+#define STAMPD_UNITS_NAME_LEN 24
+typedef struct stampd_units {
+    double per_count; /* units per count (not zero; negative reverses the direction) */
+    double offset;    /* the value, in units, at count 0 */
+    char name[STAMPD_UNITS_NAME_LEN]; /* "mm", NUL-padded UTF-8 ("counts" by default) */
+} stampd_units_t;
+
 #ifdef __cplusplus
 #define STAMPD_STATIC_ASSERT(cond, msg) static_assert(cond, msg)
 #define STAMPD_ALIGNOF(type) alignof(type)
@@ -201,6 +211,7 @@ STAMPD_CHECK_LAYOUT(stampd_raw_channel_t, 104);
 STAMPD_CHECK_LAYOUT(stampd_raw_snapshot_t, 272);
 STAMPD_CHECK_LAYOUT(stampd_stats_t, 648);
 STAMPD_CHECK_LAYOUT(stampd_command_t, 32);
+STAMPD_CHECK_LAYOUT(stampd_units_t, 40);
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, quality) == 80, "estimate quality offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, flags) == 104, "estimate flags offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, command_cycle) == 128, "estimate command_cycle offset");
@@ -259,6 +270,21 @@ stampd_status_t stampd_stats(stampd_client_t *client, stampd_stats_t *out);
 
 /* Closes the connection (a controller's last command should carry STAMPD_COMMAND_ZERO). */
 void stampd_close(stampd_client_t *client);
+
+/* Copies the daemon's units to *out: plain counts (scale 1, offset 0, "counts") until they
+ * arrive, right after opening. */
+stampd_status_t stampd_units(stampd_client_t *client, stampd_units_t *out);
+
+/* Conversions between counts and the user's units. */
+static inline double stampd_units_position(const stampd_units_t *u, double counts) {
+    return u->offset + counts * u->per_count;
+}
+static inline double stampd_units_counts(const stampd_units_t *u, double value) {
+    return (value - u->offset) / u->per_count;
+}
+static inline double stampd_units_rate(const stampd_units_t *u, double counts_per_s) {
+    return counts_per_s * u->per_count;
+}
 
 /* A static, human-readable description of a status code. */
 const char *stampd_status_str(stampd_status_t status);

@@ -15,6 +15,7 @@
 //! | `stats` | publish-subscribe | [`Stats`] | the daemon, every N cycles |
 //! | `command` | publish-subscribe | [`Command`] | one controller at a time |
 //! | `estimate-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate |
+//! | `units` | publish-subscribe (history 1) | [`Units`] | the daemon, once at start |
 //!
 //! [`service_name`] builds the names; the prefix is `stampd/<device>`, [`DEFAULT_PREFIX`]
 //! for the simulated device. The quality-of-service settings (buffer sizes, overflow) belong
@@ -78,6 +79,7 @@ mod flags;
 mod raw_snapshot;
 mod service;
 mod stats;
+mod units;
 
 pub use analog_flags::{
     ANALOG_BAD_RADIUS, ANALOG_DEAD_CHANNEL, ANALOG_DISAGREES_WITH_COUNT, ANALOG_FLAG_NAMES,
@@ -99,3 +101,4 @@ pub use raw_snapshot::{
 };
 pub use service::{service_name, Service, DEFAULT_PREFIX, EVENT_NEW_ESTIMATE};
 pub use stats::{latency_bucket, latency_bucket_lower_ns, Stats, LATENCY_BUCKETS};
+pub use units::{InvalidUnitsName, Units, UNITS_NAME_LEN};

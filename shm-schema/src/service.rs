@@ -22,20 +22,24 @@ pub enum Service {
     Command,
     /// Event: [`EVENT_NEW_ESTIMATE`] after each estimate, for clients that block.
     EstimateEvent,
+    /// Publish-subscribe of [`Units`](crate::Units), once at start with history 1; the
+    /// daemon publishes.
+    Units,
 }
 
 impl Service {
     /// Every service, in a fixed order.
-    pub const ALL: [Service; 5] = [
+    pub const ALL: [Service; 6] = [
         Service::Estimate,
         Service::Raw,
         Service::Stats,
         Service::Command,
         Service::EstimateEvent,
+        Service::Units,
     ];
 
     /// The last path element of the service's name: `estimate`, `raw`, `stats`, `command`,
-    /// `estimate-event`.
+    /// `estimate-event`, `units`.
     pub const fn suffix(self) -> &'static str {
         match self {
             Service::Estimate => "estimate",
@@ -43,6 +47,7 @@ impl Service {
             Service::Stats => "stats",
             Service::Command => "command",
             Service::EstimateEvent => "estimate-event",
+            Service::Units => "units",
         }
     }
 }

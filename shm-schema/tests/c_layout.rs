@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command as Process;
 
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
 };
 
 /// Size of the field a projection points at.
@@ -164,6 +164,7 @@ fn report() -> Report {
         "stampd_command_t",
         [sequence, cycle_answered, volts, flags, _reserved]
     );
+    layout!(&mut r, Units, "stampd_units_t", [per_count, offset, name]);
     r
 }
 

@@ -2,7 +2,7 @@
 //! refused when it opens a service instead of misreading the samples.
 
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
     ZeroCopySend,
 };
 
@@ -20,4 +20,5 @@ fn every_type_has_its_versioned_name() {
     assert_eq!(name::<RawStampPair>(), "stampd::RawStampPair::v1");
     assert_eq!(name::<Stats>(), "stampd::Stats::v1");
     assert_eq!(name::<Command>(), "stampd::Command::v1");
+    assert_eq!(name::<Units>(), "stampd::Units::v1");
 }
