@@ -139,7 +139,7 @@ pub use device::{
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-pub use ipc_publisher::ipc_config;
+pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
