@@ -121,9 +121,11 @@ impl Default for LoopSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorSection {
-    /// Polynomial order.
+    /// Choose order and window each cycle, up to `order` and `stamps` (the default).
+    pub adaptive: bool,
+    /// Polynomial order (adaptive: the highest).
     pub order: u8,
-    /// Stamps in the fit window (≥ order + 1, ≤ 5).
+    /// Stamps in the fit window (≥ order + 1, ≤ 16; adaptive: the largest).
     pub stamps: u8,
     /// Device stamp clock, Hz.
     pub clock_hz: f64,
@@ -131,10 +133,12 @@ pub struct EstimatorSection {
 
 impl Default for EstimatorSection {
     fn default() -> Self {
+        let fit = estimator::FitConfig::default();
         EstimatorSection {
-            order: 2,
-            stamps: 3,
-            clock_hz: 20e6,
+            adaptive: fit.adaptive,
+            order: fit.order,
+            stamps: fit.stamps,
+            clock_hz: fit.clock_hz,
         }
     }
 }
@@ -548,13 +552,13 @@ impl Config {
                 ),
             ));
         }
-        if usize::from(e.stamps) > estimator::REGISTER_DEPTH {
+        if usize::from(e.stamps) > estimator::MAX_STAMPS {
             return Err((
                 "estimator.stamps",
                 format!(
-                    "{} is more than the device's {} stamp registers",
+                    "{} is more than the {} stamps the estimator keeps",
                     e.stamps,
-                    estimator::REGISTER_DEPTH
+                    estimator::MAX_STAMPS
                 ),
             ));
         }

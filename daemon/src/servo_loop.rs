@@ -94,6 +94,7 @@ impl LoopSettings {
             sync: c.servo.sync && c.device.backend == Backend::Virtual,
             sync_timeout: Duration::from_millis(u64::from(c.servo.sync_timeout_ms)),
             fit: FitConfig {
+                adaptive: c.estimator.adaptive,
                 order: c.estimator.order,
                 stamps: c.estimator.stamps,
                 clock_hz: c.estimator.clock_hz,
@@ -176,7 +177,7 @@ pub struct ServoLoop<D, P, T> {
     model: Option<ModelState>,
     // Boxed: the calibration table is a fixed array of 8 KiB.
     analog: Option<Box<AnalogInterpolator>>,
-    estimator: TimeStampEstimator<REGISTER_DEPTH>,
+    estimator: TimeStampEstimator<{ estimator::MAX_STAMPS }>,
     decoders: [RegisterDecoder; 2],
     snapshot: Snapshot,
     start_ns: u64,

@@ -26,7 +26,7 @@ fn order_needs_enough_stamps() {
     assert!(e.contains("order 3 needs at least 4 stamps"), "{e}");
     assert!(e.starts_with("test.toml: "), "{e}");
     assert_eq!(
-        invalid_key("[estimator]\nstamps = 6\norder = 1\n"),
+        invalid_key("[estimator]\nstamps = 17\norder = 1\n"),
         "estimator.stamps"
     );
     assert_eq!(

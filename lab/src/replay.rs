@@ -27,9 +27,12 @@ pub enum StoreMode {
 /// How to replay.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReplayConfig {
-    /// Polynomial order.
+    /// Choose order and window each cycle, up to `order` and `stamps` (the estimator's
+    /// default, as the daemon runs it).
+    pub adaptive: bool,
+    /// Polynomial order (adaptive: the highest).
     pub order: u8,
-    /// Stamps in the fit window.
+    /// Stamps in the fit window (adaptive: the largest).
     pub stamps: u8,
     /// Which transitions are stored.
     pub mode: StoreMode,
@@ -37,9 +40,11 @@ pub struct ReplayConfig {
 
 impl Default for ReplayConfig {
     fn default() -> Self {
+        let fit = FitConfig::default();
         ReplayConfig {
-            order: 2,
-            stamps: 3,
+            adaptive: fit.adaptive,
+            order: fit.order,
+            stamps: fit.stamps,
             mode: StoreMode::Recorded,
         }
     }
@@ -107,6 +112,7 @@ pub fn replay(
     let corrections = model.corrections(meta.ch1.counts_per_rev)?;
     let (edges, mode) = stored(rec, cfg.mode)?;
     let fit = FitConfig {
+        adaptive: cfg.adaptive,
         order: cfg.order,
         stamps: cfg.stamps,
         clock_hz: corrections.clock_hz(meta.clock_hz),

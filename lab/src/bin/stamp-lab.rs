@@ -72,12 +72,14 @@ enum Command {
         /// Model file (default: the ideal model).
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Polynomial order.
-        #[arg(long, default_value_t = 2)]
-        order: u8,
-        /// Stamps in the fit window.
-        #[arg(long, default_value_t = 3)]
-        stamps: u8,
+        /// Polynomial order of a fixed fit (default: adaptive, orders 1-3 chosen each cycle;
+        /// with only --stamps given, 2).
+        #[arg(long)]
+        order: Option<u8>,
+        /// Stamps in a fixed fit's window (default: adaptive, up to 16; with only --order
+        /// given, 3 or order + 1 if more).
+        #[arg(long)]
+        stamps: Option<u8>,
         /// Store only every (S+1)-th transition.
         #[arg(long, conflicts_with = "delay")]
         skip: Option<u32>,
@@ -286,10 +288,20 @@ fn main() -> Result<()> {
                 (None, Some(d)) => StoreMode::Delay(d),
                 _ => StoreMode::Recorded,
             };
-            let cfg = ReplayConfig {
-                order,
-                stamps,
-                mode,
+            let cfg = match (order, stamps) {
+                (None, None) => ReplayConfig {
+                    mode,
+                    ..ReplayConfig::default()
+                },
+                (order, stamps) => {
+                    let order = order.unwrap_or(2);
+                    ReplayConfig {
+                        adaptive: false,
+                        order,
+                        stamps: stamps.unwrap_or(order.saturating_add(1).max(3)),
+                        mode,
+                    }
+                }
             };
             let bar = Progress::new("replaying", r.cycles.len() as u64, is_long(&rec));
             let (rows, summary) =
