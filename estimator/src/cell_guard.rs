@@ -189,3 +189,132 @@ fn crossing_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, edge: f64) -> O
     }
     Some(outside)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HZ: f64 = 20e6;
+
+    /// A shaft that entered count 10 upward at tick 1000 (edge 9.5), frozen at `now`.
+    fn case(now: u64) -> (Sample, LastEdge) {
+        let sample = Sample {
+            t: now,
+            count: 10,
+            horizon: 0,
+        };
+        let last = LastEdge {
+            t: 1000,
+            position: 9.5,
+            direction: 1.0,
+        };
+        (sample, last)
+    }
+
+    /// A straight-line predictor from the edge at `speed` counts/s.
+    fn line(speed: f64) -> impl Fn(u64) -> f64 {
+        move |t: u64| 9.5 + speed * (t as f64 - 1000.0) / HZ
+    }
+
+    fn raw(x: f64, v: f64, a: f64, uncertainty: f64) -> RawPrediction {
+        RawPrediction {
+            x,
+            x_ahead: x,
+            v_ahead: v,
+            a_ahead: a,
+            uncertainty,
+        }
+    }
+
+    #[test]
+    fn inside_the_cell_and_not_too_fast_nothing_changes() {
+        // 10,000 counts/s, 500 ticks after the edge: 0.25 counts in.
+        let (s, last) = case(1500);
+        let g = guard(raw(9.75, 1e4, 3e5, 0.0), &s, last, HZ, line(1e4));
+        assert_eq!(g.flags, Flags::NONE);
+        assert_eq!((g.x, g.v, g.a), (9.75, 1e4, 3e5));
+    }
+
+    #[test]
+    fn rule_1_and_2_a_prediction_past_the_edge_relaxes_to_the_centre() {
+        // At 10,000 counts/s the edge at 10.5 is due 2000 ticks after the stamp; frozen
+        // 1000 ticks after that (half as long again), the prediction is at 10.75.
+        let (s, last) = case(4000);
+        let g = guard(raw(10.75, 1e4, 2e5, 0.0), &s, last, HZ, line(1e4));
+        assert!(g.flags.contains(Flags::CLAMPED));
+        assert!(g.flags.contains(Flags::VELOCITY_BOUNDED));
+        // Halfway from the edge to the centre, velocity and acceleration halved.
+        assert!((g.x - 10.25).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v - 5e3).abs() < 10.0, "v {}", g.v);
+        assert!((g.a - 1e5).abs() < 200.0, "a {}", g.a);
+        // Twice as long overdue: at the centre, at rest.
+        let (s, last) = case(7000);
+        let g = guard(raw(11.5, 1e4, 2e5, 0.0), &s, last, HZ, line(1e4));
+        assert_eq!((g.x, g.v, g.a), (10.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn rule_2_keeps_the_velocity_of_a_crossing_late_within_its_uncertainty() {
+        // Overdue by 1000 ticks = 0.5 counts at the prediction's speed. Without an
+        // uncertainty the velocity halves (5000); an uncertainty of 0.6 counts explains the
+        // delay, so only rule 3 bounds it: one count over 3000 ticks, 6667 counts/s.
+        let (s, last) = case(4000);
+        let g = guard(raw(10.75, 1e4, 0.0, 0.6), &s, last, HZ, line(1e4));
+        assert!(g.flags.contains(Flags::CLAMPED | Flags::VELOCITY_BOUNDED));
+        assert!((g.v - 1e4 / 1.5).abs() < 1e-6, "v {}", g.v);
+        let g = guard(raw(10.75, 1e4, 0.0, 0.0), &s, last, HZ, line(1e4));
+        assert!((g.v - 5e3).abs() < 10.0, "v {}", g.v);
+    }
+
+    #[test]
+    fn rule_3_bounds_the_speed_by_the_far_edge_over_the_age() {
+        // 5 ms after the edge: at most one count in 5 ms, 200 counts/s.
+        let (s, last) = case(1000 + 100_000);
+        let g = guard(raw(10.2, 1e3, 0.0, 0.0), &s, last, HZ, line(0.0));
+        assert!(g.flags.contains(Flags::VELOCITY_BOUNDED));
+        assert!(!g.flags.contains(Flags::CLAMPED));
+        assert!((g.v - 200.0).abs() < 1e-9, "v {}", g.v);
+        // The position relaxes toward the centre by the same factor 0.2.
+        assert!((g.x - 10.04).abs() < 1e-9, "x {}", g.x);
+    }
+
+    #[test]
+    fn rule_4_the_middle_of_what_the_uncertainty_leaves() {
+        let (s, last) = case(1500);
+        // An uncertainty of a count: nothing but the cell, the centre.
+        let g = guard(raw(10.3, 1e4, 0.0, 1.0), &s, last, HZ, line(1e4));
+        assert_eq!(g.x, 10.0);
+        assert!(g.flags.contains(Flags::CLAMPED));
+        // 0.3 near the upper edge: [10.1, 10.5], middle 10.3 - (0.1 / 2).
+        let g = guard(raw(10.4, 1e4, 0.0, 0.3), &s, last, HZ, line(1e4));
+        assert!((g.x - 10.3).abs() < 1e-12, "x {}", g.x);
+        // Far from both edges nothing moves and no flag is raised.
+        let g = guard(raw(10.0, 1e4, 0.0, 0.3), &s, last, HZ, line(1e4));
+        assert_eq!((g.x, g.flags), (10.0, Flags::NONE));
+    }
+
+    #[test]
+    fn the_tie_at_the_entry_edge_is_decided_by_the_motion_not_by_round_off() {
+        // An exact fit through the newest stamp (at the lower edge 9.5) predicts below it:
+        // whether it is 1e-12 inside or outside at the stamp must not matter.
+        let (s, last) = case(3000);
+        for at_stamp in [9.5 - 1e-12, 9.5, 9.5 + 1e-12] {
+            // Moving the stamp's way (up) but lagging below: clamped to the edge only.
+            let lagging = move |t: u64| at_stamp - 0.1 * (t as f64 - 1000.0) / 2000.0;
+            let g = guard(raw(9.4, 1e3, 0.0, 0.0), &s, last, HZ, lagging);
+            assert_eq!(g.x, 9.5, "at {at_stamp}");
+            assert_eq!(g.v, 1e3, "at {at_stamp}");
+            // Moving against it (a reversal the fit cannot follow): the centre, at rest.
+            let g = guard(raw(9.4, -1e3, 0.0, 0.0), &s, last, HZ, lagging);
+            assert_eq!((g.x, g.v), (10.0, 0.0), "at {at_stamp}");
+        }
+    }
+
+    #[test]
+    fn crossing_time_finds_the_tick() {
+        // 10,000 counts/s from 9.5 at tick 1000: 10.5 at tick 3000 exactly.
+        let t = crossing_time(&line(1e4), 1000, 9000, 10.5).unwrap();
+        assert!((2999..=3001).contains(&t), "{t}");
+        assert_eq!(crossing_time(&line(1e4), 1000, 9000, 9.5), None);
+    }
+}

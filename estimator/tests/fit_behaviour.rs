@@ -42,23 +42,34 @@ fn exact_fit_passes_through_every_stamp_after_a_million_seconds() {
 
 #[test]
 fn least_squares_fit_recovers_a_polynomial_exactly() {
-    // Positions on an exact quadratic (not on half-integers: PolyFit must not care).
+    // Five stamps whose positions (by their offsets, not on half-integers: PolyFit must
+    // not care) lie on a real quadratic x = 1.5 + 4e-4 dt - 3e-8 dt² (dt from LATE).
+    let x = |dt: f64| 1.5 + 4e-4 * dt - 3e-8 * dt * dt;
     let stamps: Vec<Stamp> = (0..5u64)
         .map(|k| {
             let t = LATE + 1000 * (4 - k) + k * k * 37;
+            let dt = (t - LATE) as f64;
             Stamp {
                 t,
                 count: 0,
                 direction: estimator::Direction::Up,
                 guessed: false,
-                offset: 0.0,
+                offset: x(dt) + 0.5,
             }
         })
         .collect();
     let fit = PolyFit::fit(&stamps, 2).unwrap();
-    // All positions are -0.5: a constant.
-    assert!((fit.eval(LATE + 10_000).x + 0.5).abs() < 1e-12);
-    assert!(fit.eval(LATE).dx.abs() < 1e-12);
+    for dt in [0.0, 2500.0, 10_000.0] {
+        let v = fit.eval(LATE + dt as u64);
+        assert!((v.x - x(dt)).abs() < 1e-10, "x at {dt}: {}", v.x);
+        assert!(
+            (v.dx - (4e-4 - 6e-8 * dt)).abs() < 1e-13,
+            "dx at {dt}: {}",
+            v.dx
+        );
+        assert!((v.ddx + 6e-8).abs() < 1e-15, "ddx: {}", v.ddx);
+    }
+    assert!(fit.residual() < 1e-10);
 }
 
 #[test]
@@ -109,6 +120,17 @@ fn reversal(amplitude: f64) -> Vec<(u8, u8, f64, f64, f64)> {
                 r.t
             );
         }
+        // Through a turn inside a cell the guard must act: the fit runs on past the turn
+        // and is clamped (flagged) there.
+        let peak = amplitude * w;
+        assert!(
+            amplitude > 10.0
+                || rows
+                    .iter()
+                    .any(|r| r.estimate.quality.flags.contains(Flags::CLAMPED)
+                        && r.v_true.abs() < 0.2 * peak),
+            "order {order}/{stamps}: never clamped at a turn"
+        );
         let worst = rows
             .iter()
             .map(|r| (r.x_true - r.estimate.position).abs())

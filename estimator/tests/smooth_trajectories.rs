@@ -1,11 +1,12 @@
 //! Property: on any smooth trajectory that does not turn, the fit's error never exceeds
-//! half a count (the count's own worst case), at any sampling phase and absolute time.
+//! half a count (the count's own worst case), at any sampling phase and absolute time,
+//! and its rms error is a small fraction of the count's.
 
 #![allow(clippy::unwrap_used)]
 
 mod support;
 
-use estimator::{FitConfig, TimeStampEstimator, TriggerMode};
+use estimator::{FitConfig, Flags, TimeStampEstimator, TriggerMode};
 use proptest::prelude::*;
 use support::*;
 
@@ -92,5 +93,21 @@ proptest! {
             let err = (r.x_true - r.estimate.position).abs();
             prop_assert!(err <= 0.5, "error {} at t = {} ({:?})", err, r.t, r.estimate.quality);
         }
+        // What the fit really achieves on such motion: typically 1e-3 to 1e-2 counts rms
+        // against the count's 0.29; the hardest cases of this class (a 60 % ripple of 20
+        // transitions a period sampled at 1 kHz, ages up to a sixth of a period) reach 0.38
+        // of the count's. Halving the offset within the cell alone gives 0.5: it fails.
+        // (Once the window is full: before, the count is all there is.)
+        let full: Vec<Row> = rows
+            .iter()
+            .filter(|r| {
+                let f = r.estimate.quality.flags;
+                !f.contains(Flags::REDUCED_ORDER) && !f.contains(Flags::NO_STAMPS)
+            })
+            .copied()
+            .collect();
+        prop_assume!(full.len() >= 10);
+        let (fit, count) = (rms_position(&full), rms_quantized(&full));
+        prop_assert!(fit < 0.45 * count, "rms {} against the count's {}", fit, count);
     }
 }
