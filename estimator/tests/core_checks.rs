@@ -335,7 +335,7 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
         };
         let base = a.estimate_corrected(s, &plain, &Operating::default());
         let moved = b.estimate_corrected(s, &dynamic, &op);
-        let want = 0.02 * 1.5 + 1e-7 * 4e5 + 0.3 * -1.0 + base.velocity * 2e-5;
+        let want = 0.02 * 1.5 + 1e-7 * 4e5 + -0.3 + base.velocity * 2e-5;
         assert!(
             (moved.position - base.position - want).abs() < 1e-9,
             "moved by {} not {want}",
