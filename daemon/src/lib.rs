@@ -22,7 +22,7 @@
 //! - [`LiveModel`]: the stamp-lab model file `model.path` names (`stamp-lab-model/1`,
 //!   `lab/MODEL.md`), read and converted to [`estimator::Corrections`] at start, applied
 //!   every cycle by [`TimeStampEstimator::estimate_corrected`](estimator::TimeStampEstimator::estimate_corrected)
-//!   with the operating condition [`OperatingTracker`] builds from the previous cycle's
+//!   with the operating condition [`OperatingTracker`](::model::OperatingTracker) builds from the previous cycle's
 //!   command and estimates (see [Models](#models)).
 //! - [`sd_notify`]: `READY=1` after the first published cycle, `WATCHDOG=1` while the loop
 //!   advances, `STOPPING=1` at shutdown, written by hand to `$NOTIFY_SOCKET`.
@@ -39,9 +39,8 @@
 //! (or `hw-sim record`) writes a recording, `stamp-lab diagnose`/`add` finds and fits the
 //! missing effects and writes the model file, and the daemon loads that file
 //! (`model.path`, `--model`) and applies its corrections live, as `stamp-lab replay` does
-//! offline. The daemon therefore depends on the `lab` library, the one home of the model
-//! format and of its conversion to corrections, without its `cli` feature (no plotting,
-//! terminal or argument-parsing crates). Errors in the model file stop the daemon at start,
+//! offline. Both read it with the `model` crate's one loader, the one home of the model
+//! format and of the terms the estimator applies. Errors in the model file stop the daemon at start,
 //! and `stampd --check-config`, naming the file, the line and the key. The per-transition
 //! table and the cycle's operating history are allocated at start; nothing per cycle.
 //!
@@ -68,7 +67,16 @@
 //!
 //! ## Permissions
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
-//! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
+//! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
+//! it, README "Deployment and permissions"). A client without access is told so
+//! ([`ipc::IpcSetupError::PermissionDenied`]).
+//!
+//! ## The start's checks
+//! [`preflight`] is every check of the start short of opening the device; `stampd
+//! --check-config` runs it and [`run`] runs it first, so the two refuse the same
+//! configurations with the same message (test `config_errors`). [`run`] then creates the
+//! iceoryx2 services before it opens the device: a second daemon on the same services is
+//! refused without touching the device the first one drives. Real time needs `LimitRTPRIO` and
 //! `LimitMEMLOCK` (or root); without them the daemon says so once, runs best effort and
 //! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!
@@ -100,15 +108,17 @@
 //! ```
 
 mod analog;
+mod command_watchdog;
 pub mod config;
 mod device;
 mod events;
+mod excerpt;
 mod histogram;
 mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
-mod operating;
+mod preflight;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -129,12 +139,14 @@ pub use device::{
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-pub use ipc_publisher::ipc_config;
+pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
-pub use operating::OperatingTracker;
+pub use preflight::{
+    check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
+};
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
-pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};
+pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,

@@ -15,7 +15,8 @@ pub struct Operating {
     pub command: f64,
     /// Acceleration, counts/s² (for example the previous estimates', smoothed).
     pub acceleration: f64,
-    /// Which side of the play the motor drives: +1 or -1 (0: unknown), see [`SideTracker`].
+    /// Which side of the play the motor drives: +1 or -1 (0: unknown), as the `model`
+    /// crate's `SideTracker` follows it.
     pub side: f64,
 }
 
@@ -211,39 +212,6 @@ impl CellMap {
     }
 }
 
-/// Which side of the play the motor drives, from a drive signal (the command, or without
-/// one the velocity): the sign of the last drive beyond `±threshold`, held in between.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub struct SideTracker {
-    threshold: f64,
-    side: f64,
-}
-
-impl SideTracker {
-    /// A tracker that changes side when the drive passes `±threshold` (`threshold ≥ 0`).
-    pub fn new(threshold: f64) -> Self {
-        SideTracker {
-            threshold: threshold.abs(),
-            side: 0.0,
-        }
-    }
-
-    /// Feeds one drive value; returns the side: +1, -1, or 0 before any drive was seen.
-    pub fn update(&mut self, drive: f64) -> f64 {
-        if drive > self.threshold {
-            self.side = 1.0;
-        } else if drive < -self.threshold {
-            self.side = -1.0;
-        }
-        self.side
-    }
-
-    /// The current side.
-    pub fn side(&self) -> f64 {
-        self.side
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,25 +271,9 @@ mod tests {
         assert!(worst_plain > 0.05, "plain error {worst_plain}");
     }
 
-    /// Counts this thread's heap allocations, so the check below holds while other tests run.
-    struct Counting;
-
-    std::thread_local! {
-        static ALLOCATIONS: core::cell::Cell<usize> = const { core::cell::Cell::new(0) };
-    }
-
-    unsafe impl std::alloc::GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: std::alloc::Layout) -> *mut u8 {
-            ALLOCATIONS.with(|a| a.set(a.get() + 1));
-            unsafe { std::alloc::System.alloc(layout) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: std::alloc::Layout) {
-            unsafe { std::alloc::System.dealloc(ptr, layout) }
-        }
-    }
-
+    // Counts per thread, so the check below holds while other tests run.
     #[global_allocator]
-    static GLOBAL: Counting = Counting;
+    static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 
     #[test]
     fn corrected_estimates_allocate_nothing() {
@@ -334,8 +286,7 @@ mod tests {
         c.set_backlash(0.5).unwrap();
         let mut est: TimeStampEstimator<16> =
             TimeStampEstimator::new(FitConfig::default()).unwrap();
-        let mut side = SideTracker::new(0.1);
-        let before = ALLOCATIONS.with(|a| a.get());
+        let before = testkit::Tally::current().allocs;
         for k in 1..20_000i64 {
             est.push(Transition {
                 t: 1000 * k as u64,
@@ -345,7 +296,7 @@ mod tests {
             let op = Operating {
                 command: 0.3,
                 acceleration: 10.0,
-                side: side.update(0.3),
+                side: 1.0,
             };
             let e = est.estimate_corrected(
                 Sample {
@@ -359,18 +310,9 @@ mod tests {
             assert!(e.position.is_finite());
         }
         assert_eq!(
-            ALLOCATIONS.with(|a| a.get()),
+            testkit::Tally::current().allocs,
             before,
             "estimate_corrected allocated"
         );
-    }
-
-    #[test]
-    fn side_tracker_holds_between_thresholds() {
-        let mut s = SideTracker::new(0.1);
-        assert_eq!(s.update(0.05), 0.0);
-        assert_eq!(s.update(0.2), 1.0);
-        assert_eq!(s.update(-0.05), 1.0);
-        assert_eq!(s.update(-0.2), -1.0);
     }
 }

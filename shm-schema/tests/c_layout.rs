@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command as Process;
 
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
 };
 
 /// Size of the field a projection points at.
@@ -88,6 +88,8 @@ fn report() -> Report {
             analog_flags,
             analog_enabled,
             _reserved_analog,
+            command_ns,
+            command_deadline_ns,
         ]
     );
     layout!(
@@ -156,6 +158,13 @@ fn report() -> Report {
             rt_obtained,
             _reserved,
             wake_latency_histogram,
+            commands_late,
+            commands_same_cycle,
+            watchdog_cycles,
+            command_deadline_ns,
+            time_stuck_cycles,
+            time_stuck_episodes,
+            nonfinite_cycles,
         ]
     );
     layout!(
@@ -164,6 +173,7 @@ fn report() -> Report {
         "stampd_command_t",
         [sequence, cycle_answered, volts, flags, _reserved]
     );
+    layout!(&mut r, Units, "stampd_units_t", [per_count, offset, name]);
     r
 }
 

@@ -39,8 +39,8 @@ impl Default for VendorSymbols {
             put_word: "tdPutWord".into(),
             set_bits_word: "tdSetBitsWord".into(),
             get_long: "tdGetLong".into(),
-            transfer_status: hw_sim::td_status::TD_ERR_TRANSFER,
-            disconnected_status: hw_sim::td_status::TD_ERR_DISCONNECTED,
+            transfer_status: microgiant::td_status::TD_ERR_TRANSFER,
+            disconnected_status: microgiant::td_status::TD_ERR_DISCONNECTED,
         }
     }
 }
@@ -49,15 +49,18 @@ impl Default for VendorSymbols {
 #[derive(Debug, thiserror::Error)]
 pub enum VendorLoadError {
     /// The library could not be loaded.
-    #[error("device.vendor.library {path:?}: cannot load: {source}")]
+    #[error("device.vendor.library {path:?}: cannot load: {}", chain(error))]
     Load {
         /// The path given.
         path: PathBuf,
-        /// The loader's error.
-        source: libloading::Error,
+        /// The loader's error (in the message, not a `source`: it would be printed twice).
+        error: libloading::Error,
     },
     /// A symbol is missing.
-    #[error("device.vendor.symbols.{key}: symbol {name:?} not found in {path:?}: {source}")]
+    #[error(
+        "device.vendor.symbols.{key}: symbol {name:?} not found in {path:?}: {}",
+        chain(error)
+    )]
     Symbol {
         /// The configuration key.
         key: &'static str,
@@ -65,8 +68,8 @@ pub enum VendorLoadError {
         name: String,
         /// The library.
         path: PathBuf,
-        /// The loader's error.
-        source: libloading::Error,
+        /// The loader's error (in the message, not a `source`: it would be printed twice).
+        error: libloading::Error,
     },
     /// The open call failed.
     #[error("device.vendor: {name}() returned status {status}")]
@@ -76,6 +79,16 @@ pub enum VendorLoadError {
         /// Its status.
         status: i32,
     },
+}
+
+/// The loader's error with its cause (libloading's message is only "dlopen failed"; the
+/// cause holds `dlerror()`'s text).
+fn chain(error: &libloading::Error) -> String {
+    use std::error::Error;
+    match error.source() {
+        Some(cause) => format!("{error}: {cause}"),
+        None => error.to_string(),
+    }
 }
 
 type VoidFn = unsafe extern "C" fn() -> c_int;
@@ -115,24 +128,34 @@ fn symbol<T: Copy>(
 ) -> Result<T, VendorLoadError> {
     // SAFETY: the caller names the C signature `T` the vendor library documents for it.
     let sym = unsafe { lib.get::<T>(name.as_bytes()) };
-    sym.map(|s| *s).map_err(|source| VendorLoadError::Symbol {
+    sym.map(|s| *s).map_err(|error| VendorLoadError::Symbol {
         key,
         name: name.to_string(),
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
 impl VendorBus {
     /// Loads the library at `path`, resolves the symbols and opens the device.
     pub fn load(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
+        let mut bus = Self::resolve(path, symbols)?;
+        bus.open(&symbols.open)?;
+        Ok(bus)
+    }
+
+    /// Loads the library at `path` and resolves the symbols, without opening the device:
+    /// what `stampd --check-config` checks, and what the start does before anything else
+    /// can refuse it (another daemon on the same services), so that a refused start never
+    /// touches the device.
+    pub fn resolve(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
         // SAFETY: loading runs the library's initialisers; the operator names the vendor
         // library in the configuration and trusts it like the daemon itself.
-        let lib = unsafe { Library::new(path) }.map_err(|source| VendorLoadError::Load {
+        let lib = unsafe { Library::new(path) }.map_err(|error| VendorLoadError::Load {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
-        let bus = VendorBus {
+        Ok(VendorBus {
             open: symbol(&lib, "open", &symbols.open, path)?,
             close: symbol(&lib, "close", &symbols.close, path)?,
             put_word: symbol(&lib, "put_word", &symbols.put_word, path)?,
@@ -142,18 +165,26 @@ impl VendorBus {
             disconnected_status: symbols.disconnected_status,
             open_now: false,
             _library: lib,
-        };
-        let mut bus = bus;
+        })
+    }
+
+    /// Opens the device (the library's `open`, named `name` in the configuration).
+    pub fn open(&mut self, name: &str) -> Result<(), VendorLoadError> {
         // SAFETY: `open` has the signature `int(void)`.
-        let status = unsafe { (bus.open)() };
+        let status = unsafe { (self.open)() };
         if status != 0 {
             return Err(VendorLoadError::Open {
-                name: symbols.open.clone(),
+                name: name.to_string(),
                 status,
             });
         }
-        bus.open_now = true;
-        Ok(bus)
+        self.open_now = true;
+        Ok(())
+    }
+
+    /// Whether the device is open.
+    pub fn is_open(&self) -> bool {
+        self.open_now
     }
 
     fn check(&self, call: &'static str, status: c_int) -> Result<(), DeviceError> {
