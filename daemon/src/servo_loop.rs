@@ -118,7 +118,6 @@ impl LoopSettings {
                 stamps: c.estimator.stamps,
                 clock_hz: c.estimator.clock_hz,
                 mode,
-                adaptive: false,
             },
             estimate_channel,
             reference_channel: (ch.reference > 0).then(|| usize::from(ch.reference - 1)),

@@ -117,7 +117,6 @@ pub fn replay(
         stamps: cfg.stamps,
         clock_hz: corrections.clock_hz(meta.clock_hz),
         mode,
-        adaptive: false,
     };
     let mut est: TimeStampEstimator<{ estimator::MAX_STAMPS }> = TimeStampEstimator::new(fit)
         .map_err(|e| LabError::Config(format!("--order/--stamps: {e}")))?;
