@@ -211,27 +211,19 @@ fn check_ipc(config: &Config) -> Result<(), RunError> {
     })
 }
 
-/// The recording directory can be created and holds no recording yet.
+/// The recording directory does not exist yet (the recording writer makes it, and refuses
+/// an existing one) and can be made: its nearest existing ancestor is a directory.
 fn check_record_dir(config: &Config) -> Result<(), RunError> {
     let Some(dir) = &config.record.dir else {
         return Ok(());
     };
     let at = dir.display();
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(invalid("record.dir", format!("{at}: not a directory")));
-        }
-        for name in ["meta.toml", "cycles.csv", "edges.csv"] {
-            if dir.join(name).exists() {
-                return Err(invalid(
-                    "record.dir",
-                    format!("{at}: already holds a recording ({name}); refusing to overwrite it"),
-                ));
-            }
-        }
-        return Ok(());
+    if dir.symlink_metadata().is_ok() {
+        return Err(invalid(
+            "record.dir",
+            format!("{at}: already exists; refusing to overwrite it (name a new directory)"),
+        ));
     }
-    // The nearest existing ancestor must be a directory (create_dir_all makes the rest).
     let mut ancestor = dir.parent();
     while let Some(a) = ancestor {
         if a.as_os_str().is_empty() || a.exists() {

@@ -312,6 +312,8 @@ fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message
         ("huge-stack", "[realtime]\nprefault_stack_kib = 4000000000\n".into(), "realtime.prefault_stack_kib"),
         ("clock-1e300", "[estimator]\nclock_hz = 1e300\n".into(), "estimator.clock_hz"),
         ("recording-exists", format!("[record]\ndir = \"{}\"\n", recording.display()), "record.dir"),
+        ("record-dir-exists", format!("[record]\ndir = \"{}\"\n", d.display()), "record.dir"),
+        ("record-dir-under-a-file", format!("[record]\ndir = \"{not_a_library}/rec\"\n"), "record.dir"),
         ("missing-model", "[model]\npath = \"/nonexistent/m.toml\"\n".into(), "model.path"),
         ("huge-line", huge_value, "rate_hz"),
     ];
