@@ -129,8 +129,8 @@ impl Client {
         Ok(self.stats)
     }
 
-    /// The daemon's units (its `[units]` configuration): counts until they arrive, which is
-    /// right after opening (they are the service's history sample). Convert with
+    /// The daemon's units (its `[units]` configuration): they arrive with the first estimate
+    /// (before it, and from a daemon without units, plain counts). Convert with
     /// [`Units::position`], [`Units::counts`] and [`Units::rate`]; estimates and commands
     /// stay in counts.
     pub fn units(&mut self) -> Result<Units, ClientError> {

@@ -215,8 +215,8 @@ pub unsafe extern "C" fn stampd_stats(
     }
 }
 
-/// Copies the daemon's units (its `[units]` configuration) to `*out`: plain counts (scale 1,
-/// offset 0, named "counts") until they arrive, right after opening.
+/// Copies the daemon's units (its `[units]` configuration) to `*out`. They arrive with the
+/// first estimate; before it, plain counts (scale 1, offset 0, named "counts").
 ///
 /// # Safety
 /// `client` is null or from [`stampd_open`] and not closed; `out` is null or writable.

@@ -18,7 +18,7 @@ use recording::{
     SourceKind,
 };
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
     ZeroCopySend,
 };
 
@@ -198,6 +198,7 @@ fn rust_layout() -> BTreeMap<String, String> {
         Command,
         [sequence, cycle_answered, volts, flags, _reserved]
     );
+    layout!(&mut r, Units, [per_count, offset, name]);
     rust_constants(&mut r);
     r
 }
@@ -301,7 +302,8 @@ fn the_python_subscriber_receives_every_estimate_in_order() {
     // 80 ms of slack for a loaded machine.
     let config = sb.config(
         "stampd.toml",
-        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 200.0\nstats_every = 100\n",
+        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 200.0\nstats_every = 100\n\
+         [units]\nname = \"deg\"\nper_count = 0.9\n",
     );
     let _d = Daemon::start(&sb, &config);
     let root = sb.root().display().to_string();
@@ -313,7 +315,8 @@ fn the_python_subscriber_receives_every_estimate_in_order() {
         Duration::from_secs(120),
     );
     assert!(stdout.contains("received=400 gaps=0"), "{stdout}");
-    assert_eq!(stdout.matches("position ").count(), 4, "{stdout}");
+    // Shown in the daemon's units.
+    assert_eq!(stdout.matches(" deg  velocity ").count(), 4, "{stdout}");
 }
 
 #[test]

@@ -131,11 +131,11 @@ pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
-pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
-pub use recorder::Recorder;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
 };
+pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
+pub use recorder::Recorder;
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,

@@ -5,7 +5,6 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use daemon::ipc::DaemonPorts;
 use daemon::{Backend, Config};
 
 mod cli;
@@ -152,7 +151,6 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         },
         config.servo.rate_hz
     );
-    let ipc = daemon::ipc_config(&config);
     let summary = daemon::run(&config, || daemon::open_ports(&config), stop)?;
     let dac = summary
         .final_dac

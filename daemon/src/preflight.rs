@@ -89,7 +89,9 @@ impl DeviceRecipe {
                 plant,
                 virtual_clock: true,
             } => Box::new(VirtualDevice::virtual_clock(device, plant)),
-            DeviceRecipe::Simulated { device, plant, .. } => Box::new(SimDevice::sim(device, plant)),
+            DeviceRecipe::Simulated { device, plant, .. } => {
+                Box::new(SimDevice::sim(device, plant))
+            }
             DeviceRecipe::Vendor {
                 mut bus, open, map, ..
             } => {
@@ -137,8 +139,8 @@ fn invalid(key: &'static str, reason: String) -> RunError {
 
 /// `path` exists, is a regular file and is not larger than [`MAX_INPUT_BYTES`].
 pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
-    let meta = std::fs::metadata(path)
-        .map_err(|e| invalid(key, format!("{}: {e}", path.display())))?;
+    let meta =
+        std::fs::metadata(path).map_err(|e| invalid(key, format!("{}: {e}", path.display())))?;
     if !meta.is_file() {
         return Err(invalid(
             key,
@@ -330,7 +332,11 @@ fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceCon
     if let Some(path) = &d.sim_device {
         check_file("device.sim_device", path)?;
         let bad = |e: String| {
-            RunError::SimDevice(format!("device.sim_device {}: {}", path.display(), shorten(&e)))
+            RunError::SimDevice(format!(
+                "device.sim_device {}: {}",
+                path.display(),
+                shorten(&e)
+            ))
         };
         let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
         device = toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;

@@ -102,7 +102,10 @@ fn pin_to_cpu(cpu: usize) -> Result<(), std::io::Error> {
     if cpu >= libc::CPU_SETSIZE as usize {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            format!("CPU {cpu} is beyond the {} an affinity set holds", libc::CPU_SETSIZE),
+            format!(
+                "CPU {cpu} is beyond the {} an affinity set holds",
+                libc::CPU_SETSIZE
+            ),
         ));
     }
     // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.

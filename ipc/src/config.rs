@@ -177,7 +177,10 @@ mod tests {
         c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(159))));
         let err = c.validate().unwrap_err().to_string();
         assert!(err.contains("165 bytes"), "{err}");
-        c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(MAX_ROOT_BYTES - 6))));
+        c.root = Some(PathBuf::from(format!(
+            "/tmp/{}",
+            "r".repeat(MAX_ROOT_BYTES - 6)
+        )));
         assert!(c.validate().is_ok());
     }
 

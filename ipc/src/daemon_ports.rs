@@ -90,7 +90,12 @@ impl DaemonPorts {
     }
 
     /// Publishes one estimate, then notifies the clients waiting on the estimate event.
+    /// First the units go to clients that connected since the last estimate (one comparison
+    /// when none did), so a client has them by the time it receives its first estimate.
     pub fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), IpcError> {
+        self.units
+            .update_connections()
+            .map_err(|_| IpcError::Send)?;
         publish(&self.estimate, sample)?;
         self.notifier.notify().map_err(|_| IpcError::Notify)?;
         Ok(())
@@ -102,16 +107,15 @@ impl DaemonPorts {
         publish(&self.raw, snapshot)
     }
 
-    /// Publishes statistics, and hands the units (history 1) to clients that connected
-    /// since the last call.
+    /// Publishes statistics.
     pub fn publish_stats(&mut self, stats: &Stats) -> Result<(), IpcError> {
-        publish(&self.stats, stats)?;
-        self.units.update_connections().map_err(|_| IpcError::Send)
+        publish(&self.stats, stats)
     }
 
     /// Publishes the user's units; call it once at start. Clients that connect later get
-    /// them as the service's history sample ([`publish_stats`](Self::publish_stats) and
-    /// [`update_connections`](Self::update_connections) deliver it).
+    /// them as the service's history sample, delivered by
+    /// [`publish_estimate`](Self::publish_estimate) and
+    /// [`update_connections`](Self::update_connections).
     pub fn publish_units(&mut self, units: &Units) -> Result<(), IpcError> {
         publish(&self.units, units)
     }

@@ -75,12 +75,10 @@ pub use ::model::{
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use corrections::{corrections, estimator_corrections};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
-pub use diagnose::{
-    diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD,
-};
-pub use noise::Place;
+pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
 pub use error::LabError;
 pub use freeze::FreezeTiming;
+pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};

@@ -271,8 +271,8 @@ stampd_status_t stampd_stats(stampd_client_t *client, stampd_stats_t *out);
 /* Closes the connection (a controller's last command should carry STAMPD_COMMAND_ZERO). */
 void stampd_close(stampd_client_t *client);
 
-/* Copies the daemon's units to *out: plain counts (scale 1, offset 0, "counts") until they
- * arrive, right after opening. */
+/* Copies the daemon's units to *out. They arrive with the first estimate (call it after the
+ * first stampd_wait); before it, plain counts (scale 1, offset 0, "counts"). */
 stampd_status_t stampd_units(stampd_client_t *client, stampd_units_t *out);
 
 /* Conversions between counts and the user's units. */

@@ -17,8 +17,7 @@ What it adds to the CSV files (recording/FORMAT.md is the format):
 - ``estimate_flags`` instead of ``flags`` (``DataFrame.flags`` is a pandas attribute), and
   one boolean column ``flag_<name>`` per flag (names in ``stampd.FLAGS``);
 - ``analog``: ``analog.csv`` when the recording has one, else None;
-- ``meta``: ``meta.toml`` as a dict; a stampd recording's user units, when the daemon had
-  them, are under ``meta["source"]`` (free keys, see the README).
+- ``meta``: ``meta.toml`` as a dict (the writer's free keys under ``meta["source"]``).
 """
 
 import os

@@ -206,8 +206,36 @@ class Command(ctypes.Structure):
         return "stampd::Command::v1"
 
 
+UNITS_NAME_LEN = 24
+
+
+class Units(ctypes.Structure):
+    """The daemon's [units] (``<prefix>/units``, history 1): ``offset + counts * per_count``."""
+
+    _fields_ = [("per_count", c_double), ("offset", c_double), ("name", ctypes.c_char * UNITS_NAME_LEN)]
+
+    @staticmethod
+    def type_name():
+        return "stampd::Units::v1"
+
+    def position(self, counts):
+        """A position in counts, in these units."""
+        return self.offset + counts * self.per_count
+
+    def counts(self, value):
+        """A position in these units, in counts."""
+        return (value - self.offset) / self.per_count
+
+    def rate(self, counts_per_s):
+        """A velocity in counts/s, in units/s."""
+        return counts_per_s * self.per_count
+
+    def unit_name(self):
+        return self.name.decode("utf-8", "replace")
+
+
 # Every shared type, for the layout test.
-TYPES = [SampleQuality, EstimateSample, RawStampPair, RawChannel, RawSnapshot, Stats, Command]
+TYPES = [SampleQuality, EstimateSample, RawStampPair, RawChannel, RawSnapshot, Stats, Command, Units]
 
 
 def node(root=None, name="stampd-python"):
@@ -235,6 +263,11 @@ def open_estimates(node, prefix=DEFAULT_PREFIX):
 def open_stats(node, prefix=DEFAULT_PREFIX):
     """A subscriber of the daemon's statistics."""
     return _service(node, prefix, "stats", Stats).subscriber_builder().create()
+
+
+def open_units(node, prefix=DEFAULT_PREFIX):
+    """A subscriber of the daemon's units: they arrive with the first estimate."""
+    return _service(node, prefix, "units", Units).subscriber_builder().create()
 
 
 def open_estimate_event(node, prefix=DEFAULT_PREFIX):

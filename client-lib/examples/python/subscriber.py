@@ -25,15 +25,18 @@ def main():
     node = stampd.node(args.root)
     try:
         estimates = stampd.open_estimates(node, args.prefix)
+        units_subscriber = stampd.open_units(node, args.prefix)
         event = stampd.open_estimate_event(node, args.prefix)
     except iox2.PublishSubscribeOpenError as e:
         sys.exit(f"subscriber: no stampd serves {args.prefix} ({e})")
 
-    received, gaps, last = 0, 0, None
+    received, gaps, last, units = 0, 0, None, stampd.Units(1.0, 0.0, b"counts")
     timeout = iox2.Duration.from_secs(5)
     while received < args.count:
         if not event.timed_wait(timeout):
             sys.exit(f"subscriber: no estimate for 5 s after {received}")
+        for u in stampd.receive_all(units_subscriber):
+            units = u  # the daemon's [units]: they come with the first estimate
         for s in stampd.receive_all(estimates):
             if last is not None and s.sequence != last + 1:
                 gaps += s.sequence - last - 1
@@ -41,9 +44,10 @@ def main():
             received += 1
             if received % args.every == 0:
                 flags = ",".join(stampd.flag_names(s.flags)) or "-"
+                name = units.unit_name()
                 print(
-                    f"cycle {s.cycle:7d}  position {s.position:10.3f} counts  "
-                    f"velocity {s.velocity:9.1f} counts/s  "
+                    f"cycle {s.cycle:7d}  position {units.position(s.position):10.3f} {name}  "
+                    f"velocity {units.rate(s.velocity):9.1f} {name}/s  "
                     f"wake-up {s.wake_latency_ns / 1000:7.1f} µs  flags {flags}"
                 )
     print(f"received={received} gaps={gaps}")

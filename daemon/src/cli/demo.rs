@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use daemon::ipc::{ClientRole, DaemonPorts};
+use daemon::ipc::ClientRole;
 use daemon::{Backend, Config, RunSummary, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use recording::Recording;
 
@@ -295,7 +295,6 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         connect_timeout: 10.0,
     };
     let stop = AtomicBool::new(false);
-    let ipc = daemon::ipc_config(&config);
     let summary = std::thread::scope(|scope| -> anyhow::Result<RunSummary> {
         let daemon = scope.spawn(|| {
             let r = daemon::run(&config, || daemon::open_ports(&config), &stop);

@@ -23,6 +23,7 @@ mod signals;
 mod snapshot_decoder;
 mod status;
 mod tracking;
+mod units;
 
 /// stampctl: clients of a running stampd.
 #[derive(Debug, Parser)]

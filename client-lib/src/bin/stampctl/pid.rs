@@ -67,6 +67,10 @@ pub struct PidArgs {
     /// Position setpoints are absolute counts, not relative to the starting position.
     #[arg(long)]
     absolute: bool,
+    /// --offset, --amplitude and --slope are in the daemon's units (its [units]: mm,
+    /// deg, ...), not counts; gains and the summary stay in counts.
+    #[arg(long)]
+    in_units: bool,
     /// Run this long, s (until SIGINT/SIGTERM without it).
     #[arg(long)]
     duration: Option<f64>,
@@ -145,7 +149,7 @@ fn control(
     args: &PidArgs,
     client: &mut Client,
     gains: Gains,
-    profile: Profile,
+    mut profile: Profile,
     duration: Option<Duration>,
     settle: Duration,
 ) -> anyhow::Result<Summary> {
@@ -191,6 +195,11 @@ fn control(
             restarts = client.restarts();
             start = None;
             pid.reset();
+        }
+        if start.is_none() && args.in_units {
+            // The units came with this first estimate.
+            let absolute = args.absolute && args.mode == Mode::Position;
+            profile = crate::units::profile_in_counts(profile, &client.units()?, absolute);
         }
         let first = *start.get_or_insert(sample);
         let t = sample.freeze_ticks.saturating_sub(first.freeze_ticks) as f64 * tick;

@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use shm_schema::{EstimateSample, Stats, FLAG_NAMES};
+use shm_schema::{EstimateSample, Stats, Units, FLAG_NAMES};
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 use crate::connect::{seconds, Connect};
@@ -31,6 +31,7 @@ enum Found {
 struct Running {
     estimate: Option<EstimateSample>,
     stats: Option<Stats>,
+    units: Units,
 }
 
 /// Prints the status; the exit code is 0 when a daemon runs, 3 when none does.
@@ -44,12 +45,23 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
         ),
         Found::Gone(why) => println!("stampd on `{}`: not running ({why})", args.connect.prefix),
         Found::Running(r) if args.json => {
-            println!(
-                "{}",
-                running_json(args, r.estimate.as_ref(), r.stats.as_ref())
-            )
+            let mut json = running_json(args, r.estimate.as_ref(), r.stats.as_ref());
+            json["units"] = crate::units::json(&r.units);
+            if let Some(e) = &r.estimate {
+                json["estimate"]["position_units"] = r.units.position(e.position).into();
+                json["estimate"]["velocity_units"] = r.units.rate(e.velocity).into();
+            }
+            println!("{json}")
         }
-        Found::Running(r) => print_running(args, r.estimate.as_ref(), r.stats.as_ref()),
+        Found::Running(r) => {
+            print_running(args, r.estimate.as_ref(), r.stats.as_ref());
+            if let Some(text) = r
+                .estimate
+                .and_then(|e| crate::units::position_text(&r.units, e.position))
+            {
+                println!("  in {}: position {text}", r.units.name());
+            }
+        }
     }
     Ok(match found {
         Found::Gone(_) => std::process::ExitCode::from(3),
@@ -89,7 +101,12 @@ fn probe(args: &StatusArgs, wait: Duration) -> anyhow::Result<Found> {
         std::thread::sleep(Duration::from_millis(20));
         stats = client.stats()?;
     }
-    Ok(Found::Running(Box::new(Running { estimate, stats })))
+    let units = client.units()?;
+    Ok(Found::Running(Box::new(Running {
+        estimate,
+        stats,
+        units,
+    })))
 }
 
 fn flag_names(flags: u32) -> String {
