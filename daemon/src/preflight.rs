@@ -52,7 +52,7 @@ pub enum DeviceRecipe {
     /// hw-sim in the process: the device built from its settings, and its world.
     Simulated {
         /// The simulated MicroGiant.
-        device: MicroGiant,
+        device: Box<MicroGiant>,
         /// The world it measures.
         plant: Box<dyn Plant + Send>,
         /// On the virtual clock (`virtual`) or in real time (`sim`).
@@ -88,9 +88,9 @@ impl DeviceRecipe {
                 device,
                 plant,
                 virtual_clock: true,
-            } => Box::new(VirtualDevice::virtual_clock(device, plant)),
+            } => Box::new(VirtualDevice::virtual_clock(*device, plant)),
             DeviceRecipe::Simulated { device, plant, .. } => {
-                Box::new(SimDevice::sim(device, plant))
+                Box::new(SimDevice::sim(*device, plant))
             }
             DeviceRecipe::Vendor {
                 mut bus, open, map, ..
@@ -139,8 +139,8 @@ fn invalid(key: &'static str, reason: String) -> RunError {
 
 /// `path` exists, is a regular file and is not larger than [`MAX_INPUT_BYTES`].
 pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
-    let meta =
-        std::fs::metadata(path).map_err(|e| invalid(key, format!("{}: {e}", path.display())))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| invalid(key, format!("{}: cannot read: {e}", path.display())))?;
     if !meta.is_file() {
         return Err(invalid(
             key,
@@ -287,7 +287,7 @@ fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
     }
     let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
     Ok(DeviceRecipe::Simulated {
-        device,
+        device: Box::new(device),
         plant,
         virtual_clock: d.backend == Backend::Virtual,
     })
