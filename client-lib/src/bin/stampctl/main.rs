@@ -24,6 +24,7 @@ mod setpoint;
 mod signals;
 mod status;
 mod tracking;
+mod units;
 
 /// stampctl: clients of a running stampd.
 #[derive(Debug, Parser)]
