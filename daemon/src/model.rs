@@ -20,11 +20,17 @@ pub struct LiveModel {
 
 impl LiveModel {
     /// Reads the model file at `path` for an estimated channel of `counts_per_rev` counts
-    /// per revolution (`key` names the configuration key holding that resolution, for the
-    /// error). Errors name the file, the line and the model key.
-    pub fn load(path: &Path, counts_per_rev: u32, key: &str) -> Result<Self, ModelError> {
+    /// per revolution and a loop at `servo_hz` (`key` names the configuration key holding
+    /// that resolution, for the error). Errors name the file, the line and the model key,
+    /// with stamp-lab's messages (one loader).
+    pub fn load(
+        path: &Path,
+        counts_per_rev: u32,
+        servo_hz: f64,
+        key: &str,
+    ) -> Result<Self, ModelError> {
         let encoder = format!("the estimated encoder ({key})");
-        let model = Model::load_for(path, counts_per_rev, &encoder)?;
+        let model = Model::load_for(path, counts_per_rev, servo_hz, &encoder)?;
         let terms = model.correction_terms(counts_per_rev)?;
         let corrections =
             estimator_corrections(&terms).map_err(|(key, e)| ModelError::Invalid {
@@ -96,4 +102,31 @@ fn estimator_corrections(
     c.set_clock_drift(t.drift_ppm)
         .map_err(|e| ("clock_drift.ppm", e))?;
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The daemon refuses what stamp-lab refuses, with the same message (one loader).
+    #[test]
+    fn implausible_models_are_refused_as_stamp_lab_refuses_them() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        let head = "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n";
+        for body in [
+            "[torsion]\ncounts_per_volt = 1e300\n",
+            "[delay]\nseconds = 1e10\n",
+        ] {
+            std::fs::write(&path, format!("{head}{body}")).unwrap();
+            let ours = LiveModel::load(&path, 400, 1000.0, "channels.ch1_counts_per_rev")
+                .unwrap_err()
+                .to_string();
+            let lab = Model::load_for(&path, 400, 1000.0, "the recording")
+                .unwrap_err()
+                .to_string();
+            assert_eq!(ours, lab);
+            assert!(ours.contains("m.toml:4: `"), "{ours}");
+        }
+    }
 }

@@ -147,7 +147,12 @@ pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
         2 => (ch.ch2_counts_per_rev, "channels.ch2_counts_per_rev"),
         _ => (ch.ch1_counts_per_rev, "channels.ch1_counts_per_rev"),
     };
-    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
+    Ok(Some(LiveModel::load(
+        path,
+        counts_per_rev,
+        config.servo.rate_hz,
+        key,
+    )?))
 }
 
 impl Timer for Box<dyn Timer + Send> {

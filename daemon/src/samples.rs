@@ -26,6 +26,10 @@ mod tests {
             (Flags::LOST_TRANSITIONS, shm_schema::FLAG_LOST_TRANSITIONS),
             (Flags::DIRECTION_GUESSED, shm_schema::FLAG_DIRECTION_GUESSED),
             (Flags::NO_VELOCITY, shm_schema::FLAG_NO_VELOCITY),
+            (
+                Flags::CORRECTION_CLAMPED,
+                shm_schema::FLAG_CORRECTION_CLAMPED,
+            ),
         ];
         for (ours, theirs) in pairs {
             assert_eq!(ours.bits(), theirs, "{ours:?}");

@@ -30,6 +30,7 @@ pub struct Corrections {
     per_acceleration: f64,
     half_gap: f64,
     drift_ppm: f64,
+    shift_limit: f64,
 }
 
 /// The smallest width, counts, a corrected cell may have (corrections must keep the
@@ -50,6 +51,7 @@ impl Corrections {
             per_acceleration: 0.0,
             half_gap: 0.0,
             drift_ppm: 0.0,
+            shift_limit: 0.5 * f64::from(counts_per_rev),
         })
     }
 
@@ -108,6 +110,35 @@ impl Corrections {
         }
         self.drift_ppm = ppm;
         Ok(())
+    }
+
+    /// Sets the bound on the dynamic correction's shift of an estimate, counts (default:
+    /// half a revolution, beyond which a position is ambiguous anyway): a larger shift is
+    /// clamped and flagged [`Flags::CORRECTION_CLAMPED`](crate::Flags::CORRECTION_CLAMPED).
+    pub fn set_shift_limit(&mut self, counts: f64) -> Result<(), EstimatorError> {
+        if !(counts.is_finite() && counts >= 0.0) {
+            return Err(EstimatorError::BadParameter);
+        }
+        self.shift_limit = counts;
+        Ok(())
+    }
+
+    /// The bound on the dynamic correction's shift of an estimate, counts.
+    pub fn shift_limit(&self) -> f64 {
+        self.shift_limit
+    }
+
+    /// The shift of an estimate moving at `velocity` counts/s under `op`: the dynamic
+    /// correction plus velocity × delay, clamped to ±[`shift_limit`](Self::shift_limit) (0
+    /// when not finite); `true` when it was clamped.
+    #[inline]
+    pub fn shift(&self, op: &Operating, velocity: f64) -> (f64, bool) {
+        let shift = self.dynamic(op) + velocity * self.delay_s;
+        if !shift.is_finite() {
+            return (0.0, true);
+        }
+        let bounded = shift.clamp(-self.shift_limit, self.shift_limit);
+        (bounded, bounded != shift)
     }
 
     /// The correction added to the position of edge `edge` (between `edge - 1` and `edge`).
@@ -226,6 +257,51 @@ mod tests {
         for x in [3.0, 4.6, 5.0, 5.4, 7.0] {
             assert!((m.to_nominal(m.to_true(x)) - x).abs() < 1e-12);
         }
+    }
+
+    #[test]
+    fn a_shift_beyond_the_limit_is_clamped_and_flagged() {
+        use crate::{FitConfig, Flags, PositionEstimator, Sample, TimeStampEstimator, Transition};
+        let mut c = Corrections::new(400).unwrap();
+        assert_eq!(c.shift_limit(), 200.0, "half a revolution by default");
+        c.set_torsion(1e6, 0.0).unwrap();
+        let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        for k in 1..10i64 {
+            est.push(Transition {
+                t: 1000 * k as u64,
+                count: k,
+            })
+            .unwrap();
+        }
+        let sample = Sample {
+            t: 9500,
+            count: 9,
+            horizon: 0,
+        };
+        let big = Operating {
+            command: 1.0,
+            ..Operating::default()
+        };
+        let e = est.estimate_corrected(sample, &c, &big);
+        assert!(e.quality.flags.contains(Flags::CORRECTION_CLAMPED));
+        assert!((e.position - 9.5 - 200.0).abs() < 1.0, "{}", e.position);
+        // Not finite: no shift at all, flagged.
+        let nan = Operating {
+            command: f64::NAN,
+            ..Operating::default()
+        };
+        let e = est.estimate_corrected(sample, &c, &nan);
+        assert!(e.quality.flags.contains(Flags::CORRECTION_CLAMPED));
+        assert!(
+            e.position.is_finite() && (e.position - 9.5).abs() < 1.0,
+            "{}",
+            e.position
+        );
+        // Within the bound: applied as is, no flag.
+        c.set_shift_limit(1e7).unwrap();
+        let e = est.estimate_corrected(sample, &c, &big);
+        assert!(!e.quality.flags.contains(Flags::CORRECTION_CLAMPED));
+        assert!(c.set_shift_limit(f64::NAN).is_err());
     }
 
     #[test]

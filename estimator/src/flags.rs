@@ -29,6 +29,10 @@ impl Flags {
     pub const DIRECTION_GUESSED: Flags = Flags(1 << 5);
     /// The estimator has no velocity information (the plain count).
     pub const NO_VELOCITY: Flags = Flags(1 << 6);
+    /// The model's dynamic correction (torsion, play, delay × velocity) would have moved the
+    /// estimate by more than its bound ([`Corrections::shift_limit`](crate::Corrections::shift_limit)),
+    /// or was not finite: it was clamped to the bound (0 when not finite).
+    pub const CORRECTION_CLAMPED: Flags = Flags(1 << 12);
 
     /// The raw bits.
     pub const fn bits(self) -> u32 {
@@ -64,7 +68,7 @@ impl BitOrAssign for Flags {
     }
 }
 
-const NAMES: [(Flags, &str); 7] = [
+const NAMES: [(Flags, &str); 8] = [
     (Flags::NO_STAMPS, "NO_STAMPS"),
     (Flags::CLAMPED, "CLAMPED"),
     (Flags::VELOCITY_BOUNDED, "VELOCITY_BOUNDED"),
@@ -72,6 +76,7 @@ const NAMES: [(Flags, &str); 7] = [
     (Flags::LOST_TRANSITIONS, "LOST_TRANSITIONS"),
     (Flags::DIRECTION_GUESSED, "DIRECTION_GUESSED"),
     (Flags::NO_VELOCITY, "NO_VELOCITY"),
+    (Flags::CORRECTION_CLAMPED, "CORRECTION_CLAMPED"),
 ];
 
 impl fmt::Debug for Flags {

@@ -121,7 +121,11 @@ impl<const N: usize> TimeStampEstimator<N> {
         }
         let cell = corrections.cell(sample.count);
         let mut e = self.estimate_window(&sample, &window[..n], &cell);
-        e.position += corrections.dynamic(operating) + e.velocity * corrections.delay();
+        let (shift, clamped) = corrections.shift(operating, e.velocity);
+        e.position += shift;
+        if clamped {
+            e.quality.flags |= Flags::CORRECTION_CLAMPED;
+        }
         e
     }
 

@@ -91,10 +91,15 @@ pub fn open(dir: &Path) -> Result<(recording::Recording, Data), LabError> {
     Ok((rec, data))
 }
 
-/// The model in `path`, or the ideal model; checked against the recording's resolution.
-pub fn load_model(path: Option<&Path>, counts_per_rev: u32) -> Result<Model, LabError> {
+/// The model in `path`, or the ideal model; checked against the recording's resolution
+/// (`counts_per_rev` of channel 1) and servo rate, as the daemon checks it.
+pub fn load_model(
+    path: Option<&Path>,
+    counts_per_rev: u32,
+    servo_hz: f64,
+) -> Result<Model, LabError> {
     Ok(match path {
-        Some(p) => Model::load_for(p, counts_per_rev, "the recording")?,
+        Some(p) => Model::load_for(p, counts_per_rev, servo_hz, "the recording")?,
         None => Model::default(),
     })
 }

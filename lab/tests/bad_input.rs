@@ -156,7 +156,9 @@ fn a_model_for_another_encoder_is_refused() {
         "format = \"stamp-lab-model/1\"\ncounts_per_rev = 1000\n",
     )
     .unwrap();
-    let e = lab::load_model(Some(&path), 400).unwrap_err().to_string();
+    let e = lab::load_model(Some(&path), 400, 1000.0)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("m.toml") && e.contains("counts_per_rev") && e.contains("400"),
         "{e}"

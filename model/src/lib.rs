@@ -16,6 +16,35 @@
 //! The crate depends on no other crate of the workspace: `stamp-lab` writes models, the
 //! daemon reads them, and both copy [`CorrectionTerms`] into `estimator::Corrections`.
 //!
+//! ## Plausible ranges
+//!
+//! Every model parameter has a plausible range, from the encoder's resolution and the servo
+//! rate: a model outside them is not a physical encoder or shaft, and would move published
+//! estimates by absurd amounts (a `torsion.counts_per_volt` of 1e300 gave positions of
+//! −1e300 counts), so the loader refuses it.
+//!
+//! | key | plausible | why |
+//! |---|---|---|
+//! | `counts_per_rev` | 1 ..= [`MAX_COUNTS_PER_REV`] | the per-edge table is allocated at start |
+//! | `reference_offset` | \|x\| ≤ 2⁵³ counts | beyond it counts are not exact in `f64` |
+//! | `eccentricity.amplitude` | 0 ..= cpr / 2π counts | the disk's centre cannot be off by more than its radius |
+//! | `eccentricity.phase` | finite | any angle |
+//! | `quadrature_phase.offsets` | \|o\| < 0.5 counts | a transition moved by half a count meets its neighbour |
+//! | `line_errors.offsets` | \|o\| < 0.5 counts | a line moved by half a count is in the next one's place |
+//! | `delay.seconds` | \|d\| ≤ one servo cycle | a later stamp belongs to an earlier cycle |
+//! | `torsion.counts_per_volt` | \|k\| · [`FULL_SCALE_V`] ≤ cpr / 2 | the full-scale command twists the shaft by less than half a revolution |
+//! | `torsion.counts_per_acceleration` | \|k\| ≤ 1 / (2π · 1 Hz)² s² | a torsional resonance below 1 Hz is not a shaft |
+//! | `torsion.counts_per_velocity` | \|k\| ≤ one servo cycle, s | a viscous twist acts as a delay |
+//! | `backlash.gap` | \|g\| ≤ cpr counts | play of more than a revolution |
+//! | `backlash.lag_s` | 0 ..= [`MAX_BACKLASH_LAG_S`] | the side's history is allocated at start |
+//! | `clock_drift.ppm` | \|p\| < 10⁵ | the estimator's limit |
+//!
+//! `cpr` is the encoder's counts per revolution: the model's own `counts_per_rev`, or the
+//! recording's / the daemon's when it is loaded for one ([`Model::load_for`]). The servo
+//! cycle is that of the recording or of the daemon; a model parsed on its own
+//! ([`Model::parse`]) is checked against [`MIN_SERVO_HZ`] and, without a `counts_per_rev`,
+//! [`MAX_COUNTS_PER_REV`]. Non-finite values are always errors.
+//!
 //! ## Example
 //! ```
 //! use model::{Effect, Model};
@@ -55,6 +84,7 @@ mod error;
 mod locate;
 mod model;
 mod operating;
+mod plausible;
 mod side_tracker;
 
 pub use calibration_table::{fract01, wrap, Table};
@@ -66,4 +96,5 @@ pub use model::{
     MODEL_FORMAT,
 };
 pub use operating::{Drive, OperatingTracker};
+pub use plausible::{FULL_SCALE_V, MAX_BACKLASH_LAG_S, MAX_COUNTS_PER_REV, MIN_SERVO_HZ};
 pub use side_tracker::SideTracker;

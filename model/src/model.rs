@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::locate::{line_at, line_of};
+use crate::plausible::{check, Limits};
 use crate::{CorrectionTerms, Effect, ModelError};
 
 /// The `format` string of model files.
@@ -156,18 +157,29 @@ impl Model {
 
     /// Parses and checks model TOML `text`; `path` names it in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Model, ModelError> {
-        let model: Model = toml::from_str(text).map_err(|e| ModelError::Parse {
+        let model = Model::from_toml(text, path)?;
+        let own = model.counts_per_rev;
+        model.checked(text, path, Limits::new(own, None))
+    }
+
+    /// The model in `text`, its values not yet checked.
+    fn from_toml(text: &str, path: &Path) -> Result<Model, ModelError> {
+        toml::from_str(text).map_err(|e| ModelError::Parse {
             path: path.to_path_buf(),
             line: e.span().map_or(0, |s| line_at(text, s.start)),
             message: e.message().trim_end().to_string(),
-        })?;
-        model.check().map_err(|(key, reason)| ModelError::Invalid {
+        })
+    }
+
+    /// The model if every value is within `limits`; else the first that is not, located.
+    fn checked(self, text: &str, path: &Path, limits: Limits) -> Result<Model, ModelError> {
+        check(&self, &limits).map_err(|(key, reason)| ModelError::Invalid {
             path: path.to_path_buf(),
             line: line_of(text, &key),
             key,
             reason,
         })?;
-        Ok(model)
+        Ok(self)
     }
 
     /// Writes the model file.
@@ -220,16 +232,25 @@ impl Model {
     }
 
     /// Reads and checks a model file for an encoder of `counts_per_rev` counts per
-    /// revolution; `encoder` names where that resolution comes from, for the error ("the
-    /// recording", "the estimated encoder (ch1.counts_per_rev)"). The one loader of the
-    /// daemon and stamp-lab: every error names the file, the line and the key.
-    pub fn load_for(path: &Path, counts_per_rev: u32, encoder: &str) -> Result<Model, ModelError> {
+    /// revolution sampled at `servo_hz`; `encoder` names where that resolution comes from,
+    /// for the error ("the recording", "the estimated encoder (ch1.counts_per_rev)"). The
+    /// one loader of the daemon and stamp-lab: every parameter must lie in its plausible
+    /// range for this encoder and rate (the crate's front page lists them), and every error
+    /// names the file, the line and the key.
+    pub fn load_for(
+        path: &Path,
+        counts_per_rev: u32,
+        servo_hz: f64,
+        encoder: &str,
+    ) -> Result<Model, ModelError> {
         let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
             path: path.to_path_buf(),
             action: "read",
             source,
         })?;
-        let model = Model::parse(&text, path)?;
+        let model = Model::from_toml(&text, path)?;
+        let limits = Limits::new(Some(counts_per_rev), Some(servo_hz));
+        let model = model.checked(&text, path, limits)?;
         model
             .check_resolution(counts_per_rev, encoder)
             .map_err(|(key, reason)| ModelError::Invalid {
@@ -331,6 +352,17 @@ impl Model {
     /// alignment).
     pub fn correction_terms(&self, counts_per_rev: u32) -> Result<CorrectionTerms, ModelError> {
         self.check_counts_per_rev(counts_per_rev)?;
+        if counts_per_rev == 0 || counts_per_rev > crate::MAX_COUNTS_PER_REV {
+            return Err(ModelError::Invalid {
+                path: PathBuf::new(),
+                line: 0,
+                key: "counts_per_rev".into(),
+                reason: format!(
+                    "{counts_per_rev} counts per revolution is outside 1..={}",
+                    crate::MAX_COUNTS_PER_REV
+                ),
+            });
+        }
         Ok(CorrectionTerms {
             counts_per_rev,
             edges: (0..i64::from(counts_per_rev))
@@ -357,84 +389,6 @@ impl Model {
             Effect::ClockDrift => m.clock_drift = None,
         }
         m
-    }
-
-    fn check(&self) -> Result<(), (String, String)> {
-        let fault = |k: &str, r: &str| Err((k.to_string(), r.to_string()));
-        if self.format != MODEL_FORMAT {
-            return Err((
-                "format".into(),
-                format!("is {:?}, expected {MODEL_FORMAT:?}", self.format),
-            ));
-        }
-        if self.counts_per_rev == Some(0) {
-            return fault("counts_per_rev", "must be at least 1");
-        }
-        let finite = |k: &str, v: f64| {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err((k.to_string(), format!("{v} is not a finite number")))
-            }
-        };
-        finite("reference_offset", self.reference_offset)?;
-        if let Some(e) = &self.eccentricity {
-            finite("eccentricity.amplitude", e.amplitude)?;
-            finite("eccentricity.phase", e.phase)?;
-            if e.amplitude < 0.0 {
-                return fault(
-                    "eccentricity.amplitude",
-                    "must be ≥ 0 (use the phase for the sign)",
-                );
-            }
-        }
-        if let Some(q) = &self.quadrature_phase {
-            for v in q.offsets {
-                finite("quadrature_phase.offsets", v)?;
-            }
-        }
-        if let Some(t) = &self.line_errors {
-            if t.offsets.is_empty() {
-                return fault(
-                    "line_errors.offsets",
-                    "must hold one offset per count of a revolution",
-                );
-            }
-            if let Some(c) = self
-                .counts_per_rev
-                .filter(|c| *c as usize != t.offsets.len())
-            {
-                return Err((
-                    "line_errors.offsets".into(),
-                    format!("has {} entries but counts_per_rev is {c}", t.offsets.len()),
-                ));
-            }
-            for v in &t.offsets {
-                finite("line_errors.offsets", *v)?;
-            }
-        }
-        if let Some(d) = &self.delay {
-            finite("delay.seconds", d.seconds)?;
-        }
-        if let Some(t) = &self.torsion {
-            finite("torsion.counts_per_volt", t.counts_per_volt)?;
-            finite("torsion.counts_per_acceleration", t.counts_per_acceleration)?;
-            finite("torsion.counts_per_velocity", t.counts_per_velocity)?;
-        }
-        if let Some(b) = &self.backlash {
-            finite("backlash.gap", b.gap)?;
-            finite("backlash.lag_s", b.lag_s)?;
-            if b.lag_s < 0.0 {
-                return fault("backlash.lag_s", "must be ≥ 0 s");
-            }
-        }
-        if let Some(d) = &self.clock_drift {
-            finite("clock_drift.ppm", d.ppm)?;
-            if d.ppm.abs() >= 1e5 {
-                return fault("clock_drift.ppm", "must be within ±100000 ppm");
-            }
-        }
-        Ok(())
     }
 }
 

@@ -21,6 +21,8 @@ use crate::SideTracker;
 
 /// Window of the acceleration estimate, s (as `stamp-lab replay`).
 const ACCELERATION_WINDOW_S: f64 = 0.004;
+/// The longest history either ring holds, cycles (one second at 1 MHz).
+const MAX_CYCLES: usize = 1 << 20;
 /// A drive beyond this fraction of the largest one sets the side of the play.
 const SIDE_FRACTION: f64 = 0.05;
 
@@ -94,8 +96,9 @@ impl OperatingTracker {
     /// The causal tracker for a loop at `servo_hz` and a play whose side lags the drive by
     /// `lag_s`.
     pub fn new(servo_hz: f64, lag_s: f64) -> Self {
-        let window = ((ACCELERATION_WINDOW_S * servo_hz).round() as usize).max(1);
-        let lag = (lag_s * servo_hz).round().max(0.0) as usize;
+        // Bounded even for absurd inputs (the loader refuses them): the rings are allocated.
+        let window = ((ACCELERATION_WINDOW_S * servo_hz).round() as usize).clamp(1, MAX_CYCLES);
+        let lag = ((lag_s * servo_hz).round().max(0.0) as usize).min(MAX_CYCLES);
         OperatingTracker {
             servo_hz,
             window,

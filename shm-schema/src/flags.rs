@@ -26,6 +26,9 @@ pub const FLAG_LOST_TRANSITIONS: u32 = 1 << 4;
 pub const FLAG_DIRECTION_GUESSED: u32 = 1 << 5;
 /// Estimator: no velocity information (the plain count).
 pub const FLAG_NO_VELOCITY: u32 = 1 << 6;
+/// Estimator: the model's dynamic correction would have moved the estimate by more than its
+/// bound (or was not finite) and was clamped.
+pub const FLAG_CORRECTION_CLAMPED: u32 = 1 << 12;
 
 /// Daemon: the previous cycle overran its deadline (one or more deadlines were missed; the
 /// loop kept its phase, and the cycle numbers skip the missed ones).
@@ -55,7 +58,7 @@ pub const FLAG_STOPPING: u32 = 1 << 26;
 
 /// Every defined flag with its name (without the `FLAG_` prefix), lowest bit first: for
 /// printing flags in status lines and logs.
-pub const FLAG_NAMES: [(u32, &str); 18] = [
+pub const FLAG_NAMES: [(u32, &str); 19] = [
     (FLAG_NO_STAMPS, "NO_STAMPS"),
     (FLAG_CLAMPED, "CLAMPED"),
     (FLAG_VELOCITY_BOUNDED, "VELOCITY_BOUNDED"),
@@ -63,6 +66,7 @@ pub const FLAG_NAMES: [(u32, &str); 18] = [
     (FLAG_LOST_TRANSITIONS, "LOST_TRANSITIONS"),
     (FLAG_DIRECTION_GUESSED, "DIRECTION_GUESSED"),
     (FLAG_NO_VELOCITY, "NO_VELOCITY"),
+    (FLAG_CORRECTION_CLAMPED, "CORRECTION_CLAMPED"),
     (FLAG_DEADLINE_MISSED, "DEADLINE_MISSED"),
     (FLAG_RT_NOT_OBTAINED, "RT_NOT_OBTAINED"),
     (FLAG_WATCHDOG_TRIPPED, "WATCHDOG_TRIPPED"),

@@ -251,8 +251,12 @@ fn header_compiles_as_cpp_too() {
 
 #[test]
 fn header_constants_match_rust() {
-    let checks: [(&str, u64); 12] = [
+    let checks: [(&str, u64); 13] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
+        (
+            "STAMPD_FLAG_CORRECTION_CLAMPED",
+            shm_schema::FLAG_CORRECTION_CLAMPED.into(),
+        ),
         (
             "STAMPD_FLAG_NO_VELOCITY",
             shm_schema::FLAG_NO_VELOCITY.into(),

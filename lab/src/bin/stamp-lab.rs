@@ -157,7 +157,7 @@ fn open(
     bar.phase("preparing", 1);
     let data = prepare(&r, reference).with_context(context)?;
     bar.phase(what, 2);
-    let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
+    let m = lab::load_model(model, r.meta.ch1.counts_per_rev, r.meta.servo_hz)?;
     Ok((r, data, m, bar))
 }
 
@@ -280,7 +280,7 @@ fn main() -> Result<()> {
                 Err(lab::LabError::NoReference) => None,
                 Err(e) => return Err(e.into()),
             };
-            let m = lab::load_model(model.as_deref(), r.meta.ch1.counts_per_rev)?;
+            let m = lab::load_model(model.as_deref(), r.meta.ch1.counts_per_rev, r.meta.servo_hz)?;
             let mode = match (skip, delay) {
                 (Some(s), _) => StoreMode::Skip(s),
                 (None, Some(d)) => StoreMode::Delay(d),

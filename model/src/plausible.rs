@@ -1,0 +1,222 @@
+//! The plausible range of every model parameter (the table is on the crate's front page).
+
+use std::f64::consts::TAU;
+
+use crate::{Model, MODEL_FORMAT};
+
+/// The largest encoder resolution a model may be for, counts per revolution (2²⁴: far
+/// beyond any incremental encoder; the per-edge table of corrections is allocated at start).
+pub const MAX_COUNTS_PER_REV: u32 = 1 << 24;
+/// The slowest servo rate a model parsed on its own is checked against, Hz.
+pub const MIN_SERVO_HZ: f64 = 1.0;
+/// The command's full scale, volts (the MicroGiant's DAC: ±10 V).
+pub const FULL_SCALE_V: f64 = 10.0;
+/// The longest `backlash.lag_s`, seconds.
+pub const MAX_BACKLASH_LAG_S: f64 = 1.0;
+/// The lowest torsional resonance a `torsion.counts_per_acceleration` may imply, Hz.
+const MIN_TORSION_HZ: f64 = 1.0;
+/// Counts beyond which `f64` no longer holds every integer.
+const MAX_EXACT_COUNT: f64 = 9_007_199_254_740_992.0;
+
+/// What a model's parameters are checked against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Limits {
+    counts_per_rev: f64,
+    servo_hz: f64,
+}
+
+impl Limits {
+    /// Limits for an encoder of `counts_per_rev` (unknown: the largest) at `servo_hz`
+    /// (unknown: the slowest).
+    pub(crate) fn new(counts_per_rev: Option<u32>, servo_hz: Option<f64>) -> Self {
+        let servo_hz = servo_hz
+            .filter(|h| h.is_finite() && *h >= MIN_SERVO_HZ)
+            .unwrap_or(MIN_SERVO_HZ);
+        Limits {
+            counts_per_rev: f64::from(counts_per_rev.unwrap_or(MAX_COUNTS_PER_REV)),
+            servo_hz,
+        }
+    }
+
+    fn cycle_s(&self) -> f64 {
+        1.0 / self.servo_hz
+    }
+}
+
+/// A parameter out of range: its dotted key and the reason.
+type Fault = (String, String);
+
+fn fault(key: &str, reason: impl Into<String>) -> Result<(), Fault> {
+    Err((key.to_string(), reason.into()))
+}
+
+fn finite(key: &str, v: f64) -> Result<(), Fault> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        fault(key, format!("{v} is not a finite number"))
+    }
+}
+
+/// `|v| ≤ max` (finite), or an error saying what the bound means.
+fn within(key: &str, v: f64, max: f64, unit: &str, why: &str) -> Result<(), Fault> {
+    finite(key, v)?;
+    if v.abs() > max {
+        return fault(
+            key,
+            format!("{v} {unit} is outside the plausible range ±{max} {unit}: {why}"),
+        );
+    }
+    Ok(())
+}
+
+/// Every check of a model: its format and the plausible range of every parameter.
+pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
+    if m.format != MODEL_FORMAT {
+        return fault(
+            "format",
+            format!("is {:?}, expected {MODEL_FORMAT:?}", m.format),
+        );
+    }
+    match m.counts_per_rev {
+        Some(0) => return fault("counts_per_rev", "must be at least 1"),
+        Some(c) if c > MAX_COUNTS_PER_REV => {
+            return fault(
+                "counts_per_rev",
+                format!("{c} is more than the largest plausible {MAX_COUNTS_PER_REV}"),
+            )
+        }
+        _ => {}
+    }
+    within(
+        "reference_offset",
+        m.reference_offset,
+        MAX_EXACT_COUNT,
+        "counts",
+        "counts beyond 2^53 are not exact",
+    )?;
+    check_static(m, l)?;
+    check_dynamic(m, l)?;
+    if let Some(d) = &m.clock_drift {
+        finite("clock_drift.ppm", d.ppm)?;
+        if d.ppm.abs() >= 1e5 {
+            return fault("clock_drift.ppm", "must be within ±100000 ppm");
+        }
+    }
+    Ok(())
+}
+
+/// Eccentricity, quadrature phase and line errors.
+fn check_static(m: &Model, l: &Limits) -> Result<(), Fault> {
+    if let Some(e) = &m.eccentricity {
+        finite("eccentricity.amplitude", e.amplitude)?;
+        finite("eccentricity.phase", e.phase)?;
+        if e.amplitude < 0.0 {
+            return fault(
+                "eccentricity.amplitude",
+                "must be ≥ 0 (use the phase for the sign)",
+            );
+        }
+        within(
+            "eccentricity.amplitude",
+            e.amplitude,
+            l.counts_per_rev / TAU,
+            "counts",
+            "the disk's centre would be off by more than its radius (counts per revolution / 2π)",
+        )?;
+    }
+    if let Some(q) = &m.quadrature_phase {
+        for v in q.offsets {
+            half_count("quadrature_phase.offsets", v)?;
+        }
+    }
+    if let Some(t) = &m.line_errors {
+        if t.offsets.is_empty() {
+            return fault(
+                "line_errors.offsets",
+                "must hold one offset per count of a revolution",
+            );
+        }
+        if let Some(c) = m.counts_per_rev.filter(|c| *c as usize != t.offsets.len()) {
+            return fault(
+                "line_errors.offsets",
+                format!("has {} entries but counts_per_rev is {c}", t.offsets.len()),
+            );
+        }
+        for v in &t.offsets {
+            half_count("line_errors.offsets", *v)?;
+        }
+    }
+    Ok(())
+}
+
+/// An offset of less than half a count.
+fn half_count(key: &str, v: f64) -> Result<(), Fault> {
+    finite(key, v)?;
+    if v.abs() >= 0.5 {
+        return fault(
+            key,
+            format!(
+                "{v} counts is outside the plausible range (-0.5, 0.5) counts: the \
+                 transition would meet its neighbour"
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// Delay, torsion and backlash.
+fn check_dynamic(m: &Model, l: &Limits) -> Result<(), Fault> {
+    let cycle = format!(
+        "longer than a servo cycle ({} s at {} Hz)",
+        l.cycle_s(),
+        l.servo_hz
+    );
+    if let Some(d) = &m.delay {
+        within("delay.seconds", d.seconds, l.cycle_s(), "s", &cycle)?;
+    }
+    if let Some(t) = &m.torsion {
+        within(
+            "torsion.counts_per_volt",
+            t.counts_per_volt,
+            0.5 * l.counts_per_rev / FULL_SCALE_V,
+            "counts/V",
+            "the full-scale command (±10 V) would twist the shaft by more than half a revolution",
+        )?;
+        within(
+            "torsion.counts_per_acceleration",
+            t.counts_per_acceleration,
+            (TAU * MIN_TORSION_HZ).powi(-2),
+            "s²",
+            "a torsional resonance below 1 Hz",
+        )?;
+        within(
+            "torsion.counts_per_velocity",
+            t.counts_per_velocity,
+            l.cycle_s(),
+            "s",
+            &format!("a viscous twist acts as a delay, here {cycle}"),
+        )?;
+    }
+    if let Some(b) = &m.backlash {
+        within(
+            "backlash.gap",
+            b.gap,
+            l.counts_per_rev,
+            "counts",
+            "play of more than a revolution",
+        )?;
+        finite("backlash.lag_s", b.lag_s)?;
+        if b.lag_s < 0.0 {
+            return fault("backlash.lag_s", "must be ≥ 0 s");
+        }
+        within(
+            "backlash.lag_s",
+            b.lag_s,
+            MAX_BACKLASH_LAG_S,
+            "s",
+            "the motor crosses the gap within a second",
+        )?;
+    }
+    Ok(())
+}
