@@ -12,16 +12,55 @@ pub const MIN_RATE_HZ: f64 = 100.0;
 /// Highest servo rate, Hz.
 pub const MAX_RATE_HZ: f64 = 20_000.0;
 
+/// Largest configuration file, bytes (the shipped one is 8 KiB).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest `realtime.prefault_stack_kib`, KiB: the loop thread's stack is this much larger
+/// than the prefaulted part, and all of it is locked in memory.
+pub const MAX_PREFAULT_STACK_KIB: u32 = 64 * 1024;
+/// Highest CPU number the affinity call can name (`CPU_SETSIZE - 1`).
+pub const MAX_CPU: i32 = 1023;
+/// Longest `ipc.prefix`, bytes: iceoryx2 service names are at most 255 bytes, and the
+/// longest of ours is `<prefix>/estimate-event`.
+pub const MAX_PREFIX_BYTES: usize = 255 - "/estimate-event".len();
+/// Plausible device stamp clocks, Hz (the MicroGiant's is 20 MHz).
+pub const CLOCK_HZ_RANGE: std::ops::RangeInclusive<f64> = 1e3..=1e10;
+
+/// `x` for a message: plain when short, in exponent form when plain would be long (1e300
+/// has 301 digits).
+fn number(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
+/// Reads at most [`MAX_CONFIG_BYTES`] of the file at `path`; a larger one is an error
+/// (nothing unbounded is read into memory).
+fn read_bounded(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_CONFIG_BYTES} bytes: not a stampd configuration"),
+        ));
+    }
+    Ok(text)
+}
+
 /// A configuration that cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{path:?}: cannot read: {source}")]
+    #[error("{path:?}: cannot read: {error}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, not a `source`: it would be printed twice).
+        error: std::io::Error,
     },
     /// The file is not valid TOML for a configuration (unknown key, wrong type, ...).
     #[error("{origin}: {message}")]
@@ -385,9 +424,9 @@ pub struct Config {
 impl Config {
     /// Reads and validates the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let text = read_bounded(path).map_err(|error| ConfigError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Config::parse(&text, &path.display().to_string())
     }
@@ -396,7 +435,8 @@ impl Config {
     pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let config: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            // The parser quotes the offending line: a short excerpt of it.
+            message: crate::excerpt::shorten(e.to_string().trim_end()),
         })?;
         config.validate(origin)?;
         Ok(config)
@@ -493,7 +533,7 @@ impl Config {
                 "loop.rate_hz",
                 format!(
                     "{} Hz is out of range ({MIN_RATE_HZ} to {MAX_RATE_HZ} Hz)",
-                    l.rate_hz
+                    number(l.rate_hz)
                 ),
             ));
         }
@@ -558,8 +598,16 @@ impl Config {
                 ),
             ));
         }
-        if !(e.clock_hz.is_finite() && e.clock_hz > 0.0) {
-            return Err(("estimator.clock_hz", "must be positive".into()));
+        if !(e.clock_hz.is_finite() && CLOCK_HZ_RANGE.contains(&e.clock_hz)) {
+            return Err((
+                "estimator.clock_hz",
+                format!(
+                    "{} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
+                    number(e.clock_hz),
+                    CLOCK_HZ_RANGE.start(),
+                    CLOCK_HZ_RANGE.end()
+                ),
+            ));
         }
         Ok(())
     }
@@ -630,7 +678,7 @@ impl Config {
         if !(o.limit_volts.is_finite() && o.limit_volts > 0.0 && o.limit_volts <= 10.0) {
             return Err((
                 "output.limit_volts",
-                format!("{} V is not in (0, 10] V", o.limit_volts),
+                format!("{} V is not in (0, 10] V", number(o.limit_volts)),
             ));
         }
         if o.watchdog_cycles == 0 {
@@ -643,13 +691,60 @@ impl Config {
                 format!("{} is not a SCHED_FIFO priority (1 to 99)", r.priority),
             ));
         }
-        if r.cpu < -1 {
-            return Err(("realtime.cpu", "must be a CPU number or -1".into()));
+        if !(-1..=MAX_CPU).contains(&r.cpu) {
+            return Err((
+                "realtime.cpu",
+                format!("{} is not a CPU number (0 to {MAX_CPU}) or -1", r.cpu),
+            ));
         }
+        if r.prefault_stack_kib > MAX_PREFAULT_STACK_KIB {
+            return Err((
+                "realtime.prefault_stack_kib",
+                format!(
+                    "{} KiB is more than {MAX_PREFAULT_STACK_KIB} KiB",
+                    r.prefault_stack_kib
+                ),
+            ));
+        }
+        self.check_ipc()
+    }
+
+    fn check_ipc(&self) -> Result<(), (&'static str, String)> {
         if self.ipc.prefix.is_empty() || self.ipc.prefix.ends_with('/') {
             return Err((
                 "ipc.prefix",
                 "must be non-empty and not end with '/'".into(),
+            ));
+        }
+        let prefix_len = self.ipc.prefix.len();
+        if prefix_len > MAX_PREFIX_BYTES {
+            return Err((
+                "ipc.prefix",
+                format!(
+                    "{prefix_len} bytes, more than {MAX_PREFIX_BYTES} (iceoryx2 service names, \
+                     `<prefix>/estimate-event` the longest, are at most 255 bytes)"
+                ),
+            ));
+        }
+        // iceoryx2 adds `/` when it is missing.
+        let root_len = self.ipc.root.trim_end_matches('/').len() + 1;
+        if !self.ipc.root.is_empty() && root_len > crate::ipc::MAX_ROOT_BYTES {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{root_len} bytes with the final '/', more than {} (iceoryx2 builds paths of \
+                     at most 255 bytes on it)",
+                    crate::ipc::MAX_ROOT_BYTES
+                ),
+            ));
+        }
+        if !self.ipc.root.is_empty() && !Path::new(&self.ipc.root).is_absolute() {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{:?} is relative: give an absolute path (or none for iceoryx2's default)",
+                    crate::excerpt::cut(&self.ipc.root, 80)
+                ),
             ));
         }
         Ok(())

@@ -67,7 +67,16 @@
 //!
 //! ## Permissions
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
-//! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
+//! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
+//! it, README "Deployment and permissions"). A client without access is told so
+//! ([`ipc::IpcSetupError::PermissionDenied`]).
+//!
+//! ## The start's checks
+//! [`preflight`] is every check of the start short of opening the device; `stampd
+//! --check-config` runs it and [`run`] runs it first, so the two refuse the same
+//! configurations with the same message (test `config_errors`). [`run`] then creates the
+//! iceoryx2 services before it opens the device: a second daemon on the same services is
+//! refused without touching the device the first one drives. Real time needs `LimitRTPRIO` and
 //! `LimitMEMLOCK` (or root); without them the daemon says so once, runs best effort and
 //! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!
@@ -102,11 +111,13 @@ mod analog;
 pub mod config;
 mod device;
 mod events;
+mod excerpt;
 mod histogram;
 mod housekeeping;
 pub mod ipc;
 mod ipc_publisher;
 mod model;
+mod preflight;
 mod publisher;
 pub mod realtime;
 mod recorder;
@@ -129,9 +140,12 @@ pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::ipc_config;
 pub use model::LiveModel;
+pub use preflight::{
+    check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
+};
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
-pub use runner::{check_config, load_model, open_device, run, RunError, RunSummary, EVENT_QUEUE};
+pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
