@@ -81,15 +81,14 @@
 //! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!
 //! ## Example
-//! Ten cycles on the virtual device, with the in-memory publisher:
+//! Ten cycles on the virtual device (the simulated MicroGiant on a virtual clock, its default
+//! plant), with the in-memory publisher:
 //! ```
-//! use daemon::{Config, LoopSettings, MemoryPublisher, ServoLoop, VirtualDevice, VirtualTimer};
-//! use hw_sim::{DeviceConfig, MicroGiant, ScriptedPlant};
+//! use daemon::{Config, LoopSettings, MemoryPublisher, ServoLoop, VirtualTimer};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let config = Config::parse("[device]\nbackend = \"virtual\"\n", "<example>")?;
-//! let plant = ScriptedPlant::constant_velocity([1000.0, 0.0])?;
-//! let device = VirtualDevice::virtual_clock(MicroGiant::new(DeviceConfig::default())?, Box::new(plant));
+//! let device = daemon::open_device(&config)?;
 //! let mut servo = ServoLoop::new(
 //!     LoopSettings::from_config(&config),
 //!     device,
@@ -101,11 +100,22 @@
 //! }
 //! let last = servo.publisher().estimates().last().copied().unwrap_or_default();
 //! assert_eq!(last.cycle, 9);
-//! // 1000 counts/s: at 9 ms the shaft is at 9 counts.
-//! assert!((last.position - 9.0).abs() < 0.01);
+//! // The default plant turns channel 1 at 700 counts/s: at 9 ms the shaft is at 6.3 counts.
+//! assert!((last.position - 6.3).abs() < 0.01, "{}", last.position);
 //! # Ok(())
 //! # }
 //! ```
+
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+// One fact, three crates that may not depend on each other: the stamp depth of the device
+// (microgiant), of the register decoder (estimator) and of the shared-memory raw snapshot
+// (shm-schema). The daemon joins them, so it checks them at compile time.
+const _: () = assert!(
+    microgiant::STAMP_SLOTS == estimator::REGISTER_DEPTH
+        && microgiant::STAMP_SLOTS == shm_schema::STAMP_REGISTERS,
+    "the stamp depth differs between microgiant, estimator and shm-schema"
+);
 
 mod analog;
 pub mod config;

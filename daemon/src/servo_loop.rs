@@ -840,7 +840,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         self.next_cycle = cycle + 1 + missed;
-        if self.counters.cycles % u64::from(self.s.stats_every) == 0 {
+        if self
+            .counters
+            .cycles
+            .is_multiple_of(u64::from(self.s.stats_every))
+        {
             self.publish_stats();
         }
     }

@@ -207,11 +207,14 @@ fn model_file_errors_name_the_file_the_line_and_the_key() {
         e.contains(":3:") && e.contains("line_errors.offsets") && e.contains("400"),
         "{e}"
     );
-    // A table that would put transitions out of order cannot be applied.
+    // Offsets that would put transitions out of order are outside their plausible range.
     let (e, _) = model_error(&format!(
         "{head}[quadrature_phase]\noffsets = [0.6, -0.6, 0.6, -0.6]\n"
     ));
-    assert!(e.contains("line_errors") && e.contains("estimator"), "{e}");
+    assert!(
+        e.contains(":3:") && e.contains("quadrature_phase.offsets") && e.contains("neighbour"),
+        "{e}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let mut c = Config::default();
     c.model.path = Some(dir.path().join("missing.toml"));

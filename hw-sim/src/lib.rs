@@ -1,5 +1,5 @@
 //! hw-sim: a deterministic, register-level simulation of the TUeDACS/1 MicroGiant and the
-//! motor, shaft and encoders behind it (work in progress).
+//! motor, shaft and encoders behind it.
 //!
 //! # The device
 //!

@@ -60,19 +60,28 @@ impl<'l> Td<'l> {
     }
 
     fn open(&self) -> c_int {
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // library outlives `Td`.
         unsafe { (self.open)() }
     }
     fn close(&self) -> c_int {
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // library outlives `Td`.
         unsafe { (self.close)() }
     }
     fn put(&self, addr: u16, value: u16) -> c_int {
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // library outlives `Td`.
         unsafe { (self.put_word)(addr, value) }
     }
     fn set_bits(&self, addr: u16, mask: u16) -> c_int {
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // library outlives `Td`.
         unsafe { (self.set_bits_word)(addr, mask) }
     }
     fn word(&self, addr: u16) -> Result<u16, c_int> {
         let mut value = 0xDEAD;
+        // SAFETY: as above; `value` is a valid `u16` for the call to write.
         match unsafe { (self.get_word)(addr, &mut value) } {
             TD_OK => Ok(value),
             status => Err(status),
@@ -80,6 +89,7 @@ impl<'l> Td<'l> {
     }
     fn long(&self, addr: u16) -> Result<u32, c_int> {
         let mut value = 0xDEAD_BEEF;
+        // SAFETY: as above; `value` is a valid `u32` for the call to write.
         match unsafe { (self.get_long)(addr, &mut value) } {
             TD_OK => Ok(value),
             status => Err(status),
@@ -92,6 +102,7 @@ impl<'l> Td<'l> {
 
 #[test]
 fn the_c_abi_runs_the_seed_programs_sequence() {
+    // SAFETY: loading our own cdylib runs no initialisers beyond Rust's.
     let lib = unsafe { Library::new(cdylib_path().to_str().unwrap()) }.unwrap();
     let td = Td::load(&lib);
 
@@ -183,10 +194,12 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
 
     // Errors.
     assert_eq!(
+        // SAFETY: the C ABI checks the pointer and refuses null (what this tests).
         unsafe { (td.get_long)(0xB2, std::ptr::null_mut()) },
         TD_ERR_NULL_POINTER
     );
     assert_eq!(
+        // SAFETY: the C ABI checks the pointer and refuses null (what this tests).
         unsafe { (td.get_word)(0xB2, std::ptr::null_mut()) },
         TD_ERR_NULL_POINTER
     );

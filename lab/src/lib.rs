@@ -45,6 +45,8 @@
 //! # Ok::<(), lab::LabError>(())
 //! ```
 
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 pub mod analog;
 mod compare;
 mod corrections;

@@ -32,7 +32,7 @@
 //! | `quadrature_phase.offsets` | \|o\| < 0.5 counts | a transition moved by half a count meets its neighbour |
 //! | `line_errors.offsets` | \|o\| < 0.5 counts | a line moved by half a count is in the next one's place |
 //! | `delay.seconds` | \|d\| ≤ one servo cycle | a later stamp belongs to an earlier cycle |
-//! | `torsion.counts_per_volt` | \|k\| · [`FULL_SCALE_V`] ≤ cpr / 2 | the full-scale command twists the shaft by less than half a revolution |
+//! | `torsion.counts_per_volt` | \|k\| ≤ cpr counts/V | one volt of command twists the shaft by less than a revolution |
 //! | `torsion.counts_per_acceleration` | \|k\| ≤ 1 / (2π · 1 Hz)² s² | a torsional resonance below 1 Hz is not a shaft |
 //! | `torsion.counts_per_velocity` | \|k\| ≤ one servo cycle, s | a viscous twist acts as a delay |
 //! | `backlash.gap` | \|g\| ≤ cpr counts | play of more than a revolution |
@@ -96,5 +96,5 @@ pub use model::{
     MODEL_FORMAT,
 };
 pub use operating::{Drive, OperatingTracker};
-pub use plausible::{FULL_SCALE_V, MAX_BACKLASH_LAG_S, MAX_COUNTS_PER_REV, MIN_SERVO_HZ};
+pub use plausible::{MAX_BACKLASH_LAG_S, MAX_COUNTS_PER_REV, MIN_SERVO_HZ};
 pub use side_tracker::SideTracker;

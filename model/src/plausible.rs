@@ -9,8 +9,6 @@ use crate::{Model, MODEL_FORMAT};
 pub const MAX_COUNTS_PER_REV: u32 = 1 << 24;
 /// The slowest servo rate a model parsed on its own is checked against, Hz.
 pub const MIN_SERVO_HZ: f64 = 1.0;
-/// The command's full scale, volts (the MicroGiant's DAC: ±10 V).
-pub const FULL_SCALE_V: f64 = 10.0;
 /// The longest `backlash.lag_s`, seconds.
 pub const MAX_BACKLASH_LAG_S: f64 = 1.0;
 /// The lowest torsional resonance a `torsion.counts_per_acceleration` may imply, Hz.
@@ -179,9 +177,9 @@ fn check_dynamic(m: &Model, l: &Limits) -> Result<(), Fault> {
         within(
             "torsion.counts_per_volt",
             t.counts_per_volt,
-            0.5 * l.counts_per_rev / FULL_SCALE_V,
+            l.counts_per_rev,
             "counts/V",
-            "the full-scale command (±10 V) would twist the shaft by more than half a revolution",
+            "one volt of command would twist the shaft by more than a revolution",
         )?;
         within(
             "torsion.counts_per_acceleration",

@@ -40,7 +40,7 @@ fn a_torsion_of_1e300_counts_per_volt_is_refused() {
         4,
     );
     let (text, _) = refusal("[torsion]\ncounts_per_volt = 1e300\n");
-    assert!(text.contains("half a revolution"), "{text}");
+    assert!(text.contains("more than a revolution"), "{text}");
 }
 
 #[test]

@@ -99,7 +99,7 @@ mod tests {
             assert_eq!(seen & bit, 0, "{name} repeats a bit");
             seen |= bit;
         }
-        assert_eq!(seen & ESTIMATOR_FLAGS_MASK, 0x7F);
+        assert_eq!(seen & ESTIMATOR_FLAGS_MASK, 0x7F | FLAG_CORRECTION_CLAMPED);
         assert_eq!(ESTIMATOR_FLAGS_MASK | DAEMON_FLAGS_MASK, u32::MAX);
         assert_eq!(ESTIMATOR_FLAGS_MASK & DAEMON_FLAGS_MASK, 0);
     }

@@ -28,19 +28,3 @@ pub enum DeviceError {
     #[error("vendor library unavailable")]
     Unavailable,
 }
-
-impl From<hw_sim::DeviceError> for DeviceError {
-    fn from(e: hw_sim::DeviceError) -> Self {
-        use hw_sim::DeviceError as E;
-        match e {
-            E::TransferFailed => DeviceError::Transfer,
-            E::Disconnected => DeviceError::Disconnected,
-            E::UnknownAddress { addr }
-            | E::Misaligned { addr, .. }
-            | E::ReadOnly { addr }
-            | E::WriteOnly { addr }
-            | E::InvalidValue { addr, .. } => DeviceError::Register { addr },
-            E::NoSuchChannel { .. } => DeviceError::Register { addr: 0 },
-        }
-    }
-}

@@ -105,3 +105,20 @@ impl VirtualTime for VirtualClock {
 impl VirtualTime for MonotonicClock {
     fn set(&mut self, _t_s: f64) {}
 }
+
+/// The simulator's register errors as the daemon's device errors.
+impl From<hw_sim::DeviceError> for DeviceError {
+    fn from(e: hw_sim::DeviceError) -> Self {
+        use hw_sim::DeviceError as E;
+        match e {
+            E::TransferFailed => DeviceError::Transfer,
+            E::Disconnected => DeviceError::Disconnected,
+            E::UnknownAddress { addr }
+            | E::Misaligned { addr, .. }
+            | E::ReadOnly { addr }
+            | E::WriteOnly { addr }
+            | E::InvalidValue { addr, .. } => DeviceError::Register { addr },
+            E::NoSuchChannel { .. } => DeviceError::Register { addr: 0 },
+        }
+    }
+}
