@@ -8,16 +8,72 @@
 //! estimator's fixed-size [`CalibrationTable`] (at most
 //! [`MAX_CALIBRATION_POINTS`](estimator::MAX_CALIBRATION_POINTS) points, each within ±½ line).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use estimator::{AnalogInterpolator, CalibrationTable, MAX_CALIBRATION_POINTS};
+use estimator::{AnalogInterpolator, CalibrationTable, EstimatorError, MAX_CALIBRATION_POINTS};
+use model::ModelError;
 
 use crate::config::Config;
 
-/// Why the analog interpolator could not be set up (the message names the file or key).
+/// Why the analog interpolator could not be set up (the message names the file or key; the
+/// variants say what is wrong, with the values).
 #[derive(Debug, thiserror::Error)]
-#[error("analog.calibration: {0}")]
-pub struct AnalogSetupError(String);
+pub enum AnalogSetupError {
+    /// The table file cannot be read or parsed, or a value in it is wrong.
+    #[error("analog.calibration: {0}")]
+    Table(ModelError),
+    /// The table is for another encoder.
+    #[error(
+        "analog.calibration: {}: the table is for an encoder of {table} lines, but {key} gives {lines}",
+        path.display()
+    )]
+    Lines {
+        /// The table file.
+        path: PathBuf,
+        /// The table's `lines`.
+        table: u32,
+        /// The configuration key holding the encoder's resolution.
+        key: String,
+        /// The encoder's lines from that key.
+        lines: u32,
+    },
+    /// More points than the loop's fixed-size table holds.
+    #[error(
+        "analog.calibration: {}: {points} points, more than the {MAX_CALIBRATION_POINTS} the loop holds",
+        path.display()
+    )]
+    TooManyPoints {
+        /// The table file.
+        path: PathBuf,
+        /// The table's points.
+        points: usize,
+    },
+    /// A correction of more than half a line.
+    #[error(
+        "analog.calibration: {}: point {index} is {value} lines; a correction of more than half a \
+         line cannot be told from the next line",
+        path.display()
+    )]
+    PointTooLarge {
+        /// The table file.
+        path: PathBuf,
+        /// The point's index.
+        index: usize,
+        /// Its value, lines.
+        value: f64,
+    },
+    /// The estimator refuses the table.
+    #[error("analog.calibration: {}: {reason}", path.display())]
+    Refused {
+        /// The table file.
+        path: PathBuf,
+        /// The estimator's reason.
+        reason: EstimatorError,
+    },
+    /// The estimator refuses the `[analog]` settings.
+    #[error("analog.calibration: [analog]: {0}")]
+    Settings(EstimatorError),
+}
 
 /// The interpolator `[analog]` describes, with its calibration table loaded; `None` when
 /// the section is not enabled.
@@ -35,7 +91,7 @@ pub fn load_analog(config: &Config) -> Result<Option<AnalogInterpolator>, Analog
     };
     AnalogInterpolator::new(a.interpolator_config(), table)
         .map(Some)
-        .map_err(|e| AnalogSetupError(format!("[analog]: {e}")))
+        .map_err(AnalogSetupError::Settings)
 }
 
 /// Reads the table file at `path` for an encoder of `lines` lines (`key` holds its
@@ -45,25 +101,28 @@ pub fn load_table(
     lines: u32,
     key: &str,
 ) -> Result<CalibrationTable, AnalogSetupError> {
-    let t = model::Table::load(path).map_err(|e| AnalogSetupError(e.to_string()))?;
-    let at = path.display();
+    let t = model::Table::load(path).map_err(AnalogSetupError::Table)?;
+    let path = path.to_path_buf();
     if t.lines != lines {
-        return Err(AnalogSetupError(format!(
-            "{at}: the table is for an encoder of {} lines, but {key} gives {lines}",
-            t.lines
-        )));
+        return Err(AnalogSetupError::Lines {
+            path,
+            table: t.lines,
+            key: key.to_string(),
+            lines,
+        });
     }
     if t.points.len() > MAX_CALIBRATION_POINTS {
-        return Err(AnalogSetupError(format!(
-            "{at}: {} points, more than the {MAX_CALIBRATION_POINTS} the loop holds",
-            t.points.len()
-        )));
+        return Err(AnalogSetupError::TooManyPoints {
+            path,
+            points: t.points.len(),
+        });
     }
-    if let Some((k, v)) = t.points.iter().enumerate().find(|(_, v)| v.abs() > 0.5) {
-        return Err(AnalogSetupError(format!(
-            "{at}: point {k} is {v} lines; a correction of more than half a line cannot be told \
-             from the next line"
-        )));
+    if let Some((index, value)) = t.points.iter().enumerate().find(|(_, v)| v.abs() > 0.5) {
+        return Err(AnalogSetupError::PointTooLarge {
+            path,
+            index,
+            value: *value,
+        });
     }
-    CalibrationTable::new(&t.points).map_err(|e| AnalogSetupError(format!("{at}: {e}")))
+    CalibrationTable::new(&t.points).map_err(|reason| AnalogSetupError::Refused { path, reason })
 }

@@ -164,12 +164,8 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         config.servo.rate_hz
     );
     let ipc = daemon::ipc_config(&config);
-    let summary = daemon::run(
-        &config,
-        || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
-        stop,
-    )
-    .map_err(|e| in_file(cli.config.as_deref(), e))?;
+    let summary = daemon::run(&config, || DaemonPorts::new(&ipc), stop)
+        .map_err(|e| in_file(cli.config.as_deref(), e))?;
     let dac = summary
         .final_dac
         .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;

@@ -64,8 +64,8 @@ pub enum RunError {
     #[error(transparent)]
     Realtime(#[from] realtime::RealtimeRequired),
     /// The publisher could not be created.
-    #[error("ipc: {0}")]
-    Publisher(String),
+    #[error("ipc")]
+    Publisher(#[source] Box<dyn std::error::Error + Send + Sync>),
     /// A thread could not be started, or a file written.
     #[error("{0}")]
     Io(String),
@@ -107,14 +107,15 @@ impl Timer for Box<dyn Timer + Send> {
 /// Runs the daemon until `stop` is set (or `loop.max_cycles`): opens the device, starts
 /// housekeeping, runs the loop on a thread of its own with the real-time set-up, and sets
 /// the DAC to 0 V at the end. The publisher is made on the loop thread by `make_publisher`.
-pub fn run<P, F>(
+pub fn run<P, F, E>(
     config: &Config,
     make_publisher: F,
     stop: &AtomicBool,
 ) -> Result<RunSummary, RunError>
 where
     P: Publisher,
-    F: FnOnce() -> Result<P, String> + Send,
+    F: FnOnce() -> Result<P, E> + Send,
+    E: Into<Box<dyn std::error::Error + Send + Sync>>,
 {
     // Every check first (the same function as `--check-config`): a bad file must not
     // leave a device opened.
@@ -171,7 +172,7 @@ where
                 };
                 // The services before the device: a second daemon on the same services is
                 // refused here, before it opens (and resets) the device the first one drives.
-                let publisher = make_publisher().map_err(RunError::Publisher)?;
+                let publisher = make_publisher().map_err(|e| RunError::Publisher(e.into()))?;
                 let device = device.open()?;
                 let mut servo = ServoLoop::new(settings, device, publisher, timer)?
                     .with_events(tx)

@@ -298,11 +298,7 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     let ipc = daemon::ipc_config(&config);
     let summary = std::thread::scope(|scope| -> anyhow::Result<RunSummary> {
         let daemon = scope.spawn(|| {
-            let r = daemon::run(
-                &config,
-                || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
-                &stop,
-            );
+            let r = daemon::run(&config, || DaemonPorts::new(&ipc), &stop);
             // Whatever happened, the monitor must not wait for a daemon that is gone.
             stop.store(true, Ordering::SeqCst);
             r
