@@ -130,7 +130,12 @@ pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
     };
     check_file("model.path", path)?;
     let (counts_per_rev, key) = config.estimated_counts_per_rev();
-    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
+    Ok(Some(LiveModel::load(
+        path,
+        counts_per_rev,
+        config.servo.rate_hz,
+        key,
+    )?))
 }
 
 fn invalid(key: &'static str, reason: String) -> RunError {
