@@ -92,20 +92,28 @@
 //!
 //! ## Permissions
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
-//! (`deploy/stampd.service` runs as `stampd`). Real time needs `LimitRTPRIO` and
+//! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
+//! it, README "Deployment and permissions"). A client without access is told so
+//! ([`ipc::IpcSetupError::PermissionDenied`]).
+//!
+//! ## The start's checks
+//! [`preflight`] is every check of the start short of opening the device; `stampd
+//! --check-config` runs it and [`run`] runs it first, so the two refuse the same
+//! configurations with the same message (test `config_errors`). [`run`] then creates the
+//! iceoryx2 services before it opens the device: a second daemon on the same services is
+//! refused without touching the device the first one drives. Real time needs `LimitRTPRIO` and
 //! `LimitMEMLOCK` (or root); without them the daemon says so once, runs best effort and
 //! flags every sample [`FLAG_RT_NOT_OBTAINED`], unless `--require-rt` makes that an error.
 //!
 //! ## Example
-//! Ten cycles on the virtual device, with the in-memory publisher:
+//! Ten cycles on the virtual device (the simulated MicroGiant on a virtual clock, its default
+//! plant), with the in-memory publisher:
 //! ```
-//! use daemon::{Config, LoopSettings, MemoryPublisher, ServoLoop, VirtualDevice, VirtualTimer};
-//! use hw_sim::{DeviceConfig, MicroGiant, ScriptedPlant};
+//! use daemon::{Config, LoopSettings, MemoryPublisher, ServoLoop, VirtualTimer};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let config = Config::parse("[device]\nbackend = \"virtual\"\n", "<example>")?;
-//! let plant = ScriptedPlant::constant_velocity([1000.0, 0.0])?;
-//! let device = VirtualDevice::virtual_clock(MicroGiant::new(DeviceConfig::default())?, Box::new(plant));
+//! let device = daemon::open_device(&config)?;
 //! let mut servo = ServoLoop::new(
 //!     LoopSettings::from_config(&config),
 //!     device,
@@ -117,11 +125,22 @@
 //! }
 //! let last = servo.publisher().estimates().last().copied().unwrap_or_default();
 //! assert_eq!(last.cycle, 9);
-//! // 1000 counts/s: at 9 ms the shaft is at 9 counts.
-//! assert!((last.position - 9.0).abs() < 0.01);
+//! // The default plant turns channel 1 at 700 counts/s: at 9 ms the shaft is at 6.3 counts.
+//! assert!((last.position - 6.3).abs() < 0.01, "{}", last.position);
 //! # Ok(())
 //! # }
 //! ```
+
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+// One fact, three crates that may not depend on each other: the stamp depth of the device
+// (microgiant), of the register decoder (estimator) and of the shared-memory raw snapshot
+// (shm-schema). The daemon joins them, so it checks them at compile time.
+const _: () = assert!(
+    microgiant::STAMP_SLOTS == estimator::REGISTER_DEPTH
+        && microgiant::STAMP_SLOTS == shm_schema::STAMP_REGISTERS,
+    "the stamp depth differs between microgiant, estimator and shm-schema"
+);
 
 mod analog;
 mod command_watchdog;
@@ -156,7 +175,7 @@ pub use device::{
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-pub use ipc_publisher::ipc_config;
+pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,

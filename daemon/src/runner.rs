@@ -64,8 +64,8 @@ pub enum RunError {
     #[error(transparent)]
     Realtime(#[from] realtime::RealtimeRequired),
     /// The publisher could not be created.
-    #[error("ipc: {0}")]
-    Publisher(String),
+    #[error("ipc")]
+    Publisher(#[source] Box<dyn std::error::Error + Send + Sync>),
     /// A thread could not be started, or a file written.
     #[error("{0}")]
     Io(String),
@@ -110,14 +110,15 @@ impl Timer for Box<dyn Timer + Send> {
 /// Runs the daemon until `stop` is set (or `loop.max_cycles`): opens the device, starts
 /// housekeeping, runs the loop on a thread of its own with the real-time set-up, and sets
 /// the DAC to 0 V at the end. The publisher is made on the loop thread by `make_publisher`.
-pub fn run<P, F>(
+pub fn run<P, F, E>(
     config: &Config,
     make_publisher: F,
     stop: &AtomicBool,
 ) -> Result<RunSummary, RunError>
 where
     P: Publisher,
-    F: FnOnce() -> Result<P, String> + Send,
+    F: FnOnce() -> Result<P, E> + Send,
+    E: Into<Box<dyn std::error::Error + Send + Sync>>,
 {
     // Every check first (the same function as `--check-config`): a bad file must not
     // leave a device opened.
@@ -128,6 +129,7 @@ where
     } = preflight(config)?;
     let is_virtual = device.is_virtual();
     let settings = LoopSettings::from_config(config);
+    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
     let recorder = match &config.record.dir {
         Some(dir) => Some(
             Recorder::create(dir, config, config.device.backend != Backend::Vendor)
@@ -135,7 +137,6 @@ where
         ),
         None => None,
     };
-    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
     let setup = HousekeepingSetup {
         notifier,
         watchdog: sd_notify::watchdog_interval(),
@@ -153,6 +154,7 @@ where
             .name("stampd-loop".into())
             .stack_size(stack_bytes)
             .spawn_scoped(scope, move || {
+                let mut pending = PendingSetup(Some(setup));
                 // Back to back on the virtual clock, SCHED_FIFO would take a CPU from
                 // everything else for the whole run: the virtual backend runs without it.
                 let report = if is_virtual {
@@ -174,7 +176,7 @@ where
                 };
                 // The services before the device: a second daemon on the same services is
                 // refused here, before it opens (and resets) the device the first one drives.
-                let publisher = make_publisher().map_err(RunError::Publisher)?;
+                let publisher = make_publisher().map_err(|e| RunError::Publisher(e.into()))?;
                 let device = device.open()?;
                 let mut servo = ServoLoop::new(settings, device, publisher, timer)?
                     .with_events(tx)
@@ -190,6 +192,10 @@ where
                     );
                     servo = servo.with_analog(analog);
                 }
+                let setup = pending
+                    .0
+                    .take()
+                    .ok_or_else(|| RunError::Io("housekeeping set-up already taken".into()))?;
                 let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
                     .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
                 servo.run(stop);
@@ -215,6 +221,20 @@ where
             .join()
             .unwrap_or_else(|_| Err(RunError::Io("the loop thread panicked".into())))
     })
+}
+
+/// The housekeeping set-up until the loop starts: a start that fails before removes the
+/// recording it created (a retry would otherwise be refused by the directory it left).
+struct PendingSetup(Option<HousekeepingSetup>);
+
+impl Drop for PendingSetup {
+    fn drop(&mut self) {
+        if let Some(rec) = self.0.take().and_then(|s| s.recorder) {
+            if let Err(e) = rec.discard() {
+                tracing::warn!("removing the recording of a failed start: {e}");
+            }
+        }
+    }
 }
 
 /// Checks a configuration file without starting: [`Config::load`], then [`preflight`], the

@@ -114,11 +114,11 @@ impl LoopSettings {
             sync: c.servo.sync && c.device.backend == Backend::Virtual,
             sync_timeout: Duration::from_millis(u64::from(c.servo.sync_timeout_ms)),
             fit: FitConfig {
+                adaptive: c.estimator.adaptive,
                 order: c.estimator.order,
                 stamps: c.estimator.stamps,
                 clock_hz: c.estimator.clock_hz,
                 mode,
-                adaptive: false,
             },
             estimate_channel,
             reference_channel: (ch.reference > 0).then(|| usize::from(ch.reference - 1)),
@@ -215,7 +215,7 @@ pub struct ServoLoop<D, P, T> {
     model: Option<ModelState>,
     // Boxed: the calibration table is a fixed array of 8 KiB.
     analog: Option<Box<AnalogInterpolator>>,
-    estimator: TimeStampEstimator<REGISTER_DEPTH>,
+    estimator: TimeStampEstimator<{ estimator::MAX_STAMPS }>,
     decoders: [RegisterDecoder; 2],
     snapshot: Snapshot,
     start_ns: u64,
@@ -249,7 +249,8 @@ pub struct ServoLoop<D, P, T> {
     latency_sum_ns: u64,
     compute_sum_ns: u64,
     wake_histogram: [u64; LATENCY_BUCKETS],
-    record_new: ([Transition; REGISTER_DEPTH], u8),
+    /// Simulated backends, with file output: the true positions read right at the freeze.
+    freeze_truth: Option<[f64; 2]>,
 }
 
 impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
@@ -329,7 +330,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             latency_sum_ns: 0,
             compute_sum_ns: 0,
             wake_histogram: [0; LATENCY_BUCKETS],
-            record_new: Default::default(),
+            freeze_truth: None,
         })
     }
 
@@ -665,7 +666,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// Freezes and reads the device; on failure the link goes down.
     fn freeze(&mut self, cycle: u64, flags: &mut u32) -> bool {
         self.freeze_ns = self.timer.now_ns();
-        match self.device.freeze_read(&mut self.snapshot) {
+        let result = self.device.freeze_read(&mut self.snapshot);
+        if self.s.record_cycles {
+            // The truth of this freeze, not of some later instant (the sim runs on).
+            self.freeze_truth = self.device.truth();
+        }
+        match result {
             Ok(()) => true,
             Err(error) => {
                 self.device_failed(cycle, error, flags);
@@ -779,9 +785,6 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.raw_freeze_ticks = freeze_ticks;
         let e = self.checked_estimate(cycle, freeze_ticks, count, volts, flags);
         self.last_position = e.position;
-        if self.s.record_cycles {
-            self.record_new = (new, n as u8);
-        }
         let mut sample = EstimateSample {
             cycle,
             freeze_ticks,
@@ -966,9 +969,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
         self.sequence += 1;
         self.last_published_cycle = Some(cycle);
-        if device_ok {
-            let raw = self.raw_snapshot(cycle, sample);
-            if self.publisher.publish_raw(&raw).is_err() {
+        let raw = device_ok.then(|| self.raw_snapshot(cycle, sample));
+        if let Some(raw) = &raw {
+            if self.publisher.publish_raw(raw).is_err() {
                 self.counters.publish_errors += 1;
             }
             self.raw_sequence += 1;
@@ -981,13 +984,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         if self.s.record_cycles {
-            let (transitions, new_transitions) = core::mem::take(&mut self.record_new);
             let record = CycleRecord {
                 sample: *sample,
-                transitions,
-                new_transitions,
-                truth: self.device.truth(),
-                adc: self.analog.is_some().then_some(self.snapshot.adc),
+                raw,
+                truth: self.freeze_truth.filter(|_| device_ok),
             };
             send(&self.events, &mut self.counters, Event::Cycle(record));
         }

@@ -15,6 +15,7 @@
 //! | `stats` | publish-subscribe | [`Stats`] | the daemon, every N cycles |
 //! | `command` | publish-subscribe | [`Command`] | one controller at a time |
 //! | `estimate-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate |
+//! | `units` | publish-subscribe (history 1) | [`Units`] | the daemon, once at start |
 //!
 //! [`service_name`] builds the names; the prefix is `stampd/<device>`, [`DEFAULT_PREFIX`]
 //! for the simulated device. The quality-of-service settings (buffer sizes, overflow) belong
@@ -78,6 +79,7 @@ mod flags;
 mod raw_snapshot;
 mod service;
 mod stats;
+mod units;
 
 pub use analog_flags::{
     ANALOG_BAD_RADIUS, ANALOG_DEAD_CHANNEL, ANALOG_DISAGREES_WITH_COUNT, ANALOG_FLAG_NAMES,
@@ -87,10 +89,10 @@ pub use command::Command;
 pub use estimate_sample::{EstimateSample, SampleQuality, NO_AGE, NO_CYCLE};
 pub use flags::{
     COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, ESTIMATOR_FLAGS_MASK, FLAG_CLAMPED,
-    FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_DIRECTION_GUESSED,
-    FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_LOST_TRANSITIONS, FLAG_NAMES, FLAG_NOT_FINITE,
-    FLAG_NO_CONTROLLER, FLAG_NO_STAMPS, FLAG_NO_VELOCITY, FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED,
-    FLAG_REDUCED_ORDER, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_TIME_STUCK,
+    FLAG_CORRECTION_CLAMPED, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
+    FLAG_DIRECTION_GUESSED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_LOST_TRANSITIONS, FLAG_NAMES,
+    FLAG_NOT_FINITE, FLAG_NO_CONTROLLER, FLAG_NO_STAMPS, FLAG_NO_VELOCITY, FLAG_OUTPUT_CLAMPED,
+    FLAG_PREDICTED, FLAG_REDUCED_ORDER, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_TIME_STUCK,
     FLAG_VELOCITY_BOUNDED, FLAG_WATCHDOG_TRIPPED,
 };
 pub use iceoryx2::prelude::ZeroCopySend;
@@ -100,3 +102,4 @@ pub use raw_snapshot::{
 };
 pub use service::{service_name, Service, DEFAULT_PREFIX, EVENT_NEW_ESTIMATE};
 pub use stats::{latency_bucket, latency_bucket_lower_ns, Stats, LATENCY_BUCKETS};
+pub use units::{InvalidUnitsName, Units, UNITS_NAME_LEN};

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command as Process;
 
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
 };
 
 /// Size of the field a projection points at.
@@ -173,6 +173,7 @@ fn report() -> Report {
         "stampd_command_t",
         [sequence, cycle_answered, volts, flags, _reserved]
     );
+    layout!(&mut r, Units, "stampd_units_t", [per_count, offset, name]);
     r
 }
 
@@ -260,8 +261,12 @@ fn header_compiles_as_cpp_too() {
 
 #[test]
 fn header_constants_match_rust() {
-    let checks: [(&str, u64); 14] = [
+    let checks: [(&str, u64); 15] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
+        (
+            "STAMPD_FLAG_CORRECTION_CLAMPED",
+            shm_schema::FLAG_CORRECTION_CLAMPED.into(),
+        ),
         (
             "STAMPD_FLAG_NO_VELOCITY",
             shm_schema::FLAG_NO_VELOCITY.into(),

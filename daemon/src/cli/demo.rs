@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use daemon::ipc::{ClientRole, DaemonPorts};
+use daemon::ipc::ClientRole;
 use daemon::{Backend, Config, RunSummary, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use recording::Recording;
 
@@ -296,14 +296,9 @@ pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
         connect_timeout: 10.0,
     };
     let stop = AtomicBool::new(false);
-    let ipc = daemon::ipc_config(&config);
     let summary = std::thread::scope(|scope| -> anyhow::Result<RunSummary> {
         let daemon = scope.spawn(|| {
-            let r = daemon::run(
-                &config,
-                || DaemonPorts::new(&ipc).map_err(|e| e.to_string()),
-                &stop,
-            );
+            let r = daemon::run(&config, || daemon::open_ports(&config), &stop);
             // Whatever happened, the monitor must not wait for a daemon that is gone.
             stop.store(true, Ordering::SeqCst);
             r

@@ -22,9 +22,9 @@ mod pid_law;
 mod pid_supervisor;
 mod setpoint;
 mod signals;
-mod snapshot_decoder;
 mod status;
 mod tracking;
+mod units;
 
 /// stampctl: clients of a running stampd.
 #[derive(Debug, Parser)]
