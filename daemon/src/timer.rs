@@ -72,7 +72,7 @@ impl Timer for MonotonicTimer {
         monotonic_ns()
     }
 
-    /// Sleeps a short step (at most [`PAUSE_NS`]) instead of spinning: the controller the
+    /// Sleeps a short step (at most `PAUSE_NS`, 10 µs) instead of spinning: the controller the
     /// loop waits for may share this CPU, and a SCHED_FIFO loop spinning would keep it from
     /// running until the command deadline.
     fn pause(&mut self, until_ns: u64) {

@@ -2,9 +2,9 @@
 //! the loop through the daemon's DAC.
 //!
 //! Safe out of the box: without gains it identifies the plant from a short, bounded pulse
-//! pair ([`pid_identify`](crate::pid_identify)) and derives gains stable on it (position
+//! pair (the [`pid_identify`] module) and derives gains stable on it (position
 //! mode; velocity mode requires gains), refusing a plant the command does not move. A
-//! supervisor ([`pid_supervisor`](crate::pid_supervisor)) stops with 0 V and says why when
+//! supervisor ([`Supervisor`]) stops with 0 V and says why when
 //! the error grows past a bound, the output stays saturated, or the plant does not respond.
 
 use std::time::{Duration, Instant};
@@ -96,7 +96,7 @@ pub struct PidArgs {
     /// Position setpoints are absolute counts, not relative to the starting position.
     #[arg(long)]
     absolute: bool,
-    /// --offset, --amplitude and --slope are in the daemon's units (its [units]: mm,
+    /// --offset, --amplitude and --slope are in the daemon's units (its \[units\]: mm,
     /// deg, ...), not counts; gains and the summary stay in counts.
     #[arg(long)]
     in_units: bool,
