@@ -397,7 +397,8 @@ fn recordings_carry_the_adc_samples_for_stamp_lab() {
         servo.run_cycle();
         while let Ok(e) = rx.try_recv() {
             if let daemon::Event::Cycle(r) = e {
-                adc.push(r.adc.unwrap());
+                let raw = r.raw.unwrap();
+                adc.push([raw.adc_raw[0], raw.adc_raw[1]]);
                 recorder.write(&r).unwrap();
             }
         }
