@@ -5,11 +5,12 @@ use serde::Serialize;
 
 use crate::data::{Data, Edges};
 use crate::freeze::{self, FreezeTiming};
+use crate::Coverage;
 use crate::Model;
 
 /// The residual of every transition under a model: measured position minus the reference
-/// minus the model's prediction, with the constant offset refitted (the counters' alignment
-/// is arbitrary in every recording).
+/// minus the model's prediction, with the constant offset refitted per stretch between losses
+/// (the counters' alignment is arbitrary in every recording, and a reconnect restarts it).
 pub fn residuals(data: &Data, model: &Model) -> Vec<f64> {
     let d = &data.edges;
     let cpr = data.counts_per_rev;
@@ -20,8 +21,16 @@ pub fn residuals(data: &Data, model: &Model) -> Vec<f64> {
                 - model.dynamic_residual(d.velocity[i], d.command[i], d.acceleration[i], d.side[i])
         })
         .collect();
-    let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;
-    r.iter_mut().for_each(|v| *v -= mean);
+    let stretches = d.segment.last().map_or(0, |s| s + 1);
+    let mut sum = vec![(0.0, 0usize); stretches];
+    for (v, s) in r.iter().zip(&d.segment) {
+        sum[*s].0 += v;
+        sum[*s].1 += 1;
+    }
+    for (v, s) in r.iter_mut().zip(&d.segment) {
+        let (total, n) = sum[*s];
+        *v -= total / n.max(1) as f64;
+    }
     r
 }
 
@@ -108,6 +117,8 @@ pub struct Comparison {
     pub worst_segments: Vec<Segment>,
     /// Freeze timing against the model's clock.
     pub freeze: FreezeTiming,
+    /// What of the recording was analysed: gaps, cycles, seconds.
+    pub coverage: Coverage,
 }
 
 const TIME_BINS: usize = 20;
@@ -171,6 +182,7 @@ pub fn compare(data: &Data, model: &Model) -> Comparison {
             data.meta.clock_hz,
             model.clock_drift.map(|c| c.ppm).unwrap_or(0.0),
         ),
+        coverage: data.coverage.clone(),
     }
 }
 
@@ -303,6 +315,12 @@ impl Comparison {
             self.max,
             self.noise_floor
         );
+        s += &self.coverage.line();
+        s.push('\n');
+        if let Some(w) = self.coverage.warning() {
+            s += &w;
+            s.push('\n');
+        }
         s += &format!(
             "freeze timing: clock measured {:+.3} ppm, model {:+.3} ppm, rms {:.2} ticks\n",
             self.freeze.measured_ppm, self.freeze.model_ppm, self.freeze.rms_ticks

@@ -4,6 +4,7 @@
 use ::model::SideTracker;
 use recording::Recording;
 
+use crate::coverage::{self, Coverage};
 use crate::LabError;
 
 /// Where the reference position comes from.
@@ -57,6 +58,10 @@ pub struct Edges {
     pub near_reversal: Vec<bool>,
     /// Index (into [`Cycles`]) of the transition's cycle: the last freeze at or before it.
     pub cycle: Vec<usize>,
+    /// Stretch of the recording between losses: it changes after lost channel-1 transitions
+    /// and after a stretch without reference, and nothing is fitted across a change (each
+    /// stretch gets its own counter alignment).
+    pub segment: Vec<usize>,
 }
 
 impl Edges {
@@ -118,6 +123,11 @@ pub struct Data {
     pub side_lag_s: f64,
     /// The side of the play per cycle before the lag, ±1 (see [`Edges::side`]).
     pub drive_side: Vec<f64>,
+    /// What of the recording could be analysed (gaps, cycles, seconds).
+    pub coverage: Coverage,
+    /// Tick intervals where the reference is unknown (a long loss of channel 2): nothing
+    /// inside them is scored.
+    pub reference_breaks: Vec<(u64, u64)>,
 }
 
 /// Time over which the reference velocity is differenced, s.
@@ -184,7 +194,9 @@ impl Data {
     ) -> Result<Data, LabError> {
         let meta = rec.meta.clone();
         let has_command = crate::data::has_command(rec);
-        let mut edges = edges(rec, kind, ch2_edges, &cycles);
+        let breaks = coverage::reference_breaks(rec);
+        let mut edges = edges(rec, kind, ch2_edges, &cycles, &breaks);
+        align_segments(&mut edges);
         let drive_side = sides(&cycles, has_command);
         let lag = best_lag(&edges, &drive_side, rec.meta.servo_hz);
         for i in 0..edges.len() {
@@ -206,7 +218,14 @@ impl Data {
             reference_step: ratio,
             side_lag_s: lag as f64 / rec.meta.servo_hz,
             drive_side,
+            coverage: coverage::coverage(rec, &breaks),
+            reference_breaks: breaks,
         })
+    }
+
+    /// Whether the reference is known at tick `t` (outside every reference break).
+    pub fn reference_known(&self, t: u64) -> bool {
+        !coverage::in_break(&self.reference_breaks, t)
     }
 
     /// True seconds per device tick, from the freeze times and the nominal servo rate.
@@ -309,7 +328,13 @@ fn derivative(tick: &[u64], x: &[f64], w: usize, spt: f64) -> Vec<f64> {
         .collect()
 }
 
-fn edges(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], cycles: &Cycles) -> Edges {
+fn edges(
+    rec: &Recording,
+    kind: ReferenceKind,
+    ch2: &[(u64, f64)],
+    cycles: &Cycles,
+    breaks: &[(u64, u64)],
+) -> Edges {
     let cpr = rec.meta.ch1.counts_per_rev;
     let t0 = cycles.tick[0];
     let clock = rec.meta.clock_hz;
@@ -326,7 +351,18 @@ fn edges(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], cycles: &Cycl
     let reversals = reversal_mask(cycles, rec.meta.servo_hz);
     let mut out = Edges::default();
     let mut k = 0usize;
-    for p in rec.edge_positions(1) {
+    let (mut segment, mut in_break) = (0usize, false);
+    let gaps = rec.edges_of(1).map(|e| e.gap);
+    for (p, gap) in rec.edge_positions(1).into_iter().zip(gaps) {
+        // Nothing is fitted across lost transitions or a stretch without reference.
+        let unknown = coverage::in_break(breaks, p.t);
+        if gap || (unknown && !in_break) {
+            segment += 1;
+        }
+        in_break = unknown;
+        if unknown {
+            continue;
+        }
         let Some(pos) = p.position else { continue };
         let Some(x) = reference.at(p.t) else { continue };
         if p.t < t0 {
@@ -355,11 +391,33 @@ fn edges(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], cycles: &Cycl
         out.command.push(cycles.command[k]);
         out.side.push(0.0);
         out.cycle.push(k);
+        out.segment.push(segment);
         out.sin.push(theta.sin());
         out.cos.push(theta.cos());
         out.near_reversal.push(reversals[k]);
     }
     out
+}
+
+/// Gives every stretch between losses the first one's counter alignment: after lost
+/// transitions (a reconnect restarts the counters) the offset between channel 1 and the
+/// reference is new, so each stretch's mean residual is moved onto the first's. Every fit
+/// then sees one alignment instead of a step at the gap.
+fn align_segments(e: &mut Edges) {
+    let n = e.segment.last().map_or(0, |s| s + 1);
+    if n < 2 {
+        return;
+    }
+    let mut sum = vec![(0.0, 0usize); n];
+    for i in 0..e.len() {
+        let s = &mut sum[e.segment[i]];
+        s.0 += e.residual(i);
+        s.1 += 1;
+    }
+    let mean: Vec<f64> = sum.iter().map(|(t, k)| t / (*k).max(1) as f64).collect();
+    for i in 0..e.len() {
+        e.reference[i] += mean[e.segment[i]] - mean[0];
+    }
 }
 
 /// The side of the play per cycle: from the command when there is one, else the velocity.

@@ -48,6 +48,7 @@
 pub mod analog;
 mod compare;
 mod corrections;
+mod coverage;
 mod data;
 mod diagnose;
 mod error;
@@ -74,6 +75,7 @@ pub use ::model::{
 };
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use corrections::{corrections, estimator_corrections};
+pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
 pub use error::LabError;

@@ -83,6 +83,8 @@ pub struct ReplaySummary {
     pub scored: usize,
     /// The effects whose corrections were applied.
     pub model: Vec<String>,
+    /// What of the recording was usable (with a reference).
+    pub coverage: Option<crate::Coverage>,
     /// Polynomial order.
     pub order: u8,
     /// Stamps in the window.
@@ -162,7 +164,9 @@ pub fn replay(
             x_est: e.position,
             v_est: e.velocity,
             a_est: e.acceleration,
-            x_ref: data.map(|d| d.cycles.reference[k]),
+            x_ref: data
+                .filter(|d| d.reference_known(c.t))
+                .map(|d| d.cycles.reference[k]),
             v_ref: data.map(|d| d.cycles.velocity[k]),
             flags: e.quality.flags.bits(),
         });
@@ -171,7 +175,9 @@ pub fn replay(
         }
     }
     progress(n, n);
-    let mut summary = score(&mut rows, model, cfg);
+    let segments = cycle_segments(rec);
+    let mut summary = score(&mut rows, &segments, model, cfg);
+    summary.coverage = data.map(|d| d.coverage.clone());
     summary.mode = match mode {
         TriggerMode::Normal => "normal".into(),
         TriggerMode::Skip(s) => format!("skip {s}"),
@@ -216,18 +222,46 @@ fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerM
     }
 }
 
-fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySummary {
+/// Per cycle, the stretch between losses it belongs to: a new one starts at the first cycle
+/// after lost channel-1 transitions (`gap = 1`), where a counter may have restarted.
+fn cycle_segments(rec: &Recording) -> Vec<usize> {
+    let mut gaps = rec.edge_gaps_of(1).map(|g| g.after.0).peekable();
+    let mut segment = 0;
+    rec.cycles
+        .iter()
+        .map(|c| {
+            while gaps.next_if(|t| *t <= c.t).is_some() {
+                segment += 1;
+            }
+            segment
+        })
+        .collect()
+}
+
+fn score(
+    rows: &mut [ReplayRow],
+    segments: &[usize],
+    model: &Model,
+    cfg: &ReplayConfig,
+) -> ReplaySummary {
     let n = rows.len();
     let idx: Vec<usize> = (SETTLE..n.saturating_sub(SETTLE))
         .filter(|k| rows[*k].x_ref.is_some())
         .collect();
-    // The counters' alignment is arbitrary: remove the constant difference of the count.
-    let align = mean(
-        idx.iter()
-            .map(|k| rows[*k].ch1 as f64 - rows[*k].x_ref.unwrap_or(0.0)),
-    );
-    for r in rows.iter_mut() {
-        r.x_ref = r.x_ref.map(|x| x + align.unwrap_or(0.0));
+    // The counters' alignment is arbitrary (and restarts with a counter): remove the
+    // constant difference of the count, per stretch between losses.
+    let stretches = segments.last().map_or(0, |s| s + 1);
+    let align: Vec<Option<f64>> = (0..stretches)
+        .map(|s| {
+            mean(
+                idx.iter()
+                    .filter(|k| segments[**k] == s)
+                    .map(|k| rows[*k].ch1 as f64 - rows[*k].x_ref.unwrap_or(0.0)),
+            )
+        })
+        .collect();
+    for (r, s) in rows.iter_mut().zip(segments) {
+        r.x_ref = r.x_ref.map(|x| x + align[*s].unwrap_or(0.0));
     }
     let err = |f: &dyn Fn(&ReplayRow) -> f64| -> Option<f64> {
         let m = mean(idx.iter().map(|k| f(&rows[*k])))?;
@@ -253,6 +287,7 @@ fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySum
         order: cfg.order,
         stamps: cfg.stamps,
         mode: String::new(),
+        coverage: None,
     }
 }
 

@@ -66,14 +66,10 @@ fn a_count_jump_names_file_and_line() {
     let path = rec.join("edges.csv");
     let text = fs::read_to_string(&path).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let k = lines
-        .iter()
-        .position(|l| l.contains(",1,") && !l.starts_with("t,"))
-        .unwrap()
-        + 3;
-    let k = (k..lines.len())
-        .find(|i| lines[*i].contains(",1,"))
-        .unwrap();
+    // Rows of channel 1 (the second cell; a count of 1 elsewhere in the row is no match).
+    let ch1 = |l: &str| l.split(',').nth(1) == Some("1");
+    let k = lines.iter().position(|l| ch1(l)).unwrap() + 3;
+    let k = (k..lines.len()).find(|i| ch1(&lines[*i])).unwrap();
     let mut cells: Vec<String> = lines[k].split(',').map(String::from).collect();
     cells[2] = (cells[2].parse::<i64>().unwrap() + 5).to_string();
     lines[k] = cells.join(",");

@@ -6,9 +6,7 @@ use std::time::{Duration, Instant};
 use recording::{
     AnalogSample, AnalogWriter, Cycle, CycleColumns, EdgeRow, Meta, RecordingError, RecordingWriter,
 };
-use shm_schema::{
-    EstimateSample, RawSnapshot, FLAG_DEVICE_RECONNECTED, FLAG_LOST_STAMPS, RAW_CHANNELS,
-};
+use shm_schema::{EstimateSample, RawSnapshot, FLAG_LOST_STAMPS, RAW_CHANNELS};
 
 use crate::{RecorderCounts, SnapshotDecoder, TimeLine};
 
@@ -56,6 +54,10 @@ pub struct SnapshotRecorder {
     last_cycle: Option<u64>,
     last_flush: Instant,
     counts: RecorderCounts,
+    /// Per recording channel: the last count written, and the largest step the format
+    /// allows to the next row without a gap (`None`: any).
+    last_count: [Option<i64>; 2],
+    max_step: [Option<u64>; 2],
 }
 
 impl SnapshotRecorder {
@@ -81,6 +83,11 @@ impl SnapshotRecorder {
             last_cycle: None,
             last_flush: Instant::now(),
             counts: RecorderCounts::default(),
+            last_count: [None, None],
+            max_step: [
+                Some(meta.ch1.max_jump()),
+                meta.ch2.and_then(|c| c.all_edges.then_some(1)),
+            ],
         })
     }
 
@@ -129,7 +136,11 @@ impl SnapshotRecorder {
         if restarted {
             self.counts.clock_restarts += 1;
         }
-        if restarted || raw.flags & FLAG_DEVICE_RECONNECTED != 0 {
+        if restarted {
+            // The registers' stamps are on the new clock: the overlap with what was seen
+            // cannot be told, so the decoder primes again and the next rows are gaps. A
+            // reconnect whose clock ran on needs nothing: the registers tell whether
+            // transitions were lost during the outage, exactly as after any missed cycle.
             self.decoder.restart();
         }
         let lost = self.write_edges(raw);
@@ -200,10 +211,23 @@ impl SnapshotRecorder {
                 continue;
             };
             let t = self.time.map(e.t);
-            let row = EdgeRow { t, ch, ..*e };
+            let i = usize::from(ch) - 1;
+            // A count that moved further than stored transitions can (a glitch, a counter
+            // that restarted) means transitions were not stored: the row says so.
+            let jumped = match (self.last_count[i], self.max_step[i]) {
+                (Some(last), Some(max)) => last.abs_diff(e.count) > max,
+                _ => false,
+            };
+            let row = EdgeRow {
+                t,
+                ch,
+                gap: e.gap || jumped,
+                ..*e
+            };
             match self.writer.write_edge(row) {
                 Ok(()) => {
                     self.counts.edges += 1;
+                    self.last_count[i] = Some(row.count);
                     if row.gap {
                         self.counts.edge_gaps[usize::from(ch) - 1] += 1;
                     }

@@ -225,8 +225,10 @@ fn report(rec_dir: &Path, summary: &RunSummary, seconds: f64, rate: f64) -> anyh
         .with_context(|| format!("reading the demo recording {}", rec_dir.display()))?;
     let mut fit = ErrorStats::default();
     let mut count = ErrorStats::default();
+    let mut unscored = 0usize;
     for c in &rec.cycles {
         let (Some(ch2), Some(x)) = (c.ch2, c.x_est) else {
+            unscored += 1;
             continue;
         };
         let reference = ch2 as f64 / REFERENCE_RATIO;
@@ -241,8 +243,13 @@ fn report(rec_dir: &Path, summary: &RunSummary, seconds: f64, rate: f64) -> anyh
         "stampd demo: {seconds} s at {rate} Hz on the simulated MicroGiant, PID controller and logger as separate processes"
     );
     println!(
-        "position error against the 5000-line reference encoder (channel 2), {} cycles, in counts of the 100-line encoder:",
-        fit.n
+        "position error against the 5000-line reference encoder (channel 2), all {} cycles of the recording{}, in counts of the 100-line encoder:",
+        fit.n,
+        if unscored > 0 {
+            format!(" with an estimate and a reference ({unscored} without)")
+        } else {
+            String::new()
+        }
     );
     println!("  {:<22} {:>10} {:>10}", "", "RMS", "max");
     println!(
@@ -277,8 +284,39 @@ fn report(rec_dir: &Path, summary: &RunSummary, seconds: f64, rate: f64) -> anyh
             "not obtained (best effort)"
         }
     );
-    println!("recording: {}", rec_dir.display());
+    print_recording(&rec, rec_dir);
     Ok(())
+}
+
+/// What the recording holds and lost, in words that agree with the table above.
+fn print_recording(rec: &Recording, rec_dir: &Path) {
+    let spanned = rec.cycles.last().map_or(0, |c| c.cycle + 1);
+    let lost_ch1 = rec
+        .cycles
+        .iter()
+        .filter(|c| c.lost.is_some_and(|l| l > 0))
+        .count();
+    println!(
+        "recording: {} ({} of {} cycles; {} cycles without a row in {} gaps: deadlines the daemon missed or device errors)",
+        rec_dir.display(),
+        rec.cycles.len(),
+        spanned,
+        rec.cycles_missing(),
+        rec.gaps.len()
+    );
+    println!(
+        "  channel 1: {} transitions, {} gaps where it lost transitions ({} cycles)",
+        rec.edges_of(1).count(),
+        rec.edge_gaps_of(1).count(),
+        lost_ch1
+    );
+    if rec.meta.ch2.is_some() {
+        println!(
+            "  channel 2: {} transitions, {} gaps: expected, the 5000-line reference outruns its five registers between freezes",
+            rec.edges_of(2).count(),
+            rec.edge_gaps_of(2).count()
+        );
+    }
 }
 
 /// Runs the demo.

@@ -156,6 +156,11 @@ fn open(
     let r = recording::Recording::read(rec).with_context(context)?;
     bar.phase("preparing", 1);
     let data = prepare(&r, reference).with_context(context)?;
+    // Every analysis says what it could use, and warns below 90 %.
+    eprintln!("{}: {}", rec.display(), data.coverage.line());
+    if let Some(w) = data.coverage.warning() {
+        eprintln!("{}: {w}", rec.display());
+    }
     bar.phase(what, 2);
     let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
     Ok((r, data, m, bar))
