@@ -3,7 +3,7 @@
 use core::time::Duration;
 use std::time::Instant;
 
-use shm_schema::{Command, EstimateSample, RawSnapshot, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Stats, Units};
 use stampd_ipc::{remove_dead_nodes, ClientPorts, ClientRole, IpcConfig};
 
 use crate::{ClientError, WaitMode};
@@ -15,7 +15,7 @@ const SWEEP_INTERVAL: Duration = Duration::from_secs(1);
 /// A connection to the stampd serving one prefix and iceoryx2 root.
 ///
 /// Per-cycle calls ([`wait`](Self::wait), [`latest`](Self::latest),
-/// [`send_command`](Self::send_command), [`stats`](Self::stats),
+/// [`answer`](Self::answer), [`send_command`](Self::send_command), [`stats`](Self::stats),
 /// [`receive_raw`](Self::receive_raw)) do not allocate, except the 48 bytes iceoryx2 0.10
 /// allocates and frees inside each sent sample's loan (see the crate docs). Not `Send`:
 /// iceoryx2's single-threaded ports stay on the thread that opened them.
@@ -26,6 +26,7 @@ pub struct Client {
     ports: Option<ClientPorts>,
     last: Option<EstimateSample>,
     stats: Option<Stats>,
+    units: Units,
     skipped: u64,
     restarts: u64,
     /// The daemon was seen gone since the last sample: the next sample is a new run.
@@ -47,6 +48,7 @@ impl Client {
             ports: Some(ports),
             last: None,
             stats: None,
+            units: Units::default(),
             skipped: 0,
             restarts: 0,
             gone_seen: false,
@@ -97,7 +99,9 @@ impl Client {
     }
 
     /// Sends a command answering the estimate of `cycle_answered` (controllers only); the
-    /// daemon applies it at the start of its next cycle and reports `cycle_answered` back in
+    /// daemon applies it at the start of its next cycle (same-cycle mode: in that cycle when
+    /// it arrives before the command deadline, see [`answer`](Self::answer)) and reports
+    /// `cycle_answered` back in
     /// [`EstimateSample::command_cycle`]. `flags`: [`COMMAND_ENABLE`](shm_schema::COMMAND_ENABLE),
     /// [`COMMAND_ZERO`](shm_schema::COMMAND_ZERO).
     pub fn send_command(
@@ -118,6 +122,17 @@ impl Client {
         Ok(())
     }
 
+    /// Answers `estimate` with `volts` (enabled): the way to write a controller's loop,
+    /// `wait` then `answer`. With the daemon's same-cycle command on, an answer sent before
+    /// the estimate's [`command_deadline_ns`](EstimateSample::command_deadline_ns) is
+    /// written to the DAC in the estimate's own cycle; a later one at the next cycle, and
+    /// the daemon counts it late. Returns whether this answer was in time (always `true` in
+    /// the next-cycle mode, where every answer is applied at the start of the next cycle).
+    pub fn answer(&mut self, estimate: &EstimateSample, volts: f64) -> Result<bool, ClientError> {
+        self.send_command(estimate.cycle, volts, shm_schema::COMMAND_ENABLE)?;
+        Ok(in_time(estimate, monotonic_ns()))
+    }
+
     /// The newest statistics the daemon published (it publishes every N cycles), `None`
     /// before the first.
     pub fn stats(&mut self) -> Result<Option<Stats>, ClientError> {
@@ -125,6 +140,17 @@ impl Client {
             self.stats = Some(stats);
         }
         Ok(self.stats)
+    }
+
+    /// The daemon's units (its `[units]` configuration): counts until they arrive, which is
+    /// right after opening (they are the service's history sample). Convert with
+    /// [`Units::position`], [`Units::counts`] and [`Units::rate`]; estimates and commands
+    /// stay in counts.
+    pub fn units(&mut self) -> Result<Units, ClientError> {
+        if let Some(units) = self.ports_mut()?.latest_units()? {
+            self.units = units;
+        }
+        Ok(self.units)
     }
 
     /// The oldest raw snapshot not received yet (loggers: open with [`ClientRole::raw`]),
@@ -252,6 +278,22 @@ impl Client {
             ClientError::DaemonGone
         }
     }
+}
+
+/// Whether an answer sent at host monotonic `now_ns` makes `estimate`'s command deadline.
+pub(crate) fn in_time(estimate: &EstimateSample, now_ns: u64) -> bool {
+    estimate.command_deadline_ns == 0 || now_ns < estimate.command_deadline_ns
+}
+
+/// `CLOCK_MONOTONIC` now, ns: the daemon's time base.
+fn monotonic_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
 
 /// Opens the ports; services that outlived their daemon (held open by other clients) count

@@ -118,6 +118,7 @@ const _: () = assert!(
 );
 
 mod analog;
+mod command_watchdog;
 pub mod config;
 mod device;
 mod events;
@@ -148,7 +149,7 @@ pub use device::{
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
-pub use ipc_publisher::ipc_config;
+pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
 pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,

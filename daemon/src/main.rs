@@ -5,7 +5,6 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
-use daemon::ipc::DaemonPorts;
 use daemon::{Backend, Config};
 
 mod cli;
@@ -163,8 +162,7 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         },
         config.servo.rate_hz
     );
-    let ipc = daemon::ipc_config(&config);
-    let summary = daemon::run(&config, || DaemonPorts::new(&ipc), stop)
+    let summary = daemon::run(&config, || daemon::open_ports(&config), stop)
         .map_err(|e| in_file(cli.config.as_deref(), e))?;
     let dac = summary
         .final_dac
