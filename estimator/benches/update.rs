@@ -1,4 +1,6 @@
-//! One update (push one transition) plus one estimate, per fit setting and baseline.
+//! One update (push one transition) plus one estimate, per fit setting, the adaptive
+//! default, and the Kalman baseline. Each transition is new, so the adaptive estimator
+//! scores all its candidates every update (its worst case).
 //!
 //! ```text
 //! cargo bench -p estimator --bench update
@@ -58,6 +60,21 @@ fn update(c: &mut Criterion) {
         };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         bench_one(c, &format!("fit order {order}, {stamps} stamps"), &mut est);
+    }
+    let mut fixed16: TimeStampEstimator<16> =
+        TimeStampEstimator::new(FitConfig::fixed(3, 5)).unwrap();
+    bench_one(c, "fit order 3, 5 stamps, history 16", &mut fixed16);
+    for window in [5u8, 16] {
+        let cfg = FitConfig {
+            stamps: window,
+            ..FitConfig::default()
+        };
+        let mut adaptive: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
+        bench_one(
+            c,
+            &format!("adaptive, up to {window} stamps"),
+            &mut adaptive,
+        );
     }
     let mut kalman = KalmanEstimator::new(KalmanConfig::default()).unwrap();
     bench_one(c, "kalman", &mut kalman);
