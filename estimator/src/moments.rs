@@ -71,6 +71,8 @@ pub(crate) struct Solution {
     pub c: [f64; MAX_TERMS],
     /// Lower Cholesky factor of the normal matrix, row-major.
     l: [[f64; MAX_TERMS]; MAX_TERMS],
+    /// `1 / l[i][i]`.
+    inv: [f64; MAX_TERMS],
     terms: usize,
     /// Sum of squared residuals (from the sums; round-off of order `yy · 1e-15`).
     pub rss: f64,
@@ -88,6 +90,7 @@ impl Solution {
             return None;
         }
         let mut l = [[0.0; MAX_TERMS]; MAX_TERMS];
+        let mut inv = [0.0; MAX_TERMS];
         for i in 0..terms {
             for j in 0..=i {
                 let mut sum = m.s[i + j];
@@ -99,14 +102,16 @@ impl Solution {
                         return None;
                     }
                     l[i][i] = sum.sqrt();
+                    inv[i] = 1.0 / l[i][i];
                 } else {
-                    l[i][j] = sum / l[j][j];
+                    l[i][j] = sum * inv[j];
                 }
             }
         }
         let mut sol = Solution {
             c: [0.0; MAX_TERMS],
             l,
+            inv,
             terms,
             rss: 0.0,
         };
@@ -116,7 +121,7 @@ impl Solution {
             for k in i + 1..terms {
                 sum -= sol.l[k][i] * z[k];
             }
-            z[i] = sum / sol.l[i][i];
+            z[i] = sum * sol.inv[i];
         }
         sol.c = z;
         let fitted: f64 = (0..terms).map(|j| sol.c[j] * m.r[j]).sum();
@@ -132,7 +137,7 @@ impl Solution {
             for k in 0..i {
                 sum -= self.l[i][k] * z[k];
             }
-            z[i] = sum / self.l[i][i];
+            z[i] = sum * self.inv[i];
         }
         z
     }

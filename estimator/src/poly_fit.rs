@@ -143,8 +143,9 @@ impl PolyFit {
     }
 }
 
-/// `(t - t_newest) / scale`, the difference taken exactly in integers.
+/// `(t - t_newest) / scale`, the difference taken exactly in integers (two's complement:
+/// exact for any two times less than 2^63 ticks apart, 14,600 years at 20 MHz).
 #[inline]
 pub(crate) fn local_time(t: u64, t_newest: u64, scale: f64) -> f64 {
-    (i128::from(t) - i128::from(t_newest)) as f64 / scale
+    t.wrapping_sub(t_newest) as i64 as f64 / scale
 }
