@@ -13,8 +13,21 @@
 //! [`StampHistory`]). A least-squares polynomial of order `m` through the newest `n` stamps
 //! ([`PolyFit`], in scaled local time so it stays exact after 10^6 s of device clock) is
 //! extrapolated to the freeze time. Then [`TimeStampEstimator`] keeps it honest: never
-//! outside the current count's cell, and no faster than the time since the last
-//! transition allows (velocity decays to zero at standstill).
+//! outside the current count's cell, no faster than the time since the last transition
+//! allows (velocity decays to zero at standstill), and at the middle of what the
+//! prediction's measured uncertainty leaves possible in the cell.
+//!
+//! By default ([`FitConfig::default`]) the order (1–3) and window (2–16 stamps) are chosen
+//! each cycle: every new stamp scores each candidate by how far its fit through the older
+//! stamps missed the new one (a one-step-ahead prediction error, which is the
+//! extrapolation the servo loop needs, noise and bias together), the position comes from
+//! the best-scored candidate and the velocity from the one with the least estimated slope
+//! error. Without edge noise that picks short windows, as the seed thesis found best
+//! (order 2 through 3); with it, long ones, as Merry et al. (2010) lengthen the observation
+//! interval to cut velocity noise. [`FitConfig::fixed`] keeps one setting. The guarantee,
+//! checked as a property on random noisy trajectories: on smooth motion that does not
+//! reverse, with edges jittered by σ counts rms, the position error stays within half a
+//! count plus 3σ. Measured against every fixed setting: docs/thesis-study.md.
 //!
 //! The baselines implement the same [`PositionEstimator`] trait, for comparison everywhere:
 //! [`CountEstimator`], [`FiniteDifference`], [`InverseTime`], [`Hostmot2`] and
@@ -51,8 +64,8 @@
 //! ```
 //! use estimator::{FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition};
 //!
-//! // Order 2 through the last 3 stamps, 20 MHz stamp clock.
-//! let mut fit: TimeStampEstimator<5> = TimeStampEstimator::new(FitConfig::default())?;
+//! // The adaptive default (orders 1-3, up to the 16 stamps kept), 20 MHz stamp clock.
+//! let mut fit: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default())?;
 //! // The shaft moves up at 10,000 counts/s: a transition every 2000 ticks.
 //! for k in 0..5u64 {
 //!     fit.push(Transition { t: 1_000_000 + 2000 * k, count: k as i64 + 1 })?;
