@@ -45,9 +45,12 @@
 //! # Ok::<(), lab::LabError>(())
 //! ```
 
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 pub mod analog;
 mod compare;
 mod corrections;
+mod coverage;
 mod data;
 mod diagnose;
 mod error;
@@ -74,6 +77,7 @@ pub use ::model::{
 };
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use corrections::{corrections, estimator_corrections};
+pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
 pub use error::LabError;
@@ -93,10 +97,15 @@ pub fn open(dir: &Path) -> Result<(recording::Recording, Data), LabError> {
     Ok((rec, data))
 }
 
-/// The model in `path`, or the ideal model; checked against the recording's resolution.
-pub fn load_model(path: Option<&Path>, counts_per_rev: u32) -> Result<Model, LabError> {
+/// The model in `path`, or the ideal model; checked against the recording's resolution
+/// (`counts_per_rev` of channel 1) and servo rate, as the daemon checks it.
+pub fn load_model(
+    path: Option<&Path>,
+    counts_per_rev: u32,
+    servo_hz: f64,
+) -> Result<Model, LabError> {
     Ok(match path {
-        Some(p) => Model::load_for(p, counts_per_rev, "the recording")?,
+        Some(p) => Model::load_for(p, counts_per_rev, servo_hz, "the recording")?,
         None => Model::default(),
     })
 }

@@ -26,6 +26,9 @@ pub const FLAG_LOST_TRANSITIONS: u32 = 1 << 4;
 pub const FLAG_DIRECTION_GUESSED: u32 = 1 << 5;
 /// Estimator: no velocity information (the plain count).
 pub const FLAG_NO_VELOCITY: u32 = 1 << 6;
+/// Estimator: the model's dynamic correction would have moved the estimate by more than its
+/// bound (or was not finite) and was clamped.
+pub const FLAG_CORRECTION_CLAMPED: u32 = 1 << 12;
 
 /// Daemon: the previous cycle overran its deadline (one or more deadlines were missed; the
 /// loop kept its phase, and the cycle numbers skip the missed ones).
@@ -52,10 +55,16 @@ pub const FLAG_DEVICE_RECONNECTED: u32 = 1 << 24;
 pub const FLAG_PREDICTED: u32 = 1 << 25;
 /// Daemon: the daemon is shutting down; this is one of its last samples and the DAC is at 0 V.
 pub const FLAG_STOPPING: u32 = 1 << 26;
+/// Daemon: the device's freeze time did not advance (a stuck system-time register); the
+/// position is the plain count and the velocity the last one estimated.
+pub const FLAG_TIME_STUCK: u32 = 1 << 27;
+/// Daemon: the estimate was not a finite number; the position is the plain count and the
+/// velocity and acceleration are 0.
+pub const FLAG_NOT_FINITE: u32 = 1 << 28;
 
 /// Every defined flag with its name (without the `FLAG_` prefix), lowest bit first: for
 /// printing flags in status lines and logs.
-pub const FLAG_NAMES: [(u32, &str); 18] = [
+pub const FLAG_NAMES: [(u32, &str); 21] = [
     (FLAG_NO_STAMPS, "NO_STAMPS"),
     (FLAG_CLAMPED, "CLAMPED"),
     (FLAG_VELOCITY_BOUNDED, "VELOCITY_BOUNDED"),
@@ -63,6 +72,7 @@ pub const FLAG_NAMES: [(u32, &str); 18] = [
     (FLAG_LOST_TRANSITIONS, "LOST_TRANSITIONS"),
     (FLAG_DIRECTION_GUESSED, "DIRECTION_GUESSED"),
     (FLAG_NO_VELOCITY, "NO_VELOCITY"),
+    (FLAG_CORRECTION_CLAMPED, "CORRECTION_CLAMPED"),
     (FLAG_DEADLINE_MISSED, "DEADLINE_MISSED"),
     (FLAG_RT_NOT_OBTAINED, "RT_NOT_OBTAINED"),
     (FLAG_WATCHDOG_TRIPPED, "WATCHDOG_TRIPPED"),
@@ -74,6 +84,8 @@ pub const FLAG_NAMES: [(u32, &str); 18] = [
     (FLAG_DEVICE_RECONNECTED, "DEVICE_RECONNECTED"),
     (FLAG_PREDICTED, "PREDICTED"),
     (FLAG_STOPPING, "STOPPING"),
+    (FLAG_TIME_STUCK, "TIME_STUCK"),
+    (FLAG_NOT_FINITE, "NOT_FINITE"),
 ];
 
 /// [`Command::flags`](crate::Command::flags): apply [`Command::volts`](crate::Command::volts).
@@ -95,7 +107,7 @@ mod tests {
             assert_eq!(seen & bit, 0, "{name} repeats a bit");
             seen |= bit;
         }
-        assert_eq!(seen & ESTIMATOR_FLAGS_MASK, 0x7F);
+        assert_eq!(seen & ESTIMATOR_FLAGS_MASK, 0x7F | FLAG_CORRECTION_CLAMPED);
         assert_eq!(ESTIMATOR_FLAGS_MASK | DAEMON_FLAGS_MASK, u32::MAX);
         assert_eq!(ESTIMATOR_FLAGS_MASK & DAEMON_FLAGS_MASK, 0);
     }
