@@ -63,7 +63,7 @@ impl CsvFile {
             return Ok(None);
         }
         let line = self.line_count() as u64 + 1;
-        let text = String::from_utf8_lossy(tail).into_owned();
+        let text = crate::error::excerpt(tail);
         let header_complete = self.bytes[..self.complete]
             .iter()
             .any(|b| !b.is_ascii_whitespace());
@@ -206,7 +206,7 @@ impl Row<'_> {
             path: self.path.to_path_buf(),
             line: self.line,
             column,
-            value: String::from_utf8_lossy(&self.record[i]).into_owned(),
+            value: crate::error::excerpt(&self.record[i]),
             expected,
         }
     }

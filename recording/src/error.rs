@@ -105,7 +105,7 @@ pub enum RecordingError {
         line: u64,
         /// The column.
         column: &'static str,
-        /// The cell's text.
+        /// The cell's text, at most [`MAX_EXCERPT_CHARS`] characters of it.
         value: String,
         /// What the column holds, e.g. "an unsigned 64-bit integer".
         expected: &'static str,
@@ -129,7 +129,7 @@ pub enum RecordingError {
         path: PathBuf,
         /// 1-based line of the incomplete row.
         line: u64,
-        /// The incomplete text.
+        /// The incomplete text, at most [`MAX_EXCERPT_CHARS`] characters of it.
         text: String,
     },
     /// A CSV layer error (e.g. invalid quoting).
@@ -212,6 +212,22 @@ pub enum RecordingError {
         /// The column.
         column: &'static str,
     },
+}
+
+/// Longest quote of a file's text in an error, characters.
+pub const MAX_EXCERPT_CHARS: usize = 80;
+
+/// At most [`MAX_EXCERPT_CHARS`] characters of `bytes` (lossy UTF-8), with the full length
+/// when cut: an error quoting a 1 GiB row must not print 1 GiB.
+pub(crate) fn excerpt(bytes: &[u8]) -> String {
+    // A character is at most 4 bytes: decode only what can be shown.
+    let head = &bytes[..bytes.len().min(4 * MAX_EXCERPT_CHARS)];
+    let text = String::from_utf8_lossy(head);
+    match text.char_indices().nth(MAX_EXCERPT_CHARS) {
+        Some((at, _)) => format!("{}… ({} bytes)", &text[..at], bytes.len()),
+        None if head.len() < bytes.len() => format!("{text}… ({} bytes)", bytes.len()),
+        None => text.into_owned(),
+    }
 }
 
 /// `":N"` for a known line, nothing otherwise.

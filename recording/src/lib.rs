@@ -104,7 +104,7 @@ pub use analog::{
 };
 pub use csv_table::{DroppedRow, ReadMode};
 pub use edge_position::{position, EdgePosition};
-pub use error::RecordingError;
+pub use error::{RecordingError, MAX_EXCERPT_CHARS};
 pub use files::{truth_paths, TruthPaths, CYCLES_FILE, EDGES_FILE, META_FILE};
 pub use meta::{
     Channel1Meta, Channel2Meta, Meta, SourceKind, SourceMeta, UnknownSourceKind, FORMAT,

@@ -154,11 +154,53 @@ fn open(
     let bar = Progress::new("reading", 3, is_long(rec));
     let context = || format!("recording {}", rec.display());
     let r = recording::Recording::read(rec).with_context(context)?;
+    usable(&r).with_context(context)?;
     bar.phase("preparing", 1);
     let data = prepare(&r, reference).with_context(context)?;
     bar.phase(what, 2);
     let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
     Ok((r, data, m, bar))
+}
+
+/// A recording the analyses can use: plausible rates, a clock that advances, finite values.
+/// A degenerate one is refused with the reason instead of giving NaN statistics.
+fn usable(r: &recording::Recording) -> Result<()> {
+    let m = &r.meta;
+    if !(1.0..=1e6).contains(&m.servo_hz) {
+        anyhow::bail!(
+            "meta.toml: servo_hz = {:e} Hz is not a plausible servo rate (1 Hz to 1 MHz)",
+            m.servo_hz
+        );
+    }
+    if !(1e3..=1e10).contains(&m.clock_hz) {
+        anyhow::bail!(
+            "meta.toml: clock_hz = {:e} Hz is not a plausible stamp clock (1 kHz to 10 GHz)",
+            m.clock_hz
+        );
+    }
+    if let [first, .., last] = r.cycles.as_slice() {
+        if last.t <= first.t {
+            anyhow::bail!(
+                "cycles.csv: t stays at {} over all {} cycles: the recording's clock does not advance",
+                first.t,
+                r.cycles.len()
+            );
+        }
+    }
+    let not_finite = |c: &recording::Cycle| {
+        [c.u, c.x_est, c.v_est, c.a_est]
+            .iter()
+            .flatten()
+            .any(|x| !x.is_finite())
+    };
+    if let Some((i, c)) = r.cycles.iter().enumerate().find(|(_, c)| not_finite(c)) {
+        anyhow::bail!(
+            "cycles.csv:{}: cycle {}: u, x_est, v_est or a_est is not a finite number",
+            i + 2,
+            c.cycle
+        );
+    }
+    Ok(())
 }
 
 /// The data against the chosen reference: channel 2, or the plant smoother.
@@ -275,6 +317,7 @@ fn main() -> Result<()> {
         } => {
             let r = recording::Recording::read(&rec)
                 .with_context(|| format!("recording {}", rec.display()))?;
+            usable(&r).with_context(|| format!("recording {}", rec.display()))?;
             let data = match lab::Data::new(&r) {
                 Ok(d) => Some(d),
                 Err(lab::LabError::NoReference) => None,
