@@ -53,7 +53,7 @@ pub enum RecordingError {
         key: &'static str,
     },
     /// `format` is not `"stampd-recording/1"`.
-    #[error("{}{}: format is {found}, expected \"stampd-recording/1\"", path.display(), at(*line))]
+    #[error("{}{}: format is {}, expected \"stampd-recording/1\"", path.display(), at(*line), excerpt(found.as_bytes()))]
     BadFormat {
         /// The `meta.toml` file.
         path: PathBuf,
@@ -63,7 +63,7 @@ pub enum RecordingError {
         found: String,
     },
     /// A `meta.toml` value has the right type but an impossible value (e.g. `clock_hz = 0.0`).
-    #[error("{}{}: key `{key}`: {message}", path.display(), at(*line))]
+    #[error("{}{}: key `{key}`: {}", path.display(), at(*line), excerpt_of(message.as_bytes(), 400))]
     BadMetaValue {
         /// The `meta.toml` file.
         path: PathBuf,
@@ -220,10 +220,15 @@ pub const MAX_EXCERPT_CHARS: usize = 80;
 /// At most [`MAX_EXCERPT_CHARS`] characters of `bytes` (lossy UTF-8), with the full length
 /// when cut: an error quoting a 1 GiB row must not print 1 GiB.
 pub(crate) fn excerpt(bytes: &[u8]) -> String {
+    excerpt_of(bytes, MAX_EXCERPT_CHARS)
+}
+
+/// At most `max` characters of `bytes`, as [`excerpt`].
+pub(crate) fn excerpt_of(bytes: &[u8], max: usize) -> String {
     // A character is at most 4 bytes: decode only what can be shown.
-    let head = &bytes[..bytes.len().min(4 * MAX_EXCERPT_CHARS)];
+    let head = &bytes[..bytes.len().min(4 * max)];
     let text = String::from_utf8_lossy(head);
-    match text.char_indices().nth(MAX_EXCERPT_CHARS) {
+    match text.char_indices().nth(max) {
         Some((at, _)) => format!("{}… ({} bytes)", &text[..at], bytes.len()),
         None if head.len() < bytes.len() => format!("{text}… ({} bytes)", bytes.len()),
         None => text.into_owned(),

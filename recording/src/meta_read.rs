@@ -62,8 +62,10 @@ impl Meta {
         let lines = LineFinder { text };
         let de = |e: toml::de::Error| {
             let line = e.span().map(|s| lines.line(&s));
-            let mut message = e.message().trim().to_string();
+            // The parser's message may quote the value: both are cut to excerpts.
+            let mut message = crate::error::excerpt_of(e.message().trim().as_bytes(), 400);
             if let Some(text) = line.and_then(|l| lines.text_of(l)) {
+                let text = crate::error::excerpt(text.as_bytes());
                 message.push_str(&format!(", in `{text}`"));
             }
             RecordingError::MetaSyntax {
