@@ -140,6 +140,15 @@ pub struct LoopSection {
     pub sync: bool,
     /// Synchronous mode: longest wait for a command, ms.
     pub sync_timeout_ms: u32,
+    /// Same-cycle command: after publishing a cycle's estimate the loop waits for the
+    /// answer to it until the command deadline and writes it in the same cycle.
+    pub same_cycle: bool,
+    /// Same-cycle command: the command deadline, as a fraction of the period after the
+    /// cycle's deadline (0.01 to 0.5).
+    pub command_deadline: f64,
+    /// Predict the estimate to the time the DAC is written (the horizon adds one period in
+    /// the next-cycle mode, the command deadline in the same-cycle mode).
+    pub horizon_to_dac: bool,
 }
 
 impl Default for LoopSection {
@@ -152,6 +161,9 @@ impl Default for LoopSection {
             max_cycles: 0,
             sync: false,
             sync_timeout_ms: 100,
+            same_cycle: false,
+            command_deadline: 0.2,
+            horizon_to_dac: false,
         }
     }
 }
@@ -160,9 +172,11 @@ impl Default for LoopSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorSection {
-    /// Polynomial order.
+    /// Choose order and window each cycle, up to `order` and `stamps` (the default).
+    pub adaptive: bool,
+    /// Polynomial order (adaptive: the highest).
     pub order: u8,
-    /// Stamps in the fit window (≥ order + 1, ≤ 5).
+    /// Stamps in the fit window (≥ order + 1, ≤ 16; adaptive: the largest).
     pub stamps: u8,
     /// Device stamp clock, Hz.
     pub clock_hz: f64,
@@ -170,10 +184,12 @@ pub struct EstimatorSection {
 
 impl Default for EstimatorSection {
     fn default() -> Self {
+        let fit = estimator::FitConfig::default();
         EstimatorSection {
-            order: 2,
-            stamps: 3,
-            clock_hz: 20e6,
+            adaptive: fit.adaptive,
+            order: fit.order,
+            stamps: fit.stamps,
+            clock_hz: fit.clock_hz,
         }
     }
 }
@@ -252,8 +268,11 @@ pub struct DeviceSection {
 pub struct OutputSection {
     /// Commands are clamped to ±this, volts (0 < limit ≤ 10).
     pub limit_volts: f64,
-    /// With a controller attached, no fresh command for this many cycles → 0 V.
+    /// With a controller commanding, no fresh command for this many cycles → 0 V.
     pub watchdog_cycles: u32,
+    /// ... and for at least this long, ms (so a fast loop does not trip on an ordinary
+    /// scheduling delay of the controller).
+    pub watchdog_ms: f64,
 }
 
 impl Default for OutputSection {
@@ -261,6 +280,7 @@ impl Default for OutputSection {
         OutputSection {
             limit_volts: 10.0,
             watchdog_cycles: 3,
+            watchdog_ms: 2.0,
         }
     }
 }
@@ -394,6 +414,47 @@ pub struct RecordSection {
     pub dir: Option<PathBuf>,
 }
 
+/// `[units]`: the user's units, carried to clients (`<prefix>/units`); estimates, commands
+/// and recordings stay in counts. `value = offset + counts * per_count`, as LinuxCNC's
+/// `scale` (inverted: this is units per count).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UnitsSection {
+    /// The unit's name, 1 to 24 bytes (`"mm"`, `"deg"`).
+    pub name: String,
+    /// Units per count of the estimated channel (finite, not zero; negative reverses).
+    pub per_count: f64,
+    /// The value, in units, at count 0.
+    pub offset: f64,
+}
+
+impl Default for UnitsSection {
+    fn default() -> Self {
+        UnitsSection {
+            name: "counts".into(),
+            per_count: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+impl UnitsSection {
+    /// The units as the daemon publishes them; the error names the key.
+    pub fn to_units(&self) -> Result<shm_schema::Units, (&'static str, String)> {
+        if !(self.per_count.is_finite() && self.per_count != 0.0) {
+            return Err((
+                "units.per_count",
+                format!("{} is not a finite, non-zero number", self.per_count),
+            ));
+        }
+        if !self.offset.is_finite() {
+            return Err(("units.offset", format!("{} is not finite", self.offset)));
+        }
+        shm_schema::Units::new(&self.name, self.per_count, self.offset)
+            .map_err(|e| ("units.name", format!("`{}`: {e}", self.name)))
+    }
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -419,6 +480,8 @@ pub struct Config {
     pub record: RecordSection,
     /// `[analog]`.
     pub analog: AnalogSection,
+    /// `[units]`.
+    pub units: UnitsSection,
 }
 
 impl Config {
@@ -462,6 +525,7 @@ impl Config {
         self.check_channels()?;
         self.check_device()?;
         self.check_output_and_rt()?;
+        self.units.to_units()?;
         self.check_analog()
     }
 
@@ -562,6 +626,15 @@ impl Config {
         if l.sync_timeout_ms == 0 {
             return Err(("loop.sync_timeout_ms", "must be at least 1 ms".into()));
         }
+        if !(l.command_deadline.is_finite() && (0.01..=0.5).contains(&l.command_deadline)) {
+            return Err((
+                "loop.command_deadline",
+                format!(
+                    "{} is not a fraction of the period between 0.01 and 0.5",
+                    l.command_deadline
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -588,13 +661,13 @@ impl Config {
                 ),
             ));
         }
-        if usize::from(e.stamps) > estimator::REGISTER_DEPTH {
+        if usize::from(e.stamps) > estimator::MAX_STAMPS {
             return Err((
                 "estimator.stamps",
                 format!(
-                    "{} is more than the device's {} stamp registers",
+                    "{} is more than the {} stamps the estimator keeps",
                     e.stamps,
-                    estimator::REGISTER_DEPTH
+                    estimator::MAX_STAMPS
                 ),
             ));
         }
@@ -683,6 +756,12 @@ impl Config {
         }
         if o.watchdog_cycles == 0 {
             return Err(("output.watchdog_cycles", "must be at least 1 cycle".into()));
+        }
+        if !(o.watchdog_ms.is_finite() && (0.0..=10_000.0).contains(&o.watchdog_ms)) {
+            return Err((
+                "output.watchdog_ms",
+                format!("{} ms is not between 0 and 10000 ms", o.watchdog_ms),
+            ));
         }
         let r = &self.realtime;
         if !(1..=99).contains(&r.priority) {

@@ -1,10 +1,8 @@
 //! What the servo loop tells the housekeeping thread, through a bounded queue: plain
 //! `Copy` values, so sending allocates nothing.
 
-use estimator::{Transition, REGISTER_DEPTH};
-
 use crate::device::DeviceError;
-use crate::samples::{EstimateSample, Stats};
+use crate::samples::{EstimateSample, RawSnapshot, Stats};
 
 /// The part of [`Stats`] the housekeeping thread logs (the whole is 648 bytes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -38,14 +36,11 @@ impl From<&Stats> for StatsSummary {
 pub struct CycleRecord {
     /// The estimate published.
     pub sample: EstimateSample,
-    /// New stored transitions of the estimated channel, oldest first.
-    pub transitions: [Transition; REGISTER_DEPTH],
-    /// How many of `transitions` are valid.
-    pub new_transitions: u8,
+    /// The raw snapshot published with it (its registers, counts and ADC codes); `None` in a
+    /// cycle without a device.
+    pub raw: Option<RawSnapshot>,
     /// Simulated backends: true position of both disks at the freeze, counts.
     pub truth: Option<[f64; 2]>,
-    /// With `[analog]`: ADC inputs 1 and 2 at the freeze, raw 12-bit codes.
-    pub adc: Option<[u16; 2]>,
 }
 
 /// One event of the loop.
@@ -97,8 +92,34 @@ pub enum Event {
         /// Deadlines skipped.
         missed: u64,
     },
-    /// A glitch was detected.
+    /// A glitch was detected: the first cycle of an episode (later glitching cycles of the
+    /// same episode send nothing).
     Glitch {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// A glitch episode ended (a cycle without a glitch).
+    GlitchEnded {
+        /// The first cycle without one.
+        cycle: u64,
+        /// Cycles the episode lasted.
+        cycles: u64,
+    },
+    /// The device's freeze time stopped advancing (a stuck system-time register): the first
+    /// cycle of an episode.
+    TimeStuck {
+        /// The cycle.
+        cycle: u64,
+    },
+    /// The freeze time advances again.
+    TimeStuckEnded {
+        /// The first cycle it advanced.
+        cycle: u64,
+        /// Cycles it stood still.
+        cycles: u64,
+    },
+    /// An estimate was not finite and was replaced by the count (first of an episode).
+    NotFinite {
         /// The cycle.
         cycle: u64,
     },

@@ -2,7 +2,7 @@
 //!
 //! The plain data that the stampd daemon shares over [iceoryx2] shared memory, and the names
 //! of the services it lives on. Every type is `#[repr(C)]`, `Copy`, [`ZeroCopySend`] with an
-//! explicit versioned type name (`stampd::EstimateSample::v2`, ...), and its size, alignment
+//! explicit versioned type name (`stampd::EstimateSample::v3`, ...), and its size, alignment
 //! and padding are fixed at compile time: no implicit padding, every hole is a `_reserved`
 //! field that is written as zero. iceoryx2 compares type name, size and alignment when a
 //! client opens a service, so a client built against another version of a type is refused
@@ -15,6 +15,7 @@
 //! | `stats` | publish-subscribe | [`Stats`] | the daemon, every N cycles |
 //! | `command` | publish-subscribe | [`Command`] | one controller at a time |
 //! | `estimate-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate |
+//! | `units` | publish-subscribe (history 1) | [`Units`] | the daemon, once at start |
 //!
 //! [`service_name`] builds the names; the prefix is `stampd/<device>`, [`DEFAULT_PREFIX`]
 //! for the simulated device. The quality-of-service settings (buffer sizes, overflow) belong
@@ -78,6 +79,7 @@ mod flags;
 mod raw_snapshot;
 mod service;
 mod stats;
+mod units;
 
 pub use analog_flags::{
     ANALOG_BAD_RADIUS, ANALOG_DEAD_CHANNEL, ANALOG_DISAGREES_WITH_COUNT, ANALOG_FLAG_NAMES,
@@ -87,10 +89,11 @@ pub use command::Command;
 pub use estimate_sample::{EstimateSample, SampleQuality, NO_AGE, NO_CYCLE};
 pub use flags::{
     COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, ESTIMATOR_FLAGS_MASK, FLAG_CLAMPED,
-    FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_DIRECTION_GUESSED,
-    FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_LOST_TRANSITIONS, FLAG_NAMES, FLAG_NO_CONTROLLER,
-    FLAG_NO_STAMPS, FLAG_NO_VELOCITY, FLAG_OUTPUT_CLAMPED, FLAG_PREDICTED, FLAG_REDUCED_ORDER,
-    FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_VELOCITY_BOUNDED, FLAG_WATCHDOG_TRIPPED,
+    FLAG_CORRECTION_CLAMPED, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
+    FLAG_DIRECTION_GUESSED, FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_LOST_TRANSITIONS, FLAG_NAMES,
+    FLAG_NOT_FINITE, FLAG_NO_CONTROLLER, FLAG_NO_STAMPS, FLAG_NO_VELOCITY, FLAG_OUTPUT_CLAMPED,
+    FLAG_PREDICTED, FLAG_REDUCED_ORDER, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_TIME_STUCK,
+    FLAG_VELOCITY_BOUNDED, FLAG_WATCHDOG_TRIPPED,
 };
 pub use iceoryx2::prelude::ZeroCopySend;
 pub use raw_snapshot::{
@@ -99,3 +102,4 @@ pub use raw_snapshot::{
 };
 pub use service::{service_name, Service, DEFAULT_PREFIX, EVENT_NEW_ESTIMATE};
 pub use stats::{latency_bucket, latency_bucket_lower_ns, Stats, LATENCY_BUCKETS};
+pub use units::{InvalidUnitsName, Units, UNITS_NAME_LEN};

@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command as Process;
 
 use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
+    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
 };
 
 /// Size of the field a projection points at.
@@ -88,6 +88,8 @@ fn report() -> Report {
             analog_flags,
             analog_enabled,
             _reserved_analog,
+            command_ns,
+            command_deadline_ns,
         ]
     );
     layout!(
@@ -156,6 +158,13 @@ fn report() -> Report {
             rt_obtained,
             _reserved,
             wake_latency_histogram,
+            commands_late,
+            commands_same_cycle,
+            watchdog_cycles,
+            command_deadline_ns,
+            time_stuck_cycles,
+            time_stuck_episodes,
+            nonfinite_cycles,
         ]
     );
     layout!(
@@ -164,6 +173,7 @@ fn report() -> Report {
         "stampd_command_t",
         [sequence, cycle_answered, volts, flags, _reserved]
     );
+    layout!(&mut r, Units, "stampd_units_t", [per_count, offset, name]);
     r
 }
 
@@ -251,8 +261,12 @@ fn header_compiles_as_cpp_too() {
 
 #[test]
 fn header_constants_match_rust() {
-    let checks: [(&str, u64); 12] = [
+    let checks: [(&str, u64); 15] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
+        (
+            "STAMPD_FLAG_CORRECTION_CLAMPED",
+            shm_schema::FLAG_CORRECTION_CLAMPED.into(),
+        ),
         (
             "STAMPD_FLAG_NO_VELOCITY",
             shm_schema::FLAG_NO_VELOCITY.into(),
@@ -270,6 +284,8 @@ fn header_constants_match_rust() {
             shm_schema::FLAG_NO_CONTROLLER.into(),
         ),
         ("STAMPD_FLAG_STOPPING", shm_schema::FLAG_STOPPING.into()),
+        ("STAMPD_FLAG_TIME_STUCK", shm_schema::FLAG_TIME_STUCK.into()),
+        ("STAMPD_FLAG_NOT_FINITE", shm_schema::FLAG_NOT_FINITE.into()),
         ("STAMPD_COMMAND_ENABLE", shm_schema::COMMAND_ENABLE.into()),
         ("STAMPD_COMMAND_ZERO", shm_schema::COMMAND_ZERO.into()),
         (
