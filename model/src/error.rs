@@ -38,3 +38,13 @@ pub enum ModelError {
         reason: String,
     },
 }
+
+/// At most 300 characters of a parser's `message` (it may quote a value of any length), with
+/// `…` when cut.
+pub(crate) fn excerpt(message: &str) -> String {
+    const MAX: usize = 300;
+    match message.char_indices().nth(MAX) {
+        Some((at, _)) => format!("{}…", &message[..at]),
+        None => message.to_string(),
+    }
+}

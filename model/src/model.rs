@@ -167,7 +167,7 @@ impl Model {
         toml::from_str(text).map_err(|e| ModelError::Parse {
             path: path.to_path_buf(),
             line: e.span().map_or(0, |s| line_at(text, s.start)),
-            message: e.message().trim_end().to_string(),
+            message: crate::error::excerpt(e.message().trim_end()),
         })
     }
 

@@ -71,9 +71,12 @@ fn within(key: &str, v: f64, max: f64, unit: &str, why: &str) -> Result<(), Faul
 /// Every check of a model: its format and the plausible range of every parameter.
 pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     if m.format != MODEL_FORMAT {
+        // Quote a short excerpt: the value may be any length.
+        let found: String = m.format.chars().take(40).collect();
+        let more = if m.format.chars().nth(40).is_some() { "…" } else { "" };
         return fault(
             "format",
-            format!("is {:?}, expected {MODEL_FORMAT:?}", m.format),
+            format!("is {found:?}{more}, expected {MODEL_FORMAT:?}"),
         );
     }
     match m.counts_per_rev {
