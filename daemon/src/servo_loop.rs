@@ -974,7 +974,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
         }
         self.next_cycle = cycle + 1 + missed;
-        if self.counters.cycles.is_multiple_of(u64::from(self.s.stats_every)) {
+        if self
+            .counters
+            .cycles
+            .is_multiple_of(u64::from(self.s.stats_every))
+        {
             self.publish_stats();
         }
     }

@@ -13,8 +13,9 @@ pub struct Connect {
     /// The daemon's service prefix (its `ipc.prefix`).
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub prefix: String,
-    /// The daemon's iceoryx2 root path (its `ipc.root`; default: iceoryx2's).
-    #[arg(long, value_name = "DIR")]
+    /// The daemon's iceoryx2 root path (its `ipc.root`; default: iceoryx2's). The same
+    /// option as `stampd --ipc-root`; `--root` is its old name.
+    #[arg(long = "ipc-root", visible_alias = "root", value_name = "DIR")]
     pub root: Option<PathBuf>,
     /// How long to wait for the daemon to appear, seconds.
     #[arg(long, default_value_t = 5.0, value_name = "S")]

@@ -4,6 +4,7 @@
 //! - `stampctl log`: records the raw and estimate services into a recording directory.
 //! - `stampctl latency`: a latency measurement run (wake-up, IPC, command round trip).
 //! - `stampctl status`: whether stampd runs, its rate, clients and device state.
+//! - `stampctl scope`: a live terminal scope of the estimates.
 
 use std::process::ExitCode;
 
@@ -20,6 +21,10 @@ mod pid;
 mod pid_identify;
 mod pid_law;
 mod pid_supervisor;
+mod scope;
+mod scope_snapshot;
+mod scope_traces;
+mod scope_view;
 mod setpoint;
 mod signals;
 mod status;
@@ -44,6 +49,8 @@ enum Cmd {
     Latency(latency::LatencyArgs),
     /// Tell whether stampd runs, and how.
     Status(status::StatusArgs),
+    /// A live terminal scope: position, velocity, command, wake-up latency.
+    Scope(scope::ScopeArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +60,7 @@ fn main() -> ExitCode {
         Cmd::Log(a) => log::run(a).map(|()| ExitCode::SUCCESS),
         Cmd::Latency(a) => latency::run(a).map(|()| ExitCode::SUCCESS),
         Cmd::Status(a) => status::run(a),
+        Cmd::Scope(a) => scope::run(a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
