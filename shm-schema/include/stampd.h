@@ -51,6 +51,7 @@ extern "C" {
 #define STAMPD_FLAG_LOST_TRANSITIONS (1u << 4)
 #define STAMPD_FLAG_DIRECTION_GUESSED (1u << 5)
 #define STAMPD_FLAG_NO_VELOCITY (1u << 6)
+#define STAMPD_FLAG_CORRECTION_CLAMPED (1u << 12)
 #define STAMPD_FLAG_DEADLINE_MISSED (1u << 16)
 #define STAMPD_FLAG_RT_NOT_OBTAINED (1u << 17)
 #define STAMPD_FLAG_WATCHDOG_TRIPPED (1u << 18)
@@ -62,6 +63,8 @@ extern "C" {
 #define STAMPD_FLAG_DEVICE_RECONNECTED (1u << 24)
 #define STAMPD_FLAG_PREDICTED (1u << 25)
 #define STAMPD_FLAG_STOPPING (1u << 26)
+#define STAMPD_FLAG_TIME_STUCK (1u << 27) /* freeze time did not advance: count published */
+#define STAMPD_FLAG_NOT_FINITE (1u << 28) /* estimate not finite: count published */
 
 /* EstimateSample.analog_flags */
 #define STAMPD_ANALOG_SATURATED (1u << 0)            /* an ADC sample at the end of its range */
