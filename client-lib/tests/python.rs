@@ -131,6 +131,8 @@ fn rust_layout() -> BTreeMap<String, String> {
             analog_flags,
             analog_enabled,
             _reserved_analog,
+            command_ns,
+            command_deadline_ns,
         ]
     );
     layout!(&mut r, RawStampPair, [count, _reserved, stamp]);
@@ -191,6 +193,13 @@ fn rust_layout() -> BTreeMap<String, String> {
             rt_obtained,
             _reserved,
             wake_latency_histogram,
+            commands_late,
+            commands_same_cycle,
+            watchdog_cycles,
+            command_deadline_ns,
+            time_stuck_cycles,
+            time_stuck_episodes,
+            nonfinite_cycles,
         ]
     );
     layout!(

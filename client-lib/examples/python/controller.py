@@ -56,7 +56,9 @@ def main():
         event = stampd.open_estimate_event(node, args.prefix)
         commands = stampd.open_commands(node, args.prefix)
     except iox2.PublishSubscribeOpenError as e:
-        sys.exit(f"controller: no stampd serves {args.prefix} ({e})")
+        if "DoesNotExist" in str(e):
+            sys.exit(f"controller: no stampd serves {args.prefix}")
+        sys.exit(f"controller: the daemon under {args.prefix} has other types than stampd.py ({e})")
     except iox2.PublisherCreateError as e:
         sys.exit(f"controller: another controller holds {args.prefix}/command ({e})")
 

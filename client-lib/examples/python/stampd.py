@@ -38,6 +38,7 @@ FLAGS = {
     "lost_transitions": 1 << 4,
     "direction_guessed": 1 << 5,
     "no_velocity": 1 << 6,
+    "correction_clamped": 1 << 12,
     "deadline_missed": 1 << 16,
     "rt_not_obtained": 1 << 17,
     "watchdog_tripped": 1 << 18,
@@ -49,6 +50,8 @@ FLAGS = {
     "device_reconnected": 1 << 24,
     "predicted": 1 << 25,
     "stopping": 1 << 26,
+    "time_stuck": 1 << 27,
+    "not_finite": 1 << 28,
 }
 
 
@@ -99,11 +102,13 @@ class EstimateSample(ctypes.Structure):
         ("analog_flags", c_uint32),
         ("analog_enabled", c_uint8),
         ("_reserved_analog", c_uint8 * 3),
+        ("command_ns", c_uint64),
+        ("command_deadline_ns", c_uint64),
     ]
 
     @staticmethod
     def type_name():
-        return "stampd::EstimateSample::v2"
+        return "stampd::EstimateSample::v3"
 
 
 class RawStampPair(ctypes.Structure):
@@ -183,11 +188,18 @@ class Stats(ctypes.Structure):
         ("rt_obtained", c_uint8),
         ("_reserved", c_uint8 * 3),
         ("wake_latency_histogram", c_uint64 * LATENCY_BUCKETS),
+        ("commands_late", c_uint64),
+        ("commands_same_cycle", c_uint64),
+        ("watchdog_cycles", c_uint64),
+        ("command_deadline_ns", c_uint64),
+        ("time_stuck_cycles", c_uint64),
+        ("time_stuck_episodes", c_uint64),
+        ("nonfinite_cycles", c_uint64),
     ]
 
     @staticmethod
     def type_name():
-        return "stampd::Stats::v1"
+        return "stampd::Stats::v2"
 
 
 class Command(ctypes.Structure):

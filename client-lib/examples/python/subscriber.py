@@ -28,7 +28,9 @@ def main():
         units_subscriber = stampd.open_units(node, args.prefix)
         event = stampd.open_estimate_event(node, args.prefix)
     except iox2.PublishSubscribeOpenError as e:
-        sys.exit(f"subscriber: no stampd serves {args.prefix} ({e})")
+        if "DoesNotExist" in str(e):
+            sys.exit(f"subscriber: no stampd serves {args.prefix}")
+        sys.exit(f"subscriber: the daemon under {args.prefix} has other types than stampd.py ({e})")
 
     received, gaps, last, units = 0, 0, None, stampd.Units(1.0, 0.0, b"counts")
     timeout = iox2.Duration.from_secs(5)
