@@ -231,3 +231,22 @@ fn a_stuck_stamp_register_leaves_no_silent_hole() {
     let rec = check(&run, START_S + 0.05, 1.0);
     analyse(&run, &rec, START_S + 0.05);
 }
+
+#[test]
+fn record_dir_must_not_exist_and_a_refused_start_leaves_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    // The system's temporary directory, or any existing one: refused, nothing written.
+    let e = Recorder::create(tmp.path(), &config(tmp.path()), true).unwrap_err();
+    assert!(e.to_string().contains("already exists"), "{e}");
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+    // Created, then discarded (what a start that fails later does): nothing is left, so
+    // the retry succeeds.
+    let dir = tmp.path().join("rec");
+    let r = Recorder::create(&dir, &config(&dir), true).unwrap();
+    r.discard().unwrap();
+    assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
+    Recorder::create(&dir, &config(&dir), true)
+        .unwrap()
+        .finish()
+        .unwrap();
+}
