@@ -52,7 +52,7 @@ pub enum DeviceRecipe {
     /// hw-sim in the process: the device built from its settings, and its world.
     Simulated {
         /// The simulated MicroGiant.
-        device: MicroGiant,
+        device: Box<MicroGiant>,
         /// The world it measures.
         plant: Box<dyn Plant + Send>,
         /// On the virtual clock (`virtual`) or in real time (`sim`).
@@ -88,9 +88,9 @@ impl DeviceRecipe {
                 device,
                 plant,
                 virtual_clock: true,
-            } => Box::new(VirtualDevice::virtual_clock(device, plant)),
+            } => Box::new(VirtualDevice::virtual_clock(*device, plant)),
             DeviceRecipe::Simulated { device, plant, .. } => {
-                Box::new(SimDevice::sim(device, plant))
+                Box::new(SimDevice::sim(*device, plant))
             }
             DeviceRecipe::Vendor {
                 mut bus, open, map, ..
@@ -130,7 +130,12 @@ pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
     };
     check_file("model.path", path)?;
     let (counts_per_rev, key) = config.estimated_counts_per_rev();
-    Ok(Some(LiveModel::load(path, counts_per_rev, key)?))
+    Ok(Some(LiveModel::load(
+        path,
+        counts_per_rev,
+        config.servo.rate_hz,
+        key,
+    )?))
 }
 
 fn invalid(key: &'static str, reason: String) -> RunError {
@@ -139,8 +144,8 @@ fn invalid(key: &'static str, reason: String) -> RunError {
 
 /// `path` exists, is a regular file and is not larger than [`MAX_INPUT_BYTES`].
 pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
-    let meta =
-        std::fs::metadata(path).map_err(|e| invalid(key, format!("{}: {e}", path.display())))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| invalid(key, format!("{}: cannot read: {e}", path.display())))?;
     if !meta.is_file() {
         return Err(invalid(
             key,
@@ -211,27 +216,19 @@ fn check_ipc(config: &Config) -> Result<(), RunError> {
     })
 }
 
-/// The recording directory can be created and holds no recording yet.
+/// The recording directory does not exist yet (the recording writer makes it, and refuses
+/// an existing one) and can be made: its nearest existing ancestor is a directory.
 fn check_record_dir(config: &Config) -> Result<(), RunError> {
     let Some(dir) = &config.record.dir else {
         return Ok(());
     };
     let at = dir.display();
-    if dir.exists() {
-        if !dir.is_dir() {
-            return Err(invalid("record.dir", format!("{at}: not a directory")));
-        }
-        for name in ["meta.toml", "cycles.csv", "edges.csv"] {
-            if dir.join(name).exists() {
-                return Err(invalid(
-                    "record.dir",
-                    format!("{at}: already holds a recording ({name}); refusing to overwrite it"),
-                ));
-            }
-        }
-        return Ok(());
+    if dir.symlink_metadata().is_ok() {
+        return Err(invalid(
+            "record.dir",
+            format!("{at}: already exists; refusing to overwrite it (name a new directory)"),
+        ));
     }
-    // The nearest existing ancestor must be a directory (create_dir_all makes the rest).
     let mut ancestor = dir.parent();
     while let Some(a) = ancestor {
         if a.as_os_str().is_empty() || a.exists() {
@@ -287,7 +284,7 @@ fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
     }
     let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
     Ok(DeviceRecipe::Simulated {
-        device,
+        device: Box::new(device),
         plant,
         virtual_clock: d.backend == Backend::Virtual,
     })

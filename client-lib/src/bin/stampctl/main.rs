@@ -17,11 +17,14 @@ mod latency_report;
 mod log;
 mod log_writer;
 mod pid;
+mod pid_identify;
 mod pid_law;
+mod pid_supervisor;
 mod setpoint;
 mod signals;
 mod status;
 mod tracking;
+mod units;
 
 /// stampctl: clients of a running stampd.
 #[derive(Debug, Parser)]
