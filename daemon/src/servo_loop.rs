@@ -756,7 +756,14 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let decoded = dec.decode(&regs.pairs, &mut new);
         let count = dec.unwrap_count(regs.counter);
         let n = match decoded {
-            Ok(d) => d.new,
+            Ok(d) => {
+                if d.overflow {
+                    // Transitions were lost before these: never fit across the loss (the
+                    // recording marks it `gap = 1`, and the replay restarts there too).
+                    self.estimator.reset();
+                }
+                d.new
+            }
             Err(_) => {
                 *flags |= FLAG_GLITCH;
                 0

@@ -150,6 +150,7 @@ fn analyse(run: &Run, rec: &Recording, fault_end_s: f64) {
     );
     // The replay with the daemon's estimator settings gives the estimates published live.
     let cfg = lab::ReplayConfig {
+        adaptive: run.config.estimator.adaptive,
         order: run.config.estimator.order,
         stamps: run.config.estimator.stamps,
         mode: lab::StoreMode::Recorded,

@@ -98,6 +98,10 @@ pub struct ReplaySummary {
     pub mode: String,
 }
 
+/// stampd's flag (`shm-schema`'s `FLAG_DEVICE_RECONNECTED`) in `cycles.csv`'s `flags`: the
+/// device reconnected before this freeze and the daemon restarted its estimator.
+const FLAG_DEVICE_RECONNECTED: u32 = 1 << 24;
+
 /// Transitions skipped at each end before scoring (the estimator and the reference's
 /// differences settle).
 const SETTLE: usize = 10;
@@ -142,8 +146,17 @@ pub fn replay(
     let mut tracker = OperatingTracker::offline(meta.servo_hz, lag_s, drive, drive_peak);
     let mut rows: Vec<ReplayRow> = Vec::with_capacity(n);
     let mut next = 0usize;
+    // The estimator's history restarts where the live one did: at a row after lost
+    // transitions and at a device reconnect; it never fits across either.
+    let gaps: Vec<u64> = rec.edge_gaps_of(1).map(|g| g.after.0).collect();
     for (k, c) in rec.cycles.iter().enumerate() {
+        if c.flags.is_some_and(|f| f & FLAG_DEVICE_RECONNECTED != 0) {
+            est.reset();
+        }
         while next < edges.len() && edges[next].t <= c.t {
+            if gaps.binary_search(&edges[next].t).is_ok() {
+                est.reset();
+            }
             est.push(edges[next])
                 .map_err(|e| LabError::Config(format!("edge at tick {}: {e}", edges[next].t)))?;
             next += 1;
