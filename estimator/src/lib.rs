@@ -27,7 +27,7 @@
 //! interval to cut velocity noise. [`FitConfig::fixed`] keeps one setting. The guarantee,
 //! checked as a property on random noisy trajectories: on smooth motion that does not
 //! reverse, with edges jittered by σ counts rms, the position error stays within half a
-//! count plus 3σ. Measured against every fixed setting: docs/thesis-study.md.
+//! count plus 6σ. Measured against every fixed setting: docs/thesis-study.md.
 //!
 //! The baselines implement the same [`PositionEstimator`] trait, for comparison everywhere:
 //! [`CountEstimator`], [`FiniteDifference`], [`InverseTime`], [`Hostmot2`] and

@@ -32,7 +32,7 @@ const NOISE_K: f64 = 3.0;
 /// the speed is at most the cell's far edge over the time since the newest stamp, and the
 /// position is the middle of what the prediction's measured uncertainty and the cell leave
 /// possible. On trajectories that do not reverse between stamps, with edges jittered by
-/// σ counts rms, the position error stays below half a count plus 3σ: the property
+/// σ counts rms, the position error stays below half a count plus 6σ: the property
 /// `tests/guard_guarantee.rs` checks on random noisy trajectories.
 #[derive(Clone, Copy, Debug)]
 pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {

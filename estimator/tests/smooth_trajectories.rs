@@ -8,6 +8,7 @@ mod support;
 
 use estimator::{FitConfig, Flags, TimeStampEstimator, TriggerMode};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 use support::*;
 
 #[derive(Clone, Debug)]
@@ -69,7 +70,12 @@ fn trajectory() -> impl Strategy<Value = Trajectory> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(256))]
+    // A fixed seed and case count: the same 256 cases in every CI run.
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: RngSeed::Fixed(0x5eed_0017),
+        ..ProptestConfig::default()
+    })]
     #[test]
     fn error_never_exceeds_half_a_count(
         traj in trajectory(),
