@@ -176,6 +176,12 @@ fn receive(
         let mut any = false;
         while let Some(raw) = client.receive_raw()? {
             any = true;
+            // A logger that never catches up must still stop when told to.
+            if got.snapshots % 1024 == 1023
+                && (signals::stopping() || duration.is_some_and(|d| start.elapsed() >= d))
+            {
+                break;
+            }
             if let Some(prev_cycle) = last_cycle {
                 let skipped = raw.cycle.saturating_sub(prev_cycle + 1);
                 let lost_here = last_seq.map_or(0, |p| raw.sequence.saturating_sub(p + 1));
