@@ -282,12 +282,43 @@ fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
             ),
         ));
     }
+    check_sim_clock(&device_config)?;
     let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
     Ok(DeviceRecipe::Simulated {
         device: Box::new(device),
         plant,
         virtual_clock: d.backend == Backend::Virtual,
     })
+}
+
+/// Largest simulated clock error, ppm: a crystal is within ±100; the simulator's tick
+/// arithmetic overflows far beyond (found by `tests/config_fuzz.rs` at 1e300 ppm).
+pub const MAX_SIM_DRIFT_PPM: f64 = 1e4;
+
+/// The simulated stamp clock is plausible (hw-sim checks only that it is positive).
+fn check_sim_clock(d: &DeviceConfig) -> Result<(), RunError> {
+    let range = crate::config::CLOCK_HZ_RANGE;
+    if !(d.clock_hz.is_finite() && range.contains(&d.clock_hz)) {
+        return Err(invalid(
+            "device.sim_device",
+            format!(
+                "clock_hz: {:e} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
+                d.clock_hz,
+                range.start(),
+                range.end()
+            ),
+        ));
+    }
+    if !(d.drift_ppm.is_finite() && d.drift_ppm.abs() <= MAX_SIM_DRIFT_PPM) {
+        return Err(invalid(
+            "device.sim_device",
+            format!(
+                "drift_ppm: {:e} is beyond ±{MAX_SIM_DRIFT_PPM:e} ppm",
+                d.drift_ppm
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn sim_device_error(config: &Config, e: impl std::fmt::Display) -> RunError {

@@ -286,6 +286,7 @@ fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message
     );
     let tap_1e12 = write("tap-1e12.toml", "tap_capacity = 1000000000000\n");
     let tap_max = write("tap-max.toml", &format!("tap_capacity = {}\n", i64::MAX));
+    let drift = write("drift.toml", "drift_ppm = 1e300\n");
     let not_a_library = write("not-a-library.so", "this is text\n");
     let recording = d.join("old-recording");
     std::fs::create_dir(&recording).unwrap();
@@ -309,6 +310,7 @@ fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message
         ("cpu-1000", "[realtime]\ncpu = 1000\n".into(), "realtime.cpu"),
         ("tap-1e12", format!("[device]\nsim_device = \"{tap_1e12}\"\n"), "tap_capacity"),
         ("tap-i64-max", format!("[device]\nsim_device = \"{tap_max}\"\n"), "tap_capacity"),
+        ("drift-1e300", format!("[device]\nsim_device = \"{drift}\"\n"), "drift_ppm"),
         ("huge-stack", "[realtime]\nprefault_stack_kib = 4000000000\n".into(), "realtime.prefault_stack_kib"),
         ("clock-1e300", "[estimator]\nclock_hz = 1e300\n".into(), "estimator.clock_hz"),
         ("recording-exists", format!("[record]\ndir = \"{}\"\n", recording.display()), "record.dir"),
