@@ -1,7 +1,8 @@
 //! `stampctl scope` in a real terminal: tmux (its own server socket) runs it against the
 //! real daemon; the test reads the screen (capture-pane) and types keys (send-keys):
 //! traces appear in the daemon's units, `s` writes a recording and a PNG, space pauses,
-//! `q` quits. CI installs tmux with apt (`.ci/run`).
+//! `q` quits; and `stampctl status --watch` refreshing one screen. CI installs tmux with apt
+//! (`.ci/run`).
 
 mod common;
 
@@ -149,4 +150,40 @@ fn a_bad_trigger_flag_is_named() {
         err.contains("--trigger-flag: `NOPE` is not one of"),
         "{err}"
     );
+}
+
+#[test]
+fn status_watch_refreshes_one_screen_in_human_units() {
+    let sb = Sandbox::new("watch");
+    let config = sb.config(
+        "stampd.toml",
+        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n[units]\nname = \"mm\"\nper_count = 0.01\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let command = format!(
+        "{} status --prefix {} --ipc-root {} --watch 0.2",
+        stampctl().display(),
+        sb.prefix,
+        sb.root().display()
+    );
+    let tmux = Tmux::start(format!("stampd-watch-{}", std::process::id()), &command);
+    let cycle_of = |s: &str| -> Option<u64> {
+        let rest = s.split("  cycle ").nth(1)?;
+        rest.split_whitespace().next()?.parse().ok()
+    };
+    let first = tmux.wait_for("a summary", |s| {
+        s.contains("wake-up latency   min") && s.contains(" µs") && cycle_of(s).is_some()
+    });
+    assert!(first.contains(" mm   velocity "), "{first}");
+    assert!(first.contains(" mm/s "), "{first}");
+    // One screen: the header once, however many refreshes went by.
+    let c1 = cycle_of(&first).unwrap();
+    let later = tmux.wait_for("a refresh", |s| cycle_of(s).is_some_and(|c| c > c1));
+    assert_eq!(later.matches("stampd on `").count(), 1, "{later}");
+    tmux.keys("C-c");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while tmux.alive() {
+        assert!(Instant::now() < deadline, "Ctrl-C did not end it");
+        std::thread::sleep(Duration::from_millis(100));
+    }
 }

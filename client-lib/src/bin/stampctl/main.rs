@@ -28,6 +28,7 @@ mod scope_view;
 mod setpoint;
 mod signals;
 mod status;
+mod status_watch;
 mod tracking;
 mod units;
 

@@ -20,6 +20,9 @@ pub struct StatusArgs {
     /// Print as JSON.
     #[arg(long)]
     json: bool,
+    /// Refresh a one-screen summary every this many seconds until Ctrl-C.
+    #[arg(long, value_name = "S", num_args = 0..=1, default_missing_value = "1.0")]
+    watch: Option<f64>,
 }
 
 /// What status found.
@@ -38,6 +41,10 @@ struct Running {
 
 /// Prints the status; the exit code is 0 when a daemon runs, 3 when none does.
 pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
+    if let Some(every) = args.watch {
+        crate::status_watch::run(&args.connect, seconds("--watch", every)?)?;
+        return Ok(std::process::ExitCode::SUCCESS);
+    }
     let wait = seconds("--wait", args.wait)?;
     let found = probe(args, wait)?;
     match &found {
