@@ -120,10 +120,15 @@ impl Overrides {
 
 fn init_logging() {
     let filter = tracing_subscriber::filter::LevelFilter::INFO;
+    // Colours only for a person at a terminal: never into journald or a pipe, and never
+    // when NO_COLOR is set (no-color.org).
+    let colour = std::io::IsTerminal::is_terminal(&std::io::stderr())
+        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
     tracing_subscriber::fmt()
         .with_max_level(filter)
         .with_writer(std::io::stderr)
         .with_target(false)
+        .with_ansi(colour)
         .init();
 }
 
