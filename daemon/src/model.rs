@@ -78,6 +78,8 @@ pub(crate) fn estimator_operating(tracker: &OperatingTracker) -> Operating {
         command: tracker.command(),
         acceleration: tracker.acceleration(),
         side: tracker.side(),
+        motion_side: tracker.motion_side(),
+        command_rate: tracker.command_rate(),
     }
 }
 
@@ -93,6 +95,9 @@ fn estimator_corrections(
         .map_err(|e| ("torsion", e))?;
     c.set_backlash(t.half_gap)
         .map_err(|e| ("backlash.gap", e))?;
+    c.set_hysteresis(t.half_gap_motion)
+        .map_err(|e| ("hysteresis.gap", e))?;
+    c.set_scale(t.scale).map_err(|e| ("scale.error", e))?;
     c.set_clock_drift(t.drift_ppm)
         .map_err(|e| ("clock_drift.ppm", e))?;
     Ok(c)

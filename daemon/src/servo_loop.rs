@@ -691,7 +691,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let e = self
             .estimator
             .estimate_corrected(sample, m.model.corrections(), &op);
-        m.operating.observe(e.velocity, volts);
+        // The raw velocity, so the corrections do not feed on themselves.
+        let raw = m.model.corrections().uncorrected_velocity(&op, e.velocity);
+        m.operating.observe(raw, volts);
         e
     }
 

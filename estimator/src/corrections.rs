@@ -18,6 +18,11 @@ pub struct Operating {
     /// Which side of the play the motor drives: +1 or -1 (0: unknown), as the `model`
     /// crate's `SideTracker` follows it.
     pub side: f64,
+    /// Which way the shaft last moved: +1 or -1 (0: unknown), for play whose side follows
+    /// the motion (a friction-dominated load): a [`SideTracker`] on the velocity.
+    pub motion_side: f64,
+    /// Rate of change of the command, V/s (0 without one).
+    pub command_rate: f64,
 }
 
 /// Corrections of channel-1 stamps, preallocated for one encoder resolution.
@@ -29,6 +34,8 @@ pub struct Corrections {
     per_volt: f64,
     per_acceleration: f64,
     half_gap: f64,
+    half_gap_motion: f64,
+    scale: f64,
     drift_ppm: f64,
 }
 
@@ -49,6 +56,8 @@ impl Corrections {
             per_volt: 0.0,
             per_acceleration: 0.0,
             half_gap: 0.0,
+            half_gap_motion: 0.0,
+            scale: 0.0,
             drift_ppm: 0.0,
         })
     }
@@ -100,6 +109,29 @@ impl Corrections {
         Ok(())
     }
 
+    /// Sets the correction of play whose side follows the motion: `half_gap` counts times
+    /// [`Operating::motion_side`] is added.
+    pub fn set_hysteresis(&mut self, half_gap: f64) -> Result<(), EstimatorError> {
+        self.half_gap_motion = finite(half_gap)?;
+        Ok(())
+    }
+
+    /// Sets the scale correction: `scale` times the estimated position (and velocity) is
+    /// added (a line count or gear ratio not as declared; `|scale| < 0.5`).
+    pub fn set_scale(&mut self, scale: f64) -> Result<(), EstimatorError> {
+        let scale = finite(scale)?;
+        if scale.abs() >= 0.5 {
+            return Err(EstimatorError::BadParameter);
+        }
+        self.scale = scale;
+        Ok(())
+    }
+
+    /// The scale correction per count of position.
+    pub fn scale(&self) -> f64 {
+        self.scale
+    }
+
     /// Sets the stamp clock's error, ppm (positive: the clock runs fast).
     pub fn set_clock_drift(&mut self, ppm: f64) -> Result<(), EstimatorError> {
         let ppm = finite(ppm)?;
@@ -134,6 +166,27 @@ impl Corrections {
         self.per_volt * op.command
             + self.per_acceleration * op.acceleration
             + self.half_gap * op.side
+            + self.half_gap_motion * op.motion_side
+    }
+
+    /// The rate of the dynamic corrections and the delay's lead, counts/s: what the
+    /// velocity needs so that it is the derivative of the corrected position. The play's
+    /// steps are instants and add nothing between them; the acceleration term's rate would
+    /// need the jerk, which differences of estimated velocities cannot give (on an hw-sim
+    /// recording they made the velocity error ten times worse), so it is left out.
+    #[inline]
+    pub fn dynamic_rate(&self, op: &Operating) -> f64 {
+        self.per_volt * op.command_rate + self.delay_s * op.acceleration
+    }
+
+    /// The velocity before the corrections of
+    /// [`estimate_corrected`](crate::TimeStampEstimator::estimate_corrected), for `corrected`
+    /// under `op`: what a
+    /// caller feeds back into the acceleration it tracks (so the corrections do not feed on
+    /// themselves).
+    #[inline]
+    pub fn uncorrected_velocity(&self, op: &Operating, corrected: f64) -> f64 {
+        (corrected - self.dynamic_rate(op)) / (1.0 + self.scale)
     }
 
     /// The true stamp clock frequency for a nominal one: `nominal · (1 + ppm · 10⁻⁶)`.
@@ -313,6 +366,7 @@ mod tests {
                 command: 0.3,
                 acceleration: 10.0,
                 side: 1.0,
+                ..Operating::default()
             };
             let e = est.estimate_corrected(
                 Sample {

@@ -288,7 +288,8 @@ impl<const N: usize> TimeStampEstimator<N> {
     /// The estimate for `sample` with `corrections` applied: each stamp's position gets the
     /// correction of its edge before the fit, the cell guard works on the corrected cell,
     /// and the estimate gets the dynamic correction for `operating` and moves ahead by the
-    /// stamps' delay. Use a [`FitConfig::clock_hz`] from [`Corrections::clock_hz`] to
+    /// stamps' delay; the velocity gets those corrections' rate, and both the scale
+    /// correction. Use a [`FitConfig::clock_hz`] from [`Corrections::clock_hz`] to
     /// correct clock drift. Allocation-free, like [`PositionEstimator::estimate`].
     pub fn estimate_corrected(
         &mut self,
@@ -298,7 +299,10 @@ impl<const N: usize> TimeStampEstimator<N> {
     ) -> Estimate {
         let cell = corrections.cell(sample.count);
         let mut e = self.estimate_with(&sample, &|s: &Stamp| corrections.stamp(s), &cell);
-        e.position += corrections.dynamic(operating) + e.velocity * corrections.delay();
+        let lead = e.velocity * corrections.delay();
+        let scale = corrections.scale();
+        e.position += corrections.dynamic(operating) + lead + scale * e.position;
+        e.velocity = e.velocity * (1.0 + scale) + corrections.dynamic_rate(operating);
         e
     }
 

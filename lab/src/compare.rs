@@ -17,7 +17,7 @@ pub fn residuals(data: &Data, model: &Model) -> Vec<f64> {
         .map(|i| {
             d.residual(i)
                 - model.edge_residual(d.edge[i], cpr)
-                - model.dynamic_residual(d.velocity[i], d.command[i], d.acceleration[i], d.side[i])
+                - model.conditional_residual(&d.conditions(i))
         })
         .collect();
     let mean = r.iter().sum::<f64>() / r.len().max(1) as f64;

@@ -27,6 +27,10 @@ pub fn estimator_corrections(terms: &CorrectionTerms) -> Result<Corrections, Mod
         .map_err(|e| bad("torsion", e))?;
     c.set_backlash(terms.half_gap)
         .map_err(|e| bad("backlash.gap", e))?;
+    c.set_hysteresis(terms.half_gap_motion)
+        .map_err(|e| bad("hysteresis.gap", e))?;
+    c.set_scale(terms.scale)
+        .map_err(|e| bad("scale.error", e))?;
     c.set_clock_drift(terms.drift_ppm)
         .map_err(|e| bad("clock_drift.ppm", e))?;
     Ok(c)

@@ -49,6 +49,9 @@ pub struct Edges {
     pub command: Vec<f64>,
     /// Side of the play, ±1 (0 before the first drive).
     pub side: Vec<f64>,
+    /// Side of play that follows the motion, ±1: the sign of the last reference velocity
+    /// beyond 5 % of its largest, held in between (0 before the first motion).
+    pub motion_side: Vec<f64>,
     /// `sin` and `cos` of the edge's angle over a revolution.
     pub sin: Vec<f64>,
     /// See [`Edges::sin`].
@@ -73,6 +76,19 @@ impl Edges {
     /// The ideal model's residual: measured position minus reference, counts.
     pub fn residual(&self, i: usize) -> f64 {
         self.position[i] - self.reference[i]
+    }
+
+    /// The operating condition at transition `i`, as the model's residual takes it.
+    pub fn conditions(&self, i: usize) -> ::model::Conditions {
+        ::model::Conditions {
+            velocity: self.velocity[i],
+            command: self.command[i],
+            acceleration: self.acceleration[i],
+            side: self.side[i],
+            motion_side: self.motion_side[i],
+            position: self.reference[i],
+            t: self.t[i],
+        }
     }
 }
 
@@ -186,9 +202,11 @@ impl Data {
         let has_command = crate::data::has_command(rec);
         let mut edges = edges(rec, kind, ch2_edges, &cycles);
         let drive_side = sides(&cycles, has_command);
+        let motion_side = sides(&cycles, false);
         let lag = best_lag(&edges, &drive_side, rec.meta.servo_hz);
         for i in 0..edges.len() {
             edges.side[i] = drive_side[edges.cycle[i].saturating_sub(lag)];
+            edges.motion_side.push(motion_side[edges.cycle[i]]);
         }
         if edges.len() < 10 {
             return Err(LabError::TooShort(format!(

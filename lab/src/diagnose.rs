@@ -32,15 +32,23 @@ pub const MIN_RMS: f64 = 1e-3;
 /// Among single effects explaining within this of the best, the one with the fewest
 /// parameters is preferred.
 const OCCAM: f64 = 0.03;
+/// A single effect with more parameters wins over a simpler one within [`OCCAM`] only when
+/// its extra parameters remove at least this fraction of what the simpler leaves.
+const SIMPLER_REST: f64 = 0.25;
 /// Fits closer than this are equal.
 const TIE: f64 = 0.005;
 /// Which of two equally good single effects is proposed first.
-const PREFERENCE: [Effect; 5] = [
+const PREFERENCE: [Effect; 10] = [
     Effect::Eccentricity,
     Effect::QuadraturePhase,
     Effect::Backlash,
+    Effect::Hysteresis,
     Effect::Torsion,
+    Effect::InertialTorsion,
     Effect::Delay,
+    Effect::ViscousTorsion,
+    Effect::Scale,
+    Effect::Drift,
 ];
 
 /// One proposed effect.
@@ -216,15 +224,22 @@ struct Score {
     effects: Vec<Effect>,
     explained: f64,
     significant: bool,
+    /// Its fit is physically implausible (a delay fitted negative: a lead).
+    implausible: bool,
 }
 
 /// The specific effects diagnose tries, alone and in pairs.
-const SPECIFIC: [Effect; 5] = [
+const SPECIFIC: [Effect; 10] = [
     Effect::Eccentricity,
     Effect::QuadraturePhase,
     Effect::Delay,
     Effect::Torsion,
     Effect::Backlash,
+    Effect::Hysteresis,
+    Effect::InertialTorsion,
+    Effect::ViscousTorsion,
+    Effect::Scale,
+    Effect::Drift,
 ];
 
 /// Scores of effect sets against the model's refitted effects (`base`).
@@ -267,6 +282,14 @@ impl Ranker<'_> {
             && gain >= MIN_RMS * MIN_RMS * n
     }
 
+    /// Whether going from `before` to `after` with `p` more parameters gains more than
+    /// fitting noise gives, and of a size that matters (no least fraction).
+    fn beyond_noise(&self, before: f64, after: f64, p: usize) -> bool {
+        let gain = before - after;
+        let n = self.n.max(1) as f64;
+        gain > SIGMA * (2.0 * p as f64).sqrt() * after / n && gain >= MIN_RMS * MIN_RMS * n
+    }
+
     fn score(&self, extra: &[Effect], sse: f64) -> Score {
         let p = extra.iter().map(|e| self.parameters(*e)).sum();
         Score {
@@ -277,16 +300,28 @@ impl Ranker<'_> {
                 0.0
             },
             significant: self.significant(self.base_sse, sse, p),
+            implausible: extra.contains(&Effect::Delay) && self.lead(extra),
         }
+    }
+
+    /// Whether the base with `extra` fits a negative delay (on the first fold).
+    fn lead(&self, extra: &[Effect]) -> bool {
+        let cols = columns(&self.with(extra), self.data.has_command);
+        self.scorer.grams[0]
+            .solve(&cols)
+            .is_some_and(|b| fit::delay_of(&b) < 0.0)
     }
 
     /// The best specific set: the simplest good single, or a pair that beats it and whose
     /// members both help.
     fn best_set(&self, specific: &[Effect], singles: &[Score]) -> Option<Score> {
         let solo = |e: Effect| solo(singles, e);
-        let mut best = simplest_best(singles, self.data.counts_per_rev, self.data.has_command);
+        let mut best = simplest_best(self, singles);
         for (a, ea) in specific.iter().enumerate() {
             for eb in &specific[a + 1..] {
+                if fit::collinear(*ea, *eb, self.data.has_command) {
+                    continue;
+                }
                 let pair = self.score(&[*ea, *eb], self.cv(&[*ea, *eb], false));
                 let both_help = pair.explained - solo(*ea) >= PAIR_MARGIN
                     && pair.explained - solo(*eb) >= PAIR_MARGIN;
@@ -649,18 +684,28 @@ fn implausible(data: &Data, effect: Effect, p: &serde_json::Value) -> Option<Str
 }
 
 /// The best significant single effect, preferring fewer parameters among those within
-/// [`OCCAM`] of the best (a square-wave command makes play and twist look alike).
-fn simplest_best(singles: &[Score], cpr: u32, has_command: bool) -> Option<Score> {
-    let best = singles
-        .iter()
-        .filter(|s| s.significant)
-        .map(|s| s.explained)
-        .fold(f64::MIN, f64::max);
+/// [`OCCAM`] of the best (a square-wave command makes play and twist look alike) unless what
+/// the one with more parameters explains beyond it is itself significant.
+fn simplest_best(r: &Ranker<'_>, singles: &[Score]) -> Option<Score> {
+    let (cpr, has_command) = (r.data.counts_per_rev, r.data.has_command);
+    let p = |s: &Score| parameters(s.effects[0], cpr, has_command);
+    let best = singles.iter().filter(|s| s.significant).max_by(|a, b| {
+        b.implausible
+            .cmp(&a.implausible)
+            .then(a.explained.total_cmp(&b.explained))
+    })?;
+    let sse = |s: &Score| r.base_sse * (1.0 - s.explained);
     singles
         .iter()
-        .filter(|s| s.significant && s.explained >= best - OCCAM)
+        .filter(|s| s.significant && s.explained >= best.explained - OCCAM)
+        .filter(|s| {
+            // A simpler one stands in for the best only when the best's extra is noise.
+            p(s) >= p(best)
+                || !r.beyond_noise(sse(s), sse(best), p(best) - p(s))
+                || sse(s) - sse(best) < SIMPLER_REST * sse(s)
+                || (!s.implausible && best.implausible)
+        })
         .min_by(|a, b| {
-            let p = |s: &Score| parameters(s.effects[0], cpr, has_command);
             // Equal fits (a square-wave command makes `u` and its sign the same column): the
             // more specific cause first.
             let tie = (a.explained - b.explained).abs() < TIE;
@@ -670,11 +715,16 @@ fn simplest_best(singles: &[Score], cpr: u32, has_command: bool) -> Option<Score
                     .position(|e| *e == s.effects[0])
                     .unwrap_or(PREFERENCE.len())
             };
-            p(a).cmp(&p(b)).then(if tie {
-                rank(a).cmp(&rank(b))
-            } else {
-                b.explained.total_cmp(&a.explained)
-            })
+            // A plausible fit first (a negative delay is a lead; the same column read as a
+            // viscous twist is not), then fewer parameters.
+            a.implausible
+                .cmp(&b.implausible)
+                .then(p(a).cmp(&p(b)))
+                .then(if tie {
+                    rank(a).cmp(&rank(b))
+                } else {
+                    b.explained.total_cmp(&a.explained)
+                })
         })
         .cloned()
 }

@@ -11,12 +11,13 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::data::{Data, Edges};
 use crate::model::{
-    self, Backlash, Delay, Eccentricity, LineErrors, Model, QuadraturePhase, Torsion,
+    self, Backlash, Delay, Drift, Eccentricity, Hysteresis, InertialTorsion, LineErrors, Model,
+    QuadraturePhase, Scale, Torsion, ViscousTorsion,
 };
 use crate::Effect;
 
 /// Number of dense columns.
-pub(crate) const COLS: usize = 11;
+pub(crate) const COLS: usize = 15;
 const CONSTANT: usize = 0;
 const ECC: [usize; 2] = [1, 2];
 const QUAD: [usize; 3] = [3, 4, 5];
@@ -25,6 +26,10 @@ const TORSION_U: usize = 7;
 const TORSION_A: usize = 8;
 const BACKLASH: usize = 9;
 const TORSION_V: usize = 10;
+const MOTION_SIDE: usize = 11;
+const POSITION: usize = 12;
+const TIME: usize = 13;
+const VELOCITY_TIME: usize = 14;
 
 /// The dense columns of `effect` (none for the line table and the clock).
 pub(crate) fn columns_of(effect: Effect, has_command: bool) -> Vec<usize> {
@@ -37,8 +42,26 @@ pub(crate) fn columns_of(effect: Effect, has_command: bool) -> Vec<usize> {
         Effect::Torsion if has_command => vec![TORSION_U, TORSION_V],
         Effect::Torsion => vec![TORSION_A, TORSION_V],
         Effect::Backlash => vec![BACKLASH],
+        Effect::Hysteresis => vec![MOTION_SIDE],
+        Effect::InertialTorsion => vec![TORSION_A],
+        Effect::ViscousTorsion => vec![TORSION_V],
+        Effect::Scale => vec![POSITION],
+        Effect::Drift => vec![TIME, VELOCITY_TIME],
         Effect::LineErrors | Effect::ClockDrift => Vec::new(),
     }
+}
+
+/// The fitted delay, s, in `beta`.
+pub(crate) fn delay_of(beta: &[f64; COLS]) -> f64 {
+    beta[DELAY]
+}
+
+/// Whether two effects cannot be fitted together: they share a column, or one is the delay
+/// (`-v`) and the other holds the velocity column (`v`).
+pub(crate) fn collinear(a: Effect, b: Effect, has_command: bool) -> bool {
+    let (ca, cb) = (columns_of(a, has_command), columns_of(b, has_command));
+    let velocity = |e: Effect, c: &[usize]| e == Effect::Delay || c.contains(&TORSION_V);
+    ca.iter().any(|c| cb.contains(c)) || (velocity(a, &ca) && velocity(b, &cb))
 }
 
 /// The dense columns of a set of effects, with the constant.
@@ -68,6 +91,10 @@ fn row(d: &Edges, i: usize) -> [f64; COLS] {
         d.acceleration[i],
         d.side[i],
         d.velocity[i],
+        d.motion_side[i],
+        d.reference[i],
+        d.t[i],
+        -d.velocity[i] * d.t[i],
     ]
 }
 
@@ -255,10 +282,23 @@ pub(crate) fn fit(
 }
 
 /// Writes the fitted parameters of `effects` into `model` (other effects untouched).
-pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], cpr: u32, data_lag: f64) {
-    let b = &f.beta;
-    let mut constant = b[CONSTANT];
+pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], data: &Data) {
+    let (cpr, data_lag) = (data.counts_per_rev, data.side_lag_s);
+    let mut constant = f.beta[CONSTANT];
+    let mut used = [false; COLS];
     for e in effects {
+        // A column two effects share (torsion's velocity term and viscous_torsion's) was
+        // fitted once: it belongs to the first that holds it, the later one gets zero.
+        let mut b = f.beta;
+        let mine = columns_of(*e, data.has_command);
+        for c in 0..COLS {
+            if used[c] || !mine.contains(&c) {
+                b[c] = 0.0;
+            }
+        }
+        for c in mine {
+            used[c] = true;
+        }
         match e {
             Effect::Eccentricity => {
                 let (a, c) = (b[ECC[0]], b[ECC[1]]);
@@ -292,6 +332,28 @@ pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], cpr: u32,
                     lag_s: data_lag,
                 })
             }
+            Effect::Hysteresis => {
+                model.hysteresis = Some(Hysteresis {
+                    gap: 2.0 * b[MOTION_SIDE],
+                })
+            }
+            Effect::InertialTorsion => {
+                model.inertial_torsion = Some(InertialTorsion {
+                    counts_per_acceleration: b[TORSION_A],
+                })
+            }
+            Effect::ViscousTorsion => {
+                model.viscous_torsion = Some(ViscousTorsion {
+                    counts_per_velocity: b[TORSION_V],
+                })
+            }
+            Effect::Scale => model.scale = Some(Scale { error: b[POSITION] }),
+            Effect::Drift => {
+                model.drift = Some(Drift {
+                    offset_per_s: b[TIME],
+                    delay_per_s: b[VELOCITY_TIME],
+                })
+            }
             Effect::ClockDrift => {}
         }
     }
@@ -310,7 +372,7 @@ pub fn fit_model(data: &Data, effects: &[Effect], clock_ppm: Option<f64>) -> Opt
     let y = ideal_residual(&data.edges);
     let f = fit(data, &y, effects, &|_| true)?;
     let mut m = Model::default();
-    apply(&mut m, &f, effects, data.counts_per_rev, data.side_lag_s);
+    apply(&mut m, &f, effects, data);
     m.clock_drift = clock_ppm.map(|ppm| model::ClockDrift { ppm });
     Some(m)
 }

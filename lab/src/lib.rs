@@ -51,6 +51,9 @@ mod corrections;
 mod data;
 mod diagnose;
 mod error;
+mod estimators;
+#[cfg(feature = "cli")]
+mod estimators_plot;
 mod fit;
 mod freeze;
 /// The model's types under the path the lab's modules name them by.
@@ -69,18 +72,23 @@ mod steps;
 use std::path::Path;
 
 pub use ::model::{
-    angle, Backlash, ClockDrift, Delay, Eccentricity, Effect, LineErrors, Model, ModelError,
-    QuadraturePhase, Torsion, UnknownEffect, MODEL_FORMAT,
+    angle, Backlash, ClockDrift, Conditions, Delay, Drift, Eccentricity, Effect, Hysteresis,
+    InertialTorsion, LineErrors, Model, ModelError, QuadraturePhase, Scale, Torsion, UnknownEffect,
+    ViscousTorsion, MODEL_FORMAT,
 };
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use corrections::{corrections, estimator_corrections};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
-pub use diagnose::{
-    diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD,
-};
-pub use noise::Place;
+pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
 pub use error::LabError;
+pub use estimators::{
+    candidates, estimators, replay_with, Choice, EstimatorsReport, Ranked, UnknownEstimator,
+    ESTIMATOR_NAMES,
+};
+#[cfg(feature = "cli")]
+pub use estimators_plot::write_estimators_plot;
 pub use freeze::FreezeTiming;
+pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};

@@ -33,6 +33,8 @@ pub struct ReplayConfig {
     pub stamps: u8,
     /// Which transitions are stored.
     pub mode: StoreMode,
+    /// Let the estimator choose order (up to `order`) and window (up to `stamps`) each cycle.
+    pub adaptive: bool,
 }
 
 impl Default for ReplayConfig {
@@ -41,6 +43,7 @@ impl Default for ReplayConfig {
             order: 2,
             stamps: 3,
             mode: StoreMode::Recorded,
+            adaptive: false,
         }
     }
 }
@@ -111,7 +114,7 @@ pub fn replay(
         stamps: cfg.stamps,
         clock_hz: corrections.clock_hz(meta.clock_hz),
         mode,
-        adaptive: false,
+        adaptive: cfg.adaptive,
     };
     let mut est: TimeStampEstimator<{ estimator::MAX_STAMPS }> = TimeStampEstimator::new(fit)
         .map_err(|e| LabError::Config(format!("--order/--stamps: {e}")))?;
@@ -147,6 +150,8 @@ pub fn replay(
             command: tracker.command(),
             acceleration: tracker.acceleration(),
             side: tracker.side(),
+            motion_side: tracker.motion_side(),
+            command_rate: tracker.command_rate(),
         };
         let sample = Sample {
             t: c.t,
@@ -154,7 +159,10 @@ pub fn replay(
             horizon: 0,
         };
         let e = est.estimate_corrected(sample, &corrections, &op);
-        tracker.observe(e.velocity, c.u.unwrap_or(0.0));
+        tracker.observe(
+            corrections.uncorrected_velocity(&op, e.velocity),
+            c.u.unwrap_or(0.0),
+        );
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,
@@ -181,7 +189,10 @@ pub fn replay(
 }
 
 /// The transitions the replayed device stores, and the estimator's trigger mode.
-fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerMode), LabError> {
+pub(crate) fn stored(
+    rec: &Recording,
+    mode: StoreMode,
+) -> Result<(Vec<Transition>, TriggerMode), LabError> {
     let all: Vec<Transition> = rec
         .edges_of(1)
         .map(|e| Transition {
@@ -216,7 +227,7 @@ fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerM
     }
 }
 
-fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySummary {
+pub(crate) fn score(rows: &mut [ReplayRow], model: &Model, cfg: &ReplayConfig) -> ReplaySummary {
     let n = rows.len();
     let idx: Vec<usize> = (SETTLE..n.saturating_sub(SETTLE))
         .filter(|k| rows[*k].x_ref.is_some())

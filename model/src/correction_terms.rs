@@ -18,6 +18,10 @@ pub struct CorrectionTerms {
     pub per_acceleration: f64,
     /// Counts added times the side of the play (±1).
     pub half_gap: f64,
+    /// Counts added times the side of the motion (±1): play that follows the motion.
+    pub half_gap_motion: f64,
+    /// Added times the estimated position (and velocity): the encoders' ratio error.
+    pub scale: f64,
     /// The stamp clock's error, ppm (positive: it runs fast).
     pub drift_ppm: f64,
 }

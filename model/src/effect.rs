@@ -20,11 +20,21 @@ pub enum Effect {
     Backlash,
     /// `clock_drift`: error of the stamp clock, ppm.
     ClockDrift,
+    /// `hysteresis`: play whose side follows the motion (a friction-dominated load).
+    Hysteresis,
+    /// `inertial_torsion`: twist while the shaft accelerates the load's inertia.
+    InertialTorsion,
+    /// `viscous_torsion`: twist under the load's viscous friction, growing with velocity.
+    ViscousTorsion,
+    /// `scale`: the encoders do not turn by the declared ratio.
+    Scale,
+    /// `drift`: offset and delay changing slowly over the recording.
+    Drift,
 }
 
 impl Effect {
     /// Every effect, in the order model files list them.
-    pub const ALL: [Effect; 7] = [
+    pub const ALL: [Effect; 12] = [
         Effect::Eccentricity,
         Effect::QuadraturePhase,
         Effect::LineErrors,
@@ -32,6 +42,11 @@ impl Effect {
         Effect::Torsion,
         Effect::Backlash,
         Effect::ClockDrift,
+        Effect::Hysteresis,
+        Effect::InertialTorsion,
+        Effect::ViscousTorsion,
+        Effect::Scale,
+        Effect::Drift,
     ];
 
     /// The fixed name.
@@ -44,6 +59,11 @@ impl Effect {
             Effect::Torsion => "torsion",
             Effect::Backlash => "backlash",
             Effect::ClockDrift => "clock_drift",
+            Effect::Hysteresis => "hysteresis",
+            Effect::InertialTorsion => "inertial_torsion",
+            Effect::ViscousTorsion => "viscous_torsion",
+            Effect::Scale => "scale",
+            Effect::Drift => "drift",
         }
     }
 
@@ -68,11 +88,37 @@ impl Effect {
             }
             Effect::Torsion => {
                 "The shaft between the encoder and the reference twists under the driving torque, \
-                 so the offset between them follows the command or the acceleration."
+                 so the offset between them follows the command (without one, the acceleration) \
+                 and, through the load's friction and the shaft's damping, the velocity."
             }
             Effect::Backlash => {
-                "There is play in the coupling between the encoder and the reference, so the \
-                 offset between them jumps by the gap whenever the driving torque changes sign."
+                "There is play in the coupling between the encoder and the reference and the \
+                 contact follows the torque (an inertia-dominated load), so the offset between \
+                 them jumps by the gap whenever the driving torque changes sign."
+            }
+            Effect::Hysteresis => {
+                "There is play in the coupling between the encoder and the reference and the load \
+                 is held by friction: when the motor reverses the load stops while the motor \
+                 crosses the gap, so the offset between them jumps by the gap whenever the \
+                 motion reverses (hysteresis, a dead zone)."
+            }
+            Effect::InertialTorsion => {
+                "The shaft between the encoder and the reference twists while it accelerates the \
+                 load's inertia, so the offset between them follows the acceleration."
+            }
+            Effect::ViscousTorsion => {
+                "The shaft between the encoder and the reference twists under the load's viscous \
+                 friction, so the offset between them grows with the velocity (the encoder on the \
+                 driving side leads)."
+            }
+            Effect::Scale => {
+                "The encoders do not turn by the declared ratio (a line count or a gear ratio not \
+                 as declared, a slipping belt), so the offset between them grows in proportion to \
+                 the distance travelled."
+            }
+            Effect::Drift => {
+                "The offset or the delay between the encoders changes slowly over the recording \
+                 (the shaft, the mount or the electronics warming up): a slow trend in time."
             }
             Effect::ClockDrift => {
                 "The device's stamp clock runs at a slightly different rate from its nominal \
@@ -90,7 +136,7 @@ impl fmt::Display for Effect {
 
 /// A name that is none of the effects.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown effect {0:?}; the effects are eccentricity, quadrature_phase, line_errors, delay, torsion, backlash, clock_drift")]
+#[error("unknown effect {0:?}; the effects are eccentricity, quadrature_phase, line_errors, delay, torsion, backlash, clock_drift, hysteresis, inertial_torsion, viscous_torsion, scale, drift")]
 pub struct UnknownEffect(pub String);
 
 impl FromStr for Effect {

@@ -62,7 +62,8 @@ pub use correction_terms::CorrectionTerms;
 pub use effect::{Effect, UnknownEffect};
 pub use error::ModelError;
 pub use model::{
-    angle, Backlash, ClockDrift, Delay, Eccentricity, LineErrors, Model, QuadraturePhase, Torsion,
+    angle, Backlash, ClockDrift, Conditions, Delay, Drift, Eccentricity, Hysteresis,
+    InertialTorsion, LineErrors, Model, QuadraturePhase, Scale, Torsion, ViscousTorsion,
     MODEL_FORMAT,
 };
 pub use operating::{Drive, OperatingTracker};

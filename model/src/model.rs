@@ -54,6 +54,86 @@ pub struct Model {
     /// `[clock_drift]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub clock_drift: Option<ClockDrift>,
+    /// `[hysteresis]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hysteresis: Option<Hysteresis>,
+    /// `[inertial_torsion]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertial_torsion: Option<InertialTorsion>,
+    /// `[viscous_torsion]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub viscous_torsion: Option<ViscousTorsion>,
+    /// `[scale]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale: Option<Scale>,
+    /// `[drift]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift: Option<Drift>,
+}
+
+/// Residual `gap / 2 · motion_side`, `motion_side` ±1 the sign of the last reference
+/// velocity beyond 5 % of its largest: play whose side follows the motion.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Hysteresis {
+    /// Counts (negative when the encoder trails the reference in the direction of motion).
+    pub gap: f64,
+}
+
+/// Residual `counts_per_acceleration · a`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertialTorsion {
+    /// Counts per count/s² of the reference's acceleration.
+    pub counts_per_acceleration: f64,
+}
+
+/// Residual `counts_per_velocity · v`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViscousTorsion {
+    /// Counts per count/s of the reference's velocity.
+    pub counts_per_velocity: f64,
+}
+
+/// Residual `error · x`, `x` the reference position in channel-1 counts.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scale {
+    /// Fraction (1e-3: channel 1 reads 0.1 % more than the reference), |error| < 0.5.
+    pub error: f64,
+}
+
+/// Residual `offset_per_s · t - v · t · delay_per_s`, `t` seconds from the start of the
+/// recording.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drift {
+    /// Counts per second.
+    #[serde(default)]
+    pub offset_per_s: f64,
+    /// Seconds of delay per second.
+    #[serde(default)]
+    pub delay_per_s: f64,
+}
+
+/// The operating condition at one transition, as the dynamic residual needs it.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Conditions {
+    /// Reference velocity, counts/s.
+    pub velocity: f64,
+    /// Command, V.
+    pub command: f64,
+    /// Reference acceleration, counts/s².
+    pub acceleration: f64,
+    /// Side of the play that follows the torque, ±1.
+    pub side: f64,
+    /// Side of the play that follows the motion, ±1.
+    pub motion_side: f64,
+    /// Reference position, channel-1 counts.
+    pub position: f64,
+    /// Seconds from the start of the recording.
+    pub t: f64,
 }
 
 /// Residual `amplitude · sin(2π (e - 0.5) / counts_per_rev + phase)` at edge `e`.
@@ -139,6 +219,11 @@ impl Default for Model {
             torsion: None,
             backlash: None,
             clock_drift: None,
+            hysteresis: None,
+            inertial_torsion: None,
+            viscous_torsion: None,
+            scale: None,
+            drift: None,
         }
     }
 }
@@ -202,6 +287,11 @@ impl Model {
             Effect::Torsion => self.torsion.is_some(),
             Effect::Backlash => self.backlash.is_some(),
             Effect::ClockDrift => self.clock_drift.is_some(),
+            Effect::Hysteresis => self.hysteresis.is_some(),
+            Effect::InertialTorsion => self.inertial_torsion.is_some(),
+            Effect::ViscousTorsion => self.viscous_torsion.is_some(),
+            Effect::Scale => self.scale.is_some(),
+            Effect::Drift => self.drift.is_some(),
         }
     }
 
@@ -215,6 +305,11 @@ impl Model {
             Effect::Torsion => serde_json::to_value(self.torsion),
             Effect::Backlash => serde_json::to_value(self.backlash),
             Effect::ClockDrift => serde_json::to_value(self.clock_drift),
+            Effect::Hysteresis => serde_json::to_value(self.hysteresis),
+            Effect::InertialTorsion => serde_json::to_value(self.inertial_torsion),
+            Effect::ViscousTorsion => serde_json::to_value(self.viscous_torsion),
+            Effect::Scale => serde_json::to_value(self.scale),
+            Effect::Drift => serde_json::to_value(self.drift),
         };
         v.unwrap_or(serde_json::Value::Null)
     }
@@ -326,6 +421,29 @@ impl Model {
         r
     }
 
+    /// The whole residual that depends on the operating condition at one transition: that of
+    /// [`dynamic_residual`](Self::dynamic_residual) and of the play that follows the motion,
+    /// the torsion variants, the scale and the drift.
+    pub fn conditional_residual(&self, c: &Conditions) -> f64 {
+        let mut r = self.dynamic_residual(c.velocity, c.command, c.acceleration, c.side);
+        if let Some(h) = &self.hysteresis {
+            r += 0.5 * h.gap * c.motion_side;
+        }
+        if let Some(t) = &self.inertial_torsion {
+            r += t.counts_per_acceleration * c.acceleration;
+        }
+        if let Some(t) = &self.viscous_torsion {
+            r += t.counts_per_velocity * c.velocity;
+        }
+        if let Some(s) = &self.scale {
+            r += s.error * c.position;
+        }
+        if let Some(d) = &self.drift {
+            r += d.offset_per_s * c.t - c.velocity * c.t * d.delay_per_s;
+        }
+        r
+    }
+
     /// The corrections for channel 1 of `counts_per_rev` counts, for the estimator: every
     /// prediction negated (the reference offset is not corrected: it is the counters'
     /// alignment).
@@ -336,10 +454,19 @@ impl Model {
             edges: (0..i64::from(counts_per_rev))
                 .map(|e| -self.edge_residual(e, counts_per_rev))
                 .collect(),
-            delay_s: self.delay.map_or(0.0, |d| d.seconds),
+            // A twist proportional to the velocity is corrected as a (negative) delay: the
+            // estimate moves by velocity × (delay - counts_per_velocity).
+            delay_s: self.delay.map_or(0.0, |d| d.seconds)
+                - self.torsion.map_or(0.0, |t| t.counts_per_velocity)
+                - self.viscous_torsion.map_or(0.0, |t| t.counts_per_velocity),
             per_volt: self.torsion.map_or(0.0, |t| -t.counts_per_volt),
-            per_acceleration: self.torsion.map_or(0.0, |t| -t.counts_per_acceleration),
+            per_acceleration: -self.torsion.map_or(0.0, |t| t.counts_per_acceleration)
+                - self
+                    .inertial_torsion
+                    .map_or(0.0, |t| t.counts_per_acceleration),
             half_gap: self.backlash.map_or(0.0, |b| -0.5 * b.gap),
+            half_gap_motion: self.hysteresis.map_or(0.0, |h| -0.5 * h.gap),
+            scale: self.scale.map_or(0.0, |s| -s.error),
             drift_ppm: self.clock_drift.map_or(0.0, |d| d.ppm),
         })
     }
@@ -355,6 +482,11 @@ impl Model {
             Effect::Torsion => m.torsion = None,
             Effect::Backlash => m.backlash = None,
             Effect::ClockDrift => m.clock_drift = None,
+            Effect::Hysteresis => m.hysteresis = None,
+            Effect::InertialTorsion => m.inertial_torsion = None,
+            Effect::ViscousTorsion => m.viscous_torsion = None,
+            Effect::Scale => m.scale = None,
+            Effect::Drift => m.drift = None,
         }
         m
     }
@@ -427,6 +559,31 @@ impl Model {
             if b.lag_s < 0.0 {
                 return fault("backlash.lag_s", "must be ≥ 0 s");
             }
+        }
+        if let Some(h) = &self.hysteresis {
+            finite("hysteresis.gap", h.gap)?;
+        }
+        if let Some(t) = &self.inertial_torsion {
+            finite(
+                "inertial_torsion.counts_per_acceleration",
+                t.counts_per_acceleration,
+            )?;
+        }
+        if let Some(t) = &self.viscous_torsion {
+            finite("viscous_torsion.counts_per_velocity", t.counts_per_velocity)?;
+        }
+        if let Some(sc) = &self.scale {
+            finite("scale.error", sc.error)?;
+            if sc.error.abs() >= 0.5 {
+                return fault(
+                    "scale.error",
+                    "must be within ±0.5 (a fraction, not a ratio)",
+                );
+            }
+        }
+        if let Some(d) = &self.drift {
+            finite("drift.offset_per_s", d.offset_per_s)?;
+            finite("drift.delay_per_s", d.delay_per_s)?;
         }
         if let Some(d) = &self.clock_drift {
             finite("clock_drift.ppm", d.ppm)?;

@@ -8,7 +8,11 @@
 //!   4 ms before it, over those 4 ms;
 //! - `side`: the sign of the last drive beyond 5 % of its largest value so far (the drive
 //!   is the command once a non-zero command was applied, else the velocity estimate),
-//!   held in between and taken `backlash.lag_s` earlier.
+//!   held in between and taken `backlash.lag_s` earlier;
+//! - `motion_side`: the sign of the last velocity estimate beyond 5 % of the largest so far
+//!   (the side of play that follows the motion, `hysteresis`);
+//! - `command_rate`: the command's change over the last cycle (the velocity's corrections
+//!   are the position's rate).
 //!
 //! The daemon cannot know a run's largest drive in advance, so its tracker
 //! ([`OperatingTracker::new`]) is causal: the 5 % threshold grows with the largest drive seen
@@ -82,9 +86,12 @@ pub struct OperatingTracker {
     velocities: Ring,
     sides: Ring,
     last_command: f64,
+    previous_command: f64,
     commanded: bool,
     peak: f64,
     side: SideTracker,
+    motion: SideTracker,
+    motion_peak: f64,
     drive: Drive,
     /// `Some(t)`: a fixed side threshold `t` (offline); `None`: 5 % of the largest drive so far.
     threshold: Option<f64>,
@@ -103,10 +110,13 @@ impl OperatingTracker {
             velocities: Ring::new(window + 1),
             sides: Ring::new(lag + 1),
             last_command: 0.0,
+            previous_command: 0.0,
             commanded: false,
             peak: 0.0,
             // Threshold 0: `observe` passes only drives beyond the growing threshold.
             side: SideTracker::new(0.0),
+            motion: SideTracker::new(0.0),
+            motion_peak: 0.0,
             drive: Drive::Auto,
             threshold: None,
         }
@@ -144,11 +154,31 @@ impl OperatingTracker {
         self.sides.back(self.lag)
     }
 
+    /// Which way the shaft last moved (the velocity estimate's sign beyond 5 % of its
+    /// largest so far): the side of play that follows the motion. +1, -1, or 0.
+    #[inline]
+    pub fn motion_side(&self) -> f64 {
+        self.motion.side()
+    }
+
+    /// The command's change over the last cycle, V/s.
+    #[inline]
+    pub fn command_rate(&self) -> f64 {
+        (self.last_command - self.previous_command) * self.servo_hz
+    }
+
     /// Records this cycle: its velocity estimate and the volts applied.
     #[inline]
     pub fn observe(&mut self, velocity: f64, command: f64) {
         self.velocities.push(velocity);
+        self.previous_command = self.last_command;
         self.last_command = command;
+        if velocity.is_finite() {
+            self.motion_peak = self.motion_peak.max(velocity.abs());
+            if velocity.abs() > SIDE_FRACTION * self.motion_peak {
+                self.motion.update(velocity);
+            }
+        }
         let drive = match self.drive {
             Drive::Auto => self.auto_drive(velocity, command),
             Drive::Command => command,
@@ -185,8 +215,11 @@ impl OperatingTracker {
         self.velocities.clear();
         self.sides.clear();
         self.last_command = 0.0;
+        self.previous_command = 0.0;
         self.commanded = false;
         self.peak = 0.0;
+        self.motion = SideTracker::new(0.0);
+        self.motion_peak = 0.0;
         self.side = SideTracker::new(self.threshold.unwrap_or(0.0));
     }
 }

@@ -83,7 +83,13 @@ impl Channel {
             )?),
             None => None,
         };
-        let counts_per_rad = f64::from(cfg.counts_per_rev()) / std::f64::consts::TAU;
+        if !(cfg.ratio.is_finite() && cfg.ratio > 0.0) {
+            return Err(WorldError::invalid(
+                format!("{key}.ratio"),
+                "must be a finite number > 0",
+            ));
+        }
+        let counts_per_rad = f64::from(cfg.counts_per_rev()) * cfg.ratio / std::f64::consts::TAU;
         let x = counts_per_rad * theta0 + cfg.offset;
         let count = thresholds.count_at(x);
         Ok(Self {

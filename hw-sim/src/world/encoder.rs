@@ -31,6 +31,11 @@ pub struct EncoderConfig {
     /// Reading of the disk at shaft angle zero, counts (shifts the whole scale).
     #[serde(default)]
     pub offset: f64,
+    /// Turns of the disk per turn of its shaft end (1: mounted directly). Another value is a
+    /// gear or belt not as declared, or a line count not as declared: the recording still
+    /// says `lines`, so the encoders disagree in proportion to the distance travelled.
+    #[serde(default = "one")]
+    pub ratio: f64,
     /// Disk eccentricity.
     #[serde(default)]
     pub eccentricity: Option<Eccentricity>,
@@ -56,6 +61,7 @@ impl EncoderConfig {
             lines,
             mount,
             offset: 0.0,
+            ratio: 1.0,
             eccentricity: None,
             line_errors: None,
             quadrature: None,
@@ -68,6 +74,10 @@ impl EncoderConfig {
     pub fn counts_per_rev(&self) -> u32 {
         self.lines.saturating_mul(4)
     }
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// The transition thresholds of one encoder: the true position (counts) at which the count

@@ -72,12 +72,19 @@ enum Command {
         /// Model file (default: the ideal model).
         #[arg(long)]
         model: Option<PathBuf>,
-        /// Polynomial order.
-        #[arg(long, default_value_t = 2)]
-        order: u8,
-        /// Stamps in the fit window.
-        #[arg(long, default_value_t = 3)]
-        stamps: u8,
+        /// The estimator: fit, adaptive, count, finite-difference, inverse-time, hostmot2,
+        /// kalman (the model's corrections apply to fit and adaptive only).
+        #[arg(long, default_value = "fit")]
+        estimator: lab::Choice,
+        /// Polynomial order (adaptive: the highest; default 2, adaptive 3).
+        #[arg(long)]
+        order: Option<u8>,
+        /// Stamps in the fit window (adaptive: the largest; default 3, adaptive 16).
+        #[arg(long)]
+        stamps: Option<u8>,
+        /// Kalman: power spectral density of the white jerk, counts²/s⁵ (default 1e16).
+        #[arg(long)]
+        jerk_psd: Option<f64>,
         /// Store only every (S+1)-th transition.
         #[arg(long, conflicts_with = "delay")]
         skip: Option<u32>,
@@ -87,6 +94,24 @@ enum Command {
         /// Output CSV, one row per cycle.
         #[arg(short = 'o', long = "out")]
         out: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Every estimator and setting replayed against the reference, ranked; the best one the
+    /// daemon runs as its `[estimator]` section.
+    Estimators {
+        /// Recording directory.
+        rec: PathBuf,
+        /// Model file for the fit's corrections (default: the ideal model).
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Write the plot here (PNG): position against velocity error.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Write the daemon's `[estimator]` section here.
+        #[arg(long)]
+        config: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -186,6 +211,23 @@ fn prepare(r: &recording::Recording, reference: &ReferenceArgs) -> Result<lab::D
     }
 }
 
+/// The estimator with the settings given on the command line.
+fn settings(
+    c: lab::Choice,
+    order: Option<u8>,
+    stamps: Option<u8>,
+    psd: Option<f64>,
+) -> lab::Choice {
+    let (o, s, p) = match c {
+        lab::Choice::Fit { order, stamps } | lab::Choice::Adaptive { order, stamps } => {
+            (order, stamps, 0.0)
+        }
+        lab::Choice::Kalman { jerk_psd } => (0, 0, jerk_psd),
+        c => return c,
+    };
+    c.with_settings(order.unwrap_or(o), stamps.unwrap_or(s), psd.unwrap_or(p))
+}
+
 /// Writes `text` to stdout; a closed pipe (`stamp-lab ... | head`) is not an error.
 fn emit(text: &str) -> Result<()> {
     use std::io::Write;
@@ -266,8 +308,10 @@ fn main() -> Result<()> {
         Command::Replay {
             rec,
             model,
+            estimator,
             order,
             stamps,
+            jerk_psd,
             skip,
             delay,
             out,
@@ -286,14 +330,12 @@ fn main() -> Result<()> {
                 (None, Some(d)) => StoreMode::Delay(d),
                 _ => StoreMode::Recorded,
             };
-            let cfg = ReplayConfig {
-                order,
-                stamps,
-                mode,
-            };
+            let choice = settings(estimator, order, stamps, jerk_psd);
             let bar = Progress::new("replaying", r.cycles.len() as u64, is_long(&rec));
             let (rows, summary) =
-                lab::replay(&r, data.as_ref(), &m, &cfg, &mut |k, _| bar.set(k as u64))?;
+                lab::replay_with(&r, data.as_ref(), &m, choice, mode, &mut |k, _| {
+                    bar.set(k as u64)
+                })?;
             bar.finish();
             lab::write_csv(&out, &rows)?;
             if json {
@@ -303,6 +345,7 @@ fn main() -> Result<()> {
                     v.map(|x| format!("{x:.6}"))
                         .unwrap_or_else(|| "n/a (no reference)".into())
                 };
+                emit(&format!("estimator {choice}\n"))?;
                 emit(&format!(
                     "rms_position {} counts\nrms_velocity {} counts/s\nrms_quantized {} counts\n{} cycles written to {}\n",
                     f(summary.rms_position),
@@ -311,6 +354,33 @@ fn main() -> Result<()> {
                     rows.len(),
                     out.display()
                 ))?;
+            }
+        }
+        Command::Estimators {
+            rec,
+            model,
+            plot,
+            config,
+            json,
+        } => {
+            let reference = ReferenceArgs {
+                reference: Reference::Ch2,
+                plant: None,
+            };
+            let (r, data, m, bar) = open(&rec, model.as_deref(), &reference, "replaying")?;
+            let report = lab::estimators(&r, &data, &m, &mut |_, _| {})?;
+            bar.finish();
+            if let Some(p) = plot {
+                lab::write_estimators_plot(&p, &report)?;
+            }
+            if let Some(c) = config {
+                std::fs::write(&c, &report.config)
+                    .with_context(|| format!("writing {}", c.display()))?;
+            }
+            if json {
+                print_json(&report)?;
+            } else {
+                emit(&report.text())?;
             }
         }
         Command::Steps {

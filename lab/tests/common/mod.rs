@@ -124,3 +124,73 @@ pub fn mirrored(src: &Path, dir: &Path, name: &str) -> PathBuf {
     w.finish().unwrap();
     out
 }
+
+/// A copy of recording `src` whose channel-1 stamps are moved by `shift(t, v)` seconds
+/// (`t` the stamp's time in seconds, `v` the local edge rate, counts/s), with the cycle
+/// counts following the moved stamps.
+pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f64) -> PathBuf {
+    let rec = Recording::read(src).unwrap();
+    let clock = rec.meta.clock_hz;
+    let ch1: Vec<usize> = (0..rec.edges.len())
+        .filter(|i| rec.edges[*i].ch == 1)
+        .collect();
+    let mut edges = rec.edges.clone();
+    for (k, i) in ch1.iter().enumerate() {
+        let (a, b) = (ch1[k.saturating_sub(1)], ch1[(k + 1).min(ch1.len() - 1)]);
+        let dt = (rec.edges[b].t - rec.edges[a].t) as f64 / clock;
+        let span = (k + 1).min(ch1.len() - 1) - k.saturating_sub(1);
+        let v = if dt > 0.0 { span as f64 / dt } else { 0.0 };
+        let t = rec.edges[*i].t as f64 / clock;
+        let s = shift(t, v);
+        edges[*i].t = (rec.edges[*i].t as f64 + s * clock).round().max(0.0) as u64;
+    }
+    edges.sort_by_key(|e| e.t);
+    let out = dir.join(name);
+    let columns = CycleColumns {
+        ch2: true,
+        u: rec.cycles.iter().any(|c| c.u.is_some()),
+        ..CycleColumns::NONE
+    };
+    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    let mut count = rec.cycles[0].ch1;
+    let mut next = 0;
+    for c in &rec.cycles {
+        while next < edges.len() && edges[next].t <= c.t {
+            if edges[next].ch == 1 {
+                count = edges[next].count;
+            }
+            w.write_edge(edges[next]).unwrap();
+            next += 1;
+        }
+        let mut c2 = *c;
+        c2.ch1 = count;
+        w.write_cycle(c2).unwrap();
+    }
+    while next < edges.len() {
+        w.write_edge(edges[next]).unwrap();
+        next += 1;
+    }
+    w.finish().unwrap();
+    out
+}
+
+/// A copy of recording `src` without its command column (as from an external drive).
+pub fn without_command(src: &Path, dir: &Path, name: &str) -> PathBuf {
+    let rec = Recording::read(src).unwrap();
+    let out = dir.join(name);
+    let columns = CycleColumns {
+        ch2: true,
+        ..CycleColumns::NONE
+    };
+    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    for e in &rec.edges {
+        w.write_edge(*e).unwrap();
+    }
+    for c in &rec.cycles {
+        let mut c = *c;
+        c.u = None;
+        w.write_cycle(c).unwrap();
+    }
+    w.finish().unwrap();
+    out
+}
