@@ -12,16 +12,55 @@ pub const MIN_RATE_HZ: f64 = 100.0;
 /// Highest servo rate, Hz.
 pub const MAX_RATE_HZ: f64 = 20_000.0;
 
+/// Largest configuration file, bytes (the shipped one is 8 KiB).
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+/// Largest `realtime.prefault_stack_kib`, KiB: the loop thread's stack is this much larger
+/// than the prefaulted part, and all of it is locked in memory.
+pub const MAX_PREFAULT_STACK_KIB: u32 = 64 * 1024;
+/// Highest CPU number the affinity call can name (`CPU_SETSIZE - 1`).
+pub const MAX_CPU: i32 = 1023;
+/// Longest `ipc.prefix`, bytes: iceoryx2 service names are at most 255 bytes, and the
+/// longest of ours is `<prefix>/estimate-event`.
+pub const MAX_PREFIX_BYTES: usize = 255 - "/estimate-event".len();
+/// Plausible device stamp clocks, Hz (the MicroGiant's is 20 MHz).
+pub const CLOCK_HZ_RANGE: std::ops::RangeInclusive<f64> = 1e3..=1e10;
+
+/// `x` for a message: plain when short, in exponent form when plain would be long (1e300
+/// has 301 digits).
+fn number(x: f64) -> String {
+    if x.is_finite() && x != 0.0 && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
+/// Reads at most [`MAX_CONFIG_BYTES`] of the file at `path`; a larger one is an error
+/// (nothing unbounded is read into memory).
+fn read_bounded(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path)?;
+    let mut text = String::new();
+    file.take(MAX_CONFIG_BYTES + 1).read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {MAX_CONFIG_BYTES} bytes: not a stampd configuration"),
+        ));
+    }
+    Ok(text)
+}
+
 /// A configuration that cannot run.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// The file could not be read.
-    #[error("{path:?}: cannot read: {source}")]
+    #[error("{path:?}: cannot read: {error}")]
     Read {
         /// The file.
         path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
+        /// The I/O error (in the message, not a `source`: it would be printed twice).
+        error: std::io::Error,
     },
     /// The file is not valid TOML for a configuration (unknown key, wrong type, ...).
     #[error("{origin}: {message}")]
@@ -101,6 +140,15 @@ pub struct LoopSection {
     pub sync: bool,
     /// Synchronous mode: longest wait for a command, ms.
     pub sync_timeout_ms: u32,
+    /// Same-cycle command: after publishing a cycle's estimate the loop waits for the
+    /// answer to it until the command deadline and writes it in the same cycle.
+    pub same_cycle: bool,
+    /// Same-cycle command: the command deadline, as a fraction of the period after the
+    /// cycle's deadline (0.01 to 0.5).
+    pub command_deadline: f64,
+    /// Predict the estimate to the time the DAC is written (the horizon adds one period in
+    /// the next-cycle mode, the command deadline in the same-cycle mode).
+    pub horizon_to_dac: bool,
 }
 
 impl Default for LoopSection {
@@ -113,6 +161,9 @@ impl Default for LoopSection {
             max_cycles: 0,
             sync: false,
             sync_timeout_ms: 100,
+            same_cycle: false,
+            command_deadline: 0.2,
+            horizon_to_dac: false,
         }
     }
 }
@@ -121,9 +172,11 @@ impl Default for LoopSection {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorSection {
-    /// Polynomial order.
+    /// Choose order and window each cycle, up to `order` and `stamps` (the default).
+    pub adaptive: bool,
+    /// Polynomial order (adaptive: the highest).
     pub order: u8,
-    /// Stamps in the fit window (≥ order + 1, ≤ 5).
+    /// Stamps in the fit window (≥ order + 1, ≤ 16; adaptive: the largest).
     pub stamps: u8,
     /// Device stamp clock, Hz.
     pub clock_hz: f64,
@@ -131,10 +184,12 @@ pub struct EstimatorSection {
 
 impl Default for EstimatorSection {
     fn default() -> Self {
+        let fit = estimator::FitConfig::default();
         EstimatorSection {
-            order: 2,
-            stamps: 3,
-            clock_hz: 20e6,
+            adaptive: fit.adaptive,
+            order: fit.order,
+            stamps: fit.stamps,
+            clock_hz: fit.clock_hz,
         }
     }
 }
@@ -213,8 +268,11 @@ pub struct DeviceSection {
 pub struct OutputSection {
     /// Commands are clamped to ±this, volts (0 < limit ≤ 10).
     pub limit_volts: f64,
-    /// With a controller attached, no fresh command for this many cycles → 0 V.
+    /// With a controller commanding, no fresh command for this many cycles → 0 V.
     pub watchdog_cycles: u32,
+    /// ... and for at least this long, ms (so a fast loop does not trip on an ordinary
+    /// scheduling delay of the controller).
+    pub watchdog_ms: f64,
 }
 
 impl Default for OutputSection {
@@ -222,6 +280,7 @@ impl Default for OutputSection {
         OutputSection {
             limit_volts: 10.0,
             watchdog_cycles: 3,
+            watchdog_ms: 2.0,
         }
     }
 }
@@ -355,6 +414,47 @@ pub struct RecordSection {
     pub dir: Option<PathBuf>,
 }
 
+/// `[units]`: the user's units, carried to clients (`<prefix>/units`); estimates, commands
+/// and recordings stay in counts. `value = offset + counts * per_count`, as LinuxCNC's
+/// `scale` (inverted: this is units per count).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UnitsSection {
+    /// The unit's name, 1 to 24 bytes (`"mm"`, `"deg"`).
+    pub name: String,
+    /// Units per count of the estimated channel (finite, not zero; negative reverses).
+    pub per_count: f64,
+    /// The value, in units, at count 0.
+    pub offset: f64,
+}
+
+impl Default for UnitsSection {
+    fn default() -> Self {
+        UnitsSection {
+            name: "counts".into(),
+            per_count: 1.0,
+            offset: 0.0,
+        }
+    }
+}
+
+impl UnitsSection {
+    /// The units as the daemon publishes them; the error names the key.
+    pub fn to_units(&self) -> Result<shm_schema::Units, (&'static str, String)> {
+        if !(self.per_count.is_finite() && self.per_count != 0.0) {
+            return Err((
+                "units.per_count",
+                format!("{} is not a finite, non-zero number", self.per_count),
+            ));
+        }
+        if !self.offset.is_finite() {
+            return Err(("units.offset", format!("{} is not finite", self.offset)));
+        }
+        shm_schema::Units::new(&self.name, self.per_count, self.offset)
+            .map_err(|e| ("units.name", format!("`{}`: {e}", self.name)))
+    }
+}
+
 /// The whole configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(default, deny_unknown_fields)]
@@ -380,14 +480,16 @@ pub struct Config {
     pub record: RecordSection,
     /// `[analog]`.
     pub analog: AnalogSection,
+    /// `[units]`.
+    pub units: UnitsSection,
 }
 
 impl Config {
     /// Reads and validates the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        let text = read_bounded(path).map_err(|error| ConfigError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Config::parse(&text, &path.display().to_string())
     }
@@ -396,7 +498,8 @@ impl Config {
     pub fn parse(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let config: Config = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+            // The parser quotes the offending line: a short excerpt of it.
+            message: crate::excerpt::shorten(e.to_string().trim_end()),
         })?;
         config.validate(origin)?;
         Ok(config)
@@ -422,6 +525,7 @@ impl Config {
         self.check_channels()?;
         self.check_device()?;
         self.check_output_and_rt()?;
+        self.units.to_units()?;
         self.check_analog()
     }
 
@@ -493,7 +597,7 @@ impl Config {
                 "loop.rate_hz",
                 format!(
                     "{} Hz is out of range ({MIN_RATE_HZ} to {MAX_RATE_HZ} Hz)",
-                    l.rate_hz
+                    number(l.rate_hz)
                 ),
             ));
         }
@@ -522,6 +626,15 @@ impl Config {
         if l.sync_timeout_ms == 0 {
             return Err(("loop.sync_timeout_ms", "must be at least 1 ms".into()));
         }
+        if !(l.command_deadline.is_finite() && (0.01..=0.5).contains(&l.command_deadline)) {
+            return Err((
+                "loop.command_deadline",
+                format!(
+                    "{} is not a fraction of the period between 0.01 and 0.5",
+                    l.command_deadline
+                ),
+            ));
+        }
         Ok(())
     }
 
@@ -548,18 +661,26 @@ impl Config {
                 ),
             ));
         }
-        if usize::from(e.stamps) > estimator::REGISTER_DEPTH {
+        if usize::from(e.stamps) > estimator::MAX_STAMPS {
             return Err((
                 "estimator.stamps",
                 format!(
-                    "{} is more than the device's {} stamp registers",
+                    "{} is more than the {} stamps the estimator keeps",
                     e.stamps,
-                    estimator::REGISTER_DEPTH
+                    estimator::MAX_STAMPS
                 ),
             ));
         }
-        if !(e.clock_hz.is_finite() && e.clock_hz > 0.0) {
-            return Err(("estimator.clock_hz", "must be positive".into()));
+        if !(e.clock_hz.is_finite() && CLOCK_HZ_RANGE.contains(&e.clock_hz)) {
+            return Err((
+                "estimator.clock_hz",
+                format!(
+                    "{} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
+                    number(e.clock_hz),
+                    CLOCK_HZ_RANGE.start(),
+                    CLOCK_HZ_RANGE.end()
+                ),
+            ));
         }
         Ok(())
     }
@@ -630,11 +751,17 @@ impl Config {
         if !(o.limit_volts.is_finite() && o.limit_volts > 0.0 && o.limit_volts <= 10.0) {
             return Err((
                 "output.limit_volts",
-                format!("{} V is not in (0, 10] V", o.limit_volts),
+                format!("{} V is not in (0, 10] V", number(o.limit_volts)),
             ));
         }
         if o.watchdog_cycles == 0 {
             return Err(("output.watchdog_cycles", "must be at least 1 cycle".into()));
+        }
+        if !(o.watchdog_ms.is_finite() && (0.0..=10_000.0).contains(&o.watchdog_ms)) {
+            return Err((
+                "output.watchdog_ms",
+                format!("{} ms is not between 0 and 10000 ms", o.watchdog_ms),
+            ));
         }
         let r = &self.realtime;
         if !(1..=99).contains(&r.priority) {
@@ -643,13 +770,60 @@ impl Config {
                 format!("{} is not a SCHED_FIFO priority (1 to 99)", r.priority),
             ));
         }
-        if r.cpu < -1 {
-            return Err(("realtime.cpu", "must be a CPU number or -1".into()));
+        if !(-1..=MAX_CPU).contains(&r.cpu) {
+            return Err((
+                "realtime.cpu",
+                format!("{} is not a CPU number (0 to {MAX_CPU}) or -1", r.cpu),
+            ));
         }
+        if r.prefault_stack_kib > MAX_PREFAULT_STACK_KIB {
+            return Err((
+                "realtime.prefault_stack_kib",
+                format!(
+                    "{} KiB is more than {MAX_PREFAULT_STACK_KIB} KiB",
+                    r.prefault_stack_kib
+                ),
+            ));
+        }
+        self.check_ipc()
+    }
+
+    fn check_ipc(&self) -> Result<(), (&'static str, String)> {
         if self.ipc.prefix.is_empty() || self.ipc.prefix.ends_with('/') {
             return Err((
                 "ipc.prefix",
                 "must be non-empty and not end with '/'".into(),
+            ));
+        }
+        let prefix_len = self.ipc.prefix.len();
+        if prefix_len > MAX_PREFIX_BYTES {
+            return Err((
+                "ipc.prefix",
+                format!(
+                    "{prefix_len} bytes, more than {MAX_PREFIX_BYTES} (iceoryx2 service names, \
+                     `<prefix>/estimate-event` the longest, are at most 255 bytes)"
+                ),
+            ));
+        }
+        // iceoryx2 adds `/` when it is missing.
+        let root_len = self.ipc.root.trim_end_matches('/').len() + 1;
+        if !self.ipc.root.is_empty() && root_len > crate::ipc::MAX_ROOT_BYTES {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{root_len} bytes with the final '/', more than {} (iceoryx2 builds paths of \
+                     at most 255 bytes on it)",
+                    crate::ipc::MAX_ROOT_BYTES
+                ),
+            ));
+        }
+        if !self.ipc.root.is_empty() && !Path::new(&self.ipc.root).is_absolute() {
+            return Err((
+                "ipc.root",
+                format!(
+                    "{:?} is relative: give an absolute path (or none for iceoryx2's default)",
+                    crate::excerpt::cut(&self.ipc.root, 80)
+                ),
             ));
         }
         Ok(())

@@ -8,6 +8,13 @@ pub trait Timer {
     /// Waits until `deadline_ns` (returns at once when it has passed) and returns the
     /// wake-up time.
     fn wait_until(&mut self, deadline_ns: u64) -> u64;
+    /// A short pause inside a busy wait that ends by `until_ns` (the same-cycle command's
+    /// wait): a spin-loop hint in real time; virtual time jumps to `until_ns`, since nothing
+    /// else can happen meanwhile on a virtual clock.
+    fn pause(&mut self, until_ns: u64) {
+        let _ = until_ns;
+        std::hint::spin_loop();
+    }
 }
 
 /// `CLOCK_MONOTONIC` now, ns.
@@ -20,6 +27,9 @@ pub fn monotonic_ns() -> u64 {
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }
+
+/// The step of [`MonotonicTimer`]'s pause in the same-cycle command wait, ns.
+pub const PAUSE_NS: u64 = 10_000;
 
 /// Real time: `clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)` to the deadline (minus the
 /// spin), then a busy-wait for the last `spin_ns`.
@@ -62,6 +72,16 @@ impl Timer for MonotonicTimer {
         monotonic_ns()
     }
 
+    /// Sleeps a short step (at most [`PAUSE_NS`]) instead of spinning: the controller the
+    /// loop waits for may share this CPU, and a SCHED_FIFO loop spinning would keep it from
+    /// running until the command deadline.
+    fn pause(&mut self, until_ns: u64) {
+        let now = monotonic_ns();
+        if now < until_ns {
+            sleep_until_abs(until_ns.min(now + PAUSE_NS));
+        }
+    }
+
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
         let sleep_to = deadline_ns.saturating_sub(self.spin_ns);
         if monotonic_ns() < sleep_to {
@@ -98,5 +118,9 @@ impl Timer for VirtualTimer {
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
         self.now_ns = self.now_ns.max(deadline_ns);
         self.now_ns
+    }
+
+    fn pause(&mut self, until_ns: u64) {
+        self.now_ns = self.now_ns.max(until_ns);
     }
 }

@@ -73,13 +73,15 @@ enum Command {
         #[arg(long)]
         model: Option<PathBuf>,
         /// The estimator: fit, adaptive, count, finite-difference, inverse-time, hostmot2,
-        /// kalman (the model's corrections apply to fit and adaptive only).
-        #[arg(long, default_value = "fit")]
-        estimator: lab::Choice,
-        /// Polynomial order (adaptive: the highest; default 2, adaptive 3).
+        /// kalman (the model's corrections apply to fit and adaptive only). Default: adaptive,
+        /// or a fixed fit when --order or --stamps is given.
+        #[arg(long)]
+        estimator: Option<lab::Choice>,
+        /// Polynomial order of a fixed fit (adaptive: the highest; default 2, adaptive 3).
         #[arg(long)]
         order: Option<u8>,
-        /// Stamps in the fit window (adaptive: the largest; default 3, adaptive 16).
+        /// Stamps in a fixed fit's window (adaptive: the largest, default 16; with only
+        /// --order given, 3 or order + 1 if more).
         #[arg(long)]
         stamps: Option<u8>,
         /// Kalman: power spectral density of the white jerk, counts²/s⁵ (default 1e16).
@@ -182,7 +184,7 @@ fn open(
     bar.phase("preparing", 1);
     let data = prepare(&r, reference).with_context(context)?;
     bar.phase(what, 2);
-    let m = lab::load_model(model, r.meta.ch1.counts_per_rev)?;
+    let m = lab::load_model(model, r.meta.ch1.counts_per_rev, r.meta.servo_hz)?;
     Ok((r, data, m, bar))
 }
 
@@ -211,13 +213,28 @@ fn prepare(r: &recording::Recording, reference: &ReferenceArgs) -> Result<lab::D
     }
 }
 
-/// The estimator with the settings given on the command line.
+/// The estimator with the settings given on the command line (no estimator: adaptive, or
+/// a fixed fit when an order or a window is given).
 fn settings(
-    c: lab::Choice,
+    c: Option<lab::Choice>,
     order: Option<u8>,
     stamps: Option<u8>,
     psd: Option<f64>,
 ) -> lab::Choice {
+    let c = match (c, order, stamps) {
+        (Some(c), _, _) => c,
+        (None, None, None) => lab::Choice::Adaptive {
+            order: 3,
+            stamps: estimator::MAX_STAMPS as u8,
+        },
+        (None, order, _) => {
+            let o = order.unwrap_or(2);
+            lab::Choice::Fit {
+                order: o,
+                stamps: o.saturating_add(1).max(3),
+            }
+        }
+    };
     let (o, s, p) = match c {
         lab::Choice::Fit { order, stamps } | lab::Choice::Adaptive { order, stamps } => {
             (order, stamps, 0.0)
@@ -324,7 +341,7 @@ fn main() -> Result<()> {
                 Err(lab::LabError::NoReference) => None,
                 Err(e) => return Err(e.into()),
             };
-            let m = lab::load_model(model.as_deref(), r.meta.ch1.counts_per_rev)?;
+            let m = lab::load_model(model.as_deref(), r.meta.ch1.counts_per_rev, r.meta.servo_hz)?;
             let mode = match (skip, delay) {
                 (Some(s), _) => StoreMode::Skip(s),
                 (None, Some(d)) => StoreMode::Delay(d),
