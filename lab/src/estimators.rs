@@ -18,7 +18,7 @@ use recording::Recording;
 use serde::Serialize;
 
 use crate::data::Data;
-use crate::replay::{score, stored};
+use crate::replay::{cycle_segments, score, stored};
 use crate::{LabError, Model, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
 
 /// One estimator with its settings.
@@ -211,7 +211,8 @@ pub fn replay_with(
         }
     }
     progress(n, n);
-    let mut summary = score(&mut rows, &Model::default(), &fit(0, 0, false));
+    let segments = cycle_segments(rec);
+    let mut summary = score(&mut rows, &segments, &Model::default(), &fit(0, 0, false));
     summary.mode = trigger_name(trigger);
     Ok((rows, summary))
 }
