@@ -322,6 +322,7 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
         command: 1.5,
         acceleration: 4e5,
         side: -1.0,
+        ..Operating::default()
     };
     let mut a: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(2, 4)).unwrap();
     let mut b = a;
@@ -341,6 +342,7 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
             "moved by {} not {want}",
             moved.position - base.position
         );
-        assert_eq!(moved.velocity, base.velocity);
+        // The velocity gets the lead's rate, delay × acceleration (no command rate here).
+        assert!((moved.velocity - base.velocity - 2e-5 * 4e5).abs() < 1e-9);
     }
 }

@@ -167,6 +167,8 @@ pub fn replay(
             command: tracker.command(),
             acceleration: tracker.acceleration(),
             side: tracker.side(),
+            motion_side: tracker.motion_side(),
+            command_rate: tracker.command_rate(),
         };
         let sample = Sample {
             t: c.t,
@@ -174,7 +176,10 @@ pub fn replay(
             horizon: 0,
         };
         let e = est.estimate_corrected(sample, &corrections, &op);
-        tracker.observe(e.velocity, c.u.unwrap_or(0.0));
+        tracker.observe(
+            corrections.uncorrected_velocity(&op, e.velocity),
+            c.u.unwrap_or(0.0),
+        );
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,
@@ -205,7 +210,10 @@ pub fn replay(
 }
 
 /// The transitions the replayed device stores, and the estimator's trigger mode.
-fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerMode), LabError> {
+pub(crate) fn stored(
+    rec: &Recording,
+    mode: StoreMode,
+) -> Result<(Vec<Transition>, TriggerMode), LabError> {
     let all: Vec<Transition> = rec
         .edges_of(1)
         .map(|e| Transition {
@@ -242,7 +250,7 @@ fn stored(rec: &Recording, mode: StoreMode) -> Result<(Vec<Transition>, TriggerM
 
 /// Per cycle, the stretch between losses it belongs to: a new one starts at the first cycle
 /// after lost channel-1 transitions (`gap = 1`), where a counter may have restarted.
-fn cycle_segments(rec: &Recording) -> Vec<usize> {
+pub(crate) fn cycle_segments(rec: &Recording) -> Vec<usize> {
     let mut gaps = rec.edge_gaps_of(1).map(|g| g.after.0).peekable();
     let mut segment = 0;
     rec.cycles
@@ -256,7 +264,7 @@ fn cycle_segments(rec: &Recording) -> Vec<usize> {
         .collect()
 }
 
-fn score(
+pub(crate) fn score(
     rows: &mut [ReplayRow],
     segments: &[usize],
     model: &Model,

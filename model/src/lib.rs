@@ -38,6 +38,11 @@
 //! | `backlash.gap` | \|g\| ≤ cpr counts | play of more than a revolution |
 //! | `backlash.lag_s` | 0 ..= [`MAX_BACKLASH_LAG_S`] | the side's history is allocated at start |
 //! | `clock_drift.ppm` | \|p\| < 10⁵ | the estimator's limit |
+//! | `hysteresis.gap` | \|g\| ≤ cpr counts | play of more than a revolution |
+//! | `inertial_torsion.counts_per_acceleration` | \|k\| ≤ 1 / (2π · 1 Hz)² s² | a torsional resonance below 1 Hz is not a shaft |
+//! | `viscous_torsion.counts_per_velocity` | \|k\| ≤ 1 s | a twist beyond a second's worth of motion |
+//! | `scale.error` | \|e\| < 0.5 | half of every distance is a wrong `counts_per_rev`, not a ratio |
+//! | `drift.offset_per_s`, `drift.delay_per_s` | finite | reported, not corrected |
 //!
 //! `cpr` is the encoder's counts per revolution: the model's own `counts_per_rev`, or the
 //! recording's / the daemon's when it is loaded for one ([`Model::load_for`]). The servo
@@ -92,7 +97,8 @@ pub use correction_terms::CorrectionTerms;
 pub use effect::{Effect, UnknownEffect};
 pub use error::ModelError;
 pub use model::{
-    angle, Backlash, ClockDrift, Delay, Eccentricity, LineErrors, Model, QuadraturePhase, Torsion,
+    angle, Backlash, ClockDrift, Conditions, Delay, Drift, Eccentricity, Hysteresis,
+    InertialTorsion, LineErrors, Model, QuadraturePhase, Scale, Torsion, ViscousTorsion,
     MODEL_FORMAT,
 };
 pub use operating::{Drive, OperatingTracker};
