@@ -102,11 +102,61 @@ pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     )?;
     check_static(m, l)?;
     check_dynamic(m, l)?;
+    check_variants(m, l)?;
     if let Some(d) = &m.clock_drift {
         finite("clock_drift.ppm", d.ppm)?;
         if d.ppm.abs() >= 1e5 {
             return fault("clock_drift.ppm", "must be within ±100000 ppm");
         }
+    }
+    Ok(())
+}
+
+/// The physical variants: play that follows the motion, the twist by acceleration and by
+/// velocity, the scale and the drift.
+fn check_variants(m: &Model, l: &Limits) -> Result<(), Fault> {
+    if let Some(h) = &m.hysteresis {
+        within(
+            "hysteresis.gap",
+            h.gap,
+            l.counts_per_rev,
+            "counts",
+            "play of more than a revolution",
+        )?;
+    }
+    if let Some(t) = &m.inertial_torsion {
+        within(
+            "inertial_torsion.counts_per_acceleration",
+            t.counts_per_acceleration,
+            (TAU * MIN_TORSION_HZ).powi(-2),
+            "s²",
+            "a torsional resonance below 1 Hz",
+        )?;
+    }
+    if let Some(t) = &m.viscous_torsion {
+        within(
+            "viscous_torsion.counts_per_velocity",
+            t.counts_per_velocity,
+            1.0,
+            "s",
+            "the twist would exceed a second's worth of motion",
+        )?;
+    }
+    if let Some(sc) = &m.scale {
+        within(
+            "scale.error",
+            sc.error,
+            0.5,
+            "",
+            "the encoders would disagree by half of every distance (a wrong counts_per_rev, not a ratio error)",
+        )?;
+        if sc.error.abs() >= 0.5 {
+            return fault("scale.error", "must be within ±0.5");
+        }
+    }
+    if let Some(d) = &m.drift {
+        finite("drift.offset_per_s", d.offset_per_s)?;
+        finite("drift.delay_per_s", d.delay_per_s)?;
     }
     Ok(())
 }
