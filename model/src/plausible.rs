@@ -73,7 +73,11 @@ pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     if m.format != MODEL_FORMAT {
         // Quote a short excerpt: the value may be any length.
         let found: String = m.format.chars().take(40).collect();
-        let more = if m.format.chars().nth(40).is_some() { "…" } else { "" };
+        let more = if m.format.chars().nth(40).is_some() {
+            "…"
+        } else {
+            ""
+        };
         return fault(
             "format",
             format!("is {found:?}{more}, expected {MODEL_FORMAT:?}"),

@@ -96,7 +96,7 @@ pub struct PidArgs {
     /// Position setpoints are absolute counts, not relative to the starting position.
     #[arg(long)]
     absolute: bool,
-    /// --offset, --amplitude and --slope are in the daemon's units (its [units]: mm,
+    /// --offset, --amplitude and --slope are in the daemon's units (its `[units]`: mm,
     /// deg, ...), not counts; gains and the summary stay in counts.
     #[arg(long)]
     in_units: bool,
