@@ -32,7 +32,7 @@ const NOISE_K: f64 = 3.0;
 /// the speed is at most the cell's far edge over the time since the newest stamp, and the
 /// position is the middle of what the prediction's measured uncertainty and the cell leave
 /// possible. On trajectories that do not reverse between stamps, with edges jittered by
-/// σ counts rms, the position error stays below half a count plus 3σ: the property
+/// σ counts rms, the position error stays below half a count plus 6σ: the property
 /// `tests/guard_guarantee.rs` checks on random noisy trajectories.
 #[derive(Clone, Copy, Debug)]
 pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
@@ -293,7 +293,8 @@ impl<const N: usize> TimeStampEstimator<N> {
     /// The estimate for `sample` with `corrections` applied: each stamp's position gets the
     /// correction of its edge before the fit, the cell guard works on the corrected cell,
     /// and the estimate gets the dynamic correction for `operating` and moves ahead by the
-    /// stamps' delay. Use a [`FitConfig::clock_hz`] from [`Corrections::clock_hz`] to
+    /// stamps' delay; the velocity gets those corrections' rate, and both the scale
+    /// correction. Use a [`FitConfig::clock_hz`] from [`Corrections::clock_hz`] to
     /// correct clock drift. Allocation-free, like [`PositionEstimator::estimate`].
     pub fn estimate_corrected(
         &mut self,
@@ -304,7 +305,11 @@ impl<const N: usize> TimeStampEstimator<N> {
         let cell = corrections.cell(sample.count);
         let mut e = self.estimate_with(&sample, &|s: &Stamp| corrections.stamp(s), &cell);
         let (shift, clamped) = corrections.shift(operating, e.velocity);
-        e.position += shift;
+        let scale = corrections.scale();
+        e.position += shift + scale * e.position;
+        let rate = corrections.dynamic_rate(operating);
+        // A rate that is not finite (a bad operating input) moves nothing, like the shift.
+        e.velocity = e.velocity * (1.0 + scale) + if rate.is_finite() { rate } else { 0.0 };
         if clamped {
             e.quality.flags |= Flags::CORRECTION_CLAMPED;
         }
