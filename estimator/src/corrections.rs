@@ -19,7 +19,7 @@ pub struct Operating {
     /// crate's `SideTracker` follows it.
     pub side: f64,
     /// Which way the shaft last moved: +1 or -1 (0: unknown), for play whose side follows
-    /// the motion (a friction-dominated load): a [`SideTracker`] on the velocity.
+    /// the motion (a friction-dominated load): a side tracker on the velocity (the model crate's `SideTracker`).
     pub motion_side: f64,
     /// Rate of change of the command, V/s (0 without one).
     pub command_rate: f64,
