@@ -34,6 +34,33 @@ fn python() -> Process {
     cmd
 }
 
+/// Whether the Python packages are there. Under CI (`CI=true`, where `.ci/run` installs
+/// them) their absence fails the test; elsewhere the test says it is skipped and why.
+fn python_ready() -> bool {
+    let mut cmd = python();
+    cmd.args(["-c", "import iceoryx2, pandas"]);
+    let ok = run_quiet(cmd);
+    assert!(
+        ok || std::env::var("CI").as_deref() != Ok("true"),
+        "the Python packages are required under CI (STAMPD_PYTHON, requirements.txt)"
+    );
+    if !ok {
+        eprintln!(
+            "skipped: no iceoryx2/pandas for {:?} (set STAMPD_PYTHON to a venv with \
+             client-lib/examples/python/requirements.txt)",
+            std::env::var_os("STAMPD_PYTHON").unwrap_or_else(|| "python3".into())
+        );
+    }
+    ok
+}
+
+fn run_quiet(mut cmd: Process) -> bool {
+    cmd.stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
 /// Runs `python ARGS` and returns its stdout, failing with both streams otherwise.
 fn run_python(args: &[&str], timeout: Duration) -> String {
     let mut cmd = python();
@@ -232,6 +259,9 @@ for k in ["COMMAND_ENABLE", "COMMAND_ZERO", "NO_CYCLE", "EVENT_NEW_ESTIMATE", "D
 
 #[test]
 fn the_ctypes_structures_and_flags_match_shm_schema() {
+    if !python_ready() {
+        return;
+    }
     let out = run_python(&["-c", PYTHON_LAYOUT], Duration::from_secs(60));
     let python: BTreeMap<String, String> = out
         .lines()
@@ -288,6 +318,9 @@ fn field(stdout: &str, name: &str) -> f64 {
 
 #[test]
 fn the_python_controller_holds_a_step_on_the_simulated_motor() {
+    if !python_ready() {
+        return;
+    }
     let sb = Sandbox::new("py-pid");
     let _d = Daemon::start(&sb, &motor_config(&sb));
     let root = sb.root().display().to_string();
@@ -306,6 +339,9 @@ fn the_python_controller_holds_a_step_on_the_simulated_motor() {
 
 #[test]
 fn the_python_subscriber_receives_every_estimate_in_order() {
+    if !python_ready() {
+        return;
+    }
     let sb = Sandbox::new("py-sub");
     // Real time (the "sim" backend) at 200 Hz: the 16 estimates a subscriber buffers are
     // 80 ms of slack for a loaded machine.
@@ -330,6 +366,9 @@ fn the_python_subscriber_receives_every_estimate_in_order() {
 
 #[test]
 fn a_python_client_without_a_daemon_says_so() {
+    if !python_ready() {
+        return;
+    }
     let sb = Sandbox::new("py-none");
     let root = sb.root().display().to_string();
     let script = examples().join("subscriber.py").display().to_string();
@@ -421,6 +460,9 @@ print(json.dumps({
 
 #[test]
 fn the_recording_loader_agrees_with_the_recording_crate() {
+    if !python_ready() {
+        return;
+    }
     let sb = Sandbox::new("py-rec");
     let dir = sb.path("rec");
     let rec = write_recording(&dir);
