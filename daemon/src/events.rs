@@ -2,7 +2,7 @@
 //! `Copy` values, so sending allocates nothing.
 
 use crate::device::DeviceError;
-use crate::samples::{EstimateSample, RawSnapshot, Stats};
+use shm_schema::{EstimateSample, RawSnapshot, Stats};
 
 /// The part of [`Stats`] the housekeeping thread logs (the whole is 648 bytes).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

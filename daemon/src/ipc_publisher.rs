@@ -3,9 +3,9 @@
 use std::time::{Duration, Instant};
 
 use crate::config::Config;
-use crate::ipc::{DaemonPorts, IpcConfig, IpcError};
 use crate::publisher::{PublishError, Publisher};
-use crate::samples::{Command, EstimateSample, RawSnapshot, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Stats};
+use stampd_ipc::{DaemonPorts, IpcConfig, IpcError};
 
 impl From<IpcError> for PublishError {
     fn from(e: IpcError) -> Self {

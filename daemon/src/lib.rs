@@ -18,7 +18,8 @@
 //!   tests), account latency, compute time and overruns, statistics every N cycles.
 //! - [`run`]: the daemon as `stampd` runs it: device, [`Housekeeping`] thread (logging,
 //!   systemd pings, recordings, dead-node sweeps, fed through a bounded queue), the loop on
-//!   its own thread with [`realtime`] set-up, and 0 V on the DAC at the end ([`safety`]).
+//!   its own thread with [`realtime`] set-up, and 0 V on the DAC at the end (`stampd`'s
+//!   SIGTERM and SIGINT handlers set the flag [`run`] stops on).
 //! - [`LiveModel`]: the stamp-lab model file `model.path` names (`stamp-lab-model/1`,
 //!   `lab/MODEL.md`), read and converted to [`estimator::Corrections`] at start, applied
 //!   every cycle by [`TimeStampEstimator::estimate_corrected`](estimator::TimeStampEstimator::estimate_corrected)
@@ -94,7 +95,7 @@
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
 //! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
 //! it, README "Deployment and permissions"). A client without access is told so
-//! ([`ipc::IpcSetupError::PermissionDenied`]).
+//! ([`stampd_ipc::IpcSetupError::PermissionDenied`]).
 //!
 //! ## The start's checks
 //! [`preflight`] is every check of the start short of opening the device; `stampd
@@ -142,8 +143,24 @@ const _: () = assert!(
     "the stamp depth differs between microgiant, estimator and shm-schema"
 );
 
+// shm-schema copies the estimator's flag bits (it depends on no crate of ours): the daemon
+// publishes the estimator's bits under shm-schema's names, so they must be equal.
+const _: () = {
+    use estimator::Flags;
+    assert!(
+        Flags::NO_STAMPS.bits() == shm_schema::FLAG_NO_STAMPS
+            && Flags::CLAMPED.bits() == shm_schema::FLAG_CLAMPED
+            && Flags::VELOCITY_BOUNDED.bits() == shm_schema::FLAG_VELOCITY_BOUNDED
+            && Flags::REDUCED_ORDER.bits() == shm_schema::FLAG_REDUCED_ORDER
+            && Flags::LOST_TRANSITIONS.bits() == shm_schema::FLAG_LOST_TRANSITIONS
+            && Flags::DIRECTION_GUESSED.bits() == shm_schema::FLAG_DIRECTION_GUESSED
+            && Flags::NO_VELOCITY.bits() == shm_schema::FLAG_NO_VELOCITY
+            && Flags::CORRECTION_CLAMPED.bits() == shm_schema::FLAG_CORRECTION_CLAMPED,
+        "an estimator flag bit differs from shm-schema's copy"
+    );
+};
+
 mod analog;
-mod command_watchdog;
 pub mod config;
 mod device;
 mod episode;
@@ -151,7 +168,6 @@ mod events;
 mod excerpt;
 mod histogram;
 mod housekeeping;
-pub mod ipc;
 mod ipc_publisher;
 mod model;
 mod preflight;
@@ -159,8 +175,6 @@ mod publisher;
 pub mod realtime;
 mod recorder;
 mod runner;
-pub mod safety;
-mod samples;
 pub mod sd_notify;
 mod servo_loop;
 mod timer;
@@ -183,12 +197,12 @@ pub use preflight::{
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::Recorder;
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
-pub use samples::{
+pub use servo_loop::{Counters, CycleOutcome, LoopError, LoopSettings, ServoLoop};
+pub use shm_schema::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,
     COMMAND_ENABLE, COMMAND_ZERO, FLAG_DEADLINE_MISSED, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
     FLAG_GLITCH, FLAG_LOST_STAMPS, FLAG_NOT_FINITE, FLAG_NO_CONTROLLER, FLAG_OUTPUT_CLAMPED,
     FLAG_PREDICTED, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_TIME_STUCK, FLAG_WATCHDOG_TRIPPED,
     NO_AGE, NO_CYCLE,
 };
-pub use servo_loop::{Counters, CycleOutcome, LoopError, LoopSettings, ServoLoop};
 pub use timer::{monotonic_ns, MonotonicTimer, Timer, VirtualTimer};

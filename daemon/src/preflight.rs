@@ -13,10 +13,10 @@ use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
 use crate::config::{Backend, Config};
 use crate::device::{Device, RegisterMap, SimDevice, VendorBus, VendorDevice, VirtualDevice};
 use crate::excerpt::shorten;
-use crate::ipc::IpcSetupError;
 use crate::model::LiveModel;
 use crate::runner::RunError;
 use crate::servo_loop::{LoopError, LoopSettings};
+use stampd_ipc::IpcSetupError;
 
 /// Largest input file the daemon reads (configuration, scenario, device settings, model,
 /// calibration table), bytes: each is a few KiB; anything near this is not one of them.

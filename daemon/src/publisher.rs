@@ -3,7 +3,7 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use crate::samples::{Command, EstimateSample, RawSnapshot, Stats};
+use shm_schema::{Command, EstimateSample, RawSnapshot, Stats};
 
 /// Why a publish failed. The loop counts these; it never blocks on them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

@@ -12,10 +12,10 @@ use crate::preflight::{preflight, Prepared};
 use crate::publisher::Publisher;
 use crate::realtime::{self, RealtimeReport};
 use crate::recorder::Recorder;
-use crate::samples::Stats;
 use crate::sd_notify::{self, Notifier};
 use crate::servo_loop::{Counters, LoopError, LoopSettings, ServoLoop};
 use crate::timer::{MonotonicTimer, Timer, VirtualTimer};
+use shm_schema::Stats;
 
 /// Capacity of the loop's event queue.
 pub const EVENT_QUEUE: usize = 8192;

@@ -6,10 +6,10 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
 use daemon::{
     EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
 };
+use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
 const TIMEOUT: Duration = Duration::from_secs(60);

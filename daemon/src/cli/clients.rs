@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
 use daemon::{Command, EstimateSample, COMMAND_ENABLE, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use estimator::{RawPair, RegisterDecoder, Transition, REGISTER_DEPTH};
 use recording::{
     Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, RecordingWriter, SourceKind,
 };
+use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
 
 /// Where the daemon's services are.
 #[derive(Debug, Clone, clap::Args)]

@@ -8,9 +8,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
-use daemon::ipc::ClientRole;
 use daemon::{Backend, Config, RunSummary, FLAG_DEVICE_ERROR, FLAG_STOPPING};
 use recording::Recording;
+use stampd_ipc::ClientRole;
 
 use super::clients::{self, ClientArgs};
 

@@ -8,7 +8,7 @@
 //! without the answer to the newest estimate is *late*: the previous command is held and
 //! the cycle counted, but only a silence of the whole window trips the watchdog.
 
-use crate::samples::{Command, COMMAND_ZERO};
+use shm_schema::{Command, COMMAND_ZERO};
 
 /// What the watchdog decided for one cycle.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -127,7 +127,7 @@ pub fn window_cycles(cycles: u32, min_ms: f64, period_ns: u64) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::samples::COMMAND_ENABLE;
+    use shm_schema::COMMAND_ENABLE;
 
     fn cmd(cycle: u64) -> Option<Command> {
         Some(Command {

@@ -1,0 +1,318 @@
+//! The servo loop: wake, command, freeze, fit, publish, account. Nothing in
+//! [`ServoLoop::run_cycle`] allocates, locks, logs or makes a syscall beyond the device,
+//! the clock and the publisher.
+//!
+//! One concept per file: [`settings`] (what the loop takes from the configuration),
+//! [`cycle`] (the cycle itself), [`command`] and [`command_watchdog`] (the command it
+//! writes), [`link`] (the device calls, reconnect and back-off), [`estimate`] (decode and
+//! fit), [`raw`] (the raw snapshot), [`timing`] (latency, compute time, overruns),
+//! [`stats`] (counters and statistics). This file holds the loop's state and its set-up.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+
+use crossbeam_channel::Sender;
+use estimator::{AnalogInterpolator, RegisterDecoder, TimeStampEstimator};
+
+use crate::device::{Device, DeviceError, Snapshot};
+use crate::episode::Episode;
+use crate::events::Event;
+use crate::histogram::LatencyHistogram;
+use crate::model::LiveModel;
+use crate::publisher::Publisher;
+use crate::timer::Timer;
+use ::model::OperatingTracker;
+use command::DacState;
+use command_watchdog::CommandWatchdog;
+use link::Link;
+use shm_schema::{
+    EstimateSample, FLAG_DEVICE_ERROR, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, LATENCY_BUCKETS,
+    NO_CYCLE,
+};
+
+mod command;
+mod command_watchdog;
+mod cycle;
+mod estimate;
+mod link;
+mod raw;
+mod settings;
+mod stats;
+mod timing;
+
+pub use settings::LoopSettings;
+pub use stats::Counters;
+
+/// What one cycle did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CycleOutcome {
+    /// The sample published.
+    pub sample: EstimateSample,
+    /// Whether the device answered.
+    pub device_ok: bool,
+}
+
+/// The servo loop over a device `D`, a publisher `P` and a timer `T`.
+pub struct ServoLoop<D, P, T> {
+    s: LoopSettings,
+    device: D,
+    publisher: P,
+    timer: T,
+    events: Option<Sender<Event>>,
+    model: Option<ModelState>,
+    // Boxed: the calibration table is a fixed array of 8 KiB.
+    analog: Option<Box<AnalogInterpolator>>,
+    estimator: TimeStampEstimator<{ estimator::MAX_STAMPS }>,
+    decoders: [RegisterDecoder; 2],
+    snapshot: Snapshot,
+    start_ns: u64,
+    next_cycle: u64,
+    sequence: u64,
+    raw_sequence: u64,
+    stats_sequence: u64,
+    pending_flags: u32,
+    rt_flags: u32,
+    link: Link,
+    watchdog: CommandWatchdog,
+    dac: DacState,
+    last_position: f64,
+    last_count: Option<i64>,
+    last_freeze_ticks: Option<u64>,
+    last_velocity: f64,
+    glitching: Episode,
+    time_stuck: Episode,
+    not_finite: Episode,
+    newest_stamp_count: Option<i64>,
+    last_published_cycle: Option<u64>,
+    counters: Counters,
+    latency: LatencyHistogram,
+    compute: LatencyHistogram,
+    progress: Arc<AtomicU64>,
+    started: bool,
+    freeze_ns: u64,
+    raw_counts: [i64; 2],
+    raw_new: [u8; 2],
+    raw_freeze_ticks: u64,
+    latency_sum_ns: u64,
+    compute_sum_ns: u64,
+    wake_histogram: [u64; LATENCY_BUCKETS],
+    /// Simulated backends, with file output: the true positions read right at the freeze.
+    freeze_truth: Option<[f64; 2]>,
+}
+
+impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ServoLoop")
+            .field("settings", &self.s)
+            .field("next_cycle", &self.next_cycle)
+            .field("counters", &self.counters)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A model applied live: its corrections and the operating condition they need.
+#[derive(Clone, Debug)]
+struct ModelState {
+    model: LiveModel,
+    operating: OperatingTracker,
+}
+
+/// Why the loop could not start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LoopError {
+    /// The fit configuration is invalid.
+    #[error("estimator: {0}")]
+    Estimator(estimator::EstimatorError),
+    /// The device could not be configured.
+    #[error("device: {0}")]
+    Device(DeviceError),
+}
+
+impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
+    /// A loop over `device`, configured to the settings `s` (trigger modes written, DAC at
+    /// 0 V). Everything the loop needs is allocated here.
+    pub fn new(s: LoopSettings, mut device: D, publisher: P, timer: T) -> Result<Self, LoopError> {
+        let estimator = TimeStampEstimator::new(s.fit).map_err(LoopError::Estimator)?;
+        device.configure(&s.setup).map_err(LoopError::Device)?;
+        device.write_dac(0.0).map_err(LoopError::Device)?;
+        Ok(ServoLoop {
+            s,
+            device,
+            publisher,
+            timer,
+            events: None,
+            model: None,
+            analog: None,
+            estimator,
+            decoders: [RegisterDecoder::new(); 2],
+            snapshot: Snapshot::default(),
+            start_ns: 0,
+            next_cycle: 0,
+            sequence: 0,
+            raw_sequence: 0,
+            stats_sequence: 0,
+            pending_flags: 0,
+            rt_flags: 0,
+            link: Link::Up,
+            watchdog: CommandWatchdog::new(s.watchdog_cycles),
+            dac: DacState::ZERO,
+            last_position: 0.0,
+            last_count: None,
+            last_freeze_ticks: None,
+            last_velocity: 0.0,
+            glitching: Episode::default(),
+            time_stuck: Episode::default(),
+            not_finite: Episode::default(),
+            newest_stamp_count: None,
+            last_published_cycle: None,
+            counters: Counters::default(),
+            latency: LatencyHistogram::new(),
+            compute: LatencyHistogram::new(),
+            progress: Arc::new(AtomicU64::new(0)),
+            started: false,
+            freeze_ns: 0,
+            raw_counts: [0; 2],
+            raw_new: [0; 2],
+            raw_freeze_ticks: 0,
+            latency_sum_ns: 0,
+            compute_sum_ns: 0,
+            wake_histogram: [0; LATENCY_BUCKETS],
+            freeze_truth: None,
+        })
+    }
+
+    /// Sends events to the housekeeping thread through `tx` (bounded; full means dropped
+    /// and counted).
+    pub fn with_events(mut self, tx: Sender<Event>) -> Self {
+        self.events = Some(tx);
+        self
+    }
+
+    /// Applies the corrections of `model` to every estimate (stamps, cell, dynamic
+    /// corrections, delay) and runs the fit on the model's stamp clock (clock drift). Its
+    /// history of the operating condition is allocated here.
+    pub fn with_model(mut self, model: LiveModel) -> Result<Self, LoopError> {
+        let mut fit = self.s.fit;
+        fit.clock_hz = model.corrections().clock_hz(self.s.fit.clock_hz);
+        self.estimator = TimeStampEstimator::new(fit).map_err(LoopError::Estimator)?;
+        self.s.fit = fit;
+        let servo_hz = 1e9 / self.s.period_ns as f64;
+        let operating = OperatingTracker::new(servo_hz, model.backlash_lag_s());
+        self.model = Some(ModelState { model, operating });
+        Ok(self)
+    }
+
+    /// Runs `analog` on the estimated channel every cycle: the device reads ADC inputs 1
+    /// and 2 at each freeze, and every sample carries the interpolated position
+    /// (`analog_*` fields). Allocated here.
+    pub fn with_analog(mut self, analog: AnalogInterpolator) -> Self {
+        self.device.set_read_adc(true);
+        self.analog = Some(Box::new(analog));
+        self
+    }
+
+    /// The analog interpolator, if any.
+    pub fn analog(&self) -> Option<&AnalogInterpolator> {
+        self.analog.as_deref()
+    }
+
+    /// The model applied, if any.
+    pub fn model(&self) -> Option<&LiveModel> {
+        self.model.as_ref().map(|m| &m.model)
+    }
+
+    /// Marks every sample with [`FLAG_RT_NOT_OBTAINED`] when `obtained` is false.
+    pub fn with_realtime(mut self, obtained: bool) -> Self {
+        self.rt_flags = if obtained { 0 } else { FLAG_RT_NOT_OBTAINED };
+        self
+    }
+
+    /// The counter of published samples, for a watchdog outside the loop.
+    pub fn progress(&self) -> Arc<AtomicU64> {
+        Arc::clone(&self.progress)
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Wake-up latency histogram.
+    pub fn latency(&self) -> &LatencyHistogram {
+        &self.latency
+    }
+
+    /// Compute-time histogram.
+    pub fn compute(&self) -> &LatencyHistogram {
+        &self.compute
+    }
+
+    /// The publisher.
+    pub fn publisher(&self) -> &P {
+        &self.publisher
+    }
+
+    /// The publisher, mutably.
+    pub fn publisher_mut(&mut self) -> &mut P {
+        &mut self.publisher
+    }
+
+    /// The device.
+    pub fn device(&self) -> &D {
+        &self.device
+    }
+
+    /// The device, mutably.
+    pub fn device_mut(&mut self) -> &mut D {
+        &mut self.device
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LoopSettings {
+        &self.s
+    }
+
+    /// Runs cycles until `stop` is set or `max_cycles` have run.
+    pub fn run(&mut self, stop: &AtomicBool) {
+        while !stop.load(Ordering::Relaxed) {
+            if self.s.max_cycles > 0 && self.counters.cycles >= self.s.max_cycles {
+                return;
+            }
+            self.run_cycle();
+        }
+    }
+
+    /// Sets the DAC to 0 V, reads it back and publishes a last sample flagged
+    /// [`FLAG_STOPPING`](crate::FLAG_STOPPING) with the voltage read back: the last thing
+    /// before exit.
+    pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
+        let result = self
+            .device
+            .write_dac(0.0)
+            .and_then(|()| self.device.read_dac());
+        let mut sample = self.failed_sample(self.next_cycle);
+        sample.flags |= FLAG_STOPPING | self.rt_flags;
+        if result.is_err() {
+            sample.flags |= FLAG_DEVICE_ERROR;
+        }
+        sample.command_volts = *result.as_ref().unwrap_or(&0.0);
+        sample.command_cycle = NO_CYCLE;
+        sample.sequence = self.sequence;
+        sample.freeze_ns = self.timer.now_ns();
+        sample.publish_ns = sample.freeze_ns;
+        if self.publisher.publish_estimate(&sample).is_err() {
+            self.counters.publish_errors += 1;
+        }
+        self.sequence += 1;
+        result
+    }
+}
+
+/// Sends without blocking; a full queue drops the event and counts it.
+fn send(events: &Option<Sender<Event>>, counters: &mut Counters, event: Event) {
+    if let Some(tx) = events {
+        if tx.try_send(event).is_err() {
+            counters.events_dropped += 1;
+        }
+    }
+}

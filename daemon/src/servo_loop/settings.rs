@@ -1,0 +1,120 @@
+//! The loop's settings: everything it needs from the configuration, copied once.
+
+use std::time::Duration;
+
+use estimator::{FitConfig, TriggerMode};
+
+use super::command_watchdog::window_cycles;
+use crate::config::{Backend, Config, StorageMode};
+use crate::device::ChannelSetup;
+
+/// Everything the loop needs from the configuration, copied once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopSettings {
+    /// Servo period, ns.
+    pub period_ns: u64,
+    /// Prediction horizon, device ticks.
+    pub horizon_ticks: u64,
+    /// Statistics every this many cycles.
+    pub stats_every: u32,
+    /// Stop after this many cycles (0: no limit).
+    pub max_cycles: u64,
+    /// Wait for each cycle's command (synchronous lockstep).
+    pub sync: bool,
+    /// Longest wait in synchronous mode.
+    pub sync_timeout: Duration,
+    /// The estimator's fit.
+    pub fit: FitConfig,
+    /// Estimated channel index (0 or 1).
+    pub estimate_channel: usize,
+    /// Reference channel index, if any.
+    pub reference_channel: Option<usize>,
+    /// Trigger mode of both channels (the estimated one as configured, the reference in
+    /// normal mode).
+    pub setup: [ChannelSetup; 2],
+    /// Count change per cycle above which a glitch is flagged.
+    pub glitch_counts: u64,
+    /// Output limit, volts.
+    pub limit_volts: f64,
+    /// Command watchdog window, cycles (the longer of `output.watchdog_cycles` and
+    /// `output.watchdog_ms`).
+    pub watchdog_cycles: u32,
+    /// Same-cycle command: wait for the answer to each estimate until the command deadline
+    /// and write it in the same cycle.
+    pub same_cycle: bool,
+    /// Same-cycle command: the deadline, ns after the cycle's deadline (less than half the
+    /// period).
+    pub command_deadline_ns: u64,
+    /// First reconnect back-off, cycles.
+    pub reconnect_initial_cycles: u32,
+    /// Longest reconnect back-off, cycles.
+    pub reconnect_max_cycles: u32,
+    /// Send a [`Event::Cycle`] each cycle (file output).
+    pub record_cycles: bool,
+}
+
+impl LoopSettings {
+    /// The loop settings of a validated configuration.
+    pub fn from_config(c: &Config) -> Self {
+        let ch = &c.channels;
+        let delay_ticks = (f64::from(ch.skip_delay) * ch.delay_resolution_s * c.estimator.clock_hz)
+            .round() as u64;
+        let mode = match ch.mode {
+            StorageMode::Normal => TriggerMode::Normal,
+            StorageMode::Skip => TriggerMode::Skip(u32::from(ch.skip_delay)),
+            StorageMode::Delay => TriggerMode::Delay(delay_ticks),
+        };
+        let estimate_channel = usize::from(ch.estimate - 1);
+        let mut setup = [ChannelSetup::default(); 2];
+        setup[estimate_channel] = ChannelSetup {
+            mode,
+            delay_units: ch.skip_delay,
+        };
+        let period_ns = c.period_ns();
+        let command_deadline_ns = (c.servo.command_deadline * period_ns as f64).round() as u64;
+        // Predicting to the DAC write: one period later in the next-cycle mode, the command
+        // deadline in the same-cycle mode (the latest the answer is written).
+        let to_dac_ns = match (c.servo.horizon_to_dac, c.servo.same_cycle) {
+            (false, _) => 0,
+            (true, false) => period_ns,
+            (true, true) => command_deadline_ns,
+        };
+        let horizon_s = c.servo.horizon_us * 1e-6 + to_dac_ns as f64 * 1e-9;
+        LoopSettings {
+            period_ns,
+            horizon_ticks: (horizon_s * c.estimator.clock_hz).round() as u64,
+            stats_every: c.servo.stats_every,
+            max_cycles: c.servo.max_cycles,
+            sync: c.servo.sync && c.device.backend == Backend::Virtual,
+            sync_timeout: Duration::from_millis(u64::from(c.servo.sync_timeout_ms)),
+            fit: FitConfig {
+                adaptive: c.estimator.adaptive,
+                order: c.estimator.order,
+                stamps: c.estimator.stamps,
+                clock_hz: c.estimator.clock_hz,
+                mode,
+            },
+            estimate_channel,
+            reference_channel: (ch.reference > 0).then(|| usize::from(ch.reference - 1)),
+            setup,
+            glitch_counts: u64::from(ch.glitch_counts),
+            limit_volts: c.output.limit_volts,
+            watchdog_cycles: window_cycles(
+                c.output.watchdog_cycles,
+                c.output.watchdog_ms,
+                period_ns,
+            ),
+            same_cycle: c.servo.same_cycle,
+            command_deadline_ns,
+            reconnect_initial_cycles: c.device.reconnect_initial_cycles,
+            reconnect_max_cycles: c.device.reconnect_max_cycles,
+            record_cycles: c.record.dir.is_some(),
+        }
+    }
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        LoopSettings::from_config(&Config::default())
+    }
+}
