@@ -119,6 +119,9 @@ fn rust_constants(out: &mut BTreeMap<String, String>) {
             shm_schema::EVENT_NEW_ESTIMATE.to_string(),
         ),
         ("DEFAULT_PREFIX", shm_schema::DEFAULT_PREFIX.to_string()),
+        ("RECORD_OFF", shm_schema::RECORD_OFF.to_string()),
+        ("RECORD_ACTIVE", shm_schema::RECORD_ACTIVE.to_string()),
+        ("RECORD_STOPPED", shm_schema::RECORD_STOPPED.to_string()),
     ];
     for (key, value) in constants {
         out.insert(format!("const.{key}"), value);
@@ -227,6 +230,12 @@ fn rust_layout() -> BTreeMap<String, String> {
             time_stuck_cycles,
             time_stuck_episodes,
             nonfinite_cycles,
+            record_state,
+            _reserved_record,
+            record_cycles,
+            record_lost_cycles,
+            record_lost_transition_cycles,
+            record_refused_rows,
         ]
     );
     layout!(
@@ -253,7 +262,8 @@ for t in stampd.TYPES:
         print(f"{n}.{f}.size {d.size}")
 for name, bit in stampd.FLAGS.items():
     print(f"flag.{name} {bit}")
-for k in ["COMMAND_ENABLE", "COMMAND_ZERO", "NO_CYCLE", "EVENT_NEW_ESTIMATE", "DEFAULT_PREFIX"]:
+for k in ["COMMAND_ENABLE", "COMMAND_ZERO", "NO_CYCLE", "EVENT_NEW_ESTIMATE", "DEFAULT_PREFIX",
+          "RECORD_OFF", "RECORD_ACTIVE", "RECORD_STOPPED"]:
     print(f"const.{k} {getattr(stampd, k)}")
 "#;
 

@@ -5,7 +5,7 @@
  * order, sizes, alignments and offsets; shm-schema's tests compile this header and compare
  * every field against the Rust layout). Every `_reserved` field is padding made explicit and
  * is written as zero. Layout versions: EstimateSample v3 (analog fields, command
- * times), Stats v2 (command and time-register counters), every other type v1 (the iceoryx2
+ * times), Stats v3 (command, time-register and recording counters), every other type v1 (the iceoryx2
  * type names are "stampd::EstimateSample::v3", "stampd::RawSnapshot::v1", ...).
  *
  * The functions at the end are implemented by client-lib (libstampd_client, built as a
@@ -36,6 +36,11 @@ extern "C" {
 #define STAMPD_RAW_CHANNELS 2
 #define STAMPD_ADC_INPUTS 4
 #define STAMPD_LATENCY_BUCKETS 64
+
+/* stampd_stats_t.record_state: the daemon's own recording ([record]) */
+#define STAMPD_RECORD_OFF 0
+#define STAMPD_RECORD_ACTIVE 1
+#define STAMPD_RECORD_STOPPED 2 /* stopped after an error; the figures are those at the stop */
 
 #define STAMPD_TRIGGER_NORMAL 0
 #define STAMPD_TRIGGER_SKIP 1
@@ -186,6 +191,13 @@ typedef struct stampd_stats {
     uint64_t time_stuck_cycles;   /* cycles whose freeze time did not advance */
     uint64_t time_stuck_episodes; /* stuck system-time episodes */
     uint64_t nonfinite_cycles;    /* cycles whose estimate was not finite */
+    /* the daemon's recording ([record]), as its recorder wrote it */
+    uint32_t record_state;        /* STAMPD_RECORD_* */
+    uint32_t _reserved_record;
+    uint64_t record_cycles;       /* rows written to cycles.csv */
+    uint64_t record_lost_cycles;  /* cycles not in the recording (inside reported gaps) */
+    uint64_t record_lost_transition_cycles; /* cycles whose channel 1 lost transitions */
+    uint64_t record_refused_rows; /* rows that could not be written */
 } stampd_stats_t;
 
 /* A controller's command ("<prefix>/command"). */
@@ -223,7 +235,7 @@ STAMPD_CHECK_LAYOUT(stampd_estimate_sample_t, 176);
 STAMPD_CHECK_LAYOUT(stampd_raw_stamp_pair_t, 16);
 STAMPD_CHECK_LAYOUT(stampd_raw_channel_t, 104);
 STAMPD_CHECK_LAYOUT(stampd_raw_snapshot_t, 272);
-STAMPD_CHECK_LAYOUT(stampd_stats_t, 704);
+STAMPD_CHECK_LAYOUT(stampd_stats_t, 744);
 STAMPD_CHECK_LAYOUT(stampd_command_t, 32);
 STAMPD_CHECK_LAYOUT(stampd_units_t, 40);
 STAMPD_STATIC_ASSERT(offsetof(stampd_estimate_sample_t, quality) == 80, "estimate quality offset");
@@ -233,6 +245,7 @@ STAMPD_STATIC_ASSERT(offsetof(stampd_raw_channel_t, pairs) == 16, "raw channel p
 STAMPD_STATIC_ASSERT(offsetof(stampd_raw_snapshot_t, channels) == 40, "raw snapshot channels offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_raw_snapshot_t, dac_volts) == 248, "raw snapshot dac_volts offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_stats_t, wake_latency_histogram) == 136, "stats histogram offset");
+STAMPD_STATIC_ASSERT(offsetof(stampd_stats_t, record_state) == 704, "stats record_state offset");
 STAMPD_STATIC_ASSERT(offsetof(stampd_command_t, flags) == 24, "command flags offset");
 
 #undef STAMPD_CHECK_LAYOUT

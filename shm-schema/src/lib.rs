@@ -101,5 +101,8 @@ pub use raw_snapshot::{
     TRIGGER_DELAY, TRIGGER_NORMAL, TRIGGER_SKIP,
 };
 pub use service::{service_name, Service, DEFAULT_PREFIX, EVENT_NEW_ESTIMATE};
-pub use stats::{latency_bucket, latency_bucket_lower_ns, Stats, LATENCY_BUCKETS};
+pub use stats::{
+    latency_bucket, latency_bucket_lower_ns, Stats, LATENCY_BUCKETS, RECORD_ACTIVE, RECORD_OFF,
+    RECORD_STOPPED,
+};
 pub use units::{InvalidUnitsName, Units, UNITS_NAME_LEN};

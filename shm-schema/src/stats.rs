@@ -4,6 +4,14 @@ use core::mem::{align_of, size_of};
 
 use iceoryx2::prelude::ZeroCopySend;
 
+/// [`Stats::record_state`]: the daemon records nothing (no `[record]`).
+pub const RECORD_OFF: u32 = 0;
+/// [`Stats::record_state`]: the daemon's `[record]` is writing.
+pub const RECORD_ACTIVE: u32 = 1;
+/// [`Stats::record_state`]: the daemon's `[record]` stopped after an error (the figures are
+/// those at the stop).
+pub const RECORD_STOPPED: u32 = 2;
+
 /// Buckets of [`Stats::wake_latency_histogram`].
 pub const LATENCY_BUCKETS: usize = 64;
 
@@ -47,7 +55,7 @@ pub const fn latency_bucket(ns: i64) -> usize {
 /// every N cycles (configured in the daemon).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
-#[type_name("stampd::Stats::v2")]
+#[type_name("stampd::Stats::v3")]
 pub struct Stats {
     /// Stats samples published by this daemon run, from 0.
     pub sequence: u64,
@@ -107,9 +115,24 @@ pub struct Stats {
     pub time_stuck_episodes: u64,
     /// Cycles whose estimate was not finite and was replaced by the count.
     pub nonfinite_cycles: u64,
+    /// The daemon's own recording (`[record]`): [`RECORD_OFF`], [`RECORD_ACTIVE`] or
+    /// [`RECORD_STOPPED`]. The `record_*` figures below are its recorder's, as written by the
+    /// housekeeping thread (they trail the loop by the event queue).
+    pub record_state: u32,
+    /// Zero.
+    pub _reserved_record: u32,
+    /// Rows written to the recording's `cycles.csv`.
+    pub record_cycles: u64,
+    /// Cycles the recording does not have (device errors, overruns, cycles the loop could
+    /// not hand to the recorder), each inside a gap the recording reports.
+    pub record_lost_cycles: u64,
+    /// Recorded cycles in which channel 1 lost transitions (the next edge is marked `gap`).
+    pub record_lost_transition_cycles: u64,
+    /// Rows (cycles, edges, analog, truth) that could not be written: counted, never silent.
+    pub record_refused_rows: u64,
 }
 
-const _: () = assert!(size_of::<Stats>() == 704);
+const _: () = assert!(size_of::<Stats>() == 744);
 const _: () = assert!(align_of::<Stats>() == 8);
 
 impl Stats {
@@ -143,6 +166,12 @@ impl Stats {
         time_stuck_cycles: 0,
         time_stuck_episodes: 0,
         nonfinite_cycles: 0,
+        record_state: RECORD_OFF,
+        _reserved_record: 0,
+        record_cycles: 0,
+        record_lost_cycles: 0,
+        record_lost_transition_cycles: 0,
+        record_refused_rows: 0,
     };
 }
 

@@ -165,6 +165,12 @@ fn report() -> Report {
             time_stuck_cycles,
             time_stuck_episodes,
             nonfinite_cycles,
+            record_state,
+            _reserved_record,
+            record_cycles,
+            record_lost_cycles,
+            record_lost_transition_cycles,
+            record_refused_rows,
         ]
     );
     layout!(
@@ -261,7 +267,7 @@ fn header_compiles_as_cpp_too() {
 
 #[test]
 fn header_constants_match_rust() {
-    let checks: [(&str, u64); 15] = [
+    let checks: [(&str, u64); 18] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
         (
             "STAMPD_FLAG_CORRECTION_CLAMPED",
@@ -295,6 +301,9 @@ fn header_constants_match_rust() {
         ("STAMPD_NO_CYCLE", shm_schema::NO_CYCLE),
         ("STAMPD_TRIGGER_DELAY", shm_schema::TRIGGER_DELAY.into()),
         ("STAMPD_LATENCY_BUCKETS", shm_schema::LATENCY_BUCKETS as u64),
+        ("STAMPD_RECORD_OFF", shm_schema::RECORD_OFF.into()),
+        ("STAMPD_RECORD_ACTIVE", shm_schema::RECORD_ACTIVE.into()),
+        ("STAMPD_RECORD_STOPPED", shm_schema::RECORD_STOPPED.into()),
     ];
     let mut body = String::new();
     for (name, _) in &checks {

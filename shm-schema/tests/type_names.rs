@@ -18,7 +18,7 @@ fn every_type_has_its_versioned_name() {
     assert_eq!(name::<RawSnapshot>(), "stampd::RawSnapshot::v1");
     assert_eq!(name::<RawChannel>(), "stampd::RawChannel::v1");
     assert_eq!(name::<RawStampPair>(), "stampd::RawStampPair::v1");
-    assert_eq!(name::<Stats>(), "stampd::Stats::v2");
+    assert_eq!(name::<Stats>(), "stampd::Stats::v3");
     assert_eq!(name::<Command>(), "stampd::Command::v1");
     assert_eq!(name::<Units>(), "stampd::Units::v1");
 }

@@ -26,6 +26,11 @@ RAW_CHANNELS = 2
 ADC_INPUTS = 4
 LATENCY_BUCKETS = 64
 
+# Stats.record_state: the daemon's own recording ([record]).
+RECORD_OFF = 0
+RECORD_ACTIVE = 1
+RECORD_STOPPED = 2
+
 COMMAND_ENABLE = 1 << 0
 COMMAND_ZERO = 1 << 1
 
@@ -195,11 +200,17 @@ class Stats(ctypes.Structure):
         ("time_stuck_cycles", c_uint64),
         ("time_stuck_episodes", c_uint64),
         ("nonfinite_cycles", c_uint64),
+        ("record_state", c_uint32),
+        ("_reserved_record", c_uint32),
+        ("record_cycles", c_uint64),
+        ("record_lost_cycles", c_uint64),
+        ("record_lost_transition_cycles", c_uint64),
+        ("record_refused_rows", c_uint64),
     ]
 
     @staticmethod
     def type_name():
-        return "stampd::Stats::v2"
+        return "stampd::Stats::v3"
 
 
 class Command(ctypes.Structure):

@@ -4,6 +4,7 @@ use std::time::{Duration, Instant};
 
 use shm_schema::{
     latency_bucket_lower_ns, EstimateSample, Stats, Units, FLAG_NAMES, LATENCY_BUCKETS,
+    RECORD_ACTIVE, RECORD_OFF, RECORD_STOPPED,
 };
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
@@ -184,6 +185,7 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
                 s.time_stuck_cycles, s.time_stuck_episodes, s.nonfinite_cycles
             );
         }
+        println!("  {}", recording_line(s));
     } else {
         println!("  no statistics received yet");
     }
@@ -222,6 +224,7 @@ fn running_json(
             "time_stuck_cycles": s.time_stuck_cycles,
             "time_stuck_episodes": s.time_stuck_episodes,
             "nonfinite_cycles": s.nonfinite_cycles,
+            "recording": recording_json(s),
         })
     });
     let estimate = e.map(|e| {
@@ -232,6 +235,38 @@ fn running_json(
     });
     serde_json::json!({
         "running": true, "prefix": args.connect.prefix, "stats": stats, "estimate": estimate,
+    })
+}
+
+/// The daemon's own recording (`[record]`) in one line: what its recorder wrote, lost and
+/// could not write, so a user sees a loss while the run goes on, not only at its end.
+pub(crate) fn recording_line(s: &Stats) -> String {
+    let state = match s.record_state {
+        RECORD_OFF => return "recording: off (no [record])".into(),
+        RECORD_ACTIVE => "recording",
+        RECORD_STOPPED => "recording STOPPED after an error",
+        _ => "recording in an unknown state",
+    };
+    format!(
+        "{state}: {} cycles written, {} cycles lost (in reported gaps), {} cycles with lost channel-1 transitions, {} rows could not be written",
+        s.record_cycles,
+        s.record_lost_cycles,
+        s.record_lost_transition_cycles,
+        s.record_refused_rows
+    )
+}
+
+fn recording_json(s: &Stats) -> serde_json::Value {
+    let state = match s.record_state {
+        RECORD_OFF => "off",
+        RECORD_ACTIVE => "active",
+        RECORD_STOPPED => "stopped",
+        _ => "unknown",
+    };
+    serde_json::json!({
+        "state": state, "cycles": s.record_cycles, "lost_cycles": s.record_lost_cycles,
+        "lost_transition_cycles": s.record_lost_transition_cycles,
+        "refused_rows": s.record_refused_rows,
     })
 }
 
@@ -285,5 +320,34 @@ mod tests {
         );
         assert_eq!(p999, 5_000_000);
         assert_eq!(wake_percentiles(&Stats::ZERO), [0, 0, 0]);
+    }
+
+    #[test]
+    fn the_recording_line_says_what_was_lost_and_refused() {
+        assert_eq!(recording_line(&Stats::ZERO), "recording: off (no [record])");
+        let s = Stats {
+            record_state: RECORD_ACTIVE,
+            record_cycles: 950,
+            record_lost_cycles: 50,
+            record_lost_transition_cycles: 1,
+            record_refused_rows: 7,
+            ..Stats::ZERO
+        };
+        let line = recording_line(&s);
+        assert!(
+            line.starts_with("recording: 950 cycles written, 50 cycles lost"),
+            "{line}"
+        );
+        assert!(line.ends_with("7 rows could not be written"), "{line}");
+        let j = recording_json(&s);
+        assert_eq!(
+            (j["state"].as_str(), j["refused_rows"].as_u64()),
+            (Some("active"), Some(7))
+        );
+        let stopped = recording_line(&Stats {
+            record_state: RECORD_STOPPED,
+            ..s
+        });
+        assert!(stopped.starts_with("recording STOPPED"), "{stopped}");
     }
 }

@@ -61,6 +61,7 @@ fn summary(prefix: &str, e: Option<&EstimateSample>, s: Option<&Stats>, u: &Unit
                 "  clients   {} controller(s), {} subscriber(s), {} logger(s)",
                 s.controllers, s.estimate_subscribers, s.raw_subscribers
             ));
+            lines.push(format!("  {}", crate::status::recording_line(s)));
         }
         None => lines.push("  no statistics yet".into()),
     }
@@ -117,5 +118,6 @@ mod tests {
         assert!(text.contains("max 2000.0 µs"), "{text}");
         assert!(text.contains("position 5.0000 mm"), "{text}");
         assert!(text.contains("velocity 1.000 mm/s"), "{text}");
+        assert!(text.contains("recording: off"), "{text}");
     }
 }
