@@ -204,6 +204,7 @@ impl State {
                 if let Some(rec) = self.setup.recorder.as_mut() {
                     if let Err(e) = rec.write(&record) {
                         tracing::error!("recording: {e}; recording stopped");
+                        rec.status().stopped();
                         self.setup.recorder = None;
                     }
                 }

@@ -181,7 +181,7 @@ pub use preflight::{
     check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
 };
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
-pub use recorder::Recorder;
+pub use recorder::{RecordStatus, Recorder};
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use samples::{
     Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats,

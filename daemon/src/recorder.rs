@@ -2,6 +2,8 @@
 //! (never the loop) with the one recorder `stampctl log` uses too ([`SnapshotRecorder`]).
 
 use std::path::Path;
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+use std::sync::Arc;
 
 use recording::{
     Channel1Meta, Channel2Meta, Meta, RecordingError, SourceKind, TruthCycle, TruthWriter,
@@ -10,6 +12,46 @@ use stampd_recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorde
 
 use crate::config::Config;
 use crate::events::CycleRecord;
+use crate::samples::Stats;
+
+/// The recorder's figures as the loop's statistics publish them (`Stats::record_*`): written
+/// by the housekeeping thread after each cycle it records, read by the loop when it publishes
+/// statistics. Plain atomics, so the loop never waits for the writer.
+#[derive(Debug, Default)]
+pub struct RecordStatus {
+    state: AtomicU32,
+    cycles: AtomicU64,
+    lost_cycles: AtomicU64,
+    lost_transition_cycles: AtomicU64,
+    refused_rows: AtomicU64,
+}
+
+impl RecordStatus {
+    /// Copies the figures into `stats`.
+    pub fn fill(&self, stats: &mut Stats) {
+        stats.record_state = self.state.load(Ordering::Relaxed);
+        stats.record_cycles = self.cycles.load(Ordering::Relaxed);
+        stats.record_lost_cycles = self.lost_cycles.load(Ordering::Relaxed);
+        stats.record_lost_transition_cycles = self.lost_transition_cycles.load(Ordering::Relaxed);
+        stats.record_refused_rows = self.refused_rows.load(Ordering::Relaxed);
+    }
+
+    /// Marks the recording as stopped after an error (the figures stay those at the stop).
+    pub fn stopped(&self) {
+        self.state
+            .store(shm_schema::RECORD_STOPPED, Ordering::Relaxed);
+    }
+
+    fn update(&self, counts: &RecorderCounts, truth_refused: u64) {
+        self.cycles.store(counts.cycles, Ordering::Relaxed);
+        self.lost_cycles
+            .store(counts.lost_cycles, Ordering::Relaxed);
+        self.lost_transition_cycles
+            .store(counts.lost_transition_cycles, Ordering::Relaxed);
+        self.refused_rows
+            .store(counts.refused() + truth_refused, Ordering::Relaxed);
+    }
+}
 
 /// Writes every cycle of the run as a recording (both channels' transitions, losses marked),
 /// and on simulated backends the truth of each freeze beside it. A cycle without a device has
@@ -22,6 +64,7 @@ pub struct Recorder {
     estimate: usize,
     reference: usize,
     truth_refused: u64,
+    status: Arc<RecordStatus>,
 }
 
 impl Recorder {
@@ -86,17 +129,32 @@ impl Recorder {
             estimate,
             reference,
             truth_refused: 0,
+            status: Arc::new(RecordStatus {
+                state: AtomicU32::new(shm_schema::RECORD_ACTIVE),
+                ..RecordStatus::default()
+            }),
         })
+    }
+
+    /// The figures the loop's statistics publish (shared; updated after every cycle written).
+    pub fn status(&self) -> Arc<RecordStatus> {
+        Arc::clone(&self.status)
     }
 
     /// Writes one cycle. Rows that cannot be written are counted, not fatal.
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
+        self.write_rows(r);
+        self.status.update(self.rows.counts(), self.truth_refused);
+        Ok(())
+    }
+
+    fn write_rows(&mut self, r: &CycleRecord) {
         let Some(raw) = &r.raw else {
             self.rows.device_error();
-            return Ok(());
+            return;
         };
         let Recorded::Row(row) = self.rows.record(raw, Some(&r.sample)) else {
-            return Ok(());
+            return;
         };
         if let (Some(truth), Some(x)) = (self.truth.as_mut(), r.truth) {
             let written = truth.write_cycle(TruthCycle {
@@ -109,7 +167,6 @@ impl Recorder {
                 self.truth_refused += 1;
             }
         }
-        Ok(())
     }
 
     /// What was written so far.
