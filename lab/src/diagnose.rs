@@ -54,8 +54,8 @@ const PREFERENCE: [Effect; 10] = [
 /// One proposed effect.
 #[derive(Clone, Debug, Serialize)]
 pub struct Candidate {
-    /// The effect's name.
-    pub effect: String,
+    /// The effect (in JSON its name).
+    pub effect: Effect,
     /// Held-out fraction of the current residual variance it explains, 0 to 1 (for
     /// `line_errors` after specific effects ranked above it: what they leave).
     pub explained: f64,
@@ -497,17 +497,15 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     clock_candidate(data, model, &mut candidates, &mut insignificant);
     if data.reference == ReferenceKind::Plant {
         for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
-            c.ambiguous_with = ambiguity(&c.effect).map(str::to_string);
+            c.ambiguous_with = ambiguity(c.effect).map(str::to_string);
         }
     }
     for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
-        if let Ok(e) = c.effect.parse::<Effect>() {
-            c.implausible = implausible(data, e, &c.params);
-        }
+        c.implausible = implausible(data, c.effect, &c.params);
     }
     let proposed: Vec<Effect> = candidates
         .iter()
-        .filter_map(|c| c.effect.parse().ok())
+        .map(|c| c.effect)
         .filter(|e| *e != Effect::ClockDrift)
         .collect();
     let left = left_residual(data, model, &proposed).unwrap_or(current);
@@ -579,7 +577,7 @@ fn verdict(
         candidates
             .iter()
             .filter(|c| !only_plausible || c.implausible.is_none())
-            .map(|c| c.effect.as_str())
+            .map(|c| c.effect.name())
             .collect::<Vec<_>>()
             .join(" + ")
     };
@@ -744,7 +742,7 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         .map(|m| m.params_json(e))
         .unwrap_or(serde_json::Value::Null);
     Candidate {
-        effect: e.name().to_string(),
+        effect: e,
         explained: explained.clamp(0.0, 1.0),
         rms_after: rms_before * (1.0 - explained.clamp(0.0, 1.0)).sqrt(),
         params,
@@ -756,15 +754,15 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
 
 /// What else an encoder effect found against the plant reference can be: a torque or a
 /// velocity the plant model lacks that moves the shaft with the same pattern.
-fn ambiguity(effect: &str) -> Option<&'static str> {
+fn ambiguity(effect: Effect) -> Option<&'static str> {
     match effect {
-        "eccentricity" => Some(
+        Effect::Eccentricity => Some(
             "a once-per-revolution velocity ripple (a once-per-revolution torque ripple or an unbalanced load moving the shaft)",
         ),
-        "line_errors" => Some(
+        Effect::LineErrors => Some(
             "a torque periodic in the angle (cogging or torque ripple) moving the shaft with the same orders",
         ),
-        "delay" | "torsion" => Some(
+        Effect::Delay | Effect::Torsion => Some(
             "an error in the plant model (inertia, torque constant, friction) that shifts the smoothed motion",
         ),
         _ => None,
@@ -788,7 +786,7 @@ fn clock_candidate(
     };
     let timing = freeze::timing(c, data.meta.servo_hz, data.meta.clock_hz, ppm);
     let cand = Candidate {
-        effect: Effect::ClockDrift.name().to_string(),
+        effect: Effect::ClockDrift,
         explained: explained.clamp(0.0, 1.0),
         rms_after: timing.rms_ticks,
         params: serde_json::json!({ "ppm": ppm }),

@@ -62,7 +62,7 @@ backlash = 0.05
 "#;
 
 struct Outcome {
-    first: Option<String>,
+    first: Option<Effect>,
     rms_before: f64,
     rms_after: f64,
     noise_floor: f64,
@@ -88,7 +88,7 @@ fn run(rec_dir: &Path, effect: Effect) -> Outcome {
         (before.rms, after.rms)
     };
     Outcome {
-        first: d.candidates.first().map(|c| c.effect.clone()),
+        first: d.candidates.first().map(|c| c.effect),
         rms_before,
         rms_after,
         noise_floor: if effect == Effect::ClockDrift {
@@ -103,11 +103,7 @@ fn run(rec_dir: &Path, effect: Effect) -> Outcome {
 }
 
 fn assert_found(o: &Outcome, effect: Effect) {
-    assert_eq!(
-        o.first.as_deref(),
-        Some(effect.name()),
-        "diagnose must name {effect} first"
-    );
+    assert_eq!(o.first, Some(effect), "diagnose must name {effect} first");
     assert!(
         o.rms_after * 5.0 <= o.rms_before || o.rms_after <= 1.5 * o.noise_floor,
         "{effect}: residual {} -> {} (noise floor {})",
@@ -260,7 +256,7 @@ fn two_hidden_effects_are_found_in_two_rounds() {
     let rms0 = lab::compare(&data, &model).rms;
     for _ in 0..2 {
         let d = lab::diagnose(&data, &model);
-        let first: Effect = d.candidates[0].effect.parse().unwrap();
+        let first = d.candidates[0].effect;
         found.push(first);
         model = lab::add(&data, &model, first).unwrap();
     }
@@ -296,8 +292,13 @@ fn specific_effects_lead_and_the_table_takes_only_what_they_leave() {
     );
     let (_, data) = lab::open(&rec).unwrap();
     let d = lab::diagnose(&data, &Model::default());
-    let names: Vec<&str> = d.candidates.iter().map(|c| c.effect.as_str()).collect();
-    assert_eq!(names, ["eccentricity", "line_errors"], "{:?}", d.candidates);
+    let names: Vec<Effect> = d.candidates.iter().map(|c| c.effect).collect();
+    assert_eq!(
+        names,
+        [Effect::Eccentricity, Effect::LineErrors],
+        "{:?}",
+        d.candidates
+    );
     let total: f64 = d.candidates.iter().map(|c| c.explained).sum();
     assert!(total > 0.95 && total <= 1.0 + 1e-9, "explained {total}");
     // With the random pitch errors much larger, the table leads and says what it holds.
@@ -309,7 +310,12 @@ fn specific_effects_lead_and_the_table_takes_only_what_they_leave() {
     );
     let (_, data) = lab::open(&rec).unwrap();
     let d = lab::diagnose(&data, &Model::default());
-    assert_eq!(d.candidates[0].effect, "line_errors", "{:?}", d.candidates);
+    assert_eq!(
+        d.candidates[0].effect,
+        Effect::LineErrors,
+        "{:?}",
+        d.candidates
+    );
     assert!(
         d.candidates[0].cause.contains("contains eccentricity"),
         "{}",

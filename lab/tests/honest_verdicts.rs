@@ -3,7 +3,7 @@
 
 mod common;
 
-use lab::Model;
+use lab::{Effect, Model};
 
 #[test]
 fn a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so() {
@@ -68,7 +68,7 @@ fn the_noise_floor_never_exceeds_the_residual() {
     let d = lab::diagnose(&data, &ideal);
     assert!(d.noise_floor <= d.rms_left, "{}", d.text());
     assert_eq!(d.outcome, "explained", "{}", d.text());
-    assert_eq!(d.candidates[0].effect, "quadrature_phase");
+    assert_eq!(d.candidates[0].effect, Effect::QuadraturePhase);
     assert!(d.noise_floor_method.contains("count mod 4"));
 }
 
@@ -86,7 +86,7 @@ fn a_lead_is_marked_implausible_and_says_what_it_would_mean() {
     let d = lab::diagnose(&data, &Model::default());
     // The same column read physically: a twist growing with velocity, encoder leading.
     let first = &d.candidates[0];
-    assert_eq!(first.effect, "viscous_torsion", "{}", d.text());
+    assert_eq!(first.effect, Effect::ViscousTorsion, "{}", d.text());
     let k = first.params["counts_per_velocity"].as_f64().unwrap();
     assert!((k - 20e-6).abs() < 2e-6, "counts_per_velocity {k}");
     assert!(first.implausible.is_none());
@@ -95,7 +95,7 @@ fn a_lead_is_marked_implausible_and_says_what_it_would_mean() {
         .insignificant
         .iter()
         .chain(&d.candidates)
-        .find(|c| c.effect == "delay")
+        .find(|c| c.effect == Effect::Delay)
         .unwrap();
     let seconds = delay.params["seconds"].as_f64().unwrap();
     assert!((seconds + 20e-6).abs() < 2e-6, "delay {seconds}");

@@ -139,7 +139,7 @@ fn found(rec: &Path) -> Found {
     let (r, data) = lab::open(rec).unwrap();
     let ideal = Model::default();
     let diagnosis = lab::diagnose(&data, &ideal);
-    let first: Effect = diagnosis.candidates[0].effect.parse().unwrap();
+    let first = diagnosis.candidates[0].effect;
     let model = lab::add(&data, &ideal, first).unwrap();
     let cfg = ReplayConfig::default();
     let (_, replay_before) = lab::replay(&r, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
@@ -161,7 +161,7 @@ fn record(plant: &str, command: &str, dir: &Path, name: &str) -> PathBuf {
 }
 
 fn first(f: &Found) -> &str {
-    &f.diagnosis.candidates[0].effect
+    f.diagnosis.candidates[0].effect.name()
 }
 
 fn within(value: f64, expected: f64, what: &str) {
@@ -221,7 +221,7 @@ fn play_that_follows_the_motion_is_hysteresis_and_play_that_follows_the_torque_i
         f.diagnosis
             .insignificant
             .iter()
-            .find(|c| c.effect == e)
+            .find(|c| c.effect.name() == e)
             .map(|c| c.explained)
             .unwrap()
     };
@@ -281,7 +281,7 @@ fn twist_driven_by_command_acceleration_or_velocity_is_named_as_such() {
             .diagnosis
             .candidates
             .iter()
-            .map(|c| c.effect.as_str())
+            .map(|c| c.effect.name())
             .collect();
         assert!(!other.iter().any(|o| names[0] == *o), "{names:?}");
     }
@@ -323,7 +323,7 @@ fn a_ratio_not_as_declared_is_scale_and_a_slow_trend_in_time_is_drift() {
             .insignificant
             .iter()
             .chain(&d.diagnosis.candidates[1..])
-            .all(|c| c.effect != "scale" || c.explained < d.diagnosis.candidates[0].explained),
+            .all(|c| c.effect != Effect::Scale || c.explained < d.diagnosis.candidates[0].explained),
         "{}",
         d.diagnosis.text()
     );

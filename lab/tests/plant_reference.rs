@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use lab::analog::Plant;
-use lab::{Data, Model, ReferenceKind};
+use lab::{Data, Effect, Model, ReferenceKind};
 
 /// A rigid motor at about 20 rad/s, a 2 Hz command swing on top, channel 1 only, with edge
 /// jitter; `extra_ch1` is appended to channel 1's table.
@@ -78,7 +78,7 @@ fn eccentricity_is_found_without_channel_2_and_flagged_ambiguous() {
     let d = lab::diagnose(&data, &Model::default());
     eprintln!("{}", d.text());
     let first = d.candidates.first().expect("a candidate");
-    assert_eq!(first.effect, "eccentricity", "{}", d.text());
+    assert_eq!(first.effect, Effect::Eccentricity, "{}", d.text());
     let amplitude = first.params["amplitude"].as_f64().unwrap();
     assert!((amplitude - 0.1).abs() < 0.03, "amplitude {amplitude}");
     assert!(first
@@ -201,7 +201,7 @@ fn a_once_per_revolution_torque_ripple_looks_like_eccentricity_and_is_flagged() 
         against_ch2
             .candidates
             .iter()
-            .all(|c| c.effect != "eccentricity"),
+            .all(|c| c.effect != Effect::Eccentricity),
         "{}",
         against_ch2.text()
     );
@@ -211,6 +211,6 @@ fn a_once_per_revolution_torque_ripple_looks_like_eccentricity_and_is_flagged() 
     );
     eprintln!("{}\n{}", against_ch2.text(), d.text());
     let first = d.candidates.first().expect("a candidate");
-    assert_eq!(first.effect, "eccentricity", "{}", d.text());
+    assert_eq!(first.effect, Effect::Eccentricity, "{}", d.text());
     assert!(first.ambiguous_with.is_some());
 }

@@ -3,8 +3,12 @@
 use std::fmt;
 use std::str::FromStr;
 
-/// One physical effect; its name is used in model files, on the command line and in JSON.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+use serde::{Deserialize, Serialize};
+
+/// One physical effect; its name is used in model files, on the command line and in JSON
+/// (serialized as [`Effect::name`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Effect {
     /// `eccentricity`: once-per-revolution reading error, amplitude and phase.
     Eccentricity,
@@ -130,7 +134,7 @@ impl Effect {
 
 impl fmt::Display for Effect {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
+        f.pad(self.name())
     }
 }
 
@@ -147,5 +151,23 @@ impl FromStr for Effect {
             .into_iter()
             .find(|e| e.name() == s)
             .ok_or_else(|| UnknownEffect(s.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// JSON (diagnose --json) and the command line spell every effect by the same name.
+    #[test]
+    fn serde_and_from_str_use_the_fixed_name() {
+        for e in Effect::ALL {
+            let json = serde_json::to_string(&e).unwrap();
+            assert_eq!(json, format!("\"{}\"", e.name()));
+            assert_eq!(serde_json::from_str::<Effect>(&json).unwrap(), e);
+            assert_eq!(e.name().parse::<Effect>().unwrap(), e);
+            assert_eq!(format!("{e:<18}|"), format!("{:<18}|", e.name()));
+        }
+        assert!("twist".parse::<Effect>().is_err());
     }
 }
