@@ -2,7 +2,7 @@
 
 The classes mirror ``shm-schema`` (and ``stampd.h``) field for field; the iceoryx2 type name
 of each (``type_name()``) carries its layout version, so a daemon with another layout is
-refused when a service is opened instead of being misread. ``client-lib/tests/python.rs``
+refused when a service is opened instead of being misread. ``tests/python.rs``
 checks every size, alignment and field offset against the Rust types.
 
     import stampd

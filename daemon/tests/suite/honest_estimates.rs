@@ -1,0 +1,117 @@
+//! A published estimate is never silently wrong: a stuck system-time register (the freeze
+//! time stands still) is flagged TIME_STUCK and the estimate falls back to the count, so its
+//! error never exceeds the plain count's by more than 0.05 counts; the episode is reported
+//! once, with its length, not once per cycle.
+
+use crate::common;
+
+use daemon::{Event, MemoryPublisher, FLAG_TIME_STUCK};
+use hw_sim::register_map::SYSTEM_TIME_LO;
+use hw_sim::{Fault, FaultSchedule, FaultTrigger};
+
+fn stuck_time_loop(
+    velocity: f64,
+) -> (
+    daemon::ServoLoop<daemon::VirtualDevice, MemoryPublisher, daemon::VirtualTimer>,
+    crossbeam_channel::Receiver<Event>,
+) {
+    let faults = FaultSchedule::none().with(
+        FaultTrigger::Time {
+            start_s: 0.2005,
+            duration_s: 0.1,
+        },
+        Fault::StuckRegister {
+            addr: SYSTEM_TIME_LO,
+        },
+    );
+    let dev = common::device(common::constant(velocity), faults);
+    let (tx, rx) = crossbeam_channel::bounded(4096);
+    let servo =
+        common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4)).with_events(tx);
+    (servo, rx)
+}
+
+#[test]
+fn a_stuck_system_time_register_is_flagged_and_the_estimate_falls_back_to_the_count() {
+    for velocity in [317.0, 1234.5, 4321.0] {
+        let (mut servo, rx) = stuck_time_loop(velocity);
+        let mut flagged = 0;
+        let mut worst_excess: f64 = 0.0;
+        for _ in 0..500 {
+            let s = servo.run_cycle().sample;
+            let truth = servo.device().bus().simulator().plant().truth_counts()[0];
+            let fit = (s.position - truth).abs();
+            let count = (s.count as f64 - truth).abs();
+            if s.flags & FLAG_TIME_STUCK != 0 {
+                flagged += 1;
+                assert_eq!(s.position, s.count as f64, "cycle {}", s.cycle);
+            }
+            // Before, during and after the episode.
+            worst_excess = worst_excess.max(fit - count);
+        }
+        assert!(
+            worst_excess <= 0.05,
+            "{velocity} counts/s: the estimate was {worst_excess} counts worse than the count"
+        );
+        // 100 ms at 1 kHz (the first stuck freeze still advanced from the one before).
+        assert!((99..=100).contains(&flagged), "{flagged} cycles flagged");
+        let stats = servo.stats();
+        assert_eq!(stats.time_stuck_cycles, flagged);
+        assert_eq!(stats.time_stuck_episodes, 1);
+        let events: Vec<_> = rx.try_iter().collect();
+        let began = events
+            .iter()
+            .filter(|e| matches!(e, Event::TimeStuck { .. }))
+            .count();
+        let ended: Vec<_> = events
+            .iter()
+            .filter_map(|e| match e {
+                Event::TimeStuckEnded { cycles, .. } => Some(*cycles),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(began, 1, "one event when it begins, not one per cycle");
+        assert_eq!(ended, [flagged], "one event when it ends, with its length");
+    }
+}
+
+#[test]
+fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
+    let faults = FaultSchedule::none().with(
+        FaultTrigger::Time {
+            start_s: 0.2005,
+            duration_s: 0.1,
+        },
+        Fault::StuckRegister {
+            addr: hw_sim::register_map::QD_COUNTER[0],
+        },
+    );
+    let dev = common::device(common::constant(1500.0), faults);
+    let (tx, rx) = crossbeam_channel::bounded(4096);
+    let mut servo =
+        common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4)).with_events(tx);
+    let glitched = (0..500)
+        .filter(|_| servo.run_cycle().sample.flags & daemon::FLAG_GLITCH != 0)
+        .count() as u64;
+    assert!(glitched >= 50, "the stuck counter was flagged: {glitched}");
+    let events: Vec<_> = rx.try_iter().collect();
+    let began = events
+        .iter()
+        .filter(|e| matches!(e, Event::Glitch { .. }))
+        .count();
+    let ended: u64 = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::GlitchEnded { cycles, .. } => Some(*cycles),
+            _ => None,
+        })
+        .sum();
+    assert!(
+        began <= 2,
+        "{began} glitch events for {glitched} glitching cycles"
+    );
+    assert_eq!(
+        ended, glitched,
+        "the episodes' lengths add up to the flagged cycles"
+    );
+}

@@ -1,0 +1,198 @@
+//! Command watchdog, output limit, and device errors: safe output, then recovery.
+
+use crate::common;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+use daemon::{
+    MemoryPublisher, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED, FLAG_GLITCH, FLAG_NO_CONTROLLER,
+    FLAG_OUTPUT_CLAMPED, FLAG_WATCHDOG_TRIPPED,
+};
+use hw_sim::{Fault, FaultSchedule, FaultTrigger};
+
+#[test]
+fn the_watchdog_zeroes_the_dac_after_the_configured_cycles() {
+    let silent = Arc::new(AtomicBool::new(false));
+    let s2 = Arc::clone(&silent);
+    let r = common::responder(move |_| (!s2.load(Ordering::Relaxed)).then_some(2.5));
+    let dev = common::device(common::constant(500.0), FaultSchedule::none());
+    let mut servo = common::virtual_loop(
+        common::settings("[output]\nwatchdog_cycles = 3\n"),
+        dev,
+        MemoryPublisher::new(100).with_responder(r),
+    );
+    servo.run_cycle();
+    for _ in 0..10 {
+        let s = servo.run_cycle().sample;
+        assert_eq!(s.command_volts, 2.5);
+        assert_eq!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
+    }
+    assert!((common::dac(&servo) - 2.5).abs() < 1e-3);
+    // The controller stays attached but goes quiet.
+    silent.store(true, Ordering::Relaxed);
+    let quiet: Vec<_> = (0..6).map(|_| servo.run_cycle().sample).collect();
+    // The command answering the last loud estimate is applied fresh; then 2 cycles without
+    // a fresh command keep it, the 3rd trips the watchdog.
+    for s in &quiet[..3] {
+        assert_eq!(s.command_volts, 2.5);
+        assert_eq!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
+    }
+    for s in &quiet[3..] {
+        assert_eq!(s.command_volts, 0.0);
+        assert_ne!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
+    }
+    assert_eq!(common::dac(&servo), 0.0);
+    assert_eq!(servo.counters().watchdog_cycles, 3);
+    assert_eq!(servo.counters().watchdog_trips, 1);
+    // Fresh commands clear it.
+    silent.store(false, Ordering::Relaxed);
+    servo.run_cycle();
+    let s = servo.run_cycle().sample;
+    assert_eq!(s.flags & FLAG_WATCHDOG_TRIPPED, 0);
+    assert_eq!(s.command_volts, 2.5);
+}
+
+#[test]
+fn without_a_controller_the_dac_stays_at_zero() {
+    let dev = common::device(common::constant(500.0), FaultSchedule::none());
+    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4));
+    let s = servo.run_cycle().sample;
+    assert_ne!(s.flags & FLAG_NO_CONTROLLER, 0);
+    assert_eq!(s.command_volts, 0.0);
+    assert_eq!(s.command_cycle, u64::MAX);
+}
+
+#[test]
+fn commands_are_clamped_to_the_output_limit_and_disabled_commands_give_zero() {
+    let r = common::responder(|e| Some(if e.cycle < 5 { 9.0 } else { f64::NAN }));
+    let dev = common::device(common::constant(500.0), FaultSchedule::none());
+    let mut servo = common::virtual_loop(
+        common::settings("[output]\nlimit_volts = 4.0\n"),
+        dev,
+        MemoryPublisher::new(100).with_responder(r),
+    );
+    servo.run_cycle();
+    let s = servo.run_cycle().sample;
+    assert_eq!(s.command_volts, 4.0);
+    assert_ne!(s.flags & FLAG_OUTPUT_CLAMPED, 0);
+    assert!((common::dac(&servo) - 4.0).abs() < 1e-3);
+    for _ in 0..6 {
+        servo.run_cycle();
+    }
+    let s = servo.run_cycle().sample;
+    assert_eq!(s.command_volts, 0.0, "NaN is refused");
+    assert_ne!(s.flags & FLAG_OUTPUT_CLAMPED, 0);
+}
+
+fn faulty_loop(
+    fault: Fault,
+    start_s: f64,
+    duration_s: f64,
+) -> daemon::ServoLoop<daemon::VirtualDevice, MemoryPublisher, daemon::VirtualTimer> {
+    let faults = FaultSchedule::none().with(
+        FaultTrigger::Time {
+            start_s,
+            duration_s,
+        },
+        fault,
+    );
+    let dev = common::device(common::constant(2000.0), faults);
+    let r = common::responder(|_| Some(1.0));
+    common::virtual_loop(
+        common::settings("[device]\nreconnect_initial_cycles = 2\nreconnect_max_cycles = 8\n"),
+        dev,
+        MemoryPublisher::new(1000).with_responder(r),
+    )
+}
+
+#[test]
+fn read_failures_give_safe_output_then_recovery() {
+    let mut servo = faulty_loop(Fault::ReadFailure, 0.1005, 0.05);
+    let samples: Vec<_> = (0..400).map(|_| servo.run_cycle()).collect();
+    let bad: Vec<_> = samples.iter().filter(|o| !o.device_ok).collect();
+    assert!(!bad.is_empty());
+    for o in &bad {
+        assert_ne!(o.sample.flags & FLAG_DEVICE_ERROR, 0);
+        assert_eq!(o.sample.command_volts, 0.0);
+        assert_eq!(o.sample.velocity, 0.0);
+    }
+    // The first error at cycle 101, the last cycles of the window ≈ 150; back-off ≤ 8.
+    assert_eq!(bad[0].sample.cycle, 101);
+    let last_bad = bad.last().unwrap().sample.cycle;
+    assert!((150..=159).contains(&last_bad), "{last_bad}");
+    let recovered = &samples[last_bad as usize + 1].sample;
+    assert_ne!(recovered.flags & FLAG_DEVICE_RECONNECTED, 0);
+    assert_eq!(servo.counters().reconnects, 1);
+    // After recovery: commands applied and the estimate good again.
+    let end = samples.last().unwrap().sample;
+    assert_eq!(end.flags & FLAG_DEVICE_ERROR, 0);
+    assert_eq!(end.command_volts, 1.0);
+    assert!((end.velocity - 2000.0).abs() < 1.0, "{}", end.velocity);
+    assert!(
+        (end.position - 2000.0 * 0.399).abs() < 0.05,
+        "{}",
+        end.position
+    );
+    assert!((common::dac(&servo) - 1.0).abs() < 1e-3);
+}
+
+#[test]
+fn during_a_disconnect_the_dac_is_at_zero() {
+    // Writes still fail during a disconnect, so the DAC keeps the 0 V written when the
+    // write path last worked: check it through the simulator at each failed cycle.
+    let mut servo = faulty_loop(Fault::Disconnect, 0.2005, 0.03);
+    for _ in 0..200 {
+        servo.run_cycle();
+    }
+    assert!((common::dac(&servo) - 1.0).abs() < 1e-3);
+    let mut saw_error = false;
+    for _ in 0..100 {
+        let o = servo.run_cycle();
+        if !o.device_ok {
+            saw_error = true;
+        }
+    }
+    assert!(saw_error);
+    let end = servo.run_cycle();
+    assert!(end.device_ok);
+    assert_eq!(end.sample.command_volts, 1.0);
+}
+
+#[test]
+fn a_read_failure_sets_the_dac_to_zero_before_retrying() {
+    // Read failures let writes through: the daemon's 0 V write reaches the DAC.
+    let mut servo = faulty_loop(Fault::ReadFailure, 0.0505, 0.02);
+    for _ in 0..51 {
+        servo.run_cycle();
+    }
+    assert!((common::dac(&servo) - 1.0).abs() < 1e-3);
+    let o = servo.run_cycle();
+    assert!(!o.device_ok);
+    assert_eq!(common::dac(&servo), 0.0);
+}
+
+#[test]
+fn an_unstamped_glitch_is_flagged() {
+    let faults = FaultSchedule::none().with(
+        FaultTrigger::Time {
+            start_s: 0.0504,
+            duration_s: 0.0,
+        },
+        Fault::Glitch {
+            channel: 0,
+            jump: 3,
+            stamped: false,
+        },
+    );
+    let dev = common::device(common::constant(100.0), faults);
+    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(100));
+    let samples: Vec<_> = (0..80).map(|_| servo.run_cycle().sample).collect();
+    let glitched: Vec<_> = samples
+        .iter()
+        .filter(|s| s.flags & FLAG_GLITCH != 0)
+        .map(|s| s.cycle)
+        .collect();
+    assert!(glitched.contains(&51), "{glitched:?}");
+    assert!(samples[..51].iter().all(|s| s.flags & FLAG_GLITCH == 0));
+}

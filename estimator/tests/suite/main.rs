@@ -1,0 +1,20 @@
+//! The integration tests of this crate in one binary (`cargo test -p estimator --test suite`):
+//! a module per subject.
+
+// The allocation tests count per thread, so the other tests running beside them never
+// show in their tallies.
+#[global_allocator]
+static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
+
+mod support;
+
+mod adaptive_no_allocation;
+mod analog_interpolation;
+mod baselines;
+mod core_checks;
+mod fit_behaviour;
+mod guard_guarantee;
+mod no_allocation;
+mod smooth_trajectories;
+mod thesis_case_a;
+mod wraps;

@@ -1,0 +1,134 @@
+//! One controller at a time: a second one is refused with a clear error, and a controller
+//! that crashed (no clean-up of its own) is removed by the dead-node sweep so the next one
+//! can attach, without restarting the daemon.
+
+use crate::common;
+
+use std::process::{Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+use common::{isolated, within};
+use shm_schema::{Command, COMMAND_ENABLE};
+use stampd_ipc::{
+    remove_dead_nodes, ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcSetupError,
+};
+
+const LIMIT: Duration = Duration::from_secs(60);
+const CHILD_PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";
+const CHILD_ROOT: &str = "STAMPD_IPC_TEST_ROOT";
+
+fn controller() -> ClientRole {
+    ClientRole {
+        raw: false,
+        controller: true,
+    }
+}
+
+fn command(cycle: u64) -> Command {
+    Command {
+        sequence: cycle,
+        cycle_answered: cycle,
+        volts: 1.0,
+        flags: COMMAND_ENABLE,
+        _reserved: 0,
+    }
+}
+
+#[test]
+fn a_second_controller_is_refused_until_the_first_leaves() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("second");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut first = ClientPorts::open(&config, controller()).unwrap();
+        let err = ClientPorts::open(&config, controller()).unwrap_err();
+        assert!(matches!(err, IpcSetupError::ControllerBusy { .. }), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("another controller"), "{text}");
+        assert!(
+            text.contains(&format!("{}/command", config.prefix)),
+            "{text}"
+        );
+        // A plain client (no command role) is still welcome.
+        let _monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
+
+        first.send_command(&command(1)).unwrap();
+        assert_eq!(daemon.take_latest_command(), Some(command(1)));
+        drop(first);
+        let mut second = ClientPorts::open(&config, controller()).unwrap();
+        second.send_command(&command(2)).unwrap();
+        assert_eq!(daemon.take_latest_command(), Some(command(2)));
+    });
+}
+
+/// Run by [`a_crashed_controller_is_swept_and_replaced`] in a child process: attaches as
+/// the controller, sends one command, and kills itself with SIGKILL: no clean-up at all.
+#[test]
+#[ignore = "child process of a_crashed_controller_is_swept_and_replaced"]
+fn child_controller_that_crashes() {
+    let (Ok(prefix), Ok(root)) = (std::env::var(CHILD_PREFIX), std::env::var(CHILD_ROOT)) else {
+        return;
+    };
+    let mut config = IpcConfig::with_prefix(&prefix);
+    config.root = Some(root.into());
+    let mut ports = ClientPorts::open(&config, controller()).unwrap();
+    ports.send_command(&command(7)).unwrap();
+    // SAFETY: kill(2) on our own pid; nothing runs after it.
+    unsafe {
+        libc::kill(libc::getpid(), libc::SIGKILL);
+    }
+    unreachable!("SIGKILL returned");
+}
+
+#[test]
+fn a_crashed_controller_is_swept_and_replaced() {
+    within(LIMIT, || {
+        let (config, root) = isolated("crash");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut child = Process::new(std::env::current_exe().unwrap())
+            .args([
+                "--ignored",
+                "--exact",
+                "controller::child_controller_that_crashes",
+                "--test-threads=1",
+            ])
+            .env(CHILD_PREFIX, &config.prefix)
+            .env(CHILD_ROOT, root.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let deadline = Instant::now() + Duration::from_secs(30);
+        let status = loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                break status;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "the child controller did not exit"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        assert!(!status.success(), "the child must have been killed");
+        assert_eq!(
+            std::os::unix::process::ExitStatusExt::signal(&status),
+            Some(libc::SIGKILL)
+        );
+        // Its command arrived before it died; its publisher slot is still taken.
+        assert_eq!(daemon.take_latest_command(), Some(command(7)));
+        assert!(daemon.controller_attached());
+
+        let sweep = remove_dead_nodes(&config).unwrap();
+        assert!(sweep.dead >= 1 && sweep.removed >= 1, "{sweep:?}");
+        assert!(!daemon.controller_attached(), "the dead controller is gone");
+        let mut next = ClientPorts::open(&config, controller()).unwrap();
+        next.send_command(&command(8)).unwrap();
+        assert_eq!(daemon.take_latest_command(), Some(command(8)));
+        // The daemon was unaffected: it still publishes.
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        daemon.publish_estimate(&common::estimate(1)).unwrap();
+        assert_eq!(
+            client.receive_estimate().unwrap(),
+            Some(common::estimate(1))
+        );
+    });
+}

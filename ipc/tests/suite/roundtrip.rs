@@ -1,0 +1,184 @@
+//! Daemon ports to client ports and back: every sample arrives, in order; the event wakes
+//! a waiting client; commands reach the daemon, newest kept.
+
+use crate::common;
+
+use std::time::Duration;
+
+use common::{estimate, isolated, raw, within};
+use shm_schema::{Command, Stats, COMMAND_ENABLE};
+use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
+
+const LIMIT: Duration = Duration::from_secs(30);
+
+#[test]
+fn a_client_receives_every_estimate_in_order() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("order");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert_eq!(daemon.estimate_subscribers(), 1);
+        let mut expected = 0u64;
+        // In bursts smaller than the client's buffer, as a client that keeps up sees them.
+        for burst in 0..50u64 {
+            for k in 0..10 {
+                daemon.publish_estimate(&estimate(burst * 10 + k)).unwrap();
+            }
+            while let Some(sample) = client.receive_estimate().unwrap() {
+                assert_eq!(sample, estimate(expected));
+                expected += 1;
+            }
+        }
+        assert_eq!(expected, 500);
+    });
+}
+
+#[test]
+fn the_event_wakes_a_waiting_client() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("event");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert!(!client.try_estimate_event().unwrap(), "no estimate yet");
+        for seq in 0..20 {
+            daemon.publish_estimate(&estimate(seq)).unwrap();
+            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
+            assert_eq!(client.receive_estimate().unwrap(), None);
+        }
+        // Nothing published: the wait times out, it does not hang or fire.
+        assert!(!client
+            .wait_estimate_event(Duration::from_millis(20))
+            .unwrap());
+    });
+}
+
+#[test]
+fn raw_stats_and_a_late_client_gets_history() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("raw");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut logger = ClientPorts::open(
+            &config,
+            ClientRole {
+                raw: true,
+                controller: false,
+            },
+        )
+        .unwrap();
+        assert_eq!(daemon.raw_subscribers(), 1);
+        for seq in 0..100 {
+            daemon.publish_raw(&raw(seq)).unwrap();
+        }
+        for seq in 0..100 {
+            assert_eq!(logger.receive_raw().unwrap(), Some(raw(seq)));
+        }
+        assert_eq!(logger.receive_raw().unwrap(), None);
+
+        let stats = Stats {
+            sequence: 7,
+            cycles: 7000,
+            wake_latency_histogram: [3; 64],
+            ..Stats::ZERO
+        };
+        daemon.publish_stats(&stats).unwrap();
+        daemon.publish_estimate(&estimate(41)).unwrap();
+        daemon.publish_estimate(&estimate(42)).unwrap();
+        assert_eq!(logger.latest_stats().unwrap(), Some(stats));
+        assert_eq!(logger.latest_estimate().unwrap(), Some(estimate(42)));
+
+        // A client that connects later gets the previous estimate (history) along with the
+        // next one: the daemon's publisher delivers history when it next sends.
+        let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        daemon.publish_estimate(&estimate(43)).unwrap();
+        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(42)));
+        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(43)));
+        assert_eq!(late.receive_estimate().unwrap(), None);
+        daemon.publish_raw(&raw(100)).unwrap();
+        // ... and no raw snapshots: it did not ask for them.
+        assert_eq!(late.receive_raw().unwrap(), None);
+    });
+}
+
+#[test]
+fn commands_reach_the_daemon_newest_kept() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("cmd");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        assert!(!daemon.controller_attached());
+        assert_eq!(daemon.take_latest_command(), None);
+        // A client without the controller role cannot command.
+        let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert!(!monitor.is_controller());
+        let refused = monitor.send_command(&Command::default());
+        assert_eq!(refused, Err(IpcError::NotController));
+        let mut controller = ClientPorts::open(
+            &config,
+            ClientRole {
+                raw: false,
+                controller: true,
+            },
+        )
+        .unwrap();
+        assert!(controller.is_controller());
+        assert!(daemon.controller_attached());
+        assert_eq!(daemon.controllers(), 1);
+        for seq in 0..3u64 {
+            let command = Command {
+                sequence: seq,
+                cycle_answered: 100 + seq,
+                volts: seq as f64 - 1.5,
+                flags: COMMAND_ENABLE,
+                _reserved: 0,
+            };
+            controller.send_command(&command).unwrap();
+        }
+        let newest = daemon.take_latest_command().unwrap();
+        assert_eq!(newest.sequence, 2);
+        assert_eq!(newest.cycle_answered, 102);
+        assert_eq!(newest.volts, 0.5);
+        assert_eq!(daemon.take_latest_command(), None, "drained");
+        assert_eq!(daemon.receive_errors(), 0);
+        drop(controller);
+        assert!(!daemon.controller_attached());
+    });
+}
+
+#[test]
+fn a_second_daemon_on_the_same_prefix_is_refused() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("twice");
+        let _first = DaemonPorts::new(&config).unwrap();
+        let err = DaemonPorts::new(&config).unwrap_err();
+        assert!(matches!(err, IpcSetupError::AlreadyRunning { .. }), "{err}");
+        assert!(err.to_string().contains(&config.prefix), "{err}");
+    });
+}
+
+#[test]
+fn a_client_without_a_daemon_is_told_so() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("nodaemon");
+        let err = ClientPorts::open(&config, ClientRole::default()).unwrap_err();
+        assert!(matches!(err, IpcSetupError::NoDaemon { .. }), "{err}");
+        assert!(err.to_string().contains("estimate"), "{err}");
+    });
+}
+
+#[test]
+fn a_restarted_daemon_serves_its_old_clients() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("restart");
+        let daemon = DaemonPorts::new(&config).unwrap();
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert!(client.daemon_present());
+        drop(daemon);
+        assert!(!client.daemon_present());
+        // The client still holds the services open; the new daemon opens them.
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        assert!(client.daemon_present());
+        daemon.publish_estimate(&estimate(0)).unwrap();
+        assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+        assert_eq!(client.latest_estimate().unwrap(), Some(estimate(0)));
+    });
+}

@@ -1,0 +1,204 @@
+//! The `stamp-lab` command line: stable JSON, the model file written by `add`, the replay
+//! CSV, the report and the steps plot.
+
+use crate::common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn stamp_lab(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (ok, out, err) = stamp_lab(args);
+    assert!(ok, "stamp-lab {args:?} failed: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn the_whole_loop_from_the_command_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.1\nphase = 0.3\n";
+    let rec = common::record(
+        &common::scenario(common::PROFILE, ch1, ""),
+        tmp.path(),
+        "rec",
+    );
+    let model = tmp.path().join("m.toml");
+    let csv = tmp.path().join("out.csv");
+    let report = tmp.path().join("report");
+
+    let c = json(&["compare", s(&rec), "--json", "--report", s(&report)]);
+    for key in [
+        "rms",
+        "max",
+        "edges",
+        "noise_floor",
+        "by_time",
+        "orders",
+        "by_count_mod_4",
+        "by_velocity",
+        "by_acceleration",
+        "near_reversals",
+        "standstill",
+        "worst_segments",
+        "freeze",
+    ] {
+        assert!(c.get(key).is_some(), "compare JSON lacks {key}: {c}");
+    }
+    assert_eq!(
+        c["orders"][0]["order"], 1,
+        "the once-per-revolution order stands out"
+    );
+    for f in [
+        "index.md",
+        "residual_vs_time.png",
+        "residual_vs_angle.png",
+        "orders.png",
+        "count_mod_4.png",
+        "residual_vs_velocity.png",
+        "residual_vs_acceleration.png",
+    ] {
+        assert!(
+            report.join(f).metadata().unwrap().len() > 100,
+            "{f} missing"
+        );
+    }
+
+    let d = json(&["diagnose", s(&rec), "--json"]);
+    assert!(d["rms_before"].as_f64().unwrap() > 0.05);
+    let first = &d["candidates"][0];
+    assert_eq!(first["effect"], "eccentricity");
+    let x = first["explained"].as_f64().unwrap();
+    assert!((0.9..=1.0).contains(&x), "explained {x}");
+    assert!(
+        first["params"]["amplitude"].as_f64().is_some()
+            && first["cause"].as_str().unwrap().contains("off-centre")
+    );
+    assert!(first["rms_after"].as_f64().is_some());
+
+    let (ok, _, err) = stamp_lab(&["add", s(&rec), "--effect", "eccentricity", "-o", s(&model)]);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(&model).unwrap();
+    assert!(
+        text.contains("[eccentricity]") && text.contains("counts_per_rev = 400"),
+        "{text}"
+    );
+
+    let after = json(&["compare", s(&rec), "--model", s(&model), "--json"]);
+    assert!(after["rms"].as_f64().unwrap() * 5.0 < c["rms"].as_f64().unwrap());
+    assert_eq!(after["model"][0], "eccentricity");
+
+    let r0 = json(&[
+        "replay",
+        s(&rec),
+        "--order",
+        "2",
+        "--stamps",
+        "3",
+        "-o",
+        s(&csv),
+        "--json",
+    ]);
+    let r1 = json(&[
+        "replay",
+        s(&rec),
+        "--model",
+        s(&model),
+        "--order",
+        "2",
+        "--stamps",
+        "3",
+        "-o",
+        s(&csv),
+        "--json",
+    ]);
+    for key in ["rms_position", "rms_velocity", "rms_quantized"] {
+        assert!(r1[key].as_f64().is_some(), "replay JSON lacks {key}");
+    }
+    assert!(r1["rms_position"].as_f64().unwrap() * 3.0 < r0["rms_position"].as_f64().unwrap());
+    let rows = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        rows.starts_with("cycle,t,ch1,x_est,v_est"),
+        "{}",
+        &rows[..60]
+    );
+    assert_eq!(rows.lines().count(), 2001, "a row per cycle and the header");
+
+    let skip = json(&[
+        "replay",
+        s(&rec),
+        "--model",
+        s(&model),
+        "--skip",
+        "1",
+        "-o",
+        s(&csv),
+        "--json",
+    ]);
+    assert!(skip["rms_position"].as_f64().is_some());
+
+    let plot = tmp.path().join("steps.png");
+    let steps = json(&[
+        "steps",
+        s(&rec),
+        "--effect",
+        "eccentricity",
+        "--effect",
+        "quadrature_phase",
+        "--plot",
+        s(&plot),
+        "--json",
+    ]);
+    let rms: Vec<f64> = steps
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|st| st["rms"].as_f64().unwrap())
+        .collect();
+    assert_eq!(rms.len(), 3);
+    assert!(rms[1] * 5.0 < rms[0] && rms[2] <= rms[1] * 1.01, "{rms:?}");
+    assert!(plot.metadata().unwrap().len() > 100);
+}
+
+#[test]
+fn bad_arguments_and_files_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (ok, _, err) = stamp_lab(&["compare", s(&tmp.path().join("nope"))]);
+    assert!(
+        !ok && err.contains("nope") && err.contains("meta.toml"),
+        "{err}"
+    );
+    let (ok, _, err) = stamp_lab(&["add", s(tmp.path()), "--effect", "wobble", "-o", "x.toml"]);
+    assert!(
+        !ok && err.contains("wobble") && err.contains("eccentricity"),
+        "{err}"
+    );
+    let rec = common::record(
+        &common::scenario(common::PROFILE, "", "").replace("duration = 2.0", "duration = 0.1"),
+        tmp.path(),
+        "rec",
+    );
+    let model = tmp.path().join("bad.toml");
+    std::fs::write(
+        &model,
+        "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = \"many\"\n",
+    )
+    .unwrap();
+    let (ok, _, err) = stamp_lab(&["compare", s(&rec), "--model", s(&model)]);
+    assert!(!ok && err.contains("bad.toml:3:"), "{err}");
+}

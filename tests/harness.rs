@@ -1,0 +1,356 @@
+//! The one harness of the system tests: the real `stampd` and `stampctl` binaries, each
+//! test in its own [`Sandbox`] (iceoryx2 root, prefix and scratch directory, removed at the
+//! end), every process killed when its handle drops, and every wait bounded.
+//!
+//! The binaries belong to other packages, so Cargo does not build them for this one:
+//! [`binaries`] runs `cargo build -p daemon -p client-lib` once per test run, in this test
+//! binary's profile and target directory (a no-op after `cargo test --workspace`, which
+//! built them already; what makes `cargo test -p system-tests` work on a clean clone).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use stampd_client::{Client, ClientError, ClientRole, IpcConfig};
+
+/// The longest the build of the binaries may take (a cold build on a loaded 2-core machine).
+const BUILD_TIMEOUT: Duration = Duration::from_secs(1800);
+
+/// The workspace's root directory.
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The client library's package directory (its examples and packaging files).
+pub fn client_lib_dir() -> PathBuf {
+    workspace().join("client-lib")
+}
+
+/// The target directory of this profile (`target/<profile>`), from the test binary's path
+/// (`target/<profile>/deps/<test>`).
+pub fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().and_then(Path::parent).unwrap().to_path_buf()
+}
+
+/// Builds the daemon's and the clients' binaries and libraries (once per test process) in
+/// this test's profile; returns the directory holding them.
+pub fn binaries() -> &'static Path {
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let profile = profile_dir();
+        let name = profile.file_name().unwrap().to_string_lossy().into_owned();
+        // Cargo's `dev` and `test` profiles build into `debug/`; others into their name.
+        let profile_arg = match name.as_str() {
+            "debug" => "dev".to_string(),
+            other => other.to_string(),
+        };
+        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.current_dir(workspace())
+            .args([
+                "build",
+                "--profile",
+                &profile_arg,
+                "-p",
+                "daemon",
+                "-p",
+                "client-lib",
+            ])
+            .arg("--target-dir")
+            .arg(profile.parent().unwrap());
+        let out = run(cmd, BUILD_TIMEOUT);
+        assert!(
+            out.status.success(),
+            "building stampd and stampctl failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        profile
+    })
+}
+
+/// `stampd`, from the daemon package, built for this profile.
+pub fn stampd() -> PathBuf {
+    binaries().join("stampd")
+}
+
+/// `stampctl`, from the client-lib package, built for this profile.
+pub fn stampctl() -> PathBuf {
+    binaries().join("stampctl")
+}
+
+/// The directory holding the client library's artefact `file` (`libstampd_client.a` /
+/// `.so`), built for this profile.
+pub fn library_dir(file: &str) -> PathBuf {
+    let dir = binaries().to_path_buf();
+    assert!(
+        dir.join(file).exists(),
+        "{file} is not in {}",
+        dir.display()
+    );
+    dir
+}
+
+static NEXT: AtomicU32 = AtomicU32::new(0);
+
+/// A private iceoryx2 root and prefix, and a scratch directory.
+pub struct Sandbox {
+    pub dir: tempfile::TempDir,
+    pub prefix: String,
+}
+
+impl Sandbox {
+    pub fn new(name: &str) -> Sandbox {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("iox")).unwrap();
+        let n = NEXT.fetch_add(1, Ordering::SeqCst);
+        let prefix = format!("stampd-test/{name}-{}-{n}", std::process::id());
+        Sandbox { dir, prefix }
+    }
+
+    pub fn root(&self) -> PathBuf {
+        self.dir.path().join("iox")
+    }
+
+    pub fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    pub fn ipc(&self) -> IpcConfig {
+        let mut c = IpcConfig::with_prefix(&self.prefix);
+        c.root = Some(self.root());
+        c
+    }
+
+    /// `--prefix P --root R` for stampctl.
+    pub fn connect_args(&self) -> Vec<String> {
+        vec![
+            "--prefix".into(),
+            self.prefix.clone(),
+            "--root".into(),
+            self.root().display().to_string(),
+        ]
+    }
+
+    /// Writes a daemon configuration: `extra` TOML sections plus this sandbox's `[ipc]`.
+    pub fn config(&self, name: &str, extra: &str) -> PathBuf {
+        let path = self.path(name);
+        let text = format!(
+            "{extra}\n[ipc]\nprefix = \"{}\"\nroot = \"{}\"\n",
+            self.prefix,
+            self.root().display()
+        );
+        std::fs::write(&path, text).unwrap();
+        path
+    }
+
+    /// A simulated DC motor driven from the DAC (100-line encoder on the motor, 5000-line
+    /// reference on the load), as an hw-sim scenario file.
+    pub fn motor_scenario(&self) -> PathBuf {
+        let path = self.path("motor.toml");
+        std::fs::write(&path, MOTOR).unwrap();
+        path
+    }
+}
+
+const MOTOR: &str = r#"
+description = "DC motor with friction and cogging, driven from the DAC"
+servo_hz = 1000.0
+duration = 1.0
+seed = 1
+
+[plant]
+kind = "dynamics"
+
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 2e-5
+viscous = 1e-4
+coulomb = 2e-3
+coulomb_velocity = 0.5
+
+[plant.motor.cogging]
+amplitude = 1e-3
+periods = 12
+
+[plant.load]
+inertia = 3e-5
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+
+[encoders.ch2]
+lines = 5000
+mount = "load"
+"#;
+
+/// A running `stampd`, killed when dropped.
+pub struct Daemon {
+    pub child: Child,
+    pub stderr: PathBuf,
+}
+
+impl Daemon {
+    /// Starts `stampd -c config --no-rt` and waits (at most 30 s) until a client can open
+    /// its services.
+    pub fn start(sandbox: &Sandbox, config: &Path) -> Daemon {
+        Daemon::spawn(sandbox, config, &["--no-rt"])
+    }
+
+    /// Starts `stampd -c config` with real-time scheduling where this user may have it
+    /// (best effort otherwise), and waits like [`Daemon::start`].
+    pub fn start_rt(sandbox: &Sandbox, config: &Path) -> Daemon {
+        Daemon::spawn(sandbox, config, &[])
+    }
+
+    fn spawn(sandbox: &Sandbox, config: &Path, args: &[&str]) -> Daemon {
+        let stderr = sandbox.path(&format!(
+            "stampd-{}.err",
+            NEXT.fetch_add(1, Ordering::SeqCst)
+        ));
+        let child = Command::new(stampd())
+            .arg("-c")
+            .arg(config)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&stderr).unwrap())
+            .spawn()
+            .unwrap();
+        let mut d = Daemon { child, stderr };
+        d.wait_ready(sandbox);
+        d
+    }
+
+    fn wait_ready(&mut self, sandbox: &Sandbox) {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            match Client::open(sandbox.ipc(), ClientRole::default()) {
+                Ok(_) => return,
+                Err(ClientError::NoDaemon { .. }) => (),
+                Err(e) => panic!("opening the daemon's services: {e}"),
+            }
+            if let Some(status) = self.child.try_wait().unwrap() {
+                panic!("stampd exited early ({status}): {}", self.log());
+            }
+            assert!(
+                Instant::now() < deadline,
+                "stampd did not come up in 30 s: {}",
+                self.log()
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    pub fn log(&self) -> String {
+        std::fs::read_to_string(&self.stderr).unwrap_or_default()
+    }
+
+    pub fn pid(&self) -> i32 {
+        self.child.id() as i32
+    }
+
+    /// `kill -9`, and reaps it.
+    pub fn kill9(&mut self) {
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(self.pid(), libc::SIGKILL) };
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then at most 10 s for it to exit.
+    pub fn stop(&mut self) {
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(self.pid(), libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while Instant::now() < deadline {
+            if self.child.try_wait().unwrap().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.kill9();
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if self.child.try_wait().ok().flatten().is_none() {
+            self.stop();
+        }
+    }
+}
+
+/// Runs `cmd` to completion, killed after `timeout` (then the test fails).
+pub fn run(mut cmd: Command, timeout: Duration) -> Output {
+    let shown = format!("{cmd:?}");
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "{shown} did not finish in {timeout:?}; stderr: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// `stampctl ARGS` with the sandbox's prefix and root after the subcommand.
+pub fn stampctl_cmd(sandbox: &Sandbox, sub: &str, args: &[&str]) -> Command {
+    let mut cmd = Command::new(stampctl());
+    cmd.arg(sub).args(sandbox.connect_args()).args(args);
+    cmd
+}
+
+/// The last line of stdout parsed as JSON, after checking the run succeeded.
+pub fn json_output(out: &Output) -> serde_json::Value {
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "failed ({}): stdout {stdout}\nstderr {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let line = stdout.lines().last().unwrap_or_default();
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("not JSON ({e}): {stdout}"))
+}
+
+/// Waits for a spawned child (stdout and stderr piped) at most `timeout`.
+pub fn wait_output(mut child: Child, timeout: Duration) -> Output {
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("the process did not exit within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Publishes `stats` (as a daemon does, every so often: a logger takes the servo rate from
+/// them) until a logger subscribed to both the raw snapshots and the estimates, at most 30 s.
+/// Estimates published before the estimate subscription would only count as `before_start`.
+pub fn wait_for_logger(daemon: &mut stampd_ipc::DaemonPorts, stats: &shm_schema::Stats) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while daemon.raw_subscribers() == 0 || daemon.estimate_subscribers() == 0 {
+        daemon.publish_stats(stats).unwrap();
+        assert!(
+            Instant::now() < deadline,
+            "the logger did not subscribe in 30 s"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    daemon.publish_stats(stats).unwrap();
+}

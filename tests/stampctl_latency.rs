@@ -1,0 +1,140 @@
+//! `stampctl latency` against the real daemon: the histograms are consistent (counts add
+//! up, percentiles ordered) and the CSV and PNG are written.
+
+use std::collections::HashMap;
+use std::time::Duration;
+
+use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
+
+#[test]
+fn latency_histograms_are_consistent_and_written() {
+    let sb = Sandbox::new("latency");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let out_dir = sb.path("lat");
+    let out_arg = out_dir.display().to_string();
+    let cmd = stampctl_cmd(
+        &sb,
+        "latency",
+        &["--cycles", "1000", "--out", &out_arg, "--json"],
+    );
+    let j = json_output(&run(cmd, Duration::from_secs(180)));
+
+    let count = |k: &str| j[k]["count"].as_u64().unwrap();
+    assert_eq!(j["samples"], 1000, "{j}");
+    assert_eq!(count("wakeup"), 1000, "{j}");
+    assert_eq!(count("ipc_spin"), 500, "{j}");
+    assert_eq!(count("ipc_event"), 500, "{j}");
+    let on_time = j["round_trip_on_time"].as_u64().unwrap();
+    let late = j["round_trip_late"].as_u64().unwrap();
+    assert_eq!(count("round_trip"), on_time + late, "{j}");
+    assert!(count("round_trip") <= j["commands"].as_u64().unwrap());
+    assert!(count("round_trip") > 0, "{j}");
+    for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
+        let v = |f: &str| j[key][f].as_u64().unwrap();
+        let chain = [
+            v("min_ns"),
+            v("p50_ns"),
+            v("p99_ns"),
+            v("p999_ns"),
+            v("max_ns"),
+        ];
+        assert!(chain.windows(2).all(|w| w[0] <= w[1]), "{key}: {chain:?}");
+        assert!(v("p50_ns") <= j[key]["p90_ns"].as_u64().unwrap());
+    }
+    // Publish→receive is positive and below a second (same clock, same machine).
+    assert!(j["ipc_event"]["min_ns"].as_u64().unwrap() > 0);
+
+    // The CSV's buckets add up to the counts.
+    let csv = std::fs::read_to_string(out_dir.join("latency.csv")).unwrap();
+    let mut sums: HashMap<String, u64> = HashMap::new();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 4, "{line}");
+        assert!(
+            f[1].parse::<u64>().unwrap() <= f[2].parse::<u64>().unwrap(),
+            "{line}"
+        );
+        *sums.entry(f[0].to_string()).or_default() += f[3].parse::<u64>().unwrap();
+    }
+    for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
+        assert_eq!(sums.get(key).copied().unwrap_or(0), count(key), "{key}");
+    }
+    let summary = std::fs::read_to_string(out_dir.join("latency_summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 5, "{summary}");
+    let png = std::fs::read(out_dir.join("latency.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// Whether rt-tests' cyclictest is on the PATH.
+fn cyclictest_installed() -> bool {
+    std::process::Command::new("cyclictest")
+        .arg("--help")
+        .output()
+        .is_ok()
+}
+
+#[test]
+fn latency_compares_with_cyclictest_in_the_same_run() {
+    if !cyclictest_installed() {
+        // CI installs rt-tests (.ci/run), so there the comparison is always checked.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "cyclictest (Debian package rt-tests) is not installed, but CI must check it"
+        );
+        eprintln!("cyclictest is not installed: comparison not checked here");
+        return;
+    }
+    let sb = Sandbox::new("latency-cyclictest");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let out_dir = sb.path("lat");
+    let out_arg = out_dir.display().to_string();
+    let cmd = stampctl_cmd(
+        &sb,
+        "latency",
+        &[
+            "--cycles",
+            "500",
+            "--out",
+            &out_arg,
+            "--compare-cyclictest",
+            "--json",
+        ],
+    );
+    let j = json_output(&run(cmd, Duration::from_secs(180)));
+    let floor = &j["cyclictest"];
+    let ns = |v: &serde_json::Value, k: &str| {
+        v[k].as_u64()
+            .unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
+    };
+    // cyclictest ran as long as the daemon was measured, with its histogram.
+    assert!(ns(floor, "count") >= 500, "{j}");
+    assert!(
+        ns(floor, "p50_ns") <= ns(floor, "p99_ns")
+            && ns(floor, "p99_ns") <= ns(floor, "p999_ns")
+            && ns(floor, "p999_ns") <= ns(floor, "max_ns"),
+        "{j}"
+    );
+    // The ratios are the daemon's wake-up percentiles over cyclictest's, key by key.
+    for k in ["p50_ns", "p99_ns", "p999_ns", "max_ns"] {
+        let theirs = ns(floor, k);
+        if theirs == 0 {
+            assert!(j["ratios"][k].is_null(), "{j}");
+            continue;
+        }
+        let ratio = j["ratios"][k].as_f64().unwrap();
+        let expected = ns(&j["wakeup"], k) as f64 / theirs as f64;
+        assert!(
+            (ratio - expected).abs() < 1e-9 * expected.max(1.0),
+            "{k}: {j}"
+        );
+    }
+    assert!(out_dir.join("latency_vs_cyclictest.png").is_file());
+}

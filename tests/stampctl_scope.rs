@@ -1,0 +1,187 @@
+//! `stampctl scope` in a real terminal: tmux (its own server socket) runs it against the
+//! real daemon; the test reads the screen (capture-pane) and types keys (send-keys):
+//! traces appear in the daemon's units, `s` writes a recording and a PNG, space pauses,
+//! `q` quits; and `stampctl status --watch` refreshing one screen. CI installs tmux with apt
+//! (`.ci/run`).
+
+use std::path::Path;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use crate::harness::{stampctl, Daemon, Sandbox};
+
+/// A tmux server of this test's own, killed at the end.
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn start(socket: String, command: &str) -> Tmux {
+        let t = Tmux { socket };
+        let ok = t
+            .cmd(&["new-session", "-d", "-x", "160", "-y", "48", command])
+            .status
+            .success();
+        assert!(ok, "tmux new-session failed (`.ci/run` installs tmux)");
+        t
+    }
+
+    fn cmd(&self, args: &[&str]) -> std::process::Output {
+        Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("tmux is not installed (`.ci/run` installs it)")
+    }
+
+    fn screen(&self) -> String {
+        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p"]).stdout).into_owned()
+    }
+
+    fn keys(&self, keys: &str) {
+        assert!(self.cmd(&["send-keys", keys]).status.success());
+    }
+
+    fn alive(&self) -> bool {
+        self.cmd(&["has-session"]).status.success()
+    }
+
+    /// Waits (at most 30 s) until the screen satisfies `ok`.
+    fn wait_for(&self, what: &str, ok: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(30);
+        loop {
+            let screen = self.screen();
+            if ok(&screen) {
+                return screen;
+            }
+            assert!(
+                Instant::now() < deadline && self.alive(),
+                "no {what} on the scope's screen:\n{screen}"
+            );
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.cmd(&["kill-server"]);
+    }
+}
+
+fn wait_file(path: &Path) {
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while !path.exists() {
+        assert!(
+            Instant::now() < deadline,
+            "{} never appeared",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
+    let sb = Sandbox::new("scope");
+    let config = sb.config(
+        "stampd.toml",
+        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\n[units]\nname = \"deg\"\nper_count = 0.9\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let snapshot = sb.path("snap");
+    let command = format!(
+        "{} scope --prefix {} --ipc-root {} --snapshot {} --window 1",
+        stampctl().display(),
+        sb.prefix,
+        sb.root().display(),
+        snapshot.display()
+    );
+    let socket = format!("stampd-scope-{}", std::process::id());
+    let tmux = Tmux::start(socket, &command);
+
+    let screen = tmux.wait_for("traces", |s| {
+        s.contains("position (deg") && s.contains("velocity (deg/s)") && s.contains("now ")
+    });
+    assert!(screen.contains("wake-up latency (µs)"), "{screen}");
+    assert!(screen.contains("RUN"), "{screen}");
+
+    tmux.keys("s");
+    let png = sb.path("snap.1.png");
+    wait_file(&png);
+    tmux.wait_for("snapshot message", |s| s.contains("snapshot: "));
+    let rec = recording::Recording::read(&sb.path("snap.1")).unwrap();
+    assert!(rec.cycles.len() >= 20, "{} cycles", rec.cycles.len());
+    assert_eq!(rec.meta.source.extra["units_name"].as_str(), Some("deg"));
+    // The recording is in counts: the default motion moves channel 1 at 700 counts/s.
+    let v = rec.cycles.last().unwrap().v_est.unwrap();
+    assert!((v - 700.0).abs() < 50.0, "v_est {v}");
+
+    tmux.keys("Space");
+    tmux.wait_for("pause", |s| s.contains("PAUSED"));
+    // Kept for a look: the PNG of this run.
+    if let Ok(dir) = std::env::var("STAMPD_SCOPE_PNG") {
+        std::fs::copy(&png, dir).unwrap();
+    }
+    tmux.keys("q");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while tmux.alive() {
+        assert!(
+            Instant::now() < deadline,
+            "q did not quit:\n{}",
+            tmux.screen()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn a_bad_trigger_flag_is_named() {
+    let out = Command::new(stampctl())
+        .args(["scope", "--trigger-flag", "NOPE"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--trigger-flag: `NOPE` is not one of"),
+        "{err}"
+    );
+}
+
+#[test]
+fn status_watch_refreshes_one_screen_in_human_units() {
+    let sb = Sandbox::new("watch");
+    let config = sb.config(
+        "stampd.toml",
+        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n[units]\nname = \"mm\"\nper_count = 0.01\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    let command = format!(
+        "{} status --prefix {} --ipc-root {} --watch 0.2",
+        stampctl().display(),
+        sb.prefix,
+        sb.root().display()
+    );
+    let tmux = Tmux::start(format!("stampd-watch-{}", std::process::id()), &command);
+    let cycle_of = |s: &str| -> Option<u64> {
+        let rest = s.split("  cycle ").nth(1)?;
+        rest.split_whitespace().next()?.parse().ok()
+    };
+    let first = tmux.wait_for("a summary", |s| {
+        s.contains("wake-up latency   min") && s.contains(" µs") && cycle_of(s).is_some()
+    });
+    assert!(first.contains(" mm   velocity "), "{first}");
+    assert!(first.contains(" mm/s "), "{first}");
+    // One screen: the header once, however many refreshes went by.
+    let c1 = cycle_of(&first).unwrap();
+    let later = tmux.wait_for("a refresh", |s| cycle_of(s).is_some_and(|c| c > c1));
+    assert_eq!(later.matches("stampd on `").count(), 1, "{later}");
+    tmux.keys("C-c");
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while tmux.alive() {
+        assert!(Instant::now() < deadline, "Ctrl-C did not end it");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}

@@ -1,0 +1,202 @@
+//! The real `stampd` with real clients over iceoryx2: a subscriber receives every cycle in
+//! order; `kill -9` of the controller brings the DAC to 0 V within the watchdog window, the
+//! daemon carries on, and a new controller attaches. Timeouts everywhere.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
+use daemon::{
+    EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
+};
+
+const TIMEOUT: Duration = Duration::from_secs(60);
+
+struct Daemon {
+    child: Child,
+    ipc: IpcConfig,
+}
+
+impl Daemon {
+    fn start(dir: &Path, name: &str) -> Daemon {
+        let prefix = format!("stampd-test/{}-{name}", std::process::id());
+        let root = dir.join("iox");
+        let child = Command::new(crate::harness::stampd())
+            .args(["--no-rt", "--prefix", &prefix])
+            .arg("--ipc-root")
+            .arg(&root)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut ipc = IpcConfig::with_prefix(&prefix);
+        ipc.root = Some(root);
+        Daemon { child, ipc }
+    }
+
+    fn client(&self, role: ClientRole) -> ClientPorts {
+        let start = Instant::now();
+        loop {
+            match ClientPorts::open(&self.ipc, role) {
+                Ok(p) => return p,
+                Err(e) if start.elapsed() > TIMEOUT => panic!("no daemon: {e}"),
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        }
+    }
+
+    fn controller(&self) -> Child {
+        Command::new(crate::harness::stampd())
+            .args(["demo-controller", "--prefix", &self.ipc.prefix])
+            .arg("--root")
+            .arg(self.ipc.root.as_ref().unwrap())
+            .spawn()
+            .unwrap()
+    }
+
+    fn stop(mut self) -> String {
+        // SAFETY: kill(2) on our own child.
+        unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM) };
+        let start = Instant::now();
+        while self.child.try_wait().unwrap().is_none() {
+            assert!(start.elapsed() < TIMEOUT, "stampd did not stop");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let out = self.child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+}
+
+/// The next estimate, waiting at most `TIMEOUT`.
+fn next(ports: &mut ClientPorts) -> EstimateSample {
+    let start = Instant::now();
+    loop {
+        if let Some(e) = ports.receive_estimate().unwrap() {
+            return e;
+        }
+        assert!(start.elapsed() < TIMEOUT, "no estimate within {TIMEOUT:?}");
+        ports
+            .wait_estimate_event(Duration::from_millis(100))
+            .unwrap();
+    }
+}
+
+#[test]
+fn a_subscriber_receives_every_cycle_in_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let daemon = Daemon::start(dir.path(), "order");
+    let mut ports = daemon.client(ClientRole {
+        raw: true,
+        controller: false,
+    });
+    // Raw snapshots are lossless for a logger that keeps up (4096 buffered).
+    let mut raws = Vec::new();
+    let start = Instant::now();
+    while raws.len() < 1000 {
+        assert!(
+            start.elapsed() < TIMEOUT,
+            "only {} raw snapshots",
+            raws.len()
+        );
+        match ports.receive_raw().unwrap() {
+            Some(r) => raws.push(r),
+            None => std::thread::sleep(Duration::from_millis(2)),
+        }
+    }
+    for w in raws.windows(2) {
+        assert_eq!(w[1].sequence, w[0].sequence + 1, "gap in the raw stream");
+        assert!(w[1].cycle > w[0].cycle);
+    }
+    // Estimates come in order (a gap would only mean this test fell 16 samples behind).
+    let mut last = next(&mut ports);
+    for _ in 0..200 {
+        let e = next(&mut ports);
+        assert!(e.sequence > last.sequence && e.cycle > last.cycle);
+        last = e;
+    }
+    // Started with --no-rt: every sample says so.
+    assert_ne!(last.flags & FLAG_RT_NOT_OBTAINED, 0);
+    let stdout = daemon.stop();
+    assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
+    // The last sample announces the stop, with the DAC read back at 0 V.
+    let mut final_sample = last;
+    while let Some(e) = ports.receive_estimate().unwrap() {
+        final_sample = e;
+    }
+    assert_ne!(final_sample.flags & FLAG_STOPPING, 0, "{final_sample:?}");
+    assert_eq!(final_sample.command_volts, 0.0);
+}
+
+#[test]
+fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
+    let dir = tempfile::tempdir().unwrap();
+    let daemon = Daemon::start(dir.path(), "kill9");
+    let mut ports = daemon.client(ClientRole::default());
+    let mut controller = daemon.controller();
+    // Wait until commands are applied.
+    let start = Instant::now();
+    loop {
+        let e = next(&mut ports);
+        if e.command_cycle != NO_CYCLE && e.command_volts != 0.0 {
+            break;
+        }
+        assert!(start.elapsed() < TIMEOUT, "the controller never attached");
+    }
+    controller.kill().unwrap();
+    controller.wait().unwrap();
+    // Within the watchdog window (3 cycles after the last fresh command) the DAC is at 0 V.
+    let mut last_answered = 0;
+    let mut tripped = None;
+    let mut previous: Option<u64> = None;
+    let mut contiguous = true;
+    let start = Instant::now();
+    while tripped.is_none() {
+        let e = next(&mut ports);
+        contiguous &= previous.is_none_or(|p| e.sequence == p + 1);
+        previous = Some(e.sequence);
+        if e.command_cycle != NO_CYCLE {
+            last_answered = e.cycle;
+        }
+        if e.flags & FLAG_WATCHDOG_TRIPPED != 0 {
+            assert_eq!(e.command_volts, 0.0);
+            tripped = Some(e.cycle);
+        }
+        assert!(start.elapsed() < TIMEOUT, "the watchdog never tripped");
+    }
+    let tripped = tripped.unwrap();
+    // Exact only when this test saw every sample (it may fall behind on a loaded machine).
+    if contiguous {
+        assert!(
+            tripped <= last_answered + 3,
+            "tripped at {tripped}, last command at {last_answered}"
+        );
+    }
+    // The daemon carries on, at 0 V, until a new controller attaches.
+    let mut second = daemon.controller();
+    let start = Instant::now();
+    loop {
+        let e = next(&mut ports);
+        if e.flags & FLAG_WATCHDOG_TRIPPED == 0 && e.command_cycle != NO_CYCLE {
+            assert!(e.cycle > tripped);
+            break;
+        }
+        assert_eq!(
+            e.command_volts, 0.0,
+            "no command may apply between the two controllers"
+        );
+        assert!(
+            start.elapsed() < TIMEOUT,
+            "the second controller never attached"
+        );
+    }
+    let stdout = daemon.stop();
+    assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
+    let _ = second.kill();
+    let _ = second.wait();
+}
