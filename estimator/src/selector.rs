@@ -15,11 +15,18 @@
 //! 54 % on their set-up), and the seed thesis finds that the best window depends on speed
 //! and disturbance frequency: here the stamps themselves decide.
 //!
-//! Velocity is chosen by the estimated mean square error of the slope: the variance the
-//! candidate's window gives the slope for the estimated edge noise (from the least
-//! residual of the well-overdetermined candidates), plus the square of its position bias
-//! (the miss not explained by noise) over the interval, times `order + 1` (the slope of an
-//! extrapolation error that grows as `age^(order+1)`).
+//! Velocity is chosen by the estimated mean square error of the slope at the newest stamp:
+//! its variance (the edge noise times the fit's variance factor) plus its square bias. The
+//! bias is the embedded truncation-error estimate of Richardson extrapolation: how far the
+//! next higher order through the same window moves the slope. For nested least-squares
+//! fits the variance of that difference is exactly the difference of the two variances,
+//! so subtracting it leaves an unbiased estimate of the square bias (a Mallows-Cp-like
+//! risk estimate), smoothed over about thirty stamps. Unlike a one-step position miss it
+//! sees the slope's own bias, which grows with the window much faster than the position's.
+//!
+//! The edge noise is the least residual variance of the candidates that fit eight stamps
+//! or more (shorter ones are lucky too often: the minimum of many two-degree-of-freedom
+//! variances is far below the truth), smoothed over about twenty stamps.
 
 use crate::moments::{Moments, Solution};
 
@@ -29,14 +36,17 @@ pub(crate) const MAX_CANDIDATES: usize = 24;
 const LADDER: [u8; 10] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16];
 /// Weight of the newest miss in a score: a memory of about ten stamps.
 const SCORE_GAIN: f64 = 0.1;
-/// Weight of the slope's noise variance against its bias in the velocity choice. 1 would
-/// be the plain mean square error; the least residual underestimates the noise the slope
-/// sees (it is the luckiest candidate's), and on the study's noisy rows 16 gave the least
-/// velocity error (4: 10-40 % more, 1: up to 2.5 times the best fixed setting's). Tuned,
-/// not derived: see docs/thesis-study.md.
-const SLOPE_VARIANCE_WEIGHT: f64 = 16.0;
+/// Weight of the newest sample of a slope's square bias: a memory of about thirty stamps.
+/// Measured on the study's rows: 0.1 left velocity 20-28 % above the best fixed setting
+/// on the rippled cruise, 0.05 up to 12 %, 0.03 up to 8 % (docs/thesis-study.md).
+const VBIAS_GAIN: f64 = 0.03;
 /// Weight of the newest noise sample: a memory of about twenty stamps.
 const NOISE_GAIN: f64 = 0.05;
+/// The least fitted stamps of a candidate whose residual estimates the edge noise.
+const NOISE_WINDOW: usize = 8;
+/// Windows from this long on are scored through one stamp less when the history holds no
+/// stamp more.
+const PROXY_FROM: usize = 12;
 
 /// One fit setting and how well it has predicted.
 #[derive(Clone, Copy, Debug, Default)]
@@ -47,6 +57,8 @@ pub(crate) struct Candidate {
     score: f64,
     /// Estimated mean square velocity error, (counts/tick)².
     vscore: f64,
+    /// Estimated square bias of the slope, (counts/tick)² (`NaN` before the first).
+    vbias: f64,
 }
 
 /// A scored set of candidates.
@@ -125,6 +137,7 @@ impl Selector {
         for c in &mut self.cands[..self.len] {
             c.score = f64::NAN;
             c.vscore = f64::NAN;
+            c.vbias = f64::NAN;
         }
         self.noise = f64::NAN;
         self.scored = None;
@@ -149,21 +162,25 @@ impl Selector {
     }
 
     /// Scores every candidate against the newest stamp `(t, count)` once: the fit of its
-    /// window through the stamps before the newest, extrapolated to it. `interval` is the
-    /// newest interval, ticks.
-    pub fn score(&mut self, newest: (u64, i64), prefix: &Prefix<'_>, interval: u64) {
+    /// window through the stamps before the newest, extrapolated to it, and the slope of
+    /// its window through the newest.
+    pub fn score(&mut self, newest: (u64, i64), prefix: &Prefix<'_>) {
         if self.scored == Some(newest) {
             return;
         }
         self.scored = Some(newest);
         let mut least_noise = f64::INFINITY;
-        let mut fresh = [(f64::NAN, 0.0, 0.0); MAX_CANDIDATES];
-        for (c, f) in self.cands[..self.len].iter_mut().zip(fresh.iter_mut()) {
+        for c in &mut self.cands[..self.len] {
+            // The window with the new stamp; a long one the history cannot hold with one
+            // stamp more is tested through one stamp less (the longest windows differ
+            // little, and without this the 16-stamp fit, the best one under heavy edge
+            // noise, would never be chosen).
             let n = usize::from(c.stamps);
-            if n + 1 > prefix.depth() {
+            let w = (n + 1).min(prefix.depth());
+            if w < usize::from(c.order) + 2 || (w <= n && n < PROXY_FROM) {
                 continue;
             }
-            let (m, scale) = prefix.window(n + 1);
+            let (m, _) = prefix.window(w);
             let Some(sol) = Solution::new(&m.without_newest(), c.order) else {
                 continue;
             };
@@ -175,15 +192,11 @@ impl Selector {
             } else {
                 c.score + SCORE_GAIN * (miss * miss - c.score)
             };
-            let dof = n - usize::from(c.order) - 1;
-            if dof >= 2 {
+            let fitted = w - 1;
+            let dof = fitted - usize::from(c.order) - 1;
+            if fitted >= NOISE_WINDOW && dof >= 2 {
                 least_noise = least_noise.min(sol.rss / dof as f64);
             }
-            *f = (
-                sol.variance_factor(0),
-                sol.variance_factor(1) / (scale * scale),
-                0.0,
-            );
         }
         if least_noise.is_finite() {
             self.noise = if self.noise.is_nan() {
@@ -193,14 +206,36 @@ impl Selector {
             };
         }
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
-        let l = interval.max(1) as f64;
-        for (c, &(q0, q1, _)) in self.cands[..self.len].iter_mut().zip(fresh.iter()) {
-            if q0.is_nan() || c.score.is_nan() {
+        self.score_velocity(prefix, noise);
+    }
+
+    /// Scores each candidate's slope at the newest stamp by its estimated mean square
+    /// error: its variance for the estimated noise plus its bias, estimated from how far
+    /// the next higher order through the same window moves the slope (beyond what the
+    /// noise explains: for nested least-squares fits the variance of the difference is
+    /// the difference of the variances), smoothed over the recent stamps.
+    fn score_velocity(&mut self, prefix: &Prefix<'_>, noise: f64) {
+        for c in &mut self.cands[..self.len] {
+            let n = usize::from(c.stamps);
+            let higher = c.order + 1;
+            if n > prefix.depth() || n < usize::from(higher) + 1 || higher > crate::MAX_ORDER {
                 continue;
             }
-            let bias2 = (c.score - noise * (1.0 + q0)).max(0.0);
-            let k = f64::from(c.order) + 1.0;
-            c.vscore = bias2 * k * k / (l * l) + SLOPE_VARIANCE_WEIGHT * noise * q1;
+            let (m, scale) = prefix.window(n);
+            let (Some(lo), Some(hi)) = (Solution::new(&m, c.order), Solution::new(&m, higher))
+            else {
+                continue;
+            };
+            let s2 = scale * scale;
+            let (q_lo, q_hi) = (lo.variance_factor(1) / s2, hi.variance_factor(1) / s2);
+            let d = (lo.c[1] - hi.c[1]) / scale;
+            let bias2 = d * d - noise * (q_hi - q_lo);
+            c.vbias = if c.vbias.is_nan() {
+                bias2
+            } else {
+                c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
+            };
+            c.vscore = c.vbias.max(0.0) + noise * q_lo;
         }
     }
 
@@ -239,6 +274,7 @@ impl Candidate {
             stamps,
             score: f64::NAN,
             vscore: f64::NAN,
+            vbias: f64::NAN,
         }
     }
 }

@@ -152,7 +152,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         let interval = if sums.depth >= 2 { sums.span[1] } else { 0 };
         if sums.depth >= 2 {
             self.selector
-                .score((newest.t, newest.count), &sums.prefix(), interval);
+                .score((newest.t, newest.count), &sums.prefix());
         }
         let available = sums.depth.min(self.selector.max_stamps());
         let (order, n, score, mut flags) = self.choose(available);
