@@ -312,3 +312,26 @@ impl RecordingError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_excerpt_counts_characters_not_bytes() {
+        // 80 two-byte characters are 160 bytes but fit: quoted whole.
+        let two = "é".repeat(MAX_EXCERPT_CHARS);
+        assert_eq!(excerpt(two.as_bytes()), two);
+        // 81 four-byte characters: cut at 80, with the length in bytes.
+        let four = "𝄞".repeat(MAX_EXCERPT_CHARS + 1);
+        let cut = format!("{}… (324 bytes)", "𝄞".repeat(MAX_EXCERPT_CHARS));
+        assert_eq!(excerpt(four.as_bytes()), cut);
+        // Short ASCII is quoted as it is; long ASCII is cut.
+        assert_eq!(excerpt(b"1,20"), "1,20");
+        let long = "x".repeat(100);
+        assert_eq!(
+            excerpt(long.as_bytes()),
+            format!("{}… (100 bytes)", &long[..80])
+        );
+    }
+}

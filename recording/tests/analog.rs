@@ -285,3 +285,45 @@ fn a_bad_truth_file_is_named() {
         "{e}"
     );
 }
+
+#[test]
+fn flush_hands_the_rows_to_the_os_before_finish() {
+    // A reader (stamp-lab on a live run) sees every row written before the flush, while
+    // the writer is still open.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = rec_dir(tmp.path());
+    let mut w = AnalogWriter::create(&dir).unwrap();
+    let rows = samples();
+    for s in &rows[..10] {
+        w.write(s).unwrap();
+    }
+    w.flush().unwrap();
+    assert_eq!(read_analog(&dir).unwrap().as_deref(), Some(&rows[..10]));
+    w.finish().unwrap();
+
+    let truth: Vec<_> = (0..10u64)
+        .map(|c| AnalogTruthSample::new(c, 20_000 * c, 0.25 * c as f64))
+        .collect();
+    let mut w = AnalogTruthWriter::create(&dir).unwrap();
+    for r in &truth {
+        w.write(r).unwrap();
+    }
+    w.flush().unwrap();
+    assert_eq!(read_analog_truth(&dir).unwrap(), Some(truth));
+    w.finish().unwrap();
+}
+
+#[test]
+fn the_truth_writer_creates_the_missing_parent_directories() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("runs").join("day1").join("rec");
+    let mut w = AnalogTruthWriter::create(&dir).unwrap();
+    let row = AnalogTruthSample::new(0, 0, 1.5);
+    w.write(&row).unwrap();
+    w.finish().unwrap();
+    assert_eq!(
+        truth_analog_path(&dir),
+        tmp.path().join("runs/day1/rec.truth-analog.csv")
+    );
+    assert_eq!(read_analog_truth(&dir).unwrap(), Some(vec![row]));
+}

@@ -404,3 +404,45 @@ fn truncated_last_row_names_line() {
     assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(3));
 }
+
+#[test]
+fn a_row_with_an_empty_first_cell_is_not_a_blank_line() {
+    // Only a line with nothing on it is skipped; an empty `cycle` or `t` is an error.
+    for (file, text, column) in [
+        ("cycles.csv", "cycle,t,ch1\n0,100,0\n,200,1\n", "cycle"),
+        ("edges.csv", "t,ch,count\n50,1,1\n,1,0\n", "t"),
+    ] {
+        let e = if file == "cycles.csv" {
+            try_read_err(Some(META), Some(text), Some(EDGES))
+        } else {
+            try_read_err(Some(META), Some(CYCLES), Some(text))
+        }
+        .unwrap()
+        .unwrap();
+        assert!(
+            matches!(&e, RecordingError::Malformed { column: c, .. } if *c == column),
+            "{text:?}: {e}"
+        );
+        assert_at(&e, file, Some(3));
+    }
+    // A row of one cell is a short row, not a blank line.
+    let e = try_read_err(
+        Some(META),
+        Some("cycle,t,ch1\n0,100,0\n7\n1,200,1\n"),
+        Some(EDGES),
+    )
+    .unwrap()
+    .unwrap();
+    assert!(
+        matches!(
+            e,
+            RecordingError::FieldCount {
+                found: 1,
+                expected: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_at(&e, "cycles.csv", Some(3));
+}

@@ -137,3 +137,13 @@ fn lenient_read_keeps_every_other_error() {
     assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(1));
 }
+
+#[test]
+fn a_truncated_header_after_blank_lines_is_still_not_a_row() {
+    // Blank lines before the header are not a header: the truncated line is the header.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some("\n\nt,ch,cou")).unwrap();
+    let e = Recording::read_lenient(&dir).unwrap_err();
+    assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
+    assert_at(&e, "edges.csv", Some(3));
+}

@@ -324,3 +324,64 @@ fn flush_makes_every_row_visible() {
     assert_eq!(Recording::read(&dir).unwrap().cycles.len(), 10);
     std::mem::forget(w);
 }
+
+#[test]
+fn sync_makes_every_row_visible() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::NONE).unwrap();
+    for k in 0..10 {
+        w.write_cycle(cycle(k, k)).unwrap();
+        w.write_edge(EdgeRow::new(k, 1, (k % 2) as i64)).unwrap();
+    }
+    w.sync().unwrap();
+    let rec = Recording::read(&dir).unwrap();
+    assert_eq!((rec.cycles.len(), rec.edges.len()), (10, 10));
+    std::mem::forget(w);
+}
+
+/// The buffer is 64 KiB per file and never grows: at no point does the writer hold more
+/// than 64 KiB of rows the OS has not seen (what a killed writer can lose).
+#[test]
+fn a_writer_holds_back_at_most_its_64_kib_buffer() {
+    let tmp = tempfile::tempdir().unwrap();
+    let row = |k: u64| Cycle {
+        u: Some(k as f64 / 3.0),
+        x_est: Some(-(k as f64) / 7.0),
+        flags: Some(1),
+        ..cycle(k, k * 20_000)
+    };
+    let n = 8_000u64; // several buffers' worth
+                      // Where each row ends in the finished file.
+    let reference = tmp.path().join("reference");
+    let mut w = RecordingWriter::create(&reference, &meta(), CycleColumns::ALL).unwrap();
+    for k in 0..n {
+        w.write_cycle(row(k)).unwrap();
+    }
+    w.finish().unwrap();
+    let bytes = std::fs::read(reference.join("cycles.csv")).unwrap();
+    let ends: Vec<u64> = (0..bytes.len())
+        .filter(|&i| bytes[i] == b'\n')
+        .map(|i| i as u64 + 1)
+        .collect();
+    assert_eq!(ends.len() as u64, n + 1, "header and {n} rows");
+    assert!(
+        ends[n as usize] > 3 * 64 * 1024,
+        "{} bytes",
+        ends[n as usize]
+    );
+
+    let dir = tmp.path().join("rec");
+    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::ALL).unwrap();
+    let cycles = dir.join("cycles.csv");
+    for k in 0..n {
+        w.write_cycle(row(k)).unwrap();
+        let written = ends[k as usize + 1];
+        let seen = std::fs::metadata(&cycles).unwrap().len();
+        assert!(
+            written - seen <= 64 * 1024,
+            "row {k}: {written} bytes written, {seen} handed to the OS"
+        );
+    }
+    w.finish().unwrap();
+}

@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# Mutation testing of the estimator core, the recording crate and the daemon's command path:
+# a measurement, not part of .ci/run (it takes hours on a 2-core machine).
+#
+#   scripts/mutants.sh [recording|daemon|estimator|adaptive|all] [extra cargo-mutants args]
+#
+# Needs cargo-mutants 27.1.0 (`cargo install --locked cargo-mutants --version 27.1.0`).
+# Each target mutates a copy of the tree (never in place), one mutant at a time (`--jobs 1`,
+# at nice 10: the machine is shared), and runs only the tests that judge that code (no
+# doctests, no benches). It builds in target/mutants-build/TARGET (kept between runs, so only the
+# first run compiles the dependencies) and writes cargo-mutants' own output to
+# target/mutants/TARGET/mutants.out and a per-file table (caught / missed / unviable /
+# timeout) to target/mutants/TARGET/summary.md. The missed mutants of the last run are in
+# mutants.out/missed.txt; docs/mutants.md says which are equivalent and why.
+set -euo pipefail
+
+want_version="27.1.0"
+have_version="$(cargo mutants --version 2>/dev/null | awk '{print $2}')" || true
+if [[ "$have_version" != "$want_version" ]]; then
+    echo "cargo-mutants $want_version required (found '${have_version:-none}'):" >&2
+    echo "  cargo install --locked cargo-mutants --version $want_version" >&2
+    exit 2
+fi
+
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+out_root="$root/target/mutants"
+# No debug info: linking the test binaries dominates each mutant's time.
+export CARGO_PROFILE_DEV_DEBUG=0
+export CARGO_PROFILE_TEST_DEBUG=0
+
+common=(--jobs 1 --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
+
+run() {
+    local name="$1"
+    shift
+    mkdir -p "$out_root/$name"
+    # One build directory per target, kept between runs: the scratch copies of the tree
+    # build there, and two targets may run at once without waiting on each other's lock.
+    export CARGO_TARGET_DIR="$root/target/mutants-build/$name"
+    echo "== $name: cargo mutants $*" >&2
+    # cargo-mutants exits non-zero when a mutant is missed; the summary reports it.
+    nice -n 10 cargo mutants "${common[@]}" --output "$out_root/$name" "$@" || true
+    summarize "$out_root/$name"
+}
+
+# The per-file table from outcomes.json.
+summarize() {
+    local dir="$1"
+    jq -r '
+      [.outcomes[] | select(.scenario != "Baseline")
+        | {file: .scenario.Mutant.file, s: .summary}]
+      | group_by(.file)
+      | (["file", "caught", "missed", "unviable", "timeout"] | @tsv),
+        (.[] | [.[0].file,
+                ([.[] | select(.s == "CaughtMutant")] | length),
+                ([.[] | select(.s == "MissedMutant")] | length),
+                ([.[] | select(.s == "Unviable")] | length),
+                ([.[] | select(.s == "Timeout")] | length)] | @tsv)
+    ' "$dir/mutants.out/outcomes.json" | column -t | tee "$dir/summary.md"
+}
+
+estimator_tests=(--lib --test core_checks --test fit_behaviour --test guard_guarantee
+    --test smooth_trajectories --test thesis_case_a --test wraps)
+
+target="${1:-all}"
+shift || true
+case "$target" in
+recording | all)
+    # Every file of the recording crate, judged by its own tests.
+    run recording -p recording "$@" -- --lib --tests
+    ;;&
+daemon | all)
+    # The command watchdog and the servo loop's command path (wherever it lives), judged
+    # by the watchdog's unit tests and the control-path tests on the virtual clock.
+    run daemon -p daemon -f 'daemon/src/**/*.rs' \
+        -F 'command_watchdog\.rs|ServoLoop<.*>::(command|limit|answer_same_cycle|await_answer)( |$)' \
+        "$@" -- --lib --test command_path
+    ;;&
+estimator | all)
+    # The estimator core: stamp history, fit, cell guard, the estimator. Judged by the
+    # behaviour tests (not the allocation counters, which take most of the crate's test
+    # time and judge no value).
+    run estimator -p estimator \
+        -f estimator/src/cell_guard.rs -f estimator/src/poly_fit.rs \
+        -f estimator/src/history.rs -f estimator/src/time_stamp_estimator.rs \
+        "$@" -- "${estimator_tests[@]}"
+    ;;&
+adaptive | all)
+    # The adaptive selection: candidate scoring and the power sums the fits share.
+    run adaptive -p estimator -f estimator/src/selector.rs -f estimator/src/moments.rs \
+        "$@" -- "${estimator_tests[@]}"
+    ;;
+recording | daemon | estimator) ;;
+*)
+    echo "usage: $0 [recording|daemon|estimator|adaptive|all] [cargo-mutants args]" >&2
+    exit 2
+    ;;
+esac
