@@ -45,7 +45,9 @@ pub(crate) struct Guarded {
 /// 1. The true position lies in the freeze count's cell: a position outside it is clamped.
 /// 2. A prediction that left the cell crossed an edge at some time `t_x` after the newest
 ///    stamp, and the device saw no transition: the prediction is known to be wrong (the
-///    shaft slowed or turned). The estimate relaxes linearly from that edge to the cell
+///    shaft slowed or turned). That includes a fit that foresaw a reversal inside the cell
+///    and comes back out through the edge it entered by; one that never went in
+///    contradicts the stamp, and gives the cell centre at rest. The estimate relaxes linearly from that edge to the cell
 ///    centre, where the worst case is half a count, over as long again as the prediction
 ///    took to reach the edge (`t_x - t_last`). The velocity shrinks by the same factor, but
 ///    only for the time the crossing is overdue beyond what the prediction's own
@@ -119,32 +121,76 @@ fn relaxation(
     edge: f64,
     x_at: &impl Fn(u64) -> f64,
 ) -> (f64, f64) {
-    match crossing_time(x_at, last.t, now, edge) {
-        Some(crossed) => {
-            let predicted = crossed.saturating_sub(last.t) as f64;
-            let overdue = now.saturating_sub(crossed) as f64;
-            if predicted <= 0.0 {
-                return (0.0, 0.0);
-            }
-            // How late the crossing may be by the prediction's own error, ticks.
-            let speed_per_tick = (edge - x_at(last.t)).abs() / predicted;
-            let slack = if speed_per_tick > 0.0 {
-                raw.uncertainty / speed_per_tick
-            } else {
-                0.0
-            };
-            // Linear to the centre over as long again as the prediction took to the edge.
-            let beta = (1.0 - overdue / predicted).max(0.0);
-            let beta_v = (1.0 - (overdue - slack).max(0.0) / predicted).max(0.0);
-            (beta, beta_v)
-        }
-        // At or beyond the edge already at the newest stamp. Moving the stamp's way, the
-        // least-squares fit only lags it: clamping is all it needs. Moving against it, the
-        // fit contradicts the transition just seen (a reversal it cannot follow): nothing
-        // is known but the cell.
-        None if raw.v_ahead * last.direction < 0.0 => (0.0, 0.0),
-        None => (1.0, 1.0),
+    if let Some(crossed) = crossing_time(x_at, last.t, now, edge) {
+        return overdue_factors(raw, last, now, edge, crossed, x_at);
     }
+    // At or beyond the edge already at the newest stamp. Moving the stamp's way, the
+    // least-squares fit only lags it: clamping is all it needs.
+    if raw.v_ahead * last.direction >= 0.0 {
+        return (1.0, 1.0);
+    }
+    // Moving against it: either the fit foresaw a reversal inside the cell (it went in,
+    // turned, and is now overdue at the edge it entered by, like any other crossing), or
+    // it contradicts the transition just seen, and nothing is known but the cell.
+    match turning_time(x_at, last.t, now, last.direction) {
+        Some(turn) if (x_at(turn) - edge).abs() > AT_EDGE => {
+            match crossing_time(x_at, turn, now, edge) {
+                Some(crossed) => overdue_factors(raw, last, now, edge, crossed, x_at),
+                None => (0.0, 0.0),
+            }
+        }
+        _ => (0.0, 0.0),
+    }
+}
+
+/// Rule 2's linear relaxation for a prediction that crossed `edge` at `crossed`.
+fn overdue_factors(
+    raw: &RawPrediction,
+    last: LastEdge,
+    now: u64,
+    edge: f64,
+    crossed: u64,
+    x_at: &impl Fn(u64) -> f64,
+) -> (f64, f64) {
+    let predicted = crossed.saturating_sub(last.t) as f64;
+    let overdue = now.saturating_sub(crossed) as f64;
+    if predicted <= 0.0 {
+        return (0.0, 0.0);
+    }
+    // How late the crossing may be by the prediction's own error, ticks.
+    let speed_per_tick = (edge - x_at(last.t)).abs() / predicted;
+    let slack = if speed_per_tick > 0.0 {
+        raw.uncertainty / speed_per_tick
+    } else {
+        0.0
+    };
+    // Linear to the centre over as long again as the prediction took to the edge.
+    let beta = (1.0 - overdue / predicted).max(0.0);
+    let beta_v = (1.0 - (overdue - slack).max(0.0) / predicted).max(0.0);
+    (beta, beta_v)
+}
+
+/// The tick in `(from, to)` at which `x_at` stops moving the way `direction` says (its
+/// deepest point into the cell after a stamp in that direction), by bisection on the
+/// sign of its one-tick step; `None` if it moves that way at `to` still.
+fn turning_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, direction: f64) -> Option<u64> {
+    let onward = |t: u64| (x_at(t.saturating_add(1)) - x_at(t)) * direction > 0.0;
+    if to <= from || onward(to) || !onward(from) {
+        return None;
+    }
+    let (mut ahead, mut back) = (from, to);
+    for _ in 0..64 {
+        if back - ahead <= 1 {
+            break;
+        }
+        let mid = ahead + (back - ahead) / 2;
+        if onward(mid) {
+            ahead = mid;
+        } else {
+            back = mid;
+        }
+    }
+    Some(back)
 }
 
 /// The middle of `[x - u, x + u] ∩ [low, high]` (`x` in the cell).
@@ -308,6 +354,24 @@ mod tests {
             let g = guard(raw(9.4, -1e3, 0.0, 0.0), &s, last, HZ, lagging);
             assert_eq!((g.x, g.v), (10.0, 0.0), "at {at_stamp}");
         }
+    }
+
+    #[test]
+    fn rule_2_a_foreseen_reversal_back_out_of_the_entry_edge_relaxes_like_a_crossing() {
+        // Entered count 10 upward at 9.5; the fit foresees the shaft turning inside the
+        // cell (deepest at tick 3000, 0.2 in) and back out through 9.5 at tick 5000. Frozen
+        // at 6000, 1000 ticks overdue of 4000 predicted: a quarter of the way from the edge
+        // to the centre, velocity (downward) three quarters, not the centre at rest.
+        let (s, last) = case(6000);
+        let turning = |t: u64| 9.7 - 0.2 * ((t as f64 - 3000.0) / 2000.0).powi(2);
+        let g = guard(raw(turning(6000), -1e3, 0.0, 0.0), &s, last, HZ, turning);
+        assert!(g.flags.contains(Flags::CLAMPED | Flags::VELOCITY_BOUNDED));
+        assert!((g.x - 9.625).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v + 750.0).abs() < 1.0, "v {}", g.v);
+        // A fit that never went in contradicts the stamp: the centre, at rest.
+        let never_in = |t: u64| 9.5 - 0.1 * (t as f64 - 1000.0) / 2000.0;
+        let g = guard(raw(never_in(6000), -1e3, 0.0, 0.0), &s, last, HZ, never_in);
+        assert_eq!((g.x, g.v), (10.0, 0.0));
     }
 
     #[test]
