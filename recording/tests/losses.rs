@@ -149,3 +149,40 @@ fn discard_removes_what_create_made_so_a_retry_succeeds() {
         .finish()
         .unwrap();
 }
+
+#[test]
+fn the_gap_report_gives_times_in_seconds_and_each_channel_its_own_gaps() {
+    // clock 20 MHz: t = 2_000_000 ticks is 0.1 s.
+    let tmp = tempfile::tempdir().unwrap();
+    let edges = "t,ch,count,gap\n1000000,1,1,0\n2000000,1,9,1\n3000000,2,4,1\n";
+    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
+    let rec = Recording::read(&dir).unwrap();
+    let ch1: Vec<_> = rec.edge_gaps_of(1).map(|g| g.line).collect();
+    let ch2: Vec<_> = rec.edge_gaps_of(2).map(|g| g.line).collect();
+    assert_eq!((ch1, ch2), (vec![3], vec![4]));
+    let report = rec.gap_report();
+    assert_eq!(
+        report,
+        [
+            "edges.csv:3: channel 1 lost transitions between t = 0.050000 s (count 1) and \
+             t = 0.100000 s (count 9), at least 7",
+            "edges.csv:4: channel 2 lost transitions before its first row (t = 0.150000 s)",
+        ]
+    );
+}
+
+#[test]
+fn the_duration_runs_from_the_first_to_the_last_freeze() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cycles = "cycle,t,ch1\n0,1000000,0\n1,11000000,0\n";
+    let dir = raw(tmp.path(), Some(META), Some(cycles), Some(EDGES)).unwrap();
+    assert_eq!(Recording::read(&dir).unwrap().duration_s(), 0.5);
+    let dir = raw(
+        tmp.path(),
+        Some(META),
+        Some("cycle,t,ch1\n0,7,0\n"),
+        Some(EDGES),
+    )
+    .unwrap();
+    assert_eq!(Recording::read(&dir).unwrap().duration_s(), 0.0);
+}

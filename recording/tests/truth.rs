@@ -174,3 +174,34 @@ fn truth_read_errors_name_file_and_line() {
     );
     assert_eq!(truth.cycles[0].x2_true, None);
 }
+
+#[test]
+fn truth_flush_creates_parents_and_each_channel_has_its_own_edges() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rec = tmp.path().join("runs/day1/rec"); // neither runs/ nor day1/ exists
+    let mut w = TruthWriter::create(&rec).unwrap();
+    let cycle = TruthCycle {
+        cycle: 0,
+        t: 10,
+        x_true: 0.25,
+        x2_true: None,
+    };
+    w.write_cycle(cycle).unwrap();
+    let edges = [(1, 1, 0), (2, 2, 5), (3, 2, 6)].map(|(t, ch, count)| TruthEdge {
+        t,
+        ch,
+        count,
+        x_true: count as f64 - 0.5,
+    });
+    for e in &edges {
+        w.write_edge(e).unwrap();
+    }
+    // Visible after flush, while the writer is open.
+    w.flush().unwrap();
+    let truth = Truth::read(&rec).unwrap();
+    assert_eq!(truth.cycles, [cycle]);
+    assert_eq!(truth.edges, edges);
+    assert_eq!(truth.edges_of(1).map(|e| e.t).collect::<Vec<_>>(), [1]);
+    assert_eq!(truth.edges_of(2).map(|e| e.t).collect::<Vec<_>>(), [2, 3]);
+    w.finish().unwrap();
+}

@@ -385,3 +385,26 @@ fn a_writer_holds_back_at_most_its_64_kib_buffer() {
     }
     w.finish().unwrap();
 }
+
+#[test]
+fn a_dropped_writer_keeps_its_rows_and_reports_its_columns() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let cols = CycleColumns {
+        u: true,
+        ..CycleColumns::NONE
+    };
+    let mut w = RecordingWriter::create(&dir, &meta(), cols).unwrap();
+    assert_eq!(w.columns(), cols);
+    for k in 0..10 {
+        w.write_cycle(Cycle {
+            u: Some(0.5),
+            ..cycle(k, k)
+        })
+        .unwrap();
+    }
+    drop(w);
+    let rec = Recording::read(&dir).unwrap();
+    assert_eq!(rec.cycles.len(), 10);
+    assert_eq!(rec.meta.source.kind.to_string(), "hw-sim");
+}
