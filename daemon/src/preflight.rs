@@ -25,6 +25,13 @@ pub const MAX_INPUT_BYTES: u64 = 4 << 20;
 /// `device.sim_device`), transitions. The daemon never reads the tap; it exists for
 /// `hw-sim record`, and each entry costs 24 bytes.
 pub const MAX_TAP_CAPACITY: usize = 1 << 20;
+/// Most encoder transitions a simulated world may generate in one servo cycle: the
+/// simulator's work per cycle grows with them (each is a root solve, then a stamp), and its
+/// transition queue holds 4096 before it would grow.
+pub const MAX_EDGES_PER_CYCLE: f64 = 1024.0;
+/// How long the daemon's bound of a simulated world's speed holds, s: a ramp, or a motor
+/// without friction, keeps speeding up; an hour covers any bench run.
+pub const WORLD_HORIZON_S: f64 = 3600.0;
 
 /// What the start needs, checked: the model, the analog interpolator and the device, not
 /// yet opened.
@@ -334,6 +341,24 @@ fn sim_device_error(config: &Config, e: impl std::fmt::Display) -> RunError {
     }
 }
 
+/// The scenario's world generates a bounded number of transitions per servo cycle (within
+/// [`WORLD_HORIZON_S`]): an absurd speed would make the first cycle never end.
+fn check_edge_rate(config: &Config, scenario: &Scenario) -> Result<(), String> {
+    let Some(rate) = hw_sim::max_edge_rate(&scenario.plant, &scenario.encoders, WORLD_HORIZON_S)
+    else {
+        return Err("plant: its speed bound is not finite".into());
+    };
+    let per_cycle = rate.per_second / config.servo.rate_hz;
+    if rate.per_second <= hw_sim::MAX_EDGE_RATE_HZ && per_cycle <= MAX_EDGES_PER_CYCLE {
+        return Ok(());
+    }
+    Err(format!(
+        "`{}`: {:.3e} transitions/s on {} within {WORLD_HORIZON_S} s, {:.0} per cycle at \
+         {} Hz; at most {MAX_EDGES_PER_CYCLE} per cycle",
+        rate.key, rate.per_second, rate.channel, per_cycle, config.servo.rate_hz
+    ))
+}
+
 fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
     let d = &config.device;
     let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
@@ -345,6 +370,7 @@ fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceCon
             check_file("device.scenario", path)?;
             let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
             let world = scenario.world().map_err(|e| bad(e.to_string()))?;
+            check_edge_rate(config, &scenario).map_err(bad)?;
             let device = scenario
                 .device
                 .to_device_config(0)

@@ -327,6 +327,90 @@ fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message
     }
 }
 
+/// A scenario whose world would make a cycle generate an unbounded number of transitions
+/// (issue 11: `plant.profile.velocity = 1e9` passed the check and hung the first cycle) is
+/// refused by both, naming the key; one within the bound runs.
+#[test]
+fn a_world_too_fast_for_a_cycle_is_refused_by_check_and_start_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scenario = |name: &str, plant: &str| {
+        let p = d.join(format!("{name}.toml"));
+        let text = format!(
+            "servo_hz = 1000.0\nduration = 1.0\n{plant}\n[encoders.ch1]\nlines = 100\nmount = \"motor\"\n"
+        );
+        std::fs::write(&p, text).unwrap();
+        p.display().to_string()
+    };
+    let profile = |body: &str| format!("[plant]\nkind = \"profile\"\n[plant.profile]\n{body}");
+    let motor = "[plant]\nkind = \"dynamics\"\ninitial_velocity = 1e9\n[plant.motor]\namplifier_gain = 2.0\ntorque_constant = 0.05\ninertia = 1e-5\n";
+    let cases = [
+        (
+            "velocity-1e9",
+            profile("velocity = 1e9\n"),
+            "plant.profile.velocity",
+        ),
+        // 1.3e6 transitions a second: within the counter's rate, 1273 per 1 kHz cycle.
+        (
+            "velocity-per-cycle",
+            profile("velocity = 2e4\n"),
+            "plant.profile.velocity",
+        ),
+        (
+            "sine-1e6",
+            profile("[[plant.profile.sine]]\namplitude = 1e6\nfrequency = 1.0\n"),
+            "plant.profile.sine.0",
+        ),
+        (
+            "ramp-1e6",
+            profile("acceleration = 1e6\n"),
+            "plant.profile.acceleration",
+        ),
+        (
+            "step-1e-12",
+            format!("[plant]\nkind = \"profile\"\nstep = 1e-12\n[plant.profile]\nvelocity = 1.0\n"),
+            "plant.step",
+        ),
+        (
+            "initial-velocity-1e9",
+            motor.to_string(),
+            "plant.initial_velocity",
+        ),
+    ];
+    for (name, plant, key) in cases {
+        let s = scenario(name, &plant);
+        let path = config_file(
+            d,
+            name,
+            &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"),
+        );
+        let message = check_and_start(&path);
+        eprintln!("{name}: {message}");
+        assert!(message.contains(key), "{name}: {message}");
+        assert!(message.contains(&s), "{name} names the file: {message}");
+    }
+    // Just within the per-cycle bound (1018 a cycle) it runs.
+    let s = scenario("within", &profile("velocity = 1.6e4\n"));
+    let path = config_file(
+        d,
+        "within",
+        &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"),
+    );
+    let check = std::process::Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(check.status.success(), "{}", error_line(&check.stderr));
+    let start = std::process::Command::new(STAMPD)
+        .arg("--config")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&start.stdout);
+    assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
+}
+
 /// A configuration file far larger than any configuration is refused without reading it.
 #[test]
 fn an_oversized_configuration_file_is_refused() {

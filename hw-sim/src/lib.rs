@@ -114,7 +114,8 @@ pub use plant::{Edge, Plant};
 pub use scenario::{record, DeviceSettings, RecordError, RecordSummary, Scenario, ScenarioError};
 pub use simulator::Simulator;
 pub use world::{
-    Analog, Chirp, Cogging, Command, Eccentricity, EdgeTruth, EncoderConfig, EncodersConfig,
-    Jitter, LineErrors, LoadConfig, MotorConfig, Mount, PlantConfig, PlantKind, ProfileConfig,
-    Quadrature, SegmentConfig, ShaftConfig, SineTerm, World, WorldError,
+    max_edge_rate, Analog, Chirp, Cogging, Command, Eccentricity, EdgeRate, EdgeTruth,
+    EncoderConfig, EncodersConfig, Jitter, LineErrors, LoadConfig, MotorConfig, Mount, PlantConfig,
+    PlantKind, ProfileConfig, Quadrature, SegmentConfig, ShaftConfig, SineTerm, World, WorldError,
+    MAX_EDGE_RATE_HZ, MIN_STEP_S,
 };

@@ -114,6 +114,45 @@ fn very_high_speed_loses_no_transition() {
     }
 }
 
+/// Beyond the rate the counter follows (issue 11: `velocity = 1e9` hung the first cycle), a
+/// step costs one transition carrying the count jumped to, not one per count: the work per
+/// cycle is bounded, the count stays right, and the loss is counted.
+#[test]
+fn beyond_the_counters_rate_transitions_are_lost_and_the_count_jumps() {
+    let velocity = 1e9;
+    let cfg = PlantConfig::profile(ProfileConfig {
+        velocity,
+        ..ProfileConfig::default()
+    });
+    let mut world = World::new(&cfg, &ch1_only(100), 0).unwrap();
+    // 1 ms at 1 kHz: 100 steps of 10 µs, 6.4e7 counts.
+    let edges = run(&mut world, 1e-3, 1000.0);
+    assert!(edges.len() <= 100, "{} transitions", edges.len());
+    assert_eq!(world.overspeed(), edges.len() as u64);
+    let truth = velocity * 1e-3 * 400.0 / TAU;
+    let last = edges.last().unwrap();
+    assert!(
+        (last.count as f64 - truth).abs() <= 1.0,
+        "{} vs {truth}",
+        last.count
+    );
+    assert_eq!(world.counts()[0], last.count);
+    assert!(edges.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+    // Up to the counter's rate nothing is lost (the test above runs at half of it).
+    assert!(hw_sim::MAX_EDGE_RATE_HZ >= 2e7);
+}
+
+/// A step shorter than two stamp-clock ticks is refused: the steps per cycle stay bounded.
+#[test]
+fn a_step_below_the_minimum_is_refused() {
+    let mut cfg = PlantConfig::profile(ProfileConfig::default());
+    cfg.step = 1e-12;
+    let err = World::new(&cfg, &ch1_only(100), 0).unwrap_err();
+    assert_eq!(err.key(), "plant.step");
+    cfg.step = hw_sim::MIN_STEP_S;
+    assert!(World::new(&cfg, &ch1_only(100), 0).is_ok());
+}
+
 #[test]
 fn cruise_with_ripple_matches_bisection_on_both_channels() {
     // The thesis' 4.2.1 profile; strictly increasing, so each level is crossed once.

@@ -11,7 +11,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::world::{Command, EncodersConfig, PlantConfig, World, WorldError};
+use crate::world::{
+    max_edge_rate, Command, EncodersConfig, PlantConfig, World, WorldError, MAX_EDGE_RATE_HZ,
+};
 
 pub use device_settings::DeviceSettings;
 pub use error::ScenarioError;
@@ -125,7 +127,18 @@ impl Scenario {
             .to_device_config(0)
             .map_err(|(key, reason)| invalid(key, reason))?;
         self.world().map_err(|e| invalid(e.key(), reason_of(&e)))?;
-        Ok(())
+        match max_edge_rate(&self.plant, &self.encoders, self.duration) {
+            Some(rate) if rate.per_second <= MAX_EDGE_RATE_HZ => Ok(()),
+            Some(rate) => Err(invalid(
+                &rate.key,
+                format!(
+                    "{:.3e} transitions/s on {} within {} s; the simulated counter follows \
+                     at most {MAX_EDGE_RATE_HZ:e}",
+                    rate.per_second, rate.channel, self.duration
+                ),
+            )),
+            None => Err(invalid("plant", "its speed is not finite".into())),
+        }
     }
 }
 

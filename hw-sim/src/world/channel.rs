@@ -9,6 +9,7 @@ use super::encoder::{EncoderConfig, Mount, Thresholds};
 use super::error::WorldError;
 use super::gaussian::standard_normal;
 use super::pending_queue::PendingQueue;
+use super::speed_bound::MAX_EDGE_RATE_HZ;
 use super::trajectory::{Crossings, Piece};
 
 /// A generated transition waiting to be emitted.
@@ -43,6 +44,9 @@ pub(crate) struct Channel {
     jitter: Option<JitterSource>,
     /// The analog sin/cos output, when the encoder has one.
     pub(crate) analog: Option<AnalogSource>,
+    /// Pieces of motion faster than [`MAX_EDGE_RATE_HZ`]: their transitions were lost, the
+    /// count jumped.
+    pub(crate) overspeed: u64,
 }
 
 impl Channel {
@@ -104,6 +108,7 @@ impl Channel {
             last_queued: f64::NEG_INFINITY,
             jitter,
             analog,
+            overspeed: 0,
         })
     }
 
@@ -123,6 +128,13 @@ impl Channel {
     /// a queued transition may carry (the last time already emitted).
     #[inline]
     pub(crate) fn cross<P: Crossings>(&mut self, path: &P, ta: f64, tb: f64, xb: f64, floor: f64) {
+        // Transitions lie about a count apart: more counts than the counter follows in this
+        // time are lost, as on a real counter, and cost one jump instead of one solve each.
+        if (xb - self.x).abs() > (tb - ta) * MAX_EDGE_RATE_HZ + 2.0 {
+            self.jump(tb, xb, floor);
+            self.x = xb;
+            return;
+        }
         // Each root is bracketed by the whole piece, so the solves do not depend on one
         // another (the processor overlaps them) and their order follows from monotonicity.
         // Most steps of a coarse channel cross nothing: check before preparing the piece.
@@ -141,6 +153,24 @@ impl Channel {
             }
         }
         self.x = xb;
+    }
+
+    /// Overspeed: hands over one transition at `t` carrying the count at `xb`.
+    #[cold]
+    fn jump(&mut self, t: f64, xb: f64, floor: f64) {
+        let count = self.thresholds.count_at(xb);
+        if count == self.count {
+            return;
+        }
+        self.count = count;
+        self.overspeed += 1;
+        let time_s = not_before(not_before(t, self.last_queued), floor);
+        self.last_queued = time_s;
+        self.pending.push(Pending {
+            time_s,
+            count,
+            x_true: xb,
+        });
     }
 
     #[inline]

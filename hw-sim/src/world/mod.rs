@@ -12,6 +12,7 @@ mod error;
 mod gaussian;
 mod pending_queue;
 mod profile;
+mod speed_bound;
 mod trajectory;
 mod world_plant;
 
@@ -23,4 +24,5 @@ pub use effects::{Eccentricity, Jitter, LineErrors, Quadrature};
 pub use encoder::{EncoderConfig, Mount};
 pub use error::WorldError;
 pub use profile::{Chirp, ProfileConfig, SegmentConfig, SineTerm};
-pub use world_plant::{EdgeTruth, World};
+pub use speed_bound::{max_edge_rate, EdgeRate, MAX_EDGE_RATE_HZ};
+pub use world_plant::{EdgeTruth, World, MIN_STEP_S};

@@ -20,6 +20,10 @@ pub struct EdgeTruth {
     pub x_true: f64,
 }
 
+/// The shortest integration step, s: two ticks of the 20 MHz stamp clock. It bounds the
+/// steps one servo cycle takes (a 1 ms cycle: 10^4 at most).
+pub const MIN_STEP_S: f64 = 100e-9;
+
 /// Queued transitions of a channel that trigger a hand-over before the end of `advance`.
 const FLUSH_BATCH: usize = 1024;
 
@@ -52,8 +56,11 @@ impl World {
         encoders: &EncodersConfig,
         seed: u64,
     ) -> Result<Self, WorldError> {
-        if !(plant.step.is_finite() && plant.step > 0.0 && plant.step <= 0.01) {
-            return Err(WorldError::invalid("plant.step", "must be in (0, 0.01] s"));
+        if !(plant.step.is_finite() && (MIN_STEP_S..=0.01).contains(&plant.step)) {
+            return Err(WorldError::invalid(
+                "plant.step",
+                format!("must be in [{MIN_STEP_S:e}, 0.01] s"),
+            ));
         }
         let motion = build_motion(plant)?;
         let theta0 = match &motion {
@@ -109,6 +116,13 @@ impl World {
     pub fn analog_line_truth(&self) -> Option<f64> {
         let ch = self.channels.first()?;
         ch.analog.as_ref().map(|a| a.line_truth(ch.x))
+    }
+
+    /// Pieces of motion, on any channel, faster than the counter follows
+    /// ([`MAX_EDGE_RATE_HZ`](super::MAX_EDGE_RATE_HZ)): their transitions were lost and the
+    /// count jumped. The checks refuse a scenario that would do this within an hour.
+    pub fn overspeed(&self) -> u64 {
+        self.channels.iter().map(|c| c.overspeed).sum()
     }
 
     /// Number of encoder channels (1 or 2).
