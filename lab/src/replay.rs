@@ -115,7 +115,8 @@ pub fn replay(
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<ReplayRow>, ReplaySummary), LabError> {
     let meta = &rec.meta;
-    let corrections = crate::corrections(model, meta.ch1.counts_per_rev)?;
+    let terms = model.correction_terms(meta.ch1.counts_per_rev)?;
+    let corrections = crate::estimator_corrections(&terms)?;
     let (edges, mode) = stored(rec, cfg.mode)?;
     let fit = FitConfig {
         adaptive: cfg.adaptive,
@@ -149,6 +150,8 @@ pub fn replay(
     // The estimator's history restarts where the live one did: at a row after lost
     // transitions and at a device reconnect; it never fits across either.
     let gaps: Vec<u64> = rec.edge_gaps_of(1).map(|g| g.after.0).collect();
+    // The drift's time origin: the first freeze, as `diagnose` fitted it.
+    let t0 = rec.cycles.first().map_or(0, |c| c.t);
     for (k, c) in rec.cycles.iter().enumerate() {
         if c.flags.is_some_and(|f| f & FLAG_DEVICE_RECONNECTED != 0) {
             est.reset();
@@ -175,11 +178,15 @@ pub fn replay(
             count: c.ch1,
             horizon: 0,
         };
-        let e = est.estimate_corrected(sample, &corrections, &op);
+        let mut e = est.estimate_corrected(sample, &corrections, &op);
         tracker.observe(
             corrections.uncorrected_velocity(&op, e.velocity),
             c.u.unwrap_or(0.0),
         );
+        let seconds = c.t.saturating_sub(t0) as f64 / meta.clock_hz;
+        let (dx, dv) = terms.trend(seconds, e.velocity, op.acceleration);
+        e.position += dx;
+        e.velocity += dv;
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,

@@ -318,6 +318,38 @@ fn a_ratio_not_as_declared_is_scale_and_a_slow_trend_in_time_is_drift() {
     assert_eq!(first(&d), "drift", "{}", d.diagnosis.text());
     within(d.model.drift.unwrap().offset_per_s, 0.5, "offset_per_s");
     to_the_floor(&d, 1.5);
+    // Replay applies the trend from the first freeze: the ramp of the offset (0 to 1 count,
+    // 0.29 rms) goes, and so does the velocity's constant 0.5 counts/s.
+    replay_falls(&d, 3.0, true);
+
+    // The delay growing by 20 µs per second (a line receiver warming up): a trend of the
+    // velocity-proportional residual.
+    let later = common::shifted(&plain, tmp.path(), "delay-drift", |t, _| 20e-6 * t);
+    let l = found(&later);
+    assert_eq!(first(&l), "drift", "{}", l.diagnosis.text());
+    within(l.model.drift.unwrap().delay_per_s, 20e-6, "delay_per_s");
+    to_the_floor(&l, 1.5);
+    replay_falls(&l, 3.0, false);
+    // Its velocity part, d·(v + a·t), peaks near 0.3 counts/s: the error falls to that of
+    // the same recording without the drift (the estimator's own), not by a fixed factor.
+    let (rec, data) = lab::open(&plain).unwrap();
+    let (_, own) = lab::replay(
+        &rec,
+        Some(&data),
+        &Model::default(),
+        &ReplayConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let (vb, va, v0) = (
+        l.replay_before.rms_velocity.unwrap(),
+        l.replay_after.rms_velocity.unwrap(),
+        own.rms_velocity.unwrap(),
+    );
+    assert!(
+        va < vb && va <= 1.02 * v0,
+        "velocity {vb} -> {va}, without drift {v0}"
+    );
     assert!(
         d.diagnosis
             .insignificant

@@ -1,4 +1,5 @@
-//! The numbers the estimator applies, derived from a model: the model's predictions negated.
+//! The numbers the estimator applies, derived from a model: the model's predictions negated
+//! (and the drift's trend, which a caller applies to the estimates itself).
 
 /// What the estimator adds to channel-1 positions under a model, for one encoder
 /// resolution. Plain numbers, so that this crate needs no estimator: the daemon and
@@ -24,4 +25,65 @@ pub struct CorrectionTerms {
     pub scale: f64,
     /// The stamp clock's error, ppm (positive: it runs fast).
     pub drift_ppm: f64,
+    /// The offset's trend, counts per second of run time (`[drift] offset_per_s`): not an
+    /// estimator correction (its time origin is the run's start), applied by [`trend`](Self::trend).
+    pub drift_offset_per_s: f64,
+    /// The delay's trend, seconds per second of run time (`[drift] delay_per_s`).
+    pub drift_delay_per_s: f64,
+}
+
+impl CorrectionTerms {
+    /// What the drift adds to a position and a velocity estimate `t` seconds after the start
+    /// of the run, moving at `velocity` counts/s with `acceleration` counts/s²: the drift's
+    /// residual `c·t − v·t·d` negated, and its time derivative `c − d·(v + a·t)` negated.
+    /// `(0, 0)` without a drift.
+    #[inline]
+    pub fn trend(&self, t: f64, velocity: f64, acceleration: f64) -> (f64, f64) {
+        let (c, d) = (self.drift_offset_per_s, self.drift_delay_per_s);
+        if c == 0.0 && d == 0.0 {
+            return (0.0, 0.0);
+        }
+        (
+            -c * t + velocity * t * d,
+            -c + d * (velocity + acceleration * t),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The velocity's trend is the time derivative of the position's, along a motion with
+    /// constant acceleration; both undo the drift's residual.
+    #[test]
+    fn the_velocity_trend_is_the_rate_of_the_position_trend() {
+        let terms = CorrectionTerms {
+            counts_per_rev: 400,
+            edges: vec![0.0; 400],
+            delay_s: 0.0,
+            per_volt: 0.0,
+            per_acceleration: 0.0,
+            half_gap: 0.0,
+            half_gap_motion: 0.0,
+            scale: 0.0,
+            drift_ppm: 0.0,
+            drift_offset_per_s: 0.5,
+            drift_delay_per_s: 2e-5,
+        };
+        let (v0, a) = (1000.0, 300.0);
+        let at = |t: f64| terms.trend(t, v0 + a * t, a);
+        let (t, h) = (1.5, 1e-4);
+        let rate = (at(t + h).0 - at(t - h).0) / (2.0 * h);
+        assert!((rate - at(t).1).abs() < 1e-6, "{rate} vs {}", at(t).1);
+        // The residual c·t − v·t·d, undone.
+        let v = v0 + a * t;
+        assert!((at(t).0 + 0.5 * t - v * t * 2e-5).abs() < 1e-12);
+        let none = CorrectionTerms {
+            drift_offset_per_s: 0.0,
+            drift_delay_per_s: 0.0,
+            ..terms
+        };
+        assert_eq!(none.trend(t, v, a), (0.0, 0.0));
+    }
 }

@@ -500,6 +500,8 @@ impl Model {
             half_gap_motion: self.hysteresis.map_or(0.0, |h| -0.5 * h.gap),
             scale: self.scale.map_or(0.0, |s| -s.error),
             drift_ppm: self.clock_drift.map_or(0.0, |d| d.ppm),
+            drift_offset_per_s: self.drift.map_or(0.0, |d| d.offset_per_s),
+            drift_delay_per_s: self.drift.map_or(0.0, |d| d.delay_per_s),
         })
     }
 
