@@ -120,3 +120,73 @@ impl Config {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn analog_key(a: AnalogSection) -> Option<&'static str> {
+        let c = Config {
+            analog: a,
+            ..Config::default()
+        };
+        c.check_analog().err().map(|(key, _)| key)
+    }
+
+    #[test]
+    fn a_disabled_section_is_not_checked() {
+        let a = AnalogSection {
+            amplitude: [-1.0, 0.0],
+            ..AnalogSection::default()
+        };
+        assert_eq!(analog_key(a), None);
+    }
+
+    #[test]
+    fn an_enabled_section_names_its_bad_key() {
+        let on = AnalogSection {
+            enabled: true,
+            ..AnalogSection::default()
+        };
+        assert_eq!(analog_key(on.clone()), None);
+        let cases = [
+            (
+                AnalogSection {
+                    center: [5000.0, 2048.0],
+                    ..on.clone()
+                },
+                "analog.center",
+            ),
+            (
+                AnalogSection {
+                    amplitude: [0.0, 1000.0],
+                    ..on.clone()
+                },
+                "analog.amplitude",
+            ),
+            (
+                AnalogSection {
+                    first_quadrant_count: 4,
+                    ..on.clone()
+                },
+                "analog.first_quadrant_count",
+            ),
+        ];
+        for (a, key) in cases {
+            assert_eq!(analog_key(a), Some(key));
+        }
+    }
+
+    #[test]
+    fn the_interpolator_gets_the_sections_values_and_the_devices_adc_limit() {
+        let a = AnalogSection {
+            center: [2000.0, 2100.0],
+            first_quadrant_count: 2,
+            ..AnalogSection::default()
+        };
+        let c = a.interpolator_config();
+        assert_eq!(c.center, [2000.0, 2100.0]);
+        assert_eq!(c.first_quadrant_count, 2);
+        assert_eq!(c.adc_max, microgiant::ADC_MAX);
+    }
+}

@@ -126,3 +126,37 @@ impl Default for DeviceSection {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    #[test]
+    fn a_backend_is_named_in_lowercase() {
+        assert_eq!("virtual".parse::<Backend>(), Ok(Backend::Virtual));
+        assert_eq!("vendor".parse::<Backend>(), Ok(Backend::Vendor));
+        let e = "Sim".parse::<Backend>().expect_err("case matters");
+        assert!(e.contains("expected sim, virtual or vendor"), "{e}");
+    }
+
+    #[test]
+    fn the_storage_mode_and_backend_parse_from_toml() {
+        let text = "[device]\nbackend = \"virtual\"\n[channels]\nmode = \"skip\"\nskip_delay = 3\n";
+        let c = Config::parse(text, "<test>").expect("valid");
+        assert_eq!(c.device.backend, Backend::Virtual);
+        assert_eq!(c.channels.mode, StorageMode::Skip);
+        assert_eq!(c.channels.skip_delay, 3);
+    }
+
+    #[test]
+    fn the_default_device_is_the_simulator_with_a_1_to_1000_cycle_back_off() {
+        let d = DeviceSection::default();
+        assert_eq!(d.backend, Backend::Sim);
+        assert_eq!(
+            (d.reconnect_initial_cycles, d.reconnect_max_cycles),
+            (1, 1000)
+        );
+        assert!(d.vendor.library.is_none());
+    }
+}

@@ -165,3 +165,67 @@ impl Config {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_empty_file_is_the_defaults() {
+        assert_eq!(
+            Config::parse("", "<test>").expect("valid"),
+            Config::default()
+        );
+        assert_eq!(Config::default().period_ns(), 1_000_000);
+    }
+
+    #[test]
+    fn an_unknown_key_names_the_file_and_the_key() {
+        let e = Config::parse("[loop]\nrat_hz = 5\n", "f.toml").expect_err("unknown key");
+        assert!(matches!(e, ConfigError::Parse { .. }), "{e:?}");
+        let text = e.to_string();
+        assert!(
+            text.starts_with("f.toml: ") && text.contains("rat_hz"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_file_larger_than_the_limit_is_refused_unread() {
+        let mut file = tempfile::NamedTempFile::new().expect("temp file");
+        let line = "# a comment line that makes the file long\n";
+        let n = MAX_CONFIG_BYTES as usize / line.len() + 1;
+        std::io::Write::write_all(&mut file, line.repeat(n).as_bytes()).expect("write");
+        let e = Config::load(file.path()).expect_err("too large");
+        assert!(matches!(e, ConfigError::Read { .. }), "{e:?}");
+        assert!(e.to_string().contains("larger than"), "{e}");
+    }
+
+    #[test]
+    fn a_missing_file_names_the_path() {
+        let e = Config::load(Path::new("/nonexistent/stampd.toml")).expect_err("missing");
+        assert!(e.to_string().contains("/nonexistent/stampd.toml"), "{e}");
+    }
+
+    #[test]
+    fn long_and_tiny_numbers_are_written_in_exponent_form() {
+        assert_eq!(number(1000.0), "1000");
+        assert_eq!(number(1e300), "1e300");
+        assert_eq!(number(1e-9), "1e-9");
+        assert_eq!(number(0.0), "0");
+    }
+
+    #[test]
+    fn the_estimated_channels_counts_per_revolution_come_with_their_key() {
+        let mut c = Config::default();
+        assert_eq!(
+            c.estimated_counts_per_rev(),
+            (400, "channels.ch1_counts_per_rev")
+        );
+        c.channels.estimate = 2;
+        assert_eq!(
+            c.estimated_counts_per_rev(),
+            (20_000, "channels.ch2_counts_per_rev")
+        );
+    }
+}

@@ -208,3 +208,45 @@ impl UnitsSection {
             .map_err(|e| ("units.name", format!("`{}`: {e}", self.name)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_units_are_counts() {
+        let u = UnitsSection::default().to_units().expect("valid");
+        assert_eq!((u.per_count, u.offset), (1.0, 0.0));
+    }
+
+    #[test]
+    fn bad_units_name_their_key() {
+        let key = |u: UnitsSection| u.to_units().err().map(|(k, _)| k);
+        let base = UnitsSection::default();
+        let zero = UnitsSection {
+            per_count: 0.0,
+            ..base.clone()
+        };
+        let offset = UnitsSection {
+            offset: f64::INFINITY,
+            ..base.clone()
+        };
+        let name = UnitsSection {
+            name: "a unit name longer than 24 bytes".into(),
+            ..base
+        };
+        assert_eq!(key(zero), Some("units.per_count"));
+        assert_eq!(key(offset), Some("units.offset"));
+        assert_eq!(key(name), Some("units.name"));
+    }
+
+    #[test]
+    fn the_estimator_section_defaults_to_the_estimators_fit() {
+        let fit = estimator::FitConfig::default();
+        let e = EstimatorSection::default();
+        assert_eq!(
+            (e.order, e.stamps, e.clock_hz),
+            (fit.order, fit.stamps, fit.clock_hz)
+        );
+    }
+}

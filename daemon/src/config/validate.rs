@@ -257,3 +257,58 @@ impl Config {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::ConfigError;
+
+    fn invalid_key(c: &Config) -> &'static str {
+        match c.validate("<test>") {
+            Err(ConfigError::Invalid { key, .. }) => key,
+            other => panic!("expected an invalid key, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_defaults_are_valid() {
+        assert!(Config::default().validate("<test>").is_ok());
+    }
+
+    #[test]
+    fn a_rate_outside_the_range_names_its_key() {
+        for rate in [MIN_RATE_HZ - 1.0, MAX_RATE_HZ + 1.0, f64::NAN] {
+            let mut c = Config::default();
+            c.servo.rate_hz = rate;
+            assert_eq!(invalid_key(&c), "loop.rate_hz", "{rate}");
+        }
+    }
+
+    #[test]
+    fn an_implausible_stamp_clock_names_its_key() {
+        let mut c = Config::default();
+        c.estimator.clock_hz = *CLOCK_HZ_RANGE.end() * 10.0;
+        assert_eq!(invalid_key(&c), "estimator.clock_hz");
+    }
+
+    #[test]
+    fn the_vendor_backend_needs_a_library() {
+        let mut c = Config::default();
+        c.device.backend = Backend::Vendor;
+        assert_eq!(invalid_key(&c), "device.vendor.library");
+    }
+
+    #[test]
+    fn an_output_limit_beyond_10_v_names_its_key() {
+        let mut c = Config::default();
+        c.output.limit_volts = 10.5;
+        assert_eq!(invalid_key(&c), "output.limit_volts");
+    }
+
+    #[test]
+    fn a_prefix_ending_in_a_slash_names_its_key() {
+        let mut c = Config::default();
+        c.ipc.prefix = "stampd/".into();
+        assert_eq!(invalid_key(&c), "ipc.prefix");
+    }
+}

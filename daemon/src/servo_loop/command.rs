@@ -94,14 +94,93 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
 
     /// The command's voltage within the output limit (0 V unless enabled, NaN as 0 V).
     pub(super) fn limit(&self, c: &Command, flags: &mut u32) -> f64 {
-        let limit = self.s.limit_volts;
-        let enabled = c.flags & COMMAND_ENABLE != 0 && c.flags & COMMAND_ZERO == 0;
-        let asked = if enabled { c.volts } else { 0.0 };
-        let volts = if asked.is_nan() { 0.0 } else { asked };
-        let clamped = volts.clamp(-limit, limit);
-        if clamped.to_bits() != asked.to_bits() {
-            *flags |= FLAG_OUTPUT_CLAMPED;
+        limited(c, self.s.limit_volts, flags)
+    }
+}
+
+/// `c`'s voltage within ±`limit` (0 V unless enabled, NaN as 0 V); a changed value is
+/// flagged [`FLAG_OUTPUT_CLAMPED`].
+fn limited(c: &Command, limit: f64, flags: &mut u32) -> f64 {
+    let enabled = c.flags & COMMAND_ENABLE != 0 && c.flags & COMMAND_ZERO == 0;
+    let asked = if enabled { c.volts } else { 0.0 };
+    let volts = if asked.is_nan() { 0.0 } else { asked };
+    let clamped = volts.clamp(-limit, limit);
+    if clamped.to_bits() != asked.to_bits() {
+        *flags |= FLAG_OUTPUT_CLAMPED;
+    }
+    clamped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::servo_loop::fake::test_loop;
+    use crate::servo_loop::LoopSettings;
+
+    fn command(volts: f64, flags: u32) -> Command {
+        Command {
+            volts,
+            flags,
+            ..Command::default()
         }
-        clamped
+    }
+
+    #[test]
+    fn a_command_within_the_limit_is_written_as_sent() {
+        let mut flags = 0;
+        assert_eq!(limited(&command(1.5, COMMAND_ENABLE), 2.0, &mut flags), 1.5);
+        assert_eq!(flags, 0);
+    }
+
+    #[test]
+    fn a_command_beyond_the_limit_is_clamped_and_flagged() {
+        for (asked, written) in [(3.0, 2.0), (-3.0, -2.0), (f64::INFINITY, 2.0)] {
+            let mut flags = 0;
+            assert_eq!(
+                limited(&command(asked, COMMAND_ENABLE), 2.0, &mut flags),
+                written
+            );
+            assert_eq!(flags, FLAG_OUTPUT_CLAMPED, "{asked}");
+        }
+    }
+
+    #[test]
+    fn a_command_not_enabled_or_zeroed_writes_0_v() {
+        for flags_in in [0, COMMAND_ZERO, COMMAND_ENABLE | COMMAND_ZERO] {
+            let mut flags = 0;
+            assert_eq!(limited(&command(1.0, flags_in), 2.0, &mut flags), 0.0);
+        }
+    }
+
+    #[test]
+    fn a_nan_command_writes_0_v_flagged() {
+        let mut flags = 0;
+        assert_eq!(
+            limited(&command(f64::NAN, COMMAND_ENABLE), 2.0, &mut flags),
+            0.0
+        );
+        assert_eq!(flags, FLAG_OUTPUT_CLAMPED);
+    }
+
+    #[test]
+    fn the_answer_to_cycle_k_is_written_in_cycle_k_plus_1() {
+        let answer = |s: &shm_schema::EstimateSample| {
+            Some(Command {
+                cycle_answered: s.cycle,
+                volts: 0.5 + s.cycle as f64,
+                flags: COMMAND_ENABLE,
+                ..Command::default()
+            })
+        };
+        let mut servo = test_loop(LoopSettings::default(), Some(Box::new(answer)));
+        let first = servo.run_cycle().sample;
+        assert_eq!((first.command_volts, first.command_cycle), (0.0, NO_CYCLE));
+        for k in 1..4 {
+            let s = servo.run_cycle().sample;
+            assert_eq!(s.command_cycle, k - 1);
+            assert_eq!(s.command_volts, 0.5 + (k - 1) as f64);
+            assert_eq!(servo.device().dac, s.command_volts);
+        }
+        assert_eq!(servo.counters().commands_late, 0);
     }
 }

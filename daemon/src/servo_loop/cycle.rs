@@ -1,17 +1,54 @@
 //! One cycle: wake at its deadline, command, freeze, estimate, publish, account.
 
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::command::DacState;
 use super::link::Link;
 use super::{send, CycleOutcome, ServoLoop};
-use crate::device::Device;
+use crate::device::{Device, DeviceError};
 use crate::events::{CycleRecord, Event};
 use crate::publisher::Publisher;
 use crate::timer::Timer;
-use shm_schema::{latency_bucket, Command, EstimateSample, FLAG_PREDICTED};
+use shm_schema::{
+    Command, EstimateSample, FLAG_DEVICE_ERROR, FLAG_PREDICTED, FLAG_STOPPING, NO_CYCLE,
+};
 
 impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
+    /// Runs cycles until `stop` is set or `max_cycles` have run.
+    pub fn run(&mut self, stop: &AtomicBool) {
+        while !stop.load(Ordering::Relaxed) {
+            if self.s.max_cycles > 0 && self.counters.cycles >= self.s.max_cycles {
+                return;
+            }
+            self.run_cycle();
+        }
+    }
+
+    /// Sets the DAC to 0 V, reads it back and publishes a last sample flagged
+    /// [`FLAG_STOPPING`](crate::FLAG_STOPPING) with the voltage read back: the last thing
+    /// before exit.
+    pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
+        let result = self
+            .device
+            .write_dac(0.0)
+            .and_then(|()| self.device.read_dac());
+        let mut sample = self.failed_sample(self.next_cycle);
+        sample.flags |= FLAG_STOPPING | self.rt_flags;
+        if result.is_err() {
+            sample.flags |= FLAG_DEVICE_ERROR;
+        }
+        sample.command_volts = *result.as_ref().unwrap_or(&0.0);
+        sample.command_cycle = NO_CYCLE;
+        sample.sequence = self.sequence;
+        sample.freeze_ns = self.timer.now_ns();
+        sample.publish_ns = sample.freeze_ns;
+        if self.publisher.publish_estimate(&sample).is_err() {
+            self.counters.publish_errors += 1;
+        }
+        self.sequence += 1;
+        result
+    }
+
     /// Runs one cycle: waits for its deadline, applies the command, freezes, estimates and
     /// publishes. In the same-cycle mode it freezes, estimates and publishes first, then
     /// waits (at most until the command deadline) for the answer to this estimate and
@@ -26,9 +63,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let wake = self.timer.wait_until(deadline);
         self.device.set_virtual_time(wake - self.start_ns);
         let latency_ns = wake.saturating_sub(deadline);
-        self.latency.record(latency_ns);
-        self.latency_sum_ns += latency_ns;
-        self.wake_histogram[latency_bucket(latency_ns as i64)] += 1;
+        self.timing.record_wake(latency_ns);
 
         let mut flags = core::mem::take(&mut self.pending_flags) | self.rt_flags;
         let device_ok = if self.s.same_cycle {
@@ -139,5 +174,66 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             send(&self.events, &mut self.counters, Event::Cycle(record));
         }
         self.progress.store(self.sequence, Ordering::Release);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::servo_loop::fake::test_loop;
+    use crate::servo_loop::LoopSettings;
+    use shm_schema::{FLAG_NO_CONTROLLER, FLAG_PREDICTED, FLAG_STOPPING, NO_CYCLE};
+
+    #[test]
+    fn without_a_controller_the_dac_stays_at_0_v_and_every_sample_says_so() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        for k in 0..3 {
+            let out = servo.run_cycle();
+            assert!(out.device_ok);
+            assert_eq!((out.sample.cycle, out.sample.sequence), (k, k));
+            assert_ne!(out.sample.flags & FLAG_NO_CONTROLLER, 0);
+            assert_eq!(out.sample.command_cycle, NO_CYCLE);
+            assert_eq!(out.sample.flags & FLAG_PREDICTED, 0);
+        }
+        assert_eq!(servo.device().dac, 0.0);
+        assert_eq!(servo.publisher().estimates().count(), 3);
+        assert_eq!(
+            servo.progress().load(std::sync::atomic::Ordering::Acquire),
+            3
+        );
+    }
+
+    #[test]
+    fn the_cycles_run_on_the_period_grid() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        let freeze: Vec<u64> = (0..3).map(|_| servo.run_cycle().sample.freeze_ns).collect();
+        assert_eq!(freeze, [0, 1_000_000, 2_000_000]);
+    }
+
+    #[test]
+    fn run_stops_after_max_cycles() {
+        let s = LoopSettings {
+            max_cycles: 4,
+            ..LoopSettings::default()
+        };
+        let mut servo = test_loop(s, None);
+        servo.run(&std::sync::atomic::AtomicBool::new(false));
+        assert_eq!(servo.counters().cycles, 4);
+    }
+
+    #[test]
+    fn the_safe_stop_writes_0_v_and_publishes_a_last_sample_flagged_stopping() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        servo.run_cycle();
+        servo.device_mut().dac = 1.0;
+        assert_eq!(servo.safe_stop(), Ok(0.0));
+        let last = servo
+            .publisher()
+            .estimates()
+            .last()
+            .copied()
+            .expect("a sample");
+        assert_ne!(last.flags & FLAG_STOPPING, 0);
+        assert_eq!(last.sequence, 1);
+        assert_eq!(servo.device().dac, 0.0);
     }
 }

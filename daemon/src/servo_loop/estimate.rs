@@ -256,3 +256,51 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::servo_loop::fake::test_loop;
+    use crate::servo_loop::LoopSettings;
+    use shm_schema::{FLAG_GLITCH, FLAG_TIME_STUCK};
+
+    #[test]
+    fn a_freeze_time_that_does_not_advance_is_flagged_time_stuck() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        let first = servo.run_cycle().sample;
+        assert_eq!(first.flags & FLAG_TIME_STUCK, 0);
+        servo.device_mut().step = 0;
+        let stuck = servo.run_cycle().sample;
+        assert_ne!(stuck.flags & FLAG_TIME_STUCK, 0);
+        // The plain count: nothing to extrapolate with.
+        assert_eq!(stuck.position, stuck.count as f64);
+        assert_eq!(servo.stats().time_stuck_episodes, 1);
+    }
+
+    #[test]
+    fn a_count_jump_beyond_the_glitch_limit_is_flagged() {
+        let s = LoopSettings {
+            glitch_counts: 100,
+            ..LoopSettings::default()
+        };
+        let mut servo = test_loop(s, None);
+        servo.run_cycle();
+        servo.device_mut().counter = 101;
+        let jumped = servo.run_cycle().sample;
+        assert_ne!(jumped.flags & FLAG_GLITCH, 0);
+        assert_eq!(jumped.count, 101);
+        assert!(servo.counters().glitches >= 1);
+    }
+
+    #[test]
+    fn a_cycle_without_a_device_repeats_the_last_position_at_rest() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        servo.device_mut().counter = 3;
+        let ok = servo.run_cycle().sample;
+        servo.device_mut().fail = true;
+        let failed = servo.run_cycle().sample;
+        assert_eq!(failed.position, ok.position);
+        assert_eq!(failed.freeze_ticks, ok.freeze_ticks);
+        assert_eq!(failed.velocity, 0.0);
+        assert_eq!(failed.quality.age_ticks, shm_schema::NO_AGE);
+    }
+}

@@ -17,6 +17,12 @@ pub(super) enum Link {
     Down { retry_at: u64, backoff: u32 },
 }
 
+/// The back-off after a failed reconnect that waited `backoff` cycles: doubled, at most
+/// `max` cycles.
+fn next_backoff(backoff: u32, max: u32) -> u32 {
+    backoff.saturating_mul(2).min(max)
+}
+
 impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// Whether the device link is up (reconnecting with back-off when it is down).
     pub(super) fn link_ready(&mut self, cycle: u64, flags: &mut u32) -> bool {
@@ -120,7 +126,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             );
             return true;
         }
-        let next = backoff.saturating_mul(2).min(self.s.reconnect_max_cycles);
+        let next = next_backoff(backoff, self.s.reconnect_max_cycles);
         self.link = Link::Down {
             retry_at: cycle + u64::from(next),
             backoff: next,
@@ -136,5 +142,47 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             },
         );
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::servo_loop::fake::test_loop;
+    use crate::servo_loop::LoopSettings;
+
+    #[test]
+    fn the_back_off_doubles_up_to_its_limit() {
+        assert_eq!(next_backoff(1, 1000), 2);
+        assert_eq!(next_backoff(600, 1000), 1000);
+        assert_eq!(next_backoff(u32::MAX, u32::MAX), u32::MAX);
+    }
+
+    #[test]
+    fn a_failed_device_is_retried_after_a_doubling_back_off() {
+        let s = LoopSettings {
+            reconnect_initial_cycles: 2,
+            reconnect_max_cycles: 4,
+            ..LoopSettings::default()
+        };
+        let mut servo = test_loop(s, None);
+        servo.device_mut().fail = true;
+        // Cycle 0 fails (retry at 2), cycle 2's retry fails (retry at 2 + 4 = 6).
+        for cycle in 0..6 {
+            let out = servo.run_cycle();
+            assert!(!out.device_ok, "{cycle}");
+            assert_ne!(out.sample.flags & FLAG_DEVICE_ERROR, 0, "{cycle}");
+            assert_eq!(out.sample.command_volts, 0.0);
+        }
+        assert_eq!(servo.device().reconnects, 1);
+        assert_eq!(servo.counters().device_errors, 2);
+        servo.device_mut().fail = false;
+        let out = servo.run_cycle();
+        assert!(out.device_ok);
+        assert_ne!(out.sample.flags & FLAG_DEVICE_RECONNECTED, 0);
+        assert_eq!(servo.device().reconnects, 2);
+        assert_eq!(servo.counters().reconnects, 1);
+        // Only the cycle with a device published a raw snapshot.
+        assert_eq!(servo.publisher().raws().count(), 1);
     }
 }

@@ -8,7 +8,7 @@
 //! fit), [`raw`] (the raw snapshot), [`timing`] (latency, compute time, overruns),
 //! [`stats`] (counters and statistics). This file holds the loop's state and its set-up.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::AtomicU64;
 use std::sync::Arc;
 
 use crossbeam_channel::Sender;
@@ -25,10 +25,8 @@ use ::model::OperatingTracker;
 use command::DacState;
 use command_watchdog::CommandWatchdog;
 use link::Link;
-use shm_schema::{
-    EstimateSample, FLAG_DEVICE_ERROR, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, LATENCY_BUCKETS,
-    NO_CYCLE,
-};
+use shm_schema::{EstimateSample, FLAG_RT_NOT_OBTAINED};
+use timing::CycleTiming;
 
 mod command;
 mod command_watchdog;
@@ -39,6 +37,9 @@ mod raw;
 mod settings;
 mod stats;
 mod timing;
+
+#[cfg(test)]
+mod fake;
 
 pub use settings::LoopSettings;
 pub use stats::Counters;
@@ -85,17 +86,13 @@ pub struct ServoLoop<D, P, T> {
     newest_stamp_count: Option<i64>,
     last_published_cycle: Option<u64>,
     counters: Counters,
-    latency: LatencyHistogram,
-    compute: LatencyHistogram,
+    timing: CycleTiming,
     progress: Arc<AtomicU64>,
     started: bool,
     freeze_ns: u64,
     raw_counts: [i64; 2],
     raw_new: [u8; 2],
     raw_freeze_ticks: u64,
-    latency_sum_ns: u64,
-    compute_sum_ns: u64,
-    wake_histogram: [u64; LATENCY_BUCKETS],
     /// Simulated backends, with file output: the true positions read right at the freeze.
     freeze_truth: Option<[f64; 2]>,
 }
@@ -166,17 +163,13 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             newest_stamp_count: None,
             last_published_cycle: None,
             counters: Counters::default(),
-            latency: LatencyHistogram::new(),
-            compute: LatencyHistogram::new(),
+            timing: CycleTiming::new(),
             progress: Arc::new(AtomicU64::new(0)),
             started: false,
             freeze_ns: 0,
             raw_counts: [0; 2],
             raw_new: [0; 2],
             raw_freeze_ticks: 0,
-            latency_sum_ns: 0,
-            compute_sum_ns: 0,
-            wake_histogram: [0; LATENCY_BUCKETS],
             freeze_truth: None,
         })
     }
@@ -239,12 +232,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
 
     /// Wake-up latency histogram.
     pub fn latency(&self) -> &LatencyHistogram {
-        &self.latency
+        &self.timing.latency
     }
 
     /// Compute-time histogram.
     pub fn compute(&self) -> &LatencyHistogram {
-        &self.compute
+        &self.timing.compute
     }
 
     /// The publisher.
@@ -271,41 +264,6 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     pub fn settings(&self) -> &LoopSettings {
         &self.s
     }
-
-    /// Runs cycles until `stop` is set or `max_cycles` have run.
-    pub fn run(&mut self, stop: &AtomicBool) {
-        while !stop.load(Ordering::Relaxed) {
-            if self.s.max_cycles > 0 && self.counters.cycles >= self.s.max_cycles {
-                return;
-            }
-            self.run_cycle();
-        }
-    }
-
-    /// Sets the DAC to 0 V, reads it back and publishes a last sample flagged
-    /// [`FLAG_STOPPING`](crate::FLAG_STOPPING) with the voltage read back: the last thing
-    /// before exit.
-    pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
-        let result = self
-            .device
-            .write_dac(0.0)
-            .and_then(|()| self.device.read_dac());
-        let mut sample = self.failed_sample(self.next_cycle);
-        sample.flags |= FLAG_STOPPING | self.rt_flags;
-        if result.is_err() {
-            sample.flags |= FLAG_DEVICE_ERROR;
-        }
-        sample.command_volts = *result.as_ref().unwrap_or(&0.0);
-        sample.command_cycle = NO_CYCLE;
-        sample.sequence = self.sequence;
-        sample.freeze_ns = self.timer.now_ns();
-        sample.publish_ns = sample.freeze_ns;
-        if self.publisher.publish_estimate(&sample).is_err() {
-            self.counters.publish_errors += 1;
-        }
-        self.sequence += 1;
-        result
-    }
 }
 
 /// Sends without blocking; a full queue drops the event and counts it.
@@ -314,5 +272,41 @@ fn send(events: &Option<Sender<Event>>, counters: &mut Counters, event: Event) {
         if tx.try_send(event).is_err() {
             counters.events_dropped += 1;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fake::FakeDevice;
+    use super::*;
+    use crate::publisher::MemoryPublisher;
+    use crate::timer::VirtualTimer;
+
+    #[test]
+    fn a_device_that_cannot_be_configured_is_refused() {
+        let device = FakeDevice {
+            fail: true,
+            ..FakeDevice::default()
+        };
+        let result = ServoLoop::new(
+            LoopSettings::default(),
+            device,
+            MemoryPublisher::new(4),
+            VirtualTimer::new(),
+        );
+        assert!(matches!(result, Err(LoopError::Device(_))));
+    }
+
+    #[test]
+    fn an_invalid_fit_is_refused() {
+        let mut s = LoopSettings::default();
+        s.fit.stamps = 0;
+        let result = ServoLoop::new(
+            s,
+            FakeDevice::default(),
+            MemoryPublisher::new(4),
+            VirtualTimer::new(),
+        );
+        assert!(matches!(result, Err(LoopError::Estimator(_))));
     }
 }

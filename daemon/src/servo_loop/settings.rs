@@ -118,3 +118,57 @@ impl Default for LoopSettings {
         LoopSettings::from_config(&Config::default())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_estimates_channel_1_against_channel_2_at_1_khz() {
+        let s = LoopSettings::default();
+        assert_eq!(s.period_ns, 1_000_000);
+        assert_eq!(s.estimate_channel, 0);
+        assert_eq!(s.reference_channel, Some(1));
+        assert_eq!(s.setup[0].mode, TriggerMode::Normal);
+        assert_eq!(s.horizon_ticks, 0);
+        assert!(!s.sync && !s.same_cycle && !s.record_cycles);
+    }
+
+    #[test]
+    fn delay_mode_turns_delay_units_into_stamp_ticks() {
+        let mut c = Config::default();
+        c.channels.mode = StorageMode::Delay;
+        c.channels.skip_delay = 4;
+        c.channels.delay_resolution_s = 25e-6;
+        c.estimator.clock_hz = 20e6;
+        let s = LoopSettings::from_config(&c);
+        // 4 units of 25 µs at 20 MHz.
+        assert_eq!(s.setup[0].mode, TriggerMode::Delay(2000));
+        assert_eq!(s.setup[0].delay_units, 4);
+        assert_eq!(s.fit.mode, s.setup[0].mode);
+        // The reference channel stores every transition.
+        assert_eq!(s.setup[1].mode, TriggerMode::Normal);
+    }
+
+    #[test]
+    fn the_horizon_to_the_dac_is_a_period_or_the_command_deadline() {
+        let mut c = Config::default();
+        c.estimator.clock_hz = 20e6;
+        c.servo.horizon_to_dac = true;
+        assert_eq!(LoopSettings::from_config(&c).horizon_ticks, 20_000);
+        c.servo.same_cycle = true;
+        c.servo.command_deadline = 0.2;
+        let s = LoopSettings::from_config(&c);
+        assert_eq!(s.command_deadline_ns, 200_000);
+        assert_eq!(s.horizon_ticks, 4_000);
+    }
+
+    #[test]
+    fn lockstep_needs_the_virtual_backend() {
+        let mut c = Config::default();
+        c.servo.sync = true;
+        assert!(!LoopSettings::from_config(&c).sync);
+        c.device.backend = Backend::Virtual;
+        assert!(LoopSettings::from_config(&c).sync);
+    }
+}

@@ -40,6 +40,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// The statistics so far.
     pub fn stats(&self) -> Stats {
         let c = &self.counters;
+        let t = &self.timing;
         let n = c.cycles.max(1) as f64;
         Stats {
             sequence: self.stats_sequence,
@@ -61,11 +62,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             nonfinite_cycles: self.not_finite.cycles,
             glitches: c.glitches,
             lost_stamp_cycles: c.lost_stamp_cycles,
-            wake_latency_min_ns: self.latency.min_ns() as i64,
-            wake_latency_max_ns: self.latency.max_ns() as i64,
-            wake_latency_mean_ns: self.latency_sum_ns as f64 / n,
-            compute_max_ns: self.compute.max_ns(),
-            compute_mean_ns: self.compute_sum_ns as f64 / n,
+            wake_latency_min_ns: t.latency.min_ns() as i64,
+            wake_latency_max_ns: t.latency.max_ns() as i64,
+            wake_latency_mean_ns: t.latency_sum_ns as f64 / n,
+            compute_max_ns: t.compute.max_ns(),
+            compute_mean_ns: t.compute_sum_ns as f64 / n,
             rate_hz: 1e9 / self.s.period_ns as f64,
             uptime_ns: self.timer.now_ns().saturating_sub(self.start_ns),
             controllers: u32::from(self.publisher.controller_attached()),
@@ -73,7 +74,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             raw_subscribers: self.publisher.raw_subscribers(),
             rt_obtained: u8::from(self.rt_flags == 0),
             _reserved: [0; 3],
-            wake_latency_histogram: self.wake_histogram,
+            wake_latency_histogram: t.wake_histogram,
+            ..Stats::ZERO
         }
     }
 
@@ -88,5 +90,34 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             &mut self.counters,
             Event::Stats(StatsSummary::from(&stats)),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::servo_loop::fake::test_loop;
+    use crate::servo_loop::LoopSettings;
+
+    #[test]
+    fn statistics_are_published_every_stats_every_cycles() {
+        let s = LoopSettings {
+            stats_every: 2,
+            ..LoopSettings::default()
+        };
+        let mut servo = test_loop(s, None);
+        for _ in 0..5 {
+            servo.run_cycle();
+        }
+        let published: Vec<_> = servo.publisher().stats().copied().collect();
+        assert_eq!(published.len(), 2);
+        assert_eq!((published[0].sequence, published[0].cycles), (0, 2));
+        assert_eq!((published[1].sequence, published[1].cycles), (1, 4));
+        let now = servo.stats();
+        assert_eq!(now.cycles, 5);
+        assert_eq!(now.rate_hz, 1000.0);
+        assert_eq!(now.controllers, 0);
+        // Virtual time: every wake-up is on time.
+        assert_eq!(now.wake_latency_max_ns, 0);
+        assert_eq!(now.overruns, 0);
     }
 }
