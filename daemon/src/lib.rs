@@ -143,6 +143,15 @@ const _: () = assert!(
     "the stamp depth differs between microgiant, estimator and shm-schema"
 );
 
+// The storage mode's two encodings: the device's mode register (microgiant) and the raw
+// snapshot's byte (shm-schema, which depends on no crate of ours) use the same numbers.
+const _: () = assert!(
+    shm_schema::TRIGGER_NORMAL as u16 == microgiant::MODE_NORMAL
+        && shm_schema::TRIGGER_SKIP as u16 == microgiant::MODE_SKIP
+        && shm_schema::TRIGGER_DELAY as u16 == microgiant::MODE_DELAY,
+    "the storage mode's wire encoding differs from the device's"
+);
+
 // shm-schema copies the estimator's flag bits (it depends on no crate of ours): the daemon
 // publishes the estimator's bits under shm-schema's names, so they must be equal.
 const _: () = {

@@ -66,9 +66,27 @@ pub enum RunError {
     /// The publisher could not be created.
     #[error("ipc")]
     Publisher(#[source] Box<dyn std::error::Error + Send + Sync>),
-    /// A thread could not be started, or a file written.
+    /// A thread could not be started, or `NOTIFY_SOCKET` opened.
+    #[error("{what}")]
+    Io {
+        /// What failed (`NOTIFY_SOCKET`, `loop thread`, ...).
+        what: &'static str,
+        /// Why.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The recording could not be started.
+    #[error("record.dir")]
+    Record(#[source] recording::RecordingError),
+    /// A state the start never reaches (a bug), named.
     #[error("{0}")]
-    Io(String),
+    Internal(&'static str),
+}
+
+impl RunError {
+    fn io(what: &'static str) -> impl FnOnce(std::io::Error) -> RunError {
+        move |source| RunError::Io { what, source }
+    }
 }
 
 /// What a run did.
@@ -129,11 +147,11 @@ where
     } = preflight(config)?;
     let is_virtual = device.is_virtual();
     let settings = LoopSettings::from_config(config);
-    let notifier = Notifier::from_env().map_err(|e| RunError::Io(format!("NOTIFY_SOCKET: {e}")))?;
+    let notifier = Notifier::from_env().map_err(RunError::io("NOTIFY_SOCKET"))?;
     let recorder = match &config.record.dir {
         Some(dir) => Some(
             Recorder::create(dir, config, config.device.backend != Backend::Vendor)
-                .map_err(|e| RunError::Io(format!("record.dir: {e}")))?,
+                .map_err(RunError::Record)?,
         ),
         None => None,
     };
@@ -195,9 +213,9 @@ where
                 let setup = pending
                     .0
                     .take()
-                    .ok_or_else(|| RunError::Io("housekeeping set-up already taken".into()))?;
+                    .ok_or(RunError::Internal("housekeeping set-up already taken"))?;
                 let housekeeping = Housekeeping::spawn(setup, rx, servo.progress())
-                    .map_err(|e| RunError::Io(format!("housekeeping thread: {e}")))?;
+                    .map_err(RunError::io("housekeeping thread"))?;
                 servo.run(stop);
                 let final_dac = servo.safe_stop();
                 let stats = servo.stats();
@@ -216,10 +234,10 @@ where
                     compute_ns,
                 })
             })
-            .map_err(|e| RunError::Io(format!("loop thread: {e}")))?;
+            .map_err(RunError::io("loop thread"))?;
         handle
             .join()
-            .unwrap_or_else(|_| Err(RunError::Io("the loop thread panicked".into())))
+            .unwrap_or_else(|_| Err(RunError::Internal("the loop thread panicked")))
     })
 }
 

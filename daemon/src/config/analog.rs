@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use microgiant::ADC_MAX;
+
 use super::Config;
 
 /// `[analog]`: an analog sin/cos encoder on the estimated channel, read by ADC inputs 1
@@ -58,7 +60,7 @@ impl AnalogSection {
             center: self.center,
             amplitude: self.amplitude,
             first_quadrant_count: self.first_quadrant_count,
-            adc_max: microgiant::ADC_MAX,
+            adc_max: ADC_MAX,
             min_radius: self.min_radius,
             stuck_samples: self.stuck_samples,
             max_radius_error: self.max_radius_error,
@@ -76,9 +78,12 @@ impl Config {
         if !a
             .center
             .iter()
-            .all(|c| c.is_finite() && (0.0..=4095.0).contains(c))
+            .all(|c| c.is_finite() && (0.0..=f64::from(ADC_MAX)).contains(c))
         {
-            return Err(("analog.center", "must lie in 0..=4095 (ADC codes)".into()));
+            return Err((
+                "analog.center",
+                format!("must lie in 0..={ADC_MAX} (ADC codes)"),
+            ));
         }
         if !a.amplitude.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(("analog.amplitude", "must be positive (ADC codes)".into()));
@@ -187,6 +192,13 @@ mod tests {
         let c = a.interpolator_config();
         assert_eq!(c.center, [2000.0, 2100.0]);
         assert_eq!(c.first_quadrant_count, 2);
-        assert_eq!(c.adc_max, microgiant::ADC_MAX);
+        assert_eq!(c.adc_max, ADC_MAX);
+    }
+
+    /// The estimator depends on no crate of ours, so its default ADC limit is a copy of the
+    /// device's: check the copy.
+    #[test]
+    fn the_estimators_default_adc_limit_is_the_devices() {
+        assert_eq!(estimator::AnalogConfig::default().adc_max, ADC_MAX);
     }
 }
