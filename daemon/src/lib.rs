@@ -192,17 +192,15 @@ pub use analog::{load_analog, load_table, AnalogSetupError};
 pub use config::{AnalogSection, Backend, Config, ConfigError};
 pub use device::{
     BoxedPlant, ChannelRegisters, ChannelSetup, ChannelSnapshot, Device, DeviceError, RegisterBus,
-    RegisterDevice, RegisterMap, SimBus, SimDevice, Snapshot, VendorBus, VendorDevice,
-    VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime,
+    RegisterDevice, RegisterMap, SimBus, SimDevice, SimRecipe, Snapshot, VendorBus, VendorDevice,
+    VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime, MAX_TAP_CAPACITY,
 };
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;
 pub use housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
-pub use preflight::{
-    check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES, MAX_TAP_CAPACITY,
-};
+pub use preflight::{check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES};
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
 pub use recorder::{RecordStatus, Recorder};
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};

@@ -8,10 +8,9 @@
 use std::path::Path;
 
 use estimator::{AnalogInterpolator, TimeStampEstimator};
-use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
 
 use crate::config::{Backend, Config};
-use crate::device::{Device, RegisterMap, SimDevice, VendorBus, VendorDevice, VirtualDevice};
+use crate::device::{Device, RegisterMap, SimRecipe, VendorBus, VendorDevice};
 use crate::excerpt::shorten;
 use crate::model::LiveModel;
 use crate::runner::RunError;
@@ -21,17 +20,6 @@ use stampd_ipc::IpcSetupError;
 /// Largest input file the daemon reads (configuration, scenario, device settings, model,
 /// calibration table), bytes: each is a few KiB; anything near this is not one of them.
 pub const MAX_INPUT_BYTES: u64 = 4 << 20;
-/// Largest stored-transition tap of a simulated device (`tap_capacity` in
-/// `device.sim_device`), transitions. The daemon never reads the tap; it exists for
-/// `hw-sim record`, and each entry costs 24 bytes.
-pub const MAX_TAP_CAPACITY: usize = 1 << 20;
-/// Most encoder transitions a simulated world may generate in one servo cycle: the
-/// simulator's work per cycle grows with them (each is a root solve, then a stamp), and its
-/// transition queue holds 4096 before it would grow.
-pub const MAX_EDGES_PER_CYCLE: f64 = 1024.0;
-/// How long the daemon's bound of a simulated world's speed holds, s: a ramp, or a motor
-/// without friction, keeps speeding up; an hour covers any bench run.
-pub const WORLD_HORIZON_S: f64 = 3600.0;
 
 /// What the start needs, checked: the model, the analog interpolator and the device, not
 /// yet opened.
@@ -58,10 +46,8 @@ impl std::fmt::Debug for Prepared {
 pub enum DeviceRecipe {
     /// hw-sim in the process: the device built from its settings, and its world.
     Simulated {
-        /// The simulated MicroGiant.
-        device: Box<MicroGiant>,
-        /// The world it measures.
-        plant: Box<dyn Plant + Send>,
+        /// The simulated MicroGiant and its world.
+        sim: SimRecipe,
         /// On the virtual clock (`virtual`) or in real time (`sim`).
         virtual_clock: bool,
     },
@@ -91,14 +77,7 @@ impl DeviceRecipe {
     /// Opens the device: the vendor's open call, or the simulator's clock starts now.
     pub fn open(self) -> Result<Box<dyn Device>, RunError> {
         Ok(match self {
-            DeviceRecipe::Simulated {
-                device,
-                plant,
-                virtual_clock: true,
-            } => Box::new(VirtualDevice::virtual_clock(*device, plant)),
-            DeviceRecipe::Simulated { device, plant, .. } => {
-                Box::new(SimDevice::sim(*device, plant))
-            }
+            DeviceRecipe::Simulated { sim, virtual_clock } => sim.open(virtual_clock),
             DeviceRecipe::Vendor {
                 mut bus, open, map, ..
             } => {
@@ -145,7 +124,7 @@ pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
     )?))
 }
 
-fn invalid(key: &'static str, reason: String) -> RunError {
+pub(crate) fn invalid(key: &'static str, reason: String) -> RunError {
     RunError::Check { key, reason }
 }
 
@@ -279,121 +258,8 @@ fn prepare_device(config: &Config) -> Result<DeviceRecipe, RunError> {
             map: d.vendor.registers,
         });
     }
-    let (plant, device_config) = plant_and_device(config)?;
-    if device_config.tap_capacity > MAX_TAP_CAPACITY {
-        return Err(invalid(
-            "device.sim_device",
-            format!(
-                "tap_capacity: {} is more than {MAX_TAP_CAPACITY} transitions",
-                device_config.tap_capacity
-            ),
-        ));
-    }
-    check_sim_clock(&device_config)?;
-    let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
     Ok(DeviceRecipe::Simulated {
-        device: Box::new(device),
-        plant,
+        sim: SimRecipe::prepare(config)?,
         virtual_clock: d.backend == Backend::Virtual,
     })
-}
-
-/// Largest simulated clock error, ppm: a crystal is within ±100; the simulator's tick
-/// arithmetic overflows far beyond (found by `tests/config_fuzz.rs` at 1e300 ppm).
-pub const MAX_SIM_DRIFT_PPM: f64 = 1e4;
-
-/// The simulated stamp clock is plausible (hw-sim checks only that it is positive).
-fn check_sim_clock(d: &DeviceConfig) -> Result<(), RunError> {
-    let range = crate::config::CLOCK_HZ_RANGE;
-    if !(d.clock_hz.is_finite() && range.contains(&d.clock_hz)) {
-        return Err(invalid(
-            "device.sim_device",
-            format!(
-                "clock_hz: {:e} Hz is not a plausible stamp clock ({:e} to {:e} Hz)",
-                d.clock_hz,
-                range.start(),
-                range.end()
-            ),
-        ));
-    }
-    if !(d.drift_ppm.is_finite() && d.drift_ppm.abs() <= MAX_SIM_DRIFT_PPM) {
-        return Err(invalid(
-            "device.sim_device",
-            format!(
-                "drift_ppm: {:e} is beyond ±{MAX_SIM_DRIFT_PPM:e} ppm",
-                d.drift_ppm
-            ),
-        ));
-    }
-    Ok(())
-}
-
-fn sim_device_error(config: &Config, e: impl std::fmt::Display) -> RunError {
-    match &config.device.sim_device {
-        Some(path) => RunError::SimDevice(format!("device.sim_device {}: {e}", path.display())),
-        None => match &config.device.scenario {
-            Some(path) => RunError::Scenario {
-                path: path.clone(),
-                message: shorten(&e.to_string()),
-            },
-            None => RunError::SimDevice(e.to_string()),
-        },
-    }
-}
-
-/// The scenario's world generates a bounded number of transitions per servo cycle (within
-/// [`WORLD_HORIZON_S`]): an absurd speed would make the first cycle never end.
-fn check_edge_rate(config: &Config, scenario: &Scenario) -> Result<(), String> {
-    let Some(rate) = hw_sim::max_edge_rate(&scenario.plant, &scenario.encoders, WORLD_HORIZON_S)
-    else {
-        return Err("plant: its speed bound is not finite".into());
-    };
-    let per_cycle = rate.per_second / config.servo.rate_hz;
-    if rate.per_second <= hw_sim::MAX_EDGE_RATE_HZ && per_cycle <= MAX_EDGES_PER_CYCLE {
-        return Ok(());
-    }
-    Err(format!(
-        "`{}`: {:.3e} transitions/s on {} within {WORLD_HORIZON_S} s, {:.0} per cycle at \
-         {} Hz; at most {MAX_EDGES_PER_CYCLE} per cycle",
-        rate.key, rate.per_second, rate.channel, per_cycle, config.servo.rate_hz
-    ))
-}
-
-fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
-    let d = &config.device;
-    let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
-        Some(path) => {
-            let bad = |message: String| RunError::Scenario {
-                path: path.clone(),
-                message: shorten(&message),
-            };
-            check_file("device.scenario", path)?;
-            let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
-            let world = scenario.world().map_err(|e| bad(e.to_string()))?;
-            check_edge_rate(config, &scenario).map_err(bad)?;
-            let device = scenario
-                .device
-                .to_device_config(0)
-                .map_err(|(key, why)| bad(format!("{key}: {why}")))?;
-            (Box::new(world), device)
-        }
-        None => {
-            let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0])
-                .map_err(|e| RunError::SimDevice(e.to_string()))?;
-            (Box::new(plant), DeviceConfig::default())
-        }
-    };
-    if let Some(path) = &d.sim_device {
-        check_file("device.sim_device", path)?;
-        let bad = |e: String| {
-            RunError::SimDevice(format!(
-                "device.sim_device {}: {}",
-                path.display(),
-                shorten(&e)
-            ))
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        device = toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
-    }
-    Ok((plant, device))
 }

@@ -8,6 +8,7 @@ mod error;
 mod register_device;
 mod register_map;
 mod sim;
+mod sim_setup;
 mod snapshot;
 mod vendor;
 
@@ -15,6 +16,7 @@ pub use error::DeviceError;
 pub use register_device::{RegisterBus, RegisterDevice};
 pub use register_map::{ChannelRegisters, RegisterMap};
 pub use sim::{BoxedPlant, SimBus, SimDevice, VirtualDevice, VirtualTime};
+pub use sim_setup::{SimRecipe, MAX_TAP_CAPACITY};
 pub use snapshot::{ChannelSetup, ChannelSnapshot, Snapshot};
 pub use vendor::{VendorBus, VendorDevice, VendorLoadError, VendorSymbols};
 
