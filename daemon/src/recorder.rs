@@ -12,7 +12,7 @@ use stampd_recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorde
 
 use crate::config::Config;
 use crate::events::CycleRecord;
-use crate::samples::Stats;
+use shm_schema::Stats;
 
 /// The recorder's figures as the loop's statistics publish them (`Stats::record_*`): written
 /// by the housekeeping thread after each cycle it records, read by the loop when it publishes

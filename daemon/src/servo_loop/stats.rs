@@ -74,6 +74,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             rt_obtained: u8::from(self.rt_flags == 0),
             _reserved: [0; 3],
             wake_latency_histogram: self.wake_histogram,
+            ..Stats::ZERO
         }
     }
 
