@@ -171,7 +171,7 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         .map_err(|e| in_file(cli.config.as_deref(), e))?;
     let dac = summary
         .final_dac
-        .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
+        .context("could not set the DAC to 0 V at exit")?;
     println!(
         "stampd: stopped after {} cycles ({} overruns, {} device errors); DAC at {:.3} V",
         summary.counters.cycles, summary.counters.overruns, summary.counters.device_errors, dac
