@@ -346,3 +346,55 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
         assert!((moved.velocity - base.velocity - 2e-5 * 4e5).abs() < 1e-9);
     }
 }
+
+#[test]
+fn the_history_reports_its_mode_and_contents_and_accepts_equal_time_stamps() {
+    let mut h: StampHistory<4> = StampHistory::new(TriggerMode::Skip(2));
+    assert_eq!(h.mode(), TriggerMode::Skip(2));
+    assert!(h.is_empty());
+    // The first transition only primes the history: no direction is known yet.
+    let first = h.push(Transition { t: 100, count: 0 }).unwrap();
+    assert!(first.primed_only, "{first:?}");
+    assert!(h.is_empty());
+    let second = h.push(Transition { t: 200, count: 3 }).unwrap();
+    assert!(!second.primed_only, "{second:?}");
+    assert!(!h.is_empty());
+    assert_eq!(h.len(), 1);
+    // Two transitions latched in the same tick (a fast shaft, a coarse clock) are in time
+    // order: both kept, the newest first.
+    h.push(Transition { t: 200, count: 6 }).unwrap();
+    assert_eq!(h.len(), 2);
+    assert_eq!(
+        (h.newest(0).unwrap().t, h.newest(0).unwrap().count),
+        (200, 6)
+    );
+    assert!(h.push(Transition { t: 199, count: 9 }).is_err());
+    h.clear();
+    assert_eq!(h.mode(), TriggerMode::Skip(2));
+    assert!(h.is_empty());
+}
+
+#[test]
+fn a_fit_needs_more_stamps_than_it_has_coefficients_and_one_stamp_fits_a_constant() {
+    let stamps: Vec<Stamp> = (0..4u64)
+        .map(|k| Stamp {
+            t: LATE - 1000 * k - k * k * 13,
+            count: 10 - k as i64,
+            direction: Direction::Up,
+            guessed: false,
+            offset: 0.0,
+        })
+        .collect();
+    for order in 1..=3u8 {
+        let n = usize::from(order);
+        assert!(
+            PolyFit::fit(&stamps[..n], order).is_none(),
+            "order {order} through {n} stamps"
+        );
+        assert!(PolyFit::fit(&stamps[..n + 1], order).is_some());
+    }
+    // A single stamp (no time span): the constant through it.
+    let fit = PolyFit::fit(&stamps[..1], 0).unwrap();
+    let at = fit.eval(LATE + 500);
+    assert_eq!((at.x, at.dx), (stamps[0].position(), 0.0));
+}
