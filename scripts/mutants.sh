@@ -5,7 +5,8 @@
 #   scripts/mutants.sh [recording|daemon|estimator|adaptive|all] [extra cargo-mutants args]
 #
 # Needs cargo-mutants 27.1.0 (`cargo install --locked cargo-mutants --version 27.1.0`).
-# Each target mutates a copy of the tree (never in place), one mutant at a time (`--jobs 1`,
+# Edit this file by replacing it (write a copy, then mv): bash reads a running script as it
+# goes. Each target mutates a copy of the tree (never in place), one mutant at a time (`--jobs 1`,
 # at nice 10: the machine is shared), and runs only the tests that judge that code (no
 # doctests, no benches). It builds in target/mutants-build/TARGET (kept between runs, so only the
 # first run compiles the dependencies) and writes cargo-mutants' own output to
@@ -25,9 +26,6 @@ fi
 root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 out_root="$root/target/mutants"
-# No debug info: linking the test binaries dominates each mutant's time.
-export CARGO_PROFILE_DEV_DEBUG=0
-export CARGO_PROFILE_TEST_DEBUG=0
 
 common=(--jobs 1 --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
 
@@ -38,10 +36,38 @@ run() {
     # One build directory per target, kept between runs: the scratch copies of the tree
     # build there, and two targets may run at once without waiting on each other's lock.
     export CARGO_TARGET_DIR="$root/target/mutants-build/$name"
+    # Seeded once from the worktree's own build by hard links (no disk, no copy): the
+    # dependencies are then already built; only our crates build from the scratch copy.
+    if [[ ! -d "$CARGO_TARGET_DIR/debug" && -d "$root/target/debug/deps" ]]; then
+        mkdir -p "$CARGO_TARGET_DIR/debug"
+        cp -al "$root/target/debug/deps" "$root/target/debug/build" "$root/target/debug/.fingerprint" \
+            "$CARGO_TARGET_DIR/debug/"
+    fi
     echo "== $name: cargo mutants $*" >&2
     # cargo-mutants exits non-zero when a mutant is missed; the summary reports it.
     nice -n 10 cargo mutants "${common[@]}" --output "$out_root/$name" "$@" || true
     summarize "$out_root/$name"
+}
+
+# The daemon's command path as a diff that "adds" it, for cargo-mutants --in-diff: the whole
+# watchdog, and the servo loop's functions that take, wait for, judge and limit a command.
+command_path_diff() {
+    diff -u --label a/daemon/src/command_watchdog.rs --label b/daemon/src/command_watchdog.rs \
+        /dev/null daemon/src/command_watchdog.rs || true
+    local f
+    for f in daemon/src/servo_loop*.rs daemon/src/servo_loop/*.rs; do
+        [[ -f "$f" ]] || continue
+        local ranges
+        ranges="$(awk '
+            /^    (pub(\([a-z]+\))? )?fn (command|limit|answer_same_cycle|await_answer)[<(]/ { s = NR }
+            s && /^    }$/ { print s "," NR; s = 0 }
+        ' "$f")"
+        [[ -n "$ranges" ]] || continue
+        local script=""
+        local r
+        for r in $ranges; do script+="${r}d;"; done
+        diff -u --label "a/$f" --label "b/$f" <(sed "$script" "$f") "$f" || true
+    done
 }
 
 # The per-file table from outcomes.json.
@@ -60,8 +86,9 @@ summarize() {
     ' "$dir/mutants.out/outcomes.json" | column -t | tee "$dir/summary.md"
 }
 
-estimator_tests=(--lib --test core_checks --test fit_behaviour --test guard_guarantee
-    --test smooth_trajectories --test thesis_case_a --test wraps)
+# The estimator's behaviour tests: its unit tests and the integration suite without the
+# allocation counters (they take most of the crate's test time and judge no value).
+estimator_tests=(--lib --test suite -- --skip no_allocation)
 
 target="${1:-all}"
 shift || true
@@ -72,15 +99,14 @@ recording | all)
     ;;&
 daemon | all)
     # The command watchdog and the servo loop's command path (wherever it lives), judged
-    # by the watchdog's unit tests and the control-path tests on the virtual clock.
-    run daemon -p daemon -f 'daemon/src/**/*.rs' \
-        -F 'command_watchdog\.rs|ServoLoop<.*>::(command|limit|answer_same_cycle|await_answer)( |$)' \
-        "$@" -- --lib --test command_path
+    # by the watchdog's unit tests and the control-path tests on the virtual clock. Chosen
+    # by a diff, not by -F: cargo-mutants 27.1 applies -F/-E to no "delete field" mutant.
+    command_path_diff >"$out_root/command-path.diff"
+    run daemon -p daemon --in-diff "$out_root/command-path.diff" \
+        "$@" -- --lib --test suite -- command_watchdog command_path
     ;;&
 estimator | all)
-    # The estimator core: stamp history, fit, cell guard, the estimator. Judged by the
-    # behaviour tests (not the allocation counters, which take most of the crate's test
-    # time and judge no value).
+    # The estimator core: stamp history, fit, cell guard, the estimator.
     run estimator -p estimator \
         -f estimator/src/cell_guard.rs -f estimator/src/poly_fit.rs \
         -f estimator/src/history.rs -f estimator/src/time_stamp_estimator.rs \
