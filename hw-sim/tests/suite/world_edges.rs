@@ -138,8 +138,8 @@ fn beyond_the_counters_rate_transitions_are_lost_and_the_count_jumps() {
     );
     assert_eq!(world.counts()[0], last.count);
     assert!(edges.windows(2).all(|w| w[0].time_s <= w[1].time_s));
-    // Up to the counter's rate nothing is lost (the test above runs at half of it).
-    assert!(hw_sim::MAX_EDGE_RATE_HZ >= 2e7);
+    // Up to the counter's rate nothing is lost: the test above runs at half of it.
+    const { assert!(hw_sim::MAX_EDGE_RATE_HZ >= 2e7) };
 }
 
 /// A step shorter than two stamp-clock ticks is refused: the steps per cycle stay bounded.
