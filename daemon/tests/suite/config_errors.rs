@@ -368,7 +368,8 @@ fn a_world_too_fast_for_a_cycle_is_refused_by_check_and_start_alike() {
         ),
         (
             "step-1e-12",
-            "[plant]\nkind = \"profile\"\nstep = 1e-12\n[plant.profile]\nvelocity = 1.0\n".to_string(),
+            "[plant]\nkind = \"profile\"\nstep = 1e-12\n[plant.profile]\nvelocity = 1.0\n"
+                .to_string(),
             "plant.step",
         ),
         (
