@@ -74,6 +74,11 @@ pub struct Candidate {
     /// amplitude beyond the cell, a gap larger than the motion): what they would mean.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub implausible: Option<String>,
+    /// Present when the recording's excitation cannot tell this effect from another
+    /// variant of the same effect (play following the torque or the motion under a command
+    /// that reverses both together): why, and which motion would.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub indistinguishable: Option<String>,
 }
 
 /// The diagnosis; its JSON is `stamp-lab diagnose --json`.
@@ -503,6 +508,9 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
         c.implausible = implausible(data, c.effect, &c.params);
     }
+    if let Some(first) = candidates.first_mut() {
+        first.indistinguishable = play_twin(data, first, &singles);
+    }
     let proposed: Vec<Effect> = candidates
         .iter()
         .map(|c| c.effect)
@@ -607,6 +615,9 @@ fn verdict(
         s += &format!(
             " Ambiguous without a reference encoder: it can equally be {a}; only trusting the plant model tells them apart."
         );
+    }
+    if let Some(why) = &first.indistinguishable {
+        s += &format!(" {why}");
     }
     let all_implausible = candidates.iter().all(|c| c.implausible.is_some());
     if !above && !all_implausible {
@@ -727,6 +738,35 @@ fn simplest_best(r: &Ranker<'_>, singles: &[Score]) -> Option<Score> {
         .cloned()
 }
 
+/// The two variants of play lie this close when the excitation cannot tell them apart.
+const TWIN: f64 = OCCAM;
+
+/// When `first` is play and the other variant of play explains within [`TWIN`] of it: the
+/// sentence saying that this recording cannot tell them apart, and which motion would.
+fn play_twin(data: &Data, first: &Candidate, singles: &[Score]) -> Option<String> {
+    let other = match first.effect {
+        Effect::Backlash => Effect::Hysteresis,
+        Effect::Hysteresis => Effect::Backlash,
+        _ => return None,
+    };
+    let twin = solo(singles, other);
+    if twin < first.explained - TWIN {
+        return None;
+    }
+    let d = &data.edges;
+    let agree = (0..d.len())
+        .filter(|i| d.side[*i] == d.motion_side[*i])
+        .count() as f64
+        / d.len().max(1) as f64;
+    Some(format!(
+        "This excitation cannot tell play whose contact follows the torque (backlash) from play whose side follows the motion (hysteresis): {other} explains {:.1} %, within {:.0} % of {}, because the torque and the motion change sign together (their sides agree on {:.1} % of the transitions: a zero-mean sine command on a friction-held load reverses both at once). A motion that reverses at other times than the torque tells them apart: a command with an offset, or a load whose inertia carries it on after the torque reverses.",
+        100.0 * twin,
+        100.0 * TWIN,
+        first.effect,
+        100.0 * agree
+    ))
+}
+
 /// Parameters an effect adds.
 fn parameters(e: Effect, cpr: u32, has_command: bool) -> usize {
     match e {
@@ -749,6 +789,7 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         cause: e.cause().to_string(),
         ambiguous_with: None,
         implausible: None,
+        indistinguishable: None,
     }
 }
 
@@ -793,6 +834,7 @@ fn clock_candidate(
         cause: Effect::ClockDrift.cause().to_string(),
         ambiguous_with: None,
         implausible: None,
+        indistinguishable: None,
     };
     // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
     if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
@@ -825,6 +867,9 @@ impl Diagnosis {
             );
             if let Some(why) = &c.implausible {
                 s += &format!("   IMPLAUSIBLE: {why}\n");
+            }
+            if let Some(why) = &c.indistinguishable {
+                s += &format!("   INDISTINGUISHABLE: {why}\n");
             }
             if let Some(a) = &c.ambiguous_with {
                 s += &format!(

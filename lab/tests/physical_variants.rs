@@ -208,6 +208,11 @@ fn play_that_follows_the_motion_is_hysteresis_and_play_that_follows_the_torque_i
         "hysteresis",
     ));
     assert_eq!(first(&h), "hysteresis", "{}", h.diagnosis.text());
+    assert!(
+        h.diagnosis.candidates[0].indistinguishable.is_none(),
+        "{}",
+        h.diagnosis.text()
+    );
     within(h.model.hysteresis.unwrap().gap, gap, "hysteresis gap");
     to_the_floor(&h, 2.0);
     replay_falls(&h, 3.0, false);
@@ -359,4 +364,42 @@ fn a_ratio_not_as_declared_is_scale_and_a_slow_trend_in_time_is_drift() {
         "{}",
         d.diagnosis.text()
     );
+}
+
+/// A zero-mean sine command (torque and, on a friction-held load, motion reverse together).
+const SINE: &str = r#"
+[command]
+kind = "sine"
+amplitude = 0.05
+frequency = 2.0
+"#;
+
+/// Under a zero-mean sine command a friction-held load reverses with the torque: play that
+/// follows the torque and play that follows the motion are the same column, and the verdict
+/// says so; an inertia-dominated load reverses a quarter period later, and the same command
+/// tells them apart.
+#[test]
+fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let gap = 0.05 * COUNTS_PER_RAD;
+    let (_, data) = lab::open(&record(FRICTION_PLAY, SINE, tmp.path(), "friction")).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    let c = &d.candidates[0];
+    assert!(
+        [Effect::Backlash, Effect::Hysteresis].contains(&c.effect),
+        "{}",
+        d.text()
+    );
+    let gap_of = |p: &serde_json::Value| p["gap"].as_f64().unwrap();
+    within(gap_of(&c.params), gap, "gap");
+    let why = c.indistinguishable.as_deref().unwrap_or_default();
+    assert!(why.contains("cannot tell"), "{}", d.text());
+    assert!(why.contains("a command with an offset"), "{why}");
+    assert!(d.verdict.contains(why), "{}", d.verdict);
+
+    let (_, data) = lab::open(&record(INERTIA_PLAY, SINE, tmp.path(), "inertia")).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    assert_eq!(d.candidates[0].effect, Effect::Backlash, "{}", d.text());
+    assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
+    assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
