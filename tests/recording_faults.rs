@@ -31,6 +31,8 @@ struct Run {
     published: Vec<(u64, bool)>,
     /// What the recorder reported when it ended.
     counts: stampd_recorder::RecorderCounts,
+    /// The loop's statistics after the last cycle was recorded.
+    stats: daemon::Stats,
 }
 
 fn config(dir: &Path) -> Config {
@@ -62,9 +64,10 @@ fn run(fault: Option<(Fault, f64)>) -> Run {
     let dev = device(constant(2000.0), faults);
     let publisher = MemoryPublisher::new(CYCLES + 16).with_responder(responder(|_| Some(1.0)));
     let (tx, rx) = crossbeam_channel::bounded(64);
-    let mut servo =
-        virtual_loop(LoopSettings::from_config(&config), dev, publisher).with_events(tx);
     let mut recorder = Recorder::create(&dir, &config, true).unwrap();
+    let mut servo = virtual_loop(LoopSettings::from_config(&config), dev, publisher)
+        .with_events(tx)
+        .with_record_status(recorder.status());
     let mut published = Vec::new();
     for _ in 0..CYCLES {
         let out = servo.run_cycle();
@@ -75,6 +78,7 @@ fn run(fault: Option<(Fault, f64)>) -> Run {
             }
         }
     }
+    let stats = servo.stats();
     let counts = recorder.finish().unwrap();
     Run {
         _tmp: tmp,
@@ -82,6 +86,7 @@ fn run(fault: Option<(Fault, f64)>) -> Run {
         config,
         published,
         counts,
+        stats,
     }
 }
 
@@ -90,6 +95,23 @@ fn run(fault: Option<(Fault, f64)>) -> Run {
 fn check(run: &Run, fault_end_s: f64, tolerance: f64) -> Recording {
     let rec = Recording::read(&run.dir).unwrap();
     assert_eq!(run.counts.cycles, rec.cycles.len() as u64);
+    // The statistics service says what the recorder wrote, lost and refused.
+    let s = &run.stats;
+    assert_eq!(s.record_state, shm_schema::RECORD_ACTIVE);
+    assert_eq!(
+        [
+            s.record_cycles,
+            s.record_lost_cycles,
+            s.record_lost_transition_cycles,
+            s.record_refused_rows
+        ],
+        [
+            run.counts.cycles,
+            run.counts.lost_cycles,
+            run.counts.lost_transition_cycles,
+            run.counts.refused()
+        ]
+    );
     assert_eq!(run.counts.edges, rec.edges.len() as u64);
     // One directory, nothing beside it but the truth.
     let parent: Vec<_> = std::fs::read_dir(run.dir.parent().unwrap())

@@ -137,6 +137,7 @@ where
         ),
         None => None,
     };
+    let record_status = recorder.as_ref().map(Recorder::status);
     let setup = HousekeepingSetup {
         notifier,
         watchdog: sd_notify::watchdog_interval(),
@@ -181,6 +182,9 @@ where
                 let mut servo = ServoLoop::new(settings, device, publisher, timer)?
                     .with_events(tx)
                     .with_realtime(report.fifo && (report.memory_locked || !rt.lock_memory));
+                if let Some(status) = record_status {
+                    servo = servo.with_record_status(status);
+                }
                 if let Some(model) = model {
                     tracing::info!("model {}: {}", model.path().display(), model.describe());
                     servo = servo.with_model(model)?;

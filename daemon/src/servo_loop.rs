@@ -23,6 +23,7 @@ use crate::histogram::LatencyHistogram;
 use crate::model::estimator_operating;
 use crate::model::LiveModel;
 use crate::publisher::Publisher;
+use crate::recorder::RecordStatus;
 use crate::samples::{
     latency_bucket, Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality,
     Stats, COMMAND_ENABLE, COMMAND_ZERO, DAEMON_FLAGS_MASK, FLAG_DEADLINE_MISSED,
@@ -251,6 +252,8 @@ pub struct ServoLoop<D, P, T> {
     wake_histogram: [u64; LATENCY_BUCKETS],
     /// Simulated backends, with file output: the true positions read right at the freeze.
     freeze_truth: Option<[f64; 2]>,
+    /// The daemon's recorder's figures, for the statistics (`None`: no `[record]`).
+    record: Option<Arc<RecordStatus>>,
 }
 
 impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
@@ -331,7 +334,15 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             compute_sum_ns: 0,
             wake_histogram: [0; LATENCY_BUCKETS],
             freeze_truth: None,
+            record: None,
         })
+    }
+
+    /// Publishes the figures of the daemon's recorder (written off the loop) in the
+    /// statistics.
+    pub fn with_record_status(mut self, status: Arc<RecordStatus>) -> Self {
+        self.record = Some(status);
+        self
     }
 
     /// Sends events to the housekeeping thread through `tx` (bounded; full means dropped
@@ -1079,7 +1090,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     pub fn stats(&self) -> Stats {
         let c = &self.counters;
         let n = c.cycles.max(1) as f64;
-        Stats {
+        let mut stats = Stats {
             sequence: self.stats_sequence,
             cycles: c.cycles,
             overruns: c.overruns,
@@ -1113,7 +1124,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             _reserved: [0; 3],
             wake_latency_histogram: self.wake_histogram,
             ..Stats::ZERO
+        };
+        if let Some(r) = &self.record {
+            r.fill(&mut stats);
         }
+        stats
     }
 
     fn publish_stats(&mut self) {

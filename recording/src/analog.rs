@@ -145,6 +145,13 @@ impl AnalogTruthWriter {
     pub fn finish(mut self) -> Result<(), RecordingError> {
         self.file.sync()
     }
+
+    /// Removes the file: for a recording that failed, so that no half-made truth is left.
+    pub fn discard(self) -> Result<(), RecordingError> {
+        let path = self.file.path().to_path_buf();
+        drop(self);
+        std::fs::remove_file(&path).map_err(|e| RecordingError::io(&path, "remove", e))
+    }
 }
 
 /// Reads `rec_dir/analog.csv` strictly; `None` when the recording has no such file.

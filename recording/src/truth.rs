@@ -64,9 +64,20 @@ impl TruthWriter {
         if let Some(parent) = paths.cycles.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
         }
+        let cycles = LineFile::create(paths.cycles, &["cycle", "t", "x_true", "x2_true"])?;
+        // The second file refused (it exists, say): the first is removed, nothing is left.
+        let edges = match LineFile::create(paths.edges, &["t", "ch", "count", "x_true"]) {
+            Ok(f) => f,
+            Err(e) => {
+                let first = cycles.path().to_path_buf();
+                drop(cycles);
+                let _ = std::fs::remove_file(first);
+                return Err(e);
+            }
+        };
         Ok(Self {
-            cycles: LineFile::create(paths.cycles, &["cycle", "t", "x_true", "x2_true"])?,
-            edges: LineFile::create(paths.edges, &["t", "ch", "count", "x_true"])?,
+            cycles,
+            edges,
             cycle_order: CycleOrder::default(),
             edge_order: TimeOrder::default(),
         })

@@ -42,6 +42,12 @@ impl AnalogFiles {
             .write(&AnalogTruthSample::new(r.cycle, r.t, r.line_true))
     }
 
+    /// Removes the truth file (`analog.csv` goes with the recording directory).
+    pub(crate) fn discard(self) -> Result<(), RecordingError> {
+        drop(self.samples);
+        self.truth.discard()
+    }
+
     /// Flushes and syncs both files.
     pub(crate) fn finish(self) -> Result<(), RecordingError> {
         self.samples.finish()?;

@@ -66,7 +66,9 @@ pub enum RecordError {
 }
 
 /// Runs `scenario` and writes the recording to `out` (which must not hold one yet) and
-/// its truth beside it (`OUT.truth.csv`, `OUT.truth-edges.csv`). With an analog channel
+/// its truth beside it (`OUT.truth.csv`, `OUT.truth-edges.csv`). On any error nothing it
+/// created is left (a half-made recording would read as a whole one, and would make the
+/// retry fail); files that were there before are not touched. With an analog channel
 /// (`encoders.ch1.analog`) the ADC samples of every freeze go to `OUT/analog.csv` and their
 /// truth to `OUT.truth-analog.csv` (see `recording/FORMAT.md`). `progress` is called after
 /// every cycle with (cycles done, cycles in total).
@@ -91,26 +93,16 @@ pub fn record(
         u: scenario.command.is_some(),
         ..CycleColumns::NONE
     };
-    let rec = RecordingWriter::create(out, &meta, columns)?;
-    let analog = match scenario.encoders.ch1.analog {
-        Some(_) => Some(AnalogFiles::create(out)?),
-        None => None,
+    let mut files = Files::create(out, &meta, columns, scenario.encoders.ch1.analog.is_some())?;
+    let cycles = match run(scenario, &mut files, progress) {
+        Ok(c) => c,
+        Err(e) => {
+            files.discard();
+            return Err(e);
+        }
     };
-    let mut files = Files {
-        rec,
-        truth: TruthWriter::create(out)?,
-        analog,
-        has_ch2: meta.ch2.is_some(),
-        has_u: columns.u,
-        edges: [0; 2],
-    };
-    let cycles = run(scenario, &mut files, progress)?;
     let edges = files.edges;
-    files.rec.finish()?;
-    files.truth.finish()?;
-    if let Some(a) = files.analog {
-        a.finish()?;
-    }
+    files.finish()?;
     Ok(RecordSummary {
         dir: out.to_path_buf(),
         cycles,
@@ -156,6 +148,76 @@ struct Files {
     has_ch2: bool,
     has_u: bool,
     edges: [u64; 2],
+}
+
+impl Files {
+    /// Creates the recording, its truth and (with `analog`) the analog files; on failure
+    /// removes what it had created.
+    fn create(
+        out: &Path,
+        meta: &Meta,
+        columns: CycleColumns,
+        analog: bool,
+    ) -> Result<Self, RecordError> {
+        let rec = RecordingWriter::create(out, meta, columns)?;
+        let truth = match TruthWriter::create(out) {
+            Ok(t) => t,
+            Err(e) => {
+                let _ = rec.discard();
+                return Err(e.into());
+            }
+        };
+        let analog = match analog.then(|| AnalogFiles::create(out)).transpose() {
+            Ok(a) => a,
+            Err(e) => {
+                let _ = truth.discard();
+                let _ = rec.discard();
+                return Err(e.into());
+            }
+        };
+        Ok(Files {
+            rec,
+            truth,
+            analog,
+            has_ch2: meta.ch2.is_some(),
+            has_u: columns.u,
+            edges: [0; 2],
+        })
+    }
+
+    /// Flushes and syncs everything; a failure removes it all.
+    fn finish(self) -> Result<(), RecordError> {
+        let dir = self.rec.dir().to_path_buf();
+        let truth = recording::truth_paths(&dir);
+        let analog_truth = self
+            .analog
+            .is_some()
+            .then(|| recording::truth_analog_path(&dir));
+        let result = self
+            .rec
+            .finish()
+            .and_then(|()| self.truth.finish())
+            .and_then(|()| self.analog.map_or(Ok(()), AnalogFiles::finish));
+        if result.is_err() {
+            let _ = std::fs::remove_dir_all(&dir);
+            for p in [Some(truth.cycles), Some(truth.edges), analog_truth]
+                .into_iter()
+                .flatten()
+            {
+                let _ = std::fs::remove_file(p);
+            }
+        }
+        Ok(result?)
+    }
+
+    /// Removes everything (a run that failed).
+    fn discard(self) {
+        if let Some(a) = self.analog {
+            let _ = a.discard();
+        }
+        let _ = self.truth.discard();
+        let _ = self.rec.discard();
+    }
 }
 
 impl Output for Files {

@@ -70,6 +70,40 @@ fn record_writes_a_readable_recording_with_the_overrides_applied() {
 }
 
 #[test]
+fn a_truth_file_that_cannot_be_written_leaves_nothing_behind() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = write(tmp.path(), "good.toml", GOOD);
+    let out = tmp.path().join("rec");
+    // Someone else's file where the edge truth would go: refused, and neither the recording
+    // directory nor the cycle truth created before it is left (the retry would fail on them).
+    let edges = recording::truth_paths(&out).edges;
+    std::fs::write(&edges, "not ours\n").unwrap();
+    let args = [
+        "record",
+        "--scenario",
+        s.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = hw_sim(&args);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("truth-edges.csv"), "{err}");
+    let mut left: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["good.toml", "rec.truth-edges.csv"]);
+    assert_eq!(std::fs::read_to_string(&edges).unwrap(), "not ours\n");
+    // Out of the way, the retry succeeds.
+    std::fs::remove_file(&edges).unwrap();
+    let o = hw_sim(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    recording::Recording::read(&out).unwrap();
+}
+
+#[test]
 fn set_rejects_unknown_keys_and_bad_values_naming_them() {
     let tmp = tempfile::tempdir().unwrap();
     let s = write(tmp.path(), "good.toml", GOOD);
