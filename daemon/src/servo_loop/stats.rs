@@ -42,7 +42,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let c = &self.counters;
         let t = &self.timing;
         let n = c.cycles.max(1) as f64;
-        Stats {
+        let mut stats = Stats {
             sequence: self.stats_sequence,
             cycles: c.cycles,
             overruns: c.overruns,
@@ -76,7 +76,11 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             _reserved: [0; 3],
             wake_latency_histogram: t.wake_histogram,
             ..Stats::ZERO
+        };
+        if let Some(r) = &self.record {
+            r.fill(&mut stats);
         }
+        stats
     }
 
     pub(super) fn publish_stats(&mut self) {
