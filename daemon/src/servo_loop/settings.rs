@@ -49,7 +49,7 @@ pub struct LoopSettings {
     pub reconnect_initial_cycles: u32,
     /// Longest reconnect back-off, cycles.
     pub reconnect_max_cycles: u32,
-    /// Send a [`Event::Cycle`] each cycle (file output).
+    /// Send a [`Event::Cycle`](crate::Event::Cycle) each cycle (file output).
     pub record_cycles: bool,
 }
 
