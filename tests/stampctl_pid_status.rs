@@ -138,6 +138,7 @@ fn pid_holds_a_velocity_through_reversals() {
 
 #[test]
 fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
+    use shm_schema::{FLAG_NO_CONTROLLER, NO_CYCLE};
     use stampd_client::{Client, ClientRole, WaitMode};
 
     let sb = Sandbox::new("pid-term");
@@ -188,21 +189,30 @@ fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
     }
     // SAFETY: signalling our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-    let out = crate::harness::wait_output(child, Duration::from_secs(30));
-    let j = json_output(&out);
-    assert!(j["commands"].as_u64().unwrap() > 0, "{j}");
-    // Its last command asked for 0 V: the DAC goes there (no watchdog involved: 1000 cycles).
+    // pid's own 0 V: the first sample without a command to apply (`command_cycle` NO_CYCLE,
+    // after its COMMAND_ZERO) comes while it is still attached. Had it left without it, the
+    // daemon's 0 V on detaching would come first, flagged NO_CONTROLLER. No watchdog
+    // involved (1000 cycles).
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
-    loop {
-        let s = watcher
-            .wait(Duration::from_secs(5), WaitMode::Event)
-            .unwrap();
-        if s.command_volts == 0.0 {
-            break;
-        }
+    let first_zero = loop {
         assert!(
             std::time::Instant::now() < deadline,
             "the DAC never went to 0 V"
         );
-    }
+        match watcher.receive_estimate().unwrap() {
+            Some(s) if s.command_cycle == NO_CYCLE => break s,
+            // Read as they come (while pid exits): the subscriber's buffer is short.
+            Some(_) => (),
+            None => std::thread::sleep(Duration::from_millis(1)),
+        }
+    };
+    assert_eq!(first_zero.command_volts, 0.0);
+    assert_eq!(
+        first_zero.flags & FLAG_NO_CONTROLLER,
+        0,
+        "the daemon zeroed the DAC on detaching, not pid: {first_zero:?}"
+    );
+    let out = crate::harness::wait_output(child, Duration::from_secs(30));
+    let j = json_output(&out);
+    assert!(j["commands"].as_u64().unwrap() > 0, "{j}");
 }

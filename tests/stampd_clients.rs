@@ -12,6 +12,8 @@ use daemon::{
 };
 
 const TIMEOUT: Duration = Duration::from_secs(60);
+/// The default `output.watchdog_cycles` (the longer `watchdog_ms` window is 2 cycles at 1 kHz).
+const WATCHDOG_CYCLES: u64 = 3;
 
 struct Daemon {
     child: Child,
@@ -150,33 +152,42 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     }
     controller.kill().unwrap();
     controller.wait().unwrap();
-    // Within the watchdog window (3 cycles after the last fresh command) the DAC is at 0 V.
-    let mut last_answered = 0;
-    let mut tripped = None;
+    // The last fresh command is applied in the first sample whose `command_cycle` takes its
+    // final value; the watchdog holds it and trips exactly `WATCHDOG_CYCLES` samples later
+    // (one sample per cycle run: sequences count the watchdog's steps, whatever the cycle
+    // numbers skipped by overruns), with the DAC at 0 V.
+    let mut last_command_cycle = NO_CYCLE;
+    let mut fresh_at: Option<u64> = None;
     let mut previous: Option<u64> = None;
-    let mut contiguous = true;
     let start = Instant::now();
-    while tripped.is_none() {
+    let tripped = loop {
         let e = next(&mut ports);
-        contiguous &= previous.is_none_or(|p| e.sequence == p + 1);
+        let gap = previous.is_some_and(|p| e.sequence != p + 1);
         previous = Some(e.sequence);
-        if e.command_cycle != NO_CYCLE {
-            last_answered = e.cycle;
-        }
         if e.flags & FLAG_WATCHDOG_TRIPPED != 0 {
             assert_eq!(e.command_volts, 0.0);
-            tripped = Some(e.cycle);
+            break e;
+        }
+        if gap {
+            // A sample lost here may have been where the last command arrived.
+            fresh_at = None;
+        }
+        if e.command_cycle != last_command_cycle {
+            last_command_cycle = e.command_cycle;
+            fresh_at = (!gap).then_some(e.sequence);
         }
         assert!(start.elapsed() < TIMEOUT, "the watchdog never tripped");
-    }
-    let tripped = tripped.unwrap();
-    // Exact only when this test saw every sample (it may fall behind on a loaded machine).
-    if contiguous {
-        assert!(
-            tripped <= last_answered + 3,
-            "tripped at {tripped}, last command at {last_answered}"
-        );
-    }
+    };
+    let fresh_at = fresh_at.unwrap_or_else(|| {
+        panic!("samples lost between the last command and the trip: this test fell behind")
+    });
+    assert_eq!(
+        tripped.sequence - fresh_at,
+        WATCHDOG_CYCLES,
+        "tripped at sample {}, the last command applied at sample {fresh_at}",
+        tripped.sequence
+    );
+    let tripped = tripped.cycle;
     // The daemon carries on, at 0 V, until a new controller attaches.
     let mut second = daemon.controller();
     let start = Instant::now();

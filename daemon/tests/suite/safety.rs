@@ -138,19 +138,30 @@ fn read_failures_give_safe_output_then_recovery() {
 }
 
 #[test]
-fn during_a_disconnect_the_dac_is_at_zero() {
-    // Writes still fail during a disconnect, so the DAC keeps the 0 V written when the
-    // write path last worked: check it through the simulator at each failed cycle.
+fn during_a_disconnect_zero_volts_are_published_and_the_dac_is_not_written() {
+    // A disconnected device takes no write, not even the 0 V the daemon sends first: its DAC
+    // holds what it had when the link went (what the hardware then does is the hardware's;
+    // the simulator holds it). Checked through the simulator at each failed cycle: clients
+    // are told 0 V with the error flag, and nothing else reaches the DAC until the link is
+    // back.
     let mut servo = faulty_loop(Fault::Disconnect, 0.2005, 0.03);
     for _ in 0..200 {
         servo.run_cycle();
     }
-    assert!((common::dac(&servo) - 1.0).abs() < 1e-3);
+    let held = common::dac(&servo);
+    assert!((held - 1.0).abs() < 1e-3);
     let mut saw_error = false;
     for _ in 0..100 {
         let o = servo.run_cycle();
         if !o.device_ok {
             saw_error = true;
+            assert_ne!(o.sample.flags & FLAG_DEVICE_ERROR, 0);
+            assert_eq!(o.sample.command_volts, 0.0);
+            assert_eq!(
+                common::dac(&servo),
+                held,
+                "the DAC changed during the disconnect"
+            );
         }
     }
     assert!(saw_error);

@@ -408,10 +408,11 @@ fn control(
             summary.watchdog_samples += 1;
         }
     }
-    // Leave the output at 0 V; a daemon already gone does not matter here.
+    // Leave the output at 0 V, attached until the daemon shows it: the daemon's own 0 V when
+    // a controller detaches is the fallback, not the stop. A daemon already gone does not
+    // matter here.
     if summary.stopped.is_none() {
-        let last_cycle = client.latest().ok().flatten().map_or(0, |s| s.cycle);
-        let _ = client.send_command(last_cycle, 0.0, COMMAND_ZERO);
+        let _ = stop_at_zero(client);
     }
     summary.saturated = pid.saturated;
     summary.skipped = client.skipped();
