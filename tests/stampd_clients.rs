@@ -6,10 +6,10 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use daemon::ipc::{ClientPorts, ClientRole, IpcConfig};
 use daemon::{
     EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
 };
+use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The default `output.watchdog_cycles` (the longer `watchdog_ms` window is 2 cycles at 1 kHz).
