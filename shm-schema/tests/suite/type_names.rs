@@ -33,7 +33,7 @@ const LAYOUTS: &[(&str, usize, usize, u64)] = &[
     ("stampd::RawSnapshot::v1", 272, 8, 0x7058e25a680888ae),
     ("stampd::RawChannel::v1", 104, 8, 0x4128f83ad9900f27),
     ("stampd::RawStampPair::v1", 16, 8, 0xa663d43dba251378),
-    ("stampd::Stats::v2", 704, 8, 0x5d0418c28522c8e9),
+    ("stampd::Stats::v3", 744, 8, 0xb44640dbb8b6f44b),
     ("stampd::Command::v1", 32, 8, 0xf013e6ad90eacfc7),
     ("stampd::Units::v1", 40, 8, 0x6d7c1c1c12e2d964),
 ];
@@ -41,7 +41,7 @@ const LAYOUTS: &[(&str, usize, usize, u64)] = &[
 /// Size and alignment by versioned name.
 fn size_align(name: &str) -> (usize, usize) {
     fn of<T: ZeroCopySend>(n: &str) -> Option<(usize, usize)> {
-        (self::name::<T>() == n).then(|| (std::mem::size_of::<T>(), std::mem::align_of::<T>()))
+        (self::name::<T>() == n).then_some((std::mem::size_of::<T>(), std::mem::align_of::<T>()))
     }
     of::<EstimateSample>(name)
         .or_else(|| of::<SampleQuality>(name))
