@@ -205,5 +205,9 @@ mod tests {
         assert_eq!(window_cycles(3, 2.0, 100_000), 20);
         assert_eq!(window_cycles(3, 0.0, 100_000), 3);
         assert_eq!(window_cycles(0, 0.0, 100_000), 1);
+        // A time that is no number of cycles leaves the cycle count alone.
+        assert_eq!(window_cycles(3, f64::INFINITY, 100_000), 3);
+        assert_eq!(window_cycles(3, f64::NAN, 100_000), 3);
+        assert_eq!(window_cycles(3, -5.0, 100_000), 3);
     }
 }

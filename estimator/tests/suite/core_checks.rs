@@ -393,8 +393,21 @@ fn a_fit_needs_more_stamps_than_it_has_coefficients_and_one_stamp_fits_a_constan
         );
         assert!(PolyFit::fit(&stamps[..n + 1], order).is_some());
     }
+    // The fit remembers which stamp its local time is relative to.
+    let fit = PolyFit::fit(&stamps, 2).unwrap();
+    assert_eq!(fit.t_newest(), LATE);
     // A single stamp (no time span): the constant through it.
     let fit = PolyFit::fit(&stamps[..1], 0).unwrap();
     let at = fit.eval(LATE + 500);
     assert_eq!((at.x, at.dx), (stamps[0].position(), 0.0));
+}
+
+#[test]
+fn an_estimator_reports_the_configuration_it_runs() {
+    let config = FitConfig::fixed(2, 4);
+    let est: TimeStampEstimator<16> = TimeStampEstimator::new(config).unwrap();
+    assert_eq!(*est.config(), config);
+    assert_ne!(config, FitConfig::default());
+    // A fixed estimator does not estimate the edge noise.
+    assert_eq!(est.edge_noise(), 0.0);
 }
