@@ -52,9 +52,11 @@ run() {
 # The daemon's command path as a diff that "adds" it, for cargo-mutants --in-diff: the whole
 # watchdog, and the servo loop's functions that take, wait for, judge and limit a command.
 command_path_diff() {
-    diff -u --label a/daemon/src/command_watchdog.rs --label b/daemon/src/command_watchdog.rs \
-        /dev/null daemon/src/command_watchdog.rs || true
     local f
+    for f in daemon/src/command_watchdog.rs daemon/src/servo_loop/command_watchdog.rs; do
+        [[ -f "$f" ]] || continue
+        diff -u --label "a/$f" --label "b/$f" /dev/null "$f" || true
+    done
     for f in daemon/src/servo_loop*.rs daemon/src/servo_loop/*.rs; do
         [[ -f "$f" ]] || continue
         local ranges
