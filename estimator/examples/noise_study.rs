@@ -63,9 +63,15 @@ struct Score {
     max_v: f64,
     /// Share of cycles more than 0.05 counts worse than the count.
     worse: f64,
+    /// Acceleration rms error, counts/s².
+    rms_a: f64,
 }
 
-fn score(name: String, rows: &[Row]) -> Score {
+fn score(name: String, rows: &[Row], v: &dyn Fn(f64) -> f64) -> Score {
+    // The true acceleration by a central difference of the analytic velocity (1 µs steps:
+    // exact to far below any estimator's error here).
+    let h = 1e-6;
+    let a_true = |t: f64| (v(t + h) - v(t - h)) / (2.0 * h);
     let ex = rows.iter().map(|r| (r.x_true - r.estimate.position).abs());
     let ev = rows.iter().map(|r| (r.v_true - r.estimate.velocity).abs());
     let worse = rows
@@ -81,14 +87,15 @@ fn score(name: String, rows: &[Row]) -> Score {
         rms_v: rms_velocity(rows),
         max_v: ev.fold(0.0, f64::max),
         worse: worse as f64 / rows.len().max(1) as f64,
+        rms_a: rms(rows.iter().map(|r| a_true(r.t) - r.estimate.acceleration)),
     }
 }
 
 fn main() -> anyhow::Result<()> {
     let mut md = String::new();
-    let mut csv = String::from("trajectory,noise,estimator,rms_x,max_x,rms_v,max_v,worse\n");
+    let mut csv = String::from("trajectory,noise,estimator,rms_x,max_x,rms_v,max_v,worse,rms_a\n");
     let mut summary = String::from(
-        "| trajectory | noise | adaptive x / best fixed x | adaptive v / best fixed v | adaptive worse than count by > 0.05 | v improvement over FD |\n|---|---|---|---|---|---|\n",
+        "| trajectory | noise | adaptive x / best fixed x | adaptive v / best fixed v | adaptive worse than count by > 0.05 | v / a improvement over FD |\n|---|---|---|---|---|---|\n",
     );
     for (name, x, v) in trajectories() {
         for (i, &sigma) in NOISE.iter().enumerate() {
@@ -101,12 +108,12 @@ fn main() -> anyhow::Result<()> {
             let mut scores = Vec::new();
             let mut adaptive: TimeStampEstimator<16> =
                 TimeStampEstimator::new(FitConfig::default()).unwrap();
-            scores.push(score("adaptive".into(), &go(&mut adaptive)));
+            scores.push(score("adaptive".into(), &go(&mut adaptive), &*v));
             for order in 1..=3u8 {
                 for &n in WINDOWS.iter().filter(|&&n| n > order) {
                     let mut e: TimeStampEstimator<16> =
                         TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
-                    scores.push(score(format!("fixed {order}/{n}"), &go(&mut e)));
+                    scores.push(score(format!("fixed {order}/{n}"), &go(&mut e), &*v));
                 }
             }
             let kalman = (8..=18)
@@ -118,13 +125,13 @@ fn main() -> anyhow::Result<()> {
                         ..KalmanConfig::default()
                     };
                     let mut k = KalmanEstimator::new(cfg).unwrap();
-                    score("Kalman (tuned)".into(), &go(&mut k))
+                    score("Kalman (tuned)".into(), &go(&mut k), &*v)
                 })
                 .min_by(|a, b| a.rms_x.total_cmp(&b.rms_x))
                 .unwrap();
             scores.push(kalman);
             let mut fd = FiniteDifference::new(CLOCK_HZ).unwrap();
-            scores.push(score("finite difference".into(), &go(&mut fd)));
+            scores.push(score("finite difference".into(), &go(&mut fd), &*v));
             let fixed = || scores.iter().filter(|s| s.name.starts_with("fixed"));
             let best_x = fixed().min_by(|a, b| a.rms_x.total_cmp(&b.rms_x)).unwrap();
             let best_v = fixed().min_by(|a, b| a.rms_v.total_cmp(&b.rms_v)).unwrap();
@@ -132,28 +139,30 @@ fn main() -> anyhow::Result<()> {
             let fd = scores.last().unwrap();
             writeln!(
                 summary,
-                "| {name} | {sigma} | {:.5} / {:.5} ({}) = {:.2} | {:.1} / {:.1} ({}) = {:.2} | {:.2} % | {:.1} % |",
+                "| {name} | {sigma} | {:.5} / {:.5} ({}) = {:.2} | {:.1} / {:.1} ({}) = {:.2} | {:.2} % | {:.1} % / {:.1} % |",
                 a.rms_x, best_x.rms_x, best_x.name, a.rms_x / best_x.rms_x,
                 a.rms_v, best_v.rms_v, best_v.name, a.rms_v / best_v.rms_v,
-                100.0 * a.worse, 100.0 * (1.0 - a.rms_v / fd.rms_v)
+                100.0 * a.worse, 100.0 * (1.0 - a.rms_v / fd.rms_v),
+                100.0 * (1.0 - a.rms_a / fd.rms_a)
             )?;
             writeln!(md, "\n### {name}, edge noise {sigma} counts rms\n")?;
-            md += "| estimator | x rms | x max | v rms | v max | cycles > count + 0.05 |\n|---|---|---|---|---|---|\n";
+            md += "| estimator | x rms | x max | v rms | v max | a rms | cycles > count + 0.05 |\n|---|---|---|---|---|---|---|\n";
             for s in &scores {
                 writeln!(
                     md,
-                    "| {} | {:.5} | {:.4} | {:.1} | {:.0} | {:.2} % |",
+                    "| {} | {:.5} | {:.4} | {:.1} | {:.0} | {:.3e} | {:.2} % |",
                     s.name,
                     s.rms_x,
                     s.max_x,
                     s.rms_v,
                     s.max_v,
+                    s.rms_a,
                     100.0 * s.worse
                 )?;
                 writeln!(
                     csv,
-                    "{name},{sigma},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                    s.name, s.rms_x, s.max_x, s.rms_v, s.max_v, s.worse
+                    "{name},{sigma},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                    s.name, s.rms_x, s.max_x, s.rms_v, s.max_v, s.worse, s.rms_a
                 )?;
             }
         }

@@ -18,16 +18,20 @@
 //! prediction's measured uncertainty leaves possible in the cell.
 //!
 //! By default ([`FitConfig::default`]) the order (1–3) and window (2–16 stamps) are chosen
-//! each cycle: every new stamp scores each candidate by how far its fit through the older
-//! stamps missed the new one (a one-step-ahead prediction error, which is the
-//! extrapolation the servo loop needs, noise and bias together), the position comes from
-//! the best-scored candidate and the velocity from the one with the least estimated slope
-//! error. Without edge noise that picks short windows, as the seed thesis found best
-//! (order 2 through 3); with it, long ones, as Merry et al. (2010) lengthen the observation
-//! interval to cut velocity noise. [`FitConfig::fixed`] keeps one setting. The guarantee,
-//! checked as a property on random noisy trajectories: on smooth motion that does not
-//! reverse, with edges jittered by σ counts rms, the position error stays within half a
-//! count plus 6σ. Measured against every fixed setting: docs/thesis-study.md.
+//! each cycle. The position comes from the candidate whose fit through the older stamps
+//! best foresaw each new one (a one-step-ahead prediction error, the extrapolation the
+//! servo loop needs, noise and bias together). The velocity comes from the candidate with
+//! the least estimated slope risk: its variance for the edge noise (estimated online from
+//! the fit residuals) plus its square bias, estimated by how far one order more through
+//! the same window moves the slope. Without edge noise that picks short windows, as the
+//! seed thesis found best (order 2 through 3); with it, long ones, as Merry et al. (2010)
+//! lengthen the observation interval to cut velocity noise. [`FitConfig::fixed`] keeps one
+//! setting. The guarantees, checked as properties on random noisy trajectories: the
+//! position is never more than half a count worse than the count (reversals and rest
+//! included), and on smooth motion that does not reverse, with edges jittered by σ counts
+//! rms, its error stays within half a count plus 6σ. Measured against every fixed
+//! setting (within 15 % of the best one of each row of the study, position and velocity):
+//! docs/thesis-study.md.
 //!
 //! The baselines implement the same [`PositionEstimator`] trait, for comparison everywhere:
 //! [`CountEstimator`], [`FiniteDifference`], [`InverseTime`], [`Hostmot2`] and

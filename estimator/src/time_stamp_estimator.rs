@@ -31,9 +31,10 @@ const NOISE_K: f64 = 3.0;
 /// is off by less than one count plus the distance the shaft moved within a stamp tick),
 /// the speed is at most the cell's far edge over the time since the newest stamp, and the
 /// position is the middle of what the prediction's measured uncertainty and the cell leave
-/// possible. On trajectories that do not reverse between stamps, with edges jittered by
-/// σ counts rms, the position error stays below half a count plus 6σ: the property
-/// `tests/guard_guarantee.rs` checks on random noisy trajectories.
+/// possible. So the position is never more than half a count worse than the count, at
+/// reversals and at rest too; on trajectories that do not reverse between stamps, with
+/// edges jittered by σ counts rms, its error stays below half a count plus 6σ: the
+/// properties of `tests/suite/guard_guarantee.rs` check both on random noisy trajectories.
 #[derive(Clone, Copy, Debug)]
 pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     config: FitConfig,

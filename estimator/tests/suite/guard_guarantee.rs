@@ -1,13 +1,19 @@
-//! The guarantee the default (adaptive) estimator states, as a property: on smooth
-//! trajectories that do not turn, with every edge jittered by σ counts rms, the position
-//! error stays within half a count plus 6σ (plus what the shaft moves in one 50 ns tick,
-//! the latch's own uncertainty), at any sampling rate, phase and absolute time.
+//! The guarantees the default (adaptive) estimator states, as properties:
 //!
-//! Random cases rarely reach where the guard decides (with rules 1, 2 and 4 disabled the
-//! adaptive estimator still passes them): the deterministic case below, the shrunk failure
-//! 12ed523b of issue 17 at every noise level, on fixed settings too, fails without rule 4.
-//! The fixed settings are not held to the bound on random cases: order 2 through 3 at
-//! σ = 0.05 was found 0.009 counts beyond it.
+//! - on smooth trajectories that do not turn, with every edge jittered by σ counts rms, the
+//!   position error stays within half a count plus 6σ (plus what the shaft moves in one
+//!   50 ns tick, the latch's own uncertainty), at any sampling rate, phase and absolute
+//!   time;
+//! - on shafts that reverse and come to rest, with the same noise, the error is never more
+//!   than half a count worse than the count's own (plus one tick of motion).
+//!
+//! The second is where the guard decides: with the guard's rules disabled (the raw fit
+//! published, tried once locally) it fails at once, a quadratic through five stamps 0.95
+//! counts off where the count was 0.12 off; the first still passes then (smooth monotone
+//! cases rarely reach the guard). The deterministic case below, the shrunk failure
+//! 12ed523b of issue 17 at every noise level, on fixed settings too, fails without rule 4
+//! (and without the guard). The fixed settings are not held to the first bound on random
+//! cases: order 2 through 3 at σ = 0.05 was found 0.009 counts beyond it.
 
 #![allow(clippy::unwrap_used)]
 
@@ -77,6 +83,67 @@ proptest! {
         for r in &rows {
             let err = (r.x_true - r.estimate.position).abs();
             let bound = 0.5 + K_SIGMA * sigma + r.v_true.abs() / CLOCK_HZ;
+            prop_assert!(err <= bound, "error {} > {} at t = {} ({:?})", err, bound, r.t, r.estimate.quality);
+        }
+    }
+}
+
+/// A shaft swinging `amplitude` counts at `f` Hz about `x0` (reversing twice a period, at
+/// rest for an instant at each), sometimes coming to rest for good at the first turn after
+/// 15 ms: the peak speed is 3 to 20,000 counts/s.
+fn swing() -> impl Strategy<Value = (f64, f64, f64, f64, bool)> {
+    (
+        -0.5f64..0.5,
+        0.3f64..40.0,
+        2.0f64..80.0,
+        0.0f64..std::f64::consts::TAU,
+        any::<bool>(),
+    )
+        .prop_filter("peak speed at most 20,000 counts/s", |&(_, a, f, _, _)| {
+            a * std::f64::consts::TAU * f <= 20_000.0
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 192,
+        rng_seed: RngSeed::Fixed(0x5eed_0013),
+        ..ProptestConfig::default()
+    })]
+    /// Where the guard decides: at reversals and at rest, with noise, a fit extrapolated
+    /// past the turn leaves the cell (a cubic by several counts). What holds there is the
+    /// cell: never more than half a count worse than the count itself (at a turn the
+    /// truth may be anywhere in the cell, so half a count plus noise does not: the
+    /// adaptive default reached 0.5 + 0.57 at σ = 0.05, a line through the two stamps
+    /// before the turn still at the far edge).
+    #[test]
+    fn reversing_and_resting_shafts_are_never_half_a_count_worse_than_the_count(
+        (x0, amplitude, f, phase, rests) in swing(),
+        sigma in prop_oneof![Just(0.0), Just(0.005), Just(0.01), Just(0.02), Just(0.05)],
+        fs in prop_oneof![Just(1_000.0), Just(4_000.0), Just(10_000.0)],
+        epoch in prop_oneof![Just(0u64), Just(20_000_000_000_000u64)],
+        seed in any::<u64>(),
+    ) {
+        let w = std::f64::consts::TAU * f;
+        // The first turn after 15 ms: w t + phase = π/2 (mod π).
+        let turn = {
+            let k = ((w * 0.015 + phase - std::f64::consts::FRAC_PI_2) / std::f64::consts::PI).ceil();
+            (std::f64::consts::FRAC_PI_2 + k * std::f64::consts::PI - phase) / w
+        };
+        let stop = if rests { turn } else { f64::INFINITY };
+        let x = move |t: f64| x0 + amplitude * (w * t.min(stop) + phase).sin();
+        let v = move |t: f64| if t < stop { amplitude * w * (w * t + phase).cos() } else { 0.0 };
+        let duration = 0.06;
+        let exact = exact_transitions(&x, 0.0, duration, 0.05 / (amplitude * w).max(1.0));
+        let all = jittered(&exact, &v, sigma, seed);
+        let st = stored(&all, TriggerMode::Normal, epoch);
+        let cycles = ((duration - 0.01) * fs) as usize;
+        let times = sample_times(0.005, fs, cycles);
+        let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        let rows = run(&mut est, &x, &v, &all, &st, &times, 5, epoch);
+        for r in &rows {
+            let err = (r.x_true - r.estimate.position).abs();
+            let bound = (r.x_true - r.count as f64).abs() + 0.5 + (amplitude * w) / CLOCK_HZ;
             prop_assert!(err <= bound, "error {} > {} at t = {} ({:?})", err, bound, r.t, r.estimate.quality);
         }
     }
