@@ -1,15 +1,57 @@
-//! `stampd demo`: runs with no configuration and no root, prints live lines and the final
-//! table, and leaves a recording behind.
+//! `stampd demo`: runs with no configuration and no root, prints live lines and each
+//! phase's table (smooth motion, slow reversals) against the simulator's truth, plots the
+//! traces, and leaves the recordings behind.
 
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn number_after(line: &str, label: &str) -> f64 {
-    let rest = line
-        .split(label)
-        .nth(1)
-        .unwrap_or_else(|| panic!("{label} in {line}"));
-    rest.split_whitespace().next().unwrap().parse().unwrap()
+/// One phase's table: RMS and max of position, then of velocity, for the fit and for the
+/// count (its finite difference in velocity); the printed ratios.
+struct PhaseTable {
+    cycles: usize,
+    fit: Vec<f64>,
+    count: Vec<f64>,
+    better: Vec<String>,
+}
+
+fn numbers(line: &str) -> Vec<f64> {
+    line.split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect()
+}
+
+fn phase(stdout: &str, heading: &str) -> PhaseTable {
+    let mut lines = stdout.lines().skip_while(|l| !l.starts_with(heading));
+    let head = lines
+        .next()
+        .unwrap_or_else(|| panic!("no {heading} in\n{stdout}"));
+    let cycles = head
+        .rsplit(", ")
+        .next()
+        .and_then(|c| c.strip_suffix(" cycles"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let mut row = |label: &str| {
+        let l = lines.next().unwrap();
+        assert!(l.trim_start().starts_with(label), "{l}");
+        l.to_string()
+    };
+    row("position");
+    let fit = numbers(&row("time-stamp fit"));
+    let count = numbers(&row("count"));
+    let better = row("fit better by")
+        .split_whitespace()
+        .filter(|w| w.ends_with('×'))
+        .map(String::from)
+        .collect();
+    assert_eq!((fit.len(), count.len()), (4, 4), "{stdout}");
+    PhaseTable {
+        cycles,
+        fit,
+        count,
+        better,
+    }
 }
 
 #[test]
@@ -39,34 +81,69 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
         "{stdout}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    // A live line per second of wall time (a loaded machine may print one fewer).
-    let live = stdout
+    // A live line per second of wall time, naming the phase (a loaded machine may print
+    // one fewer).
+    let live: Vec<&str> = stdout
         .lines()
-        .filter(|l| l.contains("error vs reference"))
-        .count();
-    assert!((1..=3).contains(&live), "{stdout}");
-    // The table: the fit beats the plain count against the reference encoder.
-    let fit = stdout
-        .lines()
-        .find(|l| l.trim_start().starts_with("time-stamp fit"))
-        .unwrap();
-    let count = stdout
-        .lines()
-        .find(|l| l.trim_start().starts_with("plain count"))
-        .unwrap();
-    let fit_rms = number_after(fit, "time-stamp fit");
-    let count_rms = number_after(count, "plain count");
+        .filter(|l| l.contains("counts/s  overruns"))
+        .collect();
+    assert!((2..=6).contains(&live.len()), "{stdout}");
+    assert!(live.iter().any(|l| l.contains("smooth")), "{stdout}");
     assert!(
-        count_rms > 0.2 && count_rms < 0.4,
-        "{count_rms}: a count's error is uniform in ±0.5"
+        live.iter().any(|l| l.contains("slow reversals")),
+        "{stdout}"
     );
+    // Each phase's table, against the simulator's true angle.
+    let smooth = phase(&stdout, "smooth:");
+    let reversals = phase(&stdout, "slow reversals:");
+    for p in [&smooth, &reversals] {
+        assert!(p.cycles > 1000, "{} cycles scored\n{stdout}", p.cycles);
+        assert!(
+            p.count[0] > 0.25 && p.count[0] < 0.33,
+            "count RMS {}: a count's error is uniform in ±0.5\n{stdout}",
+            p.count[0]
+        );
+    }
+    // Smooth motion: the fit is at least 100 times better than the count, and than a
+    // finite difference in velocity.
+    assert!(smooth.fit[0] * 100.0 < smooth.count[0], "{stdout}");
+    assert!(smooth.fit[2] * 100.0 < smooth.count[2], "{stdout}");
+    // Slow reversals, where stamps are scarce: still better, by less.
+    assert!(reversals.fit[0] * 1.5 < reversals.count[0], "{stdout}");
+    assert!(reversals.fit[2] * 3.0 < reversals.count[2], "{stdout}");
+    assert!(reversals.fit[0] > smooth.fit[0] * 10.0, "{stdout}");
+    // The ratios printed are the ratios of the RMS printed.
+    let ratio = |fit: f64, other: f64, printed: &str| {
+        let r = other / fit;
+        let shown: f64 = printed.trim_end_matches('×').parse().unwrap();
+        // The RMS are printed to three digits, a ratio from 10 on to a whole number.
+        assert!(
+            (shown - r).abs() <= 0.02 * r + 0.5,
+            "{printed} vs {r}\n{stdout}"
+        );
+    };
+    for p in [&smooth, &reversals] {
+        ratio(p.fit[0], p.count[0], &p.better[0]);
+        ratio(p.fit[2], p.count[2], &p.better[1]);
+    }
     assert!(
-        fit_rms < 0.6 * count_rms,
-        "fit {fit_rms} vs count {count_rms}"
+        stdout.contains("wake-up latency (how late each cycle started): min"),
+        "{stdout}"
     );
-    assert!(stdout.contains("wake-up latency: min"), "{stdout}");
     assert!(stdout.contains("overruns"), "{stdout}");
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
+    // The plot of the traces: a 1400 × 1000 PNG.
+    let png = std::fs::read(out_dir.join("traces.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 1400);
+    assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 1000);
+    // The daemon's own recording, with the truth the table was scored against.
+    let truth = recording::Truth::read(&out_dir.join("daemon-recording")).unwrap();
+    assert!(
+        truth.cycles.len() > 2 * smooth.cycles,
+        "{} truth rows",
+        truth.cycles.len()
+    );
     // The recording, with the logger's cycles and edges. When channel 1 lost transitions
     // (an overrun on a loaded machine) the logger continues in `recording.1`, `.2`, ...
     let mut segments = vec![recording::Recording::read(&out_dir.join("recording")).unwrap()];

@@ -16,6 +16,7 @@ pub struct Simulator<P: Plant, C: Clock = VirtualClock> {
     device: MicroGiant,
     plant: P,
     clock: C,
+    truth_at_freeze: [f64; 2],
 }
 
 impl<P: Plant, C: Clock> Simulator<P, C> {
@@ -24,10 +25,12 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
     pub fn new(mut device: MicroGiant, plant: P, clock: C) -> Self {
         device.set_counts(plant.counts());
         device.set_time(plant.time_s());
+        let truth_at_freeze = plant.truth_counts();
         Simulator {
             device,
             plant,
             clock,
+            truth_at_freeze,
         }
     }
 
@@ -74,6 +77,12 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
         &self.plant
     }
 
+    /// The plant's true angles (in each channel's counts) at the latest freeze: what the
+    /// frozen registers measured, not where the plant went while they were read.
+    pub fn truth_at_freeze(&self) -> [f64; 2] {
+        self.truth_at_freeze
+    }
+
     /// The plant, mutably.
     pub fn plant_mut(&mut self) -> &mut P {
         &mut self.plant
@@ -108,6 +117,7 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
 
     fn sample_adc_at(&mut self, addr: u16) -> Result<(), DeviceError> {
         if addr == reg::FREEZE {
+            self.truth_at_freeze = self.plant.truth_counts();
             if let Some(raw) = self.plant.sample_adc() {
                 for (ch, v) in raw.into_iter().enumerate() {
                     self.device.set_adc(ch, v)?;

@@ -98,3 +98,30 @@ fn a_huge_bad_row_is_quoted_as_a_short_excerpt() {
     let e = refused(&recording(tmp.path(), META, &cycles(rows.into_iter())));
     assert!(e.contains("cycles.csv:7") && e.contains("bytes)"), "{e}");
 }
+
+/// A user's error reads as stampd's and stampctl's: one line `stamp-lab: what: why`, exit
+/// status 1, no "Error:"/"Caused by:" list and no backtrace even with RUST_BACKTRACE set.
+#[test]
+fn errors_read_stamp_lab_what_why_on_one_line_without_a_backtrace() {
+    let tmp = tempfile::tempdir().unwrap();
+    let missing = tmp.path().join("no-such-recording");
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+        .arg("diagnose")
+        .arg(&missing)
+        .env("RUST_BACKTRACE", "1")
+        .env("RUST_LIB_BACKTRACE", "1")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    let line = lines[0];
+    assert!(
+        line.starts_with(&format!("stamp-lab: recording {}: ", missing.display())),
+        "{line}"
+    );
+    for noise in ["Error:", "Caused by", "backtrace", "panicked"] {
+        assert!(!line.contains(noise), "{line}");
+    }
+}

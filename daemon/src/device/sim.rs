@@ -86,7 +86,7 @@ impl<P: Plant + Send, C: Clock + Send + VirtualTime> RegisterBus for SimBus<P, C
         self.virtual_clock
     }
     fn truth(&self) -> Option<[f64; 2]> {
-        Some(self.sim.plant().truth_counts())
+        Some(self.sim.truth_at_freeze())
     }
 }
 

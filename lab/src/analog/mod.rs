@@ -37,8 +37,6 @@
 //! ```
 
 mod calibrate;
-#[cfg(feature = "cli")]
-mod command;
 mod error;
 mod input;
 mod plant;
@@ -51,8 +49,6 @@ mod verify;
 
 pub use ::model::{fract01, wrap, Table};
 pub use calibrate::{calibrate, correct, rough_position, Calibration, MAX_MERGE_DISAGREEMENT};
-#[cfg(feature = "cli")]
-pub use command::AnalogCommand;
 pub use error::AnalogError;
 pub use input::{
     rough_tau, truth_analog_path, AnalogInput, Signals, ADC_CENTER, ADC_MAX, ANALOG_FILE,
@@ -62,6 +58,8 @@ pub use plant::{Cogging, Discrete, Plant, COULOMB_SMOOTHING};
 pub use plant_effects::{
     add_plant, diagnose_plant, PlantCandidate, PlantDiagnosis, PlantEffect, MIN_PLANT_EXPLAINED,
 };
+#[cfg(feature = "cli")]
+pub use report::write as write_report;
 pub use smoother::{smooth, Smoothed};
 pub use table::{table_from_pairs, TableConfig};
 pub use verify::{

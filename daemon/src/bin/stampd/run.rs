@@ -1,36 +1,15 @@
-//! `stampd`: the servo-loop daemon. See the `daemon` crate for the library behind it.
+//! `stampd` without a subcommand: the daemon, configured by a file and the command line's
+//! overrides; and `stampd --check-config FILE`.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Parser, Subcommand};
 use daemon::{Backend, Config};
-
-mod cli;
-
-/// stampd: polls the MicroGiant at the servo rate, fits the encoder time stamps and
-/// publishes position and velocity every cycle.
-#[derive(Debug, Parser)]
-#[command(name = "stampd", version)]
-struct Cli {
-    /// The configuration file (default: built-in defaults, the simulated device).
-    #[arg(short, long, value_name = "FILE")]
-    config: Option<PathBuf>,
-    /// Check a configuration file with every check the start runs short of opening the
-    /// device (the files it names, the vendor library's symbols, paths, CPU, sizes), and
-    /// exit (0: valid; 2: invalid, the error names the key, or the file, line and key).
-    #[arg(long, value_name = "FILE")]
-    check_config: Option<PathBuf>,
-    #[command(flatten)]
-    overrides: Overrides,
-    #[command(subcommand)]
-    command: Option<Cmd>,
-}
 
 /// Command-line overrides of common configuration keys.
 #[derive(Debug, clap::Args)]
-struct Overrides {
+pub struct Overrides {
     /// Overrides `device.backend` (sim, virtual, vendor).
     #[arg(long)]
     backend: Option<Backend>,
@@ -64,20 +43,6 @@ struct Overrides {
     /// Do not try real-time scheduling (`realtime.enabled = false`).
     #[arg(long, conflicts_with = "require_rt")]
     no_rt: bool,
-}
-
-#[derive(Debug, Subcommand)]
-enum Cmd {
-    /// Runs the daemon on the simulated device with a PID client and a logger as separate
-    /// processes for a few seconds, then prints the estimation error against the reference
-    /// encoder. Needs no configuration and no root.
-    Demo(cli::demo::DemoArgs),
-    /// The demo's PID controller (started by `stampd demo`).
-    #[command(hide = true)]
-    DemoController(cli::clients::ClientArgs),
-    /// The demo's logger (started by `stampd demo`).
-    #[command(hide = true)]
-    DemoLogger(cli::clients::LoggerArgs),
 }
 
 impl Overrides {
@@ -118,26 +83,12 @@ impl Overrides {
     }
 }
 
-fn init_logging() {
-    let filter = tracing_subscriber::filter::LevelFilter::INFO;
-    // Colours only for a person at a terminal: never into journald or a pipe, and never
-    // when NO_COLOR is set (no-color.org).
-    let colour = std::io::IsTerminal::is_terminal(&std::io::stderr())
-        && std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty());
-    tracing_subscriber::fmt()
-        .with_max_level(filter)
-        .with_writer(std::io::stderr)
-        .with_target(false)
-        .with_ansi(colour)
-        .init();
-}
-
-fn load_config(cli: &Cli) -> anyhow::Result<Config> {
-    let mut config = match &cli.config {
+fn load_config(config: Option<&Path>, overrides: &Overrides) -> anyhow::Result<Config> {
+    let mut config = match config {
         Some(path) => Config::load(path)?,
         None => Config::default(),
     };
-    cli.overrides.apply(&mut config);
+    overrides.apply(&mut config);
     config
         .validate("command line")
         .context("invalid configuration after command-line overrides")?;
@@ -146,7 +97,7 @@ fn load_config(cli: &Cli) -> anyhow::Result<Config> {
 
 /// A check's or a start's error, named by the configuration file it is about (errors of the
 /// file itself name it already).
-fn in_file(config: Option<&Path>, e: daemon::RunError) -> anyhow::Error {
+pub fn in_file(config: Option<&Path>, e: daemon::RunError) -> anyhow::Error {
     match (config, e) {
         (Some(path), e) if !matches!(e, daemon::RunError::Config(_)) => {
             anyhow::Error::from(e).context(path.display().to_string())
@@ -155,8 +106,9 @@ fn in_file(config: Option<&Path>, e: daemon::RunError) -> anyhow::Error {
     }
 }
 
-fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
-    let config = load_config(cli)?;
+/// Runs the daemon until a signal or `loop.max_cycles`.
+pub fn run(config_file: Option<&Path>, overrides: &Overrides) -> anyhow::Result<()> {
+    let config = load_config(config_file, overrides)?;
     let stop = daemon::safety::install_stop_handlers().context("installing signal handlers")?;
     tracing::info!(
         "stampd: {} backend at {} Hz",
@@ -168,7 +120,7 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
         config.servo.rate_hz
     );
     let summary = daemon::run(&config, || daemon::open_ports(&config), stop)
-        .map_err(|e| in_file(cli.config.as_deref(), e))?;
+        .map_err(|e| in_file(config_file, e))?;
     let dac = summary
         .final_dac
         .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
@@ -179,33 +131,17 @@ fn run_daemon(cli: &Cli) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    if let Some(path) = &cli.check_config {
-        return match daemon::check_config(path) {
-            Ok(_) => {
-                println!("{}: valid", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => {
-                // Printed as the start prints it: the check and the start give one message.
-                eprintln!("stampd: {:#}", in_file(Some(path), e));
-                ExitCode::from(2)
-            }
-        };
-    }
-    init_logging();
-    let result = match &cli.command {
-        None => run_daemon(&cli),
-        Some(Cmd::Demo(args)) => cli::demo::run(args),
-        Some(Cmd::DemoController(args)) => cli::clients::controller(args),
-        Some(Cmd::DemoLogger(args)) => cli::clients::logger(args),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
+/// `stampd --check-config FILE`: 0 when valid; 2 with the error, printed as the start prints
+/// it (the check and the start give one message).
+pub fn check_config(path: &Path) -> ExitCode {
+    match daemon::check_config(path) {
+        Ok(_) => {
+            println!("{}: valid", path.display());
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            eprintln!("stampd: {e:#}");
-            ExitCode::FAILURE
+            eprintln!("stampd: {:#}", in_file(Some(path), e));
+            ExitCode::from(2)
         }
     }
 }

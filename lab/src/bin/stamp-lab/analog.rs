@@ -1,8 +1,9 @@
-//! The analog subcommands of `stamp-lab`: `calibrate-analog`, `diagnose-plant`, `add-plant`.
+//! The analog subcommands of `stamp-lab`: `calibrate-analog`, `diagnose-plant`, `add-plant`
+//! (lab/ANALOG.md).
 
 use std::path::{Path, PathBuf};
 
-use super::{
+use lab::analog::{
     add_plant, calibrate, diagnose_plant, verify, AnalogError, AnalogInput, Plant, PlantEffect,
     Signals, TableConfig, Verification,
 };
@@ -129,7 +130,7 @@ impl AnalogCommand {
                 let v = verify(&input, &p, &cfg, &cal, report.is_some())?;
                 if let Some(dir) = report {
                     let d = diagnose_plant(&input, &p, &cfg)?;
-                    super::report::write(dir, &input, &cal, &v, &d)?;
+                    lab::analog::write_report(dir, &input, &cal, &v, &d)?;
                 }
                 Ok(if *json {
                     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"

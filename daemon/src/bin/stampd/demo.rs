@@ -1,0 +1,440 @@
+//! `stampd demo`: the daemon on the simulated device with `stampctl pid` and `stampctl log`
+//! as separate processes, in two phases (smooth motion, where the time-stamp fit is at its
+//! best, and slow reversals, where it is hardest), a live line per second, then each phase's
+//! errors against the simulator's true angle ([`crate::demo_score`]) and a PNG of the traces
+//! ([`crate::demo_plot`]).
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use daemon::{Backend, Config, RunSummary};
+use shm_schema::{FLAG_DEVICE_ERROR, FLAG_STOPPING};
+use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
+
+use crate::demo_score::{self, Window};
+
+/// Arguments of `stampd demo`.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    /// How long each of the two phases runs, seconds.
+    #[arg(long, default_value_t = 3.0)]
+    pub seconds: f64,
+    /// Directory for the recordings, the plot and the clients' output (default: a new one
+    /// under the system's temporary directory). Must not exist yet.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Servo rate, Hz.
+    #[arg(long, default_value_t = 1000.0)]
+    pub rate: f64,
+}
+
+/// One phase: what the controller tracks.
+#[derive(Debug, Clone, Copy)]
+pub struct Phase {
+    /// Its name in the report.
+    pub name: &'static str,
+    /// The motion, in words.
+    pub motion: &'static str,
+    /// `stampctl pid`'s set point options.
+    pub set_point: &'static [&'static str],
+}
+
+/// The two phases, in order.
+pub const PHASES: [Phase; 2] = [
+    Phase {
+        name: "smooth",
+        motion: "a ramp at 1517 counts/s (3.8 rev/s)",
+        set_point: &["--profile", "ramp", "--slope", "1517", "--at", "0"],
+    },
+    Phase {
+        name: "slow reversals",
+        motion: "a sine of ±200 counts at 1 Hz, a turn every 0.5 s",
+        set_point: &[
+            "--profile",
+            "sine",
+            "--amplitude",
+            "200",
+            "--frequency",
+            "1",
+        ],
+    },
+];
+
+/// Each phase's first cycles are not scored: the controller connects and the motor
+/// settles onto the new set point.
+pub const SETTLE_S: f64 = 0.5;
+
+/// The simulated world: a motor with a 100-line encoder and a 5000-line reference encoder
+/// on the same shaft.
+const SCENARIO: &str = r#"
+description = "stampd demo: motor with a 100-line encoder and a 5000-line reference"
+servo_hz = 1000.0
+duration = 1.0
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+viscous = 2e-6
+[encoders.ch1]
+lines = 100
+mount = "motor"
+[encoders.ch2]
+lines = 5000
+mount = "motor"
+"#;
+
+/// `stampctl pid`'s gains for the demo's motor (about 20 Hz bandwidth) and its limits.
+const GAINS: [&str; 10] = [
+    "--kp",
+    "0.024",
+    "--ki",
+    "0.1",
+    "--kd",
+    "3.9e-4",
+    "--limit",
+    "5",
+    "--max-error",
+    "2000",
+];
+
+/// The demo's directory and files.
+struct Files {
+    dir: PathBuf,
+}
+
+impl Files {
+    fn new(args: &DemoArgs) -> anyhow::Result<Files> {
+        let dir = match &args.out {
+            Some(d) => d.clone(),
+            None => {
+                let stamp = std::time::SystemTime::now()
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .map(|d| d.as_secs())
+                    .unwrap_or(0);
+                std::env::temp_dir().join(format!("stampd-demo-{}-{stamp}", std::process::id()))
+            }
+        };
+        if dir.exists() {
+            bail!(
+                "{} already exists; the demo writes a new directory",
+                dir.display()
+            );
+        }
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        let dir = std::path::absolute(&dir).context("demo directory")?;
+        Ok(Files { dir })
+    }
+
+    /// `stampctl log`'s recording.
+    fn logged(&self) -> PathBuf {
+        self.dir.join("recording")
+    }
+
+    /// The daemon's own recording, with the simulator's truth beside it.
+    fn daemon_recording(&self) -> PathBuf {
+        self.dir.join("daemon-recording")
+    }
+
+    fn plot(&self) -> PathBuf {
+        self.dir.join("traces.png")
+    }
+
+    /// A client's standard output and error.
+    fn output(&self, name: &str) -> anyhow::Result<(Stdio, Stdio)> {
+        let path = self.dir.join(format!("{name}.txt"));
+        let f = File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        Ok((f.try_clone()?.into(), f.into()))
+    }
+}
+
+fn demo_config(files: &Files, args: &DemoArgs) -> anyhow::Result<Config> {
+    let scenario = files.dir.join("scenario.toml");
+    std::fs::write(&scenario, SCENARIO).context("writing the demo scenario")?;
+    let mut c = Config::default();
+    c.device.backend = Backend::Sim;
+    c.device.scenario = Some(scenario);
+    c.servo.rate_hz = args.rate;
+    c.servo.stats_every = (args.rate as u32 / 10).max(1);
+    // The controller is an ordinary process on a shared machine: allow it 20 cycles.
+    c.output.watchdog_cycles = 20;
+    c.output.limit_volts = 5.0;
+    c.ipc.prefix = format!("stampd-demo/{}", std::process::id());
+    c.ipc.root = files.dir.join("iceoryx2").display().to_string();
+    c.record.dir = Some(files.daemon_recording());
+    c.validate("stampd demo")?;
+    Ok(c)
+}
+
+/// Runs `stampctl SUB` against the demo's daemon, its output into `NAME.txt`.
+fn spawn_stampctl(
+    ctl: &Path,
+    config: &Config,
+    files: &Files,
+    name: &str,
+    args: &[&str],
+) -> anyhow::Result<Child> {
+    let (out, err) = files.output(name)?;
+    Command::new(ctl)
+        .args(args)
+        .args([
+            "--prefix",
+            &config.ipc.prefix,
+            "--ipc-root",
+            &config.ipc.root,
+        ])
+        .args(["--connect-timeout", "10"])
+        .stdin(Stdio::null())
+        .stdout(out)
+        .stderr(err)
+        .spawn()
+        .with_context(|| format!("starting {} {}", ctl.display(), args[0]))
+}
+
+/// Waits for a client to end; a failure names its output file.
+fn wait_child(
+    mut child: Child,
+    name: &str,
+    files: &Files,
+    timeout: Duration,
+) -> anyhow::Result<()> {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait()? {
+            if !status.success() {
+                bail!(
+                    "{name} failed ({status}); its output is in {}",
+                    files.dir.join(format!("{name}.txt")).display()
+                );
+            }
+            return Ok(());
+        }
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            bail!("{name} did not exit within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The demo's view of the daemon: the newest estimate, a live line per second.
+struct Monitor {
+    ports: ClientPorts,
+    cycle: u64,
+    position: f64,
+    velocity: f64,
+    start: Instant,
+    next_line: f64,
+}
+
+impl Monitor {
+    fn connect(config: &Config) -> anyhow::Result<Monitor> {
+        let mut ipc = IpcConfig::with_prefix(&config.ipc.prefix);
+        ipc.root = Some(PathBuf::from(&config.ipc.root));
+        let start = Instant::now();
+        let ports = loop {
+            match ClientPorts::open(&ipc, ClientRole::default()) {
+                Ok(p) => break p,
+                Err(e) if start.elapsed() > Duration::from_secs(10) => {
+                    return Err(e).context("the demo's daemon did not come up");
+                }
+                Err(_) => std::thread::sleep(Duration::from_millis(20)),
+            }
+        };
+        Ok(Monitor {
+            ports,
+            cycle: 0,
+            position: 0.0,
+            velocity: 0.0,
+            start: Instant::now(),
+            next_line: 1.0,
+        })
+    }
+
+    /// Takes the new estimates; prints the live line when a second has passed.
+    fn poll(&mut self, phase: &str) -> anyhow::Result<()> {
+        while let Some(e) = self.ports.receive_estimate()? {
+            if e.flags & (FLAG_STOPPING | FLAG_DEVICE_ERROR) == 0 {
+                self.cycle = e.cycle;
+                self.position = e.position;
+                self.velocity = e.velocity;
+            }
+        }
+        let now = self.start.elapsed().as_secs_f64();
+        if now >= self.next_line {
+            self.next_line += 1.0;
+            let overruns = self.ports.latest_stats()?.map_or(0, |s| s.overruns);
+            println!(
+                "{now:>3.0} s  {phase:<14}  cycle {:>6}  position {:>9.2} counts  velocity {:>8.1} counts/s  overruns {overruns}",
+                self.cycle, self.position, self.velocity
+            );
+        }
+        Ok(())
+    }
+
+    /// Runs one phase's controller to its end; returns the cycles it controlled.
+    fn phase(
+        &mut self,
+        phase: &Phase,
+        child: Child,
+        name: &str,
+        files: &Files,
+        seconds: f64,
+    ) -> anyhow::Result<Window> {
+        self.poll(phase.name)?;
+        let first = self.cycle;
+        let mut child = Some(child);
+        let timeout = Duration::from_secs_f64(seconds + 30.0);
+        let started = Instant::now();
+        while let Some(mut c) = child.take() {
+            if c.try_wait()?.is_some() || started.elapsed() > timeout {
+                wait_child(c, name, files, Duration::ZERO)?;
+                break;
+            }
+            child = Some(c);
+            self.poll(phase.name)?;
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        self.poll(phase.name)?;
+        Ok(Window {
+            name: phase.name,
+            motion: phase.motion,
+            first,
+            last: self.cycle,
+        })
+    }
+}
+
+/// The controller's SCHED_FIFO priority: below the daemon's loop (80), above builds. Best
+/// effort, as the daemon's own: without the right to it the controller runs, later.
+const CONTROLLER_PRIORITY: i32 = 70;
+
+/// Gives the controller process real-time priority when this user may (root, or an
+/// `rtprio` limit): a controller that misses its cycles trips the daemon's watchdog and
+/// jerks the motor, which is the controller's fault, not the estimate's.
+fn controller_priority(child: &Child) {
+    let param = libc::sched_param {
+        sched_priority: CONTROLLER_PRIORITY,
+    };
+    // SAFETY: `param` is a valid sched_param; the call reads it and changes only the
+    // scheduling of the child process it names.
+    let _ =
+        unsafe { libc::sched_setscheduler(child.id() as libc::pid_t, libc::SCHED_FIFO, &param) };
+}
+
+/// Runs the daemon in this process and the clients as processes; returns the daemon's
+/// summary and each phase's cycles.
+fn run_phases(
+    ctl: &Path,
+    config: &Config,
+    files: &Files,
+    seconds: f64,
+) -> anyhow::Result<(RunSummary, Vec<Window>)> {
+    let stop = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let daemon = scope.spawn(|| {
+            let r = daemon::run(config, || daemon::open_ports(config), &stop);
+            stop.store(true, Ordering::SeqCst);
+            r
+        });
+        let phases = (|| -> anyhow::Result<(Child, Vec<Window>)> {
+            let mut monitor = Monitor::connect(config)?;
+            let rate = config.servo.rate_hz.to_string();
+            let logged = files.logged().display().to_string();
+            let logger = spawn_stampctl(
+                ctl,
+                config,
+                files,
+                "stampctl-log",
+                &["log", "--out", &logged, "--rate", &rate],
+            )?;
+            let duration = seconds.to_string();
+            let mut windows = Vec::new();
+            for (k, phase) in PHASES.iter().enumerate() {
+                let name = format!("stampctl-pid-{}", k + 1);
+                let mut args = vec!["pid", "--duration", &duration, "--exit-when-gone"];
+                args.extend(GAINS);
+                args.extend(phase.set_point);
+                let pid = spawn_stampctl(ctl, config, files, &name, &args)?;
+                controller_priority(&pid);
+                windows.push(monitor.phase(phase, pid, &name, files, seconds)?);
+            }
+            Ok((logger, windows))
+        })();
+        stop.store(true, Ordering::SeqCst);
+        let summary = daemon
+            .join()
+            .map_err(|_| anyhow::anyhow!("the daemon thread panicked"))??;
+        let (logger, windows) = phases?;
+        wait_child(logger, "stampctl-log", files, Duration::from_secs(30))?;
+        Ok((summary, windows))
+    })
+}
+
+/// Runs the demo.
+pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
+    if !(args.seconds.is_finite() && args.seconds >= 1.0 && args.seconds <= 3600.0) {
+        bail!(
+            "--seconds: {} is not a phase length in [1, 3600] s",
+            args.seconds
+        );
+    }
+    let ctl = crate::stampctl::find_or_build()?;
+    let files = Files::new(args)?;
+    let config = demo_config(&files, args)?;
+    let (summary, windows) = run_phases(&ctl, &config, &files, args.seconds)?;
+    let dac = summary
+        .final_dac
+        .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V: {e}"))?;
+    let scored = demo_score::score(&files.daemon_recording(), &windows, SETTLE_S)?;
+    crate::demo_plot::draw(&files.plot(), &scored)?;
+    println!();
+    println!(
+        "stampd demo: two phases of {} s at {} Hz on the simulated MicroGiant; stampctl pid and stampctl log as separate processes",
+        args.seconds, args.rate
+    );
+    print!("{}", demo_score::table(&scored));
+    print_run(&summary);
+    println!(
+        "recordings: {} (stampctl log), {} (the daemon's, with the simulator's truth beside it)",
+        files.logged().display(),
+        files.daemon_recording().display()
+    );
+    println!("plot: {}", files.plot().display());
+    println!("DAC at {dac:.3} V");
+    Ok(())
+}
+
+/// The daemon's side of the run: latencies, overruns, real time.
+fn print_run(summary: &RunSummary) {
+    let us = |ns: u64| ns as f64 / 1000.0;
+    let l = summary.latency_ns;
+    let c = &summary.counters;
+    println!(
+        "wake-up latency (how late each cycle started): min {:.1} µs, median {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs",
+        us(l[0]),
+        us(l[1]),
+        us(l[2]),
+        us(l[3]),
+        us(l[4])
+    );
+    println!(
+        "cycles {}, overruns {}, device errors {}, watchdog trips {}, late commands {}, real time {}",
+        c.cycles,
+        c.overruns,
+        c.device_errors,
+        c.watchdog_trips,
+        c.commands_late,
+        if summary.realtime.obtained() {
+            "obtained"
+        } else {
+            "not obtained (best effort)"
+        }
+    );
+}

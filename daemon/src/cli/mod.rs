@@ -1,4 +1,0 @@
-//! The binary's own parts: `stampd demo` and its client processes.
-
-pub mod clients;
-pub mod demo;

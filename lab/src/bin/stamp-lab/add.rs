@@ -1,0 +1,47 @@
+//! `stamp-lab add`: fits an effect jointly with the model's and writes the new model.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use lab::Effect;
+
+use crate::input::{open, ReferenceArgs};
+use crate::output::emit;
+
+/// Fit an effect jointly with the model's and write the new model.
+#[derive(clap::Args)]
+pub struct AddArgs {
+    /// Recording directory.
+    rec: PathBuf,
+    #[command(flatten)]
+    reference: ReferenceArgs,
+    /// Model file (default: the ideal model).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// The effect to add.
+    #[arg(long)]
+    effect: Effect,
+    /// The new model file.
+    #[arg(short = 'o', long = "out")]
+    out: PathBuf,
+}
+
+/// Runs it.
+pub fn run(a: &AddArgs) -> Result<()> {
+    let (_, data, m, bar) = open(&a.rec, a.model.as_deref(), &a.reference, "fitting")?;
+    let before = lab::compare(&data, &m);
+    let new = lab::add(&data, &m, a.effect)?;
+    bar.finish();
+    new.save(&a.out)?;
+    let after = lab::compare(&data, &new);
+    emit(&format!(
+        "added {}: residual rms {:.5} -> {:.5} counts; freeze rms {:.2} -> {:.2} ticks; wrote {}\n",
+        a.effect,
+        before.rms,
+        after.rms,
+        before.freeze.rms_ticks,
+        after.freeze.rms_ticks,
+        a.out.display()
+    ))?;
+    emit(&format!("{}\n", new.params_json(a.effect)))
+}

@@ -1,0 +1,45 @@
+//! `stamp-lab compare`: the residual of channel 1's transitions against the model's
+//! prediction from the reference.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use crate::input::{open, ReferenceArgs};
+use crate::output::{emit, print_json};
+
+/// Residual of the channel-1 transitions against the model's prediction from the reference.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// Recording directory.
+    rec: PathBuf,
+    #[command(flatten)]
+    reference: ReferenceArgs,
+    /// Model file (default: the ideal model).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write PNG plots and index.md into this directory.
+    #[arg(long)]
+    report: Option<PathBuf>,
+}
+
+/// Runs it.
+pub fn run(a: &CompareArgs) -> Result<()> {
+    let (_, data, m, bar) = open(&a.rec, a.model.as_deref(), &a.reference, "comparing")?;
+    let c = lab::compare(&data, &m);
+    if let Some(dir) = &a.report {
+        bar.phase("plotting", 2);
+        lab::write_report(dir, &data, &m, &c)?;
+        bar.finish();
+        eprintln!("report written to {}", dir.join("index.md").display());
+    }
+    bar.finish();
+    if a.json {
+        print_json(&c)
+    } else {
+        emit(&c.text())
+    }
+}
