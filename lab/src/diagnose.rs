@@ -54,8 +54,8 @@ const PREFERENCE: [Effect; 10] = [
 /// One proposed effect.
 #[derive(Clone, Debug, Serialize)]
 pub struct Candidate {
-    /// The effect's name.
-    pub effect: String,
+    /// The effect (in JSON its name).
+    pub effect: Effect,
     /// Held-out fraction of the current residual variance it explains, 0 to 1 (for
     /// `line_errors` after specific effects ranked above it: what they leave).
     pub explained: f64,
@@ -74,6 +74,11 @@ pub struct Candidate {
     /// amplitude beyond the cell, a gap larger than the motion): what they would mean.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub implausible: Option<String>,
+    /// Present when the recording's excitation cannot tell this effect from another
+    /// variant of the same effect (play following the torque or the motion under a command
+    /// that reverses both together): why, and which motion would.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub indistinguishable: Option<String>,
 }
 
 /// The diagnosis; its JSON is `stamp-lab diagnose --json`.
@@ -497,17 +502,18 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     clock_candidate(data, model, &mut candidates, &mut insignificant);
     if data.reference == ReferenceKind::Plant {
         for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
-            c.ambiguous_with = ambiguity(&c.effect).map(str::to_string);
+            c.ambiguous_with = ambiguity(c.effect).map(str::to_string);
         }
     }
     for c in candidates.iter_mut().chain(insignificant.iter_mut()) {
-        if let Ok(e) = c.effect.parse::<Effect>() {
-            c.implausible = implausible(data, e, &c.params);
-        }
+        c.implausible = implausible(data, c.effect, &c.params);
+    }
+    if let Some(first) = candidates.first_mut() {
+        first.indistinguishable = play_twin(data, first, &singles);
     }
     let proposed: Vec<Effect> = candidates
         .iter()
-        .filter_map(|c| c.effect.parse().ok())
+        .map(|c| c.effect)
         .filter(|e| *e != Effect::ClockDrift)
         .collect();
     let left = left_residual(data, model, &proposed).unwrap_or(current);
@@ -579,7 +585,7 @@ fn verdict(
         candidates
             .iter()
             .filter(|c| !only_plausible || c.implausible.is_none())
-            .map(|c| c.effect.as_str())
+            .map(|c| c.effect.name())
             .collect::<Vec<_>>()
             .join(" + ")
     };
@@ -609,6 +615,9 @@ fn verdict(
         s += &format!(
             " Ambiguous without a reference encoder: it can equally be {a}; only trusting the plant model tells them apart."
         );
+    }
+    if let Some(why) = &first.indistinguishable {
+        s += &format!(" {why}");
     }
     let all_implausible = candidates.iter().all(|c| c.implausible.is_some());
     if !above && !all_implausible {
@@ -729,6 +738,35 @@ fn simplest_best(r: &Ranker<'_>, singles: &[Score]) -> Option<Score> {
         .cloned()
 }
 
+/// The two variants of play lie this close when the excitation cannot tell them apart.
+const TWIN: f64 = OCCAM;
+
+/// When `first` is play and the other variant of play explains within [`TWIN`] of it: the
+/// sentence saying that this recording cannot tell them apart, and which motion would.
+fn play_twin(data: &Data, first: &Candidate, singles: &[Score]) -> Option<String> {
+    let other = match first.effect {
+        Effect::Backlash => Effect::Hysteresis,
+        Effect::Hysteresis => Effect::Backlash,
+        _ => return None,
+    };
+    let twin = solo(singles, other);
+    if twin < first.explained - TWIN {
+        return None;
+    }
+    let d = &data.edges;
+    let agree = (0..d.len())
+        .filter(|i| d.side[*i] == d.motion_side[*i])
+        .count() as f64
+        / d.len().max(1) as f64;
+    Some(format!(
+        "This excitation cannot tell play whose contact follows the torque (backlash) from play whose side follows the motion (hysteresis): {other} explains {:.1} %, within {:.0} % of {}, because the torque and the motion change sign together (their sides agree on {:.1} % of the transitions: a zero-mean sine command on a friction-held load reverses both at once). A motion that reverses at other times than the torque tells them apart: a command with an offset, or a load whose inertia carries it on after the torque reverses.",
+        100.0 * twin,
+        100.0 * TWIN,
+        first.effect,
+        100.0 * agree
+    ))
+}
+
 /// Parameters an effect adds.
 fn parameters(e: Effect, cpr: u32, has_command: bool) -> usize {
     match e {
@@ -744,27 +782,28 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         .map(|m| m.params_json(e))
         .unwrap_or(serde_json::Value::Null);
     Candidate {
-        effect: e.name().to_string(),
+        effect: e,
         explained: explained.clamp(0.0, 1.0),
         rms_after: rms_before * (1.0 - explained.clamp(0.0, 1.0)).sqrt(),
         params,
         cause: e.cause().to_string(),
         ambiguous_with: None,
         implausible: None,
+        indistinguishable: None,
     }
 }
 
 /// What else an encoder effect found against the plant reference can be: a torque or a
 /// velocity the plant model lacks that moves the shaft with the same pattern.
-fn ambiguity(effect: &str) -> Option<&'static str> {
+fn ambiguity(effect: Effect) -> Option<&'static str> {
     match effect {
-        "eccentricity" => Some(
+        Effect::Eccentricity => Some(
             "a once-per-revolution velocity ripple (a once-per-revolution torque ripple or an unbalanced load moving the shaft)",
         ),
-        "line_errors" => Some(
+        Effect::LineErrors => Some(
             "a torque periodic in the angle (cogging or torque ripple) moving the shaft with the same orders",
         ),
-        "delay" | "torsion" => Some(
+        Effect::Delay | Effect::Torsion => Some(
             "an error in the plant model (inertia, torque constant, friction) that shifts the smoothed motion",
         ),
         _ => None,
@@ -788,13 +827,14 @@ fn clock_candidate(
     };
     let timing = freeze::timing(c, data.meta.servo_hz, data.meta.clock_hz, ppm);
     let cand = Candidate {
-        effect: Effect::ClockDrift.name().to_string(),
+        effect: Effect::ClockDrift,
         explained: explained.clamp(0.0, 1.0),
         rms_after: timing.rms_ticks,
         params: serde_json::json!({ "ppm": ppm }),
         cause: Effect::ClockDrift.cause().to_string(),
         ambiguous_with: None,
         implausible: None,
+        indistinguishable: None,
     };
     // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
     if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
@@ -827,6 +867,9 @@ impl Diagnosis {
             );
             if let Some(why) = &c.implausible {
                 s += &format!("   IMPLAUSIBLE: {why}\n");
+            }
+            if let Some(why) = &c.indistinguishable {
+                s += &format!("   INDISTINGUISHABLE: {why}\n");
             }
             if let Some(a) = &c.ambiguous_with {
                 s += &format!(

@@ -12,6 +12,7 @@ mod demo;
 mod demo_plot;
 mod demo_score;
 mod run;
+mod signals;
 mod stampctl;
 
 /// stampd: polls the MicroGiant at the servo rate, fits the encoder time stamps and

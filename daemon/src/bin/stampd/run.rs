@@ -109,7 +109,7 @@ pub fn in_file(config: Option<&Path>, e: daemon::RunError) -> anyhow::Error {
 /// Runs the daemon until a signal or `loop.max_cycles`.
 pub fn run(config_file: Option<&Path>, overrides: &Overrides) -> anyhow::Result<()> {
     let config = load_config(config_file, overrides)?;
-    let stop = daemon::safety::install_stop_handlers().context("installing signal handlers")?;
+    let stop = crate::signals::install_stop_handlers().context("installing signal handlers")?;
     tracing::info!(
         "stampd: {} backend at {} Hz",
         match config.device.backend {
@@ -123,7 +123,7 @@ pub fn run(config_file: Option<&Path>, overrides: &Overrides) -> anyhow::Result<
         .map_err(|e| in_file(config_file, e))?;
     let dac = summary
         .final_dac
-        .map_err(|e| anyhow::anyhow!("could not set the DAC to 0 V at exit: {e}"))?;
+        .context("could not set the DAC to 0 V at exit")?;
     println!(
         "stampd: stopped after {} cycles ({} overruns, {} device errors); DAC at {:.3} V",
         summary.counters.cycles, summary.counters.overruns, summary.counters.device_errors, dac
