@@ -170,6 +170,18 @@ fn is_long(dir: &Path) -> bool {
     size(recording::CYCLES_FILE) + size(recording::EDGES_FILE) > LONG_INPUT
 }
 
+/// Reads a recording; a final row cut off mid-line (the writer was killed, `kill -9`) is
+/// dropped with a warning, not a refusal: every complete row before it is still the
+/// measurement. Anything else wrong is an error naming file and line.
+fn read_recording(rec: &Path) -> Result<recording::Recording> {
+    let (r, dropped) = recording::Recording::read_lenient(rec)
+        .with_context(|| format!("recording {}", rec.display()))?;
+    for d in dropped {
+        eprintln!("warning: {d} (the writer stopped mid-row; the rows before it are read)");
+    }
+    Ok(r)
+}
+
 /// Reads and prepares the recording and the model; the progress bar (phases: reading,
 /// preparing, then the caller's `what`) is left for the caller to finish.
 fn open(
@@ -180,7 +192,7 @@ fn open(
 ) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
     let bar = Progress::new("reading", 3, is_long(rec));
     let context = || format!("recording {}", rec.display());
-    let r = recording::Recording::read(rec).with_context(context)?;
+    let r = read_recording(rec)?;
     usable(&r).with_context(context)?;
     bar.phase("preparing", 1);
     let data = prepare(&r, reference).with_context(context)?;
@@ -381,8 +393,7 @@ fn main() -> Result<()> {
             out,
             json,
         } => {
-            let r = recording::Recording::read(&rec)
-                .with_context(|| format!("recording {}", rec.display()))?;
+            let r = read_recording(&rec)?;
             usable(&r).with_context(|| format!("recording {}", rec.display()))?;
             let data = match lab::Data::new(&r) {
                 Ok(d) => Some(d),

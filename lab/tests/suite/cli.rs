@@ -176,6 +176,36 @@ fn the_whole_loop_from_the_command_line() {
 }
 
 #[test]
+fn a_row_cut_off_by_a_killed_writer_is_dropped_with_a_warning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rec = common::record(
+        &common::scenario(common::PROFILE, "", ""),
+        tmp.path(),
+        "rec",
+    );
+    let whole = json(&["compare", s(&rec), "--json"]);
+    // What `kill -9` of a writer can leave: the last row of each file without its end.
+    for file in ["cycles.csv", "edges.csv"] {
+        let path = rec.join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let cut = text.trim_end().rfind(',').unwrap();
+        std::fs::write(&path, &text[..cut]).unwrap();
+    }
+    let (ok, out, err) = stamp_lab(&["compare", s(&rec), "--json"]);
+    assert!(ok, "{err}");
+    for file in ["cycles.csv", "edges.csv"] {
+        assert!(
+            err.contains("warning:") && err.contains(file) && err.contains("truncated final row"),
+            "{err}"
+        );
+    }
+    let cut: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // The cut row is left out, nothing else.
+    let cycles = |j: &serde_json::Value| j["coverage"]["cycles_present"].as_u64().unwrap();
+    assert_eq!(cycles(&cut) + 1, cycles(&whole));
+}
+
+#[test]
 fn bad_arguments_and_files_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let (ok, _, err) = stamp_lab(&["compare", s(&tmp.path().join("nope"))]);
