@@ -208,6 +208,11 @@ fn play_that_follows_the_motion_is_hysteresis_and_play_that_follows_the_torque_i
         "hysteresis",
     ));
     assert_eq!(first(&h), "hysteresis", "{}", h.diagnosis.text());
+    assert!(
+        h.diagnosis.candidates[0].indistinguishable.is_none(),
+        "{}",
+        h.diagnosis.text()
+    );
     within(h.model.hysteresis.unwrap().gap, gap, "hysteresis gap");
     to_the_floor(&h, 2.0);
     replay_falls(&h, 3.0, false);
@@ -318,6 +323,38 @@ fn a_ratio_not_as_declared_is_scale_and_a_slow_trend_in_time_is_drift() {
     assert_eq!(first(&d), "drift", "{}", d.diagnosis.text());
     within(d.model.drift.unwrap().offset_per_s, 0.5, "offset_per_s");
     to_the_floor(&d, 1.5);
+    // Replay applies the trend from the first freeze: the ramp of the offset (0 to 1 count,
+    // 0.29 rms) goes, and so does the velocity's constant 0.5 counts/s.
+    replay_falls(&d, 3.0, true);
+
+    // The delay growing by 20 µs per second (a line receiver warming up): a trend of the
+    // velocity-proportional residual.
+    let later = common::shifted(&plain, tmp.path(), "delay-drift", |t, _| 20e-6 * t);
+    let l = found(&later);
+    assert_eq!(first(&l), "drift", "{}", l.diagnosis.text());
+    within(l.model.drift.unwrap().delay_per_s, 20e-6, "delay_per_s");
+    to_the_floor(&l, 1.5);
+    replay_falls(&l, 3.0, false);
+    // Its velocity part, d·(v + a·t), peaks near 0.3 counts/s: the error falls to that of
+    // the same recording without the drift (the estimator's own), not by a fixed factor.
+    let (rec, data) = lab::open(&plain).unwrap();
+    let (_, own) = lab::replay(
+        &rec,
+        Some(&data),
+        &Model::default(),
+        &ReplayConfig::default(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let (vb, va, v0) = (
+        l.replay_before.rms_velocity.unwrap(),
+        l.replay_after.rms_velocity.unwrap(),
+        own.rms_velocity.unwrap(),
+    );
+    assert!(
+        va < vb && va <= 1.02 * v0,
+        "velocity {vb} -> {va}, without drift {v0}"
+    );
     assert!(
         d.diagnosis
             .insignificant
@@ -327,4 +364,42 @@ fn a_ratio_not_as_declared_is_scale_and_a_slow_trend_in_time_is_drift() {
         "{}",
         d.diagnosis.text()
     );
+}
+
+/// A zero-mean sine command (torque and, on a friction-held load, motion reverse together).
+const SINE: &str = r#"
+[command]
+kind = "sine"
+amplitude = 0.05
+frequency = 2.0
+"#;
+
+/// Under a zero-mean sine command a friction-held load reverses with the torque: play that
+/// follows the torque and play that follows the motion are the same column, and the verdict
+/// says so; an inertia-dominated load reverses a quarter period later, and the same command
+/// tells them apart.
+#[test]
+fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let gap = 0.05 * COUNTS_PER_RAD;
+    let (_, data) = lab::open(&record(FRICTION_PLAY, SINE, tmp.path(), "friction")).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    let c = &d.candidates[0];
+    assert!(
+        [Effect::Backlash, Effect::Hysteresis].contains(&c.effect),
+        "{}",
+        d.text()
+    );
+    let gap_of = |p: &serde_json::Value| p["gap"].as_f64().unwrap();
+    within(gap_of(&c.params), gap, "gap");
+    let why = c.indistinguishable.as_deref().unwrap_or_default();
+    assert!(why.contains("cannot tell"), "{}", d.text());
+    assert!(why.contains("a command with an offset"), "{why}");
+    assert!(d.verdict.contains(why), "{}", d.verdict);
+
+    let (_, data) = lab::open(&record(INERTIA_PLAY, SINE, tmp.path(), "inertia")).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    assert_eq!(d.candidates[0].effect, Effect::Backlash, "{}", d.text());
+    assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
+    assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
