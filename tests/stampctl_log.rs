@@ -1,15 +1,23 @@
 //! `stampctl log` against the real daemon at 5 kHz for 30 s while the other core is loaded:
 //! no gap, every transition of the encoder once, cycles with lost transitions marked, a
-//! clean stop on SIGTERM, and the analysis side reads the recording back.
+//! clean stop on SIGTERM, and the analysis side reads the recording back. After `kill -9`
+//! of the daemon (with `[record]`) or of the logger the recording reads up to the recorder's
+//! flush interval before the kill, and `stamp-lab` drops a cut last row with a warning.
 
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::harness::{json_output, stampctl_cmd, Daemon, Sandbox};
 use recording::Recording;
 use shm_schema::FLAG_DEADLINE_MISSED;
+use stampd_client::{Client, ClientRole};
+use stampd_recorder::FLUSH_EVERY;
+
+/// The recording's files that a killed writer may leave with a cut last row.
+const CYCLES: &str = "cycles.csv";
+const EDGES: &str = "edges.csv";
 
 /// How long the logger records.
 const SECONDS: u64 = 30;
@@ -135,4 +143,277 @@ fn the_logger_needs_a_daemon() {
     );
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no stampd serves"));
+}
+
+/// Slack beyond the recorder's flush interval for the writer thread to be scheduled on a
+/// loaded machine (generous: the bound is what reached the disk, not a speed).
+const SCHEDULING_SLACK: Duration = Duration::from_millis(300);
+
+/// `stamp-lab`, built once per test process like the harness builds the daemon.
+fn stamp_lab() -> std::path::PathBuf {
+    static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let dir = crate::harness::binaries();
+            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+            let profile = match dir.file_name().unwrap().to_str().unwrap() {
+                "debug" => "dev".to_string(),
+                other => other.to_string(),
+            };
+            let mut cmd = Command::new(cargo);
+            cmd.current_dir(crate::harness::workspace())
+                .args([
+                    "build",
+                    "--profile",
+                    &profile,
+                    "-p",
+                    "lab",
+                    "--bin",
+                    "stamp-lab",
+                ])
+                .arg("--target-dir")
+                .arg(dir.parent().unwrap());
+            let out = crate::harness::run(cmd, Duration::from_secs(1800));
+            assert!(
+                out.status.success(),
+                "building stamp-lab failed: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            dir.join("stamp-lab")
+        })
+        .clone()
+}
+
+/// `stamp-lab compare REC`: it must succeed; returns its stderr.
+fn stamp_lab_compare(rec: &std::path::Path) -> String {
+    let mut cmd = Command::new(stamp_lab());
+    cmd.arg("compare").arg(rec);
+    let out = crate::harness::run(cmd, Duration::from_secs(300));
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "stamp-lab compare failed: {stderr}");
+    stderr
+}
+
+/// What the daemon published, sampled while a recording runs: (when, newest estimate's
+/// cycle, the recorder's written cycles from the statistics service).
+struct Published {
+    samples: Vec<(Instant, u64, u64)>,
+}
+
+impl Published {
+    /// Samples until `done` says so (at most 60 s: then the test fails).
+    fn watch(sb: &Sandbox, mut done: impl FnMut(&[(Instant, u64, u64)]) -> bool) -> Published {
+        let mut client = Client::open(sb.ipc(), ClientRole::default()).unwrap();
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let mut samples = Vec::new();
+        while !done(&samples) {
+            assert!(Instant::now() < deadline, "no progress in 60 s");
+            let cycle = client.latest().unwrap().map(|s| s.cycle);
+            let written = client.stats().unwrap().map(|s| s.record_cycles);
+            if let (Some(c), Some(w)) = (cycle, written) {
+                samples.push((Instant::now(), c, w));
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        Published { samples }
+    }
+
+    /// The newest sample taken at least the flush interval (plus slack) before `kill`: all
+    /// it shows must have reached the files.
+    fn flushed_by(&self, kill: Instant) -> (u64, u64) {
+        let before = kill - FLUSH_EVERY - SCHEDULING_SLACK;
+        let s = self
+            .samples
+            .iter()
+            .rev()
+            .find(|s| s.0 <= before)
+            .expect("a sample before the flush interval");
+        (s.1, s.2)
+    }
+}
+
+/// Whether `path` ends in the middle of a row (what a killed writer may leave).
+fn cut(path: &std::path::Path) -> bool {
+    std::fs::read(path).unwrap().last() != Some(&b'\n')
+}
+
+/// Removes the last newline and the characters before it: the last row is cut, as a kill
+/// mid-write leaves it.
+fn cut_last_row(path: &std::path::Path) {
+    let bytes = std::fs::read(path).unwrap();
+    let keep = bytes.len() - 4;
+    std::fs::write(path, &bytes[..keep]).unwrap();
+}
+
+/// Channel 1's edges up to the last cycle row: in time order, one count apart except across
+/// a marked gap, as many as the counts advanced when none is marked. Returns their number.
+fn check_ch1(rec: &Recording) -> usize {
+    let last = rec.cycles.last().unwrap();
+    let ch1: Vec<_> = rec.edges_of(1).filter(|e| e.t <= last.t).collect();
+    assert!(ch1
+        .windows(2)
+        .all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
+    if ch1.iter().all(|e| !e.gap) {
+        let first = rec.cycles[0].ch1;
+        assert_eq!(ch1.len() as i64, last.ch1 - first, "edges of channel 1");
+    }
+    ch1.len()
+}
+
+#[test]
+fn after_kill_9_of_the_daemon_its_recording_reads_up_to_the_flush_interval() {
+    let sb = Sandbox::new("kill-daemon");
+    let dir = sb.path("rec");
+    let config = sb.config(
+        "stampd.toml",
+        &format!(
+            "[loop]\nrate_hz = 1000.0\nstats_every = 50\n[record]\ndir = \"{}\"\n",
+            dir.display()
+        ),
+    );
+    let mut d = Daemon::start_rt(&sb, &config);
+    // At least 1.5 s recorded, and long enough after it to kill with a flush well behind.
+    let published = Published::watch(&sb, |s| {
+        s.iter()
+            .find(|x| x.2 >= 1500)
+            .is_some_and(|x| x.0.elapsed() > Duration::from_secs(1))
+    });
+    let (last_cycle, _) = published.samples.last().map(|s| (s.1, s.2)).unwrap();
+    let kill = Instant::now();
+    d.kill9();
+    let (flushed_cycle, flushed_rows) = published.flushed_by(kill);
+
+    // Readable; only a last row cut by the kill is dropped.
+    let (rec, dropped) = Recording::read_lenient(&dir).unwrap();
+    let cut_files = [CYCLES, EDGES].iter().filter(|f| cut(&dir.join(f))).count();
+    assert_eq!(dropped.len(), cut_files, "{dropped:?}");
+    // Everything the recorder had written a flush interval before the kill is there, and
+    // every cycle from 0 to the last row is a row or in a reported gap.
+    let rows = rec.cycles.len() as u64;
+    assert!(
+        rows >= flushed_rows,
+        "{rows} rows; the daemon said {flushed_rows} were written by {:?} before the kill",
+        FLUSH_EVERY + SCHEDULING_SLACK
+    );
+    let last = rec.cycles.last().unwrap().cycle;
+    assert!(
+        last >= flushed_cycle,
+        "last row cycle {last}, published {flushed_cycle}"
+    );
+    assert!(last <= last_cycle + 1000, "rows beyond what was published");
+    assert_eq!(rec.cycles[0].cycle, 0);
+    assert_eq!(
+        rows + rec.cycles_missing(),
+        last + 1,
+        "{:?}",
+        rec.gap_report()
+    );
+    // Channel 1's transitions are there (not 0 as before the one recorder).
+    let edges = check_ch1(&rec);
+    assert!(edges > 500, "{edges} channel-1 edges in {rows} cycles");
+    // The truth beside it agrees with every row both hold, and lags at most the flush.
+    let (truth, _) = recording::Truth::read_lenient(&dir).unwrap();
+    assert!(
+        truth.cycles.len() as u64 >= flushed_rows,
+        "{} truth rows",
+        truth.cycles.len()
+    );
+    for (c, t) in rec.cycles.iter().zip(&truth.cycles) {
+        assert_eq!((c.cycle, c.t), (t.cycle, t.t));
+        assert!((c.ch1 as f64 - t.x_true).abs() <= 1.0, "{c:?} {t:?}");
+    }
+    // stamp-lab reads it, and says so when it drops a cut row.
+    let stderr = stamp_lab_compare(&dir);
+    assert_eq!(
+        stderr.contains("stopped mid-row"),
+        !dropped.is_empty(),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
+    let sb = Sandbox::new("kill-log");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 50\n",
+    );
+    let _d = Daemon::start_rt(&sb, &config);
+    let dir = sb.path("rec");
+    let dir_arg = dir.display().to_string();
+    let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
+    let mut logger = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Logging for at least 1.5 s (its first row exists), then on for 1 s more.
+    let started = Instant::now();
+    let mut meta_seen: Option<Instant> = None;
+    let published = Published::watch(&sb, |_| {
+        if meta_seen.is_none() && dir.join(CYCLES).exists() {
+            meta_seen = Some(Instant::now());
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "the logger wrote nothing"
+        );
+        meta_seen.is_some_and(|t| t.elapsed() > Duration::from_millis(2500))
+    });
+    let kill = Instant::now();
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(logger.id() as i32, libc::SIGKILL) };
+    let _ = logger.wait();
+    let (flushed_cycle, _) = published.flushed_by(kill);
+
+    let (rec, dropped) = Recording::read_lenient(&dir).unwrap();
+    let cut_files = [CYCLES, EDGES].iter().filter(|f| cut(&dir.join(f))).count();
+    assert_eq!(dropped.len(), cut_files, "{dropped:?}");
+    // The logger's cycle 0 is the daemon's `first_cycle`: every cycle published up to a
+    // flush interval before the kill is a row, or a reported gap (a missed deadline).
+    let first = rec.meta.source.extra["first_cycle"].as_integer().unwrap() as u64;
+    let last = first + rec.cycles.last().unwrap().cycle;
+    assert!(
+        last >= flushed_cycle,
+        "the logger's last row is daemon cycle {last}; {flushed_cycle} was published {:?} before the kill",
+        FLUSH_EVERY + SCHEDULING_SLACK
+    );
+    let rows = rec.cycles.len() as u64;
+    assert_eq!(rows + rec.cycles_missing(), last - first + 1);
+    for gap in &rec.gaps {
+        let after = rec
+            .cycles
+            .iter()
+            .find(|c| c.cycle == gap.first_missing + gap.missing);
+        let flags = after.unwrap().flags.unwrap();
+        assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
+    }
+    let edges = check_ch1(&rec);
+    assert!(edges > 500, "{edges} channel-1 edges in {rows} cycles");
+
+    // stamp-lab reads it; a cut last row is dropped with a warning, the rows before it read.
+    let stderr = stamp_lab_compare(&dir);
+    assert_eq!(
+        stderr.contains("stopped mid-row"),
+        !dropped.is_empty(),
+        "{stderr}"
+    );
+    if !cut(&dir.join(CYCLES)) {
+        cut_last_row(&dir.join(CYCLES));
+    }
+    let (recut, dropped) = Recording::read_lenient(&dir).unwrap();
+    assert!(
+        dropped.iter().any(|d| d.path.ends_with(CYCLES)),
+        "{dropped:?}"
+    );
+    assert!(recut.cycles.len() as u64 >= rows - 1);
+    let stderr = stamp_lab_compare(&dir);
+    assert!(
+        stderr.contains("warning:") && stderr.contains("stopped mid-row"),
+        "{stderr}"
+    );
+    assert!(
+        Recording::read(&dir).is_err(),
+        "strict reading refuses a cut row"
+    );
 }

@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
+use std::time::Instant;
 
 use recording::{
     Channel1Meta, Channel2Meta, Meta, RecordingError, SourceKind, TruthCycle, TruthWriter,
@@ -64,6 +65,9 @@ pub struct Recorder {
     estimate: usize,
     reference: usize,
     truth_refused: u64,
+    /// When the truth was last handed to the OS: it follows the rows' flush interval, so a
+    /// `kill -9` loses no more of it than of the recording.
+    truth_flushed: Instant,
     status: Arc<RecordStatus>,
 }
 
@@ -129,6 +133,7 @@ impl Recorder {
             estimate,
             reference,
             truth_refused: 0,
+            truth_flushed: Instant::now(),
             status: Arc::new(RecordStatus {
                 state: AtomicU32::new(shm_schema::RECORD_ACTIVE),
                 ..RecordStatus::default()
@@ -144,6 +149,7 @@ impl Recorder {
     /// Writes one cycle. Rows that cannot be written are counted, not fatal.
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
         self.write_rows(r);
+        self.flush_truth_if_due();
         self.status.update(self.rows.counts(), self.truth_refused);
         Ok(())
     }
@@ -164,6 +170,18 @@ impl Recorder {
                 x2_true: self.has_reference.then_some(x[self.reference]),
             });
             if written.is_err() {
+                self.truth_refused += 1;
+            }
+        }
+    }
+
+    fn flush_truth_if_due(&mut self) {
+        let Some(truth) = self.truth.as_mut() else {
+            return;
+        };
+        if self.truth_flushed.elapsed() >= FLUSH_EVERY {
+            self.truth_flushed = Instant::now();
+            if truth.flush().is_err() {
                 self.truth_refused += 1;
             }
         }
