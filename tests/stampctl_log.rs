@@ -2,7 +2,9 @@
 //! no gap, every transition of the encoder once, cycles with lost transitions marked, a
 //! clean stop on SIGTERM, and the analysis side reads the recording back. After `kill -9`
 //! of the daemon (with `[record]`) or of the logger the recording reads up to the recorder's
-//! flush interval before the kill, and `stamp-lab` drops a cut last row with a warning.
+//! flush interval before the kill, and `stamp-lab` drops a cut last row with a warning. A
+//! 50 ms device read failure is one directory with a reported cycle gap and a marked edge
+//! gap, and channel 1 continues after it.
 
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,14 +12,10 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::harness::{json_output, stampctl_cmd, Daemon, Sandbox};
-use recording::Recording;
-use shm_schema::FLAG_DEADLINE_MISSED;
+use recording::{Recording, CYCLES_FILE as CYCLES, EDGES_FILE as EDGES};
+use shm_schema::{FLAG_DEADLINE_MISSED, FLAG_DEVICE_RECONNECTED};
 use stampd_client::{Client, ClientRole};
 use stampd_recorder::FLUSH_EVERY;
-
-/// The recording's files that a killed writer may leave with a cut last row.
-const CYCLES: &str = "cycles.csv";
-const EDGES: &str = "edges.csv";
 
 /// How long the logger records.
 const SECONDS: u64 = 30;
@@ -416,4 +414,155 @@ fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
         Recording::read(&dir).is_err(),
         "strict reading refuses a cut row"
     );
+}
+
+/// Channel 1 at 700 counts/s, channel 2 at 1400 (both well under five transitions a cycle at
+/// 1 kHz: only the fault loses transitions).
+const SLOW_WORLD: &str = r#"
+description = "constant velocity, both channels slow"
+servo_hz = 1000.0
+duration = 60.0
+seed = 1
+
+[plant]
+kind = "profile"
+
+[plant.profile]
+velocity = 10.995574287564276
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+
+[encoders.ch2]
+lines = 200
+mount = "load"
+"#;
+
+/// The read failure's window, seconds of the simulator's time (from the daemon's start).
+const FAULT_START_S: f64 = 3.0;
+const FAULT_S: f64 = 0.05;
+
+#[test]
+fn a_50_ms_read_failure_through_the_logger_is_one_directory_with_marked_gaps() {
+    let sb = Sandbox::new("log-fault");
+    let world = sb.path("world.toml");
+    std::fs::write(&world, SLOW_WORLD).unwrap();
+    let device = sb.path("device.toml");
+    std::fs::write(
+        &device,
+        format!(
+            "[[faults]]\nwhen = {{ time = {{ start_s = {FAULT_START_S}, duration_s = {FAULT_S} }} }}\nfault = \"read_failure\"\n"
+        ),
+    )
+    .unwrap();
+    let config = sb.config(
+        "stampd.toml",
+        &format!(
+            "[device]\nscenario = \"{}\"\nsim_device = \"{}\"\n[loop]\nrate_hz = 1000.0\nstats_every = 50\n",
+            world.display(),
+            device.display()
+        ),
+    );
+    let _d = Daemon::start_rt(&sb, &config);
+    let dir = sb.path("rec");
+    let dir_arg = dir.display().to_string();
+    let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
+    let logger = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Until 1.5 s of cycles after the fault were published.
+    let end_cycle = ((FAULT_START_S + FAULT_S + 1.5) * 1000.0) as u64;
+    Published::watch(&sb, |s| s.last().is_some_and(|x| x.1 >= end_cycle));
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(logger.id() as i32, libc::SIGTERM) };
+    let out = crate::harness::wait_output(logger, Duration::from_secs(120));
+    let j = json_output(&out);
+    assert_eq!(j["end"], "Signal", "{j}");
+    assert_eq!(j["refused_edges"], 0, "{j}");
+    assert_eq!(j["refused_cycles"], 0, "{j}");
+
+    // One directory for the run: nothing beside it but what the test wrote.
+    let mut names: Vec<_> = std::fs::read_dir(sb.dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with("rec"))
+        .collect();
+    names.sort();
+    assert_eq!(names, ["rec"]);
+    let rec = Recording::read(&dir).unwrap();
+    let first = rec.meta.source.extra["first_cycle"].as_integer().unwrap() as u64;
+    assert!(
+        (first as f64) < FAULT_START_S * 1000.0 - 100.0,
+        "the logger started at daemon cycle {first}, after the fault"
+    );
+    assert_eq!(
+        rec.cycles.len() as u64,
+        j["cycles"].as_u64().unwrap(),
+        "{j}"
+    );
+    assert_eq!(
+        rec.cycles_missing(),
+        j["lost_cycles"].as_u64().unwrap(),
+        "{j}"
+    );
+    // The logger lost nothing the daemon published; every cycle missing is the daemon's:
+    // the outage (the daemon has no snapshot while reads fail), a reported cycle gap of at
+    // least its 50 cycles ending in the reconnect, or a deadline it missed on this machine.
+    assert_eq!([&j["gaps"], &j["missing"]], [0, 0], "{j}");
+    let flags_after = |g: &recording::CycleGap| {
+        let next = rec
+            .cycles
+            .iter()
+            .find(|c| c.cycle == g.first_missing + g.missing);
+        next.unwrap().flags.unwrap()
+    };
+    let (outage, missed): (Vec<&recording::CycleGap>, Vec<_>) = rec
+        .gaps
+        .iter()
+        .partition(|g| flags_after(g) & FLAG_DEVICE_RECONNECTED != 0);
+    assert_eq!(outage.len(), 1, "{:?}", rec.gap_report());
+    let at = first + outage[0].first_missing;
+    let fault_cycle = (FAULT_START_S * 1000.0) as u64;
+    assert!(at.abs_diff(fault_cycle) < 100, "the outage at cycle {at}");
+    assert!(outage[0].missing >= 45, "{:?}", outage[0]);
+    for g in missed {
+        assert!(
+            flags_after(g) & FLAG_DEADLINE_MISSED != 0,
+            "unexplained gap {g:?}"
+        );
+    }
+    // Channel 1: the transitions lost in the outage are one marked gap (about 35 happened,
+    // the five newest were kept; a missed deadline may mark a small one), and the edges
+    // continue after it.
+    let clock = rec.meta.clock_hz;
+    let marked: Vec<_> = rec.edge_gaps_of(1).collect();
+    assert_eq!(
+        marked.len() as u64,
+        j["edge_gaps_ch1"].as_u64().unwrap(),
+        "{j}"
+    );
+    let big: Vec<_> = marked.iter().filter(|g| g.min_lost() >= 20).collect();
+    assert_eq!(big.len(), 1, "{:?}", rec.gap_report());
+    let s = rec.edges[big[0].index].t as f64 / clock;
+    assert!(
+        s > FAULT_START_S && s < FAULT_START_S + 0.5,
+        "the marked gap at {s} s"
+    );
+    check_ch1(&rec);
+    let after = rec
+        .edges_of(1)
+        .filter(|e| e.t as f64 / clock > FAULT_START_S + FAULT_S + 0.2)
+        .count();
+    assert!(after > 500, "{after} channel-1 edges after the fault");
+    assert_eq!(
+        rec.edges_of(1).last().unwrap().count,
+        rec.cycles.last().unwrap().ch1
+    );
+    // stamp-lab reads across the gap and uses at least 90 % of the cycles.
+    let stderr = stamp_lab_compare(&dir);
+    assert!(stderr.contains("analysed"), "{stderr}");
+    assert!(!stderr.contains("could be used"), "{stderr}");
 }
