@@ -20,6 +20,7 @@ use crate::events::Event;
 use crate::histogram::LatencyHistogram;
 use crate::model::LiveModel;
 use crate::publisher::Publisher;
+use crate::recorder::RecordStatus;
 use crate::timer::Timer;
 use ::model::OperatingTracker;
 use command::DacState;
@@ -95,6 +96,8 @@ pub struct ServoLoop<D, P, T> {
     raw_freeze_ticks: u64,
     /// Simulated backends, with file output: the true positions read right at the freeze.
     freeze_truth: Option<[f64; 2]>,
+    /// The daemon's recorder's figures, for the statistics (`None`: no `[record]`).
+    record: Option<Arc<RecordStatus>>,
 }
 
 impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
@@ -171,7 +174,15 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             raw_new: [0; 2],
             raw_freeze_ticks: 0,
             freeze_truth: None,
+            record: None,
         })
+    }
+
+    /// Publishes the figures of the daemon's recorder (written off the loop) in the
+    /// statistics.
+    pub fn with_record_status(mut self, status: Arc<RecordStatus>) -> Self {
+        self.record = Some(status);
+        self
     }
 
     /// Sends events to the housekeeping thread through `tx` (bounded; full means dropped

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use lab::{Progress, StoreMode};
 
-use crate::input::{is_long, usable};
+use crate::input::{is_long, read_recording, usable};
 use crate::output::{emit, print_json};
 
 /// Run the real-time estimator offline with the model's corrections.
@@ -48,7 +48,7 @@ pub struct ReplayArgs {
 /// Runs it.
 pub fn run(a: &ReplayArgs) -> Result<()> {
     let context = || format!("recording {}", a.rec.display());
-    let r = recording::Recording::read(&a.rec).with_context(context)?;
+    let r = read_recording(&a.rec)?;
     usable(&r).with_context(context)?;
     let data = match lab::Data::new(&r) {
         Ok(d) => Some(d),
