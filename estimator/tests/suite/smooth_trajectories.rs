@@ -1,6 +1,8 @@
 //! Property: on any smooth trajectory that does not turn, the fit's error never exceeds
-//! half a count (the count's own worst case), at any sampling phase and absolute time,
-//! and its rms error is a small fraction of the count's.
+//! half a count (the count's own worst case), at any sampling phase and absolute time;
+//! where the guard leaves the fit alone, its error stays within what a least-squares fit
+//! through those stamps must make of the trajectory's curvature (`fit_error_bound`); and
+//! its rms error is a small fraction of the count's.
 
 #![allow(clippy::unwrap_used)]
 
@@ -28,6 +30,21 @@ impl Trajectory {
                 .iter()
                 .map(|&(a, f, p)| a * (w(f) * t + p).sin())
                 .sum::<f64>()
+    }
+
+    /// The `k`-th time derivative of the position at `t` (k ≥ 1: the ripple's, plus the
+    /// base speed for k = 1).
+    fn derivative(&self, k: u32, t: f64) -> f64 {
+        let w = |f: f64| 2.0 * std::f64::consts::PI * f;
+        let base = if k == 1 { self.v } else { 0.0 };
+        base + self
+            .ripple
+            .iter()
+            .map(|&(a, f, p)| {
+                let quarter = f64::from(k) * std::f64::consts::FRAC_PI_2;
+                a * w(f).powi(k as i32) * (w(f) * t + p + quarter).sin()
+            })
+            .sum::<f64>()
     }
 
     fn v(&self, t: f64) -> f64 {
@@ -98,6 +115,17 @@ proptest! {
         for r in &rows {
             let err = (r.x_true - r.estimate.position).abs();
             prop_assert!(err <= 0.5, "error {} at t = {} ({:?})", err, r.t, r.estimate.quality);
+            // Where the guard left the fit alone, the error is what a least-squares fit of
+            // this order through these stamps makes of this trajectory's curvature: bounded
+            // by `fit_error_bound`, independent of the estimator.
+            let q = r.estimate.quality;
+            if q.flags == Flags::NONE && q.stamps_used == stamps && q.order == order {
+                let bound = fit_error_bound(&traj, &all, &st, epoch, r.t, order, stamps);
+                prop_assert!(
+                    err <= bound * (1.0 + 1e-6) + 1e-9,
+                    "error {} above the fit's bound {} at t = {} ({:?})", err, bound, r.t, q
+                );
+            }
         }
         // What the fit really achieves on such motion: typically 1e-3 to 1e-2 counts rms
         // against the count's 0.29; the hardest cases of this class (a 60 % ripple of 20
@@ -116,4 +144,84 @@ proptest! {
         let (fit, count) = (rms_position(&full), rms_quantized(&full));
         prop_assert!(fit < 0.45 * count, "rms {} against the count's {}", fit, count);
     }
+}
+
+/// The most a least-squares polynomial of `order` through the newest `stamps` stored
+/// transitions before `t` (seconds) can miss `traj` at `t`, from the trajectory alone.
+///
+/// Let `p` be the trajectory's Taylor polynomial of `order` at `t` (so `p(t) = x(t)`). An
+/// unweighted least-squares fit is linear and reproduces `p` exactly, so its value at `t`
+/// is `x(t) + Σ wᵢ eᵢ`, where `wᵢ` are the fit's weights at `t` (from the latched stamp
+/// times only) and `eᵢ = edgeᵢ − p(t̃ᵢ)` is how far each stamp (edge level at latched time
+/// t̃ᵢ) lies from `p`: the curvature beyond `order` over the window, plus the latch's
+/// truncation. Hence `|fit(t) − x(t)| ≤ Σ |wᵢ| |eᵢ|`.
+fn fit_error_bound(
+    traj: &Trajectory,
+    all: &[Exact],
+    st: &[estimator::Transition],
+    epoch: u64,
+    t: f64,
+    order: u8,
+    stamps: u8,
+) -> f64 {
+    let tick = latch(t, epoch);
+    let end = st.partition_point(|s| s.t <= tick);
+    let window = end - usize::from(stamps)..end;
+    let m = usize::from(order) + 1;
+    // Local time, scaled by the window's span for conditioning.
+    let scale = (t - (st[window.start].t - epoch) as f64 / CLOCK_HZ).max(1e-9);
+    let u = |i: usize| ((st[i].t - epoch) as f64 / CLOCK_HZ - t) / scale;
+    // Normal equations G c = φ(t) = e₀; the weights are wᵢ = φ(uᵢ)·c.
+    let mut g = [[0.0f64; 5]; 4];
+    for i in window.clone() {
+        for (r, row) in g.iter_mut().enumerate().take(m) {
+            for (c, cell) in row.iter_mut().enumerate().take(m) {
+                *cell += u(i).powi((r + c) as i32);
+            }
+        }
+    }
+    g[0][m] = 1.0;
+    let c = solve(&mut g, m);
+    let taylor = |dt: f64| {
+        let mut sum = traj.x(t);
+        let mut factorial = 1.0;
+        for k in 1..=u32::from(order) {
+            factorial *= f64::from(k);
+            sum += traj.derivative(k, t) * dt.powi(k as i32) / factorial;
+        }
+        sum
+    };
+    window
+        .map(|i| {
+            let w: f64 = (0..m).map(|k| u(i).powi(k as i32) * c[k]).sum();
+            let edge = traj.x(all[i].t);
+            let latched = (st[i].t - epoch) as f64 / CLOCK_HZ;
+            w.abs() * (edge - taylor(latched - t)).abs()
+        })
+        .sum()
+}
+
+/// Solves the `m`×`m` system in `a`'s first `m` columns against column `m` (Gauss-Jordan
+/// with partial pivoting; the normal equations here are small and well scaled).
+fn solve(a: &mut [[f64; 5]; 4], m: usize) -> [f64; 4] {
+    for col in 0..m {
+        let pivot = (col..m)
+            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+            .unwrap();
+        a.swap(col, pivot);
+        let pivot_row = a[col];
+        for (r, row) in a.iter_mut().enumerate().take(m) {
+            if r != col {
+                let f = row[col] / pivot_row[col];
+                for (cell, p) in row.iter_mut().zip(pivot_row).take(m + 1).skip(col) {
+                    *cell -= f * p;
+                }
+            }
+        }
+    }
+    let mut x = [0.0; 4];
+    for (k, xk) in x.iter_mut().enumerate().take(m) {
+        *xk = a[k][m] / a[k][k];
+    }
+    x
 }

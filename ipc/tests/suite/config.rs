@@ -71,11 +71,15 @@ fn no_config_file_warning() {
             "our ports looked up a config file:\n{ours}"
         );
         assert!(ours.contains("1 passed"), "the child ran its body:\n{ours}");
+        // The control proves the child's stderr would carry the warning if a lookup
+        // happened; without it the negative check above could pass vacuously (e.g. if the
+        // log were not captured, or the warning's text changed).
         let control = run_child("global", &config, root.path());
-        if !control.contains(WARNING) {
-            // An iceoryx2 config file exists on this machine (user or /etc): the control
-            // cannot show the warning, but our run above still must not have looked.
-            eprintln!("control run found an iceoryx2 config file; warning not shown");
-        }
+        assert!(
+            control.contains(WARNING),
+            "control run: iceoryx2's lookup did not print {WARNING:?} (is an iceoryx2 config \
+             file installed in the user's config dir or /etc/iceoryx2? then this check cannot \
+             be made here):\n{control}"
+        );
     });
 }

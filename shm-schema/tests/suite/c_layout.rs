@@ -249,7 +249,13 @@ fn header_compiles_as_cpp_too() {
         .into_iter()
         .find(|cxx| Process::new(cxx).arg("--version").output().is_ok());
     let Some(cxx) = cxx else {
-        eprintln!("no C++ compiler: skipping the C++ check of stampd.h");
+        // CI (`.ci/run` installs g++) must run this check; elsewhere a missing compiler is
+        // a reason to skip, printed, not a silent pass.
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "no C++ compiler (c++, g++, clang++) under CI=true: the C++ check of stampd.h cannot run"
+        );
+        eprintln!("no C++ compiler: skipping the C++ check of stampd.h (outside CI only)");
         return;
     };
     let out = Process::new(cxx)
