@@ -2,7 +2,7 @@
 
 use crate::analog_common;
 
-use analog_common::{exact_table, record, Setup};
+use analog_common::{exact_table, record, synthetic_table_error_bound, Setup};
 use lab::analog::{calibrate, verify, AnalogInput, Plant, TableConfig};
 
 #[test]
@@ -22,7 +22,11 @@ fn table_and_corrected_position_match_the_truth() {
         "table error vs exact {table_error:.5}; exact table amplitude {:.4}",
         exact.points.iter().fold(0.0f64, |m, x| m.max(x.abs()))
     );
-    assert!(table_error <= 0.005, "table error {table_error}");
+    let bound = synthetic_table_error_bound(&exact);
+    assert!(
+        table_error <= bound,
+        "table error {table_error} above the noise bound {bound}"
+    );
     assert!(
         t.corrected_error.rms <= t.rough_error.rms / 5.0,
         "{:?} vs {:?}",

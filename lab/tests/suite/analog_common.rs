@@ -68,6 +68,11 @@ pub fn signals(tau: f64) -> (f64, f64) {
 
 /// The exact table ε(τa) of [`signals`]: τ − τa sampled densely and interpolated at N points.
 pub fn exact_table(points: usize) -> lab::analog::Table {
+    exact_table_of(points, signals)
+}
+
+/// The exact table ε(τa) of any noise-free `signals(τ) → (a, b)`, at `points` points.
+pub fn exact_table_of(points: usize, signals: impl Fn(f64) -> (f64, f64)) -> lab::analog::Table {
     let m = 200_000;
     let mut pairs: Vec<(f64, f64)> = (0..m)
         .map(|k| {
@@ -204,4 +209,39 @@ pub fn record(s: &Setup, dir: &Path, name: &str) -> PathBuf {
     }
     w.finish().unwrap();
     out
+}
+
+/// The most a calibrated table may miss `exact`, lines, derived from the set-up alone: the
+/// bias of the seed's smoothing (a circular mean over `kernel` points, which
+/// [`TableConfig::default`](lab::analog::TableConfig) uses, applied here to the exact
+/// table) plus 4.5 σ of one sample's rough phase, `σ_τ = √(variance + 1/12) / (2π A)`, from
+/// the noisier ADC's `variance` (codes²) and its 12-bit quantisation over the smallest
+/// signal amplitude `amplitude` (codes). No averaging is credited: a table no better than
+/// one noisy sample per point stays within the noise term at all 600 points with
+/// probability 99.6 %.
+pub fn table_error_bound(
+    exact: &lab::analog::Table,
+    kernel: usize,
+    variance: f64,
+    amplitude: f64,
+) -> f64 {
+    let p = &exact.points;
+    let n = p.len();
+    let bias = (0..n)
+        .map(|i| {
+            let mean = (0..kernel)
+                .map(|k| p[(i + n + k - kernel / 2) % n])
+                .sum::<f64>()
+                / kernel as f64;
+            (mean - p[i]).abs()
+        })
+        .fold(0.0, f64::max);
+    bias + 4.5 * (variance + 1.0 / 12.0).sqrt() / (TAU * amplitude)
+}
+
+/// [`table_error_bound`] for [`signals`] with the default table: the b channel (variance
+/// 3.04, amplitude 0.92 × 1700 less its 5 % 3rd harmonic).
+pub fn synthetic_table_error_bound(exact: &lab::analog::Table) -> f64 {
+    let kernel = lab::analog::TableConfig::default().kernel;
+    table_error_bound(exact, kernel, 3.04, AMPLITUDE * 0.92 * 0.95)
 }

@@ -2,6 +2,8 @@
 //! against the simulator's truth (`REC.truth-analog.csv`), and through the command line.
 
 use std::path::{Path, PathBuf};
+
+use crate::analog_common::{exact_table_of, table_error_bound};
 use std::process::Command;
 
 use lab::analog::{
@@ -26,6 +28,27 @@ fn seed_recording_with(dir: &Path, motor: &str) -> PathBuf {
     out
 }
 
+/// The seed scenario's noise-free signals (`hw-sim/scenarios/analog-seed.toml`, as
+/// hw-sim's analog encoder model defines them: offsets as fractions of the amplitude,
+/// b's amplitude 1 + mismatch, b leading by 90° + the phase error, a 3rd harmonic of 4 %).
+fn seed_signals(tau: f64) -> (f64, f64) {
+    let th = std::f64::consts::TAU * tau;
+    let thb = th + 5f64.to_radians();
+    let a = th.sin() + 0.04 * (3.0 * th).sin();
+    let b = thb.cos() + 0.04 * (3.0 * thb).cos();
+    (
+        2048.0 + 1800.0 * (a + 0.03),
+        2048.0 + 1800.0 * 1.04 * (b - 0.02),
+    )
+}
+
+/// [`table_error_bound`] for the seed's scenario, conservatively: the larger variance (3.04,
+/// track b) over the smaller amplitude (track a's 1800 codes, less its 4 % 3rd harmonic).
+fn seed_table_error_bound() -> f64 {
+    let exact = exact_table_of(TableConfig::default().points, seed_signals);
+    table_error_bound(&exact, TableConfig::default().kernel, 3.04, 1800.0 * 0.96)
+}
+
 #[test]
 fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
     let dir = tempfile::tempdir().unwrap();
@@ -40,7 +63,12 @@ fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
         .as_ref()
         .expect("hw-sim writes the truth beside the recording");
     eprintln!("{}", serde_json::to_string_pretty(&v).unwrap());
-    assert!(t.table_error <= 0.005, "table error {}", t.table_error);
+    let bound = seed_table_error_bound();
+    assert!(
+        t.table_error <= bound,
+        "table error {} above the noise bound {bound}",
+        t.table_error
+    );
     assert!(
         t.corrected_error.rms <= t.rough_error.rms / 5.0,
         "{:?} vs {:?}",
@@ -128,7 +156,7 @@ fn command_line_writes_table_plant_and_report() {
     ]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert!(
-        v["truth"]["table_error"].as_f64().unwrap() < 0.005,
+        v["truth"]["table_error"].as_f64().unwrap() <= seed_table_error_bound(),
         "{json}"
     );
 
