@@ -1,6 +1,7 @@
 //! User units end to end: the daemon's `[units]` reach the Rust and C APIs and stampctl,
 //! `stampctl status` shows values in them, and `stampctl pid --in-units` takes its set point
-//! in them (a 25 mm step at 0.25 mm per count moves the motor 100 counts).
+//! in them (a 25 mm step at 0.25 mm per count moves the motor 100 counts); both recording
+//! writers (the daemon's `[record]`, `stampctl log`) note them in meta.toml's `[source]`.
 
 use std::time::Duration;
 
@@ -12,11 +13,15 @@ use stampd_client::{WaitMode, STAMPD_OK, STAMPD_WAIT_EVENT};
 const UNITS: &str = "[units]\nname = \"mm\"\nper_count = 0.25\noffset = 10.0\n";
 
 fn daemon_with_units(sb: &Sandbox) -> Daemon {
+    daemon_with_units_and(sb, "")
+}
+
+fn daemon_with_units_and(sb: &Sandbox, more: &str) -> Daemon {
     let scenario = sb.motor_scenario();
     let config = sb.config(
         "stampd.toml",
         &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 20\n{UNITS}",
+            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 20\n{UNITS}{more}",
             scenario.display()
         ),
     );
@@ -146,5 +151,43 @@ fn bad_units_are_refused_by_name() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
         assert!(err.contains(key), "{bad}: {err}");
+    }
+}
+
+#[test]
+fn both_recording_writers_note_the_units_and_keep_counts() {
+    let sb = Sandbox::new("units-rec");
+    let by_daemon = sb.path("daemon-rec");
+    let record = format!("[record]\ndir = \"{}\"\n", by_daemon.display());
+    let mut d = daemon_with_units_and(&sb, &record);
+    let by_log = sb.path("log-rec");
+    let log_arg = by_log.display().to_string();
+    let log = json_output(&run(
+        stampctl_cmd(
+            &sb,
+            "log",
+            &["--out", &log_arg, "--duration", "0.5", "--json"],
+        ),
+        Duration::from_secs(60),
+    ));
+    assert!(log["cycles"].as_u64().unwrap() > 0, "{log}");
+    d.stop();
+
+    let expected = Units::new("mm", 0.25, 10.0).unwrap();
+    for (dir, writer) in [(&by_daemon, "stampd [record]"), (&by_log, "stampctl log")] {
+        let rec = recording::Recording::read(dir).unwrap();
+        let source = &rec.meta.source;
+        assert_eq!(source.extra["writer"].as_str(), Some(writer));
+        assert_eq!(
+            stampd_recorder::noted_units(source),
+            Some(expected),
+            "{writer}"
+        );
+        let text = std::fs::read_to_string(dir.join("meta.toml")).unwrap();
+        assert!(text.contains("units_name = \"mm\""), "{writer}: {text}");
+        assert!(
+            !rec.cycles.is_empty(),
+            "{writer}: the recording still reads, with rows"
+        );
     }
 }

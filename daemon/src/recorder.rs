@@ -102,6 +102,10 @@ impl Recorder {
         meta.source
             .extra
             .insert("writer".into(), "stampd [record]".into());
+        // Validated with the configuration; the rows stay in counts, the scale goes beside them.
+        if let Ok(units) = config.units.to_units() {
+            stampd_recorder::note_units(&mut meta.source, &units);
+        }
         let estimate = usize::from(ch.estimate.max(1) - 1);
         let reference = usize::from(ch.reference.max(1) - 1);
         let options = RecorderOptions {

@@ -21,6 +21,9 @@
 //!   never fatal; rows reach the OS at least every [`FLUSH_EVERY`], which bounds what a
 //!   `kill -9` loses.
 //!
+//! Both writers note the daemon's `[units]` in `[source]`'s free keys ([`note_units`]); the
+//! rows stay in counts, and [`noted_units`] reads the scale back.
+//!
 //! ## Example
 //! ```
 //! use recording::{Channel1Meta, Meta, Recording, SourceKind};
@@ -70,8 +73,12 @@ mod counts;
 mod decoder;
 mod recorder;
 mod time_line;
+mod units_keys;
 
 pub use counts::RecorderCounts;
 pub use decoder::{SnapshotDecoder, SnapshotEdges, MAX_EDGES};
 pub use recorder::{Recorded, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 pub use time_line::TimeLine;
+pub use units_keys::{
+    note_units, noted_units, UNITS_NAME_KEY, UNITS_OFFSET_KEY, UNITS_PER_COUNT_KEY,
+};

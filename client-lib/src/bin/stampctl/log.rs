@@ -115,6 +115,7 @@ pub fn run(args: &LogArgs) -> anyhow::Result<()> {
         ch1_counts_per_rev: args.ch1_counts_per_rev,
         ch2_counts_per_rev: args.ch2_counts_per_rev,
         prefix: args.connect.prefix.clone(),
+        units: client.units()?,
     };
     let (tx, rx) = crossbeam_channel::bounded(QUEUE);
     let writer = std::thread::Builder::new()

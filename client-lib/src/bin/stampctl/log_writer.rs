@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crossbeam_channel::Receiver;
 use recording::{Channel1Meta, Channel2Meta, Meta, SourceKind};
-use shm_schema::{EstimateSample, RawSnapshot, TRIGGER_SKIP};
+use shm_schema::{EstimateSample, RawSnapshot, Units, TRIGGER_SKIP};
 use stampd_recorder::{RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 
 use crate::log::Received;
@@ -34,6 +34,8 @@ pub struct LogSetup {
     pub ch2_counts_per_rev: u32,
     /// The daemon's prefix, noted in `[source]`.
     pub prefix: String,
+    /// The daemon's units, noted in `[source]` (the rows stay in counts).
+    pub units: Units,
 }
 
 /// Writes every message until the channel closes, then finishes the recording: one directory
@@ -81,6 +83,7 @@ fn meta(setup: &LogSetup, first: &RawSnapshot) -> Meta {
     extra.insert("writer".into(), "stampctl log".into());
     extra.insert("prefix".into(), setup.prefix.clone().into());
     extra.insert("first_cycle".into(), (first.cycle as i64).into());
+    stampd_recorder::note_units(&mut meta.source, &setup.units);
     meta
 }
 
