@@ -69,6 +69,15 @@ fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
         "table error {} above the noise bound {bound}",
         t.table_error
     );
+    // The truth's table is built with the lab's own table code; also compare with the
+    // table computed here from the scenario's signals alone.
+    let independent = cal
+        .table
+        .max_difference(&exact_table_of(cfg.points, seed_signals));
+    assert!(
+        independent <= bound,
+        "table error against the scenario's exact table {independent} above the noise bound {bound}"
+    );
     assert!(
         t.corrected_error.rms <= t.rough_error.rms / 5.0,
         "{:?} vs {:?}",
