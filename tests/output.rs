@@ -42,3 +42,38 @@ fn stampctl_takes_the_same_ipc_root_option_as_stampd() {
     assert_eq!(out.status.code(), Some(3), "no daemon there: exit 3");
     assert!(String::from_utf8_lossy(&out.stdout).contains("not running"));
 }
+
+/// A client the daemon's iceoryx2 files do not admit (another user, or no access to the
+/// root) is told "permission denied", not iceoryx2's bare "InternalError".
+#[test]
+fn a_client_without_permission_is_told_so() {
+    use std::os::unix::fs::PermissionsExt;
+    let sb = Sandbox::new("permission");
+    let config = sb.config("stampd.toml", "[device]\nbackend = \"sim\"\n");
+    let mut daemon = crate::harness::Daemon::start(&sb, &config);
+    // SAFETY: geteuid cannot fail.
+    let as_root = unsafe { libc::geteuid() } == 0;
+    let mut cmd = if as_root {
+        let mut c = Command::new("setpriv");
+        c.args(["--reuid=65534", "--regid=65534", "--clear-groups"])
+            .arg(crate::harness::stampctl());
+        c
+    } else {
+        std::fs::set_permissions(sb.root(), std::fs::Permissions::from_mode(0o000)).unwrap();
+        Command::new(crate::harness::stampctl())
+    };
+    cmd.arg("status")
+        .args(sb.connect_args())
+        .args(["--connect-timeout", "0.5"]);
+    let out = run(cmd, Duration::from_secs(60));
+    if !as_root {
+        std::fs::set_permissions(sb.root(), std::fs::Permissions::from_mode(0o750)).unwrap();
+    }
+    daemon.stop();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("permission denied") && !stderr.contains("InternalError"),
+        "{stderr}"
+    );
+}
