@@ -137,13 +137,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 volts,
             )
         };
-        let finite = e.position.is_finite() && e.velocity.is_finite() && e.acceleration.is_finite();
+        let finite = is_finite(&e);
         let edge = self.not_finite.observe(!finite);
         self.report(edge, cycle, |cycle| Event::NotFinite { cycle }, |_, _| None);
-        if !finite {
-            *flags |= FLAG_NOT_FINITE;
-            e = Estimate::from_count(count, Flags::NO_STAMPS | Flags::NO_VELOCITY);
-        }
+        e = finite_or_count(e, count, flags);
         self.last_velocity = e.velocity;
         e
     }
@@ -257,8 +254,24 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     }
 }
 
+/// Whether every published quantity of `e` is a number.
+fn is_finite(e: &Estimate) -> bool {
+    e.position.is_finite() && e.velocity.is_finite() && e.acceleration.is_finite()
+}
+
+/// `e` when it is finite; otherwise the plain count at rest, with [`FLAG_NOT_FINITE`] added
+/// to `flags`: a NaN or an infinity never reaches a controller.
+fn finite_or_count(e: Estimate, count: i64, flags: &mut u32) -> Estimate {
+    if is_finite(&e) {
+        return e;
+    }
+    *flags |= FLAG_NOT_FINITE;
+    Estimate::from_count(count, Flags::NO_STAMPS | Flags::NO_VELOCITY)
+}
+
 #[cfg(test)]
 mod tests {
+    use super::finite_or_count;
     use crate::servo_loop::fake::test_loop;
     use crate::servo_loop::LoopSettings;
     use shm_schema::{FLAG_GLITCH, FLAG_TIME_STUCK};
@@ -302,5 +315,32 @@ mod tests {
         assert_eq!(failed.freeze_ticks, ok.freeze_ticks);
         assert_eq!(failed.velocity, 0.0);
         assert_eq!(failed.quality.age_ticks, shm_schema::NO_AGE);
+    }
+
+    #[test]
+    fn a_non_finite_estimate_is_published_as_the_count_flagged_not_finite() {
+        use estimator::{Estimate, Flags};
+        use shm_schema::FLAG_NOT_FINITE;
+        let good = Estimate::from_count(7, Flags::NONE);
+        let mut flags = 0;
+        let kept = finite_or_count(good, 7, &mut flags);
+        assert_eq!((kept.position, flags), (good.position, 0));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for field in 0..3 {
+                let mut e = Estimate::from_count(7, Flags::NONE);
+                e.position = 7.25;
+                e.velocity = 100.0;
+                match field {
+                    0 => e.position = bad,
+                    1 => e.velocity = bad,
+                    _ => e.acceleration = bad,
+                }
+                let mut flags = 0;
+                let out = finite_or_count(e, 42, &mut flags);
+                assert_ne!(flags & FLAG_NOT_FINITE, 0, "field {field} = {bad}");
+                assert_eq!(out.position, 42.0, "the plain count");
+                assert_eq!((out.velocity, out.acceleration), (0.0, 0.0));
+            }
+        }
     }
 }
