@@ -284,8 +284,15 @@ fn report(
         return;
     }
     println!(
-        "stampctl latency: {} samples ({} skipped), {} commands, round trip on time (k -> k+1) {} / late {}",
-        c.samples, skipped, c.commands, c.on_time, c.late
+        "stampctl latency: {} samples received ({} not seen: overtaken by newer ones before this client looked)",
+        c.samples, skipped
+    );
+    println!(
+        "  {} commands; their round trip (estimate k published -> its command applied): {} on time, {} late",
+        c.commands, c.on_time, c.late
+    );
+    println!(
+        "  (without `loop.same_cycle` the command answering cycle k is applied at cycle k+1 by design: a round trip of one period)"
     );
     lat.print();
     if let Some(p) = cyclic {
