@@ -263,9 +263,22 @@ fn draw_steps(path: &Path, steps: &[Step]) -> DrawResult {
         .enumerate()
         .filter_map(|(k, s)| s.rms_position.map(|v| (k as f64, v.max(1e-9))))
         .collect();
-    let (y0, y1) = range(residual.iter().chain(&position).map(|p| p.1.log10()));
+    // What the plain count would give: its error is uniform over a cell, 1/sqrt(12) counts
+    // RMS. Every step is read against it.
+    let count_rms = 1.0 / 12f64.sqrt();
+    let (y0, y1) = range(
+        residual
+            .iter()
+            .chain(&position)
+            .map(|p| p.1)
+            .chain([count_rms])
+            .map(f64::log10),
+    );
     let mut chart = ChartBuilder::on(&root)
-        .caption("RMS after each step", ("sans-serif", 20))
+        .caption(
+            "Residual and replay error as each effect is added",
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
@@ -293,18 +306,30 @@ fn draw_steps(path: &Path, steps: &[Step]) -> DrawResult {
         })
         .y_desc("RMS [counts]")
         .draw()?;
-    for (pts, colour, name) in [
-        (&residual, &BLUE, "residual"),
-        (&position, &RED, "replay position error"),
+    // The residual is drawn wide underneath: where the two agree, both stay visible.
+    for (pts, colour, width, name) in [
+        (&residual, &BLUE, 4, "residual"),
+        (&position, &RED, 1, "replay position error"),
     ] {
+        let style = colour.stroke_width(width);
         chart
-            .draw_series(LineSeries::new(pts.iter().copied(), colour))?
+            .draw_series(LineSeries::new(pts.iter().copied(), style))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
     }
+    let grey = RGBColor(110, 110, 110);
+    let last = steps.len() as f64 - 0.8;
+    chart
+        .draw_series(LineSeries::new(
+            [(-0.2, count_rms), (last, count_rms)],
+            grey.stroke_width(2),
+        ))?
+        .label("plain count (1/√12 = 0.289 counts RMS)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(2)));
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
