@@ -48,11 +48,24 @@ impl Daemon {
         }
     }
 
+    /// `stampctl pid` with a small fixed gain: a controller that keeps sending non-zero
+    /// commands on the daemon's default world (a prescribed motion that ignores the DAC), its
+    /// supervisor's bounds out of the way so that only the test ends it.
     fn controller(&self) -> Child {
-        Command::new(crate::harness::stampd())
-            .args(["demo-controller", "--prefix", &self.ipc.prefix])
-            .arg("--root")
+        Command::new(crate::harness::stampctl())
+            .args(["pid", "--prefix", &self.ipc.prefix])
+            .arg("--ipc-root")
             .arg(self.ipc.root.as_ref().unwrap())
+            .args(["--kp", "1e-4", "--ki", "0", "--kd", "0"])
+            .args([
+                "--max-error",
+                "1e12",
+                "--max-saturated",
+                "1e6",
+                "--duration",
+                "600",
+            ])
+            .stdout(Stdio::null())
             .spawn()
             .unwrap()
     }
