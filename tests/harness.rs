@@ -47,6 +47,11 @@ pub fn binaries() -> &'static Path {
             "debug" => "dev".to_string(),
             other => other.to_string(),
         };
+        // A target directory of its own: this build resolves features for the daemon and
+        // the clients alone, so in the test's own directory it would rebuild crates whose
+        // file names carry no hash (hw-sim and client-lib are also cdylibs) under the feet of
+        // the workspace's other tests (rustdoc then finds two hw_sim: error E0460).
+        let target = profile.parent().unwrap().join("system-tests");
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(workspace())
@@ -60,14 +65,14 @@ pub fn binaries() -> &'static Path {
                 "client-lib",
             ])
             .arg("--target-dir")
-            .arg(profile.parent().unwrap());
+            .arg(&target);
         let out = run(cmd, BUILD_TIMEOUT);
         assert!(
             out.status.success(),
             "building stampd and stampctl failed: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        profile
+        target.join(&name)
     })
 }
 
