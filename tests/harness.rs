@@ -35,7 +35,7 @@ pub fn profile_dir() -> PathBuf {
     exe.parent().and_then(Path::parent).unwrap().to_path_buf()
 }
 
-/// Builds the daemon's, the clients' and the lab's binaries and libraries (once per test process) in
+/// Builds the daemon's and the clients' binaries and libraries (once per test process) in
 /// this test's profile; returns the directory holding them.
 pub fn binaries() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
@@ -63,15 +63,13 @@ pub fn binaries() -> &'static Path {
                 "daemon",
                 "-p",
                 "client-lib",
-                "-p",
-                "lab",
             ])
             .arg("--target-dir")
             .arg(&target);
         let out = run(cmd, BUILD_TIMEOUT);
         assert!(
             out.status.success(),
-            "building stampd, stampctl and stamp-lab failed: {}",
+            "building stampd and stampctl failed: {}",
             String::from_utf8_lossy(&out.stderr)
         );
         target.join(&name)
@@ -86,11 +84,6 @@ pub fn stampd() -> PathBuf {
 /// `stampctl`, from the client-lib package, built for this profile.
 pub fn stampctl() -> PathBuf {
     binaries().join("stampctl")
-}
-
-/// `stamp-lab`, from the lab package, built for this profile.
-pub fn stamp_lab() -> PathBuf {
-    binaries().join("stamp-lab")
 }
 
 /// The directory holding the client library's artefact `file` (`libstampd_client.a` /
