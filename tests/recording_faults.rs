@@ -30,7 +30,7 @@ struct Run {
     /// Per cycle run: (cycle, device ok).
     published: Vec<(u64, bool)>,
     /// What the recorder reported when it ended.
-    counts: stampd_recorder::RecorderCounts,
+    counts: recorder::RecorderCounts,
     /// The loop's statistics after the last cycle was recorded.
     stats: daemon::Stats,
 }

@@ -12,10 +12,10 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::harness::{json_output, stampctl_cmd, Daemon, Sandbox};
+use recorder::FLUSH_EVERY;
 use recording::{Recording, CYCLES_FILE as CYCLES, EDGES_FILE as EDGES};
 use shm_schema::{FLAG_DEADLINE_MISSED, FLAG_DEVICE_RECONNECTED};
 use stampd_client::{Client, ClientRole};
-use stampd_recorder::FLUSH_EVERY;
 
 /// How long the logger records.
 const SECONDS: u64 = 30;

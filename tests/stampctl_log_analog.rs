@@ -7,9 +7,9 @@ use std::process::Stdio;
 use std::time::Duration;
 
 use crate::harness::{json_output, stampctl_cmd, Sandbox};
+use ipc::DaemonPorts;
 use recording::{read_analog, Recording};
 use shm_schema::{EstimateSample, RawChannel, RawSnapshot, Stats};
-use stampd_ipc::DaemonPorts;
 
 /// Ticks per cycle (1 kHz at 20 MHz).
 const PERIOD: u64 = 20_000;

@@ -8,11 +8,11 @@ use std::process::Stdio;
 use std::time::Duration;
 
 use crate::harness::{json_output, stampctl_cmd, Sandbox};
+use ipc::DaemonPorts;
 use recording::Recording;
 use shm_schema::{
     EstimateSample, RawChannel, RawSnapshot, RawStampPair, Stats, FLAG_LOST_STAMPS, STAMP_REGISTERS,
 };
-use stampd_ipc::DaemonPorts;
 
 /// Ticks per cycle (1 kHz at 20 MHz).
 const PERIOD: u64 = 20_000;

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use daemon::{
     EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
 };
-use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
+use ipc::{ClientPorts, ClientRole, IpcConfig};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The default `output.watchdog_cycles` (the longer `watchdog_ms` window is 2 cycles at 1 kHz).

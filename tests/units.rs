@@ -178,11 +178,7 @@ fn both_recording_writers_note_the_units_and_keep_counts() {
         let rec = recording::Recording::read(dir).unwrap();
         let source = &rec.meta.source;
         assert_eq!(source.extra["writer"].as_str(), Some(writer));
-        assert_eq!(
-            stampd_recorder::noted_units(source),
-            Some(expected),
-            "{writer}"
-        );
+        assert_eq!(recorder::noted_units(source), Some(expected), "{writer}");
         let text = std::fs::read_to_string(dir.join("meta.toml")).unwrap();
         assert!(text.contains("units_name = \"mm\""), "{writer}: {text}");
         assert!(

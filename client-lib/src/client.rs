@@ -3,8 +3,8 @@
 use core::time::Duration;
 use std::time::Instant;
 
+use ipc::{remove_dead_nodes, ClientPorts, ClientRole, IpcConfig};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Stats, Units};
-use stampd_ipc::{remove_dead_nodes, ClientPorts, ClientRole, IpcConfig};
 
 use crate::{ClientError, WaitMode};
 

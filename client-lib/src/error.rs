@@ -1,6 +1,6 @@
 //! What can go wrong for a client.
 
-use stampd_ipc::{IpcError, IpcSetupError};
+use ipc::{IpcError, IpcSetupError};
 
 /// Why a client call failed. Small and `Copy` on the per-cycle calls; opening carries the
 /// IPC layer's detailed reason.

@@ -28,7 +28,7 @@
 //! daemon from a slow one; that sweep allocates, but only while no estimate arrives.
 //!
 //! ## Where the IPC plumbing lives
-//! The service names, settings and ports are in the `stampd-ipc` crate, shared with the
+//! The service names, settings and ports are in the `ipc` crate, shared with the
 //! daemon: this crate depends on it and on `shm-schema`, never on the daemon.
 //!
 //! ## Tests
@@ -45,7 +45,7 @@
 //!
 //! use shm_schema::EstimateSample;
 //! use stampd_client::{Client, ClientRole, IpcConfig, WaitMode};
-//! use stampd_ipc::DaemonPorts;
+//! use ipc::DaemonPorts;
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let root = tempfile::tempdir()?; // isolation: a private iceoryx2 root and prefix
@@ -85,5 +85,5 @@ pub use ffi::{
     STAMPD_LATE, STAMPD_NO_DAEMON, STAMPD_NO_DATA, STAMPD_OK, STAMPD_TIMEOUT, STAMPD_WAIT_EVENT,
     STAMPD_WAIT_SPIN,
 };
-pub use stampd_ipc::{ClientRole, IpcConfig, IpcLimits};
+pub use ipc::{ClientRole, IpcConfig, IpcLimits};
 pub use wait_mode::WaitMode;

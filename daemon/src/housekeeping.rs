@@ -10,7 +10,7 @@ use crossbeam_channel::Receiver;
 
 use crate::events::Event;
 use crate::events::StatsSummary;
-use crate::recorder::Recorder;
+use crate::record::Recorder;
 use crate::sd_notify::Notifier;
 
 /// What the housekeeping thread is given.
@@ -26,7 +26,7 @@ pub struct HousekeepingSetup {
     pub poll: Duration,
     /// The daemon's services: dead clients' resources are swept every second, off the loop,
     /// so a controller killed with `kill -9` frees the command service.
-    pub ipc: Option<stampd_ipc::IpcConfig>,
+    pub ipc: Option<ipc::IpcConfig>,
 }
 
 /// What the housekeeping thread saw, returned when it ends.
@@ -138,7 +138,7 @@ impl State {
         let Some(ipc) = &self.setup.ipc else {
             return;
         };
-        match stampd_ipc::remove_dead_nodes(ipc) {
+        match ipc::remove_dead_nodes(ipc) {
             Ok(r) if r.removed > 0 => tracing::info!("removed {} dead client node(s)", r.removed),
             Ok(_) => {}
             Err(e) => tracing::warn!("dead-node sweep: {e}"),

@@ -4,8 +4,8 @@ use std::time::{Duration, Instant};
 
 use crate::config::Config;
 use crate::publisher::{PublishError, Publisher};
+use ipc::{DaemonPorts, IpcConfig, IpcError};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Stats};
-use stampd_ipc::{DaemonPorts, IpcConfig, IpcError};
 
 impl From<IpcError> for PublishError {
     fn from(e: IpcError) -> Self {

@@ -33,7 +33,7 @@
 //! makes no system call beyond the device, the clock and iceoryx2 (test `allocation`:
 //! 20 000 cycles, 0 allocations). iceoryx2 0.10 itself allocates 48 bytes per loaned
 //! sample (2 per cycle, 3 on statistics cycles), freed before the call returns: there is
-//! no non-allocating send path (measured and documented in `stampd-ipc`).
+//! no non-allocating send path (measured and documented in `ipc`).
 //!
 //! ## Models
 //! The flow is recordings → stamp-lab → model → back into the estimator: `stampctl log`
@@ -95,7 +95,7 @@
 //! iceoryx2's resources are owner-only: the daemon and its clients run as one service user
 //! (`deploy/stampd.service` runs as `stampd`; members of the `stampd` group run clients as
 //! it, README "Deployment and permissions"). A client without access is told so
-//! ([`stampd_ipc::IpcSetupError::PermissionDenied`]).
+//! ([`ipc::IpcSetupError::PermissionDenied`]).
 //!
 //! ## The start's checks
 //! [`preflight`] is every check of the start short of opening the device; `stampd
@@ -182,7 +182,7 @@ mod model;
 mod preflight;
 mod publisher;
 pub mod realtime;
-mod recorder;
+mod record;
 mod runner;
 pub mod sd_notify;
 mod servo_loop;
@@ -202,7 +202,7 @@ pub use ipc_publisher::{ipc_config, open_ports};
 pub use model::LiveModel;
 pub use preflight::{check_file, load_model, preflight, DeviceRecipe, Prepared, MAX_INPUT_BYTES};
 pub use publisher::{MemoryPublisher, PublishError, Publisher, Responder};
-pub use recorder::{RecordStatus, Recorder};
+pub use record::{RecordStatus, Recorder};
 pub use runner::{check_config, open_device, run, RunError, RunSummary, EVENT_QUEUE};
 pub use servo_loop::{Counters, CycleOutcome, LoopError, LoopSettings, ServoLoop};
 pub use shm_schema::{

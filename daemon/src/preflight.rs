@@ -15,7 +15,7 @@ use crate::excerpt::shorten;
 use crate::model::LiveModel;
 use crate::runner::RunError;
 use crate::servo_loop::{LoopError, LoopSettings};
-use stampd_ipc::IpcSetupError;
+use ipc::IpcSetupError;
 
 /// Largest input file the daemon reads (configuration, scenario, device settings, model,
 /// calibration table), bytes: each is a few KiB; anything near this is not one of them.

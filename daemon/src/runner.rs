@@ -11,7 +11,7 @@ use crate::housekeeping::{Housekeeping, HousekeepingSetup, HousekeepingSummary};
 use crate::preflight::{preflight, Prepared};
 use crate::publisher::Publisher;
 use crate::realtime::{self, RealtimeReport};
-use crate::recorder::Recorder;
+use crate::record::Recorder;
 use crate::sd_notify::{self, Notifier};
 use crate::servo_loop::{Counters, LoopError, LoopSettings, ServoLoop};
 use crate::timer::{MonotonicTimer, Timer, VirtualTimer};

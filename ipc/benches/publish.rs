@@ -1,13 +1,13 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
 //! attached. Only the publish is timed; the clients drain their buffers between publishes,
-//! as running controllers do. `cargo bench -p stampd-ipc --bench publish`.
+//! as running controllers do. `cargo bench -p ipc --bench publish`.
 
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 use shm_schema::EstimateSample;
-use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 
 fn isolated(n: usize) -> (IpcConfig, tempfile::TempDir) {
     // Short: iceoryx2 puts socket files under the root, and socket paths are limited.

@@ -1,4 +1,4 @@
-//! # stampd-ipc: stampd's iceoryx2 layer
+//! # ipc: stampd's iceoryx2 layer
 //!
 //! The services of `shm-schema`, created and served by the daemon ([`DaemonPorts`]) and
 //! opened by clients ([`ClientPorts`]). Both sides need the same service names, settings and
@@ -11,7 +11,7 @@
 //! ```
 //! use std::time::Duration;
 //!
-//! use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
+//! use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 //! use shm_schema::{Command, EstimateSample, COMMAND_ENABLE};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {

@@ -1,4 +1,4 @@
-//! # stampd-recorder: the one recorder
+//! # recorder: the one recorder
 //!
 //! The daemon's `[record]` and `stampctl log` turn the daemon's raw snapshots into a
 //! `stampd-recording/1` with this one piece of code, so both write the same rows for the same
@@ -28,7 +28,7 @@
 //! ```
 //! use recording::{Channel1Meta, Meta, Recording, SourceKind};
 //! use shm_schema::{RawChannel, RawSnapshot, RawStampPair};
-//! use stampd_recorder::{RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
+//! use recorder::{RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 //!
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let tmp = tempfile::tempdir()?;

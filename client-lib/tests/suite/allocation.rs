@@ -4,9 +4,9 @@
 
 use std::time::Duration;
 
+use ipc::DaemonPorts;
 use shm_schema::{EstimateSample, Stats, COMMAND_ENABLE};
 use stampd_client::{Client, ClientRole, IpcConfig, WaitMode};
-use stampd_ipc::DaemonPorts;
 
 // Counts per thread, so other test threads do not disturb the measurement.
 fn counted<R>(f: impl FnOnce() -> R) -> (R, u64, u64) {

@@ -235,13 +235,13 @@ impl Config {
         }
         // iceoryx2 adds `/` when it is missing.
         let root_len = self.ipc.root.trim_end_matches('/').len() + 1;
-        if !self.ipc.root.is_empty() && root_len > stampd_ipc::MAX_ROOT_BYTES {
+        if !self.ipc.root.is_empty() && root_len > ipc::MAX_ROOT_BYTES {
             return Err((
                 "ipc.root",
                 format!(
                     "{root_len} bytes with the final '/', more than {} (iceoryx2 builds paths of \
                      at most 255 bytes on it)",
-                    stampd_ipc::MAX_ROOT_BYTES
+                    ipc::MAX_ROOT_BYTES
                 ),
             ));
         }

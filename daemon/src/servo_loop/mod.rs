@@ -20,7 +20,7 @@ use crate::events::Event;
 use crate::histogram::LatencyHistogram;
 use crate::model::LiveModel;
 use crate::publisher::Publisher;
-use crate::recorder::RecordStatus;
+use crate::record::RecordStatus;
 use crate::timer::Timer;
 use ::model::OperatingTracker;
 use command::DacState;

@@ -7,8 +7,8 @@ use crate::common;
 use std::time::Duration;
 
 use common::{estimate, isolated, raw, within};
+use ipc::{ClientPorts, ClientRole, DaemonPorts};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
-use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts};
 use testkit::{measure, Tally};
 
 // Counts per thread: each test measures only its own thread, so the tests of this file may

@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
+use ipc::IpcConfig;
 use shm_schema::{EstimateSample, RawSnapshot, NO_CYCLE};
-use stampd_ipc::IpcConfig;
 
 /// A configuration no other test shares: a unique prefix and a fresh iceoryx2 root, removed
 /// when the returned directory drops (keep it alive for the test's length).

@@ -9,7 +9,7 @@ use std::process::Command as Process;
 use std::time::Duration;
 
 use common::{estimate, isolated, within};
-use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 
 const MODE: &str = "STAMPD_IPC_TEST_CONFIG_MODE";
 const PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";

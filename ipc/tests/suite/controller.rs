@@ -8,10 +8,8 @@ use std::process::{Command as Process, Stdio};
 use std::time::{Duration, Instant};
 
 use common::{isolated, within};
+use ipc::{remove_dead_nodes, ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcSetupError};
 use shm_schema::{Command, COMMAND_ENABLE};
-use stampd_ipc::{
-    remove_dead_nodes, ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcSetupError,
-};
 
 const LIMIT: Duration = Duration::from_secs(60);
 const CHILD_PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";

@@ -7,7 +7,7 @@ use crate::common;
 use std::time::Duration;
 
 use common::{estimate, isolated, raw, within};
-use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
 
 const LIMIT: Duration = Duration::from_secs(30);
 const BUFFER: usize = 8;

@@ -6,8 +6,8 @@ use crate::common;
 use std::time::Duration;
 
 use common::{estimate, isolated, raw, within};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
-use stampd_ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
 
 const LIMIT: Duration = Duration::from_secs(30);
 

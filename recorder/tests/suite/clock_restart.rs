@@ -3,9 +3,9 @@
 //! channel after it is marked as after a gap. Also: a recorder flushes on its interval, so a
 //! killed writer's rows are on disk.
 
+use recorder::{RecorderOptions, SnapshotRecorder};
 use recording::{Channel1Meta, Channel2Meta, Meta, Recording, SourceKind};
 use shm_schema::{RawChannel, RawSnapshot, RawStampPair, FLAG_DEVICE_RECONNECTED};
-use stampd_recorder::{RecorderOptions, SnapshotRecorder};
 
 /// Ticks per cycle: 1 kHz at 20 MHz.
 const PERIOD: u64 = 20_000;

@@ -4,9 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use crossbeam_channel::Receiver;
+use recorder::{RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 use recording::{Channel1Meta, Channel2Meta, Meta, SourceKind};
 use shm_schema::{EstimateSample, RawSnapshot, Units, TRIGGER_SKIP};
-use stampd_recorder::{RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 
 use crate::log::Received;
 
@@ -83,7 +83,7 @@ fn meta(setup: &LogSetup, first: &RawSnapshot) -> Meta {
     extra.insert("writer".into(), "stampctl log".into());
     extra.insert("prefix".into(), setup.prefix.clone().into());
     extra.insert("first_cycle".into(), (first.cycle as i64).into());
-    stampd_recorder::note_units(&mut meta.source, &setup.units);
+    recorder::note_units(&mut meta.source, &setup.units);
     meta
 }
 

@@ -12,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use daemon::{Backend, Config, RunSummary};
+use ipc::{ClientPorts, ClientRole, IpcConfig};
 use shm_schema::{FLAG_DEVICE_ERROR, FLAG_STOPPING};
-use stampd_ipc::{ClientPorts, ClientRole, IpcConfig};
 
 use crate::demo_score::{self, Window};
 

@@ -6,10 +6,10 @@ use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+use recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 use recording::{
     Channel1Meta, Channel2Meta, Meta, RecordingError, SourceKind, TruthCycle, TruthWriter,
 };
-use stampd_recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 
 use crate::config::Config;
 use crate::events::CycleRecord;
@@ -108,7 +108,7 @@ impl Recorder {
             .insert("writer".into(), "stampd [record]".into());
         // Validated with the configuration; the rows stay in counts, the scale goes beside them.
         if let Ok(units) = config.units.to_units() {
-            stampd_recorder::note_units(&mut meta.source, &units);
+            recorder::note_units(&mut meta.source, &units);
         }
         let estimate = usize::from(ch.estimate.max(1) - 1);
         let reference = usize::from(ch.reference.max(1) - 1);
