@@ -101,6 +101,7 @@ mod time_stamp_estimator;
 mod transition;
 mod trigger_mode;
 mod unwrap;
+mod windows;
 
 pub use analog::{
     digital_lines, lines_to_counts, merge_with_count, rough_tau, AnalogConfig, AnalogEstimate,

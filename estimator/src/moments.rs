@@ -63,17 +63,34 @@ impl Moments {
     }
 }
 
-/// The least-squares polynomial of one order from [`Moments`], with the Cholesky factor of
-/// its normal matrix (for the variance of what it predicts).
+/// The Cholesky factor of the normal matrix of a window, for every order at once.
+///
+/// The normal matrix of order `m` is the leading `(m + 1)²` block of that of order `m + 1`,
+/// so its Cholesky factor is the leading block of the larger factor, and so is the forward
+/// substitution `L⁻¹ r`: one factorization up to the highest order a cycle needs serves
+/// every lower order, each then one back substitution ([`solve`](Self::solve)). The
+/// numbers are the same, operation for operation, as a separate factorization per order.
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Solution {
-    /// Coefficients of `u^j`.
-    pub c: [f64; MAX_TERMS],
-    /// Lower Cholesky factor of the normal matrix, row-major.
+pub(crate) struct Factor {
+    /// Lower Cholesky factor, row-major (rows `..terms`).
     l: [[f64; MAX_TERMS]; MAX_TERMS],
     /// `1 / l[i][i]`.
     inv: [f64; MAX_TERMS],
+    /// `L⁻¹ r`.
+    z: [f64; MAX_TERMS],
+    /// `slope[k]`: `(G⁻¹)₁₁` of the fit with `k + 1` terms (0 for one term).
+    slope: [f64; MAX_TERMS],
+    r: [f64; MAX_TERMS],
+    yy: f64,
+    /// Leading terms that are not degenerate.
     terms: usize,
+}
+
+/// One order's least-squares polynomial from a [`Factor`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Coeffs {
+    /// Coefficients of `u^j` (0 beyond the order).
+    pub c: [f64; MAX_TERMS],
     /// Sum of squared residuals (from the sums; round-off of order `yy · 1e-15`).
     pub rss: f64,
 }
@@ -82,54 +99,57 @@ pub(crate) struct Solution {
 /// polynomial's terms apart (too few distinct times).
 const DEGENERATE: f64 = 1e-12;
 
-impl Solution {
-    /// Solves the normal equations of `order` from `m`; `None` when degenerate.
-    pub fn new(m: &Moments, order: u8) -> Option<Solution> {
-        let terms = usize::from(order) + 1;
-        if terms > MAX_TERMS {
-            return None;
-        }
-        let mut l = [[0.0; MAX_TERMS]; MAX_TERMS];
-        let mut inv = [0.0; MAX_TERMS];
-        for i in 0..terms {
+impl Factor {
+    /// Factors the normal matrix of `m` up to `max_terms` terms (at most [`MAX_TERMS`]),
+    /// stopping before the first degenerate pivot.
+    pub fn new(m: &Moments, max_terms: usize) -> Factor {
+        let mut f = Factor {
+            l: [[0.0; MAX_TERMS]; MAX_TERMS],
+            inv: [0.0; MAX_TERMS],
+            z: [0.0; MAX_TERMS],
+            slope: [0.0; MAX_TERMS],
+            r: m.r,
+            yy: m.yy,
+            terms: 0,
+        };
+        'rows: for i in 0..max_terms.min(MAX_TERMS) {
             for j in 0..=i {
                 let mut sum = m.s[i + j];
                 for k in 0..j {
-                    sum -= l[i][k] * l[j][k];
+                    sum -= f.l[i][k] * f.l[j][k];
                 }
                 if i == j {
                     if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
-                        return None;
+                        break 'rows;
                     }
-                    l[i][i] = sum.sqrt();
-                    inv[i] = 1.0 / l[i][i];
+                    f.l[i][i] = sum.sqrt();
+                    f.inv[i] = 1.0 / f.l[i][i];
                 } else {
-                    l[i][j] = sum * inv[j];
+                    f.l[i][j] = sum * f.inv[j];
                 }
             }
+            f.terms = i + 1;
         }
-        let mut sol = Solution {
-            c: [0.0; MAX_TERMS],
-            l,
-            inv,
-            terms,
-            rss: 0.0,
-        };
-        let mut z = sol.forward(&m.r);
-        for i in (0..terms).rev() {
-            let mut sum = z[i];
-            for k in i + 1..terms {
-                sum -= sol.l[k][i] * z[k];
-            }
-            z[i] = sum * sol.inv[i];
+        f.z = f.forward(&m.r);
+        let mut e1 = [0.0; MAX_TERMS];
+        e1[1] = 1.0;
+        // G = L Lᵀ, so eᵀ G⁻¹ e = ‖L⁻¹ e‖², and L⁻¹ e of fewer terms is a prefix.
+        let w = f.forward(&e1);
+        let mut acc = 0.0;
+        for k in 0..f.terms {
+            acc += w[k] * w[k];
+            f.slope[k] = acc;
         }
-        sol.c = z;
-        let fitted: f64 = (0..terms).map(|j| sol.c[j] * m.r[j]).sum();
-        sol.rss = (m.yy - fitted).max(0.0);
-        sol.c.iter().all(|v| v.is_finite()).then_some(sol)
+        f
     }
 
-    /// `L⁻¹ b` (forward substitution).
+    /// The non-degenerate terms factored.
+    #[cfg(test)]
+    pub fn terms(&self) -> usize {
+        self.terms
+    }
+
+    /// `L⁻¹ b` (forward substitution) over the factored terms.
     fn forward(&self, b: &[f64; MAX_TERMS]) -> [f64; MAX_TERMS] {
         let mut z = [0.0; MAX_TERMS];
         for i in 0..self.terms {
@@ -142,15 +162,36 @@ impl Solution {
         z
     }
 
-    /// `(G⁻¹)_jj`: the variance of coefficient `j` per unit variance of the positions.
-    pub fn variance_factor(&self, j: usize) -> f64 {
-        if j >= self.terms {
+    /// The least-squares polynomial of `order`; `None` when degenerate or not finite.
+    pub fn solve(&self, order: u8) -> Option<Coeffs> {
+        let terms = usize::from(order) + 1;
+        if terms > self.terms {
+            return None;
+        }
+        let mut z = [0.0; MAX_TERMS];
+        z[..terms].copy_from_slice(&self.z[..terms]);
+        for i in (0..terms).rev() {
+            let mut sum = z[i];
+            for k in i + 1..terms {
+                sum -= self.l[k][i] * z[k];
+            }
+            z[i] = sum * self.inv[i];
+        }
+        let fitted: f64 = (0..terms).map(|j| z[j] * self.r[j]).sum();
+        let rss = (self.yy - fitted).max(0.0);
+        z.iter()
+            .all(|v| v.is_finite())
+            .then_some(Coeffs { c: z, rss })
+    }
+
+    /// `(G⁻¹)₁₁` of `order`: the variance of the slope coefficient per unit variance of the
+    /// positions (0 for order 0 or beyond the factored terms).
+    pub fn slope_variance_factor(&self, order: u8) -> f64 {
+        let k = usize::from(order);
+        if k >= self.terms {
             return 0.0;
         }
-        let mut e = [0.0; MAX_TERMS];
-        e[j] = 1.0;
-        // G = L Lᵀ, so eᵀ G⁻¹ e = ‖L⁻¹ e‖².
-        self.forward(&e).iter().map(|z| z * z).sum()
+        self.slope[k]
     }
 }
 
@@ -166,21 +207,54 @@ mod tests {
         for &u in &us {
             m.add(u, 0.3 * u - 0.2 * u * u + 0.05 * u * u * u);
         }
-        let sol = Solution::new(&m, 3).unwrap();
+        let sol = Factor::new(&m, 4).solve(3).unwrap();
         let want = [0.0, 0.3, -0.2, 0.05];
         for j in 0..4 {
             assert!((sol.c[j] - want[j]).abs() < 1e-12, "c{j} = {}", sol.c[j]);
         }
         assert!(sol.rss < 1e-20);
-        // Order 1 through two stamps: G = [[2, u1], [u1, u1²]], G⁻¹_00 = 1 (the fit passes
-        // through the stamp at u = 0), G⁻¹_11 = 2 / u1².
+        // Order 1 through two stamps: G = [[2, u1], [u1, u1²]], G⁻¹_11 = 2 / u1².
         let mut two = Moments::default();
         two.add(0.0, 0.0);
         two.add(-0.5, -1.0);
-        let sol = Solution::new(&two, 1).unwrap();
-        assert!((sol.variance_factor(0) - 1.0).abs() < 1e-12);
-        assert!((sol.variance_factor(1) - 8.0).abs() < 1e-12);
+        let f = Factor::new(&two, 2);
+        let sol = f.solve(1).unwrap();
+        assert!((f.slope_variance_factor(1) - 8.0).abs() < 1e-12);
         assert!((sol.c[1] - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn one_factor_gives_every_order_exactly_as_its_own_factorization() {
+        let us = [0.0, -0.1, -0.27, -0.4, -0.58, -0.71, -1.0];
+        let mut m = Moments::default();
+        for (k, &u) in us.iter().enumerate() {
+            m.add(
+                u,
+                1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64,
+            );
+        }
+        let all = Factor::new(&m, MAX_TERMS);
+        assert_eq!(all.terms(), MAX_TERMS);
+        for order in 0..MAX_ORDER {
+            let own = Factor::new(&m, usize::from(order) + 1);
+            let (a, b) = (all.solve(order).unwrap(), own.solve(order).unwrap());
+            assert_eq!(a.c, b.c, "order {order}");
+            assert_eq!(a.rss, b.rss, "order {order}");
+            assert_eq!(
+                all.slope_variance_factor(order),
+                own.slope_variance_factor(order)
+            );
+            // Lower orders fit worse, and their slope is less uncertain.
+            let next = all.solve(order + 1).unwrap();
+            assert!(next.rss < a.rss, "order {order}");
+            assert!(all.slope_variance_factor(order + 1) > all.slope_variance_factor(order));
+        }
+        assert!(own_cannot_solve_beyond_its_terms(&m));
+    }
+
+    fn own_cannot_solve_beyond_its_terms(m: &Moments) -> bool {
+        let two = Factor::new(m, 2);
+        two.solve(1).is_some() && two.solve(2).is_none()
     }
 
     #[test]
@@ -209,7 +283,9 @@ mod tests {
         let mut m = Moments::default();
         m.add(0.0, 0.0);
         m.add(0.0, 1.0);
-        assert!(Solution::new(&m, 1).is_none());
-        assert!(Solution::new(&m, 0).is_some());
+        let f = Factor::new(&m, 2);
+        assert_eq!(f.terms(), 1);
+        assert!(f.solve(1).is_none());
+        assert!(f.solve(0).is_some());
     }
 }

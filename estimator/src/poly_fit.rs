@@ -1,7 +1,7 @@
 //! Least-squares polynomial through a window of stamps, well conditioned at any absolute
 //! time and count.
 
-use crate::moments::{Moments, Solution, MAX_TERMS};
+use crate::moments::{Factor, Moments, MAX_TERMS};
 use crate::Stamp;
 
 /// The highest polynomial order supported.
@@ -52,34 +52,34 @@ impl PolyFit {
         for s in window {
             m.add(local_time(s.t, newest.t, scale), s.position_from(newest));
         }
-        let mut fit = PolyFit::from_moments(&m, order, window.len(), newest, scale)?;
+        if order > MAX_ORDER || window.len() < usize::from(order) + 1 {
+            return None;
+        }
+        let c = Factor::new(&m, usize::from(order) + 1).solve(order)?;
+        let mut fit = PolyFit::from_coeffs(c.c, order, window.len(), newest, scale);
         fit.residual = fit.rms_residual(window.iter().map(|s| (s.t, s.position_from(newest))));
         Some(fit)
     }
 
-    /// The fit of `order` from the sums `m` of `stamps` stamps (times in ticks over
-    /// `scale`, positions relative to `newest`'s); `None` if too few or degenerate. The
-    /// residual is left at 0: see [`rms_residual`](Self::rms_residual).
-    pub(crate) fn from_moments(
-        m: &Moments,
+    /// The fit of `order` with coefficients `coeffs` of `u = (t - newest.t) / scale`, for
+    /// positions relative to `newest`'s, through `stamps` stamps. The residual is left at 0:
+    /// see [`rms_residual`](Self::rms_residual).
+    pub(crate) fn from_coeffs(
+        coeffs: [f64; MAX_TERMS],
         order: u8,
         stamps: usize,
         newest: &Stamp,
         scale: f64,
-    ) -> Option<PolyFit> {
-        if order > MAX_ORDER || stamps < usize::from(order) + 1 {
-            return None;
-        }
-        let sol = Solution::new(m, order)?;
-        Some(PolyFit {
-            coeffs: sol.c,
+    ) -> PolyFit {
+        PolyFit {
+            coeffs,
             order,
             stamps: stamps as u8,
             t_newest: newest.t,
             x_newest: newest.position(),
             scale,
             residual: 0.0,
-        })
+        }
     }
 
     /// Root-mean-square distance of the points `(t, y)` (`y` relative to the newest stamp's

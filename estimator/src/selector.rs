@@ -28,7 +28,8 @@
 //! or more (shorter ones are lucky too often: the minimum of many two-degree-of-freedom
 //! variances is far below the truth), smoothed over about twenty stamps.
 
-use crate::moments::{Moments, Solution};
+use crate::moments::Factor;
+use crate::windows::Windows;
 
 /// The most candidates a selector holds.
 pub(crate) const MAX_CANDIDATES: usize = 24;
@@ -70,28 +71,8 @@ pub(crate) struct Selector {
     noise: f64,
     /// The newest stamp last scored against: (time, count).
     scored: Option<(u64, i64)>,
-}
-
-/// What the scoring pass needs of the history: the prefix sums in one base time scale and
-/// the spans (newest to the `k`-th newest) in ticks.
-pub(crate) struct Prefix<'a> {
-    pub sums: &'a [Moments],
-    pub span: &'a [u64],
-    pub base: f64,
-}
-
-impl Prefix<'_> {
-    /// Stamps in the history the prefix covers.
-    pub fn depth(&self) -> usize {
-        self.sums.len() - 1
-    }
-
-    /// The sums of the newest `n` stamps in their own time scale (span), and that scale.
-    pub fn window(&self, n: usize) -> (Moments, f64) {
-        let span = self.span[n - 1];
-        let scale = if span > 0 { span as f64 } else { 1.0 };
-        (self.sums[n].scaled(self.base / scale), scale)
-    }
+    /// Whether the velocity is chosen too (an adaptive selector).
+    adaptive: bool,
 }
 
 impl Selector {
@@ -107,6 +88,7 @@ impl Selector {
     /// `max_stamps`.
     pub fn adaptive(max_order: u8, max_stamps: u8) -> Selector {
         let mut s = Selector::empty();
+        s.adaptive = true;
         for order in 1..=max_order.min(3) {
             for &n in LADDER.iter().filter(|&&n| n > order && n <= max_stamps) {
                 if s.len < MAX_CANDIDATES {
@@ -124,6 +106,7 @@ impl Selector {
             len: 0,
             noise: f64::NAN,
             scored: None,
+            adaptive: false,
         }
     }
 
@@ -162,40 +145,55 @@ impl Selector {
     }
 
     /// Scores every candidate against the newest stamp `(t, count)` once: the fit of its
-    /// window through the stamps before the newest, extrapolated to it, and the slope of
-    /// its window through the newest.
-    pub fn score(&mut self, newest: (u64, i64), prefix: &Prefix<'_>) {
+    /// window through the stamps before the newest, extrapolated to it, and (adaptive) the
+    /// slope of its window through the newest. Each window is factored once for all the
+    /// orders that use it.
+    pub fn score(&mut self, newest: (u64, i64), windows: &mut Windows) {
         if self.scored == Some(newest) {
             return;
         }
         self.scored = Some(newest);
         let mut least_noise = f64::INFINITY;
-        for c in &mut self.cands[..self.len] {
+        let depth = windows.depth();
+        let used = self.windows();
+        for n in (0..used.len()).filter(|&n| used[n]) {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
             // little, and without this the 16-stamp fit, the best one under heavy edge
             // noise, would never be chosen).
-            let n = usize::from(c.stamps);
-            let w = (n + 1).min(prefix.depth());
-            if w < usize::from(c.order) + 2 || (w <= n && n < PROXY_FROM) {
-                continue;
-            }
-            let (m, _) = prefix.window(w);
-            let Some(sol) = Solution::new(&m.without_newest(), c.order) else {
+            let w = (n + 1).min(depth);
+            let scored = |c: &Candidate| {
+                usize::from(c.stamps) == n
+                    && w >= usize::from(c.order) + 2
+                    && (w > n || n >= PROXY_FROM)
+            };
+            let Some(terms) = self.cands[..self.len]
+                .iter()
+                .filter(|c| scored(c))
+                .map(|c| usize::from(c.order) + 1)
+                .max()
+            else {
                 continue;
             };
-            // The fit through the older stamps, in the newest stamp's frame: at u = 0 it
-            // predicts c0 where the stamp is at 0.
-            let miss = sol.c[0];
-            c.score = if c.score.is_nan() {
-                miss * miss
-            } else {
-                c.score + SCORE_GAIN * (miss * miss - c.score)
-            };
-            let fitted = w - 1;
-            let dof = fitted - usize::from(c.order) - 1;
-            if fitted >= NOISE_WINDOW && dof >= 2 {
-                least_noise = least_noise.min(sol.rss / dof as f64);
+            let (m, _) = windows.moments(w);
+            let older = Factor::new(&m.without_newest(), terms);
+            for c in self.cands[..self.len].iter_mut().filter(|c| scored(c)) {
+                let Some(sol) = older.solve(c.order) else {
+                    continue;
+                };
+                // The fit through the older stamps, in the newest stamp's frame: at u = 0
+                // it predicts c0 where the stamp is at 0.
+                let miss = sol.c[0];
+                c.score = if c.score.is_nan() {
+                    miss * miss
+                } else {
+                    c.score + SCORE_GAIN * (miss * miss - c.score)
+                };
+                let fitted = w - 1;
+                let dof = fitted - usize::from(c.order) - 1;
+                if fitted >= NOISE_WINDOW && dof >= 2 {
+                    least_noise = least_noise.min(sol.rss / dof as f64);
+                }
             }
         }
         if least_noise.is_finite() {
@@ -206,7 +204,21 @@ impl Selector {
             };
         }
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
-        self.score_velocity(prefix, noise);
+        // A fixed setting never asks for its velocity score.
+        if self.adaptive {
+            self.score_velocity(windows, noise);
+        }
+    }
+
+    /// Which windows (stamp counts) the candidates use.
+    fn windows(&self) -> [bool; crate::MAX_STAMPS + 1] {
+        let mut used = [false; crate::MAX_STAMPS + 1];
+        for c in self.candidates() {
+            if let Some(u) = used.get_mut(usize::from(c.stamps)) {
+                *u = true;
+            }
+        }
+        used
     }
 
     /// Scores each candidate's slope at the newest stamp by its estimated mean square
@@ -214,28 +226,38 @@ impl Selector {
     /// the next higher order through the same window moves the slope (beyond what the
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
-    fn score_velocity(&mut self, prefix: &Prefix<'_>, noise: f64) {
-        for c in &mut self.cands[..self.len] {
-            let n = usize::from(c.stamps);
-            let higher = c.order + 1;
-            if n > prefix.depth() || n < usize::from(higher) + 1 || higher > crate::MAX_ORDER {
+    fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
+        let used = self.windows();
+        for n in (0..used.len()).filter(|&n| used[n]) {
+            if n > windows.depth() {
                 continue;
             }
-            let (m, scale) = prefix.window(n);
-            let (Some(lo), Some(hi)) = (Solution::new(&m, c.order), Solution::new(&m, higher))
-            else {
+            let Some((f, scale)) = windows.factor(n) else {
                 continue;
             };
             let s2 = scale * scale;
-            let (q_lo, q_hi) = (lo.variance_factor(1) / s2, hi.variance_factor(1) / s2);
-            let d = (lo.c[1] - hi.c[1]) / scale;
-            let bias2 = d * d - noise * (q_hi - q_lo);
-            c.vbias = if c.vbias.is_nan() {
-                bias2
-            } else {
-                c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
-            };
-            c.vscore = c.vbias.max(0.0) + noise * q_lo;
+            for c in self.cands[..self.len]
+                .iter_mut()
+                .filter(|c| usize::from(c.stamps) == n)
+            {
+                let higher = c.order + 1;
+                if n < usize::from(higher) + 1 || higher > crate::MAX_ORDER {
+                    continue;
+                }
+                let (Some(lo), Some(hi)) = (f.solve(c.order), f.solve(higher)) else {
+                    continue;
+                };
+                let q_lo = f.slope_variance_factor(c.order) / s2;
+                let q_hi = f.slope_variance_factor(higher) / s2;
+                let d = (lo.c[1] - hi.c[1]) / scale;
+                let bias2 = d * d - noise * (q_hi - q_lo);
+                c.vbias = if c.vbias.is_nan() {
+                    bias2
+                } else {
+                    c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
+                };
+                c.vscore = c.vbias.max(0.0) + noise * q_lo;
+            }
         }
     }
 

@@ -3,9 +3,8 @@
 
 use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::history::MAX_STAMPS;
-use crate::moments::Moments;
-use crate::poly_fit::local_time;
-use crate::selector::{Prefix, Selector};
+use crate::selector::Selector;
+use crate::windows::Windows;
 use crate::{
     CellMap, Corrections, Estimate, EstimatorError, FitConfig, Flags, Operating, PolyFit,
     PositionEstimator, Quality, Sample, Stamp, StampHistory, Transition,
@@ -41,24 +40,6 @@ pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     history: StampHistory<N>,
     pending: Flags,
     selector: Selector,
-}
-
-/// The sums of the newest stamps, one prefix per window.
-struct Sums {
-    sums: [Moments; MAX_STAMPS + 2],
-    span: [u64; MAX_STAMPS + 1],
-    depth: usize,
-    base: f64,
-}
-
-impl Sums {
-    fn prefix(&self) -> Prefix<'_> {
-        Prefix {
-            sums: &self.sums[..=self.depth],
-            span: &self.span[..self.depth],
-            base: self.base,
-        }
-    }
 }
 
 impl<const N: usize> TimeStampEstimator<N> {
@@ -104,39 +85,19 @@ impl<const N: usize> TimeStampEstimator<N> {
     }
 
     /// One pass over the newest stamps (one more than the largest window, for scoring).
-    fn sums(&self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) -> Sums {
+    fn windows(&self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) -> Windows {
         let depth = self
             .history
             .len()
             .min(self.selector.max_stamps().min(N) + 1);
-        let oldest = self.history.newest(depth - 1).map_or(newest.t, |s| s.t);
-        let base = newest.t.saturating_sub(oldest).max(1) as f64;
-        let mut out = Sums {
-            sums: [Moments::default(); MAX_STAMPS + 2],
-            span: [0; MAX_STAMPS + 1],
-            depth,
-            base,
+        // The highest order fitted (adaptive: at most 3), one more for the next-order check.
+        let order = if self.config.adaptive {
+            self.config.order.min(3)
+        } else {
+            self.config.order
         };
-        for k in 0..depth {
-            let Some(s) = self.stamp(k, offset) else {
-                break;
-            };
-            out.span[k] = newest.t.saturating_sub(s.t);
-            let mut m = out.sums[k];
-            m.add(local_time(s.t, newest.t, base), s.position_from(newest));
-            out.sums[k + 1] = m;
-        }
-        out
-    }
-
-    /// The fit of the newest `n` stamps at `order`, or the highest lower order that is not
-    /// degenerate.
-    fn fit(&self, sums: &Sums, order: u8, n: usize, newest: &Stamp) -> Option<PolyFit> {
-        let prefix = sums.prefix();
-        let (m, scale) = prefix.window(n);
-        (0..=order)
-            .rev()
-            .find_map(|o| PolyFit::from_moments(&m, o, n, newest, scale))
+        let terms = usize::from(order) + 2;
+        Windows::new(&self.history, newest, depth, terms, offset)
     }
 
     /// The estimate from the stamps, before the pending flags and the count observation.
@@ -149,15 +110,15 @@ impl<const N: usize> TimeStampEstimator<N> {
         let Some(newest) = self.stamp(0, offset) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
-        let sums = self.sums(&newest, offset);
-        let interval = if sums.depth >= 2 { sums.span[1] } else { 0 };
-        if sums.depth >= 2 {
-            self.selector
-                .score((newest.t, newest.count), &sums.prefix());
+        let mut windows = self.windows(&newest, offset);
+        let depth = windows.depth();
+        let interval = if depth >= 2 { windows.span(1) } else { 0 };
+        if depth >= 2 {
+            self.selector.score((newest.t, newest.count), &mut windows);
         }
-        let available = sums.depth.min(self.selector.max_stamps());
+        let available = depth.min(self.selector.max_stamps());
         let (order, n, score, mut flags) = self.choose(available);
-        let Some(mut fit) = self.fit(&sums, order, n, &newest) else {
+        let Some(mut fit) = windows.fit(order, n) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
         // A constant through edge positions is worse than the cell centre: when only order
@@ -174,11 +135,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             .then(|| self.selector.best_velocity(available))
             .flatten()
             .filter(|c| (c.order, usize::from(c.stamps)) != (fit.order(), n))
-            .and_then(|c| self.fit(&sums, c.order, usize::from(c.stamps), &newest));
-        fit.rms_residual((0..n).filter_map(|k| {
-            self.stamp(k, offset)
-                .map(|s| (s.t, s.position_from(&newest)))
-        }));
+            .and_then(|c| windows.fit(c.order, usize::from(c.stamps)));
+        windows.residual(&mut fit);
         let age = sample.t.saturating_sub(newest.t);
         // What noise explains is no error of the prediction: count only the rest.
         let noise = self.selector.noise_rms();
@@ -189,8 +147,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             }
             _ => 0.0,
         };
-        let truncation =
-            (self.order_error(&sums, &fit, &newest, sample.t) - NOISE_K * noise).max(0.0);
+        let truncation = (order_error(&mut windows, &fit, sample.t) - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let mut e = self.estimate_from_fit(
             &fit,
@@ -202,23 +159,6 @@ impl<const N: usize> TimeStampEstimator<N> {
         );
         e.quality.flags |= flags;
         e
-    }
-
-    /// How much the next higher order (through the same window, or one stamp more where the
-    /// window holds no more than the order needs) moves the prediction at `t`: the
-    /// embedded estimate of the error of truncating the motion at this order, as in
-    /// Richardson extrapolation. A quadratic trajectory gives 0 for order 2; a ripple
-    /// turning faster than the window can see gives the size of what the order misses.
-    fn order_error(&self, sums: &Sums, fit: &PolyFit, newest: &Stamp, t: u64) -> f64 {
-        let order = fit.order() + 1;
-        let n = usize::from(fit.stamps()).max(usize::from(order) + 1);
-        if order > crate::MAX_ORDER || n > sums.depth {
-            return 0.0;
-        }
-        let prefix = sums.prefix();
-        let (m, scale) = prefix.window(n);
-        PolyFit::from_moments(&m, order, n, newest, scale)
-            .map_or(0.0, |higher| (higher.eval(t).x - fit.eval(t).x).abs())
     }
 
     /// Order, window, its score (if any) and flags for this cycle.
@@ -331,6 +271,23 @@ impl<const N: usize> TimeStampEstimator<N> {
         estimate.quality.flags |= pending;
         self.history.observe_count(sample.t, sample.count);
         estimate
+    }
+}
+
+/// How much the next higher order (through the same window, or one stamp more where the
+/// window holds no more than the order needs) moves the prediction at `t`: the embedded
+/// estimate of the error of truncating the motion at this order, as in Richardson
+/// extrapolation. A quadratic trajectory gives 0 for order 2; a ripple turning faster than
+/// the window can see gives the size of what the order misses.
+fn order_error(windows: &mut Windows, fit: &PolyFit, t: u64) -> f64 {
+    let order = fit.order() + 1;
+    let n = usize::from(fit.stamps()).max(usize::from(order) + 1);
+    if order > crate::MAX_ORDER || n > windows.depth() {
+        return 0.0;
+    }
+    match windows.fit(order, n) {
+        Some(higher) if higher.order() == order => (higher.eval(t).x - fit.eval(t).x).abs(),
+        _ => 0.0,
     }
 }
 
