@@ -103,15 +103,28 @@ impl Factor {
     /// Factors the normal matrix of `m` up to `max_terms` terms (at most [`MAX_TERMS`]),
     /// stopping before the first degenerate pivot.
     pub fn new(m: &Moments, max_terms: usize) -> Factor {
-        let mut f = Factor {
-            l: [[0.0; MAX_TERMS]; MAX_TERMS],
-            inv: [0.0; MAX_TERMS],
-            z: [0.0; MAX_TERMS],
-            slope: [0.0; MAX_TERMS],
-            r: m.r,
-            yy: m.yy,
-            terms: 0,
-        };
+        let mut f = Factor::EMPTY;
+        f.refactor(m, max_terms);
+        f
+    }
+
+    /// No terms factored.
+    pub const EMPTY: Factor = Factor {
+        l: [[0.0; MAX_TERMS]; MAX_TERMS],
+        inv: [0.0; MAX_TERMS],
+        z: [0.0; MAX_TERMS],
+        slope: [0.0; MAX_TERMS],
+        r: [0.0; MAX_TERMS],
+        yy: 0.0,
+        terms: 0,
+    };
+
+    /// [`new`](Self::new) in place (a factor is some 400 bytes: not worth moving).
+    pub fn refactor(&mut self, m: &Moments, max_terms: usize) {
+        let f = self;
+        f.r = m.r;
+        f.yy = m.yy;
+        f.terms = 0;
         'rows: for i in 0..max_terms.min(MAX_TERMS) {
             for j in 0..=i {
                 let mut sum = m.s[i + j];
@@ -140,7 +153,6 @@ impl Factor {
             acc += w[k] * w[k];
             f.slope[k] = acc;
         }
-        f
     }
 
     /// The non-degenerate terms factored.

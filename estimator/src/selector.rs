@@ -73,7 +73,22 @@ pub(crate) struct Selector {
     scored: Option<(u64, i64)>,
     /// Whether the velocity is chosen too (an adaptive selector).
     adaptive: bool,
+    /// The candidates by window, windows ascending: each window is factored once a cycle
+    /// for all its orders.
+    groups: [Group; MAX_CANDIDATES],
+    groups_len: usize,
 }
+
+/// The candidates that share one window.
+#[derive(Clone, Copy, Debug, Default)]
+struct Group {
+    stamps: u8,
+    /// `member[o]`: the index of the candidate of order `o` with this window.
+    member: [Option<u8>; ORDERS],
+}
+
+/// Orders a candidate can have, 0 to [`MAX_ORDER`](crate::MAX_ORDER).
+const ORDERS: usize = crate::MAX_ORDER as usize + 1;
 
 impl Selector {
     /// The one fixed setting `order` through `stamps`.
@@ -81,6 +96,7 @@ impl Selector {
         let mut s = Selector::empty();
         s.cands[0] = Candidate::new(order, stamps);
         s.len = 1;
+        s.group();
         s
     }
 
@@ -97,7 +113,29 @@ impl Selector {
                 }
             }
         }
+        s.group();
         s
+    }
+
+    /// Sorts the candidates into groups by window.
+    fn group(&mut self) {
+        for n in 0..=u8::MAX {
+            let mut g = Group {
+                stamps: n,
+                ..Group::default()
+            };
+            for (i, c) in self.cands[..self.len].iter().enumerate() {
+                if c.stamps == n {
+                    if let Some(slot) = g.member.get_mut(usize::from(c.order)) {
+                        *slot = Some(i as u8);
+                    }
+                }
+            }
+            if g.member.iter().any(Option::is_some) && self.groups_len < MAX_CANDIDATES {
+                self.groups[self.groups_len] = g;
+                self.groups_len += 1;
+            }
+        }
     }
 
     fn empty() -> Selector {
@@ -107,6 +145,8 @@ impl Selector {
             noise: f64::NAN,
             scored: None,
             adaptive: false,
+            groups: [Group::default(); MAX_CANDIDATES],
+            groups_len: 0,
         }
     }
 
@@ -155,29 +195,27 @@ impl Selector {
         self.scored = Some(newest);
         let mut least_noise = f64::INFINITY;
         let depth = windows.depth();
-        let used = self.windows();
-        for n in (0..used.len()).filter(|&n| used[n]) {
+        for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
             // little, and without this the 16-stamp fit, the best one under heavy edge
             // noise, would never be chosen).
+            let n = usize::from(g.stamps);
             let w = (n + 1).min(depth);
-            let scored = |c: &Candidate| {
-                usize::from(c.stamps) == n
-                    && w >= usize::from(c.order) + 2
-                    && (w > n || n >= PROXY_FROM)
-            };
-            let Some(terms) = self.cands[..self.len]
-                .iter()
-                .filter(|c| scored(c))
-                .map(|c| usize::from(c.order) + 1)
-                .max()
+            let scored = |o: usize| w >= o + 2 && (w > n || n >= PROXY_FROM);
+            let Some(top) = (0..ORDERS)
+                .rev()
+                .find(|&o| g.member[o].is_some() && scored(o))
             else {
                 continue;
             };
             let (m, _) = windows.moments(w);
-            let older = Factor::new(&m.without_newest(), terms);
-            for c in self.cands[..self.len].iter_mut().filter(|c| scored(c)) {
+            let older = Factor::new(&m.without_newest(), top + 1);
+            for o in (0..=top).filter(|&o| scored(o)) {
+                let Some(i) = g.member[o] else {
+                    continue;
+                };
+                let c = &mut self.cands[usize::from(i)];
                 let Some(sol) = older.solve(c.order) else {
                     continue;
                 };
@@ -210,45 +248,40 @@ impl Selector {
         }
     }
 
-    /// Which windows (stamp counts) the candidates use.
-    fn windows(&self) -> [bool; crate::MAX_STAMPS + 1] {
-        let mut used = [false; crate::MAX_STAMPS + 1];
-        for c in self.candidates() {
-            if let Some(u) = used.get_mut(usize::from(c.stamps)) {
-                *u = true;
-            }
-        }
-        used
-    }
-
     /// Scores each candidate's slope at the newest stamp by its estimated mean square
     /// error: its variance for the estimated noise plus its bias, estimated from how far
     /// the next higher order through the same window moves the slope (beyond what the
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
     fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
-        let used = self.windows();
-        for n in (0..used.len()).filter(|&n| used[n]) {
-            if n > windows.depth() {
+        for g in &self.groups[..self.groups_len] {
+            let n = usize::from(g.stamps);
+            // Orders with a candidate here whose next order fits in the window.
+            let scored = |o: usize| g.member[o].is_some() && o + 1 < ORDERS && n >= o + 2;
+            if !(0..ORDERS).any(scored) {
                 continue;
             }
             let Some((f, scale)) = windows.factor(n) else {
                 continue;
             };
             let s2 = scale * scale;
-            for c in self.cands[..self.len]
-                .iter_mut()
-                .filter(|c| usize::from(c.stamps) == n)
-            {
-                let higher = c.order + 1;
-                if n < usize::from(higher) + 1 || higher > crate::MAX_ORDER {
-                    continue;
+            // Each order's fit through this window once, however many candidates use it.
+            let mut sols = [None; ORDERS];
+            for (o, sol) in sols.iter_mut().enumerate() {
+                if scored(o) || (o > 0 && scored(o - 1)) {
+                    *sol = f.solve(o as u8);
                 }
-                let (Some(lo), Some(hi)) = (f.solve(c.order), f.solve(higher)) else {
+            }
+            for o in (0..ORDERS).filter(|&o| scored(o)) {
+                let Some(i) = g.member[o] else {
                     continue;
                 };
-                let q_lo = f.slope_variance_factor(c.order) / s2;
-                let q_hi = f.slope_variance_factor(higher) / s2;
+                let (Some(lo), Some(hi)) = (sols[o], sols[o + 1]) else {
+                    continue;
+                };
+                let c = &mut self.cands[usize::from(i)];
+                let q_lo = f.slope_variance_factor(o as u8) / s2;
+                let q_hi = f.slope_variance_factor(o as u8 + 1) / s2;
                 let d = (lo.c[1] - hi.c[1]) / scale;
                 let bias2 = d * d - noise * (q_hi - q_lo);
                 c.vbias = if c.vbias.is_nan() {

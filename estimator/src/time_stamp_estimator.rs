@@ -40,6 +40,8 @@ pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     history: StampHistory<N>,
     pending: Flags,
     selector: Selector,
+    /// This cycle's window sums and factors (scratch, refilled every estimate).
+    windows: Windows,
 }
 
 impl<const N: usize> TimeStampEstimator<N> {
@@ -57,6 +59,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             history: StampHistory::new(config.mode),
             pending: Flags::NONE,
             selector,
+            windows: Windows::new(),
         })
     }
 
@@ -84,8 +87,9 @@ impl<const N: usize> TimeStampEstimator<N> {
         })
     }
 
-    /// One pass over the newest stamps (one more than the largest window, for scoring).
-    fn windows(&self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) -> Windows {
+    /// Refills the windows: one pass over the newest stamps (one more than the largest
+    /// window, for scoring).
+    fn fill_windows(&mut self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) {
         let depth = self
             .history
             .len()
@@ -97,7 +101,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             self.config.order
         };
         let terms = usize::from(order) + 2;
-        Windows::new(&self.history, newest, depth, terms, offset)
+        self.windows
+            .fill(&self.history, newest, depth, terms, offset);
     }
 
     /// The estimate from the stamps, before the pending flags and the count observation.
@@ -110,15 +115,16 @@ impl<const N: usize> TimeStampEstimator<N> {
         let Some(newest) = self.stamp(0, offset) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
-        let mut windows = self.windows(&newest, offset);
-        let depth = windows.depth();
-        let interval = if depth >= 2 { windows.span(1) } else { 0 };
+        self.fill_windows(&newest, offset);
+        let depth = self.windows.depth();
+        let interval = if depth >= 2 { self.windows.span(1) } else { 0 };
         if depth >= 2 {
-            self.selector.score((newest.t, newest.count), &mut windows);
+            self.selector
+                .score((newest.t, newest.count), &mut self.windows);
         }
         let available = depth.min(self.selector.max_stamps());
         let (order, n, score, mut flags) = self.choose(available);
-        let Some(mut fit) = windows.fit(order, n) else {
+        let Some(mut fit) = self.windows.fit(order, n) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
         // A constant through edge positions is worse than the cell centre: when only order
@@ -135,8 +141,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             .then(|| self.selector.best_velocity(available))
             .flatten()
             .filter(|c| (c.order, usize::from(c.stamps)) != (fit.order(), n))
-            .and_then(|c| windows.fit(c.order, usize::from(c.stamps)));
-        windows.residual(&mut fit);
+            .and_then(|c| self.windows.fit(c.order, usize::from(c.stamps)));
+        self.windows.residual(&mut fit);
         let age = sample.t.saturating_sub(newest.t);
         // What noise explains is no error of the prediction: count only the rest.
         let noise = self.selector.noise_rms();
@@ -147,7 +153,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             }
             _ => 0.0,
         };
-        let truncation = (order_error(&mut windows, &fit, sample.t) - NOISE_K * noise).max(0.0);
+        let truncation =
+            (order_error(&mut self.windows, &fit, sample.t) - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let mut e = self.estimate_from_fit(
             &fit,

@@ -74,7 +74,11 @@ impl Stamp {
     /// Position relative to `origin`'s, counts, from the integer count difference (exact
     /// at any count, where `position() - origin.position()` loses digits beyond 2^30).
     pub fn position_from(&self, origin: &Stamp) -> f64 {
-        let counts = (i128::from(self.count) - i128::from(origin.count)) as f64;
+        // In i64 when it fits (always, in practice: i128 to f64 is a slow library call).
+        let counts = match self.count.checked_sub(origin.count) {
+            Some(d) => d as f64,
+            None => (i128::from(self.count) - i128::from(origin.count)) as f64,
+        };
         counts - 0.5 * (self.direction.sign() - origin.direction.sign())
             + (self.offset - origin.offset)
     }

@@ -8,6 +8,10 @@ use crate::poly_fit::local_time;
 use crate::{PolyFit, Stamp, StampHistory};
 
 /// Prefix sums of the newest stamps and the factors of the windows asked for so far.
+///
+/// The estimator keeps one as scratch and refills it each cycle ([`fill`](Self::fill)):
+/// at some 8 KB it is not worth building and moving on the stack every cycle.
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Windows {
     /// `sums[n]`: the newest `n` stamps, in the history's base time scale.
     sums: [Moments; MAX_STAMPS + 2],
@@ -19,39 +23,53 @@ pub(crate) struct Windows {
     base: f64,
     /// Terms to factor each window to (the highest order any use needs, plus one).
     terms: usize,
-    /// `factors[n]`: the newest `n` stamps in their own time scale, once asked for.
-    factors: [Option<Factor>; MAX_STAMPS + 2],
+    /// `factors[n]`: the newest `n` stamps in their own time scale, once asked for
+    /// (`factored[n]`).
+    factors: [Factor; MAX_STAMPS + 2],
+    factored: [bool; MAX_STAMPS + 2],
     newest: Stamp,
 }
 
 impl Windows {
+    /// Empty windows (no stamps).
+    pub fn new() -> Windows {
+        Windows {
+            sums: [Moments::default(); MAX_STAMPS + 2],
+            span: [0; MAX_STAMPS + 1],
+            points: [(0, 0.0); MAX_STAMPS + 1],
+            depth: 0,
+            base: 1.0,
+            terms: 0,
+            factors: [Factor::EMPTY; MAX_STAMPS + 2],
+            factored: [false; MAX_STAMPS + 2],
+            newest: Stamp::default(),
+        }
+    }
+
     /// One pass over the newest `depth` stamps of `history` (`offset` gives each its
-    /// correction), factoring windows to `terms` terms when asked.
-    pub fn new<const N: usize>(
+    /// correction), factoring windows to `terms` terms when asked; forgets every factor.
+    pub fn fill<const N: usize>(
+        &mut self,
         history: &StampHistory<N>,
         newest: &Stamp,
         depth: usize,
         terms: usize,
         offset: &impl Fn(&Stamp) -> f64,
-    ) -> Windows {
+    ) {
         let depth = depth.min(history.len()).min(MAX_STAMPS + 1);
         let oldest = history
             .newest(depth.saturating_sub(1))
             .map_or(newest.t, |s| s.t);
         let base = newest.t.saturating_sub(oldest).max(1) as f64;
-        let mut w = Windows {
-            sums: [Moments::default(); MAX_STAMPS + 2],
-            span: [0; MAX_STAMPS + 1],
-            points: [(0, 0.0); MAX_STAMPS + 1],
-            depth,
-            base,
-            terms,
-            factors: [None; MAX_STAMPS + 2],
-            newest: *newest,
-        };
+        self.depth = depth;
+        self.base = base;
+        self.terms = terms;
+        self.newest = *newest;
+        self.sums[0] = Moments::default();
+        self.factored = [false; MAX_STAMPS + 2];
         for k in 0..depth {
             let Some(s) = history.newest(k) else {
-                w.depth = k;
+                self.depth = k;
                 break;
             };
             let s = Stamp {
@@ -59,13 +77,12 @@ impl Windows {
                 ..*s
             };
             let y = s.position_from(newest);
-            w.span[k] = newest.t.saturating_sub(s.t);
-            w.points[k] = (s.t, y);
-            let mut m = w.sums[k];
+            self.span[k] = newest.t.saturating_sub(s.t);
+            self.points[k] = (s.t, y);
+            let mut m = self.sums[k];
             m.add(local_time(s.t, newest.t, base), y);
-            w.sums[k + 1] = m;
+            self.sums[k + 1] = m;
         }
-        w
     }
 
     /// Stamps the windows can hold.
@@ -81,9 +98,18 @@ impl Windows {
     /// The sums of the newest `n` stamps (`1 ≤ n ≤ depth`) in their own time scale (the
     /// window's span), and that scale.
     pub fn moments(&self, n: usize) -> (Moments, f64) {
-        let span = self.span[n - 1];
-        let scale = if span > 0 { span as f64 } else { 1.0 };
+        let scale = self.scale(n);
         (self.sums[n].scaled(self.base / scale), scale)
+    }
+
+    /// The time scale of the newest `n` stamps: their span, ticks (1 if none).
+    fn scale(&self, n: usize) -> f64 {
+        let span = self.span[n - 1];
+        if span > 0 {
+            span as f64
+        } else {
+            1.0
+        }
     }
 
     /// The factored window of the newest `n` stamps and its time scale; `None` beyond the
@@ -92,14 +118,13 @@ impl Windows {
         if n == 0 || n > self.depth {
             return None;
         }
-        if self.factors[n].is_none() {
+        if !self.factored[n] {
             let (m, _) = self.moments(n);
             // n stamps determine at most n terms.
-            self.factors[n] = Some(Factor::new(&m, self.terms.min(n)));
+            self.factors[n].refactor(&m, self.terms.min(n));
+            self.factored[n] = true;
         }
-        let span = self.span[n - 1];
-        let scale = if span > 0 { span as f64 } else { 1.0 };
-        self.factors[n].as_ref().map(|f| (f, scale))
+        Some((&self.factors[n], self.scale(n)))
     }
 
     /// The fit of the newest `n` stamps at `order`, or at the highest lower order that is
