@@ -105,6 +105,7 @@ impl Factor {
     pub fn new(m: &Moments, max_terms: usize) -> Factor {
         let mut f = Factor::EMPTY;
         f.refactor(m, max_terms);
+        f.factor_slope();
         f
     }
 
@@ -119,7 +120,8 @@ impl Factor {
         terms: 0,
     };
 
-    /// [`new`](Self::new) in place (a factor is some 400 bytes: not worth moving).
+    /// [`new`](Self::new) in place (a factor is some 400 bytes: not worth moving), without
+    /// the slope's variance factors ([`factor_slope`](Self::factor_slope)).
     pub fn refactor(&mut self, m: &Moments, max_terms: usize) {
         let f = self;
         f.r = m.r;
@@ -144,6 +146,12 @@ impl Factor {
             f.terms = i + 1;
         }
         f.z = f.forward(&m.r);
+    }
+
+    /// Computes the slope's variance factors of every order
+    /// ([`slope_variance_factor`](Self::slope_variance_factor)).
+    pub fn factor_slope(&mut self) {
+        let f = self;
         let mut e1 = [0.0; MAX_TERMS];
         e1[1] = 1.0;
         // G = L Lᵀ, so eᵀ G⁻¹ e = ‖L⁻¹ e‖², and L⁻¹ e of fewer terms is a prefix.

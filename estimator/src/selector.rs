@@ -195,6 +195,7 @@ impl Selector {
         self.scored = Some(newest);
         let mut least_noise = f64::INFINITY;
         let depth = windows.depth();
+        let mut older = Factor::EMPTY;
         for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
@@ -210,7 +211,7 @@ impl Selector {
                 continue;
             };
             let (m, _) = windows.moments(w);
-            let older = Factor::new(&m.without_newest(), top + 1);
+            older.refactor(&m.without_newest(), top + 1);
             for o in (0..=top).filter(|&o| scored(o)) {
                 let Some(i) = g.member[o] else {
                     continue;

@@ -122,6 +122,7 @@ impl Windows {
             let (m, _) = self.moments(n);
             // n stamps determine at most n terms.
             self.factors[n].refactor(&m, self.terms.min(n));
+            self.factors[n].factor_slope();
             self.factored[n] = true;
         }
         Some((&self.factors[n], self.scale(n)))
