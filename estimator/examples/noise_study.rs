@@ -91,7 +91,84 @@ fn score(name: String, rows: &[Row], v: &dyn Fn(f64) -> f64) -> Score {
     }
 }
 
+/// The adaptive default with its position shrunk toward the cell centre when the estimated
+/// edge noise is high: `x' = c + (1 - λ)(x - c)`, `λ = max(0, 1 - s0 / σ̂)` (no shrinking
+/// while the estimated noise `σ̂` is below `s0`).
+struct Shrunk {
+    inner: TimeStampEstimator<16>,
+    s0: f64,
+}
+
+impl PositionEstimator for Shrunk {
+    fn name(&self) -> &'static str {
+        "shrunk"
+    }
+    fn push(&mut self, t: estimator::Transition) -> Result<(), estimator::EstimatorError> {
+        self.inner.push(t)
+    }
+    fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
+        let mut e = self.inner.estimate(s);
+        let noise = self.inner.edge_noise();
+        let lambda = if noise > self.s0 {
+            1.0 - self.s0 / noise
+        } else {
+            0.0
+        };
+        let c = s.count as f64;
+        e.position = c + (1.0 - lambda) * (e.position - c);
+        e
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
+/// The trade-off of shrinking toward the count: rms against the share of cycles more than
+/// 0.05 counts worse than the count, per row and threshold `s0`.
+fn shrink_study() -> anyhow::Result<()> {
+    let mut out = String::from("| trajectory | noise | best fixed x | s0 = off | 0.05 | 0.03 | 0.02 | 0.01 | 0 |\n|---|---|---|---|---|---|---|---|---|\n");
+    for (name, x, v) in trajectories() {
+        for (i, &sigma) in NOISE.iter().enumerate() {
+            let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
+            let all = jittered(&exact, &*v, sigma, 17 + i as u64);
+            let st = stored(&all, TriggerMode::Normal, 1 << 40);
+            let times = sample_times(0.02, FS, (1.0 * FS) as usize);
+            let go =
+                |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
+            let mut best = f64::INFINITY;
+            for order in 1..=3u8 {
+                for &n in WINDOWS.iter().filter(|&&n| n > order) {
+                    let mut e: TimeStampEstimator<16> =
+                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
+                    best = best.min(score(String::new(), &go(&mut e), &*v).rms_x);
+                }
+            }
+            write!(out, "| {name} | {sigma} | {best:.5} |")?;
+            for s0 in [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0] {
+                let mut e = Shrunk {
+                    inner: TimeStampEstimator::new(FitConfig::default()).unwrap(),
+                    s0,
+                };
+                let sc = score(String::new(), &go(&mut e), &*v);
+                write!(
+                    out,
+                    " {:.5} ({:.2}) {:.2} % |",
+                    sc.rms_x,
+                    sc.rms_x / best,
+                    100.0 * sc.worse
+                )?;
+            }
+            out.push('\n');
+        }
+    }
+    println!("{out}");
+    Ok(())
+}
+
 fn main() -> anyhow::Result<()> {
+    if std::env::args().any(|a| a == "--shrink") {
+        return shrink_study();
+    }
     let mut md = String::new();
     let mut csv = String::from("trajectory,noise,estimator,rms_x,max_x,rms_v,max_v,worse,rms_a\n");
     let mut summary = String::from(
