@@ -101,8 +101,9 @@ impl<const N: usize> TimeStampEstimator<N> {
             self.config.order
         };
         let terms = usize::from(order) + 2;
+        let slopes = self.config.adaptive;
         self.windows
-            .fill(&self.history, newest, depth, terms, offset);
+            .fill(&self.history, newest, (depth, terms, slopes), offset);
     }
 
     /// The estimate from the stamps, before the pending flags and the count observation.

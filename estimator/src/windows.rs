@@ -23,6 +23,9 @@ pub(crate) struct Windows {
     base: f64,
     /// Terms to factor each window to (the highest order any use needs, plus one).
     terms: usize,
+    /// Whether factors carry the slope's variance factors (only the adaptive velocity
+    /// score asks for them).
+    slopes: bool,
     /// `factors[n]`: the newest `n` stamps in their own time scale, once asked for
     /// (`factored[n]`).
     factors: [Factor; MAX_STAMPS + 2],
@@ -40,6 +43,7 @@ impl Windows {
             depth: 0,
             base: 1.0,
             terms: 0,
+            slopes: false,
             factors: [Factor::EMPTY; MAX_STAMPS + 2],
             factored: [false; MAX_STAMPS + 2],
             newest: Stamp::default(),
@@ -47,13 +51,13 @@ impl Windows {
     }
 
     /// One pass over the newest `depth` stamps of `history` (`offset` gives each its
-    /// correction), factoring windows to `terms` terms when asked; forgets every factor.
+    /// correction), factoring windows to `terms` terms (with the slope's variance factors
+    /// if `slopes`) when asked; forgets every factor.
     pub fn fill<const N: usize>(
         &mut self,
         history: &StampHistory<N>,
         newest: &Stamp,
-        depth: usize,
-        terms: usize,
+        (depth, terms, slopes): (usize, usize, bool),
         offset: &impl Fn(&Stamp) -> f64,
     ) {
         let depth = depth.min(history.len()).min(MAX_STAMPS + 1);
@@ -64,6 +68,7 @@ impl Windows {
         self.depth = depth;
         self.base = base;
         self.terms = terms;
+        self.slopes = slopes;
         self.newest = *newest;
         self.sums[0] = Moments::default();
         self.factored = [false; MAX_STAMPS + 2];
@@ -122,7 +127,9 @@ impl Windows {
             let (m, _) = self.moments(n);
             // n stamps determine at most n terms.
             self.factors[n].refactor(&m, self.terms.min(n));
-            self.factors[n].factor_slope();
+            if self.slopes {
+                self.factors[n].factor_slope();
+            }
             self.factored[n] = true;
         }
         Some((&self.factors[n], self.scale(n)))
