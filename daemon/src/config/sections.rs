@@ -27,7 +27,8 @@ pub struct LoopSection {
     /// answer to it until the command deadline and writes it in the same cycle.
     pub same_cycle: bool,
     /// Same-cycle command: the command deadline, as a fraction of the period after the
-    /// cycle's deadline (0.01 to 0.5).
+    /// estimate's publication (0.01 to 0.5), never later than that fraction before the
+    /// cycle's end.
     pub command_deadline: f64,
     /// Predict the estimate to the time the DAC is written (the horizon adds one period in
     /// the next-cycle mode, the command deadline in the same-cycle mode).

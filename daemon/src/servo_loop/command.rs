@@ -50,7 +50,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 _ => self.publisher.take_latest_command(),
             },
         };
-        let (volts, answered) = match self.watchdog.step(attached, fresh, expected) {
+        let now_ns = self.start_ns + cycle * self.s.period_ns;
+        let (volts, answered) = match self.watchdog.step(now_ns, attached, fresh, expected) {
             Decision::NoController => {
                 *flags |= FLAG_NO_CONTROLLER;
                 (0.0, NO_CYCLE)

@@ -6,7 +6,13 @@
 //! until it commands the DAC stays at 0 V anyway. It disarms when the controller detaches
 //! or sends [`COMMAND_ZERO`](crate::COMMAND_ZERO) (a controller stopping cleanly). A cycle
 //! without the answer to the newest estimate is *late*: the previous command is held and
-//! the cycle counted, but only a silence of the whole window trips the watchdog.
+//! the cycle counted. Only a silence as long as the timeout trips the watchdog.
+//!
+//! The timeout is a time, not a number of cycles: at 10 kHz a few cycles are a few hundred
+//! microseconds, shorter than an ordinary scheduling delay of the controller, while what
+//! protects the machine is how long it runs on a stale command. Time is taken on the
+//! cycle grid (each cycle's scheduled start), so cycles the loop skipped after an overrun
+//! count, and a lockstep test trips at an exact cycle.
 
 use shm_schema::{Command, COMMAND_ZERO};
 
@@ -39,20 +45,21 @@ pub enum Decision {
 /// The watchdog's state, all fixed size.
 #[derive(Clone, Copy, Debug)]
 pub struct CommandWatchdog {
-    window: u32,
+    timeout_ns: u64,
     last: Option<Command>,
-    cycles_without: u32,
+    /// When the last fresh command was taken (cycle grid, ns).
+    fresh_ns: u64,
     tripped: bool,
 }
 
 impl CommandWatchdog {
-    /// A disarmed watchdog that trips after `window` cycles (at least 1) without a fresh
-    /// command.
-    pub fn new(window: u32) -> Self {
+    /// A disarmed watchdog that trips when no fresh command came for `timeout_ns` (at least
+    /// 1 ns).
+    pub fn new(timeout_ns: u64) -> Self {
         CommandWatchdog {
-            window: window.max(1),
+            timeout_ns: timeout_ns.max(1),
             last: None,
-            cycles_without: 0,
+            fresh_ns: 0,
             tripped: false,
         }
     }
@@ -66,15 +73,16 @@ impl CommandWatchdog {
     /// Forgets the controller (it detached): disarmed, not tripped.
     pub fn disarm(&mut self) {
         self.last = None;
-        self.cycles_without = 0;
         self.tripped = false;
     }
 
-    /// One cycle: `attached` whether a controller is attached, `fresh` the newest command
-    /// received for this cycle, `expected` the cycle an on-time command answers (`None`
-    /// before the first estimate).
+    /// One cycle at `now_ns` (the cycle's scheduled start): `attached` whether a controller
+    /// is attached, `fresh` the newest command received for this cycle, `expected` the
+    /// cycle an on-time command answers (`None` before the first estimate). Trips when
+    /// `now_ns` is `timeout_ns` or more after the last fresh command.
     pub fn step(
         &mut self,
+        now_ns: u64,
         attached: bool,
         fresh: Option<Command>,
         expected: Option<u64>,
@@ -90,14 +98,12 @@ impl CommandWatchdog {
                 return Decision::Waiting;
             }
             self.last = Some(c);
-            self.cycles_without = 0;
-        } else if self.last.is_some() {
-            self.cycles_without = self.cycles_without.saturating_add(1);
+            self.fresh_ns = now_ns;
         }
         let Some(command) = self.last else {
             return Decision::Waiting;
         };
-        if self.cycles_without >= self.window {
+        if now_ns.saturating_sub(self.fresh_ns) >= self.timeout_ns {
             let new = !self.tripped;
             self.tripped = true;
             return Decision::Tripped { new };
@@ -113,21 +119,25 @@ impl CommandWatchdog {
     }
 }
 
-/// The watchdog's window in cycles: `cycles`, but at least `min_ms` at `period_ns`.
-pub fn window_cycles(cycles: u32, min_ms: f64, period_ns: u64) -> u32 {
-    let by_time = (min_ms * 1e6 / period_ns.max(1) as f64).ceil();
+/// The watchdog's timeout, ns: `cycles` periods of `period_ns`, but at least `min_ms`.
+pub fn timeout_ns(cycles: u32, min_ms: f64, period_ns: u64) -> u64 {
+    let by_cycles = u64::from(cycles.max(1)).saturating_mul(period_ns.max(1));
+    let by_time = min_ms * 1e6;
     let by_time = if by_time.is_finite() && by_time > 0.0 {
-        by_time.min(f64::from(u32::MAX)) as u32
+        by_time.min(u64::MAX as f64).round() as u64
     } else {
         0
     };
-    cycles.max(by_time).max(1)
+    by_cycles.max(by_time)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use shm_schema::COMMAND_ENABLE;
+
+    /// The tests' period: 1 ms, so cycle k starts at k ms.
+    const P: u64 = 1_000_000;
 
     fn cmd(cycle: u64) -> Option<Command> {
         Some(Command {
@@ -138,39 +148,41 @@ mod tests {
         })
     }
 
+    /// Cycle `k` of the 1 ms grid.
+    fn step(w: &mut CommandWatchdog, k: u64, fresh: Option<Command>) -> Decision {
+        w.step(k * P, true, fresh, Some(k))
+    }
+
     #[test]
     fn arms_at_the_first_command_not_at_attach() {
-        let mut w = CommandWatchdog::new(3);
+        let mut w = CommandWatchdog::new(3 * P);
         for k in 0..100 {
-            assert_eq!(w.step(true, None, Some(k)), Decision::Waiting, "cycle {k}");
+            assert_eq!(step(&mut w, k, None), Decision::Waiting, "cycle {k}");
         }
         assert!(!w.armed());
-        let d = w.step(true, cmd(100), Some(100));
+        let d = step(&mut w, 100, cmd(100));
         assert!(matches!(d, Decision::Apply { late: false, .. }), "{d:?}");
         assert!(w.armed());
     }
 
     #[test]
     fn late_cycles_are_counted_apart_from_a_trip() {
-        let mut w = CommandWatchdog::new(3);
-        w.step(true, cmd(0), Some(0));
+        let mut w = CommandWatchdog::new(3 * P);
+        step(&mut w, 0, cmd(0));
         // Two cycles without a fresh command: the last is held, late, no trip.
         for k in 1..3 {
-            let d = w.step(true, None, Some(k));
+            let d = step(&mut w, k, None);
             assert!(matches!(d, Decision::Apply { late: true, .. }), "{d:?}");
         }
         // An answer to an older estimate: applied, late.
-        let d = w.step(true, cmd(1), Some(3));
+        let d = step(&mut w, 3, cmd(1));
         assert!(matches!(d, Decision::Apply { late: true, .. }), "{d:?}");
-        // Three silent cycles trip it, once.
-        w.step(true, None, Some(4));
-        w.step(true, None, Some(5));
-        assert_eq!(w.step(true, None, Some(6)), Decision::Tripped { new: true });
-        assert_eq!(
-            w.step(true, None, Some(7)),
-            Decision::Tripped { new: false }
-        );
-        let d = w.step(true, cmd(8), Some(8));
+        // Three silent milliseconds trip it, once.
+        step(&mut w, 4, None);
+        step(&mut w, 5, None);
+        assert_eq!(step(&mut w, 6, None), Decision::Tripped { new: true });
+        assert_eq!(step(&mut w, 7, None), Decision::Tripped { new: false });
+        let d = step(&mut w, 8, cmd(8));
         assert!(
             matches!(
                 d,
@@ -185,29 +197,63 @@ mod tests {
     }
 
     #[test]
+    fn it_trips_exactly_when_the_silence_reaches_the_timeout() {
+        // 2.5 ms at a 0.1 ms period: the 25th silent cycle trips, the 24th does not.
+        let period = 100_000;
+        let mut w = CommandWatchdog::new(2_500_000);
+        w.step(0, true, cmd(0), Some(0));
+        for k in 1..25u64 {
+            let d = w.step(k * period, true, None, Some(k));
+            assert!(
+                matches!(d, Decision::Apply { late: true, .. }),
+                "{k}: {d:?}"
+            );
+        }
+        assert_eq!(
+            w.step(25 * period, true, None, Some(25)),
+            Decision::Tripped { new: true }
+        );
+    }
+
+    #[test]
+    fn cycles_skipped_by_an_overrun_count_as_silence() {
+        // Fresh at 0, the next cycle run is the fifth (four skipped): 5 ms of silence trips
+        // a 3 ms watchdog in the first cycle after the gap, unless it brings a command.
+        let mut w = CommandWatchdog::new(3 * P);
+        step(&mut w, 0, cmd(0));
+        assert_eq!(step(&mut w, 5, None), Decision::Tripped { new: true });
+        let mut w = CommandWatchdog::new(3 * P);
+        step(&mut w, 0, cmd(0));
+        let d = step(&mut w, 5, cmd(5));
+        assert!(matches!(d, Decision::Apply { late: false, .. }), "{d:?}");
+    }
+
+    #[test]
     fn detach_and_zero_disarm() {
-        let mut w = CommandWatchdog::new(1);
-        w.step(true, cmd(0), Some(0));
-        assert_eq!(w.step(false, None, Some(1)), Decision::NoController);
-        assert_eq!(w.step(true, None, Some(2)), Decision::Waiting);
-        w.step(true, cmd(3), Some(3));
+        let mut w = CommandWatchdog::new(P);
+        step(&mut w, 0, cmd(0));
+        assert_eq!(w.step(P, false, None, Some(1)), Decision::NoController);
+        assert_eq!(step(&mut w, 2, None), Decision::Waiting);
+        step(&mut w, 3, cmd(3));
         let zero = Command {
             flags: COMMAND_ZERO,
             ..Command::default()
         };
-        assert_eq!(w.step(true, Some(zero), Some(4)), Decision::Waiting);
-        assert_eq!(w.step(true, None, Some(5)), Decision::Waiting);
+        assert_eq!(step(&mut w, 4, Some(zero)), Decision::Waiting);
+        assert_eq!(step(&mut w, 5, None), Decision::Waiting);
     }
 
     #[test]
-    fn the_window_is_the_longer_of_cycles_and_time() {
-        assert_eq!(window_cycles(3, 2.0, 1_000_000), 3);
-        assert_eq!(window_cycles(3, 2.0, 100_000), 20);
-        assert_eq!(window_cycles(3, 0.0, 100_000), 3);
-        assert_eq!(window_cycles(0, 0.0, 100_000), 1);
-        // A time that is no number of cycles leaves the cycle count alone.
-        assert_eq!(window_cycles(3, f64::INFINITY, 100_000), 3);
-        assert_eq!(window_cycles(3, f64::NAN, 100_000), 3);
-        assert_eq!(window_cycles(3, -5.0, 100_000), 3);
+    fn the_timeout_is_the_longer_of_cycles_and_time() {
+        assert_eq!(timeout_ns(3, 2.0, 1_000_000), 3_000_000);
+        assert_eq!(timeout_ns(3, 2.0, 100_000), 2_000_000);
+        assert_eq!(timeout_ns(3, 0.0, 100_000), 300_000);
+        assert_eq!(timeout_ns(0, 0.0, 100_000), 100_000);
+        assert_eq!(timeout_ns(3, 2.5, 1_000_000), 3_000_000);
+        assert_eq!(timeout_ns(3, 3.5, 1_000_000), 3_500_000);
+        // A time that is no number leaves the cycle count alone.
+        assert_eq!(timeout_ns(3, f64::INFINITY, 100_000), 300_000);
+        assert_eq!(timeout_ns(3, f64::NAN, 100_000), 300_000);
+        assert_eq!(timeout_ns(3, -5.0, 100_000), 300_000);
     }
 }

@@ -89,13 +89,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         sample.command_volts = dac.volts;
         sample.command_cycle = dac.cycle;
         sample.command_ns = dac.written_ns;
-        let command_deadline = deadline + self.s.command_deadline_ns;
-        if self.s.same_cycle {
-            sample.command_deadline_ns = command_deadline;
-        }
         self.publish(cycle, &mut sample, device_ok);
         if self.s.same_cycle {
-            self.answer_same_cycle(cycle, command_deadline);
+            self.answer_same_cycle(cycle, sample.command_deadline_ns);
         }
         self.account(cycle, wake);
         CycleOutcome { sample, device_ok }
@@ -116,6 +112,18 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.write_dac(cycle, volts, answered, &mut flags);
         }
         self.pending_flags |= flags;
+    }
+
+    /// Same-cycle mode: the command deadline of `cycle`, published at `publish_ns`. It
+    /// counts from the publish, not from the cycle's start, so that the controller gets the
+    /// same time to answer however late the loop woke (at 10 kHz the wake-up latency alone
+    /// is about a fifth of the period); but it is never later than the cycle's start plus
+    /// the period less the deadline's own fraction, which keeps that much of the period
+    /// for the DAC write and the accounting, so the wait cannot make the loop overrun.
+    pub(super) fn command_deadline(&self, cycle: u64, publish_ns: u64) -> u64 {
+        let start = self.start_ns + cycle * self.s.period_ns;
+        let latest = (start + self.s.period_ns).saturating_sub(self.s.command_deadline_ns);
+        (publish_ns + self.s.command_deadline_ns).min(latest)
     }
 
     /// The newest command received until `until_ns` or until one answers `cycle`. In the
@@ -146,6 +154,9 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         sample.sequence = self.sequence;
         sample.freeze_ns = self.freeze_ns;
         sample.publish_ns = self.timer.now_ns();
+        if self.s.same_cycle {
+            sample.command_deadline_ns = self.command_deadline(cycle, sample.publish_ns);
+        }
         if self.publisher.publish_estimate(sample).is_err() {
             self.counters.publish_errors += 1;
         }

@@ -154,7 +154,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             pending_flags: 0,
             rt_flags: 0,
             link: Link::Up,
-            watchdog: CommandWatchdog::new(s.watchdog_cycles),
+            watchdog: CommandWatchdog::new(s.watchdog_timeout_ns),
             dac: DacState::ZERO,
             last_position: 0.0,
             last_count: None,

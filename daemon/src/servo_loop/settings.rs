@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use estimator::{FitConfig, TriggerMode};
 
-use super::command_watchdog::window_cycles;
+use super::command_watchdog::timeout_ns;
 use crate::config::{Backend, Config, StorageMode};
 use crate::device::ChannelSetup;
 
@@ -36,14 +36,14 @@ pub struct LoopSettings {
     pub glitch_counts: u64,
     /// Output limit, volts.
     pub limit_volts: f64,
-    /// Command watchdog window, cycles (the longer of `output.watchdog_cycles` and
-    /// `output.watchdog_ms`).
-    pub watchdog_cycles: u32,
+    /// Command watchdog timeout, ns: the longer of `output.watchdog_cycles` periods and
+    /// `output.watchdog_ms`.
+    pub watchdog_timeout_ns: u64,
     /// Same-cycle command: wait for the answer to each estimate until the command deadline
     /// and write it in the same cycle.
     pub same_cycle: bool,
-    /// Same-cycle command: the deadline, ns after the cycle's deadline (less than half the
-    /// period).
+    /// Same-cycle command: the deadline, ns after the estimate's publication (at most half
+    /// the period), and never later than this much before the cycle's end.
     pub command_deadline_ns: u64,
     /// First reconnect back-off, cycles.
     pub reconnect_initial_cycles: u32,
@@ -99,7 +99,7 @@ impl LoopSettings {
             setup,
             glitch_counts: u64::from(ch.glitch_counts),
             limit_volts: c.output.limit_volts,
-            watchdog_cycles: window_cycles(
+            watchdog_timeout_ns: timeout_ns(
                 c.output.watchdog_cycles,
                 c.output.watchdog_ms,
                 period_ns,

@@ -60,33 +60,75 @@ fn late_commands_are_counted_apart_from_trips() {
 }
 
 #[test]
-fn at_10_khz_the_window_is_at_least_watchdog_ms() {
-    let s = common::settings("[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\n");
-    assert_eq!(s.watchdog_cycles, 20, "2 ms at 10 kHz");
+fn the_watchdog_timeout_is_a_time_the_longer_of_cycles_and_watchdog_ms() {
+    let s = common::settings(
+        "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 2.0\n",
+    );
+    assert_eq!(
+        s.watchdog_timeout_ns, 2_000_000,
+        "2 ms, 20 cycles at 10 kHz"
+    );
     let s = common::settings(
         "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 0.0\n",
     );
-    assert_eq!(s.watchdog_cycles, 3);
-    let s = common::settings("[output]\nwatchdog_cycles = 50\n");
-    assert_eq!(s.watchdog_cycles, 50);
+    assert_eq!(s.watchdog_timeout_ns, 300_000);
+    let s = common::settings("[output]\nwatchdog_cycles = 50\nwatchdog_ms = 2.0\n");
+    assert_eq!(s.watchdog_timeout_ns, 50_000_000);
 }
 
-/// A virtual clock both the loop's timer and the test's controller see.
+#[test]
+fn at_10_khz_the_watchdog_trips_exactly_when_the_silence_reaches_its_timeout() {
+    // The controller answers cycles 0 to 99 and then stalls (a SIGSTOP, say). Its last
+    // answer, to cycle 99, is taken in cycle 100 (next-cycle mode), so with a 2.5 ms timeout
+    // at 10 kHz cycles 101 to 124 hold it (late) and cycle 125 is the first at 0 V.
+    let r = common::responder(|e| (e.cycle < 100).then_some(1.0));
+    let dev = common::device(common::constant(500.0), FaultSchedule::none());
+    let mut servo = common::virtual_loop(
+        common::settings(
+            "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 2.5\n",
+        ),
+        dev,
+        MemoryPublisher::new(16).with_responder(r),
+    );
+    for k in 0..=125u64 {
+        let s = servo.run_cycle().sample;
+        assert_eq!(s.cycle, k);
+        let tripped = s.flags & FLAG_WATCHDOG_TRIPPED != 0;
+        assert_eq!(tripped, k == 125, "cycle {k}: {s:?}");
+        if (1..125).contains(&k) {
+            assert_eq!(s.command_volts, 1.0, "cycle {k}");
+        }
+    }
+    let c = *servo.counters();
+    assert_eq!((c.watchdog_trips, c.watchdog_cycles), (1, 1));
+    assert_eq!(
+        c.commands_late, 24,
+        "cycles 101 to 124 held the last command"
+    );
+    assert_eq!(common::dac(&servo), 0.0);
+}
+
+/// A virtual clock both the loop's timer and the test's controller see; each wake-up is
+/// `wake_late` ns after its deadline.
 #[derive(Clone, Default)]
-struct Clock(Rc<Cell<u64>>);
+struct Clock {
+    now: Rc<Cell<u64>>,
+    wake_late: Rc<Cell<u64>>,
+}
 
 impl Timer for Clock {
     fn now_ns(&self) -> u64 {
-        self.0.get()
+        self.now.get()
     }
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
-        self.0.set(self.0.get().max(deadline_ns));
-        self.0.get()
+        let wake = deadline_ns + self.wake_late.get();
+        self.now.set(self.now.get().max(wake));
+        self.now.get()
     }
     /// Steps of 1 µs, so that an answer is seen when it arrives.
     fn pause(&mut self, until_ns: u64) {
-        self.0
-            .set((self.0.get() + 1000).min(until_ns).max(self.0.get()));
+        let now = self.now.get();
+        self.now.set((now + 1000).min(until_ns).max(now));
     }
 }
 
@@ -175,7 +217,7 @@ fn an_answer_before_the_command_deadline_is_applied_in_its_own_cycle() {
         assert_eq!(w[1].command_cycle, w[0].cycle);
         assert_eq!(w[1].command_ns, w[0].publish_ns + 50_000);
         assert!(w[0].command_deadline_ns > w[0].publish_ns);
-        assert_eq!(w[0].command_deadline_ns, w[0].cycle * 1_000_000 + 200_000);
+        assert_eq!(w[0].command_deadline_ns, w[0].publish_ns + 200_000);
     }
     let c = servo.counters();
     assert_eq!(c.commands_same_cycle, 50);
@@ -214,6 +256,49 @@ fn an_answer_after_the_command_deadline_is_applied_in_the_next_cycle() {
     // Each odd cycle: its own answer is late, the even one before it is held.
     assert_eq!(c.commands_late, 20);
     assert_eq!(c.overruns, 0);
+}
+
+#[test]
+fn the_command_deadline_counts_from_the_publish_so_a_late_wake_up_keeps_it() {
+    // Every wake-up 100 µs late at 1 kHz (half the 200 µs deadline): the deadline is 200 µs
+    // after the publish, and an answer 150 µs after the publish still makes its own cycle
+    // (counted from the cycle's start it would be 50 µs late).
+    let (mut servo, published, clock) = same_cycle_loop("", |_| Some(150_000));
+    clock.wake_late.set(100_000);
+    for k in 0..20u64 {
+        servo.run_cycle();
+        assert!((dac(&servo) - volts_for(k)).abs() < 1e-3, "cycle {k}");
+    }
+    for s in published.borrow().iter() {
+        assert!(s.publish_ns >= s.cycle * 1_000_000 + 100_000);
+        assert_eq!(s.command_deadline_ns, s.publish_ns + 200_000, "{s:?}");
+    }
+    let c = servo.counters();
+    assert_eq!(
+        (c.commands_same_cycle, c.commands_late, c.overruns),
+        (20, 0, 0)
+    );
+}
+
+#[test]
+fn a_wake_up_late_in_the_period_bounds_the_deadline_so_the_loop_cannot_overrun() {
+    // Every wake-up 750 µs late at 1 kHz: 200 µs after the publish would be past 800 µs,
+    // so the deadline is the cycle's start + 800 µs (the period less the deadline's 20 %),
+    // and a controller that never answers holds each cycle's wait to it.
+    let (mut servo, published, clock) = same_cycle_loop("", |k| (k < 5).then_some(10_000));
+    clock.wake_late.set(750_000);
+    for k in 0..200u64 {
+        servo.run_cycle();
+        assert!(clock.now_ns() <= k * 1_000_000 + 800_000, "cycle {k}");
+    }
+    for s in published.borrow().iter() {
+        assert_eq!(
+            s.command_deadline_ns,
+            s.cycle * 1_000_000 + 800_000,
+            "{s:?}"
+        );
+    }
+    assert_eq!(servo.counters().overruns, 0);
 }
 
 #[test]

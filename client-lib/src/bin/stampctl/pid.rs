@@ -140,6 +140,9 @@ struct Summary {
     skipped: u64,
     restarts: u64,
     seconds: f64,
+    /// The longest time between the estimates of two consecutive answers (device clock):
+    /// how long the daemon saw this controller silent at worst, to set `output.watchdog_ms`.
+    longest_gap_s: f64,
 }
 
 /// Where the gains came from.
@@ -365,6 +368,7 @@ fn control(
             (sample.freeze_ticks - prev_ticks) as f64 * tick
         };
         prev_ticks = sample.freeze_ticks;
+        summary.longest_gap_s = summary.longest_gap_s.max(dt);
         let (mut r, r_rate) = profile.at(t);
         let (y, y_rate) = match args.mode {
             Mode::Position => {
@@ -489,6 +493,7 @@ fn print_summary(args: &PidArgs, s: &Summary, gains: &Gains, source: GainSource)
             "skipped": s.skipped,
             "restarts": s.restarts,
             "seconds": s.seconds,
+            "longest_gap_s": s.longest_gap_s,
         });
         println!("{json}");
         return;
@@ -496,6 +501,10 @@ fn print_summary(args: &PidArgs, s: &Summary, gains: &Gains, source: GainSource)
     println!(
         "stampctl pid: {} commands in {:.2} s ({} estimates skipped, {} daemon restarts, {} cycles saturated, {} with the watchdog tripped)",
         s.commands, s.seconds, s.skipped, s.restarts, s.saturated, s.watchdog_samples
+    );
+    println!(
+        "longest gap between two answers: {:.2} ms (the watchdog trips at output.watchdog_ms)",
+        s.longest_gap_s * 1e3
     );
     println!(
         "gains ({}): kp {:.4e}, ki {:.4e}, kd {:.4e}; {} answers after the command deadline",
