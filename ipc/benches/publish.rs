@@ -1,7 +1,11 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
 //! attached. Only the publish is timed; the clients drain their buffers between publishes,
-//! as running controllers do. `cargo bench -p ipc --bench publish`.
+//! as running controllers do. Two groups: `publish_estimate/waiting` clients consume the
+//! event each cycle (as clients blocked on it do), so each publish signals every one of
+//! them; `publish_estimate/spinning` clients only poll the samples, so the event stays
+//! signalled and the publish is the sample's delivery alone. `cargo bench -p ipc --bench
+//! publish`.
 
 use std::time::{Duration, Instant};
 
@@ -22,32 +26,37 @@ fn isolated(n: usize) -> (IpcConfig, tempfile::TempDir) {
 
 fn publish_cost(c: &mut Criterion) {
     let mut group = c.benchmark_group("publish_estimate");
-    for subscribers in [1usize, 4, 16] {
-        let (config, _root) = isolated(subscribers);
-        let mut daemon = DaemonPorts::new(&config).expect("daemon ports");
-        let mut clients: Vec<ClientPorts> = (0..subscribers)
-            .map(|_| ClientPorts::open(&config, ClientRole::default()).expect("client ports"))
-            .collect();
-        daemon.update_connections().expect("connections");
-        let mut sample = EstimateSample::default();
-        group.bench_function(BenchmarkId::from_parameter(subscribers), |b| {
-            b.iter_custom(|iterations| {
-                let mut total = Duration::ZERO;
-                for _ in 0..iterations {
-                    sample.sequence += 1;
-                    let start = Instant::now();
-                    daemon.publish_estimate(&sample).expect("publish");
-                    total += start.elapsed();
-                    for client in &mut clients {
-                        while client.receive_estimate().expect("receive").is_some() {}
-                        let _ = client.try_estimate_event();
+    for (mode, consume_event) in [("waiting", true), ("spinning", false)] {
+        for subscribers in [1usize, 4, 16] {
+            let (config, _root) = isolated(subscribers);
+            let mut daemon = DaemonPorts::new(&config).expect("daemon ports");
+            let mut clients: Vec<ClientPorts> = (0..subscribers)
+                .map(|_| ClientPorts::open(&config, ClientRole::default()).expect("client ports"))
+                .collect();
+            daemon.update_connections().expect("connections");
+            let mut sample = EstimateSample::default();
+            let id = BenchmarkId::new(mode, subscribers);
+            group.bench_function(id, |b| {
+                b.iter_custom(|iterations| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iterations {
+                        sample.sequence += 1;
+                        let start = Instant::now();
+                        daemon.publish_estimate(&sample).expect("publish");
+                        total += start.elapsed();
+                        for client in &mut clients {
+                            while client.receive_estimate().expect("receive").is_some() {}
+                            if consume_event {
+                                let _ = client.try_estimate_event();
+                            }
+                        }
                     }
-                }
-                total
+                    total
+                });
             });
-        });
-        drop(clients);
-        drop(daemon);
+            drop(clients);
+            drop(daemon);
+        }
     }
     group.finish();
 }

@@ -31,7 +31,10 @@ pub struct ClientPorts {
     estimate: Subscriber<Ipc, EstimateSample, ()>,
     raw: Option<Subscriber<Ipc, RawSnapshot, ()>>,
     stats: Subscriber<Ipc, Stats, ()>,
-    listener: Listener<Ipc>,
+    /// Created at the first wait on the event: the daemon signals each listener every
+    /// cycle (one socket send each), so a client that only polls (spinning controllers,
+    /// monitors) must not hold one.
+    listener: Option<Listener<Ipc>>,
     command: Option<Publisher<Ipc, Command, ()>>,
     units: Option<Subscriber<Ipc, Units, ()>>,
     estimate_service: PubSub<EstimateSample>,
@@ -39,7 +42,7 @@ pub struct ClientPorts {
     _stats_service: PubSub<Stats>,
     _command_service: Option<PubSub<Command>>,
     _units_service: Option<PubSub<Units>>,
-    _event_service: Event,
+    event_service: Event,
     _node: Node<Ipc>,
 }
 
@@ -52,10 +55,6 @@ impl ClientPorts {
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = services::client_event(&node, config)?;
-        let listener = event_service
-            .listener_builder()
-            .create()
-            .map_err(|e| port_error("listener", config, Service::EstimateEvent, e))?;
         let (raw_service, raw) = if role.raw {
             let service = services::client_pubsub(&node, config, Service::Raw)?;
             let subscriber = subscriber(&service, config, Service::Raw, 0)?;
@@ -86,7 +85,7 @@ impl ClientPorts {
             estimate: subscriber(&estimate_service, config, Service::Estimate, 1)?,
             raw,
             stats: subscriber(&stats_service, config, Service::Stats, 1)?,
-            listener,
+            listener: None,
             command,
             units,
             _units_service: units_service,
@@ -94,7 +93,7 @@ impl ClientPorts {
             _raw_service: raw_service,
             _stats_service: stats_service,
             _command_service: command_service,
-            _event_service: event_service,
+            event_service,
             _node: node,
         })
     }
@@ -146,19 +145,55 @@ impl ClientPorts {
 
     /// Blocks until the daemon signals a new estimate or `timeout` passes; `true` when it
     /// signalled (then [`receive_estimate`](Self::receive_estimate) has something). Signals
-    /// that arrived before the call count.
+    /// that arrived before the call count, once this client has waited on the event: the
+    /// first call connects to the event (a client that only polls never does, and costs
+    /// the daemon no signal per cycle), and returns `true` at once when an estimate is
+    /// already pending, so none published while connecting is waited past.
     pub fn wait_estimate_event(&mut self, timeout: Duration) -> Result<bool, IpcError> {
-        let n = self
-            .listener
+        if self.connect_listener()? {
+            return Ok(true);
+        }
+        let Some(listener) = &self.listener else {
+            return Err(IpcError::Wait);
+        };
+        let n = listener
             .timed_wait(|_| (), timeout)
             .map_err(|_| IpcError::Wait)?;
         Ok(n > 0)
     }
 
-    /// Consumes the estimate signals already pending, without blocking; `true` when any was.
+    /// Consumes the estimate signals already pending, without blocking; `true` when any was
+    /// (the first call connects to the event, as [`wait_estimate_event`](Self::wait_estimate_event)
+    /// does).
     pub fn try_estimate_event(&mut self) -> Result<bool, IpcError> {
-        let n = self.listener.try_wait(|_| ()).map_err(|_| IpcError::Wait)?;
+        if self.connect_listener()? {
+            return Ok(true);
+        }
+        let Some(listener) = &self.listener else {
+            return Err(IpcError::Wait);
+        };
+        let n = listener.try_wait(|_| ()).map_err(|_| IpcError::Wait)?;
         Ok(n > 0)
+    }
+
+    /// Creates the event listener unless it exists; `true` when it was just created and an
+    /// estimate is already pending (its signal may have gone before the listener existed).
+    fn connect_listener(&mut self) -> Result<bool, IpcError> {
+        if self.listener.is_some() {
+            return Ok(false);
+        }
+        let listener = self
+            .event_service
+            .listener_builder()
+            .create()
+            .map_err(|_| IpcError::Wait)?;
+        self.listener = Some(listener);
+        self.estimate.has_samples().map_err(|_| IpcError::Receive)
+    }
+
+    /// Whether this client listens to the estimate event (it has waited on it).
+    pub fn listens(&self) -> bool {
+        self.listener.is_some()
     }
 
     /// Sends a command (controllers only: [`IpcError::NotController`] without the role).

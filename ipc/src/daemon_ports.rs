@@ -36,7 +36,7 @@ pub struct DaemonPorts {
     _stats_service: PubSub<Stats>,
     command_service: PubSub<Command>,
     _units_service: PubSub<Units>,
-    _event_service: Event,
+    event_service: Event,
     _node: Node<Ipc>,
     cleanup_at_start: DeadNodeCleanup,
     receive_errors: u64,
@@ -82,7 +82,7 @@ impl DaemonPorts {
             _stats_service: stats_service,
             command_service,
             _units_service: units_service,
-            _event_service: event_service,
+            event_service,
             _node: node,
             cleanup_at_start,
             receive_errors: 0,
@@ -165,6 +165,12 @@ impl DaemonPorts {
         self.estimate_service
             .dynamic_config()
             .number_of_subscribers()
+    }
+
+    /// Clients listening to the estimate event (those that have waited on it): each is
+    /// signalled every cycle, one socket send each; clients that only poll are not.
+    pub fn estimate_listeners(&self) -> usize {
+        self.event_service.dynamic_config().number_of_listeners()
     }
 
     /// Raw subscribers (loggers) attached.

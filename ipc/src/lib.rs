@@ -48,7 +48,7 @@
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
-//! | `estimate-event` | the only notifier | up to `max_clients` listeners | — | — |
+//! | `estimate-event` | the only notifier | up to `max_clients` listeners, each created at its client's first wait on the event (clients that only poll cost no signal per cycle) | — | — |
 //!
 //! The daemon's publishers never block: safe overflow replaces the oldest sample, and the
 //! raw service's `DiscardData` back-pressure drops the new sample for a full subscriber

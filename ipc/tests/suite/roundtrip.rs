@@ -54,6 +54,41 @@ fn the_event_wakes_a_waiting_client() {
 }
 
 #[test]
+fn only_clients_that_wait_on_the_event_are_signalled() {
+    // Two clients that poll and one that waits: the daemon's notifier has one listener to
+    // signal each cycle, and the pollers still get every estimate.
+    within(LIMIT, || {
+        let (config, _root) = isolated("listeners");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut pollers: Vec<ClientPorts> = (0..2)
+            .map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap())
+            .collect();
+        let mut waiter = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        assert_eq!(daemon.estimate_subscribers(), 3);
+        assert_eq!(daemon.estimate_listeners(), 0, "nobody has waited yet");
+        // Its first wait connects; an estimate already pending returns at once.
+        daemon.publish_estimate(&estimate(0)).unwrap();
+        assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
+        assert!(waiter.listens());
+        assert_eq!(daemon.estimate_listeners(), 1);
+        assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(0)));
+        for seq in 1..20 {
+            daemon.publish_estimate(&estimate(seq)).unwrap();
+            assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
+        }
+        for p in &mut pollers {
+            let got: Vec<u64> = std::iter::from_fn(|| p.receive_estimate().unwrap())
+                .map(|e| e.sequence)
+                .collect();
+            assert_eq!(got, (0..20).collect::<Vec<_>>());
+            assert!(!p.listens());
+        }
+        assert_eq!(daemon.estimate_listeners(), 1);
+    });
+}
+
+#[test]
 fn raw_stats_and_a_late_client_gets_history() {
     within(LIMIT, || {
         let (config, _root) = isolated("raw");
