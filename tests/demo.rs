@@ -133,10 +133,11 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     assert!(stdout.contains("overruns"), "{stdout}");
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
     // The plot of the traces: a 1400 × 1000 PNG.
-    let png = std::fs::read(out_dir.join("traces.png")).unwrap();
-    assert_eq!(&png[1..4], b"PNG");
-    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 1400);
-    assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 1000);
+    let png = plot_style::PngFacts::read(&out_dir.join("traces.png")).unwrap();
+    assert!(png.is_plot(1400, 1000), "{png:?}");
+    for colour in [plot_style::palette::FIT, plot_style::palette::COUNT] {
+        assert!(png.pixels_of(colour) > 100, "{colour:?} missing: {png:?}");
+    }
     // The daemon's own recording, with the truth the table was scored against.
     let truth = recording::Truth::read(&out_dir.join("daemon-recording")).unwrap();
     assert!(

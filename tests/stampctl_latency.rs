@@ -65,8 +65,8 @@ fn latency_histograms_are_consistent_and_written() {
     }
     let summary = std::fs::read_to_string(out_dir.join("latency_summary.csv")).unwrap();
     assert_eq!(summary.lines().count(), 5, "{summary}");
-    let png = std::fs::read(out_dir.join("latency.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    let png = plot_style::PngFacts::read(&out_dir.join("latency.png")).unwrap();
+    assert!(png.is_plot(1200, 900), "{png:?}");
 }
 
 /// Whether rt-tests' cyclictest is on the PATH.
@@ -136,5 +136,6 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
             "{k}: {j}"
         );
     }
-    assert!(out_dir.join("latency_vs_cyclictest.png").is_file());
+    let png = plot_style::PngFacts::read(&out_dir.join("latency_vs_cyclictest.png")).unwrap();
+    assert!(png.is_plot(1200, 700), "{png:?}");
 }

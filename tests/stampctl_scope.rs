@@ -111,9 +111,13 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let png = sb.path("snap.1.png");
     wait_file(&png);
     tmux.wait_for("snapshot message", |s| s.contains("snapshot: "));
+    let facts = plot_style::PngFacts::read(&png).unwrap();
+    assert!(facts.is_plot(1200, 1100), "{facts:?}");
     let rec = recording::Recording::read(&sb.path("snap.1")).unwrap();
     assert!(rec.cycles.len() >= 20, "{} cycles", rec.cycles.len());
-    assert_eq!(rec.meta.source.extra["units_name"].as_str(), Some("deg"));
+    // The units as every writer notes them (recorder::note_units).
+    let units = recorder::noted_units(&rec.meta.source).expect("units noted");
+    assert_eq!(units.name(), "deg");
     // The recording is in counts: the default motion moves channel 1 at 700 counts/s.
     let v = rec.cycles.last().unwrap().v_est.unwrap();
     assert!((v - 700.0).abs() < 50.0, "v_est {v}");

@@ -214,7 +214,7 @@ fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
         .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
     if r.is_empty() || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![group(
-            format!("{name} = {lo:.4e}"),
+            format!("{name} = {}", plain(lo, lo.abs().max(1.0))),
             r,
             &(0..r.len()).collect::<Vec<_>>(),
         )];
@@ -229,9 +229,28 @@ fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
         .filter(|(_, g)| !g.is_empty())
         .map(|(k, g)| {
             let a = lo + w * k as f64;
-            group(format!("{a:.4e} <= {name} < {:.4e}", a + w), r, g)
+            group(
+                format!("{} ≤ {name} < {}", plain(a, w), plain(a + w, w)),
+                r,
+                g,
+            )
         })
         .collect()
+}
+
+/// `x` with the decimals a bin `width` wide needs to tell its edges apart (two significant
+/// digits of the width): "0.051", "1273", not "5.1046e-2".
+fn plain(x: f64, width: f64) -> String {
+    let decimals = (1 - width.abs().max(1e-12).log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 /// Harmonic amplitudes of the residual against the angle of channel 1.

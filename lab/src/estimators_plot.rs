@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use plot_style::log_tick_label;
+use plot_style::palette::{self, BLACK as INK, GREY};
 use plotters::prelude::*;
 
 use crate::estimators::EstimatorsReport;
@@ -11,15 +13,15 @@ use crate::LabError;
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
-/// The estimators in the plot's legend, with their colours.
-const FAMILIES: [(&str, RGBColor); 7] = [
-    ("fit", RGBColor(31, 119, 180)),
-    ("adaptive", RGBColor(44, 160, 44)),
-    ("count", RGBColor(127, 127, 127)),
-    ("finite-difference", RGBColor(140, 86, 75)),
-    ("inverse-time", RGBColor(148, 103, 189)),
-    ("hostmot2", RGBColor(255, 127, 14)),
-    ("kalman", RGBColor(214, 39, 40)),
+/// The estimators in the plot's legend, in the palette's order (each its own colour).
+const FAMILIES: [&str; 7] = [
+    "fit",
+    "adaptive",
+    "count",
+    "finite-difference",
+    "inverse-time",
+    "hostmot2",
+    "kalman",
 ];
 
 /// Writes the plot of `report` to `path` (PNG).
@@ -47,8 +49,16 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
     let (y0, y1) = span(report.ranked.iter().map(|r| r.rms_velocity));
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("Estimators on this recording (best: {})", report.best),
-            ("sans-serif", 20),
+            format!(
+                "Estimators on this recording, model: {} (best: {})",
+                if report.model.is_empty() {
+                    "ideal".to_string()
+                } else {
+                    report.model.join(" + ")
+                },
+                report.best
+            ),
+            ("sans-serif", 18),
         )
         .margin(14)
         .x_label_area_size(45)
@@ -56,10 +66,13 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
     chart
         .configure_mesh()
-        .x_desc("position error RMS [counts]")
-        .y_desc("velocity error RMS [counts/s]")
+        .x_desc("position error RMS [counts], log scale")
+        .y_desc("velocity error RMS [counts/s], log scale")
+        .x_label_formatter(&|x| log_tick_label(*x))
+        .y_label_formatter(&|y| log_tick_label(*y))
         .draw()?;
-    for (name, colour) in FAMILIES {
+    for (k, name) in FAMILIES.into_iter().enumerate() {
+        let colour = palette::series(k);
         let pts: Vec<(f64, f64)> = report
             .ranked
             .iter()
@@ -75,18 +88,18 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
             .legend(move |(x, y)| Circle::new((x + 8, y), 5, colour.filled()));
     }
     if let Some(b) = report.ranked.first() {
-        // The best, ringed.
+        // The best, ringed (in grey: black is a family's colour).
         chart.draw_series(std::iter::once(Circle::new(
             (b.rms_position, b.rms_velocity),
             11,
-            BLACK.stroke_width(2),
+            GREY.stroke_width(3),
         )))?;
     }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)
         .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
+        .border_style(INK)
         .draw()?;
     // The five best, listed below the legend (labels at the points would overlap).
     for (k, r) in report.ranked.iter().take(5).enumerate() {
@@ -99,7 +112,7 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
                 r.rms_position,
                 r.rms_velocity
             ),
-            &("sans-serif", 14).into_font().color(&BLACK),
+            &("sans-serif", 14).into_font().color(&INK),
             (110, 230 + 20 * k as i32),
         )?;
     }

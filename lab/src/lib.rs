@@ -70,7 +70,11 @@ mod progress;
 mod replay;
 #[cfg(feature = "cli")]
 mod report;
+#[cfg(feature = "cli")]
+mod report_plot;
 mod steps;
+#[cfg(feature = "cli")]
+mod steps_plot;
 
 use std::path::Path;
 
@@ -97,8 +101,10 @@ pub use noise::Place;
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
 #[cfg(feature = "cli")]
-pub use report::{write_report, write_steps_plot};
+pub use report::write_report;
 pub use steps::{steps, table as steps_table, Step};
+#[cfg(feature = "cli")]
+pub use steps_plot::write_steps_plot;
 
 /// Reads the recording in `dir` strictly and prepares it for the analysis.
 pub fn open(dir: &Path) -> Result<(recording::Recording, Data), LabError> {

@@ -3,15 +3,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use plotters::prelude::*;
-
 use crate::compare::{residuals, Comparison, Group};
 use crate::data::Data;
-use crate::steps::Step;
+use crate::report_plot::{self, sig2, Figure, Layer};
 use crate::{LabError, Model};
-
-/// A plot: file, x label, points, bars or scatter.
-type Plot<'a> = (&'a str, &'a str, Vec<(f64, f64)>, bool);
 
 /// Most points drawn in one scatter plot (evenly subsampled beyond).
 const MAX_POINTS: usize = 20_000;
@@ -23,107 +18,160 @@ fn out_err(path: &Path, e: impl std::fmt::Display) -> LabError {
     }
 }
 
-/// Writes `index.md` and its plots into `dir` (created if needed).
+/// A model's name in titles and legends: its effects, or "ideal".
+fn model_name(effects: &[String]) -> String {
+    if effects.is_empty() {
+        "ideal".to_string()
+    } else {
+        effects.join(" + ")
+    }
+}
+
+/// Writes `index.md` and its plots into `dir` (created if needed): `c` is `model`'s
+/// comparison. `before` is the model the plots show underneath, for a before/after
+/// overlay: `compare` passes the ideal model (none when `model` is ideal), `add` the model
+/// it started from.
 pub fn write_report(
     dir: &Path,
     data: &Data,
     model: &Model,
     c: &Comparison,
+    before: Option<&Model>,
 ) -> Result<(), LabError> {
     std::fs::create_dir_all(dir).map_err(|e| out_err(dir, e))?;
-    let r = residuals(data, model);
+    let before = before.map(|m| (crate::compare(data, m), residuals(data, m)));
+    let after = residuals(data, model);
     let d = &data.edges;
     let cpr = data.counts_per_rev;
-    let pts = |x: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+    let name = model_name(&c.model);
+    let legend = |c: &Comparison, role: &str| {
+        format!(
+            "{role}: {} (RMS {} counts)",
+            model_name(&c.model),
+            sig2(c.rms)
+        )
+    };
+    let dots_of = |r: &[f64], x: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
         let step = (r.len() / MAX_POINTS).max(1);
         (0..r.len()).step_by(step).map(|i| (x(i), r[i])).collect()
     };
-    let plots: Vec<Plot<'_>> = vec![
-        ("residual_vs_time.png", "time [s]", pts(&|i| d.t[i]), false),
+    let residual_plots: [(&str, &str, &str, &dyn Fn(usize) -> f64); 4] = [
+        ("residual_vs_time.png", "time", "time [s]", &|i| d.t[i]),
         (
             "residual_vs_angle.png",
-            "edge within a revolution",
-            pts(&|i| d.edge[i].rem_euclid(i64::from(cpr)) as f64),
-            false,
+            "shaft angle",
+            "edge within a revolution [counts]",
+            &|i| d.edge[i].rem_euclid(i64::from(cpr)) as f64,
         ),
         (
             "residual_vs_velocity.png",
+            "velocity",
             "reference velocity [counts/s]",
-            pts(&|i| d.velocity[i]),
-            false,
+            &|i| d.velocity[i],
         ),
         (
             "residual_vs_acceleration.png",
+            "acceleration",
             "reference acceleration [counts/s²]",
-            pts(&|i| d.acceleration[i]),
-            false,
+            &|i| d.acceleration[i],
         ),
+    ];
+    let command: [(&str, &str, &str, &dyn Fn(usize) -> f64); 1] =
+        [("residual_vs_command.png", "command", "command [V]", &|i| {
+            d.command[i]
+        })];
+    let with_command = if data.has_command { &command[..] } else { &[] };
+    for (file, against, x_label, x) in residual_plots.iter().chain(with_command) {
+        let figure = Figure {
+            title: format!("Residual against {against}, model: {name}"),
+            x_label,
+            y_label: "residual: measured − reference − model [counts]",
+            before: before.as_ref().map(|(bc, br)| Layer {
+                name: legend(bc, "before"),
+                points: dots_of(br, x),
+            }),
+            after: Layer {
+                name: legend(c, if before.is_some() { "after" } else { "model" }),
+                points: dots_of(&after, x),
+            },
+        };
+        let path = dir.join(file);
+        report_plot::dots(&path, &figure, c.noise_floor).map_err(|e| out_err(&path, e))?;
+    }
+    let orders = |c: &Comparison| -> Vec<(f64, f64)> {
+        c.orders
+            .iter()
+            .map(|o| (f64::from(o.order), o.amplitude))
+            .collect()
+    };
+    let mod4 = |c: &Comparison| -> Vec<(f64, f64)> {
+        c.by_count_mod_4
+            .iter()
+            .enumerate()
+            .map(|(k, g)| (k as f64, g.mean))
+            .collect()
+    };
+    let bar_plots: [(
+        &str,
+        String,
+        &str,
+        &str,
+        &dyn Fn(&Comparison) -> Vec<(f64, f64)>,
+    ); 2] = [
         (
             "orders.png",
+            format!("Residual per order of rotation (largest orders), model: {name}"),
             "order of rotation [cycles/rev]",
-            c.orders
-                .iter()
-                .map(|o| (f64::from(o.order), o.amplitude))
-                .collect(),
-            true,
+            "amplitude [counts]",
+            &orders,
         ),
         (
             "count_mod_4.png",
+            format!("Mean residual by count mod 4 (quadrature states), model: {name}"),
             "count mod 4",
-            c.by_count_mod_4
-                .iter()
-                .enumerate()
-                .map(|(k, g)| (k as f64, g.mean))
-                .collect(),
-            true,
+            "mean residual [counts]",
+            &mod4,
         ),
     ];
-    for (file, x_label, points, bars) in &plots {
-        let y_label = if file.starts_with("orders") {
-            "amplitude [counts]"
-        } else {
-            "residual [counts]"
-        };
-        let path = dir.join(file);
-        scatter(
-            &path,
-            file.trim_end_matches(".png"),
+    for (file, title, x_label, y_label, points) in &bar_plots {
+        let figure = Figure {
+            title: title.clone(),
             x_label,
             y_label,
-            points,
-            *bars,
-        )
-        .map_err(|e| out_err(&path, e))?;
+            before: before.as_ref().map(|(bc, _)| Layer {
+                name: legend(bc, "before"),
+                points: points(bc),
+            }),
+            after: Layer {
+                name: legend(c, if before.is_some() { "after" } else { "model" }),
+                points: points(c),
+            },
+        };
+        let path = dir.join(file);
+        report_plot::bars(&path, &figure).map_err(|e| out_err(&path, e))?;
     }
-    if data.has_command {
-        let path = dir.join("residual_vs_command.png");
-        scatter(
-            &path,
-            "residual_vs_command",
-            "command [V]",
-            "residual [counts]",
-            &pts(&|i| d.command[i]),
-            false,
-        )
-        .map_err(|e| out_err(&path, e))?;
-    }
-    let page = markdown(c, data.has_command);
+    let page = markdown(c, before.as_ref().map(|b| &b.0), data.has_command);
     let path = dir.join("index.md");
     std::fs::write(&path, page).map_err(|e| out_err(&path, e))
 }
 
-fn markdown(c: &Comparison, has_command: bool) -> String {
+fn markdown(c: &Comparison, before: Option<&Comparison>, has_command: bool) -> String {
     let mut s = String::new();
-    let model = if c.model.is_empty() {
-        "ideal".to_string()
-    } else {
-        c.model.join(" + ")
-    };
+    let model = model_name(&c.model);
     let _ = writeln!(
         s,
         "# stamp-lab compare\n\nModel: **{model}**; reference: {}.\n",
         c.reference
     );
+    if let Some(b) = before {
+        let _ = writeln!(
+            s,
+            "Before (drawn underneath in the plots): **{}**, residual RMS {:.5} counts, max {:.5} counts.\n",
+            model_name(&b.model),
+            b.rms,
+            b.max
+        );
+    }
     let _ = writeln!(
         s,
         "Residual RMS **{:.5}** counts, max {:.5} counts over {} transitions ({:.3} s); noise floor {:.5} counts.\n",
@@ -189,53 +237,6 @@ fn table(s: &mut String, groups: &[Group]) {
     s.push('\n');
 }
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-
-fn scatter(
-    path: &Path,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    points: &[(f64, f64)],
-    bars: bool,
-) -> DrawResult {
-    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let (x0, x1) = range(points.iter().map(|p| p.0));
-    let (y0, y1) = range(points.iter().map(|p| p.1).chain([0.0]));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .draw()?;
-    if bars {
-        chart.draw_series(
-            points
-                .iter()
-                .map(|&(x, y)| PathElement::new(vec![(x, 0.0), (x, y)], BLUE.stroke_width(3))),
-        )?;
-        chart.draw_series(
-            points
-                .iter()
-                .map(|&(x, y)| Circle::new((x, y), 3, BLUE.filled())),
-        )?;
-    } else {
-        chart.draw_series(
-            points
-                .iter()
-                .map(|&(x, y)| Circle::new((x, y), 1, BLUE.mix(0.5).filled())),
-        )?;
-    }
-    root.present()?;
-    Ok(())
-}
-
 pub(crate) fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     if !(lo.is_finite() && hi.is_finite()) {
@@ -243,96 +244,4 @@ pub(crate) fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     let pad = ((hi - lo) * 0.05).max(1e-9);
     (lo - pad, hi + pad)
-}
-
-/// Writes the plot of `stamp-lab steps`: residual RMS (and replay position error) per step.
-pub fn write_steps_plot(path: &Path, steps: &[Step]) -> Result<(), LabError> {
-    draw_steps(path, steps).map_err(|e| out_err(path, e))
-}
-
-fn draw_steps(path: &Path, steps: &[Step]) -> DrawResult {
-    let root = BitMapBackend::new(path, (900, 520)).into_drawing_area();
-    root.fill(&WHITE)?;
-    let residual: Vec<(f64, f64)> = steps
-        .iter()
-        .enumerate()
-        .map(|(k, s)| (k as f64, s.rms.max(1e-9)))
-        .collect();
-    let position: Vec<(f64, f64)> = steps
-        .iter()
-        .enumerate()
-        .filter_map(|(k, s)| s.rms_position.map(|v| (k as f64, v.max(1e-9))))
-        .collect();
-    // What the plain count would give: its error is uniform over a cell, 1/sqrt(12) counts
-    // RMS. Every step is read against it.
-    let count_rms = 1.0 / 12f64.sqrt();
-    let (y0, y1) = range(
-        residual
-            .iter()
-            .chain(&position)
-            .map(|p| p.1)
-            .chain([count_rms])
-            .map(f64::log10),
-    );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "Residual and replay error as each effect is added",
-            ("sans-serif", 20),
-        )
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            -0.2..(steps.len() as f64 - 0.8),
-            (10f64.powf(y0)..10f64.powf(y1)).log_scale(),
-        )?;
-    let names: Vec<String> = steps
-        .iter()
-        .map(|s| {
-            s.model
-                .last()
-                .map(|m| format!("+{m}"))
-                .unwrap_or_else(|| "ideal".into())
-        })
-        .collect();
-    chart
-        .configure_mesh()
-        .x_labels(steps.len())
-        .x_label_formatter(&|x| {
-            names
-                .get(x.round().max(0.0) as usize)
-                .cloned()
-                .unwrap_or_default()
-        })
-        .y_desc("RMS [counts]")
-        .draw()?;
-    // The residual is drawn wide underneath: where the two agree, both stay visible.
-    for (pts, colour, width, name) in [
-        (&residual, &BLUE, 4, "residual"),
-        (&position, &RED, 1, "replay position error"),
-    ] {
-        let style = colour.stroke_width(width);
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), style))?
-            .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
-        chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))?;
-    }
-    let grey = RGBColor(110, 110, 110);
-    let last = steps.len() as f64 - 0.8;
-    chart
-        .draw_series(LineSeries::new(
-            [(-0.2, count_rms), (last, count_rms)],
-            grey.stroke_width(2),
-        ))?
-        .label("plain count (1/√12 = 0.289 counts RMS)")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.present()?;
-    Ok(())
 }

@@ -3,6 +3,8 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use plot_style::palette::{AFTER, BEFORE, BLACK as INK, TRUTH};
+use plot_style::tick_label;
 use plotters::prelude::*;
 
 use crate::report::range;
@@ -39,23 +41,26 @@ pub fn write(
     let mut plots: Vec<(&str, &str, &str, &str, Vec<Series<'_>>)> = vec![
         (
             "residual.png",
-            "Smoothed minus position (fig. 5.1)",
+            "Analog position: smoothed − measured, rough and corrected (fig. 5.1)",
             "time [s]",
             "lines",
-            vec![("rough", before, RED), ("corrected", after, BLUE)],
+            vec![
+                ("rough (before the table)", before, BEFORE),
+                ("corrected (after)", after, AFTER),
+            ],
         ),
         (
             "velocity.png",
-            "Velocity from first differences (fig. 5.2)",
+            "Analog velocity: first differences, rough and corrected, and the smoother's (fig. 5.2)",
             "time [s]",
             "lines/s",
             vec![
-                ("rough", fd(&cal.rough), RED),
-                ("corrected", fd(&corrected), BLUE),
+                ("rough (before the table)", fd(&cal.rough), BEFORE),
+                ("corrected (after)", fd(&corrected), AFTER),
                 (
                     "smoothed",
                     (0..n).map(|k| (t(k), s.velocity[k])).collect(),
-                    BLACK,
+                    TRUTH,
                 ),
             ],
         ),
@@ -68,13 +73,17 @@ pub fn write(
             .map(|(k, e)| (k as f64 / tb.points.len() as f64, e - m))
             .collect()
     };
-    let mut tables = vec![("Kalman", table(&cal.table), BLUE)];
+    let mut tables = vec![("found by the Kalman smoother", table(&cal.table), AFTER)];
     if let Some(tc) = &v.truth {
-        tables.push(("physical (truth)", table(&tc.physical), RED));
+        tables.push((
+            "physical (the simulator's truth)",
+            table(&tc.physical),
+            TRUTH,
+        ));
     }
     plots.push((
         "table.png",
-        "Calibration table ε(τa), mean removed (fig. 5.6)",
+        "Analog calibration table ε(τa), mean removed (fig. 5.6)",
         "τa [lines]",
         "ε [lines]",
         tables,
@@ -93,10 +102,10 @@ pub fn write(
         if !pts.is_empty() {
             plots.push((
                 name,
-                "Table error against parameter error (figs. 5.9-5.11)",
-                "factor",
+                "Table error against a wrong plant parameter (figs. 5.9-5.11)",
+                "parameter × factor (1: the nominal plant)",
                 "table error [lines]",
-                vec![(par, pts, BLUE)],
+                vec![(par, pts, AFTER)],
             ));
         }
     }
@@ -111,7 +120,7 @@ pub fn write(
         "Smoother's disturbance: what the plant model leaves",
         "time [s]",
         "lines/s²",
-        vec![("disturbance", dist, BLUE)],
+        vec![("disturbance", dist, AFTER)],
     ));
     for (file, title, x, y, series) in &plots {
         let path = dir.join(file);
@@ -219,6 +228,8 @@ fn draw(
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
+        .x_label_formatter(&|x| tick_label(*x, x1 - x0))
+        .y_label_formatter(&|y| tick_label(*y, y1 - y0))
         .draw()?;
     for (name, pts, colour) in series {
         let c = *colour;
@@ -230,7 +241,7 @@ fn draw(
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
+        .border_style(INK)
         .draw()?;
     root.present()?;
     Ok(())

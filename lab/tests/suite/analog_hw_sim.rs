@@ -136,7 +136,12 @@ fn command_line_writes_table_plant_and_report() {
         "sensitivity_b_f.png",
         "sensitivity_k_t.png",
     ] {
-        assert!(report.join(f).exists(), "{f}");
+        if f.ends_with(".png") {
+            let facts = plot_style::PngFacts::read(&report.join(f)).unwrap();
+            assert!(facts.is_plot(900, 520), "{f}: {facts:?}");
+        } else {
+            assert!(report.join(f).exists(), "{f}");
+        }
     }
     let md = std::fs::read_to_string(report.join("index.md")).unwrap();
     assert!(

@@ -29,6 +29,30 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+/// That `path` is a drawn PNG of `size` (not blank, several colours).
+fn is_plot(path: &Path, size: (u32, u32)) {
+    let facts = plot_style::PngFacts::read(path).unwrap();
+    assert!(
+        facts.is_plot(size.0, size.1),
+        "{}: {facts:?}",
+        path.display()
+    );
+}
+
+/// The plots of a compare report.
+fn assert_report_plots(report: &Path) {
+    for f in [
+        "residual_vs_time.png",
+        "residual_vs_angle.png",
+        "orders.png",
+        "count_mod_4.png",
+        "residual_vs_velocity.png",
+        "residual_vs_acceleration.png",
+    ] {
+        is_plot(&report.join(f), (900, 560));
+    }
+}
+
 #[test]
 fn the_whole_loop_from_the_command_line() {
     let tmp = tempfile::tempdir().unwrap();
@@ -64,20 +88,8 @@ fn the_whole_loop_from_the_command_line() {
         c["orders"][0]["order"], 1,
         "the once-per-revolution order stands out"
     );
-    for f in [
-        "index.md",
-        "residual_vs_time.png",
-        "residual_vs_angle.png",
-        "orders.png",
-        "count_mod_4.png",
-        "residual_vs_velocity.png",
-        "residual_vs_acceleration.png",
-    ] {
-        assert!(
-            report.join(f).metadata().unwrap().len() > 100,
-            "{f} missing"
-        );
-    }
+    assert!(report.join("index.md").metadata().unwrap().len() > 100);
+    assert_report_plots(&report);
 
     let d = json(&["diagnose", s(&rec), "--json"]);
     assert!(d["rms_before"].as_f64().unwrap() > 0.05);
@@ -91,8 +103,29 @@ fn the_whole_loop_from_the_command_line() {
     );
     assert!(first["rms_after"].as_f64().is_some());
 
-    let (ok, _, err) = stamp_lab(&["add", s(&rec), "--effect", "eccentricity", "-o", s(&model)]);
+    let added = tmp.path().join("added");
+    let (ok, _, err) = stamp_lab(&[
+        "add",
+        s(&rec),
+        "--effect",
+        "eccentricity",
+        "-o",
+        s(&model),
+        "--report",
+        s(&added),
+    ]);
     assert!(ok, "{err}");
+    // add's report: the new model over the one it started from, in the palette's colours.
+    assert_report_plots(&added);
+    let page = std::fs::read_to_string(added.join("index.md")).unwrap();
+    assert!(
+        page.contains("Before (drawn underneath in the plots): **ideal**"),
+        "{page}"
+    );
+    let time = plot_style::PngFacts::read(&added.join("residual_vs_time.png")).unwrap();
+    for colour in [plot_style::palette::BEFORE, plot_style::palette::AFTER] {
+        assert!(time.pixels_of(colour) > 20, "{colour:?} missing: {time:?}");
+    }
     let text = std::fs::read_to_string(&model).unwrap();
     assert!(
         text.contains("[eccentricity]") && text.contains("counts_per_rev = 400"),
@@ -172,7 +205,7 @@ fn the_whole_loop_from_the_command_line() {
         .collect();
     assert_eq!(rms.len(), 3);
     assert!(rms[1] * 5.0 < rms[0] && rms[2] <= rms[1] * 1.01, "{rms:?}");
-    assert!(plot.metadata().unwrap().len() > 100);
+    is_plot(&plot, (900, 560));
 }
 
 #[test]

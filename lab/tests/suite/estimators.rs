@@ -161,7 +161,8 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(String::from_utf8_lossy(&out.stdout).contains("| 1 | fit | order 3"));
-    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+    let facts = plot_style::PngFacts::read(&png).unwrap();
+    assert!(facts.is_plot(960, 640), "{facts:?}");
     assert!(std::fs::read_to_string(&cfg)
         .unwrap()
         .starts_with("[estimator]\norder = 3"));

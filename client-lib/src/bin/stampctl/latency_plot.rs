@@ -4,15 +4,25 @@
 use std::path::Path;
 
 use hdrhistogram::Histogram;
+use plot_style::log_tick_label;
+use plot_style::palette::{AFTER, BEFORE, BLACK as INK};
 use plotters::prelude::*;
 
 use crate::cyclictest::Distribution;
-use crate::latency_report::{Latencies, Metric, KEYS};
+use crate::latency_report::{Latencies, Metric};
 
 /// First bin's upper edge, ns.
 const FIRST_BIN_NS: f64 = 1000.0;
 /// Growth of the bins.
 const BIN_GROWTH: f64 = 1.25;
+
+/// Each histogram's title: what is measured (the CSV's key in brackets).
+const KEY_TITLES: [&str; 4] = [
+    "wake-up latency: how late each cycle started [wakeup]",
+    "publish to receive, client spinning [ipc_spin]",
+    "publish to receive, client waiting on the event [ipc_event]",
+    "round trip: estimate published to the freeze applying its command [round_trip]",
+];
 
 /// Draws the four histograms (count per bin against latency in µs).
 pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
@@ -24,7 +34,7 @@ pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
         let points = log_bins(h);
         let x_max = points.iter().map(|p| p.0).fold(2.0, f64::max) * 1.3;
         let y_max = points.iter().map(|p| p.1).fold(1.0, f64::max) * 2.0;
-        let title = format!("{} (n = {})", KEYS[i], h.len());
+        let title = format!("{} (n = {})", KEY_TITLES[i], h.len());
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 20))
             .margin(10)
@@ -34,15 +44,17 @@ pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
             .map_err(plot_err)?;
         chart
             .configure_mesh()
-            .x_desc("latency, µs (bins 25 % wide)")
-            .y_desc("count")
+            .x_desc("latency, µs (bins 25 % wide), log scale")
+            .y_desc("cycles per bin, log scale")
+            .x_label_formatter(&|x| log_tick_label(*x))
+            .y_label_formatter(&|y| log_tick_label(*y))
             .draw()
             .map_err(plot_err)?;
         chart
             .draw_series(
                 points
                     .iter()
-                    .map(|&(x, y)| Rectangle::new([(x / BIN_GROWTH, 0.5), (x, y)], BLUE.filled())),
+                    .map(|&(x, y)| Rectangle::new([(x / BIN_GROWTH, 0.5), (x, y)], AFTER.filled())),
             )
             .map_err(plot_err)?;
     }
@@ -99,8 +111,10 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         .map_err(plot_err)?;
     chart
         .configure_mesh()
-        .x_desc("latency, µs (bins 25 % wide)")
-        .y_desc("fraction of wake-ups")
+        .x_desc("latency, µs (bins 25 % wide), log scale")
+        .y_desc("fraction of wake-ups, log scale")
+        .x_label_formatter(&|x| log_tick_label(*x))
+        .y_label_formatter(&|y| log_tick_label(*y))
         .draw()
         .map_err(plot_err)?;
     let p = crate::cyclictest::Percentiles {
@@ -111,8 +125,8 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         count: h.len(),
     };
     for (name, points, colour, marks) in [
-        ("daemon", &daemon, BLUE, p),
-        ("cyclictest", &theirs, RED, cyclic.percentiles()),
+        ("daemon", &daemon, AFTER, p),
+        ("cyclictest", &theirs, BEFORE, cyclic.percentiles()),
     ] {
         let steps = step_line(points, y_min);
         chart
@@ -139,7 +153,7 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.9))
-        .border_style(BLACK)
+        .border_style(INK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()
         .map_err(plot_err)?;

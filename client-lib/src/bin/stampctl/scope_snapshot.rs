@@ -3,11 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
+use plot_style::palette::FIT;
+use plot_style::tick_label;
 use plotters::prelude::*;
 use recording::{Channel1Meta, Cycle, CycleColumns, Meta, RecordingWriter, SourceKind};
 use shm_schema::Units;
 
-use crate::scope_traces::{y_range, Traces, TRACES};
+use crate::scope_traces::{y_range, Point, Traces, TRACES};
+
+/// The PNG's size, pixels.
+pub const PNG_SIZE: (u32, u32) = (1200, 1100);
 
 /// Writes `<base>.N/` (a recording) and `<base>.N.png`, N the first free number; returns
 /// the PNG's path.
@@ -27,22 +32,21 @@ pub fn write(base: &Path, traces: &Traces, units: &Units) -> anyhow::Result<Path
 }
 
 fn write_recording(dir: &Path, traces: &Traces, units: &Units) -> anyhow::Result<()> {
-    let clock_hz = 20e6;
+    let clock_hz = traces.clock_hz();
     let mut meta = Meta::new(
         clock_hz,
-        1000.0,
+        traces.rate_hz(),
         Channel1Meta {
             counts_per_rev: 400,
             skip: 0,
         },
         SourceKind::Stampd,
     );
-    let extra = &mut meta.source.extra;
-    extra.insert("writer".into(), "stampctl scope".into());
-    // The scale the scope showed (the recording itself is in counts).
-    extra.insert("units_name".into(), units.name().into());
-    extra.insert("units_per_count".into(), units.per_count.into());
-    extra.insert("units_offset".into(), units.offset.into());
+    meta.source
+        .extra
+        .insert("writer".into(), "stampctl scope".into());
+    // The scale the scope showed, as the other writers note it (the rows are in counts).
+    recorder::note_units(&mut meta.source, units);
     let columns = CycleColumns {
         u: true,
         estimates: true,
@@ -67,35 +71,68 @@ fn write_recording(dir: &Path, traces: &Traces, units: &Units) -> anyhow::Result
     Ok(())
 }
 
+/// One panel of the PNG: its title and its points.
+type Panel = (String, Vec<(f64, f64)>);
+
+/// The panels: the four traces, and the error against the reference after the position
+/// when the daemon has one.
+fn panels(shown: &[Point], units: &Units) -> Vec<Panel> {
+    let u = units.name();
+    let trace = |k: usize| -> Vec<(f64, f64)> { shown.iter().map(|p| (p.t, p.value(k))).collect() };
+    let mut panels = vec![(format!("{} [{u}]", TRACES[0]), trace(0))];
+    let error: Vec<(f64, f64)> = shown
+        .iter()
+        .filter_map(|p| Traces::error(p).map(|e| (p.t, e)))
+        .collect();
+    if !error.is_empty() {
+        panels.push((format!("error against the reference encoder [{u}]"), error));
+    }
+    panels.push((format!("{} [{u}/s]", TRACES[1]), trace(1)));
+    panels.push((format!("{} applied [V]", TRACES[2]), trace(2)));
+    panels.push((
+        format!("{}: how late each cycle started [µs]", TRACES[3]),
+        trace(3),
+    ));
+    panels
+}
+
 fn write_png(path: &Path, traces: &Traces, units: &Units) -> anyhow::Result<()> {
     let (from, to, shown) = traces.visible_span();
-    let root = BitMapBackend::new(path, (1200, 1000)).into_drawing_area();
+    let panels = panels(&shown, units);
+    let root = BitMapBackend::new(path, PNG_SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let panels = root.split_evenly((4, 1));
-    let u = units.name();
-    let titles = [
-        format!("{} ({u})", TRACES[0]),
-        format!("{} ({u}/s)", TRACES[1]),
-        format!("{} (V)", TRACES[2]),
-        format!("{} (µs)", TRACES[3]),
-    ];
-    for (k, area) in panels.iter().enumerate() {
-        let values: Vec<(f64, f64)> = shown.iter().map(|p| (p.t, p.value(k))).collect();
+    let (title, body) = root.split_vertically(36);
+    title
+        .titled(
+            &format!(
+                "stampctl scope snapshot: the daemon's estimates over {:.3} s (units: {})",
+                to - from,
+                units.name()
+            ),
+            ("sans-serif", 20),
+        )
+        .map_err(plot_err)?;
+    let areas = body.split_evenly((panels.len(), 1));
+    for (area, (name, values)) in areas.iter().zip(&panels) {
         let (lo, hi) = y_range(values.iter().map(|p| p.1));
         let mut chart = ChartBuilder::on(area)
-            .caption(format!("stampctl scope: {}", titles[k]), ("sans-serif", 18))
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(70)
+            .caption(name, ("sans-serif", 16))
+            .margin(6)
+            .x_label_area_size(28)
+            .y_label_area_size(80)
             .build_cartesian_2d(from..to, lo..hi)
             .map_err(plot_err)?;
         chart
             .configure_mesh()
-            .x_desc("time, s")
+            .x_desc("time since the scope started [s]")
+            .x_label_formatter(&|x| tick_label(*x, to - from))
+            .y_label_formatter(&|y| tick_label(*y, hi - lo))
+            .y_labels(5)
+            .light_line_style(WHITE)
             .draw()
             .map_err(plot_err)?;
         chart
-            .draw_series(LineSeries::new(values, &BLUE))
+            .draw_series(LineSeries::new(values.iter().copied(), FIT.stroke_width(1)))
             .map_err(plot_err)?;
     }
     root.present().map_err(plot_err)?;

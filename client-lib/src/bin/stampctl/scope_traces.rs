@@ -149,6 +149,29 @@ impl Traces {
         (from.max(first), to.max(first + 1e-6), shown)
     }
 
+    /// The device stamp clock, Hz.
+    pub fn clock_hz(&self) -> f64 {
+        self.clock_hz
+    }
+
+    /// The rate the points came at, Hz: the median spacing of the kept points (1 kHz
+    /// before two points arrived).
+    pub fn rate_hz(&self) -> f64 {
+        let mut dt: Vec<f64> = self
+            .points
+            .iter()
+            .zip(self.points.iter().skip(1))
+            .map(|(a, b)| b.t - a.t)
+            .filter(|d| *d > 0.0)
+            .collect();
+        if dt.is_empty() {
+            return 1000.0;
+        }
+        let mid = dt.len() / 2;
+        let (_, median, _) = dt.select_nth_unstable_by(mid, f64::total_cmp);
+        1.0 / *median
+    }
+
     /// Every point kept (for a snapshot).
     pub fn all(&self) -> impl Iterator<Item = &Point> + '_ {
         self.points.iter()
@@ -227,6 +250,18 @@ mod tests {
         assert!(hi - lo > 0.6, "{lo}..{hi}");
         assert_eq!(y_range([0.0, 10.0].into_iter()), (-0.5, 10.5));
         assert_eq!(y_range(std::iter::empty()), (-1.0, 1.0));
+    }
+
+    #[test]
+    fn the_rate_is_the_median_spacing() {
+        let mut t = Traces::new(100, 1.0, 20e6, 0.02);
+        assert_eq!(t.rate_hz(), 1000.0);
+        let counts = Units::default();
+        // 500 Hz, one cycle missing: the median spacing is still 2 ms.
+        for k in [0, 2, 4, 8, 10, 12] {
+            t.push(&sample(k, 0.0, 0), &counts);
+        }
+        assert!((t.rate_hz() - 500.0).abs() < 1e-6, "{}", t.rate_hz());
     }
 
     #[test]

@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use plot_style::palette::{COUNT, FIT, TRUTH};
+use plot_style::{nice_ceil, tick_label};
 use plotters::prelude::*;
 
 use crate::demo_score::{sig3, Point, Scored};
@@ -11,24 +13,14 @@ use crate::demo_score::{sig3, Point, Scored};
 /// The count's error spans one count; the position panels show ±1 count.
 const POSITION_SCALE: f64 = 1.0;
 
-const FIT: RGBColor = RGBColor(0, 90, 200);
-const COUNT: RGBColor = RGBColor(230, 120, 0);
-const TRUTH: RGBColor = RGBColor(40, 40, 40);
-
 fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow::anyhow!("drawing the demo's plot: {e}")
 }
 
 /// The velocity panels' scale, counts/s: the finite difference's largest error in any
-/// phase, rounded up to 1, 2 or 5 times a power of ten.
+/// phase, rounded up to a round value.
 fn velocity_scale(scored: &[Scored]) -> f64 {
-    let max = scored.iter().map(|s| s.diff_v.max).fold(1.0, f64::max);
-    let decade = 10f64.powf(max.log10().floor());
-    [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * decade)
-        .find(|&s| s >= max)
-        .unwrap_or(10.0 * decade)
+    nice_ceil(scored.iter().map(|s| s.diff_v.max).fold(1.0, f64::max))
 }
 
 /// One curve: its legend, its colour, its value at a point.
@@ -70,11 +62,12 @@ fn draw_panel(
         .x_desc("time in the phase, s")
         .y_desc(panel.y_desc)
         .y_labels(7)
+        .x_label_formatter(&|x| tick_label(*x, t_end - t_start))
         .y_label_formatter(&|y| {
             if *y > hi + 1e-9 {
                 String::new()
             } else {
-                format!("{y}")
+                tick_label(*y, hi - lo)
             }
         })
         .light_line_style(WHITE)

@@ -24,6 +24,10 @@ pub struct AddArgs {
     /// The new model file.
     #[arg(short = 'o', long = "out")]
     out: PathBuf,
+    /// Write the new model's compare report (PNG plots and index.md) into this directory,
+    /// with the model it started from drawn underneath.
+    #[arg(long)]
+    report: Option<PathBuf>,
 }
 
 /// Runs it.
@@ -34,6 +38,10 @@ pub fn run(a: &AddArgs) -> Result<()> {
     bar.finish();
     new.save(&a.out)?;
     let after = lab::compare(&data, &new);
+    if let Some(dir) = &a.report {
+        lab::write_report(dir, &data, &new, &after, Some(&m))?;
+        eprintln!("report written to {}", dir.join("index.md").display());
+    }
     emit(&format!(
         "added {}: residual rms {:.5} -> {:.5} counts; freeze rms {:.2} -> {:.2} ticks; wrote {}\n",
         a.effect,

@@ -32,7 +32,10 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let c = lab::compare(&data, &m);
     if let Some(dir) = &a.report {
         bar.phase("plotting", 2);
-        lab::write_report(dir, &data, &m, &c)?;
+        // Before: the ideal model, under the model compared (unless that is the ideal).
+        let ideal = lab::Model::default();
+        let before = (!m.effects().is_empty()).then_some(&ideal);
+        lab::write_report(dir, &data, &m, &c, before)?;
         bar.finish();
         eprintln!("report written to {}", dir.join("index.md").display());
     }
