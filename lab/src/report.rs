@@ -27,6 +27,9 @@ fn model_name(effects: &[String]) -> String {
     }
 }
 
+/// The comparison and residuals of the model drawn underneath.
+type Before = Option<(Comparison, Vec<f64>)>;
+
 /// Writes `index.md` and its plots into `dir` (created if needed): `c` is `model`'s
 /// comparison. `before` is the model the plots show underneath, for a before/after
 /// overlay: `compare` passes the ideal model (none when `model` is ideal), `add` the model
@@ -39,51 +42,88 @@ pub fn write_report(
     before: Option<&Model>,
 ) -> Result<(), LabError> {
     std::fs::create_dir_all(dir).map_err(|e| out_err(dir, e))?;
-    let before = before.map(|m| (crate::compare(data, m), residuals(data, m)));
-    let after = residuals(data, model);
+    let before: Before = before.map(|m| (crate::compare(data, m), residuals(data, m)));
+    residual_plots(dir, data, &residuals(data, model), c, &before)?;
+    bar_plots(dir, c, &before)?;
+    let page = markdown(c, before.as_ref().map(|b| &b.0), data.has_command);
+    let path = dir.join("index.md");
+    std::fs::write(&path, page).map_err(|e| out_err(&path, e))
+}
+
+/// A legend: the model's role (before, after, or the only one), name and RMS.
+fn legend(c: &Comparison, role: &str) -> String {
+    format!(
+        "{role}: {} (RMS {} counts)",
+        model_name(&c.model),
+        sig2(c.rms)
+    )
+}
+
+/// The role of the model compared: "after" under an overlay, else just "model".
+fn after_role(before: &Before) -> &'static str {
+    if before.is_some() {
+        "after"
+    } else {
+        "model"
+    }
+}
+
+/// What a residual is drawn against: file, name, axis label, and the x of edge `i`.
+type Against<'a> = (&'a str, &'a str, &'a str, Box<dyn Fn(usize) -> f64 + 'a>);
+
+fn residual_plots(
+    dir: &Path,
+    data: &Data,
+    after: &[f64],
+    c: &Comparison,
+    before: &Before,
+) -> Result<(), LabError> {
     let d = &data.edges;
-    let cpr = data.counts_per_rev;
-    let name = model_name(&c.model);
-    let legend = |c: &Comparison, role: &str| {
-        format!(
-            "{role}: {} (RMS {} counts)",
-            model_name(&c.model),
-            sig2(c.rms)
-        )
-    };
-    let dots_of = |r: &[f64], x: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
-        let step = (r.len() / MAX_POINTS).max(1);
-        (0..r.len()).step_by(step).map(|i| (x(i), r[i])).collect()
-    };
-    let residual_plots: [(&str, &str, &str, &dyn Fn(usize) -> f64); 4] = [
-        ("residual_vs_time.png", "time", "time [s]", &|i| d.t[i]),
+    let cpr = i64::from(data.counts_per_rev);
+    let mut plots: Vec<Against<'_>> = vec![
+        (
+            "residual_vs_time.png",
+            "time",
+            "time [s]",
+            Box::new(|i| d.t[i]),
+        ),
         (
             "residual_vs_angle.png",
             "shaft angle",
             "edge within a revolution [counts]",
-            &|i| d.edge[i].rem_euclid(i64::from(cpr)) as f64,
+            Box::new(move |i| d.edge[i].rem_euclid(cpr) as f64),
         ),
         (
             "residual_vs_velocity.png",
             "velocity",
             "reference velocity [counts/s]",
-            &|i| d.velocity[i],
+            Box::new(|i| d.velocity[i]),
         ),
         (
             "residual_vs_acceleration.png",
             "acceleration",
             "reference acceleration [counts/s²]",
-            &|i| d.acceleration[i],
+            Box::new(|i| d.acceleration[i]),
         ),
     ];
-    let command: [(&str, &str, &str, &dyn Fn(usize) -> f64); 1] =
-        [("residual_vs_command.png", "command", "command [V]", &|i| {
-            d.command[i]
-        })];
-    let with_command = if data.has_command { &command[..] } else { &[] };
-    for (file, against, x_label, x) in residual_plots.iter().chain(with_command) {
+    if data.has_command {
+        plots.push((
+            "residual_vs_command.png",
+            "command",
+            "command [V]",
+            Box::new(|i| d.command[i]),
+        ));
+    }
+    let dots_of = |r: &[f64], x: &dyn Fn(usize) -> f64| -> Vec<(f64, f64)> {
+        let step = (r.len() / MAX_POINTS).max(1);
+        (0..r.len()).step_by(step).map(|i| (x(i), r[i])).collect()
+    };
+    for (file, against, x_label, x) in &plots {
         let figure = Figure {
-            title: format!("Residual against {against}, model: {name}"),
+            title: format!(
+                "Residual against {against}, model: {}",
+                model_name(&c.model)
+            ),
             x_label,
             y_label: "residual: measured − reference − model [counts]",
             before: before.as_ref().map(|(bc, br)| Layer {
@@ -91,51 +131,62 @@ pub fn write_report(
                 points: dots_of(br, x),
             }),
             after: Layer {
-                name: legend(c, if before.is_some() { "after" } else { "model" }),
-                points: dots_of(&after, x),
+                name: legend(c, after_role(before)),
+                points: dots_of(after, x),
             },
         };
         let path = dir.join(file);
         report_plot::dots(&path, &figure, c.noise_floor).map_err(|e| out_err(&path, e))?;
     }
-    let orders = |c: &Comparison| -> Vec<(f64, f64)> {
-        c.orders
-            .iter()
-            .map(|o| (f64::from(o.order), o.amplitude))
-            .collect()
-    };
-    let mod4 = |c: &Comparison| -> Vec<(f64, f64)> {
-        c.by_count_mod_4
-            .iter()
-            .enumerate()
-            .map(|(k, g)| (k as f64, g.mean))
-            .collect()
-    };
-    let bar_plots: [(
-        &str,
-        String,
-        &str,
-        &str,
-        &dyn Fn(&Comparison) -> Vec<(f64, f64)>,
-    ); 2] = [
+    Ok(())
+}
+
+/// The amplitude of each order of rotation shown.
+fn orders(c: &Comparison) -> Vec<(f64, f64)> {
+    c.orders
+        .iter()
+        .map(|o| (f64::from(o.order), o.amplitude))
+        .collect()
+}
+
+/// The mean residual in each quadrature state.
+fn by_count_mod_4(c: &Comparison) -> Vec<(f64, f64)> {
+    c.by_count_mod_4
+        .iter()
+        .enumerate()
+        .map(|(k, g)| (k as f64, g.mean))
+        .collect()
+}
+
+/// A bar plot: file, title (before the model's name), axis labels, and its bars.
+type BarPlot = (
+    &'static str,
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&Comparison) -> Vec<(f64, f64)>,
+);
+
+fn bar_plots(dir: &Path, c: &Comparison, before: &Before) -> Result<(), LabError> {
+    let plots: [BarPlot; 2] = [
         (
             "orders.png",
-            format!("Residual per order of rotation (largest orders), model: {name}"),
+            "Residual per order of rotation (largest orders)",
             "order of rotation [cycles/rev]",
             "amplitude [counts]",
-            &orders,
+            orders,
         ),
         (
             "count_mod_4.png",
-            format!("Mean residual by count mod 4 (quadrature states), model: {name}"),
+            "Mean residual by count mod 4 (quadrature states)",
             "count mod 4",
             "mean residual [counts]",
-            &mod4,
+            by_count_mod_4,
         ),
     ];
-    for (file, title, x_label, y_label, points) in &bar_plots {
+    for (file, title, x_label, y_label, points) in plots {
         let figure = Figure {
-            title: title.clone(),
+            title: format!("{title}, model: {}", model_name(&c.model)),
             x_label,
             y_label,
             before: before.as_ref().map(|(bc, _)| Layer {
@@ -143,16 +194,14 @@ pub fn write_report(
                 points: points(bc),
             }),
             after: Layer {
-                name: legend(c, if before.is_some() { "after" } else { "model" }),
+                name: legend(c, after_role(before)),
                 points: points(c),
             },
         };
         let path = dir.join(file);
         report_plot::bars(&path, &figure).map_err(|e| out_err(&path, e))?;
     }
-    let page = markdown(c, before.as_ref().map(|b| &b.0), data.has_command);
-    let path = dir.join("index.md");
-    std::fs::write(&path, page).map_err(|e| out_err(&path, e))
+    Ok(())
 }
 
 fn markdown(c: &Comparison, before: Option<&Comparison>, has_command: bool) -> String {
