@@ -74,8 +74,14 @@ impl Timer for MonotonicTimer {
 
     /// Sleeps a short step (at most `PAUSE_NS`, 10 µs) instead of spinning: the controller the
     /// loop waits for may share this CPU, and a SCHED_FIFO loop spinning would keep it from
-    /// running until the command deadline.
+    /// running until the command deadline. With a spin (`loop.spin_us > 0`: the loop has a
+    /// CPU to itself) it spins instead: a sleep of 10 µs wakes tens of microseconds late on
+    /// a virtual machine, longer than a 10 kHz loop's command deadline.
     fn pause(&mut self, until_ns: u64) {
+        if self.spin_ns > 0 {
+            std::hint::spin_loop();
+            return;
+        }
         let now = monotonic_ns();
         if now < until_ns {
             sleep_until_abs(until_ns.min(now + PAUSE_NS));
