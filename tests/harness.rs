@@ -3,7 +3,7 @@
 //! end), every process killed when its handle drops, and every wait bounded.
 //!
 //! The binaries belong to other packages, so Cargo does not build them for this one:
-//! [`binaries`] runs `cargo build -p daemon -p client-lib` once per test run, in this test
+//! [`binaries`] runs `cargo test --workspace --no-run` once per test run, in this test
 //! binary's profile and target directory (a no-op after `cargo test --workspace`, which
 //! built them already; what makes `cargo test -p system-tests` work on a clean clone).
 
@@ -35,45 +35,48 @@ pub fn profile_dir() -> PathBuf {
     exe.parent().and_then(Path::parent).unwrap().to_path_buf()
 }
 
-/// Builds the daemon's and the clients' binaries and libraries (once per test process) in
-/// this test's profile; returns the directory holding them.
+/// Builds the workspace's binaries and libraries (once per test process) for this test's
+/// profile, in this test's own target directory; returns the directory holding them.
+///
+/// The build is `cargo test --workspace --no-run`, the build of CI's `cargo test
+/// --workspace` itself: after that it is a no-op, and it resolves the dependencies'
+/// features exactly as that build did. A narrower build (`-p daemon -p client-lib`)
+/// resolves them without the dev-dependencies' (criterion's), so it rebuilt the daemon, the
+/// clients and their dependencies a second time, and overwrote `libstampd_client.rlib`,
+/// whose file name carries no hash (client-lib is also a C library), under the feet of the
+/// doc tests that run after this (error E0460).
 pub fn binaries() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         let profile = profile_dir();
         let name = profile.file_name().unwrap().to_string_lossy().into_owned();
-        // Cargo's `dev` and `test` profiles build into `debug/`; others into their name.
-        let profile_arg = match name.as_str() {
-            "debug" => "dev".to_string(),
-            other => other.to_string(),
+        // `cargo test` builds into `debug/` by default, `--release` into `release/`, and
+        // `--profile P` into `P/`.
+        let profile_args: Vec<String> = match name.as_str() {
+            "debug" => vec![],
+            "release" => vec!["--release".into()],
+            other => vec!["--profile".into(), other.into()],
         };
-        // A target directory of its own: this build resolves features for the daemon and
-        // the clients alone, so in the test's own directory it would rebuild crates whose
-        // file names carry no hash (hw-sim and client-lib are also cdylibs) under the feet of
-        // the workspace's other tests (rustdoc then finds two hw_sim: error E0460).
-        let target = profile.parent().unwrap().join("system-tests");
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(workspace())
-            .args([
-                "build",
-                "--profile",
-                &profile_arg,
-                "-p",
-                "daemon",
-                "-p",
-                "client-lib",
-            ])
+            .args(["test", "--workspace", "--no-run", "--quiet"])
+            .args(&profile_args)
             .arg("--target-dir")
-            .arg(&target);
+            .arg(profile.parent().unwrap());
         let out = run(cmd, BUILD_TIMEOUT);
         assert!(
             out.status.success(),
-            "building stampd and stampctl failed: {}",
+            "building the workspace's binaries failed: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        target.join(&name)
+        profile
     })
+}
+
+/// `stamp-lab`, from the lab package, built for this profile.
+pub fn stamp_lab() -> PathBuf {
+    binaries().join("stamp-lab")
 }
 
 /// `stampd`, from the daemon package, built for this profile.

@@ -147,44 +147,9 @@ fn the_logger_needs_a_daemon() {
 /// loaded machine (generous: the bound is what reached the disk, not a speed).
 const SCHEDULING_SLACK: Duration = Duration::from_millis(300);
 
-/// `stamp-lab`, built once per test process like the harness builds the daemon.
-fn stamp_lab() -> std::path::PathBuf {
-    static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    BUILT
-        .get_or_init(|| {
-            let dir = crate::harness::binaries();
-            let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-            let profile = match dir.file_name().unwrap().to_str().unwrap() {
-                "debug" => "dev".to_string(),
-                other => other.to_string(),
-            };
-            let mut cmd = Command::new(cargo);
-            cmd.current_dir(crate::harness::workspace())
-                .args([
-                    "build",
-                    "--profile",
-                    &profile,
-                    "-p",
-                    "lab",
-                    "--bin",
-                    "stamp-lab",
-                ])
-                .arg("--target-dir")
-                .arg(dir.parent().unwrap());
-            let out = crate::harness::run(cmd, Duration::from_secs(1800));
-            assert!(
-                out.status.success(),
-                "building stamp-lab failed: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            dir.join("stamp-lab")
-        })
-        .clone()
-}
-
 /// `stamp-lab compare REC`: it must succeed; returns its stderr.
 fn stamp_lab_compare(rec: &std::path::Path) -> String {
-    let mut cmd = Command::new(stamp_lab());
+    let mut cmd = Command::new(crate::harness::stamp_lab());
     cmd.arg("compare").arg(rec);
     let out = crate::harness::run(cmd, Duration::from_secs(300));
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();

@@ -1,4 +1,4 @@
-//! The `vendor` backend against hw-sim's cdylib, which exports the vendor library's C ABI
+//! The `vendor` backend against `libhw_sim.so` (the package hw-sim-ffi), which exports the vendor library's C ABI
 //! (`tdOpen`, `tdPutWord`, `tdGetLong`, ...) over a simulator on the monotonic clock.
 //!
 //! One test function: the library holds one global device per process.
@@ -11,20 +11,9 @@ use daemon::{
     VendorDevice, VendorSymbols, FLAG_DEVICE_ERROR, FLAG_DEVICE_RECONNECTED,
 };
 
-/// hw-sim's cdylib, built with this test (cargo builds a dependency's cdylib beside it).
+/// hw-sim-ffi's `libhw_sim.so`, built with this test (a dev-dependency).
 fn library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    for dir in [deps, deps.parent().unwrap()] {
-        let lib = dir.join("libhw_sim.so");
-        if lib.exists() {
-            return lib;
-        }
-    }
-    panic!(
-        "libhw_sim.so not found beside {}: build hw-sim first",
-        deps.display()
-    );
+    testkit::beside_test_binary("libhw_sim.so")
 }
 
 fn settings() -> LoopSettings {
@@ -54,8 +43,8 @@ fn run(
 #[test]
 fn the_vendor_backend_drives_hw_sims_c_abi() {
     let lib = library();
-    std::env::remove_var(hw_sim::DEVICE_ENV);
-    std::env::remove_var(hw_sim::SCENARIO_ENV);
+    std::env::remove_var(hw_sim_ffi::DEVICE_ENV);
+    std::env::remove_var(hw_sim_ffi::SCENARIO_ENV);
 
     // A missing symbol names its configuration key.
     let bad = VendorSymbols {
@@ -105,9 +94,9 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
         "[[faults]]\nwhen = { time = { start_s = 0.1, duration_s = 0.05 } }\nfault = \"read_failure\"\n",
     )
     .unwrap();
-    std::env::set_var(hw_sim::DEVICE_ENV, &device_toml);
+    std::env::set_var(hw_sim_ffi::DEVICE_ENV, &device_toml);
     let dev = VendorDevice::load(&lib, &VendorSymbols::default(), RegisterMap::default()).unwrap();
-    std::env::remove_var(hw_sim::DEVICE_ENV);
+    std::env::remove_var(hw_sim_ffi::DEVICE_ENV);
     let servo = run(dev, 400);
     let samples: Vec<_> = servo.publisher().estimates().copied().collect();
     let failed = samples

@@ -7,9 +7,9 @@
 //! 32-bit counter and five (count, 50-bit stamp) registers each, skip and delay storage modes,
 //! the freeze register that latches everything at once, DAC outputs and ADC inputs, and faults
 //! injected on a [`FaultSchedule`]. [`register_map`] lists the addresses. A [`Simulator`] wires
-//! it to a [`Plant`] under a [`Clock`]; the C ABI (`tdOpen`, `tdPutWord`, `tdGetLong`, ...,
-//! see [`td_status`]) exposes a simulator on the monotonic clock from the `cdylib`, in place of
-//! the vendor library.
+//! it to a [`Plant`] under a [`Clock`]; the C ABI (`tdOpen`, `tdPutWord`, `tdGetLong`, ...)
+//! exposes a simulator on the monotonic clock from `libhw_sim.so`, in place of the vendor
+//! library: that is the package `hw-sim-ffi` (`hw-sim/ffi`).
 //!
 //! ```
 //! use hw_sim::{register_map as reg, DeviceConfig, MicroGiant, ScriptedPlant, Simulator,
@@ -96,7 +96,6 @@
 
 mod clock;
 mod device;
-mod ffi;
 mod plant;
 pub mod register_map;
 mod scenario;
@@ -109,7 +108,6 @@ pub use device::{
     MicroGiant, ScheduledFault, ScriptError, ScriptedPlant, StoredTransition, TapOverflow,
     TriggerMode,
 };
-pub use ffi::{td_status, DEVICE_ENV, SCENARIO_ENV};
 pub use plant::{Edge, Plant};
 pub use scenario::{record, DeviceSettings, RecordError, RecordSummary, Scenario, ScenarioError};
 pub use simulator::Simulator;

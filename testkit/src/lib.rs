@@ -8,6 +8,9 @@
 //! threads) never see each other's allocations: measure on the thread that runs the code
 //! under test, with [`measure`] or two [`Tally::current`] snapshots.
 //!
+//! [`beside_test_binary`]: a library a dependency builds (`libhw_sim.so`), found where cargo
+//! puts it for the tests.
+//!
 //! ## Example
 //! ```
 //! #[global_allocator]
@@ -27,6 +30,10 @@
 
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![warn(clippy::undocumented_unsafe_blocks)]
+
+mod artefacts;
+
+pub use artefacts::beside_test_binary;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -306,15 +306,9 @@ fn sysusers_and_tmpfiles_create_the_user_and_the_directories_the_unit_uses() {
     }
 }
 
-/// hw-sim's cdylib, built with the tests (cargo builds a dependency's cdylib beside them).
+/// hw-sim-ffi's `libhw_sim.so`, built with the tests (a dev-dependency).
 fn hw_sim_library() -> std::path::PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    [deps, deps.parent().unwrap()]
-        .iter()
-        .map(|d| d.join("libhw_sim.so"))
-        .find(|p| p.exists())
-        .expect("libhw_sim.so beside the test binary")
+    testkit::beside_test_binary("libhw_sim.so")
 }
 
 /// A vendor-backend daemon on hw-sim's library whose `tdOpen` fails loudly ("hw-sim
@@ -326,8 +320,8 @@ fn vendor_daemon(dir: &Path, prefix: &str) -> Output {
         .arg(hw_sim_library())
         .arg("--ipc-root")
         .arg(dir.join("iox"))
-        .env(hw_sim::DEVICE_ENV, dir.join("no-such-device.toml"))
-        .env_remove(hw_sim::SCENARIO_ENV)
+        .env(hw_sim_ffi::DEVICE_ENV, dir.join("no-such-device.toml"))
+        .env_remove(hw_sim_ffi::SCENARIO_ENV)
         .env_remove("NOTIFY_SOCKET")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

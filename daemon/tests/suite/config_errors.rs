@@ -167,15 +167,9 @@ fn walk(table: &toml::Table, f: &mut dyn FnMut(&str)) {
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
 
-/// hw-sim's cdylib, built with the tests (cargo builds a dependency's cdylib beside them).
+/// hw-sim-ffi's `libhw_sim.so`, built with the tests (a dev-dependency).
 fn hw_sim_library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    [deps, deps.parent().unwrap()]
-        .iter()
-        .map(|d| d.join("libhw_sim.so"))
-        .find(|p| p.exists())
-        .expect("libhw_sim.so beside the test binary")
+    testkit::beside_test_binary("libhw_sim.so")
 }
 
 /// A configuration that runs 20 virtual cycles under its own services, plus `extra`.

@@ -17,33 +17,37 @@
 //!
 //! Every call returns a status (see [`td_status`]): `0` is success, negative values are
 //! errors; on error the output is not written. Registers are those of
-//! [`crate::register_map`]. The device's true time is `CLOCK_MONOTONIC` since `tdOpen`:
+//! [`sim::register_map`]. The device's true time is `CLOCK_MONOTONIC` since `tdOpen`:
 //! each call first advances the simulated world to "now". No call panics across the boundary:
 //! an internal panic becomes [`td_status::TD_ERR_INTERNAL`].
 //!
 //! Configuration, read by `tdOpen`:
-//! - `HW_SIM_SCENARIO`: path of a [`Scenario`](crate::Scenario) TOML: its plant and encoders
+//! - `HW_SIM_SCENARIO`: path of a [`Scenario`](sim::Scenario) TOML: its plant and encoders
 //!   become the simulated world, its `[device]` the device settings. The scenario's
 //!   `[command]`, `servo_hz` and `duration` are not used: the host drives the DAC and the
 //!   world runs until `tdClose`. Without it the plant turns channel 1 at a constant 700
 //!   counts/s and channel 2 at 35 000 counts/s (a 100-line and a 5000-line encoder on one
 //!   shaft, as in the thesis) and ignores the DAC.
-//! - `HW_SIM_DEVICE`: path of a TOML file holding a whole [`DeviceConfig`](crate::DeviceConfig)
+//! - `HW_SIM_DEVICE`: path of a TOML file holding a whole [`DeviceConfig`](sim::DeviceConfig)
 //!   (clock, drift, start tick, channel modes, fault schedule); it replaces the scenario's
 //!   `[device]`. Default settings when neither gives them.
 //!
 //! Configuration errors are also reported on standard error, naming the variable and file.
+//!
+//! The simulator itself is the `hw-sim` library ([`sim`]); this crate is only its C face,
+//! built as `libhw_sim.so` (`cargo build -p hw-sim-ffi`).
+
+#![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 use std::ffi::c_int;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use crate::clock::MonotonicClock;
-use crate::device::{DeviceConfig, DeviceError, MicroGiant, ScriptedPlant};
-use crate::plant::Plant;
-use crate::scenario::Scenario;
-use crate::simulator::Simulator;
+use sim::{
+    DeviceConfig, DeviceError, MicroGiant, MonotonicClock, Plant, Scenario, ScriptedPlant,
+    Simulator,
+};
 
 /// Status codes returned by the C ABI (the `microgiant` crate's).
 pub use microgiant::td_status;

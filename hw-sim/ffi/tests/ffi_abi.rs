@@ -18,21 +18,9 @@ type PutWord = unsafe extern "C" fn(u16, u16) -> c_int;
 type GetWord = unsafe extern "C" fn(u16, *mut u16) -> c_int;
 type GetLong = unsafe extern "C" fn(u16, *mut u32) -> c_int;
 
-/// `target/<profile>/libhw_sim.so` (or its copy in `deps/`, where this test runs from):
-/// cargo builds the package's cdylib along with the rlib for integration tests.
+/// `libhw_sim.so`, which cargo builds with this package's integration tests.
 fn cdylib_path() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    let name = format!(
-        "{}hw_sim{}",
-        std::env::consts::DLL_PREFIX,
-        std::env::consts::DLL_SUFFIX
-    );
-    let candidates = [deps.parent().unwrap().join(&name), deps.join(&name)];
-    let found = candidates.iter().find(|p| p.exists());
-    found
-        .unwrap_or_else(|| panic!("cdylib not built: looked for {candidates:?}"))
-        .clone()
+    testkit::beside_test_binary("libhw_sim.so")
 }
 
 struct Td<'l> {
@@ -46,7 +34,7 @@ struct Td<'l> {
 
 impl<'l> Td<'l> {
     fn load(lib: &'l Library) -> Self {
-        // SAFETY: the symbols have these signatures (see hw_sim's ffi module docs).
+        // SAFETY: the symbols have these signatures (see the crate docs of hw-sim-ffi).
         unsafe {
             Td {
                 open: lib.get("tdOpen").unwrap(),
@@ -60,22 +48,22 @@ impl<'l> Td<'l> {
     }
 
     fn open(&self) -> c_int {
-        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/ffi/src/lib.rs); the
         // library outlives `Td`.
         unsafe { (self.open)() }
     }
     fn close(&self) -> c_int {
-        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/ffi/src/lib.rs); the
         // library outlives `Td`.
         unsafe { (self.close)() }
     }
     fn put(&self, addr: u16, value: u16) -> c_int {
-        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/ffi/src/lib.rs); the
         // library outlives `Td`.
         unsafe { (self.put_word)(addr, value) }
     }
     fn set_bits(&self, addr: u16, mask: u16) -> c_int {
-        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/src/ffi.rs); the
+        // SAFETY: a symbol of libhw_sim.so with the C ABI's signature (hw-sim/ffi/src/lib.rs); the
         // library outlives `Td`.
         unsafe { (self.set_bits_word)(addr, mask) }
     }
