@@ -59,7 +59,7 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("demo");
     let mut child = Command::new(crate::harness::stampd())
-        .args(["demo", "--seconds", "2", "--out"])
+        .args(["demo", "--duration", "2", "--out"])
         .arg(&out_dir)
         .env_remove("NOTIFY_SOCKET")
         .stdout(Stdio::piped())

@@ -1,5 +1,6 @@
 //! What a person reads: the daemon's log has no colour codes when it does not go to a
-//! terminal (journald, a pipe, a file), and stampctl takes `--ipc-root` like stampd.
+//! terminal (journald, a pipe, a file), stampctl takes `--ipc-root` like stampd, and every
+//! binary spells one option one way (the old spellings still work, unlisted).
 
 use std::process::{Command, Stdio};
 use std::time::Duration;
@@ -76,4 +77,74 @@ fn a_client_without_permission_is_told_so() {
         stderr.contains("permission denied") && !stderr.contains("InternalError"),
         "{stderr}"
     );
+}
+
+/// The `--help` of `bin args`: it must succeed and have no colour codes in a pipe.
+fn help(bin: &std::path::Path, args: &[&str]) -> String {
+    let mut cmd = Command::new(bin);
+    cmd.args(args).arg("--help");
+    let out = run(cmd, Duration::from_secs(60));
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{} {args:?} --help failed: {text}",
+        bin.display()
+    );
+    assert!(!text.contains('\x1b'), "colour codes in a pipe: {text:?}");
+    text
+}
+
+/// One option name for one thing across stampd, stampctl and stamp-lab (hw-sim's
+/// `record -o` is checked in its own suite): every output location is `-o, --out`, every
+/// daemon connection takes `--prefix` with `--ipc-root`, durations are `--duration`, and
+/// the old spellings (`--root`, `--seconds`, `--snapshot`, `--max-rate-hz`) still parse but
+/// are not listed.
+#[test]
+fn every_binary_spells_one_option_one_way() {
+    let (stampd, stampctl) = (stampd(), crate::harness::stampctl());
+    let lab = crate::stampctl_log::stamp_lab();
+    let mut commands: Vec<(&std::path::Path, Vec<&str>)> =
+        vec![(&stampd, vec![]), (&stampd, vec!["demo"])];
+    for sub in ["pid", "log", "latency", "status", "scope"] {
+        commands.push((&stampctl, vec![sub]));
+    }
+    for sub in [
+        "compare",
+        "diagnose",
+        "add",
+        "replay",
+        "estimators",
+        "steps",
+        "calibrate-analog",
+        "diagnose-plant",
+        "add-plant",
+    ] {
+        commands.push((&lab, vec![sub]));
+    }
+    for (bin, args) in &commands {
+        let text = help(bin, args);
+        let what = format!("{} {args:?}", bin.display());
+        for line in text.lines().filter(|l| l.contains("--out ")) {
+            assert!(line.contains("-o, --out"), "{what}: {line}");
+        }
+        for old in [
+            "--root ",
+            "--seconds",
+            "--snapshot",
+            "--max-rate-hz",
+            "--count ",
+        ] {
+            assert!(!text.contains(old), "{what} lists {old}: {text}");
+        }
+        if text.contains("--prefix") {
+            assert!(text.contains("--ipc-root <DIR>"), "{what}: {text}");
+        }
+    }
+    // The old spellings parse (an unknown option would fail before --help).
+    help(&stampd, &["demo", "--seconds", "1"]);
+    help(
+        &stampctl,
+        &["scope", "--snapshot", "x", "--max-rate-hz", "1000"],
+    );
+    help(&stampctl, &["status", "--root", "/tmp"]);
 }

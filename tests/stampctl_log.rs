@@ -148,7 +148,7 @@ fn the_logger_needs_a_daemon() {
 const SCHEDULING_SLACK: Duration = Duration::from_millis(300);
 
 /// `stamp-lab`, built once per test process like the harness builds the daemon.
-fn stamp_lab() -> std::path::PathBuf {
+pub(crate) fn stamp_lab() -> std::path::PathBuf {
     static BUILT: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
     BUILT
         .get_or_init(|| {

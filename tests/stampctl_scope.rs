@@ -39,6 +39,11 @@ impl Tmux {
         String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p"]).stdout).into_owned()
     }
 
+    /// The screen with its attributes as escape sequences (colours included).
+    fn screen_escaped(&self) -> String {
+        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-e"]).stdout).into_owned()
+    }
+
     fn keys(&self, keys: &str) {
         assert!(self.cmd(&["send-keys", keys]).status.success());
     }
@@ -92,7 +97,7 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let _d = Daemon::start(&sb, &config);
     let snapshot = sb.path("snap");
     let command = format!(
-        "{} scope --prefix {} --ipc-root {} --snapshot {} --window 1",
+        "{} scope --prefix {} --ipc-root {} --out {} --window 1",
         stampctl().display(),
         sb.prefix,
         sb.root().display(),
@@ -114,6 +119,12 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let facts = plot_style::PngFacts::read(&png).unwrap();
     assert!(facts.is_plot(1200, 1100), "{facts:?}");
     let rec = recording::Recording::read(&sb.path("snap.1")).unwrap();
+    // The daemon's rate, from the estimates' spacing (not a constant).
+    assert!(
+        (rec.meta.servo_hz - 500.0).abs() < 5.0,
+        "{}",
+        rec.meta.servo_hz
+    );
     assert!(rec.cycles.len() >= 20, "{} cycles", rec.cycles.len());
     // The units as every writer notes them (recorder::note_units).
     let units = recorder::noted_units(&rec.meta.source).expect("units noted");
@@ -187,5 +198,70 @@ fn status_watch_refreshes_one_screen_in_human_units() {
     while tmux.alive() {
         assert!(Instant::now() < deadline, "Ctrl-C did not end it");
         std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// Whether `screen` (captured with its escape sequences) sets a foreground colour.
+fn has_colour(screen: &str) -> bool {
+    screen.split("\x1b[").skip(1).any(|seq| {
+        let params = seq.split('m').next().unwrap_or("");
+        params
+            .split(';')
+            .any(|p| matches!(p.parse::<u32>(), Ok(30..=38 | 90..=97)))
+    })
+}
+
+/// Colours only on a terminal, and not with NO_COLOR (no-color.org): the scope's traces
+/// and the daemon's log, each run in tmux with and without it.
+#[test]
+fn the_scope_and_the_daemon_log_colour_a_terminal_unless_no_color() {
+    let sb = Sandbox::new("no-color");
+    let config = sb.config("stampd.toml", "[device]\nbackend = \"sim\"\n");
+    let _d = Daemon::start(&sb, &config);
+    for no_color in [false, true] {
+        let env = if no_color { "NO_COLOR=1 " } else { "" };
+        let scope = format!(
+            "{env}{} scope --prefix {} --ipc-root {} --out {} --window 1",
+            stampctl().display(),
+            sb.prefix,
+            sb.root().display(),
+            sb.path("snap").display()
+        );
+        let tmux = Tmux::start(
+            format!("stampd-nocolor-{}-{no_color}", std::process::id()),
+            &scope,
+        );
+        tmux.wait_for("traces", |s| s.contains("velocity (") && s.contains("now "));
+        let screen = tmux.screen_escaped();
+        assert_eq!(
+            has_colour(&screen),
+            !no_color,
+            "NO_COLOR {no_color}:\n{screen:?}"
+        );
+        tmux.keys("q");
+        drop(tmux);
+
+        // A second daemon on its own prefix, in the terminal, stopping after 20 cycles.
+        let log_config = sb.config(
+            "log.toml",
+            "[device]\nbackend = \"virtual\"\n[loop]\nmax_cycles = 20\n",
+        );
+        let daemon = format!(
+            "{env}{} -c {} --no-rt --prefix {}-log-{no_color}; sleep 30",
+            crate::harness::stampd().display(),
+            log_config.display(),
+            sb.prefix
+        );
+        let tmux = Tmux::start(
+            format!("stampd-nocolor-log-{}-{no_color}", std::process::id()),
+            &daemon,
+        );
+        let screen = tmux.wait_for("the daemon's log", |s| s.contains("INFO"));
+        let escaped = tmux.screen_escaped();
+        assert_eq!(
+            has_colour(&escaped),
+            !no_color,
+            "NO_COLOR {no_color}:\n{screen}\n{escaped:?}"
+        );
     }
 }

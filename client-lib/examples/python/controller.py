@@ -1,6 +1,6 @@
 """A position PID controller in Python over stampd's services.
 
-    python3 controller.py [--prefix stampd/sim0] [--root DIR] [--step 100] [--cycles 1500]
+    python3 controller.py [--prefix stampd/sim0] [--ipc-root DIR] [--step 100] [--cycles 1500]
 
 Answers each estimate with a command tagged with its cycle, steps the set point by STEP
 counts from where the motor is, and prints the mean and largest error of the last quarter:
@@ -45,7 +45,7 @@ def send(publisher, sequence, cycle, volts, flags):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--prefix", default=stampd.DEFAULT_PREFIX, help="the daemon's service prefix")
-    parser.add_argument("--root", help="the daemon's iceoryx2 root ([ipc] root)")
+    parser.add_argument("--ipc-root", "--root", dest="root", help="the daemon's iceoryx2 root ([ipc] root)")
     parser.add_argument("--step", type=float, default=100.0, help="step, counts")
     parser.add_argument("--cycles", type=int, default=1500, help="estimates to answer")
     args = parser.parse_args()

@@ -1,6 +1,6 @@
 """Print stampd's estimates as they come, and count the ones this client missed.
 
-    python3 subscriber.py [--prefix stampd/sim0] [--root DIR] [--count N]
+    python3 subscriber.py [--prefix stampd/sim0] [--ipc-root DIR] [--cycles N]
 
 Blocks on the daemon's estimate event (no polling), reads every estimate in order and
 checks ``sequence`` has no gaps. The last line is a summary: ``received=N gaps=G``.
@@ -17,8 +17,8 @@ import stampd
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--prefix", default=stampd.DEFAULT_PREFIX, help="the daemon's service prefix")
-    parser.add_argument("--root", help="the daemon's iceoryx2 root ([ipc] root)")
-    parser.add_argument("--count", type=int, default=1000, help="estimates to receive")
+    parser.add_argument("--ipc-root", "--root", dest="root", help="the daemon's iceoryx2 root ([ipc] root)")
+    parser.add_argument("--cycles", "--count", dest="count", type=int, default=1000, help="estimates to receive")
     parser.add_argument("--every", type=int, default=100, help="print every N-th estimate")
     args = parser.parse_args()
 

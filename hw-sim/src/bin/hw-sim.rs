@@ -41,7 +41,7 @@ enum Cmd {
         #[command(flatten)]
         scenario: ScenarioArgs,
         /// Recording directory to create (must not hold a recording yet).
-        #[arg(long)]
+        #[arg(short = 'o', long, value_name = "DIR")]
         out: PathBuf,
     },
     /// Print the scenario with defaults filled in and overrides applied.

@@ -36,6 +36,25 @@ lines = 100
 mount = "motor"
 "#;
 
+/// `record` takes `-o` for `--out`, as every other binary of the workspace does.
+#[test]
+fn record_takes_the_workspace_output_option() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = write(tmp.path(), "good.toml", GOOD);
+    let out = tmp.path().join("rec");
+    let o = hw_sim(&[
+        "record",
+        "--scenario",
+        s.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(recording::Recording::read(&out).is_ok());
+    let help = hw_sim(&["record", "--help"]);
+    assert!(String::from_utf8_lossy(&help.stdout).contains("-o, --out <DIR>"));
+}
+
 #[test]
 fn record_writes_a_readable_recording_with_the_overrides_applied() {
     let tmp = tempfile::tempdir().unwrap();

@@ -297,3 +297,183 @@ fn hidden_coulomb_friction_in_hw_sim_is_found() {
     eprintln!("smoothed position error rms {before:.6} -> {after:.6}");
     assert!(after < before, "{before} -> {after}");
 }
+
+/// lab/ANALOG.md, as a user reads it.
+fn analog_md() -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("ANALOG.md");
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// The lines of the first fenced block of `kind` (```sh, ```text) in `doc`.
+fn block<'a>(doc: &'a str, kind: &str) -> Vec<&'a str> {
+    let start = doc.find(&format!("```{kind}\n")).unwrap() + kind.len() + 4;
+    let len = doc[start..].find("```").unwrap();
+    doc[start..start + len].lines().collect()
+}
+
+/// The numbers in `line`, each with the size of its last printed digit.
+fn figures(line: &str) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut rest = line;
+    while let Some(k) = rest.find(|c: char| c.is_ascii_digit()) {
+        let tail = &rest[k..];
+        let len = tail
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+            .unwrap_or(tail.len());
+        let text = tail[..len].trim_end_matches(['.', '-', 'e']);
+        let negative = rest[..k].ends_with('-') || rest[..k].ends_with('−');
+        if let Ok(v) = text.parse::<f64>() {
+            let (mantissa, exp) = text.split_once('e').unwrap_or((text, "0"));
+            let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+            let unit = 10f64.powi(exp.parse::<i32>().unwrap_or(0) - decimals);
+            out.push((if negative { -v } else { v }, unit));
+        }
+        rest = &tail[text.len().max(1)..];
+    }
+    out
+}
+
+/// `line` with its numbers blanked: the shape a run's line must have to be the same line.
+fn shape(line: &str) -> String {
+    let mut s = String::new();
+    let mut in_number = false;
+    for c in line.chars() {
+        let digit = c.is_ascii_digit() || (in_number && (c == '.' || c == 'e'));
+        if digit && !in_number {
+            s.push('#');
+        } else if !digit {
+            s.push(c);
+        }
+        in_number = digit;
+    }
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Whether `run` agrees with the document's `quoted` to its last printed digit (one unit,
+/// for rounding) or 2 %.
+fn agrees(quoted: (f64, f64), run: f64) -> bool {
+    (quoted.0 - run).abs() <= (1.01 * quoted.1).max(0.02 * quoted.0.abs())
+}
+
+/// The pair "A → B" that follows `after` in `prose` at or beyond `*from` (which moves past
+/// it), each figure with its last digit's size.
+fn quoted_pair(prose: &str, from: &mut usize, after: &str) -> [(f64, f64); 2] {
+    let k = prose[*from..]
+        .find(after)
+        .unwrap_or_else(|| panic!("ANALOG.md lost `{after}`"))
+        + *from
+        + after.len();
+    *from = k;
+    let end = prose[k..]
+        .char_indices()
+        .nth(60)
+        .map_or(prose.len(), |(e, _)| k + e);
+    let f = figures(&prose[k..end]);
+    assert!(f.len() >= 2, "no `A → B` after `{after}`");
+    [f[0], f[1]]
+}
+
+/// lab/ANALOG.md's walkthrough, run as written (its `/tmp/aseed` in a temporary directory):
+/// every line of output it quotes must come out with the same figures, and the `--json`
+/// figures its prose quotes must too. The document cannot go stale unnoticed.
+#[test]
+fn the_analog_walkthrough_prints_what_analog_md_quotes() {
+    let doc = analog_md();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("aseed");
+    let rec_arg = rec.display().to_string();
+    let mut output = String::new();
+    for line in block(&doc, "sh") {
+        let command = line
+            .split('#')
+            .next()
+            .unwrap()
+            .replace("/tmp/aseed", &rec_arg);
+        let words: Vec<&str> = command.split_whitespace().collect();
+        match words.first() {
+            Some(&"hw-sim") => {
+                let arg = |name: &str| {
+                    words
+                        .windows(2)
+                        .filter(|w| w[0] == name)
+                        .map(|w| w[1].to_string())
+                        .collect::<Vec<_>>()
+                };
+                let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("..")
+                    .join(&arg("--scenario")[0]);
+                let text = std::fs::read_to_string(&scenario).unwrap();
+                let s = hw_sim::Scenario::parse(&text, "analog-seed", &arg("--set")).unwrap();
+                hw_sim::record(&s, Path::new(&arg("--out")[0]), &mut |_, _| {}).unwrap();
+            }
+            Some(&"stamp-lab") => {
+                let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+                    .args(&words[1..])
+                    .current_dir(dir.path())
+                    .output()
+                    .unwrap();
+                assert!(
+                    out.status.success(),
+                    "{command}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                output += &String::from_utf8_lossy(&out.stdout);
+            }
+            other => panic!("ANALOG.md runs {other:?}: teach this test"),
+        }
+    }
+    let lines: Vec<&str> = output.lines().collect();
+    let mut next = 0;
+    for quoted in block(&doc, "text") {
+        // The recorder's own line, and the elided rows of a ranking.
+        if quoted.starts_with("/tmp/aseed:") || quoted.trim() == "…" {
+            continue;
+        }
+        let at = lines[next..]
+            .iter()
+            .position(|l| shape(l) == shape(quoted))
+            .unwrap_or_else(|| {
+                panic!("ANALOG.md quotes\n{quoted}\nwhich the run no longer prints:\n{output}")
+            });
+        let run = lines[next + at];
+        for (q, r) in figures(quoted).into_iter().zip(figures(run)) {
+            assert!(
+                agrees(q, r.0),
+                "ANALOG.md quotes\n{quoted}\nthe run prints\n{run}"
+            );
+        }
+        next += at + 1;
+    }
+
+    // The prose's figures, from `calibrate-analog --json` without and with the fitted plant.
+    let json = |plant: &[&str]| -> serde_json::Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+            .args(["calibrate-analog", &rec_arg, "-o", "t.toml", "--json"])
+            .args(plant)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let (before, after) = (json(&[]), json(&["--plant", "plant.toml"]));
+    let prose = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut from = 0;
+    for (after_text, key) in [
+        ("(0.0002 → 0.0001 line; `--json`: ", "/truth/table_error"),
+        ("`truth.smoothed_error` rms ", "/truth/smoothed_error/rms"),
+        ("line, max ", "/truth/smoothed_error/max"),
+        ("hardly moves (rms ", "/truth/corrected_error/rms"),
+    ] {
+        let [a, b] = quoted_pair(&prose, &mut from, after_text);
+        let (ra, rb) = (
+            before.pointer(key).unwrap().as_f64().unwrap(),
+            after.pointer(key).unwrap().as_f64().unwrap(),
+        );
+        assert!(
+            agrees(a, ra) && agrees(b, rb),
+            "ANALOG.md quotes {key} {} → {}; the run gives {ra} → {rb}",
+            a.0,
+            b.0
+        );
+    }
+}

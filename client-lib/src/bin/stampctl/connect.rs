@@ -15,7 +15,7 @@ pub struct Connect {
     pub prefix: String,
     /// The daemon's iceoryx2 root path (its `ipc.root`; default: iceoryx2's). The same
     /// option as `stampd --ipc-root`; `--root` is its old name.
-    #[arg(long = "ipc-root", visible_alias = "root", value_name = "DIR")]
+    #[arg(long = "ipc-root", alias = "root", value_name = "DIR")]
     pub root: Option<PathBuf>,
     /// How long to wait for the daemon to appear, seconds.
     #[arg(long, default_value_t = 5.0, value_name = "S")]

@@ -37,7 +37,7 @@ pub struct LatencyArgs {
     #[arg(long)]
     duration: Option<f64>,
     /// Where to write latency.csv, latency_summary.csv and latency.png.
-    #[arg(long, default_value = ".")]
+    #[arg(short = 'o', long, value_name = "DIR", default_value = ".")]
     out: PathBuf,
     /// Do not take the command service (no round trip; for a daemon with a controller).
     #[arg(long)]

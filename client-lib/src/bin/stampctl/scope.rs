@@ -29,7 +29,7 @@ pub struct ScopeArgs {
     #[command(flatten)]
     connect: Connect,
     /// Time base: the span shown, s (`+`/`-` double and halve it).
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, value_name = "S", default_value_t = 2.0)]
     window: f64,
     /// Trigger when the position rises through this level (the daemon's units).
     #[arg(long, allow_hyphen_values = true, conflicts_with = "trigger_flag")]
@@ -41,14 +41,27 @@ pub struct ScopeArgs {
     /// revolution; the simulator's 400 / 20000), for the error against the reference.
     #[arg(long, default_value_t = 0.02)]
     reference_ratio: f64,
-    /// Where `s` writes its snapshot (a recording directory and a PNG beside it).
-    #[arg(long, default_value = "scope-snapshot")]
+    /// Where `s` writes its snapshot: `OUT.N/` (a recording) and `OUT.N.png`, N the first
+    /// free number (`--snapshot` is the old spelling).
+    #[arg(
+        short = 'o',
+        long = "out",
+        alias = "snapshot",
+        value_name = "PATH",
+        default_value = "scope-snapshot"
+    )]
     snapshot: PathBuf,
     /// The device stamp clock, Hz.
-    #[arg(long, default_value_t = 20e6)]
+    #[arg(long, value_name = "HZ", default_value_t = 20e6)]
     clock_hz: f64,
-    /// The daemon's servo rate, Hz, to size the memory (the longest window at it).
-    #[arg(long, default_value_t = 20000.0)]
+    /// The daemon's servo rate, Hz, or a higher one: sizes the memory for the longest time
+    /// base (`--max-rate-hz` is the old spelling).
+    #[arg(
+        long = "rate",
+        alias = "max-rate-hz",
+        value_name = "HZ",
+        default_value_t = 20000.0
+    )]
     max_rate_hz: f64,
 }
 

@@ -61,10 +61,21 @@ pub fn draw(f: &mut Frame<'_>, traces: &Traces, units: &Units, status: &str) {
     );
 }
 
+/// Whether to colour the traces: not when NO_COLOR is set (no-color.org; the scope only
+/// ever draws on a terminal).
+fn colour() -> bool {
+    std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
+}
+
 fn trace_titles(units: &Units) -> [String; 4] {
     let u = units.name();
+    let error = if colour() {
+        "error against the reference in red"
+    } else {
+        "error against the reference dotted"
+    };
     [
-        format!("{} ({u}; error against the reference in red)", TRACES[0]),
+        format!("{} ({u}; {error})", TRACES[0]),
         format!("{} ({u}/s)", TRACES[1]),
         format!("{} (V)", TRACES[2]),
         format!("{} (µs)", TRACES[3]),
@@ -80,17 +91,27 @@ fn chart<'a>(
     latest: Option<f64>,
 ) -> Chart<'a> {
     let (lo, hi) = y_range(data.iter().chain(extra).map(|p| p.1));
+    // Without colour the error is told apart by its marker.
+    let (trace, error, error_marker) = if colour() {
+        (
+            Style::default().fg(Color::Cyan),
+            Style::default().fg(Color::Red),
+            Marker::Braille,
+        )
+    } else {
+        (Style::default(), Style::default(), Marker::Dot)
+    };
     let mut sets = vec![Dataset::default()
         .marker(Marker::Braille)
         .graph_type(GraphType::Line)
-        .style(Style::default().fg(Color::Cyan))
+        .style(trace)
         .data(data)];
     if !extra.is_empty() {
         sets.push(
             Dataset::default()
-                .marker(Marker::Braille)
+                .marker(error_marker)
                 .graph_type(GraphType::Line)
-                .style(Style::default().fg(Color::Red))
+                .style(error)
                 .data(extra),
         );
     }

@@ -20,15 +20,20 @@ use crate::demo_score::{self, Window};
 /// Arguments of `stampd demo`.
 #[derive(Debug, clap::Args)]
 pub struct DemoArgs {
-    /// How long each of the two phases runs, seconds.
-    #[arg(long, default_value_t = 3.0)]
+    /// How long each of the two phases runs, seconds (`--seconds` is the old spelling).
+    #[arg(
+        long = "duration",
+        alias = "seconds",
+        value_name = "S",
+        default_value_t = 3.0
+    )]
     pub seconds: f64,
     /// Directory for the recordings, the plot and the clients' output (default: a new one
     /// under the system's temporary directory). Must not exist yet.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short = 'o', long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Servo rate, Hz.
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
     pub rate: f64,
 }
 
@@ -381,7 +386,7 @@ fn run_phases(
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if !(args.seconds.is_finite() && args.seconds >= 1.0 && args.seconds <= 3600.0) {
         bail!(
-            "--seconds: {} is not a phase length in [1, 3600] s",
+            "--duration: {} is not a phase length in [1, 3600] s",
             args.seconds
         );
     }
