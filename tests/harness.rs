@@ -346,7 +346,7 @@ pub fn wait_output(mut child: Child, timeout: Duration) -> Output {
 
 /// Publishes `stats` (as a daemon does, every so often: a logger takes the servo rate from
 /// them) until a logger subscribed to both the raw snapshots and the estimates, at most 30 s.
-/// Estimates published before the estimate subscription would only count as `before_start`.
+/// Estimates published before the estimate subscription would be missing from the recording.
 pub fn wait_for_logger(daemon: &mut ipc::DaemonPorts, stats: &shm_schema::Stats) {
     let deadline = Instant::now() + Duration::from_secs(30);
     while daemon.raw_subscribers() == 0 || daemon.estimate_subscribers() == 0 {

@@ -85,14 +85,13 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
 fn with_the_analog_input_enabled_the_logger_writes_the_adc_codes_of_every_cycle() {
     let sb = Sandbox::new("log-analog");
     let (dir, j) = log(&sb, 1);
-    // The recording starts at the first cycle with its estimate (snapshots buffered before
-    // the logger's estimate subscription are reported, not recorded without one).
-    let before = j["before_start"].as_u64().unwrap();
-    assert_eq!(j["cycles"].as_u64().unwrap() + before, CYCLES, "{j}");
+    // Every cycle published, from the first, with its estimate (the logger subscribes to the
+    // estimates before the raw snapshots).
+    assert_eq!(j["cycles"].as_u64().unwrap(), CYCLES, "{j}");
     assert_eq!(j["unpaired"], 0, "{j}");
     let rec = Recording::read(&dir).unwrap();
     let first = rec.meta.source.extra["first_cycle"].as_integer().unwrap() as u64;
-    assert_eq!(first, FIRST + before);
+    assert_eq!(first, FIRST);
     let samples = read_analog(&dir).unwrap().expect("analog.csv is written");
     // Every cycle once, numbered and timed as in cycles.csv, with the codes of ADC inputs 1
     // and 2.
@@ -107,8 +106,7 @@ fn with_the_analog_input_enabled_the_logger_writes_the_adc_codes_of_every_cycle(
 fn with_the_analog_input_disabled_there_is_no_analog_file() {
     let sb = Sandbox::new("log-no-analog");
     let (dir, j) = log(&sb, 0);
-    let before = j["before_start"].as_u64().unwrap();
-    assert_eq!(j["cycles"].as_u64().unwrap() + before, CYCLES, "{j}");
+    assert_eq!(j["cycles"].as_u64().unwrap(), CYCLES, "{j}");
     assert!(Recording::read(&dir).is_ok());
     assert!(!Path::new(&dir).join("analog.csv").exists());
     assert_eq!(read_analog(&dir).unwrap(), None);

@@ -119,11 +119,8 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     assert_eq!(j["gaps"], 1, "{j}");
     assert_eq!(j["missing"], GAP.end - GAP.start, "{j}");
     assert!(stderr.contains("gap: 50 raw snapshots lost"), "{stderr}");
-    // The recording starts at the first cycle with its estimate: `b` snapshots buffered before
-    // the logger's estimate subscription are reported, not recorded.
-    let b = j["before_start"].as_u64().unwrap();
-    assert!(b < GAP.start, "{j}");
-    assert_eq!(j["snapshots"], CYCLES - (GAP.end - GAP.start) - b, "{j}");
+    // Every snapshot published but those of the gap, from the first.
+    assert_eq!(j["snapshots"], CYCLES - (GAP.end - GAP.start), "{j}");
     assert_eq!(j["refused_edges"], 0, "{j}");
     assert_eq!(j["refused_cycles"], 0, "{j}");
     // Lost transitions: after the gap (51 happened, five kept) and in the burst.
@@ -134,11 +131,11 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     // One directory: the cycle gap reported, every published cycle present.
     let dir = sb.path("rec");
     let rec = Recording::read(&dir).unwrap();
-    assert_eq!(rec.cycles.len() as u64, CYCLES - (GAP.end - GAP.start) - b);
+    assert_eq!(rec.cycles.len() as u64, CYCLES - (GAP.end - GAP.start));
     assert_eq!(rec.gaps.len(), 1);
     assert_eq!(
         (rec.gaps[0].first_missing, rec.gaps[0].missing),
-        (GAP.start - b, 50)
+        (GAP.start, 50)
     );
     let ch1: Vec<_> = rec.edges_of(1).collect();
     // Each transition once, with its own time stamp.
@@ -171,8 +168,8 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
         .filter(|c| c.flags.unwrap() & FLAG_LOST_STAMPS != 0)
         .map(|c| c.cycle)
         .collect();
-    assert_eq!(marked, [GAP.end - b, BURST - b]);
-    let lost: Vec<Option<u64>> = [GAP.end - b, BURST - b]
+    assert_eq!(marked, [GAP.end, BURST]);
+    let lost: Vec<Option<u64>> = [GAP.end, BURST]
         .iter()
         .map(|k| rec.cycles.iter().find(|c| c.cycle == *k).unwrap().lost)
         .collect();
@@ -180,6 +177,6 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     let unpaired = rec.cycles.iter().filter(|c| c.x_est.is_none()).count() as u64;
     assert_eq!(j["unpaired"], unpaired, "{j}");
     // Every transition after the first freeze, except those lost in the gap and the burst.
-    let expected = (GAP.start - 1 - b) + (5 + BURST - 1 - GAP.end) + (5 + CYCLES - 1 - BURST);
+    let expected = (GAP.start - 1) + (5 + BURST - 1 - GAP.end) + (5 + CYCLES - 1 - BURST);
     assert_eq!(ch1.len() as u64, expected);
 }

@@ -180,15 +180,24 @@ impl Recorder {
     }
 
     fn flush_truth_if_due(&mut self) {
-        let Some(truth) = self.truth.as_mut() else {
-            return;
-        };
         if self.truth_flushed.elapsed() >= FLUSH_EVERY {
-            self.truth_flushed = Instant::now();
+            self.flush_truth();
+        }
+    }
+
+    fn flush_truth(&mut self) {
+        self.truth_flushed = Instant::now();
+        if let Some(truth) = self.truth.as_mut() {
             if truth.flush().is_err() {
                 self.truth_refused += 1;
             }
         }
+    }
+
+    /// Hands every complete row, and the truth, to the OS now (what the flush interval does).
+    pub fn flush(&mut self) {
+        self.rows.flush();
+        self.flush_truth();
     }
 
     /// What was written so far.

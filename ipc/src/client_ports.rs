@@ -50,6 +50,11 @@ impl ClientPorts {
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
+        // Estimates before raw snapshots: every raw snapshot a logger receives was published
+        // after its estimate subscription, so its estimate comes too (the same cycle's, when
+        // published just before, as the history sample): a recording has estimates from its
+        // first row.
+        let estimate = subscriber(&estimate_service, config, Service::Estimate, 1)?;
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = services::client_event(&node, config)?;
         let listener = event_service
@@ -83,7 +88,7 @@ impl ClientPorts {
                 Err(e) => return Err(e),
             };
         Ok(ClientPorts {
-            estimate: subscriber(&estimate_service, config, Service::Estimate, 1)?,
+            estimate,
             raw,
             stats: subscriber(&stats_service, config, Service::Stats, 1)?,
             listener,

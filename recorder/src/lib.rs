@@ -21,6 +21,9 @@
 //!   never fatal; rows reach the OS at least every [`FLUSH_EVERY`], which bounds what a
 //!   `kill -9` loses.
 //!
+//! `stampctl log` receives through [`LogReceiver`]: each raw snapshot paired with its
+//! estimate, the snapshots it lost told apart from the cycles the daemon skipped.
+//!
 //! Both writers note the daemon's `[units]` in `[source]`'s free keys ([`note_units`]); the
 //! rows stay in counts, and [`noted_units`] reads the scale back.
 //!
@@ -71,12 +74,16 @@
 
 mod counts;
 mod decoder;
+mod log_receiver;
+mod log_setup;
 mod recorder;
 mod time_line;
 mod units_keys;
 
 pub use counts::RecorderCounts;
 pub use decoder::{SnapshotDecoder, SnapshotEdges, MAX_EDGES};
+pub use log_receiver::{LogReceiver, Paired, Pass, Received, SampleSource, PAIRING};
+pub use log_setup::LogSetup;
 pub use recorder::{Recorded, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 pub use time_line::TimeLine;
 pub use units_keys::{

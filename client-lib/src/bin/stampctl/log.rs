@@ -11,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use crossbeam_channel::Sender;
+use recorder::{LogReceiver, Pass, SampleSource};
 use shm_schema::{EstimateSample, RawSnapshot};
 use stampd_client::{Client, ClientRole};
 
@@ -20,9 +21,6 @@ use crate::signals;
 
 /// Samples between the receiver and the writer (about 1.6 s at 10 kHz).
 const QUEUE: usize = 16_384;
-/// Estimates kept to pair with their raw snapshot (by cycle): as deep as the raw buffer, so an
-/// estimate that arrived is never overwritten before its snapshot is taken.
-const PAIRING: usize = 4096;
 
 /// `stampctl log` arguments.
 #[derive(Debug, clap::Args)]
@@ -55,23 +53,11 @@ pub struct LogArgs {
     json: bool,
 }
 
-/// What the receiver saw.
+/// What the receiver saw, and why the recording ended.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct Received {
-    /// Raw snapshots received.
-    pub snapshots: u64,
-    /// Gaps in the raw sequence.
-    pub gaps: u64,
-    /// Snapshots missing in those gaps.
-    pub missing: u64,
-    /// Raw snapshots without their estimate (written with empty estimate columns).
-    pub unpaired: u64,
-    /// Cycles the daemon published no snapshot for (its overruns skip cycles; a failed
-    /// device read has no snapshot): gaps in the cycle numbers the logger did not cause.
-    pub skipped_by_daemon: u64,
-    /// Snapshots from before the first cycle with an estimate, not recorded (the recording
-    /// starts where both are there).
-    pub before_start: u64,
+    /// The receiver's counts (the one logger receiver's, [`LogReceiver`]).
+    pub counts: recorder::Received,
     /// Why the recording ended.
     pub end: End,
 }
@@ -151,6 +137,23 @@ fn daemon_rate(client: &mut Client) -> anyhow::Result<f64> {
     }
 }
 
+/// The client as the logger's sample source.
+struct ClientSource<'a>(&'a mut Client);
+
+impl SampleSource for ClientSource<'_> {
+    type Error = stampd_client::ClientError;
+    fn receive_raw(&mut self) -> Result<Option<RawSnapshot>, Self::Error> {
+        self.0.receive_raw()
+    }
+    fn receive_estimate(&mut self) -> Result<Option<EstimateSample>, Self::Error> {
+        self.0.receive_estimate()
+    }
+}
+
+/// Snapshots handed on between checks for a stop (a logger that never catches up must still
+/// stop when told to).
+const PASS: u64 = 1024;
+
 /// The receive loop: everything pending, then a wait on the daemon's event.
 fn receive(
     client: &mut Client,
@@ -160,11 +163,11 @@ fn receive(
 ) -> anyhow::Result<Received> {
     let start = Instant::now();
     let mut got = Received::default();
-    let mut pairing: Vec<Option<EstimateSample>> = vec![None; PAIRING];
-    let mut last_seq: Option<u64> = None;
-    let mut last_cycle: Option<u64> = None;
+    let mut receiver = LogReceiver::new();
     let mut last_data = Instant::now();
+    let mut writer_gone = false;
     loop {
+        got.counts = receiver.received();
         if signals::stopping() {
             got.end = End::Signal;
             break;
@@ -173,89 +176,47 @@ fn receive(
             got.end = End::Duration;
             break;
         }
-        drain_estimates(client, &mut pairing)?;
-        let mut any = false;
-        while let Some(raw) = client.receive_raw()? {
-            any = true;
-            // A logger that never catches up must still stop when told to.
-            if got.snapshots % 1024 == 1023
-                && (signals::stopping() || duration.is_some_and(|d| start.elapsed() >= d))
-            {
-                break;
+        let pass = receiver.receive_pending(&mut ClientSource(client), PASS, |p| {
+            if p.lost_before > 0 {
+                eprintln!(
+                    "stampctl log: gap: {} raw snapshots lost after sequence {} (cycle {})",
+                    p.lost_before,
+                    p.raw.sequence - p.lost_before - 1,
+                    p.raw.cycle
+                );
             }
-            if let Some(prev_cycle) = last_cycle {
-                let skipped = raw.cycle.saturating_sub(prev_cycle + 1);
-                let lost_here = last_seq.map_or(0, |p| raw.sequence.saturating_sub(p + 1));
-                got.skipped_by_daemon += skipped.saturating_sub(lost_here);
-            }
-            last_cycle = Some(raw.cycle);
-            if let Some(prev) = last_seq {
-                if raw.sequence <= prev {
-                    got.end = End::DaemonRestarted;
-                    eprintln!("stampctl log: the daemon restarted (sequence {prev} -> {}); the recording ends here", raw.sequence);
-                    return Ok(got);
-                }
-                if raw.sequence != prev + 1 {
-                    note_gap(&mut got, prev, &raw);
-                }
-            }
-            last_seq = Some(raw.sequence);
-            got.snapshots += 1;
-            let slot = (raw.cycle as usize) % PAIRING;
-            if pairing[slot].is_none_or(|e| e.cycle != raw.cycle) {
-                // Its estimate may have come after the last drain.
-                drain_estimates(client, &mut pairing)?;
-            }
-            let estimate = pairing[slot].filter(|e| e.cycle == raw.cycle);
-            if got.snapshots == 1 && estimate.is_none() && newest_estimate(&pairing) > raw.cycle {
-                // Buffered while the logger started (the raw service keeps more than the
-                // estimate service): the recording starts at the first cycle that has both.
-                got.snapshots -= 1;
-                got.before_start += 1;
-                last_cycle = None;
+            let m = Message {
+                raw: p.raw,
+                estimate: p.estimate,
+            };
+            writer_gone |= tx.send(m).is_err();
+        })?;
+        if writer_gone {
+            anyhow::bail!("the writer thread stopped early");
+        }
+        match pass {
+            Pass::Full => {
+                last_data = Instant::now();
                 continue;
             }
-            if estimate.is_none() {
-                got.unpaired += 1;
+            Pass::DaemonRestarted { previous, sequence } => {
+                got.counts = receiver.received();
+                got.end = End::DaemonRestarted;
+                eprintln!("stampctl log: the daemon restarted (sequence {previous} -> {sequence}); the recording ends here");
+                return Ok(got);
             }
-            if tx.send(Message { raw, estimate }).is_err() {
-                anyhow::bail!("the writer thread stopped early");
+            Pass::Drained { received } if received > 0 => last_data = Instant::now(),
+            Pass::Drained { .. } => {
+                if last_data.elapsed() >= gone_after && !client.check_daemon() {
+                    got.end = End::DaemonGone;
+                    eprintln!("stampctl log: the daemon is gone; the recording ends here");
+                    break;
+                }
             }
-        }
-        if any {
-            last_data = Instant::now();
-        } else if last_data.elapsed() >= gone_after && !client.check_daemon() {
-            got.end = End::DaemonGone;
-            eprintln!("stampctl log: the daemon is gone; the recording ends here");
-            break;
         }
         // An interrupted wait (a signal) is checked at the top of the loop.
         let _ = client.wait_event(Duration::from_millis(20));
     }
+    got.counts = receiver.received();
     Ok(got)
-}
-
-fn drain_estimates(
-    client: &mut Client,
-    pairing: &mut [Option<EstimateSample>],
-) -> anyhow::Result<()> {
-    while let Some(e) = client.receive_estimate()? {
-        pairing[(e.cycle as usize) % PAIRING] = Some(e);
-    }
-    Ok(())
-}
-
-/// The newest cycle with an estimate waiting to be paired (0 without one).
-fn newest_estimate(pairing: &[Option<EstimateSample>]) -> u64 {
-    pairing.iter().flatten().map(|e| e.cycle).max().unwrap_or(0)
-}
-
-fn note_gap(got: &mut Received, prev: u64, raw: &RawSnapshot) {
-    let missing = raw.sequence - prev - 1;
-    got.gaps += 1;
-    got.missing += missing;
-    eprintln!(
-        "stampctl log: gap: {missing} raw snapshots lost after sequence {prev} (cycle {})",
-        raw.cycle
-    );
 }
