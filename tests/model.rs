@@ -158,6 +158,74 @@ fn the_model_stamp_lab_fits_lowers_the_live_estimation_error() {
     );
 }
 
+/// The drift's trend and the acceleration-driven twist's rate are added outside the
+/// estimator, by the daemon as by replay (one function): on a run that accelerates and
+/// reverses, the daemon's published estimates (position and velocity) are replay's, and
+/// the drift moved them (so a daemon that skipped it would differ).
+#[test]
+fn the_daemon_applies_drift_and_the_twists_rate_as_replay_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/ramps.toml");
+    let text = "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n\
+                [inertial_torsion]\ncounts_per_acceleration = 1e-4\n\
+                [drift]\noffset_per_s = 0.5\ndelay_per_s = 2e-5\n";
+    let model_path = dir.path().join("model.toml");
+    std::fs::write(&model_path, text).unwrap();
+    let model = Model::load(&model_path).unwrap();
+    let rec = dir.path().join("live");
+    let out = wait_with_timeout(
+        stampd(dir.path(), "drift")
+            .args(["--max-cycles", "900", "--scenario"])
+            .arg(&scenario)
+            .arg("--record")
+            .arg(&rec)
+            .arg("--model")
+            .arg(&model_path)
+            .spawn()
+            .unwrap(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (rec, data) = lab::open(&rec).unwrap();
+    let replayed = |m: &Model| {
+        lab::replay(
+            &rec,
+            Some(&data),
+            m,
+            &lab::ReplayConfig::default(),
+            &mut |_, _| {},
+        )
+        .unwrap()
+        .0
+    };
+    let worst = |rows: &[lab::ReplayRow]| {
+        assert_eq!(rows.len(), rec.cycles.len());
+        rows.iter()
+            .zip(&rec.cycles)
+            .fold((0.0f64, 0.0f64), |(x, v), (r, c)| {
+                (
+                    x.max((r.x_est - c.x_est.unwrap()).abs()),
+                    v.max((r.v_est - c.v_est.unwrap()).abs()),
+                )
+            })
+    };
+    let (x, v) = worst(&replayed(&model));
+    assert!(
+        x < 1e-9 && v < 1e-9,
+        "live and replayed differ by {x} counts, {v} counts/s"
+    );
+    // Without the drift (and the twist) the replay is visibly elsewhere: the check above
+    // sees both.
+    let (x, v) = worst(&replayed(&Model::default()));
+    assert!(
+        x > 0.1 && v > 0.1,
+        "the model moved the estimates by {x} counts, {v} counts/s"
+    );
+}
+
 /// A configuration naming the model file `text`.
 fn config_with_model(dir: &Path, text: &str) -> (Config, PathBuf) {
     let path = dir.join("m.toml");

@@ -49,8 +49,11 @@
 //! the model only holds while count 0 is where it was in the recording it was fitted on
 //! (the same daemon run, or a device whose counter starts at the same angle; there is no
 //! index pulse yet). The side of the play uses 5 % of the largest drive seen *so far* as its
-//! threshold (replay knows the whole recording's). `torsion.counts_per_velocity` is not
-//! applied: [`estimator::Corrections`] has no velocity term (neither has replay).
+//! threshold (replay knows the whole recording's). What the estimator has no input for, the
+//! drift's trend and the acceleration-driven twist's rate, the loop adds to each estimate
+//! with the function replay uses ([`model::CorrectionTerms::after_estimate`]); the drift's
+//! time origin is the daemon's first freeze (replay's is the recording's first, the same
+//! for a recording made by `[record]` from the start).
 //!
 //! ## Safety
 //! The DAC is at 0 V at start, without a controller, until the controller's first command,

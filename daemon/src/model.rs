@@ -15,6 +15,7 @@ pub struct LiveModel {
     path: PathBuf,
     effects: Vec<Effect>,
     corrections: Corrections,
+    terms: CorrectionTerms,
     backlash_lag_s: f64,
 }
 
@@ -43,6 +44,7 @@ impl LiveModel {
             path: path.to_path_buf(),
             effects: model.effects(),
             corrections,
+            terms,
             backlash_lag_s: model.backlash.map_or(0.0, |b| b.lag_s),
         })
     }
@@ -60,6 +62,13 @@ impl LiveModel {
     /// The corrections the estimator applies.
     pub fn corrections(&self) -> &Corrections {
         &self.corrections
+    }
+
+    /// The model's terms: the loop adds what the estimator has no input for (the drift's
+    /// trend, the twist's rate) with [`CorrectionTerms::after_estimate`], as
+    /// `stamp-lab replay` does.
+    pub fn terms(&self) -> &CorrectionTerms {
+        &self.terms
     }
 
     /// `backlash.lag_s`: the side of the play is the drive's sign this long ago, s.

@@ -179,12 +179,12 @@ pub fn replay(
             horizon: 0,
         };
         let mut e = est.estimate_corrected(sample, &corrections, &op);
+        let seconds = c.t.saturating_sub(t0) as f64 / meta.clock_hz;
+        let (dx, dv) = terms.after_estimate(seconds, e.velocity, &tracker);
         tracker.observe(
             corrections.uncorrected_velocity(&op, e.velocity),
             c.u.unwrap_or(0.0),
         );
-        let seconds = c.t.saturating_sub(t0) as f64 / meta.clock_hz;
-        let (dx, dv) = terms.trend(seconds, e.velocity, op.acceleration);
         e.position += dx;
         e.velocity += dv;
         rows.push(ReplayRow {

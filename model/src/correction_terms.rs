@@ -1,5 +1,8 @@
 //! The numbers the estimator applies, derived from a model: the model's predictions negated
-//! (and the drift's trend, which a caller applies to the estimates itself).
+//! (and what the estimator has no input for, which a caller adds to its estimates with
+//! [`CorrectionTerms::after_estimate`]: the drift's trend and the twist's rate).
+
+use crate::OperatingTracker;
 
 /// What the estimator adds to channel-1 positions under a model, for one encoder
 /// resolution. Plain numbers, so that this crate needs no estimator: the daemon and
@@ -33,6 +36,24 @@ pub struct CorrectionTerms {
 }
 
 impl CorrectionTerms {
+    /// What the daemon and `stamp-lab replay` add to the estimator's corrected position and
+    /// velocity, `seconds` after the run's first freeze, moving at `velocity` counts/s under
+    /// the operating condition `op` holds for this cycle (read it before `op` observes the
+    /// cycle): the drift's [`trend`](Self::trend), and the rate of the acceleration-driven
+    /// twist's correction, `per_acceleration · jerk`, which `estimator::Corrections` cannot
+    /// add (its operating condition has no jerk). A term that is not finite adds nothing.
+    #[inline]
+    pub fn after_estimate(&self, seconds: f64, velocity: f64, op: &OperatingTracker) -> (f64, f64) {
+        let (dx, dv) = self.trend(seconds, velocity, op.acceleration());
+        let rate = if self.per_acceleration == 0.0 {
+            0.0
+        } else {
+            self.per_acceleration * op.jerk()
+        };
+        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
+        (finite(dx), finite(dv) + finite(rate))
+    }
+
     /// What the drift adds to a position and a velocity estimate `t` seconds after the start
     /// of the run, moving at `velocity` counts/s with `acceleration` counts/s²: the drift's
     /// residual `c·t − v·t·d` negated, and its time derivative `c − d·(v + a·t)` negated.

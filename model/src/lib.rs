@@ -42,7 +42,7 @@
 //! | `inertial_torsion.counts_per_acceleration` | \|k\| ≤ 1 / (2π · 1 Hz)² s² | a torsional resonance below 1 Hz is not a shaft |
 //! | `viscous_torsion.counts_per_velocity` | \|k\| ≤ 1 s | a twist beyond a second's worth of motion |
 //! | `scale.error` | \|e\| < 0.5 | half of every distance is a wrong `counts_per_rev`, not a ratio |
-//! | `drift.offset_per_s`, `drift.delay_per_s` | finite | reported, not corrected |
+//! | `drift.offset_per_s`, `drift.delay_per_s` | finite | a trend of the run, from its first freeze ([`CorrectionTerms::after_estimate`]) |
 //!
 //! `cpr` is the encoder's counts per revolution: the model's own `counts_per_rev`, or the
 //! recording's / the daemon's when it is loaded for one ([`Model::load_for`]). The servo

@@ -12,7 +12,16 @@
 //! - `motion_side`: the sign of the last velocity estimate beyond 5 % of the largest so far
 //!   (the side of play that follows the motion, `hysteresis`);
 //! - `command_rate`: the command's change over the last cycle (the velocity's corrections
-//!   are the position's rate).
+//!   are the position's rate);
+//! - `jerk`: the change of that acceleration over the last 4 ms, over those 4 ms, through
+//!   two first-order low-passes of 15 ms (the rate of the acceleration-driven twist's
+//!   correction, which the velocity needs). Unsmoothed it made the velocity error 12×
+//!   worse on the inertial-twist recording of `lab/tests`: the motor-side acceleration the
+//!   encoder sees carries the shaft's resonance (17.8 Hz there, where the motor moves 4×
+//!   the load, in antiphase), which the load's twist does not follow and which the
+//!   difference amplifies by ω. Two 15 ms poles (cut-off ≈ 10 Hz) keep the motion's slow
+//!   part: the velocity error fell 26.5 → 17.5 counts/s over the run, 22.0 → 9.0 after its
+//!   start-up ring (the reference's own jerk gives 13.1 and 5.4; `lab/MODEL.md`).
 //!
 //! The daemon cannot know a run's largest drive in advance, so its tracker
 //! ([`OperatingTracker::new`]) is causal: the 5 % threshold grows with the largest drive seen
@@ -25,6 +34,10 @@ use crate::SideTracker;
 
 /// Window of the acceleration estimate, s (as `stamp-lab replay`).
 const ACCELERATION_WINDOW_S: f64 = 0.004;
+/// Window of the jerk's difference, s: the acceleration's change over this long.
+const JERK_WINDOW_S: f64 = 0.004;
+/// Time constant of each of the jerk's two low-passes, s.
+const JERK_SMOOTHING_S: f64 = 0.015;
 /// The longest history either ring holds, cycles (one second at 1 MHz).
 const MAX_CYCLES: usize = 1 << 20;
 /// A drive beyond this fraction of the largest one sets the side of the play.
@@ -85,7 +98,12 @@ pub struct OperatingTracker {
     servo_hz: f64,
     window: usize,
     lag: usize,
+    jerk_window: usize,
     velocities: Ring,
+    accelerations: Ring,
+    /// The low-passes' gain per cycle, and their two states (the second is the jerk).
+    jerk_gain: f64,
+    jerk_stages: [f64; 2],
     sides: Ring,
     last_command: f64,
     previous_command: f64,
@@ -106,11 +124,16 @@ impl OperatingTracker {
         // Bounded even for absurd inputs (the loader refuses them): the rings are allocated.
         let window = ((ACCELERATION_WINDOW_S * servo_hz).round() as usize).clamp(1, MAX_CYCLES);
         let lag = ((lag_s * servo_hz).round().max(0.0) as usize).min(MAX_CYCLES);
+        let jerk_window = ((JERK_WINDOW_S * servo_hz).round() as usize).clamp(1, MAX_CYCLES);
         OperatingTracker {
             servo_hz,
             window,
             lag,
+            jerk_window,
             velocities: Ring::new(window + 1),
+            accelerations: Ring::new(jerk_window + 1),
+            jerk_gain: (1.0 / (JERK_SMOOTHING_S * servo_hz)).clamp(f64::MIN_POSITIVE, 1.0),
+            jerk_stages: [0.0; 2],
             sides: Ring::new(lag + 1),
             last_command: 0.0,
             previous_command: 0.0,
@@ -151,6 +174,31 @@ impl OperatingTracker {
         dv * self.servo_hz / w as f64
     }
 
+    /// The jerk for this cycle's estimate, counts/s³: the change of
+    /// [`acceleration`](Self::acceleration) over the last 4 ms, low-passed twice (15 ms);
+    /// 0 until the tracker has that history.
+    #[inline]
+    pub fn jerk(&self) -> f64 {
+        self.jerk_stages[1]
+    }
+
+    /// Feeds the jerk's low-passes with the newest acceleration difference.
+    fn update_jerk(&mut self) {
+        let w = self.jerk_window;
+        // The first accelerations difference a velocity against the zeros before it.
+        if self.velocities.pushed <= self.window + w {
+            return;
+        }
+        let raw =
+            (self.accelerations.back(0) - self.accelerations.back(w)) * self.servo_hz / w as f64;
+        // A non-finite velocity would stay in the low-passes for ever: it is left out.
+        if raw.is_finite() {
+            let g = self.jerk_gain;
+            self.jerk_stages[0] += g * (raw - self.jerk_stages[0]);
+            self.jerk_stages[1] += g * (self.jerk_stages[0] - self.jerk_stages[1]);
+        }
+    }
+
     /// The side of the play for this cycle's estimate: +1, -1, or 0 before any drive.
     #[inline]
     pub fn side(&self) -> f64 {
@@ -174,6 +222,8 @@ impl OperatingTracker {
     #[inline]
     pub fn observe(&mut self, velocity: f64, command: f64) {
         self.velocities.push(velocity);
+        self.accelerations.push(self.acceleration());
+        self.update_jerk();
         self.previous_command = self.last_command;
         self.last_command = command;
         if velocity.is_finite() {
@@ -216,6 +266,8 @@ impl OperatingTracker {
     /// Forgets the history (after a reconnect the estimator starts over too).
     pub fn reset(&mut self) {
         self.velocities.clear();
+        self.accelerations.clear();
+        self.jerk_stages = [0.0; 2];
         self.sides.clear();
         self.last_command = 0.0;
         self.previous_command = 0.0;
@@ -240,6 +292,29 @@ mod tests {
         }
         assert!((t.acceleration() - 500.0).abs() < 1e-9);
         assert_eq!(t.command(), 0.0);
+    }
+
+    /// Under a constant jerk the low-passed jerk settles on it; reset forgets it, and a
+    /// non-finite velocity does not stick in it.
+    #[test]
+    fn jerk_is_the_smoothed_rate_of_the_acceleration() {
+        let mut t = OperatingTracker::new(1000.0, 0.0);
+        // v = j t² / 2: a jerk j of 1e5 counts/s³.
+        let v = |k: usize| 0.5 * 1e5 * (k as f64 * 1e-3).powi(2);
+        // Two 4-cycle windows of velocities before the first difference of accelerations.
+        for k in 0..8 {
+            t.observe(v(k), 0.0);
+            assert_eq!(t.jerk(), 0.0, "cycle {k}: not enough history");
+        }
+        for k in 8..400 {
+            t.observe(v(k), 0.0);
+        }
+        assert!((t.jerk() - 1e5).abs() < 1e-6 * 1e5, "{}", t.jerk());
+        t.observe(f64::NAN, 0.0);
+        t.observe(v(401), 0.0);
+        assert!(t.jerk().is_finite());
+        t.reset();
+        assert_eq!(t.jerk(), 0.0);
     }
 
     #[test]

@@ -115,6 +115,11 @@ impl<D, P, T> std::fmt::Debug for ServoLoop<D, P, T> {
 struct ModelState {
     model: LiveModel,
     operating: OperatingTracker,
+    /// The first freeze's tick: the time origin of the drift's trend (replay's is the
+    /// recording's first freeze).
+    origin: Option<u64>,
+    /// The stamp clock's nominal frequency, Hz (replay takes the recording's `clock_hz`).
+    clock_hz: f64,
 }
 
 /// Why the loop could not start.
@@ -197,12 +202,18 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// history of the operating condition is allocated here.
     pub fn with_model(mut self, model: LiveModel) -> Result<Self, LoopError> {
         let mut fit = self.s.fit;
-        fit.clock_hz = model.corrections().clock_hz(self.s.fit.clock_hz);
+        let clock_hz = self.model.as_ref().map_or(fit.clock_hz, |m| m.clock_hz);
+        fit.clock_hz = model.corrections().clock_hz(clock_hz);
         self.estimator = TimeStampEstimator::new(fit).map_err(LoopError::Estimator)?;
         self.s.fit = fit;
         let servo_hz = 1e9 / self.s.period_ns as f64;
         let operating = OperatingTracker::new(servo_hz, model.backlash_lag_s());
-        self.model = Some(ModelState { model, operating });
+        self.model = Some(ModelState {
+            model,
+            operating,
+            origin: None,
+            clock_hz,
+        });
         Ok(self)
     }
 

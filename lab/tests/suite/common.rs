@@ -9,11 +9,23 @@ use recording::{CycleColumns, Recording, RecordingWriter};
 /// A plain 2 s run at 20 rad/s (about 6 revolutions) with 100 ns jitter on both channels;
 /// `extra_ch1` is appended to channel 1's table, `extra` to the file.
 pub fn scenario(plant: &str, extra_ch1: &str, extra: &str) -> String {
+    scenario_with(plant, extra_ch1, extra, 7, 2.0)
+}
+
+/// [`scenario`] with the simulator's `seed` and the recording's `duration` (s): 100 ns of
+/// edge jitter on channel 1 (100 lines), 20 ns on the reference (5000 lines).
+pub fn scenario_with(
+    plant: &str,
+    extra_ch1: &str,
+    extra: &str,
+    seed: u64,
+    duration: f64,
+) -> String {
     format!(
         r#"
 servo_hz = 1000.0
-duration = 2.0
-seed = 7
+duration = {duration:?}
+seed = {seed}
 {plant}
 
 [encoders.ch1]

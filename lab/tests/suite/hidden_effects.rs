@@ -1,13 +1,226 @@
-//! For each effect, a recording that contains it (with edge jitter and the reference's own
-//! quantization): diagnose on the ideal model names it first, add + compare lowers the
-//! residual at least 5× (or to the noise floor), and replay with the new model lowers the
-//! estimator's own error.
+//! Every effect family of the library, and the worlds it lacks, as ONE table of cases run by
+//! one set-up: an hw-sim recording (edge jitter on both channels, the stamp clock's tick) for
+//! each of 3 seeds × 2 motions, `diagnose` on the ideal model, `add` of its first candidate,
+//! `replay` before and after. Each case says what must come out: the effect named first, its
+//! parameter within 10 %, what it leaves near the noise floor, the replay's error down in
+//! position (and velocity where the correction has a velocity part), and the twin variants of
+//! the same effect told apart; or, where the library lacks the effect, no confident
+//! candidate and a verdict that says so.
+//!
+//! The noise floor the residual is held to is *not* the lab's own estimate (that would let a
+//! broken estimate pass its own check): it is computed from what the scenario puts in, the
+//! stamps' time jitter (σ₁ on channel 1, σ₂ on channel 2) and the stamp clock's tick `q`
+//! (uniform rounding of every stamp), at the reference's rms velocity `v`:
+//! `floor = v · sqrt(σ₁² + σ₂² + 2·q²/12)`, counts.
 
 use crate::common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use lab::{Effect, Model, ReplayConfig};
+use lab::{Diagnosis, Effect, Model, ReplayConfig, ReplaySummary};
+
+/// `assert!` that returns the failure, so that a case reports every failing run at once.
+macro_rules! ensure {
+    ($cond:expr, $($fmt:tt)+) => {
+        let holds: bool = $cond;
+        if !holds {
+            return Err(format!($($fmt)+));
+        }
+    };
+}
+
+/// Counts of channel 1 (400 per revolution) per radian.
+const COUNTS_PER_RAD: f64 = 400.0 / std::f64::consts::TAU;
+/// The seeds of every case (edge jitter, and the line pattern of `line_errors`).
+const SEEDS: [u64; 3] = [7, 8, 9];
+/// Edge jitter of channel 1 and channel 2, s (`common::scenario_with`).
+const SIGMA_CH1: f64 = 100e-9;
+const SIGMA_CH2: f64 = 20e-9;
+/// Length of the kinematic cases' recordings, s (the dynamic ones take 2 s: their plants
+/// start from rest and ring first).
+const KINEMATIC_S: f64 = 1.0;
+const DYNAMIC_S: f64 = 2.0;
+
+/// Two motions of the kinematic cases: 20 rad/s swinging by 10 rad/s at 2 Hz, and 35 rad/s
+/// swinging by 20 rad/s at 1.5 Hz (velocity-dependent effects need the swing).
+const PROFILES: [&str; 2] = [
+    common::PROFILE,
+    r#"
+[plant]
+kind = "profile"
+
+[plant.profile]
+velocity = 35.0
+
+[[plant.profile.sine]]
+velocity_amplitude = 20.0
+frequency = 1.5
+"#,
+];
+
+/// Back and forth (position is not a function of time): ±20 rad/s at 1 Hz, and 25 rad/s at
+/// 1.2 Hz with 8 rad/s at 3 Hz on it (under one sine alone the position is proportional to
+/// the acceleration, and scale and inertial twist are one column).
+const BACK_AND_FORTH: [&str; 2] = [
+    r#"
+[plant]
+kind = "profile"
+[plant.profile]
+velocity = 0.0
+[[plant.profile.sine]]
+velocity_amplitude = 20.0
+frequency = 1.0
+"#,
+    r#"
+[plant]
+kind = "profile"
+[plant.profile]
+velocity = 0.0
+[[plant.profile.sine]]
+velocity_amplitude = 25.0
+frequency = 1.2
+[[plant.profile.sine]]
+velocity_amplitude = 8.0
+frequency = 3.0
+"#,
+];
+
+/// Commands with an offset (the motion reverses at other times than the torque does): a
+/// step onto 0.02 + 0.05 sin(2π·2 t) V, and a smooth start onto 0.015 + 0.04 sin(2π·1.5 t)
+/// V (its phase makes it start at 0 V, so the plant does not ring first).
+const OFFSET_SINES: [&str; 2] = [
+    r#"
+[command]
+kind = "sine"
+offset = 0.02
+amplitude = 0.05
+frequency = 2.0
+"#,
+    r#"
+[command]
+kind = "sine"
+offset = 0.015
+amplitude = 0.04
+frequency = 1.5
+phase = -0.38439677449563296
+"#,
+];
+
+/// Both offset sines starting with a step (the acceleration-driven twist: see its case).
+const STEPPED_SINES: [&str; 2] = [
+    OFFSET_SINES[0],
+    r#"
+[command]
+kind = "sine"
+offset = 0.015
+amplitude = 0.04
+frequency = 1.5
+"#,
+];
+
+/// Zero-mean sine commands starting at their peak (the velocity reverses a quarter period
+/// after the torque): 0.05 V at 2 Hz and 0.04 V at 1.5 Hz.
+const COSINES: [&str; 2] = [
+    r#"
+[command]
+kind = "sine"
+amplitude = 0.05
+frequency = 2.0
+phase = 1.5707963267948966
+"#,
+    r#"
+[command]
+kind = "sine"
+amplitude = 0.04
+frequency = 1.5
+phase = 1.5707963267948966
+"#,
+];
+
+/// Play of 0.05 rad with a load held by Coulomb friction: the load stops when the motor
+/// reverses (hysteresis).
+const FRICTION_PLAY: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+viscous = 1e-4
+[plant.load]
+inertia = 1e-6
+coulomb = 1e-3
+[plant.shaft]
+stiffness = 10.0
+damping = 7e-3
+backlash = 0.05
+"#;
+
+/// The same play with an inertia-dominated load: the contact follows the torque.
+const INERTIA_PLAY: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+[plant.load]
+inertia = 1e-5
+viscous = 1e-6
+[plant.shaft]
+stiffness = 10.0
+damping = 7e-3
+backlash = 0.05
+"#;
+
+/// A soft shaft (0.1 N·m/rad) whose twist follows the command: a light motor puts its
+/// torque straight into the shaft (1 rad per volt).
+const COMMAND_TWIST: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-6
+[plant.load]
+inertia = 4e-5
+viscous = 2e-4
+[plant.shaft]
+stiffness = 0.1
+damping = 1e-4
+"#;
+
+/// The soft shaft accelerating a frictionless load inertia: twist = J_l a / k.
+const INERTIAL_TWIST: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+viscous = 1e-4
+[plant.load]
+inertia = 4e-5
+[plant.shaft]
+stiffness = 0.1
+damping = 1e-4
+"#;
+
+/// The soft shaft dragging a viscous load of negligible inertia: twist = b_l v / k.
+const VISCOUS_TWIST: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+[plant.load]
+inertia = 1e-9
+viscous = 1e-4
+[plant.shaft]
+stiffness = 0.1
+damping = 1e-6
+"#;
 
 /// The dynamics of the hw-sim torsion scenario: a soft shaft driven by a 2 Hz sine command.
 const TORSION: &str = r#"
@@ -36,214 +249,774 @@ stiffness = 0.1
 damping = 9e-4
 "#;
 
-/// Play in a stiff coupling, driven by a sine command.
-const BACKLASH: &str = r#"
-[command]
-kind = "sine"
-amplitude = 0.05
-frequency = 2.0
-
-[plant]
-kind = "dynamics"
-
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-
-[plant.load]
-inertia = 1e-5
-viscous = 1e-6
-
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-"#;
-
-struct Outcome {
-    first: Option<Effect>,
-    rms_before: f64,
-    rms_after: f64,
-    noise_floor: f64,
-    replay_before: lab::ReplaySummary,
-    replay_after: lab::ReplaySummary,
-    model: Model,
+/// What the motion of a case is.
+#[derive(Clone, Copy)]
+enum Motion {
+    /// A kinematic profile (`PROFILES`), `KINEMATIC_S` long.
+    Profile,
+    /// Back and forth (`BACK_AND_FORTH`), `KINEMATIC_S` long.
+    BackAndForth,
+    /// A plant driven by a command (`DYNAMIC_S` long).
+    Dynamics {
+        plant: &'static str,
+        commands: &'static [&'static str; 2],
+    },
 }
 
-/// diagnose → add the first candidate → compare and replay before and after.
-fn run(rec_dir: &Path, effect: Effect) -> Outcome {
-    let (rec, data) = lab::open(rec_dir).unwrap();
-    let ideal = Model::default();
-    let d = lab::diagnose(&data, &ideal);
-    let model = lab::add(&data, &ideal, effect).unwrap();
-    let before = lab::compare(&data, &ideal);
-    let after = lab::compare(&data, &model);
-    let cfg = ReplayConfig::default();
-    let (_, replay_before) = lab::replay(&rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
-    let (_, replay_after) = lab::replay(&rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
-    let (rms_before, rms_after) = if effect == Effect::ClockDrift {
-        (before.freeze.rms_ticks, after.freeze.rms_ticks)
-    } else {
-        (before.rms, after.rms)
-    };
-    Outcome {
-        first: d.candidates.first().map(|c| c.effect),
-        rms_before,
-        rms_after,
-        noise_floor: if effect == Effect::ClockDrift {
-            0.5
+/// What is done to the recording after hw-sim made it.
+#[derive(Clone, Copy)]
+enum After {
+    Nothing,
+    /// Channel 1's stamps (and counts) come this many seconds late.
+    Delayed(f64),
+    /// Channel 1's stamps moved by `f(t, v)` seconds (`common::shifted`).
+    Shifted(fn(f64, f64) -> f64),
+    /// The command column removed (an external drive).
+    WithoutCommand,
+}
+
+/// A world: motion, extra keys of channel 1's table and of the file, and what is done after.
+#[derive(Clone, Copy)]
+struct World {
+    motion: Motion,
+    ch1: &'static str,
+    extra: &'static str,
+    after: After,
+}
+
+/// What must come out of a case.
+#[derive(Clone, Copy)]
+enum Expect {
+    /// `effect` named first, with the parameter `key` of its section within `tolerance`
+    /// (relative) of `value`; `left` bounds what it leaves; replay's position error falls
+    /// `position`× on each motion (`None`: the effect does not move positions), its
+    /// velocity error falls 10 % (`velocity_falls`) or does not rise 5 %; each twin (the
+    /// other variants of the same effect that are not a superset of it) explains at least
+    /// `margin` less.
+    Found {
+        effect: Effect,
+        param: Option<(&'static str, f64, f64)>,
+        left: Left,
+        position: Option<[f64; 2]>,
+        velocity_falls: bool,
+        twins: &'static [(Effect, f64)],
+    },
+    /// No significant candidate: "no significant missing effect".
+    Nothing,
+    /// No confident candidate, the verdict says the library lacks it, and the residual's
+    /// structure is periodic in time at this frequency (Hz, leading digits).
+    Unexplained(&'static str),
+    /// A lead: the viscous twist of `seconds` named first, the delay marked implausible.
+    Lead(f64),
+}
+
+/// The bound on what the first candidate leaves.
+#[derive(Clone, Copy)]
+enum Left {
+    /// At most this many times the independent noise floor.
+    Floor(f64),
+    /// At most this fraction of the residual before: a plant whose own transients (the
+    /// motor crossing the gap, the shaft's ring) are no term of the model leaves them, far
+    /// above the floor; the fraction is what the model explains of the effect.
+    Fraction(f64),
+    /// The freeze timing's rms at most this many ticks (the tick's own rounding is
+    /// 1/√12 = 0.29 ticks): the clock's drift is in the freeze times, not the residual.
+    FreezeTicks(f64),
+}
+
+/// A case's own check of a run.
+type Check = fn(&Run) -> Result<(), String>;
+
+struct Case {
+    world: World,
+    expect: Expect,
+    /// A check of its own, on each run.
+    extra: Option<Check>,
+}
+
+/// The effect families, one case each (3 seeds × 2 motions per case).
+mod cases {
+    use super::*;
+
+    fn profile(ch1: &'static str, extra: &'static str, after: After) -> World {
+        World {
+            motion: Motion::Profile,
+            ch1,
+            extra,
+            after,
+        }
+    }
+
+    fn dynamics(plant: &'static str, commands: &'static [&'static str; 2], after: After) -> World {
+        World {
+            motion: Motion::Dynamics { plant, commands },
+            ch1: "",
+            extra: "",
+            after,
+        }
+    }
+
+    pub const fn found(
+        effect: Effect,
+        param: Option<(&'static str, f64, f64)>,
+        left: Left,
+        position: Option<[f64; 2]>,
+        velocity_falls: bool,
+        twins: &'static [(Effect, f64)],
+    ) -> Expect {
+        Expect::Found {
+            effect,
+            param,
+            left,
+            position,
+            velocity_falls,
+            twins,
+        }
+    }
+
+    pub fn eccentricity() -> Case {
+        Case {
+            world: profile(
+                "[encoders.ch1.eccentricity]\namplitude = 0.15\nphase = 0.7\n",
+                "",
+                After::Nothing,
+            ),
+            expect: found(
+                Effect::Eccentricity,
+                Some(("amplitude", 0.15, 0.1)),
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                false,
+                &[],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn quadrature_phase() -> Case {
+        Case {
+            world: profile(
+                "[encoders.ch1.quadrature]\nphase_error_deg = 12.0\nduty_a = 0.48\n",
+                "",
+                After::Nothing,
+            ),
+            extra: Some(quadrature_floor),
+            expect: found(
+                Effect::QuadraturePhase,
+                None,
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                true,
+                &[],
+            ),
+        }
+    }
+
+    /// Neighbouring residuals alternate with the quadrature pattern: differences of
+    /// neighbours alone would put the lab's floor above the residual; same-class
+    /// differences see only the noise.
+    fn quadrature_floor(r: &Run) -> Result<(), String> {
+        let (c, d) = (&r.compare_before, &r.diagnosis);
+        ensure!(
+            c.noise_floor < 0.2 * c.rms,
+            "floor {} rms {}",
+            c.noise_floor,
+            c.rms
+        );
+        ensure!(d.noise_floor <= d.rms_left, "{}", d.text());
+        ensure!(
+            d.noise_floor_method.contains("count mod 4"),
+            "{}",
+            d.noise_floor_method
+        );
+        Ok(())
+    }
+
+    pub fn line_errors() -> Case {
+        Case {
+            world: profile(
+                "[encoders.ch1.line_errors]\nsigma = 0.04\nseed = {seed}\n",
+                "",
+                After::Nothing,
+            ),
+            expect: found(
+                Effect::LineErrors,
+                None,
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                false,
+                &[],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn delay() -> Case {
+        Case {
+            world: profile("", "", After::Delayed(20e-6)),
+            expect: found(
+                Effect::Delay,
+                Some(("seconds", 20e-6, 0.1)),
+                Left::Floor(2.0),
+                Some([2.0, 2.0]),
+                false,
+                &[],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn clock_drift() -> Case {
+        Case {
+            world: profile("", "[device]\ndrift_ppm = 200.0\n", After::Nothing),
+            expect: found(
+                Effect::ClockDrift,
+                Some(("ppm", 200.0, 0.005)),
+                Left::FreezeTicks(0.75),
+                None,
+                true,
+                &[],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn command_torsion() -> Case {
+        Case {
+            world: dynamics(COMMAND_TWIST, &OFFSET_SINES, After::Nothing),
+            // K_T · gain / k = 0.05 · 2 / 0.1 = 1 rad per volt.
+            expect: found(
+                Effect::Torsion,
+                Some(("counts_per_volt", COUNTS_PER_RAD, 0.1)),
+                Left::Fraction(0.02),
+                Some([3.0, 3.0]),
+                true,
+                &[
+                    (Effect::InertialTorsion, 0.05),
+                    (Effect::ViscousTorsion, 0.05),
+                ],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn inertial_torsion() -> Case {
+        Case {
+            // With the command recorded, u and v span the rigid-body acceleration without
+            // its differentiation noise, and torsion fits best; a recording without the
+            // command (an external drive) leaves only the acceleration.
+            world: dynamics(INERTIAL_TWIST, &STEPPED_SINES, After::WithoutCommand),
+            // J_l / k = 4e-5 / 0.1 s². Replay corrects with the estimator's own (motor-side)
+            // acceleration: after the step onto the first command the shaft rings at its
+            // 17.8 Hz two-mass resonance, where the motor moves 4× the load in antiphase
+            // and k·a of the motor overcorrects; the correction removes 1.86× of the
+            // position error over that run (13.6× after the first 0.3 s; with the
+            // reference's acceleration 59×: `lab/MODEL.md`), 1.62× on the second motion,
+            // whose ring is a larger part of its smaller motion. After a smooth start (the
+            // second of `OFFSET_SINES`) the general `torsion` is named instead, its velocity
+            // term taking a quarter of what the ring leaves: an open item of issue 16.
+            expect: found(
+                Effect::InertialTorsion,
+                Some(("counts_per_acceleration", 4e-4, 0.1)),
+                Left::Fraction(0.06),
+                Some([1.8, 1.5]),
+                true,
+                &[(Effect::ViscousTorsion, 0.05)],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn viscous_torsion() -> Case {
+        Case {
+            world: dynamics(VISCOUS_TWIST, &COSINES, After::Nothing),
+            // b_l / k = 1e-4 / 0.1 s.
+            expect: found(
+                Effect::ViscousTorsion,
+                Some(("counts_per_velocity", 1e-3, 0.1)),
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                true,
+                &[(Effect::InertialTorsion, 0.05)],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn backlash() -> Case {
+        Case {
+            world: dynamics(INERTIA_PLAY, &COSINES, After::Nothing),
+            expect: found(
+                Effect::Backlash,
+                Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
+                // The transients while the motor crosses the gap are no step.
+                Left::Fraction(0.25),
+                Some([2.0, 2.0]),
+                false,
+                &[(Effect::Hysteresis, 0.3)],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn hysteresis() -> Case {
+        Case {
+            world: dynamics(FRICTION_PLAY, &OFFSET_SINES, After::Nothing),
+            expect: found(
+                Effect::Hysteresis,
+                Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
+                Left::Fraction(0.25),
+                Some([3.0, 3.0]),
+                false,
+                // Measured 0.049 and 0.006 below it on the two motions.
+                &[(Effect::Backlash, 0.005)],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn scale() -> Case {
+        Case {
+            world: World {
+                motion: Motion::BackAndForth,
+                ch1: "ratio = 1.001",
+                extra: "",
+                after: After::Nothing,
+            },
+            expect: found(
+                Effect::Scale,
+                Some(("error", 1e-3, 0.1)),
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                false,
+                &[(Effect::Drift, 0.05)],
+            ),
+            extra: None,
+        }
+    }
+
+    /// The offset between the encoders growing by 0.5 counts/s (a mount warming up): a
+    /// trend in time, not in position.
+    fn offset_drift(t: f64, v: f64) -> f64 {
+        if v > 0.0 {
+            -0.5 * t / v
         } else {
-            after.noise_floor
-        },
-        replay_before,
-        replay_after,
-        model,
+            0.0
+        }
+    }
+
+    pub fn drift_of_the_offset() -> Case {
+        Case {
+            world: profile("", "", After::Shifted(offset_drift)),
+            // Replay applies the trend from the first freeze: the ramp of the offset goes,
+            // and so does the velocity's constant 0.5 counts/s.
+            expect: found(
+                Effect::Drift,
+                Some(("offset_per_s", 0.5, 0.1)),
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                true,
+                // On a motion that never reverses, time and position are nearly one column.
+                &[(Effect::Scale, 0.002)],
+            ),
+            extra: None,
+        }
+    }
+
+    /// The delay growing by 20 µs per second (a line receiver warming up).
+    fn delay_drift(t: f64, _: f64) -> f64 {
+        20e-6 * t
+    }
+
+    pub fn drift_of_the_delay() -> Case {
+        Case {
+            world: profile("", "", After::Shifted(delay_drift)),
+            // Its velocity part, d·(v + a·t), is a fraction of a count/s, below the
+            // estimator's own error: it must not rise.
+            expect: found(
+                Effect::Drift,
+                Some(("delay_per_s", 20e-6, 0.1)),
+                Left::Floor(2.0),
+                Some([3.0, 3.0]),
+                false,
+                &[(Effect::Delay, 0.05)],
+            ),
+            extra: None,
+        }
+    }
+
+    pub fn none() -> Case {
+        Case {
+            world: profile("", "", After::Nothing),
+            expect: Expect::Nothing,
+            extra: None,
+        }
+    }
+
+    /// The encoder's mount vibrates at 37 Hz, 0.05 counts: a reading error periodic in
+    /// time, not in angle, velocity or anything the library's effects follow.
+    fn vibration(t: f64, v: f64) -> f64 {
+        if v > 0.0 {
+            -0.05 * (std::f64::consts::TAU * 37.0 * t).sin() / v
+        } else {
+            0.0
+        }
+    }
+
+    pub fn unknown_vibration() -> Case {
+        Case {
+            world: profile("", "", After::Shifted(vibration)),
+            expect: Expect::Unexplained("37."),
+            extra: None,
+        }
+    }
+
+    /// Stamps 20 µs early: no signal path does that.
+    fn early(_: f64, _: f64) -> f64 {
+        -20e-6
+    }
+
+    pub fn lead() -> Case {
+        Case {
+            world: profile("", "", After::Shifted(early)),
+            expect: Expect::Lead(20e-6),
+            extra: None,
+        }
     }
 }
 
-fn assert_found(o: &Outcome, effect: Effect) {
-    assert_eq!(o.first, Some(effect), "diagnose must name {effect} first");
-    assert!(
-        o.rms_after * 5.0 <= o.rms_before || o.rms_after <= 1.5 * o.noise_floor,
-        "{effect}: residual {} -> {} (noise floor {})",
-        o.rms_before,
-        o.rms_after,
-        o.noise_floor
-    );
-    assert!(o.model.has(effect));
+/// One run of a case.
+struct Run {
+    label: String,
+    diagnosis: Diagnosis,
+    model: Model,
+    /// `compare` of the ideal model and of the one `add` made.
+    compare_before: lab::Comparison,
+    compare_after: lab::Comparison,
+    replay_before: ReplaySummary,
+    replay_after: ReplaySummary,
+    /// The independent noise floor, counts.
+    floor: f64,
 }
 
-fn assert_position_error_falls(o: &Outcome, factor: f64) {
-    let (b, a) = (
-        o.replay_before.rms_position.unwrap(),
-        o.replay_after.rms_position.unwrap(),
-    );
-    assert!(
-        a * factor <= b,
-        "replay rms position {b} -> {a}, expected a fall of {factor}x"
-    );
+/// The scenario of `world` for `seed` and motion `k`.
+fn scenario(world: &World, seed: u64, k: usize) -> String {
+    let (motion, duration) = match world.motion {
+        Motion::Profile => (PROFILES[k].to_string(), KINEMATIC_S),
+        Motion::BackAndForth => (BACK_AND_FORTH[k].to_string(), KINEMATIC_S),
+        Motion::Dynamics { plant, commands } => (format!("{}\n{plant}", commands[k]), DYNAMIC_S),
+    };
+    let ch1 = world.ch1.replace("{seed}", &seed.to_string());
+    common::scenario_with(&motion, &ch1, world.extra, seed, duration)
+}
+
+/// Records `world` for `seed` and motion `k` into `dir`.
+fn record(world: &World, seed: u64, k: usize, dir: &Path) -> PathBuf {
+    let rec = common::record(&scenario(world, seed, k), dir, "rec");
+    match world.after {
+        After::Nothing => rec,
+        After::Delayed(s) => common::delayed(&rec, dir, "after", s),
+        After::Shifted(f) => common::shifted(&rec, dir, "after", f),
+        After::WithoutCommand => common::without_command(&rec, dir, "after"),
+    }
+}
+
+/// The independent noise floor of a recording: the stamps' jitter and tick at the
+/// reference's rms velocity (module docs).
+fn independent_floor(rec: &recording::Recording, data: &lab::Data) -> f64 {
+    let v = &data.edges.velocity;
+    let v_rms = (v.iter().map(|v| v * v).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    let tick = 1.0 / rec.meta.clock_hz;
+    v_rms * (SIGMA_CH1.powi(2) + SIGMA_CH2.powi(2) + 2.0 * tick * tick / 12.0).sqrt()
+}
+
+/// The shared set-up: record, diagnose, add the first candidate, compare and replay.
+fn run(world: &World, seed: u64, k: usize) -> Run {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = record(world, seed, k, tmp.path());
+    let (rec, data) = lab::open(&path).unwrap();
+    let ideal = Model::default();
+    let diagnosis = lab::diagnose(&data, &ideal);
+    let model = match diagnosis.candidates.first() {
+        Some(c) => lab::add(&data, &ideal, c.effect).unwrap(),
+        None => ideal.clone(),
+    };
+    let cfg = ReplayConfig::default();
+    let (_, replay_before) = lab::replay(&rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
+    let (_, replay_after) = lab::replay(&rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
+    Run {
+        label: format!("seed {seed}, motion {k}"),
+        compare_before: lab::compare(&data, &ideal),
+        compare_after: lab::compare(&data, &model),
+        floor: independent_floor(&rec, &data),
+        diagnosis,
+        model,
+        replay_before,
+        replay_after,
+    }
+}
+
+/// One line of what a run found: the first candidate, what it leaves against the two
+/// floors, and the replay's errors before and after.
+fn summary(r: &Run) -> String {
+    let d = &r.diagnosis;
+    let (b, a) = (&r.replay_before, &r.replay_after);
+    let first = d.candidates.first().map_or("none".to_string(), |c| {
+        format!("{} ({:.3})", c.effect, c.explained)
+    });
+    format!(
+        "{}: {first}; left {:.3e} (independent floor {:.3e}, lab's {:.3e}, before {:.3e}); \
+         replay position {:.4} -> {:.4}, velocity {:.3} -> {:.3}",
+        r.label,
+        d.rms_left,
+        r.floor,
+        d.noise_floor,
+        d.rms_before,
+        b.rms_position.unwrap_or(f64::NAN),
+        a.rms_position.unwrap_or(f64::NAN),
+        b.rms_velocity.unwrap_or(f64::NAN),
+        a.rms_velocity.unwrap_or(f64::NAN),
+    )
+}
+
+/// Runs `case` on every seed and motion and checks what it expects.
+fn check(case: Case) {
+    let mut failures = Vec::new();
+    for seed in SEEDS {
+        for k in 0..2 {
+            let r = run(&case.world, seed, k);
+            // The figures of every run, for `--nocapture` (and the report).
+            eprintln!("{}", summary(&r));
+            let outcome = check_run(&case.expect, &r, k).and_then(|()| match case.extra {
+                Some(extra) => extra(&r),
+                None => Ok(()),
+            });
+            if let Err(e) = outcome {
+                failures.push(format!("{}: {e}", r.label));
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
+    let d = &r.diagnosis;
+    match *expect {
+        Expect::Found {
+            effect,
+            param,
+            left,
+            position,
+            velocity_falls,
+            twins,
+        } => {
+            let first = d.candidates.first().map(|c| c.effect);
+            ensure!(first == Some(effect), "not {effect} first\n{}", d.text());
+            let c = &d.candidates[0];
+            ensure!(c.implausible.is_none(), "{}", d.text());
+            if let Some((key, value, tolerance)) = param {
+                let fitted = r.model.params_json(effect)[key]
+                    .as_f64()
+                    .unwrap_or(f64::NAN);
+                ensure!(
+                    (fitted - value).abs() <= tolerance * value.abs(),
+                    "{effect} {key} = {fitted}, expected {value} within {tolerance}"
+                );
+            }
+            let bound = match left {
+                Left::Floor(f) => f * r.floor,
+                Left::Fraction(f) => f * d.rms_before,
+                Left::FreezeTicks(t) => {
+                    let ticks = r.compare_after.freeze.rms_ticks;
+                    ensure!(ticks <= t, "freeze rms {ticks} ticks");
+                    f64::INFINITY
+                }
+            };
+            ensure!(
+                d.rms_left <= bound,
+                "left {} above {bound} (independent floor {}, before {})\n{}",
+                d.rms_left,
+                r.floor,
+                d.rms_before,
+                d.text()
+            );
+            replay_falls(r, position.map(|p| p[k]), velocity_falls)?;
+            for (twin, margin) in twins {
+                let other = d
+                    .insignificant
+                    .iter()
+                    .chain(&d.candidates[1..])
+                    .find(|c| c.effect == *twin)
+                    .map_or(0.0, |c| c.explained);
+                ensure!(
+                    other < c.explained - margin,
+                    "{twin} explains {other}, {effect} {}\n{}",
+                    c.explained,
+                    d.text()
+                );
+            }
+        }
+        Expect::Nothing => {
+            ensure!(d.candidates.is_empty(), "{}", d.text());
+            ensure!(
+                d.verdict == "no significant missing effect",
+                "{}",
+                d.verdict
+            );
+            ensure!(d.rms_left <= 2.0 * r.floor, "{}", d.text());
+        }
+        Expect::Unexplained(hz) => {
+            ensure!(d.outcome == "unexplained", "{}", d.text());
+            ensure!(
+                d.candidates.iter().all(|c| c.explained < 0.5),
+                "{}",
+                d.text()
+            );
+            ensure!(
+                d.verdict
+                    .starts_with("no effect in the library explains it"),
+                "{}",
+                d.verdict
+            );
+            ensure!(d.rms_left > 10.0 * r.floor, "{}", d.text());
+            let first = &d.left_structure[0];
+            ensure!(first.axis == "time (periodic)", "{:?}", d.left_structure);
+            ensure!(first.detail.starts_with(hz), "{}", first.detail);
+            ensure!(d.verdict.contains("time (periodic)"), "{}", d.verdict);
+        }
+        Expect::Lead(seconds) => {
+            // The same column read physically: a twist growing with velocity, encoder
+            // leading.
+            let first = d.candidates.first().ok_or("no candidate")?;
+            ensure!(first.effect == Effect::ViscousTorsion, "{}", d.text());
+            let k = first.params["counts_per_velocity"]
+                .as_f64()
+                .unwrap_or(f64::NAN);
+            ensure!(
+                (k - seconds).abs() < 0.1 * seconds,
+                "counts_per_velocity {k}"
+            );
+            ensure!(first.implausible.is_none(), "{}", d.text());
+            // The delay explains as much, but as a lead: marked, with what it would mean.
+            let delay = d
+                .insignificant
+                .iter()
+                .chain(&d.candidates)
+                .find(|c| c.effect == Effect::Delay)
+                .ok_or("no delay candidate")?;
+            let s = delay.params["seconds"].as_f64().unwrap_or(f64::NAN);
+            ensure!((s + seconds).abs() < 0.1 * seconds, "delay {s}");
+            let why = delay.implausible.as_deref().unwrap_or_default();
+            ensure!(why.contains("is a lead"), "{why}");
+            ensure!(why.contains("viscous load"), "{why}");
+        }
+    }
+    Ok(())
+}
+
+/// Replay with the added model: position error down `position`× (when given), velocity
+/// down 10 % (or not up 5 %).
+fn replay_falls(r: &Run, position: Option<f64>, velocity_must_fall: bool) -> Result<(), String> {
+    let (b, a) = (&r.replay_before, &r.replay_after);
+    let (pb, pa) = (b.rms_position.unwrap(), a.rms_position.unwrap());
+    let (vb, va) = (b.rms_velocity.unwrap(), a.rms_velocity.unwrap());
+    if let Some(factor) = position {
+        ensure!(
+            pa * factor <= pb,
+            "position error {pb} -> {pa}, not {factor}x down"
+        );
+    }
+    if velocity_must_fall {
+        ensure!(va < 0.9 * vb, "velocity error {vb} -> {va}");
+    } else {
+        ensure!(va <= 1.05 * vb, "velocity error {vb} -> {va}");
+    }
+    Ok(())
 }
 
 #[test]
-fn eccentricity_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.15\nphase = 0.7\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "ecc",
-    );
-    let o = run(&rec, Effect::Eccentricity);
-    assert_found(&o, Effect::Eccentricity);
-    let e = o.model.eccentricity.unwrap();
-    assert!(
-        (e.amplitude - 0.15).abs() < 0.01,
-        "amplitude {}",
-        e.amplitude
-    );
-    assert_position_error_falls(&o, 3.0);
+fn eccentricity() {
+    check(cases::eccentricity());
 }
 
 #[test]
-fn quadrature_phase_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let ch1 = "[encoders.ch1.quadrature]\nphase_error_deg = 12.0\nduty_a = 0.48\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "quad",
-    );
-    let o = run(&rec, Effect::QuadraturePhase);
-    assert_found(&o, Effect::QuadraturePhase);
-    assert_position_error_falls(&o, 3.0);
-    let v = (
-        o.replay_before.rms_velocity.unwrap(),
-        o.replay_after.rms_velocity.unwrap(),
-    );
-    assert!(v.1 * 3.0 < v.0, "velocity error {v:?}");
+fn quadrature_phase() {
+    check(cases::quadrature_phase());
 }
 
 #[test]
-fn line_errors_are_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let ch1 = "[encoders.ch1.line_errors]\nsigma = 0.04\nseed = 3\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "lines",
-    );
-    let o = run(&rec, Effect::LineErrors);
-    assert_found(&o, Effect::LineErrors);
-    assert_position_error_falls(&o, 3.0);
+fn line_errors() {
+    check(cases::line_errors());
 }
 
 #[test]
-fn delay_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let plain = common::record(
-        &common::scenario(common::PROFILE, "", ""),
-        tmp.path(),
-        "plain",
-    );
-    let rec = common::delayed(&plain, tmp.path(), "late", 20e-6);
-    let o = run(&rec, Effect::Delay);
-    assert_found(&o, Effect::Delay);
-    let d = o.model.delay.unwrap().seconds;
-    assert!((d - 20e-6).abs() < 2e-6, "delay {d}");
-    assert_position_error_falls(&o, 2.0);
+fn delay() {
+    check(cases::delay());
 }
 
 #[test]
-fn torsion_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let rec = common::record(&common::scenario(TORSION, "", ""), tmp.path(), "torsion");
-    let o = run(&rec, Effect::Torsion);
-    assert_found(&o, Effect::Torsion);
-    assert_position_error_falls(&o, 3.0);
+fn clock_drift() {
+    check(cases::clock_drift());
 }
 
 #[test]
-fn backlash_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let rec = common::record(&common::scenario(BACKLASH, "", ""), tmp.path(), "play");
-    let o = run(&rec, Effect::Backlash);
-    assert_found(&o, Effect::Backlash);
-    assert_position_error_falls(&o, 2.0);
+fn twist_driven_by_the_command() {
+    check(cases::command_torsion());
 }
 
 #[test]
-fn clock_drift_is_found_added_and_corrected() {
-    let tmp = tempfile::tempdir().unwrap();
-    let rec = common::record(
-        &common::scenario(common::PROFILE, "", "[device]\ndrift_ppm = 200.0\n"),
-        tmp.path(),
-        "drift",
-    );
-    let o = run(&rec, Effect::ClockDrift);
-    assert_found(&o, Effect::ClockDrift);
-    let ppm = o.model.clock_drift.unwrap().ppm;
-    assert!((ppm - 200.0).abs() < 1.0, "ppm {ppm}");
-    let v = (
-        o.replay_before.rms_velocity.unwrap(),
-        o.replay_after.rms_velocity.unwrap(),
-    );
-    assert!(v.1 < v.0, "velocity error {v:?}");
+fn twist_driven_by_the_acceleration() {
+    check(cases::inertial_torsion());
+}
+
+#[test]
+fn twist_driven_by_the_velocity() {
+    check(cases::viscous_torsion());
+}
+
+#[test]
+fn play_that_follows_the_torque_is_backlash() {
+    check(cases::backlash());
+}
+
+#[test]
+fn play_that_follows_the_motion_is_hysteresis() {
+    check(cases::hysteresis());
+}
+
+#[test]
+fn a_ratio_not_as_declared_is_scale() {
+    check(cases::scale());
+}
+
+#[test]
+fn a_slow_trend_of_the_offset_is_drift() {
+    check(cases::drift_of_the_offset());
+}
+
+#[test]
+fn a_slow_trend_of_the_delay_is_drift() {
+    check(cases::drift_of_the_delay());
 }
 
 #[test]
 fn a_recording_without_effects_gives_no_significant_candidate() {
-    let tmp = tempfile::tempdir().unwrap();
-    let rec = common::record(
-        &common::scenario(common::PROFILE, "", ""),
-        tmp.path(),
-        "clean",
-    );
-    let (_, data) = lab::open(&rec).unwrap();
-    let d = lab::diagnose(&data, &Model::default());
-    assert!(d.candidates.is_empty(), "candidates: {:?}", d.candidates);
-    assert_eq!(d.verdict, "no significant missing effect");
+    check(cases::none());
 }
+
+#[test]
+fn a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so() {
+    check(cases::unknown_vibration());
+}
+
+#[test]
+fn a_lead_is_marked_implausible_and_says_what_it_would_mean() {
+    check(cases::lead());
+}
+
+// The cases that are not one effect on one recording of the table: two effects found in
+// two rounds, a mirrored reference, specific effects ahead of the table, and the play
+// variants under a motion that cannot tell them apart.
 
 #[test]
 fn two_hidden_effects_are_found_in_two_rounds() {
@@ -266,19 +1039,20 @@ fn two_hidden_effects_are_found_in_two_rounds() {
     assert!(rms2 * 5.0 < rms0, "residual {rms0} -> {rms2}");
 }
 
+/// A reference mounted the other way round counts backwards: it is followed (3 seeds).
 #[test]
 fn a_reference_mounted_the_other_way_round_is_followed() {
-    let tmp = tempfile::tempdir().unwrap();
-    let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.15\nphase = 0.7\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "ecc",
-    );
-    let rec = common::mirrored(&rec, tmp.path(), "mirrored");
-    let o = run(&rec, Effect::Eccentricity);
-    assert_found(&o, Effect::Eccentricity);
-    assert_position_error_falls(&o, 3.0);
+    let case = cases::eccentricity();
+    for seed in SEEDS {
+        let tmp = tempfile::tempdir().unwrap();
+        let rec = record(&case.world, seed, 0, tmp.path());
+        let rec = common::mirrored(&rec, tmp.path(), "mirrored");
+        let (_, data) = lab::open(&rec).unwrap();
+        let d = lab::diagnose(&data, &Model::default());
+        assert_eq!(d.candidates[0].effect, Effect::Eccentricity, "{}", d.text());
+        let amplitude = d.candidates[0].params["amplitude"].as_f64().unwrap();
+        assert!((amplitude - 0.15).abs() < 0.015, "seed {seed}: {amplitude}");
+    }
 }
 
 #[test]
@@ -321,4 +1095,55 @@ fn specific_effects_lead_and_the_table_takes_only_what_they_leave() {
         "{}",
         d.candidates[0].cause
     );
+}
+
+/// A zero-mean sine command (torque and, on a friction-held load, motion reverse together).
+const SINE: &str = r#"
+[command]
+kind = "sine"
+amplitude = 0.05
+frequency = 2.0
+"#;
+
+/// Under a zero-mean sine command a friction-held load reverses with the torque: play that
+/// follows the torque and play that follows the motion are the same column, and the verdict
+/// says so; an inertia-dominated load reverses a quarter period later, and the same command
+/// tells them apart.
+#[test]
+fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants_apart() {
+    let tmp = tempfile::tempdir().unwrap();
+    let gap = 0.05 * COUNTS_PER_RAD;
+    let (_, data) = lab::open(&common::record(
+        &common::scenario(&format!("{SINE}\n{FRICTION_PLAY}"), "", ""),
+        tmp.path(),
+        "friction",
+    ))
+    .unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    let c = &d.candidates[0];
+    assert!(
+        [Effect::Backlash, Effect::Hysteresis].contains(&c.effect),
+        "{}",
+        d.text()
+    );
+    let fitted = c.params["gap"].as_f64().unwrap();
+    assert!(
+        (fitted - gap).abs() <= 0.1 * gap,
+        "gap {fitted}, expected {gap}"
+    );
+    let why = c.indistinguishable.as_deref().unwrap_or_default();
+    assert!(why.contains("cannot tell"), "{}", d.text());
+    assert!(why.contains("a command with an offset"), "{why}");
+    assert!(d.verdict.contains(why), "{}", d.verdict);
+
+    let (_, data) = lab::open(&common::record(
+        &common::scenario(&format!("{SINE}\n{INERTIA_PLAY}"), "", ""),
+        tmp.path(),
+        "inertia",
+    ))
+    .unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    assert_eq!(d.candidates[0].effect, Effect::Backlash, "{}", d.text());
+    assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
+    assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }

@@ -14,6 +14,4 @@ mod cli;
 mod degenerate_recordings;
 mod estimators;
 mod hidden_effects;
-mod honest_verdicts;
-mod physical_variants;
 mod plant_reference;
