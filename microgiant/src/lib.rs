@@ -10,7 +10,7 @@
 //!
 //! - [registers](crate#registers): addresses ([`FREEZE`], [`TS_STATUS`],
 //!   [`stamp_count`], ...), status bits ([`STATUS_ENABLE`], ...), modes ([`MODE_SKIP`], ...),
-//!   widths ([`STAMP_SLOTS`], [`STAMP_BITS`], [`ADC_MAX`], ...);
+//!   widths ([`STAMP_SLOTS`], [`STAMP_BITS`], [`ADC_MAX`], [`ADC_MID`], ...);
 //! - [`td_status`]: what the vendor calls return.
 //!
 //! ## Registers

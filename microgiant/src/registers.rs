@@ -15,6 +15,9 @@ pub const STAMP_BITS: u32 = 50;
 pub const STAMP_MASK: u64 = (1 << STAMP_BITS) - 1;
 /// Largest raw ADC value (12 bits; simulator choice for the ADC's width).
 pub const ADC_MAX: u16 = 0x0FFF;
+/// The ADC code of zero volts, the middle of the bipolar range (simulator choice, with
+/// [`ADC_MAX`]).
+pub const ADC_MID: u16 = 0x0800;
 /// DAC full-scale voltage: raw `-32768` is `-DAC_FULL_SCALE_V`, raw `32767` just below `+`
 /// (simulator choice).
 pub const DAC_FULL_SCALE_V: f64 = 10.0;

@@ -195,10 +195,12 @@ mod tests {
         assert_eq!(c.adc_max, ADC_MAX);
     }
 
-    /// The estimator depends on no crate of ours, so its default ADC limit is a copy of the
-    /// device's: check the copy.
+    /// The estimator depends on no crate of ours, so its default ADC limit and centre are
+    /// copies of the device's: check the copies.
     #[test]
-    fn the_estimators_default_adc_limit_is_the_devices() {
-        assert_eq!(estimator::AnalogConfig::default().adc_max, ADC_MAX);
+    fn the_estimators_default_adc_limit_and_centre_are_the_devices() {
+        let default = estimator::AnalogConfig::default();
+        assert_eq!(default.adc_max, ADC_MAX);
+        assert_eq!(default.center, [f64::from(microgiant::ADC_MID); 2]);
     }
 }

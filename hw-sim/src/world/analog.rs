@@ -9,6 +9,7 @@
 //! `a` falls into `k + 2`, `b` rises into `k + 3` (mod 4). With `k = 0` the counter is a
 //! multiple of 4 while `(a, b)` is in the first quadrant, as the seed's eq. 4-1 assumes.
 
+use microgiant::{ADC_MAX, ADC_MID};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -17,8 +18,6 @@ use super::effects::Eccentricity;
 use super::error::WorldError;
 use super::gaussian::standard_normal;
 
-/// Largest raw ADC code (12 bits).
-const ADC_TOP: f64 = 4095.0;
 /// Grid points per line when searching the comparators' switching points.
 const SEARCH_GRID: usize = 4096;
 
@@ -28,7 +27,7 @@ const SEARCH_GRID: usize = 4096;
 /// Signals at line phase `τ` (θ = 2πτ), in ADC codes:
 /// `a = mid + amplitude·(sin θ + Σ hₙ sin nθ + offset[0])`,
 /// `b = mid + amplitude·(1 + amplitude_mismatch)·(cos(θ + φ) + Σ hₙ cos n(θ + φ) + offset[1])`
-/// with φ = `phase_error_deg`, plus Gaussian noise, rounded and saturated to `0..=4095`.
+/// with φ = `phase_error_deg`, plus Gaussian noise, rounded and saturated to `0..=ADC_MAX` (4095).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Analog {
@@ -68,7 +67,7 @@ fn default_amplitude() -> f64 {
 }
 
 fn default_mid() -> f64 {
-    2048.0
+    f64::from(ADC_MID)
 }
 
 fn default_noise() -> [f64; 2] {
@@ -120,8 +119,8 @@ impl Analog {
         if !(self.amplitude.is_finite() && self.amplitude > 0.0) {
             return bad("amplitude", "must be a finite number > 0 (ADC codes)");
         }
-        if !(self.mid.is_finite() && (0.0..=ADC_TOP).contains(&self.mid)) {
-            return bad("mid", "must lie in 0..=4095 (ADC codes)");
+        if !(self.mid.is_finite() && (0.0..=f64::from(ADC_MAX)).contains(&self.mid)) {
+            return bad("mid", &format!("must lie in 0..={ADC_MAX} (ADC codes)"));
         }
         if !self.offset.iter().all(|o| o.is_finite()) {
             return bad("offset", "must be finite");
@@ -261,7 +260,7 @@ impl AnalogSource {
         for (o, (v, sigma)) in out.iter_mut().zip(s.iter().zip(self.sigma)) {
             let noisy = self.cfg.mid + v + sigma * standard_normal(&mut self.rng);
             // NaN cannot occur (every parameter is finite); the clamp saturates.
-            *o = noisy.round().clamp(0.0, ADC_TOP) as u16;
+            *o = noisy.round().clamp(0.0, f64::from(ADC_MAX)) as u16;
         }
         out
     }

@@ -8,11 +8,10 @@ use std::path::Path;
 
 use super::AnalogError;
 
+/// The largest ADC code and the code of zero volts (the centre of the Lissajous figure τa is
+/// measured about): the device's, whose recordings the calibration reads.
+pub use microgiant::{ADC_MAX, ADC_MID};
 pub use recording::{truth_analog_path, ANALOG_FILE};
-/// Largest ADC code (12 bits).
-pub const ADC_MAX: f64 = 4095.0;
-/// The ADC code of zero volts: the centre of the Lissajous figure τa is measured about.
-pub const ADC_CENTER: f64 = 2048.0;
 /// A channel whose standard deviation is below this (ADC units) is dead.
 pub const DEAD_CHANNEL_SD: f64 = 5.0;
 /// A sample whose radius is below this fraction of the median radius has no usable angle.
@@ -30,10 +29,10 @@ pub struct Signals {
 }
 
 impl Default for Signals {
-    /// The estimator's default: centred at [`ADC_CENTER`], amplitudes of 1800 codes.
+    /// The estimator's default: centred at [`ADC_MID`], amplitudes of 1800 codes.
     fn default() -> Self {
         Signals {
-            center: [ADC_CENTER; 2],
+            center: [f64::from(ADC_MID); 2],
             amplitude: [1800.0; 2],
         }
     }
@@ -223,7 +222,11 @@ pub(crate) fn check_signals(
 ) -> Result<(), AnalogError> {
     let saturated: Vec<&Row> = rows
         .iter()
-        .filter(|r| [r.a, r.b].iter().any(|v| *v <= 0.0 || *v >= ADC_MAX))
+        .filter(|r| {
+            [r.a, r.b]
+                .iter()
+                .any(|v| *v <= 0.0 || *v >= f64::from(ADC_MAX))
+        })
         .collect();
     if let Some(first) = saturated.first() {
         return Err(AnalogError::input(

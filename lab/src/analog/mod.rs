@@ -51,7 +51,7 @@ pub use ::model::{fract01, wrap, Table};
 pub use calibrate::{calibrate, correct, rough_position, Calibration, MAX_MERGE_DISAGREEMENT};
 pub use error::AnalogError;
 pub use input::{
-    rough_tau, truth_analog_path, AnalogInput, Signals, ADC_CENTER, ADC_MAX, ANALOG_FILE,
+    rough_tau, truth_analog_path, AnalogInput, Signals, ADC_MAX, ADC_MID, ANALOG_FILE,
     DEAD_CHANNEL_SD, MIN_RADIUS_FRACTION,
 };
 pub use plant::{Cogging, Discrete, Plant, COULOMB_SMOOTHING};
