@@ -334,3 +334,33 @@ impl Candidate {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_candidate_is_in_exactly_one_group_of_its_window() {
+        for s in [
+            Selector::adaptive(3, 16),
+            Selector::adaptive(2, 5),
+            Selector::fixed(3, 5),
+        ] {
+            let mut seen = [0usize; MAX_CANDIDATES];
+            let groups = &s.groups[..s.groups_len];
+            for g in groups {
+                for (o, m) in g.member.iter().enumerate() {
+                    if let Some(i) = m {
+                        let c = s.cands[usize::from(*i)];
+                        assert_eq!((usize::from(c.order), c.stamps), (o, g.stamps));
+                        seen[usize::from(*i)] += 1;
+                    }
+                }
+            }
+            assert!(seen[..s.len].iter().all(|&k| k == 1), "{seen:?}");
+            // Windows ascending, each once.
+            assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
+        }
+        assert_eq!(Selector::adaptive(3, 16).groups_len, LADDER.len());
+    }
+}
