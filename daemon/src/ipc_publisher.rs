@@ -21,6 +21,16 @@ impl Publisher for DaemonPorts {
         Ok(DaemonPorts::publish_estimate(self, sample)?)
     }
 
+    /// Finished in shared memory, right before the send.
+    fn publish_estimate_finished(
+        &mut self,
+        sample: &mut EstimateSample,
+        finish: &mut dyn FnMut(&mut EstimateSample),
+    ) -> Result<(), PublishError> {
+        *sample = DaemonPorts::publish_estimate_finished(self, sample, finish)?;
+        Ok(())
+    }
+
     fn publish_raw(&mut self, raw: &RawSnapshot) -> Result<(), PublishError> {
         Ok(DaemonPorts::publish_raw(self, raw)?)
     }

@@ -22,6 +22,17 @@ pub enum PublishError {
 pub trait Publisher {
     /// Publishes one estimate and notifies waiting clients.
     fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), PublishError>;
+    /// Publishes one estimate after `finish` has filled in its last fields (the publish
+    /// time), as late before the send as the transport allows; `sample` is left as sent.
+    /// The default finishes, then publishes.
+    fn publish_estimate_finished(
+        &mut self,
+        sample: &mut EstimateSample,
+        finish: &mut dyn FnMut(&mut EstimateSample),
+    ) -> Result<(), PublishError> {
+        finish(sample);
+        self.publish_estimate(sample)
+    }
     /// Publishes one raw snapshot.
     fn publish_raw(&mut self, raw: &RawSnapshot) -> Result<(), PublishError>;
     /// Publishes statistics.

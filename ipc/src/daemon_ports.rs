@@ -101,6 +101,29 @@ impl DaemonPorts {
         Ok(())
     }
 
+    /// Publishes one estimate as [`publish_estimate`](Self::publish_estimate) does, but
+    /// calls `finish` on the sample in shared memory right before it is sent (after the
+    /// loan and the copy), and returns the sample as sent. The daemon stamps `publish_ns`
+    /// there, so that the time clients measure from it is the delivery's, as iceoryx2's
+    /// benchmarks measure it, not the loan's and copy's (about 2 µs at 1 kHz on the
+    /// development machine, cold caches after a period's sleep).
+    pub fn publish_estimate_finished(
+        &mut self,
+        sample: &EstimateSample,
+        finish: impl FnOnce(&mut EstimateSample),
+    ) -> Result<EstimateSample, IpcError> {
+        self.units
+            .update_connections()
+            .map_err(|_| IpcError::Send)?;
+        let loaned = self.estimate.loan_uninit().map_err(|_| IpcError::Loan)?;
+        let mut loaned = loaned.write_payload(*sample);
+        finish(loaned.payload_mut());
+        let sent = *loaned.payload();
+        loaned.send().map_err(|_| IpcError::Send)?;
+        self.notifier.notify().map_err(|_| IpcError::Notify)?;
+        Ok(sent)
+    }
+
     /// Publishes one raw snapshot. A logger whose buffer is full does not get it (it sees
     /// the gap in `sequence`); the call never waits for it.
     pub fn publish_raw(&mut self, snapshot: &RawSnapshot) -> Result<(), IpcError> {

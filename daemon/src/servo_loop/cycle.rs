@@ -114,18 +114,6 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.pending_flags |= flags;
     }
 
-    /// Same-cycle mode: the command deadline of `cycle`, published at `publish_ns`. It
-    /// counts from the publish, not from the cycle's start, so that the controller gets the
-    /// same time to answer however late the loop woke (at 10 kHz the wake-up latency alone
-    /// is about a fifth of the period); but it is never later than the cycle's start plus
-    /// the period less the deadline's own fraction, which keeps that much of the period
-    /// for the DAC write and the accounting, so the wait cannot make the loop overrun.
-    pub(super) fn command_deadline(&self, cycle: u64, publish_ns: u64) -> u64 {
-        let start = self.start_ns + cycle * self.s.period_ns;
-        let latest = (start + self.s.period_ns).saturating_sub(self.s.command_deadline_ns);
-        (publish_ns + self.s.command_deadline_ns).min(latest)
-    }
-
     /// The newest command received until `until_ns` or until one answers `cycle`. In the
     /// synchronous (lockstep) mode the wait is the lockstep's instead.
     pub(super) fn await_answer(&mut self, cycle: u64, until_ns: u64) -> Option<Command> {
@@ -153,11 +141,24 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     pub(super) fn publish(&mut self, cycle: u64, sample: &mut EstimateSample, device_ok: bool) {
         sample.sequence = self.sequence;
         sample.freeze_ns = self.freeze_ns;
-        sample.publish_ns = self.timer.now_ns();
-        if self.s.same_cycle {
-            sample.command_deadline_ns = self.command_deadline(cycle, sample.publish_ns);
-        }
-        if self.publisher.publish_estimate(sample).is_err() {
+        let timer = &self.timer;
+        let same_cycle = self.s.same_cycle;
+        let (start, period, deadline) = (
+            self.start_ns + cycle * self.s.period_ns,
+            self.s.period_ns,
+            self.s.command_deadline_ns,
+        );
+        let mut finish = |s: &mut EstimateSample| {
+            s.publish_ns = timer.now_ns();
+            if same_cycle {
+                s.command_deadline_ns = command_deadline(start, period, deadline, s.publish_ns);
+            }
+        };
+        if self
+            .publisher
+            .publish_estimate_finished(sample, &mut finish)
+            .is_err()
+        {
             self.counters.publish_errors += 1;
         }
         self.sequence += 1;
@@ -186,6 +187,18 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         }
         self.progress.store(self.sequence, Ordering::Release);
     }
+}
+
+/// Same-cycle mode: the command deadline of the cycle starting at `start_ns`, published at
+/// `publish_ns`. It counts from the publish, not from the cycle's start, so that the
+/// controller gets the same time to answer however late the loop woke (at 10 kHz the
+/// wake-up latency alone is about a fifth of the period); but it is never later than the
+/// cycle's start plus the period less the deadline's own length, which keeps that much of
+/// the period for the DAC write and the accounting, so the wait cannot make the loop
+/// overrun.
+fn command_deadline(start_ns: u64, period_ns: u64, deadline_ns: u64, publish_ns: u64) -> u64 {
+    let latest = (start_ns + period_ns).saturating_sub(deadline_ns);
+    (publish_ns + deadline_ns).min(latest)
 }
 
 #[cfg(test)]

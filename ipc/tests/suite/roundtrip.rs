@@ -54,6 +54,25 @@ fn the_event_wakes_a_waiting_client() {
 }
 
 #[test]
+fn a_finished_estimate_is_sent_as_its_finish_left_it() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("finish");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        let sent = daemon
+            .publish_estimate_finished(&estimate(7), |s| {
+                assert_eq!(s.sequence, 7, "the copy is made before finish");
+                s.publish_ns = 123_456;
+            })
+            .unwrap();
+        let mut expected = estimate(7);
+        expected.publish_ns = 123_456;
+        assert_eq!(sent, expected);
+        assert_eq!(client.receive_estimate().unwrap(), Some(expected));
+    });
+}
+
+#[test]
 fn only_clients_that_wait_on_the_event_are_signalled() {
     // Two clients that poll and one that waits: the daemon's notifier has one listener to
     // signal each cycle, and the pollers still get every estimate.
