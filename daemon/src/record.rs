@@ -154,7 +154,7 @@ impl Recorder {
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
         self.write_rows(r);
         self.flush_truth_if_due();
-        self.status.update(self.rows.counts(), self.truth_refused);
+        self.status.update(self.rows.counts(), self.truth_lost());
         Ok(())
     }
 
@@ -188,16 +188,21 @@ impl Recorder {
     fn flush_truth(&mut self) {
         self.truth_flushed = Instant::now();
         if let Some(truth) = self.truth.as_mut() {
-            if truth.flush().is_err() {
-                self.truth_refused += 1;
-            }
+            // A failure loses the rows it held: the truth writer counts them.
+            let _ = truth.flush();
         }
+    }
+
+    /// Truth rows refused, or accepted and then lost in a failed write.
+    fn truth_lost(&self) -> u64 {
+        self.truth_refused + self.truth.as_ref().map_or(0, TruthWriter::lost_rows)
     }
 
     /// Hands every complete row, and the truth, to the OS now (what the flush interval does).
     pub fn flush(&mut self) {
         self.rows.flush();
         self.flush_truth();
+        self.status.update(self.rows.counts(), self.truth_lost());
     }
 
     /// What was written so far.
@@ -207,7 +212,7 @@ impl Recorder {
 
     /// Rows that could not be written so far (recording and truth).
     pub fn rows_refused(&self) -> u64 {
-        self.rows.counts().refused() + self.truth_refused
+        self.rows.counts().refused() + self.truth_lost()
     }
 
     /// Removes the recording and its truth (a start that failed).

@@ -58,6 +58,9 @@ pub struct SnapshotRecorder {
     /// allows to the next row without a gap (`None`: any).
     last_count: [Option<i64>; 2],
     max_step: [Option<u64>; 2],
+    /// Rows of (`cycles.csv`, `edges.csv`) accepted and then lost in a failed write, as far
+    /// as the counts already say so.
+    lost_seen: (u64, u64),
 }
 
 impl SnapshotRecorder {
@@ -88,6 +91,7 @@ impl SnapshotRecorder {
                 Some(meta.ch1.max_jump()),
                 meta.ch2.and_then(|c| c.all_edges.then_some(1)),
             ],
+            lost_seen: (0, 0),
         })
     }
 
@@ -158,7 +162,20 @@ impl SnapshotRecorder {
         };
         self.write_analog(raw, estimate, &row);
         self.flush_if_due();
+        self.note_lost_rows();
         out
+    }
+
+    /// Moves rows the writer accepted but then failed to hand to the OS from written to
+    /// refused: the counts say what is in the files.
+    fn note_lost_rows(&mut self) {
+        let (cycles, edges) = self.writer.lost_rows();
+        let (new_cycles, new_edges) = (cycles - self.lost_seen.0, edges - self.lost_seen.1);
+        self.lost_seen = (cycles, edges);
+        self.counts.cycles -= new_cycles;
+        self.counts.refused_cycles += new_cycles;
+        self.counts.edges -= new_edges;
+        self.counts.refused_edges += new_edges;
     }
 
     /// Hands every complete row to the OS now (a failure is counted at the next row).
@@ -171,6 +188,7 @@ impl SnapshotRecorder {
         if let Err(e) = result {
             self.counts.first_refusal.get_or_insert(e.to_string());
         }
+        self.note_lost_rows();
     }
 
     /// Flushes, syncs and closes the files; returns the counts.

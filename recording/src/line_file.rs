@@ -26,6 +26,10 @@ pub(crate) struct LineFile {
     row_start: bool,
     /// A write failed: the file may end in a partial row, so nothing more may be appended.
     broken: bool,
+    /// Rows accepted (their `end_row` succeeded) and not yet handed to the OS.
+    pending: u64,
+    /// Rows accepted and then lost, because handing them to the OS failed.
+    lost: u64,
 }
 
 impl LineFile {
@@ -39,6 +43,8 @@ impl LineFile {
             lines: 0,
             row_start: true,
             broken: false,
+            pending: 0,
+            lost: 0,
         };
         f.buf.extend_from_slice(header.join(",").as_bytes());
         f.end_row()?;
@@ -102,31 +108,62 @@ impl LineFile {
         }
     }
 
-    /// Ends the row; hands the buffer to the OS if another row might not fit.
+    /// Ends the row; hands the buffer to the OS if another row might not fit. On a file a
+    /// write already failed on, the row is refused (an error), never accepted and lost.
     pub(crate) fn end_row(&mut self) -> Result<(), RecordingError> {
+        self.row_start = true;
+        if self.broken {
+            self.buf.clear();
+            return Err(self.broken_error());
+        }
         self.buf.push(b'\n');
         self.lines += 1;
-        self.row_start = true;
+        self.pending += 1;
         if self.buf.len() > CAPACITY - MAX_ROW {
-            self.flush()?;
+            if let Err(e) = self.write_out() {
+                // This row is refused by the error; the ones before it were accepted.
+                self.lost += self.pending - 1;
+                self.pending = 0;
+                return Err(e);
+            }
         }
         Ok(())
     }
 
-    /// Hands all complete rows to the OS.
+    /// Hands all complete rows to the OS; when that fails, the rows it held are lost (counted
+    /// in [`LineFile::lost_rows`]).
     pub(crate) fn flush(&mut self) -> Result<(), RecordingError> {
         if self.broken {
             self.buf.clear();
-            let e = std::io::Error::other("an earlier write to this file failed");
-            return Err(RecordingError::io(&self.path, "write", e));
+            return Err(self.broken_error());
         }
+        let result = self.write_out();
+        if result.is_err() {
+            self.lost += self.pending;
+        }
+        self.pending = 0;
+        result
+    }
+
+    /// Rows that were accepted and then lost because a write to the OS failed.
+    pub(crate) fn lost_rows(&self) -> u64 {
+        self.lost
+    }
+
+    fn write_out(&mut self) -> Result<(), RecordingError> {
         if !self.buf.is_empty() {
             let r = self.file.write_all(&self.buf);
             self.buf.clear();
             self.broken = r.is_err();
             r.map_err(|e| RecordingError::io(&self.path, "write", e))?;
         }
+        self.pending = 0;
         Ok(())
+    }
+
+    fn broken_error(&self) -> RecordingError {
+        let e = std::io::Error::other("an earlier write to this file failed");
+        RecordingError::io(&self.path, "write", e)
     }
 
     /// Flushes and waits until the data is on disk.
@@ -162,4 +199,60 @@ pub(crate) fn create_new(path: &Path) -> Result<File, RecordingError> {
                 RecordingError::io(path, "create", e)
             }
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A line file on `/dev/full`: every write to the OS fails (ENOSPC).
+    fn full() -> LineFile {
+        let file = OpenOptions::new().write(true).open("/dev/full").unwrap();
+        LineFile {
+            path: PathBuf::from("/dev/full"),
+            file,
+            buf: Vec::with_capacity(CAPACITY),
+            lines: 0,
+            row_start: true,
+            broken: false,
+            pending: 0,
+            lost: 0,
+        }
+    }
+
+    fn row(f: &mut LineFile, k: u64) -> Result<(), RecordingError> {
+        f.u64(k);
+        f.f64(0.5);
+        f.end_row()
+    }
+
+    #[test]
+    fn a_failed_flush_loses_exactly_the_rows_it_held_and_later_rows_are_refused() {
+        let mut f = full();
+        for k in 0..10 {
+            row(&mut f, k).unwrap();
+        }
+        assert!(f.flush().is_err());
+        assert_eq!(f.lost_rows(), 10);
+        // Nothing more is accepted (and lost without a word): each row is refused.
+        assert!(row(&mut f, 10).is_err());
+        assert!(f.flush().is_err());
+        assert_eq!(f.lost_rows(), 10);
+    }
+
+    #[test]
+    fn a_full_buffer_that_cannot_be_written_refuses_its_row_and_counts_the_rest() {
+        let mut f = full();
+        let mut accepted = 0;
+        let mut k = 0;
+        while row(&mut f, k).is_ok() {
+            accepted += 1;
+            k += 1;
+        }
+        // The row that filled the buffer is refused; the ones before it were accepted, lost.
+        assert!(accepted > 1000, "{accepted}");
+        assert_eq!(f.lost_rows(), accepted);
+        assert!(row(&mut f, k).is_err());
+        assert_eq!(f.lost_rows(), accepted);
+    }
 }

@@ -128,6 +128,12 @@ impl TruthWriter {
         self.edges.flush()
     }
 
+    /// Rows that were accepted and then lost because handing them to the OS failed (a row
+    /// refused with an error is not among them).
+    pub fn lost_rows(&self) -> u64 {
+        self.cycles.lost_rows() + self.edges.lost_rows()
+    }
+
     /// Flushes, syncs and closes both files.
     pub fn finish(mut self) -> Result<(), RecordingError> {
         self.cycles.sync()?;

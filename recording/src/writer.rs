@@ -149,6 +149,12 @@ impl RecordingWriter {
         self.edges.flush()
     }
 
+    /// Rows of `cycles.csv` and of `edges.csv` that were accepted and then lost because
+    /// handing them to the OS failed (a row refused with an error is not among them).
+    pub fn lost_rows(&self) -> (u64, u64) {
+        (self.cycles.lost_rows(), self.edges.lost_rows())
+    }
+
     /// Flushes and waits until everything is on disk.
     pub fn sync(&mut self) -> Result<(), RecordingError> {
         self.cycles.sync()?;
