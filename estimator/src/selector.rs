@@ -28,7 +28,8 @@
 //! or more (shorter ones are lucky too often: the minimum of many two-degree-of-freedom
 //! variances is far below the truth), smoothed over about twenty stamps.
 
-use crate::moments::{Moments, Solution};
+use crate::moments::Factor;
+use crate::windows::Windows;
 
 /// The most candidates a selector holds.
 pub(crate) const MAX_CANDIDATES: usize = 24;
@@ -70,29 +71,24 @@ pub(crate) struct Selector {
     noise: f64,
     /// The newest stamp last scored against: (time, count).
     scored: Option<(u64, i64)>,
+    /// Whether the velocity is chosen too (an adaptive selector).
+    adaptive: bool,
+    /// The candidates by window, windows ascending: each window is factored once a cycle
+    /// for all its orders.
+    groups: [Group; MAX_CANDIDATES],
+    groups_len: usize,
 }
 
-/// What the scoring pass needs of the history: the prefix sums in one base time scale and
-/// the spans (newest to the `k`-th newest) in ticks.
-pub(crate) struct Prefix<'a> {
-    pub sums: &'a [Moments],
-    pub span: &'a [u64],
-    pub base: f64,
+/// The candidates that share one window.
+#[derive(Clone, Copy, Debug, Default)]
+struct Group {
+    stamps: u8,
+    /// `member[o]`: the index of the candidate of order `o` with this window.
+    member: [Option<u8>; ORDERS],
 }
 
-impl Prefix<'_> {
-    /// Stamps in the history the prefix covers.
-    pub fn depth(&self) -> usize {
-        self.sums.len() - 1
-    }
-
-    /// The sums of the newest `n` stamps in their own time scale (span), and that scale.
-    pub fn window(&self, n: usize) -> (Moments, f64) {
-        let span = self.span[n - 1];
-        let scale = if span > 0 { span as f64 } else { 1.0 };
-        (self.sums[n].scaled(self.base / scale), scale)
-    }
-}
+/// Orders a candidate can have, 0 to [`MAX_ORDER`](crate::MAX_ORDER).
+const ORDERS: usize = crate::MAX_ORDER as usize + 1;
 
 impl Selector {
     /// The one fixed setting `order` through `stamps`.
@@ -100,6 +96,7 @@ impl Selector {
         let mut s = Selector::empty();
         s.cands[0] = Candidate::new(order, stamps);
         s.len = 1;
+        s.group();
         s
     }
 
@@ -107,6 +104,7 @@ impl Selector {
     /// `max_stamps`.
     pub fn adaptive(max_order: u8, max_stamps: u8) -> Selector {
         let mut s = Selector::empty();
+        s.adaptive = true;
         for order in 1..=max_order.min(3) {
             for &n in LADDER.iter().filter(|&&n| n > order && n <= max_stamps) {
                 if s.len < MAX_CANDIDATES {
@@ -115,7 +113,29 @@ impl Selector {
                 }
             }
         }
+        s.group();
         s
+    }
+
+    /// Sorts the candidates into groups by window.
+    fn group(&mut self) {
+        for n in 0..=u8::MAX {
+            let mut g = Group {
+                stamps: n,
+                ..Group::default()
+            };
+            for (i, c) in self.cands[..self.len].iter().enumerate() {
+                if c.stamps == n {
+                    if let Some(slot) = g.member.get_mut(usize::from(c.order)) {
+                        *slot = Some(i as u8);
+                    }
+                }
+            }
+            if g.member.iter().any(Option::is_some) && self.groups_len < MAX_CANDIDATES {
+                self.groups[self.groups_len] = g;
+                self.groups_len += 1;
+            }
+        }
     }
 
     fn empty() -> Selector {
@@ -124,6 +144,9 @@ impl Selector {
             len: 0,
             noise: f64::NAN,
             scored: None,
+            adaptive: false,
+            groups: [Group::default(); MAX_CANDIDATES],
+            groups_len: 0,
         }
     }
 
@@ -162,40 +185,53 @@ impl Selector {
     }
 
     /// Scores every candidate against the newest stamp `(t, count)` once: the fit of its
-    /// window through the stamps before the newest, extrapolated to it, and the slope of
-    /// its window through the newest.
-    pub fn score(&mut self, newest: (u64, i64), prefix: &Prefix<'_>) {
+    /// window through the stamps before the newest, extrapolated to it, and (adaptive) the
+    /// slope of its window through the newest. Each window is factored once for all the
+    /// orders that use it.
+    pub fn score(&mut self, newest: (u64, i64), windows: &mut Windows) {
         if self.scored == Some(newest) {
             return;
         }
         self.scored = Some(newest);
         let mut least_noise = f64::INFINITY;
-        for c in &mut self.cands[..self.len] {
+        let depth = windows.depth();
+        for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
             // little, and without this the 16-stamp fit, the best one under heavy edge
             // noise, would never be chosen).
-            let n = usize::from(c.stamps);
-            let w = (n + 1).min(prefix.depth());
-            if w < usize::from(c.order) + 2 || (w <= n && n < PROXY_FROM) {
-                continue;
-            }
-            let (m, _) = prefix.window(w);
-            let Some(sol) = Solution::new(&m.without_newest(), c.order) else {
+            let n = usize::from(g.stamps);
+            let w = (n + 1).min(depth);
+            let scored = |o: usize| w >= o + 2 && (w > n || n >= PROXY_FROM);
+            let Some(top) = (0..ORDERS)
+                .rev()
+                .find(|&o| g.member[o].is_some() && scored(o))
+            else {
                 continue;
             };
-            // The fit through the older stamps, in the newest stamp's frame: at u = 0 it
-            // predicts c0 where the stamp is at 0.
-            let miss = sol.c[0];
-            c.score = if c.score.is_nan() {
-                miss * miss
-            } else {
-                c.score + SCORE_GAIN * (miss * miss - c.score)
-            };
-            let fitted = w - 1;
-            let dof = fitted - usize::from(c.order) - 1;
-            if fitted >= NOISE_WINDOW && dof >= 2 {
-                least_noise = least_noise.min(sol.rss / dof as f64);
+            let (m, _) = windows.moments(w);
+            let older = Factor::new(&m.without_newest(), top + 1);
+            for o in (0..=top).filter(|&o| scored(o)) {
+                let Some(i) = g.member[o] else {
+                    continue;
+                };
+                let c = &mut self.cands[usize::from(i)];
+                let Some(sol) = older.solve(c.order) else {
+                    continue;
+                };
+                // The fit through the older stamps, in the newest stamp's frame: at u = 0
+                // it predicts c0 where the stamp is at 0.
+                let miss = sol.c[0];
+                c.score = if c.score.is_nan() {
+                    miss * miss
+                } else {
+                    c.score + SCORE_GAIN * (miss * miss - c.score)
+                };
+                let fitted = w - 1;
+                let dof = fitted - usize::from(c.order) - 1;
+                if fitted >= NOISE_WINDOW && dof >= 2 {
+                    least_noise = least_noise.min(sol.rss / dof as f64);
+                }
             }
         }
         if least_noise.is_finite() {
@@ -206,7 +242,10 @@ impl Selector {
             };
         }
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
-        self.score_velocity(prefix, noise);
+        // A fixed setting never asks for its velocity score.
+        if self.adaptive {
+            self.score_velocity(windows, noise);
+        }
     }
 
     /// Scores each candidate's slope at the newest stamp by its estimated mean square
@@ -214,28 +253,44 @@ impl Selector {
     /// the next higher order through the same window moves the slope (beyond what the
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
-    fn score_velocity(&mut self, prefix: &Prefix<'_>, noise: f64) {
-        for c in &mut self.cands[..self.len] {
-            let n = usize::from(c.stamps);
-            let higher = c.order + 1;
-            if n > prefix.depth() || n < usize::from(higher) + 1 || higher > crate::MAX_ORDER {
+    fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
+        for g in &self.groups[..self.groups_len] {
+            let n = usize::from(g.stamps);
+            // Orders with a candidate here whose next order fits in the window.
+            let scored = |o: usize| g.member[o].is_some() && o + 1 < ORDERS && n >= o + 2;
+            if !(0..ORDERS).any(scored) {
                 continue;
             }
-            let (m, scale) = prefix.window(n);
-            let (Some(lo), Some(hi)) = (Solution::new(&m, c.order), Solution::new(&m, higher))
-            else {
+            let Some((f, scale)) = windows.factor(n) else {
                 continue;
             };
             let s2 = scale * scale;
-            let (q_lo, q_hi) = (lo.variance_factor(1) / s2, hi.variance_factor(1) / s2);
-            let d = (lo.c[1] - hi.c[1]) / scale;
-            let bias2 = d * d - noise * (q_hi - q_lo);
-            c.vbias = if c.vbias.is_nan() {
-                bias2
-            } else {
-                c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
-            };
-            c.vscore = c.vbias.max(0.0) + noise * q_lo;
+            // Each order's fit through this window once, however many candidates use it.
+            let mut sols = [None; ORDERS];
+            for (o, sol) in sols.iter_mut().enumerate() {
+                if scored(o) || (o > 0 && scored(o - 1)) {
+                    *sol = f.solve(o as u8);
+                }
+            }
+            for o in (0..ORDERS).filter(|&o| scored(o)) {
+                let Some(i) = g.member[o] else {
+                    continue;
+                };
+                let (Some(lo), Some(hi)) = (sols[o], sols[o + 1]) else {
+                    continue;
+                };
+                let c = &mut self.cands[usize::from(i)];
+                let q_lo = f.slope_variance_factor(o as u8) / s2;
+                let q_hi = f.slope_variance_factor(o as u8 + 1) / s2;
+                let d = (lo.c[1] - hi.c[1]) / scale;
+                let bias2 = d * d - noise * (q_hi - q_lo);
+                c.vbias = if c.vbias.is_nan() {
+                    bias2
+                } else {
+                    c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
+                };
+                c.vscore = c.vbias.max(0.0) + noise * q_lo;
+            }
         }
     }
 
