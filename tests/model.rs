@@ -226,6 +226,35 @@ fn the_daemon_applies_drift_and_the_twists_rate_as_replay_does() {
     );
 }
 
+/// `stamp-lab estimators` writes the daemon's `[estimator]` section: on the thesis scenario
+/// (0.2 s) it is order 3, and the daemon's own configuration parser takes it as written, with
+/// the same order, window and clock.
+#[test]
+fn the_estimator_section_stamp_lab_writes_is_accepted_by_the_daemon() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/thesis-4-2-1.toml");
+    let s = hw_sim::Scenario::load(&path, &["duration=0.2".to_string()]).unwrap();
+    let rec = dir.path().join("thesis");
+    hw_sim::record(&s, &rec, &mut |_, _| {}).unwrap();
+    let (r, data) = lab::open(&rec).unwrap();
+    let report = lab::estimators(&r, &data, &Model::default(), &mut |_, _| {}).unwrap();
+    let written: toml::Table = report.config.parse().unwrap();
+    let e = written["estimator"].as_table().unwrap();
+    let config = Config::parse(&report.config, "<stamp-lab estimators>")
+        .unwrap_or_else(|err| panic!("{err}\n{}", report.config));
+    assert_eq!(config.estimator.order, 3, "{}", report.config);
+    assert!(
+        !config.estimator.adaptive,
+        "the fixed fit that ranked first: {}",
+        report.config
+    );
+    assert_eq!(
+        i64::from(config.estimator.stamps),
+        e["stamps"].as_integer().unwrap()
+    );
+    assert_eq!(config.estimator.clock_hz, e["clock_hz"].as_float().unwrap());
+}
+
 /// A configuration naming the model file `text`.
 fn config_with_model(dir: &Path, text: &str) -> (Config, PathBuf) {
     let path = dir.join("m.toml");

@@ -348,7 +348,8 @@ pub fn estimators(
                 );
             }
             s + &format!(
-                "[estimator]\norder = {order}\nstamps = {stamps}\nclock_hz = {:?}\n",
+                // `adaptive = false`: the daemon's default is the adaptive fit, not this one.
+                "[estimator]\nadaptive = false\norder = {order}\nstamps = {stamps}\nclock_hz = {:?}\n",
                 rec.meta.clock_hz
             )
         }

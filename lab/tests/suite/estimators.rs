@@ -48,7 +48,9 @@ fn the_thesis_scenario_ranks_order_3_first_and_noise_asks_for_a_longer_window() 
     let stamps = e["stamps"].as_integer().unwrap();
     assert!((4..=5).contains(&stamps), "{}", clean.config);
     assert_eq!(e["clock_hz"].as_float(), Some(20e6));
-    assert_eq!(e.len(), 3);
+    // The fixed fit that ranked first, not the daemon's adaptive default.
+    assert_eq!(e["adaptive"].as_bool(), Some(false), "{}", clean.config);
+    assert_eq!(e.len(), 4);
     // Every estimator was scored, the baselines well behind.
     for name in [
         "adaptive",
