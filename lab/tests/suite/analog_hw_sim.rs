@@ -11,19 +11,38 @@ use lab::analog::{
 };
 
 fn seed_recording(dir: &Path) -> PathBuf {
-    seed_recording_with(dir, "")
+    seed_recording_with(dir, "", &[])
 }
 
-/// The seed's scenario with `motor` appended to `[plant.motor]`.
-fn seed_recording_with(dir: &Path, motor: &str) -> PathBuf {
+/// The simulator's seeds and the two triangle currents (as shipped: 0.33 V at 0.5 Hz; and
+/// 0.4 V at 0.6 Hz) the seed's tests run on: `--set` overrides of the scenario.
+const SEEDS: [u64; 3] = [1, 2, 3];
+const MOTIONS: [&[&str]; 2] = [&[], &["command.amplitude=0.4", "command.frequency=0.6"]];
+
+/// Every seed and motion's overrides.
+fn variations() -> Vec<Vec<String>> {
+    SEEDS
+        .iter()
+        .flat_map(|seed| {
+            MOTIONS.iter().map(move |m| {
+                let mut sets = vec![format!("seed={seed}")];
+                sets.extend(m.iter().map(|s| s.to_string()));
+                sets
+            })
+        })
+        .collect()
+}
+
+/// The seed's scenario with `motor` appended to `[plant.motor]` and `sets` applied.
+fn seed_recording_with(dir: &Path, motor: &str, sets: &[String]) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let text = text.replace(
         "viscous = 0.0001\n",
         &format!("viscous = 0.0001\n{motor}\n"),
     );
-    let scenario = hw_sim::Scenario::parse(&text, "analog-seed", &[]).unwrap();
-    let out = dir.join("seed");
+    let scenario = hw_sim::Scenario::parse(&text, "analog-seed", sets).unwrap();
+    let out = dir.join(format!("seed{}", sets.join(",")));
     hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
     out
 }
@@ -49,41 +68,48 @@ fn seed_table_error_bound() -> f64 {
     table_error_bound(&exact, TableConfig::default().kernel, 3.04, 1800.0 * 0.96)
 }
 
+/// On 3 seeds × 2 currents: the table within the bound the scenario's noise variances give
+/// (not the lab's own estimate), against hw-sim's truth and against the exact table computed
+/// here from the scenario's signals; the corrected position 5× better than the rough one.
 #[test]
 fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = seed_recording(dir.path());
+    let bound = seed_table_error_bound();
     let plant = Plant::default();
     let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let cal = calibrate(&input, &plant, &cfg).unwrap();
-    let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
-    let t = v
-        .truth
-        .as_ref()
-        .expect("hw-sim writes the truth beside the recording");
-    eprintln!("{}", serde_json::to_string_pretty(&v).unwrap());
-    let bound = seed_table_error_bound();
-    assert!(
-        t.table_error <= bound,
-        "table error {} above the noise bound {bound}",
-        t.table_error
-    );
-    // The truth's table is built with the lab's own table code; also compare with the
-    // table computed here from the scenario's signals alone.
-    let independent = cal
-        .table
-        .max_difference(&exact_table_of(cfg.points, seed_signals));
-    assert!(
-        independent <= bound,
-        "table error against the scenario's exact table {independent} above the noise bound {bound}"
-    );
-    assert!(
-        t.corrected_error.rms <= t.rough_error.rms / 5.0,
-        "{:?} vs {:?}",
-        t.corrected_error,
-        t.rough_error
-    );
+    let exact = exact_table_of(cfg.points, seed_signals);
+    for sets in variations() {
+        let rec = seed_recording_with(dir.path(), "", &sets);
+        let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+        let cal = calibrate(&input, &plant, &cfg).unwrap();
+        let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
+        let t = v
+            .truth
+            .as_ref()
+            .expect("hw-sim writes the truth beside the recording");
+        eprintln!(
+            "{sets:?}: table error {:.3e} (bound {bound:.3e}), corrected {:.3e} rough {:.3e}",
+            t.table_error, t.corrected_error.rms, t.rough_error.rms
+        );
+        assert!(
+            t.table_error <= bound,
+            "{sets:?}: table error {} above the noise bound {bound}",
+            t.table_error
+        );
+        // The truth's table is built with the lab's own table code; also compare with the
+        // table computed here from the scenario's signals alone.
+        let independent = cal.table.max_difference(&exact);
+        assert!(
+            independent <= bound,
+            "{sets:?}: table error against the scenario's exact table {independent} above the noise bound {bound}"
+        );
+        assert!(
+            t.corrected_error.rms <= t.rough_error.rms / 5.0,
+            "{sets:?}: {:?} vs {:?}",
+            t.corrected_error,
+            t.rough_error
+        );
+    }
 }
 
 /// Runs `stamp-lab` with `args`: success, stdout, stderr.
@@ -262,40 +288,45 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
     assert!(c.rms <= r.rms / 5.0, "{c:?} vs {r:?}");
 }
 
-/// A Coulomb friction hw-sim has and the default plant does not is found without channel 2.
+/// A Coulomb friction hw-sim has and the default plant does not is found without channel 2,
+/// on 3 seeds × 2 currents.
 #[test]
 fn hidden_coulomb_friction_in_hw_sim_is_found() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = seed_recording_with(dir.path(), "coulomb = 0.0001");
     let plant = Plant::default();
     let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
-    eprintln!("{}", d.text());
-    assert_eq!(
-        d.best().map(|b| b.effect),
-        Some(PlantEffect::Coulomb),
-        "{}",
-        d.text()
-    );
-    let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
-    assert!(
-        (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
-        "{}",
-        fitted.coulomb
-    );
-    let smoothed_error = |p: &Plant| {
-        let cal = calibrate(&input, p, &cfg).unwrap();
-        verify(&input, p, &cfg, &cal, false)
-            .unwrap()
-            .truth
-            .unwrap()
-            .smoothed_error
-            .rms
-    };
-    let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
-    eprintln!("smoothed position error rms {before:.6} -> {after:.6}");
-    assert!(after < before, "{before} -> {after}");
+    for sets in variations() {
+        let rec = seed_recording_with(dir.path(), "coulomb = 0.0001", &sets);
+        let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+        let d = diagnose_plant(&input, &plant, &cfg).unwrap();
+        assert_eq!(
+            d.best().map(|b| b.effect),
+            Some(PlantEffect::Coulomb),
+            "{sets:?}: {}",
+            d.text()
+        );
+        let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
+        assert!(
+            (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
+            "{sets:?}: {}",
+            fitted.coulomb
+        );
+        let smoothed_error = |p: &Plant| {
+            let cal = calibrate(&input, p, &cfg).unwrap();
+            verify(&input, p, &cfg, &cal, false)
+                .unwrap()
+                .truth
+                .unwrap()
+                .smoothed_error
+                .rms
+        };
+        let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
+        eprintln!(
+            "{sets:?}: coulomb {:.4e}, smoothed position error rms {before:.6} -> {after:.6}",
+            fitted.coulomb
+        );
+        assert!(after < before, "{sets:?}: {before} -> {after}");
+    }
 }
 
 /// lab/ANALOG.md, as a user reads it.

@@ -167,5 +167,5 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
     assert!(facts.is_plot(960, 640), "{facts:?}");
     assert!(std::fs::read_to_string(&cfg)
         .unwrap()
-        .starts_with("[estimator]\norder = 3"));
+        .starts_with("[estimator]\nadaptive = false\norder = 3"));
 }
