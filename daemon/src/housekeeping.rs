@@ -158,12 +158,12 @@ impl State {
             Event::Stats(s) => {
                 self.summary.last_stats = Some(s);
                 tracing::debug!(
-                    "cycles {} overruns {} device errors {} latency mean {:.0} ns max {} ns",
+                    "cycles {} overruns {} device errors {} wake-up latency mean {:.1} µs max {:.1} µs",
                     s.cycles,
                     s.overruns,
                     s.device_errors,
-                    s.wake_latency_mean_ns,
-                    s.wake_latency_max_ns
+                    s.wake_latency_mean_ns / 1000.0,
+                    s.wake_latency_max_ns as f64 / 1000.0
                 );
             }
             Event::DeviceError { cycle, error } => {

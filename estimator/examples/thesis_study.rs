@@ -23,6 +23,7 @@ use estimator::{
     FiniteDifference, FitConfig, KalmanConfig, KalmanEstimator, PositionEstimator,
     TimeStampEstimator, Transition, TriggerMode,
 };
+use plot_style::{log_tick_label, palette, tick_label};
 use plotters::prelude::*;
 use support::*;
 
@@ -322,9 +323,31 @@ fn markdown(rows: &[Result1]) -> Result<String> {
 
 type Series = (String, Vec<(f64, f64)>);
 
+/// A series' colour: the count in grey (the reference every fit is read against), the fits
+/// in the shared colour-blind-safe palette, each its own.
+fn colour(name: &str, k: usize) -> RGBColor {
+    if name == "count" {
+        palette::GREY
+    } else {
+        palette::series(k)
+    }
+}
+
+/// A log axis' label: only at 1, 2 and 5 times a power of ten (the others crowd).
+fn log_label(v: f64) -> String {
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0].iter().any(|r| (m - r).abs() < 1e-6) {
+        log_tick_label(v)
+    } else {
+        String::new()
+    }
+}
+
 fn plot(path: &Path, title: &str, x_label: &str, series: &[Series], log_x: bool) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
     root.fill(&WHITE)?;
+    // The legend to the right of the chart, where it covers no curve.
+    let (area, legend) = root.split_horizontally(800);
     let xs = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
     let (x_min, x_max) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
     let ys = series
@@ -332,58 +355,57 @@ fn plot(path: &Path, title: &str, x_label: &str, series: &[Series], log_x: bool)
         .flat_map(|(_, p)| p.iter().map(|q| q.1.max(1e-6)));
     let (y_min, y_max) = ys.fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
     let y_range = (y_min / 1.5..y_max * 1.5).log_scale();
-    let mut builder = ChartBuilder::on(&root);
+    let mut builder = ChartBuilder::on(&area);
     let chart = builder
         .caption(title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70);
-    let colours = [
-        &RED,
-        &BLUE,
-        &GREEN,
-        &MAGENTA,
-        &CYAN,
-        &BLACK,
-        &RGBColor(255, 140, 0),
-        &RGBColor(120, 60, 0),
-        &RGBColor(128, 128, 128),
-    ];
     macro_rules! draw {
-        ($chart:expr) => {{
+        ($chart:expr, $x_label:expr) => {{
             let mut chart = $chart;
             chart
                 .configure_mesh()
                 .x_desc(x_label)
-                .y_desc("RMS position error [counts]")
+                .y_desc("RMS position error [counts], log scale")
+                .x_label_formatter(&$x_label)
+                .y_label_formatter(&|y| log_label(*y))
                 .draw()?;
             for (i, (name, points)) in series.iter().enumerate() {
-                let colour = colours[i % colours.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        points.iter().map(|&(x, y)| (x, y.max(1e-6))),
-                        colour,
-                    ))?
-                    .label(name.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour));
+                let colour = colour(name, i);
+                chart.draw_series(LineSeries::new(
+                    points.iter().map(|&(x, y)| (x, y.max(1e-6))),
+                    colour.stroke_width(2),
+                ))?;
                 chart.draw_series(
                     points
                         .iter()
                         .map(|&(x, y)| Circle::new((x, y.max(1e-6)), 3, colour.filled())),
                 )?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
         }};
     }
     if log_x {
-        draw!(chart.build_cartesian_2d((x_min * 0.9..x_max * 1.1).log_scale(), y_range)?);
+        draw!(
+            chart.build_cartesian_2d((x_min * 0.9..x_max * 1.1).log_scale(), y_range)?,
+            |x: &f64| log_label(*x)
+        );
     } else {
         let pad = (x_max - x_min).max(1.0) * 0.03;
-        draw!(chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?);
+        let span = x_max - x_min + 2.0 * pad;
+        draw!(
+            chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?,
+            |x: &f64| tick_label(*x, span)
+        );
+    }
+    for (i, (name, _)) in series.iter().enumerate() {
+        let (colour, y) = (colour(name, i), 60 + 22 * i as i32);
+        legend.draw(&PathElement::new([(8, y), (34, y)], colour.stroke_width(3)))?;
+        legend.draw(&Text::new(
+            name.as_str(),
+            (42, y - 7),
+            ("sans-serif", 14).into_font(),
+        ))?;
     }
     root.present()?;
     Ok(())

@@ -166,6 +166,9 @@ fn scope_loop(
             }
         }
         if Instant::now() >= next_frame {
+            if let Some(stats) = client.stats()? {
+                traces.daemon_rate_hz = Some(stats.rate_hz);
+            }
             if !client.daemon_present() {
                 status = "the daemon is gone".into();
             }

@@ -55,6 +55,8 @@ pub struct Traces {
     /// Armed, waiting for the trigger; `Some(t)` once it fired at `t`.
     pub fired_at: Option<f64>,
     pub paused: bool,
+    /// The daemon's servo rate from its statistics, Hz, once they arrived.
+    pub daemon_rate_hz: Option<f64>,
     start_ticks: Option<u64>,
     clock_hz: f64,
     reference_ratio: f64,
@@ -70,6 +72,7 @@ impl Traces {
             trigger: Trigger::Free,
             fired_at: None,
             paused: false,
+            daemon_rate_hz: None,
             start_ticks: None,
             clock_hz,
             reference_ratio,
@@ -154,9 +157,12 @@ impl Traces {
         self.clock_hz
     }
 
-    /// The rate the points came at, Hz: the median spacing of the kept points (1 kHz
-    /// before two points arrived).
+    /// The daemon's servo rate, Hz: from its statistics, else the median spacing of the
+    /// kept points (1 kHz before two points arrived).
     pub fn rate_hz(&self) -> f64 {
+        if let Some(rate) = self.daemon_rate_hz.filter(|r| *r > 0.0) {
+            return rate;
+        }
         let mut dt: Vec<f64> = self
             .points
             .iter()
@@ -262,6 +268,9 @@ mod tests {
             t.push(&sample(k, 0.0, 0), &counts);
         }
         assert!((t.rate_hz() - 500.0).abs() < 1e-6, "{}", t.rate_hz());
+        // The daemon's own figure, once its statistics arrived, wins.
+        t.daemon_rate_hz = Some(1000.0);
+        assert_eq!(t.rate_hz(), 1000.0);
     }
 
     #[test]

@@ -158,14 +158,14 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
         let [p50, p99, p999] = wake_percentiles(s);
         let us = |ns: u64| ns as f64 / 1000.0;
         println!(
-            "  wake-up latency: p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs (bucket edges, 4 per octave), max {:.1} µs; min {} ns, mean {:.0} ns; compute max {} ns",
+            "  wake-up latency (how late each cycle started): p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs (bucket edges, 4 per octave), max {:.1} µs; min {:.1} µs, mean {:.1} µs; longest cycle's work (wake-up to published) {:.1} µs",
             us(p50),
             us(p99),
             us(p999),
             us(s.wake_latency_max_ns.max(0) as u64),
-            s.wake_latency_min_ns,
-            s.wake_latency_mean_ns,
-            s.compute_max_ns
+            us(s.wake_latency_min_ns.max(0) as u64),
+            s.wake_latency_mean_ns as f64 / 1000.0,
+            us(s.compute_max_ns)
         );
         let mode = if s.command_deadline_ns > 0 {
             format!(
