@@ -102,7 +102,7 @@ fn help(bin: &std::path::Path, args: &[&str]) -> String {
 #[test]
 fn every_binary_spells_one_option_one_way() {
     let (stampd, stampctl) = (stampd(), crate::harness::stampctl());
-    let lab = crate::stampctl_log::stamp_lab();
+    let lab = crate::harness::stamp_lab();
     let mut commands: Vec<(&std::path::Path, Vec<&str>)> =
         vec![(&stampd, vec![]), (&stampd, vec!["demo"])];
     for sub in ["pid", "log", "latency", "status", "scope"] {
