@@ -70,14 +70,7 @@ fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
         String::from_utf8_lossy(&built.stderr)
     );
 
-    let scenario = sb.motor_scenario();
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\nstats_every = 100\n",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(500, "stats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
     let mut pid = Command::new(&exe);
     pid.arg(&sb.prefix).arg(sb.root()).args(["1500", "100"]);

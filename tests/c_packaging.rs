@@ -180,14 +180,7 @@ fn the_cpp_example_builds_with_cmake_and_holds_a_speed() {
     make.arg("--build").arg(&build);
     check_built(&run(make, Duration::from_secs(300)), "cmake --build");
 
-    let scenario = sb.motor_scenario();
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\nstats_every = 100\n",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(500, "stats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
     let mut controller = Command::new(build.join("speed_controller"));
     controller

@@ -140,16 +140,9 @@ fn no_daemon_is_a_clear_error() {
 #[test]
 fn a_new_controller_gets_its_first_estimate_at_once_in_lockstep_mode() {
     let sb = Sandbox::new("lockstep");
-    let scenario = sb.motor_scenario();
     // The daemon waits up to 10 s for each answer; a controller that did not receive the
     // estimate to answer would time out after 2 s here.
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 10000\n",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(10000, "");
     let _d = Daemon::start(&sb, &config);
     let mut c = Client::open(sb.ipc(), CONTROLLER).unwrap();
     let mut previous: Option<u64> = None;

@@ -154,47 +154,28 @@ impl Sandbox {
         path
     }
 
+    /// A daemon configuration of the simulated motor ([`motor_scenario`](Self::motor_scenario))
+    /// on the virtual backend at 1 kHz in lockstep with the controller: each cycle waits up
+    /// to `sync_timeout_ms` for its answer, so a closed loop does not depend on how fast
+    /// this machine is. `extra` follows the `[loop]` keys (bare keys are `[loop]`'s).
+    pub fn lockstep_motor_config(&self, sync_timeout_ms: u32, extra: &str) -> PathBuf {
+        let scenario = self.motor_scenario();
+        self.config(
+            "stampd.toml",
+            &format!(
+                "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = {sync_timeout_ms}\n{extra}",
+                scenario.display()
+            ),
+        )
+    }
+
     /// A simulated DC motor driven from the DAC (100-line encoder on the motor, 5000-line
-    /// reference on the load), as an hw-sim scenario file.
+    /// reference on the load): `hw-sim/scenarios/motor-step.toml`, whose `[command]` and
+    /// `servo_hz` the daemon does not use (it drives the DAC itself).
     pub fn motor_scenario(&self) -> PathBuf {
-        let path = self.path("motor.toml");
-        std::fs::write(&path, MOTOR).unwrap();
-        path
+        testkit::scenario("motor-step")
     }
 }
-
-const MOTOR: &str = r#"
-description = "DC motor with friction and cogging, driven from the DAC"
-servo_hz = 1000.0
-duration = 1.0
-seed = 1
-
-[plant]
-kind = "dynamics"
-
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 2e-5
-viscous = 1e-4
-coulomb = 2e-3
-coulomb_velocity = 0.5
-
-[plant.motor.cogging]
-amplitude = 1e-3
-periods = 12
-
-[plant.load]
-inertia = 3e-5
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;
 
 /// A running `stampd`, killed when dropped.
 pub struct Daemon {
@@ -292,26 +273,8 @@ impl Drop for Daemon {
 }
 
 /// Runs `cmd` to completion, killed after `timeout` (then the test fails).
-pub fn run(mut cmd: Command, timeout: Duration) -> Output {
-    let shown = format!("{cmd:?}");
-    let mut child = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{shown} did not finish in {timeout:?}; stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+pub fn run(cmd: Command, timeout: Duration) -> Output {
+    testkit::run_within(cmd, timeout)
 }
 
 /// `stampctl ARGS` with the sandbox's prefix and root after the subcommand.

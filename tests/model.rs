@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use daemon::{Config, RunError};
 use lab::{Effect, Model};
@@ -14,26 +14,12 @@ use lab::{Effect, Model};
 const TIMEOUT: Duration = Duration::from_secs(120);
 
 fn eccentricity_scenario() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/eccentricity.toml")
+    testkit::scenario("eccentricity")
 }
 
 /// Waits for the child, killing it after `TIMEOUT`.
-fn wait_with_timeout(mut child: Child) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "stampd did not exit within {TIMEOUT:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+fn wait_with_timeout(child: Child) -> Output {
+    testkit::wait_within(child, TIMEOUT, "stampd")
 }
 
 /// `stampd` on the virtual backend with its services under a unique prefix and a private

@@ -5,7 +5,6 @@
 //! and names its interpreter in `STAMPD_PYTHON`; without it, `python3` must have them.
 
 use std::collections::BTreeMap;
-use std::mem::{align_of, offset_of, size_of};
 use std::path::{Path, PathBuf};
 use std::process::{Command as Process, Output};
 use std::time::Duration;
@@ -14,10 +13,6 @@ use crate::harness::{run, Daemon, Sandbox};
 use recording::{
     Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, Recording, RecordingWriter,
     SourceKind,
-};
-use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
-    ZeroCopySend,
 };
 
 fn examples() -> PathBuf {
@@ -75,34 +70,6 @@ fn run_python(args: &[&str], timeout: Duration) -> String {
     stdout
 }
 
-fn field_size<T, F>(_: fn(&T) -> &F) -> usize {
-    size_of::<F>()
-}
-
-fn type_name<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: only reads the name; the layouts are what this test checks.
-    unsafe { <T as ZeroCopySend>::type_name() }
-}
-
-/// `Type.key value` lines, the same from Rust and from Python.
-macro_rules! layout {
-    ($out:expr, $rust:ident, [$($field:ident),* $(,)?]) => {{
-        let out: &mut BTreeMap<String, String> = $out;
-        let name = stringify!($rust);
-        out.insert(format!("{name}.size"), size_of::<$rust>().to_string());
-        out.insert(format!("{name}.align"), align_of::<$rust>().to_string());
-        out.insert(format!("{name}.type_name"), type_name::<$rust>().to_string());
-        let mut fields = Vec::<&str>::new();
-        $(
-            let field = stringify!($field);
-            fields.push(field);
-            out.insert(format!("{name}.{field}.offset"), offset_of!($rust, $field).to_string());
-            out.insert(format!("{name}.{field}.size"), field_size(|s: &$rust| &s.$field).to_string());
-        )*
-        out.insert(format!("{name}.fields"), fields.join(","));
-    }};
-}
-
 /// The flags (lower-case names) and constants the Python module repeats.
 fn rust_constants(out: &mut BTreeMap<String, String>) {
     for (bit, name) in shm_schema::FLAG_NAMES {
@@ -126,122 +93,22 @@ fn rust_constants(out: &mut BTreeMap<String, String>) {
     }
 }
 
+/// [`shm_schema::layouts`] as the `Type.key value` lines the Python side prints, with the
+/// constants.
 fn rust_layout() -> BTreeMap<String, String> {
     let mut r = BTreeMap::new();
-    layout!(
-        &mut r,
-        SampleQuality,
-        [residual, age_ticks, stamps_used, order, _reserved]
-    );
-    layout!(
-        &mut r,
-        EstimateSample,
-        [
-            sequence,
-            cycle,
-            freeze_ticks,
-            freeze_ns,
-            publish_ns,
-            position,
-            velocity,
-            acceleration,
-            count,
-            reference_count,
-            quality,
-            flags,
-            reference_valid,
-            _reserved,
-            wake_latency_ns,
-            command_volts,
-            command_cycle,
-            analog_position,
-            analog_rough,
-            analog_flags,
-            analog_enabled,
-            _reserved_analog,
-            command_ns,
-            command_deadline_ns,
-        ]
-    );
-    layout!(&mut r, RawStampPair, [count, _reserved, stamp]);
-    layout!(
-        &mut r,
-        RawChannel,
-        [
-            count,
-            counter_raw,
-            status,
-            skip_delay,
-            pairs,
-            trigger_mode,
-            new_transitions,
-            lost,
-            enabled,
-            _reserved,
-        ]
-    );
-    layout!(
-        &mut r,
-        RawSnapshot,
-        [
-            sequence,
-            cycle,
-            freeze_ticks,
-            system_time_raw,
-            freeze_ns,
-            channels,
-            dac_volts,
-            adc_raw,
-            flags,
-            _reserved,
-        ]
-    );
-    layout!(
-        &mut r,
-        Stats,
-        [
-            sequence,
-            cycles,
-            overruns,
-            device_errors,
-            reconnects,
-            watchdog_trips,
-            glitches,
-            lost_stamp_cycles,
-            wake_latency_min_ns,
-            wake_latency_max_ns,
-            wake_latency_mean_ns,
-            compute_max_ns,
-            compute_mean_ns,
-            rate_hz,
-            uptime_ns,
-            controllers,
-            estimate_subscribers,
-            raw_subscribers,
-            rt_obtained,
-            _reserved,
-            wake_latency_histogram,
-            commands_late,
-            commands_same_cycle,
-            watchdog_cycles,
-            command_deadline_ns,
-            time_stuck_cycles,
-            time_stuck_episodes,
-            nonfinite_cycles,
-            record_state,
-            _reserved_record,
-            record_cycles,
-            record_lost_cycles,
-            record_lost_transition_cycles,
-            record_refused_rows,
-        ]
-    );
-    layout!(
-        &mut r,
-        Command,
-        [sequence, cycle_answered, volts, flags, _reserved]
-    );
-    layout!(&mut r, Units, [per_count, offset, name]);
+    for t in shm_schema::layouts() {
+        let name = t.name;
+        r.insert(format!("{name}.size"), t.size.to_string());
+        r.insert(format!("{name}.align"), t.align.to_string());
+        r.insert(format!("{name}.type_name"), t.type_name.to_string());
+        let fields: Vec<&str> = t.fields.iter().map(|f| f.name).collect();
+        r.insert(format!("{name}.fields"), fields.join(","));
+        for f in &t.fields {
+            r.insert(format!("{name}.{}.offset", f.name), f.offset.to_string());
+            r.insert(format!("{name}.{}.size", f.name), f.size.to_string());
+        }
+    }
     rust_constants(&mut r);
     r
 }
@@ -306,14 +173,7 @@ fn the_requirements_pin_the_iceoryx2_of_cargo_lock() {
 
 /// The simulated motor on a virtual clock, in lockstep with the controller.
 fn motor_config(sb: &Sandbox) -> PathBuf {
-    let scenario = sb.motor_scenario();
-    sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\nstats_every = 100\n",
-            scenario.display()
-        ),
-    )
+    sb.lockstep_motor_config(500, "stats_every = 100\n")
 }
 
 fn field(stdout: &str, name: &str) -> f64 {

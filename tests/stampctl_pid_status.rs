@@ -8,16 +8,9 @@ use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 #[test]
 fn pid_holds_a_position_step_on_the_simulated_motor() {
     let sb = Sandbox::new("pid");
-    let scenario = sb.motor_scenario();
     // The virtual backend in lockstep: each cycle waits for the controller's answer, so the
     // closed loop does not depend on how fast this machine is.
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\n",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(500, "");
     let _d = Daemon::start(&sb, &config);
     let cmd = stampctl_cmd(
         &sb,
@@ -94,14 +87,7 @@ fn status_reports_a_running_daemon_and_a_killed_one_as_gone() {
 #[test]
 fn pid_holds_a_velocity_through_reversals() {
     let sb = Sandbox::new("pid-velocity");
-    let scenario = sb.motor_scenario();
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\n",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(500, "");
     let _d = Daemon::start(&sb, &config);
     // ±2000 counts/s, reversing every 0.5 s; the last 0.3 s are 0.2 s after a reversal.
     let cmd = stampctl_cmd(

@@ -17,14 +17,7 @@ fn daemon_with_units(sb: &Sandbox) -> Daemon {
 }
 
 fn daemon_with_units_and(sb: &Sandbox, more: &str) -> Daemon {
-    let scenario = sb.motor_scenario();
-    let config = sb.config(
-        "stampd.toml",
-        &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 20\n{UNITS}{more}",
-            scenario.display()
-        ),
-    );
+    let config = sb.lockstep_motor_config(20, &format!("{UNITS}{more}"));
     Daemon::start(sb, &config)
 }
 

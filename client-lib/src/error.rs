@@ -3,7 +3,8 @@
 use ipc::{IpcError, IpcSetupError};
 
 /// Why a client call failed. Small and `Copy` on the per-cycle calls; opening carries the
-/// IPC layer's detailed reason.
+/// IPC layer's detailed reason as its [`source`](std::error::Error::source) (print the
+/// chain, `{:#}` with anyhow, to show it).
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ClientError {
     /// No daemon serves this prefix and root (never started, stopped, or killed and swept).
@@ -19,14 +20,14 @@ pub enum ClientError {
         prefix: String,
     },
     /// The daemon's services have other types: it was built against another `shm-schema`.
-    #[error("the daemon's services are incompatible (another stampd version?): {0}")]
-    Incompatible(String),
+    #[error("the daemon's services are incompatible (another stampd version?)")]
+    Incompatible(#[source] IpcSetupError),
     /// The prefix, root or limits given are not usable.
-    #[error("invalid client configuration: {0}")]
-    InvalidArgument(String),
+    #[error("invalid client configuration")]
+    InvalidArgument(#[source] IpcSetupError),
     /// Setting up the iceoryx2 node or ports failed otherwise.
-    #[error("cannot connect to stampd: {0}")]
-    Setup(String),
+    #[error("cannot connect to stampd")]
+    Setup(#[source] IpcSetupError),
     /// No new estimate arrived within the timeout (the daemon is still there).
     #[error("no new estimate within the timeout")]
     Timeout,
@@ -61,11 +62,11 @@ impl ClientError {
             IpcSetupError::ControllerBusy { .. } => ClientError::ControllerBusy {
                 prefix: prefix.to_string(),
             },
-            IpcSetupError::Incompatible { .. } => ClientError::Incompatible(e.to_string()),
+            IpcSetupError::Incompatible { .. } => ClientError::Incompatible(e),
             IpcSetupError::InvalidPrefix { .. }
             | IpcSetupError::InvalidRoot { .. }
-            | IpcSetupError::InvalidLimit { .. } => ClientError::InvalidArgument(e.to_string()),
-            e => ClientError::Setup(e.to_string()),
+            | IpcSetupError::InvalidLimit { .. } => ClientError::InvalidArgument(e),
+            e => ClientError::Setup(e),
         }
     }
 }

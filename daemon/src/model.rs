@@ -1,11 +1,12 @@
 //! The model file from stamp-lab (`stamp-lab-model/1`, `lab/MODEL.md`), loaded at start by
 //! the `model` crate's one loader (the one stamp-lab uses, with the same messages) and
-//! copied into the estimator's [`Corrections`], which the loop applies live.
+//! copied into the estimator's [`Corrections`] (by `model_estimator`, as stamp-lab replay
+//! does), which the loop applies live.
 
 use std::path::{Path, PathBuf};
 
-use estimator::{Corrections, EstimatorError, Operating};
-use model::{CorrectionTerms, Effect, Model, ModelError, OperatingTracker};
+use estimator::Corrections;
+use model::{Effect, Model, ModelError};
 
 /// A model file ready for the loop: its corrections for the estimated channel, and what
 /// the loop needs to build the operating condition each cycle. Everything is allocated
@@ -31,14 +32,7 @@ impl LiveModel {
     ) -> Result<Self, ModelError> {
         let encoder = format!("the estimated encoder ({key})");
         let model = Model::load_for(path, counts_per_rev, servo_hz, &encoder)?;
-        let terms = model.correction_terms(counts_per_rev)?;
-        let corrections =
-            estimator_corrections(&terms).map_err(|(key, e)| ModelError::Invalid {
-                path: path.to_path_buf(),
-                line: 0,
-                key: key.to_string(),
-                reason: format!("cannot be applied by the estimator: {e}"),
-            })?;
+        let corrections = model_estimator::corrections(&model, counts_per_rev, path)?;
         Ok(LiveModel {
             path: path.to_path_buf(),
             effects: model.effects(),
@@ -75,38 +69,6 @@ impl LiveModel {
         let names: Vec<&str> = self.effects.iter().map(|e| e.name()).collect();
         names.join(", ")
     }
-}
-
-/// The operating condition `tracker` holds, as the estimator takes it.
-#[inline]
-pub(crate) fn estimator_operating(tracker: &OperatingTracker) -> Operating {
-    Operating {
-        command: tracker.command(),
-        acceleration: tracker.acceleration(),
-        side: tracker.side(),
-        motion_side: tracker.motion_side(),
-        command_rate: tracker.command_rate(),
-    }
-}
-
-/// Copies the model's terms into the estimator's preallocated corrections; a term it
-/// refuses comes back with the model key it stems from.
-fn estimator_corrections(
-    t: &CorrectionTerms,
-) -> Result<Corrections, (&'static str, EstimatorError)> {
-    let mut c = Corrections::new(t.counts_per_rev).map_err(|e| ("counts_per_rev", e))?;
-    c.set_edges(&t.edges).map_err(|e| ("line_errors", e))?;
-    c.set_delay(t.delay_s).map_err(|e| ("delay.seconds", e))?;
-    c.set_torsion(t.per_volt, t.per_acceleration)
-        .map_err(|e| ("torsion", e))?;
-    c.set_backlash(t.half_gap)
-        .map_err(|e| ("backlash.gap", e))?;
-    c.set_hysteresis(t.half_gap_motion)
-        .map_err(|e| ("hysteresis.gap", e))?;
-    c.set_scale(t.scale).map_err(|e| ("scale.error", e))?;
-    c.set_clock_drift(t.drift_ppm)
-        .map_err(|e| ("clock_drift.ppm", e))?;
-    Ok(c)
 }
 
 #[cfg(test)]

@@ -39,7 +39,7 @@
 //! // The residual a quarter revolution in (edge 100 of 400 at angle 2π·99.5/400).
 //! assert!((model.edge_residual(100, 400) - 0.1 * (std::f64::consts::TAU * 99.5 / 400.0).sin()).abs() < 1e-12);
 //! // The estimator adds the negated prediction to each stamp.
-//! let corrections = corrections(&model, 400)?;
+//! let corrections = corrections(&model, 400, "model.toml".as_ref())?;
 //! assert!((corrections.edge(100) + model.edge_residual(100, 400)).abs() < 1e-12);
 //! assert_eq!(corrections.delay(), 2e-6);
 //! # Ok::<(), lab::LabError>(())
@@ -49,7 +49,6 @@
 
 pub mod analog;
 mod compare;
-mod corrections;
 mod coverage;
 mod data;
 mod diagnose;
@@ -80,7 +79,6 @@ pub use ::model::{
     ViscousTorsion, MODEL_FORMAT,
 };
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
-pub use corrections::{corrections, estimator_corrections};
 pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
@@ -92,6 +90,8 @@ pub use estimators::{
 #[cfg(feature = "cli")]
 pub use estimators_plot::write_estimators_plot;
 pub use freeze::FreezeTiming;
+/// A model's corrections in the estimator's form, as the daemon copies them at start.
+pub use model_estimator::corrections;
 pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;

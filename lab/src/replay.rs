@@ -5,7 +5,7 @@ use std::path::Path;
 
 use ::model::{Drive, OperatingTracker};
 use estimator::{
-    FitConfig, Operating, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
+    FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
 };
 use recording::Recording;
 use serde::Serialize;
@@ -116,7 +116,7 @@ pub fn replay(
 ) -> Result<(Vec<ReplayRow>, ReplaySummary), LabError> {
     let meta = &rec.meta;
     let terms = model.correction_terms(meta.ch1.counts_per_rev)?;
-    let corrections = crate::estimator_corrections(&terms)?;
+    let corrections = model_estimator::from_terms(&terms, Path::new(""))?;
     let (edges, mode) = stored(rec, cfg.mode)?;
     let fit = FitConfig {
         adaptive: cfg.adaptive,
@@ -166,13 +166,7 @@ pub fn replay(
         }
         // Only what the daemon knows at this freeze: the command applied since the last
         // one, and the previous estimates.
-        let op = Operating {
-            command: tracker.command(),
-            acceleration: tracker.acceleration(),
-            side: tracker.side(),
-            motion_side: tracker.motion_side(),
-            command_rate: tracker.command_rate(),
-        };
+        let op = model_estimator::operating(&tracker);
         let sample = Sample {
             t: c.t,
             count: c.ch1,

@@ -3,7 +3,8 @@
 
 /// What the estimator adds to channel-1 positions under a model, for one encoder
 /// resolution. Plain numbers, so that this crate needs no estimator: the daemon and
-/// stamp-lab copy them into `estimator::Corrections` (its setters take exactly these).
+/// stamp-lab copy them into `estimator::Corrections` with `model-estimator` (its setters take
+/// exactly these).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CorrectionTerms {
     /// Counts per revolution the terms are for.

@@ -14,7 +14,8 @@
 //!   in a replay); allocation-free after construction.
 //!
 //! The crate depends on no other crate of the workspace: `stamp-lab` writes models, the
-//! daemon reads them, and both copy [`CorrectionTerms`] into `estimator::Corrections`.
+//! daemon reads them, and both copy [`CorrectionTerms`] into `estimator::Corrections` with
+//! the `model-estimator` crate.
 //!
 //! ## Plausible ranges
 //!

@@ -21,9 +21,10 @@
 //! for the simulated device. The quality-of-service settings (buffer sizes, overflow) belong
 //! to the daemon's IPC layer, not to this crate.
 //!
-//! C and C++ controllers use `include/stampd.h`, which declares the same structs (checked
-//! against this crate's layout, field by field, by this crate's tests) and the client C API
-//! that `client-lib` implements.
+//! C and C++ controllers use `include/stampd.h`, which declares the same structs and the
+//! client C API that `client-lib` implements. [`layouts`] describes every type as data (names,
+//! size, alignment, each field's offset and size): this crate's tests check the header
+//! against it field by field, and the system tests check the Python module's ctypes copies.
 //!
 //! ## Flags
 //! [`EstimateSample::flags`] carries the estimator's quality bits (`estimator::Flags`, bits
@@ -76,6 +77,7 @@ mod analog_flags;
 mod command;
 mod estimate_sample;
 mod flags;
+mod layout;
 mod raw_snapshot;
 mod service;
 mod stats;
@@ -96,6 +98,7 @@ pub use flags::{
     FLAG_VELOCITY_BOUNDED, FLAG_WATCHDOG_TRIPPED,
 };
 pub use iceoryx2::prelude::ZeroCopySend;
+pub use layout::{layouts, FieldLayout, TypeLayout};
 pub use raw_snapshot::{
     RawChannel, RawSnapshot, RawStampPair, ADC_INPUTS, RAW_CHANNELS, STAMP_REGISTERS,
     TRIGGER_DELAY, TRIGGER_NORMAL, TRIGGER_SKIP,

@@ -9,7 +9,8 @@
 //! under test, with [`measure`] or two [`Tally::current`] snapshots.
 //!
 //! [`beside_test_binary`]: a library a dependency builds (`libhw_sim.so`), found where cargo
-//! puts it for the tests.
+//! puts it for the tests. [`scenario`]: a scenario file of `hw-sim/scenarios/` (overrides go
+//! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout.
 //!
 //! ## Example
 //! ```
@@ -32,8 +33,12 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 mod artefacts;
+mod process;
+mod scenarios;
 
 pub use artefacts::beside_test_binary;
+pub use process::{run_within, wait_within};
+pub use scenarios::scenario;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

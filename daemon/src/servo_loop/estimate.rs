@@ -12,7 +12,6 @@ use super::{send, ServoLoop};
 use crate::device::Device;
 use crate::episode::Edge;
 use crate::events::Event;
-use crate::model::estimator_operating;
 use crate::publisher::Publisher;
 use crate::timer::Timer;
 use shm_schema::{
@@ -184,7 +183,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let Some(m) = &mut self.model else {
             return self.estimator.estimate(sample);
         };
-        let op = estimator_operating(&m.operating);
+        let op = model_estimator::operating(&m.operating);
         let e = self
             .estimator
             .estimate_corrected(sample, m.model.corrections(), &op);

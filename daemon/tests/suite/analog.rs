@@ -17,8 +17,7 @@ use hw_sim::{
 type Loop = ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer>;
 
 fn seed_scenario(sets: &[String]) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
-    Scenario::load(&path, sets).unwrap()
+    Scenario::load(&testkit::scenario("analog-seed"), sets).unwrap()
 }
 
 /// The daemon's configuration for the seed's encoder, with `extra` TOML in `[analog]`.

@@ -6,28 +6,14 @@ use std::io::Read;
 use std::os::unix::net::UnixDatagram;
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
 const TIMEOUT: Duration = Duration::from_secs(60);
 
 /// Waits for the child, killing it after `TIMEOUT`.
-fn wait_with_timeout(mut child: Child) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "stampd did not exit within {TIMEOUT:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+fn wait_with_timeout(child: Child) -> Output {
+    testkit::wait_within(child, TIMEOUT, "stampd")
 }
 
 fn sigterm(child: &Child) {

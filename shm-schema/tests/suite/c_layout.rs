@@ -2,18 +2,8 @@
 //! prints sizeof, alignment, and every field's offset and size; each must match Rust's.
 
 use std::collections::BTreeMap;
-use std::mem::{align_of, offset_of, size_of};
 use std::path::Path;
 use std::process::Command as Process;
-
-use shm_schema::{
-    Command, EstimateSample, RawChannel, RawSnapshot, RawStampPair, SampleQuality, Stats, Units,
-};
-
-/// Size of the field a projection points at.
-fn field_size<T, F>(_: fn(&T) -> &F) -> usize {
-    size_of::<F>()
-}
 
 /// One line of the layout report: `key value`, the same in Rust and in C.
 type Layout = BTreeMap<String, usize>;
@@ -23,163 +13,28 @@ struct Report {
     c_lines: String,
 }
 
-macro_rules! layout {
-    ($report:expr, $rust:ty, $c:literal, [$($field:ident),* $(,)?]) => {{
-        let r: &mut Report = $report;
-        let name = stringify!($rust);
-        r.rust.insert(format!("{name}.size"), size_of::<$rust>());
-        r.rust.insert(format!("{name}.align"), align_of::<$rust>());
-        r.c_lines += &format!(
-            "  printf(\"{name}.size %zu\\n\", sizeof({c}));\n  printf(\"{name}.align %zu\\n\", (size_t)_Alignof({c}));\n",
-            c = $c
-        );
-        let mut covered = 0usize;
-        $(
-            let field = stringify!($field);
-            let size = field_size(|s: &$rust| &s.$field);
-            covered += size;
-            r.rust.insert(format!("{name}.{field}.offset"), offset_of!($rust, $field));
-            r.rust.insert(format!("{name}.{field}.size"), size);
-            r.c_lines += &format!(
-                "  printf(\"{name}.{field}.offset %zu\\n\", offsetof({c}, {field}));\n  printf(\"{name}.{field}.size %zu\\n\", sizeof((({c} *)0)->{field}));\n",
-                c = $c
-            );
-        )*
-        // Every byte is a named field: no implicit padding, and no field forgotten here.
-        assert_eq!(covered, size_of::<$rust>(), "{name}: fields do not cover the struct");
-    }};
-}
-
+/// [`shm_schema::layouts`] as `key value` lines, and the C statements printing the same keys.
 fn report() -> Report {
     let mut r = Report {
         rust: Layout::new(),
         c_lines: String::new(),
     };
-    layout!(
-        &mut r,
-        SampleQuality,
-        "stampd_sample_quality_t",
-        [residual, age_ticks, stamps_used, order, _reserved]
-    );
-    layout!(
-        &mut r,
-        EstimateSample,
-        "stampd_estimate_sample_t",
-        [
-            sequence,
-            cycle,
-            freeze_ticks,
-            freeze_ns,
-            publish_ns,
-            position,
-            velocity,
-            acceleration,
-            count,
-            reference_count,
-            quality,
-            flags,
-            reference_valid,
-            _reserved,
-            wake_latency_ns,
-            command_volts,
-            command_cycle,
-            analog_position,
-            analog_rough,
-            analog_flags,
-            analog_enabled,
-            _reserved_analog,
-            command_ns,
-            command_deadline_ns,
-        ]
-    );
-    layout!(
-        &mut r,
-        RawStampPair,
-        "stampd_raw_stamp_pair_t",
-        [count, _reserved, stamp]
-    );
-    layout!(
-        &mut r,
-        RawChannel,
-        "stampd_raw_channel_t",
-        [
-            count,
-            counter_raw,
-            status,
-            skip_delay,
-            pairs,
-            trigger_mode,
-            new_transitions,
-            lost,
-            enabled,
-            _reserved,
-        ]
-    );
-    layout!(
-        &mut r,
-        RawSnapshot,
-        "stampd_raw_snapshot_t",
-        [
-            sequence,
-            cycle,
-            freeze_ticks,
-            system_time_raw,
-            freeze_ns,
-            channels,
-            dac_volts,
-            adc_raw,
-            flags,
-            _reserved,
-        ]
-    );
-    layout!(
-        &mut r,
-        Stats,
-        "stampd_stats_t",
-        [
-            sequence,
-            cycles,
-            overruns,
-            device_errors,
-            reconnects,
-            watchdog_trips,
-            glitches,
-            lost_stamp_cycles,
-            wake_latency_min_ns,
-            wake_latency_max_ns,
-            wake_latency_mean_ns,
-            compute_max_ns,
-            compute_mean_ns,
-            rate_hz,
-            uptime_ns,
-            controllers,
-            estimate_subscribers,
-            raw_subscribers,
-            rt_obtained,
-            _reserved,
-            wake_latency_histogram,
-            commands_late,
-            commands_same_cycle,
-            watchdog_cycles,
-            command_deadline_ns,
-            time_stuck_cycles,
-            time_stuck_episodes,
-            nonfinite_cycles,
-            record_state,
-            _reserved_record,
-            record_cycles,
-            record_lost_cycles,
-            record_lost_transition_cycles,
-            record_refused_rows,
-        ]
-    );
-    layout!(
-        &mut r,
-        Command,
-        "stampd_command_t",
-        [sequence, cycle_answered, volts, flags, _reserved]
-    );
-    layout!(&mut r, Units, "stampd_units_t", [per_count, offset, name]);
+    for t in shm_schema::layouts() {
+        let (name, c) = (t.name, t.c_name);
+        r.rust.insert(format!("{name}.size"), t.size);
+        r.rust.insert(format!("{name}.align"), t.align);
+        r.c_lines += &format!(
+            "  printf(\"{name}.size %zu\\n\", sizeof({c}));\n  printf(\"{name}.align %zu\\n\", (size_t)_Alignof({c}));\n"
+        );
+        for f in &t.fields {
+            let field = f.name;
+            r.rust.insert(format!("{name}.{field}.offset"), f.offset);
+            r.rust.insert(format!("{name}.{field}.size"), f.size);
+            r.c_lines += &format!(
+                "  printf(\"{name}.{field}.offset %zu\\n\", offsetof({c}, {field}));\n  printf(\"{name}.{field}.size %zu\\n\", sizeof((({c} *)0)->{field}));\n"
+            );
+        }
+    }
     r
 }
 

@@ -1,0 +1,45 @@
+//! Child processes a test waits for, never longer than it says.
+
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Waits for `child` (spawned with piped output) at most `timeout`; past it, kills it and
+/// fails the test with its standard error, naming `what`.
+///
+/// # Panics
+/// When the child outlives `timeout`, or waiting for it fails.
+#[allow(clippy::panic, clippy::expect_used)]
+pub fn wait_within(mut child: Child, timeout: Duration, what: &str) -> Output {
+    let deadline = Instant::now() + timeout;
+    while child.try_wait().expect("waiting for a child").is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let out = child
+                .wait_with_output()
+                .expect("collecting a child's output");
+            panic!(
+                "{what} did not finish in {timeout:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child
+        .wait_with_output()
+        .expect("collecting a child's output")
+}
+
+/// Runs `cmd` with its output piped, at most `timeout` (see [`wait_within`]).
+///
+/// # Panics
+/// When it cannot be started or outlives `timeout`.
+#[allow(clippy::expect_used)]
+pub fn run_within(mut cmd: Command, timeout: Duration) -> Output {
+    let shown = format!("{cmd:?}");
+    let child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("starting a child");
+    wait_within(child, timeout, &shown)
+}
