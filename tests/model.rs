@@ -6,7 +6,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use daemon::{Config, RunError};
 use lab::{Effect, Model};
@@ -14,26 +14,12 @@ use lab::{Effect, Model};
 const TIMEOUT: Duration = Duration::from_secs(120);
 
 fn eccentricity_scenario() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/eccentricity.toml")
+    testkit::scenario("eccentricity")
 }
 
 /// Waits for the child, killing it after `TIMEOUT`.
-fn wait_with_timeout(mut child: Child) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "stampd did not exit within {TIMEOUT:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+fn wait_with_timeout(child: Child) -> Output {
+    testkit::wait_within(child, TIMEOUT, "stampd")
 }
 
 /// `stampd` on the virtual backend with its services under a unique prefix and a private
@@ -224,6 +210,35 @@ fn the_daemon_applies_drift_and_the_twists_rate_as_replay_does() {
         x > 0.1 && v > 0.1,
         "the model moved the estimates by {x} counts, {v} counts/s"
     );
+}
+
+/// `stamp-lab estimators` writes the daemon's `[estimator]` section: on the thesis scenario
+/// (0.2 s) it is order 3, and the daemon's own configuration parser takes it as written, with
+/// the same order, window and clock.
+#[test]
+fn the_estimator_section_stamp_lab_writes_is_accepted_by_the_daemon() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/thesis-4-2-1.toml");
+    let s = hw_sim::Scenario::load(&path, &["duration=0.2".to_string()]).unwrap();
+    let rec = dir.path().join("thesis");
+    hw_sim::record(&s, &rec, &mut |_, _| {}).unwrap();
+    let (r, data) = lab::open(&rec).unwrap();
+    let report = lab::estimators(&r, &data, &Model::default(), &mut |_, _| {}).unwrap();
+    let written: toml::Table = report.config.parse().unwrap();
+    let e = written["estimator"].as_table().unwrap();
+    let config = Config::parse(&report.config, "<stamp-lab estimators>")
+        .unwrap_or_else(|err| panic!("{err}\n{}", report.config));
+    assert_eq!(config.estimator.order, 3, "{}", report.config);
+    assert!(
+        !config.estimator.adaptive,
+        "the fixed fit that ranked first: {}",
+        report.config
+    );
+    assert_eq!(
+        i64::from(config.estimator.stamps),
+        e["stamps"].as_integer().unwrap()
+    );
+    assert_eq!(config.estimator.clock_hz, e["clock_hz"].as_float().unwrap());
 }
 
 /// A configuration naming the model file `text`.
