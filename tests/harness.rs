@@ -347,6 +347,23 @@ pub fn wait_output(mut child: Child, timeout: Duration) -> Output {
     child.wait_with_output().unwrap()
 }
 
+/// Waits until `path` exists (something `child` creates once it runs), at most `timeout`;
+/// fails if the child exits first. A wait on what the child did, not on how fast it did it.
+pub fn wait_for_path(child: &mut Child, path: &Path, timeout: Duration) {
+    let deadline = Instant::now() + timeout;
+    while !path.exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the process exited ({status}) before {} existed", path.display());
+        }
+        assert!(
+            Instant::now() < deadline,
+            "{} did not appear within {timeout:?}",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// Publishes `stats` (as a daemon does, every so often: a logger takes the servo rate from
 /// them) until a logger subscribed to both the raw snapshots and the estimates, at most 30 s.
 /// Estimates published before the estimate subscription would be missing from the recording.

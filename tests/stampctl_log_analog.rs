@@ -26,6 +26,8 @@ fn adc(k: u64) -> [u16; 2] {
 /// Runs the logger on scripted cycles with `analog_enabled` in every estimate; returns the
 /// recording directory and the logger's JSON summary.
 fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Value) {
+    let limits = sb.ipc().limits;
+    assert!(CYCLES as usize <= limits.raw_buffer.min(limits.estimate_buffer));
     let mut daemon = DaemonPorts::new(&sb.ipc()).unwrap();
     let stats = Stats {
         rate_hz: 1000.0,
@@ -43,7 +45,7 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
         "--json",
     ];
     let mut cmd = stampctl_cmd(sb, "log", &args);
-    let logger = cmd
+    let mut logger = cmd
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -74,8 +76,11 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
         };
         daemon.publish_estimate(&estimate).unwrap();
         daemon.publish_raw(&raw).unwrap();
-        std::thread::sleep(Duration::from_micros(500));
     }
+    // Published back to back, unpaced: the logger's buffers hold every cycle, so nothing
+    // here depends on how fast it runs. The ports stay until it has finished connecting (it
+    // creates the recording on its first snapshot): a daemon gone before that is "no stampd".
+    crate::harness::wait_for_path(&mut logger, &dir, Duration::from_secs(60));
     drop(daemon);
     let out = crate::harness::wait_output(logger, Duration::from_secs(60));
     (dir, json_output(&out))

@@ -69,6 +69,8 @@ fn snapshot(k: u64, all: &[(u64, i64)]) -> RawSnapshot {
 #[test]
 fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     let sb = Sandbox::new("log-scripted");
+    let limits = sb.ipc().limits;
+    assert!(CYCLES as usize <= limits.raw_buffer.min(limits.estimate_buffer));
     let mut daemon = DaemonPorts::new(&sb.ipc()).unwrap();
     let stats = Stats {
         rate_hz: 1000.0,
@@ -87,7 +89,7 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
         "--json",
     ];
     let mut cmd = stampctl_cmd(&sb, "log", &args);
-    let logger = cmd
+    let mut logger = cmd
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -106,10 +108,11 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
         };
         daemon.publish_estimate(&estimate).unwrap();
         daemon.publish_raw(&raw).unwrap();
-        // Paced like a daemon; the raw buffer holds every snapshot, so nothing here depends
-        // on the logger keeping up.
-        std::thread::sleep(Duration::from_micros(500));
     }
+    // Published back to back, unpaced: the logger's buffers hold every cycle, so nothing
+    // here depends on how fast it runs. The ports stay until it has finished connecting (it
+    // creates the recording on its first snapshot): a daemon gone before that is "no stampd".
+    crate::harness::wait_for_path(&mut logger, &dir, Duration::from_secs(60));
     drop(daemon);
     let out = crate::harness::wait_output(logger, Duration::from_secs(60));
     let j = json_output(&out);
