@@ -9,16 +9,20 @@ use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 fn pid_holds_a_position_step_on_the_simulated_motor() {
     let sb = Sandbox::new("pid");
     let scenario = sb.motor_scenario();
+    let rec = sb.path("rec");
     // The virtual backend in lockstep: each cycle waits for the controller's answer, so the
-    // closed loop does not depend on how fast this machine is.
+    // closed loop does not depend on how fast this machine is. The daemon records the
+    // simulator's true position beside every cycle.
     let config = sb.config(
         "stampd.toml",
         &format!(
-            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\n",
-            scenario.display()
+            "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = 500\n[record]\ndir = \"{}\"\n",
+            scenario.display(),
+            rec.display()
         ),
     );
-    let _d = Daemon::start(&sb, &config);
+    let mut d = Daemon::start(&sb, &config);
+    // An absolute step from 0 to 100 counts: the set point does not depend on the estimate.
     let cmd = stampctl_cmd(
         &sb,
         "pid",
@@ -31,6 +35,7 @@ fn pid_holds_a_position_step_on_the_simulated_motor() {
             "0.0004",
             "--profile",
             "step",
+            "--absolute",
             "--amplitude",
             "100",
             "--at",
@@ -44,13 +49,46 @@ fn pid_holds_a_position_step_on_the_simulated_motor() {
     );
     let j = json_output(&run(cmd, Duration::from_secs(120)));
     let settled = &j["settled"];
-    // Stated error: over the last 0.5 s of a 100-count step, |e| < 2 counts, rms < 1 count.
+    // Stated error: over the last 0.5 s of a 100-count step, |e| < 2 counts, rms < 1 count,
+    // as pid sees it on its estimate.
     assert!(settled["max_abs"].as_f64().unwrap() < 2.0, "{j}");
     assert!(settled["rms"].as_f64().unwrap() < 1.0, "{j}");
     assert!(settled["count"].as_u64().unwrap() >= 400, "{j}");
     // The step did happen: the whole run saw the full error.
     assert!(j["tracking"]["max_abs"].as_f64().unwrap() >= 99.0, "{j}");
     assert_eq!(j["restarts"], 0, "{j}");
+
+    // The same bound judged by the simulator's true position, not by the estimate the
+    // controller acts on: an estimate that is off makes pid settle off the set point.
+    d.stop();
+    let (max_abs, rms, n) = settled_on_the_truth(&rec, 100.0, 500);
+    assert_eq!(n, 500, "controlled cycles with a truth row");
+    assert!(max_abs < 2.0, "true error over the last 0.5 s: max {max_abs}");
+    assert!(rms < 1.0, "true error over the last 0.5 s: rms {rms}");
+}
+
+/// The largest and the rms true error from `target` over the last `window` cycles that
+/// had a controller, and how many were judged: from the daemon's recording in `dir` and
+/// the simulator's truth beside it.
+fn settled_on_the_truth(dir: &std::path::Path, target: f64, window: usize) -> (f64, f64, usize) {
+    let rec = recording::Recording::read(dir).unwrap();
+    let truth = recording::Truth::read(dir).unwrap();
+    let x_true: std::collections::HashMap<u64, f64> =
+        truth.cycles.iter().map(|c| (c.cycle, c.x_true)).collect();
+    let controlled: Vec<u64> = rec
+        .cycles
+        .iter()
+        .filter(|c| c.flags.is_some_and(|f| f & shm_schema::FLAG_NO_CONTROLLER == 0))
+        .map(|c| c.cycle)
+        .collect();
+    let errors: Vec<f64> = controlled[controlled.len().saturating_sub(window)..]
+        .iter()
+        .filter_map(|k| x_true.get(k))
+        .map(|x| x - target)
+        .collect();
+    let max_abs = errors.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len().max(1) as f64).sqrt();
+    (max_abs, rms, errors.len())
 }
 
 #[test]
