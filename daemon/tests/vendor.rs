@@ -16,6 +16,11 @@ fn library() -> PathBuf {
     testkit::beside_test_binary("libhw_sim.so")
 }
 
+/// The first register access that fails (well after the loop's start-up accesses) and how
+/// many fail in a row.
+const FAULT_FIRST: u64 = 3000;
+const FAULT_ACCESSES: u64 = 2000;
+
 fn settings() -> LoopSettings {
     let mut s = LoopSettings::from_config(&Config::default());
     s.reconnect_initial_cycles = 2;
@@ -86,12 +91,16 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     assert_eq!(servo.safe_stop().unwrap(), 0.0);
     drop(servo);
 
-    // Read failures from 0.1 s to 0.15 s: safe output, then recovery.
+    // Read failures for a window of register accesses: safe output, then recovery. Counted
+    // in accesses, not in time: the simulator runs on the monotonic clock, so a time window
+    // would hold a cycle or none depending on how fast this machine runs the loop through it.
     let dir = tempfile::tempdir().unwrap();
     let device_toml = dir.path().join("device.toml");
     std::fs::write(
         &device_toml,
-        "[[faults]]\nwhen = { time = { start_s = 0.1, duration_s = 0.05 } }\nfault = \"read_failure\"\n",
+        format!(
+            "[[faults]]\nwhen = {{ access = {{ first = {FAULT_FIRST}, count = {FAULT_ACCESSES} }} }}\nfault = \"read_failure\"\n"
+        ),
     )
     .unwrap();
     std::env::set_var(hw_sim_ffi::DEVICE_ENV, &device_toml);
