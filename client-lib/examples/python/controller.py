@@ -64,10 +64,14 @@ def main():
 
     pid, target, prev_ticks = Pid(), None, None
     tail_errors, cycle, answered = [], 0, 0
-    timeout = iox2.Duration.from_secs(5)
+    timeout = iox2.Duration.from_secs(1)
     while answered < args.cycles:
         if not event.timed_wait(timeout):
-            sys.exit(f"controller: no estimate for 5 s after {answered}")
+            # Only the daemon's end stops the controller, not a silence: on a loaded machine
+            # (or a daemon waiting out a slow start) an estimate may be late by seconds.
+            if not stampd.daemon_present(node, args.prefix):
+                sys.exit(f"controller: the daemon is gone after {answered} answers")
+            continue
         samples = stampd.receive_all(estimates)
         if not samples:
             continue

@@ -299,6 +299,17 @@ def open_estimate_event(node, prefix=DEFAULT_PREFIX):
     return node.service_builder(name).event().open().listener_builder().create()
 
 
+def daemon_present(node, prefix=DEFAULT_PREFIX):
+    """Whether a daemon still publishes estimates under ``prefix`` (the ports of one that
+    was killed are cleaned up first, so it counts as gone)."""
+    try:
+        service = _service(node, prefix, "estimate", EstimateSample)
+    except iox2.PublishSubscribeOpenError:
+        return False
+    service.try_cleanup_dead_nodes()
+    return service.dynamic_config.number_of_publishers > 0
+
+
 def open_commands(node, prefix=DEFAULT_PREFIX):
     """The command publisher: only one controller at a time gets it."""
     return _service(node, prefix, "command", Command).publisher_builder().create()

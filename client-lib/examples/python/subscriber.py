@@ -33,10 +33,13 @@ def main():
         sys.exit(f"subscriber: the daemon under {args.prefix} has other types than stampd.py ({e})")
 
     received, gaps, last, units = 0, 0, None, stampd.Units(1.0, 0.0, b"counts")
-    timeout = iox2.Duration.from_secs(5)
+    timeout = iox2.Duration.from_secs(1)
     while received < args.count:
         if not event.timed_wait(timeout):
-            sys.exit(f"subscriber: no estimate for 5 s after {received}")
+            # Only the daemon's end stops the subscriber, not a silence (a loaded machine).
+            if not stampd.daemon_present(node, args.prefix):
+                sys.exit(f"subscriber: the daemon is gone after {received} estimates")
+            continue
         for u in stampd.receive_all(units_subscriber):
             units = u  # the daemon's [units]: they come with the first estimate
         for s in stampd.receive_all(estimates):
