@@ -2,7 +2,7 @@
 # Mutation testing of the estimator core, the recording crate and the daemon's command path:
 # a measurement, not part of .ci/run (it takes hours on a 2-core machine).
 #
-#   scripts/mutants.sh [recording|daemon|estimator|adaptive|all] [extra cargo-mutants args]
+#   scripts/mutants.sh [recording|daemon|estimator [FILE...]|adaptive|all] [extra cargo-mutants args]
 #
 # Needs cargo-mutants 27.1.0 (`cargo install --locked cargo-mutants --version 27.1.0`).
 # Edit this file by replacing it (write a copy, then mv): bash reads a running script as it
@@ -89,8 +89,10 @@ summarize() {
 }
 
 # The estimator's behaviour tests: its unit tests and the integration suite without the
-# allocation counters (they take most of the crate's test time and judge no value).
-estimator_tests=(--lib --test suite -- --skip no_allocation)
+# allocation counters (they take most of the crate's test time and judge no value). Given as
+# cargo args, so the build of each mutant also leaves out the examples and benches.
+estimator_tests=(--cargo-arg=--lib --cargo-arg=--test --cargo-arg=suite
+    -- -- --skip no_allocation --skip allocate_nothing)
 
 target="${1:-all}"
 shift || true
@@ -108,16 +110,26 @@ daemon | all)
         "$@" -- --lib --test suite -- command_watchdog command_path
     ;;&
 estimator | all)
-    # The estimator core: stamp history, fit, cell guard, the estimator.
-    run estimator -p estimator \
-        -f estimator/src/cell_guard.rs -f estimator/src/poly_fit.rs \
-        -f estimator/src/history.rs -f estimator/src/time_stamp_estimator.rs \
-        "$@" -- "${estimator_tests[@]}"
+    # The estimator core: stamp history, fit, cell guard, the estimator. Files named after
+    # the target (`scripts/mutants.sh estimator cell_guard history`) narrow the run to them;
+    # their output goes to target/mutants/estimator-NAME-NAME.
+    files=()
+    name=estimator
+    while [[ $# -gt 0 && "$1" != -* ]]; do
+        files+=(-f "estimator/src/$1.rs")
+        name+="-$1"
+        shift
+    done
+    if [[ ${#files[@]} -eq 0 ]]; then
+        files=(-f estimator/src/cell_guard.rs -f estimator/src/poly_fit.rs
+            -f estimator/src/history.rs -f estimator/src/time_stamp_estimator.rs)
+    fi
+    run "$name" -p estimator "${files[@]}" "$@" "${estimator_tests[@]}"
     ;;&
 adaptive | all)
     # The adaptive selection: candidate scoring and the power sums the fits share.
     run adaptive -p estimator -f estimator/src/selector.rs -f estimator/src/moments.rs \
-        "$@" -- "${estimator_tests[@]}"
+        "$@" "${estimator_tests[@]}"
     ;;
 recording | daemon | estimator) ;;
 *)

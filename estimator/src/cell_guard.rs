@@ -132,15 +132,13 @@ fn relaxation(
     // Moving against it: either the fit foresaw a reversal inside the cell (it went in,
     // turned, and is now overdue at the edge it entered by, like any other crossing), or
     // it contradicts the transition just seen, and nothing is known but the cell.
-    match turning_time(x_at, last.t, now, last.direction) {
-        Some(turn) if (x_at(turn) - edge).abs() > AT_EDGE => {
-            match crossing_time(x_at, turn, now, edge) {
-                Some(crossed) => overdue_factors(raw, last, now, edge, crossed, x_at),
-                None => (0.0, 0.0),
-            }
-        }
-        _ => (0.0, 0.0),
-    }
+    // A fit that never went in is at or beyond the edge at its turn, and has no crossing
+    // after it.
+    turning_time(x_at, last.t, now, last.direction)
+        .and_then(|turn| crossing_time(x_at, turn, now, edge))
+        .map_or((0.0, 0.0), |crossed| {
+            overdue_factors(raw, last, now, edge, crossed, x_at)
+        })
 }
 
 /// Rule 2's linear relaxation for a prediction that crossed `edge` at `crossed`.
@@ -313,6 +311,17 @@ mod tests {
     }
 
     #[test]
+    fn rule_2_the_velocity_shrinks_for_the_delay_beyond_what_the_uncertainty_explains() {
+        // Overdue by 1000 ticks at 10,000 counts/s; an uncertainty of 0.1 counts explains
+        // 200 of them: the velocity shrinks by 800 / 2000 to 6000 counts/s (under rule 3's
+        // 6667), the position by the whole 1000 / 2000.
+        let (s, last) = case(4000);
+        let g = guard(raw(10.75, 1e4, 0.0, 0.1), &s, last, HZ, line(1e4));
+        assert!((g.v - 6e3).abs() < 10.0, "v {}", g.v);
+        assert!((g.x - 10.25).abs() < 1e-3, "x {}", g.x);
+    }
+
+    #[test]
     fn rule_3_bounds_the_speed_by_the_far_edge_over_the_age() {
         // 5 ms after the edge: at most one count in 5 ms, 200 counts/s.
         let (s, last) = case(1000 + 100_000);
@@ -372,6 +381,27 @@ mod tests {
         let never_in = |t: u64| 9.5 - 0.1 * (t as f64 - 1000.0) / 2000.0;
         let g = guard(raw(never_in(6000), -1e3, 0.0, 0.0), &s, last, HZ, never_in);
         assert_eq!((g.x, g.v), (10.0, 0.0));
+    }
+
+    #[test]
+    fn rule_2_a_foreseen_reversal_is_found_at_any_absolute_time() {
+        // The reversal above after the device clock ran 14 hours (10^12 ticks): the turn and
+        // the crossing are found by their tick differences, whatever the ticks' size.
+        const T0: u64 = 1_000_000_000_000;
+        let sample = Sample {
+            t: T0 + 6000,
+            count: 10,
+            horizon: 0,
+        };
+        let last = LastEdge {
+            t: T0 + 1000,
+            position: 9.5,
+            direction: 1.0,
+        };
+        let turning = |t: u64| 9.7 - 0.2 * ((t - T0) as f64 / 2000.0 - 1.5).powi(2);
+        let g = guard(raw(turning(T0 + 6000), -1e3, 0.0, 0.0), &sample, last, HZ, turning);
+        assert!((g.x - 9.625).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v + 750.0).abs() < 1.0, "v {}", g.v);
     }
 
     #[test]
