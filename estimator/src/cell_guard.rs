@@ -343,9 +343,16 @@ mod tests {
         // 0.3 near the upper edge: [10.1, 10.5], middle 10.3 - (0.1 / 2).
         let g = guard(raw(10.4, 1e4, 0.0, 0.3), &s, last, HZ, line(1e4));
         assert!((g.x - 10.3).abs() < 1e-12, "x {}", g.x);
+        // 0.3 near the lower edge: [9.5, 9.9], middle 9.7.
+        let g = guard(raw(9.6, 1e4, 0.0, 0.3), &s, last, HZ, line(1e4));
+        assert!((g.x - 9.7).abs() < 1e-12, "x {}", g.x);
+        assert!(g.flags.contains(Flags::CLAMPED));
         // Far from both edges nothing moves and no flag is raised.
         let g = guard(raw(10.0, 1e4, 0.0, 0.3), &s, last, HZ, line(1e4));
         assert_eq!((g.x, g.flags), (10.0, Flags::NONE));
+        // An uncertainty that is not a number says nothing: the prediction stands, as with 0.
+        let g = guard(raw(10.4, 1e4, 0.0, f64::NAN), &s, last, HZ, line(1e4));
+        assert_eq!((g.x, g.flags), (10.4, Flags::NONE));
     }
 
     #[test]
