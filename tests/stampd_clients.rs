@@ -12,8 +12,9 @@ use daemon::{
 use ipc::{ClientPorts, ClientRole, IpcConfig};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
-/// The default `output.watchdog_cycles` (the longer `watchdog_ms` window is 2 cycles at 1 kHz).
-const WATCHDOG_CYCLES: u64 = 3;
+/// The default watchdog timeout at 1 kHz, in cycles: `output.watchdog_ms` (20 ms), longer
+/// than `output.watchdog_cycles` (3).
+const WATCHDOG_CYCLES: u64 = 20;
 
 struct Daemon {
     child: Child,
@@ -166,17 +167,19 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     controller.kill().unwrap();
     controller.wait().unwrap();
     // The last fresh command is applied in the first sample whose `command_cycle` takes its
-    // final value; the watchdog holds it and trips within `WATCHDOG_CYCLES` samples
-    // (one sample per cycle run: sequences count the watchdog's steps, whatever the cycle
-    // numbers skipped by overruns), with the DAC at 0 V.
+    // final value; the watchdog holds it and trips in the first cycle run
+    // `WATCHDOG_CYCLES` or more cycles after it (its timeout is a time on the cycle grid:
+    // cycles skipped by an overrun count), with the DAC at 0 V.
     let mut last_command_cycle = NO_CYCLE;
     let mut fresh_at: Option<u64> = None;
-    let mut previous: Option<u64> = None;
+    let mut previous: Option<EstimateSample> = None;
+    let mut before_trip: Option<EstimateSample> = None;
     let start = Instant::now();
     let tripped = loop {
         let e = next(&mut ports);
-        let gap = previous.is_some_and(|p| e.sequence != p + 1);
-        previous = Some(e.sequence);
+        let gap = previous.is_some_and(|p| e.sequence != p.sequence + 1);
+        before_trip = previous.filter(|_| !gap);
+        previous = Some(e);
         if e.flags & FLAG_WATCHDOG_TRIPPED != 0 {
             assert_eq!(e.command_volts, 0.0);
             break e;
@@ -187,20 +190,21 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
         }
         if e.command_cycle != last_command_cycle {
             last_command_cycle = e.command_cycle;
-            fresh_at = (!gap).then_some(e.sequence);
+            fresh_at = (!gap).then_some(e.cycle);
         }
         assert!(start.elapsed() < TIMEOUT, "the watchdog never tripped");
     };
-    let fresh_at = fresh_at.unwrap_or_else(|| {
+    let (Some(fresh_at), Some(before_trip)) = (fresh_at, before_trip) else {
         panic!("samples lost between the last command and the trip: this test fell behind")
-    });
-    // At most the window after it (one less where the command arrived a cycle before the
-    // sample showing it), never at once.
-    let after = tripped.sequence - fresh_at;
+    };
+    // Not before the timeout, and in the first cycle run after it.
+    let after = tripped.cycle - fresh_at;
     assert!(
-        (1..=WATCHDOG_CYCLES).contains(&after),
-        "tripped at sample {}, {after} samples after the last command (window {WATCHDOG_CYCLES})",
-        tripped.sequence
+        after >= WATCHDOG_CYCLES && before_trip.cycle - fresh_at < WATCHDOG_CYCLES,
+        "tripped at cycle {}, {after} cycles after the last command (the cycle before: {}; \
+         timeout {WATCHDOG_CYCLES} cycles)",
+        tripped.cycle,
+        before_trip.cycle
     );
     let tripped = tripped.cycle;
     // The daemon carries on, at 0 V, until a new controller attaches.

@@ -61,9 +61,11 @@
 //! The watchdog arms at the controller's first command (not when it attaches) and disarms
 //! when it detaches or sends `COMMAND_ZERO`. A cycle without the answer to the newest
 //! estimate holds the previous command and is counted *late* (`Stats::commands_late`); only
-//! a silence of the whole window trips it: `output.watchdog_cycles`, but at least
-//! `output.watchdog_ms` (2 ms: 20 cycles at 10 kHz, so an ordinary scheduling delay of the
-//! controller is not a trip).
+//! a silence as long as its timeout trips it. The timeout is a time, the longer of
+//! `output.watchdog_cycles` periods and `output.watchdog_ms` (20 ms by default: 200 cycles
+//! at 10 kHz, five times the longest gap between a controller's answers measured over 60 s
+//! at 10 kHz on the loaded development machine, so an ordinary scheduling delay of the
+//! controller is not a trip), taken on the cycle grid: cycles skipped by an overrun count.
 //!
 //! A published estimate is never silently wrong: a freeze time that does not advance (a
 //! stuck system-time register) gives the plain count, flagged `FLAG_TIME_STUCK`; a

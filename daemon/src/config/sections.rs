@@ -84,10 +84,11 @@ impl Default for EstimatorSection {
 pub struct OutputSection {
     /// Commands are clamped to ±this, volts (0 < limit ≤ 10).
     pub limit_volts: f64,
-    /// With a controller commanding, no fresh command for this many cycles → 0 V.
+    /// With a controller commanding, no fresh command for this many periods → 0 V.
     pub watchdog_cycles: u32,
-    /// ... and for at least this long, ms (so a fast loop does not trip on an ordinary
-    /// scheduling delay of the controller).
+    /// ... and for at least this long, ms: the watchdog's timeout is a time, the longer of
+    /// the two (so a fast loop does not trip on an ordinary scheduling delay of the
+    /// controller).
     pub watchdog_ms: f64,
 }
 
@@ -96,7 +97,7 @@ impl Default for OutputSection {
         OutputSection {
             limit_volts: 10.0,
             watchdog_cycles: 3,
-            watchdog_ms: 2.0,
+            watchdog_ms: 20.0,
         }
     }
 }

@@ -18,7 +18,7 @@ fn the_watchdog_zeroes_the_dac_after_the_configured_cycles() {
     let r = common::responder(move |_| (!s2.load(Ordering::Relaxed)).then_some(2.5));
     let dev = common::device(common::constant(500.0), FaultSchedule::none());
     let mut servo = common::virtual_loop(
-        common::settings("[output]\nwatchdog_cycles = 3\n"),
+        common::settings("[output]\nwatchdog_cycles = 3\nwatchdog_ms = 0.0\n"),
         dev,
         MemoryPublisher::new(100).with_responder(r),
     );
