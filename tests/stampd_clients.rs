@@ -173,16 +173,15 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     let mut last_command_cycle = NO_CYCLE;
     let mut fresh_at: Option<u64> = None;
     let mut previous: Option<EstimateSample> = None;
-    let mut before_trip: Option<EstimateSample> = None;
     let start = Instant::now();
-    let tripped = loop {
+    let (tripped, before_trip) = loop {
         let e = next(&mut ports);
         let gap = previous.is_some_and(|p| e.sequence != p.sequence + 1);
-        before_trip = previous.filter(|_| !gap);
+        let before_trip = previous.filter(|_| !gap);
         previous = Some(e);
         if e.flags & FLAG_WATCHDOG_TRIPPED != 0 {
             assert_eq!(e.command_volts, 0.0);
-            break e;
+            break (e, before_trip);
         }
         if gap {
             // A sample lost here may have been where the last command arrived.
