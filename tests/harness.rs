@@ -3,7 +3,7 @@
 //! end), every process killed when its handle drops, and every wait bounded.
 //!
 //! The binaries belong to other packages, so Cargo does not build them for this one:
-//! [`binaries`] runs `cargo build -p daemon -p client-lib` once per test run, in this test
+//! [`binaries`] runs `cargo test --workspace --no-run` once per test run, in this test
 //! binary's profile and target directory (a no-op after `cargo test --workspace`, which
 //! built them already; what makes `cargo test -p system-tests` work on a clean clone).
 
@@ -35,45 +35,48 @@ pub fn profile_dir() -> PathBuf {
     exe.parent().and_then(Path::parent).unwrap().to_path_buf()
 }
 
-/// Builds the daemon's and the clients' binaries and libraries (once per test process) in
-/// this test's profile; returns the directory holding them.
+/// Builds the workspace's binaries and libraries (once per test process) for this test's
+/// profile, in this test's own target directory; returns the directory holding them.
+///
+/// The build is `cargo test --workspace --no-run`, the build of CI's `cargo test
+/// --workspace` itself: after that it is a no-op, and it resolves the dependencies'
+/// features exactly as that build did. A narrower build (`-p daemon -p client-lib`)
+/// resolves them without the dev-dependencies' (criterion's), so it rebuilt the daemon, the
+/// clients and their dependencies a second time, and overwrote `libstampd_client.rlib`,
+/// whose file name carries no hash (client-lib is also a C library), under the feet of the
+/// doc tests that run after this (error E0460).
 pub fn binaries() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         let profile = profile_dir();
         let name = profile.file_name().unwrap().to_string_lossy().into_owned();
-        // Cargo's `dev` and `test` profiles build into `debug/`; others into their name.
-        let profile_arg = match name.as_str() {
-            "debug" => "dev".to_string(),
-            other => other.to_string(),
+        // `cargo test` builds into `debug/` by default, `--release` into `release/`, and
+        // `--profile P` into `P/`.
+        let profile_args: Vec<String> = match name.as_str() {
+            "debug" => vec![],
+            "release" => vec!["--release".into()],
+            other => vec!["--profile".into(), other.into()],
         };
-        // A target directory of its own: this build resolves features for the daemon and
-        // the clients alone, so in the test's own directory it would rebuild crates whose
-        // file names carry no hash (hw-sim and client-lib are also cdylibs) under the feet of
-        // the workspace's other tests (rustdoc then finds two hw_sim: error E0460).
-        let target = profile.parent().unwrap().join("system-tests");
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
         let mut cmd = Command::new(cargo);
         cmd.current_dir(workspace())
-            .args([
-                "build",
-                "--profile",
-                &profile_arg,
-                "-p",
-                "daemon",
-                "-p",
-                "client-lib",
-            ])
+            .args(["test", "--workspace", "--no-run", "--quiet"])
+            .args(&profile_args)
             .arg("--target-dir")
-            .arg(&target);
+            .arg(profile.parent().unwrap());
         let out = run(cmd, BUILD_TIMEOUT);
         assert!(
             out.status.success(),
-            "building stampd and stampctl failed: {}",
+            "building the workspace's binaries failed: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        target.join(&name)
+        profile
     })
+}
+
+/// `stamp-lab`, from the lab package, built for this profile.
+pub fn stamp_lab() -> PathBuf {
+    binaries().join("stamp-lab")
 }
 
 /// `stampd`, from the daemon package, built for this profile.
@@ -151,47 +154,28 @@ impl Sandbox {
         path
     }
 
+    /// A daemon configuration of the simulated motor ([`motor_scenario`](Self::motor_scenario))
+    /// on the virtual backend at 1 kHz in lockstep with the controller: each cycle waits up
+    /// to `sync_timeout_ms` for its answer, so a closed loop does not depend on how fast
+    /// this machine is. `extra` follows the `[loop]` keys (bare keys are `[loop]`'s).
+    pub fn lockstep_motor_config(&self, sync_timeout_ms: u32, extra: &str) -> PathBuf {
+        let scenario = self.motor_scenario();
+        self.config(
+            "stampd.toml",
+            &format!(
+                "[device]\nbackend = \"virtual\"\nscenario = \"{}\"\n[loop]\nrate_hz = 1000.0\nsync = true\nsync_timeout_ms = {sync_timeout_ms}\n{extra}",
+                scenario.display()
+            ),
+        )
+    }
+
     /// A simulated DC motor driven from the DAC (100-line encoder on the motor, 5000-line
-    /// reference on the load), as an hw-sim scenario file.
+    /// reference on the load): `hw-sim/scenarios/motor-step.toml`, whose `[command]` and
+    /// `servo_hz` the daemon does not use (it drives the DAC itself).
     pub fn motor_scenario(&self) -> PathBuf {
-        let path = self.path("motor.toml");
-        std::fs::write(&path, MOTOR).unwrap();
-        path
+        testkit::scenario("motor-step")
     }
 }
-
-const MOTOR: &str = r#"
-description = "DC motor with friction and cogging, driven from the DAC"
-servo_hz = 1000.0
-duration = 1.0
-seed = 1
-
-[plant]
-kind = "dynamics"
-
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 2e-5
-viscous = 1e-4
-coulomb = 2e-3
-coulomb_velocity = 0.5
-
-[plant.motor.cogging]
-amplitude = 1e-3
-periods = 12
-
-[plant.load]
-inertia = 3e-5
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;
 
 /// A running `stampd`, killed when dropped.
 pub struct Daemon {
@@ -289,26 +273,8 @@ impl Drop for Daemon {
 }
 
 /// Runs `cmd` to completion, killed after `timeout` (then the test fails).
-pub fn run(mut cmd: Command, timeout: Duration) -> Output {
-    let shown = format!("{cmd:?}");
-    let mut child = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + timeout;
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{shown} did not finish in {timeout:?}; stderr: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+pub fn run(cmd: Command, timeout: Duration) -> Output {
+    testkit::run_within(cmd, timeout)
 }
 
 /// `stampctl ARGS` with the sandbox's prefix and root after the subcommand.
@@ -346,7 +312,7 @@ pub fn wait_output(mut child: Child, timeout: Duration) -> Output {
 
 /// Publishes `stats` (as a daemon does, every so often: a logger takes the servo rate from
 /// them) until a logger subscribed to both the raw snapshots and the estimates, at most 30 s.
-/// Estimates published before the estimate subscription would only count as `before_start`.
+/// Estimates published before the estimate subscription would be missing from the recording.
 pub fn wait_for_logger(daemon: &mut ipc::DaemonPorts, stats: &shm_schema::Stats) {
     let deadline = Instant::now() + Duration::from_secs(30);
     while daemon.raw_subscribers() == 0 || daemon.estimate_subscribers() == 0 {

@@ -6,28 +6,14 @@ use std::io::Read;
 use std::os::unix::net::UnixDatagram;
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
 const TIMEOUT: Duration = Duration::from_secs(60);
 
 /// Waits for the child, killing it after `TIMEOUT`.
-fn wait_with_timeout(mut child: Child) -> Output {
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "stampd did not exit within {TIMEOUT:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+fn wait_with_timeout(child: Child) -> Output {
+    testkit::wait_within(child, TIMEOUT, "stampd")
 }
 
 fn sigterm(child: &Child) {
@@ -306,15 +292,9 @@ fn sysusers_and_tmpfiles_create_the_user_and_the_directories_the_unit_uses() {
     }
 }
 
-/// hw-sim's cdylib, built with the tests (cargo builds a dependency's cdylib beside them).
+/// hw-sim-ffi's `libhw_sim.so`, built with the tests (a dev-dependency).
 fn hw_sim_library() -> std::path::PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let deps = exe.parent().unwrap();
-    [deps, deps.parent().unwrap()]
-        .iter()
-        .map(|d| d.join("libhw_sim.so"))
-        .find(|p| p.exists())
-        .expect("libhw_sim.so beside the test binary")
+    testkit::beside_test_binary("libhw_sim.so")
 }
 
 /// A vendor-backend daemon on hw-sim's library whose `tdOpen` fails loudly ("hw-sim
@@ -326,8 +306,8 @@ fn vendor_daemon(dir: &Path, prefix: &str) -> Output {
         .arg(hw_sim_library())
         .arg("--ipc-root")
         .arg(dir.join("iox"))
-        .env(hw_sim::DEVICE_ENV, dir.join("no-such-device.toml"))
-        .env_remove(hw_sim::SCENARIO_ENV)
+        .env(hw_sim_ffi::DEVICE_ENV, dir.join("no-such-device.toml"))
+        .env_remove(hw_sim_ffi::SCENARIO_ENV)
         .env_remove("NOTIFY_SOCKET")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

@@ -11,19 +11,38 @@ use lab::analog::{
 };
 
 fn seed_recording(dir: &Path) -> PathBuf {
-    seed_recording_with(dir, "")
+    seed_recording_with(dir, "", &[])
 }
 
-/// The seed's scenario with `motor` appended to `[plant.motor]`.
-fn seed_recording_with(dir: &Path, motor: &str) -> PathBuf {
+/// The simulator's seeds and the two triangle currents (as shipped: 0.33 V at 0.5 Hz; and
+/// 0.4 V at 0.6 Hz) the seed's tests run on: `--set` overrides of the scenario.
+const SEEDS: [u64; 3] = [1, 2, 3];
+const MOTIONS: [&[&str]; 2] = [&[], &["command.amplitude=0.4", "command.frequency=0.6"]];
+
+/// Every seed and motion's overrides.
+fn variations() -> Vec<Vec<String>> {
+    SEEDS
+        .iter()
+        .flat_map(|seed| {
+            MOTIONS.iter().map(move |m| {
+                let mut sets = vec![format!("seed={seed}")];
+                sets.extend(m.iter().map(|s| s.to_string()));
+                sets
+            })
+        })
+        .collect()
+}
+
+/// The seed's scenario with `motor` appended to `[plant.motor]` and `sets` applied.
+fn seed_recording_with(dir: &Path, motor: &str, sets: &[String]) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let text = text.replace(
         "viscous = 0.0001\n",
         &format!("viscous = 0.0001\n{motor}\n"),
     );
-    let scenario = hw_sim::Scenario::parse(&text, "analog-seed", &[]).unwrap();
-    let out = dir.join("seed");
+    let scenario = hw_sim::Scenario::parse(&text, "analog-seed", sets).unwrap();
+    let out = dir.join(format!("seed{}", sets.join(",")));
     hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
     out
 }
@@ -49,41 +68,48 @@ fn seed_table_error_bound() -> f64 {
     table_error_bound(&exact, TableConfig::default().kernel, 3.04, 1800.0 * 0.96)
 }
 
+/// On 3 seeds × 2 currents: the table within the bound the scenario's noise variances give
+/// (not the lab's own estimate), against hw-sim's truth and against the exact table computed
+/// here from the scenario's signals; the corrected position 5× better than the rough one.
 #[test]
 fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = seed_recording(dir.path());
+    let bound = seed_table_error_bound();
     let plant = Plant::default();
     let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let cal = calibrate(&input, &plant, &cfg).unwrap();
-    let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
-    let t = v
-        .truth
-        .as_ref()
-        .expect("hw-sim writes the truth beside the recording");
-    eprintln!("{}", serde_json::to_string_pretty(&v).unwrap());
-    let bound = seed_table_error_bound();
-    assert!(
-        t.table_error <= bound,
-        "table error {} above the noise bound {bound}",
-        t.table_error
-    );
-    // The truth's table is built with the lab's own table code; also compare with the
-    // table computed here from the scenario's signals alone.
-    let independent = cal
-        .table
-        .max_difference(&exact_table_of(cfg.points, seed_signals));
-    assert!(
-        independent <= bound,
-        "table error against the scenario's exact table {independent} above the noise bound {bound}"
-    );
-    assert!(
-        t.corrected_error.rms <= t.rough_error.rms / 5.0,
-        "{:?} vs {:?}",
-        t.corrected_error,
-        t.rough_error
-    );
+    let exact = exact_table_of(cfg.points, seed_signals);
+    for sets in variations() {
+        let rec = seed_recording_with(dir.path(), "", &sets);
+        let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+        let cal = calibrate(&input, &plant, &cfg).unwrap();
+        let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
+        let t = v
+            .truth
+            .as_ref()
+            .expect("hw-sim writes the truth beside the recording");
+        eprintln!(
+            "{sets:?}: table error {:.3e} (bound {bound:.3e}), corrected {:.3e} rough {:.3e}",
+            t.table_error, t.corrected_error.rms, t.rough_error.rms
+        );
+        assert!(
+            t.table_error <= bound,
+            "{sets:?}: table error {} above the noise bound {bound}",
+            t.table_error
+        );
+        // The truth's table is built with the lab's own table code; also compare with the
+        // table computed here from the scenario's signals alone.
+        let independent = cal.table.max_difference(&exact);
+        assert!(
+            independent <= bound,
+            "{sets:?}: table error against the scenario's exact table {independent} above the noise bound {bound}"
+        );
+        assert!(
+            t.corrected_error.rms <= t.rough_error.rms / 5.0,
+            "{sets:?}: {:?} vs {:?}",
+            t.corrected_error,
+            t.rough_error
+        );
+    }
 }
 
 /// Runs `stamp-lab` with `args`: success, stdout, stderr.
@@ -262,38 +288,223 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
     assert!(c.rms <= r.rms / 5.0, "{c:?} vs {r:?}");
 }
 
-/// A Coulomb friction hw-sim has and the default plant does not is found without channel 2.
+/// A Coulomb friction hw-sim has and the default plant does not is found without channel 2,
+/// on 3 seeds × 2 currents.
 #[test]
 fn hidden_coulomb_friction_in_hw_sim_is_found() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = seed_recording_with(dir.path(), "coulomb = 0.0001");
     let plant = Plant::default();
     let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
-    eprintln!("{}", d.text());
-    assert_eq!(
-        d.best().map(|b| b.effect),
-        Some(PlantEffect::Coulomb),
-        "{}",
-        d.text()
-    );
-    let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
-    assert!(
-        (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
-        "{}",
-        fitted.coulomb
-    );
-    let smoothed_error = |p: &Plant| {
-        let cal = calibrate(&input, p, &cfg).unwrap();
-        verify(&input, p, &cfg, &cal, false)
+    for sets in variations() {
+        let rec = seed_recording_with(dir.path(), "coulomb = 0.0001", &sets);
+        let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+        let d = diagnose_plant(&input, &plant, &cfg).unwrap();
+        assert_eq!(
+            d.best().map(|b| b.effect),
+            Some(PlantEffect::Coulomb),
+            "{sets:?}: {}",
+            d.text()
+        );
+        let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
+        assert!(
+            (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
+            "{sets:?}: {}",
+            fitted.coulomb
+        );
+        let smoothed_error = |p: &Plant| {
+            let cal = calibrate(&input, p, &cfg).unwrap();
+            verify(&input, p, &cfg, &cal, false)
+                .unwrap()
+                .truth
+                .unwrap()
+                .smoothed_error
+                .rms
+        };
+        let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
+        eprintln!(
+            "{sets:?}: coulomb {:.4e}, smoothed position error rms {before:.6} -> {after:.6}",
+            fitted.coulomb
+        );
+        assert!(after < before, "{sets:?}: {before} -> {after}");
+    }
+}
+
+/// lab/ANALOG.md, as a user reads it.
+fn analog_md() -> String {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("ANALOG.md");
+    std::fs::read_to_string(path).unwrap()
+}
+
+/// The lines of the first fenced block of `kind` (```sh, ```text) in `doc`.
+fn block<'a>(doc: &'a str, kind: &str) -> Vec<&'a str> {
+    let start = doc.find(&format!("```{kind}\n")).unwrap() + kind.len() + 4;
+    let len = doc[start..].find("```").unwrap();
+    doc[start..start + len].lines().collect()
+}
+
+/// The numbers in `line`, each with the size of its last printed digit.
+fn figures(line: &str) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let mut rest = line;
+    while let Some(k) = rest.find(|c: char| c.is_ascii_digit()) {
+        let tail = &rest[k..];
+        let len = tail
+            .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e' || c == '-'))
+            .unwrap_or(tail.len());
+        let text = tail[..len].trim_end_matches(['.', '-', 'e']);
+        let negative = rest[..k].ends_with('-') || rest[..k].ends_with('−');
+        if let Ok(v) = text.parse::<f64>() {
+            let (mantissa, exp) = text.split_once('e').unwrap_or((text, "0"));
+            let decimals = mantissa.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+            let unit = 10f64.powi(exp.parse::<i32>().unwrap_or(0) - decimals);
+            out.push((if negative { -v } else { v }, unit));
+        }
+        rest = &tail[text.len().max(1)..];
+    }
+    out
+}
+
+/// `line` with its numbers blanked: the shape a run's line must have to be the same line.
+fn shape(line: &str) -> String {
+    let mut s = String::new();
+    let mut in_number = false;
+    for c in line.chars() {
+        let digit = c.is_ascii_digit() || (in_number && (c == '.' || c == 'e'));
+        if digit && !in_number {
+            s.push('#');
+        } else if !digit {
+            s.push(c);
+        }
+        in_number = digit;
+    }
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Whether `run` agrees with the document's `quoted` to its last printed digit (one unit,
+/// for rounding) or 2 %.
+fn agrees(quoted: (f64, f64), run: f64) -> bool {
+    (quoted.0 - run).abs() <= (1.01 * quoted.1).max(0.02 * quoted.0.abs())
+}
+
+/// The pair "A → B" that follows `after` in `prose` at or beyond `*from` (which moves past
+/// it), each figure with its last digit's size.
+fn quoted_pair(prose: &str, from: &mut usize, after: &str) -> [(f64, f64); 2] {
+    let k = prose[*from..]
+        .find(after)
+        .unwrap_or_else(|| panic!("ANALOG.md lost `{after}`"))
+        + *from
+        + after.len();
+    *from = k;
+    let end = prose[k..]
+        .char_indices()
+        .nth(60)
+        .map_or(prose.len(), |(e, _)| k + e);
+    let f = figures(&prose[k..end]);
+    assert!(f.len() >= 2, "no `A → B` after `{after}`");
+    [f[0], f[1]]
+}
+
+/// lab/ANALOG.md's walkthrough, run as written (its `/tmp/aseed` in a temporary directory):
+/// every line of output it quotes must come out with the same figures, and the `--json`
+/// figures its prose quotes must too. The document cannot go stale unnoticed.
+#[test]
+fn the_analog_walkthrough_prints_what_analog_md_quotes() {
+    let doc = analog_md();
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("aseed");
+    let rec_arg = rec.display().to_string();
+    let mut output = String::new();
+    for line in block(&doc, "sh") {
+        let command = line
+            .split('#')
+            .next()
             .unwrap()
-            .truth
-            .unwrap()
-            .smoothed_error
-            .rms
+            .replace("/tmp/aseed", &rec_arg);
+        let words: Vec<&str> = command.split_whitespace().collect();
+        match words.first() {
+            Some(&"hw-sim") => {
+                let arg = |name: &str| {
+                    words
+                        .windows(2)
+                        .filter(|w| w[0] == name)
+                        .map(|w| w[1].to_string())
+                        .collect::<Vec<_>>()
+                };
+                let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("..")
+                    .join(&arg("--scenario")[0]);
+                let text = std::fs::read_to_string(&scenario).unwrap();
+                let s = hw_sim::Scenario::parse(&text, "analog-seed", &arg("--set")).unwrap();
+                hw_sim::record(&s, Path::new(&arg("--out")[0]), &mut |_, _| {}).unwrap();
+            }
+            Some(&"stamp-lab") => {
+                let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+                    .args(&words[1..])
+                    .current_dir(dir.path())
+                    .output()
+                    .unwrap();
+                assert!(
+                    out.status.success(),
+                    "{command}: {}",
+                    String::from_utf8_lossy(&out.stderr)
+                );
+                output += &String::from_utf8_lossy(&out.stdout);
+            }
+            other => panic!("ANALOG.md runs {other:?}: teach this test"),
+        }
+    }
+    let lines: Vec<&str> = output.lines().collect();
+    let mut next = 0;
+    for quoted in block(&doc, "text") {
+        // The recorder's own line, and the elided rows of a ranking.
+        if quoted.starts_with("/tmp/aseed:") || quoted.trim() == "…" {
+            continue;
+        }
+        let at = lines[next..]
+            .iter()
+            .position(|l| shape(l) == shape(quoted))
+            .unwrap_or_else(|| {
+                panic!("ANALOG.md quotes\n{quoted}\nwhich the run no longer prints:\n{output}")
+            });
+        let run = lines[next + at];
+        for (q, r) in figures(quoted).into_iter().zip(figures(run)) {
+            assert!(
+                agrees(q, r.0),
+                "ANALOG.md quotes\n{quoted}\nthe run prints\n{run}"
+            );
+        }
+        next += at + 1;
+    }
+
+    // The prose's figures, from `calibrate-analog --json` without and with the fitted plant.
+    let json = |plant: &[&str]| -> serde_json::Value {
+        let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
+            .args(["calibrate-analog", &rec_arg, "-o", "t.toml", "--json"])
+            .args(plant)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        serde_json::from_slice(&out.stdout).unwrap()
     };
-    let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
-    eprintln!("smoothed position error rms {before:.6} -> {after:.6}");
-    assert!(after < before, "{before} -> {after}");
+    let (before, after) = (json(&[]), json(&["--plant", "plant.toml"]));
+    let prose = doc.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut from = 0;
+    for (after_text, key) in [
+        ("(0.0002 → 0.0001 line; `--json`: ", "/truth/table_error"),
+        ("`truth.smoothed_error` rms ", "/truth/smoothed_error/rms"),
+        ("line, max ", "/truth/smoothed_error/max"),
+        ("hardly moves (rms ", "/truth/corrected_error/rms"),
+    ] {
+        let [a, b] = quoted_pair(&prose, &mut from, after_text);
+        let (ra, rb) = (
+            before.pointer(key).unwrap().as_f64().unwrap(),
+            after.pointer(key).unwrap().as_f64().unwrap(),
+        );
+        assert!(
+            agrees(a, ra) && agrees(b, rb),
+            "ANALOG.md quotes {key} {} → {}; the run gives {ra} → {rb}",
+            a.0,
+            b.0
+        );
+    }
 }
