@@ -948,3 +948,61 @@ fn a_logger_stalled_beyond_the_raw_buffer_reports_what_it_lost() {
     // The snapshots it lost hid channel-1 transitions: the next row says so.
     assert_eq!(rec.edge_gaps_of(1).count(), 1, "{:?}", rec.gap_report());
 }
+
+/// A logger joining a running daemon has the estimate of the first snapshot it receives (it
+/// subscribes to the estimates before the raw snapshots): a daemon publishing at about
+/// 10 kHz, twenty loggers joining at whatever moment. With the raw subscription first, the
+/// snapshots published before the estimate subscription arrive without their estimates.
+#[test]
+fn a_logger_joining_a_running_daemon_has_the_estimate_of_its_first_snapshot() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let sb = Sandbox::new("rec-join");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
+    let publisher = {
+        let (ipc, stop) = (sb.ipc(), Arc::clone(&stop));
+        std::thread::spawn(move || {
+            let mut ports = ipc::DaemonPorts::new(&ipc).unwrap();
+            ready_tx.send(()).unwrap();
+            let mut k = 0;
+            while !stop.load(Ordering::Relaxed) {
+                let e = EstimateSample {
+                    sequence: k,
+                    cycle: k,
+                    ..EstimateSample::default()
+                };
+                let raw = RawSnapshot {
+                    sequence: k,
+                    cycle: k,
+                    ..RawSnapshot::default()
+                };
+                ports.publish_estimate(&e).unwrap();
+                // A logger that left may leave its buffer full: not this test's concern.
+                let _ = ports.publish_raw(&raw);
+                k += 1;
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
+        })
+    };
+    ready_rx.recv().unwrap();
+    let role = ClientRole {
+        raw: true,
+        controller: false,
+    };
+    for _ in 0..20 {
+        let mut client = Client::open(sb.ipc(), role).unwrap();
+        let mut receiver = LogReceiver::new();
+        let mut first = None;
+        while first.is_none() {
+            receiver
+                .receive_pending(&mut ClientSource(&mut client), 1, |p| first = Some(p))
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        let first = first.unwrap();
+        assert!(first.estimate.is_some(), "cycle {}", first.raw.cycle);
+    }
+    stop.store(true, Ordering::Relaxed);
+    publisher.join().unwrap();
+}
