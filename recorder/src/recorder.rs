@@ -58,9 +58,9 @@ pub struct SnapshotRecorder {
     /// allows to the next row without a gap (`None`: any).
     last_count: [Option<i64>; 2],
     max_step: [Option<u64>; 2],
-    /// Rows of (`cycles.csv`, `edges.csv`) accepted and then lost in a failed write, as far
-    /// as the counts already say so.
-    lost_seen: (u64, u64),
+    /// Rows of (`cycles.csv`, `edges.csv`, `analog.csv`) accepted and then lost in a failed
+    /// write, as far as the counts already say so.
+    lost_seen: (u64, u64, u64),
 }
 
 impl SnapshotRecorder {
@@ -91,7 +91,7 @@ impl SnapshotRecorder {
                 Some(meta.ch1.max_jump()),
                 meta.ch2.and_then(|c| c.all_edges.then_some(1)),
             ],
-            lost_seen: (0, 0),
+            lost_seen: (0, 0, 0),
         })
     }
 
@@ -170,8 +170,10 @@ impl SnapshotRecorder {
     /// refused: the counts say what is in the files.
     fn note_lost_rows(&mut self) {
         let (cycles, edges) = self.writer.lost_rows();
+        let analog = self.analog.as_ref().map_or(0, AnalogWriter::lost_rows);
         let (new_cycles, new_edges) = (cycles - self.lost_seen.0, edges - self.lost_seen.1);
-        self.lost_seen = (cycles, edges);
+        self.counts.refused_analog += analog - self.lost_seen.2;
+        self.lost_seen = (cycles, edges, analog);
         self.counts.cycles -= new_cycles;
         self.counts.refused_cycles += new_cycles;
         self.counts.edges -= new_edges;

@@ -97,6 +97,12 @@ impl AnalogWriter {
         self.file.flush()
     }
 
+    /// Rows that were accepted and then lost because handing them to the OS failed (a row
+    /// refused with an error is not among them).
+    pub fn lost_rows(&self) -> u64 {
+        self.file.lost_rows()
+    }
+
     /// Flushes, syncs and closes the file.
     pub fn finish(mut self) -> Result<(), RecordingError> {
         self.file.sync()
@@ -139,6 +145,12 @@ impl AnalogTruthWriter {
     /// Hands all rows written so far to the OS.
     pub fn flush(&mut self) -> Result<(), RecordingError> {
         self.file.flush()
+    }
+
+    /// Rows that were accepted and then lost because handing them to the OS failed (a row
+    /// refused with an error is not among them).
+    pub fn lost_rows(&self) -> u64 {
+        self.file.lost_rows()
     }
 
     /// Flushes, syncs and closes the file.
