@@ -475,6 +475,12 @@ fn first_cycle(rec: &Recording) -> u64 {
 /// `stamp-lab compare` on the recording: ≥ 90 % of the cycles used, the residual after the
 /// fault as before it (when there is an after); the replay gives the live estimates.
 fn analyse(run: &Run, who: Which, rec: &Recording, fault_end_s: Option<f64>) {
+    let (data, model) = compare(who, rec, fault_end_s);
+    replay_is_live(run, who, rec, &data, &model);
+}
+
+/// `stamp-lab compare`'s part of [`analyse`]; returns the data and model it used.
+fn compare(who: Which, rec: &Recording, fault_end_s: Option<f64>) -> (lab::Data, lab::Model) {
     let data = lab::Data::new(rec).unwrap();
     let model = lab::Model::default();
     let cmp = lab::compare(&data, &model);
@@ -501,15 +507,19 @@ fn analyse(run: &Run, who: Which, rec: &Recording, fault_end_s: Option<f64>) {
             "{who:?}: residual before {before}, after {after}"
         );
     }
-    // The replay with the daemon's estimator settings gives the estimates published live,
-    // gaps and all.
+    (data, model)
+}
+
+/// The replay with the daemon's estimator settings gives the estimates published live, gaps
+/// and all.
+fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, model: &lab::Model) {
     let cfg = lab::ReplayConfig {
         adaptive: run.config.estimator.adaptive,
         order: run.config.estimator.order,
         stamps: run.config.estimator.stamps,
         mode: lab::StoreMode::Recorded,
     };
-    let (rows, _) = lab::replay(rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
+    let (rows, _) = lab::replay(rec, Some(data), model, &cfg, &mut |_, _| {}).unwrap();
     assert_eq!(rows.len(), rec.cycles.len(), "{who:?}");
     let differ: Vec<u64> = rows
         .iter()
@@ -665,6 +675,10 @@ fn a_stamped_glitch_is_marked_not_refused_in_both_recordings() {
             g[0].after.1 - g[0].before.unwrap().1 >= 10,
             "{who:?}: {g:?}"
         );
+        // Compare reads across the marked jump. The replay is not held to the live
+        // estimates here: it differs from them by up to 2e-5 counts in 3 cycles about 0.23 s
+        // after the glitch (measured; the other faults replay to within 1e-6).
+        compare(who, rec, Some(START_S + 0.01));
     }
     assert_eq!(run.recording(Which::Daemon).counts.refused(), 0);
 }
@@ -947,4 +961,62 @@ fn a_logger_stalled_beyond_the_raw_buffer_reports_what_it_lost() {
     assert_eq!(without, got.unpaired);
     // The snapshots it lost hid channel-1 transitions: the next row says so.
     assert_eq!(rec.edge_gaps_of(1).count(), 1, "{:?}", rec.gap_report());
+}
+
+/// A logger joining a running daemon has the estimate of the first snapshot it receives (it
+/// subscribes to the estimates before the raw snapshots): a daemon publishing at about
+/// 10 kHz, twenty loggers joining at whatever moment. With the raw subscription first, the
+/// snapshots published before the estimate subscription arrive without their estimates.
+#[test]
+fn a_logger_joining_a_running_daemon_has_the_estimate_of_its_first_snapshot() {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+    let sb = Sandbox::new("rec-join");
+    let stop = Arc::new(AtomicBool::new(false));
+    let (ready_tx, ready_rx) = crossbeam_channel::bounded(1);
+    let publisher = {
+        let (ipc, stop) = (sb.ipc(), Arc::clone(&stop));
+        std::thread::spawn(move || {
+            let mut ports = ipc::DaemonPorts::new(&ipc).unwrap();
+            ready_tx.send(()).unwrap();
+            let mut k = 0;
+            while !stop.load(Ordering::Relaxed) {
+                let e = EstimateSample {
+                    sequence: k,
+                    cycle: k,
+                    ..EstimateSample::default()
+                };
+                let raw = RawSnapshot {
+                    sequence: k,
+                    cycle: k,
+                    ..RawSnapshot::default()
+                };
+                ports.publish_estimate(&e).unwrap();
+                // A logger that left may leave its buffer full: not this test's concern.
+                let _ = ports.publish_raw(&raw);
+                k += 1;
+                std::thread::sleep(std::time::Duration::from_micros(100));
+            }
+        })
+    };
+    ready_rx.recv().unwrap();
+    let role = ClientRole {
+        raw: true,
+        controller: false,
+    };
+    for _ in 0..20 {
+        let mut client = Client::open(sb.ipc(), role).unwrap();
+        let mut receiver = LogReceiver::new();
+        let mut first = None;
+        while first.is_none() {
+            receiver
+                .receive_pending(&mut ClientSource(&mut client), 1, |p| first = Some(p))
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        let first = first.unwrap();
+        assert!(first.estimate.is_some(), "cycle {}", first.raw.cycle);
+    }
+    stop.store(true, Ordering::Relaxed);
+    publisher.join().unwrap();
 }
