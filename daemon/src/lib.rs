@@ -51,7 +51,7 @@
 //! index pulse yet). The side of the play uses 5 % of the largest drive seen *so far* as its
 //! threshold (replay knows the whole recording's). What the estimator has no input for, the
 //! drift's trend and the acceleration-driven twist's rate, the loop adds to each estimate
-//! with the function replay uses ([`model::CorrectionTerms::after_estimate`]); the drift's
+//! with the function replay uses ([`CorrectionTerms::after_estimate`](::model::CorrectionTerms::after_estimate)); the drift's
 //! time origin is the daemon's first freeze (replay's is the recording's first, the same
 //! for a recording made by `[record]` from the start).
 //!
