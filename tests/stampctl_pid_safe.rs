@@ -8,25 +8,6 @@ use std::time::Duration;
 
 use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 
-/// The demo's motor (`stampd demo`): 100-line encoder, 5000-line reference on the shaft.
-const DEMO_MOTOR: &str = r#"
-description = "the demo's motor"
-servo_hz = 1000.0
-duration = 1.0
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-viscous = 2e-6
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 5000
-mount = "motor"
-"#;
 
 fn lockstep(sb: &Sandbox, scenario: Option<&std::path::Path>) -> std::path::PathBuf {
     let device = match scenario {
@@ -61,8 +42,7 @@ fn step_args() -> Vec<&'static str> {
 #[test]
 fn without_gains_pid_identifies_the_demo_motor_and_settles_a_step() {
     let sb = Sandbox::new("pid-ident");
-    let scenario = sb.path("demo-motor.toml");
-    std::fs::write(&scenario, DEMO_MOTOR).unwrap();
+    let scenario = testkit::scenario("demo-motor");
     let _d = Daemon::start(&sb, &lockstep(&sb, Some(&scenario)));
     let out = run(
         stampctl_cmd(&sb, "pid", &step_args()),

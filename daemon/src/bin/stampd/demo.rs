@@ -74,25 +74,9 @@ pub const PHASES: [Phase; 2] = [
 pub const SETTLE_S: f64 = 0.5;
 
 /// The simulated world: a motor with a 100-line encoder and a 5000-line reference encoder
-/// on the same shaft.
-const SCENARIO: &str = r#"
-description = "stampd demo: motor with a 100-line encoder and a 5000-line reference"
-servo_hz = 1000.0
-duration = 1.0
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-viscous = 2e-6
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 5000
-mount = "motor"
-"#;
+/// on the same shaft (`hw-sim/scenarios/demo-motor.toml`, built in so that an installed
+/// `stampd demo` needs no file).
+const SCENARIO: &str = include_str!("../../../../hw-sim/scenarios/demo-motor.toml");
 
 /// `stampctl pid`'s gains for the demo's motor (about 20 Hz bandwidth) and its limits.
 const GAINS: [&str; 10] = [
