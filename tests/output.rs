@@ -94,15 +94,25 @@ fn help(bin: &std::path::Path, args: &[&str]) -> String {
     text
 }
 
-/// One option name for one thing across stampd, stampctl and stamp-lab (hw-sim's
-/// `record -o` is checked in its own suite): every output location is `-o, --out`, every
-/// daemon connection takes `--prefix` with `--ipc-root`, durations are `--duration`, and
-/// the old spellings (`--root`, `--seconds`, `--snapshot`, `--max-rate-hz`) still parse but
-/// are not listed.
+/// The options a `--help` lists: each option line's names and value, before its text
+/// ("-o, --out <DIR>").
+fn listed_options(help: &str) -> Vec<&str> {
+    help.lines()
+        .map(str::trim_start)
+        .filter(|l| l.starts_with('-'))
+        .map(|l| l.split("  ").next().unwrap_or(l))
+        .collect()
+}
+
+/// One option name for one thing across stampd, stampctl, stamp-lab and hw-sim: every
+/// output location is `-o, --out`, every daemon connection takes `--prefix` with
+/// `--ipc-root`, durations are `--duration`, and the old spellings (`--root`, `--seconds`,
+/// `--snapshot`, `--max-rate-hz`, `--count`) still parse but are not listed.
 #[test]
 fn every_binary_spells_one_option_one_way() {
     let (stampd, stampctl) = (stampd(), crate::harness::stampctl());
     let lab = crate::harness::stamp_lab();
+    let hw_sim = crate::harness::binaries().join("hw-sim");
     let mut commands: Vec<(&std::path::Path, Vec<&str>)> =
         vec![(&stampd, vec![]), (&stampd, vec!["demo"])];
     for sub in ["pid", "log", "latency", "status", "scope"] {
@@ -121,23 +131,29 @@ fn every_binary_spells_one_option_one_way() {
     ] {
         commands.push((&lab, vec![sub]));
     }
+    commands.push((&hw_sim, vec!["record"]));
+    commands.push((&hw_sim, vec!["show"]));
     for (bin, args) in &commands {
         let text = help(bin, args);
         let what = format!("{} {args:?}", bin.display());
-        for line in text.lines().filter(|l| l.contains("--out ")) {
-            assert!(line.contains("-o, --out"), "{what}: {line}");
+        let options = listed_options(&text);
+        assert!(!options.is_empty(), "{what}: no options in {text}");
+        for o in &options {
+            if o.contains("--out") {
+                assert!(o.starts_with("-o, --out"), "{what}: {o}");
+            }
+            for old in [
+                "--root",
+                "--seconds",
+                "--snapshot",
+                "--max-rate-hz",
+                "--count",
+            ] {
+                assert!(!o.split([' ', ',']).any(|w| w == old), "{what} lists {o}");
+            }
         }
-        for old in [
-            "--root ",
-            "--seconds",
-            "--snapshot",
-            "--max-rate-hz",
-            "--count ",
-        ] {
-            assert!(!text.contains(old), "{what} lists {old}: {text}");
-        }
-        if text.contains("--prefix") {
-            assert!(text.contains("--ipc-root <DIR>"), "{what}: {text}");
+        if options.iter().any(|o| o.starts_with("--prefix")) {
+            assert!(options.contains(&"--ipc-root <DIR>"), "{what}: {options:?}");
         }
     }
     // The old spellings parse (an unknown option would fail before --help).

@@ -43,7 +43,7 @@ pub fn write(
             "residual.png",
             "Analog position: smoothed − measured, rough and corrected (fig. 5.1)",
             "time [s]",
-            "lines",
+            "smoothed − measured [lines]",
             vec![
                 ("rough (before the table)", before, BEFORE),
                 ("corrected (after)", after, AFTER),
@@ -53,7 +53,7 @@ pub fn write(
             "velocity.png",
             "Analog velocity: first differences, rough and corrected, and the smoother's (fig. 5.2)",
             "time [s]",
-            "lines/s",
+            "velocity [lines/s]",
             vec![
                 ("rough (before the table)", fd(&cal.rough), BEFORE),
                 ("corrected (after)", fd(&corrected), AFTER),
@@ -119,7 +119,7 @@ pub fn write(
         "disturbance.png",
         "Smoother's disturbance: what the plant model leaves",
         "time [s]",
-        "lines/s²",
+        "disturbance [lines/s²]",
         vec![("disturbance", dist, AFTER)],
     ));
     for (file, title, x, y, series) in &plots {
@@ -218,18 +218,27 @@ fn draw(
     let all = || series.iter().flat_map(|s| s.1.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1));
+    // Headroom above the data for the legend, so that it covers no curve.
+    let top = y1 + 0.12 * (y1 - y0) * series.len() as f64;
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(x0..x1, y0..top)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|x| tick_label(*x, x1 - x0))
-        .y_label_formatter(&|y| tick_label(*y, y1 - y0))
+        .y_label_formatter(&|y| {
+            if *y > y1 {
+                String::new()
+            } else {
+                tick_label(*y, y1 - y0)
+            }
+        })
+        .light_line_style(WHITE)
         .draw()?;
     for (name, pts, colour) in series {
         let c = *colour;
@@ -240,7 +249,8 @@ fn draw(
     }
     chart
         .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
         .border_style(INK)
         .draw()?;
     root.present()?;
