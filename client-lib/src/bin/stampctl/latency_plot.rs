@@ -16,12 +16,18 @@ const FIRST_BIN_NS: f64 = 1000.0;
 /// Growth of the bins.
 const BIN_GROWTH: f64 = 1.25;
 
-/// Each histogram's title: what is measured (the CSV's key in brackets).
-const KEY_TITLES: [&str; 4] = [
-    "wake-up latency: how late each cycle started [wakeup]",
-    "publish to receive, client spinning [ipc_spin]",
-    "publish to receive, client waiting on the event [ipc_event]",
-    "round trip: estimate published to the freeze applying its command [round_trip]",
+/// Each histogram's title: what is measured, and the CSV's key.
+const KEY_TITLES: [(&str, &str); 4] = [
+    ("wake-up latency: how late each cycle started", "wakeup"),
+    ("publish to receive, client spinning", "ipc_spin"),
+    (
+        "publish to receive, client waiting on the event",
+        "ipc_event",
+    ),
+    (
+        "round trip: publish to the freeze applying the command",
+        "round_trip",
+    ),
 ];
 
 /// Draws the four histograms (count per bin against latency in µs).
@@ -34,9 +40,10 @@ pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
         let points = log_bins(h);
         let x_max = points.iter().map(|p| p.0).fold(2.0, f64::max) * 1.3;
         let y_max = points.iter().map(|p| p.1).fold(1.0, f64::max) * 2.0;
-        let title = format!("{} (n = {})", KEY_TITLES[i], h.len());
+        let (what, key) = KEY_TITLES[i];
+        let title = format!("{what} [{key}, n = {}]", h.len());
         let mut chart = ChartBuilder::on(area)
-            .caption(title, ("sans-serif", 20))
+            .caption(title, ("sans-serif", 15))
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(50)

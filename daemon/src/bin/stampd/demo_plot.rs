@@ -59,7 +59,7 @@ fn draw_panel(
         .map_err(plot_err)?;
     chart
         .configure_mesh()
-        .x_desc("time in the phase, s")
+        .x_desc("time in the phase [s]")
         .y_desc(panel.y_desc)
         .y_labels(7)
         .x_label_formatter(&|x| tick_label(*x, t_end - t_start))
@@ -122,14 +122,14 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
         let panels = [
             Panel {
                 title: format!("{name}: {}", s.window.motion),
-                y_desc: "true angle, counts",
+                y_desc: "true angle [counts]",
                 y_range: (x_lo - pad, x_hi + pad),
                 series: vec![("true angle".into(), TRUTH, |p| p.x_true)],
                 legend: false,
             },
             Panel {
                 title: format!("{name}: position error"),
-                y_desc: "counts",
+                y_desc: "error [counts]",
                 y_range: (-POSITION_SCALE, POSITION_SCALE),
                 series: vec![
                     (
@@ -147,7 +147,7 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
             },
             Panel {
                 title: format!("{name}: velocity error"),
-                y_desc: "counts/s",
+                y_desc: "error [counts/s]",
                 y_range: (-v_scale, v_scale),
                 series: vec![
                     (
