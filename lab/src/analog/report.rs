@@ -88,10 +88,28 @@ pub fn write(
         "ε [lines]",
         tables,
     ));
-    for (name, par) in [
-        ("sensitivity_j.png", "j"),
-        ("sensitivity_b_f.png", "b_f"),
-        ("sensitivity_k_t.png", "k_t"),
+    for (name, par, title, x_label, legend) in [
+        (
+            "sensitivity_j.png",
+            "j",
+            "Table error against a wrong inertia J (fig. 5.9)",
+            "J used / nominal J",
+            "table error with J scaled",
+        ),
+        (
+            "sensitivity_b_f.png",
+            "b_f",
+            "Table error against a wrong viscous friction B_F (fig. 5.10)",
+            "B_F used / nominal B_F",
+            "table error with B_F scaled",
+        ),
+        (
+            "sensitivity_k_t.png",
+            "k_t",
+            "Table error against a wrong torque constant K_T (fig. 5.11)",
+            "K_T used / nominal K_T",
+            "table error with K_T scaled",
+        ),
     ] {
         let pts: Vec<(f64, f64)> = v
             .sensitivity
@@ -102,10 +120,10 @@ pub fn write(
         if !pts.is_empty() {
             plots.push((
                 name,
-                "Table error against a wrong plant parameter (figs. 5.9-5.11)",
-                "parameter × factor (1: the nominal plant)",
-                "table error [lines]",
-                vec![(par, pts, AFTER)],
+                title,
+                x_label,
+                "largest table difference [lines]",
+                vec![(legend, pts, AFTER)],
             ));
         }
     }
