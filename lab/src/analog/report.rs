@@ -43,7 +43,7 @@ pub fn write(
             "residual.png",
             "Analog position: smoothed − measured, rough and corrected (fig. 5.1)",
             "time [s]",
-            "lines",
+            "smoothed − measured [lines]",
             vec![
                 ("rough (before the table)", before, BEFORE),
                 ("corrected (after)", after, AFTER),
@@ -53,7 +53,7 @@ pub fn write(
             "velocity.png",
             "Analog velocity: first differences, rough and corrected, and the smoother's (fig. 5.2)",
             "time [s]",
-            "lines/s",
+            "velocity [lines/s]",
             vec![
                 ("rough (before the table)", fd(&cal.rough), BEFORE),
                 ("corrected (after)", fd(&corrected), AFTER),
@@ -88,10 +88,28 @@ pub fn write(
         "ε [lines]",
         tables,
     ));
-    for (name, par) in [
-        ("sensitivity_j.png", "j"),
-        ("sensitivity_b_f.png", "b_f"),
-        ("sensitivity_k_t.png", "k_t"),
+    for (name, par, title, x_label, legend) in [
+        (
+            "sensitivity_j.png",
+            "j",
+            "Table error against a wrong inertia J (fig. 5.9)",
+            "J used / nominal J",
+            "table error with J scaled",
+        ),
+        (
+            "sensitivity_b_f.png",
+            "b_f",
+            "Table error against a wrong viscous friction B_F (fig. 5.10)",
+            "B_F used / nominal B_F",
+            "table error with B_F scaled",
+        ),
+        (
+            "sensitivity_k_t.png",
+            "k_t",
+            "Table error against a wrong torque constant K_T (fig. 5.11)",
+            "K_T used / nominal K_T",
+            "table error with K_T scaled",
+        ),
     ] {
         let pts: Vec<(f64, f64)> = v
             .sensitivity
@@ -102,10 +120,10 @@ pub fn write(
         if !pts.is_empty() {
             plots.push((
                 name,
-                "Table error against a wrong plant parameter (figs. 5.9-5.11)",
-                "parameter × factor (1: the nominal plant)",
-                "table error [lines]",
-                vec![(par, pts, AFTER)],
+                title,
+                x_label,
+                "largest table difference [lines]",
+                vec![(legend, pts, AFTER)],
             ));
         }
     }
@@ -119,7 +137,7 @@ pub fn write(
         "disturbance.png",
         "Smoother's disturbance: what the plant model leaves",
         "time [s]",
-        "lines/s²",
+        "disturbance [lines/s²]",
         vec![("disturbance", dist, AFTER)],
     ));
     for (file, title, x, y, series) in &plots {
@@ -218,18 +236,27 @@ fn draw(
     let all = || series.iter().flat_map(|s| s.1.iter());
     let (x0, x1) = range(all().map(|p| p.0));
     let (y0, y1) = range(all().map(|p| p.1));
+    // Headroom above the data for the legend, so that it covers no curve.
+    let top = y1 + 0.12 * (y1 - y0) * series.len() as f64;
     let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 20))
+        .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
+        .build_cartesian_2d(x0..x1, y0..top)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|x| tick_label(*x, x1 - x0))
-        .y_label_formatter(&|y| tick_label(*y, y1 - y0))
+        .y_label_formatter(&|y| {
+            if *y > y1 {
+                String::new()
+            } else {
+                tick_label(*y, y1 - y0)
+            }
+        })
+        .light_line_style(WHITE)
         .draw()?;
     for (name, pts, colour) in series {
         let c = *colour;
@@ -240,7 +267,8 @@ fn draw(
     }
     chart
         .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.9))
         .border_style(INK)
         .draw()?;
     root.present()?;
