@@ -316,7 +316,10 @@ pub fn wait_for_path(child: &mut Child, path: &Path, timeout: Duration) {
     let deadline = Instant::now() + timeout;
     while !path.exists() {
         if let Some(status) = child.try_wait().unwrap() {
-            panic!("the process exited ({status}) before {} existed", path.display());
+            panic!(
+                "the process exited ({status}) before {} existed",
+                path.display()
+            );
         }
         assert!(
             Instant::now() < deadline,

@@ -8,7 +8,6 @@ use std::time::Duration;
 
 use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 
-
 fn lockstep(sb: &Sandbox, scenario: Option<&std::path::Path>) -> std::path::PathBuf {
     let device = match scenario {
         Some(p) => format!(

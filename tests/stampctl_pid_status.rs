@@ -55,7 +55,10 @@ fn pid_holds_a_position_step_on_the_simulated_motor() {
     d.stop();
     let (max_abs, rms, n) = settled_on_the_truth(&rec, 100.0, 500);
     assert_eq!(n, 500, "controlled cycles with a truth row");
-    assert!(max_abs < 2.0, "true error over the last 0.5 s: max {max_abs}");
+    assert!(
+        max_abs < 2.0,
+        "true error over the last 0.5 s: max {max_abs}"
+    );
     assert!(rms < 1.0, "true error over the last 0.5 s: rms {rms}");
 }
 
@@ -70,7 +73,10 @@ fn settled_on_the_truth(dir: &std::path::Path, target: f64, window: usize) -> (f
     let controlled: Vec<u64> = rec
         .cycles
         .iter()
-        .filter(|c| c.flags.is_some_and(|f| f & shm_schema::FLAG_NO_CONTROLLER == 0))
+        .filter(|c| {
+            c.flags
+                .is_some_and(|f| f & shm_schema::FLAG_NO_CONTROLLER == 0)
+        })
         .map(|c| c.cycle)
         .collect();
     let errors: Vec<f64> = controlled[controlled.len().saturating_sub(window)..]

@@ -406,7 +406,13 @@ mod tests {
             direction: 1.0,
         };
         let turning = |t: u64| 9.7 - 0.2 * ((t - T0) as f64 / 2000.0 - 1.5).powi(2);
-        let g = guard(raw(turning(T0 + 6000), -1e3, 0.0, 0.0), &sample, last, HZ, turning);
+        let g = guard(
+            raw(turning(T0 + 6000), -1e3, 0.0, 0.0),
+            &sample,
+            last,
+            HZ,
+            turning,
+        );
         assert!((g.x - 9.625).abs() < 1e-3, "x {}", g.x);
         assert!((g.v + 750.0).abs() < 1.0, "v {}", g.v);
     }
