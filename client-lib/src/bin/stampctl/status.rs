@@ -164,7 +164,7 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
             us(p999),
             us(s.wake_latency_max_ns.max(0) as u64),
             us(s.wake_latency_min_ns.max(0) as u64),
-            s.wake_latency_mean_ns as f64 / 1000.0,
+            s.wake_latency_mean_ns / 1000.0,
             us(s.compute_max_ns)
         );
         let mode = if s.command_deadline_ns > 0 {
