@@ -90,15 +90,27 @@ pub fn stampctl() -> PathBuf {
 }
 
 /// The directory holding the client library's artefact `file` (`libstampd_client.a` /
-/// `.so`), built for this profile.
+/// `.so`), built for this profile: `target/<profile>/deps`, where `cargo test` leaves a
+/// library it builds as a dependency (only `cargo build` copies it up to
+/// `target/<profile>`), or `target/<profile>` when its copy there is the newer one.
 pub fn library_dir(file: &str) -> PathBuf {
-    let dir = binaries().to_path_buf();
-    assert!(
-        dir.join(file).exists(),
-        "{file} is not in {}",
-        dir.display()
-    );
-    dir
+    let top = binaries().to_path_buf();
+    let deps = top.join("deps");
+    let modified = |dir: &Path| {
+        std::fs::metadata(dir.join(file))
+            .and_then(|m| m.modified())
+            .ok()
+    };
+    match (modified(&top), modified(&deps)) {
+        (Some(t), Some(d)) if t > d => top,
+        (_, Some(_)) => deps,
+        (Some(_), None) => top,
+        (None, None) => panic!(
+            "{file} is neither in {} nor in {}",
+            top.display(),
+            deps.display()
+        ),
+    }
 }
 
 static NEXT: AtomicU32 = AtomicU32::new(0);
