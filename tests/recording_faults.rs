@@ -17,7 +17,8 @@
 //!
 //! For each: one directory; every published cycle present or a reported gap; channel-1 edges
 //! continue after the fault with `gap = 1` where transitions were lost; counts and times
-//! consistent with the truth of each freeze; `stamp-lab compare` uses at least 90 % of the
+//! consistent with the truth of each freeze, and every stored transition of both channels
+//! where the truth was at its stamp; `stamp-lab compare` uses at least 90 % of the
 //! cycles and its residual after the fault is that before it; the replay of the (gapped)
 //! recording gives the estimates the daemon published live. The two recordings of a run are
 //! the same rows.
@@ -460,7 +461,63 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
             "{who:?}: {c:?} {x:?}"
         );
     }
+    edges_match_truth(&rec, &truth, first, who);
     rec
+}
+
+/// Every stored transition of both channels lies where the truth was at its stamp. Between
+/// two consecutive recorded freezes the truth moves linearly (the plant turns at constant
+/// velocity), so a transition's position (`count ∓ 0.5`) must be the truth interpolated at
+/// its `t`, give or take a whole-count offset of the counter that changes only at a row after
+/// lost transitions (a glitch's counts stay in the counter; the cycle rows bound the offset).
+/// The bound is 0.01 counts: 100 ticks (5 µs) on channel 1, 2 ticks on channel 2.
+fn edges_match_truth(rec: &Recording, truth: &Truth, first: u64, who: Which) {
+    let by_cycle: std::collections::HashMap<u64, &recording::TruthCycle> =
+        truth.cycles.iter().map(|x| (x.cycle, x)).collect();
+    for ch in [1u8, 2] {
+        let mut checked = 0;
+        let mut offset: Option<f64> = None;
+        let mut j = 1;
+        for e in rec.edge_positions(ch) {
+            let Some(p) = e.position else {
+                // A channel's first row, or a row after lost transitions: a new offset.
+                offset = None;
+                continue;
+            };
+            while j < rec.cycles.len() && rec.cycles[j].t < e.t {
+                j += 1;
+            }
+            let Some((a, b)) = rec.cycles.get(j).map(|b| (&rec.cycles[j - 1], b)) else {
+                break;
+            };
+            let truth_at = |c: &recording::Cycle| {
+                by_cycle.get(&(c.cycle + first)).map(|x| {
+                    if ch == 1 {
+                        x.x_true
+                    } else {
+                        x.x2_true.unwrap()
+                    }
+                })
+            };
+            let (Some(xa), Some(xb)) = (truth_at(a), truth_at(b)) else {
+                continue;
+            };
+            if b.cycle != a.cycle + 1 || e.t <= a.t {
+                continue;
+            }
+            let x = xa + (xb - xa) * (e.t - a.t) as f64 / (b.t - a.t) as f64;
+            let off = *offset.get_or_insert((p - x).round());
+            assert!(
+                (p - off - x).abs() <= 0.01,
+                "{who:?}: channel {ch} edge {e:?} at {p} (offset {off}), the truth {x}"
+            );
+            checked += 1;
+        }
+        assert!(
+            checked > 1000,
+            "{who:?}: {checked} channel-{ch} edges checked"
+        );
+    }
 }
 
 /// The daemon cycle of the recording's cycle 0.
@@ -868,7 +925,8 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     let dr = check(&run, d, 1.0, 1.0);
     assert_eq!(dr.cycles.len(), 6000);
     assert!(dr.gaps.is_empty());
-    analyse(&run, Which::Daemon, &dr, None);
+    // The daemon's recording after the logger's death is as good as before it.
+    analyse(&run, Which::Daemon, &dr, Some(1.4));
     let l = run.recording(Which::Logger);
     let lr = check(&run, l, 0.0, 1.0);
     let last = lr.cycles.last().unwrap().cycle;
