@@ -732,10 +732,10 @@ fn a_stamped_glitch_is_marked_not_refused_in_both_recordings() {
             g[0].after.1 - g[0].before.unwrap().1 >= 10,
             "{who:?}: {g:?}"
         );
-        // Compare reads across the marked jump. The replay is not held to the live
-        // estimates here: it differs from them by up to 2e-5 counts in 3 cycles about 0.23 s
-        // after the glitch (measured; the other faults replay to within 1e-6).
-        compare(who, rec, Some(START_S + 0.01));
+        // Compare reads across the marked jump, and the replay restarts at it as the live
+        // estimator does (without the live restart the replay differed by up to 2e-5 counts
+        // in 3 cycles 0.23 s later).
+        analyse(&run, who, rec, Some(START_S + 0.01));
     }
     assert_eq!(run.recording(Which::Daemon).counts.refused(), 0);
 }

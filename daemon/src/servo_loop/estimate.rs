@@ -53,7 +53,15 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             *flags |= FLAG_LOST_STAMPS;
             self.counters.lost_stamp_cycles += 1;
         }
+        let mut previous = self.newest_stamp_count;
         for tr in new.iter().take(n) {
+            if self.jumps(previous, tr.count) {
+                // Transitions were not stored (a glitch, a counter that moved on unstamped):
+                // the recording marks this one `gap = 1` and the replay restarts at it, so
+                // the live fit restarts too, never fitting across the jump.
+                self.estimator.reset();
+            }
+            previous = Some(tr.count);
             if self.estimator.push(*tr).is_err() {
                 *flags |= FLAG_GLITCH;
             }
@@ -200,6 +208,15 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         e.position += dx;
         e.velocity += dv;
         e
+    }
+
+    /// Whether a stored transition to `count` after one to `previous` skipped transitions the
+    /// trigger mode stores (more than its step apart; the recorder's test for `gap = 1`).
+    fn jumps(&self, previous: Option<i64>, count: i64) -> bool {
+        match (previous, self.s.fit.mode.max_step()) {
+            (Some(p), Some(max)) => p.abs_diff(count) > max,
+            _ => false,
+        }
     }
 
     /// A count jump beyond the glitch limit, or (normal mode, where every transition is
