@@ -77,6 +77,9 @@ struct Scenario {
     logger_stalled: Range<u64>,
     /// Whether the daemon's recorder records (the long logger test runs without it).
     daemon_records: bool,
+    /// Cycles run during which the daemon's housekeeping thread takes nothing from the loop's
+    /// event queue (its recorder stalled once, as on a blocked disk).
+    recorder_stalled: Range<u64>,
 }
 
 impl Scenario {
@@ -89,6 +92,7 @@ impl Scenario {
             logger_every: 1,
             logger_stalled: 0..0,
             daemon_records: true,
+            recorder_stalled: 0..0,
         }
     }
 }
@@ -280,7 +284,10 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
         let out = servo.run_cycle();
         ran += 1;
         published.push((out.sample.cycle, out.device_ok));
-        while let Ok(e) = rx.try_recv() {
+        while let Some(e) = (!sc.recorder_stalled.contains(&ran))
+            .then(|| rx.try_recv().ok())
+            .flatten()
+        {
             if let (Event::Cycle(r), Some(rec)) = (e, recorder.as_mut()) {
                 rec.write(&r).unwrap();
             }
@@ -933,6 +940,56 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     assert!((1199..1400).contains(&last), "the logger's last row {last}");
     assert_eq!(lr.cycles[..], dr.cycles[..lr.cycles.len()]);
     analyse(&run, Which::Logger, &lr, None);
+}
+
+/// The daemon's recorder stalled for 0.3 s (its housekeeping thread took nothing from the
+/// loop's 64-deep event queue): the cycles the queue could not hold never reach it. They are
+/// one reported cycle gap in its recording, every one counted as a row not written — in its
+/// summary, and in the statistics service — and the logger, which did not stall, has them all.
+#[test]
+fn cycles_the_daemon_recorder_never_received_are_counted_as_rows_not_written() {
+    let sc = Scenario {
+        recorder_stalled: 500..800,
+        ..Scenario::new()
+    };
+    let run = run(device(FaultSchedule::none()), &sc);
+    let l = Recording::read(&run.recording(Which::Logger).dir).unwrap();
+    assert_eq!(l.cycles.len() as u64, CYCLES);
+    assert!(l.gaps.is_empty(), "{:?}", l.gap_report());
+    let d = run.recording(Which::Daemon);
+    let dr = Recording::read(&d.dir).unwrap();
+    assert_eq!(dr.gaps.len(), 1, "{:?}", dr.gap_report());
+    let dropped = dr.cycles_missing();
+    // 300 cycles stalled, at most 64 queued (fewer: other events share the queue).
+    assert!((236..=300).contains(&dropped), "{dropped}");
+    assert_eq!(dr.cycles.len() as u64 + dropped, CYCLES);
+    let c = &d.counts;
+    assert_eq!(
+        [c.refused_cycles, c.refused()],
+        [dropped, dropped],
+        "{}",
+        c.summary()
+    );
+    assert!(
+        c.summary().contains(&format!(
+            "{dropped} rows could not be written (first: the loop's event queue was full"
+        )),
+        "{}",
+        c.summary()
+    );
+    assert_eq!(run.stats.record_refused_rows, dropped);
+    assert_eq!(run.stats.record_lost_cycles, dropped);
+    // The rows it has are the logger's, but for the first after the gap, which says that
+    // channel-1 transitions were lost before it; channel 1 goes on after a marked gap.
+    let differ: Vec<_> = (dr.cycles.iter())
+        .filter(|c| l.cycles[c.cycle as usize] != **c)
+        .collect();
+    let after = dr.gaps[0].first_missing + dr.gaps[0].missing;
+    assert_eq!(differ.len(), 1, "{differ:?}");
+    assert_eq!(differ[0].cycle, after);
+    assert!(differ[0].lost.is_some_and(|n| n > 400), "{:?}", differ[0]);
+    assert_eq!(dr.edge_gaps_of(1).count(), 1, "{:?}", dr.gap_report());
+    compare(Which::Daemon, &dr, Some(START_S));
 }
 
 #[test]

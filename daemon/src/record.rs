@@ -25,6 +25,9 @@ pub struct RecordStatus {
     lost_cycles: AtomicU64,
     lost_transition_cycles: AtomicU64,
     refused_rows: AtomicU64,
+    /// Cycle records the loop could not queue for the recorder (the housekeeping queue was
+    /// full): written by the loop only.
+    unqueued: AtomicU64,
 }
 
 impl RecordStatus {
@@ -34,7 +37,22 @@ impl RecordStatus {
         stats.record_cycles = self.cycles.load(Ordering::Relaxed);
         stats.record_lost_cycles = self.lost_cycles.load(Ordering::Relaxed);
         stats.record_lost_transition_cycles = self.lost_transition_cycles.load(Ordering::Relaxed);
-        stats.record_refused_rows = self.refused_rows.load(Ordering::Relaxed);
+        // The recorder's refusals, and every cycle it was never given (counted by the loop
+        // now, by the recorder when it next writes).
+        stats.record_refused_rows =
+            self.refused_rows.load(Ordering::Relaxed) + self.unqueued.load(Ordering::Relaxed);
+    }
+
+    /// The loop could not queue a cycle for the recorder: that cycle's rows are never written.
+    pub fn note_unqueued(&self) {
+        // One writer (the loop): a load and a store, no read-modify-write needed.
+        let n = self.unqueued.load(Ordering::Relaxed);
+        self.unqueued.store(n + 1, Ordering::Relaxed);
+    }
+
+    /// Cycles the loop could not queue so far.
+    pub fn unqueued(&self) -> u64 {
+        self.unqueued.load(Ordering::Relaxed)
     }
 
     /// Marks the recording as stopped after an error (the figures stay those at the stop).
@@ -43,14 +61,18 @@ impl RecordStatus {
             .store(shm_schema::RECORD_STOPPED, Ordering::Relaxed);
     }
 
-    fn update(&self, counts: &RecorderCounts, truth_refused: u64) {
+    /// Stores the recorder's figures; `unqueued_seen` of its refused rows are cycles the loop
+    /// could not queue, which [`RecordStatus::fill`] adds from the loop's own count.
+    fn update(&self, counts: &RecorderCounts, truth_refused: u64, unqueued_seen: u64) {
         self.cycles.store(counts.cycles, Ordering::Relaxed);
         self.lost_cycles
             .store(counts.lost_cycles, Ordering::Relaxed);
         self.lost_transition_cycles
             .store(counts.lost_transition_cycles, Ordering::Relaxed);
-        self.refused_rows
-            .store(counts.refused() + truth_refused, Ordering::Relaxed);
+        self.refused_rows.store(
+            counts.refused() + truth_refused - unqueued_seen,
+            Ordering::Relaxed,
+        );
     }
 }
 
@@ -69,6 +91,8 @@ pub struct Recorder {
     /// `kill -9` loses no more of it than of the recording.
     truth_flushed: Instant,
     status: Arc<RecordStatus>,
+    /// Cycles the loop could not queue, as far as the counts already hold them.
+    unqueued_seen: u64,
 }
 
 impl Recorder {
@@ -142,6 +166,7 @@ impl Recorder {
                 state: AtomicU32::new(shm_schema::RECORD_ACTIVE),
                 ..RecordStatus::default()
             }),
+            unqueued_seen: 0,
         })
     }
 
@@ -152,10 +177,28 @@ impl Recorder {
 
     /// Writes one cycle. Rows that cannot be written are counted, not fatal.
     pub fn write(&mut self, r: &CycleRecord) -> Result<(), RecordingError> {
+        self.note_unqueued();
         self.write_rows(r);
         self.flush_truth_if_due();
-        self.status.update(self.rows.counts(), self.truth_lost());
+        self.update_status();
         Ok(())
+    }
+
+    /// Counts the cycles the loop could not queue since the last look as rows not written.
+    fn note_unqueued(&mut self) {
+        let unqueued = self.status.unqueued();
+        if unqueued > self.unqueued_seen {
+            self.rows.not_received(
+                unqueued - self.unqueued_seen,
+                "the loop's event queue was full: cycles never reached the recorder",
+            );
+            self.unqueued_seen = unqueued;
+        }
+    }
+
+    fn update_status(&self) {
+        self.status
+            .update(self.rows.counts(), self.truth_lost(), self.unqueued_seen);
     }
 
     fn write_rows(&mut self, r: &CycleRecord) {
@@ -202,7 +245,7 @@ impl Recorder {
     pub fn flush(&mut self) {
         self.rows.flush();
         self.flush_truth();
-        self.status.update(self.rows.counts(), self.truth_lost());
+        self.update_status();
     }
 
     /// What was written so far.
@@ -212,7 +255,8 @@ impl Recorder {
 
     /// Rows that could not be written so far (recording and truth).
     pub fn rows_refused(&self) -> u64 {
-        self.rows.counts().refused() + self.truth_lost()
+        let unqueued = self.status.unqueued() - self.unqueued_seen;
+        self.rows.counts().refused() + self.truth_lost() + unqueued
     }
 
     /// Removes the recording and its truth (a start that failed).
@@ -223,8 +267,11 @@ impl Recorder {
         self.rows.discard()
     }
 
-    /// Flushes, syncs and closes everything; returns the counts.
-    pub fn finish(self) -> Result<RecorderCounts, RecordingError> {
+    /// Flushes, syncs and closes everything; returns the counts (with every cycle the loop
+    /// could not queue, when the loop has ended).
+    pub fn finish(mut self) -> Result<RecorderCounts, RecordingError> {
+        self.note_unqueued();
+        self.update_status();
         let counts = self.rows.finish()?;
         if let Some(truth) = self.truth {
             truth.finish()?;

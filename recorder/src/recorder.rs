@@ -111,6 +111,16 @@ impl SnapshotRecorder {
         self.flush_if_due();
     }
 
+    /// Notes `cycles` cycles whose snapshots never reached the recorder (its feed dropped
+    /// them): rows that could not be written, counted with `why`. They are also a gap in
+    /// `cycle`, as every missing cycle is.
+    pub fn not_received(&mut self, cycles: u64, why: &str) {
+        self.counts.refused_cycles += cycles;
+        self.counts
+            .first_refusal
+            .get_or_insert_with(|| why.to_string());
+    }
+
     /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago.
     pub fn flush_if_due(&mut self) {
         if self.last_flush.elapsed() >= self.options.flush_every {

@@ -183,7 +183,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 raw,
                 truth: self.freeze_truth.filter(|_| device_ok),
             };
-            send(&self.events, &mut self.counters, Event::Cycle(record));
+            if !send(&self.events, &mut self.counters, Event::Cycle(record)) {
+                // The recorder never sees this cycle: it counts it as a row not written.
+                if let Some(r) = &self.record {
+                    r.note_unqueued();
+                }
+            }
         }
         self.progress.store(self.sequence, Ordering::Release);
     }
