@@ -44,6 +44,8 @@ use stampd_client::{Client, ClientRole};
 const CYCLES: u64 = 2000;
 /// The fault's window starts here, seconds of true time.
 const START_S: f64 = 0.8;
+/// The recorders' flush interval in cycles at 1 kHz: what a `kill -9` may lose.
+const FLUSH_CYCLES: u64 = 200;
 /// Channel 1's speed, counts/s (two transitions a cycle at 1 kHz; channel 2 at 50×).
 const SPEED: f64 = 2000.0;
 
@@ -57,10 +59,10 @@ enum Which {
 /// How a run ends for one recorder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kill {
-    /// `kill -9` of the daemon after `at` cycles; its recorder last flushed at `flushed`.
-    Daemon { flushed: u64, at: u64 },
-    /// `kill -9` of the logger after `at` cycles; it last flushed at `flushed`.
-    Logger { flushed: u64, at: u64 },
+    /// `kill -9` of the daemon after `at` cycles (its recorder flushes on its own).
+    Daemon { at: u64 },
+    /// `kill -9` of the logger after `at` cycles (it flushes on its own).
+    Logger { at: u64 },
 }
 
 /// What a run does besides the device's own fault schedule.
@@ -227,10 +229,6 @@ impl Logger {
         assert!(matches!(pass, Pass::Drained { .. }), "{pass:?}");
     }
 
-    fn flush(&mut self) {
-        self.rec.as_mut().unwrap().flush();
-    }
-
     fn finish(self) -> (RecorderCounts, Received) {
         let got = self.receiver.received();
         (self.rec.unwrap().finish().unwrap(), got)
@@ -298,28 +296,18 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
             }
         }
         match sc.kill {
-            Some(Kill::Daemon { flushed, at }) => {
-                if ran == flushed {
-                    recorder.as_mut().unwrap().flush();
-                }
-                if ran == at {
-                    // The daemon dies: its recorder writes nothing more; the shared memory
-                    // it published stays readable for the logger.
-                    let rec = recorder.take().unwrap();
-                    killed_daemon = Some((rec.counts().clone(), at));
-                    std::mem::forget(rec);
-                    break;
-                }
+            Some(Kill::Daemon { at }) if ran == at => {
+                // The daemon dies: its recorder writes nothing more; the shared memory it
+                // published stays readable for the logger.
+                let rec = recorder.take().unwrap();
+                killed_daemon = Some((rec.counts().clone(), at));
+                std::mem::forget(rec);
+                break;
             }
-            Some(Kill::Logger { flushed, at }) => {
-                if ran == flushed {
-                    logger.as_mut().unwrap().flush();
-                }
-                if ran == at {
-                    killed_logger = Some((logger.take().unwrap().kill(), at));
-                }
+            Some(Kill::Logger { at }) if ran == at => {
+                killed_logger = Some((logger.take().unwrap().kill(), at));
             }
-            None => {}
+            _ => {}
         }
     }
     let stats = servo.stats();
@@ -891,20 +879,22 @@ fn a_vendor_reconnect_with_a_restarted_clock_keeps_every_row_in_both_recordings(
 
 #[test]
 fn after_kill_9_of_the_daemon_both_recordings_read_up_to_what_reached_them() {
+    assert_eq!(recorder::FLUSH_EVERY.as_millis() as u64, FLUSH_CYCLES);
     let sc = Scenario {
-        kill: Some(Kill::Daemon {
-            flushed: 1200,
-            at: 1400,
-        }),
+        kill: Some(Kill::Daemon { at: 1400 }),
         ..Scenario::new()
     };
     let run = run(device(FaultSchedule::none()), &sc);
     let d = run.recording(Which::Daemon);
     let l = run.recording(Which::Logger);
-    // The daemon's recording holds everything it flushed, and nothing after its death.
+    // The daemon's recording holds all but at most its flush interval before its death (its
+    // rows flush by their own time, so this holds on the virtual clock), nothing after it.
     let dr = check(&run, d, 0.0, 1.0);
     let last = dr.cycles.last().unwrap().cycle;
-    assert!((1199..1400).contains(&last), "the daemon's last row {last}");
+    assert!(
+        (1399 - FLUSH_CYCLES..1400).contains(&last),
+        "the daemon's last row {last}"
+    );
     assert!(dr.edges_of(1).count() > 1000);
     analyse(&run, Which::Daemon, &dr, None);
     // The logger got every snapshot the daemon published before it died, and ends whole.
@@ -921,10 +911,7 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     // records on regardless.
     let sc = Scenario {
         cycles: 6000,
-        kill: Some(Kill::Logger {
-            flushed: 1200,
-            at: 1400,
-        }),
+        kill: Some(Kill::Logger { at: 1400 }),
         ..Scenario::new()
     };
     let run = run(device(FaultSchedule::none()), &sc);
@@ -937,7 +924,10 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     let l = run.recording(Which::Logger);
     let lr = check(&run, l, 0.0, 1.0);
     let last = lr.cycles.last().unwrap().cycle;
-    assert!((1199..1400).contains(&last), "the logger's last row {last}");
+    assert!(
+        (1399 - FLUSH_CYCLES..1400).contains(&last),
+        "the logger's last row {last}"
+    );
     assert_eq!(lr.cycles[..], dr.cycles[..lr.cycles.len()]);
     analyse(&run, Which::Logger, &lr, None);
 }

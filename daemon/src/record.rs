@@ -4,7 +4,6 @@
 use std::path::Path;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
 use recorder::{Recorded, RecorderCounts, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};
 use recording::{
@@ -87,9 +86,9 @@ pub struct Recorder {
     estimate: usize,
     reference: usize,
     truth_refused: u64,
-    /// When the truth was last handed to the OS: it follows the rows' flush interval, so a
-    /// `kill -9` loses no more of it than of the recording.
-    truth_flushed: Instant,
+    /// The rows' flushes when the truth was last handed to the OS: it follows every flush of
+    /// the rows, so a `kill -9` loses no more of it than of the recording.
+    truth_flushed: u64,
     status: Arc<RecordStatus>,
     /// Cycles the loop could not queue, as far as the counts already hold them.
     unqueued_seen: u64,
@@ -161,7 +160,7 @@ impl Recorder {
             estimate,
             reference,
             truth_refused: 0,
-            truth_flushed: Instant::now(),
+            truth_flushed: 0,
             status: Arc::new(RecordStatus {
                 state: AtomicU32::new(shm_schema::RECORD_ACTIVE),
                 ..RecordStatus::default()
@@ -223,13 +222,13 @@ impl Recorder {
     }
 
     fn flush_truth_if_due(&mut self) {
-        if self.truth_flushed.elapsed() >= FLUSH_EVERY {
+        if self.rows.flushes() != self.truth_flushed {
             self.flush_truth();
         }
     }
 
     fn flush_truth(&mut self) {
-        self.truth_flushed = Instant::now();
+        self.truth_flushed = self.rows.flushes();
         if let Some(truth) = self.truth.as_mut() {
             // A failure loses the rows it held: the truth writer counts them.
             let _ = truth.flush();

@@ -18,8 +18,8 @@
 //! - a device whose clock restarts after a reconnect is continued on one monotonic time line
 //!   ([`TimeLine`]) instead of dropping rows until the clock catches up;
 //! - a row that cannot be written is counted ([`RecorderCounts`]), never silently dropped and
-//!   never fatal; rows reach the OS at least every [`FLUSH_EVERY`], which bounds what a
-//!   `kill -9` loses.
+//!   never fatal; rows reach the OS every [`FLUSH_EVERY`] of recorded time (the rows' `t`, so
+//!   the same on the virtual clock as on the wall clock), which bounds what a `kill -9` loses.
 //!
 //! `stampctl log` receives through [`LogReceiver`]: each raw snapshot paired with its
 //! estimate, the snapshots it lost told apart from the cycles the daemon skipped.

@@ -10,7 +10,8 @@ use shm_schema::{EstimateSample, RawSnapshot, FLAG_LOST_STAMPS, RAW_CHANNELS};
 
 use crate::{RecorderCounts, SnapshotDecoder, TimeLine};
 
-/// How often rows are handed to the OS by default: a killed recorder loses at most this much.
+/// How often rows are handed to the OS by default, in recorded time: a killed recorder loses
+/// at most this much of the recording.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(200);
 
 /// Which device channels become the recording's channels, and how cycles are numbered.
@@ -24,7 +25,9 @@ pub struct RecorderOptions {
     /// The daemon cycle written as cycle 0: `Some(0)` for a recording of the whole run (the
     /// daemon's own), `None` for the first snapshot's cycle (a logger that joins later).
     pub cycle_origin: Option<u64>,
-    /// Rows are handed to the OS at least this often.
+    /// Rows are handed to the OS whenever the recording's `t` has advanced this much since
+    /// the last flush (recorded time, so the bound on what a `kill -9` loses holds the same on
+    /// the virtual clock), and by the wall clock in cycles without a device (no rows, no `t`).
     pub flush_every: Duration,
 }
 
@@ -53,6 +56,12 @@ pub struct SnapshotRecorder {
     origin: Option<u64>,
     last_cycle: Option<u64>,
     last_flush: Instant,
+    /// [`RecorderOptions::flush_every`] in ticks of the device clock.
+    flush_ticks: u64,
+    /// `t` of the newest row, and of the newest row at the last flush.
+    last_t: Option<u64>,
+    flushed_t: Option<u64>,
+    flushes: u64,
     counts: RecorderCounts,
     /// Per recording channel: the last count written, and the largest step the format
     /// allows to the next row without a gap (`None`: any).
@@ -85,6 +94,10 @@ impl SnapshotRecorder {
             origin: options.cycle_origin,
             last_cycle: None,
             last_flush: Instant::now(),
+            flush_ticks: (options.flush_every.as_secs_f64() * meta.clock_hz) as u64,
+            last_t: None,
+            flushed_t: None,
+            flushes: 0,
             counts: RecorderCounts::default(),
             last_count: [None, None],
             max_step: [
@@ -121,11 +134,27 @@ impl SnapshotRecorder {
             .get_or_insert_with(|| why.to_string());
     }
 
-    /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago.
+    /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago by the wall clock
+    /// (what a cycle without rows does; rows flush by their own time).
     pub fn flush_if_due(&mut self) {
         if self.last_flush.elapsed() >= self.options.flush_every {
             self.flush();
         }
+    }
+
+    /// Flushes when the recording's time `t` (the newest row's) is
+    /// [`RecorderOptions::flush_every`] past the newest row of the last flush.
+    fn flush_if_due_at(&mut self, t: u64) {
+        self.last_t = Some(t);
+        let flushed = *self.flushed_t.get_or_insert(t);
+        if t.saturating_sub(flushed) >= self.flush_ticks {
+            self.flush();
+        }
+    }
+
+    /// How many times rows were handed to the OS (a writer beside the recording follows it).
+    pub fn flushes(&self) -> u64 {
+        self.flushes
     }
 
     /// Records one snapshot with its estimate (same cycle) when there is one. Row errors are
@@ -171,7 +200,7 @@ impl SnapshotRecorder {
             }
         };
         self.write_analog(raw, estimate, &row);
-        self.flush_if_due();
+        self.flush_if_due_at(row.t);
         self.note_lost_rows();
         out
     }
@@ -193,6 +222,8 @@ impl SnapshotRecorder {
     /// Hands every complete row to the OS now (a failure is counted at the next row).
     pub fn flush(&mut self) {
         self.last_flush = Instant::now();
+        self.flushed_t = self.last_t;
+        self.flushes += 1;
         let result = self.writer.flush().and_then(|()| match &mut self.analog {
             Some(a) => a.flush(),
             None => Ok(()),
