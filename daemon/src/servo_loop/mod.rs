@@ -288,9 +288,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     }
 }
 
-/// Sends without blocking; a full queue drops the event and counts it.
-/// Queues `event` for the housekeeping thread; `false` when the queue was full (the event is
-/// dropped and counted).
+/// Queues `event` for the housekeeping thread without blocking; `false` when the queue was
+/// full (the event is dropped and counted).
 fn send(events: &Option<Sender<Event>>, counters: &mut Counters, event: Event) -> bool {
     if let Some(tx) = events {
         if tx.try_send(event).is_err() {
