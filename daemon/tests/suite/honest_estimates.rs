@@ -1,7 +1,7 @@
 //! A published estimate is never silently wrong: a stuck system-time register (the freeze
 //! time stands still) is flagged TIME_STUCK and the estimate falls back to the count, so its
 //! error never exceeds the plain count's by more than 0.05 counts; the episode is reported
-//! once, with its length, not once per cycle.
+//! once, with its length, not once per cycle. A stamped count jump is never fitted across.
 
 use crate::common;
 
@@ -114,4 +114,46 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
         ended, glitched,
         "the episodes' lengths add up to the flagged cycles"
     );
+}
+
+/// A stamped count jump (a glitch: the counter moved 10 counts in one stored transition) is
+/// not fitted across: the estimator's history restarts at it, as the recording marks it
+/// `gap = 1` and `stamp-lab replay` restarts there. Every estimate after it uses only stamps
+/// from the jump on (two transitions a cycle at 2000 counts/s).
+#[test]
+fn a_stamped_count_jump_restarts_the_fit() {
+    let faults = FaultSchedule::none().with(
+        FaultTrigger::Time {
+            start_s: 0.4,
+            duration_s: 0.001,
+        },
+        Fault::Glitch {
+            channel: 0,
+            jump: 10,
+            stamped: true,
+        },
+    );
+    let dev = common::device(common::constant(2000.0), faults);
+    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4));
+    let mut jumped_at = None;
+    let mut last_count = None;
+    for _ in 0..600 {
+        let s = servo.run_cycle().sample;
+        if last_count.is_some_and(|c: i64| s.count - c > 5) && jumped_at.is_none() {
+            jumped_at = Some(s.cycle);
+        }
+        last_count = Some(s.count);
+        if let Some(j) = jumped_at.filter(|j| s.cycle < j + 6) {
+            // At most the jump's stamp and two a cycle since.
+            let since = 1 + 2 * (s.cycle - j);
+            assert!(
+                u64::from(s.quality.stamps_used) <= since,
+                "cycle {} (jump at {j}): {} stamps used",
+                s.cycle,
+                s.quality.stamps_used
+            );
+        }
+    }
+    // Without the restart the fit used 3 stamps at the jump's cycle and 6 at the next.
+    assert!(jumped_at.is_some_and(|j| j >= 400), "{jumped_at:?}");
 }
