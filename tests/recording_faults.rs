@@ -17,7 +17,8 @@
 //!
 //! For each: one directory; every published cycle present or a reported gap; channel-1 edges
 //! continue after the fault with `gap = 1` where transitions were lost; counts and times
-//! consistent with the truth of each freeze; `stamp-lab compare` uses at least 90 % of the
+//! consistent with the truth of each freeze, and every stored transition of both channels
+//! where the truth was at its stamp; `stamp-lab compare` uses at least 90 % of the
 //! cycles and its residual after the fault is that before it; the replay of the (gapped)
 //! recording gives the estimates the daemon published live. The two recordings of a run are
 //! the same rows.
@@ -43,6 +44,8 @@ use stampd_client::{Client, ClientRole};
 const CYCLES: u64 = 2000;
 /// The fault's window starts here, seconds of true time.
 const START_S: f64 = 0.8;
+/// The recorders' flush interval in cycles at 1 kHz: what a `kill -9` may lose.
+const FLUSH_CYCLES: u64 = 200;
 /// Channel 1's speed, counts/s (two transitions a cycle at 1 kHz; channel 2 at 50×).
 const SPEED: f64 = 2000.0;
 
@@ -56,10 +59,10 @@ enum Which {
 /// How a run ends for one recorder.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Kill {
-    /// `kill -9` of the daemon after `at` cycles; its recorder last flushed at `flushed`.
-    Daemon { flushed: u64, at: u64 },
-    /// `kill -9` of the logger after `at` cycles; it last flushed at `flushed`.
-    Logger { flushed: u64, at: u64 },
+    /// `kill -9` of the daemon after `at` cycles (its recorder flushes on its own).
+    Daemon { at: u64 },
+    /// `kill -9` of the logger after `at` cycles (it flushes on its own).
+    Logger { at: u64 },
 }
 
 /// What a run does besides the device's own fault schedule.
@@ -76,6 +79,9 @@ struct Scenario {
     logger_stalled: Range<u64>,
     /// Whether the daemon's recorder records (the long logger test runs without it).
     daemon_records: bool,
+    /// Cycles run during which the daemon's housekeeping thread takes nothing from the loop's
+    /// event queue (its recorder stalled once, as on a blocked disk).
+    recorder_stalled: Range<u64>,
 }
 
 impl Scenario {
@@ -88,6 +94,7 @@ impl Scenario {
             logger_every: 1,
             logger_stalled: 0..0,
             daemon_records: true,
+            recorder_stalled: 0..0,
         }
     }
 }
@@ -222,10 +229,6 @@ impl Logger {
         assert!(matches!(pass, Pass::Drained { .. }), "{pass:?}");
     }
 
-    fn flush(&mut self) {
-        self.rec.as_mut().unwrap().flush();
-    }
-
     fn finish(self) -> (RecorderCounts, Received) {
         let got = self.receiver.received();
         (self.rec.unwrap().finish().unwrap(), got)
@@ -279,7 +282,10 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
         let out = servo.run_cycle();
         ran += 1;
         published.push((out.sample.cycle, out.device_ok));
-        while let Ok(e) = rx.try_recv() {
+        while let Some(e) = (!sc.recorder_stalled.contains(&ran))
+            .then(|| rx.try_recv().ok())
+            .flatten()
+        {
             if let (Event::Cycle(r), Some(rec)) = (e, recorder.as_mut()) {
                 rec.write(&r).unwrap();
             }
@@ -290,28 +296,18 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
             }
         }
         match sc.kill {
-            Some(Kill::Daemon { flushed, at }) => {
-                if ran == flushed {
-                    recorder.as_mut().unwrap().flush();
-                }
-                if ran == at {
-                    // The daemon dies: its recorder writes nothing more; the shared memory
-                    // it published stays readable for the logger.
-                    let rec = recorder.take().unwrap();
-                    killed_daemon = Some((rec.counts().clone(), at));
-                    std::mem::forget(rec);
-                    break;
-                }
+            Some(Kill::Daemon { at }) if ran == at => {
+                // The daemon dies: its recorder writes nothing more; the shared memory it
+                // published stays readable for the logger.
+                let rec = recorder.take().unwrap();
+                killed_daemon = Some((rec.counts().clone(), at));
+                std::mem::forget(rec);
+                break;
             }
-            Some(Kill::Logger { flushed, at }) => {
-                if ran == flushed {
-                    logger.as_mut().unwrap().flush();
-                }
-                if ran == at {
-                    killed_logger = Some((logger.take().unwrap().kill(), at));
-                }
+            Some(Kill::Logger { at }) if ran == at => {
+                killed_logger = Some((logger.take().unwrap().kill(), at));
             }
-            None => {}
+            _ => {}
         }
     }
     let stats = servo.stats();
@@ -460,7 +456,63 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
             "{who:?}: {c:?} {x:?}"
         );
     }
+    edges_match_truth(&rec, &truth, first, who);
     rec
+}
+
+/// Every stored transition of both channels lies where the truth was at its stamp. Between
+/// two consecutive recorded freezes the truth moves linearly (the plant turns at constant
+/// velocity), so a transition's position (`count ∓ 0.5`) must be the truth interpolated at
+/// its `t`, give or take a whole-count offset of the counter that changes only at a row after
+/// lost transitions (a glitch's counts stay in the counter; the cycle rows bound the offset).
+/// The bound is 0.01 counts: 100 ticks (5 µs) on channel 1, 2 ticks on channel 2.
+fn edges_match_truth(rec: &Recording, truth: &Truth, first: u64, who: Which) {
+    let by_cycle: std::collections::HashMap<u64, &recording::TruthCycle> =
+        truth.cycles.iter().map(|x| (x.cycle, x)).collect();
+    for ch in [1u8, 2] {
+        let mut checked = 0;
+        let mut offset: Option<f64> = None;
+        let mut j = 1;
+        for e in rec.edge_positions(ch) {
+            let Some(p) = e.position else {
+                // A channel's first row, or a row after lost transitions: a new offset.
+                offset = None;
+                continue;
+            };
+            while j < rec.cycles.len() && rec.cycles[j].t < e.t {
+                j += 1;
+            }
+            let Some((a, b)) = rec.cycles.get(j).map(|b| (&rec.cycles[j - 1], b)) else {
+                break;
+            };
+            let truth_at = |c: &recording::Cycle| {
+                by_cycle.get(&(c.cycle + first)).map(|x| {
+                    if ch == 1 {
+                        x.x_true
+                    } else {
+                        x.x2_true.unwrap()
+                    }
+                })
+            };
+            let (Some(xa), Some(xb)) = (truth_at(a), truth_at(b)) else {
+                continue;
+            };
+            if b.cycle != a.cycle + 1 || e.t <= a.t {
+                continue;
+            }
+            let x = xa + (xb - xa) * (e.t - a.t) as f64 / (b.t - a.t) as f64;
+            let off = *offset.get_or_insert((p - x).round());
+            assert!(
+                (p - off - x).abs() <= 0.01,
+                "{who:?}: channel {ch} edge {e:?} at {p} (offset {off}), the truth {x}"
+            );
+            checked += 1;
+        }
+        assert!(
+            checked > 1000,
+            "{who:?}: {checked} channel-{ch} edges checked"
+        );
+    }
 }
 
 /// The daemon cycle of the recording's cycle 0.
@@ -675,10 +727,10 @@ fn a_stamped_glitch_is_marked_not_refused_in_both_recordings() {
             g[0].after.1 - g[0].before.unwrap().1 >= 10,
             "{who:?}: {g:?}"
         );
-        // Compare reads across the marked jump. The replay is not held to the live
-        // estimates here: it differs from them by up to 2e-5 counts in 3 cycles about 0.23 s
-        // after the glitch (measured; the other faults replay to within 1e-6).
-        compare(who, rec, Some(START_S + 0.01));
+        // Compare reads across the marked jump, and the replay restarts at it as the live
+        // estimator does (without the live restart the replay differed by up to 2e-5 counts
+        // in 3 cycles 0.23 s later).
+        analyse(&run, who, rec, Some(START_S + 0.01));
     }
     assert_eq!(run.recording(Which::Daemon).counts.refused(), 0);
 }
@@ -827,20 +879,22 @@ fn a_vendor_reconnect_with_a_restarted_clock_keeps_every_row_in_both_recordings(
 
 #[test]
 fn after_kill_9_of_the_daemon_both_recordings_read_up_to_what_reached_them() {
+    assert_eq!(recorder::FLUSH_EVERY.as_millis() as u64, FLUSH_CYCLES);
     let sc = Scenario {
-        kill: Some(Kill::Daemon {
-            flushed: 1200,
-            at: 1400,
-        }),
+        kill: Some(Kill::Daemon { at: 1400 }),
         ..Scenario::new()
     };
     let run = run(device(FaultSchedule::none()), &sc);
     let d = run.recording(Which::Daemon);
     let l = run.recording(Which::Logger);
-    // The daemon's recording holds everything it flushed, and nothing after its death.
+    // The daemon's recording holds all but at most its flush interval before its death (its
+    // rows flush by their own time, so this holds on the virtual clock), nothing after it.
     let dr = check(&run, d, 0.0, 1.0);
     let last = dr.cycles.last().unwrap().cycle;
-    assert!((1199..1400).contains(&last), "the daemon's last row {last}");
+    assert!(
+        (1399 - FLUSH_CYCLES..1400).contains(&last),
+        "the daemon's last row {last}"
+    );
     assert!(dr.edges_of(1).count() > 1000);
     analyse(&run, Which::Daemon, &dr, None);
     // The logger got every snapshot the daemon published before it died, and ends whole.
@@ -857,10 +911,7 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     // records on regardless.
     let sc = Scenario {
         cycles: 6000,
-        kill: Some(Kill::Logger {
-            flushed: 1200,
-            at: 1400,
-        }),
+        kill: Some(Kill::Logger { at: 1400 }),
         ..Scenario::new()
     };
     let run = run(device(FaultSchedule::none()), &sc);
@@ -868,13 +919,67 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     let dr = check(&run, d, 1.0, 1.0);
     assert_eq!(dr.cycles.len(), 6000);
     assert!(dr.gaps.is_empty());
-    analyse(&run, Which::Daemon, &dr, None);
+    // The daemon's recording after the logger's death is as good as before it.
+    analyse(&run, Which::Daemon, &dr, Some(1.4));
     let l = run.recording(Which::Logger);
     let lr = check(&run, l, 0.0, 1.0);
     let last = lr.cycles.last().unwrap().cycle;
-    assert!((1199..1400).contains(&last), "the logger's last row {last}");
+    assert!(
+        (1399 - FLUSH_CYCLES..1400).contains(&last),
+        "the logger's last row {last}"
+    );
     assert_eq!(lr.cycles[..], dr.cycles[..lr.cycles.len()]);
     analyse(&run, Which::Logger, &lr, None);
+}
+
+/// The daemon's recorder stalled for 0.3 s (its housekeeping thread took nothing from the
+/// loop's 64-deep event queue): the cycles the queue could not hold never reach it. They are
+/// one reported cycle gap in its recording, every one counted as a row not written — in its
+/// summary, and in the statistics service — and the logger, which did not stall, has them all.
+#[test]
+fn cycles_the_daemon_recorder_never_received_are_counted_as_rows_not_written() {
+    let sc = Scenario {
+        recorder_stalled: 500..800,
+        ..Scenario::new()
+    };
+    let run = run(device(FaultSchedule::none()), &sc);
+    let l = Recording::read(&run.recording(Which::Logger).dir).unwrap();
+    assert_eq!(l.cycles.len() as u64, CYCLES);
+    assert!(l.gaps.is_empty(), "{:?}", l.gap_report());
+    let d = run.recording(Which::Daemon);
+    let dr = Recording::read(&d.dir).unwrap();
+    assert_eq!(dr.gaps.len(), 1, "{:?}", dr.gap_report());
+    let dropped = dr.cycles_missing();
+    // 300 cycles stalled, at most 64 queued (fewer: other events share the queue).
+    assert!((236..=300).contains(&dropped), "{dropped}");
+    assert_eq!(dr.cycles.len() as u64 + dropped, CYCLES);
+    let c = &d.counts;
+    assert_eq!(
+        [c.refused_cycles, c.refused()],
+        [dropped, dropped],
+        "{}",
+        c.summary()
+    );
+    assert!(
+        c.summary().contains(&format!(
+            "{dropped} rows could not be written (first: the loop's event queue was full"
+        )),
+        "{}",
+        c.summary()
+    );
+    assert_eq!(run.stats.record_refused_rows, dropped);
+    assert_eq!(run.stats.record_lost_cycles, dropped);
+    // The rows it has are the logger's, but for the first after the gap, which says that
+    // channel-1 transitions were lost before it; channel 1 goes on after a marked gap.
+    let differ: Vec<_> = (dr.cycles.iter())
+        .filter(|c| l.cycles[c.cycle as usize] != **c)
+        .collect();
+    let after = dr.gaps[0].first_missing + dr.gaps[0].missing;
+    assert_eq!(differ.len(), 1, "{differ:?}");
+    assert_eq!(differ[0].cycle, after);
+    assert!(differ[0].lost.is_some_and(|n| n > 400), "{:?}", differ[0]);
+    assert_eq!(dr.edge_gaps_of(1).count(), 1, "{:?}", dr.gap_report());
+    compare(Which::Daemon, &dr, Some(START_S));
 }
 
 #[test]
