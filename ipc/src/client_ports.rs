@@ -53,6 +53,20 @@ impl ClientPorts {
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
+        // A daemon from before the units service has none: its clients see counts. The
+        // units subscriber comes before the estimate subscriber: the daemon connects new
+        // units subscribers right before each estimate it publishes, so a client that has
+        // an estimate has the units too (the other way round, a publish between the two
+        // subscriptions gave the client an estimate and no units).
+        let (units_service, units) =
+            match services::client_pubsub::<Units>(&node, config, Service::Units) {
+                Ok(service) => {
+                    let subscriber = subscriber(&service, config, Service::Units, 1)?;
+                    (Some(service), Some(subscriber))
+                }
+                Err(IpcSetupError::NoDaemon { .. }) => (None, None),
+                Err(e) => return Err(e),
+            };
         // Estimates before raw snapshots: every raw snapshot a logger receives was published
         // after its estimate subscription, so its estimate comes too (the same cycle's, when
         // published just before, as the history sample): a recording has estimates from its
@@ -76,16 +90,6 @@ impl ClientPorts {
         } else {
             (None, None)
         };
-        // A daemon from before the units service has none: its clients see counts.
-        let (units_service, units) =
-            match services::client_pubsub::<Units>(&node, config, Service::Units) {
-                Ok(service) => {
-                    let subscriber = subscriber(&service, config, Service::Units, 1)?;
-                    (Some(service), Some(subscriber))
-                }
-                Err(IpcSetupError::NoDaemon { .. }) => (None, None),
-                Err(e) => return Err(e),
-            };
         Ok(ClientPorts {
             estimate,
             raw,
