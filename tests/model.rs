@@ -241,6 +241,66 @@ fn the_estimator_section_stamp_lab_writes_is_accepted_by_the_daemon() {
     assert_eq!(config.estimator.clock_hz, e["clock_hz"].as_float().unwrap());
 }
 
+/// The lab README's estimator example as written, through the binaries: `hw-sim record` of
+/// the thesis scenario (0.2 s), `stamp-lab estimators --config est.toml`, then `stampd
+/// --check-config est.toml` accepts the file (exit 0). The same file with a window too short
+/// for its order is refused naming `estimator.stamps` (exit 2): the check reads the section.
+#[test]
+fn stampd_check_config_accepts_the_estimator_snippet_stamp_lab_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("thesis");
+    let mut cmd = Command::new(crate::harness::binaries().join("hw-sim"));
+    cmd.arg("record")
+        .arg("--scenario")
+        .arg(testkit::scenario("thesis-4-2-1"))
+        .args(["--set", "duration=0.2", "--out"])
+        .arg(&rec);
+    let out = crate::harness::run(cmd, TIMEOUT);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (png, est) = (dir.path().join("est.png"), dir.path().join("est.toml"));
+    let mut cmd = Command::new(crate::harness::stamp_lab());
+    cmd.arg("estimators")
+        .arg(&rec)
+        .arg("--plot")
+        .arg(&png)
+        .arg("--config")
+        .arg(&est);
+    let out = crate::harness::run(cmd, TIMEOUT);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("| 1 | fit | order 3"), "{stdout}");
+    let check = |path: &Path| {
+        let mut cmd = Command::new(crate::harness::stampd());
+        cmd.arg("--check-config").arg(path);
+        crate::harness::run(cmd, TIMEOUT)
+    };
+    let out = check(&est);
+    let snippet = std::fs::read_to_string(&est).unwrap();
+    assert!(
+        out.status.success(),
+        "stampd refused the snippet: {}\n{snippet}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(snippet.contains("order = 3"), "{snippet}");
+    let broken = dir.path().join("broken.toml");
+    let stamps = snippet
+        .lines()
+        .find(|l| l.starts_with("stamps = "))
+        .unwrap_or_else(|| panic!("no stamps in {snippet}"));
+    std::fs::write(&broken, snippet.replace(stamps, "stamps = 3")).unwrap();
+    let out = check(&broken);
+    assert_eq!(out.status.code(), Some(2), "a window of 3 for order 3");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("estimator.stamps"));
+}
+
 /// A configuration naming the model file `text`.
 fn config_with_model(dir: &Path, text: &str) -> (Config, PathBuf) {
     let path = dir.join("m.toml");
