@@ -89,7 +89,7 @@ pub struct Comparison {
     /// Transitions compared.
     pub edges: usize,
     /// Estimate of the white part of the residual (edge jitter, reference quantization),
-    /// counts: from differences of neighbouring residuals.
+    /// counts: from the median of differences of neighbouring residuals (`noise::floor`).
     pub noise_floor: f64,
     /// Where the reference comes from.
     pub reference: &'static str,

@@ -114,7 +114,7 @@ pub struct Diagnosis {
 }
 
 /// How [`Diagnosis::noise_floor`] is estimated.
-pub const NOISE_FLOOR_METHOD: &str = "the smaller of sqrt(mean(dr^2)/2) over neighbouring transitions and over neighbouring transitions of the same count mod 4, of the residual the proposed effects leave, capped at that residual's rms";
+pub const NOISE_FLOOR_METHOD: &str = "the smaller of median(|dr|)/(0.6745 sqrt 2) (the standard deviation of Gaussian noise with that median difference) over neighbouring transitions and over neighbouring transitions of the same count mod 4, of the residual the proposed effects leave, capped at that residual's rms";
 
 /// The residual is "clearly above" the floor beyond this ratio.
 const CLEARLY_ABOVE: f64 = 1.5;

@@ -5,7 +5,12 @@
 //! cancels — once between neighbouring transitions, once between neighbouring transitions
 //! of the same `count mod 4` (which a quadrature pattern also cancels: it alternates from
 //! one transition to the next and would otherwise count as noise) — and the smaller is
-//! taken. A floor is never above the residual it is a floor of: it is capped at its RMS.
+//! taken. Each is the median of the differences' magnitudes, scaled to a standard
+//! deviation as for Gaussian noise (`median|Δr| / (0.6745 · √2)`): the few large
+//! differences where an unmodelled error changes fast (the motor crossing a play, a
+//! shaft's ring) do not raise it, where their mean square made the floor of a play
+//! recording 600× the jitter's. A floor is never above the residual it is a floor of: it is
+//! capped at its RMS.
 
 use serde::Serialize;
 
@@ -17,24 +22,33 @@ pub fn floor(d: &Edges, r: &[f64]) -> f64 {
     if n < 2 {
         return 0.0;
     }
-    let neighbours = (1..n).map(|i| (r[i] - r[i - 1]).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let neighbours: Vec<f64> = (1..n).map(|i| (r[i] - r[i - 1]).abs()).collect();
     let mut last: [Option<usize>; 4] = [None; 4];
-    let (mut same, mut pairs) = (0.0, 0usize);
+    let mut same = Vec::with_capacity(n);
     for i in 0..n.min(d.len()) {
         let class = d.edge[i].rem_euclid(4) as usize;
         if let Some(j) = last[class] {
-            same += (r[i] - r[j]).powi(2);
-            pairs += 1;
+            same.push((r[i] - r[j]).abs());
         }
         last[class] = Some(i);
     }
-    let same = if pairs > 0 {
-        same / pairs as f64
-    } else {
-        f64::MAX
-    };
-    let white = (neighbours.min(same) / 2.0).sqrt();
+    let white =
+        differences_sigma(neighbours).min(differences_sigma(same)) / std::f64::consts::SQRT_2;
     white.min(rms(r))
+}
+
+/// Median absolute deviation of a normal distribution over its standard deviation.
+const MAD_OF_SIGMA: f64 = 0.674_489_750_196_081_7;
+
+/// The standard deviation of differences whose magnitudes are `abs`, from their median as
+/// for Gaussian noise; `f64::MAX` without any.
+fn differences_sigma(mut abs: Vec<f64>) -> f64 {
+    if abs.is_empty() {
+        return f64::MAX;
+    }
+    let mid = abs.len() / 2;
+    let (_, median, _) = abs.select_nth_unstable_by(mid, f64::total_cmp);
+    *median / MAD_OF_SIGMA
 }
 
 /// Root mean square.

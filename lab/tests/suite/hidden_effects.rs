@@ -432,6 +432,23 @@ mod cases {
         Ok(())
     }
 
+    /// The motor crossing the gap leaves the residual far above the jitter: the lab's floor
+    /// stays near the jitter's (its median ignores the crossings), so the verdict says
+    /// "partly explained", not "explained". (A soft shaft's ring is no such check: it is
+    /// smooth, in every neighbouring difference, and keeps the lab's floor 10-70× the
+    /// jitter's.)
+    fn partly_explained(r: &Run) -> Result<(), String> {
+        let d = &r.diagnosis;
+        ensure!(
+            d.noise_floor <= 3.0 * r.floor,
+            "the lab's floor {} against the jitter's {}",
+            d.noise_floor,
+            r.floor
+        );
+        ensure!(d.outcome == "partly explained", "{}", d.text());
+        Ok(())
+    }
+
     pub fn line_errors() -> Case {
         Case {
             world: profile(
@@ -555,7 +572,7 @@ mod cases {
                 false,
                 &[(Effect::Hysteresis, 0.3)],
             ),
-            extra: None,
+            extra: Some(partly_explained),
         }
     }
 
@@ -571,7 +588,7 @@ mod cases {
                 // Measured 0.049 and 0.006 below it on the two motions.
                 &[(Effect::Backlash, 0.005)],
             ),
-            extra: None,
+            extra: Some(partly_explained),
         }
     }
 
