@@ -93,10 +93,13 @@ impl Choice {
         }
     }
 
-    /// Whether the daemon runs it (`[estimator]` takes the fit's order and at most 5 stamps,
-    /// the device's registers).
+    /// Whether the daemon's `[estimator]` section can name it: a fixed fit of at most
+    /// [`estimator::MAX_ORDER`] through at most [`estimator::MAX_STAMPS`] stamps (the
+    /// daemon keeps that many stamps across cycles, as replay does; `stampd --check-config`
+    /// takes the same limits).
     pub fn daemon_runs(&self) -> bool {
-        matches!(self, Choice::Fit { order, stamps } if *order <= 4 && *stamps <= 5)
+        matches!(self, Choice::Fit { order, stamps }
+            if *order <= estimator::MAX_ORDER && usize::from(*stamps) <= estimator::MAX_STAMPS)
     }
 }
 

@@ -41,7 +41,7 @@ fn the_thesis_scenario_ranks_order_3_first_and_noise_asks_for_a_longer_window() 
     assert_eq!(best.estimator, "fit", "{}", clean.text());
     assert!(best.setting.starts_with("order 3"), "{}", clean.text());
     assert_eq!((best.rank_position, best.rank_velocity), (1, 1));
-    // The section the daemon takes: its keys, order ≤ 4 and at most 5 stamps.
+    // The section the daemon takes: its keys, order 3 through 4 or 5 stamps.
     let config: toml::Table = clean.config.parse().unwrap();
     let e = config["estimator"].as_table().unwrap();
     assert_eq!(e["order"].as_integer(), Some(3), "{}", clean.config);
@@ -85,6 +85,10 @@ fn the_thesis_scenario_ranks_order_3_first_and_noise_asks_for_a_longer_window() 
         nbest.estimator,
         nbest.setting
     );
+    // And the section written for the daemon, which keeps 16 stamps, has the longer window too.
+    let noisy_config: toml::Table = noisy.config.parse().unwrap();
+    let noisy_stamps = noisy_config["estimator"]["stamps"].as_integer().unwrap();
+    assert!(noisy_stamps > stamps, "{}\n{}", clean.config, noisy.config);
 }
 
 #[test]
