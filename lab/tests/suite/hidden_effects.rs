@@ -1164,3 +1164,43 @@ fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants
     assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
     assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
+
+/// Play between a load that coasts on its inertia and friction slows (the mixed case: 5e-6
+/// kg·m², 0.3 mN·m Coulomb): the load wanders inside the gap, so neither side (torque's nor
+/// motion's) follows it, and no term of the library says where it sits. Measured: `torsion`
+/// explains 84 %, `backlash` alone 51-56 %, 0.57 counts are left. The verdict must not present
+/// that as the answer: "partly explained" (or "unexplained"), what is left far above the floor.
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_only_partly_explained() {
+    const MIXED_PLAY: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+viscous = 1e-4
+[plant.load]
+inertia = 5e-6
+coulomb = 3e-4
+[plant.shaft]
+stiffness = 10.0
+damping = 7e-3
+backlash = 0.05
+"#;
+    let tmp = tempfile::tempdir().unwrap();
+    for (k, command) in OFFSET_SINES.iter().enumerate() {
+        let text = common::scenario_with(&format!("{command}\n{MIXED_PLAY}"), "", "", 7, DYNAMIC_S);
+        let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
+        let (_, data) = lab::open(&rec).unwrap();
+        let d = lab::diagnose(&data, &Model::default());
+        eprintln!("motion {k}:\n{}", d.text());
+        assert!(
+            ["partly explained", "unexplained"].contains(&d.outcome),
+            "{}",
+            d.text()
+        );
+        assert!(d.rms_left > 10.0 * d.noise_floor, "{}", d.text());
+        assert!(d.rms_left > 0.1, "{}", d.text());
+    }
+}
