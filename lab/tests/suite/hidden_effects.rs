@@ -432,6 +432,23 @@ mod cases {
         Ok(())
     }
 
+    /// The motor crossing the gap leaves the residual far above the jitter: the lab's floor
+    /// stays near the jitter's (its median ignores the crossings), so the verdict says
+    /// "partly explained", not "explained". (A soft shaft's ring is no such check: it is
+    /// smooth, in every neighbouring difference, and keeps the lab's floor 10-70× the
+    /// jitter's.)
+    fn partly_explained(r: &Run) -> Result<(), String> {
+        let d = &r.diagnosis;
+        ensure!(
+            d.noise_floor <= 3.0 * r.floor,
+            "the lab's floor {} against the jitter's {}",
+            d.noise_floor,
+            r.floor
+        );
+        ensure!(d.outcome == "partly explained", "{}", d.text());
+        Ok(())
+    }
+
     pub fn line_errors() -> Case {
         Case {
             world: profile(
@@ -555,7 +572,7 @@ mod cases {
                 false,
                 &[(Effect::Hysteresis, 0.3)],
             ),
-            extra: None,
+            extra: Some(partly_explained),
         }
     }
 
@@ -571,7 +588,7 @@ mod cases {
                 // Measured 0.049 and 0.006 below it on the two motions.
                 &[(Effect::Backlash, 0.005)],
             ),
-            extra: None,
+            extra: Some(partly_explained),
         }
     }
 
@@ -1146,4 +1163,44 @@ fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants
     assert_eq!(d.candidates[0].effect, Effect::Backlash, "{}", d.text());
     assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
     assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
+}
+
+/// Play between a load that coasts on its inertia and friction slows (the mixed case: 5e-6
+/// kg·m², 0.3 mN·m Coulomb): the load wanders inside the gap, so neither side (torque's nor
+/// motion's) follows it, and no term of the library says where it sits. Measured: `torsion`
+/// explains 84 %, `backlash` alone 51-56 %, 0.57 counts are left. The verdict must not present
+/// that as the answer: "partly explained" (or "unexplained"), what is left far above the floor.
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_only_partly_explained() {
+    const MIXED_PLAY: &str = r#"
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+viscous = 1e-4
+[plant.load]
+inertia = 5e-6
+coulomb = 3e-4
+[plant.shaft]
+stiffness = 10.0
+damping = 7e-3
+backlash = 0.05
+"#;
+    let tmp = tempfile::tempdir().unwrap();
+    for (k, command) in OFFSET_SINES.iter().enumerate() {
+        let text = common::scenario_with(&format!("{command}\n{MIXED_PLAY}"), "", "", 7, DYNAMIC_S);
+        let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
+        let (_, data) = lab::open(&rec).unwrap();
+        let d = lab::diagnose(&data, &Model::default());
+        eprintln!("motion {k}:\n{}", d.text());
+        assert!(
+            ["partly explained", "unexplained"].contains(&d.outcome),
+            "{}",
+            d.text()
+        );
+        assert!(d.rms_left > 10.0 * d.noise_floor, "{}", d.text());
+        assert!(d.rms_left > 0.1, "{}", d.text());
+    }
 }
