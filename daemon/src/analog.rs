@@ -20,8 +20,8 @@ use crate::config::Config;
 #[derive(Debug, thiserror::Error)]
 pub enum AnalogSetupError {
     /// The table file cannot be read or parsed, or a value in it is wrong.
-    #[error("analog.calibration: {0}")]
-    Table(ModelError),
+    #[error("analog.calibration")]
+    Table(#[source] ModelError),
     /// The table is for another encoder.
     #[error(
         "analog.calibration: {}: the table is for an encoder of {table} lines, but {key} gives {lines}",
@@ -63,16 +63,17 @@ pub enum AnalogSetupError {
         value: f64,
     },
     /// The estimator refuses the table.
-    #[error("analog.calibration: {}: {reason}", path.display())]
+    #[error("analog.calibration: {}", path.display())]
     Refused {
         /// The table file.
         path: PathBuf,
         /// The estimator's reason.
+        #[source]
         reason: EstimatorError,
     },
     /// The estimator refuses the `[analog]` settings.
-    #[error("analog.calibration: [analog]: {0}")]
-    Settings(EstimatorError),
+    #[error("analog.calibration: [analog]")]
+    Settings(#[source] EstimatorError),
 }
 
 /// The interpolator `[analog]` describes, with its calibration table loaded; `None` when

@@ -32,6 +32,23 @@ pub fn cut(text: &str, max: usize) -> String {
     }
 }
 
+/// An error from a parser of input files, kept typed as the source of a daemon error but
+/// shown [`shorten`]ed: its message may quote a line of the file.
+#[derive(Debug)]
+pub struct Excerpt<E>(pub E);
+
+impl<E: std::fmt::Display> std::fmt::Display for Excerpt<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&shorten(self.0.to_string().trim_end()))
+    }
+}
+
+impl<E: std::error::Error + 'static> std::error::Error for Excerpt<E> {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.0.source()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,5 +66,12 @@ mod tests {
         let many = "x\n".repeat(100);
         assert_eq!(shorten(&many).lines().count(), MAX_LINES + 1);
         assert_eq!(shorten("short"), "short");
+    }
+
+    #[test]
+    fn an_excerpt_shows_its_error_shortened() {
+        let long = std::io::Error::other("x".repeat(1000));
+        let shown = Excerpt(long).to_string();
+        assert_eq!(shown.chars().count(), MAX_LINE_CHARS + 1, "{shown}");
     }
 }

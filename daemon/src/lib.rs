@@ -148,6 +148,14 @@ const _: () = assert!(
     "the stamp depth differs between microgiant, estimator and shm-schema"
 );
 
+// The estimator's defaults (it depends on no crate of ours) are the MicroGiant's clock and
+// ADC.
+const _: () = assert!(
+    estimator::DEFAULT_CLOCK_HZ == microgiant::CLOCK_HZ
+        && estimator::DEFAULT_ADC_MAX == microgiant::ADC_MAX,
+    "the estimator's default clock or ADC differs from the MicroGiant's"
+);
+
 // The storage mode's two encodings: the device's mode register (microgiant) and the raw
 // snapshot's byte (shm-schema, which depends on no crate of ours) use the same numbers.
 const _: () = assert!(
@@ -197,8 +205,8 @@ pub use analog::{load_analog, load_table, AnalogSetupError};
 pub use config::{AnalogSection, Backend, Config, ConfigError};
 pub use device::{
     BoxedPlant, ChannelRegisters, ChannelSetup, ChannelSnapshot, Device, DeviceError, RegisterBus,
-    RegisterDevice, RegisterMap, SimBus, SimDevice, SimRecipe, Snapshot, VendorBus, VendorDevice,
-    VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime, MAX_TAP_CAPACITY,
+    RegisterDevice, RegisterMap, SimBus, SimDevice, SimRecipe, SimSetupError, Snapshot, VendorBus,
+    VendorDevice, VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime, MAX_TAP_CAPACITY,
 };
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;

@@ -25,17 +25,9 @@ const LOOP_STACK_BYTES: usize = 2 << 20;
 /// Why the daemon could not start or run.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    /// The simulated world could not be built.
-    #[error("device.scenario {path:?}: {message}")]
-    Scenario {
-        /// The file.
-        path: std::path::PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// The simulated device's settings are invalid.
-    #[error("device: {0}")]
-    SimDevice(String),
+    /// The simulated device or its world could not be built.
+    #[error(transparent)]
+    Sim(#[from] crate::device::SimSetupError),
     /// The vendor library could not be loaded.
     #[error(transparent)]
     Vendor(#[from] VendorLoadError),

@@ -18,6 +18,10 @@ use crate::error::EstimatorError;
 /// Largest number of points of a [`CalibrationTable`].
 pub const MAX_CALIBRATION_POINTS: usize = 1024;
 
+/// The largest ADC code [`AnalogConfig::default`] assumes: a 12-bit converter, the
+/// MicroGiant's (the daemon checks at compile time that it is `microgiant::ADC_MAX`).
+pub const DEFAULT_ADC_MAX: u16 = 4095;
+
 /// The rough intra-line position `τa = atan2(a, b) / 2π` of normalised signals, in `[0, 1)`
 /// (the seed's eq. 1-5, shifted from `[-½, ½)`).
 pub fn rough_tau(a: f64, b: f64) -> f64 {
@@ -143,10 +147,10 @@ impl Default for AnalogConfig {
     /// A 12-bit ADC centred at 2048 with signals of 1800 codes, counter aligned.
     fn default() -> Self {
         Self {
-            center: [2048.0; 2],
+            center: [f64::from(DEFAULT_ADC_MAX / 2 + 1); 2],
             amplitude: [1800.0; 2],
             first_quadrant_count: 0,
-            adc_max: 4095,
+            adc_max: DEFAULT_ADC_MAX,
             min_radius: 0.25,
             stuck_samples: 20,
             max_radius_error: 0.35,

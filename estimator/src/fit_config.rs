@@ -2,6 +2,10 @@
 
 use crate::{EstimatorError, TriggerMode, MAX_ORDER};
 
+/// The stamp clock the estimator's configurations assume unless told, Hz: the
+/// MicroGiant's 20 MHz (the daemon checks at compile time that it is `microgiant::CLOCK_HZ`).
+pub const DEFAULT_CLOCK_HZ: f64 = 20e6;
+
 /// What the time-stamp estimator fits: order, window, clock and trigger mode.
 ///
 /// Adaptive (the default): each cycle the estimator chooses the order (1 to
@@ -32,7 +36,7 @@ impl Default for FitConfig {
             adaptive: true,
             order: 3,
             stamps: crate::MAX_STAMPS as u8,
-            clock_hz: 20e6,
+            clock_hz: DEFAULT_CLOCK_HZ,
             mode: TriggerMode::Normal,
         }
     }

@@ -105,7 +105,7 @@ mod windows;
 
 pub use analog::{
     digital_lines, lines_to_counts, merge_with_count, rough_tau, AnalogConfig, AnalogEstimate,
-    AnalogFlags, AnalogInterpolator, CalibrationTable, MAX_CALIBRATION_POINTS,
+    AnalogFlags, AnalogInterpolator, CalibrationTable, DEFAULT_ADC_MAX, MAX_CALIBRATION_POINTS,
 };
 pub use baselines::{
     CountEstimator, FiniteDifference, Hostmot2, InverseTime, KalmanConfig, KalmanEstimator,
@@ -113,7 +113,7 @@ pub use baselines::{
 pub use corrections::{CellMap, Corrections, Operating};
 pub use error::EstimatorError;
 pub use estimate::{Estimate, Quality, Sample};
-pub use fit_config::FitConfig;
+pub use fit_config::{FitConfig, DEFAULT_CLOCK_HZ};
 pub use flags::Flags;
 pub use history::{PushOutcome, StampHistory, MAX_STAMPS};
 pub use poly_fit::{PolyFit, PolyValue, MAX_ORDER};

@@ -3,7 +3,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hw_sim::{
-    register_map as reg, DeviceConfig, Edge, MicroGiant, ScriptedPlant, Simulator, TriggerMode,
+    register_map as reg, DeviceConfig, Edge, MicroGiant, ScriptedPlant, Simulator, StorageMode,
     VirtualClock,
 };
 use std::hint::black_box;
@@ -13,7 +13,7 @@ fn config(tap_capacity: usize) -> DeviceConfig {
         tap_capacity,
         ..DeviceConfig::default()
     };
-    config.channels[1].mode = TriggerMode::Delay;
+    config.channels[1].mode = StorageMode::Delay;
     config.channels[1].skip_delay = 4;
     config
 }

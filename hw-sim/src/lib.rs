@@ -105,8 +105,8 @@ mod world;
 pub use clock::{Clock, MonotonicClock, VirtualClock};
 pub use device::{
     ChannelConfig, ConfigError, DeviceConfig, DeviceError, Fault, FaultSchedule, FaultTrigger,
-    MicroGiant, ScheduledFault, ScriptError, ScriptedPlant, StoredTransition, TapOverflow,
-    TriggerMode,
+    MicroGiant, ScheduledFault, ScriptError, ScriptedPlant, StorageMode, StoredTransition,
+    TapOverflow,
 };
 pub use plant::{Edge, Plant};
 pub use scenario::{record, DeviceSettings, RecordError, RecordSummary, Scenario, ScenarioError};

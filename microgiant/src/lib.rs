@@ -9,8 +9,9 @@
 //! `[device.registers]`, whose defaults are these.
 //!
 //! - [registers](crate#registers): addresses ([`FREEZE`], [`TS_STATUS`],
-//!   [`stamp_count`], ...), status bits ([`STATUS_ENABLE`], ...), modes ([`MODE_SKIP`], ...),
-//!   widths ([`STAMP_SLOTS`], [`STAMP_BITS`], [`ADC_MAX`], [`ADC_MID`], ...);
+//!   [`stamp_count`], ...), status bits ([`STATUS_ENABLE`], ...), modes ([`StorageMode`] and its register values [`MODE_SKIP`], ...),
+//!   widths ([`STAMP_SLOTS`], [`STAMP_BITS`], [`ADC_MAX`], [`ADC_MID`], ...), the clock
+//!   ([`CLOCK_HZ`]) and the delay resolution ([`DELAY_RESOLUTION_S`]);
 //! - [`td_status`]: what the vendor calls return.
 //!
 //! ## Registers
@@ -72,6 +73,8 @@
 #![no_std]
 
 mod registers;
+mod storage_mode;
 pub mod td_status;
 
 pub use registers::*;
+pub use storage_mode::{StorageMode, UnknownStorageMode, STORAGE_MODES};

@@ -9,6 +9,12 @@ pub const CHANNELS: usize = 2;
 /// Number of DAC outputs and of ADC inputs (simulator choice: two of each).
 pub const ANALOG_CHANNELS: usize = 2;
 
+/// The stamp clock, Hz (thesis: 20 MHz, 50 ns a tick).
+pub const CLOCK_HZ: f64 = 20e6;
+/// Delay-mode resolution, seconds per unit of the skip / delay register: 25 µs as measured
+/// in the thesis (section 5.3.1); the user manual says 102.4 µs.
+pub const DELAY_RESOLUTION_S: f64 = 25e-6;
+
 /// Width of the time stamps and of the system time, bits (thesis: bits 49..0).
 pub const STAMP_BITS: u32 = 50;
 /// Mask of a 50-bit stamp.

@@ -11,6 +11,7 @@
 //! [`beside_test_binary`]: a library a dependency builds (`libhw_sim.so`), found where cargo
 //! puts it for the tests. [`scenario`]: a scenario file of `hw-sim/scenarios/` (overrides go
 //! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout.
+//! [`error_chain`]: an error and its sources in one line, as a binary prints them.
 //!
 //! ## Example
 //! ```
@@ -33,10 +34,12 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 mod artefacts;
+mod errors;
 mod process;
 mod scenarios;
 
 pub use artefacts::beside_test_binary;
+pub use errors::error_chain;
 pub use process::{run_within, wait_within};
 pub use scenarios::scenario;
 

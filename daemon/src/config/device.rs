@@ -33,18 +33,8 @@ impl std::str::FromStr for Backend {
     }
 }
 
-/// How a channel stores transitions.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum StorageMode {
-    /// Every transition.
-    #[default]
-    Normal,
-    /// Every `(skip + 1)`-th.
-    Skip,
-    /// The first after `skip_delay` delay units.
-    Delay,
-}
+/// How a channel stores transitions: the device's one storage-mode type.
+pub use microgiant::StorageMode;
 
 /// `[channels]`: which encoder is estimated, which is the reference, how they store.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,7 +65,7 @@ impl Default for ChannelsSection {
             reference: 2,
             mode: StorageMode::Normal,
             skip_delay: 0,
-            delay_resolution_s: 25e-6,
+            delay_resolution_s: microgiant::DELAY_RESOLUTION_S,
             glitch_counts: 10_000,
             ch1_counts_per_rev: 400,
             ch2_counts_per_rev: 20_000,

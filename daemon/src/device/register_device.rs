@@ -1,7 +1,7 @@
 //! A [`Device`] over any register bus: the one implementation of freeze-and-read.
 
-use estimator::{RawPair, TriggerMode, REGISTER_DEPTH};
-use microgiant::{ADC_MAX, DAC_FULL_SCALE_V, MODE_DELAY, MODE_NORMAL, MODE_SKIP, STATUS_ENABLE};
+use estimator::{RawPair, REGISTER_DEPTH};
+use microgiant::{ADC_MAX, DAC_FULL_SCALE_V, STATUS_ENABLE};
 
 use super::{ChannelSetup, Device, DeviceError, RegisterMap, Snapshot};
 
@@ -68,14 +68,6 @@ impl<B: RegisterBus> RegisterDevice<B> {
     }
 }
 
-fn mode_words(setup: &ChannelSetup) -> (u16, u16) {
-    match setup.mode {
-        TriggerMode::Normal => (MODE_NORMAL, 0),
-        TriggerMode::Skip(s) => (MODE_SKIP, s.min(u32::from(u16::MAX)) as u16),
-        TriggerMode::Delay(_) => (MODE_DELAY, setup.delay_units),
-    }
-}
-
 /// Volts to the DAC's two's-complement word, ±10 V full scale.
 pub(crate) fn volts_to_word(volts: f64) -> u16 {
     let raw = (volts / DAC_FULL_SCALE_V * 32768.0).round();
@@ -91,8 +83,8 @@ impl<B: RegisterBus> Device for RegisterDevice<B> {
     fn configure(&mut self, setup: &[ChannelSetup; 2]) -> Result<(), DeviceError> {
         for (ch, s) in setup.iter().enumerate() {
             let regs = self.map.channels[ch];
-            let (mode, count) = mode_words(s);
-            self.bus.put_word(regs.trigger_mode, mode)?;
+            let (mode, count) = s.storage();
+            self.bus.put_word(regs.trigger_mode, mode.register())?;
             self.bus.put_word(regs.skip_delay, count)?;
             self.bus.set_bits_word(regs.status, STATUS_ENABLE)?;
         }

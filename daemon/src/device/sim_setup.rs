@@ -5,9 +5,9 @@
 
 use hw_sim::{DeviceConfig, MicroGiant, Plant, Scenario, ScriptedPlant};
 
-use super::{Device, SimDevice, VirtualDevice};
+use super::{Device, SimDevice, SimSetupError, VirtualDevice};
 use crate::config::Config;
-use crate::excerpt::shorten;
+use crate::excerpt::Excerpt;
 use crate::preflight::{check_file, invalid};
 use crate::runner::RunError;
 
@@ -48,7 +48,10 @@ impl SimRecipe {
             ));
         }
         check_sim_clock(&device_config)?;
-        let device = MicroGiant::new(device_config).map_err(|e| sim_device_error(config, e))?;
+        let device = MicroGiant::new(device_config).map_err(|source| SimSetupError::Device {
+            origin: settings_origin(config),
+            source,
+        })?;
         Ok(SimRecipe {
             device: Box::new(device),
             plant,
@@ -91,72 +94,97 @@ fn check_sim_clock(d: &DeviceConfig) -> Result<(), RunError> {
     Ok(())
 }
 
-fn sim_device_error(config: &Config, e: impl std::fmt::Display) -> RunError {
-    match &config.device.sim_device {
-        Some(path) => RunError::SimDevice(format!("device.sim_device {}: {e}", path.display())),
-        None => match &config.device.scenario {
-            Some(path) => RunError::Scenario {
-                path: path.clone(),
-                message: shorten(&e.to_string()),
-            },
-            None => RunError::SimDevice(e.to_string()),
-        },
+/// Where the simulated device's settings come from, as its errors name it.
+fn settings_origin(config: &Config) -> String {
+    match (&config.device.sim_device, &config.device.scenario) {
+        (Some(path), _) => format!("device.sim_device {}", path.display()),
+        (None, Some(path)) => format!("device.scenario {path:?}"),
+        (None, None) => "device".to_string(),
     }
 }
 
 /// The scenario's world generates a bounded number of transitions per servo cycle (within
 /// [`WORLD_HORIZON_S`]): an absurd speed would make the first cycle never end.
-fn check_edge_rate(config: &Config, scenario: &Scenario) -> Result<(), String> {
+fn check_edge_rate(
+    config: &Config,
+    path: &std::path::Path,
+    scenario: &Scenario,
+) -> Result<(), SimSetupError> {
+    let path = path.to_path_buf();
     let Some(rate) = hw_sim::max_edge_rate(&scenario.plant, &scenario.encoders, WORLD_HORIZON_S)
     else {
-        return Err("plant: its speed bound is not finite".into());
+        return Err(SimSetupError::UnboundedSpeed { path });
     };
-    let per_cycle = rate.per_second / config.servo.rate_hz;
+    let rate_hz = config.servo.rate_hz;
+    let per_cycle = rate.per_second / rate_hz;
     if rate.per_second <= hw_sim::MAX_EDGE_RATE_HZ && per_cycle <= MAX_EDGES_PER_CYCLE {
         return Ok(());
     }
-    Err(format!(
-        "`{}`: {:.3e} transitions/s on {} within {WORLD_HORIZON_S} s, {:.0} per cycle at \
-         {} Hz; at most {MAX_EDGES_PER_CYCLE} per cycle",
-        rate.key, rate.per_second, rate.channel, per_cycle, config.servo.rate_hz
-    ))
+    Err(SimSetupError::TooFast {
+        path,
+        key: rate.key,
+        channel: rate.channel,
+        per_second: rate.per_second,
+        per_cycle,
+        rate_hz,
+        horizon_s: WORLD_HORIZON_S,
+        max_per_cycle: MAX_EDGES_PER_CYCLE,
+    })
+}
+
+/// The world and the device settings of a scenario file.
+fn scenario_world(
+    config: &Config,
+    path: &std::path::Path,
+) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
+    check_file("device.scenario", path)?;
+    let at = || path.to_path_buf();
+    let scenario = Scenario::load(path, &[]).map_err(|e| SimSetupError::Scenario {
+        path: at(),
+        source: Excerpt(e),
+    })?;
+    let world = scenario.world().map_err(|e| SimSetupError::World {
+        path: at(),
+        source: Excerpt(e),
+    })?;
+    check_edge_rate(config, path, &scenario)?;
+    let device = scenario
+        .device
+        .to_device_config(0)
+        .map_err(|(key, reason)| SimSetupError::ScenarioDevice {
+            path: at(),
+            key,
+            reason,
+        })?;
+    Ok((Box::new(world), device))
+}
+
+/// The device settings of a `device.sim_device` file.
+fn device_file(path: &std::path::Path) -> Result<DeviceConfig, RunError> {
+    check_file("device.sim_device", path)?;
+    let text = std::fs::read_to_string(path).map_err(|source| SimSetupError::ReadDevice {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let device = toml::from_str(&text).map_err(|e| SimSetupError::ParseDevice {
+        path: path.to_path_buf(),
+        source: Excerpt(e),
+    })?;
+    Ok(device)
 }
 
 fn plant_and_device(config: &Config) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
     let d = &config.device;
     let (plant, mut device): (Box<dyn Plant + Send>, DeviceConfig) = match &d.scenario {
-        Some(path) => {
-            let bad = |message: String| RunError::Scenario {
-                path: path.clone(),
-                message: shorten(&message),
-            };
-            check_file("device.scenario", path)?;
-            let scenario = Scenario::load(path, &[]).map_err(|e| bad(e.to_string()))?;
-            let world = scenario.world().map_err(|e| bad(e.to_string()))?;
-            check_edge_rate(config, &scenario).map_err(bad)?;
-            let device = scenario
-                .device
-                .to_device_config(0)
-                .map_err(|(key, why)| bad(format!("{key}: {why}")))?;
-            (Box::new(world), device)
-        }
+        Some(path) => scenario_world(config, path)?,
         None => {
             let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0])
-                .map_err(|e| RunError::SimDevice(e.to_string()))?;
+                .map_err(SimSetupError::DefaultWorld)?;
             (Box::new(plant), DeviceConfig::default())
         }
     };
     if let Some(path) = &d.sim_device {
-        check_file("device.sim_device", path)?;
-        let bad = |e: String| {
-            RunError::SimDevice(format!(
-                "device.sim_device {}: {}",
-                path.display(),
-                shorten(&e)
-            ))
-        };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        device = toml::from_str(&text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+        device = device_file(path)?;
     }
     Ok((plant, device))
 }

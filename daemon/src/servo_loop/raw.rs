@@ -1,11 +1,10 @@
 //! The raw snapshot published beside each estimate: the registers as read, with the
 //! trigger mode in its wire encoding.
 
-use estimator::TriggerMode;
-use microgiant::{STATUS_ENABLE, STATUS_OVERRUN};
+use microgiant::{StorageMode, STATUS_ENABLE, STATUS_OVERRUN};
 
 use super::ServoLoop;
-use crate::device::{ChannelSetup, Device};
+use crate::device::Device;
 use crate::publisher::Publisher;
 use crate::timer::Timer;
 use shm_schema::{
@@ -17,7 +16,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     pub(super) fn raw_snapshot(&self, cycle: u64, sample: &EstimateSample) -> RawSnapshot {
         let mut channels = [RawChannel::default(); 2];
         for (k, (out, ch)) in channels.iter_mut().zip(&self.snapshot.channels).enumerate() {
-            let (mode, skip_delay) = wire_mode(&self.s.setup[k]);
+            let (mode, skip_delay) = self.s.setup[k].storage();
             *out = RawChannel {
                 count: self.raw_counts[k],
                 counter_raw: ch.counter,
@@ -28,7 +27,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                     _reserved: 0,
                     stamp: p.stamp,
                 }),
-                trigger_mode: mode,
+                trigger_mode: wire_mode(mode),
                 new_transitions: self.raw_new[k],
                 lost: u8::from(ch.status & STATUS_OVERRUN != 0),
                 enabled: u8::from(ch.status & STATUS_ENABLE != 0),
@@ -50,13 +49,13 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     }
 }
 
-/// A channel's storage mode in the raw snapshot's encoding: `TRIGGER_*` and the skip count
-/// (saturated to 16 bits) or the delay in delay-register units.
-fn wire_mode(setup: &ChannelSetup) -> (u8, u16) {
-    match setup.mode {
-        TriggerMode::Normal => (TRIGGER_NORMAL, 0),
-        TriggerMode::Skip(s) => (TRIGGER_SKIP, s.min(u32::from(u16::MAX)) as u16),
-        TriggerMode::Delay(_) => (TRIGGER_DELAY, setup.delay_units),
+/// A storage mode in the raw snapshot's encoding, `TRIGGER_*` (the register's numbers,
+/// checked at compile time in the crate root).
+fn wire_mode(mode: StorageMode) -> u8 {
+    match mode {
+        StorageMode::Normal => TRIGGER_NORMAL,
+        StorageMode::Skip => TRIGGER_SKIP,
+        StorageMode::Delay => TRIGGER_DELAY,
     }
 }
 
@@ -66,33 +65,11 @@ mod tests {
     use crate::servo_loop::fake::test_loop;
     use crate::servo_loop::LoopSettings;
 
-    fn setup(mode: TriggerMode, delay_units: u16) -> ChannelSetup {
-        ChannelSetup { mode, delay_units }
-    }
-
     #[test]
     fn each_storage_mode_has_its_wire_encoding() {
-        assert_eq!(
-            wire_mode(&setup(TriggerMode::Normal, 0)),
-            (TRIGGER_NORMAL, 0)
-        );
-        assert_eq!(
-            wire_mode(&setup(TriggerMode::Skip(3), 0)),
-            (TRIGGER_SKIP, 3)
-        );
-        // The delay travels in register units, not in the estimator's ticks.
-        assert_eq!(
-            wire_mode(&setup(TriggerMode::Delay(2000), 4)),
-            (TRIGGER_DELAY, 4)
-        );
-    }
-
-    #[test]
-    fn a_skip_count_beyond_16_bits_saturates() {
-        assert_eq!(
-            wire_mode(&setup(TriggerMode::Skip(100_000), 0)),
-            (TRIGGER_SKIP, u16::MAX)
-        );
+        assert_eq!(wire_mode(StorageMode::Normal), TRIGGER_NORMAL);
+        assert_eq!(wire_mode(StorageMode::Skip), TRIGGER_SKIP);
+        assert_eq!(wire_mode(StorageMode::Delay), TRIGGER_DELAY);
     }
 
     #[test]

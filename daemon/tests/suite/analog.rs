@@ -294,7 +294,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
     for (lines, points, why) in cases {
         let path = write_table(dir.path(), lines, &points);
         let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
-        let err = daemon::load_analog(&cfg).unwrap_err().to_string();
+        let err = testkit::error_chain(&daemon::load_analog(&cfg).unwrap_err());
         assert!(
             err.contains("table.toml") && err.contains(why),
             "{why}: {err}"
@@ -302,7 +302,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
         assert!(err.starts_with("analog.calibration"), "{err}");
     }
     let missing = config("calibration = \"/nonexistent/table.toml\"");
-    let err = daemon::load_analog(&missing).unwrap_err().to_string();
+    let err = testkit::error_chain(&daemon::load_analog(&missing).unwrap_err());
     assert!(err.contains("/nonexistent/table.toml"), "{err}");
     // A table without its key is stamp-lab's parser's error.
     std::fs::write(dir.path().join("table.toml"), "[other]\nx = 1\n").unwrap();

@@ -296,8 +296,9 @@ fn check_and_run(config: &mut Config, dir: &Path) {
     }
 }
 
+/// The error as the binary prints it, with its sources, stays short.
 fn assert_short(e: &RunError) {
-    let m = e.to_string();
+    let m = testkit::error_chain(e);
     assert!(m.len() <= MAX_MESSAGE, "{} bytes: {m}", m.len());
 }
 

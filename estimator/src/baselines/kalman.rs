@@ -28,7 +28,7 @@ impl Default for KalmanConfig {
     /// `jerk_psd` to the motion at hand (the thesis study picks it from a grid).
     fn default() -> Self {
         KalmanConfig {
-            clock_hz: 20e6,
+            clock_hz: crate::DEFAULT_CLOCK_HZ,
             mode: TriggerMode::Normal,
             jerk_psd: 1e16,
             measurement_var: 1e-4,

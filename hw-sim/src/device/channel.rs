@@ -1,9 +1,8 @@
 //! One time-stamping channel: the 32-bit counter and its five (count, stamp) registers.
 
-use super::config::{ChannelConfig, TriggerMode};
+use super::config::{ChannelConfig, StorageMode};
 use crate::register_map::{
-    MODE_DELAY, MODE_NORMAL, MODE_SKIP, STAMP_SLOTS, STATUS_ENABLE, STATUS_NEW, STATUS_OVERRUN,
-    STATUS_WRITABLE,
+    STAMP_SLOTS, STATUS_ENABLE, STATUS_NEW, STATUS_OVERRUN, STATUS_WRITABLE,
 };
 
 /// One stamp register pair: the count after a stored transition and its tick.
@@ -24,7 +23,7 @@ pub(crate) struct Channel {
     offset: i64,
     /// Stamp registers, newest first.
     slots: [Slot; STAMP_SLOTS],
-    mode: TriggerMode,
+    mode: StorageMode,
     skip_delay: u16,
     /// Writable status bits (bit 0: enable).
     status: u16,
@@ -95,8 +94,8 @@ impl Channel {
             return false;
         }
         let store = match self.mode {
-            TriggerMode::Normal => true,
-            TriggerMode::Skip => {
+            StorageMode::Normal => true,
+            StorageMode::Skip => {
                 if self.to_skip == 0 {
                     self.to_skip = self.skip_delay;
                     true
@@ -105,7 +104,7 @@ impl Channel {
                     false
                 }
             }
-            TriggerMode::Delay => {
+            StorageMode::Delay => {
                 if tick >= self.delay_until {
                     self.delay_until = tick + self.delay_ticks;
                     true
@@ -135,21 +134,15 @@ impl Channel {
     }
 
     pub(crate) fn mode_word(&self) -> u16 {
-        match self.mode {
-            TriggerMode::Normal => MODE_NORMAL,
-            TriggerMode::Skip => MODE_SKIP,
-            TriggerMode::Delay => MODE_DELAY,
-        }
+        self.mode.register()
     }
 
     /// Writes the trigger mode select register; false when the value is not a mode.
     pub(crate) fn set_mode_word(&mut self, value: u16) -> bool {
-        self.mode = match value {
-            MODE_NORMAL => TriggerMode::Normal,
-            MODE_SKIP => TriggerMode::Skip,
-            MODE_DELAY => TriggerMode::Delay,
-            _ => return false,
+        let Some(mode) = StorageMode::from_register(value) else {
+            return false;
         };
+        self.mode = mode;
         self.restart_pattern();
         true
     }

@@ -5,30 +5,20 @@ use serde::{Deserialize, Serialize};
 use super::faults::FaultSchedule;
 use crate::register_map::{CHANNELS, STAMP_BITS};
 
-/// What a channel stores: every transition, every `(s+1)`-th, or the first after a delay.
+/// What a channel stores: the device's [`StorageMode`], one type with the daemon's.
 ///
 /// The pattern starts with a stored transition: the first transition after power-on, after
 /// enabling the channel, or after writing its trigger mode or skip / delay register is stored.
 /// In delay mode the delay is counted on the stamp clock, `round(s × delay_resolution_s ×
 /// clock_hz)` ticks, and a transition exactly that many ticks after the stored one is stored.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TriggerMode {
-    /// Every transition is stored (register value `0`).
-    #[default]
-    Normal,
-    /// After a stored transition the next `s` are not stored (register value `1`).
-    Skip,
-    /// After a stored transition, none is stored for `s × delay resolution` (register value `2`).
-    Delay,
-}
+pub use microgiant::StorageMode;
 
 /// Power-on settings of one time-stamping channel; the host may change them via registers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ChannelConfig {
     /// Storage mode (trigger mode select register).
-    pub mode: TriggerMode,
+    pub mode: StorageMode,
     /// Skip / delay count `s`.
     pub skip_delay: u16,
     /// Time stamping enabled (status word bit 0). Default `true`: the simulated device stamps
@@ -39,7 +29,7 @@ pub struct ChannelConfig {
 impl Default for ChannelConfig {
     fn default() -> Self {
         ChannelConfig {
-            mode: TriggerMode::Normal,
+            mode: StorageMode::Normal,
             skip_delay: 0,
             enabled: true,
         }
@@ -72,10 +62,10 @@ pub struct DeviceConfig {
 impl Default for DeviceConfig {
     fn default() -> Self {
         DeviceConfig {
-            clock_hz: 20e6,
+            clock_hz: microgiant::CLOCK_HZ,
             drift_ppm: 0.0,
             start_tick: 0,
-            delay_resolution_s: 25e-6,
+            delay_resolution_s: microgiant::DELAY_RESOLUTION_S,
             channels: [ChannelConfig::default(); CHANNELS],
             faults: FaultSchedule::default(),
             tap_capacity: 0,

@@ -12,7 +12,7 @@ mod faults;
 mod scripted_plant;
 mod tap;
 
-pub use config::{ChannelConfig, ConfigError, DeviceConfig, TriggerMode};
+pub use config::{ChannelConfig, ConfigError, DeviceConfig, StorageMode};
 pub use error::DeviceError;
 pub use faults::{Fault, FaultSchedule, FaultTrigger, ScheduledFault};
 pub use scripted_plant::{ScriptError, ScriptedPlant};

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::device::{ChannelConfig, DeviceConfig, TriggerMode};
+use crate::device::{ChannelConfig, DeviceConfig, StorageMode};
 
 /// The device settings a scenario may choose; everything else is the MicroGiant's default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,15 +64,15 @@ impl DeviceSettings {
     /// that is a fixed number (`None` in delay mode).
     pub fn ch1_skip(&self) -> Option<u32> {
         match self.ch1.mode {
-            TriggerMode::Normal => Some(0),
-            TriggerMode::Skip => Some(u32::from(self.ch1.skip_delay)),
-            TriggerMode::Delay if self.ch1.skip_delay == 0 => Some(0),
-            TriggerMode::Delay => None,
+            StorageMode::Normal => Some(0),
+            StorageMode::Skip => Some(u32::from(self.ch1.skip_delay)),
+            StorageMode::Delay if self.ch1.skip_delay == 0 => Some(0),
+            StorageMode::Delay => None,
         }
     }
 
     /// Whether the device stores every transition of channel 2.
     pub fn ch2_all_edges(&self) -> bool {
-        self.ch2.mode == TriggerMode::Normal || self.ch2.skip_delay == 0
+        self.ch2.mode == StorageMode::Normal || self.ch2.skip_delay == 0
     }
 }

@@ -3,9 +3,9 @@
 use crate::device_support;
 
 use device_support::*;
-use hw_sim::{register_map as reg, ChannelConfig, DeviceConfig, DeviceError, TriggerMode};
+use hw_sim::{register_map as reg, ChannelConfig, DeviceConfig, DeviceError, StorageMode};
 
-fn config_ch1(mode: TriggerMode, skip_delay: u16) -> DeviceConfig {
+fn config_ch1(mode: StorageMode, skip_delay: u16) -> DeviceConfig {
     let mut config = DeviceConfig::default();
     config.channels[0] = ChannelConfig {
         mode,
@@ -57,7 +57,7 @@ fn fewer_than_five_transitions_leave_the_older_registers_zero() {
 fn skip_mode_stores_every_s_plus_first_transition() {
     // s = 3, as in the thesis experiment: transitions 1, 5, 9, 13 are stored.
     let ticks: Vec<u64> = (1..=14).map(|k| 1_000 * k).collect();
-    let mut s = sim(config_ch1(TriggerMode::Skip, 3), rising(&ticks));
+    let mut s = sim(config_ch1(StorageMode::Skip, 3), rising(&ticks));
     s.advance_to(0.001);
     freeze(s.device_mut());
     assert_eq!(
@@ -93,7 +93,7 @@ fn delay_mode_ignores_transitions_for_the_delay_then_stores_the_next() {
     // 4 × 25 µs = 100 µs = 2000 ticks. Transitions every 600 ticks from tick 1000:
     // transitions 1, 5 and 9 are stored: 1000 (→ 3000), 3400 (→ 5400), 5800 (→ 7800).
     let ticks: Vec<u64> = (0..10).map(|k| 1_000 + 600 * k).collect();
-    let mut s = sim(config_ch1(TriggerMode::Delay, 4), rising(&ticks));
+    let mut s = sim(config_ch1(StorageMode::Delay, 4), rising(&ticks));
     s.advance_to(0.001);
     freeze(s.device_mut());
     assert_eq!(
@@ -105,7 +105,7 @@ fn delay_mode_ignores_transitions_for_the_delay_then_stores_the_next() {
 #[test]
 fn delay_mode_stores_a_transition_exactly_at_the_end_of_the_delay() {
     let mut s = sim(
-        config_ch1(TriggerMode::Delay, 4),
+        config_ch1(StorageMode::Delay, 4),
         rising(&[1_000, 2_999, 3_000, 4_999]),
     );
     s.advance_to(0.001);
@@ -116,7 +116,7 @@ fn delay_mode_stores_a_transition_exactly_at_the_end_of_the_delay() {
 #[test]
 fn delay_resolution_comes_from_the_config() {
     // The manual's 102.4 µs: one unit is 2048 ticks.
-    let mut config = config_ch1(TriggerMode::Delay, 1);
+    let mut config = config_ch1(StorageMode::Delay, 1);
     config.delay_resolution_s = 102.4e-6;
     let mut s = sim(config, rising(&[1_000, 3_047, 3_048, 5_095, 5_096]));
     s.advance_to(0.001);
@@ -160,7 +160,7 @@ fn channels_stamp_independently() {
     ];
     let mut config = DeviceConfig::default();
     config.channels[1] = ChannelConfig {
-        mode: TriggerMode::Skip,
+        mode: StorageMode::Skip,
         skip_delay: 1,
         enabled: true,
     };
@@ -177,7 +177,7 @@ fn channels_stamp_independently() {
 
 #[test]
 fn an_invalid_trigger_mode_is_refused_and_the_mode_kept() {
-    let mut s = sim(config_ch1(TriggerMode::Skip, 2), Vec::new());
+    let mut s = sim(config_ch1(StorageMode::Skip, 2), Vec::new());
     let dev = s.device_mut();
     let addr = reg::TRIGGER_MODE[0];
     assert_eq!(

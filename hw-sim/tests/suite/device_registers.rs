@@ -3,7 +3,7 @@
 
 use hw_sim::{
     register_map as reg, ConfigError, DeviceConfig, DeviceError, Fault, FaultTrigger, MicroGiant,
-    TriggerMode,
+    StorageMode,
 };
 
 #[allow(clippy::unwrap_used)] // test helper
@@ -183,7 +183,7 @@ fn a_device_config_reads_from_toml_with_faults() {
     let config: DeviceConfig = toml::from_str(text).unwrap();
     assert_eq!(config.drift_ppm, 30.0);
     assert_eq!(config.clock_hz, 20e6, "unset keys keep their defaults");
-    assert_eq!(config.channels[0].mode, TriggerMode::Skip);
+    assert_eq!(config.channels[0].mode, StorageMode::Skip);
     assert_eq!(config.channels[0].skip_delay, 3);
     assert!(!config.channels[1].enabled);
     assert_eq!(config.faults.faults.len(), 2);

@@ -130,7 +130,7 @@ fn the_tap_yields_exactly_the_stored_transitions_in_time_order() {
         tap_capacity: 16,
         ..DeviceConfig::default()
     };
-    config.channels[1].mode = hw_sim::TriggerMode::Skip;
+    config.channels[1].mode = hw_sim::StorageMode::Skip;
     config.channels[1].skip_delay = 1;
     // Channel 2 skips every other transition: its count 2 is not stored.
     let edges = vec![

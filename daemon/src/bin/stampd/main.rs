@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod demo;
+mod demo_clients;
 mod demo_plot;
 mod demo_score;
 mod run;
