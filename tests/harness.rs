@@ -177,6 +177,29 @@ impl Sandbox {
     }
 }
 
+/// `stampctl pid`'s gains for the harness's motor ([`Sandbox::motor_scenario`]).
+pub const MOTOR_GAINS: [&str; 6] = ["--kp", "0.01", "--ki", "0.07", "--kd", "0.0004"];
+
+/// `stampctl pid`'s options for a step of `amplitude` at 0.1 s in a 1.5 s run, settled over
+/// its last 0.5 s, reported as JSON; `more` (gains, `--absolute`, `--in-units`) follows.
+pub fn pid_step_args<'a>(amplitude: &'a str, more: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "--profile",
+        "step",
+        "--amplitude",
+        amplitude,
+        "--at",
+        "0.1",
+        "--duration",
+        "1.5",
+        "--settle-window",
+        "0.5",
+        "--json",
+    ];
+    args.extend(more);
+    args
+}
+
 /// A running `stampd`, killed when dropped.
 pub struct Daemon {
     pub child: Child,
@@ -328,6 +351,52 @@ pub fn wait_for_path(child: &mut Child, path: &Path, timeout: Duration) {
         );
         std::thread::sleep(Duration::from_millis(10));
     }
+}
+
+/// Runs `stampctl log` (`--rate 1000`, `--gone-after 2`, `--json`) into `sb.path("rec")` on
+/// scripted cycles, (estimate, raw snapshot) each, published back to back with the daemon's
+/// own ports; returns the recording directory and the logger's output.
+///
+/// Unpaced: the logger's buffers hold every cycle (checked), so nothing depends on how fast
+/// it runs. The rate is given: a stats sample sent before the logger connected may never
+/// reach it. The ports stay until the logger has created the recording (on its first
+/// snapshot): a daemon gone before that is "no stampd".
+pub fn log_scripted(
+    sb: &Sandbox,
+    cycles: impl IntoIterator<Item = (shm_schema::EstimateSample, shm_schema::RawSnapshot)>,
+) -> (PathBuf, Output) {
+    let cycles: Vec<_> = cycles.into_iter().collect();
+    let limits = sb.ipc().limits;
+    assert!(cycles.len() <= limits.raw_buffer.min(limits.estimate_buffer));
+    let mut daemon = ipc::DaemonPorts::new(&sb.ipc()).unwrap();
+    let stats = shm_schema::Stats {
+        rate_hz: 1000.0,
+        ..shm_schema::Stats::ZERO
+    };
+    let dir = sb.path("rec");
+    let dir_arg = dir.display().to_string();
+    let args = [
+        "--out",
+        &dir_arg,
+        "--gone-after",
+        "2",
+        "--rate",
+        "1000",
+        "--json",
+    ];
+    let mut logger = stampctl_cmd(sb, "log", &args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_logger(&mut daemon, &stats);
+    for (estimate, raw) in &cycles {
+        daemon.publish_estimate(estimate).unwrap();
+        daemon.publish_raw(raw).unwrap();
+    }
+    wait_for_path(&mut logger, &dir, Duration::from_secs(60));
+    drop(daemon);
+    (dir, wait_output(logger, Duration::from_secs(60)))
 }
 
 /// Publishes `stats` (as a daemon does, every so often: a logger takes the servo rate from

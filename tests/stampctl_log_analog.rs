@@ -3,13 +3,10 @@
 //! the daemon's own ports.
 
 use std::path::Path;
-use std::process::Stdio;
-use std::time::Duration;
 
-use crate::harness::{json_output, stampctl_cmd, Sandbox};
-use ipc::DaemonPorts;
+use crate::harness::{json_output, log_scripted, Sandbox};
 use recording::{read_analog, Recording};
-use shm_schema::{EstimateSample, RawChannel, RawSnapshot, Stats};
+use shm_schema::{EstimateSample, RawChannel, RawSnapshot};
 
 /// Ticks per cycle (1 kHz at 20 MHz).
 const PERIOD: u64 = 20_000;
@@ -26,32 +23,7 @@ fn adc(k: u64) -> [u16; 2] {
 /// Runs the logger on scripted cycles with `analog_enabled` in every estimate; returns the
 /// recording directory and the logger's JSON summary.
 fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Value) {
-    let limits = sb.ipc().limits;
-    assert!(CYCLES as usize <= limits.raw_buffer.min(limits.estimate_buffer));
-    let mut daemon = DaemonPorts::new(&sb.ipc()).unwrap();
-    let stats = Stats {
-        rate_hz: 1000.0,
-        ..Stats::ZERO
-    };
-    let dir = sb.path("rec");
-    let dir_arg = dir.display().to_string();
-    let args = [
-        "--out",
-        &dir_arg,
-        "--gone-after",
-        "2",
-        "--rate",
-        "1000",
-        "--json",
-    ];
-    let mut cmd = stampctl_cmd(sb, "log", &args);
-    let mut logger = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    crate::harness::wait_for_logger(&mut daemon, &stats);
-    for k in FIRST..FIRST + CYCLES {
+    let cycles = (FIRST..FIRST + CYCLES).map(|k| {
         let [a, b] = adc(k);
         let raw = RawSnapshot {
             sequence: k,
@@ -74,15 +46,9 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
             analog_enabled,
             ..EstimateSample::default()
         };
-        daemon.publish_estimate(&estimate).unwrap();
-        daemon.publish_raw(&raw).unwrap();
-    }
-    // Published back to back, unpaced: the logger's buffers hold every cycle, so nothing
-    // here depends on how fast it runs. The ports stay until it has finished connecting (it
-    // creates the recording on its first snapshot): a daemon gone before that is "no stampd".
-    crate::harness::wait_for_path(&mut logger, &dir, Duration::from_secs(60));
-    drop(daemon);
-    let out = crate::harness::wait_output(logger, Duration::from_secs(60));
+        (estimate, raw)
+    });
+    let (dir, out) = log_scripted(sb, cycles);
     (dir, json_output(&out))
 }
 

@@ -4,14 +4,10 @@
 //! cycle is marked, the next edge carries `gap = 1`, and the recording continues in the same
 //! directory.
 
-use std::process::Stdio;
-use std::time::Duration;
-
-use crate::harness::{json_output, stampctl_cmd, Sandbox};
-use ipc::DaemonPorts;
+use crate::harness::{json_output, log_scripted, Sandbox};
 use recording::Recording;
 use shm_schema::{
-    EstimateSample, RawChannel, RawSnapshot, RawStampPair, Stats, FLAG_LOST_STAMPS, STAMP_REGISTERS,
+    EstimateSample, RawChannel, RawSnapshot, RawStampPair, FLAG_LOST_STAMPS, STAMP_REGISTERS,
 };
 
 /// Ticks per cycle (1 kHz at 20 MHz).
@@ -69,34 +65,8 @@ fn snapshot(k: u64, all: &[(u64, i64)]) -> RawSnapshot {
 #[test]
 fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     let sb = Sandbox::new("log-scripted");
-    let limits = sb.ipc().limits;
-    assert!(CYCLES as usize <= limits.raw_buffer.min(limits.estimate_buffer));
-    let mut daemon = DaemonPorts::new(&sb.ipc()).unwrap();
-    let stats = Stats {
-        rate_hz: 1000.0,
-        ..Stats::ZERO
-    };
-    let dir = sb.path("rec");
-    let dir_arg = dir.display().to_string();
-    // The rate is given: a stats sample sent before the logger connected may never reach it.
-    let args = [
-        "--out",
-        &dir_arg,
-        "--gone-after",
-        "2",
-        "--rate",
-        "1000",
-        "--json",
-    ];
-    let mut cmd = stampctl_cmd(&sb, "log", &args);
-    let mut logger = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    crate::harness::wait_for_logger(&mut daemon, &stats);
     let all = transitions();
-    for k in (0..CYCLES).filter(|k| !GAP.contains(k)) {
+    let cycles = (0..CYCLES).filter(|k| !GAP.contains(k)).map(|k| {
         let raw = snapshot(k, &all);
         let estimate = EstimateSample {
             sequence: k,
@@ -106,15 +76,9 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
             count: raw.channels[0].count,
             ..EstimateSample::default()
         };
-        daemon.publish_estimate(&estimate).unwrap();
-        daemon.publish_raw(&raw).unwrap();
-    }
-    // Published back to back, unpaced: the logger's buffers hold every cycle, so nothing
-    // here depends on how fast it runs. The ports stay until it has finished connecting (it
-    // creates the recording on its first snapshot): a daemon gone before that is "no stampd".
-    crate::harness::wait_for_path(&mut logger, &dir, Duration::from_secs(60));
-    drop(daemon);
-    let out = crate::harness::wait_output(logger, Duration::from_secs(60));
+        (estimate, raw)
+    });
+    let (_, out) = log_scripted(&sb, cycles);
     let j = json_output(&out);
     let stderr = String::from_utf8_lossy(&out.stderr);
 

@@ -6,7 +6,7 @@
 
 use std::time::Duration;
 
-use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
+use crate::harness::{json_output, pid_step_args, run, stampctl_cmd, Daemon, Sandbox};
 
 fn lockstep(sb: &Sandbox, scenario: Option<&std::path::Path>) -> std::path::PathBuf {
     let device = match scenario {
@@ -22,20 +22,9 @@ fn lockstep(sb: &Sandbox, scenario: Option<&std::path::Path>) -> std::path::Path
     )
 }
 
+/// A 100-count step, without gains.
 fn step_args() -> Vec<&'static str> {
-    vec![
-        "--profile",
-        "step",
-        "--amplitude",
-        "100",
-        "--at",
-        "0.1",
-        "--duration",
-        "1.5",
-        "--settle-window",
-        "0.5",
-        "--json",
-    ]
+    pid_step_args("100", &[])
 }
 
 #[test]

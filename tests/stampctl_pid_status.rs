@@ -3,7 +3,7 @@
 
 use std::time::Duration;
 
-use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
+use crate::harness::{json_output, pid_step_args, run, stampctl_cmd, Daemon, Sandbox, MOTOR_GAINS};
 
 #[test]
 fn pid_holds_a_position_step_on_the_simulated_motor() {
@@ -15,30 +15,9 @@ fn pid_holds_a_position_step_on_the_simulated_motor() {
     let config = sb.lockstep_motor_config(500, &format!("[record]\ndir = \"{}\"\n", rec.display()));
     let mut d = Daemon::start(&sb, &config);
     // An absolute step from 0 to 100 counts: the set point does not depend on the estimate.
-    let cmd = stampctl_cmd(
-        &sb,
-        "pid",
-        &[
-            "--kp",
-            "0.01",
-            "--ki",
-            "0.07",
-            "--kd",
-            "0.0004",
-            "--profile",
-            "step",
-            "--absolute",
-            "--amplitude",
-            "100",
-            "--at",
-            "0.1",
-            "--duration",
-            "1.5",
-            "--settle-window",
-            "0.5",
-            "--json",
-        ],
-    );
+    let mut more = MOTOR_GAINS.to_vec();
+    more.push("--absolute");
+    let cmd = stampctl_cmd(&sb, "pid", &pid_step_args("100", &more));
     let j = json_output(&run(cmd, Duration::from_secs(120)));
     let settled = &j["settled"];
     // Stated error: over the last 0.5 s of a 100-count step, |e| < 2 counts, rms < 1 count,

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
+use crate::harness::{json_output, pid_step_args, run, stampctl_cmd, Daemon, Sandbox, MOTOR_GAINS};
 use shm_schema::Units;
 use stampd_client::{stampd_close, stampd_open, stampd_units, stampd_wait, Client, ClientRole};
 use stampd_client::{WaitMode, STAMPD_OK, STAMPD_WAIT_EVENT};
@@ -87,30 +87,11 @@ fn stampctl_shows_units_and_pid_takes_its_set_point_in_them() {
     assert!((start_mm - (10.0 + 0.25 * start)).abs() < 1e-9, "{before}");
 
     let pid = json_output(&run(
-        stampctl_cmd(
-            &sb,
-            "pid",
-            &[
-                "--kp",
-                "0.01",
-                "--ki",
-                "0.07",
-                "--kd",
-                "0.0004",
-                "--profile",
-                "step",
-                "--in-units",
-                "--amplitude",
-                "25",
-                "--at",
-                "0.1",
-                "--duration",
-                "1.5",
-                "--settle-window",
-                "0.5",
-                "--json",
-            ],
-        ),
+        stampctl_cmd(&sb, "pid", &{
+            let mut more = MOTOR_GAINS.to_vec();
+            more.push("--in-units");
+            pid_step_args("25", &more)
+        }),
         Duration::from_secs(120),
     ));
     // The step was 100 counts (25 mm): the whole run saw it, and the end settled on it.
