@@ -170,11 +170,7 @@ fn the_daemon_applies_drift_and_the_twists_rate_as_replay_does() {
             .spawn()
             .unwrap(),
     );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
     let (rec, data) = lab::open(&rec).unwrap();
     let replayed = |m: &Model| {
         lab::replay(
@@ -364,11 +360,7 @@ fn check_config_and_start_refuse_a_bad_model() {
         .arg(&cfg)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
 }
 
 /// Estimation error, RMS against the reference (alignment removed), of a daemon loop on

@@ -80,11 +80,7 @@ impl Daemon {
             std::thread::sleep(Duration::from_millis(10));
         }
         let out = self.child.wait_with_output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        testkit::assert_success(&out);
         String::from_utf8_lossy(&out.stdout).into_owned()
     }
 }

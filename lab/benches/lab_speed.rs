@@ -7,40 +7,9 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-const SCENARIO: &str = r#"
-servo_hz = 10000.0
-duration = 60.0
-seed = 1
-
-[plant]
-kind = "profile"
-
-[plant.profile]
-velocity = 20.0
-
-[[plant.profile.sine]]
-velocity_amplitude = 10.0
-frequency = 0.5
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-
-[encoders.ch1.eccentricity]
-amplitude = 0.1
-phase = 0.0
-
-[encoders.ch1.jitter]
-sigma = 100e-9
-
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;
-
 fn record(dir: &Path) -> Result<std::path::PathBuf, Box<dyn std::error::Error>> {
     let out = dir.join("long");
-    let scenario = hw_sim::Scenario::parse(SCENARIO, "lab_speed", &[])?;
+    let scenario = hw_sim::Scenario::load(&testkit::scenario("tests/lab-speed-minute"), &[])?;
     hw_sim::record(&scenario, &out, &mut |_, _| {})?;
     Ok(out)
 }

@@ -12,6 +12,8 @@
 //! puts it for the tests. [`scenario`]: a scenario file of `hw-sim/scenarios/` (overrides go
 //! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout.
 //! [`error_chain`]: an error and its sources in one line, as a binary prints them.
+//! [`assert_success`]: a child process exited successfully (else its stderr).
+//! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
 //!
 //! ## Example
 //! ```
@@ -35,12 +37,14 @@
 
 mod artefacts;
 mod errors;
+mod fuzz;
 mod process;
 mod scenarios;
 
 pub use artefacts::beside_test_binary;
 pub use errors::error_chain;
-pub use process::{run_within, wait_within};
+pub use fuzz::{fuzz_cases, toml_float};
+pub use process::{assert_success, run_within, wait_within};
 pub use scenarios::scenario;
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -29,6 +29,19 @@ pub fn wait_within(mut child: Child, timeout: Duration, what: &str) -> Output {
         .expect("collecting a child's output")
 }
 
+/// Fails the test unless the process that gave `out` exited successfully, showing its exit
+/// status and standard error.
+///
+/// # Panics
+/// When it did not.
+#[track_caller]
+#[allow(clippy::panic)]
+pub fn assert_success(out: &Output) {
+    if !out.status.success() {
+        panic!("{}: {}", out.status, String::from_utf8_lossy(&out.stderr));
+    }
+}
+
 /// Runs `cmd` with its output piped, at most `timeout` (see [`wait_within`]).
 ///
 /// # Panics

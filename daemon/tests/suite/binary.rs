@@ -143,11 +143,7 @@ fn check_config_names_the_key_and_exits_2() {
         .arg(&good)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
 
     // A bad override is an error too, naming the key.
     let out = Command::new(STAMPD)

@@ -70,3 +70,15 @@ pub fn virtual_loop(
 pub fn dac(servo: &ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer>) -> f64 {
     servo.device().bus().simulator().device().dac_volts(0)
 }
+
+/// The default configuration with every optional file set (to `x`), so that serializing it
+/// gives every key but `analog.calibration`.
+pub fn config_with_every_path() -> daemon::Config {
+    let mut full = daemon::Config::default();
+    full.device.scenario = Some("x".into());
+    full.device.sim_device = Some("x".into());
+    full.device.vendor.library = Some("x".into());
+    full.model.path = Some("x".into());
+    full.record.dir = Some("x".into());
+    full
+}

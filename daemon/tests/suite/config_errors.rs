@@ -124,12 +124,7 @@ fn the_shipped_config_is_valid_and_holds_the_defaults() {
 #[test]
 fn the_shipped_config_documents_every_key() {
     let text = std::fs::read_to_string(deploy_toml()).unwrap();
-    let mut full = Config::default();
-    full.device.scenario = Some("x".into());
-    full.device.sim_device = Some("x".into());
-    full.device.vendor.library = Some("x".into());
-    full.model.path = Some("x".into());
-    full.record.dir = Some("x".into());
+    let full = crate::common::config_with_every_path();
     let table = toml::Table::try_from(&full).unwrap();
     let mut missing = Vec::new();
     walk(&table, &mut |key| {
@@ -216,6 +211,24 @@ fn error_line(stderr: &[u8]) -> String {
     text[at..].trim_end().to_string()
 }
 
+/// `path` passes the check, and the start runs it to its end (`loop.max_cycles`, 20 in
+/// these files).
+fn check_and_run(path: &std::path::Path) {
+    let check = std::process::Command::new(STAMPD)
+        .arg("--check-config")
+        .arg(path)
+        .output()
+        .unwrap();
+    assert!(check.status.success(), "{}", error_line(&check.stderr));
+    let start = std::process::Command::new(STAMPD)
+        .arg("--config")
+        .arg(path)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&start.stdout);
+    assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
+}
+
 /// Runs `--check-config` and the start on `path`; both must refuse, with one message.
 fn check_and_start(path: &std::path::Path) -> String {
     let check = std::process::Command::new(STAMPD)
@@ -246,19 +259,7 @@ fn check_and_start(path: &std::path::Path) -> String {
 fn the_base_of_the_refused_configurations_runs() {
     let dir = tempfile::tempdir().unwrap();
     let path = config_file(dir.path(), "base", "[device]\nbackend = \"virtual\"\n");
-    let check = std::process::Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(check.status.success(), "{}", error_line(&check.stderr));
-    let start = std::process::Command::new(STAMPD)
-        .arg("--config")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&start.stdout);
-    assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
+    check_and_run(&path);
 }
 
 /// Every configuration of issue 11 the start refused and the check passed, and the ones that
@@ -391,19 +392,7 @@ fn a_world_too_fast_for_a_cycle_is_refused_by_check_and_start_alike() {
         "within",
         &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"),
     );
-    let check = std::process::Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(check.status.success(), "{}", error_line(&check.stderr));
-    let start = std::process::Command::new(STAMPD)
-        .arg("--config")
-        .arg(&path)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&start.stdout);
-    assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
+    check_and_run(&path);
 }
 
 /// A configuration file far larger than any configuration is refused without reading it.

@@ -17,16 +17,9 @@ use proptest::test_runner::{Config as ProptestConfig, FileFailurePersistence};
 /// The longest refusal message allowed, bytes.
 const MAX_MESSAGE: usize = 2048;
 
-fn cases() -> u32 {
-    std::env::var("STAMPD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(128)
-}
-
 fn proptest_config() -> ProptestConfig {
     ProptestConfig {
-        cases: cases(),
+        cases: testkit::fuzz_cases(128),
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
         ..ProptestConfig::default()
     }
@@ -34,12 +27,7 @@ fn proptest_config() -> ProptestConfig {
 
 /// Every key of the configuration, as (section, key).
 fn keys() -> Vec<(String, String)> {
-    let mut full = Config::default();
-    full.device.scenario = Some("x".into());
-    full.device.sim_device = Some("x".into());
-    full.device.vendor.library = Some("x".into());
-    full.model.path = Some("x".into());
-    full.record.dir = Some("x".into());
+    let mut full = crate::common::config_with_every_path();
     full.analog.calibration = Some("x".into());
     let table = toml::Table::try_from(&full).unwrap();
     let mut out = Vec::new();
@@ -63,22 +51,11 @@ fn walk(table: &toml::Table, at: &str, out: &mut Vec<(String, String)>) {
     }
 }
 
-/// A TOML float literal.
-fn float(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x:e}")
-    }
-}
-
 /// Floats: any, and the edges (NaN, infinities, subnormal, huge).
 fn float_value() -> impl Strategy<Value = String> {
     prop_oneof![
-        any::<f64>().prop_map(float),
-        (-1e3f64..1e7).prop_map(float),
+        any::<f64>().prop_map(testkit::toml_float),
+        (-1e3f64..1e7).prop_map(testkit::toml_float),
         prop::sample::select(vec![
             f64::NAN,
             f64::INFINITY,
@@ -91,7 +68,7 @@ fn float_value() -> impl Strategy<Value = String> {
             1e6,
             20e6,
         ])
-        .prop_map(float),
+        .prop_map(testkit::toml_float),
     ]
 }
 
@@ -115,7 +92,7 @@ fn value_like(like: &str) -> BoxedStrategy<String> {
     let like = like.trim();
     let small = prop_oneof![
         (-10_000i64..10_000).prop_map(|v| v.to_string()),
-        (-1e4f64..1e4).prop_map(float),
+        (-1e4f64..1e4).prop_map(testkit::toml_float),
         prop::sample::select(vec![
             f64::NAN,
             f64::INFINITY,
@@ -124,7 +101,7 @@ fn value_like(like: &str) -> BoxedStrategy<String> {
             -1.0,
             5e-324
         ])
-        .prop_map(float),
+        .prop_map(testkit::toml_float),
     ];
     if like.parse::<f64>().is_ok() || ["nan", "inf"].contains(&like) {
         small.boxed()
@@ -164,7 +141,7 @@ fn value() -> impl Strategy<Value = String> {
             i64::MIN,
         ])
         .prop_map(|v| v.to_string()),
-        any::<f64>().prop_map(float),
+        any::<f64>().prop_map(testkit::toml_float),
         prop::sample::select(vec![
             f64::NAN,
             f64::INFINITY,
@@ -179,7 +156,7 @@ fn value() -> impl Strategy<Value = String> {
             0.125,
             0.5,
         ])
-        .prop_map(float),
+        .prop_map(testkit::toml_float),
         any::<bool>().prop_map(|b| b.to_string()),
         "[a-z/._-]{0,24}".prop_map(|s| format!("{s:?}")),
         (0usize..600).prop_map(|n| format!("\"/{}\"", "x".repeat(n))),

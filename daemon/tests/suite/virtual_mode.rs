@@ -12,26 +12,9 @@ fn open_loop_run(cycles: usize) -> Vec<EstimateSample> {
     (0..cycles).map(|_| servo.run_cycle().sample).collect()
 }
 
-const MOTOR: &str = r#"
-servo_hz = 1000.0
-duration = 1.0
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 5000
-mount = "motor"
-"#;
-
 /// A PID position loop on the estimate, in synchronous lockstep.
 fn closed_loop_run(cycles: usize) -> Vec<EstimateSample> {
-    let scenario = Scenario::parse(MOTOR, "<motor>", &[]).unwrap();
+    let scenario = Scenario::load(&testkit::scenario("tests/bare-motor"), &[]).unwrap();
     let world = scenario.world().unwrap();
     let dev = common::device(Box::new(world), FaultSchedule::none());
     let mut integral = 0.0;

@@ -209,8 +209,7 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     assert_eq!(td.close(), TD_OK);
 
     // A scenario supplies the world and the device settings.
-    let scenario = dir.path().join("cruise.toml");
-    std::fs::write(&scenario, CRUISE).unwrap();
+    let scenario = testkit::scenario("tests/cruise-50-rad-s-skip");
     std::env::set_var("HW_SIM_SCENARIO", &scenario);
     assert_eq!(td.open(), TD_OK);
     assert_eq!(
@@ -228,28 +227,3 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     assert_eq!(td.close(), TD_OK);
     std::env::remove_var("HW_SIM_SCENARIO");
 }
-
-/// A constant 50 rad/s on a 100-line encoder (about 3200 counts/s), 5000 lines at the load.
-const CRUISE: &str = r#"
-servo_hz = 1000.0
-duration = 1.0
-seed = 1
-
-[device.ch2]
-mode = "skip"
-skip_delay = 9
-
-[plant]
-kind = "profile"
-
-[plant.profile]
-velocity = 50.0
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;

@@ -5,31 +5,13 @@ use crate::record_support;
 
 use record_support::record;
 
-const MOTOR: &str = r#"
-servo_hz = 1000.0
-duration = 0.2
-[command]
-kind = "triangle"
-amplitude = 2.0
-frequency = 10.0
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 1.0
-torque_constant = 0.05
-inertia = 1e-4
-[encoders.ch1]
-lines = 100
-mount = "motor"
-"#;
-
 fn quantised(volts: f64) -> f64 {
     (volts / 10.0 * 32768.0).round().clamp(-32768.0, 32767.0) * 10.0 / 32768.0
 }
 
 #[test]
 fn u_is_the_quantised_command_at_each_freeze() {
-    let r = record(MOTOR, &[]);
+    let r = record("triangle-command-motor", &[]);
     assert_eq!(r.rec.cycles.len(), 200);
     for c in &r.rec.cycles {
         let t = c.cycle as f64 / 1000.0;
@@ -48,7 +30,10 @@ fn u_is_the_quantised_command_at_each_freeze() {
 fn the_command_drives_the_motor() {
     // Constant 1 V: a = 0.05 N·m / 1e-4 kg·m² = 500 rad/s², x = a t² / 2 (the command is
     // applied from the freeze at t = 0).
-    let r = record(MOTOR, &["command={ kind = \"constant\", volts = 1.0 }"]);
+    let r = record(
+        "triangle-command-motor",
+        &["command={ kind = \"constant\", volts = 1.0 }"],
+    );
     let volts = quantised(1.0);
     for (c, t) in r.rec.cycles.iter().zip(&r.truth.cycles) {
         let tt = c.cycle as f64 / 1000.0;
@@ -60,7 +45,10 @@ fn the_command_drives_the_motor() {
         );
         assert_eq!(c.ch1, (x + 0.5).floor() as i64);
     }
-    let r = record(MOTOR, &["command={ kind = \"constant\", volts = 0.0 }"]);
+    let r = record(
+        "triangle-command-motor",
+        &["command={ kind = \"constant\", volts = 0.0 }"],
+    );
     assert!(r.rec.cycles.iter().all(|c| c.ch1 == 0) && r.rec.edges.is_empty());
 }
 
@@ -68,9 +56,8 @@ fn the_command_drives_the_motor() {
 fn overrides_act_together_and_leftover_keys_are_named() {
     let sets = |s: &[&str]| s.iter().map(|x| x.to_string()).collect::<Vec<_>>();
     // Changing the kind keeps the triangle's other keys: named in the error.
-    let err = hw_sim::Scenario::parse(
-        MOTOR,
-        "m.toml",
+    let err = hw_sim::Scenario::load(
+        &testkit::scenario("tests/triangle-command-motor"),
         &sets(&["command.kind=constant", "command.volts=1.0"]),
     )
     .unwrap_err()
@@ -80,9 +67,8 @@ fn overrides_act_together_and_leftover_keys_are_named() {
         "{err}"
     );
     // Two overrides that are only valid together.
-    let s = hw_sim::Scenario::parse(
-        MOTOR,
-        "m.toml",
+    let s = hw_sim::Scenario::load(
+        &testkit::scenario("tests/triangle-command-motor"),
         &sets(&["command.kind=sine", "command.phase=1.0"]),
     )
     .unwrap();

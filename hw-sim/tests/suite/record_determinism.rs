@@ -6,29 +6,6 @@ use std::path::Path;
 
 use record_support::record;
 
-const SCENARIO: &str = r#"
-servo_hz = 2000.0
-duration = 0.05
-seed = 11
-[plant]
-kind = "profile"
-[plant.profile]
-velocity = 30.0
-[[plant.profile.sine]]
-velocity_amplitude = 5.0
-frequency = 100.0
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch1.jitter]
-sigma = 2e-7
-[encoders.ch1.line_errors]
-sigma = 0.02
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;
-
 fn files(dir: &Path) -> Vec<Vec<u8>> {
     let truth = recording::truth_paths(dir);
     [
@@ -45,8 +22,8 @@ fn files(dir: &Path) -> Vec<Vec<u8>> {
 
 #[test]
 fn same_seed_gives_identical_bytes() {
-    let a = record(SCENARIO, &[]);
-    let b = record(SCENARIO, &[]);
+    let a = record("jittered-sine", &[]);
+    let b = record("jittered-sine", &[]);
     let (fa, fb) = (files(&a.dir), files(&b.dir));
     assert!(fa[2].len() > 1000, "edges were written");
     assert_eq!(fa, fb);
@@ -54,8 +31,8 @@ fn same_seed_gives_identical_bytes() {
 
 #[test]
 fn another_seed_gives_other_edges() {
-    let a = record(SCENARIO, &[]);
-    let b = record(SCENARIO, &["seed=12"]);
+    let a = record("jittered-sine", &[]);
+    let b = record("jittered-sine", &["seed=12"]);
     let (fa, fb) = (files(&a.dir), files(&b.dir));
     assert_ne!(fa[2], fb[2], "edges.csv must differ");
     // The seed is recorded.
@@ -69,9 +46,9 @@ fn without_random_effects_the_seed_does_not_matter() {
         "encoders.ch1.jitter.sigma=0.0",
         "encoders.ch1.line_errors.sigma=0.0",
     ];
-    let a = record(SCENARIO, &sets);
+    let a = record("jittered-sine", &sets);
     let mut with_seed = sets.to_vec();
     with_seed.push("seed=99");
-    let b = record(SCENARIO, &with_seed);
+    let b = record("jittered-sine", &with_seed);
     assert_eq!(files(&a.dir)[2], files(&b.dir)[2]);
 }

@@ -7,25 +7,8 @@ use std::f64::consts::TAU;
 
 use record_support::{ch1_minus_ch2, mean, record, sine_fit, CLOCK_HZ};
 
-/// 20 rad/s (≈ 3.2 rev/s) for one second: about 1270 channel-1 transitions.
-const CRUISE: &str = r#"
-servo_hz = 1000.0
-duration = 1.0
-seed = 5
-[plant]
-kind = "profile"
-[plant.profile]
-velocity = 20.0
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 1000
-mount = "load"
-"#;
-
 fn once_per_rev_amplitude(sets: &[&str]) -> (f64, f64) {
-    let r = record(CRUISE, sets);
+    let r = record("cruise-20-rad-s", sets);
     let samples: Vec<(f64, f64)> = ch1_minus_ch2(&r.rec)
         .iter()
         .map(|c| (TAU * c.x1 / 400.0, c.diff))
@@ -51,7 +34,10 @@ fn eccentricity_shows_as_a_once_per_revolution_error_of_its_amplitude() {
 fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
     // 18 electrical degrees: track B's transitions (count mod 4 = 2 and 0) lie 0.2 counts
     // late, so the reading there is 0.2 counts low.
-    let r = record(CRUISE, &["encoders.ch1.quadrature.phase_error_deg=18.0"]);
+    let r = record(
+        "cruise-20-rad-s",
+        &["encoders.ch1.quadrature.phase_error_deg=18.0"],
+    );
     let c = ch1_minus_ch2(&r.rec);
     let by = |k: i64| {
         mean(
@@ -69,7 +55,7 @@ fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
 #[test]
 fn duty_cycle_error_moves_rise_and_fall_apart() {
     // Track A high 55 % of a line: it rises 0.1 counts early and falls 0.1 counts late.
-    let r = record(CRUISE, &["encoders.ch1.quadrature.duty_a=0.55"]);
+    let r = record("cruise-20-rad-s", &["encoders.ch1.quadrature.duty_a=0.55"]);
     let c = ch1_minus_ch2(&r.rec);
     let by = |k: i64| {
         mean(
@@ -87,7 +73,7 @@ fn line_errors_from_a_table_show_on_their_line() {
     let mut table = vec!["0.0"; 100];
     table[10] = "0.15";
     let set = format!("encoders.ch1.line_errors.table=[{}]", table.join(","));
-    let r = record(CRUISE, &[&set]);
+    let r = record("cruise-20-rad-s", &[&set]);
     let c = ch1_minus_ch2(&r.rec);
     let line = |x: &&record_support::Compared| (x.count - 1).rem_euclid(400) / 4;
     let on: Vec<f64> = c.iter().filter(|x| line(x) == 10).map(|x| x.diff).collect();
@@ -100,7 +86,7 @@ fn line_errors_from_a_table_show_on_their_line() {
 #[test]
 fn random_line_errors_have_their_sigma() {
     // 100 independent line displacements of sigma 0.05 counts, each seen ~3 times a run.
-    let r = record(CRUISE, &["encoders.ch1.line_errors.sigma=0.05"]);
+    let r = record("cruise-20-rad-s", &["encoders.ch1.line_errors.sigma=0.05"]);
     let c = ch1_minus_ch2(&r.rec);
     let m = mean(c.iter().map(|x| x.diff));
     let var = mean(c.iter().map(|x| (x.diff - m).powi(2)));
@@ -110,7 +96,7 @@ fn random_line_errors_have_their_sigma() {
 
 #[test]
 fn jitter_shows_as_noise_of_its_sigma_on_the_stamps() {
-    let r = record(CRUISE, &["encoders.ch1.jitter.sigma=1e-6"]);
+    let r = record("cruise-20-rad-s", &["encoders.ch1.jitter.sigma=1e-6"]);
     let k = 400.0 / TAU;
     let residuals: Vec<f64> = r
         .rec

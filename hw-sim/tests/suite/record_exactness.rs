@@ -7,23 +7,6 @@ use std::f64::consts::TAU;
 
 use record_support::{record, CLOCK_HZ};
 
-const SCENARIO: &str = r#"
-servo_hz = 10000.0
-duration = 0.01
-seed = 3
-[plant]
-kind = "profile"
-[[plant.profile.sine]]
-amplitude = 0.16
-frequency = 400.0
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 5000
-mount = "load"
-"#;
-
 /// Expected (time, count) of x = A sin(ωt) rad read with `cpr` counts per revolution.
 fn expected(a_rad: f64, f: f64, cpr: f64, t_end: f64) -> Vec<(f64, i64)> {
     let a = a_rad * cpr / TAU;
@@ -51,7 +34,7 @@ fn expected(a_rad: f64, f: f64, cpr: f64, t_end: f64) -> Vec<(f64, i64)> {
 
 #[test]
 fn every_stored_stamp_is_within_a_tick_of_the_analytic_crossing() {
-    let r = record(SCENARIO, &[]);
+    let r = record("sine-400-hz", &[]);
     // The last freeze is at 0.0099 s; transitions after it are not stored yet.
     let t_last = 99.0 / 10_000.0;
     for (ch, cpr) in [(1_u8, 400.0), (2, 20_000.0)] {
@@ -78,7 +61,7 @@ fn every_stored_stamp_is_within_a_tick_of_the_analytic_crossing() {
 
 #[test]
 fn truth_at_cycles_and_edges_is_the_analytic_position() {
-    let r = record(SCENARIO, &[]);
+    let r = record("sine-400-hz", &[]);
     for c in &r.truth.cycles {
         let t = c.cycle as f64 / 10_000.0;
         let x = 0.16 * (TAU * 400.0 * t).sin();

@@ -7,34 +7,11 @@ use std::f64::consts::TAU;
 
 use record_support::{ch1_minus_ch2, mean, record};
 
-/// Motor (ch1) and load (ch2) inertias on a soft, damped shaft; constant command.
-const TORSION: &str = r#"
-servo_hz = 1000.0
-duration = 0.5
-[command]
-kind = "constant"
-volts = 0.1
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-[plant.load]
-inertia = 4e-5
-[plant.shaft]
-stiffness = 0.1
-damping = 9e-4
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 1000
-mount = "load"
-"#;
-
 fn twist_counts(volts: f64) -> f64 {
-    let r = record(TORSION, &[&format!("command.volts={volts}")]);
+    let r = record(
+        "torsion-constant-command",
+        &[&format!("command.volts={volts}")],
+    );
     // After the torsion mode (18 Hz, ζ = 0.5) has died out.
     mean(
         ch1_minus_ch2(&r.rec)
@@ -58,37 +35,10 @@ fn torsion_offset_is_proportional_to_the_acceleration() {
     }
 }
 
-const BACKLASH: &str = r#"
-servo_hz = 1000.0
-duration = 1.0
-[command]
-kind = "square"
-amplitude = 0.05
-frequency = 2.0
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-[plant.load]
-inertia = 1e-5
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 1000
-mount = "load"
-"#;
-
 /// Mean offset (ch1 − ch2, ch1 counts) while the command pushes forward and backward,
 /// away from the switching instants.
 fn offsets(sets: &[&str]) -> (f64, f64) {
-    let r = record(BACKLASH, sets);
+    let r = record("backlash-reversing-command", sets);
     let c = ch1_minus_ch2(&r.rec);
     let settled = |x: &&record_support::Compared| (x.t * 4.0).fract() > 0.25;
     let forward = |x: &&record_support::Compared| (x.t * 2.0).fract() < 0.5;

@@ -5,25 +5,12 @@ use crate::record_support;
 
 use record_support::record;
 
-/// 1000 counts/s on channel 1, 0.2 s.
-const SLOW: &str = r#"
-servo_hz = 1000.0
-duration = 0.2
-[plant]
-kind = "profile"
-[plant.profile]
-velocity = 15.707963267948966
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch2]
-lines = 1000
-mount = "load"
-"#;
-
 #[test]
 fn skip_mode_stores_every_fourth_transition() {
-    let r = record(SLOW, &["device.ch1.mode=skip", "device.ch1.skip_delay=3"]);
+    let r = record(
+        "slow-1000-counts-s",
+        &["device.ch1.mode=skip", "device.ch1.skip_delay=3"],
+    );
     assert_eq!(r.rec.meta.ch1.skip, 3);
     let counts: Vec<i64> = r.rec.edges_of(1).map(|e| e.count).collect();
     assert!(counts.len() > 40);
@@ -41,7 +28,10 @@ fn skip_mode_stores_every_fourth_transition() {
 #[test]
 fn delay_mode_stores_after_the_delay_and_the_recording_reads_back() {
     // 60 × 25 µs = 1.5 ms of delay at one transition per ms: every second one is stored.
-    let r = record(SLOW, &["device.ch1.mode=delay", "device.ch1.skip_delay=60"]);
+    let r = record(
+        "slow-1000-counts-s",
+        &["device.ch1.mode=delay", "device.ch1.skip_delay=60"],
+    );
     let edges: Vec<_> = r.rec.edges_of(1).collect();
     assert!(edges.windows(2).all(|w| w[1].count - w[0].count == 2));
     assert!(edges.windows(2).all(|w| w[1].t - w[0].t >= 30_000));
@@ -55,7 +45,7 @@ fn delay_mode_stores_after_the_delay_and_the_recording_reads_back() {
 fn drift_and_wrap_show_in_the_freeze_times() {
     let start = (1_u64 << 50) - 1_000_000;
     let r = record(
-        SLOW,
+        "slow-1000-counts-s",
         &[
             "device.drift_ppm=100.0",
             &format!("device.start_tick={start}"),

@@ -1,5 +1,5 @@
-//! Helpers shared by the `record_*` tests: record a scenario given as text, and compare
-//! channel 1 with the channel-2 reference at channel 1's transitions.
+//! Helpers shared by the `record_*` tests: record a test world of `scenarios/tests/`, and
+//! compare channel 1 with the channel-2 reference at channel 1's transitions.
 
 #![allow(dead_code)]
 
@@ -23,10 +23,10 @@ pub struct Recorded {
     pub truth: Truth,
 }
 
-/// Records scenario `text` with overrides `sets`.
-pub fn record(text: &str, sets: &[&str]) -> Recorded {
+/// Records the test world `scenarios/tests/NAME.toml` with overrides `sets`.
+pub fn record(name: &str, sets: &[&str]) -> Recorded {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let scenario = Scenario::parse(text, "<test>", &sets).unwrap();
+    let scenario = Scenario::load(&testkit::scenario(&format!("tests/{name}")), &sets).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rec");
     hw_sim::record(&scenario, &dir, &mut |_, _| {}).unwrap();

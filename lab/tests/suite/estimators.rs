@@ -128,11 +128,7 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
         .arg(tmp.path().join("k.csv"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let p = j["rms_position"].as_f64().unwrap();
     assert!((p - kalman.rms_position.unwrap()).abs() < 1e-12, "{j}");
@@ -157,11 +153,7 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
         .arg(&cfg)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("| 1 | fit | order 3"));
     let facts = plot_style::PngFacts::read(&png).unwrap();
     assert!(facts.is_plot(960, 640), "{facts:?}");

@@ -147,11 +147,7 @@ fn the_cli_uses_the_plant_reference_without_channel_2() {
         plant_file.to_str().unwrap(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    testkit::assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["candidates"][0]["effect"], "eccentricity");
     assert!(json["candidates"][0]["ambiguous_with"].is_string());
@@ -166,11 +162,7 @@ fn the_cli_uses_the_plant_reference_without_channel_2() {
         "-o",
         model.to_str().unwrap(),
     ]);
-    assert!(
-        add.status.success(),
-        "{}",
-        String::from_utf8_lossy(&add.stderr)
-    );
+    testkit::assert_success(&add);
     let cmp = run(&[
         "compare",
         rec_s,

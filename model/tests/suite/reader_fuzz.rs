@@ -22,28 +22,15 @@ const FULL: &str =
 
 fn config() -> Config {
     Config {
-        cases: std::env::var("STAMPD_FUZZ_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(256),
+        cases: testkit::fuzz_cases(256),
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
         ..Config::default()
     }
 }
 
-fn float(x: f64) -> String {
-    if x.is_nan() {
-        "nan".into()
-    } else if x.is_infinite() {
-        if x > 0.0 { "inf" } else { "-inf" }.into()
-    } else {
-        format!("{x:e}")
-    }
-}
-
 fn value() -> impl Strategy<Value = String> {
     prop_oneof![
-        any::<f64>().prop_map(float),
+        any::<f64>().prop_map(testkit::toml_float),
         prop::sample::select(vec![
             f64::NAN,
             f64::INFINITY,
@@ -55,7 +42,7 @@ fn value() -> impl Strategy<Value = String> {
             0.5,
             1.0
         ])
-        .prop_map(float),
+        .prop_map(testkit::toml_float),
         any::<i64>().prop_map(|v| v.to_string()),
         prop::sample::select(vec![0i64, 1, 3, 4, 400, 1 << 20, 1 << 40, i64::MAX, -1])
             .prop_map(|v| v.to_string()),

@@ -12,10 +12,7 @@ use recording::Recording;
 
 fn config() -> Config {
     Config {
-        cases: std::env::var("STAMPD_FUZZ_CASES")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(256),
+        cases: testkit::fuzz_cases(256),
         failure_persistence: Some(Box::new(FileFailurePersistence::Off)),
         ..Config::default()
     }
