@@ -30,6 +30,17 @@ fn eccentricity_shows_as_a_once_per_revolution_error_of_its_amplitude() {
     assert!(ideal < 0.005, "ideal encoder shows {ideal}");
 }
 
+/// The mean difference at the transitions whose count mod 4 is `k`, for each `k`.
+fn by_count_mod_4(c: Vec<record_support::Compared>) -> impl Fn(i64) -> f64 {
+    move |k| {
+        mean(
+            c.iter()
+                .filter(|x| x.count.rem_euclid(4) == k)
+                .map(|x| x.diff),
+        )
+    }
+}
+
 #[test]
 fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
     // 18 electrical degrees: track B's transitions (count mod 4 = 2 and 0) lie 0.2 counts
@@ -38,14 +49,7 @@ fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
         "cruise-20-rad-s",
         &["encoders.ch1.quadrature.phase_error_deg=18.0"],
     );
-    let c = ch1_minus_ch2(&r.rec);
-    let by = |k: i64| {
-        mean(
-            c.iter()
-                .filter(|x| x.count.rem_euclid(4) == k)
-                .map(|x| x.diff),
-        )
-    };
+    let by = by_count_mod_4(ch1_minus_ch2(&r.rec));
     let (a_rise, b_rise, a_fall, b_fall) = (by(1), by(2), by(3), by(0));
     assert!((b_rise - a_rise + 0.2).abs() < 0.01, "{b_rise} vs {a_rise}");
     assert!((b_fall - a_fall + 0.2).abs() < 0.01, "{b_fall} vs {a_fall}");
@@ -56,14 +60,7 @@ fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
 fn duty_cycle_error_moves_rise_and_fall_apart() {
     // Track A high 55 % of a line: it rises 0.1 counts early and falls 0.1 counts late.
     let r = record("cruise-20-rad-s", &["encoders.ch1.quadrature.duty_a=0.55"]);
-    let c = ch1_minus_ch2(&r.rec);
-    let by = |k: i64| {
-        mean(
-            c.iter()
-                .filter(|x| x.count.rem_euclid(4) == k)
-                .map(|x| x.diff),
-        )
-    };
+    let by = by_count_mod_4(ch1_minus_ch2(&r.rec));
     assert!((by(1) - by(3) - 0.2).abs() < 0.01, "{} {}", by(1), by(3));
     assert!((by(2) - by(0)).abs() < 0.01);
 }

@@ -5,19 +5,14 @@ use std::path::PathBuf;
 use anyhow::Result;
 use lab::Effect;
 
-use crate::input::{open, ReferenceArgs};
+use crate::input::ModelInput;
 use crate::output::emit;
 
 /// Fit an effect jointly with the model's and write the new model.
 #[derive(clap::Args)]
 pub struct AddArgs {
-    /// Recording directory.
-    rec: PathBuf,
     #[command(flatten)]
-    reference: ReferenceArgs,
-    /// Model file (default: the ideal model).
-    #[arg(long)]
-    model: Option<PathBuf>,
+    input: ModelInput,
     /// The effect to add.
     #[arg(long)]
     effect: Effect,
@@ -32,7 +27,7 @@ pub struct AddArgs {
 
 /// Runs it.
 pub fn run(a: &AddArgs) -> Result<()> {
-    let (_, data, m, bar) = open(&a.rec, a.model.as_deref(), &a.reference, "fitting")?;
+    let (_, data, m, bar) = a.input.open("fitting")?;
     let before = lab::compare(&data, &m);
     let new = lab::add(&data, &m, a.effect)?;
     bar.finish();

@@ -5,19 +5,14 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::input::{open, ReferenceArgs};
+use crate::input::ModelInput;
 use crate::output::{emit, print_json};
 
 /// Residual of the channel-1 transitions against the model's prediction from the reference.
 #[derive(clap::Args)]
 pub struct CompareArgs {
-    /// Recording directory.
-    rec: PathBuf,
     #[command(flatten)]
-    reference: ReferenceArgs,
-    /// Model file (default: the ideal model).
-    #[arg(long)]
-    model: Option<PathBuf>,
+    input: ModelInput,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -28,7 +23,7 @@ pub struct CompareArgs {
 
 /// Runs it.
 pub fn run(a: &CompareArgs) -> Result<()> {
-    let (_, data, m, bar) = open(&a.rec, a.model.as_deref(), &a.reference, "comparing")?;
+    let (_, data, m, bar) = a.input.open("comparing")?;
     let c = lab::compare(&data, &m);
     if let Some(dir) = &a.report {
         bar.phase("plotting", 2);

@@ -37,6 +37,29 @@ impl ReferenceArgs {
     }
 }
 
+/// A recording, its reference and the model to judge it by: the inputs of `compare`,
+/// `diagnose` and `add`.
+#[derive(clap::Args)]
+pub struct ModelInput {
+    /// Recording directory.
+    pub rec: PathBuf,
+    #[command(flatten)]
+    pub reference: ReferenceArgs,
+    /// Model file (default: the ideal model).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+impl ModelInput {
+    /// [`open`] of these inputs.
+    pub fn open(
+        &self,
+        what: &str,
+    ) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
+        open(&self.rec, self.model.as_deref(), &self.reference, what)
+    }
+}
+
 /// Inputs larger than this (bytes of `cycles.csv` and `edges.csv`) show a progress bar.
 const LONG_INPUT: u64 = 20_000_000;
 
