@@ -35,7 +35,7 @@ pub enum RunError {
     #[error(transparent)]
     Config(#[from] crate::config::ConfigError),
     /// The model file is unusable (the error names the file, the line and the key).
-    #[error("model.path: {0}")]
+    #[error("model.path")]
     Model(#[from] ::model::ModelError),
     /// The analog interpolator's calibration table is unusable.
     #[error(transparent)]
