@@ -300,23 +300,28 @@ fn base_pieces(cfg: &ProfileConfig) -> Result<(Vec<Piece>, Vec<f64>), WorldError
     Ok((pieces, breaks))
 }
 
+/// 100 rad/s with a ±10 rad/s velocity ripple at 200 Hz (the unit tests' cruise).
+#[cfg(test)]
+pub(crate) fn cruise_with_ripple() -> ProfileConfig {
+    ProfileConfig {
+        velocity: 100.0,
+        sine: vec![SineTerm {
+            amplitude: None,
+            velocity_amplitude: Some(10.0),
+            frequency: 200.0,
+            phase: 0.0,
+        }],
+        ..ProfileConfig::default()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn cruise_with_ripple() {
-        let p = Profile::new(&ProfileConfig {
-            velocity: 100.0,
-            sine: vec![SineTerm {
-                amplitude: None,
-                velocity_amplitude: Some(10.0),
-                frequency: 200.0,
-                phase: 0.0,
-            }],
-            ..ProfileConfig::default()
-        })
-        .unwrap();
+        let p = Profile::new(&super::cruise_with_ripple()).unwrap();
         let (x, v, _) = p.eval(0.0);
         assert_eq!(x, 0.0);
         assert!((v - 110.0).abs() < 1e-9);

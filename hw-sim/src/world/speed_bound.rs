@@ -122,7 +122,7 @@ fn dynamics_terms(plant: &PlantConfig) -> Vec<(String, f64)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::{EncoderConfig, Mount, SineTerm};
+    use crate::world::{EncoderConfig, Mount};
 
     fn encoders(lines: u32) -> EncodersConfig {
         EncodersConfig {
@@ -133,16 +133,7 @@ mod tests {
 
     #[test]
     fn a_profile_bound_sums_its_terms_and_names_the_largest() {
-        let plant = PlantConfig::profile(ProfileConfig {
-            velocity: 100.0,
-            sine: vec![SineTerm {
-                amplitude: None,
-                velocity_amplitude: Some(10.0),
-                frequency: 200.0,
-                phase: 0.0,
-            }],
-            ..ProfileConfig::default()
-        });
+        let plant = PlantConfig::profile(crate::world::profile::cruise_with_ripple());
         let rate = max_edge_rate(&plant, &encoders(100), 1.0).unwrap();
         // 110 rad/s on the 5000-line reference: 20000 counts per revolution.
         assert!((rate.per_second - 110.0 * 20_000.0 / TAU).abs() < 1e-6);
