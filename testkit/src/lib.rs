@@ -14,6 +14,7 @@
 //! [`error_chain`]: an error and its sources in one line, as a binary prints them.
 //! [`assert_success`]: a child process exited successfully (else its stderr).
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
+//! [`calibration_by_bisection`]: the exact calibration table of an analog encoder.
 //!
 //! ## Example
 //! ```
@@ -36,12 +37,14 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 mod artefacts;
+mod calibration;
 mod errors;
 mod fuzz;
 mod process;
 mod scenarios;
 
 pub use artefacts::beside_test_binary;
+pub use calibration::calibration_by_bisection;
 pub use errors::error_chain;
 pub use fuzz::{fuzz_cases, toml_float};
 pub use process::{assert_success, run_within, wait_within};

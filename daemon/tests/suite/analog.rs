@@ -67,25 +67,7 @@ fn physical_table(analog: &Analog, n: usize) -> Vec<f64> {
         let s = analog.signals(t);
         rough_tau(s[0], s[1])
     };
-    (0..n)
-        .map(|k| {
-            let target = k as f64 / n as f64;
-            let diff = |t: f64| {
-                let d = tau_a(t) - target;
-                d - d.round()
-            };
-            let (mut lo, mut hi) = (target - 0.2, target + 0.2);
-            for _ in 0..80 {
-                let m = 0.5 * (lo + hi);
-                if diff(m) < 0.0 {
-                    lo = m;
-                } else {
-                    hi = m;
-                }
-            }
-            0.5 * (lo + hi) - target
-        })
-        .collect()
+    testkit::calibration_by_bisection(tau_a, n)
 }
 
 fn write_table(dir: &Path, lines: u32, points: &[f64]) -> PathBuf {

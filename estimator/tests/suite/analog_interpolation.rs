@@ -136,26 +136,7 @@ fn true_table(phi: f64, n: usize) -> Vec<f64> {
         let s = signals(t, phi);
         rough_tau(s[0], s[1])
     };
-    (0..n)
-        .map(|i| {
-            let target = i as f64 / n as f64;
-            // τa(τ) is monotone; search τ in target ± 0.25 on the unwrapped difference.
-            let diff = |t: f64| {
-                let d = tau_a(t) - target;
-                d - d.round() - 0.0
-            };
-            let (mut lo, mut hi) = (target - 0.2, target + 0.2);
-            for _ in 0..80 {
-                let m = 0.5 * (lo + hi);
-                if diff(m) < 0.0 {
-                    lo = m;
-                } else {
-                    hi = m;
-                }
-            }
-            0.5 * (lo + hi) - target
-        })
-        .collect()
+    testkit::calibration_by_bisection(tau_a, n)
 }
 
 #[test]
