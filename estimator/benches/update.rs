@@ -42,11 +42,7 @@ fn bench_one(c: &mut Criterion, name: &str, est: &mut dyn PositionEstimator) {
             }
             let tr = trs[i];
             est.push(black_box(tr)).unwrap();
-            black_box(est.estimate(Sample {
-                t: tr.t + 1200,
-                count: tr.count,
-                horizon: 0,
-            }))
+            black_box(est.estimate(Sample::at_freeze(tr.t + 1200, tr.count)))
         })
     });
 }

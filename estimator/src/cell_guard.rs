@@ -242,11 +242,7 @@ mod tests {
 
     /// A shaft that entered count 10 upward at tick 1000 (edge 9.5), frozen at `now`.
     fn case(now: u64) -> (Sample, LastEdge) {
-        let sample = Sample {
-            t: now,
-            count: 10,
-            horizon: 0,
-        };
+        let sample = Sample::at_freeze(now, 10);
         let last = LastEdge {
             t: 1000,
             position: 9.5,
@@ -395,11 +391,7 @@ mod tests {
         // The reversal above after the device clock ran 14 hours (10^12 ticks): the turn and
         // the crossing are found by their tick differences, whatever the ticks' size.
         const T0: u64 = 1_000_000_000_000;
-        let sample = Sample {
-            t: T0 + 6000,
-            count: 10,
-            horizon: 0,
-        };
+        let sample = Sample::at_freeze(T0 + 6000, 10);
         let last = LastEdge {
             t: T0 + 1000,
             position: 9.5,

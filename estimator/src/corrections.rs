@@ -327,11 +327,7 @@ mod tests {
             })
             .unwrap();
         }
-        let sample = Sample {
-            t: 9500,
-            count: 9,
-            horizon: 0,
-        };
+        let sample = Sample::at_freeze(9500, 9);
         let big = Operating {
             command: 1.0,
             ..Operating::default()
@@ -385,11 +381,7 @@ mod tests {
             fixed.push(Transition { t, count: e }).unwrap();
             let ts = t + 300;
             let truth = (ts - 1_000_000) as f64 / 1000.0;
-            let s = Sample {
-                t: ts,
-                count: e,
-                horizon: 0,
-            };
+            let s = Sample::at_freeze(ts, e);
             let a = plain.estimate(s);
             let b = fixed.estimate_corrected(s, &c, &Operating::default());
             if e > 5 {
@@ -429,15 +421,7 @@ mod tests {
                 side: 1.0,
                 ..Operating::default()
             };
-            let e = est.estimate_corrected(
-                Sample {
-                    t: 1000 * k as u64 + 500,
-                    count: k,
-                    horizon: 0,
-                },
-                &c,
-                &op,
-            );
+            let e = est.estimate_corrected(Sample::at_freeze(1000 * k as u64 + 500, k), &c, &op);
             assert!(e.position.is_finite());
         }
         assert_eq!(

@@ -13,6 +13,22 @@ pub struct Sample {
     pub horizon: u64,
 }
 
+impl Sample {
+    /// The question for the freeze time itself: freeze tick `t`, count `count`, horizon 0.
+    ///
+    /// ```
+    /// let s = estimator::Sample::at_freeze(20_000, 3);
+    /// assert_eq!((s.t, s.count, s.horizon), (20_000, 3, 0));
+    /// ```
+    pub const fn at_freeze(t: u64, count: i64) -> Sample {
+        Sample {
+            t,
+            count,
+            horizon: 0,
+        }
+    }
+}
+
 /// How far an estimate can be trusted.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Quality {

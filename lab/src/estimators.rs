@@ -190,11 +190,7 @@ pub fn replay_with(
                 .map_err(|e| LabError::Config(format!("edge at tick {}: {e}", edges[next].t)))?;
             next += 1;
         }
-        let e = est.estimate(Sample {
-            t: c.t,
-            count: c.ch1,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample::at_freeze(c.t, c.ch1));
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,

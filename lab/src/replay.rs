@@ -167,11 +167,7 @@ pub fn replay(
         // Only what the daemon knows at this freeze: the command applied since the last
         // one, and the previous estimates.
         let op = model_estimator::operating(&tracker);
-        let sample = Sample {
-            t: c.t,
-            count: c.ch1,
-            horizon: 0,
-        };
+        let sample = Sample::at_freeze(c.t, c.ch1);
         let mut e = est.estimate_corrected(sample, &corrections, &op);
         let seconds = c.t.saturating_sub(t0) as f64 / meta.clock_hz;
         let (dx, dv) = terms.after_estimate(seconds, e.velocity, &tracker);

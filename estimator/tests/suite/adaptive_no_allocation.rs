@@ -21,11 +21,7 @@ fn adaptive_updates_allocate_nothing() {
     let before = testkit::Tally::current().allocs;
     for tr in st {
         est.push(*tr).unwrap();
-        let e = est.estimate(Sample {
-            t: tr.t + 100,
-            count: tr.count,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample::at_freeze(tr.t + 100, tr.count));
         checksum += e.position + e.velocity;
     }
     let after = testkit::Tally::current().allocs;

@@ -21,11 +21,7 @@ fn cruise_rows(est: &mut dyn PositionEstimator) -> Vec<Row> {
 #[test]
 fn count_is_the_cell_centre_without_velocity() {
     let mut c = CountEstimator;
-    let e = c.estimate(Sample {
-        t: 5,
-        count: -7,
-        horizon: 0,
-    });
+    let e = c.estimate(Sample::at_freeze(5, -7));
     assert_eq!((e.position, e.velocity), (-7.0, 0.0));
     assert!(e.quality.flags.contains(Flags::NO_VELOCITY));
 }
@@ -33,16 +29,8 @@ fn count_is_the_cell_centre_without_velocity() {
 #[test]
 fn finite_difference_is_count_change_over_sample_time() {
     let mut fd = FiniteDifference::new(20e6).unwrap();
-    fd.estimate(Sample {
-        t: 0,
-        count: 10,
-        horizon: 0,
-    });
-    let e = fd.estimate(Sample {
-        t: 20_000,
-        count: 13,
-        horizon: 0,
-    });
+    fd.estimate(Sample::at_freeze(0, 10));
+    let e = fd.estimate(Sample::at_freeze(20_000, 13));
     assert!((e.velocity - 3000.0).abs() < 1e-9);
     assert_eq!(e.position, 13.0);
 }
@@ -50,26 +38,14 @@ fn finite_difference_is_count_change_over_sample_time() {
 #[test]
 fn inverse_time_is_one_count_over_the_last_interval() {
     let mut it = InverseTime::new(20e6, TriggerMode::Normal).unwrap();
-    it.estimate(Sample {
-        t: 0,
-        count: 0,
-        horizon: 0,
-    });
+    it.estimate(Sample::at_freeze(0, 0));
     it.push(Transition { t: 1000, count: 1 }).unwrap();
     it.push(Transition { t: 5000, count: 2 }).unwrap();
-    let e = it.estimate(Sample {
-        t: 6000,
-        count: 2,
-        horizon: 0,
-    });
+    let e = it.estimate(Sample::at_freeze(6000, 2));
     assert!((e.velocity - 5000.0).abs() < 1e-9);
     // Down: negative.
     it.push(Transition { t: 9000, count: 1 }).unwrap();
-    let e = it.estimate(Sample {
-        t: 9500,
-        count: 1,
-        horizon: 0,
-    });
+    let e = it.estimate(Sample::at_freeze(9500, 1));
     // 1.5 -> 1.5 (a reversal): zero distance.
     assert_eq!(e.velocity, 0.0);
 }
@@ -77,35 +53,19 @@ fn inverse_time_is_one_count_over_the_last_interval() {
 #[test]
 fn hostmot2_velocity_decays_as_one_count_over_the_time_since_the_last_transition() {
     let mut h = Hostmot2::new(20e6, TriggerMode::Normal).unwrap();
-    h.estimate(Sample {
-        t: 0,
-        count: 0,
-        horizon: 0,
-    });
+    h.estimate(Sample::at_freeze(0, 0));
     for k in 1..=5u64 {
         h.push(Transition {
             t: 2000 * k,
             count: k as i64,
         })
         .unwrap();
-        h.estimate(Sample {
-            t: 2000 * k + 100,
-            count: k as i64,
-            horizon: 0,
-        });
+        h.estimate(Sample::at_freeze(2000 * k + 100, k as i64));
     }
-    let moving = h.estimate(Sample {
-        t: 10_500,
-        count: 5,
-        horizon: 0,
-    });
+    let moving = h.estimate(Sample::at_freeze(10_500, 5));
     assert!((moving.velocity - 10_000.0).abs() < 1e-6);
     // One second later with no transition: at most 1 count/s.
-    let still = h.estimate(Sample {
-        t: 10_000 + 20_000_000,
-        count: 5,
-        horizon: 0,
-    });
+    let still = h.estimate(Sample::at_freeze(10_000 + 20_000_000, 5));
     assert!(still.velocity.abs() <= 1.0 + 1e-9, "{}", still.velocity);
     assert!(still.quality.flags.contains(Flags::VELOCITY_BOUNDED));
 }

@@ -40,11 +40,7 @@ fn acceleration_of_a_uniformly_accelerating_shaft() {
         }
         let last = trs.last().unwrap();
         let t_s = (last.t - LATE + 300) as f64 / 20e6;
-        let e = est.estimate(Sample {
-            t: last.t + 300,
-            count: last.count,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample::at_freeze(last.t + 300, last.count));
         // The latch rounds to 50 ns, ~9e-5 counts of position at 6000 counts/s; over a
         // window of ~0.3-0.7 ms that is up to ~2e3 counts/s² of acceleration.
         // A cubic's acceleration carries its jerk term's noise too: ten times that.
@@ -73,11 +69,7 @@ fn published_residual_is_the_rms_distance_of_the_stamps() {
         est.push(*tr).unwrap();
     }
     let last = trs.last().unwrap();
-    let e = est.estimate(Sample {
-        t: last.t + 10,
-        count: last.count,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(last.t + 10, last.count));
     let window: Vec<Stamp> = (0..4).map(|k| *est.history().newest(k).unwrap()).collect();
     let fit = PolyFit::fit(&window, 1).unwrap();
     let direct = (window
@@ -96,30 +88,18 @@ fn too_few_stamps_reduce_the_order_and_a_lone_stamp_gives_the_count() {
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(2, 3)).unwrap();
     est.push(Transition { t: 1000, count: 0 }).unwrap(); // primes only
     est.push(Transition { t: 3000, count: 1 }).unwrap();
-    let e = est.estimate(Sample {
-        t: 3500,
-        count: 1,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(3500, 1));
     // One stamp: a constant through an edge, worse than the count.
     assert_eq!(e.position, 1.0);
     assert_eq!(e.quality.flags, Flags::REDUCED_ORDER);
     est.push(Transition { t: 5000, count: 2 }).unwrap();
-    let e = est.estimate(Sample {
-        t: 5500,
-        count: 2,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(5500, 2));
     assert_eq!(e.quality.order, 1);
     assert_eq!(e.quality.stamps_used, 2);
     assert!(e.quality.flags.contains(Flags::REDUCED_ORDER));
     assert!((e.position - 1.75).abs() < 1e-9);
     est.push(Transition { t: 7000, count: 3 }).unwrap();
-    let e = est.estimate(Sample {
-        t: 7500,
-        count: 3,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(7500, 3));
     assert_eq!((e.quality.order, e.quality.stamps_used), (2, 3));
     assert!(!e.quality.flags.contains(Flags::REDUCED_ORDER));
 }
@@ -147,11 +127,7 @@ fn counts_near_and_beyond_two_to_the_32_lose_nothing_but_f64_spacing() {
             fit.residual()
         );
         let last = trs.last().unwrap();
-        let e = est.estimate(Sample {
-            t: last.t + 100,
-            count: last.count,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample::at_freeze(last.t + 100, last.count));
         let t_s = (last.t - LATE + 100) as f64 / 20e6;
         assert!(
             (e.velocity - (3000.0 + 1e5 * t_s)).abs() < 2.0,
@@ -218,20 +194,12 @@ fn reset_forgets_everything() {
     let mut used: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
     for tr in &trs[..20] {
         used.push(*tr).unwrap();
-        used.estimate(Sample {
-            t: tr.t + 100,
-            count: tr.count,
-            horizon: 0,
-        });
+        used.estimate(Sample::at_freeze(tr.t + 100, tr.count));
     }
     used.reset();
     assert!(used.history().is_empty());
     assert!(used.history().reference().is_none());
-    let s = Sample {
-        t: trs[20].t,
-        count: 50,
-        horizon: 0,
-    };
+    let s = Sample::at_freeze(trs[20].t, 50);
     assert_eq!(used.estimate(s).quality.flags, Flags::NO_STAMPS);
     // From then on exactly as a new estimator fed the same.
     used.reset();
@@ -239,11 +207,7 @@ fn reset_forgets_everything() {
     for tr in &trs[20..] {
         used.push(*tr).unwrap();
         fresh.push(*tr).unwrap();
-        let s = Sample {
-            t: tr.t + 100,
-            count: tr.count,
-            horizon: 0,
-        };
+        let s = Sample::at_freeze(tr.t + 100, tr.count);
         assert_eq!(used.estimate(s), fresh.estimate(s));
     }
 }
@@ -274,11 +238,7 @@ fn returning_to_the_same_count_is_guessed_a_reversal_of_the_last_direction() {
     est.push(Transition { t: 10, count: 1 }).unwrap();
     est.push(Transition { t: 20, count: 2 }).unwrap();
     est.push(Transition { t: 30, count: 2 }).unwrap();
-    let e = est.estimate(Sample {
-        t: 35,
-        count: 2,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(35, 2));
     assert!(e.quality.flags.contains(Flags::DIRECTION_GUESSED));
 }
 
@@ -329,11 +289,7 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
     for tr in &trs {
         a.push(*tr).unwrap();
         b.push(*tr).unwrap();
-        let s = Sample {
-            t: tr.t + 700,
-            count: tr.count,
-            horizon: 0,
-        };
+        let s = Sample::at_freeze(tr.t + 700, tr.count);
         let base = a.estimate_corrected(s, &plain, &Operating::default());
         let moved = b.estimate_corrected(s, &dynamic, &op);
         let want = 0.02 * 1.5 + 1e-7 * 4e5 + -0.3 + base.velocity * 2e-5;

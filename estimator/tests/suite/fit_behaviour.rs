@@ -318,11 +318,7 @@ fn horizon_predicts_ahead() {
         })
         .unwrap();
     }
-    let now = est.estimate(Sample {
-        t: 6500,
-        count: 4,
-        horizon: 0,
-    });
+    let now = est.estimate(Sample::at_freeze(6500, 4));
     let ahead = est.estimate(Sample {
         t: 6500,
         count: 4,

@@ -47,11 +47,7 @@ fn one_hundred_thousand_updates_allocate_nothing() {
             stamp: tr.t & ((1 << 50) - 1),
         };
         let decoded = decoder.decode(&regs, &mut out).unwrap();
-        let sample = Sample {
-            t: tr.t + 100,
-            count: tr.count,
-            horizon: 0,
-        };
+        let sample = Sample::at_freeze(tr.t + 100, tr.count);
         for e in estimators.iter_mut() {
             for new in &out[..decoded.new] {
                 e.push(*new).unwrap();
