@@ -67,25 +67,7 @@ fn physical_table(analog: &Analog, n: usize) -> Vec<f64> {
         let s = analog.signals(t);
         rough_tau(s[0], s[1])
     };
-    (0..n)
-        .map(|k| {
-            let target = k as f64 / n as f64;
-            let diff = |t: f64| {
-                let d = tau_a(t) - target;
-                d - d.round()
-            };
-            let (mut lo, mut hi) = (target - 0.2, target + 0.2);
-            for _ in 0..80 {
-                let m = 0.5 * (lo + hi);
-                if diff(m) < 0.0 {
-                    lo = m;
-                } else {
-                    hi = m;
-                }
-            }
-            0.5 * (lo + hi) - target
-        })
-        .collect()
+    testkit::calibration_by_bisection(tau_a, n)
 }
 
 fn write_table(dir: &Path, lines: u32, points: &[f64]) -> PathBuf {
@@ -294,7 +276,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
     for (lines, points, why) in cases {
         let path = write_table(dir.path(), lines, &points);
         let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
-        let err = daemon::load_analog(&cfg).unwrap_err().to_string();
+        let err = testkit::error_chain(&daemon::load_analog(&cfg).unwrap_err());
         assert!(
             err.contains("table.toml") && err.contains(why),
             "{why}: {err}"
@@ -302,7 +284,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
         assert!(err.starts_with("analog.calibration"), "{err}");
     }
     let missing = config("calibration = \"/nonexistent/table.toml\"");
-    let err = daemon::load_analog(&missing).unwrap_err().to_string();
+    let err = testkit::error_chain(&daemon::load_analog(&missing).unwrap_err());
     assert!(err.contains("/nonexistent/table.toml"), "{err}");
     // A table without its key is stamp-lab's parser's error.
     std::fs::write(dir.path().join("table.toml"), "[other]\nx = 1\n").unwrap();
