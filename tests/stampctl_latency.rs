@@ -77,15 +77,41 @@ fn cyclictest_installed() -> bool {
         .is_ok()
 }
 
+/// Whether cyclictest is here to compare with; CI installs rt-tests (.ci/run), so there the
+/// comparison is always checked.
+fn cyclictest_checked_here() -> bool {
+    if cyclictest_installed() {
+        return true;
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "cyclictest (Debian package rt-tests) is not installed, but CI must check it"
+    );
+    eprintln!("cyclictest is not installed: comparison not checked here");
+    false
+}
+
+/// `j["ratios"]` holds `j[daemon]` over `j["cyclictest"]`, key by key (`null` where
+/// cyclictest's value is 0).
+fn assert_ratios(j: &serde_json::Value, daemon: &str) {
+    for k in ["p50_ns", "p99_ns", "p999_ns", "max_ns"] {
+        let theirs = j["cyclictest"][k].as_u64().unwrap();
+        if theirs == 0 {
+            assert!(j["ratios"][k].is_null(), "{j}");
+            continue;
+        }
+        let ratio = j["ratios"][k].as_f64().unwrap();
+        let expected = j[daemon][k].as_u64().unwrap() as f64 / theirs as f64;
+        assert!(
+            (ratio - expected).abs() < 1e-9 * expected.max(1.0),
+            "{k}: {j}"
+        );
+    }
+}
+
 #[test]
 fn latency_compares_with_cyclictest_in_the_same_run() {
-    if !cyclictest_installed() {
-        // CI installs rt-tests (.ci/run), so there the comparison is always checked.
-        assert!(
-            std::env::var_os("CI").is_none(),
-            "cyclictest (Debian package rt-tests) is not installed, but CI must check it"
-        );
-        eprintln!("cyclictest is not installed: comparison not checked here");
+    if !cyclictest_checked_here() {
         return;
     }
     let sb = Sandbox::new("latency-cyclictest");
@@ -123,19 +149,67 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
         "{j}"
     );
     // The ratios are the daemon's wake-up percentiles over cyclictest's, key by key.
-    for k in ["p50_ns", "p99_ns", "p999_ns", "max_ns"] {
-        let theirs = ns(floor, k);
-        if theirs == 0 {
-            assert!(j["ratios"][k].is_null(), "{j}");
-            continue;
-        }
-        let ratio = j["ratios"][k].as_f64().unwrap();
-        let expected = ns(&j["wakeup"], k) as f64 / theirs as f64;
-        assert!(
-            (ratio - expected).abs() < 1e-9 * expected.max(1.0),
-            "{k}: {j}"
-        );
-    }
+    assert_ratios(&j, "wakeup");
     let png = plot_style::PngFacts::read(&out_dir.join("latency_vs_cyclictest.png")).unwrap();
     assert!(png.is_plot(1200, 700), "{png:?}");
+}
+
+#[test]
+fn status_compares_the_daemons_own_wake_ups_with_cyclictest_over_one_window() {
+    if !cyclictest_checked_here() {
+        return;
+    }
+    let sb = Sandbox::new("status-cyclictest");
+    let config = sb.config(
+        "stampd.toml",
+        "[loop]\nrate_hz = 1000.0\nstats_every = 10\n",
+    );
+    let _d = Daemon::start(&sb, &config);
+    // Let the daemon run 3000 cycles first, so its whole run is well beyond the window.
+    let mut ran = 0;
+    for _ in 0..600 {
+        let s = json_output(&run(
+            stampctl_cmd(&sb, "status", &["--json"]),
+            Duration::from_secs(60),
+        ));
+        ran = s["stats"]["cycles"].as_u64().unwrap_or(0);
+        if ran >= 3000 {
+            break;
+        }
+    }
+    assert!(ran >= 3000, "the daemon ran {ran} cycles");
+    let cmd = stampctl_cmd(
+        &sb,
+        "status",
+        &["--compare-cyclictest", "--duration", "1", "--json"],
+    );
+    let j = json_output(&run(cmd, Duration::from_secs(120)));
+    let ns = |v: &serde_json::Value, k: &str| {
+        v[k].as_u64()
+            .unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
+    };
+    let floor = &j["cyclictest"];
+    let window = &j["wake_latency_window"];
+    // cyclictest ran its 1000 loops at the daemon's 1 ms interval, with its histogram.
+    assert_eq!(ns(floor, "count"), 1000, "{j}");
+    for p in [floor, window] {
+        assert!(
+            ns(p, "p50_ns") <= ns(p, "p99_ns")
+                && ns(p, "p99_ns") <= ns(p, "p999_ns")
+                && ns(p, "p999_ns") <= ns(p, "max_ns"),
+            "{j}"
+        );
+    }
+    // The daemon's wake-ups are those of the window only, not of its whole run (3000 cycles
+    // and more before the window began): at most one
+    // per 1 ms cycle of the time cyclictest ran, plus the statistics' period (10 cycles) by
+    // which the first sample may precede the start.
+    let seconds = window["seconds"].as_f64().unwrap();
+    let count = ns(window, "count");
+    assert!(count > 0, "{j}");
+    assert!(
+        count as f64 <= seconds * 1000.0 + 10.0 + 2.0,
+        "{count} wake-ups in {seconds} s: {j}"
+    );
+    assert_ratios(&j, "wake_latency_window");
 }

@@ -102,6 +102,15 @@ impl Distribution {
         self.max_us * 1000
     }
 
+    /// The percentiles with cyclictest's own minimum and mean, and its overflows, as JSON.
+    pub fn json(&self) -> serde_json::Value {
+        let mut j = self.percentiles().json();
+        j["min_ns"] = (self.min_us * 1000).into();
+        j["avg_ns"] = (self.avg_us * 1000).into();
+        j["overflows"] = self.overflows.into();
+        j
+    }
+
     /// p50, p99, p99.9, max and count.
     pub fn percentiles(&self) -> Percentiles {
         Percentiles {
@@ -200,6 +209,44 @@ pub fn parse(text: &str) -> Option<Distribution> {
         avg_us,
         max_us,
     })
+}
+
+/// The daemon's wake-up against cyclictest's, percentile by percentile.
+pub fn print_comparison(daemon: &Percentiles, cyclic: &Percentiles) {
+    println!(
+        "wake-up vs cyclictest (µs)   {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "count", "p50", "p99", "p99.9", "max"
+    );
+    let us = |v: u64| v as f64 / 1000.0;
+    for (name, p) in [("daemon", daemon), ("cyclictest", cyclic)] {
+        println!(
+            "  {name:<26} {:>9} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+            p.count,
+            us(p.p50_ns),
+            us(p.p99_ns),
+            us(p.p999_ns),
+            us(p.max_ns)
+        );
+    }
+    let ratio = |a: u64, b: u64| {
+        if b == 0 {
+            "-".to_string()
+        } else {
+            format!("{:.2}", a as f64 / b as f64)
+        }
+    };
+    let cells: Vec<String> = daemon
+        .values()
+        .iter()
+        .zip(cyclic.values())
+        .map(|((_, a), (_, b))| format!("{:>9}", ratio(*a, b)))
+        .collect();
+    println!(
+        "  {:<26} {:>9} {}",
+        "daemon / cyclictest",
+        "",
+        cells.join(" ")
+    );
 }
 
 #[cfg(test)]

@@ -269,13 +269,7 @@ fn report(
         j.insert("round_trip_on_time".into(), c.on_time.into());
         j.insert("round_trip_late".into(), c.late.into());
         let (cyclictest, ratios) = match (&floor, &cyclic) {
-            (Some(f), Some(p)) => {
-                let mut cj = p.json();
-                cj["min_ns"] = (f.min_us * 1000).into();
-                cj["avg_ns"] = (f.avg_us * 1000).into();
-                cj["overflows"] = f.overflows.into();
-                (cj, daemon.ratios(p))
-            }
+            (Some(f), Some(p)) => (f.json(), daemon.ratios(p)),
             _ => (serde_json::Value::Null, serde_json::Value::Null),
         };
         j.insert("cyclictest".into(), cyclictest);
@@ -296,45 +290,7 @@ fn report(
     );
     lat.print();
     if let Some(p) = cyclic {
-        print_comparison(&daemon, &p);
+        crate::cyclictest::print_comparison(&daemon, &p);
     }
     println!("wrote {}", args.out.join("latency.csv").display());
-}
-
-/// The daemon's wake-up against cyclictest's, percentile by percentile.
-fn print_comparison(daemon: &Percentiles, cyclic: &Percentiles) {
-    println!(
-        "wake-up vs cyclictest (µs)   {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "count", "p50", "p99", "p99.9", "max"
-    );
-    let us = |v: u64| v as f64 / 1000.0;
-    for (name, p) in [("daemon", daemon), ("cyclictest", cyclic)] {
-        println!(
-            "  {name:<26} {:>9} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
-            p.count,
-            us(p.p50_ns),
-            us(p.p99_ns),
-            us(p.p999_ns),
-            us(p.max_ns)
-        );
-    }
-    let ratio = |a: u64, b: u64| {
-        if b == 0 {
-            "-".to_string()
-        } else {
-            format!("{:.2}", a as f64 / b as f64)
-        }
-    };
-    let cells: Vec<String> = daemon
-        .values()
-        .iter()
-        .zip(cyclic.values())
-        .map(|((_, a), (_, b))| format!("{:>9}", ratio(*a, b)))
-        .collect();
-    println!(
-        "  {:<26} {:>9} {}",
-        "daemon / cyclictest",
-        "",
-        cells.join(" ")
-    );
 }

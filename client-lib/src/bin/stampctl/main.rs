@@ -28,9 +28,11 @@ mod scope_view;
 mod setpoint;
 mod signals;
 mod status;
+mod status_compare;
 mod status_watch;
 mod tracking;
 mod units;
+mod wake_histogram;
 
 /// stampctl: clients of a running stampd.
 #[derive(Debug, Parser)]

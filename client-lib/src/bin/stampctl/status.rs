@@ -3,12 +3,13 @@
 use std::time::{Duration, Instant};
 
 use shm_schema::{
-    latency_bucket_lower_ns, EstimateSample, Stats, Units, FLAG_NAMES, LATENCY_BUCKETS,
-    RECORD_ACTIVE, RECORD_OFF, RECORD_STOPPED,
+    EstimateSample, Stats, Units, FLAG_NAMES, RECORD_ACTIVE, RECORD_OFF, RECORD_STOPPED,
 };
 use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 use crate::connect::{seconds, Connect};
+use crate::status_compare;
+use crate::wake_histogram::run_percentiles;
 
 /// `stampctl status` arguments.
 #[derive(Debug, clap::Args)]
@@ -24,6 +25,20 @@ pub struct StatusArgs {
     /// Refresh a one-screen summary every this many seconds until Ctrl-C.
     #[arg(long, value_name = "S", num_args = 0..=1, default_missing_value = "1.0")]
     watch: Option<f64>,
+    /// Also run rt-tests' cyclictest for `--duration` at the daemon's interval,
+    /// `--priority` and `--cpu`, and compare it with the daemon's own wake-up statistics
+    /// over the same window, percentile by percentile.
+    #[arg(long, conflicts_with = "watch")]
+    compare_cyclictest: bool,
+    /// How long cyclictest runs (with `--compare-cyclictest`), s.
+    #[arg(long, default_value_t = 10.0, requires = "compare_cyclictest")]
+    duration: f64,
+    /// The daemon's SCHED_FIFO priority (its `realtime.priority`), for cyclictest.
+    #[arg(long, default_value_t = 80, requires = "compare_cyclictest")]
+    priority: u8,
+    /// The daemon's CPU (its `realtime.cpu`), for cyclictest (default: no affinity).
+    #[arg(long, requires = "compare_cyclictest")]
+    cpu: Option<u32>,
 }
 
 /// What status found.
@@ -48,6 +63,18 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     let wait = seconds("--wait", args.wait)?;
     let found = probe(args, wait)?;
+    let comparison = match &found {
+        Found::Running(_) if args.compare_cyclictest => {
+            let duration = seconds("--duration", args.duration)?;
+            let c =
+                status_compare::measure(&args.connect, wait, duration, args.priority, args.cpu)?;
+            if c.is_none() {
+                eprintln!("stampctl status: cyclictest is not installed (rt-tests); no comparison");
+            }
+            c
+        }
+        _ => None,
+    };
     match &found {
         Found::Gone(why) if args.json => println!(
             "{}",
@@ -61,6 +88,11 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
                 json["estimate"]["position_units"] = r.units.position(e.position).into();
                 json["estimate"]["velocity_units"] = r.units.rate(e.velocity).into();
             }
+            if let Some(c) = &comparison {
+                for (key, value) in c.json().as_object().into_iter().flatten() {
+                    json[key] = value.clone();
+                }
+            }
             println!("{json}")
         }
         Found::Running(r) => {
@@ -70,6 +102,9 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
                 .and_then(|e| crate::units::position_text(&r.units, e.position))
             {
                 println!("  in {}: position {text}", r.units.name());
+            }
+            if let Some(c) = &comparison {
+                c.print();
             }
         }
     }
@@ -155,7 +190,7 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
             "  device: {} errors, {} reconnects, {} watchdog trips, {} glitches, {} cycles with lost stamps",
             s.device_errors, s.reconnects, s.watchdog_trips, s.glitches, s.lost_stamp_cycles
         );
-        let [p50, p99, p999] = wake_percentiles(s);
+        let [p50, p99, p999] = run_percentiles(s);
         let us = |ns: u64| ns as f64 / 1000.0;
         println!(
             "  wake-up latency (how late each cycle started): p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs (bucket edges, 4 per octave), max {:.1} µs; min {:.1} µs, mean {:.1} µs; longest cycle's work (wake-up to published) {:.1} µs",
@@ -215,8 +250,8 @@ fn running_json(
             "reconnects": s.reconnects, "watchdog_trips": s.watchdog_trips,
             "wake_latency_max_ns": s.wake_latency_max_ns,
             "wake_latency": {
-                "p50_ns": wake_percentiles(s)[0], "p99_ns": wake_percentiles(s)[1],
-                "p999_ns": wake_percentiles(s)[2], "max_ns": s.wake_latency_max_ns.max(0),
+                "p50_ns": run_percentiles(s)[0], "p99_ns": run_percentiles(s)[1],
+                "p999_ns": run_percentiles(s)[2], "max_ns": s.wake_latency_max_ns.max(0),
                 "count": s.wake_latency_histogram.iter().sum::<u64>(),
             },
             "commands_late": s.commands_late, "commands_same_cycle": s.commands_same_cycle,
@@ -270,57 +305,9 @@ fn recording_json(s: &Stats) -> serde_json::Value {
     })
 }
 
-/// p50, p99 and p99.9 of the daemon's wake-up histogram, ns: the upper edge of the bucket
-/// each falls in (a bucket is a quarter octave, so within 19 %), never above the maximum.
-fn wake_percentiles(s: &Stats) -> [u64; 3] {
-    let h = &s.wake_latency_histogram;
-    let n: u64 = h.iter().sum();
-    let max = s.wake_latency_max_ns.max(0) as u64;
-    [0.5, 0.99, 0.999].map(|q| {
-        if n == 0 {
-            return 0;
-        }
-        let rank = ((q * n as f64).ceil() as u64).clamp(1, n);
-        let mut seen = 0;
-        for (k, c) in h.iter().enumerate() {
-            seen += c;
-            if seen >= rank {
-                let upper = if k + 1 < LATENCY_BUCKETS {
-                    latency_bucket_lower_ns(k + 1)
-                } else {
-                    max
-                };
-                return upper.min(max);
-            }
-        }
-        max
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn percentiles_come_from_the_histogram_and_stay_below_the_maximum() {
-        let mut s = Stats::ZERO;
-        // 90 wake-ups in [20480, 24576) ns, 9 in [81920, 98304), 1 at 5 ms.
-        s.wake_latency_histogram[shm_schema::latency_bucket(21_000)] = 90;
-        s.wake_latency_histogram[shm_schema::latency_bucket(90_000)] = 9;
-        s.wake_latency_histogram[shm_schema::latency_bucket(5_000_000)] = 1;
-        s.wake_latency_max_ns = 5_000_000;
-        let [p50, p99, p999] = wake_percentiles(&s);
-        assert_eq!(
-            p50,
-            latency_bucket_lower_ns(shm_schema::latency_bucket(21_000) + 1)
-        );
-        assert_eq!(
-            p99,
-            latency_bucket_lower_ns(shm_schema::latency_bucket(90_000) + 1)
-        );
-        assert_eq!(p999, 5_000_000);
-        assert_eq!(wake_percentiles(&Stats::ZERO), [0, 0, 0]);
-    }
 
     #[test]
     fn the_recording_line_says_what_was_lost_and_refused() {
