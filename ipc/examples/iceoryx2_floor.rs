@@ -1,0 +1,242 @@
+//! iceoryx2's own publish → receive latency on this machine, measured the way stampd uses
+//! it, to put beside `stampctl latency` (README, "Latency and the control path"): plain
+//! iceoryx2 (default service settings, none of stampd's code), one publisher thread and one
+//! subscriber thread on two CPUs, a 176-byte payload (an `EstimateSample`) that carries the
+//! publisher's `CLOCK_MONOTONIC` time taken right before `send`.
+//!
+//! - `--period-us P` (default 1000): the publisher sleeps to each period's deadline, as the
+//!   daemon does; `0` sends as soon as the subscriber has the previous sample (back to back,
+//!   every cache line hot, as iceoryx2's ping-pong benchmark runs).
+//! - `--event`: the subscriber blocks on an event the publisher signals after each send (the
+//!   event path of `stampctl latency`); without it, it busy-polls `receive()` (the spinning
+//!   path).
+//!
+//! ```text
+//! cargo build --release -p ipc --example iceoryx2_floor
+//! chrt -f 80 target/release/examples/iceoryx2_floor --period-us 1000 --samples 10000
+//! ```
+
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use shm_schema::EstimateSample;
+
+struct Args {
+    period_us: u64,
+    samples: usize,
+    event: bool,
+    publisher_cpu: usize,
+    subscriber_cpu: usize,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args {
+        period_us: 1000,
+        samples: 10_000,
+        event: false,
+        publisher_cpu: 1,
+        subscriber_cpu: 0,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || {
+            it.next()
+                .and_then(|v| v.parse::<u64>().ok())
+                .ok_or(format!("{flag} needs a number"))
+        };
+        match flag.as_str() {
+            "--period-us" => a.period_us = value()?,
+            "--samples" => a.samples = value()? as usize,
+            "--publisher-cpu" => a.publisher_cpu = value()? as usize,
+            "--subscriber-cpu" => a.subscriber_cpu = value()? as usize,
+            "--event" => a.event = true,
+            other => return Err(format!("unknown option {other}")),
+        }
+    }
+    Ok(a)
+}
+
+fn now_ns() -> u64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
+
+fn pin(cpu: usize) {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+    }
+}
+
+fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: a valid timespec; an absolute CLOCK_MONOTONIC sleep.
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        )
+    };
+}
+
+/// The publisher created the services.
+const CREATED: u8 = 1;
+/// The subscriber and listener exist.
+const SUBSCRIBED: u8 = 2;
+
+type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+fn node(root: &std::path::Path) -> Res<Node<ipc::Service>> {
+    let mut config = iceoryx2::config::Config::default();
+    let root = format!("{}/", root.to_str().ok_or("the root is not UTF-8")?);
+    config
+        .global
+        .set_root_path(&iceoryx2::prelude::Path::new(root.as_bytes())?);
+    Ok(NodeBuilder::new()
+        .config(&config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()?)
+}
+
+fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &AtomicU8) -> Res<()> {
+    pin(a.publisher_cpu);
+    let node = node(root)?;
+    let service = node
+        .service_builder(&"floor/estimate".try_into()?)
+        .publish_subscribe::<EstimateSample>()
+        .open_or_create()?;
+    let publisher = service.publisher_builder().create()?;
+    let events = node
+        .service_builder(&"floor/event".try_into()?)
+        .event()
+        .open_or_create()?;
+    let notifier = events.notifier_builder().create()?;
+    ready.store(CREATED, Ordering::Release);
+    for _ in 0..10_000 {
+        if ready.load(Ordering::Acquire) == SUBSCRIBED {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    if ready.load(Ordering::Acquire) != SUBSCRIBED {
+        return Err("the subscriber did not come within 10 s".into());
+    }
+    // Connect to the subscriber now, not at the first send.
+    publisher.update_connections()?;
+    let period = a.period_us * 1000;
+    let mut deadline = now_ns() + 10_000_000;
+    for k in 0..a.samples as u64 {
+        if period > 0 {
+            sleep_until(deadline);
+            deadline += period;
+        } else {
+            while received.load(Ordering::Acquire) < k {
+                std::hint::spin_loop();
+            }
+        }
+        let sample = publisher.loan_uninit()?;
+        let mut sample = sample.write_payload(EstimateSample {
+            sequence: k,
+            ..EstimateSample::default()
+        });
+        sample.payload_mut().publish_ns = now_ns();
+        sample.send()?;
+        if a.event {
+            notifier.notify()?;
+        }
+    }
+    Ok(())
+}
+
+fn subscriber(
+    a: &Args,
+    root: &std::path::Path,
+    received: &AtomicU64,
+    ready: &AtomicU8,
+) -> Res<Vec<u64>> {
+    pin(a.subscriber_cpu);
+    while ready.load(Ordering::Acquire) != CREATED {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let node = node(root)?;
+    let service = node
+        .service_builder(&"floor/estimate".try_into()?)
+        .publish_subscribe::<EstimateSample>()
+        .open_or_create()?;
+    let subscriber = service.subscriber_builder().create()?;
+    let events = node
+        .service_builder(&"floor/event".try_into()?)
+        .event()
+        .open_or_create()?;
+    let listener = events.listener_builder().create()?;
+    ready.store(SUBSCRIBED, Ordering::Release);
+    let mut one_way = Vec::with_capacity(a.samples);
+    let last = a.samples as u64 - 1;
+    let mut newest = None;
+    while newest != Some(last) {
+        if a.event {
+            listener.blocking_wait(|_| {})?;
+        }
+        while let Some(s) = subscriber.receive()? {
+            let t = now_ns();
+            one_way.push(t.saturating_sub(s.payload().publish_ns));
+            newest = Some(s.payload().sequence);
+            received.store(s.payload().sequence + 1, Ordering::Release);
+        }
+    }
+    Ok(one_way)
+}
+
+fn main() -> Res<()> {
+    let a = Arc::new(parse()?);
+    if a.samples == 0 {
+        return Err("--samples must be at least 1".into());
+    }
+    let root = tempfile::Builder::new()
+        .prefix("iox-floor")
+        .tempdir_in("/tmp")?;
+    let received = Arc::new(AtomicU64::new(0));
+    let ready = Arc::new(AtomicU8::new(0));
+    let (a2, r2, rec2, ready2) = (
+        a.clone(),
+        root.path().to_path_buf(),
+        received.clone(),
+        ready.clone(),
+    );
+    let sub =
+        std::thread::spawn(move || subscriber(&a2, &r2, &rec2, &ready2).map_err(|e| e.to_string()));
+    publisher(&a, root.path(), &received, &ready)?;
+    let mut one_way = sub.join().map_err(|_| "subscriber panicked")??;
+    one_way.sort_unstable();
+    let q =
+        |p: f64| one_way[((p * one_way.len() as f64).ceil() as usize).clamp(1, one_way.len()) - 1];
+    println!(
+        "iceoryx2 publish -> receive, 176 B, {}, period {} us, CPUs {} -> {}, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
+        if a.event { "event wake-up" } else { "busy poll" },
+        a.period_us,
+        a.publisher_cpu,
+        a.subscriber_cpu,
+        one_way.len(),
+        a.samples,
+        q(0.5),
+        q(0.99),
+        q(0.999),
+        one_way[one_way.len() - 1]
+    );
+    Ok(())
+}
