@@ -15,7 +15,8 @@ CYCLES=${3:?cycles to measure}
 SPIN=${4:-0}
 BIN=${BIN:-target/release}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
-W=$(mktemp -d /tmp/stampd-ctlpath.XXXXXX)
+# On tmpfs: iceoryx2 fsyncs its service files, which a loaded disk makes take seconds.
+W=$(mktemp -d /dev/shm/stampd-ctlpath.XXXXXX)
 cat > "$W/stampd.toml" <<TOML
 [loop]
 rate_hz = $RATE

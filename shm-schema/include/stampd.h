@@ -187,7 +187,7 @@ typedef struct stampd_stats {
     uint64_t commands_late;       /* cycles whose command was late (not watchdog trips) */
     uint64_t commands_same_cycle; /* cycles whose command answered the same cycle */
     uint64_t watchdog_cycles;     /* cycles at 0 V with the watchdog tripped */
-    uint64_t command_deadline_ns; /* same-cycle mode's deadline after the cycle start; 0: off */
+    uint64_t command_deadline_ns; /* same-cycle mode: the deadline, ns after the estimate's publication; 0: off */
     uint64_t time_stuck_cycles;   /* cycles whose freeze time did not advance */
     uint64_t time_stuck_episodes; /* stuck system-time episodes */
     uint64_t nonfinite_cycles;    /* cycles whose estimate was not finite */

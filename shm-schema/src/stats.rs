@@ -106,8 +106,9 @@ pub struct Stats {
     pub commands_same_cycle: u64,
     /// Cycles with the DAC forced to 0 V by the tripped watchdog.
     pub watchdog_cycles: u64,
-    /// Same-cycle command mode: the command deadline, ns after each cycle's deadline
-    /// (0: next-cycle mode).
+    /// Same-cycle command mode: the command deadline's length, ns: each cycle's deadline is
+    /// this long after its estimate's publication, never later than the cycle's start plus
+    /// the period less this length (0: next-cycle mode).
     pub command_deadline_ns: u64,
     /// Cycles whose freeze time did not advance (a stuck system-time register).
     pub time_stuck_cycles: u64,

@@ -204,7 +204,7 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
         );
         let mode = if s.command_deadline_ns > 0 {
             format!(
-                "same-cycle, deadline {:.1} µs after the cycle start",
+                "same-cycle, deadline {:.1} µs after each estimate's publication",
                 us(s.command_deadline_ns)
             )
         } else {
