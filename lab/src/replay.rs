@@ -170,13 +170,9 @@ pub fn replay(
         let sample = Sample::at_freeze(c.t, c.ch1);
         let mut e = est.estimate_corrected(sample, &corrections, &op);
         let seconds = c.t.saturating_sub(t0) as f64 / meta.clock_hz;
-        let (dx, dv) = terms.after_estimate(seconds, e.velocity, &tracker);
-        tracker.observe(
-            corrections.uncorrected_velocity(&op, e.velocity),
-            c.u.unwrap_or(0.0),
-        );
-        e.position += dx;
-        e.velocity += dv;
+        let raw = corrections.uncorrected_velocity(&op, e.velocity);
+        model_estimator::add_after_estimate(&mut e, &terms, &corrections, seconds, &tracker);
+        tracker.observe(raw, c.u.unwrap_or(0.0));
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,

@@ -197,16 +197,18 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             .estimate_corrected(sample, m.model.corrections(), &op);
         let origin = *m.origin.get_or_insert(sample.t);
         let seconds = sample.t.saturating_sub(origin) as f64 / m.clock_hz;
-        // What the estimator has no input for (drift, the twist's rate): replay's function.
-        let (dx, dv) = m
-            .model
-            .terms()
-            .after_estimate(seconds, e.velocity, &m.operating);
         // The raw velocity, so the corrections do not feed on themselves.
         let raw = m.model.corrections().uncorrected_velocity(&op, e.velocity);
+        // What the estimator has no input for (drift, the twist's rate), bounded and flagged
+        // as its own corrections are: replay's function.
+        model_estimator::add_after_estimate(
+            &mut e,
+            m.model.terms(),
+            m.model.corrections(),
+            seconds,
+            &m.operating,
+        );
         m.operating.observe(raw, volts);
-        e.position += dx;
-        e.velocity += dv;
         e
     }
 

@@ -82,3 +82,88 @@ pub fn operating(tracker: &OperatingTracker) -> Operating {
         command_rate: tracker.command_rate(),
     }
 }
+
+/// What the daemon and `stamp-lab replay` add to the corrected estimate `e` after the
+/// estimator (the model's drift trend and the twist's rate,
+/// [`CorrectionTerms::after_estimate`]), `seconds` after the run's first freeze, bounded as
+/// the estimator bounds its own corrections: the drift's position trend grows with the run
+/// time, so beyond [`Corrections::shift_limit`] it is held at the bound, its velocity trend
+/// is left out (the trend no longer describes the machine), and `e` is flagged
+/// [`Flags::CORRECTION_CLAMPED`](estimator::Flags::CORRECTION_CLAMPED). Read `tracker`
+/// before it observes this cycle.
+#[inline]
+pub fn add_after_estimate(
+    e: &mut estimator::Estimate,
+    terms: &CorrectionTerms,
+    corrections: &Corrections,
+    seconds: f64,
+    tracker: &OperatingTracker,
+) {
+    let (dx, dv) = terms.after_estimate(seconds, e.velocity, tracker);
+    let limit = corrections.shift_limit();
+    if dx.abs() <= limit {
+        e.position += dx;
+        e.velocity += dv;
+        return;
+    }
+    let (_, trend_v) = terms.trend(seconds, e.velocity, tracker.acceleration());
+    let trend_v = if trend_v.is_finite() { trend_v } else { 0.0 };
+    e.position += dx.clamp(-limit, limit);
+    e.velocity += dv - trend_v;
+    e.quality.flags |= estimator::Flags::CORRECTION_CLAMPED;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn drifting(offset_per_s: f64) -> (CorrectionTerms, Corrections) {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("model.toml");
+        std::fs::write(
+            &path,
+            format!(
+                "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n[drift]\noffset_per_s = {offset_per_s}\ndelay_per_s = 0.0\n"
+            ),
+        )
+        .unwrap();
+        let model = Model::load(&path).unwrap();
+        let terms = model.correction_terms(400).unwrap();
+        let corrections = from_terms(&terms, &path).unwrap();
+        (terms, corrections)
+    }
+
+    fn estimate(velocity: f64) -> estimator::Estimate {
+        estimator::Estimate {
+            position: 0.0,
+            velocity,
+            ..Default::default()
+        }
+    }
+
+    /// Inside the bound the trend is added as it is; a run long enough for the offset's
+    /// trend to pass the bound is held at it, without its velocity trend, and flagged.
+    #[test]
+    fn the_drift_trend_is_held_at_the_shift_limit_and_flagged() {
+        let (terms, corrections) = drifting(2.0);
+        let limit = corrections.shift_limit();
+        let tracker = OperatingTracker::new(1000.0, 0.0);
+
+        let mut e = estimate(100.0);
+        add_after_estimate(&mut e, &terms, &corrections, 10.0, &tracker);
+        assert_eq!((e.position, e.velocity), (-20.0, 98.0));
+        assert!(!e
+            .quality
+            .flags
+            .contains(estimator::Flags::CORRECTION_CLAMPED));
+
+        let seconds = 3.0 * limit / 2.0;
+        let mut e = estimate(100.0);
+        add_after_estimate(&mut e, &terms, &corrections, seconds, &tracker);
+        assert_eq!((e.position, e.velocity), (-limit, 100.0));
+        assert!(e
+            .quality
+            .flags
+            .contains(estimator::Flags::CORRECTION_CLAMPED));
+    }
+}
