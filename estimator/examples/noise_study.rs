@@ -123,6 +123,89 @@ impl PositionEstimator for Shrunk {
     }
 }
 
+/// The adaptive default with its position pulled toward the cell centre only where the
+/// criterion can fail: with the estimate `a` counts from the centre `c`, the truth `x`
+/// and `y` the output, `|y − x| > |x − c| + 0.05` is impossible while `|y − c| ≤ 0.05`
+/// and, for `y − c > 0.05`, happens exactly when `x − c < (y − c − 0.05) / 2`. With the
+/// truth normal about the estimate with `s = kappa · σ̂`, that has probability at most
+/// `Q(z)` if `y − c ≤ 2(a − z s) + 0.05`: the output is `a` clamped to
+/// `max(0.05, 2(a − z s) + 0.05)` (mirrored below the centre).
+struct Clamped {
+    inner: TimeStampEstimator<16>,
+    z: f64,
+    kappa: f64,
+}
+
+impl PositionEstimator for Clamped {
+    fn name(&self) -> &'static str {
+        "clamped"
+    }
+    fn push(&mut self, t: estimator::Transition) -> Result<(), estimator::EstimatorError> {
+        self.inner.push(t)
+    }
+    fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
+        let mut e = self.inner.estimate(s);
+        let sd = self.kappa * self.inner.edge_noise();
+        let c = s.count as f64;
+        let a = (e.position - c).abs();
+        if a > 0.05 {
+            let y = a.min((2.0 * (a - self.z * sd) + 0.05).max(0.05));
+            e.position = c + y.copysign(e.position - c);
+        }
+        e
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
+/// The clamp toward the centre where the criterion can fail, per row, `z` and `kappa`.
+fn clamp_study() -> anyhow::Result<()> {
+    let settings = [(2.0, 1.0), (2.5, 1.0), (3.0, 1.0), (2.5, 0.7), (3.0, 0.7)];
+    let mut out = String::from("| trajectory | noise | best fixed x | off |");
+    for (z, k) in settings {
+        write!(out, " z = {z}, s = {k} σ̂ |")?;
+    }
+    out += "\n|---|---|---|---|---|---|---|---|---|\n";
+    for (name, x, v) in trajectories() {
+        for (i, &sigma) in NOISE.iter().enumerate() {
+            let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
+            let all = jittered(&exact, &*v, sigma, 17 + i as u64);
+            let st = stored(&all, TriggerMode::Normal, 1 << 40);
+            let times = sample_times(0.02, FS, (1.0 * FS) as usize);
+            let go =
+                |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
+            let mut best = f64::INFINITY;
+            for order in 1..=3u8 {
+                for &n in WINDOWS.iter().filter(|&&n| n > order) {
+                    let mut e: TimeStampEstimator<16> =
+                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
+                    best = best.min(score(String::new(), &go(&mut e), &*v).rms_x);
+                }
+            }
+            write!(out, "| {name} | {sigma} | {best:.5} |")?;
+            for (z, kappa) in [(f64::INFINITY, 0.0)].into_iter().chain(settings) {
+                let mut e = Clamped {
+                    inner: TimeStampEstimator::new(FitConfig::default()).unwrap(),
+                    z: if z.is_finite() { z } else { 0.0 },
+                    kappa,
+                };
+                let sc = score(String::new(), &go(&mut e), &*v);
+                write!(
+                    out,
+                    " {:.5} ({:.2}) {:.2} % |",
+                    sc.rms_x,
+                    sc.rms_x / best,
+                    100.0 * sc.worse
+                )?;
+            }
+            out.push('\n');
+        }
+    }
+    println!("{out}");
+    Ok(())
+}
+
 /// The trade-off of shrinking toward the count: rms against the share of cycles more than
 /// 0.05 counts worse than the count, per row and threshold `s0`.
 fn shrink_study() -> anyhow::Result<()> {
@@ -168,6 +251,9 @@ fn shrink_study() -> anyhow::Result<()> {
 fn main() -> anyhow::Result<()> {
     if std::env::args().any(|a| a == "--shrink") {
         return shrink_study();
+    }
+    if std::env::args().any(|a| a == "--clamp") {
+        return clamp_study();
     }
     let mut md = String::new();
     let mut csv = String::from("trajectory,noise,estimator,rms_x,max_x,rms_v,max_v,worse,rms_a\n");

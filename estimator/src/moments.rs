@@ -80,7 +80,9 @@ pub(crate) struct Factor {
     z: [f64; MAX_TERMS],
     /// `slope[k]`: `(G⁻¹)₁₁` of the fit with `k + 1` terms (0 for one term).
     slope: [f64; MAX_TERMS],
-    r: [f64; MAX_TERMS],
+    /// `L⁻¹ e₁` (with [`factor_slope`](Self::factor_slope)): `slope` is its running sum of
+    /// squares, and the slope of every order its running dot product with `z`.
+    slope_w: [f64; MAX_TERMS],
     yy: f64,
     /// Leading terms that are not degenerate.
     terms: usize,
@@ -91,9 +93,10 @@ pub(crate) struct Factor {
 pub(crate) struct Coeffs {
     /// Coefficients of `u^j` (0 beyond the order).
     pub c: [f64; MAX_TERMS],
-    /// Sum of squared residuals (from the sums; round-off of order `yy · 1e-15`).
-    pub rss: f64,
 }
+
+/// The most windows [`Factor::refactor_many`] factors at once.
+pub(crate) const LOCKSTEP: usize = 18;
 
 /// A pivot smaller than this share of its diagonal means the window cannot tell the
 /// polynomial's terms apart (too few distinct times).
@@ -115,7 +118,7 @@ impl Factor {
         inv: [0.0; MAX_TERMS],
         z: [0.0; MAX_TERMS],
         slope: [0.0; MAX_TERMS],
-        r: [0.0; MAX_TERMS],
+        slope_w: [0.0; MAX_TERMS],
         yy: 0.0,
         terms: 0,
     };
@@ -124,7 +127,6 @@ impl Factor {
     /// the slope's variance factors ([`factor_slope`](Self::factor_slope)).
     pub fn refactor(&mut self, m: &Moments, max_terms: usize) {
         let f = self;
-        f.r = m.r;
         f.yy = m.yy;
         f.terms = 0;
         'rows: for i in 0..max_terms.min(MAX_TERMS) {
@@ -148,6 +150,53 @@ impl Factor {
         f.z = f.forward(&m.r);
     }
 
+    /// [`refactor`](Self::refactor) of several windows at once: `fs[k]` from `ms[q]` up to
+    /// `t` terms for each `jobs[q] = (k, t)`. Each window gets the operations of `refactor`
+    /// in the same order (so the factors are bit for bit the same); doing each step for
+    /// every window before the next lets the square roots and divisions of different
+    /// windows overlap, where one factorization alone waits on each in turn.
+    pub fn refactor_many(fs: &mut [Factor], jobs: &[(usize, usize)], ms: &[Moments]) {
+        let mut live = [false; LOCKSTEP];
+        let jobs = &jobs[..jobs.len().min(LOCKSTEP).min(ms.len())];
+        for (q, &(k, _)) in jobs.iter().enumerate() {
+            if let Some(f) = fs.get_mut(k) {
+                f.yy = ms[q].yy;
+                f.terms = 0;
+                live[q] = true;
+            }
+        }
+        for i in 0..MAX_TERMS {
+            for j in 0..=i {
+                for (q, &(k, max_terms)) in jobs.iter().enumerate() {
+                    if !live[q] || i >= max_terms {
+                        continue;
+                    }
+                    let (f, m) = (&mut fs[k], &ms[q]);
+                    let mut sum = m.s[i + j];
+                    for p in 0..j {
+                        sum -= f.l[i][p] * f.l[j][p];
+                    }
+                    if i == j {
+                        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
+                            live[q] = false;
+                            continue;
+                        }
+                        f.l[i][i] = sum.sqrt();
+                        f.inv[i] = 1.0 / f.l[i][i];
+                        f.terms = i + 1;
+                    } else {
+                        f.l[i][j] = sum * f.inv[j];
+                    }
+                }
+            }
+        }
+        for (q, &(k, _)) in jobs.iter().enumerate() {
+            if let Some(f) = fs.get_mut(k) {
+                f.z = f.forward(&ms[q].r);
+            }
+        }
+    }
+
     /// Computes the slope's variance factors of every order
     /// ([`slope_variance_factor`](Self::slope_variance_factor)).
     pub fn factor_slope(&mut self) {
@@ -156,6 +205,7 @@ impl Factor {
         e1[1] = 1.0;
         // G = L Lᵀ, so eᵀ G⁻¹ e = ‖L⁻¹ e‖², and L⁻¹ e of fewer terms is a prefix.
         let w = f.forward(&e1);
+        f.slope_w = w;
         let mut acc = 0.0;
         for k in 0..f.terms {
             acc += w[k] * w[k];
@@ -197,11 +247,50 @@ impl Factor {
             }
             z[i] = sum * self.inv[i];
         }
-        let fitted: f64 = (0..terms).map(|j| z[j] * self.r[j]).sum();
-        let rss = (self.yy - fitted).max(0.0);
-        z.iter()
-            .all(|v| v.is_finite())
-            .then_some(Coeffs { c: z, rss })
+        z.iter().all(|v| v.is_finite()).then_some(Coeffs { c: z })
+    }
+
+    /// The value at `u` and the residual sum of squares of the fit of every order up to
+    /// `max_order`, without a back substitution: the value is `zᵀ L⁻¹ p(u)` (`p(u)` the
+    /// powers of `u`) and `rss = yy − zᵀz`, both running sums over the terms, since every
+    /// order's `z` and `L⁻¹ p(u)` are prefixes of the highest's. `out[o]` is `None` where
+    /// `solve(o)` is.
+    pub fn values_at(&self, u: f64, max_order: usize) -> [Option<(f64, f64)>; MAX_TERMS] {
+        let mut out = [None; MAX_TERMS];
+        let terms = (max_order + 1).min(self.terms);
+        // L⁻¹ p(u) over the terms used.
+        let mut w = [0.0; MAX_TERMS];
+        let (mut power, mut value, mut fitted) = (1.0, 0.0, 0.0);
+        for i in 0..terms {
+            let mut sum = power;
+            for k in 0..i {
+                sum -= self.l[i][k] * w[k];
+            }
+            w[i] = sum * self.inv[i];
+            value += w[i] * self.z[i];
+            fitted += self.z[i] * self.z[i];
+            if value.is_finite() {
+                out[i] = Some((value, (self.yy - fitted).max(0.0)));
+            }
+            power *= u;
+        }
+        out
+    }
+
+    /// The slope (the coefficient of `u`) of the fit of `order + 1` minus that of `order`,
+    /// and the difference of their variance factors
+    /// ([`slope_variance_factor`](Self::slope_variance_factor)): `w z` and `w²` for
+    /// `w = (L⁻¹ e₁)[order + 1]` (the slope is `zᵀ L⁻¹ e₁` over a prefix of the terms),
+    /// with no back substitution (needs
+    /// [`factor_slope`](Self::factor_slope)). `None` where `solve(order + 1)` is.
+    pub fn next_slope_step(&self, order: u8) -> Option<(f64, f64)> {
+        let k = usize::from(order) + 1;
+        if k >= self.terms {
+            return None;
+        }
+        let w = self.slope_w[k];
+        let step = w * self.z[k];
+        step.is_finite().then_some((step, w * w))
     }
 
     /// `(G⁻¹)₁₁` of `order`: the variance of the slope coefficient per unit variance of the
@@ -227,12 +316,13 @@ mod tests {
         for &u in &us {
             m.add(u, 0.3 * u - 0.2 * u * u + 0.05 * u * u * u);
         }
-        let sol = Factor::new(&m, 4).solve(3).unwrap();
+        let f = Factor::new(&m, 4);
+        let sol = f.solve(3).unwrap();
         let want = [0.0, 0.3, -0.2, 0.05];
         for j in 0..4 {
             assert!((sol.c[j] - want[j]).abs() < 1e-12, "c{j} = {}", sol.c[j]);
         }
-        assert!(sol.rss < 1e-20);
+        assert!(f.values_at(0.0, 3)[3].unwrap().1 < 1e-20);
         // Order 1 through two stamps: G = [[2, u1], [u1, u1²]], G⁻¹_11 = 2 / u1².
         let mut two = Moments::default();
         two.add(0.0, 0.0);
@@ -259,17 +349,108 @@ mod tests {
             let own = Factor::new(&m, usize::from(order) + 1);
             let (a, b) = (all.solve(order).unwrap(), own.solve(order).unwrap());
             assert_eq!(a.c, b.c, "order {order}");
-            assert_eq!(a.rss, b.rss, "order {order}");
+            let rss = |f: &Factor, o: u8| f.values_at(0.0, usize::from(o))[usize::from(o)];
+            assert_eq!(rss(&all, order), rss(&own, order), "order {order}");
             assert_eq!(
                 all.slope_variance_factor(order),
                 own.slope_variance_factor(order)
             );
             // Lower orders fit worse, and their slope is less uncertain.
-            let next = all.solve(order + 1).unwrap();
-            assert!(next.rss < a.rss, "order {order}");
+            assert!(rss(&all, order + 1).unwrap().1 < rss(&all, order).unwrap().1);
             assert!(all.slope_variance_factor(order + 1) > all.slope_variance_factor(order));
         }
         assert!(own_cannot_solve_beyond_its_terms(&m));
+    }
+
+    #[test]
+    fn lockstep_factors_are_bit_for_bit_those_of_one_at_a_time() {
+        let us = [0.0, -0.1, -0.27, -0.4, -0.58, -0.71, -1.0];
+        let mut prefix = [Moments::default(); 8];
+        for (k, &u) in us.iter().enumerate() {
+            let mut m = prefix[k];
+            m.add(
+                u,
+                1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64,
+            );
+            prefix[k + 1] = m;
+        }
+        // Windows of 1 to 7 stamps (the shortest degenerate beyond their stamps), some
+        // asked for fewer terms, and one of two equal times (degenerate at once).
+        let mut same = Moments::default();
+        same.add(0.0, 0.0);
+        same.add(0.0, 1.0);
+        let mut ms = [Moments::default(); 8];
+        let mut jobs = [(0usize, 0usize); 8];
+        for n in 1..=7 {
+            ms[n - 1] = prefix[n];
+            jobs[n - 1] = (n, if n == 4 { 2 } else { MAX_TERMS });
+        }
+        ms[7] = same;
+        jobs[7] = (0, MAX_TERMS);
+        let mut fs = [Factor::EMPTY; 8];
+        Factor::refactor_many(&mut fs, &jobs, &ms);
+        for (q, &(k, t)) in jobs.iter().enumerate() {
+            let mut one = Factor::EMPTY;
+            one.refactor(&ms[q], t);
+            assert_eq!(fs[k].terms, one.terms, "window {k}");
+            assert_eq!(fs[k].z, one.z, "window {k}");
+            for i in 0..one.terms {
+                assert_eq!(fs[k].l[i][..=i], one.l[i][..=i], "window {k} row {i}");
+                assert_eq!(fs[k].inv[i], one.inv[i], "window {k} row {i}");
+            }
+        }
+        assert_eq!(fs[0].terms, 1);
+        assert_eq!(fs[4].terms, 2);
+        assert_eq!(fs[7].terms, MAX_TERMS);
+    }
+
+    #[test]
+    fn running_sums_give_each_orders_value_residual_and_slope_step_as_its_solve() {
+        let pts = [
+            (0.0, 0.0),
+            (-0.1, -0.31),
+            (-0.27, -0.7),
+            (-0.4, -1.2),
+            (-0.58, -1.6),
+        ];
+        let mut m = Moments::default();
+        for &(u, y) in &pts {
+            m.add(u, y);
+        }
+        let f = Factor::new(&m, MAX_TERMS);
+        for u in [0.0, 0.13, -0.5] {
+            let values = f.values_at(u, 4);
+            for order in 0..=4u8 {
+                let c = f.solve(order).unwrap().c;
+                let want = c.iter().rev().fold(0.0, |acc, &cj| acc * u + cj);
+                let (value, rss) = values[usize::from(order)].unwrap();
+                assert!(
+                    (value - want).abs() < 1e-9,
+                    "order {order} at {u}: {value} vs {want}"
+                );
+                let direct: f64 = pts
+                    .iter()
+                    .map(|&(t, y)| y - c.iter().rev().fold(0.0, |acc, &cj| acc * t + cj))
+                    .map(|r| r * r)
+                    .sum();
+                assert!(
+                    (rss - direct).abs() < 1e-9,
+                    "order {order}: {rss} vs {direct}"
+                );
+            }
+        }
+        for order in 0..4u8 {
+            let (step, dq) = f.next_slope_step(order).unwrap();
+            let (lo, hi) = (f.solve(order).unwrap(), f.solve(order + 1).unwrap());
+            assert!((step - (hi.c[1] - lo.c[1])).abs() < 1e-9, "order {order}");
+            let want = f.slope_variance_factor(order + 1) - f.slope_variance_factor(order);
+            assert!(
+                (dq - want).abs() < 1e-9 * want.abs().max(1.0),
+                "order {order}"
+            );
+        }
+        // Five stamps hold no sixth term.
+        assert!(f.next_slope_step(4).is_none());
     }
 
     fn own_cannot_solve_beyond_its_terms(m: &Moments) -> bool {

@@ -187,7 +187,9 @@ impl Selector {
     /// Scores every candidate against the newest stamp `(t, count)` once: the fit of its
     /// window through the stamps before the newest, extrapolated to it, and (adaptive) the
     /// slope of its window through the newest. Each window is factored once for all the
-    /// orders that use it.
+    /// orders that use it; the fits through the older stamps are those made at the
+    /// previous stamp when one stamp came since (the study's and the bench's usual case),
+    /// so then only the windows through the newest stamp are factored.
     pub fn score(&mut self, newest: (u64, i64), windows: &mut Windows) {
         if self.scored == Some(newest) {
             return;
@@ -210,28 +212,35 @@ impl Selector {
             else {
                 continue;
             };
-            let (m, _) = windows.moments(w);
-            older.refactor(&m.without_newest(), top + 1);
+            // Every order's prediction of the newest stamp and residual at once: from the
+            // window's factor made at the previous stamp when it is at hand (one stamp
+            // came since), else from the older stamps' sums, factored now.
+            let (values, target, fitted) = match windows.prior(n) {
+                Some((prior, u, y)) => (prior.values_at(u, top), y, n),
+                None => {
+                    let (m, _) = windows.moments(w);
+                    older.refactor(&m.without_newest(), top + 1);
+                    // In the newest stamp's frame: it is at u = 0, y = 0.
+                    (older.values_at(0.0, top), 0.0, w - 1)
+                }
+            };
             for o in (0..=top).filter(|&o| scored(o)) {
                 let Some(i) = g.member[o] else {
                     continue;
                 };
                 let c = &mut self.cands[usize::from(i)];
-                let Some(sol) = older.solve(c.order) else {
+                let Some((predicted, rss)) = values[o] else {
                     continue;
                 };
-                // The fit through the older stamps, in the newest stamp's frame: at u = 0
-                // it predicts c0 where the stamp is at 0.
-                let miss = sol.c[0];
+                let miss = predicted - target;
                 c.score = if c.score.is_nan() {
                     miss * miss
                 } else {
                     c.score + SCORE_GAIN * (miss * miss - c.score)
                 };
-                let fitted = w - 1;
                 let dof = fitted - usize::from(c.order) - 1;
                 if fitted >= NOISE_WINDOW && dof >= 2 {
-                    least_noise = least_noise.min(sol.rss / dof as f64);
+                    least_noise = least_noise.min(rss / dof as f64);
                 }
             }
         }
@@ -255,10 +264,21 @@ impl Selector {
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
     fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
-        for g in &self.groups[..self.groups_len] {
+        // Orders with a candidate in `g` whose next order fits in the window.
+        let scored = |g: &Group, o: usize| {
+            g.member[o].is_some() && o + 1 < ORDERS && usize::from(g.stamps) >= o + 2
+        };
+        let groups = &self.groups[..self.groups_len];
+        // Every window scored here, factored together.
+        windows.factor_many(
+            groups
+                .iter()
+                .filter(|g| (0..ORDERS).any(|o| scored(g, o)))
+                .map(|g| usize::from(g.stamps)),
+        );
+        for g in groups {
             let n = usize::from(g.stamps);
-            // Orders with a candidate here whose next order fits in the window.
-            let scored = |o: usize| g.member[o].is_some() && o + 1 < ORDERS && n >= o + 2;
+            let scored = |o: usize| scored(g, o);
             if !(0..ORDERS).any(scored) {
                 continue;
             }
@@ -266,25 +286,18 @@ impl Selector {
                 continue;
             };
             let s2 = scale * scale;
-            // Each order's fit through this window once, however many candidates use it.
-            let mut sols = [None; ORDERS];
-            for (o, sol) in sols.iter_mut().enumerate() {
-                if scored(o) || (o > 0 && scored(o - 1)) {
-                    *sol = f.solve(o as u8);
-                }
-            }
             for o in (0..ORDERS).filter(|&o| scored(o)) {
                 let Some(i) = g.member[o] else {
                     continue;
                 };
-                let (Some(lo), Some(hi)) = (sols[o], sols[o + 1]) else {
+                // How far one order more moves the slope, and the variance that adds.
+                let Some((step, dq)) = f.next_slope_step(o as u8) else {
                     continue;
                 };
                 let c = &mut self.cands[usize::from(i)];
                 let q_lo = f.slope_variance_factor(o as u8) / s2;
-                let q_hi = f.slope_variance_factor(o as u8 + 1) / s2;
-                let d = (lo.c[1] - hi.c[1]) / scale;
-                let bias2 = d * d - noise * (q_hi - q_lo);
+                let d = step / scale;
+                let bias2 = d * d - noise * (dq / s2);
                 c.vbias = if c.vbias.is_nan() {
                     bias2
                 } else {

@@ -323,5 +323,6 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
         self.history.clear();
         self.pending = Flags::NONE;
         self.selector.reset();
+        self.windows.forget();
     }
 }

@@ -1,16 +1,19 @@
 //! The windows of one cycle: the power sums of the newest stamps (one pass, every window a
-//! prefix of it) and each window's factored normal matrix, computed at most once a cycle
-//! however many candidates, fits and checks use it.
+//! prefix of it) and each window's factored normal matrix, computed at most once per
+//! newest stamp however many candidates, fits, checks and cycles use it; the factors made
+//! at the previous newest stamp are kept beside them, so that a window's fit through the
+//! stamps before the newest one (what the selector scores) costs no factorization.
 
 use crate::history::MAX_STAMPS;
-use crate::moments::{Factor, Moments};
+use crate::moments::{Factor, Moments, LOCKSTEP};
 use crate::poly_fit::local_time;
 use crate::{PolyFit, Stamp, StampHistory};
 
-/// Prefix sums of the newest stamps and the factors of the windows asked for so far.
+/// Prefix sums of the newest stamps and the factors of the windows asked for so far, and
+/// the factors made at the previous newest stamp.
 ///
 /// The estimator keeps one as scratch and refills it each cycle ([`fill`](Self::fill)):
-/// at some 8 KB it is not worth building and moving on the stack every cycle.
+/// at some 20 KB it is not worth building and moving on the stack every cycle.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Windows {
     /// `sums[n]`: the newest `n` stamps, in the history's base time scale.
@@ -26,11 +29,22 @@ pub(crate) struct Windows {
     /// Whether factors carry the slope's variance factors (only the adaptive velocity
     /// score asks for them).
     slopes: bool,
-    /// `factors[n]`: the newest `n` stamps in their own time scale, once asked for
-    /// (`factored[n]`).
-    factors: [Factor; MAX_STAMPS + 2],
-    factored: [bool; MAX_STAMPS + 2],
+    /// `factors[b][n]`: the newest `n` stamps in their own time scale (`scales[b][n]`), once
+    /// asked for (`factored[b][n]`); buffer `cur` for the newest stamp, the other for the
+    /// newest stamp before it (`previous`).
+    factors: [[Factor; MAX_STAMPS + 2]; 2],
+    factored: [[bool; MAX_STAMPS + 2]; 2],
+    scales: [[f64; MAX_STAMPS + 2]; 2],
+    cur: usize,
     newest: Stamp,
+    /// The sums of the whole depth when the current factors were made.
+    made_from: Moments,
+    /// The newest stamp when the other buffer's factors were made.
+    previous: Option<Stamp>,
+    /// Whether `previous` is the second-newest stamp now (one stamp came since).
+    prior_valid: bool,
+    /// Scratch: the scaled sums of the windows [`factor_many`](Self::factor_many) factors.
+    scaled: [Moments; LOCKSTEP],
 }
 
 impl Windows {
@@ -44,15 +58,30 @@ impl Windows {
             base: 1.0,
             terms: 0,
             slopes: false,
-            factors: [Factor::EMPTY; MAX_STAMPS + 2],
-            factored: [false; MAX_STAMPS + 2],
+            factors: [[Factor::EMPTY; MAX_STAMPS + 2]; 2],
+            factored: [[false; MAX_STAMPS + 2]; 2],
+            scales: [[1.0; MAX_STAMPS + 2]; 2],
+            cur: 0,
             newest: Stamp::default(),
+            made_from: Moments::default(),
+            previous: None,
+            prior_valid: false,
+            scaled: [Moments::default(); LOCKSTEP],
         }
+    }
+
+    /// Forgets every factor, the previous stamp's too (after the history was cleared).
+    pub fn forget(&mut self) {
+        self.factored = [[false; MAX_STAMPS + 2]; 2];
+        self.previous = None;
+        self.prior_valid = false;
+        self.depth = 0;
     }
 
     /// One pass over the newest `depth` stamps of `history` (`offset` gives each its
     /// correction), factoring windows to `terms` terms (with the slope's variance factors
-    /// if `slopes`) when asked; forgets every factor.
+    /// if `slopes`) when asked. The factors stay while the stamps' sums are the same (a
+    /// cycle without a new stamp); a new newest stamp keeps the old ones as the prior.
     pub fn fill<const N: usize>(
         &mut self,
         history: &StampHistory<N>,
@@ -65,13 +94,25 @@ impl Windows {
             .newest(depth.saturating_sub(1))
             .map_or(newest.t, |s| s.t);
         let base = newest.t.saturating_sub(oldest).max(1) as f64;
+        let key = |s: &Stamp| (s.t, s.count);
+        let moved = self.depth == 0 || key(newest) != key(&self.newest);
+        if moved {
+            if self.depth > 0 {
+                self.previous = Some(self.newest);
+            }
+            self.cur ^= 1;
+            self.factored[self.cur] = [false; MAX_STAMPS + 2];
+        }
+        let previous = history.newest(1).map(key);
+        self.prior_valid = previous.is_some() && previous == self.previous.as_ref().map(key);
+        let same = !moved
+            && (depth, base, terms, slopes) == (self.depth, self.base, self.terms, self.slopes);
         self.depth = depth;
         self.base = base;
         self.terms = terms;
         self.slopes = slopes;
         self.newest = *newest;
         self.sums[0] = Moments::default();
-        self.factored = [false; MAX_STAMPS + 2];
         for k in 0..depth {
             let Some(s) = history.newest(k) else {
                 self.depth = k;
@@ -87,6 +128,11 @@ impl Windows {
             let mut m = self.sums[k];
             m.add(local_time(s.t, newest.t, base), y);
             self.sums[k + 1] = m;
+        }
+        // The same stamps give the same factors: keep them.
+        if !(same && self.sums[self.depth] == self.made_from) {
+            self.factored[self.cur] = [false; MAX_STAMPS + 2];
+            self.made_from = self.sums[self.depth];
         }
     }
 
@@ -123,16 +169,60 @@ impl Windows {
         if n == 0 || n > self.depth {
             return None;
         }
-        if !self.factored[n] {
-            let (m, _) = self.moments(n);
+        let b = self.cur;
+        if !self.factored[b][n] {
+            let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            self.factors[n].refactor(&m, self.terms.min(n));
+            self.factors[b][n].refactor(&m, self.terms.min(n));
             if self.slopes {
-                self.factors[n].factor_slope();
+                self.factors[b][n].factor_slope();
             }
-            self.factored[n] = true;
+            self.scales[b][n] = scale;
+            self.factored[b][n] = true;
         }
-        Some((&self.factors[n], self.scale(n)))
+        Some((&self.factors[b][n], self.scales[b][n]))
+    }
+
+    /// Factors the windows of `ns` stamps not yet factored, in lockstep (see
+    /// [`Factor::refactor_many`]): the same factors [`factor`](Self::factor) would make,
+    /// made faster together.
+    pub fn factor_many(&mut self, ns: impl IntoIterator<Item = usize>) {
+        let b = self.cur;
+        let mut jobs = [(0usize, 0usize); LOCKSTEP];
+        let mut len = 0;
+        for n in ns {
+            if n == 0 || n > self.depth || self.factored[b][n] || len == LOCKSTEP {
+                continue;
+            }
+            let (m, scale) = self.moments(n);
+            // n stamps determine at most n terms.
+            jobs[len] = (n, self.terms.min(n));
+            self.scaled[len] = m;
+            self.scales[b][n] = scale;
+            len += 1;
+        }
+        Factor::refactor_many(&mut self.factors[b], &jobs[..len], &self.scaled[..len]);
+        for &(n, _) in &jobs[..len] {
+            if self.slopes {
+                self.factors[b][n].factor_slope();
+            }
+            self.factored[b][n] = true;
+        }
+    }
+
+    /// The factored window of `n` stamps as it was at the previous newest stamp, if that is
+    /// the second-newest now and the window was factored then; with the newest stamp's time
+    /// and position in that window's frame (local time `u > 0`, position relative to the
+    /// previous newest stamp). Its fit, evaluated there, is the one-stamp-ahead prediction
+    /// the selector scores.
+    pub fn prior(&self, n: usize) -> Option<(&Factor, f64, f64)> {
+        let b = self.cur ^ 1;
+        if !self.prior_valid || n >= self.factored[b].len() || !self.factored[b][n] {
+            return None;
+        }
+        let previous = self.previous.as_ref()?;
+        let u = local_time(self.newest.t, previous.t, self.scales[b][n]);
+        Some((&self.factors[b][n], u, self.newest.position_from(previous)))
     }
 
     /// The fit of the newest `n` stamps at `order`, or at the highest lower order that is
