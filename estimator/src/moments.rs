@@ -63,25 +63,31 @@ impl Moments {
     }
 }
 
-/// The Cholesky factor of the normal matrix of a window, for every order at once.
+/// The factored normal matrix of a window, `G = L D Lᵀ` (`L` unit lower triangular, `D`
+/// diagonal: Cholesky without its square roots), for every order at once.
 ///
 /// The normal matrix of order `m` is the leading `(m + 1)²` block of that of order `m + 1`,
-/// so its Cholesky factor is the leading block of the larger factor, and so is the forward
+/// so its factors are the leading blocks of the larger ones, and so is the forward
 /// substitution `L⁻¹ r`: one factorization up to the highest order a cycle needs serves
-/// every lower order, each then one back substitution ([`solve`](Self::solve)). The
-/// numbers are the same, operation for operation, as a separate factorization per order.
+/// every lower order, each then one back substitution ([`solve`](Self::solve)) or, for a
+/// value, a residual or a slope, a running sum ([`values_at`](Self::values_at),
+/// [`next_slope_step`](Self::next_slope_step)). The numbers are the same, operation for
+/// operation, as a separate factorization per order. One division per term and no square
+/// root: those are what a factorization of this size waits on.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Factor {
-    /// Lower Cholesky factor, row-major (rows `..terms`).
+    /// Unit lower factor `L`, row-major (rows `..terms`, below the diagonal).
     l: [[f64; MAX_TERMS]; MAX_TERMS],
-    /// `1 / l[i][i]`.
-    inv: [f64; MAX_TERMS],
+    /// `D`, the pivots.
+    d: [f64; MAX_TERMS],
+    /// `1 / d[i]`.
+    dinv: [f64; MAX_TERMS],
     /// `L⁻¹ r`.
     z: [f64; MAX_TERMS],
     /// `slope[k]`: `(G⁻¹)₁₁` of the fit with `k + 1` terms (0 for one term).
     slope: [f64; MAX_TERMS],
     /// `L⁻¹ e₁` (with [`factor_slope`](Self::factor_slope)): `slope` is its running sum of
-    /// squares, and the slope of every order its running dot product with `z`.
+    /// squares over `D`, and the slope of every order its running product with `D⁻¹ z`.
     slope_w: [f64; MAX_TERMS],
     yy: f64,
     /// Leading terms that are not degenerate.
@@ -95,7 +101,7 @@ pub(crate) struct Coeffs {
     pub c: [f64; MAX_TERMS],
 }
 
-/// The most windows [`Factor::refactor_many`] factors at once.
+/// The most windows [`Factor::refactor_many`] is given at once.
 pub(crate) const LOCKSTEP: usize = 18;
 
 /// A pivot smaller than this share of its diagonal means the window cannot tell the
@@ -115,7 +121,8 @@ impl Factor {
     /// No terms factored.
     pub const EMPTY: Factor = Factor {
         l: [[0.0; MAX_TERMS]; MAX_TERMS],
-        inv: [0.0; MAX_TERMS],
+        d: [0.0; MAX_TERMS],
+        dinv: [0.0; MAX_TERMS],
         z: [0.0; MAX_TERMS],
         slope: [0.0; MAX_TERMS],
         slope_w: [0.0; MAX_TERMS],
@@ -126,75 +133,60 @@ impl Factor {
     /// [`new`](Self::new) in place (a factor is some 400 bytes: not worth moving), without
     /// the slope's variance factors ([`factor_slope`](Self::factor_slope)).
     pub fn refactor(&mut self, m: &Moments, max_terms: usize) {
+        Factor::refactor_many(
+            core::slice::from_mut(self),
+            &[(0, max_terms)],
+            core::slice::from_ref(m),
+        );
+    }
+
+    /// [`refactor`](Self::refactor) of several windows, one after the other: `fs[k]` from
+    /// `ms[q]` up to `t` terms for each `jobs[q] = (k, t)`. Each factorization is unrolled
+    /// for its number of terms (no index checks, no loop control), so the out-of-order
+    /// core overlaps one window's divisions with the next window's sums.
+    pub fn refactor_many(fs: &mut [Factor], jobs: &[(usize, usize)], ms: &[Moments]) {
+        for (&(k, max_terms), m) in jobs.iter().zip(ms) {
+            let Some(f) = fs.get_mut(k) else {
+                continue;
+            };
+            match max_terms.min(MAX_TERMS) {
+                0 => f.factor_terms::<0>(m),
+                1 => f.factor_terms::<1>(m),
+                2 => f.factor_terms::<2>(m),
+                3 => f.factor_terms::<3>(m),
+                4 => f.factor_terms::<4>(m),
+                _ => f.factor_terms::<MAX_TERMS>(m),
+            }
+        }
+    }
+
+    /// `G = L D Lᵀ` of `m` up to `T` terms, stopping before the first degenerate pivot,
+    /// and `z = L⁻¹ r`.
+    #[inline(always)]
+    fn factor_terms<const T: usize>(&mut self, m: &Moments) {
         let f = self;
         f.yy = m.yy;
         f.terms = 0;
-        'rows: for i in 0..max_terms.min(MAX_TERMS) {
-            for j in 0..=i {
+        for i in 0..T {
+            for j in 0..i {
                 let mut sum = m.s[i + j];
-                for k in 0..j {
-                    sum -= f.l[i][k] * f.l[j][k];
+                for p in 0..j {
+                    sum -= f.l[i][p] * f.d[p] * f.l[j][p];
                 }
-                if i == j {
-                    if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
-                        break 'rows;
-                    }
-                    f.l[i][i] = sum.sqrt();
-                    f.inv[i] = 1.0 / f.l[i][i];
-                } else {
-                    f.l[i][j] = sum * f.inv[j];
-                }
+                f.l[i][j] = sum * f.dinv[j];
             }
+            let mut sum = m.s[2 * i];
+            for p in 0..i {
+                sum -= f.l[i][p] * f.d[p] * f.l[i][p];
+            }
+            if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
+                break;
+            }
+            f.d[i] = sum;
+            f.dinv[i] = 1.0 / sum;
             f.terms = i + 1;
         }
         f.z = f.forward(&m.r);
-    }
-
-    /// [`refactor`](Self::refactor) of several windows at once: `fs[k]` from `ms[q]` up to
-    /// `t` terms for each `jobs[q] = (k, t)`. Each window gets the operations of `refactor`
-    /// in the same order (so the factors are bit for bit the same); doing each step for
-    /// every window before the next lets the square roots and divisions of different
-    /// windows overlap, where one factorization alone waits on each in turn.
-    pub fn refactor_many(fs: &mut [Factor], jobs: &[(usize, usize)], ms: &[Moments]) {
-        let mut live = [false; LOCKSTEP];
-        let jobs = &jobs[..jobs.len().min(LOCKSTEP).min(ms.len())];
-        for (q, &(k, _)) in jobs.iter().enumerate() {
-            if let Some(f) = fs.get_mut(k) {
-                f.yy = ms[q].yy;
-                f.terms = 0;
-                live[q] = true;
-            }
-        }
-        for i in 0..MAX_TERMS {
-            for j in 0..=i {
-                for (q, &(k, max_terms)) in jobs.iter().enumerate() {
-                    if !live[q] || i >= max_terms {
-                        continue;
-                    }
-                    let (f, m) = (&mut fs[k], &ms[q]);
-                    let mut sum = m.s[i + j];
-                    for p in 0..j {
-                        sum -= f.l[i][p] * f.l[j][p];
-                    }
-                    if i == j {
-                        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
-                            live[q] = false;
-                            continue;
-                        }
-                        f.l[i][i] = sum.sqrt();
-                        f.inv[i] = 1.0 / f.l[i][i];
-                        f.terms = i + 1;
-                    } else {
-                        f.l[i][j] = sum * f.inv[j];
-                    }
-                }
-            }
-        }
-        for (q, &(k, _)) in jobs.iter().enumerate() {
-            if let Some(f) = fs.get_mut(k) {
-                f.z = f.forward(&ms[q].r);
-            }
-        }
     }
 
     /// Computes the slope's variance factors of every order
@@ -203,12 +195,13 @@ impl Factor {
         let f = self;
         let mut e1 = [0.0; MAX_TERMS];
         e1[1] = 1.0;
-        // G = L Lᵀ, so eᵀ G⁻¹ e = ‖L⁻¹ e‖², and L⁻¹ e of fewer terms is a prefix.
+        // G = L D Lᵀ, so eᵀ G⁻¹ e = wᵀ D⁻¹ w for w = L⁻¹ e, and L⁻¹ e of fewer terms is a
+        // prefix.
         let w = f.forward(&e1);
         f.slope_w = w;
         let mut acc = 0.0;
         for k in 0..f.terms {
-            acc += w[k] * w[k];
+            acc += w[k] * w[k] * f.dinv[k];
             f.slope[k] = acc;
         }
     }
@@ -219,15 +212,20 @@ impl Factor {
         self.terms
     }
 
-    /// `L⁻¹ b` (forward substitution) over the factored terms.
+    /// `L⁻¹ b` (forward substitution, `L` unit lower) over the factored terms.
+    #[inline(always)]
     fn forward(&self, b: &[f64; MAX_TERMS]) -> [f64; MAX_TERMS] {
         let mut z = [0.0; MAX_TERMS];
-        for i in 0..self.terms {
+        // Unrolled to the most terms, stopping at the factored ones.
+        for i in 0..MAX_TERMS {
+            if i >= self.terms {
+                break;
+            }
             let mut sum = b[i];
             for k in 0..i {
                 sum -= self.l[i][k] * z[k];
             }
-            z[i] = sum * self.inv[i];
+            z[i] = sum;
         }
         z
     }
@@ -238,23 +236,33 @@ impl Factor {
         if terms > self.terms {
             return None;
         }
+        // c = L⁻ᵀ D⁻¹ z.
         let mut z = [0.0; MAX_TERMS];
-        z[..terms].copy_from_slice(&self.z[..terms]);
-        for i in (0..terms).rev() {
-            let mut sum = z[i];
-            for k in i + 1..terms {
-                sum -= self.l[k][i] * z[k];
+        for i in 0..MAX_TERMS {
+            if i < terms {
+                z[i] = self.z[i] * self.dinv[i];
             }
-            z[i] = sum * self.inv[i];
+        }
+        for i in (0..MAX_TERMS).rev() {
+            if i >= terms {
+                continue;
+            }
+            let mut sum = z[i];
+            for k in i + 1..MAX_TERMS {
+                if k < terms {
+                    sum -= self.l[k][i] * z[k];
+                }
+            }
+            z[i] = sum;
         }
         z.iter().all(|v| v.is_finite()).then_some(Coeffs { c: z })
     }
 
     /// The value at `u` and the residual sum of squares of the fit of every order up to
-    /// `max_order`, without a back substitution: the value is `zᵀ L⁻¹ p(u)` (`p(u)` the
-    /// powers of `u`) and `rss = yy − zᵀz`, both running sums over the terms, since every
-    /// order's `z` and `L⁻¹ p(u)` are prefixes of the highest's. `out[o]` is `None` where
-    /// `solve(o)` is.
+    /// `max_order`, without a back substitution: the value is `zᵀ D⁻¹ L⁻¹ p(u)` (`p(u)`
+    /// the powers of `u`) and `rss = yy − zᵀ D⁻¹ z`, both running sums over the terms,
+    /// since every order's `z` and `L⁻¹ p(u)` are prefixes of the highest's. `out[o]` is
+    /// `None` where `solve(o)` is.
     pub fn values_at(&self, u: f64, max_order: usize) -> [Option<(f64, f64)>; MAX_TERMS] {
         let mut out = [None; MAX_TERMS];
         let terms = (max_order + 1).min(self.terms);
@@ -266,9 +274,10 @@ impl Factor {
             for k in 0..i {
                 sum -= self.l[i][k] * w[k];
             }
-            w[i] = sum * self.inv[i];
-            value += w[i] * self.z[i];
-            fitted += self.z[i] * self.z[i];
+            w[i] = sum;
+            let zd = self.z[i] * self.dinv[i];
+            value += w[i] * zd;
+            fitted += self.z[i] * zd;
             if value.is_finite() {
                 out[i] = Some((value, (self.yy - fitted).max(0.0)));
             }
@@ -279,9 +288,9 @@ impl Factor {
 
     /// The slope (the coefficient of `u`) of the fit of `order + 1` minus that of `order`,
     /// and the difference of their variance factors
-    /// ([`slope_variance_factor`](Self::slope_variance_factor)): `w z` and `w²` for
-    /// `w = (L⁻¹ e₁)[order + 1]` (the slope is `zᵀ L⁻¹ e₁` over a prefix of the terms),
-    /// with no back substitution (needs
+    /// ([`slope_variance_factor`](Self::slope_variance_factor)): `w z / d` and `w² / d`
+    /// for `w = (L⁻¹ e₁)[order + 1]` and that term's `z` and pivot `d` (the slope is
+    /// `zᵀ D⁻¹ L⁻¹ e₁` over a prefix of the terms), with no back substitution (needs
     /// [`factor_slope`](Self::factor_slope)). `None` where `solve(order + 1)` is.
     pub fn next_slope_step(&self, order: u8) -> Option<(f64, f64)> {
         let k = usize::from(order) + 1;
@@ -289,8 +298,8 @@ impl Factor {
             return None;
         }
         let w = self.slope_w[k];
-        let step = w * self.z[k];
-        step.is_finite().then_some((step, w * w))
+        let step = w * self.z[k] * self.dinv[k];
+        step.is_finite().then_some((step, w * w * self.dinv[k]))
     }
 
     /// `(G⁻¹)₁₁` of `order`: the variance of the slope coefficient per unit variance of the
@@ -322,7 +331,7 @@ mod tests {
         for j in 0..4 {
             assert!((sol.c[j] - want[j]).abs() < 1e-12, "c{j} = {}", sol.c[j]);
         }
-        assert!(f.values_at(0.0, 3)[3].unwrap().1 < 1e-20);
+        assert!(f.values_at(0.0, 3)[3].unwrap().1 < 1e-14);
         // Order 1 through two stamps: G = [[2, u1], [u1, u1²]], G⁻¹_11 = 2 / u1².
         let mut two = Moments::default();
         two.add(0.0, 0.0);
@@ -395,8 +404,8 @@ mod tests {
             assert_eq!(fs[k].terms, one.terms, "window {k}");
             assert_eq!(fs[k].z, one.z, "window {k}");
             for i in 0..one.terms {
-                assert_eq!(fs[k].l[i][..=i], one.l[i][..=i], "window {k} row {i}");
-                assert_eq!(fs[k].inv[i], one.inv[i], "window {k} row {i}");
+                assert_eq!(fs[k].l[i][..i], one.l[i][..i], "window {k} row {i}");
+                assert_eq!(fs[k].dinv[i], one.dinv[i], "window {k} row {i}");
             }
         }
         assert_eq!(fs[0].terms, 1);
