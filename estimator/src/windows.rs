@@ -242,3 +242,61 @@ impl Windows {
         fit.rms_residual(self.points[..n].iter().copied());
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Transition, TriggerMode};
+
+    /// A history of a shaft accelerating up through `n` edges, with uneven intervals.
+    fn history(n: usize) -> StampHistory<16> {
+        let mut h = StampHistory::new(TriggerMode::Normal);
+        let mut t = 5_000_000_000u64;
+        for k in 0..n as i64 {
+            t += 4000 - 90 * k as u64 + (k as u64 % 3) * 170;
+            h.push(Transition { t, count: k + 1 }).unwrap();
+        }
+        h
+    }
+
+    fn fill(w: &mut Windows, h: &StampHistory<16>) {
+        let newest = *h.newest(0).unwrap();
+        w.fill(h, &newest, (17, 5, true), &|_: &Stamp| 0.0);
+    }
+
+    #[test]
+    fn the_previous_stamps_fit_predicts_the_new_stamp_as_a_fit_through_the_older_stamps() {
+        let mut w = Windows::new();
+        let before = history(12);
+        fill(&mut w, &before);
+        for n in [3, 5, 8] {
+            assert!(w.factor(n).is_some());
+        }
+        let after = history(13);
+        fill(&mut w, &after);
+        for n in [3, 5, 8] {
+            let (prior, u, y) = w.prior(n).unwrap();
+            assert!(u > 0.0 && y > 0.0, "window {n}: u {u}, y {y}");
+            // The same fit made now from the sums of the stamps before the newest.
+            let (m, _) = w.moments(n + 1);
+            let mut older = Factor::EMPTY;
+            older.refactor(&m.without_newest(), 4);
+            let (now, then) = (older.values_at(0.0, 3), prior.values_at(u, 3));
+            for o in 1..=3.min(n - 1) {
+                let (a, rss_a) = now[o].unwrap();
+                let (b, rss_b) = then[o].unwrap();
+                assert!(
+                    (a - (b - y)).abs() < 1e-9,
+                    "window {n} order {o}: {a} vs {}",
+                    b - y
+                );
+                assert!((rss_a - rss_b).abs() < 1e-9, "window {n} order {o}");
+            }
+        }
+        // A window not factored at the previous stamp has no prior.
+        assert!(w.prior(6).is_none());
+        // Two stamps at once: the previous stamp's fits are no prior any more.
+        fill(&mut w, &history(15));
+        assert!(w.prior(5).is_none());
+    }
+}
