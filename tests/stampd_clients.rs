@@ -89,6 +89,35 @@ impl Daemon {
     }
 }
 
+/// The cycle that took the newest fresh command, judged from consecutive samples: a cycle
+/// that takes a fresh command shows the cycle it answered in its own sample, a held command
+/// keeps it, so the fresh one is where `command_cycle` changes to a cycle answered.
+#[derive(Default)]
+struct FreshCommand {
+    previous: Option<EstimateSample>,
+    /// The cycle that took the newest fresh command; `None` while unknown (no change seen
+    /// from a received predecessor, or samples lost since).
+    at: Option<u64>,
+}
+
+impl FreshCommand {
+    /// Takes the next sample received; returns the sample just before it if that one was
+    /// received too (none lost between).
+    fn see(&mut self, e: &EstimateSample) -> Option<EstimateSample> {
+        let before = self.previous.filter(|p| e.sequence == p.sequence + 1);
+        match before {
+            Some(p) if e.command_cycle != p.command_cycle && e.command_cycle != NO_CYCLE => {
+                self.at = Some(e.cycle);
+            }
+            Some(_) => {}
+            // A lost sample may have been where a fresh command arrived.
+            None => self.at = None,
+        }
+        self.previous = Some(*e);
+        before
+    }
+}
+
 /// The next estimate, waiting at most `TIMEOUT`.
 fn next(ports: &mut ClientPorts) -> EstimateSample {
     let start = Instant::now();
@@ -155,10 +184,15 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     let daemon = Daemon::start(dir.path(), "kill9");
     let mut ports = daemon.client(ClientRole::default());
     let mut controller = daemon.controller();
+    // Every sample goes through `fresh`, from the first on: the cycle that took the last
+    // fresh command may come before the kill (a controller slowed by the load answers
+    // seldom), and it is judged from the sample before it.
+    let mut fresh = FreshCommand::default();
     // Wait until commands are applied.
     let start = Instant::now();
     loop {
         let e = next(&mut ports);
+        fresh.see(&e);
         if e.command_cycle != NO_CYCLE && e.command_volts != 0.0 {
             break;
         }
@@ -166,42 +200,28 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     }
     controller.kill().unwrap();
     controller.wait().unwrap();
-    // The last fresh command is applied in the first sample whose `command_cycle` takes its
-    // final value; the watchdog holds it and trips in the first cycle run
+    // The watchdog holds the last fresh command and trips in the first cycle run
     // `WATCHDOG_CYCLES` or more cycles after it (its timeout is a time on the cycle grid:
     // cycles skipped by an overrun count), with the DAC at 0 V.
-    let mut last_command_cycle = NO_CYCLE;
-    let mut fresh_at: Option<u64> = None;
-    let mut previous: Option<EstimateSample> = None;
     let start = Instant::now();
     let (tripped, before_trip) = loop {
         let e = next(&mut ports);
-        let gap = previous.is_some_and(|p| e.sequence != p.sequence + 1);
-        let before_trip = previous.filter(|_| !gap);
-        previous = Some(e);
+        let before = fresh.see(&e);
         if e.flags & FLAG_WATCHDOG_TRIPPED != 0 {
             assert_eq!(e.command_volts, 0.0);
-            break (e, before_trip);
-        }
-        if gap {
-            // A sample lost here may have been where the last command arrived.
-            fresh_at = None;
-        }
-        if e.command_cycle != last_command_cycle {
-            last_command_cycle = e.command_cycle;
-            fresh_at = (!gap).then_some(e.cycle);
+            break (e, before);
         }
         assert!(start.elapsed() < TIMEOUT, "the watchdog never tripped");
     };
-    let (Some(fresh_at), Some(before_trip)) = (fresh_at, before_trip) else {
+    let (Some(fresh_at), Some(before_trip)) = (fresh.at, before_trip) else {
         panic!("samples lost between the last command and the trip: this test fell behind")
     };
     // Not before the timeout, and in the first cycle run after it.
     let after = tripped.cycle - fresh_at;
     assert!(
         after >= WATCHDOG_CYCLES && before_trip.cycle - fresh_at < WATCHDOG_CYCLES,
-        "tripped at cycle {}, {after} cycles after the last command (the cycle before: {}; \
-         timeout {WATCHDOG_CYCLES} cycles)",
+        "tripped at cycle {}, {after} cycles after the last command (cycle {fresh_at}; the \
+         cycle before the trip: {}; timeout {WATCHDOG_CYCLES} cycles)",
         tripped.cycle,
         before_trip.cycle
     );
