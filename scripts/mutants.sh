@@ -7,7 +7,7 @@
 # Needs cargo-mutants 27.1.0 (`cargo install --locked cargo-mutants --version 27.1.0`).
 # Edit this file by replacing it (write a copy, then mv): bash reads a running script as it
 # goes. Each target mutates a copy of the tree (never in place), one mutant at a time (`--jobs 1`,
-# at nice 10: the machine is shared), and runs only the tests that judge that code (no
+# at nice 10: the machine is shared; MUTANTS_JOBS=2 runs two, sharing one build directory), and runs only the tests that judge that code (no
 # doctests, no benches). It builds in target/mutants-build/TARGET (kept between runs, so only the
 # first run compiles the dependencies) and writes cargo-mutants' own output to
 # target/mutants/TARGET/mutants.out and a per-file table (caught / missed / unviable /
@@ -27,7 +27,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 out_root="$root/target/mutants"
 
-common=(--jobs 1 --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
+common=(--jobs "${MUTANTS_JOBS:-1}" --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
 
 run() {
     local name="$1"
