@@ -27,6 +27,11 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 out_root="$root/target/mutants"
 
+# The property tests run PROPTEST_CASES cases (their seeds are fixed): 64 here unless set,
+# a quarter of a development run's, so each mutant is judged by a weaker suite than the
+# real one (the caught counts are a lower bound) in a quarter of the time.
+export PROPTEST_CASES="${PROPTEST_CASES:-64}"
+
 common=(--jobs "${MUTANTS_JOBS:-1}" --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
 
 run() {

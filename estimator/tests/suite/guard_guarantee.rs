@@ -53,9 +53,9 @@ fn trajectory() -> impl Strategy<Value = (f64, f64, Vec<(f64, f64, f64)>)> {
 }
 
 proptest! {
-    // A fixed seed and case count: the same 256 cases in every CI run.
+    // A fixed seed and case count: the same cases in every run (256, CI: PROPTEST_CASES).
     #![proptest_config(ProptestConfig {
-        cases: 256,
+        cases: proptest_cases(256),
         rng_seed: RngSeed::Fixed(0x5eed_0012),
         ..ProptestConfig::default()
     })]
@@ -106,7 +106,7 @@ fn swing() -> impl Strategy<Value = (f64, f64, f64, f64, bool)> {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: 192,
+        cases: proptest_cases(192),
         rng_seed: RngSeed::Fixed(0x5eed_0013),
         ..ProptestConfig::default()
     })]

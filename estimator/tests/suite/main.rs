@@ -13,6 +13,7 @@ mod analog_interpolation;
 mod baselines;
 mod core_checks;
 mod corrected_cells;
+mod edge_noise;
 mod fit_behaviour;
 mod guard_guarantee;
 mod no_allocation;

@@ -87,9 +87,9 @@ fn trajectory() -> impl Strategy<Value = Trajectory> {
 }
 
 proptest! {
-    // A fixed seed and case count: the same 256 cases in every CI run.
+    // A fixed seed and case count: the same cases in every run (256, CI: PROPTEST_CASES).
     #![proptest_config(ProptestConfig {
-        cases: 256,
+        cases: proptest_cases(256),
         rng_seed: RngSeed::Fixed(0x5eed_0017),
         ..ProptestConfig::default()
     })]

@@ -239,3 +239,12 @@ pub fn jittered(all: &[Exact], v: &dyn Fn(f64) -> f64, sigma: f64, seed: u64) ->
     }
     out
 }
+
+/// A property test's case count: `local` in a normal run, `PROPTEST_CASES` when set (CI
+/// sets it, for more cases than a development run; the seeds stay fixed either way).
+pub fn proptest_cases(local: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(local)
+}

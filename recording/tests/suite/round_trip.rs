@@ -153,8 +153,18 @@ fn edges(steps: Vec<(u64, bool, i64)>, meta: &Meta) -> Vec<EdgeRow> {
         .collect()
 }
 
+/// `local` cases, or `PROPTEST_CASES` when set.
+fn cases(local: u32) -> u32 {
+    std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(local)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    // 64 cases in a development run; CI sets more with PROPTEST_CASES (and a fixed seed
+    // with PROPTEST_RNG_SEED).
+    #![proptest_config(ProptestConfig { cases: cases(64), ..ProptestConfig::default() })]
 
     #[test]
     fn what_is_written_is_read_back(
