@@ -7,7 +7,10 @@
 # Needs cargo-mutants 27.1.0 (`cargo install --locked cargo-mutants --version 27.1.0`).
 # Edit this file by replacing it (write a copy, then mv): bash reads a running script as it
 # goes. Each target mutates a copy of the tree (never in place), one mutant at a time (`--jobs 1`,
-# at nice 10: the machine is shared; MUTANTS_JOBS=2 runs two, sharing one build directory), and runs only the tests that judge that code (no
+# at nice 10: the machine is shared; never `--jobs 2` here: both jobs would build into the one
+# CARGO_TARGET_DIR below, whose artifacts do not depend on the copy's path, and test each
+# other's mutants. MUTANTS_SHARD=k/n runs shard k of n, with a build directory and output of
+# its own, NAME-shard-k, so two shards may run side by side), and runs only the tests that judge that code (no
 # doctests, no benches). It builds in target/mutants-build/TARGET (kept between runs, so only the
 # first run compiles the dependencies) and writes cargo-mutants' own output to
 # target/mutants/TARGET/mutants.out and a per-file table (caught / missed / unviable /
@@ -32,11 +35,15 @@ out_root="$root/target/mutants"
 # real one (the caught counts are a lower bound) in a quarter of the time.
 export PROPTEST_CASES="${PROPTEST_CASES:-64}"
 
-common=(--jobs "${MUTANTS_JOBS:-1}" --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
+common=(--jobs 1 --cap-lints true --timeout 300 --build-timeout 900 --no-shuffle)
 
 run() {
     local name="$1"
     shift
+    if [[ -n "${MUTANTS_SHARD:-}" ]]; then
+        set -- --shard "$MUTANTS_SHARD" "$@"
+        name+="-shard-${MUTANTS_SHARD%/*}"
+    fi
     mkdir -p "$out_root/$name"
     # One build directory per target, kept between runs: the scratch copies of the tree
     # build there, and two targets may run at once without waiting on each other's lock.
