@@ -18,6 +18,7 @@ mod fit_behaviour;
 mod guard_guarantee;
 mod no_allocation;
 mod order_limits;
+mod rule_4;
 mod smooth_trajectories;
 mod thesis_case_a;
 mod wraps;

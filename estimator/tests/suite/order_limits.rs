@@ -85,3 +85,34 @@ fn a_horizon_gives_the_position_and_velocity_ahead() {
     );
     assert_eq!(e_ahead.quality.age, 1000);
 }
+
+#[test]
+fn fewer_stamps_than_configured_are_flagged_even_at_the_full_order() {
+    // A line through 5 stamps, asked with 3: still a line, but through fewer stamps than
+    // configured, and flagged so; with 5 the flag goes.
+    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(1, 5)).unwrap();
+    for k in 0..6u64 {
+        est.push(Transition {
+            t: 10_000 + 5000 * k,
+            count: k as i64,
+        })
+        .unwrap();
+        let e = est.estimate(Sample {
+            t: 11_000 + 5000 * k,
+            count: k as i64,
+            horizon: 0,
+        });
+        let held = est.history().len();
+        if held < 2 {
+            continue;
+        }
+        assert_eq!(e.quality.order, 1, "{held} stamps");
+        assert_eq!(usize::from(e.quality.stamps_used), held.min(5));
+        assert_eq!(
+            e.quality.flags.contains(Flags::REDUCED_ORDER),
+            held < 5,
+            "{held} stamps: {:?}",
+            e.quality.flags
+        );
+    }
+}
