@@ -15,6 +15,7 @@ mod core_checks;
 mod corrected_cells;
 mod edge_noise;
 mod fit_behaviour;
+mod fit_range;
 mod guard_guarantee;
 mod no_allocation;
 mod order_limits;
