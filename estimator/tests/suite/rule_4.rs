@@ -12,7 +12,8 @@
 #![allow(clippy::unwrap_used)]
 
 use estimator::{
-    FitConfig, Flags, PolyFit, PositionEstimator, Sample, Stamp, TimeStampEstimator, Transition,
+    Corrections, FitConfig, Flags, Operating, PolyFit, PositionEstimator, Sample, Stamp,
+    TimeStampEstimator, Transition,
 };
 
 /// A line through two stamps, fed the transitions after `first` at the intervals given;
@@ -34,8 +35,14 @@ fn fed(first: u64, intervals: &[u64]) -> TimeStampEstimator<16> {
     est
 }
 
-/// What rule 4 gives at `age` ticks after the newest stamp, from the stamps themselves.
+/// What rule 4 gives at `age` ticks after the newest stamp, from the stamps themselves, in
+/// a cell one count wide.
 fn expected(est: &TimeStampEstimator<16>, age: u64, miss: f64) -> f64 {
+    expected_in(est, age, miss, 1.0)
+}
+
+/// As [`expected`], in a cell `width` counts wide from the newest stamp's edge.
+fn expected_in(est: &TimeStampEstimator<16>, age: u64, miss: f64, width: f64) -> f64 {
     let s: Vec<Stamp> = (0..3).map(|k| *est.history().newest(k).unwrap()).collect();
     let t = s[0].t + age;
     let line = PolyFit::fit(&s[..2], 1).unwrap().eval(t).x;
@@ -43,7 +50,7 @@ fn expected(est: &TimeStampEstimator<16>, age: u64, miss: f64) -> f64 {
     let interval = (s[0].t - s[1].t) as f64;
     let missed = miss.abs() * (age as f64 / interval).powi(2);
     let u = 2.0 * missed.max((quadratic - line).abs());
-    let (low, high) = (s[0].position(), s[0].position() + 1.0);
+    let (low, high) = (s[0].position(), s[0].position() + width);
     0.5 * ((line - u).max(low) + (line + u).min(high))
 }
 
@@ -89,4 +96,30 @@ fn a_slowing_shaft_is_moved_by_what_the_next_order_sees() {
         "{:?}",
         e.quality.flags
     );
+}
+
+#[test]
+fn in_a_narrower_corrected_cell_the_uncertainty_is_in_corrected_counts() {
+    // The speeding shaft above with count 5's upper edge really 0.2 counts lower (a cell
+    // 0.8 wide; the stamps' edges are where they say). At 0.7 of the last interval the line
+    // is at 5.2 of a cell [4.5, 5.3]; the uncertainty of 0.49 counts cuts it to
+    // [4.71, 5.3]: 5.005, the same rule in the corrected counts.
+    let mut corrections = Corrections::new(8).unwrap();
+    corrections
+        .set_edges(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.2, 0.0])
+        .unwrap();
+    let est = fed(1 << 33, &[320_000, 160_000, 80_000, 40_000, 20_000]);
+    let mut e_est = est;
+    let e = e_est.estimate_corrected(
+        Sample {
+            t: est.history().newest(0).unwrap().t + 14_000,
+            count: 5,
+            horizon: 0,
+        },
+        &corrections,
+        &Operating::default(),
+    );
+    let want = expected_in(&est, 14_000, 0.5, 0.8);
+    assert!((want - 5.005).abs() < 1e-9, "closed form: {want}");
+    assert!((e.position - want).abs() < 1e-9, "{} vs {want}", e.position);
 }
