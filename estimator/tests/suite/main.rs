@@ -18,6 +18,7 @@ mod fit_behaviour;
 mod fit_range;
 mod guard_guarantee;
 mod no_allocation;
+mod noise_discount;
 mod order_limits;
 mod rule_4;
 mod smooth_trajectories;
