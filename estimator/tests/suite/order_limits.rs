@@ -116,3 +116,10 @@ fn fewer_stamps_than_configured_are_flagged_even_at_the_full_order() {
         );
     }
 }
+
+#[test]
+fn the_estimator_is_named_fit() {
+    // A short stable name, used in tables and JSON (the trait says so; lab compare lists it).
+    let est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+    assert_eq!(est.name(), "fit");
+}
