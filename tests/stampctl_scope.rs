@@ -92,7 +92,9 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let sb = Sandbox::new("scope");
     let config = sb.config(
         "stampd.toml",
-        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\n[units]\nname = \"deg\"\nper_count = 0.9\n",
+        // Statistics every 0.1 s: the snapshot's rate is the daemon's figure from them (a
+        // loaded machine's overruns space the estimates out, and their median spacing with).
+        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n[units]\nname = \"deg\"\nper_count = 0.9\n",
     );
     let _d = Daemon::start(&sb, &config);
     let snapshot = sb.path("snap");
@@ -111,7 +113,24 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     });
     assert!(screen.contains("wake-up latency (µs)"), "{screen}");
     assert!(screen.contains("RUN"), "{screen}");
+    // The simulator's channel 2 is a reference: its error gets a chart and a scale of its
+    // own (on the position's, thousands of degrees, it was a flat line at zero), a small one.
+    let screen = tmux.wait_for("the error chart", |s| {
+        s.contains("error against the reference encoder (deg)  now ")
+    });
+    let error_now: f64 = screen
+        .split("error against the reference encoder (deg)  now ")
+        .nth(1)
+        .and_then(|r| {
+            r.split(|c: char| c != '-' && c != '.' && !c.is_ascii_digit())
+                .next()
+        })
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no error figure:\n{screen}"));
+    assert!(error_now.abs() < 0.9, "error {error_now} deg:\n{screen}");
 
+    // The daemon's rate from its statistics, which the snapshot notes.
+    tmux.wait_for("the daemon's rate", |s| s.contains("daemon at 500 Hz"));
     tmux.keys("s");
     let png = sb.path("snap.1.png");
     wait_file(&png);

@@ -127,6 +127,7 @@ fn stampctl_shows_units_and_pid_takes_its_set_point_in_them() {
     let text = run(stampctl_cmd(&sb, "status", &[]), Duration::from_secs(60));
     let text = String::from_utf8_lossy(&text.stdout);
     assert!(text.contains("in mm: position "), "{text}");
+    assert!(text.contains(" mm/s"), "{text}");
 }
 
 #[test]

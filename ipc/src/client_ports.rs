@@ -53,6 +53,20 @@ impl ClientPorts {
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
+        // The units before the estimates: the daemon hands the units to new subscribers
+        // right after each estimate's send and before its signal, so a client subscribed to
+        // the units before the estimates has them with its first estimate (issue 14: the
+        // other order gave the C and Rust clients counts one time in three). A daemon from
+        // before the units service has none: its clients see counts.
+        let (units_service, units) =
+            match services::client_pubsub::<Units>(&node, config, Service::Units) {
+                Ok(service) => {
+                    let subscriber = subscriber(&service, config, Service::Units, 1)?;
+                    (Some(service), Some(subscriber))
+                }
+                Err(IpcSetupError::NoDaemon { .. }) => (None, None),
+                Err(e) => return Err(e),
+            };
         // Estimates before raw snapshots: every raw snapshot a logger receives was published
         // after its estimate subscription, so its estimate comes too (the same cycle's, when
         // published just before, as the history sample): a recording has estimates from its
@@ -76,16 +90,6 @@ impl ClientPorts {
         } else {
             (None, None)
         };
-        // A daemon from before the units service has none: its clients see counts.
-        let (units_service, units) =
-            match services::client_pubsub::<Units>(&node, config, Service::Units) {
-                Ok(service) => {
-                    let subscriber = subscriber(&service, config, Service::Units, 1)?;
-                    (Some(service), Some(subscriber))
-                }
-                Err(IpcSetupError::NoDaemon { .. }) => (None, None),
-                Err(e) => return Err(e),
-            };
         Ok(ClientPorts {
             estimate,
             raw,

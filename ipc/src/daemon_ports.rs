@@ -90,15 +90,21 @@ impl DaemonPorts {
     }
 
     /// Publishes one estimate, then notifies the clients waiting on the estimate event.
-    /// First the units go to clients that connected since the last estimate (one comparison
-    /// when none did), so a client has them by the time it receives its first estimate.
+    /// Between the two the units go to clients that connected since the last estimate (one
+    /// comparison when none did): a client that subscribed to the units before the
+    /// estimates (as [`ClientPorts`](crate::ClientPorts) does) and received this estimate
+    /// was connected to the units by then, so it has them by the time it is signalled.
     pub fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), IpcError> {
-        self.units
-            .update_connections()
-            .map_err(|_| IpcError::Send)?;
         publish(&self.estimate, sample)?;
+        self.send_units_to_new_clients()?;
         self.notifier.notify().map_err(|_| IpcError::Notify)?;
         Ok(())
+    }
+
+    /// Delivers the units (the service's history sample) to subscribers that connected
+    /// since the last call.
+    fn send_units_to_new_clients(&self) -> Result<(), IpcError> {
+        self.units.update_connections().map_err(|_| IpcError::Send)
     }
 
     /// Publishes one estimate as [`publish_estimate`](Self::publish_estimate) does, but
@@ -112,14 +118,12 @@ impl DaemonPorts {
         sample: &EstimateSample,
         finish: impl FnOnce(&mut EstimateSample),
     ) -> Result<EstimateSample, IpcError> {
-        self.units
-            .update_connections()
-            .map_err(|_| IpcError::Send)?;
         let loaned = self.estimate.loan_uninit().map_err(|_| IpcError::Loan)?;
         let mut loaned = loaned.write_payload(*sample);
         finish(loaned.payload_mut());
         let sent = *loaned.payload();
         loaned.send().map_err(|_| IpcError::Send)?;
+        self.send_units_to_new_clients()?;
         self.notifier.notify().map_err(|_| IpcError::Notify)?;
         Ok(sent)
     }

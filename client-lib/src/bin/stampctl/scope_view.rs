@@ -8,20 +8,28 @@ use ratatui::widgets::{Axis, Block, Chart, Dataset, GraphType, Paragraph};
 use ratatui::Frame;
 use shm_schema::Units;
 
-use crate::scope_traces::{y_range, Traces, Trigger, TRACES};
+use crate::scope_traces::{y_range, Point, Traces, Trigger, TRACES};
 
-/// The whole screen.
+/// One chart of the screen: its title and its points.
+struct Panel {
+    title: String,
+    data: Vec<(f64, f64)>,
+    /// A value that cannot be negative (a latency): its scale starts at zero at the lowest.
+    non_negative: bool,
+    /// The error against the reference, drawn in a colour of its own.
+    error: bool,
+}
+
+/// The whole screen: the four traces, and the error against the reference on a scale of its
+/// own after the position when the daemon has one (on the position's scale it would be a
+/// flat line at zero).
 pub fn draw(f: &mut Frame<'_>, traces: &Traces, units: &Units, status: &str) {
-    let rows = Layout::vertical([
-        Constraint::Length(1),
-        Constraint::Fill(1),
-        Constraint::Fill(1),
-        Constraint::Fill(1),
-        Constraint::Fill(1),
-        Constraint::Length(1),
-    ])
-    .split(f.area());
     let (from, to, shown) = traces.visible_span();
+    let panels = panels(&shown, units);
+    let mut constraints = vec![Constraint::Length(1)];
+    constraints.extend(panels.iter().map(|_| Constraint::Fill(1)));
+    constraints.push(Constraint::Length(1));
+    let rows = Layout::vertical(constraints).split(f.area());
     let state = if traces.paused { "PAUSED" } else { "RUN" };
     let trigger = match traces.trigger {
         Trigger::Free => "free".to_string(),
@@ -31,33 +39,24 @@ pub fn draw(f: &mut Frame<'_>, traces: &Traces, units: &Units, status: &str) {
     let fired = traces
         .fired_at
         .map_or(String::new(), |t| format!(" (fired at {t:.3} s)"));
+    let rate = traces
+        .daemon_rate_hz
+        .map_or(String::new(), |r| format!("  daemon at {r:.0} Hz"));
     f.render_widget(
         Paragraph::new(format!(
-            "stampctl scope  {state}  time base {:.3} s  trigger {trigger}{fired}",
+            "stampctl scope  {state}{rate}  time base {:.3} s  trigger {trigger}{fired}",
             traces.window
         )),
         rows[0],
     );
-    let names = trace_titles(units);
-    for (k, name) in names.iter().enumerate() {
-        let data: Vec<(f64, f64)> = shown.iter().map(|p| (p.t, p.value(k))).collect();
-        let extra: Vec<(f64, f64)> = if k == 0 {
-            // The error against the reference, when the daemon has one.
-            shown
-                .iter()
-                .filter_map(|p| Traces::error(p).map(|e| (p.t, e)))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let latest = shown.last().map(|p| p.value(k));
-        f.render_widget(chart(name, &data, &extra, from, to, latest), rows[k + 1]);
+    for (k, panel) in panels.iter().enumerate() {
+        f.render_widget(chart(panel, from, to), rows[k + 1]);
     }
     f.render_widget(
         Paragraph::new(Line::from(format!(
             "space pause  +/- time base  t re-arm trigger  s snapshot  q quit   {status}"
         ))),
-        rows[5],
+        rows[panels.len() + 1],
     );
 }
 
@@ -67,57 +66,55 @@ fn colour() -> bool {
     std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty())
 }
 
-fn trace_titles(units: &Units) -> [String; 4] {
+fn panels(shown: &[Point], units: &Units) -> Vec<Panel> {
     let u = units.name();
-    let error = if colour() {
-        "error against the reference in red"
-    } else {
-        "error against the reference dotted"
+    let trace = |k: usize, title: String| Panel {
+        title,
+        data: shown.iter().map(|p| (p.t, p.value(k))).collect(),
+        non_negative: k == 3,
+        error: false,
     };
-    [
-        format!("{} ({u}; {error})", TRACES[0]),
-        format!("{} ({u}/s)", TRACES[1]),
-        format!("{} (V)", TRACES[2]),
-        format!("{} (µs)", TRACES[3]),
-    ]
+    let mut panels = vec![trace(0, format!("{} ({u})", TRACES[0]))];
+    let error: Vec<(f64, f64)> = shown
+        .iter()
+        .filter_map(|p| Traces::error(p).map(|e| (p.t, e)))
+        .collect();
+    if !error.is_empty() {
+        panels.push(Panel {
+            title: format!("error against the reference encoder ({u})"),
+            data: error,
+            non_negative: false,
+            error: true,
+        });
+    }
+    panels.push(trace(1, format!("{} ({u}/s)", TRACES[1])));
+    panels.push(trace(2, format!("{} (V)", TRACES[2])));
+    panels.push(trace(3, format!("{} (µs)", TRACES[3])));
+    panels
 }
 
-fn chart<'a>(
-    title: &'a str,
-    data: &'a [(f64, f64)],
-    extra: &'a [(f64, f64)],
-    from: f64,
-    to: f64,
-    latest: Option<f64>,
-) -> Chart<'a> {
-    let (lo, hi) = y_range(data.iter().chain(extra).map(|p| p.1));
-    // Without colour the error is told apart by its marker.
-    let (trace, error, error_marker) = if colour() {
-        (
-            Style::default().fg(Color::Cyan),
-            Style::default().fg(Color::Red),
-            Marker::Braille,
-        )
-    } else {
-        (Style::default(), Style::default(), Marker::Dot)
+/// One chart, its scale around its own values.
+fn chart<'a>(panel: &'a Panel, from: f64, to: f64) -> Chart<'a> {
+    let (mut lo, hi) = y_range(panel.data.iter().map(|p| p.1));
+    if panel.non_negative {
+        lo = lo.max(0.0);
+    }
+    let style = match (colour(), panel.error) {
+        (false, _) => Style::default(),
+        (true, false) => Style::default().fg(Color::Cyan),
+        (true, true) => Style::default().fg(Color::Red),
     };
-    let mut sets = vec![Dataset::default()
+    let set = Dataset::default()
         .marker(Marker::Braille)
         .graph_type(GraphType::Line)
-        .style(trace)
-        .data(data)];
-    if !extra.is_empty() {
-        sets.push(
-            Dataset::default()
-                .marker(error_marker)
-                .graph_type(GraphType::Line)
-                .style(error)
-                .data(extra),
-        );
-    }
-    let label = latest.map_or(String::new(), |v| format!("  now {v:.4}"));
-    Chart::new(sets)
-        .block(Block::bordered().title(format!("{title}{label}")))
+        .style(style)
+        .data(&panel.data);
+    let label = panel
+        .data
+        .last()
+        .map_or(String::new(), |p| format!("  now {:.4}", p.1));
+    Chart::new(vec![set])
+        .block(Block::bordered().title(format!("{}{label}", panel.title)))
         .x_axis(
             Axis::default()
                 .bounds([from, to])

@@ -65,11 +65,13 @@ pub fn run(args: &StatusArgs) -> anyhow::Result<std::process::ExitCode> {
         }
         Found::Running(r) => {
             print_running(args, r.estimate.as_ref(), r.stats.as_ref());
-            if let Some(text) = r
-                .estimate
-                .and_then(|e| crate::units::position_text(&r.units, e.position))
-            {
-                println!("  in {}: position {text}", r.units.name());
+            let shown = r.estimate.and_then(|e| {
+                let position = crate::units::position_text(&r.units, e.position)?;
+                let velocity = crate::units::velocity_text(&r.units, e.velocity)?;
+                Some(format!("position {position}, velocity {velocity}"))
+            });
+            if let Some(text) = shown {
+                println!("  in {}: {text}", r.units.name());
             }
         }
     }

@@ -26,6 +26,11 @@ pub fn position_text(units: &Units, counts: f64) -> Option<String> {
     (!units.is_counts()).then(|| format!("{:.4} {}", units.position(counts), units.name()))
 }
 
+/// A velocity of `counts_per_s` shown in `units`: `6.300 mm/s`, or nothing for plain counts.
+pub fn velocity_text(units: &Units, counts_per_s: f64) -> Option<String> {
+    (!units.is_counts()).then(|| format!("{:.4} {}/s", units.rate(counts_per_s), units.name()))
+}
+
 /// `units` as JSON.
 pub fn json(units: &Units) -> serde_json::Value {
     serde_json::json!({
@@ -69,5 +74,7 @@ mod tests {
         assert_eq!(position_text(&Units::default(), 3.0), None);
         let deg = Units::new("deg", 0.9, 0.0).unwrap();
         assert_eq!(position_text(&deg, 10.0).as_deref(), Some("9.0000 deg"));
+        assert_eq!(velocity_text(&Units::default(), 3.0), None);
+        assert_eq!(velocity_text(&deg, 10.0).as_deref(), Some("9.0000 deg/s"));
     }
 }
