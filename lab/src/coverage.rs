@@ -27,7 +27,10 @@ pub struct Coverage {
     pub edge_gaps_ch2: usize,
     /// Rows of `cycles.csv` analysed: those outside every stretch without reference.
     pub cycles_used: u64,
-    /// Seconds from the first to the last freeze.
+    /// Seconds the recording spans: its cycles (lost ones included) at the servo rate,
+    /// counted as `seconds_used` is, so that a complete recording is used to the last
+    /// period (1000 cycles at 1 kHz are 1.000 s of 1.000 s, not of the 0.999 s between the
+    /// first and the last freeze).
     pub seconds_total: f64,
     /// Seconds analysed: the cycles used, at the servo rate.
     pub seconds_used: f64,
@@ -97,7 +100,7 @@ pub fn coverage(rec: &Recording, breaks: &[(u64, u64)]) -> Coverage {
         edge_gaps_ch1: rec.edge_gaps_of(1).count(),
         edge_gaps_ch2: rec.edge_gaps_of(2).count(),
         cycles_used: used,
-        seconds_total: rec.duration_s(),
+        seconds_total: rec.cycles.last().map_or(0, |c| c.cycle + 1) as f64 / rec.meta.servo_hz,
         seconds_used: used as f64 / rec.meta.servo_hz,
     }
 }

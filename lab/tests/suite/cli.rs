@@ -217,6 +217,13 @@ fn a_row_cut_off_by_a_killed_writer_is_dropped_with_a_warning() {
         "rec",
     );
     let whole = json(&["compare", s(&rec), "--json"]);
+    // A complete recording is used to its last period: as many seconds as it spans.
+    let seconds = |key: &str| whole["coverage"][key].as_f64().unwrap();
+    assert!(
+        (seconds("seconds_used") - seconds("seconds_total")).abs() < 1e-9,
+        "{}",
+        whole["coverage"]
+    );
     // What `kill -9` of a writer can leave: the last row of each file without its end.
     for file in ["cycles.csv", "edges.csv"] {
         let path = rec.join(file);
