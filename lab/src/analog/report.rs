@@ -92,9 +92,11 @@ pub fn write(
         (
             "sensitivity_j.png",
             "j",
-            "Table error against a wrong inertia J (fig. 5.9)",
-            "J used / nominal J",
-            "table error with J scaled",
+            // In words: plotters draws a capital J of the default font without its stem at
+            // the legend's size (`table error with ¸ scaled`).
+            "Table error against a wrong inertia (fig. 5.9)",
+            "inertia used / nominal inertia",
+            "table error with the inertia scaled",
         ),
         (
             "sensitivity_b_f.png",
