@@ -23,9 +23,9 @@ sleep 3
 # The other core: a busy loop pinned to CPU 1, beside whatever else runs there.
 taskset -c 1 sh -c 'while :; do :; done' &
 LOAD=$!
-"$BIN/stampctl" log --prefix stampd/log10k --root "$W/iox" --out "$W/rec" \
+"$BIN/stampctl" log --prefix stampd/log10k --ipc-root "$W/iox" --out "$W/rec" \
     --duration "$SECONDS_" --json > "$W/log.json" 2> "$W/log.err"
-"$BIN/stampctl" status --prefix stampd/log10k --root "$W/iox" --json > "$W/status.json" || true
+"$BIN/stampctl" status --prefix stampd/log10k --ipc-root "$W/iox" --json > "$W/status.json" || true
 kill "$LOAD"
 kill -TERM "$DAEMON"; wait "$DAEMON" || true
 echo "$W"
