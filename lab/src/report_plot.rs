@@ -110,8 +110,15 @@ pub(crate) fn bars(path: &Path, f: &Figure<'_>) -> DrawResult {
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE)?;
     let layers = coloured(f);
-    let (x0, x1) = x_range(f);
-    let (x0, x1) = ((x0.min(0.0) - 0.6).floor() + 0.5, x1.ceil() + 0.5);
+    // Half a step beyond the first and the last bar: no empty slot (a "4" of count mod 4).
+    let xs = || {
+        layers
+            .iter()
+            .flat_map(|(l, _)| l.points.iter().map(|p| p.0))
+    };
+    let first = xs().fold(f64::INFINITY, f64::min).min(0.0);
+    let last = xs().fold(f64::NEG_INFINITY, f64::max).max(first);
+    let (x0, x1) = (first.round() - 0.5, last.round() + 0.5);
     let values = || {
         layers
             .iter()
