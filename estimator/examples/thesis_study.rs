@@ -323,13 +323,19 @@ fn markdown(rows: &[Result1]) -> Result<String> {
 
 type Series = (String, Vec<(f64, f64)>);
 
-/// A series' colour: the count in grey (the reference every fit is read against), the fits
-/// in the shared colour-blind-safe palette, each its own.
-fn colour(name: &str, k: usize) -> RGBColor {
+/// A series' colour and line width: the count in grey (the reference every fit is read
+/// against), the fits in the shared colour-blind-safe palette, each its own. Case (d) has
+/// two orders per profile, more series than the palette has colours: there a profile has
+/// one colour, order 3 a thick line and order 4 a thin one.
+fn style(series: &[Series], k: usize) -> (RGBColor, u32) {
+    let name = series[k].0.as_str();
     if name == "count" {
-        palette::GREY
+        (palette::GREY, 2)
+    } else if series.len() > palette::SERIES.len() {
+        let width = if name.ends_with("order 4") { 1 } else { 3 };
+        (palette::series(k / 2), width)
     } else {
-        palette::series(k)
+        (palette::series(k), 2)
     }
 }
 
@@ -343,10 +349,24 @@ fn log_label(v: f64) -> String {
     }
 }
 
-fn plot(path: &Path, title: &str, x_label: &str, series: &[Series], log_x: bool) -> Result<()> {
-    let root = BitMapBackend::new(path, (1000, 560)).into_drawing_area();
+/// The x axis: linear, logarithmic, or named points at 0, 1, 2, ...
+enum XAxis<'a> {
+    Linear,
+    Log,
+    Named(&'a [String]),
+}
+
+fn plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    series: &[Series],
+    x_axis: XAxis<'_>,
+) -> Result<()> {
+    let root = BitMapBackend::new(path, (1080, 560)).into_drawing_area();
     root.fill(&WHITE)?;
-    // The legend to the right of the chart, where it covers no curve.
+    // The legend to the right of the chart, where it covers no curve; wide enough for the
+    // longest name of case (d).
     let (area, legend) = root.split_horizontally(800);
     let xs = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
     let (x_min, x_max) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
@@ -371,11 +391,11 @@ fn plot(path: &Path, title: &str, x_label: &str, series: &[Series], log_x: bool)
                 .x_label_formatter(&$x_label)
                 .y_label_formatter(&|y| log_label(*y))
                 .draw()?;
-            for (i, (name, points)) in series.iter().enumerate() {
-                let colour = colour(name, i);
+            for (i, (_, points)) in series.iter().enumerate() {
+                let (colour, width) = style(series, i);
                 chart.draw_series(LineSeries::new(
                     points.iter().map(|&(x, y)| (x, y.max(1e-6))),
-                    colour.stroke_width(2),
+                    colour.stroke_width(width),
                 ))?;
                 chart.draw_series(
                     points
@@ -385,22 +405,35 @@ fn plot(path: &Path, title: &str, x_label: &str, series: &[Series], log_x: bool)
             }
         }};
     }
-    if log_x {
-        draw!(
+    let pad = (x_max - x_min).max(1.0) * 0.03;
+    let span = x_max - x_min + 2.0 * pad;
+    match x_axis {
+        XAxis::Log => draw!(
             chart.build_cartesian_2d((x_min * 0.9..x_max * 1.1).log_scale(), y_range)?,
             |x: &f64| log_label(*x)
-        );
-    } else {
-        let pad = (x_max - x_min).max(1.0) * 0.03;
-        let span = x_max - x_min + 2.0 * pad;
-        draw!(
+        ),
+        XAxis::Linear => draw!(
             chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?,
             |x: &f64| tick_label(*x, span)
-        );
+        ),
+        XAxis::Named(names) => draw!(
+            chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?,
+            |x: &f64| {
+                let i = x.round();
+                let name = names.get(i.max(0.0) as usize);
+                match name {
+                    Some(n) if (x - i).abs() < 1e-6 => n.clone(),
+                    _ => String::new(),
+                }
+            }
+        ),
     }
     for (i, (name, _)) in series.iter().enumerate() {
-        let (colour, y) = (colour(name, i), 60 + 22 * i as i32);
-        legend.draw(&PathElement::new([(8, y), (34, y)], colour.stroke_width(3)))?;
+        let ((colour, width), y) = (style(series, i), 60 + 22 * i as i32);
+        legend.draw(&PathElement::new(
+            [(8, y), (34, y)],
+            colour.stroke_width(width + 1),
+        ))?;
         legend.draw(&Text::new(
             name.as_str(),
             (42, y - 7),
@@ -453,26 +486,31 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
             (name.to_string(), points)
         })
         .collect();
+    let settings: Vec<String> = rows
+        .iter()
+        .filter(|r| r.case == "a")
+        .map(|r| format!("order {}, {} stamps", r.order, r.stamps))
+        .collect();
     plot(
         &dir.join("case_a.png"),
-        "(a) settings (1,3) (1,5) (2,3) (2,5) (3,4) (3,5)",
-        "setting index",
+        "(a) each fixed setting against the Kalman filter and the count",
+        "setting of the fit",
         &a,
-        false,
+        XAxis::Named(&settings),
     )?;
     plot(
         &dir.join("case_b.png"),
         "(b) ripple 10 % of v at 100 Hz",
         "v [rad/s]",
         &by_setting(rows, "b", |r| r.profile.v),
-        true,
+        XAxis::Log,
     )?;
     plot(
         &dir.join("case_c.png"),
         "(c) v = 250 rad/s, ripple 25 rad/s",
         "ripple frequency [Hz]",
         &by_setting(rows, "c", |r| r.profile.f),
-        true,
+        XAxis::Log,
     )?;
     let series_d = |use_delay: bool| -> Vec<Series> {
         let mut acc: Vec<Series> = Vec::new();
@@ -501,14 +539,14 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
         "(d) skip mode, 5 stamps",
         "skip",
         &series_d(false),
-        false,
+        XAxis::Linear,
     )?;
     plot(
         &dir.join("case_d_delay.png"),
         "(d) delay mode, 5 stamps",
         "delay [ms]",
         &series_d(true),
-        false,
+        XAxis::Linear,
     )?;
     Ok(())
 }
