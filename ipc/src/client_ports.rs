@@ -53,11 +53,11 @@ impl ClientPorts {
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
-        // A daemon from before the units service has none: its clients see counts. The
-        // units subscriber comes before the estimate subscriber: the daemon connects new
-        // units subscribers right before each estimate it publishes, so a client that has
-        // an estimate has the units too (the other way round, a publish between the two
-        // subscriptions gave the client an estimate and no units).
+        // The units before the estimates: the daemon hands the units to new subscribers
+        // right after each estimate's send and before its signal, so a client subscribed to
+        // the units before the estimates has them with its first estimate (issue 14: the
+        // other order gave the C and Rust clients counts one time in three). A daemon from
+        // before the units service has none: its clients see counts.
         let (units_service, units) =
             match services::client_pubsub::<Units>(&node, config, Service::Units) {
                 Ok(service) => {
