@@ -310,7 +310,7 @@ fn model_error(text: &str) -> (String, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let (config, path) = config_with_model(dir.path(), text);
     match daemon::load_model(&config) {
-        Err(e @ RunError::Model(_)) => (e.to_string(), path),
+        Err(e @ RunError::Model(_)) => (testkit::error_chain(&e), path),
         other => panic!("expected a model error, got {other:?}"),
     }
 }
