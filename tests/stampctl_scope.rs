@@ -258,6 +258,14 @@ fn the_scope_and_the_daemon_log_colour_a_terminal_unless_no_color() {
             "NO_COLOR {no_color}:\n{screen:?}"
         );
         tmux.keys("q");
+        // Let the scope end by itself: killed by the tmux server instead, it leaves a dead
+        // iceoryx2 node, whose clean-up by the next daemon prints iceoryx2's own warning
+        // (coloured by iceoryx2's logger whatever NO_COLOR says).
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while tmux.alive() {
+            assert!(Instant::now() < deadline, "q did not end the scope");
+            std::thread::sleep(Duration::from_millis(100));
+        }
         drop(tmux);
 
         // A second daemon on its own prefix, in the terminal, stopping after 20 cycles.
