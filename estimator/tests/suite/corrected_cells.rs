@@ -145,15 +145,7 @@ fn without_stamps_the_count_is_its_corrected_cells_centre() {
     let mut c = irregular();
     c.set_scale(0.01).unwrap();
     // Count 5's cell runs from edge 5 (4.5 + 0.03) to edge 6 (5.5 + 0.06).
-    let e = est.estimate_corrected(
-        Sample {
-            t: T0,
-            count: 5,
-            horizon: 0,
-        },
-        &c,
-        &Operating::default(),
-    );
+    let e = est.estimate_corrected(Sample::at_freeze(T0, 5), &c, &Operating::default());
     let centre = 0.5 * ((4.5 + 0.03) + (5.5 + 0.06));
     assert!((e.position - 1.01 * centre).abs() < 1e-12, "{}", e.position);
     assert_eq!(e.quality.flags, Flags::NO_STAMPS);

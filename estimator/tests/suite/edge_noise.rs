@@ -22,11 +22,7 @@ fn measured(sigma: f64, seed: u64) -> f64 {
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
     for tr in &st {
         est.push(*tr).unwrap();
-        est.estimate(Sample {
-            t: tr.t + 100,
-            count: tr.count,
-            horizon: 0,
-        });
+        est.estimate(Sample::at_freeze(tr.t + 100, tr.count));
     }
     est.edge_noise()
 }

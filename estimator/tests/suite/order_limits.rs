@@ -13,11 +13,7 @@ fn order_zero_configured_publishes_the_newest_edge() {
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(0, 1)).unwrap();
     est.push(Transition { t: 1000, count: 4 }).unwrap();
     est.push(Transition { t: 3000, count: 5 }).unwrap();
-    let e = est.estimate(Sample {
-        t: 3500,
-        count: 5,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(3500, 5));
     assert_eq!(e.position, 4.5);
     assert_eq!(
         (e.velocity, e.quality.order, e.quality.stamps_used),
@@ -34,11 +30,7 @@ fn a_window_that_cannot_carry_the_order_is_fitted_lower_and_flagged() {
     for (t, count) in [(0, 0), (1000, 1), (3000, 2), (3000, 3)] {
         est.push(Transition { t, count }).unwrap();
     }
-    let e = est.estimate(Sample {
-        t: 3100,
-        count: 3,
-        horizon: 0,
-    });
+    let e = est.estimate(Sample::at_freeze(3100, 3));
     assert_eq!((e.quality.order, e.quality.stamps_used), (1, 3));
     assert!(
         e.quality.flags.contains(Flags::REDUCED_ORDER),
@@ -60,11 +52,7 @@ fn a_horizon_gives_the_position_and_velocity_ahead() {
         })
         .unwrap();
     }
-    let now = Sample {
-        t: 36_000,
-        count: 5,
-        horizon: 0,
-    };
+    let now = Sample::at_freeze(36_000, 5);
     let ahead = Sample {
         horizon: 1000,
         ..now
@@ -97,11 +85,7 @@ fn fewer_stamps_than_configured_are_flagged_even_at_the_full_order() {
             count: k as i64,
         })
         .unwrap();
-        let e = est.estimate(Sample {
-            t: 11_000 + 5000 * k,
-            count: k as i64,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample::at_freeze(11_000 + 5000 * k, k as i64));
         let held = est.history().len();
         if held < 2 {
             continue;

@@ -26,11 +26,7 @@ fn fed(first: u64, intervals: &[u64]) -> TimeStampEstimator<16> {
         t += dt;
         let count = k as i64 + 1;
         est.push(Transition { t, count }).unwrap();
-        est.estimate(Sample {
-            t: t + 1,
-            count,
-            horizon: 0,
-        });
+        est.estimate(Sample::at_freeze(t + 1, count));
     }
     est
 }
@@ -54,20 +50,18 @@ fn expected_in(est: &TimeStampEstimator<16>, age: u64, miss: f64, width: f64) ->
     0.5 * ((line - u).max(low) + (line + u).min(high))
 }
 
-#[test]
-fn a_speeding_shaft_the_line_underestimates_is_moved_by_its_miss() {
-    // Intervals halve: the line misses each stamp by 0.5 counts. At 0.8 of the last
-    // interval the line is 0.8 into the cell; the miss grown to 0.32 counts (twice: 0.64)
-    // outweighs the quadratic's 0.24, and the cell cuts [0.16, 1.44] to [0.16, 1].
-    let est = fed(1 << 33, &[320_000, 160_000, 80_000, 40_000, 20_000]);
+/// Feeds a shaft with `intervals`, asks for the estimate `age` ticks after its newest stamp
+/// at `count`, and checks it against rule 4's closed form for a line that misses each stamp
+/// by `miss` counts (the closed form itself held to `closed`), flagged CLAMPED.
+fn rule_4_moves_the_estimate_to(intervals: &[u64], count: i64, age: u64, miss: f64, closed: f64) {
+    let est = fed(1 << 33, intervals);
     let mut e_est = est;
-    let e = e_est.estimate(Sample {
-        t: est.history().newest(0).unwrap().t + 16_000,
-        count: 5,
-        horizon: 0,
-    });
-    let want = expected(&est, 16_000, 0.5);
-    assert!((want - 5.08).abs() < 1e-9, "closed form: {want}");
+    let e = e_est.estimate(Sample::at_freeze(
+        est.history().newest(0).unwrap().t + age,
+        count,
+    ));
+    let want = expected(&est, age, miss);
+    assert!((want - closed).abs() < 1e-9, "closed form: {want}");
     assert!((e.position - want).abs() < 1e-9, "{} vs {want}", e.position);
     assert!(
         e.quality.flags.contains(Flags::CLAMPED),
@@ -77,25 +71,25 @@ fn a_speeding_shaft_the_line_underestimates_is_moved_by_its_miss() {
 }
 
 #[test]
+fn a_speeding_shaft_the_line_underestimates_is_moved_by_its_miss() {
+    // Intervals halve: the line misses each stamp by 0.5 counts. At 0.8 of the last
+    // interval the line is 0.8 into the cell; the miss grown to 0.32 counts (twice: 0.64)
+    // outweighs the quadratic's 0.24, and the cell cuts [0.16, 1.44] to [0.16, 1].
+    rule_4_moves_the_estimate_to(
+        &[320_000, 160_000, 80_000, 40_000, 20_000],
+        5,
+        16_000,
+        0.5,
+        5.08,
+    );
+}
+
+#[test]
 fn a_slowing_shaft_is_moved_by_what_the_next_order_sees() {
     // Intervals double: the line misses each stamp by a count. At 0.3 of the last interval
     // the line is 0.3 into the cell; the quadratic is 0.26 counts away (twice: 0.52),
     // more than the grown miss of 0.09, and the cell cuts [-0.22, 0.82] to [0, 0.82].
-    let est = fed(1 << 33, &[10_000, 20_000, 40_000, 80_000]);
-    let mut e_est = est;
-    let e = e_est.estimate(Sample {
-        t: est.history().newest(0).unwrap().t + 24_000,
-        count: 4,
-        horizon: 0,
-    });
-    let want = expected(&est, 24_000, 1.0);
-    assert!((want - 3.91).abs() < 1e-9, "closed form: {want}");
-    assert!((e.position - want).abs() < 1e-9, "{} vs {want}", e.position);
-    assert!(
-        e.quality.flags.contains(Flags::CLAMPED),
-        "{:?}",
-        e.quality.flags
-    );
+    rule_4_moves_the_estimate_to(&[10_000, 20_000, 40_000, 80_000], 4, 24_000, 1.0, 3.91);
 }
 
 #[test]
@@ -111,11 +105,7 @@ fn in_a_narrower_corrected_cell_the_uncertainty_is_in_corrected_counts() {
     let est = fed(1 << 33, &[320_000, 160_000, 80_000, 40_000, 20_000]);
     let mut e_est = est;
     let e = e_est.estimate_corrected(
-        Sample {
-            t: est.history().newest(0).unwrap().t + 14_000,
-            count: 5,
-            horizon: 0,
-        },
+        Sample::at_freeze(est.history().newest(0).unwrap().t + 14_000, 5),
         &corrections,
         &Operating::default(),
     );
