@@ -159,6 +159,23 @@ impl PositionEstimator for Clamped {
     }
 }
 
+/// The lowest position rms of the fixed settings (orders 1-3, every window) on one row,
+/// `go` running an estimator over it.
+fn best_fixed_x(
+    go: &dyn Fn(&mut dyn PositionEstimator) -> Vec<Row>,
+    v: &dyn Fn(f64) -> f64,
+) -> f64 {
+    let mut best = f64::INFINITY;
+    for order in 1..=3u8 {
+        for &n in WINDOWS.iter().filter(|&&n| n > order) {
+            let mut e: TimeStampEstimator<16> =
+                TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
+            best = best.min(score(String::new(), &go(&mut e), v).rms_x);
+        }
+    }
+    best
+}
+
 /// The clamp toward the centre where the criterion can fail, per row, `z` and `kappa`.
 fn clamp_study() -> anyhow::Result<()> {
     let settings = [(2.0, 1.0), (2.5, 1.0), (3.0, 1.0), (2.5, 0.7), (3.0, 0.7)];
@@ -175,14 +192,7 @@ fn clamp_study() -> anyhow::Result<()> {
             let times = sample_times(0.02, FS, (1.0 * FS) as usize);
             let go =
                 |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
-            let mut best = f64::INFINITY;
-            for order in 1..=3u8 {
-                for &n in WINDOWS.iter().filter(|&&n| n > order) {
-                    let mut e: TimeStampEstimator<16> =
-                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
-                    best = best.min(score(String::new(), &go(&mut e), &*v).rms_x);
-                }
-            }
+            let best = best_fixed_x(&go, &*v);
             write!(out, "| {name} | {sigma} | {best:.5} |")?;
             for (z, kappa) in [(f64::INFINITY, 0.0)].into_iter().chain(settings) {
                 let mut e = Clamped {
@@ -218,14 +228,7 @@ fn shrink_study() -> anyhow::Result<()> {
             let times = sample_times(0.02, FS, (1.0 * FS) as usize);
             let go =
                 |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
-            let mut best = f64::INFINITY;
-            for order in 1..=3u8 {
-                for &n in WINDOWS.iter().filter(|&&n| n > order) {
-                    let mut e: TimeStampEstimator<16> =
-                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
-                    best = best.min(score(String::new(), &go(&mut e), &*v).rms_x);
-                }
-            }
+            let best = best_fixed_x(&go, &*v);
             write!(out, "| {name} | {sigma} | {best:.5} |")?;
             for s0 in [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0] {
                 let mut e = Shrunk {
