@@ -25,16 +25,10 @@ fn bad_arguments_and_a_missing_daemon_get_their_codes() {
             stampd_open(prefix.as_ptr(), root.as_ptr(), 0, std::ptr::null_mut()),
             STAMPD_INVALID_ARGUMENT
         );
-        assert_eq!(
-            stampd_open(prefix.as_ptr(), root.as_ptr(), 0, &mut client),
-            STAMPD_NO_DAEMON
-        );
+        assert_eq!(stampd_open(prefix.as_ptr(), root.as_ptr(), 0, &mut client), STAMPD_NO_DAEMON);
         assert!(client.is_null());
         let mut s = EstimateSample::default();
-        assert_eq!(
-            stampd_wait(client, 1, STAMPD_WAIT_EVENT, &mut s),
-            STAMPD_INVALID_ARGUMENT
-        );
+        assert_eq!(stampd_wait(client, 1, STAMPD_WAIT_EVENT, &mut s), STAMPD_INVALID_ARGUMENT);
         assert_eq!(stampd_latest(client, &mut s), STAMPD_INVALID_ARGUMENT);
         stampd_close(client);
     }
@@ -64,11 +58,7 @@ fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
         .args(["-lpthread", "-ldl", "-lm", "-o"])
         .arg(&exe);
     let built = run(cc, Duration::from_secs(120));
-    assert!(
-        built.status.success(),
-        "cc failed: {}",
-        String::from_utf8_lossy(&built.stderr)
-    );
+    assert!(built.status.success(), "cc failed: {}", String::from_utf8_lossy(&built.stderr));
 
     let config = sb.lockstep_motor_config(500, "stats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
@@ -76,11 +66,7 @@ fn the_c_pid_example_holds_a_step_on_the_simulated_motor() {
     pid.arg(&sb.prefix).arg(sb.root()).args(["1500", "100"]);
     let out = run(pid, Duration::from_secs(120));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     let field = |name: &str| -> f64 {
         let rest = stdout.split(&format!("{name}=")).nth(1).unwrap();
         rest.split_whitespace().next().unwrap().parse().unwrap()
@@ -112,19 +98,12 @@ fn the_c_example_links_against_the_shared_library_too() {
         .args(["-lstampd_client", "-lm", "-o"])
         .arg(&exe);
     let built = run(cc, Duration::from_secs(120));
-    assert!(
-        built.status.success(),
-        "cc failed: {}",
-        String::from_utf8_lossy(&built.stderr)
-    );
+    assert!(built.status.success(), "cc failed: {}", String::from_utf8_lossy(&built.stderr));
     // No daemon under this prefix: the library's status text comes back.
     let mut pid = Command::new(&exe);
     pid.arg(&sb.prefix).arg(sb.root()).args(["10", "1"]);
     let out = run(pid, Duration::from_secs(60));
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("stampd_open: no stampd serves this prefix"),
-        "{err}"
-    );
+    assert!(err.contains("stampd_open: no stampd serves this prefix"), "{err}");
 }

@@ -33,22 +33,10 @@ fn stage_prefix(sb: &Sandbox) -> PathBuf {
     let copy = |from: &str, to: &Path| {
         std::fs::copy(manifest().join(from), to).unwrap();
     };
-    copy(
-        "../shm-schema/include/stampd.h",
-        &prefix.join("include/stampd.h"),
-    );
-    copy(
-        "packaging/stampd_client.pc",
-        &lib.join("pkgconfig/stampd_client.pc"),
-    );
-    for file in [
-        "stampd_clientConfig.cmake",
-        "stampd_clientConfigVersion.cmake",
-    ] {
-        copy(
-            &format!("packaging/cmake/{file}"),
-            &lib.join("cmake/stampd_client").join(file),
-        );
+    copy("../shm-schema/include/stampd.h", &prefix.join("include/stampd.h"));
+    copy("packaging/stampd_client.pc", &lib.join("pkgconfig/stampd_client.pc"));
+    for file in ["stampd_clientConfig.cmake", "stampd_clientConfigVersion.cmake"] {
+        copy(&format!("packaging/cmake/{file}"), &lib.join("cmake/stampd_client").join(file));
     }
     prefix
 }
@@ -81,11 +69,7 @@ fn pkg_config(prefix: &Path, args: &[&str]) -> Vec<String> {
         .arg("stampd_client");
     let out = run(cmd, Duration::from_secs(30));
     check_built(&out, "pkg-config");
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .split_whitespace()
-        .map(str::to_string)
-        .collect()
+    String::from_utf8(out.stdout).unwrap().split_whitespace().map(str::to_string).collect()
 }
 
 #[test]
@@ -111,10 +95,7 @@ fn the_c_example_builds_through_pkg_config_shared_and_static() {
     let sb = Sandbox::new("pc");
     let prefix = stage_prefix(&sb);
     let libdir = prefix.join("lib");
-    assert_eq!(
-        pkg_config(&prefix, &["--variable=libdir"]),
-        [libdir.display().to_string()]
-    );
+    assert_eq!(pkg_config(&prefix, &["--variable=libdir"]), [libdir.display().to_string()]);
     let source = manifest().join("examples/c/pid.c");
 
     let shared = sb.path("pid_shared");
@@ -152,10 +133,7 @@ fn the_c_example_builds_through_pkg_config_shared_and_static() {
         let out = run(pid, Duration::from_secs(60));
         assert_eq!(out.status.code(), Some(1));
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            err.contains("stampd_open: no stampd serves this prefix"),
-            "{err}"
-        );
+        assert!(err.contains("stampd_open: no stampd serves this prefix"), "{err}");
     }
 }
 
@@ -171,10 +149,7 @@ fn the_cpp_example_builds_with_cmake_and_holds_a_speed() {
         .arg("-B")
         .arg(&build)
         .arg(format!("-DCMAKE_PREFIX_PATH={}", prefix.display()))
-        .arg(format!(
-            "-DCMAKE_BUILD_RPATH={}",
-            prefix.join("lib").display()
-        ));
+        .arg(format!("-DCMAKE_BUILD_RPATH={}", prefix.join("lib").display()));
     check_built(&run(configure, Duration::from_secs(120)), "cmake configure");
     let mut make = tool("cmake");
     make.arg("--build").arg(&build);
@@ -183,10 +158,7 @@ fn the_cpp_example_builds_with_cmake_and_holds_a_speed() {
     let config = sb.lockstep_motor_config(500, "stats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
     let mut controller = Command::new(build.join("speed_controller"));
-    controller
-        .arg(&sb.prefix)
-        .arg(sb.root())
-        .args(["2000", "2000"]);
+    controller.arg(&sb.prefix).arg(sb.root()).args(["2000", "2000"]);
     let out = run(controller, Duration::from_secs(120));
     let stdout = String::from_utf8_lossy(&out.stdout);
     check_built(&out, "speed_controller");

@@ -10,10 +10,7 @@ use stampd_client::{Client, ClientError, ClientRole, WaitMode};
 
 const SIM_1KHZ: &str = "[loop]\nrate_hz = 1000.0\nstats_every = 50\n";
 
-const CONTROLLER: ClientRole = ClientRole {
-    raw: false,
-    controller: true,
-};
+const CONTROLLER: ClientRole = ClientRole { raw: false, controller: true };
 
 #[test]
 fn waits_in_both_modes_and_reads_latest_and_stats() {
@@ -66,22 +63,12 @@ fn a_command_comes_back_with_the_cycle_it_answered_and_a_second_controller_is_re
         answered.push(s.cycle);
     }
     assert_eq!(c.commands_sent(), 200);
-    let ours: Vec<_> = reported
-        .iter()
-        .filter(|(k, _)| answered.contains(k))
-        .collect();
-    assert!(
-        ours.len() > 100,
-        "most commands are reported back: {}",
-        ours.len()
-    );
+    let ours: Vec<_> = reported.iter().filter(|(k, _)| answered.contains(k)).collect();
+    assert!(ours.len() > 100, "most commands are reported back: {}", ours.len());
     assert!(ours.iter().all(|(_, v)| *v == 0.125), "{ours:?}");
     // Without the role, sending is refused.
     let mut plain = Client::open(sb.ipc(), ClientRole::default()).unwrap();
-    assert_eq!(
-        plain.send_command(0, 0.0, 0),
-        Err(ClientError::NotController)
-    );
+    assert_eq!(plain.send_command(0, 0.0, 0), Err(ClientError::NotController));
 }
 
 #[test]
@@ -99,10 +86,7 @@ fn a_killed_daemon_is_gone_and_a_new_one_is_found_again() {
             Ok(_) | Err(ClientError::Timeout) => (),
             Err(e) => panic!("{e}"),
         }
-        assert!(
-            Instant::now() < deadline,
-            "the killed daemon was not noticed in 20 s"
-        );
+        assert!(Instant::now() < deadline, "the killed daemon was not noticed in 20 s");
     }
     assert!(!c.daemon_present());
     match c.reconnect() {
@@ -118,11 +102,7 @@ fn a_killed_daemon_is_gone_and_a_new_one_is_found_again() {
     assert!(c.is_controller(), "the controller role is taken back");
     assert_eq!(c.restarts(), 0);
     let after = c.wait(Duration::from_secs(5), WaitMode::Event).unwrap();
-    assert_eq!(
-        c.restarts(),
-        1,
-        "the new daemon's samples count as a restart"
-    );
+    assert_eq!(c.restarts(), 1, "the new daemon's samples count as a restart");
     c.send_command(after.cycle, 0.0, COMMAND_ENABLE).unwrap();
 }
 

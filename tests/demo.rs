@@ -15,23 +15,14 @@ struct PhaseTable {
 }
 
 fn numbers(line: &str) -> Vec<f64> {
-    line.split_whitespace()
-        .filter_map(|w| w.parse().ok())
-        .collect()
+    line.split_whitespace().filter_map(|w| w.parse().ok()).collect()
 }
 
 fn phase(stdout: &str, heading: &str) -> PhaseTable {
     let mut lines = stdout.lines().skip_while(|l| !l.starts_with(heading));
-    let head = lines
-        .next()
-        .unwrap_or_else(|| panic!("no {heading} in\n{stdout}"));
-    let cycles = head
-        .rsplit(", ")
-        .next()
-        .and_then(|c| c.strip_suffix(" cycles"))
-        .unwrap()
-        .parse()
-        .unwrap();
+    let head = lines.next().unwrap_or_else(|| panic!("no {heading} in\n{stdout}"));
+    let cycles =
+        head.rsplit(", ").next().and_then(|c| c.strip_suffix(" cycles")).unwrap().parse().unwrap();
     let mut row = |label: &str| {
         let l = lines.next().unwrap();
         assert!(l.trim_start().starts_with(label), "{l}");
@@ -46,12 +37,7 @@ fn phase(stdout: &str, heading: &str) -> PhaseTable {
         .map(String::from)
         .collect();
     assert_eq!((fit.len(), count.len()), (4, 4), "{stdout}");
-    PhaseTable {
-        cycles,
-        fit,
-        count,
-        better,
-    }
+    PhaseTable { cycles, fit, count, better }
 }
 
 #[test]
@@ -76,23 +62,13 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     }
     let out = child.wait_with_output().unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     // A live line per second of wall time, naming the phase (a loaded machine may print
     // one fewer).
-    let live: Vec<&str> = stdout
-        .lines()
-        .filter(|l| l.contains("counts/s  overruns"))
-        .collect();
+    let live: Vec<&str> = stdout.lines().filter(|l| l.contains("counts/s  overruns")).collect();
     assert!((2..=6).contains(&live.len()), "{stdout}");
     assert!(live.iter().any(|l| l.contains("smooth")), "{stdout}");
-    assert!(
-        live.iter().any(|l| l.contains("slow reversals")),
-        "{stdout}"
-    );
+    assert!(live.iter().any(|l| l.contains("slow reversals")), "{stdout}");
     // Each phase's table, against the simulator's true angle.
     let smooth = phase(&stdout, "smooth:");
     let reversals = phase(&stdout, "slow reversals:");
@@ -117,19 +93,13 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
         let r = other / fit;
         let shown: f64 = printed.trim_end_matches('×').parse().unwrap();
         // The RMS are printed to three digits, a ratio from 10 on to a whole number.
-        assert!(
-            (shown - r).abs() <= 0.02 * r + 0.5,
-            "{printed} vs {r}\n{stdout}"
-        );
+        assert!((shown - r).abs() <= 0.02 * r + 0.5, "{printed} vs {r}\n{stdout}");
     };
     for p in [&smooth, &reversals] {
         ratio(p.fit[0], p.count[0], &p.better[0]);
         ratio(p.fit[2], p.count[2], &p.better[1]);
     }
-    assert!(
-        stdout.contains("wake-up latency (how late each cycle started): min"),
-        "{stdout}"
-    );
+    assert!(stdout.contains("wake-up latency (how late each cycle started): min"), "{stdout}");
     assert!(stdout.contains("overruns"), "{stdout}");
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
     // The plot of the traces: a 1400 × 1000 PNG.
@@ -140,11 +110,7 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     }
     // The daemon's own recording, with the truth the table was scored against.
     let truth = recording::Truth::read(&out_dir.join("daemon-recording")).unwrap();
-    assert!(
-        truth.cycles.len() > 2 * smooth.cycles,
-        "{} truth rows",
-        truth.cycles.len()
-    );
+    assert!(truth.cycles.len() > 2 * smooth.cycles, "{} truth rows", truth.cycles.len());
     // The recording, with the logger's cycles and edges. When channel 1 lost transitions
     // (an overrun on a loaded machine) the logger continues in `recording.1`, `.2`, ...
     let mut segments = vec![recording::Recording::read(&out_dir.join("recording")).unwrap()];
@@ -159,10 +125,7 @@ fn the_demo_runs_reports_and_leaves_a_recording() {
     assert!(cycles > 1000, "{cycles} cycles");
     assert!(segments.iter().any(|r| !r.edges.is_empty()));
     assert!(
-        segments
-            .iter()
-            .flat_map(|r| &r.cycles)
-            .any(|c| c.u.is_some_and(|u| u != 0.0)),
+        segments.iter().flat_map(|r| &r.cycles).any(|c| c.u.is_some_and(|u| u != 0.0)),
         "the controller drove the DAC"
     );
 }

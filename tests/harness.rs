@@ -96,20 +96,12 @@ pub fn stampctl() -> PathBuf {
 pub fn library_dir(file: &str) -> PathBuf {
     let top = binaries().to_path_buf();
     let deps = top.join("deps");
-    let modified = |dir: &Path| {
-        std::fs::metadata(dir.join(file))
-            .and_then(|m| m.modified())
-            .ok()
-    };
+    let modified = |dir: &Path| std::fs::metadata(dir.join(file)).and_then(|m| m.modified()).ok();
     match (modified(&top), modified(&deps)) {
         (Some(t), Some(d)) if t > d => top,
         (_, Some(_)) => deps,
         (Some(_), None) => top,
-        (None, None) => panic!(
-            "{file} is neither in {} nor in {}",
-            top.display(),
-            deps.display()
-        ),
+        (None, None) => panic!("{file} is neither in {} nor in {}", top.display(), deps.display()),
     }
 }
 
@@ -232,10 +224,7 @@ impl Daemon {
     }
 
     fn spawn(sandbox: &Sandbox, config: &Path, args: &[&str]) -> Daemon {
-        let stderr = sandbox.path(&format!(
-            "stampd-{}.err",
-            NEXT.fetch_add(1, Ordering::SeqCst)
-        ));
+        let stderr = sandbox.path(&format!("stampd-{}.err", NEXT.fetch_add(1, Ordering::SeqCst)));
         let child = Command::new(stampd())
             .arg("-c")
             .arg(config)
@@ -260,11 +249,7 @@ impl Daemon {
             if let Some(status) = self.child.try_wait().unwrap() {
                 panic!("stampd exited early ({status}): {}", self.log());
             }
-            assert!(
-                Instant::now() < deadline,
-                "stampd did not come up in 30 s: {}",
-                self.log()
-            );
+            assert!(Instant::now() < deadline, "stampd did not come up in 30 s: {}", self.log());
             std::thread::sleep(Duration::from_millis(20));
         }
     }
@@ -351,16 +336,9 @@ pub fn wait_for_path(child: &mut Child, path: &Path, timeout: Duration) {
     let deadline = Instant::now() + timeout;
     while !path.exists() {
         if let Some(status) = child.try_wait().unwrap() {
-            panic!(
-                "the process exited ({status}) before {} existed",
-                path.display()
-            );
+            panic!("the process exited ({status}) before {} existed", path.display());
         }
-        assert!(
-            Instant::now() < deadline,
-            "{} did not appear within {timeout:?}",
-            path.display()
-        );
+        assert!(Instant::now() < deadline, "{} did not appear within {timeout:?}", path.display());
         std::thread::sleep(Duration::from_millis(10));
     }
 }
@@ -381,21 +359,10 @@ pub fn log_scripted(
     let limits = sb.ipc().limits;
     assert!(cycles.len() <= limits.raw_buffer.min(limits.estimate_buffer));
     let mut daemon = ipc::DaemonPorts::new(&sb.ipc()).unwrap();
-    let stats = shm_schema::Stats {
-        rate_hz: 1000.0,
-        ..shm_schema::Stats::ZERO
-    };
+    let stats = shm_schema::Stats { rate_hz: 1000.0, ..shm_schema::Stats::ZERO };
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
-    let args = [
-        "--out",
-        &dir_arg,
-        "--gone-after",
-        "2",
-        "--rate",
-        "1000",
-        "--json",
-    ];
+    let args = ["--out", &dir_arg, "--gone-after", "2", "--rate", "1000", "--json"];
     let mut logger = stampctl_cmd(sb, "log", &args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -418,10 +385,7 @@ pub fn wait_for_logger(daemon: &mut ipc::DaemonPorts, stats: &shm_schema::Stats)
     let deadline = Instant::now() + Duration::from_secs(30);
     while daemon.raw_subscribers() == 0 || daemon.estimate_subscribers() == 0 {
         daemon.publish_stats(stats).unwrap();
-        assert!(
-            Instant::now() < deadline,
-            "the logger did not subscribe in 30 s"
-        );
+        assert!(Instant::now() < deadline, "the logger did not subscribe in 30 s");
         std::thread::sleep(Duration::from_millis(10));
     }
     daemon.publish_stats(stats).unwrap();

@@ -108,40 +108,26 @@ fn the_model_stamp_lab_fits_lowers_the_live_estimation_error() {
         "RMS estimation error against the reference: {plain:.4} counts without the model, \
          {fixed:.4} with it (plain count: {count_plain:.4})"
     );
-    assert!(
-        stderr.contains("eccentricity"),
-        "the model is named: {stderr}"
-    );
+    assert!(stderr.contains("eccentricity"), "the model is named: {stderr}");
     // Same world, same counts: only the estimates changed.
     assert!((count_plain - count_fixed).abs() < 1e-12);
     // Without the model the eccentricity dominates the error (0.1 counts peak, 0.07 RMS).
     assert!(plain > 0.05, "ideal-model error {plain}");
-    assert!(
-        fixed < plain / 3.0,
-        "with the model {fixed}, without {plain}"
-    );
+    assert!(fixed < plain / 3.0, "with the model {fixed}, without {plain}");
 
     // The daemon applied what `stamp-lab replay` applies: replaying the daemon's own
     // recording with the model gives its live estimates.
     let (rec, data) = lab::open(&dir.path().join("model")).unwrap();
-    let (rows, _) = lab::replay(
-        &rec,
-        Some(&data),
-        &model,
-        &lab::ReplayConfig::default(),
-        &mut |_, _| {},
-    )
-    .unwrap();
+    let (rows, _) =
+        lab::replay(&rec, Some(&data), &model, &lab::ReplayConfig::default(), &mut |_, _| {})
+            .unwrap();
     assert_eq!(rows.len(), rec.cycles.len());
     let worst = rows
         .iter()
         .zip(&rec.cycles)
         .map(|(r, c)| (r.x_est - c.x_est.unwrap()).abs())
         .fold(0.0f64, f64::max);
-    assert!(
-        worst < 1e-9,
-        "live and replayed estimates differ by {worst}"
-    );
+    assert!(worst < 1e-9, "live and replayed estimates differ by {worst}");
 }
 
 /// The drift's trend and the acceleration-driven twist's rate are added outside the
@@ -173,39 +159,20 @@ fn the_daemon_applies_drift_and_the_twists_rate_as_replay_does() {
     testkit::assert_success(&out);
     let (rec, data) = lab::open(&rec).unwrap();
     let replayed = |m: &Model| {
-        lab::replay(
-            &rec,
-            Some(&data),
-            m,
-            &lab::ReplayConfig::default(),
-            &mut |_, _| {},
-        )
-        .unwrap()
-        .0
+        lab::replay(&rec, Some(&data), m, &lab::ReplayConfig::default(), &mut |_, _| {}).unwrap().0
     };
     let worst = |rows: &[lab::ReplayRow]| {
         assert_eq!(rows.len(), rec.cycles.len());
-        rows.iter()
-            .zip(&rec.cycles)
-            .fold((0.0f64, 0.0f64), |(x, v), (r, c)| {
-                (
-                    x.max((r.x_est - c.x_est.unwrap()).abs()),
-                    v.max((r.v_est - c.v_est.unwrap()).abs()),
-                )
-            })
+        rows.iter().zip(&rec.cycles).fold((0.0f64, 0.0f64), |(x, v), (r, c)| {
+            (x.max((r.x_est - c.x_est.unwrap()).abs()), v.max((r.v_est - c.v_est.unwrap()).abs()))
+        })
     };
     let (x, v) = worst(&replayed(&model));
-    assert!(
-        x < 1e-9 && v < 1e-9,
-        "live and replayed differ by {x} counts, {v} counts/s"
-    );
+    assert!(x < 1e-9 && v < 1e-9, "live and replayed differ by {x} counts, {v} counts/s");
     // Without the drift (and the twist) the replay is visibly elsewhere: the check above
     // sees both.
     let (x, v) = worst(&replayed(&Model::default()));
-    assert!(
-        x > 0.1 && v > 0.1,
-        "the model moved the estimates by {x} counts, {v} counts/s"
-    );
+    assert!(x > 0.1 && v > 0.1, "the model moved the estimates by {x} counts, {v} counts/s");
 }
 
 /// `stamp-lab estimators` writes the daemon's `[estimator]` section: on the thesis scenario
@@ -225,15 +192,8 @@ fn the_estimator_section_stamp_lab_writes_is_accepted_by_the_daemon() {
     let config = Config::parse(&report.config, "<stamp-lab estimators>")
         .unwrap_or_else(|err| panic!("{err}\n{}", report.config));
     assert_eq!(config.estimator.order, 3, "{}", report.config);
-    assert!(
-        !config.estimator.adaptive,
-        "the fixed fit that ranked first: {}",
-        report.config
-    );
-    assert_eq!(
-        i64::from(config.estimator.stamps),
-        e["stamps"].as_integer().unwrap()
-    );
+    assert!(!config.estimator.adaptive, "the fixed fit that ranked first: {}", report.config);
+    assert_eq!(i64::from(config.estimator.stamps), e["stamps"].as_integer().unwrap());
     assert_eq!(config.estimator.clock_hz, e["clock_hz"].as_float().unwrap());
 }
 
@@ -252,26 +212,13 @@ fn stampd_check_config_accepts_the_estimator_snippet_stamp_lab_writes() {
         .args(["--set", "duration=0.2", "--out"])
         .arg(&rec);
     let out = crate::harness::run(cmd, TIMEOUT);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let (png, est) = (dir.path().join("est.png"), dir.path().join("est.toml"));
     let mut cmd = Command::new(crate::harness::stamp_lab());
-    cmd.arg("estimators")
-        .arg(&rec)
-        .arg("--plot")
-        .arg(&png)
-        .arg("--config")
-        .arg(&est);
+    cmd.arg("estimators").arg(&rec).arg("--plot").arg(&png).arg("--config").arg(&est);
     let out = crate::harness::run(cmd, TIMEOUT);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("| 1 | fit | order 3"), "{stdout}");
     let check = |path: &Path| {
         let mut cmd = Command::new(crate::harness::stampd());
@@ -320,17 +267,9 @@ fn model_file_errors_name_the_file_the_line_and_the_key() {
     let head = "format = \"stamp-lab-model/1\"\n";
     let (e, path) = model_error(&format!("{head}counts_per_rev = 400\n[eccentricty]\n"));
     let file = path.display().to_string();
-    assert!(
-        e.starts_with(&format!("model.path: {file}:3:")) && e.contains("eccentricty"),
-        "{e}"
-    );
-    let (e, _) = model_error(&format!(
-        "{head}[eccentricity]\namplitude = -0.1\nphase = 0.0\n"
-    ));
-    assert!(
-        e.contains(":3:") && e.contains("eccentricity.amplitude"),
-        "{e}"
-    );
+    assert!(e.starts_with(&format!("model.path: {file}:3:")) && e.contains("eccentricty"), "{e}");
+    let (e, _) = model_error(&format!("{head}[eccentricity]\namplitude = -0.1\nphase = 0.0\n"));
+    assert!(e.contains(":3:") && e.contains("eccentricity.amplitude"), "{e}");
     // A model for another encoder: the key of both files is named.
     let (e, _) = model_error(&format!("{head}counts_per_rev = 1000\n"));
     assert!(
@@ -341,14 +280,10 @@ fn model_file_errors_name_the_file_the_line_and_the_key() {
         "{e}"
     );
     let (e, _) = model_error(&format!("{head}[line_errors]\noffsets = [0.1, -0.1]\n"));
-    assert!(
-        e.contains(":3:") && e.contains("line_errors.offsets") && e.contains("400"),
-        "{e}"
-    );
+    assert!(e.contains(":3:") && e.contains("line_errors.offsets") && e.contains("400"), "{e}");
     // Offsets that would put transitions out of order are outside their plausible range.
-    let (e, _) = model_error(&format!(
-        "{head}[quadrature_phase]\noffsets = [0.6, -0.6, 0.6, -0.6]\n"
-    ));
+    let (e, _) =
+        model_error(&format!("{head}[quadrature_phase]\noffsets = [0.6, -0.6, 0.6, -0.6]\n"));
     assert!(
         e.contains(":3:") && e.contains("quadrature_phase.offsets") && e.contains("neighbour"),
         "{e}"
@@ -370,29 +305,16 @@ fn model_file_errors_name_the_file_the_line_and_the_key() {
 fn check_config_and_start_refuse_a_bad_model() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.toml");
-    std::fs::write(
-        &model,
-        "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = nan\n",
-    )
-    .unwrap();
-    let cfg = dir.path().join("stampd.toml");
-    std::fs::write(
-        &cfg,
-        format!("[model]\npath = {:?}\n", model.display().to_string()),
-    )
-    .unwrap();
-    let out = Command::new(crate::harness::stampd())
-        .arg("--check-config")
-        .arg(&cfg)
-        .output()
+    std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = nan\n")
         .unwrap();
+    let cfg = dir.path().join("stampd.toml");
+    std::fs::write(&cfg, format!("[model]\npath = {:?}\n", model.display().to_string())).unwrap();
+    let out =
+        Command::new(crate::harness::stampd()).arg("--check-config").arg(&cfg).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     let named = format!("{}:3:", model.display());
-    assert!(
-        stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"),
-        "{stderr}"
-    );
+    assert!(stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"), "{stderr}");
     // The daemon does not start with it.
     let out = wait_with_timeout(
         stampd(dir.path(), "bad")
@@ -404,22 +326,13 @@ fn check_config_and_start_refuse_a_bad_model() {
     );
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"),
-        "{stderr}"
-    );
+    assert!(stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"), "{stderr}");
     assert!(!stderr.contains("stopped after"), "{stderr}");
     // Fixed, it checks.
-    std::fs::write(
-        &model,
-        "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = 2.0\n",
-    )
-    .unwrap();
-    let out = Command::new(crate::harness::stampd())
-        .arg("--check-config")
-        .arg(&cfg)
-        .output()
+    std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = 2.0\n")
         .unwrap();
+    let out =
+        Command::new(crate::harness::stampd()).arg("--check-config").arg(&cfg).output().unwrap();
     testkit::assert_success(&out);
 }
 
@@ -430,10 +343,7 @@ fn closed_loop_error(scenario: &Path, model: Option<&Path>, cycles: u64) -> f64 
     let mut config = Config::parse("[device]\nbackend = \"virtual\"\n", "<test>").unwrap();
     config.device.scenario = Some(scenario.to_path_buf());
     config.model.path = model.map(Path::to_path_buf);
-    let command = hw_sim::Scenario::load(scenario, &[])
-        .unwrap()
-        .command
-        .unwrap();
+    let command = hw_sim::Scenario::load(scenario, &[]).unwrap().command.unwrap();
     let mut seq = 0;
     // The answer to cycle k's estimate is applied in cycle k + 1, at (k + 1) ms.
     let responder: daemon::Responder = Box::new(move |s| {
@@ -495,10 +405,7 @@ fn dynamic_corrections_lower_the_live_error_in_closed_loop() {
         eprintln!(
             "{name}: RMS estimation error {plain:.4} counts without the model, {fixed:.4} with it"
         );
-        assert!(
-            fixed < plain / 4.0,
-            "{name}: with the model {fixed}, without {plain}"
-        );
+        assert!(fixed < plain / 4.0, "{name}: with the model {fixed}, without {plain}");
     }
 }
 
@@ -517,11 +424,7 @@ fn clock_drift_corrects_the_fit_clock() {
     )
     .unwrap();
     let model = dir.path().join("model.toml");
-    std::fs::write(
-        &model,
-        "format = \"stamp-lab-model/1\"\n[clock_drift]\nppm = 200.0\n",
-    )
-    .unwrap();
+    std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[clock_drift]\nppm = 200.0\n").unwrap();
     let truth = 20.0 * 400.0 / std::f64::consts::TAU;
     let mean_velocity = |model: Option<&Path>| {
         let mut config = Config::parse("[device]\nbackend = \"virtual\"\n", "<test>").unwrap();
@@ -540,19 +443,11 @@ fn clock_drift_corrects_the_fit_clock() {
         for _ in 0..1000 {
             servo.run_cycle();
         }
-        let v: Vec<f64> = servo
-            .publisher()
-            .estimates()
-            .skip(100)
-            .map(|s| s.velocity)
-            .collect();
+        let v: Vec<f64> = servo.publisher().estimates().skip(100).map(|s| s.velocity).collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
     let plain = mean_velocity(None) / truth - 1.0;
     let fixed = mean_velocity(Some(&model)) / truth - 1.0;
-    assert!(
-        (plain + 200e-6).abs() < 20e-6,
-        "without the model: {plain:e}"
-    );
+    assert!((plain + 200e-6).abs() < 20e-6, "without the model: {plain:e}");
     assert!(fixed.abs() < 20e-6, "with the model: {fixed:e}");
 }

@@ -10,15 +10,10 @@ use crate::harness::{run, stampctl_cmd, stampd, Sandbox};
 #[test]
 fn the_daemon_log_into_a_pipe_has_no_colour_codes() {
     let sb = Sandbox::new("no-colour");
-    let config = sb.config(
-        "stampd.toml",
-        "[device]\nbackend = \"virtual\"\n[loop]\nmax_cycles = 20\n",
-    );
+    let config =
+        sb.config("stampd.toml", "[device]\nbackend = \"virtual\"\n[loop]\nmax_cycles = 20\n");
     let mut cmd = Command::new(stampd());
-    cmd.arg("-c")
-        .arg(&config)
-        .arg("--no-rt")
-        .stdin(Stdio::null());
+    cmd.arg("-c").arg(&config).arg("--no-rt").stdin(Stdio::null());
     let out = run(cmd, Duration::from_secs(60));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
@@ -63,9 +58,7 @@ fn a_client_without_permission_is_told_so() {
         std::fs::set_permissions(sb.root(), std::fs::Permissions::from_mode(0o000)).unwrap();
         Command::new(crate::harness::stampctl())
     };
-    cmd.arg("status")
-        .args(sb.connect_args())
-        .args(["--connect-timeout", "0.5"]);
+    cmd.arg("status").args(sb.connect_args()).args(["--connect-timeout", "0.5"]);
     let out = run(cmd, Duration::from_secs(60));
     if !as_root {
         std::fs::set_permissions(sb.root(), std::fs::Permissions::from_mode(0o750)).unwrap();
@@ -73,10 +66,7 @@ fn a_client_without_permission_is_told_so() {
     daemon.stop();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{stderr}");
-    assert!(
-        stderr.contains("permission denied") && !stderr.contains("InternalError"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("permission denied") && !stderr.contains("InternalError"), "{stderr}");
 }
 
 /// The `--help` of `bin args`: it must succeed and have no colour codes in a pipe.
@@ -85,11 +75,7 @@ fn help(bin: &std::path::Path, args: &[&str]) -> String {
     cmd.args(args).arg("--help");
     let out = run(cmd, Duration::from_secs(60));
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "{} {args:?} --help failed: {text}",
-        bin.display()
-    );
+    assert!(out.status.success(), "{} {args:?} --help failed: {text}", bin.display());
     assert!(!text.contains('\x1b'), "colour codes in a pipe: {text:?}");
     text
 }
@@ -142,13 +128,7 @@ fn every_binary_spells_one_option_one_way() {
             if o.contains("--out") {
                 assert!(o.starts_with("-o, --out"), "{what}: {o}");
             }
-            for old in [
-                "--root",
-                "--seconds",
-                "--snapshot",
-                "--max-rate-hz",
-                "--count",
-            ] {
+            for old in ["--root", "--seconds", "--snapshot", "--max-rate-hz", "--count"] {
                 assert!(!o.split([' ', ',']).any(|w| w == old), "{what} lists {o}");
             }
         }
@@ -158,9 +138,6 @@ fn every_binary_spells_one_option_one_way() {
     }
     // The old spellings parse (an unknown option would fail before --help).
     help(&stampd, &["demo", "--seconds", "1"]);
-    help(
-        &stampctl,
-        &["scope", "--snapshot", "x", "--max-rate-hz", "1000"],
-    );
+    help(&stampctl, &["scope", "--snapshot", "x", "--max-rate-hz", "1000"]);
     help(&stampctl, &["status", "--root", "/tmp"]);
 }

@@ -22,8 +22,7 @@ fn examples() -> PathBuf {
 fn python() -> Process {
     let exe = std::env::var_os("STAMPD_PYTHON").unwrap_or_else(|| "python3".into());
     let mut cmd = Process::new(&exe);
-    cmd.env("PYTHONPATH", examples())
-        .env("PYTHONDONTWRITEBYTECODE", "1");
+    cmd.env("PYTHONPATH", examples()).env("PYTHONDONTWRITEBYTECODE", "1");
     cmd
 }
 
@@ -79,10 +78,7 @@ fn rust_constants(out: &mut BTreeMap<String, String>) {
         ("COMMAND_ENABLE", shm_schema::COMMAND_ENABLE.to_string()),
         ("COMMAND_ZERO", shm_schema::COMMAND_ZERO.to_string()),
         ("NO_CYCLE", shm_schema::NO_CYCLE.to_string()),
-        (
-            "EVENT_NEW_ESTIMATE",
-            shm_schema::EVENT_NEW_ESTIMATE.to_string(),
-        ),
+        ("EVENT_NEW_ESTIMATE", shm_schema::EVENT_NEW_ESTIMATE.to_string()),
         ("DEFAULT_PREFIX", shm_schema::DEFAULT_PREFIX.to_string()),
         ("RECORD_OFF", shm_schema::RECORD_OFF.to_string()),
         ("RECORD_ACTIVE", shm_schema::RECORD_ACTIVE.to_string()),
@@ -164,9 +160,7 @@ fn the_requirements_pin_the_iceoryx2_of_cargo_lock() {
         .trim_matches('"');
     let requirements = std::fs::read_to_string(examples().join("requirements.txt")).unwrap();
     assert!(
-        requirements
-            .lines()
-            .any(|l| l == format!("iceoryx2=={version}")),
+        requirements.lines().any(|l| l == format!("iceoryx2=={version}")),
         "requirements.txt does not pin iceoryx2=={version}"
     );
 }
@@ -194,9 +188,7 @@ fn the_python_controller_holds_a_step_on_the_simulated_motor() {
     let root = sb.root().display().to_string();
     let script = examples().join("controller.py").display().to_string();
     let stdout = run_python(
-        &[
-            &script, "--prefix", &sb.prefix, "--root", &root, "--step", "100", "--cycles", "1500",
-        ],
+        &[&script, "--prefix", &sb.prefix, "--root", &root, "--step", "100", "--cycles", "1500"],
         Duration::from_secs(180),
     );
     // As the C example: the last quarter within 2 counts, mean within 0.5 counts.
@@ -222,9 +214,7 @@ fn the_python_subscriber_receives_every_estimate_in_order() {
     let root = sb.root().display().to_string();
     let script = examples().join("subscriber.py").display().to_string();
     let stdout = run_python(
-        &[
-            &script, "--prefix", &sb.prefix, "--root", &root, "--count", "400", "--every", "100",
-        ],
+        &[&script, "--prefix", &sb.prefix, "--root", &root, "--count", "400", "--every", "100"],
         Duration::from_secs(120),
     );
     assert!(stdout.contains("received=400 gaps=0"), "{stdout}");
@@ -245,10 +235,7 @@ fn a_python_client_without_a_daemon_says_so() {
     let out = run(cmd, Duration::from_secs(60));
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains(&format!("subscriber: no stampd serves {}", sb.prefix)),
-        "{err}"
-    );
+    assert!(err.contains(&format!("subscriber: no stampd serves {}", sb.prefix)), "{err}");
 }
 
 /// A recording with reversals on both channels, flags and a missing command.
@@ -256,41 +243,19 @@ fn write_recording(dir: &Path) -> Recording {
     let mut meta = Meta::new(
         20e6,
         1000.0,
-        Channel1Meta {
-            counts_per_rev: 400,
-            skip: 0,
-        },
+        Channel1Meta { counts_per_rev: 400, skip: 0 },
         SourceKind::External,
     );
-    meta.ch2 = Some(Channel2Meta {
-        counts_per_rev: 20000,
-        all_edges: true,
-    });
+    meta.ch2 = Some(Channel2Meta { counts_per_rev: 20000, all_edges: true });
     let mut w = RecordingWriter::create(dir, &meta, CycleColumns::ALL).unwrap();
     let (mut c1, mut c2) = (0i64, 0i64);
     // A deterministic walk: up, down, and turns on both channels, and one loss on channel 1.
     for k in 0..200u64 {
         let gap = k == 120;
-        c1 += if gap {
-            7
-        } else {
-            [1, 1, -1, 1, -1, -1, 1, 1][(k % 8) as usize]
-        };
-        w.write_edge(EdgeRow {
-            t: 1_000 + 20_000 * k,
-            ch: 1,
-            count: c1,
-            gap,
-        })
-        .unwrap();
+        c1 += if gap { 7 } else { [1, 1, -1, 1, -1, -1, 1, 1][(k % 8) as usize] };
+        w.write_edge(EdgeRow { t: 1_000 + 20_000 * k, ch: 1, count: c1, gap }).unwrap();
         c2 += [1, -1, -1, 1, 1][(k % 5) as usize];
-        w.write_edge(EdgeRow {
-            t: 1_000 + 20_000 * k + 7,
-            ch: 2,
-            count: c2,
-            gap: false,
-        })
-        .unwrap();
+        w.write_edge(EdgeRow { t: 1_000 + 20_000 * k + 7, ch: 2, count: c2, gap: false }).unwrap();
         w.write_cycle(Cycle {
             cycle: k,
             t: 20_000 * (k + 1),
@@ -334,49 +299,26 @@ fn the_recording_loader_agrees_with_the_recording_crate() {
     let sb = Sandbox::new("py-rec");
     let dir = sb.path("rec");
     let rec = write_recording(&dir);
-    let out = run_python(
-        &["-c", PYTHON_LOADER, &dir.display().to_string()],
-        Duration::from_secs(120),
-    );
+    let out =
+        run_python(&["-c", PYTHON_LOADER, &dir.display().to_string()], Duration::from_secs(120));
     let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     let clock = rec.meta.clock_hz;
     assert_eq!(v["clock_hz"].as_f64(), Some(clock));
-    let columns: Vec<&str> = v["columns"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|c| c.as_str().unwrap())
-        .collect();
+    let columns: Vec<&str> =
+        v["columns"].as_array().unwrap().iter().map(|c| c.as_str().unwrap()).collect();
     assert!(!columns.contains(&"flags"), "{columns:?}");
     assert!(columns.contains(&"estimate_flags"), "{columns:?}");
 
     let floats = |key: &str| -> Vec<Option<f64>> {
-        v[key]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64())
-            .collect()
+        v[key].as_array().unwrap().iter().map(|x| x.as_f64()).collect()
     };
     let bools = |key: &str| -> Vec<bool> {
-        v[key]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_bool().unwrap())
-            .collect()
+        v[key].as_array().unwrap().iter().map(|x| x.as_bool().unwrap()).collect()
     };
-    let seconds: Vec<Option<f64>> = rec
-        .cycles
-        .iter()
-        .map(|c| Some(c.t as f64 / clock))
-        .collect();
+    let seconds: Vec<Option<f64>> = rec.cycles.iter().map(|c| Some(c.t as f64 / clock)).collect();
     assert_eq!(floats("cycle_seconds"), seconds);
     let flag = |bit: u32| -> Vec<bool> {
-        rec.cycles
-            .iter()
-            .map(|c| c.flags.unwrap() & bit != 0)
-            .collect()
+        rec.cycles.iter().map(|c| c.flags.unwrap() & bit != 0).collect()
     };
     assert_eq!(bools("clamped"), flag(shm_schema::FLAG_CLAMPED));
     assert_eq!(bools("predicted"), flag(shm_schema::FLAG_PREDICTED));
@@ -384,12 +326,8 @@ fn the_recording_loader_agrees_with_the_recording_crate() {
     assert_eq!(bools("u_missing"), u_missing);
 
     // Edge positions, channel by channel in file order, as the recording crate gives them.
-    let edge_ch: Vec<u64> = v["edge_ch"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_u64().unwrap())
-        .collect();
+    let edge_ch: Vec<u64> =
+        v["edge_ch"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
     let python_positions = floats("edge_position");
     let python_seconds = floats("edge_seconds");
     for ch in [1u8, 2] {

@@ -125,9 +125,7 @@ impl Run {
 
     /// The truth of each freeze, from beside the daemon's recording.
     fn truth(&self) -> Truth {
-        Truth::read_lenient(&self.recording(Which::Daemon).dir)
-            .unwrap()
-            .0
+        Truth::read_lenient(&self.recording(Which::Daemon).dir).unwrap().0
     }
 }
 
@@ -196,10 +194,7 @@ impl SampleSource for ClientSource<'_> {
 
 impl Logger {
     fn open(sb: &Sandbox, dir: &Path, rate_hz: f64) -> Logger {
-        let role = ClientRole {
-            raw: true,
-            controller: false,
-        };
+        let role = ClientRole { raw: true, controller: false };
         Logger {
             client: Client::open(sb.ipc(), role).unwrap(),
             receiver: LogReceiver::new(),
@@ -254,9 +249,8 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
     let config = config(&sb, &daemon_dir, sc.rate_hz);
     let ports = daemon::open_ports(&config).unwrap();
     let mut logger = Some(Logger::open(&sb, &logger_dir, sc.rate_hz));
-    let mut recorder = sc
-        .daemon_records
-        .then(|| Recorder::create(&daemon_dir, &config, true).unwrap());
+    let mut recorder =
+        sc.daemon_records.then(|| Recorder::create(&daemon_dir, &config, true).unwrap());
     let timer = StallTimer {
         inner: VirtualTimer::new(),
         stalls: sc
@@ -268,9 +262,7 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
     let mut settings = LoopSettings::from_config(&config);
     settings.record_cycles = sc.daemon_records;
     let (tx, rx) = crossbeam_channel::bounded(64);
-    let mut servo = ServoLoop::new(settings, dev, ports, timer)
-        .unwrap()
-        .with_events(tx);
+    let mut servo = ServoLoop::new(settings, dev, ports, timer).unwrap().with_events(tx);
     if let Some(r) = &recorder {
         servo = servo.with_record_status(r.status());
     }
@@ -282,9 +274,8 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
         let out = servo.run_cycle();
         ran += 1;
         published.push((out.sample.cycle, out.device_ok));
-        while let Some(e) = (!sc.recorder_stalled.contains(&ran))
-            .then(|| rx.try_recv().ok())
-            .flatten()
+        while let Some(e) =
+            (!sc.recorder_stalled.contains(&ran)).then(|| rx.try_recv().ok()).flatten()
         {
             if let (Event::Cycle(r), Some(rec)) = (e, recorder.as_mut()) {
                 rec.write(&r).unwrap();
@@ -346,22 +337,12 @@ fn run<D: daemon::Device>(dev: D, sc: &Scenario) -> Run {
         killed,
     });
     drop(servo);
-    Run {
-        _sb: sb,
-        config,
-        published,
-        stats,
-        recordings,
-        logger: got,
-    }
+    Run { _sb: sb, config, published, stats, recordings, logger: got }
 }
 
 /// A virtual device on channel 1 at [`SPEED`] with `faults`.
 fn device(faults: FaultSchedule) -> VirtualDevice {
-    let config = DeviceConfig {
-        faults,
-        ..DeviceConfig::default()
-    };
+    let config = DeviceConfig { faults, ..DeviceConfig::default() };
     VirtualDevice::virtual_clock(MicroGiant::new(config).unwrap(), constant())
 }
 
@@ -371,13 +352,7 @@ fn constant() -> Box<dyn Plant + Send> {
 }
 
 fn fault(f: Fault, duration_s: f64) -> FaultSchedule {
-    FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: START_S,
-            duration_s,
-        },
-        f,
-    )
+    FaultSchedule::none().with(FaultTrigger::Time { start_s: START_S, duration_s }, f)
 }
 
 /// The checks every recording of every fault must pass (channel 1 within `tolerance` counts
@@ -402,12 +377,8 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
     let first = first_cycle(&rec);
     let rows: Vec<u64> = rec.cycles.iter().map(|c| c.cycle + first).collect();
     let last = *rows.last().unwrap();
-    let ok: Vec<u64> = run
-        .published
-        .iter()
-        .filter(|p| p.1 && p.0 >= first && p.0 <= last)
-        .map(|p| p.0)
-        .collect();
+    let ok: Vec<u64> =
+        run.published.iter().filter(|p| p.1 && p.0 >= first && p.0 <= last).map(|p| p.0).collect();
     assert_eq!(rows, ok, "{who:?}");
     assert_eq!(
         rows.len() as u64 + rec.cycles_missing(),
@@ -419,10 +390,7 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
     let ch1: Vec<_> = rec.edges_of(1).collect();
     for w in ch1.windows(2) {
         assert!(w[1].t > w[0].t, "{who:?}: {w:?}");
-        assert!(
-            w[1].gap || w[0].count.abs_diff(w[1].count) == 1,
-            "{who:?}: {w:?}"
-        );
+        assert!(w[1].gap || w[0].count.abs_diff(w[1].count) == 1, "{who:?}: {w:?}");
     }
     let last_row = rec.cycles.last().unwrap();
     let up_to_last: Vec<_> = ch1.iter().filter(|e| e.t <= last_row.t).collect();
@@ -430,10 +398,7 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
     if r.killed.is_none() {
         let end_t = (fault_end_s * rec.meta.clock_hz) as u64;
         let after = ch1.iter().filter(|e| e.t > end_t).count();
-        assert!(
-            after > 1000,
-            "{who:?}: {after} channel-1 edges after the fault"
-        );
+        assert!(after > 1000, "{who:?}: {after} channel-1 edges after the fault");
     }
     // Channel 2 is recorded, not only claimed.
     assert!(rec.meta.ch2.is_some_and(|c| !c.all_edges), "{who:?}");
@@ -451,10 +416,7 @@ fn check(run: &Run, r: &Recorded, fault_end_s: f64, tolerance: f64) -> Recording
             break;
         };
         assert_eq!((c.cycle + first, c.t), (x.cycle, x.t), "{who:?}");
-        assert!(
-            (c.ch1 as f64 - x.x_true).abs() <= tolerance,
-            "{who:?}: {c:?} {x:?}"
-        );
+        assert!((c.ch1 as f64 - x.x_true).abs() <= tolerance, "{who:?}: {c:?} {x:?}");
     }
     edges_match_truth(&rec, &truth, first, who);
     rec
@@ -508,20 +470,13 @@ fn edges_match_truth(rec: &Recording, truth: &Truth, first: u64, who: Which) {
             );
             checked += 1;
         }
-        assert!(
-            checked > 1000,
-            "{who:?}: {checked} channel-{ch} edges checked"
-        );
+        assert!(checked > 1000, "{who:?}: {checked} channel-{ch} edges checked");
     }
 }
 
 /// The daemon cycle of the recording's cycle 0.
 fn first_cycle(rec: &Recording) -> u64 {
-    rec.meta
-        .source
-        .extra
-        .get("first_cycle")
-        .map_or(0, |v| v.as_integer().unwrap() as u64)
+    rec.meta.source.extra.get("first_cycle").map_or(0, |v| v.as_integer().unwrap() as u64)
 }
 
 /// `stamp-lab compare` on the recording: ≥ 90 % of the cycles used, the residual after the
@@ -536,19 +491,13 @@ fn compare(who: Which, rec: &Recording, fault_end_s: Option<f64>) -> (lab::Data,
     let data = lab::Data::new(rec).unwrap();
     let model = lab::Model::default();
     let cmp = lab::compare(&data, &model);
-    assert!(
-        cmp.coverage.fraction() >= 0.9,
-        "{who:?}: {}",
-        cmp.coverage.line()
-    );
+    assert!(cmp.coverage.fraction() >= 0.9, "{who:?}: {}", cmp.coverage.line());
     if let Some(end) = fault_end_s {
         let r = lab::residuals(&data, &model);
         let t0 = rec.cycles[0].t as f64 / rec.meta.clock_hz;
         let rms = |keep: &dyn Fn(f64) -> bool| {
-            let v: Vec<f64> = (0..r.len())
-                .filter(|i| keep(data.edges.t[*i] + t0))
-                .map(|i| r[i])
-                .collect();
+            let v: Vec<f64> =
+                (0..r.len()).filter(|i| keep(data.edges.t[*i] + t0)).map(|i| r[i]).collect();
             assert!(v.len() > 100, "{who:?}: {} residuals", v.len());
             (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
         };
@@ -579,10 +528,7 @@ fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, mode
         .filter(|(r, c)| (r.x_est - c.x_est.unwrap()).abs() > 1e-6)
         .map(|(r, _)| r.cycle)
         .collect();
-    assert!(
-        differ.is_empty(),
-        "{who:?}: replay differs from live at {differ:?}"
-    );
+    assert!(differ.is_empty(), "{who:?}: replay differs from live at {differ:?}");
 }
 
 /// Both recordings of a whole run: the checks, the analysis, the daemon's published
@@ -637,16 +583,10 @@ fn check_both(run: &Run, fault_end_s: f64, tolerance: f64) -> [Recording; 2] {
 #[test]
 fn without_faults_both_recordings_are_whole() {
     let run = run(device(FaultSchedule::none()), &Scenario::new());
-    for rec in check_both(&run, START_S, 1.0)
-        .iter()
-        .zip([Which::Daemon, Which::Logger])
-    {
+    for rec in check_both(&run, START_S, 1.0).iter().zip([Which::Daemon, Which::Logger]) {
         let (rec, who) = rec;
         assert!(rec.gaps.is_empty() && rec.edge_gaps_of(1).count() == 0);
-        assert!(
-            rec.cycles[0].x_est.is_some(),
-            "{who:?}: an estimate from the first cycle"
-        );
+        assert!(rec.cycles[0].x_est.is_some(), "{who:?}: an estimate from the first cycle");
         analyse(&run, who, rec, Some(START_S));
     }
     assert_eq!(run.recording(Which::Daemon).counts.refused(), 0);
@@ -661,19 +601,13 @@ fn device_outages_are_one_cycle_gap_and_one_marked_edge_gap_in_both_recordings()
     for (f, len) in [(Fault::ReadFailure, 0.05), (Fault::Disconnect, 0.5)] {
         let run = run(device(fault(f, len)), &Scenario::new());
         let end = START_S + len;
-        for (rec, who) in check_both(&run, end, 1.0)
-            .iter()
-            .zip([Which::Daemon, Which::Logger])
-        {
+        for (rec, who) in check_both(&run, end, 1.0).iter().zip([Which::Daemon, Which::Logger]) {
             assert_eq!(rec.gaps.len(), 1, "{f:?} {who:?}: {:?}", rec.gap_report());
             let g: Vec<_> = rec.edge_gaps_of(1).collect();
             assert_eq!(g.len(), 1, "{f:?} {who:?}: {:?}", rec.gap_report());
             let happened = SPEED * len;
             let lost = g[0].min_lost() as f64;
-            assert!(
-                lost > happened - 30.0 && lost < happened + 40.0,
-                "{f:?} {who:?}: {g:?}"
-            );
+            assert!(lost > happened - 30.0 && lost < happened + 40.0, "{f:?} {who:?}: {g:?}");
             assert!(rec.cycles.iter().any(|c| c.lost == Some(g[0].min_lost())));
             analyse(&run, who, rec, Some(end));
         }
@@ -684,17 +618,11 @@ fn device_outages_are_one_cycle_gap_and_one_marked_edge_gap_in_both_recordings()
 fn an_overrun_stall_that_loses_channel_1_transitions_is_marked_in_both_recordings() {
     // The loop wakes 20 ms late once: 40 transitions pass between two freezes (the registers
     // keep five) and 20 deadlines are skipped.
-    let sc = Scenario {
-        stalls: vec![(START_S, 0.02)],
-        ..Scenario::new()
-    };
+    let sc = Scenario { stalls: vec![(START_S, 0.02)], ..Scenario::new() };
     let run = run(device(FaultSchedule::none()), &sc);
     assert_eq!(run.stats.overruns, 20, "{:?}", run.stats);
     let end = START_S + 0.02;
-    for (rec, who) in check_both(&run, end, 1.0)
-        .iter()
-        .zip([Which::Daemon, Which::Logger])
-    {
+    for (rec, who) in check_both(&run, end, 1.0).iter().zip([Which::Daemon, Which::Logger]) {
         // The skipped deadlines are one reported cycle gap, the cycle after it says so.
         assert_eq!(rec.gaps.len(), 1, "{who:?}: {:?}", rec.gap_report());
         assert_eq!(rec.cycles_missing(), 20, "{who:?}");
@@ -709,24 +637,16 @@ fn an_overrun_stall_that_loses_channel_1_transitions_is_marked_in_both_recording
 
 #[test]
 fn a_stamped_glitch_is_marked_not_refused_in_both_recordings() {
-    let glitch = Fault::Glitch {
-        channel: 0,
-        jump: 10,
-        stamped: true,
-    };
+    let glitch = Fault::Glitch { channel: 0, jump: 10, stamped: true };
     let run = run(device(fault(glitch, 0.001)), &Scenario::new());
     // The counter carries the glitch's 10 counts from then on: the data says what the device
     // counted, and the jump is a marked gap, not a refused row.
-    for (rec, who) in check_both(&run, START_S + 0.01, 11.0)
-        .iter()
-        .zip([Which::Daemon, Which::Logger])
+    for (rec, who) in
+        check_both(&run, START_S + 0.01, 11.0).iter().zip([Which::Daemon, Which::Logger])
     {
         let g: Vec<_> = rec.edge_gaps_of(1).collect();
         assert_eq!(g.len(), 1, "{who:?}: {:?}", rec.gap_report());
-        assert!(
-            g[0].after.1 - g[0].before.unwrap().1 >= 10,
-            "{who:?}: {g:?}"
-        );
+        assert!(g[0].after.1 - g[0].before.unwrap().1 >= 10, "{who:?}: {g:?}");
         // Compare reads across the marked jump, and the replay restarts at it as the live
         // estimator does (without the live restart the replay differed by up to 2e-5 counts
         // in 3 cycles 0.23 s later).
@@ -737,26 +657,17 @@ fn a_stamped_glitch_is_marked_not_refused_in_both_recordings() {
 
 #[test]
 fn a_stuck_stamp_register_leaves_no_silent_hole_in_either_recording() {
-    let stuck = Fault::StuckRegister {
-        addr: reg::stamp_lo(0, 0),
-    };
+    let stuck = Fault::StuckRegister { addr: reg::stamp_lo(0, 0) };
     let run = run(device(fault(stuck, 0.05)), &Scenario::new());
-    for (rec, who) in check_both(&run, START_S + 0.05, 1.0)
-        .iter()
-        .zip([Which::Daemon, Which::Logger])
+    for (rec, who) in
+        check_both(&run, START_S + 0.05, 1.0).iter().zip([Which::Daemon, Which::Logger])
     {
         // A stuck newest-stamp register gives stamps that go back in time: those rows cannot
         // be written. They are counted and said, never dropped silently.
         let counts = &run.recording(who).counts;
         let refused = counts.refused_edges;
-        assert!(
-            refused > 0 && refused < 100,
-            "{who:?}: {}",
-            counts.summary()
-        );
-        assert!(counts
-            .summary()
-            .contains(&format!("{refused} rows could not be written")));
+        assert!(refused > 0 && refused < 100, "{who:?}: {}", counts.summary());
+        assert!(counts.summary().contains(&format!("{refused} rows could not be written")));
         analyse(&run, who, rec, Some(START_S + 0.05));
     }
 }
@@ -810,9 +721,7 @@ impl RegisterBus for ReopeningBus {
     }
     fn set_bits_word(&mut self, addr: u16, mask: u16) -> Result<(), DeviceError> {
         self.up()?;
-        self.sim
-            .set_bits_word(addr, mask)
-            .map_err(DeviceError::from)
+        self.sim.set_bits_word(addr, mask).map_err(DeviceError::from)
     }
     fn get_long(&mut self, addr: u16) -> Result<u32, DeviceError> {
         self.up()?;
@@ -850,10 +759,7 @@ fn a_vendor_reconnect_with_a_restarted_clock_keeps_every_row_in_both_recordings(
     );
     let run = run(dev, &Scenario::new());
     let end = START_S + 0.1;
-    for (rec, who) in check_both(&run, end, 1.0)
-        .iter()
-        .zip([Which::Daemon, Which::Logger])
-    {
+    for (rec, who) in check_both(&run, end, 1.0).iter().zip([Which::Daemon, Which::Logger]) {
         let counts = &run.recording(who).counts;
         assert_eq!(counts.clock_restarts, 1, "{who:?}: {}", counts.summary());
         // One time line: `t` never goes back, though the device's clock did.
@@ -861,18 +767,10 @@ fn a_vendor_reconnect_with_a_restarted_clock_keeps_every_row_in_both_recordings(
         // The outage is one cycle gap; the counter's fall to 0 is a marked edge gap, never a
         // reason to drop rows.
         assert_eq!(rec.gaps.len(), 1, "{who:?}: {:?}", rec.gap_report());
-        let reopened = rec
-            .cycles
-            .iter()
-            .position(|c| c.t as f64 / rec.meta.clock_hz > end)
-            .unwrap();
+        let reopened =
+            rec.cycles.iter().position(|c| c.t as f64 / rec.meta.clock_hz > end).unwrap();
         assert!(rec.cycles[reopened].ch1 < rec.cycles[reopened - 1].ch1);
-        assert_eq!(
-            rec.edge_gaps_of(1).count(),
-            1,
-            "{who:?}: {:?}",
-            rec.gap_report()
-        );
+        assert_eq!(rec.edge_gaps_of(1).count(), 1, "{who:?}: {:?}", rec.gap_report());
         analyse(&run, who, rec, Some(end));
     }
 }
@@ -880,10 +778,7 @@ fn a_vendor_reconnect_with_a_restarted_clock_keeps_every_row_in_both_recordings(
 #[test]
 fn after_kill_9_of_the_daemon_both_recordings_read_up_to_what_reached_them() {
     assert_eq!(recorder::FLUSH_EVERY.as_millis() as u64, FLUSH_CYCLES);
-    let sc = Scenario {
-        kill: Some(Kill::Daemon { at: 1400 }),
-        ..Scenario::new()
-    };
+    let sc = Scenario { kill: Some(Kill::Daemon { at: 1400 }), ..Scenario::new() };
     let run = run(device(FaultSchedule::none()), &sc);
     let d = run.recording(Which::Daemon);
     let l = run.recording(Which::Logger);
@@ -891,10 +786,7 @@ fn after_kill_9_of_the_daemon_both_recordings_read_up_to_what_reached_them() {
     // rows flush by their own time, so this holds on the virtual clock), nothing after it.
     let dr = check(&run, d, 0.0, 1.0);
     let last = dr.cycles.last().unwrap().cycle;
-    assert!(
-        (1399 - FLUSH_CYCLES..1400).contains(&last),
-        "the daemon's last row {last}"
-    );
+    assert!((1399 - FLUSH_CYCLES..1400).contains(&last), "the daemon's last row {last}");
     assert!(dr.edges_of(1).count() > 1000);
     analyse(&run, Which::Daemon, &dr, None);
     // The logger got every snapshot the daemon published before it died, and ends whole.
@@ -909,11 +801,7 @@ fn after_kill_9_of_the_daemon_both_recordings_read_up_to_what_reached_them() {
 fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     // Long enough after the kill for the dead logger's raw buffer (4096) to fill: the daemon
     // records on regardless.
-    let sc = Scenario {
-        cycles: 6000,
-        kill: Some(Kill::Logger { at: 1400 }),
-        ..Scenario::new()
-    };
+    let sc = Scenario { cycles: 6000, kill: Some(Kill::Logger { at: 1400 }), ..Scenario::new() };
     let run = run(device(FaultSchedule::none()), &sc);
     let d = run.recording(Which::Daemon);
     let dr = check(&run, d, 1.0, 1.0);
@@ -924,10 +812,7 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
     let l = run.recording(Which::Logger);
     let lr = check(&run, l, 0.0, 1.0);
     let last = lr.cycles.last().unwrap().cycle;
-    assert!(
-        (1399 - FLUSH_CYCLES..1400).contains(&last),
-        "the logger's last row {last}"
-    );
+    assert!((1399 - FLUSH_CYCLES..1400).contains(&last), "the logger's last row {last}");
     assert_eq!(lr.cycles[..], dr.cycles[..lr.cycles.len()]);
     analyse(&run, Which::Logger, &lr, None);
 }
@@ -938,10 +823,7 @@ fn after_kill_9_of_the_logger_both_recordings_read_up_to_what_reached_them() {
 /// summary, and in the statistics service — and the logger, which did not stall, has them all.
 #[test]
 fn cycles_the_daemon_recorder_never_received_are_counted_as_rows_not_written() {
-    let sc = Scenario {
-        recorder_stalled: 500..800,
-        ..Scenario::new()
-    };
+    let sc = Scenario { recorder_stalled: 500..800, ..Scenario::new() };
     let run = run(device(FaultSchedule::none()), &sc);
     let l = Recording::read(&run.recording(Which::Logger).dir).unwrap();
     assert_eq!(l.cycles.len() as u64, CYCLES);
@@ -954,12 +836,7 @@ fn cycles_the_daemon_recorder_never_received_are_counted_as_rows_not_written() {
     assert!((236..=300).contains(&dropped), "{dropped}");
     assert_eq!(dr.cycles.len() as u64 + dropped, CYCLES);
     let c = &d.counts;
-    assert_eq!(
-        [c.refused_cycles, c.refused()],
-        [dropped, dropped],
-        "{}",
-        c.summary()
-    );
+    assert_eq!([c.refused_cycles, c.refused()], [dropped, dropped], "{}", c.summary());
     assert!(
         c.summary().contains(&format!(
             "{dropped} rows could not be written (first: the loop's event queue was full"
@@ -971,9 +848,7 @@ fn cycles_the_daemon_recorder_never_received_are_counted_as_rows_not_written() {
     assert_eq!(run.stats.record_lost_cycles, dropped);
     // The rows it has are the logger's, but for the first after the gap, which says that
     // channel-1 transitions were lost before it; channel 1 goes on after a marked gap.
-    let differ: Vec<_> = (dr.cycles.iter())
-        .filter(|c| l.cycles[c.cycle as usize] != **c)
-        .collect();
+    let differ: Vec<_> = (dr.cycles.iter()).filter(|c| l.cycles[c.cycle as usize] != **c).collect();
     let after = dr.gaps[0].first_missing + dr.gaps[0].missing;
     assert_eq!(differ.len(), 1, "{differ:?}");
     assert_eq!(differ[0].cycle, after);
@@ -1086,16 +961,8 @@ fn a_logger_joining_a_running_daemon_has_the_estimate_of_its_first_snapshot() {
             ready_tx.send(()).unwrap();
             let mut k = 0;
             while !stop.load(Ordering::Relaxed) {
-                let e = EstimateSample {
-                    sequence: k,
-                    cycle: k,
-                    ..EstimateSample::default()
-                };
-                let raw = RawSnapshot {
-                    sequence: k,
-                    cycle: k,
-                    ..RawSnapshot::default()
-                };
+                let e = EstimateSample { sequence: k, cycle: k, ..EstimateSample::default() };
+                let raw = RawSnapshot { sequence: k, cycle: k, ..RawSnapshot::default() };
                 ports.publish_estimate(&e).unwrap();
                 // A logger that left may leave its buffer full: not this test's concern.
                 let _ = ports.publish_raw(&raw);
@@ -1105,10 +972,7 @@ fn a_logger_joining_a_running_daemon_has_the_estimate_of_its_first_snapshot() {
         })
     };
     ready_rx.recv().unwrap();
-    let role = ClientRole {
-        raw: true,
-        controller: false,
-    };
+    let role = ClientRole { raw: true, controller: false };
     for _ in 0..20 {
         let mut client = Client::open(sb.ipc(), role).unwrap();
         let mut receiver = LogReceiver::new();

@@ -9,18 +9,11 @@ use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 #[test]
 fn latency_histograms_are_consistent_and_written() {
     let sb = Sandbox::new("latency");
-    let config = sb.config(
-        "stampd.toml",
-        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
-    );
+    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
     let out_dir = sb.path("lat");
     let out_arg = out_dir.display().to_string();
-    let cmd = stampctl_cmd(
-        &sb,
-        "latency",
-        &["--cycles", "1000", "--out", &out_arg, "--json"],
-    );
+    let cmd = stampctl_cmd(&sb, "latency", &["--cycles", "1000", "--out", &out_arg, "--json"]);
     let j = json_output(&run(cmd, Duration::from_secs(180)));
 
     let count = |k: &str| j[k]["count"].as_u64().unwrap();
@@ -35,13 +28,7 @@ fn latency_histograms_are_consistent_and_written() {
     assert!(count("round_trip") > 0, "{j}");
     for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
         let v = |f: &str| j[key][f].as_u64().unwrap();
-        let chain = [
-            v("min_ns"),
-            v("p50_ns"),
-            v("p99_ns"),
-            v("p999_ns"),
-            v("max_ns"),
-        ];
+        let chain = [v("min_ns"), v("p50_ns"), v("p99_ns"), v("p999_ns"), v("max_ns")];
         assert!(chain.windows(2).all(|w| w[0] <= w[1]), "{key}: {chain:?}");
         assert!(v("p50_ns") <= j[key]["p90_ns"].as_u64().unwrap());
     }
@@ -54,10 +41,7 @@ fn latency_histograms_are_consistent_and_written() {
     for line in csv.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         assert_eq!(f.len(), 4, "{line}");
-        assert!(
-            f[1].parse::<u64>().unwrap() <= f[2].parse::<u64>().unwrap(),
-            "{line}"
-        );
+        assert!(f[1].parse::<u64>().unwrap() <= f[2].parse::<u64>().unwrap(), "{line}");
         *sums.entry(f[0].to_string()).or_default() += f[3].parse::<u64>().unwrap();
     }
     for key in ["wakeup", "ipc_spin", "ipc_event", "round_trip"] {
@@ -71,10 +55,7 @@ fn latency_histograms_are_consistent_and_written() {
 
 /// Whether rt-tests' cyclictest is on the PATH.
 fn cyclictest_installed() -> bool {
-    std::process::Command::new("cyclictest")
-        .arg("--help")
-        .output()
-        .is_ok()
+    std::process::Command::new("cyclictest").arg("--help").output().is_ok()
 }
 
 /// Whether cyclictest is here to compare with; CI installs rt-tests (.ci/run), so there the
@@ -102,10 +83,7 @@ fn assert_ratios(j: &serde_json::Value, daemon: &str) {
         }
         let ratio = j["ratios"][k].as_f64().unwrap();
         let expected = j[daemon][k].as_u64().unwrap() as f64 / theirs as f64;
-        assert!(
-            (ratio - expected).abs() < 1e-9 * expected.max(1.0),
-            "{k}: {j}"
-        );
+        assert!((ratio - expected).abs() < 1e-9 * expected.max(1.0), "{k}: {j}");
     }
 }
 
@@ -115,30 +93,19 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
         return;
     }
     let sb = Sandbox::new("latency-cyclictest");
-    let config = sb.config(
-        "stampd.toml",
-        "[loop]\nrate_hz = 1000.0\nstats_every = 100\n",
-    );
+    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 100\n");
     let _d = Daemon::start(&sb, &config);
     let out_dir = sb.path("lat");
     let out_arg = out_dir.display().to_string();
     let cmd = stampctl_cmd(
         &sb,
         "latency",
-        &[
-            "--cycles",
-            "500",
-            "--out",
-            &out_arg,
-            "--compare-cyclictest",
-            "--json",
-        ],
+        &["--cycles", "500", "--out", &out_arg, "--compare-cyclictest", "--json"],
     );
     let j = json_output(&run(cmd, Duration::from_secs(180)));
     let floor = &j["cyclictest"];
     let ns = |v: &serde_json::Value, k: &str| {
-        v[k].as_u64()
-            .unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
+        v[k].as_u64().unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
     };
     // cyclictest ran as long as the daemon was measured, with its histogram.
     assert!(ns(floor, "count") >= 500, "{j}");
@@ -160,33 +127,23 @@ fn status_compares_the_daemons_own_wake_ups_with_cyclictest_over_one_window() {
         return;
     }
     let sb = Sandbox::new("status-cyclictest");
-    let config = sb.config(
-        "stampd.toml",
-        "[loop]\nrate_hz = 1000.0\nstats_every = 10\n",
-    );
+    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 10\n");
     let _d = Daemon::start(&sb, &config);
     // Let the daemon run 3000 cycles first, so its whole run is well beyond the window.
     let mut ran = 0;
     for _ in 0..600 {
-        let s = json_output(&run(
-            stampctl_cmd(&sb, "status", &["--json"]),
-            Duration::from_secs(60),
-        ));
+        let s =
+            json_output(&run(stampctl_cmd(&sb, "status", &["--json"]), Duration::from_secs(60)));
         ran = s["stats"]["cycles"].as_u64().unwrap_or(0);
         if ran >= 3000 {
             break;
         }
     }
     assert!(ran >= 3000, "the daemon ran {ran} cycles");
-    let cmd = stampctl_cmd(
-        &sb,
-        "status",
-        &["--compare-cyclictest", "--duration", "1", "--json"],
-    );
+    let cmd = stampctl_cmd(&sb, "status", &["--compare-cyclictest", "--duration", "1", "--json"]);
     let j = json_output(&run(cmd, Duration::from_secs(120)));
     let ns = |v: &serde_json::Value, k: &str| {
-        v[k].as_u64()
-            .unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
+        v[k].as_u64().unwrap_or_else(|| panic!("no {k} in {v}: {j}"))
     };
     let floor = &j["cyclictest"];
     let window = &j["wake_latency_window"];
@@ -207,9 +164,6 @@ fn status_compares_the_daemons_own_wake_ups_with_cyclictest_over_one_window() {
     let seconds = window["seconds"].as_f64().unwrap();
     let count = ns(window, "count");
     assert!(count > 0, "{j}");
-    assert!(
-        count as f64 <= seconds * 1000.0 + 10.0 + 2.0,
-        "{count} wake-ups in {seconds} s: {j}"
-    );
+    assert!(count as f64 <= seconds * 1000.0 + 10.0 + 2.0, "{count} wake-ups in {seconds} s: {j}");
     assert_ratios(&j, "wake_latency_window");
 }

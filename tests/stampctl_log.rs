@@ -31,19 +31,12 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     let sb = Sandbox::new("log");
     // The default sim plant: channel 1 at 700 counts/s (never more than five transitions a
     // cycle), the 20000-count reference at 35000 counts/s (seven a cycle: it loses some).
-    let config = sb.config(
-        "stampd.toml",
-        "[loop]\nrate_hz = 5000.0\nstats_every = 500\n",
-    );
+    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 5000.0\nstats_every = 500\n");
     let _d = Daemon::start_rt(&sb, &config);
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
     let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
-    let logger = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let logger = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
 
     // Load the other core while recording.
     let stop = Arc::new(AtomicBool::new(false));
@@ -80,60 +73,33 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     assert_eq!(rec.cycles.len() as u64, cycles);
     assert_eq!(rec.meta.servo_hz, 5000.0);
     assert_eq!(rec.cycles[0].cycle, 0);
-    assert!(
-        rec.cycles[0].x_est.is_some(),
-        "an estimate from the first cycle"
-    );
+    assert!(rec.cycles[0].x_est.is_some(), "an estimate from the first cycle");
     // Every missing cycle number is a deadline the daemon missed (it says so in the next
     // sample), never a cycle the logger lost; the summary counts them all.
     for gap in &rec.gaps {
-        let after = rec
-            .cycles
-            .iter()
-            .find(|c| c.cycle == gap.first_missing + gap.missing);
+        let after = rec.cycles.iter().find(|c| c.cycle == gap.first_missing + gap.missing);
         let flags = after.unwrap().flags.unwrap();
         assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
     }
-    assert_eq!(
-        rec.cycles_missing(),
-        j["lost_cycles"].as_u64().unwrap(),
-        "{j}"
-    );
-    assert_eq!(
-        rec.cycles_missing(),
-        j["skipped_by_daemon"].as_u64().unwrap(),
-        "{j}"
-    );
+    assert_eq!(rec.cycles_missing(), j["lost_cycles"].as_u64().unwrap(), "{j}");
+    assert_eq!(rec.cycles_missing(), j["skipped_by_daemon"].as_u64().unwrap(), "{j}");
     // Channel 1 moves up: every transition once, one count apart, in time order, up to the
     // count at the last freeze, except across a marked gap (a daemon stalled for more than
     // five transitions), which the summary counts.
     let ch1: Vec<_> = rec.edges_of(1).collect();
-    assert!(ch1
-        .windows(2)
-        .all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
+    assert!(ch1.windows(2).all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
     let marked = ch1.iter().filter(|e| e.gap).count() as u64;
     assert_eq!(marked, j["edge_gaps_ch1"].as_u64().unwrap(), "{j}");
     let last = rec.cycles.last().unwrap().ch1;
     assert_eq!(ch1.last().unwrap().count, last);
     if marked == 0 {
-        assert_eq!(
-            ch1.len() as i64,
-            last - rec.cycles[0].ch1,
-            "edges of channel 1"
-        );
+        assert_eq!(ch1.len() as i64, last - rec.cycles[0].ch1, "edges of channel 1");
     }
     // The reference outruns its registers: it is recorded, its losses marked and counted.
     assert!(rec.edges_of(2).count() > 0);
     assert!(rec.edge_gaps_of(2).count() > 0);
-    let lost_ch1 = rec
-        .cycles
-        .iter()
-        .filter(|c| c.lost.is_some_and(|l| l > 0))
-        .count() as u64;
-    assert!(
-        lost_ch1 <= j["lost_transition_cycles"].as_u64().unwrap(),
-        "{j}"
-    );
+    let lost_ch1 = rec.cycles.iter().filter(|c| c.lost.is_some_and(|l| l > 0)).count() as u64;
+    assert!(lost_ch1 <= j["lost_transition_cycles"].as_u64().unwrap(), "{j}");
 }
 
 #[test]
@@ -219,9 +185,7 @@ fn cut_last_row(path: &std::path::Path) {
 fn check_ch1(rec: &Recording) -> usize {
     let last = rec.cycles.last().unwrap();
     let ch1: Vec<_> = rec.edges_of(1).filter(|e| e.t <= last.t).collect();
-    assert!(ch1
-        .windows(2)
-        .all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
+    assert!(ch1.windows(2).all(|w| w[1].t > w[0].t && (w[1].gap || w[1].count == w[0].count + 1)));
     if ch1.iter().all(|e| !e.gap) {
         let first = rec.cycles[0].ch1;
         assert_eq!(ch1.len() as i64, last.ch1 - first, "edges of channel 1");
@@ -243,9 +207,7 @@ fn after_kill_9_of_the_daemon_its_recording_reads_up_to_the_flush_interval() {
     let mut d = Daemon::start_rt(&sb, &config);
     // At least 1.5 s recorded, and long enough after it to kill with a flush well behind.
     let published = Published::watch(&sb, |s| {
-        s.iter()
-            .find(|x| x.2 >= 1500)
-            .is_some_and(|x| x.0.elapsed() > Duration::from_secs(1))
+        s.iter().find(|x| x.2 >= 1500).is_some_and(|x| x.0.elapsed() > Duration::from_secs(1))
     });
     let (last_cycle, _) = published.samples.last().map(|s| (s.1, s.2)).unwrap();
     let kill = Instant::now();
@@ -265,57 +227,34 @@ fn after_kill_9_of_the_daemon_its_recording_reads_up_to_the_flush_interval() {
         FLUSH_EVERY + SCHEDULING_SLACK
     );
     let last = rec.cycles.last().unwrap().cycle;
-    assert!(
-        last >= flushed_cycle,
-        "last row cycle {last}, published {flushed_cycle}"
-    );
+    assert!(last >= flushed_cycle, "last row cycle {last}, published {flushed_cycle}");
     assert!(last <= last_cycle + 1000, "rows beyond what was published");
     assert_eq!(rec.cycles[0].cycle, 0);
-    assert_eq!(
-        rows + rec.cycles_missing(),
-        last + 1,
-        "{:?}",
-        rec.gap_report()
-    );
+    assert_eq!(rows + rec.cycles_missing(), last + 1, "{:?}", rec.gap_report());
     // Channel 1's transitions are there (not 0 as before the one recorder).
     let edges = check_ch1(&rec);
     assert!(edges > 500, "{edges} channel-1 edges in {rows} cycles");
     // The truth beside it agrees with every row both hold, and lags at most the flush.
     let (truth, _) = recording::Truth::read_lenient(&dir).unwrap();
-    assert!(
-        truth.cycles.len() as u64 >= flushed_rows,
-        "{} truth rows",
-        truth.cycles.len()
-    );
+    assert!(truth.cycles.len() as u64 >= flushed_rows, "{} truth rows", truth.cycles.len());
     for (c, t) in rec.cycles.iter().zip(&truth.cycles) {
         assert_eq!((c.cycle, c.t), (t.cycle, t.t));
         assert!((c.ch1 as f64 - t.x_true).abs() <= 1.0, "{c:?} {t:?}");
     }
     // stamp-lab reads it, and says so when it drops a cut row.
     let stderr = stamp_lab_compare(&dir);
-    assert_eq!(
-        stderr.contains("stopped mid-row"),
-        !dropped.is_empty(),
-        "{stderr}"
-    );
+    assert_eq!(stderr.contains("stopped mid-row"), !dropped.is_empty(), "{stderr}");
 }
 
 #[test]
 fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
     let sb = Sandbox::new("kill-log");
-    let config = sb.config(
-        "stampd.toml",
-        "[loop]\nrate_hz = 1000.0\nstats_every = 50\n",
-    );
+    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 50\n");
     let _d = Daemon::start_rt(&sb, &config);
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
     let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
-    let mut logger = cmd
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut logger = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
     // Logging for at least 1.5 s (its first row exists), then on for 1 s more.
     let started = Instant::now();
     let mut meta_seen: Option<Instant> = None;
@@ -323,10 +262,7 @@ fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
         if meta_seen.is_none() && dir.join(CYCLES).exists() {
             meta_seen = Some(Instant::now());
         }
-        assert!(
-            started.elapsed() < Duration::from_secs(30),
-            "the logger wrote nothing"
-        );
+        assert!(started.elapsed() < Duration::from_secs(30), "the logger wrote nothing");
         meta_seen.is_some_and(|t| t.elapsed() > Duration::from_millis(2500))
     });
     let kill = Instant::now();
@@ -350,10 +286,7 @@ fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
     let rows = rec.cycles.len() as u64;
     assert_eq!(rows + rec.cycles_missing(), last - first + 1);
     for gap in &rec.gaps {
-        let after = rec
-            .cycles
-            .iter()
-            .find(|c| c.cycle == gap.first_missing + gap.missing);
+        let after = rec.cycles.iter().find(|c| c.cycle == gap.first_missing + gap.missing);
         let flags = after.unwrap().flags.unwrap();
         assert!(flags & FLAG_DEADLINE_MISSED != 0, "unexplained gap {gap:?}");
     }
@@ -362,29 +295,16 @@ fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
 
     // stamp-lab reads it; a cut last row is dropped with a warning, the rows before it read.
     let stderr = stamp_lab_compare(&dir);
-    assert_eq!(
-        stderr.contains("stopped mid-row"),
-        !dropped.is_empty(),
-        "{stderr}"
-    );
+    assert_eq!(stderr.contains("stopped mid-row"), !dropped.is_empty(), "{stderr}");
     if !cut(&dir.join(CYCLES)) {
         cut_last_row(&dir.join(CYCLES));
     }
     let (recut, dropped) = Recording::read_lenient(&dir).unwrap();
-    assert!(
-        dropped.iter().any(|d| d.path.ends_with(CYCLES)),
-        "{dropped:?}"
-    );
+    assert!(dropped.iter().any(|d| d.path.ends_with(CYCLES)), "{dropped:?}");
     assert!(recut.cycles.len() as u64 >= rows - 1);
     let stderr = stamp_lab_compare(&dir);
-    assert!(
-        stderr.contains("warning:") && stderr.contains("stopped mid-row"),
-        "{stderr}"
-    );
-    assert!(
-        Recording::read(&dir).is_err(),
-        "strict reading refuses a cut row"
-    );
+    assert!(stderr.contains("warning:") && stderr.contains("stopped mid-row"), "{stderr}");
+    assert!(Recording::read(&dir).is_err(), "strict reading refuses a cut row");
 }
 
 /// Channel 1 at 700 counts/s, channel 2 at 1400 (both well under five transitions a cycle at
@@ -439,11 +359,7 @@ fn a_50_ms_read_failure_through_the_logger_is_one_directory_with_marked_gaps() {
     let dir = sb.path("rec");
     let dir_arg = dir.display().to_string();
     let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
-    let logger = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let logger = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     // Until 1.5 s of cycles after the fault were published.
     let end_cycle = ((FAULT_START_S + FAULT_S + 1.5) * 1000.0) as u64;
     Published::watch(&sb, |s| s.last().is_some_and(|x| x.1 >= end_cycle));
@@ -469,69 +385,41 @@ fn a_50_ms_read_failure_through_the_logger_is_one_directory_with_marked_gaps() {
         (first as f64) < FAULT_START_S * 1000.0 - 100.0,
         "the logger started at daemon cycle {first}, after the fault"
     );
-    assert_eq!(
-        rec.cycles.len() as u64,
-        j["cycles"].as_u64().unwrap(),
-        "{j}"
-    );
-    assert_eq!(
-        rec.cycles_missing(),
-        j["lost_cycles"].as_u64().unwrap(),
-        "{j}"
-    );
+    assert_eq!(rec.cycles.len() as u64, j["cycles"].as_u64().unwrap(), "{j}");
+    assert_eq!(rec.cycles_missing(), j["lost_cycles"].as_u64().unwrap(), "{j}");
     // The logger lost nothing the daemon published; every cycle missing is the daemon's:
     // the outage (the daemon has no snapshot while reads fail), a reported cycle gap of at
     // least its 50 cycles ending in the reconnect, or a deadline it missed on this machine.
     assert_eq!([&j["gaps"], &j["missing"]], [0, 0], "{j}");
     let flags_after = |g: &recording::CycleGap| {
-        let next = rec
-            .cycles
-            .iter()
-            .find(|c| c.cycle == g.first_missing + g.missing);
+        let next = rec.cycles.iter().find(|c| c.cycle == g.first_missing + g.missing);
         next.unwrap().flags.unwrap()
     };
-    let (outage, missed): (Vec<&recording::CycleGap>, Vec<_>) = rec
-        .gaps
-        .iter()
-        .partition(|g| flags_after(g) & FLAG_DEVICE_RECONNECTED != 0);
+    let (outage, missed): (Vec<&recording::CycleGap>, Vec<_>) =
+        rec.gaps.iter().partition(|g| flags_after(g) & FLAG_DEVICE_RECONNECTED != 0);
     assert_eq!(outage.len(), 1, "{:?}", rec.gap_report());
     let at = first + outage[0].first_missing;
     let fault_cycle = (FAULT_START_S * 1000.0) as u64;
     assert!(at.abs_diff(fault_cycle) < 100, "the outage at cycle {at}");
     assert!(outage[0].missing >= 45, "{:?}", outage[0]);
     for g in missed {
-        assert!(
-            flags_after(g) & FLAG_DEADLINE_MISSED != 0,
-            "unexplained gap {g:?}"
-        );
+        assert!(flags_after(g) & FLAG_DEADLINE_MISSED != 0, "unexplained gap {g:?}");
     }
     // Channel 1: the transitions lost in the outage are one marked gap (about 35 happened,
     // the five newest were kept; a missed deadline may mark a small one), and the edges
     // continue after it.
     let clock = rec.meta.clock_hz;
     let marked: Vec<_> = rec.edge_gaps_of(1).collect();
-    assert_eq!(
-        marked.len() as u64,
-        j["edge_gaps_ch1"].as_u64().unwrap(),
-        "{j}"
-    );
+    assert_eq!(marked.len() as u64, j["edge_gaps_ch1"].as_u64().unwrap(), "{j}");
     let big: Vec<_> = marked.iter().filter(|g| g.min_lost() >= 20).collect();
     assert_eq!(big.len(), 1, "{:?}", rec.gap_report());
     let s = rec.edges[big[0].index].t as f64 / clock;
-    assert!(
-        s > FAULT_START_S && s < FAULT_START_S + 0.5,
-        "the marked gap at {s} s"
-    );
+    assert!(s > FAULT_START_S && s < FAULT_START_S + 0.5, "the marked gap at {s} s");
     check_ch1(&rec);
-    let after = rec
-        .edges_of(1)
-        .filter(|e| e.t as f64 / clock > FAULT_START_S + FAULT_S + 0.2)
-        .count();
+    let after =
+        rec.edges_of(1).filter(|e| e.t as f64 / clock > FAULT_START_S + FAULT_S + 0.2).count();
     assert!(after > 500, "{after} channel-1 edges after the fault");
-    assert_eq!(
-        rec.edges_of(1).last().unwrap().count,
-        rec.cycles.last().unwrap().ch1
-    );
+    assert_eq!(rec.edges_of(1).last().unwrap().count, rec.cycles.last().unwrap().ch1);
     // stamp-lab reads across the gap and uses at least 90 % of the cycles.
     let stderr = stamp_lab_compare(&dir);
     assert!(stderr.contains("analysed"), "{stderr}");

@@ -29,13 +29,7 @@ fn log(sb: &Sandbox, analog_enabled: u8) -> (std::path::PathBuf, serde_json::Val
             sequence: k,
             cycle: k,
             freeze_ticks: PERIOD * (k + 1),
-            channels: [
-                RawChannel {
-                    enabled: 1,
-                    ..RawChannel::default()
-                },
-                RawChannel::default(),
-            ],
+            channels: [RawChannel { enabled: 1, ..RawChannel::default() }, RawChannel::default()],
             adc_raw: [a, b, 11, 12],
             ..RawSnapshot::default()
         };

@@ -40,18 +40,11 @@ fn transitions() -> Vec<(u64, i64)> {
 fn snapshot(k: u64, all: &[(u64, i64)]) -> RawSnapshot {
     let freeze = PERIOD * (k + 1);
     let seen: Vec<_> = all.iter().filter(|(t, _)| *t <= freeze).collect();
-    let mut ch = RawChannel {
-        enabled: 1,
-        count: seen.last().map_or(0, |tr| tr.1),
-        ..RawChannel::default()
-    };
+    let mut ch =
+        RawChannel { enabled: 1, count: seen.last().map_or(0, |tr| tr.1), ..RawChannel::default() };
     ch.counter_raw = ch.count as u32;
     for (slot, tr) in seen.iter().rev().take(STAMP_REGISTERS).enumerate() {
-        ch.pairs[slot] = RawStampPair {
-            count: tr.1 as u32,
-            _reserved: 0,
-            stamp: tr.0,
-        };
+        ch.pairs[slot] = RawStampPair { count: tr.1 as u32, _reserved: 0, stamp: tr.0 };
     }
     RawSnapshot {
         sequence: k,
@@ -100,34 +93,21 @@ fn gaps_are_reported_edges_written_once_and_losses_marked_in_one_recording() {
     let rec = Recording::read(&dir).unwrap();
     assert_eq!(rec.cycles.len() as u64, CYCLES - (GAP.end - GAP.start));
     assert_eq!(rec.gaps.len(), 1);
-    assert_eq!(
-        (rec.gaps[0].first_missing, rec.gaps[0].missing),
-        (GAP.start, 50)
-    );
+    assert_eq!((rec.gaps[0].first_missing, rec.gaps[0].missing), (GAP.start, 50));
     let ch1: Vec<_> = rec.edges_of(1).collect();
     // Each transition once, with its own time stamp.
     for e in &ch1 {
-        assert!(
-            all.contains(&(e.t, e.count)),
-            "{e:?} was never a transition"
-        );
+        assert!(all.contains(&(e.t, e.count)), "{e:?} was never a transition");
     }
     // Consecutive, except the two rows marked as after lost transitions.
     for w in ch1.windows(2) {
         assert!(w[1].t > w[0].t);
         assert!(w[1].gap || w[1].count == w[0].count + 1, "{w:?}");
     }
-    let gaps: Vec<(u64, u64)> = rec
-        .edge_gaps_of(1)
-        .map(|g| (g.min_lost(), g.after.0))
-        .collect();
+    let gaps: Vec<(u64, u64)> = rec.edge_gaps_of(1).map(|g| (g.min_lost(), g.after.0)).collect();
     // After the gap: 51 transitions happened between the stored ones, 5 kept: 46 lost; the
     // burst: 7 happened, 5 kept, 2 lost.
-    assert_eq!(
-        gaps.iter().map(|g| g.0).collect::<Vec<_>>(),
-        [46, 2],
-        "{gaps:?}"
-    );
+    assert_eq!(gaps.iter().map(|g| g.0).collect::<Vec<_>>(), [46, 2], "{gaps:?}");
     assert_eq!(ch1.last().unwrap().count, rec.cycles.last().unwrap().ch1);
     let marked: Vec<u64> = rec
         .cycles

@@ -34,10 +34,7 @@ fn pid_holds_a_position_step_on_the_simulated_motor() {
     d.stop();
     let (max_abs, rms, n) = settled_on_the_truth(&rec, 100.0, 500);
     assert_eq!(n, 500, "controlled cycles with a truth row");
-    assert!(
-        max_abs < 2.0,
-        "true error over the last 0.5 s: max {max_abs}"
-    );
+    assert!(max_abs < 2.0, "true error over the last 0.5 s: max {max_abs}");
     assert!(rms < 1.0, "true error over the last 0.5 s: rms {rms}");
 }
 
@@ -52,10 +49,7 @@ fn settled_on_the_truth(dir: &std::path::Path, target: f64, window: usize) -> (f
     let controlled: Vec<u64> = rec
         .cycles
         .iter()
-        .filter(|c| {
-            c.flags
-                .is_some_and(|f| f & shm_schema::FLAG_NO_CONTROLLER == 0)
-        })
+        .filter(|c| c.flags.is_some_and(|f| f & shm_schema::FLAG_NO_CONTROLLER == 0))
         .map(|c| c.cycle)
         .collect();
     let errors: Vec<f64> = controlled[controlled.len().saturating_sub(window)..]
@@ -71,10 +65,7 @@ fn settled_on_the_truth(dir: &std::path::Path, target: f64, window: usize) -> (f
 #[test]
 fn pid_rejects_bad_gains_with_the_argument_named() {
     let sb = Sandbox::new("pid-bad");
-    let out = run(
-        stampctl_cmd(&sb, "pid", &["--limit", "0"]),
-        Duration::from_secs(30),
-    );
+    let out = run(stampctl_cmd(&sb, "pid", &["--limit", "0"]), Duration::from_secs(30));
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--limit"), "{err}");
@@ -85,19 +76,13 @@ fn status_reports_a_running_daemon_and_a_killed_one_as_gone() {
     let sb = Sandbox::new("status");
     let config = sb.config("stampd.toml", "[loop]\nrate_hz = 500.0\nstats_every = 50\n");
     let mut d = Daemon::start(&sb, &config);
-    let j = json_output(&run(
-        stampctl_cmd(&sb, "status", &["--json"]),
-        Duration::from_secs(60),
-    ));
+    let j = json_output(&run(stampctl_cmd(&sb, "status", &["--json"]), Duration::from_secs(60)));
     assert_eq!(j["running"], true, "{j}");
     assert_eq!(j["stats"]["rate_hz"], 500.0, "{j}");
     assert!(j["estimate"]["cycle"].as_u64().is_some(), "{j}");
 
     d.kill9();
-    let out = run(
-        stampctl_cmd(&sb, "status", &["--json"]),
-        Duration::from_secs(60),
-    );
+    let out = run(stampctl_cmd(&sb, "status", &["--json"]), Duration::from_secs(60));
     assert_eq!(out.status.code(), Some(3), "a gone daemon exits with 3");
     let j: serde_json::Value =
         serde_json::from_str(String::from_utf8_lossy(&out.stdout).trim()).unwrap();
@@ -164,17 +149,7 @@ fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
         &sb,
         "pid",
         // Given gains: SIGTERM lands in the control loop, not in the identification.
-        &[
-            "--kp",
-            "0.01",
-            "--kd",
-            "0.0004",
-            "--profile",
-            "constant",
-            "--offset",
-            "50",
-            "--json",
-        ],
+        &["--kp", "0.01", "--kd", "0.0004", "--profile", "constant", "--offset", "50", "--json"],
     );
     let child = cmd
         .stdout(std::process::Stdio::piped())
@@ -184,16 +159,11 @@ fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
     // Wait until its commands drive the DAC, then stop it.
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
     loop {
-        let s = watcher
-            .wait(Duration::from_secs(5), WaitMode::Event)
-            .unwrap();
+        let s = watcher.wait(Duration::from_secs(5), WaitMode::Event).unwrap();
         if s.command_volts != 0.0 {
             break;
         }
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the controller never drove the DAC"
-        );
+        assert!(std::time::Instant::now() < deadline, "the controller never drove the DAC");
     }
     // SAFETY: signalling our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
@@ -203,10 +173,7 @@ fn pid_stops_on_sigterm_with_a_summary_and_zero_volts() {
     // involved (1000 cycles).
     let deadline = std::time::Instant::now() + Duration::from_secs(30);
     let first_zero = loop {
-        assert!(
-            std::time::Instant::now() < deadline,
-            "the DAC never went to 0 V"
-        );
+        assert!(std::time::Instant::now() < deadline, "the DAC never went to 0 V");
         match watcher.receive_estimate().unwrap() {
             Some(s) if s.command_cycle == NO_CYCLE => break s,
             // Read as they come (while pid exits): the subscriber's buffer is short.

@@ -18,10 +18,7 @@ struct Tmux {
 impl Tmux {
     fn start(socket: String, command: &str) -> Tmux {
         let t = Tmux { socket };
-        let ok = t
-            .cmd(&["new-session", "-d", "-x", "160", "-y", "48", command])
-            .status
-            .success();
+        let ok = t.cmd(&["new-session", "-d", "-x", "160", "-y", "48", command]).status.success();
         assert!(ok, "tmux new-session failed (`.ci/run` installs tmux)");
         t
     }
@@ -78,11 +75,7 @@ impl Drop for Tmux {
 fn wait_file(path: &Path) {
     let deadline = Instant::now() + Duration::from_secs(30);
     while !path.exists() {
-        assert!(
-            Instant::now() < deadline,
-            "{} never appeared",
-            path.display()
-        );
+        assert!(Instant::now() < deadline, "{} never appeared", path.display());
         std::thread::sleep(Duration::from_millis(100));
     }
 }
@@ -121,10 +114,7 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let error_now: f64 = screen
         .split("error against the reference encoder (deg)  now ")
         .nth(1)
-        .and_then(|r| {
-            r.split(|c: char| c != '-' && c != '.' && !c.is_ascii_digit())
-                .next()
-        })
+        .and_then(|r| r.split(|c: char| c != '-' && c != '.' && !c.is_ascii_digit()).next())
         .and_then(|v| v.parse().ok())
         .unwrap_or_else(|| panic!("no error figure:\n{screen}"));
     assert!(error_now.abs() < 0.9, "error {error_now} deg:\n{screen}");
@@ -139,11 +129,7 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     assert!(facts.is_plot(1200, 1100), "{facts:?}");
     let rec = recording::Recording::read(&sb.path("snap.1")).unwrap();
     // The daemon's rate, from the estimates' spacing (not a constant).
-    assert!(
-        (rec.meta.servo_hz - 500.0).abs() < 5.0,
-        "{}",
-        rec.meta.servo_hz
-    );
+    assert!((rec.meta.servo_hz - 500.0).abs() < 5.0, "{}", rec.meta.servo_hz);
     assert!(rec.cycles.len() >= 20, "{} cycles", rec.cycles.len());
     // The units as every writer notes them (recorder::note_units).
     let units = recorder::noted_units(&rec.meta.source).expect("units noted");
@@ -161,27 +147,17 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     tmux.keys("q");
     let deadline = Instant::now() + Duration::from_secs(10);
     while tmux.alive() {
-        assert!(
-            Instant::now() < deadline,
-            "q did not quit:\n{}",
-            tmux.screen()
-        );
+        assert!(Instant::now() < deadline, "q did not quit:\n{}", tmux.screen());
         std::thread::sleep(Duration::from_millis(100));
     }
 }
 
 #[test]
 fn a_bad_trigger_flag_is_named() {
-    let out = Command::new(stampctl())
-        .args(["scope", "--trigger-flag", "NOPE"])
-        .output()
-        .unwrap();
+    let out = Command::new(stampctl()).args(["scope", "--trigger-flag", "NOPE"]).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("--trigger-flag: `NOPE` is not one of"),
-        "{err}"
-    );
+    assert!(err.contains("--trigger-flag: `NOPE` is not one of"), "{err}");
 }
 
 #[test]
@@ -224,9 +200,7 @@ fn status_watch_refreshes_one_screen_in_human_units() {
 fn has_colour(screen: &str) -> bool {
     screen.split("\x1b[").skip(1).any(|seq| {
         let params = seq.split('m').next().unwrap_or("");
-        params
-            .split(';')
-            .any(|p| matches!(p.parse::<u32>(), Ok(30..=38 | 90..=97)))
+        params.split(';').any(|p| matches!(p.parse::<u32>(), Ok(30..=38 | 90..=97)))
     })
 }
 
@@ -246,17 +220,10 @@ fn the_scope_and_the_daemon_log_colour_a_terminal_unless_no_color() {
             sb.root().display(),
             sb.path("snap").display()
         );
-        let tmux = Tmux::start(
-            format!("stampd-nocolor-{}-{no_color}", std::process::id()),
-            &scope,
-        );
+        let tmux = Tmux::start(format!("stampd-nocolor-{}-{no_color}", std::process::id()), &scope);
         tmux.wait_for("traces", |s| s.contains("velocity (") && s.contains("now "));
         let screen = tmux.screen_escaped();
-        assert_eq!(
-            has_colour(&screen),
-            !no_color,
-            "NO_COLOR {no_color}:\n{screen:?}"
-        );
+        assert_eq!(has_colour(&screen), !no_color, "NO_COLOR {no_color}:\n{screen:?}");
         tmux.keys("q");
         // Let the scope end by itself: killed by the tmux server instead, it leaves a dead
         // iceoryx2 node, whose clean-up by the next daemon prints iceoryx2's own warning
@@ -269,26 +236,18 @@ fn the_scope_and_the_daemon_log_colour_a_terminal_unless_no_color() {
         drop(tmux);
 
         // A second daemon on its own prefix, in the terminal, stopping after 20 cycles.
-        let log_config = sb.config(
-            "log.toml",
-            "[device]\nbackend = \"virtual\"\n[loop]\nmax_cycles = 20\n",
-        );
+        let log_config =
+            sb.config("log.toml", "[device]\nbackend = \"virtual\"\n[loop]\nmax_cycles = 20\n");
         let daemon = format!(
             "{env}{} -c {} --no-rt --prefix {}-log-{no_color}; sleep 30",
             crate::harness::stampd().display(),
             log_config.display(),
             sb.prefix
         );
-        let tmux = Tmux::start(
-            format!("stampd-nocolor-log-{}-{no_color}", std::process::id()),
-            &daemon,
-        );
+        let tmux =
+            Tmux::start(format!("stampd-nocolor-log-{}-{no_color}", std::process::id()), &daemon);
         let screen = tmux.wait_for("the daemon's log", |s| s.contains("INFO"));
         let escaped = tmux.screen_escaped();
-        assert_eq!(
-            has_colour(&escaped),
-            !no_color,
-            "NO_COLOR {no_color}:\n{screen}\n{escaped:?}"
-        );
+        assert_eq!(has_colour(&escaped), !no_color, "NO_COLOR {no_color}:\n{screen}\n{escaped:?}");
     }
 }

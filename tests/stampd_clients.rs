@@ -58,14 +58,7 @@ impl Daemon {
             .arg("--ipc-root")
             .arg(self.ipc.root.as_ref().unwrap())
             .args(["--kp", "1e-4", "--ki", "0", "--kd", "0"])
-            .args([
-                "--max-error",
-                "1e12",
-                "--max-saturated",
-                "1e6",
-                "--duration",
-                "600",
-            ])
+            .args(["--max-error", "1e12", "--max-saturated", "1e6", "--duration", "600"])
             .stdout(Stdio::null())
             .spawn()
             .unwrap()
@@ -122,9 +115,7 @@ fn next(ports: &mut ClientPorts) -> EstimateSample {
             return e;
         }
         assert!(start.elapsed() < TIMEOUT, "no estimate within {TIMEOUT:?}");
-        ports
-            .wait_estimate_event(Duration::from_millis(100))
-            .unwrap();
+        ports.wait_estimate_event(Duration::from_millis(100)).unwrap();
     }
 }
 
@@ -132,19 +123,12 @@ fn next(ports: &mut ClientPorts) -> EstimateSample {
 fn a_subscriber_receives_every_cycle_in_order() {
     let dir = tempfile::tempdir().unwrap();
     let daemon = Daemon::start(dir.path(), "order");
-    let mut ports = daemon.client(ClientRole {
-        raw: true,
-        controller: false,
-    });
+    let mut ports = daemon.client(ClientRole { raw: true, controller: false });
     // Raw snapshots are lossless for a logger that keeps up (4096 buffered).
     let mut raws = Vec::new();
     let start = Instant::now();
     while raws.len() < 1000 {
-        assert!(
-            start.elapsed() < TIMEOUT,
-            "only {} raw snapshots",
-            raws.len()
-        );
+        assert!(start.elapsed() < TIMEOUT, "only {} raw snapshots", raws.len());
         match ports.receive_raw().unwrap() {
             Some(r) => raws.push(r),
             None => std::thread::sleep(Duration::from_millis(2)),
@@ -231,14 +215,8 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
             assert!(e.cycle > tripped);
             break;
         }
-        assert_eq!(
-            e.command_volts, 0.0,
-            "no command may apply between the two controllers"
-        );
-        assert!(
-            start.elapsed() < TIMEOUT,
-            "the second controller never attached"
-        );
+        assert_eq!(e.command_volts, 0.0, "no command may apply between the two controllers");
+        assert!(start.elapsed() < TIMEOUT, "the second controller never attached");
     }
     let stdout = daemon.stop();
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");

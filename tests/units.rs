@@ -28,9 +28,7 @@ fn the_rust_and_c_apis_get_the_configured_units() {
     let expected = Units::new("mm", 0.25, 10.0).unwrap();
 
     let mut client = Client::open(sb.ipc(), ClientRole::default()).unwrap();
-    client
-        .wait(Duration::from_secs(10), WaitMode::Event)
-        .unwrap();
+    client.wait(Duration::from_secs(10), WaitMode::Event).unwrap();
     assert_eq!(client.units().unwrap(), expected);
     assert_eq!(client.units().unwrap().position(4.0), 11.0);
 
@@ -41,14 +39,8 @@ fn the_rust_and_c_apis_get_the_configured_units() {
     let mut units = Units::default();
     // SAFETY: valid strings and out pointers; the client is closed once.
     unsafe {
-        assert_eq!(
-            stampd_open(prefix.as_ptr(), root.as_ptr(), 0, &mut c),
-            STAMPD_OK
-        );
-        assert_eq!(
-            stampd_wait(c, 10_000_000_000, STAMPD_WAIT_EVENT, &mut sample),
-            STAMPD_OK
-        );
+        assert_eq!(stampd_open(prefix.as_ptr(), root.as_ptr(), 0, &mut c), STAMPD_OK);
+        assert_eq!(stampd_wait(c, 10_000_000_000, STAMPD_WAIT_EVENT, &mut sample), STAMPD_OK);
         assert_eq!(stampd_units(c, &mut units), STAMPD_OK);
         stampd_close(c);
     }
@@ -61,14 +53,9 @@ fn a_daemon_without_units_gives_counts() {
     let config = sb.config("stampd.toml", "[device]\nbackend = \"sim\"\n");
     let _d = Daemon::start(&sb, &config);
     let mut client = Client::open(sb.ipc(), ClientRole::default()).unwrap();
-    client
-        .wait(Duration::from_secs(10), WaitMode::Event)
-        .unwrap();
+    client.wait(Duration::from_secs(10), WaitMode::Event).unwrap();
     assert_eq!(client.units().unwrap(), Units::default());
-    let j = json_output(&run(
-        stampctl_cmd(&sb, "status", &["--json"]),
-        Duration::from_secs(60),
-    ));
+    let j = json_output(&run(stampctl_cmd(&sb, "status", &["--json"]), Duration::from_secs(60)));
     assert_eq!(j["units"]["name"], "counts", "{j}");
 }
 
@@ -76,10 +63,8 @@ fn a_daemon_without_units_gives_counts() {
 fn stampctl_shows_units_and_pid_takes_its_set_point_in_them() {
     let sb = Sandbox::new("units-pid");
     let _d = daemon_with_units(&sb);
-    let before = json_output(&run(
-        stampctl_cmd(&sb, "status", &["--json"]),
-        Duration::from_secs(60),
-    ));
+    let before =
+        json_output(&run(stampctl_cmd(&sb, "status", &["--json"]), Duration::from_secs(60)));
     assert_eq!(before["units"]["name"], "mm", "{before}");
     assert_eq!(before["units"]["per_count"], 0.25, "{before}");
     let start = before["estimate"]["position"].as_f64().unwrap();
@@ -95,14 +80,8 @@ fn stampctl_shows_units_and_pid_takes_its_set_point_in_them() {
         Duration::from_secs(120),
     ));
     // The step was 100 counts (25 mm): the whole run saw it, and the end settled on it.
-    assert!(
-        pid["tracking"]["max_abs"].as_f64().unwrap() >= 99.0,
-        "{pid}"
-    );
-    assert!(
-        pid["tracking"]["max_abs"].as_f64().unwrap() < 101.0,
-        "{pid}"
-    );
+    assert!(pid["tracking"]["max_abs"].as_f64().unwrap() >= 99.0, "{pid}");
+    assert!(pid["tracking"]["max_abs"].as_f64().unwrap() < 101.0, "{pid}");
     assert!(pid["settled"]["max_abs"].as_f64().unwrap() < 2.0, "{pid}");
 
     let text = run(stampctl_cmd(&sb, "status", &[]), Duration::from_secs(60));
@@ -138,11 +117,7 @@ fn both_recording_writers_note_the_units_and_keep_counts() {
     let by_log = sb.path("log-rec");
     let log_arg = by_log.display().to_string();
     let log = json_output(&run(
-        stampctl_cmd(
-            &sb,
-            "log",
-            &["--out", &log_arg, "--duration", "0.5", "--json"],
-        ),
+        stampctl_cmd(&sb, "log", &["--out", &log_arg, "--duration", "0.5", "--json"]),
         Duration::from_secs(60),
     ));
     assert!(log["cycles"].as_u64().unwrap() > 0, "{log}");
@@ -156,9 +131,6 @@ fn both_recording_writers_note_the_units_and_keep_counts() {
         assert_eq!(recorder::noted_units(source), Some(expected), "{writer}");
         let text = std::fs::read_to_string(dir.join("meta.toml")).unwrap();
         assert!(text.contains("units_name = \"mm\""), "{writer}: {text}");
-        assert!(
-            !rec.cycles.is_empty(),
-            "{writer}: the recording still reads, with rows"
-        );
+        assert!(!rec.cycles.is_empty(), "{writer}: the recording still reads, with rows");
     }
 }

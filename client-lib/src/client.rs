@@ -110,13 +110,8 @@ impl Client {
         volts: f64,
         flags: u32,
     ) -> Result<(), ClientError> {
-        let command = Command {
-            sequence: self.commands_sent,
-            cycle_answered,
-            volts,
-            flags,
-            _reserved: 0,
-        };
+        let command =
+            Command { sequence: self.commands_sent, cycle_answered, volts, flags, _reserved: 0 };
         self.ports_mut()?.send_command(&command)?;
         self.commands_sent += 1;
         Ok(())
@@ -263,14 +258,8 @@ impl Client {
 
     /// Why nothing came: the daemon is gone, or it is only slow.
     fn silence_reason(&mut self) -> ClientError {
-        let due = self
-            .last_sweep
-            .is_none_or(|t| t.elapsed() >= SWEEP_INTERVAL);
-        let present = if due {
-            self.check_daemon()
-        } else {
-            self.daemon_present()
-        };
+        let due = self.last_sweep.is_none_or(|t| t.elapsed() >= SWEEP_INTERVAL);
+        let present = if due { self.check_daemon() } else { self.daemon_present() };
         if present {
             ClientError::Timeout
         } else {
@@ -287,10 +276,7 @@ pub(crate) fn in_time(estimate: &EstimateSample, now_ns: u64) -> bool {
 
 /// `CLOCK_MONOTONIC` now, ns: the daemon's time base.
 fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: `ts` is a valid out-pointer; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
@@ -299,9 +285,7 @@ fn monotonic_ns() -> u64 {
 /// Opens the ports; services that outlived their daemon (held open by other clients) count
 /// as no daemon.
 fn open_ports(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, ClientError> {
-    let no_daemon = || ClientError::NoDaemon {
-        prefix: config.prefix.clone(),
-    };
+    let no_daemon = || ClientError::NoDaemon { prefix: config.prefix.clone() };
     let ports =
         ClientPorts::open(config, role).map_err(|e| ClientError::from_setup(e, &config.prefix))?;
     if ports.daemon_present() {

@@ -56,12 +56,10 @@ impl ClientError {
     /// The client-side meaning of a set-up failure under `prefix`.
     pub(crate) fn from_setup(e: IpcSetupError, prefix: &str) -> Self {
         match e {
-            IpcSetupError::NoDaemon { .. } => ClientError::NoDaemon {
-                prefix: prefix.to_string(),
-            },
-            IpcSetupError::ControllerBusy { .. } => ClientError::ControllerBusy {
-                prefix: prefix.to_string(),
-            },
+            IpcSetupError::NoDaemon { .. } => ClientError::NoDaemon { prefix: prefix.to_string() },
+            IpcSetupError::ControllerBusy { .. } => {
+                ClientError::ControllerBusy { prefix: prefix.to_string() }
+            }
             IpcSetupError::Incompatible { .. } => ClientError::Incompatible(e),
             IpcSetupError::InvalidPrefix { .. }
             | IpcSetupError::InvalidRoot { .. }

@@ -94,10 +94,7 @@ pub unsafe extern "C" fn stampd_open(
     };
     let mut config = IpcConfig::with_prefix(prefix.unwrap_or(DEFAULT_PREFIX));
     config.root = root.map(PathBuf::from);
-    let role = ClientRole {
-        raw: false,
-        controller: controller != 0,
-    };
+    let role = ClientRole { raw: false, controller: controller != 0 };
     match Client::open(config, role) {
         Ok(client) => {
             let boxed = Box::new(stampd_client_t { client });

@@ -105,25 +105,13 @@ pub fn load_table(
     let t = model::Table::load(path).map_err(AnalogSetupError::Table)?;
     let path = path.to_path_buf();
     if t.lines != lines {
-        return Err(AnalogSetupError::Lines {
-            path,
-            table: t.lines,
-            key: key.to_string(),
-            lines,
-        });
+        return Err(AnalogSetupError::Lines { path, table: t.lines, key: key.to_string(), lines });
     }
     if t.points.len() > MAX_CALIBRATION_POINTS {
-        return Err(AnalogSetupError::TooManyPoints {
-            path,
-            points: t.points.len(),
-        });
+        return Err(AnalogSetupError::TooManyPoints { path, points: t.points.len() });
     }
     if let Some((index, value)) = t.points.iter().enumerate().find(|(_, v)| v.abs() > 0.5) {
-        return Err(AnalogSetupError::PointTooLarge {
-            path,
-            index,
-            value: *value,
-        });
+        return Err(AnalogSetupError::PointTooLarge { path, index, value: *value });
     }
     CalibrationTable::new(&t.points).map_err(|reason| AnalogSetupError::Refused { path, reason })
 }

@@ -58,10 +58,7 @@ mod tests {
         let long = "é".repeat(10_000);
         let s = shorten(&format!("head\n{long}\ntail"));
         assert!(s.starts_with("head\n"), "{s}");
-        assert_eq!(
-            s.lines().nth(1).unwrap().chars().count(),
-            MAX_LINE_CHARS + 1
-        );
+        assert_eq!(s.lines().nth(1).unwrap().chars().count(), MAX_LINE_CHARS + 1);
         assert!(s.ends_with("…\ntail"), "{s}");
         let many = "x\n".repeat(100);
         assert_eq!(shorten(&many).lines().count(), MAX_LINES + 1);

@@ -87,10 +87,7 @@ fn run(
 ) -> HousekeepingSummary {
     let ping_every = setup.watchdog.map(|w| w / 2);
     let poll = setup.poll;
-    let mut st = State {
-        setup,
-        summary: HousekeepingSummary::default(),
-    };
+    let mut st = State { setup, summary: HousekeepingSummary::default() };
     let mut last_progress = 0;
     let mut last_ping = Instant::now();
     let mut last_sweep = Instant::now();

@@ -79,14 +79,9 @@ impl Publisher for DaemonPorts {
 /// The daemon's ports under `config`'s `[ipc]`, with its `[units]` published (once; new
 /// clients get them as the service's history).
 pub fn open_ports(config: &Config) -> Result<DaemonPorts, String> {
-    let units = config
-        .units
-        .to_units()
-        .map_err(|(key, reason)| format!("{key}: {reason}"))?;
+    let units = config.units.to_units().map_err(|(key, reason)| format!("{key}: {reason}"))?;
     let mut ports = DaemonPorts::new(&ipc_config(config)).map_err(|e| e.to_string())?;
-    ports
-        .publish_units(&units)
-        .map_err(|e| format!("publishing the units: {e}"))?;
+    ports.publish_units(&units).map_err(|e| format!("publishing the units: {e}"))?;
     Ok(ports)
 }
 

@@ -91,17 +91,12 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.toml");
         let head = "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n";
-        for body in [
-            "[torsion]\ncounts_per_volt = 1e300\n",
-            "[delay]\nseconds = 1e10\n",
-        ] {
+        for body in ["[torsion]\ncounts_per_volt = 1e300\n", "[delay]\nseconds = 1e10\n"] {
             std::fs::write(&path, format!("{head}{body}")).unwrap();
             let ours = LiveModel::load(&path, 400, 1000.0, "channels.ch1_counts_per_rev")
                 .unwrap_err()
                 .to_string();
-            let lab = Model::load_for(&path, 400, 1000.0, "the recording")
-                .unwrap_err()
-                .to_string();
+            let lab = Model::load_for(&path, 400, 1000.0, "the recording").unwrap_err().to_string();
             assert_eq!(ours, lab);
             assert!(ours.contains("m.toml:4: `"), "{ours}");
         }

@@ -65,22 +65,14 @@ pub enum DeviceRecipe {
 impl DeviceRecipe {
     /// Whether the device runs on the virtual clock.
     pub fn is_virtual(&self) -> bool {
-        matches!(
-            self,
-            DeviceRecipe::Simulated {
-                virtual_clock: true,
-                ..
-            }
-        )
+        matches!(self, DeviceRecipe::Simulated { virtual_clock: true, .. })
     }
 
     /// Opens the device: the vendor's open call, or the simulator's clock starts now.
     pub fn open(self) -> Result<Box<dyn Device>, RunError> {
         Ok(match self {
             DeviceRecipe::Simulated { sim, virtual_clock } => sim.open(virtual_clock),
-            DeviceRecipe::Vendor {
-                mut bus, open, map, ..
-            } => {
+            DeviceRecipe::Vendor { mut bus, open, map, .. } => {
                 bus.open(&open)?;
                 Box::new(VendorDevice::new(bus, map, "vendor"))
             }
@@ -101,11 +93,7 @@ pub fn preflight(config: &Config) -> Result<Prepared, RunError> {
     let analog = crate::analog::load_analog(config)?;
     check_fit(config, model.as_ref())?;
     let device = prepare_device(config)?;
-    Ok(Prepared {
-        model,
-        analog,
-        device,
-    })
+    Ok(Prepared { model, analog, device })
 }
 
 /// The model file `model.path` names, converted to corrections for the estimated
@@ -116,12 +104,7 @@ pub fn load_model(config: &Config) -> Result<Option<LiveModel>, RunError> {
     };
     check_file("model.path", path)?;
     let (counts_per_rev, key) = config.estimated_counts_per_rev();
-    Ok(Some(LiveModel::load(
-        path,
-        counts_per_rev,
-        config.servo.rate_hz,
-        key,
-    )?))
+    Ok(Some(LiveModel::load(path, counts_per_rev, config.servo.rate_hz, key)?))
 }
 
 pub(crate) fn invalid(key: &'static str, reason: String) -> RunError {
@@ -133,10 +116,7 @@ pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
     let meta = std::fs::metadata(path)
         .map_err(|e| invalid(key, format!("{}: cannot read: {e}", path.display())))?;
     if !meta.is_file() {
-        return Err(invalid(
-            key,
-            format!("{}: not a regular file", path.display()),
-        ));
+        return Err(invalid(key, format!("{}: not a regular file", path.display())));
     }
     if meta.len() > MAX_INPUT_BYTES {
         return Err(invalid(
@@ -157,10 +137,7 @@ fn check_cpu(cpu: i32) -> Result<(), RunError> {
         return Ok(());
     };
     let allowed = allowed_cpus().map_err(|e| {
-        invalid(
-            "realtime.cpu",
-            format!("cannot read this process's CPU affinity: {e}"),
-        )
+        invalid("realtime.cpu", format!("cannot read this process's CPU affinity: {e}"))
     })?;
     if allowed.contains(&cpu) {
         return Ok(());
@@ -168,10 +145,7 @@ fn check_cpu(cpu: i32) -> Result<(), RunError> {
     let list: Vec<String> = allowed.iter().map(usize::to_string).collect();
     Err(invalid(
         "realtime.cpu",
-        format!(
-            "CPU {cpu} is not one this process may run on (allowed: {})",
-            list.join(", ")
-        ),
+        format!("CPU {cpu} is not one this process may run on (allowed: {})", list.join(", ")),
     ))
 }
 
@@ -184,9 +158,7 @@ fn allowed_cpus() -> Result<Vec<usize>, std::io::Error> {
         if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
             return Err(std::io::Error::last_os_error());
         }
-        Ok((0..libc::CPU_SETSIZE as usize)
-            .filter(|&c| libc::CPU_ISSET(c, &set))
-            .collect())
+        Ok((0..libc::CPU_SETSIZE as usize).filter(|&c| libc::CPU_ISSET(c, &set)).collect())
     }
 }
 
@@ -223,10 +195,9 @@ fn check_record_dir(config: &Config) -> Result<(), RunError> {
         ancestor = a.parent();
     }
     match ancestor {
-        Some(a) if !a.as_os_str().is_empty() && !a.is_dir() => Err(invalid(
-            "record.dir",
-            format!("{at}: {} is not a directory", a.display()),
-        )),
+        Some(a) if !a.as_os_str().is_empty() && !a.is_dir() => {
+            Err(invalid("record.dir", format!("{at}: {} is not a directory", a.display())))
+        }
         _ => Ok(()),
     }
 }

@@ -39,9 +39,7 @@ pub struct RealtimeRequired(pub Vec<String>);
 pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
     let mut report = RealtimeReport::default();
     if !rt.enabled {
-        report
-            .problems
-            .push("real time disabled in the configuration".into());
+        report.problems.push("real time disabled in the configuration".into());
         return report;
     }
     match set_fifo(rt.priority) {
@@ -54,17 +52,15 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
     if rt.cpu >= 0 {
         match pin_to_cpu(rt.cpu as usize) {
             Ok(()) => report.pinned = true,
-            Err(e) => report
-                .problems
-                .push(format!("CPU affinity {}: {e}", rt.cpu)),
+            Err(e) => report.problems.push(format!("CPU affinity {}: {e}", rt.cpu)),
         }
     }
     if rt.lock_memory {
         match lock_memory() {
             Ok(()) => report.memory_locked = true,
-            Err(e) => report.problems.push(format!(
-                "mlockall: {e} (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)"
-            )),
+            Err(e) => report
+                .problems
+                .push(format!("mlockall: {e} (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)")),
         }
     }
     prefault_stack(rt.prefault_stack_kib as usize * 1024);
@@ -73,10 +69,7 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
 
 /// The report of a thread that did not ask for real time, and why.
 pub fn not_requested(why: &str) -> RealtimeReport {
-    RealtimeReport {
-        problems: vec![why.to_string()],
-        ..RealtimeReport::default()
-    }
+    RealtimeReport { problems: vec![why.to_string()], ..RealtimeReport::default() }
 }
 
 /// Checks a report against `require`.
@@ -102,10 +95,7 @@ fn pin_to_cpu(cpu: usize) -> Result<(), std::io::Error> {
     if cpu >= libc::CPU_SETSIZE as usize {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
-            format!(
-                "CPU {cpu} is beyond the {} an affinity set holds",
-                libc::CPU_SETSIZE
-            ),
+            format!("CPU {cpu} is beyond the {} an affinity set holds", libc::CPU_SETSIZE),
         ));
     }
     // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
@@ -153,10 +143,7 @@ mod tests {
 
     #[test]
     fn disabled_real_time_is_reported_and_required_fails() {
-        let rt = RealtimeSection {
-            enabled: false,
-            ..RealtimeSection::default()
-        };
+        let rt = RealtimeSection { enabled: false, ..RealtimeSection::default() };
         let report = setup_current_thread(&rt);
         assert!(!report.obtained());
         assert!(!report.fifo);
@@ -175,10 +162,7 @@ mod tests {
         };
         let report = setup_current_thread(&rt);
         assert!(!report.pinned);
-        assert!(report
-            .problems
-            .iter()
-            .any(|p| p.contains("CPU affinity 1000")));
+        assert!(report.problems.iter().any(|p| p.contains("CPU affinity 1000")));
         let report = setup_current_thread(&RealtimeSection { cpu: 4096, ..rt });
         assert!(!report.pinned);
     }

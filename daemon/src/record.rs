@@ -56,22 +56,17 @@ impl RecordStatus {
 
     /// Marks the recording as stopped after an error (the figures stay those at the stop).
     pub fn stopped(&self) {
-        self.state
-            .store(shm_schema::RECORD_STOPPED, Ordering::Relaxed);
+        self.state.store(shm_schema::RECORD_STOPPED, Ordering::Relaxed);
     }
 
     /// Stores the recorder's figures; `unqueued_seen` of its refused rows are cycles the loop
     /// could not queue, which [`RecordStatus::fill`] adds from the loop's own count.
     fn update(&self, counts: &RecorderCounts, truth_refused: u64, unqueued_seen: u64) {
         self.cycles.store(counts.cycles, Ordering::Relaxed);
-        self.lost_cycles
-            .store(counts.lost_cycles, Ordering::Relaxed);
-        self.lost_transition_cycles
-            .store(counts.lost_transition_cycles, Ordering::Relaxed);
-        self.refused_rows.store(
-            counts.refused() + truth_refused - unqueued_seen,
-            Ordering::Relaxed,
-        );
+        self.lost_cycles.store(counts.lost_cycles, Ordering::Relaxed);
+        self.lost_transition_cycles.store(counts.lost_transition_cycles, Ordering::Relaxed);
+        self.refused_rows
+            .store(counts.refused() + truth_refused - unqueued_seen, Ordering::Relaxed);
     }
 }
 
@@ -107,28 +102,16 @@ impl Recorder {
             2 => (ch.ch2_counts_per_rev, ch.ch1_counts_per_rev),
             _ => (ch.ch1_counts_per_rev, ch.ch2_counts_per_rev),
         };
-        let ch1 = Channel1Meta {
-            counts_per_rev: estimate_cpr,
-            skip,
-        };
-        let mut meta = Meta::new(
-            config.estimator.clock_hz,
-            config.servo.rate_hz,
-            ch1,
-            SourceKind::Stampd,
-        );
+        let ch1 = Channel1Meta { counts_per_rev: estimate_cpr, skip };
+        let mut meta =
+            Meta::new(config.estimator.clock_hz, config.servo.rate_hz, ch1, SourceKind::Stampd);
         let has_reference = ch.reference > 0;
         if has_reference {
             // A fast reference outruns the five registers: only some of its transitions are
             // kept (each loss is still marked).
-            meta.ch2 = Some(Channel2Meta {
-                counts_per_rev: reference_cpr,
-                all_edges: false,
-            });
+            meta.ch2 = Some(Channel2Meta { counts_per_rev: reference_cpr, all_edges: false });
         }
-        meta.source
-            .extra
-            .insert("writer".into(), "stampd [record]".into());
+        meta.source.extra.insert("writer".into(), "stampd [record]".into());
         // Validated with the configuration; the rows stay in counts, the scale goes beside them.
         if let Ok(units) = config.units.to_units() {
             recorder::note_units(&mut meta.source, &units);
@@ -196,8 +179,7 @@ impl Recorder {
     }
 
     fn update_status(&self) {
-        self.status
-            .update(self.rows.counts(), self.truth_lost(), self.unqueued_seen);
+        self.status.update(self.rows.counts(), self.truth_lost(), self.unqueued_seen);
     }
 
     fn write_rows(&mut self, r: &CycleRecord) {

@@ -132,11 +132,7 @@ where
 {
     // Every check first (the same function as `--check-config`): a bad file must not
     // leave a device opened.
-    let Prepared {
-        model,
-        analog,
-        device,
-    } = preflight(config)?;
+    let Prepared { model, analog, device } = preflight(config)?;
     let is_virtual = device.is_virtual();
     let settings = LoopSettings::from_config(config);
     let notifier = Notifier::from_env().map_err(RunError::io("NOTIFY_SOCKET"))?;
@@ -231,9 +227,7 @@ where
                 })
             })
             .map_err(RunError::io("loop thread"))?;
-        handle
-            .join()
-            .unwrap_or_else(|_| Err(RunError::Internal("the loop thread panicked")))
+        handle.join().unwrap_or_else(|_| Err(RunError::Internal("the loop thread panicked")))
     })
 }
 

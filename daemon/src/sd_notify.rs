@@ -36,9 +36,7 @@ impl Notifier {
                 ))
             }
         };
-        Ok(Notifier {
-            target: Some((UnixDatagram::unbound()?, addr)),
-        })
+        Ok(Notifier { target: Some((UnixDatagram::unbound()?, addr)) })
     }
 
     /// Whether a service manager listens.
@@ -96,9 +94,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("notify");
         let server = UnixDatagram::bind(&path).unwrap();
-        server
-            .set_read_timeout(Some(Duration::from_secs(5)))
-            .unwrap();
+        server.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
         let n = Notifier::to_socket(path.to_str().unwrap()).unwrap();
         assert!(n.is_active());
         n.ready("running").unwrap();
@@ -118,9 +114,7 @@ mod tests {
         let name = format!("stampd-test-{}", std::process::id());
         let addr = SocketAddr::from_abstract_name(name.as_bytes()).unwrap();
         let server = UnixDatagram::bind_addr(&addr).unwrap();
-        server
-            .set_read_timeout(Some(Duration::from_secs(5)))
-            .unwrap();
+        server.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
         let n = Notifier::to_socket(&format!("@{name}")).unwrap();
         n.watchdog().unwrap();
         let mut buf = [0u8; 64];

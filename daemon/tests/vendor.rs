@@ -32,13 +32,9 @@ fn run(
     device: VendorDevice,
     cycles: usize,
 ) -> ServoLoop<VendorDevice, MemoryPublisher, MonotonicTimer> {
-    let mut servo = ServoLoop::new(
-        settings(),
-        device,
-        MemoryPublisher::new(cycles),
-        MonotonicTimer::new(0),
-    )
-    .unwrap();
+    let mut servo =
+        ServoLoop::new(settings(), device, MemoryPublisher::new(cycles), MonotonicTimer::new(0))
+            .unwrap();
     for _ in 0..cycles {
         servo.run_cycle();
     }
@@ -52,17 +48,9 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     std::env::remove_var(hw_sim_ffi::SCENARIO_ENV);
 
     // A missing symbol names its configuration key.
-    let bad = VendorSymbols {
-        get_long: "tdGetLongg".into(),
-        ..VendorSymbols::default()
-    };
-    let err = VendorDevice::load(&lib, &bad, RegisterMap::default())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        err.contains("device.vendor.symbols.get_long") && err.contains("tdGetLongg"),
-        "{err}"
-    );
+    let bad = VendorSymbols { get_long: "tdGetLongg".into(), ..VendorSymbols::default() };
+    let err = VendorDevice::load(&lib, &bad, RegisterMap::default()).unwrap_err().to_string();
+    assert!(err.contains("device.vendor.symbols.get_long") && err.contains("tdGetLongg"), "{err}");
     let err = VendorDevice::load(
         &PathBuf::from("/nonexistent/libx.so"),
         &VendorSymbols::default(),
@@ -79,11 +67,7 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     assert_eq!(last.flags & FLAG_DEVICE_ERROR, 0);
     assert!((last.velocity - 700.0).abs() < 7.0, "{}", last.velocity);
     let t = last.freeze_ticks as f64 / 20e6;
-    assert!(
-        (last.position - 700.0 * t).abs() < 0.1,
-        "{} at {t} s",
-        last.position
-    );
+    assert!((last.position - 700.0 * t).abs() < 0.1, "{} at {t} s", last.position);
     assert!((last.reference_count as f64 - 35_000.0 * t).abs() <= 1.0);
     // The DAC register is written and read back through the library.
     servo.device_mut().write_dac(2.5).unwrap();
@@ -108,17 +92,12 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     std::env::remove_var(hw_sim_ffi::DEVICE_ENV);
     let servo = run(dev, 400);
     let samples: Vec<_> = servo.publisher().estimates().copied().collect();
-    let failed = samples
-        .iter()
-        .filter(|s| s.flags & FLAG_DEVICE_ERROR != 0)
-        .count();
+    let failed = samples.iter().filter(|s| s.flags & FLAG_DEVICE_ERROR != 0).count();
     assert!(failed > 0, "the fault window produced no error");
     for s in samples.iter().filter(|s| s.flags & FLAG_DEVICE_ERROR != 0) {
         assert_eq!(s.command_volts, 0.0);
     }
-    assert!(samples
-        .iter()
-        .any(|s| s.flags & FLAG_DEVICE_RECONNECTED != 0));
+    assert!(samples.iter().any(|s| s.flags & FLAG_DEVICE_RECONNECTED != 0));
     let last = samples.last().unwrap();
     assert_eq!(last.flags & FLAG_DEVICE_ERROR, 0);
     assert!((last.velocity - 700.0).abs() < 7.0, "{}", last.velocity);
@@ -127,10 +106,7 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     // The real binary on the vendor backend.
     let out = Command::new(env!("CARGO_BIN_EXE_stampd"))
         .args(["--backend", "vendor", "--no-rt", "--max-cycles", "200"])
-        .args([
-            "--prefix",
-            &format!("stampd-test/{}-vendor", std::process::id()),
-        ])
+        .args(["--prefix", &format!("stampd-test/{}-vendor", std::process::id())])
         .arg("--ipc-root")
         .arg(dir.path().join("iox"))
         .arg("--vendor-library")
@@ -138,11 +114,7 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(
         stdout.contains("stopped after 200 cycles") && stdout.contains("DAC at 0.000 V"),
         "{stdout}"

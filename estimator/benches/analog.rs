@@ -28,15 +28,10 @@ fn samples(n: usize) -> Vec<([u16; 2], i64)> {
 
 fn bench(c: &mut Criterion) {
     let input = samples(4096);
-    let points: Vec<f64> = (0..600)
-        .map(|k| 0.01 * (TAU * k as f64 / 600.0).sin())
-        .collect();
+    let points: Vec<f64> = (0..600).map(|k| 0.01 * (TAU * k as f64 / 600.0).sin()).collect();
     for (name, table) in [
         ("analog_update/uncalibrated", CalibrationTable::none()),
-        (
-            "analog_update/table_600",
-            CalibrationTable::new(&points).unwrap(),
-        ),
+        ("analog_update/table_600", CalibrationTable::new(&points).unwrap()),
     ] {
         let mut it = AnalogInterpolator::new(AnalogConfig::default(), table).unwrap();
         let mut k = 0;

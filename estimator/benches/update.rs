@@ -22,10 +22,7 @@ fn transitions(n: usize) -> Vec<Transition> {
     let mut t = 20_000_000_000_000u64;
     for k in 0..n {
         t += 3000 + (k % 7) as u64 * 150;
-        out.push(Transition {
-            t,
-            count: k as i64 + 1,
-        });
+        out.push(Transition { t, count: k as i64 + 1 });
     }
     out
 }
@@ -49,11 +46,7 @@ fn bench_one(c: &mut Criterion, name: &str, est: &mut dyn PositionEstimator) {
 
 fn update(c: &mut Criterion) {
     for (order, stamps) in [(1u8, 3u8), (2, 3), (2, 5), (3, 5)] {
-        let cfg = FitConfig {
-            order,
-            stamps,
-            ..FitConfig::fixed(2, 3)
-        };
+        let cfg = FitConfig { order, stamps, ..FitConfig::fixed(2, 3) };
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         bench_one(c, &format!("fit order {order}, {stamps} stamps"), &mut est);
     }
@@ -61,16 +54,9 @@ fn update(c: &mut Criterion) {
         TimeStampEstimator::new(FitConfig::fixed(3, 5)).unwrap();
     bench_one(c, "fit order 3, 5 stamps, history 16", &mut fixed16);
     for window in [5u8, 16] {
-        let cfg = FitConfig {
-            stamps: window,
-            ..FitConfig::default()
-        };
+        let cfg = FitConfig { stamps: window, ..FitConfig::default() };
         let mut adaptive: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
-        bench_one(
-            c,
-            &format!("adaptive, up to {window} stamps"),
-            &mut adaptive,
-        );
+        bench_one(c, &format!("adaptive, up to {window} stamps"), &mut adaptive);
     }
     let mut kalman = KalmanEstimator::new(KalmanConfig::default()).unwrap();
     bench_one(c, "kalman", &mut kalman);

@@ -26,11 +26,7 @@ const FS: f64 = 4_000.0;
 const NOISE: [f64; 5] = [0.0, 0.005, 0.01, 0.02, 0.05];
 const WINDOWS: [u8; 9] = [2, 3, 4, 5, 6, 8, 10, 12, 16];
 
-type Traj = (
-    &'static str,
-    Box<dyn Fn(f64) -> f64>,
-    Box<dyn Fn(f64) -> f64>,
-);
+type Traj = (&'static str, Box<dyn Fn(f64) -> f64>, Box<dyn Fn(f64) -> f64>);
 
 fn trajectories() -> Vec<Traj> {
     let tau = 2.0 * std::f64::consts::PI;
@@ -109,11 +105,7 @@ impl PositionEstimator for Shrunk {
     fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
         let mut e = self.inner.estimate(s);
         let noise = self.inner.edge_noise();
-        let lambda = if noise > self.s0 {
-            1.0 - self.s0 / noise
-        } else {
-            0.0
-        };
+        let lambda = if noise > self.s0 { 1.0 - self.s0 / noise } else { 0.0 };
         let c = s.count as f64;
         e.position = c + (1.0 - lambda) * (e.position - c);
         e
@@ -231,10 +223,8 @@ fn shrink_study() -> anyhow::Result<()> {
             let best = best_fixed_x(&go, &*v);
             write!(out, "| {name} | {sigma} | {best:.5} |")?;
             for s0 in [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0] {
-                let mut e = Shrunk {
-                    inner: TimeStampEstimator::new(FitConfig::default()).unwrap(),
-                    s0,
-                };
+                let mut e =
+                    Shrunk { inner: TimeStampEstimator::new(FitConfig::default()).unwrap(), s0 };
                 let sc = score(String::new(), &go(&mut e), &*v);
                 write!(
                     out,

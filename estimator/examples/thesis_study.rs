@@ -28,17 +28,8 @@ use plotters::prelude::*;
 use support::*;
 
 const FS: f64 = 10_000.0;
-const SETTINGS: [(u8, u8); 9] = [
-    (1, 3),
-    (1, 4),
-    (1, 5),
-    (2, 3),
-    (2, 4),
-    (2, 5),
-    (3, 4),
-    (3, 5),
-    (3, 5),
-];
+const SETTINGS: [(u8, u8); 9] =
+    [(1, 3), (1, 4), (1, 5), (2, 3), (2, 4), (2, 5), (3, 4), (3, 5), (3, 5)];
 
 /// One simulated input: the thesis' x = v t + A sin 2πft, given by its velocity ripple.
 #[derive(Clone, Copy, Debug)]
@@ -82,11 +73,7 @@ impl Simulated {
         let dt = (0.2 / peak).min(1e-5);
         let all = exact_transitions(&x, 0.0, end, dt);
         let times = sample_times(0.005, FS, (span * FS) as usize);
-        Simulated {
-            profile,
-            all,
-            times,
-        }
+        Simulated { profile, all, times }
     }
 
     fn run(&self, est: &mut dyn PositionEstimator, stored: &[Transition]) -> Vec<Row> {
@@ -96,12 +83,7 @@ impl Simulated {
 
     fn measure(&self, case: &'static str, order: u8, stamps: u8, mode: TriggerMode) -> Result1 {
         let stored = stored(&self.all, mode, 0);
-        let cfg = FitConfig {
-            order,
-            stamps,
-            mode,
-            ..FitConfig::fixed(2, 3)
-        };
+        let cfg = FitConfig { order, stamps, mode, ..FitConfig::fixed(2, 3) };
         let mut fit: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
         let rows = self.run(&mut fit, &stored);
         let mut fd = FiniteDifference::new(CLOCK_HZ).unwrap();
@@ -133,11 +115,7 @@ impl Simulated {
     fn best_kalman(&self, stored: &[Transition], mode: TriggerMode) -> Vec<Row> {
         let mut best: Option<(f64, Vec<Row>)> = None;
         for exp in (8..=18).step_by(2) {
-            let cfg = KalmanConfig {
-                mode,
-                jerk_psd: 10f64.powi(exp),
-                ..KalmanConfig::default()
-            };
+            let cfg = KalmanConfig { mode, jerk_psd: 10f64.powi(exp), ..KalmanConfig::default() };
             let mut k = KalmanEstimator::new(cfg).unwrap();
             let rows = self.run(&mut k, stored);
             let rms = rms_position(&rows);
@@ -150,11 +128,7 @@ impl Simulated {
 }
 
 fn case_a() -> Vec<Result1> {
-    let sim = Simulated::new(Profile {
-        v: 100.0,
-        dv: 10.0,
-        f: 200.0,
-    });
+    let sim = Simulated::new(Profile { v: 100.0, dv: 10.0, f: 200.0 });
     [(1, 3), (1, 5), (2, 3), (2, 5), (3, 4), (3, 5)]
         .into_iter()
         .map(|(o, n)| sim.measure("a", o, n, TriggerMode::Normal))
@@ -162,17 +136,11 @@ fn case_a() -> Vec<Result1> {
 }
 
 fn case_b() -> Vec<Result1> {
-    let speeds = [
-        10.0, 20.0, 35.0, 50.0, 75.0, 100.0, 150.0, 200.0, 250.0, 300.0,
-    ];
+    let speeds = [10.0, 20.0, 35.0, 50.0, 75.0, 100.0, 150.0, 200.0, 250.0, 300.0];
     speeds
         .iter()
         .flat_map(|&v| {
-            let sim = Simulated::new(Profile {
-                v,
-                dv: 0.1 * v,
-                f: 100.0,
-            });
+            let sim = Simulated::new(Profile { v, dv: 0.1 * v, f: 100.0 });
             distinct_settings()
                 .map(move |(o, n)| sim.measure("b", o, n, TriggerMode::Normal))
                 .collect::<Vec<_>>()
@@ -185,11 +153,7 @@ fn case_c() -> Vec<Result1> {
     freqs
         .iter()
         .flat_map(|&f| {
-            let sim = Simulated::new(Profile {
-                v: 250.0,
-                dv: 25.0,
-                f,
-            });
+            let sim = Simulated::new(Profile { v: 250.0, dv: 25.0, f });
             distinct_settings()
                 .map(move |(o, n)| sim.measure("c", o, n, TriggerMode::Normal))
                 .collect::<Vec<_>>()
@@ -212,11 +176,7 @@ fn case_d() -> Vec<Result1> {
     ];
     let mut out = Vec::new();
     for (v, a, f) in profiles {
-        let sim = Simulated::new(Profile {
-            v,
-            dv: a * 2.0 * std::f64::consts::PI * f,
-            f,
-        });
+        let sim = Simulated::new(Profile { v, dv: a * 2.0 * std::f64::consts::PI * f, f });
         for (order, stamps) in [(3, 5), (4, 5)] {
             for s in 0..=10 {
                 out.push(sim.measure("d", order, stamps, TriggerMode::Skip(s)));
@@ -231,11 +191,7 @@ fn case_d() -> Vec<Result1> {
 }
 
 fn distinct_settings() -> impl Iterator<Item = (u8, u8)> + Clone {
-    SETTINGS
-        .into_iter()
-        .enumerate()
-        .filter(|(i, s)| !SETTINGS[..*i].contains(s))
-        .map(|(_, s)| s)
+    SETTINGS.into_iter().enumerate().filter(|(i, s)| !SETTINGS[..*i].contains(s)).map(|(_, s)| s)
 }
 
 fn workspace_root() -> PathBuf {
@@ -370,9 +326,7 @@ fn plot(
     let (area, legend) = root.split_horizontally(800);
     let xs = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
     let (x_min, x_max) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
-    let ys = series
-        .iter()
-        .flat_map(|(_, p)| p.iter().map(|q| q.1.max(1e-6)));
+    let ys = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1.max(1e-6)));
     let (y_min, y_max) = ys.fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
     let y_range = (y_min / 1.5..y_max * 1.5).log_scale();
     let mut builder = ChartBuilder::on(&area);
@@ -398,9 +352,7 @@ fn plot(
                     colour.stroke_width(width),
                 ))?;
                 chart.draw_series(
-                    points
-                        .iter()
-                        .map(|&(x, y)| Circle::new((x, y.max(1e-6)), 3, colour.filled())),
+                    points.iter().map(|&(x, y)| Circle::new((x, y.max(1e-6)), 3, colour.filled())),
                 )?;
             }
         }};
@@ -412,33 +364,26 @@ fn plot(
             chart.build_cartesian_2d((x_min * 0.9..x_max * 1.1).log_scale(), y_range)?,
             |x: &f64| log_label(*x)
         ),
-        XAxis::Linear => draw!(
-            chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?,
-            |x: &f64| tick_label(*x, span)
-        ),
-        XAxis::Named(names) => draw!(
-            chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?,
-            |x: &f64| {
+        XAxis::Linear => {
+            draw!(chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?, |x: &f64| {
+                tick_label(*x, span)
+            })
+        }
+        XAxis::Named(names) => {
+            draw!(chart.build_cartesian_2d(x_min - pad..x_max + pad, y_range)?, |x: &f64| {
                 let i = x.round();
                 let name = names.get(i.max(0.0) as usize);
                 match name {
                     Some(n) if (x - i).abs() < 1e-6 => n.clone(),
                     _ => String::new(),
                 }
-            }
-        ),
+            })
+        }
     }
     for (i, (name, _)) in series.iter().enumerate() {
         let ((colour, width), y) = (style(series, i), 60 + 22 * i as i32);
-        legend.draw(&PathElement::new(
-            [(8, y), (34, y)],
-            colour.stroke_width(width + 1),
-        ))?;
-        legend.draw(&Text::new(
-            name.as_str(),
-            (42, y - 7),
-            ("sans-serif", 14).into_font(),
-        ))?;
+        legend.draw(&PathElement::new([(8, y), (34, y)], colour.stroke_width(width + 1)))?;
+        legend.draw(&Text::new(name.as_str(), (42, y - 7), ("sans-serif", 14).into_font()))?;
     }
     root.present()?;
     Ok(())
@@ -456,13 +401,8 @@ fn by_setting(rows: &[Result1], case: &str, x: impl Fn(&Result1) -> f64) -> Vec<
         })
         .filter(|(_, p): &Series| !p.is_empty())
         .collect();
-    let quantized = rows
-        .iter()
-        .filter(|r| r.case == case && r.order == 3 && r.stamps == 5);
-    out.push((
-        "count".into(),
-        quantized.map(|r| (x(r), r.rms_quantized)).collect(),
-    ));
+    let quantized = rows.iter().filter(|r| r.case == case && r.order == 3 && r.stamps == 5);
+    out.push(("count".into(), quantized.map(|r| (x(r), r.rms_quantized)).collect()));
     out
 }
 
@@ -515,11 +455,7 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
     let series_d = |use_delay: bool| -> Vec<Series> {
         let mut acc: Vec<Series> = Vec::new();
         for r in rows.iter().filter(|r| r.case == "d") {
-            let x = if use_delay {
-                r.delay_s * 1e3
-            } else {
-                r.skip as f64
-            };
+            let x = if use_delay { r.delay_s * 1e3 } else { r.skip as f64 };
             let normal = r.skip == 0 && r.delay_s == 0.0;
             if !normal && use_delay != (r.delay_s > 0.0) {
                 continue;

@@ -65,10 +65,7 @@ pub struct CalibrationTable {
 impl CalibrationTable {
     /// The table without correction (`ε = 0`).
     pub const fn none() -> Self {
-        Self {
-            points: [0.0; MAX_CALIBRATION_POINTS],
-            len: 0,
-        }
+        Self { points: [0.0; MAX_CALIBRATION_POINTS], len: 0 }
     }
 
     /// A table of `points` (1 to [`MAX_CALIBRATION_POINTS`] finite values, each within ±½
@@ -303,11 +300,7 @@ impl AnalogInterpolator {
     /// ([`EstimatorError::BadParameter`] for a configuration out of range).
     pub fn new(cfg: AnalogConfig, table: CalibrationTable) -> Result<Self, EstimatorError> {
         cfg.check()?;
-        Ok(Self {
-            cfg,
-            table,
-            last: None,
-        })
+        Ok(Self { cfg, table, last: None })
     }
 
     /// The configuration.
@@ -357,24 +350,14 @@ impl AnalogInterpolator {
         if self.table.is_empty() {
             flags |= AnalogFlags::UNCALIBRATED;
         }
-        AnalogEstimate {
-            position,
-            rough,
-            tau_a,
-            radius,
-            flags,
-        }
+        AnalogEstimate { position, rough, tau_a, radius, flags }
     }
 
     /// Tracks how long each channel's code has stood still.
     fn dead_channels(&mut self, adc: [u16; 2], count: i64) -> AnalogFlags {
         let stuck = self.cfg.stuck_samples;
         let Some(held) = &mut self.last else {
-            self.last = Some(Held {
-                adc,
-                since: [0; 2],
-                count_then: [count; 2],
-            });
+            self.last = Some(Held { adc, since: [0; 2], count_then: [count; 2] });
             return AnalogFlags::NONE;
         };
         let mut dead = false;

@@ -85,11 +85,7 @@ pub(crate) fn guard(
     }
     let reach = (centre - last.position).abs() + 0.5;
     let age_s = sample.t.saturating_sub(last.t) as f64 / clock_hz;
-    let bound = if age_s > 0.0 {
-        reach / age_s
-    } else {
-        f64::INFINITY
-    };
+    let bound = if age_s > 0.0 { reach / age_s } else { f64::INFINITY };
     let speed = raw.v_ahead.abs();
     if speed * beta > bound {
         beta = bound / speed;
@@ -136,9 +132,7 @@ fn relaxation(
     // after it.
     turning_time(x_at, last.t, now, last.direction)
         .and_then(|turn| crossing_time(x_at, turn, now, edge))
-        .map_or((0.0, 0.0), |crossed| {
-            overdue_factors(raw, last, now, edge, crossed, x_at)
-        })
+        .map_or((0.0, 0.0), |crossed| overdue_factors(raw, last, now, edge, crossed, x_at))
 }
 
 /// Rule 2's linear relaxation for a prediction that crossed `edge` at `crossed`.
@@ -157,11 +151,7 @@ fn overdue_factors(
     }
     // How late the crossing may be by the prediction's own error, ticks.
     let speed_per_tick = (edge - x_at(last.t)).abs() / predicted;
-    let slack = if speed_per_tick > 0.0 {
-        raw.uncertainty / speed_per_tick
-    } else {
-        0.0
-    };
+    let slack = if speed_per_tick > 0.0 { raw.uncertainty / speed_per_tick } else { 0.0 };
     // Linear to the centre over as long again as the prediction took to the edge.
     let beta = (1.0 - overdue / predicted).max(0.0);
     let beta_v = (1.0 - (overdue - slack).max(0.0) / predicted).max(0.0);
@@ -243,11 +233,7 @@ mod tests {
     /// A shaft that entered count 10 upward at tick 1000 (edge 9.5), frozen at `now`.
     fn case(now: u64) -> (Sample, LastEdge) {
         let sample = Sample::at_freeze(now, 10);
-        let last = LastEdge {
-            t: 1000,
-            position: 9.5,
-            direction: 1.0,
-        };
+        let last = LastEdge { t: 1000, position: 9.5, direction: 1.0 };
         (sample, last)
     }
 
@@ -257,13 +243,7 @@ mod tests {
     }
 
     fn raw(x: f64, v: f64, a: f64, uncertainty: f64) -> RawPrediction {
-        RawPrediction {
-            x,
-            x_ahead: x,
-            v_ahead: v,
-            a_ahead: a,
-            uncertainty,
-        }
+        RawPrediction { x, x_ahead: x, v_ahead: v, a_ahead: a, uncertainty }
     }
 
     #[test]
@@ -392,19 +372,9 @@ mod tests {
         // the crossing are found by their tick differences, whatever the ticks' size.
         const T0: u64 = 1_000_000_000_000;
         let sample = Sample::at_freeze(T0 + 6000, 10);
-        let last = LastEdge {
-            t: T0 + 1000,
-            position: 9.5,
-            direction: 1.0,
-        };
+        let last = LastEdge { t: T0 + 1000, position: 9.5, direction: 1.0 };
         let turning = |t: u64| 9.7 - 0.2 * ((t - T0) as f64 / 2000.0 - 1.5).powi(2);
-        let g = guard(
-            raw(turning(T0 + 6000), -1e3, 0.0, 0.0),
-            &sample,
-            last,
-            HZ,
-            turning,
-        );
+        let g = guard(raw(turning(T0 + 6000), -1e3, 0.0, 0.0), &sample, last, HZ, turning);
         assert!((g.x - 9.625).abs() < 1e-3, "x {}", g.x);
         assert!((g.v + 750.0).abs() < 1.0, "v {}", g.v);
     }

@@ -260,11 +260,7 @@ pub struct CellMap {
 impl CellMap {
     /// The identity map (no corrections) for the cell of `count`.
     pub fn identity(count: i64) -> Self {
-        CellMap {
-            low_nominal: count as f64 - 0.5,
-            low_true: count as f64 - 0.5,
-            slope: 1.0,
-        }
+        CellMap { low_nominal: count as f64 - 0.5, low_true: count as f64 - 0.5, slope: 1.0 }
     }
 
     /// How many corrected counts one nominal count of this cell spans.
@@ -321,32 +317,18 @@ mod tests {
         c.set_torsion(1e6, 0.0).unwrap();
         let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(FitConfig::default()).unwrap();
         for k in 1..10i64 {
-            est.push(Transition {
-                t: 1000 * k as u64,
-                count: k,
-            })
-            .unwrap();
+            est.push(Transition { t: 1000 * k as u64, count: k }).unwrap();
         }
         let sample = Sample::at_freeze(9500, 9);
-        let big = Operating {
-            command: 1.0,
-            ..Operating::default()
-        };
+        let big = Operating { command: 1.0, ..Operating::default() };
         let e = est.estimate_corrected(sample, &c, &big);
         assert!(e.quality.flags.contains(Flags::CORRECTION_CLAMPED));
         assert!((e.position - 9.5 - 200.0).abs() < 1.0, "{}", e.position);
         // Not finite: no shift at all, flagged.
-        let nan = Operating {
-            command: f64::NAN,
-            ..Operating::default()
-        };
+        let nan = Operating { command: f64::NAN, ..Operating::default() };
         let e = est.estimate_corrected(sample, &c, &nan);
         assert!(e.quality.flags.contains(Flags::CORRECTION_CLAMPED));
-        assert!(
-            e.position.is_finite() && (e.position - 9.5).abs() < 1.0,
-            "{}",
-            e.position
-        );
+        assert!(e.position.is_finite() && (e.position - 9.5).abs() < 1.0, "{}", e.position);
         // Within the bound: applied as is, no flag.
         c.set_shift_limit(1e7).unwrap();
         let e = est.estimate_corrected(sample, &c, &big);
@@ -410,24 +392,12 @@ mod tests {
             TimeStampEstimator::new(FitConfig::default()).unwrap();
         let before = testkit::Tally::current().allocs;
         for k in 1..20_000i64 {
-            est.push(Transition {
-                t: 1000 * k as u64,
-                count: k,
-            })
-            .unwrap();
-            let op = Operating {
-                command: 0.3,
-                acceleration: 10.0,
-                side: 1.0,
-                ..Operating::default()
-            };
+            est.push(Transition { t: 1000 * k as u64, count: k }).unwrap();
+            let op =
+                Operating { command: 0.3, acceleration: 10.0, side: 1.0, ..Operating::default() };
             let e = est.estimate_corrected(Sample::at_freeze(1000 * k as u64 + 500, k), &c, &op);
             assert!(e.position.is_finite());
         }
-        assert_eq!(
-            testkit::Tally::current().allocs,
-            before,
-            "estimate_corrected allocated"
-        );
+        assert_eq!(testkit::Tally::current().allocs, before, "estimate_corrected allocated");
     }
 }

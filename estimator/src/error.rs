@@ -50,15 +50,13 @@ impl fmt::Display for EstimatorError {
                 "a fit of order {order} needs at least {} stamps, got {stamps}",
                 order + 1
             ),
-            EstimatorError::WindowExceedsHistory { stamps, capacity } => write!(
-                f,
-                "fit window of {stamps} stamps exceeds the history of {capacity}"
-            ),
+            EstimatorError::WindowExceedsHistory { stamps, capacity } => {
+                write!(f, "fit window of {stamps} stamps exceeds the history of {capacity}")
+            }
             EstimatorError::BadClock => f.write_str("stamp clock frequency must be positive"),
-            EstimatorError::TimeWentBackwards { newest, got } => write!(
-                f,
-                "time stamp {got} is earlier than the newest stored stamp {newest}"
-            ),
+            EstimatorError::TimeWentBackwards { newest, got } => {
+                write!(f, "time stamp {got} is earlier than the newest stored stamp {newest}")
+            }
             EstimatorError::BeforeEpoch => {
                 f.write_str("register value unwraps to before the first value seen")
             }

@@ -21,11 +21,7 @@ impl Sample {
     /// assert_eq!((s.t, s.count, s.horizon), (20_000, 3, 0));
     /// ```
     pub const fn at_freeze(t: u64, count: i64) -> Sample {
-        Sample {
-            t,
-            count,
-            horizon: 0,
-        }
+        Sample { t, count, horizon: 0 }
     }
 }
 
@@ -64,11 +60,7 @@ impl Estimate {
             position: count as f64,
             velocity: 0.0,
             acceleration: 0.0,
-            quality: Quality {
-                age: u64::MAX,
-                flags,
-                ..Quality::default()
-            },
+            quality: Quality { age: u64::MAX, flags, ..Quality::default() },
         }
     }
 }

@@ -46,12 +46,7 @@ impl FitConfig {
     /// Always `order` through the newest `stamps` stamps (the thesis' best for a 100-line
     /// encoder without edge noise: order 2 through 3), 20 MHz clock, normal mode.
     pub fn fixed(order: u8, stamps: u8) -> Self {
-        FitConfig {
-            adaptive: false,
-            order,
-            stamps,
-            ..FitConfig::default()
-        }
+        FitConfig { adaptive: false, order, stamps, ..FitConfig::default() }
     }
 
     /// Checks the configuration against a history of `capacity` stamps.
@@ -72,10 +67,7 @@ impl FitConfig {
             return Err(EstimatorError::OrderTooHigh { order: self.order });
         }
         if self.stamps < self.order + 1 {
-            return Err(EstimatorError::TooFewStamps {
-                stamps: self.stamps,
-                order: self.order,
-            });
+            return Err(EstimatorError::TooFewStamps { stamps: self.stamps, order: self.order });
         }
         if usize::from(self.stamps) > capacity {
             return Err(EstimatorError::WindowExceedsHistory {

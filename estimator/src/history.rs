@@ -111,10 +111,7 @@ impl<const N: usize> StampHistory<N> {
         self.newest_pushed = Some(tr.t);
         let Some(reference) = self.reference.filter(|r| r.t <= tr.t) else {
             self.reference = Some(tr);
-            return Ok(PushOutcome {
-                primed_only: true,
-                ..PushOutcome::default()
-            });
+            return Ok(PushOutcome { primed_only: true, ..PushOutcome::default() });
         };
         let delta = tr.count - reference.count;
         let (direction, guessed) = match delta {
@@ -125,20 +122,10 @@ impl<const N: usize> StampHistory<N> {
             _ => (self.last_direction.reversed(), true),
         };
         let lost = self.lost_between(reference, delta);
-        self.store(Stamp {
-            t: tr.t,
-            count: tr.count,
-            direction,
-            guessed,
-            offset: 0.0,
-        });
+        self.store(Stamp { t: tr.t, count: tr.count, direction, guessed, offset: 0.0 });
         self.last_direction = direction;
         self.reference = Some(tr);
-        Ok(PushOutcome {
-            lost,
-            guessed,
-            primed_only: false,
-        })
+        Ok(PushOutcome { lost, guessed, primed_only: false })
     }
 
     fn lost_between(&self, reference: Transition, delta: i64) -> u64 {

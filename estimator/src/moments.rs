@@ -347,10 +347,7 @@ mod tests {
         let us = [0.0, -0.1, -0.27, -0.4, -0.58, -0.71, -1.0];
         let mut m = Moments::default();
         for (k, &u) in us.iter().enumerate() {
-            m.add(
-                u,
-                1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64,
-            );
+            m.add(u, 1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64);
         }
         let all = Factor::new(&m, MAX_TERMS);
         assert_eq!(all.terms(), MAX_TERMS);
@@ -360,10 +357,7 @@ mod tests {
             assert_eq!(a.c, b.c, "order {order}");
             let rss = |f: &Factor, o: u8| f.values_at(0.0, usize::from(o))[usize::from(o)];
             assert_eq!(rss(&all, order), rss(&own, order), "order {order}");
-            assert_eq!(
-                all.slope_variance_factor(order),
-                own.slope_variance_factor(order)
-            );
+            assert_eq!(all.slope_variance_factor(order), own.slope_variance_factor(order));
             // Lower orders fit worse, and their slope is less uncertain.
             assert!(rss(&all, order + 1).unwrap().1 < rss(&all, order).unwrap().1);
             assert!(all.slope_variance_factor(order + 1) > all.slope_variance_factor(order));
@@ -377,10 +371,7 @@ mod tests {
         let mut prefix = [Moments::default(); 8];
         for (k, &u) in us.iter().enumerate() {
             let mut m = prefix[k];
-            m.add(
-                u,
-                1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64,
-            );
+            m.add(u, 1.7 * u + 0.4 * u * u - 0.9 * u * u * u + 0.01 * (k % 3) as f64);
             prefix[k + 1] = m;
         }
         // Windows of 1 to 7 stamps (the shortest degenerate beyond their stamps), some
@@ -415,13 +406,7 @@ mod tests {
 
     #[test]
     fn running_sums_give_each_orders_value_residual_and_slope_step_as_its_solve() {
-        let pts = [
-            (0.0, 0.0),
-            (-0.1, -0.31),
-            (-0.27, -0.7),
-            (-0.4, -1.2),
-            (-0.58, -1.6),
-        ];
+        let pts = [(0.0, 0.0), (-0.1, -0.31), (-0.27, -0.7), (-0.4, -1.2), (-0.58, -1.6)];
         let mut m = Moments::default();
         for &(u, y) in &pts {
             m.add(u, y);
@@ -433,19 +418,13 @@ mod tests {
                 let c = f.solve(order).unwrap().c;
                 let want = c.iter().rev().fold(0.0, |acc, &cj| acc * u + cj);
                 let (value, rss) = values[usize::from(order)].unwrap();
-                assert!(
-                    (value - want).abs() < 1e-9,
-                    "order {order} at {u}: {value} vs {want}"
-                );
+                assert!((value - want).abs() < 1e-9, "order {order} at {u}: {value} vs {want}");
                 let direct: f64 = pts
                     .iter()
                     .map(|&(t, y)| y - c.iter().rev().fold(0.0, |acc, &cj| acc * t + cj))
                     .map(|r| r * r)
                     .sum();
-                assert!(
-                    (rss - direct).abs() < 1e-9,
-                    "order {order}: {rss} vs {direct}"
-                );
+                assert!((rss - direct).abs() < 1e-9, "order {order}: {rss} vs {direct}");
             }
         }
         for order in 0..4u8 {
@@ -453,10 +432,7 @@ mod tests {
             let (lo, hi) = (f.solve(order).unwrap(), f.solve(order + 1).unwrap());
             assert!((step - (hi.c[1] - lo.c[1])).abs() < 1e-9, "order {order}");
             let want = f.slope_variance_factor(order + 1) - f.slope_variance_factor(order);
-            assert!(
-                (dq - want).abs() < 1e-9 * want.abs().max(1.0),
-                "order {order}"
-            );
+            assert!((dq - want).abs() < 1e-9 * want.abs().max(1.0), "order {order}");
         }
         // Five stamps hold no sixth term.
         assert!(f.next_slope_step(4).is_none());

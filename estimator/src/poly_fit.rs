@@ -115,11 +115,7 @@ impl PolyFit {
             x = x * u + self.coeffs[k];
         }
         let h = self.scale;
-        PolyValue {
-            x: self.x_newest + x,
-            dx: dx / h,
-            ddx: ddx / (h * h),
-        }
+        PolyValue { x: self.x_newest + x, dx: dx / h, ddx: ddx / (h * h) }
     }
 
     /// The order fitted.

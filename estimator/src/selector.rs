@@ -120,10 +120,7 @@ impl Selector {
     /// Sorts the candidates into groups by window.
     fn group(&mut self) {
         for n in 0..=u8::MAX {
-            let mut g = Group {
-                stamps: n,
-                ..Group::default()
-            };
+            let mut g = Group { stamps: n, ..Group::default() };
             for (i, c) in self.cands[..self.len].iter().enumerate() {
                 if c.stamps == n {
                     if let Some(slot) = g.member.get_mut(usize::from(c.order)) {
@@ -168,11 +165,7 @@ impl Selector {
 
     /// The largest window any candidate uses.
     pub fn max_stamps(&self) -> usize {
-        self.candidates()
-            .iter()
-            .map(|c| usize::from(c.stamps))
-            .max()
-            .unwrap_or(1)
+        self.candidates().iter().map(|c| usize::from(c.stamps)).max().unwrap_or(1)
     }
 
     /// Estimated edge noise, counts rms (0 before it is known).
@@ -206,10 +199,7 @@ impl Selector {
             let n = usize::from(g.stamps);
             let w = (n + 1).min(depth);
             let scored = |o: usize| w >= o + 2 && (w > n || n >= PROXY_FROM);
-            let Some(top) = (0..ORDERS)
-                .rev()
-                .find(|&o| g.member[o].is_some() && scored(o))
-            else {
+            let Some(top) = (0..ORDERS).rev().find(|&o| g.member[o].is_some() && scored(o)) else {
                 continue;
             };
             // Every order's prediction of the newest stamp and residual at once: from the
@@ -298,11 +288,8 @@ impl Selector {
                 let q_lo = f.slope_variance_factor(o as u8) / s2;
                 let d = step / scale;
                 let bias2 = d * d - noise * (dq / s2);
-                c.vbias = if c.vbias.is_nan() {
-                    bias2
-                } else {
-                    c.vbias + VBIAS_GAIN * (bias2 - c.vbias)
-                };
+                c.vbias =
+                    if c.vbias.is_nan() { bias2 } else { c.vbias + VBIAS_GAIN * (bias2 - c.vbias) };
                 c.vscore = c.vbias.max(0.0) + noise * q_lo;
             }
         }
@@ -321,10 +308,7 @@ impl Selector {
 
     /// The score of the first candidate (a fixed setting's), `None` before it is scored.
     pub fn first_score(&self) -> Option<f64> {
-        self.candidates()
-            .first()
-            .map(|c| c.score)
-            .filter(|s| !s.is_nan())
+        self.candidates().first().map(|c| c.score).filter(|s| !s.is_nan())
     }
 
     fn best(&self, available: usize, key: impl Fn(&Candidate) -> f64) -> Option<Candidate> {
@@ -338,13 +322,7 @@ impl Selector {
 
 impl Candidate {
     fn new(order: u8, stamps: u8) -> Candidate {
-        Candidate {
-            order,
-            stamps,
-            score: f64::NAN,
-            vscore: f64::NAN,
-            vbias: f64::NAN,
-        }
+        Candidate { order, stamps, score: f64::NAN, vscore: f64::NAN, vbias: f64::NAN }
     }
 }
 
@@ -354,11 +332,7 @@ mod tests {
 
     #[test]
     fn every_candidate_is_in_exactly_one_group_of_its_window() {
-        for s in [
-            Selector::adaptive(3, 16),
-            Selector::adaptive(2, 5),
-            Selector::fixed(3, 5),
-        ] {
+        for s in [Selector::adaptive(3, 16), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
             let mut seen = [0usize; MAX_CANDIDATES];
             let groups = &s.groups[..s.groups_len];
             for g in groups {

@@ -81,29 +81,18 @@ impl<const N: usize> TimeStampEstimator<N> {
 
     /// The `k`-th newest stamp with its offset set by `offset`.
     fn stamp(&self, k: usize, offset: &impl Fn(&Stamp) -> f64) -> Option<Stamp> {
-        self.history.newest(k).map(|s| Stamp {
-            offset: offset(s),
-            ..*s
-        })
+        self.history.newest(k).map(|s| Stamp { offset: offset(s), ..*s })
     }
 
     /// Refills the windows: one pass over the newest stamps (one more than the largest
     /// window, for scoring).
     fn fill_windows(&mut self, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) {
-        let depth = self
-            .history
-            .len()
-            .min(self.selector.max_stamps().min(N) + 1);
+        let depth = self.history.len().min(self.selector.max_stamps().min(N) + 1);
         // The highest order fitted (adaptive: at most 3), one more for the next-order check.
-        let order = if self.config.adaptive {
-            self.config.order.min(3)
-        } else {
-            self.config.order
-        };
+        let order = if self.config.adaptive { self.config.order.min(3) } else { self.config.order };
         let terms = usize::from(order) + 2;
         let slopes = self.config.adaptive;
-        self.windows
-            .fill(&self.history, newest, (depth, terms, slopes), offset);
+        self.windows.fill(&self.history, newest, (depth, terms, slopes), offset);
     }
 
     /// The estimate from the stamps, before the pending flags and the count observation.
@@ -120,8 +109,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         let depth = self.windows.depth();
         let interval = if depth >= 2 { self.windows.span(1) } else { 0 };
         if depth >= 2 {
-            self.selector
-                .score((newest.t, newest.count), &mut self.windows);
+            self.selector.score((newest.t, newest.count), &mut self.windows);
         }
         let available = depth.min(self.selector.max_stamps());
         let (order, n, score, mut flags) = self.choose(available);
@@ -157,14 +145,8 @@ impl<const N: usize> TimeStampEstimator<N> {
         let truncation =
             (order_error(&mut self.windows, &fit, sample.t) - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
-        let mut e = self.estimate_from_fit(
-            &fit,
-            velocity_fit.as_ref(),
-            sample,
-            &newest,
-            cell,
-            uncertainty,
-        );
+        let mut e =
+            self.estimate_from_fit(&fit, velocity_fit.as_ref(), sample, &newest, cell, uncertainty);
         e.quality.flags |= flags;
         e
     }
@@ -176,11 +158,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             let order = self.config.order.min(n.saturating_sub(1) as u8);
             let reduced = n < usize::from(self.config.stamps) || order < self.config.order;
             let score = (!reduced).then(|| self.selector.first_score()).flatten();
-            let flags = if reduced {
-                Flags::REDUCED_ORDER
-            } else {
-                Flags::NONE
-            };
+            let flags = if reduced { Flags::REDUCED_ORDER } else { Flags::NONE };
             return (order, n, score, flags);
         }
         match self.selector.best_position(available) {

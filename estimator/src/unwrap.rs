@@ -35,11 +35,7 @@ impl<const BITS: u32> Unwrapper<BITS> {
     pub const fn new() -> Self {
         #[allow(clippy::let_unit_value)]
         let () = Self::VALID;
-        Unwrapper {
-            newest_raw: 0,
-            newest: 0,
-            primed: false,
-        }
+        Unwrapper { newest_raw: 0, newest: 0, primed: false }
     }
 
     /// Forgets everything seen.
@@ -70,11 +66,8 @@ impl<const BITS: u32> Unwrapper<BITS> {
     pub fn unwrap_signed(&mut self, raw: u64) -> i64 {
         if !self.primed {
             let raw = raw & Self::MASK;
-            let signed = if raw as i64 >= Self::HALF {
-                raw as i64 - (1i64 << BITS)
-            } else {
-                raw as i64
-            };
+            let signed =
+                if raw as i64 >= Self::HALF { raw as i64 - (1i64 << BITS) } else { raw as i64 };
             self.primed = true;
             self.newest_raw = raw;
             self.newest = signed;

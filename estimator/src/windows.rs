@@ -90,9 +90,7 @@ impl Windows {
         offset: &impl Fn(&Stamp) -> f64,
     ) {
         let depth = depth.min(history.len()).min(MAX_STAMPS + 1);
-        let oldest = history
-            .newest(depth.saturating_sub(1))
-            .map_or(newest.t, |s| s.t);
+        let oldest = history.newest(depth.saturating_sub(1)).map_or(newest.t, |s| s.t);
         let base = newest.t.saturating_sub(oldest).max(1) as f64;
         let key = |s: &Stamp| (s.t, s.count);
         let moved = self.depth == 0 || key(newest) != key(&self.newest);
@@ -118,10 +116,7 @@ impl Windows {
                 self.depth = k;
                 break;
             };
-            let s = Stamp {
-                offset: offset(s),
-                ..*s
-            };
+            let s = Stamp { offset: offset(s), ..*s };
             let y = s.position_from(newest);
             self.span[k] = newest.t.saturating_sub(s.t);
             self.points[k] = (s.t, y);
@@ -230,10 +225,9 @@ impl Windows {
     pub fn fit(&mut self, order: u8, n: usize) -> Option<PolyFit> {
         let newest = self.newest;
         let (f, scale) = self.factor(n)?;
-        (0..=order).rev().find_map(|o| {
-            f.solve(o)
-                .map(|c| PolyFit::from_coeffs(c.c, o, n, &newest, scale))
-        })
+        (0..=order)
+            .rev()
+            .find_map(|o| f.solve(o).map(|c| PolyFit::from_coeffs(c.c, o, n, &newest, scale)))
     }
 
     /// Sets `fit`'s residual from the stamps it was fitted through.
@@ -285,11 +279,7 @@ mod tests {
             for o in 1..=3.min(n - 1) {
                 let (a, rss_a) = now[o].unwrap();
                 let (b, rss_b) = then[o].unwrap();
-                assert!(
-                    (a - (b - y)).abs() < 1e-9,
-                    "window {n} order {o}: {a} vs {}",
-                    b - y
-                );
+                assert!((a - (b - y)).abs() < 1e-9, "window {n} order {o}: {a} vs {}", b - y);
                 assert!((rss_a - rss_b).abs() < 1e-9, "window {n} order {o}");
             }
         }

@@ -9,10 +9,7 @@ use hw_sim::{
 use std::hint::black_box;
 
 fn config(tap_capacity: usize) -> DeviceConfig {
-    let mut config = DeviceConfig {
-        tap_capacity,
-        ..DeviceConfig::default()
-    };
+    let mut config = DeviceConfig { tap_capacity, ..DeviceConfig::default() };
     config.channels[1].mode = StorageMode::Delay;
     config.channels[1].skip_delay = 4;
     config
@@ -32,11 +29,7 @@ fn edges(c: &mut Criterion) {
             for k in 0..N {
                 t += 5e-5;
                 let count = k as i64;
-                dev.on_edge(Edge {
-                    channel: (k & 1) as u8,
-                    time_s: t,
-                    count,
-                });
+                dev.on_edge(Edge { channel: (k & 1) as u8, time_s: t, count });
             }
             out.clear();
             black_box(dev.take_stored(&mut out).is_ok());

@@ -105,13 +105,9 @@ fn bench<M: Measurement>(c: &mut Criterion<M>, name: &str) {
     let mut g = c.benchmark_group(name);
     g.sample_size(20);
     let prof = profile();
-    g.bench_function("profile_cruise_ripple", |b| {
-        b.iter(|| black_box(servo_run(&prof, 0.0)))
-    });
+    g.bench_function("profile_cruise_ripple", |b| b.iter(|| black_box(servo_run(&prof, 0.0))));
     let (dyn_cfg, volts) = dynamics(10e-6);
-    g.bench_function("motor_dynamics", |b| {
-        b.iter(|| black_box(servo_run(&dyn_cfg, volts)))
-    });
+    g.bench_function("motor_dynamics", |b| b.iter(|| black_box(servo_run(&dyn_cfg, volts))));
     let (dyn_cfg, volts) = dynamics(20e-6);
     g.bench_function("motor_dynamics_step_20us", |b| {
         b.iter(|| black_box(servo_run(&dyn_cfg, volts)))
@@ -131,10 +127,7 @@ fn cpu(c: &mut Criterion<ThreadCpuTime>) {
 struct ThreadCpuTime;
 
 fn thread_cpu_time() -> Duration {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
     let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     if rc != 0 {
@@ -177,11 +170,7 @@ struct CpuFormatter;
 
 impl ValueFormatter for CpuFormatter {
     fn scale_values(&self, typical_ns: f64, values: &mut [f64]) -> &'static str {
-        let (div, unit) = if typical_ns >= 1e6 {
-            (1e6, "ms (cpu)")
-        } else {
-            (1e3, "µs (cpu)")
-        };
+        let (div, unit) = if typical_ns >= 1e6 { (1e6, "ms (cpu)") } else { (1e3, "µs (cpu)") };
         for v in values {
             *v /= div;
         }

@@ -152,19 +152,10 @@ mod tests {
                 Some((Register::StampCount(1, slot), Half::High))
             );
         }
-        assert_eq!(
-            Register::decode(0xB1),
-            Some((Register::SkipDelay(0), Half::Base))
-        );
+        assert_eq!(Register::decode(0xB1), Some((Register::SkipDelay(0), Half::Base)));
         assert_eq!(Register::decode(0xA2), Some((Register::Freeze, Half::Base)));
-        assert_eq!(
-            Register::decode(0xA7),
-            Some((Register::SystemTimeLo, Half::High))
-        );
-        assert_eq!(
-            Register::decode(0x52),
-            Some((Register::TriggerMode(1), Half::Base))
-        );
+        assert_eq!(Register::decode(0xA7), Some((Register::SystemTimeLo, Half::High)));
+        assert_eq!(Register::decode(0x52), Some((Register::TriggerMode(1), Half::Base)));
     }
 
     #[test]

@@ -26,12 +26,7 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
         device.set_counts(plant.counts());
         device.set_time(plant.time_s());
         let truth_at_freeze = plant.truth_counts();
-        Simulator {
-            device,
-            plant,
-            clock,
-            truth_at_freeze,
-        }
+        Simulator { device, plant, clock, truth_at_freeze }
     }
 
     /// True time of the world, seconds.
@@ -47,8 +42,7 @@ impl<P: Plant, C: Clock> Simulator<P, C> {
         }
         let device = &mut self.device;
         let dac_volts = device.dac_volts(0);
-        self.plant
-            .advance(t_s, dac_volts, &mut |edge| device.on_edge(edge));
+        self.plant.advance(t_s, dac_volts, &mut |edge| device.on_edge(edge));
         self.device.set_time(t_s);
     }
 

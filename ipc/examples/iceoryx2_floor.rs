@@ -43,9 +43,7 @@ fn parse() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || {
-            it.next()
-                .and_then(|v| v.parse::<u64>().ok())
-                .ok_or(format!("{flag} needs a number"))
+            it.next().and_then(|v| v.parse::<u64>().ok()).ok_or(format!("{flag} needs a number"))
         };
         match flag.as_str() {
             "--period-us" => a.period_us = value()?,
@@ -60,10 +58,7 @@ fn parse() -> Result<Args, String> {
 }
 
 fn now_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
     unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
     ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
@@ -85,12 +80,7 @@ fn sleep_until(deadline_ns: u64) {
     };
     // SAFETY: a valid timespec; an absolute CLOCK_MONOTONIC sleep.
     unsafe {
-        libc::clock_nanosleep(
-            libc::CLOCK_MONOTONIC,
-            libc::TIMER_ABSTIME,
-            &ts,
-            std::ptr::null_mut(),
-        )
+        libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut())
     };
 }
 
@@ -104,9 +94,7 @@ type Res<T> = Result<T, Box<dyn std::error::Error>>;
 fn node(root: &std::path::Path) -> Res<Node<ipc::Service>> {
     let mut config = iceoryx2::config::Config::default();
     let root = format!("{}/", root.to_str().ok_or("the root is not UTF-8")?);
-    config
-        .global
-        .set_root_path(&iceoryx2::prelude::Path::new(root.as_bytes())?);
+    config.global.set_root_path(&iceoryx2::prelude::Path::new(root.as_bytes())?);
     Ok(NodeBuilder::new()
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
@@ -121,10 +109,7 @@ fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &Ato
         .publish_subscribe::<EstimateSample>()
         .open_or_create()?;
     let publisher = service.publisher_builder().create()?;
-    let events = node
-        .service_builder(&"floor/event".try_into()?)
-        .event()
-        .open_or_create()?;
+    let events = node.service_builder(&"floor/event".try_into()?).event().open_or_create()?;
     let notifier = events.notifier_builder().create()?;
     ready.store(CREATED, Ordering::Release);
     for _ in 0..10_000 {
@@ -150,10 +135,8 @@ fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &Ato
             }
         }
         let sample = publisher.loan_uninit()?;
-        let mut sample = sample.write_payload(EstimateSample {
-            sequence: k,
-            ..EstimateSample::default()
-        });
+        let mut sample =
+            sample.write_payload(EstimateSample { sequence: k, ..EstimateSample::default() });
         sample.payload_mut().publish_ns = now_ns();
         sample.send()?;
         if a.event {
@@ -179,10 +162,7 @@ fn subscriber(
         .publish_subscribe::<EstimateSample>()
         .open_or_create()?;
     let subscriber = service.subscriber_builder().create()?;
-    let events = node
-        .service_builder(&"floor/event".try_into()?)
-        .event()
-        .open_or_create()?;
+    let events = node.service_builder(&"floor/event".try_into()?).event().open_or_create()?;
     let listener = events.listener_builder().create()?;
     ready.store(SUBSCRIBED, Ordering::Release);
     let mut one_way = Vec::with_capacity(a.samples);
@@ -207,17 +187,11 @@ fn main() -> Res<()> {
     if a.samples == 0 {
         return Err("--samples must be at least 1".into());
     }
-    let root = tempfile::Builder::new()
-        .prefix("iox-floor")
-        .tempdir_in("/tmp")?;
+    let root = tempfile::Builder::new().prefix("iox-floor").tempdir_in("/tmp")?;
     let received = Arc::new(AtomicU64::new(0));
     let ready = Arc::new(AtomicU8::new(0));
-    let (a2, r2, rec2, ready2) = (
-        a.clone(),
-        root.path().to_path_buf(),
-        received.clone(),
-        ready.clone(),
-    );
+    let (a2, r2, rec2, ready2) =
+        (a.clone(), root.path().to_path_buf(), received.clone(), ready.clone());
     let sub =
         std::thread::spawn(move || subscriber(&a2, &r2, &rec2, &ready2).map_err(|e| e.to_string()));
     publisher(&a, root.path(), &received, &ready)?;

@@ -165,9 +165,7 @@ impl ClientPorts {
         let Some(listener) = &self.listener else {
             return Err(IpcError::Wait);
         };
-        let n = listener
-            .timed_wait(|_| (), timeout)
-            .map_err(|_| IpcError::Wait)?;
+        let n = listener.timed_wait(|_| (), timeout).map_err(|_| IpcError::Wait)?;
         Ok(n > 0)
     }
 
@@ -191,11 +189,8 @@ impl ClientPorts {
         if self.listener.is_some() {
             return Ok(false);
         }
-        let listener = self
-            .event_service
-            .listener_builder()
-            .create()
-            .map_err(|_| IpcError::Wait)?;
+        let listener =
+            self.event_service.listener_builder().create().map_err(|_| IpcError::Wait)?;
         self.listener = Some(listener);
         self.estimate.has_samples().map_err(|_| IpcError::Receive)
     }
@@ -209,10 +204,7 @@ impl ClientPorts {
     pub fn send_command(&mut self, command: &Command) -> Result<(), IpcError> {
         let publisher = self.command.as_ref().ok_or(IpcError::NotController)?;
         let sample = publisher.loan_uninit().map_err(|_| IpcError::Loan)?;
-        sample
-            .write_payload(*command)
-            .send()
-            .map_err(|_| IpcError::Send)?;
+        sample.write_payload(*command).send().map_err(|_| IpcError::Send)?;
         Ok(())
     }
 
@@ -224,10 +216,7 @@ impl ClientPorts {
     /// Whether a daemon publishes estimates right now (its publisher is registered). A
     /// daemon killed with `kill -9` counts until a dead-node sweep removes it.
     pub fn daemon_present(&self) -> bool {
-        self.estimate_service
-            .dynamic_config()
-            .number_of_publishers()
-            > 0
+        self.estimate_service.dynamic_config().number_of_publishers() > 0
     }
 }
 

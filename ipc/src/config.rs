@@ -79,21 +79,14 @@ pub struct IpcConfig {
 
 impl Default for IpcConfig {
     fn default() -> Self {
-        IpcConfig {
-            prefix: DEFAULT_PREFIX.to_string(),
-            root: None,
-            limits: IpcLimits::default(),
-        }
+        IpcConfig { prefix: DEFAULT_PREFIX.to_string(), root: None, limits: IpcLimits::default() }
     }
 }
 
 impl IpcConfig {
     /// The default limits under `prefix`, with iceoryx2's default root.
     pub fn with_prefix(prefix: &str) -> Self {
-        IpcConfig {
-            prefix: prefix.to_string(),
-            ..IpcConfig::default()
-        }
+        IpcConfig { prefix: prefix.to_string(), ..IpcConfig::default() }
     }
 
     /// The iceoryx2 configuration: defaults, with the root path set.
@@ -168,10 +161,7 @@ mod tests {
     fn root_must_be_absolute_and_is_applied() {
         let mut c = IpcConfig::with_prefix("t/x");
         c.root = Some(PathBuf::from("relative/dir"));
-        assert!(matches!(
-            c.iceoryx_config(),
-            Err(IpcSetupError::InvalidRoot { .. })
-        ));
+        assert!(matches!(c.iceoryx_config(), Err(IpcSetupError::InvalidRoot { .. })));
         c.root = Some(PathBuf::from("/tmp/stampd-test-root"));
         let iox = c.iceoryx_config().unwrap();
         assert_eq!(iox.global.root_path().to_string(), "/tmp/stampd-test-root/");
@@ -179,20 +169,14 @@ mod tests {
         c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(159))));
         let err = c.validate().unwrap_err().to_string();
         assert!(err.contains("165 bytes"), "{err}");
-        c.root = Some(PathBuf::from(format!(
-            "/tmp/{}",
-            "r".repeat(MAX_ROOT_BYTES - 6)
-        )));
+        c.root = Some(PathBuf::from(format!("/tmp/{}", "r".repeat(MAX_ROOT_BYTES - 6))));
         assert!(c.validate().is_ok());
     }
 
     #[test]
     fn limits_are_checked() {
         assert!(IpcLimits::default().validate().is_ok());
-        let bad = IpcLimits {
-            raw_buffer: 0,
-            ..IpcLimits::default()
-        };
+        let bad = IpcLimits { raw_buffer: 0, ..IpcLimits::default() };
         let err = bad.validate().unwrap_err().to_string();
         assert!(err.contains("raw_buffer"), "{err}");
     }

@@ -189,9 +189,7 @@ impl DaemonPorts {
 
     /// Estimate subscribers attached.
     pub fn estimate_subscribers(&self) -> usize {
-        self.estimate_service
-            .dynamic_config()
-            .number_of_subscribers()
+        self.estimate_service.dynamic_config().number_of_subscribers()
     }
 
     /// Clients listening to the estimate event (those that have waited on it): each is
@@ -223,10 +221,7 @@ fn publish<T: Copy + core::fmt::Debug + ZeroCopySend>(
     value: &T,
 ) -> Result<(), IpcError> {
     let sample = publisher.loan_uninit().map_err(|_| IpcError::Loan)?;
-    sample
-        .write_payload(*value)
-        .send()
-        .map_err(|_| IpcError::Send)?;
+    sample.write_payload(*value).send().map_err(|_| IpcError::Send)?;
     Ok(())
 }
 
@@ -235,7 +230,7 @@ fn daemon_publisher<T: core::fmt::Debug + ZeroCopySend + 'static>(
     config: &IpcConfig,
     which: Service,
 ) -> Result<Publisher<Ipc, T, ()>, IpcSetupError> {
-    services::single_publisher(service, config, which, |service| {
-        IpcSetupError::AlreadyRunning { service }
+    services::single_publisher(service, config, which, |service| IpcSetupError::AlreadyRunning {
+        service,
     })
 }

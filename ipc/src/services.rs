@@ -118,13 +118,7 @@ pub(crate) fn create_node(config: &IpcConfig, name: &str) -> Result<Node<Ipc>, I
 /// not read, write and enter (or not even look at: a parent closed to it).
 fn denied_dir(root: &std::path::Path) -> Option<PathBuf> {
     use std::os::unix::ffi::OsStrExt;
-    [
-        root.to_path_buf(),
-        root.join("nodes"),
-        root.join("services"),
-    ]
-    .into_iter()
-    .find(|dir| {
+    [root.to_path_buf(), root.join("nodes"), root.join("services")].into_iter().find(|dir| {
         let Ok(c) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
             return false;
         };
@@ -208,21 +202,17 @@ pub(crate) fn daemon_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event
 pub(crate) fn client_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event, IpcSetupError> {
     let which = Service::EstimateEvent;
     let name = config.iox_service_name(which)?;
-    node.service_builder(&name)
-        .event()
-        .open()
-        .map_err(|e| match e {
-            EventOpenError::DoesNotExist => IpcSetupError::NoDaemon {
-                service: config.service_name(which),
-            },
-            EventOpenError::InsufficientPermissions => {
-                permission_denied(PathBuf::from(config.service_name(which)))
-            }
-            e => IpcSetupError::Service {
-                service: config.service_name(which),
-                reason: format!("{e:?}"),
-            },
-        })
+    node.service_builder(&name).event().open().map_err(|e| match e {
+        EventOpenError::DoesNotExist => {
+            IpcSetupError::NoDaemon { service: config.service_name(which) }
+        }
+        EventOpenError::InsufficientPermissions => {
+            permission_denied(PathBuf::from(config.service_name(which)))
+        }
+        e => {
+            IpcSetupError::Service { service: config.service_name(which), reason: format!("{e:?}") }
+        }
+    })
 }
 
 /// The event id of "a new estimate was published".
@@ -238,14 +228,10 @@ fn open_error(service: String, e: PublishSubscribeOpenError) -> IpcSetupError {
         E::IncompatibleTypes
         | E::IncompatibleMessagingPattern
         | E::IncompatibleAttributes
-        | E::IncompatibleOverflowBehavior => IpcSetupError::Incompatible {
-            service,
-            reason: format!("{e:?}"),
-        },
-        e => IpcSetupError::Service {
-            service,
-            reason: format!("{e:?}"),
-        },
+        | E::IncompatibleOverflowBehavior => {
+            IpcSetupError::Incompatible { service, reason: format!("{e:?}") }
+        }
+        e => IpcSetupError::Service { service, reason: format!("{e:?}") },
     }
 }
 
@@ -254,17 +240,13 @@ fn open_or_create_error(service: String, e: PublishSubscribeOpenOrCreateError) -
         PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open) => {
             match open_error(service, open) {
                 // The service exists, so "does not exist" cannot mean "no daemon" here.
-                IpcSetupError::NoDaemon { service } => IpcSetupError::Service {
-                    service,
-                    reason: format!("{open:?}"),
-                },
+                IpcSetupError::NoDaemon { service } => {
+                    IpcSetupError::Service { service, reason: format!("{open:?}") }
+                }
                 other => other,
             }
         }
-        e => IpcSetupError::Service {
-            service,
-            reason: format!("{e:?}"),
-        },
+        e => IpcSetupError::Service { service, reason: format!("{e:?}") },
     }
 }
 
@@ -275,11 +257,7 @@ pub(crate) fn port_error(
     which: Service,
     e: impl Debug,
 ) -> IpcSetupError {
-    IpcSetupError::Port {
-        port,
-        service: config.service_name(which),
-        reason: format!("{e:?}"),
-    }
+    IpcSetupError::Port { port, service: config.service_name(which), reason: format!("{e:?}") }
 }
 
 /// The one publisher a service allows, loaning one sample at a time and never blocking:

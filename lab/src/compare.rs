@@ -140,19 +140,14 @@ pub fn compare(data: &Data, model: &Model) -> Comparison {
         edges: r.len(),
         noise_floor: crate::noise::floor(d, &r),
         reference: data.reference.name(),
-        model: model
-            .effects()
-            .iter()
-            .map(|e| e.name().to_string())
-            .collect(),
+        model: model.effects().iter().map(|e| e.name().to_string()).collect(),
         duration,
         by_time: bins(&r, &d.t, TIME_BINS, "t"),
         orders: orders(&r, d, data.counts_per_rev),
         by_count_mod_4: (0..4)
             .map(|m| {
-                let idx: Vec<usize> = (0..r.len())
-                    .filter(|i| d.edge[*i].rem_euclid(4) == m)
-                    .collect();
+                let idx: Vec<usize> =
+                    (0..r.len()).filter(|i| d.edge[*i].rem_euclid(4) == m).collect();
                 group(format!("count mod 4 = {m}"), &r, &idx)
             })
             .collect(),
@@ -166,9 +161,7 @@ pub fn compare(data: &Data, model: &Model) -> Comparison {
         near_reversals: group(
             "near reversals".into(),
             &r,
-            &(0..r.len())
-                .filter(|i| d.near_reversal[*i])
-                .collect::<Vec<_>>(),
+            &(0..r.len()).filter(|i| d.near_reversal[*i]).collect::<Vec<_>>(),
         ),
         standstill: group(
             "standstill".into(),
@@ -198,20 +191,14 @@ fn group(label: String, r: &[f64], idx: &[usize]) -> Group {
     Group {
         label,
         edges: n,
-        mean: if n > 0 {
-            idx.iter().map(|i| r[*i]).sum::<f64>() / n as f64
-        } else {
-            0.0
-        },
+        mean: if n > 0 { idx.iter().map(|i| r[*i]).sum::<f64>() / n as f64 } else { 0.0 },
         rms: rms(r, idx),
     }
 }
 
 /// Equal-width bins of `x`.
 fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
-    let (lo, hi) = x
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+    let (lo, hi) = x.iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
     if r.is_empty() || hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         return vec![group(
             format!("{name} = {}", plain(lo, lo.abs().max(1.0))),
@@ -229,11 +216,7 @@ fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
         .filter(|(_, g)| !g.is_empty())
         .map(|(k, g)| {
             let a = lo + w * k as f64;
-            group(
-                format!("{} ≤ {name} < {}", plain(a, w), plain(a + w, w)),
-                r,
-                g,
-            )
+            group(format!("{} ≤ {name} < {}", plain(a, w), plain(a + w, w)), r, g)
         })
         .collect()
 }
@@ -243,10 +226,7 @@ fn bins(r: &[f64], x: &[f64], n: usize, name: &str) -> Vec<Group> {
 fn plain(x: f64, width: f64) -> String {
     let decimals = (1 - width.abs().max(1e-12).log10().floor() as i32).clamp(0, 12) as usize;
     let s = format!("{x:.decimals$}");
-    if s.trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
         "0".into()
     } else {
         s
@@ -277,10 +257,7 @@ fn orders(r: &[f64], d: &Edges, cpr: u32) -> Vec<Order> {
                 s += v * theta.sin();
                 c += v * theta.cos();
             }
-            Order {
-                order,
-                amplitude: 2.0 * s.hypot(c) / n,
-            }
+            Order { order, amplitude: 2.0 * s.hypot(c) / n }
         })
         .collect();
     out.sort_by(|a, b| b.amplitude.total_cmp(&a.amplitude));

@@ -312,12 +312,7 @@ fn cycles(rec: &Recording, kind: ReferenceKind, ch2: &[(u64, f64)], ratio: f64) 
     let spt = crate::freeze::seconds_per_tick(&out, rec.meta.servo_hz, rec.meta.clock_hz);
     let span = |s: f64| ((s * rec.meta.servo_hz).round() as usize).max(1);
     out.velocity = derivative(&out.tick, &out.reference, span(VELOCITY_SPAN_S / 2.0), spt);
-    out.acceleration = derivative(
-        &out.tick,
-        &out.velocity,
-        span(ACCELERATION_SPAN_S / 2.0),
-        spt,
-    );
+    out.acceleration = derivative(&out.tick, &out.velocity, span(ACCELERATION_SPAN_S / 2.0), spt);
     out
 }
 
@@ -356,12 +351,8 @@ fn edges(
     let cpr = rec.meta.ch1.counts_per_rev;
     let t0 = cycles.tick[0];
     let clock = rec.meta.clock_hz;
-    let per_cycle: Vec<(u64, f64)> = cycles
-        .tick
-        .iter()
-        .copied()
-        .zip(cycles.reference.iter().copied())
-        .collect();
+    let per_cycle: Vec<(u64, f64)> =
+        cycles.tick.iter().copied().zip(cycles.reference.iter().copied()).collect();
     let mut reference = Interpolator::new(match kind {
         ReferenceKind::Stamps | ReferenceKind::Plant => ch2,
         ReferenceKind::Counts => &per_cycle,
@@ -440,11 +431,7 @@ fn align_segments(e: &mut Edges) {
 
 /// The side of the play per cycle: from the command when there is one, else the velocity.
 fn sides(cycles: &Cycles, has_command: bool) -> Vec<f64> {
-    let drive = if has_command {
-        &cycles.command
-    } else {
-        &cycles.velocity
-    };
+    let drive = if has_command { &cycles.command } else { &cycles.velocity };
     let peak = drive.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let mut tracker = SideTracker::new(0.05 * peak);
     drive.iter().map(|d| tracker.update(*d)).collect()
@@ -506,11 +493,7 @@ fn reversal_mask(cycles: &Cycles, servo_hz: f64) -> Vec<bool> {
     }
     let mut mask = vec![false; n];
     for k in (0..n).filter(|k| flips[*k]) {
-        for m in mask
-            .iter_mut()
-            .take((k + w).min(n - 1) + 1)
-            .skip(k.saturating_sub(w))
-        {
+        for m in mask.iter_mut().take((k + w).min(n - 1) + 1).skip(k.saturating_sub(w)) {
             *m = true;
         }
     }

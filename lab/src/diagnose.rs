@@ -128,32 +128,17 @@ struct Folds {
 }
 
 fn folds(d: &Edges, cpr: u32) -> Folds {
-    let (lo, hi) = d
-        .position
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    let (lo, hi) = d.position.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
     let revs = (hi - lo) / f64::from(cpr);
     if revs >= 4.0 {
-        let fold = d
-            .position
-            .iter()
-            .map(|p| (p / f64::from(cpr)).floor() as i64 % 2 == 0)
-            .collect();
-        return Folds {
-            fold,
-            name: "alternate revolutions",
-        };
+        let fold =
+            d.position.iter().map(|p| (p / f64::from(cpr)).floor() as i64 % 2 == 0).collect();
+        return Folds { fold, name: "alternate revolutions" };
     }
     let (t0, t1) = (d.t[0], d.t[d.len() - 1]);
     let w = ((t1 - t0) / 10.0).max(1e-9);
-    let fold =
-        d.t.iter()
-            .map(|t| (((t - t0) / w) as i64) % 2 == 0)
-            .collect();
-    Folds {
-        fold,
-        name: "alternate tenths of the recording",
-    }
+    let fold = d.t.iter().map(|t| (((t - t0) / w) as i64) % 2 == 0).collect();
+    Folds { fold, name: "alternate tenths of the recording" }
 }
 
 /// Cross-validated scores of dense fits, from per-fold normal equations.
@@ -168,16 +153,8 @@ impl<'a> Scorer<'a> {
     fn new(data: &'a Data, y: Vec<f64>) -> Self {
         let d = &data.edges;
         let folds = folds(d, data.counts_per_rev);
-        let grams = [
-            Gram::new(d, &y, |i| folds.fold[i]),
-            Gram::new(d, &y, |i| !folds.fold[i]),
-        ];
-        Scorer {
-            data,
-            y,
-            folds,
-            grams,
-        }
+        let grams = [Gram::new(d, &y, |i| folds.fold[i]), Gram::new(d, &y, |i| !folds.fold[i])];
+        Scorer { data, y, folds, grams }
     }
 
     /// Held-out sum of squares of a dense set of effects.
@@ -202,13 +179,7 @@ impl<'a> Scorer<'a> {
         for f in 0..2 {
             let in_fit = |i: usize| self.folds.fold[i] == (f == 0);
             let beta = self.grams[f].solve(&cols).unwrap_or([0.0; fit::COLS]);
-            let t = fit::table(
-                d,
-                cpr,
-                |i| self.y[i] - dense(d, i, &beta),
-                in_fit,
-                &with_table,
-            );
+            let t = fit::table(d, cpr, |i| self.y[i] - dense(d, i, &beta), in_fit, &with_table);
             total += (0..d.len())
                 .filter(|i| !in_fit(*i))
                 .map(|i| {
@@ -299,11 +270,7 @@ impl Ranker<'_> {
         let p = extra.iter().map(|e| self.parameters(*e)).sum();
         Score {
             effects: extra.to_vec(),
-            explained: if self.base_sse > 0.0 {
-                1.0 - sse / self.base_sse
-            } else {
-                0.0
-            },
+            explained: if self.base_sse > 0.0 { 1.0 - sse / self.base_sse } else { 0.0 },
             significant: self.significant(self.base_sse, sse, p),
             implausible: extra.contains(&Effect::Delay) && self.lead(extra),
         }
@@ -312,9 +279,7 @@ impl Ranker<'_> {
     /// Whether the base with `extra` fits a negative delay (on the first fold).
     fn lead(&self, extra: &[Effect]) -> bool {
         let cols = columns(&self.with(extra), self.data.has_command);
-        self.scorer.grams[0]
-            .solve(&cols)
-            .is_some_and(|b| fit::delay_of(&b) < 0.0)
+        self.scorer.grams[0].solve(&cols).is_some_and(|b| fit::delay_of(&b) < 0.0)
     }
 
     /// The best specific set: the simplest good single, or a pair that beats it and whose
@@ -330,9 +295,8 @@ impl Ranker<'_> {
                 let pair = self.score(&[*ea, *eb], self.cv(&[*ea, *eb], false));
                 let both_help = pair.explained - solo(*ea) >= PAIR_MARGIN
                     && pair.explained - solo(*eb) >= PAIR_MARGIN;
-                let better = best
-                    .as_ref()
-                    .is_none_or(|b| pair.explained > b.explained + PAIR_MARGIN);
+                let better =
+                    best.as_ref().is_none_or(|b| pair.explained > b.explained + PAIR_MARGIN);
                 if pair.significant && both_help && better {
                     best = Some(pair);
                 }
@@ -351,11 +315,7 @@ struct Chosen {
 }
 
 fn solo(singles: &[Score], e: Effect) -> f64 {
-    singles
-        .iter()
-        .find(|s| s.effects == [e])
-        .map(|s| s.explained)
-        .unwrap_or(0.0)
+    singles.iter().find(|s| s.effects == [e]).map(|s| s.explained).unwrap_or(0.0)
 }
 
 /// Orders the proposals: the table first only when the specific set explains less than
@@ -371,11 +331,7 @@ fn choose(r: &Ranker<'_>, singles: &[Score], set: Option<Score>, table: Option<&
         out.list.push((Effect::LineErrors, t.explained));
     }
     let mut dense: Vec<Effect> = Vec::new();
-    let mut last = if table_first {
-        r.cv(&[], true)
-    } else {
-        r.base_sse
-    };
+    let mut last = if table_first { r.cv(&[], true) } else { r.base_sse };
     for e in members {
         dense.push(e);
         let now = r.cv(&dense, table_first);
@@ -392,18 +348,13 @@ fn choose(r: &Ranker<'_>, singles: &[Score], set: Option<Score>, table: Option<&
         // What the table adds to the specific effects: only what they leave unexplained.
         let rest = r.cv(&dense, true);
         if r.significant(last, rest, r.parameters(Effect::LineErrors)) {
-            out.list
-                .push((Effect::LineErrors, (last - rest) / r.base_sse));
+            out.list.push((Effect::LineErrors, (last - rest) / r.base_sse));
             last = rest;
         }
     }
     let has_table = out.list.iter().any(|c| c.0 == Effect::LineErrors);
     let mut others: Vec<(Effect, f64)> = Vec::new();
-    for e in singles
-        .iter()
-        .map(|s| s.effects[0])
-        .filter(|e| !dense.contains(e))
-    {
+    for e in singles.iter().map(|s| s.effects[0]).filter(|e| !dense.contains(e)) {
         let mut set = dense.clone();
         set.push(e);
         let now = r.cv(&set, has_table);
@@ -447,23 +398,12 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         .collect();
     let scorer = Scorer::new(data, target(data, model));
     let base_sse = scorer.cv(&base);
-    let r = Ranker {
-        data,
-        scorer,
-        base,
-        base_sse,
-        n,
-    };
+    let r = Ranker { data, scorer, base, base_sse, n };
     let specific: Vec<Effect> = SPECIFIC.into_iter().filter(|e| !model.has(*e)).collect();
-    let singles: Vec<Score> = specific
-        .iter()
-        .map(|e| r.score(&[*e], r.cv(&[*e], false)))
-        .collect();
+    let singles: Vec<Score> = specific.iter().map(|e| r.score(&[*e], r.cv(&[*e], false))).collect();
     let set = r.best_set(&specific, &singles);
-    let table = model
-        .line_errors
-        .is_none()
-        .then(|| r.score(&[Effect::LineErrors], r.cv(&[], true)));
+    let table =
+        model.line_errors.is_none().then(|| r.score(&[Effect::LineErrors], r.cv(&[], true)));
     let chosen = choose(&r, &singles, set, table.as_ref());
     let proposed = |e: Effect| chosen.list.iter().any(|c| c.0 == e);
     let mut cumulative = 0.0;
@@ -491,13 +431,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         .map(|s| candidate(data, model, s.effects[0], s.explained, rms_before))
         .collect();
     if let Some(t) = table.filter(|_| !proposed(Effect::LineErrors)) {
-        insignificant.push(candidate(
-            data,
-            model,
-            Effect::LineErrors,
-            t.explained,
-            rms_before,
-        ));
+        insignificant.push(candidate(data, model, Effect::LineErrors, t.explained, rms_before));
     }
     clock_candidate(data, model, &mut candidates, &mut insignificant);
     if data.reference == ReferenceKind::Plant {
@@ -511,29 +445,17 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     if let Some(first) = candidates.first_mut() {
         first.indistinguishable = play_twin(data, first, &singles);
     }
-    let proposed: Vec<Effect> = candidates
-        .iter()
-        .map(|c| c.effect)
-        .filter(|e| *e != Effect::ClockDrift)
-        .collect();
+    let proposed: Vec<Effect> =
+        candidates.iter().map(|c| c.effect).filter(|e| *e != Effect::ClockDrift).collect();
     let left = left_residual(data, model, &proposed).unwrap_or(current);
     let rms_left = noise::rms(&left);
     let floor = noise::floor(&data.edges, &left);
     let above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
-    let left_structure = if above {
-        noise::structure(&data.edges, &left, data.counts_per_rev)
-    } else {
-        Vec::new()
-    };
+    let left_structure =
+        if above { noise::structure(&data.edges, &left, data.counts_per_rev) } else { Vec::new() };
     let explained = 1.0 - (rms_left / rms_before.max(f64::MIN_POSITIVE)).powi(2);
-    let (outcome, verdict) = verdict(
-        &candidates,
-        explained,
-        above,
-        rms_left,
-        floor,
-        &left_structure,
-    );
+    let (outcome, verdict) =
+        verdict(&candidates, explained, above, rms_left, floor, &left_structure);
     Diagnosis {
         rms_before,
         noise_floor: floor,
@@ -650,9 +572,7 @@ fn implausible(data: &Data, effect: Effect, p: &serde_json::Value) -> Option<Str
     let get = |k: &str| p.get(k).and_then(serde_json::Value::as_f64);
     let motion = {
         let r = &data.edges.reference;
-        let (lo, hi) = r
-            .iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+        let (lo, hi) = r.iter().fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
         (hi - lo).max(0.0)
     };
     let beyond_cell = |v: &[f64]| v.iter().any(|x| x.abs() >= 0.5);
@@ -699,9 +619,7 @@ fn simplest_best(r: &Ranker<'_>, singles: &[Score]) -> Option<Score> {
     let (cpr, has_command) = (r.data.counts_per_rev, r.data.has_command);
     let p = |s: &Score| parameters(s.effects[0], cpr, has_command);
     let best = singles.iter().filter(|s| s.significant).max_by(|a, b| {
-        b.implausible
-            .cmp(&a.implausible)
-            .then(a.explained.total_cmp(&b.explained))
+        b.implausible.cmp(&a.implausible).then(a.explained.total_cmp(&b.explained))
     })?;
     let sse = |s: &Score| r.base_sse * (1.0 - s.explained);
     singles
@@ -719,21 +637,15 @@ fn simplest_best(r: &Ranker<'_>, singles: &[Score]) -> Option<Score> {
             // more specific cause first.
             let tie = (a.explained - b.explained).abs() < TIE;
             let rank = |s: &Score| {
-                PREFERENCE
-                    .iter()
-                    .position(|e| *e == s.effects[0])
-                    .unwrap_or(PREFERENCE.len())
+                PREFERENCE.iter().position(|e| *e == s.effects[0]).unwrap_or(PREFERENCE.len())
             };
             // A plausible fit first (a negative delay is a lead; the same column read as a
             // viscous twist is not), then fewer parameters.
-            a.implausible
-                .cmp(&b.implausible)
-                .then(p(a).cmp(&p(b)))
-                .then(if tie {
-                    rank(a).cmp(&rank(b))
-                } else {
-                    b.explained.total_cmp(&a.explained)
-                })
+            a.implausible.cmp(&b.implausible).then(p(a).cmp(&p(b))).then(if tie {
+                rank(a).cmp(&rank(b))
+            } else {
+                b.explained.total_cmp(&a.explained)
+            })
         })
         .cloned()
 }
@@ -754,9 +666,7 @@ fn play_twin(data: &Data, first: &Candidate, singles: &[Score]) -> Option<String
         return None;
     }
     let d = &data.edges;
-    let agree = (0..d.len())
-        .filter(|i| d.side[*i] == d.motion_side[*i])
-        .count() as f64
+    let agree = (0..d.len()).filter(|i| d.side[*i] == d.motion_side[*i]).count() as f64
         / d.len().max(1) as f64;
     Some(format!(
         "This excitation cannot tell play whose contact follows the torque (backlash) from play whose side follows the motion (hysteresis): {other} explains {:.1} %, within {:.0} % of {}, because the torque and the motion change sign together (their sides agree on {:.1} % of the transitions: a zero-mean sine command on a friction-held load reverses both at once). A motion that reverses at other times than the torque tells them apart: a command with an offset, or a load whose inertia carries it on after the torque reverses.",
@@ -778,9 +688,8 @@ fn parameters(e: Effect, cpr: u32, has_command: bool) -> usize {
 
 /// A candidate with its parameters fitted jointly with the model's effects on all the data.
 fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: f64) -> Candidate {
-    let params = crate::add(data, model, e)
-        .map(|m| m.params_json(e))
-        .unwrap_or(serde_json::Value::Null);
+    let params =
+        crate::add(data, model, e).map(|m| m.params_json(e)).unwrap_or(serde_json::Value::Null);
     Candidate {
         effect: e,
         explained: explained.clamp(0.0, 1.0),
@@ -884,17 +793,10 @@ impl Diagnosis {
             }
             s += "\n";
         }
-        s += &format!(
-            "left after the proposed effects: {:.5} counts rms\n",
-            self.rms_left
-        );
+        s += &format!("left after the proposed effects: {:.5} counts rms\n", self.rms_left);
         for p in &self.left_structure {
-            s += &format!(
-                "   lives in {:<16} {:4.0} %  {}\n",
-                p.axis,
-                100.0 * p.fraction,
-                p.detail
-            );
+            s +=
+                &format!("   lives in {:<16} {:4.0} %  {}\n", p.axis, 100.0 * p.fraction, p.detail);
         }
         s += &format!("verdict ({}): {}\n", self.outcome, self.verdict);
         s

@@ -125,21 +125,13 @@ impl FromStr for Choice {
     /// The estimator with its default settings.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Ok(match s {
-            "fit" => Choice::Fit {
-                order: 2,
-                stamps: 3,
-            },
-            "adaptive" => Choice::Adaptive {
-                order: 3,
-                stamps: estimator::MAX_STAMPS as u8,
-            },
+            "fit" => Choice::Fit { order: 2, stamps: 3 },
+            "adaptive" => Choice::Adaptive { order: 3, stamps: estimator::MAX_STAMPS as u8 },
             "count" => Choice::Count,
             "finite-difference" => Choice::FiniteDifference,
             "inverse-time" => Choice::InverseTime,
             "hostmot2" => Choice::Hostmot2,
-            "kalman" => Choice::Kalman {
-                jerk_psd: KalmanConfig::default().jerk_psd,
-            },
+            "kalman" => Choice::Kalman { jerk_psd: KalmanConfig::default().jerk_psd },
             other => return Err(UnknownEstimator(other.to_string())),
         })
     }
@@ -154,12 +146,7 @@ pub fn replay_with(
     mode: StoreMode,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<(Vec<ReplayRow>, ReplaySummary), LabError> {
-    let fit = |order, stamps, adaptive| ReplayConfig {
-        order,
-        stamps,
-        mode,
-        adaptive,
-    };
+    let fit = |order, stamps, adaptive| ReplayConfig { order, stamps, mode, adaptive };
     let clock_hz = rec.meta.clock_hz;
     let bad = |e: estimator::EstimatorError| LabError::Config(format!("--estimator {choice}: {e}"));
     let (edges, trigger) = stored(rec, mode)?;
@@ -272,20 +259,10 @@ pub fn candidates() -> Vec<Choice> {
             out.push(Choice::Fit { order, stamps });
         }
     }
-    out.push(Choice::Adaptive {
-        order: 3,
-        stamps: estimator::MAX_STAMPS as u8,
-    });
-    out.extend([
-        Choice::Count,
-        Choice::FiniteDifference,
-        Choice::InverseTime,
-        Choice::Hostmot2,
-    ]);
+    out.push(Choice::Adaptive { order: 3, stamps: estimator::MAX_STAMPS as u8 });
+    out.extend([Choice::Count, Choice::FiniteDifference, Choice::InverseTime, Choice::Hostmot2]);
     for exp in 6..=20 {
-        out.push(Choice::Kalman {
-            jerk_psd: 10f64.powi(exp),
-        });
+        out.push(Choice::Kalman { jerk_psd: 10f64.powi(exp) });
     }
     out
 }
@@ -301,14 +278,8 @@ pub fn estimators(
     let mut ranked = Vec::with_capacity(all.len());
     let mut scored = 0;
     for (k, choice) in all.iter().enumerate() {
-        let (_, s) = replay_with(
-            rec,
-            Some(data),
-            model,
-            *choice,
-            StoreMode::Recorded,
-            &mut |_, _| {},
-        )?;
+        let (_, s) =
+            replay_with(rec, Some(data), model, *choice, StoreMode::Recorded, &mut |_, _| {})?;
         progress(k + 1, all.len());
         let (Some(p), Some(v)) = (s.rms_position, s.rms_velocity) else {
             continue;
@@ -361,11 +332,7 @@ pub fn estimators(
         },
         ranked,
         config,
-        model: model
-            .effects()
-            .iter()
-            .map(|e| e.name().to_string())
-            .collect(),
+        model: model.effects().iter().map(|e| e.name().to_string()).collect(),
         scored,
     })
 }

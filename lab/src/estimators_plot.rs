@@ -14,22 +14,13 @@ use crate::LabError;
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 /// The estimators in the plot's legend, in the palette's order (each its own colour).
-const FAMILIES: [&str; 7] = [
-    "fit",
-    "adaptive",
-    "count",
-    "finite-difference",
-    "inverse-time",
-    "hostmot2",
-    "kalman",
-];
+const FAMILIES: [&str; 7] =
+    ["fit", "adaptive", "count", "finite-difference", "inverse-time", "hostmot2", "kalman"];
 
 /// Writes the plot of `report` to `path` (PNG).
 pub fn write_estimators_plot(path: &Path, report: &EstimatorsReport) -> Result<(), LabError> {
-    draw(path, report).map_err(|e| LabError::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
+    draw(path, report)
+        .map_err(|e| LabError::Output { path: path.to_path_buf(), message: e.to_string() })
 }
 
 fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {

@@ -204,11 +204,8 @@ pub(crate) fn table(
         sum[k] += y(i);
         count[k] += 1;
     }
-    let mut t: Vec<f64> = sum
-        .iter()
-        .zip(&count)
-        .map(|(s, c)| if *c > 0 { s / *c as f64 } else { 0.0 })
-        .collect();
+    let mut t: Vec<f64> =
+        sum.iter().zip(&count).map(|(s, c)| if *c > 0 { s / *c as f64 } else { 0.0 }).collect();
     project(&mut t, cpr, effects);
     t
 }
@@ -230,9 +227,7 @@ fn project(t: &mut [f64], cpr: u32, effects: &[Effect]) {
     }
     if effects.contains(&Effect::Eccentricity) {
         for f in [f64::sin, f64::cos] {
-            let basis: Vec<f64> = (0..t.len())
-                .map(|k| f(model::angle(k as i64, cpr)))
-                .collect();
+            let basis: Vec<f64> = (0..t.len()).map(|k| f(model::angle(k as i64, cpr))).collect();
             let norm: f64 = basis.iter().map(|b| b * b).sum();
             if norm > 0.0 {
                 let c = t.iter().zip(&basis).map(|(v, b)| v * b).sum::<f64>() / norm;
@@ -275,10 +270,7 @@ pub(crate) fn fit(
         beta = Gram::new(d, &y1, take).solve(&cols)?;
         t = table(d, cpr, |i| y[i] - dense(d, i, &beta), take, effects);
     }
-    Some(Fitted {
-        beta,
-        table: Some(t),
-    })
+    Some(Fitted { beta, table: Some(t) })
 }
 
 /// Writes the fitted parameters of `effects` into `model` (other effects untouched).
@@ -302,18 +294,14 @@ pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], data: &Da
         match e {
             Effect::Eccentricity => {
                 let (a, c) = (b[ECC[0]], b[ECC[1]]);
-                model.eccentricity = Some(Eccentricity {
-                    amplitude: a.hypot(c),
-                    phase: c.atan2(a),
-                });
+                model.eccentricity =
+                    Some(Eccentricity { amplitude: a.hypot(c), phase: c.atan2(a) });
             }
             Effect::QuadraturePhase => {
                 let q = [b[QUAD[0]], b[QUAD[1]], b[QUAD[2]], 0.0];
                 let mean = q.iter().sum::<f64>() / 4.0;
                 constant += mean;
-                model.quadrature_phase = Some(QuadraturePhase {
-                    offsets: q.map(|v| v - mean),
-                });
+                model.quadrature_phase = Some(QuadraturePhase { offsets: q.map(|v| v - mean) });
             }
             Effect::LineErrors => {
                 model.line_errors = f.table.clone().map(|offsets| LineErrors { offsets });
@@ -327,32 +315,19 @@ pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], data: &Da
                 })
             }
             Effect::Backlash => {
-                model.backlash = Some(Backlash {
-                    gap: 2.0 * b[BACKLASH],
-                    lag_s: data_lag,
-                })
+                model.backlash = Some(Backlash { gap: 2.0 * b[BACKLASH], lag_s: data_lag })
             }
-            Effect::Hysteresis => {
-                model.hysteresis = Some(Hysteresis {
-                    gap: 2.0 * b[MOTION_SIDE],
-                })
-            }
+            Effect::Hysteresis => model.hysteresis = Some(Hysteresis { gap: 2.0 * b[MOTION_SIDE] }),
             Effect::InertialTorsion => {
-                model.inertial_torsion = Some(InertialTorsion {
-                    counts_per_acceleration: b[TORSION_A],
-                })
+                model.inertial_torsion =
+                    Some(InertialTorsion { counts_per_acceleration: b[TORSION_A] })
             }
             Effect::ViscousTorsion => {
-                model.viscous_torsion = Some(ViscousTorsion {
-                    counts_per_velocity: b[TORSION_V],
-                })
+                model.viscous_torsion = Some(ViscousTorsion { counts_per_velocity: b[TORSION_V] })
             }
             Effect::Scale => model.scale = Some(Scale { error: b[POSITION] }),
             Effect::Drift => {
-                model.drift = Some(Drift {
-                    offset_per_s: b[TIME],
-                    delay_per_s: b[VELOCITY_TIME],
-                })
+                model.drift = Some(Drift { offset_per_s: b[TIME], delay_per_s: b[VELOCITY_TIME] })
             }
             Effect::ClockDrift => {}
         }

@@ -21,11 +21,7 @@ fn line(cycles: &Cycles, range: std::ops::Range<usize>) -> Option<(f64, f64)> {
     }
     let (c0, t0) = (cycles.cycle[0] as f64, cycles.tick[0]);
     let xs = || range.clone().map(|k| cycles.cycle[k] as f64 - c0);
-    let ys = || {
-        range
-            .clone()
-            .map(|k| cycles.tick[k].wrapping_sub(t0) as f64)
-    };
+    let ys = || range.clone().map(|k| cycles.tick[k].wrapping_sub(t0) as f64);
     let mx = xs().sum::<f64>() / n as f64;
     let my = ys().sum::<f64>() / n as f64;
     let sxx: f64 = xs().map(|x| (x - mx) * (x - mx)).sum();
@@ -69,17 +65,11 @@ fn sse(cycles: &Cycles, range: std::ops::Range<usize>, slope: f64, intercept: f6
 pub fn timing(cycles: &Cycles, servo_hz: f64, clock_hz: f64, model_ppm: f64) -> FreezeTiming {
     let n = cycles.tick.len();
     let nom = nominal(servo_hz, clock_hz);
-    let measured = line(cycles, 0..n)
-        .map(|(s, _)| (s / nom - 1.0) * 1e6)
-        .unwrap_or(0.0);
+    let measured = line(cycles, 0..n).map(|(s, _)| (s / nom - 1.0) * 1e6).unwrap_or(0.0);
     let slope = nom * (1.0 + model_ppm * 1e-6);
     let intercept = mean_offset(cycles, 0..n, slope);
     let rms = (sse(cycles, 0..n, slope, intercept) / n.max(1) as f64).sqrt();
-    FreezeTiming {
-        measured_ppm: measured,
-        model_ppm,
-        rms_ticks: rms,
-    }
+    FreezeTiming { measured_ppm: measured, model_ppm, rms_ticks: rms }
 }
 
 fn mean_offset(cycles: &Cycles, range: std::ops::Range<usize>, slope: f64) -> f64 {
@@ -115,10 +105,6 @@ pub fn drift_candidate(
         after += sse(cycles, eval, s, i);
     }
     let (slope, _) = line(cycles, 0..n)?;
-    let explained = if before > 0.0 {
-        1.0 - after / before
-    } else {
-        0.0
-    };
+    let explained = if before > 0.0 { 1.0 - after / before } else { 0.0 };
     Some((explained, (slope / nom - 1.0) * 1e6))
 }

@@ -128,11 +128,8 @@ pub fn load_model(
 
 /// The model with `effect` added, all its effects refitted jointly on `data`.
 pub fn add(data: &Data, model: &Model, effect: Effect) -> Result<Model, LabError> {
-    let mut effects: Vec<Effect> = model
-        .effects()
-        .into_iter()
-        .filter(|e| *e != Effect::ClockDrift)
-        .collect();
+    let mut effects: Vec<Effect> =
+        model.effects().into_iter().filter(|e| *e != Effect::ClockDrift).collect();
     let mut ppm = model.clock_drift.map(|c| c.ppm);
     if effect == Effect::ClockDrift {
         let t = freeze::timing(&data.cycles, data.meta.servo_hz, data.meta.clock_hz, 0.0);

@@ -87,19 +87,12 @@ pub fn structure(d: &Edges, r: &[f64], counts_per_rev: u32) -> Vec<Place> {
     let mut out = Vec::new();
     let mut push = |axis: &'static str, (fraction, detail): (f64, String)| {
         if fraction >= MIN_PLACE {
-            out.push(Place {
-                axis,
-                fraction,
-                detail,
-            });
+            out.push(Place { axis, fraction, detail });
         }
     };
     push(
         "angle",
-        by(
-            &|i| (d.edge[i].rem_euclid(cpr) as usize * angle_bins) / cpr as usize,
-            angle_bins,
-        ),
+        by(&|i| (d.edge[i].rem_euclid(cpr) as usize * angle_bins) / cpr as usize, angle_bins),
     );
     push("count mod 4", by(&|i| d.edge[i].rem_euclid(4) as usize, 4));
     let v = quantiles(&d.velocity[..n], 8);
@@ -208,8 +201,5 @@ fn periodic(t: &[f64], r: &[f64]) -> (f64, String) {
     let held = amplitude * amplitude / 2.0 / var;
     let chance = 2.0 * (k as f64).ln() / m as f64;
     let f = f_lo + best as f64 * df;
-    (
-        (held - chance).max(0.0),
-        format!("{f:.1} Hz, amplitude {amplitude:.4} counts"),
-    )
+    ((held - chance).max(0.0), format!("{f:.1} Hz, amplitude {amplitude:.4} counts"))
 }

@@ -17,14 +17,9 @@ use crate::LabError;
 /// The smoothed reference points in time order: `(tick, position in channel-1 counts)`, at
 /// every freeze and every channel-1 transition with a known position.
 pub(crate) fn plant_points(rec: &Recording, plant: &Plant) -> Result<Vec<(u64, f64)>, LabError> {
-    plant
-        .check()
-        .map_err(|m| LabError::Config(format!("plant: {m}")))?;
-    let stamps: Vec<(u64, f64)> = rec
-        .edge_positions(1)
-        .iter()
-        .filter_map(|p| p.position.map(|x| (p.t, x)))
-        .collect();
+    plant.check().map_err(|m| LabError::Config(format!("plant: {m}")))?;
+    let stamps: Vec<(u64, f64)> =
+        rec.edge_positions(1).iter().filter_map(|p| p.position.map(|x| (p.t, x))).collect();
     if stamps.len() < 2 || rec.cycles.len() < 3 {
         return Err(LabError::TooShort(
             "the plant reference needs at least 2 channel-1 transitions and 3 cycles".into(),
@@ -35,11 +30,8 @@ pub(crate) fn plant_points(rec: &Recording, plant: &Plant) -> Result<Vec<(u64, f
     let cpr = rec.meta.ch1.counts_per_rev;
     let ts = 1.0 / rec.meta.servo_hz;
     let d = plant.discretise(ts, cpr);
-    let command: Vec<f64> = rec
-        .cycles
-        .iter()
-        .map(|c| c.u.unwrap_or(0.0) * plant.current_per_volt)
-        .collect();
+    let command: Vec<f64> =
+        rec.cycles.iter().map(|c| c.u.unwrap_or(0.0) * plant.current_per_volt).collect();
     let mut s = smooth(&d, &z, &command, plant.r);
     if plant.coulomb != 0.0 || plant.cogging.amplitude != 0.0 {
         // The known nonlinear torques as extra current from the previous pass (as calibrate).
@@ -51,11 +43,8 @@ pub(crate) fn plant_points(rec: &Recording, plant: &Plant) -> Result<Vec<(u64, f
         }
     }
     let spt = ts * (ticks.len() - 1) as f64 / (ticks[ticks.len() - 1] - ticks[0]).max(1) as f64;
-    let mut points: Vec<(u64, f64)> = ticks
-        .iter()
-        .zip(&s.position)
-        .map(|(t, x)| (*t, *x))
-        .collect();
+    let mut points: Vec<(u64, f64)> =
+        ticks.iter().zip(&s.position).map(|(t, x)| (*t, *x)).collect();
     let mut k = 0usize;
     for &(t, _) in &stamps {
         if t < ticks[0] || t > ticks[ticks.len() - 1] {

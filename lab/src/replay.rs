@@ -130,19 +130,11 @@ pub fn replay(
     let n = rec.cycles.len();
     let has_command = crate::data::has_command(rec);
     let drive_peak = match (has_command, data) {
-        (true, _) => rec
-            .cycles
-            .iter()
-            .filter_map(|c| c.u)
-            .fold(0.0f64, |m, u| m.max(u.abs())),
+        (true, _) => rec.cycles.iter().filter_map(|c| c.u).fold(0.0f64, |m, u| m.max(u.abs())),
         (false, Some(d)) => d.cycles.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())),
         (false, None) => 0.0,
     };
-    let drive = if has_command {
-        Drive::Command
-    } else {
-        Drive::Velocity
-    };
+    let drive = if has_command { Drive::Command } else { Drive::Velocity };
     let lag_s = model.backlash.map_or(0.0, |b| b.lag_s);
     let mut tracker = OperatingTracker::offline(meta.servo_hz, lag_s, drive, drive_peak);
     let mut rows: Vec<ReplayRow> = Vec::with_capacity(n);
@@ -180,9 +172,7 @@ pub fn replay(
             x_est: e.position,
             v_est: e.velocity,
             a_est: e.acceleration,
-            x_ref: data
-                .filter(|d| d.reference_known(c.t))
-                .map(|d| d.cycles.reference[k]),
+            x_ref: data.filter(|d| d.reference_known(c.t)).map(|d| d.cycles.reference[k]),
             v_ref: data.map(|d| d.cycles.velocity[k]),
             flags: e.quality.flags.bits(),
         });
@@ -207,13 +197,8 @@ pub(crate) fn stored(
     rec: &Recording,
     mode: StoreMode,
 ) -> Result<(Vec<Transition>, TriggerMode), LabError> {
-    let all: Vec<Transition> = rec
-        .edges_of(1)
-        .map(|e| Transition {
-            t: e.t,
-            count: e.count,
-        })
-        .collect();
+    let all: Vec<Transition> =
+        rec.edges_of(1).map(|e| Transition { t: e.t, count: e.count }).collect();
     let recorded = rec.meta.ch1.skip;
     match mode {
         StoreMode::Recorded if recorded == 0 => Ok((all, TriggerMode::Normal)),
@@ -264,9 +249,8 @@ pub(crate) fn score(
     cfg: &ReplayConfig,
 ) -> ReplaySummary {
     let n = rows.len();
-    let idx: Vec<usize> = (SETTLE..n.saturating_sub(SETTLE))
-        .filter(|k| rows[*k].x_ref.is_some())
-        .collect();
+    let idx: Vec<usize> =
+        (SETTLE..n.saturating_sub(SETTLE)).filter(|k| rows[*k].x_ref.is_some()).collect();
     // The counters' alignment is arbitrary (and restarts with a counter): remove the
     // constant difference of the count, per stretch between losses.
     let stretches = segments.last().map_or(0, |s| s + 1);
@@ -287,22 +271,15 @@ pub(crate) fn score(
         let v = mean(idx.iter().map(|k| (f(&rows[*k]) - m).powi(2)))?;
         Some(v.sqrt())
     };
-    let rms_v = mean(
-        idx.iter()
-            .map(|k| (rows[*k].v_est - rows[*k].v_ref.unwrap_or(0.0)).powi(2)),
-    )
-    .map(f64::sqrt);
+    let rms_v = mean(idx.iter().map(|k| (rows[*k].v_est - rows[*k].v_ref.unwrap_or(0.0)).powi(2)))
+        .map(f64::sqrt);
     ReplaySummary {
         rms_position: err(&|r| r.x_est - r.x_ref.unwrap_or(0.0)),
         rms_velocity: rms_v,
         rms_quantized: err(&|r| r.ch1 as f64 - r.x_ref.unwrap_or(0.0)),
         cycles: n,
         scored: idx.len(),
-        model: model
-            .effects()
-            .iter()
-            .map(|e| e.name().to_string())
-            .collect(),
+        model: model.effects().iter().map(|e| e.name().to_string()).collect(),
         order: cfg.order,
         stamps: cfg.stamps,
         mode: String::new(),
@@ -317,16 +294,10 @@ fn mean(it: impl Iterator<Item = f64>) -> Option<f64> {
 
 /// Writes the replay rows as CSV.
 pub fn write_csv(path: &Path, rows: &[ReplayRow]) -> Result<(), LabError> {
-    let io = |e: csv::Error| LabError::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
+    let io = |e: csv::Error| LabError::Output { path: path.to_path_buf(), message: e.to_string() };
     let mut w = csv::Writer::from_path(path).map_err(io)?;
     for r in rows {
         w.serialize(r).map_err(io)?;
     }
-    w.flush().map_err(|e| LabError::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })
+    w.flush().map_err(|e| LabError::Output { path: path.to_path_buf(), message: e.to_string() })
 }

@@ -12,10 +12,7 @@ use crate::{LabError, Model};
 const MAX_POINTS: usize = 20_000;
 
 fn out_err(path: &Path, e: impl std::fmt::Display) -> LabError {
-    LabError::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    }
+    LabError::Output { path: path.to_path_buf(), message: e.to_string() }
 }
 
 /// A model's name in titles and legends: its effects, or "ideal".
@@ -52,11 +49,7 @@ pub fn write_report(
 
 /// A legend: the model's role (before, after, or the only one), name and RMS.
 fn legend(c: &Comparison, role: &str) -> String {
-    format!(
-        "{role}: {} (RMS {} counts)",
-        model_name(&c.model),
-        sig2(c.rms)
-    )
+    format!("{role}: {} (RMS {} counts)", model_name(&c.model), sig2(c.rms))
 }
 
 /// The role of the model compared: "after" under an overlay, else just "model".
@@ -81,12 +74,7 @@ fn residual_plots(
     let d = &data.edges;
     let cpr = i64::from(data.counts_per_rev);
     let mut plots: Vec<Against<'_>> = vec![
-        (
-            "residual_vs_time.png",
-            "time",
-            "time [s]",
-            Box::new(|i| d.t[i]),
-        ),
+        ("residual_vs_time.png", "time", "time [s]", Box::new(|i| d.t[i])),
         (
             "residual_vs_angle.png",
             "shaft angle",
@@ -120,20 +108,13 @@ fn residual_plots(
     };
     for (file, against, x_label, x) in &plots {
         let figure = Figure {
-            title: format!(
-                "Residual against {against}, model: {}",
-                model_name(&c.model)
-            ),
+            title: format!("Residual against {against}, model: {}", model_name(&c.model)),
             x_label,
             y_label: "residual: measured − reference − model [counts]",
-            before: before.as_ref().map(|(bc, br)| Layer {
-                name: legend(bc, "before"),
-                points: dots_of(br, x),
-            }),
-            after: Layer {
-                name: legend(c, after_role(before)),
-                points: dots_of(after, x),
-            },
+            before: before
+                .as_ref()
+                .map(|(bc, br)| Layer { name: legend(bc, "before"), points: dots_of(br, x) }),
+            after: Layer { name: legend(c, after_role(before)), points: dots_of(after, x) },
         };
         let path = dir.join(file);
         report_plot::dots(&path, &figure, c.noise_floor).map_err(|e| out_err(&path, e))?;
@@ -143,29 +124,17 @@ fn residual_plots(
 
 /// The amplitude of each order of rotation shown.
 fn orders(c: &Comparison) -> Vec<(f64, f64)> {
-    c.orders
-        .iter()
-        .map(|o| (f64::from(o.order), o.amplitude))
-        .collect()
+    c.orders.iter().map(|o| (f64::from(o.order), o.amplitude)).collect()
 }
 
 /// The mean residual in each quadrature state.
 fn by_count_mod_4(c: &Comparison) -> Vec<(f64, f64)> {
-    c.by_count_mod_4
-        .iter()
-        .enumerate()
-        .map(|(k, g)| (k as f64, g.mean))
-        .collect()
+    c.by_count_mod_4.iter().enumerate().map(|(k, g)| (k as f64, g.mean)).collect()
 }
 
 /// A bar plot: file, title (before the model's name), axis labels, and its bars.
-type BarPlot = (
-    &'static str,
-    &'static str,
-    &'static str,
-    &'static str,
-    fn(&Comparison) -> Vec<(f64, f64)>,
-);
+type BarPlot =
+    (&'static str, &'static str, &'static str, &'static str, fn(&Comparison) -> Vec<(f64, f64)>);
 
 fn bar_plots(dir: &Path, c: &Comparison, before: &Before) -> Result<(), LabError> {
     let plots: [BarPlot; 2] = [
@@ -189,14 +158,10 @@ fn bar_plots(dir: &Path, c: &Comparison, before: &Before) -> Result<(), LabError
             title: format!("{title}, model: {}", model_name(&c.model)),
             x_label,
             y_label,
-            before: before.as_ref().map(|(bc, _)| Layer {
-                name: legend(bc, "before"),
-                points: points(bc),
-            }),
-            after: Layer {
-                name: legend(c, after_role(before)),
-                points: points(c),
-            },
+            before: before
+                .as_ref()
+                .map(|(bc, _)| Layer { name: legend(bc, "before"), points: points(bc) }),
+            after: Layer { name: legend(c, after_role(before)), points: points(c) },
         };
         let path = dir.join(file);
         report_plot::bars(&path, &figure).map_err(|e| out_err(&path, e))?;
@@ -207,11 +172,7 @@ fn bar_plots(dir: &Path, c: &Comparison, before: &Before) -> Result<(), LabError
 fn markdown(c: &Comparison, before: Option<&Comparison>, has_command: bool) -> String {
     let mut s = String::new();
     let model = model_name(&c.model);
-    let _ = writeln!(
-        s,
-        "# stamp-lab compare\n\nModel: **{model}**; reference: {}.\n",
-        c.reference
-    );
+    let _ = writeln!(s, "# stamp-lab compare\n\nModel: **{model}**; reference: {}.\n", c.reference);
     if let Some(b) = before {
         let _ = writeln!(
             s,
@@ -241,10 +202,7 @@ fn markdown(c: &Comparison, before: Option<&Comparison>, has_command: bool) -> S
     table(&mut s, &c.by_count_mod_4);
     let _ = writeln!(s, "## Against velocity\n\n![](residual_vs_velocity.png)\n");
     table(&mut s, &c.by_velocity);
-    let _ = writeln!(
-        s,
-        "## Against acceleration\n\n![](residual_vs_acceleration.png)\n"
-    );
+    let _ = writeln!(s, "## Against acceleration\n\n![](residual_vs_acceleration.png)\n");
     table(&mut s, &c.by_acceleration);
     if has_command {
         let _ = writeln!(s, "## Against command\n\n![](residual_vs_command.png)\n");
@@ -272,16 +230,10 @@ fn markdown(c: &Comparison, before: Option<&Comparison>, has_command: bool) -> S
 }
 
 fn table(s: &mut String, groups: &[Group]) {
-    let _ = writeln!(
-        s,
-        "| group | transitions | mean [counts] | rms [counts] |\n|---|---|---|---|"
-    );
+    let _ =
+        writeln!(s, "| group | transitions | mean [counts] | rms [counts] |\n|---|---|---|---|");
     for g in groups {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {:+.5} | {:.5} |",
-            g.label, g.edges, g.mean, g.rms
-        );
+        let _ = writeln!(s, "| {} | {} | {:+.5} | {:.5} |", g.label, g.edges, g.mean, g.rms);
     }
     s.push('\n');
 }

@@ -31,19 +31,11 @@ pub(crate) struct Figure<'a> {
 
 /// The layers with their colours: before in [`BEFORE`], after in [`AFTER`].
 fn coloured<'a>(f: &'a Figure<'_>) -> Vec<(&'a Layer, RGBColor)> {
-    f.before
-        .iter()
-        .map(|l| (l, BEFORE))
-        .chain([(&f.after, AFTER)])
-        .collect()
+    f.before.iter().map(|l| (l, BEFORE)).chain([(&f.after, AFTER)]).collect()
 }
 
 fn x_range(f: &Figure<'_>) -> (f64, f64) {
-    crate::report::range(
-        coloured(f)
-            .iter()
-            .flat_map(|(l, _)| l.points.iter().map(|p| p.0)),
-    )
+    crate::report::range(coloured(f).iter().flat_map(|(l, _)| l.points.iter().map(|p| p.0)))
 }
 
 /// Dots of every layer on a scale symmetric about zero, never narrower than five times
@@ -54,9 +46,7 @@ pub(crate) fn dots(path: &Path, f: &Figure<'_>, noise_floor: f64) -> DrawResult 
     root.fill(&WHITE)?;
     let layers = coloured(f);
     let (x0, x1) = x_range(f);
-    let values = layers
-        .iter()
-        .flat_map(|(l, _)| l.points.iter().map(|p| p.1));
+    let values = layers.iter().flat_map(|(l, _)| l.points.iter().map(|p| p.1));
     let (y0, y1) = symmetric_range(values, 5.0 * noise_floor);
     // Headroom above for the legend, so that it covers no point.
     let top = y1 + 0.35 * (y1 - y0);
@@ -83,12 +73,7 @@ pub(crate) fn dots(path: &Path, f: &Figure<'_>, noise_floor: f64) -> DrawResult 
     for (layer, colour) in &layers {
         let c = *colour;
         chart
-            .draw_series(
-                layer
-                    .points
-                    .iter()
-                    .map(|&p| Circle::new(p, 2, c.mix(0.6).filled())),
-            )?
+            .draw_series(layer.points.iter().map(|&p| Circle::new(p, 2, c.mix(0.6).filled())))?
             .label(layer.name.clone())
             .legend(move |(x, y)| Circle::new((x + 8, y), 4, c.filled()));
     }
@@ -111,28 +96,16 @@ pub(crate) fn bars(path: &Path, f: &Figure<'_>) -> DrawResult {
     root.fill(&WHITE)?;
     let layers = coloured(f);
     // Half a step beyond the first and the last bar: no empty slot (a "4" of count mod 4).
-    let xs = || {
-        layers
-            .iter()
-            .flat_map(|(l, _)| l.points.iter().map(|p| p.0))
-    };
+    let xs = || layers.iter().flat_map(|(l, _)| l.points.iter().map(|p| p.0));
     let first = xs().fold(f64::INFINITY, f64::min).min(0.0);
     let last = xs().fold(f64::NEG_INFINITY, f64::max).max(first);
     let (x0, x1) = (first.round() - 0.5, last.round() + 0.5);
-    let values = || {
-        layers
-            .iter()
-            .flat_map(|(l, _)| l.points.iter().map(|p| p.1))
-    };
+    let values = || layers.iter().flat_map(|(l, _)| l.points.iter().map(|p| p.1));
     let lo = values().fold(0.0f64, f64::min);
     let hi = values().fold(0.0f64, f64::max);
     // From zero (or a round value below it) to a round value above.
     let lo = if lo < 0.0 { -nice_ceil(-lo) } else { 0.0 };
-    let hi = if hi > 0.0 || lo == 0.0 {
-        nice_ceil(hi)
-    } else {
-        0.0
-    };
+    let hi = if hi > 0.0 || lo == 0.0 { nice_ceil(hi) } else { 0.0 };
     let top = hi + 0.35 * (hi - lo);
     let mut chart = ChartBuilder::on(&root)
         .caption(&f.title, ("sans-serif", 18))

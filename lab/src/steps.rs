@@ -59,11 +59,7 @@ fn step(rec: &Recording, data: &Data, model: &Model, cfg: &ReplayConfig) -> Resu
 pub fn table(steps: &[Step]) -> String {
     let mut s = String::from("| step | model | rms [counts] | max [counts] | freeze rms [ticks] | replay rms position [counts] | replay rms velocity [counts/s] |\n|---|---|---|---|---|---|---|\n");
     for (k, st) in steps.iter().enumerate() {
-        let name = if st.model.is_empty() {
-            "ideal".to_string()
-        } else {
-            st.model.join(" + ")
-        };
+        let name = if st.model.is_empty() { "ideal".to_string() } else { st.model.join(" + ") };
         let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_else(|| "-".into());
         s += &format!(
             "| {k} | {name} | {:.5} | {:.5} | {:.2} | {} | {} |\n",

@@ -96,10 +96,7 @@ impl FromStr for StorageMode {
     type Err = UnknownStorageMode;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        STORAGE_MODES
-            .into_iter()
-            .find(|m| m.as_str() == s)
-            .ok_or(UnknownStorageMode)
+        STORAGE_MODES.into_iter().find(|m| m.as_str() == s).ok_or(UnknownStorageMode)
     }
 }
 

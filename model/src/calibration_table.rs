@@ -67,10 +67,7 @@ impl Table {
 
     /// The table file's text.
     pub fn to_toml(&self) -> String {
-        toml::to_string(&TableFile {
-            analog_calibration: self.clone(),
-        })
-        .unwrap_or_default()
+        toml::to_string(&TableFile { analog_calibration: self.clone() }).unwrap_or_default()
     }
 
     /// Writes the table file.

@@ -46,11 +46,8 @@ impl CorrectionTerms {
     #[inline]
     pub fn after_estimate(&self, seconds: f64, velocity: f64, op: &OperatingTracker) -> (f64, f64) {
         let (dx, dv) = self.trend(seconds, velocity, op.acceleration());
-        let rate = if self.per_acceleration == 0.0 {
-            0.0
-        } else {
-            self.per_acceleration * op.jerk()
-        };
+        let rate =
+            if self.per_acceleration == 0.0 { 0.0 } else { self.per_acceleration * op.jerk() };
         let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
         (finite(dx), finite(dv) + finite(rate))
     }
@@ -65,10 +62,7 @@ impl CorrectionTerms {
         if c == 0.0 && d == 0.0 {
             return (0.0, 0.0);
         }
-        (
-            -c * t + velocity * t * d,
-            -c + d * (velocity + acceleration * t),
-        )
+        (-c * t + velocity * t * d, -c + d * (velocity + acceleration * t))
     }
 }
 
@@ -101,11 +95,7 @@ mod tests {
         // The residual c·t − v·t·d, undone.
         let v = v0 + a * t;
         assert!((at(t).0 + 0.5 * t - v * t * 2e-5).abs() < 1e-12);
-        let none = CorrectionTerms {
-            drift_offset_per_s: 0.0,
-            drift_delay_per_s: 0.0,
-            ..terms
-        };
+        let none = CorrectionTerms { drift_offset_per_s: 0.0, drift_delay_per_s: 0.0, ..terms };
         assert_eq!(none.trend(t, v, a), (0.0, 0.0));
     }
 }

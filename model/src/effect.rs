@@ -147,10 +147,7 @@ impl FromStr for Effect {
     type Err = UnknownEffect;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Effect::ALL
-            .into_iter()
-            .find(|e| e.name() == s)
-            .ok_or_else(|| UnknownEffect(s.to_string()))
+        Effect::ALL.into_iter().find(|e| e.name() == s).ok_or_else(|| UnknownEffect(s.to_string()))
     }
 }
 

@@ -34,11 +34,7 @@ pub(crate) fn line_at(text: &str, at: usize) -> usize {
     while !text.is_char_boundary(at) {
         at -= 1;
     }
-    text.as_bytes()[..at]
-        .iter()
-        .filter(|b| **b == b'\n')
-        .count()
-        + 1
+    text.as_bytes()[..at].iter().filter(|b| **b == b'\n').count() + 1
 }
 
 #[cfg(test)]

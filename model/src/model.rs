@@ -346,26 +346,22 @@ impl Model {
         let model = Model::from_toml(&text, path)?;
         let limits = Limits::new(Some(counts_per_rev), Some(servo_hz));
         let model = model.checked(&text, path, limits)?;
-        model
-            .check_resolution(counts_per_rev, encoder)
-            .map_err(|(key, reason)| ModelError::Invalid {
+        model.check_resolution(counts_per_rev, encoder).map_err(|(key, reason)| {
+            ModelError::Invalid {
                 path: path.to_path_buf(),
                 line: line_of(&text, key),
                 key: key.to_string(),
                 reason,
-            })?;
+            }
+        })?;
         Ok(model)
     }
 
     /// Checks the model against a recording's channel-1 resolution.
     pub fn check_counts_per_rev(&self, counts_per_rev: u32) -> Result<(), ModelError> {
-        self.check_resolution(counts_per_rev, "the recording")
-            .map_err(|(key, reason)| ModelError::Invalid {
-                path: PathBuf::new(),
-                line: 0,
-                key: key.to_string(),
-                reason,
-            })
+        self.check_resolution(counts_per_rev, "the recording").map_err(|(key, reason)| {
+            ModelError::Invalid { path: PathBuf::new(), line: 0, key: key.to_string(), reason }
+        })
     }
 
     /// The key and the reason when the model is not for `counts_per_rev` counts.
@@ -382,10 +378,8 @@ impl Model {
                 ),
             ));
         }
-        if let Some(t) = self
-            .line_errors
-            .as_ref()
-            .filter(|t| t.offsets.len() != counts_per_rev as usize)
+        if let Some(t) =
+            self.line_errors.as_ref().filter(|t| t.offsets.len() != counts_per_rev as usize)
         {
             return Err((
                 "line_errors.offsets",
@@ -493,9 +487,7 @@ impl Model {
                 - self.viscous_torsion.map_or(0.0, |t| t.counts_per_velocity),
             per_volt: self.torsion.map_or(0.0, |t| -t.counts_per_volt),
             per_acceleration: -self.torsion.map_or(0.0, |t| t.counts_per_acceleration)
-                - self
-                    .inertial_torsion
-                    .map_or(0.0, |t| t.counts_per_acceleration),
+                - self.inertial_torsion.map_or(0.0, |t| t.counts_per_acceleration),
             half_gap: self.backlash.map_or(0.0, |b| -0.5 * b.gap),
             half_gap_motion: self.hysteresis.map_or(0.0, |h| -0.5 * h.gap),
             scale: self.scale.map_or(0.0, |s| -s.error),

@@ -53,10 +53,7 @@ struct Ring {
 impl Ring {
     /// Room for `len` values (at least one).
     fn new(len: usize) -> Self {
-        Ring {
-            values: vec![0.0; len.max(1)].into_boxed_slice(),
-            pushed: 0,
-        }
+        Ring { values: vec![0.0; len.max(1)].into_boxed_slice(), pushed: 0 }
     }
 
     fn push(&mut self, v: f64) {

@@ -27,13 +27,9 @@ impl Limits {
     /// Limits for an encoder of `counts_per_rev` (unknown: the largest) at `servo_hz`
     /// (unknown: the slowest).
     pub(crate) fn new(counts_per_rev: Option<u32>, servo_hz: Option<f64>) -> Self {
-        let servo_hz = servo_hz
-            .filter(|h| h.is_finite() && *h >= MIN_SERVO_HZ)
-            .unwrap_or(MIN_SERVO_HZ);
-        Limits {
-            counts_per_rev: f64::from(counts_per_rev.unwrap_or(MAX_COUNTS_PER_REV)),
-            servo_hz,
-        }
+        let servo_hz =
+            servo_hz.filter(|h| h.is_finite() && *h >= MIN_SERVO_HZ).unwrap_or(MIN_SERVO_HZ);
+        Limits { counts_per_rev: f64::from(counts_per_rev.unwrap_or(MAX_COUNTS_PER_REV)), servo_hz }
     }
 
     fn cycle_s(&self) -> f64 {
@@ -73,15 +69,8 @@ pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     if m.format != MODEL_FORMAT {
         // Quote a short excerpt: the value may be any length.
         let found: String = m.format.chars().take(40).collect();
-        let more = if m.format.chars().nth(40).is_some() {
-            "…"
-        } else {
-            ""
-        };
-        return fault(
-            "format",
-            format!("is {found:?}{more}, expected {MODEL_FORMAT:?}"),
-        );
+        let more = if m.format.chars().nth(40).is_some() { "…" } else { "" };
+        return fault("format", format!("is {found:?}{more}, expected {MODEL_FORMAT:?}"));
     }
     match m.counts_per_rev {
         Some(0) => return fault("counts_per_rev", "must be at least 1"),
@@ -167,10 +156,7 @@ fn check_static(m: &Model, l: &Limits) -> Result<(), Fault> {
         finite("eccentricity.amplitude", e.amplitude)?;
         finite("eccentricity.phase", e.phase)?;
         if e.amplitude < 0.0 {
-            return fault(
-                "eccentricity.amplitude",
-                "must be ≥ 0 (use the phase for the sign)",
-            );
+            return fault("eccentricity.amplitude", "must be ≥ 0 (use the phase for the sign)");
         }
         within(
             "eccentricity.amplitude",
@@ -187,10 +173,7 @@ fn check_static(m: &Model, l: &Limits) -> Result<(), Fault> {
     }
     if let Some(t) = &m.line_errors {
         if t.offsets.is_empty() {
-            return fault(
-                "line_errors.offsets",
-                "must hold one offset per count of a revolution",
-            );
+            return fault("line_errors.offsets", "must hold one offset per count of a revolution");
         }
         if let Some(c) = m.counts_per_rev.filter(|c| *c as usize != t.offsets.len()) {
             return fault(
@@ -222,11 +205,7 @@ fn half_count(key: &str, v: f64) -> Result<(), Fault> {
 
 /// Delay, torsion and backlash.
 fn check_dynamic(m: &Model, l: &Limits) -> Result<(), Fault> {
-    let cycle = format!(
-        "longer than a servo cycle ({} s at {} Hz)",
-        l.cycle_s(),
-        l.servo_hz
-    );
+    let cycle = format!("longer than a servo cycle ({} s at {} Hz)", l.cycle_s(), l.servo_hz);
     if let Some(d) = &m.delay {
         within("delay.seconds", d.seconds, l.cycle_s(), "s", &cycle)?;
     }

@@ -11,10 +11,7 @@ pub struct SideTracker {
 impl SideTracker {
     /// A tracker that changes side when the drive passes `±threshold` (`threshold ≥ 0`).
     pub fn new(threshold: f64) -> Self {
-        SideTracker {
-            threshold: threshold.abs(),
-            side: 0.0,
-        }
+        SideTracker { threshold: threshold.abs(), side: 0.0 }
     }
 
     /// Feeds one drive value; returns the side: +1, -1, or 0 before any drive was seen.

@@ -55,17 +55,11 @@ impl std::fmt::Debug for PngFacts {
 impl PngFacts {
     /// Reads and decodes `path`.
     pub fn read(path: &Path) -> Result<PngFacts, PngError> {
-        let file = std::fs::File::open(path).map_err(|source| PngError::Open {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let decode = |source| PngError::Decode {
-            path: path.to_path_buf(),
-            source,
-        };
-        let mut reader = png::Decoder::new(std::io::BufReader::new(file))
-            .read_info()
-            .map_err(decode)?;
+        let file = std::fs::File::open(path)
+            .map_err(|source| PngError::Open { path: path.to_path_buf(), source })?;
+        let decode = |source| PngError::Decode { path: path.to_path_buf(), source };
+        let mut reader =
+            png::Decoder::new(std::io::BufReader::new(file)).read_info().map_err(decode)?;
         let mut buf = vec![0; reader.output_buffer_size()];
         let info = reader.next_frame(&mut buf).map_err(decode)?;
         let bytes = &buf[..info.buffer_size()];
@@ -83,11 +77,7 @@ impl PngFacts {
             width: info.width,
             height: info.height,
             colours: counts.len(),
-            drawn: if pixels == 0 {
-                0.0
-            } else {
-                1.0 - background as f64 / pixels as f64
-            },
+            drawn: if pixels == 0 { 0.0 } else { 1.0 - background as f64 / pixels as f64 },
             pixels: counts,
         })
     }

@@ -23,9 +23,8 @@ pub const PURPLE: RGBColor = RGBColor(204, 121, 167);
 pub const GREY: RGBColor = RGBColor(120, 120, 120);
 
 /// Colours for categories, in the order they are handed out.
-pub const SERIES: [RGBColor; 8] = [
-    BLUE, VERMILLION, GREEN, ORANGE, PURPLE, SKY_BLUE, BLACK, YELLOW,
-];
+pub const SERIES: [RGBColor; 8] =
+    [BLUE, VERMILLION, GREEN, ORANGE, PURPLE, SKY_BLUE, BLACK, YELLOW];
 
 /// Before a change (the ideal or the previous model, the uncorrected position).
 pub const BEFORE: RGBColor = VERMILLION;

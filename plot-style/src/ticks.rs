@@ -84,14 +84,8 @@ pub fn nice_ceil(x: f64) -> f64 {
 /// (a residual of 1e-4 counts next to the count's ±0.5) are drawn as the flat line they
 /// are instead of being blown up into a pattern.
 pub fn symmetric_range(values: impl Iterator<Item = f64>, floor: f64) -> (f64, f64) {
-    let largest = values
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    let half = if largest > floor {
-        nice_ceil(largest)
-    } else {
-        floor
-    };
+    let largest = values.filter(|v| v.is_finite()).fold(0.0f64, |m, v| m.max(v.abs()));
+    let half = if largest > floor { nice_ceil(largest) } else { floor };
     (-half, half)
 }
 
@@ -128,10 +122,7 @@ mod tests {
         assert!((nice_ceil(0.1029) - 0.12).abs() < 1e-12);
         assert_eq!(nice_ceil(809.0), 1000.0);
         assert_eq!(nice_ceil(-1.0), 1.0);
-        assert_eq!(
-            symmetric_range([0.35, -0.12].into_iter(), 0.01),
-            (-0.4, 0.4)
-        );
+        assert_eq!(symmetric_range([0.35, -0.12].into_iter(), 0.01), (-0.4, 0.4));
         assert_eq!(symmetric_range(std::iter::empty(), 0.01), (-0.01, 0.01));
     }
 }

@@ -92,11 +92,8 @@ impl SnapshotDecoder {
             }
             let lost = decoded.overflow || ch.lost != 0;
             out.lost[i] = lost;
-            let step = if ch.trigger_mode == TRIGGER_SKIP {
-                u64::from(ch.skip_delay) + 1
-            } else {
-                1
-            };
+            let step =
+                if ch.trigger_mode == TRIGGER_SKIP { u64::from(ch.skip_delay) + 1 } else { 1 };
             let pending = self.pending_gap[i];
             out.lost_transitions[i] = match (pending, lost, self.last_count[i], fresh.first()) {
                 (false, false, Some(_), _) => Some(0),
@@ -107,12 +104,7 @@ impl SnapshotDecoder {
             };
             for (k, tr) in fresh.iter().enumerate() {
                 let gap = k == 0 && (pending || (lost && self.last_count[i].is_some()));
-                out.edges[out.len] = EdgeRow {
-                    t: tr.t,
-                    ch: i as u8 + 1,
-                    count: tr.count,
-                    gap,
-                };
+                out.edges[out.len] = EdgeRow { t: tr.t, ch: i as u8 + 1, count: tr.count, gap };
                 out.len += 1;
             }
             if let Some(newest) = fresh.last() {
@@ -145,32 +137,19 @@ mod tests {
 
     /// A channel whose registers hold the transitions `(count, t)` newest first.
     fn channel(newest_first: &[(u32, u64)]) -> RawChannel {
-        let mut ch = RawChannel {
-            enabled: 1,
-            ..RawChannel::default()
-        };
+        let mut ch = RawChannel { enabled: 1, ..RawChannel::default() };
         for (k, &(count, stamp)) in newest_first.iter().enumerate() {
-            ch.pairs[k] = RawStampPair {
-                count,
-                _reserved: 0,
-                stamp,
-            };
+            ch.pairs[k] = RawStampPair { count, _reserved: 0, stamp };
         }
         ch
     }
 
     fn snapshot(ch1: RawChannel, ch2: RawChannel) -> RawSnapshot {
-        RawSnapshot {
-            channels: [ch1, ch2],
-            ..RawSnapshot::default()
-        }
+        RawSnapshot { channels: [ch1, ch2], ..RawSnapshot::default() }
     }
 
     fn rows(got: &SnapshotEdges) -> Vec<(u64, u8, i64, bool)> {
-        got.edges()
-            .iter()
-            .map(|e| (e.t, e.ch, e.count, e.gap))
-            .collect()
+        got.edges().iter().map(|e| (e.t, e.ch, e.count, e.gap)).collect()
     }
 
     #[test]
@@ -186,10 +165,7 @@ mod tests {
             channel(&[(10, 65), (9, 45), (8, 35), (7, 25), (6, 15)]),
         );
         let got = d.decode(&second).unwrap();
-        assert_eq!(
-            rows(&got),
-            [(60, 1, 6, false), (65, 2, 10, false), (70, 1, 7, false)]
-        );
+        assert_eq!(rows(&got), [(60, 1, 6, false), (65, 2, 10, false), (70, 1, 7, false)]);
         assert_eq!(got.lost, [false, false]);
         assert_eq!(got.lost_transitions, [Some(0), Some(0)]);
         assert_eq!(d.decode(&second).unwrap().len, 0);
@@ -214,16 +190,12 @@ mod tests {
     fn after_a_restart_the_next_row_of_each_channel_is_marked() {
         let mut d = SnapshotDecoder::new();
         let off = RawChannel::default();
-        d.decode(&snapshot(channel(&[(3, 30), (2, 20)]), off))
-            .unwrap();
-        d.decode(&snapshot(channel(&[(4, 40), (3, 30)]), off))
-            .unwrap();
+        d.decode(&snapshot(channel(&[(3, 30), (2, 20)]), off)).unwrap();
+        d.decode(&snapshot(channel(&[(4, 40), (3, 30)]), off)).unwrap();
         d.restart();
         // Primes again: nothing, then the next new transition is after a gap.
         assert_eq!(d.decode(&snapshot(channel(&[(0, 5)]), off)).unwrap().len, 0);
-        let got = d
-            .decode(&snapshot(channel(&[(1, 9), (0, 5)]), off))
-            .unwrap();
+        let got = d.decode(&snapshot(channel(&[(1, 9), (0, 5)]), off)).unwrap();
         assert_eq!(rows(&got), [(9, 1, 1, true)]);
         assert_eq!(got.lost_transitions[0], None);
     }

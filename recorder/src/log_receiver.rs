@@ -116,10 +116,7 @@ impl LogReceiver {
                 return Ok(Pass::Drained { received });
             };
             if let Some(previous) = self.last_seq.filter(|p| raw.sequence <= *p) {
-                return Ok(Pass::DaemonRestarted {
-                    previous,
-                    sequence: raw.sequence,
-                });
+                return Ok(Pass::DaemonRestarted { previous, sequence: raw.sequence });
             }
             if !self.has_estimate(raw.cycle) {
                 // Its estimate may have come after the last drain.
@@ -160,11 +157,7 @@ impl LogReceiver {
         if estimate.is_none() {
             self.got.unpaired += 1;
         }
-        Paired {
-            raw,
-            estimate,
-            lost_before,
-        }
+        Paired { raw, estimate, lost_before }
     }
 }
 
@@ -192,18 +185,11 @@ mod tests {
     }
 
     fn raw(sequence: u64, cycle: u64) -> RawSnapshot {
-        RawSnapshot {
-            sequence,
-            cycle,
-            ..RawSnapshot::default()
-        }
+        RawSnapshot { sequence, cycle, ..RawSnapshot::default() }
     }
 
     fn estimate(cycle: u64) -> EstimateSample {
-        EstimateSample {
-            cycle,
-            ..EstimateSample::default()
-        }
+        EstimateSample { cycle, ..EstimateSample::default() }
     }
 
     #[test]
@@ -218,30 +204,18 @@ mod tests {
         let mut out = Vec::new();
         let pass = r.receive_pending(&mut q, 100, |p| out.push(p)).unwrap();
         assert_eq!(pass, Pass::Drained { received: 4 });
-        assert_eq!(
-            out.iter().map(|p| p.lost_before).collect::<Vec<_>>(),
-            [0, 0, 0, 2]
-        );
+        assert_eq!(out.iter().map(|p| p.lost_before).collect::<Vec<_>>(), [0, 0, 0, 2]);
         assert!(out.iter().all(|p| p.estimate.is_some()));
         let got = r.received();
         assert_eq!(
-            (
-                got.snapshots,
-                got.gaps,
-                got.missing,
-                got.skipped_by_daemon,
-                got.unpaired
-            ),
+            (got.snapshots, got.gaps, got.missing, got.skipped_by_daemon, got.unpaired),
             (4, 1, 2, 2, 0)
         );
     }
 
     #[test]
     fn the_first_snapshot_is_recorded_even_without_its_estimate() {
-        let mut q = Queue {
-            raws: vec![raw(0, 10), raw(1, 11)],
-            estimates: vec![estimate(11)],
-        };
+        let mut q = Queue { raws: vec![raw(0, 10), raw(1, 11)], estimates: vec![estimate(11)] };
         let mut r = LogReceiver::new();
         let mut out = Vec::new();
         r.receive_pending(&mut q, 100, |p| out.push(p)).unwrap();
@@ -252,19 +226,10 @@ mod tests {
 
     #[test]
     fn a_sequence_that_goes_back_is_a_restarted_daemon_and_a_pass_is_bounded() {
-        let mut q = Queue {
-            raws: vec![raw(5, 5), raw(6, 6), raw(0, 0)],
-            estimates: vec![],
-        };
+        let mut q = Queue { raws: vec![raw(5, 5), raw(6, 6), raw(0, 0)], estimates: vec![] };
         let mut r = LogReceiver::new();
         assert_eq!(r.receive_pending(&mut q, 1, |_| {}).unwrap(), Pass::Full);
         let pass = r.receive_pending(&mut q, 100, |_| {}).unwrap();
-        assert_eq!(
-            pass,
-            Pass::DaemonRestarted {
-                previous: 6,
-                sequence: 0
-            }
-        );
+        assert_eq!(pass, Pass::DaemonRestarted { previous: 6, sequence: 0 });
     }
 }

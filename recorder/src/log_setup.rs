@@ -45,23 +45,14 @@ impl LogSetup {
 
     fn meta(&self, first: &RawSnapshot) -> Meta {
         let ch = &first.channels[0];
-        let skip = if ch.trigger_mode == TRIGGER_SKIP {
-            u32::from(ch.skip_delay)
-        } else {
-            0
-        };
-        let ch1 = Channel1Meta {
-            counts_per_rev: self.ch1_counts_per_rev,
-            skip,
-        };
+        let skip = if ch.trigger_mode == TRIGGER_SKIP { u32::from(ch.skip_delay) } else { 0 };
+        let ch1 = Channel1Meta { counts_per_rev: self.ch1_counts_per_rev, skip };
         let mut meta = Meta::new(self.clock_hz, self.servo_hz, ch1, SourceKind::Stampd);
         if first.channels[1].enabled != 0 {
             // A fast reference outruns the five registers: only some of its transitions are
             // kept.
-            meta.ch2 = Some(Channel2Meta {
-                counts_per_rev: self.ch2_counts_per_rev,
-                all_edges: false,
-            });
+            meta.ch2 =
+                Some(Channel2Meta { counts_per_rev: self.ch2_counts_per_rev, all_edges: false });
         }
         let extra = &mut meta.source.extra;
         extra.insert("writer".into(), "stampctl log".into());

@@ -80,10 +80,7 @@ impl SnapshotRecorder {
         meta: &Meta,
         options: RecorderOptions,
     ) -> Result<Self, RecordingError> {
-        let columns = CycleColumns {
-            ch2: options.reference.is_some(),
-            ..CycleColumns::ALL
-        };
+        let columns = CycleColumns { ch2: options.reference.is_some(), ..CycleColumns::ALL };
         Ok(Self {
             writer: RecordingWriter::create(dir, meta, columns)?,
             analog: None,
@@ -100,10 +97,7 @@ impl SnapshotRecorder {
             flushes: 0,
             counts: RecorderCounts::default(),
             last_count: [None, None],
-            max_step: [
-                Some(meta.ch1.max_jump()),
-                meta.ch2.and_then(|c| c.all_edges.then_some(1)),
-            ],
+            max_step: [Some(meta.ch1.max_jump()), meta.ch2.and_then(|c| c.all_edges.then_some(1))],
             lost_seen: (0, 0, 0),
         })
     }
@@ -129,9 +123,7 @@ impl SnapshotRecorder {
     /// `cycle`, as every missing cycle is.
     pub fn not_received(&mut self, cycles: u64, why: &str) {
         self.counts.refused_cycles += cycles;
-        self.counts
-            .first_refusal
-            .get_or_insert_with(|| why.to_string());
+        self.counts.first_refusal.get_or_insert_with(|| why.to_string());
     }
 
     /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago by the wall clock
@@ -166,16 +158,11 @@ impl SnapshotRecorder {
             return Recorded::Refused;
         };
         if self.last_cycle.is_some_and(|last| cycle <= last) {
-            self.refuse_cycle(format!(
-                "cycle {} does not follow {:?}",
-                cycle, self.last_cycle
-            ));
+            self.refuse_cycle(format!("cycle {} does not follow {:?}", cycle, self.last_cycle));
             return Recorded::Refused;
         }
         self.count_cycle_gap(cycle);
-        let restarted = self
-            .time
-            .freeze(raw.freeze_ticks, raw.freeze_ns, self.clock_hz);
+        let restarted = self.time.freeze(raw.freeze_ticks, raw.freeze_ns, self.clock_hz);
         if restarted {
             self.counts.clock_restarts += 1;
         }
@@ -279,12 +266,7 @@ impl SnapshotRecorder {
                 (Some(last), Some(max)) => last.abs_diff(e.count) > max,
                 _ => false,
             };
-            let row = EdgeRow {
-                t,
-                ch,
-                gap: e.gap || jumped,
-                ..*e
-            };
+            let row = EdgeRow { t, ch, gap: e.gap || jumped, ..*e };
             match self.writer.write_edge(row) {
                 Ok(()) => {
                     self.counts.edges += 1;
@@ -333,10 +315,7 @@ impl SnapshotRecorder {
             cycle,
             t: self.time.map(raw.freeze_ticks),
             ch1: raw.channels[est].count,
-            ch2: self
-                .options
-                .reference
-                .map(|r| raw.channels[r.min(RAW_CHANNELS - 1)].count),
+            ch2: self.options.reference.map(|r| raw.channels[r.min(RAW_CHANNELS - 1)].count),
             u: Some(raw.dac_volts),
             x_est: e.map(|e| e.position),
             v_est: e.map(|e| e.velocity),

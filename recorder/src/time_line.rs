@@ -16,11 +16,7 @@ pub struct TimeLine {
 impl TimeLine {
     /// A time line that has seen nothing: device time is recording time.
     pub const fn new() -> Self {
-        Self {
-            offset: 0,
-            last: None,
-            restarts: 0,
-        }
+        Self { offset: 0, last: None, restarts: 0 }
     }
 
     /// Takes the freeze at device time `ticks` (host time `host_ns`, the host clock running at

@@ -17,19 +17,9 @@ use recording::{
 const PERIOD: u64 = 20_000;
 
 fn meta() -> Meta {
-    let mut m = Meta::new(
-        20e6,
-        1000.0,
-        Channel1Meta {
-            counts_per_rev: 400,
-            skip: 0,
-        },
-        SourceKind::HwSim,
-    );
-    m.ch2 = Some(Channel2Meta {
-        counts_per_rev: 20_000,
-        all_edges: false,
-    });
+    let mut m =
+        Meta::new(20e6, 1000.0, Channel1Meta { counts_per_rev: 400, skip: 0 }, SourceKind::HwSim);
+    m.ch2 = Some(Channel2Meta { counts_per_rev: 20_000, all_edges: false });
     m
 }
 
@@ -42,18 +32,8 @@ fn write(dir: &Path, cycles: u64) -> Result<(), RecordingError> {
         let t = k * PERIOD;
         let up = (k / 1000) % 2 == 0;
         count += if up { 1 } else { -1 };
-        w.write_edge(EdgeRow {
-            t: t + 7,
-            ch: 1,
-            count,
-            gap: false,
-        })?;
-        w.write_edge(EdgeRow {
-            t: t + 11,
-            ch: 2,
-            count: count * 50,
-            gap: false,
-        })?;
+        w.write_edge(EdgeRow { t: t + 7, ch: 1, count, gap: false })?;
+        w.write_edge(EdgeRow { t: t + 11, ch: 2, count: count * 50, gap: false })?;
         let x = count as f64 + 0.123_456_789;
         w.write_cycle(Cycle {
             cycle: k,
@@ -73,11 +53,7 @@ fn write(dir: &Path, cycles: u64) -> Result<(), RecordingError> {
 
 fn main() -> Result<(), Box<dyn Error>> {
     // `cargo bench` passes --bench; `cargo test --benches` does not and only smoke-tests.
-    let cycles = if std::env::args().any(|a| a == "--bench") {
-        600_000
-    } else {
-        1_000
-    };
+    let cycles = if std::env::args().any(|a| a == "--bench") { 600_000 } else { 1_000 };
     let tmp = tempfile::tempdir()?;
     let dir = tmp.path().join("long");
     write(&dir, cycles)?;

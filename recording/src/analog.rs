@@ -43,12 +43,7 @@ pub struct AnalogTruthSample {
 impl AnalogTruthSample {
     /// The row for `line_true`, with `tau_true` its fractional part.
     pub fn new(cycle: u64, t: u64, line_true: f64) -> Self {
-        Self {
-            cycle,
-            t,
-            line_true,
-            tau_true: line_true - line_true.floor(),
-        }
+        Self { cycle, t, line_true, tau_true: line_true - line_true.floor() }
     }
 }
 
@@ -125,10 +120,7 @@ impl AnalogTruthWriter {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
         }
-        Ok(Self {
-            file: LineFile::create(path, &TRUTH_HEADER)?,
-            order: CycleOrder::default(),
-        })
+        Ok(Self { file: LineFile::create(path, &TRUTH_HEADER)?, order: CycleOrder::default() })
     }
 
     /// Appends one row.

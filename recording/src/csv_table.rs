@@ -41,19 +41,12 @@ impl CsvFile {
     pub(crate) fn load(path: PathBuf) -> Result<Self, RecordingError> {
         let bytes = std::fs::read(&path).map_err(|e| RecordingError::read(&path, e))?;
         let complete = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
-        Ok(Self {
-            path,
-            bytes,
-            complete,
-        })
+        Ok(Self { path, bytes, complete })
     }
 
     /// Number of complete lines (a capacity hint).
     pub(crate) fn line_count(&self) -> usize {
-        self.bytes[..self.complete]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
+        self.bytes[..self.complete].iter().filter(|&&b| b == b'\n').count()
     }
 
     /// Deals with an incomplete final line per `mode`.
@@ -64,50 +57,26 @@ impl CsvFile {
         }
         let line = self.line_count() as u64 + 1;
         let text = crate::error::excerpt(tail);
-        let header_complete = self.bytes[..self.complete]
-            .iter()
-            .any(|b| !b.is_ascii_whitespace());
+        let header_complete = self.bytes[..self.complete].iter().any(|b| !b.is_ascii_whitespace());
         if mode == ReadMode::Strict || !header_complete {
-            return Err(RecordingError::Truncated {
-                path: self.path.clone(),
-                line,
-                text,
-            });
+            return Err(RecordingError::Truncated { path: self.path.clone(), line, text });
         }
-        Ok(Some(DroppedRow {
-            path: self.path.clone(),
-            line,
-            text,
-        }))
+        Ok(Some(DroppedRow { path: self.path.clone(), line, text }))
     }
 
     /// The rows of the complete part, header parsed.
     pub(crate) fn rows(&self) -> Result<Rows<'_>, RecordingError> {
         let body = &self.bytes[..self.complete];
         let body = body.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(body);
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .from_reader(body);
+        let mut reader =
+            csv::ReaderBuilder::new().has_headers(false).flexible(true).from_reader(body);
         let mut header = ByteRecord::new();
-        let got = reader
-            .read_byte_record(&mut header)
-            .map_err(|e| csv_error(&self.path, &e))?;
+        let got = reader.read_byte_record(&mut header).map_err(|e| csv_error(&self.path, &e))?;
         if !got {
-            return Err(RecordingError::MissingHeader {
-                path: self.path.clone(),
-            });
+            return Err(RecordingError::MissingHeader { path: self.path.clone() });
         }
-        let names = header
-            .iter()
-            .map(|h| String::from_utf8_lossy(trim(h)).into_owned())
-            .collect();
-        Ok(Rows {
-            path: &self.path,
-            reader,
-            names,
-            record: ByteRecord::new(),
-        })
+        let names = header.iter().map(|h| String::from_utf8_lossy(trim(h)).into_owned()).collect();
+        Ok(Rows { path: &self.path, reader, names, record: ByteRecord::new() })
     }
 }
 
@@ -135,11 +104,10 @@ impl<'a> Rows<'a> {
 
     /// Index of a required column.
     pub(crate) fn required(&self, name: &'static str) -> Result<usize, RecordingError> {
-        self.optional(name)?
-            .ok_or_else(|| RecordingError::MissingColumn {
-                path: self.path.to_path_buf(),
-                column: name,
-            })
+        self.optional(name)?.ok_or_else(|| RecordingError::MissingColumn {
+            path: self.path.to_path_buf(),
+            column: name,
+        })
     }
 
     /// The next non-empty row, or `None` at the end.
@@ -164,11 +132,7 @@ impl<'a> Rows<'a> {
                     expected: self.names.len(),
                 });
             }
-            return Ok(Some(Row {
-                path: self.path,
-                line,
-                record: &self.record,
-            }));
+            return Ok(Some(Row { path: self.path, line, record: &self.record }));
         }
     }
 }

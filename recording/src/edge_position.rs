@@ -21,15 +21,9 @@ pub(crate) fn positions<'a>(edges: impl Iterator<Item = &'a EdgeRow>) -> Vec<Edg
     edges
         .map(|e| {
             // After lost transitions the direction into this count is unknown.
-            let position = previous
-                .filter(|_| !e.gap)
-                .and_then(|p| position(p, e.count));
+            let position = previous.filter(|_| !e.gap).and_then(|p| position(p, e.count));
             previous = Some(e.count);
-            EdgePosition {
-                t: e.t,
-                count: e.count,
-                position,
-            }
+            EdgePosition { t: e.t, count: e.count, position }
         })
         .collect()
 }

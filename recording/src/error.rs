@@ -293,20 +293,14 @@ impl RecordingError {
 
     /// An [`RecordingError::Io`].
     pub(crate) fn io(path: &Path, action: &'static str, source: io::Error) -> Self {
-        Self::Io {
-            path: path.to_path_buf(),
-            action,
-            source,
-        }
+        Self::Io { path: path.to_path_buf(), action, source }
     }
 
     /// The error for reading a required file: [`RecordingError::MissingFile`] when it is not
     /// there, [`RecordingError::Io`] otherwise.
     pub(crate) fn read(path: &Path, source: io::Error) -> Self {
         if source.kind() == io::ErrorKind::NotFound {
-            Self::MissingFile {
-                path: path.to_path_buf(),
-            }
+            Self::MissingFile { path: path.to_path_buf() }
         } else {
             Self::io(path, "read", source)
         }
@@ -329,9 +323,6 @@ mod tests {
         // Short ASCII is quoted as it is; long ASCII is cut.
         assert_eq!(excerpt(b"1,20"), "1,20");
         let long = "x".repeat(100);
-        assert_eq!(
-            excerpt(long.as_bytes()),
-            format!("{}… (100 bytes)", &long[..80])
-        );
+        assert_eq!(excerpt(long.as_bytes()), format!("{}… (100 bytes)", &long[..80]));
     }
 }

@@ -29,10 +29,7 @@ pub fn truth_paths(rec_dir: &Path) -> TruthPaths {
         s.push(suffix);
         PathBuf::from(s)
     };
-    TruthPaths {
-        cycles: with(".truth.csv"),
-        edges: with(".truth-edges.csv"),
-    }
+    TruthPaths { cycles: with(".truth.csv"), edges: with(".truth-edges.csv") }
 }
 
 /// `rec_dir` with a last component that is a name (not `.`, `..` or a root), if one can be had.
@@ -57,8 +54,5 @@ fn named(rec_dir: &Path) -> PathBuf {
 }
 
 fn ends_in_dot(p: &Path) -> bool {
-    matches!(
-        p.components().next_back(),
-        Some(Component::CurDir | Component::ParentDir)
-    )
+    matches!(p.components().next_back(), Some(Component::CurDir | Component::ParentDir))
 }

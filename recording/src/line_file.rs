@@ -70,21 +70,18 @@ impl LineFile {
 
     pub(crate) fn u64(&mut self, v: u64) {
         self.sep();
-        self.buf
-            .extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
+        self.buf.extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
     }
 
     pub(crate) fn i64(&mut self, v: i64) {
         self.sep();
-        self.buf
-            .extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
+        self.buf.extend_from_slice(itoa::Buffer::new().format(v).as_bytes());
     }
 
     /// Shortest text that parses back to exactly `v` (`NaN`, `inf`, `-inf` included).
     pub(crate) fn f64(&mut self, v: f64) {
         self.sep();
-        self.buf
-            .extend_from_slice(ryu::Buffer::new().format(v).as_bytes());
+        self.buf.extend_from_slice(ryu::Buffer::new().format(v).as_bytes());
     }
 
     pub(crate) fn opt_i64(&mut self, v: Option<i64>) {
@@ -169,9 +166,7 @@ impl LineFile {
     /// Flushes and waits until the data is on disk.
     pub(crate) fn sync(&mut self) -> Result<(), RecordingError> {
         self.flush()?;
-        self.file
-            .sync_all()
-            .map_err(|e| RecordingError::io(&self.path, "sync", e))
+        self.file.sync_all().map_err(|e| RecordingError::io(&self.path, "sync", e))
     }
 }
 
@@ -186,19 +181,13 @@ impl Drop for LineFile {
 
 /// Opens `path` for writing, refusing to overwrite an existing file.
 pub(crate) fn create_new(path: &Path) -> Result<File, RecordingError> {
-    OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(path)
-        .map_err(|e| {
-            if e.kind() == std::io::ErrorKind::AlreadyExists {
-                RecordingError::AlreadyExists {
-                    path: path.to_path_buf(),
-                }
-            } else {
-                RecordingError::io(path, "create", e)
-            }
-        })
+    OpenOptions::new().write(true).create_new(true).open(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AlreadyExists {
+            RecordingError::AlreadyExists { path: path.to_path_buf() }
+        } else {
+            RecordingError::io(path, "create", e)
+        }
+    })
 }
 
 #[cfg(test)]

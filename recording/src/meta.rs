@@ -97,10 +97,7 @@ impl FromStr for SourceKind {
 impl SourceMeta {
     /// A source of `kind` with no extra keys.
     pub fn new(kind: SourceKind) -> Self {
-        Self {
-            kind,
-            extra: toml::Table::new(),
-        }
+        Self { kind, extra: toml::Table::new() }
     }
 }
 
@@ -117,13 +114,7 @@ pub(crate) type MetaFault = (&'static str, String);
 impl Meta {
     /// A meta with channel 1 only and no extra source keys.
     pub fn new(clock_hz: f64, servo_hz: f64, ch1: Channel1Meta, kind: SourceKind) -> Self {
-        Self {
-            clock_hz,
-            servo_hz,
-            ch1,
-            ch2: None,
-            source: SourceMeta::new(kind),
-        }
+        Self { clock_hz, servo_hz, ch1, ch2: None, source: SourceMeta::new(kind) }
     }
 
     /// The checks both reader and writer apply beyond types.
@@ -135,10 +126,7 @@ impl Meta {
             check_cpr("ch2.counts_per_rev", ch2.counts_per_rev)?;
         }
         if self.source.extra.contains_key("kind") {
-            return Err((
-                "source.kind",
-                "`kind` belongs in SourceMeta::kind, not in extra".into(),
-            ));
+            return Err(("source.kind", "`kind` belongs in SourceMeta::kind, not in extra".into()));
         }
         Ok(())
     }
@@ -173,10 +161,7 @@ fn check_rate(key: &'static str, hz: f64) -> Result<(), MetaFault> {
     if hz.is_finite() && hz > 0.0 {
         Ok(())
     } else {
-        Err((
-            key,
-            format!("{hz} is not a positive, finite frequency in Hz"),
-        ))
+        Err((key, format!("{hz} is not a positive, finite frequency in Hz")))
     }
 }
 

@@ -68,27 +68,18 @@ impl Meta {
                 let text = crate::error::excerpt(text.as_bytes());
                 message.push_str(&format!(", in `{text}`"));
             }
-            RecordingError::MetaSyntax {
-                path: path.to_path_buf(),
-                line,
-                message,
-            }
+            RecordingError::MetaSyntax { path: path.to_path_buf(), line, message }
         };
-        check_format(
-            toml::from_str::<FormatOnly>(text).map_err(de)?,
-            path,
-            &lines,
-        )?;
+        check_format(toml::from_str::<FormatOnly>(text).map_err(de)?, path, &lines)?;
         let raw: RawMeta = toml::from_str(text).map_err(de)?;
         let extra: SourceTable = toml::from_str(text).map_err(de)?;
         let meta = build(raw, extra, path, &lines)?;
-        meta.check()
-            .map_err(|(key, message)| RecordingError::BadMetaValue {
-                path: path.to_path_buf(),
-                line: lines.key_line(key),
-                key,
-                message,
-            })?;
+        meta.check().map_err(|(key, message)| RecordingError::BadMetaValue {
+            path: path.to_path_buf(),
+            line: lines.key_line(key),
+            key,
+            message,
+        })?;
         Ok(meta)
     }
 }
@@ -117,10 +108,7 @@ fn build(
         |v: Option<Spanned<f64>>, key| v.map(Spanned::into_inner).ok_or(missing(path, key));
     let ch1 = raw.ch1.ok_or(missing(path, "ch1.counts_per_rev"))?;
     let ch1 = Channel1Meta {
-        counts_per_rev: ch1
-            .counts_per_rev
-            .ok_or(missing(path, "ch1.counts_per_rev"))?
-            .into_inner(),
+        counts_per_rev: ch1.counts_per_rev.ok_or(missing(path, "ch1.counts_per_rev"))?.into_inner(),
         skip: ch1.skip.map_or(0, Spanned::into_inner),
     };
     let ch2 = match raw.ch2 {
@@ -152,17 +140,14 @@ fn source(
         // The contract does not mark `kind` required; a recording that does not say who wrote
         // it is, by definition, from an external source.
         None => SourceKind::External,
-        Some(kind) => kind
-            .get_ref()
-            .parse()
-            .map_err(
-                |e: crate::meta::UnknownSourceKind| RecordingError::BadMetaValue {
-                    path: path.to_path_buf(),
-                    line: Some(lines.line(&kind.span())),
-                    key: "source.kind",
-                    message: e.to_string(),
-                },
-            )?,
+        Some(kind) => kind.get_ref().parse().map_err(|e: crate::meta::UnknownSourceKind| {
+            RecordingError::BadMetaValue {
+                path: path.to_path_buf(),
+                line: Some(lines.line(&kind.span())),
+                key: "source.kind",
+                message: e.to_string(),
+            }
+        })?,
     };
     let mut extra = extra.source.unwrap_or_default();
     extra.remove("kind");
@@ -170,10 +155,7 @@ fn source(
 }
 
 fn missing(path: &Path, key: &'static str) -> RecordingError {
-    RecordingError::MissingKey {
-        path: path.to_path_buf(),
-        key,
-    }
+    RecordingError::MissingKey { path: path.to_path_buf(), key }
 }
 
 /// Turns byte offsets (TOML spans) into 1-based lines.
@@ -184,18 +166,12 @@ struct LineFinder<'a> {
 impl LineFinder<'_> {
     fn line(&self, span: &Range<usize>) -> u64 {
         let end = span.start.min(self.text.len());
-        1 + self.text.as_bytes()[..end]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count() as u64
+        1 + self.text.as_bytes()[..end].iter().filter(|&&b| b == b'\n').count() as u64
     }
 
     /// The trimmed text of 1-based `line`, if not empty.
     fn text_of(&self, line: u64) -> Option<&str> {
-        let text = self
-            .text
-            .lines()
-            .nth(usize::try_from(line).ok()?.checked_sub(1)?)?;
+        let text = self.text.lines().nth(usize::try_from(line).ok()?.checked_sub(1)?)?;
         Some(text.trim()).filter(|t| !t.is_empty())
     }
 
@@ -209,9 +185,7 @@ impl LineFinder<'_> {
             if let Some(name) = line.strip_prefix('[').and_then(|l| l.split(']').next()) {
                 current = name.trim();
             } else if current == table
-                && line
-                    .strip_prefix(key)
-                    .is_some_and(|r| r.trim_start().starts_with('='))
+                && line.strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('='))
             {
                 return Some(i as u64 + 1);
             }

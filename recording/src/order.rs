@@ -128,12 +128,7 @@ impl TimeOrder {
 
 fn check_time(previous: u64, t: u64, path: &Path, line: u64) -> Result<(), RecordingError> {
     if t < previous {
-        Err(RecordingError::TimeDecreasing {
-            path: path.to_path_buf(),
-            line,
-            previous,
-            t,
-        })
+        Err(RecordingError::TimeDecreasing { path: path.to_path_buf(), line, previous, t })
     } else {
         Ok(())
     }

@@ -44,8 +44,7 @@ impl EdgeGap {
     /// Fewest transitions that can have been lost: the counts' difference less the one
     /// transition stored (0 when the counts say nothing, e.g. after a device reconnect).
     pub fn min_lost(&self) -> u64 {
-        self.before
-            .map_or(0, |(_, c)| c.abs_diff(self.after.1).saturating_sub(1))
+        self.before.map_or(0, |(_, c)| c.abs_diff(self.after.1).saturating_sub(1))
     }
 }
 
@@ -92,13 +91,7 @@ impl Recording {
         let edges_file = CsvFile::load(dir.join(EDGES_FILE))?;
         warnings.extend(edges_file.tail(mode)?);
         let (edges, edge_gaps) = read_edges(&edges_file, &meta)?;
-        let rec = Recording {
-            meta,
-            cycles,
-            edges,
-            gaps,
-            edge_gaps,
-        };
+        let rec = Recording { meta, cycles, edges, gaps, edge_gaps };
         Ok((rec, warnings))
     }
 
@@ -184,11 +177,7 @@ fn read_cycles(file: &CsvFile, meta: &Meta) -> Result<(Vec<Cycle>, Vec<CycleGap>
             });
         }
         if let Some((first_missing, missing)) = order.accept(c.cycle, c.t, &file.path, row.line)? {
-            gaps.push(CycleGap {
-                first_missing,
-                missing,
-                line: row.line,
-            });
+            gaps.push(CycleGap { first_missing, missing, line: row.line });
         }
         cycles.push(c);
     }

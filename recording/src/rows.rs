@@ -42,22 +42,12 @@ pub struct EdgeRow {
 impl EdgeRow {
     /// A stored transition that follows the channel's previous row without a loss.
     pub const fn new(t: u64, ch: u8, count: i64) -> Self {
-        Self {
-            t,
-            ch,
-            count,
-            gap: false,
-        }
+        Self { t, ch, count, gap: false }
     }
 
     /// The first row after lost transitions of its channel (`gap = 1`).
     pub const fn after_gap(t: u64, ch: u8, count: i64) -> Self {
-        Self {
-            t,
-            ch,
-            count,
-            gap: true,
-        }
+        Self { t, ch, count, gap: true }
     }
 }
 
@@ -78,21 +68,11 @@ pub struct CycleColumns {
 
 impl CycleColumns {
     /// Every optional column.
-    pub const ALL: CycleColumns = CycleColumns {
-        ch2: true,
-        u: true,
-        estimates: true,
-        flags: true,
-        lost: true,
-    };
+    pub const ALL: CycleColumns =
+        CycleColumns { ch2: true, u: true, estimates: true, flags: true, lost: true };
     /// No optional column.
-    pub const NONE: CycleColumns = CycleColumns {
-        ch2: false,
-        u: false,
-        estimates: false,
-        flags: false,
-        lost: false,
-    };
+    pub const NONE: CycleColumns =
+        CycleColumns { ch2: false, u: false, estimates: false, flags: false, lost: false };
 
     /// The header, in the order the writer writes it.
     pub(crate) fn header(&self) -> Vec<&'static str> {

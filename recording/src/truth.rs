@@ -85,10 +85,7 @@ impl TruthWriter {
 
     /// Removes both truth files (a start that failed after they were created).
     pub fn discard(self) -> Result<(), RecordingError> {
-        let paths = [
-            self.cycles.path().to_path_buf(),
-            self.edges.path().to_path_buf(),
-        ];
+        let paths = [self.cycles.path().to_path_buf(), self.edges.path().to_path_buf()];
         drop(self);
         for p in paths {
             std::fs::remove_file(&p).map_err(|e| RecordingError::io(&p, "remove", e))?;
@@ -100,8 +97,7 @@ impl TruthWriter {
     pub fn write_cycle(&mut self, cycle: impl Borrow<TruthCycle>) -> Result<(), RecordingError> {
         let c = cycle.borrow();
         let line = self.cycles.next_line();
-        self.cycle_order
-            .accept(c.cycle, c.t, self.cycles.path(), line)?;
+        self.cycle_order.accept(c.cycle, c.t, self.cycles.path(), line)?;
         self.cycles.u64(c.cycle);
         self.cycles.u64(c.t);
         self.cycles.f64(c.x_true);

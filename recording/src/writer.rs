@@ -41,20 +41,19 @@ impl RecordingWriter {
     /// `dir`, it removes `dir` again, so a retry is not refused.
     pub fn create(dir: &Path, meta: &Meta, columns: CycleColumns) -> Result<Self, RecordingError> {
         let meta_path = dir.join(META_FILE);
-        meta.check()
-            .map_err(|(key, message)| RecordingError::BadMetaValue {
-                path: meta_path.clone(),
-                line: None,
-                key,
-                message,
-            })?;
+        meta.check().map_err(|(key, message)| RecordingError::BadMetaValue {
+            path: meta_path.clone(),
+            line: None,
+            key,
+            message,
+        })?;
         if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
         }
         std::fs::create_dir(dir).map_err(|e| match e.kind() {
-            std::io::ErrorKind::AlreadyExists => RecordingError::AlreadyExists {
-                path: dir.to_path_buf(),
-            },
+            std::io::ErrorKind::AlreadyExists => {
+                RecordingError::AlreadyExists { path: dir.to_path_buf() }
+            }
             _ => RecordingError::io(dir, "create", e),
         })?;
         Self::start(dir, &meta_path, meta, columns).inspect_err(|_| {
@@ -104,8 +103,7 @@ impl RecordingWriter {
         let c = cycle.borrow();
         self.check_cycle_columns(c)?;
         let line = self.cycles.next_line();
-        self.cycle_order
-            .accept(c.cycle, c.t, self.cycles.path(), line)?;
+        self.cycle_order.accept(c.cycle, c.t, self.cycles.path(), line)?;
         let (f, cols) = (&mut self.cycles, self.columns);
         f.u64(c.cycle);
         f.u64(c.t);
@@ -180,11 +178,7 @@ impl RecordingWriter {
         let path = || self.cycles.path().to_path_buf();
         let line = self.cycles.next_line();
         if let Some((column, ..)) = given.iter().find(|(_, some, on)| *some && !*on) {
-            return Err(RecordingError::ColumnNotEnabled {
-                path: path(),
-                line,
-                column,
-            });
+            return Err(RecordingError::ColumnNotEnabled { path: path(), line, column });
         }
         if c.ch2.is_some() && !self.has_ch2 {
             return Err(RecordingError::UnknownChannel {
@@ -213,7 +207,5 @@ fn write_meta(dir: &Path, path: &Path, meta: &Meta) -> Result<(), RecordingError
         .map_err(|e| RecordingError::io(&tmp, "write", e))?;
     std::fs::rename(&tmp, path).map_err(|e| RecordingError::io(path, "create", e))?;
     // Make the rename itself durable.
-    File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(|e| RecordingError::io(dir, "sync", e))
+    File::open(dir).and_then(|d| d.sync_all()).map_err(|e| RecordingError::io(dir, "sync", e))
 }

@@ -104,11 +104,7 @@ pub fn layouts() -> Vec<TypeLayout> {
                 command_deadline_ns,
             ]
         ),
-        layout!(
-            RawStampPair,
-            "stampd_raw_stamp_pair_t",
-            [count, _reserved, stamp]
-        ),
+        layout!(RawStampPair, "stampd_raw_stamp_pair_t", [count, _reserved, stamp]),
         layout!(
             RawChannel,
             "stampd_raw_channel_t",
@@ -181,11 +177,7 @@ pub fn layouts() -> Vec<TypeLayout> {
                 record_refused_rows,
             ]
         ),
-        layout!(
-            Command,
-            "stampd_command_t",
-            [sequence, cycle_answered, volts, flags, _reserved]
-        ),
+        layout!(Command, "stampd_command_t", [sequence, cycle_answered, volts, flags, _reserved]),
         layout!(Units, "stampd_units_t", [per_count, offset, name]),
     ]
 }
@@ -200,11 +192,7 @@ mod tests {
     fn the_fields_cover_every_byte_of_each_type() {
         for t in layouts() {
             let covered: usize = t.fields.iter().map(|f| f.size).sum();
-            assert_eq!(
-                covered, t.size,
-                "{}: fields do not cover the struct",
-                t.name
-            );
+            assert_eq!(covered, t.size, "{}: fields do not cover the struct", t.name);
             let mut end = 0;
             for f in &t.fields {
                 assert_eq!(f.offset, end, "{}.{}: a gap before it", t.name, f.name);

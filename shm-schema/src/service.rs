@@ -69,17 +69,11 @@ mod tests {
 
     #[test]
     fn names_are_prefix_slash_suffix() {
-        assert_eq!(
-            service_name(DEFAULT_PREFIX, Service::Estimate),
-            "stampd/sim0/estimate"
-        );
+        assert_eq!(service_name(DEFAULT_PREFIX, Service::Estimate), "stampd/sim0/estimate");
         assert_eq!(service_name("stampd/mg1/", Service::Raw), "stampd/mg1/raw");
         assert_eq!(service_name("p", Service::Stats), "p/stats");
         assert_eq!(service_name("p", Service::Command), "p/command");
-        assert_eq!(
-            service_name("p", Service::EstimateEvent),
-            "p/estimate-event"
-        );
+        assert_eq!(service_name("p", Service::EstimateEvent), "p/estimate-event");
     }
 
     #[test]

@@ -210,12 +210,7 @@ mod tests {
             assert_eq!(latency_bucket(lo as i64), k, "lower edge of {k}");
             if k + 1 < LATENCY_BUCKETS {
                 let hi = latency_bucket_lower_ns(k + 1);
-                assert_eq!(
-                    latency_bucket(hi as i64 - 1),
-                    k,
-                    "just below the edge of {}",
-                    k + 1
-                );
+                assert_eq!(latency_bucket(hi as i64 - 1), k, "just below the edge of {}", k + 1);
                 assert_eq!(latency_bucket(((lo + hi) / 2) as i64), k, "middle of {k}");
             }
         }

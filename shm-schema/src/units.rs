@@ -14,10 +14,7 @@ pub struct InvalidUnitsName;
 
 impl core::fmt::Display for InvalidUnitsName {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "a unit name is 1 to {UNITS_NAME_LEN} bytes of UTF-8 without NUL"
-        )
+        write!(f, "a unit name is 1 to {UNITS_NAME_LEN} bytes of UTF-8 without NUL")
     }
 }
 
@@ -48,11 +45,7 @@ impl Default for Units {
     fn default() -> Self {
         let mut name = [0; UNITS_NAME_LEN];
         name[..6].copy_from_slice(b"counts");
-        Units {
-            per_count: 1.0,
-            offset: 0.0,
-            name,
-        }
+        Units { per_count: 1.0, offset: 0.0, name }
     }
 }
 
@@ -65,20 +58,12 @@ impl Units {
         }
         let mut padded = [0; UNITS_NAME_LEN];
         padded[..bytes.len()].copy_from_slice(bytes);
-        Ok(Units {
-            per_count,
-            offset,
-            name: padded,
-        })
+        Ok(Units { per_count, offset, name: padded })
     }
 
     /// The unit's name (up to the first NUL; `"?"` if a foreign writer left bad UTF-8).
     pub fn name(&self) -> &str {
-        let end = self
-            .name
-            .iter()
-            .position(|&b| b == 0)
-            .unwrap_or(UNITS_NAME_LEN);
+        let end = self.name.iter().position(|&b| b == 0).unwrap_or(UNITS_NAME_LEN);
         core::str::from_utf8(&self.name[..end]).unwrap_or("?")
     }
 

@@ -3,10 +3,7 @@
 /// Cases per property: `STAMPD_FUZZ_CASES` when set to a number, else `default` (the
 /// crate's CI figure; `docs/fuzzing.md` has the longer runs).
 pub fn fuzz_cases(default: u32) -> u32 {
-    std::env::var("STAMPD_FUZZ_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(default)
+    std::env::var("STAMPD_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
 
 /// `x` as a TOML float literal, the non-finite ones included (`nan`, `inf`, `-inf`).

@@ -123,11 +123,7 @@ impl Tally {
     /// allocator).
     pub fn current() -> Tally {
         let get = |k: &'static std::thread::LocalKey<Cell<u64>>| k.try_with(Cell::get).unwrap_or(0);
-        Tally {
-            allocs: get(&ALLOCS),
-            bytes: get(&BYTES),
-            frees: get(&FREES),
-        }
+        Tally { allocs: get(&ALLOCS), bytes: get(&BYTES), frees: get(&FREES) }
     }
 }
 

@@ -14,9 +14,7 @@ pub fn wait_within(mut child: Child, timeout: Duration, what: &str) -> Output {
     while child.try_wait().expect("waiting for a child").is_none() {
         if Instant::now() > deadline {
             let _ = child.kill();
-            let out = child
-                .wait_with_output()
-                .expect("collecting a child's output");
+            let out = child.wait_with_output().expect("collecting a child's output");
             panic!(
                 "{what} did not finish in {timeout:?}; stderr:\n{}",
                 String::from_utf8_lossy(&out.stderr)
@@ -24,9 +22,7 @@ pub fn wait_within(mut child: Child, timeout: Duration, what: &str) -> Output {
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    child
-        .wait_with_output()
-        .expect("collecting a child's output")
+    child.wait_with_output().expect("collecting a child's output")
 }
 
 /// Fails the test unless the process that gave `out` exited successfully, showing its exit
@@ -49,10 +45,7 @@ pub fn assert_success(out: &Output) {
 #[allow(clippy::expect_used)]
 pub fn run_within(mut cmd: Command, timeout: Duration) -> Output {
     let shown = format!("{cmd:?}");
-    let child = cmd
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("starting a child");
+    let child =
+        cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("starting a child");
     wait_within(child, timeout, &shown)
 }

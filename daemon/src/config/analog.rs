@@ -75,15 +75,8 @@ impl Config {
         if !a.enabled {
             return Ok(());
         }
-        if !a
-            .center
-            .iter()
-            .all(|c| c.is_finite() && (0.0..=f64::from(ADC_MAX)).contains(c))
-        {
-            return Err((
-                "analog.center",
-                format!("must lie in 0..={ADC_MAX} (ADC codes)"),
-            ));
+        if !a.center.iter().all(|c| c.is_finite() && (0.0..=f64::from(ADC_MAX)).contains(c)) {
+            return Err(("analog.center", format!("must lie in 0..={ADC_MAX} (ADC codes)")));
         }
         if !a.amplitude.iter().all(|v| v.is_finite() && *v > 0.0) {
             return Err(("analog.amplitude", "must be positive (ADC codes)".into()));
@@ -131,49 +124,25 @@ mod tests {
     use super::*;
 
     fn analog_key(a: AnalogSection) -> Option<&'static str> {
-        let c = Config {
-            analog: a,
-            ..Config::default()
-        };
+        let c = Config { analog: a, ..Config::default() };
         c.check_analog().err().map(|(key, _)| key)
     }
 
     #[test]
     fn a_disabled_section_is_not_checked() {
-        let a = AnalogSection {
-            amplitude: [-1.0, 0.0],
-            ..AnalogSection::default()
-        };
+        let a = AnalogSection { amplitude: [-1.0, 0.0], ..AnalogSection::default() };
         assert_eq!(analog_key(a), None);
     }
 
     #[test]
     fn an_enabled_section_names_its_bad_key() {
-        let on = AnalogSection {
-            enabled: true,
-            ..AnalogSection::default()
-        };
+        let on = AnalogSection { enabled: true, ..AnalogSection::default() };
         assert_eq!(analog_key(on.clone()), None);
         let cases = [
+            (AnalogSection { center: [5000.0, 2048.0], ..on.clone() }, "analog.center"),
+            (AnalogSection { amplitude: [0.0, 1000.0], ..on.clone() }, "analog.amplitude"),
             (
-                AnalogSection {
-                    center: [5000.0, 2048.0],
-                    ..on.clone()
-                },
-                "analog.center",
-            ),
-            (
-                AnalogSection {
-                    amplitude: [0.0, 1000.0],
-                    ..on.clone()
-                },
-                "analog.amplitude",
-            ),
-            (
-                AnalogSection {
-                    first_quadrant_count: 4,
-                    ..on.clone()
-                },
+                AnalogSection { first_quadrant_count: 4, ..on.clone() },
                 "analog.first_quadrant_count",
             ),
         ];

@@ -26,9 +26,7 @@ impl std::str::FromStr for Backend {
             "sim" => Ok(Backend::Sim),
             "virtual" => Ok(Backend::Virtual),
             "vendor" => Ok(Backend::Vendor),
-            other => Err(format!(
-                "unknown backend {other:?} (expected sim, virtual or vendor)"
-            )),
+            other => Err(format!("unknown backend {other:?} (expected sim, virtual or vendor)")),
         }
     }
 }
@@ -143,10 +141,7 @@ mod tests {
     fn the_default_device_is_the_simulator_with_a_1_to_1000_cycle_back_off() {
         let d = DeviceSection::default();
         assert_eq!(d.backend, Backend::Sim);
-        assert_eq!(
-            (d.reconnect_initial_cycles, d.reconnect_max_cycles),
-            (1, 1000)
-        );
+        assert_eq!((d.reconnect_initial_cycles, d.reconnect_max_cycles), (1, 1000));
         assert!(d.vendor.library.is_none());
     }
 }

@@ -124,10 +124,8 @@ pub struct Config {
 impl Config {
     /// Reads and validates the file at `path`.
     pub fn load(path: &Path) -> Result<Config, ConfigError> {
-        let text = read_bounded(path).map_err(|error| ConfigError::Read {
-            path: path.to_path_buf(),
-            error,
-        })?;
+        let text = read_bounded(path)
+            .map_err(|error| ConfigError::Read { path: path.to_path_buf(), error })?;
         Config::parse(&text, &path.display().to_string())
     }
 
@@ -172,10 +170,7 @@ mod tests {
 
     #[test]
     fn an_empty_file_is_the_defaults() {
-        assert_eq!(
-            Config::parse("", "<test>").expect("valid"),
-            Config::default()
-        );
+        assert_eq!(Config::parse("", "<test>").expect("valid"), Config::default());
         assert_eq!(Config::default().period_ns(), 1_000_000);
     }
 
@@ -184,10 +179,7 @@ mod tests {
         let e = Config::parse("[loop]\nrat_hz = 5\n", "f.toml").expect_err("unknown key");
         assert!(matches!(e, ConfigError::Parse { .. }), "{e:?}");
         let text = e.to_string();
-        assert!(
-            text.starts_with("f.toml: ") && text.contains("rat_hz"),
-            "{text}"
-        );
+        assert!(text.starts_with("f.toml: ") && text.contains("rat_hz"), "{text}");
     }
 
     #[test]
@@ -218,14 +210,8 @@ mod tests {
     #[test]
     fn the_estimated_channels_counts_per_revolution_come_with_their_key() {
         let mut c = Config::default();
-        assert_eq!(
-            c.estimated_counts_per_rev(),
-            (400, "channels.ch1_counts_per_rev")
-        );
+        assert_eq!(c.estimated_counts_per_rev(), (400, "channels.ch1_counts_per_rev"));
         c.channels.estimate = 2;
-        assert_eq!(
-            c.estimated_counts_per_rev(),
-            (20_000, "channels.ch2_counts_per_rev")
-        );
+        assert_eq!(c.estimated_counts_per_rev(), (20_000, "channels.ch2_counts_per_rev"));
     }
 }

@@ -94,11 +94,7 @@ pub struct OutputSection {
 
 impl Default for OutputSection {
     fn default() -> Self {
-        OutputSection {
-            limit_volts: 10.0,
-            watchdog_cycles: 3,
-            watchdog_ms: 20.0,
-        }
+        OutputSection { limit_volts: 10.0, watchdog_cycles: 3, watchdog_ms: 20.0 }
     }
 }
 
@@ -145,10 +141,7 @@ pub struct IpcSection {
 
 impl Default for IpcSection {
     fn default() -> Self {
-        IpcSection {
-            prefix: shm_schema::DEFAULT_PREFIX.into(),
-            root: String::new(),
-        }
+        IpcSection { prefix: shm_schema::DEFAULT_PREFIX.into(), root: String::new() }
     }
 }
 
@@ -186,11 +179,7 @@ pub struct UnitsSection {
 
 impl Default for UnitsSection {
     fn default() -> Self {
-        UnitsSection {
-            name: "counts".into(),
-            per_count: 1.0,
-            offset: 0.0,
-        }
+        UnitsSection { name: "counts".into(), per_count: 1.0, offset: 0.0 }
     }
 }
 
@@ -225,18 +214,9 @@ mod tests {
     fn bad_units_name_their_key() {
         let key = |u: UnitsSection| u.to_units().err().map(|(k, _)| k);
         let base = UnitsSection::default();
-        let zero = UnitsSection {
-            per_count: 0.0,
-            ..base.clone()
-        };
-        let offset = UnitsSection {
-            offset: f64::INFINITY,
-            ..base.clone()
-        };
-        let name = UnitsSection {
-            name: "a unit name longer than 24 bytes".into(),
-            ..base
-        };
+        let zero = UnitsSection { per_count: 0.0, ..base.clone() };
+        let offset = UnitsSection { offset: f64::INFINITY, ..base.clone() };
+        let name = UnitsSection { name: "a unit name longer than 24 bytes".into(), ..base };
         assert_eq!(key(zero), Some("units.per_count"));
         assert_eq!(key(offset), Some("units.offset"));
         assert_eq!(key(name), Some("units.name"));
@@ -246,9 +226,6 @@ mod tests {
     fn the_estimator_section_defaults_to_the_estimators_fit() {
         let fit = estimator::FitConfig::default();
         let e = EstimatorSection::default();
-        assert_eq!(
-            (e.order, e.stamps, e.clock_hz),
-            (fit.order, fit.stamps, fit.clock_hz)
-        );
+        assert_eq!((e.order, e.stamps, e.clock_hz), (fit.order, fit.stamps, fit.clock_hz));
     }
 }

@@ -33,10 +33,7 @@ impl Config {
         if f64::from(l.spin_us) >= period_us {
             return Err((
                 "loop.spin_us",
-                format!(
-                    "{} µs is not shorter than the period of {period_us} µs",
-                    l.spin_us
-                ),
+                format!("{} µs is not shorter than the period of {period_us} µs", l.spin_us),
             ));
         }
         if !(l.horizon_us.is_finite() && (0.0..=1e6).contains(&l.horizon_us)) {
@@ -71,11 +68,7 @@ impl Config {
         if e.order > estimator::MAX_ORDER {
             return Err((
                 "estimator.order",
-                format!(
-                    "{} is above the highest order {}",
-                    e.order,
-                    estimator::MAX_ORDER
-                ),
+                format!("{} is above the highest order {}", e.order, estimator::MAX_ORDER),
             ));
         }
         if e.stamps < e.order + 1 {
@@ -119,16 +112,10 @@ impl Config {
             return Err(("channels.estimate", format!("{} is not 1 or 2", c.estimate)));
         }
         if c.reference > 2 {
-            return Err((
-                "channels.reference",
-                format!("{} is not 0 (none), 1 or 2", c.reference),
-            ));
+            return Err(("channels.reference", format!("{} is not 0 (none), 1 or 2", c.reference)));
         }
         if c.reference == c.estimate {
-            return Err((
-                "channels.reference",
-                "must differ from channels.estimate".into(),
-            ));
+            return Err(("channels.reference", "must differ from channels.estimate".into()));
         }
         if !(c.delay_resolution_s.is_finite() && c.delay_resolution_s > 0.0) {
             return Err(("channels.delay_resolution_s", "must be positive".into()));
@@ -160,10 +147,7 @@ impl Config {
             ));
         }
         if d.reconnect_initial_cycles == 0 {
-            return Err((
-                "device.reconnect_initial_cycles",
-                "must be at least 1".into(),
-            ));
+            return Err(("device.reconnect_initial_cycles", "must be at least 1".into()));
         }
         if d.reconnect_max_cycles < d.reconnect_initial_cycles {
             return Err((
@@ -207,10 +191,7 @@ impl Config {
         if r.prefault_stack_kib > MAX_PREFAULT_STACK_KIB {
             return Err((
                 "realtime.prefault_stack_kib",
-                format!(
-                    "{} KiB is more than {MAX_PREFAULT_STACK_KIB} KiB",
-                    r.prefault_stack_kib
-                ),
+                format!("{} KiB is more than {MAX_PREFAULT_STACK_KIB} KiB", r.prefault_stack_kib),
             ));
         }
         self.check_ipc()
@@ -218,10 +199,7 @@ impl Config {
 
     pub(super) fn check_ipc(&self) -> Result<(), (&'static str, String)> {
         if self.ipc.prefix.is_empty() || self.ipc.prefix.ends_with('/') {
-            return Err((
-                "ipc.prefix",
-                "must be non-empty and not end with '/'".into(),
-            ));
+            return Err(("ipc.prefix", "must be non-empty and not end with '/'".into()));
         }
         let prefix_len = self.ipc.prefix.len();
         if prefix_len > MAX_PREFIX_BYTES {

@@ -39,12 +39,7 @@ pub struct RegisterDevice<B> {
 impl<B: RegisterBus> RegisterDevice<B> {
     /// A device called `name` on `bus` with register map `map`.
     pub fn new(bus: B, map: RegisterMap, name: &'static str) -> Self {
-        RegisterDevice {
-            bus,
-            map,
-            name,
-            read_adc: false,
-        }
+        RegisterDevice { bus, map, name, read_adc: false }
     }
 
     /// The bus.
@@ -61,10 +56,7 @@ impl<B: RegisterBus> RegisterDevice<B> {
         let count = self.bus.get_long(first)?;
         let hi = u64::from(self.bus.get_long(first + hi)?);
         let lo = u64::from(self.bus.get_long(first + lo)?);
-        Ok(RawPair {
-            count,
-            stamp: (hi << 32) | lo,
-        })
+        Ok(RawPair { count, stamp: (hi << 32) | lo })
     }
 }
 

@@ -45,10 +45,7 @@ impl SimDevice {
     /// A `sim` device: `device` wired to `plant`, in real time from now.
     pub fn sim(device: MicroGiant, plant: Box<dyn Plant + Send>) -> Self {
         let sim = Simulator::new(device, plant, MonotonicClock::new());
-        let bus = SimBus {
-            sim,
-            virtual_clock: false,
-        };
+        let bus = SimBus { sim, virtual_clock: false };
         RegisterDevice::new(bus, RegisterMap::default(), "sim")
     }
 }
@@ -57,10 +54,7 @@ impl VirtualDevice {
     /// A `virtual` device: `device` wired to `plant`, at virtual time zero.
     pub fn virtual_clock(device: MicroGiant, plant: Box<dyn Plant + Send>) -> Self {
         let sim = Simulator::new(device, plant, VirtualClock::new());
-        let bus = SimBus {
-            sim,
-            virtual_clock: true,
-        };
+        let bus = SimBus { sim, virtual_clock: true };
         RegisterDevice::new(bus, RegisterMap::default(), "virtual")
     }
 }

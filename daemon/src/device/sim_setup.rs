@@ -48,14 +48,9 @@ impl SimRecipe {
             ));
         }
         check_sim_clock(&device_config)?;
-        let device = MicroGiant::new(device_config).map_err(|source| SimSetupError::Device {
-            origin: settings_origin(config),
-            source,
-        })?;
-        Ok(SimRecipe {
-            device: Box::new(device),
-            plant,
-        })
+        let device = MicroGiant::new(device_config)
+            .map_err(|source| SimSetupError::Device { origin: settings_origin(config), source })?;
+        Ok(SimRecipe { device: Box::new(device), plant })
     }
 
     /// The device, its clock starting now: on the virtual clock, or in real time.
@@ -85,10 +80,7 @@ fn check_sim_clock(d: &DeviceConfig) -> Result<(), RunError> {
     if !(d.drift_ppm.is_finite() && d.drift_ppm.abs() <= MAX_SIM_DRIFT_PPM) {
         return Err(invalid(
             "device.sim_device",
-            format!(
-                "drift_ppm: {:e} is beyond ±{MAX_SIM_DRIFT_PPM:e} ppm",
-                d.drift_ppm
-            ),
+            format!("drift_ppm: {:e} is beyond ±{MAX_SIM_DRIFT_PPM:e} ppm", d.drift_ppm),
         ));
     }
     Ok(())
@@ -139,37 +131,25 @@ fn scenario_world(
 ) -> Result<(Box<dyn Plant + Send>, DeviceConfig), RunError> {
     check_file("device.scenario", path)?;
     let at = || path.to_path_buf();
-    let scenario = Scenario::load(path, &[]).map_err(|e| SimSetupError::Scenario {
-        path: at(),
-        source: Excerpt(e),
-    })?;
-    let world = scenario.world().map_err(|e| SimSetupError::World {
-        path: at(),
-        source: Excerpt(e),
-    })?;
+    let scenario = Scenario::load(path, &[])
+        .map_err(|e| SimSetupError::Scenario { path: at(), source: Excerpt(e) })?;
+    let world =
+        scenario.world().map_err(|e| SimSetupError::World { path: at(), source: Excerpt(e) })?;
     check_edge_rate(config, path, &scenario)?;
     let device = scenario
         .device
         .to_device_config(0)
-        .map_err(|(key, reason)| SimSetupError::ScenarioDevice {
-            path: at(),
-            key,
-            reason,
-        })?;
+        .map_err(|(key, reason)| SimSetupError::ScenarioDevice { path: at(), key, reason })?;
     Ok((Box::new(world), device))
 }
 
 /// The device settings of a `device.sim_device` file.
 fn device_file(path: &std::path::Path) -> Result<DeviceConfig, RunError> {
     check_file("device.sim_device", path)?;
-    let text = std::fs::read_to_string(path).map_err(|source| SimSetupError::ReadDevice {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let device = toml::from_str(&text).map_err(|e| SimSetupError::ParseDevice {
-        path: path.to_path_buf(),
-        source: Excerpt(e),
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| SimSetupError::ReadDevice { path: path.to_path_buf(), source })?;
+    let device = toml::from_str(&text)
+        .map_err(|e| SimSetupError::ParseDevice { path: path.to_path_buf(), source: Excerpt(e) })?;
     Ok(device)
 }
 

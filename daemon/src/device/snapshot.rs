@@ -59,26 +59,14 @@ mod tests {
 
     #[test]
     fn each_trigger_mode_has_its_storage_mode_and_count() {
-        assert_eq!(
-            setup(TriggerMode::Normal, 0).storage(),
-            (StorageMode::Normal, 0)
-        );
-        assert_eq!(
-            setup(TriggerMode::Skip(3), 0).storage(),
-            (StorageMode::Skip, 3)
-        );
+        assert_eq!(setup(TriggerMode::Normal, 0).storage(), (StorageMode::Normal, 0));
+        assert_eq!(setup(TriggerMode::Skip(3), 0).storage(), (StorageMode::Skip, 3));
         // The delay travels in register units, not in the estimator's ticks.
-        assert_eq!(
-            setup(TriggerMode::Delay(2000), 4).storage(),
-            (StorageMode::Delay, 4)
-        );
+        assert_eq!(setup(TriggerMode::Delay(2000), 4).storage(), (StorageMode::Delay, 4));
     }
 
     #[test]
     fn a_skip_count_beyond_16_bits_saturates() {
-        assert_eq!(
-            setup(TriggerMode::Skip(100_000), 0).storage(),
-            (StorageMode::Skip, u16::MAX)
-        );
+        assert_eq!(setup(TriggerMode::Skip(100_000), 0).storage(), (StorageMode::Skip, u16::MAX));
     }
 }

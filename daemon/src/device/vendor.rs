@@ -111,9 +111,7 @@ pub struct VendorBus {
 
 impl std::fmt::Debug for VendorBus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("VendorBus")
-            .field("open", &self.open_now)
-            .finish()
+        f.debug_struct("VendorBus").field("open", &self.open_now).finish()
     }
 }
 
@@ -151,10 +149,8 @@ impl VendorBus {
     pub fn resolve(path: &Path, symbols: &VendorSymbols) -> Result<Self, VendorLoadError> {
         // SAFETY: loading runs the library's initialisers; the operator names the vendor
         // library in the configuration and trusts it like the daemon itself.
-        let lib = unsafe { Library::new(path) }.map_err(|error| VendorLoadError::Load {
-            path: path.to_path_buf(),
-            error,
-        })?;
+        let lib = unsafe { Library::new(path) }
+            .map_err(|error| VendorLoadError::Load { path: path.to_path_buf(), error })?;
         Ok(VendorBus {
             open: symbol(&lib, "open", &symbols.open, path)?,
             close: symbol(&lib, "close", &symbols.close, path)?,
@@ -173,10 +169,7 @@ impl VendorBus {
         // SAFETY: `open` has the signature `int(void)`.
         let status = unsafe { (self.open)() };
         if status != 0 {
-            return Err(VendorLoadError::Open {
-                name: name.to_string(),
-                status,
-            });
+            return Err(VendorLoadError::Open { name: name.to_string(), status });
         }
         self.open_now = true;
         Ok(())
@@ -204,11 +197,7 @@ impl VendorDevice {
         symbols: &VendorSymbols,
         map: RegisterMap,
     ) -> Result<Self, VendorLoadError> {
-        Ok(RegisterDevice::new(
-            VendorBus::load(path, symbols)?,
-            map,
-            "vendor",
-        ))
+        Ok(RegisterDevice::new(VendorBus::load(path, symbols)?, map, "vendor"))
     }
 }
 

@@ -21,11 +21,7 @@ pub(super) struct DacState {
 }
 
 impl DacState {
-    pub(super) const ZERO: DacState = DacState {
-        volts: 0.0,
-        cycle: NO_CYCLE,
-        written_ns: 0,
-    };
+    pub(super) const ZERO: DacState = DacState { volts: 0.0, cycle: NO_CYCLE, written_ns: 0 };
 }
 
 impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
@@ -62,25 +58,13 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 self.counters.watchdog_cycles += 1;
                 if new {
                     self.counters.watchdog_trips += 1;
-                    send(
-                        &self.events,
-                        &mut self.counters,
-                        Event::WatchdogTripped { cycle },
-                    );
+                    send(&self.events, &mut self.counters, Event::WatchdogTripped { cycle });
                 }
                 (0.0, NO_CYCLE)
             }
-            Decision::Apply {
-                command,
-                late,
-                cleared,
-            } => {
+            Decision::Apply { command, late, cleared } => {
                 if cleared {
-                    send(
-                        &self.events,
-                        &mut self.counters,
-                        Event::WatchdogCleared { cycle },
-                    );
+                    send(&self.events, &mut self.counters, Event::WatchdogCleared { cycle });
                 }
                 if late {
                     self.counters.commands_late += 1;
@@ -119,11 +103,7 @@ mod tests {
     use crate::servo_loop::LoopSettings;
 
     fn command(volts: f64, flags: u32) -> Command {
-        Command {
-            volts,
-            flags,
-            ..Command::default()
-        }
+        Command { volts, flags, ..Command::default() }
     }
 
     #[test]
@@ -137,10 +117,7 @@ mod tests {
     fn a_command_beyond_the_limit_is_clamped_and_flagged() {
         for (asked, written) in [(3.0, 2.0), (-3.0, -2.0), (f64::INFINITY, 2.0)] {
             let mut flags = 0;
-            assert_eq!(
-                limited(&command(asked, COMMAND_ENABLE), 2.0, &mut flags),
-                written
-            );
+            assert_eq!(limited(&command(asked, COMMAND_ENABLE), 2.0, &mut flags), written);
             assert_eq!(flags, FLAG_OUTPUT_CLAMPED, "{asked}");
         }
     }
@@ -156,10 +133,7 @@ mod tests {
     #[test]
     fn a_nan_command_writes_0_v_flagged() {
         let mut flags = 0;
-        assert_eq!(
-            limited(&command(f64::NAN, COMMAND_ENABLE), 2.0, &mut flags),
-            0.0
-        );
+        assert_eq!(limited(&command(f64::NAN, COMMAND_ENABLE), 2.0, &mut flags), 0.0);
         assert_eq!(flags, FLAG_OUTPUT_CLAMPED);
     }
 

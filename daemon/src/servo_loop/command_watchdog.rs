@@ -56,12 +56,7 @@ impl CommandWatchdog {
     /// A disarmed watchdog that trips when no fresh command came for `timeout_ns` (at least
     /// 1 ns).
     pub fn new(timeout_ns: u64) -> Self {
-        CommandWatchdog {
-            timeout_ns: timeout_ns.max(1),
-            last: None,
-            fresh_ns: 0,
-            tripped: false,
-        }
+        CommandWatchdog { timeout_ns: timeout_ns.max(1), last: None, fresh_ns: 0, tripped: false }
     }
 
     /// Whether the watchdog is armed (the controller has commanded).
@@ -111,11 +106,7 @@ impl CommandWatchdog {
         let answers_newest = expected.is_none_or(|e| command.cycle_answered >= e);
         let late = fresh.is_none() || !answers_newest;
         let cleared = core::mem::take(&mut self.tripped);
-        Decision::Apply {
-            command,
-            late,
-            cleared,
-        }
+        Decision::Apply { command, late, cleared }
     }
 }
 
@@ -183,17 +174,7 @@ mod tests {
         assert_eq!(step(&mut w, 6, None), Decision::Tripped { new: true });
         assert_eq!(step(&mut w, 7, None), Decision::Tripped { new: false });
         let d = step(&mut w, 8, cmd(8));
-        assert!(
-            matches!(
-                d,
-                Decision::Apply {
-                    late: false,
-                    cleared: true,
-                    ..
-                }
-            ),
-            "{d:?}"
-        );
+        assert!(matches!(d, Decision::Apply { late: false, cleared: true, .. }), "{d:?}");
     }
 
     #[test]
@@ -204,15 +185,9 @@ mod tests {
         w.step(0, true, cmd(0), Some(0));
         for k in 1..25u64 {
             let d = w.step(k * period, true, None, Some(k));
-            assert!(
-                matches!(d, Decision::Apply { late: true, .. }),
-                "{k}: {d:?}"
-            );
+            assert!(matches!(d, Decision::Apply { late: true, .. }), "{k}: {d:?}");
         }
-        assert_eq!(
-            w.step(25 * period, true, None, Some(25)),
-            Decision::Tripped { new: true }
-        );
+        assert_eq!(w.step(25 * period, true, None, Some(25)), Decision::Tripped { new: true });
     }
 
     #[test]
@@ -235,10 +210,7 @@ mod tests {
         assert_eq!(w.step(P, false, None, Some(1)), Decision::NoController);
         assert_eq!(step(&mut w, 2, None), Decision::Waiting);
         step(&mut w, 3, cmd(3));
-        let zero = Command {
-            flags: COMMAND_ZERO,
-            ..Command::default()
-        };
+        let zero = Command { flags: COMMAND_ZERO, ..Command::default() };
         assert_eq!(step(&mut w, 4, Some(zero)), Decision::Waiting);
         assert_eq!(step(&mut w, 5, None), Decision::Waiting);
     }

@@ -28,10 +28,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     /// [`FLAG_STOPPING`](crate::FLAG_STOPPING) with the voltage read back: the last thing
     /// before exit.
     pub fn safe_stop(&mut self) -> Result<f64, DeviceError> {
-        let result = self
-            .device
-            .write_dac(0.0)
-            .and_then(|()| self.device.read_dac());
+        let result = self.device.write_dac(0.0).and_then(|()| self.device.read_dac());
         let mut sample = self.failed_sample(self.next_cycle);
         sample.flags |= FLAG_STOPPING | self.rt_flags;
         if result.is_err() {
@@ -107,8 +104,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let (volts, answered) = self.command(cycle, Some(cycle), Some(answer), &mut flags);
         if self.link == Link::Up {
             let now = self.timer.now_ns();
-            self.device
-                .set_virtual_time(now.saturating_sub(self.start_ns));
+            self.device.set_virtual_time(now.saturating_sub(self.start_ns));
             self.write_dac(cycle, volts, answered, &mut flags);
         }
         self.pending_flags |= flags;
@@ -154,11 +150,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
                 s.command_deadline_ns = command_deadline(start, period, deadline, s.publish_ns);
             }
         };
-        if self
-            .publisher
-            .publish_estimate_finished(sample, &mut finish)
-            .is_err()
-        {
+        if self.publisher.publish_estimate_finished(sample, &mut finish).is_err() {
             self.counters.publish_errors += 1;
         }
         self.sequence += 1;
@@ -171,11 +163,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.raw_sequence += 1;
         }
         if self.sequence == 1 {
-            send(
-                &self.events,
-                &mut self.counters,
-                Event::FirstPublished { cycle },
-            );
+            send(&self.events, &mut self.counters, Event::FirstPublished { cycle });
         }
         if self.s.record_cycles {
             let record = CycleRecord {
@@ -225,10 +213,7 @@ mod tests {
         }
         assert_eq!(servo.device().dac, 0.0);
         assert_eq!(servo.publisher().estimates().count(), 3);
-        assert_eq!(
-            servo.progress().load(std::sync::atomic::Ordering::Acquire),
-            3
-        );
+        assert_eq!(servo.progress().load(std::sync::atomic::Ordering::Acquire), 3);
     }
 
     #[test]
@@ -240,10 +225,7 @@ mod tests {
 
     #[test]
     fn run_stops_after_max_cycles() {
-        let s = LoopSettings {
-            max_cycles: 4,
-            ..LoopSettings::default()
-        };
+        let s = LoopSettings { max_cycles: 4, ..LoopSettings::default() };
         let mut servo = test_loop(s, None);
         servo.run(&std::sync::atomic::AtomicBool::new(false));
         assert_eq!(servo.counters().cycles, 4);
@@ -255,12 +237,7 @@ mod tests {
         servo.run_cycle();
         servo.device_mut().dac = 1.0;
         assert_eq!(servo.safe_stop(), Ok(0.0));
-        let last = servo
-            .publisher()
-            .estimates()
-            .last()
-            .copied()
-            .expect("a sample");
+        let last = servo.publisher().estimates().last().copied().expect("a sample");
         assert_ne!(last.flags & FLAG_STOPPING, 0);
         assert_eq!(last.sequence, 1);
         assert_eq!(servo.device().dac, 0.0);

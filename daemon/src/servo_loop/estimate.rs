@@ -67,9 +67,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             }
         }
         self.detect_glitch(cycle, count, &new[..n], flags);
-        let reference_count = self.s.reference_channel.map_or(0, |r| {
-            self.decoders[r].unwrap_count(self.snapshot.channels[r].counter)
-        });
+        let reference_count = self
+            .s
+            .reference_channel
+            .map_or(0, |r| self.decoders[r].unwrap_count(self.snapshot.channels[r].counter));
         self.raw_counts = [0; 2];
         self.raw_counts[ch] = count;
         if let Some(r) = self.s.reference_channel {
@@ -116,10 +117,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         flags: &mut u32,
     ) -> Estimate {
         let stuck = self.last_freeze_ticks.is_some_and(|t| freeze_ticks <= t);
-        self.last_freeze_ticks = Some(
-            self.last_freeze_ticks
-                .map_or(freeze_ticks, |t| t.max(freeze_ticks)),
-        );
+        self.last_freeze_ticks =
+            Some(self.last_freeze_ticks.map_or(freeze_ticks, |t| t.max(freeze_ticks)));
         let edge = self.time_stuck.observe(stuck);
         self.report(
             edge,
@@ -135,14 +134,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             e.velocity = self.last_velocity;
             e
         } else {
-            self.estimate(
-                Sample {
-                    t: freeze_ticks,
-                    count,
-                    horizon: self.s.horizon_ticks,
-                },
-                volts,
-            )
+            self.estimate(Sample { t: freeze_ticks, count, horizon: self.s.horizon_ticks }, volts)
         };
         let finite = is_finite(&e);
         let edge = self.not_finite.observe(!finite);
@@ -192,9 +184,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             return self.estimator.estimate(sample);
         };
         let op = model_estimator::operating(&m.operating);
-        let mut e = self
-            .estimator
-            .estimate_corrected(sample, m.model.corrections(), &op);
+        let mut e = self.estimator.estimate_corrected(sample, m.model.corrections(), &op);
         let origin = *m.origin.get_or_insert(sample.t);
         let seconds = sample.t.saturating_sub(origin) as f64 / m.clock_hz;
         // The raw velocity, so the corrections do not feed on themselves.
@@ -230,9 +220,8 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         new: &[Transition],
         flags: &mut u32,
     ) {
-        let jumped = self
-            .last_count
-            .is_some_and(|last| count.abs_diff(last) > self.s.glitch_counts);
+        let jumped =
+            self.last_count.is_some_and(|last| count.abs_diff(last) > self.s.glitch_counts);
         if let Some(t) = new.last() {
             self.newest_stamp_count = Some(t.count);
         }
@@ -262,19 +251,12 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             freeze_ticks: self.raw_freeze_ticks,
             position: self.last_position,
             count: self.last_count.unwrap_or(0),
-            quality: SampleQuality {
-                age_ticks: NO_AGE,
-                ..SampleQuality::default()
-            },
+            quality: SampleQuality { age_ticks: NO_AGE, ..SampleQuality::default() },
             flags: (Flags::NO_STAMPS | Flags::NO_VELOCITY).bits(),
             // No ADC samples either: the analog position is flagged as not measured.
             analog_position: self.last_position,
             analog_rough: self.last_position,
-            analog_flags: if self.analog.is_some() {
-                AnalogFlags::INVALID.bits()
-            } else {
-                0
-            },
+            analog_flags: if self.analog.is_some() { AnalogFlags::INVALID.bits() } else { 0 },
             analog_enabled: u8::from(self.analog.is_some()),
             ..EstimateSample::default()
         }
@@ -318,10 +300,7 @@ mod tests {
 
     #[test]
     fn a_count_jump_beyond_the_glitch_limit_is_flagged() {
-        let s = LoopSettings {
-            glitch_counts: 100,
-            ..LoopSettings::default()
-        };
+        let s = LoopSettings { glitch_counts: 100, ..LoopSettings::default() };
         let mut servo = test_loop(s, None);
         servo.run_cycle();
         servo.device_mut().counter = 101;

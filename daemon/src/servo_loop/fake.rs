@@ -20,14 +20,7 @@ pub(super) struct FakeDevice {
 impl Default for FakeDevice {
     fn default() -> Self {
         // One millisecond of the 20 MHz stamp clock per freeze: the 1 kHz default loop.
-        FakeDevice {
-            fail: false,
-            time: 0,
-            step: 20_000,
-            counter: 0,
-            dac: 0.0,
-            reconnects: 0,
-        }
+        FakeDevice { fail: false, time: 0, step: 20_000, counter: 0, dac: 0.0, reconnects: 0 }
     }
 }
 

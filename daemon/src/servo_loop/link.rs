@@ -48,11 +48,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
     ) -> bool {
         match self.device.write_dac(volts) {
             Ok(()) => {
-                self.dac = DacState {
-                    volts,
-                    cycle: answered,
-                    written_ns: self.timer.now_ns(),
-                };
+                self.dac = DacState { volts, cycle: answered, written_ns: self.timer.now_ns() };
                 true
             }
             Err(error) => {
@@ -84,17 +80,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         let _ = self.device.write_dac(0.0);
         self.dac = DacState::ZERO;
         let backoff = self.s.reconnect_initial_cycles;
-        self.link = Link::Down {
-            retry_at: cycle + u64::from(backoff),
-            backoff,
-        };
+        self.link = Link::Down { retry_at: cycle + u64::from(backoff), backoff };
         self.counters.device_errors += 1;
         *flags |= FLAG_DEVICE_ERROR;
-        send(
-            &self.events,
-            &mut self.counters,
-            Event::DeviceError { cycle, error },
-        );
+        send(&self.events, &mut self.counters, Event::DeviceError { cycle, error });
     }
 
     pub(super) fn try_reconnect(&mut self, cycle: u64, backoff: u32, flags: &mut u32) -> bool {
@@ -119,27 +108,17 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.newest_stamp_count = None;
             self.counters.reconnects += 1;
             *flags |= FLAG_DEVICE_RECONNECTED;
-            send(
-                &self.events,
-                &mut self.counters,
-                Event::Reconnected { cycle },
-            );
+            send(&self.events, &mut self.counters, Event::Reconnected { cycle });
             return true;
         }
         let next = next_backoff(backoff, self.s.reconnect_max_cycles);
-        self.link = Link::Down {
-            retry_at: cycle + u64::from(next),
-            backoff: next,
-        };
+        self.link = Link::Down { retry_at: cycle + u64::from(next), backoff: next };
         self.counters.device_errors += 1;
         *flags |= FLAG_DEVICE_ERROR;
         send(
             &self.events,
             &mut self.counters,
-            Event::ReconnectFailed {
-                cycle,
-                backoff_cycles: next,
-            },
+            Event::ReconnectFailed { cycle, backoff_cycles: next },
         );
         false
     }

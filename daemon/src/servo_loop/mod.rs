@@ -208,12 +208,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         self.s.fit = fit;
         let servo_hz = 1e9 / self.s.period_ns as f64;
         let operating = OperatingTracker::new(servo_hz, model.backlash_lag_s());
-        self.model = Some(ModelState {
-            model,
-            operating,
-            origin: None,
-            clock_hz,
-        });
+        self.model = Some(ModelState { model, operating, origin: None, clock_hz });
         Ok(self)
     }
 
@@ -309,10 +304,7 @@ mod tests {
 
     #[test]
     fn a_device_that_cannot_be_configured_is_refused() {
-        let device = FakeDevice {
-            fail: true,
-            ..FakeDevice::default()
-        };
+        let device = FakeDevice { fail: true, ..FakeDevice::default() };
         let result = ServoLoop::new(
             LoopSettings::default(),
             device,
@@ -326,12 +318,8 @@ mod tests {
     fn an_invalid_fit_is_refused() {
         let mut s = LoopSettings::default();
         s.fit.stamps = 0;
-        let result = ServoLoop::new(
-            s,
-            FakeDevice::default(),
-            MemoryPublisher::new(4),
-            VirtualTimer::new(),
-        );
+        let result =
+            ServoLoop::new(s, FakeDevice::default(), MemoryPublisher::new(4), VirtualTimer::new());
         assert!(matches!(result, Err(LoopError::Estimator(_))));
     }
 }

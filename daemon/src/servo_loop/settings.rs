@@ -66,10 +66,7 @@ impl LoopSettings {
         };
         let estimate_channel = usize::from(ch.estimate - 1);
         let mut setup = [ChannelSetup::default(); 2];
-        setup[estimate_channel] = ChannelSetup {
-            mode,
-            delay_units: ch.skip_delay,
-        };
+        setup[estimate_channel] = ChannelSetup { mode, delay_units: ch.skip_delay };
         let period_ns = c.period_ns();
         let command_deadline_ns = (c.servo.command_deadline * period_ns as f64).round() as u64;
         // Predicting to the DAC write: one period later in the next-cycle mode, the command

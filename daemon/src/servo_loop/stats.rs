@@ -52,11 +52,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             commands_late: c.commands_late,
             commands_same_cycle: c.commands_same_cycle,
             watchdog_cycles: c.watchdog_cycles,
-            command_deadline_ns: if self.s.same_cycle {
-                self.s.command_deadline_ns
-            } else {
-                0
-            },
+            command_deadline_ns: if self.s.same_cycle { self.s.command_deadline_ns } else { 0 },
             time_stuck_cycles: self.time_stuck.cycles,
             time_stuck_episodes: self.time_stuck.episodes,
             nonfinite_cycles: self.not_finite.cycles,
@@ -89,11 +85,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             self.counters.publish_errors += 1;
         }
         self.stats_sequence += 1;
-        send(
-            &self.events,
-            &mut self.counters,
-            Event::Stats(StatsSummary::from(&stats)),
-        );
+        send(&self.events, &mut self.counters, Event::Stats(StatsSummary::from(&stats)));
     }
 }
 
@@ -104,10 +96,7 @@ mod tests {
 
     #[test]
     fn statistics_are_published_every_stats_every_cycles() {
-        let s = LoopSettings {
-            stats_every: 2,
-            ..LoopSettings::default()
-        };
+        let s = LoopSettings { stats_every: 2, ..LoopSettings::default() };
         let mut servo = test_loop(s, None);
         for _ in 0..5 {
             servo.run_cycle();

@@ -68,18 +68,10 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
         if missed > 0 {
             self.counters.overruns += missed;
             self.pending_flags |= FLAG_DEADLINE_MISSED;
-            send(
-                &self.events,
-                &mut self.counters,
-                Event::Overrun { cycle, missed },
-            );
+            send(&self.events, &mut self.counters, Event::Overrun { cycle, missed });
         }
         self.next_cycle = cycle + 1 + missed;
-        if self
-            .counters
-            .cycles
-            .is_multiple_of(u64::from(self.s.stats_every))
-        {
+        if self.counters.cycles.is_multiple_of(u64::from(self.s.stats_every)) {
             self.publish_stats();
         }
     }

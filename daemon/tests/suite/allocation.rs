@@ -129,10 +129,7 @@ fn the_loop_with_a_model_allocates_nothing_per_cycle() {
         .zip(plain.publisher().estimates())
         .map(|(a, b)| (a.position - b.position).abs())
         .fold(0.0f64, f64::max);
-    assert!(
-        moved > 0.1,
-        "the model moved the estimates by {moved} at most"
-    );
+    assert!(moved > 0.1, "the model moved the estimates by {moved} at most");
 }
 
 #[test]

@@ -32,11 +32,7 @@ fn config(analog_extra: &str) -> Config {
 /// A loop over the scenario's world, driven by its triangle command, with `[analog]` on.
 fn seed_loop(scenario: &Scenario, config: &Config, faults: FaultSchedule) -> Loop {
     let world = scenario.world().unwrap();
-    let device = MicroGiant::new(DeviceConfig {
-        faults,
-        ..DeviceConfig::default()
-    })
-    .unwrap();
+    let device = MicroGiant::new(DeviceConfig { faults, ..DeviceConfig::default() }).unwrap();
     let dev = VirtualDevice::virtual_clock(device, Box::new(world));
     let command = scenario.command.unwrap();
     let publisher = MemoryPublisher::new(4096).with_responder(common::responder(move |e| {
@@ -45,9 +41,7 @@ fn seed_loop(scenario: &Scenario, config: &Config, faults: FaultSchedule) -> Loo
     }));
     let settings = daemon::LoopSettings::from_config(config);
     let interp = daemon::load_analog(config).unwrap().unwrap();
-    ServoLoop::new(settings, dev, publisher, VirtualTimer::new())
-        .unwrap()
-        .with_analog(interp)
+    ServoLoop::new(settings, dev, publisher, VirtualTimer::new()).unwrap().with_analog(interp)
 }
 
 /// Runs `cycles` cycles; per cycle the published sample and the true channel-1 position.
@@ -75,10 +69,7 @@ fn write_table(dir: &Path, lines: u32, points: &[f64]) -> PathBuf {
     let list: Vec<String> = points.iter().map(|p| format!("{p:?}")).collect();
     std::fs::write(
         &path,
-        format!(
-            "[analog_calibration]\nlines = {lines}\npoints = [{}]\n",
-            list.join(", ")
-        ),
+        format!("[analog_calibration]\nlines = {lines}\npoints = [{}]\n", list.join(", ")),
     )
     .unwrap();
     path
@@ -88,9 +79,7 @@ fn worst(
     rows: &[(daemon::EstimateSample, f64)],
     f: impl Fn(&daemon::EstimateSample) -> f64,
 ) -> f64 {
-    rows.iter()
-        .map(|(s, x)| (f(s) - x).abs())
-        .fold(0.0, f64::max)
+    rows.iter().map(|(s, x)| (f(s) - x).abs()).fold(0.0, f64::max)
 }
 
 #[test]
@@ -100,12 +89,7 @@ fn the_seed_set_up_publishes_the_interpolated_position_beside_the_estimate() {
     let rows = run(&mut servo, 2000);
     for (s, _) in &rows {
         assert_eq!(s.analog_enabled, 1);
-        assert_eq!(
-            s.analog_flags,
-            AnalogFlags::UNCALIBRATED.bits(),
-            "cycle {}",
-            s.cycle
-        );
+        assert_eq!(s.analog_flags, AnalogFlags::UNCALIBRATED.bits(), "cycle {}", s.cycle);
     }
     // The motion sweeps tens of lines, both ways.
     let xs: Vec<f64> = rows.iter().map(|r| r.1).collect();
@@ -120,9 +104,7 @@ fn the_seed_set_up_publishes_the_interpolated_position_beside_the_estimate() {
     assert!(rough > 0.01, "the scenario's encoder is imperfect: {rough}");
     assert!(count > 0.45, "{count}");
     // Uncalibrated: the published position is the rough one.
-    assert!(rows
-        .iter()
-        .all(|(s, _)| s.analog_position == s.analog_rough));
+    assert!(rows.iter().all(|(s, _)| s.analog_position == s.analog_rough));
     // The raw snapshot carries the ADC samples.
     let raw = servo.publisher().raws().last().copied().unwrap();
     assert!(raw.adc_raw[0] > 0 && raw.adc_raw[1] > 0);
@@ -139,17 +121,11 @@ fn a_calibration_table_takes_out_the_encoder_error() {
     let mut servo = seed_loop(&scenario, &cfg, FaultSchedule::none());
     assert_eq!(servo.analog().unwrap().table().len(), 1000);
     let rows = run(&mut servo, 2000);
-    assert!(
-        rows.iter().all(|(s, _)| s.analog_flags == 0),
-        "no flag with a table"
-    );
+    assert!(rows.iter().all(|(s, _)| s.analog_flags == 0), "no flag with a table");
     let rough = worst(&rows, |s| s.analog_rough);
     let corrected = worst(&rows, |s| s.analog_position);
     // What is left is the ADC noise (~1e-4 line) and the table's interpolation.
-    assert!(
-        corrected < rough / 5.0,
-        "corrected {corrected}, rough {rough}"
-    );
+    assert!(corrected < rough / 5.0, "corrected {corrected}, rough {rough}");
     assert!(corrected < 0.01, "corrected {corrected} counts");
 }
 
@@ -158,10 +134,7 @@ fn a_stuck_adc_is_flagged_and_the_digital_position_published() {
     let scenario = seed_scenario(&[]);
     // ADC input 2 stops updating from 0.5 s to 1 s of true time.
     let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: 0.5,
-            duration_s: 0.5,
-        },
+        FaultTrigger::Time { start_s: 0.5, duration_s: 0.5 },
         Fault::StuckRegister { addr: 0x71 },
     );
     let mut servo = seed_loop(&scenario, &config(""), faults);
@@ -184,22 +157,14 @@ fn a_stuck_adc_is_flagged_and_the_digital_position_published() {
         }
     }
     // After the fault the channel lives again.
-    assert!(rows[1400..]
-        .iter()
-        .all(|(s, _)| s.analog_flags == AnalogFlags::UNCALIBRATED.bits()));
+    assert!(rows[1400..].iter().all(|(s, _)| s.analog_flags == AnalogFlags::UNCALIBRATED.bits()));
 }
 
 #[test]
 fn saturated_and_vanishing_signals_are_flagged_never_passed_off() {
     for (set, flag) in [
-        (
-            "encoders.ch1.analog.amplitude=2600.0",
-            AnalogFlags::SATURATED,
-        ),
-        (
-            "encoders.ch1.analog.amplitude=200.0",
-            AnalogFlags::ZERO_RADIUS,
-        ),
+        ("encoders.ch1.analog.amplitude=2600.0", AnalogFlags::SATURATED),
+        ("encoders.ch1.analog.amplitude=200.0", AnalogFlags::ZERO_RADIUS),
     ] {
         let scenario = seed_scenario(&[set.to_string()]);
         let mut servo = seed_loop(&scenario, &config(""), FaultSchedule::none());
@@ -211,11 +176,7 @@ fn saturated_and_vanishing_signals_are_flagged_never_passed_off() {
                 assert!(s.analog_flags & AnalogFlags::INVALID.bits() != 0);
             }
             if s.analog_flags & AnalogFlags::INVALID.bits() == 0 {
-                assert!(
-                    (s.analog_position - x).abs() < 0.2,
-                    "{set}: cycle {}",
-                    s.cycle
-                );
+                assert!((s.analog_position - x).abs() < 0.2, "{set}: cycle {}", s.cycle);
             }
         }
         assert!(flagged > 50, "{set}: {flagged} flagged");
@@ -228,10 +189,7 @@ fn estimator_analog_bits_are_copied_exactly() {
         (AnalogFlags::SATURATED, shm_schema::ANALOG_SATURATED),
         (AnalogFlags::DEAD_CHANNEL, shm_schema::ANALOG_DEAD_CHANNEL),
         (AnalogFlags::ZERO_RADIUS, shm_schema::ANALOG_ZERO_RADIUS),
-        (
-            AnalogFlags::DISAGREES_WITH_COUNT,
-            shm_schema::ANALOG_DISAGREES_WITH_COUNT,
-        ),
+        (AnalogFlags::DISAGREES_WITH_COUNT, shm_schema::ANALOG_DISAGREES_WITH_COUNT),
         (AnalogFlags::UNCALIBRATED, shm_schema::ANALOG_UNCALIBRATED),
         (AnalogFlags::INVALID, shm_schema::ANALOG_INVALID),
         (AnalogFlags::BAD_RADIUS, shm_schema::ANALOG_BAD_RADIUS),
@@ -252,10 +210,7 @@ fn bad_analog_settings_name_the_key() {
         ("min_radius = 1.5", "analog.min_radius"),
         ("max_radius_error = 0.0", "analog.max_radius_error"),
         ("max_disagreement = 0.1", "analog.max_disagreement"),
-        (
-            "[channels]\nch1_counts_per_rev = 402",
-            "channels.ch1_counts_per_rev",
-        ),
+        ("[channels]\nch1_counts_per_rev = 402", "channels.ch1_counts_per_rev"),
         ("colour = 1", "colour"),
     ] {
         let err = Config::parse(&format!("{base}{extra}\n"), "<test>").unwrap_err();
@@ -277,10 +232,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
         let path = write_table(dir.path(), lines, &points);
         let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
         let err = testkit::error_chain(&daemon::load_analog(&cfg).unwrap_err());
-        assert!(
-            err.contains("table.toml") && err.contains(why),
-            "{why}: {err}"
-        );
+        assert!(err.contains("table.toml") && err.contains(why), "{why}: {err}");
         assert!(err.starts_with("analog.calibration"), "{err}");
     }
     let missing = config("calibration = \"/nonexistent/table.toml\"");
@@ -288,10 +240,8 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
     assert!(err.contains("/nonexistent/table.toml"), "{err}");
     // A table without its key is stamp-lab's parser's error.
     std::fs::write(dir.path().join("table.toml"), "[other]\nx = 1\n").unwrap();
-    let cfg = config(&format!(
-        "calibration = {:?}",
-        dir.path().join("table.toml").display().to_string()
-    ));
+    let cfg =
+        config(&format!("calibration = {:?}", dir.path().join("table.toml").display().to_string()));
     assert!(daemon::load_analog(&cfg).is_err());
 }
 
@@ -325,10 +275,7 @@ fn without_analog_the_fields_stay_zero() {
     let dev = common::device(common::constant(1000.0), FaultSchedule::none());
     let mut servo = common::virtual_loop(s, dev, MemoryPublisher::new(16));
     let e = servo.run_cycle().sample;
-    assert_eq!(
-        (e.analog_enabled, e.analog_flags, e.analog_position),
-        (0, 0, 0.0)
-    );
+    assert_eq!((e.analog_enabled, e.analog_flags, e.analog_position), (0, 0, 0.0));
 }
 
 #[test]

@@ -24,21 +24,16 @@ fn sigterm(child: &Child) {
 
 fn recv(socket: &UnixDatagram) -> String {
     let mut buf = [0u8; 512];
-    let n = socket
-        .recv(&mut buf)
-        .expect("a notify message within the timeout");
+    let n = socket.recv(&mut buf).expect("a notify message within the timeout");
     String::from_utf8_lossy(&buf[..n]).into_owned()
 }
 
 /// `stampd` with its services isolated under a unique prefix and a private iceoryx2 root.
 fn stampd(dir: &Path, name: &str) -> Command {
     let mut cmd = Command::new(STAMPD);
-    cmd.args([
-        "--prefix",
-        &format!("stampd-test/{}-{name}", std::process::id()),
-    ])
-    .arg("--ipc-root")
-    .arg(dir.join("iox"));
+    cmd.args(["--prefix", &format!("stampd-test/{}-{name}", std::process::id())])
+        .arg("--ipc-root")
+        .arg(dir.join("iox"));
     cmd
 }
 
@@ -125,31 +120,17 @@ fn check_config_names_the_key_and_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
     std::fs::write(&bad, "[loop]\nrate_hz = 50000.0\n").unwrap();
-    let out = Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(&bad)
-        .output()
-        .unwrap();
+    let out = Command::new(STAMPD).arg("--check-config").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains("loop.rate_hz") && stderr.contains("out of range"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("loop.rate_hz") && stderr.contains("out of range"), "{stderr}");
 
     let good = Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/stampd.toml");
-    let out = Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(&good)
-        .output()
-        .unwrap();
+    let out = Command::new(STAMPD).arg("--check-config").arg(&good).output().unwrap();
     testkit::assert_success(&out);
 
     // A bad override is an error too, naming the key.
-    let out = Command::new(STAMPD)
-        .args(["--rate", "5", "--no-rt"])
-        .output()
-        .unwrap();
+    let out = Command::new(STAMPD).args(["--rate", "5", "--no-rt"]).output().unwrap();
     assert!(!out.status.success());
     let mut stderr = String::new();
     out.stderr.as_slice().read_to_string(&mut stderr).unwrap();
@@ -194,9 +175,7 @@ fn systemd_analyze() -> Option<()> {
 }
 
 fn deploy(file: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../deploy")
-        .join(file)
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy").join(file)
 }
 
 #[test]
@@ -223,11 +202,8 @@ fn the_systemd_unit_verifies_where_systemd_analyze_is_installed() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("stampd.service");
     std::fs::write(&path, unit.replace("/usr/local/bin/stampd", STAMPD)).unwrap();
-    let out = Command::new("systemd-analyze")
-        .args(["verify", "--man=no"])
-        .arg(&path)
-        .output()
-        .unwrap();
+    let out =
+        Command::new("systemd-analyze").args(["verify", "--man=no"]).arg(&path).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success() && stderr.trim().is_empty(), "{stderr}");
 }
@@ -261,10 +237,7 @@ fn the_systemd_unit_scores_at_most_3_in_systemd_analyze_security() {
 #[test]
 fn sysusers_and_tmpfiles_create_the_user_and_the_directories_the_unit_uses() {
     let sysusers = std::fs::read_to_string(deploy("stampd.sysusers")).unwrap();
-    assert!(
-        sysusers.lines().any(|l| l.starts_with("u stampd ")),
-        "{sysusers}"
-    );
+    assert!(sysusers.lines().any(|l| l.starts_with("u stampd ")), "{sysusers}");
     let tmpfiles = std::fs::read_to_string(deploy("stampd.tmpfiles")).unwrap();
     let unit = std::fs::read_to_string(deploy("stampd.service")).unwrap();
     let config = std::fs::read_to_string(deploy("stampd.toml")).unwrap();
@@ -281,10 +254,7 @@ fn sysusers_and_tmpfiles_create_the_user_and_the_directories_the_unit_uses() {
                 .any(|l| l.starts_with("d ") && l.contains(root) && l.contains("stampd stampd")),
             "{root} not in {tmpfiles}"
         );
-        assert!(
-            unit.contains(root),
-            "the unit must let the daemon write {root}"
-        );
+        assert!(unit.contains(root), "the unit must let the daemon write {root}");
     }
 }
 
@@ -339,12 +309,6 @@ fn a_second_daemon_on_the_same_services_is_refused_before_it_opens_the_device() 
     assert!(first.status.success());
     let stderr = String::from_utf8_lossy(&second.stderr);
     assert!(!second.status.success());
-    assert!(
-        stderr.contains("another stampd already publishes"),
-        "{stderr}"
-    );
-    assert!(
-        !stderr.contains("hw-sim tdOpen"),
-        "the device was opened:\n{stderr}"
-    );
+    assert!(stderr.contains("another stampd already publishes"), "{stderr}");
+    assert!(!stderr.contains("hw-sim tdOpen"), "the device was opened:\n{stderr}");
 }

@@ -64,10 +64,7 @@ fn the_watchdog_timeout_is_a_time_the_longer_of_cycles_and_watchdog_ms() {
     let s = common::settings(
         "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 2.0\n",
     );
-    assert_eq!(
-        s.watchdog_timeout_ns, 2_000_000,
-        "2 ms, 20 cycles at 10 kHz"
-    );
+    assert_eq!(s.watchdog_timeout_ns, 2_000_000, "2 ms, 20 cycles at 10 kHz");
     let s = common::settings(
         "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 0.0\n",
     );
@@ -101,10 +98,7 @@ fn at_10_khz_the_watchdog_trips_exactly_when_the_silence_reaches_its_timeout() {
     }
     let c = *servo.counters();
     assert_eq!((c.watchdog_trips, c.watchdog_cycles), (1, 1));
-    assert_eq!(
-        c.commands_late, 24,
-        "cycles 101 to 124 held the last command"
-    );
+    assert_eq!(c.commands_late, 24, "cycles 101 to 124 held the last command");
     assert_eq!(common::dac(&servo), 0.0);
 }
 
@@ -180,9 +174,8 @@ fn same_cycle_loop(
     extra: &str,
     delay: impl FnMut(u64) -> Option<u64> + 'static,
 ) -> (Loop, Rc<RefCell<Vec<EstimateSample>>>, Clock) {
-    let s: LoopSettings = common::settings(&format!(
-        "[loop]\nsame_cycle = true\ncommand_deadline = 0.2\n{extra}"
-    ));
+    let s: LoopSettings =
+        common::settings(&format!("[loop]\nsame_cycle = true\ncommand_deadline = 0.2\n{extra}"));
     let clock = Clock::default();
     let published = Rc::new(RefCell::new(Vec::new()));
     let publisher = DelayedController {
@@ -235,20 +228,13 @@ fn an_answer_after_the_command_deadline_is_applied_in_the_next_cycle() {
     for k in 0..41u64 {
         servo.run_cycle();
         let expected = if k % 2 == 0 { k } else { k - 1 };
-        assert!(
-            (dac(&servo) - volts_for(expected)).abs() < 1e-3,
-            "cycle {k}"
-        );
+        assert!((dac(&servo) - volts_for(expected)).abs() < 1e-3, "cycle {k}");
     }
     let samples = published.borrow();
     // Sample k + 1 reports the command written in cycle k.
     for s in &samples[1..] {
         let written_in = s.cycle - 1;
-        let answered = if written_in % 2 == 0 {
-            written_in
-        } else {
-            written_in - 1
-        };
+        let answered = if written_in % 2 == 0 { written_in } else { written_in - 1 };
         assert_eq!(s.command_cycle, answered, "sample {}", s.cycle);
     }
     let c = servo.counters();
@@ -274,10 +260,7 @@ fn the_command_deadline_counts_from_the_publish_so_a_late_wake_up_keeps_it() {
         assert_eq!(s.command_deadline_ns, s.publish_ns + 200_000, "{s:?}");
     }
     let c = servo.counters();
-    assert_eq!(
-        (c.commands_same_cycle, c.commands_late, c.overruns),
-        (20, 0, 0)
-    );
+    assert_eq!((c.commands_same_cycle, c.commands_late, c.overruns), (20, 0, 0));
 }
 
 #[test]
@@ -292,20 +275,15 @@ fn a_wake_up_late_in_the_period_bounds_the_deadline_so_the_loop_cannot_overrun()
         assert!(clock.now_ns() <= k * 1_000_000 + 800_000, "cycle {k}");
     }
     for s in published.borrow().iter() {
-        assert_eq!(
-            s.command_deadline_ns,
-            s.cycle * 1_000_000 + 800_000,
-            "{s:?}"
-        );
+        assert_eq!(s.command_deadline_ns, s.cycle * 1_000_000 + 800_000, "{s:?}");
     }
     assert_eq!(servo.counters().overruns, 0);
 }
 
 #[test]
 fn a_controller_that_never_answers_cannot_make_the_loop_overrun() {
-    let (mut servo, _published, clock) = same_cycle_loop("[output]\nwatchdog_cycles = 3\n", |k| {
-        (k < 10).then_some(10_000)
-    });
+    let (mut servo, _published, clock) =
+        same_cycle_loop("[output]\nwatchdog_cycles = 3\n", |k| (k < 10).then_some(10_000));
     for k in 0..2000u64 {
         servo.run_cycle();
         // The wait ended at the command deadline, never later.

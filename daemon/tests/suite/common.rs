@@ -10,22 +10,14 @@ use hw_sim::{DeviceConfig, FaultSchedule, MicroGiant, Plant, ScriptedPlant};
 /// Loop settings of the default configuration on the virtual backend, with `extra` TOML.
 pub fn settings(extra: &str) -> LoopSettings {
     let mut table: toml::Table = extra.parse().unwrap();
-    let device = table
-        .entry("device")
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    device
-        .as_table_mut()
-        .unwrap()
-        .insert("backend".into(), "virtual".into());
+    let device = table.entry("device").or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    device.as_table_mut().unwrap().insert("backend".into(), "virtual".into());
     LoopSettings::from_config(&Config::parse(&table.to_string(), "<test>").unwrap())
 }
 
 /// A virtual device on `plant` with `faults`.
 pub fn device(plant: Box<dyn Plant + Send>, faults: FaultSchedule) -> VirtualDevice {
-    let config = DeviceConfig {
-        faults,
-        ..DeviceConfig::default()
-    };
+    let config = DeviceConfig { faults, ..DeviceConfig::default() };
     VirtualDevice::virtual_clock(MicroGiant::new(config).unwrap(), plant)
 }
 
@@ -36,13 +28,7 @@ pub fn constant(v: f64) -> Box<dyn Plant + Send> {
 
 /// An enabled command for `cycle`.
 pub fn command(sequence: u64, cycle: u64, volts: f64) -> Command {
-    Command {
-        sequence,
-        cycle_answered: cycle,
-        volts,
-        flags: COMMAND_ENABLE,
-        _reserved: 0,
-    }
+    Command { sequence, cycle_answered: cycle, volts, flags: COMMAND_ENABLE, _reserved: 0 }
 }
 
 /// A controller that answers every estimate with `volts(sample)`.

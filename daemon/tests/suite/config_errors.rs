@@ -25,30 +25,18 @@ fn order_needs_enough_stamps() {
     assert!(e.contains("estimator.stamps"), "{e}");
     assert!(e.contains("order 3 needs at least 4 stamps"), "{e}");
     assert!(e.starts_with("test.toml: "), "{e}");
-    assert_eq!(
-        invalid_key("[estimator]\nstamps = 17\norder = 1\n"),
-        "estimator.stamps"
-    );
-    assert_eq!(
-        invalid_key("[estimator]\norder = 9\nstamps = 5\n"),
-        "estimator.order"
-    );
+    assert_eq!(invalid_key("[estimator]\nstamps = 17\norder = 1\n"), "estimator.stamps");
+    assert_eq!(invalid_key("[estimator]\norder = 9\nstamps = 5\n"), "estimator.order");
 }
 
 #[test]
 fn rate_must_be_in_range() {
     let e = err("[loop]\nrate_hz = 50.0\n");
-    assert!(
-        e.contains("loop.rate_hz") && e.contains("out of range"),
-        "{e}"
-    );
+    assert!(e.contains("loop.rate_hz") && e.contains("out of range"), "{e}");
     assert_eq!(invalid_key("[loop]\nrate_hz = 20001.0\n"), "loop.rate_hz");
     assert!(Config::parse("[loop]\nrate_hz = 20000.0\n", "t").is_ok());
     assert!(Config::parse("[loop]\nrate_hz = 100.0\n", "t").is_ok());
-    assert_eq!(
-        invalid_key("[loop]\nrate_hz = 1000.0\nspin_us = 1000\n"),
-        "loop.spin_us"
-    );
+    assert_eq!(invalid_key("[loop]\nrate_hz = 1000.0\nspin_us = 1000\n"), "loop.spin_us");
 }
 
 #[test]
@@ -63,31 +51,13 @@ fn unknown_backends_and_keys_are_named() {
 
 #[test]
 fn inconsistent_settings_are_refused() {
-    assert_eq!(
-        invalid_key("[device]\nbackend = \"vendor\"\n"),
-        "device.vendor.library"
-    );
+    assert_eq!(invalid_key("[device]\nbackend = \"vendor\"\n"), "device.vendor.library");
     assert_eq!(invalid_key("[loop]\nsync = true\n"), "loop.sync");
-    assert_eq!(
-        invalid_key("[channels]\nreference = 1\n"),
-        "channels.reference"
-    );
-    assert_eq!(
-        invalid_key("[channels]\nestimate = 3\n"),
-        "channels.estimate"
-    );
-    assert_eq!(
-        invalid_key("[output]\nlimit_volts = 12.0\n"),
-        "output.limit_volts"
-    );
-    assert_eq!(
-        invalid_key("[output]\nwatchdog_cycles = 0\n"),
-        "output.watchdog_cycles"
-    );
-    assert_eq!(
-        invalid_key("[realtime]\npriority = 0\n"),
-        "realtime.priority"
-    );
+    assert_eq!(invalid_key("[channels]\nreference = 1\n"), "channels.reference");
+    assert_eq!(invalid_key("[channels]\nestimate = 3\n"), "channels.estimate");
+    assert_eq!(invalid_key("[output]\nlimit_volts = 12.0\n"), "output.limit_volts");
+    assert_eq!(invalid_key("[output]\nwatchdog_cycles = 0\n"), "output.watchdog_cycles");
+    assert_eq!(invalid_key("[realtime]\npriority = 0\n"), "realtime.priority");
     assert_eq!(invalid_key("[ipc]\nprefix = \"a/\"\n"), "ipc.prefix");
     assert_eq!(
         invalid_key("[device]\nreconnect_initial_cycles = 10\nreconnect_max_cycles = 5\n"),
@@ -97,13 +67,8 @@ fn inconsistent_settings_are_refused() {
 
 #[test]
 fn a_missing_file_is_named() {
-    let e = Config::load(std::path::Path::new("/nonexistent/stampd.toml"))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("/nonexistent/stampd.toml") && e.contains("cannot read"),
-        "{e}"
-    );
+    let e = Config::load(std::path::Path::new("/nonexistent/stampd.toml")).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/stampd.toml") && e.contains("cannot read"), "{e}");
 }
 
 fn deploy_toml() -> PathBuf {
@@ -214,34 +179,19 @@ fn error_line(stderr: &[u8]) -> String {
 /// `path` passes the check, and the start runs it to its end (`loop.max_cycles`, 20 in
 /// these files).
 fn check_and_run(path: &std::path::Path) {
-    let check = std::process::Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(path)
-        .output()
-        .unwrap();
+    let check =
+        std::process::Command::new(STAMPD).arg("--check-config").arg(path).output().unwrap();
     assert!(check.status.success(), "{}", error_line(&check.stderr));
-    let start = std::process::Command::new(STAMPD)
-        .arg("--config")
-        .arg(path)
-        .output()
-        .unwrap();
+    let start = std::process::Command::new(STAMPD).arg("--config").arg(path).output().unwrap();
     let stdout = String::from_utf8_lossy(&start.stdout);
     assert!(stdout.contains("stopped after 20 cycles"), "{stdout}");
 }
 
 /// Runs `--check-config` and the start on `path`; both must refuse, with one message.
 fn check_and_start(path: &std::path::Path) -> String {
-    let check = std::process::Command::new(STAMPD)
-        .arg("--check-config")
-        .arg(path)
-        .output()
-        .unwrap();
-    assert_eq!(
-        check.status.code(),
-        Some(2),
-        "{}",
-        error_line(&check.stderr)
-    );
+    let check =
+        std::process::Command::new(STAMPD).arg("--check-config").arg(path).output().unwrap();
+    assert_eq!(check.status.code(), Some(2), "{}", error_line(&check.stderr));
     let start = std::process::Command::new(STAMPD)
         .arg("--config")
         .arg(path)
@@ -340,46 +290,27 @@ fn a_world_too_fast_for_a_cycle_is_refused_by_check_and_start_alike() {
     let profile = |body: &str| format!("[plant]\nkind = \"profile\"\n[plant.profile]\n{body}");
     let motor = "[plant]\nkind = \"dynamics\"\ninitial_velocity = 1e9\n[plant.motor]\namplifier_gain = 2.0\ntorque_constant = 0.05\ninertia = 1e-5\n";
     let cases = [
-        (
-            "velocity-1e9",
-            profile("velocity = 1e9\n"),
-            "plant.profile.velocity",
-        ),
+        ("velocity-1e9", profile("velocity = 1e9\n"), "plant.profile.velocity"),
         // 1.3e6 transitions a second: within the counter's rate, 1273 per 1 kHz cycle.
-        (
-            "velocity-per-cycle",
-            profile("velocity = 2e4\n"),
-            "plant.profile.velocity",
-        ),
+        ("velocity-per-cycle", profile("velocity = 2e4\n"), "plant.profile.velocity"),
         (
             "sine-1e6",
             profile("[[plant.profile.sine]]\namplitude = 1e6\nfrequency = 1.0\n"),
             "plant.profile.sine.0",
         ),
-        (
-            "ramp-1e6",
-            profile("acceleration = 1e6\n"),
-            "plant.profile.acceleration",
-        ),
+        ("ramp-1e6", profile("acceleration = 1e6\n"), "plant.profile.acceleration"),
         (
             "step-1e-12",
             "[plant]\nkind = \"profile\"\nstep = 1e-12\n[plant.profile]\nvelocity = 1.0\n"
                 .to_string(),
             "plant.step",
         ),
-        (
-            "initial-velocity-1e9",
-            motor.to_string(),
-            "plant.initial_velocity",
-        ),
+        ("initial-velocity-1e9", motor.to_string(), "plant.initial_velocity"),
     ];
     for (name, plant, key) in cases {
         let s = scenario(name, &plant);
-        let path = config_file(
-            d,
-            name,
-            &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"),
-        );
+        let path =
+            config_file(d, name, &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"));
         let message = check_and_start(&path);
         eprintln!("{name}: {message}");
         assert!(message.contains(key), "{name}: {message}");
@@ -387,11 +318,8 @@ fn a_world_too_fast_for_a_cycle_is_refused_by_check_and_start_alike() {
     }
     // Just within the per-cycle bound (1018 a cycle) it runs.
     let s = scenario("within", &profile("velocity = 1.6e4\n"));
-    let path = config_file(
-        d,
-        "within",
-        &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"),
-    );
+    let path =
+        config_file(d, "within", &format!("[device]\nbackend = \"virtual\"\nscenario = \"{s}\"\n"));
     check_and_run(&path);
 }
 

@@ -39,11 +39,7 @@ fn walk(table: &toml::Table, at: &str, out: &mut Vec<(String, String)>) {
     for (k, v) in table {
         match v {
             toml::Value::Table(t) => {
-                let inner = if at.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{at}.{k}")
-                };
+                let inner = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
                 walk(t, &inner, out);
             }
             _ => out.push((at.to_string(), k.clone())),
@@ -93,15 +89,8 @@ fn value_like(like: &str) -> BoxedStrategy<String> {
     let small = prop_oneof![
         (-10_000i64..10_000).prop_map(|v| v.to_string()),
         (-1e4f64..1e4).prop_map(testkit::toml_float),
-        prop::sample::select(vec![
-            f64::NAN,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            0.0,
-            -1.0,
-            5e-324
-        ])
-        .prop_map(testkit::toml_float),
+        prop::sample::select(vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -1.0, 5e-324])
+            .prop_map(testkit::toml_float),
     ];
     if like.parse::<f64>().is_ok() || ["nan", "inf"].contains(&like) {
         small.boxed()
@@ -207,11 +196,7 @@ fn document() -> impl Strategy<Value = String> {
 
 /// A refusal: it must name its input and stay short.
 fn assert_refusal(message: &str, names: &str) {
-    assert!(
-        message.len() <= MAX_MESSAGE,
-        "{} bytes: {message}",
-        message.len()
-    );
+    assert!(message.len() <= MAX_MESSAGE, "{} bytes: {message}", message.len());
     assert!(message.contains(names), "{names:?} not in {message}");
 }
 
@@ -239,12 +224,8 @@ fn check_and_run(config: &mut Config, dir: &Path) {
                 Err(e) => return assert_short(&e),
             };
             let settings = LoopSettings::from_config(config);
-            let servo = ServoLoop::new(
-                settings,
-                device,
-                MemoryPublisher::new(8),
-                VirtualTimer::new(),
-            );
+            let servo =
+                ServoLoop::new(settings, device, MemoryPublisher::new(8), VirtualTimer::new());
             let Ok(mut servo) = servo else { return };
             if let Some(model) = prepared.model {
                 let Ok(with) = servo.with_model(model) else {
@@ -261,11 +242,7 @@ fn check_and_run(config: &mut Config, dir: &Path) {
             if std::env::var_os("STAMPD_FUZZ_VERBOSE").is_some() {
                 eprintln!(
                     "ran: {:?}",
-                    config
-                        .device
-                        .sim_device
-                        .as_ref()
-                        .or(config.device.scenario.as_ref())
+                    config.device.sim_device.as_ref().or(config.device.scenario.as_ref())
                 );
             }
             let _ = servo.safe_stop();

@@ -16,13 +16,8 @@ fn stuck_time_loop(
     crossbeam_channel::Receiver<Event>,
 ) {
     let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: 0.2005,
-            duration_s: 0.1,
-        },
-        Fault::StuckRegister {
-            addr: SYSTEM_TIME_LO,
-        },
+        FaultTrigger::Time { start_s: 0.2005, duration_s: 0.1 },
+        Fault::StuckRegister { addr: SYSTEM_TIME_LO },
     );
     let dev = common::device(common::constant(velocity), faults);
     let (tx, rx) = crossbeam_channel::bounded(4096);
@@ -59,10 +54,7 @@ fn a_stuck_system_time_register_is_flagged_and_the_estimate_falls_back_to_the_co
         assert_eq!(stats.time_stuck_cycles, flagged);
         assert_eq!(stats.time_stuck_episodes, 1);
         let events: Vec<_> = rx.try_iter().collect();
-        let began = events
-            .iter()
-            .filter(|e| matches!(e, Event::TimeStuck { .. }))
-            .count();
+        let began = events.iter().filter(|e| matches!(e, Event::TimeStuck { .. })).count();
         let ended: Vec<_> = events
             .iter()
             .filter_map(|e| match e {
@@ -78,13 +70,8 @@ fn a_stuck_system_time_register_is_flagged_and_the_estimate_falls_back_to_the_co
 #[test]
 fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
     let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: 0.2005,
-            duration_s: 0.1,
-        },
-        Fault::StuckRegister {
-            addr: hw_sim::register_map::QD_COUNTER[0],
-        },
+        FaultTrigger::Time { start_s: 0.2005, duration_s: 0.1 },
+        Fault::StuckRegister { addr: hw_sim::register_map::QD_COUNTER[0] },
     );
     let dev = common::device(common::constant(1500.0), faults);
     let (tx, rx) = crossbeam_channel::bounded(4096);
@@ -95,10 +82,7 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
         .count() as u64;
     assert!(glitched >= 50, "the stuck counter was flagged: {glitched}");
     let events: Vec<_> = rx.try_iter().collect();
-    let began = events
-        .iter()
-        .filter(|e| matches!(e, Event::Glitch { .. }))
-        .count();
+    let began = events.iter().filter(|e| matches!(e, Event::Glitch { .. })).count();
     let ended: u64 = events
         .iter()
         .filter_map(|e| match e {
@@ -106,14 +90,8 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
             _ => None,
         })
         .sum();
-    assert!(
-        began <= 2,
-        "{began} glitch events for {glitched} glitching cycles"
-    );
-    assert_eq!(
-        ended, glitched,
-        "the episodes' lengths add up to the flagged cycles"
-    );
+    assert!(began <= 2, "{began} glitch events for {glitched} glitching cycles");
+    assert_eq!(ended, glitched, "the episodes' lengths add up to the flagged cycles");
 }
 
 /// A stamped count jump (a glitch: the counter moved 10 counts in one stored transition) is
@@ -123,15 +101,8 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
 #[test]
 fn a_stamped_count_jump_restarts_the_fit() {
     let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: 0.4,
-            duration_s: 0.001,
-        },
-        Fault::Glitch {
-            channel: 0,
-            jump: 10,
-            stamped: true,
-        },
+        FaultTrigger::Time { start_s: 0.4, duration_s: 0.001 },
+        Fault::Glitch { channel: 0, jump: 10, stamped: true },
     );
     let dev = common::device(common::constant(2000.0), faults);
     let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4));

@@ -13,10 +13,7 @@ fn estimator_bits_are_copied_exactly() {
         (Flags::LOST_TRANSITIONS, shm_schema::FLAG_LOST_TRANSITIONS),
         (Flags::DIRECTION_GUESSED, shm_schema::FLAG_DIRECTION_GUESSED),
         (Flags::NO_VELOCITY, shm_schema::FLAG_NO_VELOCITY),
-        (
-            Flags::CORRECTION_CLAMPED,
-            shm_schema::FLAG_CORRECTION_CLAMPED,
-        ),
+        (Flags::CORRECTION_CLAMPED, shm_schema::FLAG_CORRECTION_CLAMPED),
     ];
     let mut all = Flags::NONE;
     for (estimator_flag, copy) in pairs {

@@ -20,8 +20,7 @@ struct ScriptedTimer {
 
 impl Timer for ScriptedTimer {
     fn now_ns(&self) -> u64 {
-        self.now
-            .set(self.now.get() + self.work.swap(0, Ordering::SeqCst));
+        self.now.set(self.now.get() + self.work.swap(0, Ordering::SeqCst));
         self.now.get()
     }
     fn wait_until(&mut self, deadline_ns: u64) -> u64 {
@@ -33,11 +32,7 @@ impl Timer for ScriptedTimer {
 #[test]
 fn an_overrun_is_counted_flagged_once_and_the_phase_is_kept() {
     let work = Arc::new(AtomicU64::new(0));
-    let timer = ScriptedTimer {
-        now: Cell::new(0),
-        latency: 20_000,
-        work: Arc::clone(&work),
-    };
+    let timer = ScriptedTimer { now: Cell::new(0), latency: 20_000, work: Arc::clone(&work) };
     let dev = common::device(common::constant(800.0), FaultSchedule::none());
     let mut servo =
         ServoLoop::new(common::settings(""), dev, MemoryPublisher::new(100), timer).unwrap();
@@ -50,15 +45,8 @@ fn an_overrun_is_counted_flagged_once_and_the_phase_is_kept() {
     work.store(3_500_000, Ordering::SeqCst);
     let late = servo.run_cycle().sample;
     assert_eq!(late.cycle, 10);
-    assert_eq!(
-        late.wake_latency_ns, 20_000,
-        "it woke in time and computed too long"
-    );
-    assert_eq!(
-        late.flags & FLAG_DEADLINE_MISSED,
-        0,
-        "flagged in the next sample"
-    );
+    assert_eq!(late.wake_latency_ns, 20_000, "it woke in time and computed too long");
+    assert_eq!(late.flags & FLAG_DEADLINE_MISSED, 0, "flagged in the next sample");
     let next = servo.run_cycle().sample;
     assert_eq!(next.cycle, 14, "deadlines 11 to 13 were skipped");
     assert_eq!(next.sequence, late.sequence + 1, "no sample is lost");

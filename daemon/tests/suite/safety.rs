@@ -90,13 +90,7 @@ fn faulty_loop(
     start_s: f64,
     duration_s: f64,
 ) -> daemon::ServoLoop<daemon::VirtualDevice, MemoryPublisher, daemon::VirtualTimer> {
-    let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s,
-            duration_s,
-        },
-        fault,
-    );
+    let faults = FaultSchedule::none().with(FaultTrigger::Time { start_s, duration_s }, fault);
     let dev = common::device(common::constant(2000.0), faults);
     let r = common::responder(|_| Some(1.0));
     common::virtual_loop(
@@ -129,11 +123,7 @@ fn read_failures_give_safe_output_then_recovery() {
     assert_eq!(end.flags & FLAG_DEVICE_ERROR, 0);
     assert_eq!(end.command_volts, 1.0);
     assert!((end.velocity - 2000.0).abs() < 1.0, "{}", end.velocity);
-    assert!(
-        (end.position - 2000.0 * 0.399).abs() < 0.05,
-        "{}",
-        end.position
-    );
+    assert!((end.position - 2000.0 * 0.399).abs() < 0.05, "{}", end.position);
     assert!((common::dac(&servo) - 1.0).abs() < 1e-3);
 }
 
@@ -157,11 +147,7 @@ fn during_a_disconnect_zero_volts_are_published_and_the_dac_is_not_written() {
             saw_error = true;
             assert_ne!(o.sample.flags & FLAG_DEVICE_ERROR, 0);
             assert_eq!(o.sample.command_volts, 0.0);
-            assert_eq!(
-                common::dac(&servo),
-                held,
-                "the DAC changed during the disconnect"
-            );
+            assert_eq!(common::dac(&servo), held, "the DAC changed during the disconnect");
         }
     }
     assert!(saw_error);
@@ -186,24 +172,14 @@ fn a_read_failure_sets_the_dac_to_zero_before_retrying() {
 #[test]
 fn an_unstamped_glitch_is_flagged() {
     let faults = FaultSchedule::none().with(
-        FaultTrigger::Time {
-            start_s: 0.0504,
-            duration_s: 0.0,
-        },
-        Fault::Glitch {
-            channel: 0,
-            jump: 3,
-            stamped: false,
-        },
+        FaultTrigger::Time { start_s: 0.0504, duration_s: 0.0 },
+        Fault::Glitch { channel: 0, jump: 3, stamped: false },
     );
     let dev = common::device(common::constant(100.0), faults);
     let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(100));
     let samples: Vec<_> = (0..80).map(|_| servo.run_cycle().sample).collect();
-    let glitched: Vec<_> = samples
-        .iter()
-        .filter(|s| s.flags & FLAG_GLITCH != 0)
-        .map(|s| s.cycle)
-        .collect();
+    let glitched: Vec<_> =
+        samples.iter().filter(|s| s.flags & FLAG_GLITCH != 0).map(|s| s.cycle).collect();
     assert!(glitched.contains(&51), "{glitched:?}");
     assert!(samples[..51].iter().all(|s| s.flags & FLAG_GLITCH == 0));
 }

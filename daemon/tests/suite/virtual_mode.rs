@@ -46,16 +46,9 @@ fn two_open_loop_runs_publish_identical_streams() {
     // 1234.5 counts/s at 20 MHz: the freeze tick and the estimate follow.
     let last = a.last().unwrap();
     assert_eq!(last.freeze_ticks, 2999 * 20_000);
-    assert!(
-        (last.position - 1234.5 * 2.999).abs() < 0.05,
-        "{}",
-        last.position
-    );
+    assert!((last.position - 1234.5 * 2.999).abs() < 0.05, "{}", last.position);
     assert!((last.velocity - 1234.5).abs() < 0.5, "{}", last.velocity);
-    assert_eq!(
-        last.reference_count,
-        (50.0f64 * 1234.5 * 2.999 + 0.5).floor() as i64
-    );
+    assert_eq!(last.reference_count, (50.0f64 * 1234.5 * 2.999 + 0.5).floor() as i64);
 }
 
 #[test]

@@ -15,11 +15,7 @@ impl FiniteDifference {
     /// A finite-difference estimator on a stamp clock of `clock_hz`.
     pub fn new(clock_hz: f64) -> Result<Self, EstimatorError> {
         crate::error::check_clock(clock_hz)?;
-        Ok(FiniteDifference {
-            clock_hz,
-            previous: None,
-            velocity: 0.0,
-        })
+        Ok(FiniteDifference { clock_hz, previous: None, velocity: 0.0 })
     }
 }
 
@@ -47,10 +43,7 @@ impl PositionEstimator for FiniteDifference {
             position: sample.count as f64,
             velocity: v,
             acceleration: a,
-            quality: Quality {
-                age: u64::MAX,
-                ..Quality::default()
-            },
+            quality: Quality { age: u64::MAX, ..Quality::default() },
         }
     }
 

@@ -23,12 +23,7 @@ impl Hostmot2 {
     /// A hostmot2-style estimator on a stamp clock of `clock_hz` for a device in `mode`.
     pub fn new(clock_hz: f64, mode: TriggerMode) -> Result<Self, EstimatorError> {
         crate::error::check_clock(clock_hz)?;
-        Ok(Hostmot2 {
-            clock_hz,
-            history: StampHistory::new(mode),
-            anchor: None,
-            velocity: 0.0,
-        })
+        Ok(Hostmot2 { clock_hz, history: StampHistory::new(mode), anchor: None, velocity: 0.0 })
     }
 
     fn update_velocity(&mut self, newest: Stamp) {

@@ -19,10 +19,7 @@ impl InverseTime {
     /// An inverse-time estimator on a stamp clock of `clock_hz` for a device in `mode`.
     pub fn new(clock_hz: f64, mode: TriggerMode) -> Result<Self, EstimatorError> {
         crate::error::check_clock(clock_hz)?;
-        Ok(InverseTime {
-            clock_hz,
-            history: StampHistory::new(mode),
-        })
+        Ok(InverseTime { clock_hz, history: StampHistory::new(mode) })
     }
 }
 
@@ -41,11 +38,7 @@ impl PositionEstimator for InverseTime {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
         let dt = new.t.saturating_sub(old.t) as f64 / self.clock_hz;
-        let v = if dt > 0.0 {
-            (new.position() - old.position()) / dt
-        } else {
-            0.0
-        };
+        let v = if dt > 0.0 { (new.position() - old.position()) / dt } else { 0.0 };
         Estimate {
             position: sample.count as f64,
             velocity: v,

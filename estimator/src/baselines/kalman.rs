@@ -155,18 +155,12 @@ impl PositionEstimator for KalmanEstimator {
             position: newest.position(),
             direction: newest.direction.sign(),
         };
-        let g = guard(raw, &sample, last, self.config.clock_hz, |t| {
-            self.predict(t_last, t)[0]
-        });
+        let g = guard(raw, &sample, last, self.config.clock_hz, |t| self.predict(t_last, t)[0]);
         Estimate {
             position: g.x,
             velocity: g.v,
             acceleration: g.a,
-            quality: Quality {
-                age,
-                flags: g.flags,
-                ..Quality::default()
-            },
+            quality: Quality { age, flags: g.flags, ..Quality::default() },
         }
     }
 

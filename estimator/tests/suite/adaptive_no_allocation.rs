@@ -28,10 +28,5 @@ fn adaptive_updates_allocate_nothing() {
     assert!(checksum.is_finite());
     // The window really was chosen among the long ones at some point (the candidates ran).
     assert!(est.edge_noise() > 0.0);
-    assert_eq!(
-        after - before,
-        0,
-        "adaptive updates allocated {} times",
-        after - before
-    );
+    assert_eq!(after - before, 0, "adaptive updates allocated {} times", after - before);
 }

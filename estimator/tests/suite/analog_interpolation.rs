@@ -36,10 +36,7 @@ fn count_at(p: f64, k: u8) -> i64 {
 }
 
 fn interp(k: u8, table: CalibrationTable) -> AnalogInterpolator {
-    let cfg = AnalogConfig {
-        first_quadrant_count: k,
-        ..AnalogConfig::default()
-    };
+    let cfg = AnalogConfig { first_quadrant_count: k, ..AnalogConfig::default() };
     AnalogInterpolator::new(cfg, table).unwrap()
 }
 
@@ -75,11 +72,7 @@ fn unwrapping_follows_the_lines_up_and_down_with_a_late_counter() {
         for p in sweep(from, to, 0.003_1) {
             let e = it.update(adc(signals(p, 0.0)), count_at(p - lag, 0));
             assert!(e.flags.contains(AnalogFlags::UNCALIBRATED));
-            assert!(
-                !e.flags.contains(AnalogFlags::INVALID),
-                "at {p}: {:?}",
-                e.flags
-            );
+            assert!(!e.flags.contains(AnalogFlags::INVALID), "at {p}: {:?}", e.flags);
             assert!((e.position - p).abs() < QUANT, "at {p}: {}", e.position);
             let line = p.floor();
             if prev_line.is_some_and(|l| l != line) {
@@ -97,18 +90,11 @@ fn a_misaligned_counter_is_compensated_by_its_alignment() {
         let mut it = interp(k, CalibrationTable::none());
         for p in sweep(-1.9, 2.9, 0.004_3) {
             let e = it.update(adc(signals(p, 0.0)), count_at(p, k));
-            assert!(
-                (e.position - p).abs() < QUANT,
-                "k = {k}, at {p}: {}",
-                e.position
-            );
+            assert!((e.position - p).abs() < QUANT, "k = {k}, at {p}: {}", e.position);
             // In the counter's counts the position lies in the current count's cell.
             let c = count_at(p, k) as f64;
             let x = lines_to_counts(e.position, k);
-            assert!(
-                x >= c - 0.5 - 1e-3 && x < c + 0.5 + 1e-3,
-                "k = {k}: {x} for count {c}"
-            );
+            assert!(x >= c - 0.5 - 1e-3 && x < c + 0.5 + 1e-3, "k = {k}: {x} for count {c}");
         }
     }
 }
@@ -167,12 +153,7 @@ fn the_table_interpolates_linearly_around_the_circle() {
     assert!((t.correction(0.875) + 0.005).abs() < 1e-15);
     assert!((t.correction(1.0 - 1e-17) - 0.0).abs() < 1e-12);
     assert_eq!(CalibrationTable::none().correction(0.3), 0.0);
-    for bad in [
-        &[][..],
-        &[f64::NAN][..],
-        &[0.6][..],
-        &vec![0.0; MAX_CALIBRATION_POINTS + 1][..],
-    ] {
+    for bad in [&[][..], &[f64::NAN][..], &[0.6][..], &vec![0.0; MAX_CALIBRATION_POINTS + 1][..]] {
         assert!(CalibrationTable::new(bad).is_err(), "{bad:?}");
     }
     assert!(CalibrationTable::new(&vec![0.0; MAX_CALIBRATION_POINTS]).is_ok());
@@ -180,11 +161,7 @@ fn the_table_interpolates_linearly_around_the_circle() {
 
 /// Asserts that a flagged sample carries the digital position and `INVALID`.
 fn assert_invalid(e: &estimator::AnalogEstimate, flag: AnalogFlags, count: i64) {
-    assert!(
-        e.flags.contains(flag | AnalogFlags::INVALID),
-        "{:?}",
-        e.flags
-    );
+    assert!(e.flags.contains(flag | AnalogFlags::INVALID), "{:?}", e.flags);
     assert_eq!(e.position, count as f64 / 4.0 + 0.125);
 }
 
@@ -246,20 +223,13 @@ fn a_dead_channel_is_flagged_once_the_counter_moves_or_time_passes() {
     assert!(first_flag.is_some_and(|i| i <= 50), "{first_flag:?}");
 
     // At standstill a channel without any noise for `stuck_samples` samples is dead too.
-    let cfg = AnalogConfig {
-        stuck_samples: 20,
-        ..AnalogConfig::default()
-    };
+    let cfg = AnalogConfig { stuck_samples: 20, ..AnalogConfig::default() };
     let mut it = AnalogInterpolator::new(cfg, CalibrationTable::none()).unwrap();
     let raw = adc(signals(0.1, 0.0));
     for i in 0..30 {
         // Channel a has noise, channel b reads the same code every time.
         let e = it.update([raw[0] + (i % 2), raw[1]], 0);
-        assert_eq!(
-            e.flags.contains(AnalogFlags::DEAD_CHANNEL),
-            i >= 20,
-            "sample {i}"
-        );
+        assert_eq!(e.flags.contains(AnalogFlags::DEAD_CHANNEL), i >= 20, "sample {i}");
     }
     // It comes back to life when the code changes.
     let e = it.update([raw[0], raw[1] + 1], 0);
@@ -270,22 +240,10 @@ fn a_dead_channel_is_flagged_once_the_counter_moves_or_time_passes() {
 fn bad_configurations_are_refused() {
     let table = CalibrationTable::none;
     for cfg in [
-        AnalogConfig {
-            amplitude: [0.0, 1.0],
-            ..AnalogConfig::default()
-        },
-        AnalogConfig {
-            first_quadrant_count: 4,
-            ..AnalogConfig::default()
-        },
-        AnalogConfig {
-            center: [f64::NAN, 0.0],
-            ..AnalogConfig::default()
-        },
-        AnalogConfig {
-            max_disagreement: 0.5,
-            ..AnalogConfig::default()
-        },
+        AnalogConfig { amplitude: [0.0, 1.0], ..AnalogConfig::default() },
+        AnalogConfig { first_quadrant_count: 4, ..AnalogConfig::default() },
+        AnalogConfig { center: [f64::NAN, 0.0], ..AnalogConfig::default() },
+        AnalogConfig { max_disagreement: 0.5, ..AnalogConfig::default() },
     ] {
         assert!(AnalogInterpolator::new(cfg, table()).is_err(), "{cfg:?}");
     }
@@ -296,9 +254,8 @@ fn one_hundred_thousand_samples_allocate_nothing() {
     let phi = 5f64.to_radians();
     let table = CalibrationTable::new(&true_table(phi, 1000)).unwrap();
     let mut it = interp(1, table);
-    let samples: Vec<([u16; 2], i64, f64)> = sweep(-40.0, 40.0, 0.000_8)
-        .map(|p| (adc(signals(p, phi)), count_at(p, 1), p))
-        .collect();
+    let samples: Vec<([u16; 2], i64, f64)> =
+        sweep(-40.0, 40.0, 0.000_8).map(|p| (adc(signals(p, phi)), count_at(p, 1), p)).collect();
     assert!(samples.len() >= 100_000);
     let before = allocations();
     let mut worst: f64 = 0.0;

@@ -55,11 +55,7 @@ fn hostmot2_velocity_decays_as_one_count_over_the_time_since_the_last_transition
     let mut h = Hostmot2::new(20e6, TriggerMode::Normal).unwrap();
     h.estimate(Sample::at_freeze(0, 0));
     for k in 1..=5u64 {
-        h.push(Transition {
-            t: 2000 * k,
-            count: k as i64,
-        })
-        .unwrap();
+        h.push(Transition { t: 2000 * k, count: k as i64 }).unwrap();
         h.estimate(Sample::at_freeze(2000 * k + 100, k as i64));
     }
     let moving = h.estimate(Sample::at_freeze(10_500, 5));
@@ -72,36 +68,22 @@ fn hostmot2_velocity_decays_as_one_count_over_the_time_since_the_last_transition
 
 #[test]
 fn kalman_tracks_a_rippled_cruise_and_the_fit_beats_every_baseline_but_it() {
-    let cfg = FitConfig {
-        order: 3,
-        stamps: 5,
-        ..FitConfig::fixed(2, 3)
-    };
-    let fit = rms_position(&cruise_rows(
-        &mut TimeStampEstimator::<5>::new(cfg).unwrap(),
-    ));
-    let kcfg = KalmanConfig {
-        jerk_psd: 1e16,
-        ..KalmanConfig::default()
-    };
+    let cfg = FitConfig { order: 3, stamps: 5, ..FitConfig::fixed(2, 3) };
+    let fit = rms_position(&cruise_rows(&mut TimeStampEstimator::<5>::new(cfg).unwrap()));
+    let kcfg = KalmanConfig { jerk_psd: 1e16, ..KalmanConfig::default() };
     let kalman_rows = cruise_rows(&mut KalmanEstimator::new(kcfg).unwrap());
     let kalman = rms_position(&kalman_rows);
     assert!(kalman < 0.01, "kalman rms {kalman}");
     assert!(rms_velocity(&kalman_rows) < 100.0);
     let count = rms_position(&cruise_rows(&mut CountEstimator));
-    let hm2 = rms_position(&cruise_rows(
-        &mut Hostmot2::new(20e6, TriggerMode::Normal).unwrap(),
-    ));
+    let hm2 = rms_position(&cruise_rows(&mut Hostmot2::new(20e6, TriggerMode::Normal).unwrap()));
     assert!(fit < 0.01 * count, "fit {fit} vs count {count}");
     assert!(fit < hm2, "fit {fit} vs hostmot2 {hm2}");
 }
 
 #[test]
 fn kalman_refuses_bad_tuning() {
-    let bad = KalmanConfig {
-        jerk_psd: -1.0,
-        ..KalmanConfig::default()
-    };
+    let bad = KalmanConfig { jerk_psd: -1.0, ..KalmanConfig::default() };
     assert!(KalmanEstimator::new(bad).is_err());
     assert!(FiniteDifference::new(f64::NAN).is_err());
 }

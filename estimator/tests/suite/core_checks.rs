@@ -20,10 +20,7 @@ fn accelerating(c0: i64, v: f64, a: f64, n: i64) -> Vec<Transition> {
             // Solve c0 - 0.5 + ... : x(t) - c0 = k - 0.5 for t (seconds).
             let d = k as f64 - 0.5;
             let t = (-v + (v * v + 2.0 * a * d).sqrt()) / a;
-            Transition {
-                t: LATE + (t * 20e6).round() as u64,
-                count: c0 + k,
-            }
+            Transition { t: LATE + (t * 20e6).round() as u64, count: c0 + k }
         })
         .collect()
 }
@@ -72,12 +69,8 @@ fn published_residual_is_the_rms_distance_of_the_stamps() {
     let e = est.estimate(Sample::at_freeze(last.t + 10, last.count));
     let window: Vec<Stamp> = (0..4).map(|k| *est.history().newest(k).unwrap()).collect();
     let fit = PolyFit::fit(&window, 1).unwrap();
-    let direct = (window
-        .iter()
-        .map(|s| (fit.eval(s.t).x - s.position()).powi(2))
-        .sum::<f64>()
-        / 4.0)
-        .sqrt();
+    let direct =
+        (window.iter().map(|s| (fit.eval(s.t).x - s.position()).powi(2)).sum::<f64>() / 4.0).sqrt();
     assert!(direct > 1e-3, "no residual to check: {direct}");
     assert!((e.quality.residual - direct).abs() < 1e-12);
     assert!((fit.residual() - direct).abs() < 1e-12);
@@ -121,19 +114,11 @@ fn counts_near_and_beyond_two_to_the_32_lose_nothing_but_f64_spacing() {
             let miss = (fit.eval(s.t).x - s.position()).abs();
             assert!(miss <= 2.0 * ulp + 1e-9, "base {base}: missed by {miss}");
         }
-        assert!(
-            fit.residual() < 1e-6,
-            "base {base}: residual {}",
-            fit.residual()
-        );
+        assert!(fit.residual() < 1e-6, "base {base}: residual {}", fit.residual());
         let last = trs.last().unwrap();
         let e = est.estimate(Sample::at_freeze(last.t + 100, last.count));
         let t_s = (last.t - LATE + 100) as f64 / 20e6;
-        assert!(
-            (e.velocity - (3000.0 + 1e5 * t_s)).abs() < 2.0,
-            "base {base}: v {}",
-            e.velocity
-        );
+        assert!((e.velocity - (3000.0 + 1e5 * t_s)).abs() < 2.0, "base {base}: v {}", e.velocity);
     }
 }
 
@@ -171,11 +156,7 @@ fn least_squares_recovers_a_quadratic_through_more_stamps_than_terms() {
             let u = probe / h;
             let want = c[0] + c[1] * u + c[2] * u * u;
             let got = fit.eval(t);
-            assert!(
-                (got.x - want).abs() < 1e-11,
-                "noisy {noisy}: {} vs {want}",
-                got.x
-            );
+            assert!((got.x - want).abs() < 1e-11, "noisy {noisy}: {} vs {want}", got.x);
             assert!((got.dx - (c[1] + 2.0 * c[2] * u) / h).abs() < 1e-14);
             assert!((got.ddx - 2.0 * c[2] / (h * h)).abs() < 1e-17);
         }
@@ -217,18 +198,9 @@ fn returning_to_the_same_count_is_guessed_a_reversal_of_the_last_direction() {
     for (first, want) in [(6, Direction::Down), (4, Direction::Up)] {
         let mut h: StampHistory<8> = StampHistory::new(TriggerMode::Normal);
         h.observe_count(0, 5);
-        h.push(Transition {
-            t: 10,
-            count: first,
-        })
-        .unwrap();
+        h.push(Transition { t: 10, count: first }).unwrap();
         // Back at `first` as the next stored count: the shaft turned once in between.
-        let out = h
-            .push(Transition {
-                t: 20,
-                count: first,
-            })
-            .unwrap();
+        let out = h.push(Transition { t: 20, count: first }).unwrap();
         assert!(out.guessed);
         let s = h.newest(0).unwrap();
         assert!(s.guessed);
@@ -278,12 +250,7 @@ fn corrected_estimate_adds_the_dynamic_and_delay_terms() {
     dynamic.set_torsion(0.02, 1e-7).unwrap();
     dynamic.set_backlash(0.3).unwrap();
     dynamic.set_delay(2e-5).unwrap();
-    let op = Operating {
-        command: 1.5,
-        acceleration: 4e5,
-        side: -1.0,
-        ..Operating::default()
-    };
+    let op = Operating { command: 1.5, acceleration: 4e5, side: -1.0, ..Operating::default() };
     let mut a: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(2, 4)).unwrap();
     let mut b = a;
     for tr in &trs {
@@ -320,10 +287,7 @@ fn the_history_reports_its_mode_and_contents_and_accepts_equal_time_stamps() {
     // order: both kept, the newest first.
     h.push(Transition { t: 200, count: 6 }).unwrap();
     assert_eq!(h.len(), 2);
-    assert_eq!(
-        (h.newest(0).unwrap().t, h.newest(0).unwrap().count),
-        (200, 6)
-    );
+    assert_eq!((h.newest(0).unwrap().t, h.newest(0).unwrap().count), (200, 6));
     assert!(h.push(Transition { t: 199, count: 9 }).is_err());
     h.clear();
     assert_eq!(h.mode(), TriggerMode::Skip(2));
@@ -343,10 +307,7 @@ fn a_fit_needs_more_stamps_than_it_has_coefficients_and_one_stamp_fits_a_constan
         .collect();
     for order in 1..=3u8 {
         let n = usize::from(order);
-        assert!(
-            PolyFit::fit(&stamps[..n], order).is_none(),
-            "order {order} through {n} stamps"
-        );
+        assert!(PolyFit::fit(&stamps[..n], order).is_none(), "order {order} through {n} stamps");
         assert!(PolyFit::fit(&stamps[..n + 1], order).is_some());
     }
     // The fit remembers which stamp its local time is relative to.

@@ -35,10 +35,7 @@ fn transitions() -> Vec<Transition> {
             let level = k as f64 - 0.5 + edge_error(k) - 0.2;
             let (v, a) = (2000.0, ACCELERATION);
             let t = (-v + (v * v + 2.0 * a * level).sqrt()) / a;
-            Transition {
-                t: T0 + (t * HZ).round() as u64,
-                count: k,
-            }
+            Transition { t: T0 + (t * HZ).round() as u64, count: k }
         })
         .collect()
 }
@@ -51,15 +48,8 @@ fn run(corrections: &Corrections, op: &Operating) -> Vec<(f64, Estimate)> {
     for pair in trs.windows(2) {
         est.push(pair[0]).unwrap();
         let t = (pair[0].t + pair[1].t) / 2;
-        let e = est.estimate_corrected(
-            Sample {
-                t,
-                count: pair[0].count,
-                horizon: 0,
-            },
-            corrections,
-            op,
-        );
+        let e =
+            est.estimate_corrected(Sample { t, count: pair[0].count, horizon: 0 }, corrections, op);
         if est.history().len() >= 5 {
             out.push(((t - T0) as f64 / HZ, e));
         }
@@ -82,16 +72,8 @@ fn corrected_cells_give_the_true_position_velocity_and_acceleration() {
         // Stamps latched to ±25 ns, ~1e-4 counts at these speeds, over ~250 µs intervals:
         // ~1 counts/s of velocity, ~1 % of the acceleration. A cell's width (0.83 to 1.15)
         // applied wrongly is 3 % to 17 % of both, the scale correction 1 %.
-        assert!(
-            (e.position - x).abs() < 2e-3,
-            "t {t}: x {} vs {x}",
-            e.position
-        );
-        assert!(
-            (e.velocity - v).abs() < 5.0,
-            "t {t}: v {} vs {v}",
-            e.velocity
-        );
+        assert!((e.position - x).abs() < 2e-3, "t {t}: x {} vs {x}", e.position);
+        assert!((e.velocity - v).abs() < 5.0, "t {t}: v {} vs {v}", e.velocity);
         assert!(
             (e.acceleration - ACCELERATION).abs() < 0.025 * ACCELERATION,
             "t {t}: a {}",
@@ -101,10 +83,7 @@ fn corrected_cells_give_the_true_position_velocity_and_acceleration() {
     }
     // Uncorrected, the same stamps give another motion: the corrections matter here.
     let plain = run(&Corrections::new(8).unwrap(), &Operating::default());
-    let worst = plain
-        .iter()
-        .map(|(t, e)| (e.velocity - truth(*t).1).abs())
-        .fold(0.0, f64::max);
+    let worst = plain.iter().map(|(t, e)| (e.velocity - truth(*t).1).abs()).fold(0.0, f64::max);
     assert!(worst > 50.0, "uncorrected velocity off by only {worst}");
 }
 
@@ -126,16 +105,8 @@ fn scale_and_dynamic_corrections_apply_to_the_corrected_cells() {
         let (x, v) = truth(t);
         let want_x = 1.01 * x + 0.02 * 1.5 + v * 2e-5;
         let want_v = 1.01 * v + 0.02 * 10.0 + 2e-5 * ACCELERATION;
-        assert!(
-            (e.position - want_x).abs() < 2e-3,
-            "t {t}: x {} vs {want_x}",
-            e.position
-        );
-        assert!(
-            (e.velocity - want_v).abs() < 5.0,
-            "t {t}: v {} vs {want_v}",
-            e.velocity
-        );
+        assert!((e.position - want_x).abs() < 2e-3, "t {t}: x {} vs {want_x}", e.position);
+        assert!((e.velocity - want_v).abs() < 5.0, "t {t}: v {} vs {want_v}", e.velocity);
     }
 }
 

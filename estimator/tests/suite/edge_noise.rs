@@ -14,11 +14,7 @@ fn measured(sigma: f64, seed: u64) -> f64 {
     let x = |t: f64| 0.3 + 2000.0 * t;
     let v = |_t: f64| 2000.0;
     let all = exact_transitions(&x, 0.0, 0.5, 1e-5);
-    let st = stored(
-        &jittered(&all, &v, sigma, seed),
-        TriggerMode::Normal,
-        1 << 30,
-    );
+    let st = stored(&jittered(&all, &v, sigma, seed), TriggerMode::Normal, 1 << 30);
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
     for tr in &st {
         est.push(*tr).unwrap();
@@ -33,10 +29,7 @@ fn edge_noise_follows_the_edges_jitter() {
         let got = measured(sigma, seed);
         // A residual through 16 jittered stamps, smoothed: close to sigma, not off by the
         // latch's 1e-5 counts or by a count.
-        assert!(
-            (0.5 * sigma..=1.5 * sigma).contains(&got),
-            "sigma {sigma}: edge noise {got}"
-        );
+        assert!((0.5 * sigma..=1.5 * sigma).contains(&got), "sigma {sigma}: edge noise {got}");
     }
     // Exact edges: only the latch's rounding (25 ns, 5e-5 counts at this speed) is left.
     assert!(measured(0.0, 0) < 1e-4);

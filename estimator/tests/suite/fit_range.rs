@@ -56,10 +56,7 @@ fn a_cubic_over_seconds_is_fitted_as_well_as_over_microseconds() {
         let miss = worst(&fit, &p, span);
         assert!(miss < 1e-9, "span {span}: missed by {miss}");
         // The slope at the newest stamp: 20 counts per window, in counts per tick.
-        assert!(
-            (fit.eval(LATE).dx - 20.0 / h).abs() < 1e-9 / h,
-            "span {span}"
-        );
+        assert!((fit.eval(LATE).dx - 20.0 / h).abs() < 1e-9 / h, "span {span}");
     }
 }
 
@@ -79,11 +76,7 @@ fn every_order_up_to_the_highest_fits_and_none_beyond() {
     assert!(PolyFit::fit(&stamps[..usize::from(MAX_ORDER) + 1], MAX_ORDER).is_some());
     // Lower orders leave a residual (the quartic's terms they cannot follow).
     let cubic = PolyFit::fit(&stamps, MAX_ORDER - 1).unwrap();
-    assert!(
-        cubic.residual() > 1e-6,
-        "cubic residual {}",
-        cubic.residual()
-    );
+    assert!(cubic.residual() > 1e-6, "cubic residual {}", cubic.residual());
     // Beyond the highest order: no fit, however many stamps.
     assert!(PolyFit::fit(&stamps, MAX_ORDER + 1).is_none());
 }

@@ -33,12 +33,7 @@ const K_SIGMA: f64 = 6.0;
 /// adds up to less than 60 % of it, each spanning at least 20 transitions a period.
 fn trajectory() -> impl Strategy<Value = (f64, f64, Vec<(f64, f64, f64)>)> {
     let ripple = (0.0f64..1.0, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU);
-    (
-        -0.5f64..0.5,
-        300.0f64..20_000.0,
-        any::<bool>(),
-        prop::collection::vec(ripple, 0..=2),
-    )
+    (-0.5f64..0.5, 300.0f64..20_000.0, any::<bool>(), prop::collection::vec(ripple, 0..=2))
         .prop_map(|(x0, speed, down, parts)| {
             let share = 0.6 / parts.len().max(1) as f64;
             let ripple = parts
@@ -92,13 +87,7 @@ proptest! {
 /// rest for an instant at each), sometimes coming to rest for good at the first turn after
 /// 15 ms: the peak speed is 3 to 20,000 counts/s.
 fn swing() -> impl Strategy<Value = (f64, f64, f64, f64, bool)> {
-    (
-        -0.5f64..0.5,
-        0.3f64..40.0,
-        2.0f64..80.0,
-        0.0f64..std::f64::consts::TAU,
-        any::<bool>(),
-    )
+    (-0.5f64..0.5, 0.3f64..40.0, 2.0f64..80.0, 0.0f64..std::f64::consts::TAU, any::<bool>())
         .prop_filter("peak speed at most 20,000 counts/s", |&(_, a, f, _, _)| {
             a * std::f64::consts::TAU * f <= 20_000.0
         })
@@ -154,12 +143,8 @@ proptest! {
 /// ripple never makes; rule 4's uncertainty keeps the error within the bound.
 #[test]
 fn the_stall_case_of_issue_17_stays_within_the_bound_at_every_noise_level() {
-    let (x0, v0, a, f) = (
-        -0.3467001511481308,
-        3237.553476111128,
-        1.9790316340058434,
-        150.66027087109248,
-    );
+    let (x0, v0, a, f) =
+        (-0.3467001511481308, 3237.553476111128, 1.9790316340058434, 150.66027087109248);
     let w = std::f64::consts::TAU * f;
     let x = move |t: f64| x0 + v0 * t + a * (w * t).sin();
     let v = move |t: f64| v0 + a * w * (w * t).cos();
@@ -169,11 +154,7 @@ fn the_stall_case_of_issue_17_stays_within_the_bound_at_every_noise_level() {
     for (k, sigma) in [0.0, 0.005, 0.01, 0.02, 0.05].into_iter().enumerate() {
         let all = jittered(&exact, &v, sigma, 40 + k as u64);
         let st = stored(&all, TriggerMode::Normal, 0);
-        for cfg in [
-            FitConfig::fixed(2, 4),
-            FitConfig::fixed(2, 3),
-            FitConfig::default(),
-        ] {
+        for cfg in [FitConfig::fixed(2, 4), FitConfig::fixed(2, 3), FitConfig::default()] {
             let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
             for r in run(&mut est, &x, &v, &all, &st, &times, 5, 0) {
                 let err = (r.x_true - r.estimate.position).abs();

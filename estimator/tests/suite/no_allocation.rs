@@ -21,11 +21,7 @@ fn one_hundred_thousand_updates_allocate_nothing() {
     assert!(st.len() >= 100_000, "only {} transitions", st.len());
     let st = &st[..100_000];
 
-    let cfg = FitConfig {
-        order: 3,
-        stamps: 5,
-        ..FitConfig::default()
-    };
+    let cfg = FitConfig { order: 3, stamps: 5, ..FitConfig::default() };
     let mut estimators: [&mut dyn PositionEstimator; 6] = [
         &mut TimeStampEstimator::<16>::new(cfg).unwrap(),
         &mut CountEstimator,
@@ -42,10 +38,7 @@ fn one_hundred_thousand_updates_allocate_nothing() {
     let before = testkit::Tally::current().allocs;
     for tr in st {
         regs.copy_within(0..REGISTER_DEPTH - 1, 1);
-        regs[0] = RawPair {
-            count: tr.count as u32,
-            stamp: tr.t & ((1 << 50) - 1),
-        };
+        regs[0] = RawPair { count: tr.count as u32, stamp: tr.t & ((1 << 50) - 1) };
         let decoded = decoder.decode(&regs, &mut out).unwrap();
         let sample = Sample::at_freeze(tr.t + 100, tr.count);
         for e in estimators.iter_mut() {
@@ -57,10 +50,5 @@ fn one_hundred_thousand_updates_allocate_nothing() {
     }
     let after = testkit::Tally::current().allocs;
     assert!(checksum.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "the update loop allocated {} times",
-        after - before
-    );
+    assert_eq!(after - before, 0, "the update loop allocated {} times", after - before);
 }

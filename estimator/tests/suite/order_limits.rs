@@ -15,10 +15,7 @@ fn order_zero_configured_publishes_the_newest_edge() {
     est.push(Transition { t: 3000, count: 5 }).unwrap();
     let e = est.estimate(Sample::at_freeze(3500, 5));
     assert_eq!(e.position, 4.5);
-    assert_eq!(
-        (e.velocity, e.quality.order, e.quality.stamps_used),
-        (0.0, 0, 1)
-    );
+    assert_eq!((e.velocity, e.quality.order, e.quality.stamps_used), (0.0, 0, 1));
     assert_eq!(e.quality.flags, Flags::NONE);
 }
 
@@ -32,11 +29,7 @@ fn a_window_that_cannot_carry_the_order_is_fitted_lower_and_flagged() {
     }
     let e = est.estimate(Sample::at_freeze(3100, 3));
     assert_eq!((e.quality.order, e.quality.stamps_used), (1, 3));
-    assert!(
-        e.quality.flags.contains(Flags::REDUCED_ORDER),
-        "{:?}",
-        e.quality.flags
-    );
+    assert!(e.quality.flags.contains(Flags::REDUCED_ORDER), "{:?}", e.quality.flags);
     assert!((2.5..=3.5).contains(&e.position), "{}", e.position);
 }
 
@@ -46,31 +39,16 @@ fn a_horizon_gives_the_position_and_velocity_ahead() {
     // newest stamp with a horizon of 1000 ticks: 0.2 counts in now, 0.4 ahead.
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(1, 3)).unwrap();
     for k in 0..6u64 {
-        est.push(Transition {
-            t: 10_000 + 5000 * k,
-            count: k as i64,
-        })
-        .unwrap();
+        est.push(Transition { t: 10_000 + 5000 * k, count: k as i64 }).unwrap();
     }
     let now = Sample::at_freeze(36_000, 5);
-    let ahead = Sample {
-        horizon: 1000,
-        ..now
-    };
+    let ahead = Sample { horizon: 1000, ..now };
     let mut twin = est;
     let e_now = est.estimate(now);
     let e_ahead = twin.estimate(ahead);
     assert!((e_now.position - 4.7).abs() < 1e-9, "{}", e_now.position);
-    assert!(
-        (e_ahead.position - 4.9).abs() < 1e-9,
-        "{}",
-        e_ahead.position
-    );
-    assert!(
-        (e_ahead.velocity - 4000.0).abs() < 1e-6,
-        "{}",
-        e_ahead.velocity
-    );
+    assert!((e_ahead.position - 4.9).abs() < 1e-9, "{}", e_ahead.position);
+    assert!((e_ahead.velocity - 4000.0).abs() < 1e-6, "{}", e_ahead.velocity);
     assert_eq!(e_ahead.quality.age, 1000);
 }
 
@@ -80,11 +58,7 @@ fn fewer_stamps_than_configured_are_flagged_even_at_the_full_order() {
     // configured, and flagged so; with 5 the flag goes.
     let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(1, 5)).unwrap();
     for k in 0..6u64 {
-        est.push(Transition {
-            t: 10_000 + 5000 * k,
-            count: k as i64,
-        })
-        .unwrap();
+        est.push(Transition { t: 10_000 + 5000 * k, count: k as i64 }).unwrap();
         let e = est.estimate(Sample::at_freeze(11_000 + 5000 * k, k as i64));
         let held = est.history().len();
         if held < 2 {

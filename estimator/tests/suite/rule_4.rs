@@ -56,18 +56,11 @@ fn expected_in(est: &TimeStampEstimator<16>, age: u64, miss: f64, width: f64) ->
 fn rule_4_moves_the_estimate_to(intervals: &[u64], count: i64, age: u64, miss: f64, closed: f64) {
     let est = fed(1 << 33, intervals);
     let mut e_est = est;
-    let e = e_est.estimate(Sample::at_freeze(
-        est.history().newest(0).unwrap().t + age,
-        count,
-    ));
+    let e = e_est.estimate(Sample::at_freeze(est.history().newest(0).unwrap().t + age, count));
     let want = expected(&est, age, miss);
     assert!((want - closed).abs() < 1e-9, "closed form: {want}");
     assert!((e.position - want).abs() < 1e-9, "{} vs {want}", e.position);
-    assert!(
-        e.quality.flags.contains(Flags::CLAMPED),
-        "{:?}",
-        e.quality.flags
-    );
+    assert!(e.quality.flags.contains(Flags::CLAMPED), "{:?}", e.quality.flags);
 }
 
 #[test]
@@ -75,13 +68,7 @@ fn a_speeding_shaft_the_line_underestimates_is_moved_by_its_miss() {
     // Intervals halve: the line misses each stamp by 0.5 counts. At 0.8 of the last
     // interval the line is 0.8 into the cell; the miss grown to 0.32 counts (twice: 0.64)
     // outweighs the quadratic's 0.24, and the cell cuts [0.16, 1.44] to [0.16, 1].
-    rule_4_moves_the_estimate_to(
-        &[320_000, 160_000, 80_000, 40_000, 20_000],
-        5,
-        16_000,
-        0.5,
-        5.08,
-    );
+    rule_4_moves_the_estimate_to(&[320_000, 160_000, 80_000, 40_000, 20_000], 5, 16_000, 0.5, 5.08);
 }
 
 #[test]
@@ -99,9 +86,7 @@ fn in_a_narrower_corrected_cell_the_uncertainty_is_in_corrected_counts() {
     // is at 5.2 of a cell [4.5, 5.3]; the uncertainty of 0.49 counts cuts it to
     // [4.71, 5.3]: 5.005, the same rule in the corrected counts.
     let mut corrections = Corrections::new(8).unwrap();
-    corrections
-        .set_edges(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.2, 0.0])
-        .unwrap();
+    corrections.set_edges(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -0.2, 0.0]).unwrap();
     let est = fed(1 << 33, &[320_000, 160_000, 80_000, 40_000, 20_000]);
     let mut e_est = est;
     let e = e_est.estimate_corrected(

@@ -25,11 +25,7 @@ impl Trajectory {
         let w = |f: f64| 2.0 * std::f64::consts::PI * f;
         self.x0
             + self.v * t
-            + self
-                .ripple
-                .iter()
-                .map(|&(a, f, p)| a * (w(f) * t + p).sin())
-                .sum::<f64>()
+            + self.ripple.iter().map(|&(a, f, p)| a * (w(f) * t + p).sin()).sum::<f64>()
     }
 
     /// The `k`-th time derivative of the position at `t` (k ≥ 1: the ripple's, plus the
@@ -49,12 +45,7 @@ impl Trajectory {
 
     fn v(&self, t: f64) -> f64 {
         let w = |f: f64| 2.0 * std::f64::consts::PI * f;
-        self.v
-            + self
-                .ripple
-                .iter()
-                .map(|&(a, f, p)| a * w(f) * (w(f) * t + p).cos())
-                .sum::<f64>()
+        self.v + self.ripple.iter().map(|&(a, f, p)| a * w(f) * (w(f) * t + p).cos()).sum::<f64>()
     }
 }
 
@@ -64,12 +55,7 @@ impl Trajectory {
 /// turns between a handful of transitions is beyond any fit through them).
 fn trajectory() -> impl Strategy<Value = Trajectory> {
     let ripple = (0.0f64..1.0, 0.0f64..1.0, 0.0f64..std::f64::consts::TAU);
-    (
-        -0.5f64..0.5,
-        300.0f64..20_000.0,
-        any::<bool>(),
-        prop::collection::vec(ripple, 0..=3),
-    )
+    (-0.5f64..0.5, 300.0f64..20_000.0, any::<bool>(), prop::collection::vec(ripple, 0..=3))
         .prop_map(|(x0, speed, down, parts)| {
             let v = if down { -speed } else { speed };
             let share = 0.6 / parts.len().max(1) as f64;
@@ -205,9 +191,7 @@ fn fit_error_bound(
 /// with partial pivoting; the normal equations here are small and well scaled).
 fn solve(a: &mut [[f64; 5]; 4], m: usize) -> [f64; 4] {
     for col in 0..m {
-        let pivot = (col..m)
-            .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
-            .unwrap();
+        let pivot = (col..m).max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs())).unwrap();
         a.swap(col, pivot);
         let pivot_row = a[col];
         for (r, row) in a.iter_mut().enumerate().take(m) {

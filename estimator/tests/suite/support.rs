@@ -127,18 +127,8 @@ pub fn run(
         let t_freeze = (tick - epoch) as f64 / CLOCK_HZ;
         let k = all.partition_point(|e| latch(e.t, epoch) <= tick);
         let count = if k == 0 { count0 } else { all[k - 1].count };
-        let estimate = estimator.estimate(Sample {
-            t: tick,
-            count,
-            horizon: 0,
-        });
-        rows.push(Row {
-            t: t_freeze,
-            x_true: x(t_freeze),
-            v_true: v(t_freeze),
-            count,
-            estimate,
-        });
+        let estimate = estimator.estimate(Sample { t: tick, count, horizon: 0 });
+        rows.push(Row { t: t_freeze, x_true: x(t_freeze), v_true: v(t_freeze), count, estimate });
     }
     rows
 }
@@ -146,9 +136,7 @@ pub fn run(
 /// Sample times at `fs` from `t0` for `n` cycles, on the stamp-clock grid.
 pub fn sample_times(t0: f64, fs: f64, n: usize) -> Vec<f64> {
     let period_ticks = (CLOCK_HZ / fs).round();
-    (0..n)
-        .map(|k| t0 + k as f64 * period_ticks / CLOCK_HZ)
-        .collect()
+    (0..n).map(|k| t0 + k as f64 * period_ticks / CLOCK_HZ).collect()
 }
 
 /// Root-mean-square of the position error over `rows`.
@@ -227,11 +215,7 @@ pub fn jittered(all: &[Exact], v: &dyn Fn(f64) -> f64, sigma: f64, seed: u64) ->
     let mut out: Vec<Exact> = Vec::with_capacity(all.len());
     for (k, e) in all.iter().enumerate() {
         let shift = sigma * rng.sample() / v(e.t).abs().max(1e-9);
-        let lo = if k > 0 {
-            0.5 * (all[k - 1].t + e.t)
-        } else {
-            f64::MIN
-        };
+        let lo = if k > 0 { 0.5 * (all[k - 1].t + e.t) } else { f64::MIN };
         let hi = all.get(k + 1).map_or(f64::MAX, |n| 0.5 * (e.t + n.t));
         let t = (e.t + shift).clamp(lo, hi);
         let t = out.last().map_or(t, |p| t.max(p.t));
@@ -243,8 +227,5 @@ pub fn jittered(all: &[Exact], v: &dyn Fn(f64) -> f64, sigma: f64, seed: u64) ->
 /// A property test's case count: `local` in a normal run, `PROPTEST_CASES` when set (CI
 /// sets it, for more cases than a development run; the seeds stay fixed either way).
 pub fn proptest_cases(local: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(local)
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(local)
 }

@@ -20,10 +20,7 @@ struct Registers {
 impl Registers {
     fn store(&mut self, t: u64, count: i64) {
         self.pairs.copy_within(0..REGISTER_DEPTH - 1, 1);
-        self.pairs[0] = RawPair {
-            count: count as u32,
-            stamp: t & STAMP_MASK,
-        };
+        self.pairs[0] = RawPair { count: count as u32, stamp: t & STAMP_MASK };
     }
 }
 
@@ -46,9 +43,7 @@ fn unwrappers_follow_values_across_the_wrap_and_slightly_behind() {
 
 #[test]
 fn register_decoder_yields_each_transition_once_oldest_first() {
-    let mut regs = Registers {
-        pairs: [RawPair::default(); REGISTER_DEPTH],
-    };
+    let mut regs = Registers { pairs: [RawPair::default(); REGISTER_DEPTH] };
     let mut dec = RegisterDecoder::new();
     let mut out = [Transition::default(); REGISTER_DEPTH];
     for k in 1..=3 {
@@ -82,16 +77,10 @@ fn estimate_is_seamless_across_both_wraps() {
     let x = move |t: f64| count0 as f64 + xr(t);
     let all = exact_transitions(&x, 0.0, 0.02, 1e-6);
     let st = stored(&all, TriggerMode::Normal, epoch);
-    let cfg = FitConfig {
-        order: 3,
-        stamps: 5,
-        ..FitConfig::fixed(2, 3)
-    };
+    let cfg = FitConfig { order: 3, stamps: 5, ..FitConfig::fixed(2, 3) };
     let mut est: TimeStampEstimator<5> = TimeStampEstimator::new(cfg).unwrap();
     let mut dec = RegisterDecoder::new();
-    let mut regs = Registers {
-        pairs: [RawPair::default(); REGISTER_DEPTH],
-    };
+    let mut regs = Registers { pairs: [RawPair::default(); REGISTER_DEPTH] };
     // Prime with the state before the run so empty registers are not taken as stamps.
     for k in 0..REGISTER_DEPTH as u64 {
         regs.store(epoch - 1000 + k, count0);
@@ -115,22 +104,12 @@ fn estimate_is_seamless_across_both_wraps() {
         let k = all.partition_point(|e| latch(e.t, epoch) <= tick);
         let count = dec.unwrap_count(all[k - 1].count as u32);
         assert_eq!(count, all[k - 1].count, "count unwrapped wrong");
-        let e = est.estimate(Sample {
-            t: freeze,
-            count,
-            horizon: 0,
-        });
+        let e = est.estimate(Sample { t: freeze, count, horizon: 0 });
         let t_true = (tick - epoch) as f64 / CLOCK_HZ;
         worst = worst.max((x(t_true) - e.position).abs());
         let _ = vr;
     }
-    assert!(
-        st.iter().any(|s| s.t > 1 << 50),
-        "the run did not cross the stamp wrap"
-    );
-    assert!(
-        all.iter().any(|e| e.count > i64::from(i32::MAX)),
-        "nor the counter wrap"
-    );
+    assert!(st.iter().any(|s| s.t > 1 << 50), "the run did not cross the stamp wrap");
+    assert!(all.iter().any(|e| e.count > i64::from(i32::MAX)), "nor the counter wrap");
     assert!(worst < 0.01, "worst error {worst} counts across the wraps");
 }

@@ -67,23 +67,11 @@ static DEVICE: Mutex<Option<OpenSimulator>> = Mutex::new(None);
 #[derive(Debug, thiserror::Error)]
 enum OpenError {
     #[error("{var}={path:?}: cannot read: {source}")]
-    Read {
-        var: &'static str,
-        path: PathBuf,
-        source: std::io::Error,
-    },
+    Read { var: &'static str, path: PathBuf, source: std::io::Error },
     #[error("{var}={path:?}: invalid TOML for a device config: {source}")]
-    Parse {
-        var: &'static str,
-        path: PathBuf,
-        source: Box<toml::de::Error>,
-    },
+    Parse { var: &'static str, path: PathBuf, source: Box<toml::de::Error> },
     #[error("{var}={path:?}: {message}")]
-    Invalid {
-        var: &'static str,
-        path: PathBuf,
-        message: String,
-    },
+    Invalid { var: &'static str, path: PathBuf, message: String },
 }
 
 /// The scenario named by [`SCENARIO_ENV`], if set.
@@ -93,11 +81,7 @@ fn scenario_from_env() -> Result<Option<(PathBuf, Scenario)>, OpenError> {
     };
     match Scenario::load(&path, &[]) {
         Ok(scenario) => Ok(Some((path, scenario))),
-        Err(e) => Err(OpenError::Invalid {
-            var: SCENARIO_ENV,
-            path,
-            message: e.to_string(),
-        }),
+        Err(e) => Err(OpenError::Invalid { var: SCENARIO_ENV, path, message: e.to_string() }),
     }
 }
 
@@ -139,11 +123,7 @@ fn device_config_from_env(
             None => Ok(DeviceConfig::default()),
             Some((path, scenario)) => scenario.device.to_device_config(0).map_err(|(key, why)| {
                 let message = format!("{key}: {why}");
-                OpenError::Invalid {
-                    var: SCENARIO_ENV,
-                    path: path.clone(),
-                    message,
-                }
+                OpenError::Invalid { var: SCENARIO_ENV, path: path.clone(), message }
             }),
         };
     };
@@ -158,11 +138,7 @@ fn device_config_from_env(
         path: path.clone(),
         source: Box::new(e),
     })?;
-    config.validate().map_err(|e| OpenError::Invalid {
-        var,
-        path,
-        message: e.to_string(),
-    })?;
+    config.validate().map_err(|e| OpenError::Invalid { var, path, message: e.to_string() })?;
     Ok(config)
 }
 

@@ -122,11 +122,7 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     assert_eq!(td.put(0xB0, 0x0004), TD_OK);
     assert_eq!(td.put(0xB1, 0x0001), TD_OK);
     assert_eq!(td.set_bits(0xB0, 0x0001), TD_OK);
-    assert_eq!(
-        td.word(0x51),
-        Err(TD_ERR_TRANSFER),
-        "the scheduled transfer failure"
-    );
+    assert_eq!(td.word(0x51), Err(TD_ERR_TRANSFER), "the scheduled transfer failure");
     assert_eq!(td.word(0x51), Ok(0x0002), "a retry succeeds");
     assert_eq!(td.word(0xB0).map(|w| w & 0x00FF), Ok(0x0005));
 
@@ -134,44 +130,23 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     std::thread::sleep(Duration::from_millis(25));
     assert_eq!(td.put(0xA2, 0x0001), TD_OK);
     let system_time = td.stamp(0xA4, 0xA6);
-    assert!(
-        system_time >= 500_000,
-        "25 ms at 20 MHz at least: {system_time}"
-    );
+    assert!(system_time >= 500_000, "25 ms at 20 MHz at least: {system_time}");
 
-    let counts: Vec<u32> = [0xB2, 0xB8, 0xBE, 0xC4, 0xCA]
-        .map(|a| td.long(a).unwrap())
+    let counts: Vec<u32> = [0xB2, 0xB8, 0xBE, 0xC4, 0xCA].map(|a| td.long(a).unwrap()).to_vec();
+    let stamps: Vec<u64> = [(0xB4, 0xB6), (0xBA, 0xBC), (0xC0, 0xC2), (0xC6, 0xC8), (0xCC, 0xCE)]
+        .map(|(hi, lo)| td.stamp(hi, lo))
         .to_vec();
-    let stamps: Vec<u64> = [
-        (0xB4, 0xB6),
-        (0xBA, 0xBC),
-        (0xC0, 0xC2),
-        (0xC6, 0xC8),
-        (0xCC, 0xCE),
-    ]
-    .map(|(hi, lo)| td.stamp(hi, lo))
-    .to_vec();
     assert!(counts[4] >= 1, "five stored transitions: {counts:?}");
     for k in 0..4 {
-        assert_eq!(
-            counts[k],
-            counts[k + 1] + 1,
-            "register 1 newest, counting up: {counts:?}"
-        );
-        assert!(
-            stamps[k] > stamps[k + 1],
-            "newer stamps are later: {stamps:?}"
-        );
+        assert_eq!(counts[k], counts[k + 1] + 1, "register 1 newest, counting up: {counts:?}");
+        assert!(stamps[k] > stamps[k + 1], "newer stamps are later: {stamps:?}");
     }
     assert!(stamps[0] <= system_time);
     let qd1 = td.long(0x40).unwrap();
     assert_eq!(qd1, counts[0], "frozen counter and newest stamp agree");
     let qd2 = td.long(0x42).unwrap();
     let skew = i64::from(qd2) - 50 * i64::from(qd1);
-    assert!(
-        skew.abs() <= 26,
-        "channel 2 turns 50 times finer: {qd1} vs {qd2}"
-    );
+    assert!(skew.abs() <= 26, "channel 2 turns 50 times finer: {qd1} vs {qd2}");
 
     // Frozen values hold while the world moves on.
     std::thread::sleep(Duration::from_millis(5));
@@ -212,11 +187,7 @@ fn the_c_abi_runs_the_seed_programs_sequence() {
     let scenario = testkit::scenario("tests/cruise-50-rad-s-skip");
     std::env::set_var("HW_SIM_SCENARIO", &scenario);
     assert_eq!(td.open(), TD_OK);
-    assert_eq!(
-        td.word(0x52),
-        Ok(1),
-        "channel 2 in skip mode, from the scenario"
-    );
+    assert_eq!(td.word(0x52), Ok(1), "channel 2 in skip mode, from the scenario");
     assert_eq!(td.word(0xD1), Ok(9));
     std::thread::sleep(Duration::from_millis(10));
     assert_eq!(td.put(0xA2, 1), TD_OK);

@@ -81,11 +81,7 @@ fn record(args: &ScenarioArgs, out: &std::path::Path) -> anyhow::Result<()> {
         }
     })
     .with_context(|| {
-        format!(
-            "recording scenario {} to {}",
-            args.scenario.display(),
-            out.display()
-        )
+        format!("recording scenario {} to {}", args.scenario.display(), out.display())
     })?;
     bar.finish_and_clear();
     eprintln!(

@@ -118,10 +118,7 @@ impl Channel {
             for k in (1..STAMP_SLOTS).rev() {
                 self.slots[k] = self.slots[k - 1];
             }
-            self.slots[0] = Slot {
-                count: self.count,
-                tick,
-            };
+            self.slots[0] = Slot { count: self.count, tick };
             self.stored_since_freeze = self.stored_since_freeze.saturating_add(1);
         }
         store

@@ -28,11 +28,7 @@ pub struct ChannelConfig {
 
 impl Default for ChannelConfig {
     fn default() -> Self {
-        ChannelConfig {
-            mode: StorageMode::Normal,
-            skip_delay: 0,
-            enabled: true,
-        }
+        ChannelConfig { mode: StorageMode::Normal, skip_delay: 0, enabled: true }
     }
 }
 

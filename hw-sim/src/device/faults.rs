@@ -96,11 +96,7 @@ impl FaultSchedule {
     pub fn validate(&self) -> Result<(), ConfigError> {
         for (index, f) in self.faults.iter().enumerate() {
             let bad = |reason| Err(ConfigError::Fault { index, reason });
-            if let FaultTrigger::Time {
-                start_s,
-                duration_s,
-            } = f.when
-            {
+            if let FaultTrigger::Time { start_s, duration_s } = f.when {
                 if !(start_s.is_finite() && start_s >= 0.0) {
                     return bad("start_s must be finite and not negative");
                 }
@@ -135,10 +131,9 @@ impl FaultTrigger {
     /// Whether the window contains true time `t_s` or access number `access`.
     pub(crate) fn contains(&self, t_s: f64, access: u64) -> bool {
         match *self {
-            FaultTrigger::Time {
-                start_s,
-                duration_s,
-            } => t_s >= start_s && t_s < start_s + duration_s,
+            FaultTrigger::Time { start_s, duration_s } => {
+                t_s >= start_s && t_s < start_s + duration_s
+            }
             FaultTrigger::Access { first, count } => access >= first && access - first < count,
         }
     }
@@ -169,20 +164,11 @@ impl ActiveFaults {
     pub(crate) fn new(schedule: &FaultSchedule) -> Self {
         let mut active = ActiveFaults::default();
         for f in &schedule.faults {
-            let Fault::Glitch {
-                channel,
-                jump,
-                stamped,
-            } = f.fault
-            else {
+            let Fault::Glitch { channel, jump, stamped } = f.fault else {
                 active.windows.push(*f);
                 continue;
             };
-            let glitch = PendingGlitch {
-                channel: usize::from(channel),
-                jump,
-                stamped,
-            };
+            let glitch = PendingGlitch { channel: usize::from(channel), jump, stamped };
             match f.when {
                 FaultTrigger::Time { start_s, .. } => active.timed_glitches.push((start_s, glitch)),
                 FaultTrigger::Access { first, .. } => active.access_glitches.push((first, glitch)),
@@ -196,15 +182,11 @@ impl ActiveFaults {
     /// True time of the next timed glitch, or infinity.
     #[inline]
     pub(crate) fn next_glitch_time(&self) -> f64 {
-        self.timed_glitches
-            .get(self.next_timed)
-            .map_or(f64::INFINITY, |g| g.0)
+        self.timed_glitches.get(self.next_timed).map_or(f64::INFINITY, |g| g.0)
     }
 
     /// Whether a window fault matching `pred` is active.
     pub(crate) fn any(&self, t_s: f64, access: u64, pred: impl Fn(&Fault) -> bool) -> bool {
-        self.windows
-            .iter()
-            .any(|f| pred(&f.fault) && f.when.contains(t_s, access))
+        self.windows.iter().any(|f| pred(&f.fault) && f.when.contains(t_s, access))
     }
 }

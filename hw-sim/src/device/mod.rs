@@ -55,9 +55,7 @@ impl MicroGiant {
     pub fn new(config: DeviceConfig) -> Result<Self, ConfigError> {
         config.validate()?;
         let ticks_per_delay_unit = config.delay_resolution_s * config.clock_hz;
-        let channels = config
-            .channels
-            .map(|c| Channel::new(&c, ticks_per_delay_unit));
+        let channels = config.channels.map(|c| Channel::new(&c, ticks_per_delay_unit));
         Ok(MicroGiant {
             ticks_per_s: config.ticks_per_s(),
             now_s: 0.0,
@@ -142,9 +140,7 @@ impl MicroGiant {
     /// Plant side: the voltage of DAC output `ch` (0 or 1), ±10 V full scale; an output the
     /// device does not have reads 0 V.
     pub fn dac_volts(&self, ch: usize) -> f64 {
-        self.dac.get(ch).map_or(0.0, |&raw| {
-            f64::from(raw as i16) * (DAC_FULL_SCALE_V / 32768.0)
-        })
+        self.dac.get(ch).map_or(0.0, |&raw| f64::from(raw as i16) * (DAC_FULL_SCALE_V / 32768.0))
     }
 
     /// Plant side: the raw 12-bit value on ADC input `ch` (0 or 1). Ignored while the input is
@@ -214,10 +210,7 @@ impl MicroGiant {
         self.begin_access(true)?;
         match decode(addr)? {
             (reg, Half::Base) => self.read(addr, reg),
-            (_, Half::High) => Err(DeviceError::Misaligned {
-                addr,
-                base: addr - 1,
-            }),
+            (_, Half::High) => Err(DeviceError::Misaligned { addr, base: addr - 1 }),
         }
     }
 

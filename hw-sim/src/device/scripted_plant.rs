@@ -34,14 +34,8 @@ pub enum ScriptError {
 
 #[derive(Clone, Debug)]
 enum Script {
-    Edges {
-        edges: Vec<Edge>,
-        next: usize,
-    },
-    Velocity {
-        counts_per_s: [f64; CHANNELS],
-        emitted: [u64; CHANNELS],
-    },
+    Edges { edges: Vec<Edge>, next: usize },
+    Velocity { counts_per_s: [f64; CHANNELS], emitted: [u64; CHANNELS] },
 }
 
 /// A plant that ignores the DAC and plays a script: either a given list of edges, or each
@@ -63,25 +57,15 @@ impl ScriptedPlant {
         let mut previous = 0.0;
         for (index, e) in edges.iter().enumerate() {
             if !(e.time_s.is_finite() && e.time_s >= previous) {
-                return Err(ScriptError::EdgeTime {
-                    index,
-                    time_s: e.time_s,
-                });
+                return Err(ScriptError::EdgeTime { index, time_s: e.time_s });
             }
             if usize::from(e.channel) >= CHANNELS {
-                return Err(ScriptError::EdgeChannel {
-                    index,
-                    channel: e.channel,
-                });
+                return Err(ScriptError::EdgeChannel { index, channel: e.channel });
             }
             previous = e.time_s;
         }
         let script = Script::Edges { edges, next: 0 };
-        Ok(ScriptedPlant {
-            script,
-            time_s: 0.0,
-            counts: [0; CHANNELS],
-        })
+        Ok(ScriptedPlant { script, time_s: 0.0, counts: [0; CHANNELS] })
     }
 
     /// A plant whose channels turn at constant velocities, counts/s (negative: down).
@@ -91,15 +75,8 @@ impl ScriptedPlant {
                 return Err(ScriptError::Velocity { channel, velocity });
             }
         }
-        let script = Script::Velocity {
-            counts_per_s,
-            emitted: [0; CHANNELS],
-        };
-        Ok(ScriptedPlant {
-            script,
-            time_s: 0.0,
-            counts: [0; CHANNELS],
-        })
+        let script = Script::Velocity { counts_per_s, emitted: [0; CHANNELS] };
+        Ok(ScriptedPlant { script, time_s: 0.0, counts: [0; CHANNELS] })
     }
 
     fn emit(&mut self, edge: Edge, sink: &mut dyn FnMut(Edge)) {
@@ -122,11 +99,7 @@ impl ScriptedPlant {
 
     fn advance_velocity(&mut self, t_end_s: f64, sink: &mut dyn FnMut(Edge)) {
         loop {
-            let Script::Velocity {
-                counts_per_s,
-                emitted,
-            } = &mut self.script
-            else {
+            let Script::Velocity { counts_per_s, emitted } = &mut self.script else {
                 return;
             };
             let next_time = |ch: usize| {
@@ -145,19 +118,8 @@ impl ScriptedPlant {
             }
             emitted[ch] += 1;
             let magnitude = emitted[ch] as i64;
-            let count = if counts_per_s[ch] < 0.0 {
-                -magnitude
-            } else {
-                magnitude
-            };
-            self.emit(
-                Edge {
-                    channel: ch as u8,
-                    time_s,
-                    count,
-                },
-                sink,
-            );
+            let count = if counts_per_s[ch] < 0.0 { -magnitude } else { magnitude };
+            self.emit(Edge { channel: ch as u8, time_s, count }, sink);
         }
     }
 }

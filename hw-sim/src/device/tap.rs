@@ -33,11 +33,7 @@ pub(crate) struct Tap {
 
 impl Tap {
     pub(crate) fn new(capacity: usize) -> Self {
-        Tap {
-            buffer: Vec::with_capacity(capacity),
-            capacity,
-            lost: 0,
-        }
+        Tap { buffer: Vec::with_capacity(capacity), capacity, lost: 0 }
     }
 
     #[inline]
@@ -50,11 +46,7 @@ impl Tap {
             return;
         }
         debug_assert!(channel < CHANNELS);
-        self.buffer.push(StoredTransition {
-            channel: channel as u8,
-            tick,
-            count,
-        });
+        self.buffer.push(StoredTransition { channel: channel as u8, tick, count });
     }
 
     pub(crate) fn take(&mut self, out: &mut Vec<StoredTransition>) -> Result<(), TapOverflow> {

@@ -38,8 +38,7 @@ impl AnalogFiles {
             adc_a: r.adc[0],
             adc_b: r.adc[1],
         })?;
-        self.truth
-            .write(&AnalogTruthSample::new(r.cycle, r.t, r.line_true))
+        self.truth.write(&AnalogTruthSample::new(r.cycle, r.t, r.line_true))
     }
 
     /// Removes the truth file (`analog.csv` goes with the recording directory).

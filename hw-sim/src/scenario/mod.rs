@@ -57,10 +57,8 @@ impl Scenario {
     /// Reads the scenario file at `path` and applies the `KEY=VALUE` overrides in order.
     /// Every error names the file or the override, and the key.
     pub fn load(path: &Path, sets: &[String]) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Read { path: path.to_path_buf(), source })?;
         let mut s = Self::parse(&text, &path.display().to_string(), sets)?;
         if s.name.is_none() {
             s.name = path.file_stem().map(|n| n.to_string_lossy().into_owned());
@@ -120,12 +118,9 @@ impl Scenario {
             return Err(invalid("duration", "more than 1e9 servo cycles".into()));
         }
         if let Some(c) = &self.command {
-            c.validate("command")
-                .map_err(|e| invalid(e.key(), reason_of(&e)))?;
+            c.validate("command").map_err(|e| invalid(e.key(), reason_of(&e)))?;
         }
-        self.device
-            .to_device_config(0)
-            .map_err(|(key, reason)| invalid(key, reason))?;
+        self.device.to_device_config(0).map_err(|(key, reason)| invalid(key, reason))?;
         self.world().map_err(|e| invalid(e.key(), reason_of(&e)))?;
         match max_edge_rate(&self.plant, &self.encoders, self.duration) {
             Some(rate) if rate.per_second <= MAX_EDGE_RATE_HZ => Ok(()),
@@ -154,10 +149,8 @@ fn with_overrides(table: &toml::Table, sets: &[String]) -> Result<Scenario, Scen
     };
     let mut all = table.clone();
     for arg in sets {
-        overrides::apply(&mut all, arg).map_err(|message| ScenarioError::Set {
-            arg: arg.clone(),
-            message,
-        })?;
+        overrides::apply(&mut all, arg)
+            .map_err(|message| ScenarioError::Set { arg: arg.clone(), message })?;
     }
     let message = match read(all) {
         Ok(scenario) => return Ok(scenario),
@@ -167,17 +160,11 @@ fn with_overrides(table: &toml::Table, sets: &[String]) -> Result<Scenario, Scen
         let mut one = table.clone();
         if overrides::apply(&mut one, arg).is_ok() {
             if let Err(message) = read(one) {
-                return Err(ScenarioError::Set {
-                    arg: arg.clone(),
-                    message,
-                });
+                return Err(ScenarioError::Set { arg: arg.clone(), message });
             }
         }
     }
-    Err(ScenarioError::Set {
-        arg: sets.join(" --set "),
-        message,
-    })
+    Err(ScenarioError::Set { arg: sets.join(" --set "), message })
 }
 
 fn reason_of(e: &WorldError) -> String {

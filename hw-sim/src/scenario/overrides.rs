@@ -10,18 +10,14 @@ use toml::{Table, Value};
 /// a bare string (`plant.kind=profile`). Whether the key exists is checked afterwards, when
 /// the scenario is read from the table.
 pub(crate) fn apply(table: &mut Table, arg: &str) -> Result<(), String> {
-    let (key, raw) = arg
-        .split_once('=')
-        .ok_or_else(|| "expected KEY=VALUE".to_string())?;
+    let (key, raw) = arg.split_once('=').ok_or_else(|| "expected KEY=VALUE".to_string())?;
     let key = key.trim();
     let segments: Vec<&str> = key.split('.').collect();
     if key.is_empty() || segments.iter().any(|s| s.is_empty()) {
         return Err(format!("`{key}` is not a dotted key path"));
     }
     let value = parse_value(raw.trim());
-    let (last, parents) = segments
-        .split_last()
-        .ok_or_else(|| "empty key".to_string())?;
+    let (last, parents) = segments.split_last().ok_or_else(|| "empty key".to_string())?;
     let mut node = TableOrArray::Table(table);
     for (i, seg) in parents.iter().enumerate() {
         let here = segments[..=i].join(".");
@@ -32,9 +28,7 @@ pub(crate) fn apply(table: &mut Table, arg: &str) -> Result<(), String> {
 
 fn parse_value(raw: &str) -> Value {
     match format!("v = {raw}").parse::<Table>() {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or_else(|| Value::String(raw.to_string())),
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| Value::String(raw.to_string())),
         Err(_) => Value::String(raw.to_string()),
     }
 }
@@ -47,9 +41,9 @@ enum TableOrArray<'a> {
 impl<'a> TableOrArray<'a> {
     fn child(self, seg: &str, here: &str) -> Result<TableOrArray<'a>, String> {
         let slot = match self {
-            TableOrArray::Table(t) => t
-                .entry(seg.to_string())
-                .or_insert_with(|| Value::Table(Table::new())),
+            TableOrArray::Table(t) => {
+                t.entry(seg.to_string()).or_insert_with(|| Value::Table(Table::new()))
+            }
             TableOrArray::Array(a) => index(a, seg, here)?,
         };
         match slot {
@@ -75,8 +69,7 @@ fn index<'a>(a: &'a mut [Value], seg: &str, here: &str) -> Result<&'a mut Value,
     let i: usize = seg
         .parse()
         .map_err(|_| format!("`{here}`: `{seg}` indexes an array and must be a number"))?;
-    a.get_mut(i)
-        .ok_or_else(|| format!("`{here}`: index {i} is out of range (the array has {len})"))
+    a.get_mut(i).ok_or_else(|| format!("`{here}`: index {i} is out of range (the array has {len})"))
 }
 
 #[cfg(test)]

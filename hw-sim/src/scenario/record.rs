@@ -103,19 +103,12 @@ pub fn record(
     };
     let edges = files.edges;
     files.finish()?;
-    Ok(RecordSummary {
-        dir: out.to_path_buf(),
-        cycles,
-        edges,
-    })
+    Ok(RecordSummary { dir: out.to_path_buf(), cycles, edges })
 }
 
 fn meta(scenario: &Scenario, skip: u32) -> Meta {
     let clock_hz = crate::device::DeviceConfig::default().clock_hz;
-    let ch1 = Channel1Meta {
-        counts_per_rev: scenario.encoders.ch1.counts_per_rev(),
-        skip,
-    };
+    let ch1 = Channel1Meta { counts_per_rev: scenario.encoders.ch1.counts_per_rev(), skip };
     let mut meta = Meta::new(clock_hz, scenario.servo_hz, ch1, SourceKind::HwSim);
     meta.ch2 = scenario.encoders.ch2.as_ref().map(|c| Channel2Meta {
         counts_per_rev: c.counts_per_rev(),
@@ -189,10 +182,7 @@ impl Files {
     fn finish(self) -> Result<(), RecordError> {
         let dir = self.rec.dir().to_path_buf();
         let truth = recording::truth_paths(&dir);
-        let analog_truth = self
-            .analog
-            .is_some()
-            .then(|| recording::truth_analog_path(&dir));
+        let analog_truth = self.analog.is_some().then(|| recording::truth_analog_path(&dir));
         let result = self
             .rec
             .finish()
@@ -200,10 +190,7 @@ impl Files {
             .and_then(|()| self.analog.map_or(Ok(()), AnalogFiles::finish));
         if result.is_err() {
             let _ = std::fs::remove_dir_all(&dir);
-            for p in [Some(truth.cycles), Some(truth.edges), analog_truth]
-                .into_iter()
-                .flatten()
-            {
+            for p in [Some(truth.cycles), Some(truth.edges), analog_truth].into_iter().flatten() {
                 let _ = std::fs::remove_file(p);
             }
         }
@@ -306,12 +293,7 @@ fn run(
             for (v, addr) in adc.iter_mut().zip(reg::ADC_IN) {
                 *v = (d.get_long(addr)? & u32::from(reg::ADC_MAX)) as u16;
             }
-            out.analog(&AnalogRow {
-                cycle: k,
-                t: frozen.tick,
-                adc,
-                line_true,
-            })?;
+            out.analog(&AnalogRow { cycle: k, t: frozen.tick, adc, line_true })?;
         }
         let u = match &scenario.command {
             Some(c) => Some(write_dac(&mut sim, c.volts(t_k))?),
@@ -326,12 +308,7 @@ fn run(
                 u,
                 ..Cycle::default()
             },
-            TruthCycle {
-                cycle: k,
-                t: frozen.tick,
-                x_true: truth[0],
-                x2_true: Some(truth[1]),
-            },
+            TruthCycle { cycle: k, t: frozen.tick, x_true: truth[0], x2_true: Some(truth[1]) },
         )?;
         progress(k + 1, total);
     }
@@ -355,11 +332,8 @@ fn advance_chunked(
     let start = sim.time_s();
     let chunks = ((t_end - start) / CHUNK_S).ceil().max(1.0) as u64;
     for i in 1..=chunks {
-        let t = if i == chunks {
-            t_end
-        } else {
-            start + (t_end - start) * (i as f64 / chunks as f64)
-        };
+        let t =
+            if i == chunks { t_end } else { start + (t_end - start) * (i as f64 / chunks as f64) };
         sim.advance_to(t);
         matcher.drain(sim, out)?;
     }
@@ -368,9 +342,7 @@ fn advance_chunked(
 
 /// Writes `volts` to DAC output 1 and returns the voltage the device actually applies.
 fn write_dac(sim: &mut Simulator<World>, volts: f64) -> Result<f64, RecordError> {
-    let raw = (volts / reg::DAC_FULL_SCALE_V * 32768.0)
-        .round()
-        .clamp(-32768.0, 32767.0) as i16;
+    let raw = (volts / reg::DAC_FULL_SCALE_V * 32768.0).round().clamp(-32768.0, 32767.0) as i16;
     let device = sim.device_mut();
     device.put_word(reg::DAC_OUT[0], raw as u16)?;
     Ok(device.dac_volts(0))
@@ -411,10 +383,7 @@ impl FreezeReader {
             // The counter moves by far less than 2^31 between freezes.
             *count += i64::from(raw.wrapping_sub(*count as u32) as i32);
         }
-        Ok(Frozen {
-            tick: self.tick,
-            counts: self.counts,
-        })
+        Ok(Frozen { tick: self.tick, counts: self.counts })
     }
 }
 
@@ -459,20 +428,10 @@ impl TruthMatcher {
                 tick: st.tick,
                 count: st.count,
             })?;
-            let row = EdgeRow {
-                t: st.tick,
-                ch: st.channel + 1,
-                count: st.count,
-                gap: false,
-            };
+            let row = EdgeRow { t: st.tick, ch: st.channel + 1, count: st.count, gap: false };
             out.edge(
                 row,
-                TruthEdge {
-                    t: st.tick,
-                    ch: row.ch,
-                    count: st.count,
-                    x_true: truth.x_true,
-                },
+                TruthEdge { t: st.tick, ch: row.ch, count: st.count, x_true: truth.x_true },
             )?;
         }
         // Every transition up to now has reached the device: the rest will never be stored.

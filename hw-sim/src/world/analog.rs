@@ -134,11 +134,7 @@ impl Analog {
         if !self.harmonics.iter().all(|h| h.is_finite()) {
             return bad("harmonics", "must be finite");
         }
-        if !self
-            .noise_variance
-            .iter()
-            .all(|v| v.is_finite() && *v >= 0.0)
-        {
+        if !self.noise_variance.iter().all(|v| v.is_finite() && *v >= 0.0) {
             return bad("noise_variance", "must be finite numbers >= 0 (ADC codes²)");
         }
         if self.first_quadrant_count > 3 {
@@ -179,10 +175,7 @@ impl Analog {
         let (Some(ar), Some(af), Some(br), Some(bf)) =
             (rising[0], falling[0], rising[1], falling[1])
         else {
-            return Err(WorldError::invalid(
-                key,
-                "a track never crosses its threshold",
-            ));
+            return Err(WorldError::invalid(key, "a track never crosses its threshold"));
         };
         if crossings != [2, 2] {
             return Err(WorldError::invalid(
@@ -280,10 +273,7 @@ mod tests {
 
     #[test]
     fn an_offset_moves_the_switching_points_of_its_track() {
-        let a = Analog {
-            offset: [0.1, 0.0],
-            ..Analog::default()
-        };
+        let a = Analog { offset: [0.1, 0.0], ..Analog::default() };
         let s = a.comparator_shifts("a").unwrap();
         // sin θ + 0.1 = 0 rises at θ = -asin 0.1: a's rise (count 0) comes early, its fall late.
         let d = 4.0 * (0.1_f64).asin() / std::f64::consts::TAU;
@@ -293,17 +283,8 @@ mod tests {
 
     #[test]
     fn alignment_rotates_the_pattern() {
-        let a = Analog {
-            offset: [0.1, 0.0],
-            first_quadrant_count: 1,
-            ..Analog::default()
-        };
-        let s0 = Analog {
-            first_quadrant_count: 0,
-            ..a.clone()
-        }
-        .comparator_shifts("a")
-        .unwrap();
+        let a = Analog { offset: [0.1, 0.0], first_quadrant_count: 1, ..Analog::default() };
+        let s0 = Analog { first_quadrant_count: 0, ..a.clone() }.comparator_shifts("a").unwrap();
         let s1 = a.comparator_shifts("a").unwrap();
         for c in 0..4 {
             assert!((s1[(c + 1) % 4] - s0[c]).abs() < 1e-12);
@@ -312,10 +293,7 @@ mod tests {
 
     #[test]
     fn a_track_that_never_switches_is_refused() {
-        let a = Analog {
-            offset: [0.0, 1.5],
-            ..Analog::default()
-        };
+        let a = Analog { offset: [0.0, 1.5], ..Analog::default() };
         let e = a.comparator_shifts("encoders.ch1.analog").unwrap_err();
         assert!(e.to_string().contains("encoders.ch1.analog"), "{e}");
     }

@@ -59,10 +59,7 @@ impl Channel {
     ) -> Result<Self, WorldError> {
         let thresholds = Thresholds::new(cfg, key, seed)?;
         if !cfg.offset.is_finite() {
-            return Err(WorldError::invalid(
-                format!("{key}.offset"),
-                "must be finite",
-            ));
+            return Err(WorldError::invalid(format!("{key}.offset"), "must be finite"));
         }
         let jitter = match cfg.jitter {
             Some(j) if !(j.sigma.is_finite() && j.sigma >= 0.0) => {
@@ -88,10 +85,7 @@ impl Channel {
             None => None,
         };
         if !(cfg.ratio.is_finite() && cfg.ratio > 0.0) {
-            return Err(WorldError::invalid(
-                format!("{key}.ratio"),
-                "must be a finite number > 0",
-            ));
+            return Err(WorldError::invalid(format!("{key}.ratio"), "must be a finite number > 0"));
         }
         let counts_per_rad = f64::from(cfg.counts_per_rev()) * cfg.ratio / std::f64::consts::TAU;
         let x = counts_per_rad * theta0 + cfg.offset;
@@ -166,11 +160,7 @@ impl Channel {
         self.overspeed += 1;
         let time_s = not_before(not_before(t, self.last_queued), floor);
         self.last_queued = time_s;
-        self.pending.push(Pending {
-            time_s,
-            count,
-            x_true: xb,
-        });
+        self.pending.push(Pending { time_s, count, x_true: xb });
     }
 
     #[inline]
@@ -213,11 +203,7 @@ impl Channel {
             }
         };
         self.last_queued = time_s;
-        self.pending.push(Pending {
-            time_s,
-            count: self.count,
-            x_true,
-        });
+        self.pending.push(Pending { time_s, count: self.count, x_true });
     }
 }
 

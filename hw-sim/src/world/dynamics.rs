@@ -133,12 +133,8 @@ impl Dynamics {
                 motor.inertia += l.inertia;
                 motor.viscous += l.viscous;
                 motor.coulomb += l.coulomb;
-                load = Some(LoadConfig {
-                    inertia: 0.0,
-                    viscous: 0.0,
-                    coulomb: 0.0,
-                    torque: l.torque,
-                });
+                load =
+                    Some(LoadConfig { inertia: 0.0, viscous: 0.0, coulomb: 0.0, torque: l.torque });
             }
             (None, None) => {}
         }
@@ -210,9 +206,9 @@ impl Dynamics {
 
     #[inline(always)]
     fn cogging(&self, theta: f64) -> f64 {
-        self.motor.cogging.map_or(0.0, |c| {
-            c.amplitude * (f64::from(c.periods) * theta + c.phase).sin()
-        })
+        self.motor
+            .cogging
+            .map_or(0.0, |c| c.amplitude * (f64::from(c.periods) * theta + c.phase).sin())
     }
 
     /// One classical RK4 step of length `h` with DAC voltage `u` held.
@@ -268,12 +264,7 @@ impl Dynamics {
 }
 
 fn axpy(s: &State, h: f64, k: &State) -> State {
-    [
-        s[0] + h * k[0],
-        s[1] + h * k[1],
-        s[2] + h * k[2],
-        s[3] + h * k[3],
-    ]
+    [s[0] + h * k[0], s[1] + h * k[1], s[2] + h * k[2], s[3] + h * k[3]]
 }
 
 fn positive(v: f64, key: &str) -> Result<(), WorldError> {
@@ -294,16 +285,10 @@ fn non_negative(v: f64, key: &str) -> Result<(), WorldError> {
 
 fn check_motor(m: &MotorConfig) -> Result<(), WorldError> {
     if !m.amplifier_gain.is_finite() {
-        return Err(WorldError::invalid(
-            "plant.motor.amplifier_gain",
-            "must be finite",
-        ));
+        return Err(WorldError::invalid("plant.motor.amplifier_gain", "must be finite"));
     }
     if !m.torque_constant.is_finite() {
-        return Err(WorldError::invalid(
-            "plant.motor.torque_constant",
-            "must be finite",
-        ));
+        return Err(WorldError::invalid("plant.motor.torque_constant", "must be finite"));
     }
     positive(m.inertia, "plant.motor.inertia")?;
     non_negative(m.viscous, "plant.motor.viscous")?;
@@ -330,10 +315,7 @@ fn check_shaft(
     non_negative(s.damping, "plant.shaft.damping")?;
     non_negative(s.backlash, "plant.shaft.backlash")?;
     if s.backlash >= TAU {
-        return Err(WorldError::invalid(
-            "plant.shaft.backlash",
-            "must be below one revolution",
-        ));
+        return Err(WorldError::invalid("plant.shaft.backlash", "must be below one revolution"));
     }
     // RK4 needs the torsion mode well resolved for the edge times to be meaningful.
     let inv_j = 1.0 / m.inertia + 1.0 / l.inertia;
@@ -404,17 +386,8 @@ mod tests {
 
     #[test]
     fn stiff_shaft_with_coarse_step_is_rejected() {
-        let load = LoadConfig {
-            inertia: 1e-4,
-            viscous: 0.0,
-            coulomb: 0.0,
-            torque: 0.0,
-        };
-        let shaft = ShaftConfig {
-            stiffness: 1e6,
-            damping: 0.0,
-            backlash: 0.0,
-        };
+        let load = LoadConfig { inertia: 1e-4, viscous: 0.0, coulomb: 0.0, torque: 0.0 };
+        let shaft = ShaftConfig { stiffness: 1e6, damping: 0.0, backlash: 0.0 };
         let err = Dynamics::new(motor(), Some(load), Some(shaft), 1e-4).unwrap_err();
         assert_eq!(err.key(), "plant.step");
     }

@@ -62,12 +62,7 @@ fn half() -> f64 {
 
 impl Default for Quadrature {
     fn default() -> Self {
-        Self {
-            phase_error_deg: 0.0,
-            duty_a: 0.5,
-            duty_b: 0.5,
-            shifts: [0.0; 4],
-        }
+        Self { phase_error_deg: 0.0, duty_a: 0.5, duty_b: 0.5, shifts: [0.0; 4] }
     }
 }
 

@@ -94,10 +94,7 @@ impl Thresholds {
     /// random line errors.
     pub(crate) fn new(cfg: &EncoderConfig, key: &str, seed: u64) -> Result<Self, WorldError> {
         if cfg.lines == 0 || cfg.lines > 1 << 28 {
-            return Err(WorldError::invalid(
-                format!("{key}.lines"),
-                "must be between 1 and 2^28",
-            ));
+            return Err(WorldError::invalid(format!("{key}.lines"), "must be between 1 and 2^28"));
         }
         let cpr = i64::from(cfg.counts_per_rev());
         let shifts = transition_shifts(cfg, key, seed)?;
@@ -162,10 +159,7 @@ fn check_finite(v: f64, key: &str) -> Result<(), WorldError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(WorldError::invalid(
-            key.to_string(),
-            "must be a finite number",
-        ))
+        Err(WorldError::invalid(key.to_string(), "must be a finite number"))
     }
 }
 
@@ -187,11 +181,9 @@ fn transition_shifts(
     }
     let pattern = match &cfg.quadrature {
         Some(q) => {
-            for (name, v) in [
-                ("phase_error_deg", q.phase_error_deg),
-                ("duty_a", q.duty_a),
-                ("duty_b", q.duty_b),
-            ] {
+            for (name, v) in
+                [("phase_error_deg", q.phase_error_deg), ("duty_a", q.duty_a), ("duty_b", q.duty_b)]
+            {
                 check_finite(v, &format!("{key}.quadrature.{name}"))?;
             }
             if !(q.duty_a > 0.0 && q.duty_a < 1.0 && q.duty_b > 0.0 && q.duty_b < 1.0) {
@@ -238,11 +230,7 @@ fn line_displacements(
         if table.len() != out.len() {
             return Err(WorldError::invalid(
                 format!("{key}.line_errors.table"),
-                format!(
-                    "has {} entries; the encoder has {} lines",
-                    table.len(),
-                    out.len()
-                ),
+                format!("has {} entries; the encoder has {} lines", table.len(), out.len()),
             ));
         }
         out.copy_from_slice(table);
@@ -300,10 +288,7 @@ mod tests {
     #[test]
     fn eccentric_levels_follow_the_reading_error() {
         let mut cfg = EncoderConfig::ideal(100, Mount::Motor);
-        cfg.eccentricity = Some(Eccentricity {
-            amplitude: 0.2,
-            phase: 0.0,
-        });
+        cfg.eccentricity = Some(Eccentricity { amplitude: 0.2, phase: 0.0 });
         let th = Thresholds::new(&cfg, "ch1", 0).unwrap();
         // Reading at the threshold equals c - 0.5.
         for c in [-1000_i64, 1, 57, 100, 399, 400, 12345] {
@@ -316,10 +301,7 @@ mod tests {
     #[test]
     fn too_large_effects_are_rejected_naming_the_channel() {
         let mut cfg = EncoderConfig::ideal(100, Mount::Motor);
-        cfg.quadrature = Some(Quadrature {
-            phase_error_deg: 120.0,
-            ..Quadrature::default()
-        });
+        cfg.quadrature = Some(Quadrature { phase_error_deg: 120.0, ..Quadrature::default() });
         let err = Thresholds::new(&cfg, "encoders.ch1", 0).unwrap_err();
         assert!(err.to_string().contains("encoders.ch1"), "{err}");
     }

@@ -15,10 +15,7 @@ pub enum WorldError {
 
 impl WorldError {
     pub(crate) fn invalid(key: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self::Invalid {
-            key: key.into(),
-            reason: reason.into(),
-        }
+        Self::Invalid { key: key.into(), reason: reason.into() }
     }
 
     /// The dotted path of the offending key.

@@ -13,10 +13,7 @@ pub(crate) struct PendingQueue {
 impl PendingQueue {
     /// An empty queue with room for `capacity` transitions before it grows.
     pub(crate) fn with_capacity(capacity: usize) -> Self {
-        Self {
-            items: Vec::with_capacity(capacity),
-            head: 0,
-        }
+        Self { items: Vec::with_capacity(capacity), head: 0 }
     }
 
     /// Appends a transition.
@@ -63,11 +60,7 @@ mod tests {
     use super::*;
 
     fn p(count: i64) -> Pending {
-        Pending {
-            time_s: count as f64,
-            count,
-            x_true: 0.0,
-        }
+        Pending { time_s: count as f64, count, x_true: 0.0 }
     }
 
     #[test]

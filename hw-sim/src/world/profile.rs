@@ -127,30 +127,19 @@ impl Profile {
             .collect::<Result<Vec<_>, WorldError>>()?;
         let mut breaks = breaks;
         if let Some(c) = cfg.chirp {
-            for (name, v) in [
-                ("amplitude", c.amplitude),
-                ("f_start", c.f_start),
-                ("f_end", c.f_end),
-            ] {
+            for (name, v) in
+                [("amplitude", c.amplitude), ("f_start", c.f_start), ("f_end", c.f_end)]
+            {
                 finite(v, &format!("chirp.{name}"))?;
             }
             if !(c.duration.is_finite() && c.duration > 0.0) {
-                return Err(WorldError::invalid(
-                    format!("{KEY}.chirp.duration"),
-                    "must be > 0",
-                ));
+                return Err(WorldError::invalid(format!("{KEY}.chirp.duration"), "must be > 0"));
             }
             max_freq = max_freq.max(c.f_start.abs()).max(c.f_end.abs());
             breaks.push(c.duration);
         }
         breaks.sort_by(f64::total_cmp);
-        Ok(Self {
-            pieces,
-            sines,
-            chirp: cfg.chirp,
-            breaks,
-            max_freq,
-        })
+        Ok(Self { pieces, sines, chirp: cfg.chirp, breaks, max_freq })
     }
 
     /// The highest frequency in the profile, Hz (the integration step must resolve it).
@@ -202,11 +191,7 @@ fn chirp_phase(c: &Chirp, t: f64) -> (f64, f64, f64) {
         (ph, TAU * (c.f_start + rate * t), TAU * rate)
     } else {
         let ph_end = TAU * (c.f_start * c.duration + 0.5 * rate * c.duration * c.duration);
-        (
-            ph_end + TAU * c.f_end * (t - c.duration),
-            TAU * c.f_end,
-            0.0,
-        )
+        (ph_end + TAU * c.f_end * (t - c.duration), TAU * c.f_end, 0.0)
     }
 }
 
@@ -214,20 +199,14 @@ fn finite(v: f64, name: &str) -> Result<(), WorldError> {
     if v.is_finite() {
         Ok(())
     } else {
-        Err(WorldError::invalid(
-            format!("{KEY}.{name}"),
-            "must be a finite number",
-        ))
+        Err(WorldError::invalid(format!("{KEY}.{name}"), "must be a finite number"))
     }
 }
 
 fn sine_term(s: &SineTerm, i: usize) -> Result<Sine, WorldError> {
     let key = format!("sine.{i}");
     if !(s.frequency.is_finite() && s.frequency > 0.0) {
-        return Err(WorldError::invalid(
-            format!("{KEY}.{key}.frequency"),
-            "must be > 0",
-        ));
+        return Err(WorldError::invalid(format!("{KEY}.{key}.frequency"), "must be > 0"));
     }
     finite(s.phase, &format!("{key}.phase"))?;
     let omega = TAU * s.frequency;
@@ -242,20 +221,11 @@ fn sine_term(s: &SineTerm, i: usize) -> Result<Sine, WorldError> {
         }
     };
     finite(amp, &format!("{key}.amplitude"))?;
-    Ok(Sine {
-        amp,
-        omega,
-        phase: s.phase,
-    })
+    Ok(Sine { amp, omega, phase: s.phase })
 }
 
 fn base_pieces(cfg: &ProfileConfig) -> Result<(Vec<Piece>, Vec<f64>), WorldError> {
-    let first = Piece {
-        t0: 0.0,
-        x0: cfg.x0,
-        v0: cfg.velocity,
-        a: cfg.acceleration,
-    };
+    let first = Piece { t0: 0.0, x0: cfg.x0, v0: cfg.velocity, a: cfg.acceleration };
     if cfg.segments.is_empty() {
         return Ok((vec![first], Vec::new()));
     }
@@ -270,33 +240,20 @@ fn base_pieces(cfg: &ProfileConfig) -> Result<(Vec<Piece>, Vec<f64>), WorldError
     let (mut t, mut x, mut v) = (0.0, cfg.x0, 0.0);
     for (i, s) in cfg.segments.iter().enumerate() {
         if !(s.duration.is_finite() && s.duration > 0.0) {
-            return Err(WorldError::invalid(
-                format!("{KEY}.segments.{i}.duration"),
-                "must be > 0",
-            ));
+            return Err(WorldError::invalid(format!("{KEY}.segments.{i}.duration"), "must be > 0"));
         }
         let v0 = s.v_start.unwrap_or(v);
         let v1 = s.v_end.unwrap_or(v0);
         finite(v0, &format!("segments.{i}.v_start"))?;
         finite(v1, &format!("segments.{i}.v_end"))?;
         let a = (v1 - v0) / s.duration;
-        pieces.push(Piece {
-            t0: t,
-            x0: x,
-            v0,
-            a,
-        });
+        pieces.push(Piece { t0: t, x0: x, v0, a });
         x += s.duration * (v0 + 0.5 * a * s.duration);
         t += s.duration;
         v = v1;
         breaks.push(t);
     }
-    pieces.push(Piece {
-        t0: t,
-        x0: x,
-        v0: v,
-        a: 0.0,
-    });
+    pieces.push(Piece { t0: t, x0: x, v0: v, a: 0.0 });
     Ok((pieces, breaks))
 }
 
@@ -331,16 +288,8 @@ mod tests {
     fn segments_are_continuous() {
         let p = Profile::new(&ProfileConfig {
             segments: vec![
-                SegmentConfig {
-                    duration: 1.0,
-                    v_start: Some(0.0),
-                    v_end: Some(2.0),
-                },
-                SegmentConfig {
-                    duration: 1.0,
-                    v_start: None,
-                    v_end: Some(-2.0),
-                },
+                SegmentConfig { duration: 1.0, v_start: Some(0.0), v_end: Some(2.0) },
+                SegmentConfig { duration: 1.0, v_start: None, v_end: Some(-2.0) },
             ],
             ..ProfileConfig::default()
         })

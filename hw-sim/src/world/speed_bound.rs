@@ -37,20 +37,13 @@ pub fn max_edge_rate(
 ) -> Option<EdgeRate> {
     let (speed, key) = speed_bound(plant, horizon_s)?;
     let mut best: Option<EdgeRate> = None;
-    let channels = [
-        ("encoders.ch1", Some(&encoders.ch1)),
-        ("encoders.ch2", encoders.ch2.as_ref()),
-    ];
+    let channels = [("encoders.ch1", Some(&encoders.ch1)), ("encoders.ch2", encoders.ch2.as_ref())];
     for (channel, cfg) in channels {
         let Some(cfg) = cfg else { continue };
         let counts_per_rad = f64::from(cfg.counts_per_rev()) * cfg.ratio.abs() / TAU;
         let per_second = speed * counts_per_rad;
         if best.as_ref().is_none_or(|b| per_second > b.per_second) {
-            best = Some(EdgeRate {
-                per_second,
-                key: key.clone(),
-                channel,
-            });
+            best = Some(EdgeRate { per_second, key: key.clone(), channel });
         }
     }
     best.filter(|b| b.per_second.is_finite())
@@ -77,10 +70,8 @@ fn speed_bound(plant: &PlantConfig, horizon_s: f64) -> Option<(f64, String)> {
 /// Each term of a profile's speed bound: base velocity, ramp, segments, sines, chirp.
 fn profile_terms(p: &ProfileConfig, horizon_s: f64) -> Vec<(String, f64)> {
     let key = |k: &str| format!("plant.profile.{k}");
-    let mut terms = vec![
-        (key("velocity"), p.velocity),
-        (key("acceleration"), p.acceleration * horizon_s),
-    ];
+    let mut terms =
+        vec![(key("velocity"), p.velocity), (key("acceleration"), p.acceleration * horizon_s)];
     let mut v = 0.0_f64;
     let mut fastest = (key("segments"), 0.0_f64);
     for (i, s) in p.segments.iter().enumerate() {
@@ -169,9 +160,6 @@ mod tests {
             coulomb_velocity: 0.01,
             cogging: None,
         });
-        assert_eq!(
-            speed_bound(&plant, 3600.0),
-            Some((50.0, "plant.initial_velocity".to_string()))
-        );
+        assert_eq!(speed_bound(&plant, 3600.0), Some((50.0, "plant.initial_velocity".to_string())));
     }
 }

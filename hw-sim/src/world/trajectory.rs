@@ -30,10 +30,7 @@ impl Cubic {
         let slope = (x1 - x0) * inv_h;
         let c2 = (3.0 * slope - 2.0 * v0 - v1) * inv_h;
         let c3 = (v0 + v1 - 2.0 * slope) * (inv_h * inv_h);
-        Self {
-            t0,
-            c: [x0, v0, c2, c3],
-        }
+        Self { t0, c: [x0, v0, c2, c3] }
     }
 
     /// The times in `(t0, t0 + h)` where the velocity changes sign, in order.
@@ -130,11 +127,7 @@ pub(crate) fn crossing_from<T: Trajectory>(
     start: f64,
     inv_slope: f64,
 ) -> f64 {
-    let mut t = if start > lo && start < hi {
-        start
-    } else {
-        0.5 * (lo + hi)
-    };
+    let mut t = if start > lo && start < hi { start } else { 0.5 * (lo + hi) };
     // Far below the 50 ns stamp tick; relative part for long runs.
     let tol = 1e-12 + 4.0 * f64::EPSILON * hi.abs();
     for iter in 0..64 {
@@ -152,16 +145,8 @@ pub(crate) fn crossing_from<T: Trajectory>(
         if hi - lo <= tol {
             break;
         }
-        let newton = if iter < 2 {
-            t - f * inv_slope
-        } else {
-            t - f / v
-        };
-        let next = if newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
+        let newton = if iter < 2 { t - f * inv_slope } else { t - f / v };
+        let next = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
         if (next - t).abs() <= tol {
             return next;
         }
@@ -213,14 +198,7 @@ impl Piece {
     #[cold]
     #[inline(never)]
     fn iterate(&self, cubic: &Cubic, level: f64) -> f64 {
-        crossing_time(
-            cubic,
-            level,
-            self.lo,
-            self.hi,
-            self.x_lo - level,
-            self.x_hi - level,
-        )
+        crossing_time(cubic, level, self.lo, self.hi, self.x_lo - level, self.x_hi - level)
     }
 }
 
@@ -240,11 +218,7 @@ impl Cubic {
             x_hi,
             inv_a1,
             // A piece starting at a turning point (a1 = 0) always takes the iterative path.
-            p: if a1 != 0.0 {
-                a2 * inv_a1
-            } else {
-                f64::INFINITY
-            },
+            p: if a1 != 0.0 { a2 * inv_a1 } else { f64::INFINITY },
             q: c3 * inv_a1,
         }
     }
@@ -298,15 +272,7 @@ impl<T: Trajectory> Crossings for Polished<'_, T> {
         let guess = piece.cubic_root(&self.cubic, level);
         let (f_lo, f_hi) = (piece.x_lo - level, piece.x_hi - level);
         let inv_slope = (piece.hi - piece.lo) / (f_hi - f_lo);
-        crossing_from(
-            self.exact,
-            level,
-            piece.lo,
-            piece.hi,
-            f_lo < 0.0,
-            guess,
-            inv_slope,
-        )
+        crossing_from(self.exact, level, piece.lo, piece.hi, f_lo < 0.0, guess, inv_slope)
     }
 
     #[inline]

@@ -67,12 +67,7 @@ impl World {
             Motion::Profile(p) => p.eval(0.0).0,
             Motion::Dynamics { .. } => 0.0,
         };
-        let mut channels = vec![Channel::new(
-            &encoders.ch1,
-            "encoders.ch1",
-            mix(seed, 1),
-            theta0,
-        )?];
+        let mut channels = vec![Channel::new(&encoders.ch1, "encoders.ch1", mix(seed, 1), theta0)?];
         if let Some(ch2) = &encoders.ch2 {
             if ch2.analog.is_some() {
                 return Err(WorldError::invalid(
@@ -83,10 +78,7 @@ impl World {
             }
             channels.push(Channel::new(ch2, "encoders.ch2", mix(seed, 2), theta0)?);
         }
-        let horizon = channels
-            .iter()
-            .map(Channel::jitter_reach)
-            .fold(0.0, f64::max);
+        let horizon = channels.iter().map(Channel::jitter_reach).fold(0.0, f64::max);
         Ok(Self {
             t: 0.0,
             step: plant.step,
@@ -145,11 +137,7 @@ impl World {
     /// One integration step; `handed` is the time up to which the device has been told
     /// everything (no new transition may come before it).
     fn step_once(&mut self, ta: f64, tb: f64, u: f64, handed: f64) {
-        let floor = if self.last_emitted > handed {
-            self.last_emitted
-        } else {
-            handed
-        };
+        let floor = if self.last_emitted > handed { self.last_emitted } else { handed };
         match &mut self.motion {
             Motion::Profile(p) => step_profile(p, &mut self.channels, ta, tb, floor),
             Motion::Dynamics { model, state } => {
@@ -168,8 +156,7 @@ impl World {
     fn flush(&mut self, limit: f64, sink: &mut dyn FnMut(Edge)) {
         loop {
             let head = |ch: Option<&Channel>| {
-                ch.and_then(|c| c.pending.front())
-                    .map_or(f64::INFINITY, |p| p.time_s)
+                ch.and_then(|c| c.pending.front()).map_or(f64::INFINITY, |p| p.time_s)
             };
             let (t0, t1) = (head(self.channels.first()), head(self.channels.get(1)));
             // Ties go to channel 1, as a stable merge would.
@@ -195,16 +182,9 @@ impl World {
     fn emit(&mut self, i: usize, p: Pending, sink: &mut dyn FnMut(Edge)) {
         self.channels[i].emitted_count = p.count;
         self.last_emitted = p.time_s;
-        let edge = Edge {
-            channel: i as u8,
-            time_s: p.time_s,
-            count: p.count,
-        };
+        let edge = Edge { channel: i as u8, time_s: p.time_s, count: p.count };
         if let Some(log) = &mut self.log {
-            log.push(EdgeTruth {
-                edge,
-                x_true: p.x_true,
-            });
+            log.push(EdgeTruth { edge, x_true: p.x_true });
         }
         sink(edge);
     }
@@ -222,11 +202,7 @@ impl Plant for World {
         let n = n as u64;
         for i in 0..n {
             let ta = self.t;
-            let tb = if i + 1 == n {
-                t_end_s
-            } else {
-                t0 + (i + 1) as f64 * h
-            };
+            let tb = if i + 1 == n { t_end_s } else { t0 + (i + 1) as f64 * h };
             self.step_once(ta, tb, dac_volts, t0);
             // Hand over in batches: merging long runs is cheaper than every step.
             if self.channels.iter().any(|c| c.pending.len() >= FLUSH_BATCH) {
@@ -304,17 +280,11 @@ fn build_motion(plant: &PlantConfig) -> Result<Motion, WorldError> {
                 WorldError::invalid("plant.motor", "missing (needed with kind = \"dynamics\")")
             })?;
             if !plant.initial_velocity.is_finite() {
-                return Err(WorldError::invalid(
-                    "plant.initial_velocity",
-                    "must be finite",
-                ));
+                return Err(WorldError::invalid("plant.initial_velocity", "must be finite"));
             }
             let model = Dynamics::new(motor, plant.load, plant.shaft, plant.step)?;
             let w = plant.initial_velocity;
-            Ok(Motion::Dynamics {
-                model,
-                state: [0.0, w, 0.0, w],
-            })
+            Ok(Motion::Dynamics { model, state: [0.0, w, 0.0, w] })
         }
     }
 }
@@ -385,11 +355,7 @@ fn profile_interval(p: &Profile, channels: &mut [Channel], ta: f64, tb: f64, flo
         *a = (x, v);
     }
     for ch in channels.iter_mut() {
-        let path = ProfilePath {
-            profile: p,
-            k: ch.counts_per_rad,
-            offset: ch.offset,
-        };
+        let path = ProfilePath { profile: p, k: ch.counts_per_rad, offset: ch.offset };
         for i in 0..n - 1 {
             let (t0, t1) = (cuts[i], cuts[i + 1]);
             let x0 = ch.x;
@@ -398,10 +364,8 @@ fn profile_interval(p: &Profile, channels: &mut [Channel], ta: f64, tb: f64, flo
                 ch.counts_per_rad * at[i].1,
                 ch.counts_per_rad * at[i + 1].1,
             );
-            let polished = Polished {
-                cubic: Cubic::hermite(t0, t1 - t0, x0, v0, x1, v1),
-                exact: &path,
-            };
+            let polished =
+                Polished { cubic: Cubic::hermite(t0, t1 - t0, x0, v0, x1, v1), exact: &path };
             ch.cross(&polished, t0, t1, x1, floor);
         }
     }

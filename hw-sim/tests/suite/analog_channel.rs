@@ -17,10 +17,7 @@ fn world_at_rest(analog: Analog, offset_counts: f64) -> World {
 fn mean_var(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
-    (
-        m,
-        v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0),
-    )
+    (m, v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0))
 }
 
 #[test]
@@ -46,19 +43,13 @@ fn noise_has_the_configured_variance_on_each_track_and_the_signal_as_mean() {
             (var / expected - 1.0).abs() < 0.04,
             "track {track}: variance {var}, expected {expected}"
         );
-        assert!(
-            (m - (2048.0 + ideal[track])).abs() < 0.05,
-            "track {track}: mean {m}"
-        );
+        assert!((m - (2048.0 + ideal[track])).abs() < 0.05, "track {track}: mean {m}");
     }
 }
 
 #[test]
 fn noise_free_signals_sample_exactly() {
-    let analog = Analog {
-        noise_variance: [0.0, 0.0],
-        ..Analog::default()
-    };
+    let analog = Analog { noise_variance: [0.0, 0.0], ..Analog::default() };
     // Line phase 0.125: a = b = 1800 / sqrt 2.
     let mut world = world_at_rest(analog, 0.0);
     let s = world.sample_adc().unwrap();
@@ -68,10 +59,7 @@ fn noise_free_signals_sample_exactly() {
 
 #[test]
 fn the_adcs_saturate_at_both_ends_of_their_range() {
-    let analog = Analog {
-        amplitude: 3000.0,
-        ..Analog::default()
-    };
+    let analog = Analog { amplitude: 3000.0, ..Analog::default() };
     for (offset, want) in [(0.5, 4095), (2.5, 0)] {
         // 0.5 counts: line phase 0.25, a at its peak; 2.5 counts: 0.75, a at its trough.
         let mut world = world_at_rest(analog.clone(), offset);
@@ -87,10 +75,7 @@ fn the_adcs_saturate_at_both_ends_of_their_range() {
 #[test]
 fn a_world_without_an_analog_channel_drives_no_adc() {
     let motion = PlantConfig::profile(ProfileConfig::default());
-    let enc = EncodersConfig {
-        ch1: EncoderConfig::ideal(100, Mount::Motor),
-        ch2: None,
-    };
+    let enc = EncodersConfig { ch1: EncoderConfig::ideal(100, Mount::Motor), ch2: None };
     let mut world = World::new(&motion, &enc, 0).unwrap();
     assert_eq!(world.sample_adc(), None);
     assert_eq!(world.analog_line_truth(), None);
@@ -116,10 +101,7 @@ harmonics = [0.01, 0.05]
 
 fn read_csv(path: &std::path::Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(path).unwrap();
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect()
+    text.lines().skip(1).map(|l| l.split(',').map(str::to_string).collect()).collect()
 }
 
 /// The quadrant of the noise-free signals: 0 with `a > 0, b > 0`, then on in `τ`'s order.
@@ -133,9 +115,7 @@ fn quadrant(s: [f64; 2]) -> i64 {
 }
 
 fn counter_follows_the_comparators(first_quadrant_count: u8) {
-    let set = [format!(
-        "encoders.ch1.analog.first_quadrant_count={first_quadrant_count}"
-    )];
+    let set = [format!("encoders.ch1.analog.first_quadrant_count={first_quadrant_count}")];
     let scenario = Scenario::parse(SWEEP, "sweep", &set).unwrap();
     let analog = scenario.encoders.ch1.analog.clone().unwrap();
     let tmp = tempfile::tempdir().unwrap();
@@ -208,16 +188,10 @@ fn the_seed_scenario_loads_and_sweeps_lines_both_ways() {
     hw_sim::record(&scenario, &rec, &mut |_, _| {}).unwrap();
     let truth = read_csv(&tmp.path().join("seed.truth-analog.csv"));
     let lines: Vec<f64> = truth.iter().map(|r| r[2].parse().unwrap()).collect();
-    let (lo, hi) = lines
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
-            (l.min(x), h.max(x))
-        });
+    let (lo, hi) =
+        lines.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
     assert!(hi - lo > 30.0, "swept {lo}..{hi}");
-    let reversals = lines
-        .windows(3)
-        .filter(|w| (w[1] - w[0]) * (w[2] - w[1]) < 0.0)
-        .count();
+    let reversals = lines.windows(3).filter(|w| (w[1] - w[0]) * (w[2] - w[1]) < 0.0).count();
     assert!(reversals >= 2, "{reversals}");
     // Every sample lies inside the ADC range: the scenario's signals do not saturate.
     for r in read_csv(&rec.join("analog.csv")) {
@@ -231,26 +205,11 @@ fn the_seed_scenario_loads_and_sweeps_lines_both_ways() {
 #[test]
 fn bad_analog_settings_are_refused_naming_the_key() {
     let cases = [
-        (
-            "encoders.ch1.analog.amplitude=-1.0",
-            "encoders.ch1.analog.amplitude",
-        ),
-        (
-            "encoders.ch1.analog.first_quadrant_count=4",
-            "first_quadrant_count",
-        ),
-        (
-            "encoders.ch1.analog.noise_variance=[1.0, -2.0]",
-            "noise_variance",
-        ),
-        (
-            "encoders.ch1.analog.offset=[1.5, 0.0]",
-            "encoders.ch1.analog",
-        ),
-        (
-            "encoders.ch2={ lines = 10, mount = \"motor\", analog = {} }",
-            "encoders.ch2.analog",
-        ),
+        ("encoders.ch1.analog.amplitude=-1.0", "encoders.ch1.analog.amplitude"),
+        ("encoders.ch1.analog.first_quadrant_count=4", "first_quadrant_count"),
+        ("encoders.ch1.analog.noise_variance=[1.0, -2.0]", "noise_variance"),
+        ("encoders.ch1.analog.offset=[1.5, 0.0]", "encoders.ch1.analog"),
+        ("encoders.ch2={ lines = 10, mount = \"motor\", analog = {} }", "encoders.ch2.analog"),
     ];
     for (set, key) in cases {
         let err = Scenario::parse(SWEEP, "sweep", &[set.to_string()]).unwrap_err();

@@ -29,11 +29,7 @@ fn edges_after_a_freeze_do_not_change_reads_until_the_next_freeze() {
     // Edges keep arriving while the host reads register by register.
     let dev_reads = |s: &mut hw_sim::Simulator<hw_sim::ScriptedPlant>| {
         let dev: &mut MicroGiant = s.device_mut();
-        (
-            dev.get_long(reg::stamp_count(0, 0)).unwrap(),
-            stamps(dev, 0),
-            counter(dev, 0),
-        )
+        (dev.get_long(reg::stamp_count(0, 0)).unwrap(), stamps(dev, 0), counter(dev, 0))
     };
     for t in [8_500, 12_500, 15_500] {
         s.advance_to(at_tick(t));
@@ -47,13 +43,7 @@ fn edges_after_a_freeze_do_not_change_reads_until_the_next_freeze() {
     freeze(s.device_mut());
     assert_eq!(
         stamps(s.device_mut(), 0),
-        [
-            (15, 15_000),
-            (14, 14_000),
-            (13, 13_000),
-            (12, 12_000),
-            (11, 11_000)
-        ]
+        [(15, 15_000), (14, 14_000), (13, 13_000), (12, 12_000), (11, 11_000)]
     );
     assert_eq!(counter(s.device_mut(), 0), 15);
     assert_eq!(system_time(s.device_mut()), 15_500);
@@ -83,20 +73,12 @@ fn status_bits_report_new_and_overrun_between_freezes() {
 
     s.advance_to(at_tick(1_700));
     freeze(s.device_mut());
-    assert_eq!(
-        status(&mut s),
-        0,
-        "nothing stored since the previous freeze"
-    );
+    assert_eq!(status(&mut s), 0, "nothing stored since the previous freeze");
 
     s.advance_to(at_tick(6_500));
     assert_eq!(status(&mut s), 0, "status bits are frozen too");
     freeze(s.device_mut());
-    assert_eq!(
-        status(&mut s),
-        new,
-        "five stored: all still in the registers"
-    );
+    assert_eq!(status(&mut s), new, "five stored: all still in the registers");
 
     s.advance_to(at_tick(10_500));
     freeze(s.device_mut());
@@ -106,9 +88,5 @@ fn status_bits_report_new_and_overrun_between_freezes() {
     let mut s = sim(DeviceConfig::default(), rising(&ticks));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        status(&mut s),
-        new | overrun,
-        "six stored between freezes: one lost"
-    );
+    assert_eq!(status(&mut s), new | overrun, "six stored between freezes: one lost");
 }

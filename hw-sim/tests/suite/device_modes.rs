@@ -7,11 +7,7 @@ use hw_sim::{register_map as reg, ChannelConfig, DeviceConfig, DeviceError, Stor
 
 fn config_ch1(mode: StorageMode, skip_delay: u16) -> DeviceConfig {
     let mut config = DeviceConfig::default();
-    config.channels[0] = ChannelConfig {
-        mode,
-        skip_delay,
-        enabled: true,
-    };
+    config.channels[0] = ChannelConfig { mode, skip_delay, enabled: true };
     config
 }
 
@@ -31,13 +27,7 @@ fn normal_mode_stores_every_transition_newest_in_register_1() {
     freeze(s.device_mut());
     assert_eq!(
         stamps(s.device_mut(), 0),
-        [
-            (4, 120_000),
-            (3, 100_000),
-            (2, 85_000),
-            (3, 60_000),
-            (2, 50_000)
-        ]
+        [(4, 120_000), (3, 100_000), (2, 85_000), (3, 60_000), (2, 50_000)]
     );
     assert_eq!(counter(s.device_mut(), 0), 4);
 }
@@ -47,10 +37,7 @@ fn fewer_than_five_transitions_leave_the_older_registers_zero() {
     let mut s = sim(DeviceConfig::default(), rising(&[1_000, 2_000]));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0),
-        [(2, 2_000), (1, 1_000), (0, 0), (0, 0), (0, 0)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0), [(2, 2_000), (1, 1_000), (0, 0), (0, 0), (0, 0)]);
 }
 
 #[test]
@@ -64,11 +51,7 @@ fn skip_mode_stores_every_s_plus_first_transition() {
         stamps(s.device_mut(), 0),
         [(13, 13_000), (9, 9_000), (5, 5_000), (1, 1_000), (0, 0)]
     );
-    assert_eq!(
-        counter(s.device_mut(), 0),
-        14,
-        "the counter counts every transition"
-    );
+    assert_eq!(counter(s.device_mut(), 0), 14, "the counter counts every transition");
 }
 
 #[test]
@@ -82,10 +65,7 @@ fn skip_mode_set_through_registers_like_the_seed_program() {
     assert_eq!(dev.get_word(reg::SKIP_DELAY[0]), Ok(1));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0),
-        [(7, 7_000), (5, 5_000), (3, 3_000), (1, 1_000), (0, 0)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0), [(7, 7_000), (5, 5_000), (3, 3_000), (1, 1_000), (0, 0)]);
 }
 
 #[test]
@@ -96,18 +76,12 @@ fn delay_mode_ignores_transitions_for_the_delay_then_stores_the_next() {
     let mut s = sim(config_ch1(StorageMode::Delay, 4), rising(&ticks));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0),
-        [(9, 5_800), (5, 3_400), (1, 1_000), (0, 0), (0, 0)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0), [(9, 5_800), (5, 3_400), (1, 1_000), (0, 0), (0, 0)]);
 }
 
 #[test]
 fn delay_mode_stores_a_transition_exactly_at_the_end_of_the_delay() {
-    let mut s = sim(
-        config_ch1(StorageMode::Delay, 4),
-        rising(&[1_000, 2_999, 3_000, 4_999]),
-    );
+    let mut s = sim(config_ch1(StorageMode::Delay, 4), rising(&[1_000, 2_999, 3_000, 4_999]));
     s.advance_to(0.001);
     freeze(s.device_mut());
     assert_eq!(stamps(s.device_mut(), 0)[..2], [(3, 3_000), (1, 1_000)]);
@@ -121,10 +95,7 @@ fn delay_resolution_comes_from_the_config() {
     let mut s = sim(config, rising(&[1_000, 3_047, 3_048, 5_095, 5_096]));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0)[..3],
-        [(5, 5_096), (3, 3_048), (1, 1_000)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0)[..3], [(5, 5_096), (3, 3_048), (1, 1_000)]);
 }
 
 #[test]
@@ -138,39 +109,22 @@ fn a_disabled_channel_counts_but_stores_nothing_until_enabled() {
     assert_eq!(counter(s.device_mut(), 0), 2);
     // The seed's sequence: write 0x0004, then set the enable bit.
     s.device_mut().put_word(reg::TS_STATUS[0], 0x0004).unwrap();
-    s.device_mut()
-        .set_bits_word(reg::TS_STATUS[0], reg::STATUS_ENABLE)
-        .unwrap();
+    s.device_mut().set_bits_word(reg::TS_STATUS[0], reg::STATUS_ENABLE).unwrap();
     assert_eq!(s.device_mut().get_word(reg::TS_STATUS[0]), Ok(0x0005));
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0)[..3],
-        [(4, 4_000), (3, 3_000), (0, 0)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0)[..3], [(4, 4_000), (3, 3_000), (0, 0)]);
 }
 
 #[test]
 fn channels_stamp_independently() {
-    let edges = vec![
-        edge(0, 1_000, 1),
-        edge(1, 1_500, -1),
-        edge(1, 1_700, -2),
-        edge(0, 2_000, 2),
-    ];
+    let edges = vec![edge(0, 1_000, 1), edge(1, 1_500, -1), edge(1, 1_700, -2), edge(0, 2_000, 2)];
     let mut config = DeviceConfig::default();
-    config.channels[1] = ChannelConfig {
-        mode: StorageMode::Skip,
-        skip_delay: 1,
-        enabled: true,
-    };
+    config.channels[1] = ChannelConfig { mode: StorageMode::Skip, skip_delay: 1, enabled: true };
     let mut s = sim(config, edges);
     s.advance_to(0.001);
     freeze(s.device_mut());
-    assert_eq!(
-        stamps(s.device_mut(), 0)[..3],
-        [(2, 2_000), (1, 1_000), (0, 0)]
-    );
+    assert_eq!(stamps(s.device_mut(), 0)[..3], [(2, 2_000), (1, 1_000), (0, 0)]);
     assert_eq!(stamps(s.device_mut(), 1)[..2], [(u32::MAX, 1_500), (0, 0)]);
     assert_eq!(counter(s.device_mut(), 1), (-2i32) as u32);
 }
@@ -180,9 +134,6 @@ fn an_invalid_trigger_mode_is_refused_and_the_mode_kept() {
     let mut s = sim(config_ch1(StorageMode::Skip, 2), Vec::new());
     let dev = s.device_mut();
     let addr = reg::TRIGGER_MODE[0];
-    assert_eq!(
-        dev.put_word(addr, 3),
-        Err(DeviceError::InvalidValue { addr, value: 3 })
-    );
+    assert_eq!(dev.put_word(addr, 3), Err(DeviceError::InvalidValue { addr, value: 3 }));
     assert_eq!(dev.get_word(addr), Ok(reg::MODE_SKIP));
 }

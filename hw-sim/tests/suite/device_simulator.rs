@@ -20,11 +20,7 @@ impl Plant for DacProbe {
     fn advance(&mut self, t_end_s: f64, dac_volts: f64, sink: &mut dyn FnMut(Edge)) {
         self.seen.push((t_end_s, dac_volts));
         self.count += 1;
-        sink(Edge {
-            channel: 0,
-            time_s: t_end_s,
-            count: self.count,
-        });
+        sink(Edge { channel: 0, time_s: t_end_s, count: self.count });
         self.time_s = t_end_s;
     }
     fn time_s(&self) -> f64 {
@@ -43,13 +39,7 @@ fn constant_velocity_edges_sit_at_half_count_positions() {
     let mut plant = ScriptedPlant::constant_velocity([1000.0, -250.0]).unwrap();
     let mut edges = Vec::new();
     plant.advance(0.004, 0.0, &mut |e| edges.push(e));
-    let want = [
-        (0, 0.0005, 1),
-        (0, 0.0015, 2),
-        (1, 0.002, -1),
-        (0, 0.0025, 3),
-        (0, 0.0035, 4),
-    ];
+    let want = [(0, 0.0005, 1), (0, 0.0015, 2), (1, 0.002, -1), (0, 0.0025, 3), (0, 0.0035, 4)];
     assert_eq!(edges.len(), want.len());
     for (e, (ch, t, c)) in edges.iter().zip(want) {
         assert_eq!((e.channel, e.count), (ch, c));
@@ -70,10 +60,7 @@ fn scripted_edges_must_be_ordered_and_on_real_channels() {
     let bad_channel = vec![edge(2, 1_000, 1)];
     assert!(matches!(
         ScriptedPlant::from_edges(bad_channel),
-        Err(ScriptError::EdgeChannel {
-            index: 0,
-            channel: 2
-        })
+        Err(ScriptError::EdgeChannel { index: 0, channel: 2 })
     ));
     assert!(ScriptedPlant::constant_velocity([f64::NAN, 0.0]).is_err());
 }
@@ -81,11 +68,7 @@ fn scripted_edges_must_be_ordered_and_on_real_channels() {
 #[test]
 fn the_plant_sees_the_dac_output_held_over_each_interval() {
     let device = MicroGiant::new(DeviceConfig::default()).unwrap();
-    let probe = DacProbe {
-        time_s: 0.0,
-        seen: Vec::new(),
-        count: 0,
-    };
+    let probe = DacProbe { time_s: 0.0, seen: Vec::new(), count: 0 };
     let mut s = Simulator::new(device, probe, VirtualClock::new());
     s.step(0.001);
     s.device_mut().put_word(reg::DAC_OUT[0], 0x4000).unwrap();
@@ -126,33 +109,18 @@ fn the_simulator_starts_the_counters_at_the_plants_counts() {
 
 #[test]
 fn the_tap_yields_exactly_the_stored_transitions_in_time_order() {
-    let mut config = DeviceConfig {
-        tap_capacity: 16,
-        ..DeviceConfig::default()
-    };
+    let mut config = DeviceConfig { tap_capacity: 16, ..DeviceConfig::default() };
     config.channels[1].mode = hw_sim::StorageMode::Skip;
     config.channels[1].skip_delay = 1;
     // Channel 2 skips every other transition: its count 2 is not stored.
-    let edges = vec![
-        edge(0, 100, 1),
-        edge(1, 150, 1),
-        edge(1, 160, 2),
-        edge(0, 200, 2),
-        edge(1, 300, 3),
-    ];
+    let edges =
+        vec![edge(0, 100, 1), edge(1, 150, 1), edge(1, 160, 2), edge(0, 200, 2), edge(1, 300, 3)];
     let mut s = sim(config, edges);
     s.advance_to(0.001);
     let mut out = Vec::new();
     s.device_mut().take_stored(&mut out).unwrap();
-    let st = |channel, tick, count| StoredTransition {
-        channel,
-        tick,
-        count,
-    };
-    assert_eq!(
-        out,
-        [st(0, 100, 1), st(1, 150, 1), st(0, 200, 2), st(1, 300, 3)]
-    );
+    let st = |channel, tick, count| StoredTransition { channel, tick, count };
+    assert_eq!(out, [st(0, 100, 1), st(1, 150, 1), st(0, 200, 2), st(1, 300, 3)]);
     out.clear();
     s.device_mut().take_stored(&mut out).unwrap();
     assert!(out.is_empty(), "taken transitions are gone");
@@ -160,17 +128,11 @@ fn the_tap_yields_exactly_the_stored_transitions_in_time_order() {
 
 #[test]
 fn a_full_tap_drops_and_reports_what_did_not_fit() {
-    let config = DeviceConfig {
-        tap_capacity: 2,
-        ..DeviceConfig::default()
-    };
+    let config = DeviceConfig { tap_capacity: 2, ..DeviceConfig::default() };
     let mut s = sim(config, rising(&[1, 2, 3, 4, 5]));
     s.advance_to(0.001);
     let mut out = Vec::new();
-    assert_eq!(
-        s.device_mut().take_stored(&mut out),
-        Err(TapOverflow { lost: 3 })
-    );
+    assert_eq!(s.device_mut().take_stored(&mut out), Err(TapOverflow { lost: 3 }));
     assert_eq!(out.len(), 2);
     assert_eq!(s.device_mut().take_stored(&mut out), Ok(()));
 }
@@ -178,11 +140,7 @@ fn a_full_tap_drops_and_reports_what_did_not_fit() {
 #[test]
 fn two_runs_are_identical() {
     let run = || {
-        let config = DeviceConfig {
-            tap_capacity: 100_000,
-            drift_ppm: 13.0,
-            ..Default::default()
-        };
+        let config = DeviceConfig { tap_capacity: 100_000, drift_ppm: 13.0, ..Default::default() };
         let device = MicroGiant::new(config).unwrap();
         let plant = ScriptedPlant::constant_velocity([700.0, 35_000.0]).unwrap();
         let mut s = Simulator::new(device, plant, VirtualClock::new());

@@ -15,20 +15,12 @@ pub fn at_tick(n: u64) -> f64 {
 
 /// An edge on channel `ch` (0 or 1) at tick `n`, into `count`.
 pub fn edge(ch: u8, n: u64, count: i64) -> Edge {
-    Edge {
-        channel: ch,
-        time_s: at_tick(n),
-        count,
-    }
+    Edge { channel: ch, time_s: at_tick(n), count }
 }
 
 /// Channel-0 edges at the given ticks, counting 1, 2, 3, ...
 pub fn rising(ticks: &[u64]) -> Vec<Edge> {
-    ticks
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| edge(0, n, i as i64 + 1))
-        .collect()
+    ticks.iter().enumerate().map(|(i, &n)| edge(0, n, i as i64 + 1)).collect()
 }
 
 /// A simulator over a scripted list of edges.

@@ -42,13 +42,7 @@ fn record_takes_the_workspace_output_option() {
     let tmp = tempfile::tempdir().unwrap();
     let s = write(tmp.path(), "good.toml", GOOD);
     let out = tmp.path().join("rec");
-    let o = hw_sim(&[
-        "record",
-        "--scenario",
-        s.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = hw_sim(&["record", "--scenario", s.to_str().unwrap(), "-o", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(recording::Recording::read(&out).is_ok());
     let help = hw_sim(&["record", "--help"]);
@@ -78,13 +72,8 @@ fn record_writes_a_readable_recording_with_the_overrides_applied() {
     assert_eq!(rec.meta.source.extra["scenario"].as_str(), Some("good"));
     assert!(recording::truth_paths(&out).cycles.exists());
     // Not over an existing recording.
-    let again = hw_sim(&[
-        "record",
-        "--scenario",
-        s.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let again =
+        hw_sim(&["record", "--scenario", s.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(!again.status.success());
 }
 
@@ -97,13 +86,7 @@ fn a_truth_file_that_cannot_be_written_leaves_nothing_behind() {
     // directory nor the cycle truth created before it is left (the retry would fail on them).
     let edges = recording::truth_paths(&out).edges;
     std::fs::write(&edges, "not ours\n").unwrap();
-    let args = [
-        "record",
-        "--scenario",
-        s.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let args = ["record", "--scenario", s.to_str().unwrap(), "--out", out.to_str().unwrap()];
     let o = hw_sim(&args);
     assert!(!o.status.success());
     let err = stderr(&o);
@@ -127,29 +110,17 @@ fn set_rejects_unknown_keys_and_bad_values_naming_them() {
     let tmp = tempfile::tempdir().unwrap();
     let s = write(tmp.path(), "good.toml", GOOD);
     let s = s.to_str().unwrap();
-    let o = hw_sim(&[
-        "show",
-        "--scenario",
-        s,
-        "--set",
-        "encoders.ch1.eccentricty.amplitude=0.2",
-    ]);
+    let o = hw_sim(&["show", "--scenario", s, "--set", "encoders.ch1.eccentricty.amplitude=0.2"]);
     assert!(!o.status.success());
     let e = stderr(&o);
-    assert!(
-        e.contains("--set encoders.ch1.eccentricty.amplitude=0.2"),
-        "{e}"
-    );
+    assert!(e.contains("--set encoders.ch1.eccentricty.amplitude=0.2"), "{e}");
     assert!(e.contains("eccentricty"), "{e}");
     let o = hw_sim(&["show", "--scenario", s, "--set", "servo_hz=fast"]);
     let e = stderr(&o);
     assert!(!o.status.success() && e.contains("servo_hz"), "{e}");
     let o = hw_sim(&["show", "--scenario", s, "--set", "encoders.ch1.lines=0"]);
     let e = stderr(&o);
-    assert!(
-        !o.status.success() && e.contains("encoders.ch1.lines"),
-        "{e}"
-    );
+    assert!(!o.status.success() && e.contains("encoders.ch1.lines"), "{e}");
     let o = hw_sim(&["show", "--scenario", s, "--set", "duration"]);
     assert!(!o.status.success() && stderr(&o).contains("KEY=VALUE"));
 }
@@ -184,11 +155,7 @@ fn bad_scenario_files_are_named_with_the_key() {
     let e = stderr(&o);
     assert!(!o.status.success());
     assert!(e.contains("unknown.toml") && e.contains("lins"), "{e}");
-    let wrong = write(
-        tmp.path(),
-        "wrong.toml",
-        &GOOD.replace("lines = 100", "lines = \"many\""),
-    );
+    let wrong = write(tmp.path(), "wrong.toml", &GOOD.replace("lines = 100", "lines = \"many\""));
     let e = stderr(&hw_sim(&["show", "--scenario", wrong.to_str().unwrap()]));
     assert!(e.contains("wrong.toml") && e.contains("lines"), "{e}");
     let bad = write(
@@ -200,10 +167,7 @@ fn bad_scenario_files_are_named_with_the_key() {
         ),
     );
     let e = stderr(&hw_sim(&["show", "--scenario", bad.to_str().unwrap()]));
-    assert!(
-        e.contains("bad.toml") && e.contains("plant.profile.sine.0.frequency"),
-        "{e}"
-    );
+    assert!(e.contains("bad.toml") && e.contains("plant.profile.sine.0.frequency"), "{e}");
     let e = stderr(&hw_sim(&["show", "--scenario", "/nonexistent/x.toml"]));
     assert!(e.contains("/nonexistent/x.toml"), "{e}");
 }

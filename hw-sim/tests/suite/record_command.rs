@@ -17,11 +17,7 @@ fn u_is_the_quantised_command_at_each_freeze() {
         let t = c.cycle as f64 / 1000.0;
         let p = (10.0 * t + 0.25).rem_euclid(1.0);
         let tri = 2.0 * (1.0 - 4.0 * (p - 0.5).abs());
-        assert!(
-            (c.u.unwrap() - quantised(tri)).abs() < 1e-9,
-            "cycle {}",
-            c.cycle
-        );
+        assert!((c.u.unwrap() - quantised(tri)).abs() < 1e-9, "cycle {}", c.cycle);
     }
     assert!(r.rec.meta.ch2.is_none());
 }
@@ -30,25 +26,15 @@ fn u_is_the_quantised_command_at_each_freeze() {
 fn the_command_drives_the_motor() {
     // Constant 1 V: a = 0.05 N·m / 1e-4 kg·m² = 500 rad/s², x = a t² / 2 (the command is
     // applied from the freeze at t = 0).
-    let r = record(
-        "triangle-command-motor",
-        &["command={ kind = \"constant\", volts = 1.0 }"],
-    );
+    let r = record("triangle-command-motor", &["command={ kind = \"constant\", volts = 1.0 }"]);
     let volts = quantised(1.0);
     for (c, t) in r.rec.cycles.iter().zip(&r.truth.cycles) {
         let tt = c.cycle as f64 / 1000.0;
         let x = 0.5 * 500.0 * volts * tt * tt * 400.0 / std::f64::consts::TAU;
-        assert!(
-            (t.x_true - x).abs() < 1e-6 * x.max(1.0),
-            "cycle {}",
-            c.cycle
-        );
+        assert!((t.x_true - x).abs() < 1e-6 * x.max(1.0), "cycle {}", c.cycle);
         assert_eq!(c.ch1, (x + 0.5).floor() as i64);
     }
-    let r = record(
-        "triangle-command-motor",
-        &["command={ kind = \"constant\", volts = 0.0 }"],
-    );
+    let r = record("triangle-command-motor", &["command={ kind = \"constant\", volts = 0.0 }"]);
     assert!(r.rec.cycles.iter().all(|c| c.ch1 == 0) && r.rec.edges.is_empty());
 }
 
@@ -62,10 +48,7 @@ fn overrides_act_together_and_leftover_keys_are_named() {
     )
     .unwrap_err()
     .to_string();
-    assert!(
-        err.contains("--set command.kind=constant") && err.contains("amplitude"),
-        "{err}"
-    );
+    assert!(err.contains("--set command.kind=constant") && err.contains("amplitude"), "{err}");
     // Two overrides that are only valid together.
     let s = hw_sim::Scenario::load(
         &testkit::scenario("tests/triangle-command-motor"),

@@ -42,10 +42,7 @@ fn another_seed_gives_other_edges() {
 
 #[test]
 fn without_random_effects_the_seed_does_not_matter() {
-    let sets = [
-        "encoders.ch1.jitter.sigma=0.0",
-        "encoders.ch1.line_errors.sigma=0.0",
-    ];
+    let sets = ["encoders.ch1.jitter.sigma=0.0", "encoders.ch1.line_errors.sigma=0.0"];
     let a = record("jittered-sine", &sets);
     let mut with_seed = sets.to_vec();
     with_seed.push("seed=99");

@@ -9,10 +9,8 @@ use record_support::{ch1_minus_ch2, mean, record, sine_fit, CLOCK_HZ};
 
 fn once_per_rev_amplitude(sets: &[&str]) -> (f64, f64) {
     let r = record("cruise-20-rad-s", sets);
-    let samples: Vec<(f64, f64)> = ch1_minus_ch2(&r.rec)
-        .iter()
-        .map(|c| (TAU * c.x1 / 400.0, c.diff))
-        .collect();
+    let samples: Vec<(f64, f64)> =
+        ch1_minus_ch2(&r.rec).iter().map(|c| (TAU * c.x1 / 400.0, c.diff)).collect();
     assert!(samples.len() > 1000);
     let (amp, phase, _) = sine_fit(&samples);
     (amp, phase)
@@ -32,23 +30,14 @@ fn eccentricity_shows_as_a_once_per_revolution_error_of_its_amplitude() {
 
 /// The mean difference at the transitions whose count mod 4 is `k`, for each `k`.
 fn by_count_mod_4(c: Vec<record_support::Compared>) -> impl Fn(i64) -> f64 {
-    move |k| {
-        mean(
-            c.iter()
-                .filter(|x| x.count.rem_euclid(4) == k)
-                .map(|x| x.diff),
-        )
-    }
+    move |k| mean(c.iter().filter(|x| x.count.rem_euclid(4) == k).map(|x| x.diff))
 }
 
 #[test]
 fn quadrature_phase_error_shows_as_a_count_mod_4_pattern() {
     // 18 electrical degrees: track B's transitions (count mod 4 = 2 and 0) lie 0.2 counts
     // late, so the reading there is 0.2 counts low.
-    let r = record(
-        "cruise-20-rad-s",
-        &["encoders.ch1.quadrature.phase_error_deg=18.0"],
-    );
+    let r = record("cruise-20-rad-s", &["encoders.ch1.quadrature.phase_error_deg=18.0"]);
     let by = by_count_mod_4(ch1_minus_ch2(&r.rec));
     let (a_rise, b_rise, a_fall, b_fall) = (by(1), by(2), by(3), by(0));
     assert!((b_rise - a_rise + 0.2).abs() < 0.01, "{b_rise} vs {a_rise}");
@@ -105,13 +94,7 @@ fn jitter_shows_as_noise_of_its_sigma_on_the_stamps() {
     let sd = mean(residuals.iter().map(|r| (r - m).powi(2))).sqrt();
     assert!((sd - 1e-6).abs() < 0.1e-6, "sd {sd}");
     // And the truth knows where the shaft really was at each jittered stamp.
-    for (e, t) in r
-        .rec
-        .edges
-        .iter()
-        .zip(&r.truth.edges)
-        .filter(|(e, _)| e.ch == 1)
-    {
+    for (e, t) in r.rec.edges.iter().zip(&r.truth.edges).filter(|(e, _)| e.ch == 1) {
         let x = 20.0 * k * (e.t as f64 / CLOCK_HZ);
         assert!((t.x_true - x).abs() < 2e-3, "{} vs {x}", t.x_true);
     }

@@ -40,11 +40,7 @@ fn every_stored_stamp_is_within_a_tick_of_the_analytic_crossing() {
     for (ch, cpr) in [(1_u8, 400.0), (2, 20_000.0)] {
         let want = expected(0.16, 400.0, cpr, t_last);
         let got: Vec<_> = r.rec.edges_of(ch).collect();
-        assert_eq!(
-            got.len(),
-            want.len(),
-            "channel {ch}: number of stored transitions"
-        );
+        assert_eq!(got.len(), want.len(), "channel {ch}: number of stored transitions");
         // 4 periods of a swing over ±4.07 (ch1) / ±509 (ch2) counts.
         assert!(want.len() > if ch == 1 { 60 } else { 8000 });
         for (e, (t, c)) in got.iter().zip(&want) {
@@ -65,11 +61,7 @@ fn truth_at_cycles_and_edges_is_the_analytic_position() {
     for c in &r.truth.cycles {
         let t = c.cycle as f64 / 10_000.0;
         let x = 0.16 * (TAU * 400.0 * t).sin();
-        assert!(
-            (c.x_true - x * 400.0 / TAU).abs() < 1e-9,
-            "cycle {}",
-            c.cycle
-        );
+        assert!((c.x_true - x * 400.0 / TAU).abs() < 1e-9, "cycle {}", c.cycle);
         assert!((c.x2_true.unwrap() - x * 20_000.0 / TAU).abs() < 1e-7);
     }
     // Without effects a transition lies exactly on its threshold, count ∓ 0.5.

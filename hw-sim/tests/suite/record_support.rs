@@ -32,12 +32,7 @@ pub fn record(name: &str, sets: &[&str]) -> Recorded {
     hw_sim::record(&scenario, &dir, &mut |_, _| {}).unwrap();
     let rec = Recording::read(&dir).unwrap();
     let truth = Truth::read(&dir).unwrap();
-    Recorded {
-        tmp,
-        dir,
-        rec,
-        truth,
-    }
+    Recorded { tmp, dir, rec, truth }
 }
 
 /// One channel-1 transition compared with the reference.
@@ -58,11 +53,8 @@ pub struct Compared {
 pub fn ch1_minus_ch2(rec: &Recording) -> Vec<Compared> {
     let scale =
         f64::from(rec.meta.ch1.counts_per_rev) / f64::from(rec.meta.ch2.unwrap().counts_per_rev);
-    let ch2: Vec<(f64, f64)> = rec
-        .edge_positions(2)
-        .iter()
-        .filter_map(|p| p.position.map(|x| (p.t as f64, x)))
-        .collect();
+    let ch2: Vec<(f64, f64)> =
+        rec.edge_positions(2).iter().filter_map(|p| p.position.map(|x| (p.t as f64, x))).collect();
     let mut j = 0;
     let mut out = Vec::new();
     for p in rec.edge_positions(1) {
@@ -76,17 +68,8 @@ pub fn ch1_minus_ch2(rec: &Recording) -> Vec<Compared> {
         }
         let (ta, xa) = ch2[j];
         let (tb, xb) = ch2[j + 1];
-        let x2 = if tb > ta {
-            xa + (xb - xa) * (t - ta) / (tb - ta)
-        } else {
-            xa
-        };
-        out.push(Compared {
-            t: t / CLOCK_HZ,
-            count: p.count,
-            x1,
-            diff: x1 - x2 * scale,
-        });
+        let x2 = if tb > ta { xa + (xb - xa) * (t - ta) / (tb - ta) } else { xa };
+        out.push(Compared { t: t / CLOCK_HZ, count: p.count, x1, diff: x1 - x2 * scale });
     }
     out
 }
@@ -131,8 +114,6 @@ fn solve3(m: [[f64; 3]; 3], r: [f64; 3]) -> [f64; 3] {
 
 /// Mean of an iterator of numbers.
 pub fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
-    let (s, n) = v
-        .into_iter()
-        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    let (s, n) = v.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     s / n as f64
 }

@@ -72,17 +72,8 @@ fn constant_torque_through_a_reversal_gives_exact_parabola_crossings() {
             let c = -level / k;
             let disc = (w0 * w0 - 2.0 * a * c).sqrt();
             let going_down = e.time_s < -w0 / a;
-            let t = if going_down {
-                (-w0 - disc) / a
-            } else {
-                (-w0 + disc) / a
-            };
-            assert!(
-                (e.time_s - t).abs() < 1e-9,
-                "ch {ch}, {}: {} vs {t}",
-                e.count,
-                e.time_s
-            );
+            let t = if going_down { (-w0 - disc) / a } else { (-w0 + disc) / a };
+            assert!((e.time_s - t).abs() < 1e-9, "ch {ch}, {}: {} vs {t}", e.count, e.time_s);
             n += 1;
         }
         // Down to -0.025 rad, back up to 0.075 rad at 30 ms.
@@ -97,23 +88,9 @@ fn constant_torque_through_a_reversal_gives_exact_parabola_crossings() {
 }
 
 fn twisting_world(backlash: f64) -> World {
-    let load = LoadConfig {
-        inertia: 4e-5,
-        viscous: 0.0,
-        coulomb: 0.0,
-        torque: 0.0,
-    };
-    let shaft = ShaftConfig {
-        stiffness: 0.5,
-        damping: 2e-3,
-        backlash,
-    };
-    World::new(
-        &dynamics(motor(1e-5), Some(load), Some(shaft), 0.0),
-        &both_ends(),
-        0,
-    )
-    .unwrap()
+    let load = LoadConfig { inertia: 4e-5, viscous: 0.0, coulomb: 0.0, torque: 0.0 };
+    let shaft = ShaftConfig { stiffness: 0.5, damping: 2e-3, backlash };
+    World::new(&dynamics(motor(1e-5), Some(load), Some(shaft), 0.0), &both_ends(), 0).unwrap()
 }
 
 #[test]
@@ -125,11 +102,7 @@ fn torsion_twists_in_proportion_to_the_load_acceleration() {
         let s = world.shaft_state();
         let a = 0.05 * 2.0 * u / 5e-5;
         let twist = 4e-5 * a / 0.5;
-        assert!(
-            ((s[0] - s[2]) - twist).abs() < 1e-3 * twist,
-            "u {u}: {} vs {twist}",
-            s[0] - s[2]
-        );
+        assert!(((s[0] - s[2]) - twist).abs() < 1e-3 * twist, "u {u}: {} vs {twist}", s[0] - s[2]);
         // The encoders see it: truth in counts, ch1 minus ch2 scaled.
         let x = world.truth_counts();
         let seen = (x[0] / 400.0 - x[1] / 20_000.0) * TAU;
@@ -142,11 +115,7 @@ fn cogging_torque_keeps_the_energy_balance() {
     // J ω' = T - A sin(Nθ + φ): ½Jω² - Tθ - (A/N)(cos(Nθ + φ) - cos φ) stays constant.
     let (j, t_drive, a, n, phase) = (1e-4, 0.05 * 2.0 * 0.2, 5e-3, 12.0, 0.3);
     let mut m = motor(j);
-    m.cogging = Some(hw_sim::Cogging {
-        amplitude: a,
-        periods: 12,
-        phase,
-    });
+    m.cogging = Some(hw_sim::Cogging { amplitude: a, periods: 12, phase });
     let mut world = World::new(&dynamics(m, None, None, 5.0), &both_ends(), 0).unwrap();
     let invariant = |s: [f64; 4]| {
         0.5 * j * s[1] * s[1] - t_drive * s[0] - a / n * ((n * s[0] + phase).cos() - phase.cos())
@@ -156,11 +125,7 @@ fn cogging_torque_keeps_the_energy_balance() {
     for k in 1..=200 {
         world.advance(k as f64 * 1e-3, 0.2, &mut |_| {});
         let s = world.shaft_state();
-        assert!(
-            (invariant(s) - i0).abs() < 1e-9,
-            "at {k} ms: {}",
-            invariant(s) - i0
-        );
+        assert!((invariant(s) - i0).abs() < 1e-9, "at {k} ms: {}", invariant(s) - i0);
         let without = 0.5 * j * s[1] * s[1] - t_drive * s[0] - 0.5 * j * 25.0;
         worst_without = worst_without.max(without.abs());
     }

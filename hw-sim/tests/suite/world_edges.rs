@@ -18,19 +18,11 @@ fn run(world: &mut World, t_end: f64, servo_hz: f64) -> Vec<Edge> {
 }
 
 fn ch1_only(lines: u32) -> EncodersConfig {
-    EncodersConfig {
-        ch1: EncoderConfig::ideal(lines, Mount::Motor),
-        ch2: None,
-    }
+    EncodersConfig { ch1: EncoderConfig::ideal(lines, Mount::Motor), ch2: None }
 }
 
 fn sine(amplitude_rad: f64, frequency: f64) -> SineTerm {
-    SineTerm {
-        amplitude: Some(amplitude_rad),
-        velocity_amplitude: None,
-        frequency,
-        phase: 0.0,
-    }
+    SineTerm { amplitude: Some(amplitude_rad), velocity_amplitude: None, frequency, phase: 0.0 }
 }
 
 /// Expected (time, count after) of x(t) = A sin(ωt) counts crossing every c - 0.5.
@@ -79,11 +71,7 @@ fn reversals_inside_steps_are_exact() {
     let edges = run(&mut world, t_end, 10_000.0);
     let expected = sine_crossings(a_counts, TAU * f, t_end);
     assert_eq!(edges.len(), expected.len(), "number of transitions");
-    assert_eq!(
-        edges.len(),
-        10 * 2 * 22,
-        "22 levels (-10.5 ..= 10.5) crossed twice a period"
-    );
+    assert_eq!(edges.len(), 10 * 2 * 22, "22 levels (-10.5 ..= 10.5) crossed twice a period");
     for (e, (t, c)) in edges.iter().zip(&expected) {
         assert_eq!(e.count, *c, "count after the transition at {t}");
         assert!((e.time_s - t).abs() < 1e-10, "{} vs {t}", e.time_s);
@@ -106,11 +94,7 @@ fn very_high_speed_loses_no_transition() {
         let c = i as i64 + 1;
         assert_eq!(e.count, c);
         let t = (c as f64 - 0.5) / v_counts;
-        assert!(
-            (e.time_s - t).abs() < 1e-12,
-            "count {c}: {} vs {t}",
-            e.time_s
-        );
+        assert!((e.time_s - t).abs() < 1e-12, "count {c}: {} vs {t}", e.time_s);
     }
 }
 
@@ -120,10 +104,7 @@ fn very_high_speed_loses_no_transition() {
 #[test]
 fn beyond_the_counters_rate_transitions_are_lost_and_the_count_jumps() {
     let velocity = 1e9;
-    let cfg = PlantConfig::profile(ProfileConfig {
-        velocity,
-        ..ProfileConfig::default()
-    });
+    let cfg = PlantConfig::profile(ProfileConfig { velocity, ..ProfileConfig::default() });
     let mut world = World::new(&cfg, &ch1_only(100), 0).unwrap();
     // 1 ms at 1 kHz: 100 steps of 10 µs, 6.4e7 counts.
     let edges = run(&mut world, 1e-3, 1000.0);
@@ -131,11 +112,7 @@ fn beyond_the_counters_rate_transitions_are_lost_and_the_count_jumps() {
     assert_eq!(world.overspeed(), edges.len() as u64);
     let truth = velocity * 1e-3 * 400.0 / TAU;
     let last = edges.last().unwrap();
-    assert!(
-        (last.count as f64 - truth).abs() <= 1.0,
-        "{} vs {truth}",
-        last.count
-    );
+    assert!((last.count as f64 - truth).abs() <= 1.0, "{} vs {truth}", last.count);
     assert_eq!(world.counts()[0], last.count);
     assert!(edges.windows(2).all(|w| w[0].time_s <= w[1].time_s));
     // Up to the counter's rate nothing is lost: the test above runs at half of it.
@@ -201,11 +178,8 @@ fn cruise_with_ripple_matches_bisection_on_both_channels() {
 
 #[test]
 fn truth_counts_follow_the_profile() {
-    let cfg = PlantConfig::profile(ProfileConfig {
-        x0: 0.3,
-        velocity: 2.0,
-        ..ProfileConfig::default()
-    });
+    let cfg =
+        PlantConfig::profile(ProfileConfig { x0: 0.3, velocity: 2.0, ..ProfileConfig::default() });
     let mut world = World::new(&cfg, &ch1_only(100), 0).unwrap();
     world.advance(0.5, 0.0, &mut |_| {});
     let expected = (0.3 + 1.0) * 400.0 / TAU;
@@ -219,19 +193,10 @@ fn jittered_edges_stay_in_order_and_never_precede_a_freeze() {
         ch1: EncoderConfig::ideal(100, Mount::Motor),
         ch2: Some(EncoderConfig::ideal(5000, Mount::Load)),
     };
-    for ch in [Some(&mut encoders.ch1), encoders.ch2.as_mut()]
-        .into_iter()
-        .flatten()
-    {
-        ch.jitter = Some(Jitter {
-            sigma: 2e-6,
-            seed: None,
-        });
+    for ch in [Some(&mut encoders.ch1), encoders.ch2.as_mut()].into_iter().flatten() {
+        ch.jitter = Some(Jitter { sigma: 2e-6, seed: None });
     }
-    let cfg = PlantConfig::profile(ProfileConfig {
-        velocity: 50.0,
-        ..ProfileConfig::default()
-    });
+    let cfg = PlantConfig::profile(ProfileConfig { velocity: 50.0, ..ProfileConfig::default() });
     let mut world = World::new(&cfg, &encoders, 7).unwrap();
     let mut all = Vec::new();
     let mut t_prev = 0.0;
@@ -239,24 +204,14 @@ fn jittered_edges_stay_in_order_and_never_precede_a_freeze() {
         let t = k as f64 * 1e-4;
         let mut edges = Vec::new();
         world.advance(t, 0.0, &mut |e| edges.push(e));
-        assert!(
-            edges.iter().all(|e| e.time_s >= t_prev && e.time_s <= t),
-            "cycle {k}"
-        );
+        assert!(edges.iter().all(|e| e.time_s >= t_prev && e.time_s <= t), "cycle {k}");
         t_prev = t;
         all.extend(edges);
     }
     assert!(all.windows(2).all(|w| w[0].time_s <= w[1].time_s));
     for ch in [0, 1] {
-        let counts: Vec<i64> = all
-            .iter()
-            .filter(|e| e.channel == ch)
-            .map(|e| e.count)
-            .collect();
-        assert!(
-            counts.windows(2).all(|w| w[1] == w[0] + 1),
-            "channel {ch} counts in order"
-        );
+        let counts: Vec<i64> = all.iter().filter(|e| e.channel == ch).map(|e| e.count).collect();
+        assert!(counts.windows(2).all(|w| w[1] == w[0] + 1), "channel {ch} counts in order");
         assert_eq!(*counts.last().unwrap(), world.counts()[ch as usize]);
     }
     // The noise is there: channel 1's stamps are not the ideal (c - 0.5) / v.

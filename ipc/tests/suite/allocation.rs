@@ -40,11 +40,7 @@ fn one_cycle(
 ) {
     let (r, t) = measure(|| daemon.take_latest_command());
     if k > 0 {
-        assert_eq!(
-            r.map(|c| c.cycle_answered),
-            Some(k - 1),
-            "the previous cycle's command"
-        );
+        assert_eq!(r.map(|c| c.cycle_answered), Some(k - 1), "the previous cycle's command");
     }
     totals.take_command += t;
     let (r, t) = measure(|| daemon.publish_estimate(&estimate(k)));
@@ -54,11 +50,7 @@ fn one_cycle(
     r.unwrap();
     totals.raw += t;
     if k.is_multiple_of(10) {
-        let stats = Stats {
-            sequence: k / 10,
-            cycles: k,
-            ..Stats::ZERO
-        };
+        let stats = Stats { sequence: k / 10, cycles: k, ..Stats::ZERO };
         let (r, t) = measure(|| daemon.publish_stats(&stats));
         r.unwrap();
         totals.stats += t;
@@ -83,13 +75,8 @@ fn one_cycle(
     assert_eq!(got.2, Some(estimate(k)));
     assert_eq!(got.3.is_some(), k.is_multiple_of(10));
     totals.client_receive += t;
-    let command = Command {
-        sequence: k,
-        cycle_answered: k,
-        volts: 0.1,
-        flags: COMMAND_ENABLE,
-        _reserved: 0,
-    };
+    let command =
+        Command { sequence: k, cycle_answered: k, volts: 0.1, flags: COMMAND_ENABLE, _reserved: 0 };
     let (r, t) = measure(|| controller.send_command(&command));
     r.unwrap();
     totals.client_send += t;
@@ -100,14 +87,8 @@ fn steady_state_allocation_is_what_the_docs_say() {
     within(Duration::from_secs(120), || {
         let (config, _root) = isolated("alloc");
         let mut daemon = DaemonPorts::new(&config).unwrap();
-        let controller_role = ClientRole {
-            raw: false,
-            controller: true,
-        };
-        let logger_role = ClientRole {
-            raw: true,
-            controller: false,
-        };
+        let controller_role = ClientRole { raw: false, controller: true };
+        let logger_role = ClientRole { raw: true, controller: false };
         let mut controller = ClientPorts::open(&config, controller_role).unwrap();
         let mut logger = ClientPorts::open(&config, logger_role).unwrap();
 
@@ -124,25 +105,11 @@ fn steady_state_allocation_is_what_the_docs_say() {
         eprintln!("steady state over {N} cycles: {t:#?}");
 
         // Sends: exactly the documented allocation each, freed again.
-        let sends = [
-            (t.estimate, N),
-            (t.raw, N),
-            (t.stats, N / 10),
-            (t.client_send, N),
-        ];
+        let sends = [(t.estimate, N), (t.raw, N), (t.stats, N / 10), (t.client_send, N)];
         for (tally, count) in sends {
-            assert!(
-                tally.allocs <= ALLOCS_PER_SEND * count,
-                "{tally:?} over {count} sends"
-            );
-            assert!(
-                tally.bytes <= BYTES_PER_SEND * count,
-                "{tally:?} over {count} sends"
-            );
-            assert_eq!(
-                tally.frees, tally.allocs,
-                "every loan's allocation is freed"
-            );
+            assert!(tally.allocs <= ALLOCS_PER_SEND * count, "{tally:?} over {count} sends");
+            assert!(tally.bytes <= BYTES_PER_SEND * count, "{tally:?} over {count} sends");
+            assert_eq!(tally.frees, tally.allocs, "every loan's allocation is freed");
         }
         // Everything else: nothing.
         for (what, tally) in [
@@ -172,11 +139,7 @@ fn every_iceoryx2_send_path_allocates_one_rc_per_sample() {
             .create::<ipc::Service>()
             .unwrap();
         let name = ServiceName::new(&format!("{}/paths", config.prefix)).unwrap();
-        let service = node
-            .service_builder(&name)
-            .publish_subscribe::<u64>()
-            .create()
-            .unwrap();
+        let service = node.service_builder(&name).publish_subscribe::<u64>().create().unwrap();
         let publisher = service.publisher_builder().create().unwrap();
         let subscriber = service.subscriber_builder().create().unwrap();
         let drain = || while let Ok(Some(_)) = subscriber.receive() {};

@@ -15,10 +15,7 @@ pub fn isolated(tag: &str) -> (IpcConfig, tempfile::TempDir) {
     static NEXT: AtomicU32 = AtomicU32::new(0);
     let n = NEXT.fetch_add(1, Ordering::Relaxed);
     // Short: iceoryx2 puts socket files under the root, and socket paths are limited.
-    let root = tempfile::Builder::new()
-        .prefix("sd")
-        .tempdir_in("/tmp")
-        .unwrap();
+    let root = tempfile::Builder::new().prefix("sd").tempdir_in("/tmp").unwrap();
     let mut config =
         IpcConfig::with_prefix(&format!("stampd-test/{tag}-{}-{n}", std::process::id()));
     config.root = Some(root.path().to_path_buf());

@@ -40,12 +40,7 @@ fn run_child(mode: &str, config: &IpcConfig, root: &std::path::Path) -> String {
     // The child runs in an empty directory, so no project-local iceoryx2 config is found.
     let cwd = tempfile::tempdir().unwrap();
     let out = Process::new(std::env::current_exe().unwrap())
-        .args([
-            "--ignored",
-            "--exact",
-            "config::child_opens_ports",
-            "--nocapture",
-        ])
+        .args(["--ignored", "--exact", "config::child_opens_ports", "--nocapture"])
         .current_dir(cwd.path())
         .env(MODE, mode)
         .env(PREFIX, &config.prefix)
@@ -54,10 +49,7 @@ fn run_child(mode: &str, config: &IpcConfig, root: &std::path::Path) -> String {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    assert!(
-        out.status.success(),
-        "child {mode} failed:\n{stdout}\n{stderr}"
-    );
+    assert!(out.status.success(), "child {mode} failed:\n{stdout}\n{stderr}");
     stdout + &stderr
 }
 
@@ -66,10 +58,7 @@ fn no_config_file_warning() {
     within(Duration::from_secs(60), || {
         let (config, root) = isolated("cfg");
         let ours = run_child("ours", &config, root.path());
-        assert!(
-            !ours.contains(WARNING),
-            "our ports looked up a config file:\n{ours}"
-        );
+        assert!(!ours.contains(WARNING), "our ports looked up a config file:\n{ours}");
         assert!(ours.contains("1 passed"), "the child ran its body:\n{ours}");
         // The control proves the child's stderr would carry the warning if a lookup
         // happened; without it the negative check above could pass vacuously (e.g. if the

@@ -16,10 +16,7 @@ const CHILD_PREFIX: &str = "STAMPD_IPC_TEST_PREFIX";
 const CHILD_ROOT: &str = "STAMPD_IPC_TEST_ROOT";
 
 fn controller() -> ClientRole {
-    ClientRole {
-        raw: false,
-        controller: true,
-    }
+    ClientRole { raw: false, controller: true }
 }
 
 fn command(cycle: u64) -> Command {
@@ -42,10 +39,7 @@ fn a_second_controller_is_refused_until_the_first_leaves() {
         assert!(matches!(err, IpcSetupError::ControllerBusy { .. }), "{err}");
         let text = err.to_string();
         assert!(text.contains("another controller"), "{text}");
-        assert!(
-            text.contains(&format!("{}/command", config.prefix)),
-            "{text}"
-        );
+        assert!(text.contains(&format!("{}/command", config.prefix)), "{text}");
         // A plain client (no command role) is still welcome.
         let _monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
 
@@ -100,17 +94,11 @@ fn a_crashed_controller_is_swept_and_replaced() {
             if let Some(status) = child.try_wait().unwrap() {
                 break status;
             }
-            assert!(
-                Instant::now() < deadline,
-                "the child controller did not exit"
-            );
+            assert!(Instant::now() < deadline, "the child controller did not exit");
             std::thread::sleep(Duration::from_millis(10));
         };
         assert!(!status.success(), "the child must have been killed");
-        assert_eq!(
-            std::os::unix::process::ExitStatusExt::signal(&status),
-            Some(libc::SIGKILL)
-        );
+        assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(libc::SIGKILL));
         // Its command arrived before it died; its publisher slot is still taken.
         assert_eq!(daemon.take_latest_command(), Some(command(7)));
         assert!(daemon.controller_attached());
@@ -124,9 +112,6 @@ fn a_crashed_controller_is_swept_and_replaced() {
         // The daemon was unaffected: it still publishes.
         let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
         daemon.publish_estimate(&common::estimate(1)).unwrap();
-        assert_eq!(
-            client.receive_estimate().unwrap(),
-            Some(common::estimate(1))
-        );
+        assert_eq!(client.receive_estimate().unwrap(), Some(common::estimate(1)));
     });
 }

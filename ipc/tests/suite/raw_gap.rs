@@ -13,10 +13,7 @@ const LIMIT: Duration = Duration::from_secs(30);
 const BUFFER: usize = 8;
 
 fn logger_role() -> ClientRole {
-    ClientRole {
-        raw: true,
-        controller: false,
-    }
+    ClientRole { raw: true, controller: false }
 }
 
 fn drain_raw(logger: &mut ClientPorts) -> Vec<u64> {
@@ -32,10 +29,7 @@ fn drain_raw(logger: &mut ClientPorts) -> Vec<u64> {
 fn a_slow_logger_sees_a_gap_and_the_daemon_never_blocks() {
     within(LIMIT, || {
         let (mut config, _root) = isolated("gap");
-        config.limits = IpcLimits {
-            raw_buffer: BUFFER,
-            ..IpcLimits::default()
-        };
+        config.limits = IpcLimits { raw_buffer: BUFFER, ..IpcLimits::default() };
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut slow = ClientPorts::open(&config, logger_role()).unwrap();
         let mut fast = ClientPorts::open(&config, logger_role()).unwrap();
@@ -68,10 +62,7 @@ fn a_slow_logger_sees_a_gap_and_the_daemon_never_blocks() {
 fn a_lagging_controller_loses_the_oldest_estimates() {
     within(LIMIT, || {
         let (mut config, _root) = isolated("lag");
-        config.limits = IpcLimits {
-            estimate_buffer: BUFFER,
-            ..IpcLimits::default()
-        };
+        config.limits = IpcLimits { estimate_buffer: BUFFER, ..IpcLimits::default() };
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
         for seq in 0..50 {

@@ -47,9 +47,7 @@ fn the_event_wakes_a_waiting_client() {
             assert_eq!(client.receive_estimate().unwrap(), None);
         }
         // Nothing published: the wait times out, it does not hang or fire.
-        assert!(!client
-            .wait_estimate_event(Duration::from_millis(20))
-            .unwrap());
+        assert!(!client.wait_estimate_event(Duration::from_millis(20)).unwrap());
     });
 }
 
@@ -79,9 +77,8 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
     within(LIMIT, || {
         let (config, _root) = isolated("listeners");
         let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut pollers: Vec<ClientPorts> = (0..2)
-            .map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap())
-            .collect();
+        let mut pollers: Vec<ClientPorts> =
+            (0..2).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
         let mut waiter = ClientPorts::open(&config, ClientRole::default()).unwrap();
         assert_eq!(daemon.estimate_subscribers(), 3);
         assert_eq!(daemon.estimate_listeners(), 0, "nobody has waited yet");
@@ -97,9 +94,8 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
             assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
         }
         for p in &mut pollers {
-            let got: Vec<u64> = std::iter::from_fn(|| p.receive_estimate().unwrap())
-                .map(|e| e.sequence)
-                .collect();
+            let got: Vec<u64> =
+                std::iter::from_fn(|| p.receive_estimate().unwrap()).map(|e| e.sequence).collect();
             assert_eq!(got, (0..20).collect::<Vec<_>>());
             assert!(!p.listens());
         }
@@ -112,14 +108,8 @@ fn raw_stats_and_a_late_client_gets_history() {
     within(LIMIT, || {
         let (config, _root) = isolated("raw");
         let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut logger = ClientPorts::open(
-            &config,
-            ClientRole {
-                raw: true,
-                controller: false,
-            },
-        )
-        .unwrap();
+        let mut logger =
+            ClientPorts::open(&config, ClientRole { raw: true, controller: false }).unwrap();
         assert_eq!(daemon.raw_subscribers(), 1);
         for seq in 0..100 {
             daemon.publish_raw(&raw(seq)).unwrap();
@@ -129,12 +119,8 @@ fn raw_stats_and_a_late_client_gets_history() {
         }
         assert_eq!(logger.receive_raw().unwrap(), None);
 
-        let stats = Stats {
-            sequence: 7,
-            cycles: 7000,
-            wake_latency_histogram: [3; 64],
-            ..Stats::ZERO
-        };
+        let stats =
+            Stats { sequence: 7, cycles: 7000, wake_latency_histogram: [3; 64], ..Stats::ZERO };
         daemon.publish_stats(&stats).unwrap();
         daemon.publish_estimate(&estimate(41)).unwrap();
         daemon.publish_estimate(&estimate(42)).unwrap();
@@ -166,14 +152,8 @@ fn commands_reach_the_daemon_newest_kept() {
         assert!(!monitor.is_controller());
         let refused = monitor.send_command(&Command::default());
         assert_eq!(refused, Err(IpcError::NotController));
-        let mut controller = ClientPorts::open(
-            &config,
-            ClientRole {
-                raw: false,
-                controller: true,
-            },
-        )
-        .unwrap();
+        let mut controller =
+            ClientPorts::open(&config, ClientRole { raw: false, controller: true }).unwrap();
         assert!(controller.is_controller());
         assert!(daemon.controller_attached());
         assert_eq!(daemon.controllers(), 1);

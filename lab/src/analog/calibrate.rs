@@ -107,12 +107,5 @@ pub fn calibrate(
             cfg.min_speed
         ))
     })?;
-    Ok(Calibration {
-        table,
-        tau_a,
-        rough,
-        smoothed,
-        current,
-        kept,
-    })
+    Ok(Calibration { table, tau_a, rough, smoothed, current, kept })
 }

@@ -37,17 +37,10 @@ pub enum AnalogError {
 
 impl AnalogError {
     pub(crate) fn input(path: &std::path::Path, line: u64, message: impl Into<String>) -> Self {
-        AnalogError::Input {
-            path: path.to_path_buf(),
-            line,
-            message: message.into(),
-        }
+        AnalogError::Input { path: path.to_path_buf(), line, message: message.into() }
     }
 
     pub(crate) fn io(path: &std::path::Path, e: impl std::fmt::Display) -> Self {
-        AnalogError::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        }
+        AnalogError::Io { path: path.to_path_buf(), message: e.to_string() }
     }
 }

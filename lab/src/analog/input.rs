@@ -31,10 +31,7 @@ pub struct Signals {
 impl Default for Signals {
     /// The estimator's default: centred at [`ADC_MID`], amplitudes of 1800 codes.
     fn default() -> Self {
-        Signals {
-            center: [f64::from(ADC_MID); 2],
-            amplitude: [1800.0; 2],
-        }
+        Signals { center: [f64::from(ADC_MID); 2], amplitude: [1800.0; 2] }
     }
 }
 
@@ -52,10 +49,7 @@ impl Signals {
 
     /// The normalised codes.
     pub fn normalise(&self, a: f64, b: f64) -> (f64, f64) {
-        (
-            (a - self.center[0]) / self.amplitude[0],
-            (b - self.center[1]) / self.amplitude[1],
-        )
+        ((a - self.center[0]) / self.amplitude[0], (b - self.center[1]) / self.amplitude[1])
     }
 
     /// Why the settings are unusable, if they are.
@@ -98,11 +92,7 @@ impl AnalogInput {
     /// The rough intra-line position τa = atan2(a, b)/2π in [0, 1) of the normalised signals
     /// ([`Signals::tau`], as the real-time side, `estimator`'s analog module, computes it).
     pub fn tau_a(&self) -> Vec<f64> {
-        self.a
-            .iter()
-            .zip(&self.b)
-            .map(|(a, b)| self.signals.tau(*a, *b))
-            .collect()
+        self.a.iter().zip(&self.b).map(|(a, b)| self.signals.tau(*a, *b)).collect()
     }
 
     /// Reads recording `dir` (its `cycles.csv` needs the command `u`) and `dir/analog.csv`,
@@ -196,12 +186,7 @@ fn read_rows(dir: &Path, path: &Path) -> Result<Vec<Row>, AnalogError> {
     let rows: Vec<Row> = samples
         .iter()
         .zip(2u64..) // the header is line 1; the writer writes no blank lines
-        .map(|(s, line)| Row {
-            line,
-            cycle: s.cycle,
-            a: f64::from(s.adc_a),
-            b: f64::from(s.adc_b),
-        })
+        .map(|(s, line)| Row { line, cycle: s.cycle, a: f64::from(s.adc_a), b: f64::from(s.adc_b) })
         .collect();
     if rows.len() < 50 {
         return Err(AnalogError::input(
@@ -222,11 +207,7 @@ pub(crate) fn check_signals(
 ) -> Result<(), AnalogError> {
     let saturated: Vec<&Row> = rows
         .iter()
-        .filter(|r| {
-            [r.a, r.b]
-                .iter()
-                .any(|v| *v <= 0.0 || *v >= f64::from(ADC_MAX))
-        })
+        .filter(|r| [r.a, r.b].iter().any(|v| *v <= 0.0 || *v >= f64::from(ADC_MAX)))
         .collect();
     if let Some(first) = saturated.first() {
         return Err(AnalogError::input(
@@ -262,10 +243,7 @@ pub(crate) fn check_signals(
     let mut sorted = radius.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    if let Some(k) = radius
-        .iter()
-        .position(|r| *r < MIN_RADIUS_FRACTION * median)
-    {
+    if let Some(k) = radius.iter().position(|r| *r < MIN_RADIUS_FRACTION * median) {
         return Err(AnalogError::input(
             path,
             rows[k].line,
@@ -291,19 +269,11 @@ fn read_truth(dir: &Path, rows: &[Row]) -> Result<Option<Vec<f64>>, AnalogError>
         read_line_truth(dir)?
     } else if recording::truth_paths(dir).cycles.exists() {
         let truth = recording::Truth::read(dir)?;
-        truth
-            .cycles
-            .iter()
-            .map(|c| (c.cycle, c.x_true / 4.0))
-            .collect()
+        truth.cycles.iter().map(|c| (c.cycle, c.x_true / 4.0)).collect()
     } else {
         return Ok(None);
     };
-    let path = if analog.exists() {
-        analog
-    } else {
-        recording::truth_paths(dir).cycles
-    };
+    let path = if analog.exists() { analog } else { recording::truth_paths(dir).cycles };
     rows.iter()
         .map(|r| {
             by_cycle.get(&r.cycle).copied().ok_or_else(|| {

@@ -101,9 +101,7 @@ impl Plant {
                 .unwrap_or(0);
             AnalogError::input(path, line, e.message().to_string())
         })?;
-        file.plant
-            .check()
-            .map_err(|m| AnalogError::input(path, 0, m))?;
+        file.plant.check().map_err(|m| AnalogError::input(path, 0, m))?;
         Ok(file.plant)
     }
 

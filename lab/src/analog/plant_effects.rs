@@ -46,14 +46,9 @@ impl PlantEffect {
 
     /// Parses a command-line name.
     pub fn parse(s: &str) -> Option<PlantEffect> {
-        [
-            Self::Coulomb,
-            Self::Viscous,
-            Self::TorqueRatio,
-            Self::Cogging,
-        ]
-        .into_iter()
-        .find(|e| e.name() == s)
+        [Self::Coulomb, Self::Viscous, Self::TorqueRatio, Self::Cogging]
+            .into_iter()
+            .find(|e| e.name() == s)
     }
 }
 
@@ -152,22 +147,15 @@ fn design(cal: &Calibration, cfg: &TableConfig) -> Design {
 
 fn columns(d: &Design, effect: PlantEffect, order: u32, lines: u32) -> Vec<Vec<f64>> {
     match effect {
-        PlantEffect::Coulomb => vec![d
-            .v
-            .iter()
-            .map(|v| -v / v.abs().max(COULOMB_SMOOTHING))
-            .collect()],
+        PlantEffect::Coulomb => {
+            vec![d.v.iter().map(|v| -v / v.abs().max(COULOMB_SMOOTHING)).collect()]
+        }
         PlantEffect::Viscous => vec![d.v.iter().map(|v| -v).collect()],
         PlantEffect::TorqueRatio => vec![d.i.clone()],
         PlantEffect::Cogging => {
             let th: Vec<f64> =
-                d.p.iter()
-                    .map(|p| f64::from(order) * TAU * p / f64::from(lines))
-                    .collect();
-            vec![
-                th.iter().map(|t| t.sin()).collect(),
-                th.iter().map(|t| t.cos()).collect(),
-            ]
+                d.p.iter().map(|p| f64::from(order) * TAU * p / f64::from(lines)).collect();
+            vec![th.iter().map(|t| t.sin()).collect(), th.iter().map(|t| t.cos()).collect()]
         }
     }
 }
@@ -217,11 +205,7 @@ pub fn diagnose_plant(
     let d = design(&cal, cfg);
     let lines = input.lines;
     let mut candidates = Vec::new();
-    for effect in [
-        PlantEffect::Coulomb,
-        PlantEffect::Viscous,
-        PlantEffect::TorqueRatio,
-    ] {
+    for effect in [PlantEffect::Coulomb, PlantEffect::Viscous, PlantEffect::TorqueRatio] {
         candidates.push(candidate(&d, plant, effect, 0, lines));
     }
     if let Some(c) = best_cogging(&d, plant, lines) {
@@ -231,9 +215,8 @@ pub fn diagnose_plant(
     let note = score_beyond_best(&d, &mut candidates, lines);
     let rms = (d.y.iter().map(|y| y * y).sum::<f64>() / d.y.len().max(1) as f64).sqrt();
     let nu = &cal.smoothed.innovation;
-    let (num, den) = (1..nu.len()).fold((0.0, 0.0), |(a, b), k| {
-        (a + nu[k] * nu[k - 1], b + nu[k] * nu[k])
-    });
+    let (num, den) =
+        (1..nu.len()).fold((0.0, 0.0), |(a, b), k| (a + nu[k] * nu[k - 1], b + nu[k] * nu[k]));
     Ok(PlantDiagnosis {
         disturbance_rms: rms,
         innovation_lag1: if den > 0.0 { num / den } else { 0.0 },
@@ -273,9 +256,7 @@ fn score_beyond_best(d: &Design, candidates: &mut [PlantCandidate], lines: u32) 
 
 /// Cogging orders whose period the motion covers at least twice, the best of them.
 fn best_cogging(d: &Design, plant: &Plant, lines: u32) -> Option<PlantCandidate> {
-    let (lo, hi) =
-        d.p.iter()
-            .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
+    let (lo, hi) = d.p.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(*p), b.max(*p)));
     (1..=MAX_COGGING_ORDER)
         .filter(|m| hi - lo >= 2.0 * f64::from(lines) / f64::from(*m))
         .map(|m| candidate(d, plant, PlantEffect::Cogging, m, lines))
@@ -316,20 +297,12 @@ fn apply(plant: &Plant, effect: PlantEffect, order: u32, x: &[f64], lines: u32) 
         PlantEffect::TorqueRatio => p.k_t *= 1.0 + x[0] / plant.gain(lines),
         PlantEffect::Cogging => {
             // Added to whatever cogging the plant has of the same order (sum of sinusoids).
-            let old = if p.cogging.order == order {
-                p.cogging
-            } else {
-                Cogging::default()
-            };
+            let old = if p.cogging.order == order { p.cogging } else { Cogging::default() };
             let (s, c) = (
                 x[0] / per_torque + old.amplitude * old.phase.cos(),
                 x[1] / per_torque + old.amplitude * old.phase.sin(),
             );
-            p.cogging = Cogging {
-                order,
-                amplitude: s.hypot(c),
-                phase: c.atan2(s),
-            };
+            p.cogging = Cogging { order, amplitude: s.hypot(c), phase: c.atan2(s) };
         }
     }
     p
@@ -378,13 +351,11 @@ pub fn add_plant(
         let cal = calibrate(input, &p, cfg)?;
         let d = design(&cal, cfg);
         if effect == PlantEffect::Cogging && (order == 0 || p.cogging.amplitude == 0.0) {
-            order = best_cogging(&d, &p, input.lines)
-                .map(|c| c.order)
-                .ok_or_else(|| {
-                    AnalogError::Calibration(
-                        "the motion covers too little of a revolution to fit cogging".into(),
-                    )
-                })?;
+            order = best_cogging(&d, &p, input.lines).map(|c| c.order).ok_or_else(|| {
+                AnalogError::Calibration(
+                    "the motion covers too little of a revolution to fit cogging".into(),
+                )
+            })?;
         }
         let cols = columns(&d, effect, order, input.lines);
         let x = fit(&d.y, &cols, &|_| true).ok_or_else(|| {

@@ -27,16 +27,10 @@ pub fn write(
     let corrected = cal.corrected();
     let t = |k: usize| k as f64 * input.ts;
     let n = cal.rough.len();
-    let before: Vec<(f64, f64)> = (0..n)
-        .map(|k| (t(k), s.position[k] - cal.rough[k]))
-        .collect();
-    let after: Vec<(f64, f64)> = (0..n)
-        .map(|k| (t(k), s.position[k] - corrected[k]))
-        .collect();
+    let before: Vec<(f64, f64)> = (0..n).map(|k| (t(k), s.position[k] - cal.rough[k])).collect();
+    let after: Vec<(f64, f64)> = (0..n).map(|k| (t(k), s.position[k] - corrected[k])).collect();
     let fd = |x: &[f64]| -> Vec<(f64, f64)> {
-        (1..n)
-            .map(|k| (t(k), (x[k] - x[k - 1]) / input.ts))
-            .collect()
+        (1..n).map(|k| (t(k), (x[k] - x[k - 1]) / input.ts)).collect()
     };
     let mut plots: Vec<(&str, &str, &str, &str, Vec<Series<'_>>)> = vec![
         (
@@ -75,11 +69,7 @@ pub fn write(
     };
     let mut tables = vec![("found by the Kalman smoother", table(&cal.table), AFTER)];
     if let Some(tc) = &v.truth {
-        tables.push((
-            "physical (the simulator's truth)",
-            table(&tc.physical),
-            TRUTH,
-        ));
+        tables.push(("physical (the simulator's truth)", table(&tc.physical), TRUTH));
     }
     plots.push((
         "table.png",
@@ -129,12 +119,7 @@ pub fn write(
             ));
         }
     }
-    let dist: Vec<(f64, f64)> = s
-        .disturbance
-        .iter()
-        .enumerate()
-        .map(|(k, a)| (t(k), *a))
-        .collect();
+    let dist: Vec<(f64, f64)> = s.disturbance.iter().enumerate().map(|(k, a)| (t(k), *a)).collect();
     plots.push((
         "disturbance.png",
         "Smoother's disturbance: what the plant model leaves",
@@ -147,11 +132,8 @@ pub fn write(
         draw(&path, title, x, y, series).map_err(|e| AnalogError::io(&path, e))?;
     }
     let md = dir.join("index.md");
-    std::fs::write(
-        &md,
-        markdown(v, diagnosis, &plots.iter().map(|p| p.0).collect::<Vec<_>>()),
-    )
-    .map_err(|e| AnalogError::io(&md, e))
+    std::fs::write(&md, markdown(v, diagnosis, &plots.iter().map(|p| p.0).collect::<Vec<_>>()))
+        .map_err(|e| AnalogError::io(&md, e))
 }
 
 fn markdown(v: &Verification, diagnosis: &PlantDiagnosis, files: &[&str]) -> String {
@@ -192,10 +174,8 @@ fn markdown(v: &Verification, diagnosis: &PlantDiagnosis, files: &[&str]) -> Str
         } else {
             "the nominal plant's table"
         };
-        let _ = writeln!(
-            s,
-            "\n## Sensitivity (largest table difference from {reference}, lines)\n"
-        );
+        let _ =
+            writeln!(s, "\n## Sensitivity (largest table difference from {reference}, lines)\n");
         s += "| factor | J | B_F | K_T |\n|---|---|---|---|\n";
         for f in super::SENSITIVITY_FACTORS {
             let get = |p: &str| {
@@ -205,20 +185,11 @@ fn markdown(v: &Verification, diagnosis: &PlantDiagnosis, files: &[&str]) -> Str
                     .map(|r| format!("{:.5}", r.table_error))
                     .unwrap_or_default()
             };
-            let _ = writeln!(
-                s,
-                "| {f} | {} | {} | {} |",
-                get("j"),
-                get("b_f"),
-                get("k_t")
-            );
+            let _ = writeln!(s, "| {f} | {} | {} | {} |", get("j"), get("b_f"), get("k_t"));
         }
     }
-    let _ = writeln!(
-        s,
-        "\n## Plant diagnosis (diagnose-plant)\n\n```text\n{}```",
-        diagnosis.text()
-    );
+    let _ =
+        writeln!(s, "\n## Plant diagnosis (diagnose-plant)\n\n```text\n{}```", diagnosis.text());
     s += "\n";
     for f in files {
         let _ = writeln!(s, "![{f}]({f})\n");

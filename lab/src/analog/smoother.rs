@@ -31,10 +31,7 @@ pub fn smooth(d: &Discrete, z: &[f64], current: &[f64], r: f64) -> Smoothed {
     let p0 = Matrix2::new(r, 0.0, 0.0, initial_velocity_variance(z, d.ts));
     let (xf, pf, innovation) = forward(d, z, current, r, c, p0);
     let (xb, pb) = backward(d, z, current, r, c, p0);
-    let mut s = Smoothed {
-        innovation,
-        ..Smoothed::default()
-    };
+    let mut s = Smoothed { innovation, ..Smoothed::default() };
     let mut xs = Vec::with_capacity(n);
     for k in 0..n {
         let sum = pf[k] + pb[k];
@@ -46,9 +43,8 @@ pub fn smooth(d: &Discrete, z: &[f64], current: &[f64], r: f64) -> Smoothed {
         s.position_sd.push(p[(0, 0)].max(0.0).sqrt());
         xs.push(x);
     }
-    s.disturbance = (0..n - 1)
-        .map(|k| (xs[k + 1] - d.phi * xs[k] - d.psi * current[k])[1] / d.ts)
-        .collect();
+    s.disturbance =
+        (0..n - 1).map(|k| (xs[k + 1] - d.phi * xs[k] - d.psi * current[k])[1] / d.ts).collect();
     s
 }
 
@@ -96,11 +92,8 @@ fn forward(
     p0: Matrix2<f64>,
 ) -> (Vec<Vector2<f64>>, Vec<Matrix2<f64>>, Vec<f64>) {
     let n = z.len();
-    let (mut xs, mut ps, mut nus) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
+    let (mut xs, mut ps, mut nus) =
+        (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     let (mut x, mut p) = (start(z, d.ts, false), p0);
     for k in 0..n {
         let (xu, pu, nu) = update(x, p, z[k], r, c);

@@ -24,13 +24,7 @@ impl Default for TableConfig {
     /// The seed's listing: 30 lines/s, 100 samples at each end, 600 points, a 25-point
     /// kernel, 15 terms.
     fn default() -> Self {
-        TableConfig {
-            min_speed: 30.0,
-            drop_ends: 100,
-            points: 600,
-            kernel: 25,
-            terms: 15,
-        }
+        TableConfig { min_speed: 30.0, drop_ends: 100, points: 600, kernel: 25, terms: 15 }
     }
 }
 
@@ -44,10 +38,7 @@ pub fn table_from_pairs(lines: u32, pairs: &mut [(f64, f64)], cfg: &TableConfig)
     }
     let resampled = resample(&sorted, cfg.points);
     let smoothed = circular_mean(&resampled, cfg.kernel.max(1));
-    Some(Table {
-        lines,
-        points: low_pass(&smoothed, cfg.terms),
-    })
+    Some(Table { lines, points: low_pass(&smoothed, cfg.terms) })
 }
 
 fn sorted_unique(pairs: &mut [(f64, f64)]) -> Vec<(f64, f64)> {
@@ -82,11 +73,7 @@ fn resample(sorted: &[(f64, f64)], n: usize) -> Vec<f64> {
                 j += 1;
             }
             let (a, b) = (ext[j], ext[j + 1]);
-            let f = if b.0 > a.0 {
-                (t - a.0) / (b.0 - a.0)
-            } else {
-                0.0
-            };
+            let f = if b.0 > a.0 { (t - a.0) / (b.0 - a.0) } else { 0.0 };
             a.1 + (b.1 - a.1) * f
         })
         .collect()
@@ -95,9 +82,7 @@ fn resample(sorted: &[(f64, f64)], n: usize) -> Vec<f64> {
 fn circular_mean(v: &[f64], width: usize) -> Vec<f64> {
     let n = v.len();
     let h = width / 2;
-    (0..n)
-        .map(|k| (0..width).map(|j| v[(k + n + j - h) % n]).sum::<f64>() / width as f64)
-        .collect()
+    (0..n).map(|k| (0..width).map(|j| v[(k + n + j - h) % n]).sum::<f64>() / width as f64).collect()
 }
 
 /// The mean and the `terms − 1` lowest harmonics of the periodic `v`.

@@ -105,10 +105,7 @@ pub fn verify(
             .map(|&k| (x[k] - x[k - 1]) / input.ts - 0.5 * (s.velocity[k] + s.velocity[k - 1]))
             .collect()
     };
-    let truth = input
-        .truth
-        .as_ref()
-        .map(|t| truth_check(t, cal, &corrected, cfg, &range));
+    let truth = input.truth.as_ref().map(|t| truth_check(t, cal, &corrected, cfg, &range));
     let mut v = Verification {
         samples: n,
         kept: cal.kept,
@@ -120,11 +117,8 @@ pub fn verify(
         sensitivity: Vec::new(),
     };
     if sensitivity {
-        let reference = v
-            .truth
-            .as_ref()
-            .map(|t| t.physical.clone())
-            .unwrap_or_else(|| cal.table.clone());
+        let reference =
+            v.truth.as_ref().map(|t| t.physical.clone()).unwrap_or_else(|| cal.table.clone());
         v.sensitivity = sensitivity_study(input, plant, cfg, &reference)?;
     }
     Ok(v)
@@ -144,11 +138,8 @@ pub fn physical_table(
         (s + a.sin(), c + a.cos())
     });
     let delta = s.atan2(c) / std::f64::consts::TAU;
-    let mut pairs: Vec<(f64, f64)> = truth
-        .iter()
-        .zip(tau_a)
-        .map(|(p, t)| (*t, wrap(fract01(*p) - t - delta)))
-        .collect();
+    let mut pairs: Vec<(f64, f64)> =
+        truth.iter().zip(tau_a).map(|(p, t)| (*t, wrap(fract01(*p) - t - delta))).collect();
     table_from_pairs(lines, &mut pairs, cfg)
 }
 
@@ -193,11 +184,7 @@ pub fn sensitivity_study(
                 Ok(c) => c.table.max_difference(reference),
                 Err(_) => f64::NAN,
             };
-            rows.push(Sensitivity {
-                parameter,
-                factor,
-                table_error,
-            });
+            rows.push(Sensitivity { parameter, factor, table_error });
         }
     }
     Ok(rows)

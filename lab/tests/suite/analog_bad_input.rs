@@ -8,44 +8,24 @@ use lab::analog::{AnalogInput, Plant};
 fn error_of(setup: Setup, name: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let rec = record(&setup, dir.path(), name);
-    AnalogInput::read(&rec, Plant::default().current_per_volt)
-        .unwrap_err()
-        .to_string()
+    AnalogInput::read(&rec, Plant::default().current_per_volt).unwrap_err().to_string()
 }
 
 #[test]
 fn saturated_adc_is_an_error() {
-    let e = error_of(
-        Setup {
-            gain: 1.5,
-            ..Setup::default()
-        },
-        "sat",
-    );
+    let e = error_of(Setup { gain: 1.5, ..Setup::default() }, "sat");
     assert!(e.contains("analog.csv:") && e.contains("saturated"), "{e}");
 }
 
 #[test]
 fn dead_channel_is_an_error() {
-    let e = error_of(
-        Setup {
-            dead_b: true,
-            ..Setup::default()
-        },
-        "dead",
-    );
+    let e = error_of(Setup { dead_b: true, ..Setup::default() }, "dead");
     assert!(e.contains("adc_b is dead"), "{e}");
 }
 
 #[test]
 fn zero_radius_is_an_error_at_its_line() {
-    let e = error_of(
-        Setup {
-            zero_radius_at: Some(500),
-            ..Setup::default()
-        },
-        "zero",
-    );
+    let e = error_of(Setup { zero_radius_at: Some(500), ..Setup::default() }, "zero");
     // Sample 500 is line 502 (the header is line 1).
     assert!(e.contains("analog.csv:502:") && e.contains("radius"), "{e}");
 }
@@ -60,10 +40,7 @@ fn malformed_rows_and_missing_files_are_named() {
     lines[10] = "9,200000,12x,2048".into();
     std::fs::write(&path, lines.join("\n")).unwrap();
     let e = AnalogInput::read(&rec, 0.1).unwrap_err().to_string();
-    assert!(
-        e.contains("analog.csv:11:") && e.contains("adc_a") && e.contains("12x"),
-        "{e}"
-    );
+    assert!(e.contains("analog.csv:11:") && e.contains("adc_a") && e.contains("12x"), "{e}");
     std::fs::write(&path, "cycle,t,adc_a\n").unwrap();
     let e = AnalogInput::read(&rec, 0.1).unwrap_err().to_string();
     assert!(e.contains("analog.csv:1:") && e.contains("adc_b"), "{e}");

@@ -23,10 +23,7 @@ fn table_and_corrected_position_match_the_truth() {
         exact.points.iter().fold(0.0f64, |m, x| m.max(x.abs()))
     );
     let bound = synthetic_table_error_bound(&exact);
-    assert!(
-        table_error <= bound,
-        "table error {table_error} above the noise bound {bound}"
-    );
+    assert!(table_error <= bound, "table error {table_error} above the noise bound {bound}");
     assert!(
         t.corrected_error.rms <= t.rough_error.rms / 5.0,
         "{:?} vs {:?}",

@@ -90,10 +90,7 @@ pub fn exact_table_of(points: usize, signals: impl Fn(f64) -> (f64, f64)) -> lab
             pairs[j].1
         })
         .collect();
-    lab::analog::Table {
-        lines: LINES,
-        points,
-    }
+    lab::analog::Table { lines: LINES, points }
 }
 
 /// A small deterministic Gaussian source (xorshift and Box-Muller).
@@ -146,16 +143,10 @@ pub fn record(s: &Setup, dir: &Path, name: &str) -> PathBuf {
     let meta = Meta::new(
         20e6,
         1000.0,
-        Channel1Meta {
-            counts_per_rev: 4 * LINES,
-            skip: 0,
-        },
+        Channel1Meta { counts_per_rev: 4 * LINES, skip: 0 },
         SourceKind::External,
     );
-    let columns = CycleColumns {
-        u: true,
-        ..CycleColumns::NONE
-    };
+    let columns = CycleColumns { u: true, ..CycleColumns::NONE };
     let mut w = RecordingWriter::create(&out, &meta, columns).unwrap();
     let mut analog = std::fs::File::create(out.join("analog.csv")).unwrap();
     writeln!(analog, "cycle,t,adc_a,adc_b").unwrap();
@@ -165,34 +156,16 @@ pub fn record(s: &Setup, dir: &Path, name: &str) -> PathBuf {
     let mut noise = Noise(0x9E37_79B9_7F4A_7C15 ^ s.seed.wrapping_mul(0x2545_F491_4F6C_DD1D));
     let count = |p: f64| (4.0 * p - COUNT_SHIFT).floor() as i64;
     let mut last = count(pos[0]);
-    w.write_edge(EdgeRow {
-        t: 0,
-        ch: 1,
-        count: last,
-        gap: false,
-    })
-    .unwrap();
+    w.write_edge(EdgeRow { t: 0, ch: 1, count: last, gap: false }).unwrap();
     for k in 0..s.samples {
         let t = 20_000 * (k as u64 + 1);
         let c = count(pos[k]);
         while last != c {
             last += (c - last).signum();
-            w.write_edge(EdgeRow {
-                t: t - 10_000,
-                ch: 1,
-                count: last,
-                gap: false,
-            })
-            .unwrap();
+            w.write_edge(EdgeRow { t: t - 10_000, ch: 1, count: last, gap: false }).unwrap();
         }
-        w.write_cycle(Cycle {
-            cycle: k as u64,
-            t,
-            ch1: c,
-            u: Some(cmd[k]),
-            ..Cycle::default()
-        })
-        .unwrap();
+        w.write_cycle(Cycle { cycle: k as u64, t, ch1: c, u: Some(cmd[k]), ..Cycle::default() })
+            .unwrap();
         let tau = pos[k] - pos[k].floor();
         let (mut a, mut b) = signals(tau);
         if s.zero_radius_at == Some(k) {
@@ -229,10 +202,8 @@ pub fn table_error_bound(
     let n = p.len();
     let bias = (0..n)
         .map(|i| {
-            let mean = (0..kernel)
-                .map(|k| p[(i + n + k - kernel / 2) % n])
-                .sum::<f64>()
-                / kernel as f64;
+            let mean =
+                (0..kernel).map(|k| p[(i + n + k - kernel / 2) % n]).sum::<f64>() / kernel as f64;
             (mean - p[i]).abs()
         })
         .fold(0.0, f64::max);

@@ -37,10 +37,7 @@ fn variations() -> Vec<Vec<String>> {
 fn seed_recording_with(dir: &Path, motor: &str, sets: &[String]) -> PathBuf {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../hw-sim/scenarios/analog-seed.toml");
     let text = std::fs::read_to_string(&path).unwrap();
-    let text = text.replace(
-        "viscous = 0.0001\n",
-        &format!("viscous = 0.0001\n{motor}\n"),
-    );
+    let text = text.replace("viscous = 0.0001\n", &format!("viscous = 0.0001\n{motor}\n"));
     let scenario = hw_sim::Scenario::parse(&text, "analog-seed", sets).unwrap();
     let out = dir.join(format!("seed{}", sets.join(",")));
     hw_sim::record(&scenario, &out, &mut |_, _| {}).unwrap();
@@ -55,10 +52,7 @@ fn seed_signals(tau: f64) -> (f64, f64) {
     let thb = th + 5f64.to_radians();
     let a = th.sin() + 0.04 * (3.0 * th).sin();
     let b = thb.cos() + 0.04 * (3.0 * thb).cos();
-    (
-        2048.0 + 1800.0 * (a + 0.03),
-        2048.0 + 1800.0 * 1.04 * (b - 0.02),
-    )
+    (2048.0 + 1800.0 * (a + 0.03), 2048.0 + 1800.0 * 1.04 * (b - 0.02))
 }
 
 /// [`table_error_bound`] for the seed's scenario, conservatively: the larger variance (3.04,
@@ -83,10 +77,7 @@ fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
         let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
         let cal = calibrate(&input, &plant, &cfg).unwrap();
         let v = verify(&input, &plant, &cfg, &cal, false).unwrap();
-        let t = v
-            .truth
-            .as_ref()
-            .expect("hw-sim writes the truth beside the recording");
+        let t = v.truth.as_ref().expect("hw-sim writes the truth beside the recording");
         eprintln!(
             "{sets:?}: table error {:.3e} (bound {bound:.3e}), corrected {:.3e} rough {:.3e}",
             t.table_error, t.corrected_error.rms, t.rough_error.rms
@@ -114,10 +105,7 @@ fn hw_sim_seed_setup_calibrates_within_the_seed_accuracy() {
 
 /// Runs `stamp-lab` with `args`: success, stdout, stderr.
 fn stamp_lab(args: &[&std::ffi::OsStr]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_stamp-lab")).args(args).output().unwrap();
     let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
     (out.status.success(), text(&out.stdout), text(&out.stderr))
 }
@@ -133,11 +121,8 @@ fn ok(args: &[&std::ffi::OsStr]) -> String {
 fn command_line_writes_table_plant_and_report() {
     let dir = tempfile::tempdir().unwrap();
     let rec = seed_recording(dir.path());
-    let (table, report, plant) = (
-        dir.path().join("table.toml"),
-        dir.path().join("report"),
-        dir.path().join("p.toml"),
-    );
+    let (table, report, plant) =
+        (dir.path().join("table.toml"), dir.path().join("report"), dir.path().join("p.toml"));
     let os = |s: &'static str| std::ffi::OsStr::new(s);
     let text = ok(&[
         os("calibrate-analog"),
@@ -195,17 +180,10 @@ fn command_line_writes_table_plant_and_report() {
         os("--json"),
     ]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
-    assert!(
-        v["truth"]["table_error"].as_f64().unwrap() <= seed_table_error_bound(),
-        "{json}"
-    );
+    assert!(v["truth"]["table_error"].as_f64().unwrap() <= seed_table_error_bound(), "{json}");
 
-    let (success, _, stderr) = stamp_lab(&[
-        os("diagnose-plant"),
-        rec.as_os_str(),
-        os("--center"),
-        os("2048"),
-    ]);
+    let (success, _, stderr) =
+        stamp_lab(&[os("diagnose-plant"), rec.as_os_str(), os("--center"), os("2048")]);
     assert!(!success && stderr.contains("--center"), "{stderr}");
     assert!(ok(&[
         os("diagnose-plant"),
@@ -218,12 +196,8 @@ fn command_line_writes_table_plant_and_report() {
     .contains("explained"));
 
     let nowhere = dir.path().join("nowhere");
-    let (success, _, stderr) = stamp_lab(&[
-        os("calibrate-analog"),
-        nowhere.as_os_str(),
-        os("-o"),
-        table.as_os_str(),
-    ]);
+    let (success, _, stderr) =
+        stamp_lab(&[os("calibrate-analog"), nowhere.as_os_str(), os("-o"), table.as_os_str()]);
     assert!(!success && stderr.contains("nowhere"), "{stderr}");
     let (success, _, stderr) = stamp_lab(&[
         os("add-plant"),
@@ -233,10 +207,7 @@ fn command_line_writes_table_plant_and_report() {
         os("-o"),
         plant.as_os_str(),
     ]);
-    assert!(
-        !success && stderr.contains("unknown plant effect `stiction`"),
-        "{stderr}"
-    );
+    assert!(!success && stderr.contains("unknown plant effect `stiction`"), "{stderr}");
 }
 
 /// The real-time side (`estimator::AnalogInterpolator`) with the table this calibration wrote:
@@ -252,11 +223,7 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
     let input = AnalogInput::read_with(&rec, plant.current_per_volt, signals).unwrap();
     let cal = calibrate(&input, &plant, &TableConfig::default()).unwrap();
     let table = estimator::CalibrationTable::new(&cal.table.points).unwrap();
-    let cfg = estimator::AnalogConfig {
-        center,
-        amplitude,
-        ..estimator::AnalogConfig::default()
-    };
+    let cfg = estimator::AnalogConfig { center, amplitude, ..estimator::AnalogConfig::default() };
     let mut rt = estimator::AnalogInterpolator::new(cfg, table).unwrap();
     let truth = input.truth.as_ref().unwrap();
     let (mut rough, mut corrected) = (Vec::new(), Vec::new());
@@ -274,17 +241,9 @@ fn the_estimator_applies_the_table_as_the_lab_does() {
         rough.push(e.rough - t);
         corrected.push(e.position - t);
     }
-    let (r, c) = (
-        lab::analog::Spread::of(&rough),
-        lab::analog::Spread::of(&corrected),
-    );
+    let (r, c) = (lab::analog::Spread::of(&rough), lab::analog::Spread::of(&corrected));
     eprintln!("estimator: rough {r:?} corrected {c:?}");
-    assert!(
-        rough.len() * 10 >= truth.len() * 9,
-        "{} of {} valid",
-        rough.len(),
-        truth.len()
-    );
+    assert!(rough.len() * 10 >= truth.len() * 9, "{} of {} valid", rough.len(), truth.len());
     assert!(c.rms <= r.rms / 5.0, "{c:?} vs {r:?}");
 }
 
@@ -306,19 +265,10 @@ fn hidden_coulomb_friction_in_hw_sim_is_found() {
             d.text()
         );
         let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
-        assert!(
-            (fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001,
-            "{sets:?}: {}",
-            fitted.coulomb
-        );
+        assert!((fitted.coulomb - 0.0001).abs() < 0.2 * 0.0001, "{sets:?}: {}", fitted.coulomb);
         let smoothed_error = |p: &Plant| {
             let cal = calibrate(&input, p, &cfg).unwrap();
-            verify(&input, p, &cfg, &cal, false)
-                .unwrap()
-                .truth
-                .unwrap()
-                .smoothed_error
-                .rms
+            verify(&input, p, &cfg, &cal, false).unwrap().truth.unwrap().smoothed_error.rms
         };
         let (before, after) = (smoothed_error(&plant), smoothed_error(&fitted));
         eprintln!(
@@ -389,16 +339,11 @@ fn agrees(quoted: (f64, f64), run: f64) -> bool {
 /// The pair "A → B" that follows `after` in `prose` at or beyond `*from` (which moves past
 /// it), each figure with its last digit's size.
 fn quoted_pair(prose: &str, from: &mut usize, after: &str) -> [(f64, f64); 2] {
-    let k = prose[*from..]
-        .find(after)
-        .unwrap_or_else(|| panic!("ANALOG.md lost `{after}`"))
+    let k = prose[*from..].find(after).unwrap_or_else(|| panic!("ANALOG.md lost `{after}`"))
         + *from
         + after.len();
     *from = k;
-    let end = prose[k..]
-        .char_indices()
-        .nth(60)
-        .map_or(prose.len(), |(e, _)| k + e);
+    let end = prose[k..].char_indices().nth(60).map_or(prose.len(), |(e, _)| k + e);
     let f = figures(&prose[k..end]);
     assert!(f.len() >= 2, "no `A → B` after `{after}`");
     [f[0], f[1]]
@@ -415,11 +360,7 @@ fn the_analog_walkthrough_prints_what_analog_md_quotes() {
     let rec_arg = rec.display().to_string();
     let mut output = String::new();
     for line in block(&doc, "sh") {
-        let command = line
-            .split('#')
-            .next()
-            .unwrap()
-            .replace("/tmp/aseed", &rec_arg);
+        let command = line.split('#').next().unwrap().replace("/tmp/aseed", &rec_arg);
         let words: Vec<&str> = command.split_whitespace().collect();
         match words.first() {
             Some(&"hw-sim") => {
@@ -430,9 +371,8 @@ fn the_analog_walkthrough_prints_what_analog_md_quotes() {
                         .map(|w| w[1].to_string())
                         .collect::<Vec<_>>()
                 };
-                let scenario = Path::new(env!("CARGO_MANIFEST_DIR"))
-                    .join("..")
-                    .join(&arg("--scenario")[0]);
+                let scenario =
+                    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(&arg("--scenario")[0]);
                 let text = std::fs::read_to_string(&scenario).unwrap();
                 let s = hw_sim::Scenario::parse(&text, "analog-seed", &arg("--set")).unwrap();
                 hw_sim::record(&s, Path::new(&arg("--out")[0]), &mut |_, _| {}).unwrap();
@@ -460,18 +400,13 @@ fn the_analog_walkthrough_prints_what_analog_md_quotes() {
         if quoted.starts_with("/tmp/aseed:") || quoted.trim() == "…" {
             continue;
         }
-        let at = lines[next..]
-            .iter()
-            .position(|l| shape(l) == shape(quoted))
-            .unwrap_or_else(|| {
+        let at =
+            lines[next..].iter().position(|l| shape(l) == shape(quoted)).unwrap_or_else(|| {
                 panic!("ANALOG.md quotes\n{quoted}\nwhich the run no longer prints:\n{output}")
             });
         let run = lines[next + at];
         for (q, r) in figures(quoted).into_iter().zip(figures(run)) {
-            assert!(
-                agrees(q, r.0),
-                "ANALOG.md quotes\n{quoted}\nthe run prints\n{run}"
-            );
+            assert!(agrees(q, r.0), "ANALOG.md quotes\n{quoted}\nthe run prints\n{run}");
         }
         next += at + 1;
     }

@@ -15,14 +15,7 @@ const COULOMB: f64 = 0.0001;
 #[test]
 fn hidden_coulomb_friction_is_found_and_fitted() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = record(
-        &Setup {
-            coulomb: COULOMB,
-            ..Setup::default()
-        },
-        dir.path(),
-        "coulomb",
-    );
+    let rec = record(&Setup { coulomb: COULOMB, ..Setup::default() }, dir.path(), "coulomb");
     let plant = Plant::default();
     let cfg = TableConfig::default();
     let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
@@ -33,11 +26,7 @@ fn hidden_coulomb_friction_is_found_and_fitted() {
 
     let fitted = add_plant(&input, &plant, PlantEffect::Coulomb, &cfg).unwrap();
     eprintln!("fitted coulomb {:.5}", fitted.coulomb);
-    assert!(
-        (fitted.coulomb - COULOMB).abs() < 0.2 * COULOMB,
-        "fitted {}",
-        fitted.coulomb
-    );
+    assert!((fitted.coulomb - COULOMB).abs() < 0.2 * COULOMB, "fitted {}", fitted.coulomb);
 
     // The truth through the same table pipeline: what is left is the smoother's error.
     let exact = physical_table(input.truth.as_ref().unwrap(), &input.tau_a(), 1000, &cfg).unwrap();
@@ -47,10 +36,7 @@ fn hidden_coulomb_friction_is_found_and_fitted() {
         verify(&input, &plant, &cfg, &before, false).unwrap(),
         verify(&input, &fitted, &cfg, &after, false).unwrap(),
     );
-    let (eb, ea) = (
-        before.table.max_difference(&exact),
-        after.table.max_difference(&exact),
-    );
+    let (eb, ea) = (before.table.max_difference(&exact), after.table.max_difference(&exact));
     let (tb, ta) = (vb.truth.unwrap(), va.truth.unwrap());
     eprintln!(
         "table error {eb:.5} -> {ea:.5}; corrected rms {:.5} -> {:.5}; smoothed rms {:.5} -> {:.5}",
@@ -91,26 +77,15 @@ fn a_clean_plant_shows_no_missing_effect() {
 fn a_wrong_torque_constant_is_named_with_its_ambiguity() {
     let dir = tempfile::tempdir().unwrap();
     let rec = record(&Setup::default(), dir.path(), "kt");
-    let plant = Plant {
-        k_t: 0.053 * 0.7,
-        ..Plant::default()
-    };
+    let plant = Plant { k_t: 0.053 * 0.7, ..Plant::default() };
     let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
     let d = diagnose_plant(&input, &plant, &TableConfig::default()).unwrap();
     let best = d.best().expect("significant");
     assert_eq!(best.effect, PlantEffect::TorqueRatio, "{}", d.text());
     assert!(best.ambiguity.as_deref().unwrap().contains("K_T/J"));
-    let fitted = add_plant(
-        &input,
-        &plant,
-        PlantEffect::TorqueRatio,
-        &TableConfig::default(),
-    )
-    .unwrap();
-    assert!(
-        (fitted.k_t / fitted.j - 0.053 / 0.00092).abs() < 0.05 * 0.053 / 0.00092,
-        "{fitted:?}"
-    );
+    let fitted =
+        add_plant(&input, &plant, PlantEffect::TorqueRatio, &TableConfig::default()).unwrap();
+    assert!((fitted.k_t / fitted.j - 0.053 / 0.00092).abs() < 0.05 * 0.053 / 0.00092, "{fitted:?}");
 }
 
 /// A once-per-revolution torque ripple on a run over several revolutions: found as cogging
@@ -132,22 +107,9 @@ fn once_per_revolution_ripple_is_named_with_the_eccentricity_ambiguity() {
     let d = diagnose_plant(&input, &plant, &cfg).unwrap();
     eprintln!("{}", d.text());
     let best = d.best().expect("significant");
-    assert_eq!(
-        (best.effect, best.order),
-        (PlantEffect::Cogging, 1),
-        "{}",
-        d.text()
-    );
-    assert!(
-        best.ambiguity.as_deref().unwrap().contains("eccentric"),
-        "{}",
-        d.text()
-    );
+    assert_eq!((best.effect, best.order), (PlantEffect::Cogging, 1), "{}", d.text());
+    assert!(best.ambiguity.as_deref().unwrap().contains("eccentric"), "{}", d.text());
     let fitted = add_plant(&input, &plant, PlantEffect::Cogging, &cfg).unwrap();
     assert_eq!(fitted.cogging.order, 1);
-    assert!(
-        (fitted.cogging.amplitude - 0.0002).abs() < 0.2 * 0.0002,
-        "{:?}",
-        fitted.cogging
-    );
+    assert!((fitted.cogging.amplitude - 0.0002).abs() < 0.2 * 0.0002, "{:?}", fitted.cogging);
 }

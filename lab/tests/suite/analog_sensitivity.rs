@@ -17,11 +17,7 @@ fn sensitivity_study_runs_and_grows_with_the_parameter_error() {
     let v = verify(&input, &plant, &cfg, &cal, true).unwrap();
     assert_eq!(v.sensitivity.len(), 3 * SENSITIVITY_FACTORS.len());
     let at = |p: &str, f: f64| {
-        v.sensitivity
-            .iter()
-            .find(|r| r.parameter == p && r.factor == f)
-            .unwrap()
-            .table_error
+        v.sensitivity.iter().find(|r| r.parameter == p && r.factor == f).unwrap().table_error
     };
     for p in ["j", "b_f", "k_t"] {
         // At factor 1 the table is the nominal one, so its error is the calibration's own.
@@ -57,11 +53,7 @@ fn van_loan_matches_the_closed_form() {
         w[1] += g0 * g1 * h;
         w[2] += g1 * g1 * h;
     }
-    for (got, want) in [
-        (d.w[(0, 0)], w[0]),
-        (d.w[(0, 1)], w[1]),
-        (d.w[(1, 1)], w[2]),
-    ] {
+    for (got, want) in [(d.w[(0, 0)], w[0]), (d.w[(0, 1)], w[1]), (d.w[(1, 1)], w[2])] {
         assert!((got - want).abs() < 1e-6 * want.abs(), "{got} vs {want}");
     }
 }

@@ -30,9 +30,7 @@ fn error_of(dir: &Path) -> String {
 fn a_missing_column_is_named_with_its_file() {
     let tmp = tempfile::tempdir().unwrap();
     let rec = clean(tmp.path());
-    edit(&rec.join("cycles.csv"), |t| {
-        t.replacen("cycle,t,ch1", "cycle,time,ch1", 1)
-    });
+    edit(&rec.join("cycles.csv"), |t| t.replacen("cycle,t,ch1", "cycle,time,ch1", 1));
     let e = error_of(&rec);
     assert!(
         e.contains("cycles.csv") && e.contains("`t`") || e.contains("\"t\"") || e.contains(" t "),
@@ -75,11 +73,7 @@ fn a_count_jump_names_file_and_line() {
     lines[k] = cells.join(",");
     fs::write(&path, lines.join("\n") + "\n").unwrap();
     let e = error_of(&rec);
-    assert!(
-        e.contains("edges.csv") && e.contains(&(k + 1).to_string()),
-        "line {}: {e}",
-        k + 1
-    );
+    assert!(e.contains("edges.csv") && e.contains(&(k + 1).to_string()), "line {}: {e}", k + 1);
 }
 
 #[test]
@@ -92,10 +86,7 @@ fn a_truncated_last_row_names_file_and_line() {
     fs::write(&path, &text[..cut]).unwrap();
     let e = error_of(&rec);
     let last = text.trim_end().lines().count();
-    assert!(
-        e.contains("cycles.csv") && e.contains(&last.to_string()),
-        "line {last}: {e}"
-    );
+    assert!(e.contains("cycles.csv") && e.contains(&last.to_string()), "line {last}: {e}");
 }
 
 #[test]
@@ -119,24 +110,15 @@ fn model_error(text: &str) -> String {
 #[test]
 fn model_errors_name_file_line_and_key() {
     let e = model_error("format = \"stamp-lab-model/1\"\n\n[eccentricty]\namplitude = 1.0\n");
-    assert!(
-        e.starts_with("m.toml:3:") && e.contains("eccentricty"),
-        "{e}"
-    );
+    assert!(e.starts_with("m.toml:3:") && e.contains("eccentricty"), "{e}");
     let e = model_error(
         "format = \"stamp-lab-model/1\"\n[eccentricity]\nphase = 0.0\namplitude = -1.0\n",
     );
-    assert!(
-        e.starts_with("m.toml:4:") && e.contains("eccentricity.amplitude"),
-        "{e}"
-    );
+    assert!(e.starts_with("m.toml:4:") && e.contains("eccentricity.amplitude"), "{e}");
     let e = model_error(
         "format = \"stamp-lab-model/1\"\ncounts_per_rev = 8\n[line_errors]\noffsets = [0.0, 1.0]\n",
     );
-    assert!(
-        e.starts_with("m.toml:4:") && e.contains("line_errors.offsets"),
-        "{e}"
-    );
+    assert!(e.starts_with("m.toml:4:") && e.contains("line_errors.offsets"), "{e}");
     let e = model_error("format = \"something-else\"\n");
     assert!(e.starts_with("m.toml:1:") && e.contains("format"), "{e}");
     let e = model_error("format = \"stamp-lab-model/1\"\n[delay]\nseconds = \"soon\"\n");
@@ -147,35 +129,19 @@ fn model_errors_name_file_line_and_key() {
 fn a_model_for_another_encoder_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.toml");
-    fs::write(
-        &path,
-        "format = \"stamp-lab-model/1\"\ncounts_per_rev = 1000\n",
-    )
-    .unwrap();
-    let e = lab::load_model(Some(&path), 400, 1000.0)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("m.toml") && e.contains("counts_per_rev") && e.contains("400"),
-        "{e}"
-    );
+    fs::write(&path, "format = \"stamp-lab-model/1\"\ncounts_per_rev = 1000\n").unwrap();
+    let e = lab::load_model(Some(&path), 400, 1000.0).unwrap_err().to_string();
+    assert!(e.contains("m.toml") && e.contains("counts_per_rev") && e.contains("400"), "{e}");
 }
 
 #[test]
 fn a_model_round_trips_through_its_file() {
     let tmp = tempfile::tempdir().unwrap();
     let path = tmp.path().join("m.toml");
-    let mut m = Model {
-        counts_per_rev: Some(8),
-        ..Model::default()
-    };
-    m.eccentricity = Some(lab::Eccentricity {
-        amplitude: 0.25,
-        phase: -1.5,
-    });
-    m.line_errors = Some(lab::LineErrors {
-        offsets: vec![0.01, -0.01, 0.0, 0.0, 0.02, -0.02, 0.0, 0.0],
-    });
+    let mut m = Model { counts_per_rev: Some(8), ..Model::default() };
+    m.eccentricity = Some(lab::Eccentricity { amplitude: 0.25, phase: -1.5 });
+    m.line_errors =
+        Some(lab::LineErrors { offsets: vec![0.01, -0.01, 0.0, 0.0, 0.02, -0.02, 0.0, 0.0] });
     m.clock_drift = Some(lab::ClockDrift { ppm: 12.5 });
     m.save(&path).unwrap();
     assert_eq!(Model::load(&path).unwrap(), m);

@@ -32,11 +32,7 @@ fn s(p: &Path) -> &str {
 /// That `path` is a drawn PNG of `size` (not blank, several colours).
 fn is_plot(path: &Path, size: (u32, u32)) {
     let facts = plot_style::PngFacts::read(path).unwrap();
-    assert!(
-        facts.is_plot(size.0, size.1),
-        "{}: {facts:?}",
-        path.display()
-    );
+    assert!(facts.is_plot(size.0, size.1), "{}: {facts:?}", path.display());
 }
 
 /// The plots of a compare report.
@@ -57,11 +53,7 @@ fn assert_report_plots(report: &Path) {
 fn the_whole_loop_from_the_command_line() {
     let tmp = tempfile::tempdir().unwrap();
     let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.1\nphase = 0.3\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "rec",
-    );
+    let rec = common::record(&common::scenario(common::PROFILE, ch1, ""), tmp.path(), "rec");
     let model = tmp.path().join("m.toml");
     let csv = tmp.path().join("out.csv");
     let report = tmp.path().join("report");
@@ -84,10 +76,7 @@ fn the_whole_loop_from_the_command_line() {
     ] {
         assert!(c.get(key).is_some(), "compare JSON lacks {key}: {c}");
     }
-    assert_eq!(
-        c["orders"][0]["order"], 1,
-        "the once-per-revolution order stands out"
-    );
+    assert_eq!(c["orders"][0]["order"], 1, "the once-per-revolution order stands out");
     assert!(report.join("index.md").metadata().unwrap().len() > 100);
     assert_report_plots(&report);
 
@@ -118,35 +107,19 @@ fn the_whole_loop_from_the_command_line() {
     // add's report: the new model over the one it started from, in the palette's colours.
     assert_report_plots(&added);
     let page = std::fs::read_to_string(added.join("index.md")).unwrap();
-    assert!(
-        page.contains("Before (drawn underneath in the plots): **ideal**"),
-        "{page}"
-    );
+    assert!(page.contains("Before (drawn underneath in the plots): **ideal**"), "{page}");
     let time = plot_style::PngFacts::read(&added.join("residual_vs_time.png")).unwrap();
     for colour in [plot_style::palette::BEFORE, plot_style::palette::AFTER] {
         assert!(time.pixels_of(colour) > 20, "{colour:?} missing: {time:?}");
     }
     let text = std::fs::read_to_string(&model).unwrap();
-    assert!(
-        text.contains("[eccentricity]") && text.contains("counts_per_rev = 400"),
-        "{text}"
-    );
+    assert!(text.contains("[eccentricity]") && text.contains("counts_per_rev = 400"), "{text}");
 
     let after = json(&["compare", s(&rec), "--model", s(&model), "--json"]);
     assert!(after["rms"].as_f64().unwrap() * 5.0 < c["rms"].as_f64().unwrap());
     assert_eq!(after["model"][0], "eccentricity");
 
-    let r0 = json(&[
-        "replay",
-        s(&rec),
-        "--order",
-        "2",
-        "--stamps",
-        "3",
-        "-o",
-        s(&csv),
-        "--json",
-    ]);
+    let r0 = json(&["replay", s(&rec), "--order", "2", "--stamps", "3", "-o", s(&csv), "--json"]);
     let r1 = json(&[
         "replay",
         s(&rec),
@@ -165,24 +138,11 @@ fn the_whole_loop_from_the_command_line() {
     }
     assert!(r1["rms_position"].as_f64().unwrap() * 3.0 < r0["rms_position"].as_f64().unwrap());
     let rows = std::fs::read_to_string(&csv).unwrap();
-    assert!(
-        rows.starts_with("cycle,t,ch1,x_est,v_est"),
-        "{}",
-        &rows[..60]
-    );
+    assert!(rows.starts_with("cycle,t,ch1,x_est,v_est"), "{}", &rows[..60]);
     assert_eq!(rows.lines().count(), 2001, "a row per cycle and the header");
 
-    let skip = json(&[
-        "replay",
-        s(&rec),
-        "--model",
-        s(&model),
-        "--skip",
-        "1",
-        "-o",
-        s(&csv),
-        "--json",
-    ]);
+    let skip =
+        json(&["replay", s(&rec), "--model", s(&model), "--skip", "1", "-o", s(&csv), "--json"]);
     assert!(skip["rms_position"].as_f64().is_some());
 
     let plot = tmp.path().join("steps.png");
@@ -197,12 +157,8 @@ fn the_whole_loop_from_the_command_line() {
         s(&plot),
         "--json",
     ]);
-    let rms: Vec<f64> = steps
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|st| st["rms"].as_f64().unwrap())
-        .collect();
+    let rms: Vec<f64> =
+        steps.as_array().unwrap().iter().map(|st| st["rms"].as_f64().unwrap()).collect();
     assert_eq!(rms.len(), 3);
     assert!(rms[1] * 5.0 < rms[0] && rms[2] <= rms[1] * 1.01, "{rms:?}");
     is_plot(&plot, (900, 560));
@@ -211,11 +167,7 @@ fn the_whole_loop_from_the_command_line() {
 #[test]
 fn a_row_cut_off_by_a_killed_writer_is_dropped_with_a_warning() {
     let tmp = tempfile::tempdir().unwrap();
-    let rec = common::record(
-        &common::scenario(common::PROFILE, "", ""),
-        tmp.path(),
-        "rec",
-    );
+    let rec = common::record(&common::scenario(common::PROFILE, "", ""), tmp.path(), "rec");
     let whole = json(&["compare", s(&rec), "--json"]);
     // A complete recording is used to its last period: as many seconds as it spans.
     let seconds = |key: &str| whole["coverage"][key].as_f64().unwrap();
@@ -249,15 +201,9 @@ fn a_row_cut_off_by_a_killed_writer_is_dropped_with_a_warning() {
 fn bad_arguments_and_files_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let (ok, _, err) = stamp_lab(&["compare", s(&tmp.path().join("nope"))]);
-    assert!(
-        !ok && err.contains("nope") && err.contains("meta.toml"),
-        "{err}"
-    );
+    assert!(!ok && err.contains("nope") && err.contains("meta.toml"), "{err}");
     let (ok, _, err) = stamp_lab(&["add", s(tmp.path()), "--effect", "wobble", "-o", "x.toml"]);
-    assert!(
-        !ok && err.contains("wobble") && err.contains("eccentricity"),
-        "{err}"
-    );
+    assert!(!ok && err.contains("wobble") && err.contains("eccentricity"), "{err}");
     let rec = common::record(
         &common::scenario(common::PROFILE, "", "").replace("duration = 2.0", "duration = 0.1"),
         tmp.path(),

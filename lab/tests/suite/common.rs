@@ -143,9 +143,7 @@ pub fn mirrored(src: &Path, dir: &Path, name: &str) -> PathBuf {
 pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f64) -> PathBuf {
     let rec = Recording::read(src).unwrap();
     let clock = rec.meta.clock_hz;
-    let ch1: Vec<usize> = (0..rec.edges.len())
-        .filter(|i| rec.edges[*i].ch == 1)
-        .collect();
+    let ch1: Vec<usize> = (0..rec.edges.len()).filter(|i| rec.edges[*i].ch == 1).collect();
     let mut edges = rec.edges.clone();
     for (k, i) in ch1.iter().enumerate() {
         let (a, b) = (ch1[k.saturating_sub(1)], ch1[(k + 1).min(ch1.len() - 1)]);
@@ -190,10 +188,7 @@ pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f
 pub fn without_command(src: &Path, dir: &Path, name: &str) -> PathBuf {
     let rec = Recording::read(src).unwrap();
     let out = dir.join(name);
-    let columns = CycleColumns {
-        ch2: true,
-        ..CycleColumns::NONE
-    };
+    let columns = CycleColumns { ch2: true, ..CycleColumns::NONE };
     let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
     for e in &rec.edges {
         w.write_edge(*e).unwrap();

@@ -27,20 +27,9 @@ fn refused(rec: &Path) -> String {
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(
-        !out.status.success(),
-        "accepted; stdout:\n{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    assert!(
-        !stderr.contains("panicked") && !stderr.contains("NaN"),
-        "{stderr}"
-    );
-    assert!(
-        stderr.len() < 2048,
-        "{} bytes of stderr:\n{stderr}",
-        stderr.len()
-    );
+    assert!(!out.status.success(), "accepted; stdout:\n{}", String::from_utf8_lossy(&out.stdout));
+    assert!(!stderr.contains("panicked") && !stderr.contains("NaN"), "{stderr}");
+    assert!(stderr.len() < 2048, "{} bytes of stderr:\n{stderr}", stderr.len());
     stderr
 }
 
@@ -74,26 +63,18 @@ fn an_absurd_servo_rate_is_refused() {
 fn a_nan_estimate_is_refused_with_its_line() {
     let tmp = tempfile::tempdir().unwrap();
     let rows = (0..50).map(|i| {
-        let x = if i == 7 {
-            "NaN".to_string()
-        } else {
-            i.to_string()
-        };
+        let x = if i == 7 { "NaN".to_string() } else { i.to_string() };
         format!("{i},{},{i},{},0,{x},0,0,0", i * 20_000, i * 50)
     });
     let e = refused(&recording(tmp.path(), META, &cycles(rows)));
-    assert!(
-        e.contains("cycles.csv:9") && e.contains("not a finite"),
-        "{e}"
-    );
+    assert!(e.contains("cycles.csv:9") && e.contains("not a finite"), "{e}");
 }
 
 #[test]
 fn a_huge_bad_row_is_quoted_as_a_short_excerpt() {
     let tmp = tempfile::tempdir().unwrap();
-    let mut rows: Vec<String> = (0..10)
-        .map(|i| format!("{i},{},{i},{},0,{i},0,0,0", i * 20_000, i * 50))
-        .collect();
+    let mut rows: Vec<String> =
+        (0..10).map(|i| format!("{i},{},{i},{},0,{i},0,0,0", i * 20_000, i * 50)).collect();
     rows[5] = format!("5,100000,{},250,0,5,0,0,0", "9".repeat(8 << 20));
     let e = refused(&recording(tmp.path(), META, &cycles(rows.into_iter())));
     assert!(e.contains("cycles.csv:7") && e.contains("bytes)"), "{e}");
@@ -117,10 +98,7 @@ fn errors_read_stamp_lab_what_why_on_one_line_without_a_backtrace() {
     let lines: Vec<&str> = stderr.lines().collect();
     assert_eq!(lines.len(), 1, "{stderr}");
     let line = lines[0];
-    assert!(
-        line.starts_with(&format!("stamp-lab: recording {}: ", missing.display())),
-        "{line}"
-    );
+    assert!(line.starts_with(&format!("stamp-lab: recording {}: ", missing.display())), "{line}");
     for noise in ["Error:", "Caused by", "backtrace", "panicked"] {
         assert!(!line.contains(noise), "{line}");
     }

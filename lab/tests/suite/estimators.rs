@@ -26,11 +26,7 @@ fn rank(rec: &Path) -> lab::EstimatorsReport {
 }
 
 fn window(r: &lab::Ranked) -> u32 {
-    r.setting
-        .split_whitespace()
-        .rev()
-        .find_map(|w| w.parse::<u32>().ok())
-        .unwrap_or(0)
+    r.setting.split_whitespace().rev().find_map(|w| w.parse::<u32>().ok()).unwrap_or(0)
 }
 
 #[test]
@@ -52,31 +48,16 @@ fn the_thesis_scenario_ranks_order_3_first_and_noise_asks_for_a_longer_window() 
     assert_eq!(e["adaptive"].as_bool(), Some(false), "{}", clean.config);
     assert_eq!(e.len(), 4);
     // Every estimator was scored, the baselines well behind.
-    for name in [
-        "adaptive",
-        "count",
-        "finite-difference",
-        "inverse-time",
-        "hostmot2",
-        "kalman",
-    ] {
+    for name in ["adaptive", "count", "finite-difference", "inverse-time", "hostmot2", "kalman"] {
         assert!(clean.ranked.iter().any(|r| r.estimator == name), "{name}");
     }
-    let count = clean
-        .ranked
-        .iter()
-        .find(|r| r.estimator == "count")
-        .unwrap();
+    let count = clean.ranked.iter().find(|r| r.estimator == "count").unwrap();
     assert!(count.rms_position > 100.0 * best.rms_position);
 
     // 200 ns of edge noise: averaging over more stamps pays.
     let noisy = rank(&thesis(tmp.path(), "noisy", Some(200e-9)));
     let nbest = &noisy.ranked[0];
-    assert!(
-        matches!(nbest.estimator, "fit" | "adaptive"),
-        "{}",
-        noisy.text()
-    );
+    assert!(matches!(nbest.estimator, "fit" | "adaptive"), "{}", noisy.text());
     assert!(
         window(nbest) > window(best),
         "clean best {} {}, noisy best {} {}",
@@ -98,16 +79,9 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
     let (r, data) = lab::open(&rec).unwrap();
     let ideal = Model::default();
     let run = |c: Choice| {
-        lab::replay_with(
-            &r,
-            Some(&data),
-            &ideal,
-            c,
-            lab::StoreMode::Recorded,
-            &mut |_, _| {},
-        )
-        .unwrap()
-        .1
+        lab::replay_with(&r, Some(&data), &ideal, c, lab::StoreMode::Recorded, &mut |_, _| {})
+            .unwrap()
+            .1
     };
     let fit = run("fit".parse().unwrap());
     let count = run("count".parse().unwrap());
@@ -121,14 +95,7 @@ fn replay_runs_the_chosen_estimator_and_the_cli_writes_plot_and_config() {
     let out = Command::new(exe)
         .arg("replay")
         .arg(&rec)
-        .args([
-            "--estimator",
-            "kalman",
-            "--jerk-psd",
-            "1e18",
-            "--json",
-            "-o",
-        ])
+        .args(["--estimator", "kalman", "--jerk-psd", "1e18", "--json", "-o"])
         .arg(tmp.path().join("k.csv"))
         .output()
         .unwrap();

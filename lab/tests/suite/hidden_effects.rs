@@ -257,10 +257,7 @@ enum Motion {
     /// Back and forth (`BACK_AND_FORTH`), `KINEMATIC_S` long.
     BackAndForth,
     /// A plant driven by a command (`DYNAMIC_S` long).
-    Dynamics {
-        plant: &'static str,
-        commands: &'static [&'static str; 2],
-    },
+    Dynamics { plant: &'static str, commands: &'static [&'static str; 2] },
 }
 
 /// What is done to the recording after hw-sim made it.
@@ -339,21 +336,11 @@ mod cases {
     use super::*;
 
     fn profile(ch1: &'static str, extra: &'static str, after: After) -> World {
-        World {
-            motion: Motion::Profile,
-            ch1,
-            extra,
-            after,
-        }
+        World { motion: Motion::Profile, ch1, extra, after }
     }
 
     fn dynamics(plant: &'static str, commands: &'static [&'static str; 2], after: After) -> World {
-        World {
-            motion: Motion::Dynamics { plant, commands },
-            ch1: "",
-            extra: "",
-            after,
-        }
+        World { motion: Motion::Dynamics { plant, commands }, ch1: "", extra: "", after }
     }
 
     pub const fn found(
@@ -364,14 +351,7 @@ mod cases {
         velocity_falls: bool,
         twins: &'static [(Effect, f64)],
     ) -> Expect {
-        Expect::Found {
-            effect,
-            param,
-            left,
-            position,
-            velocity_falls,
-            twins,
-        }
+        Expect::Found { effect, param, left, position, velocity_falls, twins }
     }
 
     pub fn eccentricity() -> Case {
@@ -417,18 +397,9 @@ mod cases {
     /// differences see only the noise.
     fn quadrature_floor(r: &Run) -> Result<(), String> {
         let (c, d) = (&r.compare_before, &r.diagnosis);
-        ensure!(
-            c.noise_floor < 0.2 * c.rms,
-            "floor {} rms {}",
-            c.noise_floor,
-            c.rms
-        );
+        ensure!(c.noise_floor < 0.2 * c.rms, "floor {} rms {}", c.noise_floor, c.rms);
         ensure!(d.noise_floor <= d.rms_left, "{}", d.text());
-        ensure!(
-            d.noise_floor_method.contains("count mod 4"),
-            "{}",
-            d.noise_floor_method
-        );
+        ensure!(d.noise_floor_method.contains("count mod 4"), "{}", d.noise_floor_method);
         Ok(())
     }
 
@@ -456,14 +427,7 @@ mod cases {
                 "",
                 After::Nothing,
             ),
-            expect: found(
-                Effect::LineErrors,
-                None,
-                Left::Floor(2.0),
-                Some([3.0, 3.0]),
-                false,
-                &[],
-            ),
+            expect: found(Effect::LineErrors, None, Left::Floor(2.0), Some([3.0, 3.0]), false, &[]),
             extra: None,
         }
     }
@@ -508,10 +472,7 @@ mod cases {
                 Left::Fraction(0.02),
                 Some([3.0, 3.0]),
                 true,
-                &[
-                    (Effect::InertialTorsion, 0.05),
-                    (Effect::ViscousTorsion, 0.05),
-                ],
+                &[(Effect::InertialTorsion, 0.05), (Effect::ViscousTorsion, 0.05)],
             ),
             extra: None,
         }
@@ -663,11 +624,7 @@ mod cases {
     }
 
     pub fn none() -> Case {
-        Case {
-            world: profile("", "", After::Nothing),
-            expect: Expect::Nothing,
-            extra: None,
-        }
+        Case { world: profile("", "", After::Nothing), expect: Expect::Nothing, extra: None }
     }
 
     /// The encoder's mount vibrates at 37 Hz, 0.05 counts: a reading error periodic in
@@ -778,9 +735,10 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
 fn summary(r: &Run) -> String {
     let d = &r.diagnosis;
     let (b, a) = (&r.replay_before, &r.replay_after);
-    let first = d.candidates.first().map_or("none".to_string(), |c| {
-        format!("{} ({:.3})", c.effect, c.explained)
-    });
+    let first = d
+        .candidates
+        .first()
+        .map_or("none".to_string(), |c| format!("{} ({:.3})", c.effect, c.explained));
     format!(
         "{}: {first}; left {:.3e} (independent floor {:.3e}, lab's {:.3e}, before {:.3e}); \
          replay position {:.4} -> {:.4}, velocity {:.3} -> {:.3}",
@@ -819,22 +777,13 @@ fn check(case: Case) {
 fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
     let d = &r.diagnosis;
     match *expect {
-        Expect::Found {
-            effect,
-            param,
-            left,
-            position,
-            velocity_falls,
-            twins,
-        } => {
+        Expect::Found { effect, param, left, position, velocity_falls, twins } => {
             let first = d.candidates.first().map(|c| c.effect);
             ensure!(first == Some(effect), "not {effect} first\n{}", d.text());
             let c = &d.candidates[0];
             ensure!(c.implausible.is_none(), "{}", d.text());
             if let Some((key, value, tolerance)) = param {
-                let fitted = r.model.params_json(effect)[key]
-                    .as_f64()
-                    .unwrap_or(f64::NAN);
+                let fitted = r.model.params_json(effect)[key].as_f64().unwrap_or(f64::NAN);
                 ensure!(
                     (fitted - value).abs() <= tolerance * value.abs(),
                     "{effect} {key} = {fitted}, expected {value} within {tolerance}"
@@ -875,26 +824,13 @@ fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
         }
         Expect::Nothing => {
             ensure!(d.candidates.is_empty(), "{}", d.text());
-            ensure!(
-                d.verdict == "no significant missing effect",
-                "{}",
-                d.verdict
-            );
+            ensure!(d.verdict == "no significant missing effect", "{}", d.verdict);
             ensure!(d.rms_left <= 2.0 * r.floor, "{}", d.text());
         }
         Expect::Unexplained(hz) => {
             ensure!(d.outcome == "unexplained", "{}", d.text());
-            ensure!(
-                d.candidates.iter().all(|c| c.explained < 0.5),
-                "{}",
-                d.text()
-            );
-            ensure!(
-                d.verdict
-                    .starts_with("no effect in the library explains it"),
-                "{}",
-                d.verdict
-            );
+            ensure!(d.candidates.iter().all(|c| c.explained < 0.5), "{}", d.text());
+            ensure!(d.verdict.starts_with("no effect in the library explains it"), "{}", d.verdict);
             ensure!(d.rms_left > 10.0 * r.floor, "{}", d.text());
             let first = &d.left_structure[0];
             ensure!(first.axis == "time (periodic)", "{:?}", d.left_structure);
@@ -906,13 +842,8 @@ fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
             // leading.
             let first = d.candidates.first().ok_or("no candidate")?;
             ensure!(first.effect == Effect::ViscousTorsion, "{}", d.text());
-            let k = first.params["counts_per_velocity"]
-                .as_f64()
-                .unwrap_or(f64::NAN);
-            ensure!(
-                (k - seconds).abs() < 0.1 * seconds,
-                "counts_per_velocity {k}"
-            );
+            let k = first.params["counts_per_velocity"].as_f64().unwrap_or(f64::NAN);
+            ensure!((k - seconds).abs() < 0.1 * seconds, "counts_per_velocity {k}");
             ensure!(first.implausible.is_none(), "{}", d.text());
             // The delay explains as much, but as a lead: marked, with what it would mean.
             let delay = d
@@ -938,10 +869,7 @@ fn replay_falls(r: &Run, position: Option<f64>, velocity_must_fall: bool) -> Res
     let (pb, pa) = (b.rms_position.unwrap(), a.rms_position.unwrap());
     let (vb, va) = (b.rms_velocity.unwrap(), a.rms_velocity.unwrap());
     if let Some(factor) = position {
-        ensure!(
-            pa * factor <= pb,
-            "position error {pb} -> {pa}, not {factor}x down"
-        );
+        ensure!(pa * factor <= pb, "position error {pb} -> {pa}, not {factor}x down");
     }
     if velocity_must_fall {
         ensure!(va < 0.9 * vb, "velocity error {vb} -> {va}");
@@ -1076,42 +1004,20 @@ fn a_reference_mounted_the_other_way_round_is_followed() {
 fn specific_effects_lead_and_the_table_takes_only_what_they_leave() {
     let tmp = tempfile::tempdir().unwrap();
     let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.1\nphase = 0.0\n\n[encoders.ch1.line_errors]\nsigma = 0.02\nseed = 5\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "both",
-    );
+    let rec = common::record(&common::scenario(common::PROFILE, ch1, ""), tmp.path(), "both");
     let (_, data) = lab::open(&rec).unwrap();
     let d = lab::diagnose(&data, &Model::default());
     let names: Vec<Effect> = d.candidates.iter().map(|c| c.effect).collect();
-    assert_eq!(
-        names,
-        [Effect::Eccentricity, Effect::LineErrors],
-        "{:?}",
-        d.candidates
-    );
+    assert_eq!(names, [Effect::Eccentricity, Effect::LineErrors], "{:?}", d.candidates);
     let total: f64 = d.candidates.iter().map(|c| c.explained).sum();
     assert!(total > 0.95 && total <= 1.0 + 1e-9, "explained {total}");
     // With the random pitch errors much larger, the table leads and says what it holds.
     let ch1 = "[encoders.ch1.eccentricity]\namplitude = 0.03\nphase = 0.0\n\n[encoders.ch1.line_errors]\nsigma = 0.08\nseed = 5\n";
-    let rec = common::record(
-        &common::scenario(common::PROFILE, ch1, ""),
-        tmp.path(),
-        "table",
-    );
+    let rec = common::record(&common::scenario(common::PROFILE, ch1, ""), tmp.path(), "table");
     let (_, data) = lab::open(&rec).unwrap();
     let d = lab::diagnose(&data, &Model::default());
-    assert_eq!(
-        d.candidates[0].effect,
-        Effect::LineErrors,
-        "{:?}",
-        d.candidates
-    );
-    assert!(
-        d.candidates[0].cause.contains("contains eccentricity"),
-        "{}",
-        d.candidates[0].cause
-    );
+    assert_eq!(d.candidates[0].effect, Effect::LineErrors, "{:?}", d.candidates);
+    assert!(d.candidates[0].cause.contains("contains eccentricity"), "{}", d.candidates[0].cause);
 }
 
 /// A zero-mean sine command (torque and, on a friction-held load, motion reverse together).
@@ -1138,16 +1044,9 @@ fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants
     .unwrap();
     let d = lab::diagnose(&data, &Model::default());
     let c = &d.candidates[0];
-    assert!(
-        [Effect::Backlash, Effect::Hysteresis].contains(&c.effect),
-        "{}",
-        d.text()
-    );
+    assert!([Effect::Backlash, Effect::Hysteresis].contains(&c.effect), "{}", d.text());
     let fitted = c.params["gap"].as_f64().unwrap();
-    assert!(
-        (fitted - gap).abs() <= 0.1 * gap,
-        "gap {fitted}, expected {gap}"
-    );
+    assert!((fitted - gap).abs() <= 0.1 * gap, "gap {fitted}, expected {gap}");
     let why = c.indistinguishable.as_deref().unwrap_or_default();
     assert!(why.contains("cannot tell"), "{}", d.text());
     assert!(why.contains("a command with an offset"), "{why}");
@@ -1195,11 +1094,7 @@ backlash = 0.05
         let (_, data) = lab::open(&rec).unwrap();
         let d = lab::diagnose(&data, &Model::default());
         eprintln!("motion {k}:\n{}", d.text());
-        assert!(
-            ["partly explained", "unexplained"].contains(&d.outcome),
-            "{}",
-            d.text()
-        );
+        assert!(["partly explained", "unexplained"].contains(&d.outcome), "{}", d.text());
         assert!(d.rms_left > 10.0 * d.noise_floor, "{}", d.text());
         assert!(d.rms_left > 0.1, "{}", d.text());
     }

@@ -81,11 +81,7 @@ fn eccentricity_is_found_without_channel_2_and_flagged_ambiguous() {
     assert_eq!(first.effect, Effect::Eccentricity, "{}", d.text());
     let amplitude = first.params["amplitude"].as_f64().unwrap();
     assert!((amplitude - 0.1).abs() < 0.03, "amplitude {amplitude}");
-    assert!(first
-        .ambiguous_with
-        .as_deref()
-        .unwrap()
-        .contains("velocity ripple"));
+    assert!(first.ambiguous_with.as_deref().unwrap().contains("velocity ripple"));
     assert!(d.verdict.contains("Ambiguous"), "{}", d.verdict);
     let json = serde_json::to_value(&d).unwrap();
     assert!(json["candidates"][0]["ambiguous_with"].is_string());
@@ -96,11 +92,8 @@ fn eccentricity_is_found_without_channel_2_and_flagged_ambiguous() {
 fn a_clean_recording_gives_no_significant_candidate() {
     let dir = tempfile::tempdir().unwrap();
     // With a channel 2 too: `--reference plant` ignores it.
-    let rec = record(
-        &scenario("[encoders.ch2]\nlines = 5000\nmount = \"load\"\n"),
-        dir.path(),
-        "clean",
-    );
+    let rec =
+        record(&scenario("[encoders.ch2]\nlines = 5000\nmount = \"load\"\n"), dir.path(), "clean");
     assert_eq!(Data::new(&rec).unwrap().reference, ReferenceKind::Stamps);
     let data = Data::with_plant(&rec, &plant()).unwrap();
     assert_eq!(data.reference, ReferenceKind::Plant);
@@ -122,31 +115,16 @@ fn the_cli_uses_the_plant_reference_without_channel_2() {
     let plant_file = dir.path().join("plant.toml");
     plant().save(&plant_file).unwrap();
     let run = |args: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_stamp-lab"))
-            .args(args)
-            .output()
-            .unwrap()
+        std::process::Command::new(env!("CARGO_BIN_EXE_stamp-lab")).args(args).output().unwrap()
     };
     let rec_s = rec.to_str().unwrap();
     let refused = run(&["diagnose", rec_s]);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--plant"));
-    let ch2_only = run(&[
-        "diagnose",
-        rec_s,
-        "--reference",
-        "ch2",
-        "--plant",
-        plant_file.to_str().unwrap(),
-    ]);
+    let ch2_only =
+        run(&["diagnose", rec_s, "--reference", "ch2", "--plant", plant_file.to_str().unwrap()]);
     assert!(!ch2_only.status.success());
-    let out = run(&[
-        "diagnose",
-        rec_s,
-        "--plant",
-        plant_file.to_str().unwrap(),
-        "--json",
-    ]);
+    let out = run(&["diagnose", rec_s, "--plant", plant_file.to_str().unwrap(), "--json"]);
     testkit::assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["candidates"][0]["effect"], "eccentricity");
@@ -190,17 +168,11 @@ fn a_once_per_revolution_torque_ripple_looks_like_eccentricity_and_is_flagged() 
     let rec = record(&text, dir.path(), "ripple");
     let against_ch2 = lab::diagnose(&Data::new(&rec).unwrap(), &Model::default());
     assert!(
-        against_ch2
-            .candidates
-            .iter()
-            .all(|c| c.effect != Effect::Eccentricity),
+        against_ch2.candidates.iter().all(|c| c.effect != Effect::Eccentricity),
         "{}",
         against_ch2.text()
     );
-    let d = lab::diagnose(
-        &Data::with_plant(&rec, &plant()).unwrap(),
-        &Model::default(),
-    );
+    let d = lab::diagnose(&Data::with_plant(&rec, &plant()).unwrap(), &Model::default());
     eprintln!("{}\n{}", against_ch2.text(), d.text());
     let first = d.candidates.first().expect("a candidate");
     assert_eq!(first.effect, Effect::Eccentricity, "{}", d.text());

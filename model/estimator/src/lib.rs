@@ -58,15 +58,11 @@ fn copy(t: &CorrectionTerms) -> Result<Corrections, (&'static str, EstimatorErro
     let mut c = Corrections::new(t.counts_per_rev).map_err(|e| ("counts_per_rev", e))?;
     c.set_edges(&t.edges).map_err(|e| ("line_errors", e))?;
     c.set_delay(t.delay_s).map_err(|e| ("delay.seconds", e))?;
-    c.set_torsion(t.per_volt, t.per_acceleration)
-        .map_err(|e| ("torsion", e))?;
-    c.set_backlash(t.half_gap)
-        .map_err(|e| ("backlash.gap", e))?;
-    c.set_hysteresis(t.half_gap_motion)
-        .map_err(|e| ("hysteresis.gap", e))?;
+    c.set_torsion(t.per_volt, t.per_acceleration).map_err(|e| ("torsion", e))?;
+    c.set_backlash(t.half_gap).map_err(|e| ("backlash.gap", e))?;
+    c.set_hysteresis(t.half_gap_motion).map_err(|e| ("hysteresis.gap", e))?;
     c.set_scale(t.scale).map_err(|e| ("scale.error", e))?;
-    c.set_clock_drift(t.drift_ppm)
-        .map_err(|e| ("clock_drift.ppm", e))?;
+    c.set_clock_drift(t.drift_ppm).map_err(|e| ("clock_drift.ppm", e))?;
     Ok(c)
 }
 
@@ -134,11 +130,7 @@ mod tests {
     }
 
     fn estimate(velocity: f64) -> estimator::Estimate {
-        estimator::Estimate {
-            position: 0.0,
-            velocity,
-            ..Default::default()
-        }
+        estimator::Estimate { position: 0.0, velocity, ..Default::default() }
     }
 
     /// Inside the bound the trend is added as it is; a run long enough for the offset's
@@ -152,18 +144,12 @@ mod tests {
         let mut e = estimate(100.0);
         add_after_estimate(&mut e, &terms, &corrections, 10.0, &tracker);
         assert_eq!((e.position, e.velocity), (-20.0, 98.0));
-        assert!(!e
-            .quality
-            .flags
-            .contains(estimator::Flags::CORRECTION_CLAMPED));
+        assert!(!e.quality.flags.contains(estimator::Flags::CORRECTION_CLAMPED));
 
         let seconds = 3.0 * limit / 2.0;
         let mut e = estimate(100.0);
         add_after_estimate(&mut e, &terms, &corrections, seconds, &tracker);
         assert_eq!((e.position, e.velocity), (-limit, 100.0));
-        assert!(e
-            .quality
-            .flags
-            .contains(estimator::Flags::CORRECTION_CLAMPED));
+        assert!(e.quality.flags.contains(estimator::Flags::CORRECTION_CLAMPED));
     }
 }

@@ -22,9 +22,7 @@ fn refusal(body: &str) -> (String, ModelError) {
 fn assert_refused(body: &str, key: &str, line: usize) {
     let (text, e) = refusal(body);
     match e {
-        ModelError::Invalid {
-            line: l, key: k, ..
-        } => {
+        ModelError::Invalid { line: l, key: k, .. } => {
             assert_eq!((l, k.as_str()), (line, key), "{text}");
         }
         other => panic!("not an Invalid error: {other}"),
@@ -34,11 +32,7 @@ fn assert_refused(body: &str, key: &str, line: usize) {
 
 #[test]
 fn a_torsion_of_1e300_counts_per_volt_is_refused() {
-    assert_refused(
-        "[torsion]\ncounts_per_volt = 1e300\n",
-        "torsion.counts_per_volt",
-        4,
-    );
+    assert_refused("[torsion]\ncounts_per_volt = 1e300\n", "torsion.counts_per_volt", 4);
     let (text, _) = refusal("[torsion]\ncounts_per_volt = 1e300\n");
     assert!(text.contains("more than a revolution"), "{text}");
 }
@@ -58,22 +52,10 @@ fn a_delay_of_1e10_seconds_is_refused() {
 #[test]
 fn every_range_is_enforced() {
     let cases = [
-        (
-            "[eccentricity]\namplitude = 64.0\nphase = 0.0\n",
-            "eccentricity.amplitude",
-        ),
-        (
-            "[quadrature_phase]\noffsets = [0.5, 0.0, 0.0, -0.5]\n",
-            "quadrature_phase.offsets",
-        ),
-        (
-            "[torsion]\ncounts_per_acceleration = 1.0\n",
-            "torsion.counts_per_acceleration",
-        ),
-        (
-            "[torsion]\ncounts_per_velocity = 0.002\n",
-            "torsion.counts_per_velocity",
-        ),
+        ("[eccentricity]\namplitude = 64.0\nphase = 0.0\n", "eccentricity.amplitude"),
+        ("[quadrature_phase]\noffsets = [0.5, 0.0, 0.0, -0.5]\n", "quadrature_phase.offsets"),
+        ("[torsion]\ncounts_per_acceleration = 1.0\n", "torsion.counts_per_acceleration"),
+        ("[torsion]\ncounts_per_velocity = 0.002\n", "torsion.counts_per_velocity"),
         ("[backlash]\ngap = 401.0\n", "backlash.gap"),
         ("[backlash]\ngap = 1.0\nlag_s = 2.0\n", "backlash.lag_s"),
         ("[clock_drift]\nppm = 1e6\n", "clock_drift.ppm"),
@@ -97,9 +79,7 @@ fn non_finite_values_are_refused_with_their_line() {
 #[test]
 fn a_model_parsed_alone_is_checked_against_its_own_resolution() {
     let text = format!("{HEAD}[backlash]\ngap = 500.0\n");
-    let e = Model::parse(&text, Path::new("m.toml"))
-        .unwrap_err()
-        .to_string();
+    let e = Model::parse(&text, Path::new("m.toml")).unwrap_err().to_string();
     assert!(e.starts_with("m.toml:4: `backlash.gap`"), "{e}");
     // Without a counts_per_rev only the largest resolution bounds it.
     let ok = "format = \"stamp-lab-model/1\"\n[backlash]\ngap = 500.0\n";
@@ -143,11 +123,7 @@ fn model_text() -> impl Strategy<Value = String> {
         let mut tables: Vec<(&str, String)> = Vec::new();
         for (k, v, n) in entries {
             let (table, key) = keys[k];
-            let v = if key == "offsets" {
-                format!("[{}]", vec![v; n].join(", "))
-            } else {
-                v
-            };
+            let v = if key == "offsets" { format!("[{}]", vec![v; n].join(", ")) } else { v };
             let line = format!("{key} = {v}\n");
             if table.is_empty() {
                 top.push_str(&line);

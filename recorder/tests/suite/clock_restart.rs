@@ -11,15 +11,9 @@ use shm_schema::{RawChannel, RawSnapshot, RawStampPair, FLAG_DEVICE_RECONNECTED}
 const PERIOD: u64 = 20_000;
 
 fn meta() -> Meta {
-    let ch1 = Channel1Meta {
-        counts_per_rev: 400,
-        skip: 0,
-    };
+    let ch1 = Channel1Meta { counts_per_rev: 400, skip: 0 };
     let mut m = Meta::new(20e6, 1000.0, ch1, SourceKind::Stampd);
-    m.ch2 = Some(Channel2Meta {
-        counts_per_rev: 20_000,
-        all_edges: false,
-    });
+    m.ch2 = Some(Channel2Meta { counts_per_rev: 20_000, all_edges: false });
     m
 }
 
@@ -27,18 +21,10 @@ fn meta() -> Meta {
 /// the five newest transitions in its registers.
 fn channel(now: u64, every: u64) -> RawChannel {
     let n = now / every;
-    let mut ch = RawChannel {
-        enabled: 1,
-        count: n as i64,
-        ..RawChannel::default()
-    };
+    let mut ch = RawChannel { enabled: 1, count: n as i64, ..RawChannel::default() };
     for k in 0..5u64 {
         let c = n.saturating_sub(k);
-        ch.pairs[k as usize] = RawStampPair {
-            count: c as u32,
-            _reserved: 0,
-            stamp: c * every,
-        };
+        ch.pairs[k as usize] = RawStampPair { count: c as u32, _reserved: 0, stamp: c * every };
     }
     ch
 }
@@ -72,11 +58,7 @@ fn a_restarted_device_clock_continues_one_time_line_and_drops_no_row() {
     }
     // 0.5 s outage (cycles 1000..1499 lost), then the clock and counters start over.
     for k in 1500..2000u64 {
-        let flags = if k == 1500 {
-            FLAG_DEVICE_RECONNECTED
-        } else {
-            0
-        };
+        let flags = if k == 1500 { FLAG_DEVICE_RECONNECTED } else { 0 };
         let now = (k - 1500 + 1) * PERIOD;
         rec.record(&snapshot(k, now, k * 1_000_000, flags), None);
     }
@@ -97,10 +79,7 @@ fn a_restarted_device_clock_continues_one_time_line_and_drops_no_row() {
     // Each channel's first edge after the restart only gives a count.
     assert_eq!(r.edge_gaps_of(1).count(), 1, "{:?}", r.gap_report());
     assert_eq!(r.edge_gaps_of(2).count(), 1, "{:?}", r.gap_report());
-    assert_eq!(
-        b.lost, None,
-        "how many were lost is not known across a restart"
-    );
+    assert_eq!(b.lost, None, "how many were lost is not known across a restart");
     let after: Vec<_> = r.edges_of(1).filter(|e| e.t > b.t).collect();
     assert!(after.len() > 1000 / 7, "edges continue after the restart");
 }

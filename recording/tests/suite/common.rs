@@ -28,11 +28,7 @@ pub fn raw(
 ) -> std::io::Result<PathBuf> {
     let dir = tmp.join("rec");
     std::fs::create_dir_all(&dir)?;
-    for (name, text) in [
-        ("meta.toml", meta),
-        ("cycles.csv", cycles),
-        ("edges.csv", edges),
-    ] {
+    for (name, text) in [("meta.toml", meta), ("cycles.csv", cycles), ("edges.csv", edges)] {
         if let Some(text) = text {
             std::fs::write(dir.join(name), text)?;
         }
@@ -42,11 +38,7 @@ pub fn raw(
 
 /// Asserts that `err` names `file` (last path component) and `line`, in the value and the message.
 pub fn assert_at(err: &RecordingError, file: &str, line: Option<u64>) {
-    assert_eq!(
-        err.path().file_name().and_then(|f| f.to_str()),
-        Some(file),
-        "wrong file in {err}"
-    );
+    assert_eq!(err.path().file_name().and_then(|f| f.to_str()), Some(file), "wrong file in {err}");
     assert_eq!(err.line(), line, "wrong line in {err}");
     let msg = err.to_string();
     let want = match line {

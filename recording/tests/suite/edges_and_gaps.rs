@@ -11,12 +11,8 @@ fn read(meta: &str, cycles: &str, edges: &str) -> Result<Recording, RecordingErr
         action: "create",
         source: e,
     })?;
-    let dir =
-        raw(tmp.path(), Some(meta), Some(cycles), Some(edges)).map_err(|e| RecordingError::Io {
-            path: tmp.path().into(),
-            action: "write",
-            source: e,
-        })?;
+    let dir = raw(tmp.path(), Some(meta), Some(cycles), Some(edges))
+        .map_err(|e| RecordingError::Io { path: tmp.path().into(), action: "write", source: e })?;
     Recording::read(&dir)
 }
 
@@ -26,16 +22,8 @@ fn positions(rec: &Recording, ch: u8) -> Vec<Option<f64>> {
 
 #[test]
 fn positions_in_both_directions_and_at_a_reversal() {
-    let rec = read(
-        META,
-        CYCLES,
-        "t,ch,count\n1,1,5\n2,1,6\n3,1,7\n4,1,6\n5,1,5\n",
-    )
-    .unwrap();
-    assert_eq!(
-        positions(&rec, 1),
-        [None, Some(5.5), Some(6.5), Some(6.5), Some(5.5)]
-    );
+    let rec = read(META, CYCLES, "t,ch,count\n1,1,5\n2,1,6\n3,1,7\n4,1,6\n5,1,5\n").unwrap();
+    assert_eq!(positions(&rec, 1), [None, Some(5.5), Some(6.5), Some(6.5), Some(5.5)]);
     let p = rec.edge_positions(1);
     assert_eq!((p[3].t, p[3].count), (4, 6));
 }
@@ -58,27 +46,13 @@ fn skip_allows_jumps_up_to_skip_plus_one() {
     assert_eq!(positions(&rec, 1), [None, Some(2.5), Some(0.5), None]);
     // A jump of 4 is not.
     let e = read(&meta, CYCLES, "t,ch,count\n1,1,0\n2,1,3\n3,1,7\n").unwrap_err();
-    assert!(
-        matches!(
-            e,
-            RecordingError::CountJump {
-                max: 3,
-                previous: 3,
-                count: 7,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    assert!(matches!(e, RecordingError::CountJump { max: 3, previous: 3, count: 7, .. }), "{e}");
     assert_at(&e, "edges.csv", Some(4));
 }
 
 #[test]
 fn a_channel_without_all_edges_may_jump() {
-    let meta = META.replace(
-        "counts_per_rev = 20000",
-        "counts_per_rev = 20000\nall_edges = false",
-    );
+    let meta = META.replace("counts_per_rev = 20000", "counts_per_rev = 20000\nall_edges = false");
     let rec = read(&meta, CYCLES, "t,ch,count\n1,2,0\n2,2,40\n3,2,-7\n").unwrap();
     assert_eq!(positions(&rec, 2), [None, Some(39.5), Some(-6.5)]);
     // ... but channel 1 still may not.
@@ -99,16 +73,8 @@ fn gaps_are_reported_not_refused() {
     assert_eq!(
         rec.gaps,
         [
-            CycleGap {
-                first_missing: 2,
-                missing: 2,
-                line: 4
-            },
-            CycleGap {
-                first_missing: 6,
-                missing: 1,
-                line: 6
-            },
+            CycleGap { first_missing: 2, missing: 2, line: 4 },
+            CycleGap { first_missing: 6, missing: 1, line: 6 },
         ]
     );
     assert_eq!(rec.cycles.len(), 5);
@@ -117,14 +83,7 @@ fn gaps_are_reported_not_refused() {
 #[test]
 fn a_late_first_cycle_is_a_gap_from_zero() {
     let rec = read(META, "cycle,t,ch1\n3,10,0\n4,20,0\n", EDGES).unwrap();
-    assert_eq!(
-        rec.gaps,
-        [CycleGap {
-            first_missing: 0,
-            missing: 3,
-            line: 2
-        }]
-    );
+    assert_eq!(rec.gaps, [CycleGap { first_missing: 0, missing: 3, line: 2 }]);
 }
 
 #[test]

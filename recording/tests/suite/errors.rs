@@ -48,9 +48,7 @@ fn missing_required_keys_are_named() {
             .filter(|l| !(l.starts_with(key) && !l.contains("20000\"") && !l.ends_with("20000")))
             .map(|l| format!("{l}\n"))
             .collect();
-        let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
-            .unwrap()
-            .unwrap();
+        let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES)).unwrap().unwrap();
         match &e {
             RecordingError::MissingKey { key: k, .. } => assert!(k.ends_with(key), "{e}"),
             other => panic!("expected MissingKey {key}, got {other}"),
@@ -63,30 +61,14 @@ fn missing_required_keys_are_named() {
 #[test]
 fn ch2_without_counts_per_rev_is_a_missing_key() {
     let meta = META.replace("counts_per_rev = 20000", "all_edges = true");
-    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::MissingKey {
-                key: "ch2.counts_per_rev",
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES)).unwrap().unwrap();
+    assert!(matches!(e, RecordingError::MissingKey { key: "ch2.counts_per_rev", .. }), "{e}");
 }
 
 #[test]
 fn bad_format_string_names_line() {
-    let meta = format!(
-        "# a comment\n{}",
-        META.replace("recording/1", "recording/2")
-    );
-    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES))
-        .unwrap()
-        .unwrap();
+    let meta = format!("# a comment\n{}", META.replace("recording/1", "recording/2"));
+    let e = try_read_err(Some(&meta), Some(CYCLES), Some(EDGES)).unwrap().unwrap();
     assert!(matches!(e, RecordingError::BadFormat { .. }), "{e}");
     assert_at(&e, "meta.toml", Some(2));
     assert!(e.to_string().contains("stampd-recording/2"));
@@ -107,10 +89,7 @@ fn wrong_typed_and_impossible_meta_values_name_line() {
             .unwrap()
             .unwrap();
         assert!(
-            matches!(
-                e,
-                RecordingError::MetaSyntax { .. } | RecordingError::BadMetaValue { .. }
-            ),
+            matches!(e, RecordingError::MetaSyntax { .. } | RecordingError::BadMetaValue { .. }),
             "{to}: {e}"
         );
         assert_at(&e, "meta.toml", Some(line));
@@ -122,94 +101,47 @@ fn wrong_typed_and_impossible_meta_values_name_line() {
 #[test]
 fn missing_columns_are_named() {
     for column in ["cycle", "t", "ch1"] {
-        let header: Vec<_> = ["cycle", "t", "ch1"]
-            .into_iter()
-            .filter(|c| *c != column)
-            .collect();
+        let header: Vec<_> = ["cycle", "t", "ch1"].into_iter().filter(|c| *c != column).collect();
         let cycles = format!("{}\n0,100\n", header.join(","));
-        let e = try_read_err(Some(META), Some(&cycles), Some(EDGES))
-            .unwrap()
-            .unwrap();
-        assert!(
-            matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column),
-            "{e}"
-        );
+        let e = try_read_err(Some(META), Some(&cycles), Some(EDGES)).unwrap().unwrap();
+        assert!(matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column), "{e}");
         assert_at(&e, "cycles.csv", Some(1));
     }
     for column in ["t", "ch", "count"] {
-        let header: Vec<_> = ["t", "ch", "count"]
-            .into_iter()
-            .filter(|c| *c != column)
-            .collect();
+        let header: Vec<_> = ["t", "ch", "count"].into_iter().filter(|c| *c != column).collect();
         let edges = format!("{}\n1,1\n", header.join(","));
-        let e = try_read_err(Some(META), Some(CYCLES), Some(&edges))
-            .unwrap()
-            .unwrap();
-        assert!(
-            matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column),
-            "{e}"
-        );
+        let e = try_read_err(Some(META), Some(CYCLES), Some(&edges)).unwrap().unwrap();
+        assert!(matches!(e, RecordingError::MissingColumn { column: c, .. } if c == column), "{e}");
         assert_at(&e, "edges.csv", Some(1));
     }
 }
 
 #[test]
 fn empty_csv_has_no_header() {
-    let e = try_read_err(Some(META), Some(""), Some(EDGES))
-        .unwrap()
-        .unwrap();
+    let e = try_read_err(Some(META), Some(""), Some(EDGES)).unwrap().unwrap();
     assert!(matches!(e, RecordingError::MissingHeader { .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(1));
 }
 
 #[test]
 fn duplicate_known_column_is_refused() {
-    let e = try_read_err(Some(META), Some("cycle,t,ch1,t\n0,1,2,3\n"), Some(EDGES))
-        .unwrap()
-        .unwrap();
+    let e =
+        try_read_err(Some(META), Some("cycle,t,ch1,t\n0,1,2,3\n"), Some(EDGES)).unwrap().unwrap();
     assert!(matches!(e, RecordingError::DuplicateColumn { .. }), "{e}");
 }
 
 #[test]
 fn decreasing_t_names_line() {
-    let e = try_read_err(
-        Some(META),
-        Some("cycle,t,ch1\n0,100,0\n1,200,0\n2,199,0\n"),
-        Some(EDGES),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::TimeDecreasing {
-                previous: 200,
-                t: 199,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,200,0\n2,199,0\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::TimeDecreasing { previous: 200, t: 199, .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(4));
 
-    let e = try_read_err(
-        Some(META),
-        Some(CYCLES),
-        Some("t,ch,count\n50,1,1\n60,2,5\n55,1,2\n"),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::TimeDecreasing {
-                previous: 60,
-                t: 55,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,2,5\n55,1,2\n"))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::TimeDecreasing { previous: 60, t: 55, .. }), "{e}");
     assert_at(&e, "edges.csv", Some(4));
 }
 
@@ -224,63 +156,29 @@ fn equal_t_is_allowed() {
 
 #[test]
 fn repeated_or_decreasing_cycle_names_line() {
-    let e = try_read_err(
-        Some(META),
-        Some("cycle,t,ch1\n0,100,0\n0,200,0\n"),
-        Some(EDGES),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::CycleOrder {
-                previous: 0,
-                cycle: 0,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n0,200,0\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::CycleOrder { previous: 0, cycle: 0, .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(3));
 }
 
 #[test]
 fn count_jump_on_all_edges_channel_names_line() {
     // ch1, skip 0: a jump of 2.
-    let e = try_read_err(
-        Some(META),
-        Some(CYCLES),
-        Some("t,ch,count\n1,1,5\n2,1,6\n3,1,8\n"),
-    )
-    .unwrap()
-    .unwrap();
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,1,5\n2,1,6\n3,1,8\n"))
+        .unwrap()
+        .unwrap();
     assert!(
-        matches!(
-            e,
-            RecordingError::CountJump {
-                ch: 1,
-                previous: 6,
-                count: 8,
-                max: 1,
-                ..
-            }
-        ),
+        matches!(e, RecordingError::CountJump { ch: 1, previous: 6, count: 8, max: 1, .. }),
         "{e}"
     );
     assert_at(&e, "edges.csv", Some(4));
     // ch2 defaults to all_edges = true; ch1 rows in between do not reset its history.
-    let e = try_read_err(
-        Some(META),
-        Some(CYCLES),
-        Some("t,ch,count\n1,2,5\n2,1,0\n3,2,3\n"),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(e, RecordingError::CountJump { ch: 2, max: 1, .. }),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,2,5\n2,1,0\n3,2,3\n"))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::CountJump { ch: 2, max: 1, .. }), "{e}");
     assert_at(&e, "edges.csv", Some(4));
 }
 
@@ -292,30 +190,16 @@ fn malformed_values_name_line_and_column() {
         ("cycles.csv", "cycle,t,ch1\n0,100,1.5\n", 2, "ch1"),
         ("cycles.csv", "cycle,t,ch1\n0,100,\n", 2, "ch1"),
         ("cycles.csv", "cycle,t,ch1,u\n0,100,1,volts\n", 2, "u"),
-        (
-            "cycles.csv",
-            "cycle,t,ch1,flags\n0,100,1,4294967296\n",
-            2,
-            "flags",
-        ),
+        ("cycles.csv", "cycle,t,ch1,flags\n0,100,1,4294967296\n", 2, "flags"),
         ("cycles.csv", "cycle,t,ch1,x_est\n0,100,1,1e\n", 2, "x_est"),
         ("edges.csv", "t,ch,count\n1,1,0\n2,one,1\n", 3, "ch"),
-        (
-            "edges.csv",
-            "t,ch,count\n1,1,0\n2,1,1\n3,1,zz\n",
-            4,
-            "count",
-        ),
+        ("edges.csv", "t,ch,count\n1,1,0\n2,1,1\n3,1,zz\n", 4, "count"),
     ];
     for (file, text, line, column) in cases {
         let e = if file == "cycles.csv" {
-            try_read_err(Some(META), Some(text), Some(EDGES))
-                .unwrap()
-                .unwrap()
+            try_read_err(Some(META), Some(text), Some(EDGES)).unwrap().unwrap()
         } else {
-            try_read_err(Some(META), Some(CYCLES), Some(text))
-                .unwrap()
-                .unwrap()
+            try_read_err(Some(META), Some(CYCLES), Some(text)).unwrap().unwrap()
         };
         assert!(
             matches!(&e, RecordingError::Malformed { column: c, .. } if *c == column),
@@ -328,74 +212,37 @@ fn malformed_values_name_line_and_column() {
 
 #[test]
 fn short_row_in_the_middle_is_a_field_count_error() {
-    let e = try_read_err(
-        Some(META),
-        Some("cycle,t,ch1\n0,100\n1,200,1\n"),
-        Some(EDGES),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::FieldCount {
-                found: 2,
-                expected: 3,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100\n1,200,1\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::FieldCount { found: 2, expected: 3, .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(2));
 }
 
 #[test]
 fn unknown_channel_is_refused() {
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,3,0\n"))
-        .unwrap()
-        .unwrap();
-    assert!(
-        matches!(e, RecordingError::UnknownChannel { ch: 3, .. }),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,3,0\n")).unwrap().unwrap();
+    assert!(matches!(e, RecordingError::UnknownChannel { ch: 3, .. }), "{e}");
     assert_at(&e, "edges.csv", Some(2));
     // No [ch2] in meta: channel-2 data is refused, in edges and in cycles.
     let meta = META.replace("[ch2]\ncounts_per_rev = 20000\n", "");
-    let e = try_read_err(
-        Some(&meta),
-        Some(CYCLES),
-        Some("t,ch,count\n1,1,0\n2,2,0\n"),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(e, RecordingError::UnknownChannel { ch: 2, .. }),
-        "{e}"
-    );
+    let e = try_read_err(Some(&meta), Some(CYCLES), Some("t,ch,count\n1,1,0\n2,2,0\n"))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::UnknownChannel { ch: 2, .. }), "{e}");
     assert_at(&e, "edges.csv", Some(3));
-    let e = try_read_err(
-        Some(&meta),
-        Some("cycle,t,ch1,ch2\n0,1,0,\n1,2,0,7\n"),
-        Some(EDGES),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(e, RecordingError::UnknownChannel { column: "ch2", .. }),
-        "{e}"
-    );
+    let e = try_read_err(Some(&meta), Some("cycle,t,ch1,ch2\n0,1,0,\n1,2,0,7\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::UnknownChannel { column: "ch2", .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(3));
 }
 
 #[test]
 fn truncated_last_row_names_line() {
-    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,20"), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(
-        matches!(&e, RecordingError::Truncated { text, .. } if text == "1,20"),
-        "{e}"
-    );
+    let e =
+        try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,20"), Some(EDGES)).unwrap().unwrap();
+    assert!(matches!(&e, RecordingError::Truncated { text, .. } if text == "1,20"), "{e}");
     assert_at(&e, "cycles.csv", Some(3));
     // Even when the truncated row happens to parse.
     let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,1,2"))
@@ -426,23 +273,9 @@ fn a_row_with_an_empty_first_cell_is_not_a_blank_line() {
         assert_at(&e, file, Some(3));
     }
     // A row of one cell is a short row, not a blank line.
-    let e = try_read_err(
-        Some(META),
-        Some("cycle,t,ch1\n0,100,0\n7\n1,200,1\n"),
-        Some(EDGES),
-    )
-    .unwrap()
-    .unwrap();
-    assert!(
-        matches!(
-            e,
-            RecordingError::FieldCount {
-                found: 1,
-                expected: 3,
-                ..
-            }
-        ),
-        "{e}"
-    );
+    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n7\n1,200,1\n"), Some(EDGES))
+        .unwrap()
+        .unwrap();
+    assert!(matches!(e, RecordingError::FieldCount { found: 1, expected: 3, .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(3));
 }

@@ -11,15 +11,7 @@ use recording::{
 };
 
 fn meta() -> Meta {
-    Meta::new(
-        20e6,
-        1000.0,
-        Channel1Meta {
-            counts_per_rev: 400,
-            skip: 0,
-        },
-        SourceKind::External,
-    )
+    Meta::new(20e6, 1000.0, Channel1Meta { counts_per_rev: 400, skip: 0 }, SourceKind::External)
 }
 
 #[test]
@@ -34,22 +26,13 @@ fn a_row_marked_gap_may_jump_and_has_no_position() {
     assert_eq!(pos, [None, Some(1.5), None, Some(40.5)]);
     assert_eq!(
         rec.edge_gaps,
-        [EdgeGap {
-            ch: 1,
-            index: 2,
-            line: 4,
-            before: Some((60, 2)),
-            after: (900, 40),
-        }]
+        [EdgeGap { ch: 1, index: 2, line: 4, before: Some((60, 2)), after: (900, 40) }]
     );
     assert_eq!(rec.edge_gaps[0].min_lost(), 37);
     assert_eq!(rec.edge_gaps[0].ticks(), Some(840));
     let report = rec.gap_report();
     assert_eq!(report.len(), 1);
-    assert!(
-        report[0].starts_with("edges.csv:4: channel 1 lost transitions"),
-        "{report:?}"
-    );
+    assert!(report[0].starts_with("edges.csv:4: channel 1 lost transitions"), "{report:?}");
 }
 
 #[test]
@@ -68,10 +51,7 @@ fn a_gap_cell_other_than_0_1_or_empty_is_malformed() {
     let edges = "t,ch,count,gap\n50,1,1,yes\n";
     let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
     let e = Recording::read(&dir).unwrap_err();
-    assert!(
-        matches!(e, RecordingError::Malformed { column: "gap", .. }),
-        "{e}"
-    );
+    assert!(matches!(e, RecordingError::Malformed { column: "gap", .. }), "{e}");
     assert_at(&e, "edges.csv", Some(2));
 }
 
@@ -91,31 +71,15 @@ fn old_recordings_without_the_new_columns_read_as_before() {
 fn lost_and_gap_round_trip_through_the_writer() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rec");
-    let cols = CycleColumns {
-        lost: true,
-        ..CycleColumns::NONE
-    };
+    let cols = CycleColumns { lost: true, ..CycleColumns::NONE };
     let mut w = RecordingWriter::create(&dir, &meta(), cols).unwrap();
     w.write_edge(EdgeRow::new(10, 1, 0)).unwrap();
     w.write_edge(EdgeRow::new(20, 1, 1)).unwrap();
     // Without the mark the writer refuses the jump (the reader would), with it it accepts.
     assert!(w.write_edge(EdgeRow::new(30, 1, 9)).is_err());
     w.write_edge(EdgeRow::after_gap(30, 1, 9)).unwrap();
-    w.write_cycle(Cycle {
-        cycle: 0,
-        t: 40,
-        ch1: 9,
-        lost: Some(7),
-        ..Cycle::default()
-    })
-    .unwrap();
-    w.write_cycle(Cycle {
-        cycle: 3,
-        t: 80,
-        ch1: 9,
-        ..Cycle::default()
-    })
-    .unwrap();
+    w.write_cycle(Cycle { cycle: 0, t: 40, ch1: 9, lost: Some(7), ..Cycle::default() }).unwrap();
+    w.write_cycle(Cycle { cycle: 3, t: 80, ch1: 9, ..Cycle::default() }).unwrap();
     w.finish().unwrap();
     let text = std::fs::read_to_string(dir.join("cycles.csv")).unwrap();
     assert_eq!(text, "cycle,t,ch1,lost\n0,40,9,7\n3,80,9,\n");
@@ -144,10 +108,7 @@ fn discard_removes_what_create_made_so_a_retry_succeeds() {
     w.discard().unwrap();
     truth.discard().unwrap();
     assert_eq!(std::fs::read_dir(tmp.path()).unwrap().count(), 0);
-    RecordingWriter::create(&dir, &meta(), CycleColumns::NONE)
-        .unwrap()
-        .finish()
-        .unwrap();
+    RecordingWriter::create(&dir, &meta(), CycleColumns::NONE).unwrap().finish().unwrap();
 }
 
 #[test]
@@ -177,12 +138,6 @@ fn the_duration_runs_from_the_first_to_the_last_freeze() {
     let cycles = "cycle,t,ch1\n0,1000000,0\n1,11000000,0\n";
     let dir = raw(tmp.path(), Some(META), Some(cycles), Some(EDGES)).unwrap();
     assert_eq!(Recording::read(&dir).unwrap().duration_s(), 0.5);
-    let dir = raw(
-        tmp.path(),
-        Some(META),
-        Some("cycle,t,ch1\n0,7,0\n"),
-        Some(EDGES),
-    )
-    .unwrap();
+    let dir = raw(tmp.path(), Some(META), Some("cycle,t,ch1\n0,7,0\n"), Some(EDGES)).unwrap();
     assert_eq!(Recording::read(&dir).unwrap().duration_s(), 0.0);
 }

@@ -28,10 +28,7 @@ enum Edit {
 
 fn edit() -> impl Strategy<Value = Edit> {
     let bytes = prop::collection::vec(
-        prop_oneof![
-            any::<u8>(),
-            prop::sample::select(b",\n\r\"-.eE0123456789 ".to_vec())
-        ],
+        prop_oneof![any::<u8>(), prop::sample::select(b",\n\r\"-.eE0123456789 ".to_vec())],
         1..8,
     );
     prop_oneof![

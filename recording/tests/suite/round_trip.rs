@@ -22,11 +22,7 @@ fn meta() -> impl Strategy<Value = Meta> {
         1.0..1e5f64,
         (1u32..=u32::MAX, 0u32..4),
         proptest::option::of((1u32..100_000, any::<bool>())),
-        prop_oneof![
-            Just(SourceKind::HwSim),
-            Just(SourceKind::Stampd),
-            Just(SourceKind::External)
-        ],
+        prop_oneof![Just(SourceKind::HwSim), Just(SourceKind::Stampd), Just(SourceKind::External)],
         proptest::option::of("[a-z]{1,8}"),
     )
         .prop_map(|(clock_hz, servo_hz, (cpr, skip), ch2, kind, seed)| {
@@ -40,45 +36,21 @@ fn meta() -> impl Strategy<Value = Meta> {
             Meta {
                 clock_hz,
                 servo_hz,
-                ch1: Channel1Meta {
-                    counts_per_rev: cpr,
-                    skip,
-                },
-                ch2: ch2.map(|(counts_per_rev, all_edges)| Channel2Meta {
-                    counts_per_rev,
-                    all_edges,
-                }),
+                ch1: Channel1Meta { counts_per_rev: cpr, skip },
+                ch2: ch2
+                    .map(|(counts_per_rev, all_edges)| Channel2Meta { counts_per_rev, all_edges }),
                 source,
             }
         })
 }
 
 fn columns() -> impl Strategy<Value = CycleColumns> {
-    (
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
+    (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
+        |(ch2, u, estimates, flags, lost)| CycleColumns { ch2, u, estimates, flags, lost },
     )
-        .prop_map(|(ch2, u, estimates, flags, lost)| CycleColumns {
-            ch2,
-            u,
-            estimates,
-            flags,
-            lost,
-        })
 }
 
-type RawCycle = (
-    u64,
-    u64,
-    i64,
-    Option<i64>,
-    Option<f64>,
-    [Option<f64>; 3],
-    Option<u32>,
-);
+type RawCycle = (u64, u64, i64, Option<i64>, Option<f64>, [Option<f64>; 3], Option<u32>);
 
 fn raw_cycles() -> impl Strategy<Value = Vec<RawCycle>> {
     let opt_f = || proptest::option::of(any_f64());
@@ -138,27 +110,15 @@ fn edges(steps: Vec<(u64, bool, i64)>, meta: &Meta) -> Vec<EdgeRow> {
             let i = usize::from(ch - 1);
             // Some rows come after lost transitions: any jump, marked.
             let gap = step.abs() > 900;
-            count[i] += if gap {
-                -step.abs()
-            } else {
-                step.clamp(-max, max)
-            };
-            EdgeRow {
-                t,
-                ch,
-                count: count[i],
-                gap,
-            }
+            count[i] += if gap { -step.abs() } else { step.clamp(-max, max) };
+            EdgeRow { t, ch, count: count[i], gap }
         })
         .collect()
 }
 
 /// `local` cases, or `PROPTEST_CASES` when set.
 fn cases(local: u32) -> u32 {
-    std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(local)
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(local)
 }
 
 proptest! {
@@ -217,16 +177,10 @@ fn extreme_values_round_trip() {
     let mut meta = Meta::new(
         20e6,
         1e3,
-        Channel1Meta {
-            counts_per_rev: 1,
-            skip: u32::MAX,
-        },
+        Channel1Meta { counts_per_rev: 1, skip: u32::MAX },
         SourceKind::Stampd,
     );
-    meta.ch2 = Some(Channel2Meta {
-        counts_per_rev: u32::MAX,
-        all_edges: false,
-    });
+    meta.ch2 = Some(Channel2Meta { counts_per_rev: u32::MAX, all_edges: false });
     let mut w = RecordingWriter::create(&dir, &meta, CycleColumns::ALL).unwrap();
     let c = Cycle {
         cycle: u64::MAX - 1,
@@ -241,20 +195,8 @@ fn extreme_values_round_trip() {
         lost: None,
     };
     w.write_cycle(c).unwrap();
-    w.write_edge(EdgeRow {
-        t: u64::MAX,
-        ch: 2,
-        count: i64::MIN,
-        gap: false,
-    })
-    .unwrap();
-    w.write_edge(EdgeRow {
-        t: u64::MAX,
-        ch: 2,
-        count: i64::MAX,
-        gap: false,
-    })
-    .unwrap();
+    w.write_edge(EdgeRow { t: u64::MAX, ch: 2, count: i64::MIN, gap: false }).unwrap();
+    w.write_edge(EdgeRow { t: u64::MAX, ch: 2, count: i64::MAX, gap: false }).unwrap();
     w.finish().unwrap();
     let rec = Recording::read(&dir).unwrap();
     assert_eq!(rec.cycles, [c]);
@@ -266,25 +208,10 @@ fn extreme_values_round_trip() {
 fn nan_command_reads_back_as_nan() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("rec");
-    let meta = Meta::new(
-        20e6,
-        1e3,
-        Channel1Meta {
-            counts_per_rev: 4,
-            skip: 0,
-        },
-        SourceKind::HwSim,
-    );
-    let cols = CycleColumns {
-        u: true,
-        ..CycleColumns::NONE
-    };
+    let meta = Meta::new(20e6, 1e3, Channel1Meta { counts_per_rev: 4, skip: 0 }, SourceKind::HwSim);
+    let cols = CycleColumns { u: true, ..CycleColumns::NONE };
     let mut w = RecordingWriter::create(&dir, &meta, cols).unwrap();
-    w.write_cycle(Cycle {
-        u: Some(f64::NAN),
-        ..Cycle::default()
-    })
-    .unwrap();
+    w.write_cycle(Cycle { u: Some(f64::NAN), ..Cycle::default() }).unwrap();
     w.finish().unwrap();
     assert!(Recording::read(&dir).unwrap().cycles[0].u.unwrap().is_nan());
 }

@@ -23,14 +23,7 @@ fn unknown_files_keys_tables_and_columns_are_ignored() {
     assert_eq!(rec.edges.len(), 2);
     assert_eq!(rec.meta.ch1.counts_per_rev, 400);
     assert_eq!(rec.meta.source.kind, SourceKind::HwSim);
-    assert_eq!(
-        rec.meta
-            .source
-            .extra
-            .get("seed")
-            .and_then(|v| v.as_integer()),
-        Some(7)
-    );
+    assert_eq!(rec.meta.source.extra.get("seed").and_then(|v| v.as_integer()), Some(7));
     assert!(!rec.meta.source.extra.contains_key("kind"));
 }
 
@@ -100,10 +93,7 @@ fn lenient_read_drops_only_a_truncated_final_row() {
     let cycles = "cycle,t,ch1\n0,100,0\n1,200,1\n2,3";
     let edges = "t,ch,count\n50,1,1\n60,1,0\n150,1";
     let dir = raw(tmp.path(), Some(META), Some(cycles), Some(edges)).unwrap();
-    assert!(matches!(
-        Recording::read(&dir),
-        Err(RecordingError::Truncated { .. })
-    ));
+    assert!(matches!(Recording::read(&dir), Err(RecordingError::Truncated { .. })));
     let (rec, dropped) = Recording::read_lenient(&dir).unwrap();
     assert_eq!(rec.cycles.len(), 2);
     assert_eq!(rec.edges.len(), 2);
@@ -122,13 +112,7 @@ fn lenient_read_keeps_every_other_error() {
     let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(EDGES)).unwrap();
     assert!(Recording::read_lenient(&dir).unwrap().1.is_empty());
     // A malformed complete row is still an error.
-    let dir = raw(
-        tmp.path(),
-        Some(META),
-        Some("cycle,t,ch1\n0,x,0\n1,2"),
-        Some(EDGES),
-    )
-    .unwrap();
+    let dir = raw(tmp.path(), Some(META), Some("cycle,t,ch1\n0,x,0\n1,2"), Some(EDGES)).unwrap();
     let e = Recording::read_lenient(&dir).unwrap_err();
     assert_at(&e, "cycles.csv", Some(2));
     // A truncated header is not a row: still an error.

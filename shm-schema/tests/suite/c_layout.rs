@@ -15,10 +15,7 @@ struct Report {
 
 /// [`shm_schema::layouts`] as `key value` lines, and the C statements printing the same keys.
 fn report() -> Report {
-    let mut r = Report {
-        rust: Layout::new(),
-        c_lines: String::new(),
-    };
+    let mut r = Report { rust: Layout::new(), c_lines: String::new() };
     for t in shm_schema::layouts() {
         let (name, c) = (t.name, t.c_name);
         r.rust.insert(format!("{name}.size"), t.size);
@@ -57,11 +54,7 @@ fn compile_and_run(source: &str) -> String {
         .arg(&exe)
         .output()
         .expect("cc must be installed to check the C header");
-    assert!(
-        out.status.success(),
-        "cc failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "cc failed:\n{}", String::from_utf8_lossy(&out.stderr));
     let run = Process::new(&exe).output().unwrap();
     assert!(run.status.success());
     String::from_utf8(run.stdout).unwrap()
@@ -119,46 +112,24 @@ fn header_compiles_as_cpp_too() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{cxx} failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{cxx} failed:\n{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]
 fn header_constants_match_rust() {
     let checks: [(&str, u64); 18] = [
         ("STAMPD_FLAG_NO_STAMPS", shm_schema::FLAG_NO_STAMPS.into()),
-        (
-            "STAMPD_FLAG_CORRECTION_CLAMPED",
-            shm_schema::FLAG_CORRECTION_CLAMPED.into(),
-        ),
-        (
-            "STAMPD_FLAG_NO_VELOCITY",
-            shm_schema::FLAG_NO_VELOCITY.into(),
-        ),
-        (
-            "STAMPD_FLAG_DEADLINE_MISSED",
-            shm_schema::FLAG_DEADLINE_MISSED.into(),
-        ),
-        (
-            "STAMPD_FLAG_WATCHDOG_TRIPPED",
-            shm_schema::FLAG_WATCHDOG_TRIPPED.into(),
-        ),
-        (
-            "STAMPD_FLAG_NO_CONTROLLER",
-            shm_schema::FLAG_NO_CONTROLLER.into(),
-        ),
+        ("STAMPD_FLAG_CORRECTION_CLAMPED", shm_schema::FLAG_CORRECTION_CLAMPED.into()),
+        ("STAMPD_FLAG_NO_VELOCITY", shm_schema::FLAG_NO_VELOCITY.into()),
+        ("STAMPD_FLAG_DEADLINE_MISSED", shm_schema::FLAG_DEADLINE_MISSED.into()),
+        ("STAMPD_FLAG_WATCHDOG_TRIPPED", shm_schema::FLAG_WATCHDOG_TRIPPED.into()),
+        ("STAMPD_FLAG_NO_CONTROLLER", shm_schema::FLAG_NO_CONTROLLER.into()),
         ("STAMPD_FLAG_STOPPING", shm_schema::FLAG_STOPPING.into()),
         ("STAMPD_FLAG_TIME_STUCK", shm_schema::FLAG_TIME_STUCK.into()),
         ("STAMPD_FLAG_NOT_FINITE", shm_schema::FLAG_NOT_FINITE.into()),
         ("STAMPD_COMMAND_ENABLE", shm_schema::COMMAND_ENABLE.into()),
         ("STAMPD_COMMAND_ZERO", shm_schema::COMMAND_ZERO.into()),
-        (
-            "STAMPD_EVENT_NEW_ESTIMATE",
-            shm_schema::EVENT_NEW_ESTIMATE as u64,
-        ),
+        ("STAMPD_EVENT_NEW_ESTIMATE", shm_schema::EVENT_NEW_ESTIMATE as u64),
         ("STAMPD_NO_CYCLE", shm_schema::NO_CYCLE),
         ("STAMPD_TRIGGER_DELAY", shm_schema::TRIGGER_DELAY.into()),
         ("STAMPD_LATENCY_BUCKETS", shm_schema::LATENCY_BUCKETS as u64),

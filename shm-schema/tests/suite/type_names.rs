@@ -59,10 +59,7 @@ fn size_align(name: &str) -> (usize, usize) {
 fn definitions() -> Vec<(String, String)> {
     let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut out = Vec::new();
-    let mut files: Vec<_> = std::fs::read_dir(&src)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
+    let mut files: Vec<_> = std::fs::read_dir(&src).unwrap().map(|e| e.unwrap().path()).collect();
     files.sort();
     for file in files {
         let text = std::fs::read_to_string(&file).unwrap();
@@ -85,9 +82,8 @@ fn definitions() -> Vec<(String, String)> {
 
 /// FNV-1a, 64 bits: stable across Rust versions, unlike `DefaultHasher`.
 fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    text.bytes()
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 #[test]
@@ -103,10 +99,7 @@ fn a_layout_change_needs_a_new_version() {
         let (size, align) = size_align(name);
         let row = (name.as_str(), size, align, fnv1a(def));
         if !LAYOUTS.contains(&row) {
-            wrong.push(format!(
-                "    ({:?}, {}, {}, {:#018x}),",
-                row.0, row.1, row.2, row.3
-            ));
+            wrong.push(format!("    ({:?}, {}, {}, {:#018x}),", row.0, row.1, row.2, row.3));
         }
     }
     assert!(

@@ -151,10 +151,7 @@ impl Cyclictest {
 
     /// Waits for it and parses its histogram.
     pub fn finish(self) -> anyhow::Result<Distribution> {
-        let out = self
-            .child
-            .wait_with_output()
-            .context("waiting for cyclictest")?;
+        let out = self.child.wait_with_output().context("waiting for cyclictest")?;
         let text = String::from_utf8_lossy(&out.stdout);
         if !out.status.success() {
             anyhow::bail!(
@@ -202,13 +199,7 @@ pub fn parse(text: &str) -> Option<Distribution> {
     if buckets.is_empty() && overflows == 0 {
         return None;
     }
-    Some(Distribution {
-        buckets,
-        overflows,
-        min_us,
-        avg_us,
-        max_us,
-    })
+    Some(Distribution { buckets, overflows, min_us, avg_us, max_us })
 }
 
 /// The daemon's wake-up against cyclictest's, percentile by percentile.
@@ -241,12 +232,7 @@ pub fn print_comparison(daemon: &Percentiles, cyclic: &Percentiles) {
         .zip(cyclic.values())
         .map(|((_, a), (_, b))| format!("{:>9}", ratio(*a, b)))
         .collect();
-    println!(
-        "  {:<26} {:>9} {}",
-        "daemon / cyclictest",
-        "",
-        cells.join(" ")
-    );
+    println!("  {:<26} {:>9} {}", "daemon / cyclictest", "", cells.join(" "));
 }
 
 #[cfg(test)]
@@ -259,10 +245,7 @@ mod tests {
     fn parses_the_histogram_and_its_percentiles() {
         let d = parse(OUT).unwrap();
         assert_eq!(d.count(), 100);
-        assert_eq!(
-            (d.min_us, d.avg_us, d.max_us, d.overflows),
-            (2, 2, 25000, 1)
-        );
+        assert_eq!((d.min_us, d.avg_us, d.max_us, d.overflows), (2, 2, 25000, 1));
         let p = d.percentiles();
         assert_eq!(p.p50_ns, 2000);
         assert_eq!(p.p99_ns, 3000);
@@ -274,20 +257,8 @@ mod tests {
 
     #[test]
     fn ratios_divide_key_by_key() {
-        let a = Percentiles {
-            p50_ns: 4000,
-            p99_ns: 10_000,
-            p999_ns: 0,
-            max_ns: 50_000,
-            count: 10,
-        };
-        let b = Percentiles {
-            p50_ns: 2000,
-            p99_ns: 0,
-            p999_ns: 1000,
-            max_ns: 25_000,
-            count: 10,
-        };
+        let a = Percentiles { p50_ns: 4000, p99_ns: 10_000, p999_ns: 0, max_ns: 50_000, count: 10 };
+        let b = Percentiles { p50_ns: 2000, p99_ns: 0, p999_ns: 1000, max_ns: 25_000, count: 10 };
         let r = a.ratios(&b);
         assert_eq!(r["p50_ns"], 2.0);
         assert!(r["p99_ns"].is_null());

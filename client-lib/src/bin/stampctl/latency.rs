@@ -68,15 +68,9 @@ struct Counts {
 
 /// Runs the measurement.
 pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
-    let duration = args
-        .duration
-        .map(|d| seconds("--duration", d))
-        .transpose()?;
+    let duration = args.duration.map(|d| seconds("--duration", d)).transpose()?;
     if duration.is_none() && args.cycles < 2 {
-        anyhow::bail!(
-            "--cycles: {} must be at least 2 (half spin, half event)",
-            args.cycles
-        );
+        anyhow::bail!("--cycles: {} must be at least 2 (half spin, half event)", args.cycles);
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating the output directory {}", args.out.display()))?;
@@ -99,15 +93,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     let mut counts = Counts::default();
     let phase = |n: u64| (n / 2, duration.map(|d| d / 2));
     let (n_half, d_half) = phase(planned);
-    measure(
-        &mut client,
-        &mut lat,
-        &mut counts,
-        WaitMode::Spin,
-        n_half,
-        d_half,
-        controller,
-    )?;
+    measure(&mut client, &mut lat, &mut counts, WaitMode::Spin, n_half, d_half, controller)?;
     measure(
         &mut client,
         &mut lat,
@@ -132,10 +118,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
 }
 
 fn open(args: &LatencyArgs) -> anyhow::Result<Client> {
-    let role = ClientRole {
-        raw: false,
-        controller: !args.no_round_trip,
-    };
+    let role = ClientRole { raw: false, controller: !args.no_round_trip };
     match args.connect.open(role) {
         Ok(c) => Ok(c),
         Err(e) if matches!(e.downcast_ref(), Some(ClientError::ControllerBusy { .. })) => {
@@ -227,11 +210,7 @@ fn round_trip(
     }
     *matched = k;
     // When the DAC was written; daemons before EstimateSample v3 wrote it at the freeze.
-    let applied = if s.command_ns != 0 {
-        s.command_ns
-    } else {
-        s.freeze_ns
-    };
+    let applied = if s.command_ns != 0 { s.command_ns } else { s.freeze_ns };
     lat.record(Metric::RoundTrip, applied as i64 - published as i64);
     if s.cycle == k + 1 {
         counts.on_time += 1;
@@ -243,13 +222,7 @@ fn round_trip(
 /// The daemon's wake-up percentiles, comparable with cyclictest's.
 fn wake_percentiles(lat: &Latencies) -> Percentiles {
     let w = lat.summary(Metric::Wakeup as usize);
-    Percentiles {
-        p50_ns: w.p50,
-        p99_ns: w.p99,
-        p999_ns: w.p999,
-        max_ns: w.max,
-        count: w.count,
-    }
+    Percentiles { p50_ns: w.p50, p99_ns: w.p99, p999_ns: w.p999, max_ns: w.max, count: w.count }
 }
 
 fn report(

@@ -20,14 +20,8 @@ const BIN_GROWTH: f64 = 1.25;
 const KEY_TITLES: [(&str, &str); 4] = [
     ("wake-up latency: how late each cycle started", "wakeup"),
     ("publish to receive, client spinning", "ipc_spin"),
-    (
-        "publish to receive, client waiting on the event",
-        "ipc_event",
-    ),
-    (
-        "round trip: publish to the freeze applying the command",
-        "round_trip",
-    ),
+    ("publish to receive, client waiting on the event", "ipc_event"),
+    ("round trip: publish to the freeze applying the command", "round_trip"),
 ];
 
 /// Draws the four histograms (count per bin against latency in µs).
@@ -87,19 +81,8 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         let _ = ch.record_n(cyclic.max_us * 1000, cyclic.overflows);
     }
     let theirs = fractions(log_bins(&ch));
-    let x_max = daemon
-        .iter()
-        .chain(&theirs)
-        .map(|p| p.0)
-        .fold(2.0, f64::max)
-        * 1.3;
-    let y_min = daemon
-        .iter()
-        .chain(&theirs)
-        .map(|p| p.1)
-        .fold(1.0, f64::min)
-        .max(1e-7)
-        / 2.0;
+    let x_max = daemon.iter().chain(&theirs).map(|p| p.0).fold(2.0, f64::max) * 1.3;
+    let y_min = daemon.iter().chain(&theirs).map(|p| p.1).fold(1.0, f64::min).max(1e-7) / 2.0;
     let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
     let mut chart = ChartBuilder::on(&root)
@@ -131,10 +114,9 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         max_ns: h.max(),
         count: h.len(),
     };
-    for (name, points, colour, marks) in [
-        ("daemon", &daemon, AFTER, p),
-        ("cyclictest", &theirs, BEFORE, cyclic.percentiles()),
-    ] {
+    for (name, points, colour, marks) in
+        [("daemon", &daemon, AFTER, p), ("cyclictest", &theirs, BEFORE, cyclic.percentiles())]
+    {
         let steps = step_line(points, y_min);
         chart
             .draw_series(LineSeries::new(steps, colour.stroke_width(2)))

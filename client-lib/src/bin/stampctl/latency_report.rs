@@ -38,10 +38,7 @@ impl Latencies {
     /// Empty histograms (allocated here, never while recording).
     pub fn new() -> anyhow::Result<Self> {
         let h = || Histogram::<u64>::new_with_bounds(1, MAX_NS, 3).context("creating a histogram");
-        Ok(Latencies {
-            hists: [h()?, h()?, h()?, h()?],
-            negative: [0; 4],
-        })
+        Ok(Latencies { hists: [h()?, h()?, h()?, h()?], negative: [0; 4] })
     }
 
     /// Records one value (no allocation: the histogram does not resize).
@@ -128,9 +125,7 @@ impl Latencies {
         f.flush()?;
         let summary_path = path.with_file_name(format!(
             "{}_summary.csv",
-            path.file_stem()
-                .and_then(|s| s.to_str())
-                .unwrap_or("latency")
+            path.file_stem().and_then(|s| s.to_str()).unwrap_or("latency")
         ));
         let mut s = open(&summary_path)?;
         writeln!(s, "metric,count,min_ns,p50_ns,p90_ns,p99_ns,p999_ns,max_ns")?;

@@ -79,16 +79,10 @@ pub enum End {
 
 /// Records until the duration, a signal, or the daemon's end.
 pub fn run(args: &LogArgs) -> anyhow::Result<()> {
-    let duration = args
-        .duration
-        .map(|d| seconds("--duration", d))
-        .transpose()?;
+    let duration = args.duration.map(|d| seconds("--duration", d)).transpose()?;
     let gone_after = seconds("--gone-after", args.gone_after)?;
     signals::install()?;
-    let role = ClientRole {
-        raw: true,
-        controller: false,
-    };
+    let role = ClientRole { raw: true, controller: false };
     let mut client = args.connect.open(role)?;
     let servo_hz = match args.rate {
         Some(r) => r,
@@ -185,10 +179,7 @@ fn receive(
                     p.raw.cycle
                 );
             }
-            let m = Message {
-                raw: p.raw,
-                estimate: p.estimate,
-            };
+            let m = Message { raw: p.raw, estimate: p.estimate };
             writer_gone |= tx.send(m).is_err();
         })?;
         if writer_gone {

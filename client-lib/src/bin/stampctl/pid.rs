@@ -185,16 +185,10 @@ pub fn run(args: &PidArgs) -> anyhow::Result<()> {
         velocity_mode: args.mode == Mode::Velocity,
     };
     profile.validate()?;
-    let duration = args
-        .duration
-        .map(|d| seconds("--duration", d))
-        .transpose()?;
+    let duration = args.duration.map(|d| seconds("--duration", d)).transpose()?;
     let settle = seconds("--settle-window", args.settle_window)?;
     signals::install()?;
-    let role = ClientRole {
-        raw: false,
-        controller: true,
-    };
+    let role = ClientRole { raw: false, controller: true };
     let bounds = Bounds {
         max_error: args
             .max_error
@@ -260,9 +254,7 @@ fn identify(
             break pid_identify::identify(&samples, ex).map_err(anyhow::Error::new);
         };
         if samples.len() >= samples.capacity() {
-            break Err(anyhow::anyhow!(
-                "too many estimates during the identification"
-            ));
+            break Err(anyhow::anyhow!("too many estimates during the identification"));
         }
         if let Err(e) = client.answer(&sample, volts) {
             break Err(anyhow::Error::new(e).context("sending the command"));
@@ -303,11 +295,7 @@ fn control(
     settle: Duration,
     bounds: Bounds,
 ) -> anyhow::Result<Summary> {
-    let mode = if args.spin {
-        WaitMode::Spin
-    } else {
-        WaitMode::Event
-    };
+    let mode = if args.spin { WaitMode::Spin } else { WaitMode::Event };
     let mut pid = Pid::new(gains);
     let unit = match args.mode {
         Mode::Position => "counts",
@@ -328,10 +316,7 @@ fn control(
     let mut last_seen = Instant::now();
     while !signals::stopping() {
         if last_seen.elapsed() > silence {
-            anyhow::bail!(
-                "no estimate for {:.1} s: the daemon is stuck",
-                silence.as_secs_f64()
-            );
+            anyhow::bail!("no estimate for {:.1} s: the daemon is stuck", silence.as_secs_f64());
         }
         let sample = match client.wait(Duration::from_millis(200), mode) {
             Ok(s) => s,
@@ -385,9 +370,7 @@ fn control(
             summary.stopped = Some(stop_reason(stop, client));
             break;
         }
-        let in_time = client
-            .answer(&sample, volts)
-            .context("sending the command")?;
+        let in_time = client.answer(&sample, volts).context("sending the command")?;
         summary.late_answers += u64::from(!in_time);
         summary.commands += 1;
         summary.all.add(error);
@@ -398,14 +381,10 @@ fn control(
         if profile.shape == Shape::Step && args.mode == Mode::Position {
             let after = t >= args.at;
             let sign = args.amplitude.signum();
-            summary
-                .overshoot
-                .add(sign, after, settling, sample.position);
+            summary.overshoot.add(sign, after, settling, sample.position);
             if sample.reference_valid == 1 {
                 let reference = sample.reference_count as f64;
-                summary
-                    .overshoot_reference
-                    .add(sign, after, settling, reference);
+                summary.overshoot_reference.add(sign, after, settling, reference);
             }
         }
         if sample.has(FLAG_WATCHDOG_TRIPPED) {
@@ -518,10 +497,8 @@ fn print_summary(args: &PidArgs, s: &Summary, gains: &Gains, source: GainSource)
         s.late_answers
     );
     if let Some(o) = s.overshoot.percent() {
-        let reference = s
-            .overshoot_reference
-            .percent()
-            .map_or("no reference encoder".to_string(), |r| {
+        let reference =
+            s.overshoot_reference.percent().map_or("no reference encoder".to_string(), |r| {
                 format!("{r:.1} % on the reference encoder")
             });
         println!("step overshoot: {o:.1} % on the estimate, {reference}");

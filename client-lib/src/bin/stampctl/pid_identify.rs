@@ -36,16 +36,10 @@ impl Excitation {
             );
         }
         if !(self.phase_s.is_finite() && self.phase_s > 0.0 && self.phase_s <= 1.0) {
-            anyhow::bail!(
-                "--ident-ms: {} ms must be > 0 and at most 1000 ms",
-                self.phase_s * 1e3
-            );
+            anyhow::bail!("--ident-ms: {} ms must be > 0 and at most 1000 ms", self.phase_s * 1e3);
         }
         if !(self.max_counts.is_finite() && self.max_counts > 0.0) {
-            anyhow::bail!(
-                "--ident-max-counts: {} must be a number of counts > 0",
-                self.max_counts
-            );
+            anyhow::bail!("--ident-max-counts: {} must be a number of counts > 0", self.max_counts);
         }
         Ok(())
     }
@@ -172,11 +166,7 @@ pub fn identify(samples: &[EstimateSample], ex: &Excitation) -> Result<Plant, Id
 fn double_integral(samples: &[EstimateSample], secs: impl Fn(u64) -> f64) -> Vec<f64> {
     let mut events: Vec<(f64, f64)> = Vec::with_capacity(samples.len());
     for s in samples {
-        let at = if s.command_ns != 0 {
-            s.command_ns
-        } else {
-            s.freeze_ns
-        };
+        let at = if s.command_ns != 0 { s.command_ns } else { s.freeze_ns };
         if events.last().is_none_or(|(t, _)| secs(at) > *t) {
             events.push((secs(at), s.command_volts));
         }
@@ -218,11 +208,7 @@ fn timing(samples: &[EstimateSample]) -> (f64, f64) {
         }
     }
     let period = percentile(&mut spacings, 0.95);
-    let delay = if delays.is_empty() {
-        period
-    } else {
-        percentile(&mut delays, 0.95)
-    };
+    let delay = if delays.is_empty() { period } else { percentile(&mut delays, 0.95) };
     (delay, period)
 }
 
@@ -265,10 +251,7 @@ fn least_squares(rows: &[([f64; 3], f64)]) -> Fit {
             e * e
         })
         .sum();
-    Fit {
-        coef,
-        rms: (sse / rows.len().max(1) as f64).sqrt(),
-    }
+    Fit { coef, rms: (sse / rows.len().max(1) as f64).sqrt() }
 }
 
 /// Gaussian elimination with partial pivoting.
@@ -327,24 +310,14 @@ pub fn design(plant: &Plant) -> Design {
     let omega = DELAY_PHASE / (CROSSOVER_PER_OMEGA * delay_s.max(1e-6));
     let kp = omega * omega / plant.gain;
     let kd = ((2.0 * omega - plant.pole) / plant.gain).max(0.0);
-    Design {
-        kp,
-        ki: kp * omega / INTEGRAL_RATIO,
-        kd,
-        omega,
-        delay_s,
-    }
+    Design { kp, ki: kp * omega / INTEGRAL_RATIO, kd, omega, delay_s }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    const EX: Excitation = Excitation {
-        volts: 0.1,
-        phase_s: 0.02,
-        max_counts: 200.0,
-    };
+    const EX: Excitation = Excitation { volts: 0.1, phase_s: 0.02, max_counts: 200.0 };
 
     /// A simulated inertia x'' = a u − p x' at 1 kHz, next-cycle command (written at each
     /// freeze), plus a prescribed velocity `v0`.

@@ -22,12 +22,9 @@ pub struct Gains {
 impl Gains {
     /// Checks the gains are finite and the limit positive.
     pub fn validate(&self) -> anyhow::Result<()> {
-        for (name, v) in [
-            ("--kp", self.kp),
-            ("--ki", self.ki),
-            ("--kd", self.kd),
-            ("--kff", self.kff),
-        ] {
+        for (name, v) in
+            [("--kp", self.kp), ("--ki", self.ki), ("--kd", self.kd), ("--kff", self.kff)]
+        {
             if !v.is_finite() {
                 anyhow::bail!("{name}: {v} is not a finite number");
             }
@@ -56,12 +53,7 @@ pub struct Pid {
 impl Pid {
     /// A controller with an empty integrator.
     pub fn new(gains: Gains) -> Self {
-        Pid {
-            gains,
-            integral: 0.0,
-            saturated: 0,
-            saturated_now: false,
-        }
+        Pid { gains, integral: 0.0, saturated: 0, saturated_now: false }
     }
 
     /// Empties the integrator (after a daemon restart).
@@ -101,14 +93,7 @@ impl Pid {
 mod tests {
     use super::*;
 
-    const G: Gains = Gains {
-        kp: 1.0,
-        ki: 10.0,
-        kd: 0.0,
-        kff: 0.0,
-        limit: 2.0,
-        integral_band: 0.0,
-    };
+    const G: Gains = Gains { kp: 1.0, ki: 10.0, kd: 0.0, kff: 0.0, limit: 2.0, integral_band: 0.0 };
 
     #[test]
     fn output_is_clamped_and_the_integrator_does_not_wind_up() {
@@ -134,11 +119,7 @@ mod tests {
 
     #[test]
     fn the_integrator_rests_outside_its_band() {
-        let mut pid = Pid::new(Gains {
-            kp: 0.0,
-            integral_band: 1.0,
-            ..G
-        });
+        let mut pid = Pid::new(Gains { kp: 0.0, integral_band: 1.0, ..G });
         assert_eq!(pid.update(5.0, 0.0, 0.0, 1e-3), 0.0);
         assert!(pid.update(0.5, 0.0, 0.0, 1e-3) > 0.0);
     }

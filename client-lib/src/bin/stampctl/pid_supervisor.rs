@@ -71,13 +71,7 @@ pub struct Supervisor {
 impl Supervisor {
     /// A supervisor for errors in `unit`.
     pub fn new(bounds: Bounds, unit: &'static str) -> Self {
-        Supervisor {
-            bounds,
-            unit,
-            saturated_since: None,
-            previous: None,
-            sums: [0.0; 3],
-        }
+        Supervisor { bounds, unit, saturated_since: None, previous: None, sums: [0.0; 3] }
     }
 
     /// Checks the bounds.
@@ -138,11 +132,7 @@ impl Supervisor {
                     correlation,
                 });
             }
-            return Err(Stop::Diverging {
-                error,
-                bound: self.bounds.max_error,
-                unit: self.unit,
-            });
+            return Err(Stop::Diverging { error, bound: self.bounds.max_error, unit: self.unit });
         }
         if !saturated {
             self.saturated_since = None;
@@ -173,10 +163,7 @@ impl Supervisor {
 mod tests {
     use super::*;
 
-    const B: Bounds = Bounds {
-        max_error: 100.0,
-        max_saturated_s: 0.25,
-    };
+    const B: Bounds = Bounds { max_error: 100.0, max_saturated_s: 0.25 };
 
     #[test]
     fn a_growing_error_stops_it() {

@@ -56,12 +56,7 @@ pub struct ScopeArgs {
     clock_hz: f64,
     /// The daemon's servo rate, Hz, or a higher one: sizes the memory for the longest time
     /// base (`--max-rate-hz` is the old spelling).
-    #[arg(
-        long = "rate",
-        alias = "max-rate-hz",
-        value_name = "HZ",
-        default_value_t = 20000.0
-    )]
+    #[arg(long = "rate", alias = "max-rate-hz", value_name = "HZ", default_value_t = 20000.0)]
     max_rate_hz: f64,
 }
 
@@ -70,9 +65,7 @@ const MAX_WINDOW: f64 = 60.0;
 
 /// Runs the scope until `q` (or the daemon goes away for good).
 pub fn run(args: &ScopeArgs) -> anyhow::Result<()> {
-    let window = seconds("--window", args.window)?
-        .as_secs_f64()
-        .min(MAX_WINDOW);
+    let window = seconds("--window", args.window)?.as_secs_f64().min(MAX_WINDOW);
     let trigger = trigger(args)?;
     if !(args.reference_ratio.is_finite() && args.reference_ratio > 0.0) {
         anyhow::bail!("--reference-ratio: {} must be > 0", args.reference_ratio);
@@ -100,10 +93,7 @@ fn trigger(args: &ScopeArgs) -> anyhow::Result<Trigger> {
         .map(|(bit, _)| Trigger::Flag(*bit))
         .ok_or_else(|| {
             let names: Vec<&str> = FLAG_NAMES.iter().map(|(_, n)| *n).collect();
-            anyhow::anyhow!(
-                "--trigger-flag: `{name}` is not one of {}",
-                names.join(", ")
-            )
+            anyhow::anyhow!("--trigger-flag: `{name}` is not one of {}", names.join(", "))
         })
 }
 

@@ -36,23 +36,13 @@ fn write_recording(dir: &Path, traces: &Traces, units: &Units) -> anyhow::Result
     let mut meta = Meta::new(
         clock_hz,
         traces.rate_hz(),
-        Channel1Meta {
-            counts_per_rev: 400,
-            skip: 0,
-        },
+        Channel1Meta { counts_per_rev: 400, skip: 0 },
         SourceKind::Stampd,
     );
-    meta.source
-        .extra
-        .insert("writer".into(), "stampctl scope".into());
+    meta.source.extra.insert("writer".into(), "stampctl scope".into());
     // The scale the scope showed, as the other writers note it (the rows are in counts).
     recorder::note_units(&mut meta.source, units);
-    let columns = CycleColumns {
-        u: true,
-        estimates: true,
-        flags: true,
-        ..CycleColumns::NONE
-    };
+    let columns = CycleColumns { u: true, estimates: true, flags: true, ..CycleColumns::NONE };
     let mut w = RecordingWriter::create(dir, &meta, columns)?;
     for (k, p) in traces.all().enumerate() {
         let counts = units.counts(p.position);
@@ -80,19 +70,14 @@ fn panels(shown: &[Point], units: &Units) -> Vec<Panel> {
     let u = units.name();
     let trace = |k: usize| -> Vec<(f64, f64)> { shown.iter().map(|p| (p.t, p.value(k))).collect() };
     let mut panels = vec![(format!("{} [{u}]", TRACES[0]), trace(0))];
-    let error: Vec<(f64, f64)> = shown
-        .iter()
-        .filter_map(|p| Traces::error(p).map(|e| (p.t, e)))
-        .collect();
+    let error: Vec<(f64, f64)> =
+        shown.iter().filter_map(|p| Traces::error(p).map(|e| (p.t, e))).collect();
     if !error.is_empty() {
         panels.push((format!("error against the reference encoder [{u}]"), error));
     }
     panels.push((format!("{} [{u}/s]", TRACES[1]), trace(1)));
     panels.push((format!("{} applied [V]", TRACES[2]), trace(2)));
-    panels.push((
-        format!("{}: how late each cycle started [µs]", TRACES[3]),
-        trace(3),
-    ));
+    panels.push((format!("{}: how late each cycle started [µs]", TRACES[3]), trace(3)));
     panels
 }
 

@@ -103,10 +103,7 @@ impl Traces {
             self.points.pop_front();
         }
         self.points.push_back(p);
-        if self
-            .fired_at
-            .is_some_and(|t0| p.t >= t0 + 0.8 * self.window)
-        {
+        if self.fired_at.is_some_and(|t0| p.t >= t0 + 0.8 * self.window) {
             self.paused = true;
         }
     }
@@ -136,12 +133,7 @@ impl Traces {
             Some(t0) => (t0 - 0.2 * self.window, t0 + 0.8 * self.window),
             None => (end - self.window, end),
         };
-        let shown = self
-            .points
-            .iter()
-            .filter(|p| p.t >= from && p.t <= to)
-            .copied()
-            .collect();
+        let shown = self.points.iter().filter(|p| p.t >= from && p.t <= to).copied().collect();
         (from, to, shown)
     }
 
@@ -193,9 +185,8 @@ impl Traces {
 /// widened to it, so estimate noise of 1e-4 on a value of 600 is drawn as the flat line it
 /// is; an all-zero trace gets ±0.5.
 pub fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| {
-        (l.min(y), h.max(y))
-    });
+    let (lo, hi) =
+        values.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), y| (l.min(y), h.max(y)));
     if !lo.is_finite() || !hi.is_finite() {
         return (-1.0, 1.0);
     }
@@ -213,12 +204,7 @@ mod tests {
     use super::*;
 
     fn sample(k: u64, position: f64, flags: u32) -> EstimateSample {
-        EstimateSample {
-            freeze_ticks: k * 20_000,
-            position,
-            flags,
-            ..EstimateSample::default()
-        }
+        EstimateSample { freeze_ticks: k * 20_000, position, flags, ..EstimateSample::default() }
     }
 
     #[test]

@@ -36,12 +36,8 @@ pub fn draw(f: &mut Frame<'_>, traces: &Traces, units: &Units, status: &str) {
         Trigger::Level(l) => format!("position rising through {l} {}", units.name()),
         Trigger::Flag(bit) => format!("flag {bit:#x}"),
     };
-    let fired = traces
-        .fired_at
-        .map_or(String::new(), |t| format!(" (fired at {t:.3} s)"));
-    let rate = traces
-        .daemon_rate_hz
-        .map_or(String::new(), |r| format!("  daemon at {r:.0} Hz"));
+    let fired = traces.fired_at.map_or(String::new(), |t| format!(" (fired at {t:.3} s)"));
+    let rate = traces.daemon_rate_hz.map_or(String::new(), |r| format!("  daemon at {r:.0} Hz"));
     f.render_widget(
         Paragraph::new(format!(
             "stampctl scope  {state}{rate}  time base {:.3} s  trigger {trigger}{fired}",
@@ -75,10 +71,8 @@ fn panels(shown: &[Point], units: &Units) -> Vec<Panel> {
         error: false,
     };
     let mut panels = vec![trace(0, format!("{} ({u})", TRACES[0]))];
-    let error: Vec<(f64, f64)> = shown
-        .iter()
-        .filter_map(|p| Traces::error(p).map(|e| (p.t, e)))
-        .collect();
+    let error: Vec<(f64, f64)> =
+        shown.iter().filter_map(|p| Traces::error(p).map(|e| (p.t, e))).collect();
     if !error.is_empty() {
         panels.push(Panel {
             title: format!("error against the reference encoder ({u})"),
@@ -109,10 +103,7 @@ fn chart<'a>(panel: &'a Panel, from: f64, to: f64) -> Chart<'a> {
         .graph_type(GraphType::Line)
         .style(style)
         .data(&panel.data);
-    let label = panel
-        .data
-        .last()
-        .map_or(String::new(), |p| format!("  now {:.4}", p.1));
+    let label = panel.data.last().map_or(String::new(), |p| format!("  now {:.4}", p.1));
     Chart::new(vec![set])
         .block(Block::bordered().title(format!("{}{label}", panel.title)))
         .x_axis(
@@ -120,9 +111,5 @@ fn chart<'a>(panel: &'a Panel, from: f64, to: f64) -> Chart<'a> {
                 .bounds([from, to])
                 .labels([format!("{from:.2} s"), format!("{to:.2} s")]),
         )
-        .y_axis(
-            Axis::default()
-                .bounds([lo, hi])
-                .labels([format!("{lo:.3}"), format!("{hi:.3}")]),
-        )
+        .y_axis(Axis::default().bounds([lo, hi]).labels([format!("{lo:.3}"), format!("{hi:.3}")]))
 }

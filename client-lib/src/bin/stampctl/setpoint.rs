@@ -51,10 +51,7 @@ impl Profile {
         }
         let periodic = matches!(self.shape, Shape::Sine | Shape::Reversal);
         if periodic && self.frequency <= 0.0 {
-            anyhow::bail!(
-                "--frequency: {} must be > 0 for sine and reversal",
-                self.frequency
-            );
+            anyhow::bail!("--frequency: {} must be > 0 for sine and reversal", self.frequency);
         }
         Ok(())
     }
@@ -69,10 +66,7 @@ impl Profile {
             Shape::Ramp => (0.0, 0.0),
             Shape::Sine => {
                 let w = 2.0 * core::f64::consts::PI * self.frequency;
-                (
-                    self.amplitude * (w * t).sin(),
-                    self.amplitude * w * (w * t).cos(),
-                )
+                (self.amplitude * (w * t).sin(), self.amplitude * w * (w * t).cos())
             }
             Shape::Reversal => self.reversal(t),
         };
@@ -82,11 +76,7 @@ impl Profile {
     fn reversal(&self, t: f64) -> (f64, f64) {
         let phase = (t * self.frequency).fract();
         if self.velocity_mode {
-            let v = if phase < 0.5 {
-                self.amplitude
-            } else {
-                -self.amplitude
-            };
+            let v = if phase < 0.5 { self.amplitude } else { -self.amplitude };
             return (v, 0.0);
         }
         let speed = 2.0 * self.amplitude * self.frequency;

@@ -126,15 +126,10 @@ fn probe(args: &StatusArgs, wait: Duration) -> anyhow::Result<Found> {
     let deadline = Instant::now() + wait;
     let mut estimate = None;
     while estimate.is_none() && Instant::now() < deadline {
-        match client.wait(
-            deadline.saturating_duration_since(Instant::now()),
-            WaitMode::Event,
-        ) {
+        match client.wait(deadline.saturating_duration_since(Instant::now()), WaitMode::Event) {
             Ok(s) => estimate = Some(s),
             Err(ClientError::DaemonGone) => {
-                return Ok(Found::Gone(
-                    "its services remain but it publishes nothing".into(),
-                ))
+                return Ok(Found::Gone("its services remain but it publishes nothing".into()))
             }
             Err(ClientError::Timeout) | Err(ClientError::Ipc(_)) => (),
             Err(e) => return Err(e.into()),
@@ -149,19 +144,12 @@ fn probe(args: &StatusArgs, wait: Duration) -> anyhow::Result<Found> {
         stats = client.stats()?;
     }
     let units = client.units()?;
-    Ok(Found::Running(Box::new(Running {
-        estimate,
-        stats,
-        units,
-    })))
+    Ok(Found::Running(Box::new(Running { estimate, stats, units })))
 }
 
 fn flag_names(flags: u32) -> String {
-    let names: Vec<&str> = FLAG_NAMES
-        .iter()
-        .filter(|(bit, _)| flags & bit != 0)
-        .map(|(_, n)| *n)
-        .collect();
+    let names: Vec<&str> =
+        FLAG_NAMES.iter().filter(|(bit, _)| flags & bit != 0).map(|(_, n)| *n).collect();
     if names.is_empty() {
         "none".into()
     } else {
@@ -178,11 +166,7 @@ fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats
             s.uptime_ns as f64 * 1e-9,
             s.cycles,
             s.overruns,
-            if s.rt_obtained == 1 {
-                "yes"
-            } else {
-                "no (best effort)"
-            }
+            if s.rt_obtained == 1 { "yes" } else { "no (best effort)" }
         );
         println!(
             "  clients: {} controller(s), {} estimate subscriber(s), {} logger(s)",
@@ -323,20 +307,11 @@ mod tests {
             ..Stats::ZERO
         };
         let line = recording_line(&s);
-        assert!(
-            line.starts_with("recording: 950 cycles written, 50 cycles lost"),
-            "{line}"
-        );
+        assert!(line.starts_with("recording: 950 cycles written, 50 cycles lost"), "{line}");
         assert!(line.ends_with("7 rows could not be written"), "{line}");
         let j = recording_json(&s);
-        assert_eq!(
-            (j["state"].as_str(), j["refused_rows"].as_u64()),
-            (Some("active"), Some(7))
-        );
-        let stopped = recording_line(&Stats {
-            record_state: RECORD_STOPPED,
-            ..s
-        });
+        assert_eq!((j["state"].as_str(), j["refused_rows"].as_u64()), (Some("active"), Some(7)));
+        let stopped = recording_line(&Stats { record_state: RECORD_STOPPED, ..s });
         assert!(stopped.starts_with("recording STOPPED"), "{stopped}");
     }
 }

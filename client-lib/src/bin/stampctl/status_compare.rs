@@ -75,17 +75,11 @@ pub fn measure(
     };
     let cyclictest = cyclic.finish()?;
     let seconds = started.elapsed().as_secs_f64();
-    let after = client
-        .stats()?
-        .context("the daemon's statistics are gone")?;
+    let after = client.stats()?.context("the daemon's statistics are gone")?;
     if after.uptime_ns < before.uptime_ns {
         anyhow::bail!("the daemon restarted during the comparison");
     }
-    Ok(Some(Comparison {
-        daemon: wake_histogram::window(&before, &after),
-        cyclictest,
-        seconds,
-    }))
+    Ok(Some(Comparison { daemon: wake_histogram::window(&before, &after), cyclictest, seconds }))
 }
 
 /// The daemon's newest statistics, waiting up to `wait` for the first.
@@ -96,10 +90,7 @@ fn stats_within(client: &mut Client, wait: Duration) -> anyhow::Result<Stats> {
             return Ok(s);
         }
         if Instant::now() >= deadline {
-            anyhow::bail!(
-                "no statistics from the daemon within {:.1} s",
-                wait.as_secs_f64()
-            );
+            anyhow::bail!("no statistics from the daemon within {:.1} s", wait.as_secs_f64());
         }
         std::thread::sleep(Duration::from_millis(20));
     }

@@ -74,19 +74,12 @@ fn summary(prefix: &str, e: Option<&EstimateSample>, s: Option<&Stats>, u: &Unit
                 u.rate(e.velocity),
                 e.command_volts
             ));
-            let flags: Vec<&str> = FLAG_NAMES
-                .iter()
-                .filter(|(bit, _)| e.flags & bit != 0)
-                .map(|(_, n)| *n)
-                .collect();
+            let flags: Vec<&str> =
+                FLAG_NAMES.iter().filter(|(bit, _)| e.flags & bit != 0).map(|(_, n)| *n).collect();
             lines.push(format!(
                 "  cycle {}   flags {}",
                 e.cycle,
-                if flags.is_empty() {
-                    "none".into()
-                } else {
-                    flags.join(",")
-                }
+                if flags.is_empty() { "none".into() } else { flags.join(",") }
             ));
         }
         None => lines.push("  no estimate (the daemon may be gone)".into()),
@@ -107,11 +100,7 @@ mod tests {
             wake_latency_max_ns: 2_000_000,
             ..Stats::default()
         };
-        let e = EstimateSample {
-            position: 400.0,
-            velocity: 100.0,
-            ..EstimateSample::default()
-        };
+        let e = EstimateSample { position: 400.0, velocity: 100.0, ..EstimateSample::default() };
         let mm = Units::new("mm", 0.01, 1.0).unwrap();
         let text = summary("p", Some(&e), Some(&stats), &mm);
         assert!(text.contains("mean 63.7 µs"), "{text}");

@@ -59,10 +59,7 @@ mod tests {
     fn relative_set_points_scale_and_absolute_ones_also_shift() {
         let mm = Units::new("mm", 0.25, 10.0).unwrap();
         let relative = profile_in_counts(profile(), &mm, false);
-        assert_eq!(
-            (relative.offset, relative.amplitude, relative.slope),
-            (48.0, 20.0, 8.0)
-        );
+        assert_eq!((relative.offset, relative.amplitude, relative.slope), (48.0, 20.0, 8.0));
         let absolute = profile_in_counts(profile(), &mm, true);
         assert_eq!(absolute.offset, 8.0); // 12 mm is (12 - 10) / 0.25 counts
         assert_eq!(absolute.amplitude, 20.0);

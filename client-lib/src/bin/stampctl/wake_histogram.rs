@@ -28,9 +28,7 @@ pub fn window(before: &Stats, after: &Stats) -> Percentiles {
     let max = if after.wake_latency_max_ns > before.wake_latency_max_ns {
         run_max
     } else {
-        h.iter()
-            .rposition(|&c| c > 0)
-            .map_or(0, |k| upper_edge(k, run_max))
+        h.iter().rposition(|&c| c > 0).map_or(0, |k| upper_edge(k, run_max))
     };
     percentiles(&h, max)
 }
@@ -53,22 +51,12 @@ fn percentiles(h: &[u64; LATENCY_BUCKETS], max: u64) -> Percentiles {
         }
         max
     });
-    Percentiles {
-        p50_ns,
-        p99_ns,
-        p999_ns,
-        max_ns: if n == 0 { 0 } else { max },
-        count: n,
-    }
+    Percentiles { p50_ns, p99_ns, p999_ns, max_ns: if n == 0 { 0 } else { max }, count: n }
 }
 
 /// The upper edge of bucket `k`, ns, never above `max` (the last bucket is open above).
 fn upper_edge(k: usize, max: u64) -> u64 {
-    let upper = if k + 1 < LATENCY_BUCKETS {
-        latency_bucket_lower_ns(k + 1)
-    } else {
-        max
-    };
+    let upper = if k + 1 < LATENCY_BUCKETS { latency_bucket_lower_ns(k + 1) } else { max };
     upper.min(max)
 }
 
@@ -108,10 +96,7 @@ mod tests {
         assert_eq!(w.p50_ns, latency_bucket_lower_ns(latency_bucket(2_000) + 1));
         assert_eq!(w.p99_ns, w.p50_ns);
         // The 5 ms maximum was before the window: the window's is its highest bucket's edge.
-        assert_eq!(
-            w.max_ns,
-            latency_bucket_lower_ns(latency_bucket(40_000) + 1)
-        );
+        assert_eq!(w.max_ns, latency_bucket_lower_ns(latency_bucket(40_000) + 1));
         assert_eq!(w.p999_ns, w.max_ns);
         // A maximum that rose in the window is the window's.
         after.wake_latency_max_ns = 7_000_000;

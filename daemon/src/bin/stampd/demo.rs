@@ -19,12 +19,7 @@ use crate::demo_score::{self, Window};
 #[derive(Debug, clap::Args)]
 pub struct DemoArgs {
     /// How long each of the two phases runs, seconds (`--seconds` is the old spelling).
-    #[arg(
-        long = "duration",
-        alias = "seconds",
-        value_name = "S",
-        default_value_t = 3.0
-    )]
+    #[arg(long = "duration", alias = "seconds", value_name = "S", default_value_t = 3.0)]
     pub seconds: f64,
     /// Directory for the recordings, the plot and the clients' output (default: a new one
     /// under the system's temporary directory). Must not exist yet.
@@ -56,14 +51,7 @@ pub const PHASES: [Phase; 2] = [
     Phase {
         name: "slow reversals",
         motion: "a sine of ±200 counts at 1 Hz, a turn every 0.5 s",
-        set_point: &[
-            "--profile",
-            "sine",
-            "--amplitude",
-            "200",
-            "--frequency",
-            "1",
-        ],
+        set_point: &["--profile", "sine", "--amplitude", "200", "--frequency", "1"],
     },
 ];
 
@@ -77,18 +65,8 @@ pub const SETTLE_S: f64 = 0.5;
 const SCENARIO: &str = include_str!("../../../../hw-sim/scenarios/demo-motor.toml");
 
 /// `stampctl pid`'s gains for the demo's motor (about 20 Hz bandwidth) and its limits.
-const GAINS: [&str; 10] = [
-    "--kp",
-    "0.024",
-    "--ki",
-    "0.1",
-    "--kd",
-    "3.9e-4",
-    "--limit",
-    "5",
-    "--max-error",
-    "2000",
-];
+const GAINS: [&str; 10] =
+    ["--kp", "0.024", "--ki", "0.1", "--kd", "3.9e-4", "--limit", "5", "--max-error", "2000"];
 
 fn demo_config(files: &Files, args: &DemoArgs) -> anyhow::Result<Config> {
     let scenario = files.dir.join("scenario.toml");
@@ -148,9 +126,8 @@ fn run_phases(
             Ok((logger, windows))
         })();
         stop.store(true, Ordering::SeqCst);
-        let summary = daemon
-            .join()
-            .map_err(|_| anyhow::anyhow!("the daemon thread panicked"))??;
+        let summary =
+            daemon.join().map_err(|_| anyhow::anyhow!("the daemon thread panicked"))??;
         let (logger, windows) = phases?;
         wait_child(logger, "stampctl-log", files, Duration::from_secs(30))?;
         Ok((summary, windows))
@@ -160,10 +137,7 @@ fn run_phases(
 /// Runs the demo.
 pub fn run(args: &DemoArgs) -> anyhow::Result<()> {
     if !(args.seconds.is_finite() && args.seconds >= 1.0 && args.seconds <= 3600.0) {
-        bail!(
-            "--duration: {} is not a phase length in [1, 3600] s",
-            args.seconds
-        );
+        bail!("--duration: {} is not a phase length in [1, 3600] s", args.seconds);
     }
     let ctl = crate::stampctl::find_or_build()?;
     let files = Files::new(args.out.as_deref())?;

@@ -34,10 +34,7 @@ impl Files {
             }
         };
         if dir.exists() {
-            bail!(
-                "{} already exists; the demo writes a new directory",
-                dir.display()
-            );
+            bail!("{} already exists; the demo writes a new directory", dir.display());
         }
         std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
         let dir = std::path::absolute(&dir).context("demo directory")?;
@@ -77,12 +74,7 @@ pub(crate) fn spawn_stampctl(
     let (out, err) = files.output(name)?;
     Command::new(ctl)
         .args(args)
-        .args([
-            "--prefix",
-            &config.ipc.prefix,
-            "--ipc-root",
-            &config.ipc.root,
-        ])
+        .args(["--prefix", &config.ipc.prefix, "--ipc-root", &config.ipc.root])
         .args(["--connect-timeout", "10"])
         .stdin(Stdio::null())
         .stdout(out)
@@ -198,12 +190,7 @@ impl Monitor {
             std::thread::sleep(Duration::from_millis(5));
         }
         self.poll(phase.name)?;
-        Ok(Window {
-            name: phase.name,
-            motion: phase.motion,
-            first,
-            last: self.cycle,
-        })
+        Ok(Window { name: phase.name, motion: phase.motion, first, last: self.cycle })
     }
 }
 
@@ -215,9 +202,7 @@ const CONTROLLER_PRIORITY: i32 = 70;
 /// `rtprio` limit): a controller that misses its cycles trips the daemon's watchdog and
 /// jerks the motor, which is the controller's fault, not the estimate's.
 pub(crate) fn controller_priority(child: &Child) {
-    let param = libc::sched_param {
-        sched_priority: CONTROLLER_PRIORITY,
-    };
+    let param = libc::sched_param { sched_priority: CONTROLLER_PRIORITY };
     // SAFETY: `param` is a valid sched_param; the call reads it and changes only the
     // scheduling of the child process it names.
     let _ =

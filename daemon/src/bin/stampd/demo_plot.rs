@@ -45,11 +45,7 @@ fn draw_panel(
     let t_start = points.first().map_or(0.0, |p| p.t);
     let (lo, hi) = panel.y_range;
     // Headroom above the data for the legend, so that it never covers a curve.
-    let top = if panel.legend {
-        hi + 0.45 * (hi - lo)
-    } else {
-        hi
-    };
+    let top = if panel.legend { hi + 0.45 * (hi - lo) } else { hi };
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, ("sans-serif", 17))
         .margin(8)
@@ -115,9 +111,10 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
     let v_scale = velocity_scale(scored);
     for (k, s) in scored.iter().enumerate() {
         let name = s.window.name;
-        let (x_lo, x_hi) = s.points.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
-            (lo.min(p.x_true), hi.max(p.x_true))
-        });
+        let (x_lo, x_hi) = s
+            .points
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p.x_true), hi.max(p.x_true)));
         let pad = 0.05 * (x_hi - x_lo).max(1.0);
         let panels = [
             Panel {
@@ -132,16 +129,8 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
                 y_desc: "error [counts]",
                 y_range: (-POSITION_SCALE, POSITION_SCALE),
                 series: vec![
-                    (
-                        format!("count (RMS {})", sig3(s.count_x.rms())),
-                        COUNT,
-                        |p| p.count_x,
-                    ),
-                    (
-                        format!("time-stamp fit (RMS {})", sig3(s.fit_x.rms())),
-                        FIT,
-                        |p| p.fit_x,
-                    ),
+                    (format!("count (RMS {})", sig3(s.count_x.rms())), COUNT, |p| p.count_x),
+                    (format!("time-stamp fit (RMS {})", sig3(s.fit_x.rms())), FIT, |p| p.fit_x),
                 ],
                 legend: true,
             },
@@ -151,18 +140,11 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
                 y_range: (-v_scale, v_scale),
                 series: vec![
                     (
-                        format!(
-                            "count's difference over a cycle (RMS {})",
-                            sig3(s.diff_v.rms())
-                        ),
+                        format!("count's difference over a cycle (RMS {})", sig3(s.diff_v.rms())),
                         COUNT,
                         |p| p.diff_v,
                     ),
-                    (
-                        format!("time-stamp fit (RMS {})", sig3(s.fit_v.rms())),
-                        FIT,
-                        |p| p.fit_v,
-                    ),
+                    (format!("time-stamp fit (RMS {})", sig3(s.fit_v.rms())), FIT, |p| p.fit_v),
                 ],
                 legend: true,
             },

@@ -114,11 +114,9 @@ pub fn score(rec_dir: &Path, windows: &[Window], settle_s: f64) -> anyhow::Resul
             if before.cycle + 1 != now.cycle || now.cycle + 1 != after.cycle {
                 continue;
             }
-            let (Some(x0), Some(x1), Some(x2)) = (
-                x_true.get(&before.cycle),
-                x_true.get(&now.cycle),
-                x_true.get(&after.cycle),
-            ) else {
+            let (Some(x0), Some(x1), Some(x2)) =
+                (x_true.get(&before.cycle), x_true.get(&now.cycle), x_true.get(&after.cycle))
+            else {
                 continue;
             };
             let (Some(x_est), Some(v_est)) = (now.x_est, now.v_est) else {

@@ -121,9 +121,7 @@ pub fn run(config_file: Option<&Path>, overrides: &Overrides) -> anyhow::Result<
     );
     let summary = daemon::run(&config, || daemon::open_ports(&config), stop)
         .map_err(|e| in_file(config_file, e))?;
-    let dac = summary
-        .final_dac
-        .context("could not set the DAC to 0 V at exit")?;
+    let dac = summary.final_dac.context("could not set the DAC to 0 V at exit")?;
     println!(
         "stampd: stopped after {} cycles ({} overruns, {} device errors); DAC at {:.3} V",
         summary.counters.cycles, summary.counters.overruns, summary.counters.device_errors, dac

@@ -53,9 +53,7 @@ pub fn find_or_build() -> anyhow::Result<PathBuf> {
 /// `stampctl` on `PATH`.
 fn on_path() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .map(|d| d.join("stampctl"))
-        .find(|p| p.is_file())
+    std::env::split_paths(&path).map(|d| d.join("stampctl")).find(|p| p.is_file())
 }
 
 /// For `WS/target/{debug,release}/stampd` (or `.../deps/stampd-HASH`): the workspace `WS`
@@ -70,9 +68,7 @@ fn checkout_of(exe: &Path) -> Option<(PathBuf, bool)> {
     };
     let workspace = profile_dir.parent()?.parent()?;
     let manifest = std::fs::read_to_string(workspace.join("Cargo.toml")).ok()?;
-    manifest
-        .contains("[workspace]")
-        .then(|| (workspace.to_path_buf(), release))
+    manifest.contains("[workspace]").then(|| (workspace.to_path_buf(), release))
 }
 
 #[cfg(test)]

@@ -116,14 +116,7 @@ impl AnalogCommand {
     pub fn run(&self) -> Result<String, AnalogError> {
         let cfg = TableConfig::default();
         match self {
-            AnalogCommand::CalibrateAnalog {
-                rec,
-                plant,
-                signals,
-                out,
-                report,
-                json,
-            } => {
+            AnalogCommand::CalibrateAnalog { rec, plant, signals, out, report, json } => {
                 let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let cal = calibrate(&input, &p, &cfg)?;
                 cal.table.save(out)?;
@@ -138,12 +131,7 @@ impl AnalogCommand {
                     summary(&v, out)
                 })
             }
-            AnalogCommand::DiagnosePlant {
-                rec,
-                plant,
-                signals,
-                json,
-            } => {
+            AnalogCommand::DiagnosePlant { rec, plant, signals, json } => {
                 let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let d = diagnose_plant(&input, &p, &cfg)?;
                 Ok(if *json {
@@ -152,13 +140,7 @@ impl AnalogCommand {
                     d.text()
                 })
             }
-            AnalogCommand::AddPlant {
-                rec,
-                plant,
-                signals,
-                effect,
-                out,
-            } => {
+            AnalogCommand::AddPlant { rec, plant, signals, effect, out } => {
                 let (input, p) = load(rec, plant.as_deref(), signals)?;
                 let before = verify(&input, &p, &cfg, &calibrate(&input, &p, &cfg)?, false)?;
                 let new = add_plant(&input, &p, *effect, &cfg)?;

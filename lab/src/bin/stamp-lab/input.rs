@@ -30,10 +30,7 @@ pub struct ReferenceArgs {
 impl ReferenceArgs {
     /// Channel 2 only (the analyses that need its edges).
     pub fn channel_2() -> Self {
-        ReferenceArgs {
-            reference: Reference::Ch2,
-            plant: None,
-        }
+        ReferenceArgs { reference: Reference::Ch2, plant: None }
     }
 }
 
@@ -131,10 +128,7 @@ pub fn usable(r: &recording::Recording) -> Result<()> {
         }
     }
     let not_finite = |c: &recording::Cycle| {
-        [c.u, c.x_est, c.v_est, c.a_est]
-            .iter()
-            .flatten()
-            .any(|x| !x.is_finite())
+        [c.u, c.x_est, c.v_est, c.a_est].iter().flatten().any(|x| !x.is_finite())
     };
     if let Some((i, c)) = r.cycles.iter().enumerate().find(|(_, c)| not_finite(c)) {
         anyhow::bail!(

@@ -57,10 +57,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => replay::run(a),
         Command::Estimators(a) => estimators::run(a),
         Command::Steps(a) => steps::run(a),
-        Command::Analog(c) => c
-            .run()
-            .map_err(anyhow::Error::from)
-            .and_then(|t| output::emit(&t)),
+        Command::Analog(c) => c.run().map_err(anyhow::Error::from).and_then(|t| output::emit(&t)),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -55,11 +55,7 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
         Err(lab::LabError::NoReference) => None,
         Err(e) => return Err(e.into()),
     };
-    let m = lab::load_model(
-        a.model.as_deref(),
-        r.meta.ch1.counts_per_rev,
-        r.meta.servo_hz,
-    )?;
+    let m = lab::load_model(a.model.as_deref(), r.meta.ch1.counts_per_rev, r.meta.servo_hz)?;
     let mode = match (a.skip, a.delay) {
         (Some(s), _) => StoreMode::Skip(s),
         (None, Some(d)) => StoreMode::Delay(d),
@@ -67,17 +63,15 @@ pub fn run(a: &ReplayArgs) -> Result<()> {
     };
     let choice = settings(a.estimator, a.order, a.stamps, a.jerk_psd);
     let bar = Progress::new("replaying", r.cycles.len() as u64, is_long(&a.rec));
-    let (rows, summary) = lab::replay_with(&r, data.as_ref(), &m, choice, mode, &mut |k, _| {
-        bar.set(k as u64)
-    })?;
+    let (rows, summary) =
+        lab::replay_with(&r, data.as_ref(), &m, choice, mode, &mut |k, _| bar.set(k as u64))?;
     bar.finish();
     lab::write_csv(&a.out, &rows)?;
     if a.json {
         return print_json(&summary);
     }
     let f = |v: Option<f64>| {
-        v.map(|x| format!("{x:.6}"))
-            .unwrap_or_else(|| "n/a (no reference)".into())
+        v.map(|x| format!("{x:.6}")).unwrap_or_else(|| "n/a (no reference)".into())
     };
     emit(&format!(
         "estimator {choice}\n\
@@ -104,16 +98,12 @@ fn settings(
 ) -> lab::Choice {
     let c = match (c, order, stamps) {
         (Some(c), _, _) => c,
-        (None, None, None) => lab::Choice::Adaptive {
-            order: 3,
-            stamps: estimator::MAX_STAMPS as u8,
-        },
+        (None, None, None) => {
+            lab::Choice::Adaptive { order: 3, stamps: estimator::MAX_STAMPS as u8 }
+        }
         (None, order, _) => {
             let o = order.unwrap_or(2);
-            lab::Choice::Fit {
-                order: o,
-                stamps: o.saturating_add(1).max(3),
-            }
+            lab::Choice::Fit { order: o, stamps: o.saturating_add(1).max(3) }
         }
     };
     let (o, s, p) = match c {
