@@ -3,9 +3,10 @@
 //! phase at each sample).
 
 use std::ffi::OsString;
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 
-use crate::csv_table::{CsvFile, ReadMode};
+use crate::csv_table::{CsvFile, ReadMode, Row};
 use crate::files::truth_paths;
 use crate::line_file::LineFile;
 use crate::order::CycleOrder;
@@ -59,31 +60,46 @@ pub fn truth_analog_path(rec_dir: &Path) -> PathBuf {
 const ANALOG_HEADER: [&str; 4] = ["cycle", "t", "adc_a", "adc_b"];
 const TRUTH_HEADER: [&str; 4] = ["cycle", "t", "line_true", "tau_true"];
 
-/// Writes `REC/analog.csv` in whole lines, without allocating per row. Refuses to overwrite, and
-/// refuses (writing nothing) a `cycle` that does not increase or a decreasing `t`.
-#[derive(Debug)]
-pub struct AnalogWriter {
-    file: LineFile,
-    order: CycleOrder,
+/// A cell after `cycle` and `t`: an ADC code or a float.
+enum Cell {
+    Code(u16),
+    Float(f64),
 }
 
-impl AnalogWriter {
-    /// Creates `analog.csv` in the existing recording directory `rec_dir` and writes its header.
-    pub fn create(rec_dir: &Path) -> Result<Self, RecordingError> {
-        Ok(Self {
-            file: LineFile::create(rec_dir.join(ANALOG_FILE), &ANALOG_HEADER)?,
-            order: CycleOrder::default(),
-        })
+/// Writes one analog file in whole lines, without allocating per row: `R` is its row,
+/// [`AnalogSample`] or [`AnalogTruthSample`]. Refuses to overwrite, and refuses (writing
+/// nothing) a `cycle` that does not increase or a decreasing `t`; floats round-trip exactly.
+#[derive(Debug)]
+pub struct AnalogRowWriter<R> {
+    file: LineFile,
+    order: CycleOrder,
+    row: PhantomData<fn(&R)>,
+}
+
+/// Writes `REC/analog.csv`.
+pub type AnalogWriter = AnalogRowWriter<AnalogSample>;
+
+/// Writes `REC.truth-analog.csv` beside recording directory `rec_dir`, as [`AnalogWriter`]
+/// does `analog.csv`.
+pub type AnalogTruthWriter = AnalogRowWriter<AnalogTruthSample>;
+
+impl<R> AnalogRowWriter<R> {
+    fn new(file: LineFile) -> Self {
+        Self { file, order: CycleOrder::default(), row: PhantomData }
     }
 
-    /// Appends one row.
-    pub fn write(&mut self, s: &AnalogSample) -> Result<(), RecordingError> {
+    /// Appends the row of `cycle` and `t` with the cells `rest`.
+    fn put(&mut self, cycle: u64, t: u64, rest: [Cell; 2]) -> Result<(), RecordingError> {
         let line = self.file.next_line();
-        self.order.accept(s.cycle, s.t, self.file.path(), line)?;
-        self.file.u64(s.cycle);
-        self.file.u64(s.t);
-        self.file.u64(u64::from(s.adc_a));
-        self.file.u64(u64::from(s.adc_b));
+        self.order.accept(cycle, t, self.file.path(), line)?;
+        self.file.u64(cycle);
+        self.file.u64(t);
+        for cell in rest {
+            match cell {
+                Cell::Code(v) => self.file.u64(u64::from(v)),
+                Cell::Float(v) => self.file.f64(v),
+            }
+        }
         self.file.end_row()
     }
 
@@ -104,12 +120,16 @@ impl AnalogWriter {
     }
 }
 
-/// Writes `REC.truth-analog.csv` beside recording directory `rec_dir`, as [`AnalogWriter`] does
-/// `analog.csv` (same order rules; floats round-trip exactly).
-#[derive(Debug)]
-pub struct AnalogTruthWriter {
-    file: LineFile,
-    order: CycleOrder,
+impl AnalogWriter {
+    /// Creates `analog.csv` in the existing recording directory `rec_dir` and writes its header.
+    pub fn create(rec_dir: &Path) -> Result<Self, RecordingError> {
+        Ok(Self::new(LineFile::create(rec_dir.join(ANALOG_FILE), &ANALOG_HEADER)?))
+    }
+
+    /// Appends one row.
+    pub fn write(&mut self, s: &AnalogSample) -> Result<(), RecordingError> {
+        self.put(s.cycle, s.t, [Cell::Code(s.adc_a), Cell::Code(s.adc_b)])
+    }
 }
 
 impl AnalogTruthWriter {
@@ -120,34 +140,12 @@ impl AnalogTruthWriter {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(|e| RecordingError::io(parent, "create", e))?;
         }
-        Ok(Self { file: LineFile::create(path, &TRUTH_HEADER)?, order: CycleOrder::default() })
+        Ok(Self::new(LineFile::create(path, &TRUTH_HEADER)?))
     }
 
     /// Appends one row.
     pub fn write(&mut self, s: &AnalogTruthSample) -> Result<(), RecordingError> {
-        let line = self.file.next_line();
-        self.order.accept(s.cycle, s.t, self.file.path(), line)?;
-        self.file.u64(s.cycle);
-        self.file.u64(s.t);
-        self.file.f64(s.line_true);
-        self.file.f64(s.tau_true);
-        self.file.end_row()
-    }
-
-    /// Hands all rows written so far to the OS.
-    pub fn flush(&mut self) -> Result<(), RecordingError> {
-        self.file.flush()
-    }
-
-    /// Rows that were accepted and then lost because handing them to the OS failed (a row
-    /// refused with an error is not among them).
-    pub fn lost_rows(&self) -> u64 {
-        self.file.lost_rows()
-    }
-
-    /// Flushes, syncs and closes the file.
-    pub fn finish(mut self) -> Result<(), RecordingError> {
-        self.file.sync()
+        self.put(s.cycle, s.t, [Cell::Float(s.line_true), Cell::Float(s.tau_true)])
     }
 
     /// Removes the file: for a recording that failed, so that no half-made truth is left.
@@ -167,21 +165,17 @@ pub fn read_analog(rec_dir: &Path) -> Result<Option<Vec<AnalogSample>>, Recordin
     let Some(file) = load_if_present(rec_dir.join(ANALOG_FILE))? else {
         return Ok(None);
     };
-    let mut rows = file.rows()?;
-    let [c_cycle, c_t, c_a, c_b] = ANALOG_HEADER.map(|c| rows.required(c));
-    let (c_cycle, c_t, c_a, c_b) = (c_cycle?, c_t?, c_a?, c_b?);
-    let mut out = Vec::with_capacity(file.line_count());
-    let mut order = CycleOrder::default();
-    while let Some(row) = rows.next_row()? {
-        let s = AnalogSample {
+    let rows = file.rows()?;
+    let [c_cycle, c_t, c_a, c_b] = rows.required_all(ANALOG_HEADER)?;
+    let parse = |row: &Row<'_>| {
+        Ok(AnalogSample {
             cycle: row.u64(c_cycle, "cycle")?,
             t: row.u64(c_t, "t")?,
             adc_a: row.u16(c_a, "adc_a")?,
             adc_b: row.u16(c_b, "adc_b")?,
-        };
-        order.accept(s.cycle, s.t, &file.path, row.line)?;
-        out.push(s);
-    }
+        })
+    };
+    let out = rows.in_cycle_order(file.line_count(), parse, |s| (s.cycle, s.t))?;
     file.tail(ReadMode::Strict)?;
     Ok(Some(out))
 }
@@ -192,23 +186,19 @@ pub fn read_analog_truth(rec_dir: &Path) -> Result<Option<Vec<AnalogTruthSample>
     let Some(file) = load_if_present(truth_analog_path(rec_dir))? else {
         return Ok(None);
     };
-    let mut rows = file.rows()?;
-    let c_cycle = rows.required("cycle")?;
-    let c_t = rows.required("t")?;
-    let c_line = rows.required("line_true")?;
+    let rows = file.rows()?;
+    let [c_cycle, c_t, c_line] = rows.required_all(["cycle", "t", "line_true"])?;
     let c_tau = rows.optional("tau_true")?;
-    let mut out = Vec::with_capacity(file.line_count());
-    let mut order = CycleOrder::default();
-    while let Some(row) = rows.next_row()? {
+    let parse = |row: &Row<'_>| {
         let line_true = row.f64(c_line, "line_true")?;
         let mut s =
             AnalogTruthSample::new(row.u64(c_cycle, "cycle")?, row.u64(c_t, "t")?, line_true);
-        if let Some(tau) = row.opt_f64(c_tau, "tau_true")? {
+        if let Some(tau) = row.opt(c_tau, "tau_true", Row::f64)? {
             s.tau_true = tau;
         }
-        order.accept(s.cycle, s.t, &file.path, row.line)?;
-        out.push(s);
-    }
+        Ok(s)
+    };
+    let out = rows.in_cycle_order(file.line_count(), parse, |s| (s.cycle, s.t))?;
     file.tail(ReadMode::Strict)?;
     Ok(Some(out))
 }

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use csv::ByteRecord;
 
+use crate::order::CycleOrder;
 use crate::RecordingError;
 
 /// How strictly to treat a final line without end of line (a writer interrupted mid-row).
@@ -110,6 +111,18 @@ impl<'a> Rows<'a> {
         })
     }
 
+    /// Indices of the required columns `names`; the first one missing is the error.
+    pub(crate) fn required_all<const N: usize>(
+        &self,
+        names: [&'static str; N],
+    ) -> Result<[usize; N], RecordingError> {
+        let mut at = [0; N];
+        for (slot, name) in at.iter_mut().zip(names) {
+            *slot = self.required(name)?;
+        }
+        Ok(at)
+    }
+
     /// The next non-empty row, or `None` at the end.
     pub(crate) fn next_row(&mut self) -> Result<Option<Row<'_>>, RecordingError> {
         loop {
@@ -134,6 +147,25 @@ impl<'a> Rows<'a> {
             }
             return Ok(Some(Row { path: self.path, line, record: &self.record }));
         }
+    }
+
+    /// Every remaining row, as `parse` reads it, checked in cycle order (`cycle` increasing,
+    /// `t` non-decreasing: `key` gives the two); `capacity` rows are reserved.
+    pub(crate) fn in_cycle_order<T>(
+        mut self,
+        capacity: usize,
+        mut parse: impl FnMut(&Row<'_>) -> Result<T, RecordingError>,
+        key: impl Fn(&T) -> (u64, u64),
+    ) -> Result<Vec<T>, RecordingError> {
+        let mut out = Vec::with_capacity(capacity);
+        let mut order = CycleOrder::default();
+        while let Some(row) = self.next_row()? {
+            let item = parse(&row)?;
+            let (cycle, t) = key(&item);
+            order.accept(cycle, t, row.path, row.line)?;
+            out.push(item);
+        }
+        Ok(out)
     }
 }
 
@@ -204,28 +236,15 @@ impl Row<'_> {
         i.filter(|&i| !self.cell(i).is_empty())
     }
 
-    pub(crate) fn opt_i64(
+    /// An optional cell, read by `read` (one of the readers above): `None` when the column
+    /// is absent or the cell empty.
+    pub(crate) fn opt<T>(
         &self,
         i: Option<usize>,
         column: &'static str,
-    ) -> Result<Option<i64>, RecordingError> {
-        self.none(i).map(|i| self.i64(i, column)).transpose()
-    }
-
-    pub(crate) fn opt_f64(
-        &self,
-        i: Option<usize>,
-        column: &'static str,
-    ) -> Result<Option<f64>, RecordingError> {
-        self.none(i).map(|i| self.f64(i, column)).transpose()
-    }
-
-    pub(crate) fn opt_u64(
-        &self,
-        i: Option<usize>,
-        column: &'static str,
-    ) -> Result<Option<u64>, RecordingError> {
-        self.none(i).map(|i| self.u64(i, column)).transpose()
+        read: impl Fn(&Self, usize, &'static str) -> Result<T, RecordingError>,
+    ) -> Result<Option<T>, RecordingError> {
+        self.none(i).map(|i| read(self, i, column)).transpose()
     }
 
     /// An optional 0/1 cell: absent column, empty cell and `0` are `false`.
@@ -244,18 +263,10 @@ impl Row<'_> {
         }
     }
 
-    pub(crate) fn opt_u32(
-        &self,
-        i: Option<usize>,
-        column: &'static str,
-    ) -> Result<Option<u32>, RecordingError> {
-        self.none(i)
-            .map(|i| {
-                parse_u64(self.cell(i))
-                    .and_then(|v| u32::try_from(v).ok())
-                    .ok_or_else(|| self.malformed(i, column, U32))
-            })
-            .transpose()
+    pub(crate) fn u32(&self, i: usize, column: &'static str) -> Result<u32, RecordingError> {
+        parse_u64(self.cell(i))
+            .and_then(|v| u32::try_from(v).ok())
+            .ok_or_else(|| self.malformed(i, column, U32))
     }
 }
 

@@ -243,51 +243,36 @@ fn at(line: Option<u64>) -> String {
 impl RecordingError {
     /// The file this error is about.
     pub fn path(&self) -> &Path {
-        match self {
-            Self::Io { path, .. }
-            | Self::MissingFile { path }
-            | Self::AlreadyExists { path }
-            | Self::MetaSyntax { path, .. }
-            | Self::MissingKey { path, .. }
-            | Self::BadFormat { path, .. }
-            | Self::BadMetaValue { path, .. }
-            | Self::MissingHeader { path }
-            | Self::MissingColumn { path, .. }
-            | Self::DuplicateColumn { path, .. }
-            | Self::Malformed { path, .. }
-            | Self::FieldCount { path, .. }
-            | Self::Truncated { path, .. }
-            | Self::Csv { path, .. }
-            | Self::TimeDecreasing { path, .. }
-            | Self::CycleOrder { path, .. }
-            | Self::CountJump { path, .. }
-            | Self::UnknownChannel { path, .. }
-            | Self::ColumnNotEnabled { path, .. } => path,
-        }
+        self.place().0
     }
 
     /// The 1-based line this error is about, where one is meaningful.
     pub fn line(&self) -> Option<u64> {
+        self.place().1
+    }
+
+    /// The file and the line, in one list of the variants.
+    fn place(&self) -> (&Path, Option<u64>) {
         match self {
-            Self::MetaSyntax { line, .. }
-            | Self::BadFormat { line, .. }
-            | Self::BadMetaValue { line, .. } => *line,
-            Self::MissingHeader { .. }
-            | Self::MissingColumn { .. }
-            | Self::DuplicateColumn { .. } => Some(1),
-            Self::Malformed { line, .. }
-            | Self::FieldCount { line, .. }
-            | Self::Truncated { line, .. }
-            | Self::Csv { line, .. }
-            | Self::TimeDecreasing { line, .. }
-            | Self::CycleOrder { line, .. }
-            | Self::CountJump { line, .. }
-            | Self::UnknownChannel { line, .. }
-            | Self::ColumnNotEnabled { line, .. } => Some(*line),
-            Self::Io { .. }
-            | Self::MissingFile { .. }
-            | Self::AlreadyExists { .. }
-            | Self::MissingKey { .. } => None,
+            Self::MetaSyntax { path, line, .. }
+            | Self::BadFormat { path, line, .. }
+            | Self::BadMetaValue { path, line, .. } => (path, *line),
+            Self::MissingHeader { path }
+            | Self::MissingColumn { path, .. }
+            | Self::DuplicateColumn { path, .. } => (path, Some(1)),
+            Self::Malformed { path, line, .. }
+            | Self::FieldCount { path, line, .. }
+            | Self::Truncated { path, line, .. }
+            | Self::Csv { path, line, .. }
+            | Self::TimeDecreasing { path, line, .. }
+            | Self::CycleOrder { path, line, .. }
+            | Self::CountJump { path, line, .. }
+            | Self::UnknownChannel { path, line, .. }
+            | Self::ColumnNotEnabled { path, line, .. } => (path, Some(*line)),
+            Self::Io { path, .. }
+            | Self::MissingFile { path }
+            | Self::AlreadyExists { path }
+            | Self::MissingKey { path, .. } => (path, None),
         }
     }
 

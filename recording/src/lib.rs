@@ -99,8 +99,8 @@ mod truth;
 mod writer;
 
 pub use analog::{
-    read_analog, read_analog_truth, truth_analog_path, AnalogSample, AnalogTruthSample,
-    AnalogTruthWriter, AnalogWriter, ANALOG_FILE,
+    read_analog, read_analog_truth, truth_analog_path, AnalogRowWriter, AnalogSample,
+    AnalogTruthSample, AnalogTruthWriter, AnalogWriter, ANALOG_FILE,
 };
 pub use csv_table::{DroppedRow, ReadMode};
 pub use edge_position::{position, EdgePosition};

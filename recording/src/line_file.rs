@@ -36,7 +36,16 @@ impl LineFile {
     /// Creates `path` (refusing to overwrite) and writes the header straight through.
     pub(crate) fn create(path: PathBuf, header: &[&str]) -> Result<Self, RecordingError> {
         let file = create_new(&path)?;
-        let mut f = Self {
+        let mut f = Self::on(path, file);
+        f.buf.extend_from_slice(header.join(",").as_bytes());
+        f.end_row()?;
+        f.flush()?;
+        Ok(f)
+    }
+
+    /// A line file writing to the open `file` at `path`, nothing written yet.
+    fn on(path: PathBuf, file: File) -> Self {
+        Self {
             path,
             file,
             buf: Vec::with_capacity(CAPACITY),
@@ -45,11 +54,7 @@ impl LineFile {
             broken: false,
             pending: 0,
             lost: 0,
-        };
-        f.buf.extend_from_slice(header.join(",").as_bytes());
-        f.end_row()?;
-        f.flush()?;
-        Ok(f)
+        }
     }
 
     pub(crate) fn path(&self) -> &Path {
@@ -197,16 +202,7 @@ mod tests {
     /// A line file on `/dev/full`: every write to the OS fails (ENOSPC).
     fn full() -> LineFile {
         let file = OpenOptions::new().write(true).open("/dev/full").unwrap();
-        LineFile {
-            path: PathBuf::from("/dev/full"),
-            file,
-            buf: Vec::with_capacity(CAPACITY),
-            lines: 0,
-            row_start: true,
-            broken: false,
-            pending: 0,
-            lost: 0,
-        }
+        LineFile::on(PathBuf::from("/dev/full"), file)
     }
 
     fn row(f: &mut LineFile, k: u64) -> Result<(), RecordingError> {

@@ -219,22 +219,20 @@ impl CycleCells {
             cycle: row.u64(self.cycle, "cycle")?,
             t: row.u64(self.t, "t")?,
             ch1: row.i64(self.ch1, "ch1")?,
-            ch2: row.opt_i64(self.ch2, "ch2")?,
-            u: row.opt_f64(self.u, "u")?,
-            x_est: row.opt_f64(self.x_est, "x_est")?,
-            v_est: row.opt_f64(self.v_est, "v_est")?,
-            a_est: row.opt_f64(self.a_est, "a_est")?,
-            flags: row.opt_u32(self.flags, "flags")?,
-            lost: row.opt_u64(self.lost, "lost")?,
+            ch2: row.opt(self.ch2, "ch2", Row::i64)?,
+            u: row.opt(self.u, "u", Row::f64)?,
+            x_est: row.opt(self.x_est, "x_est", Row::f64)?,
+            v_est: row.opt(self.v_est, "v_est", Row::f64)?,
+            a_est: row.opt(self.a_est, "a_est", Row::f64)?,
+            flags: row.opt(self.flags, "flags", Row::u32)?,
+            lost: row.opt(self.lost, "lost", Row::u64)?,
         })
     }
 }
 
 fn read_edges(file: &CsvFile, meta: &Meta) -> Result<(Vec<EdgeRow>, Vec<EdgeGap>), RecordingError> {
     let mut rows = file.rows()?;
-    let c_t = rows.required("t")?;
-    let c_ch = rows.required("ch")?;
-    let c_count = rows.required("count")?;
+    let [c_t, c_ch, c_count] = rows.required_all(["t", "ch", "count"])?;
     let c_gap = rows.optional("gap")?;
     let mut edges = Vec::with_capacity(file.line_count());
     let mut gaps = Vec::new();

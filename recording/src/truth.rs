@@ -4,7 +4,7 @@
 use std::borrow::Borrow;
 use std::path::Path;
 
-use crate::csv_table::{CsvFile, DroppedRow, ReadMode};
+use crate::csv_table::{CsvFile, DroppedRow, ReadMode, Row};
 use crate::files::truth_paths;
 use crate::line_file::LineFile;
 use crate::order::{CycleOrder, TimeOrder};
@@ -171,33 +171,24 @@ impl Truth {
 }
 
 fn read_cycles(file: &CsvFile) -> Result<Vec<TruthCycle>, RecordingError> {
-    let mut rows = file.rows()?;
-    let c_cycle = rows.required("cycle")?;
-    let c_t = rows.required("t")?;
-    let c_x = rows.required("x_true")?;
+    let rows = file.rows()?;
+    let [c_cycle, c_t, c_x] = rows.required_all(["cycle", "t", "x_true"])?;
     let c_x2 = rows.optional("x2_true")?;
-    let mut out = Vec::with_capacity(file.line_count());
-    let mut order = CycleOrder::default();
-    while let Some(row) = rows.next_row()? {
-        let c = TruthCycle {
+    let parse = |row: &Row<'_>| {
+        Ok(TruthCycle {
             cycle: row.u64(c_cycle, "cycle")?,
             t: row.u64(c_t, "t")?,
             x_true: row.f64(c_x, "x_true")?,
-            x2_true: row.opt_f64(c_x2, "x2_true")?,
-        };
-        // Gaps are the recording's business; here only the order matters.
-        order.accept(c.cycle, c.t, &file.path, row.line)?;
-        out.push(c);
-    }
-    Ok(out)
+            x2_true: row.opt(c_x2, "x2_true", Row::f64)?,
+        })
+    };
+    // Gaps are the recording's business; here only the order matters.
+    rows.in_cycle_order(file.line_count(), parse, |c| (c.cycle, c.t))
 }
 
 fn read_edges(file: &CsvFile) -> Result<Vec<TruthEdge>, RecordingError> {
     let mut rows = file.rows()?;
-    let c_t = rows.required("t")?;
-    let c_ch = rows.required("ch")?;
-    let c_count = rows.required("count")?;
-    let c_x = rows.required("x_true")?;
+    let [c_t, c_ch, c_count, c_x] = rows.required_all(["t", "ch", "count", "x_true"])?;
     let mut out = Vec::with_capacity(file.line_count());
     let mut order = TimeOrder::default();
     while let Some(row) = rows.next_row()? {

@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use recording::RecordingError;
+use recording::{
+    CycleColumns, DroppedRow, Meta, ReadMode, Recording, RecordingError, RecordingWriter,
+};
 
 pub const META: &str = r#"format = "stampd-recording/1"
 clock_hz = 20000000.0
@@ -34,6 +36,29 @@ pub fn raw(
         }
     }
     Ok(dir)
+}
+
+/// Reads, in `mode`, the recording of [`META`] with these `cycles` and `edges` texts (written
+/// into a temporary directory, removed after).
+pub fn read_with(
+    cycles: &str,
+    edges: &str,
+    mode: ReadMode,
+) -> Result<(Recording, Vec<DroppedRow>), RecordingError> {
+    let tmp = tempfile::tempdir().unwrap();
+    Recording::read_with(&raw(tmp.path(), Some(META), Some(cycles), Some(edges)).unwrap(), mode)
+}
+
+/// [`read_with`], strictly.
+pub fn read(cycles: &str, edges: &str) -> Result<Recording, RecordingError> {
+    read_with(cycles, edges, ReadMode::Strict).map(|(rec, _)| rec)
+}
+
+/// A writer of the new recording `tmp/rec` with `meta` and `columns`, and that directory.
+pub fn writer_in(tmp: &Path, meta: &Meta, columns: CycleColumns) -> (PathBuf, RecordingWriter) {
+    let dir = tmp.join("rec");
+    let w = RecordingWriter::create(&dir, meta, columns).unwrap();
+    (dir, w)
 }
 
 /// Asserts that `err` names `file` (last path component) and `line`, in the value and the message.

@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use common::{assert_at, raw, CYCLES, EDGES, META};
+use common::{assert_at, raw, read, writer_in, CYCLES, EDGES, META};
 use recording::{
     Channel1Meta, Cycle, CycleColumns, EdgeGap, EdgeRow, Meta, Recording, RecordingError,
     RecordingWriter, SourceKind, TruthWriter,
@@ -16,10 +16,8 @@ fn meta() -> Meta {
 
 #[test]
 fn a_row_marked_gap_may_jump_and_has_no_position() {
-    let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count,gap\n50,1,1,0\n60,1,2,\n900,1,40,1\n950,1,41,0\n";
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
-    let rec = Recording::read(&dir).unwrap();
+    let rec = read(CYCLES, edges).unwrap();
     let gaps: Vec<bool> = rec.edges.iter().map(|e| e.gap).collect();
     assert_eq!(gaps, [false, false, true, false]);
     let pos: Vec<Option<f64>> = rec.edge_positions(1).iter().map(|p| p.position).collect();
@@ -37,29 +35,23 @@ fn a_row_marked_gap_may_jump_and_has_no_position() {
 
 #[test]
 fn the_same_jump_without_gap_is_refused_naming_the_line() {
-    let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count,gap\n50,1,1,0\n60,1,2,0\n900,1,40,0\n";
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
-    let e = Recording::read(&dir).unwrap_err();
+    let e = read(CYCLES, edges).unwrap_err();
     assert!(matches!(e, RecordingError::CountJump { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(4));
 }
 
 #[test]
 fn a_gap_cell_other_than_0_1_or_empty_is_malformed() {
-    let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count,gap\n50,1,1,yes\n";
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
-    let e = Recording::read(&dir).unwrap_err();
+    let e = read(CYCLES, edges).unwrap_err();
     assert!(matches!(e, RecordingError::Malformed { column: "gap", .. }), "{e}");
     assert_at(&e, "edges.csv", Some(2));
 }
 
 #[test]
 fn old_recordings_without_the_new_columns_read_as_before() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(EDGES)).unwrap();
-    let rec = Recording::read(&dir).unwrap();
+    let rec = read(CYCLES, EDGES).unwrap();
     assert!(rec.edges.iter().all(|e| !e.gap));
     assert!(rec.cycles.iter().all(|c| c.lost.is_none()));
     assert!(rec.edge_gaps.is_empty() && rec.gaps.is_empty());
@@ -70,9 +62,8 @@ fn old_recordings_without_the_new_columns_read_as_before() {
 #[test]
 fn lost_and_gap_round_trip_through_the_writer() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
     let cols = CycleColumns { lost: true, ..CycleColumns::NONE };
-    let mut w = RecordingWriter::create(&dir, &meta(), cols).unwrap();
+    let (dir, mut w) = writer_in(tmp.path(), &meta(), cols);
     w.write_edge(EdgeRow::new(10, 1, 0)).unwrap();
     w.write_edge(EdgeRow::new(20, 1, 1)).unwrap();
     // Without the mark the writer refuses the jump (the reader would), with it it accepts.
@@ -102,8 +93,7 @@ fn the_writer_refuses_an_existing_directory_and_writes_nothing_into_it() {
 #[test]
 fn discard_removes_what_create_made_so_a_retry_succeeds() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
-    let w = RecordingWriter::create(&dir, &meta(), CycleColumns::NONE).unwrap();
+    let (dir, w) = writer_in(tmp.path(), &meta(), CycleColumns::NONE);
     let truth = TruthWriter::create(&dir).unwrap();
     w.discard().unwrap();
     truth.discard().unwrap();
@@ -114,10 +104,8 @@ fn discard_removes_what_create_made_so_a_retry_succeeds() {
 #[test]
 fn the_gap_report_gives_times_in_seconds_and_each_channel_its_own_gaps() {
     // clock 20 MHz: t = 2_000_000 ticks is 0.1 s.
-    let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count,gap\n1000000,1,1,0\n2000000,1,9,1\n3000000,2,4,1\n";
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap();
-    let rec = Recording::read(&dir).unwrap();
+    let rec = read(CYCLES, edges).unwrap();
     let ch1: Vec<_> = rec.edge_gaps_of(1).map(|g| g.line).collect();
     let ch2: Vec<_> = rec.edge_gaps_of(2).map(|g| g.line).collect();
     assert_eq!((ch1, ch2), (vec![3], vec![4]));

@@ -3,8 +3,8 @@
 
 use crate::common;
 
-use common::{assert_at, raw, CYCLES, EDGES, META};
-use recording::{Cycle, Recording, RecordingError, SourceKind};
+use common::{assert_at, raw, read, read_with, CYCLES, EDGES, META};
+use recording::{Cycle, ReadMode, Recording, RecordingError, SourceKind};
 
 #[test]
 fn unknown_files_keys_tables_and_columns_are_ignored() {
@@ -29,11 +29,9 @@ fn unknown_files_keys_tables_and_columns_are_ignored() {
 
 #[test]
 fn columns_may_come_in_any_order() {
-    let tmp = tempfile::tempdir().unwrap();
     let cycles = "flags,a_est,u,ch2,t,v_est,ch1,x_est,cycle\n3,-1.5,0.25,40,100,2e3,7,6.75,0\n";
     let edges = "count,t,ch\n7,50,1\n40,60,2\n";
-    let rec =
-        Recording::read(&raw(tmp.path(), Some(META), Some(cycles), Some(edges)).unwrap()).unwrap();
+    let rec = read(cycles, edges).unwrap();
     let want = Cycle {
         cycle: 0,
         t: 100,
@@ -54,10 +52,8 @@ fn columns_may_come_in_any_order() {
 
 #[test]
 fn empty_optional_cells_and_absent_columns_are_none() {
-    let tmp = tempfile::tempdir().unwrap();
     let cycles = "cycle,t,ch1,ch2,u,flags\n0,100,0,,,\n1,200,1,5,-0.5,\n";
-    let rec =
-        Recording::read(&raw(tmp.path(), Some(META), Some(cycles), Some(EDGES)).unwrap()).unwrap();
+    let rec = read(cycles, EDGES).unwrap();
     let c = &rec.cycles;
     assert_eq!((c[0].ch2, c[0].u, c[0].flags), (None, None, None));
     assert_eq!((c[1].ch2, c[1].u), (Some(5), Some(-0.5)));
@@ -79,10 +75,8 @@ fn defaults_and_integers_for_floats() {
 
 #[test]
 fn whitespace_crlf_bom_and_blank_lines_are_tolerated() {
-    let tmp = tempfile::tempdir().unwrap();
     let cycles = "\u{feff}cycle, t ,ch1\r\n0, 100 ,0\r\n\r\n1,200,-1\r\n";
-    let rec =
-        Recording::read(&raw(tmp.path(), Some(META), Some(cycles), Some(EDGES)).unwrap()).unwrap();
+    let rec = read(cycles, EDGES).unwrap();
     assert_eq!(rec.cycles.len(), 2);
     assert_eq!(rec.cycles[1].ch1, -1);
 }
@@ -112,12 +106,11 @@ fn lenient_read_keeps_every_other_error() {
     let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some(EDGES)).unwrap();
     assert!(Recording::read_lenient(&dir).unwrap().1.is_empty());
     // A malformed complete row is still an error.
-    let dir = raw(tmp.path(), Some(META), Some("cycle,t,ch1\n0,x,0\n1,2"), Some(EDGES)).unwrap();
-    let e = Recording::read_lenient(&dir).unwrap_err();
+    let e =
+        read_with("cycle,t,ch1\n0,x,0\n1,2", EDGES, ReadMode::Lenient).map(|(r, _)| r).unwrap_err();
     assert_at(&e, "cycles.csv", Some(2));
     // A truncated header is not a row: still an error.
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some("t,ch,cou")).unwrap();
-    let e = Recording::read_lenient(&dir).unwrap_err();
+    let e = read_with(CYCLES, "t,ch,cou", ReadMode::Lenient).map(|(r, _)| r).unwrap_err();
     assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(1));
 }
@@ -125,9 +118,7 @@ fn lenient_read_keeps_every_other_error() {
 #[test]
 fn a_truncated_header_after_blank_lines_is_still_not_a_row() {
     // Blank lines before the header are not a header: the truncated line is the header.
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = raw(tmp.path(), Some(META), Some(CYCLES), Some("\n\nt,ch,cou")).unwrap();
-    let e = Recording::read_lenient(&dir).unwrap_err();
+    let e = read_with(CYCLES, "\n\nt,ch,cou", ReadMode::Lenient).map(|(r, _)| r).unwrap_err();
     assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
     assert_at(&e, "edges.csv", Some(3));
 }

@@ -4,7 +4,7 @@ use crate::common;
 
 use std::path::Path;
 
-use common::assert_at;
+use common::{assert_at, writer_in};
 use recording::{
     Channel1Meta, Channel2Meta, Cycle, CycleColumns, EdgeRow, Meta, Recording, RecordingError,
     RecordingWriter, SourceKind,
@@ -66,9 +66,8 @@ fn create_refuses_to_overwrite_and_refuses_bad_meta() {
 #[test]
 fn writer_refuses_what_the_reader_refuses_and_stays_usable() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
     let cols = CycleColumns { u: true, ..CycleColumns::NONE };
-    let mut w = RecordingWriter::create(&dir, &meta(), cols).unwrap();
+    let (dir, mut w) = writer_in(tmp.path(), &meta(), cols);
     w.write_cycle(cycle(0, 100)).unwrap();
 
     let e = w.write_cycle(cycle(1, 99)).unwrap_err();
@@ -128,8 +127,7 @@ fn ch2_needs_meta_ch2() {
 #[test]
 fn a_killed_writer_leaves_whole_rows() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
-    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::ALL).unwrap();
+    let (dir, mut w) = writer_in(tmp.path(), &meta(), CycleColumns::ALL);
     let n = 5_000u64; // several buffers' worth
     for k in 0..n {
         let c = Cycle {
@@ -150,36 +148,26 @@ fn a_killed_writer_leaves_whole_rows() {
     assert!(rec.gaps.is_empty());
 }
 
-#[test]
-fn flush_makes_every_row_visible() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
-    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::NONE).unwrap();
-    for k in 0..10 {
-        w.write_cycle(cycle(k, k)).unwrap();
-    }
-    w.flush().unwrap();
-    assert_eq!(Recording::read(&dir).unwrap().cycles.len(), 10);
-    std::mem::forget(w);
-}
+/// A way to hand the written rows to the OS.
+type HandOver = fn(&mut RecordingWriter) -> Result<(), RecordingError>;
 
 #[test]
-fn sync_makes_every_row_visible() {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
-    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::NONE).unwrap();
-    for k in 0..10 {
-        w.write_cycle(cycle(k, k)).unwrap();
-        w.write_edge(EdgeRow::new(k, 1, (k % 2) as i64)).unwrap();
+fn flush_and_sync_make_every_row_visible() {
+    let hand_overs: [HandOver; 2] = [RecordingWriter::flush, RecordingWriter::sync];
+    for hand_over in hand_overs {
+        let tmp = tempfile::tempdir().unwrap();
+        let (dir, mut w) = writer_in(tmp.path(), &meta(), CycleColumns::NONE);
+        for k in 0..10 {
+            w.write_cycle(cycle(k, k)).unwrap();
+            w.write_edge(EdgeRow::new(k, 1, (k % 2) as i64)).unwrap();
+        }
+        hand_over(&mut w).unwrap();
+        let rec = Recording::read(&dir).unwrap();
+        assert_eq!((rec.cycles.len(), rec.edges.len()), (10, 10));
+        std::mem::forget(w);
     }
-    w.sync().unwrap();
-    let rec = Recording::read(&dir).unwrap();
-    assert_eq!((rec.cycles.len(), rec.edges.len()), (10, 10));
-    std::mem::forget(w);
 }
 
-/// The buffer is 64 KiB per file and never grows: at no point does the writer hold more
-/// than 64 KiB of rows the OS has not seen (what a killed writer can lose).
 #[test]
 fn a_writer_holds_back_at_most_its_64_kib_buffer() {
     let tmp = tempfile::tempdir().unwrap();
@@ -203,8 +191,7 @@ fn a_writer_holds_back_at_most_its_64_kib_buffer() {
     assert_eq!(ends.len() as u64, n + 1, "header and {n} rows");
     assert!(ends[n as usize] > 3 * 64 * 1024, "{} bytes", ends[n as usize]);
 
-    let dir = tmp.path().join("rec");
-    let mut w = RecordingWriter::create(&dir, &meta(), CycleColumns::ALL).unwrap();
+    let (dir, mut w) = writer_in(tmp.path(), &meta(), CycleColumns::ALL);
     let cycles = dir.join("cycles.csv");
     for k in 0..n {
         w.write_cycle(row(k)).unwrap();
@@ -221,9 +208,8 @@ fn a_writer_holds_back_at_most_its_64_kib_buffer() {
 #[test]
 fn a_dropped_writer_keeps_its_rows_and_reports_its_columns() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = tmp.path().join("rec");
     let cols = CycleColumns { u: true, ..CycleColumns::NONE };
-    let mut w = RecordingWriter::create(&dir, &meta(), cols).unwrap();
+    let (dir, mut w) = writer_in(tmp.path(), &meta(), cols);
     assert_eq!(w.columns(), cols);
     for k in 0..10 {
         w.write_cycle(Cycle { u: Some(0.5), ..cycle(k, k) }).unwrap();
