@@ -86,12 +86,7 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
             GREY.stroke_width(3),
         )))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(INK)
-        .draw()?;
+    plot_style::legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.85, INK).draw()?;
     // The five best, listed below the legend (labels at the points would overlap).
     for (k, r) in report.ranked.iter().take(5).enumerate() {
         root.draw_text(

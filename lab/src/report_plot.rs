@@ -5,7 +5,8 @@
 use std::path::Path;
 
 use plot_style::palette::{AFTER, BEFORE, GREY};
-use plot_style::{nice_ceil, symmetric_range, tick_label};
+use plot_style::{nice_ceil, symmetric_range, tick_label, tick_label_below};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// A picture's size, pixels.
@@ -48,26 +49,13 @@ pub(crate) fn dots(path: &Path, f: &Figure<'_>, noise_floor: f64) -> DrawResult 
     let (x0, x1) = x_range(f);
     let values = layers.iter().flat_map(|(l, _)| l.points.iter().map(|p| p.1));
     let (y0, y1) = symmetric_range(values, 5.0 * noise_floor);
-    // Headroom above for the legend, so that it covers no point.
-    let top = y1 + 0.35 * (y1 - y0);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&f.title, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(75)
-        .build_cartesian_2d(x0..x1, y0..top)?;
+    let mut chart = chart_of(&root, f, (x0, x1), (y0, y1))?;
     chart
         .configure_mesh()
         .x_desc(f.x_label)
         .y_desc(f.y_label)
         .x_label_formatter(&|x| tick_label(*x, x1 - x0))
-        .y_label_formatter(&|y| {
-            if *y > y1 + 1e-12 {
-                String::new()
-            } else {
-                tick_label(*y, y1 - y0)
-            }
-        })
+        .y_label_formatter(&|y| tick_label_below(*y, y1 + 1e-12, y1 - y0))
         .light_line_style(WHITE)
         .draw()?;
     for (layer, colour) in &layers {
@@ -106,13 +94,7 @@ pub(crate) fn bars(path: &Path, f: &Figure<'_>) -> DrawResult {
     // From zero (or a round value below it) to a round value above.
     let lo = if lo < 0.0 { -nice_ceil(-lo) } else { 0.0 };
     let hi = if hi > 0.0 || lo == 0.0 { nice_ceil(hi) } else { 0.0 };
-    let top = hi + 0.35 * (hi - lo);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(&f.title, ("sans-serif", 18))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(75)
-        .build_cartesian_2d(x0..x1, lo..top)?;
+    let mut chart = chart_of(&root, f, (x0, x1), (lo, hi))?;
     chart
         .configure_mesh()
         .x_desc(f.x_label)
@@ -126,13 +108,7 @@ pub(crate) fn bars(path: &Path, f: &Figure<'_>) -> DrawResult {
                 String::new()
             }
         })
-        .y_label_formatter(&|y| {
-            if *y > hi + 1e-12 {
-                String::new()
-            } else {
-                tick_label(*y, hi - lo)
-            }
-        })
+        .y_label_formatter(&|y| tick_label_below(*y, hi + 1e-12, hi - lo))
         .light_line_style(WHITE)
         .draw()?;
     let n = layers.len() as f64;
@@ -158,15 +134,29 @@ type Chart<'a, 'b> = ChartContext<
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
 >;
 
-fn legend<'b>(chart: &mut Chart<'b, 'b>) -> DrawResult {
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK.mix(0.4))
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> DrawResult {
+    plot_style::legend(chart, SeriesLabelPosition::UpperRight, 0.9, BLACK.mix(0.4))
         .label_font(("sans-serif", 14))
         .draw()?;
     Ok(())
+}
+
+/// The chart of figure `f` on `root`, from `x0` to `x1` and `y0` to `y1`, with headroom
+/// above `y1` for the legend, so that it covers no point.
+fn chart_of<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    f: &Figure<'_>,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+) -> Result<Chart<'a, 'b>, Box<dyn std::error::Error>> {
+    let top = y1 + 0.35 * (y1 - y0);
+    let chart = ChartBuilder::on(root)
+        .caption(&f.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(75)
+        .build_cartesian_2d(x0..x1, y0..top)?;
+    Ok(chart)
 }
 
 /// Two significant digits.

@@ -81,12 +81,7 @@ fn draw_steps(path: &Path, steps: &[Step]) -> DrawResult {
         .draw_series(LineSeries::new([(-0.2, count_rms), (last, count_rms)], grey.stroke_width(2)))?
         .label("plain count (1/√12 = 0.289 counts RMS)")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    plot_style::legend(&mut chart, SeriesLabelPosition::LowerLeft, 0.8, BLACK).draw()?;
     root.present()?;
     Ok(())
 }

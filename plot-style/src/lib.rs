@@ -9,7 +9,8 @@
 //!   and [`palette::SERIES`] for categories;
 //! - [`tick_label`] and [`log_tick_label`]: as many decimals as the tick spacing needs
 //!   ("0.05", not "0.05000000001"; "2", not "2.0"), scientific notation only for very small
-//!   or large values;
+//!   or large values; [`tick_label_below`] leaves the ticks in a legend's headroom blank;
+//! - [`legend`]: the legend box, where it stands and how it is framed;
 //! - [`nice_ceil`] and [`symmetric_range`]: scales that end on round values and never
 //!   blow noise up to fill the panel;
 //! - [`PngFacts`]: what a written PNG holds (size, colours), for the tests that check a
@@ -32,8 +33,10 @@
 #![warn(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 
 mod inspect;
+mod legend;
 pub mod palette;
 mod ticks;
 
 pub use inspect::{PngError, PngFacts};
-pub use ticks::{log_tick_label, nice_ceil, symmetric_range, tick_label};
+pub use legend::legend;
+pub use ticks::{log_tick_label, nice_ceil, symmetric_range, tick_label, tick_label_below};

@@ -23,6 +23,16 @@ pub fn tick_label(value: f64, span: f64) -> String {
     trim(format!("{value:.decimals$}"))
 }
 
+/// [`tick_label`] for ticks up to `limit`, and no label above it: for an axis drawn beyond the
+/// data (headroom for the legend) whose ticks there would read as values.
+pub fn tick_label_below(value: f64, limit: f64, span: f64) -> String {
+    if value > limit {
+        String::new()
+    } else {
+        tick_label(value, span)
+    }
+}
+
 /// The label of tick `value` on a logarithmic axis: two significant digits ("0.29",
 /// "0.001", "150"), scientific notation below 0.001 and from a million ("1e-5", "2.5e6").
 pub fn log_tick_label(value: f64) -> String {
@@ -102,6 +112,13 @@ mod tests {
         assert_eq!(tick_label(1250.0, 4000.0), "1250");
         assert_eq!(tick_label(0.0001, 0.0004), "1e-4");
         assert_eq!(tick_label(2_500_000.0, 1e6), "2.5e6");
+    }
+
+    #[test]
+    fn ticks_above_the_limit_have_no_label() {
+        assert_eq!(tick_label_below(0.5, 1.0, 2.0), tick_label(0.5, 2.0));
+        assert_eq!(tick_label_below(1.0, 1.0, 2.0), "1");
+        assert_eq!(tick_label_below(1.5, 1.0, 2.0), "");
     }
 
     #[test]

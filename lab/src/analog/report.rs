@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use plot_style::palette::{AFTER, BEFORE, BLACK as INK, TRUTH};
-use plot_style::tick_label;
+use plot_style::{tick_label, tick_label_below};
 use plotters::prelude::*;
 
 use crate::report::range;
@@ -140,32 +140,25 @@ fn markdown(v: &Verification, diagnosis: &PlantDiagnosis, files: &[&str]) -> Str
     let mut s = String::from("# Analog calibration\n\n");
     let _ = writeln!(s, "{} samples, {} in the table.\n", v.samples, v.kept);
     s += "| quantity | before | after |\n|---|---|---|\n";
-    let _ = writeln!(
-        s,
-        "| smoothed − position, max (lines) | {:.4} | {:.4} |",
-        v.residual_before.max, v.residual_after.max
-    );
-    let _ = writeln!(
-        s,
-        "| smoothed − position, rms (lines) | {:.4} | {:.4} |",
-        v.residual_before.rms, v.residual_after.rms
-    );
-    let _ = writeln!(
-        s,
-        "| first-difference velocity − smoothed, rms (lines/s) | {:.3} | {:.3} |",
-        v.velocity_before.rms, v.velocity_after.rms
-    );
+    // Quantity, before, after, decimals.
+    let mut rows = vec![
+        ("smoothed − position, max (lines)", v.residual_before.max, v.residual_after.max, 4),
+        ("smoothed − position, rms (lines)", v.residual_before.rms, v.residual_after.rms, 4),
+        (
+            "first-difference velocity − smoothed, rms (lines/s)",
+            v.velocity_before.rms,
+            v.velocity_after.rms,
+            3,
+        ),
+    ];
     if let Some(t) = &v.truth {
-        let _ = writeln!(
-            s,
-            "| position − truth, max (lines) | {:.4} | {:.4} |",
-            t.rough_error.max, t.corrected_error.max
-        );
-        let _ = writeln!(
-            s,
-            "| position − truth, rms (lines) | {:.4} | {:.4} |",
-            t.rough_error.rms, t.corrected_error.rms
-        );
+        rows.push(("position − truth, max (lines)", t.rough_error.max, t.corrected_error.max, 4));
+        rows.push(("position − truth, rms (lines)", t.rough_error.rms, t.corrected_error.rms, 4));
+    }
+    for (quantity, before, after, decimals) in rows {
+        let _ = writeln!(s, "| {quantity} | {before:.decimals$} | {after:.decimals$} |");
+    }
+    if let Some(t) = &v.truth {
         let _ = writeln!(s, "\nTable against the physical calibration (truth), means removed: largest difference {:.4} lines.", t.table_error);
     }
     if !v.sensitivity.is_empty() {
@@ -222,13 +215,7 @@ fn draw(
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|x| tick_label(*x, x1 - x0))
-        .y_label_formatter(&|y| {
-            if *y > y1 {
-                String::new()
-            } else {
-                tick_label(*y, y1 - y0)
-            }
-        })
+        .y_label_formatter(&|y| tick_label_below(*y, y1, y1 - y0))
         .light_line_style(WHITE)
         .draw()?;
     for (name, pts, colour) in series {
@@ -238,12 +225,7 @@ fn draw(
             .label(*name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.9))
-        .border_style(INK)
-        .draw()?;
+    plot_style::legend(&mut chart, SeriesLabelPosition::UpperRight, 0.9, INK).draw()?;
     root.present()?;
     Ok(())
 }
