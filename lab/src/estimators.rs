@@ -18,7 +18,7 @@ use recording::Recording;
 use serde::Serialize;
 
 use crate::data::Data;
-use crate::replay::{cycle_segments, score, stored};
+use crate::replay::{cycle_segments, report_every, score, stored, trigger_name};
 use crate::{LabError, Model, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
 
 /// One estimator with its settings.
@@ -181,34 +181,16 @@ pub fn replay_with(
             next += 1;
         }
         let e = est.estimate(Sample::at_freeze(c.t, c.ch1));
-        rows.push(ReplayRow {
-            cycle: c.cycle,
-            t: c.t,
-            ch1: c.ch1,
-            x_est: e.position,
-            v_est: e.velocity,
-            a_est: e.acceleration,
-            x_ref: data.map(|d| d.cycles.reference[k]),
-            v_ref: data.map(|d| d.cycles.velocity[k]),
-            flags: e.quality.flags.bits(),
-        });
-        if k % 4096 == 0 {
-            progress(k, n);
-        }
+        let (x_ref, v_ref) =
+            (data.map(|d| d.cycles.reference[k]), data.map(|d| d.cycles.velocity[k]));
+        rows.push(ReplayRow::new(c, &e, x_ref, v_ref));
+        report_every(k, n, progress);
     }
     progress(n, n);
     let segments = cycle_segments(rec);
     let mut summary = score(&mut rows, &segments, &Model::default(), &fit(0, 0, false));
     summary.mode = trigger_name(trigger);
     Ok((rows, summary))
-}
-
-fn trigger_name(t: estimator::TriggerMode) -> String {
-    match t {
-        estimator::TriggerMode::Normal => "normal".into(),
-        estimator::TriggerMode::Skip(s) => format!("skip {s}"),
-        estimator::TriggerMode::Delay(d) => format!("delay {d} ticks"),
-    }
 }
 
 /// One estimator's errors and ranks.

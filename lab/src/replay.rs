@@ -5,9 +5,9 @@ use std::path::Path;
 
 use ::model::{Drive, OperatingTracker};
 use estimator::{
-    FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
+    Estimate, FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
 };
-use recording::Recording;
+use recording::{Cycle, Recording};
 use serde::Serialize;
 
 use crate::data::Data;
@@ -165,31 +165,49 @@ pub fn replay(
         let raw = corrections.uncorrected_velocity(&op, e.velocity);
         model_estimator::add_after_estimate(&mut e, &terms, &corrections, seconds, &tracker);
         tracker.observe(raw, c.u.unwrap_or(0.0));
-        rows.push(ReplayRow {
+        let x_ref = data.filter(|d| d.reference_known(c.t)).map(|d| d.cycles.reference[k]);
+        rows.push(ReplayRow::new(c, &e, x_ref, data.map(|d| d.cycles.velocity[k])));
+        report_every(k, n, progress);
+    }
+    progress(n, n);
+    let segments = cycle_segments(rec);
+    let mut summary = score(&mut rows, &segments, model, cfg);
+    summary.coverage = data.map(|d| d.coverage.clone());
+    summary.mode = trigger_name(mode);
+    Ok((rows, summary))
+}
+
+impl ReplayRow {
+    /// The row of cycle `c` estimated as `e`, with the reference position and velocity there.
+    pub(crate) fn new(c: &Cycle, e: &Estimate, x_ref: Option<f64>, v_ref: Option<f64>) -> Self {
+        ReplayRow {
             cycle: c.cycle,
             t: c.t,
             ch1: c.ch1,
             x_est: e.position,
             v_est: e.velocity,
             a_est: e.acceleration,
-            x_ref: data.filter(|d| d.reference_known(c.t)).map(|d| d.cycles.reference[k]),
-            v_ref: data.map(|d| d.cycles.velocity[k]),
+            x_ref,
+            v_ref,
             flags: e.quality.flags.bits(),
-        });
-        if k % 4096 == 0 {
-            progress(k, n);
         }
     }
-    progress(n, n);
-    let segments = cycle_segments(rec);
-    let mut summary = score(&mut rows, &segments, model, cfg);
-    summary.coverage = data.map(|d| d.coverage.clone());
-    summary.mode = match mode {
+}
+
+/// Calls `progress(k, n)` on every 4096th cycle `k` of `n`.
+pub(crate) fn report_every(k: usize, n: usize, progress: &mut dyn FnMut(usize, usize)) {
+    if k.is_multiple_of(4096) {
+        progress(k, n);
+    }
+}
+
+/// The trigger mode as [`ReplaySummary::mode`] names it.
+pub(crate) fn trigger_name(mode: TriggerMode) -> String {
+    match mode {
         TriggerMode::Normal => "normal".into(),
         TriggerMode::Skip(s) => format!("skip {s}"),
         TriggerMode::Delay(t) => format!("delay {t} ticks"),
-    };
-    Ok((rows, summary))
+    }
 }
 
 /// The transitions the replayed device stores, and the estimator's trigger mode.

@@ -27,10 +27,10 @@ pub fn smooth(d: &Discrete, z: &[f64], current: &[f64], r: f64) -> Smoothed {
     if n < 2 {
         return Smoothed::default();
     }
-    let c = RowVector2::new(1.0, 0.0);
     let p0 = Matrix2::new(r, 0.0, 0.0, initial_velocity_variance(z, d.ts));
-    let (xf, pf, innovation) = forward(d, z, current, r, c, p0);
-    let (xb, pb) = backward(d, z, current, r, c, p0);
+    let filter = Filter { d, z, current, r, c: RowVector2::new(1.0, 0.0), p0 };
+    let (xf, pf, innovation) = filter.forward();
+    let (xb, pb) = filter.backward();
     let mut s = Smoothed { innovation, ..Smoothed::default() };
     let mut xs = Vec::with_capacity(n);
     for k in 0..n {
@@ -82,55 +82,56 @@ fn update(
     (x + k * nu, (pn + pn.transpose()) * 0.5, nu)
 }
 
-/// Eqs. 3-31 to 3-35: the posterior at each sample and the innovations.
-fn forward(
-    d: &Discrete,
-    z: &[f64],
-    current: &[f64],
+/// What both filters run on: the plant, the measurements `z` with their variance `r` and
+/// measurement row `c`, the input `current`, and the initial covariance `p0`.
+struct Filter<'a> {
+    d: &'a Discrete,
+    z: &'a [f64],
+    current: &'a [f64],
     r: f64,
     c: RowVector2<f64>,
     p0: Matrix2<f64>,
-) -> (Vec<Vector2<f64>>, Vec<Matrix2<f64>>, Vec<f64>) {
-    let n = z.len();
-    let (mut xs, mut ps, mut nus) =
-        (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-    let (mut x, mut p) = (start(z, d.ts, false), p0);
-    for k in 0..n {
-        let (xu, pu, nu) = update(x, p, z[k], r, c);
-        xs.push(xu);
-        ps.push(pu);
-        nus.push(nu);
-        x = d.phi * xu + d.psi * current[k];
-        p = d.phi * pu * d.phi.transpose() + d.w;
-    }
-    (xs, ps, nus)
 }
 
-/// Eqs. 3-36 to 3-40, run from the end: the backward filter's estimate at each sample from the
-/// samples after it only (its prior), so that the combination counts each measurement once.
-fn backward(
-    d: &Discrete,
-    z: &[f64],
-    current: &[f64],
-    r: f64,
-    c: RowVector2<f64>,
-    p0: Matrix2<f64>,
-) -> Filtered {
-    let n = z.len();
-    let inv = d.phi.try_inverse().unwrap_or_else(Matrix2::identity);
-    let w_back = inv * d.w * inv.transpose();
-    let mut xs = vec![Vector2::zeros(); n];
-    let mut ps = vec![Matrix2::zeros(); n];
-    // The last sample has no later data: a wide prior.
-    let (mut x, mut p) = (start(z, d.ts, true), p0 * 1e6);
-    for k in (0..n).rev() {
-        xs[k] = x;
-        ps[k] = p;
-        let (xu, pu, _) = update(x, p, z[k], r, c);
-        if k > 0 {
-            x = inv * (xu - d.psi * current[k - 1]);
-            p = inv * pu * inv.transpose() + w_back;
+impl Filter<'_> {
+    /// Eqs. 3-31 to 3-35: the posterior at each sample and the innovations.
+    fn forward(&self) -> (Vec<Vector2<f64>>, Vec<Matrix2<f64>>, Vec<f64>) {
+        let Filter { d, z, current, r, c, p0 } = *self;
+        let n = z.len();
+        let (mut xs, mut ps, mut nus) =
+            (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+        let (mut x, mut p) = (start(z, d.ts, false), p0);
+        for k in 0..n {
+            let (xu, pu, nu) = update(x, p, z[k], r, c);
+            xs.push(xu);
+            ps.push(pu);
+            nus.push(nu);
+            x = d.phi * xu + d.psi * current[k];
+            p = d.phi * pu * d.phi.transpose() + d.w;
         }
+        (xs, ps, nus)
     }
-    (xs, ps)
+
+    /// Eqs. 3-36 to 3-40, run from the end: the backward filter's estimate at each sample from the
+    /// samples after it only (its prior), so that the combination counts each measurement once.
+    fn backward(&self) -> Filtered {
+        let Filter { d, z, current, r, c, p0 } = *self;
+        let n = z.len();
+        let inv = d.phi.try_inverse().unwrap_or_else(Matrix2::identity);
+        let w_back = inv * d.w * inv.transpose();
+        let mut xs = vec![Vector2::zeros(); n];
+        let mut ps = vec![Matrix2::zeros(); n];
+        // The last sample has no later data: a wide prior.
+        let (mut x, mut p) = (start(z, d.ts, true), p0 * 1e6);
+        for k in (0..n).rev() {
+            xs[k] = x;
+            ps[k] = p;
+            let (xu, pu, _) = update(x, p, z[k], r, c);
+            if k > 0 {
+                x = inv * (xu - d.psi * current[k - 1]);
+                p = inv * pu * inv.transpose() + w_back;
+            }
+        }
+        (xs, ps)
+    }
 }
