@@ -6,16 +6,15 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 use crate::input::ModelInput;
-use crate::output::{emit, print_json};
+use crate::output::Format;
 
 /// Residual of the channel-1 transitions against the model's prediction from the reference.
 #[derive(clap::Args)]
 pub struct CompareArgs {
     #[command(flatten)]
     input: ModelInput,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    format: Format,
     /// Write PNG plots and index.md into this directory.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -35,9 +34,5 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         eprintln!("report written to {}", dir.join("index.md").display());
     }
     bar.finish();
-    if a.json {
-        print_json(&c)
-    } else {
-        emit(&c.text())
-    }
+    a.format.print(&c, lab::Comparison::text)
 }

@@ -5,33 +5,29 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::input::{open, ReferenceArgs};
-use crate::output::{emit, print_json};
+use crate::input::Ch2Input;
+use crate::output::Format;
 
 /// Every estimator and setting replayed against the reference, ranked; the best one the
 /// daemon runs as its `[estimator]` section.
 #[derive(clap::Args)]
 pub struct EstimatorsArgs {
-    /// Recording directory.
-    rec: PathBuf,
-    /// Model file for the fit's corrections (default: the ideal model).
-    #[arg(long)]
-    model: Option<PathBuf>,
+    /// The recording, and the model for the fit's corrections.
+    #[command(flatten)]
+    input: Ch2Input,
     /// Write the plot here (PNG): position against velocity error.
     #[arg(long)]
     plot: Option<PathBuf>,
     /// Write the daemon's `[estimator]` section here.
     #[arg(long)]
     config: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    format: Format,
 }
 
 /// Runs it.
 pub fn run(a: &EstimatorsArgs) -> Result<()> {
-    let reference = ReferenceArgs::channel_2();
-    let (r, data, m, bar) = open(&a.rec, a.model.as_deref(), &reference, "replaying")?;
+    let (r, data, m, bar) = a.input.open("replaying")?;
     let report = lab::estimators(&r, &data, &m, &mut |_, _| {})?;
     bar.finish();
     if let Some(p) = &a.plot {
@@ -40,9 +36,5 @@ pub fn run(a: &EstimatorsArgs) -> Result<()> {
     if let Some(c) = &a.config {
         std::fs::write(c, &report.config).with_context(|| format!("writing {}", c.display()))?;
     }
-    if a.json {
-        print_json(&report)
-    } else {
-        emit(&report.text())
-    }
+    a.format.print(&report, lab::EstimatorsReport::text)
 }

@@ -49,11 +49,26 @@ pub struct ModelInput {
 
 impl ModelInput {
     /// [`open`] of these inputs.
-    pub fn open(
-        &self,
-        what: &str,
-    ) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
+    pub fn open(&self, what: &str) -> Result<Opened> {
         open(&self.rec, self.model.as_deref(), &self.reference, what)
+    }
+}
+
+/// A recording scored against its channel 2, and the model to judge it by: the inputs of
+/// `estimators` and `steps`.
+#[derive(clap::Args)]
+pub struct Ch2Input {
+    /// Recording directory.
+    pub rec: PathBuf,
+    /// Model file (default: the ideal model).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+impl Ch2Input {
+    /// [`open`] of these inputs.
+    pub fn open(&self, what: &str) -> Result<Opened> {
+        open(&self.rec, self.model.as_deref(), &ReferenceArgs::channel_2(), what)
     }
 }
 
@@ -78,6 +93,9 @@ pub fn read_recording(rec: &Path) -> Result<recording::Recording> {
     Ok(r)
 }
 
+/// What [`open`] gives: the recording, its prepared data, the model, the progress bar.
+pub type Opened = (recording::Recording, lab::Data, lab::Model, Progress);
+
 /// Reads and prepares the recording and the model; the progress bar (phases: reading,
 /// preparing, then the caller's `what`) is left for the caller to finish.
 pub fn open(
@@ -85,7 +103,7 @@ pub fn open(
     model: Option<&Path>,
     reference: &ReferenceArgs,
     what: &str,
-) -> Result<(recording::Recording, lab::Data, lab::Model, Progress)> {
+) -> Result<Opened> {
     let bar = Progress::new("reading", 3, is_long(rec));
     let context = || format!("recording {}", rec.display());
     let r = read_recording(rec)?;

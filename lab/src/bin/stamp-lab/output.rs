@@ -15,3 +15,22 @@ pub fn emit(text: &str) -> Result<()> {
 pub fn print_json(v: &impl serde::Serialize) -> Result<()> {
     emit(&(serde_json::to_string_pretty(v)? + "\n"))
 }
+
+/// `--json`: what a command prints.
+#[derive(clap::Args)]
+pub struct Format {
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+impl Format {
+    /// Prints `v`: as JSON with `--json`, else as `text` makes it.
+    pub fn print<T: serde::Serialize>(&self, v: &T, text: impl FnOnce(&T) -> String) -> Result<()> {
+        if self.json {
+            print_json(v)
+        } else {
+            emit(&text(v))
+        }
+    }
+}

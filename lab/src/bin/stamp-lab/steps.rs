@@ -5,40 +5,32 @@ use std::path::PathBuf;
 use anyhow::Result;
 use lab::{Effect, ReplayConfig};
 
-use crate::input::{open, ReferenceArgs};
-use crate::output::{emit, print_json};
+use crate::input::Ch2Input;
+use crate::output::Format;
 
 /// The error after each step: ideal → +A → +A+B ...
 #[derive(clap::Args)]
 pub struct StepsArgs {
-    /// Recording directory.
-    rec: PathBuf,
-    /// Starting model (default: the ideal model).
-    #[arg(long)]
-    model: Option<PathBuf>,
+    /// The recording, and the starting model.
+    #[command(flatten)]
+    input: Ch2Input,
     /// Effects to add, in order.
     #[arg(long, required = true)]
     effect: Vec<Effect>,
     /// Write the plot here (PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
-    /// Print JSON.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    format: Format,
 }
 
 /// Runs it.
 pub fn run(a: &StepsArgs) -> Result<()> {
-    let reference = ReferenceArgs::channel_2();
-    let (r, data, m, bar) = open(&a.rec, a.model.as_deref(), &reference, "stepping")?;
+    let (r, data, m, bar) = a.input.open("stepping")?;
     let steps = lab::steps(&r, &data, &m, &a.effect, &ReplayConfig::default())?;
     bar.finish();
     if let Some(p) = &a.plot {
         lab::write_steps_plot(p, &steps)?;
     }
-    if a.json {
-        print_json(&steps)
-    } else {
-        emit(&lab::steps_table(&steps))
-    }
+    a.format.print(&steps, |s| lab::steps_table(s))
 }
