@@ -139,18 +139,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn thesis_addresses_decode_to_their_registers() {
-        let ch2_counts = [0xD2, 0xD8, 0xDE, 0xE4, 0xEA];
-        let ch1_lo = [0xB6, 0xBC, 0xC2, 0xC8, 0xCE];
-        for slot in 0..STAMP_SLOTS {
-            assert_eq!(
-                Register::decode(ch1_lo[slot]),
-                Some((Register::StampLo(0, slot), Half::Base))
-            );
-            assert_eq!(
-                Register::decode(ch2_counts[slot] + 1),
-                Some((Register::StampCount(1, slot), Half::High))
-            );
+    fn every_stamp_address_of_the_map_decodes_to_its_register() {
+        // The addresses are microgiant's (its tests pin them to the thesis' appendix C).
+        for ch in 0..CHANNELS {
+            for slot in 0..STAMP_SLOTS {
+                for (addr, reg) in [
+                    (stamp_count(ch, slot), Register::StampCount(ch, slot)),
+                    (stamp_hi(ch, slot), Register::StampHi(ch, slot)),
+                    (stamp_lo(ch, slot), Register::StampLo(ch, slot)),
+                ] {
+                    assert_eq!(Register::decode(addr), Some((reg, Half::Base)), "{addr:#x}");
+                    assert_eq!(Register::decode(addr + 1), Some((reg, Half::High)), "{addr:#x}");
+                }
+            }
         }
         assert_eq!(Register::decode(0xB1), Some((Register::SkipDelay(0), Half::Base)));
         assert_eq!(Register::decode(0xA2), Some((Register::Freeze, Half::Base)));

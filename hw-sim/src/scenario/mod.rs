@@ -29,10 +29,8 @@ const MAX_CYCLES: f64 = 1e9;
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Name written to `meta.toml` (default: the file stem).
-    #[serde(default)]
     pub name: Option<String>,
     /// Free text.
-    #[serde(default)]
     pub description: Option<String>,
     /// Servo rate: freezes per second.
     pub servo_hz: f64,
@@ -45,7 +43,6 @@ pub struct Scenario {
     #[serde(default)]
     pub device: DeviceSettings,
     /// DAC command (volts), evaluated at each freeze and held for the cycle.
-    #[serde(default)]
     pub command: Option<Command>,
     /// The shaft's motion.
     pub plant: PlantConfig,

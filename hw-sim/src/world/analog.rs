@@ -58,7 +58,6 @@ pub struct Analog {
     #[serde(default)]
     pub first_quadrant_count: u8,
     /// Seed of the noise (default: derived from the scenario seed).
-    #[serde(default)]
     pub seed: Option<u64>,
 }
 

@@ -27,16 +27,12 @@ pub struct PlantConfig {
     #[serde(default = "default_step")]
     pub step: f64,
     /// The prescribed motion (with `kind = "profile"`).
-    #[serde(default)]
     pub profile: Option<ProfileConfig>,
     /// Motor and amplifier (with `kind = "dynamics"`).
-    #[serde(default)]
     pub motor: Option<MotorConfig>,
     /// Load inertia (optional; rigidly coupled unless `shaft` is given).
-    #[serde(default)]
     pub load: Option<LoadConfig>,
     /// Compliant coupling with play between motor and load.
-    #[serde(default)]
     pub shaft: Option<ShaftConfig>,
     /// Motor (and load) velocity at `t = 0`, rad/s (dynamics only).
     #[serde(default)]
@@ -69,6 +65,5 @@ pub struct EncodersConfig {
     /// Channel 1.
     pub ch1: EncoderConfig,
     /// Channel 2, the reference (absent: no second encoder).
-    #[serde(default)]
     pub ch2: Option<EncoderConfig>,
 }

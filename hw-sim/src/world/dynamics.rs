@@ -14,7 +14,6 @@ pub struct MotorConfig {
     /// Current amplifier gain, A per DAC volt.
     pub amplifier_gain: f64,
     /// Amplifier output limit, A (none when absent).
-    #[serde(default)]
     pub current_limit: Option<f64>,
     /// Torque constant, N·m/A.
     pub torque_constant: f64,
@@ -30,7 +29,6 @@ pub struct MotorConfig {
     #[serde(default = "default_coulomb_velocity")]
     pub coulomb_velocity: f64,
     /// Cogging torque.
-    #[serde(default)]
     pub cogging: Option<Cogging>,
 }
 

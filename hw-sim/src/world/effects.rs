@@ -26,13 +26,11 @@ pub struct Eccentricity {
 pub struct LineErrors {
     /// Explicit displacement of each line, counts; exactly `lines` entries. Added to the
     /// random part.
-    #[serde(default)]
     pub table: Option<Vec<f64>>,
     /// Standard deviation of independent Gaussian line displacements, counts.
     #[serde(default)]
     pub sigma: f64,
     /// Seed of the random displacements (default: derived from the scenario seed).
-    #[serde(default)]
     pub seed: Option<u64>,
 }
 
@@ -87,6 +85,5 @@ pub struct Jitter {
     /// Standard deviation, seconds (the noise is clipped at ±4 sigma).
     pub sigma: f64,
     /// Seed (default: derived from the scenario seed and the channel).
-    #[serde(default)]
     pub seed: Option<u64>,
 }

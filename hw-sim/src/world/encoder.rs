@@ -37,20 +37,15 @@ pub struct EncoderConfig {
     #[serde(default = "one")]
     pub ratio: f64,
     /// Disk eccentricity.
-    #[serde(default)]
     pub eccentricity: Option<Eccentricity>,
     /// Per-line pitch errors.
-    #[serde(default)]
     pub line_errors: Option<LineErrors>,
     /// Quadrature phase and duty-cycle errors.
-    #[serde(default)]
     pub quadrature: Option<Quadrature>,
     /// Edge-time jitter.
-    #[serde(default)]
     pub jitter: Option<Jitter>,
     /// An analog sin/cos output whose comparators drive this channel's counter (channel 1
     /// only: the device has two ADC inputs).
-    #[serde(default)]
     pub analog: Option<Analog>,
 }
 

@@ -29,7 +29,6 @@ pub struct ProfileConfig {
     #[serde(default)]
     pub segments: Vec<SegmentConfig>,
     /// A linear frequency sweep added to the base motion.
-    #[serde(default)]
     pub chirp: Option<Chirp>,
 }
 
@@ -39,10 +38,8 @@ pub struct ProfileConfig {
 #[serde(deny_unknown_fields)]
 pub struct SineTerm {
     /// Position amplitude, rad.
-    #[serde(default)]
     pub amplitude: Option<f64>,
     /// Velocity amplitude, rad/s (position amplitude `velocity_amplitude / (2π f)`).
-    #[serde(default)]
     pub velocity_amplitude: Option<f64>,
     /// Frequency, Hz.
     pub frequency: f64,
@@ -58,10 +55,8 @@ pub struct SegmentConfig {
     /// Length of the segment, s.
     pub duration: f64,
     /// Velocity at the start, rad/s (default: the previous segment's end, or 0).
-    #[serde(default)]
     pub v_start: Option<f64>,
     /// Velocity at the end, rad/s (default: `v_start`).
-    #[serde(default)]
     pub v_end: Option<f64>,
 }
 
