@@ -5,22 +5,29 @@ use crate::analog_common;
 
 use analog_common::{record, Setup};
 use lab::analog::{
-    add_plant, calibrate, diagnose_plant, physical_table, verify, AnalogInput, Plant, PlantEffect,
-    TableConfig,
+    add_plant, calibrate, diagnose_plant, physical_table, verify, AnalogInput, Plant,
+    PlantDiagnosis, PlantEffect, TableConfig,
 };
+
+/// The recording of `setup` (named `name`) read with `plant`'s drive, and the plant's
+/// diagnosis on it (printed).
+fn diagnosed(setup: &Setup, name: &str, plant: &Plant) -> (AnalogInput, PlantDiagnosis) {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = record(setup, dir.path(), name);
+    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
+    let d = diagnose_plant(&input, plant, &TableConfig::default()).unwrap();
+    eprintln!("{}", d.text());
+    (input, d)
+}
 
 /// 0.1 mN·m: about 6 % of the peak drive torque (33 mA · 0.053 N·m/A).
 const COULOMB: f64 = 0.0001;
 
 #[test]
 fn hidden_coulomb_friction_is_found_and_fitted() {
-    let dir = tempfile::tempdir().unwrap();
-    let rec = record(&Setup { coulomb: COULOMB, ..Setup::default() }, dir.path(), "coulomb");
     let plant = Plant::default();
     let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
-    eprintln!("{}", d.text());
+    let (input, d) = diagnosed(&Setup { coulomb: COULOMB, ..Setup::default() }, "coulomb", &plant);
     let best = d.best().expect("a significant missing plant effect");
     assert_eq!(best.effect, PlantEffect::Coulomb, "{}", d.text());
 
@@ -65,21 +72,14 @@ fn hidden_coulomb_friction_is_found_and_fitted() {
 
 #[test]
 fn a_clean_plant_shows_no_missing_effect() {
-    let dir = tempfile::tempdir().unwrap();
-    let rec = record(&Setup::default(), dir.path(), "clean");
-    let plant = Plant::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &TableConfig::default()).unwrap();
+    let (_, d) = diagnosed(&Setup::default(), "clean", &Plant::default());
     assert!(d.best().is_none(), "{}", d.text());
 }
 
 #[test]
 fn a_wrong_torque_constant_is_named_with_its_ambiguity() {
-    let dir = tempfile::tempdir().unwrap();
-    let rec = record(&Setup::default(), dir.path(), "kt");
     let plant = Plant { k_t: 0.053 * 0.7, ..Plant::default() };
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &TableConfig::default()).unwrap();
+    let (input, d) = diagnosed(&Setup::default(), "kt", &plant);
     let best = d.best().expect("significant");
     assert_eq!(best.effect, PlantEffect::TorqueRatio, "{}", d.text());
     assert!(best.ambiguity.as_deref().unwrap().contains("K_T/J"));
@@ -92,7 +92,6 @@ fn a_wrong_torque_constant_is_named_with_its_ambiguity() {
 /// of order 1, and diagnose says that an eccentric disk would look the same.
 #[test]
 fn once_per_revolution_ripple_is_named_with_the_eccentricity_ambiguity() {
-    let dir = tempfile::tempdir().unwrap();
     let setup = Setup {
         initial_velocity: 6.0,
         ripple: 0.0002,
@@ -100,16 +99,12 @@ fn once_per_revolution_ripple_is_named_with_the_eccentricity_ambiguity() {
         command_scale: 0.3,
         ..Setup::default()
     };
-    let rec = record(&setup, dir.path(), "ripple");
     let plant = Plant::default();
-    let cfg = TableConfig::default();
-    let input = AnalogInput::read(&rec, plant.current_per_volt).unwrap();
-    let d = diagnose_plant(&input, &plant, &cfg).unwrap();
-    eprintln!("{}", d.text());
+    let (input, d) = diagnosed(&setup, "ripple", &plant);
     let best = d.best().expect("significant");
     assert_eq!((best.effect, best.order), (PlantEffect::Cogging, 1), "{}", d.text());
     assert!(best.ambiguity.as_deref().unwrap().contains("eccentric"), "{}", d.text());
-    let fitted = add_plant(&input, &plant, PlantEffect::Cogging, &cfg).unwrap();
+    let fitted = add_plant(&input, &plant, PlantEffect::Cogging, &TableConfig::default()).unwrap();
     assert_eq!(fitted.cogging.order, 1);
     assert!((fitted.cogging.amplitude - 0.0002).abs() < 0.2 * 0.0002, "{:?}", fitted.cogging);
 }

@@ -19,6 +19,15 @@ fn edit(path: &Path, f: impl Fn(&str) -> String) {
     fs::write(path, f(&text)).unwrap();
 }
 
+/// Rewrites the lines of `path` with `f`, returning what `f` returns.
+fn edit_lines<R>(path: &Path, f: impl FnOnce(&mut Vec<String>) -> R) -> R {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let r = f(&mut lines);
+    fs::write(path, lines.join("\n") + "\n").unwrap();
+    r
+}
+
 fn error_of(dir: &Path) -> String {
     match lab::open(dir) {
         Ok(_) => panic!("{} was accepted", dir.display()),
@@ -42,11 +51,7 @@ fn a_missing_column_is_named_with_its_file() {
 fn time_going_backwards_names_file_and_line() {
     let tmp = tempfile::tempdir().unwrap();
     let rec = clean(tmp.path());
-    let path = rec.join("edges.csv");
-    let text = fs::read_to_string(&path).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    lines.swap(10, 11);
-    fs::write(&path, lines.join("\n") + "\n").unwrap();
+    edit_lines(&rec.join("edges.csv"), |lines| lines.swap(10, 11));
     let e = error_of(&rec);
     assert!(
         e.contains("edges.csv") && e.contains(":11")
@@ -61,17 +66,16 @@ fn time_going_backwards_names_file_and_line() {
 fn a_count_jump_names_file_and_line() {
     let tmp = tempfile::tempdir().unwrap();
     let rec = clean(tmp.path());
-    let path = rec.join("edges.csv");
-    let text = fs::read_to_string(&path).unwrap();
-    let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    // Rows of channel 1 (the second cell; a count of 1 elsewhere in the row is no match).
-    let ch1 = |l: &str| l.split(',').nth(1) == Some("1");
-    let k = lines.iter().position(|l| ch1(l)).unwrap() + 3;
-    let k = (k..lines.len()).find(|i| ch1(&lines[*i])).unwrap();
-    let mut cells: Vec<String> = lines[k].split(',').map(String::from).collect();
-    cells[2] = (cells[2].parse::<i64>().unwrap() + 5).to_string();
-    lines[k] = cells.join(",");
-    fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let k = edit_lines(&rec.join("edges.csv"), |lines| {
+        // Rows of channel 1 (the second cell; a count of 1 elsewhere in the row is no match).
+        let ch1 = |l: &str| l.split(',').nth(1) == Some("1");
+        let k = lines.iter().position(|l| ch1(l)).unwrap() + 3;
+        let k = (k..lines.len()).find(|i| ch1(&lines[*i])).unwrap();
+        let mut cells: Vec<String> = lines[k].split(',').map(String::from).collect();
+        cells[2] = (cells[2].parse::<i64>().unwrap() + 5).to_string();
+        lines[k] = cells.join(",");
+        k
+    });
     let e = error_of(&rec);
     assert!(e.contains("edges.csv") && e.contains(&(k + 1).to_string()), "line {}: {e}", k + 1);
 }
@@ -109,20 +113,25 @@ fn model_error(text: &str) -> String {
 
 #[test]
 fn model_errors_name_file_line_and_key() {
-    let e = model_error("format = \"stamp-lab-model/1\"\n\n[eccentricty]\namplitude = 1.0\n");
-    assert!(e.starts_with("m.toml:3:") && e.contains("eccentricty"), "{e}");
-    let e = model_error(
-        "format = \"stamp-lab-model/1\"\n[eccentricity]\nphase = 0.0\namplitude = -1.0\n",
-    );
-    assert!(e.starts_with("m.toml:4:") && e.contains("eccentricity.amplitude"), "{e}");
-    let e = model_error(
-        "format = \"stamp-lab-model/1\"\ncounts_per_rev = 8\n[line_errors]\noffsets = [0.0, 1.0]\n",
-    );
-    assert!(e.starts_with("m.toml:4:") && e.contains("line_errors.offsets"), "{e}");
-    let e = model_error("format = \"something-else\"\n");
-    assert!(e.starts_with("m.toml:1:") && e.contains("format"), "{e}");
-    let e = model_error("format = \"stamp-lab-model/1\"\n[delay]\nseconds = \"soon\"\n");
-    assert!(e.starts_with("m.toml:3:"), "{e}");
+    // The model file, where its error is, what the error names.
+    for (text, at, key) in [
+        ("format = \"stamp-lab-model/1\"\n\n[eccentricty]\namplitude = 1.0\n", 3, "eccentricty"),
+        (
+            "format = \"stamp-lab-model/1\"\n[eccentricity]\nphase = 0.0\namplitude = -1.0\n",
+            4,
+            "eccentricity.amplitude",
+        ),
+        (
+            "format = \"stamp-lab-model/1\"\ncounts_per_rev = 8\n[line_errors]\noffsets = [0.0, 1.0]\n",
+            4,
+            "line_errors.offsets",
+        ),
+        ("format = \"something-else\"\n", 1, "format"),
+        ("format = \"stamp-lab-model/1\"\n[delay]\nseconds = \"soon\"\n", 3, ""),
+    ] {
+        let e = model_error(text);
+        assert!(e.starts_with(&format!("m.toml:{at}:")) && e.contains(key), "{e}");
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use recording::{CycleColumns, Recording, RecordingWriter};
+use recording::{CycleColumns, EdgeRow, Recording, RecordingWriter};
 
 /// A plain 2 s run at 20 rad/s (about 6 revolutions) with 100 ns jitter on both channels;
 /// `extra_ch1` is appended to channel 1's table, `extra` to the file.
@@ -78,49 +78,14 @@ pub fn delayed(src: &Path, dir: &Path, name: &str, delay_s: f64) -> PathBuf {
     for e in edges.iter_mut().filter(|e| e.ch == 1) {
         e.t += ticks;
     }
-    edges.sort_by_key(|e| e.t);
-    let out = dir.join(name);
-    let columns = CycleColumns {
-        ch2: true,
-        u: rec.cycles.iter().any(|c| c.u.is_some()),
-        ..CycleColumns::NONE
-    };
-    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
-    let ch1: Vec<&recording::EdgeRow> = edges.iter().filter(|e| e.ch == 1).collect();
-    let mut k = 0;
-    let mut count = rec.cycles[0].ch1;
-    let mut next = 0;
-    for c in &rec.cycles {
-        while next < edges.len() && edges[next].t <= c.t {
-            w.write_edge(edges[next]).unwrap();
-            next += 1;
-        }
-        while k < ch1.len() && ch1[k].t <= c.t {
-            count = ch1[k].count;
-            k += 1;
-        }
-        let mut c2 = *c;
-        c2.ch1 = count;
-        w.write_cycle(c2).unwrap();
-    }
-    while next < edges.len() {
-        w.write_edge(edges[next]).unwrap();
-        next += 1;
-    }
-    w.finish().unwrap();
-    out
+    with_ch1_edges(&rec, edges, &dir.join(name))
 }
 
 /// A copy of recording `src` whose reference counts the other way (mounted mirrored).
 pub fn mirrored(src: &Path, dir: &Path, name: &str) -> PathBuf {
     let rec = Recording::read(src).unwrap();
     let out = dir.join(name);
-    let columns = CycleColumns {
-        ch2: true,
-        u: rec.cycles.iter().any(|c| c.u.is_some()),
-        ..CycleColumns::NONE
-    };
-    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    let mut w = copy_writer(&rec, &out);
     for e in &rec.edges {
         let mut e = *e;
         if e.ch == 2 {
@@ -154,14 +119,24 @@ pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f
         let s = shift(t, v);
         edges[*i].t = (rec.edges[*i].t as f64 + s * clock).round().max(0.0) as u64;
     }
-    edges.sort_by_key(|e| e.t);
-    let out = dir.join(name);
+    with_ch1_edges(&rec, edges, &dir.join(name))
+}
+
+/// A writer of a copy of `rec` at `out`: channel 2 and the command column as in `rec`.
+fn copy_writer(rec: &Recording, out: &Path) -> RecordingWriter {
     let columns = CycleColumns {
         ch2: true,
         u: rec.cycles.iter().any(|c| c.u.is_some()),
         ..CycleColumns::NONE
     };
-    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
+    RecordingWriter::create(out, &rec.meta, columns).unwrap()
+}
+
+/// Writes a copy of `rec` at `out` with `edges` (sorted here by time) instead of its own, the
+/// cycles' channel-1 counts following the new channel-1 stamps.
+fn with_ch1_edges(rec: &Recording, mut edges: Vec<EdgeRow>, out: &Path) -> PathBuf {
+    edges.sort_by_key(|e| e.t);
+    let mut w = copy_writer(rec, out);
     let mut count = rec.cycles[0].ch1;
     let mut next = 0;
     for c in &rec.cycles {
@@ -181,7 +156,7 @@ pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f
         next += 1;
     }
     w.finish().unwrap();
-    out
+    out.to_path_buf()
 }
 
 /// A copy of recording `src` without its command column (as from an external drive).

@@ -9,40 +9,11 @@ use std::path::Path;
 use lab::analog::Plant;
 use lab::{Data, Effect, Model, ReferenceKind};
 
-/// A rigid motor at about 20 rad/s, a 2 Hz command swing on top, channel 1 only, with edge
-/// jitter; `extra_ch1` is appended to channel 1's table.
-fn scenario(extra_ch1: &str) -> String {
-    format!(
-        r#"
-servo_hz = 1000.0
-duration = 2.0
-seed = 11
-
-[command]
-kind = "sine"
-offset = 0.4
-amplitude = 0.2
-frequency = 2.0
-
-[plant]
-kind = "dynamics"
-initial_velocity = 20.0
-
-[plant.motor]
-amplifier_gain = 0.1
-torque_constant = 0.05
-inertia = 1e-5
-viscous = 1e-4
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-{extra_ch1}
-
-[encoders.ch1.jitter]
-sigma = 100e-9
-"#
-    )
+/// The test world `motor-sine-command-ch1-only` (a rigid motor at about 20 rad/s, a 2 Hz
+/// command swing on top, channel 1 only, with edge jitter) with the tables `extra` appended.
+fn scenario(extra: &str) -> String {
+    let path = testkit::scenario("tests/motor-sine-command-ch1-only");
+    std::fs::read_to_string(path).unwrap() + extra
 }
 
 /// The simulated motor as the lab's plant, in channel-1 counts.
@@ -117,39 +88,26 @@ fn the_cli_uses_the_plant_reference_without_channel_2() {
     let run = |args: &[&str]| {
         std::process::Command::new(env!("CARGO_BIN_EXE_stamp-lab")).args(args).output().unwrap()
     };
-    let rec_s = rec.to_str().unwrap();
+    let (rec_s, plant_s) = (rec.to_str().unwrap(), plant_file.to_str().unwrap());
+    // `command` on the recording with the plant file, then `more`.
+    let with_plant = |command: &str, more: &[&str]| {
+        run(&[&[command, rec_s, "--plant", plant_s][..], more].concat())
+    };
     let refused = run(&["diagnose", rec_s]);
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("--plant"));
-    let ch2_only =
-        run(&["diagnose", rec_s, "--reference", "ch2", "--plant", plant_file.to_str().unwrap()]);
+    let ch2_only = with_plant("diagnose", &["--reference", "ch2"]);
     assert!(!ch2_only.status.success());
-    let out = run(&["diagnose", rec_s, "--plant", plant_file.to_str().unwrap(), "--json"]);
+    let out = with_plant("diagnose", &["--json"]);
     testkit::assert_success(&out);
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(json["candidates"][0]["effect"], "eccentricity");
     assert!(json["candidates"][0]["ambiguous_with"].is_string());
     let model = dir.path().join("m.toml");
-    let add = run(&[
-        "add",
-        rec_s,
-        "--plant",
-        plant_file.to_str().unwrap(),
-        "--effect",
-        "eccentricity",
-        "-o",
-        model.to_str().unwrap(),
-    ]);
+    let model_s = model.to_str().unwrap();
+    let add = with_plant("add", &["--effect", "eccentricity", "-o", model_s]);
     testkit::assert_success(&add);
-    let cmp = run(&[
-        "compare",
-        rec_s,
-        "--plant",
-        plant_file.to_str().unwrap(),
-        "--model",
-        model.to_str().unwrap(),
-        "--json",
-    ]);
+    let cmp = with_plant("compare", &["--model", model_s, "--json"]);
     let c: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
     assert_eq!(c["reference"], "plant smoother over ch1 stamps");
     assert!(c["rms"].as_f64().unwrap() < 0.02, "{}", c["rms"]);
@@ -161,9 +119,9 @@ fn a_once_per_revolution_torque_ripple_looks_like_eccentricity_and_is_flagged() 
     // period 1 that the plant file lacks). Against channel 2 the residual is clean; against the
     // plant reference it is an eccentricity, and diagnose says it may be this ripple.
     let dir = tempfile::tempdir().unwrap();
-    let text = scenario("[encoders.ch2]\nlines = 5000\nmount = \"load\"\n").replace(
-        "viscous = 1e-4\n",
-        "viscous = 1e-4\n\n[plant.motor.cogging]\namplitude = 6e-6\nperiods = 1\n",
+    let text = scenario(
+        "[encoders.ch2]\nlines = 5000\nmount = \"load\"\n\n\
+         [plant.motor.cogging]\namplitude = 6e-6\nperiods = 1\n",
     );
     let rec = record(&text, dir.path(), "ripple");
     let against_ch2 = lab::diagnose(&Data::new(&rec).unwrap(), &Model::default());
