@@ -4,7 +4,6 @@
 
 use std::path::Path;
 
-use plot_style::log_tick_label;
 use plot_style::palette::{self, BLACK as INK, GREY};
 use plotters::prelude::*;
 
@@ -55,13 +54,8 @@ fn draw(path: &Path, report: &EstimatorsReport) -> DrawResult {
         .x_label_area_size(45)
         .y_label_area_size(80)
         .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())?;
-    chart
-        .configure_mesh()
-        .x_desc("position error RMS [counts], log scale")
-        .y_desc("velocity error RMS [counts/s], log scale")
-        .x_label_formatter(&|x| log_tick_label(*x))
-        .y_label_formatter(&|y| log_tick_label(*y))
-        .draw()?;
+    let x_desc = "position error RMS [counts], log scale";
+    plot_style::log_mesh(&mut chart, x_desc, "velocity error RMS [counts/s], log scale").draw()?;
     for (k, name) in FAMILIES.into_iter().enumerate() {
         let colour = palette::series(k);
         let pts: Vec<(f64, f64)> = report

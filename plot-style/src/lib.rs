@@ -10,6 +10,7 @@
 //! - [`tick_label`] and [`log_tick_label`]: as many decimals as the tick spacing needs
 //!   ("0.05", not "0.05000000001"; "2", not "2.0"), scientific notation only for very small
 //!   or large values; [`tick_label_below`] leaves the ticks in a legend's headroom blank;
+//! - [`log_mesh`]: the mesh of a log-log chart, labelled by [`log_tick_label`];
 //! - [`legend`]: the legend box, where it stands and how it is framed;
 //! - [`nice_ceil`] and [`symmetric_range`]: scales that end on round values and never
 //!   blow noise up to fill the panel;
@@ -34,9 +35,11 @@
 
 mod inspect;
 mod legend;
+mod log_axes;
 pub mod palette;
 mod ticks;
 
 pub use inspect::{PngError, PngFacts};
 pub use legend::legend;
+pub use log_axes::log_mesh;
 pub use ticks::{log_tick_label, nice_ceil, symmetric_range, tick_label, tick_label_below};
