@@ -53,10 +53,13 @@ fn malformed_rows_and_missing_files_are_named() {
 fn a_bad_plant_file_is_named() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("p.toml");
-    std::fs::write(&p, "[plant]\nj = -1.0\nb_f = 0.0001\nk_t = 0.053\ncurrent_per_volt = 0.1\nq = 1e-4\nr = 0.0025\n").unwrap();
-    let e = Plant::load(&p).unwrap_err().to_string();
-    assert!(e.contains("p.toml") && e.contains("plant.j"), "{e}");
-    std::fs::write(&p, "[plant]\nj = 1.0\n").unwrap();
-    let e = Plant::load(&p).unwrap_err().to_string();
-    assert!(e.contains("p.toml") && e.contains("b_f"), "{e}");
+    // The file, and the key its error names.
+    for (text, key) in [
+        ("[plant]\nj = -1.0\nb_f = 0.0001\nk_t = 0.053\ncurrent_per_volt = 0.1\nq = 1e-4\nr = 0.0025\n", "plant.j"),
+        ("[plant]\nj = 1.0\n", "b_f"),
+    ] {
+        std::fs::write(&p, text).unwrap();
+        let e = Plant::load(&p).unwrap_err().to_string();
+        assert!(e.contains("p.toml") && e.contains(key), "{e}");
+    }
 }
