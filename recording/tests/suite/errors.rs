@@ -116,11 +116,101 @@ fn missing_columns_are_named() {
     }
 }
 
+/// The error of [`META`] with `text` as `file` (`cycles.csv` or `edges.csv`), the fixture as the
+/// other file.
+fn refused(file: &str, text: &str) -> RecordingError {
+    let (cycles, edges) = if file == "cycles.csv" { (text, EDGES) } else { (CYCLES, text) };
+    try_read_err(Some(META), Some(cycles), Some(edges)).unwrap().expect(text)
+}
+
 #[test]
-fn empty_csv_has_no_header() {
-    let e = try_read_err(Some(META), Some(""), Some(EDGES)).unwrap().unwrap();
-    assert!(matches!(e, RecordingError::MissingHeader { .. }), "{e}");
-    assert_at(&e, "cycles.csv", Some(1));
+fn a_row_out_of_order_or_of_the_wrong_shape_names_file_line_and_what() {
+    // The file, its text, the line of the error, the error's variant and what its message says
+    // after `FILE:LINE: `.
+    let cases = [
+        ("cycles.csv", "", 1, "MissingHeader", "empty file, expected a header row"),
+        (
+            "cycles.csv",
+            "cycle,t,ch1\n0,100,0\n1,200,0\n2,199,0\n",
+            4,
+            "TimeDecreasing",
+            "t = 199 is before the previous row's t = 200",
+        ),
+        (
+            "edges.csv",
+            "t,ch,count\n50,1,1\n60,2,5\n55,1,2\n",
+            4,
+            "TimeDecreasing",
+            "t = 55 is before the previous row's t = 60",
+        ),
+        (
+            "cycles.csv",
+            "cycle,t,ch1\n0,100,0\n0,200,0\n",
+            3,
+            "CycleOrder",
+            "cycle 0 does not come after cycle 0",
+        ),
+        // ch1, skip 0: a jump of 2.
+        (
+            "edges.csv",
+            "t,ch,count\n1,1,5\n2,1,6\n3,1,8\n",
+            4,
+            "CountJump",
+            "channel 1 count jumps from 6 to 8, more than 1",
+        ),
+        // ch2 defaults to all_edges = true; ch1 rows in between do not reset its history.
+        (
+            "edges.csv",
+            "t,ch,count\n1,2,5\n2,1,0\n3,2,3\n",
+            4,
+            "CountJump",
+            "channel 2 count jumps from 5 to 3, more than 1",
+        ),
+        // A short row in the middle; a row of one cell is a short row, not a blank line.
+        (
+            "cycles.csv",
+            "cycle,t,ch1\n0,100\n1,200,1\n",
+            2,
+            "FieldCount",
+            "row has 2 fields, the header has 3",
+        ),
+        (
+            "cycles.csv",
+            "cycle,t,ch1\n0,100,0\n7\n1,200,1\n",
+            3,
+            "FieldCount",
+            "row has 1 fields, the header has 3",
+        ),
+        (
+            "edges.csv",
+            "t,ch,count\n1,3,0\n",
+            2,
+            "UnknownChannel",
+            "column `ch`: channel 3 is not described in meta.toml",
+        ),
+        // A truncated last row, even one that happens to parse.
+        (
+            "cycles.csv",
+            "cycle,t,ch1\n0,100,0\n1,20",
+            3,
+            "Truncated",
+            "truncated row (no end of line): \"1,20\"",
+        ),
+        (
+            "edges.csv",
+            "t,ch,count\n50,1,1\n60,1,2",
+            3,
+            "Truncated",
+            "truncated row (no end of line): \"60,1,2\"",
+        ),
+    ];
+    for (file, text, line, variant, what) in cases {
+        let e = refused(file, text);
+        assert!(format!("{e:?}").starts_with(&format!("{variant} {{")), "{text:?}: {e:?}");
+        assert_at(&e, file, Some(line));
+        let message = e.to_string();
+        assert!(message.contains(&format!("{file}:{line}: {what}")), "{text:?}: {message}");
+    }
 }
 
 #[test]
@@ -131,55 +221,12 @@ fn duplicate_known_column_is_refused() {
 }
 
 #[test]
-fn decreasing_t_names_line() {
-    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,200,0\n2,199,0\n"), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::TimeDecreasing { previous: 200, t: 199, .. }), "{e}");
-    assert_at(&e, "cycles.csv", Some(4));
-
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,2,5\n55,1,2\n"))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::TimeDecreasing { previous: 60, t: 55, .. }), "{e}");
-    assert_at(&e, "edges.csv", Some(4));
-}
-
-#[test]
 fn equal_t_is_allowed() {
     let tmp = tempfile::tempdir().unwrap();
     let edges = "t,ch,count\n50,1,1\n50,2,7\n50,1,2\n";
     let rec =
         Recording::read(&raw(tmp.path(), Some(META), Some(CYCLES), Some(edges)).unwrap()).unwrap();
     assert_eq!(rec.edges.len(), 3);
-}
-
-#[test]
-fn repeated_or_decreasing_cycle_names_line() {
-    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n0,200,0\n"), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::CycleOrder { previous: 0, cycle: 0, .. }), "{e}");
-    assert_at(&e, "cycles.csv", Some(3));
-}
-
-#[test]
-fn count_jump_on_all_edges_channel_names_line() {
-    // ch1, skip 0: a jump of 2.
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,1,5\n2,1,6\n3,1,8\n"))
-        .unwrap()
-        .unwrap();
-    assert!(
-        matches!(e, RecordingError::CountJump { ch: 1, previous: 6, count: 8, max: 1, .. }),
-        "{e}"
-    );
-    assert_at(&e, "edges.csv", Some(4));
-    // ch2 defaults to all_edges = true; ch1 rows in between do not reset its history.
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,2,5\n2,1,0\n3,2,3\n"))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::CountJump { ch: 2, max: 1, .. }), "{e}");
-    assert_at(&e, "edges.csv", Some(4));
 }
 
 #[test]
@@ -211,20 +258,9 @@ fn malformed_values_name_line_and_column() {
 }
 
 #[test]
-fn short_row_in_the_middle_is_a_field_count_error() {
-    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100\n1,200,1\n"), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::FieldCount { found: 2, expected: 3, .. }), "{e}");
-    assert_at(&e, "cycles.csv", Some(2));
-}
-
-#[test]
-fn unknown_channel_is_refused() {
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n1,3,0\n")).unwrap().unwrap();
-    assert!(matches!(e, RecordingError::UnknownChannel { ch: 3, .. }), "{e}");
-    assert_at(&e, "edges.csv", Some(2));
-    // No [ch2] in meta: channel-2 data is refused, in edges and in cycles.
+fn channel_2_without_its_meta_is_refused() {
+    // No [ch2] in meta: channel-2 data is refused, in edges and in cycles (channel 3 always:
+    // see a_row_out_of_order_or_of_the_wrong_shape_names_file_line_and_what).
     let meta = META.replace("[ch2]\ncounts_per_rev = 20000\n", "");
     let e = try_read_err(Some(&meta), Some(CYCLES), Some("t,ch,count\n1,1,0\n2,2,0\n"))
         .unwrap()
@@ -236,20 +272,6 @@ fn unknown_channel_is_refused() {
         .unwrap();
     assert!(matches!(e, RecordingError::UnknownChannel { column: "ch2", .. }), "{e}");
     assert_at(&e, "cycles.csv", Some(3));
-}
-
-#[test]
-fn truncated_last_row_names_line() {
-    let e =
-        try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n1,20"), Some(EDGES)).unwrap().unwrap();
-    assert!(matches!(&e, RecordingError::Truncated { text, .. } if text == "1,20"), "{e}");
-    assert_at(&e, "cycles.csv", Some(3));
-    // Even when the truncated row happens to parse.
-    let e = try_read_err(Some(META), Some(CYCLES), Some("t,ch,count\n50,1,1\n60,1,2"))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::Truncated { .. }), "{e}");
-    assert_at(&e, "edges.csv", Some(3));
 }
 
 #[test]
@@ -272,10 +294,6 @@ fn a_row_with_an_empty_first_cell_is_not_a_blank_line() {
         );
         assert_at(&e, file, Some(3));
     }
-    // A row of one cell is a short row, not a blank line.
-    let e = try_read_err(Some(META), Some("cycle,t,ch1\n0,100,0\n7\n1,200,1\n"), Some(EDGES))
-        .unwrap()
-        .unwrap();
-    assert!(matches!(e, RecordingError::FieldCount { found: 1, expected: 3, .. }), "{e}");
-    assert_at(&e, "cycles.csv", Some(3));
+    // A row of one cell is a short row, not a blank line: in
+    // a_row_out_of_order_or_of_the_wrong_shape_names_file_line_and_what.
 }
