@@ -131,7 +131,9 @@ fn a_new_controller_gets_its_first_estimate_at_once_in_lockstep_mode() {
         if let Some(p) = previous {
             // Lockstep: every estimate applied the answer to the one before.
             assert_eq!(s.cycle, p + 1);
-            assert_eq!(s.command_cycle, p);
+            // The flags say which rule held the answer back (no controller, watchdog,
+            // device error) when it was not applied.
+            assert_eq!(s.command_cycle, p, "cycle {}: flags {:#x}", s.cycle, s.flags);
         }
         c.send_command(s.cycle, 0.01, COMMAND_ENABLE).unwrap();
         previous = Some(s.cycle);
