@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{read_text, write_text};
 use crate::locate::{line_at, line_of};
 use crate::ModelError;
 
@@ -72,21 +73,13 @@ impl Table {
 
     /// Writes the table file.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        std::fs::write(path, self.to_toml()).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            action: "write",
-            source,
-        })
+        write_text(path, &self.to_toml())
     }
 
     /// Reads a table file; a missing key or an empty or non-finite table is an error naming
     /// the file, the line and the key.
     pub fn load(path: &Path) -> Result<Table, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            action: "read",
-            source,
-        })?;
+        let text = read_text(path)?;
         Table::parse(&text, path)
     }
 

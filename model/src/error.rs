@@ -1,6 +1,6 @@
 //! What can go wrong reading a model or a calibration table.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// A model file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -47,4 +47,22 @@ pub(crate) fn excerpt(message: &str) -> String {
         Some((at, _)) => format!("{}…", &message[..at]),
         None => message.to_string(),
     }
+}
+
+/// The text of the file at `path`, or [`ModelError::Io`] naming it ("read").
+pub(crate) fn read_text(path: &Path) -> Result<String, ModelError> {
+    std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        path: path.to_path_buf(),
+        action: "read",
+        source,
+    })
+}
+
+/// Writes `text` to `path`, or [`ModelError::Io`] naming it ("write").
+pub(crate) fn write_text(path: &Path, text: &str) -> Result<(), ModelError> {
+    std::fs::write(path, text).map_err(|source| ModelError::Io {
+        path: path.to_path_buf(),
+        action: "write",
+        source,
+    })
 }

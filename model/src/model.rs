@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{read_text, write_text};
 use crate::locate::{line_at, line_of};
 use crate::plausible::{check, Limits};
 use crate::{CorrectionTerms, Effect, ModelError};
@@ -232,11 +233,7 @@ impl Default for Model {
 impl Model {
     /// Reads and checks a model file.
     pub fn load(path: &Path) -> Result<Model, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            action: "read",
-            source,
-        })?;
+        let text = read_text(path)?;
         Model::parse(&text, path)
     }
 
@@ -269,12 +266,7 @@ impl Model {
 
     /// Writes the model file.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        let text = self.to_toml();
-        std::fs::write(path, text).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            action: "write",
-            source,
-        })
+        write_text(path, &self.to_toml())
     }
 
     /// The model as TOML text.
@@ -338,11 +330,7 @@ impl Model {
         servo_hz: f64,
         encoder: &str,
     ) -> Result<Model, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-            path: path.to_path_buf(),
-            action: "read",
-            source,
-        })?;
+        let text = read_text(path)?;
         let model = Model::from_toml(&text, path)?;
         let limits = Limits::new(Some(counts_per_rev), Some(servo_hz));
         let model = model.checked(&text, path, limits)?;

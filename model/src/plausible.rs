@@ -64,6 +64,23 @@ fn within(key: &str, v: f64, max: f64, unit: &str, why: &str) -> Result<(), Faul
     Ok(())
 }
 
+/// `0 ≤ v ≤ max` (finite): `negative` is the reason given for a negative value, `why` says
+/// what the bound means.
+fn from_zero_within(
+    key: &str,
+    v: f64,
+    max: f64,
+    unit: &str,
+    negative: &str,
+    why: &str,
+) -> Result<(), Fault> {
+    finite(key, v)?;
+    if v < 0.0 {
+        return fault(key, negative);
+    }
+    within(key, v, max, unit, why)
+}
+
 /// Every check of a model: its format and the plausible range of every parameter.
 pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     if m.format != MODEL_FORMAT {
@@ -155,14 +172,12 @@ fn check_static(m: &Model, l: &Limits) -> Result<(), Fault> {
     if let Some(e) = &m.eccentricity {
         finite("eccentricity.amplitude", e.amplitude)?;
         finite("eccentricity.phase", e.phase)?;
-        if e.amplitude < 0.0 {
-            return fault("eccentricity.amplitude", "must be ≥ 0 (use the phase for the sign)");
-        }
-        within(
+        from_zero_within(
             "eccentricity.amplitude",
             e.amplitude,
             l.counts_per_rev / TAU,
             "counts",
+            "must be ≥ 0 (use the phase for the sign)",
             "the disk's centre would be off by more than its radius (counts per revolution / 2π)",
         )?;
     }
@@ -240,15 +255,12 @@ fn check_dynamic(m: &Model, l: &Limits) -> Result<(), Fault> {
             "counts",
             "play of more than a revolution",
         )?;
-        finite("backlash.lag_s", b.lag_s)?;
-        if b.lag_s < 0.0 {
-            return fault("backlash.lag_s", "must be ≥ 0 s");
-        }
-        within(
+        from_zero_within(
             "backlash.lag_s",
             b.lag_s,
             MAX_BACKLASH_LAG_S,
             "s",
+            "must be ≥ 0 s",
             "the motor crosses the gap within a second",
         )?;
     }

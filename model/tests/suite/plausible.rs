@@ -71,6 +71,19 @@ fn every_range_is_enforced() {
 }
 
 #[test]
+fn negative_amplitudes_and_lags_are_refused_with_their_own_reason() {
+    let cases = [
+        ("[eccentricity]\namplitude = -0.1\nphase = 0.0\n", "eccentricity.amplitude", 4, "phase"),
+        ("[backlash]\ngap = 1.0\nlag_s = -0.01\n", "backlash.lag_s", 5, "must be ≥ 0 s"),
+    ];
+    for (body, key, line, reason) in cases {
+        assert_refused(body, key, line);
+        let (text, _) = refusal(body);
+        assert!(text.contains(reason), "{text}");
+    }
+}
+
+#[test]
 fn non_finite_values_are_refused_with_their_line() {
     let (text, _) = refusal("[eccentricity]\namplitude = 0.1\nphase = nan\n");
     assert!(text.contains("m.toml:5: `eccentricity.phase`"), "{text}");
