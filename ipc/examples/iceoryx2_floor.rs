@@ -22,6 +22,7 @@ use std::time::Duration;
 
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory;
 use shm_schema::EstimateSample;
 
 struct Args {
@@ -101,16 +102,30 @@ fn node(root: &std::path::Path) -> Res<Node<ipc::Service>> {
         .create::<ipc::Service>()?)
 }
 
-fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &AtomicU8) -> Res<()> {
-    pin(a.publisher_cpu);
+/// The node under `root` and the two services both sides open (or create, whichever comes
+/// first): the estimates and their event.
+struct Services {
+    estimates: port_factory::publish_subscribe::PortFactory<ipc::Service, EstimateSample, ()>,
+    events: port_factory::event::PortFactory<ipc::Service>,
+    // Dropped last, after the services.
+    _node: Node<ipc::Service>,
+}
+
+fn services(root: &std::path::Path) -> Res<Services> {
     let node = node(root)?;
-    let service = node
+    let estimates = node
         .service_builder(&"floor/estimate".try_into()?)
         .publish_subscribe::<EstimateSample>()
         .open_or_create()?;
-    let publisher = service.publisher_builder().create()?;
     let events = node.service_builder(&"floor/event".try_into()?).event().open_or_create()?;
-    let notifier = events.notifier_builder().create()?;
+    Ok(Services { estimates, events, _node: node })
+}
+
+fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &AtomicU8) -> Res<()> {
+    pin(a.publisher_cpu);
+    let services = services(root)?;
+    let publisher = services.estimates.publisher_builder().create()?;
+    let notifier = services.events.notifier_builder().create()?;
     ready.store(CREATED, Ordering::Release);
     for _ in 0..10_000 {
         if ready.load(Ordering::Acquire) == SUBSCRIBED {
@@ -156,14 +171,9 @@ fn subscriber(
     while ready.load(Ordering::Acquire) != CREATED {
         std::thread::sleep(Duration::from_millis(1));
     }
-    let node = node(root)?;
-    let service = node
-        .service_builder(&"floor/estimate".try_into()?)
-        .publish_subscribe::<EstimateSample>()
-        .open_or_create()?;
-    let subscriber = service.subscriber_builder().create()?;
-    let events = node.service_builder(&"floor/event".try_into()?).event().open_or_create()?;
-    let listener = events.listener_builder().create()?;
+    let services = services(root)?;
+    let subscriber = services.estimates.subscriber_builder().create()?;
+    let listener = services.events.listener_builder().create()?;
     ready.store(SUBSCRIBED, Ordering::Release);
     let mut one_way = Vec::with_capacity(a.samples);
     let last = a.samples as u64 - 1;

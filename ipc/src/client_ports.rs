@@ -114,11 +114,7 @@ impl ClientPorts {
 
     /// The newest estimate not received yet, dropping older ones, or `None`.
     pub fn latest_estimate(&mut self) -> Result<Option<EstimateSample>, IpcError> {
-        let mut newest = None;
-        while let Some(sample) = receive(&self.estimate)? {
-            newest = Some(sample);
-        }
-        Ok(newest)
+        newest(&self.estimate)
     }
 
     /// The oldest raw snapshot not received yet, or `None` (always `None` without the
@@ -132,24 +128,16 @@ impl ClientPorts {
 
     /// The newest statistics not received yet, or `None`.
     pub fn latest_stats(&mut self) -> Result<Option<Stats>, IpcError> {
-        let mut newest = None;
-        while let Some(stats) = receive(&self.stats)? {
-            newest = Some(stats);
-        }
-        Ok(newest)
+        newest(&self.stats)
     }
 
     /// The daemon's units, when they arrived since the last call (once, soon after
     /// opening), or `None`.
     pub fn latest_units(&mut self) -> Result<Option<Units>, IpcError> {
-        let Some(units) = &self.units else {
-            return Ok(None);
-        };
-        let mut newest = None;
-        while let Some(u) = receive(units)? {
-            newest = Some(u);
+        match &self.units {
+            Some(units) => newest(units),
+            None => Ok(None),
         }
-        Ok(newest)
     }
 
     /// Blocks until the daemon signals a new estimate or `timeout` passes; `true` when it
@@ -218,6 +206,17 @@ impl ClientPorts {
     pub fn daemon_present(&self) -> bool {
         self.estimate_service.dynamic_config().number_of_publishers() > 0
     }
+}
+
+/// The newest sample not received yet on `subscriber`, dropping older ones, or `None`.
+fn newest<T: Copy + core::fmt::Debug + ZeroCopySend>(
+    subscriber: &Subscriber<Ipc, T, ()>,
+) -> Result<Option<T>, IpcError> {
+    let mut newest = None;
+    while let Some(sample) = receive(subscriber)? {
+        newest = Some(sample);
+    }
+    Ok(newest)
 }
 
 fn receive<T: Copy + core::fmt::Debug + ZeroCopySend>(

@@ -11,7 +11,7 @@ use iceoryx2::prelude::{
 };
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
-    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+    self as publish_subscribe_builder, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
 };
 use iceoryx2::service::port_factory::{event, publish_subscribe};
 use shm_schema::{Service, EVENT_NEW_ESTIMATE};
@@ -142,10 +142,8 @@ pub(crate) fn daemon_pubsub<T: Debug + ZeroCopySend + 'static>(
     config: &IpcConfig,
     which: Service,
 ) -> Result<PubSub<T>, IpcSetupError> {
-    let name = config.iox_service_name(which)?;
     let qos = Qos::of(which, &config.limits);
-    node.service_builder(&name)
-        .publish_subscribe::<T>()
+    pubsub_builder::<T>(node, config, which)?
         .max_publishers(qos.max_publishers)
         .max_subscribers(qos.max_subscribers)
         .subscriber_max_buffer_size(qos.buffer)
@@ -163,11 +161,19 @@ pub(crate) fn client_pubsub<T: Debug + ZeroCopySend + 'static>(
     config: &IpcConfig,
     which: Service,
 ) -> Result<PubSub<T>, IpcSetupError> {
-    let name = config.iox_service_name(which)?;
-    node.service_builder(&name)
-        .publish_subscribe::<T>()
+    pubsub_builder::<T>(node, config, which)?
         .open()
         .map_err(|e| open_error(config.service_name(which), e))
+}
+
+/// The builder of the publish-subscribe service `which` of `T` under `config`'s prefix.
+fn pubsub_builder<T: Debug + ZeroCopySend + 'static>(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<publish_subscribe_builder::Builder<T, (), Ipc>, IpcSetupError> {
+    let name = config.iox_service_name(which)?;
+    Ok(node.service_builder(&name).publish_subscribe::<T>())
 }
 
 /// Opens or creates the estimate event service (daemon side).

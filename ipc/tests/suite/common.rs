@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
 
-use ipc::IpcConfig;
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcLimits};
 use shm_schema::{EstimateSample, RawSnapshot, NO_CYCLE};
 
 /// A configuration no other test shares: a unique prefix and a fresh iceoryx2 root, removed
@@ -64,4 +64,19 @@ pub fn within<F: FnOnce() + Send + 'static>(limit: Duration, f: F) {
         Err(mpsc::RecvTimeoutError::Disconnected) => handle.join().unwrap(),
         Err(mpsc::RecvTimeoutError::Timeout) => panic!("test body did not finish within {limit:?}"),
     }
+}
+
+/// Runs `f` [`within`] 30 s with a daemon's ports and then one client's of `role`, under a
+/// fresh [`isolated`] configuration (tagged `tag`) with `limits`.
+pub fn with_daemon_and_client<F>(tag: &'static str, limits: IpcLimits, role: ClientRole, f: F)
+where
+    F: FnOnce(&IpcConfig, DaemonPorts, ClientPorts) + Send + 'static,
+{
+    within(Duration::from_secs(30), move || {
+        let (mut config, _root) = isolated(tag);
+        config.limits = limits;
+        let daemon = DaemonPorts::new(&config).unwrap();
+        let client = ClientPorts::open(&config, role).unwrap();
+        f(&config, daemon, client);
+    });
 }

@@ -6,10 +6,9 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, within};
-use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
+use common::{estimate, raw, with_daemon_and_client};
+use ipc::{ClientPorts, ClientRole, IpcLimits};
 
-const LIMIT: Duration = Duration::from_secs(30);
 const BUFFER: usize = 8;
 
 fn logger_role() -> ClientRole {
@@ -27,68 +26,72 @@ fn drain_raw(logger: &mut ClientPorts) -> Vec<u64> {
 
 #[test]
 fn a_slow_logger_sees_a_gap_and_the_daemon_never_blocks() {
-    within(LIMIT, || {
-        let (mut config, _root) = isolated("gap");
-        config.limits = IpcLimits { raw_buffer: BUFFER, ..IpcLimits::default() };
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut slow = ClientPorts::open(&config, logger_role()).unwrap();
-        let mut fast = ClientPorts::open(&config, logger_role()).unwrap();
+    with_daemon_and_client(
+        "gap",
+        IpcLimits { raw_buffer: BUFFER, ..IpcLimits::default() },
+        logger_role(),
+        |config, mut daemon, mut slow| {
+            let mut fast = ClientPorts::open(config, logger_role()).unwrap();
 
-        // 100 cycles while the slow logger reads nothing: every publish succeeds at once
-        // (a blocking publisher would hang here, and `within` would fail the test).
-        let mut fast_seen = Vec::new();
-        for seq in 0..100 {
-            daemon.publish_raw(&raw(seq)).unwrap();
-            fast_seen.extend(drain_raw(&mut fast));
-        }
-        // The logger that keeps up got everything, in order.
-        assert_eq!(fast_seen, (0..100).collect::<Vec<_>>());
+            // 100 cycles while the slow logger reads nothing: every publish succeeds at once
+            // (a blocking publisher would hang here, and `within` would fail the test).
+            let mut fast_seen = Vec::new();
+            for seq in 0..100 {
+                daemon.publish_raw(&raw(seq)).unwrap();
+                fast_seen.extend(drain_raw(&mut fast));
+            }
+            // The logger that keeps up got everything, in order.
+            assert_eq!(fast_seen, (0..100).collect::<Vec<_>>());
 
-        // The slow one kept the first BUFFER, contiguous: the newest were discarded for it.
-        assert_eq!(drain_raw(&mut slow), (0..BUFFER as u64).collect::<Vec<_>>());
-        // Caught up, it receives again; the jump in sequence is the gap it reports.
-        for seq in 100..103 {
-            daemon.publish_raw(&raw(seq)).unwrap();
-        }
-        let after = drain_raw(&mut slow);
-        assert_eq!(after, vec![100, 101, 102]);
-        let gap = after[0] - (BUFFER as u64 - 1) - 1;
-        assert_eq!(gap, 100 - BUFFER as u64, "samples the slow logger lost");
-        assert_eq!(drain_raw(&mut fast), vec![100, 101, 102]);
-    });
+            // The slow one kept the first BUFFER, contiguous: the newest were discarded for it.
+            assert_eq!(drain_raw(&mut slow), (0..BUFFER as u64).collect::<Vec<_>>());
+            // Caught up, it receives again; the jump in sequence is the gap it reports.
+            for seq in 100..103 {
+                daemon.publish_raw(&raw(seq)).unwrap();
+            }
+            let after = drain_raw(&mut slow);
+            assert_eq!(after, vec![100, 101, 102]);
+            let gap = after[0] - (BUFFER as u64 - 1) - 1;
+            assert_eq!(gap, 100 - BUFFER as u64, "samples the slow logger lost");
+            assert_eq!(drain_raw(&mut fast), vec![100, 101, 102]);
+        },
+    );
 }
 
 #[test]
 fn a_lagging_controller_loses_the_oldest_estimates() {
-    within(LIMIT, || {
-        let (mut config, _root) = isolated("lag");
-        config.limits = IpcLimits { estimate_buffer: BUFFER, ..IpcLimits::default() };
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        for seq in 0..50 {
-            daemon.publish_estimate(&estimate(seq)).unwrap();
-        }
-        let mut seen = Vec::new();
-        while let Some(e) = client.receive_estimate().unwrap() {
-            seen.push(e.sequence);
-        }
-        // The newest BUFFER, in order: what a controller wants after a stall.
-        assert_eq!(seen, (50 - BUFFER as u64..50).collect::<Vec<_>>());
-    });
+    with_daemon_and_client(
+        "lag",
+        IpcLimits { estimate_buffer: BUFFER, ..IpcLimits::default() },
+        ClientRole::default(),
+        |_config, mut daemon, mut client| {
+            for seq in 0..50 {
+                daemon.publish_estimate(&estimate(seq)).unwrap();
+            }
+            let mut seen = Vec::new();
+            while let Some(e) = client.receive_estimate().unwrap() {
+                seen.push(e.sequence);
+            }
+            // The newest BUFFER, in order: what a controller wants after a stall.
+            assert_eq!(seen, (50 - BUFFER as u64..50).collect::<Vec<_>>());
+        },
+    );
 }
 
 #[test]
 fn a_client_that_never_waits_on_the_event_does_not_block_the_daemon() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("deaf");
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        // Far more notifications than a socket buffer holds: each notify must still return.
-        for seq in 0..20_000 {
-            daemon.publish_estimate(&estimate(seq)).unwrap();
-        }
-        // The pending signal is still there, and the newest estimate with it.
-        assert!(client.wait_estimate_event(Duration::from_secs(5)).unwrap());
-        assert_eq!(client.latest_estimate().unwrap(), Some(estimate(19_999)));
-    });
+    with_daemon_and_client(
+        "deaf",
+        IpcLimits::default(),
+        ClientRole::default(),
+        |_config, mut daemon, mut client| {
+            // Far more notifications than a socket buffer holds: each notify must still return.
+            for seq in 0..20_000 {
+                daemon.publish_estimate(&estimate(seq)).unwrap();
+            }
+            // The pending signal is still there, and the newest estimate with it.
+            assert!(client.wait_estimate_event(Duration::from_secs(5)).unwrap());
+            assert_eq!(client.latest_estimate().unwrap(), Some(estimate(19_999)));
+        },
+    );
 }

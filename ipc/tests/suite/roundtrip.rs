@@ -5,69 +5,75 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, within};
-use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcSetupError};
+use common::{estimate, isolated, raw, with_daemon_and_client, within};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcLimits, IpcSetupError};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 
 const LIMIT: Duration = Duration::from_secs(30);
 
 #[test]
 fn a_client_receives_every_estimate_in_order() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("order");
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        assert_eq!(daemon.estimate_subscribers(), 1);
-        let mut expected = 0u64;
-        // In bursts smaller than the client's buffer, as a client that keeps up sees them.
-        for burst in 0..50u64 {
-            for k in 0..10 {
-                daemon.publish_estimate(&estimate(burst * 10 + k)).unwrap();
+    with_daemon_and_client(
+        "order",
+        IpcLimits::default(),
+        ClientRole::default(),
+        |_config, mut daemon, mut client| {
+            assert_eq!(daemon.estimate_subscribers(), 1);
+            let mut expected = 0u64;
+            // In bursts smaller than the client's buffer, as a client that keeps up sees them.
+            for burst in 0..50u64 {
+                for k in 0..10 {
+                    daemon.publish_estimate(&estimate(burst * 10 + k)).unwrap();
+                }
+                while let Some(sample) = client.receive_estimate().unwrap() {
+                    assert_eq!(sample, estimate(expected));
+                    expected += 1;
+                }
             }
-            while let Some(sample) = client.receive_estimate().unwrap() {
-                assert_eq!(sample, estimate(expected));
-                expected += 1;
-            }
-        }
-        assert_eq!(expected, 500);
-    });
+            assert_eq!(expected, 500);
+        },
+    );
 }
 
 #[test]
 fn the_event_wakes_a_waiting_client() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("event");
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        assert!(!client.try_estimate_event().unwrap(), "no estimate yet");
-        for seq in 0..20 {
-            daemon.publish_estimate(&estimate(seq)).unwrap();
-            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
-            assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
-            assert_eq!(client.receive_estimate().unwrap(), None);
-        }
-        // Nothing published: the wait times out, it does not hang or fire.
-        assert!(!client.wait_estimate_event(Duration::from_millis(20)).unwrap());
-    });
+    with_daemon_and_client(
+        "event",
+        IpcLimits::default(),
+        ClientRole::default(),
+        |_config, mut daemon, mut client| {
+            assert!(!client.try_estimate_event().unwrap(), "no estimate yet");
+            for seq in 0..20 {
+                daemon.publish_estimate(&estimate(seq)).unwrap();
+                assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+                assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
+                assert_eq!(client.receive_estimate().unwrap(), None);
+            }
+            // Nothing published: the wait times out, it does not hang or fire.
+            assert!(!client.wait_estimate_event(Duration::from_millis(20)).unwrap());
+        },
+    );
 }
 
 #[test]
 fn a_finished_estimate_is_sent_as_its_finish_left_it() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("finish");
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        let sent = daemon
-            .publish_estimate_finished(&estimate(7), |s| {
-                assert_eq!(s.sequence, 7, "the copy is made before finish");
-                s.publish_ns = 123_456;
-            })
-            .unwrap();
-        let mut expected = estimate(7);
-        expected.publish_ns = 123_456;
-        assert_eq!(sent, expected);
-        assert_eq!(client.receive_estimate().unwrap(), Some(expected));
-    });
+    with_daemon_and_client(
+        "finish",
+        IpcLimits::default(),
+        ClientRole::default(),
+        |_config, mut daemon, mut client| {
+            let sent = daemon
+                .publish_estimate_finished(&estimate(7), |s| {
+                    assert_eq!(s.sequence, 7, "the copy is made before finish");
+                    s.publish_ns = 123_456;
+                })
+                .unwrap();
+            let mut expected = estimate(7);
+            expected.publish_ns = 123_456;
+            assert_eq!(sent, expected);
+            assert_eq!(client.receive_estimate().unwrap(), Some(expected));
+        },
+    );
 }
 
 #[test]
@@ -201,18 +207,20 @@ fn a_client_without_a_daemon_is_told_so() {
 
 #[test]
 fn a_restarted_daemon_serves_its_old_clients() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("restart");
-        let daemon = DaemonPorts::new(&config).unwrap();
-        let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        assert!(client.daemon_present());
-        drop(daemon);
-        assert!(!client.daemon_present());
-        // The client still holds the services open; the new daemon opens them.
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        assert!(client.daemon_present());
-        daemon.publish_estimate(&estimate(0)).unwrap();
-        assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
-        assert_eq!(client.latest_estimate().unwrap(), Some(estimate(0)));
-    });
+    with_daemon_and_client(
+        "restart",
+        IpcLimits::default(),
+        ClientRole::default(),
+        |config, daemon, mut client| {
+            assert!(client.daemon_present());
+            drop(daemon);
+            assert!(!client.daemon_present());
+            // The client still holds the services open; the new daemon opens them.
+            let mut daemon = DaemonPorts::new(config).unwrap();
+            assert!(client.daemon_present());
+            daemon.publish_estimate(&estimate(0)).unwrap();
+            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert_eq!(client.latest_estimate().unwrap(), Some(estimate(0)));
+        },
+    );
 }
