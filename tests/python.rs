@@ -330,25 +330,17 @@ fn the_recording_loader_agrees_with_the_recording_crate() {
         v["edge_ch"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
     let python_positions = floats("edge_position");
     let python_seconds = floats("edge_seconds");
+    // The values of one channel's edges, in file order.
+    let of_channel = |values: &[Option<f64>], ch: u8| -> Vec<Option<f64>> {
+        edge_ch.iter().zip(values).filter(|(c, _)| **c == u64::from(ch)).map(|(_, v)| *v).collect()
+    };
     for ch in [1u8, 2] {
         let rust: Vec<Option<f64>> = rec.edge_positions(ch).iter().map(|p| p.position).collect();
-        let python: Vec<Option<f64>> = edge_ch
-            .iter()
-            .zip(&python_positions)
-            .filter(|(c, _)| **c == u64::from(ch))
-            .map(|(_, p)| *p)
-            .collect();
-        assert_eq!(python, rust, "channel {ch}");
+        assert_eq!(of_channel(&python_positions, ch), rust, "channel {ch}");
         assert_eq!(rec.edge_gaps.len(), 1);
         assert!(rust.iter().filter(|p| p.is_some()).count() > 100);
         let rust_seconds: Vec<Option<f64>> =
             rec.edges_of(ch).map(|e| Some(e.t as f64 / clock)).collect();
-        let python_seconds: Vec<Option<f64>> = edge_ch
-            .iter()
-            .zip(&python_seconds)
-            .filter(|(c, _)| **c == u64::from(ch))
-            .map(|(_, s)| *s)
-            .collect();
-        assert_eq!(python_seconds, rust_seconds, "channel {ch}");
+        assert_eq!(of_channel(&python_seconds, ch), rust_seconds, "channel {ch}");
     }
 }

@@ -35,7 +35,7 @@ use hw_sim::{
     register_map as reg, DeviceConfig, Fault, FaultSchedule, FaultTrigger, MicroGiant, Plant,
     ScriptedPlant, Simulator, VirtualClock,
 };
-use recorder::{LogReceiver, LogSetup, Pass, Received, RecorderCounts, SampleSource};
+use recorder::{LogReceiver, LogSetup, Pass, Received, RecorderCounts};
 use recording::{Recording, Truth};
 use shm_schema::{EstimateSample, RawSnapshot, Units};
 use stampd_client::{Client, ClientRole};
@@ -180,18 +180,6 @@ struct Logger {
     rec: Option<recorder::SnapshotRecorder>,
 }
 
-struct ClientSource<'a>(&'a mut Client);
-
-impl SampleSource for ClientSource<'_> {
-    type Error = stampd_client::ClientError;
-    fn receive_raw(&mut self) -> Result<Option<RawSnapshot>, Self::Error> {
-        self.0.receive_raw()
-    }
-    fn receive_estimate(&mut self) -> Result<Option<EstimateSample>, Self::Error> {
-        self.0.receive_estimate()
-    }
-}
-
 impl Logger {
     fn open(sb: &Sandbox, dir: &Path, rate_hz: f64) -> Logger {
         let role = ClientRole { raw: true, controller: false };
@@ -216,7 +204,7 @@ impl Logger {
         let (setup, rec) = (&self.setup, &mut self.rec);
         let pass = self
             .receiver
-            .receive_pending(&mut ClientSource(&mut self.client), u64::MAX, |p| {
+            .receive_pending(&mut self.client, u64::MAX, |p| {
                 let r = rec.get_or_insert_with(|| setup.create(&p.raw).unwrap());
                 r.record(&p.raw, p.estimate.as_ref());
             })
@@ -978,9 +966,7 @@ fn a_logger_joining_a_running_daemon_has_the_estimate_of_its_first_snapshot() {
         let mut receiver = LogReceiver::new();
         let mut first = None;
         while first.is_none() {
-            receiver
-                .receive_pending(&mut ClientSource(&mut client), 1, |p| first = Some(p))
-                .unwrap();
+            receiver.receive_pending(&mut client, 1, |p| first = Some(p)).unwrap();
             std::thread::sleep(std::time::Duration::from_micros(200));
         }
         let first = first.unwrap();

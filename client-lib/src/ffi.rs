@@ -123,21 +123,9 @@ pub unsafe extern "C" fn stampd_wait(
         STAMPD_WAIT_SPIN => WaitMode::Spin,
         _ => return STAMPD_INVALID_ARGUMENT,
     };
-    // SAFETY: the caller's contract.
-    let Some(c) = (unsafe { client.as_mut() }) else {
-        return STAMPD_INVALID_ARGUMENT;
-    };
-    if out.is_null() {
-        return STAMPD_INVALID_ARGUMENT;
-    }
-    match c.client.wait(Duration::from_nanos(timeout_ns), mode) {
-        Ok(sample) => {
-            // SAFETY: `out` is non-null and writable.
-            unsafe { out.write(sample) };
-            STAMPD_OK
-        }
-        Err(e) => status_of(&e),
-    }
+    let timeout = Duration::from_nanos(timeout_ns);
+    // SAFETY: the caller's contract, which is `copy_out`'s.
+    unsafe { copy_out(client, out, |c| c.wait(timeout, mode).map(Some)) }
 }
 
 /// Copies the newest estimate received so far to `*out` (`STAMPD_NO_DATA` before the first).
@@ -149,22 +137,8 @@ pub unsafe extern "C" fn stampd_latest(
     client: *mut stampd_client_t,
     out: *mut EstimateSample,
 ) -> stampd_status_t {
-    // SAFETY: the caller's contract.
-    let Some(c) = (unsafe { client.as_mut() }) else {
-        return STAMPD_INVALID_ARGUMENT;
-    };
-    if out.is_null() {
-        return STAMPD_INVALID_ARGUMENT;
-    }
-    match c.client.latest() {
-        Ok(Some(sample)) => {
-            // SAFETY: `out` is non-null and writable.
-            unsafe { out.write(sample) };
-            STAMPD_OK
-        }
-        Ok(None) => STAMPD_NO_DATA,
-        Err(e) => status_of(&e),
-    }
+    // SAFETY: the caller's contract, which is `copy_out`'s.
+    unsafe { copy_out(client, out, Client::latest) }
 }
 
 /// Sends a command answering the estimate of cycle `cycle_answered` (controllers only).
@@ -220,22 +194,8 @@ pub unsafe extern "C" fn stampd_stats(
     client: *mut stampd_client_t,
     out: *mut Stats,
 ) -> stampd_status_t {
-    // SAFETY: the caller's contract.
-    let Some(c) = (unsafe { client.as_mut() }) else {
-        return STAMPD_INVALID_ARGUMENT;
-    };
-    if out.is_null() {
-        return STAMPD_INVALID_ARGUMENT;
-    }
-    match c.client.stats() {
-        Ok(Some(stats)) => {
-            // SAFETY: `out` is non-null and writable.
-            unsafe { out.write(stats) };
-            STAMPD_OK
-        }
-        Ok(None) => STAMPD_NO_DATA,
-        Err(e) => status_of(&e),
-    }
+    // SAFETY: the caller's contract, which is `copy_out`'s.
+    unsafe { copy_out(client, out, Client::stats) }
 }
 
 /// Copies the daemon's units (its `[units]` configuration) to `*out`. They arrive with the
@@ -248,6 +208,21 @@ pub unsafe extern "C" fn stampd_units(
     client: *mut stampd_client_t,
     out: *mut Units,
 ) -> stampd_status_t {
+    // SAFETY: the caller's contract, which is `copy_out`'s.
+    unsafe { copy_out(client, out, |c| c.units().map(Some)) }
+}
+
+/// Copies what `get` gives the client to `*out`: `STAMPD_OK`, `STAMPD_NO_DATA` when it
+/// gives nothing (`*out` untouched), the error's status, or `STAMPD_INVALID_ARGUMENT` for a
+/// null pointer (`get` then not called).
+///
+/// # Safety
+/// `client` is null or from [`stampd_open`] and not closed; `out` is null or writable.
+unsafe fn copy_out<T>(
+    client: *mut stampd_client_t,
+    out: *mut T,
+    get: impl FnOnce(&mut Client) -> Result<Option<T>, ClientError>,
+) -> stampd_status_t {
     // SAFETY: the caller's contract.
     let Some(c) = (unsafe { client.as_mut() }) else {
         return STAMPD_INVALID_ARGUMENT;
@@ -255,12 +230,13 @@ pub unsafe extern "C" fn stampd_units(
     if out.is_null() {
         return STAMPD_INVALID_ARGUMENT;
     }
-    match c.client.units() {
-        Ok(units) => {
+    match get(&mut c.client) {
+        Ok(Some(value)) => {
             // SAFETY: `out` is non-null and writable.
-            unsafe { out.write(units) };
+            unsafe { out.write(value) };
             STAMPD_OK
         }
+        Ok(None) => STAMPD_NO_DATA,
         Err(e) => status_of(&e),
     }
 }

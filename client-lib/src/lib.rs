@@ -14,6 +14,8 @@
 //! controller over it, `examples/cpp/` a C++ one built with CMake; `packaging/` holds the
 //! pkg-config file and the CMake package. The `cli` feature (on by default) is `stampctl`'s:
 //! without it (`--no-default-features`) the library builds with no plotting or CLI crates.
+//! The `recorder` feature (part of `cli`) makes a [`Client`] a `recorder::SampleSource`, the
+//! logger's source of samples.
 //!
 //! The `stampctl` binary of this package holds the clients that come with stampd: `pid`
 //! (a PID controller), `log` (a lossless recorder), `latency` (a latency measurement run)
@@ -74,6 +76,8 @@
 mod client;
 mod error;
 mod ffi;
+#[cfg(feature = "recorder")]
+mod sample_source;
 mod wait_mode;
 
 pub use client::Client;

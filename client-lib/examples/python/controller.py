@@ -7,7 +7,6 @@ counts from where the motor is, and prints the mean and largest error of the las
 ``mean_error=E max_error=M``. The gains suit the simulated motor (hw-sim).
 """
 
-import argparse
 import sys
 
 import iceoryx2 as iox2
@@ -43,35 +42,23 @@ def send(publisher, sequence, cycle, volts, flags):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--prefix", default=stampd.DEFAULT_PREFIX, help="the daemon's service prefix")
-    parser.add_argument("--ipc-root", "--root", dest="root", help="the daemon's iceoryx2 root ([ipc] root)")
+    parser = stampd.client_arguments(__doc__)
     parser.add_argument("--step", type=float, default=100.0, help="step, counts")
     parser.add_argument("--cycles", type=int, default=1500, help="estimates to answer")
     args = parser.parse_args()
 
     node = stampd.node(args.root)
     try:
-        estimates = stampd.open_estimates(node, args.prefix)
-        event = stampd.open_estimate_event(node, args.prefix)
-        commands = stampd.open_commands(node, args.prefix)
-    except iox2.PublishSubscribeOpenError as e:
-        if "DoesNotExist" in str(e):
-            sys.exit(f"controller: no stampd serves {args.prefix}")
-        sys.exit(f"controller: the daemon under {args.prefix} has other types than stampd.py ({e})")
+        estimates, event, commands = stampd.open_or_exit(
+            "controller", node, args.prefix, stampd.open_estimates, stampd.open_estimate_event, stampd.open_commands
+        )
     except iox2.PublisherCreateError as e:
         sys.exit(f"controller: another controller holds {args.prefix}/command ({e})")
 
     pid, target, prev_ticks = Pid(), None, None
     tail_errors, cycle, answered = [], 0, 0
-    timeout = iox2.Duration.from_secs(1)
     while answered < args.cycles:
-        if not event.timed_wait(timeout):
-            # Only the daemon's end stops the controller, not a silence: on a loaded machine
-            # (or a daemon waiting out a slow start) an estimate may be late by seconds.
-            if not stampd.daemon_present(node, args.prefix):
-                sys.exit(f"controller: the daemon is gone after {answered} answers")
-            continue
+        stampd.wait_or_exit(event, node, args.prefix, "controller", f"{answered} answers")
         samples = stampd.receive_all(estimates)
         if not samples:
             continue

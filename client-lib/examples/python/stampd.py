@@ -13,7 +13,9 @@ Needs ``iceoryx2`` at the version of the daemon's (requirements.txt). iceoryx2 r
 owner-only: run as the daemon's user.
 """
 
+import argparse
 import ctypes
+import sys
 from ctypes import c_double, c_int64, c_uint8, c_uint16, c_uint32, c_uint64
 
 import iceoryx2 as iox2
@@ -313,6 +315,38 @@ def daemon_present(node, prefix=DEFAULT_PREFIX):
 def open_commands(node, prefix=DEFAULT_PREFIX):
     """The command publisher: only one controller at a time gets it."""
     return _service(node, prefix, "command", Command).publisher_builder().create()
+
+
+def client_arguments(doc):
+    """An argument parser described by the first line of ``doc``, with the options every
+    client shares: ``--prefix`` and ``--ipc-root`` (as ``stampctl``'s)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="the daemon's service prefix")
+    parser.add_argument("--ipc-root", "--root", dest="root", help="the daemon's iceoryx2 root ([ipc] root)")
+    return parser
+
+
+def open_or_exit(program, node, prefix, *openers):
+    """``opener(node, prefix)`` of each opener (``open_estimates``, ...), in order, or the end
+    of ``program`` saying why not: no daemon serves ``prefix``, or the one that does has
+    other types than these."""
+    try:
+        return [opener(node, prefix) for opener in openers]
+    except iox2.PublishSubscribeOpenError as e:
+        if "DoesNotExist" in str(e):
+            sys.exit(f"{program}: no stampd serves {prefix}")
+        sys.exit(f"{program}: the daemon under {prefix} has other types than stampd.py ({e})")
+
+
+def wait_or_exit(event, node, prefix, program, progress):
+    """Blocks until the daemon under ``prefix`` signals ``event`` (a listener of
+    ``open_estimate_event``); ends ``program`` with ``progress`` (what it did so far) when the
+    daemon is gone. Only the daemon's end stops the wait, not a silence: on a loaded machine
+    (or a daemon waiting out a slow start) an estimate may be late by seconds."""
+    timeout = iox2.Duration.from_secs(1)
+    while not event.timed_wait(timeout):
+        if not daemon_present(node, prefix):
+            sys.exit(f"{program}: the daemon is gone after {progress}")
 
 
 def receive_all(subscriber):

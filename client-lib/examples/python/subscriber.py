@@ -6,40 +6,23 @@ Blocks on the daemon's estimate event (no polling), reads every estimate in orde
 checks ``sequence`` has no gaps. The last line is a summary: ``received=N gaps=G``.
 """
 
-import argparse
-import sys
-
-import iceoryx2 as iox2
-
 import stampd
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--prefix", default=stampd.DEFAULT_PREFIX, help="the daemon's service prefix")
-    parser.add_argument("--ipc-root", "--root", dest="root", help="the daemon's iceoryx2 root ([ipc] root)")
+    parser = stampd.client_arguments(__doc__)
     parser.add_argument("--cycles", "--count", dest="count", type=int, default=1000, help="estimates to receive")
     parser.add_argument("--every", type=int, default=100, help="print every N-th estimate")
     args = parser.parse_args()
 
     node = stampd.node(args.root)
-    try:
-        estimates = stampd.open_estimates(node, args.prefix)
-        units_subscriber = stampd.open_units(node, args.prefix)
-        event = stampd.open_estimate_event(node, args.prefix)
-    except iox2.PublishSubscribeOpenError as e:
-        if "DoesNotExist" in str(e):
-            sys.exit(f"subscriber: no stampd serves {args.prefix}")
-        sys.exit(f"subscriber: the daemon under {args.prefix} has other types than stampd.py ({e})")
+    estimates, units_subscriber, event = stampd.open_or_exit(
+        "subscriber", node, args.prefix, stampd.open_estimates, stampd.open_units, stampd.open_estimate_event
+    )
 
     received, gaps, last, units = 0, 0, None, stampd.Units(1.0, 0.0, b"counts")
-    timeout = iox2.Duration.from_secs(1)
     while received < args.count:
-        if not event.timed_wait(timeout):
-            # Only the daemon's end stops the subscriber, not a silence (a loaded machine).
-            if not stampd.daemon_present(node, args.prefix):
-                sys.exit(f"subscriber: the daemon is gone after {received} estimates")
-            continue
+        stampd.wait_or_exit(event, node, args.prefix, "subscriber", f"{received} estimates")
         for u in stampd.receive_all(units_subscriber):
             units = u  # the daemon's [units]: they come with the first estimate
         for s in stampd.receive_all(estimates):

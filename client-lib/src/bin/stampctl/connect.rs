@@ -49,6 +49,23 @@ impl Connect {
     }
 }
 
+/// The daemon's servo rate, from its statistics (history 1: the last ones come at once);
+/// after 5 s without them an error ending in `remedy` (what the caller's user can do).
+pub fn daemon_rate(client: &mut Client, remedy: &str) -> anyhow::Result<f64> {
+    let deadline = Instant::now() + Duration::from_secs(5);
+    loop {
+        if let Some(stats) = client.stats()? {
+            if stats.rate_hz > 0.0 {
+                return Ok(stats.rate_hz);
+            }
+        }
+        if Instant::now() > deadline {
+            anyhow::bail!("the daemon published no statistics within 5 s{remedy}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// A duration argument in seconds, checked.
 pub fn seconds(name: &str, value: f64) -> anyhow::Result<Duration> {
     if !(value.is_finite() && value >= 0.0) {

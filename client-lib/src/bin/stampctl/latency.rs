@@ -77,7 +77,7 @@ pub fn run(args: &LatencyArgs) -> anyhow::Result<()> {
     signals::install()?;
     let mut client = open(args)?;
     let controller = client.is_controller();
-    let rate = rate(&mut client)?;
+    let rate = crate::connect::daemon_rate(&mut client, " (its rate is needed)")?;
     let planned = duration.map_or(args.cycles, |d| (d.as_secs_f64() * rate) as u64);
     let cyclic = if args.compare_cyclictest {
         let interval_us = (1e6 / rate).round() as u64;
@@ -128,21 +128,6 @@ fn open(args: &LatencyArgs) -> anyhow::Result<Client> {
             args.connect.open(ClientRole::default())
         }
         Err(e) => Err(e),
-    }
-}
-
-fn rate(client: &mut Client) -> anyhow::Result<f64> {
-    let deadline = Instant::now() + Duration::from_secs(5);
-    loop {
-        if let Some(s) = client.stats()? {
-            if s.rate_hz > 0.0 {
-                return Ok(s.rate_hz);
-            }
-        }
-        if Instant::now() > deadline {
-            anyhow::bail!("the daemon published no statistics within 5 s (its rate is needed)");
-        }
-        std::thread::sleep(Duration::from_millis(10));
     }
 }
 

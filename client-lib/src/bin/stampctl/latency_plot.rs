@@ -43,14 +43,7 @@ pub fn draw(lat: &Latencies, path: &Path) -> anyhow::Result<()> {
             .y_label_area_size(50)
             .build_cartesian_2d((0.8..x_max).log_scale(), (0.5..y_max).log_scale())
             .map_err(plot_err)?;
-        chart
-            .configure_mesh()
-            .x_desc("latency, µs (bins 25 % wide), log scale")
-            .y_desc("cycles per bin, log scale")
-            .x_label_formatter(&|x| log_tick_label(*x))
-            .y_label_formatter(&|y| log_tick_label(*y))
-            .draw()
-            .map_err(plot_err)?;
+        draw_axes(&mut chart, "cycles per bin, log scale")?;
         chart
             .draw_series(
                 points
@@ -99,14 +92,7 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         .y_label_area_size(70)
         .build_cartesian_2d((0.8..x_max).log_scale(), (y_min..1.5).log_scale())
         .map_err(plot_err)?;
-    chart
-        .configure_mesh()
-        .x_desc("latency, µs (bins 25 % wide), log scale")
-        .y_desc("fraction of wake-ups, log scale")
-        .x_label_formatter(&|x| log_tick_label(*x))
-        .y_label_formatter(&|y| log_tick_label(*y))
-        .draw()
-        .map_err(plot_err)?;
+    draw_axes(&mut chart, "fraction of wake-ups, log scale")?;
     let p = crate::cyclictest::Percentiles {
         p50_ns: h.value_at_quantile(0.5),
         p99_ns: h.value_at_quantile(0.99),
@@ -148,6 +134,22 @@ pub fn draw_comparison(lat: &Latencies, cyclic: &Distribution, path: &Path) -> a
         .map_err(plot_err)?;
     root.present().map_err(plot_err)?;
     Ok(())
+}
+
+/// A latency chart's axes: µs in the logarithmic bins across, `y_desc` up, both with
+/// logarithmic labels.
+fn draw_axes(
+    chart: &mut ChartContext<'_, BitMapBackend<'_>, Cartesian2d<LogCoord<f64>, LogCoord<f64>>>,
+    y_desc: &str,
+) -> anyhow::Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc("latency, µs (bins 25 % wide), log scale")
+        .y_desc(y_desc)
+        .x_label_formatter(&|x| log_tick_label(*x))
+        .y_label_formatter(&|y| log_tick_label(*y))
+        .draw()
+        .map_err(plot_err)
 }
 
 /// Counts as fractions of their sum.

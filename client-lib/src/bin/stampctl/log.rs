@@ -11,8 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use crossbeam_channel::Sender;
-use recorder::{LogReceiver, Pass, SampleSource};
-use shm_schema::{EstimateSample, RawSnapshot};
+use recorder::{LogReceiver, Pass};
 use stampd_client::{Client, ClientRole};
 
 use crate::connect::{seconds, Connect};
@@ -86,7 +85,7 @@ pub fn run(args: &LogArgs) -> anyhow::Result<()> {
     let mut client = args.connect.open(role)?;
     let servo_hz = match args.rate {
         Some(r) => r,
-        None => daemon_rate(&mut client)?,
+        None => crate::connect::daemon_rate(&mut client, ": give its rate with --rate")?,
     };
     let setup = LogSetup {
         dir: args.out.clone(),
@@ -111,37 +110,6 @@ pub fn run(args: &LogArgs) -> anyhow::Result<()> {
     let received = received?;
     log_writer::print_summary(&args.out, &received, &written, args.json);
     Ok(())
-}
-
-/// The daemon's servo rate, from its statistics (history 1: the last ones come at once).
-fn daemon_rate(client: &mut Client) -> anyhow::Result<f64> {
-    let deadline = Instant::now() + Duration::from_secs(5);
-    loop {
-        if let Some(stats) = client.stats()? {
-            if stats.rate_hz > 0.0 {
-                return Ok(stats.rate_hz);
-            }
-        }
-        if Instant::now() > deadline {
-            anyhow::bail!(
-                "the daemon published no statistics within 5 s: give its rate with --rate"
-            );
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
-/// The client as the logger's sample source.
-struct ClientSource<'a>(&'a mut Client);
-
-impl SampleSource for ClientSource<'_> {
-    type Error = stampd_client::ClientError;
-    fn receive_raw(&mut self) -> Result<Option<RawSnapshot>, Self::Error> {
-        self.0.receive_raw()
-    }
-    fn receive_estimate(&mut self) -> Result<Option<EstimateSample>, Self::Error> {
-        self.0.receive_estimate()
-    }
 }
 
 /// Snapshots handed on between checks for a stop (a logger that never catches up must still
@@ -170,7 +138,7 @@ fn receive(
             got.end = End::Duration;
             break;
         }
-        let pass = receiver.receive_pending(&mut ClientSource(client), PASS, |p| {
+        let pass = receiver.receive_pending(client, PASS, |p| {
             if p.lost_before > 0 {
                 eprintln!(
                     "stampctl log: gap: {} raw snapshots lost after sequence {} (cycle {})",
