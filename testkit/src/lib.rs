@@ -10,7 +10,8 @@
 //!
 //! [`beside_test_binary`]: a library a dependency builds (`libhw_sim.so`), found where cargo
 //! puts it for the tests. [`scenario`]: a scenario file of `hw-sim/scenarios/` (overrides go
-//! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout.
+//! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout;
+//! [`spawn_piped`]: one started with its output piped.
 //! [`error_chain`]: an error and its sources in one line, as a binary prints them.
 //! [`assert_success`]: a child process exited successfully (else its stderr).
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
@@ -47,7 +48,7 @@ pub use artefacts::beside_test_binary;
 pub use calibration::calibration_by_bisection;
 pub use errors::error_chain;
 pub use fuzz::{fuzz_cases, toml_float};
-pub use process::{assert_success, run_within, wait_within};
+pub use process::{assert_success, run_within, spawn_piped, wait_within};
 pub use scenarios::scenario;
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -45,7 +45,16 @@ pub fn assert_success(out: &Output) {
 #[allow(clippy::expect_used)]
 pub fn run_within(mut cmd: Command, timeout: Duration) -> Output {
     let shown = format!("{cmd:?}");
-    let child =
-        cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("starting a child");
+    let child = spawn_piped(&mut cmd);
     wait_within(child, timeout, &shown)
+}
+
+/// Starts `cmd` with its standard output and error piped (for [`wait_within`], or a test
+/// that reads them).
+///
+/// # Panics
+/// When it cannot be started.
+#[allow(clippy::expect_used)]
+pub fn spawn_piped(cmd: &mut Command) -> Child {
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("starting a child")
 }

@@ -64,6 +64,17 @@ fn physical_table(analog: &Analog, n: usize) -> Vec<f64> {
     testkit::calibration_by_bisection(tau_a, n)
 }
 
+/// [`seed_loop`] with a calibration table of the seed's encoder (1000 lines) from `points`
+/// exact points ([`physical_table`]).
+fn calibrated_seed_loop(points: usize) -> Loop {
+    let scenario = seed_scenario(&[]);
+    let analog = scenario.encoders.ch1.analog.clone().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_table(dir.path(), 1000, &physical_table(&analog, points));
+    let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
+    seed_loop(&scenario, &cfg, FaultSchedule::none())
+}
+
 fn write_table(dir: &Path, lines: u32, points: &[f64]) -> PathBuf {
     let path = dir.join("table.toml");
     let list: Vec<String> = points.iter().map(|p| format!("{p:?}")).collect();
@@ -113,12 +124,7 @@ fn the_seed_set_up_publishes_the_interpolated_position_beside_the_estimate() {
 
 #[test]
 fn a_calibration_table_takes_out_the_encoder_error() {
-    let scenario = seed_scenario(&[]);
-    let analog = scenario.encoders.ch1.analog.clone().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_table(dir.path(), 1000, &physical_table(&analog, 1000));
-    let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
-    let mut servo = seed_loop(&scenario, &cfg, FaultSchedule::none());
+    let mut servo = calibrated_seed_loop(1000);
     assert_eq!(servo.analog().unwrap().table().len(), 1000);
     let rows = run(&mut servo, 2000);
     assert!(rows.iter().all(|(s, _)| s.analog_flags == 0), "no flag with a table");
@@ -247,12 +253,7 @@ fn bad_calibration_tables_name_the_file_and_the_problem() {
 
 #[test]
 fn the_loop_with_the_analog_interpolator_allocates_nothing_per_cycle() {
-    let scenario = seed_scenario(&[]);
-    let analog = scenario.encoders.ch1.analog.clone().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = write_table(dir.path(), 1000, &physical_table(&analog, 600));
-    let cfg = config(&format!("calibration = {:?}", path.display().to_string()));
-    let mut servo = seed_loop(&scenario, &cfg, FaultSchedule::none());
+    let mut servo = calibrated_seed_loop(600);
     for _ in 0..200 {
         servo.run_cycle();
     }

@@ -5,7 +5,7 @@
 use std::io::Read;
 use std::os::unix::net::UnixDatagram;
 use std::path::Path;
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Output};
 use std::time::Duration;
 
 const STAMPD: &str = env!("CARGO_BIN_EXE_stampd");
@@ -43,24 +43,30 @@ fn notify_socket(dir: &Path) -> UnixDatagram {
     socket
 }
 
+/// Starts `cmd` (output piped) with `NOTIFY_SOCKET` naming `socket` (bound by
+/// [`notify_socket`] in `dir`) and waits for its READY=1.
+fn spawn_until_ready(cmd: &mut Command, dir: &Path, socket: &UnixDatagram) -> Child {
+    let child = testkit::spawn_piped(cmd.env("NOTIFY_SOCKET", dir.join("notify")));
+    let ready = recv(socket);
+    assert!(ready.starts_with("READY=1"), "{ready}");
+    child
+}
+
 #[test]
 fn starts_publishes_notifies_and_stops_on_sigterm_with_the_dac_at_zero() {
     let dir = tempfile::tempdir().unwrap();
     let socket = notify_socket(dir.path());
     let rec = dir.path().join("rec");
-    let child = stampd(dir.path(), "sigterm")
-        .args(["--backend", "sim", "--no-rt", "--record"])
-        .arg(&rec)
-        .env("NOTIFY_SOCKET", dir.path().join("notify"))
-        .env("WATCHDOG_USEC", "100000")
-        .env_remove("WATCHDOG_PID")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
     // READY=1 comes after the first published cycle, then watchdog pings while it runs.
-    let ready = recv(&socket);
-    assert!(ready.starts_with("READY=1"), "{ready}");
+    let child = spawn_until_ready(
+        stampd(dir.path(), "sigterm")
+            .args(["--backend", "sim", "--no-rt", "--record"])
+            .arg(&rec)
+            .env("WATCHDOG_USEC", "100000")
+            .env_remove("WATCHDOG_PID"),
+        dir.path(),
+        &socket,
+    );
     for _ in 0..2 {
         assert_eq!(recv(&socket), "WATCHDOG=1");
     }
@@ -88,26 +94,21 @@ fn starts_publishes_notifies_and_stops_on_sigterm_with_the_dac_at_zero() {
 #[test]
 fn sigint_also_stops_it_and_max_cycles_ends_a_virtual_run() {
     let dir = tempfile::tempdir().unwrap();
-    let child = stampd(dir.path(), "virtual")
-        .args(["--backend", "virtual", "--no-rt", "--max-cycles", "2000"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = testkit::spawn_piped(stampd(dir.path(), "virtual").args([
+        "--backend",
+        "virtual",
+        "--no-rt",
+        "--max-cycles",
+        "2000",
+    ]));
     let out = wait_with_timeout(child);
     assert!(out.status.success());
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("stopped after 2000 cycles"), "{stdout}");
 
     let socket = notify_socket(dir.path());
-    let child = stampd(dir.path(), "sigint")
-        .args(["--no-rt"])
-        .env("NOTIFY_SOCKET", dir.path().join("notify"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    assert!(recv(&socket).starts_with("READY=1"));
+    let child =
+        spawn_until_ready(stampd(dir.path(), "sigint").args(["--no-rt"]), dir.path(), &socket);
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     let out = wait_with_timeout(child);
@@ -142,13 +143,7 @@ fn require_rt_fails_clearly_when_real_time_is_disabled() {
     let dir = tempfile::tempdir().unwrap();
     let cfg = dir.path().join("c.toml");
     std::fs::write(&cfg, "[realtime]\nenabled = false\nrequire = true\n").unwrap();
-    let child = stampd(dir.path(), "require-rt")
-        .arg("--config")
-        .arg(&cfg)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = testkit::spawn_piped(stampd(dir.path(), "require-rt").arg("--config").arg(&cfg));
     let out = wait_with_timeout(child);
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -266,20 +261,16 @@ fn hw_sim_library() -> std::path::PathBuf {
 /// A vendor-backend daemon on hw-sim's library whose `tdOpen` fails loudly ("hw-sim
 /// tdOpen: ..." on stderr): whether the device was opened shows in its output.
 fn vendor_daemon(dir: &Path, prefix: &str) -> Output {
-    let child = Command::new(STAMPD)
-        .args(["--backend", "vendor", "--no-rt", "--prefix", prefix])
+    let mut cmd = Command::new(STAMPD);
+    cmd.args(["--backend", "vendor", "--no-rt", "--prefix", prefix])
         .arg("--vendor-library")
         .arg(hw_sim_library())
         .arg("--ipc-root")
         .arg(dir.join("iox"))
         .env(hw_sim_ffi::DEVICE_ENV, dir.join("no-such-device.toml"))
         .env_remove(hw_sim_ffi::SCENARIO_ENV)
-        .env_remove("NOTIFY_SOCKET")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_with_timeout(child)
+        .env_remove("NOTIFY_SOCKET");
+    wait_with_timeout(testkit::spawn_piped(&mut cmd))
 }
 
 #[test]
@@ -293,16 +284,14 @@ fn a_second_daemon_on_the_same_services_is_refused_before_it_opens_the_device() 
     assert!(stderr.contains("hw-sim tdOpen"), "{stderr}");
 
     let socket = notify_socket(dir.path());
-    let first = Command::new(STAMPD)
-        .args(["--no-rt", "--prefix", &prefix])
-        .arg("--ipc-root")
-        .arg(dir.path().join("iox"))
-        .env("NOTIFY_SOCKET", dir.path().join("notify"))
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    assert!(recv(&socket).starts_with("READY=1"));
+    let first = spawn_until_ready(
+        Command::new(STAMPD)
+            .args(["--no-rt", "--prefix", &prefix])
+            .arg("--ipc-root")
+            .arg(dir.path().join("iox")),
+        dir.path(),
+        &socket,
+    );
     let second = vendor_daemon(dir.path(), &prefix);
     sigterm(&first);
     let first = wait_with_timeout(first);

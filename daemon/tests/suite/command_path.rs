@@ -11,8 +11,8 @@ use std::collections::VecDeque;
 use std::rc::Rc;
 
 use daemon::{
-    Command, EstimateSample, LoopSettings, MemoryPublisher, PublishError, Publisher, RawSnapshot,
-    ServoLoop, Stats, Timer, VirtualDevice, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
+    Command, EstimateSample, LoopSettings, PublishError, Publisher, RawSnapshot, ServoLoop, Stats,
+    Timer, VirtualDevice, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
 };
 use hw_sim::FaultSchedule;
 
@@ -20,12 +20,7 @@ use hw_sim::FaultSchedule;
 fn the_watchdog_arms_at_the_first_command_not_at_attach() {
     // Attached but silent for 200 cycles (a controller starting up): no trip.
     let r = common::responder(|e| (e.cycle >= 200).then_some(1.5));
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(
-        common::settings("[output]\nwatchdog_cycles = 3\n"),
-        dev,
-        MemoryPublisher::new(16).with_responder(r),
-    );
+    let mut servo = common::controlled_loop(500.0, "[output]\nwatchdog_cycles = 3\n", 16, r);
     for _ in 0..201 {
         let s = servo.run_cycle().sample;
         assert_eq!(s.flags & FLAG_WATCHDOG_TRIPPED, 0, "cycle {}", s.cycle);
@@ -44,12 +39,7 @@ fn late_commands_are_counted_apart_from_trips() {
     // Answers one estimate in two: every other cycle holds the previous command (late), and
     // the window of 3 cycles is never used up.
     let r = common::responder(|e| (e.cycle % 2 == 0).then_some(1.0));
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(
-        common::settings("[output]\nwatchdog_cycles = 3\n"),
-        dev,
-        MemoryPublisher::new(16).with_responder(r),
-    );
+    let mut servo = common::controlled_loop(500.0, "[output]\nwatchdog_cycles = 3\n", 16, r);
     for _ in 0..1001 {
         servo.run_cycle();
     }
@@ -79,13 +69,11 @@ fn at_10_khz_the_watchdog_trips_exactly_when_the_silence_reaches_its_timeout() {
     // answer, to cycle 99, is taken in cycle 100 (next-cycle mode), so with a 2.5 ms timeout
     // at 10 kHz cycles 101 to 124 hold it (late) and cycle 125 is the first at 0 V.
     let r = common::responder(|e| (e.cycle < 100).then_some(1.0));
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(
-        common::settings(
-            "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 2.5\n",
-        ),
-        dev,
-        MemoryPublisher::new(16).with_responder(r),
+    let mut servo = common::controlled_loop(
+        500.0,
+        "[loop]\nrate_hz = 10000.0\n[output]\nwatchdog_cycles = 3\nwatchdog_ms = 2.5\n",
+        16,
+        r,
     );
     for k in 0..=125u64 {
         let s = servo.run_cycle().sample;

@@ -5,7 +5,7 @@ use daemon::{
     Command, Config, LoopSettings, MemoryPublisher, Responder, ServoLoop, VirtualDevice,
     VirtualTimer, COMMAND_ENABLE,
 };
-use hw_sim::{DeviceConfig, FaultSchedule, MicroGiant, Plant, ScriptedPlant};
+use hw_sim::{DeviceConfig, Fault, FaultSchedule, FaultTrigger, MicroGiant, Plant, ScriptedPlant};
 
 /// Loop settings of the default configuration on the virtual backend, with `extra` TOML.
 pub fn settings(extra: &str) -> LoopSettings {
@@ -50,6 +50,37 @@ pub fn virtual_loop(
     publisher: MemoryPublisher,
 ) -> ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer> {
     ServoLoop::new(s, dev, publisher, VirtualTimer::new()).unwrap()
+}
+
+/// A loop on the virtual device with channel 1 at `v` counts/s (channel 2 at 50 × `v`,
+/// [`constant`]) and `faults`, under the default settings with `extra` TOML ([`settings`]).
+pub fn constant_loop(
+    v: f64,
+    faults: FaultSchedule,
+    extra: &str,
+    publisher: MemoryPublisher,
+) -> ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer> {
+    virtual_loop(settings(extra), device(constant(v), faults), publisher)
+}
+
+/// [`constant_loop`] without faults, answered by `r` (a [`responder`]) through a publisher
+/// keeping `capacity` samples.
+pub fn controlled_loop(
+    v: f64,
+    extra: &str,
+    capacity: usize,
+    r: Responder,
+) -> ServoLoop<VirtualDevice, MemoryPublisher, VirtualTimer> {
+    constant_loop(v, FaultSchedule::none(), extra, MemoryPublisher::new(capacity).with_responder(r))
+}
+
+/// One count glitch on channel 1: `jump` counts at `start_s` for `duration_s`, `stamped`
+/// (with a time stamp) or not.
+pub fn glitch(start_s: f64, duration_s: f64, jump: i32, stamped: bool) -> FaultSchedule {
+    FaultSchedule::none().with(
+        FaultTrigger::Time { start_s, duration_s },
+        Fault::Glitch { channel: 0, jump, stamped },
+    )
 }
 
 /// The DAC voltage the simulated device outputs.

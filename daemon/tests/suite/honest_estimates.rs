@@ -19,10 +19,9 @@ fn stuck_time_loop(
         FaultTrigger::Time { start_s: 0.2005, duration_s: 0.1 },
         Fault::StuckRegister { addr: SYSTEM_TIME_LO },
     );
-    let dev = common::device(common::constant(velocity), faults);
     let (tx, rx) = crossbeam_channel::bounded(4096);
     let servo =
-        common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4)).with_events(tx);
+        common::constant_loop(velocity, faults, "", MemoryPublisher::new(4)).with_events(tx);
     (servo, rx)
 }
 
@@ -73,10 +72,9 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
         FaultTrigger::Time { start_s: 0.2005, duration_s: 0.1 },
         Fault::StuckRegister { addr: hw_sim::register_map::QD_COUNTER[0] },
     );
-    let dev = common::device(common::constant(1500.0), faults);
     let (tx, rx) = crossbeam_channel::bounded(4096);
     let mut servo =
-        common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4)).with_events(tx);
+        common::constant_loop(1500.0, faults, "", MemoryPublisher::new(4)).with_events(tx);
     let glitched = (0..500)
         .filter(|_| servo.run_cycle().sample.flags & daemon::FLAG_GLITCH != 0)
         .count() as u64;
@@ -100,12 +98,8 @@ fn a_stuck_counter_is_reported_once_per_episode_not_once_per_cycle() {
 /// from the jump on (two transitions a cycle at 2000 counts/s).
 #[test]
 fn a_stamped_count_jump_restarts_the_fit() {
-    let faults = FaultSchedule::none().with(
-        FaultTrigger::Time { start_s: 0.4, duration_s: 0.001 },
-        Fault::Glitch { channel: 0, jump: 10, stamped: true },
-    );
-    let dev = common::device(common::constant(2000.0), faults);
-    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4));
+    let faults = common::glitch(0.4, 0.001, 10, true);
+    let mut servo = common::constant_loop(2000.0, faults, "", MemoryPublisher::new(4));
     let mut jumped_at = None;
     let mut last_count = None;
     for _ in 0..600 {

@@ -16,11 +16,11 @@ fn the_watchdog_zeroes_the_dac_after_the_configured_cycles() {
     let silent = Arc::new(AtomicBool::new(false));
     let s2 = Arc::clone(&silent);
     let r = common::responder(move |_| (!s2.load(Ordering::Relaxed)).then_some(2.5));
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(
-        common::settings("[output]\nwatchdog_cycles = 3\nwatchdog_ms = 0.0\n"),
-        dev,
-        MemoryPublisher::new(100).with_responder(r),
+    let mut servo = common::controlled_loop(
+        500.0,
+        "[output]\nwatchdog_cycles = 3\nwatchdog_ms = 0.0\n",
+        100,
+        r,
     );
     servo.run_cycle();
     for _ in 0..10 {
@@ -55,8 +55,8 @@ fn the_watchdog_zeroes_the_dac_after_the_configured_cycles() {
 
 #[test]
 fn without_a_controller_the_dac_stays_at_zero() {
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(4));
+    let mut servo =
+        common::constant_loop(500.0, FaultSchedule::none(), "", MemoryPublisher::new(4));
     let s = servo.run_cycle().sample;
     assert_ne!(s.flags & FLAG_NO_CONTROLLER, 0);
     assert_eq!(s.command_volts, 0.0);
@@ -66,12 +66,7 @@ fn without_a_controller_the_dac_stays_at_zero() {
 #[test]
 fn commands_are_clamped_to_the_output_limit_and_disabled_commands_give_zero() {
     let r = common::responder(|e| Some(if e.cycle < 5 { 9.0 } else { f64::NAN }));
-    let dev = common::device(common::constant(500.0), FaultSchedule::none());
-    let mut servo = common::virtual_loop(
-        common::settings("[output]\nlimit_volts = 4.0\n"),
-        dev,
-        MemoryPublisher::new(100).with_responder(r),
-    );
+    let mut servo = common::controlled_loop(500.0, "[output]\nlimit_volts = 4.0\n", 100, r);
     servo.run_cycle();
     let s = servo.run_cycle().sample;
     assert_eq!(s.command_volts, 4.0);
@@ -91,11 +86,11 @@ fn faulty_loop(
     duration_s: f64,
 ) -> daemon::ServoLoop<daemon::VirtualDevice, MemoryPublisher, daemon::VirtualTimer> {
     let faults = FaultSchedule::none().with(FaultTrigger::Time { start_s, duration_s }, fault);
-    let dev = common::device(common::constant(2000.0), faults);
     let r = common::responder(|_| Some(1.0));
-    common::virtual_loop(
-        common::settings("[device]\nreconnect_initial_cycles = 2\nreconnect_max_cycles = 8\n"),
-        dev,
+    common::constant_loop(
+        2000.0,
+        faults,
+        "[device]\nreconnect_initial_cycles = 2\nreconnect_max_cycles = 8\n",
         MemoryPublisher::new(1000).with_responder(r),
     )
 }
@@ -171,12 +166,8 @@ fn a_read_failure_sets_the_dac_to_zero_before_retrying() {
 
 #[test]
 fn an_unstamped_glitch_is_flagged() {
-    let faults = FaultSchedule::none().with(
-        FaultTrigger::Time { start_s: 0.0504, duration_s: 0.0 },
-        Fault::Glitch { channel: 0, jump: 3, stamped: false },
-    );
-    let dev = common::device(common::constant(100.0), faults);
-    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(100));
+    let faults = common::glitch(0.0504, 0.0, 3, false);
+    let mut servo = common::constant_loop(100.0, faults, "", MemoryPublisher::new(100));
     let samples: Vec<_> = (0..80).map(|_| servo.run_cycle().sample).collect();
     let glitched: Vec<_> =
         samples.iter().filter(|s| s.flags & FLAG_GLITCH != 0).map(|s| s.cycle).collect();

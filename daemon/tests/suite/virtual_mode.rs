@@ -7,8 +7,8 @@ use daemon::{EstimateSample, MemoryPublisher, FLAG_DEADLINE_MISSED};
 use hw_sim::{FaultSchedule, Scenario};
 
 fn open_loop_run(cycles: usize) -> Vec<EstimateSample> {
-    let dev = common::device(common::constant(1234.5), FaultSchedule::none());
-    let mut servo = common::virtual_loop(common::settings(""), dev, MemoryPublisher::new(cycles));
+    let mut servo =
+        common::constant_loop(1234.5, FaultSchedule::none(), "", MemoryPublisher::new(cycles));
     (0..cycles).map(|_| servo.run_cycle().sample).collect()
 }
 

@@ -36,6 +36,27 @@ struct Panel<'a> {
     legend: bool,
 }
 
+/// A panel of errors on ±`scale`, with a legend: the count's (its label, its value at a
+/// point) and the time-stamp fit's (its RMS, its value at a point).
+fn error_panel(
+    title: String,
+    y_desc: &str,
+    scale: f64,
+    (count_label, count): (String, fn(&Point) -> f64),
+    (fit_rms, fit): (f64, fn(&Point) -> f64),
+) -> Panel<'_> {
+    Panel {
+        title,
+        y_desc,
+        y_range: (-scale, scale),
+        series: vec![
+            (count_label, COUNT, count),
+            (format!("time-stamp fit (RMS {})", sig3(fit_rms)), FIT, fit),
+        ],
+        legend: true,
+    }
+}
+
 fn draw_panel(
     area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     points: &[Point],
@@ -124,30 +145,22 @@ pub fn draw(path: &Path, scored: &[Scored]) -> anyhow::Result<()> {
                 series: vec![("true angle".into(), TRUTH, |p| p.x_true)],
                 legend: false,
             },
-            Panel {
-                title: format!("{name}: position error"),
-                y_desc: "error [counts]",
-                y_range: (-POSITION_SCALE, POSITION_SCALE),
-                series: vec![
-                    (format!("count (RMS {})", sig3(s.count_x.rms())), COUNT, |p| p.count_x),
-                    (format!("time-stamp fit (RMS {})", sig3(s.fit_x.rms())), FIT, |p| p.fit_x),
-                ],
-                legend: true,
-            },
-            Panel {
-                title: format!("{name}: velocity error"),
-                y_desc: "error [counts/s]",
-                y_range: (-v_scale, v_scale),
-                series: vec![
-                    (
-                        format!("count's difference over a cycle (RMS {})", sig3(s.diff_v.rms())),
-                        COUNT,
-                        |p| p.diff_v,
-                    ),
-                    (format!("time-stamp fit (RMS {})", sig3(s.fit_v.rms())), FIT, |p| p.fit_v),
-                ],
-                legend: true,
-            },
+            error_panel(
+                format!("{name}: position error"),
+                "error [counts]",
+                POSITION_SCALE,
+                (format!("count (RMS {})", sig3(s.count_x.rms())), |p| p.count_x),
+                (s.fit_x.rms(), |p| p.fit_x),
+            ),
+            error_panel(
+                format!("{name}: velocity error"),
+                "error [counts/s]",
+                v_scale,
+                (format!("count's difference over a cycle (RMS {})", sig3(s.diff_v.rms())), |p| {
+                    p.diff_v
+                }),
+                (s.fit_v.rms(), |p| p.fit_v),
+            ),
         ];
         for (row, panel) in panels.iter().enumerate() {
             draw_panel(&columns[row * scored.len() + k], &s.points, panel)?;

@@ -8,7 +8,7 @@
 //! derivative, is below 0.01 counts/s for the demo's motions).
 
 use std::collections::HashMap;
-use std::fmt::Write;
+use std::fmt::{Display, Write};
 use std::path::Path;
 
 use anyhow::Context;
@@ -185,30 +185,12 @@ pub fn table(scored: &[Scored]) -> String {
     for s in scored {
         let w = &s.window;
         let _ = writeln!(t, "{}: {}, {} cycles", w.name, w.motion, s.points.len());
-        let _ = writeln!(
-            t,
-            "  {:<28} {:>12} {:>10}    {:<34} {:>12} {:>10}",
-            "position", "RMS", "max", "velocity, counts/s", "RMS", "max"
-        );
-        let _ = writeln!(
-            t,
-            "  {:<28} {:>12} {:>10}    {:<34} {:>12} {:>10}",
-            "time-stamp fit",
-            sig3(s.fit_x.rms()),
-            sig3(s.fit_x.max),
-            "time-stamp fit",
-            sig3(s.fit_v.rms()),
-            sig3(s.fit_v.max)
-        );
-        let _ = writeln!(
-            t,
-            "  {:<28} {:>12} {:>10}    {:<34} {:>12} {:>10}",
-            "count",
-            sig3(s.count_x.rms()),
-            sig3(s.count_x.max),
-            "count's difference over a cycle",
-            sig3(s.diff_v.rms()),
-            sig3(s.diff_v.max)
+        row(&mut t, ["position", "RMS", "max"], ["velocity, counts/s", "RMS", "max"]);
+        row(&mut t, columns("time-stamp fit", &s.fit_x), columns("time-stamp fit", &s.fit_v));
+        row(
+            &mut t,
+            columns("count", &s.count_x),
+            columns("count's difference over a cycle", &s.diff_v),
         );
         let _ = writeln!(
             t,
@@ -222,6 +204,18 @@ pub fn table(scored: &[Scored]) -> String {
     t
 }
 
+/// One line of the table: a position column and a velocity column, each a label, an RMS and
+/// a maximum.
+fn row<P: Display, V: Display>(t: &mut String, position: [P; 3], velocity: [V; 3]) {
+    let ([a, b, c], [d, e, f]) = (position, velocity);
+    let _ = writeln!(t, "  {a:<28} {b:>12} {c:>10}    {d:<34} {e:>12} {f:>10}");
+}
+
+/// `label` with the RMS and the maximum of `e`, three significant digits.
+fn columns(label: &str, e: &ErrorStats) -> [String; 3] {
+    [label.to_string(), sig3(e.rms()), sig3(e.max)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,6 +227,21 @@ mod tests {
         assert_eq!(sig3(44.38), "44.4");
         assert_eq!(sig3(499.4), "499");
         assert_eq!(sig3(1517.03), "1517");
+    }
+
+    #[test]
+    fn a_row_is_two_columns_of_label_rms_and_max() {
+        let mut e = ErrorStats::default();
+        e.add(0.25);
+        let mut t = String::new();
+        row(&mut t, ["position", "RMS", "max"], columns("count", &e));
+        assert_eq!(
+            t,
+            format!(
+                "  {:<28} {:>12} {:>10}    {:<34} {:>12} {:>10}\n",
+                "position", "RMS", "max", "count", "0.250", "0.250"
+            )
+        );
     }
 
     #[test]
