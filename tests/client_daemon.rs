@@ -29,14 +29,7 @@ fn waits_in_both_modes_and_reads_latest_and_stats() {
     }
     let latest = c.latest().unwrap().unwrap();
     assert!(latest.sequence >= previous.unwrap());
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let stats = loop {
-        if let Some(s) = c.stats().unwrap() {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "no statistics in 10 s");
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let stats = testkit::poll(Duration::from_secs(10), "statistics", || c.stats().unwrap());
     assert_eq!(stats.rate_hz, 1000.0);
     assert!(stats.estimate_subscribers >= 1);
     assert_eq!(c.restarts(), 0);

@@ -158,6 +158,15 @@ impl Sandbox {
         path
     }
 
+    /// A daemon configuration `stampd.toml` of the default sim backend at `rate_hz`, with
+    /// statistics every `stats_every` cycles.
+    pub fn loop_config(&self, rate_hz: f64, stats_every: u32) -> PathBuf {
+        self.config(
+            "stampd.toml",
+            &format!("[loop]\nrate_hz = {rate_hz:?}\nstats_every = {stats_every}\n"),
+        )
+    }
+
     /// A daemon configuration of the simulated motor ([`motor_scenario`](Self::motor_scenario))
     /// on the virtual backend at 1 kHz in lockstep with the controller: each cycle waits up
     /// to `sync_timeout_ms` for its answer, so a closed loop does not depend on how fast

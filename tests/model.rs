@@ -324,9 +324,8 @@ fn check_config_and_start_refuse_a_bad_model() {
             .spawn()
             .unwrap(),
     );
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"), "{stderr}");
+    let stderr = testkit::assert_failure_says(&out, &named);
+    assert!(stderr.contains("torsion.counts_per_volt"), "{stderr}");
     assert!(!stderr.contains("stopped after"), "{stderr}");
     // Fixed, it checks.
     std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = 2.0\n")

@@ -9,8 +9,7 @@ use crate::harness::{json_output, run, stampctl_cmd, Daemon, Sandbox};
 #[test]
 fn latency_histograms_are_consistent_and_written() {
     let sb = Sandbox::new("latency");
-    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 100\n");
-    let _d = Daemon::start(&sb, &config);
+    let _d = Daemon::start(&sb, &sb.loop_config(1000.0, 100));
     let out_dir = sb.path("lat");
     let out_arg = out_dir.display().to_string();
     let cmd = stampctl_cmd(&sb, "latency", &["--cycles", "1000", "--out", &out_arg, "--json"]);
@@ -93,8 +92,7 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
         return;
     }
     let sb = Sandbox::new("latency-cyclictest");
-    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 100\n");
-    let _d = Daemon::start(&sb, &config);
+    let _d = Daemon::start(&sb, &sb.loop_config(1000.0, 100));
     let out_dir = sb.path("lat");
     let out_arg = out_dir.display().to_string();
     let cmd = stampctl_cmd(
@@ -127,8 +125,7 @@ fn status_compares_the_daemons_own_wake_ups_with_cyclictest_over_one_window() {
         return;
     }
     let sb = Sandbox::new("status-cyclictest");
-    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 10\n");
-    let _d = Daemon::start(&sb, &config);
+    let _d = Daemon::start(&sb, &sb.loop_config(1000.0, 10));
     // Let the daemon run 3000 cycles first, so its whole run is well beyond the window.
     let mut ran = 0;
     for _ in 0..600 {

@@ -6,6 +6,7 @@
 //! 50 ms device read failure is one directory with a reported cycle gap and a marked edge
 //! gap, and channel 1 continues after it.
 
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -25,17 +26,20 @@ const SECONDS: u64 = 30;
 /// cannot keep up with 5 kHz). The same checks hold in CI in lockstep:
 /// `recording_faults::a_slow_logger_at_10_khz_for_60_s_loses_nothing_and_reports_every_skipped_cycle`.
 /// Run it with `cargo test -p system-tests --test system -- --ignored stampctl_log::`.
+/// `stampctl log` writing its recording to `dir`, its summary as JSON.
+fn log_cmd(sb: &Sandbox, dir: &Path) -> Command {
+    stampctl_cmd(sb, "log", &["--out", &dir.display().to_string(), "--json"])
+}
+
 #[test]
 #[ignore = "measurement run on the real clock; the lockstep slow-logger test holds its checks"]
 fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     let sb = Sandbox::new("log");
     // The default sim plant: channel 1 at 700 counts/s (never more than five transitions a
     // cycle), the 20000-count reference at 35000 counts/s (seven a cycle: it loses some).
-    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 5000.0\nstats_every = 500\n");
-    let _d = Daemon::start_rt(&sb, &config);
+    let _d = Daemon::start_rt(&sb, &sb.loop_config(5000.0, 500));
     let dir = sb.path("rec");
-    let dir_arg = dir.display().to_string();
-    let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
+    let mut cmd = log_cmd(&sb, &dir);
     let logger = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
 
     // Load the other core while recording.
@@ -111,8 +115,7 @@ fn the_logger_needs_a_daemon() {
         std::mem::replace(&mut cmd, Command::new("true")),
         Duration::from_secs(30),
     );
-    assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no stampd serves"));
+    testkit::assert_failure_says(&out, "no stampd serves");
 }
 
 /// Slack beyond the recorder's flush interval for the writer thread to be scheduled on a
@@ -249,11 +252,9 @@ fn after_kill_9_of_the_daemon_its_recording_reads_up_to_the_flush_interval() {
 #[test]
 fn after_kill_9_of_the_logger_its_recording_reads_up_to_the_kill() {
     let sb = Sandbox::new("kill-log");
-    let config = sb.config("stampd.toml", "[loop]\nrate_hz = 1000.0\nstats_every = 50\n");
-    let _d = Daemon::start_rt(&sb, &config);
+    let _d = Daemon::start_rt(&sb, &sb.loop_config(1000.0, 50));
     let dir = sb.path("rec");
-    let dir_arg = dir.display().to_string();
-    let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
+    let mut cmd = log_cmd(&sb, &dir);
     let mut logger = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
     // Logging for at least 1.5 s (its first row exists), then on for 1 s more.
     let started = Instant::now();
@@ -357,8 +358,7 @@ fn a_50_ms_read_failure_through_the_logger_is_one_directory_with_marked_gaps() {
     );
     let _d = Daemon::start_rt(&sb, &config);
     let dir = sb.path("rec");
-    let dir_arg = dir.display().to_string();
-    let mut cmd = stampctl_cmd(&sb, "log", &["--out", &dir_arg, "--json"]);
+    let mut cmd = log_cmd(&sb, &dir);
     let logger = cmd.stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     // Until 1.5 s of cycles after the fault were published.
     let end_cycle = ((FAULT_START_S + FAULT_S + 1.5) * 1000.0) as u64;

@@ -78,7 +78,5 @@ fn velocity_mode_requires_gains() {
         stampctl_cmd(&sb, "pid", &["--mode", "velocity", "--connect-timeout", "0.1"]),
         Duration::from_secs(30),
     );
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("velocity mode needs explicit gains"), "{stderr}");
+    testkit::assert_failure_says(&out, "velocity mode needs explicit gains");
 }

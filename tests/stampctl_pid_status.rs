@@ -66,9 +66,7 @@ fn settled_on_the_truth(dir: &std::path::Path, target: f64, window: usize) -> (f
 fn pid_rejects_bad_gains_with_the_argument_named() {
     let sb = Sandbox::new("pid-bad");
     let out = run(stampctl_cmd(&sb, "pid", &["--limit", "0"]), Duration::from_secs(30));
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--limit"), "{err}");
+    testkit::assert_failure_says(&out, "--limit");
 }
 
 #[test]

@@ -80,16 +80,22 @@ fn wait_file(path: &Path) {
     }
 }
 
+/// The sim daemon at 500 Hz in units `name`, `per_count` of them a count. Statistics every
+/// 0.1 s: the scope snapshot's rate is the daemon's figure from them (a loaded machine's
+/// overruns space the estimates out, and their median spacing with).
+fn start_in_units(sb: &Sandbox, name: &str, per_count: f64) -> Daemon {
+    let units = format!("[units]\nname = {name:?}\nper_count = {per_count:?}\n");
+    let config = sb.config(
+        "stampd.toml",
+        &format!("[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n{units}"),
+    );
+    Daemon::start(sb, &config)
+}
+
 #[test]
 fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
     let sb = Sandbox::new("scope");
-    let config = sb.config(
-        "stampd.toml",
-        // Statistics every 0.1 s: the snapshot's rate is the daemon's figure from them (a
-        // loaded machine's overruns space the estimates out, and their median spacing with).
-        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n[units]\nname = \"deg\"\nper_count = 0.9\n",
-    );
-    let _d = Daemon::start(&sb, &config);
+    let _d = start_in_units(&sb, "deg", 0.9);
     let snapshot = sb.path("snap");
     let command = format!(
         "{} scope --prefix {} --ipc-root {} --out {} --window 1",
@@ -155,19 +161,13 @@ fn the_scope_shows_traces_takes_a_snapshot_pauses_and_quits() {
 #[test]
 fn a_bad_trigger_flag_is_named() {
     let out = Command::new(stampctl()).args(["scope", "--trigger-flag", "NOPE"]).output().unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--trigger-flag: `NOPE` is not one of"), "{err}");
+    testkit::assert_failure_says(&out, "--trigger-flag: `NOPE` is not one of");
 }
 
 #[test]
 fn status_watch_refreshes_one_screen_in_human_units() {
     let sb = Sandbox::new("watch");
-    let config = sb.config(
-        "stampd.toml",
-        "[device]\nbackend = \"sim\"\n[loop]\nrate_hz = 500.0\nstats_every = 50\n[units]\nname = \"mm\"\nper_count = 0.01\n",
-    );
-    let _d = Daemon::start(&sb, &config);
+    let _d = start_in_units(&sb, "mm", 0.01);
     let command = format!(
         "{} status --prefix {} --ipc-root {} --watch 0.2",
         stampctl().display(),

@@ -13,7 +13,8 @@
 //! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout;
 //! [`spawn_piped`]: one started with its output piped.
 //! [`error_chain`]: an error and its sources in one line, as a binary prints them.
-//! [`assert_success`]: a child process exited successfully (else its stderr).
+//! [`assert_success`]: a child process exited successfully (else its stderr);
+//! [`assert_failure_says`]: it failed, saying so. [`poll`]: a condition awaited, with a timeout.
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
 //! [`calibration_by_bisection`]: the exact calibration table of an analog encoder.
 //!
@@ -48,7 +49,9 @@ pub use artefacts::beside_test_binary;
 pub use calibration::calibration_by_bisection;
 pub use errors::error_chain;
 pub use fuzz::{fuzz_cases, toml_float};
-pub use process::{assert_success, run_within, spawn_piped, wait_within};
+pub use process::{
+    assert_failure_says, assert_success, poll, run_within, spawn_piped, wait_within,
+};
 pub use scenarios::scenario;
 
 use std::alloc::{GlobalAlloc, Layout, System};

@@ -38,6 +38,41 @@ pub fn assert_success(out: &Output) {
     }
 }
 
+/// Fails the test unless the process that gave `out` failed and its standard error holds
+/// `needle`; gives that standard error, for more checks.
+///
+/// # Panics
+/// When it succeeded or did not say `needle`.
+#[track_caller]
+#[allow(clippy::panic)]
+pub fn assert_failure_says(out: &Output, needle: &str) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    if out.status.success() || !stderr.contains(needle) {
+        panic!("expected a failure saying {needle:?}, got {}: {stderr}", out.status);
+    }
+    stderr
+}
+
+/// Calls `f` every 10 ms until it gives `Some`, for at most `timeout`; fails the test
+/// naming `what` (what was awaited) when it never does.
+///
+/// # Panics
+/// When `timeout` passes first.
+#[track_caller]
+#[allow(clippy::panic)]
+pub fn poll<T>(timeout: Duration, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        if Instant::now() > deadline {
+            panic!("no {what} within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// Runs `cmd` with its output piped, at most `timeout` (see [`wait_within`]).
 ///
 /// # Panics

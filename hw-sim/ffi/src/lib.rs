@@ -170,6 +170,26 @@ fn with_open(f: impl FnOnce(&mut OpenSimulator) -> Result<(), DeviceError>) -> c
     })
 }
 
+/// Reads what `read` gives the open simulator into `*value`: `TD_ERR_NULL_POINTER` for a
+/// null `value` (`read` then not called), else as [`with_open`].
+///
+/// # Safety
+/// `value` must be null or valid for writing a `T`.
+unsafe fn read_into<T>(
+    value: *mut T,
+    read: impl FnOnce(&mut OpenSimulator) -> Result<T, DeviceError>,
+) -> c_int {
+    if value.is_null() {
+        return TD_ERR_NULL_POINTER;
+    }
+    with_open(|sim| {
+        let v = read(sim)?;
+        // SAFETY: non-null, and the caller promises it is valid for a write.
+        unsafe { value.write_unaligned(v) };
+        Ok(())
+    })
+}
+
 fn status_of(error: DeviceError) -> c_int {
     match error {
         DeviceError::UnknownAddress { .. } | DeviceError::NoSuchChannel { .. } => {
@@ -232,15 +252,8 @@ pub extern "C" fn tdSetBitsWord(addr: u16, mask: u16) -> c_int {
 /// `value` must be null or valid for writing a `u16`.
 #[no_mangle]
 pub unsafe extern "C" fn tdGetWord(addr: u16, value: *mut u16) -> c_int {
-    if value.is_null() {
-        return TD_ERR_NULL_POINTER;
-    }
-    with_open(|sim| {
-        let word = sim.get_word(addr)?;
-        // SAFETY: non-null, and the caller promises it is valid for a write.
-        unsafe { value.write_unaligned(word) };
-        Ok(())
-    })
+    // SAFETY: the caller's contract, which is `read_into`'s.
+    unsafe { read_into(value, |sim| sim.get_word(addr)) }
 }
 
 /// Reads a 32-bit register (or a 16-bit one, zero-extended) into `*value`.
@@ -249,13 +262,6 @@ pub unsafe extern "C" fn tdGetWord(addr: u16, value: *mut u16) -> c_int {
 /// `value` must be null or valid for writing a `u32`.
 #[no_mangle]
 pub unsafe extern "C" fn tdGetLong(addr: u16, value: *mut u32) -> c_int {
-    if value.is_null() {
-        return TD_ERR_NULL_POINTER;
-    }
-    with_open(|sim| {
-        let long = sim.get_long(addr)?;
-        // SAFETY: non-null, and the caller promises it is valid for a write.
-        unsafe { value.write_unaligned(long) };
-        Ok(())
-    })
+    // SAFETY: the caller's contract, which is `read_into`'s.
+    unsafe { read_into(value, |sim| sim.get_long(addr)) }
 }

@@ -5,7 +5,7 @@
 use crate::common;
 
 use std::process::{Command as Process, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::{isolated, within};
 use ipc::{remove_dead_nodes, ClientPorts, ClientRole, DaemonPorts, IpcConfig, IpcSetupError};
@@ -89,14 +89,9 @@ fn a_crashed_controller_is_swept_and_replaced() {
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
-        let deadline = Instant::now() + Duration::from_secs(30);
-        let status = loop {
-            if let Some(status) = child.try_wait().unwrap() {
-                break status;
-            }
-            assert!(Instant::now() < deadline, "the child controller did not exit");
-            std::thread::sleep(Duration::from_millis(10));
-        };
+        let status = testkit::poll(Duration::from_secs(30), "exit of the child controller", || {
+            child.try_wait().unwrap()
+        });
         assert!(!status.success(), "the child must have been killed");
         assert_eq!(std::os::unix::process::ExitStatusExt::signal(&status), Some(libc::SIGKILL));
         // Its command arrived before it died; its publisher slot is still taken.
