@@ -412,16 +412,13 @@ fn dynamic_corrections_lower_the_live_error_in_closed_loop() {
 /// velocity estimate is off by the drift without the model and right with it.
 #[test]
 fn clock_drift_corrects_the_fit_clock() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("drift.toml");
-    std::fs::write(
-        &scenario,
+    let (dir, scenario) = testkit::temp_file(
+        "drift.toml",
         "servo_hz = 1000.0\nduration = 1.0\n[device]\ndrift_ppm = 200.0\n\
          [plant]\nkind = \"profile\"\n[plant.profile]\nvelocity = 20.0\n\
          [encoders.ch1]\nlines = 100\nmount = \"motor\"\n\
          [encoders.ch2]\nlines = 5000\nmount = \"load\"\n",
-    )
-    .unwrap();
+    );
     let model = dir.path().join("model.toml");
     std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[clock_drift]\nppm = 200.0\n").unwrap();
     let truth = 20.0 * 400.0 / std::f64::consts::TAU;

@@ -71,6 +71,17 @@ fn cyclictest_checked_here() -> bool {
     false
 }
 
+/// Where cyclictest is here ([`cyclictest_checked_here`]), the sandbox `name` and its
+/// daemon at 1 kHz with statistics every `stats_every` cycles; `None` elsewhere.
+fn daemon_beside_cyclictest(name: &str, stats_every: u32) -> Option<(Sandbox, Daemon)> {
+    if !cyclictest_checked_here() {
+        return None;
+    }
+    let sb = Sandbox::new(name);
+    let daemon = Daemon::start(&sb, &sb.loop_config(1000.0, stats_every));
+    Some((sb, daemon))
+}
+
 /// `j["ratios"]` holds `j[daemon]` over `j["cyclictest"]`, key by key (`null` where
 /// cyclictest's value is 0).
 fn assert_ratios(j: &serde_json::Value, daemon: &str) {
@@ -88,11 +99,9 @@ fn assert_ratios(j: &serde_json::Value, daemon: &str) {
 
 #[test]
 fn latency_compares_with_cyclictest_in_the_same_run() {
-    if !cyclictest_checked_here() {
+    let Some((sb, _d)) = daemon_beside_cyclictest("latency-cyclictest", 100) else {
         return;
-    }
-    let sb = Sandbox::new("latency-cyclictest");
-    let _d = Daemon::start(&sb, &sb.loop_config(1000.0, 100));
+    };
     let out_dir = sb.path("lat");
     let out_arg = out_dir.display().to_string();
     let cmd = stampctl_cmd(
@@ -121,11 +130,9 @@ fn latency_compares_with_cyclictest_in_the_same_run() {
 
 #[test]
 fn status_compares_the_daemons_own_wake_ups_with_cyclictest_over_one_window() {
-    if !cyclictest_checked_here() {
+    let Some((sb, _d)) = daemon_beside_cyclictest("status-cyclictest", 10) else {
         return;
-    }
-    let sb = Sandbox::new("status-cyclictest");
-    let _d = Daemon::start(&sb, &sb.loop_config(1000.0, 10));
+    };
     // Let the daemon run 3000 cycles first, so its whole run is well beyond the window.
     let mut ran = 0;
     for _ in 0..600 {

@@ -7,7 +7,7 @@
 //! gap, and channel 1 continues after it.
 
 use std::path::Path;
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -26,6 +26,17 @@ const SECONDS: u64 = 30;
 /// cannot keep up with 5 kHz). The same checks hold in CI in lockstep:
 /// `recording_faults::a_slow_logger_at_10_khz_for_60_s_loses_nothing_and_reports_every_skipped_cycle`.
 /// Run it with `cargo test -p system-tests --test system -- --ignored stampctl_log::`.
+/// Stops the logger `logger` (from [`log_cmd`], its output piped) with SIGTERM: its JSON
+/// summary, which says it ended on the signal.
+fn stop_logger(logger: Child) -> serde_json::Value {
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(logger.id() as i32, libc::SIGTERM) };
+    let out = crate::harness::wait_output(logger, Duration::from_secs(120));
+    let j = json_output(&out);
+    assert_eq!(j["end"], "Signal", "{j}");
+    j
+}
+
 /// `stampctl log` writing its recording to `dir`, its summary as JSON.
 fn log_cmd(sb: &Sandbox, dir: &Path) -> Command {
     stampctl_cmd(sb, "log", &["--out", &dir.display().to_string(), "--json"])
@@ -57,12 +68,7 @@ fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {
     std::thread::sleep(Duration::from_secs(SECONDS));
     stop.store(true, Ordering::Relaxed);
     load.join().unwrap();
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(logger.id() as i32, libc::SIGTERM) };
-    let out = crate::harness::wait_output(logger, Duration::from_secs(120));
-    let j = json_output(&out);
-
-    assert_eq!(j["end"], "Signal", "{j}");
+    let j = stop_logger(logger);
     assert_eq!(j["gaps"], 0, "the raw service lost nothing: {j}");
     assert_eq!(j["missing"], 0, "{j}");
     assert_eq!(j["refused_edges"], 0, "{j}");
@@ -363,11 +369,7 @@ fn a_50_ms_read_failure_through_the_logger_is_one_directory_with_marked_gaps() {
     // Until 1.5 s of cycles after the fault were published.
     let end_cycle = ((FAULT_START_S + FAULT_S + 1.5) * 1000.0) as u64;
     Published::watch(&sb, |s| s.last().is_some_and(|x| x.1 >= end_cycle));
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(logger.id() as i32, libc::SIGTERM) };
-    let out = crate::harness::wait_output(logger, Duration::from_secs(120));
-    let j = json_output(&out);
-    assert_eq!(j["end"], "Signal", "{j}");
+    let j = stop_logger(logger);
     assert_eq!(j["refused_edges"], 0, "{j}");
     assert_eq!(j["refused_cycles"], 0, "{j}");
 

@@ -88,11 +88,9 @@ mod tests {
     /// The daemon refuses what stamp-lab refuses, with the same message (one loader).
     #[test]
     fn implausible_models_are_refused_as_stamp_lab_refuses_them() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("m.toml");
         let head = "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n";
         for body in ["[torsion]\ncounts_per_volt = 1e300\n", "[delay]\nseconds = 1e10\n"] {
-            std::fs::write(&path, format!("{head}{body}")).unwrap();
+            let (_dir, path) = testkit::temp_file("m.toml", &format!("{head}{body}"));
             let ours = LiveModel::load(&path, 400, 1000.0, "channels.ch1_counts_per_rev")
                 .unwrap_err()
                 .to_string();

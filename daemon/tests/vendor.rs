@@ -78,15 +78,12 @@ fn the_vendor_backend_drives_hw_sims_c_abi() {
     // Read failures for a window of register accesses: safe output, then recovery. Counted
     // in accesses, not in time: the simulator runs on the monotonic clock, so a time window
     // would hold a cycle or none depending on how fast this machine runs the loop through it.
-    let dir = tempfile::tempdir().unwrap();
-    let device_toml = dir.path().join("device.toml");
-    std::fs::write(
-        &device_toml,
-        format!(
+    let (dir, device_toml) = testkit::temp_file(
+        "device.toml",
+        &format!(
             "[[faults]]\nwhen = {{ access = {{ first = {FAULT_FIRST}, count = {FAULT_ACCESSES} }} }}\nfault = \"read_failure\"\n"
         ),
-    )
-    .unwrap();
+    );
     std::env::set_var(hw_sim_ffi::DEVICE_ENV, &device_toml);
     let dev = VendorDevice::load(&lib, &VendorSymbols::default(), RegisterMap::default()).unwrap();
     std::env::remove_var(hw_sim_ffi::DEVICE_ENV);

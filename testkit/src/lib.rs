@@ -17,6 +17,7 @@
 //! [`assert_failure_says`]: it failed, saying so. [`poll`]: a condition awaited, with a timeout.
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
 //! [`calibration_by_bisection`]: the exact calibration table of an analog encoder.
+//! [`temp_file`]: a file written for the code under test, in a directory of its own.
 //!
 //! ## Example
 //! ```
@@ -44,6 +45,7 @@ mod errors;
 mod fuzz;
 mod process;
 mod scenarios;
+mod temp_file;
 
 pub use artefacts::beside_test_binary;
 pub use calibration::calibration_by_bisection;
@@ -53,6 +55,7 @@ pub use process::{
     assert_failure_says, assert_success, poll, run_within, spawn_piped, wait_within,
 };
 pub use scenarios::scenario;
+pub use temp_file::temp_file;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -114,15 +114,12 @@ mod tests {
     use super::*;
 
     fn drifting(offset_per_s: f64) -> (CorrectionTerms, Corrections) {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("model.toml");
-        std::fs::write(
-            &path,
-            format!(
+        let (_dir, path) = testkit::temp_file(
+            "model.toml",
+            &format!(
                 "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n[drift]\noffset_per_s = {offset_per_s}\ndelay_per_s = 0.0\n"
             ),
-        )
-        .unwrap();
+        );
         let model = Model::load(&path).unwrap();
         let terms = model.correction_terms(400).unwrap();
         let corrections = from_terms(&terms, &path).unwrap();

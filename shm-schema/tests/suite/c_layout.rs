@@ -86,13 +86,10 @@ fn header_layout_matches_rust_field_by_field() {
 
 #[test]
 fn header_compiles_as_cpp_too() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("use.cpp");
-    std::fs::write(
-        &file,
+    let (_dir, file) = testkit::temp_file(
+        "use.cpp",
         "#include \"stampd.h\"\nint main() { stampd_command_t c = {}; return (int)c.flags; }\n",
-    )
-    .unwrap();
+    );
     let cxx = ["c++", "g++", "clang++"]
         .into_iter()
         .find(|cxx| Process::new(cxx).arg("--version").output().is_ok());
