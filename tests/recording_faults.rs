@@ -28,8 +28,8 @@ use std::path::{Path, PathBuf};
 
 use crate::harness::Sandbox;
 use daemon::{
-    Config, DeviceError, Event, LoopSettings, Recorder, RegisterBus, RegisterDevice, RegisterMap,
-    ServoLoop, Timer, VirtualDevice, VirtualTimer,
+    Config, DeviceError, Event, Link, LoopSettings, Recorder, RegisterBus, RegisterDevice,
+    RegisterMap, ServoLoop, Timer, VirtualDevice, VirtualTimer,
 };
 use hw_sim::{
     register_map as reg, DeviceConfig, Fault, FaultSchedule, FaultTrigger, MicroGiant, Plant,
@@ -715,6 +715,9 @@ impl RegisterBus for ReopeningBus {
         self.up()?;
         self.sim.get_long(addr).map_err(DeviceError::from)
     }
+}
+
+impl Link for ReopeningBus {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         if self.outage.contains(&self.now_ns) {
             return Err(DeviceError::Disconnected);

@@ -204,9 +204,10 @@ mod timer;
 pub use analog::{load_analog, load_table, AnalogSetupError};
 pub use config::{AnalogSection, Backend, Config, ConfigError};
 pub use device::{
-    BoxedPlant, ChannelRegisters, ChannelSetup, ChannelSnapshot, Device, DeviceError, RegisterBus,
-    RegisterDevice, RegisterMap, SimBus, SimDevice, SimRecipe, SimSetupError, Snapshot, VendorBus,
-    VendorDevice, VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime, MAX_TAP_CAPACITY,
+    BoxedPlant, ChannelRegisters, ChannelSetup, ChannelSnapshot, Device, DeviceError, Link,
+    RegisterBus, RegisterDevice, RegisterMap, SimBus, SimDevice, SimRecipe, SimSetupError,
+    Snapshot, VendorBus, VendorDevice, VendorLoadError, VendorSymbols, VirtualDevice, VirtualTime,
+    MAX_TAP_CAPACITY,
 };
 pub use events::{CycleRecord, Event, StatsSummary};
 pub use histogram::LatencyHistogram;

@@ -5,6 +5,7 @@
 //! the trigger mode.
 
 mod error;
+mod link;
 mod register_device;
 mod register_map;
 mod sim;
@@ -14,6 +15,7 @@ mod snapshot;
 mod vendor;
 
 pub use error::DeviceError;
+pub use link::Link;
 pub use register_device::{RegisterBus, RegisterDevice};
 pub use register_map::{ChannelRegisters, RegisterMap};
 pub use sim::{BoxedPlant, SimBus, SimDevice, VirtualDevice, VirtualTime};
@@ -22,10 +24,10 @@ pub use sim_setup::{SimRecipe, MAX_TAP_CAPACITY};
 pub use snapshot::{ChannelSetup, ChannelSnapshot, Snapshot};
 pub use vendor::{VendorBus, VendorDevice, VendorLoadError, VendorSymbols};
 
-/// A MicroGiant-like device as the servo loop uses it.
+/// A MicroGiant-like device as the servo loop uses it (its connection and clock: [`Link`]).
 ///
 /// Calls are short and allocate nothing; errors are small `Copy` values.
-pub trait Device: Send {
+pub trait Device: Link {
     /// A short name for logs (`"sim"`, `"virtual"`, `"vendor"`).
     fn name(&self) -> &'static str;
     /// Sets each channel's trigger mode and enables time stamping.
@@ -41,19 +43,6 @@ pub trait Device: Send {
     /// Devices without ADC inputs ignore it; their snapshot's `adc` stays 0, which the
     /// analog interpolator flags as signals at the centre.
     fn set_read_adc(&mut self, _on: bool) {}
-    /// Tries to get a working connection again after an error.
-    fn reconnect(&mut self) -> Result<(), DeviceError>;
-    /// Virtual-clock backends: moves the device's time to `t_ns` since the loop started.
-    /// Real-time backends ignore it.
-    fn set_virtual_time(&mut self, _t_ns: u64) {}
-    /// Whether the device runs on the virtual clock (the loop then runs back to back).
-    fn is_virtual(&self) -> bool {
-        false
-    }
-    /// Simulated backends: the true position of both encoder disks, counts.
-    fn truth(&self) -> Option<[f64; 2]> {
-        None
-    }
 }
 
 impl<D: Device + ?Sized> Device for Box<D> {
@@ -75,6 +64,9 @@ impl<D: Device + ?Sized> Device for Box<D> {
     fn set_read_adc(&mut self, on: bool) {
         (**self).set_read_adc(on)
     }
+}
+
+impl<D: Link + ?Sized> Link for Box<D> {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         (**self).reconnect()
     }

@@ -3,28 +3,17 @@
 use estimator::{RawPair, REGISTER_DEPTH};
 use microgiant::{ADC_MAX, DAC_FULL_SCALE_V, STATUS_ENABLE};
 
-use super::{ChannelSetup, Device, DeviceError, RegisterMap, Snapshot};
+use super::{ChannelSetup, Device, DeviceError, Link, RegisterMap, Snapshot};
 
-/// Register-level access to the device, as the vendor library offers it.
-pub trait RegisterBus: Send {
+/// Register-level access to the device, as the vendor library offers it (its connection
+/// and clock: [`Link`]).
+pub trait RegisterBus: Link {
     /// Writes a 16-bit register.
     fn put_word(&mut self, addr: u16, value: u16) -> Result<(), DeviceError>;
     /// ORs `mask` into a 16-bit register.
     fn set_bits_word(&mut self, addr: u16, mask: u16) -> Result<(), DeviceError>;
     /// Reads a 32-bit register (a 16-bit one zero-extended).
     fn get_long(&mut self, addr: u16) -> Result<u32, DeviceError>;
-    /// Re-establishes the connection (close and reopen, or a probe).
-    fn reconnect(&mut self) -> Result<(), DeviceError>;
-    /// Moves a virtual clock to `t_ns` (real-time buses ignore it).
-    fn set_virtual_time(&mut self, _t_ns: u64) {}
-    /// Whether the bus runs on a virtual clock.
-    fn is_virtual(&self) -> bool {
-        false
-    }
-    /// Simulated buses: the true disk positions, counts.
-    fn truth(&self) -> Option<[f64; 2]> {
-        None
-    }
 }
 
 /// A [`Device`] reading the registers of `map` over the bus `B`.
@@ -118,7 +107,9 @@ impl<B: RegisterBus> Device for RegisterDevice<B> {
     fn set_read_adc(&mut self, on: bool) {
         self.read_adc = on;
     }
+}
 
+impl<B: RegisterBus> Link for RegisterDevice<B> {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         // A probe read first: a transfer error may have passed without re-opening (which
         // would reset a real device's session).

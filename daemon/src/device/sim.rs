@@ -3,7 +3,7 @@
 
 use hw_sim::{Clock, MicroGiant, MonotonicClock, Plant, Simulator, VirtualClock};
 
-use super::{DeviceError, RegisterBus, RegisterDevice, RegisterMap};
+use super::{DeviceError, Link, RegisterBus, RegisterDevice, RegisterMap};
 
 /// The plant behind a simulated device, chosen at run time (a scenario's world, or a
 /// scripted plant); hw-sim implements `Plant` for boxes.
@@ -69,6 +69,9 @@ impl<P: Plant + Send, C: Clock + Send + VirtualTime> RegisterBus for SimBus<P, C
     fn get_long(&mut self, addr: u16) -> Result<u32, DeviceError> {
         Ok(self.sim.get_long(addr)?)
     }
+}
+
+impl<P: Plant + Send, C: Clock + Send + VirtualTime> Link for SimBus<P, C> {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         // The simulated link needs no re-open: the probe read tells whether it is back.
         Ok(())

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use libloading::Library;
 use serde::{Deserialize, Serialize};
 
-use super::{DeviceError, RegisterBus, RegisterDevice, RegisterMap};
+use super::{DeviceError, Link, RegisterBus, RegisterDevice, RegisterMap};
 
 /// Names of the library's entry points, and the status codes that mean a retryable
 /// transfer error and a disconnect.
@@ -220,7 +220,9 @@ impl RegisterBus for VendorBus {
         let status = unsafe { (self.get_long)(addr, &mut value) };
         self.check("get_long", status).map(|()| value)
     }
+}
 
+impl Link for VendorBus {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         if self.open_now {
             // SAFETY: signature `int(void)`; a failing close is fine, we reopen anyway.

@@ -1,7 +1,7 @@
 //! A device for the unit tests: registers held in memory, failures on request.
 
 use super::{LoopSettings, ServoLoop};
-use crate::device::{ChannelSetup, Device, DeviceError, Snapshot};
+use crate::device::{ChannelSetup, Device, DeviceError, Link, Snapshot};
 use crate::publisher::{MemoryPublisher, Responder};
 use crate::timer::VirtualTimer;
 
@@ -57,6 +57,9 @@ impl Device for FakeDevice {
         out.channels[0].counter = self.counter;
         Ok(())
     }
+}
+
+impl Link for FakeDevice {
     fn reconnect(&mut self) -> Result<(), DeviceError> {
         self.reconnects += 1;
         self.check()
