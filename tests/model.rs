@@ -324,9 +324,8 @@ fn check_config_and_start_refuse_a_bad_model() {
             .spawn()
             .unwrap(),
     );
-    assert!(!out.status.success());
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains(&named) && stderr.contains("torsion.counts_per_volt"), "{stderr}");
+    let stderr = testkit::assert_failure_says(&out, &named);
+    assert!(stderr.contains("torsion.counts_per_volt"), "{stderr}");
     assert!(!stderr.contains("stopped after"), "{stderr}");
     // Fixed, it checks.
     std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[torsion]\ncounts_per_volt = 2.0\n")
@@ -413,16 +412,13 @@ fn dynamic_corrections_lower_the_live_error_in_closed_loop() {
 /// velocity estimate is off by the drift without the model and right with it.
 #[test]
 fn clock_drift_corrects_the_fit_clock() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("drift.toml");
-    std::fs::write(
-        &scenario,
+    let (dir, scenario) = testkit::temp_file(
+        "drift.toml",
         "servo_hz = 1000.0\nduration = 1.0\n[device]\ndrift_ppm = 200.0\n\
          [plant]\nkind = \"profile\"\n[plant.profile]\nvelocity = 20.0\n\
          [encoders.ch1]\nlines = 100\nmount = \"motor\"\n\
          [encoders.ch2]\nlines = 5000\nmount = \"load\"\n",
-    )
-    .unwrap();
+    );
     let model = dir.path().join("model.toml");
     std::fs::write(&model, "format = \"stamp-lab-model/1\"\n[clock_drift]\nppm = 200.0\n").unwrap();
     let truth = 20.0 * 400.0 / std::f64::consts::TAU;

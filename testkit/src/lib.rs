@@ -10,11 +10,14 @@
 //!
 //! [`beside_test_binary`]: a library a dependency builds (`libhw_sim.so`), found where cargo
 //! puts it for the tests. [`scenario`]: a scenario file of `hw-sim/scenarios/` (overrides go
-//! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout.
+//! through hw-sim's loader). [`run_within`], [`wait_within`]: child processes with a timeout;
+//! [`spawn_piped`]: one started with its output piped.
 //! [`error_chain`]: an error and its sources in one line, as a binary prints them.
-//! [`assert_success`]: a child process exited successfully (else its stderr).
+//! [`assert_success`]: a child process exited successfully (else its stderr);
+//! [`assert_failure_says`]: it failed, saying so. [`poll`]: a condition awaited, with a timeout.
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
 //! [`calibration_by_bisection`]: the exact calibration table of an analog encoder.
+//! [`temp_file`]: a file written for the code under test, in a directory of its own.
 //!
 //! ## Example
 //! ```
@@ -42,13 +45,17 @@ mod errors;
 mod fuzz;
 mod process;
 mod scenarios;
+mod temp_file;
 
 pub use artefacts::beside_test_binary;
 pub use calibration::calibration_by_bisection;
 pub use errors::error_chain;
 pub use fuzz::{fuzz_cases, toml_float};
-pub use process::{assert_success, run_within, wait_within};
+pub use process::{
+    assert_failure_says, assert_success, poll, run_within, spawn_piped, wait_within,
+};
 pub use scenarios::scenario;
+pub use temp_file::temp_file;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
