@@ -1,6 +1,7 @@
 //! "Never worse than the count": what every extrapolating estimator does with its raw
 //! prediction before it is published.
 
+use crate::cell_posterior::{self, Spread};
 use crate::{Flags, Sample};
 
 /// A raw extrapolation at the freeze time and at the prediction horizon.
@@ -17,6 +18,9 @@ pub(crate) struct RawPrediction {
     /// How far the prediction at the freeze time may be off, counts (0: trusted): from
     /// how well the predictor foresaw its recent stamps.
     pub uncertainty: f64,
+    /// The prediction's spread, if known: then rule 4 publishes the posterior position of
+    /// [`cell_posterior::position`] instead of the middle of the plausible interval.
+    pub spread: Option<Spread>,
 }
 
 /// The newest stamp, as the guard needs it.
@@ -62,6 +66,10 @@ pub(crate) struct Guarded {
 ///    estimate is the middle of that interval, the point whose worst error is least. With
 ///    an uncertainty of a count or more that is the cell centre (the count's own half
 ///    count); with a small one it is the prediction, moved inward only near an edge.
+///    Given the prediction's spread (the adaptive estimator), the posterior position of
+///    [`cell_posterior::position`] instead: the mean given the prediction and the count,
+///    kept where it is worse than the count by more than 0.05 counts with a chance of at
+///    most 0.1 %.
 ///
 /// The published position is always in the cell; `CLAMPED` says rule 1 or 4 moved it,
 /// `VELOCITY_BOUNDED` that rule 2 or 3 shrank the velocity.
@@ -97,7 +105,10 @@ pub(crate) fn guard(
         flags |= Flags::VELOCITY_BOUNDED;
     }
     let relaxed = centre + (x - centre) * beta;
-    let x = middle_of_plausible(relaxed, raw.uncertainty, low, high);
+    let x = match raw.spread {
+        Some(spread) => cell_posterior::position(relaxed, spread, low, high, centre),
+        None => middle_of_plausible(relaxed, raw.uncertainty, low, high),
+    };
     if x != relaxed {
         flags |= Flags::CLAMPED;
     }
@@ -243,7 +254,7 @@ mod tests {
     }
 
     fn raw(x: f64, v: f64, a: f64, uncertainty: f64) -> RawPrediction {
-        RawPrediction { x, x_ahead: x, v_ahead: v, a_ahead: a, uncertainty }
+        RawPrediction { x, x_ahead: x, v_ahead: v, a_ahead: a, uncertainty, spread: None }
     }
 
     #[test]

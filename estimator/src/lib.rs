@@ -25,8 +25,13 @@
 //! the fit residuals) plus its square bias, estimated by how far one order more through
 //! the same window moves the slope. Without edge noise that picks short windows, as the
 //! seed thesis found best (order 2 through 3); with it, long ones, as Merry et al. (2010)
-//! lengthen the observation interval to cut velocity noise. [`FitConfig::fixed`] keeps one
-//! setting. The guarantees, checked as properties on random noisy trajectories: the
+//! lengthen the observation interval to cut velocity noise. The published position is
+//! the posterior mean of the position given the chosen fit's prediction, with the
+//! standard deviation the estimator knows each cycle (the edge noise through the fit's
+//! leverage at the freeze, plus its model error from the next order and the recent
+//! misses: [`TimeStampEstimator::prediction_spread`]), and the count's cell with noisy
+//! edges; held where the chance of being more than 0.05 counts worse than the count is at
+//! most 0.1 % under that posterior. [`FitConfig::fixed`] keeps one setting. The guarantees, checked as properties on random noisy trajectories: the
 //! position is never more than half a count worse than the count (reversals and rest
 //! included), and on smooth motion that does not reverse, with edges jittered by σ counts
 //! rms, its error stays within half a count plus 6σ. Measured against every fixed
@@ -86,6 +91,7 @@
 mod analog;
 mod baselines;
 mod cell_guard;
+mod cell_posterior;
 mod corrections;
 mod error;
 mod estimate;

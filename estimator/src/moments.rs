@@ -286,6 +286,27 @@ impl Factor {
         out
     }
 
+    /// The variance factor of the fitted value at `u` of every order (`out[o]`, 0 beyond
+    /// the factored terms): `p(u)ᵀ G⁻¹ p(u)`, the variance of the value per unit variance
+    /// of the positions (the leverage of the point `u`), as the running sum of `w² / d`
+    /// over the terms for `w = L⁻¹ p(u)` (every order's is a prefix).
+    pub fn value_variance_factors(&self, u: f64) -> [f64; MAX_TERMS] {
+        let mut out = [0.0; MAX_TERMS];
+        let mut w = [0.0; MAX_TERMS];
+        let (mut power, mut acc) = (1.0, 0.0);
+        for i in 0..self.terms.min(MAX_TERMS) {
+            let mut sum = power;
+            for k in 0..i {
+                sum -= self.l[i][k] * w[k];
+            }
+            w[i] = sum;
+            acc += w[i] * w[i] * self.dinv[i];
+            out[i] = acc;
+            power *= u;
+        }
+        out
+    }
+
     /// The slope (the coefficient of `u`) of the fit of `order + 1` minus that of `order`,
     /// and the difference of their variance factors
     /// ([`slope_variance_factor`](Self::slope_variance_factor)): `w z / d` and `w² / d`
@@ -462,6 +483,27 @@ mod tests {
         }
         assert_eq!(m.without_newest().s, older.s);
         assert_eq!(m.without_newest().r, older.r);
+    }
+
+    #[test]
+    fn value_variance_factors_are_the_leverage_of_each_order() {
+        // A line through u = -1, -0.5, 0: Var(a + b u) / σ² = 1/3 + (u + 0.5)² / 0.5.
+        let mut m = Moments::default();
+        for u in [-1.0, -0.5, 0.0] {
+            m.add(u, 0.0);
+        }
+        let f = Factor::new(&m, 3);
+        for u in [0.0, 0.3, -0.5] {
+            let h = f.value_variance_factors(u);
+            assert!((h[0] - 1.0 / 3.0).abs() < 1e-12, "{h:?}");
+            assert!((h[1] - (1.0 / 3.0 + (u + 0.5) * (u + 0.5) / 0.5)).abs() < 1e-12, "{h:?}");
+            // Three points, three terms: the quadratic interpolates; at a stamp its
+            // leverage is 1.
+            if u == 0.0 || u == -0.5 {
+                assert!((h[2] - 1.0).abs() < 1e-12, "{h:?}");
+            }
+            assert_eq!(h[3], 0.0);
+        }
     }
 
     #[test]

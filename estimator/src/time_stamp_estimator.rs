@@ -2,7 +2,9 @@
 //! extrapolated to the freeze time, its order and window fixed or chosen each cycle.
 
 use crate::cell_guard::{guard, LastEdge, RawPrediction};
+use crate::cell_posterior::Spread;
 use crate::history::MAX_STAMPS;
+use crate::poly_fit::local_time;
 use crate::selector::Selector;
 use crate::windows::Windows;
 use crate::{
@@ -14,7 +16,7 @@ use crate::{
 /// of the cell guard), at the newest interval's distance from the newest stamp.
 const UNCERTAINTY_K: f64 = 2.0;
 /// How many noise rms a higher order's prediction may differ by from noise alone.
-const NOISE_K: f64 = 3.0;
+pub(crate) const NOISE_K: f64 = 3.0;
 
 /// Least-squares polynomial through the newest stamps of the last `N`, extrapolated to the
 /// freeze time and kept within the current count's cell.
@@ -28,9 +30,13 @@ const NOISE_K: f64 = 3.0;
 ///
 /// What it guarantees at every cycle: the position lies in the freeze count's cell (so it
 /// is off by less than one count plus the distance the shaft moved within a stamp tick),
-/// the speed is at most the cell's far edge over the time since the newest stamp, and the
-/// position is the middle of what the prediction's measured uncertainty and the cell leave
-/// possible. So the position is never more than half a count worse than the count, at
+/// the speed is at most the cell's far edge over the time since the newest stamp. Fixed,
+/// the position is the middle of what the prediction's measured uncertainty and the cell
+/// leave possible; adaptive, it is the posterior mean of the position given the
+/// prediction, with the standard deviation it estimates each cycle
+/// ([`prediction_spread`](Self::prediction_spread)), and the count, held where its chance
+/// of being more than 0.05 counts worse than the count is at most 0.1 % (see the crate's
+/// source, `cell_posterior.rs`). So the position is never more than half a count worse than the count, at
 /// reversals and at rest too; on trajectories that do not reverse between stamps, with
 /// edges jittered by σ counts rms, its error stays below half a count plus 6σ: the
 /// properties of `tests/suite/guard_guarantee.rs` check both on random noisy trajectories.
@@ -42,6 +48,8 @@ pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     selector: Selector,
     /// This cycle's window sums and factors (scratch, refilled every estimate).
     windows: Windows,
+    /// The standard deviation of the last position prediction, counts (adaptive).
+    spread: f64,
 }
 
 impl<const N: usize> TimeStampEstimator<N> {
@@ -60,6 +68,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             pending: Flags::NONE,
             selector,
             windows: Windows::new(),
+            spread: 0.0,
         })
     }
 
@@ -77,6 +86,14 @@ impl<const N: usize> TimeStampEstimator<N> {
     /// of the overdetermined candidates, smoothed; 0 before it is known or when fixed).
     pub fn edge_noise(&self) -> f64 {
         self.selector.noise_rms()
+    }
+
+    /// The estimated standard deviation of the last estimate's prediction at the freeze,
+    /// before the cell and the count were taken into account, counts (adaptive: the edge
+    /// noise through the fit's leverage plus its estimated model error; 0 when fixed or
+    /// before the first fit).
+    pub fn prediction_spread(&self) -> f64 {
+        self.spread
     }
 
     /// The `k`-th newest stamp with its offset set by `offset`.
@@ -142,11 +159,24 @@ impl<const N: usize> TimeStampEstimator<N> {
             }
             _ => 0.0,
         };
-        let truncation =
-            (order_error(&mut self.windows, &fit, sample.t) - NOISE_K * noise).max(0.0);
+        let change = order_error(&mut self.windows, &fit, sample.t);
+        let truncation = (change - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
-        let mut e =
-            self.estimate_from_fit(&fit, velocity_fit.as_ref(), sample, &newest, cell, uncertainty);
+        let spread = self.config.adaptive.then(|| {
+            let misses = score
+                .filter(|_| interval > 0)
+                .map(|s| (s, (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1)));
+            Spread::new(noise, leverage(&mut self.windows, &fit, sample.t), change, misses)
+        });
+        self.spread = spread.map_or(0.0, |s| s.prediction);
+        let mut e = self.estimate_from_fit(
+            &fit,
+            velocity_fit.as_ref(),
+            sample,
+            &newest,
+            cell,
+            (uncertainty, spread),
+        );
         e.quality.flags |= flags;
         e
     }
@@ -182,7 +212,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         sample: &Sample,
         newest: &Stamp,
         cell: &CellMap,
-        uncertainty: f64,
+        (uncertainty, spread): (f64, Option<Spread>),
     ) -> Estimate {
         let hz = self.config.clock_hz;
         let at = sample.t.saturating_add(sample.horizon);
@@ -196,6 +226,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             v_ahead: motion.dx * hz / slope,
             a_ahead: motion.ddx * hz * hz / slope,
             uncertainty: uncertainty / slope,
+            spread: spread
+                .map(|s| Spread { prediction: s.prediction / slope, edge: s.edge / slope }),
         };
         let last = LastEdge {
             t: newest.t,
@@ -275,6 +307,17 @@ fn order_error(windows: &mut Windows, fit: &PolyFit, t: u64) -> f64 {
         Some(higher) if higher.order() == order => (higher.eval(t).x - fit.eval(t).x).abs(),
         _ => 0.0,
     }
+}
+
+/// The variance factor of `fit`'s value at `t` (its leverage there), and that of one order
+/// more through the same window when the window is factored that far.
+fn leverage(windows: &mut Windows, fit: &PolyFit, t: u64) -> (f64, Option<f64>) {
+    let order = usize::from(fit.order());
+    let Some((f, scale)) = windows.factor(usize::from(fit.stamps())) else {
+        return (0.0, None);
+    };
+    let h = f.value_variance_factors(local_time(t, fit.t_newest(), scale));
+    (h[order], h.get(order + 1).copied().filter(|&h1| h1 > 0.0))
 }
 
 impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {

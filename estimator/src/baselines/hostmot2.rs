@@ -63,6 +63,7 @@ impl PositionEstimator for Hostmot2 {
             v_ahead: self.velocity,
             a_ahead: 0.0,
             uncertainty: 0.0,
+            spread: None,
         };
         let last = LastEdge {
             t: newest.t,

@@ -148,6 +148,7 @@ impl PositionEstimator for KalmanEstimator {
             v_ahead: ahead[1],
             a_ahead: ahead[2],
             uncertainty: 0.0,
+            spread: None,
         };
         let age = sample.t.saturating_sub(newest.t);
         let last = LastEdge {
