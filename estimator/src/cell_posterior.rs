@@ -125,6 +125,11 @@ pub(crate) fn soft_cell_mean(a: f64, spread: Spread, low: f64, high: f64) -> f64
         return a;
     }
     let (alpha, beta) = ((a - low) / r, (a - high) / r);
+    // Both edges beyond DEEP r: the correction is below e^(-DEEP²/2) s, far below a
+    // count's f64 spacing; skip the four exponentials (most cycles).
+    if alpha >= DEEP && beta <= -DEEP {
+        return a;
+    }
     // Φ(α) − Φ(β) in whichever form keeps its digits.
     let mass = if beta > 0.0 {
         upper_tail(beta) - upper_tail(alpha)
@@ -140,6 +145,9 @@ pub(crate) fn soft_cell_mean(a: f64, spread: Spread, low: f64, high: f64) -> f64
         a.clamp(low, high)
     }
 }
+
+/// Standardised distance from both edges beyond which the posterior mean is the prediction.
+const DEEP: f64 = 9.0;
 
 /// The standard normal density.
 fn density(z: f64) -> f64 {
