@@ -215,6 +215,22 @@ mod tests {
     }
 
     #[test]
+    fn the_position_lies_between_the_prediction_and_the_centre() {
+        // What the guard's guarantees rest on: never further from the truth than both the
+        // prediction and the count are.
+        for k in 0..=40 {
+            let a = 9.5 + k as f64 / 40.0;
+            for s in [0.0, 1e-4, 0.01, 0.03, 0.1, 0.3, 1.0, 30.0] {
+                for edge in [0.0, 0.005, 0.05, 0.2] {
+                    let y = position(a, Spread { prediction: s, edge }, 9.5, 10.5, 10.0);
+                    let (lo, hi) = if a < 10.0 { (a, 10.0) } else { (10.0, a) };
+                    assert!(y >= lo - 1e-12 && y <= hi + 1e-12, "a {a} s {s} edge {edge}: {y}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn erfc_matches_reference_values() {
         // erfc at 0, 0.5, 1, 2, 3 and -1 (Abramowitz and Stegun, table 7.1).
         for (x, want) in [

@@ -7,6 +7,13 @@
 //! - on shafts that reverse and come to rest, with the same noise, the error is never more
 //!   than half a count worse than the count's own (plus one tick of motion).
 //!
+//! Why both hold with the adaptive default's posterior position (`cell_posterior.rs`), by
+//! the same argument as with rule 4's middle of the plausible interval: the published
+//! position lies between the relaxed prediction and the cell centre (the posterior mean of
+//! a prediction in the cell is pulled toward the centre, never past it; the promise clamps
+//! it into an interval around the centre), so its error is at most the larger of the
+//! prediction's and the count's. The bounds are unchanged.
+//!
 //! The second is where the guard decides: with the guard's rules disabled (the raw fit
 //! published, tried once locally) it fails at once, a quadratic through five stamps 0.95
 //! counts off where the count was 0.12 off; the first still passes then (smooth monotone
