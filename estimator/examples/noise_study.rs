@@ -171,47 +171,38 @@ fn best_fixed_x(
 /// The clamp toward the centre where the criterion can fail, per row, `z` and `kappa`.
 fn clamp_study() -> anyhow::Result<()> {
     let settings = [(2.0, 1.0), (2.5, 1.0), (3.0, 1.0), (2.5, 0.7), (3.0, 0.7)];
-    let mut out = String::from("| trajectory | noise | best fixed x | off |");
+    let mut header = String::from("| trajectory | noise | best fixed x | off |");
     for (z, k) in settings {
-        write!(out, " z = {z}, s = {k} σ̂ |")?;
+        write!(header, " z = {z}, s = {k} σ̂ |")?;
     }
-    out += "\n|---|---|---|---|---|---|---|---|---|\n";
-    for (name, x, v) in trajectories() {
-        for (i, &sigma) in NOISE.iter().enumerate() {
-            let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
-            let all = jittered(&exact, &*v, sigma, 17 + i as u64);
-            let st = stored(&all, TriggerMode::Normal, 1 << 40);
-            let times = sample_times(0.02, FS, (1.0 * FS) as usize);
-            let go =
-                |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
-            let best = best_fixed_x(&go, &*v);
-            write!(out, "| {name} | {sigma} | {best:.5} |")?;
-            for (z, kappa) in [(f64::INFINITY, 0.0)].into_iter().chain(settings) {
-                let mut e = Clamped {
-                    inner: TimeStampEstimator::new(FitConfig::default()).unwrap(),
-                    z: if z.is_finite() { z } else { 0.0 },
-                    kappa,
-                };
-                let sc = score(String::new(), &go(&mut e), &*v);
-                write!(
-                    out,
-                    " {:.5} ({:.2}) {:.2} % |",
-                    sc.rms_x,
-                    sc.rms_x / best,
-                    100.0 * sc.worse
-                )?;
-            }
-            out.push('\n');
-        }
-    }
-    println!("{out}");
-    Ok(())
+    header += "\n|---|---|---|---|---|---|---|---|---|\n";
+    let variants: Vec<_> = [(f64::INFINITY, 0.0)].into_iter().chain(settings).collect();
+    trade_off_study(header, variants.len(), &|k| {
+        let (z, kappa) = variants[k];
+        let inner = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        Box::new(Clamped { inner, z: if z.is_finite() { z } else { 0.0 }, kappa })
+    })
 }
 
 /// The trade-off of shrinking toward the count: rms against the share of cycles more than
 /// 0.05 counts worse than the count, per row and threshold `s0`.
 fn shrink_study() -> anyhow::Result<()> {
-    let mut out = String::from("| trajectory | noise | best fixed x | s0 = off | 0.05 | 0.03 | 0.02 | 0.01 | 0 |\n|---|---|---|---|---|---|---|---|---|\n");
+    let header = String::from("| trajectory | noise | best fixed x | s0 = off | 0.05 | 0.03 | 0.02 | 0.01 | 0 |\n|---|---|---|---|---|---|---|---|---|\n");
+    let thresholds = [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0];
+    trade_off_study(header, thresholds.len(), &|k| {
+        let inner = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        Box::new(Shrunk { inner, s0: thresholds[k] })
+    })
+}
+
+/// One row per trajectory and noise level: the best fixed setting's position rms, then each
+/// of the `variants` estimators `make(k)` gives: rms, its ratio to the best, and the share of
+/// cycles more than 0.05 counts worse than the count. Printed under `header`.
+fn trade_off_study(
+    mut out: String,
+    variants: usize,
+    make: &dyn Fn(usize) -> Box<dyn PositionEstimator>,
+) -> anyhow::Result<()> {
     for (name, x, v) in trajectories() {
         for (i, &sigma) in NOISE.iter().enumerate() {
             let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
@@ -222,17 +213,10 @@ fn shrink_study() -> anyhow::Result<()> {
                 |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
             let best = best_fixed_x(&go, &*v);
             write!(out, "| {name} | {sigma} | {best:.5} |")?;
-            for s0 in [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0] {
-                let mut e =
-                    Shrunk { inner: TimeStampEstimator::new(FitConfig::default()).unwrap(), s0 };
-                let sc = score(String::new(), &go(&mut e), &*v);
-                write!(
-                    out,
-                    " {:.5} ({:.2}) {:.2} % |",
-                    sc.rms_x,
-                    sc.rms_x / best,
-                    100.0 * sc.worse
-                )?;
+            for k in 0..variants {
+                let sc = score(String::new(), &go(&mut *make(k)), &*v);
+                let (rms, ratio, worse) = (sc.rms_x, sc.rms_x / best, 100.0 * sc.worse);
+                write!(out, " {rms:.5} ({ratio:.2}) {worse:.2} % |")?;
             }
             out.push('\n');
         }

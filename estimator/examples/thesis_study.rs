@@ -431,27 +431,6 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
         .filter(|r| r.case == "a")
         .map(|r| format!("order {}, {} stamps", r.order, r.stamps))
         .collect();
-    plot(
-        &dir.join("case_a.png"),
-        "(a) each fixed setting against the Kalman filter and the count",
-        "setting of the fit",
-        &a,
-        XAxis::Named(&settings),
-    )?;
-    plot(
-        &dir.join("case_b.png"),
-        "(b) ripple 10 % of v at 100 Hz",
-        "v [rad/s]",
-        &by_setting(rows, "b", |r| r.profile.v),
-        XAxis::Log,
-    )?;
-    plot(
-        &dir.join("case_c.png"),
-        "(c) v = 250 rad/s, ripple 25 rad/s",
-        "ripple frequency [Hz]",
-        &by_setting(rows, "c", |r| r.profile.f),
-        XAxis::Log,
-    )?;
     let series_d = |use_delay: bool| -> Vec<Series> {
         let mut acc: Vec<Series> = Vec::new();
         for r in rows.iter().filter(|r| r.case == "d") {
@@ -470,20 +449,40 @@ fn plots(dir: &Path, rows: &[Result1]) -> Result<()> {
         }
         acc
     };
-    plot(
-        &dir.join("case_d.png"),
-        "(d) skip mode, 5 stamps",
-        "skip",
-        &series_d(false),
-        XAxis::Linear,
-    )?;
-    plot(
-        &dir.join("case_d_delay.png"),
-        "(d) delay mode, 5 stamps",
-        "delay [ms]",
-        &series_d(true),
-        XAxis::Linear,
-    )?;
+    let figures = [
+        (
+            "case_a.png",
+            "(a) each fixed setting against the Kalman filter and the count",
+            "setting of the fit",
+            a,
+            XAxis::Named(&settings),
+        ),
+        (
+            "case_b.png",
+            "(b) ripple 10 % of v at 100 Hz",
+            "v [rad/s]",
+            by_setting(rows, "b", |r| r.profile.v),
+            XAxis::Log,
+        ),
+        (
+            "case_c.png",
+            "(c) v = 250 rad/s, ripple 25 rad/s",
+            "ripple frequency [Hz]",
+            by_setting(rows, "c", |r| r.profile.f),
+            XAxis::Log,
+        ),
+        ("case_d.png", "(d) skip mode, 5 stamps", "skip", series_d(false), XAxis::Linear),
+        (
+            "case_d_delay.png",
+            "(d) delay mode, 5 stamps",
+            "delay [ms]",
+            series_d(true),
+            XAxis::Linear,
+        ),
+    ];
+    for (file, title, x_label, series, x_axis) in figures {
+        plot(&dir.join(file), title, x_label, &series, x_axis)?;
+    }
     Ok(())
 }
 
