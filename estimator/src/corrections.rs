@@ -121,11 +121,7 @@ impl Corrections {
     /// Sets the scale correction: `scale` times the estimated position (and velocity) is
     /// added (a line count or gear ratio not as declared; `|scale| < 0.5`).
     pub fn set_scale(&mut self, scale: f64) -> Result<(), EstimatorError> {
-        let scale = finite(scale)?;
-        if scale.abs() >= 0.5 {
-            return Err(EstimatorError::BadParameter);
-        }
-        self.scale = scale;
+        self.scale = finite_below(scale, 0.5)?;
         Ok(())
     }
 
@@ -136,11 +132,7 @@ impl Corrections {
 
     /// Sets the stamp clock's error, ppm (positive: the clock runs fast).
     pub fn set_clock_drift(&mut self, ppm: f64) -> Result<(), EstimatorError> {
-        let ppm = finite(ppm)?;
-        if ppm.abs() >= 1e5 {
-            return Err(EstimatorError::BadParameter);
-        }
-        self.drift_ppm = ppm;
+        self.drift_ppm = finite_below(ppm, 1e5)?;
         Ok(())
     }
 
@@ -245,6 +237,11 @@ fn finite(v: f64) -> Result<f64, EstimatorError> {
     } else {
         Err(EstimatorError::BadParameter)
     }
+}
+
+/// `v` when it is finite and `|v| < limit`.
+fn finite_below(v: f64, limit: f64) -> Result<f64, EstimatorError> {
+    finite(v).and_then(|v| if v.abs() < limit { Ok(v) } else { Err(EstimatorError::BadParameter) })
 }
 
 /// The piecewise-linear map between nominal positions (what the counts say) and corrected
