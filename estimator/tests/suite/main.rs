@@ -21,6 +21,8 @@ mod no_allocation;
 mod noise_discount;
 mod order_limits;
 mod rule_4;
+mod same_tick;
 mod smooth_trajectories;
 mod thesis_case_a;
+mod velocity_choice;
 mod wraps;
