@@ -23,6 +23,7 @@ mod order_limits;
 mod rule_4;
 mod same_tick;
 mod smooth_trajectories;
+mod symmetry;
 mod thesis_case_a;
 mod velocity_choice;
 mod wraps;
