@@ -42,16 +42,28 @@ fn transitions() -> Vec<Transition> {
 
 /// Runs a fixed quadratic through five stamps, sampling half way between transitions.
 fn run(corrections: &Corrections, op: &Operating) -> Vec<(f64, Estimate)> {
-    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(2, 5)).unwrap();
+    sampled(FitConfig::fixed(2, 5), corrections, op, &[5])
+}
+
+/// Runs `config`, sampling each interval between transitions at the given tenths of it.
+fn sampled(
+    config: FitConfig,
+    corrections: &Corrections,
+    op: &Operating,
+    tenths: &[u64],
+) -> Vec<(f64, Estimate)> {
+    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(config).unwrap();
     let trs = transitions();
     let mut out = Vec::new();
     for pair in trs.windows(2) {
         est.push(pair[0]).unwrap();
-        let t = (pair[0].t + pair[1].t) / 2;
-        let e =
-            est.estimate_corrected(Sample { t, count: pair[0].count, horizon: 0 }, corrections, op);
-        if est.history().len() >= 5 {
-            out.push(((t - T0) as f64 / HZ, e));
+        for q in tenths {
+            let t = pair[0].t + (pair[1].t - pair[0].t) * q / 10;
+            let sample = Sample { t, count: pair[0].count, horizon: 0 };
+            let e = est.estimate_corrected(sample, corrections, op);
+            if est.history().len() >= 5 {
+                out.push(((t - T0) as f64 / HZ, e));
+            }
         }
     }
     out
@@ -85,6 +97,24 @@ fn corrected_cells_give_the_true_position_velocity_and_acceleration() {
     let plain = run(&Corrections::new(8).unwrap(), &Operating::default());
     let worst = plain.iter().map(|(t, e)| (e.velocity - truth(*t).1).abs()).fold(0.0, f64::max);
     assert!(worst > 50.0, "uncorrected velocity off by only {worst}");
+}
+
+#[test]
+fn corrected_cells_give_the_true_position_up_to_their_edges() {
+    // The same shaft sampled at every tenth of each interval, the last ones close to the
+    // next edge, where rule 4 moves a prediction it doubts: the fits' own scores must be
+    // taken in the corrected cells (the newest stamp's correction included), so that an
+    // exact motion gives no miss. Measured (16 Dec 2026): 2.7e-4 counts at worst (fixed
+    // 2/5 and adaptive); the newest stamp without its correction scores a miss of its
+    // edge's error, and gives 0.049 and 0.067.
+    for config in [FitConfig::fixed(2, 5), FitConfig::default()] {
+        let rows = sampled(config, &irregular(), &Operating::default(), &[1, 3, 5, 7, 8, 9]);
+        assert!(rows.len() > 150);
+        for (t, e) in rows {
+            let (x, _) = truth(t);
+            assert!((e.position - x).abs() < 2e-3, "{config:?}, t {t}: x {} vs {x}", e.position);
+        }
+    }
 }
 
 #[test]
