@@ -21,6 +21,11 @@ pub fn residuals(data: &Data, model: &Model) -> Vec<f64> {
                 - model.conditional_residual(&d.conditions(i))
         })
         .collect();
+    if let Some(p) = &model.driven_load {
+        let twist = crate::driven_load::predicted(d, p, 1.0 / data.meta.servo_hz)
+            .unwrap_or_else(|| vec![0.0; d.len()]);
+        r.iter_mut().zip(twist).for_each(|(r, x)| *r -= x);
+    }
     let stretches = d.segment.last().map_or(0, |s| s + 1);
     let mut sum = vec![(0.0, 0usize); stretches];
     for (v, s) in r.iter().zip(&d.segment) {

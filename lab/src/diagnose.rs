@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use crate::compare::residuals;
 use crate::data::{Data, Edges, ReferenceKind};
+use crate::diagnose_load::Escalation;
 use crate::fit::{self, columns, dense, Gram};
 use crate::noise::{self, Place};
 use crate::{freeze, Effect, Model};
@@ -79,6 +80,10 @@ pub struct Candidate {
     /// that reverses both together): why, and which motion would.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub indistinguishable: Option<String>,
+    /// For the driven load: the variant of play or twist its fitted terms make it
+    /// ([`crate::Variant::name`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub variant: Option<&'static str>,
 }
 
 /// The diagnosis; its JSON is `stamp-lab diagnose --json`.
@@ -447,10 +452,24 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     }
     let proposed: Vec<Effect> =
         candidates.iter().map(|c| c.effect).filter(|e| *e != Effect::ClockDrift).collect();
-    let left = left_residual(data, model, &proposed).unwrap_or(current);
-    let rms_left = noise::rms(&left);
-    let floor = noise::floor(&data.edges, &left);
-    let above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
+    let mut left = left_residual(data, model, &proposed).unwrap_or(current);
+    let mut rms_left = noise::rms(&left);
+    let mut floor = noise::floor(&data.edges, &left);
+    let mut above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
+    // The load's dynamics are tried when the quasi-static candidates leave the residual
+    // clearly above the floor, or when they name play or twist and leave more than an
+    // estimator can tell (a shaft's smooth ring raises the floor of neighbouring
+    // differences with it).
+    let load_named = proposed.first().is_some_and(|e| crate::LOAD_TERMS.contains(e));
+    if above || (load_named && rms_left >= MIN_RMS) {
+        let q = Escalation { data, model, proposed: &proposed, rms_before, rms_left };
+        if let Some(l) = q.escalate(&mut candidates, &mut insignificant) {
+            left = l;
+            rms_left = noise::rms(&left);
+            floor = noise::floor(&data.edges, &left);
+            above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
+        }
+    }
     let left_structure =
         if above { noise::structure(&data.edges, &left, data.counts_per_rev) } else { Vec::new() };
     let explained = 1.0 - (rms_left / rms_before.max(f64::MIN_POSITIVE)).powi(2);
@@ -472,7 +491,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
 }
 
 /// The residual left after fitting `effects` (and the model's) jointly on all transitions.
-fn left_residual(data: &Data, model: &Model, effects: &[Effect]) -> Option<Vec<f64>> {
+pub(crate) fn left_residual(data: &Data, model: &Model, effects: &[Effect]) -> Option<Vec<f64>> {
     let mut m = model.clone();
     for e in effects {
         m = crate::add(data, &m, *e).ok()?;
@@ -699,6 +718,7 @@ fn candidate(data: &Data, model: &Model, e: Effect, explained: f64, rms_before: 
         ambiguous_with: None,
         implausible: None,
         indistinguishable: None,
+        variant: None,
     }
 }
 
@@ -744,6 +764,7 @@ fn clock_candidate(
         ambiguous_with: None,
         implausible: None,
         indistinguishable: None,
+        variant: None,
     };
     // Rounding of the freeze times to whole ticks is no drift: ask for 0.05 ppm at least.
     if explained >= MIN_EXPLAINED && ppm.abs() >= 0.05 {
@@ -765,10 +786,14 @@ impl Diagnosis {
             self.reference, self.rms_before, self.noise_floor, self.folds
         );
         for (k, c) in self.candidates.iter().enumerate() {
+            let name = match c.variant {
+                Some(v) => format!("{} ({v})", c.effect),
+                None => c.effect.to_string(),
+            };
             s += &format!(
                 "{}. {:<17} explains {:5.1} %  rms after {:.5}  {}\n   {}\n",
                 k + 1,
-                c.effect,
+                name,
                 100.0 * c.explained,
                 c.rms_after,
                 short_params(&c.params),

@@ -47,7 +47,9 @@ pub(crate) fn columns_of(effect: Effect, has_command: bool) -> Vec<usize> {
         Effect::ViscousTorsion => vec![TORSION_V],
         Effect::Scale => vec![POSITION],
         Effect::Drift => vec![TIME, VELOCITY_TIME],
-        Effect::LineErrors | Effect::ClockDrift => Vec::new(),
+        // The table is backfitted; the clock is in the freeze times; the driven load is a
+        // simulation (`driven_load_fit`).
+        Effect::LineErrors | Effect::ClockDrift | Effect::DrivenLoad => Vec::new(),
     }
 }
 
@@ -329,7 +331,7 @@ pub(crate) fn apply(model: &mut Model, f: &Fitted, effects: &[Effect], data: &Da
             Effect::Drift => {
                 model.drift = Some(Drift { offset_per_s: b[TIME], delay_per_s: b[VELOCITY_TIME] })
             }
-            Effect::ClockDrift => {}
+            Effect::ClockDrift | Effect::DrivenLoad => {}
         }
     }
     model.reference_offset = constant;

@@ -52,6 +52,9 @@ mod compare;
 mod coverage;
 mod data;
 mod diagnose;
+mod diagnose_load;
+mod driven_load;
+mod driven_load_fit;
 mod error;
 mod estimators;
 #[cfg(feature = "cli")]
@@ -86,6 +89,7 @@ pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
+pub use driven_load_fit::{LoadFit, Variant, FIT_S};
 pub use error::LabError;
 pub use estimators::{
     candidates, estimators, replay_with, Choice, EstimatorsReport, Ranked, UnknownEstimator,
@@ -126,10 +130,43 @@ pub fn load_model(
     })
 }
 
-/// The model with `effect` added, all its effects refitted jointly on `data`.
+/// The quasi-static play and twist effects the driven load takes the place of.
+pub(crate) const LOAD_TERMS: [Effect; 5] = [
+    Effect::Torsion,
+    Effect::Backlash,
+    Effect::Hysteresis,
+    Effect::InertialTorsion,
+    Effect::ViscousTorsion,
+];
+
+/// The driven load fitted to what `model` leaves (without its quasi-static play and twist,
+/// which the load's equation takes the place of).
+pub fn fit_driven_load(data: &Data, model: &Model) -> Option<LoadFit> {
+    let mut m = model.without(Effect::DrivenLoad);
+    for e in LOAD_TERMS {
+        m = m.without(e);
+    }
+    driven_load_fit::fit(data, &residuals(data, &m))
+}
+
+/// The model with `effect` added, all its effects refitted jointly on `data` (the driven
+/// load: fitted to what the others leave, in place of the quasi-static play and twist).
 pub fn add(data: &Data, model: &Model, effect: Effect) -> Result<Model, LabError> {
-    let mut effects: Vec<Effect> =
-        model.effects().into_iter().filter(|e| *e != Effect::ClockDrift).collect();
+    if effect == Effect::DrivenLoad {
+        let f =
+            fit_driven_load(data, model).ok_or_else(|| LabError::Fit(effect.name().to_string()))?;
+        let mut m = model.clone();
+        for e in LOAD_TERMS {
+            m = m.without(e);
+        }
+        m.driven_load = Some(f.load);
+        return Ok(m);
+    }
+    let mut effects: Vec<Effect> = model
+        .effects()
+        .into_iter()
+        .filter(|e| !matches!(e, Effect::ClockDrift | Effect::DrivenLoad))
+        .collect();
     let mut ppm = model.clock_drift.map(|c| c.ppm);
     if effect == Effect::ClockDrift {
         let t = freeze::timing(&data.cycles, data.meta.servo_hz, data.meta.clock_hz, 0.0);
@@ -137,5 +174,9 @@ pub fn add(data: &Data, model: &Model, effect: Effect) -> Result<Model, LabError
     } else if !effects.contains(&effect) {
         effects.push(effect);
     }
-    fit::fit_model(data, &effects, ppm).ok_or_else(|| LabError::Fit(effect.name().to_string()))
+    let mut m = fit::fit_model(data, &effects, ppm)
+        .ok_or_else(|| LabError::Fit(effect.name().to_string()))?;
+    // The driven load is kept as fitted (the others are refitted without it).
+    m.driven_load = model.driven_load;
+    Ok(m)
 }

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use ::model::{Drive, OperatingTracker};
+use ::model::{Drive, LoadFollower, MotorAt, OperatingTracker};
 use estimator::{
     FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition, TriggerMode,
 };
@@ -144,13 +144,17 @@ pub fn replay(
     let gaps: Vec<u64> = rec.edge_gaps_of(1).map(|g| g.after.0).collect();
     // The drift's time origin: the first freeze, as `diagnose` fitted it.
     let t0 = rec.cycles.first().map_or(0, |c| c.t);
+    // The driven load, followed from the motor's estimates as the loop would.
+    let mut load = model.driven_load.map(|p| LoadFollower::new(p, 1.0 / meta.servo_hz));
     for (k, c) in rec.cycles.iter().enumerate() {
         if c.flags.is_some_and(|f| f & FLAG_DEVICE_RECONNECTED != 0) {
             est.reset();
+            load.iter_mut().for_each(LoadFollower::reset);
         }
         while next < edges.len() && edges[next].t <= c.t {
             if gaps.binary_search(&edges[next].t).is_ok() {
                 est.reset();
+                load.iter_mut().for_each(LoadFollower::reset);
             }
             est.push(edges[next])
                 .map_err(|e| LabError::Config(format!("edge at tick {}: {e}", edges[next].t)))?;
@@ -165,6 +169,13 @@ pub fn replay(
         let raw = corrections.uncorrected_velocity(&op, e.velocity);
         model_estimator::add_after_estimate(&mut e, &terms, &corrections, seconds, &tracker);
         tracker.observe(raw, c.u.unwrap_or(0.0));
+        // The load's start state is fitted at the first transition: it starts on the first
+        // cycle after it.
+        if let Some(f) = load.as_mut().filter(|_| next > 0) {
+            let (twist, rate) = f.update(MotorAt { position: e.position, velocity: e.velocity });
+            e.position -= twist;
+            e.velocity -= rate;
+        }
         rows.push(ReplayRow {
             cycle: c.cycle,
             t: c.t,

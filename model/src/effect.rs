@@ -34,11 +34,14 @@ pub enum Effect {
     Scale,
     /// `drift`: offset and delay changing slowly over the recording.
     Drift,
+    /// `driven_load`: the load's angle simulated from the motor's motion (play and twist
+    /// with their transients; [`crate::DrivenLoad`]).
+    DrivenLoad,
 }
 
 impl Effect {
     /// Every effect, in the order model files list them.
-    pub const ALL: [Effect; 12] = [
+    pub const ALL: [Effect; 13] = [
         Effect::Eccentricity,
         Effect::QuadraturePhase,
         Effect::LineErrors,
@@ -51,6 +54,7 @@ impl Effect {
         Effect::ViscousTorsion,
         Effect::Scale,
         Effect::Drift,
+        Effect::DrivenLoad,
     ];
 
     /// The fixed name.
@@ -68,6 +72,7 @@ impl Effect {
             Effect::ViscousTorsion => "viscous_torsion",
             Effect::Scale => "scale",
             Effect::Drift => "drift",
+            Effect::DrivenLoad => "driven_load",
         }
     }
 
@@ -124,6 +129,12 @@ impl Effect {
                 "The offset or the delay between the encoders changes slowly over the recording \
                  (the shaft, the mount or the electronics warming up): a slow trend in time."
             }
+            Effect::DrivenLoad => {
+                "The load is a second body driven through the shaft: its angle follows the \
+                 motor's through the shaft's spring and damping, the play and the load's \
+                 friction and inertia, transients included (the motor crossing the gap, the \
+                 shaft's ring)."
+            }
             Effect::ClockDrift => {
                 "The device's stamp clock runs at a slightly different rate from its nominal \
                  frequency, so every time interval, and every velocity, is off by a fixed ratio."
@@ -140,7 +151,7 @@ impl fmt::Display for Effect {
 
 /// A name that is none of the effects.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown effect {0:?}; the effects are eccentricity, quadrature_phase, line_errors, delay, torsion, backlash, clock_drift, hysteresis, inertial_torsion, viscous_torsion, scale, drift")]
+#[error("unknown effect {0:?}; the effects are eccentricity, quadrature_phase, line_errors, delay, torsion, backlash, clock_drift, hysteresis, inertial_torsion, viscous_torsion, scale, drift, driven_load")]
 pub struct UnknownEffect(pub String);
 
 impl FromStr for Effect {

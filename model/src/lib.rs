@@ -43,6 +43,12 @@
 //! | `inertial_torsion.counts_per_acceleration` | \|k\| ≤ 1 / (2π · 1 Hz)² s² | a torsional resonance below 1 Hz is not a shaft |
 //! | `viscous_torsion.counts_per_velocity` | \|k\| ≤ 1 s | a twist beyond a second's worth of motion |
 //! | `scale.error` | \|e\| < 0.5 | half of every distance is a wrong `counts_per_rev`, not a ratio |
+//! | `driven_load.stiffness` | 0 < k ≤ (servo rate · 10⁴)² 1/s² | a resonance beyond 10⁴ servo cycles is a rigid shaft |
+//! | `driven_load.damping`, `.viscous` | 0 ..= 10⁹ 1/s | a faster decay than 1 ns is no mechanics |
+//! | `driven_load.coulomb`, `.torque` | finite, coulomb ≥ 0 | |
+//! | `driven_load.coulomb_velocity` | > 0, finite | the tanh's scale |
+//! | `driven_load.gap` | 0 ..= cpr counts | play of more than a revolution |
+//! | `driven_load.start_twist` | \|d\| ≤ cpr counts | |
 //! | `drift.offset_per_s`, `drift.delay_per_s` | finite | a trend of the run, from its first freeze ([`CorrectionTerms::after_estimate`]) |
 //!
 //! `cpr` is the encoder's counts per revolution: the model's own `counts_per_rev`, or the
@@ -85,6 +91,7 @@
 
 mod calibration_table;
 mod correction_terms;
+mod driven_load;
 mod effect;
 mod error;
 mod locate;
@@ -95,6 +102,7 @@ mod side_tracker;
 
 pub use calibration_table::{fract01, wrap, Table};
 pub use correction_terms::CorrectionTerms;
+pub use driven_load::{hermite, DrivenLoad, LoadFollower, LoadState, MotorAt};
 pub use effect::{Effect, UnknownEffect};
 pub use error::ModelError;
 pub use model::{

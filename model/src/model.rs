@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::locate::{line_at, line_of};
 use crate::plausible::{check, Limits};
-use crate::{CorrectionTerms, Effect, ModelError};
+use crate::{CorrectionTerms, DrivenLoad, Effect, ModelError};
 
 /// The `format` string of model files.
 pub const MODEL_FORMAT: &str = "stamp-lab-model/1";
@@ -70,6 +70,10 @@ pub struct Model {
     /// `[drift]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drift: Option<Drift>,
+    /// `[driven_load]`: simulated from the motor's motion, not a per-transition term (its
+    /// residual is the twist of [`DrivenLoad`]'s state; `stamp-lab` applies it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub driven_load: Option<DrivenLoad>,
 }
 
 /// Residual `gap / 2 · motion_side`, `motion_side` ±1 the sign of the last reference
@@ -225,6 +229,7 @@ impl Default for Model {
             viscous_torsion: None,
             scale: None,
             drift: None,
+            driven_load: None,
         }
     }
 }
@@ -304,6 +309,7 @@ impl Model {
             Effect::ViscousTorsion => self.viscous_torsion.is_some(),
             Effect::Scale => self.scale.is_some(),
             Effect::Drift => self.drift.is_some(),
+            Effect::DrivenLoad => self.driven_load.is_some(),
         }
     }
 
@@ -322,6 +328,7 @@ impl Model {
             Effect::ViscousTorsion => serde_json::to_value(self.viscous_torsion),
             Effect::Scale => serde_json::to_value(self.scale),
             Effect::Drift => serde_json::to_value(self.drift),
+            Effect::DrivenLoad => serde_json::to_value(self.driven_load),
         };
         v.unwrap_or(serde_json::Value::Null)
     }
@@ -513,6 +520,7 @@ impl Model {
             Effect::ViscousTorsion => m.viscous_torsion = None,
             Effect::Scale => m.scale = None,
             Effect::Drift => m.drift = None,
+            Effect::DrivenLoad => m.driven_load = None,
         }
         m
     }

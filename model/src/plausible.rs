@@ -92,6 +92,9 @@ pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
     check_static(m, l)?;
     check_dynamic(m, l)?;
     check_variants(m, l)?;
+    if let Some(d) = &m.driven_load {
+        check_driven_load(d, l)?;
+    }
     if let Some(d) = &m.clock_drift {
         finite("clock_drift.ppm", d.ppm)?;
         if d.ppm.abs() >= 1e5 {
@@ -99,6 +102,46 @@ pub(crate) fn check(m: &Model, l: &Limits) -> Result<(), Fault> {
         }
     }
     Ok(())
+}
+
+/// The driven load's equation: positive stiffness and friction scale, rates a mechanism can
+/// have, a gap within a revolution.
+fn check_driven_load(d: &crate::DrivenLoad, l: &Limits) -> Result<(), Fault> {
+    let k_max = (1e4 * l.servo_hz).powi(2);
+    finite("driven_load.stiffness", d.stiffness)?;
+    if !(d.stiffness > 0.0 && d.stiffness <= k_max) {
+        return fault(
+            "driven_load.stiffness",
+            format!("must be > 0 and at most {k_max:e} 1/s² (a resonance beyond 10⁴ servo cycles is a rigid shaft)"),
+        );
+    }
+    for (key, v) in [("driven_load.damping", d.damping), ("driven_load.viscous", d.viscous)] {
+        within(key, v, 1e9, "1/s", "a decay faster than a nanosecond is no mechanics")?;
+        if v < 0.0 {
+            return fault(key, "must be >= 0 (negative damping feeds energy in)");
+        }
+    }
+    finite("driven_load.coulomb", d.coulomb)?;
+    if d.coulomb < 0.0 {
+        return fault("driven_load.coulomb", "must be >= 0");
+    }
+    finite("driven_load.torque", d.torque)?;
+    finite("driven_load.coulomb_velocity", d.coulomb_velocity)?;
+    if d.coulomb_velocity <= 0.0 {
+        return fault("driven_load.coulomb_velocity", "must be > 0");
+    }
+    within("driven_load.gap", d.gap, l.counts_per_rev, "counts", "play of more than a revolution")?;
+    if d.gap < 0.0 {
+        return fault("driven_load.gap", "must be >= 0");
+    }
+    finite("driven_load.start_rate", d.start_rate)?;
+    within(
+        "driven_load.start_twist",
+        d.start_twist,
+        l.counts_per_rev,
+        "counts",
+        "a twist of more than a revolution",
+    )
 }
 
 /// The physical variants: play that follows the motion, the twist by acceleration and by

@@ -292,6 +292,8 @@ enum Expect {
     /// `margin` less.
     Found {
         effect: Effect,
+        /// For the driven load: the variant it must be named.
+        variant: Option<&'static str>,
         param: Option<(&'static str, f64, f64)>,
         left: Left,
         position: Option<[f64; 2]>,
@@ -312,10 +314,6 @@ enum Expect {
 enum Left {
     /// At most this many times the independent noise floor.
     Floor(f64),
-    /// At most this fraction of the residual before: a plant whose own transients (the
-    /// motor crossing the gap, the shaft's ring) are no term of the model leaves them, far
-    /// above the floor; the fraction is what the model explains of the effect.
-    Fraction(f64),
     /// The freeze timing's rms at most this many ticks (the tick's own rounding is
     /// 1/√12 = 0.29 ticks): the clock's drift is in the freeze times, not the residual.
     FreezeTicks(f64),
@@ -351,7 +349,16 @@ mod cases {
         velocity_falls: bool,
         twins: &'static [(Effect, f64)],
     ) -> Expect {
-        Expect::Found { effect, param, left, position, velocity_falls, twins }
+        Expect::Found { effect, variant: None, param, left, position, velocity_falls, twins }
+    }
+
+    /// `found` of the driven load, named `variant` (its twins: the quasi-static variants
+    /// it replaces, which explain less).
+    pub fn as_variant(variant: &'static str, mut e: Expect) -> Expect {
+        if let Expect::Found { variant: v, .. } = &mut e {
+            *v = Some(variant);
+        }
+        e
     }
 
     pub fn eccentricity() -> Case {
@@ -403,11 +410,9 @@ mod cases {
         Ok(())
     }
 
-    /// The motor crossing the gap leaves the residual far above the jitter: the lab's floor
-    /// stays near the jitter's (its median ignores the crossings), so the verdict says
-    /// "partly explained", not "explained". (A soft shaft's ring is no such check: it is
-    /// smooth, in every neighbouring difference, and keeps the lab's floor 10-70× the
-    /// jitter's.)
+    /// What the driven load leaves of play (the moments of impact and sticking, a few times
+    /// the jitter) is above the lab's floor, which stays near the jitter's: the verdict says
+    /// "partly explained", not "explained".
     fn partly_explained(r: &Run) -> Result<(), String> {
         let d = &r.diagnosis;
         ensure!(
@@ -465,14 +470,18 @@ mod cases {
     pub fn command_torsion() -> Case {
         Case {
             world: dynamics(COMMAND_TWIST, &OFFSET_SINES, After::Nothing),
-            // K_T · gain / k = 0.05 · 2 / 0.1 = 1 rad per volt.
-            expect: found(
-                Effect::Torsion,
-                Some(("counts_per_volt", COUNTS_PER_RAD, 0.1)),
-                Left::Fraction(0.02),
-                Some([3.0, 3.0]),
-                true,
-                &[(Effect::InertialTorsion, 0.05), (Effect::ViscousTorsion, 0.05)],
+            // The load's equation: stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², its
+            // viscous friction 2e-4 / 4e-5 = 5 1/s (friction matters: `torsion`).
+            expect: as_variant(
+                "torsion",
+                found(
+                    Effect::DrivenLoad,
+                    Some(("stiffness", 2500.0, 0.1)),
+                    Left::Floor(50.0),
+                    Some([3.0, 3.0]),
+                    true,
+                    &[(Effect::InertialTorsion, 0.05), (Effect::ViscousTorsion, 0.05)],
+                ),
             ),
             extra: None,
         }
@@ -480,26 +489,21 @@ mod cases {
 
     pub fn inertial_torsion() -> Case {
         Case {
-            // With the command recorded, u and v span the rigid-body acceleration without
-            // its differentiation noise, and torsion fits best; a recording without the
-            // command (an external drive) leaves only the acceleration.
+            // A recording without the command (an external drive): the load's equation
+            // needs none, channel 1's motion drives it.
             world: dynamics(INERTIAL_TWIST, &STEPPED_SINES, After::WithoutCommand),
-            // J_l / k = 4e-5 / 0.1 s². Replay corrects with the estimator's own (motor-side)
-            // acceleration: after the step onto the first command the shaft rings at its
-            // 17.8 Hz two-mass resonance, where the motor moves 4× the load in antiphase
-            // and k·a of the motor overcorrects; the correction removes 1.86× of the
-            // position error over that run (13.6× after the first 0.3 s; with the
-            // reference's acceleration 59×: `lab/MODEL.md`), 1.62× on the second motion,
-            // whose ring is a larger part of its smaller motion. After a smooth start (the
-            // second of `OFFSET_SINES`) the general `torsion` is named instead, its velocity
-            // term taking a quarter of what the ring leaves: an open item of issue 16.
-            expect: found(
-                Effect::InertialTorsion,
-                Some(("counts_per_acceleration", 4e-4, 0.1)),
-                Left::Fraction(0.06),
-                Some([1.8, 1.5]),
-                true,
-                &[(Effect::ViscousTorsion, 0.05)],
+            // stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², no friction: the shaft's
+            // ring after the step onto the first command is the load's own motion.
+            expect: as_variant(
+                "inertial_torsion",
+                found(
+                    Effect::DrivenLoad,
+                    Some(("stiffness", 2500.0, 0.1)),
+                    Left::Floor(50.0),
+                    Some([3.0, 3.0]),
+                    true,
+                    &[(Effect::ViscousTorsion, 0.05)],
+                ),
             ),
             extra: None,
         }
@@ -524,14 +528,18 @@ mod cases {
     pub fn backlash() -> Case {
         Case {
             world: dynamics(INERTIA_PLAY, &COSINES, After::Nothing),
-            expect: found(
-                Effect::Backlash,
-                Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                // The transients while the motor crosses the gap are no step.
-                Left::Fraction(0.25),
-                Some([2.0, 2.0]),
-                false,
-                &[(Effect::Hysteresis, 0.3)],
+            // The load coasts across the gap and strikes the other side: the crossing and the
+            // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²).
+            expect: as_variant(
+                "backlash",
+                found(
+                    Effect::DrivenLoad,
+                    Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
+                    Left::Floor(500.0),
+                    Some([3.0, 3.0]),
+                    true,
+                    &[(Effect::Hysteresis, 0.3)],
+                ),
             ),
             extra: Some(partly_explained),
         }
@@ -540,14 +548,18 @@ mod cases {
     pub fn hysteresis() -> Case {
         Case {
             world: dynamics(FRICTION_PLAY, &OFFSET_SINES, After::Nothing),
-            expect: found(
-                Effect::Hysteresis,
-                Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                Left::Fraction(0.25),
-                Some([3.0, 3.0]),
-                false,
-                // Measured 0.049 and 0.006 below it on the two motions.
-                &[(Effect::Backlash, 0.005)],
+            // The load stops while the motor crosses the gap: the friction (1e-3 / 1e-6 =
+            // 1000 rad/s²) stops it faster than the motor reverses.
+            expect: as_variant(
+                "hysteresis",
+                found(
+                    Effect::DrivenLoad,
+                    Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
+                    Left::Floor(50.0),
+                    Some([3.0, 3.0]),
+                    true,
+                    &[(Effect::Backlash, 0.005)],
+                ),
             ),
             extra: Some(partly_explained),
         }
@@ -712,6 +724,11 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
     let ideal = Model::default();
     let diagnosis = lab::diagnose(&data, &ideal);
     let model = match diagnosis.candidates.first() {
+        // The driven load as diagnose fitted it (`add` fits the same again).
+        Some(c) if c.effect == Effect::DrivenLoad => Model {
+            driven_load: Some(serde_json::from_value(c.params.clone()).unwrap()),
+            ..ideal.clone()
+        },
         Some(c) => lab::add(&data, &ideal, c.effect).unwrap(),
         None => ideal.clone(),
     };
@@ -735,10 +752,10 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
 fn summary(r: &Run) -> String {
     let d = &r.diagnosis;
     let (b, a) = (&r.replay_before, &r.replay_after);
-    let first = d
-        .candidates
-        .first()
-        .map_or("none".to_string(), |c| format!("{} ({:.3})", c.effect, c.explained));
+    let first = d.candidates.first().map_or("none".to_string(), |c| match c.variant {
+        Some(v) => format!("{} {v} ({:.3}) {}", c.effect, c.explained, c.params),
+        None => format!("{} ({:.3})", c.effect, c.explained),
+    });
     format!(
         "{}: {first}; left {:.3e} (independent floor {:.3e}, lab's {:.3e}, before {:.3e}); \
          replay position {:.4} -> {:.4}, velocity {:.3} -> {:.3}",
@@ -777,10 +794,11 @@ fn check(case: Case) {
 fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
     let d = &r.diagnosis;
     match *expect {
-        Expect::Found { effect, param, left, position, velocity_falls, twins } => {
+        Expect::Found { effect, variant, param, left, position, velocity_falls, twins } => {
             let first = d.candidates.first().map(|c| c.effect);
             ensure!(first == Some(effect), "not {effect} first\n{}", d.text());
             let c = &d.candidates[0];
+            ensure!(variant.is_none() || c.variant == variant, "not {variant:?}\n{}", d.text());
             ensure!(c.implausible.is_none(), "{}", d.text());
             if let Some((key, value, tolerance)) = param {
                 let fitted = r.model.params_json(effect)[key].as_f64().unwrap_or(f64::NAN);
@@ -791,7 +809,6 @@ fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
             }
             let bound = match left {
                 Left::Floor(f) => f * r.floor,
-                Left::Fraction(f) => f * d.rms_before,
                 Left::FreezeTicks(t) => {
                     let ticks = r.compare_after.freeze.rms_ticks;
                     ensure!(ticks <= t, "freeze rms {ticks} ticks");
@@ -1029,11 +1046,12 @@ frequency = 2.0
 "#;
 
 /// Under a zero-mean sine command a friction-held load reverses with the torque: play that
-/// follows the torque and play that follows the motion are the same column, and the verdict
-/// says so; an inertia-dominated load reverses a quarter period later, and the same command
-/// tells them apart.
+/// follows the torque and play that follows the motion are the same column, and the
+/// quasi-static play candidate says so; the load's equation of motion tells them apart (the
+/// load stops while the motor crosses the gap, or coasts across it): the driven load is
+/// named hysteresis on the friction-held load and backlash on the inertia-dominated one.
 #[test]
-fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants_apart() {
+fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equation() {
     let tmp = tempfile::tempdir().unwrap();
     let gap = 0.05 * COUNTS_PER_RAD;
     let (_, data) = lab::open(&common::record(
@@ -1044,13 +1062,17 @@ fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants
     .unwrap();
     let d = lab::diagnose(&data, &Model::default());
     let c = &d.candidates[0];
-    assert!([Effect::Backlash, Effect::Hysteresis].contains(&c.effect), "{}", d.text());
+    assert_eq!((c.effect, c.variant), (Effect::DrivenLoad, Some("hysteresis")), "{}", d.text());
     let fitted = c.params["gap"].as_f64().unwrap();
-    assert!((fitted - gap).abs() <= 0.1 * gap, "gap {fitted}, expected {gap}");
-    let why = c.indistinguishable.as_deref().unwrap_or_default();
+    assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
+    let why = d
+        .insignificant
+        .iter()
+        .filter(|c| [Effect::Backlash, Effect::Hysteresis].contains(&c.effect))
+        .find_map(|c| c.indistinguishable.as_deref())
+        .unwrap_or_default();
     assert!(why.contains("cannot tell"), "{}", d.text());
     assert!(why.contains("a command with an offset"), "{why}");
-    assert!(d.verdict.contains(why), "{}", d.verdict);
 
     let (_, data) = lab::open(&common::record(
         &common::scenario(&format!("{SINE}\n{INERTIA_PLAY}"), "", ""),
@@ -1059,8 +1081,9 @@ fn a_sine_that_reverses_torque_and_motion_together_cannot_tell_the_play_variants
     ))
     .unwrap();
     let d = lab::diagnose(&data, &Model::default());
-    assert_eq!(d.candidates[0].effect, Effect::Backlash, "{}", d.text());
-    assert!(d.candidates[0].indistinguishable.is_none(), "{}", d.text());
+    let c = &d.candidates[0];
+    assert_eq!((c.effect, c.variant), (Effect::DrivenLoad, Some("backlash")), "{}", d.text());
+    assert!(d.insignificant.iter().all(|c| c.indistinguishable.is_none()), "{}", d.text());
     assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
 

@@ -1,0 +1,346 @@
+//! Fitting the driven load ([`DrivenLoad`]) to a residual: Levenberg–Marquardt with a
+//! forward-difference Jacobian over the equation's terms (stiffness, damping and friction
+//! in logarithms, so that they stay positive and a negligible term can fall by decades),
+//! from start values of the quasi-static fits (a soft shaft from the twist's acceleration
+//! and velocity parts; play held by friction and play crossed on inertia from the gap of
+//! each side), on at most [`FIT_S`] seconds of the recording; then the variant named from
+//! which terms matter.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::data::{Data, Edges};
+use crate::driven_load::{twist_at, Motor};
+use crate::model::DrivenLoad;
+
+/// Longest stretch of the recording the fit runs over, s (the result is evaluated on all).
+pub const FIT_S: f64 = 1.0;
+/// The start values are scouted on the first part of that stretch, s.
+const SCOUT_S: f64 = 0.5;
+/// Coulomb's tanh scale as a fraction of the largest reference velocity (not fitted: it
+/// only shapes the moment of sticking).
+const COULOMB_VELOCITY: f64 = 2e-3;
+/// Iterations for each start, then for the best one.
+const SCOUT: usize = 6;
+const REFINE: usize = 30;
+/// A step that gains less than this fraction of the sum of squares ends the fit.
+const CONVERGED: f64 = 1e-5;
+/// Number of fitted parameters: ln stiffness, ln damping, ln viscous, ln coulomb, gap,
+/// torque, start twist and its rate.
+const P: usize = 8;
+
+/// A fitted driven load and what it leaves.
+#[derive(Clone, Debug)]
+pub struct LoadFit {
+    /// The parameters.
+    pub load: DrivenLoad,
+    /// The residual less the predicted twist (its mean removed), at every transition.
+    pub left: Vec<f64>,
+    /// Which variant of play or twist the fitted terms make it.
+    pub variant: Variant,
+}
+
+/// The physical variant the fitted terms describe.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// Play, the load held by friction: it stops while the motor crosses the gap.
+    Hysteresis,
+    /// Play, the load coasting on its inertia across the gap: contact follows the torque.
+    Backlash,
+    /// Play with a load that both coasts and is slowed by friction inside the gap.
+    MixedPlay,
+    /// A soft shaft twisting under the driving torque: inertia and friction both matter.
+    Torsion,
+    /// A soft shaft twisting while it accelerates the load's inertia (friction negligible).
+    InertialTorsion,
+    /// A soft shaft twisting under the load's friction (inertia negligible).
+    ViscousTorsion,
+}
+
+impl Variant {
+    /// The name (the library's effect of that variant where it has one).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Hysteresis => "hysteresis",
+            Variant::Backlash => "backlash",
+            Variant::MixedPlay => "mixed_play",
+            Variant::Torsion => "torsion",
+            Variant::InertialTorsion => "inertial_torsion",
+            Variant::ViscousTorsion => "viscous_torsion",
+        }
+    }
+
+    /// The physical sentence.
+    pub fn sentence(self) -> &'static str {
+        match self {
+            Variant::Hysteresis => {
+                "There is play between the encoder and the reference and the load is held by \
+                 friction: when the motor reverses, the load stops while the motor crosses the \
+                 gap (hysteresis, a dead zone); the load's equation of motion gives the crossing \
+                 as it happens."
+            }
+            Variant::Backlash => {
+                "There is play between the encoder and the reference and the load coasts on its \
+                 inertia: when the torque reverses the motor leaves the load, crosses the gap and \
+                 strikes the other side, and the shaft rings after the impact (backlash with its \
+                 crossing transients)."
+            }
+            Variant::MixedPlay => {
+                "There is play between the encoder and the reference and the load both coasts on \
+                 its inertia and is slowed by friction inside the gap, so it sits neither on the \
+                 torque's side nor on the motion's (the mixed play)."
+            }
+            Variant::Torsion => {
+                "The shaft between the encoder and the reference twists under the driving torque: \
+                 the load's inertia and friction both load it, and it rings at its own resonance \
+                 after every change of torque."
+            }
+            Variant::InertialTorsion => {
+                "The shaft between the encoder and the reference twists while it accelerates the \
+                 load's inertia, and rings at its resonance after every change of acceleration."
+            }
+            Variant::ViscousTorsion => {
+                "The shaft between the encoder and the reference twists under the load's \
+                 friction, growing with the velocity (the encoder on the driving side leads)."
+            }
+        }
+    }
+}
+
+/// The stretch and scales a fit works with.
+#[derive(Clone)]
+struct Problem<'a> {
+    motor: Motor<'a>,
+    /// Transitions fitted (times, s) and their residuals.
+    t: &'a [f64],
+    y: &'a [f64],
+    dt: f64,
+    coulomb_velocity: f64,
+}
+
+impl Problem<'_> {
+    fn load(&self, q: &[f64; P]) -> DrivenLoad {
+        DrivenLoad {
+            stiffness: q[0].exp(),
+            damping: q[1].exp(),
+            viscous: q[2].exp(),
+            coulomb: q[3].exp(),
+            coulomb_velocity: self.coulomb_velocity,
+            torque: q[5],
+            gap: q[4].abs(),
+            start_twist: q[6],
+            start_rate: q[7],
+        }
+    }
+
+    /// Residual less twist, mean removed; `None` when unstable.
+    fn errors(&self, q: &[f64; P], substeps: usize) -> Option<DVector<f64>> {
+        let p = self.load(q);
+        let tw = twist_at(&self.motor, &p, self.t, self.dt, substeps)?;
+        let e: Vec<f64> = self.y.iter().zip(&tw).map(|(y, (d, _))| y - d).collect();
+        let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
+        let v = DVector::from_iterator(e.len(), e.into_iter().map(|x| x - mean));
+        v.iter().all(|x| x.is_finite()).then_some(v)
+    }
+
+    fn substeps(&self, q: &[f64; P]) -> usize {
+        self.load(q).substeps(self.dt)
+    }
+
+    /// Levenberg–Marquardt from `q` for `iterations`; the parameters and their sum of
+    /// squares.
+    fn solve(
+        &self,
+        mut q: [f64; P],
+        iterations: usize,
+        scale: &[f64; P],
+    ) -> Option<([f64; P], f64)> {
+        let mut m = self.substeps(&q);
+        let mut e = self.errors(&q, m)?;
+        let mut sse = e.norm_squared();
+        let mut lambda = 1e-3;
+        for _ in 0..iterations {
+            let n = e.len();
+            let mut j = DMatrix::<f64>::zeros(n, P);
+            for k in 0..P {
+                let step = 1e-6 * q[k].abs().max(scale[k]);
+                let mut qk = q;
+                qk[k] += step;
+                let ek = self.errors(&qk, m)?;
+                j.set_column(k, &((ek - &e) / step));
+            }
+            let jtj = j.transpose() * &j;
+            let g = j.transpose() * &e;
+            let mut improved = false;
+            for _ in 0..8 {
+                let mut a = jtj.clone();
+                for k in 0..P {
+                    a[(k, k)] += lambda * jtj[(k, k)].max(1e-12);
+                }
+                let Some(delta) = a.lu().solve(&(-&g)) else {
+                    lambda *= 10.0;
+                    continue;
+                };
+                let mut qn = q;
+                for k in 0..P {
+                    // Logarithms move by at most a decade per step.
+                    let d = if k < 4 { delta[k].clamp(-2.3, 2.3) } else { delta[k] };
+                    qn[k] += d;
+                }
+                let mn = self.substeps(&qn);
+                if let Some(en) = self.errors(&qn, mn) {
+                    let s = en.norm_squared();
+                    if s < sse {
+                        let gain = (sse - s) / sse.max(f64::MIN_POSITIVE);
+                        (q, e, sse, m) = (qn, en, s, mn);
+                        lambda = (lambda / 3.0).max(1e-9);
+                        improved = true;
+                        if gain < CONVERGED {
+                            return Some((q, sse));
+                        }
+                        break;
+                    }
+                }
+                lambda *= 10.0;
+            }
+            if !improved {
+                break;
+            }
+        }
+        Some((q, sse))
+    }
+}
+
+/// Least-squares coefficients of `y` on the columns (with a constant), the constant dropped.
+fn linear(y: &[f64], cols: &[&[f64]]) -> Option<Vec<f64>> {
+    let n = y.len();
+    let k = cols.len() + 1;
+    let x = DMatrix::from_fn(n, k, |i, c| if c == 0 { 1.0 } else { cols[c - 1][i] });
+    let b = (x.transpose() * &x).lu().solve(&(x.transpose() * DVector::from_column_slice(y)))?;
+    Some(b.iter().skip(1).copied().collect())
+}
+
+fn rms(v: &[f64]) -> f64 {
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+/// The start values: a soft shaft, play held by friction, play crossed on inertia.
+fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
+    let a_rms = rms(&d.acceleration).max(1.0);
+    let v_rms = rms(&d.velocity).max(1.0);
+    // A resonance a tenth of the servo rate: stiff against the motion, resolved by the cycle.
+    let stiff = (std::f64::consts::TAU * 0.1 / dt).powi(2);
+    let tiny = |x: f64| (1e-3 * x).ln();
+    let mut out = Vec::new();
+    if let Some(b) = linear(y, &[&d.acceleration, &d.velocity]) {
+        let k = if b[0] > 0.0 { (1.0 / b[0]).min(stiff) } else { stiff };
+        let visc = (b[1] * k).max(1e-3);
+        out.push([k.ln(), (0.05 * k.sqrt()).ln(), visc.ln(), tiny(a_rms), 0.0, 0.0, 0.0, 0.0]);
+    }
+    let gap = |side: &[f64]| linear(y, &[side]).map(|b| b[0].abs()).unwrap_or(0.0);
+    let w = stiff.sqrt();
+    out.push([
+        stiff.ln(),
+        w.ln(),
+        tiny(a_rms / v_rms),
+        (2.0 * a_rms).ln(),
+        gap(&d.motion_side),
+        0.0,
+        0.0,
+        0.0,
+    ]);
+    out.push([stiff.ln(), w.ln(), tiny(a_rms / v_rms), tiny(a_rms), gap(&d.side), 0.0, 0.0, 0.0]);
+    out
+}
+
+/// Fits the driven load to `y` (the residual at every transition of `data`).
+pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
+    let d = &data.edges;
+    let dt = 1.0 / data.meta.servo_hz;
+    let v_peak = d.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    let t0 = d.t.first().copied()?;
+    let n_fit = d.t.iter().take_while(|t| **t - t0 <= FIT_S).count();
+    if n_fit < 20 {
+        return None;
+    }
+    let problem = Problem {
+        motor: Motor::new(&d.t, &d.position),
+        t: &d.t[..n_fit],
+        y: &y[..n_fit],
+        dt,
+        coulomb_velocity: COULOMB_VELOCITY * v_peak,
+    };
+    let scale = [
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        0.1,
+        rms(&d.acceleration).max(1.0) * 1e-3,
+        0.1,
+        rms(&d.velocity).max(1.0) * 1e-3,
+    ];
+    let n_scout = d.t.iter().take_while(|t| **t - t0 <= SCOUT_S).count().max(20);
+    let scout = Problem { t: &d.t[..n_scout], y: &y[..n_scout], ..problem.clone() };
+    let best = starts(d, &y[..n_fit], dt)
+        .into_iter()
+        .filter_map(|q| scout.solve(q, SCOUT, &scale))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    let (q, sse) = problem.solve(best.0, REFINE, &scale)?;
+    let load = problem.load(&q);
+    let m = load.substeps(dt);
+    // Which terms matter: what the fit leaves without each, the others kept.
+    let without = |f: &dyn Fn(&mut [f64; P])| {
+        let mut qk = q;
+        f(&mut qk);
+        problem.errors(&qk, m).map_or(f64::INFINITY, |e| e.norm_squared())
+    };
+    let matters = Matters {
+        gap: without(&|q| q[4] = 0.0) > PLAY_MATTERS * sse,
+        friction: without(&|q| {
+            q[2] = -1e3;
+            q[3] = -1e3;
+        }) > FRICTION_MATTERS * sse,
+    };
+    let full = Problem { t: &d.t, y, ..problem };
+    let left: Vec<f64> = full.errors(&q, m)?.iter().copied().collect();
+    let variant = variant(d, &load, matters);
+    Some(LoadFit { load, left, variant })
+}
+
+/// Without the gap the fit must leave this many times its sum of squares for play to
+/// matter.
+const PLAY_MATTERS: f64 = 2.0;
+/// Without the load's friction the fit must leave this many times its sum of squares for the friction to matter.
+const FRICTION_MATTERS: f64 = 1.5;
+
+/// Which terms of the fitted load matter.
+#[derive(Clone, Copy, Debug)]
+struct Matters {
+    gap: bool,
+    friction: bool,
+}
+
+/// The variant from which terms matter: with play (a gap beyond a twentieth of a count
+/// that the fit needs), how fast the load's friction stops it against the motion's
+/// accelerations (a load that stops faster than the motor reverses is held by friction);
+/// without, whether the fit needs the friction (and whether it dwarfs the inertia's).
+fn variant(d: &Edges, p: &DrivenLoad, matters: Matters) -> Variant {
+    let a_rms = rms(&d.acceleration).max(f64::MIN_POSITIVE);
+    let friction = p.coulomb + p.viscous * rms(&d.velocity);
+    let ratio = friction / a_rms;
+    if p.gap > 0.05 && matters.gap {
+        if ratio > 1.0 {
+            Variant::Hysteresis
+        } else if ratio < 0.05 {
+            Variant::Backlash
+        } else {
+            Variant::MixedPlay
+        }
+    } else if !matters.friction {
+        Variant::InertialTorsion
+    } else if ratio > 10.0 {
+        Variant::ViscousTorsion
+    } else {
+        Variant::Torsion
+    }
+}
