@@ -10,8 +10,8 @@ use crate::noise;
 use crate::{Data, Effect, Model, LOAD_TERMS};
 
 /// The driven load is proposed when it leaves at most this fraction of the rms the
-/// quasi-static candidates leave (it removes at least half of the variance they leave).
-const GAIN: f64 = 0.7;
+/// quasi-static candidates leave (it removes at least a third of the variance they leave).
+const GAIN: f64 = 0.8;
 
 /// What the escalation needs of the diagnosis so far.
 pub(crate) struct Escalation<'a> {

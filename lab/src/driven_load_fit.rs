@@ -13,9 +13,9 @@ use crate::driven_load::{twist_at, Motor};
 use crate::model::DrivenLoad;
 
 /// Longest stretch of the recording the fit runs over, s (the result is evaluated on all).
-pub const FIT_S: f64 = 1.0;
+pub const FIT_S: f64 = 2.0;
 /// The start values are scouted on the first part of that stretch, s.
-const SCOUT_S: f64 = 0.5;
+const SCOUT_S: f64 = 1.0;
 /// Coulomb's tanh scale as a fraction of the largest reference velocity (not fitted: it
 /// only shapes the moment of sticking).
 const COULOMB_VELOCITY: f64 = 2e-3;
@@ -237,18 +237,14 @@ fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
         out.push([k.ln(), (0.05 * k.sqrt()).ln(), visc.ln(), tiny(a_rms), 0.0, 0.0, 0.0, 0.0]);
     }
     let gap = |side: &[f64]| linear(y, &[side]).map(|b| b[0].abs()).unwrap_or(0.0);
-    let w = stiff.sqrt();
-    out.push([
-        stiff.ln(),
-        w.ln(),
-        tiny(a_rms / v_rms),
-        (2.0 * a_rms).ln(),
-        gap(&d.motion_side),
-        0.0,
-        0.0,
-        0.0,
-    ]);
-    out.push([stiff.ln(), w.ln(), tiny(a_rms / v_rms), tiny(a_rms), gap(&d.side), 0.0, 0.0, 0.0]);
+    // Play held by friction and play crossed on inertia, each on a shaft a tenth and a third
+    // of the servo rate (a stiff coupling's resonance is often far above the motion).
+    for k in [stiff, 10.0 * stiff] {
+        let w = k.sqrt();
+        let slow = tiny(a_rms / v_rms);
+        out.push([k.ln(), w.ln(), slow, (2.0 * a_rms).ln(), gap(&d.motion_side), 0.0, 0.0, 0.0]);
+        out.push([k.ln(), w.ln(), slow, tiny(a_rms), gap(&d.side), 0.0, 0.0, 0.0]);
+    }
     out
 }
 
@@ -323,20 +319,21 @@ struct Matters {
 /// The variant from which terms matter: with play (a gap beyond a twentieth of a count
 /// that the fit needs), how fast the load's friction stops it against the motion's
 /// accelerations (a load that stops faster than the motor reverses is held by friction);
-/// without, whether the fit needs the friction (and whether it dwarfs the inertia's).
+/// without, whether the fit needs the friction and its torque is a tenth of the inertia's
+/// or more (and whether it dwarfs it).
 fn variant(d: &Edges, p: &DrivenLoad, matters: Matters) -> Variant {
     let a_rms = rms(&d.acceleration).max(f64::MIN_POSITIVE);
     let friction = p.coulomb + p.viscous * rms(&d.velocity);
     let ratio = friction / a_rms;
     if p.gap > 0.05 && matters.gap {
-        if ratio > 1.0 {
-            Variant::Hysteresis
-        } else if ratio < 0.05 {
+        if !matters.friction || ratio < 0.05 {
             Variant::Backlash
+        } else if ratio > 1.0 {
+            Variant::Hysteresis
         } else {
             Variant::MixedPlay
         }
-    } else if !matters.friction {
+    } else if !matters.friction || ratio < 0.1 {
         Variant::InertialTorsion
     } else if ratio > 10.0 {
         Variant::ViscousTorsion

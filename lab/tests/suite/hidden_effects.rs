@@ -471,7 +471,9 @@ mod cases {
         Case {
             world: dynamics(COMMAND_TWIST, &OFFSET_SINES, After::Nothing),
             // The load's equation: stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², its
-            // viscous friction 2e-4 / 4e-5 = 5 1/s (friction matters: `torsion`).
+            // viscous friction 2e-4 / 4e-5 = 5 1/s (friction matters: `torsion`). Measured
+            // (3 seeds): 3.2e-4..3.4e-4 left (3.5x the floor) after the stepped start,
+            // 3.6e-3..3.7e-3 (42x) after the smooth one: not yet at the floor (issue 16).
             expect: as_variant(
                 "torsion",
                 found(
@@ -493,13 +495,14 @@ mod cases {
             // needs none, channel 1's motion drives it.
             world: dynamics(INERTIAL_TWIST, &STEPPED_SINES, After::WithoutCommand),
             // stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², no friction: the shaft's
-            // ring after the step onto the first command is the load's own motion.
+            // ring after the step onto the first command is the load's own motion. Measured:
+            // 0.5-0.8x the floor, stiffness 2500.0, damping 2.49-2.50 (1e-4 / 4e-5 = 2.5).
             expect: as_variant(
                 "inertial_torsion",
                 found(
                     Effect::DrivenLoad,
                     Some(("stiffness", 2500.0, 0.1)),
-                    Left::Floor(50.0),
+                    Left::Floor(2.0),
                     Some([3.0, 3.0]),
                     true,
                     &[(Effect::ViscousTorsion, 0.05)],
@@ -530,6 +533,8 @@ mod cases {
             world: dynamics(INERTIA_PLAY, &COSINES, After::Nothing),
             // The load coasts across the gap and strikes the other side: the crossing and the
             // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²).
+            // Measured: 1.8e-3..4.6e-2 left (17-400x the floor; the fit's stiffness and damping
+            // vary by seed: the impacts are a rough landscape for the fit), 0.29 before.
             expect: as_variant(
                 "backlash",
                 found(
@@ -549,13 +554,14 @@ mod cases {
         Case {
             world: dynamics(FRICTION_PLAY, &OFFSET_SINES, After::Nothing),
             // The load stops while the motor crosses the gap: the friction (1e-3 / 1e-6 =
-            // 1000 rad/s²) stops it faster than the motor reverses.
+            // 1000 rad/s²) stops it faster than the motor reverses. Measured: 1.1e-3..2.1e-3
+            // left (5-10x the floor; the moments of sticking), 0.16-0.19 quasi-static.
             expect: as_variant(
                 "hysteresis",
                 found(
                     Effect::DrivenLoad,
                     Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                    Left::Floor(50.0),
+                    Left::Floor(15.0),
                     Some([3.0, 3.0]),
                     true,
                     &[(Effect::Backlash, 0.005)],
