@@ -22,6 +22,9 @@ const COULOMB_VELOCITY: f64 = 2e-3;
 /// Iterations for each start, then for the best one.
 const SCOUT: usize = 6;
 const REFINE: usize = 30;
+/// Most integration steps per servo cycle a fit's trial may take: rates (1/s) up to 256 × the
+/// servo rate; a trial that needs more is refused, so that none costs more than that.
+const MAX_SUBSTEPS: usize = 512;
 /// A step that gains less than this fraction of the sum of squares ends the fit.
 const CONVERGED: f64 = 1e-5;
 /// Number of fitted parameters: ln stiffness, ln damping, ln viscous, ln coulomb, gap,
@@ -142,8 +145,10 @@ impl Problem<'_> {
         v.iter().all(|x| x.is_finite()).then_some(v)
     }
 
-    fn substeps(&self, q: &[f64; P]) -> usize {
-        self.load(q).substeps(self.dt)
+    /// Integration steps per cycle for `q`; `None` beyond [`MAX_SUBSTEPS`] (a rate the fit
+    /// does not follow: the step is refused, so that no trial costs more than that).
+    fn substeps(&self, q: &[f64; P]) -> Option<usize> {
+        Some(self.load(q).substeps(self.dt)).filter(|m| *m <= MAX_SUBSTEPS)
     }
 
     /// Levenberg–Marquardt from `q` for `iterations`; the parameters and their sum of
@@ -154,7 +159,7 @@ impl Problem<'_> {
         iterations: usize,
         scale: &[f64; P],
     ) -> Option<([f64; P], f64)> {
-        let mut m = self.substeps(&q);
+        let mut m = self.substeps(&q)?;
         let mut e = self.errors(&q, m)?;
         let mut sse = e.norm_squared();
         let mut lambda = 1e-3;
@@ -186,8 +191,8 @@ impl Problem<'_> {
                     let d = if k < 4 { delta[k].clamp(-2.3, 2.3) } else { delta[k] };
                     qn[k] += d;
                 }
-                let mn = self.substeps(&qn);
-                if let Some(en) = self.errors(&qn, mn) {
+                let trial = self.substeps(&qn).and_then(|mn| Some((mn, self.errors(&qn, mn)?)));
+                if let Some((mn, en)) = trial {
                     let s = en.norm_squared();
                     if s < sse {
                         let gain = (sse - s) / sse.max(f64::MIN_POSITIVE);
