@@ -174,6 +174,20 @@ pub fn add(data: &Data, model: &Model, effect: Effect) -> Result<Model, LabError
     } else if !effects.contains(&effect) {
         effects.push(effect);
     }
+    // With a driven load the others are fitted to what its twist leaves (the reference moved
+    // onto the simulated load).
+    let shifted;
+    let data = match &model.driven_load {
+        Some(p) => {
+            let mut d = data.clone();
+            let twist = driven_load::predicted(&d.edges, p, 1.0 / d.meta.servo_hz)
+                .ok_or_else(|| LabError::Fit(Effect::DrivenLoad.name().to_string()))?;
+            d.edges.reference.iter_mut().zip(twist).for_each(|(r, t)| *r += t);
+            shifted = d;
+            &shifted
+        }
+        None => data,
+    };
     let mut m = fit::fit_model(data, &effects, ppm)
         .ok_or_else(|| LabError::Fit(effect.name().to_string()))?;
     // The driven load is kept as fitted (the others are refitted without it).
