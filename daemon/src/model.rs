@@ -71,6 +71,13 @@ impl LiveModel {
         self.backlash_lag_s
     }
 
+    /// The model's effects the loop does not apply: their corrections need a state the
+    /// estimator does not keep yet (the driven load's simulated twist). `stamp-lab compare`
+    /// and `replay` apply them; the daemon says so at start instead of ignoring them.
+    pub fn not_applied(&self) -> Vec<Effect> {
+        self.effects.iter().copied().filter(|e| *e == Effect::DrivenLoad).collect()
+    }
+
     /// The effects as text, for the start-up log: `"eccentricity, delay"` or `"ideal"`.
     pub fn describe(&self) -> String {
         if self.effects.is_empty() {
@@ -98,5 +105,22 @@ mod tests {
             assert_eq!(ours, lab);
             assert!(ours.contains("m.toml:4: `"), "{ours}");
         }
+    }
+
+    /// The driven load loads (the file is valid) but is reported as not applied, while the
+    /// effects the loop corrects are not.
+    #[test]
+    fn a_driven_load_is_reported_as_not_applied() {
+        let head = "format = \"stamp-lab-model/1\"\ncounts_per_rev = 400\n";
+        let body =
+            "[delay]\nseconds = 1e-6\n[driven_load]\nstiffness = 2500.0\ncoulomb_velocity = 1.0\n";
+        let (_dir, path) = testkit::temp_file("m.toml", &format!("{head}{body}"));
+        let m = LiveModel::load(&path, 400, 1000.0, "channels.ch1_counts_per_rev").unwrap();
+        assert!(m.effects().contains(&Effect::Delay), "{:?}", m.effects());
+        assert_eq!(m.not_applied(), vec![Effect::DrivenLoad]);
+        let (_dir, path) =
+            testkit::temp_file("m.toml", &format!("{head}[delay]\nseconds = 1e-6\n"));
+        let m = LiveModel::load(&path, 400, 1000.0, "channels.ch1_counts_per_rev").unwrap();
+        assert!(m.not_applied().is_empty());
     }
 }

@@ -193,6 +193,14 @@ where
                 }
                 if let Some(model) = model {
                     tracing::info!("model {}: {}", model.path().display(), model.describe());
+                    for effect in model.not_applied() {
+                        tracing::warn!(
+                            "model {}: [{}] is not applied by the daemon (stamp-lab replay \
+                             applies it); the estimates are not corrected for it",
+                            model.path().display(),
+                            effect.name()
+                        );
+                    }
                     servo = servo.with_model(model)?;
                 }
                 if let Some(analog) = analog {
