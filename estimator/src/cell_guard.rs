@@ -109,7 +109,7 @@ pub(crate) fn guard(
         Some(spread) => cell_posterior::position(relaxed, spread, low, high, centre),
         None => middle_of_plausible(relaxed, raw.uncertainty, low, high),
     };
-    if x != relaxed {
+    if (x - relaxed).abs() > MOVED {
         flags |= Flags::CLAMPED;
     }
     Guarded {
@@ -205,6 +205,11 @@ fn middle_of_plausible(x: f64, u: f64, low: f64, high: f64) -> f64 {
         0.5 * (a + b)
     }
 }
+
+/// A move of the position below this, counts, is not a clamp: the posterior's tail moves
+/// a prediction several spreads inside the cell by less than a count's f64 spacing at some
+/// counts and not at others, and the flag must not depend on where the shaft counts.
+const MOVED: f64 = 1e-9;
 
 /// A fit this close to an edge, counts, is at it: far below anything a position means, far
 /// above round-off. It decides the tie of an exact fit through the newest stamp, which lies
