@@ -21,11 +21,6 @@ use stampd_client::{Client, ClientRole};
 /// How long the logger records.
 const SECONDS: u64 = 30;
 
-/// A measurement run on the real clock, not part of the test run (issue 17: a test must not
-/// depend on the machine's speed; on a 2-core machine loaded by a parallel build the logger
-/// cannot keep up with 5 kHz). The same checks hold in CI in lockstep:
-/// `recording_faults::a_slow_logger_at_10_khz_for_60_s_loses_nothing_and_reports_every_skipped_cycle`.
-/// Run it with `cargo test -p system-tests --test system -- --ignored stampctl_log::`.
 /// Stops the logger `logger` (from [`log_cmd`], its output piped) with SIGTERM: its JSON
 /// summary, which says it ended on the signal.
 fn stop_logger(logger: Child) -> serde_json::Value {
@@ -42,6 +37,11 @@ fn log_cmd(sb: &Sandbox, dir: &Path) -> Command {
     stampctl_cmd(sb, "log", &["--out", &dir.display().to_string(), "--json"])
 }
 
+/// A measurement run on the real clock, not part of the test run (issue 17: a test must not
+/// depend on the machine's speed; on a 2-core machine loaded by a parallel build the logger
+/// cannot keep up with 5 kHz). The same checks hold in CI in lockstep:
+/// `recording_faults::a_slow_logger_at_10_khz_for_60_s_loses_nothing_and_reports_every_skipped_cycle`.
+/// Run it with `cargo test -p system-tests --test system -- --ignored stampctl_log::`.
 #[test]
 #[ignore = "measurement run on the real clock; the lockstep slow-logger test holds its checks"]
 fn the_logger_records_every_cycle_at_5_khz_under_load_and_flushes_on_sigterm() {

@@ -110,10 +110,16 @@ fn command(t: f64) -> f64 {
     -0.33 * (1.0 - 4.0 * (phase - 0.5).abs())
 }
 
-/// True positions (lines) and commands (V) per sample, of the seed's plant (table 2: the lab's
-/// default plant).
+/// The seed's plant (thesis table 2), written out here rather than taken from
+/// `lab::analog::Plant::default()`: the world is independent of the model under test, so a
+/// wrong default shows as a missing effect.
+const J: f64 = 0.00092;
+const B_F: f64 = 0.0001;
+const K_T: f64 = 0.053;
+const AMPS_PER_VOLT: f64 = 0.1;
+
+/// True positions (lines) and commands (V) per sample.
 fn simulate(s: &Setup) -> (Vec<f64>, Vec<f64>) {
-    let p = lab::analog::Plant::default();
     let (mut theta, mut omega) = (0.0f64, s.initial_velocity);
     let sub = 20;
     let h = 1e-3 / sub as f64;
@@ -123,10 +129,10 @@ fn simulate(s: &Setup) -> (Vec<f64>, Vec<f64>) {
         pos.push(theta * f64::from(LINES) / TAU + 3.25);
         let u = s.command_scale * command(k as f64 * 1e-3);
         cmd.push(u);
-        let i = u * p.current_per_volt;
+        let i = u * AMPS_PER_VOLT;
         for _ in 0..sub {
             let friction = s.coulomb * (omega / 1e-3).clamp(-1.0, 1.0);
-            let acc = (p.k_t * i - p.b_f * omega - friction + s.ripple * (theta + 0.7).sin()) / p.j;
+            let acc = (K_T * i - B_F * omega - friction + s.ripple * (theta + 0.7).sin()) / J;
             omega += acc * h;
             theta += omega * h;
         }

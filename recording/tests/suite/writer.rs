@@ -168,6 +168,8 @@ fn flush_and_sync_make_every_row_visible() {
     }
 }
 
+/// The buffer is 64 KiB per file and never grows: at no point does the writer hold more
+/// than 64 KiB of rows the OS has not seen (what a killed writer can lose).
 #[test]
 fn a_writer_holds_back_at_most_its_64_kib_buffer() {
     let tmp = tempfile::tempdir().unwrap();
