@@ -83,24 +83,20 @@ pub(crate) fn guard(
     let centre = sample.count as f64;
     let (low, high) = (centre - 0.5, centre + 0.5);
     let mut flags = Flags::NONE;
-    let mut x = raw.x;
+    // Rule 1: into the cell (a NaN to its lower edge, as no comparison holds for it).
+    let x = raw.x.max(low).min(high);
     let (mut beta, mut beta_v) = (1.0f64, 1.0f64);
-    if !(low..=high).contains(&x) {
-        let edge = if x > high { high } else { low };
-        x = edge;
+    if x != raw.x {
         flags |= Flags::CLAMPED;
-        (beta, beta_v) = relaxation(&raw, last, sample.t, edge, &x_at);
+        (beta, beta_v) = relaxation(&raw, last, sample.t, x, &x_at);
     }
+    // Rule 3: at most `reach` counts in `age_s` (at age 0, `reach / 0` is +inf: no bound).
     let reach = (centre - last.position).abs() + 0.5;
     let age_s = sample.t.saturating_sub(last.t) as f64 / clock_hz;
-    let bound = if age_s > 0.0 { reach / age_s } else { f64::INFINITY };
+    let bound = reach / age_s;
     let speed = raw.v_ahead.abs();
-    if speed * beta > bound {
-        beta = bound / speed;
-    }
-    if speed * beta_v > bound {
-        beta_v = bound / speed;
-    }
+    beta = beta.min(bound / speed);
+    beta_v = beta_v.min(bound / speed);
     if beta_v < 1.0 {
         flags |= Flags::VELOCITY_BOUNDED;
     }
