@@ -105,6 +105,11 @@ summarize() {
 # cargo args, so the build of each mutant also leaves out the examples and benches.
 estimator_tests=(--cargo-arg=--lib --cargo-arg=--test --cargo-arg=suite
     -- -- --skip no_allocation --skip allocate_nothing)
+# MUTANTS_SKIP="NAME..." leaves out more tests (say which, and why, with the figures): a
+# test that fails on the unmutated code fails cargo-mutants' baseline, and the run with it.
+for skipped in ${MUTANTS_SKIP:-}; do
+    estimator_tests+=(--skip "$skipped")
+done
 
 target="${1:-all}"
 shift || true

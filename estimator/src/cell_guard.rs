@@ -165,12 +165,15 @@ fn overdue_factors(
     (beta, beta_v)
 }
 
-/// The tick in `(from, to)` at which `x_at` stops moving the way `direction` says (its
+/// The tick in `(from, to]` at which `x_at` stops moving the way `direction` says (its
 /// deepest point into the cell after a stamp in that direction), by bisection on the
-/// sign of its one-tick step; `None` if it moves that way at `to` still.
+/// sign of its one-tick step; `None` if it does not move that way at `from`. A fit that
+/// turns twice (back, then the stamp's way again before `to`) has its first turn found
+/// whenever a halving lands between the two; one the halvings miss gives `to`, after which
+/// no crossing is found.
 fn turning_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, direction: f64) -> Option<u64> {
     let onward = |t: u64| (x_at(t.saturating_add(1)) - x_at(t)) * direction > 0.0;
-    if to <= from || onward(to) || !onward(from) {
+    if to <= from || !onward(from) {
         return None;
     }
     let (mut ahead, mut back) = (from, to);
@@ -371,6 +374,23 @@ mod tests {
         let never_in = |t: u64| 9.5 - 0.1 * (t as f64 - 1000.0) / 2000.0;
         let g = guard(raw(never_in(6000), -1e3, 0.0, 0.0), &s, last, HZ, never_in);
         assert_eq!((g.x, g.v), (10.0, 0.0));
+    }
+
+    #[test]
+    fn rule_2_a_reversal_back_out_of_the_entry_edge_counts_though_the_fit_turns_again() {
+        // A cubic through the stamp at 9.5 (tick 1000, upward): in to 9.615 (tau 0.42),
+        // back out through 9.5 at tick 3000 (tau 1), down to 9.385 and up again, below the
+        // edge at the freeze (tick 4600, tau 1.8), where it moves the stamp's way. The
+        // velocity (another fit's) points down. The fit went in, so the crossing at 3000
+        // is overdue by 1600 of 2000 ticks: a fifth of the way from the edge to the centre,
+        // a fifth of the velocity; not the centre at rest of a fit that never went in.
+        let (s, last) = case(4600);
+        let tau = |t: u64| (t as f64 - 1000.0) / 2000.0;
+        let cubic = move |t: u64| 9.5 + 0.3 * tau(t) * (tau(t) - 1.0) * (tau(t) - 2.0);
+        let g = guard(raw(cubic(4600), -1e3, 0.0, 0.0), &s, last, HZ, cubic);
+        assert!(g.flags.contains(Flags::CLAMPED | Flags::VELOCITY_BOUNDED));
+        assert!((g.x - 9.9).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v + 200.0).abs() < 1.0, "v {}", g.v);
     }
 
     #[test]
