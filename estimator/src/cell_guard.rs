@@ -394,6 +394,20 @@ mod tests {
     }
 
     #[test]
+    fn rule_2_a_fit_that_first_moves_against_the_stamp_contradicts_it_whatever_follows() {
+        // A cubic through the stamp at 9.5 (tick 1000, upward) that moves down from it, then
+        // up into the cell through 9.5 at tick 3000 and back out at 5000, frozen at 6000
+        // (tau 2.5) below the edge, moving down. It contradicts the transition just seen,
+        // so nothing is known but the cell: the centre at rest, not a relaxation from the
+        // crossing at 5000 (a quarter overdue: 9.625, as a fit that went in would give).
+        let (s, last) = case(6000);
+        let tau = |t: u64| (t as f64 - 1000.0) / 2000.0;
+        let cubic = move |t: u64| 9.5 - 0.3 * tau(t) * (tau(t) - 1.0) * (tau(t) - 2.0);
+        let g = guard(raw(cubic(6000), -1e3, 0.0, 0.0), &s, last, HZ, cubic);
+        assert_eq!((g.x, g.v), (10.0, 0.0));
+    }
+
+    #[test]
     fn rule_2_a_foreseen_reversal_is_found_at_any_absolute_time() {
         // The reversal above after the device clock ran 14 hours (10^12 ticks): the turn and
         // the crossing are found by their tick differences, whatever the ticks' size.
