@@ -9,6 +9,7 @@ static GLOBAL: testkit::CountingAllocator = testkit::CountingAllocator;
 mod support;
 
 mod adaptive_no_allocation;
+mod adaptive_spread;
 mod analog_interpolation;
 mod baselines;
 mod core_checks;
