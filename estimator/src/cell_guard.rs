@@ -83,24 +83,20 @@ pub(crate) fn guard(
     let centre = sample.count as f64;
     let (low, high) = (centre - 0.5, centre + 0.5);
     let mut flags = Flags::NONE;
-    let mut x = raw.x;
+    // Rule 1: into the cell (a NaN to its lower edge, as no comparison holds for it).
+    let x = raw.x.max(low).min(high);
     let (mut beta, mut beta_v) = (1.0f64, 1.0f64);
-    if !(low..=high).contains(&x) {
-        let edge = if x > high { high } else { low };
-        x = edge;
+    if x != raw.x {
         flags |= Flags::CLAMPED;
-        (beta, beta_v) = relaxation(&raw, last, sample.t, edge, &x_at);
+        (beta, beta_v) = relaxation(&raw, last, sample.t, x, &x_at);
     }
+    // Rule 3: at most `reach` counts in `age_s` (at age 0, `reach / 0` is +inf: no bound).
     let reach = (centre - last.position).abs() + 0.5;
     let age_s = sample.t.saturating_sub(last.t) as f64 / clock_hz;
-    let bound = if age_s > 0.0 { reach / age_s } else { f64::INFINITY };
+    let bound = reach / age_s;
     let speed = raw.v_ahead.abs();
-    if speed * beta > bound {
-        beta = bound / speed;
-    }
-    if speed * beta_v > bound {
-        beta_v = bound / speed;
-    }
+    beta = beta.min(bound / speed);
+    beta_v = beta_v.min(bound / speed);
     if beta_v < 1.0 {
         flags |= Flags::VELOCITY_BOUNDED;
     }
@@ -169,12 +165,15 @@ fn overdue_factors(
     (beta, beta_v)
 }
 
-/// The tick in `(from, to)` at which `x_at` stops moving the way `direction` says (its
+/// The tick in `(from, to]` at which `x_at` stops moving the way `direction` says (its
 /// deepest point into the cell after a stamp in that direction), by bisection on the
-/// sign of its one-tick step; `None` if it moves that way at `to` still.
+/// sign of its one-tick step; `None` if it does not move that way at `from`. A fit that
+/// turns twice (back, then the stamp's way again before `to`) has its first turn found
+/// whenever a halving lands between the two; one the halvings miss gives `to`, after which
+/// no crossing is found.
 fn turning_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, direction: f64) -> Option<u64> {
     let onward = |t: u64| (x_at(t.saturating_add(1)) - x_at(t)) * direction > 0.0;
-    if to <= from || onward(to) || !onward(from) {
+    if to <= from || !onward(from) {
         return None;
     }
     let (mut ahead, mut back) = (from, to);
@@ -379,6 +378,37 @@ mod tests {
         // A fit that never went in contradicts the stamp: the centre, at rest.
         let never_in = |t: u64| 9.5 - 0.1 * (t as f64 - 1000.0) / 2000.0;
         let g = guard(raw(never_in(6000), -1e3, 0.0, 0.0), &s, last, HZ, never_in);
+        assert_eq!((g.x, g.v), (10.0, 0.0));
+    }
+
+    #[test]
+    fn rule_2_a_reversal_back_out_of_the_entry_edge_counts_though_the_fit_turns_again() {
+        // A cubic through the stamp at 9.5 (tick 1000, upward): in to 9.615 (tau 0.42),
+        // back out through 9.5 at tick 3000 (tau 1), down to 9.385 and up again, below the
+        // edge at the freeze (tick 4600, tau 1.8), where it moves the stamp's way. The
+        // velocity (another fit's) points down. The fit went in, so the crossing at 3000
+        // is overdue by 1600 of 2000 ticks: a fifth of the way from the edge to the centre,
+        // a fifth of the velocity; not the centre at rest of a fit that never went in.
+        let (s, last) = case(4600);
+        let tau = |t: u64| (t as f64 - 1000.0) / 2000.0;
+        let cubic = move |t: u64| 9.5 + 0.3 * tau(t) * (tau(t) - 1.0) * (tau(t) - 2.0);
+        let g = guard(raw(cubic(4600), -1e3, 0.0, 0.0), &s, last, HZ, cubic);
+        assert!(g.flags.contains(Flags::CLAMPED | Flags::VELOCITY_BOUNDED));
+        assert!((g.x - 9.9).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v + 200.0).abs() < 1.0, "v {}", g.v);
+    }
+
+    #[test]
+    fn rule_2_a_fit_that_first_moves_against_the_stamp_contradicts_it_whatever_follows() {
+        // A cubic through the stamp at 9.5 (tick 1000, upward) that moves down from it, then
+        // up into the cell through 9.5 at tick 3000 and back out at 5000, frozen at 6000
+        // (tau 2.5) below the edge, moving down. It contradicts the transition just seen,
+        // so nothing is known but the cell: the centre at rest, not a relaxation from the
+        // crossing at 5000 (a quarter overdue: 9.625, as a fit that went in would give).
+        let (s, last) = case(6000);
+        let tau = |t: u64| (t as f64 - 1000.0) / 2000.0;
+        let cubic = move |t: u64| 9.5 - 0.3 * tau(t) * (tau(t) - 1.0) * (tau(t) - 2.0);
+        let g = guard(raw(cubic(6000), -1e3, 0.0, 0.0), &s, last, HZ, cubic);
         assert_eq!((g.x, g.v), (10.0, 0.0));
     }
 
