@@ -7,7 +7,7 @@
 use crate::diagnose::{left_residual, Candidate};
 use crate::driven_load_fit::{self, LoadFit};
 use crate::noise;
-use crate::{Data, Effect, Model, LOAD_TERMS};
+use crate::{Data, Effect, Model, ReferenceKind, LOAD_TERMS};
 
 /// The driven load is proposed when it leaves at most this fraction of the rms the
 /// quasi-static candidates leave (it removes at least a third of the variance they leave).
@@ -32,7 +32,10 @@ impl Escalation<'_> {
         candidates: &mut Vec<Candidate>,
         insignificant: &mut Vec<Candidate>,
     ) -> Option<Vec<f64>> {
-        if self.model.driven_load.is_some() {
+        // The driven load is the twist between the encoder and a second body's encoder;
+        // against the plant reference (a smoother over channel 1's own stamps) there is no
+        // second body, and its many free rates only fit the plant's errors.
+        if self.model.driven_load.is_some() || self.data.reference == ReferenceKind::Plant {
             return None;
         }
         let mut base = self.model.clone();
