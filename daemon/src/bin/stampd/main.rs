@@ -12,6 +12,7 @@ mod demo;
 mod demo_clients;
 mod demo_plot;
 mod demo_score;
+mod iceoryx2_log;
 mod run;
 mod signals;
 mod stampctl;
@@ -57,6 +58,7 @@ fn init_logging() {
         .with_target(false)
         .with_ansi(colour)
         .init();
+    iceoryx2_log::route_to_tracing();
 }
 
 fn main() -> ExitCode {
