@@ -137,41 +137,27 @@ phase = 1.5707963267948966
 "#,
 ];
 
+/// The plays' plant: a 10 N·m/rad shaft with 0.05 rad of play between the motor and a load;
+/// `motor` and `load` add the motor's and the load's lines (friction, inertia).
+macro_rules! play_plant {
+    ($motor:literal, $load:literal) => {
+        concat!(
+            "\n[plant]\nkind = \"dynamics\"\n[plant.motor]\namplifier_gain = 2.0\n",
+            "torque_constant = 0.05\ninertia = 1e-5\n",
+            $motor,
+            "[plant.load]\n",
+            $load,
+            "[plant.shaft]\nstiffness = 10.0\ndamping = 7e-3\nbacklash = 0.05\n"
+        )
+    };
+}
+
 /// Play of 0.05 rad with a load held by Coulomb friction: the load stops when the motor
 /// reverses (hysteresis).
-const FRICTION_PLAY: &str = r#"
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-viscous = 1e-4
-[plant.load]
-inertia = 1e-6
-coulomb = 1e-3
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-"#;
+const FRICTION_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 1e-6\ncoulomb = 1e-3\n");
 
 /// The same play with an inertia-dominated load: the contact follows the torque.
-const INERTIA_PLAY: &str = r#"
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-[plant.load]
-inertia = 1e-5
-viscous = 1e-6
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-"#;
+const INERTIA_PLAY: &str = play_plant!("", "inertia = 1e-5\nviscous = 1e-6\n");
 
 /// A soft shaft (0.1 N·m/rad) whose twist follows the command: a light motor puts its
 /// torque straight into the shaft (1 rad per volt).
@@ -1112,22 +1098,7 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
 /// under a zero-mean sine mixed_play (the sine test), so only "not hysteresis" is held here.
 #[test]
 fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
-    const MIXED_PLAY: &str = r#"
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-viscous = 1e-4
-[plant.load]
-inertia = 5e-6
-coulomb = 3e-4
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-"#;
+    const MIXED_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 5e-6\ncoulomb = 3e-4\n");
     let tmp = tempfile::tempdir().unwrap();
     let gap = 0.05 * COUNTS_PER_RAD;
     for (k, command) in OFFSET_SINES.iter().enumerate() {
