@@ -18,6 +18,7 @@
 //! [`fuzz_cases`], [`toml_float`]: the property tests' case count and TOML floats.
 //! [`calibration_by_bisection`]: the exact calibration table of an analog encoder.
 //! [`temp_file`]: a file written for the code under test, in a directory of its own.
+//! [`ram_temp_dir`]: a temporary directory in RAM, for tests that sync many files.
 //!
 //! ## Example
 //! ```
@@ -44,6 +45,7 @@ mod calibration;
 mod errors;
 mod fuzz;
 mod process;
+mod ram_temp_dir;
 mod scenarios;
 mod temp_file;
 
@@ -54,6 +56,7 @@ pub use fuzz::{fuzz_cases, toml_float};
 pub use process::{
     assert_failure_says, assert_success, poll, run_within, spawn_piped, wait_within,
 };
+pub use ram_temp_dir::ram_temp_dir;
 pub use scenarios::scenario;
 pub use temp_file::temp_file;
 

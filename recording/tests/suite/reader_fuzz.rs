@@ -66,7 +66,7 @@ proptest! {
 
     #[test]
     fn a_mutated_recording_is_read_or_refused_shortly(which in 0usize..3, e in edit()) {
-        let tmp = tempfile::tempdir().unwrap();
+        let tmp = testkit::ram_temp_dir();
         let dir = common::raw(tmp.path(), Some(common::META), Some(common::CYCLES), Some(common::EDGES)).unwrap();
         let (name, text) = [("meta.toml", common::META), ("cycles.csv", common::CYCLES), ("edges.csv", common::EDGES)][which];
         std::fs::write(dir.join(name), apply(text, &e)).unwrap();

@@ -133,7 +133,7 @@ proptest! {
         raw in raw_cycles(),
         steps in proptest::collection::vec((0u64..5, any::<bool>(), -1000i64..1000), 0..60),
     ) {
-        let tmp = tempfile::tempdir().unwrap();
+        let tmp = testkit::ram_temp_dir();
         let dir = tmp.path().join("rec");
         let cycles = cycles(raw, cols, meta.ch2.is_some());
         let edges = edges(steps, &meta);
