@@ -91,7 +91,7 @@ fn score(name: String, rows: &[Row], v: &dyn Fn(f64) -> f64) -> Score {
 /// edge noise is high: `x' = c + (1 - λ)(x - c)`, `λ = max(0, 1 - s0 / σ̂)` (no shrinking
 /// while the estimated noise `σ̂` is below `s0`).
 struct Shrunk {
-    inner: TimeStampEstimator<16>,
+    inner: TimeStampEstimator,
     s0: f64,
 }
 
@@ -123,7 +123,7 @@ impl PositionEstimator for Shrunk {
 /// `Q(z)` if `y − c ≤ 2(a − z s) + 0.05`: the output is `a` clamped to
 /// `max(0.05, 2(a − z s) + 0.05)` (mirrored below the centre).
 struct Clamped {
-    inner: TimeStampEstimator<16>,
+    inner: TimeStampEstimator,
     z: f64,
     kappa: f64,
 }
@@ -246,7 +246,7 @@ fn main() -> anyhow::Result<()> {
             let go =
                 |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
             let mut scores = Vec::new();
-            let mut adaptive: TimeStampEstimator<16> =
+            let mut adaptive: TimeStampEstimator =
                 TimeStampEstimator::new(FitConfig::default()).unwrap();
             scores.push(score("adaptive".into(), &go(&mut adaptive), &*v));
             for order in 1..=3u8 {

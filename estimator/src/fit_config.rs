@@ -28,7 +28,7 @@ pub struct FitConfig {
 }
 
 impl Default for FitConfig {
-    /// Adaptive, orders 1 to 3 and windows up to 16 stamps, on a 20 MHz clock in normal
+    /// Adaptive, orders 1 to 3 and windows up to 32 stamps, on a 20 MHz clock in normal
     /// mode: within 15 % of the best fixed setting of every row of the study, with and
     /// without edge noise (docs/thesis-study.md).
     fn default() -> Self {

@@ -3,7 +3,7 @@
 use crate::{Direction, EstimatorError, Stamp, Transition, TriggerMode};
 
 /// The largest history any estimator keeps.
-pub const MAX_STAMPS: usize = 16;
+pub const MAX_STAMPS: usize = 32;
 
 /// What one [`StampHistory::push`] learned.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -36,7 +36,7 @@ pub struct StampHistory<const N: usize> {
 }
 
 impl<const N: usize> StampHistory<N> {
-    const VALID: () = assert!(N >= 1 && N <= MAX_STAMPS, "history length must be 1..=16");
+    const VALID: () = assert!(N >= 1 && N <= MAX_STAMPS, "history length must be 1..=MAX_STAMPS");
 
     /// An empty history for a device in `mode`.
     pub const fn new(mode: TriggerMode) -> Self {

@@ -17,7 +17,7 @@
 //! allows (velocity decays to zero at standstill), and at the middle of what the
 //! prediction's measured uncertainty leaves possible in the cell.
 //!
-//! By default ([`FitConfig::default`]) the order (1–3) and window (2–16 stamps) are chosen
+//! By default ([`FitConfig::default`]) the order (1–3) and window (2–32 stamps) are chosen
 //! each cycle. The position comes from the candidate whose fit through the older stamps
 //! best foresaw each new one (a one-step-ahead prediction error, the extrapolation the
 //! servo loop needs, noise and bias together). The velocity comes from the candidate with
@@ -73,7 +73,7 @@
 //! ```
 //! use estimator::{FitConfig, PositionEstimator, Sample, TimeStampEstimator, Transition};
 //!
-//! // The adaptive default (orders 1-3, up to the 16 stamps kept), 20 MHz stamp clock.
+//! // The adaptive default (orders 1-3, up to the 32 stamps kept), 20 MHz stamp clock.
 //! let mut fit: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default())?;
 //! // The shaft moves up at 10,000 counts/s: a transition every 2000 ticks.
 //! for k in 0..5u64 {

@@ -24,17 +24,22 @@
 //! risk estimate), smoothed over about thirty stamps. Unlike a one-step position miss it
 //! sees the slope's own bias, which grows with the window much faster than the position's.
 //!
-//! The edge noise is the least residual variance of the candidates that fit eight stamps
-//! or more (shorter ones are lucky too often: the minimum of many two-degree-of-freedom
-//! variances is far below the truth), smoothed over about twenty stamps.
+//! The edge noise is the residual variance of one candidate, the highest order through the
+//! shortest window of eight stamps or more, smoothed over about twenty stamps. Its residual
+//! variance is an unbiased estimate of the noise variance wherever the order follows the
+//! motion through the window, and of the windows that long it has the least bias where the
+//! motion curves. The least residual variance over all such candidates, used before, was
+//! the minimum of many estimates and so biased low: 0.79-0.85 of the true noise on every
+//! noisy row of the study, which made the prediction's spread too small by as much and the
+//! position's promise fail at 3-5 spreads (docs/thesis-study.md).
 
 use crate::moments::Factor;
 use crate::windows::Windows;
 
 /// The most candidates a selector holds.
-pub(crate) const MAX_CANDIDATES: usize = 24;
+pub(crate) const MAX_CANDIDATES: usize = 36;
 /// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
-const LADDER: [u8; 10] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16];
+const LADDER: [u8; 13] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32];
 /// Weight of the newest miss in a score: a memory of about ten stamps.
 const SCORE_GAIN: f64 = 0.1;
 /// Weight of the newest sample of a slope's square bias: a memory of about thirty stamps.
@@ -43,7 +48,8 @@ const SCORE_GAIN: f64 = 0.1;
 const VBIAS_GAIN: f64 = 0.03;
 /// Weight of the newest noise sample: a memory of about twenty stamps.
 const NOISE_GAIN: f64 = 0.05;
-/// The least fitted stamps of a candidate whose residual estimates the edge noise.
+/// The least fitted stamps of the candidate whose residual estimates the edge noise (the
+/// highest order through the shortest such window).
 const NOISE_WINDOW: usize = 8;
 /// Windows from this long on are scored through one stamp less when the history holds no
 /// stamp more.
@@ -188,7 +194,9 @@ impl Selector {
             return;
         }
         self.scored = Some(newest);
-        let mut least_noise = f64::INFINITY;
+        // The edge noise's sample this stamp: (stamps fitted, order, residual variance) of
+        // the highest order through the shortest window of at least NOISE_WINDOW stamps.
+        let mut noise_sample: Option<(usize, u8, f64)> = None;
         let depth = windows.depth();
         let mut older = Factor::EMPTY;
         for g in &self.groups[..self.groups_len] {
@@ -229,16 +237,17 @@ impl Selector {
                     c.score + SCORE_GAIN * (miss * miss - c.score)
                 };
                 let dof = fitted - usize::from(c.order) - 1;
-                if fitted >= NOISE_WINDOW && dof >= 2 {
-                    least_noise = least_noise.min(rss / dof as f64);
+                let better = |&(f, o, _): &(usize, u8, f64)| (fitted, o) < (f, c.order);
+                if fitted >= NOISE_WINDOW && dof >= 2 && noise_sample.as_ref().is_none_or(better) {
+                    noise_sample = Some((fitted, c.order, rss / dof as f64));
                 }
             }
         }
-        if least_noise.is_finite() {
+        if let Some((_, _, sample)) = noise_sample {
             self.noise = if self.noise.is_nan() {
-                least_noise
+                sample
             } else {
-                self.noise + NOISE_GAIN * (least_noise - self.noise)
+                self.noise + NOISE_GAIN * (sample - self.noise)
             };
         }
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
@@ -332,7 +341,7 @@ mod tests {
 
     #[test]
     fn every_candidate_is_in_exactly_one_group_of_its_window() {
-        for s in [Selector::adaptive(3, 16), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
+        for s in [Selector::adaptive(3, 32), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
             let mut seen = [0usize; MAX_CANDIDATES];
             let groups = &s.groups[..s.groups_len];
             for g in groups {
@@ -348,6 +357,6 @@ mod tests {
             // Windows ascending, each once.
             assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
         }
-        assert_eq!(Selector::adaptive(3, 16).groups_len, LADDER.len());
+        assert_eq!(Selector::adaptive(3, 32).groups_len, LADDER.len());
     }
 }

@@ -22,11 +22,11 @@ pub(crate) const NOISE_K: f64 = 3.0;
 /// freeze time and kept within the current count's cell.
 ///
 /// Fixed ([`FitConfig::fixed`]): order `m` through `n` stamps. Adaptive (the default
-/// [`FitConfig`]): each new stamp scores every candidate order (1–3) and window (2–16) by
+/// [`FitConfig`]): each new stamp scores every candidate order (1–3) and window (2–32) by
 /// how far its fit through the older stamps missed the new one; the position comes from
 /// the candidate with the least mean square miss, the velocity from the one with the
 /// least estimated slope error (see the selector's notes in the crate's source). Work per
-/// cycle is bounded (at most 24 candidates of at most 4 terms) and nothing allocates.
+/// cycle is bounded (at most 36 candidates of at most 4 terms) and nothing allocates.
 ///
 /// What it guarantees at every cycle: the position lies in the freeze count's cell (so it
 /// is off by less than one count plus the distance the shaft moved within a stamp tick),
@@ -82,8 +82,8 @@ impl<const N: usize> TimeStampEstimator<N> {
         &self.history
     }
 
-    /// The estimated timing noise of the edges, counts rms (adaptive: the least residual
-    /// of the overdetermined candidates, smoothed; 0 before it is known or when fixed).
+    /// The estimated timing noise of the edges, counts rms (adaptive: the residual variance
+    /// of the highest order through 8 stamps, smoothed; 0 before it is known or when fixed).
     pub fn edge_noise(&self) -> f64 {
         self.selector.noise_rms()
     }
