@@ -31,6 +31,8 @@
 //! the constraint, since the expected square error is a parabola in `y`. It moves only
 //! estimates within `2 z s` of the centre, and only when `s` is large enough to matter.
 
+use crate::selector::SCORE_GAIN;
+use crate::taylor_bias::TaylorBias;
 use crate::time_stamp_estimator::NOISE_K;
 
 /// How much worse than the count the position may be, counts, at most
@@ -64,8 +66,8 @@ impl Spread {
     /// `misses`: the fit's mean square one-stamp miss, counts², with the freeze's distance
     /// from the newest stamp in newest intervals raised to `p + 1` (`None` before a miss).
     ///
-    /// Variance `noise² · h` (`h` the leverage) plus the square model error, the larger of
-    /// two estimates of it:
+    /// Variance `noise² · h` (`h` the leverage) plus the square model error, the largest of
+    /// three estimates of it:
     ///
     /// - the next order's change beyond what noise explains: the change of nested
     ///   least-squares fits has the noise variance `noise² (h_{p+1} − h_p)`, and only a
@@ -75,12 +77,17 @@ impl Spread {
     ///   newest stamp;
     /// - the recent misses beyond what noise explains (a miss of a new stamp holds its own
     ///   noise and the fit's, `noise² (1 + h)`), scaled to the freeze as the truncation
-    ///   term grows, at most to the one full interval the misses were measured over.
+    ///   term grows, at most to the one full interval the misses were measured over;
+    /// - `trend`: the misses' Taylor bias `(sums, age in ticks, order)`, their next term
+    ///   `β I^(p+1)` fitted over the recent intervals `I` and carried to the freeze's age,
+    ///   its square less its noise ([`TaylorBias::square_at`]): unlike the scaled misses
+    ///   it follows the freeze beyond the newest interval, where a turn puts it.
     pub fn new(
         noise: f64,
         leverage: (f64, Option<f64>),
         order_change: f64,
         misses: Option<(f64, f64)>,
+        trend: Option<(TaylorBias, f64, u8)>,
     ) -> Spread {
         let n2 = noise * noise;
         let h = leverage.0.max(0.0);
@@ -89,7 +96,10 @@ impl Spread {
         let missed = misses.map_or(0.0, |(score, reach)| {
             (score - n2 * (1.0 + h)).max(0.0).sqrt() * reach.min(1.0)
         });
-        let model = truncation.max(missed);
+        let trended = trend.map_or(0.0, |(bias, age, order)| {
+            bias.square_at(age, order, n2 * (1.0 + h), SCORE_GAIN).sqrt()
+        });
+        let model = truncation.max(missed).max(trended);
         let var = n2 * h + model * model;
         Spread { prediction: if var.is_finite() { var.sqrt() } else { f64::INFINITY }, edge: noise }
     }
@@ -189,29 +199,51 @@ mod tests {
     #[test]
     fn the_spread_adds_the_model_error_beyond_noise_to_the_noise_through_the_leverage() {
         // Noise 0.02 through a leverage of 0.25: 0.01; no model error.
-        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, None);
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, None, None);
         assert!((s.prediction - 0.01).abs() < 1e-12 && s.edge == 0.02, "{s:?}");
         // A next-order change within 3 sd of its noise (0.02 · √0.25 = 0.01) adds nothing;
         // beyond, the excess: 0.05 − 0.03 = 0.02.
-        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.029, None);
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.029, None, None);
         assert!((s.prediction - 0.01).abs() < 1e-12, "{s:?}");
-        let s = Spread::new(0.02, (0.25, Some(0.5)), -0.05, None);
+        let s = Spread::new(0.02, (0.25, Some(0.5)), -0.05, None, None);
         assert!((s.prediction - (1e-4f64 + 4e-4).sqrt()).abs() < 1e-12, "{s:?}");
         // Without a next order the change counts whole.
-        let s = Spread::new(0.0, (0.25, None), 0.03, None);
+        let s = Spread::new(0.0, (0.25, None), 0.03, None, None);
         assert!((s.prediction - 0.03).abs() < 1e-12);
         // Misses of mean square 0.02² · 1.25 are noise alone; 0.02² · 1.25 + 0.03² leave
         // 0.03 of model error, at the freeze scaled by the reach, at most 1.
-        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((5e-4, 1.0)));
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((5e-4, 1.0)), None);
         assert!((s.prediction - 0.01).abs() < 1e-12, "{s:?}");
         let score = 5e-4 + 9e-4;
-        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((score, 0.5)));
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((score, 0.5)), None);
         assert!((s.prediction - (1e-4f64 + 0.015f64.powi(2)).sqrt()).abs() < 1e-12, "{s:?}");
-        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((score, 8.0)));
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, Some((score, 8.0)), None);
         assert!((s.prediction - (1e-4f64 + 9e-4).sqrt()).abs() < 1e-12, "{s:?}");
         // The larger of the two model errors, not their sum.
-        let s = Spread::new(0.02, (0.25, Some(0.5)), -0.05, Some((score, 1.0)));
+        let s = Spread::new(0.02, (0.25, Some(0.5)), -0.05, Some((score, 1.0)), None);
         assert!((s.prediction - (1e-4f64 + 9e-4).sqrt()).abs() < 1e-12, "{s:?}");
+    }
+
+    #[test]
+    fn the_spread_takes_the_taylor_bias_at_the_freeze_when_it_is_the_largest() {
+        // Misses of 0.01 counts over intervals of 1e4 ticks by a quadratic: at a freeze
+        // 2e4 ticks on, 0.01 · 2³ = 0.08 counts of bias, well above the misses scaled to
+        // one interval (0.01) and the next order's change (0).
+        let mut bias = TaylorBias::default();
+        for _ in 0..50 {
+            bias.add(0.01, 1e4, 2, SCORE_GAIN);
+        }
+        let trend = Some((bias, 2e4, 2));
+        let s = Spread::new(0.0, (0.25, Some(0.5)), 0.0, Some((1e-4, 8.0)), trend);
+        assert!((s.prediction - 0.08).abs() < 1e-12, "{s:?}");
+        // With noise 0.02 its square loses the noise of the estimate carried as far:
+        // 0.02² · 1.25 · 0.1 / 1.9 · 2⁶.
+        let s = Spread::new(0.02, (0.25, Some(0.5)), 0.0, None, trend);
+        let model2 = 0.08f64.powi(2) - 4e-4 * 1.25 * 0.1 / 1.9 * 64.0;
+        assert!((s.prediction - (1e-4 + model2).sqrt()).abs() < 1e-12, "{s:?}");
+        // Smaller than another estimate of the model error: that one.
+        let s = Spread::new(0.0, (0.25, Some(0.5)), 0.3, None, trend);
+        assert!((s.prediction - 0.3).abs() < 1e-12, "{s:?}");
     }
 
     #[test]

@@ -103,6 +103,7 @@ mod poly_fit;
 mod position_estimator;
 mod register_decoder;
 mod selector;
+mod taylor_bias;
 mod time_stamp_estimator;
 mod transition;
 mod trigger_mode;

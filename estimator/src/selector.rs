@@ -34,14 +34,16 @@
 //! position's promise fail at 3-5 spreads (docs/thesis-study.md).
 
 use crate::moments::Factor;
+use crate::taylor_bias::TaylorBias;
 use crate::windows::Windows;
 
 /// The most candidates a selector holds.
 pub(crate) const MAX_CANDIDATES: usize = 36;
 /// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
 const LADDER: [u8; 13] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32];
-/// Weight of the newest miss in a score: a memory of about ten stamps.
-const SCORE_GAIN: f64 = 0.1;
+/// Weight of the newest miss in a score (and in its Taylor bias): a memory of about ten
+/// stamps.
+pub(crate) const SCORE_GAIN: f64 = 0.1;
 /// Weight of the newest sample of a slope's square bias: a memory of about thirty stamps.
 /// Measured on the study's rows: 0.1 left velocity 20-28 % above the best fixed setting
 /// on the rippled cruise, 0.05 up to 12 %, 0.03 up to 8 % (docs/thesis-study.md).
@@ -62,6 +64,8 @@ pub(crate) struct Candidate {
     pub stamps: u8,
     /// Mean square one-interval miss, counts² (`NaN` before the first).
     score: f64,
+    /// The misses as the next Taylor term of the newest intervals.
+    taylor: TaylorBias,
     /// Estimated mean square velocity error, (counts/tick)².
     vscore: f64,
     /// Estimated square bias of the slope, (counts/tick)² (`NaN` before the first).
@@ -162,6 +166,7 @@ impl Selector {
     pub fn reset(&mut self) {
         for c in &mut self.cands[..self.len] {
             c.score = f64::NAN;
+            c.taylor = TaylorBias::default();
             c.vscore = f64::NAN;
             c.vbias = f64::NAN;
         }
@@ -199,6 +204,8 @@ impl Selector {
         let mut noise_sample: Option<(usize, u8, f64)> = None;
         let depth = windows.depth();
         let mut older = Factor::EMPTY;
+        // The newest interval: how far each candidate extrapolated to the newest stamp.
+        let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
         for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
@@ -231,6 +238,7 @@ impl Selector {
                     continue;
                 };
                 let miss = predicted - target;
+                c.taylor.add(miss, interval, c.order, SCORE_GAIN);
                 c.score = if c.score.is_nan() {
                     miss * miss
                 } else {
@@ -310,6 +318,14 @@ impl Selector {
         self.best(available, |c| c.score).map(|c| (c, c.score))
     }
 
+    /// The Taylor bias of the candidate of order `order` through `stamps` (if there is one).
+    pub fn taylor(&self, order: u8, stamps: usize) -> Option<TaylorBias> {
+        self.candidates()
+            .iter()
+            .find(|c| c.order == order && usize::from(c.stamps) == stamps)
+            .map(|c| c.taylor)
+    }
+
     /// The best candidate for velocity among those that fit in `available` stamps.
     pub fn best_velocity(&self, available: usize) -> Option<Candidate> {
         self.best(available, |c| c.vscore)
@@ -331,7 +347,14 @@ impl Selector {
 
 impl Candidate {
     fn new(order: u8, stamps: u8) -> Candidate {
-        Candidate { order, stamps, score: f64::NAN, vscore: f64::NAN, vbias: f64::NAN }
+        Candidate {
+            order,
+            stamps,
+            score: f64::NAN,
+            taylor: TaylorBias::default(),
+            vscore: f64::NAN,
+            vbias: f64::NAN,
+        }
     }
 }
 

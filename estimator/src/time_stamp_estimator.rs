@@ -166,7 +166,11 @@ impl<const N: usize> TimeStampEstimator<N> {
             let misses = score
                 .filter(|_| interval > 0)
                 .map(|s| (s, (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1)));
-            Spread::new(noise, leverage(&mut self.windows, &fit, sample.t), change, misses)
+            let trend = self
+                .selector
+                .taylor(fit.order(), usize::from(fit.stamps()))
+                .map(|b| (b, age as f64, fit.order()));
+            Spread::new(noise, leverage(&mut self.windows, &fit, sample.t), change, misses, trend)
         });
         self.spread = spread.map_or(0.0, |s| s.prediction);
         let mut e = self.estimate_from_fit(

@@ -25,7 +25,7 @@ fn order_needs_enough_stamps() {
     assert!(e.contains("estimator.stamps"), "{e}");
     assert!(e.contains("order 3 needs at least 4 stamps"), "{e}");
     assert!(e.starts_with("test.toml: "), "{e}");
-    assert_eq!(invalid_key("[estimator]\nstamps = 17\norder = 1\n"), "estimator.stamps");
+    assert_eq!(invalid_key("[estimator]\nstamps = 33\norder = 1\n"), "estimator.stamps");
     assert_eq!(invalid_key("[estimator]\norder = 9\nstamps = 5\n"), "estimator.order");
 }
 

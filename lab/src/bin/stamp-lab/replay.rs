@@ -24,7 +24,7 @@ pub struct ReplayArgs {
     /// Polynomial order of a fixed fit (adaptive: the highest; default 2, adaptive 3).
     #[arg(long)]
     order: Option<u8>,
-    /// Stamps in a fixed fit's window (adaptive: the largest, default 16; with only
+    /// Stamps in a fixed fit's window (adaptive: the largest, default 32; with only
     /// --order given, 3 or order + 1 if more).
     #[arg(long)]
     stamps: Option<u8>,
