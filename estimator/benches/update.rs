@@ -58,6 +58,9 @@ fn update(c: &mut Criterion) {
         let mut adaptive: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
         bench_one(c, &format!("adaptive, up to {window} stamps"), &mut adaptive);
     }
+    // The default: every window up to the 32 stamps kept.
+    let mut default: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
+    bench_one(c, "adaptive default, up to 32 stamps", &mut default);
     let mut kalman = KalmanEstimator::new(KalmanConfig::default()).unwrap();
     bench_one(c, "kalman", &mut kalman);
 }

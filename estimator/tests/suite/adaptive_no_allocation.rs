@@ -1,4 +1,4 @@
-//! The adaptive default at its 16-stamp window, with every candidate scored, allocates
+//! The adaptive default at its 32-stamp window, with every candidate scored, allocates
 //! nothing per update (10^5 updates, counted on this thread by testkit's allocator).
 
 #![allow(clippy::unwrap_used)]
@@ -16,7 +16,7 @@ fn adaptive_updates_allocate_nothing() {
     let noisy = jittered(&all, &exact_v, 0.01, 3);
     let st = stored(&noisy, TriggerMode::Normal, 1 << 40);
     let st = &st[..100_000];
-    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+    let mut est: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
     let mut checksum = 0.0;
     let before = testkit::Tally::current().allocs;
     for tr in st {

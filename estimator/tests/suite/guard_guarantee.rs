@@ -80,7 +80,7 @@ proptest! {
         let st = stored(&all, TriggerMode::Normal, epoch);
         let cycles = ((duration - 0.006 - phase) * fs) as usize;
         let times = sample_times(0.005 + phase, fs, cycles);
-        let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        let mut est: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
         let rows = run(&mut est, &x, &v, &all, &st, &times, 5, epoch);
         for r in &rows {
             let err = (r.x_true - r.estimate.position).abs();
@@ -135,7 +135,7 @@ proptest! {
         let st = stored(&all, TriggerMode::Normal, epoch);
         let cycles = ((duration - 0.01) * fs) as usize;
         let times = sample_times(0.005, fs, cycles);
-        let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        let mut est: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
         let rows = run(&mut est, &x, &v, &all, &st, &times, 5, epoch);
         for r in &rows {
             let err = (r.x_true - r.estimate.position).abs();
@@ -162,7 +162,7 @@ fn the_stall_case_of_issue_17_stays_within_the_bound_at_every_noise_level() {
         let all = jittered(&exact, &v, sigma, 40 + k as u64);
         let st = stored(&all, TriggerMode::Normal, 0);
         for cfg in [FitConfig::fixed(2, 4), FitConfig::fixed(2, 3), FitConfig::default()] {
-            let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
+            let mut est: TimeStampEstimator = TimeStampEstimator::new(cfg).unwrap();
             for r in run(&mut est, &x, &v, &all, &st, &times, 5, 0) {
                 let err = (r.x_true - r.estimate.position).abs();
                 let bound = 0.5 + 3.0 * sigma + r.v_true.abs() / CLOCK_HZ;
