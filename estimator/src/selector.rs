@@ -24,26 +24,34 @@
 //! risk estimate), smoothed over about thirty stamps. Unlike a one-step position miss it
 //! sees the slope's own bias, which grows with the window much faster than the position's.
 //!
-//! The edge noise is the least residual variance of the candidates that fit eight stamps
-//! or more (shorter ones are lucky too often: the minimum of many two-degree-of-freedom
-//! variances is far below the truth), smoothed over about twenty stamps.
+//! The edge noise is the residual variance of one candidate, the highest order through the
+//! shortest window of eight stamps or more, smoothed over about twenty stamps. Its residual
+//! variance is an unbiased estimate of the noise variance wherever the order follows the
+//! motion through the window, and of the windows that long it has the least bias where the
+//! motion curves. The least residual variance over all such candidates, used before, was
+//! the minimum of many estimates and so biased low: 0.79-0.85 of the true noise on every
+//! noisy row of the study, which made the prediction's spread too small by as much and the
+//! position's promise fail at 3-5 spreads (docs/thesis-study.md).
 
 use crate::moments::Factor;
+use crate::taylor_bias::TaylorBias;
 use crate::windows::Windows;
 
 /// The most candidates a selector holds.
-pub(crate) const MAX_CANDIDATES: usize = 24;
+pub(crate) const MAX_CANDIDATES: usize = 36;
 /// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
-const LADDER: [u8; 10] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16];
-/// Weight of the newest miss in a score: a memory of about ten stamps.
-const SCORE_GAIN: f64 = 0.1;
+const LADDER: [u8; 13] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32];
+/// Weight of the newest miss in a score (and in its Taylor bias): a memory of about ten
+/// stamps.
+pub(crate) const SCORE_GAIN: f64 = 0.1;
 /// Weight of the newest sample of a slope's square bias: a memory of about thirty stamps.
 /// Measured on the study's rows: 0.1 left velocity 20-28 % above the best fixed setting
 /// on the rippled cruise, 0.05 up to 12 %, 0.03 up to 8 % (docs/thesis-study.md).
 const VBIAS_GAIN: f64 = 0.03;
 /// Weight of the newest noise sample: a memory of about twenty stamps.
 const NOISE_GAIN: f64 = 0.05;
-/// The least fitted stamps of a candidate whose residual estimates the edge noise.
+/// The least fitted stamps of the candidate whose residual estimates the edge noise (the
+/// highest order through the shortest such window).
 const NOISE_WINDOW: usize = 8;
 /// Windows from this long on are scored through one stamp less when the history holds no
 /// stamp more.
@@ -56,6 +64,8 @@ pub(crate) struct Candidate {
     pub stamps: u8,
     /// Mean square one-interval miss, counts² (`NaN` before the first).
     score: f64,
+    /// The misses as the next Taylor term of the newest intervals.
+    taylor: TaylorBias,
     /// Estimated mean square velocity error, (counts/tick)².
     vscore: f64,
     /// Estimated square bias of the slope, (counts/tick)² (`NaN` before the first).
@@ -156,6 +166,7 @@ impl Selector {
     pub fn reset(&mut self) {
         for c in &mut self.cands[..self.len] {
             c.score = f64::NAN;
+            c.taylor = TaylorBias::default();
             c.vscore = f64::NAN;
             c.vbias = f64::NAN;
         }
@@ -188,9 +199,13 @@ impl Selector {
             return;
         }
         self.scored = Some(newest);
-        let mut least_noise = f64::INFINITY;
+        // The edge noise's sample this stamp: (stamps fitted, order, residual variance) of
+        // the highest order through the shortest window of at least NOISE_WINDOW stamps.
+        let mut noise_sample: Option<(usize, u8, f64)> = None;
         let depth = windows.depth();
         let mut older = Factor::EMPTY;
+        // The newest interval: how far each candidate extrapolated to the newest stamp.
+        let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
         for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
@@ -223,22 +238,24 @@ impl Selector {
                     continue;
                 };
                 let miss = predicted - target;
+                c.taylor.add(miss, interval, c.order, SCORE_GAIN);
                 c.score = if c.score.is_nan() {
                     miss * miss
                 } else {
                     c.score + SCORE_GAIN * (miss * miss - c.score)
                 };
                 let dof = fitted - usize::from(c.order) - 1;
-                if fitted >= NOISE_WINDOW && dof >= 2 {
-                    least_noise = least_noise.min(rss / dof as f64);
+                let better = |&(f, o, _): &(usize, u8, f64)| (fitted, o) < (f, c.order);
+                if fitted >= NOISE_WINDOW && dof >= 2 && noise_sample.as_ref().is_none_or(better) {
+                    noise_sample = Some((fitted, c.order, rss / dof as f64));
                 }
             }
         }
-        if least_noise.is_finite() {
+        if let Some((_, _, sample)) = noise_sample {
             self.noise = if self.noise.is_nan() {
-                least_noise
+                sample
             } else {
-                self.noise + NOISE_GAIN * (least_noise - self.noise)
+                self.noise + NOISE_GAIN * (sample - self.noise)
             };
         }
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
@@ -301,6 +318,14 @@ impl Selector {
         self.best(available, |c| c.score).map(|c| (c, c.score))
     }
 
+    /// The Taylor bias of the candidate of order `order` through `stamps` (if there is one).
+    pub fn taylor(&self, order: u8, stamps: usize) -> Option<TaylorBias> {
+        self.candidates()
+            .iter()
+            .find(|c| c.order == order && usize::from(c.stamps) == stamps)
+            .map(|c| c.taylor)
+    }
+
     /// The best candidate for velocity among those that fit in `available` stamps.
     pub fn best_velocity(&self, available: usize) -> Option<Candidate> {
         self.best(available, |c| c.vscore)
@@ -322,7 +347,14 @@ impl Selector {
 
 impl Candidate {
     fn new(order: u8, stamps: u8) -> Candidate {
-        Candidate { order, stamps, score: f64::NAN, vscore: f64::NAN, vbias: f64::NAN }
+        Candidate {
+            order,
+            stamps,
+            score: f64::NAN,
+            taylor: TaylorBias::default(),
+            vscore: f64::NAN,
+            vbias: f64::NAN,
+        }
     }
 }
 
@@ -332,7 +364,7 @@ mod tests {
 
     #[test]
     fn every_candidate_is_in_exactly_one_group_of_its_window() {
-        for s in [Selector::adaptive(3, 16), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
+        for s in [Selector::adaptive(3, 32), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
             let mut seen = [0usize; MAX_CANDIDATES];
             let groups = &s.groups[..s.groups_len];
             for g in groups {
@@ -348,6 +380,6 @@ mod tests {
             // Windows ascending, each once.
             assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
         }
-        assert_eq!(Selector::adaptive(3, 16).groups_len, LADDER.len());
+        assert_eq!(Selector::adaptive(3, 32).groups_len, LADDER.len());
     }
 }
