@@ -66,7 +66,7 @@ fn the_thesis_scenario_ranks_order_3_first_and_noise_asks_for_a_longer_window() 
         nbest.estimator,
         nbest.setting
     );
-    // And the section written for the daemon, which keeps 16 stamps, has the longer window too.
+    // And the section written for the daemon, which keeps 32 stamps, has the longer window too.
     let noisy_config: toml::Table = noisy.config.parse().unwrap();
     let noisy_stamps = noisy_config["estimator"]["stamps"].as_integer().unwrap();
     assert!(noisy_stamps > stamps, "{}\n{}", clean.config, noisy.config);
