@@ -19,14 +19,16 @@ const SCOUT_S: f64 = 1.0;
 /// Coulomb's tanh scale as a fraction of the largest reference velocity (not fitted: it
 /// only shapes the moment of sticking).
 const COULOMB_VELOCITY: f64 = 2e-3;
+/// Starts scouted (the best of them by their cost before any step).
+const SCOUTED: usize = 6;
 /// Iterations for each start, then for the best one.
 const SCOUT: usize = 6;
-const REFINE: usize = 30;
+const REFINE: usize = 60;
 /// Most integration steps per servo cycle a fit's trial may take: rates (1/s) up to 256 × the
 /// servo rate; a trial that needs more is refused, so that none costs more than that.
 const MAX_SUBSTEPS: usize = 512;
 /// A step that gains less than this fraction of the sum of squares ends the fit.
-const CONVERGED: f64 = 1e-5;
+const CONVERGED: f64 = 1e-6;
 /// Number of fitted parameters: ln stiffness, ln damping, ln viscous, ln coulomb, gap,
 /// torque, start twist and its rate.
 const P: usize = 8;
@@ -228,7 +230,11 @@ fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
 
-/// The start values: a soft shaft, play held by friction, play crossed on inertia.
+/// The start values: a soft shaft (from the quasi-static twist's acceleration and velocity
+/// parts), and play held by friction and play crossed on inertia (the gap from each side's
+/// quasi-static fit) on a coarse grid of shafts, [`STIFFNESS_GRID`], each with the load
+/// in the middle of the gap at the first transition and against the driving side (the
+/// motor already pushing it: the sign of the first accelerations).
 fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
     let a_rms = rms(&d.acceleration).max(1.0);
     let v_rms = rms(&d.velocity).max(1.0);
@@ -242,16 +248,26 @@ fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
         out.push([k.ln(), (0.05 * k.sqrt()).ln(), visc.ln(), tiny(a_rms), 0.0, 0.0, 0.0, 0.0]);
     }
     let gap = |side: &[f64]| linear(y, &[side]).map(|b| b[0].abs()).unwrap_or(0.0);
-    // Play held by friction and play crossed on inertia, each on a shaft a tenth and a third
-    // of the servo rate (a stiff coupling's resonance is often far above the motion).
-    for k in [stiff, 10.0 * stiff] {
+    let pushed: f64 = d.acceleration.iter().take(START_TRANSITIONS).sum::<f64>().signum();
+    for k in STIFFNESS_GRID.map(|f| f * stiff) {
         let w = k.sqrt();
         let slow = tiny(a_rms / v_rms);
-        out.push([k.ln(), w.ln(), slow, (2.0 * a_rms).ln(), gap(&d.motion_side), 0.0, 0.0, 0.0]);
-        out.push([k.ln(), w.ln(), slow, tiny(a_rms), gap(&d.side), 0.0, 0.0, 0.0]);
+        for (g, coulomb) in [(gap(&d.motion_side), (2.0 * a_rms).ln()), (gap(&d.side), tiny(a_rms))]
+        {
+            for twist in [0.0, 0.5 * g * pushed] {
+                out.push([k.ln(), w.ln(), slow, coulomb, g, 0.0, twist, 0.0]);
+            }
+        }
     }
     out
 }
+
+/// The play starts' shafts, times the stiffness of a resonance at a tenth of the servo rate
+/// (a stiff coupling's resonance is often far above the motion; the impacts make the cost
+/// rough in the stiffness, so the fit starts from each).
+const STIFFNESS_GRID: [f64; 3] = [1.0, 3.0, 10.0];
+/// The first transitions whose accelerations say which side the motor pushes the load on.
+const START_TRANSITIONS: usize = 5;
 
 /// Fits the driven load to `y` (the residual at every transition of `data`).
 pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
@@ -282,9 +298,19 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
     ];
     let n_scout = d.t.iter().take_while(|t| **t - t0 <= SCOUT_S).count().max(20);
     let scout = Problem { t: &d.t[..n_scout], y: &y[..n_scout], ..problem.clone() };
-    let best = starts(d, &y[..n_fit], dt)
+    // Every start is simulated once on the scout's stretch; the best few are scouted.
+    let mut screened: Vec<([f64; P], f64)> = starts(d, &y[..n_fit], dt)
         .into_iter()
-        .filter_map(|q| scout.solve(q, SCOUT, &scale))
+        .filter_map(|q| {
+            let m = scout.substeps(&q)?;
+            Some((q, scout.errors(&q, m)?.norm_squared()))
+        })
+        .collect();
+    screened.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let best = screened
+        .into_iter()
+        .take(SCOUTED)
+        .filter_map(|(q, _)| scout.solve(q, SCOUT, &scale))
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let (q, sse) = problem.solve(best.0, REFINE, &scale)?;
     let load = problem.load(&q);

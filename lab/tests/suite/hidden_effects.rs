@@ -411,6 +411,48 @@ mod cases {
         Ok(())
     }
 
+    /// The true load of `INERTIA_PLAY` per unit of its inertia, in counts (its start, a
+    /// nuisance of the fit, taken from the fit).
+    fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
+        model::DrivenLoad {
+            stiffness: 10.0 / 1e-5,
+            damping: 7e-3 / 1e-5,
+            viscous: 1e-6 / 1e-5,
+            coulomb: 0.0,
+            coulomb_velocity: 0.01 * COUNTS_PER_RAD,
+            torque: 0.0,
+            gap: 0.05 * COUNTS_PER_RAD,
+            ..*start
+        }
+    }
+
+    /// Backlash's fit is the true shaft's (stiffness and damping within 10 %), in the true
+    /// parameters' basin: it leaves no more than they do. What they leave (16-24x the jitter
+    /// floor, measured) is the limit of the load's equation driven by channel 1: the motor's
+    /// path between its transitions (0.8 ms apart at the peak velocity, far more near a
+    /// reversal) is
+    /// a Hermite curve, and the load's velocity as it leaves the contact, which the whole
+    /// crossing carries, follows from it. The verdict stays "partly explained".
+    fn backlash_fit(r: &Run) -> Result<(), String> {
+        partly_explained(r)?;
+        let fitted = r.model.driven_load.ok_or("no driven load")?;
+        let truth = inertia_play(&fitted);
+        for (name, f, t) in [
+            ("stiffness", fitted.stiffness, truth.stiffness),
+            ("damping", fitted.damping, truth.damping),
+        ] {
+            ensure!((f - t).abs() <= 0.1 * t, "{name} {f}, expected {t} within 10 %");
+        }
+        let at_truth =
+            lab::compare(&r.data, &Model { driven_load: Some(truth), ..Model::default() }).rms;
+        ensure!(
+            r.compare_after.rms <= at_truth,
+            "the fit leaves {} counts, the true parameters {at_truth}: a local minimum",
+            r.compare_after.rms
+        );
+        Ok(())
+    }
+
     pub fn line_errors() -> Case {
         Case {
             world: profile(
@@ -518,21 +560,22 @@ mod cases {
         Case {
             world: dynamics(INERTIA_PLAY, &COSINES, After::Nothing),
             // The load coasts across the gap and strikes the other side: the crossing and the
-            // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²).
-            // Measured: 1.8e-3..4.6e-2 left (17-400x the floor; the fit's stiffness and damping
-            // vary by seed: the impacts are a rough landscape for the fit), 0.29 before.
+            // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²,
+            // damping 7e-3 / 1e-5 = 700 1/s). Measured (3 seeds x 2 motions): 1.4e-3..2.0e-3
+            // left, 12-17x the jitter floor, and less than the true parameters leave (16-24x:
+            // `backlash_fit`); before the fit's grid of starts, 1.8e-3..4.6e-2 (17-400x).
             expect: as_variant(
                 "backlash",
                 found(
                     Effect::DrivenLoad,
                     Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                    Left::Floor(500.0),
+                    Left::Floor(25.0),
                     Some([3.0, 3.0]),
                     true,
                     &[(Effect::Hysteresis, 0.3)],
                 ),
             ),
-            extra: Some(partly_explained),
+            extra: Some(backlash_fit),
         }
     }
 
@@ -675,6 +718,8 @@ struct Run {
     replay_after: ReplaySummary,
     /// The independent noise floor, counts.
     floor: f64,
+    /// The recording.
+    data: lab::Data,
 }
 
 /// The scenario of `world` for `seed` and motion `k`.
@@ -732,6 +777,7 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         compare_before: lab::compare(&data, &ideal),
         compare_after: lab::compare(&data, &model),
         floor: independent_floor(&rec, &data),
+        data,
         diagnosis,
         model,
         replay_before,
