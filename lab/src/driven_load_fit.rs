@@ -53,6 +53,9 @@ pub enum Variant {
     Backlash,
     /// Play with a load that both coasts and is slowed by friction inside the gap.
     MixedPlay,
+    /// Play whose fitted friction lies where a coasting load's fit can put it too: backlash
+    /// and the mixed play are not told apart ([`UNDECIDED_PLAY`]).
+    BacklashOrMixedPlay,
     /// A soft shaft twisting under the driving torque: inertia and friction both matter.
     Torsion,
     /// A soft shaft twisting while it accelerates the load's inertia (friction negligible).
@@ -68,6 +71,7 @@ impl Variant {
             Variant::Hysteresis => "hysteresis",
             Variant::Backlash => "backlash",
             Variant::MixedPlay => "mixed_play",
+            Variant::BacklashOrMixedPlay => "backlash_or_mixed_play",
             Variant::Torsion => "torsion",
             Variant::InertialTorsion => "inertial_torsion",
             Variant::ViscousTorsion => "viscous_torsion",
@@ -93,6 +97,14 @@ impl Variant {
                 "There is play between the encoder and the reference and the load both coasts on \
                  its inertia and is slowed by friction inside the gap, so it sits neither on the \
                  torque's side nor on the motion's (the mixed play)."
+            }
+            Variant::BacklashOrMixedPlay => {
+                "There is play between the encoder and the reference, crossed on the load's \
+                 inertia; whether friction also slows the load inside the gap (the mixed play) \
+                 or not (backlash) this recording does not tell: the fitted friction torque is \
+                 5-20 % of the inertia's, and fits of loads whose friction is 1-2 % of it put it \
+                 there too (the motor's path between channel-1 transitions is interpolated, and \
+                 the fit reads what that leaves as a little friction). Backlash or mixed play."
             }
             Variant::Torsion => {
                 "The shaft between the encoder and the reference twists under the driving torque: \
@@ -340,6 +352,12 @@ const PLAY_MATTERS: f64 = 2.0;
 /// Without the load's friction the fit must leave this many times its sum of squares for the friction to matter.
 const FRICTION_MATTERS: f64 = 1.5;
 
+/// The fitted friction torque over the inertia's (rms acceleration) between which play is
+/// "backlash or mixed play": on loads whose friction is 1-2 % of the inertia's the fit puts
+/// it at 0.1-6 % (measured: the hidden-effects backlash case, 6 runs at 0.1-1.6 %, and a
+/// zero-mean sine at 6 %), on a load at 28 % and 41 % at 35 % and 47 % (the mixed play).
+pub const UNDECIDED_PLAY: [f64; 2] = [0.05, 0.2];
+
 /// Which terms of the fitted load matter.
 #[derive(Clone, Copy, Debug)]
 struct Matters {
@@ -357,8 +375,10 @@ fn variant(d: &Edges, p: &DrivenLoad, matters: Matters) -> Variant {
     let friction = p.coulomb + p.viscous * rms(&d.velocity);
     let ratio = friction / a_rms;
     if p.gap > 0.05 && matters.gap {
-        if !matters.friction || ratio < 0.05 {
+        if !matters.friction || ratio < UNDECIDED_PLAY[0] {
             Variant::Backlash
+        } else if ratio < UNDECIDED_PLAY[1] {
+            Variant::BacklashOrMixedPlay
         } else if ratio > 1.0 {
             Variant::Hysteresis
         } else {

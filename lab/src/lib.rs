@@ -89,7 +89,7 @@ pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
-pub use driven_load_fit::{LoadFit, Variant, FIT_S};
+pub use driven_load_fit::{LoadFit, Variant, FIT_S, UNDECIDED_PLAY};
 pub use error::LabError;
 pub use estimators::{
     candidates, estimators, replay_with, Choice, EstimatorsReport, Ranked, UnknownEstimator,

@@ -1125,11 +1125,13 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
     .unwrap();
     let d = lab::diagnose(&data, &Model::default());
     let c = &d.candidates[0];
-    // Told apart from the friction-held load; between backlash and the mixed play the fitted
-    // friction does not decide reliably (measured: 337 counts/s² on this frictionless load,
-    // named mixed_play; an open item of issue 16).
+    // Told apart from the friction-held load. Between backlash and the mixed play this
+    // recording does not decide: the fit puts the friction of this nearly frictionless load
+    // (1e-6 viscous: 1.6 % of the inertia's torque) at 6 % (measured, 339 counts/s² Coulomb),
+    // inside `UNDECIDED_PLAY`; the variant and the verdict say "backlash or mixed play".
     assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-    assert!(["backlash", "mixed_play"].contains(&c.variant.unwrap_or_default()), "{}", d.text());
+    assert_eq!(c.variant, Some("backlash_or_mixed_play"), "{}", d.text());
+    assert!(d.verdict.contains("Backlash or mixed play"), "{}", d.verdict);
     assert!(d.insignificant.iter().all(|c| c.indistinguishable.is_none()), "{}", d.text());
     assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
@@ -1138,10 +1140,11 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
 /// kg·m², 0.3 mN·m Coulomb): the load wanders inside the gap, so neither side (torque's nor
 /// motion's) follows it, and no quasi-static term says where it sits (`torsion` explained 84 %,
 /// `backlash` alone 51-56 %, 0.57 counts were left). The load's equation follows it: the
-/// driven load first, named mixed_play on both motions (measured), gap 3.189 and 2.669 for
-/// 3.183, 0.017 and 0.108 counts left; reported "partly explained", never "explained". The
-/// name is not yet a proof of the mixing: the fitted friction also makes a frictionless load
-/// under a zero-mean sine mixed_play (the sine test), so only "not hysteresis" is held here.
+/// driven load first, named mixed_play on both motions (measured), gap 3.183 and 3.190 for
+/// 3.183, 0.0022 and 0.0065 counts left (10x and 35x the jitter floor); reported "partly explained", never "explained". Its
+/// fitted friction torque is 35 % and 47 % of the inertia's (the true 28 % and 41 %), above
+/// `UNDECIDED_PLAY`, where fits of nearly frictionless loads stay (0.1-6 %): mixed_play, and
+/// the backlash case's loads are named backlash.
 #[test]
 fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
     const MIXED_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 5e-6\ncoulomb = 3e-4\n");
@@ -1155,11 +1158,7 @@ fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
         eprintln!("motion {k}:\n{}", d.text());
         let c = &d.candidates[0];
         assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-        assert!(
-            ["mixed_play", "backlash"].contains(&c.variant.unwrap_or_default()),
-            "{}",
-            d.text()
-        );
+        assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
         let fitted = c.params["gap"].as_f64().unwrap();
         assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
         assert_eq!(d.outcome, "partly explained", "{}", d.text());
