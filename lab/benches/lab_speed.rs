@@ -1,7 +1,9 @@
 //! Speed of `stamp-lab compare` and `diagnose` on a 60 s recording at 10 kHz (600,000 cycles,
-//! about 76,000 channel-1 and 3.8 million channel-2 transitions), reading included.
+//! about 76,000 channel-1 and 3.8 million channel-2 transitions), reading included; and of
+//! `diagnose` where it escalates to the driven load's equation of motion (2 s at 1 kHz of play
+//! crossed on the load's inertia: the hidden-effects backlash case, seed 7, motion 0).
 //!
-//! `cargo bench -p lab --bench lab_speed`; the figure is in `lab/README.md`.
+//! `cargo bench -p lab --bench lab_speed`; the figures are in `lab/README.md`.
 
 use std::path::Path;
 
@@ -48,5 +50,67 @@ fn speed(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, speed);
+/// The backlash case of `lab/tests/suite/hidden_effects.rs` (seed 7, motion 0).
+const BACKLASH: &str = r#"
+servo_hz = 1000.0
+duration = 2.0
+seed = 7
+
+[command]
+kind = "sine"
+amplitude = 0.05
+frequency = 2.0
+phase = 1.5707963267948966
+
+[plant]
+kind = "dynamics"
+[plant.motor]
+amplifier_gain = 2.0
+torque_constant = 0.05
+inertia = 1e-5
+[plant.load]
+inertia = 1e-5
+viscous = 1e-6
+[plant.shaft]
+stiffness = 10.0
+damping = 7e-3
+backlash = 0.05
+
+[encoders.ch1]
+lines = 100
+mount = "motor"
+[encoders.ch1.jitter]
+sigma = 100e-9
+
+[encoders.ch2]
+lines = 5000
+mount = "load"
+[encoders.ch2.jitter]
+sigma = 20e-9
+"#;
+
+fn escalated(c: &mut Criterion) {
+    let Ok(tmp) = tempfile::tempdir() else { return };
+    let out = tmp.path().join("backlash");
+    let recorded = hw_sim::Scenario::parse(BACKLASH, "backlash", &[])
+        .map_err(|e| e.to_string())
+        .and_then(|s| hw_sim::record(&s, &out, &mut |_, _| {}).map_err(|e| e.to_string()));
+    if let Err(e) = recorded {
+        eprintln!("cannot record the benchmark's input: {e}");
+        return;
+    }
+    let Ok((_, data)) = lab::open(&out) else { return };
+    let ideal = lab::Model::default();
+    let mut g = c.benchmark_group("2 s at 1 kHz, backlash");
+    g.sample_size(10);
+    g.bench_function("diagnose (escalates to the driven load)", |b| {
+        b.iter(|| {
+            let d = lab::diagnose(&data, &ideal);
+            std::hint::black_box(d.candidates.first().map(|c| c.effect));
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, speed, escalated);
 criterion_main!(benches);
