@@ -501,7 +501,10 @@ mod cases {
             // The load's equation: stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², its
             // viscous friction 2e-4 / 4e-5 = 5 1/s (friction matters: `torsion`). Measured
             // (3 seeds): 3.2e-4..3.4e-4 left (3.5x the floor) after the stepped start,
-            // 3.6e-3..3.7e-3 (42x) after the smooth one: not yet at the floor (issue 16).
+            // 3.6e-3..3.7e-3 (42x) after the smooth one: not yet at the floor (issue 16). The
+            // smooth start's motion reverses (its velocity dips below zero), and what is left
+            // sits at the reversals (|v| < 300 counts/s), where channel 1's transitions are
+            // far apart and the motor's path between them (a Hermite curve) is not observed.
             expect: as_variant(
                 "torsion",
                 found(
