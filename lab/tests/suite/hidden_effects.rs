@@ -983,7 +983,7 @@ fn play_that_follows_the_torque_is_backlash() {
 }
 
 #[test]
-#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.4 counts/s with the driven load (the other 5 runs fall 37-47 -> 17-20); named, gap, residual (5-10x the floor) and position (29-63x down) hold on all 6"]
+#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]
 fn play_that_follows_the_motion_is_hysteresis() {
     check(cases::hysteresis());
 }
