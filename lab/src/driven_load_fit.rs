@@ -19,14 +19,16 @@ const SCOUT_S: f64 = 1.0;
 /// Coulomb's tanh scale as a fraction of the largest reference velocity (not fitted: it
 /// only shapes the moment of sticking).
 const COULOMB_VELOCITY: f64 = 2e-3;
+/// Starts scouted (the best of them by their cost before any step).
+const SCOUTED: usize = 6;
 /// Iterations for each start, then for the best one.
 const SCOUT: usize = 6;
-const REFINE: usize = 30;
+const REFINE: usize = 60;
 /// Most integration steps per servo cycle a fit's trial may take: rates (1/s) up to 256 × the
 /// servo rate; a trial that needs more is refused, so that none costs more than that.
 const MAX_SUBSTEPS: usize = 512;
 /// A step that gains less than this fraction of the sum of squares ends the fit.
-const CONVERGED: f64 = 1e-5;
+const CONVERGED: f64 = 1e-6;
 /// Number of fitted parameters: ln stiffness, ln damping, ln viscous, ln coulomb, gap,
 /// torque, start twist and its rate.
 const P: usize = 8;
@@ -51,6 +53,9 @@ pub enum Variant {
     Backlash,
     /// Play with a load that both coasts and is slowed by friction inside the gap.
     MixedPlay,
+    /// Play whose fitted friction lies where a coasting load's fit can put it too: backlash
+    /// and the mixed play are not told apart ([`UNDECIDED_PLAY`]).
+    BacklashOrMixedPlay,
     /// A soft shaft twisting under the driving torque: inertia and friction both matter.
     Torsion,
     /// A soft shaft twisting while it accelerates the load's inertia (friction negligible).
@@ -66,6 +71,7 @@ impl Variant {
             Variant::Hysteresis => "hysteresis",
             Variant::Backlash => "backlash",
             Variant::MixedPlay => "mixed_play",
+            Variant::BacklashOrMixedPlay => "backlash_or_mixed_play",
             Variant::Torsion => "torsion",
             Variant::InertialTorsion => "inertial_torsion",
             Variant::ViscousTorsion => "viscous_torsion",
@@ -91,6 +97,14 @@ impl Variant {
                 "There is play between the encoder and the reference and the load both coasts on \
                  its inertia and is slowed by friction inside the gap, so it sits neither on the \
                  torque's side nor on the motion's (the mixed play)."
+            }
+            Variant::BacklashOrMixedPlay => {
+                "There is play between the encoder and the reference, crossed on the load's \
+                 inertia; whether friction also slows the load inside the gap (the mixed play) \
+                 or not (backlash) this recording does not tell: the fitted friction torque is \
+                 5-20 % of the inertia's, and fits of loads whose friction is 1-2 % of it put it \
+                 there too (the motor's path between channel-1 transitions is interpolated, and \
+                 the fit reads what that leaves as a little friction). Backlash or mixed play."
             }
             Variant::Torsion => {
                 "The shaft between the encoder and the reference twists under the driving torque: \
@@ -228,7 +242,11 @@ fn rms(v: &[f64]) -> f64 {
     (v.iter().map(|x| x * x).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
 
-/// The start values: a soft shaft, play held by friction, play crossed on inertia.
+/// The start values: a soft shaft (from the quasi-static twist's acceleration and velocity
+/// parts), and play held by friction and play crossed on inertia (the gap from each side's
+/// quasi-static fit) on a coarse grid of shafts, [`STIFFNESS_GRID`], each with the load
+/// in the middle of the gap at the first transition and against the driving side (the
+/// motor already pushing it: the sign of the first accelerations).
 fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
     let a_rms = rms(&d.acceleration).max(1.0);
     let v_rms = rms(&d.velocity).max(1.0);
@@ -242,16 +260,26 @@ fn starts(d: &Edges, y: &[f64], dt: f64) -> Vec<[f64; P]> {
         out.push([k.ln(), (0.05 * k.sqrt()).ln(), visc.ln(), tiny(a_rms), 0.0, 0.0, 0.0, 0.0]);
     }
     let gap = |side: &[f64]| linear(y, &[side]).map(|b| b[0].abs()).unwrap_or(0.0);
-    // Play held by friction and play crossed on inertia, each on a shaft a tenth and a third
-    // of the servo rate (a stiff coupling's resonance is often far above the motion).
-    for k in [stiff, 10.0 * stiff] {
+    let pushed: f64 = d.acceleration.iter().take(START_TRANSITIONS).sum::<f64>().signum();
+    for k in STIFFNESS_GRID.map(|f| f * stiff) {
         let w = k.sqrt();
         let slow = tiny(a_rms / v_rms);
-        out.push([k.ln(), w.ln(), slow, (2.0 * a_rms).ln(), gap(&d.motion_side), 0.0, 0.0, 0.0]);
-        out.push([k.ln(), w.ln(), slow, tiny(a_rms), gap(&d.side), 0.0, 0.0, 0.0]);
+        for (g, coulomb) in [(gap(&d.motion_side), (2.0 * a_rms).ln()), (gap(&d.side), tiny(a_rms))]
+        {
+            for twist in [0.0, 0.5 * g * pushed] {
+                out.push([k.ln(), w.ln(), slow, coulomb, g, 0.0, twist, 0.0]);
+            }
+        }
     }
     out
 }
+
+/// The play starts' shafts, times the stiffness of a resonance at a tenth of the servo rate
+/// (a stiff coupling's resonance is often far above the motion; the impacts make the cost
+/// rough in the stiffness, so the fit starts from each).
+const STIFFNESS_GRID: [f64; 3] = [1.0, 3.0, 10.0];
+/// The first transitions whose accelerations say which side the motor pushes the load on.
+const START_TRANSITIONS: usize = 5;
 
 /// Fits the driven load to `y` (the residual at every transition of `data`).
 pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
@@ -282,9 +310,19 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
     ];
     let n_scout = d.t.iter().take_while(|t| **t - t0 <= SCOUT_S).count().max(20);
     let scout = Problem { t: &d.t[..n_scout], y: &y[..n_scout], ..problem.clone() };
-    let best = starts(d, &y[..n_fit], dt)
+    // Every start is simulated once on the scout's stretch; the best few are scouted.
+    let mut screened: Vec<([f64; P], f64)> = starts(d, &y[..n_fit], dt)
         .into_iter()
-        .filter_map(|q| scout.solve(q, SCOUT, &scale))
+        .filter_map(|q| {
+            let m = scout.substeps(&q)?;
+            Some((q, scout.errors(&q, m)?.norm_squared()))
+        })
+        .collect();
+    screened.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let best = screened
+        .into_iter()
+        .take(SCOUTED)
+        .filter_map(|(q, _)| scout.solve(q, SCOUT, &scale))
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let (q, sse) = problem.solve(best.0, REFINE, &scale)?;
     let load = problem.load(&q);
@@ -314,6 +352,12 @@ const PLAY_MATTERS: f64 = 2.0;
 /// Without the load's friction the fit must leave this many times its sum of squares for the friction to matter.
 const FRICTION_MATTERS: f64 = 1.5;
 
+/// The fitted friction torque over the inertia's (rms acceleration) between which play is
+/// "backlash or mixed play": on loads whose friction is 1-2 % of the inertia's the fit puts
+/// it at 0.1-6 % (measured: the hidden-effects backlash case, 6 runs at 0.1-1.6 %, and a
+/// zero-mean sine at 6 %), on a load at 28 % and 41 % at 35 % and 47 % (the mixed play).
+pub const UNDECIDED_PLAY: [f64; 2] = [0.05, 0.2];
+
 /// Which terms of the fitted load matter.
 #[derive(Clone, Copy, Debug)]
 struct Matters {
@@ -331,8 +375,10 @@ fn variant(d: &Edges, p: &DrivenLoad, matters: Matters) -> Variant {
     let friction = p.coulomb + p.viscous * rms(&d.velocity);
     let ratio = friction / a_rms;
     if p.gap > 0.05 && matters.gap {
-        if !matters.friction || ratio < 0.05 {
+        if !matters.friction || ratio < UNDECIDED_PLAY[0] {
             Variant::Backlash
+        } else if ratio < UNDECIDED_PLAY[1] {
+            Variant::BacklashOrMixedPlay
         } else if ratio > 1.0 {
             Variant::Hysteresis
         } else {

@@ -411,6 +411,48 @@ mod cases {
         Ok(())
     }
 
+    /// The true load of `INERTIA_PLAY` per unit of its inertia, in counts (its start, a
+    /// nuisance of the fit, taken from the fit).
+    fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
+        model::DrivenLoad {
+            stiffness: 10.0 / 1e-5,
+            damping: 7e-3 / 1e-5,
+            viscous: 1e-6 / 1e-5,
+            coulomb: 0.0,
+            coulomb_velocity: 0.01 * COUNTS_PER_RAD,
+            torque: 0.0,
+            gap: 0.05 * COUNTS_PER_RAD,
+            ..*start
+        }
+    }
+
+    /// Backlash's fit is the true shaft's (stiffness and damping within 10 %), in the true
+    /// parameters' basin: it leaves no more than they do. What they leave (16-24x the jitter
+    /// floor, measured) is the limit of the load's equation driven by channel 1: the motor's
+    /// path between its transitions (0.8 ms apart at the peak velocity, far more near a
+    /// reversal) is
+    /// a Hermite curve, and the load's velocity as it leaves the contact, which the whole
+    /// crossing carries, follows from it. The verdict stays "partly explained".
+    fn backlash_fit(r: &Run) -> Result<(), String> {
+        partly_explained(r)?;
+        let fitted = r.model.driven_load.ok_or("no driven load")?;
+        let truth = inertia_play(&fitted);
+        for (name, f, t) in [
+            ("stiffness", fitted.stiffness, truth.stiffness),
+            ("damping", fitted.damping, truth.damping),
+        ] {
+            ensure!((f - t).abs() <= 0.1 * t, "{name} {f}, expected {t} within 10 %");
+        }
+        let at_truth =
+            lab::compare(&r.data, &Model { driven_load: Some(truth), ..Model::default() }).rms;
+        ensure!(
+            r.compare_after.rms <= at_truth,
+            "the fit leaves {} counts, the true parameters {at_truth}: a local minimum",
+            r.compare_after.rms
+        );
+        Ok(())
+    }
+
     pub fn line_errors() -> Case {
         Case {
             world: profile(
@@ -459,7 +501,10 @@ mod cases {
             // The load's equation: stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², its
             // viscous friction 2e-4 / 4e-5 = 5 1/s (friction matters: `torsion`). Measured
             // (3 seeds): 3.2e-4..3.4e-4 left (3.5x the floor) after the stepped start,
-            // 3.6e-3..3.7e-3 (42x) after the smooth one: not yet at the floor (issue 16).
+            // 3.6e-3..3.7e-3 (42x) after the smooth one: not yet at the floor (issue 16). The
+            // smooth start's motion reverses (its velocity dips below zero), and what is left
+            // sits at the reversals (|v| < 300 counts/s), where channel 1's transitions are
+            // far apart and the motor's path between them (a Hermite curve) is not observed.
             expect: as_variant(
                 "torsion",
                 found(
@@ -518,21 +563,22 @@ mod cases {
         Case {
             world: dynamics(INERTIA_PLAY, &COSINES, After::Nothing),
             // The load coasts across the gap and strikes the other side: the crossing and the
-            // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²).
-            // Measured: 1.8e-3..4.6e-2 left (17-400x the floor; the fit's stiffness and damping
-            // vary by seed: the impacts are a rough landscape for the fit), 0.29 before.
+            // ring after the impact are the load's equation (stiffness 10 / 1e-5 = 1e6 1/s²,
+            // damping 7e-3 / 1e-5 = 700 1/s). Measured (3 seeds x 2 motions): 1.4e-3..2.0e-3
+            // left, 12-17x the jitter floor, and less than the true parameters leave (16-24x:
+            // `backlash_fit`); before the fit's grid of starts, 1.8e-3..4.6e-2 (17-400x).
             expect: as_variant(
                 "backlash",
                 found(
                     Effect::DrivenLoad,
                     Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                    Left::Floor(500.0),
+                    Left::Floor(25.0),
                     Some([3.0, 3.0]),
                     true,
                     &[(Effect::Hysteresis, 0.3)],
                 ),
             ),
-            extra: Some(partly_explained),
+            extra: Some(backlash_fit),
         }
     }
 
@@ -675,6 +721,8 @@ struct Run {
     replay_after: ReplaySummary,
     /// The independent noise floor, counts.
     floor: f64,
+    /// The recording.
+    data: lab::Data,
 }
 
 /// The scenario of `world` for `seed` and motion `k`.
@@ -732,6 +780,7 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         compare_before: lab::compare(&data, &ideal),
         compare_after: lab::compare(&data, &model),
         floor: independent_floor(&rec, &data),
+        data,
         diagnosis,
         model,
         replay_before,
@@ -934,7 +983,7 @@ fn play_that_follows_the_torque_is_backlash() {
 }
 
 #[test]
-#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.4 counts/s with the driven load (the other 5 runs fall 37-47 -> 17-20); named, gap, residual (5-10x the floor) and position (29-63x down) hold on all 6"]
+#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]
 fn play_that_follows_the_motion_is_hysteresis() {
     check(cases::hysteresis());
 }
@@ -1079,11 +1128,13 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
     .unwrap();
     let d = lab::diagnose(&data, &Model::default());
     let c = &d.candidates[0];
-    // Told apart from the friction-held load; between backlash and the mixed play the fitted
-    // friction does not decide reliably (measured: 337 counts/s² on this frictionless load,
-    // named mixed_play; an open item of issue 16).
+    // Told apart from the friction-held load. Between backlash and the mixed play this
+    // recording does not decide: the fit puts the friction of this nearly frictionless load
+    // (1e-6 viscous: 1.6 % of the inertia's torque) at 6 % (measured, 339 counts/s² Coulomb),
+    // inside `UNDECIDED_PLAY`; the variant and the verdict say "backlash or mixed play".
     assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-    assert!(["backlash", "mixed_play"].contains(&c.variant.unwrap_or_default()), "{}", d.text());
+    assert_eq!(c.variant, Some("backlash_or_mixed_play"), "{}", d.text());
+    assert!(d.verdict.contains("Backlash or mixed play"), "{}", d.verdict);
     assert!(d.insignificant.iter().all(|c| c.indistinguishable.is_none()), "{}", d.text());
     assert!(!d.verdict.contains("cannot tell"), "{}", d.verdict);
 }
@@ -1092,10 +1143,11 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
 /// kg·m², 0.3 mN·m Coulomb): the load wanders inside the gap, so neither side (torque's nor
 /// motion's) follows it, and no quasi-static term says where it sits (`torsion` explained 84 %,
 /// `backlash` alone 51-56 %, 0.57 counts were left). The load's equation follows it: the
-/// driven load first, named mixed_play on both motions (measured), gap 3.189 and 2.669 for
-/// 3.183, 0.017 and 0.108 counts left; reported "partly explained", never "explained". The
-/// name is not yet a proof of the mixing: the fitted friction also makes a frictionless load
-/// under a zero-mean sine mixed_play (the sine test), so only "not hysteresis" is held here.
+/// driven load first, named mixed_play on both motions (measured), gap 3.183 and 3.190 for
+/// 3.183, 0.0022 and 0.0065 counts left (10x and 35x the jitter floor); reported "partly explained", never "explained". Its
+/// fitted friction torque is 35 % and 47 % of the inertia's (the true 28 % and 41 %), above
+/// `UNDECIDED_PLAY`, where fits of nearly frictionless loads stay (0.1-6 %): mixed_play, and
+/// the backlash case's loads are named backlash.
 #[test]
 fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
     const MIXED_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 5e-6\ncoulomb = 3e-4\n");
@@ -1109,11 +1161,7 @@ fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
         eprintln!("motion {k}:\n{}", d.text());
         let c = &d.candidates[0];
         assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-        assert!(
-            ["mixed_play", "backlash"].contains(&c.variant.unwrap_or_default()),
-            "{}",
-            d.text()
-        );
+        assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
         let fitted = c.params["gap"].as_f64().unwrap();
         assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
         assert_eq!(d.outcome, "partly explained", "{}", d.text());
