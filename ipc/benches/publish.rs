@@ -1,11 +1,14 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
-//! attached. Only the publish is timed; the clients drain their buffers between publishes,
-//! as running controllers do. Two groups: `publish_estimate/waiting` clients consume the
-//! event each cycle (as clients blocked on it do), so each publish signals every one of
-//! them; `publish_estimate/spinning` clients only poll the samples, so the event stays
-//! signalled and the publish is the sample's delivery alone. `cargo bench -p ipc --bench
-//! publish`.
+//! attached, the first of them the controller. Only the publish is timed; the clients drain
+//! their buffers between publishes, as running controllers do. Two groups:
+//! `publish_estimate/waiting` clients block on the event each cycle (each client's
+//! `wait_estimate_event`, as a controller or monitor blocked on it does), so each publish
+//! signals every one of them; `publish_estimate/spinning` clients only poll the samples and
+//! never listen, so the publish is the sample's delivery alone. Between two publishes of the
+//! waiting group the thread sleeps briefly (not timed), as the servo loop does between
+//! cycles, so that whatever the publish handed to another thread is done before the next.
+//! `cargo bench -p ipc --bench publish`.
 
 use std::time::{Duration, Instant};
 
@@ -13,28 +16,56 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 use shm_schema::EstimateSample;
 
-fn isolated(n: usize) -> (IpcConfig, tempfile::TempDir) {
+/// How long a waiting client waits for its signal before the bench gives up.
+const WAIT: Duration = Duration::from_secs(5);
+
+fn isolated(mode: &str, n: usize) -> (IpcConfig, tempfile::TempDir) {
     // Short: iceoryx2 puts socket files under the root, and socket paths are limited.
     let root = tempfile::Builder::new()
         .prefix("sdb")
         .tempdir_in("/tmp")
         .expect("a temporary iceoryx2 root");
-    let mut config = IpcConfig::with_prefix(&format!("stampd-bench/{}-{n}", std::process::id()));
+    let prefix = format!("stampd-bench/{}-{mode}-{n}", std::process::id());
+    let mut config = IpcConfig::with_prefix(&prefix);
     config.root = Some(root.path().to_path_buf());
     (config, root)
 }
 
+/// `n` clients: the first the controller, the others observers.
+fn clients(config: &IpcConfig, n: usize) -> Vec<ClientPorts> {
+    (0..n)
+        .map(|i| {
+            let role = ClientRole { raw: false, controller: i == 0 };
+            ClientPorts::open(config, role).expect("client ports")
+        })
+        .collect()
+}
+
+/// Every client receives what was published; a waiting client also waits for its signal.
+fn drain(clients: &mut [ClientPorts], wait: bool) {
+    for client in clients {
+        if wait {
+            assert!(client.wait_estimate_event(WAIT).expect("wait"), "no signal within {WAIT:?}");
+        }
+        while client.receive_estimate().expect("receive").is_some() {}
+    }
+}
+
 fn publish_cost(c: &mut Criterion) {
     let mut group = c.benchmark_group("publish_estimate");
-    for (mode, consume_event) in [("waiting", true), ("spinning", false)] {
+    // The waiting group sleeps between publishes: keep its wall-clock time bounded.
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_millis(500));
+    for (mode, wait) in [("waiting", true), ("spinning", false)] {
         for subscribers in [1usize, 4, 16] {
-            let (config, _root) = isolated(subscribers);
+            let (config, _root) = isolated(mode, subscribers);
             let mut daemon = DaemonPorts::new(&config).expect("daemon ports");
-            let mut clients: Vec<ClientPorts> = (0..subscribers)
-                .map(|_| ClientPorts::open(&config, ClientRole::default()).expect("client ports"))
-                .collect();
+            let mut clients = clients(&config, subscribers);
             daemon.update_connections().expect("connections");
             let mut sample = EstimateSample::default();
+            // Every waiting client listens from here on (its first wait connects it).
+            daemon.publish_estimate(&sample).expect("publish");
+            drain(&mut clients, wait);
             let id = BenchmarkId::new(mode, subscribers);
             group.bench_function(id, |b| {
                 b.iter_custom(|iterations| {
@@ -44,11 +75,9 @@ fn publish_cost(c: &mut Criterion) {
                         let start = Instant::now();
                         daemon.publish_estimate(&sample).expect("publish");
                         total += start.elapsed();
-                        for client in &mut clients {
-                            while client.receive_estimate().expect("receive").is_some() {}
-                            if consume_event {
-                                let _ = client.try_estimate_event();
-                            }
+                        drain(&mut clients, wait);
+                        if wait {
+                            std::thread::sleep(Duration::from_micros(1));
                         }
                     }
                     total

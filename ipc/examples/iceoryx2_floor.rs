@@ -10,6 +10,13 @@
 //! - `--event`: the subscriber blocks on an event the publisher signals after each send (the
 //!   event path of `stampctl latency`); without it, it busy-polls `receive()` (the spinning
 //!   path).
+//! - `--stampd-qos`: the estimate service with the daemon's settings (a 4096-sample
+//!   subscriber buffer, history 1, safe overflow, up to 16 subscribers, one loaned sample,
+//!   `DiscardData`) instead of iceoryx2's defaults.
+//! - `--client-loop`: the subscriber polls as `stampd_client`'s `Client::wait` does in spin
+//!   mode (drain every pending sample, then a clock read for the timeout, then stamp the
+//!   time once the newest is in hand), instead of stamping right after `receive()` returns
+//!   a sample.
 //!
 //! ```text
 //! cargo build --release -p ipc --example iceoryx2_floor
@@ -20,6 +27,9 @@ use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+mod common;
+
+use common::{now_ns, pin, sleep_until};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory;
@@ -31,6 +41,8 @@ struct Args {
     event: bool,
     publisher_cpu: usize,
     subscriber_cpu: usize,
+    stampd_qos: bool,
+    client_loop: bool,
 }
 
 fn parse() -> Result<Args, String> {
@@ -40,6 +52,8 @@ fn parse() -> Result<Args, String> {
         event: false,
         publisher_cpu: 1,
         subscriber_cpu: 0,
+        stampd_qos: false,
+        client_loop: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -52,37 +66,12 @@ fn parse() -> Result<Args, String> {
             "--publisher-cpu" => a.publisher_cpu = value()? as usize,
             "--subscriber-cpu" => a.subscriber_cpu = value()? as usize,
             "--event" => a.event = true,
+            "--stampd-qos" => a.stampd_qos = true,
+            "--client-loop" => a.client_loop = true,
             other => return Err(format!("unknown option {other}")),
         }
     }
     Ok(a)
-}
-
-fn now_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: a valid, writable timespec; CLOCK_MONOTONIC always exists on Linux.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
-
-fn pin(cpu: usize) {
-    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
-    unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_SET(cpu, &mut set);
-        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
-    }
-}
-
-fn sleep_until(deadline_ns: u64) {
-    let ts = libc::timespec {
-        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
-        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
-    };
-    // SAFETY: a valid timespec; an absolute CLOCK_MONOTONIC sleep.
-    unsafe {
-        libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut())
-    };
 }
 
 /// The publisher created the services.
@@ -111,20 +100,40 @@ struct Services {
     _node: Node<ipc::Service>,
 }
 
-fn services(root: &std::path::Path) -> Res<Services> {
+fn services(root: &std::path::Path, stampd_qos: bool) -> Res<Services> {
     let node = node(root)?;
-    let estimates = node
-        .service_builder(&"floor/estimate".try_into()?)
-        .publish_subscribe::<EstimateSample>()
-        .open_or_create()?;
+    let builder =
+        node.service_builder(&"floor/estimate".try_into()?).publish_subscribe::<EstimateSample>();
+    // The daemon's estimate service (ipc's `Qos::of(Service::Estimate)`).
+    let builder = if stampd_qos {
+        builder
+            .max_publishers(1)
+            .max_subscribers(16)
+            .subscriber_max_buffer_size(4096)
+            .history_size(1)
+            .enable_safe_overflow(true)
+            .subscriber_max_borrowed_samples(2)
+    } else {
+        builder
+    };
+    let estimates = builder.open_or_create()?;
     let events = node.service_builder(&"floor/event".try_into()?).event().open_or_create()?;
     Ok(Services { estimates, events, _node: node })
 }
 
 fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &AtomicU8) -> Res<()> {
     pin(a.publisher_cpu);
-    let services = services(root)?;
-    let publisher = services.estimates.publisher_builder().create()?;
+    let services = services(root, a.stampd_qos)?;
+    let publisher = if a.stampd_qos {
+        services
+            .estimates
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .backpressure_strategy(BackpressureStrategy::DiscardData)
+            .create()?
+    } else {
+        services.estimates.publisher_builder().create()?
+    };
     let notifier = services.events.notifier_builder().create()?;
     ready.store(CREATED, Ordering::Release);
     for _ in 0..10_000 {
@@ -171,8 +180,12 @@ fn subscriber(
     while ready.load(Ordering::Acquire) != CREATED {
         std::thread::sleep(Duration::from_millis(1));
     }
-    let services = services(root)?;
-    let subscriber = services.estimates.subscriber_builder().create()?;
+    let services = services(root, a.stampd_qos)?;
+    let subscriber = if a.stampd_qos {
+        services.estimates.subscriber_builder().history_request(1).create()?
+    } else {
+        services.estimates.subscriber_builder().create()?
+    };
     let listener = services.events.listener_builder().create()?;
     ready.store(SUBSCRIBED, Ordering::Release);
     let mut one_way = Vec::with_capacity(a.samples);
@@ -181,6 +194,27 @@ fn subscriber(
     while newest != Some(last) {
         if a.event {
             listener.blocking_wait(|_| {})?;
+        }
+        if a.client_loop {
+            // Client::wait in spin mode: drain, then (nothing yet) a clock read for the
+            // timeout and a spin hint; stamp once the newest sample is in hand.
+            let mut got = None;
+            while let Some(s) = subscriber.receive()? {
+                got = Some(*s.payload());
+            }
+            match got {
+                Some(s) => {
+                    let t = now_ns();
+                    one_way.push(t.saturating_sub(s.publish_ns));
+                    newest = Some(s.sequence);
+                    received.store(s.sequence + 1, Ordering::Release);
+                }
+                None => {
+                    std::hint::black_box(std::time::Instant::now());
+                    std::hint::spin_loop();
+                }
+            }
+            continue;
         }
         while let Some(s) = subscriber.receive()? {
             let t = now_ns();
@@ -210,8 +244,10 @@ fn main() -> Res<()> {
     let q =
         |p: f64| one_way[((p * one_way.len() as f64).ceil() as usize).clamp(1, one_way.len()) - 1];
     println!(
-        "iceoryx2 publish -> receive, 176 B, {}, period {} us, CPUs {} -> {}, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
+        "iceoryx2 publish -> receive, 176 B, {}{}{}, period {} us, CPUs {} -> {}, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
         if a.event { "event wake-up" } else { "busy poll" },
+        if a.stampd_qos { ", stampd's QoS" } else { "" },
+        if a.client_loop { ", client's loop" } else { "" },
         a.period_us,
         a.publisher_cpu,
         a.subscriber_cpu,

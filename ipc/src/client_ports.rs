@@ -33,7 +33,8 @@ pub struct ClientPorts {
     stats: Subscriber<Ipc, Stats, ()>,
     /// Created at the first wait on the event: the daemon signals each listener every
     /// cycle (one socket send each), so a client that only polls (spinning controllers,
-    /// monitors) must not hold one.
+    /// monitors) must not hold one. The controller's listens to its own event, which the
+    /// servo loop signals itself; the others' to the estimate event.
     listener: Option<Listener<Ipc>>,
     command: Option<Publisher<Ipc, Command, ()>>,
     units: Option<Subscriber<Ipc, Units, ()>>,
@@ -73,7 +74,7 @@ impl ClientPorts {
         // first row.
         let estimate = subscriber(&estimate_service, config, Service::Estimate, 1)?;
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
-        let event_service = services::client_event(&node, config)?;
+        let event_service = client_event(&node, config, role)?;
         let (raw_service, raw) = if role.raw {
             let service = services::client_pubsub(&node, config, Service::Raw)?;
             let subscriber = subscriber(&service, config, Service::Raw, 0)?;
@@ -206,6 +207,23 @@ impl ClientPorts {
     pub fn daemon_present(&self) -> bool {
         self.estimate_service.dynamic_config().number_of_publishers() > 0
     }
+}
+
+/// The event a client of `role` waits on: the controller's own, signalled by the servo loop
+/// itself, or the estimate event, signalled by the daemon's waker thread. A daemon from
+/// before the controller's event signals the estimate event only: its controller waits there.
+fn client_event(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    role: ClientRole,
+) -> Result<Event, IpcSetupError> {
+    if role.controller {
+        match services::client_event(node, config, Service::ControllerEvent) {
+            Err(IpcSetupError::NoDaemon { .. }) => {}
+            other => return other,
+        }
+    }
+    services::client_event(node, config, Service::EstimateEvent)
 }
 
 /// The newest sample not received yet on `subscriber`, dropping older ones, or `None`.

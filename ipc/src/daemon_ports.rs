@@ -10,6 +10,7 @@ use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats, Units};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
+use super::observer_waker::ObserverWaker;
 use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
 
@@ -28,7 +29,10 @@ pub struct DaemonPorts {
     estimate: Publisher<Ipc, EstimateSample, ()>,
     raw: Publisher<Ipc, RawSnapshot, ()>,
     stats: Publisher<Ipc, Stats, ()>,
-    notifier: Notifier<Ipc>,
+    /// Signals the controller's event, from the loop.
+    controller_notifier: Notifier<Ipc>,
+    /// Signals the estimate event (the other clients), from a thread of its own.
+    observers: ObserverWaker,
     command: Subscriber<Ipc, Command, ()>,
     units: Publisher<Ipc, Units, ()>,
     estimate_service: PubSub<EstimateSample>,
@@ -37,9 +41,11 @@ pub struct DaemonPorts {
     command_service: PubSub<Command>,
     _units_service: PubSub<Units>,
     event_service: Event,
+    controller_event_service: Event,
     _node: Node<Ipc>,
     cleanup_at_start: DeadNodeCleanup,
     receive_errors: u64,
+    signalled_inline: usize,
 }
 
 impl DaemonPorts {
@@ -54,18 +60,21 @@ impl DaemonPorts {
         let raw_service = services::daemon_pubsub(&node, config, Service::Raw)?;
         let stats_service = services::daemon_pubsub(&node, config, Service::Stats)?;
         let command_service = services::daemon_pubsub(&node, config, Service::Command)?;
-        let event_service = services::daemon_event(&node, config)?;
+        let event_service = services::daemon_event(&node, config, Service::EstimateEvent)?;
+        let controller_event_service =
+            services::daemon_event(&node, config, Service::ControllerEvent)?;
         let units_service = services::daemon_pubsub(&node, config, Service::Units)?;
 
         let estimate = daemon_publisher(&estimate_service, config, Service::Estimate)?;
         let units = daemon_publisher(&units_service, config, Service::Units)?;
         let raw = daemon_publisher(&raw_service, config, Service::Raw)?;
         let stats = daemon_publisher(&stats_service, config, Service::Stats)?;
-        let notifier = event_service
+        let controller_notifier = controller_event_service
             .notifier_builder()
             .default_event_id(services::new_estimate_event())
             .create()
-            .map_err(|e| port_error("notifier", config, Service::EstimateEvent, e))?;
+            .map_err(|e| port_error("notifier", config, Service::ControllerEvent, e))?;
+        let observers = ObserverWaker::spawn(config)?;
         let command = command_service
             .subscriber_builder()
             .create()
@@ -74,7 +83,8 @@ impl DaemonPorts {
             estimate,
             raw,
             stats,
-            notifier,
+            controller_notifier,
+            observers,
             command,
             units,
             estimate_service,
@@ -83,22 +93,44 @@ impl DaemonPorts {
             command_service,
             _units_service: units_service,
             event_service,
+            controller_event_service,
             _node: node,
             cleanup_at_start,
             receive_errors: 0,
+            signalled_inline: 0,
         })
     }
 
-    /// Publishes one estimate, then notifies the clients waiting on the estimate event.
-    /// Between the two the units go to clients that connected since the last estimate (one
+    /// Publishes one estimate, then notifies the clients waiting on it: the controller here
+    /// (one signal), the other clients from the daemon's waker thread (handed over with one
+    /// atomic add and a futex wake, and only when any of them listens), so the call's cost
+    /// does not grow with the clients that wait. Between the publish and the signals the units go to clients that connected since the last estimate (one
     /// comparison when none did): a client that subscribed to the units before the
     /// estimates (as [`ClientPorts`](crate::ClientPorts) does) and received this estimate
     /// was connected to the units by then, so it has them by the time it is signalled.
     pub fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), IpcError> {
         publish(&self.estimate, sample)?;
         self.send_units_to_new_clients()?;
-        self.notifier.notify().map_err(|_| IpcError::Notify)?;
-        Ok(())
+        self.notify()
+    }
+
+    /// Signals the controller, then hands the other listeners' signal to the waker thread.
+    /// A client creates its listener before it checks for a pending sample, and the count
+    /// is read after the send, so a client that starts listening meanwhile either is
+    /// counted or finds the sample.
+    fn notify(&mut self) -> Result<(), IpcError> {
+        let controller = self.controller_notifier.notify().map_err(|_| IpcError::Notify);
+        if self.event_service.dynamic_config().number_of_listeners() > 0 {
+            self.observers.wake();
+        }
+        self.signalled_inline = *controller.as_ref().unwrap_or(&0);
+        controller.map(|_| ())
+    }
+
+    /// Listeners the last publish signalled itself, on the calling thread: the controller's
+    /// (0 or 1); the other clients' signals go through the waker thread.
+    pub fn signalled_inline(&self) -> usize {
+        self.signalled_inline
     }
 
     /// Delivers the units (the service's history sample) to subscribers that connected
@@ -124,7 +156,7 @@ impl DaemonPorts {
         let sent = *loaned.payload();
         loaned.send().map_err(|_| IpcError::Send)?;
         self.send_units_to_new_clients()?;
-        self.notifier.notify().map_err(|_| IpcError::Notify)?;
+        self.notify()?;
         Ok(sent)
     }
 
@@ -192,10 +224,24 @@ impl DaemonPorts {
         self.estimate_service.dynamic_config().number_of_subscribers()
     }
 
-    /// Clients listening to the estimate event (those that have waited on it): each is
-    /// signalled every cycle, one socket send each; clients that only poll are not.
+    /// Clients listening to the estimate events (those that have waited on one): each is
+    /// signalled every cycle, one socket send each (the controller's by the loop, the
+    /// others' by the waker thread); clients that only poll are not.
     pub fn estimate_listeners(&self) -> usize {
         self.event_service.dynamic_config().number_of_listeners()
+            + self.controller_event_service.dynamic_config().number_of_listeners()
+    }
+
+    /// The controller's listeners: 1 once it has waited on the event (2 while one that died
+    /// is not cleaned up yet).
+    pub fn controller_listeners(&self) -> usize {
+        self.controller_event_service.dynamic_config().number_of_listeners()
+    }
+
+    /// Signals to the clients other than the controller that failed so far (in the waker
+    /// thread, which goes on).
+    pub fn observer_notify_failures(&self) -> u64 {
+        self.observers.failures()
     }
 
     /// Raw subscribers (loggers) attached.

@@ -48,7 +48,17 @@
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
-//! | `estimate-event` | the only notifier | up to `max_clients` listeners, each created at its client's first wait on the event (clients that only poll cost no signal per cycle) | — | — |
+//! | `estimate-event` | the only notifier (its waker thread) | up to `max_clients` listeners: every client but the controller, each created at its client's first wait on the event (clients that only poll cost no signal per cycle) | — | — |
+//! | `ctl-event` | the only notifier (the servo loop) | the controller's listener (created at its first wait), and one spare | — | — |
+//!
+//! ## Signals, and what they cost the loop
+//! iceoryx2 0.10 signals each listener of an event with a socket send of its own, so the
+//! loop signals only the controller ([`DaemonPorts::publish_estimate`]: one send) and hands
+//! the other waiting clients to a thread of the daemon's (`stampd-wake`, on the loop's CPU
+//! one SCHED_FIFO priority below it): an atomic add and one futex wake, the same for 1 or
+//! 16 of them, and nothing when none waits. They are woken once the loop blocks (after its
+//! cycle, or while it waits for the controller's answer), one thread hop after the
+//! controller.
 //!
 //! The daemon's publishers never block: safe overflow replaces the oldest sample, and the
 //! raw service's `DiscardData` back-pressure drops the new sample for a full subscriber
@@ -112,6 +122,7 @@ mod client_ports;
 mod config;
 mod daemon_ports;
 mod error;
+mod observer_waker;
 mod services;
 
 pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};

@@ -39,7 +39,8 @@ pub(crate) struct Qos {
 }
 
 impl Qos {
-    /// The settings of `which`; [`Service::EstimateEvent`] is an event, not covered here.
+    /// The settings of `which`; the two events ([`Service::EstimateEvent`],
+    /// [`Service::ControllerEvent`]) are not covered here.
     pub(crate) fn of(which: Service, limits: &IpcLimits) -> Qos {
         match which {
             // Controllers want the newest estimate: drop the oldest when one lags.
@@ -75,7 +76,7 @@ impl Qos {
                 safe_overflow: true,
             },
             // One controller publishes, only the daemon subscribes and keeps the newest.
-            Service::Command | Service::EstimateEvent => Qos {
+            Service::Command | Service::EstimateEvent | Service::ControllerEvent => Qos {
                 max_publishers: 1,
                 max_subscribers: 1,
                 buffer: limits.command_buffer,
@@ -86,10 +87,20 @@ impl Qos {
     }
 }
 
-/// Nodes that may open one service: every client, every logger, the daemon, and one spare
-/// for a node that died and is not cleaned up yet.
+/// Nodes that may open one service: every client, every logger, the daemon's two (the
+/// servo loop's and its observer waker's), and one spare for a node that died and is not
+/// cleaned up yet.
 fn max_nodes(limits: &IpcLimits) -> usize {
-    limits.max_clients + limits.max_loggers + 2
+    limits.max_clients + limits.max_loggers + 3
+}
+
+/// Listeners of `which` event: every client on the estimate event; on the controller's
+/// event the controller, and one spare for a controller that died and is not cleaned up yet.
+fn max_listeners(limits: &IpcLimits, which: Service) -> usize {
+    match which {
+        Service::ControllerEvent => 2,
+        _ => limits.max_clients,
+    }
 }
 
 /// A node under `config`, with iceoryx2's signal handling off (the daemon handles SIGINT and
@@ -176,14 +187,18 @@ fn pubsub_builder<T: Debug + ZeroCopySend + 'static>(
     Ok(node.service_builder(&name).publish_subscribe::<T>())
 }
 
-/// Opens or creates the estimate event service (daemon side).
-pub(crate) fn daemon_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event, IpcSetupError> {
-    let which = Service::EstimateEvent;
+/// Opens or creates the event service `which` (daemon side: [`Service::EstimateEvent`] or
+/// [`Service::ControllerEvent`]).
+pub(crate) fn daemon_event(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<Event, IpcSetupError> {
     let name = config.iox_service_name(which)?;
     node.service_builder(&name)
         .event()
         .max_notifiers(1)
-        .max_listeners(config.limits.max_clients)
+        .max_listeners(max_listeners(&config.limits, which))
         .event_id_max_value(EVENT_NEW_ESTIMATE)
         .max_nodes(max_nodes(&config.limits))
         .disable_notifier_created_event()
@@ -204,9 +219,13 @@ pub(crate) fn daemon_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event
         })
 }
 
-/// Opens the estimate event service (client side).
-pub(crate) fn client_event(node: &Node<Ipc>, config: &IpcConfig) -> Result<Event, IpcSetupError> {
-    let which = Service::EstimateEvent;
+/// Opens the event service `which` the daemon created (clients, and the daemon's observer
+/// waker).
+pub(crate) fn client_event(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    which: Service,
+) -> Result<Event, IpcSetupError> {
     let name = config.iox_service_name(which)?;
     node.service_builder(&name).event().open().map_err(|e| match e {
         EventOpenError::DoesNotExist => {

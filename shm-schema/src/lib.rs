@@ -14,7 +14,8 @@
 //! | `raw` | publish-subscribe | [`RawSnapshot`] | the daemon, every cycle |
 //! | `stats` | publish-subscribe | [`Stats`] | the daemon, every N cycles |
 //! | `command` | publish-subscribe | [`Command`] | one controller at a time |
-//! | `estimate-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate |
+//! | `estimate-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate, for every client but the controller |
+//! | `ctl-event` | event | [`EVENT_NEW_ESTIMATE`] | the daemon, after each estimate, for the controller |
 //! | `units` | publish-subscribe (history 1) | [`Units`] | the daemon, once at start |
 //!
 //! [`service_name`] builds the names; the prefix is `stampd/<device>`, [`DEFAULT_PREFIX`]

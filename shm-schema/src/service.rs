@@ -20,8 +20,14 @@ pub enum Service {
     /// Publish-subscribe of [`Command`](crate::Command); one controller publishes, the
     /// daemon subscribes.
     Command,
-    /// Event: [`EVENT_NEW_ESTIMATE`] after each estimate, for clients that block.
+    /// Event: [`EVENT_NEW_ESTIMATE`] after each estimate, for clients that block (every
+    /// client but the controller). The daemon signals it from a thread of its own, after
+    /// the controller's.
     EstimateEvent,
+    /// Event: [`EVENT_NEW_ESTIMATE`] after each estimate, for the controller alone (the
+    /// client that holds [`Service::Command`]). The servo loop signals it itself, so its
+    /// cost per cycle does not depend on how many other clients wait.
+    ControllerEvent,
     /// Publish-subscribe of [`Units`](crate::Units), once at start with history 1; the
     /// daemon publishes.
     Units,
@@ -29,17 +35,18 @@ pub enum Service {
 
 impl Service {
     /// Every service, in a fixed order.
-    pub const ALL: [Service; 6] = [
+    pub const ALL: [Service; 7] = [
         Service::Estimate,
         Service::Raw,
         Service::Stats,
         Service::Command,
         Service::EstimateEvent,
+        Service::ControllerEvent,
         Service::Units,
     ];
 
     /// The last path element of the service's name: `estimate`, `raw`, `stats`, `command`,
-    /// `estimate-event`, `units`.
+    /// `estimate-event`, `ctl-event`, `units`.
     pub const fn suffix(self) -> &'static str {
         match self {
             Service::Estimate => "estimate",
@@ -47,6 +54,7 @@ impl Service {
             Service::Stats => "stats",
             Service::Command => "command",
             Service::EstimateEvent => "estimate-event",
+            Service::ControllerEvent => "ctl-event",
             Service::Units => "units",
         }
     }
@@ -74,6 +82,7 @@ mod tests {
         assert_eq!(service_name("p", Service::Stats), "p/stats");
         assert_eq!(service_name("p", Service::Command), "p/command");
         assert_eq!(service_name("p", Service::EstimateEvent), "p/estimate-event");
+        assert_eq!(service_name("p", Service::ControllerEvent), "p/ctl-event");
     }
 
     #[test]

@@ -110,6 +110,37 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
 }
 
 #[test]
+fn the_loop_signals_only_the_controller_and_the_waker_thread_the_others() {
+    // A controller and 15 other clients, all blocked on the event: each publish signals one
+    // listener on the caller's thread (the controller's), and every client is woken.
+    within(LIMIT, || {
+        let (config, _root) = isolated("waker");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let controller_role = ClientRole { raw: false, controller: true };
+        let mut controller = ClientPorts::open(&config, controller_role).unwrap();
+        let mut observers: Vec<ClientPorts> =
+            (0..15).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
+        // The first wait of each connects it (returning at once: an estimate is pending).
+        daemon.publish_estimate(&estimate(0)).unwrap();
+        for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
+            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert_eq!(client.receive_estimate().unwrap(), Some(estimate(0)));
+        }
+        assert_eq!(daemon.controller_listeners(), 1, "the controller listens to its own event");
+        assert_eq!(daemon.estimate_listeners(), 16);
+        for seq in 1..20 {
+            daemon.publish_estimate(&estimate(seq)).unwrap();
+            assert_eq!(daemon.signalled_inline(), 1, "publish {seq} signalled only the controller");
+            for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
+                assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap(), "{seq}");
+                assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
+            }
+        }
+        assert_eq!(daemon.observer_notify_failures(), 0);
+    });
+}
+
+#[test]
 fn raw_stats_and_a_late_client_gets_history() {
     within(LIMIT, || {
         let (config, _root) = isolated("raw");

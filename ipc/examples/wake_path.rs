@@ -1,0 +1,150 @@
+//! stampd's IPC layer alone, publish → receive: [`DaemonPorts`] on one thread (stamping
+//! `publish_ns` right before the send, as the daemon does), one [`ClientPorts`] on another
+//! CPU, no servo loop. Puts the controller's and the other clients' event paths side by
+//! side (the loop signals the controller itself; the others are signalled by the daemon's
+//! waker thread, one thread hop later), and the layer's spinning path beside
+//! `iceoryx2_floor` (same payload, same CPUs, same periods).
+//!
+//! - `--period-us P` (default 1000): the publisher sleeps to each period's deadline; `0`
+//!   publishes as soon as the client has the previous sample (back to back).
+//! - `--observer`: the client is not the controller (it waits on the estimate event);
+//!   without it, it is the controller (its own event).
+//! - `--spin`: the client busy-polls instead of blocking on the event.
+//!
+//! ```text
+//! cargo build --release -p ipc --example wake_path
+//! chrt -f 80 target/release/examples/wake_path --period-us 1000 --samples 10000 --observer
+//! ```
+
+use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+mod common;
+
+use common::{now_ns, pin, sleep_until};
+use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
+use shm_schema::EstimateSample;
+
+struct Args {
+    period_us: u64,
+    samples: usize,
+    observer: bool,
+    spin: bool,
+}
+
+fn parse() -> Result<Args, String> {
+    let mut a = Args { period_us: 1000, samples: 10_000, observer: false, spin: false };
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || {
+            it.next().and_then(|v| v.parse::<u64>().ok()).ok_or(format!("{flag} needs a number"))
+        };
+        match flag.as_str() {
+            "--period-us" => a.period_us = value()?,
+            "--samples" => a.samples = value()? as usize,
+            "--observer" => a.observer = true,
+            "--spin" => a.spin = true,
+            other => return Err(format!("unknown option {other}")),
+        }
+    }
+    Ok(a)
+}
+
+type Res<T> = Result<T, Box<dyn std::error::Error>>;
+
+const CREATED: u8 = 1;
+const SUBSCRIBED: u8 = 2;
+
+fn publisher(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU8) -> Res<()> {
+    pin(1);
+    let mut daemon = DaemonPorts::new(config)?;
+    ready.store(CREATED, Ordering::Release);
+    while ready.load(Ordering::Acquire) != SUBSCRIBED {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    daemon.update_connections()?;
+    let period = a.period_us * 1000;
+    let mut deadline = now_ns() + 10_000_000;
+    for k in 0..a.samples as u64 {
+        if period > 0 {
+            sleep_until(deadline);
+            deadline += period;
+        } else {
+            while received.load(Ordering::Acquire) < k {
+                std::hint::spin_loop();
+            }
+        }
+        let sample = EstimateSample { sequence: k, ..EstimateSample::default() };
+        daemon.publish_estimate_finished(&sample, |s| s.publish_ns = now_ns())?;
+    }
+    // Let the client take the last one before the ports go (at most 10 s).
+    for _ in 0..10_000 {
+        if received.load(Ordering::Acquire) >= a.samples as u64 {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    Ok(())
+}
+
+fn client(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU8) -> Res<Vec<u64>> {
+    pin(0);
+    while ready.load(Ordering::Acquire) != CREATED {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let role = ClientRole { raw: false, controller: !a.observer };
+    let mut client = ClientPorts::open(config, role)?;
+    if !a.spin {
+        // Connect the listener before the first estimate.
+        client.try_estimate_event()?;
+    }
+    ready.store(SUBSCRIBED, Ordering::Release);
+    let mut one_way = Vec::with_capacity(a.samples);
+    let last = a.samples as u64 - 1;
+    let mut newest = None;
+    while newest != Some(last) {
+        if !a.spin && !client.wait_estimate_event(Duration::from_secs(5))? {
+            return Err("no signal within 5 s".into());
+        }
+        while let Some(s) = client.receive_estimate()? {
+            one_way.push(now_ns().saturating_sub(s.publish_ns));
+            newest = Some(s.sequence);
+            received.store(s.sequence + 1, Ordering::Release);
+        }
+    }
+    Ok(one_way)
+}
+
+fn main() -> Res<()> {
+    let a = Arc::new(parse()?);
+    if a.samples == 0 {
+        return Err("--samples must be at least 1".into());
+    }
+    let root = tempfile::Builder::new().prefix("iox-wake").tempdir_in("/tmp")?;
+    let mut config = IpcConfig::with_prefix(&format!("wake-path/{}", std::process::id()));
+    config.root = Some(root.path().to_path_buf());
+    let received = Arc::new(AtomicU64::new(0));
+    let ready = Arc::new(AtomicU8::new(0));
+    let (a2, c2, rec2, ready2) = (a.clone(), config.clone(), received.clone(), ready.clone());
+    let sub =
+        std::thread::spawn(move || client(&a2, &c2, &rec2, &ready2).map_err(|e| e.to_string()));
+    publisher(&a, &config, &received, &ready)?;
+    let mut one_way = sub.join().map_err(|_| "client panicked")??;
+    one_way.sort_unstable();
+    let q =
+        |p: f64| one_way[((p * one_way.len() as f64).ceil() as usize).clamp(1, one_way.len()) - 1];
+    println!(
+        "stampd ipc publish -> receive, {} {}, period {} us, CPUs 1 -> 0, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
+        if a.observer { "observer" } else { "controller" },
+        if a.spin { "busy poll" } else { "event wake-up" },
+        a.period_us,
+        one_way.len(),
+        a.samples,
+        q(0.5),
+        q(0.99),
+        q(0.999),
+        one_way[one_way.len() - 1]
+    );
+    Ok(())
+}

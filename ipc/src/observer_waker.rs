@@ -1,0 +1,148 @@
+//! The observers' wake-up, off the servo loop: a thread of the daemon's that signals the
+//! estimate event (every client but the controller) when the loop asks it to.
+//!
+//! iceoryx2 0.10's notifier signals each listener with a socket send of its own (0.7 µs each
+//! on the development machine), so signalling every waiting client from the loop would make
+//! the loop's cycle grow with the clients. The loop signals only the controller itself and
+//! hands the others to this thread with [`ObserverWaker::wake`]: one atomic add and, when the
+//! thread sleeps, one futex wake (`Thread::unpark`), whatever the number of observers.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::thread::{JoinHandle, Thread};
+
+use iceoryx2::port::notifier::Notifier;
+use shm_schema::Service;
+
+use super::services::{self, port_error, Ipc};
+use super::{IpcConfig, IpcSetupError};
+
+/// What the loop and the waker thread share.
+#[derive(Debug, Default)]
+struct Shared {
+    /// Estimates the loop asked to signal.
+    requested: AtomicU64,
+    /// Signals that failed (the thread goes on).
+    failures: AtomicU64,
+    stop: AtomicBool,
+}
+
+/// The waker thread and the loop's side of it. Dropping it stops and joins the thread.
+#[derive(Debug)]
+pub(crate) struct ObserverWaker {
+    shared: Arc<Shared>,
+    thread: Thread,
+    join: Option<JoinHandle<()>>,
+}
+
+impl ObserverWaker {
+    /// Starts the thread; it opens the estimate event (created by the daemon before) on a
+    /// node of its own and returns once its notifier exists. It inherits the calling
+    /// thread's CPU affinity and, under SCHED_FIFO or SCHED_RR, runs one priority below it:
+    /// on the loop's CPU it runs when the loop blocks (after the cycle's work, or while the
+    /// loop waits for the controller's answer), and never delays the loop's wake-up.
+    pub(crate) fn spawn(config: &IpcConfig) -> Result<ObserverWaker, IpcSetupError> {
+        let shared = Arc::new(Shared::default());
+        let (ready_tx, ready_rx) = mpsc::channel();
+        let config = config.clone();
+        let thread_shared = Arc::clone(&shared);
+        let join = std::thread::Builder::new()
+            .name("stampd-wake".into())
+            .spawn(move || match open_notifier(&config) {
+                Ok((node, service, notifier)) => {
+                    lower_priority_by_one();
+                    let _ = ready_tx.send(Ok(()));
+                    run(&thread_shared, &notifier);
+                    drop((notifier, service, node));
+                }
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e));
+                }
+            })
+            .map_err(|e| IpcSetupError::Node(format!("the observer waker thread: {e}")))?;
+        let thread = join.thread().clone();
+        let waker = ObserverWaker { shared, thread, join: Some(join) };
+        match ready_rx.recv() {
+            Ok(Ok(())) => Ok(waker),
+            Ok(Err(e)) => Err(e),
+            Err(_) => Err(IpcSetupError::Node("the observer waker thread ended".into())),
+        }
+    }
+
+    /// Asks the thread to signal the estimate event once more. Never blocks, allocates
+    /// nothing: an atomic add, and a futex wake when the thread is asleep. Requests that
+    /// come faster than the thread signals are merged (its listeners are signalled at least
+    /// once after each request).
+    pub(crate) fn wake(&self) {
+        self.shared.requested.fetch_add(1, Ordering::Release);
+        self.thread.unpark();
+    }
+
+    /// Signals that failed so far.
+    pub(crate) fn failures(&self) -> u64 {
+        self.shared.failures.load(Ordering::Relaxed)
+    }
+}
+
+impl Drop for ObserverWaker {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        self.thread.unpark();
+        if let Some(join) = self.join.take() {
+            let _ = join.join();
+        }
+    }
+}
+
+type WakerPorts = (iceoryx2::node::Node<Ipc>, services::Event, Notifier<Ipc>);
+
+/// The waker's node, its handle of the estimate event and its notifier.
+fn open_notifier(config: &IpcConfig) -> Result<WakerPorts, IpcSetupError> {
+    let which = Service::EstimateEvent;
+    let node = services::create_node(config, "stampd-wake")?;
+    let service = services::client_event(&node, config, which)?;
+    let notifier = service
+        .notifier_builder()
+        .default_event_id(services::new_estimate_event())
+        .create()
+        .map_err(|e| port_error("notifier", config, which, e))?;
+    Ok((node, service, notifier))
+}
+
+/// Sleeps until asked, signals, until stopped. A request seen once is signalled once.
+fn run(shared: &Shared, notifier: &Notifier<Ipc>) {
+    let mut done = 0;
+    loop {
+        if shared.stop.load(Ordering::Acquire) {
+            return;
+        }
+        let requested = shared.requested.load(Ordering::Acquire);
+        if requested == done {
+            std::thread::park();
+            continue;
+        }
+        done = requested;
+        if notifier.notify().is_err() {
+            shared.failures.fetch_add(1, Ordering::Relaxed);
+        }
+    }
+}
+
+/// Under a real-time policy, one priority below the one inherited (at least 1); otherwise
+/// unchanged. Best effort: a failure leaves the inherited priority.
+fn lower_priority_by_one() {
+    // SAFETY: sched_getscheduler and sched_getparam read the calling thread's (pid 0)
+    // policy and parameters into a local; sched_setscheduler changes only this thread's.
+    unsafe {
+        let policy = libc::sched_getscheduler(0);
+        if policy != libc::SCHED_FIFO && policy != libc::SCHED_RR {
+            return;
+        }
+        let mut param = libc::sched_param { sched_priority: 0 };
+        if libc::sched_getparam(0, &mut param) != 0 || param.sched_priority <= 1 {
+            return;
+        }
+        param.sched_priority -= 1;
+        libc::sched_setscheduler(0, policy, &param);
+    }
+}
