@@ -103,9 +103,16 @@ fn client(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU8) 
     let mut one_way = Vec::with_capacity(a.samples);
     let last = a.samples as u64 - 1;
     let mut newest = None;
+    let mut started = std::time::Instant::now();
     while newest != Some(last) {
+        // A wait may return early without a signal (as `Client::wait` knows): wait again
+        // until a sample is there or 5 s passed.
         if !a.spin && !client.wait_estimate_event(Duration::from_secs(5))? {
-            return Err("no signal within 5 s".into());
+            if started.elapsed() > Duration::from_secs(5) {
+                return Err(format!("nothing after sample {newest:?} within 5 s").into());
+            }
+        } else {
+            started = std::time::Instant::now();
         }
         while let Some(s) = client.receive_estimate()? {
             one_way.push(now_ns().saturating_sub(s.publish_ns));
