@@ -50,7 +50,7 @@ def main():
     node = stampd.node(args.root)
     try:
         estimates, event, commands = stampd.open_or_exit(
-            "controller", node, args.prefix, stampd.open_estimates, stampd.open_estimate_event, stampd.open_commands
+            "controller", node, args.prefix, stampd.open_estimates, stampd.open_controller_event, stampd.open_commands
         )
     except iox2.PublisherCreateError as e:
         sys.exit(f"controller: another controller holds {args.prefix}/command ({e})")

@@ -296,8 +296,16 @@ def open_units(node, prefix=DEFAULT_PREFIX):
 
 
 def open_estimate_event(node, prefix=DEFAULT_PREFIX):
-    """A listener woken after each published estimate."""
+    """A listener woken after each published estimate (signalled by the daemon's waker
+    thread, after the controller's). A controller uses ``open_controller_event``."""
     name = iox2.ServiceName.new(prefix.rstrip("/") + "/estimate-event")
+    return node.service_builder(name).event().open().listener_builder().create()
+
+
+def open_controller_event(node, prefix=DEFAULT_PREFIX):
+    """The controller's listener, woken after each published estimate by the servo loop
+    itself (one thread hop before ``open_estimate_event``'s listeners)."""
+    name = iox2.ServiceName.new(prefix.rstrip("/") + "/ctl-event")
     return node.service_builder(name).event().open().listener_builder().create()
 
 
@@ -340,7 +348,7 @@ def open_or_exit(program, node, prefix, *openers):
 
 def wait_or_exit(event, node, prefix, program, progress):
     """Blocks until the daemon under ``prefix`` signals ``event`` (a listener of
-    ``open_estimate_event``); ends ``program`` with ``progress`` (what it did so far) when the
+    ``open_estimate_event`` or ``open_controller_event``); ends ``program`` with ``progress`` (what it did so far) when the
     daemon is gone. Only the daemon's end stops the wait, not a silence: on a loaded machine
     (or a daemon waiting out a slow start) an estimate may be late by seconds."""
     timeout = iox2.Duration.from_secs(1)
