@@ -127,19 +127,23 @@ fn relaxation(
     if let Some(crossed) = crossing_time(x_at, last.t, now, edge) {
         return overdue_factors(raw, last, now, edge, crossed, x_at);
     }
-    // At or beyond the edge already at the newest stamp. Moving the stamp's way, the
-    // least-squares fit only lags it: clamping is all it needs.
-    if raw.v_ahead * last.direction >= 0.0 {
-        return (1.0, 1.0);
+    // At or beyond the edge already at the newest stamp. A fit that foresaw a reversal
+    // inside the cell (it went in, turned, and is now overdue at the edge it entered by) is
+    // like any other crossing, whichever way it moves at the freeze. A fit that never went
+    // in is at or beyond the edge at its turn, and has no crossing after it.
+    let turned_back = turning_time(x_at, last.t, now, last.direction)
+        .and_then(|turn| crossing_time(x_at, turn, now, edge));
+    if let Some(crossed) = turned_back {
+        return overdue_factors(raw, last, now, edge, crossed, x_at);
     }
-    // Moving against it: either the fit foresaw a reversal inside the cell (it went in,
-    // turned, and is now overdue at the edge it entered by, like any other crossing), or
-    // it contradicts the transition just seen, and nothing is known but the cell.
-    // A fit that never went in is at or beyond the edge at its turn, and has no crossing
-    // after it.
-    turning_time(x_at, last.t, now, last.direction)
-        .and_then(|turn| crossing_time(x_at, turn, now, edge))
-        .map_or((0.0, 0.0), |crossed| overdue_factors(raw, last, now, edge, crossed, x_at))
+    // It never went in. Moving the stamp's way, the least-squares fit only lags it:
+    // clamping is all it needs. Moving against it, it contradicts the transition just seen,
+    // and nothing is known but the cell.
+    if raw.v_ahead * last.direction >= 0.0 {
+        (1.0, 1.0)
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// Rule 2's linear relaxation for a prediction that crossed `edge` at `crossed`.
@@ -167,7 +171,8 @@ fn overdue_factors(
 
 /// The tick in `(from, to]` at which `x_at` stops moving the way `direction` says (its
 /// deepest point into the cell after a stamp in that direction), by bisection on the
-/// sign of its one-tick step; `None` if it does not move that way at `from`. A fit that
+/// sign of its one-tick step (a step of exactly 0.0 is not onward: a fit at rest has
+/// stopped); `None` if it does not move that way at `from`. A fit that
 /// turns twice (back, then the stamp's way again before `to`) has its first turn found
 /// whenever a halving lands between the two; one the halvings miss gives `to`, after which
 /// no crossing is found.
@@ -216,13 +221,15 @@ const MOVED: f64 = 1e-9;
 const AT_EDGE: f64 = 1e-6;
 
 /// The tick in `(from, to]` at which `x_at` crosses `edge` outward, by bisection, given
-/// that `x_at(to)` is beyond it; `None` when `x_at(from)` is at or beyond it already.
+/// that `x_at(to)` is beyond it; `None` when `x_at(from)` is at or beyond it already. That
+/// is the first tick at or beyond the edge: the crossing's time rounded up to a tick, so a
+/// fit exactly on the edge at a tick crosses at that tick.
 fn crossing_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, edge: f64) -> Option<u64> {
     let outward = if x_at(to) > edge { 1.0 } else { -1.0 };
     if (x_at(from) - edge) * outward >= -AT_EDGE {
         return None;
     }
-    let beyond = |t: u64| (x_at(t) - edge) * outward > 0.0;
+    let beyond = |t: u64| (x_at(t) - edge) * outward >= 0.0;
     let (mut inside, mut outside) = (from, to);
     // 64 halvings cover any u64 interval; stop when adjacent.
     for _ in 0..64 {
@@ -399,6 +406,23 @@ mod tests {
     }
 
     #[test]
+    fn rule_2_a_reversal_back_out_of_the_entry_edge_counts_though_it_moves_the_stamps_way() {
+        // The cubic above, with its own velocity at the freeze: up, the stamp's way (it turns
+        // again below the edge). It went in and came back out through 9.5 at tick 3000,
+        // overdue by 1600 of 2000 ticks: a fifth of the way from the edge to the centre, a
+        // fifth of the velocity, as when the velocity points down; not clamped to the edge
+        // with its velocity kept, as for a least-squares fit that only lags the stamp.
+        let (s, last) = case(4600);
+        let tau = |t: u64| (t as f64 - 1000.0) / 2000.0;
+        let cubic = move |t: u64| 9.5 + 0.3 * tau(t) * (tau(t) - 1.0) * (tau(t) - 2.0);
+        assert!(cubic(4601) > cubic(4600));
+        let g = guard(raw(cubic(4600), 1e3, 0.0, 0.0), &s, last, HZ, cubic);
+        assert!(g.flags.contains(Flags::CLAMPED | Flags::VELOCITY_BOUNDED));
+        assert!((g.x - 9.9).abs() < 1e-3, "x {}", g.x);
+        assert!((g.v - 200.0).abs() < 1.0, "v {}", g.v);
+    }
+
+    #[test]
     fn rule_2_a_fit_that_first_moves_against_the_stamp_contradicts_it_whatever_follows() {
         // A cubic through the stamp at 9.5 (tick 1000, upward) that moves down from it, then
         // up into the cell through 9.5 at tick 3000 and back out at 5000, frozen at 6000
@@ -431,5 +455,36 @@ mod tests {
         let t = crossing_time(&line(1e4), 1000, 9000, 10.5).unwrap();
         assert!((2999..=3001).contains(&t), "{t}");
         assert_eq!(crossing_time(&line(1e4), 1000, 9000, 9.5), None);
+    }
+
+    #[test]
+    fn crossing_time_of_a_fit_exactly_at_the_edge_at_a_tick_is_that_tick() {
+        // One count per 2048 ticks from 9.5 at tick 1000 (exact in f64): at 10.5 exactly at
+        // tick 3048. The crossing is the first tick at or beyond the edge (its time rounded
+        // up to a tick, as for a crossing between two ticks), not one tick later.
+        let exact = |t: u64| 9.5 + (t as f64 - 1000.0) / 2048.0;
+        assert_eq!(exact(3048), 10.5);
+        assert_eq!(crossing_time(&exact, 1000, 9000, 10.5), Some(3048));
+        // Between ticks 3048 and 3049: the later one.
+        let between = |t: u64| 9.5 + (t as f64 - 1000.0) / 2048.5;
+        assert_eq!(crossing_time(&between, 1000, 9000, 10.5), Some(3049));
+        // Downward through 9.5 exactly at tick 3048, from 10.5 at tick 1000.
+        let down = |t: u64| 10.5 - (t as f64 - 1000.0) / 2048.0;
+        assert_eq!(crossing_time(&down, 1000, 9000, 9.5), Some(3048));
+    }
+
+    #[test]
+    fn turning_time_of_a_fit_that_comes_to_rest_is_where_it_stops() {
+        // Up one count per 2048 ticks from the stamp at tick 1000, then flat from tick 1512
+        // on (every later one-tick step exactly 0.0): the fit stops moving the stamp's way
+        // at 1512, however long it then stays at rest, and a step of 0.0 is not onward.
+        let resting = |t: u64| 9.5 + (t.min(1512) as f64 - 1000.0) / 2048.0;
+        assert_eq!(resting(1600) - resting(1599), 0.0);
+        assert_eq!(turning_time(&resting, 1000, 9000, 1.0), Some(1512));
+        // Mirrored: down from 10.5 after a downward stamp.
+        let down = |t: u64| 10.5 - (t.min(1512) as f64 - 1000.0) / 2048.0;
+        assert_eq!(turning_time(&down, 1000, 9000, -1.0), Some(1512));
+        // At rest from the stamp on: it does not move the stamp's way at all.
+        assert_eq!(turning_time(&|_| 9.5, 1000, 9000, 1.0), None);
     }
 }
