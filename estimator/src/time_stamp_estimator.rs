@@ -310,14 +310,15 @@ fn order_error(windows: &mut Windows, fit: &PolyFit, t: u64) -> f64 {
 }
 
 /// The variance factor of `fit`'s value at `t` (its leverage there), and that of one order
-/// more through the same window when the window is factored that far.
+/// more through the same window (0 when the window is not factored that far, which the
+/// spread takes as no extra variance, like `None`: it counts only `h1 - h > 0`).
 fn leverage(windows: &mut Windows, fit: &PolyFit, t: u64) -> (f64, Option<f64>) {
     let order = usize::from(fit.order());
     let Some((f, scale)) = windows.factor(usize::from(fit.stamps())) else {
         return (0.0, None);
     };
     let h = f.value_variance_factors(local_time(t, fit.t_newest(), scale));
-    (h[order], h.get(order + 1).copied().filter(|&h1| h1 > 0.0))
+    (h[order], h.get(order + 1).copied())
 }
 
 impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
@@ -345,5 +346,43 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
         self.pending = Flags::NONE;
         self.selector.reset();
         self.windows.forget();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell_posterior::soft_cell_mean;
+    use crate::Direction;
+
+    #[test]
+    fn in_a_wider_corrected_cell_the_posterior_is_that_of_the_corrected_counts() {
+        // Count 6's cell is 1.5 counts wide after the corrections ([5.25, 6.75]). A line
+        // through the stamps' corrected positions, 4.5 at tick 8000 and 5.25 at 10,000,
+        // predicts 6.68 at tick 13,813 (3813 ticks on), 0.07 inside the far edge; with a
+        // prediction spread and an edge noise of 0.06 corrected counts each, the position
+        // is the posterior mean in the corrected cell, moved inward by the edge. The guard
+        // reasons in nominal counts (the spread divided by the cell's width); mapped back,
+        // the same mean.
+        let mut corrections = Corrections::new(4).unwrap();
+        corrections.set_edges(&[0.0, 0.0, -0.25, 0.25]).unwrap();
+        let cell = corrections.cell(6);
+        assert_eq!(cell.slope(), 1.5);
+        let stamp = |t: u64, count: i64| {
+            let s = Stamp { t, count, direction: Direction::Up, guessed: false, offset: 0.0 };
+            Stamp { offset: corrections.stamp(&s), ..s }
+        };
+        let (newest, older) = (stamp(10_000, 6), stamp(8000, 5));
+        assert_eq!((newest.position(), older.position()), (5.25, 4.5));
+        let fit = PolyFit::fit(&[newest, older], 1).unwrap();
+        let est: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        let sample = Sample::at_freeze(13_813, 6);
+        let a = fit.eval(sample.t).x;
+        let spread = Spread { prediction: 0.06, edge: 0.06 };
+        let e = est.estimate_from_fit(&fit, None, &sample, &newest, &cell, (0.0, Some(spread)));
+        let want = soft_cell_mean(a, spread, 5.25, 6.75);
+        assert!((a - 6.68).abs() < 1e-3, "prediction {a}");
+        assert!(a - want > 0.01, "the edge moves the posterior inward: {want} from {a}");
+        assert!((e.position - want).abs() < 1e-9, "{} (want {want})", e.position);
     }
 }
