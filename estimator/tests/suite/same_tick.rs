@@ -99,3 +99,35 @@ fn a_next_order_the_window_cannot_determine_adds_no_uncertainty() {
         assert_eq!(e.quality.order, 2, "tick {t}");
     }
 }
+
+#[test]
+fn after_an_edge_bouncing_within_one_tick_the_adaptive_spread_counts_no_miss() {
+    // The adaptive default on a shaft whose every interval halves: its fits miss each new
+    // stamp, no edge noise explains it, and the spread holds the misses (0.13 counts 16,000
+    // ticks after the newest stamp). Then the newest edge bounces within its own tick (two
+    // more stored transitions at the same stamp): the newest interval is 0 ticks, no time
+    // scale over which a miss could grow, so none is counted, and with no noise and a next
+    // order the window cannot determine, the spread is 0. Counting the whole rms miss
+    // there instead (as if a full interval had passed) gives 0.33 counts and moves the
+    // position to within 0.05 of the centre.
+    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::default()).unwrap();
+    let mut t = 1u64 << 33;
+    est.push(Transition { t, count: 0 }).unwrap();
+    for (k, dt) in [320_000u64, 160_000, 80_000, 40_000, 20_000].iter().enumerate() {
+        t += dt;
+        est.push(Transition { t, count: k as i64 + 1 }).unwrap();
+        est.estimate(Sample::at_freeze(t + 1, k as i64 + 1));
+    }
+    est.estimate(Sample::at_freeze(t + 16_000, 5));
+    let before = est.prediction_spread();
+    assert!(before > 0.1, "spread {before} before the bounce");
+    est.push(Transition { t, count: 4 }).unwrap();
+    est.push(Transition { t, count: 5 }).unwrap();
+    for age in [1, 4000, 16_000] {
+        let e = est.estimate(Sample::at_freeze(t + age, 5));
+        assert_eq!(e.quality.age, age, "{e:?}");
+        let (spread, noise) = (est.prediction_spread(), est.edge_noise());
+        assert!(noise < 1e-12, "age {age}: noise {noise}");
+        assert!(spread < 1e-9, "age {age}: spread {spread}");
+    }
+}
