@@ -82,8 +82,8 @@ impl<const N: usize> TimeStampEstimator<N> {
         &self.history
     }
 
-    /// The estimated timing noise of the edges, counts rms (adaptive: the least residual
-    /// of the overdetermined candidates, smoothed; 0 before it is known or when fixed).
+    /// The estimated timing noise of the edges, counts rms (the least residual of the fits
+    /// through 8 stamps or more, smoothed: 0 before it is known, or fixed through fewer).
     pub fn edge_noise(&self) -> f64 {
         self.selector.noise_rms()
     }
