@@ -50,8 +50,8 @@ pub(crate) struct Guarded {
 /// 2. A prediction that left the cell crossed an edge at some time `t_x` after the newest
 ///    stamp, and the device saw no transition: the prediction is known to be wrong (the
 ///    shaft slowed or turned). That includes a fit that foresaw a reversal inside the cell
-///    and comes back out through the edge it entered by; one that never went in
-///    contradicts the stamp, and gives the cell centre at rest. The estimate relaxes linearly from that edge to the cell
+///    and comes back out through the edge it entered by, whichever way it then moves; one that
+///    never went in lags the stamp (moving its way: clamped) or contradicts it (the centre at rest). The estimate relaxes linearly from that edge to the cell
 ///    centre, where the worst case is half a count, over as long again as the prediction
 ///    took to reach the edge (`t_x - t_last`). The velocity shrinks by the same factor, but
 ///    only for the time the crossing is overdue beyond what the prediction's own
