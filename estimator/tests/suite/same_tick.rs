@@ -7,8 +7,8 @@
 use crate::support;
 
 use estimator::{
-    Direction, FitConfig, Flags, PositionEstimator, Sample, StampHistory, TimeStampEstimator,
-    Transition, TriggerMode,
+    Direction, FitConfig, Flags, PolyFit, PositionEstimator, Sample, Stamp, StampHistory,
+    TimeStampEstimator, Transition, TriggerMode,
 };
 use support::*;
 
@@ -129,5 +129,35 @@ fn after_an_edge_bouncing_within_one_tick_the_adaptive_spread_counts_no_miss() {
         let (spread, noise) = (est.prediction_spread(), est.edge_noise());
         assert!(noise < 1e-12, "age {age}: noise {noise}");
         assert!(spread < 1e-9, "age {age}: spread {spread}");
+    }
+}
+
+#[test]
+fn after_an_edge_bouncing_within_one_tick_a_fixed_fit_counts_no_miss() {
+    // The shaft whose intervals halve, under a fixed quadratic through five stamps: each
+    // new stamp is missed, and the miss, grown to the freeze, is rule 4's uncertainty.
+    // After the newest edge bounces within its own tick the newest interval is 0 ticks: no
+    // miss is counted (none can grow over no time). The estimate stays near the fit's own
+    // prediction, moved inward only by the next order's change (0.06 counts here), not to
+    // the cell centre that a miss grown by age / 0 (infinite) gives.
+    let mut est: TimeStampEstimator<16> = TimeStampEstimator::new(FitConfig::fixed(2, 5)).unwrap();
+    let mut t = 1u64 << 33;
+    est.push(Transition { t, count: 0 }).unwrap();
+    let intervals = [2_560_000u64, 1_280_000, 640_000, 320_000, 160_000, 80_000, 40_000, 20_000];
+    for (k, dt) in intervals.iter().enumerate() {
+        t += dt;
+        est.push(Transition { t, count: k as i64 + 1 }).unwrap();
+        est.estimate(Sample::at_freeze(t + 1, k as i64 + 1));
+    }
+    est.push(Transition { t, count: 7 }).unwrap();
+    est.push(Transition { t, count: 8 }).unwrap();
+    let stamps: Vec<Stamp> = (0..5).map(|k| *est.history().newest(k).unwrap()).collect();
+    let fit = PolyFit::fit(&stamps, 2).unwrap();
+    for age in [1000, 4000] {
+        let e = est.estimate(Sample::at_freeze(t + age, 8));
+        let want = fit.eval(t + age).x;
+        assert!((7.5..8.5).contains(&want), "age {age}: the fit at {want}");
+        assert!((e.position - want).abs() < 0.1, "age {age}: {e:?} (the fit {want})");
+        assert!((e.position - 8.0).abs() > 0.3, "age {age}: {e:?} (the fit {want})");
     }
 }
