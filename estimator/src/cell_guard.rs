@@ -210,7 +210,7 @@ fn middle_of_plausible(x: f64, u: f64, low: f64, high: f64) -> f64 {
     }
 }
 
-/// A move of the position below this, counts, is not a clamp: the posterior's tail moves
+/// A move of the position of at most this, counts, is not a clamp: the posterior's tail moves
 /// a prediction several spreads inside the cell by less than a count's f64 spacing at some
 /// counts and not at others, and the flag must not depend on where the shaft counts.
 const MOVED: f64 = 1e-9;
@@ -455,6 +455,24 @@ mod tests {
         let t = crossing_time(&line(1e4), 1000, 9000, 10.5).unwrap();
         assert!((2999..=3001).contains(&t), "{t}");
         assert_eq!(crossing_time(&line(1e4), 1000, 9000, 9.5), None);
+    }
+
+    #[test]
+    fn rule_4_a_move_of_exactly_moved_is_no_clamp_and_one_beyond_it_is() {
+        // In count 0's cell, at rest, an uncertainty reaching past the lower edge: the middle
+        // of what it leaves moves the prediction by exactly MOVED (1e-9 as f64 is an odd
+        // multiple of 2^-82, so only positions within 2^-29 of 0 can differ by it exactly).
+        // That is no clamp; 1e-9 more uncertainty moves it by 1.0009e-9, a clamp.
+        let sample = Sample::at_freeze(3000, 0);
+        let last = LastEdge { t: 1000, position: -0.5, direction: 1.0 };
+        let x = f64::from_bits(0xbe11_320b_f026_d695); // -1.0009e-9
+        let u = f64::from_bits(0x3fe0_0000_0089_505f); // 0.5 + 1e-9
+        let g = guard(raw(x, 0.0, 0.0, u), &sample, last, HZ, |_| x);
+        assert_eq!((g.x - x).abs(), MOVED, "x {}", g.x);
+        assert_eq!(g.flags, Flags::NONE);
+        let g = guard(raw(x, 0.0, 0.0, u + 1e-9), &sample, last, HZ, |_| x);
+        assert!((g.x - x).abs() > MOVED, "x {}", g.x);
+        assert_eq!(g.flags, Flags::CLAMPED);
     }
 
     #[test]
