@@ -458,6 +458,19 @@ mod tests {
     }
 
     #[test]
+    fn rule_4_an_uncertainty_inside_the_cell_leaves_the_prediction_to_the_bit() {
+        // Count 8's cell straddles a power of two: x - u lies below 8, x + u above, and the
+        // middle of the two, rounded in their binades, is not x (it is one ulp above). The
+        // interval lies inside the cell, so the prediction stands, exactly.
+        let sample = Sample::at_freeze(1500, 8);
+        let last = LastEdge { t: 1000, position: 7.5, direction: 1.0 };
+        let (x, u) = (7.93693880591498, 0.08637689441820849);
+        assert_ne!(0.5 * ((x - u) + (x + u)), x);
+        let g = guard(raw(x, 1e3, 0.0, u), &sample, last, HZ, |_| x);
+        assert_eq!((g.x, g.flags), (x, Flags::NONE));
+    }
+
+    #[test]
     fn rule_4_a_move_of_exactly_moved_is_no_clamp_and_one_beyond_it_is() {
         // In count 0's cell, at rest, an uncertainty reaching past the lower edge: the middle
         // of what it leaves moves the prediction by exactly MOVED (1e-9 as f64 is an odd
