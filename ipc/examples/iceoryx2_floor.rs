@@ -29,7 +29,7 @@ use std::time::Duration;
 
 mod common;
 
-use common::{now_ns, pin, sleep_until};
+use common::{now_ns, pin, Pace};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory;
@@ -147,17 +147,9 @@ fn publisher(a: &Args, root: &std::path::Path, received: &AtomicU64, ready: &Ato
     }
     // Connect to the subscriber now, not at the first send.
     publisher.update_connections()?;
-    let period = a.period_us * 1000;
-    let mut deadline = now_ns() + 10_000_000;
+    let mut pace = Pace::new(a.period_us * 1000);
     for k in 0..a.samples as u64 {
-        if period > 0 {
-            sleep_until(deadline);
-            deadline += period;
-        } else {
-            while received.load(Ordering::Acquire) < k {
-                std::hint::spin_loop();
-            }
-        }
+        pace.wait(k, received);
         let sample = publisher.loan_uninit()?;
         let mut sample =
             sample.write_payload(EstimateSample { sequence: k, ..EstimateSample::default() });

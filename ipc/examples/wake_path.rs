@@ -22,7 +22,7 @@ use std::time::Duration;
 
 mod common;
 
-use common::{now_ns, pin, sleep_until};
+use common::{now_ns, pin, Pace};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 use shm_schema::EstimateSample;
 
@@ -64,17 +64,9 @@ fn publisher(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU
         std::thread::sleep(Duration::from_millis(1));
     }
     daemon.update_connections()?;
-    let period = a.period_us * 1000;
-    let mut deadline = now_ns() + 10_000_000;
+    let mut pace = Pace::new(a.period_us * 1000);
     for k in 0..a.samples as u64 {
-        if period > 0 {
-            sleep_until(deadline);
-            deadline += period;
-        } else {
-            while received.load(Ordering::Acquire) < k {
-                std::hint::spin_loop();
-            }
-        }
+        pace.wait(k, received);
         let sample = EstimateSample { sequence: k, ..EstimateSample::default() };
         daemon.publish_estimate_finished(&sample, |s| s.publish_ns = now_ns())?;
     }

@@ -51,43 +51,7 @@ fn speed(c: &mut Criterion) {
 }
 
 /// The backlash case of `lab/tests/suite/hidden_effects.rs` (seed 7, motion 0).
-const BACKLASH: &str = r#"
-servo_hz = 1000.0
-duration = 2.0
-seed = 7
-
-[command]
-kind = "sine"
-amplitude = 0.05
-frequency = 2.0
-phase = 1.5707963267948966
-
-[plant]
-kind = "dynamics"
-[plant.motor]
-amplifier_gain = 2.0
-torque_constant = 0.05
-inertia = 1e-5
-[plant.load]
-inertia = 1e-5
-viscous = 1e-6
-[plant.shaft]
-stiffness = 10.0
-damping = 7e-3
-backlash = 0.05
-
-[encoders.ch1]
-lines = 100
-mount = "motor"
-[encoders.ch1.jitter]
-sigma = 100e-9
-
-[encoders.ch2]
-lines = 5000
-mount = "load"
-[encoders.ch2.jitter]
-sigma = 20e-9
-"#;
+const BACKLASH: &str = include_str!("backlash.toml");
 
 fn escalated(c: &mut Criterion) {
     let Ok(tmp) = tempfile::tempdir() else { return };

@@ -1,4 +1,4 @@
-//! What the examples share: the clock, CPU pinning, an absolute sleep.
+//! What the examples share: the clock, CPU pinning, an absolute sleep, the publisher's pace.
 
 /// `CLOCK_MONOTONIC` in ns.
 pub fn now_ns() -> u64 {
@@ -28,4 +28,30 @@ pub fn sleep_until(deadline_ns: u64) {
     unsafe {
         libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &ts, std::ptr::null_mut())
     };
+}
+
+/// A publisher's pace: a sample every `period_ns` from 10 ms on, or, with a period of 0,
+/// back to back, each sample once the subscriber has received the one before.
+pub struct Pace {
+    period_ns: u64,
+    deadline_ns: u64,
+}
+
+impl Pace {
+    /// Starts the clock: the first sample goes 10 ms from now (at a period of 0: at once).
+    pub fn new(period_ns: u64) -> Pace {
+        Pace { period_ns, deadline_ns: now_ns() + 10_000_000 }
+    }
+
+    /// Waits until sample `k` may go; `received` counts the samples the subscriber has.
+    pub fn wait(&mut self, k: u64, received: &std::sync::atomic::AtomicU64) {
+        if self.period_ns > 0 {
+            sleep_until(self.deadline_ns);
+            self.deadline_ns += self.period_ns;
+        } else {
+            while received.load(std::sync::atomic::Ordering::Acquire) < k {
+                std::hint::spin_loop();
+            }
+        }
+    }
 }
