@@ -224,19 +224,13 @@ fn main() -> Res<()> {
         return Err("--samples must be at least 1".into());
     }
     let root = tempfile::Builder::new().prefix("iox-floor").tempdir_in("/tmp")?;
-    let received = Arc::new(AtomicU64::new(0));
-    let ready = Arc::new(AtomicU8::new(0));
-    let (a2, r2, rec2, ready2) =
-        (a.clone(), root.path().to_path_buf(), received.clone(), ready.clone());
-    let sub =
-        std::thread::spawn(move || subscriber(&a2, &r2, &rec2, &ready2).map_err(|e| e.to_string()));
-    publisher(&a, root.path(), &received, &ready)?;
-    let mut one_way = sub.join().map_err(|_| "subscriber panicked")??;
-    one_way.sort_unstable();
-    let q =
-        |p: f64| one_way[((p * one_way.len() as f64).ceil() as usize).clamp(1, one_way.len()) - 1];
+    let (a2, r2) = (a.clone(), root.path().to_path_buf());
+    let one_way = common::run_pair(
+        |(received, ready)| publisher(&a, root.path(), received, ready),
+        move |(received, ready)| subscriber(&a2, &r2, received, ready).map_err(|e| e.to_string()),
+    )?;
     println!(
-        "iceoryx2 publish -> receive, 176 B, {}{}{}, period {} us, CPUs {} -> {}, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
+        "iceoryx2 publish -> receive, 176 B, {}{}{}, period {} us, CPUs {} -> {}, {} of {} samples: {}",
         if a.event { "event wake-up" } else { "busy poll" },
         if a.stampd_qos { ", stampd's QoS" } else { "" },
         if a.client_loop { ", client's loop" } else { "" },
@@ -245,10 +239,7 @@ fn main() -> Res<()> {
         a.subscriber_cpu,
         one_way.len(),
         a.samples,
-        q(0.5),
-        q(0.99),
-        q(0.999),
-        one_way[one_way.len() - 1]
+        common::percentiles(&one_way)
     );
     Ok(())
 }

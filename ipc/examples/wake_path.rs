@@ -123,27 +123,19 @@ fn main() -> Res<()> {
     let root = tempfile::Builder::new().prefix("iox-wake").tempdir_in("/tmp")?;
     let mut config = IpcConfig::with_prefix(&format!("wake-path/{}", std::process::id()));
     config.root = Some(root.path().to_path_buf());
-    let received = Arc::new(AtomicU64::new(0));
-    let ready = Arc::new(AtomicU8::new(0));
-    let (a2, c2, rec2, ready2) = (a.clone(), config.clone(), received.clone(), ready.clone());
-    let sub =
-        std::thread::spawn(move || client(&a2, &c2, &rec2, &ready2).map_err(|e| e.to_string()));
-    publisher(&a, &config, &received, &ready)?;
-    let mut one_way = sub.join().map_err(|_| "client panicked")??;
-    one_way.sort_unstable();
-    let q =
-        |p: f64| one_way[((p * one_way.len() as f64).ceil() as usize).clamp(1, one_way.len()) - 1];
+    let (a2, c2) = (a.clone(), config.clone());
+    let one_way = common::run_pair(
+        |(received, ready)| publisher(&a, &config, received, ready),
+        move |(received, ready)| client(&a2, &c2, received, ready).map_err(|e| e.to_string()),
+    )?;
     println!(
-        "stampd ipc publish -> receive, {} {}, period {} us, CPUs 1 -> 0, {} of {} samples: p50 {} ns, p99 {} ns, p99.9 {} ns, max {} ns",
+        "stampd ipc publish -> receive, {} {}, period {} us, CPUs 1 -> 0, {} of {} samples: {}",
         if a.observer { "observer" } else { "controller" },
         if a.spin { "busy poll" } else { "event wake-up" },
         a.period_us,
         one_way.len(),
         a.samples,
-        q(0.5),
-        q(0.99),
-        q(0.999),
-        one_way[one_way.len() - 1]
+        common::percentiles(&one_way)
     );
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! What the examples share: the clock, CPU pinning, an absolute sleep, the publisher's pace.
+//! What the examples share: the clock, CPU pinning, an absolute sleep, the publisher's pace,
+//! the two threads of a run and its percentiles.
 
 /// `CLOCK_MONOTONIC` in ns.
 pub fn now_ns() -> u64 {
@@ -54,4 +55,31 @@ impl Pace {
             }
         }
     }
+}
+
+/// The counters a run's publisher and subscriber share: samples received, and the
+/// subscriber's readiness (what each example's states mean is its own).
+pub type Shared = (std::sync::atomic::AtomicU64, std::sync::atomic::AtomicU8);
+
+/// Runs `subscriber` on a thread of its own beside `publisher` on this one, sharing the
+/// counters; returns the subscriber's one-way times, sorted. When the publisher fails, the
+/// error returns at once and the subscriber, maybe waiting for it, ends with the process.
+pub fn run_pair(
+    publisher: impl FnOnce(&Shared) -> Result<(), Box<dyn std::error::Error>>,
+    subscriber: impl FnOnce(&Shared) -> Result<Vec<u64>, String> + Send + 'static,
+) -> Result<Vec<u64>, Box<dyn std::error::Error>> {
+    let shared = std::sync::Arc::new(Shared::default());
+    let theirs = std::sync::Arc::clone(&shared);
+    let sub = std::thread::spawn(move || subscriber(&theirs));
+    publisher(&shared)?;
+    let mut one_way = sub.join().map_err(|_| "the subscriber panicked")??;
+    one_way.sort_unstable();
+    Ok(one_way)
+}
+
+/// "p50 .. ns, p99 .. ns, p99.9 .. ns, max .. ns" of sorted times (none: "no samples").
+pub fn percentiles(sorted: &[u64]) -> String {
+    let Some(&max) = sorted.last() else { return "no samples".into() };
+    let q = |p: f64| sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
+    format!("p50 {} ns, p99 {} ns, p99.9 {} ns, max {max} ns", q(0.5), q(0.99), q(0.999))
 }
