@@ -74,19 +74,10 @@ mod tests {
     /// constant acceleration; both undo the drift's residual.
     #[test]
     fn the_velocity_trend_is_the_rate_of_the_position_trend() {
-        let terms = CorrectionTerms {
-            counts_per_rev: 400,
-            edges: vec![0.0; 400],
-            delay_s: 0.0,
-            per_volt: 0.0,
-            per_acceleration: 0.0,
-            half_gap: 0.0,
-            half_gap_motion: 0.0,
-            scale: 0.0,
-            drift_ppm: 0.0,
-            drift_offset_per_s: 0.5,
-            drift_delay_per_s: 2e-5,
-        };
+        // The terms of a model with only a drift.
+        let drift = crate::Drift { offset_per_s: 0.5, delay_per_s: 2e-5 };
+        let model = crate::Model { drift: Some(drift), ..crate::Model::default() };
+        let terms = model.correction_terms(400).expect("400 counts is a valid resolution");
         let (v0, a) = (1000.0, 300.0);
         let at = |t: f64| terms.trend(t, v0 + a * t, a);
         let (t, h) = (1.5, 1e-4);

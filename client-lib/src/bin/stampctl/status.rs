@@ -157,21 +157,31 @@ fn flag_names(flags: u32) -> String {
     }
 }
 
+/// The loop's rate, age and real-time state: one line of `status` and of `status --watch`.
+pub(crate) fn rate_line(s: &Stats) -> String {
+    format!(
+        "rate {:.1} Hz, up {:.1} s, {} cycles, {} overruns, real time {}",
+        s.rate_hz,
+        s.uptime_ns as f64 * 1e-9,
+        s.cycles,
+        s.overruns,
+        if s.rt_obtained == 1 { "yes" } else { "no (best effort)" }
+    )
+}
+
+/// Who is attached: one line of `status` and of `status --watch`.
+pub(crate) fn clients_line(s: &Stats) -> String {
+    format!(
+        "clients: {} controller(s), {} estimate subscriber(s), {} logger(s)",
+        s.controllers, s.estimate_subscribers, s.raw_subscribers
+    )
+}
+
 fn print_running(args: &StatusArgs, e: Option<&EstimateSample>, s: Option<&Stats>) {
     println!("stampd on `{}`: running", args.connect.prefix);
     if let Some(s) = s {
-        println!(
-            "  rate {:.1} Hz, up {:.1} s, {} cycles, {} overruns, real time {}",
-            s.rate_hz,
-            s.uptime_ns as f64 * 1e-9,
-            s.cycles,
-            s.overruns,
-            if s.rt_obtained == 1 { "yes" } else { "no (best effort)" }
-        );
-        println!(
-            "  clients: {} controller(s), {} estimate subscriber(s), {} logger(s)",
-            s.controllers, s.estimate_subscribers, s.raw_subscribers
-        );
+        println!("  {}", rate_line(s));
+        println!("  {}", clients_line(s));
         println!(
             "  device: {} errors, {} reconnects, {} watchdog trips, {} glitches, {} cycles with lost stamps",
             s.device_errors, s.reconnects, s.watchdog_trips, s.glitches, s.lost_stamp_cycles

@@ -43,24 +43,14 @@ fn summary(prefix: &str, e: Option<&EstimateSample>, s: Option<&Stats>, u: &Unit
     let mut lines = vec![format!("stampd on `{prefix}` (refreshing; Ctrl-C ends)")];
     match s {
         Some(s) => {
-            lines.push(format!(
-                "  rate {:.1} Hz   up {:.1} s   cycles {}   overruns {}   real time {}",
-                s.rate_hz,
-                s.uptime_ns as f64 * 1e-9,
-                s.cycles,
-                s.overruns,
-                if s.rt_obtained == 1 { "yes" } else { "no" }
-            ));
+            lines.push(format!("  {}", crate::status::rate_line(s)));
             lines.push(format!(
                 "  wake-up latency   min {:.1} µs   mean {:.1} µs   max {:.1} µs",
                 s.wake_latency_min_ns as f64 / 1e3,
                 s.wake_latency_mean_ns / 1e3,
                 s.wake_latency_max_ns as f64 / 1e3
             ));
-            lines.push(format!(
-                "  clients   {} controller(s), {} subscriber(s), {} logger(s)",
-                s.controllers, s.estimate_subscribers, s.raw_subscribers
-            ));
+            lines.push(format!("  {}", crate::status::clients_line(s)));
             lines.push(format!("  {}", crate::status::recording_line(s)));
         }
         None => lines.push("  no statistics yet".into()),
