@@ -87,63 +87,67 @@ fn score(name: String, rows: &[Row], v: &dyn Fn(f64) -> f64) -> Score {
     }
 }
 
-/// The adaptive default with its position shrunk toward the cell centre when the estimated
-/// edge noise is high: `x' = c + (1 - λ)(x - c)`, `λ = max(0, 1 - s0 / σ̂)` (no shrinking
-/// while the estimated noise `σ̂` is below `s0`).
-struct Shrunk {
-    inner: TimeStampEstimator,
-    s0: f64,
+/// How [`Pulled`] moves the adaptive default's position toward the cell centre `c`.
+#[derive(Clone, Copy)]
+enum Pull {
+    /// Shrunk when the estimated edge noise is high: `x' = c + (1 - λ)(x - c)`,
+    /// `λ = max(0, 1 - s0 / σ̂)` (no shrinking while the estimated noise `σ̂` is below `s0`).
+    Shrink { s0: f64 },
+    /// Pulled only where the criterion can fail: with the estimate `a` counts from the
+    /// centre `c`, the truth `x` and `y` the output, `|y − x| > |x − c| + 0.05` is impossible
+    /// while `|y − c| ≤ 0.05` and, for `y − c > 0.05`, happens exactly when
+    /// `x − c < (y − c − 0.05) / 2`. With the truth normal about the estimate with
+    /// `s = kappa · σ̂`, that has probability at most `Q(z)` if `y − c ≤ 2(a − z s) + 0.05`:
+    /// the output is `a` clamped to `max(0.05, 2(a − z s) + 0.05)` (mirrored below the centre).
+    Clamp { z: f64, kappa: f64 },
 }
 
-impl PositionEstimator for Shrunk {
-    fn name(&self) -> &'static str {
-        "shrunk"
-    }
-    fn push(&mut self, t: estimator::Transition) -> Result<(), estimator::EstimatorError> {
-        self.inner.push(t)
-    }
-    fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
-        let mut e = self.inner.estimate(s);
-        let noise = self.inner.edge_noise();
-        let lambda = if noise > self.s0 { 1.0 - self.s0 / noise } else { 0.0 };
-        let c = s.count as f64;
-        e.position = c + (1.0 - lambda) * (e.position - c);
-        e
-    }
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
-}
-
-/// The adaptive default with its position pulled toward the cell centre only where the
-/// criterion can fail: with the estimate `a` counts from the centre `c`, the truth `x`
-/// and `y` the output, `|y − x| > |x − c| + 0.05` is impossible while `|y − c| ≤ 0.05`
-/// and, for `y − c > 0.05`, happens exactly when `x − c < (y − c − 0.05) / 2`. With the
-/// truth normal about the estimate with `s = kappa · σ̂`, that has probability at most
-/// `Q(z)` if `y − c ≤ 2(a − z s) + 0.05`: the output is `a` clamped to
-/// `max(0.05, 2(a − z s) + 0.05)` (mirrored below the centre).
-struct Clamped {
-    inner: TimeStampEstimator,
-    z: f64,
-    kappa: f64,
-}
-
-impl PositionEstimator for Clamped {
-    fn name(&self) -> &'static str {
-        "clamped"
-    }
-    fn push(&mut self, t: estimator::Transition) -> Result<(), estimator::EstimatorError> {
-        self.inner.push(t)
-    }
-    fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
-        let mut e = self.inner.estimate(s);
-        let sd = self.kappa * self.inner.edge_noise();
-        let c = s.count as f64;
-        let a = (e.position - c).abs();
-        if a > 0.05 {
-            let y = a.min((2.0 * (a - self.z * sd) + 0.05).max(0.05));
-            e.position = c + y.copysign(e.position - c);
+impl Pull {
+    /// The position `x`, `x - c` pulled toward the count `c`, the edge noise estimated `noise`.
+    fn apply(self, x: f64, c: f64, noise: f64) -> f64 {
+        match self {
+            Pull::Shrink { s0 } => {
+                let lambda = if noise > s0 { 1.0 - s0 / noise } else { 0.0 };
+                c + (1.0 - lambda) * (x - c)
+            }
+            Pull::Clamp { z, kappa } => {
+                let a = (x - c).abs();
+                if a <= 0.05 {
+                    return x;
+                }
+                let y = a.min((2.0 * (a - z * kappa * noise) + 0.05).max(0.05));
+                c + y.copysign(x - c)
+            }
         }
+    }
+}
+
+/// The adaptive default with its position pulled toward the cell centre by `pull`.
+struct Pulled {
+    inner: TimeStampEstimator,
+    pull: Pull,
+}
+
+impl Pulled {
+    fn boxed(pull: Pull) -> Box<dyn PositionEstimator> {
+        let inner = TimeStampEstimator::new(FitConfig::default()).unwrap();
+        Box::new(Pulled { inner, pull })
+    }
+}
+
+impl PositionEstimator for Pulled {
+    fn name(&self) -> &'static str {
+        match self.pull {
+            Pull::Shrink { .. } => "shrunk",
+            Pull::Clamp { .. } => "clamped",
+        }
+    }
+    fn push(&mut self, t: estimator::Transition) -> Result<(), estimator::EstimatorError> {
+        self.inner.push(t)
+    }
+    fn estimate(&mut self, s: estimator::Sample) -> estimator::Estimate {
+        let mut e = self.inner.estimate(s);
+        e.position = self.pull.apply(e.position, s.count as f64, self.inner.edge_noise());
         e
     }
     fn reset(&mut self) {
@@ -179,8 +183,7 @@ fn clamp_study() -> anyhow::Result<()> {
     let variants: Vec<_> = [(f64::INFINITY, 0.0)].into_iter().chain(settings).collect();
     trade_off_study(header, variants.len(), &|k| {
         let (z, kappa) = variants[k];
-        let inner = TimeStampEstimator::new(FitConfig::default()).unwrap();
-        Box::new(Clamped { inner, z: if z.is_finite() { z } else { 0.0 }, kappa })
+        Pulled::boxed(Pull::Clamp { z: if z.is_finite() { z } else { 0.0 }, kappa })
     })
 }
 
@@ -190,8 +193,7 @@ fn shrink_study() -> anyhow::Result<()> {
     let header = String::from("| trajectory | noise | best fixed x | s0 = off | 0.05 | 0.03 | 0.02 | 0.01 | 0 |\n|---|---|---|---|---|---|---|---|---|\n");
     let thresholds = [f64::INFINITY, 0.05, 0.03, 0.02, 0.01, 0.0];
     trade_off_study(header, thresholds.len(), &|k| {
-        let inner = TimeStampEstimator::new(FitConfig::default()).unwrap();
-        Box::new(Shrunk { inner, s0: thresholds[k] })
+        Pulled::boxed(Pull::Shrink { s0: thresholds[k] })
     })
 }
 
