@@ -213,10 +213,12 @@ pub fn pid_step_args<'a>(amplitude: &'a str, more: &[&'a str]) -> Vec<&'a str> {
     args
 }
 
-/// A running `stampd`, killed when dropped.
+/// A running `stampd`, killed when dropped. Its stdout and stderr go to files in the
+/// sandbox.
 pub struct Daemon {
     pub child: Child,
     pub stderr: PathBuf,
+    pub stdout: PathBuf,
 }
 
 impl Daemon {
@@ -233,16 +235,18 @@ impl Daemon {
     }
 
     fn spawn(sandbox: &Sandbox, config: &Path, args: &[&str]) -> Daemon {
-        let stderr = sandbox.path(&format!("stampd-{}.err", NEXT.fetch_add(1, Ordering::SeqCst)));
+        let n = NEXT.fetch_add(1, Ordering::SeqCst);
+        let stderr = sandbox.path(&format!("stampd-{n}.err"));
+        let stdout = sandbox.path(&format!("stampd-{n}.out"));
         let child = Command::new(stampd())
             .arg("-c")
             .arg(config)
             .args(args)
-            .stdout(Stdio::null())
+            .stdout(std::fs::File::create(&stdout).unwrap())
             .stderr(std::fs::File::create(&stderr).unwrap())
             .spawn()
             .unwrap();
-        let mut d = Daemon { child, stderr };
+        let mut d = Daemon { child, stderr, stdout };
         d.wait_ready(sandbox);
         d
     }
@@ -276,6 +280,14 @@ impl Daemon {
         // SAFETY: signalling our own child.
         unsafe { libc::kill(self.pid(), libc::SIGKILL) };
         let _ = self.child.wait();
+    }
+
+    /// [`stop`](Self::stop), checks that it exited with success, and returns its stdout.
+    pub fn stop_with_output(&mut self) -> String {
+        self.stop();
+        let status = self.child.wait().unwrap();
+        assert!(status.success(), "stampd exited with {status}: {}", self.log());
+        std::fs::read_to_string(&self.stdout).unwrap_or_default()
     }
 
     /// SIGTERM, then at most 10 s for it to exit.

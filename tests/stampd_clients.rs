@@ -2,80 +2,45 @@
 //! order; `kill -9` of the controller brings the DAC to 0 V within the watchdog window, the
 //! daemon carries on, and a new controller attaches. Timeouts everywhere.
 
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 use daemon::{
     EstimateSample, FLAG_RT_NOT_OBTAINED, FLAG_STOPPING, FLAG_WATCHDOG_TRIPPED, NO_CYCLE,
 };
-use ipc::{ClientPorts, ClientRole, IpcConfig};
+use ipc::{ClientPorts, ClientRole};
+
+use crate::harness::{stampctl_cmd, Daemon, Sandbox};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The default watchdog timeout at 1 kHz, in cycles: `output.watchdog_ms` (20 ms), longer
 /// than `output.watchdog_cycles` (3).
 const WATCHDOG_CYCLES: u64 = 20;
 
-struct Daemon {
-    child: Child,
-    ipc: IpcConfig,
+/// Opens `role`'s ports on the sandbox's daemon, waiting at most `TIMEOUT`.
+fn client(sandbox: &Sandbox, role: ClientRole) -> ClientPorts {
+    let start = Instant::now();
+    loop {
+        match ClientPorts::open(&sandbox.ipc(), role) {
+            Ok(p) => return p,
+            Err(e) if start.elapsed() > TIMEOUT => panic!("no daemon: {e}"),
+            Err(_) => std::thread::sleep(Duration::from_millis(20)),
+        }
+    }
 }
 
-impl Daemon {
-    fn start(dir: &Path, name: &str) -> Daemon {
-        let prefix = format!("stampd-test/{}-{name}", std::process::id());
-        let root = dir.join("iox");
-        let child = Command::new(crate::harness::stampd())
-            .args(["--no-rt", "--prefix", &prefix])
-            .arg("--ipc-root")
-            .arg(&root)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let mut ipc = IpcConfig::with_prefix(&prefix);
-        ipc.root = Some(root);
-        Daemon { child, ipc }
-    }
+/// `stampctl pid` with a small fixed gain: a controller that keeps sending non-zero
+/// commands on the daemon's default world (a prescribed motion that ignores the DAC), its
+/// supervisor's bounds out of the way so that only the test ends it.
+fn controller(sandbox: &Sandbox) -> Child {
+    let mut cmd = stampctl_cmd(sandbox, "pid", &["--kp", "1e-4", "--ki", "0", "--kd", "0"]);
+    cmd.args(["--max-error", "1e12", "--max-saturated", "1e6", "--duration", "600"]);
+    cmd.stdout(Stdio::null()).spawn().unwrap()
+}
 
-    fn client(&self, role: ClientRole) -> ClientPorts {
-        let start = Instant::now();
-        loop {
-            match ClientPorts::open(&self.ipc, role) {
-                Ok(p) => return p,
-                Err(e) if start.elapsed() > TIMEOUT => panic!("no daemon: {e}"),
-                Err(_) => std::thread::sleep(Duration::from_millis(20)),
-            }
-        }
-    }
-
-    /// `stampctl pid` with a small fixed gain: a controller that keeps sending non-zero
-    /// commands on the daemon's default world (a prescribed motion that ignores the DAC), its
-    /// supervisor's bounds out of the way so that only the test ends it.
-    fn controller(&self) -> Child {
-        Command::new(crate::harness::stampctl())
-            .args(["pid", "--prefix", &self.ipc.prefix])
-            .arg("--ipc-root")
-            .arg(self.ipc.root.as_ref().unwrap())
-            .args(["--kp", "1e-4", "--ki", "0", "--kd", "0"])
-            .args(["--max-error", "1e12", "--max-saturated", "1e6", "--duration", "600"])
-            .stdout(Stdio::null())
-            .spawn()
-            .unwrap()
-    }
-
-    fn stop(mut self) -> String {
-        // SAFETY: kill(2) on our own child.
-        unsafe { libc::kill(self.child.id() as libc::pid_t, libc::SIGTERM) };
-        let start = Instant::now();
-        while self.child.try_wait().unwrap().is_none() {
-            assert!(start.elapsed() < TIMEOUT, "stampd did not stop");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        let out = self.child.wait_with_output().unwrap();
-        testkit::assert_success(&out);
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
+/// The daemon of the default configuration, without real-time scheduling.
+fn start(sandbox: &Sandbox) -> Daemon {
+    Daemon::start(sandbox, &sandbox.config("stampd.toml", ""))
 }
 
 /// The cycle that took the newest fresh command, judged from consecutive samples: a cycle
@@ -121,9 +86,9 @@ fn next(ports: &mut ClientPorts) -> EstimateSample {
 
 #[test]
 fn a_subscriber_receives_every_cycle_in_order() {
-    let dir = tempfile::tempdir().unwrap();
-    let daemon = Daemon::start(dir.path(), "order");
-    let mut ports = daemon.client(ClientRole { raw: true, controller: false });
+    let sandbox = Sandbox::new("order");
+    let mut daemon = start(&sandbox);
+    let mut ports = client(&sandbox, ClientRole { raw: true, controller: false });
     // Raw snapshots are lossless for a logger that keeps up (4096 buffered).
     let mut raws = Vec::new();
     let start = Instant::now();
@@ -147,7 +112,7 @@ fn a_subscriber_receives_every_cycle_in_order() {
     }
     // Started with --no-rt: every sample says so.
     assert_ne!(last.flags & FLAG_RT_NOT_OBTAINED, 0);
-    let stdout = daemon.stop();
+    let stdout = daemon.stop_with_output();
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
     // The last sample announces the stop, with the DAC read back at 0 V.
     let mut final_sample = last;
@@ -160,10 +125,10 @@ fn a_subscriber_receives_every_cycle_in_order() {
 
 #[test]
 fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
-    let dir = tempfile::tempdir().unwrap();
-    let daemon = Daemon::start(dir.path(), "kill9");
-    let mut ports = daemon.client(ClientRole::default());
-    let mut controller = daemon.controller();
+    let sandbox = Sandbox::new("kill9");
+    let mut daemon = start(&sandbox);
+    let mut ports = client(&sandbox, ClientRole::default());
+    let mut first = controller(&sandbox);
     // Every sample goes through `fresh`, from the first on: the cycle that took the last
     // fresh command may come before the kill (a controller slowed by the load answers
     // seldom), and it is judged from the sample before it.
@@ -178,8 +143,8 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
         }
         assert!(start.elapsed() < TIMEOUT, "the controller never attached");
     }
-    controller.kill().unwrap();
-    controller.wait().unwrap();
+    first.kill().unwrap();
+    first.wait().unwrap();
     // The watchdog holds the last fresh command and trips in the first cycle run
     // `WATCHDOG_CYCLES` or more cycles after it (its timeout is a time on the cycle grid:
     // cycles skipped by an overrun count), with the DAC at 0 V.
@@ -207,7 +172,7 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     );
     let tripped = tripped.cycle;
     // The daemon carries on, at 0 V, until a new controller attaches.
-    let mut second = daemon.controller();
+    let mut second = controller(&sandbox);
     let start = Instant::now();
     loop {
         let e = next(&mut ports);
@@ -218,7 +183,7 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
         assert_eq!(e.command_volts, 0.0, "no command may apply between the two controllers");
         assert!(start.elapsed() < TIMEOUT, "the second controller never attached");
     }
-    let stdout = daemon.stop();
+    let stdout = daemon.stop_with_output();
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
     let _ = second.kill();
     let _ = second.wait();
