@@ -197,14 +197,19 @@ fn shrink_study() -> anyhow::Result<()> {
     })
 }
 
-/// One row per trajectory and noise level: the best fixed setting's position rms, then each
-/// of the `variants` estimators `make(k)` gives: rms, its ratio to the best, and the share of
-/// cycles more than 0.05 counts worse than the count. Printed under `header`.
-fn trade_off_study(
-    mut out: String,
-    variants: usize,
-    make: &dyn Fn(usize) -> Box<dyn PositionEstimator>,
-) -> anyhow::Result<()> {
+/// One row of the study: a trajectory at one edge-noise level, with the runner of an
+/// estimator over its samples.
+struct StudyRow<'a> {
+    name: &'static str,
+    sigma: f64,
+    /// The trajectory's true velocity.
+    v: &'a dyn Fn(f64) -> f64,
+    go: &'a dyn Fn(&mut dyn PositionEstimator) -> Vec<Row>,
+}
+
+/// Calls `f` on every trajectory at every noise level, in the tables' order (each noise
+/// level's stamps jittered with its own seed).
+fn for_each_row(f: &mut dyn FnMut(&StudyRow<'_>) -> anyhow::Result<()>) -> anyhow::Result<()> {
     for (name, x, v) in trajectories() {
         for (i, &sigma) in NOISE.iter().enumerate() {
             let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
@@ -213,16 +218,32 @@ fn trade_off_study(
             let times = sample_times(0.02, FS, (1.0 * FS) as usize);
             let go =
                 |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
-            let best = best_fixed_x(&go, &*v);
-            write!(out, "| {name} | {sigma} | {best:.5} |")?;
-            for k in 0..variants {
-                let sc = score(String::new(), &go(&mut *make(k)), &*v);
-                let (rms, ratio, worse) = (sc.rms_x, sc.rms_x / best, 100.0 * sc.worse);
-                write!(out, " {rms:.5} ({ratio:.2}) {worse:.2} % |")?;
-            }
-            out.push('\n');
+            f(&StudyRow { name, sigma, v: &*v, go: &go })?;
         }
     }
+    Ok(())
+}
+
+/// One row per trajectory and noise level: the best fixed setting's position rms, then each
+/// of the `variants` estimators `make(k)` gives: rms, its ratio to the best, and the share of
+/// cycles more than 0.05 counts worse than the count. Printed under `header`.
+fn trade_off_study(
+    mut out: String,
+    variants: usize,
+    make: &dyn Fn(usize) -> Box<dyn PositionEstimator>,
+) -> anyhow::Result<()> {
+    for_each_row(&mut |row| {
+        let (name, sigma, v, go) = (row.name, row.sigma, row.v, row.go);
+        let best = best_fixed_x(go, v);
+        write!(out, "| {name} | {sigma} | {best:.5} |")?;
+        for k in 0..variants {
+            let sc = score(String::new(), &go(&mut *make(k)), v);
+            let (rms, ratio, worse) = (sc.rms_x, sc.rms_x / best, 100.0 * sc.worse);
+            write!(out, " {rms:.5} ({ratio:.2}) {worse:.2} % |")?;
+        }
+        out.push('\n');
+        Ok(())
+    })?;
     println!("{out}");
     Ok(())
 }
@@ -239,76 +260,70 @@ fn main() -> anyhow::Result<()> {
     let mut summary = String::from(
         "| trajectory | noise | adaptive x / best fixed x | adaptive v / best fixed v | adaptive worse than count by > 0.05 | v / a improvement over FD |\n|---|---|---|---|---|---|\n",
     );
-    for (name, x, v) in trajectories() {
-        for (i, &sigma) in NOISE.iter().enumerate() {
-            let exact = exact_transitions(&*x, 0.0, 1.05, 2e-6);
-            let all = jittered(&exact, &*v, sigma, 17 + i as u64);
-            let st = stored(&all, TriggerMode::Normal, 1 << 40);
-            let times = sample_times(0.02, FS, (1.0 * FS) as usize);
-            let go =
-                |e: &mut dyn PositionEstimator| run(e, &*x, &*v, &all, &st, &times, 5, 1 << 40);
-            let mut scores = Vec::new();
-            let mut adaptive: TimeStampEstimator =
-                TimeStampEstimator::new(FitConfig::default()).unwrap();
-            scores.push(score("adaptive".into(), &go(&mut adaptive), &*v));
-            for order in 1..=3u8 {
-                for &n in WINDOWS.iter().filter(|&&n| n > order) {
-                    let mut e: TimeStampEstimator<16> =
-                        TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
-                    scores.push(score(format!("fixed {order}/{n}"), &go(&mut e), &*v));
-                }
-            }
-            let kalman = (8..=18)
-                .step_by(2)
-                .map(|exp| {
-                    let cfg = KalmanConfig {
-                        jerk_psd: 10f64.powi(exp),
-                        measurement_var: (sigma * sigma).max(1e-6),
-                        ..KalmanConfig::default()
-                    };
-                    let mut k = KalmanEstimator::new(cfg).unwrap();
-                    score("Kalman (tuned)".into(), &go(&mut k), &*v)
-                })
-                .min_by(|a, b| a.rms_x.total_cmp(&b.rms_x))
-                .unwrap();
-            scores.push(kalman);
-            let mut fd = FiniteDifference::new(CLOCK_HZ).unwrap();
-            scores.push(score("finite difference".into(), &go(&mut fd), &*v));
-            let fixed = || scores.iter().filter(|s| s.name.starts_with("fixed"));
-            let best_x = fixed().min_by(|a, b| a.rms_x.total_cmp(&b.rms_x)).unwrap();
-            let best_v = fixed().min_by(|a, b| a.rms_v.total_cmp(&b.rms_v)).unwrap();
-            let a = &scores[0];
-            let fd = scores.last().unwrap();
-            writeln!(
-                summary,
-                "| {name} | {sigma} | {:.5} / {:.5} ({}) = {:.2} | {:.1} / {:.1} ({}) = {:.2} | {:.2} % | {:.1} % / {:.1} % |",
-                a.rms_x, best_x.rms_x, best_x.name, a.rms_x / best_x.rms_x,
-                a.rms_v, best_v.rms_v, best_v.name, a.rms_v / best_v.rms_v,
-                100.0 * a.worse, 100.0 * (1.0 - a.rms_v / fd.rms_v),
-                100.0 * (1.0 - a.rms_a / fd.rms_a)
-            )?;
-            writeln!(md, "\n### {name}, edge noise {sigma} counts rms\n")?;
-            md += "| estimator | x rms | x max | v rms | v max | a rms | cycles > count + 0.05 |\n|---|---|---|---|---|---|---|\n";
-            for s in &scores {
-                writeln!(
-                    md,
-                    "| {} | {:.5} | {:.4} | {:.1} | {:.0} | {:.3e} | {:.2} % |",
-                    s.name,
-                    s.rms_x,
-                    s.max_x,
-                    s.rms_v,
-                    s.max_v,
-                    s.rms_a,
-                    100.0 * s.worse
-                )?;
-                writeln!(
-                    csv,
-                    "{name},{sigma},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
-                    s.name, s.rms_x, s.max_x, s.rms_v, s.max_v, s.worse, s.rms_a
-                )?;
+    for_each_row(&mut |row| {
+        let (name, sigma, v, go) = (row.name, row.sigma, row.v, row.go);
+        let mut scores = Vec::new();
+        let mut adaptive: TimeStampEstimator =
+            TimeStampEstimator::new(FitConfig::default()).unwrap();
+        scores.push(score("adaptive".into(), &go(&mut adaptive), v));
+        for order in 1..=3u8 {
+            for &n in WINDOWS.iter().filter(|&&n| n > order) {
+                let mut e: TimeStampEstimator<16> =
+                    TimeStampEstimator::new(FitConfig::fixed(order, n)).unwrap();
+                scores.push(score(format!("fixed {order}/{n}"), &go(&mut e), v));
             }
         }
-    }
+        let kalman = (8..=18)
+            .step_by(2)
+            .map(|exp| {
+                let cfg = KalmanConfig {
+                    jerk_psd: 10f64.powi(exp),
+                    measurement_var: (sigma * sigma).max(1e-6),
+                    ..KalmanConfig::default()
+                };
+                let mut k = KalmanEstimator::new(cfg).unwrap();
+                score("Kalman (tuned)".into(), &go(&mut k), v)
+            })
+            .min_by(|a, b| a.rms_x.total_cmp(&b.rms_x))
+            .unwrap();
+        scores.push(kalman);
+        let mut fd = FiniteDifference::new(CLOCK_HZ).unwrap();
+        scores.push(score("finite difference".into(), &go(&mut fd), v));
+        let fixed = || scores.iter().filter(|s| s.name.starts_with("fixed"));
+        let best_x = fixed().min_by(|a, b| a.rms_x.total_cmp(&b.rms_x)).unwrap();
+        let best_v = fixed().min_by(|a, b| a.rms_v.total_cmp(&b.rms_v)).unwrap();
+        let a = &scores[0];
+        let fd = scores.last().unwrap();
+        writeln!(
+        summary,
+        "| {name} | {sigma} | {:.5} / {:.5} ({}) = {:.2} | {:.1} / {:.1} ({}) = {:.2} | {:.2} % | {:.1} % / {:.1} % |",
+        a.rms_x, best_x.rms_x, best_x.name, a.rms_x / best_x.rms_x,
+        a.rms_v, best_v.rms_v, best_v.name, a.rms_v / best_v.rms_v,
+        100.0 * a.worse, 100.0 * (1.0 - a.rms_v / fd.rms_v),
+        100.0 * (1.0 - a.rms_a / fd.rms_a)
+    )?;
+        writeln!(md, "\n### {name}, edge noise {sigma} counts rms\n")?;
+        md += "| estimator | x rms | x max | v rms | v max | a rms | cycles > count + 0.05 |\n|---|---|---|---|---|---|---|\n";
+        for s in &scores {
+            writeln!(
+                md,
+                "| {} | {:.5} | {:.4} | {:.1} | {:.0} | {:.3e} | {:.2} % |",
+                s.name,
+                s.rms_x,
+                s.max_x,
+                s.rms_v,
+                s.max_v,
+                s.rms_a,
+                100.0 * s.worse
+            )?;
+            writeln!(
+                csv,
+                "{name},{sigma},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e}",
+                s.name, s.rms_x, s.max_x, s.rms_v, s.max_v, s.worse, s.rms_a
+            )?;
+        }
+        Ok(())
+    })?;
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/thesis_study");
     std::fs::create_dir_all(&dir)?;
     std::fs::write(dir.join("noise.csv"), csv)?;
