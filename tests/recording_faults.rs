@@ -499,15 +499,20 @@ fn compare(who: Which, rec: &Recording, fault_end_s: Option<f64>) -> (lab::Data,
     (data, model)
 }
 
-/// How far a replayed position may lie from the published one, counts. It was 1e-6 until the
-/// 32-stamp adaptive default (issue 12, 16 Dec 2026): since, three cycles of these fault runs
-/// (after a stuck stamp register, after a reconnect) differ by 1e-5 to 2e-5 counts, where the
-/// posterior lies at a cell's centre or edge. The cause is not found yet (the Taylor-bias
-/// term is ruled out: the same without it); it is an open item of the issue note.
-const REPLAY_TOLERANCE: f64 = 1e-4;
+/// How far a replayed position may lie from the published one, counts: the same arithmetic
+/// on the same stamps, so rounding at most.
+const REPLAY_TOLERANCE: f64 = 1e-9;
 
 /// The replay with the daemon's estimator settings gives the estimates published live, gaps
-/// and all.
+/// and all, on every cycle whose live fit used only transitions the recording holds.
+///
+/// A recording that refused channel-1 rows lacks transitions the live fit had: a stuck
+/// newest-stamp register hands each transition over a snapshot late (from the next register,
+/// its stamp right), the daemon fits it, but `edges.csv` is one time-ordered file and the
+/// row is older than the channel-2 rows already written, so it is refused and the next one
+/// marked `gap = 1`, where the replay restarts. There the cycles from each such gap until the
+/// replay's fit holds the daemon's `stamps` + 1 transitions again (the live fit's reach)
+/// are not compared; every other cycle is (at least 90 % of them).
 fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, model: &lab::Model) {
     let cfg = lab::ReplayConfig {
         adaptive: run.config.estimator.adaptive,
@@ -517,13 +522,40 @@ fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, mode
     };
     let (rows, _) = lab::replay(rec, Some(data), model, &cfg, &mut |_, _| {}).unwrap();
     assert_eq!(rows.len(), rec.cycles.len(), "{who:?}");
-    let differ: Vec<u64> = rows
+    let refused = run.recording(who).counts.refused_edges > 0;
+    let unrecorded = unrecorded_fits(rec, refused, usize::from(cfg.stamps) + 1);
+    let compared: Vec<_> = rows
         .iter()
         .zip(&rec.cycles)
-        .filter(|(r, c)| (r.x_est - c.x_est.unwrap()).abs() > REPLAY_TOLERANCE)
-        .map(|(r, _)| r.cycle)
+        .filter(|(r, _)| !unrecorded.iter().any(|u| u.contains(&r.t)))
         .collect();
-    assert!(differ.is_empty(), "{who:?}: replay differs from live at {differ:?}");
+    assert!(compared.len() * 10 > rows.len() * 9, "{who:?}: {} of {}", compared.len(), rows.len());
+    let differ: Vec<(u64, f64)> = compared
+        .iter()
+        .map(|(r, c)| (r.cycle, r.x_est - c.x_est.unwrap()))
+        .filter(|(_, d)| d.abs() > REPLAY_TOLERANCE)
+        .collect();
+    assert!(
+        differ.is_empty(),
+        "{who:?}: replay differs from live at (cycle, difference) {differ:?}"
+    );
+}
+
+/// The freeze times (as ranges of ticks) whose live fit may hold channel-1 transitions the
+/// recording lacks: none unless it `refused` rows; then from each channel-1 gap to the
+/// `reach`-th transition after it.
+fn unrecorded_fits(rec: &Recording, refused: bool, reach: usize) -> Vec<Range<u64>> {
+    if !refused {
+        return Vec::new();
+    }
+    let edges: Vec<u64> = rec.edges_of(1).map(|e| e.t).collect();
+    rec.edge_gaps_of(1)
+        .map(|g| {
+            let at = edges.partition_point(|t| *t < g.after.0);
+            let whole = edges.get(at + reach - 1).copied().unwrap_or(u64::MAX);
+            g.after.0..whole
+        })
+        .collect()
 }
 
 /// Both recordings of a whole run: the checks, the analysis, the daemon's published

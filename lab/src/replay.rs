@@ -146,16 +146,23 @@ pub fn replay(
     let t0 = rec.cycles.first().map_or(0, |c| c.t);
     // The driven load, followed from the motor's estimates as the loop would.
     let mut load = model.driven_load.map(|p| LoadFollower::new(p, 1.0 / meta.servo_hz));
+    // Whether the estimator restarted at a reconnect and got no transition since: the
+    // counter's restart makes the first transition after it a gap the live fit does not
+    // restart at again (it keeps the counts read at the freezes since, which give that
+    // transition its direction).
+    let mut reconnected = false;
     for (k, c) in rec.cycles.iter().enumerate() {
         if c.flags.is_some_and(|f| f & FLAG_DEVICE_RECONNECTED != 0) {
             est.reset();
             load.iter_mut().for_each(LoadFollower::reset);
+            reconnected = true;
         }
         while next < edges.len() && edges[next].t <= c.t {
-            if gaps.binary_search(&edges[next].t).is_ok() {
+            if !reconnected && gaps.binary_search(&edges[next].t).is_ok() {
                 est.reset();
                 load.iter_mut().for_each(LoadFollower::reset);
             }
+            reconnected = false;
             est.push(edges[next])
                 .map_err(|e| LabError::Config(format!("edge at tick {}: {e}", edges[next].t)))?;
             next += 1;
