@@ -206,6 +206,9 @@ impl Selector {
         let mut older = Factor::EMPTY;
         // The newest interval: how far each candidate extrapolated to the newest stamp.
         let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
+        // The Taylor bias' power of that interval, per order (the same for every window).
+        let powers: [f64; ORDERS] =
+            core::array::from_fn(|o| TaylorBias::interval_power(interval, o as u8));
         for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
@@ -238,7 +241,7 @@ impl Selector {
                     continue;
                 };
                 let miss = predicted - target;
-                c.taylor.add(miss, interval, c.order, SCORE_GAIN);
+                c.taylor.add_at_power(miss, powers[o], SCORE_GAIN);
                 c.score = if c.score.is_nan() {
                     miss * miss
                 } else {

@@ -29,10 +29,26 @@ pub(crate) struct TaylorBias {
 }
 
 impl TaylorBias {
-    /// Adds a miss `miss` (counts) of a stamp `interval` ticks after the one before, for a
-    /// fit of order `order`, with the newest miss weighing `gain`.
+    /// [`add_at_power`](Self::add_at_power) of a stamp `interval` ticks after the one
+    /// before, for a fit of order `order` (the tests' form).
+    #[cfg(test)]
     pub fn add(&mut self, miss: f64, interval: f64, order: u8, gain: f64) {
-        let iq = (interval / UNIT_TICKS).powi(i32::from(order) + 1);
+        self.add_at_power(miss, Self::interval_power(interval, order), gain);
+    }
+
+    /// `I^q` for an `interval` in ticks and a fit of order `order` (`q = order + 1`, `I` in
+    /// the sums' unit): the same for every candidate of that order, so a caller scoring many
+    /// computes it once.
+    #[inline]
+    pub fn interval_power(interval: f64, order: u8) -> f64 {
+        (interval / UNIT_TICKS).powi(i32::from(order) + 1)
+    }
+
+    /// Adds a miss `miss` (counts) of a stamp whose interval after the one before has the
+    /// power `iq` ([`interval_power`](Self::interval_power)), with the newest miss weighing
+    /// `gain`.
+    #[inline]
+    pub fn add_at_power(&mut self, miss: f64, iq: f64, gain: f64) {
         if !(iq.is_finite() && miss.is_finite()) || iq <= 0.0 {
             return;
         }
