@@ -295,7 +295,9 @@ impl Selector {
             let Some((f, scale)) = windows.factor(n) else {
                 continue;
             };
-            let s2 = scale * scale;
+            // One division per window, not three per candidate.
+            let per_tick = 1.0 / scale;
+            let per_tick2 = per_tick * per_tick;
             for o in (0..ORDERS).filter(|&o| scored(o)) {
                 let Some(i) = g.member[o] else {
                     continue;
@@ -305,9 +307,9 @@ impl Selector {
                     continue;
                 };
                 let c = &mut self.cands[usize::from(i)];
-                let q_lo = f.slope_variance_factor(o as u8) / s2;
-                let d = step / scale;
-                let bias2 = d * d - noise * (dq / s2);
+                let q_lo = f.slope_variance_factor(o as u8) * per_tick2;
+                let d = step * per_tick;
+                let bias2 = d * d - noise * (dq * per_tick2);
                 c.vbias =
                     if c.vbias.is_nan() { bias2 } else { c.vbias + VBIAS_GAIN * (bias2 - c.vbias) };
                 c.vscore = c.vbias.max(0.0) + noise * q_lo;
