@@ -206,6 +206,9 @@ impl Selector {
         let mut older = Factor::EMPTY;
         // The newest interval: how far each candidate extrapolated to the newest stamp.
         let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
+        // The Taylor bias' power of that interval, per order (the same for every window).
+        let powers: [f64; ORDERS] =
+            core::array::from_fn(|o| TaylorBias::interval_power(interval, o as u8));
         for g in &self.groups[..self.groups_len] {
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
@@ -238,7 +241,7 @@ impl Selector {
                     continue;
                 };
                 let miss = predicted - target;
-                c.taylor.add(miss, interval, c.order, SCORE_GAIN);
+                c.taylor.add_at_power(miss, powers[o], SCORE_GAIN);
                 c.score = if c.score.is_nan() {
                     miss * miss
                 } else {
@@ -292,7 +295,9 @@ impl Selector {
             let Some((f, scale)) = windows.factor(n) else {
                 continue;
             };
-            let s2 = scale * scale;
+            // One division per window, not three per candidate.
+            let per_tick = 1.0 / scale;
+            let per_tick2 = per_tick * per_tick;
             for o in (0..ORDERS).filter(|&o| scored(o)) {
                 let Some(i) = g.member[o] else {
                     continue;
@@ -302,9 +307,9 @@ impl Selector {
                     continue;
                 };
                 let c = &mut self.cands[usize::from(i)];
-                let q_lo = f.slope_variance_factor(o as u8) / s2;
-                let d = step / scale;
-                let bias2 = d * d - noise * (dq / s2);
+                let q_lo = f.slope_variance_factor(o as u8) * per_tick2;
+                let d = step * per_tick;
+                let bias2 = d * d - noise * (dq * per_tick2);
                 c.vbias =
                     if c.vbias.is_nan() { bias2 } else { c.vbias + VBIAS_GAIN * (bias2 - c.vbias) };
                 c.vscore = c.vbias.max(0.0) + noise * q_lo;
