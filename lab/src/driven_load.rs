@@ -85,22 +85,161 @@ pub(crate) fn twist_at(
     dt: f64,
     substeps: usize,
 ) -> Option<Vec<(f64, f64)>> {
-    let h = dt / substeps.max(1) as f64;
-    let mut out = Vec::with_capacity(queries.len());
     let Some(&first) = motor.t.first() else {
         return Some(vec![(0.0, 0.0); queries.len()]);
     };
-    let mut cursor = 0usize;
+    let mut live = Live { motor, cursor: 0 };
+    integrate(&mut live, p, first, queries, dt / substeps.max(1) as f64)
+}
+
+/// The motor's samples [`twist_at`] takes, in its order, for one set of queries, step and
+/// cycle: every parameter set of a fit walks the same instants, so a fit evaluates the
+/// Hermite curve once per step size and replays it ([`MotorPath::twist_at`]), with the same
+/// results to the bit.
+#[derive(Clone, Debug)]
+pub(crate) struct MotorPath {
+    samples: Vec<MotorAt>,
+    first: f64,
+    h: f64,
+}
+
+impl MotorPath {
+    /// The samples of `motor` for `queries` with `substeps` steps per `dt`; `None` when
+    /// there would be more than `limit` (the caller then integrates without a path).
+    pub(crate) fn new(
+        motor: &Motor<'_>,
+        queries: &[f64],
+        dt: f64,
+        substeps: usize,
+        limit: usize,
+    ) -> Option<Self> {
+        let first = *motor.t.first()?;
+        let last = queries.last().copied().unwrap_or(first);
+        let h = dt / substeps.max(1) as f64;
+        let expected =
+            2.0 * ((last - first).max(0.0) / h).ceil() + 2.0 * queries.len() as f64 + 4.0;
+        if expected.is_nan() || expected > limit as f64 {
+            return None;
+        }
+        let mut rec = Recorder {
+            live: Live { motor, cursor: 0 },
+            samples: Vec::with_capacity(expected as usize),
+        };
+        // The spring does not matter: the path is the motor's alone.
+        let rigid = DrivenLoad {
+            stiffness: 0.0,
+            damping: 0.0,
+            viscous: 0.0,
+            coulomb: 0.0,
+            coulomb_velocity: 1.0,
+            torque: 0.0,
+            gap: 0.0,
+            start_twist: 0.0,
+            start_rate: 0.0,
+        };
+        integrate(&mut rec, &rigid, first, queries, h)?;
+        Some(MotorPath { samples: rec.samples, first, h })
+    }
+
+    /// [`twist_at`] of `p` on this path's queries (the ones it was made for).
+    pub(crate) fn twist_at(&self, p: &DrivenLoad, queries: &[f64]) -> Option<Vec<(f64, f64)>> {
+        let mut replay = Replay { samples: &self.samples, next: 0 };
+        integrate(&mut replay, p, self.first, queries, self.h)
+    }
+}
+
+/// Where [`integrate`] gets the motor: `main` along the run, `side` for the partial step
+/// onto a query (from the run's place, without moving it).
+trait Source {
+    fn main(&mut self, tau: f64) -> MotorAt;
+    fn side(&mut self, tau: [f64; 2]) -> [MotorAt; 2];
+}
+
+/// The Hermite curve itself.
+struct Live<'m, 'a> {
+    motor: &'m Motor<'a>,
+    cursor: usize,
+}
+
+impl Source for Live<'_, '_> {
+    #[inline]
+    fn main(&mut self, tau: f64) -> MotorAt {
+        self.motor.at(tau, &mut self.cursor)
+    }
+
+    #[inline]
+    fn side(&mut self, tau: [f64; 2]) -> [MotorAt; 2] {
+        let mut c = self.cursor;
+        [self.motor.at(tau[0], &mut c), self.motor.at(tau[1], &mut c)]
+    }
+}
+
+/// The curve, its samples kept in order.
+struct Recorder<'m, 'a> {
+    live: Live<'m, 'a>,
+    samples: Vec<MotorAt>,
+}
+
+impl Source for Recorder<'_, '_> {
+    fn main(&mut self, tau: f64) -> MotorAt {
+        let m = self.live.main(tau);
+        self.samples.push(m);
+        m
+    }
+
+    fn side(&mut self, tau: [f64; 2]) -> [MotorAt; 2] {
+        let m = self.live.side(tau);
+        self.samples.extend(m);
+        m
+    }
+}
+
+/// Kept samples, replayed in order.
+struct Replay<'s> {
+    samples: &'s [MotorAt],
+    next: usize,
+}
+
+impl Replay<'_> {
+    #[inline]
+    fn take(&mut self) -> MotorAt {
+        let m = self.samples.get(self.next).copied().unwrap_or_default();
+        self.next += 1;
+        m
+    }
+}
+
+impl Source for Replay<'_> {
+    #[inline]
+    fn main(&mut self, _: f64) -> MotorAt {
+        self.take()
+    }
+
+    #[inline]
+    fn side(&mut self, _: [f64; 2]) -> [MotorAt; 2] {
+        [self.take(), self.take()]
+    }
+}
+
+/// The load of `p` from the motor at `first` (s) through `queries`, steps of `h` seconds:
+/// whole steps up to each query, then one partial step onto it (kept aside).
+fn integrate<S: Source>(
+    src: &mut S,
+    p: &DrivenLoad,
+    first: f64,
+    queries: &[f64],
+    h: f64,
+) -> Option<Vec<(f64, f64)>> {
+    let mut out = Vec::with_capacity(queries.len());
     // From the first transition: before it the motor's path within its count is unknown.
     let mut tau = first;
-    let mut m0 = motor.at(tau, &mut cursor);
+    let mut m0 = src.main(tau);
     let mut s = p.start(m0);
     let limit = 1e12;
     for &q in queries {
-        // Whole steps up to the query, then one partial step onto it (kept aside).
         while tau + h <= q {
-            let mh = motor.at(tau + 0.5 * h, &mut cursor);
-            let m1 = motor.at(tau + h, &mut cursor);
+            let mh = src.main(tau + 0.5 * h);
+            let m1 = src.main(tau + h);
             s.step(p, [m0, mh, m1], h);
             tau += h;
             m0 = m1;
@@ -111,9 +250,7 @@ pub(crate) fn twist_at(
         let part = q - tau;
         let mut at = s;
         let mq = if part > 0.0 {
-            let mut c = cursor;
-            let mh = motor.at(tau + 0.5 * part, &mut c);
-            let mq = motor.at(q, &mut c);
+            let [mh, mq] = src.side([tau + 0.5 * part, q]);
             at.step(p, [m0, mh, mq], part);
             mq
         } else {
@@ -152,6 +289,31 @@ mod tests {
             assert!((at.position - (2.0 * tau + 1.0)).abs() < 1e-12, "{tau}: {at:?}");
             assert!((at.velocity - 2.0).abs() < 1e-12, "{tau}: {at:?}");
         }
+    }
+
+    /// The kept path replays the curve's samples: the same twist to the bit, for any load,
+    /// queries between and on the cycle's steps.
+    #[test]
+    fn a_kept_path_gives_the_live_curves_twist_exactly() {
+        let t: Vec<f64> = (0..700).map(|k| k as f64 * 7.3e-4 + 1e-4 * (k as f64).sin()).collect();
+        let x: Vec<f64> = t.iter().map(|t| 100.0 * (3.0 * t).sin() + (40.0 * t).cos()).collect();
+        let m = Motor::new(&t, &x);
+        let p = DrivenLoad {
+            stiffness: 4e5,
+            damping: 30.0,
+            viscous: 2.0,
+            coulomb: 500.0,
+            coulomb_velocity: 3.0,
+            torque: 10.0,
+            gap: 0.7,
+            start_twist: 0.2,
+            start_rate: -5.0,
+        };
+        let queries = &t[3..];
+        let live = twist_at(&m, &p, queries, 1e-3, 7).unwrap();
+        let path = MotorPath::new(&m, queries, 1e-3, 7, 1 << 20).unwrap();
+        assert_eq!(path.twist_at(&p, queries).unwrap(), live);
+        assert!(MotorPath::new(&m, queries, 1e-3, 7, 100).is_none(), "beyond the limit");
     }
 
     /// A rigid shaft (very stiff, damped, no gap) leaves no twist.

@@ -9,7 +9,9 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::data::{Data, Edges};
-use crate::driven_load::{twist_at, Motor};
+use std::sync::{Arc, Mutex};
+
+use crate::driven_load::{twist_at, Motor, MotorPath};
 use crate::model::DrivenLoad;
 
 /// Longest stretch of the recording the fit runs over, s (the result is evaluated on all).
@@ -132,7 +134,19 @@ struct Problem<'a> {
     y: &'a [f64],
     dt: f64,
     coulomb_velocity: f64,
+    /// The motor's path for the last few step sizes, by substeps and number of transitions
+    /// (every stretch fitted starts at the first transition).
+    paths: Arc<Mutex<Vec<KeptPath>>>,
 }
+
+/// A kept motor path: substeps per cycle, transitions, the path.
+type KeptPath = (usize, usize, Arc<MotorPath>);
+
+/// Most motor samples a kept path holds (16 bytes each): beyond, the curve is evaluated as
+/// the load is integrated.
+const PATH_SAMPLES: usize = 1 << 22;
+/// Paths kept (the current step size, a trial's, the one before).
+const PATHS_KEPT: usize = 3;
 
 impl Problem<'_> {
     fn load(&self, q: &[f64; P]) -> DrivenLoad {
@@ -149,10 +163,29 @@ impl Problem<'_> {
         }
     }
 
+    /// The motor's path for `substeps` steps per cycle (kept: every parameter set walks
+    /// it), `None` when it would be too long to keep.
+    fn path(&self, substeps: usize) -> Option<Arc<MotorPath>> {
+        let mut paths = self.paths.lock().ok()?;
+        let n = self.t.len();
+        if let Some((_, _, p)) = paths.iter().find(|(m, k, _)| *m == substeps && *k == n) {
+            return Some(p.clone());
+        }
+        let p = Arc::new(MotorPath::new(&self.motor, self.t, self.dt, substeps, PATH_SAMPLES)?);
+        if paths.len() >= PATHS_KEPT {
+            paths.remove(0);
+        }
+        paths.push((substeps, n, p.clone()));
+        Some(p)
+    }
+
     /// Residual less twist, mean removed; `None` when unstable.
     fn errors(&self, q: &[f64; P], substeps: usize) -> Option<DVector<f64>> {
         let p = self.load(q);
-        let tw = twist_at(&self.motor, &p, self.t, self.dt, substeps)?;
+        let tw = match self.path(substeps) {
+            Some(path) => path.twist_at(&p, self.t)?,
+            None => twist_at(&self.motor, &p, self.t, self.dt, substeps)?,
+        };
         let e: Vec<f64> = self.y.iter().zip(&tw).map(|(y, (d, _))| y - d).collect();
         let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
         let v = DVector::from_iterator(e.len(), e.into_iter().map(|x| x - mean));
@@ -163,6 +196,44 @@ impl Problem<'_> {
     /// does not follow: the step is refused, so that no trial costs more than that).
     fn substeps(&self, q: &[f64; P]) -> Option<usize> {
         Some(self.load(q).substeps(self.dt)).filter(|m| *m <= MAX_SUBSTEPS)
+    }
+
+    /// The forward-difference Jacobian's columns at `q` (errors `e`), each a simulation of
+    /// its own: computed on the machine's cores (each column the same as alone).
+    fn jacobian(
+        &self,
+        q: &[f64; P],
+        e: &DVector<f64>,
+        m: usize,
+        scale: &[f64; P],
+    ) -> Vec<Option<DVector<f64>>> {
+        let column = |k: usize| {
+            let step = 1e-6 * q[k].abs().max(scale[k]);
+            let mut qk = *q;
+            qk[k] += step;
+            self.errors(&qk, m).map(|ek| (ek - e) / step)
+        };
+        let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, P);
+        if workers == 1 {
+            return (0..P).map(column).collect();
+        }
+        let column = &column;
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..workers)
+                .map(|w| {
+                    scope.spawn(move || {
+                        (w..P).step_by(workers).map(|k| (k, column(k))).collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            let mut out: Vec<Option<DVector<f64>>> = vec![None; P];
+            for h in handles {
+                for (k, c) in h.join().unwrap_or_default() {
+                    out[k] = c;
+                }
+            }
+            out
+        })
     }
 
     /// Levenberg–Marquardt from `q` for `iterations`; the parameters and their sum of
@@ -180,12 +251,8 @@ impl Problem<'_> {
         for _ in 0..iterations {
             let n = e.len();
             let mut j = DMatrix::<f64>::zeros(n, P);
-            for k in 0..P {
-                let step = 1e-6 * q[k].abs().max(scale[k]);
-                let mut qk = q;
-                qk[k] += step;
-                let ek = self.errors(&qk, m)?;
-                j.set_column(k, &((ek - &e) / step));
+            for (k, column) in self.jacobian(&q, &e, m, scale).into_iter().enumerate() {
+                j.set_column(k, &column?);
             }
             let jtj = j.transpose() * &j;
             let g = j.transpose() * &e;
@@ -297,6 +364,7 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
         y: &y[..n_fit],
         dt,
         coulomb_velocity: COULOMB_VELOCITY * v_peak,
+        paths: Arc::default(),
     };
     let scale = [
         1.0,

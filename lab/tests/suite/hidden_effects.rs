@@ -812,24 +812,41 @@ fn summary(r: &Run) -> String {
     )
 }
 
-/// Runs `case` on every seed and motion and checks what it expects.
-fn check(case: Case) {
-    let mut failures = Vec::new();
-    for seed in SEEDS {
-        for k in 0..2 {
-            let r = run(&case.world, seed, k);
-            // The figures of every run, for `--nocapture` (and the report).
-            eprintln!("{}", summary(&r));
-            let outcome = check_run(&case.expect, &r, k).and_then(|()| match case.extra {
-                Some(extra) => extra(&r),
-                None => Ok(()),
-            });
-            if let Err(e) = outcome {
-                failures.push(format!("{}: {e}", r.label));
-            }
-        }
+/// Runs `case` on `seed` and motion `k` and checks what it expects.
+fn check(case: Case, seed: u64, k: usize) {
+    let r = run(&case.world, seed, k);
+    // The figures of the run, for `--nocapture` (and the report).
+    eprintln!("{}", summary(&r));
+    let outcome = check_run(&case.expect, &r, k).and_then(|()| match case.extra {
+        Some(extra) => extra(&r),
+        None => Ok(()),
+    });
+    if let Err(e) = outcome {
+        panic!("{}: {e}", r.label);
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+/// One `#[test]` per seed and motion of a case (`mod name { seed_7_motion_0 .. }`), so that
+/// the harness's threads share a case's runs; attributes (an `#[ignore]`) go on every row.
+macro_rules! rows {
+    ($name:ident => $case:ident $(, #[$all:meta])*) => {
+        mod $name {
+            use super::*;
+            rows!(@row $case, seed_7_motion_0, 7, 0 $(, #[$all])*);
+            rows!(@row $case, seed_7_motion_1, 7, 1 $(, #[$all])*);
+            rows!(@row $case, seed_8_motion_0, 8, 0 $(, #[$all])*);
+            rows!(@row $case, seed_8_motion_1, 8, 1 $(, #[$all])*);
+            rows!(@row $case, seed_9_motion_0, 9, 0 $(, #[$all])*);
+            rows!(@row $case, seed_9_motion_1, 9, 1 $(, #[$all])*);
+        }
+    };
+    (@row $case:ident, $fn:ident, $seed:literal, $k:literal $(, #[$all:meta])*) => {
+        #[test]
+        $(#[$all])*
+        fn $fn() {
+            check(cases::$case(), $seed, $k);
+        }
+    };
 }
 
 fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
@@ -937,86 +954,23 @@ fn replay_falls(r: &Run, position: Option<f64>, velocity_must_fall: bool) -> Res
     Ok(())
 }
 
-#[test]
-fn eccentricity() {
-    check(cases::eccentricity());
-}
-
-#[test]
-fn quadrature_phase() {
-    check(cases::quadrature_phase());
-}
-
-#[test]
-fn line_errors() {
-    check(cases::line_errors());
-}
-
-#[test]
-fn delay() {
-    check(cases::delay());
-}
-
-#[test]
-fn clock_drift() {
-    check(cases::clock_drift());
-}
-
-#[test]
-fn twist_driven_by_the_command() {
-    check(cases::command_torsion());
-}
-
-#[test]
-fn twist_driven_by_the_acceleration() {
-    check(cases::inertial_torsion());
-}
-
-#[test]
-fn twist_driven_by_the_velocity() {
-    check(cases::viscous_torsion());
-}
-
-#[test]
-fn play_that_follows_the_torque_is_backlash() {
-    check(cases::backlash());
-}
-
-#[test]
-#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]
-fn play_that_follows_the_motion_is_hysteresis() {
-    check(cases::hysteresis());
-}
-
-#[test]
-fn a_ratio_not_as_declared_is_scale() {
-    check(cases::scale());
-}
-
-#[test]
-fn a_slow_trend_of_the_offset_is_drift() {
-    check(cases::drift_of_the_offset());
-}
-
-#[test]
-fn a_slow_trend_of_the_delay_is_drift() {
-    check(cases::drift_of_the_delay());
-}
-
-#[test]
-fn a_recording_without_effects_gives_no_significant_candidate() {
-    check(cases::none());
-}
-
-#[test]
-fn a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so() {
-    check(cases::unknown_vibration());
-}
-
-#[test]
-fn a_lead_is_marked_implausible_and_says_what_it_would_mean() {
-    check(cases::lead());
-}
+rows!(eccentricity => eccentricity);
+rows!(quadrature_phase => quadrature_phase);
+rows!(line_errors => line_errors);
+rows!(delay => delay);
+rows!(clock_drift => clock_drift);
+rows!(twist_driven_by_the_command => command_torsion);
+rows!(twist_driven_by_the_acceleration => inertial_torsion);
+rows!(twist_driven_by_the_velocity => viscous_torsion);
+rows!(play_that_follows_the_torque_is_backlash => backlash);
+rows!(play_that_follows_the_motion_is_hysteresis => hysteresis,
+    #[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]);
+rows!(a_ratio_not_as_declared_is_scale => scale);
+rows!(a_slow_trend_of_the_offset_is_drift => drift_of_the_offset);
+rows!(a_slow_trend_of_the_delay_is_drift => drift_of_the_delay);
+rows!(a_recording_without_effects_gives_no_significant_candidate => none);
+rows!(a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so => unknown_vibration);
+rows!(a_lead_is_marked_implausible_and_says_what_it_would_mean => lead);
 
 // The cases that are not one effect on one recording of the table: two effects found in
 // two rounds, a mirrored reference, specific effects ahead of the table, and the play
@@ -1096,6 +1050,8 @@ frequency = 2.0
 /// quasi-static play candidate says so; the load's equation of motion tells them apart (the
 /// load stops while the motor crosses the gap, or coasts across it): the driven load is
 /// named hysteresis on the friction-held load, and not on the inertia-dominated one.
+/// The sine's friction-held load: named hysteresis, and the quasi-static play says it
+/// cannot tell (the inertia's half: the next test).
 #[test]
 fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equation() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1119,7 +1075,12 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
         .unwrap_or_default();
     assert!(why.contains("cannot tell"), "{}", d.text());
     assert!(why.contains("a command with an offset"), "{why}");
+}
 
+/// The same sine on the inertia-dominated load: told apart from the friction-held one.
+#[test]
+fn a_sine_on_an_inertia_load_is_backlash_or_mixed_play() {
+    let tmp = tempfile::tempdir().unwrap();
     let (_, data) = lab::open(&common::record(
         &common::scenario(&format!("{SINE}\n{INERTIA_PLAY}"), "", ""),
         tmp.path(),
@@ -1148,23 +1109,32 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
 /// fitted friction torque is 35 % and 47 % of the inertia's (the true 28 % and 41 %), above
 /// `UNDECIDED_PLAY`, where fits of nearly frictionless loads stay (0.1-6 %): mixed_play, and
 /// the backlash case's loads are named backlash.
-#[test]
-fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
+fn mixed_play(k: usize) {
     const MIXED_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 5e-6\ncoulomb = 3e-4\n");
     let tmp = tempfile::tempdir().unwrap();
     let gap = 0.05 * COUNTS_PER_RAD;
-    for (k, command) in OFFSET_SINES.iter().enumerate() {
-        let text = common::scenario_with(&format!("{command}\n{MIXED_PLAY}"), "", "", 7, DYNAMIC_S);
-        let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
-        let (_, data) = lab::open(&rec).unwrap();
-        let d = lab::diagnose(&data, &Model::default());
-        eprintln!("motion {k}:\n{}", d.text());
-        let c = &d.candidates[0];
-        assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-        assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
-        let fitted = c.params["gap"].as_f64().unwrap();
-        assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
-        assert_eq!(d.outcome, "partly explained", "{}", d.text());
-        assert!(d.rms_left < 0.2, "{}", d.text());
-    }
+    let text =
+        common::scenario_with(&format!("{}\n{MIXED_PLAY}", OFFSET_SINES[k]), "", "", 7, DYNAMIC_S);
+    let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
+    let (_, data) = lab::open(&rec).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    eprintln!("motion {k}:\n{}", d.text());
+    let c = &d.candidates[0];
+    assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
+    assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
+    let fitted = c.params["gap"].as_f64().unwrap();
+    assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
+    assert_eq!(d.outcome, "partly explained", "{}", d.text());
+    assert!(d.rms_left < 0.2, "{}", d.text());
+}
+
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
+    mixed_play(0);
+}
+
+/// The mixed play under the second offset sine (a smooth start).
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play_on_a_smooth_start() {
+    mixed_play(1);
 }
