@@ -1138,3 +1138,118 @@ fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
 fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play_on_a_smooth_start() {
     mixed_play(1);
 }
+
+/// The slopes of `lab`'s motor curve (`lab/src/driven_load.rs`, `Motor::new`): the
+/// three-point derivative of neighbouring transitions.
+fn three_point_slopes(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let secant = |i: usize| (x[i + 1] - x[i]) / (t[i + 1] - t[i]).max(1e-12);
+    (0..n)
+        .map(|i| match i {
+            0 => secant(0),
+            i if i == n - 1 => secant(n - 2),
+            i => {
+                let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+                (h1 * secant(i - 1) + h0 * secant(i)) / (h0 + h1)
+            }
+        })
+        .collect()
+}
+
+/// The slopes of the C2 cubic spline through the transitions (natural ends): the smoothest
+/// curve through them.
+fn spline_slopes(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let d: Vec<f64> = (0..n - 1).map(|i| (x[i + 1] - x[i]) / h[i].max(1e-12)).collect();
+    let (mut a, mut b, mut c, mut r) = (vec![0.0; n], vec![2.0; n], vec![0.0; n], vec![0.0; n]);
+    (c[0], r[0], a[n - 1], r[n - 1]) = (1.0, 3.0 * d[0], 1.0, 3.0 * d[n - 2]);
+    for i in 1..n - 1 {
+        (a[i], b[i], c[i]) = (h[i], 2.0 * (h[i - 1] + h[i]), h[i - 1]);
+        r[i] = 3.0 * (h[i] * d[i - 1] + h[i - 1] * d[i]);
+    }
+    for i in 1..n {
+        let w = a[i] / b[i - 1];
+        b[i] -= w * c[i - 1];
+        r[i] -= w * r[i - 1];
+    }
+    let mut m = vec![0.0; n];
+    m[n - 1] = r[n - 1] / b[n - 1];
+    for i in (0..n - 1).rev() {
+        m[i] = (r[i] - c[i] * m[i + 1]) / b[i];
+    }
+    m
+}
+
+/// The rms (mean removed) of a curve through channel 1's transitions less hw-sim's true
+/// motor angle at every freeze, over the cycles whose transitions are less than 1 ms apart
+/// and over those more than 3 ms apart.
+fn motor_path_error(
+    data: &lab::Data,
+    truth: &recording::Truth,
+    clock: f64,
+    slope: &[f64],
+) -> [f64; 2] {
+    let (t, x) = (&data.edges.t, &data.edges.position);
+    let t0 = data.cycles.tick[0];
+    let mut errors = Vec::new();
+    let mut i = 0;
+    for c in truth.cycles.iter().filter(|c| c.t >= t0) {
+        let tau = (c.t - t0) as f64 / clock;
+        if tau <= t[0] || tau >= t[t.len() - 1] {
+            continue;
+        }
+        while t[i + 1] <= tau {
+            i += 1;
+        }
+        let h = t[i + 1] - t[i];
+        let at = |k: usize| model::MotorAt { position: x[k], velocity: slope[k] };
+        errors.push((h, model::hermite((tau - t[i]) / h, h, at(i), at(i + 1)).position - c.x_true));
+    }
+    let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
+    let rms = |keep: &dyn Fn(f64) -> bool| {
+        let e: Vec<f64> = errors.iter().filter(|e| keep(e.0)).map(|e| e.1 - mean).collect();
+        (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    };
+    [rms(&|h| h < 1e-3), rms(&|h| h > 3e-3)]
+}
+
+/// What limits the driven load's residual on the play and twist cases (they stay several
+/// times the jitter floor, and the true parameters leave as much): its input. The motor's
+/// path between channel 1's transitions, against hw-sim's true motor angle at each freeze,
+/// is within a few times the jitter floor where the transitions are less than 1 ms apart,
+/// and tens of times beyond it where they are more than 3 ms apart (the motion slow or
+/// reversing): there the motor's turnaround is not observed, and neither lab's Hermite
+/// curve nor the smoothest curve through the transitions (a cubic spline) follows it. Only
+/// the motor's own dynamics (the command driving its inertia) can; the jitter floor is the
+/// floor of a model that has them. Measured (seed 7, both motions of each case): 1.3e-4..4.6e-4
+/// counts (1.0-4.5x the floor) where the transitions are close; 4.5e-3..9.5e-3 (26-108x)
+/// where they are far apart with the Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline.
+#[test]
+fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
+    for (name, world, k) in [
+        ("backlash", cases::backlash().world, 0),
+        ("hysteresis", cases::hysteresis().world, 1),
+        ("command twist", cases::command_torsion().world, 1),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = record(&world, 7, k, tmp.path());
+        let (rec, data) = lab::open(&path).unwrap();
+        let truth = recording::Truth::read(&path).unwrap();
+        let floor = independent_floor(&rec, &data);
+        let (t, x) = (&data.edges.t, &data.edges.position);
+        for (curve, slope) in
+            [("hermite", three_point_slopes(t, x)), ("spline", spline_slopes(t, x))]
+        {
+            let [fast, slow] = motor_path_error(&data, &truth, rec.meta.clock_hz, &slope);
+            eprintln!(
+                "{name}, motion {k}, {curve}: {fast:.2e} counts where transitions are < 1 ms \
+                 apart, {slow:.2e} where > 3 ms ({:.1}x and {:.1}x the floor {floor:.2e})",
+                fast / floor,
+                slow / floor
+            );
+            assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
+            assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
+        }
+    }
+}
