@@ -812,24 +812,41 @@ fn summary(r: &Run) -> String {
     )
 }
 
-/// Runs `case` on every seed and motion and checks what it expects.
-fn check(case: Case) {
-    let mut failures = Vec::new();
-    for seed in SEEDS {
-        for k in 0..2 {
-            let r = run(&case.world, seed, k);
-            // The figures of every run, for `--nocapture` (and the report).
-            eprintln!("{}", summary(&r));
-            let outcome = check_run(&case.expect, &r, k).and_then(|()| match case.extra {
-                Some(extra) => extra(&r),
-                None => Ok(()),
-            });
-            if let Err(e) = outcome {
-                failures.push(format!("{}: {e}", r.label));
-            }
-        }
+/// Runs `case` on `seed` and motion `k` and checks what it expects.
+fn check(case: Case, seed: u64, k: usize) {
+    let r = run(&case.world, seed, k);
+    // The figures of the run, for `--nocapture` (and the report).
+    eprintln!("{}", summary(&r));
+    let outcome = check_run(&case.expect, &r, k).and_then(|()| match case.extra {
+        Some(extra) => extra(&r),
+        None => Ok(()),
+    });
+    if let Err(e) = outcome {
+        panic!("{}: {e}", r.label);
     }
-    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+}
+
+/// One `#[test]` per seed and motion of a case (`mod name { seed_7_motion_0 .. }`), so that
+/// the harness's threads share a case's runs; attributes (an `#[ignore]`) go on every row.
+macro_rules! rows {
+    ($name:ident => $case:ident $(, #[$all:meta])*) => {
+        mod $name {
+            use super::*;
+            rows!(@row $case, seed_7_motion_0, 7, 0 $(, #[$all])*);
+            rows!(@row $case, seed_7_motion_1, 7, 1 $(, #[$all])*);
+            rows!(@row $case, seed_8_motion_0, 8, 0 $(, #[$all])*);
+            rows!(@row $case, seed_8_motion_1, 8, 1 $(, #[$all])*);
+            rows!(@row $case, seed_9_motion_0, 9, 0 $(, #[$all])*);
+            rows!(@row $case, seed_9_motion_1, 9, 1 $(, #[$all])*);
+        }
+    };
+    (@row $case:ident, $fn:ident, $seed:literal, $k:literal $(, #[$all:meta])*) => {
+        #[test]
+        $(#[$all])*
+        fn $fn() {
+            check(cases::$case(), $seed, $k);
+        }
+    };
 }
 
 fn check_run(expect: &Expect, r: &Run, k: usize) -> Result<(), String> {
@@ -937,86 +954,23 @@ fn replay_falls(r: &Run, position: Option<f64>, velocity_must_fall: bool) -> Res
     Ok(())
 }
 
-#[test]
-fn eccentricity() {
-    check(cases::eccentricity());
-}
-
-#[test]
-fn quadrature_phase() {
-    check(cases::quadrature_phase());
-}
-
-#[test]
-fn line_errors() {
-    check(cases::line_errors());
-}
-
-#[test]
-fn delay() {
-    check(cases::delay());
-}
-
-#[test]
-fn clock_drift() {
-    check(cases::clock_drift());
-}
-
-#[test]
-fn twist_driven_by_the_command() {
-    check(cases::command_torsion());
-}
-
-#[test]
-fn twist_driven_by_the_acceleration() {
-    check(cases::inertial_torsion());
-}
-
-#[test]
-fn twist_driven_by_the_velocity() {
-    check(cases::viscous_torsion());
-}
-
-#[test]
-fn play_that_follows_the_torque_is_backlash() {
-    check(cases::backlash());
-}
-
-#[test]
-#[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]
-fn play_that_follows_the_motion_is_hysteresis() {
-    check(cases::hysteresis());
-}
-
-#[test]
-fn a_ratio_not_as_declared_is_scale() {
-    check(cases::scale());
-}
-
-#[test]
-fn a_slow_trend_of_the_offset_is_drift() {
-    check(cases::drift_of_the_offset());
-}
-
-#[test]
-fn a_slow_trend_of_the_delay_is_drift() {
-    check(cases::drift_of_the_delay());
-}
-
-#[test]
-fn a_recording_without_effects_gives_no_significant_candidate() {
-    check(cases::none());
-}
-
-#[test]
-fn a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so() {
-    check(cases::unknown_vibration());
-}
-
-#[test]
-fn a_lead_is_marked_implausible_and_says_what_it_would_mean() {
-    check(cases::lead());
-}
+rows!(eccentricity => eccentricity);
+rows!(quadrature_phase => quadrature_phase);
+rows!(line_errors => line_errors);
+rows!(delay => delay);
+rows!(clock_drift => clock_drift);
+rows!(twist_driven_by_the_command => command_torsion);
+rows!(twist_driven_by_the_acceleration => inertial_torsion);
+rows!(twist_driven_by_the_velocity => viscous_torsion);
+rows!(play_that_follows_the_torque_is_backlash => backlash);
+rows!(play_that_follows_the_motion_is_hysteresis => hysteresis,
+    #[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]);
+rows!(a_ratio_not_as_declared_is_scale => scale);
+rows!(a_slow_trend_of_the_offset_is_drift => drift_of_the_offset);
+rows!(a_slow_trend_of_the_delay_is_drift => drift_of_the_delay);
+rows!(a_recording_without_effects_gives_no_significant_candidate => none);
+rows!(a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so => unknown_vibration);
+rows!(a_lead_is_marked_implausible_and_says_what_it_would_mean => lead);
 
 // The cases that are not one effect on one recording of the table: two effects found in
 // two rounds, a mirrored reference, specific effects ahead of the table, and the play
@@ -1096,6 +1050,8 @@ frequency = 2.0
 /// quasi-static play candidate says so; the load's equation of motion tells them apart (the
 /// load stops while the motor crosses the gap, or coasts across it): the driven load is
 /// named hysteresis on the friction-held load, and not on the inertia-dominated one.
+/// The sine's friction-held load: named hysteresis, and the quasi-static play says it
+/// cannot tell (the inertia's half: the next test).
 #[test]
 fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equation() {
     let tmp = tempfile::tempdir().unwrap();
@@ -1119,7 +1075,12 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
         .unwrap_or_default();
     assert!(why.contains("cannot tell"), "{}", d.text());
     assert!(why.contains("a command with an offset"), "{why}");
+}
 
+/// The same sine on the inertia-dominated load: told apart from the friction-held one.
+#[test]
+fn a_sine_on_an_inertia_load_is_backlash_or_mixed_play() {
+    let tmp = tempfile::tempdir().unwrap();
     let (_, data) = lab::open(&common::record(
         &common::scenario(&format!("{SINE}\n{INERTIA_PLAY}"), "", ""),
         tmp.path(),
@@ -1148,23 +1109,147 @@ fn a_sine_that_reverses_torque_and_motion_together_is_told_apart_by_the_load_equ
 /// fitted friction torque is 35 % and 47 % of the inertia's (the true 28 % and 41 %), above
 /// `UNDECIDED_PLAY`, where fits of nearly frictionless loads stay (0.1-6 %): mixed_play, and
 /// the backlash case's loads are named backlash.
-#[test]
-fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
+fn mixed_play(k: usize) {
     const MIXED_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 5e-6\ncoulomb = 3e-4\n");
     let tmp = tempfile::tempdir().unwrap();
     let gap = 0.05 * COUNTS_PER_RAD;
-    for (k, command) in OFFSET_SINES.iter().enumerate() {
-        let text = common::scenario_with(&format!("{command}\n{MIXED_PLAY}"), "", "", 7, DYNAMIC_S);
-        let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
-        let (_, data) = lab::open(&rec).unwrap();
-        let d = lab::diagnose(&data, &Model::default());
-        eprintln!("motion {k}:\n{}", d.text());
-        let c = &d.candidates[0];
-        assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
-        assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
-        let fitted = c.params["gap"].as_f64().unwrap();
-        assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
-        assert_eq!(d.outcome, "partly explained", "{}", d.text());
-        assert!(d.rms_left < 0.2, "{}", d.text());
+    let text =
+        common::scenario_with(&format!("{}\n{MIXED_PLAY}", OFFSET_SINES[k]), "", "", 7, DYNAMIC_S);
+    let rec = common::record(&text, tmp.path(), &format!("mixed{k}"));
+    let (_, data) = lab::open(&rec).unwrap();
+    let d = lab::diagnose(&data, &Model::default());
+    eprintln!("motion {k}:\n{}", d.text());
+    let c = &d.candidates[0];
+    assert_eq!(c.effect, Effect::DrivenLoad, "{}", d.text());
+    assert_eq!(c.variant, Some("mixed_play"), "{}", d.text());
+    let fitted = c.params["gap"].as_f64().unwrap();
+    assert!((fitted - gap).abs() <= 0.2 * gap, "gap {fitted}, expected {gap}");
+    assert_eq!(d.outcome, "partly explained", "{}", d.text());
+    assert!(d.rms_left < 0.2, "{}", d.text());
+}
+
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play() {
+    mixed_play(0);
+}
+
+/// The mixed play under the second offset sine (a smooth start).
+#[test]
+fn play_with_a_load_held_by_inertia_and_friction_is_the_mixed_play_on_a_smooth_start() {
+    mixed_play(1);
+}
+
+/// The slopes of `lab`'s motor curve (`lab/src/driven_load.rs`, `Motor::new`): the
+/// three-point derivative of neighbouring transitions.
+fn three_point_slopes(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let secant = |i: usize| (x[i + 1] - x[i]) / (t[i + 1] - t[i]).max(1e-12);
+    (0..n)
+        .map(|i| match i {
+            0 => secant(0),
+            i if i == n - 1 => secant(n - 2),
+            i => {
+                let (h0, h1) = (t[i] - t[i - 1], t[i + 1] - t[i]);
+                (h1 * secant(i - 1) + h0 * secant(i)) / (h0 + h1)
+            }
+        })
+        .collect()
+}
+
+/// The slopes of the C2 cubic spline through the transitions (natural ends): the smoothest
+/// curve through them.
+fn spline_slopes(t: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = t.len();
+    let h: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    let d: Vec<f64> = (0..n - 1).map(|i| (x[i + 1] - x[i]) / h[i].max(1e-12)).collect();
+    let (mut a, mut b, mut c, mut r) = (vec![0.0; n], vec![2.0; n], vec![0.0; n], vec![0.0; n]);
+    (c[0], r[0], a[n - 1], r[n - 1]) = (1.0, 3.0 * d[0], 1.0, 3.0 * d[n - 2]);
+    for i in 1..n - 1 {
+        (a[i], b[i], c[i]) = (h[i], 2.0 * (h[i - 1] + h[i]), h[i - 1]);
+        r[i] = 3.0 * (h[i] * d[i - 1] + h[i - 1] * d[i]);
+    }
+    for i in 1..n {
+        let w = a[i] / b[i - 1];
+        b[i] -= w * c[i - 1];
+        r[i] -= w * r[i - 1];
+    }
+    let mut m = vec![0.0; n];
+    m[n - 1] = r[n - 1] / b[n - 1];
+    for i in (0..n - 1).rev() {
+        m[i] = (r[i] - c[i] * m[i + 1]) / b[i];
+    }
+    m
+}
+
+/// The rms (mean removed) of a curve through channel 1's transitions less hw-sim's true
+/// motor angle at every freeze, over the cycles whose transitions are less than 1 ms apart
+/// and over those more than 3 ms apart.
+fn motor_path_error(
+    data: &lab::Data,
+    truth: &recording::Truth,
+    clock: f64,
+    slope: &[f64],
+) -> [f64; 2] {
+    let (t, x) = (&data.edges.t, &data.edges.position);
+    let t0 = data.cycles.tick[0];
+    let mut errors = Vec::new();
+    let mut i = 0;
+    for c in truth.cycles.iter().filter(|c| c.t >= t0) {
+        let tau = (c.t - t0) as f64 / clock;
+        if tau <= t[0] || tau >= t[t.len() - 1] {
+            continue;
+        }
+        while t[i + 1] <= tau {
+            i += 1;
+        }
+        let h = t[i + 1] - t[i];
+        let at = |k: usize| model::MotorAt { position: x[k], velocity: slope[k] };
+        errors.push((h, model::hermite((tau - t[i]) / h, h, at(i), at(i + 1)).position - c.x_true));
+    }
+    let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
+    let rms = |keep: &dyn Fn(f64) -> bool| {
+        let e: Vec<f64> = errors.iter().filter(|e| keep(e.0)).map(|e| e.1 - mean).collect();
+        (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    };
+    [rms(&|h| h < 1e-3), rms(&|h| h > 3e-3)]
+}
+
+/// What limits the driven load's residual on the play and twist cases (they stay several
+/// times the jitter floor, and the true parameters leave as much): its input. The motor's
+/// path between channel 1's transitions, against hw-sim's true motor angle at each freeze,
+/// is within a few times the jitter floor where the transitions are less than 1 ms apart,
+/// and tens of times beyond it where they are more than 3 ms apart (the motion slow or
+/// reversing): there the motor's turnaround is not observed, and neither lab's Hermite
+/// curve nor the smoothest curve through the transitions (a cubic spline) follows it. Only
+/// the motor's own dynamics (the command driving its inertia) can; the jitter floor is the
+/// floor of a model that has them. Measured (seed 7, both motions of each case): 1.3e-4..4.6e-4
+/// counts (1.0-4.5x the floor) where the transitions are close; 4.5e-3..9.5e-3 (26-108x)
+/// where they are far apart with the Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline.
+#[test]
+fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
+    for (name, world, k) in [
+        ("backlash", cases::backlash().world, 0),
+        ("hysteresis", cases::hysteresis().world, 1),
+        ("command twist", cases::command_torsion().world, 1),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = record(&world, 7, k, tmp.path());
+        let (rec, data) = lab::open(&path).unwrap();
+        let truth = recording::Truth::read(&path).unwrap();
+        let floor = independent_floor(&rec, &data);
+        let (t, x) = (&data.edges.t, &data.edges.position);
+        for (curve, slope) in
+            [("hermite", three_point_slopes(t, x)), ("spline", spline_slopes(t, x))]
+        {
+            let [fast, slow] = motor_path_error(&data, &truth, rec.meta.clock_hz, &slope);
+            eprintln!(
+                "{name}, motion {k}, {curve}: {fast:.2e} counts where transitions are < 1 ms \
+                 apart, {slow:.2e} where > 3 ms ({:.1}x and {:.1}x the floor {floor:.2e})",
+                fast / floor,
+                slow / floor
+            );
+            assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
+            assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
+        }
     }
 }
