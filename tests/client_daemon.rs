@@ -112,6 +112,9 @@ fn no_daemon_is_a_clear_error() {
 
 #[test]
 fn a_new_controller_gets_its_first_estimate_at_once_in_lockstep_mode() {
+    // Also: every estimate a new controller receives is answered, from the first (its
+    // command publisher is attached before it subscribes; the other order failed here 4
+    // runs in 30 under load, NO_CONTROLLER at the first answer).
     let sb = Sandbox::new("lockstep");
     // The daemon waits up to 10 s for each answer; a controller that did not receive the
     // estimate to answer would time out after 2 s here.

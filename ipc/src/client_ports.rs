@@ -53,6 +53,24 @@ impl ClientPorts {
     /// [`IpcSetupError::ControllerBusy`] when another controller is attached.
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
+        // The command publisher before any estimate subscription: every estimate this
+        // controller receives live was published, and so answered by the daemon's safety
+        // rule, after the daemon could see the controller attached. The other order left
+        // a window (the subscriber up, the publisher not yet) in which the daemon published
+        // an estimate, decided its command with no controller (0 V, NO_CONTROLLER) and the
+        // new controller then answered that estimate in vain: the lockstep test
+        // `a_new_controller_gets_its_first_estimate_at_once_in_lockstep_mode` failed so,
+        // 4 runs in 30 under load. A second controller is refused here, before it
+        // subscribes to anything.
+        let (command_service, command) = if role.controller {
+            let service = services::client_pubsub(&node, config, Service::Command)?;
+            let publisher = services::single_publisher(&service, config, Service::Command, |s| {
+                IpcSetupError::ControllerBusy { service: s }
+            })?;
+            (Some(service), Some(publisher))
+        } else {
+            (None, None)
+        };
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
         // The units before the estimates: the daemon hands the units to new subscribers
         // right after each estimate's send and before its signal, so a client subscribed to
@@ -79,15 +97,6 @@ impl ClientPorts {
             let service = services::client_pubsub(&node, config, Service::Raw)?;
             let subscriber = subscriber(&service, config, Service::Raw, 0)?;
             (Some(service), Some(subscriber))
-        } else {
-            (None, None)
-        };
-        let (command_service, command) = if role.controller {
-            let service = services::client_pubsub(&node, config, Service::Command)?;
-            let publisher = services::single_publisher(&service, config, Service::Command, |s| {
-                IpcSetupError::ControllerBusy { service: s }
-            })?;
-            (Some(service), Some(publisher))
         } else {
             (None, None)
         };

@@ -49,8 +49,10 @@ def main():
 
     node = stampd.node(args.root)
     try:
-        estimates, event, commands = stampd.open_or_exit(
-            "controller", node, args.prefix, stampd.open_estimates, stampd.open_controller_event, stampd.open_commands
+        # The command publisher first: every estimate received was published while the
+        # daemon saw this controller attached, so it waits for (or applies) each answer.
+        commands, estimates, event = stampd.open_or_exit(
+            "controller", node, args.prefix, stampd.open_commands, stampd.open_estimates, stampd.open_controller_event
         )
     except iox2.PublisherCreateError as e:
         sys.exit(f"controller: another controller holds {args.prefix}/command ({e})")

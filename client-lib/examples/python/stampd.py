@@ -321,7 +321,8 @@ def daemon_present(node, prefix=DEFAULT_PREFIX):
 
 
 def open_commands(node, prefix=DEFAULT_PREFIX):
-    """The command publisher: only one controller at a time gets it."""
+    """The command publisher: only one controller at a time gets it. A controller opens it
+    before the estimates, so the daemon sees it attached for every estimate it receives."""
     return _service(node, prefix, "command", Command).publisher_builder().create()
 
 

@@ -110,3 +110,48 @@ fn a_crashed_controller_is_swept_and_replaced() {
         assert_eq!(client.receive_estimate().unwrap(), Some(common::estimate(1)));
     });
 }
+
+/// The daemon never sees a controller's estimate subscriber without its command publisher:
+/// an estimate the controller receives live was published while the daemon could see it
+/// attached, so the safety rule (no publisher: 0 V, NO_CONTROLLER) waits for its answer.
+/// The daemon's thread polls the two counts (subscribers first, then the publisher) while
+/// each of 50 controllers opens; it catches the other order's window (subscriber first)
+/// every time. The handshake keeps the drops out of the polling (a controller that closes
+/// drops its subscriber first) and checks every controller once opened, whatever the
+/// timing.
+#[test]
+fn a_controller_is_attached_before_it_can_receive_an_estimate() {
+    use std::sync::mpsc;
+    const OPENINGS: usize = 50;
+    within(LIMIT, || {
+        let (config, _root) = isolated("attach-order");
+        let daemon = DaemonPorts::new(&config).unwrap();
+        let (to_daemon, from_client) = mpsc::channel::<&str>();
+        let (to_client, from_daemon) = mpsc::channel::<()>();
+        let client_config = config.clone();
+        let client = std::thread::spawn(move || {
+            for _ in 0..OPENINGS {
+                from_daemon.recv().unwrap();
+                let ports = ClientPorts::open(&client_config, controller()).unwrap();
+                to_daemon.send("opened").unwrap();
+                from_daemon.recv().unwrap();
+                drop(ports);
+                to_daemon.send("closed").unwrap();
+            }
+        });
+        let mut unattached_subscriber = 0;
+        for _ in 0..OPENINGS {
+            to_client.send(()).unwrap();
+            while from_client.try_recv().is_err() {
+                if daemon.estimate_subscribers() > 0 && !daemon.controller_attached() {
+                    unattached_subscriber += 1;
+                }
+            }
+            assert!(daemon.estimate_subscribers() > 0 && daemon.controller_attached());
+            to_client.send(()).unwrap();
+            assert_eq!(from_client.recv().unwrap(), "closed");
+        }
+        client.join().unwrap();
+        assert_eq!(unattached_subscriber, 0, "polls that saw a subscriber but no publisher");
+    });
+}
