@@ -77,10 +77,13 @@ impl Publisher for DaemonPorts {
 }
 
 /// The daemon's ports under `config`'s `[ipc]`, with its `[units]` published (once; new
-/// clients get them as the service's history).
+/// clients get them as the service's history), and its waker thread scheduled from
+/// `[realtime]` ([`waker_thread_setup`](crate::realtime::waker_thread_setup)).
 pub fn open_ports(config: &Config) -> Result<DaemonPorts, String> {
     let units = config.units.to_units().map_err(|(key, reason)| format!("{key}: {reason}"))?;
-    let mut ports = DaemonPorts::new(&ipc_config(config)).map_err(|e| e.to_string())?;
+    let waker = crate::realtime::waker_thread_setup(&config.realtime);
+    let mut ports =
+        DaemonPorts::with_waker_setup(&ipc_config(config), waker).map_err(|e| e.to_string())?;
     ports.publish_units(&units).map_err(|e| format!("publishing the units: {e}"))?;
     Ok(ports)
 }

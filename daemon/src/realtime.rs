@@ -67,6 +67,29 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
     report
 }
 
+/// The SCHED_FIFO priority of the daemon's waker thread (`stampd-wake`, which signals the
+/// clients other than the controller): one below the loop's, at least 1; `None` when real
+/// time is disabled.
+pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
+    rt.enabled.then(|| rt.priority.saturating_sub(1).max(1))
+}
+
+/// What the waker thread runs first ([`ipc::WakerSetup`]): SCHED_FIFO at
+/// [`waker_priority`] and the loop's CPU (`cpu`), so it runs when the loop blocks and never
+/// delays the loop's wake-up. Best effort, like the loop's set-up: without the rights the
+/// thread keeps what it inherited (the loop's report says so).
+pub fn waker_thread_setup(rt: &RealtimeSection) -> ipc::WakerSetup {
+    let (priority, cpu) = (waker_priority(rt), rt.cpu);
+    Box::new(move || {
+        if let Some(p) = priority {
+            let _ = set_fifo(p);
+            if cpu >= 0 {
+                let _ = pin_to_cpu(cpu as usize);
+            }
+        }
+    })
+}
+
 /// The report of a thread that did not ask for real time, and why.
 pub fn not_requested(why: &str) -> RealtimeReport {
     RealtimeReport { problems: vec![why.to_string()], ..RealtimeReport::default() }
@@ -150,6 +173,55 @@ mod tests {
         assert!(check(&report, false).is_ok());
         let err = check(&report, true).unwrap_err().to_string();
         assert!(err.contains("required"), "{err}");
+    }
+
+    #[test]
+    fn the_waker_runs_one_priority_below_the_loop_and_not_without_real_time() {
+        let rt = RealtimeSection::default();
+        assert_eq!(waker_priority(&rt), Some(79));
+        assert_eq!(waker_priority(&RealtimeSection { priority: 1, ..rt }), Some(1));
+        assert_eq!(waker_priority(&RealtimeSection { enabled: false, ..rt }), None);
+    }
+
+    /// The thread's policy, priority and whether CPU 0 is its only CPU.
+    fn scheduling_of_this_thread() -> (i32, i32, bool) {
+        // SAFETY: reads of the calling thread's (pid 0) scheduling into locals.
+        unsafe {
+            let mut param = libc::sched_param { sched_priority: 0 };
+            libc::sched_getparam(0, &mut param);
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set);
+            let only_0 = libc::CPU_ISSET(0, &set) && libc::CPU_COUNT(&set) == 1;
+            (libc::sched_getscheduler(0), param.sched_priority, only_0)
+        }
+    }
+
+    #[test]
+    fn the_waker_setup_sets_fifo_and_the_loops_cpu_on_its_thread_where_permitted() {
+        let permitted = std::thread::spawn(|| set_fifo(1).is_ok()).join().unwrap();
+        let rt = RealtimeSection { priority: 3, cpu: 0, ..RealtimeSection::default() };
+        let setup = waker_thread_setup(&rt);
+        let (policy, priority, only_0) = std::thread::spawn(move || {
+            setup();
+            scheduling_of_this_thread()
+        })
+        .join()
+        .unwrap();
+        if permitted {
+            assert_eq!((policy, priority, only_0), (libc::SCHED_FIFO, 2, true));
+        } else {
+            assert_ne!(policy, libc::SCHED_FIFO);
+        }
+        // Real time off: the thread keeps what it inherited.
+        let off = waker_thread_setup(&RealtimeSection { enabled: false, ..rt });
+        let inherited = scheduling_of_this_thread();
+        let kept = std::thread::spawn(move || {
+            off();
+            scheduling_of_this_thread()
+        })
+        .join()
+        .unwrap();
+        assert_eq!(kept, inherited);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats, Units};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
-use super::observer_waker::ObserverWaker;
+use super::observer_waker::{ObserverWaker, WakerSetup};
 use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
 
@@ -52,7 +52,19 @@ impl DaemonPorts {
     /// Removes dead nodes, then opens or creates every service under `config.prefix` and the
     /// daemon's ports. Fails with [`IpcSetupError::AlreadyRunning`] when another daemon
     /// publishes under the same prefix.
+    /// The waker thread (which signals every client but the controller) keeps the
+    /// scheduling it inherits from the calling thread; see
+    /// [`with_waker_setup`](Self::with_waker_setup).
     pub fn new(config: &IpcConfig) -> Result<DaemonPorts, IpcSetupError> {
+        DaemonPorts::with_waker_setup(config, Box::new(|| ()))
+    }
+
+    /// [`new`](Self::new), with `waker_setup` run first on the daemon's waker thread
+    /// (`stampd-wake`): the caller decides its priority and CPU (see [`WakerSetup`]).
+    pub fn with_waker_setup(
+        config: &IpcConfig,
+        waker_setup: WakerSetup,
+    ) -> Result<DaemonPorts, IpcSetupError> {
         config.validate()?;
         let cleanup_at_start = remove_dead_nodes(config)?;
         let node = services::create_node(config, "stampd")?;
@@ -74,7 +86,7 @@ impl DaemonPorts {
             .default_event_id(services::new_estimate_event())
             .create()
             .map_err(|e| port_error("notifier", config, Service::ControllerEvent, e))?;
-        let observers = ObserverWaker::spawn(config)?;
+        let observers = ObserverWaker::spawn(config, waker_setup)?;
         let command = command_service
             .subscriber_builder()
             .create()

@@ -54,8 +54,9 @@
 //! ## Signals, and what they cost the loop
 //! iceoryx2 0.10 signals each listener of an event with a socket send of its own, so the
 //! loop signals only the controller ([`DaemonPorts::publish_estimate`]: one send) and hands
-//! the other waiting clients to a thread of the daemon's (`stampd-wake`, on the loop's CPU
-//! one SCHED_FIFO priority below it): an atomic add and one futex wake, the same for 1 or
+//! the other waiting clients to a thread of the daemon's (`stampd-wake`; the daemon puts it
+//! on the loop's CPU one SCHED_FIFO priority below it through [`WakerSetup`], this crate
+//! sets no scheduling itself): an atomic add and one futex wake, the same for 1 or
 //! 16 of them, and nothing when none waits. They are woken once the loop blocks (after its
 //! cycle, or while it waits for the controller's answer), one thread hop after the
 //! controller.
@@ -130,3 +131,4 @@ pub use client_ports::{ClientPorts, ClientRole};
 pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};
+pub use observer_waker::WakerSetup;

@@ -17,6 +17,15 @@ use shm_schema::Service;
 use super::services::{self, port_error, Ipc};
 use super::{IpcConfig, IpcSetupError};
 
+/// Run first on the daemon's waker thread (`stampd-wake`), before it opens its ports: the
+/// place for its scheduling policy, priority and CPU affinity. The thread inherits the
+/// creating thread's (the caller of [`DaemonPorts::with_waker_setup`]) unless this changes
+/// them; the daemon puts it on the loop's CPU one SCHED_FIFO priority below the loop, so it
+/// runs when the loop blocks and never delays the loop's wake-up.
+///
+/// [`DaemonPorts::with_waker_setup`]: crate::DaemonPorts::with_waker_setup
+pub type WakerSetup = Box<dyn FnOnce() + Send + 'static>;
+
 /// What the loop and the waker thread share.
 #[derive(Debug, Default)]
 struct Shared {
@@ -36,27 +45,30 @@ pub(crate) struct ObserverWaker {
 }
 
 impl ObserverWaker {
-    /// Starts the thread; it opens the estimate event (created by the daemon before) on a
-    /// node of its own and returns once its notifier exists. It inherits the calling
-    /// thread's CPU affinity and, under SCHED_FIFO or SCHED_RR, runs one priority below it:
-    /// on the loop's CPU it runs when the loop blocks (after the cycle's work, or while the
-    /// loop waits for the controller's answer), and never delays the loop's wake-up.
-    pub(crate) fn spawn(config: &IpcConfig) -> Result<ObserverWaker, IpcSetupError> {
+    /// Starts the thread: it runs `setup` first (the daemon sets its scheduling there; this
+    /// library decides nothing about real time), opens the estimate event (created by the
+    /// daemon before) on a node of its own, and this returns once its notifier exists.
+    pub(crate) fn spawn(
+        config: &IpcConfig,
+        setup: WakerSetup,
+    ) -> Result<ObserverWaker, IpcSetupError> {
         let shared = Arc::new(Shared::default());
         let (ready_tx, ready_rx) = mpsc::channel();
         let config = config.clone();
         let thread_shared = Arc::clone(&shared);
         let join = std::thread::Builder::new()
             .name("stampd-wake".into())
-            .spawn(move || match open_notifier(&config) {
-                Ok((node, service, notifier)) => {
-                    lower_priority_by_one();
-                    let _ = ready_tx.send(Ok(()));
-                    run(&thread_shared, &notifier);
-                    drop((notifier, service, node));
-                }
-                Err(e) => {
-                    let _ = ready_tx.send(Err(e));
+            .spawn(move || {
+                setup();
+                match open_notifier(&config) {
+                    Ok((node, service, notifier)) => {
+                        let _ = ready_tx.send(Ok(()));
+                        run(&thread_shared, &notifier);
+                        drop((notifier, service, node));
+                    }
+                    Err(e) => {
+                        let _ = ready_tx.send(Err(e));
+                    }
                 }
             })
             .map_err(|e| IpcSetupError::Node(format!("the observer waker thread: {e}")))?;
@@ -125,24 +137,5 @@ fn run(shared: &Shared, notifier: &Notifier<Ipc>) {
         if notifier.notify().is_err() {
             shared.failures.fetch_add(1, Ordering::Relaxed);
         }
-    }
-}
-
-/// Under a real-time policy, one priority below the one inherited (at least 1); otherwise
-/// unchanged. Best effort: a failure leaves the inherited priority.
-fn lower_priority_by_one() {
-    // SAFETY: sched_getscheduler and sched_getparam read the calling thread's (pid 0)
-    // policy and parameters into a local; sched_setscheduler changes only this thread's.
-    unsafe {
-        let policy = libc::sched_getscheduler(0);
-        if policy != libc::SCHED_FIFO && policy != libc::SCHED_RR {
-            return;
-        }
-        let mut param = libc::sched_param { sched_priority: 0 };
-        if libc::sched_getparam(0, &mut param) != 0 || param.sched_priority <= 1 {
-            return;
-        }
-        param.sched_priority -= 1;
-        libc::sched_setscheduler(0, policy, &param);
     }
 }

@@ -255,3 +255,18 @@ fn a_restarted_daemon_serves_its_old_clients() {
         },
     );
 }
+
+/// The daemon decides the waker thread's scheduling: the setup it passes runs on the waker
+/// thread (`stampd-wake`), before `with_waker_setup` returns.
+#[test]
+fn the_waker_setup_runs_on_the_waker_thread_before_the_ports_are_returned() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("waker-setup");
+        let (ran_on, seen) = std::sync::mpsc::channel();
+        let setup = Box::new(move || {
+            let _ = ran_on.send(std::thread::current().name().map(str::to_string));
+        });
+        let _daemon = DaemonPorts::with_waker_setup(&config, setup).unwrap();
+        assert_eq!(seen.try_recv(), Ok(Some("stampd-wake".to_string())));
+    });
+}
