@@ -10,6 +10,9 @@
 //! - `--observer`: the client is not the controller (it waits on the estimate event);
 //!   without it, it is the controller (its own event).
 //! - `--spin`: the client busy-polls instead of blocking on the event.
+//! - `--touch-kib N` (default 0): before each publish the publisher writes N KiB of a
+//!   buffer of its own, as the servo loop's cycle (device, estimator, raw snapshot) runs
+//!   between its wake-up and the publish: iceoryx2's lines leave the publisher's L1/L2.
 //!
 //! ```text
 //! cargo build --release -p ipc --example wake_path
@@ -31,10 +34,12 @@ struct Args {
     samples: usize,
     observer: bool,
     spin: bool,
+    touch_kib: usize,
 }
 
 fn parse() -> Result<Args, String> {
-    let mut a = Args { period_us: 1000, samples: 10_000, observer: false, spin: false };
+    let mut a =
+        Args { period_us: 1000, samples: 10_000, observer: false, spin: false, touch_kib: 0 };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || {
@@ -45,6 +50,7 @@ fn parse() -> Result<Args, String> {
             "--samples" => a.samples = value()? as usize,
             "--observer" => a.observer = true,
             "--spin" => a.spin = true,
+            "--touch-kib" => a.touch_kib = value()? as usize,
             other => return Err(format!("unknown option {other}")),
         }
     }
@@ -65,8 +71,14 @@ fn publisher(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU
     }
     daemon.update_connections()?;
     let mut pace = Pace::new(a.period_us * 1000);
+    let mut work = vec![0u8; a.touch_kib * 1024];
     for k in 0..a.samples as u64 {
         pace.wait(k, received);
+        // One write per cache line, as a cycle's work touches its data.
+        for line in work.chunks_mut(64) {
+            line[0] = line[0].wrapping_add(1);
+        }
+        std::hint::black_box(&mut work);
         let sample = EstimateSample { sequence: k, ..EstimateSample::default() };
         daemon.publish_estimate_finished(&sample, |s| s.publish_ns = now_ns())?;
     }
@@ -129,10 +141,11 @@ fn main() -> Res<()> {
         move |(received, ready)| client(&a2, &c2, received, ready).map_err(|e| e.to_string()),
     )?;
     println!(
-        "stampd ipc publish -> receive, {} {}, period {} us, CPUs 1 -> 0, {} of {} samples: {}",
+        "stampd ipc publish -> receive, {} {}, period {} us, {} KiB touched, CPUs 1 -> 0, {} of {} samples: {}",
         if a.observer { "observer" } else { "controller" },
         if a.spin { "busy poll" } else { "event wake-up" },
         a.period_us,
+        a.touch_kib,
         one_way.len(),
         a.samples,
         common::percentiles(&one_way)
