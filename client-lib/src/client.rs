@@ -156,7 +156,9 @@ impl Client {
     }
 
     /// The oldest estimate not received yet, in order, or `None` (for clients that want
-    /// every sample, like loggers; controllers use [`wait`](Self::wait)).
+    /// every sample, like loggers; controllers use [`wait`](Self::wait): a controller's
+    /// queue holds only the newest [`ipc::CONTROLLER_ESTIMATE_BUFFER`], older ones are
+    /// counted in [`skipped`](Self::skipped)).
     pub fn receive_estimate(&mut self) -> Result<Option<EstimateSample>, ClientError> {
         let sample = self.ports_mut()?.receive_estimate()?;
         if let Some(s) = sample {

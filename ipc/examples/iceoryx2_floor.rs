@@ -13,6 +13,9 @@
 //! - `--stampd-qos`: the estimate service with the daemon's settings (a 4096-sample
 //!   subscriber buffer, history 1, safe overflow, up to 16 subscribers, one loaned sample,
 //!   `DiscardData`) instead of iceoryx2's defaults.
+//! - `--subscriber-buffer N` (with `--stampd-qos`): the subscriber asks for a buffer of N
+//!   samples (iceoryx2's `buffer_size`, at most the service's 4096) instead of the service's
+//!   maximum.
 //! - `--client-loop`: the subscriber polls as `stampd_client`'s `Client::wait` does in spin
 //!   mode (drain every pending sample, then a clock read for the timeout, then stamp the
 //!   time once the newest is in hand), instead of stamping right after `receive()` returns
@@ -43,6 +46,7 @@ struct Args {
     subscriber_cpu: usize,
     stampd_qos: bool,
     client_loop: bool,
+    subscriber_buffer: usize,
 }
 
 fn parse() -> Result<Args, String> {
@@ -54,6 +58,7 @@ fn parse() -> Result<Args, String> {
         subscriber_cpu: 0,
         stampd_qos: false,
         client_loop: false,
+        subscriber_buffer: 0,
     };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
@@ -68,6 +73,7 @@ fn parse() -> Result<Args, String> {
             "--event" => a.event = true,
             "--stampd-qos" => a.stampd_qos = true,
             "--client-loop" => a.client_loop = true,
+            "--subscriber-buffer" => a.subscriber_buffer = value()? as usize,
             other => return Err(format!("unknown option {other}")),
         }
     }
@@ -174,7 +180,11 @@ fn subscriber(
     }
     let services = services(root, a.stampd_qos)?;
     let subscriber = if a.stampd_qos {
-        services.estimates.subscriber_builder().history_request(1).create()?
+        let builder = services.estimates.subscriber_builder().history_request(1);
+        match a.subscriber_buffer {
+            0 => builder.create()?,
+            n => builder.buffer_size(n).create()?,
+        }
     } else {
         services.estimates.subscriber_builder().create()?
     };
@@ -230,9 +240,13 @@ fn main() -> Res<()> {
         move |(received, ready)| subscriber(&a2, &r2, received, ready).map_err(|e| e.to_string()),
     )?;
     println!(
-        "iceoryx2 publish -> receive, 176 B, {}{}{}, period {} us, CPUs {} -> {}, {} of {} samples: {}",
+        "iceoryx2 publish -> receive, 176 B, {}{}{}{}, period {} us, CPUs {} -> {}, {} of {} samples: {}",
         if a.event { "event wake-up" } else { "busy poll" },
         if a.stampd_qos { ", stampd's QoS" } else { "" },
+        match a.subscriber_buffer {
+            0 => String::new(),
+            n => format!(", subscriber buffer {n}"),
+        },
         if a.client_loop { ", client's loop" } else { "" },
         a.period_us,
         a.publisher_cpu,

@@ -90,7 +90,17 @@ impl ClientPorts {
         // after its estimate subscription, so its estimate comes too (the same cycle's, when
         // published just before, as the history sample): a recording has estimates from its
         // first row.
-        let estimate = subscriber(&estimate_service, config, Service::Estimate, 1)?;
+        let estimate = if role.controller {
+            // A controller answers the newest estimate only: a short queue (the oldest
+            // dropped when full, as a gap in `sequence`) instead of the service's 4096,
+            // which a logger needs to lag without loss. The publisher's push into a short
+            // queue touches the same few lines every cycle: the spinning publish -> receive
+            // p50 0.07-0.41 us shorter in iceoryx2_floor (README, "Latency and the control
+            // path").
+            estimate_subscriber(&estimate_service, config, CONTROLLER_ESTIMATE_BUFFER)?
+        } else {
+            subscriber(&estimate_service, config, Service::Estimate, 1)?
+        };
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = client_event(&node, config, role)?;
         let (raw_service, raw) = if role.raw {
@@ -257,6 +267,27 @@ fn receive<T: Copy + core::fmt::Debug + ZeroCopySend>(
 }
 
 /// A subscriber with the service's full buffer, asking for `history` past samples.
+/// Estimates a controller's subscriber holds (the newest first; the service allows up to
+/// [`IpcLimits::estimate_buffer`](crate::IpcLimits::estimate_buffer)).
+pub const CONTROLLER_ESTIMATE_BUFFER: usize = 2;
+
+/// The estimate subscriber with a queue of `buffer` samples (at most the service's) and
+/// the history sample.
+fn estimate_subscriber(
+    service: &PubSub<EstimateSample>,
+    config: &IpcConfig,
+    buffer: usize,
+) -> Result<Subscriber<Ipc, EstimateSample, ()>, IpcSetupError> {
+    // A daemon configured with a shorter queue than `buffer` would refuse it.
+    let buffer = buffer.min(service.static_config().subscriber_max_buffer_size());
+    service
+        .subscriber_builder()
+        .buffer_size(buffer)
+        .history_request(1.min(buffer))
+        .create()
+        .map_err(|e| port_error("subscriber", config, Service::Estimate, e))
+}
+
 fn subscriber<T: Copy + core::fmt::Debug + ZeroCopySend>(
     service: &PubSub<T>,
     config: &IpcConfig,

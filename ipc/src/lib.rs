@@ -44,7 +44,7 @@
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
-//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate; a controller's [`CONTROLLER_ESTIMATE_BUFFER`], 2: it answers the newest), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
@@ -127,7 +127,7 @@ mod observer_waker;
 mod services;
 
 pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};
-pub use client_ports::{ClientPorts, ClientRole};
+pub use client_ports::{ClientPorts, ClientRole, CONTROLLER_ESTIMATE_BUFFER};
 pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};

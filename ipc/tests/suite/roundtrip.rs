@@ -270,3 +270,26 @@ fn the_waker_setup_runs_on_the_waker_thread_before_the_ports_are_returned() {
         assert_eq!(seen.try_recv(), Ok(Some("stampd-wake".to_string())));
     });
 }
+
+/// A controller answers the newest estimate only: its queue holds the newest
+/// `CONTROLLER_ESTIMATE_BUFFER` (a shorter push for the loop, the spinning path's p50
+/// 0.07-0.41 µs less in iceoryx2_floor), while a monitor or logger keeps all 4096.
+#[test]
+fn a_controller_queues_only_the_newest_estimates_and_a_monitor_every_one() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("ctl-buffer");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let controller = ClientRole { raw: false, controller: true };
+        let mut ctl = ClientPorts::open(&config, controller).unwrap();
+        let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        for k in 0..10 {
+            daemon.publish_estimate(&estimate(k)).unwrap();
+        }
+        let drain = |c: &mut ClientPorts| -> Vec<u64> {
+            std::iter::from_fn(|| c.receive_estimate().unwrap()).map(|s| s.sequence).collect()
+        };
+        let newest: Vec<u64> = (10 - ipc::CONTROLLER_ESTIMATE_BUFFER as u64..10).collect();
+        assert_eq!(drain(&mut ctl), newest);
+        assert_eq!(drain(&mut monitor), (0..10).collect::<Vec<u64>>());
+    });
+}
