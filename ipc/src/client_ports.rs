@@ -53,6 +53,24 @@ impl ClientPorts {
     /// [`IpcSetupError::ControllerBusy`] when another controller is attached.
     pub fn open(config: &IpcConfig, role: ClientRole) -> Result<ClientPorts, IpcSetupError> {
         let node = services::create_node(config, "stampd-client")?;
+        // The command publisher before any estimate subscription: every estimate this
+        // controller receives live was published, and so answered by the daemon's safety
+        // rule, after the daemon could see the controller attached. The other order left
+        // a window (the subscriber up, the publisher not yet) in which the daemon published
+        // an estimate, decided its command with no controller (0 V, NO_CONTROLLER) and the
+        // new controller then answered that estimate in vain: the lockstep test
+        // `a_new_controller_gets_its_first_estimate_at_once_in_lockstep_mode` failed so,
+        // 4 runs in 30 under load. A second controller is refused here, before it
+        // subscribes to anything.
+        let (command_service, command) = if role.controller {
+            let service = services::client_pubsub(&node, config, Service::Command)?;
+            let publisher = services::single_publisher(&service, config, Service::Command, |s| {
+                IpcSetupError::ControllerBusy { service: s }
+            })?;
+            (Some(service), Some(publisher))
+        } else {
+            (None, None)
+        };
         let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
         // The units before the estimates: the daemon hands the units to new subscribers
         // right after each estimate's send and before its signal, so a client subscribed to
@@ -72,22 +90,23 @@ impl ClientPorts {
         // after its estimate subscription, so its estimate comes too (the same cycle's, when
         // published just before, as the history sample): a recording has estimates from its
         // first row.
-        let estimate = subscriber(&estimate_service, config, Service::Estimate, 1)?;
+        let estimate = if role.controller {
+            // A controller answers the newest estimate only: a short queue (the oldest
+            // dropped when full, as a gap in `sequence`) instead of the service's 4096,
+            // which a logger needs to lag without loss. The publisher's push into a short
+            // queue touches the same few lines every cycle: the spinning publish -> receive
+            // p50 0.07-0.41 us shorter in iceoryx2_floor (README, "Latency and the control
+            // path").
+            estimate_subscriber(&estimate_service, config, CONTROLLER_ESTIMATE_BUFFER)?
+        } else {
+            subscriber(&estimate_service, config, Service::Estimate, 1)?
+        };
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = client_event(&node, config, role)?;
         let (raw_service, raw) = if role.raw {
             let service = services::client_pubsub(&node, config, Service::Raw)?;
             let subscriber = subscriber(&service, config, Service::Raw, 0)?;
             (Some(service), Some(subscriber))
-        } else {
-            (None, None)
-        };
-        let (command_service, command) = if role.controller {
-            let service = services::client_pubsub(&node, config, Service::Command)?;
-            let publisher = services::single_publisher(&service, config, Service::Command, |s| {
-                IpcSetupError::ControllerBusy { service: s }
-            })?;
-            (Some(service), Some(publisher))
         } else {
             (None, None)
         };
@@ -248,6 +267,27 @@ fn receive<T: Copy + core::fmt::Debug + ZeroCopySend>(
 }
 
 /// A subscriber with the service's full buffer, asking for `history` past samples.
+/// Estimates a controller's subscriber holds (the newest first; the service allows up to
+/// [`IpcLimits::estimate_buffer`](crate::IpcLimits::estimate_buffer)).
+pub const CONTROLLER_ESTIMATE_BUFFER: usize = 2;
+
+/// The estimate subscriber with a queue of `buffer` samples (at most the service's) and
+/// the history sample.
+fn estimate_subscriber(
+    service: &PubSub<EstimateSample>,
+    config: &IpcConfig,
+    buffer: usize,
+) -> Result<Subscriber<Ipc, EstimateSample, ()>, IpcSetupError> {
+    // A daemon configured with a shorter queue than `buffer` would refuse it.
+    let buffer = buffer.min(service.static_config().subscriber_max_buffer_size());
+    service
+        .subscriber_builder()
+        .buffer_size(buffer)
+        .history_request(1.min(buffer))
+        .create()
+        .map_err(|e| port_error("subscriber", config, Service::Estimate, e))
+}
+
 fn subscriber<T: Copy + core::fmt::Debug + ZeroCopySend>(
     service: &PubSub<T>,
     config: &IpcConfig,

@@ -44,7 +44,7 @@
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
-//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate; a controller's [`CONTROLLER_ESTIMATE_BUFFER`], 2: it answers the newest), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
@@ -54,8 +54,9 @@
 //! ## Signals, and what they cost the loop
 //! iceoryx2 0.10 signals each listener of an event with a socket send of its own, so the
 //! loop signals only the controller ([`DaemonPorts::publish_estimate`]: one send) and hands
-//! the other waiting clients to a thread of the daemon's (`stampd-wake`, on the loop's CPU
-//! one SCHED_FIFO priority below it): an atomic add and one futex wake, the same for 1 or
+//! the other waiting clients to a thread of the daemon's (`stampd-wake`; the daemon puts it
+//! on the loop's CPU one SCHED_FIFO priority below it through [`WakerSetup`], this crate
+//! sets no scheduling itself): an atomic add and one futex wake, the same for 1 or
 //! 16 of them, and nothing when none waits. They are woken once the loop blocks (after its
 //! cycle, or while it waits for the controller's answer), one thread hop after the
 //! controller.
@@ -126,7 +127,8 @@ mod observer_waker;
 mod services;
 
 pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};
-pub use client_ports::{ClientPorts, ClientRole};
+pub use client_ports::{ClientPorts, ClientRole, CONTROLLER_ESTIMATE_BUFFER};
 pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};
+pub use observer_waker::WakerSetup;

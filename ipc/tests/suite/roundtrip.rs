@@ -255,3 +255,41 @@ fn a_restarted_daemon_serves_its_old_clients() {
         },
     );
 }
+
+/// The daemon decides the waker thread's scheduling: the setup it passes runs on the waker
+/// thread (`stampd-wake`), before `with_waker_setup` returns.
+#[test]
+fn the_waker_setup_runs_on_the_waker_thread_before_the_ports_are_returned() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("waker-setup");
+        let (ran_on, seen) = std::sync::mpsc::channel();
+        let setup = Box::new(move || {
+            let _ = ran_on.send(std::thread::current().name().map(str::to_string));
+        });
+        let _daemon = DaemonPorts::with_waker_setup(&config, setup).unwrap();
+        assert_eq!(seen.try_recv(), Ok(Some("stampd-wake".to_string())));
+    });
+}
+
+/// A controller answers the newest estimate only: its queue holds the newest
+/// `CONTROLLER_ESTIMATE_BUFFER` (a shorter push for the loop, the spinning path's p50
+/// 0.07-0.41 µs less in iceoryx2_floor), while a monitor or logger keeps all 4096.
+#[test]
+fn a_controller_queues_only_the_newest_estimates_and_a_monitor_every_one() {
+    within(LIMIT, || {
+        let (config, _root) = isolated("ctl-buffer");
+        let mut daemon = DaemonPorts::new(&config).unwrap();
+        let controller = ClientRole { raw: false, controller: true };
+        let mut ctl = ClientPorts::open(&config, controller).unwrap();
+        let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        for k in 0..10 {
+            daemon.publish_estimate(&estimate(k)).unwrap();
+        }
+        let drain = |c: &mut ClientPorts| -> Vec<u64> {
+            std::iter::from_fn(|| c.receive_estimate().unwrap()).map(|s| s.sequence).collect()
+        };
+        let newest: Vec<u64> = (10 - ipc::CONTROLLER_ESTIMATE_BUFFER as u64..10).collect();
+        assert_eq!(drain(&mut ctl), newest);
+        assert_eq!(drain(&mut monitor), (0..10).collect::<Vec<u64>>());
+    });
+}
