@@ -471,7 +471,7 @@ fn first_cycle(rec: &Recording) -> u64 {
 /// fault as before it (when there is an after); the replay gives the live estimates.
 fn analyse(run: &Run, who: Which, rec: &Recording, fault_end_s: Option<f64>) {
     let (data, model) = compare(who, rec, fault_end_s);
-    replay_is_live(run, who, rec, &data, &model);
+    replay_is_live(run, who, rec, &data, &model, fault_end_s);
 }
 
 /// `stamp-lab compare`'s part of [`analyse`]; returns the data and model it used.
@@ -510,10 +510,22 @@ const REPLAY_TOLERANCE: f64 = 1e-9;
 /// newest-stamp register hands each transition over a snapshot late (from the next register,
 /// its stamp right), the daemon fits it, but `edges.csv` is one time-ordered file and the
 /// row is older than the channel-2 rows already written, so it is refused and the next one
-/// marked `gap = 1`, where the replay restarts. There the cycles from each such gap until the
-/// replay's fit holds the daemon's `stamps` + 1 transitions again (the live fit's reach)
-/// are not compared; every other cycle is (at least 90 % of them).
-fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, model: &lab::Model) {
+/// marked `gap = 1`, where the replay restarts. Only such refusal gaps are skipped (a gap
+/// where the daemon saw transitions lost, or lost cycles, is one live restarted at too, and
+/// stays compared): from the channel's row before the gap (the late transition reached the
+/// live fit after it) until the replay's fit holds the daemon's `stamps` + 1 transitions
+/// again. That bound is the fit window's; the selector's smoothed scores and noise estimate
+/// also differ after a restart, and the test holding at 1e-9 after it shows that they have
+/// converged on these runs, not in general. A recording with refused rows skips some cycles,
+/// at most the fault's (from `START_S` to `fault_end_s`) and the fit window's after it.
+fn replay_is_live(
+    run: &Run,
+    who: Which,
+    rec: &Recording,
+    data: &lab::Data,
+    model: &lab::Model,
+    fault_end_s: Option<f64>,
+) {
     let cfg = lab::ReplayConfig {
         adaptive: run.config.estimator.adaptive,
         order: run.config.estimator.order,
@@ -529,7 +541,17 @@ fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, mode
         .zip(&rec.cycles)
         .filter(|(r, _)| !unrecorded.iter().any(|u| u.contains(&r.t)))
         .collect();
-    assert!(compared.len() * 10 > rows.len() * 9, "{who:?}: {} of {}", compared.len(), rows.len());
+    let skipped = rows.len() - compared.len();
+    let fault_cycles = fault_end_s.map_or(0.0, |end| (end - START_S) * run.config.servo.rate_hz);
+    let transitions_per_cycle = rec.edges_of(1).count() as f64 / rec.cycles.len().max(1) as f64;
+    let window_cycles = (usize::from(cfg.stamps) + 1) as f64 / transitions_per_cycle;
+    let max_skipped = (fault_cycles + window_cycles).ceil() as usize + 2;
+    assert!(
+        skipped <= max_skipped,
+        "{who:?}: {skipped} of {} cycles not compared (at most {max_skipped})",
+        rows.len()
+    );
+    assert_eq!(refused, skipped > 0, "{who:?}: {skipped} cycles skipped, refused rows: {refused}");
     let differ: Vec<(u64, f64)> = compared
         .iter()
         .map(|(r, c)| (r.cycle, r.x_est - c.x_est.unwrap()))
@@ -542,20 +564,31 @@ fn replay_is_live(run: &Run, who: Which, rec: &Recording, data: &lab::Data, mode
 }
 
 /// The freeze times (as ranges of ticks) whose live fit may hold channel-1 transitions the
-/// recording lacks: none unless it `refused` rows; then from each channel-1 gap to the
-/// `reach`-th transition after it.
+/// recording lacks: none unless it `refused` rows; then, for each channel-1 gap the device
+/// did not report (no cycle with lost transitions or lost cycles at it: a refused row), from
+/// the channel's row before it to the `reach`-th transition after it.
 fn unrecorded_fits(rec: &Recording, refused: bool, reach: usize) -> Vec<Range<u64>> {
     if !refused {
         return Vec::new();
     }
     let edges: Vec<u64> = rec.edges_of(1).map(|e| e.t).collect();
     rec.edge_gaps_of(1)
+        .filter(|g| !device_reported(rec, g))
         .map(|g| {
             let at = edges.partition_point(|t| *t < g.after.0);
             let whole = edges.get(at + reach - 1).copied().unwrap_or(u64::MAX);
-            g.after.0..whole
+            g.before.map_or(g.after.0, |b| b.0 + 1)..whole
         })
         .collect()
+}
+
+/// Whether the daemon saw the loss behind `gap`: a cycle from the row before it to the row
+/// after it reports lost transitions, or cycles are missing there.
+fn device_reported(rec: &Recording, gap: &recording::EdgeGap) -> bool {
+    let from = gap.before.map_or(0, |b| b.0);
+    let span: Vec<_> = rec.cycles.iter().filter(|c| c.t > from && c.t <= gap.after.0).collect();
+    span.iter().any(|c| c.lost.unwrap_or(0) > 0)
+        || span.windows(2).any(|w| w[1].cycle != w[0].cycle + 1)
 }
 
 /// Both recordings of a whole run: the checks, the analysis, the daemon's published

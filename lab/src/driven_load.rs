@@ -101,6 +101,15 @@ pub(crate) struct MotorPath {
     samples: Vec<MotorAt>,
     first: f64,
     h: f64,
+    /// The [`signature`] of the queries it was made for.
+    queries: (usize, u64, u64),
+}
+
+/// The number of `queries` and the bits of their first and last instant: what a
+/// [`MotorPath`] checks that it is replayed for.
+fn signature(queries: &[f64]) -> (usize, u64, u64) {
+    let bits = |t: Option<&f64>| t.map_or(u64::MAX, |t| t.to_bits());
+    (queries.len(), bits(queries.first()), bits(queries.last()))
 }
 
 impl MotorPath {
@@ -138,13 +147,26 @@ impl MotorPath {
             start_rate: 0.0,
         };
         integrate(&mut rec, &rigid, first, queries, h)?;
-        Some(MotorPath { samples: rec.samples, first, h })
+        Some(MotorPath { samples: rec.samples, first, h, queries: signature(queries) })
     }
 
-    /// [`twist_at`] of `p` on this path's queries (the ones it was made for).
-    pub(crate) fn twist_at(&self, p: &DrivenLoad, queries: &[f64]) -> Option<Vec<(f64, f64)>> {
+    /// [`twist_at`] of `p` on this path's queries (`Some(None)`: unstable). `None` for other
+    /// queries than the path's, or when the integration walked other instants than the ones
+    /// kept: the caller then integrates on the live curve.
+    pub(crate) fn twist_at(
+        &self,
+        p: &DrivenLoad,
+        queries: &[f64],
+    ) -> Option<Option<Vec<(f64, f64)>>> {
+        if signature(queries) != self.queries {
+            return None;
+        }
         let mut replay = Replay { samples: &self.samples, next: 0 };
-        integrate(&mut replay, p, self.first, queries, self.h)
+        match integrate(&mut replay, p, self.first, queries, self.h) {
+            Some(tw) => (replay.next == self.samples.len()).then_some(Some(tw)),
+            // Unstable within the kept instants; past them the replay was off the path.
+            None => (replay.next <= self.samples.len()).then_some(None),
+        }
     }
 }
 
@@ -312,8 +334,11 @@ mod tests {
         let queries = &t[3..];
         let live = twist_at(&m, &p, queries, 1e-3, 7).unwrap();
         let path = MotorPath::new(&m, queries, 1e-3, 7, 1 << 20).unwrap();
-        assert_eq!(path.twist_at(&p, queries).unwrap(), live);
+        assert_eq!(path.twist_at(&p, queries), Some(Some(live)));
         assert!(MotorPath::new(&m, queries, 1e-3, 7, 100).is_none(), "beyond the limit");
+        // Other queries than the path's are not replayed on it.
+        assert_eq!(path.twist_at(&p, &t[4..]), None);
+        assert_eq!(path.twist_at(&p, &queries[..queries.len() - 1]), None);
     }
 
     /// A rigid shaft (very stiff, damped, no gap) leaves no twist.

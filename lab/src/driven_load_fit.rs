@@ -182,8 +182,8 @@ impl Problem<'_> {
     /// Residual less twist, mean removed; `None` when unstable.
     fn errors(&self, q: &[f64; P], substeps: usize) -> Option<DVector<f64>> {
         let p = self.load(q);
-        let tw = match self.path(substeps) {
-            Some(path) => path.twist_at(&p, self.t)?,
+        let tw = match self.path(substeps).and_then(|path| path.twist_at(&p, self.t)) {
+            Some(replayed) => replayed?,
             None => twist_at(&self.motor, &p, self.t, self.dt, substeps)?,
         };
         let e: Vec<f64> = self.y.iter().zip(&tw).map(|(y, (d, _))| y - d).collect();
@@ -199,7 +199,8 @@ impl Problem<'_> {
     }
 
     /// The forward-difference Jacobian's columns at `q` (errors `e`), each a simulation of
-    /// its own: computed on the machine's cores (each column the same as alone).
+    /// its own: computed on up to [`P`] scoped threads, one per core the machine has (each
+    /// column the same as alone, so the fit does not depend on the number of cores).
     fn jacobian(
         &self,
         q: &[f64; P],
@@ -228,7 +229,9 @@ impl Problem<'_> {
                 .collect();
             let mut out: Vec<Option<DVector<f64>>> = vec![None; P];
             for h in handles {
-                for (k, c) in h.join().unwrap_or_default() {
+                // A worker's panic is the fit's: re-raised here, not read as a failed column.
+                let columns = h.join().unwrap_or_else(|p| std::panic::resume_unwind(p));
+                for (k, c) in columns {
                     out[k] = c;
                 }
             }
