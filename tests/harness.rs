@@ -313,6 +313,17 @@ impl Drop for Daemon {
     }
 }
 
+/// A spawned client, killed and reaped when dropped: a test that fails midway leaves no
+/// process behind.
+pub struct Reaped(pub Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 /// Runs `cmd` to completion, killed after `timeout` (then the test fails).
 pub fn run(cmd: Command, timeout: Duration) -> Output {
     testkit::run_within(cmd, timeout)

@@ -2,7 +2,7 @@
 //! order; `kill -9` of the controller brings the DAC to 0 V within the watchdog window, the
 //! daemon carries on, and a new controller attaches. Timeouts everywhere.
 
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use daemon::{
@@ -10,7 +10,7 @@ use daemon::{
 };
 use ipc::{ClientPorts, ClientRole};
 
-use crate::harness::{stampctl_cmd, Daemon, Sandbox};
+use crate::harness::{stampctl_cmd, Daemon, Reaped, Sandbox};
 
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The default watchdog timeout at 1 kHz, in cycles: `output.watchdog_ms` (20 ms), longer
@@ -32,10 +32,10 @@ fn client(sandbox: &Sandbox, role: ClientRole) -> ClientPorts {
 /// `stampctl pid` with a small fixed gain: a controller that keeps sending non-zero
 /// commands on the daemon's default world (a prescribed motion that ignores the DAC), its
 /// supervisor's bounds out of the way so that only the test ends it.
-fn controller(sandbox: &Sandbox) -> Child {
+fn controller(sandbox: &Sandbox) -> Reaped {
     let mut cmd = stampctl_cmd(sandbox, "pid", &["--kp", "1e-4", "--ki", "0", "--kd", "0"]);
     cmd.args(["--max-error", "1e12", "--max-saturated", "1e6", "--duration", "600"]);
-    cmd.stdout(Stdio::null()).spawn().unwrap()
+    Reaped(cmd.stdout(Stdio::null()).spawn().unwrap())
 }
 
 /// The daemon of the default configuration, without real-time scheduling.
@@ -143,8 +143,8 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
         }
         assert!(start.elapsed() < TIMEOUT, "the controller never attached");
     }
-    first.kill().unwrap();
-    first.wait().unwrap();
+    first.0.kill().unwrap();
+    first.0.wait().unwrap();
     // The watchdog holds the last fresh command and trips in the first cycle run
     // `WATCHDOG_CYCLES` or more cycles after it (its timeout is a time on the cycle grid:
     // cycles skipped by an overrun count), with the DAC at 0 V.
@@ -172,7 +172,7 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     );
     let tripped = tripped.cycle;
     // The daemon carries on, at 0 V, until a new controller attaches.
-    let mut second = controller(&sandbox);
+    let second = controller(&sandbox);
     let start = Instant::now();
     loop {
         let e = next(&mut ports);
@@ -185,6 +185,5 @@ fn a_killed_controller_gives_zero_volts_and_a_new_one_attaches() {
     }
     let stdout = daemon.stop_with_output();
     assert!(stdout.contains("DAC at 0.000 V"), "{stdout}");
-    let _ = second.kill();
-    let _ = second.wait();
+    drop(second);
 }

@@ -68,10 +68,11 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
 }
 
 /// The SCHED_FIFO priority of the daemon's waker thread (`stampd-wake`, which signals the
-/// clients other than the controller): one below the loop's, at least 1; `None` when real
-/// time is disabled.
+/// clients other than the controller): one below the loop's; `None` when real time is
+/// disabled, or the loop runs at priority 1 (there is none below it: the waker then stays
+/// an ordinary thread, which a FIFO loop always preempts).
 pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
-    rt.enabled.then(|| rt.priority.saturating_sub(1).max(1))
+    rt.enabled.then(|| rt.priority.saturating_sub(1)).filter(|p| *p >= 1)
 }
 
 /// What the waker thread runs first ([`ipc::WakerSetup`]): SCHED_FIFO at
@@ -179,7 +180,9 @@ mod tests {
     fn the_waker_runs_one_priority_below_the_loop_and_not_without_real_time() {
         let rt = RealtimeSection::default();
         assert_eq!(waker_priority(&rt), Some(79));
-        assert_eq!(waker_priority(&RealtimeSection { priority: 1, ..rt }), Some(1));
+        assert_eq!(waker_priority(&RealtimeSection { priority: 2, ..rt }), Some(1));
+        // Never at the loop's own priority: FIFO does not preempt an equal one.
+        assert_eq!(waker_priority(&RealtimeSection { priority: 1, ..rt }), None);
         assert_eq!(waker_priority(&RealtimeSection { enabled: false, ..rt }), None);
     }
 

@@ -266,7 +266,6 @@ fn receive<T: Copy + core::fmt::Debug + ZeroCopySend>(
     }
 }
 
-/// A subscriber with the service's full buffer, asking for `history` past samples.
 /// Estimates a controller's subscriber holds (the newest first; the service allows up to
 /// [`IpcLimits::estimate_buffer`](crate::IpcLimits::estimate_buffer)).
 pub const CONTROLLER_ESTIMATE_BUFFER: usize = 2;
@@ -288,6 +287,7 @@ fn estimate_subscriber(
         .map_err(|e| port_error("subscriber", config, Service::Estimate, e))
 }
 
+/// A subscriber with the service's full buffer, asking for `history` past samples.
 fn subscriber<T: Copy + core::fmt::Debug + ZeroCopySend>(
     service: &PubSub<T>,
     config: &IpcConfig,

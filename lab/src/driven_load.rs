@@ -135,18 +135,7 @@ impl MotorPath {
             samples: Vec::with_capacity(expected as usize),
         };
         // The spring does not matter: the path is the motor's alone.
-        let rigid = DrivenLoad {
-            stiffness: 0.0,
-            damping: 0.0,
-            viscous: 0.0,
-            coulomb: 0.0,
-            coulomb_velocity: 1.0,
-            torque: 0.0,
-            gap: 0.0,
-            start_twist: 0.0,
-            start_rate: 0.0,
-        };
-        integrate(&mut rec, &rigid, first, queries, h)?;
+        integrate(&mut rec, &DrivenLoad::NONE, first, queries, h)?;
         Some(MotorPath { samples: rec.samples, first, h, queries: signature(queries) })
     }
 
@@ -346,17 +335,7 @@ mod tests {
     fn a_stiff_damped_shaft_follows_the_motor() {
         let t: Vec<f64> = (0..2000).map(|k| k as f64 * 1e-3).collect();
         let x: Vec<f64> = t.iter().map(|t| 100.0 * (3.0 * t).sin()).collect();
-        let p = DrivenLoad {
-            stiffness: 1e6,
-            damping: 2e3,
-            viscous: 0.0,
-            coulomb: 0.0,
-            coulomb_velocity: 1.0,
-            torque: 0.0,
-            gap: 0.0,
-            start_twist: 0.0,
-            start_rate: 0.0,
-        };
+        let p = DrivenLoad { stiffness: 1e6, damping: 2e3, ..DrivenLoad::NONE };
         let m = Motor::new(&t, &x);
         let out = twist_at(&m, &p, &t[1000..], 1e-3, p.substeps(1e-3)).unwrap();
         // Quasi-static twist = acceleration / stiffness: at most 900 / 1e6 counts.

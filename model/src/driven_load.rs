@@ -74,6 +74,20 @@ pub struct LoadState {
 const RATE_STEP: f64 = 0.5;
 
 impl DrivenLoad {
+    /// No shaft, friction, torque or gap, at rest with no twist: the start of a load that
+    /// sets only what it has (`DrivenLoad { stiffness: 2500.0, ..DrivenLoad::NONE }`).
+    pub const NONE: DrivenLoad = DrivenLoad {
+        stiffness: 0.0,
+        damping: 0.0,
+        viscous: 0.0,
+        coulomb: 0.0,
+        coulomb_velocity: 1.0,
+        torque: 0.0,
+        gap: 0.0,
+        start_twist: 0.0,
+        start_rate: 0.0,
+    };
+
     /// The load's acceleration at twist `d`, twist rate `dd` and load velocity `v`.
     #[inline]
     pub fn acceleration(&self, d: f64, dd: f64, v: f64) -> f64 {
@@ -221,17 +235,7 @@ mod tests {
     use super::*;
 
     fn spring() -> DrivenLoad {
-        DrivenLoad {
-            stiffness: 2500.0,
-            damping: 0.0,
-            viscous: 0.0,
-            coulomb: 0.0,
-            coulomb_velocity: 1.0,
-            torque: 0.0,
-            gap: 0.0,
-            start_twist: 1.0,
-            start_rate: 0.0,
-        }
+        DrivenLoad { stiffness: 2500.0, start_twist: 1.0, ..DrivenLoad::NONE }
     }
 
     /// A motor held still with the shaft twisted: the load rings at sqrt(stiffness) rad/s.

@@ -1222,9 +1222,10 @@ fn motor_path_error(
 /// reversing): there the motor's turnaround is not observed, and neither lab's Hermite
 /// curve nor the smoothest curve through the transitions (a cubic spline) follows it. Only
 /// the motor's own dynamics (the command driving its inertia) can; the jitter floor is the
-/// floor of a model that has them. Measured (seed 7, both motions of each case): 1.3e-4..4.6e-4
-/// counts (1.0-4.5x the floor) where the transitions are close; 4.5e-3..9.5e-3 (26-108x)
-/// where they are far apart with the Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline.
+/// floor of a model that has them. Measured (seed 7; both motions of each case once, by
+/// hand; the test runs one each): 1.3e-4..4.6e-4 counts (1.0-4.5x the floor) where the
+/// transitions are close; 4.5e-3..9.5e-3 (26-108x) where they are far apart with the
+/// Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline.
 #[test]
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     for (name, world, k) in [
