@@ -69,7 +69,7 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
 
 /// The SCHED_FIFO priority of the daemon's waker thread (`stampd-wake`, which signals the
 /// clients other than the controller): one below the loop's; `None` when real time is
-/// disabled, or the loop runs at priority 1 (there is none below it: the waker then stays
+/// disabled, or the loop runs at priority 1 (there is none below it: the waker is then made
 /// an ordinary thread, which a FIFO loop always preempts).
 pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
     rt.enabled.then(|| rt.priority.saturating_sub(1)).filter(|p| *p >= 1)
@@ -80,15 +80,33 @@ pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
 /// delays the loop's wake-up. Best effort, like the loop's set-up: without the rights the
 /// thread keeps what it inherited (the loop's report says so).
 pub fn waker_thread_setup(rt: &RealtimeSection) -> ipc::WakerSetup {
-    let (priority, cpu) = (waker_priority(rt), rt.cpu);
-    Box::new(move || {
-        if let Some(p) = priority {
+    let (priority, cpu, enabled) = (waker_priority(rt), rt.cpu, rt.enabled);
+    Box::new(move || match priority {
+        Some(p) => {
             let _ = set_fifo(p);
             if cpu >= 0 {
                 let _ = pin_to_cpu(cpu as usize);
             }
         }
+        // The waker inherits the loop thread's policy (the ports are opened there): with
+        // the loop at FIFO 1 it goes back to an ordinary thread, below the loop.
+        None if enabled => {
+            let _ = set_ordinary();
+        }
+        None => {}
     })
+}
+
+/// The calling thread back to SCHED_OTHER (always permitted: it lowers the priority).
+fn set_ordinary() -> Result<(), std::io::Error> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: pid 0 is the calling thread; `param` is a valid sched_param for SCHED_OTHER.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
 }
 
 /// The report of a thread that did not ask for real time, and why.
@@ -184,6 +202,23 @@ mod tests {
         // Never at the loop's own priority: FIFO does not preempt an equal one.
         assert_eq!(waker_priority(&RealtimeSection { priority: 1, ..rt }), None);
         assert_eq!(waker_priority(&RealtimeSection { enabled: false, ..rt }), None);
+    }
+
+    /// With the loop at priority 1 the waker's setup leaves it SCHED_OTHER (without the
+    /// rights to real time the thread is SCHED_OTHER before it too).
+    #[test]
+    fn a_waker_below_a_priority_1_loop_is_an_ordinary_thread() {
+        let rt = RealtimeSection { priority: 1, ..RealtimeSection::default() };
+        let setup = waker_thread_setup(&rt);
+        let policy = std::thread::spawn(move || {
+            let _ = set_fifo(1);
+            setup();
+            // SAFETY: pid 0 is the calling thread.
+            unsafe { libc::sched_getscheduler(0) }
+        })
+        .join()
+        .unwrap();
+        assert_eq!(policy, libc::SCHED_OTHER);
     }
 
     /// The thread's policy, priority and whether CPU 0 is its only CPU.
