@@ -65,6 +65,7 @@ mod freeze;
 mod model {
     pub(crate) use ::model::*;
 }
+mod motor_model;
 mod noise;
 mod plant_reference;
 #[cfg(feature = "cli")]
@@ -100,6 +101,7 @@ pub use estimators_plot::write_estimators_plot;
 pub use freeze::FreezeTiming;
 /// A model's corrections in the estimator's form, as the daemon copies them at start.
 pub use model_estimator::corrections;
+pub use motor_model::{HeldCommand, MotorModel, Noise as MotorNoise};
 pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;

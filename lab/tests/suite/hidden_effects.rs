@@ -1181,18 +1181,12 @@ fn spline_slopes(t: &[f64], x: &[f64]) -> Vec<f64> {
     m
 }
 
-/// The rms (mean removed) of a curve through channel 1's transitions less hw-sim's true
-/// motor angle at every freeze, over the cycles whose transitions are less than 1 ms apart
-/// and over those more than 3 ms apart.
-fn motor_path_error(
-    data: &lab::Data,
-    truth: &recording::Truth,
-    clock: f64,
-    slope: &[f64],
-) -> [f64; 2] {
-    let (t, x) = (&data.edges.t, &data.edges.position);
+/// The freezes inside channel 1's transitions: their times (s since the first freeze), the
+/// length of the stretch between transitions around each, and hw-sim's true motor angle.
+fn freezes(data: &lab::Data, truth: &recording::Truth, clock: f64) -> Vec<(f64, f64, f64)> {
+    let t = &data.edges.t;
     let t0 = data.cycles.tick[0];
-    let mut errors = Vec::new();
+    let mut out = Vec::new();
     let mut i = 0;
     for c in truth.cycles.iter().filter(|c| c.t >= t0) {
         let tau = (c.t - t0) as f64 / clock;
@@ -1202,16 +1196,124 @@ fn motor_path_error(
         while t[i + 1] <= tau {
             i += 1;
         }
-        let h = t[i + 1] - t[i];
-        let at = |k: usize| model::MotorAt { position: x[k], velocity: slope[k] };
-        errors.push((h, model::hermite((tau - t[i]) / h, h, at(i), at(i + 1)).position - c.x_true));
+        out.push((tau, t[i + 1] - t[i], c.x_true));
     }
+    out
+}
+
+/// The rms (mean removed) of a curve (`positions`, one per freeze of [`freezes`]) less
+/// hw-sim's true motor angle at every freeze, over the cycles whose transitions are less than
+/// 1 ms apart and over those more than 3 ms apart.
+fn path_error(freezes: &[(f64, f64, f64)], positions: &[f64]) -> [f64; 2] {
+    assert_eq!(freezes.len(), positions.len());
+    let errors: Vec<(f64, f64)> =
+        freezes.iter().zip(positions).map(|((_, h, x), p)| (*h, p - x)).collect();
     let mean = errors.iter().map(|e| e.1).sum::<f64>() / errors.len() as f64;
     let rms = |keep: &dyn Fn(f64) -> bool| {
         let e: Vec<f64> = errors.iter().filter(|e| keep(e.0)).map(|e| e.1 - mean).collect();
         (e.iter().map(|v| v * v).sum::<f64>() / e.len().max(1) as f64).sqrt()
     };
     [rms(&|h| h < 1e-3), rms(&|h| h > 3e-3)]
+}
+
+/// The cubic Hermite curve through the transitions with `slope`, at each freeze.
+fn hermite_at(data: &lab::Data, freezes: &[(f64, f64, f64)], slope: &[f64]) -> Vec<f64> {
+    let (t, x) = (&data.edges.t, &data.edges.position);
+    let mut i = 0;
+    freezes
+        .iter()
+        .map(|(tau, _, _)| {
+            while t[i + 1] <= *tau {
+                i += 1;
+            }
+            let h = t[i + 1] - t[i];
+            let at = |k: usize| model::MotorAt { position: x[k], velocity: slope[k] };
+            model::hermite((tau - t[i]) / h, h, at(i), at(i + 1)).position
+        })
+        .collect()
+}
+
+/// hw-sim's true motor equation of a case's plant, per unit of the motor's inertia, in
+/// channel-1 counts (the plants' constants above).
+fn true_motor(name: &str) -> lab::MotorModel {
+    let c = COUNTS_PER_RAD;
+    match name {
+        // INERTIA_PLAY and FRICTION_PLAY: J 1e-5, 0.1 N·m/V, shaft 10 N·m/rad, 7e-3 N·m·s/rad,
+        // 0.05 rad of play; the friction play's motor has 1e-4 N·m·s/rad of viscous friction.
+        "backlash" | "hysteresis" => lab::MotorModel {
+            gain: c * 0.1 / 1e-5,
+            viscous: if name == "hysteresis" { 1e-4 / 1e-5 } else { 0.0 },
+            stiffness: 10.0 / 1e-5,
+            damping: 7e-3 / 1e-5,
+            gap: 0.05 * c,
+            ..lab::MotorModel::default()
+        },
+        // COMMAND_TWIST: J 1e-6, shaft 0.1 N·m/rad and 1e-4 N·m·s/rad.
+        _ => lab::MotorModel {
+            gain: c * 0.1 / 1e-6,
+            stiffness: 0.1 / 1e-6,
+            damping: 1e-4 / 1e-6,
+            ..lab::MotorModel::default()
+        },
+    }
+}
+
+/// The motor through channel 1's transitions by its own dynamics ([`lab::MotorModel`] with
+/// hw-sim's true equation) at each freeze: driven by the recorded command against the shaft
+/// to the load, whose angle is channel 2's stamps (hw-sim's true angle at each, linear in
+/// between). Channel 1's transitions are at their stamps and nominal positions, moved onto
+/// the true angle's origin (the coupling needs the twist's zero).
+fn model_at(
+    name: &str,
+    rec: &recording::Recording,
+    data: &lab::Data,
+    truth: &recording::Truth,
+    freezes: &[(f64, f64, f64)],
+    smoother: Option<f64>,
+) -> Vec<f64> {
+    let clock = rec.meta.clock_hz;
+    let t0 = data.cycles.tick[0];
+    let ratio = f64::from(rec.meta.ch1.counts_per_rev)
+        / f64::from(rec.meta.ch2.expect("channel 2").counts_per_rev);
+    let since = |tick: u64| (tick as f64 - t0 as f64) / clock;
+    let ch1: std::collections::HashMap<u64, f64> =
+        truth.edges.iter().filter(|e| e.ch == 1).map(|e| (e.t, e.x_true)).collect();
+    let (t, x) = (&data.edges.t, &data.edges.position);
+    let offsets: Vec<f64> = t
+        .iter()
+        .zip(x)
+        .filter_map(|(t, x)| {
+            let tick = (t * clock).round() as u64 + t0;
+            ch1.get(&tick).map(|x_true| x_true - x)
+        })
+        .collect();
+    assert!(offsets.len() > t.len() / 2, "{} of {} transitions matched", offsets.len(), t.len());
+    let offset = offsets.iter().sum::<f64>() / offsets.len() as f64;
+    let x: Vec<f64> = x.iter().map(|x| x + offset).collect();
+    let (lt, lx): (Vec<f64>, Vec<f64>) =
+        truth.edges.iter().filter(|e| e.ch == 2).map(|e| (since(e.t), e.x_true * ratio)).unzip();
+    let load = |tau: f64| {
+        let k = lt.partition_point(|s| *s <= tau).clamp(1, lt.len() - 1);
+        let v = (lx[k] - lx[k - 1]) / (lt[k] - lt[k - 1]).max(1e-12);
+        model::MotorAt { position: lx[k - 1] + v * (tau - lt[k - 1]), velocity: v }
+    };
+    let start: Vec<f64> = data.cycles.tick.iter().map(|k| since(*k)).collect();
+    let command = lab::HeldCommand { start: &start, volts: &data.cycles.command };
+    let queries: Vec<f64> = freezes.iter().map(|f| f.0).collect();
+    let path = match smoother {
+        None => true_motor(name).path(t, &x, &command, &load, &queries),
+        Some(q) => {
+            let tick = 1.0 / clock;
+            let noise = lab::MotorNoise {
+                jitter: (SIGMA_CH1.powi(2) + tick * tick / 12.0).sqrt(),
+                position: 1e-6,
+                acceleration: q,
+            };
+            true_motor(name).smoothed(t, &x, &command, &load, noise, &queries)
+        }
+    };
+    assert_eq!(path.len(), queries.len());
+    path.into_iter().map(|(_, m)| m.position - offset).collect()
 }
 
 /// What limits the driven load's residual on the play and twist cases (they stay several
@@ -1239,18 +1341,27 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
         let truth = recording::Truth::read(&path).unwrap();
         let floor = independent_floor(&rec, &data);
         let (t, x) = (&data.edges.t, &data.edges.position);
-        for (curve, slope) in
-            [("hermite", three_point_slopes(t, x)), ("spline", spline_slopes(t, x))]
-        {
-            let [fast, slow] = motor_path_error(&data, &truth, rec.meta.clock_hz, &slope);
+        let at = freezes(&data, &truth, rec.meta.clock_hz);
+        for (curve, positions) in [
+            ("hermite", hermite_at(&data, &at, &three_point_slopes(t, x))),
+            ("spline", hermite_at(&data, &at, &spline_slopes(t, x))),
+            ("motor model", model_at(name, &rec, &data, &truth, &at, None)),
+            ("smoother 1e2", model_at(name, &rec, &data, &truth, &at, Some(1e2))),
+            ("smoother 1e4", model_at(name, &rec, &data, &truth, &at, Some(1e4))),
+            ("smoother 1e6", model_at(name, &rec, &data, &truth, &at, Some(1e6))),
+            ("smoother 1e8", model_at(name, &rec, &data, &truth, &at, Some(1e8))),
+        ] {
+            let [fast, slow] = path_error(&at, &positions);
             eprintln!(
                 "{name}, motion {k}, {curve}: {fast:.2e} counts where transitions are < 1 ms \
                  apart, {slow:.2e} where > 3 ms ({:.1}x and {:.1}x the floor {floor:.2e})",
                 fast / floor,
                 slow / floor
             );
-            assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
-            assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
+            if curve == "hermite" || curve == "spline" {
+                assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
+                assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
+            }
         }
     }
 }
