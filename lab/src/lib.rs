@@ -75,6 +75,7 @@ mod replay;
 mod report;
 #[cfg(feature = "cli")]
 mod report_plot;
+mod shaft_smoother;
 mod steps;
 #[cfg(feature = "cli")]
 mod steps_plot;
@@ -101,13 +102,14 @@ pub use estimators_plot::write_estimators_plot;
 pub use freeze::FreezeTiming;
 /// A model's corrections in the estimator's form, as the daemon copies them at start.
 pub use model_estimator::corrections;
-pub use motor_model::{HeldCommand, MotorModel, Noise as MotorNoise};
+pub use motor_model::{HeldCommand, MotorModel};
 pub use noise::Place;
 #[cfg(feature = "cli")]
 pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
 #[cfg(feature = "cli")]
 pub use report::write_report;
+pub use shaft_smoother::{smoothed as smoothed_shaft, LoadModel, Noise as ShaftNoise, Transitions};
 pub use steps::{steps, table as steps_table, Step};
 #[cfg(feature = "cli")]
 pub use steps_plot::write_steps_plot;

@@ -1246,6 +1246,7 @@ fn true_motor(name: &str) -> lab::MotorModel {
             stiffness: 10.0 / 1e-5,
             damping: 7e-3 / 1e-5,
             gap: 0.05 * c,
+            coulomb_velocity: 0.01 * c,
             ..lab::MotorModel::default()
         },
         // COMMAND_TWIST: J 1e-6, shaft 0.1 N·m/rad and 1e-4 N·m·s/rad.
@@ -1253,23 +1254,39 @@ fn true_motor(name: &str) -> lab::MotorModel {
             gain: c * 0.1 / 1e-6,
             stiffness: 0.1 / 1e-6,
             damping: 1e-4 / 1e-6,
+            coulomb_velocity: 0.01 * c,
             ..lab::MotorModel::default()
         },
     }
 }
 
-/// The motor through channel 1's transitions by its own dynamics ([`lab::MotorModel`] with
-/// hw-sim's true equation) at each freeze: driven by the recorded command against the shaft
-/// to the load, whose angle is channel 2's stamps (hw-sim's true angle at each, linear in
-/// between). Channel 1's transitions are at their stamps and nominal positions, moved onto
-/// the true angle's origin (the coupling needs the twist's zero).
+/// hw-sim's true load equation of a case's plant, per unit of the load's inertia.
+fn true_load(name: &str) -> lab::LoadModel {
+    match name {
+        "backlash" => lab::LoadModel { inertia_ratio: 1.0, viscous: 0.1, coulomb: 0.0 },
+        "hysteresis" => {
+            lab::LoadModel { inertia_ratio: 10.0, viscous: 0.0, coulomb: 1e3 * COUNTS_PER_RAD }
+        }
+        _ => lab::LoadModel { inertia_ratio: 1e-6 / 4e-5, viscous: 2e-4 / 4e-5, coulomb: 0.0 },
+    }
+}
+
+/// The process noise of the motor-model smoother in [`model_at`], counts²/s³ (measured, seed
+/// 7: 1e2..1e4 leave the same where transitions are far apart; 1e8 leaves 0.8-31x the floor
+/// there, the transitions then carrying the path).
+const MOTOR_PROCESS_NOISE: f64 = 1e4;
+
+/// The motor at each freeze by its own dynamics and the load's (`lab::smoothed_shaft` with
+/// hw-sim's true equations): the recorded command drives both, channel 1's transitions
+/// (stamps, nominal positions) correct the motor, channel 2's the load (stamps, hw-sim's
+/// true angle at each: the coupling needs the twist's zero, so channel 1's positions are
+/// moved onto the true angle's origin too).
 fn model_at(
     name: &str,
     rec: &recording::Recording,
     data: &lab::Data,
     truth: &recording::Truth,
     freezes: &[(f64, f64, f64)],
-    smoother: Option<f64>,
 ) -> Vec<f64> {
     let clock = rec.meta.clock_hz;
     let t0 = data.cycles.tick[0];
@@ -1292,28 +1309,20 @@ fn model_at(
     let x: Vec<f64> = x.iter().map(|x| x + offset).collect();
     let (lt, lx): (Vec<f64>, Vec<f64>) =
         truth.edges.iter().filter(|e| e.ch == 2).map(|e| (since(e.t), e.x_true * ratio)).unzip();
-    let load = |tau: f64| {
-        let k = lt.partition_point(|s| *s <= tau).clamp(1, lt.len() - 1);
-        let v = (lx[k] - lx[k - 1]) / (lt[k] - lt[k - 1]).max(1e-12);
-        model::MotorAt { position: lx[k - 1] + v * (tau - lt[k - 1]), velocity: v }
-    };
     let start: Vec<f64> = data.cycles.tick.iter().map(|k| since(*k)).collect();
     let command = lab::HeldCommand { start: &start, volts: &data.cycles.command };
     let queries: Vec<f64> = freezes.iter().map(|f| f.0).collect();
-    let path = match smoother {
-        None => true_motor(name).path(t, &x, &command, &load, &queries),
-        Some(q) => {
-            let tick = 1.0 / clock;
-            let noise = lab::MotorNoise {
-                jitter: (SIGMA_CH1.powi(2) + tick * tick / 12.0).sqrt(),
-                position: 1e-6,
-                acceleration: q,
-            };
-            true_motor(name).smoothed(t, &x, &command, &load, noise, &queries)
-        }
+    let tick2 = (1.0 / clock).powi(2) / 12.0;
+    let noise = lab::ShaftNoise {
+        jitter: [(SIGMA_CH1.powi(2) + tick2).sqrt(), (SIGMA_CH2.powi(2) + tick2).sqrt()],
+        position: 1e-6,
+        acceleration: MOTOR_PROCESS_NOISE,
     };
+    let channels = [lab::Transitions { t, x: &x }, lab::Transitions { t: &lt, x: &lx }];
+    let (motor, load) = (true_motor(name), true_load(name));
+    let path: Vec<_> = lab::smoothed_shaft(&motor, &load, &command, channels, noise, &queries);
     assert_eq!(path.len(), queries.len());
-    path.into_iter().map(|(_, m)| m.position - offset).collect()
+    path.into_iter().map(|(_, [m, _])| m.position - offset).collect()
 }
 
 /// What limits the driven load's residual on the play and twist cases (they stay several
@@ -1327,7 +1336,8 @@ fn model_at(
 /// floor of a model that has them. Measured (seed 7; both motions of each case once, by
 /// hand; the test runs one each): 1.3e-4..4.6e-4 counts (1.0-4.5x the floor) where the
 /// transitions are close; 4.5e-3..9.5e-3 (26-108x) where they are far apart with the
-/// Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline.
+/// Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline. With the motor's and the load's
+/// dynamics (hw-sim's true parameters, [`model_at`]) the path is at the floor everywhere.
 #[test]
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     for (name, world, k) in [
@@ -1345,11 +1355,7 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
         for (curve, positions) in [
             ("hermite", hermite_at(&data, &at, &three_point_slopes(t, x))),
             ("spline", hermite_at(&data, &at, &spline_slopes(t, x))),
-            ("motor model", model_at(name, &rec, &data, &truth, &at, None)),
-            ("smoother 1e2", model_at(name, &rec, &data, &truth, &at, Some(1e2))),
-            ("smoother 1e4", model_at(name, &rec, &data, &truth, &at, Some(1e4))),
-            ("smoother 1e6", model_at(name, &rec, &data, &truth, &at, Some(1e6))),
-            ("smoother 1e8", model_at(name, &rec, &data, &truth, &at, Some(1e8))),
+            ("motor model", model_at(name, &rec, &data, &truth, &at)),
         ] {
             let [fast, slow] = path_error(&at, &positions);
             eprintln!(
@@ -1358,7 +1364,10 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
                 fast / floor,
                 slow / floor
             );
-            if curve == "hermite" || curve == "spline" {
+            if curve == "motor model" {
+                assert!(fast < 1.5 * floor, "{name} {k} {curve}: {fast} against {floor}");
+                assert!(slow < 1.5 * floor, "{name} {k} {curve}: {slow} against {floor}");
+            } else {
                 assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
                 assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
             }
