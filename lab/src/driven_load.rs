@@ -46,6 +46,12 @@ impl<'a> Motor<'a> {
         Motor { t, x, slope }
     }
 
+    /// The motor through `t` (s, increasing) at `x` (counts) with the velocities `slope`
+    /// (counts/s, one per point): a path known densely (a smoother's), not transitions.
+    pub(crate) fn through(t: &'a [f64], x: &'a [f64], slope: Vec<f64>) -> Self {
+        Motor { t, x, slope }
+    }
+
     /// The motor at `tau`, with `cursor` the interval last used (calls in time order).
     #[inline]
     pub(crate) fn at(&self, tau: f64, cursor: &mut usize) -> MotorAt {

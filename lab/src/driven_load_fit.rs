@@ -299,6 +299,14 @@ impl Problem<'_> {
     }
 }
 
+/// The fit's parameters of `p` (the inverse of [`Problem::load`]; a term at 0 is a
+/// negligible one, far down in its logarithm).
+fn parameters(p: &DrivenLoad) -> [f64; P] {
+    let ln = |x: f64| x.max(1e-30).ln();
+    let (k, c, v, f) = (ln(p.stiffness), ln(p.damping), ln(p.viscous), ln(p.coulomb));
+    [k, c, v, f, p.gap, p.torque, p.start_twist, p.start_rate]
+}
+
 /// Least-squares coefficients of `y` on the columns (with a constant), the constant dropped.
 fn linear(y: &[f64], cols: &[&[f64]]) -> Option<Vec<f64>> {
     let n = y.len();
@@ -351,8 +359,21 @@ const STIFFNESS_GRID: [f64; 3] = [1.0, 3.0, 10.0];
 /// The first transitions whose accelerations say which side the motor pushes the load on.
 const START_TRANSITIONS: usize = 5;
 
-/// Fits the driven load to `y` (the residual at every transition of `data`).
+/// Fits the driven load to `y` (the residual at every transition of `data`), the motor's
+/// path the Hermite curve through channel 1's transitions.
 pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
+    let d = &data.edges;
+    fit_on(data, y, Motor::new(&d.t, &d.position), None)
+}
+
+/// [`fit`] with the motor's path `motor` (from the first transition on), and `from` (a
+/// load fitted before) among the starts.
+pub(crate) fn fit_on(
+    data: &Data,
+    y: &[f64],
+    motor: Motor<'_>,
+    from: Option<&DrivenLoad>,
+) -> Option<LoadFit> {
     let d = &data.edges;
     let dt = 1.0 / data.meta.servo_hz;
     let v_peak = d.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
@@ -362,7 +383,7 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
         return None;
     }
     let problem = Problem {
-        motor: Motor::new(&d.t, &d.position),
+        motor,
         t: &d.t[..n_fit],
         y: &y[..n_fit],
         dt,
@@ -384,6 +405,7 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
     // Every start is simulated once on the scout's stretch; the best few are scouted.
     let mut screened: Vec<([f64; P], f64)> = starts(d, &y[..n_fit], dt)
         .into_iter()
+        .chain(from.map(parameters))
         .filter_map(|q| {
             let m = scout.substeps(&q)?;
             Some((q, scout.errors(&q, m)?.norm_squared()))
@@ -415,6 +437,22 @@ pub fn fit(data: &Data, y: &[f64]) -> Option<LoadFit> {
     let left: Vec<f64> = full.errors(&q, m)?.iter().copied().collect();
     let variant = variant(d, &load, matters);
     Some(LoadFit { load, left, variant })
+}
+
+/// What `load` leaves of `y` (the residual at every transition of `data`, mean removed) on
+/// the motor's path `motor`; `None` when it runs away.
+pub(crate) fn left_on(
+    data: &Data,
+    y: &[f64],
+    motor: &Motor<'_>,
+    load: &DrivenLoad,
+) -> Option<Vec<f64>> {
+    let d = &data.edges;
+    let dt = 1.0 / data.meta.servo_hz;
+    let tw = twist_at(motor, load, &d.t, dt, load.substeps(dt))?;
+    let e: Vec<f64> = y.iter().zip(&tw).map(|(y, (x, _))| y - x).collect();
+    let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
+    Some(e.into_iter().map(|x| x - mean).collect())
 }
 
 /// Without the gap the fit must leave this many times its sum of squares for play to

@@ -146,11 +146,43 @@ pub(crate) const LOAD_TERMS: [Effect; 5] = [
 /// The driven load fitted to what `model` leaves (without its quasi-static play and twist,
 /// which the load's equation takes the place of).
 pub fn fit_driven_load(data: &Data, model: &Model) -> Option<LoadFit> {
+    driven_load_fit::fit(data, &residuals(data, &without_load(model)))
+}
+
+/// `model` without the driven load and the quasi-static terms it takes the place of.
+fn without_load(model: &Model) -> Model {
     let mut m = model.without(Effect::DrivenLoad);
     for e in LOAD_TERMS {
         m = m.without(e);
     }
-    driven_load_fit::fit(data, &residuals(data, &m))
+    m
+}
+
+/// [`fit_driven_load`] with the motor's path given densely: at `t` (s, from channel 1's
+/// first transition, increasing) the motor at `x` (counts) moving at `v` (counts/s), cubic
+/// in between (a smoother's path, [`smoothed_shaft`], in place of the curve through channel
+/// 1's transitions); `from` (a load fitted before, on the curve) is one of the fit's starts.
+pub fn fit_driven_load_on(
+    data: &Data,
+    model: &Model,
+    [t, x, v]: [&[f64]; 3],
+    from: Option<&::model::DrivenLoad>,
+) -> Option<LoadFit> {
+    let motor = driven_load::Motor::through(t, x, v.to_vec());
+    driven_load_fit::fit_on(data, &residuals(data, &without_load(model)), motor, from)
+}
+
+/// What the driven load `load` leaves of `model`'s residual (mean removed, at every
+/// transition) on the motor's path given densely, as in [`fit_driven_load_on`]; `None`
+/// when it runs away.
+pub fn driven_load_left_on(
+    data: &Data,
+    model: &Model,
+    [t, x, v]: [&[f64]; 3],
+    load: &::model::DrivenLoad,
+) -> Option<Vec<f64>> {
+    let motor = driven_load::Motor::through(t, x, v.to_vec());
+    driven_load_fit::left_on(data, &residuals(data, &without_load(model)), &motor, load)
 }
 
 /// The model with `effect` added, all its effects refitted jointly on `data` (the driven

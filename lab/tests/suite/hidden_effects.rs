@@ -413,7 +413,7 @@ mod cases {
 
     /// The true load of `INERTIA_PLAY` per unit of its inertia, in counts (its start, a
     /// nuisance of the fit, taken from the fit).
-    fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
+    pub fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
         model::DrivenLoad {
             stiffness: 10.0 / 1e-5,
             damping: 7e-3 / 1e-5,
@@ -1273,8 +1273,9 @@ fn true_load(name: &str) -> lab::LoadModel {
 
 /// The process noise of the motor-model smoother in [`model_at`], counts²/s³ (measured, seed
 /// 7: 1e2..1e4 leave the same where transitions are far apart; 1e8 leaves 0.8-31x the floor
-/// there, the transitions then carrying the path).
-const MOTOR_PROCESS_NOISE: f64 = 1e4;
+/// there, the transitions then carrying the path; the backlash fit on the path leaves less
+/// at 1e2 than at 1e4: `the_driven_load_fit_on_the_motor_models_path`).
+const MOTOR_PROCESS_NOISE: f64 = 1e2;
 
 /// The motor at each freeze by its own dynamics and the load's (`lab::smoothed_shaft` with
 /// hw-sim's true equations): the recorded command drives both, channel 1's transitions
@@ -1288,6 +1289,21 @@ fn model_at(
     truth: &recording::Truth,
     freezes: &[(f64, f64, f64)],
 ) -> Vec<f64> {
+    let queries: Vec<f64> = freezes.iter().map(|f| f.0).collect();
+    let path = smoothed_motor(name, rec, data, truth, &queries);
+    assert_eq!(path.len(), queries.len());
+    path.into_iter().map(|(_, m)| m.position).collect()
+}
+
+/// The motor by its own dynamics and the load's at each of `queries` (see [`model_at`]), in
+/// the lab's positions (channel 1's nominal ones).
+fn smoothed_motor(
+    name: &str,
+    rec: &recording::Recording,
+    data: &lab::Data,
+    truth: &recording::Truth,
+    queries: &[f64],
+) -> Vec<(f64, model::MotorAt)> {
     let clock = rec.meta.clock_hz;
     let t0 = data.cycles.tick[0];
     let ratio = f64::from(rec.meta.ch1.counts_per_rev)
@@ -1311,7 +1327,6 @@ fn model_at(
         truth.edges.iter().filter(|e| e.ch == 2).map(|e| (since(e.t), e.x_true * ratio)).unzip();
     let start: Vec<f64> = data.cycles.tick.iter().map(|k| since(*k)).collect();
     let command = lab::HeldCommand { start: &start, volts: &data.cycles.command };
-    let queries: Vec<f64> = freezes.iter().map(|f| f.0).collect();
     let tick2 = (1.0 / clock).powi(2) / 12.0;
     let noise = lab::ShaftNoise {
         jitter: [(SIGMA_CH1.powi(2) + tick2).sqrt(), (SIGMA_CH2.powi(2) + tick2).sqrt()],
@@ -1320,9 +1335,10 @@ fn model_at(
     };
     let channels = [lab::Transitions { t, x: &x }, lab::Transitions { t: &lt, x: &lx }];
     let (motor, load) = (true_motor(name), true_load(name));
-    let path: Vec<_> = lab::smoothed_shaft(&motor, &load, &command, channels, noise, &queries);
-    assert_eq!(path.len(), queries.len());
-    path.into_iter().map(|(_, [m, _])| m.position - offset).collect()
+    lab::smoothed_shaft(&motor, &load, &command, channels, noise, queries)
+        .into_iter()
+        .map(|(q, [m, _])| (q, model::MotorAt { position: m.position - offset, ..m }))
+        .collect()
 }
 
 /// What limits the driven load's residual on the play and twist cases (they stay several
@@ -1337,7 +1353,8 @@ fn model_at(
 /// hand; the test runs one each): 1.3e-4..4.6e-4 counts (1.0-4.5x the floor) where the
 /// transitions are close; 4.5e-3..9.5e-3 (26-108x) where they are far apart with the
 /// Hermite curve, 3.6e-3..5.6e-3 (22-54x) with the spline. With the motor's and the load's
-/// dynamics (hw-sim's true parameters, [`model_at`]) the path is at the floor everywhere.
+/// dynamics (hw-sim's true parameters, [`model_at`]) the path is at the floor everywhere
+/// (0.2-1.2x where transitions are close, 0.1-0.2x where far apart).
 #[test]
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     for (name, world, k) in [
@@ -1370,6 +1387,78 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
             } else {
                 assert!(fast < 6.0 * floor, "{name} {k} {curve}: {fast} against {floor}");
                 assert!(slow > 20.0 * floor, "{name} {k} {curve}: {slow} against {floor}");
+            }
+        }
+    }
+}
+
+/// The driven load's fit with the motor's own dynamics as its input (`smoothed_motor`:
+/// hw-sim's true motor and load equations, the path every 50 µs from channel 1's first
+/// transition). On the command twist it reaches the floor with the true parameters (on the
+/// Hermite curve the case leaves 42x: `command_torsion`). On backlash it does not: the fit
+/// finds the true shaft (stiffness, damping, gap within 10 %; from the Hermite curve's fit as
+/// a start, the case's own fit) and leaves less than on the curve, yet several times the
+/// floor, and so do the true parameters: what is left sits at the impacts after each
+/// crossing of the gap (the load coasts across it open-loop on the velocity it separated
+/// with, so an error of the motor's velocity at separation grows into a position error at
+/// impact); it falls with the smoother's process noise (measured, seed 7: 12.4x at 1e4,
+/// 8.8x at 1e2), that is with how much the model rather than the transitions carries the
+/// motor's velocity.
+#[test]
+fn the_driven_load_fit_on_the_motor_models_path() {
+    for (name, world, k) in [
+        ("backlash", cases::backlash().world, 0),
+        ("command twist", cases::command_torsion().world, 1),
+    ] {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = record(&world, 7, k, tmp.path());
+        let (rec, data) = lab::open(&path).unwrap();
+        let truth = recording::Truth::read(&path).unwrap();
+        let floor = independent_floor(&rec, &data);
+        let t = &data.edges.t;
+        let (first, last) = (t[0], t[t.len() - 1]);
+        let grid: Vec<f64> =
+            (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
+        let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
+        for (q, m) in smoothed_motor(name, &rec, &data, &truth, &grid) {
+            gt.push(q);
+            gx.push(m.position);
+            gv.push(m.velocity);
+        }
+        gv[0] = gv[1];
+        let ideal = Model::default();
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+        let path = [gt.as_slice(), &gx, &gv];
+        if name == "backlash" {
+            let hermite = lab::fit_driven_load(&data, &ideal).unwrap();
+            let fit = lab::fit_driven_load_on(&data, &ideal, path, Some(&hermite.load)).unwrap();
+            let true_load = cases::inertia_play(&fit.load);
+            let at_truth = lab::driven_load_left_on(&data, &ideal, path, &true_load).unwrap();
+            let [curve, model, truth] =
+                [&hermite.left, &fit.left, &at_truth].map(|l| rms(l) / floor);
+            eprintln!(
+                "backlash: the fit on the Hermite curve leaves {curve:.1}x the floor, on the motor \
+                 model's path {model:.1}x, the true load there {truth:.1}x; {:?}",
+                fit.load
+            );
+            assert!(model < curve && truth > 5.0, "{model} {curve} {truth}");
+            for (f, t) in [
+                (fit.load.stiffness, true_load.stiffness),
+                (fit.load.damping, true_load.damping),
+                (fit.load.gap, true_load.gap),
+            ] {
+                assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
+            }
+        } else {
+            let fit = lab::fit_driven_load_on(&data, &ideal, path, None).unwrap();
+            let left = rms(&fit.left) / floor;
+            eprintln!("command twist: the fit on the motor model's path leaves {left:.1}x the floor; {:?}", fit.load);
+            assert!(left < 1.5, "{left}x the floor");
+            // COMMAND_TWIST: 0.1 / 4e-5, 1e-4 / 4e-5, 2e-4 / 4e-5.
+            for (f, t) in
+                [(fit.load.stiffness, 2500.0), (fit.load.damping, 2.5), (fit.load.viscous, 5.0)]
+            {
+                assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
             }
         }
     }
