@@ -1,6 +1,7 @@
 //! One update (push one transition) plus one estimate, per fit setting, the adaptive
 //! default, and the Kalman baseline. Each transition is new, so the adaptive estimator
-//! scores all its candidates every update (its worst case).
+//! scores all its candidates every update (its worst case); one case measures estimates
+//! with no new stamp (the adaptive estimator keeps its fits and only evaluates them).
 //!
 //! ```text
 //! cargo bench -p estimator --bench update
@@ -44,6 +45,24 @@ fn bench_one(c: &mut Criterion, name: &str, est: &mut dyn PositionEstimator) {
     });
 }
 
+/// Estimates between transitions: the history is filled once, then every estimate is at
+/// a later freeze with no new stamp (a slow shaft, or a cycle shorter than its intervals).
+fn bench_between(c: &mut Criterion, name: &str, est: &mut dyn PositionEstimator) {
+    let trs = transitions(64);
+    for tr in &trs {
+        est.push(*tr).unwrap();
+    }
+    let last = trs[trs.len() - 1];
+    let mut k = 0u64;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            k += 1;
+            let t = last.t + 1 + k % 2000;
+            black_box(est.estimate(Sample::at_freeze(black_box(t), last.count)))
+        })
+    });
+}
+
 fn update(c: &mut Criterion) {
     for (order, stamps) in [(1u8, 3u8), (2, 3), (2, 5), (3, 5)] {
         let cfg = FitConfig { order, stamps, ..FitConfig::fixed(2, 3) };
@@ -58,6 +77,9 @@ fn update(c: &mut Criterion) {
         let mut adaptive: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
         bench_one(c, &format!("adaptive, up to {window} stamps"), &mut adaptive);
     }
+    let cfg = FitConfig { stamps: 16, ..FitConfig::default() };
+    let mut between: TimeStampEstimator<16> = TimeStampEstimator::new(cfg).unwrap();
+    bench_between(c, "adaptive, up to 16 stamps, no new stamp", &mut between);
     // The default: every window up to the 32 stamps kept.
     let mut default: TimeStampEstimator = TimeStampEstimator::new(FitConfig::default()).unwrap();
     bench_one(c, "adaptive default, up to 32 stamps", &mut default);

@@ -33,6 +33,8 @@ pub struct StampHistory<const N: usize> {
     newest_pushed: Option<u64>,
     last_direction: Direction,
     mode: TriggerMode,
+    /// Changes whenever the stamps do (a stored transition, a clear).
+    generation: u64,
 }
 
 impl<const N: usize> StampHistory<N> {
@@ -56,12 +58,21 @@ impl<const N: usize> StampHistory<N> {
             newest_pushed: None,
             last_direction: Direction::Up,
             mode,
+            generation: 0,
         }
     }
 
     /// Forgets all stamps and the reference count.
     pub fn clear(&mut self) {
+        let generation = self.generation.wrapping_add(1);
         *self = Self::new(self.mode);
+        self.generation = generation;
+    }
+
+    /// A number that changes whenever the stamps held do: two calls that return the same
+    /// number saw the same stamps.
+    pub(crate) fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// The trigger mode the history decodes for.
@@ -144,6 +155,7 @@ impl<const N: usize> StampHistory<N> {
     }
 
     fn store(&mut self, stamp: Stamp) {
+        self.generation = self.generation.wrapping_add(1);
         if self.len > 0 {
             self.newest = (self.newest + 1) % N;
         }

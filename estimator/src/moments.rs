@@ -101,9 +101,6 @@ pub(crate) struct Coeffs {
     pub c: [f64; MAX_TERMS],
 }
 
-/// The most windows [`Factor::refactor_many`] is given at once.
-pub(crate) const LOCKSTEP: usize = 18;
-
 /// A pivot smaller than this share of its diagonal means the window cannot tell the
 /// polynomial's terms apart (too few distinct times).
 const DEGENERATE: f64 = 1e-12;
@@ -133,30 +130,24 @@ impl Factor {
     /// [`new`](Self::new) in place (a factor is some 400 bytes: not worth moving), without
     /// the slope's variance factors ([`factor_slope`](Self::factor_slope)).
     pub fn refactor(&mut self, m: &Moments, max_terms: usize) {
-        Factor::refactor_many(
-            core::slice::from_mut(self),
-            &[(0, max_terms)],
-            core::slice::from_ref(m),
-        );
+        self.refactor_with(m, max_terms, false);
     }
 
-    /// [`refactor`](Self::refactor) of several windows, one after the other: `fs[k]` from
-    /// `ms[q]` up to `t` terms for each `jobs[q] = (k, t)`. Each factorization is unrolled
-    /// for its number of terms (no index checks, no loop control), so the out-of-order
-    /// core overlaps one window's divisions with the next window's sums.
-    pub fn refactor_many(fs: &mut [Factor], jobs: &[(usize, usize)], ms: &[Moments]) {
-        for (&(k, max_terms), m) in jobs.iter().zip(ms) {
-            let Some(f) = fs.get_mut(k) else {
-                continue;
-            };
-            match max_terms.min(MAX_TERMS) {
-                0 => f.factor_terms::<0>(m),
-                1 => f.factor_terms::<1>(m),
-                2 => f.factor_terms::<2>(m),
-                3 => f.factor_terms::<3>(m),
-                4 => f.factor_terms::<4>(m),
-                _ => f.factor_terms::<MAX_TERMS>(m),
-            }
+    /// [`refactor`](Self::refactor) and, if `slopes`, [`factor_slope`](Self::factor_slope)
+    /// in one: both unrolled for the number of terms, so that a loop of them over several
+    /// windows overlaps one window's divisions with the next one's sums.
+    #[inline]
+    pub fn refactor_with(&mut self, m: &Moments, max_terms: usize, slopes: bool) {
+        match max_terms.min(MAX_TERMS) {
+            0 => self.factor_terms::<0>(m),
+            1 => self.factor_terms::<1>(m),
+            2 => self.factor_terms::<2>(m),
+            3 => self.factor_terms::<3>(m),
+            4 => self.factor_terms::<4>(m),
+            _ => self.factor_terms::<MAX_TERMS>(m),
+        }
+        if slopes {
+            self.factor_slope();
         }
     }
 
@@ -191,6 +182,7 @@ impl Factor {
 
     /// Computes the slope's variance factors of every order
     /// ([`slope_variance_factor`](Self::slope_variance_factor)).
+    #[inline]
     pub fn factor_slope(&mut self) {
         let f = self;
         let mut e1 = [0.0; MAX_TERMS];
@@ -387,7 +379,7 @@ mod tests {
     }
 
     #[test]
-    fn lockstep_factors_are_bit_for_bit_those_of_one_at_a_time() {
+    fn factors_made_with_their_slopes_are_bit_for_bit_those_made_apart() {
         let us = [0.0, -0.1, -0.27, -0.4, -0.58, -0.71, -1.0];
         let mut prefix = [Moments::default(); 8];
         for (k, &u) in us.iter().enumerate() {
@@ -409,12 +401,15 @@ mod tests {
         ms[7] = same;
         jobs[7] = (0, MAX_TERMS);
         let mut fs = [Factor::EMPTY; 8];
-        Factor::refactor_many(&mut fs, &jobs, &ms);
         for (q, &(k, t)) in jobs.iter().enumerate() {
-            let mut one = Factor::EMPTY;
-            one.refactor(&ms[q], t);
+            fs[k].refactor_with(&ms[q], t, true);
+        }
+        for (q, &(k, t)) in jobs.iter().enumerate() {
+            let one = Factor::new(&ms[q], t);
             assert_eq!(fs[k].terms, one.terms, "window {k}");
             assert_eq!(fs[k].z, one.z, "window {k}");
+            assert_eq!(fs[k].slope, one.slope, "window {k}");
+            assert_eq!(fs[k].slope_w, one.slope_w, "window {k}");
             for i in 0..one.terms {
                 assert_eq!(fs[k].l[i][..i], one.l[i][..i], "window {k} row {i}");
                 assert_eq!(fs[k].dinv[i], one.dinv[i], "window {k} row {i}");

@@ -85,9 +85,16 @@ impl PolyFit {
     /// Root-mean-square distance of the points `(t, y)` (`y` relative to the newest stamp's
     /// position) from the polynomial, counts; stored as [`residual`](Self::residual).
     pub(crate) fn rms_residual(&mut self, points: impl Iterator<Item = (u64, f64)>) -> f64 {
+        let (t_newest, scale) = (self.t_newest, self.scale);
+        self.rms_residual_local(points.map(|(t, y)| (local_time(t, t_newest, scale), y)))
+    }
+
+    /// [`rms_residual`](Self::rms_residual) of points `(u, y)` given in the fit's local
+    /// time `u` (`local_time(t, t_newest, scale)` of their ticks): the same sum.
+    pub(crate) fn rms_residual_local(&mut self, points: impl Iterator<Item = (f64, f64)>) -> f64 {
         let (mut sum, mut n) = (0.0, 0usize);
-        for (t, y) in points {
-            let r = y - self.relative(local_time(t, self.t_newest, self.scale));
+        for (u, y) in points {
+            let r = y - self.relative(u);
             sum += r * r;
             n += 1;
         }

@@ -55,7 +55,7 @@ const NOISE_GAIN: f64 = 0.05;
 const NOISE_WINDOW: usize = 8;
 /// Windows from this long on are scored through one stamp less when the history holds no
 /// stamp more.
-const PROXY_FROM: usize = 12;
+pub(crate) const PROXY_FROM: usize = 12;
 
 /// One fit setting and how well it has predicted.
 #[derive(Clone, Copy, Debug, Default)]
@@ -195,13 +195,12 @@ impl Selector {
     /// previous stamp when one stamp came since (the study's and the bench's usual case),
     /// so then only the windows through the newest stamp are factored.
     pub fn score(&mut self, newest: (u64, i64), windows: &mut Windows) {
-        if self.scored == Some(newest) {
+        if !self.begin_scoring(newest) {
             return;
         }
-        self.scored = Some(newest);
         // The edge noise's sample this stamp: (stamps fitted, order, residual variance) of
         // the highest order through the shortest window of at least NOISE_WINDOW stamps.
-        let mut noise_sample: Option<(usize, u8, f64)> = None;
+        let mut noise_sample: Option<NoiseSample> = None;
         let depth = windows.depth();
         let mut older = Factor::EMPTY;
         // The newest interval: how far each candidate extrapolated to the newest stamp.
@@ -236,35 +235,45 @@ impl Selector {
                 let Some(i) = g.member[o] else {
                     continue;
                 };
-                let c = &mut self.cands[usize::from(i)];
-                let Some((predicted, rss)) = values[o] else {
+                let Some(value) = values[o] else {
                     continue;
                 };
-                let miss = predicted - target;
-                c.taylor.add_at_power(miss, powers[o], SCORE_GAIN);
-                c.score = if c.score.is_nan() {
-                    miss * miss
-                } else {
-                    c.score + SCORE_GAIN * (miss * miss - c.score)
-                };
-                let dof = fitted - usize::from(c.order) - 1;
-                let better = |&(f, o, _): &(usize, u8, f64)| (fitted, o) < (f, c.order);
-                if fitted >= NOISE_WINDOW && dof >= 2 && noise_sample.as_ref().is_none_or(better) {
-                    noise_sample = Some((fitted, c.order, rss / dof as f64));
-                }
+                let c = &mut self.cands[usize::from(i)];
+                c.record_miss(value, (target, fitted, powers[o]), &mut noise_sample);
             }
         }
-        if let Some((_, _, sample)) = noise_sample {
+        self.add_noise_sample(noise_sample);
+        let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
+        // A fixed setting never asks for its velocity score.
+        if self.adaptive {
+            self.score_velocity(windows, noise);
+        }
+    }
+
+    /// Marks the newest stamp `(t, count)` scored; `false` if it was already (each stamp
+    /// is scored once, however many estimates see it).
+    pub fn begin_scoring(&mut self, newest: (u64, i64)) -> bool {
+        if self.scored == Some(newest) {
+            return false;
+        }
+        self.scored = Some(newest);
+        true
+    }
+
+    /// The first candidate (a fixed setting's one), to record its miss.
+    pub fn first_mut(&mut self) -> Option<&mut Candidate> {
+        self.cands[..self.len].first_mut()
+    }
+
+    /// Smooths this stamp's sample of the edge noise (see [`Candidate::record_miss`]) into
+    /// the estimate.
+    pub fn add_noise_sample(&mut self, sample: Option<NoiseSample>) {
+        if let Some((_, _, sample)) = sample {
             self.noise = if self.noise.is_nan() {
                 sample
             } else {
                 self.noise + NOISE_GAIN * (sample - self.noise)
             };
-        }
-        let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
-        // A fixed setting never asks for its velocity score.
-        if self.adaptive {
-            self.score_velocity(windows, noise);
         }
     }
 
@@ -319,6 +328,7 @@ impl Selector {
 
     /// The best candidate for position among those that fit in `available` stamps, with its
     /// score; `None` before any is scored.
+    #[cfg(test)]
     pub fn best_position(&self, available: usize) -> Option<(Candidate, f64)> {
         self.best(available, |c| c.score).map(|c| (c, c.score))
     }
@@ -332,6 +342,7 @@ impl Selector {
     }
 
     /// The best candidate for velocity among those that fit in `available` stamps.
+    #[cfg(test)]
     pub fn best_velocity(&self, available: usize) -> Option<Candidate> {
         self.best(available, |c| c.vscore)
     }
@@ -341,6 +352,35 @@ impl Selector {
         self.candidates().first().map(|c| c.score).filter(|s| !s.is_nan())
     }
 
+    /// The best candidates among those that fit in `available` stamps: for position (the
+    /// least score, with it) and for velocity (the least velocity score), `None` before
+    /// any is scored; of equal scores the first. One pass over the candidates.
+    pub fn best_both(&self, available: usize) -> (Option<(Candidate, f64)>, Option<Candidate>) {
+        // Keys in `total_cmp`'s order as integers, an unscored or too long candidate last:
+        // the comparisons become selects, not branches the predictor misses whenever the
+        // best candidate changes.
+        let key = |x: f64, fits: bool| {
+            let b = x.to_bits() as i64;
+            let ordered = b ^ (((b >> 63) as u64) >> 1) as i64;
+            if fits && !x.is_nan() {
+                ordered
+            } else {
+                i64::MAX
+            }
+        };
+        let (mut position, mut velocity) = ((i64::MAX, 0usize), (i64::MAX, 0usize));
+        for (i, c) in self.candidates().iter().enumerate() {
+            let fits = usize::from(c.stamps) <= available;
+            let (p, v) = (key(c.score, fits), key(c.vscore, fits));
+            // The first least key, as `min_by` gives it.
+            position = if p < position.0 { (p, i) } else { position };
+            velocity = if v < velocity.0 { (v, i) } else { velocity };
+        }
+        let pick = |(k, i): (i64, usize)| (k < i64::MAX).then(|| self.cands[i]);
+        (pick(position).map(|c| (c, c.score)), pick(velocity))
+    }
+
+    #[cfg(test)]
     fn best(&self, available: usize, key: impl Fn(&Candidate) -> f64) -> Option<Candidate> {
         self.candidates()
             .iter()
@@ -350,7 +390,36 @@ impl Selector {
     }
 }
 
+/// A stamp's sample of the edge noise: (stamps fitted, order, residual variance) of the
+/// highest order through the shortest window of at least [`NOISE_WINDOW`] stamps.
+pub(crate) type NoiseSample = (usize, u8, f64);
+
 impl Candidate {
+    /// Records the candidate's prediction of the newest stamp, `(predicted, rss)` (its fit's
+    /// value there and residual sum of squares, through `fitted` stamps), against the
+    /// stamp's position `target`, with the Taylor bias' interval power `power`; offers the
+    /// residual variance as this stamp's noise `sample` when its window is the noise's.
+    pub fn record_miss(
+        &mut self,
+        (predicted, rss): (f64, f64),
+        (target, fitted, power): (f64, usize, f64),
+        sample: &mut Option<NoiseSample>,
+    ) {
+        let c = self;
+        let miss = predicted - target;
+        c.taylor.add_at_power(miss, power, SCORE_GAIN);
+        c.score = if c.score.is_nan() {
+            miss * miss
+        } else {
+            c.score + SCORE_GAIN * (miss * miss - c.score)
+        };
+        let dof = fitted - usize::from(c.order) - 1;
+        let better = |&(f, o, _): &NoiseSample| (fitted, o) < (f, c.order);
+        if fitted >= NOISE_WINDOW && dof >= 2 && sample.as_ref().is_none_or(better) {
+            *sample = Some((fitted, c.order, rss / dof as f64));
+        }
+    }
+
     fn new(order: u8, stamps: u8) -> Candidate {
         Candidate {
             order,
@@ -386,5 +455,23 @@ mod tests {
             assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
         }
         assert_eq!(Selector::adaptive(3, 32).groups_len, LADDER.len());
+    }
+
+    #[test]
+    fn one_pass_finds_the_first_least_scores_as_separate_searches_do() {
+        let mut s = Selector::adaptive(3, 32);
+        // Scores with ties (0 and repeats), unscored candidates and both signs of zero.
+        let values = [f64::NAN, 0.0, 0.3, 0.0, 1e-9, 0.3, -0.0, f64::NAN, 2.0, 1e-9];
+        for (k, c) in s.cands[..s.len].iter_mut().enumerate() {
+            c.score = values[k % values.len()];
+            c.vscore = values[(3 * k + 1) % values.len()];
+        }
+        for available in [0, 2, 3, 5, 8, 16, 32] {
+            let (p, v) = s.best_both(available);
+            let key = |c: Option<Candidate>| c.map(|c| (c.order, c.stamps));
+            assert_eq!(key(p.map(|p| p.0)), key(s.best_position(available).map(|p| p.0)));
+            assert_eq!(key(v), key(s.best_velocity(available)), "available {available}");
+        }
+        assert!(s.best_both(0).0.is_none());
     }
 }

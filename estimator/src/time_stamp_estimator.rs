@@ -1,22 +1,53 @@
 //! The estimator this project is about: a polynomial through the last time stamps,
 //! extrapolated to the freeze time, its order and window fixed or chosen each cycle.
 
+mod fixed;
+#[cfg(test)]
+mod reference_checks;
+
 use crate::cell_guard::{guard, LastEdge, RawPrediction};
 use crate::cell_posterior::Spread;
 use crate::history::MAX_STAMPS;
 use crate::poly_fit::local_time;
-use crate::selector::Selector;
+use crate::selector::{Candidate, Selector};
+use crate::taylor_bias::TaylorBias;
 use crate::windows::Windows;
 use crate::{
     CellMap, Corrections, Estimate, EstimatorError, FitConfig, Flags, Operating, PolyFit,
-    PositionEstimator, Quality, Sample, Stamp, StampHistory, Transition,
+    PolyValue, PositionEstimator, Quality, Sample, Stamp, StampHistory, Transition,
 };
+use fixed::FixedWindow;
 
 /// How many times its measured rms miss the guard allows a prediction to be off (rule 4
 /// of the cell guard), at the newest interval's distance from the newest stamp.
 const UNCERTAINTY_K: f64 = 2.0;
 /// How many noise rms a higher order's prediction may differ by from noise alone.
 pub(crate) const NOISE_K: f64 = 3.0;
+
+/// What a cycle's estimate takes from the stamps alone: the same at every cycle until a
+/// stamp comes (or the offsets change), when only the freeze time is new.
+#[derive(Clone, Copy, Debug)]
+struct Chosen {
+    /// The position's fit, its residual set.
+    fit: PolyFit,
+    /// The velocity's, when another candidate than the position's.
+    velocity_fit: Option<PolyFit>,
+    /// The next higher order's (see [`next_order_fit`]).
+    next: Option<PolyFit>,
+    /// The position candidate's score, if any.
+    score: Option<f64>,
+    flags: Flags,
+    /// Ticks from the second-newest stamp to the newest (0 with one stamp).
+    interval: u64,
+    /// The position candidate's Taylor bias.
+    taylor: Option<TaylorBias>,
+    /// The stamps it was chosen from: the history's generation, the newest stamp (with
+    /// its offset), how many stamps the windows held and their offsets.
+    generation: u64,
+    newest: Stamp,
+    depth: usize,
+    offsets: [f64; MAX_STAMPS + 1],
+}
 
 /// Least-squares polynomial through the newest stamps of the last `N`, extrapolated to the
 /// freeze time and kept within the current count's cell.
@@ -50,6 +81,14 @@ pub struct TimeStampEstimator<const N: usize = MAX_STAMPS> {
     windows: Windows,
     /// The standard deviation of the last position prediction, counts (adaptive).
     spread: f64,
+    /// A fixed setting's window factors (its own update, `fixed.rs`).
+    fixed: FixedWindow,
+    /// The fits chosen at the last cycle, kept while the stamps stay the same.
+    kept: Option<Chosen>,
+    /// Tests only: run a fixed setting through the general update, the reference the
+    /// fixed update is checked against.
+    #[cfg(test)]
+    general: bool,
 }
 
 impl<const N: usize> TimeStampEstimator<N> {
@@ -69,6 +108,10 @@ impl<const N: usize> TimeStampEstimator<N> {
             selector,
             windows: Windows::new(),
             spread: 0.0,
+            fixed: FixedWindow::new(),
+            kept: None,
+            #[cfg(test)]
+            general: false,
         })
     }
 
@@ -120,36 +163,30 @@ impl<const N: usize> TimeStampEstimator<N> {
         offset: &impl Fn(&Stamp) -> f64,
         cell: &CellMap,
     ) -> Estimate {
+        #[cfg(test)]
+        let fixed = !self.config.adaptive && !self.general;
+        #[cfg(not(test))]
+        let fixed = !self.config.adaptive;
+        if fixed {
+            return self.estimate_fixed(sample, offset, cell);
+        }
         let Some(newest) = self.stamp(0, offset) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
-        self.fill_windows(&newest, offset);
-        let depth = self.windows.depth();
-        let interval = if depth >= 2 { self.windows.span(1) } else { 0 };
-        if depth >= 2 {
-            self.selector.score((newest.t, newest.count), &mut self.windows);
-        }
-        let available = depth.min(self.selector.max_stamps());
-        let (order, n, score, mut flags) = self.choose(available);
-        let Some(mut fit) = self.windows.fit(order, n) else {
-            return Estimate::from_count(sample.count, Flags::NO_STAMPS);
+        let chosen = match self.kept.filter(|k| self.still_holds(k, &newest, offset)) {
+            Some(kept) => kept,
+            None => match self.choose_fits(&newest, offset) {
+                Ok(chosen) => {
+                    self.kept = Some(chosen);
+                    chosen
+                }
+                Err(e) => {
+                    self.kept = None;
+                    return Estimate::from_count(sample.count, e);
+                }
+            },
         };
-        // A constant through edge positions is worse than the cell centre: when only order
-        // 0 is possible but more was asked for, the count is the better answer.
-        if fit.order() == 0 && self.config.order > 0 {
-            return Estimate::from_count(sample.count, Flags::REDUCED_ORDER);
-        }
-        if fit.order() < order {
-            flags |= Flags::REDUCED_ORDER;
-        }
-        let velocity_fit = self
-            .config
-            .adaptive
-            .then(|| self.selector.best_velocity(available))
-            .flatten()
-            .filter(|c| (c.order, usize::from(c.stamps)) != (fit.order(), n))
-            .and_then(|c| self.windows.fit(c.order, usize::from(c.stamps)));
-        self.windows.residual(&mut fit);
+        let Chosen { fit, velocity_fit, next, score, flags, interval, taylor, .. } = chosen;
         let age = sample.t.saturating_sub(newest.t);
         // What noise explains is no error of the prediction: count only the rest.
         let noise = self.selector.noise_rms();
@@ -160,22 +197,20 @@ impl<const N: usize> TimeStampEstimator<N> {
             }
             _ => 0.0,
         };
-        let change = order_error(&mut self.windows, &fit, sample.t);
+        let now = fit.eval(sample.t);
+        let change = order_error_between(next, fit.order() + 1, now.x, sample.t);
         let truncation = (change - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let spread = self.config.adaptive.then(|| {
             let misses = score
                 .filter(|_| interval > 0)
                 .map(|s| (s, (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1)));
-            let trend = self
-                .selector
-                .taylor(fit.order(), usize::from(fit.stamps()))
-                .map(|b| (b, age as f64, fit.order()));
+            let trend = taylor.map(|b| (b, age as f64, fit.order()));
             Spread::new(noise, leverage(&mut self.windows, &fit, sample.t), change, misses, trend)
         });
         self.spread = spread.map_or(0.0, |s| s.prediction);
-        let mut e = self.estimate_from_fit(
-            &fit,
+        let mut e = self.estimate_from_fit_at(
+            (&fit, now),
             velocity_fit.as_ref(),
             sample,
             &newest,
@@ -186,33 +221,104 @@ impl<const N: usize> TimeStampEstimator<N> {
         e
     }
 
-    /// Order, window, its score (if any) and flags for this cycle.
-    fn choose(&self, available: usize) -> (u8, usize, Option<f64>, Flags) {
+    /// Whether `kept`, chosen at an earlier cycle, is what [`choose_fits`](Self::choose_fits)
+    /// would choose now: the same stamps (the history unchanged since) with the same
+    /// offsets. Then the windows' sums, factors and scores are the same too.
+    fn still_holds(&self, kept: &Chosen, newest: &Stamp, offset: &impl Fn(&Stamp) -> f64) -> bool {
+        #[cfg(test)]
+        if self.general {
+            return false;
+        }
+        kept.generation == self.history.generation()
+            && kept.newest == *newest
+            && (1..kept.depth).all(|k| {
+                self.history
+                    .newest(k)
+                    .is_some_and(|s| offset(s).to_bits() == kept.offsets[k].to_bits())
+            })
+    }
+
+    /// Fills the windows, scores the candidates against a new stamp and chooses this
+    /// cycle's fits: everything of an estimate that depends on the stamps only; the flag
+    /// of the count's estimate when there is no fit.
+    fn choose_fits(
+        &mut self,
+        newest: &Stamp,
+        offset: &impl Fn(&Stamp) -> f64,
+    ) -> Result<Chosen, Flags> {
+        self.fill_windows(newest, offset);
+        let depth = self.windows.depth();
+        let interval = if depth >= 2 { self.windows.span(1) } else { 0 };
+        if depth >= 2 {
+            self.selector.score((newest.t, newest.count), &mut self.windows);
+        }
+        let available = depth.min(self.selector.max_stamps());
+        let (order, n, score, mut flags, velocity) = self.choose(available);
+        let Some(mut fit) = self.windows.fit(order, n) else {
+            return Err(Flags::NO_STAMPS);
+        };
+        // A constant through edge positions is worse than the cell centre: when only order
+        // 0 is possible but more was asked for, the count is the better answer.
+        if fit.order() == 0 && self.config.order > 0 {
+            return Err(Flags::REDUCED_ORDER);
+        }
+        if fit.order() < order {
+            flags |= Flags::REDUCED_ORDER;
+        }
+        let velocity_fit = velocity
+            .filter(|c| (c.order, usize::from(c.stamps)) != (fit.order(), n))
+            .and_then(|c| self.windows.fit(c.order, usize::from(c.stamps)));
+        self.windows.residual(&mut fit);
+        let next = next_order_fit(&mut self.windows, &fit);
+        let taylor = self.selector.taylor(fit.order(), usize::from(fit.stamps()));
+        let mut offsets = [0.0; MAX_STAMPS + 1];
+        for (k, o) in offsets.iter_mut().enumerate().take(depth) {
+            *o = self.history.newest(k).map_or(0.0, offset);
+        }
+        Ok(Chosen {
+            fit,
+            velocity_fit,
+            next,
+            score,
+            flags,
+            interval,
+            taylor,
+            generation: self.history.generation(),
+            newest: *newest,
+            depth,
+            offsets,
+        })
+    }
+
+    /// Order, window, its score (if any) and flags for this cycle, and the velocity's
+    /// candidate (adaptive).
+    fn choose(&self, available: usize) -> (u8, usize, Option<f64>, Flags, Option<Candidate>) {
         if !self.config.adaptive {
             let n = usize::from(self.config.stamps).min(available);
             let order = self.config.order.min(n.saturating_sub(1) as u8);
             let reduced = n < usize::from(self.config.stamps) || order < self.config.order;
             let score = (!reduced).then(|| self.selector.first_score()).flatten();
             let flags = if reduced { Flags::REDUCED_ORDER } else { Flags::NONE };
-            return (order, n, score, flags);
+            return (order, n, score, flags, None);
         }
-        match self.selector.best_position(available) {
-            Some((c, s)) => (c.order, usize::from(c.stamps), Some(s), Flags::NONE),
+        let (position, velocity) = self.selector.best_both(available);
+        match position {
+            Some((c, s)) => (c.order, usize::from(c.stamps), Some(s), Flags::NONE, velocity),
             // Too few stamps scored yet: the thesis' order 2 through 3.
             None => {
                 let n = available.min(3);
                 let order = 2.min(n.saturating_sub(1) as u8);
-                (order, n, None, Flags::REDUCED_ORDER)
+                (order, n, None, Flags::REDUCED_ORDER, velocity)
             }
         }
     }
 
-    /// The guarded estimate from `fit` (velocity and acceleration from `velocity_fit` if
-    /// given); `cell` maps the fit's (corrected) positions to the nominal ones the guard
-    /// reasons in, and back.
-    fn estimate_from_fit(
+    /// The guarded estimate from `fit`, whose value at the freeze is `now` (velocity and
+    /// acceleration from `velocity_fit` if given); `cell` maps the fit's (corrected)
+    /// positions to the nominal ones the guard reasons in, and back.
+    fn estimate_from_fit_at(
         &self,
-        fit: &PolyFit,
+        (fit, now): (&PolyFit, PolyValue),
         velocity_fit: Option<&PolyFit>,
         sample: &Sample,
         newest: &Stamp,
@@ -221,8 +327,7 @@ impl<const N: usize> TimeStampEstimator<N> {
     ) -> Estimate {
         let hz = self.config.clock_hz;
         let at = sample.t.saturating_add(sample.horizon);
-        let now = fit.eval(sample.t);
-        let ahead = fit.eval(at);
+        let ahead = if at == sample.t { now } else { fit.eval(at) };
         let motion = velocity_fit.map_or(ahead, |v| v.eval(at));
         let slope = cell.slope();
         let raw = RawPrediction {
@@ -297,19 +402,26 @@ impl<const N: usize> TimeStampEstimator<N> {
     }
 }
 
-/// How much the next higher order (through the same window, or one stamp more where the
-/// window holds no more than the order needs) moves the prediction at `t`: the embedded
-/// estimate of the error of truncating the motion at this order, as in Richardson
-/// extrapolation. A quadratic trajectory gives 0 for order 2; a ripple turning faster than
-/// the window can see gives the size of what the order misses.
-fn order_error(windows: &mut Windows, fit: &PolyFit, t: u64) -> f64 {
+/// The fit of the next higher order through the same window as `fit`, or one stamp more
+/// where the window holds no more than the order needs (`None` where the windows cannot
+/// make it). How much it moves the prediction ([`order_error_between`]) is the embedded
+/// estimate of the error of truncating the motion at `fit`'s order, as in Richardson
+/// extrapolation: a quadratic trajectory gives 0 for order 2; a ripple turning faster
+/// than the window can see gives the size of what the order misses.
+fn next_order_fit(windows: &mut Windows, fit: &PolyFit) -> Option<PolyFit> {
     let order = fit.order() + 1;
     let n = usize::from(fit.stamps()).max(usize::from(order) + 1);
     if order > crate::MAX_ORDER || n > windows.depth() {
-        return 0.0;
+        return None;
     }
-    match windows.fit(order, n) {
-        Some(higher) if higher.order() == order => (higher.eval(t).x - fit.eval(t).x).abs(),
+    windows.fit(order, n)
+}
+
+/// `|higher(t) − value|` when `higher` has the order `order` (0 otherwise): how far the
+/// next order moves the prediction `value` at `t`.
+fn order_error_between(higher: Option<PolyFit>, order: u8, value: f64, t: u64) -> f64 {
+    match higher {
+        Some(higher) if higher.order() == order => (higher.eval(t).x - value).abs(),
         _ => 0.0,
     }
 }
@@ -351,6 +463,8 @@ impl<const N: usize> PositionEstimator for TimeStampEstimator<N> {
         self.pending = Flags::NONE;
         self.selector.reset();
         self.windows.forget();
+        self.fixed.forget();
+        self.kept = None;
     }
 }
 
@@ -384,7 +498,15 @@ mod tests {
         let sample = Sample::at_freeze(13_813, 6);
         let a = fit.eval(sample.t).x;
         let spread = Spread { prediction: 0.06, edge: 0.06 };
-        let e = est.estimate_from_fit(&fit, None, &sample, &newest, &cell, (0.0, Some(spread)));
+        let now = fit.eval(sample.t);
+        let e = est.estimate_from_fit_at(
+            (&fit, now),
+            None,
+            &sample,
+            &newest,
+            &cell,
+            (0.0, Some(spread)),
+        );
         let want = soft_cell_mean(a, spread, 5.25, 6.75);
         assert!((a - 6.68).abs() < 1e-3, "prediction {a}");
         assert!(a - want > 0.01, "the edge moves the posterior inward: {want} from {a}");

@@ -5,7 +5,7 @@
 //! stamps before the newest one (what the selector scores) costs no factorization.
 
 use crate::history::MAX_STAMPS;
-use crate::moments::{Factor, Moments, LOCKSTEP};
+use crate::moments::{Factor, Moments};
 use crate::poly_fit::local_time;
 use crate::{PolyFit, Stamp, StampHistory};
 
@@ -43,8 +43,6 @@ pub(crate) struct Windows {
     previous: Option<Stamp>,
     /// Whether `previous` is the second-newest stamp now (one stamp came since).
     prior_valid: bool,
-    /// Scratch: the scaled sums of the windows [`factor_many`](Self::factor_many) factors.
-    scaled: [Moments; LOCKSTEP],
 }
 
 impl Windows {
@@ -66,7 +64,6 @@ impl Windows {
             made_from: Moments::default(),
             previous: None,
             prior_valid: false,
-            scaled: [Moments::default(); LOCKSTEP],
         }
     }
 
@@ -178,29 +175,20 @@ impl Windows {
         Some((&self.factors[b][n], self.scales[b][n]))
     }
 
-    /// Factors the windows of `ns` stamps not yet factored, in lockstep (see
-    /// [`Factor::refactor_many`]): the same factors [`factor`](Self::factor) would make,
-    /// made faster together.
+    /// Factors the windows of `ns` stamps not yet factored, one after the other in one loop
+    /// (each window's sums scaled, factored and, if asked, its slope factored while the
+    /// next one's start: the out-of-order core overlaps one window's divisions with the
+    /// next window's sums): the same factors [`factor`](Self::factor) would make.
     pub fn factor_many(&mut self, ns: impl IntoIterator<Item = usize>) {
         let b = self.cur;
-        let mut jobs = [(0usize, 0usize); LOCKSTEP];
-        let mut len = 0;
         for n in ns {
-            if n == 0 || n > self.depth || self.factored[b][n] || len == LOCKSTEP {
+            if n == 0 || n > self.depth || self.factored[b][n] {
                 continue;
             }
             let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            jobs[len] = (n, self.terms.min(n));
-            self.scaled[len] = m;
+            self.factors[b][n].refactor_with(&m, self.terms.min(n), self.slopes);
             self.scales[b][n] = scale;
-            len += 1;
-        }
-        Factor::refactor_many(&mut self.factors[b], &jobs[..len], &self.scaled[..len]);
-        for &(n, _) in &jobs[..len] {
-            if self.slopes {
-                self.factors[b][n].factor_slope();
-            }
             self.factored[b][n] = true;
         }
     }
