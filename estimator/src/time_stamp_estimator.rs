@@ -41,12 +41,10 @@ struct Chosen {
     interval: u64,
     /// The position candidate's Taylor bias.
     taylor: Option<TaylorBias>,
-    /// The stamps it was chosen from: the history's generation, the newest stamp (with
-    /// its offset), how many stamps the windows held and their offsets.
+    /// The stamps it was chosen from: the history's generation and the newest stamp (with
+    /// its offset; the windows keep the others' offsets).
     generation: u64,
     newest: Stamp,
-    depth: usize,
-    offsets: [f64; MAX_STAMPS + 1],
 }
 
 /// Least-squares polynomial through the newest stamps of the last `N`, extrapolated to the
@@ -231,11 +229,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         }
         kept.generation == self.history.generation()
             && kept.newest == *newest
-            && (1..kept.depth).all(|k| {
-                self.history
-                    .newest(k)
-                    .is_some_and(|s| offset(s).to_bits() == kept.offsets[k].to_bits())
-            })
+            && self.windows.same_offsets(&self.history, offset)
     }
 
     /// Fills the windows, scores the candidates against a new stamp and chooses this
@@ -271,10 +265,6 @@ impl<const N: usize> TimeStampEstimator<N> {
         self.windows.residual(&mut fit);
         let next = next_order_fit(&mut self.windows, &fit);
         let taylor = self.selector.taylor(fit.order(), usize::from(fit.stamps()));
-        let mut offsets = [0.0; MAX_STAMPS + 1];
-        for (k, o) in offsets.iter_mut().enumerate().take(depth) {
-            *o = self.history.newest(k).map_or(0.0, offset);
-        }
         Ok(Chosen {
             fit,
             velocity_fit,
@@ -285,8 +275,6 @@ impl<const N: usize> TimeStampEstimator<N> {
             taylor,
             generation: self.history.generation(),
             newest: *newest,
-            depth,
-            offsets,
         })
     }
 

@@ -22,6 +22,8 @@ pub(crate) struct Windows {
     span: [u64; MAX_STAMPS + 1],
     /// `(t, position relative to the newest)` of the `k`-th newest stamp.
     points: [(u64, f64); MAX_STAMPS + 1],
+    /// The offset the `k`-th newest stamp had (see [`same_offsets`](Self::same_offsets)).
+    offsets: [f64; MAX_STAMPS + 1],
     depth: usize,
     base: f64,
     /// Terms to factor each window to (the highest order any use needs, plus one).
@@ -52,6 +54,7 @@ impl Windows {
             sums: [Moments::default(); MAX_STAMPS + 2],
             span: [0; MAX_STAMPS + 1],
             points: [(0, 0.0); MAX_STAMPS + 1],
+            offsets: [0.0; MAX_STAMPS + 1],
             depth: 0,
             base: 1.0,
             terms: 0,
@@ -117,6 +120,7 @@ impl Windows {
             let y = s.position_from(newest);
             self.span[k] = newest.t.saturating_sub(s.t);
             self.points[k] = (s.t, y);
+            self.offsets[k] = s.offset;
             let mut m = self.sums[k];
             m.add(local_time(s.t, newest.t, base), y);
             self.sums[k + 1] = m;
@@ -126,6 +130,19 @@ impl Windows {
             self.factored[self.cur] = [false; MAX_STAMPS + 2];
             self.made_from = self.sums[self.depth];
         }
+    }
+
+    /// Whether `offset` gives every stamp of `history` the windows hold the offset it had
+    /// at the last [`fill`](Self::fill) (compared bit for bit), the newest excepted (the
+    /// caller compares that one with the rest of the stamp).
+    pub fn same_offsets<const N: usize>(
+        &self,
+        history: &StampHistory<N>,
+        offset: &impl Fn(&Stamp) -> f64,
+    ) -> bool {
+        (1..self.depth).all(|k| {
+            history.newest(k).is_some_and(|s| offset(s).to_bits() == self.offsets[k].to_bits())
+        })
     }
 
     /// Stamps the windows can hold.
