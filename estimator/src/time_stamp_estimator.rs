@@ -55,7 +55,10 @@ struct Chosen {
 /// how far its fit through the older stamps missed the new one; the position comes from
 /// the candidate with the least mean square miss, the velocity from the one with the
 /// least estimated slope error (see the selector's notes in the crate's source). Work per
-/// cycle is bounded (at most 36 candidates of at most 4 terms) and nothing allocates.
+/// cycle is bounded (at most 36 candidates of at most 4 terms) and nothing allocates; a
+/// cycle that brings no new stamp evaluates the fits chosen at the last one (the scoring and
+/// the choice depend on the stamps alone), and a fixed setting has an update of its own
+/// (one window, no candidates), both giving the general update's numbers to the last bit.
 ///
 /// What it guarantees at every cycle: the position lies in the freeze count's cell (so it
 /// is off by less than one count plus the distance the shaft moved within a stamp tick),
