@@ -5,7 +5,7 @@
 //! stamps before the newest one (what the selector scores) costs no factorization.
 
 use crate::history::MAX_STAMPS;
-use crate::moments::{Factor, Moments, LOCKSTEP};
+use crate::moments::{Factor, Moments};
 use crate::poly_fit::local_time;
 use crate::{PolyFit, Stamp, StampHistory};
 
@@ -22,6 +22,8 @@ pub(crate) struct Windows {
     span: [u64; MAX_STAMPS + 1],
     /// `(t, position relative to the newest)` of the `k`-th newest stamp.
     points: [(u64, f64); MAX_STAMPS + 1],
+    /// The offset the `k`-th newest stamp had (see [`same_offsets`](Self::same_offsets)).
+    offsets: [f64; MAX_STAMPS + 1],
     depth: usize,
     base: f64,
     /// Terms to factor each window to (the highest order any use needs, plus one).
@@ -43,8 +45,6 @@ pub(crate) struct Windows {
     previous: Option<Stamp>,
     /// Whether `previous` is the second-newest stamp now (one stamp came since).
     prior_valid: bool,
-    /// Scratch: the scaled sums of the windows [`factor_many`](Self::factor_many) factors.
-    scaled: [Moments; LOCKSTEP],
 }
 
 impl Windows {
@@ -54,6 +54,7 @@ impl Windows {
             sums: [Moments::default(); MAX_STAMPS + 2],
             span: [0; MAX_STAMPS + 1],
             points: [(0, 0.0); MAX_STAMPS + 1],
+            offsets: [0.0; MAX_STAMPS + 1],
             depth: 0,
             base: 1.0,
             terms: 0,
@@ -66,7 +67,6 @@ impl Windows {
             made_from: Moments::default(),
             previous: None,
             prior_valid: false,
-            scaled: [Moments::default(); LOCKSTEP],
         }
     }
 
@@ -120,6 +120,7 @@ impl Windows {
             let y = s.position_from(newest);
             self.span[k] = newest.t.saturating_sub(s.t);
             self.points[k] = (s.t, y);
+            self.offsets[k] = s.offset;
             let mut m = self.sums[k];
             m.add(local_time(s.t, newest.t, base), y);
             self.sums[k + 1] = m;
@@ -129,6 +130,19 @@ impl Windows {
             self.factored[self.cur] = [false; MAX_STAMPS + 2];
             self.made_from = self.sums[self.depth];
         }
+    }
+
+    /// Whether `offset` gives every stamp of `history` the windows hold the offset it had
+    /// at the last [`fill`](Self::fill) (compared bit for bit), the newest excepted (the
+    /// caller compares that one with the rest of the stamp).
+    pub fn same_offsets<const N: usize>(
+        &self,
+        history: &StampHistory<N>,
+        offset: &impl Fn(&Stamp) -> f64,
+    ) -> bool {
+        (1..self.depth).all(|k| {
+            history.newest(k).is_some_and(|s| offset(s).to_bits() == self.offsets[k].to_bits())
+        })
     }
 
     /// Stamps the windows can hold.
@@ -178,29 +192,20 @@ impl Windows {
         Some((&self.factors[b][n], self.scales[b][n]))
     }
 
-    /// Factors the windows of `ns` stamps not yet factored, in lockstep (see
-    /// [`Factor::refactor_many`]): the same factors [`factor`](Self::factor) would make,
-    /// made faster together.
+    /// Factors the windows of `ns` stamps not yet factored, one after the other in one loop
+    /// (each window's sums scaled, factored and, if asked, its slope factored while the
+    /// next one's start: the out-of-order core overlaps one window's divisions with the
+    /// next window's sums): the same factors [`factor`](Self::factor) would make.
     pub fn factor_many(&mut self, ns: impl IntoIterator<Item = usize>) {
         let b = self.cur;
-        let mut jobs = [(0usize, 0usize); LOCKSTEP];
-        let mut len = 0;
         for n in ns {
-            if n == 0 || n > self.depth || self.factored[b][n] || len == LOCKSTEP {
+            if n == 0 || n > self.depth || self.factored[b][n] {
                 continue;
             }
             let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            jobs[len] = (n, self.terms.min(n));
-            self.scaled[len] = m;
+            self.factors[b][n].refactor_with(&m, self.terms.min(n), self.slopes);
             self.scales[b][n] = scale;
-            len += 1;
-        }
-        Factor::refactor_many(&mut self.factors[b], &jobs[..len], &self.scaled[..len]);
-        for &(n, _) in &jobs[..len] {
-            if self.slopes {
-                self.factors[b][n].factor_slope();
-            }
             self.factored[b][n] = true;
         }
     }
