@@ -77,7 +77,7 @@ impl Publisher for DaemonPorts {
 }
 
 /// The daemon's ports under `config`'s `[ipc]`, with its `[units]` published (once; new
-/// clients get them as the service's history), and its waker thread scheduled from
+/// clients get them as the service's history), and its relay thread scheduled from
 /// `[realtime]` ([`waker_thread_setup`](crate::realtime::waker_thread_setup)).
 pub fn open_ports(config: &Config) -> Result<DaemonPorts, String> {
     let units = config.units.to_units().map_err(|(key, reason)| format!("{key}: {reason}"))?;

@@ -67,8 +67,9 @@ pub fn setup_current_thread(rt: &RealtimeSection) -> RealtimeReport {
     report
 }
 
-/// The SCHED_FIFO priority of the daemon's waker thread (`stampd-wake`, which signals the
-/// clients other than the controller): one below the loop's; `None` when real time is
+/// The SCHED_FIFO priority of the daemon's relay thread (`stampd-relay`, which republishes
+/// the estimates to the clients other than the controller and signals them): one below the
+/// loop's; `None` when real time is
 /// disabled, or the loop runs at priority 1 (there is none below it: the waker is then made
 /// an ordinary thread, which a FIFO loop always preempts).
 pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {

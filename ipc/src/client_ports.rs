@@ -71,7 +71,7 @@ impl ClientPorts {
         } else {
             (None, None)
         };
-        let estimate_service = services::client_pubsub(&node, config, Service::Estimate)?;
+        let estimate_service = estimate_service(&node, config, role)?;
         // The units before the estimates: the daemon hands the units to new subscribers
         // right after each estimate's send and before its signal, so a client subscribed to
         // the units before the estimates has them with its first estimate (issue 14: the
@@ -226,6 +226,23 @@ impl ClientPorts {
     pub fn daemon_present(&self) -> bool {
         self.estimate_service.dynamic_config().number_of_publishers() > 0
     }
+}
+
+/// The estimates a client of `role` subscribes to: the servo loop's own for the controller,
+/// the relay's for the others. A daemon from before the relay publishes the estimate service
+/// only: its controller subscribes there.
+fn estimate_service(
+    node: &Node<Ipc>,
+    config: &IpcConfig,
+    role: ClientRole,
+) -> Result<PubSub<EstimateSample>, IpcSetupError> {
+    if role.controller {
+        match services::client_pubsub(node, config, Service::ControllerEstimate) {
+            Err(IpcSetupError::NoDaemon { .. }) => {}
+            other => return other,
+        }
+    }
+    services::client_pubsub(node, config, Service::Estimate)
 }
 
 /// The event a client of `role` waits on: the controller's own, signalled by the servo loop

@@ -1,5 +1,5 @@
-//! The daemon's side: publish estimates, raw snapshots and stats, signal the estimate event,
-//! take the controller's commands.
+//! The daemon's side: publish estimates (to the controller and the daemon's relay), raw
+//! snapshots and stats, signal the controller, take the controller's commands.
 
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
@@ -10,7 +10,7 @@ use iceoryx2::prelude::{PortFactory, ZeroCopySend};
 use shm_schema::{Command, EstimateSample, RawSnapshot, Service, Stats, Units};
 
 use super::cleanup::{remove_dead_nodes, DeadNodeCleanup};
-use super::observer_waker::{ObserverWaker, WakerSetup};
+use super::relay::{Relay, WakerSetup};
 use super::services::{self, port_error, Event, Ipc, PubSub};
 use super::{IpcConfig, IpcError, IpcSetupError};
 
@@ -26,16 +26,20 @@ use super::{IpcConfig, IpcError, IpcSetupError};
 #[derive(Debug)]
 pub struct DaemonPorts {
     // Ports first: fields drop in order, ports before their services, services before the node.
+    // The relay first of all: its last pass takes the loop's final estimate.
+    /// Republishes the estimates to every client but the controller, and signals them, from
+    /// a thread of its own.
+    relay: Relay,
+    /// The loop's estimates: the controller and the relay subscribe.
     estimate: Publisher<Ipc, EstimateSample, ()>,
     raw: Publisher<Ipc, RawSnapshot, ()>,
     stats: Publisher<Ipc, Stats, ()>,
     /// Signals the controller's event, from the loop.
     controller_notifier: Notifier<Ipc>,
-    /// Signals the estimate event (the other clients), from a thread of its own.
-    observers: ObserverWaker,
     command: Subscriber<Ipc, Command, ()>,
     units: Publisher<Ipc, Units, ()>,
     estimate_service: PubSub<EstimateSample>,
+    controller_estimate_service: PubSub<EstimateSample>,
     raw_service: PubSub<RawSnapshot>,
     _stats_service: PubSub<Stats>,
     command_service: PubSub<Command>,
@@ -52,15 +56,15 @@ impl DaemonPorts {
     /// Removes dead nodes, then opens or creates every service under `config.prefix` and the
     /// daemon's ports. Fails with [`IpcSetupError::AlreadyRunning`] when another daemon
     /// publishes under the same prefix.
-    /// The waker thread (which signals every client but the controller) keeps the
+    /// The relay thread (which serves every client but the controller) keeps the
     /// scheduling it inherits from the calling thread; see
     /// [`with_waker_setup`](Self::with_waker_setup).
     pub fn new(config: &IpcConfig) -> Result<DaemonPorts, IpcSetupError> {
         DaemonPorts::with_waker_setup(config, Box::new(|| ()))
     }
 
-    /// [`new`](Self::new), with `waker_setup` run first on the daemon's waker thread
-    /// (`stampd-wake`): the caller decides its priority and CPU (see [`WakerSetup`]).
+    /// [`new`](Self::new), with `waker_setup` run first on the daemon's relay thread
+    /// (`stampd-relay`): the caller decides its priority and CPU (see [`WakerSetup`]).
     pub fn with_waker_setup(
         config: &IpcConfig,
         waker_setup: WakerSetup,
@@ -68,6 +72,8 @@ impl DaemonPorts {
         config.validate()?;
         let cleanup_at_start = remove_dead_nodes(config)?;
         let node = services::create_node(config, "stampd")?;
+        let controller_estimate_service =
+            services::daemon_pubsub(&node, config, Service::ControllerEstimate)?;
         let estimate_service = services::daemon_pubsub(&node, config, Service::Estimate)?;
         let raw_service = services::daemon_pubsub(&node, config, Service::Raw)?;
         let stats_service = services::daemon_pubsub(&node, config, Service::Stats)?;
@@ -77,7 +83,8 @@ impl DaemonPorts {
             services::daemon_event(&node, config, Service::ControllerEvent)?;
         let units_service = services::daemon_pubsub(&node, config, Service::Units)?;
 
-        let estimate = daemon_publisher(&estimate_service, config, Service::Estimate)?;
+        let estimate =
+            daemon_publisher(&controller_estimate_service, config, Service::ControllerEstimate)?;
         let units = daemon_publisher(&units_service, config, Service::Units)?;
         let raw = daemon_publisher(&raw_service, config, Service::Raw)?;
         let stats = daemon_publisher(&stats_service, config, Service::Stats)?;
@@ -86,20 +93,21 @@ impl DaemonPorts {
             .default_event_id(services::new_estimate_event())
             .create()
             .map_err(|e| port_error("notifier", config, Service::ControllerEvent, e))?;
-        let observers = ObserverWaker::spawn(config, waker_setup)?;
+        let relay = Relay::spawn(config, waker_setup)?;
         let command = command_service
             .subscriber_builder()
             .create()
             .map_err(|e| port_error("command subscriber", config, Service::Command, e))?;
         Ok(DaemonPorts {
+            relay,
             estimate,
             raw,
             stats,
             controller_notifier,
-            observers,
             command,
             units,
             estimate_service,
+            controller_estimate_service,
             raw_service,
             _stats_service: stats_service,
             command_service,
@@ -113,10 +121,11 @@ impl DaemonPorts {
         })
     }
 
-    /// Publishes one estimate, then notifies the clients waiting on it: the controller here
-    /// (one signal), the other clients from the daemon's waker thread (handed over with one
-    /// atomic add and a futex wake, and only when any of them listens), so the call's cost
-    /// does not grow with the clients that wait. Between the publish and the signals the units go to clients that connected since the last estimate (one
+    /// Publishes one estimate to the controller and the daemon's relay (two queues, however
+    /// many clients), then notifies: the controller here (one signal, when it listens), the
+    /// relay with one atomic add and a futex wake; the relay republishes the estimate to
+    /// every other client and signals them, so the call's cost does not grow with the
+    /// clients. Between the publish and the signals the units go to clients that connected since the last estimate (one
     /// comparison when none did): a client that subscribed to the units before the
     /// estimates (as [`ClientPorts`](crate::ClientPorts) does) and received this estimate
     /// was connected to the units by then, so it has them by the time it is signalled.
@@ -126,21 +135,17 @@ impl DaemonPorts {
         self.notify()
     }
 
-    /// Signals the controller, then hands the other listeners' signal to the waker thread.
-    /// A client creates its listener before it checks for a pending sample, and the count
-    /// is read after the send, so a client that starts listening meanwhile either is
-    /// counted or finds the sample.
+    /// Signals the controller, then wakes the relay (every cycle: it must take every
+    /// estimate, whether or not anyone listens).
     fn notify(&mut self) -> Result<(), IpcError> {
         let controller = self.controller_notifier.notify().map_err(|_| IpcError::Notify);
-        if self.event_service.dynamic_config().number_of_listeners() > 0 {
-            self.observers.wake();
-        }
+        self.relay.wake();
         self.signalled_inline = *controller.as_ref().unwrap_or(&0);
         controller.map(|_| ())
     }
 
     /// Listeners the last publish signalled itself, on the calling thread: the controller's
-    /// (0 or 1); the other clients' signals go through the waker thread.
+    /// (0 or 1); the other clients' signals go through the relay thread.
     pub fn signalled_inline(&self) -> usize {
         self.signalled_inline
     }
@@ -187,8 +192,15 @@ impl DaemonPorts {
     /// them as the service's history sample, delivered by
     /// [`publish_estimate`](Self::publish_estimate) and
     /// [`update_connections`](Self::update_connections).
+    /// The relay's units publisher gets them too (through a channel, which may allocate: call
+    /// this at start, not per cycle).
     pub fn publish_units(&mut self, units: &Units) -> Result<(), IpcError> {
-        publish(&self.units, units)
+        publish(&self.units, units)?;
+        if self.relay.publish_units(units) {
+            Ok(())
+        } else {
+            Err(IpcError::Send)
+        }
     }
 
     /// The newest command received since the previous call (older ones are dropped), or
@@ -214,8 +226,8 @@ impl DaemonPorts {
         self.controllers() > 0
     }
 
-    /// Connects the estimate publisher to subscribers that appeared since its last send, so
-    /// that a new client gets its history sample (the newest estimate) without waiting for
+    /// Connects the loop's estimate publisher to subscribers that appeared since its last
+    /// send, so that a new controller gets its history sample (the newest estimate) without waiting for
     /// the next one. Sending does this too; call it while waiting without sending (the
     /// synchronous mode waits for a new controller's first answer). Cheap when nothing
     /// changed: one comparison of the subscriber list's state.
@@ -231,14 +243,35 @@ impl DaemonPorts {
         self.command_service.dynamic_config().number_of_publishers()
     }
 
-    /// Estimate subscribers attached.
+    /// Estimate subscribers attached: the controller's and the other clients' (the relay's
+    /// own is not counted).
     pub fn estimate_subscribers(&self) -> usize {
         self.estimate_service.dynamic_config().number_of_subscribers()
+            + self.loop_estimate_queues().saturating_sub(1)
+    }
+
+    /// The queues each [`publish_estimate`](Self::publish_estimate) delivers to: the
+    /// relay's, and the controller's when one is attached (2 while one that died is not
+    /// cleaned up yet); never more, however many clients subscribe.
+    pub fn loop_estimate_queues(&self) -> usize {
+        self.controller_estimate_service.dynamic_config().number_of_subscribers()
+    }
+
+    /// Estimates the relay republished to the other clients so far.
+    pub fn relayed_estimates(&self) -> u64 {
+        self.relay.relayed()
+    }
+
+    /// Estimates the other clients did not get so far because the relay fell more than its
+    /// queue (`estimate_buffer`) behind or failed to republish one; they see each as a gap
+    /// in `sequence`. 0 while the relay keeps up.
+    pub fn relay_lost(&self) -> u64 {
+        self.relay.lost()
     }
 
     /// Clients listening to the estimate events (those that have waited on one): each is
     /// signalled every cycle, one socket send each (the controller's by the loop, the
-    /// others' by the waker thread); clients that only poll are not.
+    /// others' by the relay thread); clients that only poll are not.
     pub fn estimate_listeners(&self) -> usize {
         self.event_service.dynamic_config().number_of_listeners()
             + self.controller_event_service.dynamic_config().number_of_listeners()
@@ -250,10 +283,10 @@ impl DaemonPorts {
         self.controller_event_service.dynamic_config().number_of_listeners()
     }
 
-    /// Signals to the clients other than the controller that failed so far (in the waker
-    /// thread, which goes on).
+    /// Passes of the relay thread (which goes on) in which a signal to the clients other than
+    /// the controller, or the units' hand-over, failed so far.
     pub fn observer_notify_failures(&self) -> u64 {
-        self.observers.failures()
+        self.relay.failures()
     }
 
     /// Raw subscribers (loggers) attached.

@@ -44,22 +44,30 @@
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
-//! | `estimate` | the only publisher | up to `max_clients` | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate; a controller's [`CONTROLLER_ESTIMATE_BUFFER`], 2: it answers the newest), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `ctl-estimate` | the only publisher (the servo loop) | the controller and the daemon's relay (and a spare) | the controller's [`CONTROLLER_ESTIMATE_BUFFER`] (2: it answers the newest), the relay's `estimate_buffer`, history 1 | its oldest sample is dropped (safe overflow); the relay counts it |
+//! | `estimate` | the only publisher (the daemon's relay thread, every estimate of `ctl-estimate` unchanged) | up to `max_clients`: every client but the controller | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
-//! | `estimate-event` | the only notifier (its waker thread) | up to `max_clients` listeners: every client but the controller, each created at its client's first wait on the event (clients that only poll cost no signal per cycle) | — | — |
+//! | `estimate-event` | the only notifier (its relay thread) | up to `max_clients` listeners: every client but the controller, each created at its client's first wait on the event (clients that only poll cost no signal per cycle) | — | — |
 //! | `ctl-event` | the only notifier (the servo loop) | the controller's listener (created at its first wait), and one spare | — | — |
 //!
-//! ## Signals, and what they cost the loop
-//! iceoryx2 0.10 signals each listener of an event with a socket send of its own, so the
-//! loop signals only the controller ([`DaemonPorts::publish_estimate`]: one send) and hands
-//! the other waiting clients to a thread of the daemon's (`stampd-wake`; the daemon puts it
-//! on the loop's CPU one SCHED_FIFO priority below it through [`WakerSetup`], this crate
-//! sets no scheduling itself): an atomic add and one futex wake, the same for 1 or
-//! 16 of them, and nothing when none waits. They are woken once the loop blocks (after its
-//! cycle, or while it waits for the controller's answer), one thread hop after the
-//! controller.
+//! ## The relay, and what the clients cost the loop
+//! iceoryx2 0.10's publisher pushes each sample into every subscriber's queue, and its
+//! notifier signals each listener with a socket send of its own, so a loop that served every
+//! client would take longer with each. The loop publishes to `ctl-estimate`, which only the
+//! controller and the daemon's relay subscribe to, signals only the controller
+//! ([`DaemonPorts::publish_estimate`]: two queues and one send), and wakes the relay, a
+//! thread of the daemon's (`stampd-relay`; the daemon puts it on the loop's CPU one
+//! SCHED_FIFO priority below it through [`WakerSetup`], this crate sets no scheduling
+//! itself): an atomic add and one futex wake, the same for 0 or 16 other clients. The relay
+//! runs once the loop blocks (after its cycle, or while it waits for the controller's
+//! answer): it republishes every estimate it has not yet passed on, in order and unchanged
+//! (its `sequence` too), on `estimate`, then signals `estimate-event` when anyone listens:
+//! every other client is one thread hop behind the controller. Its queue is
+//! `estimate_buffer` deep (4 s at 1 kHz); a relay that falls further behind loses the
+//! oldest, counts them ([`DaemonPorts::relay_lost`]), and its clients see the gap in
+//! `sequence`, as for their own queue.
 //!
 //! The daemon's publishers never block: safe overflow replaces the oldest sample, and the
 //! raw service's `DiscardData` back-pressure drops the new sample for a full subscriber
@@ -93,7 +101,7 @@
 //!
 //! | call | allocations | bytes | freed |
 //! |---|---|---|---|
-//! | [`DaemonPorts::publish_estimate`] (loan, write, send, notify) | 1 | 48 | yes, at send |
+//! | [`DaemonPorts::publish_estimate`] (loan, write, send, notify, wake the relay) | 1 | 48 | yes, at send |
 //! | [`DaemonPorts::publish_raw`] | 1 | 48 | yes |
 //! | [`DaemonPorts::publish_stats`] (every N cycles) | 1 | 48 | yes |
 //! | [`DaemonPorts::take_latest_command`], connection counts | 0 | 0 | — |
@@ -102,7 +110,7 @@
 //!
 //! So the daemon's cycle makes **2 allocations of 48 bytes** (estimate and raw), plus one
 //! more on the cycles that publish stats, each freed before the call returns. They are all
-//! inside iceoryx2 0.10's loan: every loaned sample gets an `Rc` of its shared state
+//! inside iceoryx2 0.10's loan (the relay's republish allocates the same, on its own thread): every loaned sample gets an `Rc` of its shared state
 //! (`ChunkMutSharedState`, the `SingleThreaded` policy of `ipc::Service`). There is no
 //! non-allocating send path: `send_copy` and `loan` go through the same loan (checked by
 //! the same test), and the thread-safe service flavour allocates an `Arc` plus a mutex
@@ -123,7 +131,7 @@ mod client_ports;
 mod config;
 mod daemon_ports;
 mod error;
-mod observer_waker;
+mod relay;
 mod services;
 
 pub use cleanup::{remove_dead_nodes, DeadNodeCleanup};
@@ -131,4 +139,4 @@ pub use client_ports::{ClientPorts, ClientRole, CONTROLLER_ESTIMATE_BUFFER};
 pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};
-pub use observer_waker::WakerSetup;
+pub use relay::WakerSetup;

@@ -43,7 +43,8 @@ impl Qos {
     /// [`Service::ControllerEvent`]) are not covered here.
     pub(crate) fn of(which: Service, limits: &IpcLimits) -> Qos {
         match which {
-            // Controllers want the newest estimate: drop the oldest when one lags.
+            // Every client but the controller, from the daemon's relay: a lagging one loses
+            // its oldest (a gap in `sequence`).
             Service::Estimate => Qos {
                 max_publishers: 1,
                 max_subscribers: limits.max_clients,
@@ -67,9 +68,24 @@ impl Qos {
                 history: 1,
                 safe_overflow: true,
             },
-            // Published once; history 1 gives it to every client that connects later.
-            Service::Units => Qos {
+            // The servo loop's own estimates: the controller (queue of
+            // `CONTROLLER_ESTIMATE_BUFFER`, it answers the newest), the daemon's relay (the
+            // service's full buffer: it republishes every one) and a spare for a controller
+            // that died and is not cleaned up yet. History 1: a new controller gets the newest
+            // at once.
+            Service::ControllerEstimate => Qos {
                 max_publishers: 1,
+                max_subscribers: 3,
+                buffer: limits.estimate_buffer,
+                history: 1,
+                safe_overflow: true,
+            },
+            // Published once; history 1 gives it to every client that connects later. Two
+            // publishers, the servo loop's (for the controller, which it serves) and the
+            // relay's (for the other clients): each hands the units to a new subscriber right
+            // after the estimate it sends, before it signals.
+            Service::Units => Qos {
+                max_publishers: 2,
                 max_subscribers: limits.max_clients + limits.max_loggers,
                 buffer: 1,
                 history: 1,

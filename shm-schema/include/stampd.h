@@ -95,8 +95,9 @@ typedef struct stampd_sample_quality {
     uint8_t _reserved[6];
 } stampd_sample_quality_t;
 
-/* One servo cycle's estimate ("<prefix>/estimate"). *_ticks: device ticks, unwrapped;
- * *_ns: host CLOCK_MONOTONIC ns. */
+/* One servo cycle's estimate ("<prefix>/ctl-estimate" for the controller,
+ * "<prefix>/estimate", republished unchanged by the daemon's relay, for the others).
+ * *_ticks: device ticks, unwrapped; *_ns: host CLOCK_MONOTONIC ns. */
 typedef struct stampd_estimate_sample {
     uint64_t sequence;       /* from 0, without gaps: a gap means this client lost samples */
     uint64_t cycle;          /* servo cycle (deadline index) */

@@ -11,7 +11,10 @@ pub const EVENT_NEW_ESTIMATE: usize = 1;
 /// `stampd/<device>`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Service {
-    /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample); the daemon publishes.
+    /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample), for every client but
+    /// the controller: the daemon's relay thread republishes each estimate of
+    /// [`Service::ControllerEstimate`] here, unchanged (its `sequence` kept), so the servo
+    /// loop's cost does not grow with these subscribers.
     Estimate,
     /// Publish-subscribe of [`RawSnapshot`](crate::RawSnapshot); the daemon publishes.
     Raw,
@@ -31,11 +34,15 @@ pub enum Service {
     /// Publish-subscribe of [`Units`](crate::Units), once at start with history 1; the
     /// daemon publishes.
     Units,
+    /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample), the servo loop's own:
+    /// the controller (the client that holds [`Service::Command`]) and the daemon's relay
+    /// subscribe, whatever the number of other clients.
+    ControllerEstimate,
 }
 
 impl Service {
     /// Every service, in a fixed order.
-    pub const ALL: [Service; 7] = [
+    pub const ALL: [Service; 8] = [
         Service::Estimate,
         Service::Raw,
         Service::Stats,
@@ -43,10 +50,11 @@ impl Service {
         Service::EstimateEvent,
         Service::ControllerEvent,
         Service::Units,
+        Service::ControllerEstimate,
     ];
 
     /// The last path element of the service's name: `estimate`, `raw`, `stats`, `command`,
-    /// `estimate-event`, `ctl-event`, `units`.
+    /// `estimate-event`, `ctl-event`, `units`, `ctl-estimate`.
     pub const fn suffix(self) -> &'static str {
         match self {
             Service::Estimate => "estimate",
@@ -56,6 +64,7 @@ impl Service {
             Service::EstimateEvent => "estimate-event",
             Service::ControllerEvent => "ctl-event",
             Service::Units => "units",
+            Service::ControllerEstimate => "ctl-estimate",
         }
     }
 }
@@ -83,6 +92,7 @@ mod tests {
         assert_eq!(service_name("p", Service::Command), "p/command");
         assert_eq!(service_name("p", Service::EstimateEvent), "p/estimate-event");
         assert_eq!(service_name("p", Service::ControllerEvent), "p/ctl-event");
+        assert_eq!(service_name("p", Service::ControllerEstimate), "p/ctl-estimate");
     }
 
     #[test]

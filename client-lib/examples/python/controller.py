@@ -52,7 +52,7 @@ def main():
         # The command publisher first: every estimate received was published while the
         # daemon saw this controller attached, so it waits for (or applies) each answer.
         commands, estimates, event = stampd.open_or_exit(
-            "controller", node, args.prefix, stampd.open_commands, stampd.open_estimates, stampd.open_controller_event
+            "controller", node, args.prefix, stampd.open_commands, stampd.open_controller_estimates, stampd.open_controller_event
         )
     except iox2.PublisherCreateError as e:
         sys.exit(f"controller: another controller holds {args.prefix}/command ({e})")

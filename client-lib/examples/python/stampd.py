@@ -84,7 +84,7 @@ class SampleQuality(ctypes.Structure):
 
 
 class EstimateSample(ctypes.Structure):
-    """One servo cycle's estimate (``<prefix>/estimate``): counts, counts/s, device ticks."""
+    """One servo cycle's estimate (``<prefix>/ctl-estimate``, ``<prefix>/estimate``): counts, counts/s, device ticks."""
 
     _fields_ = [
         ("sequence", c_uint64),
@@ -280,9 +280,18 @@ def _service(node, prefix, suffix, payload):
 
 
 def open_estimates(node, prefix=DEFAULT_PREFIX):
-    """A subscriber of the daemon's estimates (raises iox2.PublishSubscribeOpenError when no
-    daemon serves ``prefix``)."""
+    """A subscriber of the daemon's estimates, for every client but the controller: the
+    daemon's relay thread republishes each one of the servo loop's here, unchanged (raises
+    iox2.PublishSubscribeOpenError when no daemon serves ``prefix``). A controller uses
+    ``open_controller_estimates``."""
     return _service(node, prefix, "estimate", EstimateSample).subscriber_builder().create()
+
+
+def open_controller_estimates(node, prefix=DEFAULT_PREFIX):
+    """The controller's subscriber of the servo loop's own estimates (``<prefix>/ctl-estimate``:
+    only the controller and the daemon's relay subscribe, one thread hop before
+    ``open_estimates``)."""
+    return _service(node, prefix, "ctl-estimate", EstimateSample).subscriber_builder().create()
 
 
 def open_stats(node, prefix=DEFAULT_PREFIX):
@@ -296,8 +305,8 @@ def open_units(node, prefix=DEFAULT_PREFIX):
 
 
 def open_estimate_event(node, prefix=DEFAULT_PREFIX):
-    """A listener woken after each published estimate (signalled by the daemon's waker
-    thread, after the controller's). A controller uses ``open_controller_event``."""
+    """A listener woken after each published estimate (signalled by the daemon's relay
+    thread once it has republished it, after the controller's). A controller uses ``open_controller_event``."""
     name = iox2.ServiceName.new(prefix.rstrip("/") + "/estimate-event")
     return node.service_builder(name).event().open().listener_builder().create()
 

@@ -6,7 +6,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, within};
+use common::{estimate, isolated, raw, relayed, within};
 use ipc::{ClientPorts, ClientRole, DaemonPorts};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 use testkit::{measure, Tally};
@@ -63,6 +63,7 @@ fn one_cycle(
     let (woke, t) = measure(|| controller.wait_estimate_event(Duration::from_secs(10)));
     assert!(woke.unwrap());
     totals.client_wait += t;
+    relayed(daemon, k + 1);
     let (got, t) = measure(|| {
         let e = controller.receive_estimate().unwrap();
         let r = logger.receive_raw().unwrap();

@@ -80,3 +80,12 @@ where
         f(&config, daemon, client);
     });
 }
+
+/// Waits until the daemon's relay has handed `published` estimates on (republished or
+/// counted lost) to the clients other than the controller: the relay runs on a thread of
+/// its own, so they have them only then. Yields meanwhile; the test's [`within`] bounds it.
+pub fn relayed(daemon: &DaemonPorts, published: u64) {
+    while daemon.relayed_estimates() + daemon.relay_lost() < published {
+        std::thread::yield_now();
+    }
+}

@@ -12,4 +12,5 @@ mod allocation;
 mod config;
 mod controller;
 mod raw_gap;
+mod relay;
 mod roundtrip;

@@ -5,7 +5,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, with_daemon_and_client, within};
+use common::{estimate, isolated, raw, relayed, with_daemon_and_client, within};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcLimits, IpcSetupError};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 
@@ -25,6 +25,7 @@ fn a_client_receives_every_estimate_in_order() {
                 for k in 0..10 {
                     daemon.publish_estimate(&estimate(burst * 10 + k)).unwrap();
                 }
+                relayed(&daemon, burst * 10 + 10);
                 while let Some(sample) = client.receive_estimate().unwrap() {
                     assert_eq!(sample, estimate(expected));
                     expected += 1;
@@ -71,6 +72,7 @@ fn a_finished_estimate_is_sent_as_its_finish_left_it() {
             let mut expected = estimate(7);
             expected.publish_ns = 123_456;
             assert_eq!(sent, expected);
+            relayed(&daemon, 1);
             assert_eq!(client.receive_estimate().unwrap(), Some(expected));
         },
     );
@@ -99,6 +101,7 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
             assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
             assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
         }
+        relayed(&daemon, 20);
         for p in &mut pollers {
             let got: Vec<u64> =
                 std::iter::from_fn(|| p.receive_estimate().unwrap()).map(|e| e.sequence).collect();
@@ -110,7 +113,7 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
 }
 
 #[test]
-fn the_loop_signals_only_the_controller_and_the_waker_thread_the_others() {
+fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
     // A controller and 15 other clients, all blocked on the event: each publish signals one
     // listener on the caller's thread (the controller's), and every client is woken.
     within(LIMIT, || {
@@ -159,17 +162,19 @@ fn raw_stats_and_a_late_client_gets_history() {
         let stats =
             Stats { sequence: 7, cycles: 7000, wake_latency_histogram: [3; 64], ..Stats::ZERO };
         daemon.publish_stats(&stats).unwrap();
-        daemon.publish_estimate(&estimate(41)).unwrap();
-        daemon.publish_estimate(&estimate(42)).unwrap();
+        daemon.publish_estimate(&estimate(0)).unwrap();
+        daemon.publish_estimate(&estimate(1)).unwrap();
+        relayed(&daemon, 2);
         assert_eq!(logger.latest_stats().unwrap(), Some(stats));
-        assert_eq!(logger.latest_estimate().unwrap(), Some(estimate(42)));
+        assert_eq!(logger.latest_estimate().unwrap(), Some(estimate(1)));
 
         // A client that connects later gets the previous estimate (history) along with the
         // next one: the daemon's publisher delivers history when it next sends.
         let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        daemon.publish_estimate(&estimate(43)).unwrap();
-        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(42)));
-        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(43)));
+        daemon.publish_estimate(&estimate(2)).unwrap();
+        relayed(&daemon, 3);
+        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(1)));
+        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(2)));
         assert_eq!(late.receive_estimate().unwrap(), None);
         daemon.publish_raw(&raw(100)).unwrap();
         // ... and no raw snapshots: it did not ask for them.
@@ -256,10 +261,10 @@ fn a_restarted_daemon_serves_its_old_clients() {
     );
 }
 
-/// The daemon decides the waker thread's scheduling: the setup it passes runs on the waker
-/// thread (`stampd-wake`), before `with_waker_setup` returns.
+/// The daemon decides the relay thread's scheduling: the setup it passes runs on the relay
+/// thread (`stampd-relay`), before `with_waker_setup` returns.
 #[test]
-fn the_waker_setup_runs_on_the_waker_thread_before_the_ports_are_returned() {
+fn the_waker_setup_runs_on_the_relay_thread_before_the_ports_are_returned() {
     within(LIMIT, || {
         let (config, _root) = isolated("waker-setup");
         let (ran_on, seen) = std::sync::mpsc::channel();
@@ -267,7 +272,7 @@ fn the_waker_setup_runs_on_the_waker_thread_before_the_ports_are_returned() {
             let _ = ran_on.send(std::thread::current().name().map(str::to_string));
         });
         let _daemon = DaemonPorts::with_waker_setup(&config, setup).unwrap();
-        assert_eq!(seen.try_recv(), Ok(Some("stampd-wake".to_string())));
+        assert_eq!(seen.try_recv(), Ok(Some("stampd-relay".to_string())));
     });
 }
 
@@ -285,6 +290,7 @@ fn a_controller_queues_only_the_newest_estimates_and_a_monitor_every_one() {
         for k in 0..10 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
+        relayed(&daemon, 10);
         let drain = |c: &mut ClientPorts| -> Vec<u64> {
             std::iter::from_fn(|| c.receive_estimate().unwrap()).map(|s| s.sequence).collect()
         };
