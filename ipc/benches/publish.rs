@@ -1,7 +1,9 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
-//! attached, the first of them the controller. Only the publish is timed; the clients drain
-//! their buffers between publishes, as running controllers do. Two groups:
+//! attached, the first of them the controller, the others served by the daemon's relay
+//! thread. Only the publish (the servo loop's call) is timed; every client receives the
+//! estimate between publishes (the relay's clients once the relay has passed it on), as
+//! running clients do. Two groups:
 //! `publish_estimate/waiting` clients block on the event each cycle (each client's
 //! `wait_estimate_event`, as a controller or monitor blocked on it does), so each publish
 //! signals every one of them; `publish_estimate/spinning` clients only poll the samples and
@@ -41,11 +43,20 @@ fn clients(config: &IpcConfig, n: usize) -> Vec<ClientPorts> {
         .collect()
 }
 
-/// Every client receives what was published; a waiting client also waits for its signal.
-fn drain(clients: &mut [ClientPorts], wait: bool) {
+/// Every client receives `sequence`, the estimate just published (spinning on the sample,
+/// or waiting for its signal first), then what is left of its queue.
+fn drain(clients: &mut [ClientPorts], wait: bool, sequence: u64) {
     for client in clients {
         if wait {
             assert!(client.wait_estimate_event(WAIT).expect("wait"), "no signal within {WAIT:?}");
+        }
+        let start = Instant::now();
+        loop {
+            match client.receive_estimate().expect("receive") {
+                Some(s) if s.sequence == sequence => break,
+                Some(_) => {}
+                None => assert!(start.elapsed() < WAIT, "estimate {sequence} not received"),
+            }
         }
         while client.receive_estimate().expect("receive").is_some() {}
     }
@@ -65,7 +76,7 @@ fn publish_cost(c: &mut Criterion) {
             let mut sample = EstimateSample::default();
             // Every waiting client listens from here on (its first wait connects it).
             daemon.publish_estimate(&sample).expect("publish");
-            drain(&mut clients, wait);
+            drain(&mut clients, wait, sample.sequence);
             let id = BenchmarkId::new(mode, subscribers);
             group.bench_function(id, |b| {
                 b.iter_custom(|iterations| {
@@ -75,7 +86,7 @@ fn publish_cost(c: &mut Criterion) {
                         let start = Instant::now();
                         daemon.publish_estimate(&sample).expect("publish");
                         total += start.elapsed();
-                        drain(&mut clients, wait);
+                        drain(&mut clients, wait, sample.sequence);
                         if wait {
                             std::thread::sleep(Duration::from_micros(1));
                         }
