@@ -10,6 +10,10 @@
 //! never listen, so the publish is the sample's delivery alone. Between two publishes of the
 //! waiting group the thread sleeps briefly (not timed), as the servo loop does between
 //! cycles, so that whatever the publish handed to another thread is done before the next.
+//! Run it on one CPU (`taskset -c 1 chrt -f 80`, as the daemon runs its loop with the relay
+//! on the same CPU): the relay thread inherits the bench thread's priority, and a client that
+//! finds nothing yet yields the CPU to it (not timed), so the relay's pass runs between two
+//! publishes, as it runs while the loop sleeps, without the CPU going idle in between.
 //! `cargo bench -p ipc --bench publish`.
 
 use std::time::{Duration, Instant};
@@ -55,7 +59,10 @@ fn drain(clients: &mut [ClientPorts], wait: bool, sequence: u64) {
             match client.receive_estimate().expect("receive") {
                 Some(s) if s.sequence == sequence => break,
                 Some(_) => {}
-                None => assert!(start.elapsed() < WAIT, "estimate {sequence} not received"),
+                None => {
+                    assert!(start.elapsed() < WAIT, "estimate {sequence} not received");
+                    std::thread::yield_now();
+                }
             }
         }
         while client.receive_estimate().expect("receive").is_some() {}

@@ -228,15 +228,17 @@ impl ClientPorts {
     }
 }
 
-/// The estimates a client of `role` subscribes to: the servo loop's own for the controller,
-/// the relay's for the others. A daemon from before the relay publishes the estimate service
-/// only: its controller subscribes there.
+/// The estimates a client of `role` subscribes to: the servo loop's own for the controller and
+/// for a logger (it pairs each raw snapshot, which the loop publishes itself, with its
+/// estimate: through the relay the estimate could come after its snapshot), the relay's for
+/// the others. A daemon from before the relay publishes the estimate service only: its
+/// clients all subscribe there.
 fn estimate_service(
     node: &Node<Ipc>,
     config: &IpcConfig,
     role: ClientRole,
 ) -> Result<PubSub<EstimateSample>, IpcSetupError> {
-    if role.controller {
+    if role.controller || role.raw {
         match services::client_pubsub(node, config, Service::ControllerEstimate) {
             Err(IpcSetupError::NoDaemon { .. }) => {}
             other => return other,

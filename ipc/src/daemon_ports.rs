@@ -27,7 +27,8 @@ use super::{IpcConfig, IpcError, IpcSetupError};
 pub struct DaemonPorts {
     // Ports first: fields drop in order, ports before their services, services before the node.
     // The relay first of all: its last pass takes the loop's final estimate.
-    /// Republishes the estimates to every client but the controller, and signals them, from
+    /// Republishes the estimates to every client but the controller and the loggers, and
+    /// signals them, from
     /// a thread of its own.
     relay: Relay,
     /// The loop's estimates: the controller and the relay subscribe.
@@ -56,7 +57,7 @@ impl DaemonPorts {
     /// Removes dead nodes, then opens or creates every service under `config.prefix` and the
     /// daemon's ports. Fails with [`IpcSetupError::AlreadyRunning`] when another daemon
     /// publishes under the same prefix.
-    /// The relay thread (which serves every client but the controller) keeps the
+    /// The relay thread (which serves every client but the controller and the loggers) keeps the
     /// scheduling it inherits from the calling thread; see
     /// [`with_waker_setup`](Self::with_waker_setup).
     pub fn new(config: &IpcConfig) -> Result<DaemonPorts, IpcSetupError> {
@@ -121,8 +122,8 @@ impl DaemonPorts {
         })
     }
 
-    /// Publishes one estimate to the controller and the daemon's relay (two queues, however
-    /// many clients), then notifies: the controller here (one signal, when it listens), the
+    /// Publishes one estimate to the controller, the loggers and the daemon's relay (the
+    /// same queues however many other clients subscribe), then notifies: the controller here (one signal, when it listens), the
     /// relay with one atomic add and a futex wake; the relay republishes the estimate to
     /// every other client and signals them, so the call's cost does not grow with the
     /// clients. Between the publish and the signals the units go to clients that connected since the last estimate (one
@@ -251,8 +252,10 @@ impl DaemonPorts {
     }
 
     /// The queues each [`publish_estimate`](Self::publish_estimate) delivers to: the
-    /// relay's, and the controller's when one is attached (2 while one that died is not
-    /// cleaned up yet); never more, however many clients subscribe.
+    /// relay's, the controller's when one is attached (2 while one that died is not cleaned
+    /// up yet) and each logger's (the clients with raw snapshots, at most `max_loggers`,
+    /// which the loop serves a snapshot per cycle anyway); never more, however many other
+    /// clients subscribe.
     pub fn loop_estimate_queues(&self) -> usize {
         self.controller_estimate_service.dynamic_config().number_of_subscribers()
     }

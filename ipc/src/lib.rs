@@ -44,8 +44,8 @@
 //! ## Services and their settings
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
-//! | `ctl-estimate` | the only publisher (the servo loop) | the controller and the daemon's relay (and a spare) | the controller's [`CONTROLLER_ESTIMATE_BUFFER`] (2: it answers the newest), the relay's `estimate_buffer`, history 1 | its oldest sample is dropped (safe overflow); the relay counts it |
-//! | `estimate` | the only publisher (the daemon's relay thread, every estimate of `ctl-estimate` unchanged) | up to `max_clients`: every client but the controller | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
+//! | `ctl-estimate` | the only publisher (the servo loop) | the controller, the loggers (clients with raw snapshots: each pairs a snapshot with its estimate, which must not come later), the daemon's relay, and a spare | the controller's [`CONTROLLER_ESTIMATE_BUFFER`] (2: it answers the newest), the relay's `estimate_buffer`, history 1 | its oldest sample is dropped (safe overflow); the relay counts it |
+//! | `estimate` | the only publisher (the daemon's relay thread, every estimate of `ctl-estimate` unchanged) | up to `max_clients`: every client but the controller and the loggers | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |
@@ -56,11 +56,15 @@
 //! iceoryx2 0.10's publisher pushes each sample into every subscriber's queue, and its
 //! notifier signals each listener with a socket send of its own, so a loop that served every
 //! client would take longer with each. The loop publishes to `ctl-estimate`, which only the
-//! controller and the daemon's relay subscribe to, signals only the controller
-//! ([`DaemonPorts::publish_estimate`]: two queues and one send), and wakes the relay, a
+//! controller, the loggers (at most `max_loggers`, 4: the loop serves each a raw snapshot
+//! per cycle anyway, and a logger pairs the snapshot with its estimate, which through the
+//! relay could arrive after it) and the daemon's relay subscribe to, signals only the
+//! controller ([`DaemonPorts::publish_estimate`]: 2 + loggers queues and one send), and wakes
+//! the relay, a
 //! thread of the daemon's (`stampd-relay`; the daemon puts it on the loop's CPU one
 //! SCHED_FIFO priority below it through [`WakerSetup`], this crate sets no scheduling
-//! itself): an atomic add and one futex wake, the same for 0 or 16 other clients. The relay
+//! itself): an atomic add and one futex wake, the same for 0 or 16 other clients
+//! (monitors, scopes, `stampctl status`, the Python subscriber). The relay
 //! runs once the loop blocks (after its cycle, or while it waits for the controller's
 //! answer): it republishes every estimate it has not yet passed on, in order and unchanged
 //! (its `sequence` too), on `estimate`, then signals `estimate-event` when anyone listens:

@@ -70,12 +70,13 @@ impl Qos {
             },
             // The servo loop's own estimates: the controller (queue of
             // `CONTROLLER_ESTIMATE_BUFFER`, it answers the newest), the daemon's relay (the
-            // service's full buffer: it republishes every one) and a spare for a controller
-            // that died and is not cleaned up yet. History 1: a new controller gets the newest
-            // at once.
+            // service's full buffer: it republishes every one), the loggers (which the loop
+            // serves raw snapshots anyway: each pairs a snapshot with its estimate, which must
+            // not come later than the snapshot), and a spare for a controller that died and is
+            // not cleaned up yet. History 1: a new controller gets the newest at once.
             Service::ControllerEstimate => Qos {
                 max_publishers: 1,
-                max_subscribers: 3,
+                max_subscribers: 3 + limits.max_loggers,
                 buffer: limits.estimate_buffer,
                 history: 1,
                 safe_overflow: true,

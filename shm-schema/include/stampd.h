@@ -95,7 +95,7 @@ typedef struct stampd_sample_quality {
     uint8_t _reserved[6];
 } stampd_sample_quality_t;
 
-/* One servo cycle's estimate ("<prefix>/ctl-estimate" for the controller,
+/* One servo cycle's estimate ("<prefix>/ctl-estimate" for the controller and the loggers,
  * "<prefix>/estimate", republished unchanged by the daemon's relay, for the others).
  * *_ticks: device ticks, unwrapped; *_ns: host CLOCK_MONOTONIC ns. */
 typedef struct stampd_estimate_sample {

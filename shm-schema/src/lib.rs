@@ -10,8 +10,8 @@
 //!
 //! | service (`<prefix>/…`) | pattern | payload | who publishes |
 //! |---|---|---|---|
-//! | `ctl-estimate` | publish-subscribe | [`EstimateSample`] | the daemon's servo loop, every cycle, for the controller (and the daemon's relay) |
-//! | `estimate` | publish-subscribe | [`EstimateSample`] | the daemon's relay, every estimate of `ctl-estimate` unchanged, for every client but the controller |
+//! | `ctl-estimate` | publish-subscribe | [`EstimateSample`] | the daemon's servo loop, every cycle, for the controller and the loggers (and the daemon's relay) |
+//! | `estimate` | publish-subscribe | [`EstimateSample`] | the daemon's relay, every estimate of `ctl-estimate` unchanged, for every other client |
 //! | `raw` | publish-subscribe | [`RawSnapshot`] | the daemon, every cycle |
 //! | `stats` | publish-subscribe | [`Stats`] | the daemon, every N cycles |
 //! | `command` | publish-subscribe | [`Command`] | one controller at a time |

@@ -12,7 +12,7 @@ pub const EVENT_NEW_ESTIMATE: usize = 1;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Service {
     /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample), for every client but
-    /// the controller: the daemon's relay thread republishes each estimate of
+    /// the controller and the loggers: the daemon's relay thread republishes each estimate of
     /// [`Service::ControllerEstimate`] here, unchanged (its `sequence` kept), so the servo
     /// loop's cost does not grow with these subscribers.
     Estimate,
@@ -35,7 +35,8 @@ pub enum Service {
     /// daemon publishes.
     Units,
     /// Publish-subscribe of [`EstimateSample`](crate::EstimateSample), the servo loop's own:
-    /// the controller (the client that holds [`Service::Command`]) and the daemon's relay
+    /// the controller (the client that holds [`Service::Command`]), the loggers (the clients
+    /// of [`Service::Raw`], which pair each snapshot with its estimate) and the daemon's relay
     /// subscribe, whatever the number of other clients.
     ControllerEstimate,
 }

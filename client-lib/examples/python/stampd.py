@@ -280,7 +280,8 @@ def _service(node, prefix, suffix, payload):
 
 
 def open_estimates(node, prefix=DEFAULT_PREFIX):
-    """A subscriber of the daemon's estimates, for every client but the controller: the
+    """A subscriber of the daemon's estimates, for every client but the controller (and a
+    logger of raw snapshots, which uses ``open_controller_estimates``): the
     daemon's relay thread republishes each one of the servo loop's here, unchanged (raises
     iox2.PublishSubscribeOpenError when no daemon serves ``prefix``). A controller uses
     ``open_controller_estimates``."""
@@ -289,8 +290,8 @@ def open_estimates(node, prefix=DEFAULT_PREFIX):
 
 def open_controller_estimates(node, prefix=DEFAULT_PREFIX):
     """The controller's subscriber of the servo loop's own estimates (``<prefix>/ctl-estimate``:
-    only the controller and the daemon's relay subscribe, one thread hop before
-    ``open_estimates``)."""
+    only the controller, the loggers of raw snapshots and the daemon's relay subscribe, one
+    thread hop before ``open_estimates``)."""
     return _service(node, prefix, "ctl-estimate", EstimateSample).subscriber_builder().create()
 
 

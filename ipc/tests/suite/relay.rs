@@ -1,7 +1,7 @@
 //! The daemon's relay: the servo loop delivers each estimate to the same queues (the
-//! controller's and the relay's) however many clients subscribe; the relay republishes every
-//! one, unchanged and in order, to the others, counts what they miss and hands on the last
-//! estimate before the daemon closes.
+//! controller's, the loggers' and the relay's) however many other clients subscribe; the
+//! relay republishes every one, unchanged and in order, to the others, counts what they miss
+//! and hands on the last estimate before the daemon closes.
 
 use crate::common;
 
@@ -18,12 +18,17 @@ fn controller() -> ClientRole {
     ClientRole { raw: false, controller: true }
 }
 
+fn logger() -> ClientRole {
+    ClientRole { raw: true, controller: false }
+}
+
 fn drain(client: &mut ClientPorts) -> Vec<u64> {
     std::iter::from_fn(|| client.receive_estimate().unwrap()).map(|e| e.sequence).collect()
 }
 
-/// 0, 1, 4 and 16 clients besides the controller: each publish delivers to two queues (the
-/// controller's, the relay's), and every client still gets every estimate.
+/// 0, 1, 4 and 16 clients besides the controller and a logger: each publish delivers to three
+/// queues (the controller's, the logger's, the relay's), and every client still gets every
+/// estimate.
 #[test]
 fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
     within(LIMIT, || {
@@ -32,6 +37,7 @@ fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
         let mut daemon = DaemonPorts::new(&config).unwrap();
         assert_eq!(daemon.loop_estimate_queues(), 1, "the relay's");
         let mut ctl = ClientPorts::open(&config, controller()).unwrap();
+        let mut logger = ClientPorts::open(&config, logger()).unwrap();
         let mut observers: Vec<ClientPorts> = Vec::new();
         let mut published = 0;
         for n in [0usize, 1, 4, 16] {
@@ -40,10 +46,11 @@ fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
             }
             daemon.publish_estimate(&estimate(published)).unwrap();
             published += 1;
-            assert_eq!(daemon.loop_estimate_queues(), 2, "{n} observers");
-            assert_eq!(daemon.estimate_subscribers(), 1 + n);
+            assert_eq!(daemon.loop_estimate_queues(), 3, "{n} observers");
+            assert_eq!(daemon.estimate_subscribers(), 2 + n);
             relayed(&daemon, published);
             assert_eq!(drain(&mut ctl), vec![published - 1]);
+            assert_eq!(drain(&mut logger), vec![published - 1]);
             for o in &mut observers {
                 assert_eq!(drain(o).last(), Some(&(published - 1)), "{n} observers");
             }
@@ -52,10 +59,11 @@ fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
     });
 }
 
-/// A controller and a logger (estimates and raw snapshots) over N cycles in lockstep: the
-/// daemon waits for each cycle's answer. The logger reads only every `LAG` cycles (after the
-/// relay has handed them on), so the relay and the logger's queue are up to `LAG` behind;
-/// below the 4096 of their queues, nothing is lost, whatever the threads' timing.
+/// A controller, an estimate logger behind the relay and a logger of raw snapshots (served
+/// by the loop) over N cycles in lockstep: the daemon waits for each cycle's answer. The
+/// loggers read only every `LAG` cycles (after the relay has handed them on), so the relay
+/// and their queues are up to `LAG` behind; below the 4096 of their queues, nothing is lost,
+/// whatever the threads' timing.
 #[test]
 fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
     const N: u64 = 10_000;
@@ -64,13 +72,16 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
         let (config, _root) = isolated("lossless");
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut ctl = ClientPorts::open(&config, controller()).unwrap();
-        let mut logger =
-            ClientPorts::open(&config, ClientRole { raw: true, controller: false }).unwrap();
-        let (mut estimates, mut raws) = (Vec::new(), Vec::new());
+        let mut behind = ClientPorts::open(&config, ClientRole::default()).unwrap();
+        let mut logger = ClientPorts::open(&config, logger()).unwrap();
+        let (mut relayed_seen, mut estimates, mut raws) = (Vec::new(), Vec::new(), Vec::new());
         let mut read_logger = |daemon: &DaemonPorts, published: u64| {
             relayed(daemon, published);
-            while let Some(e) = logger.receive_estimate().unwrap() {
+            while let Some(e) = behind.receive_estimate().unwrap() {
                 assert_eq!(e, estimate(e.sequence), "payload unchanged");
+                relayed_seen.push(e.sequence);
+            }
+            while let Some(e) = logger.receive_estimate().unwrap() {
                 estimates.push(e.sequence);
             }
             while let Some(r) = logger.receive_raw().unwrap() {
@@ -98,6 +109,7 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
             }
         }
         read_logger(&daemon, N);
+        assert_eq!(relayed_seen, (0..N).collect::<Vec<_>>());
         assert_eq!(estimates, (0..N).collect::<Vec<_>>());
         assert_eq!(raws, (0..N).collect::<Vec<_>>());
         assert_eq!(daemon.relay_lost(), 0);
