@@ -98,6 +98,9 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
         assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(0)));
         for seq in 1..20 {
             daemon.publish_estimate(&estimate(seq)).unwrap();
+            // Its first wait may have returned on the pending sample with the relay's signal
+            // still to come: a later wait can wake on that one, before this estimate is in.
+            relayed(&daemon, seq + 1);
             assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
             assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
         }
@@ -125,6 +128,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
             (0..15).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
         // The first wait of each connects it (returning at once: an estimate is pending).
         daemon.publish_estimate(&estimate(0)).unwrap();
+        relayed(&daemon, 1);
         for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
             assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
             assert_eq!(client.receive_estimate().unwrap(), Some(estimate(0)));
@@ -134,6 +138,10 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
         for seq in 1..20 {
             daemon.publish_estimate(&estimate(seq)).unwrap();
             assert_eq!(daemon.signalled_inline(), 1, "publish {seq} signalled only the controller");
+            // A client may hold a signal from before (its first wait returned on the pending
+            // sample): with the relay on a thread of its own, its estimate may not be there
+            // yet when that signal wakes it; once relayed it is.
+            relayed(&daemon, seq + 1);
             for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
                 assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap(), "{seq}");
                 assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
