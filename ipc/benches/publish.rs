@@ -1,13 +1,19 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
-//! attached, the first of them the controller. Only the publish is timed; the clients drain
-//! their buffers between publishes, as running controllers do. Two groups:
+//! attached, the first of them the controller, the others served by the daemon's relay
+//! thread. Only the publish (the servo loop's call) is timed; every client receives the
+//! estimate between publishes (the relay's clients once the relay has passed it on), as
+//! running clients do. Two groups:
 //! `publish_estimate/waiting` clients block on the event each cycle (each client's
 //! `wait_estimate_event`, as a controller or monitor blocked on it does), so each publish
 //! signals every one of them; `publish_estimate/spinning` clients only poll the samples and
 //! never listen, so the publish is the sample's delivery alone. Between two publishes of the
 //! waiting group the thread sleeps briefly (not timed), as the servo loop does between
 //! cycles, so that whatever the publish handed to another thread is done before the next.
+//! Run it on one CPU (`taskset -c 1 chrt -f 80`, as the daemon runs its loop with the relay
+//! on the same CPU): the relay thread inherits the bench thread's priority, and a client that
+//! finds nothing yet yields the CPU to it (not timed), so the relay's pass runs between two
+//! publishes, as it runs while the loop sleeps, without the CPU going idle in between.
 //! `cargo bench -p ipc --bench publish`.
 
 use std::time::{Duration, Instant};
@@ -41,11 +47,23 @@ fn clients(config: &IpcConfig, n: usize) -> Vec<ClientPorts> {
         .collect()
 }
 
-/// Every client receives what was published; a waiting client also waits for its signal.
-fn drain(clients: &mut [ClientPorts], wait: bool) {
+/// Every client receives `sequence`, the estimate just published (spinning on the sample,
+/// or waiting for its signal first), then what is left of its queue.
+fn drain(clients: &mut [ClientPorts], wait: bool, sequence: u64) {
     for client in clients {
         if wait {
             assert!(client.wait_estimate_event(WAIT).expect("wait"), "no signal within {WAIT:?}");
+        }
+        let start = Instant::now();
+        loop {
+            match client.receive_estimate().expect("receive") {
+                Some(s) if s.sequence == sequence => break,
+                Some(_) => {}
+                None => {
+                    assert!(start.elapsed() < WAIT, "estimate {sequence} not received");
+                    std::thread::yield_now();
+                }
+            }
         }
         while client.receive_estimate().expect("receive").is_some() {}
     }
@@ -65,7 +83,7 @@ fn publish_cost(c: &mut Criterion) {
             let mut sample = EstimateSample::default();
             // Every waiting client listens from here on (its first wait connects it).
             daemon.publish_estimate(&sample).expect("publish");
-            drain(&mut clients, wait);
+            drain(&mut clients, wait, sample.sequence);
             let id = BenchmarkId::new(mode, subscribers);
             group.bench_function(id, |b| {
                 b.iter_custom(|iterations| {
@@ -75,7 +93,7 @@ fn publish_cost(c: &mut Criterion) {
                         let start = Instant::now();
                         daemon.publish_estimate(&sample).expect("publish");
                         total += start.elapsed();
-                        drain(&mut clients, wait);
+                        drain(&mut clients, wait, sample.sequence);
                         if wait {
                             std::thread::sleep(Duration::from_micros(1));
                         }
