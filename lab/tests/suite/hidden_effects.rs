@@ -1341,6 +1341,32 @@ fn smoothed_motor(
         .collect()
 }
 
+/// A recording of the motor-path tests, opened, with hw-sim's truth.
+type Recorded = (recording::Recording, lab::Data, recording::Truth);
+
+/// The seed-7 recording of a motor-path case, made once for the tests that share it
+/// (`the_motor_path_is_not_observed_where_transitions_are_far_apart` and
+/// `the_driven_load_fit_on_the_motor_models_path`): backlash on motion 0, hysteresis and
+/// the command twist on motion 1.
+fn recorded(name: &str) -> &'static Recorded {
+    use std::sync::OnceLock;
+    static BACKLASH: OnceLock<Recorded> = OnceLock::new();
+    static HYSTERESIS: OnceLock<Recorded> = OnceLock::new();
+    static TWIST: OnceLock<Recorded> = OnceLock::new();
+    let (cell, world, k) = match name {
+        "backlash" => (&BACKLASH, cases::backlash().world, 0),
+        "hysteresis" => (&HYSTERESIS, cases::hysteresis().world, 1),
+        _ => (&TWIST, cases::command_torsion().world, 1),
+    };
+    cell.get_or_init(|| {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = record(&world, 7, k, tmp.path());
+        let (rec, data) = lab::open(&path).unwrap();
+        let truth = recording::Truth::read(&path).unwrap();
+        (rec, data, truth)
+    })
+}
+
 /// What limits the driven load's residual on the play and twist cases (they stay several
 /// times the jitter floor, and the true parameters leave as much): its input. The motor's
 /// path between channel 1's transitions, against hw-sim's true motor angle at each freeze,
@@ -1357,15 +1383,8 @@ fn smoothed_motor(
 /// (0.2-1.2x where transitions are close, 0.1-0.2x where far apart).
 #[test]
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
-    for (name, world, k) in [
-        ("backlash", cases::backlash().world, 0),
-        ("hysteresis", cases::hysteresis().world, 1),
-        ("command twist", cases::command_torsion().world, 1),
-    ] {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
+    for (name, k) in [("backlash", 0), ("hysteresis", 1), ("command twist", 1)] {
+        let (rec, data, truth) = recorded(name);
         let floor = independent_floor(&rec, &data);
         let (t, x) = (&data.edges.t, &data.edges.position);
         let at = freezes(&data, &truth, rec.meta.clock_hz);
@@ -1406,14 +1425,8 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
 /// motor's velocity.
 #[test]
 fn the_driven_load_fit_on_the_motor_models_path() {
-    for (name, world, k) in [
-        ("backlash", cases::backlash().world, 0),
-        ("command twist", cases::command_torsion().world, 1),
-    ] {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
+    for name in ["backlash", "command twist"] {
+        let (rec, data, truth) = recorded(name);
         let floor = independent_floor(&rec, &data);
         let t = &data.edges.t;
         let (first, last) = (t[0], t[t.len() - 1]);
