@@ -1411,6 +1411,76 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     }
 }
 
+/// The motor's path by its own dynamics and the load's ([`smoothed_motor`]) every 50 µs from
+/// channel 1's first transition: times, positions, velocities.
+fn motor_path(
+    name: &str,
+    rec: &recording::Recording,
+    data: &lab::Data,
+    truth: &recording::Truth,
+) -> [Vec<f64>; 3] {
+    let t = &data.edges.t;
+    let (first, last) = (t[0], t[t.len() - 1]);
+    let grid: Vec<f64> =
+        (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
+    let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
+    for (q, m) in smoothed_motor(name, rec, data, truth, &grid) {
+        gt.push(q);
+        gx.push(m.position);
+        gv.push(m.velocity);
+    }
+    gv[0] = gv[1];
+    [gt, gx, gv]
+}
+
+/// The hysteresis play's fit on the motor model's path (hw-sim's true motor and load
+/// equations, [`motor_path`]; seed 7, motion 1; the Hermite curve's fit as a start, as
+/// backlash's) should find the true shaft and friction (stiffness, damping, Coulomb, gap and
+/// Coulomb's tanh scale within 10 %) and leave no more than the true load on the same path.
+/// It does not (the ignore says what was measured): the fit's tanh scale is fixed at 2e-3
+/// of the peak velocity (4.4 counts/s against hw-sim's 0.64), and the damping comes out
+/// 3.7x the true (lab5's measurement, by hand).
+#[test]
+#[ignore = "issue 16, open: with Coulomb's tanh scale fitted (a 9th parameter, tried at lab6, not kept) the fit from the Hermite curve's start left 42.5x the floor (the true load 6.5x) with the scale unmoved at 4.4 counts/s; from the true parameters it stayed there (6.2x) with damping 12700 against 7000 and the scale 0.25 against 0.64 (stiffness, Coulomb, gap within 0.3 %): the true load itself leaves 6.4x on this path, so the path, not the scale alone, limits it (measured 01:41 UTC, 17 Dec)"]
+fn the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking() {
+    let (rec, data, truth) = recorded("hysteresis");
+    let floor = independent_floor(rec, data);
+    let [gt, gx, gv] = motor_path("hysteresis", rec, data, truth);
+    let path = [gt.as_slice(), &gx, &gv];
+    let ideal = Model::default();
+    let hermite = lab::fit_driven_load(data, &ideal).unwrap();
+    let fit = lab::fit_driven_load_on(data, &ideal, path, Some(&hermite.load)).unwrap();
+    // FRICTION_PLAY per unit of the load's inertia (1e-6), in counts.
+    let true_load = model::DrivenLoad {
+        stiffness: 10.0 / 1e-6,
+        damping: 7e-3 / 1e-6,
+        viscous: 0.0,
+        coulomb: 1e-3 / 1e-6 * COUNTS_PER_RAD,
+        coulomb_velocity: 0.01 * COUNTS_PER_RAD,
+        torque: 0.0,
+        gap: 0.05 * COUNTS_PER_RAD,
+        ..fit.load
+    };
+    let at_truth = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let [left, truth_left] = [&fit.left, &at_truth].map(|l| rms(l) / floor);
+    eprintln!(
+        "hysteresis: the fit on the motor model's path leaves {left:.2}x the floor, the true \
+         load there {truth_left:.2}x; {:?}",
+        fit.load
+    );
+    assert!(left <= 1.05 * truth_left, "{left}x against the true load's {truth_left}x");
+    for (f, t) in [
+        (fit.load.stiffness, true_load.stiffness),
+        (fit.load.damping, true_load.damping),
+        (fit.load.coulomb, true_load.coulomb),
+        (fit.load.gap, true_load.gap),
+        (fit.load.coulomb_velocity, true_load.coulomb_velocity),
+    ] {
+        assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
+    }
+}
+
 /// The driven load's fit with the motor's own dynamics as its input (`smoothed_motor`:
 /// hw-sim's true motor and load equations, the path every 50 µs from channel 1's first
 /// transition). On the command twist it reaches the floor with the true parameters (on the
@@ -1428,17 +1498,7 @@ fn the_driven_load_fit_on_the_motor_models_path() {
     for name in ["backlash", "command twist"] {
         let (rec, data, truth) = recorded(name);
         let floor = independent_floor(&rec, &data);
-        let t = &data.edges.t;
-        let (first, last) = (t[0], t[t.len() - 1]);
-        let grid: Vec<f64> =
-            (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
-        let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
-        for (q, m) in smoothed_motor(name, &rec, &data, &truth, &grid) {
-            gt.push(q);
-            gx.push(m.position);
-            gv.push(m.velocity);
-        }
-        gv[0] = gv[1];
+        let [gt, gx, gv] = motor_path(name, rec, data, truth);
         let ideal = Model::default();
         let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
         let path = [gt.as_slice(), &gx, &gv];
