@@ -1385,13 +1385,13 @@ fn recorded(name: &str) -> &'static Recorded {
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     for (name, k) in [("backlash", 0), ("hysteresis", 1), ("command twist", 1)] {
         let (rec, data, truth) = recorded(name);
-        let floor = independent_floor(&rec, &data);
+        let floor = independent_floor(rec, data);
         let (t, x) = (&data.edges.t, &data.edges.position);
-        let at = freezes(&data, &truth, rec.meta.clock_hz);
+        let at = freezes(data, truth, rec.meta.clock_hz);
         for (curve, positions) in [
-            ("hermite", hermite_at(&data, &at, &three_point_slopes(t, x))),
-            ("spline", hermite_at(&data, &at, &spline_slopes(t, x))),
-            ("motor model", model_at(name, &rec, &data, &truth, &at)),
+            ("hermite", hermite_at(data, &at, &three_point_slopes(t, x))),
+            ("spline", hermite_at(data, &at, &spline_slopes(t, x))),
+            ("motor model", model_at(name, rec, data, truth, &at)),
         ] {
             let [fast, slow] = path_error(&at, &positions);
             eprintln!(
@@ -1497,16 +1497,16 @@ fn the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking() {
 fn the_driven_load_fit_on_the_motor_models_path() {
     for name in ["backlash", "command twist"] {
         let (rec, data, truth) = recorded(name);
-        let floor = independent_floor(&rec, &data);
+        let floor = independent_floor(rec, data);
         let [gt, gx, gv] = motor_path(name, rec, data, truth);
         let ideal = Model::default();
         let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
         let path = [gt.as_slice(), &gx, &gv];
         if name == "backlash" {
-            let hermite = lab::fit_driven_load(&data, &ideal).unwrap();
-            let fit = lab::fit_driven_load_on(&data, &ideal, path, Some(&hermite.load)).unwrap();
+            let hermite = lab::fit_driven_load(data, &ideal).unwrap();
+            let fit = lab::fit_driven_load_on(data, &ideal, path, Some(&hermite.load)).unwrap();
             let true_load = cases::inertia_play(&fit.load);
-            let at_truth = lab::driven_load_left_on(&data, &ideal, path, &true_load).unwrap();
+            let at_truth = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
             let [curve, model, truth] =
                 [&hermite.left, &fit.left, &at_truth].map(|l| rms(l) / floor);
             eprintln!(
@@ -1523,7 +1523,7 @@ fn the_driven_load_fit_on_the_motor_models_path() {
                 assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
             }
         } else {
-            let fit = lab::fit_driven_load_on(&data, &ideal, path, None).unwrap();
+            let fit = lab::fit_driven_load_on(data, &ideal, path, None).unwrap();
             let left = rms(&fit.left) / floor;
             eprintln!("command twist: the fit on the motor model's path leaves {left:.1}x the floor; {:?}", fit.load);
             assert!(left < 1.5, "{left}x the floor");
