@@ -1341,6 +1341,32 @@ fn smoothed_motor(
         .collect()
 }
 
+/// A recording of the motor-path tests, opened, with hw-sim's truth.
+type Recorded = (recording::Recording, lab::Data, recording::Truth);
+
+/// The seed-7 recording of a motor-path case, made once for the tests that share it
+/// (`the_motor_path_is_not_observed_where_transitions_are_far_apart` and
+/// `the_driven_load_fit_on_the_motor_models_path`): backlash on motion 0, hysteresis and
+/// the command twist on motion 1.
+fn recorded(name: &str) -> &'static Recorded {
+    use std::sync::OnceLock;
+    static BACKLASH: OnceLock<Recorded> = OnceLock::new();
+    static HYSTERESIS: OnceLock<Recorded> = OnceLock::new();
+    static TWIST: OnceLock<Recorded> = OnceLock::new();
+    let (cell, world, k) = match name {
+        "backlash" => (&BACKLASH, cases::backlash().world, 0),
+        "hysteresis" => (&HYSTERESIS, cases::hysteresis().world, 1),
+        _ => (&TWIST, cases::command_torsion().world, 1),
+    };
+    cell.get_or_init(|| {
+        let tmp = tempfile::tempdir().unwrap();
+        let path = record(&world, 7, k, tmp.path());
+        let (rec, data) = lab::open(&path).unwrap();
+        let truth = recording::Truth::read(&path).unwrap();
+        (rec, data, truth)
+    })
+}
+
 /// What limits the driven load's residual on the play and twist cases (they stay several
 /// times the jitter floor, and the true parameters leave as much): its input. The motor's
 /// path between channel 1's transitions, against hw-sim's true motor angle at each freeze,
@@ -1357,22 +1383,15 @@ fn smoothed_motor(
 /// (0.2-1.2x where transitions are close, 0.1-0.2x where far apart).
 #[test]
 fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
-    for (name, world, k) in [
-        ("backlash", cases::backlash().world, 0),
-        ("hysteresis", cases::hysteresis().world, 1),
-        ("command twist", cases::command_torsion().world, 1),
-    ] {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
-        let floor = independent_floor(&rec, &data);
+    for (name, k) in [("backlash", 0), ("hysteresis", 1), ("command twist", 1)] {
+        let (rec, data, truth) = recorded(name);
+        let floor = independent_floor(rec, data);
         let (t, x) = (&data.edges.t, &data.edges.position);
-        let at = freezes(&data, &truth, rec.meta.clock_hz);
+        let at = freezes(data, truth, rec.meta.clock_hz);
         for (curve, positions) in [
-            ("hermite", hermite_at(&data, &at, &three_point_slopes(t, x))),
-            ("spline", hermite_at(&data, &at, &spline_slopes(t, x))),
-            ("motor model", model_at(name, &rec, &data, &truth, &at)),
+            ("hermite", hermite_at(data, &at, &three_point_slopes(t, x))),
+            ("spline", hermite_at(data, &at, &spline_slopes(t, x))),
+            ("motor model", model_at(name, rec, data, truth, &at)),
         ] {
             let [fast, slow] = path_error(&at, &positions);
             eprintln!(
@@ -1392,6 +1411,76 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
     }
 }
 
+/// The motor's path by its own dynamics and the load's ([`smoothed_motor`]) every 50 µs from
+/// channel 1's first transition: times, positions, velocities.
+fn motor_path(
+    name: &str,
+    rec: &recording::Recording,
+    data: &lab::Data,
+    truth: &recording::Truth,
+) -> [Vec<f64>; 3] {
+    let t = &data.edges.t;
+    let (first, last) = (t[0], t[t.len() - 1]);
+    let grid: Vec<f64> =
+        (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
+    let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
+    for (q, m) in smoothed_motor(name, rec, data, truth, &grid) {
+        gt.push(q);
+        gx.push(m.position);
+        gv.push(m.velocity);
+    }
+    gv[0] = gv[1];
+    [gt, gx, gv]
+}
+
+/// The hysteresis play's fit on the motor model's path (hw-sim's true motor and load
+/// equations, [`motor_path`]; seed 7, motion 1; the Hermite curve's fit as a start, as
+/// backlash's) should find the true shaft and friction (stiffness, damping, Coulomb, gap and
+/// Coulomb's tanh scale within 10 %) and leave no more than the true load on the same path.
+/// It does not (the ignore says what was measured): the fit's tanh scale is fixed at 2e-3
+/// of the peak velocity (4.4 counts/s against hw-sim's 0.64), and the damping comes out
+/// 3.7x the true (lab5's measurement, by hand).
+#[test]
+#[ignore = "issue 16, open: with Coulomb's tanh scale fitted (a 9th parameter, tried at lab6, not kept) the fit from the Hermite curve's start left 42.5x the floor (the true load 6.5x) with the scale unmoved at 4.4 counts/s; from the true parameters it stayed there (6.2x) with damping 12700 against 7000 and the scale 0.25 against 0.64 (stiffness, Coulomb, gap within 0.3 %): the true load itself leaves 6.4x on this path, so the path, not the scale alone, limits it (measured 01:41 UTC, 17 Dec)"]
+fn the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking() {
+    let (rec, data, truth) = recorded("hysteresis");
+    let floor = independent_floor(rec, data);
+    let [gt, gx, gv] = motor_path("hysteresis", rec, data, truth);
+    let path = [gt.as_slice(), &gx, &gv];
+    let ideal = Model::default();
+    let hermite = lab::fit_driven_load(data, &ideal).unwrap();
+    let fit = lab::fit_driven_load_on(data, &ideal, path, Some(&hermite.load)).unwrap();
+    // FRICTION_PLAY per unit of the load's inertia (1e-6), in counts.
+    let true_load = model::DrivenLoad {
+        stiffness: 10.0 / 1e-6,
+        damping: 7e-3 / 1e-6,
+        viscous: 0.0,
+        coulomb: 1e-3 / 1e-6 * COUNTS_PER_RAD,
+        coulomb_velocity: 0.01 * COUNTS_PER_RAD,
+        torque: 0.0,
+        gap: 0.05 * COUNTS_PER_RAD,
+        ..fit.load
+    };
+    let at_truth = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
+    let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+    let [left, truth_left] = [&fit.left, &at_truth].map(|l| rms(l) / floor);
+    eprintln!(
+        "hysteresis: the fit on the motor model's path leaves {left:.2}x the floor, the true \
+         load there {truth_left:.2}x; {:?}",
+        fit.load
+    );
+    assert!(left <= 1.05 * truth_left, "{left}x against the true load's {truth_left}x");
+    for (f, t) in [
+        (fit.load.stiffness, true_load.stiffness),
+        (fit.load.damping, true_load.damping),
+        (fit.load.coulomb, true_load.coulomb),
+        (fit.load.gap, true_load.gap),
+        (fit.load.coulomb_velocity, true_load.coulomb_velocity),
+    ] {
+        assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
+    }
+}
+
 /// The driven load's fit with the motor's own dynamics as its input (`smoothed_motor`:
 /// hw-sim's true motor and load equations, the path every 50 µs from channel 1's first
 /// transition). On the command twist it reaches the floor with the true parameters (on the
@@ -1406,34 +1495,18 @@ fn the_motor_path_is_not_observed_where_transitions_are_far_apart() {
 /// motor's velocity.
 #[test]
 fn the_driven_load_fit_on_the_motor_models_path() {
-    for (name, world, k) in [
-        ("backlash", cases::backlash().world, 0),
-        ("command twist", cases::command_torsion().world, 1),
-    ] {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
-        let floor = independent_floor(&rec, &data);
-        let t = &data.edges.t;
-        let (first, last) = (t[0], t[t.len() - 1]);
-        let grid: Vec<f64> =
-            (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
-        let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
-        for (q, m) in smoothed_motor(name, &rec, &data, &truth, &grid) {
-            gt.push(q);
-            gx.push(m.position);
-            gv.push(m.velocity);
-        }
-        gv[0] = gv[1];
+    for name in ["backlash", "command twist"] {
+        let (rec, data, truth) = recorded(name);
+        let floor = independent_floor(rec, data);
+        let [gt, gx, gv] = motor_path(name, rec, data, truth);
         let ideal = Model::default();
         let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
         let path = [gt.as_slice(), &gx, &gv];
         if name == "backlash" {
-            let hermite = lab::fit_driven_load(&data, &ideal).unwrap();
-            let fit = lab::fit_driven_load_on(&data, &ideal, path, Some(&hermite.load)).unwrap();
+            let hermite = lab::fit_driven_load(data, &ideal).unwrap();
+            let fit = lab::fit_driven_load_on(data, &ideal, path, Some(&hermite.load)).unwrap();
             let true_load = cases::inertia_play(&fit.load);
-            let at_truth = lab::driven_load_left_on(&data, &ideal, path, &true_load).unwrap();
+            let at_truth = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
             let [curve, model, truth] =
                 [&hermite.left, &fit.left, &at_truth].map(|l| rms(l) / floor);
             eprintln!(
@@ -1450,7 +1523,7 @@ fn the_driven_load_fit_on_the_motor_models_path() {
                 assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
             }
         } else {
-            let fit = lab::fit_driven_load_on(&data, &ideal, path, None).unwrap();
+            let fit = lab::fit_driven_load_on(data, &ideal, path, None).unwrap();
             let left = rms(&fit.left) / floor;
             eprintln!("command twist: the fit on the motor model's path leaves {left:.1}x the floor; {:?}", fit.load);
             assert!(left < 1.5, "{left}x the floor");
