@@ -117,12 +117,12 @@ impl Relay {
 
     /// Estimates republished so far.
     pub(crate) fn relayed(&self) -> u64 {
-        self.shared.relayed.load(Ordering::Relaxed)
+        self.shared.relayed.load(Ordering::Acquire)
     }
 
     /// Estimates the relay's clients did not get so far (see [`Shared::lost`]).
     pub(crate) fn lost(&self) -> u64 {
-        self.shared.lost.load(Ordering::Relaxed)
+        self.shared.lost.load(Ordering::Acquire)
     }
 
     /// Signals that failed so far.
@@ -202,13 +202,16 @@ impl RelayPorts {
                     return;
                 }
             };
-            shared.lost.fetch_add(missed_before(*expected, sample.sequence), Ordering::Relaxed);
+            // Counted after the republish: a reader that sees `relayed + lost` reach a
+            // sequence knows its clients have that sample (the tests wait on that sum).
+            let missed = missed_before(*expected, sample.sequence);
             *expected = sample.sequence.wrapping_add(1);
             if self.republish(&sample) {
-                shared.relayed.fetch_add(1, Ordering::Relaxed);
+                shared.relayed.fetch_add(1, Ordering::Release);
             } else {
-                shared.lost.fetch_add(1, Ordering::Relaxed);
+                shared.lost.fetch_add(1, Ordering::Release);
             }
+            shared.lost.fetch_add(missed, Ordering::Release);
         }
     }
 
