@@ -181,19 +181,26 @@ fn turning_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, direction: f64) 
     if to <= from || !onward(from) {
         return None;
     }
-    let (mut ahead, mut back) = (from, to);
+    Some(first_tick_where(from, to, |t| !onward(t)))
+}
+
+/// The first tick in `(from, to]` at which `holds` becomes true, by bisection, given that it
+/// is false at `from` and true at `to`; 64 halvings cover any `u64` interval. A predicate
+/// that changes more than once has one of its changes found.
+fn first_tick_where(from: u64, to: u64, holds: impl Fn(u64) -> bool) -> u64 {
+    let (mut before, mut at) = (from, to);
     for _ in 0..64 {
-        if back - ahead <= 1 {
+        if at - before <= 1 {
             break;
         }
-        let mid = ahead + (back - ahead) / 2;
-        if onward(mid) {
-            ahead = mid;
+        let mid = before + (at - before) / 2;
+        if holds(mid) {
+            at = mid;
         } else {
-            back = mid;
+            before = mid;
         }
     }
-    Some(back)
+    at
 }
 
 /// The middle of `[x - u, x + u] ∩ [low, high]` (`x` in the cell).
@@ -229,21 +236,7 @@ fn crossing_time(x_at: &impl Fn(u64) -> f64, from: u64, to: u64, edge: f64) -> O
     if (x_at(from) - edge) * outward >= -AT_EDGE {
         return None;
     }
-    let beyond = |t: u64| (x_at(t) - edge) * outward >= 0.0;
-    let (mut inside, mut outside) = (from, to);
-    // 64 halvings cover any u64 interval; stop when adjacent.
-    for _ in 0..64 {
-        if outside - inside <= 1 {
-            break;
-        }
-        let mid = inside + (outside - inside) / 2;
-        if beyond(mid) {
-            outside = mid;
-        } else {
-            inside = mid;
-        }
-    }
-    Some(outside)
+    Some(first_tick_where(from, to, |t| (x_at(t) - edge) * outward >= 0.0))
 }
 
 #[cfg(test)]

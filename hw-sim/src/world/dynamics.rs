@@ -173,13 +173,11 @@ impl Dynamics {
         };
         let d = s[0] - s[2];
         let half = 0.5 * sh.backlash;
-        let spring = if d > half {
-            d - half
-        } else if d < -half {
-            d + half
-        } else {
+        // The twist beyond the play (exactly 0.0 inside it, where nothing is transmitted).
+        let spring = d - d.max(-half).min(half);
+        if spring == 0.0 {
             return 0.0;
-        };
+        }
         sh.stiffness * spring + sh.damping * (s[1] - s[3])
     }
 
