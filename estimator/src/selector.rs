@@ -87,6 +87,19 @@ pub(crate) struct Selector {
     /// for all its orders.
     groups: [Group; MAX_CANDIDATES],
     groups_len: usize,
+    /// The groups with a velocity score, each with the orders it scores (fixed by the
+    /// candidate set: made once, with the groups).
+    vgroups: [VelocityGroup; MAX_CANDIDATES],
+    vgroups_len: usize,
+}
+
+/// The candidates of one window whose slope is scored: those whose next order fits in it.
+#[derive(Clone, Copy, Debug, Default)]
+struct VelocityGroup {
+    stamps: u8,
+    /// `(order, candidate index)`, orders ascending; the first `len`.
+    members: [(u8, u8); ORDERS],
+    len: usize,
 }
 
 /// The candidates that share one window.
@@ -143,6 +156,21 @@ impl Selector {
                 self.groups_len += 1;
             }
         }
+        self.vgroups_len = 0;
+        for g in &self.groups[..self.groups_len] {
+            let mut v = VelocityGroup { stamps: g.stamps, ..VelocityGroup::default() };
+            for (o, m) in g.member.iter().enumerate() {
+                // Scored where the next order fits in the window.
+                if let Some(i) = m.filter(|_| o + 1 < ORDERS && usize::from(g.stamps) >= o + 2) {
+                    v.members[v.len] = (o as u8, i);
+                    v.len += 1;
+                }
+            }
+            if v.len > 0 {
+                self.vgroups[self.vgroups_len] = v;
+                self.vgroups_len += 1;
+            }
+        }
     }
 
     fn empty() -> Selector {
@@ -154,6 +182,8 @@ impl Selector {
             adaptive: false,
             groups: [Group::default(); MAX_CANDIDATES],
             groups_len: 0,
+            vgroups: [VelocityGroup::default(); MAX_CANDIDATES],
+            vgroups_len: 0,
         }
     }
 
@@ -202,7 +232,6 @@ impl Selector {
         // the highest order through the shortest window of at least NOISE_WINDOW stamps.
         let mut noise_sample: Option<NoiseSample> = None;
         let depth = windows.depth();
-        let mut older = Factor::EMPTY;
         // The newest interval: how far each candidate extrapolated to the newest stamp.
         let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
         // The Taylor bias' power of that interval, per order (the same for every window).
@@ -226,6 +255,7 @@ impl Selector {
                 Some((prior, u, y)) => (prior.values_at(u, top), y, n),
                 None => {
                     let (m, _) = windows.moments(w);
+                    let mut older = Factor::EMPTY;
                     older.refactor(&m.without_newest(), top + 1);
                     // In the newest stamp's frame: it is at u = 0, y = 0.
                     (older.values_at(0.0, top), 0.0, w - 1)
@@ -283,40 +313,23 @@ impl Selector {
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
     fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
-        // Orders with a candidate in `g` whose next order fits in the window.
-        let scored = |g: &Group, o: usize| {
-            g.member[o].is_some() && o + 1 < ORDERS && usize::from(g.stamps) >= o + 2
-        };
-        let groups = &self.groups[..self.groups_len];
+        let groups = &self.vgroups[..self.vgroups_len];
         // Every window scored here, factored together.
-        windows.factor_many(
-            groups
-                .iter()
-                .filter(|g| (0..ORDERS).any(|o| scored(g, o)))
-                .map(|g| usize::from(g.stamps)),
-        );
+        windows.factor_many(groups.iter().map(|g| usize::from(g.stamps)));
         for g in groups {
-            let n = usize::from(g.stamps);
-            let scored = |o: usize| scored(g, o);
-            if !(0..ORDERS).any(scored) {
-                continue;
-            }
-            let Some((f, scale)) = windows.factor(n) else {
+            let Some((f, scale)) = windows.factor(usize::from(g.stamps)) else {
                 continue;
             };
             // One division per window, not three per candidate.
             let per_tick = 1.0 / scale;
             let per_tick2 = per_tick * per_tick;
-            for o in (0..ORDERS).filter(|&o| scored(o)) {
-                let Some(i) = g.member[o] else {
-                    continue;
-                };
+            for &(o, i) in &g.members[..g.len] {
                 // How far one order more moves the slope, and the variance that adds.
-                let Some((step, dq)) = f.next_slope_step(o as u8) else {
+                let Some((step, dq)) = f.next_slope_step(o) else {
                     continue;
                 };
                 let c = &mut self.cands[usize::from(i)];
-                let q_lo = f.slope_variance_factor(o as u8) * per_tick2;
+                let q_lo = f.slope_variance_factor(o) * per_tick2;
                 let d = step * per_tick;
                 let bias2 = d * d - noise * (dq * per_tick2);
                 c.vbias =
@@ -455,6 +468,25 @@ mod tests {
             assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
         }
         assert_eq!(Selector::adaptive(3, 32).groups_len, LADDER.len());
+    }
+
+    #[test]
+    fn the_velocity_groups_hold_every_candidate_whose_next_order_fits_its_window() {
+        for s in [Selector::adaptive(3, 32), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
+            let mut listed = [0usize; MAX_CANDIDATES];
+            for g in &s.vgroups[..s.vgroups_len] {
+                assert!(g.len > 0);
+                for &(o, i) in &g.members[..g.len] {
+                    let c = s.cands[usize::from(i)];
+                    assert_eq!((c.order, c.stamps), (o, g.stamps));
+                    listed[usize::from(i)] += 1;
+                }
+            }
+            for (i, c) in s.candidates().iter().enumerate() {
+                let scored = usize::from(c.order) + 1 < ORDERS && c.stamps >= c.order + 2;
+                assert_eq!(listed[i], usize::from(scored), "order {} window {}", c.order, c.stamps);
+            }
+        }
     }
 
     #[test]

@@ -111,6 +111,8 @@ impl Windows {
         self.slopes = slopes;
         self.newest = *newest;
         self.sums[0] = Moments::default();
+        // The running sum stays in registers; each prefix is stored as it is made.
+        let mut sum = Moments::default();
         for k in 0..depth {
             let Some(s) = history.newest(k) else {
                 self.depth = k;
@@ -121,9 +123,8 @@ impl Windows {
             self.span[k] = newest.t.saturating_sub(s.t);
             self.points[k] = (s.t, y);
             self.offsets[k] = s.offset;
-            let mut m = self.sums[k];
-            m.add(local_time(s.t, newest.t, base), y);
-            self.sums[k + 1] = m;
+            sum.add(local_time(s.t, newest.t, base), y);
+            self.sums[k + 1] = sum;
         }
         // The same stamps give the same factors: keep them.
         if !(same && self.sums[self.depth] == self.made_from) {
