@@ -4,6 +4,7 @@
 //! instant is the residual the load predicts.
 
 use crate::data::Edges;
+use crate::load_step::{self, step_lanes, Lanes, LANES};
 use crate::model::{hermite, DrivenLoad, LoadState, MotorAt};
 
 /// The motor's motion through channel 1's transitions: a cubic Hermite curve, its slopes
@@ -165,6 +166,55 @@ impl MotorPath {
     }
 }
 
+impl MotorPath {
+    /// [`MotorPath::twist_at`] of every load of `p` at once (one walk of the samples per
+    /// [`LANES`] loads; each result the same as alone, to the bit). `None` as there.
+    pub(crate) fn twist_lanes(&self, p: &[DrivenLoad], queries: &[f64]) -> Option<Vec<Twists>> {
+        if signature(queries) != self.queries {
+            return None;
+        }
+        let mut out = Vec::with_capacity(p.len());
+        for chunk in p.chunks(LANES) {
+            let mut replay = Replay { samples: &self.samples, next: 0 };
+            let tw = integrate_lanes(&mut replay, chunk, self.first, queries, self.h);
+            let walked = if tw.iter().any(Option::is_some) {
+                replay.next == self.samples.len()
+            } else {
+                replay.next <= self.samples.len()
+            };
+            if !walked {
+                return None;
+            }
+            out.extend(tw);
+        }
+        Some(out)
+    }
+}
+
+/// [`twist_at`] of every load of `p` at once, on the live curve (see
+/// [`MotorPath::twist_lanes`]).
+pub(crate) fn twist_lanes(
+    motor: &Motor<'_>,
+    p: &[DrivenLoad],
+    queries: &[f64],
+    dt: f64,
+    substeps: usize,
+) -> Vec<Twists> {
+    let Some(&first) = motor.t.first() else {
+        return p.iter().map(|_| Some(vec![(0.0, 0.0); queries.len()])).collect();
+    };
+    let h = dt / substeps.max(1) as f64;
+    p.chunks(LANES)
+        .flat_map(|chunk| {
+            let mut live = Live { motor, cursor: 0 };
+            integrate_lanes(&mut live, chunk, first, queries, h)
+        })
+        .collect()
+}
+
+/// One load's twist and rate at every query, `None` when it ran away.
+pub(crate) type Twists = Option<Vec<(f64, f64)>>;
+
 /// Where [`integrate`] gets the motor: `main` along the run, `side` for the partial step
 /// onto a query (from the run's place, without moving it).
 trait Source {
@@ -257,7 +307,7 @@ fn integrate<S: Source>(
         while tau + h <= q {
             let mh = src.main(tau + 0.5 * h);
             let m1 = src.main(tau + h);
-            s.step(p, [m0, mh, m1], h);
+            load_step::step(p, &mut s, [m0, mh, m1], h);
             tau += h;
             m0 = m1;
             if !(s.position.abs() < limit && s.velocity.abs() < limit) {
@@ -268,7 +318,7 @@ fn integrate<S: Source>(
         let mut at = s;
         let mq = if part > 0.0 {
             let [mh, mq] = src.side([tau + 0.5 * part, q]);
-            at.step(p, [m0, mh, mq], part);
+            load_step::step(p, &mut at, [m0, mh, mq], part);
             mq
         } else {
             m0
@@ -280,6 +330,61 @@ fn integrate<S: Source>(
 
 fn twist(s: &LoadState, m: MotorAt) -> (f64, f64) {
     s.twist(m)
+}
+
+/// [`integrate`] of every load of `p` on one walk of the motor's samples (up to [`LANES`]
+/// per pass): the same twist as each alone, to the bit; `None` for a load that runs away.
+fn integrate_lanes<S: Source>(
+    src: &mut S,
+    p: &[DrivenLoad],
+    first: f64,
+    queries: &[f64],
+    h: f64,
+) -> Vec<Twists> {
+    let n = p.len().min(LANES);
+    let mut out: Vec<Twists> = (0..n).map(|_| Some(Vec::with_capacity(queries.len()))).collect();
+    let mut tau = first;
+    let mut m0 = src.main(tau);
+    let mut s = Lanes::default();
+    for (l, p) in p.iter().take(n).enumerate() {
+        let start = p.start(m0);
+        (s.x[l], s.v[l]) = (start.position, start.velocity);
+    }
+    let limit = 1e12;
+    let mut live = n;
+    for &q in queries {
+        while tau + h <= q {
+            let mh = src.main(tau + 0.5 * h);
+            let m1 = src.main(tau + h);
+            step_lanes(&p[..n], &mut s, [m0, mh, m1], h);
+            tau += h;
+            m0 = m1;
+            for (l, o) in out.iter_mut().enumerate() {
+                if o.is_some() && !(s.x[l].abs() < limit && s.v[l].abs() < limit) {
+                    *o = None;
+                    live -= 1;
+                }
+            }
+            if live == 0 {
+                return out;
+            }
+        }
+        let part = q - tau;
+        let mut at = s;
+        let mq = if part > 0.0 {
+            let [mh, mq] = src.side([tau + 0.5 * part, q]);
+            step_lanes(&p[..n], &mut at, [m0, mh, mq], part);
+            mq
+        } else {
+            m0
+        };
+        for (l, o) in out.iter_mut().enumerate() {
+            if let Some(o) = o {
+                o.push(twist(&LoadState { position: at.x[l], velocity: at.v[l] }, mq));
+            }
+        }
+    }
+    out
 }
 
 /// The twist the driven load `p` predicts at every transition of `d` (counts), the servo
@@ -334,6 +439,40 @@ mod tests {
         // Other queries than the path's are not replayed on it.
         assert_eq!(path.twist_at(&p, &t[4..]), None);
         assert_eq!(path.twist_at(&p, &queries[..queries.len() - 1]), None);
+    }
+
+    /// Loads integrated side by side give each one's twist alone, to the bit, on the kept
+    /// path and on the live curve; one that runs away is `None` and does not stop the others.
+    #[test]
+    fn loads_side_by_side_give_each_ones_twist_exactly() {
+        let t: Vec<f64> = (0..700).map(|k| k as f64 * 7.3e-4 + 1e-4 * (k as f64).sin()).collect();
+        let x: Vec<f64> = t.iter().map(|t| 100.0 * (3.0 * t).sin() + (40.0 * t).cos()).collect();
+        let m = Motor::new(&t, &x);
+        let base = DrivenLoad {
+            stiffness: 4e5,
+            damping: 30.0,
+            viscous: 2.0,
+            coulomb: 500.0,
+            coulomb_velocity: 3.0,
+            torque: 10.0,
+            gap: 0.7,
+            start_twist: 0.2,
+            start_rate: -5.0,
+        };
+        let runaway = DrivenLoad { damping: -3e3, ..base };
+        let loads: Vec<DrivenLoad> = (0..11)
+            .map(|k| match k {
+                4 => runaway,
+                k => DrivenLoad { stiffness: base.stiffness * (1.0 + 0.1 * k as f64), ..base },
+            })
+            .collect();
+        let queries = &t[3..];
+        let alone: Vec<_> = loads.iter().map(|p| twist_at(&m, p, queries, 1e-3, 7)).collect();
+        assert!(alone[4].is_none() && alone.iter().filter(|a| a.is_some()).count() == 10);
+        assert_eq!(twist_lanes(&m, &loads, queries, 1e-3, 7), alone);
+        let path = MotorPath::new(&m, queries, 1e-3, 7, 1 << 20).unwrap();
+        assert_eq!(path.twist_lanes(&loads, queries), Some(alone));
+        assert_eq!(path.twist_lanes(&loads, &t[4..]), None);
     }
 
     /// A rigid shaft (very stiff, damped, no gap) leaves no twist.

@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector};
 use crate::data::{Data, Edges};
 use std::sync::{Arc, Mutex};
 
-use crate::driven_load::{twist_at, Motor, MotorPath};
+use crate::driven_load::{twist_at, twist_lanes, Motor, MotorPath};
 use crate::model::DrivenLoad;
 
 /// Longest stretch of the recording the fit runs over, s (the result is evaluated on all).
@@ -186,7 +186,23 @@ impl Problem<'_> {
             Some(replayed) => replayed?,
             None => twist_at(&self.motor, &p, self.t, self.dt, substeps)?,
         };
-        let e: Vec<f64> = self.y.iter().zip(&tw).map(|(y, (d, _))| y - d).collect();
+        self.less(&tw)
+    }
+
+    /// [`Problem::errors`] of each of `qs` (their loads integrated side by side: the same
+    /// errors as one by one, to the bit).
+    fn errors_lanes(&self, qs: &[[f64; P]], substeps: usize) -> Vec<Option<DVector<f64>>> {
+        let p: Vec<DrivenLoad> = qs.iter().map(|q| self.load(q)).collect();
+        let tw = match self.path(substeps).and_then(|path| path.twist_lanes(&p, self.t)) {
+            Some(replayed) => replayed,
+            None => twist_lanes(&self.motor, &p, self.t, self.dt, substeps),
+        };
+        tw.into_iter().map(|tw| self.less(&tw?)).collect()
+    }
+
+    /// The residual less the twist `tw`, mean removed; `None` when not finite.
+    fn less(&self, tw: &[(f64, f64)]) -> Option<DVector<f64>> {
+        let e: Vec<f64> = self.y.iter().zip(tw).map(|(y, (d, _))| y - d).collect();
         let mean = e.iter().sum::<f64>() / e.len().max(1) as f64;
         let v = DVector::from_iterator(e.len(), e.into_iter().map(|x| x - mean));
         v.iter().all(|x| x.is_finite()).then_some(v)
@@ -199,8 +215,9 @@ impl Problem<'_> {
     }
 
     /// The forward-difference Jacobian's columns at `q` (errors `e`), each a simulation of
-    /// its own: computed on up to [`P`] scoped threads, one per core the machine has (each
-    /// column the same as alone, so the fit does not depend on the number of cores).
+    /// its own: computed on up to [`P`] scoped threads, one per core the machine has, each
+    /// thread's columns integrated side by side (each column the same as alone, so the fit
+    /// does not depend on the number of cores).
     fn jacobian(
         &self,
         q: &[f64; P],
@@ -208,22 +225,35 @@ impl Problem<'_> {
         m: usize,
         scale: &[f64; P],
     ) -> Vec<Option<DVector<f64>>> {
-        let column = |k: usize| {
-            let step = 1e-6 * q[k].abs().max(scale[k]);
-            let mut qk = *q;
-            qk[k] += step;
-            self.errors(&qk, m).map(|ek| (ek - e) / step)
+        let step = |k: usize| 1e-6 * q[k].abs().max(scale[k]);
+        // The columns `ks`, their simulations side by side.
+        let columns = |ks: &[usize]| {
+            let qs: Vec<[f64; P]> = ks
+                .iter()
+                .map(|&k| {
+                    let mut qk = *q;
+                    qk[k] += step(k);
+                    qk
+                })
+                .collect();
+            let es = self.errors_lanes(&qs, m);
+            ks.iter()
+                .zip(es)
+                .map(|(&k, ek)| (k, ek.map(|ek| (ek - e) / step(k))))
+                .collect::<Vec<_>>()
         };
         let workers = std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, P);
         if workers == 1 {
-            return (0..P).map(column).collect();
+            let all: Vec<usize> = (0..P).collect();
+            return columns(&all).into_iter().map(|(_, c)| c).collect();
         }
-        let column = &column;
+        let columns = &columns;
         std::thread::scope(|scope| {
             let handles: Vec<_> = (0..workers)
                 .map(|w| {
                     scope.spawn(move || {
-                        (w..P).step_by(workers).map(|k| (k, column(k))).collect::<Vec<_>>()
+                        let ks: Vec<usize> = (w..P).step_by(workers).collect();
+                        columns(&ks)
                     })
                 })
                 .collect();

@@ -65,6 +65,7 @@ mod freeze;
 mod model {
     pub(crate) use ::model::*;
 }
+mod load_step;
 mod motor_model;
 mod noise;
 mod plant_reference;

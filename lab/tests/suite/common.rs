@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use recording::{CycleColumns, EdgeRow, Recording, RecordingWriter};
+use recording::{Cycle, EdgeRow, Recording};
 
 /// A plain 2 s run at 20 rad/s (about 6 revolutions) with 100 ns jitter on both channels;
 /// `extra_ch1` is appended to channel 1's table, `extra` to the file.
@@ -69,44 +69,34 @@ pub fn record(text: &str, dir: &Path, name: &str) -> PathBuf {
     out
 }
 
-/// A copy of recording `src` whose channel-1 stamps come `delay_s` late (as through a slow
-/// line receiver), with the cycle counts following the late stamps.
-pub fn delayed(src: &Path, dir: &Path, name: &str, delay_s: f64) -> PathBuf {
-    let rec = Recording::read(src).unwrap();
+/// Recording `rec` with its channel-1 stamps `delay_s` late (as through a slow line
+/// receiver), the cycle counts following the late stamps. In memory: what a copy written and
+/// read back would hold (the tests' recordings have no lost rows, which a copy would move).
+pub fn delayed(rec: &Recording, delay_s: f64) -> Recording {
     let ticks = (delay_s * rec.meta.clock_hz).round() as u64;
     let mut edges = rec.edges.clone();
     for e in edges.iter_mut().filter(|e| e.ch == 1) {
         e.t += ticks;
     }
-    with_ch1_edges(&rec, edges, &dir.join(name))
+    with_ch1_edges(rec, edges)
 }
 
-/// A copy of recording `src` whose reference counts the other way (mounted mirrored).
-pub fn mirrored(src: &Path, dir: &Path, name: &str) -> PathBuf {
-    let rec = Recording::read(src).unwrap();
-    let out = dir.join(name);
-    let mut w = copy_writer(&rec, &out);
-    for e in &rec.edges {
-        let mut e = *e;
-        if e.ch == 2 {
-            e.count = -e.count;
-        }
-        w.write_edge(e).unwrap();
+/// Recording `rec` with its reference counting the other way (mounted mirrored), in memory.
+pub fn mirrored(rec: &Recording) -> Recording {
+    let mut out = whole(rec);
+    for e in out.edges.iter_mut().filter(|e| e.ch == 2) {
+        e.count = -e.count;
     }
-    for c in &rec.cycles {
-        let mut c = *c;
+    for c in &mut out.cycles {
         c.ch2 = c.ch2.map(|x| -x);
-        w.write_cycle(c).unwrap();
     }
-    w.finish().unwrap();
     out
 }
 
-/// A copy of recording `src` whose channel-1 stamps are moved by `shift(t, v)` seconds
-/// (`t` the stamp's time in seconds, `v` the local edge rate, counts/s), with the cycle
-/// counts following the moved stamps.
-pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f64) -> PathBuf {
-    let rec = Recording::read(src).unwrap();
+/// Recording `rec` with its channel-1 stamps moved by `shift(t, v)` seconds (`t` the stamp's
+/// time in seconds, `v` the local edge rate, counts/s), the cycle counts following the moved
+/// stamps; in memory.
+pub fn shifted(rec: &Recording, shift: impl Fn(f64, f64) -> f64) -> Recording {
     let clock = rec.meta.clock_hz;
     let ch1: Vec<usize> = (0..rec.edges.len()).filter(|i| rec.edges[*i].ch == 1).collect();
     let mut edges = rec.edges.clone();
@@ -119,60 +109,43 @@ pub fn shifted(src: &Path, dir: &Path, name: &str, shift: impl Fn(f64, f64) -> f
         let s = shift(t, v);
         edges[*i].t = (rec.edges[*i].t as f64 + s * clock).round().max(0.0) as u64;
     }
-    with_ch1_edges(&rec, edges, &dir.join(name))
+    with_ch1_edges(rec, edges)
 }
 
-/// A writer of a copy of `rec` at `out`: channel 2 and the command column as in `rec`.
-fn copy_writer(rec: &Recording, out: &Path) -> RecordingWriter {
-    let columns = CycleColumns {
-        ch2: true,
-        u: rec.cycles.iter().any(|c| c.u.is_some()),
-        ..CycleColumns::NONE
-    };
-    RecordingWriter::create(out, &rec.meta, columns).unwrap()
+/// A copy of `rec` (which must have no lost rows: an edited copy would move them).
+fn whole(rec: &Recording) -> Recording {
+    assert!(rec.gaps.is_empty() && rec.edge_gaps.is_empty(), "a recording with lost rows");
+    rec.clone()
 }
 
-/// Writes a copy of `rec` at `out` with `edges` (sorted here by time) instead of its own, the
-/// cycles' channel-1 counts following the new channel-1 stamps.
-fn with_ch1_edges(rec: &Recording, mut edges: Vec<EdgeRow>, out: &Path) -> PathBuf {
+/// `rec` with `edges` (sorted here by time) instead of its own, the cycles' channel-1 counts
+/// following the new channel-1 stamps.
+fn with_ch1_edges(rec: &Recording, mut edges: Vec<EdgeRow>) -> Recording {
+    assert!(rec.gaps.is_empty() && rec.edge_gaps.is_empty(), "a recording with lost rows");
     edges.sort_by_key(|e| e.t);
-    let mut w = copy_writer(rec, out);
     let mut count = rec.cycles[0].ch1;
     let mut next = 0;
-    for c in &rec.cycles {
-        while next < edges.len() && edges[next].t <= c.t {
-            if edges[next].ch == 1 {
-                count = edges[next].count;
+    let cycles = rec
+        .cycles
+        .iter()
+        .map(|c| {
+            while next < edges.len() && edges[next].t <= c.t {
+                if edges[next].ch == 1 {
+                    count = edges[next].count;
+                }
+                next += 1;
             }
-            w.write_edge(edges[next]).unwrap();
-            next += 1;
-        }
-        let mut c2 = *c;
-        c2.ch1 = count;
-        w.write_cycle(c2).unwrap();
-    }
-    while next < edges.len() {
-        w.write_edge(edges[next]).unwrap();
-        next += 1;
-    }
-    w.finish().unwrap();
-    out.to_path_buf()
+            Cycle { ch1: count, ..*c }
+        })
+        .collect();
+    Recording { meta: rec.meta.clone(), cycles, edges, gaps: Vec::new(), edge_gaps: Vec::new() }
 }
 
-/// A copy of recording `src` without its command column (as from an external drive).
-pub fn without_command(src: &Path, dir: &Path, name: &str) -> PathBuf {
-    let rec = Recording::read(src).unwrap();
-    let out = dir.join(name);
-    let columns = CycleColumns { ch2: true, ..CycleColumns::NONE };
-    let mut w = RecordingWriter::create(&out, &rec.meta, columns).unwrap();
-    for e in &rec.edges {
-        w.write_edge(*e).unwrap();
-    }
-    for c in &rec.cycles {
-        let mut c = *c;
+/// Recording `rec` without its command column (as from an external drive), in memory.
+pub fn without_command(rec: &Recording) -> Recording {
+    let mut out = whole(rec);
+    for c in &mut out.cycles {
         c.u = None;
-        w.write_cycle(c).unwrap();
     }
-    w.finish().unwrap();
     out
 }

@@ -736,15 +736,72 @@ fn scenario(world: &World, seed: u64, k: usize) -> String {
     common::scenario_with(&motion, &ch1, world.extra, seed, duration)
 }
 
-/// Records `world` for `seed` and motion `k` into `dir`.
-fn record(world: &World, seed: u64, k: usize, dir: &Path) -> PathBuf {
-    let rec = common::record(&scenario(world, seed, k), dir, "rec");
-    match world.after {
+/// Records `world` for `seed` and motion `k` into `dir`: hw-sim's recording (its truth
+/// beside it), and the recording as the case sees it (`world.after` applied, in memory).
+fn record(world: &World, seed: u64, k: usize, dir: &Path) -> (PathBuf, recording::Recording) {
+    let path = common::record(&scenario(world, seed, k), dir, "rec");
+    let rec = recording::Recording::read(&path).unwrap();
+    let rec = match world.after {
         After::Nothing => rec,
-        After::Delayed(s) => common::delayed(&rec, dir, "after", s),
-        After::Shifted(f) => common::shifted(&rec, dir, "after", f),
-        After::WithoutCommand => common::without_command(&rec, dir, "after"),
+        After::Delayed(s) => common::delayed(&rec, s),
+        After::Shifted(f) => common::shifted(&rec, f),
+        After::WithoutCommand => common::without_command(&rec),
+    };
+    (path, rec)
+}
+
+/// A recording of a case ([`record`]) and where it lives.
+struct Recorded {
+    _dir: tempfile::TempDir,
+    /// hw-sim's recording, its truth beside it.
+    path: PathBuf,
+    /// As the case sees it.
+    rec: recording::Recording,
+}
+
+/// The runs whose recordings more than one test reads (case, seed, motion): the
+/// eccentricity's motion 0 (mirrored by `a_reference_mounted_the_other_way_round_is_followed`)
+/// and the motor-path tests' ([`recorded`]); each is made once.
+fn shared_runs() -> [(Case, u64, usize); 6] {
+    [
+        (cases::eccentricity(), 7, 0),
+        (cases::eccentricity(), 8, 0),
+        (cases::eccentricity(), 9, 0),
+        (cases::backlash(), 7, 0),
+        (cases::hysteresis(), 7, 1),
+        (cases::command_torsion(), 7, 1),
+    ]
+}
+
+/// The recording of `world` for `seed` and motion `k`: made here, or (for [`shared_runs`])
+/// made once and kept for the tests that share it.
+fn recording_of(world: &World, seed: u64, k: usize) -> std::sync::Arc<Recorded> {
+    use std::sync::{Arc, Mutex, OnceLock};
+    let make = || {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, rec) = record(world, seed, k, dir.path());
+        Arc::new(Recorded { _dir: dir, path, rec })
+    };
+    let text = scenario(world, seed, k);
+    let shared = matches!(world.after, After::Nothing)
+        && shared_runs().iter().any(|(c, s, m)| scenario(&c.world, *s, *m) == text);
+    if !shared {
+        return make();
     }
+    type Cell = Arc<OnceLock<Arc<Recorded>>>;
+    static KEPT: Mutex<Vec<(String, Cell)>> = Mutex::new(Vec::new());
+    let cell = {
+        let mut kept = KEPT.lock().unwrap();
+        match kept.iter().find(|(t, _)| *t == text) {
+            Some((_, c)) => c.clone(),
+            None => {
+                let c = Cell::default();
+                kept.push((text, c.clone()));
+                c
+            }
+        }
+    };
+    cell.get_or_init(make).clone()
 }
 
 /// The independent noise floor of a recording: the stamps' jitter and tick at the
@@ -758,9 +815,9 @@ fn independent_floor(rec: &recording::Recording, data: &lab::Data) -> f64 {
 
 /// The shared set-up: record, diagnose, add the first candidate, compare and replay.
 fn run(world: &World, seed: u64, k: usize) -> Run {
-    let tmp = tempfile::tempdir().unwrap();
-    let path = record(world, seed, k, tmp.path());
-    let (rec, data) = lab::open(&path).unwrap();
+    let recorded = recording_of(world, seed, k);
+    let rec = &recorded.rec;
+    let data = lab::Data::new(rec).unwrap();
     let ideal = Model::default();
     let diagnosis = lab::diagnose(&data, &ideal);
     let model = match diagnosis.candidates.first() {
@@ -773,13 +830,13 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         None => ideal.clone(),
     };
     let cfg = ReplayConfig::default();
-    let (_, replay_before) = lab::replay(&rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
-    let (_, replay_after) = lab::replay(&rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
+    let (_, replay_before) = lab::replay(rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
+    let (_, replay_after) = lab::replay(rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
     Run {
         label: format!("seed {seed}, motion {k}"),
         compare_before: lab::compare(&data, &ideal),
         compare_after: lab::compare(&data, &model),
-        floor: independent_floor(&rec, &data),
+        floor: independent_floor(rec, &data),
         data,
         diagnosis,
         model,
@@ -1006,10 +1063,8 @@ fn two_hidden_effects_are_found_in_two_rounds() {
 fn a_reference_mounted_the_other_way_round_is_followed() {
     let case = cases::eccentricity();
     for seed in SEEDS {
-        let tmp = tempfile::tempdir().unwrap();
-        let rec = record(&case.world, seed, 0, tmp.path());
-        let rec = common::mirrored(&rec, tmp.path(), "mirrored");
-        let (_, data) = lab::open(&rec).unwrap();
+        let rec = common::mirrored(&recording_of(&case.world, seed, 0).rec);
+        let data = lab::Data::new(&rec).unwrap();
         let d = lab::diagnose(&data, &Model::default());
         assert_eq!(d.candidates[0].effect, Effect::Eccentricity, "{}", d.text());
         let amplitude = d.candidates[0].params["amplitude"].as_f64().unwrap();
@@ -1341,30 +1396,32 @@ fn smoothed_motor(
         .collect()
 }
 
-/// A recording of the motor-path tests, opened, with hw-sim's truth.
-type Recorded = (recording::Recording, lab::Data, recording::Truth);
+/// A recording of the motor-path tests, prepared, with hw-sim's truth.
+type Recorded2 = (std::sync::Arc<Recorded>, lab::Data, recording::Truth);
 
-/// The seed-7 recording of a motor-path case, made once for the tests that share it
+/// The seed-7 recording of a motor-path case, prepared once for the tests that share it
 /// (`the_motor_path_is_not_observed_where_transitions_are_far_apart` and
-/// `the_driven_load_fit_on_the_motor_models_path`): backlash on motion 0, hysteresis and
-/// the command twist on motion 1.
-fn recorded(name: &str) -> &'static Recorded {
+/// `the_driven_load_fit_on_the_motor_models_path`; the recording itself is the case's row's,
+/// [`shared_runs`]): backlash on motion 0, hysteresis and the command twist on motion 1.
+fn recorded(
+    name: &str,
+) -> (&'static recording::Recording, &'static lab::Data, &'static recording::Truth) {
     use std::sync::OnceLock;
-    static BACKLASH: OnceLock<Recorded> = OnceLock::new();
-    static HYSTERESIS: OnceLock<Recorded> = OnceLock::new();
-    static TWIST: OnceLock<Recorded> = OnceLock::new();
+    static BACKLASH: OnceLock<Recorded2> = OnceLock::new();
+    static HYSTERESIS: OnceLock<Recorded2> = OnceLock::new();
+    static TWIST: OnceLock<Recorded2> = OnceLock::new();
     let (cell, world, k) = match name {
         "backlash" => (&BACKLASH, cases::backlash().world, 0),
         "hysteresis" => (&HYSTERESIS, cases::hysteresis().world, 1),
         _ => (&TWIST, cases::command_torsion().world, 1),
     };
-    cell.get_or_init(|| {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
-        (rec, data, truth)
-    })
+    let (r, data, truth) = cell.get_or_init(|| {
+        let r = recording_of(&world, 7, k);
+        let data = lab::Data::new(&r.rec).unwrap();
+        let truth = recording::Truth::read(&r.path).unwrap();
+        (r, data, truth)
+    });
+    (&r.rec, data, truth)
 }
 
 /// What limits the driven load's residual on the play and twist cases (they stay several
