@@ -76,6 +76,7 @@ mod replay;
 mod report;
 #[cfg(feature = "cli")]
 mod report_plot;
+mod shaft_identification;
 mod shaft_smoother;
 mod steps;
 #[cfg(feature = "cli")]
@@ -110,6 +111,9 @@ pub use progress::Progress;
 pub use replay::{replay, write_csv, ReplayConfig, ReplayRow, ReplaySummary, StoreMode};
 #[cfg(feature = "cli")]
 pub use report::write_report;
+pub use shaft_identification::{
+    identify as identify_shaft, smoothed_identified, ShaftIdentification,
+};
 pub use shaft_smoother::{smoothed as smoothed_shaft, LoadModel, Noise as ShaftNoise, Transitions};
 pub use steps::{steps, table as steps_table, Step};
 #[cfg(feature = "cli")]

@@ -1593,3 +1593,71 @@ fn the_driven_load_fit_on_the_motor_models_path() {
         }
     }
 }
+
+/// The command twist's motor and load identified from the recording alone (the command,
+/// channel 1's and channel 2's transitions; `lab::identify_shaft`, no truth file; seed 7,
+/// motion 1): on the path of the identified equations (`lab::smoothed_identified`, every
+/// 50 µs) the driven load's fit leaves at most 1.5x the floor (measured 1.24x; 42x on the
+/// Hermite curve, 0.6x on the true equations' path) with the shaft's parameters within 10 %.
+/// The identified equations: the shaft per unit of the load's inertia, the load's friction,
+/// the motor's gain and damping over its stiffness within 10 % of hw-sim's (`true_motor`,
+/// `true_load`); the motor's own inertia 14-17 % off (asserted within 20 %).
+#[test]
+fn the_shaft_is_identified_from_the_recording_alone() {
+    let (rec, data, _) = recorded("command twist");
+    let id = lab::identify_shaft(rec, data).expect("identified");
+    eprintln!("command twist, identified: {id:?}");
+    let t = &data.edges.t;
+    let (first, last) = (t[0], t[t.len() - 1]);
+    let grid: Vec<f64> =
+        (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
+    let tick2 = (1.0 / rec.meta.clock_hz).powi(2) / 12.0;
+    let noise = lab::ShaftNoise {
+        jitter: [(SIGMA_CH1.powi(2) + tick2).sqrt(), (SIGMA_CH2.powi(2) + tick2).sqrt()],
+        position: 1e-6,
+        acceleration: MOTOR_PROCESS_NOISE,
+    };
+    let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
+    for (q, [m, _]) in lab::smoothed_identified(rec, data, &id, noise, &grid) {
+        gt.push(q);
+        gx.push(m.position);
+        gv.push(m.velocity);
+    }
+    gv[0] = gv[1];
+    let fit = lab::fit_driven_load_on(data, &Model::default(), [&gt, &gx, &gv], None).unwrap();
+    let rms = (fit.left.iter().map(|x| x * x).sum::<f64>() / fit.left.len() as f64).sqrt();
+    let floor = independent_floor(rec, data);
+    eprintln!(
+        "command twist: on the identified path the fit leaves {:.2}x the floor; {:?}",
+        rms / floor,
+        fit.load
+    );
+    assert!(rms < 1.5 * floor, "{}x the floor", rms / floor);
+    for (f, t) in [(fit.load.stiffness, 2500.0), (fit.load.damping, 2.5), (fit.load.viscous, 5.0)] {
+        assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
+    }
+    // What the equations hold within 10 %: the shaft per unit of the load's inertia, the
+    // load's friction, and the motor's gain and damping per unit of its stiffness.
+    let (motor, load) = (true_motor("command twist"), true_load("command twist"));
+    let (m, l) = (&id.motor, &id.load);
+    for (name, f, t, within) in [
+        (
+            "shaft over the load's inertia",
+            m.stiffness * l.inertia_ratio,
+            motor.stiffness * load.inertia_ratio,
+            0.1,
+        ),
+        ("load viscous", l.viscous, load.viscous, 0.1),
+        ("gain over stiffness", m.gain / m.stiffness, motor.gain / motor.stiffness, 0.1),
+        ("damping over stiffness", m.damping / m.stiffness, motor.damping / motor.stiffness, 0.1),
+        // The motor's own inertia (every term per unit of it): measured 14-17 % off (gain
+        // 5.47e6 for 6.37e6, stiffness 8.55e4 for 1e5, inertia ratio 0.0292 for 0.025),
+        // not yet within 10 % (lab/README.md).
+        ("gain", m.gain, motor.gain, 0.2),
+        ("stiffness", m.stiffness, motor.stiffness, 0.2),
+        ("damping", m.damping, motor.damping, 0.2),
+        ("inertia ratio", l.inertia_ratio, load.inertia_ratio, 0.2),
+    ] {
+        assert!((f - t).abs() <= within * t, "{name} {f}, hw-sim's {t}: {id:?}");
+    }
+}
