@@ -736,15 +736,72 @@ fn scenario(world: &World, seed: u64, k: usize) -> String {
     common::scenario_with(&motion, &ch1, world.extra, seed, duration)
 }
 
-/// Records `world` for `seed` and motion `k` into `dir`.
-fn record(world: &World, seed: u64, k: usize, dir: &Path) -> PathBuf {
-    let rec = common::record(&scenario(world, seed, k), dir, "rec");
-    match world.after {
+/// Records `world` for `seed` and motion `k` into `dir`: hw-sim's recording (its truth
+/// beside it), and the recording as the case sees it (`world.after` applied, in memory).
+fn record(world: &World, seed: u64, k: usize, dir: &Path) -> (PathBuf, recording::Recording) {
+    let path = common::record(&scenario(world, seed, k), dir, "rec");
+    let rec = recording::Recording::read(&path).unwrap();
+    let rec = match world.after {
         After::Nothing => rec,
-        After::Delayed(s) => common::delayed(&rec, dir, "after", s),
-        After::Shifted(f) => common::shifted(&rec, dir, "after", f),
-        After::WithoutCommand => common::without_command(&rec, dir, "after"),
+        After::Delayed(s) => common::delayed(&rec, s),
+        After::Shifted(f) => common::shifted(&rec, f),
+        After::WithoutCommand => common::without_command(&rec),
+    };
+    (path, rec)
+}
+
+/// A recording of a case ([`record`]) and where it lives.
+struct Recorded {
+    _dir: tempfile::TempDir,
+    /// hw-sim's recording, its truth beside it.
+    path: PathBuf,
+    /// As the case sees it.
+    rec: recording::Recording,
+}
+
+/// The runs whose recordings more than one test reads (case, seed, motion): the
+/// eccentricity's motion 0 (mirrored by `a_reference_mounted_the_other_way_round_is_followed`)
+/// and the motor-path tests' ([`recorded`]); each is made once.
+fn shared_runs() -> [(Case, u64, usize); 6] {
+    [
+        (cases::eccentricity(), 7, 0),
+        (cases::eccentricity(), 8, 0),
+        (cases::eccentricity(), 9, 0),
+        (cases::backlash(), 7, 0),
+        (cases::hysteresis(), 7, 1),
+        (cases::command_torsion(), 7, 1),
+    ]
+}
+
+/// The recording of `world` for `seed` and motion `k`: made here, or (for [`shared_runs`])
+/// made once and kept for the tests that share it.
+fn recording_of(world: &World, seed: u64, k: usize) -> std::sync::Arc<Recorded> {
+    use std::sync::{Arc, Mutex, OnceLock};
+    let make = || {
+        let dir = tempfile::tempdir().unwrap();
+        let (path, rec) = record(world, seed, k, dir.path());
+        Arc::new(Recorded { _dir: dir, path, rec })
+    };
+    let text = scenario(world, seed, k);
+    let shared = matches!(world.after, After::Nothing)
+        && shared_runs().iter().any(|(c, s, m)| scenario(&c.world, *s, *m) == text);
+    if !shared {
+        return make();
     }
+    type Cell = Arc<OnceLock<Arc<Recorded>>>;
+    static KEPT: Mutex<Vec<(String, Cell)>> = Mutex::new(Vec::new());
+    let cell = {
+        let mut kept = KEPT.lock().unwrap();
+        match kept.iter().find(|(t, _)| *t == text) {
+            Some((_, c)) => c.clone(),
+            None => {
+                let c = Cell::default();
+                kept.push((text, c.clone()));
+                c
+            }
+        }
+    };
+    cell.get_or_init(make).clone()
 }
 
 /// The independent noise floor of a recording: the stamps' jitter and tick at the
@@ -758,9 +815,9 @@ fn independent_floor(rec: &recording::Recording, data: &lab::Data) -> f64 {
 
 /// The shared set-up: record, diagnose, add the first candidate, compare and replay.
 fn run(world: &World, seed: u64, k: usize) -> Run {
-    let tmp = tempfile::tempdir().unwrap();
-    let path = record(world, seed, k, tmp.path());
-    let (rec, data) = lab::open(&path).unwrap();
+    let recorded = recording_of(world, seed, k);
+    let rec = &recorded.rec;
+    let data = lab::Data::new(rec).unwrap();
     let ideal = Model::default();
     let diagnosis = lab::diagnose(&data, &ideal);
     let model = match diagnosis.candidates.first() {
@@ -773,13 +830,13 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         None => ideal.clone(),
     };
     let cfg = ReplayConfig::default();
-    let (_, replay_before) = lab::replay(&rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
-    let (_, replay_after) = lab::replay(&rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
+    let (_, replay_before) = lab::replay(rec, Some(&data), &ideal, &cfg, &mut |_, _| {}).unwrap();
+    let (_, replay_after) = lab::replay(rec, Some(&data), &model, &cfg, &mut |_, _| {}).unwrap();
     Run {
         label: format!("seed {seed}, motion {k}"),
         compare_before: lab::compare(&data, &ideal),
         compare_after: lab::compare(&data, &model),
-        floor: independent_floor(&rec, &data),
+        floor: independent_floor(rec, &data),
         data,
         diagnosis,
         model,
@@ -1006,10 +1063,8 @@ fn two_hidden_effects_are_found_in_two_rounds() {
 fn a_reference_mounted_the_other_way_round_is_followed() {
     let case = cases::eccentricity();
     for seed in SEEDS {
-        let tmp = tempfile::tempdir().unwrap();
-        let rec = record(&case.world, seed, 0, tmp.path());
-        let rec = common::mirrored(&rec, tmp.path(), "mirrored");
-        let (_, data) = lab::open(&rec).unwrap();
+        let rec = common::mirrored(&recording_of(&case.world, seed, 0).rec);
+        let data = lab::Data::new(&rec).unwrap();
         let d = lab::diagnose(&data, &Model::default());
         assert_eq!(d.candidates[0].effect, Effect::Eccentricity, "{}", d.text());
         let amplitude = d.candidates[0].params["amplitude"].as_f64().unwrap();
@@ -1341,30 +1396,32 @@ fn smoothed_motor(
         .collect()
 }
 
-/// A recording of the motor-path tests, opened, with hw-sim's truth.
-type Recorded = (recording::Recording, lab::Data, recording::Truth);
+/// A recording of the motor-path tests, prepared, with hw-sim's truth.
+type Recorded2 = (std::sync::Arc<Recorded>, lab::Data, recording::Truth);
 
-/// The seed-7 recording of a motor-path case, made once for the tests that share it
+/// The seed-7 recording of a motor-path case, prepared once for the tests that share it
 /// (`the_motor_path_is_not_observed_where_transitions_are_far_apart` and
-/// `the_driven_load_fit_on_the_motor_models_path`): backlash on motion 0, hysteresis and
-/// the command twist on motion 1.
-fn recorded(name: &str) -> &'static Recorded {
+/// `the_driven_load_fit_on_the_motor_models_path`; the recording itself is the case's row's,
+/// [`shared_runs`]): backlash on motion 0, hysteresis and the command twist on motion 1.
+fn recorded(
+    name: &str,
+) -> (&'static recording::Recording, &'static lab::Data, &'static recording::Truth) {
     use std::sync::OnceLock;
-    static BACKLASH: OnceLock<Recorded> = OnceLock::new();
-    static HYSTERESIS: OnceLock<Recorded> = OnceLock::new();
-    static TWIST: OnceLock<Recorded> = OnceLock::new();
+    static BACKLASH: OnceLock<Recorded2> = OnceLock::new();
+    static HYSTERESIS: OnceLock<Recorded2> = OnceLock::new();
+    static TWIST: OnceLock<Recorded2> = OnceLock::new();
     let (cell, world, k) = match name {
         "backlash" => (&BACKLASH, cases::backlash().world, 0),
         "hysteresis" => (&HYSTERESIS, cases::hysteresis().world, 1),
         _ => (&TWIST, cases::command_torsion().world, 1),
     };
-    cell.get_or_init(|| {
-        let tmp = tempfile::tempdir().unwrap();
-        let path = record(&world, 7, k, tmp.path());
-        let (rec, data) = lab::open(&path).unwrap();
-        let truth = recording::Truth::read(&path).unwrap();
-        (rec, data, truth)
-    })
+    let (r, data, truth) = cell.get_or_init(|| {
+        let r = recording_of(&world, 7, k);
+        let data = lab::Data::new(&r.rec).unwrap();
+        let truth = recording::Truth::read(&r.path).unwrap();
+        (r, data, truth)
+    });
+    (&r.rec, data, truth)
 }
 
 /// What limits the driven load's residual on the play and twist cases (they stay several
@@ -1534,5 +1591,73 @@ fn the_driven_load_fit_on_the_motor_models_path() {
                 assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
             }
         }
+    }
+}
+
+/// The command twist's motor and load identified from the recording alone (the command,
+/// channel 1's and channel 2's transitions; `lab::identify_shaft`, no truth file; seed 7,
+/// motion 1): on the path of the identified equations (`lab::smoothed_identified`, every
+/// 50 µs) the driven load's fit leaves at most 1.5x the floor (measured 1.24x; 42x on the
+/// Hermite curve, 0.6x on the true equations' path) with the shaft's parameters within 10 %.
+/// The identified equations: the shaft per unit of the load's inertia, the load's friction,
+/// the motor's gain and damping over its stiffness within 10 % of hw-sim's (`true_motor`,
+/// `true_load`); the motor's own inertia 14-17 % off (asserted within 20 %).
+#[test]
+fn the_shaft_is_identified_from_the_recording_alone() {
+    let (rec, data, _) = recorded("command twist");
+    let id = lab::identify_shaft(rec, data).expect("identified");
+    eprintln!("command twist, identified: {id:?}");
+    let t = &data.edges.t;
+    let (first, last) = (t[0], t[t.len() - 1]);
+    let grid: Vec<f64> =
+        (1..).map(|k| first + k as f64 * 50e-6).take_while(|q| *q < last).collect();
+    let tick2 = (1.0 / rec.meta.clock_hz).powi(2) / 12.0;
+    let noise = lab::ShaftNoise {
+        jitter: [(SIGMA_CH1.powi(2) + tick2).sqrt(), (SIGMA_CH2.powi(2) + tick2).sqrt()],
+        position: 1e-6,
+        acceleration: MOTOR_PROCESS_NOISE,
+    };
+    let (mut gt, mut gx, mut gv) = (vec![first], vec![data.edges.position[0]], vec![0.0]);
+    for (q, [m, _]) in lab::smoothed_identified(rec, data, &id, noise, &grid) {
+        gt.push(q);
+        gx.push(m.position);
+        gv.push(m.velocity);
+    }
+    gv[0] = gv[1];
+    let fit = lab::fit_driven_load_on(data, &Model::default(), [&gt, &gx, &gv], None).unwrap();
+    let rms = (fit.left.iter().map(|x| x * x).sum::<f64>() / fit.left.len() as f64).sqrt();
+    let floor = independent_floor(rec, data);
+    eprintln!(
+        "command twist: on the identified path the fit leaves {:.2}x the floor; {:?}",
+        rms / floor,
+        fit.load
+    );
+    assert!(rms < 1.5 * floor, "{}x the floor", rms / floor);
+    for (f, t) in [(fit.load.stiffness, 2500.0), (fit.load.damping, 2.5), (fit.load.viscous, 5.0)] {
+        assert!((f - t).abs() < 0.1 * t, "{f} against {t}: {:?}", fit.load);
+    }
+    // What the equations hold within 10 %: the shaft per unit of the load's inertia, the
+    // load's friction, and the motor's gain and damping per unit of its stiffness.
+    let (motor, load) = (true_motor("command twist"), true_load("command twist"));
+    let (m, l) = (&id.motor, &id.load);
+    for (name, f, t, within) in [
+        (
+            "shaft over the load's inertia",
+            m.stiffness * l.inertia_ratio,
+            motor.stiffness * load.inertia_ratio,
+            0.1,
+        ),
+        ("load viscous", l.viscous, load.viscous, 0.1),
+        ("gain over stiffness", m.gain / m.stiffness, motor.gain / motor.stiffness, 0.1),
+        ("damping over stiffness", m.damping / m.stiffness, motor.damping / motor.stiffness, 0.1),
+        // The motor's own inertia (every term per unit of it): measured 14-17 % off (gain
+        // 5.47e6 for 6.37e6, stiffness 8.55e4 for 1e5, inertia ratio 0.0292 for 0.025),
+        // not yet within 10 % (lab/README.md).
+        ("gain", m.gain, motor.gain, 0.2),
+        ("stiffness", m.stiffness, motor.stiffness, 0.2),
+        ("damping", m.damping, motor.damping, 0.2),
+        ("inertia ratio", l.inertia_ratio, load.inertia_ratio, 0.2),
+    ] {
+        assert!((f - t).abs() <= within * t, "{name} {f}, hw-sim's {t}: {id:?}");
     }
 }
