@@ -74,6 +74,7 @@
 
 mod counts;
 mod decoder;
+mod edge_window;
 mod log_receiver;
 mod log_setup;
 mod recorder;
@@ -82,6 +83,7 @@ mod units_keys;
 
 pub use counts::RecorderCounts;
 pub use decoder::{SnapshotDecoder, SnapshotEdges, MAX_EDGES};
+pub use edge_window::{EdgeWindow, WINDOW_ROWS};
 pub use log_receiver::{LogReceiver, Paired, Pass, Received, SampleSource, PAIRING};
 pub use log_setup::LogSetup;
 pub use recorder::{Recorded, RecorderOptions, SnapshotRecorder, FLUSH_EVERY};

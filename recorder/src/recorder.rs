@@ -8,7 +8,7 @@ use recording::{
 };
 use shm_schema::{EstimateSample, RawSnapshot, FLAG_LOST_STAMPS, RAW_CHANNELS};
 
-use crate::{RecorderCounts, SnapshotDecoder, TimeLine};
+use crate::{EdgeWindow, RecorderCounts, SnapshotDecoder, TimeLine};
 
 /// How often rows are handed to the OS by default, in recorded time: a killed recorder loses
 /// at most this much of the recording.
@@ -45,6 +45,15 @@ pub enum Recorded {
 /// channels' transitions, losses marked (`gap = 1` on the row after lost transitions, `lost`
 /// per cycle, cycle gaps left as gaps), a device clock that restarts continued on one
 /// monotonic time line, and every row that cannot be written counted, never fatal.
+///
+/// `edges.csv` is one time order across both channels, and a device may hand a transition
+/// over one snapshot late (its stamp right, but read with the next freeze's registers). So a
+/// snapshot's edges younger than the previous freeze wait in an [`EdgeWindow`] until the next
+/// snapshot, merged with its edges in time order: a transition up to one snapshot late is
+/// written in its place; only one older than rows already written is refused (counted, and the
+/// channel's next row marked `gap = 1`). The periodic flush hands over the rows up to the
+/// previous freeze with the cycles up to it; [`SnapshotRecorder::flush`], `finish` and drop
+/// write the held rows too.
 #[derive(Debug)]
 pub struct SnapshotRecorder {
     writer: RecordingWriter,
@@ -70,6 +79,10 @@ pub struct SnapshotRecorder {
     /// Rows of (`cycles.csv`, `edges.csv`, `analog.csv`) accepted and then lost in a failed
     /// write, as far as the counts already say so.
     lost_seen: (u64, u64, u64),
+    /// Edges not yet written: those younger than `last_freeze`.
+    window: EdgeWindow,
+    /// `t` of the previous snapshot's freeze (its row's `t`).
+    last_freeze: Option<u64>,
 }
 
 impl SnapshotRecorder {
@@ -99,6 +112,8 @@ impl SnapshotRecorder {
             last_count: [None, None],
             max_step: [Some(meta.ch1.max_jump()), meta.ch2.and_then(|c| c.all_edges.then_some(1))],
             lost_seen: (0, 0, 0),
+            window: EdgeWindow::new(),
+            last_freeze: None,
         })
     }
 
@@ -107,7 +122,7 @@ impl SnapshotRecorder {
         self.writer.dir()
     }
 
-    /// What was written so far.
+    /// What was written so far (edges held in the window are not yet among them).
     pub fn counts(&self) -> &RecorderCounts {
         &self.counts
     }
@@ -130,7 +145,7 @@ impl SnapshotRecorder {
     /// (what a cycle without rows does; rows flush by their own time).
     pub fn flush_if_due(&mut self) {
         if self.last_flush.elapsed() >= self.options.flush_every {
-            self.flush();
+            self.flush_files();
         }
     }
 
@@ -140,7 +155,7 @@ impl SnapshotRecorder {
         self.last_t = Some(t);
         let flushed = *self.flushed_t.get_or_insert(t);
         if t.saturating_sub(flushed) >= self.flush_ticks {
-            self.flush();
+            self.flush_files();
         }
     }
 
@@ -173,9 +188,15 @@ impl SnapshotRecorder {
             // transitions were lost during the outage, exactly as after any missed cycle.
             self.decoder.restart();
         }
-        let lost = self.write_edges(raw);
+        let lost = self.hold_edges(raw);
+        self.write_edges_until(self.last_freeze);
+        if let Some(t) = self.last_freeze {
+            // The files then end at the previous cycle's row and every edge up to its freeze.
+            self.flush_if_due_at(t);
+        }
         let row = self.cycle_row(cycle, raw, estimate, lost);
         self.last_cycle = Some(cycle);
+        self.last_freeze = Some(row.t);
         let out = match self.writer.write_cycle(row) {
             Ok(()) => {
                 self.counts.cycles += 1;
@@ -187,7 +208,6 @@ impl SnapshotRecorder {
             }
         };
         self.write_analog(raw, estimate, &row);
-        self.flush_if_due_at(row.t);
         self.note_lost_rows();
         out
     }
@@ -206,8 +226,16 @@ impl SnapshotRecorder {
         self.counts.refused_edges += new_edges;
     }
 
-    /// Hands every complete row to the OS now (a failure is counted at the next row).
+    /// Writes the edges held in the window and hands every complete row to the OS now (a
+    /// failure is counted at the next row). A transition of the last snapshot handed over late
+    /// by the next one is then refused: this is for closing, not for the flush interval.
     pub fn flush(&mut self) {
+        self.write_edges_until(None);
+        self.flush_files();
+    }
+
+    /// Hands every complete row written so far to the OS (the window keeps its rows).
+    fn flush_files(&mut self) {
         self.last_flush = Instant::now();
         self.flushed_t = self.last_t;
         self.flushes += 1;
@@ -221,19 +249,27 @@ impl SnapshotRecorder {
         self.note_lost_rows();
     }
 
-    /// Flushes, syncs and closes the files; returns the counts.
-    pub fn finish(self) -> Result<RecorderCounts, RecordingError> {
-        self.writer.finish()?;
-        if let Some(a) = self.analog {
+    /// Writes the held edges, flushes, syncs and closes the files; returns the counts.
+    pub fn finish(mut self) -> Result<RecorderCounts, RecordingError> {
+        self.write_edges_until(None);
+        self.note_lost_rows();
+        self.writer.sync()?;
+        if let Some(a) = self.analog.take() {
             a.finish()?;
         }
-        Ok(self.counts)
+        Ok(std::mem::take(&mut self.counts))
     }
 
     /// Removes the recording (a run that failed to start).
-    pub fn discard(self) -> Result<(), RecordingError> {
-        drop(self.analog);
-        self.writer.discard()
+    pub fn discard(mut self) -> Result<(), RecordingError> {
+        self.window = EdgeWindow::new();
+        let dir = self.writer.dir().to_path_buf();
+        drop(self);
+        std::fs::remove_dir_all(&dir).map_err(|source| RecordingError::Io {
+            path: dir,
+            action: "remove",
+            source,
+        })
     }
 
     fn count_cycle_gap(&mut self, cycle: u64) {
@@ -244,8 +280,9 @@ impl SnapshotRecorder {
         }
     }
 
-    /// Writes the snapshot's new transitions; whether channel 1 lost some, and how many.
-    fn write_edges(&mut self, raw: &RawSnapshot) -> (bool, Option<u64>) {
+    /// Puts the snapshot's new transitions into the window; whether channel 1 lost some, and
+    /// how many.
+    fn hold_edges(&mut self, raw: &RawSnapshot) -> (bool, Option<u64>) {
         let decoded = match self.decoder.decode(raw) {
             Ok(d) => d,
             Err(_) => {
@@ -258,27 +295,9 @@ impl SnapshotRecorder {
             let Some(ch) = self.recording_channel(usize::from(e.ch) - 1) else {
                 continue;
             };
-            let t = self.time.map(e.t);
-            let i = usize::from(ch) - 1;
-            // A count that moved further than stored transitions can (a glitch, a counter
-            // that restarted) means transitions were not stored: the row says so.
-            let jumped = match (self.last_count[i], self.max_step[i]) {
-                (Some(last), Some(max)) => last.abs_diff(e.count) > max,
-                _ => false,
-            };
-            let row = EdgeRow { t, ch, gap: e.gap || jumped, ..*e };
-            match self.writer.write_edge(row) {
-                Ok(()) => {
-                    self.counts.edges += 1;
-                    self.last_count[i] = Some(row.count);
-                    if row.gap {
-                        self.counts.edge_gaps[usize::from(ch) - 1] += 1;
-                    }
-                }
-                Err(err) => {
-                    self.counts.refused_edges += 1;
-                    self.counts.first_refusal.get_or_insert(err.to_string());
-                }
+            let row = EdgeRow { t: self.time.map(e.t), ch, ..*e };
+            if let Some(oldest) = self.window.push(row) {
+                self.write_edge(oldest);
             }
         }
         let est = self.options.estimate.min(RAW_CHANNELS - 1);
@@ -286,6 +305,38 @@ impl SnapshotRecorder {
             self.counts.lost_transition_cycles += 1;
         }
         (decoded.lost[est], decoded.lost_transitions[est])
+    }
+
+    /// Writes the held edges up to `t` (all for `None`), oldest first.
+    fn write_edges_until(&mut self, t: Option<u64>) {
+        while let Some(row) = self.window.pop_until(t) {
+            self.write_edge(row);
+        }
+    }
+
+    /// Writes one edge row (a refused one is counted).
+    fn write_edge(&mut self, row: EdgeRow) {
+        let i = usize::from(row.ch) - 1;
+        // A count that moved further than stored transitions can (a glitch, a counter that
+        // restarted, a refused row before it) means transitions were not stored: the row says so.
+        let jumped = match (self.last_count[i], self.max_step[i]) {
+            (Some(last), Some(max)) => last.abs_diff(row.count) > max,
+            _ => false,
+        };
+        let row = EdgeRow { gap: row.gap || jumped, ..row };
+        match self.writer.write_edge(row) {
+            Ok(()) => {
+                self.counts.edges += 1;
+                self.last_count[i] = Some(row.count);
+                if row.gap {
+                    self.counts.edge_gaps[i] += 1;
+                }
+            }
+            Err(err) => {
+                self.counts.refused_edges += 1;
+                self.counts.first_refusal.get_or_insert(err.to_string());
+            }
+        }
     }
 
     /// The recording's channel (1 or 2) for device channel `i`, if it is recorded.
@@ -356,5 +407,13 @@ impl SnapshotRecorder {
     fn refuse_cycle(&mut self, why: String) {
         self.counts.refused_cycles += 1;
         self.counts.first_refusal.get_or_insert(why);
+    }
+}
+
+impl Drop for SnapshotRecorder {
+    /// A recorder dropped without `finish` still writes its held edges (the writer keeps its
+    /// complete rows when dropped).
+    fn drop(&mut self) {
+        self.write_edges_until(None);
     }
 }

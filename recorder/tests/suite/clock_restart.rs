@@ -62,9 +62,10 @@ fn a_restarted_device_clock_continues_one_time_line_and_drops_no_row() {
         let now = (k - 1500 + 1) * PERIOD;
         rec.record(&snapshot(k, now, k * 1_000_000, flags), None);
     }
-    // Flushed every row: everything is on disk before finish.
+    // Flushed at every row: everything but the last cycle is on disk before finish (the last
+    // one's edges wait for a next snapshot, so the flush ends at the cycle before, with them).
     let before_finish = Recording::read(&dir).unwrap();
-    assert_eq!(before_finish.cycles.len(), 1500);
+    assert_eq!(before_finish.cycles.len(), 1499);
     let counts = rec.finish().unwrap();
     assert_eq!(counts.refused(), 0, "{}", counts.summary());
     assert_eq!(counts.clock_restarts, 1);

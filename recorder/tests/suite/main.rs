@@ -2,3 +2,4 @@
 //! a module per subject.
 
 mod clock_restart;
+mod late_edge;

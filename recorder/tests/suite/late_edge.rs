@@ -1,0 +1,106 @@
+//! A transition handed over one snapshot late (a stuck newest-stamp register: its stamp is
+//! right, but it comes with the next freeze's registers) is written in its place in
+//! `edges.csv`'s one time order, not refused behind the other channel's younger rows.
+
+use recorder::{RecorderOptions, SnapshotRecorder};
+use recording::{Channel1Meta, Channel2Meta, Meta, Recording, SourceKind};
+use shm_schema::{RawChannel, RawSnapshot, RawStampPair};
+
+fn meta() -> Meta {
+    let ch1 = Channel1Meta { counts_per_rev: 400, skip: 0 };
+    let mut m = Meta::new(20e6, 1000.0, ch1, SourceKind::Stampd);
+    m.ch2 = Some(Channel2Meta { counts_per_rev: 400, all_edges: true });
+    m
+}
+
+/// A channel whose registers hold `(count, stamp)` newest first.
+fn channel(newest_first: [(u32, u64); 5]) -> RawChannel {
+    let mut ch =
+        RawChannel { enabled: 1, count: i64::from(newest_first[0].0), ..RawChannel::default() };
+    for (k, (count, stamp)) in newest_first.into_iter().enumerate() {
+        ch.pairs[k] = RawStampPair { count, _reserved: 0, stamp };
+    }
+    ch
+}
+
+fn snapshot(cycle: u64, freeze: u64, ch1: RawChannel, ch2: RawChannel) -> RawSnapshot {
+    RawSnapshot { cycle, freeze_ticks: freeze, channels: [ch1, ch2], ..RawSnapshot::default() }
+}
+
+/// Three snapshots: the first primes; in the second, channel 1's transition into 6 (at
+/// 105 000, before the freeze at 120 000) is missing while channel 2's into 6 at 115 000 is
+/// there; the third brings channel 1's late transition with its next one.
+fn record_late_edge(rec: &mut SnapshotRecorder) {
+    let ch1_old = channel([(5, 50_000), (4, 40_000), (3, 30_000), (2, 20_000), (1, 10_000)]);
+    let ch1_new = channel([(7, 130_000), (6, 105_000), (5, 50_000), (4, 40_000), (3, 30_000)]);
+    let ch2 = |n: u32| {
+        let t = |c: u32| {
+            if c == 6 {
+                115_000
+            } else if c == 7 {
+                135_000
+            } else {
+                u64::from(c) * 10_000 + 5_000
+            }
+        };
+        channel(core::array::from_fn(|k| (n - k as u32, t(n - k as u32))))
+    };
+    rec.record(&snapshot(0, 100_000, ch1_old, ch2(5)), None);
+    rec.record(&snapshot(1, 120_000, ch1_old, ch2(6)), None);
+    rec.record(&snapshot(2, 140_000, ch1_new, ch2(7)), None);
+}
+
+fn options() -> RecorderOptions {
+    RecorderOptions {
+        estimate: 0,
+        reference: Some(1),
+        cycle_origin: Some(0),
+        flush_every: recorder::FLUSH_EVERY,
+    }
+}
+
+const IN_ORDER: [(u64, u8, i64, bool); 4] = [
+    (105_000, 1, 6, false),
+    (115_000, 2, 6, false),
+    (130_000, 1, 7, false),
+    (135_000, 2, 7, false),
+];
+
+fn edges(dir: &std::path::Path) -> Vec<(u64, u8, i64, bool)> {
+    let back = Recording::read(dir).unwrap();
+    back.edges.iter().map(|e| (e.t, e.ch, e.count, e.gap)).collect()
+}
+
+#[test]
+fn a_channel_1_edge_one_snapshot_late_is_written_in_time_order_not_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
+    record_late_edge(&mut rec);
+    let counts = rec.finish().unwrap();
+    assert_eq!((counts.refused_edges, counts.edges), (0, 4), "{}", counts.summary());
+    assert_eq!(counts.edge_gaps, [0, 0]);
+    assert_eq!(edges(&dir), IN_ORDER);
+}
+
+#[test]
+fn a_recorder_dropped_without_finish_still_writes_the_edges_it_held() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
+    record_late_edge(&mut rec);
+    drop(rec);
+    assert_eq!(edges(&dir), IN_ORDER);
+}
+
+#[test]
+fn an_explicit_flush_writes_the_held_edges() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
+    record_late_edge(&mut rec);
+    rec.flush();
+    assert_eq!(rec.counts().edges, 4);
+    assert_eq!(edges(&dir), IN_ORDER);
+    rec.finish().unwrap();
+}
