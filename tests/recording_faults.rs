@@ -471,7 +471,7 @@ fn first_cycle(rec: &Recording) -> u64 {
 /// fault as before it (when there is an after); the replay gives the live estimates.
 fn analyse(run: &Run, who: Which, rec: &Recording, fault_end_s: Option<f64>) {
     let (data, model) = compare(who, rec, fault_end_s);
-    replay_is_live(run, who, rec, &data, &model, fault_end_s);
+    replay_is_live(run, who, rec, &data, &model, None);
 }
 
 /// `stamp-lab compare`'s part of [`analyse`]; returns the data and model it used.
@@ -504,27 +504,23 @@ fn compare(who: Which, rec: &Recording, fault_end_s: Option<f64>) -> (lab::Data,
 const REPLAY_TOLERANCE: f64 = 1e-9;
 
 /// The replay with the daemon's estimator settings gives the estimates published live, gaps
-/// and all, on every cycle whose live fit used only transitions the recording holds.
+/// and all, on every cycle but those of `late` (daemon cycles): the recording holds every
+/// transition the live fit had (one the device handed over a snapshot late, as a stuck
+/// newest-stamp register does, is written in its place in `edges.csv`'s time order, not
+/// refused), and marks a gap only where the daemon saw transitions lost or cycles missing,
+/// where the live fit restarted too.
 ///
-/// A recording that refused channel-1 rows lacks transitions the live fit had: a stuck
-/// newest-stamp register hands each transition over a snapshot late (from the next register,
-/// its stamp right), the daemon fits it, but `edges.csv` is one time-ordered file and the
-/// row is older than the channel-2 rows already written, so it is refused and the next one
-/// marked `gap = 1`, where the replay restarts. Only such refusal gaps are skipped (a gap
-/// where the daemon saw transitions lost, or lost cycles, is one live restarted at too, and
-/// stays compared): from the channel's row before the gap (the late transition reached the
-/// live fit after it) until the replay's fit holds the daemon's `stamps` + 1 transitions
-/// again. That bound is the fit window's; the selector's smoothed scores and noise estimate
-/// also differ after a restart, and the test holding at 1e-9 after it shows that they have
-/// converged on these runs, not in general. A recording with refused rows skips some cycles,
-/// at most the fault's (from `START_S` to `fault_end_s`) and the fit window's after it.
+/// What a recording cannot say is when a transition reached the daemon: the replay fits a
+/// late transition at the first freeze after its stamp, the daemon a cycle later. So while a
+/// device hands transitions over late (`late`: the stuck register's fault window, no fit
+/// window after it) the two may differ; every other cycle is compared at [`REPLAY_TOLERANCE`].
 fn replay_is_live(
     run: &Run,
     who: Which,
     rec: &Recording,
     data: &lab::Data,
     model: &lab::Model,
-    fault_end_s: Option<f64>,
+    late: Option<Range<u64>>,
 ) {
     let cfg = lab::ReplayConfig {
         adaptive: run.config.estimator.adaptive,
@@ -534,24 +530,11 @@ fn replay_is_live(
     };
     let (rows, _) = lab::replay(rec, Some(data), model, &cfg, &mut |_, _| {}).unwrap();
     assert_eq!(rows.len(), rec.cycles.len(), "{who:?}");
-    let refused = run.recording(who).counts.refused_edges > 0;
-    let unrecorded = unrecorded_fits(rec, refused, usize::from(cfg.stamps) + 1);
-    let compared: Vec<_> = rows
-        .iter()
-        .zip(&rec.cycles)
-        .filter(|(r, _)| !unrecorded.iter().any(|u| u.contains(&r.t)))
-        .collect();
-    let skipped = rows.len() - compared.len();
-    let fault_cycles = fault_end_s.map_or(0.0, |end| (end - START_S) * run.config.servo.rate_hz);
-    let transitions_per_cycle = rec.edges_of(1).count() as f64 / rec.cycles.len().max(1) as f64;
-    let window_cycles = (usize::from(cfg.stamps) + 1) as f64 / transitions_per_cycle;
-    let max_skipped = (fault_cycles + window_cycles).ceil() as usize + 2;
-    assert!(
-        skipped <= max_skipped,
-        "{who:?}: {skipped} of {} cycles not compared (at most {max_skipped})",
-        rows.len()
-    );
-    assert_eq!(refused, skipped > 0, "{who:?}: {skipped} cycles skipped, refused rows: {refused}");
+    let first = first_cycle(rec);
+    let late = late.unwrap_or(0..0);
+    let compared: Vec<_> =
+        rows.iter().zip(&rec.cycles).filter(|(r, _)| !late.contains(&(first + r.cycle))).collect();
+    assert!(rows.len() - compared.len() <= late.end.saturating_sub(late.start) as usize);
     let differ: Vec<(u64, f64)> = compared
         .iter()
         .map(|(r, c)| (r.cycle, r.x_est - c.x_est.unwrap()))
@@ -561,34 +544,6 @@ fn replay_is_live(
         differ.is_empty(),
         "{who:?}: replay differs from live at (cycle, difference) {differ:?}"
     );
-}
-
-/// The freeze times (as ranges of ticks) whose live fit may hold channel-1 transitions the
-/// recording lacks: none unless it `refused` rows; then, for each channel-1 gap the device
-/// did not report (no cycle with lost transitions or lost cycles at it: a refused row), from
-/// the channel's row before it to the `reach`-th transition after it.
-fn unrecorded_fits(rec: &Recording, refused: bool, reach: usize) -> Vec<Range<u64>> {
-    if !refused {
-        return Vec::new();
-    }
-    let edges: Vec<u64> = rec.edges_of(1).map(|e| e.t).collect();
-    rec.edge_gaps_of(1)
-        .filter(|g| !device_reported(rec, g))
-        .map(|g| {
-            let at = edges.partition_point(|t| *t < g.after.0);
-            let whole = edges.get(at + reach - 1).copied().unwrap_or(u64::MAX);
-            g.before.map_or(g.after.0, |b| b.0 + 1)..whole
-        })
-        .collect()
-}
-
-/// Whether the daemon saw the loss behind `gap`: a cycle from the row before it to the row
-/// after it reports lost transitions, or cycles are missing there.
-fn device_reported(rec: &Recording, gap: &recording::EdgeGap) -> bool {
-    let from = gap.before.map_or(0, |b| b.0);
-    let span: Vec<_> = rec.cycles.iter().filter(|c| c.t > from && c.t <= gap.after.0).collect();
-    span.iter().any(|c| c.lost.unwrap_or(0) > 0)
-        || span.windows(2).any(|w| w[1].cycle != w[0].cycle + 1)
 }
 
 /// Both recordings of a whole run: the checks, the analysis, the daemon's published
@@ -722,13 +677,18 @@ fn a_stuck_stamp_register_leaves_no_silent_hole_in_either_recording() {
     for (rec, who) in
         check_both(&run, START_S + 0.05, 1.0).iter().zip([Which::Daemon, Which::Logger])
     {
-        // A stuck newest-stamp register gives stamps that go back in time: those rows cannot
-        // be written. They are counted and said, never dropped silently.
+        // A stuck newest-stamp register hands each transition over a snapshot late (from the
+        // next register, its stamp right): the recorder writes it in its place in the one
+        // time order of both channels, so no row is refused and no channel-1 row marked as
+        // after a gap (channel 2, the fast reference, loses transitions every cycle).
         let counts = &run.recording(who).counts;
-        let refused = counts.refused_edges;
-        assert!(refused > 0 && refused < 100, "{who:?}: {}", counts.summary());
-        assert!(counts.summary().contains(&format!("{refused} rows could not be written")));
-        analyse(&run, who, rec, Some(START_S + 0.05));
+        assert_eq!(counts.refused(), 0, "{who:?}: {}", counts.summary());
+        assert_eq!(counts.edge_gaps[0], 0, "{who:?}: {}", counts.summary());
+        let (data, model) = compare(who, rec, Some(START_S + 0.05));
+        // The daemon cycles of the fault: the transitions it hands over late.
+        let rate = run.config.servo.rate_hz;
+        let late = (START_S * rate) as u64..((START_S + 0.05) * rate).ceil() as u64;
+        replay_is_live(&run, who, rec, &data, &model, Some(late));
     }
 }
 
