@@ -13,6 +13,12 @@
 //!   snapshots ([`SnapshotDecoder`]); the first row after lost transitions (more than the
 //!   device keeps, a missed snapshot that hid some, a reconnect) is marked `gap = 1`, and
 //!   `cycles.csv`'s `lost` says how many channel-1 transitions were lost, where the counts tell;
+//! - `edges.csv` in one time order across both channels, with a transition the device hands
+//!   over up to one snapshot late (a stuck newest-stamp register) written in its place: each
+//!   snapshot's edges younger than the previous freeze wait in an [`EdgeWindow`] for the next
+//!   snapshot, so the periodic flush ends at the previous cycle's row and its edges, and
+//!   `flush`, `finish` and drop write the held ones; only a row older than what was already
+//!   written is refused (counted, the channel's next row marked `gap = 1`);
 //! - missing cycles (a failed device read, an overrun, a logger that fell behind) are left out
 //!   and show as gaps in `cycle`;
 //! - a device whose clock restarts after a reconnect is continued on one monotonic time line
