@@ -71,6 +71,10 @@ impl Publisher for DaemonPorts {
         self.estimate_subscribers() as u32
     }
 
+    fn relay_lost(&self) -> u64 {
+        DaemonPorts::relay_lost(self)
+    }
+
     fn raw_subscribers(&self) -> u32 {
         DaemonPorts::raw_subscribers(self) as u32
     }

@@ -45,6 +45,11 @@ pub trait Publisher {
     fn estimate_subscribers(&self) -> u32 {
         0
     }
+    /// Estimates the clients behind the daemon's relay missed so far (for statistics; 0 when
+    /// unknown or there is no relay).
+    fn relay_lost(&self) -> u64 {
+        0
+    }
     /// Raw subscribers (loggers) attached (for statistics; 0 when unknown).
     fn raw_subscribers(&self) -> u32 {
         0
@@ -82,6 +87,7 @@ pub struct MemoryPublisher {
     dropped: u64,
     responder: Option<Responder>,
     pending: Option<Command>,
+    relay_lost: u64,
 }
 
 impl std::fmt::Debug for MemoryPublisher {
@@ -117,6 +123,7 @@ impl MemoryPublisher {
             dropped: 0,
             responder: None,
             pending: None,
+            relay_lost: 0,
         }
     }
 
@@ -144,6 +151,11 @@ impl MemoryPublisher {
     /// Samples dropped from the rings because they were full.
     pub fn dropped(&self) -> u64 {
         self.dropped
+    }
+
+    /// Sets what [`Publisher::relay_lost`] reports (as if a relay had lost that many).
+    pub fn set_relay_lost(&mut self, lost: u64) {
+        self.relay_lost = lost;
     }
 
     /// Detaches the controller (as if it crashed).
@@ -180,5 +192,9 @@ impl Publisher for MemoryPublisher {
 
     fn controller_attached(&self) -> bool {
         self.responder.is_some()
+    }
+
+    fn relay_lost(&self) -> u64 {
+        self.relay_lost
     }
 }

@@ -194,7 +194,7 @@ typedef struct stampd_stats {
     uint64_t nonfinite_cycles;    /* cycles whose estimate was not finite */
     /* the daemon's recording ([record]), as its recorder wrote it */
     uint32_t record_state;        /* STAMPD_RECORD_* */
-    uint32_t _reserved_record;
+    uint32_t relay_lost;          /* estimates the relay's clients missed (saturates); was _reserved_record */
     uint64_t record_cycles;       /* rows written to cycles.csv */
     uint64_t record_lost_cycles;  /* cycles not in the recording (inside reported gaps) */
     uint64_t record_lost_transition_cycles; /* cycles whose channel 1 lost transitions */

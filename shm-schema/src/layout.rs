@@ -170,7 +170,7 @@ pub fn layouts() -> Vec<TypeLayout> {
                 time_stuck_episodes,
                 nonfinite_cycles,
                 record_state,
-                _reserved_record,
+                relay_lost,
                 record_cycles,
                 record_lost_cycles,
                 record_lost_transition_cycles,

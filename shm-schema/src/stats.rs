@@ -120,8 +120,12 @@ pub struct Stats {
     /// [`RECORD_STOPPED`]. The `record_*` figures below are its recorder's, as written by the
     /// housekeeping thread (they trail the loop by the event queue).
     pub record_state: u32,
-    /// Zero.
-    pub _reserved_record: u32,
+    /// Estimates the daemon's relay could not hand on to the clients it serves (every client
+    /// but the controller and the loggers) since start: gaps when it fell more than its queue
+    /// behind, and failed republishes; those clients see each as a gap in `sequence`.
+    /// Saturates at `u32::MAX`. (Was `_reserved_record`, zero: a daemon from before it
+    /// reports 0; the layout and the type name are unchanged.)
+    pub relay_lost: u32,
     /// Rows written to the recording's `cycles.csv`.
     pub record_cycles: u64,
     /// Cycles the recording does not have (device errors, overruns, cycles the loop could
@@ -168,7 +172,7 @@ impl Stats {
         time_stuck_episodes: 0,
         nonfinite_cycles: 0,
         record_state: RECORD_OFF,
-        _reserved_record: 0,
+        relay_lost: 0,
         record_cycles: 0,
         record_lost_cycles: 0,
         record_lost_transition_cycles: 0,

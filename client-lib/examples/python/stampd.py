@@ -203,7 +203,7 @@ class Stats(ctypes.Structure):
         ("time_stuck_episodes", c_uint64),
         ("nonfinite_cycles", c_uint64),
         ("record_state", c_uint32),
-        ("_reserved_record", c_uint32),
+        ("relay_lost", c_uint32),  # estimates the relay's clients missed (was _reserved_record)
         ("record_cycles", c_uint64),
         ("record_lost_cycles", c_uint64),
         ("record_lost_transition_cycles", c_uint64),

@@ -68,6 +68,7 @@ impl<D: Device, P: Publisher, T: Timer> ServoLoop<D, P, T> {
             controllers: u32::from(self.publisher.controller_attached()),
             estimate_subscribers: self.publisher.estimate_subscribers(),
             raw_subscribers: self.publisher.raw_subscribers(),
+            relay_lost: u32::try_from(self.publisher.relay_lost()).unwrap_or(u32::MAX),
             rt_obtained: u8::from(self.rt_flags == 0),
             _reserved: [0; 3],
             wake_latency_histogram: t.wake_histogram,
@@ -112,5 +113,16 @@ mod tests {
         // Virtual time: every wake-up is on time.
         assert_eq!(now.wake_latency_max_ns, 0);
         assert_eq!(now.overruns, 0);
+    }
+
+    #[test]
+    fn the_statistics_carry_the_relays_losses_saturated() {
+        let mut servo = test_loop(LoopSettings::default(), None);
+        servo.run_cycle();
+        assert_eq!(servo.stats().relay_lost, 0);
+        servo.publisher_mut().set_relay_lost(7);
+        assert_eq!(servo.stats().relay_lost, 7);
+        servo.publisher_mut().set_relay_lost(u64::MAX);
+        assert_eq!(servo.stats().relay_lost, u32::MAX);
     }
 }

@@ -33,7 +33,11 @@ const LAYOUTS: &[(&str, usize, usize, u64)] = &[
     ("stampd::RawSnapshot::v1", 272, 8, 0x7058e25a680888ae),
     ("stampd::RawChannel::v1", 104, 8, 0x4128f83ad9900f27),
     ("stampd::RawStampPair::v1", 16, 8, 0xa663d43dba251378),
-    ("stampd::Stats::v3", 744, 8, 0xb44640dbb8b6f44b),
+    // v3's `_reserved_record: u32` (always written 0) became `relay_lost: u32`: same size,
+    // offset and type, so v3 readers and writers of either definition still agree (an old
+    // reader skips it, an old writer's 0 reads as no loss); the fingerprint was re-recorded
+    // without a new version for that reason only.
+    ("stampd::Stats::v3", 744, 8, 0xb0b4eb9e798d4c72),
     ("stampd::Command::v1", 32, 8, 0xf013e6ad90eacfc7),
     ("stampd::Units::v1", 40, 8, 0x6d7c1c1c12e2d964),
 ];

@@ -172,8 +172,8 @@ pub(crate) fn rate_line(s: &Stats) -> String {
 /// Who is attached: one line of `status` and of `status --watch`.
 pub(crate) fn clients_line(s: &Stats) -> String {
     format!(
-        "clients: {} controller(s), {} estimate subscriber(s), {} logger(s)",
-        s.controllers, s.estimate_subscribers, s.raw_subscribers
+        "clients: {} controller(s), {} estimate subscriber(s), {} logger(s); {} estimate(s) the relay could not hand on",
+        s.controllers, s.estimate_subscribers, s.raw_subscribers, s.relay_lost
     )
 }
 
@@ -242,7 +242,8 @@ fn running_json(
             "rate_hz": s.rate_hz, "uptime_s": s.uptime_ns as f64 * 1e-9, "cycles": s.cycles,
             "overruns": s.overruns, "rt_obtained": s.rt_obtained == 1,
             "controllers": s.controllers, "estimate_subscribers": s.estimate_subscribers,
-            "raw_subscribers": s.raw_subscribers, "device_errors": s.device_errors,
+            "raw_subscribers": s.raw_subscribers, "relay_lost": s.relay_lost,
+            "device_errors": s.device_errors,
             "reconnects": s.reconnects, "watchdog_trips": s.watchdog_trips,
             "wake_latency_max_ns": s.wake_latency_max_ns,
             "wake_latency": {
@@ -323,5 +324,12 @@ mod tests {
         assert_eq!((j["state"].as_str(), j["refused_rows"].as_u64()), (Some("active"), Some(7)));
         let stopped = recording_line(&Stats { record_state: RECORD_STOPPED, ..s });
         assert!(stopped.starts_with("recording STOPPED"), "{stopped}");
+    }
+
+    #[test]
+    fn the_clients_line_says_what_the_relay_could_not_hand_on() {
+        let s = Stats { controllers: 1, estimate_subscribers: 3, relay_lost: 12, ..Stats::ZERO };
+        let line = clients_line(&s);
+        assert!(line.ends_with("; 12 estimate(s) the relay could not hand on"), "{line}");
     }
 }
