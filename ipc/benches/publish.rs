@@ -1,7 +1,7 @@
 //! The daemon's publish cost per cycle against the number of estimate subscribers (issue
 //! 13.4): one estimate published and its event signalled, with 1, 4 and 16 clients
 //! attached, the first of them the controller, the others served by the daemon's relay
-//! thread (with 1, the controller alone, the loop does not wake the relay). Only the publish (the servo loop's call) is timed; every client receives the
+//! thread. Only the publish (the servo loop's call) is timed; every client receives the
 //! estimate between publishes (the relay's clients once the relay has passed it on), as
 //! running clients do. Two groups:
 //! `publish_estimate/waiting` clients block on the event each cycle (each client's
@@ -80,10 +80,6 @@ fn publish_cost(c: &mut Criterion) {
             let mut daemon = DaemonPorts::new(&config).expect("daemon ports");
             let mut clients = clients(&config, subscribers);
             daemon.update_connections().expect("connections");
-            // The relay serves its clients (all but the first) once it has seen them.
-            while subscribers > 1 && !daemon.relay_serving() {
-                std::thread::yield_now();
-            }
             let mut sample = EstimateSample::default();
             // Every waiting client listens from here on (its first wait connects it).
             daemon.publish_estimate(&sample).expect("publish");

@@ -127,9 +127,8 @@ impl DaemonPorts {
     /// Publishes one estimate to the controller, the loggers and the daemon's relay (the
     /// same queues however many other clients subscribe), then notifies: the controller here
     /// (one signal, when it listens), the relay with one atomic add and a futex wake when
-    /// anyone is behind it (an estimate subscriber or an estimate-event listener, as the relay
-    /// last saw: [`relay_serving`](Self::relay_serving)); otherwise one atomic store tells it
-    /// to pass over this estimate); the relay republishes the estimate
+    /// anyone is behind it (an estimate subscriber or an estimate-event listener; otherwise one
+    /// atomic store tells it to pass over this estimate); the relay republishes the estimate
     /// to every other client and signals them, so the call's cost does not grow with the
     /// clients. Between the publish and the signals the units go to clients that connected since the last estimate (one
     /// comparison when none did): a client that subscribed to the units before the
@@ -142,7 +141,8 @@ impl DaemonPorts {
     }
 
     /// Signals the controller, then wakes the relay when anyone is behind it, or tells it to
-    /// pass over the estimate of `sequence` (just published) when nobody is.
+    /// pass over the estimate of `sequence` (just published) when nobody is. Read after the
+    /// publish: a client that subscribed before it is seen, and gets this estimate.
     fn notify(&mut self, sequence: u64) -> Result<(), IpcError> {
         let controller = self.controller_notifier.notify().map_err(|_| IpcError::Notify);
         if self.anyone_behind_the_relay() {
@@ -155,18 +155,11 @@ impl DaemonPorts {
         controller.map(|_| ())
     }
 
-    /// Whether a client subscribes to the relay's estimates or listens to its event, as the
-    /// relay saw at its last look (after each pass, and every
-    /// [`RELAY_IDLE_LOOK`](crate::RELAY_IDLE_LOOK) while nobody is there): one atomic load.
+    /// Whether a client subscribes to the relay's estimates or listens to its event: two
+    /// atomic loads of the services' dynamic config (iceoryx2's port counts).
     fn anyone_behind_the_relay(&self) -> bool {
-        self.relay.anyone()
-    }
-
-    /// Whether the relay saw anyone behind it at its last look: the loop wakes it after each
-    /// publish while this holds. A client that has just opened is served once this holds
-    /// (within [`RELAY_IDLE_LOOK`](crate::RELAY_IDLE_LOOK)).
-    pub fn relay_serving(&self) -> bool {
-        self.relay.anyone()
+        self.estimate_service.dynamic_config().number_of_subscribers() > 0
+            || self.event_service.dynamic_config().number_of_listeners() > 0
     }
 
     /// Estimates after which [`publish_estimate`](Self::publish_estimate) woke the relay so

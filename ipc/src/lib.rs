@@ -63,11 +63,8 @@
 //! the relay, a
 //! thread of the daemon's (`stampd-relay`; the daemon puts it on the loop's CPU one
 //! SCHED_FIFO priority below it through [`WakerSetup`], this crate sets no scheduling
-//! itself): an atomic add and one futex wake, the same for 1 or 16 other clients
-//! (monitors, scopes, `stampctl status`, the Python subscriber), and no wake at all while
-//! there is none (the relay looks for its clients itself, after each pass and every
-//! [`RELAY_IDLE_LOOK`] while nobody is there: a client that comes gets its first estimate
-//! within that time). The relay
+//! itself): an atomic add and one futex wake, the same for 0 or 16 other clients
+//! (monitors, scopes, `stampctl status`, the Python subscriber). The relay
 //! runs once the loop blocks (after its cycle, or while it waits for the controller's
 //! answer): it republishes every estimate it has not yet passed on, in order and unchanged
 //! (its `sequence` too), on `estimate`, then signals `estimate-event` when anyone listens:
@@ -146,4 +143,4 @@ pub use client_ports::{ClientPorts, ClientRole, CONTROLLER_ESTIMATE_BUFFER};
 pub use config::{IpcConfig, IpcLimits, MAX_ROOT_BYTES};
 pub use daemon_ports::DaemonPorts;
 pub use error::{IpcError, IpcSetupError};
-pub use relay::{WakerSetup, IDLE_LOOK as RELAY_IDLE_LOOK};
+pub use relay::WakerSetup;

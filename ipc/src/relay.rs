@@ -10,13 +10,10 @@
 //! futex wake (`Thread::unpark`), whatever the number of clients.
 //!
 //! The loop wakes the relay only while someone is behind it (an estimate subscriber or an
-//! estimate-event listener); with nobody there it hands over nothing but the sequence the
-//! relay may pass over ([`Relay::pass_over`], one atomic store), so a daemon with a
-//! controller alone costs less than it did with a wake per cycle. The relay itself looks for
-//! its clients ([`Relay::anyone`]: iceoryx2 0.10 counts a service's ports by reading every
-//! slot and swapping a shared generation counter, 0.05-0.1 µs a service on the development
-//! machine, too dear for the loop's every cycle): after each pass, and while nobody is
-//! there every [`IDLE_LOOK`] (so a client that comes is served from within that time). The estimates published while nobody was behind it are
+//! estimate-event listener: two atomic loads of iceoryx2's dynamic config per cycle); with
+//! nobody there it hands over nothing but the sequence the relay may pass over
+//! ([`Relay::pass_over`], one atomic store), so a daemon with a controller alone costs what
+//! it cost before the relay. The estimates published while nobody was behind it are
 //! skipped when the relay next runs: neither republished nor counted as lost
 //! ([`Relay::skipped`]); the first client after such a pause gets the first estimate the loop
 //! published after it came (clients of the relay ask for no history sample, which would be
@@ -30,7 +27,6 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::thread::{JoinHandle, Thread};
-use std::time::Duration;
 
 use iceoryx2::node::Node;
 use iceoryx2::port::notifier::Notifier;
@@ -64,8 +60,6 @@ struct Shared {
     skip_before: AtomicU64,
     /// Estimates passed over (published while nobody was behind the relay).
     skipped: AtomicU64,
-    /// Whether anyone was behind the relay at its last look.
-    anyone: AtomicBool,
     /// Estimates republished.
     relayed: AtomicU64,
     /// Estimates the relay's clients did not get: gaps in `sequence` (the relay fell more
@@ -103,7 +97,6 @@ impl Relay {
                 setup();
                 match RelayPorts::open(&config) {
                     Ok(ports) => {
-                        thread_shared.anyone.store(ports.anyone_behind(), Ordering::Release);
                         let _ = ready_tx.send(Ok(()));
                         run(&thread_shared, &ports, &units_rx);
                     }
@@ -136,12 +129,6 @@ impl Relay {
     /// it. One atomic store, no wake.
     pub(crate) fn pass_over(&self, sequence: u64) {
         self.shared.skip_before.store(sequence.wrapping_add(1), Ordering::Release);
-    }
-
-    /// Whether anyone (an estimate subscriber or an estimate-event listener) was behind the
-    /// relay at its last look: one atomic load.
-    pub(crate) fn anyone(&self) -> bool {
-        self.shared.anyone.load(Ordering::Acquire)
     }
 
     /// Whether the relay has finished every pass asked for (its clients have every estimate
@@ -197,7 +184,7 @@ struct RelayPorts {
     units: Publisher<Ipc, Units, ()>,
     notifier: Notifier<Ipc>,
     _input_service: PubSub<EstimateSample>,
-    output_service: PubSub<EstimateSample>,
+    _output_service: PubSub<EstimateSample>,
     _units_service: PubSub<Units>,
     event_service: Event,
     _node: Node<Ipc>,
@@ -231,7 +218,7 @@ impl RelayPorts {
             units,
             notifier,
             _input_service: input_service,
-            output_service,
+            _output_service: output_service,
             _units_service: units_service,
             event_service,
             _node: node,
@@ -288,12 +275,6 @@ impl RelayPorts {
         }
     }
 
-    /// Whether anyone subscribes to the relay's estimates or listens to its event.
-    fn anyone_behind(&self) -> bool {
-        self.output_service.dynamic_config().number_of_subscribers() > 0
-            || self.event_service.dynamic_config().number_of_listeners() > 0
-    }
-
     /// One pass: the units, the estimates, the units to clients that connected meanwhile
     /// (before their signal: a client that subscribed to the units before the estimates has
     /// them with its first estimate), then one signal when anyone listens.
@@ -314,15 +295,8 @@ fn missed_before(expected: u64, sequence: u64) -> u64 {
     sequence.saturating_sub(expected)
 }
 
-/// How often the relay looks for clients while nobody is behind it (the loop does not wake
-/// it then): a client that comes gets its first estimate within this time and a cycle.
-pub const IDLE_LOOK: Duration = Duration::from_millis(5);
-
-/// Sleeps until asked, passes, looks for its clients, until stopped; a last pass at the
-/// stop. While nobody is behind it, it also wakes every [`IDLE_LOOK`] to empty its queue and
-/// look. A request
-/// seen once is served once. The daemon numbers its estimates from 0: the first one
-/// expected.
+/// Sleeps until asked, passes, until stopped; a last pass at the stop. A request seen once
+/// is served once. The daemon numbers its estimates from 0: the first one expected.
 fn run(shared: &Shared, ports: &RelayPorts, units: &mpsc::Receiver<Units>) {
     let mut done = 0;
     let mut expected = 0;
@@ -330,20 +304,11 @@ fn run(shared: &Shared, ports: &RelayPorts, units: &mpsc::Receiver<Units>) {
         let stop = shared.stop.load(Ordering::Acquire);
         let requested = shared.requested.load(Ordering::Acquire);
         if requested == done && !stop {
-            if shared.anyone.load(Ordering::Relaxed) {
-                std::thread::park();
-            } else {
-                std::thread::park_timeout(IDLE_LOOK);
-                // Empties its queue (passing over what nobody was there for), so that the
-                // loop's push into it never has to drop the oldest.
-                ports.relay_pending(shared, &mut expected);
-                shared.anyone.store(ports.anyone_behind(), Ordering::Release);
-            }
+            std::thread::park();
             continue;
         }
         done = requested;
         ports.pass(shared, units, &mut expected);
-        shared.anyone.store(ports.anyone_behind(), Ordering::Release);
         shared.served.store(done, Ordering::Release);
         if stop {
             return;

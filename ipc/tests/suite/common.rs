@@ -67,8 +67,7 @@ pub fn within<F: FnOnce() + Send + 'static>(limit: Duration, f: F) {
 }
 
 /// Runs `f` [`within`] 30 s with a daemon's ports and then one client's of `role`, under a
-/// fresh [`isolated`] configuration (tagged `tag`) with `limits`; a client of the relay
-/// (neither controller nor logger) once the relay serves it.
+/// fresh [`isolated`] configuration (tagged `tag`) with `limits`.
 pub fn with_daemon_and_client<F>(tag: &'static str, limits: IpcLimits, role: ClientRole, f: F)
 where
     F: FnOnce(&IpcConfig, DaemonPorts, ClientPorts) + Send + 'static,
@@ -78,20 +77,8 @@ where
         config.limits = limits;
         let daemon = DaemonPorts::new(&config).unwrap();
         let client = ClientPorts::open(&config, role).unwrap();
-        if !role.controller && !role.raw {
-            // A client of the relay: served from the next publish on.
-            served(&daemon);
-        }
         f(&config, daemon, client);
     });
-}
-
-/// Waits until the daemon's relay has seen a client behind it (it looks after each pass and
-/// every `RELAY_IDLE_LOOK` while nobody is there): from the next publish on it serves it.
-pub fn served(daemon: &DaemonPorts) {
-    while !daemon.relay_serving() {
-        std::thread::yield_now();
-    }
 }
 
 /// Waits until the relay has finished every pass the daemon woke it for: its clients have

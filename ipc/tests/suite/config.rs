@@ -32,7 +32,6 @@ fn child_opens_ports() {
     }
     let mut daemon = DaemonPorts::new(&config).unwrap();
     let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-    common::served(&daemon);
     daemon.publish_estimate(&estimate(3)).unwrap();
     common::relayed(&daemon);
     assert_eq!(client.receive_estimate().unwrap(), Some(estimate(3)));

@@ -106,7 +106,6 @@ fn a_crashed_controller_is_swept_and_replaced() {
         assert_eq!(daemon.take_latest_command(), Some(command(8)));
         // The daemon was unaffected: it still publishes.
         let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        common::served(&daemon);
         daemon.publish_estimate(&common::estimate(1)).unwrap();
         common::relayed(&daemon);
         assert_eq!(client.receive_estimate().unwrap(), Some(common::estimate(1)));

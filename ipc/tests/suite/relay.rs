@@ -7,7 +7,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, relayed, served, within};
+use common::{estimate, isolated, raw, relayed, within};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
 use shm_schema::{Command, Units, COMMAND_ENABLE};
 
@@ -44,9 +44,6 @@ fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
             while observers.len() < n {
                 observers.push(ClientPorts::open(&config, ClientRole::default()).unwrap());
             }
-            if n > 0 {
-                served(&daemon);
-            }
             daemon.publish_estimate(&estimate(published)).unwrap();
             published += 1;
             assert_eq!(daemon.loop_estimate_queues(), 3, "{n} observers");
@@ -77,7 +74,6 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
         let mut ctl = ClientPorts::open(&config, controller()).unwrap();
         let mut behind = ClientPorts::open(&config, ClientRole::default()).unwrap();
         let mut logger = ClientPorts::open(&config, logger()).unwrap();
-        served(&daemon);
         let (mut relayed_seen, mut estimates, mut raws) = (Vec::new(), Vec::new(), Vec::new());
         let mut read_logger = |daemon: &DaemonPorts| {
             relayed(daemon);
@@ -130,7 +126,6 @@ fn a_gap_the_relay_sees_is_counted_and_passed_on() {
         let (config, _root) = isolated("relay-gap");
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut logger = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         let sent: Vec<u64> = (0..6).chain(10..16).collect();
         for &k in &sent {
             daemon.publish_estimate(&estimate(k)).unwrap();
@@ -150,7 +145,6 @@ fn the_relay_hands_on_the_last_estimate_before_the_daemon_closes() {
         let (config, _root) = isolated("relay-last");
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         for k in 0..3 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
@@ -171,7 +165,6 @@ fn the_controller_and_a_monitor_have_the_units_with_their_first_estimate() {
         daemon.publish_estimate(&estimate(0)).unwrap();
         let mut ctl = ClientPorts::open(&config, controller()).unwrap();
         let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         for client in [&mut ctl, &mut monitor] {
             // Listening from here on (nothing is pending: neither is connected yet).
             assert!(!client.try_estimate_event().unwrap());
@@ -186,47 +179,39 @@ fn the_controller_and_a_monitor_have_the_units_with_their_first_estimate() {
 }
 
 /// With a controller alone nobody is behind the relay: the loop does not wake it (the
-/// publish costs what it cost before the relay, less the wake). An observer that comes is
-/// seen by the relay's own look (`RELAY_IDLE_LOOK`), and the loop wakes it after every
-/// publish from then on; the observer gets those estimates, none older. Once it has left,
-/// the relay's next pass sees nobody and the loop stops waking it.
+/// publish costs what it cost before the relay). An observer that comes makes the loop wake
+/// it from the next publish on; once it has left, the loop stops again.
 #[test]
 fn the_loop_wakes_the_relay_only_while_someone_is_behind_it() {
     within(LIMIT, || {
         let (config, _root) = isolated("relay-wakes");
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut ctl = ClientPorts::open(&config, controller()).unwrap();
-        for k in 0..40 {
+        for k in 0..10 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
         assert_eq!(daemon.relay_wakes(), 0, "a controller alone");
-        assert!(!daemon.relay_serving());
-        assert_eq!(drain(&mut ctl).last(), Some(&39));
+        assert_eq!(drain(&mut ctl).last(), Some(&9));
         let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
-        for k in 40..43 {
+        for k in 10..13 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
         assert_eq!(daemon.relay_wakes(), 3, "one wake per estimate with a monitor");
         relayed(&daemon);
-        assert_eq!(drain(&mut monitor), vec![40, 41, 42]);
+        assert_eq!(drain(&mut monitor), vec![10, 11, 12]);
         drop(monitor);
-        daemon.publish_estimate(&estimate(43)).unwrap();
-        relayed(&daemon);
-        assert!(!daemon.relay_serving(), "its pass after 43 saw nobody");
-        for k in 44..60 {
+        for k in 13..20 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
-        assert_eq!(daemon.relay_wakes(), 4, "the monitor has left");
+        assert_eq!(daemon.relay_wakes(), 3, "the monitor has left");
         assert_eq!(daemon.relay_lost(), 0);
     });
 }
 
 /// Nobody behind the relay for more estimates than its queue holds (so its queue dropped
-/// the oldest): a client that joins then gets the estimates published once the relay
-/// serves it, in order, no older one (no stale history sample) and no false loss: the
-/// relay passes over those of the pause without counting them lost. A second, short pause
-/// and client: the same.
+/// the oldest): a client that joins then gets the estimates published after it came, in
+/// order, no older one (no stale history sample) and no false loss: the relay passes over
+/// those of the pause without counting them lost. A second pause and client: the same.
 #[test]
 fn a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss() {
     const QUEUE: usize = 16;
@@ -240,9 +225,7 @@ fn a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss()
                 daemon.publish_estimate(&estimate(next)).unwrap();
                 next += 1;
             }
-            relayed(&daemon);
             let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
-            served(&daemon);
             let first = next;
             for _ in 0..5 {
                 daemon.publish_estimate(&estimate(next)).unwrap();
@@ -252,6 +235,7 @@ fn a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss()
             assert_eq!(drain(&mut late), (first..next).collect::<Vec<_>>(), "after {pause}");
             assert_eq!(daemon.relay_lost(), 0, "after {pause}");
         }
+        assert_eq!(daemon.relayed_estimates(), 10);
         assert!(daemon.relay_skipped() > 0);
     });
 }
@@ -268,7 +252,6 @@ fn a_stalled_client_costs_the_others_nothing_and_the_relay_counts_no_loss() {
         let mut daemon = DaemonPorts::new(&config).unwrap();
         let mut stalled = ClientPorts::open(&config, ClientRole::default()).unwrap();
         let mut reader = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         let mut read = Vec::new();
         for k in 0..100 {
             daemon.publish_estimate(&estimate(k)).unwrap();

@@ -5,7 +5,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, relayed, served, with_daemon_and_client, within};
+use common::{estimate, isolated, raw, relayed, with_daemon_and_client, within};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcLimits, IpcSetupError};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 
@@ -88,7 +88,6 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
         let mut pollers: Vec<ClientPorts> =
             (0..2).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
         let mut waiter = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         assert_eq!(daemon.estimate_subscribers(), 3);
         assert_eq!(daemon.estimate_listeners(), 0, "nobody has waited yet");
         // Its first wait connects; an estimate already pending returns at once.
@@ -127,7 +126,6 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
         let mut controller = ClientPorts::open(&config, controller_role).unwrap();
         let mut observers: Vec<ClientPorts> =
             (0..15).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
-        served(&daemon);
         // The first wait of each connects it (returning at once: an estimate is pending).
         daemon.publish_estimate(&estimate(0)).unwrap();
         relayed(&daemon);
@@ -182,7 +180,6 @@ fn raw_stats_and_a_late_client_gets_the_next_estimate() {
         // sample (the relay's newest may be from before a pause with nobody behind it; see
         // relay::a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss).
         let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         daemon.publish_estimate(&estimate(2)).unwrap();
         relayed(&daemon);
         assert_eq!(late.receive_estimate().unwrap(), Some(estimate(2)));
@@ -298,7 +295,6 @@ fn a_controller_queues_only_the_newest_estimates_and_a_monitor_every_one() {
         let controller = ClientRole { raw: false, controller: true };
         let mut ctl = ClientPorts::open(&config, controller).unwrap();
         let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        served(&daemon);
         for k in 0..10 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
