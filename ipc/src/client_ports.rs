@@ -98,14 +98,8 @@ impl ClientPorts {
             // p50 0.07-0.41 us shorter in iceoryx2_floor (README, "Latency and the control
             // path").
             estimate_subscriber(&estimate_service, config, CONTROLLER_ESTIMATE_BUFFER)?
-        } else if role.raw {
-            subscriber(&estimate_service, config, Service::Estimate, 1)?
         } else {
-            // The relay's clients: no history sample. The relay sleeps while nobody is behind
-            // it, so its publisher's newest may be from before such a pause: a client that
-            // got it would see the pause as a gap in `sequence` (a false loss). The first
-            // estimate comes with the relay's next pass (the loop's next cycle).
-            subscriber(&estimate_service, config, Service::Estimate, 0)?
+            subscriber(&estimate_service, config, Service::Estimate, 1)?
         };
         let stats_service = services::client_pubsub(&node, config, Service::Stats)?;
         let event_service = client_event(&node, config, role)?;

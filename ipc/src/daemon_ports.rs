@@ -51,7 +51,6 @@ pub struct DaemonPorts {
     cleanup_at_start: DeadNodeCleanup,
     receive_errors: u64,
     signalled_inline: usize,
-    relay_wakes: u64,
 }
 
 impl DaemonPorts {
@@ -120,16 +119,13 @@ impl DaemonPorts {
             cleanup_at_start,
             receive_errors: 0,
             signalled_inline: 0,
-            relay_wakes: 0,
         })
     }
 
     /// Publishes one estimate to the controller, the loggers and the daemon's relay (the
-    /// same queues however many other clients subscribe), then notifies: the controller here
-    /// (one signal, when it listens), the relay with one atomic add and a futex wake when
-    /// anyone is behind it (an estimate subscriber or an estimate-event listener; otherwise one
-    /// atomic store tells it to pass over this estimate); the relay republishes the estimate
-    /// to every other client and signals them, so the call's cost does not grow with the
+    /// same queues however many other clients subscribe), then notifies: the controller here (one signal, when it listens), the
+    /// relay with one atomic add and a futex wake; the relay republishes the estimate to
+    /// every other client and signals them, so the call's cost does not grow with the
     /// clients. Between the publish and the signals the units go to clients that connected since the last estimate (one
     /// comparison when none did): a client that subscribed to the units before the
     /// estimates (as [`ClientPorts`](crate::ClientPorts) does) and received this estimate
@@ -137,47 +133,16 @@ impl DaemonPorts {
     pub fn publish_estimate(&mut self, sample: &EstimateSample) -> Result<(), IpcError> {
         publish(&self.estimate, sample)?;
         self.send_units_to_new_clients()?;
-        self.notify(sample.sequence)
+        self.notify()
     }
 
-    /// Signals the controller, then wakes the relay when anyone is behind it, or tells it to
-    /// pass over the estimate of `sequence` (just published) when nobody is. Read after the
-    /// publish: a client that subscribed before it is seen, and gets this estimate.
-    fn notify(&mut self, sequence: u64) -> Result<(), IpcError> {
+    /// Signals the controller, then wakes the relay (every cycle: it must take every
+    /// estimate, whether or not anyone listens).
+    fn notify(&mut self) -> Result<(), IpcError> {
         let controller = self.controller_notifier.notify().map_err(|_| IpcError::Notify);
-        if self.anyone_behind_the_relay() {
-            self.relay.wake();
-            self.relay_wakes += 1;
-        } else {
-            self.relay.pass_over(sequence);
-        }
+        self.relay.wake();
         self.signalled_inline = *controller.as_ref().unwrap_or(&0);
         controller.map(|_| ())
-    }
-
-    /// Whether a client subscribes to the relay's estimates or listens to its event: two
-    /// atomic loads of the services' dynamic config (iceoryx2's port counts).
-    fn anyone_behind_the_relay(&self) -> bool {
-        self.estimate_service.dynamic_config().number_of_subscribers() > 0
-            || self.event_service.dynamic_config().number_of_listeners() > 0
-    }
-
-    /// Estimates after which [`publish_estimate`](Self::publish_estimate) woke the relay so
-    /// far: those published while a client was behind it; 0 with a controller alone.
-    pub fn relay_wakes(&self) -> u64 {
-        self.relay_wakes
-    }
-
-    /// Whether the relay has finished every pass the loop woke it for: its clients have
-    /// every estimate published before the last wake (tests wait on this).
-    pub fn relay_caught_up(&self) -> bool {
-        self.relay.caught_up()
-    }
-
-    /// Estimates the relay passed over so far because nobody was behind it when they were
-    /// published (neither republished nor counted in [`relay_lost`](Self::relay_lost)).
-    pub fn relay_skipped(&self) -> u64 {
-        self.relay.skipped()
     }
 
     /// Listeners the last publish signalled itself, on the calling thread: the controller's
@@ -209,7 +174,7 @@ impl DaemonPorts {
         let sent = *loaned.payload();
         loaned.send().map_err(|_| IpcError::Send)?;
         self.send_units_to_new_clients()?;
-        self.notify(sent.sequence)?;
+        self.notify()?;
         Ok(sent)
     }
 

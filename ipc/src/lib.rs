@@ -45,7 +45,7 @@
 //! | service | daemon | clients | buffer per subscriber | when a subscriber lags |
 //! |---|---|---|---|---|
 //! | `ctl-estimate` | the only publisher (the servo loop) | the controller, the loggers (clients with raw snapshots: each pairs a snapshot with its estimate, which must not come later), the daemon's relay, and a spare | the controller's [`CONTROLLER_ESTIMATE_BUFFER`] (2: it answers the newest), the relay's `estimate_buffer`, history 1 | its oldest sample is dropped (safe overflow); the relay counts it |
-//! | `estimate` | the only publisher (the daemon's relay thread, every estimate of `ctl-estimate` unchanged) | up to `max_clients`: every client but the controller and the loggers | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1, which this library's clients do not ask for (the relay sleeps while nobody is behind it: its newest may be from before such a pause) | its oldest sample is dropped (safe overflow) |
+//! | `estimate` | the only publisher (the daemon's relay thread, every estimate of `ctl-estimate` unchanged) | up to `max_clients`: every client but the controller and the loggers | `estimate_buffer` (4096, as deep as `raw_buffer` so a lagging logger keeps every estimate), history 1 | its oldest sample is dropped (safe overflow) |
 //! | `raw` | the only publisher | up to `max_loggers` | `raw_buffer` (4096), no history | the new sample is discarded for it |
 //! | `stats` | the only publisher | up to `max_clients` | 4, history 1 | its oldest is dropped |
 //! | `command` | the only subscriber | one publisher | `command_buffer` (8) | its oldest is dropped |

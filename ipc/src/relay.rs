@@ -9,16 +9,6 @@
 //! hands the rest over with [`Relay::wake`]: one atomic add and, when the thread sleeps, one
 //! futex wake (`Thread::unpark`), whatever the number of clients.
 //!
-//! The loop wakes the relay only while someone is behind it (an estimate subscriber or an
-//! estimate-event listener: two atomic loads of iceoryx2's dynamic config per cycle); with
-//! nobody there it hands over nothing but the sequence the relay may pass over
-//! ([`Relay::pass_over`], one atomic store), so a daemon with a controller alone costs what
-//! it cost before the relay. The estimates published while nobody was behind it are
-//! skipped when the relay next runs: neither republished nor counted as lost
-//! ([`Relay::skipped`]); the first client after such a pause gets the first estimate the loop
-//! published after it came (clients of the relay ask for no history sample, which would be
-//! the one from before the pause, a false gap).
-//!
 //! The relay loses nothing while it keeps up: its queue is the service's full
 //! `estimate_buffer` (4096: 4 s at 1 kHz), and it republishes each sample unchanged, so the
 //! clients see the loop's `sequence`. A relay that falls further behind loses the oldest of
@@ -53,13 +43,6 @@ pub type WakerSetup = Box<dyn FnOnce() + Send + 'static>;
 struct Shared {
     /// Passes the loop asked for (one per estimate, one per units).
     requested: AtomicU64,
-    /// The value of `requested` the relay's last finished pass served.
-    served: AtomicU64,
-    /// Estimates with a `sequence` below this were published while nobody was behind the
-    /// relay: it passes over them.
-    skip_before: AtomicU64,
-    /// Estimates passed over (published while nobody was behind the relay).
-    skipped: AtomicU64,
     /// Estimates republished.
     relayed: AtomicU64,
     /// Estimates the relay's clients did not get: gaps in `sequence` (the relay fell more
@@ -124,19 +107,6 @@ impl Relay {
         self.thread.unpark();
     }
 
-    /// Tells the relay that nobody was behind it when the loop published the estimate of
-    /// `sequence` (and the loop did not wake it): it passes over that one and every one before
-    /// it. One atomic store, no wake.
-    pub(crate) fn pass_over(&self, sequence: u64) {
-        self.shared.skip_before.store(sequence.wrapping_add(1), Ordering::Release);
-    }
-
-    /// Whether the relay has finished every pass asked for (its clients have every estimate
-    /// it was woken for).
-    pub(crate) fn caught_up(&self) -> bool {
-        self.shared.served.load(Ordering::Acquire) == self.shared.requested.load(Ordering::Acquire)
-    }
-
     /// Hands the units to the relay's units publisher (for the clients it serves). At
     /// start, not per cycle: the channel may allocate.
     pub(crate) fn publish_units(&self, units: &Units) -> bool {
@@ -148,11 +118,6 @@ impl Relay {
     /// Estimates republished so far.
     pub(crate) fn relayed(&self) -> u64 {
         self.shared.relayed.load(Ordering::Acquire)
-    }
-
-    /// Estimates passed over so far (see [`Shared::skipped`]).
-    pub(crate) fn skipped(&self) -> u64 {
-        self.shared.skipped.load(Ordering::Acquire)
     }
 
     /// Estimates the relay's clients did not get so far (see [`Shared::lost`]).
@@ -226,8 +191,7 @@ impl RelayPorts {
     }
 
     /// Republishes every estimate waiting in the relay's queue, in order, counting what its
-    /// clients miss; `expected` is the `sequence` the next one should have. Passes over those
-    /// published while nobody was behind the relay ([`Shared::skip_before`]).
+    /// clients miss; `expected` is the `sequence` the next one should have.
     fn relay_pending(&self, shared: &Shared, expected: &mut u64) {
         loop {
             let sample = match self.input.receive() {
@@ -238,12 +202,6 @@ impl RelayPorts {
                     return;
                 }
             };
-            let skip_before = shared.skip_before.load(Ordering::Acquire);
-            *expected = (*expected).max(skip_before);
-            if sample.sequence < skip_before {
-                shared.skipped.fetch_add(1, Ordering::Release);
-                continue;
-            }
             // Counted after the republish: a reader that sees `relayed + lost` reach a
             // sequence knows its clients have that sample (the tests wait on that sum).
             let missed = missed_before(*expected, sample.sequence);
@@ -309,7 +267,6 @@ fn run(shared: &Shared, ports: &RelayPorts, units: &mpsc::Receiver<Units>) {
         }
         done = requested;
         ports.pass(shared, units, &mut expected);
-        shared.served.store(done, Ordering::Release);
         if stop {
             return;
         }

@@ -63,7 +63,7 @@ fn one_cycle(
     let (woke, t) = measure(|| controller.wait_estimate_event(Duration::from_secs(10)));
     assert!(woke.unwrap());
     totals.client_wait += t;
-    relayed(daemon);
+    relayed(daemon, k + 1);
     let (got, t) = measure(|| {
         let e = controller.receive_estimate().unwrap();
         let r = logger.receive_raw().unwrap();

@@ -81,10 +81,11 @@ where
     });
 }
 
-/// Waits until the relay has finished every pass the daemon woke it for: its clients have
-/// every estimate published so far (while anyone was behind it).
-pub fn relayed(daemon: &DaemonPorts) {
-    while !daemon.relay_caught_up() {
+/// Waits until the daemon's relay has handed `published` estimates on (republished or
+/// counted lost) to the clients other than the controller: the relay runs on a thread of
+/// its own, so they have them only then. Yields meanwhile; the test's [`within`] bounds it.
+pub fn relayed(daemon: &DaemonPorts, published: u64) {
+    while daemon.relayed_estimates() + daemon.relay_lost() < published {
         std::thread::yield_now();
     }
 }

@@ -33,7 +33,7 @@ fn child_opens_ports() {
     let mut daemon = DaemonPorts::new(&config).unwrap();
     let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
     daemon.publish_estimate(&estimate(3)).unwrap();
-    common::relayed(&daemon);
+    common::relayed(&daemon, 1);
     assert_eq!(client.receive_estimate().unwrap(), Some(estimate(3)));
 }
 

@@ -107,7 +107,7 @@ fn a_crashed_controller_is_swept_and_replaced() {
         // The daemon was unaffected: it still publishes.
         let mut client = ClientPorts::open(&config, ClientRole::default()).unwrap();
         daemon.publish_estimate(&common::estimate(1)).unwrap();
-        common::relayed(&daemon);
+        common::relayed(&daemon, 1);
         assert_eq!(client.receive_estimate().unwrap(), Some(common::estimate(1)));
     });
 }

@@ -68,7 +68,7 @@ fn a_lagging_controller_loses_the_oldest_estimates() {
             for seq in 0..50 {
                 daemon.publish_estimate(&estimate(seq)).unwrap();
             }
-            relayed(&daemon);
+            relayed(&daemon, 50);
             let mut seen = Vec::new();
             while let Some(e) = client.receive_estimate().unwrap() {
                 seen.push(e.sequence);
@@ -90,7 +90,7 @@ fn a_client_that_never_waits_on_the_event_does_not_block_the_daemon() {
             for seq in 0..20_000 {
                 daemon.publish_estimate(&estimate(seq)).unwrap();
             }
-            relayed(&daemon);
+            relayed(&daemon, 20_000);
             // The pending signal is still there, and the newest estimate with it.
             assert!(client.wait_estimate_event(Duration::from_secs(5)).unwrap());
             assert_eq!(client.latest_estimate().unwrap(), Some(estimate(19_999)));

@@ -48,7 +48,7 @@ fn the_loop_delivers_to_the_same_queues_however_many_clients_subscribe() {
             published += 1;
             assert_eq!(daemon.loop_estimate_queues(), 3, "{n} observers");
             assert_eq!(daemon.estimate_subscribers(), 2 + n);
-            relayed(&daemon);
+            relayed(&daemon, published);
             assert_eq!(drain(&mut ctl), vec![published - 1]);
             assert_eq!(drain(&mut logger), vec![published - 1]);
             for o in &mut observers {
@@ -75,8 +75,8 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
         let mut behind = ClientPorts::open(&config, ClientRole::default()).unwrap();
         let mut logger = ClientPorts::open(&config, logger()).unwrap();
         let (mut relayed_seen, mut estimates, mut raws) = (Vec::new(), Vec::new(), Vec::new());
-        let mut read_logger = |daemon: &DaemonPorts| {
-            relayed(daemon);
+        let mut read_logger = |daemon: &DaemonPorts, published: u64| {
+            relayed(daemon, published);
             while let Some(e) = behind.receive_estimate().unwrap() {
                 assert_eq!(e, estimate(e.sequence), "payload unchanged");
                 relayed_seen.push(e.sequence);
@@ -105,10 +105,10 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
             // the daemon's queue).
             assert_eq!(daemon.take_latest_command().map(|c| c.cycle_answered), Some(k));
             if (k + 1) % LAG == 0 {
-                read_logger(&daemon);
+                read_logger(&daemon, k + 1);
             }
         }
-        read_logger(&daemon);
+        read_logger(&daemon, N);
         assert_eq!(relayed_seen, (0..N).collect::<Vec<_>>());
         assert_eq!(estimates, (0..N).collect::<Vec<_>>());
         assert_eq!(raws, (0..N).collect::<Vec<_>>());
@@ -130,7 +130,7 @@ fn a_gap_the_relay_sees_is_counted_and_passed_on() {
         for &k in &sent {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
-        relayed(&daemon);
+        relayed(&daemon, 16);
         assert_eq!(daemon.relay_lost(), 4);
         assert_eq!(daemon.relayed_estimates(), 12);
         assert_eq!(drain(&mut logger), sent);
@@ -175,95 +175,5 @@ fn the_controller_and_a_monitor_have_the_units_with_their_first_estimate() {
             assert_eq!(client.latest_estimate().unwrap(), Some(estimate(1)));
             assert_eq!(client.latest_units().unwrap(), Some(units));
         }
-    });
-}
-
-/// With a controller alone nobody is behind the relay: the loop does not wake it (the
-/// publish costs what it cost before the relay). An observer that comes makes the loop wake
-/// it from the next publish on; once it has left, the loop stops again.
-#[test]
-fn the_loop_wakes_the_relay_only_while_someone_is_behind_it() {
-    within(LIMIT, || {
-        let (config, _root) = isolated("relay-wakes");
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut ctl = ClientPorts::open(&config, controller()).unwrap();
-        for k in 0..10 {
-            daemon.publish_estimate(&estimate(k)).unwrap();
-        }
-        assert_eq!(daemon.relay_wakes(), 0, "a controller alone");
-        assert_eq!(drain(&mut ctl).last(), Some(&9));
-        let mut monitor = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        for k in 10..13 {
-            daemon.publish_estimate(&estimate(k)).unwrap();
-        }
-        assert_eq!(daemon.relay_wakes(), 3, "one wake per estimate with a monitor");
-        relayed(&daemon);
-        assert_eq!(drain(&mut monitor), vec![10, 11, 12]);
-        drop(monitor);
-        for k in 13..20 {
-            daemon.publish_estimate(&estimate(k)).unwrap();
-        }
-        assert_eq!(daemon.relay_wakes(), 3, "the monitor has left");
-        assert_eq!(daemon.relay_lost(), 0);
-    });
-}
-
-/// Nobody behind the relay for more estimates than its queue holds (so its queue dropped
-/// the oldest): a client that joins then gets the estimates published after it came, in
-/// order, no older one (no stale history sample) and no false loss: the relay passes over
-/// those of the pause without counting them lost. A second pause and client: the same.
-#[test]
-fn a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss() {
-    const QUEUE: usize = 16;
-    within(LIMIT, || {
-        let (mut config, _root) = isolated("relay-late");
-        config.limits = IpcLimits { estimate_buffer: QUEUE, ..IpcLimits::default() };
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut next = 0;
-        for pause in [100u64, 3] {
-            for _ in 0..pause {
-                daemon.publish_estimate(&estimate(next)).unwrap();
-                next += 1;
-            }
-            let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
-            let first = next;
-            for _ in 0..5 {
-                daemon.publish_estimate(&estimate(next)).unwrap();
-                next += 1;
-            }
-            relayed(&daemon);
-            assert_eq!(drain(&mut late), (first..next).collect::<Vec<_>>(), "after {pause}");
-            assert_eq!(daemon.relay_lost(), 0, "after {pause}");
-        }
-        assert_eq!(daemon.relayed_estimates(), 10);
-        assert!(daemon.relay_skipped() > 0);
-    });
-}
-
-/// A client that stalls (never reads) loses the oldest of its own queue, not the relay's:
-/// the relay counts no loss for it, and a client that keeps up beside it gets every
-/// estimate.
-#[test]
-fn a_stalled_client_costs_the_others_nothing_and_the_relay_counts_no_loss() {
-    const QUEUE: usize = 16;
-    within(LIMIT, || {
-        let (mut config, _root) = isolated("relay-stall");
-        config.limits = IpcLimits { estimate_buffer: QUEUE, ..IpcLimits::default() };
-        let mut daemon = DaemonPorts::new(&config).unwrap();
-        let mut stalled = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        let mut reader = ClientPorts::open(&config, ClientRole::default()).unwrap();
-        let mut read = Vec::new();
-        for k in 0..100 {
-            daemon.publish_estimate(&estimate(k)).unwrap();
-            if k % 8 == 7 {
-                relayed(&daemon);
-                read.extend(drain(&mut reader));
-            }
-        }
-        relayed(&daemon);
-        read.extend(drain(&mut reader));
-        assert_eq!(read, (0..100).collect::<Vec<_>>());
-        assert_eq!(daemon.relay_lost(), 0);
-        assert_eq!(drain(&mut stalled), (100 - QUEUE as u64..100).collect::<Vec<_>>());
     });
 }

@@ -25,7 +25,7 @@ fn a_client_receives_every_estimate_in_order() {
                 for k in 0..10 {
                     daemon.publish_estimate(&estimate(burst * 10 + k)).unwrap();
                 }
-                relayed(&daemon);
+                relayed(&daemon, burst * 10 + 10);
                 while let Some(sample) = client.receive_estimate().unwrap() {
                     assert_eq!(sample, estimate(expected));
                     expected += 1;
@@ -72,7 +72,7 @@ fn a_finished_estimate_is_sent_as_its_finish_left_it() {
             let mut expected = estimate(7);
             expected.publish_ns = 123_456;
             assert_eq!(sent, expected);
-            relayed(&daemon);
+            relayed(&daemon, 1);
             assert_eq!(client.receive_estimate().unwrap(), Some(expected));
         },
     );
@@ -100,11 +100,11 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
             daemon.publish_estimate(&estimate(seq)).unwrap();
             // Its first wait may have returned on the pending sample with the relay's signal
             // still to come: a later wait can wake on that one, before this estimate is in.
-            relayed(&daemon);
+            relayed(&daemon, seq + 1);
             assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
             assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
         }
-        relayed(&daemon);
+        relayed(&daemon, 20);
         for p in &mut pollers {
             let got: Vec<u64> =
                 std::iter::from_fn(|| p.receive_estimate().unwrap()).map(|e| e.sequence).collect();
@@ -128,7 +128,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
             (0..15).map(|_| ClientPorts::open(&config, ClientRole::default()).unwrap()).collect();
         // The first wait of each connects it (returning at once: an estimate is pending).
         daemon.publish_estimate(&estimate(0)).unwrap();
-        relayed(&daemon);
+        relayed(&daemon, 1);
         for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
             assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
             assert_eq!(client.receive_estimate().unwrap(), Some(estimate(0)));
@@ -141,7 +141,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
             // A client may hold a signal from before (its first wait returned on the pending
             // sample): with the relay on a thread of its own, its estimate may not be there
             // yet when that signal wakes it; once relayed it is.
-            relayed(&daemon);
+            relayed(&daemon, seq + 1);
             for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
                 assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap(), "{seq}");
                 assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
@@ -152,7 +152,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
 }
 
 #[test]
-fn raw_stats_and_a_late_client_gets_the_next_estimate() {
+fn raw_stats_and_a_late_client_gets_history() {
     within(LIMIT, || {
         let (config, _root) = isolated("raw");
         let mut daemon = DaemonPorts::new(&config).unwrap();
@@ -172,16 +172,16 @@ fn raw_stats_and_a_late_client_gets_the_next_estimate() {
         daemon.publish_stats(&stats).unwrap();
         daemon.publish_estimate(&estimate(0)).unwrap();
         daemon.publish_estimate(&estimate(1)).unwrap();
-        relayed(&daemon);
+        relayed(&daemon, 2);
         assert_eq!(logger.latest_stats().unwrap(), Some(stats));
         assert_eq!(logger.latest_estimate().unwrap(), Some(estimate(1)));
 
-        // A client of the relay that connects later gets the next estimate, and no history
-        // sample (the relay's newest may be from before a pause with nobody behind it; see
-        // relay::a_client_that_joins_after_a_pause_sees_the_next_estimates_and_no_false_loss).
+        // A client that connects later gets the previous estimate (history) along with the
+        // next one: the daemon's publisher delivers history when it next sends.
         let mut late = ClientPorts::open(&config, ClientRole::default()).unwrap();
         daemon.publish_estimate(&estimate(2)).unwrap();
-        relayed(&daemon);
+        relayed(&daemon, 3);
+        assert_eq!(late.receive_estimate().unwrap(), Some(estimate(1)));
         assert_eq!(late.receive_estimate().unwrap(), Some(estimate(2)));
         assert_eq!(late.receive_estimate().unwrap(), None);
         daemon.publish_raw(&raw(100)).unwrap();
@@ -298,7 +298,7 @@ fn a_controller_queues_only_the_newest_estimates_and_a_monitor_every_one() {
         for k in 0..10 {
             daemon.publish_estimate(&estimate(k)).unwrap();
         }
-        relayed(&daemon);
+        relayed(&daemon, 10);
         let drain = |c: &mut ClientPorts| -> Vec<u64> {
             std::iter::from_fn(|| c.receive_estimate().unwrap()).map(|s| s.sequence).collect()
         };
