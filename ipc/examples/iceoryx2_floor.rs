@@ -32,7 +32,7 @@ use std::time::Duration;
 
 mod common;
 
-use common::{now_ns, pin, Pace};
+use common::{now_ns, pin, OneWay, Pace};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory;
@@ -60,12 +60,8 @@ fn parse() -> Result<Args, String> {
         client_loop: false,
         subscriber_buffer: 0,
     };
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = || {
-            it.next().and_then(|v| v.parse::<u64>().ok()).ok_or(format!("{flag} needs a number"))
-        };
-        match flag.as_str() {
+    common::parse_flags(|flag, value| {
+        match flag {
             "--period-us" => a.period_us = value()?,
             "--samples" => a.samples = value()? as usize,
             "--publisher-cpu" => a.publisher_cpu = value()? as usize,
@@ -76,7 +72,8 @@ fn parse() -> Result<Args, String> {
             "--subscriber-buffer" => a.subscriber_buffer = value()? as usize,
             other => return Err(format!("unknown option {other}")),
         }
-    }
+        Ok(())
+    })?;
     Ok(a)
 }
 
@@ -190,10 +187,8 @@ fn subscriber(
     };
     let listener = services.events.listener_builder().create()?;
     ready.store(SUBSCRIBED, Ordering::Release);
-    let mut one_way = Vec::with_capacity(a.samples);
-    let last = a.samples as u64 - 1;
-    let mut newest = None;
-    while newest != Some(last) {
+    let mut one_way = OneWay::new(a.samples);
+    while !one_way.done() {
         if a.event {
             listener.blocking_wait(|_| {})?;
         }
@@ -205,12 +200,7 @@ fn subscriber(
                 got = Some(*s.payload());
             }
             match got {
-                Some(s) => {
-                    let t = now_ns();
-                    one_way.push(t.saturating_sub(s.publish_ns));
-                    newest = Some(s.sequence);
-                    received.store(s.sequence + 1, Ordering::Release);
-                }
+                Some(s) => one_way.note(now_ns(), s.publish_ns, s.sequence, received),
                 None => {
                     std::hint::black_box(std::time::Instant::now());
                     std::hint::spin_loop();
@@ -220,19 +210,15 @@ fn subscriber(
         }
         while let Some(s) = subscriber.receive()? {
             let t = now_ns();
-            one_way.push(t.saturating_sub(s.payload().publish_ns));
-            newest = Some(s.payload().sequence);
-            received.store(s.payload().sequence + 1, Ordering::Release);
+            one_way.note(t, s.payload().publish_ns, s.payload().sequence, received);
         }
     }
-    Ok(one_way)
+    Ok(one_way.times)
 }
 
 fn main() -> Res<()> {
     let a = Arc::new(parse()?);
-    if a.samples == 0 {
-        return Err("--samples must be at least 1".into());
-    }
+    common::at_least_one(a.samples)?;
     let root = tempfile::Builder::new().prefix("iox-floor").tempdir_in("/tmp")?;
     let (a2, r2) = (a.clone(), root.path().to_path_buf());
     let one_way = common::run_pair(

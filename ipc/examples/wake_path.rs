@@ -25,7 +25,7 @@ use std::time::Duration;
 
 mod common;
 
-use common::{now_ns, pin, Pace};
+use common::{now_ns, pin, OneWay, Pace};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcConfig};
 use shm_schema::EstimateSample;
 
@@ -40,12 +40,8 @@ struct Args {
 fn parse() -> Result<Args, String> {
     let mut a =
         Args { period_us: 1000, samples: 10_000, observer: false, spin: false, touch_kib: 0 };
-    let mut it = std::env::args().skip(1);
-    while let Some(flag) = it.next() {
-        let mut value = || {
-            it.next().and_then(|v| v.parse::<u64>().ok()).ok_or(format!("{flag} needs a number"))
-        };
-        match flag.as_str() {
+    common::parse_flags(|flag, value| {
+        match flag {
             "--period-us" => a.period_us = value()?,
             "--samples" => a.samples = value()? as usize,
             "--observer" => a.observer = true,
@@ -53,7 +49,8 @@ fn parse() -> Result<Args, String> {
             "--touch-kib" => a.touch_kib = value()? as usize,
             other => return Err(format!("unknown option {other}")),
         }
-    }
+        Ok(())
+    })?;
     Ok(a)
 }
 
@@ -104,34 +101,29 @@ fn client(a: &Args, config: &IpcConfig, received: &AtomicU64, ready: &AtomicU8) 
         client.try_estimate_event()?;
     }
     ready.store(SUBSCRIBED, Ordering::Release);
-    let mut one_way = Vec::with_capacity(a.samples);
-    let last = a.samples as u64 - 1;
-    let mut newest = None;
+    let mut one_way = OneWay::new(a.samples);
     let mut started = std::time::Instant::now();
-    while newest != Some(last) {
+    while !one_way.done() {
         // A wait may return early without a signal (as `Client::wait` knows): wait again
         // until a sample is there or 5 s passed.
         if !a.spin && !client.wait_estimate_event(Duration::from_secs(5))? {
             if started.elapsed() > Duration::from_secs(5) {
+                let newest = one_way.newest;
                 return Err(format!("nothing after sample {newest:?} within 5 s").into());
             }
         } else {
             started = std::time::Instant::now();
         }
         while let Some(s) = client.receive_estimate()? {
-            one_way.push(now_ns().saturating_sub(s.publish_ns));
-            newest = Some(s.sequence);
-            received.store(s.sequence + 1, Ordering::Release);
+            one_way.note(now_ns(), s.publish_ns, s.sequence, received);
         }
     }
-    Ok(one_way)
+    Ok(one_way.times)
 }
 
 fn main() -> Res<()> {
     let a = Arc::new(parse()?);
-    if a.samples == 0 {
-        return Err("--samples must be at least 1".into());
-    }
+    common::at_least_one(a.samples)?;
     let root = tempfile::Builder::new().prefix("iox-wake").tempdir_in("/tmp")?;
     let mut config = IpcConfig::with_prefix(&format!("wake-path/{}", std::process::id()));
     config.root = Some(root.path().to_path_buf());

@@ -395,8 +395,37 @@ pub(crate) fn predicted(d: &Edges, p: &DrivenLoad, dt: f64) -> Option<Vec<f64>> 
     twist_at(&motor, p, &d.t, dt, n).map(|v| v.into_iter().map(|(x, _)| x).collect())
 }
 
+/// What the lab's driven-load tests share: a load with every term of its equation, and a
+/// motor path that wobbles at irregular samples.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use super::*;
+
+    /// A load with play, friction, a constant torque and a start twist.
+    pub(crate) const LOAD: DrivenLoad = DrivenLoad {
+        stiffness: 4e5,
+        damping: 30.0,
+        viscous: 2.0,
+        coulomb: 500.0,
+        coulomb_velocity: 3.0,
+        torque: 10.0,
+        gap: 0.7,
+        start_twist: 0.2,
+        start_rate: -5.0,
+    };
+
+    /// 700 irregular sample times, s, and the motor's positions at them, counts: a sine
+    /// with a faster ripple (the motor's curve is `Motor::new(&t, &x)`).
+    pub(crate) fn wobbly_motor() -> (Vec<f64>, Vec<f64>) {
+        let t: Vec<f64> = (0..700).map(|k| k as f64 * 7.3e-4 + 1e-4 * (k as f64).sin()).collect();
+        let x = t.iter().map(|t| 100.0 * (3.0 * t).sin() + (40.0 * t).cos()).collect();
+        (t, x)
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::fixtures::{wobbly_motor, LOAD};
     use super::*;
 
     /// The Hermite curve passes through the points with the secant's slope on a line.
@@ -417,20 +446,9 @@ mod tests {
     /// queries between and on the cycle's steps.
     #[test]
     fn a_kept_path_gives_the_live_curves_twist_exactly() {
-        let t: Vec<f64> = (0..700).map(|k| k as f64 * 7.3e-4 + 1e-4 * (k as f64).sin()).collect();
-        let x: Vec<f64> = t.iter().map(|t| 100.0 * (3.0 * t).sin() + (40.0 * t).cos()).collect();
+        let (t, x) = wobbly_motor();
         let m = Motor::new(&t, &x);
-        let p = DrivenLoad {
-            stiffness: 4e5,
-            damping: 30.0,
-            viscous: 2.0,
-            coulomb: 500.0,
-            coulomb_velocity: 3.0,
-            torque: 10.0,
-            gap: 0.7,
-            start_twist: 0.2,
-            start_rate: -5.0,
-        };
+        let p = LOAD;
         let queries = &t[3..];
         let live = twist_at(&m, &p, queries, 1e-3, 7).unwrap();
         let path = MotorPath::new(&m, queries, 1e-3, 7, 1 << 20).unwrap();
@@ -445,20 +463,9 @@ mod tests {
     /// path and on the live curve; one that runs away is `None` and does not stop the others.
     #[test]
     fn loads_side_by_side_give_each_ones_twist_exactly() {
-        let t: Vec<f64> = (0..700).map(|k| k as f64 * 7.3e-4 + 1e-4 * (k as f64).sin()).collect();
-        let x: Vec<f64> = t.iter().map(|t| 100.0 * (3.0 * t).sin() + (40.0 * t).cos()).collect();
+        let (t, x) = wobbly_motor();
         let m = Motor::new(&t, &x);
-        let base = DrivenLoad {
-            stiffness: 4e5,
-            damping: 30.0,
-            viscous: 2.0,
-            coulomb: 500.0,
-            coulomb_velocity: 3.0,
-            torque: 10.0,
-            gap: 0.7,
-            start_twist: 0.2,
-            start_rate: -5.0,
-        };
+        let base = LOAD;
         let runaway = DrivenLoad { damping: -3e3, ..base };
         let loads: Vec<DrivenLoad> = (0..11)
             .map(|k| match k {

@@ -1,48 +1,16 @@
 //! One RK4 step of the driven load's equation ([`DrivenLoad`]), as the fits take it: the
 //! arithmetic of [`LoadState::step`] operation for operation (the same results to the bit),
-//! with two savings. Coulomb's tanh is not called where it is ±1 in `f64` (|argument| ≥ 22,
-//! where libm's tanh returns ±1 exactly: beyond 19.1 the difference from 1 is below half an
-//! ulp), which is most of a moving load's steps; and up to [`LANES`] loads on the same motor
-//! samples are stepped side by side, stage by stage, so that their independent chains
-//! overlap in the processor (a Jacobian's columns: one parameter set each).
+//! with up to [`LANES`] loads on the same motor samples stepped side by side, stage by stage,
+//! so that their independent chains overlap in the processor (a Jacobian's columns: one
+//! parameter set each). The acceleration is the model's own ([`DrivenLoad::acceleration`],
+//! which skips Coulomb's tanh where it is ±1).
 
 use crate::model::{DrivenLoad, LoadState, MotorAt};
-
-/// [`DrivenLoad::acceleration`], to the bit.
-#[inline]
-fn acceleration(p: &DrivenLoad, d: f64, dd: f64, v: f64) -> f64 {
-    let half = 0.5 * p.gap;
-    let shaft = if d > half {
-        p.stiffness * (d - half) + p.damping * dd
-    } else if d < -half {
-        p.stiffness * (d + half) + p.damping * dd
-    } else {
-        0.0
-    };
-    let coulomb =
-        if p.coulomb == 0.0 { 0.0 } else { p.coulomb * saturated_tanh(v / p.coulomb_velocity) };
-    shaft - p.viscous * v - coulomb + p.torque
-}
-
-/// `x.tanh()`, without the call where it is ±1.
-#[inline]
-fn saturated_tanh(x: f64) -> f64 {
-    if x >= SATURATED {
-        1.0
-    } else if x <= -SATURATED {
-        -1.0
-    } else {
-        x.tanh()
-    }
-}
-
-/// Where tanh is ±1 in `f64` (from 19.1 on; libm's own cut is 22).
-const SATURATED: f64 = 22.0;
 
 /// The load's acceleration with the motor at `m`, the load at `x`, `v`.
 #[inline]
 fn at(p: &DrivenLoad, m: MotorAt, x: f64, v: f64) -> f64 {
-    acceleration(p, m.position - x, m.velocity - v, v)
+    p.acceleration(m.position - x, m.velocity - v, v)
 }
 
 /// [`LoadState::step`]: one RK4 step of length `h`, the motor at the step's start, middle
@@ -105,34 +73,13 @@ pub(crate) fn step_lanes(p: &[DrivenLoad], s: &mut Lanes, m: [MotorAt; 3], h: f6
 mod tests {
     use super::*;
 
-    /// tanh is ±1 exactly where the call is skipped, and not below 19.
-    #[test]
-    fn tanh_is_one_where_it_is_not_called() {
-        for k in 0..20_000 {
-            let x = SATURATED + k as f64 * 1e-3;
-            assert_eq!(x.tanh(), 1.0, "{x}");
-            assert_eq!((-x).tanh(), -1.0, "{x}");
-        }
-        assert!(19.0f64.tanh() < 1.0);
-        assert!(saturated_tanh(f64::NAN).is_nan());
-    }
-
     /// The loads of a grid (play closed on either side and open, friction on and off, the
     /// load sticking and sliding) stepped alone and side by side give `LoadState::step`'s
     /// results to the bit.
     #[test]
     fn the_steps_are_the_models_to_the_bit() {
-        let base = DrivenLoad {
-            stiffness: 4e5,
-            damping: 30.0,
-            viscous: 2.0,
-            coulomb: 500.0,
-            coulomb_velocity: 3.0,
-            torque: 10.0,
-            gap: 0.7,
-            start_twist: 0.0,
-            start_rate: 0.0,
-        };
+        // The start twist and rate are the run's start, not the step's.
+        let base = crate::driven_load::fixtures::LOAD;
         let loads: Vec<DrivenLoad> = (0..LANES)
             .map(|k| DrivenLoad {
                 coulomb: if k == 3 { 0.0 } else { base.coulomb * (1.0 + k as f64) },

@@ -102,7 +102,7 @@ impl DrivenLoad {
         let coulomb = if self.coulomb == 0.0 {
             0.0
         } else {
-            self.coulomb * (v / self.coulomb_velocity).tanh()
+            self.coulomb * saturated_tanh(v / self.coulomb_velocity)
         };
         shaft - self.viscous * v - coulomb + self.torque
     }
@@ -230,9 +230,38 @@ pub fn hermite(s: f64, dt: f64, a: MotorAt, b: MotorAt) -> MotorAt {
     MotorAt { position, velocity }
 }
 
+/// `x.tanh()`, without the call where it is ±1 in `f64` (|x| ≥ [`SATURATED`]): the same
+/// value, and most of a moving load's steps then skip libm's tanh.
+#[inline]
+fn saturated_tanh(x: f64) -> f64 {
+    if x >= SATURATED {
+        1.0
+    } else if x <= -SATURATED {
+        -1.0
+    } else {
+        x.tanh()
+    }
+}
+
+/// Where tanh is ±1 in `f64` (from 19.1 on, where the difference from 1 is below half an
+/// ulp; libm's own cut is 22).
+const SATURATED: f64 = 22.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// tanh is ±1 exactly where the call is skipped, and not below 19.
+    #[test]
+    fn tanh_is_one_where_it_is_not_called() {
+        for k in 0..20_000 {
+            let x = SATURATED + k as f64 * 1e-3;
+            assert_eq!(x.tanh(), 1.0, "{x}");
+            assert_eq!((-x).tanh(), -1.0, "{x}");
+        }
+        assert!(19.0f64.tanh() < 1.0);
+        assert!(saturated_tanh(f64::NAN).is_nan());
+    }
 
     fn spring() -> DrivenLoad {
         DrivenLoad { stiffness: 2500.0, start_twist: 1.0, ..DrivenLoad::NONE }

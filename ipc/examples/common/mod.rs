@@ -1,5 +1,20 @@
-//! What the examples share: the clock, CPU pinning, an absolute sleep, the publisher's pace,
-//! the two threads of a run and its percentiles.
+//! What the examples share: the command line, the clock, CPU pinning, an absolute sleep, the publisher's pace,
+//! the two threads of a run, the subscriber's tally and its percentiles.
+
+/// Reads the command line: `on(flag, value)` for each flag sets what it names, where
+/// `value()` takes the next argument as a number ("FLAG needs a number" when it is not one).
+pub fn parse_flags(
+    mut on: impl FnMut(&str, &mut dyn FnMut() -> Result<u64, String>) -> Result<(), String>,
+) -> Result<(), String> {
+    let mut it = std::env::args().skip(1);
+    while let Some(flag) = it.next() {
+        let mut value = || {
+            it.next().and_then(|v| v.parse::<u64>().ok()).ok_or(format!("{flag} needs a number"))
+        };
+        on(&flag, &mut value)?;
+    }
+    Ok(())
+}
 
 /// `CLOCK_MONOTONIC` in ns.
 pub fn now_ns() -> u64 {
@@ -82,4 +97,48 @@ pub fn percentiles(sorted: &[u64]) -> String {
     let Some(&max) = sorted.last() else { return "no samples".into() };
     let q = |p: f64| sorted[((p * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1];
     format!("p50 {} ns, p99 {} ns, p99.9 {} ns, max {max} ns", q(0.5), q(0.99), q(0.999))
+}
+
+/// What a run's subscriber measured: the one-way time of each sample it received, ns, and
+/// the newest sample's sequence.
+pub struct OneWay {
+    /// One-way times, in the order received.
+    pub times: Vec<u64>,
+    /// The newest sequence received.
+    pub newest: Option<u64>,
+    last: u64,
+}
+
+impl OneWay {
+    /// A tally for a run of `samples` (at least 1) samples, sequences `0..samples`.
+    pub fn new(samples: usize) -> OneWay {
+        OneWay { times: Vec::with_capacity(samples), newest: None, last: samples as u64 - 1 }
+    }
+
+    /// Whether the run's last sample has come.
+    pub fn done(&self) -> bool {
+        self.newest == Some(self.last)
+    }
+
+    /// Notes the sample `sequence`, published at `publish_ns` and stamped at `now_ns`, and
+    /// tells the publisher (`received`: the samples the subscriber has).
+    pub fn note(
+        &mut self,
+        now_ns: u64,
+        publish_ns: u64,
+        sequence: u64,
+        received: &std::sync::atomic::AtomicU64,
+    ) {
+        self.times.push(now_ns.saturating_sub(publish_ns));
+        self.newest = Some(sequence);
+        received.store(sequence + 1, std::sync::atomic::Ordering::Release);
+    }
+}
+
+/// An error for a run of no samples (every run ends with its last sample).
+pub fn at_least_one(samples: usize) -> Result<(), Box<dyn std::error::Error>> {
+    if samples == 0 {
+        return Err("--samples must be at least 1".into());
+    }
+    Ok(())
 }

@@ -61,6 +61,19 @@ velocity_amplitude = 10.0
 frequency = 2.0
 "#;
 
+/// A `[plant]` of kind "profile": constant `velocity`, rad/s, plus one sine per
+/// `(velocity amplitude rad/s, frequency Hz)` in `sines`.
+pub fn profile(velocity: f64, sines: &[(f64, f64)]) -> String {
+    let mut text =
+        format!("[plant]\nkind = \"profile\"\n[plant.profile]\nvelocity = {velocity:?}\n");
+    for (amplitude, frequency) in sines {
+        text += &format!(
+            "[[plant.profile.sine]]\nvelocity_amplitude = {amplitude:?}\nfrequency = {frequency:?}\n"
+        );
+    }
+    text
+}
+
 /// Records the scenario `text` into `dir/name` and returns the recording's path.
 pub fn record(text: &str, dir: &Path, name: &str) -> PathBuf {
     let scenario = hw_sim::Scenario::parse(text, name, &[]).unwrap();

@@ -41,49 +41,24 @@ const SIGMA_CH2: f64 = 20e-9;
 const KINEMATIC_S: f64 = 1.0;
 const DYNAMIC_S: f64 = 2.0;
 
-/// Two motions of the kinematic cases: 20 rad/s swinging by 10 rad/s at 2 Hz, and 35 rad/s
+/// Motion `k` of the kinematic cases: 20 rad/s swinging by 10 rad/s at 2 Hz, and 35 rad/s
 /// swinging by 20 rad/s at 1.5 Hz (velocity-dependent effects need the swing).
-const PROFILES: [&str; 2] = [
-    common::PROFILE,
-    r#"
-[plant]
-kind = "profile"
+fn kinematic_profile(k: usize) -> String {
+    match k {
+        0 => common::PROFILE.to_string(),
+        _ => common::profile(35.0, &[(20.0, 1.5)]),
+    }
+}
 
-[plant.profile]
-velocity = 35.0
-
-[[plant.profile.sine]]
-velocity_amplitude = 20.0
-frequency = 1.5
-"#,
-];
-
-/// Back and forth (position is not a function of time): ±20 rad/s at 1 Hz, and 25 rad/s at
-/// 1.2 Hz with 8 rad/s at 3 Hz on it (under one sine alone the position is proportional to
-/// the acceleration, and scale and inertial twist are one column).
-const BACK_AND_FORTH: [&str; 2] = [
-    r#"
-[plant]
-kind = "profile"
-[plant.profile]
-velocity = 0.0
-[[plant.profile.sine]]
-velocity_amplitude = 20.0
-frequency = 1.0
-"#,
-    r#"
-[plant]
-kind = "profile"
-[plant.profile]
-velocity = 0.0
-[[plant.profile.sine]]
-velocity_amplitude = 25.0
-frequency = 1.2
-[[plant.profile.sine]]
-velocity_amplitude = 8.0
-frequency = 3.0
-"#,
-];
+/// Back and forth (position is not a function of time), motion `k`: ±20 rad/s at 1 Hz, and
+/// 25 rad/s at 1.2 Hz with 8 rad/s at 3 Hz on it (under one sine alone the position is
+/// proportional to the acceleration, and scale and inertial twist are one column).
+fn back_and_forth(k: usize) -> String {
+    match k {
+        0 => common::profile(0.0, &[(20.0, 1.0)]),
+        _ => common::profile(0.0, &[(25.0, 1.2), (8.0, 3.0)]),
+    }
+}
 
 /// Commands with an offset (the motion reverses at other times than the torque does): a
 /// step onto 0.02 + 0.05 sin(2π·2 t) V, and a smooth start onto 0.015 + 0.04 sin(2π·1.5 t)
@@ -238,9 +213,9 @@ damping = 9e-4
 /// What the motion of a case is.
 #[derive(Clone, Copy)]
 enum Motion {
-    /// A kinematic profile (`PROFILES`), `KINEMATIC_S` long.
+    /// A kinematic profile (`kinematic_profile`), `KINEMATIC_S` long.
     Profile,
-    /// Back and forth (`BACK_AND_FORTH`), `KINEMATIC_S` long.
+    /// Back and forth (`back_and_forth`), `KINEMATIC_S` long.
     BackAndForth,
     /// A plant driven by a command (`DYNAMIC_S` long).
     Dynamics { plant: &'static str, commands: &'static [&'static str; 2] },
@@ -338,13 +313,25 @@ mod cases {
         Expect::Found { effect, variant: None, param, left, position, velocity_falls, twins }
     }
 
-    /// `found` of the driven load, named `variant` (its twins: the quasi-static variants
-    /// it replaces, which explain less).
-    pub fn as_variant(variant: &'static str, mut e: Expect) -> Expect {
-        if let Expect::Found { variant: v, .. } = &mut e {
-            *v = Some(variant);
+    /// The driven load found first and named `variant`: `param` (name, true value) within
+    /// 10 %, the residual within `floor` times the noise floor, the replay's position error
+    /// down 3x on each motion and its velocity error down 10 % (its twins: the quasi-static
+    /// variants it replaces, which explain less).
+    pub fn driven_load(
+        variant: &'static str,
+        param: (&'static str, f64),
+        floor: f64,
+        twins: &'static [(Effect, f64)],
+    ) -> Expect {
+        Expect::Found {
+            effect: Effect::DrivenLoad,
+            variant: Some(variant),
+            param: Some((param.0, param.1, 0.1)),
+            left: Left::Floor(floor),
+            position: Some([3.0, 3.0]),
+            velocity_falls: true,
+            twins,
         }
-        e
     }
 
     pub fn eccentricity() -> Case {
@@ -505,16 +492,11 @@ mod cases {
             // smooth start's motion reverses (its velocity dips below zero), and what is left
             // sits at the reversals (|v| < 300 counts/s), where channel 1's transitions are
             // far apart and the motor's path between them (a Hermite curve) is not observed.
-            expect: as_variant(
+            expect: driven_load(
                 "torsion",
-                found(
-                    Effect::DrivenLoad,
-                    Some(("stiffness", 2500.0, 0.1)),
-                    Left::Floor(50.0),
-                    Some([3.0, 3.0]),
-                    true,
-                    &[(Effect::InertialTorsion, 0.05), (Effect::ViscousTorsion, 0.05)],
-                ),
+                ("stiffness", 2500.0),
+                50.0,
+                &[(Effect::InertialTorsion, 0.05), (Effect::ViscousTorsion, 0.05)],
             ),
             extra: None,
         }
@@ -528,16 +510,11 @@ mod cases {
             // stiffness / load inertia = 0.1 / 4e-5 = 2500 1/s², no friction: the shaft's
             // ring after the step onto the first command is the load's own motion. Measured:
             // 0.5-0.8x the floor, stiffness 2500.0, damping 2.49-2.50 (1e-4 / 4e-5 = 2.5).
-            expect: as_variant(
+            expect: driven_load(
                 "inertial_torsion",
-                found(
-                    Effect::DrivenLoad,
-                    Some(("stiffness", 2500.0, 0.1)),
-                    Left::Floor(2.0),
-                    Some([3.0, 3.0]),
-                    true,
-                    &[(Effect::ViscousTorsion, 0.05)],
-                ),
+                ("stiffness", 2500.0),
+                2.0,
+                &[(Effect::ViscousTorsion, 0.05)],
             ),
             extra: None,
         }
@@ -567,16 +544,11 @@ mod cases {
             // damping 7e-3 / 1e-5 = 700 1/s). Measured (3 seeds x 2 motions): 1.4e-3..2.0e-3
             // left, 12-17x the jitter floor, and less than the true parameters leave (16-24x:
             // `backlash_fit`); before the fit's grid of starts, 1.8e-3..4.6e-2 (17-400x).
-            expect: as_variant(
+            expect: driven_load(
                 "backlash",
-                found(
-                    Effect::DrivenLoad,
-                    Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                    Left::Floor(25.0),
-                    Some([3.0, 3.0]),
-                    true,
-                    &[(Effect::Hysteresis, 0.3)],
-                ),
+                ("gap", 0.05 * COUNTS_PER_RAD),
+                25.0,
+                &[(Effect::Hysteresis, 0.3)],
             ),
             extra: Some(backlash_fit),
         }
@@ -588,16 +560,11 @@ mod cases {
             // The load stops while the motor crosses the gap: the friction (1e-3 / 1e-6 =
             // 1000 rad/s²) stops it faster than the motor reverses. Measured: 1.1e-3..2.1e-3
             // left (5-10x the floor; the moments of sticking), 0.16-0.19 quasi-static.
-            expect: as_variant(
+            expect: driven_load(
                 "hysteresis",
-                found(
-                    Effect::DrivenLoad,
-                    Some(("gap", 0.05 * COUNTS_PER_RAD, 0.1)),
-                    Left::Floor(15.0),
-                    Some([3.0, 3.0]),
-                    true,
-                    &[(Effect::Backlash, 0.005)],
-                ),
+                ("gap", 0.05 * COUNTS_PER_RAD),
+                15.0,
+                &[(Effect::Backlash, 0.005)],
             ),
             extra: Some(partly_explained),
         }
@@ -728,8 +695,8 @@ struct Run {
 /// The scenario of `world` for `seed` and motion `k`.
 fn scenario(world: &World, seed: u64, k: usize) -> String {
     let (motion, duration) = match world.motion {
-        Motion::Profile => (PROFILES[k].to_string(), KINEMATIC_S),
-        Motion::BackAndForth => (BACK_AND_FORTH[k].to_string(), KINEMATIC_S),
+        Motion::Profile => (kinematic_profile(k), KINEMATIC_S),
+        Motion::BackAndForth => (back_and_forth(k), KINEMATIC_S),
         Motion::Dynamics { plant, commands } => (format!("{}\n{plant}", commands[k]), DYNAMIC_S),
     };
     let ch1 = world.ch1.replace("{seed}", &seed.to_string());

@@ -50,6 +50,15 @@ fn record_late_edge(rec: &mut SnapshotRecorder) {
     rec.record(&snapshot(2, 140_000, ch1_new, ch2(7)), None);
 }
 
+/// A recorder in a fresh directory (`rec` in the returned one) that has recorded
+/// [`record_late_edge`]'s three snapshots.
+fn recorded_with_a_late_edge() -> (tempfile::TempDir, SnapshotRecorder) {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut rec = SnapshotRecorder::create(&tmp.path().join("rec"), &meta(), options()).unwrap();
+    record_late_edge(&mut rec);
+    (tmp, rec)
+}
+
 fn options() -> RecorderOptions {
     RecorderOptions {
         estimate: 0,
@@ -73,10 +82,8 @@ fn edges(dir: &std::path::Path) -> Vec<(u64, u8, i64, bool)> {
 
 #[test]
 fn a_channel_1_edge_one_snapshot_late_is_written_in_time_order_not_refused() {
-    let tmp = tempfile::tempdir().unwrap();
+    let (tmp, rec) = recorded_with_a_late_edge();
     let dir = tmp.path().join("rec");
-    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
-    record_late_edge(&mut rec);
     let counts = rec.finish().unwrap();
     assert_eq!((counts.refused_edges, counts.edges), (0, 4), "{}", counts.summary());
     assert_eq!(counts.edge_gaps, [0, 0]);
@@ -85,20 +92,16 @@ fn a_channel_1_edge_one_snapshot_late_is_written_in_time_order_not_refused() {
 
 #[test]
 fn a_recorder_dropped_without_finish_still_writes_the_edges_it_held() {
-    let tmp = tempfile::tempdir().unwrap();
+    let (tmp, rec) = recorded_with_a_late_edge();
     let dir = tmp.path().join("rec");
-    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
-    record_late_edge(&mut rec);
     drop(rec);
     assert_eq!(edges(&dir), IN_ORDER);
 }
 
 #[test]
 fn an_explicit_flush_writes_the_held_edges() {
-    let tmp = tempfile::tempdir().unwrap();
+    let (tmp, mut rec) = recorded_with_a_late_edge();
     let dir = tmp.path().join("rec");
-    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
-    record_late_edge(&mut rec);
     rec.flush();
     assert_eq!(rec.counts().edges, 4);
     assert_eq!(edges(&dir), IN_ORDER);
