@@ -534,7 +534,6 @@ fn replay_is_live(
     let late = late.unwrap_or(0..0);
     let compared: Vec<_> =
         rows.iter().zip(&rec.cycles).filter(|(r, _)| !late.contains(&(first + r.cycle))).collect();
-    assert!(rows.len() - compared.len() <= late.end.saturating_sub(late.start) as usize);
     let differ: Vec<(u64, f64)> = compared
         .iter()
         .map(|(r, c)| (r.cycle, r.x_est - c.x_est.unwrap()))

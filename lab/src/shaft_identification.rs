@@ -64,10 +64,13 @@ fn quadratic(t: &[f64], x: &[f64], t0: f64) -> Option<[f64; 3]> {
     Some([s[0], s[1], 2.0 * s[2]])
 }
 
-/// Least-squares coefficients of `y` on the columns; `None` when singular.
+/// Least-squares coefficients of `y` on the columns; `None` when singular, too short, or
+/// not finite.
 fn regress(y: &[f64], cols: &[Vec<f64>]) -> Option<Vec<f64>> {
     let (n, k) = (y.len(), cols.len());
-    if n <= k {
+    // A NaN or infinity (a command cell of `inf`, a degenerate local quadratic) would make
+    // the SVD panic or not return.
+    if n <= k || !y.iter().chain(cols.iter().flatten()).all(|v| v.is_finite()) {
         return None;
     }
     // Columns scaled to unit rms, so that the normal equations are well conditioned.
@@ -82,7 +85,8 @@ fn regress(y: &[f64], cols: &[Vec<f64>]) -> Option<Vec<f64>> {
 }
 
 /// The motor's and the load's equations from `data`'s recording `rec` (its channel-2
-/// transitions); `None` without a command, channel 2 or enough transitions.
+/// transitions); `None` without a command, channel 2 or enough transitions, or when the
+/// equations do not give a spring (a stiffness or load term that is not positive).
 pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
     let clock = rec.meta.clock_hz;
     let t0 = *data.cycles.tick.first()?;
@@ -226,4 +230,23 @@ pub fn smoothed_identified(
     let channels =
         [crate::Transitions { t: &e.t, x: &e.position }, crate::Transitions { t: &lt, x: &lx }];
     crate::smoothed_shaft(&id.motor, &id.load, &command, channels, noise, queries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_regression_on_values_that_are_not_finite_is_none_not_a_panic() {
+        let x: Vec<f64> = (0..20).map(f64::from).collect();
+        let y: Vec<f64> = x.iter().map(|x| 2.0 * x).collect();
+        let fit = regress(&y, std::slice::from_ref(&x)).unwrap();
+        assert!((fit[0] - 2.0).abs() < 1e-12);
+        let mut bad = x.clone();
+        bad[7] = f64::NAN;
+        assert_eq!(regress(&y, &[bad]), None);
+        let mut inf = y.clone();
+        inf[3] = f64::INFINITY;
+        assert_eq!(regress(&inf, &[x]), None);
+    }
 }

@@ -43,8 +43,12 @@ impl EdgeWindow {
     }
 
     /// Merges `row` in by `t`, after held rows of the same `t` (rows pushed in time order stay
-    /// in that order). When the window is full its oldest row is returned to be written first.
+    /// in that order). When the window is full the oldest of its rows and `row` is returned
+    /// to be written first.
     pub fn push(&mut self, row: EdgeRow) -> Option<EdgeRow> {
+        if self.len == WINDOW_ROWS && row.t < self.rows[0].t {
+            return Some(row);
+        }
         let out = (self.len == WINDOW_ROWS).then(|| self.pop_front());
         let at = self.rows[..self.len].partition_point(|r| r.t <= row.t);
         self.rows.copy_within(at..self.len, at + 1);
@@ -100,5 +104,8 @@ mod tests {
         }
         assert_eq!(w.push(row(100, 1)).map(|r| r.t), Some(1));
         assert_eq!(w.len(), WINDOW_ROWS);
+        // A row older than all it holds is the oldest: it comes straight back.
+        assert_eq!(w.push(row(0, 2)).map(|r| (r.t, r.ch)), Some((0, 2)));
+        assert_eq!(w.pop_until(None).map(|r| r.t), Some(2));
     }
 }

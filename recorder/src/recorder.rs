@@ -11,7 +11,8 @@ use shm_schema::{EstimateSample, RawSnapshot, FLAG_LOST_STAMPS, RAW_CHANNELS};
 use crate::{EdgeWindow, RecorderCounts, SnapshotDecoder, TimeLine};
 
 /// How often rows are handed to the OS by default, in recorded time: a killed recorder loses
-/// at most this much of the recording.
+/// at most this much of the recording, plus its last cycle (whose transitions wait for the
+/// next snapshot, see [`SnapshotRecorder`]).
 pub const FLUSH_EVERY: Duration = Duration::from_millis(200);
 
 /// Which device channels become the recording's channels, and how cycles are numbered.
@@ -26,8 +27,9 @@ pub struct RecorderOptions {
     /// daemon's own), `None` for the first snapshot's cycle (a logger that joins later).
     pub cycle_origin: Option<u64>,
     /// Rows are handed to the OS whenever the recording's `t` has advanced this much since
-    /// the last flush (recorded time, so the bound on what a `kill -9` loses holds the same on
-    /// the virtual clock), and by the wall clock in cycles without a device (no rows, no `t`).
+    /// the last flush (recorded time, so the bound on what a `kill -9` loses, this plus one
+    /// cycle, holds the same on the virtual clock), and by the wall clock in cycles without a
+    /// device (no rows, no `t`; the held transitions then go too).
     pub flush_every: Duration,
 }
 
@@ -75,6 +77,8 @@ pub struct SnapshotRecorder {
     /// Per recording channel: the last count written, and the largest step the format
     /// allows to the next row without a gap (`None`: any).
     last_count: [Option<i64>; 2],
+    /// Per recording channel: a row of it was refused, so its next written row is marked.
+    refused_before: [bool; 2],
     max_step: [Option<u64>; 2],
     /// Rows of (`cycles.csv`, `edges.csv`, `analog.csv`) accepted and then lost in a failed
     /// write, as far as the counts already say so.
@@ -110,6 +114,7 @@ impl SnapshotRecorder {
             flushes: 0,
             counts: RecorderCounts::default(),
             last_count: [None, None],
+            refused_before: [false, false],
             max_step: [Some(meta.ch1.max_jump()), meta.ch2.and_then(|c| c.all_edges.then_some(1))],
             lost_seen: (0, 0, 0),
             window: EdgeWindow::new(),
@@ -142,9 +147,13 @@ impl SnapshotRecorder {
     }
 
     /// Flushes when the last flush is [`RecorderOptions::flush_every`] ago by the wall clock
-    /// (what a cycle without rows does; rows flush by their own time).
+    /// (what a cycle without rows does, a device outage for one; rows flush by their own
+    /// time). The held edges are written first: without a next snapshot they would wait, and
+    /// a killed recorder would keep the last cycle's row without its transitions. (A
+    /// transition the device then hands over late is refused, counted and marked.)
     pub fn flush_if_due(&mut self) {
         if self.last_flush.elapsed() >= self.options.flush_every {
+            self.write_edges_until(None);
             self.flush_files();
         }
     }
@@ -323,17 +332,19 @@ impl SnapshotRecorder {
             (Some(last), Some(max)) => last.abs_diff(row.count) > max,
             _ => false,
         };
-        let row = EdgeRow { gap: row.gap || jumped, ..row };
+        let row = EdgeRow { gap: row.gap || jumped || self.refused_before[i], ..row };
         match self.writer.write_edge(row) {
             Ok(()) => {
                 self.counts.edges += 1;
                 self.last_count[i] = Some(row.count);
+                self.refused_before[i] = false;
                 if row.gap {
                     self.counts.edge_gaps[i] += 1;
                 }
             }
             Err(err) => {
                 self.counts.refused_edges += 1;
+                self.refused_before[i] = true;
                 self.counts.first_refusal.get_or_insert(err.to_string());
             }
         }

@@ -107,3 +107,40 @@ fn an_explicit_flush_writes_the_held_edges() {
     assert_eq!(edges(&dir), IN_ORDER);
     rec.finish().unwrap();
 }
+
+/// A device outage after a snapshot: the flush interval's flush (a cycle without rows) puts
+/// the held edges on disk with the last row, so a recorder killed during the outage keeps
+/// the transitions its last row counted.
+#[test]
+fn a_flush_during_a_device_outage_writes_the_held_edges() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let every_cycle = RecorderOptions { flush_every: std::time::Duration::ZERO, ..options() };
+    let mut rec = SnapshotRecorder::create(&dir, &meta(), every_cycle).unwrap();
+    record_late_edge(&mut rec);
+    rec.device_error();
+    assert_eq!(edges(&dir), IN_ORDER);
+    rec.finish().unwrap();
+}
+
+/// A transition two snapshots late is older than a row already written: it is refused,
+/// counted with its reason, and channel 1's next row says that transitions are missing.
+#[test]
+fn a_transition_two_snapshots_late_is_refused_counted_and_marked() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("rec");
+    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
+    let ch1_old = channel([(5, 50_000), (4, 40_000), (3, 30_000), (2, 20_000), (1, 10_000)]);
+    let ch1_new = channel([(7, 150_000), (6, 105_000), (5, 50_000), (4, 40_000), (3, 30_000)]);
+    let ch2_old = channel([(5, 55_000), (4, 45_000), (3, 35_000), (2, 25_000), (1, 15_000)]);
+    let ch2_new = channel([(6, 115_000), (5, 55_000), (4, 45_000), (3, 35_000), (2, 25_000)]);
+    rec.record(&snapshot(0, 100_000, ch1_old, ch2_old), None);
+    rec.record(&snapshot(1, 120_000, ch1_old, ch2_new), None);
+    rec.record(&snapshot(2, 140_000, ch1_old, ch2_new), None);
+    rec.record(&snapshot(3, 160_000, ch1_new, ch2_new), None);
+    let counts = rec.finish().unwrap();
+    assert_eq!((counts.refused_edges, counts.edges), (1, 2), "{}", counts.summary());
+    assert!(counts.first_refusal.as_deref().is_some_and(|r| r.contains("105000")), "{counts:?}");
+    assert_eq!(counts.edge_gaps, [1, 0]);
+    assert_eq!(edges(&dir), [(115_000, 2, 6, false), (150_000, 1, 7, true)]);
+}
