@@ -50,11 +50,17 @@ fn record_late_edge(rec: &mut SnapshotRecorder) {
     rec.record(&snapshot(2, 140_000, ch1_new, ch2(7)), None);
 }
 
+/// A recorder with `options` in a fresh directory, `rec` in the returned one.
+fn recorder(options: RecorderOptions) -> (tempfile::TempDir, SnapshotRecorder) {
+    let tmp = tempfile::tempdir().unwrap();
+    let rec = SnapshotRecorder::create(&tmp.path().join("rec"), &meta(), options).unwrap();
+    (tmp, rec)
+}
+
 /// A recorder in a fresh directory (`rec` in the returned one) that has recorded
 /// [`record_late_edge`]'s three snapshots.
 fn recorded_with_a_late_edge() -> (tempfile::TempDir, SnapshotRecorder) {
-    let tmp = tempfile::tempdir().unwrap();
-    let mut rec = SnapshotRecorder::create(&tmp.path().join("rec"), &meta(), options()).unwrap();
+    let (tmp, mut rec) = recorder(options());
     record_late_edge(&mut rec);
     (tmp, rec)
 }
@@ -113,10 +119,9 @@ fn an_explicit_flush_writes_the_held_edges() {
 /// the transitions its last row counted.
 #[test]
 fn a_flush_during_a_device_outage_writes_the_held_edges() {
-    let tmp = tempfile::tempdir().unwrap();
+    let (tmp, mut rec) =
+        recorder(RecorderOptions { flush_every: std::time::Duration::ZERO, ..options() });
     let dir = tmp.path().join("rec");
-    let every_cycle = RecorderOptions { flush_every: std::time::Duration::ZERO, ..options() };
-    let mut rec = SnapshotRecorder::create(&dir, &meta(), every_cycle).unwrap();
     record_late_edge(&mut rec);
     rec.device_error();
     assert_eq!(edges(&dir), IN_ORDER);
@@ -127,9 +132,8 @@ fn a_flush_during_a_device_outage_writes_the_held_edges() {
 /// counted with its reason, and channel 1's next row says that transitions are missing.
 #[test]
 fn a_transition_two_snapshots_late_is_refused_counted_and_marked() {
-    let tmp = tempfile::tempdir().unwrap();
+    let (tmp, mut rec) = recorder(options());
     let dir = tmp.path().join("rec");
-    let mut rec = SnapshotRecorder::create(&dir, &meta(), options()).unwrap();
     let ch1_old = channel([(5, 50_000), (4, 40_000), (3, 30_000), (2, 20_000), (1, 10_000)]);
     let ch1_new = channel([(7, 150_000), (6, 105_000), (5, 50_000), (4, 40_000), (3, 30_000)]);
     let ch2_old = channel([(5, 55_000), (4, 45_000), (3, 35_000), (2, 25_000), (1, 15_000)]);
