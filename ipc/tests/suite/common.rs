@@ -84,6 +84,22 @@ where
 /// Waits until the daemon's relay has handed `published` estimates on (republished or
 /// counted lost) to the clients other than the controller: the relay runs on a thread of
 /// its own, so they have them only then. Yields meanwhile; the test's [`within`] bounds it.
+/// Whether `client`'s estimate event is signalled within `timeout`. A wait may return early
+/// without a signal (iceoryx2's timed wait does, as `Client::wait` knows): it waits again
+/// for what is left of the time.
+pub fn woken(client: &mut ClientPorts, timeout: Duration) -> bool {
+    let deadline = std::time::Instant::now() + timeout;
+    loop {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if client.wait_estimate_event(left).unwrap() {
+            return true;
+        }
+        if left.is_zero() {
+            return false;
+        }
+    }
+}
+
 pub fn relayed(daemon: &DaemonPorts, published: u64) {
     while daemon.relayed_estimates() + daemon.relay_lost() < published {
         std::thread::yield_now();

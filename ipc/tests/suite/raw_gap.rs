@@ -6,7 +6,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, raw, relayed, with_daemon_and_client};
+use common::{estimate, raw, relayed, with_daemon_and_client, woken};
 use ipc::{ClientPorts, ClientRole, IpcLimits};
 
 const BUFFER: usize = 8;
@@ -92,7 +92,7 @@ fn a_client_that_never_waits_on_the_event_does_not_block_the_daemon() {
             }
             relayed(&daemon, 20_000);
             // The pending signal is still there, and the newest estimate with it.
-            assert!(client.wait_estimate_event(Duration::from_secs(5)).unwrap());
+            assert!(woken(&mut client, Duration::from_secs(5)));
             assert_eq!(client.latest_estimate().unwrap(), Some(estimate(19_999)));
         },
     );

@@ -7,7 +7,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, relayed, within};
+use common::{estimate, isolated, raw, relayed, within, woken};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcLimits};
 use shm_schema::{Command, Units, COMMAND_ENABLE};
 
@@ -91,7 +91,7 @@ fn a_logger_behind_the_relay_loses_nothing_over_n_cycles_in_lockstep() {
         for k in 0..N {
             daemon.publish_estimate(&estimate(k)).unwrap();
             daemon.publish_raw(&raw(k)).unwrap();
-            assert!(ctl.wait_estimate_event(WAIT).unwrap());
+            assert!(woken(&mut ctl, WAIT));
             let answered = ctl.latest_estimate().unwrap().unwrap().sequence;
             let command = Command {
                 sequence: k,
@@ -171,7 +171,7 @@ fn the_controller_and_a_monitor_have_the_units_with_their_first_estimate() {
         }
         daemon.publish_estimate(&estimate(1)).unwrap();
         for client in [&mut ctl, &mut monitor] {
-            assert!(client.wait_estimate_event(WAIT).unwrap());
+            assert!(woken(client, WAIT));
             assert_eq!(client.latest_estimate().unwrap(), Some(estimate(1)));
             assert_eq!(client.latest_units().unwrap(), Some(units));
         }

@@ -5,7 +5,7 @@ use crate::common;
 
 use std::time::Duration;
 
-use common::{estimate, isolated, raw, relayed, with_daemon_and_client, within};
+use common::{estimate, isolated, raw, relayed, with_daemon_and_client, within, woken};
 use ipc::{ClientPorts, ClientRole, DaemonPorts, IpcError, IpcLimits, IpcSetupError};
 use shm_schema::{Command, Stats, COMMAND_ENABLE};
 
@@ -46,7 +46,7 @@ fn the_event_wakes_a_waiting_client() {
             assert!(!client.try_estimate_event().unwrap(), "no estimate yet");
             for seq in 0..20 {
                 daemon.publish_estimate(&estimate(seq)).unwrap();
-                assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+                assert!(woken(&mut client, Duration::from_secs(10)));
                 assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
                 assert_eq!(client.receive_estimate().unwrap(), None);
             }
@@ -92,7 +92,7 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
         assert_eq!(daemon.estimate_listeners(), 0, "nobody has waited yet");
         // Its first wait connects; an estimate already pending returns at once.
         daemon.publish_estimate(&estimate(0)).unwrap();
-        assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
+        assert!(woken(&mut waiter, Duration::from_secs(10)));
         assert!(waiter.listens());
         assert_eq!(daemon.estimate_listeners(), 1);
         assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(0)));
@@ -101,7 +101,7 @@ fn only_clients_that_wait_on_the_event_are_signalled() {
             // Its first wait may have returned on the pending sample with the relay's signal
             // still to come: a later wait can wake on that one, before this estimate is in.
             relayed(&daemon, seq + 1);
-            assert!(waiter.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert!(woken(&mut waiter, Duration::from_secs(10)));
             assert_eq!(waiter.receive_estimate().unwrap(), Some(estimate(seq)));
         }
         relayed(&daemon, 20);
@@ -130,7 +130,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
         daemon.publish_estimate(&estimate(0)).unwrap();
         relayed(&daemon, 1);
         for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
-            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert!(woken(client, Duration::from_secs(10)));
             assert_eq!(client.receive_estimate().unwrap(), Some(estimate(0)));
         }
         assert_eq!(daemon.controller_listeners(), 1, "the controller listens to its own event");
@@ -143,7 +143,7 @@ fn the_loop_signals_only_the_controller_and_the_relay_thread_the_others() {
             // yet when that signal wakes it; once relayed it is.
             relayed(&daemon, seq + 1);
             for client in std::iter::once(&mut controller).chain(observers.iter_mut()) {
-                assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap(), "{seq}");
+                assert!(woken(client, Duration::from_secs(10)), "{seq}");
                 assert_eq!(client.receive_estimate().unwrap(), Some(estimate(seq)));
             }
         }
@@ -263,7 +263,7 @@ fn a_restarted_daemon_serves_its_old_clients() {
             let mut daemon = DaemonPorts::new(config).unwrap();
             assert!(client.daemon_present());
             daemon.publish_estimate(&estimate(0)).unwrap();
-            assert!(client.wait_estimate_event(Duration::from_secs(10)).unwrap());
+            assert!(woken(&mut client, Duration::from_secs(10)));
             assert_eq!(client.latest_estimate().unwrap(), Some(estimate(0)));
         },
     );
