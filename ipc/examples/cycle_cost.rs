@@ -18,7 +18,9 @@
 //!
 //! Run it at real-time priority (the loop keeps the process's; the relay gets one below it,
 //! the clients ten below): `chrt -f 80 target/release/examples/cycle_cost --subscribers 16`.
-//! Prints the loop's time per cycle (p50, p99, p99.9, max) and what the clients received.
+//! Prints the loop's time per cycle (p50, p99, p99.9, max) and its two parts, what the
+//! clients received, then the relay's wake alone (the atomic add and `Thread::unpark` of a
+//! parked thread set up as the relay is) at the same period.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -218,6 +220,45 @@ fn run_loop(a: &Args, daemon: &mut DaemonPorts) -> Res<Times> {
     Ok(times)
 }
 
+/// Cycles of the bare wake's measurement.
+const WAKE_CYCLES: u64 = 2000;
+
+/// The relay's wake alone, as the loop makes it (an atomic add and `Thread::unpark`), at the
+/// same period, of a parked thread set up as the relay is: what of the loop's cost the
+/// wake is.
+fn bare_wake(a: &Args) -> Res<Vec<u64>> {
+    let requested = Arc::new(AtomicU64::new(0));
+    let theirs = Arc::clone(&requested);
+    let setup = relay_setup(a.relay_cpu);
+    let parked = std::thread::spawn(move || {
+        setup();
+        let mut done = 0;
+        loop {
+            match theirs.load(Ordering::Acquire) {
+                u64::MAX => return,
+                r if r == done => std::thread::park(),
+                r => done = r,
+            }
+        }
+    });
+    let mut times = Vec::with_capacity(WAKE_CYCLES as usize);
+    let mut deadline = now_ns() + 10_000_000;
+    for _ in 0..WARM_UP + WAKE_CYCLES {
+        sleep_until(deadline);
+        deadline += a.period_us * 1000;
+        let start = now_ns();
+        requested.fetch_add(1, Ordering::Release);
+        parked.thread().unpark();
+        times.push(now_ns() - start);
+    }
+    requested.store(u64::MAX, Ordering::Release);
+    parked.thread().unpark();
+    parked.join().map_err(|_| "the parked thread panicked")?;
+    let mut times = times.split_off(WARM_UP as usize);
+    times.sort_unstable();
+    Ok(times)
+}
+
 fn main() -> Res<()> {
     let a = parse()?;
     common::at_least_one(a.cycles)?;
@@ -262,6 +303,11 @@ fn main() -> Res<()> {
         daemon.relayed_estimates(),
         daemon.relay_lost(),
         shared.received.load(Ordering::Acquire),
+    );
+    println!(
+        "  the relay's wake alone (atomic add and unpark of a parked thread on CPU {}), {WAKE_CYCLES} cycles: {}",
+        a.relay_cpu,
+        common::percentiles(&bare_wake(&a)?)
     );
     Ok(())
 }
