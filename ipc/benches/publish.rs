@@ -14,7 +14,9 @@
 //! on the same CPU): the relay thread inherits the bench thread's priority, and a client that
 //! finds nothing yet yields the CPU to it (not timed), so the relay's pass runs between two
 //! publishes, as it runs while the loop sleeps, without the CPU going idle in between.
-//! `cargo bench -p ipc --bench publish`.
+//! `cargo bench -p ipc --bench publish`. Back to back on one CPU, the relay's pass and its
+//! wake-up fall inside the timed publishes; `examples/cycle_cost.rs` measures the loop's own
+//! cost at a real period, with the relay and the clients in the loop's idle time.
 
 use std::time::{Duration, Instant};
 
