@@ -4,7 +4,8 @@
 # SCHED_FIFO 80 (the loop on CPU 1, its relay one priority below on RELAY_CPU, the clients
 # on CPU 0), 1, 4 and 16 subscribers, spinning and waiting, at each period, the runs
 # alternated REPS times so that the machine's load moves all of them alike. Prints the
-# load before each round and one line per run. Run after
+# load and any other real-time task at the loop's priority before each round, and each
+# run's figures. Run after
 # `cargo build --release -p ipc --example cycle_cost`.
 #
 #   scripts/cycle-cost.sh [REPS [RELAY_CPU [PERIODS_US]]]
@@ -16,6 +17,9 @@ PERIODS=${3:-1000 100}
 BIN=${BIN:-target/release/examples/cycle_cost}
 for rep in $(seq "$REPS"); do
     echo "round $rep: $(uptime)"
+    # Another SCHED_FIFO task at the loop's priority on its CPU delays the loop's wake-ups
+    # (each run prints how many cycles woke a period late): name any, to judge the round.
+    echo "other FIFO tasks at 80 or more: $(ps -eLo cls=,rtprio=,psr=,comm= | awk '$1 == "FF" && $2 >= 80 && $2 < 99 { printf "%s (CPU %s) ", $4, $3 }')"
     for period in $PERIODS; do
         # 5 s a run: 5000 cycles at 1 kHz, 50 000 at 10 kHz.
         cycles=$((5000000 / period))

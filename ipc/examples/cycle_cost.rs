@@ -193,28 +193,33 @@ struct Times {
     /// The send to the loop's queues, the units' connections, the controller's signal and
     /// the relay's wake.
     send: Vec<u64>,
+    /// How late the loop woke after each deadline: a run where other real-time work holds
+    /// the loop's CPU publishes late, back to back, and is no run at the period.
+    late: Vec<u64>,
 }
 
 /// The loop: one publish per period, the publish alone timed.
 fn run_loop(a: &Args, daemon: &mut DaemonPorts) -> Res<Times> {
     let period_ns = a.period_us * 1000;
     let with = || Vec::with_capacity(a.cycles);
-    let mut times = Times { whole: with(), loan: with(), send: with() };
+    let mut times = Times { whole: with(), loan: with(), send: with(), late: with() };
     let mut deadline = now_ns() + 10_000_000;
     for k in 0..WARM_UP + a.cycles as u64 {
         sleep_until(deadline);
+        let start = now_ns();
+        let late = start.saturating_sub(deadline);
         deadline += period_ns;
         let sample = EstimateSample { sequence: k, ..EstimateSample::default() };
-        let start = now_ns();
         let sent = daemon.publish_estimate_finished(&sample, |s| s.publish_ns = now_ns())?;
         let end = now_ns();
         if k >= WARM_UP {
             times.whole.push(end - start);
             times.loan.push(sent.publish_ns - start);
             times.send.push(end - sent.publish_ns);
+            times.late.push(late);
         }
     }
-    for v in [&mut times.whole, &mut times.loan, &mut times.send] {
+    for v in [&mut times.whole, &mut times.loan, &mut times.send, &mut times.late] {
         v.sort_unstable();
     }
     Ok(times)
@@ -303,6 +308,13 @@ fn main() -> Res<()> {
         daemon.relayed_estimates(),
         daemon.relay_lost(),
         shared.received.load(Ordering::Acquire),
+    );
+    let period_ns = a.period_us * 1000;
+    println!(
+        "  the loop's wake-up after its deadline: {}; {} of {} cycles woke a period or more late",
+        common::percentiles(&times.late),
+        times.late.iter().filter(|&&l| l >= period_ns).count(),
+        a.cycles
     );
     println!(
         "  the relay's wake alone (atomic add and unpark of a parked thread on CPU {}), {WAKE_CYCLES} cycles: {}",
