@@ -310,11 +310,13 @@ fn main() -> Res<()> {
         shared.received.load(Ordering::Acquire),
     );
     let period_ns = a.period_us * 1000;
+    let behind = times.late.iter().filter(|&&l| l >= period_ns).count();
     println!(
-        "  the loop's wake-up after its deadline: {}; {} of {} cycles woke a period or more late",
+        "  the loop's wake-up after its deadline: {}; {behind} of {} cycles woke a period or more late{}",
         common::percentiles(&times.late),
-        times.late.iter().filter(|&&l| l >= period_ns).count(),
-        a.cycles
+        a.cycles,
+        // Held by other real-time work on its CPU, the loop publishes back to back.
+        if behind * 20 > a.cycles { " (over 5 %: NOT A RUN AT THE PERIOD)" } else { "" }
     );
     println!(
         "  the relay's wake alone (atomic add and unpark of a parked thread on CPU {}), {WAKE_CYCLES} cycles: {}",
