@@ -77,11 +77,12 @@ pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
 }
 
 /// What the waker thread runs first ([`ipc::WakerSetup`]): SCHED_FIFO at
-/// [`waker_priority`] and the loop's CPU (`cpu`), so it runs when the loop blocks and never
-/// delays the loop's wake-up. Best effort, like the loop's set-up: without the rights the
-/// thread keeps what it inherited (the loop's report says so).
+/// [`waker_priority`] and the loop's CPU (`cpu`, or `relay_cpu` when set), so it runs when
+/// the loop blocks and never delays the loop's wake-up. Best effort, like the loop's set-up:
+/// without the rights the thread keeps what it inherited (the loop's report says so).
 pub fn waker_thread_setup(rt: &RealtimeSection) -> ipc::WakerSetup {
-    let (priority, cpu, enabled) = (waker_priority(rt), rt.cpu, rt.enabled);
+    let cpu = if rt.relay_cpu >= 0 { rt.relay_cpu } else { rt.cpu };
+    let (priority, enabled) = (waker_priority(rt), rt.enabled);
     Box::new(move || match priority {
         Some(p) => {
             let _ = set_fifo(p);
@@ -261,6 +262,26 @@ mod tests {
         .join()
         .unwrap();
         assert_eq!(kept, inherited);
+    }
+
+    /// `relay_cpu` puts the relay on a CPU of its own, whatever the loop's `cpu`.
+    #[test]
+    fn the_relay_cpu_pins_the_waker_apart_from_the_loop() {
+        let permitted = std::thread::spawn(|| set_fifo(1).is_ok()).join().unwrap();
+        let rt =
+            RealtimeSection { priority: 3, cpu: -1, relay_cpu: 0, ..RealtimeSection::default() };
+        let setup = waker_thread_setup(&rt);
+        let (policy, priority, only_0) = std::thread::spawn(move || {
+            setup();
+            scheduling_of_this_thread()
+        })
+        .join()
+        .unwrap();
+        // Pinning needs no rights; the priority does.
+        assert!(only_0, "the relay is not pinned to relay_cpu 0");
+        if permitted {
+            assert_eq!((policy, priority), (libc::SCHED_FIFO, 2));
+        }
     }
 
     #[test]

@@ -108,6 +108,12 @@ pub struct RealtimeSection {
     pub priority: u8,
     /// Pin the loop thread to this CPU (`-1`: no pinning).
     pub cpu: i32,
+    /// Pin the relay thread (`stampd-relay`, one priority below the loop) to this CPU; `-1`:
+    /// the loop's (`cpu`). On the loop's CPU the relay runs only while the loop sleeps and
+    /// the loop's wake of it is a local one; on another CPU each wake is an
+    /// inter-processor interrupt, which cost the loop 3-4 µs more per cycle on the
+    /// development machine (README, "The loop's cycle cost at its period").
+    pub relay_cpu: i32,
     /// Lock all memory (`mlockall`).
     pub lock_memory: bool,
     /// Touch this much stack before the loop starts, KiB.
@@ -122,6 +128,7 @@ impl Default for RealtimeSection {
             enabled: true,
             priority: 80,
             cpu: -1,
+            relay_cpu: -1,
             lock_memory: true,
             prefault_stack_kib: 256,
             require: false,

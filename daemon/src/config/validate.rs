@@ -188,6 +188,12 @@ impl Config {
                 format!("{} is not a CPU number (0 to {MAX_CPU}) or -1", r.cpu),
             ));
         }
+        if !(-1..=MAX_CPU).contains(&r.relay_cpu) {
+            return Err((
+                "realtime.relay_cpu",
+                format!("{} is not a CPU number (0 to {MAX_CPU}) or -1", r.relay_cpu),
+            ));
+        }
         if r.prefault_stack_kib > MAX_PREFAULT_STACK_KIB {
             return Err((
                 "realtime.prefault_stack_kib",
