@@ -236,17 +236,22 @@ mod tests {
         }
     }
 
+    /// The scheduling of a new thread once it has run `setup`, as the relay thread does.
+    fn scheduling_after(setup: ipc::WakerSetup) -> (i32, i32, bool) {
+        std::thread::spawn(move || {
+            setup();
+            scheduling_of_this_thread()
+        })
+        .join()
+        .unwrap()
+    }
+
     #[test]
     fn the_waker_setup_sets_fifo_and_the_loops_cpu_on_its_thread_where_permitted() {
         let permitted = std::thread::spawn(|| set_fifo(1).is_ok()).join().unwrap();
         let rt = RealtimeSection { priority: 3, cpu: 0, ..RealtimeSection::default() };
         let setup = waker_thread_setup(&rt);
-        let (policy, priority, only_0) = std::thread::spawn(move || {
-            setup();
-            scheduling_of_this_thread()
-        })
-        .join()
-        .unwrap();
+        let (policy, priority, only_0) = scheduling_after(setup);
         if permitted {
             assert_eq!((policy, priority, only_0), (libc::SCHED_FIFO, 2, true));
         } else {
@@ -255,13 +260,7 @@ mod tests {
         // Real time off: the thread keeps what it inherited.
         let off = waker_thread_setup(&RealtimeSection { enabled: false, ..rt });
         let inherited = scheduling_of_this_thread();
-        let kept = std::thread::spawn(move || {
-            off();
-            scheduling_of_this_thread()
-        })
-        .join()
-        .unwrap();
-        assert_eq!(kept, inherited);
+        assert_eq!(scheduling_after(off), inherited);
     }
 
     /// `relay_cpu` puts the relay on a CPU of its own, whatever the loop's `cpu`.
@@ -271,12 +270,7 @@ mod tests {
         let rt =
             RealtimeSection { priority: 3, cpu: -1, relay_cpu: 0, ..RealtimeSection::default() };
         let setup = waker_thread_setup(&rt);
-        let (policy, priority, only_0) = std::thread::spawn(move || {
-            setup();
-            scheduling_of_this_thread()
-        })
-        .join()
-        .unwrap();
+        let (policy, priority, only_0) = scheduling_after(setup);
         // Pinning needs no rights; the priority does.
         assert!(only_0, "the relay is not pinned to relay_cpu 0");
         if permitted {
