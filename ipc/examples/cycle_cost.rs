@@ -19,7 +19,9 @@
 //! Run it at real-time priority (the loop keeps the process's; the relay gets one below it,
 //! the clients ten below): `chrt -f 80 target/release/examples/cycle_cost --subscribers 16`.
 //! Prints the loop's time per cycle (p50, p99, p99.9, max) and its two parts, what the
-//! clients received, then the relay's wake alone (the atomic add and `Thread::unpark` of a
+//! clients received, how late the loop woke (a run with over 5 % of its cycles a period
+//! late, held by other real-time work on its CPU, is flagged: no run at the period), then
+//! the relay's wake alone (the atomic add and `Thread::unpark` of a
 //! parked thread set up as the relay is) at the same period.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
@@ -66,6 +68,14 @@ fn parse() -> Result<Args, String> {
     }
     if a.period_us == 0 {
         return Err("--period-us must be at least 1".into());
+    }
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    if a.relay_cpu >= cpus {
+        return Err(format!(
+            "--relay-cpu {} is not a CPU of this machine (0 to {})",
+            a.relay_cpu,
+            cpus - 1
+        ));
     }
     Ok(a)
 }
@@ -273,10 +283,16 @@ fn main() -> Res<()> {
     config.root = Some(root.path().to_path_buf());
     let mut daemon = DaemonPorts::with_waker_setup(&config, relay_setup(a.relay_cpu))?;
     let shared = Arc::new(Shared::default());
-    let clients = start_clients(&a, &config, &shared);
+    let mut clients = start_clients(&a, &config, &shared);
     let started = Instant::now();
     while shared.ready.load(Ordering::Acquire) < a.subscribers {
-        if started.elapsed() > Duration::from_secs(10) || clients.iter().any(|c| c.is_finished()) {
+        if let Some(i) = clients.iter().position(|c| c.is_finished()) {
+            let why = clients.swap_remove(i).join().map_err(|_| "a client panicked")?.err();
+            return Err(
+                format!("a client ended before the run: {}", why.unwrap_or_default()).into()
+            );
+        }
+        if started.elapsed() > Duration::from_secs(10) {
             return Err("the clients did not open their ports within 10 s".into());
         }
         std::thread::sleep(Duration::from_millis(1));
