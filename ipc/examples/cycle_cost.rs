@@ -241,7 +241,7 @@ const WAKE_CYCLES: u64 = 2000;
 /// The relay's wake alone, as the loop makes it (an atomic add and `Thread::unpark`), at the
 /// same period, of a parked thread set up as the relay is: what of the loop's cost the
 /// wake is.
-fn bare_wake(a: &Args) -> Res<Vec<u64>> {
+fn bare_wake(a: &Args) -> Res<(Vec<u64>, usize)> {
     let requested = Arc::new(AtomicU64::new(0));
     let theirs = Arc::clone(&requested);
     let setup = relay_setup(a.relay_cpu);
@@ -257,11 +257,13 @@ fn bare_wake(a: &Args) -> Res<Vec<u64>> {
         }
     });
     let mut times = Vec::with_capacity(WAKE_CYCLES as usize);
+    let mut behind = 0;
     let mut deadline = now_ns() + 10_000_000;
     for _ in 0..WARM_UP + WAKE_CYCLES {
         sleep_until(deadline);
-        deadline += a.period_us * 1000;
         let start = now_ns();
+        behind += usize::from(start >= deadline + a.period_us * 1000);
+        deadline += a.period_us * 1000;
         requested.fetch_add(1, Ordering::Release);
         parked.thread().unpark();
         times.push(now_ns() - start);
@@ -271,7 +273,15 @@ fn bare_wake(a: &Args) -> Res<Vec<u64>> {
     parked.join().map_err(|_| "the parked thread panicked")?;
     let mut times = times.split_off(WARM_UP as usize);
     times.sort_unstable();
-    Ok(times)
+    Ok((times, behind))
+}
+
+/// How many of `cycles` woke a period or more late, flagged when over 5 %: held by other
+/// real-time work on its CPU, the loop runs back to back (the relay never parked), which
+/// is no run at the period.
+fn behind_note(behind: usize, cycles: usize) -> String {
+    let flag = if behind * 20 > cycles { " (over 5 %: NOT A RUN AT THE PERIOD)" } else { "" };
+    format!("{behind} of {cycles} cycles woke a period or more late{flag}")
 }
 
 fn main() -> Res<()> {
@@ -328,16 +338,16 @@ fn main() -> Res<()> {
     let period_ns = a.period_us * 1000;
     let behind = times.late.iter().filter(|&&l| l >= period_ns).count();
     println!(
-        "  the loop's wake-up after its deadline: {}; {behind} of {} cycles woke a period or more late{}",
+        "  the loop's wake-up after its deadline: {}; {}",
         common::percentiles(&times.late),
-        a.cycles,
-        // Held by other real-time work on its CPU, the loop publishes back to back.
-        if behind * 20 > a.cycles { " (over 5 %: NOT A RUN AT THE PERIOD)" } else { "" }
+        behind_note(behind, a.cycles)
     );
+    let (wake, wake_behind) = bare_wake(&a)?;
     println!(
-        "  the relay's wake alone (atomic add and unpark of a parked thread on CPU {}), {WAKE_CYCLES} cycles: {}",
+        "  the relay's wake alone (atomic add and unpark of a parked thread on CPU {}), {WAKE_CYCLES} cycles: {}; {}",
         a.relay_cpu,
-        common::percentiles(&bare_wake(&a)?)
+        common::percentiles(&wake),
+        behind_note(wake_behind, WAKE_CYCLES as usize)
     );
     Ok(())
 }
