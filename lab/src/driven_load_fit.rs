@@ -497,6 +497,21 @@ const FRICTION_MATTERS: f64 = 1.5;
 /// zero-mean sine at 6 %), on a load at 28 % and 41 % at 35 % and 47 % (the mixed play).
 pub const UNDECIDED_PLAY: [f64; 2] = [0.05, 0.2];
 
+/// Play's variant from the load's friction torque over its inertia's (`ratio`, friction
+/// deceleration over the rms acceleration): a load that stops faster than the motor reverses
+/// is held by friction (hysteresis), one whose friction is negligible coasts (backlash).
+pub(crate) fn play_variant(ratio: f64) -> Variant {
+    if ratio < UNDECIDED_PLAY[0] {
+        Variant::Backlash
+    } else if ratio < UNDECIDED_PLAY[1] {
+        Variant::BacklashOrMixedPlay
+    } else if ratio > 1.0 {
+        Variant::Hysteresis
+    } else {
+        Variant::MixedPlay
+    }
+}
+
 /// Which terms of the fitted load matter.
 #[derive(Clone, Copy, Debug)]
 struct Matters {
@@ -514,15 +529,7 @@ fn variant(d: &Edges, p: &DrivenLoad, matters: Matters) -> Variant {
     let friction = p.coulomb + p.viscous * rms(&d.velocity);
     let ratio = friction / a_rms;
     if p.gap > 0.05 && matters.gap {
-        if !matters.friction || ratio < UNDECIDED_PLAY[0] {
-            Variant::Backlash
-        } else if ratio < UNDECIDED_PLAY[1] {
-            Variant::BacklashOrMixedPlay
-        } else if ratio > 1.0 {
-            Variant::Hysteresis
-        } else {
-            Variant::MixedPlay
-        }
+        play_variant(if matters.friction { ratio } else { 0.0 })
     } else if !matters.friction || ratio < 0.1 {
         Variant::InertialTorsion
     } else if ratio > 10.0 {

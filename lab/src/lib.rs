@@ -77,6 +77,7 @@ mod report;
 #[cfg(feature = "cli")]
 mod report_plot;
 mod shaft_identification;
+mod shaft_play;
 mod shaft_smoother;
 mod steps;
 #[cfg(feature = "cli")]

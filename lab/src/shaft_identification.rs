@@ -17,19 +17,22 @@
 //! motor's inertia is only that: with them the gain and the shaft per unit of its inertia
 //! came out 3.2x too low). The load's equation gives the twist's zero (the offset between
 //! the encoders' origins) and the ratio of the inertias; the motor's the gain, its friction
-//! and the shaft per unit of the motor's inertia. A shaft without play only: play's dead
-//! zone is not linear in the gap.
+//! and the shaft per unit of the motor's inertia. Play's dead zone is not linear in its
+//! edges: they are searched, the rest solved linearly for each pair ([`identify`]); the
+//! load's friction against its inertia then names the play's variant
+//! ([`ShaftIdentification::play_variant`]).
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::data::Data;
+use crate::driven_load_fit::{play_variant, Variant};
 use crate::motor_model::MotorModel;
 use crate::shaft_smoother::LoadModel;
 
 /// What the recording says of the two bodies.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShaftIdentification {
-    /// The motor's equation (no play: `gap` 0).
+    /// The motor's equation (`gap` 0: no play found).
     pub motor: MotorModel,
     /// The load's equation.
     pub load: LoadModel,
@@ -37,6 +40,21 @@ pub struct ShaftIdentification {
     /// is relaxed, counts: add it to channel 2's positions to put the load on channel 1's
     /// origin.
     pub twist_zero: f64,
+}
+
+impl ShaftIdentification {
+    /// The play's variant from the identified load (`None` without play): its friction
+    /// deceleration (Coulomb plus viscous at the rms velocity) over the rms acceleration of
+    /// `data`'s reference decides whether the load stops when the motor reverses
+    /// (hysteresis) or coasts across the gap (backlash), as for the driven load's fit.
+    pub fn play_variant(&self, data: &Data) -> Option<Variant> {
+        if self.motor.gap <= 0.0 {
+            return None;
+        }
+        let (e, rms) = (&data.edges, crate::noise::rms);
+        let friction = self.load.coulomb.abs() + self.load.viscous.abs() * rms(&e.velocity);
+        Some(play_variant(friction / rms(&e.acceleration).max(f64::MIN_POSITIVE)))
+    }
 }
 
 /// Half-width of the window of channel-2 transitions fitted around each channel-1
@@ -84,10 +102,133 @@ fn regress(y: &[f64], cols: &[Vec<f64>]) -> Option<Vec<f64>> {
     Some(s.iter().zip(&scale).map(|(v, s)| v / s).collect())
 }
 
-/// The motor's and the load's equations from `data`'s recording `rec` (its channel-2
-/// transitions); `None` without a command, channel 2 or enough transitions, or when the
-/// equations do not give a spring (a stiffness or load term that is not positive).
-pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
+/// What every window's equations share, whatever the coupling: the velocity changes and
+/// the integrals of the terms that do not depend on the play's edges.
+struct Window {
+    /// The first and last transition.
+    i: usize,
+    j: usize,
+    dv_m: f64,
+    dv_l: f64,
+    int_u: f64,
+    dx_m: f64,
+    dx_l: f64,
+    int_tanh_m: f64,
+    int_tanh_l: f64,
+    span: f64,
+    int_tw: f64,
+    dtw: f64,
+}
+
+/// The samples the equations integrate: at every channel-1 transition its time, the twist
+/// and the twist's rate (NaN where unknown), and the windows.
+struct Equations<'a> {
+    t: &'a [f64],
+    twist: Vec<f64>,
+    rate: Vec<f64>,
+    windows: Vec<Window>,
+}
+
+/// One fitted coupling: the motor's and the load's coefficients and the product of their
+/// equations' squared errors, each relative to its velocity changes' sum of squares.
+struct Solved {
+    motor: Vec<f64>,
+    load: Vec<f64>,
+    cost: f64,
+}
+
+/// The play's equations must leave at most this fraction of the cost of a shaft without
+/// play for the play to be kept. Measured (`hidden_effects`, cost with play over without):
+/// backlash 5e-5 (motion 0) and 2.4e-3 (motion 1) on 3 seeds; hysteresis 0.49-0.88 on three
+/// runs and 0.911 on seed 9, motion 0 (kept out: a friction-held load's play is nearly a
+/// Coulomb friction to a shaft without play, [`crate::shaft_play::widest`]); the command
+/// twist, which has no play, 1.056.
+const PLAY_GAIN: f64 = 0.9;
+/// Costs within this fraction of the least fit alike ([`crate::shaft_play::widest`];
+/// measured: on the hysteresis recording a gap 25 % short fits 0.6 % better than the true
+/// edges).
+const ALIKE: f64 = 0.01;
+/// A gap narrower than this (counts) is not play.
+const MIN_GAP: f64 = 0.05;
+
+impl Equations<'_> {
+    /// The trapezoid of `f` over window `w`'s transitions.
+    fn integral(&self, w: &Window, f: &dyn Fn(usize) -> f64) -> f64 {
+        (w.i..w.j).map(|k| 0.5 * (f(k) + f(k + 1)) * (self.t[k + 1] - self.t[k])).sum()
+    }
+
+    /// A shaft without play: the twist's zero free (the `span` columns).
+    fn without_play(&self) -> Option<Solved> {
+        let w = &self.windows;
+        let col = |f: &dyn Fn(&Window) -> f64| w.iter().map(f).collect::<Vec<f64>>();
+        let motor = [
+            col(&|w| w.int_u),
+            col(&|w| -w.dx_m),
+            col(&|w| -w.int_tanh_m),
+            col(&|w| -w.int_tw),
+            col(&|w| w.span),
+            col(&|w| -w.dtw),
+        ];
+        let load = [
+            col(&|w| w.int_tw),
+            col(&|w| w.span),
+            col(&|w| w.dtw),
+            col(&|w| -w.dx_l),
+            col(&|w| -w.int_tanh_l),
+        ];
+        solve(w, &motor, &load)
+    }
+
+    /// Play between the twists `lower` and `upper` (channel 1 less channel 2): the spring
+    /// acts on the twist beyond them, the damping only while the play is closed.
+    fn with_play(&self, lower: f64, upper: f64) -> Option<Solved> {
+        let beyond = |k: usize| self.twist[k] - self.twist[k].clamp(lower, upper);
+        let closed = |k: usize| if beyond(k) != 0.0 { self.rate[k] } else { 0.0 };
+        let (int_dz, int_cd): (Vec<f64>, Vec<f64>) = self
+            .windows
+            .iter()
+            .map(|w| (self.integral(w, &beyond), self.integral(w, &closed)))
+            .unzip();
+        let w = &self.windows;
+        let col = |f: &dyn Fn(&Window) -> f64| w.iter().map(f).collect::<Vec<f64>>();
+        let neg = |v: &[f64]| v.iter().map(|x| -x).collect::<Vec<f64>>();
+        let motor = [
+            col(&|w| w.int_u),
+            col(&|w| -w.dx_m),
+            col(&|w| -w.int_tanh_m),
+            neg(&int_dz),
+            neg(&int_cd),
+        ];
+        let load = [int_dz, int_cd, col(&|w| -w.dx_l), col(&|w| -w.int_tanh_l)];
+        solve(w, &motor, &load)
+    }
+}
+
+/// Both bodies' regressions over the windows `w` with the columns `motor` and `load`.
+fn solve(w: &[Window], motor: &[Vec<f64>], load: &[Vec<f64>]) -> Option<Solved> {
+    let dv_m: Vec<f64> = w.iter().map(|w| w.dv_m).collect();
+    let dv_l: Vec<f64> = w.iter().map(|w| w.dv_l).collect();
+    let m = regress(&dv_m, motor)?;
+    let l = regress(&dv_l, load)?;
+    // The product: each equation's relative gain counts alike (a friction-held load's own
+    // equation is met about as well without play as with it; the motor's halves).
+    let cost = relative_sse(&dv_m, motor, &m) * relative_sse(&dv_l, load, &l);
+    Some(Solved { motor: m, load: l, cost })
+}
+
+/// What the coefficients `b` leave of `y`'s sum of squares, as a fraction of it.
+fn relative_sse(y: &[f64], cols: &[Vec<f64>], b: &[f64]) -> f64 {
+    let (mut sse, mut sst) = (0.0, 0.0);
+    for (i, y) in y.iter().enumerate() {
+        let fit: f64 = cols.iter().zip(b).map(|(c, b)| c[i] * b).sum();
+        sse += (y - fit).powi(2);
+        sst += y * y;
+    }
+    sse / sst.max(f64::MIN_POSITIVE)
+}
+
+/// The equations' samples and windows from `data`'s recording `rec`; `None` as [`identify`].
+fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equations<'a>, f64)> {
     let clock = rec.meta.clock_hz;
     let t0 = *data.cycles.tick.first()?;
     let (lt, lx): (Vec<f64>, Vec<f64>) = rec
@@ -145,12 +286,11 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
         let k = start.partition_point(|s| *s <= t).saturating_sub(1);
         cumulative[k] + data.cycles.command[k] * (t - start[k])
     };
+    let rate: Vec<f64> = vel.iter().map(|v| v.map_or(f64::NAN, |v| v[2])).collect();
+    let mut eq = Equations { t: &e.t, twist, rate, windows: Vec::new() };
     // Integral equations over windows of WINDOW transitions: the velocity change is the
     // integral of the acceleration (no differentiation beyond the end velocities; the held
     // command integrated exactly).
-    let (mut motor_y, mut load_y) = (Vec::new(), Vec::new());
-    let mut mc: Vec<Vec<f64>> = vec![Vec::new(); 6];
-    let mut lc: Vec<Vec<f64>> = vec![Vec::new(); 5];
     let mut i = 0;
     while i + WINDOW < n {
         let j = i + WINDOW;
@@ -158,36 +298,85 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
             i += 1;
             continue;
         };
-        if (i..=j).any(|k| !twist[k].is_finite() || vel[k].is_none()) {
+        if (i..=j).any(|k| !eq.twist[k].is_finite() || vel[k].is_none()) {
             i += 1;
             continue;
         }
-        let trapezoid = |f: &dyn Fn(usize) -> f64| {
-            (i..j).map(|k| 0.5 * (f(k) + f(k + 1)) * (e.t[k + 1] - e.t[k])).sum::<f64>()
-        };
         let v = |k: usize| vel[k].unwrap_or_default();
-        let int_tw = trapezoid(&|k| twist[k]);
-        let int_tanh_m = trapezoid(&|k| (v(k)[0] / c).tanh());
-        let int_tanh_l = trapezoid(&|k| (v(k)[1] / c).tanh());
-        let int_u = command_integral(e.t[j]) - command_integral(e.t[i]);
-        let span = e.t[j] - e.t[i];
-        let dx_m = e.position[j] - e.position[i];
-        let dx_l = dx_m - (twist[j] - twist[i]);
-        let dtw = twist[j] - twist[i];
-        motor_y.push(b[0] - a[0]);
-        for (col, x) in mc.iter_mut().zip([int_u, -dx_m, -int_tanh_m, -int_tw, span, -dtw]) {
-            col.push(x);
-        }
-        load_y.push(b[1] - a[1]);
-        for (col, x) in lc.iter_mut().zip([int_tw, span, dtw, -dx_l, -int_tanh_l]) {
-            col.push(x);
-        }
+        let mut w = Window {
+            i,
+            j,
+            dv_m: b[0] - a[0],
+            dv_l: b[1] - a[1],
+            int_u: command_integral(e.t[j]) - command_integral(e.t[i]),
+            dx_m: e.position[j] - e.position[i],
+            dx_l: 0.0,
+            int_tanh_m: 0.0,
+            int_tanh_l: 0.0,
+            span: e.t[j] - e.t[i],
+            int_tw: 0.0,
+            dtw: eq.twist[j] - eq.twist[i],
+        };
+        w.dx_l = w.dx_m - w.dtw;
+        w.int_tw = eq.integral(&w, &|k| eq.twist[k]);
+        w.int_tanh_m = eq.integral(&w, &|k| (v(k)[0] / c).tanh());
+        w.int_tanh_l = eq.integral(&w, &|k| (v(k)[1] / c).tanh());
+        eq.windows.push(w);
         i = j;
     }
-    let m = regress(&motor_y, &mc)?;
-    let l = regress(&load_y, &lc)?;
-    let (stiffness, damping) = (m[3], m[5]);
-    if !(stiffness > 0.0 && l[0] > 0.0) {
+    Some((eq, c))
+}
+
+/// The motor's and the load's equations from `data`'s recording `rec` (its channel-2
+/// transitions); `None` without a command, channel 2 or enough transitions, or when the
+/// equations do not give a spring (a stiffness or load term that is not positive).
+///
+/// Play is searched for ([`crate::shaft_play::search`] over the twist's range, everything
+/// else linear for each pair of edges) and kept when its equations leave at most
+/// [`PLAY_GAIN`] of what a shaft without play leaves and the gap is at least [`MIN_GAP`].
+pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
+    let (eq, c) = equations(rec, data)?;
+    let rigid = eq.without_play();
+    let mut sorted: Vec<f64> = eq.twist.iter().copied().filter(|x| x.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let quantile = |q: f64| sorted.get(((sorted.len() - 1) as f64 * q) as usize).copied();
+    // The twist's quantiles (where a stiff contact holds it) and equal steps (where the
+    // motor crosses the gap, seldom sampled).
+    let n_grid = crate::shaft_play::GRID;
+    let fraction = |k: usize| 0.002 + 0.996 * k as f64 / (n_grid - 1) as f64;
+    let mut grid: Vec<f64> = (0..n_grid).filter_map(|k| quantile(fraction(k))).collect();
+    if let (Some(from), Some(to)) = (quantile(0.002), quantile(0.998)) {
+        grid.extend((0..n_grid).map(|k| from + (to - from) * k as f64 / (n_grid - 1) as f64));
+    }
+    grid.sort_by(f64::total_cmp);
+    let mut cost = |lo: f64, hi: f64| {
+        eq.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0).map(|s| s.cost)
+    };
+    let play = crate::shaft_play::search(&grid, &mut cost).and_then(|best| {
+        let ends = (*grid.first()?, *grid.last()?);
+        Some(crate::shaft_play::widest(best, ends, ALIKE, &mut cost))
+    });
+    let rigid_cost = rigid.as_ref().map_or(f64::INFINITY, |s| s.cost);
+    let edges = play
+        .filter(|((lo, hi), cost)| hi - lo >= MIN_GAP && *cost <= PLAY_GAIN * rigid_cost)
+        .map(|(edges, _)| edges);
+    let (m, stiffness, damping, load, twist_zero, gap) = match edges {
+        Some((lo, hi)) => {
+            let s = eq.with_play(lo, hi)?;
+            let (k, d) = (s.motor[3], s.motor[4]);
+            let load =
+                LoadModel { inertia_ratio: s.load[0] / k, viscous: s.load[2], coulomb: s.load[3] };
+            (s.motor, k, d, load, 0.5 * (lo + hi), hi - lo)
+        }
+        None => {
+            let s = rigid?;
+            let (k, d) = (s.motor[3], s.motor[5]);
+            let load =
+                LoadModel { inertia_ratio: s.load[0] / k, viscous: s.load[3], coulomb: s.load[4] };
+            (s.motor, k, d, load, -s.load[1] / s.load[0], 0.0)
+        }
+    };
+    if !(stiffness > 0.0 && load.inertia_ratio > 0.0) {
         return None;
     }
     Some(ShaftIdentification {
@@ -198,10 +387,10 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
             coulomb_velocity: c,
             stiffness,
             damping,
-            gap: 0.0,
+            gap,
         },
-        load: LoadModel { inertia_ratio: l[0] / stiffness, viscous: l[3], coulomb: l[4] },
-        twist_zero: -l[1] / l[0],
+        load,
+        twist_zero,
     })
 }
 

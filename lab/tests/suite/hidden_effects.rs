@@ -398,6 +398,26 @@ mod cases {
         Ok(())
     }
 
+    /// The play identified from the recording alone (`lab::identify_shaft`: the command and
+    /// both channels, no truth): the gap within 10 % of the 0.05 rad put in, and the
+    /// variant named from the identified load's friction against its inertia, so that the
+    /// twin recording (the same play, the other load) is told apart.
+    fn play_identified(r: &Run, variant: lab::Variant) -> Result<(), String> {
+        let id = lab::identify_shaft(&r.recorded.rec, &r.data).ok_or("not identified")?;
+        let gap = 0.05 * COUNTS_PER_RAD;
+        eprintln!("{}: identified {id:?}, {:?}", r.label, id.play_variant(&r.data));
+        ensure!((id.motor.gap - gap).abs() <= 0.1 * gap, "gap {} for {gap}: {id:?}", id.motor.gap);
+        let named = id.play_variant(&r.data);
+        ensure!(named == Some(variant), "{named:?} for {variant:?}: {id:?}");
+        Ok(())
+    }
+
+    /// Hysteresis: "partly explained", and the play identified as hysteresis.
+    fn hysteresis_fit(r: &Run) -> Result<(), String> {
+        partly_explained(r)?;
+        play_identified(r, lab::Variant::Hysteresis)
+    }
+
     /// The true load of `INERTIA_PLAY` per unit of its inertia, in counts (its start, a
     /// nuisance of the fit, taken from the fit).
     pub fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
@@ -422,6 +442,7 @@ mod cases {
     /// crossing carries, follows from it. The verdict stays "partly explained".
     fn backlash_fit(r: &Run) -> Result<(), String> {
         partly_explained(r)?;
+        play_identified(r, lab::Variant::Backlash)?;
         let fitted = r.model.driven_load.ok_or("no driven load")?;
         let truth = inertia_play(&fitted);
         for (name, f, t) in [
@@ -566,7 +587,7 @@ mod cases {
                 15.0,
                 &[(Effect::Backlash, 0.005)],
             ),
-            extra: Some(partly_explained),
+            extra: Some(hysteresis_fit),
         }
     }
 
@@ -690,6 +711,8 @@ struct Run {
     floor: f64,
     /// The recording.
     data: lab::Data,
+    /// The recording as read (for what needs channel 2's transitions themselves).
+    recorded: std::sync::Arc<Recorded>,
 }
 
 /// The scenario of `world` for `seed` and motion `k`.
@@ -805,6 +828,7 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         compare_after: lab::compare(&data, &model),
         floor: independent_floor(rec, &data),
         data,
+        recorded: recorded.clone(),
         diagnosis,
         model,
         replay_before,
