@@ -116,6 +116,10 @@ pub struct Diagnosis {
     pub left_structure: Vec<Place>,
     /// The verdict.
     pub verdict: String,
+    /// The play identified from the recording alone beside the driven load's fit (only
+    /// from [`crate::diagnose_recording`], where the driven load is proposed with play).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub identified: Option<crate::IdentifiedPlay>,
 }
 
 /// How [`Diagnosis::noise_floor`] is estimated.
@@ -487,6 +491,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
         rms_left,
         left_structure,
         verdict,
+        identified: None,
     }
 }
 
@@ -822,6 +827,19 @@ impl Diagnosis {
         for p in &self.left_structure {
             s +=
                 &format!("   lives in {:<16} {:4.0} %  {}\n", p.axis, 100.0 * p.fraction, p.detail);
+        }
+        if let Some(id) = &self.identified {
+            s += &format!(
+                "identified from the recording alone: gap {:.4} counts, stiffness {:.4e} 1/s², \
+                 load friction {:.4e} counts/s² + {:.4} 1/s, inertia ratio {:.4}: {} ({})\n",
+                id.gap,
+                id.stiffness,
+                id.load_coulomb,
+                id.load_viscous,
+                id.inertia_ratio,
+                id.variant.unwrap_or("no play"),
+                if id.agrees { "agrees with the fit" } else { "differs from the fit" }
+            );
         }
         s += &format!("verdict ({}): {}\n", self.outcome, self.verdict);
         s

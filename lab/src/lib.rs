@@ -52,6 +52,7 @@ mod compare;
 mod coverage;
 mod data;
 mod diagnose;
+mod diagnose_identified;
 mod diagnose_load;
 mod driven_load;
 mod driven_load_fit;
@@ -94,6 +95,7 @@ pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
 pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
+pub use diagnose_identified::{diagnose_recording, IdentifiedPlay};
 pub use driven_load_fit::{LoadFit, Variant, FIT_S, UNDECIDED_PLAY};
 pub use error::LabError;
 pub use estimators::{

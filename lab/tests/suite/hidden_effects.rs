@@ -398,17 +398,18 @@ mod cases {
         Ok(())
     }
 
-    /// The play identified from the recording alone (`lab::identify_shaft`: the command and
-    /// both channels, no truth): the gap within 10 % of the 0.05 rad put in, and the
-    /// variant named from the identified load's friction against its inertia, so that the
-    /// twin recording (the same play, the other load) is told apart.
+    /// The play identified from the recording alone (`lab::identify_shaft` through
+    /// `lab::diagnose_recording`: the command and both channels, no truth): the gap within
+    /// 10 % of the 0.05 rad put in, and the variant named from the identified load's friction
+    /// against its inertia, so that the twin recording (the same play, the other load) is
+    /// told apart; and both agree with the driven load's fit.
     fn play_identified(r: &Run, variant: lab::Variant) -> Result<(), String> {
-        let id = lab::identify_shaft(&r.recorded.rec, &r.data).ok_or("not identified")?;
+        let id = r.diagnosis.identified.as_ref().ok_or("the play was not identified")?;
         let gap = 0.05 * COUNTS_PER_RAD;
-        eprintln!("{}: identified {id:?}, {:?}", r.label, id.play_variant(&r.data));
-        ensure!((id.motor.gap - gap).abs() <= 0.1 * gap, "gap {} for {gap}: {id:?}", id.motor.gap);
-        let named = id.play_variant(&r.data);
-        ensure!(named == Some(variant), "{named:?} for {variant:?}: {id:?}");
+        eprintln!("{}: identified {id:?}", r.label);
+        ensure!((id.gap - gap).abs() <= 0.1 * gap, "gap {} for {gap}: {id:?}", id.gap);
+        ensure!(id.variant == Some(variant.name()), "{:?} for {variant:?}: {id:?}", id.variant);
+        ensure!(id.agrees, "{id:?} against {}", r.diagnosis.text());
         Ok(())
     }
 
@@ -711,8 +712,6 @@ struct Run {
     floor: f64,
     /// The recording.
     data: lab::Data,
-    /// The recording as read (for what needs channel 2's transitions themselves).
-    recorded: std::sync::Arc<Recorded>,
 }
 
 /// The scenario of `world` for `seed` and motion `k`.
@@ -809,7 +808,7 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
     let rec = &recorded.rec;
     let data = lab::Data::new(rec).unwrap();
     let ideal = Model::default();
-    let diagnosis = lab::diagnose(&data, &ideal);
+    let diagnosis = lab::diagnose_recording(rec, &data, &ideal);
     let model = match diagnosis.candidates.first() {
         // The driven load as diagnose fitted it (`add` fits the same again).
         Some(c) if c.effect == Effect::DrivenLoad => Model {
@@ -828,7 +827,6 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
         compare_after: lab::compare(&data, &model),
         floor: independent_floor(rec, &data),
         data,
-        recorded: recorded.clone(),
         diagnosis,
         model,
         replay_before,

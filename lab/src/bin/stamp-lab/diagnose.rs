@@ -18,8 +18,8 @@ pub struct DiagnoseArgs {
 
 /// Runs it.
 pub fn run(a: &DiagnoseArgs) -> Result<()> {
-    let (_, data, m, bar) = a.input.open("diagnosing")?;
-    let d = lab::diagnose(&data, &m);
+    let (rec, data, m, bar) = a.input.open("diagnosing")?;
+    let d = lab::diagnose_recording(&rec, &data, &m);
     bar.finish();
     if a.json {
         print_json(&d)
