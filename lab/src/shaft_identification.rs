@@ -352,7 +352,8 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
     let mut cost = |lo: f64, hi: f64| {
         eq.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0).map(|s| s.cost)
     };
-    let play = crate::shaft_play::search(&grid, &mut cost).and_then(|best| {
+    let centre = rigid.as_ref().map(|s| -s.load[1] / s.load[0]);
+    let play = crate::shaft_play::search(&grid, centre, &mut cost).and_then(|best| {
         let ends = (*grid.first()?, *grid.last()?);
         Some(crate::shaft_play::widest(best, ends, ALIKE, &mut cost))
     });

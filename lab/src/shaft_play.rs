@@ -24,10 +24,14 @@ const GOLDEN: usize = 30;
 /// A pair of edges and its cost.
 type Best = ((f64, f64), f64);
 
-/// The pair of edges `(lower, upper)`, `lower ≤ upper`, from `grid` (increasing) and
-/// refined, for which `cost` is least, with that cost; `None` when the grid spans nothing
-/// or no pair has a finite cost.
-pub(crate) fn search(grid: &[f64], cost: &mut dyn FnMut(f64, f64) -> Option<f64>) -> Option<Best> {
+/// The pair of edges `(lower, upper)`, `lower ≤ upper`, from `grid` (increasing) and pairs
+/// about `centre`, refined, for which `cost` is least, with that cost; `None` when the grid
+/// spans nothing or no pair has a finite cost.
+pub(crate) fn search(
+    grid: &[f64],
+    centre: Option<f64>,
+    cost: &mut dyn FnMut(f64, f64) -> Option<f64>,
+) -> Option<Best> {
     let (Some(&from), Some(&to)) = (grid.first(), grid.last()) else { return None };
     if from.is_nan() || to.is_nan() || to <= from {
         return None;
@@ -44,6 +48,16 @@ pub(crate) fn search(grid: &[f64], cost: &mut dyn FnMut(f64, f64) -> Option<f64>
             let c = eval(lo, hi);
             if c < best.1 {
                 best = ((lo, hi), c);
+            }
+        }
+    }
+    // Pairs about `centre` (the twist's zero of a shaft without play): a friction-held
+    // load's valley is narrower across the centre than any step of the grid.
+    if let Some(c) = centre.filter(|c| c.is_finite()) {
+        for w in grid.iter().map(|g| (g - c).abs()) {
+            let cost = eval(c - w, c + w);
+            if cost < best.1 {
+                best = ((c - w, c + w), cost);
             }
         }
     }
@@ -155,17 +169,17 @@ mod tests {
         let narrow =
             |x: f64, at: f64| 1.0 - (-((x - at) / 0.01).powi(2)).exp() + 0.01 * (x - at).abs();
         let mut cost = |lo: f64, hi: f64| Some(narrow(lo, -1.33) + narrow(hi, 1.91));
-        let ((lo, hi), c) = search(&grid, &mut cost).unwrap();
+        let ((lo, hi), c) = search(&grid, None, &mut cost).unwrap();
         assert!((lo + 1.33).abs() < 1e-4 && (hi - 1.91).abs() < 1e-4, "{lo} {hi} {c}");
         let mut crossed = |lo: f64, hi: f64| Some((lo - 1.0).powi(2) + (hi + 1.0).powi(2));
-        let ((lo, hi), _) = search(&grid, &mut crossed).unwrap();
+        let ((lo, hi), _) = search(&grid, None, &mut crossed).unwrap();
         assert!(lo <= hi, "{lo} {hi}");
-        assert_eq!(search(&[1.0, 1.0], &mut cost), None);
+        assert_eq!(search(&[1.0, 1.0], None, &mut cost), None);
         // A flat valley: the widest pair within the tolerance.
         let mut flat =
             |lo: f64, hi: f64| Some(if hi - lo < 3.0 { 1.0 } else { 1.0 + (hi - lo - 3.0) });
         let ((lo, hi), _) = widest(((-0.5, 0.5), 1.0), (-2.0, 2.0), 0.01, &mut flat);
         assert!((hi - lo - 3.0).abs() < 0.03, "{lo} {hi}");
-        assert_eq!(search(&grid, &mut |_, _| None), None);
+        assert_eq!(search(&grid, None, &mut |_, _| None), None);
     }
 }
