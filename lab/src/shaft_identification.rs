@@ -139,10 +139,12 @@ struct Solved {
 
 /// The play's equations must leave at most this fraction of the cost of a shaft without
 /// play for the play to be kept. Measured (`hidden_effects`, cost with play over without):
-/// backlash 5e-5 (motion 0) and 2.4e-3 (motion 1) on 3 seeds; hysteresis 0.49-0.88 on three
-/// runs and 0.911 on seed 9, motion 0 (kept out: a friction-held load's play is nearly a
-/// Coulomb friction to a shaft without play, [`crate::shaft_play::widest`]); the command
-/// twist, which has no play, 1.056.
+/// backlash 5e-5 (motion 0) and 2.4e-3 (motion 1) on 3 seeds; hysteresis 0.49-0.88 on seed
+/// 7 (both motions) and seed 8, motion 1, 0.903 and 0.917 on seeds 8 and 9, motion 0 (kept
+/// out: a friction-held load's play is nearly a Coulomb friction to a shaft without play,
+/// [`crate::shaft_play::widest`], and the gap's crossings, where they differ, are not in the
+/// equations: channel 2 is silent while the load stands); the command twist, which has no
+/// play, 1.056.
 const PLAY_GAIN: f64 = 0.9;
 /// Costs within this fraction of the least fit alike ([`crate::shaft_play::widest`];
 /// measured: on the hysteresis recording a gap 25 % short fits 0.6 % better than the true
@@ -331,9 +333,10 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
 /// transitions); `None` without a command, channel 2 or enough transitions, or when the
 /// equations do not give a spring (a stiffness or load term that is not positive).
 ///
-/// Play is searched for ([`crate::shaft_play::search`] over the twist's range, everything
-/// else linear for each pair of edges) and kept when its equations leave at most
-/// [`PLAY_GAIN`] of what a shaft without play leaves and the gap is at least [`MIN_GAP`].
+/// Play is searched for (the dead zone's edges over the twist's range, everything else
+/// linear for each pair of edges) and kept when its equations leave at most 0.9 of what a
+/// shaft without play leaves and the gap is at least 0.05 counts (`lab/README.md`, "Play
+/// identified from the recording alone").
 pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
     let (eq, c) = equations(rec, data)?;
     let rigid = eq.without_play();
