@@ -1650,3 +1650,28 @@ fn the_shaft_is_identified_from_the_recording_alone() {
         assert!((f - t).abs() <= within * t, "{name} {f}, hw-sim's {t}: {id:?}");
     }
 }
+
+/// The play's two variants identified from their recordings alone (`lab::identify_shaft`;
+/// the shared seed-7 recordings of the backlash and hysteresis cases, so that no recording
+/// is made for it): the same 0.05 rad gap within 10 % on both, and each named by its own
+/// variant from the identified load's friction against its inertia, so the twins are told
+/// apart. Measured: backlash (motion 0) gap 3.1833, load friction 76 counts/s² (the load has
+/// none but 0.1 1/s viscous); hysteresis (motion 1) gap 3.1925, shaft per load inertia
+/// 1.0e7 (1e7). The hysteresis case's own rows are ignored (its replay's velocity on seed 9),
+/// so this is where its identification runs in CI.
+#[test]
+fn the_play_variants_are_identified_and_told_apart_from_the_recording_alone() {
+    let gap = 0.05 * COUNTS_PER_RAD;
+    for (name, variant) in
+        [("backlash", lab::Variant::Backlash), ("hysteresis", lab::Variant::Hysteresis)]
+    {
+        let (rec, data, _) = recorded(name);
+        let id = lab::identify_shaft(rec, data).expect("identified");
+        eprintln!("{name}: {id:?}, {:?}", id.play_variant(data));
+        assert!((id.motor.gap - gap).abs() <= 0.1 * gap, "{name}: gap {} for {gap}", id.motor.gap);
+        assert_eq!(id.play_variant(data), Some(variant), "{name}: {id:?}");
+        let truth = true_motor(name).stiffness * true_load(name).inertia_ratio;
+        let shaft = id.motor.stiffness * id.load.inertia_ratio;
+        assert!((shaft - truth).abs() <= 0.1 * truth, "{name}: shaft {shaft} for {truth}");
+    }
+}
