@@ -398,6 +398,27 @@ mod cases {
         Ok(())
     }
 
+    /// The play identified from the recording alone (`lab::identify_shaft` through
+    /// `lab::diagnose_recording`: the command and both channels, no truth): the gap within
+    /// 10 % of the 0.05 rad put in, and the variant named from the identified load's friction
+    /// against its inertia, so that the twin recording (the same play, the other load) is
+    /// told apart; and both agree with the driven load's fit.
+    fn play_identified(r: &Run, variant: lab::Variant) -> Result<(), String> {
+        let id = r.diagnosis.identified.as_ref().ok_or("the play was not identified")?;
+        let gap = 0.05 * COUNTS_PER_RAD;
+        eprintln!("{}: identified {id:?}", r.label);
+        ensure!((id.gap - gap).abs() <= 0.1 * gap, "gap {} for {gap}: {id:?}", id.gap);
+        ensure!(id.variant == Some(variant.name()), "{:?} for {variant:?}: {id:?}", id.variant);
+        ensure!(id.agrees, "{id:?} against {}", r.diagnosis.text());
+        Ok(())
+    }
+
+    /// Hysteresis: "partly explained", and the play identified as hysteresis.
+    fn hysteresis_fit(r: &Run) -> Result<(), String> {
+        partly_explained(r)?;
+        play_identified(r, lab::Variant::Hysteresis)
+    }
+
     /// The true load of `INERTIA_PLAY` per unit of its inertia, in counts (its start, a
     /// nuisance of the fit, taken from the fit).
     pub fn inertia_play(start: &model::DrivenLoad) -> model::DrivenLoad {
@@ -422,6 +443,7 @@ mod cases {
     /// crossing carries, follows from it. The verdict stays "partly explained".
     fn backlash_fit(r: &Run) -> Result<(), String> {
         partly_explained(r)?;
+        play_identified(r, lab::Variant::Backlash)?;
         let fitted = r.model.driven_load.ok_or("no driven load")?;
         let truth = inertia_play(&fitted);
         for (name, f, t) in [
@@ -566,7 +588,7 @@ mod cases {
                 15.0,
                 &[(Effect::Backlash, 0.005)],
             ),
-            extra: Some(partly_explained),
+            extra: Some(hysteresis_fit),
         }
     }
 
@@ -786,7 +808,7 @@ fn run(world: &World, seed: u64, k: usize) -> Run {
     let rec = &recorded.rec;
     let data = lab::Data::new(rec).unwrap();
     let ideal = Model::default();
-    let diagnosis = lab::diagnose(&data, &ideal);
+    let diagnosis = lab::diagnose_recording(rec, &data, &ideal);
     let model = match diagnosis.candidates.first() {
         // The driven load as diagnose fitted it (`add` fits the same again).
         Some(c) if c.effect == Effect::DrivenLoad => Model {
@@ -1626,5 +1648,30 @@ fn the_shaft_is_identified_from_the_recording_alone() {
         ("inertia ratio", l.inertia_ratio, load.inertia_ratio, 0.2),
     ] {
         assert!((f - t).abs() <= within * t, "{name} {f}, hw-sim's {t}: {id:?}");
+    }
+}
+
+/// The play's two variants identified from their recordings alone (`lab::identify_shaft`;
+/// the shared seed-7 recordings of the backlash and hysteresis cases, so that no recording
+/// is made for it): the same 0.05 rad gap within 10 % on both, and each named by its own
+/// variant from the identified load's friction against its inertia, so the twins are told
+/// apart. Measured: backlash (motion 0) gap 3.1833, load friction 76 counts/s² (the load has
+/// none but 0.1 1/s viscous); hysteresis (motion 1) gap 3.1925, shaft per load inertia
+/// 1.0e7 (1e7). The hysteresis case's own rows are ignored (its replay's velocity on seed 9),
+/// so this is where its identification runs in CI.
+#[test]
+fn the_play_variants_are_identified_and_told_apart_from_the_recording_alone() {
+    let gap = 0.05 * COUNTS_PER_RAD;
+    for (name, variant) in
+        [("backlash", lab::Variant::Backlash), ("hysteresis", lab::Variant::Hysteresis)]
+    {
+        let (rec, data, _) = recorded(name);
+        let id = lab::identify_shaft(rec, data).expect("identified");
+        eprintln!("{name}: {id:?}, {:?}", id.play_variant(data));
+        assert!((id.motor.gap - gap).abs() <= 0.1 * gap, "{name}: gap {} for {gap}", id.motor.gap);
+        assert_eq!(id.play_variant(data), Some(variant), "{name}: {id:?}");
+        let truth = true_motor(name).stiffness * true_load(name).inertia_ratio;
+        let shaft = id.motor.stiffness * id.load.inertia_ratio;
+        assert!((shaft - truth).abs() <= 0.1 * truth, "{name}: shaft {shaft} for {truth}");
     }
 }
