@@ -83,7 +83,8 @@ impl DeviceRecipe {
 /// Every check of the start short of opening the device, on a configuration that
 /// [`Config::validate`] accepted; returns what the start needs.
 pub fn preflight(config: &Config) -> Result<Prepared, RunError> {
-    check_cpu(config.realtime.cpu)?;
+    check_cpu("realtime.cpu", config.realtime.cpu)?;
+    check_cpu("realtime.relay_cpu", config.realtime.relay_cpu)?;
     check_ipc(config)?;
     check_record_dir(config)?;
     let model = load_model(config)?;
@@ -131,20 +132,19 @@ pub fn check_file(key: &'static str, path: &Path) -> Result<(), RunError> {
     Ok(())
 }
 
-/// The CPU `realtime.cpu` names is one this process may run on.
-fn check_cpu(cpu: i32) -> Result<(), RunError> {
+/// The CPU `key` (`realtime.cpu`, `realtime.relay_cpu`) names is one this process may run on.
+fn check_cpu(key: &'static str, cpu: i32) -> Result<(), RunError> {
     let Ok(cpu) = usize::try_from(cpu) else {
         return Ok(());
     };
-    let allowed = allowed_cpus().map_err(|e| {
-        invalid("realtime.cpu", format!("cannot read this process's CPU affinity: {e}"))
-    })?;
+    let allowed = allowed_cpus()
+        .map_err(|e| invalid(key, format!("cannot read this process's CPU affinity: {e}")))?;
     if allowed.contains(&cpu) {
         return Ok(());
     }
     let list: Vec<String> = allowed.iter().map(usize::to_string).collect();
     Err(invalid(
-        "realtime.cpu",
+        key,
         format!("CPU {cpu} is not one this process may run on (allowed: {})", list.join(", ")),
     ))
 }

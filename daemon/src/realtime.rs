@@ -83,19 +83,24 @@ pub fn waker_priority(rt: &RealtimeSection) -> Option<u8> {
 pub fn waker_thread_setup(rt: &RealtimeSection) -> ipc::WakerSetup {
     let cpu = if rt.relay_cpu >= 0 { rt.relay_cpu } else { rt.cpu };
     let (priority, enabled) = (waker_priority(rt), rt.enabled);
-    Box::new(move || match priority {
-        Some(p) => {
-            let _ = set_fifo(p);
-            if cpu >= 0 {
-                let _ = pin_to_cpu(cpu as usize);
+    Box::new(move || {
+        match priority {
+            Some(p) => {
+                let _ = set_fifo(p);
             }
+            // The waker inherits the loop thread's policy (the ports are opened there): with
+            // the loop at FIFO 1 it goes back to an ordinary thread, below the loop.
+            None if enabled => {
+                let _ = set_ordinary();
+            }
+            None => {}
         }
-        // The waker inherits the loop thread's policy (the ports are opened there): with
-        // the loop at FIFO 1 it goes back to an ordinary thread, below the loop.
-        None if enabled => {
-            let _ = set_ordinary();
+        // Placed whatever its priority: pinning needs no rights. The start's preflight has
+        // checked both CPUs against the process's affinity, so this fails only if that
+        // changed since.
+        if enabled && cpu >= 0 {
+            let _ = pin_to_cpu(cpu as usize);
         }
-        None => {}
     })
 }
 
@@ -263,19 +268,28 @@ mod tests {
         assert_eq!(scheduling_after(off), inherited);
     }
 
-    /// `relay_cpu` puts the relay on a CPU of its own, whatever the loop's `cpu`.
+    /// `relay_cpu` puts the relay on a CPU of its own, whatever the loop's `cpu` and at
+    /// every priority (at 1 the relay is an ordinary thread, still placed).
     #[test]
     fn the_relay_cpu_pins_the_waker_apart_from_the_loop() {
+        let (_, _, inherited_only_0) = scheduling_of_this_thread();
+        if inherited_only_0 {
+            eprintln!("skipped: this process may run on CPU 0 only, so a pin cannot be seen");
+            return;
+        }
         let permitted = std::thread::spawn(|| set_fifo(1).is_ok()).join().unwrap();
         let rt =
-            RealtimeSection { priority: 3, cpu: -1, relay_cpu: 0, ..RealtimeSection::default() };
-        let setup = waker_thread_setup(&rt);
-        let (policy, priority, only_0) = scheduling_after(setup);
+            RealtimeSection { priority: 3, cpu: 1, relay_cpu: 0, ..RealtimeSection::default() };
+        let (policy, priority, only_0) = scheduling_after(waker_thread_setup(&rt));
         // Pinning needs no rights; the priority does.
         assert!(only_0, "the relay is not pinned to relay_cpu 0");
         if permitted {
             assert_eq!((policy, priority), (libc::SCHED_FIFO, 2));
         }
+        let lowest = RealtimeSection { priority: 1, ..rt };
+        let (policy, _, only_0) = scheduling_after(waker_thread_setup(&lowest));
+        assert!(only_0, "at priority 1 the relay is not pinned to relay_cpu 0");
+        assert_ne!(policy, libc::SCHED_FIFO);
     }
 
     #[test]

@@ -39,10 +39,13 @@ const GAP_AGREES: f64 = 0.1;
 pub fn diagnose_recording(rec: &recording::Recording, data: &Data, model: &Model) -> Diagnosis {
     let mut d = diagnose(data, model);
     let Some(first) = d.candidates.first() else { return d };
-    let fitted_gap = first.params.get("gap").and_then(serde_json::Value::as_f64).unwrap_or(0.0);
-    if first.effect != Effect::DrivenLoad || fitted_gap <= 0.05 {
+    // Only where the fit names play: a fitted gap the fit does not need is torsion, and
+    // the identification has nothing to compare with there.
+    let proposes_play = first.variant.is_some_and(|v| crate::Variant::PLAY_NAMES.contains(&v));
+    if first.effect != Effect::DrivenLoad || !proposes_play {
         return d;
     }
+    let fitted_gap = first.params.get("gap").and_then(serde_json::Value::as_f64).unwrap_or(0.0);
     let Some(id) = crate::identify_shaft(rec, data) else { return d };
     let variant = id.play_variant(data).map(crate::Variant::name);
     let gap = id.motor.gap;

@@ -67,6 +67,10 @@ pub enum Variant {
 }
 
 impl Variant {
+    /// The play variants, by [`Variant::name`].
+    pub const PLAY_NAMES: [&'static str; 4] =
+        ["hysteresis", "backlash", "mixed_play", "backlash_or_mixed_play"];
+
     /// The name (the library's effect of that variant where it has one).
     pub fn name(self) -> &'static str {
         match self {

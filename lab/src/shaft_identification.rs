@@ -52,7 +52,9 @@ impl ShaftIdentification {
             return None;
         }
         let (e, rms) = (&data.edges, crate::noise::rms);
-        let friction = self.load.coulomb.abs() + self.load.viscous.abs() * rms(&e.velocity);
+        // A negative term is no friction (it would push the load along its motion): it
+        // counts as none, as a fitted term below zero would not name a variant either.
+        let friction = self.load.coulomb.max(0.0) + self.load.viscous.max(0.0) * rms(&e.velocity);
         Some(play_variant(friction / rms(&e.acceleration).max(f64::MIN_POSITIVE)))
     }
 }
@@ -342,7 +344,10 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
     let rigid = eq.without_play();
     let mut sorted: Vec<f64> = eq.twist.iter().copied().filter(|x| x.is_finite()).collect();
     sorted.sort_by(f64::total_cmp);
-    let quantile = |q: f64| sorted.get(((sorted.len() - 1) as f64 * q) as usize).copied();
+    // No finite twist (channel 2 too sparse near every channel-1 transition): no grid, so
+    // no play is searched for.
+    let last = sorted.len().checked_sub(1);
+    let quantile = |q: f64| last.and_then(|l| sorted.get((l as f64 * q) as usize)).copied();
     // The twist's quantiles (where a stiff contact holds it) and equal steps (where the
     // motor crosses the gap, seldom sampled).
     let n_grid = crate::shaft_play::GRID;
@@ -360,9 +365,13 @@ pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentifi
         let ends = (*grid.first()?, *grid.last()?);
         Some(crate::shaft_play::widest(best, ends, ALIKE, &mut cost))
     });
-    let rigid_cost = rigid.as_ref().map_or(f64::INFINITY, |s| s.cost);
+    // Play is kept only against a rigid shaft's equations: without them there is nothing
+    // to say it explains more.
+    let rigid_cost = rigid.as_ref().map(|s| s.cost);
     let edges = play
-        .filter(|((lo, hi), cost)| hi - lo >= MIN_GAP && *cost <= PLAY_GAIN * rigid_cost)
+        .filter(|((lo, hi), cost)| {
+            hi - lo >= MIN_GAP && rigid_cost.is_some_and(|r| *cost <= PLAY_GAIN * r)
+        })
         .map(|(edges, _)| edges);
     let (m, stiffness, damping, load, twist_zero, gap) = match edges {
         Some((lo, hi)) => {

@@ -254,6 +254,7 @@ fn every_configuration_the_start_refuses_the_check_refuses_with_the_same_message
         ("cpu-4096", "[realtime]\ncpu = 4096\n".into(), "realtime.cpu"),
         ("cpu-1000", "[realtime]\ncpu = 1000\n".into(), "realtime.cpu"),
         ("relay-cpu-4096", "[realtime]\nrelay_cpu = 4096\n".into(), "realtime.relay_cpu"),
+        ("relay-cpu-1000", "[realtime]\nrelay_cpu = 1000\n".into(), "realtime.relay_cpu"),
         ("tap-1e12", format!("[device]\nsim_device = \"{tap_1e12}\"\n"), "tap_capacity"),
         ("tap-i64-max", format!("[device]\nsim_device = \"{tap_max}\"\n"), "tap_capacity"),
         ("drift-1e300", format!("[device]\nsim_device = \"{drift}\"\n"), "drift_ppm"),
