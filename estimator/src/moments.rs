@@ -94,6 +94,15 @@ pub(crate) struct Factor {
     terms: usize,
 }
 
+/// The forward substitutions made row by row with a factorization: `L⁻¹ r`, `L⁻¹ e₁`
+/// and the running sum of `(L⁻¹ e₁)² / d`.
+#[derive(Default)]
+struct Forward {
+    z: [f64; MAX_TERMS],
+    w: [f64; MAX_TERMS],
+    acc: f64,
+}
+
 /// One order's least-squares polynomial from a [`Factor`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Coeffs {
@@ -134,50 +143,97 @@ impl Factor {
     }
 
     /// [`refactor`](Self::refactor) and, if `slopes`, [`factor_slope`](Self::factor_slope)
-    /// in one: both unrolled for the number of terms, so that a loop of them over several
-    /// windows overlaps one window's divisions with the next one's sums.
+    /// in one pass: both unrolled for the number of terms, the forward substitutions of
+    /// `r` and `e₁` made row by row with the factor (each row needs only the rows above),
+    /// so that a loop of them over several windows overlaps one window's divisions with the
+    /// next one's sums. The same operations in the same order as the two apart, so the
+    /// same bits (`factors_made_with_their_slopes_are_bit_for_bit_those_made_apart`).
     #[inline]
     pub fn refactor_with(&mut self, m: &Moments, max_terms: usize, slopes: bool) {
-        match max_terms.min(MAX_TERMS) {
-            0 => self.factor_terms::<0>(m),
-            1 => self.factor_terms::<1>(m),
-            2 => self.factor_terms::<2>(m),
-            3 => self.factor_terms::<3>(m),
-            4 => self.factor_terms::<4>(m),
-            _ => self.factor_terms::<MAX_TERMS>(m),
-        }
-        if slopes {
-            self.factor_slope();
+        match (max_terms.min(MAX_TERMS), slopes) {
+            (0, false) => self.factor_terms::<0, false>(m),
+            (0, true) => self.factor_terms::<0, true>(m),
+            (1, false) => self.factor_terms::<1, false>(m),
+            (2, false) => self.factor_terms::<2, false>(m),
+            (3, false) => self.factor_terms::<3, false>(m),
+            (4, false) => self.factor_terms::<4, false>(m),
+            (_, false) => self.factor_terms::<MAX_TERMS, false>(m),
+            (1, true) => self.factor_terms::<1, true>(m),
+            (2, true) => self.factor_terms::<2, true>(m),
+            (3, true) => self.factor_terms::<3, true>(m),
+            (4, true) => self.factor_terms::<4, true>(m),
+            (_, true) => self.factor_terms::<MAX_TERMS, true>(m),
         }
     }
 
     /// `G = L D Lᵀ` of `m` up to `T` terms, stopping before the first degenerate pivot,
-    /// and `z = L⁻¹ r`.
+    /// `z = L⁻¹ r` and, if `SLOPES`, `L⁻¹ e₁` with its running sum of squares over `D`.
     #[inline(always)]
-    fn factor_terms<const T: usize>(&mut self, m: &Moments) {
-        let f = self;
-        f.yy = m.yy;
-        f.terms = 0;
-        for i in 0..T {
-            for j in 0..i {
-                let mut sum = m.s[i + j];
-                for p in 0..j {
-                    sum -= f.l[i][p] * f.d[p] * f.l[j][p];
-                }
-                f.l[i][j] = sum * f.dinv[j];
-            }
-            let mut sum = m.s[2 * i];
-            for p in 0..i {
-                sum -= f.l[i][p] * f.d[p] * f.l[i][p];
-            }
-            if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
-                break;
-            }
-            f.d[i] = sum;
-            f.dinv[i] = 1.0 / sum;
-            f.terms = i + 1;
+    fn factor_terms<const T: usize, const SLOPES: bool>(&mut self, m: &Moments) {
+        self.yy = m.yy;
+        self.terms = 0;
+        let mut fw = Forward::default();
+        // Row by row, each a loop of constant length (unrolled), up to the first degenerate
+        // pivot.
+        let _ = T > 0
+            && self.factor_row::<0, SLOPES>(m, &mut fw)
+            && T > 1
+            && self.factor_row::<1, SLOPES>(m, &mut fw)
+            && T > 2
+            && self.factor_row::<2, SLOPES>(m, &mut fw)
+            && T > 3
+            && self.factor_row::<3, SLOPES>(m, &mut fw)
+            && T > 4
+            && self.factor_row::<4, SLOPES>(m, &mut fw);
+        self.z = fw.z;
+        if SLOPES {
+            self.slope_w = fw.w;
         }
-        f.z = f.forward(&m.r);
+    }
+
+    /// Row `I` of `L` and `D`, and of the forward substitutions `L⁻¹ r` and (if `SLOPES`)
+    /// `L⁻¹ e₁` with the running sum of its squares over `D`; `false` (nothing stored but
+    /// the row of `L`) if the pivot is degenerate.
+    #[inline(always)]
+    fn factor_row<const I: usize, const SLOPES: bool>(
+        &mut self,
+        m: &Moments,
+        fw: &mut Forward,
+    ) -> bool {
+        let f = self;
+        for j in 0..I {
+            let mut sum = m.s[I + j];
+            for p in 0..j {
+                sum -= f.l[I][p] * f.d[p] * f.l[j][p];
+            }
+            f.l[I][j] = sum * f.dinv[j];
+        }
+        let mut sum = m.s[2 * I];
+        for p in 0..I {
+            sum -= f.l[I][p] * f.d[p] * f.l[I][p];
+        }
+        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * I] {
+            return false;
+        }
+        f.d[I] = sum;
+        let dinv = 1.0 / sum;
+        f.dinv[I] = dinv;
+        f.terms = I + 1;
+        let mut zi = m.r[I];
+        for k in 0..I {
+            zi -= f.l[I][k] * fw.z[k];
+        }
+        fw.z[I] = zi;
+        if SLOPES {
+            let mut wi = if I == 1 { 1.0 } else { 0.0 };
+            for k in 0..I {
+                wi -= f.l[I][k] * fw.w[k];
+            }
+            fw.w[I] = wi;
+            fw.acc += wi * wi * dinv;
+            f.slope[I] = fw.acc;
+        }
+        true
     }
 
     /// Computes the slope's variance factors of every order

@@ -108,6 +108,9 @@ struct Group {
     stamps: u8,
     /// `member[o]`: the index of the candidate of order `o` with this window.
     member: [Option<u8>; ORDERS],
+    /// The same as `(order, candidate index)`, orders ascending; the first `len`.
+    members: [(u8, u8); ORDERS],
+    len: usize,
 }
 
 /// Orders a candidate can have, 0 to [`MAX_ORDER`](crate::MAX_ORDER).
@@ -151,7 +154,13 @@ impl Selector {
                     }
                 }
             }
-            if g.member.iter().any(Option::is_some) && self.groups_len < MAX_CANDIDATES {
+            for (o, m) in g.member.iter().enumerate() {
+                if let Some(i) = *m {
+                    g.members[g.len] = (o as u8, i);
+                    g.len += 1;
+                }
+            }
+            if g.len > 0 && self.groups_len < MAX_CANDIDATES {
                 self.groups[self.groups_len] = g;
                 self.groups_len += 1;
             }
@@ -244,10 +253,17 @@ impl Selector {
             // noise, would never be chosen).
             let n = usize::from(g.stamps);
             let w = (n + 1).min(depth);
-            let scored = |o: usize| w >= o + 2 && (w > n || n >= PROXY_FROM);
-            let Some(top) = (0..ORDERS).rev().find(|&o| g.member[o].is_some() && scored(o)) else {
+            if !(w > n || n >= PROXY_FROM) {
+                continue;
+            }
+            // The orders with a stamp to spare beyond their terms: a prefix of the members,
+            // orders ascending.
+            let members = &g.members[..g.len];
+            let scored = members.iter().take_while(|&&(o, _)| w >= usize::from(o) + 2).count();
+            let Some(&(top, _)) = members[..scored].last() else {
                 continue;
             };
+            let top = usize::from(top);
             // Every order's prediction of the newest stamp and residual at once: from the
             // window's factor made at the previous stamp when it is at hand (one stamp
             // came since), else from the older stamps' sums, factored now.
@@ -261,10 +277,8 @@ impl Selector {
                     (older.values_at(0.0, top), 0.0, w - 1)
                 }
             };
-            for o in (0..=top).filter(|&o| scored(o)) {
-                let Some(i) = g.member[o] else {
-                    continue;
-                };
+            for &(o, i) in &members[..scored] {
+                let o = usize::from(o);
                 let Some(value) = values[o] else {
                     continue;
                 };
@@ -317,7 +331,7 @@ impl Selector {
         // Every window scored here, factored together.
         windows.factor_many(groups.iter().map(|g| usize::from(g.stamps)));
         for g in groups {
-            let Some((f, scale)) = windows.factor(usize::from(g.stamps)) else {
+            let Some((f, scale)) = windows.factored(usize::from(g.stamps)) else {
                 continue;
             };
             // One division per window, not three per candidate.

@@ -183,10 +183,7 @@ impl Windows {
         if !self.factored[b][n] {
             let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            self.factors[b][n].refactor(&m, self.terms.min(n));
-            if self.slopes {
-                self.factors[b][n].factor_slope();
-            }
+            self.factors[b][n].refactor_with(&m, self.terms.min(n), self.slopes);
             self.scales[b][n] = scale;
             self.factored[b][n] = true;
         }
@@ -209,6 +206,15 @@ impl Windows {
             self.scales[b][n] = scale;
             self.factored[b][n] = true;
         }
+    }
+
+    /// The factored window of the newest `n` stamps and its time scale if it was factored
+    /// ([`factor`](Self::factor), [`factor_many`](Self::factor_many)) since the last fill
+    /// that changed the stamps; `None` otherwise.
+    pub fn factored(&self, n: usize) -> Option<(&Factor, f64)> {
+        let b = self.cur;
+        (n > 0 && n <= self.depth && self.factored[b][n])
+            .then(|| (&self.factors[b][n], self.scales[b][n]))
     }
 
     /// The factored window of `n` stamps as it was at the previous newest stamp, if that is
