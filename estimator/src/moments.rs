@@ -317,7 +317,11 @@ impl Factor {
         // L⁻¹ p(u) over the terms used.
         let mut w = [0.0; MAX_TERMS];
         let (mut power, mut value, mut fitted) = (1.0, 0.0, 0.0);
-        for i in 0..terms {
+        // Unrolled to the most terms, stopping at those used.
+        for i in 0..MAX_TERMS {
+            if i >= terms {
+                break;
+            }
             let mut sum = power;
             for k in 0..i {
                 sum -= self.l[i][k] * w[k];
@@ -342,7 +346,11 @@ impl Factor {
         let mut out = [0.0; MAX_TERMS];
         let mut w = [0.0; MAX_TERMS];
         let (mut power, mut acc) = (1.0, 0.0);
-        for i in 0..self.terms.min(MAX_TERMS) {
+        // Unrolled to the most terms, stopping at the factored ones.
+        for i in 0..MAX_TERMS {
+            if i >= self.terms {
+                break;
+            }
             let mut sum = power;
             for k in 0..i {
                 sum -= self.l[i][k] * w[k];
