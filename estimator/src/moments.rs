@@ -39,21 +39,6 @@ impl Moments {
         self.yy += y * y;
     }
 
-    /// The same sums in the time `u · k` (a window's own scale from the history's).
-    #[inline]
-    pub fn scaled(&self, k: f64) -> Moments {
-        let mut out = *self;
-        let mut p = 1.0;
-        for j in 0..POWERS {
-            out.s[j] *= p;
-            if j < MAX_TERMS {
-                out.r[j] *= p;
-            }
-            p *= k;
-        }
-        out
-    }
-
     /// The sums without the newest stamp (at `u = 0`, `y = 0`, it adds only to `s[0]`).
     #[inline]
     pub fn without_newest(&self) -> Moments {
@@ -524,21 +509,15 @@ mod tests {
     }
 
     #[test]
-    fn scaling_and_dropping_the_newest_match_sums_made_that_way() {
+    fn dropping_the_newest_matches_sums_made_without_it() {
         let pts = [(0.0, 0.0), (-0.25, -0.6), (-0.5, -1.1), (-1.0, -2.3)];
         let mut m = Moments::default();
-        let mut scaled = Moments::default();
         let mut older = Moments::default();
         for (k, &(u, y)) in pts.iter().enumerate() {
             m.add(u, y);
-            scaled.add(2.0 * u, y);
             if k > 0 {
                 older.add(u, y);
             }
-        }
-        let s = m.scaled(2.0);
-        for j in 0..POWERS {
-            assert!((s.s[j] - scaled.s[j]).abs() < 1e-12);
         }
         assert_eq!(m.without_newest().s, older.s);
         assert_eq!(m.without_newest().r, older.r);

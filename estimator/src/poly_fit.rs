@@ -10,7 +10,9 @@ pub const MAX_ORDER: u8 = 4;
 /// A polynomial fitted through stamps, in a local, scaled time.
 ///
 /// Time is taken relative to the newest stamp as an exact integer number of ticks and
-/// scaled by the window's span onto `u ∈ [-1, 0]`; positions are taken relative to the
+/// scaled by a span of the history (the window's for [`PolyFit::fit`]; the estimator fits
+/// every window in the span of all the stamps it holds), so the window's `u` lie in
+/// `[-1, 0]`; positions are taken relative to the
 /// newest stamp's, as integer count differences. So the normal equations hold small,
 /// exact numbers whether the device clock has run for a millisecond or for 10^6 s and
 /// whether the count is 10 or 2^40, and an exact fit passes through its stamps to

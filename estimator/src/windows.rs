@@ -31,7 +31,8 @@ pub(crate) struct Windows {
     /// Whether factors carry the slope's variance factors (only the adaptive velocity
     /// score asks for them).
     slopes: bool,
-    /// `factors[b][n]`: the newest `n` stamps in their own time scale (`scales[b][n]`), once
+    /// `factors[b][n]`: the newest `n` stamps in the time scale `scales[b][n]` (the base
+    /// scale of the fill that made them), once
     /// asked for (`factored[b][n]`); buffer `cur` for the newest stamp, the other for the
     /// newest stamp before it (`previous`).
     factors: [[Factor; MAX_STAMPS + 2]; 2],
@@ -156,21 +157,12 @@ impl Windows {
         self.span[k]
     }
 
-    /// The sums of the newest `n` stamps (`1 ≤ n ≤ depth`) in their own time scale (the
-    /// window's span), and that scale.
-    pub fn moments(&self, n: usize) -> (Moments, f64) {
-        let scale = self.scale(n);
-        (self.sums[n].scaled(self.base / scale), scale)
-    }
-
-    /// The time scale of the newest `n` stamps: their span, ticks (1 if none).
-    fn scale(&self, n: usize) -> f64 {
-        let span = self.span[n - 1];
-        if span > 0 {
-            span as f64
-        } else {
-            1.0
-        }
+    /// The sums of the newest `n` stamps (`1 ≤ n ≤ depth`) and their time scale: the
+    /// history's base scale (the span of the whole depth) for every window. A fit does not
+    /// depend on the time scale, and `L D Lᵀ` is the same under a diagonal scaling up to
+    /// round-off, so the windows share one scale and need no rescaled copy of their sums.
+    pub fn moments(&self, n: usize) -> (&Moments, f64) {
+        (&self.sums[n], self.base)
     }
 
     /// The factored window of the newest `n` stamps and its time scale; `None` beyond the
@@ -181,17 +173,16 @@ impl Windows {
         }
         let b = self.cur;
         if !self.factored[b][n] {
-            let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            self.factors[b][n].refactor_with(&m, self.terms.min(n), self.slopes);
-            self.scales[b][n] = scale;
+            self.factors[b][n].refactor_with(&self.sums[n], self.terms.min(n), self.slopes);
+            self.scales[b][n] = self.base;
             self.factored[b][n] = true;
         }
         Some((&self.factors[b][n], self.scales[b][n]))
     }
 
     /// Factors the windows of `ns` stamps not yet factored, one after the other in one loop
-    /// (each window's sums scaled, factored and, if asked, its slope factored while the
+    /// (each window factored and, if asked, its slope factored while the
     /// next one's start: the out-of-order core overlaps one window's divisions with the
     /// next window's sums): the same factors [`factor`](Self::factor) would make.
     pub fn factor_many(&mut self, ns: impl IntoIterator<Item = usize>) {
@@ -200,10 +191,9 @@ impl Windows {
             if n == 0 || n > self.depth || self.factored[b][n] {
                 continue;
             }
-            let (m, scale) = self.moments(n);
             // n stamps determine at most n terms.
-            self.factors[b][n].refactor_with(&m, self.terms.min(n), self.slopes);
-            self.scales[b][n] = scale;
+            self.factors[b][n].refactor_with(&self.sums[n], self.terms.min(n), self.slopes);
+            self.scales[b][n] = self.base;
             self.factored[b][n] = true;
         }
     }

@@ -6,8 +6,8 @@
 //! and, for its score, the window's fit made at the previous stamp: here one pass over
 //! the window and one stamp more gives the two sums those need, one factorization serves
 //! the fit, the next order and the next stamp's score, and each evaluation is made once.
-//! Every number is the general update's, operation for operation (the same sums, scaled
-//! the same way, the same factorization and evaluations): `reference_checks.rs` checks it
+//! Every number is the general update's, operation for operation (the same sums in the
+//! same base time scale, the same factorization and evaluations): `reference_checks.rs` checks it
 //! on random histories.
 
 use super::{order_error_between, TimeStampEstimator, NOISE_K, UNCERTAINTY_K};
@@ -26,7 +26,7 @@ pub(crate) struct FixedWindow {
     /// The buffer of the newest stamp (the other holds the previous one's).
     cur: usize,
     /// This cycle's `(local time, position relative to the newest)` of the window's
-    /// stamps, in the window's time scale (the residual's points; scratch).
+    /// stamps, in the base time scale (the residual's points; scratch).
     points: [(f64, f64); MAX_STAMPS + 1],
 }
 
@@ -49,48 +49,24 @@ impl FixedWindow {
 /// The sums of one cycle: the window's and those of one stamp more.
 struct Pass {
     /// The newest `n` stamps' and the newest `n + 1` stamps' sums (the second only when
-    /// the depth holds them), in the time scale `base`.
+    /// the depth holds them), in the time scale `base` (as the general update's
+    /// `Windows::moments`: every window in the base scale).
     window: Moments,
     wider: Option<Moments>,
     base: f64,
-    /// Ticks from the newest stamp to the `n`-th and `n + 1`-th newest (scales).
-    span_n: u64,
-    span_wider: u64,
     /// Ticks from the second-newest stamp to the newest (0 with one stamp).
     interval: u64,
 }
 
 impl Pass {
-    /// The sums of the newest `n` stamps in their own time scale, and that scale (as the
-    /// general update's `Windows::moments`; not rescaled where the scales agree, which
-    /// multiplies by 1).
+    /// The sums of the newest `n` stamps and their time scale.
     fn window(&self) -> (Moments, f64) {
-        let scale = scale_of(self.span_n);
-        (rescaled(&self.window, self.base / scale), scale)
+        (self.window, self.base)
     }
 
     /// The same for the newest `n + 1` stamps, if the depth holds them.
     fn wider(&self) -> Option<(Moments, f64)> {
-        let scale = scale_of(self.span_wider);
-        self.wider.map(|m| (rescaled(&m, self.base / scale), scale))
-    }
-}
-
-/// `m` in the time `u · k` (`m` itself for `k = 1`, which [`Moments::scaled`] leaves so too).
-fn rescaled(m: &Moments, k: f64) -> Moments {
-    if k == 1.0 {
-        *m
-    } else {
-        m.scaled(k)
-    }
-}
-
-/// The time scale of a window spanning `span` ticks.
-fn scale_of(span: u64) -> f64 {
-    if span > 0 {
-        span as f64
-    } else {
-        1.0
+        self.wider.map(|m| (m, self.base))
     }
 }
 
@@ -106,16 +82,7 @@ impl<const N: usize> TimeStampEstimator<N> {
     ) -> Pass {
         let span_to = |k: usize| self.history.newest(k).map_or(0, |s| newest.t.saturating_sub(s.t));
         let base = span_to(depth.saturating_sub(1)).max(1) as f64;
-        // The residual's local times are the window's own.
-        let scale_n = scale_of(span_to(n.saturating_sub(1)));
-        let mut pass = Pass {
-            window: Moments::default(),
-            wider: None,
-            base,
-            span_n: 0,
-            span_wider: 0,
-            interval: 0,
-        };
+        let mut pass = Pass { window: Moments::default(), wider: None, base, interval: 0 };
         let mut m = Moments::default();
         for k in 0..depth.min(n + 1) {
             let Some(s) = self.history.newest(k) else {
@@ -123,22 +90,19 @@ impl<const N: usize> TimeStampEstimator<N> {
             };
             let s = Stamp { offset: offset(s), ..*s };
             let y = s.position_from(newest);
-            let span = newest.t.saturating_sub(s.t);
             if k == 1 {
-                pass.interval = span;
+                pass.interval = newest.t.saturating_sub(s.t);
             }
             let u = local_time(s.t, newest.t, base);
             m.add(u, y);
             if k < n {
-                let u = if base == scale_n { u } else { local_time(s.t, newest.t, scale_n) };
+                // The residual's local times are the fit's, in the base scale.
                 self.fixed.points[k] = (u, y);
-                pass.span_n = span;
             }
             if k + 1 == n {
                 pass.window = m;
             } else if k == n {
                 pass.wider = Some(m);
-                pass.span_wider = span;
             }
         }
         pass
@@ -239,7 +203,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             let (f, scale, ..) = &self.fixed.made[self.fixed.cur];
             f.solve(order).map(|c| PolyFit::from_coeffs(c.c, order, n, newest, *scale))
         } else {
-            // One stamp more: its own sums and scale.
+            // One stamp more: its own sums.
             let Some((m, scale)) = pass.wider() else {
                 return 0.0;
             };
