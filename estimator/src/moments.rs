@@ -39,21 +39,6 @@ impl Moments {
         self.yy += y * y;
     }
 
-    /// The same sums in the time `u · k` (a window's own scale from the history's).
-    #[inline]
-    pub fn scaled(&self, k: f64) -> Moments {
-        let mut out = *self;
-        let mut p = 1.0;
-        for j in 0..POWERS {
-            out.s[j] *= p;
-            if j < MAX_TERMS {
-                out.r[j] *= p;
-            }
-            p *= k;
-        }
-        out
-    }
-
     /// The sums without the newest stamp (at `u = 0`, `y = 0`, it adds only to `s[0]`).
     #[inline]
     pub fn without_newest(&self) -> Moments {
@@ -92,6 +77,15 @@ pub(crate) struct Factor {
     yy: f64,
     /// Leading terms that are not degenerate.
     terms: usize,
+}
+
+/// The forward substitutions made row by row with a factorization: `L⁻¹ r`, `L⁻¹ e₁`
+/// and the running sum of `(L⁻¹ e₁)² / d`.
+#[derive(Default)]
+struct Forward {
+    z: [f64; MAX_TERMS],
+    w: [f64; MAX_TERMS],
+    acc: f64,
 }
 
 /// One order's least-squares polynomial from a [`Factor`].
@@ -134,50 +128,97 @@ impl Factor {
     }
 
     /// [`refactor`](Self::refactor) and, if `slopes`, [`factor_slope`](Self::factor_slope)
-    /// in one: both unrolled for the number of terms, so that a loop of them over several
-    /// windows overlaps one window's divisions with the next one's sums.
+    /// in one pass: both unrolled for the number of terms, the forward substitutions of
+    /// `r` and `e₁` made row by row with the factor (each row needs only the rows above),
+    /// so that a loop of them over several windows overlaps one window's divisions with the
+    /// next one's sums. The same operations in the same order as the two apart, so the
+    /// same bits (`factors_made_with_their_slopes_are_bit_for_bit_those_made_apart`).
     #[inline]
     pub fn refactor_with(&mut self, m: &Moments, max_terms: usize, slopes: bool) {
-        match max_terms.min(MAX_TERMS) {
-            0 => self.factor_terms::<0>(m),
-            1 => self.factor_terms::<1>(m),
-            2 => self.factor_terms::<2>(m),
-            3 => self.factor_terms::<3>(m),
-            4 => self.factor_terms::<4>(m),
-            _ => self.factor_terms::<MAX_TERMS>(m),
-        }
-        if slopes {
-            self.factor_slope();
+        match (max_terms.min(MAX_TERMS), slopes) {
+            (0, false) => self.factor_terms::<0, false>(m),
+            (0, true) => self.factor_terms::<0, true>(m),
+            (1, false) => self.factor_terms::<1, false>(m),
+            (2, false) => self.factor_terms::<2, false>(m),
+            (3, false) => self.factor_terms::<3, false>(m),
+            (4, false) => self.factor_terms::<4, false>(m),
+            (_, false) => self.factor_terms::<MAX_TERMS, false>(m),
+            (1, true) => self.factor_terms::<1, true>(m),
+            (2, true) => self.factor_terms::<2, true>(m),
+            (3, true) => self.factor_terms::<3, true>(m),
+            (4, true) => self.factor_terms::<4, true>(m),
+            (_, true) => self.factor_terms::<MAX_TERMS, true>(m),
         }
     }
 
     /// `G = L D Lᵀ` of `m` up to `T` terms, stopping before the first degenerate pivot,
-    /// and `z = L⁻¹ r`.
+    /// `z = L⁻¹ r` and, if `SLOPES`, `L⁻¹ e₁` with its running sum of squares over `D`.
     #[inline(always)]
-    fn factor_terms<const T: usize>(&mut self, m: &Moments) {
-        let f = self;
-        f.yy = m.yy;
-        f.terms = 0;
-        for i in 0..T {
-            for j in 0..i {
-                let mut sum = m.s[i + j];
-                for p in 0..j {
-                    sum -= f.l[i][p] * f.d[p] * f.l[j][p];
-                }
-                f.l[i][j] = sum * f.dinv[j];
-            }
-            let mut sum = m.s[2 * i];
-            for p in 0..i {
-                sum -= f.l[i][p] * f.d[p] * f.l[i][p];
-            }
-            if sum.is_nan() || sum <= DEGENERATE * m.s[2 * i] {
-                break;
-            }
-            f.d[i] = sum;
-            f.dinv[i] = 1.0 / sum;
-            f.terms = i + 1;
+    fn factor_terms<const T: usize, const SLOPES: bool>(&mut self, m: &Moments) {
+        self.yy = m.yy;
+        self.terms = 0;
+        let mut fw = Forward::default();
+        // Row by row, each a loop of constant length (unrolled), up to the first degenerate
+        // pivot.
+        let _ = T > 0
+            && self.factor_row::<0, SLOPES>(m, &mut fw)
+            && T > 1
+            && self.factor_row::<1, SLOPES>(m, &mut fw)
+            && T > 2
+            && self.factor_row::<2, SLOPES>(m, &mut fw)
+            && T > 3
+            && self.factor_row::<3, SLOPES>(m, &mut fw)
+            && T > 4
+            && self.factor_row::<4, SLOPES>(m, &mut fw);
+        self.z = fw.z;
+        if SLOPES {
+            self.slope_w = fw.w;
         }
-        f.z = f.forward(&m.r);
+    }
+
+    /// Row `I` of `L` and `D`, and of the forward substitutions `L⁻¹ r` and (if `SLOPES`)
+    /// `L⁻¹ e₁` with the running sum of its squares over `D`; `false` (nothing stored but
+    /// the row of `L`) if the pivot is degenerate.
+    #[inline(always)]
+    fn factor_row<const I: usize, const SLOPES: bool>(
+        &mut self,
+        m: &Moments,
+        fw: &mut Forward,
+    ) -> bool {
+        let f = self;
+        for j in 0..I {
+            let mut sum = m.s[I + j];
+            for p in 0..j {
+                sum -= f.l[I][p] * f.d[p] * f.l[j][p];
+            }
+            f.l[I][j] = sum * f.dinv[j];
+        }
+        let mut sum = m.s[2 * I];
+        for p in 0..I {
+            sum -= f.l[I][p] * f.d[p] * f.l[I][p];
+        }
+        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * I] {
+            return false;
+        }
+        f.d[I] = sum;
+        let dinv = 1.0 / sum;
+        f.dinv[I] = dinv;
+        f.terms = I + 1;
+        let mut zi = m.r[I];
+        for k in 0..I {
+            zi -= f.l[I][k] * fw.z[k];
+        }
+        fw.z[I] = zi;
+        if SLOPES {
+            let mut wi = if I == 1 { 1.0 } else { 0.0 };
+            for k in 0..I {
+                wi -= f.l[I][k] * fw.w[k];
+            }
+            fw.w[I] = wi;
+            fw.acc += wi * wi * dinv;
+            f.slope[I] = fw.acc;
+        }
+        true
     }
 
     /// Computes the slope's variance factors of every order
@@ -261,7 +302,11 @@ impl Factor {
         // L⁻¹ p(u) over the terms used.
         let mut w = [0.0; MAX_TERMS];
         let (mut power, mut value, mut fitted) = (1.0, 0.0, 0.0);
-        for i in 0..terms {
+        // Unrolled to the most terms, stopping at those used.
+        for i in 0..MAX_TERMS {
+            if i >= terms {
+                break;
+            }
             let mut sum = power;
             for k in 0..i {
                 sum -= self.l[i][k] * w[k];
@@ -286,7 +331,11 @@ impl Factor {
         let mut out = [0.0; MAX_TERMS];
         let mut w = [0.0; MAX_TERMS];
         let (mut power, mut acc) = (1.0, 0.0);
-        for i in 0..self.terms.min(MAX_TERMS) {
+        // Unrolled to the most terms, stopping at the factored ones.
+        for i in 0..MAX_TERMS {
+            if i >= self.terms {
+                break;
+            }
             let mut sum = power;
             for k in 0..i {
                 sum -= self.l[i][k] * w[k];
@@ -460,21 +509,15 @@ mod tests {
     }
 
     #[test]
-    fn scaling_and_dropping_the_newest_match_sums_made_that_way() {
+    fn dropping_the_newest_matches_sums_made_without_it() {
         let pts = [(0.0, 0.0), (-0.25, -0.6), (-0.5, -1.1), (-1.0, -2.3)];
         let mut m = Moments::default();
-        let mut scaled = Moments::default();
         let mut older = Moments::default();
         for (k, &(u, y)) in pts.iter().enumerate() {
             m.add(u, y);
-            scaled.add(2.0 * u, y);
             if k > 0 {
                 older.add(u, y);
             }
-        }
-        let s = m.scaled(2.0);
-        for j in 0..POWERS {
-            assert!((s.s[j] - scaled.s[j]).abs() < 1e-12);
         }
         assert_eq!(m.without_newest().s, older.s);
         assert_eq!(m.without_newest().r, older.r);
