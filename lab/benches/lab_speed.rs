@@ -1,7 +1,9 @@
 //! Speed of `stamp-lab compare` and `diagnose` on a 60 s recording at 10 kHz (600,000 cycles,
 //! about 76,000 channel-1 and 3.8 million channel-2 transitions), reading included; and of
 //! `diagnose` where it escalates to the driven load's equation of motion (2 s at 1 kHz of play
-//! crossed on the load's inertia: the hidden-effects backlash case, seed 7, motion 0).
+//! crossed on the load's inertia: the hidden-effects backlash case, seed 7, motion 0), where it
+//! also identifies the play from the recording alone. `diagnose` is what `stamp-lab diagnose`
+//! runs: [`lab::diagnose_recording`].
 //!
 //! `cargo bench -p lab --bench lab_speed`; the figures are in `lab/README.md`.
 
@@ -30,19 +32,19 @@ fn speed(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("read + compare + diagnose", |b| {
         b.iter(|| {
-            let Ok((_, data)) = lab::open(&rec) else {
+            let Ok((recording, data)) = lab::open(&rec) else {
                 return;
             };
             let c = lab::compare(&data, &ideal);
-            let d = lab::diagnose(&data, &ideal);
+            let d = lab::diagnose_recording(&recording, &data, &ideal);
             std::hint::black_box((c.rms, d.candidates.len()));
         })
     });
-    if let Ok((_, data)) = lab::open(&rec) {
+    if let Ok((recording, data)) = lab::open(&rec) {
         g.bench_function("compare + diagnose (prepared)", |b| {
             b.iter(|| {
                 let c = lab::compare(&data, &ideal);
-                let d = lab::diagnose(&data, &ideal);
+                let d = lab::diagnose_recording(&recording, &data, &ideal);
                 std::hint::black_box((c.rms, d.candidates.len()));
             })
         });
@@ -63,13 +65,13 @@ fn escalated(c: &mut Criterion) {
         eprintln!("cannot record the benchmark's input: {e}");
         return;
     }
-    let Ok((_, data)) = lab::open(&out) else { return };
+    let Ok((recording, data)) = lab::open(&out) else { return };
     let ideal = lab::Model::default();
     let mut g = c.benchmark_group("2 s at 1 kHz, backlash");
     g.sample_size(10);
     g.bench_function("diagnose (escalates to the driven load)", |b| {
         b.iter(|| {
-            let d = lab::diagnose(&data, &ideal);
+            let d = lab::diagnose_recording(&recording, &data, &ideal);
             std::hint::black_box(d.candidates.first().map(|c| c.effect));
         })
     });
