@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use crate::compare::residuals;
 use crate::data::{Data, Edges, ReferenceKind};
-use crate::diagnose_load::Escalation;
+use crate::diagnose_load::{Escalation, Seed};
 use crate::fit::{self, columns, dense, Gram};
 use crate::noise::{self, Place};
 use crate::{freeze, Effect, Model};
@@ -397,6 +397,12 @@ fn target(data: &Data, model: &Model) -> Vec<f64> {
 
 /// Diagnoses the recording's residual under `model`.
 pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
+    diagnose_seeded(data, model, None)
+}
+
+/// [`diagnose`], the driven load's fit given a second start where it finds play (`seed`,
+/// [`Escalation::seed`]).
+pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>) -> Diagnosis {
     let current = residuals(data, model);
     let n = current.len();
     let rms_before = (current.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
@@ -466,7 +472,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
     // differences with it).
     let load_named = proposed.first().is_some_and(|e| crate::LOAD_TERMS.contains(e));
     if above || (load_named && rms_left >= MIN_RMS) {
-        let q = Escalation { data, model, proposed: &proposed, rms_before, rms_left };
+        let q = Escalation { data, model, proposed: &proposed, rms_before, rms_left, seed };
         if let Some(l) = q.escalate(&mut candidates, &mut insignificant) {
             left = l;
             rms_left = noise::rms(&left);

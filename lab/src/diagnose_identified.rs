@@ -8,8 +8,11 @@
 
 use serde::Serialize;
 
-use crate::diagnose::{diagnose, Diagnosis};
-use crate::{Data, Effect, Model};
+use std::cell::OnceCell;
+
+use crate::diagnose::{diagnose_seeded, Diagnosis};
+use crate::model::DrivenLoad;
+use crate::{Data, Effect, Model, ShaftIdentification};
 
 /// The play as the identified equations give it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -33,17 +36,23 @@ pub struct IdentifiedPlay {
 /// A gap within this fraction of the fitted one agrees.
 const GAP_AGREES: f64 = 0.1;
 
-/// [`diagnose`], and where its first candidate is the driven load with play, the play
+/// [`crate::diagnose`], and where its first candidate is the driven load with play, the play
 /// identified from `rec` ([`Diagnosis::identified`]); a disagreement is added to the
-/// verdict.
+/// verdict. Where the driven load's fit finds play with a shaft other than the identified
+/// one, it is refined once more from the identified equations' start (`start`) and that
+/// fit is kept when it leaves less.
 pub fn diagnose_recording(rec: &recording::Recording, data: &Data, model: &Model) -> Diagnosis {
-    let mut d = diagnose(data, model);
+    // Identified once, when the fit finds play (the fit's second start) or names it.
+    let identified = OnceCell::new();
+    let identify = || identified.get_or_init(|| crate::identify_shaft(rec, data)).as_ref();
+    let seed = |fitted: &DrivenLoad| start(identify().filter(|id| id.motor.gap > 0.0)?, fitted);
+    let mut d = diagnose_seeded(data, model, Some(&seed));
     let Some(first) = d.candidates.first() else { return d };
     let fitted_gap = first.params.get("gap").and_then(serde_json::Value::as_f64).unwrap_or(0.0);
     if first.effect != Effect::DrivenLoad || fitted_gap <= 0.05 {
         return d;
     }
-    let Some(id) = crate::identify_shaft(rec, data) else { return d };
+    let Some(id) = identify() else { return d };
     let variant = id.play_variant(data).map(crate::Variant::name);
     let gap = id.motor.gap;
     let agrees = variant.is_some()
@@ -69,3 +78,31 @@ pub fn diagnose_recording(rec: &recording::Recording, data: &Data, model: &Model
     });
     d
 }
+
+/// The driven load's fit's second start: the identified shaft (stiffness, damping, per unit
+/// of the load's inertia: the motor's terms times the inertia ratio), gap and viscous
+/// friction, the load at rest without external torque; the Coulomb friction and the start's
+/// twist from the fit (`fitted`: the identified Coulomb friction reads low where the load
+/// sticks, 16734 counts/s² for 63662 on the hidden-effects hysteresis, seed 9, motion 1).
+/// `None` where the fitted shaft's stiffness is the identified one's within
+/// [`STIFFNESS_AGREES`]: the start is then in the fit's own basin (on the hidden-effects
+/// backlash rows, refined from it, it never left less) and would only cost a fit.
+fn start(id: &ShaftIdentification, fitted: &DrivenLoad) -> Option<DrivenLoad> {
+    let ratio = id.load.inertia_ratio;
+    let stiffness = id.motor.stiffness * ratio;
+    if (fitted.stiffness - stiffness).abs() <= STIFFNESS_AGREES * stiffness {
+        return None;
+    }
+    Some(DrivenLoad {
+        stiffness,
+        damping: id.motor.damping * ratio,
+        viscous: id.load.viscous.max(0.0),
+        gap: id.motor.gap,
+        torque: 0.0,
+        start_rate: 0.0,
+        ..*fitted
+    })
+}
+
+/// A fitted stiffness within this fraction of the identified one agrees.
+const STIFFNESS_AGREES: f64 = 0.1;

@@ -6,6 +6,7 @@
 
 use crate::diagnose::{left_residual, Candidate};
 use crate::driven_load_fit::{self, LoadFit};
+use crate::model::DrivenLoad;
 use crate::noise;
 use crate::{Data, Effect, Model, ReferenceKind, LOAD_TERMS};
 
@@ -22,7 +23,17 @@ pub(crate) struct Escalation<'a> {
     pub rms_before: f64,
     /// What the proposed effects leave, counts rms.
     pub rms_left: f64,
+    /// A second start for a fit that finds play, from the fitted load (the load identified
+    /// from the recording's equations, [`crate::diagnose_recording`]): the fit refined from
+    /// it is kept when it leaves less.
+    pub seed: Option<Seed<'a>>,
 }
+
+/// A start for the driven load's fit from the load it fitted (`None`: no start).
+pub(crate) type Seed<'a> = &'a dyn Fn(&DrivenLoad) -> Option<DrivenLoad>;
+
+/// A fitted gap above this (counts) is play, as for the fit's variant.
+const PLAY_GAP: f64 = 0.05;
 
 impl Escalation<'_> {
     /// Fits the driven load; when it explains enough, puts it first in `candidates` (the
@@ -45,7 +56,13 @@ impl Escalation<'_> {
         let others: Vec<Effect> =
             self.proposed.iter().copied().filter(|e| !LOAD_TERMS.contains(e)).collect();
         let y = left_residual(self.data, &base, &others)?;
-        let f = driven_load_fit::fit(self.data, &y)?;
+        let mut f = driven_load_fit::fit(self.data, &y)?;
+        let start = self.seed.filter(|_| f.load.gap > PLAY_GAP).and_then(|seed| seed(&f.load));
+        if let Some(g) = start.and_then(|s| driven_load_fit::refine_from(self.data, &y, &s)) {
+            if noise::rms(&g.left) < noise::rms(&f.left) {
+                f = g;
+            }
+        }
         let rms = noise::rms(&f.left);
         if rms.is_nan() || rms > GAIN * self.rms_left {
             return None;

@@ -406,34 +406,12 @@ pub(crate) fn fit_on(
 ) -> Option<LoadFit> {
     let d = &data.edges;
     let dt = 1.0 / data.meta.servo_hz;
-    let v_peak = d.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    let (problem, scale) = setup(data, y, motor)?;
     let t0 = d.t.first().copied()?;
-    let n_fit = d.t.iter().take_while(|t| **t - t0 <= FIT_S).count();
-    if n_fit < 20 {
-        return None;
-    }
-    let problem = Problem {
-        motor,
-        t: &d.t[..n_fit],
-        y: &y[..n_fit],
-        dt,
-        coulomb_velocity: COULOMB_VELOCITY * v_peak,
-        paths: Arc::default(),
-    };
-    let scale = [
-        1.0,
-        1.0,
-        1.0,
-        1.0,
-        0.1,
-        rms(&d.acceleration).max(1.0) * 1e-3,
-        0.1,
-        rms(&d.velocity).max(1.0) * 1e-3,
-    ];
     let n_scout = d.t.iter().take_while(|t| **t - t0 <= SCOUT_S).count().max(20);
     let scout = Problem { t: &d.t[..n_scout], y: &y[..n_scout], ..problem.clone() };
     // Every start is simulated once on the scout's stretch; the best few are scouted.
-    let mut screened: Vec<([f64; P], f64)> = starts(d, &y[..n_fit], dt)
+    let mut screened: Vec<([f64; P], f64)> = starts(d, problem.y, dt)
         .into_iter()
         .chain(from.map(parameters))
         .filter_map(|q| {
@@ -448,8 +426,57 @@ pub(crate) fn fit_on(
         .filter_map(|(q, _)| scout.solve(q, SCOUT, &scale))
         .min_by(|a, b| a.1.total_cmp(&b.1))?;
     let (q, sse) = problem.solve(best.0, REFINE, &scale)?;
+    finish(data, y, problem, &q, sse)
+}
+
+/// The fit refined from `from` alone (no scouting: a start known to be near, such as the
+/// load identified from the recording's equations), on the curve through channel 1's
+/// transitions as [`fit`].
+pub(crate) fn refine_from(data: &Data, y: &[f64], from: &DrivenLoad) -> Option<LoadFit> {
+    let d = &data.edges;
+    let (problem, scale) = setup(data, y, Motor::new(&d.t, &d.position))?;
+    let (q, sse) = problem.solve(parameters(from), REFINE, &scale)?;
+    finish(data, y, problem, &q, sse)
+}
+
+/// The fit's problem on the first [`FIT_S`] seconds of `y` and the parameters' scales;
+/// `None` on fewer than 20 transitions.
+fn setup<'a>(data: &'a Data, y: &'a [f64], motor: Motor<'a>) -> Option<(Problem<'a>, [f64; P])> {
+    let d = &data.edges;
+    let v_peak = d.velocity.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1.0);
+    let t0 = d.t.first().copied()?;
+    let n_fit = d.t.iter().take_while(|t| **t - t0 <= FIT_S).count();
+    if n_fit < 20 {
+        return None;
+    }
+    let problem = Problem {
+        motor,
+        t: &d.t[..n_fit],
+        y: &y[..n_fit],
+        dt: 1.0 / data.meta.servo_hz,
+        coulomb_velocity: COULOMB_VELOCITY * v_peak,
+        paths: Arc::default(),
+    };
+    let scale = [
+        1.0,
+        1.0,
+        1.0,
+        1.0,
+        0.1,
+        rms(&d.acceleration).max(1.0) * 1e-3,
+        0.1,
+        rms(&d.velocity).max(1.0) * 1e-3,
+    ];
+    Some((problem, scale))
+}
+
+/// The fitted load at `q` (sum of squares `sse` on the fit's stretch): which terms matter,
+/// what it leaves on all of `y`, its variant.
+fn finish(data: &Data, y: &[f64], problem: Problem<'_>, q: &[f64; P], sse: f64) -> Option<LoadFit> {
+    let d = &data.edges;
+    let q = *q;
     let load = problem.load(&q);
-    let m = load.substeps(dt);
+    let m = load.substeps(problem.dt);
     // Which terms matter: what the fit leaves without each, the others kept.
     let without = |f: &dyn Fn(&mut [f64; P])| {
         let mut qk = q;

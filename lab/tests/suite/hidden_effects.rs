@@ -1009,8 +1009,20 @@ rows!(twist_driven_by_the_command => command_torsion);
 rows!(twist_driven_by_the_acceleration => inertial_torsion);
 rows!(twist_driven_by_the_velocity => viscous_torsion);
 rows!(play_that_follows_the_torque_is_backlash => backlash);
-rows!(play_that_follows_the_motion_is_hysteresis => hysteresis,
-    #[ignore = "issue 16, open: on seed 9, motion 1 replay's velocity error rises 37.0 -> 67.7 counts/s with the driven load (its fit's damping is 13.7x the true; the other 5 runs fall 37-47 -> 12-21); named, gap, residual (5.3-9.3x the floor) and position (28-56x down) hold on all 6 (rerun 19:30 UTC, 16 Dec)"]);
+/// Hysteresis row by row: seed 9, motion 1 runs in CI (the driven load's fit from the
+/// identified equations' start, `lab::diagnose_recording`: without it the replay's velocity
+/// error rose 37.0 -> 67.7 counts/s, the fit's damping 13.7x the true; with it 37.0 -> 11.7,
+/// damping 6.4x, stiffness 1.17e7 for 1e7, left 7.7x the floor; ~6 s of CPU, measured 08:02
+/// UTC 17 Dec, load 6); the others are ignored, each saying why.
+mod play_that_follows_the_motion_is_hysteresis {
+    use super::*;
+    rows!(@row hysteresis, seed_7_motion_0, 7, 0, #[ignore = "issue 16, open: the fit from the identified start leaves 9.999e-4 counts (4.7x the independent floor; stiffness 1.044e7 for 1e7, Coulomb 44780 for 63662, where the scouted fit had 1.229e7 and 289324 and left 1.77e-3), below diagnose's MIN_RMS of 1e-3, so the verdict is \"explained\" where partly_explained asserts \"partly explained\"; named, gap, identified play and replay (velocity 47.4 -> 12.6) hold (08:02 UTC, 17 Dec)"]);
+    rows!(@row hysteresis, seed_7_motion_1, 7, 1, #[ignore = "passes (08:02 UTC, 17 Dec: replay velocity 37.0 -> 20.0); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
+    rows!(@row hysteresis, seed_8_motion_0, 8, 0, #[ignore = "issue 16, open: no play identified from the recording alone (a Coulomb-preloaded spring fits as well, cost 0.903 of the rigid shaft's, over PLAY_GAIN 0.9): play_identified fails; the rest holds (08:02 UTC, 17 Dec)"]);
+    rows!(@row hysteresis, seed_8_motion_1, 8, 1, #[ignore = "passes (08:02 UTC, 17 Dec: the identified start kept, left 1.141e-3 for 1.597e-3, replay velocity 37.0 -> 9.1); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
+    rows!(@row hysteresis, seed_9_motion_0, 9, 0, #[ignore = "issue 16, open: no play identified from the recording alone (cost 0.917 of the rigid shaft's, over PLAY_GAIN 0.9): play_identified fails; the rest holds (08:02 UTC, 17 Dec)"]);
+    rows!(@row hysteresis, seed_9_motion_1, 9, 1);
+}
 rows!(a_ratio_not_as_declared_is_scale => scale);
 rows!(a_slow_trend_of_the_offset_is_drift => drift_of_the_offset);
 rows!(a_slow_trend_of_the_delay_is_drift => drift_of_the_delay);
@@ -1657,8 +1669,8 @@ fn the_shaft_is_identified_from_the_recording_alone() {
 /// variant from the identified load's friction against its inertia, so the twins are told
 /// apart. Measured: backlash (motion 0) gap 3.1833, load friction 76 counts/s² (the load has
 /// none but 0.1 1/s viscous); hysteresis (motion 1) gap 3.1925, shaft per load inertia
-/// 1.0e7 (1e7). The hysteresis case's own rows are ignored (its replay's velocity on seed 9),
-/// so this is where its identification runs in CI.
+/// 1.0e7 (1e7). Of the hysteresis case's own rows only seed 9, motion 1 runs in CI (the
+/// others are ignored), so this is where its seed-7 identification runs.
 #[test]
 fn the_play_variants_are_identified_and_told_apart_from_the_recording_alone() {
     let gap = 0.05 * COUNTS_PER_RAD;
