@@ -26,6 +26,8 @@ def main():
         for u in stampd.receive_all(units_subscriber):
             units = u  # the daemon's [units]: they come with the first estimate
         for s in stampd.receive_all(estimates):
+            if received == args.count:
+                break  # more came in one wake-up than were asked for: N means N
             if last is not None and s.sequence != last + 1:
                 gaps += s.sequence - last - 1
             last = s.sequence
