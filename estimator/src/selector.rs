@@ -37,8 +37,8 @@ use crate::moments::Factor;
 use crate::taylor_bias::TaylorBias;
 use crate::windows::Windows;
 
-/// The most candidates a selector holds.
-pub(crate) const MAX_CANDIDATES: usize = 36;
+/// The most windows a selector holds (the ladder's).
+const SLOTS: usize = LADDER.len();
 /// The windows an adaptive estimator tries (those from `order + 1` up to its largest).
 const LADDER: [u8; 13] = [2, 3, 4, 5, 6, 8, 10, 12, 14, 16, 20, 24, 32];
 /// Weight of the newest miss in a score (and in its Taylor bias): a memory of about ten
@@ -57,60 +57,56 @@ const NOISE_WINDOW: usize = 8;
 /// stamp more.
 pub(crate) const PROXY_FROM: usize = 12;
 
-/// One fit setting and how well it has predicted.
-#[derive(Clone, Copy, Debug, Default)]
+/// One fit setting: an order through a window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct Candidate {
     pub order: u8,
     pub stamps: u8,
-    /// Mean square one-interval miss, counts² (`NaN` before the first).
-    score: f64,
-    /// The misses as the next Taylor term of the newest intervals.
-    taylor: TaylorBias,
-    /// Estimated mean square velocity error, (counts/tick)².
-    vscore: f64,
-    /// Estimated square bias of the slope, (counts/tick)² (`NaN` before the first).
-    vbias: f64,
 }
 
-/// A scored set of candidates.
+/// One window and the orders of its candidates.
+#[derive(Clone, Copy, Debug, Default)]
+struct Slot {
+    stamps: u8,
+    /// The candidates' orders: `lo..end`, a range (every order from 1 up to what the
+    /// window holds, or a fixed setting's one).
+    lo: u8,
+    end: u8,
+    /// The orders whose slope is scored, `lo..vend`: those whose next order fits in the
+    /// window.
+    vend: u8,
+}
+
+/// A scored set of candidates, as a structure of arrays: every score is indexed
+/// `[order][slot]` (the slots' windows ascending), so that the candidates of one window are
+/// a short run of orders with constant indices and the choice's loop runs over one order's
+/// windows. A candidate that does not exist keeps every score `NaN`, like one not scored
+/// yet, and so is never chosen.
+///
+/// The candidates' order, ties broken by it, is orders ascending, within an order windows
+/// ascending (the order in which [`adaptive`](Self::adaptive) lists them).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Selector {
-    cands: [Candidate; MAX_CANDIDATES],
+    slots: [Slot; SLOTS],
     len: usize,
+    /// Mean square one-interval miss, counts² (`NaN` before the first).
+    score: [[f64; SLOTS]; ORDERS],
+    /// The misses as the next Taylor term of the newest intervals.
+    taylor: [[TaylorBias; SLOTS]; ORDERS],
+    /// Estimated mean square velocity error, (counts/tick)² (`NaN` before the first).
+    vscore: [[f64; SLOTS]; ORDERS],
+    /// Estimated square bias of the slope, (counts/tick)² (`NaN` before the first).
+    vbias: [[f64; SLOTS]; ORDERS],
+    /// The largest window.
+    max_stamps: usize,
+    /// The orders of all candidates: `orders.0..orders.1`.
+    orders: (u8, u8),
     /// Estimated variance of a stamp's position, counts² (`NaN` before the first).
     noise: f64,
     /// The newest stamp last scored against: (time, count).
     scored: Option<(u64, i64)>,
     /// Whether the velocity is chosen too (an adaptive selector).
     adaptive: bool,
-    /// The candidates by window, windows ascending: each window is factored once a cycle
-    /// for all its orders.
-    groups: [Group; MAX_CANDIDATES],
-    groups_len: usize,
-    /// The groups with a velocity score, each with the orders it scores (fixed by the
-    /// candidate set: made once, with the groups).
-    vgroups: [VelocityGroup; MAX_CANDIDATES],
-    vgroups_len: usize,
-}
-
-/// The candidates of one window whose slope is scored: those whose next order fits in it.
-#[derive(Clone, Copy, Debug, Default)]
-struct VelocityGroup {
-    stamps: u8,
-    /// `(order, candidate index)`, orders ascending; the first `len`.
-    members: [(u8, u8); ORDERS],
-    len: usize,
-}
-
-/// The candidates that share one window.
-#[derive(Clone, Copy, Debug, Default)]
-struct Group {
-    stamps: u8,
-    /// `member[o]`: the index of the candidate of order `o` with this window.
-    member: [Option<u8>; ORDERS],
-    /// The same as `(order, candidate index)`, orders ascending; the first `len`.
-    members: [(u8, u8); ORDERS],
-    len: usize,
 }
 
 /// Orders a candidate can have, 0 to [`MAX_ORDER`](crate::MAX_ORDER).
@@ -120,9 +116,8 @@ impl Selector {
     /// The one fixed setting `order` through `stamps`.
     pub fn fixed(order: u8, stamps: u8) -> Selector {
         let mut s = Selector::empty();
-        s.cands[0] = Candidate::new(order, stamps);
-        s.len = 1;
-        s.group();
+        let order = order.min(crate::MAX_ORDER);
+        s.push_slot(stamps, order, order + 1);
         s
     }
 
@@ -131,91 +126,55 @@ impl Selector {
     pub fn adaptive(max_order: u8, max_stamps: u8) -> Selector {
         let mut s = Selector::empty();
         s.adaptive = true;
-        for order in 1..=max_order.min(3) {
-            for &n in LADDER.iter().filter(|&&n| n > order && n <= max_stamps) {
-                if s.len < MAX_CANDIDATES {
-                    s.cands[s.len] = Candidate::new(order, n);
-                    s.len += 1;
-                }
-            }
+        for &n in LADDER.iter().filter(|&&n| n <= max_stamps) {
+            // The orders the window holds with a stamp to spare: those below `n`.
+            s.push_slot(n, 1, (max_order.min(3) + 1).min(n));
         }
-        s.group();
         s
     }
 
-    /// Sorts the candidates into groups by window.
-    fn group(&mut self) {
-        for n in 0..=u8::MAX {
-            let mut g = Group { stamps: n, ..Group::default() };
-            for (i, c) in self.cands[..self.len].iter().enumerate() {
-                if c.stamps == n {
-                    if let Some(slot) = g.member.get_mut(usize::from(c.order)) {
-                        *slot = Some(i as u8);
-                    }
-                }
-            }
-            for (o, m) in g.member.iter().enumerate() {
-                if let Some(i) = *m {
-                    g.members[g.len] = (o as u8, i);
-                    g.len += 1;
-                }
-            }
-            if g.len > 0 && self.groups_len < MAX_CANDIDATES {
-                self.groups[self.groups_len] = g;
-                self.groups_len += 1;
-            }
+    /// Adds the window of `stamps` with the orders `lo..end` (none if empty).
+    fn push_slot(&mut self, stamps: u8, lo: u8, end: u8) {
+        if end <= lo || self.len >= SLOTS {
+            return;
         }
-        self.vgroups_len = 0;
-        for g in &self.groups[..self.groups_len] {
-            let mut v = VelocityGroup { stamps: g.stamps, ..VelocityGroup::default() };
-            for (o, m) in g.member.iter().enumerate() {
-                // Scored where the next order fits in the window.
-                if let Some(i) = m.filter(|_| o + 1 < ORDERS && usize::from(g.stamps) >= o + 2) {
-                    v.members[v.len] = (o as u8, i);
-                    v.len += 1;
-                }
-            }
-            if v.len > 0 {
-                self.vgroups[self.vgroups_len] = v;
-                self.vgroups_len += 1;
-            }
-        }
+        // Scored where the next order fits in the window.
+        let vend = end.min(ORDERS as u8 - 1).min(stamps.saturating_sub(1)).max(lo);
+        self.slots[self.len] = Slot { stamps, lo, end, vend };
+        self.len += 1;
+        self.max_stamps = self.max_stamps.max(usize::from(stamps));
+        self.orders = (self.orders.0.min(lo), self.orders.1.max(end));
     }
 
     fn empty() -> Selector {
         Selector {
-            cands: [Candidate::default(); MAX_CANDIDATES],
+            slots: [Slot::default(); SLOTS],
             len: 0,
+            score: [[f64::NAN; SLOTS]; ORDERS],
+            taylor: [[TaylorBias::default(); SLOTS]; ORDERS],
+            vscore: [[f64::NAN; SLOTS]; ORDERS],
+            vbias: [[f64::NAN; SLOTS]; ORDERS],
+            max_stamps: 1,
+            orders: (u8::MAX, 0),
             noise: f64::NAN,
             scored: None,
             adaptive: false,
-            groups: [Group::default(); MAX_CANDIDATES],
-            groups_len: 0,
-            vgroups: [VelocityGroup::default(); MAX_CANDIDATES],
-            vgroups_len: 0,
         }
-    }
-
-    /// The candidates.
-    pub fn candidates(&self) -> &[Candidate] {
-        &self.cands[..self.len]
     }
 
     /// Forgets every score.
     pub fn reset(&mut self) {
-        for c in &mut self.cands[..self.len] {
-            c.score = f64::NAN;
-            c.taylor = TaylorBias::default();
-            c.vscore = f64::NAN;
-            c.vbias = f64::NAN;
-        }
+        self.score = [[f64::NAN; SLOTS]; ORDERS];
+        self.taylor = [[TaylorBias::default(); SLOTS]; ORDERS];
+        self.vscore = [[f64::NAN; SLOTS]; ORDERS];
+        self.vbias = [[f64::NAN; SLOTS]; ORDERS];
         self.noise = f64::NAN;
         self.scored = None;
     }
 
     /// The largest window any candidate uses.
     pub fn max_stamps(&self) -> usize {
-        self.candidates().iter().map(|c| usize::from(c.stamps)).max().unwrap_or(1)
+        self.max_stamps
     }
 
     /// Estimated edge noise, counts rms (0 before it is known).
@@ -246,24 +205,24 @@ impl Selector {
         // The Taylor bias' power of that interval, per order (the same for every window).
         let powers: [f64; ORDERS] =
             core::array::from_fn(|o| TaylorBias::interval_power(interval, o as u8));
-        for g in &self.groups[..self.groups_len] {
+        for k in 0..self.len {
+            let slot = self.slots[k];
             // The window with the new stamp; a long one the history cannot hold with one
             // stamp more is tested through one stamp less (the longest windows differ
             // little, and without this the 16-stamp fit, the best one under heavy edge
             // noise, would never be chosen).
-            let n = usize::from(g.stamps);
+            let n = usize::from(slot.stamps);
             let w = (n + 1).min(depth);
             if !(w > n || n >= PROXY_FROM) {
                 continue;
             }
-            // The orders with a stamp to spare beyond their terms: a prefix of the members,
-            // orders ascending.
-            let members = &g.members[..g.len];
-            let scored = members.iter().take_while(|&&(o, _)| w >= usize::from(o) + 2).count();
-            let Some(&(top, _)) = members[..scored].last() else {
+            // The orders with a stamp to spare beyond their terms: `lo..top_end`.
+            let lo = usize::from(slot.lo);
+            let top_end = usize::from(slot.end).min(w.saturating_sub(1));
+            if top_end <= lo {
                 continue;
-            };
-            let top = usize::from(top);
+            }
+            let top = top_end - 1;
             // Every order's prediction of the newest stamp and residual at once: from the
             // window's factor made at the previous stamp when it is at hand (one stamp
             // came since), else from the older stamps' sums, factored now.
@@ -277,14 +236,25 @@ impl Selector {
                     (older.values_at(0.0, top), 0.0, w - 1)
                 }
             };
-            for &(o, i) in &members[..scored] {
-                let o = usize::from(o);
-                let Some(value) = values[o] else {
+            // Constant bounds: unrolled, every index known.
+            let mut noisiest = None;
+            for o in 0..ORDERS {
+                if o < lo || o >= top_end {
+                    continue;
+                }
+                let Some((predicted, rss)) = values[o] else {
                     continue;
                 };
-                let c = &mut self.cands[usize::from(i)];
-                c.record_miss(value, (target, fitted, powers[o]), &mut noise_sample);
+                record_miss(
+                    (&mut self.score[o][k], &mut self.taylor[o][k]),
+                    predicted - target,
+                    powers[o],
+                );
+                if noise_eligible(fitted, o) {
+                    noisiest = Some((o as u8, rss));
+                }
             }
+            offer_noise(&mut noise_sample, fitted, noisiest);
         }
         self.add_noise_sample(noise_sample);
         let noise = if self.noise.is_nan() { 0.0 } else { self.noise };
@@ -304,13 +274,32 @@ impl Selector {
         true
     }
 
-    /// The first candidate (a fixed setting's one), to record its miss.
-    pub fn first_mut(&mut self) -> Option<&mut Candidate> {
-        self.cands[..self.len].first_mut()
+    /// Records the first candidate's (a fixed setting's one) prediction `(predicted, rss)`
+    /// of the newest stamp, through `fitted` stamps, against the stamp's position `target`,
+    /// with the Taylor bias' interval power `power`; offers the residual variance as this
+    /// stamp's noise `sample` when its window is the noise's.
+    pub fn record_first(
+        &mut self,
+        (predicted, rss): (f64, f64),
+        (target, fitted, power): (f64, usize, f64),
+        sample: &mut Option<NoiseSample>,
+    ) {
+        let Some((o, k)) = self.first() else {
+            return;
+        };
+        record_miss((&mut self.score[o][k], &mut self.taylor[o][k]), predicted - target, power);
+        offer_noise(sample, fitted, noise_eligible(fitted, o).then_some((o as u8, rss)));
     }
 
-    /// Smooths this stamp's sample of the edge noise (see [`Candidate::record_miss`]) into
-    /// the estimate.
+    /// The first candidate's `(order, slot)`.
+    fn first(&self) -> Option<(usize, usize)> {
+        let lo = self.slots[..self.len].iter().map(|s| s.lo).min()?;
+        let k = self.slots[..self.len].iter().position(|s| s.lo == lo)?;
+        Some((usize::from(lo), k))
+    }
+
+    /// Smooths this stamp's sample of the edge noise (see [`offer_noise`]) into the
+    /// estimate.
     pub fn add_noise_sample(&mut self, sample: Option<NoiseSample>) {
         if let Some((_, _, sample)) = sample {
             self.noise = if self.noise.is_nan() {
@@ -327,28 +316,36 @@ impl Selector {
     /// noise explains: for nested least-squares fits the variance of the difference is
     /// the difference of the variances), smoothed over the recent stamps.
     fn score_velocity(&mut self, windows: &mut Windows, noise: f64) {
-        let groups = &self.vgroups[..self.vgroups_len];
+        let slots = &self.slots[..self.len];
         // Every window scored here, factored together.
-        windows.factor_many(groups.iter().map(|g| usize::from(g.stamps)));
-        for g in groups {
-            let Some((f, scale)) = windows.factored(usize::from(g.stamps)) else {
+        windows.factor_many(slots.iter().filter(|s| s.vend > s.lo).map(|s| usize::from(s.stamps)));
+        for (k, slot) in slots.iter().enumerate() {
+            let (lo, vend) = (usize::from(slot.lo), usize::from(slot.vend));
+            if vend <= lo {
+                continue;
+            }
+            let Some((f, scale)) = windows.factored(usize::from(slot.stamps)) else {
                 continue;
             };
             // One division per window, not three per candidate.
             let per_tick = 1.0 / scale;
             let per_tick2 = per_tick * per_tick;
-            for &(o, i) in &g.members[..g.len] {
+            // Constant bounds: unrolled, every index known.
+            for o in 0..ORDERS - 1 {
+                if o < lo || o >= vend {
+                    continue;
+                }
                 // How far one order more moves the slope, and the variance that adds.
-                let Some((step, dq)) = f.next_slope_step(o) else {
+                let Some((step, dq)) = f.next_slope_step(o as u8) else {
                     continue;
                 };
-                let c = &mut self.cands[usize::from(i)];
-                let q_lo = f.slope_variance_factor(o) * per_tick2;
+                let q_lo = f.slope_variance_factor(o as u8) * per_tick2;
                 let d = step * per_tick;
                 let bias2 = d * d - noise * (dq * per_tick2);
-                c.vbias =
-                    if c.vbias.is_nan() { bias2 } else { c.vbias + VBIAS_GAIN * (bias2 - c.vbias) };
-                c.vscore = c.vbias.max(0.0) + noise * q_lo;
+                let vbias = &mut self.vbias[o][k];
+                *vbias =
+                    if vbias.is_nan() { bias2 } else { *vbias + VBIAS_GAIN * (bias2 - *vbias) };
+                self.vscore[o][k] = vbias.max(0.0) + noise * q_lo;
             }
         }
     }
@@ -357,105 +354,148 @@ impl Selector {
     /// score; `None` before any is scored.
     #[cfg(test)]
     pub fn best_position(&self, available: usize) -> Option<(Candidate, f64)> {
-        self.best(available, |c| c.score).map(|c| (c, c.score))
+        self.best(available, &self.score)
     }
 
     /// The Taylor bias of the candidate of order `order` through `stamps` (if there is one).
     pub fn taylor(&self, order: u8, stamps: usize) -> Option<TaylorBias> {
-        self.candidates()
-            .iter()
-            .find(|c| c.order == order && usize::from(c.stamps) == stamps)
-            .map(|c| c.taylor)
+        let k = self.slots[..self.len].iter().position(|s| usize::from(s.stamps) == stamps)?;
+        let s = self.slots[k];
+        (s.lo..s.end).contains(&order).then(|| self.taylor[usize::from(order)][k])
     }
 
     /// The best candidate for velocity among those that fit in `available` stamps.
     #[cfg(test)]
     pub fn best_velocity(&self, available: usize) -> Option<Candidate> {
-        self.best(available, |c| c.vscore)
+        self.best(available, &self.vscore).map(|(c, _)| c)
     }
 
     /// The score of the first candidate (a fixed setting's), `None` before it is scored.
     pub fn first_score(&self) -> Option<f64> {
-        self.candidates().first().map(|c| c.score).filter(|s| !s.is_nan())
+        self.first().map(|(o, k)| self.score[o][k]).filter(|s| !s.is_nan())
+    }
+
+    /// The candidate of order `o` in slot `k`.
+    fn candidate(&self, o: usize, k: usize) -> Candidate {
+        Candidate { order: o as u8, stamps: self.slots[k].stamps }
     }
 
     /// The best candidates among those that fit in `available` stamps: for position (the
     /// least score, with it) and for velocity (the least velocity score), `None` before
-    /// any is scored; of equal scores the first. One pass over the candidates.
+    /// any is scored; of equal scores the first, in `total_cmp`'s order. One pass over the
+    /// candidates.
     pub fn best_both(&self, available: usize) -> (Option<(Candidate, f64)>, Option<Candidate>) {
-        // Keys in `total_cmp`'s order as integers, an unscored or too long candidate last:
-        // the comparisons become selects, not branches the predictor misses whenever the
-        // best candidate changes.
-        let key = |x: f64, fits: bool| {
-            let b = x.to_bits() as i64;
-            let ordered = b ^ (((b >> 63) as u64) >> 1) as i64;
-            if fits && !x.is_nan() {
-                ordered
+        // The windows ascend: those that fit are a prefix.
+        let fitting = self.slots[..self.len]
+            .iter()
+            .take_while(|s| usize::from(s.stamps) <= available)
+            .count();
+        let orders = usize::from(self.orders.0)..usize::from(self.orders.1).min(ORDERS);
+        // The first least by `<`, from +inf: selects (`minsd`, `cmov`), not branches the
+        // predictor misses whenever the best candidate changes. `NaN` (unscored, absent)
+        // is never less.
+        let (mut position, mut velocity) = ((f64::INFINITY, NONE), (f64::INFINITY, NONE));
+        for o in orders.clone() {
+            let scores = self.score[o][..fitting].iter().zip(&self.vscore[o][..fitting]);
+            for (k, (&p, &v)) in scores.enumerate() {
+                let i = o * SLOTS + k;
+                position = if p < position.0 { (p, i) } else { position };
+                velocity = if v < velocity.0 { (v, i) } else { velocity };
+            }
+        }
+        // `<` orders any two scores as `total_cmp` does except +0 and -0, and never picks
+        // +inf: when the least is 0 or nothing was picked, the exact search (rare).
+        let exact = |(least, i): (f64, usize), scores: &[[f64; SLOTS]; ORDERS]| {
+            if i == NONE || least == 0.0 {
+                least_in_total_order(scores, orders.clone(), fitting)
             } else {
-                i64::MAX
+                Some(i)
             }
         };
-        let (mut position, mut velocity) = ((i64::MAX, 0usize), (i64::MAX, 0usize));
-        for (i, c) in self.candidates().iter().enumerate() {
-            let fits = usize::from(c.stamps) <= available;
-            let (p, v) = (key(c.score, fits), key(c.vscore, fits));
-            // The first least key, as `min_by` gives it.
-            position = if p < position.0 { (p, i) } else { position };
-            velocity = if v < velocity.0 { (v, i) } else { velocity };
-        }
-        let pick = |(k, i): (i64, usize)| (k < i64::MAX).then(|| self.cands[i]);
-        (pick(position).map(|c| (c, c.score)), pick(velocity))
+        let pick =
+            |i: usize| (self.candidate(i / SLOTS, i % SLOTS), self.score[i / SLOTS][i % SLOTS]);
+        let position = exact(position, &self.score).map(pick);
+        (position, exact(velocity, &self.vscore).map(|i| pick(i).0))
+    }
+
+    /// The candidates in their order, `(order, slot)`.
+    #[cfg(test)]
+    fn indices(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..ORDERS).flat_map(move |o| {
+            (0..self.len)
+                .filter(move |&k| (self.slots[k].lo..self.slots[k].end).contains(&(o as u8)))
+                .map(move |k| (o, k))
+        })
+    }
+
+    /// The candidates, in their order.
+    #[cfg(test)]
+    fn candidates(&self) -> impl Iterator<Item = Candidate> + '_ {
+        self.indices().map(|(o, k)| self.candidate(o, k))
     }
 
     #[cfg(test)]
-    fn best(&self, available: usize, key: impl Fn(&Candidate) -> f64) -> Option<Candidate> {
-        self.candidates()
-            .iter()
-            .filter(|c| usize::from(c.stamps) <= available && !key(c).is_nan())
-            .min_by(|a, b| key(a).total_cmp(&key(b)))
-            .copied()
+    fn best(&self, available: usize, key: &[[f64; SLOTS]; ORDERS]) -> Option<(Candidate, f64)> {
+        self.indices()
+            .filter(|&(o, k)| usize::from(self.slots[k].stamps) <= available && !key[o][k].is_nan())
+            .min_by(|&(a, i), &(b, j)| key[a][i].total_cmp(&key[b][j]))
+            .map(|(o, k)| (self.candidate(o, k), self.score[o][k]))
     }
+}
+
+/// No candidate's index (`order * SLOTS + slot`).
+const NONE: usize = usize::MAX;
+
+/// The index (`order * SLOTS + slot`) of the first least of `scores` in `total_cmp`'s
+/// order over `orders` and the first `fitting` slots, `NaN` excluded; `None` if all are.
+fn least_in_total_order(
+    scores: &[[f64; SLOTS]; ORDERS],
+    orders: core::ops::Range<usize>,
+    fitting: usize,
+) -> Option<usize> {
+    let mut best: Option<(f64, usize)> = None;
+    for o in orders {
+        for (k, &s) in scores[o][..fitting].iter().enumerate() {
+            if !s.is_nan() && best.is_none_or(|(b, _)| s.total_cmp(&b).is_lt()) {
+                best = Some((s, o * SLOTS + k));
+            }
+        }
+    }
+    best.map(|(_, i)| i)
 }
 
 /// A stamp's sample of the edge noise: (stamps fitted, order, residual variance) of the
 /// highest order through the shortest window of at least [`NOISE_WINDOW`] stamps.
 pub(crate) type NoiseSample = (usize, u8, f64);
 
-impl Candidate {
-    /// Records the candidate's prediction of the newest stamp, `(predicted, rss)` (its fit's
-    /// value there and residual sum of squares, through `fitted` stamps), against the
-    /// stamp's position `target`, with the Taylor bias' interval power `power`; offers the
-    /// residual variance as this stamp's noise `sample` when its window is the noise's.
-    pub fn record_miss(
-        &mut self,
-        (predicted, rss): (f64, f64),
-        (target, fitted, power): (f64, usize, f64),
-        sample: &mut Option<NoiseSample>,
-    ) {
-        let c = self;
-        let miss = predicted - target;
-        c.taylor.add_at_power(miss, power, SCORE_GAIN);
-        c.score = if c.score.is_nan() {
-            miss * miss
-        } else {
-            c.score + SCORE_GAIN * (miss * miss - c.score)
-        };
-        let dof = fitted - usize::from(c.order) - 1;
-        let better = |&(f, o, _): &NoiseSample| (fitted, o) < (f, c.order);
-        if fitted >= NOISE_WINDOW && dof >= 2 && sample.as_ref().is_none_or(better) {
-            *sample = Some((fitted, c.order, rss / dof as f64));
-        }
-    }
+/// Adds a candidate's one-interval `miss` (counts) to its `(score, taylor)`, with the
+/// Taylor bias' interval power `power`.
+#[inline(always)]
+fn record_miss((score, taylor): (&mut f64, &mut TaylorBias), miss: f64, power: f64) {
+    taylor.add_at_power(miss, power, SCORE_GAIN);
+    *score =
+        if score.is_nan() { miss * miss } else { *score + SCORE_GAIN * (miss * miss - *score) };
+}
 
-    fn new(order: u8, stamps: u8) -> Candidate {
-        Candidate {
-            order,
-            stamps,
-            score: f64::NAN,
-            taylor: TaylorBias::default(),
-            vscore: f64::NAN,
-            vbias: f64::NAN,
-        }
+/// Whether the residual of order `o` through `fitted` stamps samples the edge noise: a
+/// window of at least [`NOISE_WINDOW`] stamps with two degrees of freedom or more.
+#[inline(always)]
+fn noise_eligible(fitted: usize, o: usize) -> bool {
+    fitted >= NOISE_WINDOW && fitted >= o + 3
+}
+
+/// Offers the residual `rss` of the highest eligible order `o` of a window through
+/// `fitted` stamps (`(o, rss)`, if any) as this stamp's noise `sample`: it replaces the
+/// sample when its window is shorter, or as short and its order higher.
+#[inline(always)]
+fn offer_noise(sample: &mut Option<NoiseSample>, fitted: usize, offer: Option<(u8, f64)>) {
+    let Some((o, rss)) = offer else {
+        return;
+    };
+    let better = |&(f, so, _): &NoiseSample| (fitted, so) < (f, o);
+    if sample.as_ref().is_none_or(better) {
+        let dof = fitted - usize::from(o) - 1;
+        *sample = Some((fitted, o, rss / dof as f64));
     }
 }
 
@@ -464,41 +504,31 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_candidate_is_in_exactly_one_group_of_its_window() {
-        for s in [Selector::adaptive(3, 32), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
-            let mut seen = [0usize; MAX_CANDIDATES];
-            let groups = &s.groups[..s.groups_len];
-            for g in groups {
-                for (o, m) in g.member.iter().enumerate() {
-                    if let Some(i) = m {
-                        let c = s.cands[usize::from(*i)];
-                        assert_eq!((usize::from(c.order), c.stamps), (o, g.stamps));
-                        seen[usize::from(*i)] += 1;
-                    }
-                }
-            }
-            assert!(seen[..s.len].iter().all(|&k| k == 1), "{seen:?}");
-            // Windows ascending, each once.
-            assert!(groups.windows(2).all(|w| w[0].stamps < w[1].stamps));
+    fn the_candidates_are_every_order_with_every_window_that_holds_it_orders_first() {
+        let listed: Vec<(u8, u8)> =
+            Selector::adaptive(3, 32).candidates().map(|c| (c.order, c.stamps)).collect();
+        let mut want = Vec::new();
+        for order in 1..=3u8 {
+            want.extend(LADDER.iter().filter(|&&n| n > order).map(|&n| (order, n)));
         }
-        assert_eq!(Selector::adaptive(3, 32).groups_len, LADDER.len());
+        assert_eq!(listed, want);
+        let five: Vec<(u8, u8)> =
+            Selector::adaptive(2, 5).candidates().map(|c| (c.order, c.stamps)).collect();
+        assert_eq!(five, [(1, 2), (1, 3), (1, 4), (1, 5), (2, 3), (2, 4), (2, 5)]);
+        let fixed: Vec<Candidate> = Selector::fixed(3, 5).candidates().collect();
+        assert_eq!(fixed, [Candidate { order: 3, stamps: 5 }]);
+        assert_eq!(Selector::fixed(3, 5).first(), Some((3, 0)));
+        assert_eq!(Selector::adaptive(3, 16).max_stamps(), 16);
     }
 
     #[test]
-    fn the_velocity_groups_hold_every_candidate_whose_next_order_fits_its_window() {
+    fn the_slope_is_scored_for_every_candidate_whose_next_order_fits_its_window() {
         for s in [Selector::adaptive(3, 32), Selector::adaptive(2, 5), Selector::fixed(3, 5)] {
-            let mut listed = [0usize; MAX_CANDIDATES];
-            for g in &s.vgroups[..s.vgroups_len] {
-                assert!(g.len > 0);
-                for &(o, i) in &g.members[..g.len] {
-                    let c = s.cands[usize::from(i)];
-                    assert_eq!((c.order, c.stamps), (o, g.stamps));
-                    listed[usize::from(i)] += 1;
-                }
-            }
-            for (i, c) in s.candidates().iter().enumerate() {
-                let scored = usize::from(c.order) + 1 < ORDERS && c.stamps >= c.order + 2;
-                assert_eq!(listed[i], usize::from(scored), "order {} window {}", c.order, c.stamps);
+            for (o, k) in s.indices() {
+                let slot = s.slots[k];
+                let scored = o + 1 < ORDERS && usize::from(slot.stamps) >= o + 2;
+                let listed = (usize::from(slot.lo)..usize::from(slot.vend)).contains(&o);
+                assert_eq!(listed, scored, "order {o} window {}", slot.stamps);
             }
         }
     }
@@ -508,16 +538,36 @@ mod tests {
         let mut s = Selector::adaptive(3, 32);
         // Scores with ties (0 and repeats), unscored candidates and both signs of zero.
         let values = [f64::NAN, 0.0, 0.3, 0.0, 1e-9, 0.3, -0.0, f64::NAN, 2.0, 1e-9];
-        for (k, c) in s.cands[..s.len].iter_mut().enumerate() {
-            c.score = values[k % values.len()];
-            c.vscore = values[(3 * k + 1) % values.len()];
+        let indices: Vec<(usize, usize)> = s.indices().collect();
+        for (i, &(o, k)) in indices.iter().enumerate() {
+            s.score[o][k] = values[i % values.len()];
+            s.vscore[o][k] = values[(3 * i + 1) % values.len()];
         }
         for available in [0, 2, 3, 5, 8, 16, 32] {
             let (p, v) = s.best_both(available);
             let key = |c: Option<Candidate>| c.map(|c| (c.order, c.stamps));
             assert_eq!(key(p.map(|p| p.0)), key(s.best_position(available).map(|p| p.0)));
+            assert_eq!(p.map(|p| p.1.to_bits()), s.best_position(available).map(|p| p.1.to_bits()));
             assert_eq!(key(v), key(s.best_velocity(available)), "available {available}");
         }
         assert!(s.best_both(0).0.is_none());
+    }
+
+    #[test]
+    fn the_noise_sample_is_the_highest_order_through_the_shortest_window_of_eight() {
+        let mut sample = None;
+        // Seven stamps: too short; then eight, order 1 and 3 (5 stamps more than order 3's
+        // terms), then ten (longer: not taken), then eight again with order 2 (lower: not
+        // taken).
+        offer_noise(&mut sample, 7, noise_eligible(7, 1).then_some((1, 1.0)));
+        assert_eq!(sample, None);
+        offer_noise(&mut sample, 8, noise_eligible(8, 1).then_some((1, 6.0)));
+        assert_eq!(sample, Some((8, 1, 1.0)));
+        offer_noise(&mut sample, 8, noise_eligible(8, 3).then_some((3, 8.0)));
+        assert_eq!(sample, Some((8, 3, 2.0)));
+        offer_noise(&mut sample, 10, noise_eligible(10, 3).then_some((3, 1.0)));
+        offer_noise(&mut sample, 8, noise_eligible(8, 2).then_some((2, 1.0)));
+        assert_eq!(sample, Some((8, 3, 2.0)));
+        assert!(!noise_eligible(8, 6) && noise_eligible(8, 5));
     }
 }

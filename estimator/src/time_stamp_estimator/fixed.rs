@@ -250,8 +250,8 @@ impl<const N: usize> TimeStampEstimator<N> {
         };
         let power = TaylorBias::interval_power(pass.interval as f64, self.config.order);
         let mut noise = None;
-        if let (Some(value), Some(c)) = (values[o], self.selector.first_mut()) {
-            c.record_miss(value, (target, fitted, power), &mut noise);
+        if let Some(value) = values[o] {
+            self.selector.record_first(value, (target, fitted, power), &mut noise);
         }
         self.selector.add_noise_sample(noise);
     }
