@@ -101,6 +101,8 @@ pub(crate) struct Selector {
     max_stamps: usize,
     /// The orders of all candidates: `orders.0..orders.1`.
     orders: (u8, u8),
+    /// The first candidate's `(order, slot)`.
+    first: Option<(u8, u8)>,
     /// Estimated variance of a stamp's position, counts² (`NaN` before the first).
     noise: f64,
     /// The newest stamp last scored against: (time, count).
@@ -144,6 +146,9 @@ impl Selector {
         self.len += 1;
         self.max_stamps = self.max_stamps.max(usize::from(stamps));
         self.orders = (self.orders.0.min(lo), self.orders.1.max(end));
+        if self.first.is_none_or(|(o, _)| lo < o) {
+            self.first = Some((lo, (self.len - 1) as u8));
+        }
     }
 
     fn empty() -> Selector {
@@ -156,6 +161,7 @@ impl Selector {
             vbias: [[f64::NAN; SLOTS]; ORDERS],
             max_stamps: 1,
             orders: (u8::MAX, 0),
+            first: None,
             noise: f64::NAN,
             scored: None,
             adaptive: false,
@@ -202,9 +208,11 @@ impl Selector {
         let depth = windows.depth();
         // The newest interval: how far each candidate extrapolated to the newest stamp.
         let interval = if depth >= 2 { windows.span(1) as f64 } else { 0.0 };
-        // The Taylor bias' power of that interval, per order (the same for every window).
-        let powers: [f64; ORDERS] =
-            core::array::from_fn(|o| TaylorBias::interval_power(interval, o as u8));
+        // The Taylor bias' power of that interval, per order (the same for every window),
+        // where it can take a miss.
+        let powers: [Option<f64>; ORDERS] = core::array::from_fn(|o| {
+            Some(TaylorBias::interval_power(interval, o as u8)).filter(|&p| TaylorBias::usable(p))
+        });
         for k in 0..self.len {
             let slot = self.slots[k];
             // The window with the new stamp; a long one the history cannot hold with one
@@ -237,12 +245,11 @@ impl Selector {
                 }
             };
             // Constant bounds: unrolled, every index known.
-            let mut noisiest = None;
             for o in 0..ORDERS {
                 if o < lo || o >= top_end {
                     continue;
                 }
-                let Some((predicted, rss)) = values[o] else {
+                let Some((predicted, _)) = values[o] else {
                     continue;
                 };
                 record_miss(
@@ -250,10 +257,12 @@ impl Selector {
                     predicted - target,
                     powers[o],
                 );
-                if noise_eligible(fitted, o) {
-                    noisiest = Some((o as u8, rss));
-                }
             }
+            // The highest order with a value whose residual samples the noise.
+            let noisiest = (lo..top_end.min(fitted.saturating_sub(2)))
+                .rev()
+                .find_map(|o| values[o].map(|(_, rss)| (o as u8, rss)))
+                .filter(|_| fitted >= NOISE_WINDOW);
             offer_noise(&mut noise_sample, fitted, noisiest);
         }
         self.add_noise_sample(noise_sample);
@@ -287,15 +296,14 @@ impl Selector {
         let Some((o, k)) = self.first() else {
             return;
         };
+        let power = Some(power).filter(|&p| TaylorBias::usable(p));
         record_miss((&mut self.score[o][k], &mut self.taylor[o][k]), predicted - target, power);
         offer_noise(sample, fitted, noise_eligible(fitted, o).then_some((o as u8, rss)));
     }
 
     /// The first candidate's `(order, slot)`.
     fn first(&self) -> Option<(usize, usize)> {
-        let lo = self.slots[..self.len].iter().map(|s| s.lo).min()?;
-        let k = self.slots[..self.len].iter().position(|s| s.lo == lo)?;
-        Some((usize::from(lo), k))
+        self.first.map(|(o, k)| (usize::from(o), usize::from(k)))
     }
 
     /// Smooths this stamp's sample of the edge noise (see [`offer_noise`]) into the
@@ -469,10 +477,13 @@ fn least_in_total_order(
 pub(crate) type NoiseSample = (usize, u8, f64);
 
 /// Adds a candidate's one-interval `miss` (counts) to its `(score, taylor)`, with the
-/// Taylor bias' interval power `power`.
+/// Taylor bias' interval power `power` (`None` where it is not
+/// [`usable`](TaylorBias::usable)).
 #[inline(always)]
-fn record_miss((score, taylor): (&mut f64, &mut TaylorBias), miss: f64, power: f64) {
-    taylor.add_at_power(miss, power, SCORE_GAIN);
+fn record_miss((score, taylor): (&mut f64, &mut TaylorBias), miss: f64, power: Option<f64>) {
+    if let Some(power) = power {
+        taylor.add_at_usable_power(miss, power, SCORE_GAIN);
+    }
     *score =
         if score.is_nan() { miss * miss } else { *score + SCORE_GAIN * (miss * miss - *score) };
 }

@@ -44,12 +44,29 @@ impl TaylorBias {
         (interval / UNIT_TICKS).powi(i32::from(order) + 1)
     }
 
-    /// Adds a miss `miss` (counts) of a stamp whose interval after the one before has the
-    /// power `iq` ([`interval_power`](Self::interval_power)), with the newest miss weighing
-    /// `gain`.
-    #[inline]
+    /// [`add_at_usable_power`](Self::add_at_usable_power), skipping a power that is not
+    /// [`usable`](Self::usable).
+    #[cfg(test)]
     pub fn add_at_power(&mut self, miss: f64, iq: f64, gain: f64) {
-        if !(iq.is_finite() && miss.is_finite()) || iq <= 0.0 {
+        if Self::usable(iq) {
+            self.add_at_usable_power(miss, iq, gain);
+        }
+    }
+
+    /// Whether a stamp whose interval has the power `iq` can add a miss (a positive,
+    /// finite power).
+    #[inline]
+    pub fn usable(iq: f64) -> bool {
+        iq.is_finite() && iq > 0.0
+    }
+
+    /// Adds a miss `miss` (counts) of a stamp whose interval after the one before has the
+    /// power `iq` ([`interval_power`](Self::interval_power)), known to be
+    /// [`usable`](Self::usable) (a caller adding many misses at one power checks it once),
+    /// with the newest miss weighing `gain`.
+    #[inline]
+    pub fn add_at_usable_power(&mut self, miss: f64, iq: f64, gain: f64) {
+        if !miss.is_finite() {
             return;
         }
         if self.weight == 0.0 {
