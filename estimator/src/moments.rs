@@ -298,6 +298,14 @@ impl Factor {
     /// `None` where `solve(o)` is.
     pub fn values_at(&self, u: f64, max_order: usize) -> [Option<(f64, f64)>; MAX_TERMS] {
         let mut out = [None; MAX_TERMS];
+        self.each_value_at(u, max_order, |i, value, rss| out[i] = Some((value, rss)));
+        out
+    }
+
+    /// [`values_at`](Self::values_at) handed to `f` order by order, `f(order, value, rss)`,
+    /// for the orders that have one (ascending): no array of them made and read back.
+    #[inline(always)]
+    pub fn each_value_at(&self, u: f64, max_order: usize, mut f: impl FnMut(usize, f64, f64)) {
         let terms = (max_order + 1).min(self.terms);
         // L⁻¹ p(u) over the terms used.
         let mut w = [0.0; MAX_TERMS];
@@ -316,11 +324,10 @@ impl Factor {
             value += w[i] * zd;
             fitted += self.z[i] * zd;
             if value.is_finite() {
-                out[i] = Some((value, (self.yy - fitted).max(0.0)));
+                f(i, value, (self.yy - fitted).max(0.0));
             }
             power *= u;
         }
-        out
     }
 
     /// The variance factor of the fitted value at `u` of every order (`out[o]`, 0 beyond

@@ -213,6 +213,8 @@ impl Selector {
         let powers: [Option<f64>; ORDERS] = core::array::from_fn(|o| {
             Some(TaylorBias::interval_power(interval, o as u8)).filter(|&p| TaylorBias::usable(p))
         });
+        // The fit through the older stamps where no prior one is at hand (scratch).
+        let mut older = Factor::EMPTY;
         for k in 0..self.len {
             let slot = self.slots[k];
             // The window with the new stamp; a long one the history cannot hold with one
@@ -234,35 +236,27 @@ impl Selector {
             // Every order's prediction of the newest stamp and residual at once: from the
             // window's factor made at the previous stamp when it is at hand (one stamp
             // came since), else from the older stamps' sums, factored now.
-            let (values, target, fitted) = match windows.prior(n) {
-                Some((prior, u, y)) => (prior.values_at(u, top), y, n),
+            let (factor, u, target, fitted) = match windows.prior(n) {
+                Some((prior, u, y)) => (prior, u, y, n),
                 None => {
                     let (m, _) = windows.moments(w);
-                    let mut older = Factor::EMPTY;
                     older.refactor(&m.without_newest(), top + 1);
                     // In the newest stamp's frame: it is at u = 0, y = 0.
-                    (older.values_at(0.0, top), 0.0, w - 1)
+                    (&older, 0.0, 0.0, w - 1)
                 }
             };
-            // Constant bounds: unrolled, every index known.
-            for o in 0..ORDERS {
-                if o < lo || o >= top_end {
-                    continue;
-                }
-                let Some((predicted, _)) = values[o] else {
-                    continue;
-                };
-                record_miss(
-                    (&mut self.score[o][k], &mut self.taylor[o][k]),
-                    predicted - target,
-                    powers[o],
-                );
-            }
             // The highest order with a value whose residual samples the noise.
-            let noisiest = (lo..top_end.min(fitted.saturating_sub(2)))
-                .rev()
-                .find_map(|o| values[o].map(|(_, rss)| (o as u8, rss)))
-                .filter(|_| fitted >= NOISE_WINDOW);
+            let mut noisiest = None;
+            let (score, taylor) = (&mut self.score, &mut self.taylor);
+            factor.each_value_at(u, top, |o, predicted, rss| {
+                if o < lo || o >= top_end {
+                    return;
+                }
+                record_miss((&mut score[o][k], &mut taylor[o][k]), predicted - target, powers[o]);
+                if noise_eligible(fitted, o) {
+                    noisiest = Some((o as u8, rss));
+                }
+            });
             offer_noise(&mut noise_sample, fitted, noisiest);
         }
         self.add_noise_sample(noise_sample);
