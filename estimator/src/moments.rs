@@ -197,7 +197,9 @@ impl Factor {
         for p in 0..I {
             sum -= f.l[I][p] * f.d[p] * f.l[I][p];
         }
-        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * I] {
+        // Not above the bound, or not a number: one comparison (`NaN` compares false).
+        let pivot_holds = sum > DEGENERATE * m.s[2 * I];
+        if !pivot_holds {
             return false;
         }
         f.d[I] = sum;

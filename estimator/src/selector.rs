@@ -213,8 +213,9 @@ impl Selector {
         let powers: [Option<f64>; ORDERS] = core::array::from_fn(|o| {
             Some(TaylorBias::interval_power(interval, o as u8)).filter(|&p| TaylorBias::usable(p))
         });
-        // The fit through the older stamps where no prior one is at hand (scratch).
-        let mut older = Factor::EMPTY;
+        // The fit through the older stamps where no prior one is at hand (scratch, made
+        // when first needed).
+        let mut older: Option<Factor> = None;
         for k in 0..self.len {
             let slot = self.slots[k];
             // The window with the new stamp; a long one the history cannot hold with one
@@ -240,9 +241,10 @@ impl Selector {
                 Some((prior, u, y)) => (prior, u, y, n),
                 None => {
                     let (m, _) = windows.moments(w);
+                    let older = older.get_or_insert(Factor::EMPTY);
                     older.refactor(&m.without_newest(), top + 1);
                     // In the newest stamp's frame: it is at u = 0, y = 0.
-                    (&older, 0.0, 0.0, w - 1)
+                    (&*older, 0.0, 0.0, w - 1)
                 }
             };
             // The highest order with a value whose residual samples the noise.
