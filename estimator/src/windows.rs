@@ -18,8 +18,6 @@ use crate::{PolyFit, Stamp, StampHistory};
 pub(crate) struct Windows {
     /// `sums[n]`: the newest `n` stamps, in the history's base time scale.
     sums: [Moments; MAX_STAMPS + 2],
-    /// `span[k]`: ticks from the `k`-th newest stamp to the newest.
-    span: [u64; MAX_STAMPS + 1],
     /// `(t, position relative to the newest)` of the `k`-th newest stamp.
     points: [(u64, f64); MAX_STAMPS + 1],
     /// The offset the `k`-th newest stamp had (see [`same_offsets`](Self::same_offsets)).
@@ -53,7 +51,6 @@ impl Windows {
     pub fn new() -> Windows {
         Windows {
             sums: [Moments::default(); MAX_STAMPS + 2],
-            span: [0; MAX_STAMPS + 1],
             points: [(0, 0.0); MAX_STAMPS + 1],
             offsets: [0.0; MAX_STAMPS + 1],
             depth: 0,
@@ -121,7 +118,6 @@ impl Windows {
             };
             let s = Stamp { offset: offset(s), ..*s };
             let y = s.position_from(newest);
-            self.span[k] = newest.t.saturating_sub(s.t);
             self.points[k] = (s.t, y);
             self.offsets[k] = s.offset;
             sum.add(local_time(s.t, newest.t, base), y);
@@ -154,7 +150,7 @@ impl Windows {
 
     /// Ticks from the `k`-th newest stamp to the newest (`k < depth`).
     pub fn span(&self, k: usize) -> u64 {
-        self.span[k]
+        self.newest.t.saturating_sub(self.points[k].0)
     }
 
     /// The sums of the newest `n` stamps (`1 ≤ n ≤ depth`) and their time scale: the
