@@ -55,7 +55,7 @@ impl Moments {
 /// so its factors are the leading blocks of the larger ones, and so is the forward
 /// substitution `L⁻¹ r`: one factorization up to the highest order a cycle needs serves
 /// every lower order, each then one back substitution ([`solve`](Self::solve)) or, for a
-/// value, a residual or a slope, a running sum ([`values_at`](Self::values_at),
+/// value, a residual or a slope, a running sum ([`each_value_at`](Self::each_value_at),
 /// [`next_slope_step`](Self::next_slope_step)). The numbers are the same, operation for
 /// operation, as a separate factorization per order. One division per term and no square
 /// root: those are what a factorization of this size waits on.
@@ -293,19 +293,22 @@ impl Factor {
         z.iter().all(|v| v.is_finite()).then_some(Coeffs { c: z })
     }
 
-    /// The value at `u` and the residual sum of squares of the fit of every order up to
-    /// `max_order`, without a back substitution: the value is `zᵀ D⁻¹ L⁻¹ p(u)` (`p(u)`
-    /// the powers of `u`) and `rss = yy − zᵀ D⁻¹ z`, both running sums over the terms,
-    /// since every order's `z` and `L⁻¹ p(u)` are prefixes of the highest's. `out[o]` is
-    /// `None` where `solve(o)` is.
+    /// [`each_value_at`](Self::each_value_at) collected: `out[o]` is `None` where the order
+    /// has no value (the tests' form).
+    #[cfg(test)]
     pub fn values_at(&self, u: f64, max_order: usize) -> [Option<(f64, f64)>; MAX_TERMS] {
         let mut out = [None; MAX_TERMS];
         self.each_value_at(u, max_order, |i, value, rss| out[i] = Some((value, rss)));
         out
     }
 
-    /// [`values_at`](Self::values_at) handed to `f` order by order, `f(order, value, rss)`,
-    /// for the orders that have one (ascending): no array of them made and read back.
+    /// The value at `u` and the residual sum of squares of the fit of every order up to
+    /// `max_order`, handed to `f` order by order, `f(order, value, rss)`, orders ascending,
+    /// for the orders whose value is finite; without a back substitution: the value is
+    /// `zᵀ D⁻¹ L⁻¹ p(u)` (`p(u)` the powers of `u`) and `rss = yy − zᵀ D⁻¹ z`, both
+    /// running sums over the terms, since every order's `z` and `L⁻¹ p(u)` are prefixes of
+    /// the highest's. No array of them is made and read back: the caller's work on each
+    /// order is inlined into the sums' loop.
     #[inline(always)]
     pub fn each_value_at(&self, u: f64, max_order: usize, mut f: impl FnMut(usize, f64, f64)) {
         let terms = (max_order + 1).min(self.terms);

@@ -174,20 +174,22 @@ impl<const N: usize> TimeStampEstimator<N> {
         let Some(newest) = self.stamp(0, offset) else {
             return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
-        let chosen = match self.kept.filter(|k| self.still_holds(k, &newest, offset)) {
-            Some(kept) => kept,
-            None => match self.choose_fits(&newest, offset) {
-                Ok(chosen) => {
-                    self.kept = Some(chosen);
-                    chosen
-                }
+        // Read in place: the fits are not copied out of `kept`.
+        if !self.kept.as_ref().is_some_and(|k| self.still_holds(k, &newest, offset)) {
+            match self.choose_fits(&newest, offset) {
+                Ok(chosen) => self.kept = Some(chosen),
                 Err(e) => {
                     self.kept = None;
                     return Estimate::from_count(sample.count, e);
                 }
-            },
+            }
+        }
+        let Some(Chosen { fit, velocity_fit, next, score, flags, interval, taylor, .. }) =
+            &self.kept
+        else {
+            return Estimate::from_count(sample.count, Flags::NO_STAMPS);
         };
-        let Chosen { fit, velocity_fit, next, score, flags, interval, taylor, .. } = chosen;
+        let (score, flags, interval, taylor) = (*score, *flags, *interval, *taylor);
         let age = sample.t.saturating_sub(newest.t);
         // What noise explains is no error of the prediction: count only the rest.
         let noise = self.selector.noise_rms();
@@ -199,7 +201,7 @@ impl<const N: usize> TimeStampEstimator<N> {
             _ => 0.0,
         };
         let now = fit.eval(sample.t);
-        let change = order_error_between(next, fit.order() + 1, now.x, sample.t);
+        let change = order_error_between(next.as_ref(), fit.order() + 1, now.x, sample.t);
         let truncation = (change - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let spread = self.config.adaptive.then(|| {
@@ -207,11 +209,11 @@ impl<const N: usize> TimeStampEstimator<N> {
                 .filter(|_| interval > 0)
                 .map(|s| (s, (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1)));
             let trend = taylor.map(|b| (b, age as f64, fit.order()));
-            Spread::new(noise, leverage(&mut self.windows, &fit, sample.t), change, misses, trend)
+            Spread::new(noise, leverage(&mut self.windows, fit, sample.t), change, misses, trend)
         });
         self.spread = spread.map_or(0.0, |s| s.prediction);
         let mut e = self.estimate_from_fit_at(
-            (&fit, now),
+            (fit, now),
             velocity_fit.as_ref(),
             sample,
             &newest,
@@ -410,7 +412,7 @@ fn next_order_fit(windows: &mut Windows, fit: &PolyFit) -> Option<PolyFit> {
 
 /// `|higher(t) − value|` when `higher` has the order `order` (0 otherwise): how far the
 /// next order moves the prediction `value` at `t`.
-fn order_error_between(higher: Option<PolyFit>, order: u8, value: f64, t: u64) -> f64 {
+fn order_error_between(higher: Option<&PolyFit>, order: u8, value: f64, t: u64) -> f64 {
     match higher {
         Some(higher) if higher.order() == order => (higher.eval(t).x - value).abs(),
         _ => 0.0,

@@ -213,7 +213,7 @@ impl<const N: usize> TimeStampEstimator<N> {
                 .rev()
                 .find_map(|o| f.solve(o).map(|c| PolyFit::from_coeffs(c.c, o, n, newest, scale)))
         };
-        order_error_between(higher, order, value, t)
+        order_error_between(higher.as_ref(), order, value, t)
     }
 
     /// Scores the fixed candidate against the newest stamp, as the general selector does:
@@ -229,11 +229,9 @@ impl<const N: usize> TimeStampEstimator<N> {
         let previous = self.history.newest(1).map(|s| (s.t, s.count));
         let (f, scale, at, made_n) = &self.fixed.made[prev];
         let prior = at.filter(|p| Some((p.t, p.count)) == previous && *made_n == n);
-        let (values, target, fitted) = match prior {
-            Some(p) => {
-                let u = local_time(newest.t, p.t, *scale);
-                (f.values_at(u, o), newest.position_from(&p), n)
-            }
+        let mut older: Option<Factor> = None;
+        let (factor, u, target, fitted) = match prior {
+            Some(p) => (f, local_time(newest.t, p.t, *scale), newest.position_from(&p), n),
             None => {
                 let m = if w > n {
                     match pass.wider() {
@@ -243,14 +241,21 @@ impl<const N: usize> TimeStampEstimator<N> {
                 } else {
                     pass.window().0
                 };
-                let mut older = Factor::EMPTY;
+                let older = older.insert(Factor::EMPTY);
                 older.refactor(&m.without_newest(), o + 1);
-                (older.values_at(0.0, o), 0.0, w - 1)
+                (&*older, 0.0, 0.0, w - 1)
             }
         };
+        // Only the fit's own order is scored.
+        let mut value = None;
+        factor.each_value_at(u, o, |i, v, rss| {
+            if i == o {
+                value = Some((v, rss));
+            }
+        });
         let power = TaylorBias::interval_power(pass.interval as f64, self.config.order);
         let mut noise = None;
-        if let Some(value) = values[o] {
+        if let Some(value) = value {
             self.selector.record_first(value, (target, fitted, power), &mut noise);
         }
         self.selector.add_noise_sample(noise);
