@@ -389,11 +389,12 @@ impl Selector {
     /// any is scored; of equal scores the first, in `total_cmp`'s order. One pass over the
     /// candidates.
     pub fn best_both(&self, available: usize) -> (Option<(Candidate, f64)>, Option<Candidate>) {
-        // The windows ascend: those that fit are a prefix.
-        let fitting = self.slots[..self.len]
-            .iter()
-            .take_while(|s| usize::from(s.stamps) <= available)
-            .count();
+        // The windows ascend: those that fit are a prefix (all, once the history is full).
+        let fitting = if available >= self.max_stamps {
+            self.len
+        } else {
+            self.slots[..self.len].iter().take_while(|s| usize::from(s.stamps) <= available).count()
+        };
         let orders = usize::from(self.orders.0)..usize::from(self.orders.1).min(ORDERS);
         // The first least by `<`, from +inf: selects (`minsd`, `cmov`), not branches the
         // predictor misses whenever the best candidate changes. `NaN` (unscored, absent)
