@@ -109,6 +109,11 @@ pub(crate) struct Selector {
     scored: Option<(u64, i64)>,
     /// Whether the velocity is chosen too (an adaptive selector).
     adaptive: bool,
+    /// Scratch: the fit through the stamps before the newest where no prior one is at hand
+    /// (the shortest window's every stamp: it has no velocity score, so it was not factored
+    /// at the previous stamp). Kept, not made afresh: refactoring overwrites every term it
+    /// reads.
+    older: Factor,
 }
 
 /// Orders a candidate can have, 0 to [`MAX_ORDER`](crate::MAX_ORDER).
@@ -165,6 +170,7 @@ impl Selector {
             noise: f64::NAN,
             scored: None,
             adaptive: false,
+            older: Factor::EMPTY,
         }
     }
 
@@ -213,9 +219,6 @@ impl Selector {
         let powers: [Option<f64>; ORDERS] = core::array::from_fn(|o| {
             Some(TaylorBias::interval_power(interval, o as u8)).filter(|&p| TaylorBias::usable(p))
         });
-        // The fit through the older stamps where no prior one is at hand (scratch, made
-        // when first needed).
-        let mut older: Option<Factor> = None;
         for k in 0..self.len {
             let slot = self.slots[k];
             // The window with the new stamp; a long one the history cannot hold with one
@@ -241,10 +244,9 @@ impl Selector {
                 Some((prior, u, y)) => (prior, u, y, n),
                 None => {
                     let (m, _) = windows.moments(w);
-                    let older = older.get_or_insert(Factor::EMPTY);
-                    older.refactor(&m.without_newest(), top + 1);
+                    self.older.refactor(&m.without_newest(), top + 1);
                     // In the newest stamp's frame: it is at u = 0, y = 0.
-                    (&*older, 0.0, 0.0, w - 1)
+                    (&self.older, 0.0, 0.0, w - 1)
                 }
             };
             // The highest order with a value whose residual samples the noise.
