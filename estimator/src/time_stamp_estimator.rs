@@ -176,12 +176,9 @@ impl<const N: usize> TimeStampEstimator<N> {
         };
         // Read in place: the fits are not copied out of `kept`.
         if !self.kept.as_ref().is_some_and(|k| self.still_holds(k, &newest, offset)) {
-            match self.choose_fits(&newest, offset) {
-                Ok(chosen) => self.kept = Some(chosen),
-                Err(e) => {
-                    self.kept = None;
-                    return Estimate::from_count(sample.count, e);
-                }
+            if let Err(e) = self.choose_fits(&newest, offset) {
+                self.kept = None;
+                return Estimate::from_count(sample.count, e);
             }
         }
         let Some(Chosen { fit, velocity_fit, next, score, flags, interval, taylor, .. }) =
@@ -193,11 +190,12 @@ impl<const N: usize> TimeStampEstimator<N> {
         let age = sample.t.saturating_sub(newest.t);
         // What noise explains is no error of the prediction: count only the rest.
         let noise = self.selector.noise_rms();
-        let missed = match score {
-            Some(s) if interval > 0 => {
-                let reach = (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1);
-                (s - noise * noise).max(0.0).sqrt() * reach
-            }
+        // How far the freeze is past the newest stamp in the score's terms: the newest
+        // interval's power of the order's next term (once for both uses).
+        let reach =
+            (interval > 0).then(|| (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1));
+        let missed = match (score, reach) {
+            (Some(s), Some(reach)) => (s - noise * noise).max(0.0).sqrt() * reach,
             _ => 0.0,
         };
         let now = fit.eval(sample.t);
@@ -205,9 +203,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         let truncation = (change - NOISE_K * noise).max(0.0);
         let uncertainty = UNCERTAINTY_K * missed.max(truncation);
         let spread = self.config.adaptive.then(|| {
-            let misses = score
-                .filter(|_| interval > 0)
-                .map(|s| (s, (age as f64 / interval as f64).powi(i32::from(fit.order()) + 1)));
+            let misses = score.zip(reach);
             let trend = taylor.map(|b| (b, age as f64, fit.order()));
             Spread::new(noise, leverage(&mut self.windows, fit, sample.t), change, misses, trend)
         });
@@ -238,13 +234,14 @@ impl<const N: usize> TimeStampEstimator<N> {
     }
 
     /// Fills the windows, scores the candidates against a new stamp and chooses this
-    /// cycle's fits: everything of an estimate that depends on the stamps only; the flag
-    /// of the count's estimate when there is no fit.
+    /// cycle's fits, kept in `kept` (made there: no copy of the fits): everything of an
+    /// estimate that depends on the stamps only; the flag of the count's estimate when there
+    /// is no fit.
     fn choose_fits(
         &mut self,
         newest: &Stamp,
         offset: &impl Fn(&Stamp) -> f64,
-    ) -> Result<Chosen, Flags> {
+    ) -> Result<(), Flags> {
         self.fill_windows(newest, offset);
         let depth = self.windows.depth();
         let interval = if depth >= 2 { self.windows.span(1) } else { 0 };
@@ -270,7 +267,7 @@ impl<const N: usize> TimeStampEstimator<N> {
         self.windows.residual(&mut fit);
         let next = next_order_fit(&mut self.windows, &fit);
         let taylor = self.selector.taylor(fit.order(), usize::from(fit.stamps()));
-        Ok(Chosen {
+        self.kept = Some(Chosen {
             fit,
             velocity_fit,
             next,
@@ -280,7 +277,8 @@ impl<const N: usize> TimeStampEstimator<N> {
             taylor,
             generation: self.history.generation(),
             newest: *newest,
-        })
+        });
+        Ok(())
     }
 
     /// Order, window, its score (if any) and flags for this cycle, and the velocity's
