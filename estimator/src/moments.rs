@@ -55,7 +55,7 @@ impl Moments {
 /// so its factors are the leading blocks of the larger ones, and so is the forward
 /// substitution `L⁻¹ r`: one factorization up to the highest order a cycle needs serves
 /// every lower order, each then one back substitution ([`solve`](Self::solve)) or, for a
-/// value, a residual or a slope, a running sum ([`values_at`](Self::values_at),
+/// value, a residual or a slope, a running sum ([`each_value_at`](Self::each_value_at),
 /// [`next_slope_step`](Self::next_slope_step)). The numbers are the same, operation for
 /// operation, as a separate factorization per order. One division per term and no square
 /// root: those are what a factorization of this size waits on.
@@ -197,7 +197,9 @@ impl Factor {
         for p in 0..I {
             sum -= f.l[I][p] * f.d[p] * f.l[I][p];
         }
-        if sum.is_nan() || sum <= DEGENERATE * m.s[2 * I] {
+        // Not above the bound, or not a number: one comparison (`NaN` compares false).
+        let pivot_holds = sum > DEGENERATE * m.s[2 * I];
+        if !pivot_holds {
             return false;
         }
         f.d[I] = sum;
@@ -291,13 +293,24 @@ impl Factor {
         z.iter().all(|v| v.is_finite()).then_some(Coeffs { c: z })
     }
 
-    /// The value at `u` and the residual sum of squares of the fit of every order up to
-    /// `max_order`, without a back substitution: the value is `zᵀ D⁻¹ L⁻¹ p(u)` (`p(u)`
-    /// the powers of `u`) and `rss = yy − zᵀ D⁻¹ z`, both running sums over the terms,
-    /// since every order's `z` and `L⁻¹ p(u)` are prefixes of the highest's. `out[o]` is
-    /// `None` where `solve(o)` is.
+    /// [`each_value_at`](Self::each_value_at) collected: `out[o]` is `None` where the order
+    /// has no value (the tests' form).
+    #[cfg(test)]
     pub fn values_at(&self, u: f64, max_order: usize) -> [Option<(f64, f64)>; MAX_TERMS] {
         let mut out = [None; MAX_TERMS];
+        self.each_value_at(u, max_order, |i, value, rss| out[i] = Some((value, rss)));
+        out
+    }
+
+    /// The value at `u` and the residual sum of squares of the fit of every order up to
+    /// `max_order`, handed to `f` order by order, `f(order, value, rss)`, orders ascending,
+    /// for the orders whose value is finite; without a back substitution: the value is
+    /// `zᵀ D⁻¹ L⁻¹ p(u)` (`p(u)` the powers of `u`) and `rss = yy − zᵀ D⁻¹ z`, both
+    /// running sums over the terms, since every order's `z` and `L⁻¹ p(u)` are prefixes of
+    /// the highest's. No array of them is made and read back: the caller's work on each
+    /// order is inlined into the sums' loop.
+    #[inline(always)]
+    pub fn each_value_at(&self, u: f64, max_order: usize, mut f: impl FnMut(usize, f64, f64)) {
         let terms = (max_order + 1).min(self.terms);
         // L⁻¹ p(u) over the terms used.
         let mut w = [0.0; MAX_TERMS];
@@ -316,11 +329,10 @@ impl Factor {
             value += w[i] * zd;
             fitted += self.z[i] * zd;
             if value.is_finite() {
-                out[i] = Some((value, (self.yy - fitted).max(0.0)));
+                f(i, value, (self.yy - fitted).max(0.0));
             }
             power *= u;
         }
-        out
     }
 
     /// The variance factor of the fitted value at `u` of every order (`out[o]`, 0 beyond
