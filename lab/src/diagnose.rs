@@ -27,8 +27,11 @@ const NEARLY: f64 = 0.5;
 /// Held-out improvement must exceed this many standard deviations of what fitting noise
 /// gives (`sqrt(2 p)` residual variances for `p` parameters).
 const SIGMA: f64 = 6.0;
-/// Least RMS, counts, of what an effect explains: below a thousandth of a count no estimator
-/// can tell (it is round-off of an ideal recording, not a physical effect).
+/// Least RMS, counts, of what an effect explains, and of what is left for the load's
+/// dynamics (a costly non-linear fit) to be tried: below a thousandth of a count no
+/// estimator's output changes. It decides what is worth proposing or fitting, never the
+/// verdict: whether what is left is at the noise floor is the floor's to say
+/// (`lab/README.md`, "Clearly above").
 pub const MIN_RMS: f64 = 1e-3;
 /// Among single effects explaining within this of the best, the one with the fewest
 /// parameters is preferred.
@@ -465,19 +468,18 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     let mut left = left_residual(data, model, &proposed).unwrap_or(current);
     let mut rms_left = noise::rms(&left);
     let mut floor = noise::floor(&data.edges, &left);
-    let mut above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
-    // The load's dynamics are tried when the quasi-static candidates leave the residual
-    // clearly above the floor, or when they name play or twist and leave more than an
-    // estimator can tell (a shaft's smooth ring raises the floor of neighbouring
-    // differences with it).
+    let mut above = clearly_above(data, rms_left, floor);
+    // The load's dynamics are tried when the quasi-static candidates leave more than an
+    // estimator can tell, clearly above the floor or (a shaft's smooth ring raises the
+    // floor of neighbouring differences with it) naming play or twist.
     let load_named = proposed.first().is_some_and(|e| crate::LOAD_TERMS.contains(e));
-    if above || (load_named && rms_left >= MIN_RMS) {
+    if rms_left >= MIN_RMS && (above || load_named) {
         let q = Escalation { data, model, proposed: &proposed, rms_before, rms_left, seed };
         if let Some(l) = q.escalate(&mut candidates, &mut insignificant) {
             left = l;
             rms_left = noise::rms(&left);
             floor = noise::floor(&data.edges, &left);
-            above = rms_left > CLEARLY_ABOVE * floor && rms_left >= MIN_RMS;
+            above = clearly_above(data, rms_left, floor);
         }
     }
     let left_structure =
@@ -499,6 +501,15 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
         verdict,
         identified: None,
     }
+}
+
+/// Whether `rms_left` is clearly above the noise `floor` estimated from it: beyond
+/// [`CLEARLY_ABOVE`] times the floor, or times the recording's resolution where the floor
+/// estimate falls below what the recording resolves ([`noise::resolution`]: a recording
+/// without jitter, the round-off of an ideal one). No absolute size: a residual 4.7x the
+/// jitter is not explained because it is under a thousandth of a count.
+fn clearly_above(data: &Data, rms_left: f64, floor: f64) -> bool {
+    rms_left > CLEARLY_ABOVE * floor.max(noise::resolution(data))
 }
 
 /// The residual left after fitting `effects` (and the model's) jointly on all transitions.

@@ -14,7 +14,7 @@
 
 use serde::Serialize;
 
-use crate::data::Edges;
+use crate::data::{Data, Edges, ReferenceKind};
 
 /// The noise floor of residual `r` at the transitions `d`, counts (see the module).
 pub fn floor(d: &Edges, r: &[f64]) -> f64 {
@@ -35,6 +35,23 @@ pub fn floor(d: &Edges, r: &[f64]) -> f64 {
     let white =
         differences_sigma(neighbours).min(differences_sigma(same)) / std::f64::consts::SQRT_2;
     white.min(rms(r))
+}
+
+/// The least residual the recording resolves, counts: the rms of its quantization. Its
+/// stamps are whole ticks of the device clock, a uniform error of one tick (`tick / √12`,
+/// in counts at the transition's velocity), on channel 1's transitions and, where the
+/// reference is channel 2's stamps, on the reference's; channel 2's counts are whole
+/// reference counts (`reference_step / √12`); the plant smoother has no quantization of
+/// its own. A floor estimated below it says nothing the recording can resolve.
+pub fn resolution(data: &Data) -> f64 {
+    let moved = data.edges.velocity.iter().map(|v| v * data.seconds_per_tick());
+    let tick = rms(&moved.collect::<Vec<f64>>());
+    let (stamped, step) = match data.reference {
+        ReferenceKind::Stamps => (2.0, 0.0),
+        ReferenceKind::Counts => (1.0, data.reference_step),
+        ReferenceKind::Plant => (1.0, 0.0),
+    };
+    ((stamped * tick * tick + step * step) / 12.0).sqrt()
 }
 
 /// Median absolute deviation of a normal distribution over its standard deviation.

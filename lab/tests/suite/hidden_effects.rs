@@ -668,7 +668,7 @@ mod cases {
 
     /// The encoder's mount vibrates at 37 Hz, 0.05 counts: a reading error periodic in
     /// time, not in angle, velocity or anything the library's effects follow.
-    fn vibration(t: f64, v: f64) -> f64 {
+    pub fn vibration(t: f64, v: f64) -> f64 {
         if v > 0.0 {
             -0.05 * (std::f64::consts::TAU * 37.0 * t).sin() / v
         } else {
@@ -844,13 +844,14 @@ fn summary(r: &Run) -> String {
         None => format!("{} ({:.3})", c.effect, c.explained),
     });
     format!(
-        "{}: {first}; left {:.3e} (independent floor {:.3e}, lab's {:.3e}, before {:.3e}); \
+        "{}: {first}; left {:.3e} (independent floor {:.3e}, lab's {:.3e}, before {:.3e}, {}); \
          replay position {:.4} -> {:.4}, velocity {:.3} -> {:.3}",
         r.label,
         d.rms_left,
         r.floor,
         d.noise_floor,
         d.rms_before,
+        d.outcome,
         b.rms_position.unwrap_or(f64::NAN),
         a.rms_position.unwrap_or(f64::NAN),
         b.rms_velocity.unwrap_or(f64::NAN),
@@ -1013,10 +1014,13 @@ rows!(play_that_follows_the_torque_is_backlash => backlash);
 /// identified equations' start, `lab::diagnose_recording`: without it the replay's velocity
 /// error rose 37.0 -> 67.7 counts/s, the fit's damping 13.7x the true; with it 37.0 -> 11.7,
 /// damping 6.4x, stiffness 1.17e7 for 1e7, left 7.7x the floor; ~6 s of CPU, measured 08:02
-/// UTC 17 Dec, load 6); the others are ignored, each saying why.
+/// UTC 17 Dec, load 6); seed 7, motion 0 runs in CI too (what its fit leaves, 9.999e-4
+/// counts, 4.7x the jitter, is under the 1e-3 counts that once made every verdict
+/// "explained": it holds the verdict to the floor on a real fit); the others are ignored,
+/// each saying why.
 mod play_that_follows_the_motion_is_hysteresis {
     use super::*;
-    rows!(@row hysteresis, seed_7_motion_0, 7, 0, #[ignore = "issue 16, open: the fit from the identified start leaves 9.999e-4 counts (4.7x the independent floor; stiffness 1.044e7 for 1e7, Coulomb 44780 for 63662, where the scouted fit had 1.229e7 and 289324 and left 1.77e-3), below diagnose's MIN_RMS of 1e-3, so the verdict is \"explained\" where partly_explained asserts \"partly explained\"; named, gap, identified play and replay (velocity 47.4 -> 12.6) hold (08:02 UTC, 17 Dec)"]);
+    rows!(@row hysteresis, seed_7_motion_0, 7, 0);
     rows!(@row hysteresis, seed_7_motion_1, 7, 1, #[ignore = "passes (08:02 UTC, 17 Dec: replay velocity 37.0 -> 20.0); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
     rows!(@row hysteresis, seed_8_motion_0, 8, 0, #[ignore = "issue 16, open: no play identified from the recording alone (a Coulomb-preloaded spring fits as well, cost 0.903 of the rigid shaft's, over PLAY_GAIN 0.9): play_identified fails; the rest holds (08:02 UTC, 17 Dec)"]);
     rows!(@row hysteresis, seed_8_motion_1, 8, 1, #[ignore = "passes (08:02 UTC, 17 Dec: the identified start kept, left 1.141e-3 for 1.597e-3, replay velocity 37.0 -> 9.1); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
@@ -1029,6 +1033,28 @@ rows!(a_slow_trend_of_the_delay_is_drift => drift_of_the_delay);
 rows!(a_recording_without_effects_gives_no_significant_candidate => none);
 rows!(a_vibration_the_library_lacks_gets_no_confident_candidate_and_says_so => unknown_vibration);
 rows!(a_lead_is_marked_implausible_and_says_what_it_would_mean => lead);
+
+/// The 37 Hz vibration of `cases::unknown_vibration` at 0.0007 counts: what it leaves,
+/// under a thousandth of a count, is still several times the jitter.
+fn faint_vibration(t: f64, v: f64) -> f64 {
+    0.0007 / 0.05 * cases::vibration(t, v)
+}
+
+/// A residual several times the noise floor but under a thousandth of a count is not at the
+/// floor: the verdict is the floor's to say, not an absolute size (issue 16, "honest
+/// verdicts"). Measured: 5.18e-4 counts left, 3.3x the independent floor (1.55e-4; the
+/// lab's 1.69e-4); under the fixed 1e-3 minimum it read "clean". ~0.5 s of CPU.
+#[test]
+fn a_faint_vibration_clearly_above_the_floor_is_not_called_clean() {
+    let world =
+        World { after: After::Shifted(faint_vibration), ..cases::unknown_vibration().world };
+    let r = run(&world, 7, 0);
+    let d = &r.diagnosis;
+    eprintln!("{}", summary(&r));
+    assert!(d.rms_left < lab::MIN_RMS && d.rms_left > 2.0 * r.floor, "{}", d.text());
+    assert_eq!(d.outcome, "unexplained", "{}", d.text());
+    assert!(d.verdict.contains("time (periodic)"), "{}", d.verdict);
+}
 
 // The cases that are not one effect on one recording of the table: two effects found in
 // two rounds, a mirrored reference, specific effects ahead of the table, and the play
