@@ -64,6 +64,9 @@ impl ShaftIdentification {
 const LOAD_WINDOW_S: f64 = 1e-3;
 /// Fewest channel-2 transitions in that window.
 const LOAD_POINTS: usize = 6;
+/// Most reference counts between channel 2's transitions around a silence for the load to
+/// count as standing ([`standing`]); a little over one, for rounding.
+const STANDING_COUNTS: f64 = 1.01;
 /// Channel-1 transitions on each side of one in its twist's quadratic.
 const TWIST_NEIGHBOURS: usize = 2;
 /// Coulomb's tanh scale as a fraction of the largest reference velocity.
@@ -82,6 +85,23 @@ fn quadratic(t: &[f64], x: &[f64], t0: f64) -> Option<[f64; 3]> {
     let b = DVector::from_column_slice(x);
     let s = (a.transpose() * &a).lu().solve(&(a.transpose() * b))?;
     Some([s[0], s[1], 2.0 * s[2]])
+}
+
+/// The load at `t` where channel 2 is silent around it (too few transitions for a
+/// quadratic): when its transitions before and after the silence are at most one reference
+/// count (`step`) apart, the load stood (or turned) within that count the whole time, and
+/// its position and velocity are the line between them. A friction-held load stands while
+/// the motor crosses the play: without these samples the crossings, the one place where play
+/// and a spring preloaded by Coulomb friction differ, were not in the equations.
+fn standing(lt: &[f64], lx: &[f64], t: f64, step: f64) -> Option<[f64; 3]> {
+    let next = lt.partition_point(|s| *s <= t);
+    let prev = next.checked_sub(1)?;
+    let (t0, t1, x0, x1) = (lt[prev], *lt.get(next)?, lx[prev], lx[next]);
+    if (x1 - x0).abs() > STANDING_COUNTS * step || t1 - t0 < 2.0 * LOAD_WINDOW_S {
+        return None;
+    }
+    let v = (x1 - x0) / (t1 - t0);
+    Some([x0 + v * (t - t0), v, 0.0])
 }
 
 /// Least-squares coefficients of `y` on the columns; `None` when singular, too short, or
@@ -120,6 +140,10 @@ struct Window {
     span: f64,
     int_tw: f64,
     dtw: f64,
+    /// Inside a standstill of the load ([`standing`]): static friction, up to any force
+    /// below its Coulomb level, holds it there, which the load's equation (friction as
+    /// `tanh(v / c)`, nothing at rest) cannot say; only the motor's equation takes it.
+    stood: bool,
 }
 
 /// The samples the equations integrate: at every channel-1 transition its time, the twist
@@ -129,7 +153,12 @@ struct Equations<'a> {
     twist: Vec<f64>,
     rate: Vec<f64>,
     windows: Vec<Window>,
+    /// Whether the load stood at each transition ([`standing`]).
+    stood: Vec<bool>,
 }
+
+/// The play's edges `(lower, upper)` and the cost of its equations.
+type Play = ((f64, f64), f64);
 
 /// One fitted coupling: the motor's and the load's coefficients and the product of their
 /// equations' squared errors, each relative to its velocity changes' sum of squares.
@@ -142,11 +171,11 @@ struct Solved {
 /// The play's equations must leave at most this fraction of the cost of a shaft without
 /// play for the play to be kept. Measured (`hidden_effects`, cost with play over without):
 /// backlash 5e-5 (motion 0) and 2.4e-3 (motion 1) on 3 seeds; hysteresis 0.49-0.88 on seed
-/// 7 (both motions) and seed 8, motion 1, 0.903 and 0.917 on seeds 8 and 9, motion 0 (kept
-/// out: a friction-held load's play is nearly a Coulomb friction to a shaft without play,
+/// 7 (both motions) and seed 8, motion 1, 0.903 and 0.917 on seeds 8 and 9, motion 0 (a
+/// friction-held load's play is nearly a Coulomb friction to a shaft without play,
 /// [`crate::shaft_play::widest`], and the gap's crossings, where they differ, are not in the
-/// equations: channel 2 is silent while the load stands); the command twist, which has no
-/// play, 1.056.
+/// moving bodies' equations: channel 2 is silent while the load stands; with the standstills,
+/// [`kept`], 0.214 and 0.193); the command twist, which has no play, 1.056.
 const PLAY_GAIN: f64 = 0.9;
 /// Costs within this fraction of the least fit alike ([`crate::shaft_play::widest`];
 /// measured: on the hysteresis recording a gap 25 % short fits 0.6 % better than the true
@@ -159,6 +188,37 @@ impl Equations<'_> {
     /// The trapezoid of `f` over window `w`'s transitions.
     fn integral(&self, w: &Window, f: &dyn Fn(usize) -> f64) -> f64 {
         (w.i..w.j).map(|k| 0.5 * (f(k) + f(k + 1)) * (self.t[k + 1] - self.t[k])).sum()
+    }
+
+    /// The play's edges for which the equations leave least, with that cost (searched over
+    /// a grid of the twist's quantiles and equal steps, [`crate::shaft_play`]), and the
+    /// equations of a shaft without play.
+    fn search_play(&self) -> (Option<Play>, Option<Solved>) {
+        let rigid = self.without_play();
+        let mut sorted: Vec<f64> = self.twist.iter().copied().filter(|x| x.is_finite()).collect();
+        sorted.sort_by(f64::total_cmp);
+        // No finite twist (channel 2 too sparse near every channel-1 transition): no grid,
+        // so no play is searched for.
+        let last = sorted.len().checked_sub(1);
+        let quantile = |q: f64| last.and_then(|l| sorted.get((l as f64 * q) as usize)).copied();
+        // The twist's quantiles (where a stiff contact holds it) and equal steps (where the
+        // motor crosses the gap, seldom sampled).
+        let n_grid = crate::shaft_play::GRID;
+        let fraction = |k: usize| 0.002 + 0.996 * k as f64 / (n_grid - 1) as f64;
+        let mut grid: Vec<f64> = (0..n_grid).filter_map(|k| quantile(fraction(k))).collect();
+        if let (Some(from), Some(to)) = (quantile(0.002), quantile(0.998)) {
+            grid.extend((0..n_grid).map(|k| from + (to - from) * k as f64 / (n_grid - 1) as f64));
+        }
+        grid.sort_by(f64::total_cmp);
+        let mut cost = |lo: f64, hi: f64| {
+            self.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0).map(|s| s.cost)
+        };
+        let centre = rigid.as_ref().map(|s| -s.load[1] / s.load[0]);
+        let play = crate::shaft_play::search(&grid, centre, &mut cost).and_then(|best| {
+            let ends = (*grid.first()?, *grid.last()?);
+            Some(crate::shaft_play::widest(best, ends, ALIKE, &mut cost))
+        });
+        (play, rigid)
     }
 
     /// A shaft without play: the twist's zero free (the `span` columns).
@@ -211,12 +271,16 @@ impl Equations<'_> {
 /// Both bodies' regressions over the windows `w` with the columns `motor` and `load`.
 fn solve(w: &[Window], motor: &[Vec<f64>], load: &[Vec<f64>]) -> Option<Solved> {
     let dv_m: Vec<f64> = w.iter().map(|w| w.dv_m).collect();
-    let dv_l: Vec<f64> = w.iter().map(|w| w.dv_l).collect();
+    let moving = |v: &[f64]| -> Vec<f64> {
+        v.iter().zip(w).filter(|(_, w)| !w.stood).map(|(x, _)| *x).collect()
+    };
+    let dv_l = moving(&w.iter().map(|w| w.dv_l).collect::<Vec<f64>>());
+    let load: Vec<Vec<f64>> = load.iter().map(|c| moving(c)).collect();
     let m = regress(&dv_m, motor)?;
-    let l = regress(&dv_l, load)?;
+    let l = regress(&dv_l, &load)?;
     // The product: each equation's relative gain counts alike (a friction-held load's own
     // equation is met about as well without play as with it; the motor's halves).
-    let cost = relative_sse(&dv_m, motor, &m) * relative_sse(&dv_l, load, &l);
+    let cost = relative_sse(&dv_m, motor, &m) * relative_sse(&dv_l, &load, &l);
     Some(Solved { motor: m, load: l, cost })
 }
 
@@ -231,8 +295,34 @@ fn relative_sse(y: &[f64], cols: &[Vec<f64>], b: &[f64]) -> f64 {
     sse / sst.max(f64::MIN_POSITIVE)
 }
 
+/// Whether play with the edges and cost `best` is kept against the equations of a shaft
+/// without play `rigid`: it must leave at most [`PLAY_GAIN`] of their cost (without them there
+/// is nothing to say it explains more).
+///
+/// A friction-held load's play fits about as well as a spring preloaded by Coulomb friction
+/// where both bodies move (0.903 and 0.917 on hysteresis seeds 8 and 9, motion 0): they
+/// differ where the load stands while the motor crosses the gap, and there channel 2 is
+/// silent. So where the equations of the moving bodies do not keep it, those with the
+/// standstills decide: the load stood within one reference count, the motor's equation
+/// alone (the spring acts or not) and the load's where it moves. They only decide: where
+/// the load stands its velocity is known only as its mean over the silence, and static
+/// friction holds it against the spring (up to its Coulomb level) before it breaks away,
+/// which moves the edges in (0.006 counts a side on hysteresis motion 1) and a rate term
+/// off (the motor's damping -240 for about 400; the driven load's fit started from it
+/// lost its way, replay velocity 37.0 -> 67.7 counts/s). The edges and every parameter
+/// come from the equations of the moving bodies.
+fn kept(best: &Play, rigid: &Option<Solved>) -> bool {
+    rigid.as_ref().is_some_and(|r| best.1 <= PLAY_GAIN * r.cost)
+}
+
 /// The equations' samples and windows from `data`'s recording `rec`; `None` as [`identify`].
-fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equations<'a>, f64)> {
+/// With `standstills`, the load is also taken where it stands ([`standing`]; those
+/// windows give the motor's equation only).
+fn equations<'a>(
+    rec: &recording::Recording,
+    data: &'a Data,
+    standstills: bool,
+) -> Option<(Equations<'a>, f64)> {
     let clock = rec.meta.clock_hz;
     let t0 = *data.cycles.tick.first()?;
     let (lt, lx): (Vec<f64>, Vec<f64>) = rec
@@ -250,6 +340,7 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
     }
     // The load at every channel-1 transition.
     let mut load = vec![None; n];
+    let mut stood = vec![false; n];
     let (mut lo, mut hi) = (0, 0);
     for (i, &t) in e.t.iter().enumerate() {
         while lo < lt.len() && lt[lo] < t - LOAD_WINDOW_S {
@@ -260,6 +351,9 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
         }
         if hi - lo >= LOAD_POINTS {
             load[i] = quadratic(&lt[lo..hi], &lx[lo..hi], t);
+        } else if standstills {
+            load[i] = standing(&lt, &lx, t, data.reference_step.abs());
+            stood[i] = load[i].is_some();
         }
     }
     let twist: Vec<f64> =
@@ -291,7 +385,7 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
         cumulative[k] + data.cycles.command[k] * (t - start[k])
     };
     let rate: Vec<f64> = vel.iter().map(|v| v.map_or(f64::NAN, |v| v[2])).collect();
-    let mut eq = Equations { t: &e.t, twist, rate, windows: Vec::new() };
+    let mut eq = Equations { t: &e.t, twist, rate, windows: Vec::new(), stood };
     // Integral equations over windows of WINDOW transitions: the velocity change is the
     // integral of the acceleration (no differentiation beyond the end velocities; the held
     // command integrated exactly).
@@ -320,6 +414,7 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
             span: e.t[j] - e.t[i],
             int_tw: 0.0,
             dtw: eq.twist[j] - eq.twist[i],
+            stood: eq.stood[i..=j].contains(&true),
         };
         w.dx_l = w.dx_m - w.dtw;
         w.int_tw = eq.integral(&w, &|k| eq.twist[k]);
@@ -337,42 +432,20 @@ fn equations<'a>(rec: &recording::Recording, data: &'a Data) -> Option<(Equation
 ///
 /// Play is searched for (the dead zone's edges over the twist's range, everything else
 /// linear for each pair of edges) and kept when its equations leave at most 0.9 of what a
-/// shaft without play leaves and the gap is at least 0.05 counts (`lab/README.md`, "Play
+/// shaft without play leaves (where both bodies move or, failing that, with the load's
+/// standstills, which tell play from a spring preloaded by Coulomb friction) and the gap is at least 0.05 counts (`lab/README.md`, "Play
 /// identified from the recording alone").
 pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
-    let (eq, c) = equations(rec, data)?;
-    let rigid = eq.without_play();
-    let mut sorted: Vec<f64> = eq.twist.iter().copied().filter(|x| x.is_finite()).collect();
-    sorted.sort_by(f64::total_cmp);
-    // No finite twist (channel 2 too sparse near every channel-1 transition): no grid, so
-    // no play is searched for.
-    let last = sorted.len().checked_sub(1);
-    let quantile = |q: f64| last.and_then(|l| sorted.get((l as f64 * q) as usize)).copied();
-    // The twist's quantiles (where a stiff contact holds it) and equal steps (where the
-    // motor crosses the gap, seldom sampled).
-    let n_grid = crate::shaft_play::GRID;
-    let fraction = |k: usize| 0.002 + 0.996 * k as f64 / (n_grid - 1) as f64;
-    let mut grid: Vec<f64> = (0..n_grid).filter_map(|k| quantile(fraction(k))).collect();
-    if let (Some(from), Some(to)) = (quantile(0.002), quantile(0.998)) {
-        grid.extend((0..n_grid).map(|k| from + (to - from) * k as f64 / (n_grid - 1) as f64));
-    }
-    grid.sort_by(f64::total_cmp);
-    let mut cost = |lo: f64, hi: f64| {
-        eq.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0).map(|s| s.cost)
-    };
-    let centre = rigid.as_ref().map(|s| -s.load[1] / s.load[0]);
-    let play = crate::shaft_play::search(&grid, centre, &mut cost).and_then(|best| {
-        let ends = (*grid.first()?, *grid.last()?);
-        Some(crate::shaft_play::widest(best, ends, ALIKE, &mut cost))
+    let (eq, c) = equations(rec, data, false)?;
+    let (play, rigid) = eq.search_play();
+    let edges = play.filter(|((lo, hi), _)| hi - lo >= MIN_GAP).filter(|best| {
+        kept(best, &rigid)
+            || equations(rec, data, true).is_some_and(|(with, _)| {
+                with.stood.contains(&true)
+                    && matches!(with.search_play(), (Some(b), r) if b.0.1 - b.0.0 >= MIN_GAP && kept(&b, &r))
+            })
     });
-    // Play is kept only against a rigid shaft's equations: without them there is nothing
-    // to say it explains more.
-    let rigid_cost = rigid.as_ref().map(|s| s.cost);
-    let edges = play
-        .filter(|((lo, hi), cost)| {
-            hi - lo >= MIN_GAP && rigid_cost.is_some_and(|r| *cost <= PLAY_GAIN * r)
-        })
-        .map(|(edges, _)| edges);
+    let edges = edges.map(|(edges, _)| edges);
     let (m, stiffness, damping, load, twist_zero, gap) = match edges {
         Some((lo, hi)) => {
             let s = eq.with_play(lo, hi)?;

@@ -1013,18 +1013,18 @@ rows!(play_that_follows_the_torque_is_backlash => backlash);
 /// Hysteresis row by row: seed 9, motion 1 runs in CI (the driven load's fit from the
 /// identified equations' start, `lab::diagnose_recording`: without it the replay's velocity
 /// error rose 37.0 -> 67.7 counts/s, the fit's damping 13.7x the true; with it 37.0 -> 11.7,
-/// damping 6.4x, stiffness 1.17e7 for 1e7, left 7.7x the floor; ~6 s of CPU, measured 08:02
-/// UTC 17 Dec, load 6); seed 7, motion 0 runs in CI too (what its fit leaves, 9.999e-4
-/// counts, 4.7x the jitter, is under the 1e-3 counts that once made every verdict
-/// "explained": it holds the verdict to the floor on a real fit); the others are ignored,
-/// each saying why.
+/// damping 6.4x, stiffness 1.17e7 for 1e7, left 7.7x the floor; 4.6-6.3 s of CPU, measured
+/// 08:02 and 10:10 UTC 17 Dec, load 6); seed 7, motion 0 runs in CI too (what its fit leaves,
+/// 9.999e-4 counts, 4.7x the jitter, is under the 1e-3 counts that once made every verdict
+/// "explained": it holds the verdict to the floor on a real fit; 9.7-14.7 s of CPU, the
+/// dearest row); the others pass and are ignored for CPU, each saying what it measured.
 mod play_that_follows_the_motion_is_hysteresis {
     use super::*;
     rows!(@row hysteresis, seed_7_motion_0, 7, 0);
-    rows!(@row hysteresis, seed_7_motion_1, 7, 1, #[ignore = "passes (08:02 UTC, 17 Dec: replay velocity 37.0 -> 20.0); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
-    rows!(@row hysteresis, seed_8_motion_0, 8, 0, #[ignore = "issue 16, open: no play identified from the recording alone (a Coulomb-preloaded spring fits as well, cost 0.903 of the rigid shaft's, over PLAY_GAIN 0.9): play_identified fails; the rest holds (08:02 UTC, 17 Dec)"]);
-    rows!(@row hysteresis, seed_8_motion_1, 8, 1, #[ignore = "passes (08:02 UTC, 17 Dec: the identified start kept, left 1.141e-3 for 1.597e-3, replay velocity 37.0 -> 9.1); ignored to keep the suite's CPU low (issue 15: ~6 s a row), seed 9 motion 1 covers the same path in CI"]);
-    rows!(@row hysteresis, seed_9_motion_0, 9, 0, #[ignore = "issue 16, open: no play identified from the recording alone (cost 0.917 of the rigid shaft's, over PLAY_GAIN 0.9): play_identified fails; the rest holds (08:02 UTC, 17 Dec)"]);
+    rows!(@row hysteresis, seed_7_motion_1, 7, 1, #[ignore = "passes (08:02 UTC, 17 Dec: replay velocity 37.0 -> 20.0); ignored to keep the suite's CPU low (issue 15: 2.9 s of CPU, 10:10 UTC, load 6), seed 9 motion 1 covers the same path in CI"]);
+    rows!(@row hysteresis, seed_8_motion_0, 8, 0, #[ignore = "passes (10:00 UTC, 17 Dec: the play identified from the standstills, gap 3.191, hysteresis; the identified start kept, left 9.217e-4, replay velocity 47.4 -> 13.0); ignored to keep the suite's CPU low (issue 15: 7.5-8.9 s of CPU): the_play_of_a_load_that_stands_is_identified_from_its_standstills checks its identification in CI"]);
+    rows!(@row hysteresis, seed_8_motion_1, 8, 1, #[ignore = "passes (08:02 UTC, 17 Dec: the identified start kept, left 1.141e-3 for 1.597e-3, replay velocity 37.0 -> 9.1); ignored to keep the suite's CPU low (issue 15: 3.8 s of CPU, 10:10 UTC, load 6), seed 9 motion 1 covers the same path in CI"]);
+    rows!(@row hysteresis, seed_9_motion_0, 9, 0, #[ignore = "passes (10:00 UTC, 17 Dec: the play identified from the standstills, gap 3.191, hysteresis; the identified start kept, left 1.157e-3, replay velocity 47.4 -> 16.8); ignored to keep the suite's CPU low (issue 15: 5.1 s of CPU): the_play_of_a_load_that_stands_is_identified_from_its_standstills checks the same on seed 8 in CI"]);
     rows!(@row hysteresis, seed_9_motion_1, 9, 1);
 }
 rows!(a_ratio_not_as_declared_is_scale => scale);
@@ -1043,7 +1043,7 @@ fn faint_vibration(t: f64, v: f64) -> f64 {
 /// A residual several times the noise floor but under a thousandth of a count is not at the
 /// floor: the verdict is the floor's to say, not an absolute size (issue 16, "honest
 /// verdicts"). Measured: 5.18e-4 counts left, 3.3x the independent floor (1.55e-4; the
-/// lab's 1.69e-4); under the fixed 1e-3 minimum it read "clean". ~0.5 s of CPU.
+/// lab's 1.69e-4); under the fixed 1e-3 minimum it read "clean". 0.1-0.4 s of CPU.
 #[test]
 fn a_faint_vibration_clearly_above_the_floor_is_not_called_clean() {
     let world =
@@ -1712,4 +1712,28 @@ fn the_play_variants_are_identified_and_told_apart_from_the_recording_alone() {
         let shaft = id.motor.stiffness * id.load.inertia_ratio;
         assert!((shaft - truth).abs() <= 0.1 * truth, "{name}: shaft {shaft} for {truth}");
     }
+}
+
+/// Play of a friction-held load identified where only its standstills tell it from a spring
+/// preloaded by Coulomb friction (`lab::identify_shaft`, the hysteresis case's seed 8,
+/// motion 0): where both bodies move the two fit alike (play left 0.903 of a rigid shaft's
+/// cost, over the 0.9 that keeps it; seed 9 0.917), so the windows where the load stands
+/// while the motor crosses the gap (channel 2 silent, the load within one reference count)
+/// decide: 0.214 (seed 9 0.193). The gap within 10 % (3.1911 for 3.1831; seed 9 3.1910),
+/// the shaft per load inertia within 10 % (1.006e7 for 1e7), named hysteresis; with the
+/// standstills off it fails ("gap 0"). Only the identification, not the driven load's fit:
+/// 0.7-1.2 s of CPU (the full row, ignored, 7.5-8.9 s; seed 9's row checks the same, ignored).
+#[test]
+fn the_play_of_a_load_that_stands_is_identified_from_its_standstills() {
+    let gap = 0.05 * COUNTS_PER_RAD;
+    let truth = true_motor("hysteresis").stiffness * true_load("hysteresis").inertia_ratio;
+    let seed = 8;
+    let r = recording_of(&cases::hysteresis().world, seed, 0);
+    let data = lab::Data::new(&r.rec).unwrap();
+    let id = lab::identify_shaft(&r.rec, &data).expect("identified");
+    eprintln!("seed {seed}, motion 0: {id:?}");
+    assert!((id.motor.gap - gap).abs() <= 0.1 * gap, "seed {seed}: gap {}: {id:?}", id.motor.gap);
+    assert_eq!(id.play_variant(&data), Some(lab::Variant::Hysteresis), "seed {seed}: {id:?}");
+    let shaft = id.motor.stiffness * id.load.inertia_ratio;
+    assert!((shaft - truth).abs() <= 0.1 * truth, "seed {seed}: shaft {shaft} for {truth}");
 }
