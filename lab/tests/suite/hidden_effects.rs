@@ -1014,13 +1014,12 @@ rows!(play_that_follows_the_torque_is_backlash => backlash);
 /// identified equations' start, `lab::diagnose_recording`: without it the replay's velocity
 /// error rose 37.0 -> 67.7 counts/s, the fit's damping 13.7x the true; with it 37.0 -> 11.7,
 /// damping 6.4x, stiffness 1.17e7 for 1e7, left 7.7x the floor; 4.6-6.3 s of CPU, measured
-/// 08:02 and 10:10 UTC 17 Dec, load 6); seed 7, motion 0 runs in CI too (what its fit leaves,
-/// 9.999e-4 counts, 4.7x the jitter, is under the 1e-3 counts that once made every verdict
-/// "explained": it holds the verdict to the floor on a real fit; 9.7-14.7 s of CPU, the
-/// dearest row); the others pass and are ignored for CPU, each saying what it measured.
+/// 08:02 and 10:10 UTC 17 Dec, load 6); the others pass and are ignored for CPU, each saying
+/// what it measured (seed 7, motion 0, whose fit leaves 9.999e-4 counts, 4.7x the jitter, and
+/// reads "partly explained" since the verdict is the floor's, is the dearest: 9.7-14.7 s).
 mod play_that_follows_the_motion_is_hysteresis {
     use super::*;
-    rows!(@row hysteresis, seed_7_motion_0, 7, 0);
+    rows!(@row hysteresis, seed_7_motion_0, 7, 0, #[ignore = "passes (10:00 UTC, 17 Dec: \"partly explained\", 9.999e-4 left, 4.7x the jitter); ignored to keep the suite's CPU low (issue 15: 9.7-14.7 s of CPU, the dearest row): a_faint_vibration_clearly_above_the_floor_is_not_called_clean holds the verdict rule in CI, seed 9 motion 1 the fit's path"]);
     rows!(@row hysteresis, seed_7_motion_1, 7, 1, #[ignore = "passes (08:02 UTC, 17 Dec: replay velocity 37.0 -> 20.0); ignored to keep the suite's CPU low (issue 15: 2.9 s of CPU, 10:10 UTC, load 6), seed 9 motion 1 covers the same path in CI"]);
     rows!(@row hysteresis, seed_8_motion_0, 8, 0, #[ignore = "passes (10:00 UTC, 17 Dec: the play identified from the standstills, gap 3.191, hysteresis; the identified start kept, left 9.217e-4, replay velocity 47.4 -> 13.0); ignored to keep the suite's CPU low (issue 15: 7.5-8.9 s of CPU): the_play_of_a_load_that_stands_is_identified_from_its_standstills checks its identification in CI"]);
     rows!(@row hysteresis, seed_8_motion_1, 8, 1, #[ignore = "passes (08:02 UTC, 17 Dec: the identified start kept, left 1.141e-3 for 1.597e-3, replay velocity 37.0 -> 9.1); ignored to keep the suite's CPU low (issue 15: 3.8 s of CPU, 10:10 UTC, load 6), seed 9 motion 1 covers the same path in CI"]);
