@@ -175,7 +175,8 @@ struct Solved {
 /// friction-held load's play is nearly a Coulomb friction to a shaft without play,
 /// [`crate::shaft_play::widest`], and the gap's crossings, where they differ, are not in the
 /// moving bodies' equations: channel 2 is silent while the load stands; with the standstills,
-/// [`kept`], 0.214 and 0.193); the command twist, which has no play, 1.056.
+/// [`standstills_keep`], 0.49 and 0.45 at the edges found); the command twist, which has no
+/// play, 1.056.
 const PLAY_GAIN: f64 = 0.9;
 /// Costs within this fraction of the least fit alike ([`crate::shaft_play::widest`];
 /// measured: on the hysteresis recording a gap 25 % short fits 0.6 % better than the true
@@ -315,6 +316,24 @@ fn kept(best: &Play, rigid: &Option<Solved>) -> bool {
     rigid.as_ref().is_some_and(|r| best.1 <= PLAY_GAIN * r.cost)
 }
 
+/// Whether the load's standstills keep play with the `edges` the moving bodies' equations
+/// found: [`kept`] on the equations with the standstills, at those edges against a shaft
+/// without play. No search of its own: the edges kept are those, and a search on these
+/// equations only costs (it was the identification's second search, 1.3 s of the 2.4 s of
+/// `the_play_of_a_load_that_stands_is_identified_from_its_standstills`) what at the edges
+/// found decides alike: play leaves 0.49 and 0.45 of the rigid cost there on hysteresis
+/// seeds 8 and 9, motion 0 (0.214 and 0.193 at the searched best), far under [`PLAY_GAIN`].
+/// It keeps play no more often than that search did (its least cost is at most the cost
+/// at these edges).
+fn standstills_keep(rec: &recording::Recording, data: &Data, (lo, hi): (f64, f64)) -> bool {
+    let Some((with, _)) = equations(rec, data, true) else { return false };
+    if !with.stood.contains(&true) {
+        return false;
+    }
+    let play = with.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0);
+    play.is_some_and(|s| kept(&((lo, hi), s.cost), &with.without_play()))
+}
+
 /// The equations' samples and windows from `data`'s recording `rec`; `None` as [`identify`].
 /// With `standstills`, the load is also taken where it stands ([`standing`]; those
 /// windows give the motor's equation only).
@@ -438,14 +457,10 @@ fn equations<'a>(
 pub fn identify(rec: &recording::Recording, data: &Data) -> Option<ShaftIdentification> {
     let (eq, c) = equations(rec, data, false)?;
     let (play, rigid) = eq.search_play();
-    let edges = play.filter(|((lo, hi), _)| hi - lo >= MIN_GAP).filter(|best| {
-        kept(best, &rigid)
-            || equations(rec, data, true).is_some_and(|(with, _)| {
-                with.stood.contains(&true)
-                    && matches!(with.search_play(), (Some(b), r) if b.0.1 - b.0.0 >= MIN_GAP && kept(&b, &r))
-            })
-    });
-    let edges = edges.map(|(edges, _)| edges);
+    let edges = play
+        .filter(|((lo, hi), _)| hi - lo >= MIN_GAP)
+        .filter(|best| kept(best, &rigid) || standstills_keep(rec, data, best.0))
+        .map(|(edges, _)| edges);
     let (m, stiffness, damping, load, twist_zero, gap) = match edges {
         Some((lo, hi)) => {
             let s = eq.with_play(lo, hi)?;

@@ -1718,10 +1718,12 @@ fn the_play_variants_are_identified_and_told_apart_from_the_recording_alone() {
 /// motion 0): where both bodies move the two fit alike (play left 0.903 of a rigid shaft's
 /// cost, over the 0.9 that keeps it; seed 9 0.917), so the windows where the load stands
 /// while the motor crosses the gap (channel 2 silent, the load within one reference count)
-/// decide: 0.214 (seed 9 0.193). The gap within 10 % (3.1911 for 3.1831; seed 9 3.1910),
+/// decide: at the edges found where both bodies move play leaves 0.49 of the rigid shaft's
+/// cost there (seed 9 0.45). The gap within 10 % (3.1911 for 3.1831; seed 9 3.1910),
 /// the shaft per load inertia within 10 % (1.006e7 for 1e7), named hysteresis; with the
 /// standstills off it fails ("gap 0"). Only the identification, not the driven load's fit:
-/// 0.7-1.2 s of CPU (the full row, ignored, 7.5-8.9 s; seed 9's row checks the same, ignored).
+/// 1.15-1.27 s of CPU (1.88 with a second search of the edges, 11:25 UTC 17 Dec; the full
+/// row, ignored, 7.5-8.9 s; seed 9's row checks the same, ignored).
 #[test]
 fn the_play_of_a_load_that_stands_is_identified_from_its_standstills() {
     let gap = 0.05 * COUNTS_PER_RAD;
