@@ -434,6 +434,21 @@ mod cases {
         }
     }
 
+    /// The true load of `FRICTION_PLAY` per unit of its inertia (1e-6), in counts (its start
+    /// taken from `start`, as [`inertia_play`]).
+    pub fn friction_play(start: &model::DrivenLoad) -> model::DrivenLoad {
+        model::DrivenLoad {
+            stiffness: 10.0 / 1e-6,
+            damping: 7e-3 / 1e-6,
+            viscous: 0.0,
+            coulomb: 1e-3 / 1e-6 * COUNTS_PER_RAD,
+            coulomb_velocity: 0.01 * COUNTS_PER_RAD,
+            torque: 0.0,
+            gap: 0.05 * COUNTS_PER_RAD,
+            ..*start
+        }
+    }
+
     /// Backlash's fit is the true shaft's (stiffness and damping within 10 %), in the true
     /// parameters' basin: it leaves no more than they do. What they leave (16-24x the jitter
     /// floor, measured) is the limit of the load's equation driven by channel 1: the motor's
@@ -1524,7 +1539,7 @@ fn motor_path(
 /// of the peak velocity (4.4 counts/s against hw-sim's 0.64), and the damping comes out
 /// 3.7x the true (lab5's measurement, by hand).
 #[test]
-#[ignore = "issue 16, open: with Coulomb's tanh scale fitted (a 9th parameter, tried at lab6, not kept) the fit from the Hermite curve's start left 42.5x the floor (the true load 6.5x) with the scale unmoved at 4.4 counts/s; from the true parameters it stayed there (6.2x) with damping 12700 against 7000 and the scale 0.25 against 0.64 (stiffness, Coulomb, gap within 0.3 %): the true load itself leaves 6.4x on this path, so the path, not the scale alone, limits it (measured 01:41 UTC, 17 Dec)"]
+#[ignore = "issue 16, open: with Coulomb's tanh scale fitted (a 9th parameter, tried at lab6, not kept) the fit from the Hermite curve's start left 42.5x the floor (the true load 6.5x) with the scale unmoved at 4.4 counts/s; from the true parameters it stayed there (6.2x) with damping 12700 against 7000 and the scale 0.25 against 0.64 (stiffness, Coulomb, gap within 0.3 %): the true load itself leaves 6.4x on this path, so the path, not the scale alone, limits it (measured 01:41 UTC, 17 Dec); and of the true load's 6.4x, 91.6 % of the squares are the reference's own error where the load stands (channel 2 silent, interpolated linearly across the silence; the residual plus that error 1.1-1.2x the floor there, the rest 1.86x: where_the_true_play_loads_leave_their_residual, 11:35 UTC 17 Dec), so no fit reaches the floor on this residual"]
 fn the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking() {
     let (rec, data, truth) = recorded("hysteresis");
     let floor = independent_floor(rec, data);
@@ -1533,17 +1548,7 @@ fn the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking() {
     let ideal = Model::default();
     let hermite = lab::fit_driven_load(data, &ideal).unwrap();
     let fit = lab::fit_driven_load_on(data, &ideal, path, Some(&hermite.load)).unwrap();
-    // FRICTION_PLAY per unit of the load's inertia (1e-6), in counts.
-    let true_load = model::DrivenLoad {
-        stiffness: 10.0 / 1e-6,
-        damping: 7e-3 / 1e-6,
-        viscous: 0.0,
-        coulomb: 1e-3 / 1e-6 * COUNTS_PER_RAD,
-        coulomb_velocity: 0.01 * COUNTS_PER_RAD,
-        torque: 0.0,
-        gap: 0.05 * COUNTS_PER_RAD,
-        ..fit.load
-    };
+    let true_load = cases::friction_play(&fit.load);
     let at_truth = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     let [left, truth_left] = [&fit.left, &at_truth].map(|l| rms(l) / floor);
@@ -1737,4 +1742,153 @@ fn the_play_of_a_load_that_stands_is_identified_from_its_standstills() {
     assert_eq!(id.play_variant(&data), Some(lab::Variant::Hysteresis), "seed {seed}: {id:?}");
     let shaft = id.motor.stiffness * id.load.inertia_ratio;
     assert!((shaft - truth).abs() <= 0.1 * truth, "seed {seed}: shaft {shaft} for {truth}");
+}
+
+/// Where the true play loads leave their residual on the motor model's path (seed 7;
+/// [`motor_path`], hw-sim's true motor and load equations; the true load, as in
+/// `the_hysteresis_fit_on_the_motor_models_path_finds_the_sticking` and
+/// `the_driven_load_fit_on_the_motor_models_path`): the squared residual at channel 1's
+/// transitions split by hw-sim's true twist (the play open or a contact held) and the true
+/// load's speed (standing or turning: under 2 % of its largest, for under or over 1 ms).
+/// Hysteresis (motion 1, 6.4x the floor): 91.6 % of the squares at the 0.9 % of the
+/// transitions where the load stands with the play open (the motor crossing the gap), 68x
+/// the floor there, and there they are the reference's own error (channel 2 is silent while
+/// the load stands; `lab::Data` interpolates it linearly between the transitions before and
+/// after the silence, up to a reference count off the load that stood): residual plus that
+/// error 1.9e-4 and 2.0e-4 (1.1-1.2x the floor); the rest, in contact and moving, 1.86x.
+/// The case's own fit (on the Hermite curve) leaves 6.54x, 3.27x where the load moves.
+/// Backlash (motion 0, 10.1x): an inertia load never stands; 67.5 % of the squares on the
+/// 25.7 % of the transitions where it coasts across the open gap (16x the floor), 6.7x in
+/// contact. The reference's error is read only where the load stands: elsewhere hw-sim's
+/// load angle, interpolated between its 10 kHz cycles, is no better than the reference.
+#[test]
+#[ignore = "measurement of issue 16's open residual (4.9 s of CPU, 11:40 UTC 17 Dec): the hysteresis load's residual is the reference's where the load stands, the backlash's where it coasts across the gap"]
+fn where_the_true_play_loads_leave_their_residual() {
+    const NAMES: [&str; 5] = [
+        "contact, moving",
+        "contact, standing < 1 ms",
+        "open, moving",
+        "open, standing < 1 ms",
+        "standing > 1 ms",
+    ];
+    for name in ["hysteresis", "backlash"] {
+        let (rec, data, truth) = recorded(name);
+        let floor = independent_floor(rec, data);
+        let [gt, gx, gv] = motor_path(name, rec, data, truth);
+        let path = [gt.as_slice(), &gx, &gv];
+        let ideal = Model::default();
+        let hermite = lab::fit_driven_load(data, &ideal).unwrap();
+        let true_load = if name == "backlash" {
+            cases::inertia_play(&hermite.load)
+        } else {
+            cases::friction_play(&hermite.load)
+        };
+        let left = lab::driven_load_left_on(data, &ideal, path, &true_load).unwrap();
+        let (clock, t0) = (rec.meta.clock_hz, data.cycles.tick[0]);
+        // hw-sim's true angles at its cycles, channel 2's in channel 1's counts.
+        let cyc: Vec<(f64, f64, f64)> = truth
+            .cycles
+            .iter()
+            .filter(|c| c.t >= t0)
+            .filter_map(|c| {
+                Some(((c.t - t0) as f64 / clock, c.x_true, c.x2_true? * data.reference_step))
+            })
+            .collect();
+        let twists = cyc.iter().map(|c| c.1 - c.2);
+        let (lo, hi) =
+            twists.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
+        let centre = 0.5 * (lo + hi);
+        let speed = |a: (f64, f64, f64), b: (f64, f64, f64)| ((b.2 - a.2) / (b.0 - a.0)).abs();
+        let vmax = cyc.windows(2).map(|w| speed(w[0], w[1])).fold(0.0, f64::max);
+        // Channel 2's transitions, the reference, interpolated linearly as `lab::Data` does.
+        let (lt, lx): (Vec<f64>, Vec<f64>) = rec
+            .edge_positions(2)
+            .iter()
+            .filter(|p| p.t >= t0)
+            .filter_map(|p| Some(((p.t - t0) as f64 / clock, p.position? * data.reference_step)))
+            .unzip();
+        let (mut j, mut k, mut since_still) = (0, 0, None);
+        // Per bin: squared residual, transitions, squared reference error, squared residual
+        // plus the reference error.
+        let mut bins = [[0.0f64; 4]; 5];
+        let (mut rows, mut standing) = (Vec::new(), Vec::new());
+        for (&t, &r) in data.edges.t.iter().zip(&left) {
+            while j + 2 < lt.len() && lt[j + 1] <= t {
+                j += 1;
+            }
+            while k + 2 < cyc.len() && cyc[k + 1].0 <= t {
+                k += 1;
+            }
+            let (a, b) = (cyc[k], cyc[k + 1]);
+            let f = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+            let twist = (a.1 - a.2) + f * ((b.1 - b.2) - (a.1 - a.2)) - centre;
+            let reference = lx[j] + (t - lt[j]) / (lt[j + 1] - lt[j]) * (lx[j + 1] - lx[j]);
+            let still = speed(a, b) < 0.02 * vmax;
+            if still {
+                since_still.get_or_insert(t);
+            } else {
+                since_still = None;
+            }
+            let open = twist.abs() < 0.5 * true_load.gap - 0.01;
+            let long = since_still.is_some_and(|s| t - s > 1e-3);
+            let bin = if long { 4 } else { usize::from(open) * 2 + usize::from(still) };
+            rows.push((bin, r, reference - (a.2 + f * (b.2 - a.2))));
+            standing.push(still || long);
+        }
+        let mean = rows.iter().map(|r| r.2).sum::<f64>() / rows.len() as f64;
+        for (bin, r, e) in rows {
+            let e = e - mean;
+            let b = &mut bins[bin];
+            *b = [b[0] + r * r, b[1] + 1.0, b[2] + e * e, b[3] + (r + e).powi(2)];
+        }
+        // What the lab's own fit (on the Hermite curve, the case's fit) leaves, and where the
+        // load moves.
+        let moving: Vec<f64> =
+            hermite.left.iter().zip(&standing).filter(|(_, s)| !**s).map(|(r, _)| *r).collect();
+        let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+        eprintln!(
+            "{name}: the fit on the Hermite curve leaves {:.2}x the floor, {:.2}x where the load moves",
+            rms(&hermite.left) / floor,
+            rms(&moving) / floor
+        );
+        let ss: f64 = bins.iter().map(|b| b[0]).sum();
+        let n: f64 = bins.iter().map(|b| b[1]).sum();
+        eprintln!(
+            "{name}: the true load leaves {:.2}x the floor ({floor:.2e})",
+            (ss / n).sqrt() / floor
+        );
+        let share = |bs: &[usize]| -> [f64; 2] {
+            [
+                bs.iter().map(|&b| bins[b][0]).sum::<f64>() / ss,
+                bs.iter().map(|&b| bins[b][1]).sum::<f64>() / n,
+            ]
+        };
+        for (b, what) in NAMES.iter().enumerate() {
+            let [s, c, e, plus] = bins[b];
+            let per = |x: f64| (x / c.max(1.0)).sqrt();
+            eprintln!(
+                "  {what}: {:.1} % of the squares, {:.1} % of the transitions, {:.2}x the floor; \
+                 the reference's error {:.2e}, the residual plus it {:.2}x",
+                100.0 * s / ss,
+                100.0 * c / n,
+                per(s) / floor,
+                per(e),
+                per(plus) / floor
+            );
+        }
+        if name == "hysteresis" {
+            let [squares, transitions] = share(&[3, 4]);
+            assert!(
+                squares > 0.8 && transitions < 0.02,
+                "{squares} of the squares on {transitions}"
+            );
+            for b in [3, 4] {
+                let plus = (bins[b][3] / bins[b][1]).sqrt();
+                assert!(plus < 1.5 * floor, "{}: {plus} against {floor}", NAMES[b]);
+            }
+        } else {
+            let [squares, _] = share(&[2]);
+            assert!(squares > 0.5 && share(&[1, 3, 4])[1] < 0.01, "{squares}");
+        }
+    }
 }
