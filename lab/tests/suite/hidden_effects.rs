@@ -1757,6 +1757,10 @@ fn the_play_of_a_load_that_stands_is_identified_from_its_standstills() {
 /// after the silence, up to a reference count off the load that stood): residual plus that
 /// error 1.9e-4 and 2.0e-4 (1.1-1.2x the floor); the rest, in contact and moving, 1.86x.
 /// The case's own fit (on the Hermite curve) leaves 6.54x, 3.27x where the load moves.
+/// Those transitions are found from the recording alone by `lab::identify_shaft`'s
+/// standstill (channel 2 silent for at least 2 ms, at most one count moved): 0.8 % of the
+/// transitions, 91.6 % of the true load's squares; without them the true load leaves 1.86x,
+/// the fit 3.27x. On backlash that finds none.
 /// Backlash (motion 0, 10.1x): an inertia load never stands; 67.5 % of the squares on the
 /// 25.7 % of the transitions where it coasts across the open gap (16x the floor), 6.7x in
 /// contact. The reference's error is read only where the load stands: elsewhere hw-sim's
@@ -1811,7 +1815,7 @@ fn where_the_true_play_loads_leave_their_residual() {
         // Per bin: squared residual, transitions, squared reference error, squared residual
         // plus the reference error.
         let mut bins = [[0.0f64; 4]; 5];
-        let (mut rows, mut standing) = (Vec::new(), Vec::new());
+        let (mut rows, mut standing, mut silent) = (Vec::new(), Vec::new(), Vec::new());
         for (&t, &r) in data.edges.t.iter().zip(&left) {
             while j + 2 < lt.len() && lt[j + 1] <= t {
                 j += 1;
@@ -1834,6 +1838,12 @@ fn where_the_true_play_loads_leave_their_residual() {
             let bin = if long { 4 } else { usize::from(open) * 2 + usize::from(still) };
             rows.push((bin, r, reference - (a.2 + f * (b.2 - a.2))));
             standing.push(still || long);
+            // From the recording alone (`lab::identify_shaft`'s standstill): channel 2 silent
+            // for at least 2 ms around the transition, at most one count (1.01) moved.
+            silent.push(
+                lt[j + 1] - lt[j] >= 2e-3
+                    && (lx[j + 1] - lx[j]).abs() <= 1.01 * data.reference_step,
+            );
         }
         let mean = rows.iter().map(|r| r.2).sum::<f64>() / rows.len() as f64;
         for (bin, r, e) in rows {
@@ -1850,6 +1860,18 @@ fn where_the_true_play_loads_leave_their_residual() {
             "{name}: the fit on the Hermite curve leaves {:.2}x the floor, {:.2}x where the load moves",
             rms(&hermite.left) / floor,
             rms(&moving) / floor
+        );
+        let heard = |l: &[f64]| -> Vec<f64> {
+            l.iter().zip(&silent).filter(|(_, s)| !**s).map(|(r, _)| *r).collect()
+        };
+        let caught = left.iter().zip(&silent).filter(|(_, s)| **s).map(|(r, _)| r * r).sum::<f64>()
+            / left.iter().map(|r| r * r).sum::<f64>();
+        let [true_heard, fit_heard] = [heard(&left), heard(&hermite.left)].map(|v| rms(&v) / floor);
+        eprintln!(
+            "{name}: channel 2 silent (>= 2 ms, <= 1 count) at {:.1} % of the transitions, {:.1} % \
+             of the true load's squares; elsewhere the true load leaves {true_heard:.2}x, the fit {fit_heard:.2}x",
+            100.0 * silent.iter().filter(|s| **s).count() as f64 / silent.len() as f64,
+            100.0 * caught
         );
         let ss: f64 = bins.iter().map(|b| b[0]).sum();
         let n: f64 = bins.iter().map(|b| b[1]).sum();
@@ -1876,7 +1898,9 @@ fn where_the_true_play_loads_leave_their_residual() {
                 per(plus) / floor
             );
         }
+        let silent_share = silent.iter().filter(|s| **s).count() as f64 / silent.len() as f64;
         if name == "hysteresis" {
+            assert!(caught > 0.85 && true_heard < 2.5, "{caught} of the squares; {true_heard}x");
             let [squares, transitions] = share(&[3, 4]);
             assert!(
                 squares > 0.8 && transitions < 0.02,
@@ -1889,6 +1913,7 @@ fn where_the_true_play_loads_leave_their_residual() {
         } else {
             let [squares, _] = share(&[2]);
             assert!(squares > 0.5 && share(&[1, 3, 4])[1] < 0.01, "{squares}");
+            assert!(silent_share < 0.005, "channel 2 silent at {silent_share}");
         }
     }
 }
