@@ -29,9 +29,11 @@ const NEARLY: f64 = 0.5;
 const SIGMA: f64 = 6.0;
 /// Least RMS, counts, of what an effect explains, and of what is left for the load's
 /// dynamics (a costly non-linear fit) to be tried: below a thousandth of a count no
-/// estimator's output changes. It decides what is worth proposing or fitting, never the
-/// verdict: whether what is left is at the noise floor is the floor's to say
-/// (`lab/README.md`, "Clearly above").
+/// estimator's output changes, and the round-off of an ideal recording can form patterns
+/// a table fits. It decides what is worth proposing or fitting, never whether what is left
+/// is at the noise floor, which is the floor's to say (`lab/README.md`, "Clearly above"):
+/// an effect that gains beyond fitting noise but under it is named in the verdict
+/// (`faint`), not proposed.
 pub const MIN_RMS: f64 = 1e-3;
 /// Among single effects explaining within this of the best, the one with the fewest
 /// parameters is preferred.
@@ -108,7 +110,9 @@ pub struct Diagnosis {
     /// Effects tried but not proposed, each with what it would explain alone.
     pub insignificant: Vec<Candidate>,
     /// `explained` (the proposed effects bring the residual to the noise floor), `partly
-    /// explained` (they leave it clearly above), `unexplained` (no effect in the library
+    /// explained` (they leave it clearly above), `faint` (nothing proposed, the residual
+    /// clearly above the floor, and an effect of the library explains most of it beyond
+    /// fitting noise but under [`MIN_RMS`]), `unexplained` (no effect in the library
     /// explains it) or `clean` (the residual is at the noise floor already).
     pub outcome: &'static str,
     /// The residual RMS left after fitting every proposed effect jointly on all the data,
@@ -212,6 +216,8 @@ struct Score {
     effects: Vec<Effect>,
     explained: f64,
     significant: bool,
+    /// It gains beyond fitting noise but explains under [`MIN_RMS`]: too faint to propose.
+    faint: bool,
     /// Its fit is physically implausible (a delay fitted negative: a lead).
     implausible: bool,
 }
@@ -263,11 +269,20 @@ impl Ranker<'_> {
     /// parameters is significant: a fraction of the current residual, beyond what fitting
     /// noise gives, and of a size that matters.
     fn significant(&self, before: f64, after: f64, p: usize) -> bool {
+        self.beyond_fitting_noise(before, after, p) && self.matters(before, after)
+    }
+
+    /// Whether going from `before` to `after` with `p` more parameters gains a fraction of
+    /// the current residual beyond what fitting noise gives, whatever its size.
+    fn beyond_fitting_noise(&self, before: f64, after: f64, p: usize) -> bool {
         let gain = before - after;
         let n = self.n.max(1) as f64;
-        gain / self.base_sse >= MIN_EXPLAINED
-            && gain > SIGMA * (2.0 * p as f64).sqrt() * after / n
-            && gain >= MIN_RMS * MIN_RMS * n
+        gain / self.base_sse >= MIN_EXPLAINED && gain > SIGMA * (2.0 * p as f64).sqrt() * after / n
+    }
+
+    /// Whether what going from `before` to `after` explains has an rms of [`MIN_RMS`].
+    fn matters(&self, before: f64, after: f64) -> bool {
+        before - after >= MIN_RMS * MIN_RMS * self.n.max(1) as f64
     }
 
     /// Whether going from `before` to `after` with `p` more parameters gains more than
@@ -280,10 +295,13 @@ impl Ranker<'_> {
 
     fn score(&self, extra: &[Effect], sse: f64) -> Score {
         let p = extra.iter().map(|e| self.parameters(*e)).sum();
+        let beyond = self.beyond_fitting_noise(self.base_sse, sse, p);
+        let matters = self.matters(self.base_sse, sse);
         Score {
             effects: extra.to_vec(),
             explained: if self.base_sse > 0.0 { 1.0 - sse / self.base_sse } else { 0.0 },
-            significant: self.significant(self.base_sse, sse, p),
+            significant: beyond && matters,
+            faint: beyond && !matters,
             implausible: extra.contains(&Effect::Delay) && self.lead(extra),
         }
     }
@@ -422,6 +440,13 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     let set = r.best_set(&specific, &singles);
     let table =
         model.line_errors.is_none().then(|| r.score(&[Effect::LineErrors], r.cv(&[], true)));
+    let mut faint: Vec<(Effect, f64)> = singles
+        .iter()
+        .chain(table.as_ref())
+        .filter(|s| s.faint)
+        .map(|s| (s.effects[0], s.explained))
+        .collect();
+    faint.sort_by(|a, b| b.1.total_cmp(&a.1));
     let chosen = choose(&r, &singles, set, table.as_ref());
     let proposed = |e: Effect| chosen.list.iter().any(|c| c.0 == e);
     let mut cumulative = 0.0;
@@ -468,7 +493,7 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     let mut left = left_residual(data, model, &proposed).unwrap_or(current);
     let mut rms_left = noise::rms(&left);
     let mut floor = noise::floor(&data.edges, &left);
-    let mut above = clearly_above(data, rms_left, floor);
+    let mut above = clearly_above(data, &left, rms_left, floor);
     // The load's dynamics are tried when the quasi-static candidates leave more than an
     // estimator can tell, clearly above the floor or (a shaft's smooth ring raises the
     // floor of neighbouring differences with it) naming play or twist.
@@ -479,14 +504,14 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
             left = l;
             rms_left = noise::rms(&left);
             floor = noise::floor(&data.edges, &left);
-            above = clearly_above(data, rms_left, floor);
+            above = clearly_above(data, &left, rms_left, floor);
         }
     }
     let left_structure =
         if above { noise::structure(&data.edges, &left, data.counts_per_rev) } else { Vec::new() };
     let explained = 1.0 - (rms_left / rms_before.max(f64::MIN_POSITIVE)).powi(2);
     let (outcome, verdict) =
-        verdict(&candidates, explained, above, rms_left, floor, &left_structure);
+        verdict(&candidates, &faint, explained, above, rms_left, floor, &left_structure);
     Diagnosis {
         rms_before,
         noise_floor: floor,
@@ -503,13 +528,15 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     }
 }
 
-/// Whether `rms_left` is clearly above the noise `floor` estimated from it: beyond
-/// [`CLEARLY_ABOVE`] times the floor, or times the recording's resolution where the floor
-/// estimate falls below what the recording resolves ([`noise::resolution`]: a recording
-/// without jitter, the round-off of an ideal one). No absolute size: a residual 4.7x the
-/// jitter is not explained because it is under a thousandth of a count.
-fn clearly_above(data: &Data, rms_left: f64, floor: f64) -> bool {
-    rms_left > CLEARLY_ABOVE * floor.max(noise::resolution(data))
+/// Whether `left` (of rms `rms_left`) is clearly above the noise `floor` estimated from it:
+/// beyond [`CLEARLY_ABOVE`] times the floor, or times the recording's resolution where the
+/// floor estimate falls below what the recording resolves ([`noise::resolution`]: the
+/// reference's counts interpolated between freezes, a recording without jitter), by more
+/// than the ratio's sampling spread over its transitions ([`noise::above`]: a one-sided
+/// test, 5 % false alarms). No absolute size: a residual 4.7x the jitter is not explained
+/// because it is under a thousandth of a count.
+fn clearly_above(data: &Data, left: &[f64], rms_left: f64, floor: f64) -> bool {
+    noise::above(rms_left, floor.max(noise::resolution(data)), CLEARLY_ABOVE, left.len())
 }
 
 /// The residual left after fitting `effects` (and the model's) jointly on all transitions.
@@ -524,6 +551,7 @@ pub(crate) fn left_residual(data: &Data, model: &Model, effects: &[Effect]) -> O
 /// The outcome and the verdict's sentences.
 fn verdict(
     candidates: &[Candidate],
+    faint: &[(Effect, f64)],
     explained: f64,
     above: bool,
     rms_left: f64,
@@ -553,13 +581,34 @@ fn verdict(
             .join(" + ")
     };
     let Some(first) = candidates.first() else {
-        if above {
-            return (
-                "unexplained",
-                format!("no effect in the library explains it: {left}{lives}."),
-            );
+        if !above {
+            return ("clean", "no significant missing effect".to_string());
         }
-        return ("clean", "no significant missing effect".to_string());
+        // Effects that gain beyond fitting noise but explain under MIN_RMS: not proposed,
+        // and not absent from the library either.
+        let too_faint = format!(
+            "{} would explain that much of it beyond fitting noise, but under the {MIN_RMS} counts rms an effect must explain to be proposed",
+            faint
+                .iter()
+                .map(|(e, x)| format!("{e} ({:.1} %)", 100.0 * x))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return match faint.first() {
+            Some((_, x)) if *x >= CONFIDENT => {
+                ("faint", format!("above the floor but faint: {left}{lives}; {}.", too_faint))
+            }
+            Some(_) => (
+                "unexplained",
+                format!(
+                    "no effect in the library explains most of it: {left}{lives}; {}.",
+                    too_faint
+                ),
+            ),
+            None => {
+                ("unexplained", format!("no effect in the library explains it: {left}{lives}."))
+            }
+        };
     };
     let mut s = format!(
         "{} explains {:.1} % of the residual: {}",

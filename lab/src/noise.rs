@@ -37,22 +37,59 @@ pub fn floor(d: &Edges, r: &[f64]) -> f64 {
     white.min(rms(r))
 }
 
-/// The least residual the recording resolves, counts: the rms of its quantization. Its
-/// stamps are whole ticks of the device clock, a uniform error of one tick (`tick / √12`,
-/// in counts at the transition's velocity), on channel 1's transitions and, where the
-/// reference is channel 2's stamps, on the reference's; channel 2's counts are whole
-/// reference counts (`reference_step / √12`); the plant smoother has no quantization of
-/// its own. A floor estimated below it says nothing the recording can resolve.
+/// The least residual the recording resolves, counts: the rms of its quantization in the
+/// residual. Its stamps are whole ticks of the device clock, a uniform error of one tick
+/// (`tick / √12`, in counts at the transition's velocity) on channel 1's transitions and,
+/// where the reference is channel 2's stamps, on the two reference transitions around each,
+/// interpolated linearly between them (weights `1 - λ` and `λ`: on average `2/3` of one
+/// stamp's variance); channel 2's counts are whole reference counts, interpolated between
+/// freezes likewise (`reference_step / √12`, `2/3` of its variance: the reference moves many
+/// counts per cycle, so the count errors of neighbouring freezes are independent); the
+/// plant smoother has no quantization of its own. The count reference's part is correlated
+/// between the transitions of one cycle, so a floor from neighbouring differences can fall
+/// below it; a floor estimated below this says nothing the recording can resolve.
 pub fn resolution(data: &Data) -> f64 {
-    let moved = data.edges.velocity.iter().map(|v| v * data.seconds_per_tick());
-    let tick = rms(&moved.collect::<Vec<f64>>());
-    let (stamped, step) = match data.reference {
-        ReferenceKind::Stamps => (2.0, 0.0),
-        ReferenceKind::Counts => (1.0, data.reference_step),
-        ReferenceKind::Plant => (1.0, 0.0),
-    };
-    ((stamped * tick * tick + step * step) / 12.0).sqrt()
+    let spt = data.seconds_per_tick();
+    let v = &data.edges.velocity;
+    let moved = (v.iter().map(|v| (v * spt).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt();
+    quantization(data.reference, moved, data.reference_step)
 }
+
+/// The rms of the quantization in the residual against reference `kind`, counts: `tick` is
+/// the rms of one tick in counts at the transitions' velocities, `step` one reference count
+/// in channel-1 counts ([`resolution`]).
+fn quantization(kind: ReferenceKind, tick: f64, step: f64) -> f64 {
+    /// The mean variance of a linear interpolation between two independent errors, in
+    /// units of one's: the mean of `(1 - λ)² + λ²` over the interval.
+    const INTERPOLATED: f64 = 2.0 / 3.0;
+    let variance = match kind {
+        ReferenceKind::Stamps => (1.0 + INTERPOLATED) * tick * tick,
+        ReferenceKind::Counts => tick * tick + INTERPOLATED * step * step,
+        ReferenceKind::Plant => tick * tick,
+    };
+    (variance / 12.0).sqrt()
+}
+
+/// Whether a residual of rms `rms` over `n` transitions is clearly above `ratio` times the
+/// noise `floor` estimated from the same transitions: a one-sided test at [`FALSE_ALARM_Z`]
+/// standard deviations of the ratio's sampling spread ([`FLOOR_SPREAD`]`/√n` in its
+/// logarithm), so a residual exactly `ratio` times its floor is called above with a
+/// probability of about 5 %, one twice its floor on 1000 transitions almost always.
+pub fn above(rms: f64, floor: f64, ratio: f64, n: usize) -> bool {
+    let spread = FLOOR_SPREAD / (n.max(1) as f64).sqrt();
+    rms > ratio * floor * (FALSE_ALARM_Z * spread).exp()
+}
+
+/// The standard deviation of `ln(rms / floor)` of a residual that is noise alone, times
+/// `√n`. Of white Gaussian noise it is 0.66 (the rms and the floor follow the same draw);
+/// of noise whose size swings with the velocity, as a stamp's jitter does in counts, 1.26
+/// on the lab's motions (20 rad/s swinging by 10: `the_floor_spreads_as_stated`), where the
+/// median of the differences also reads the floor 18 % low. The larger is taken: measured
+/// on the eccentricity's rows, the ratio spread 1.40-1.51 over seeds 7-9 on 1270
+/// transitions, 1.36/√n.
+pub const FLOOR_SPREAD: f64 = 1.3;
+/// One-sided standard normal quantile of [`above`]'s false-alarm rate (5 %).
+pub const FALSE_ALARM_Z: f64 = 1.645;
 
 /// Median absolute deviation of a normal distribution over its standard deviation.
 const MAD_OF_SIGMA: f64 = 0.674_489_750_196_081_7;
@@ -219,4 +256,118 @@ fn periodic(t: &[f64], r: &[f64]) -> (f64, String) {
     let chance = 2.0 * (k as f64).ln() / m as f64;
     let f = f_lo + best as f64 * df;
     ((held - chance).max(0.0), format!("{f:.1} Hz, amplitude {amplitude:.4} counts"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Standard normal draws (splitmix64 and Box-Muller): no dependency for a test.
+    struct Normal(u64);
+
+    impl Normal {
+        fn uniform(&mut self) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        fn next(&mut self) -> f64 {
+            let (u, v) = (self.uniform().max(f64::MIN_POSITIVE), self.uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        }
+    }
+
+    fn edges(n: usize) -> Edges {
+        Edges { edge: (0..n as i64).collect(), ..Edges::default() }
+    }
+
+    /// `n` residuals: white noise of unit variance plus a slow sine holding `slow` of the
+    /// variance (neighbouring differences cancel it: the floor stays at the noise's).
+    fn residual(g: &mut Normal, n: usize, slow: f64) -> Vec<f64> {
+        swinging(g, n, slow, 0.0)
+    }
+
+    /// [`residual`] whose noise swings by `swing` of its size twice over the transitions, as
+    /// a stamp's jitter does in counts with the velocity of the lab's motions (20 rad/s
+    /// swinging by 10 at 2 Hz for 1 s: `swing` 0.5), its rms still 1.
+    fn swinging(g: &mut Normal, n: usize, slow: f64, swing: f64) -> Vec<f64> {
+        let a = (2.0 * slow).sqrt();
+        let phase = g.uniform() * std::f64::consts::TAU;
+        let norm = (1.0 + swing * swing / 2.0).sqrt();
+        (0..n)
+            .map(|i| {
+                let x = std::f64::consts::TAU * i as f64 / n as f64;
+                let s = (1.0 + swing * (2.0 * x).sin()) / norm;
+                s * g.next() + a * (3.0 * x + phase).sin()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_floor_spreads_as_stated() {
+        let mut g = Normal(7);
+        for (n, swing, spread) in [(1000, 0.0, 0.7), (1300, 0.5, FLOOR_SPREAD)] {
+            let draws: Vec<f64> = (0..300)
+                .map(|_| {
+                    let r = swinging(&mut g, n, 0.0, swing);
+                    (rms(&r) / floor(&edges(n), &r)).ln()
+                })
+                .collect();
+            let mean = draws.iter().sum::<f64>() / draws.len() as f64;
+            let sd = (draws.iter().map(|x| (x - mean).powi(2)).sum::<f64>()
+                / (draws.len() - 1) as f64)
+                .sqrt();
+            eprintln!(
+                "n {n}, swing {swing}: mean ln(rms/floor) {mean:.4}, sd x sqrt(n) {:.3}",
+                sd * (n as f64).sqrt()
+            );
+            let measured = sd * (n as f64).sqrt();
+            assert!(measured < spread && measured > 0.8 * spread, "n {n}: {measured}");
+        }
+    }
+
+    /// A residual exactly 1.5x its floor is called above about 5 % of the time (50 % with
+    /// the bare ratio), one 2x its floor every time.
+    #[test]
+    fn a_residual_at_the_ratio_is_called_above_one_time_in_twenty() {
+        let mut g = Normal(8);
+        let n = 1300;
+        let (mut at, mut bare, mut twice) = (0, 0, 0);
+        let trials = 300;
+        for _ in 0..trials {
+            let r = residual(&mut g, n, 1.5f64.powi(2) - 1.0);
+            let f = floor(&edges(n), &r);
+            at += usize::from(above(rms(&r), f, 1.5, n));
+            bare += usize::from(rms(&r) > 1.5 * f);
+            let r = residual(&mut g, n, 2.0f64.powi(2) - 1.0);
+            twice += usize::from(above(rms(&r), floor(&edges(n), &r), 1.5, n));
+        }
+        eprintln!("at 1.5x: {at} above, bare ratio {bare}; at 2x: {twice} (of {trials})");
+        assert!(at <= trials / 10, "{at} of {trials}");
+        assert!(bare >= trials / 4, "{bare} of {trials}");
+        assert_eq!(twice, trials);
+    }
+
+    /// The quantization per reference: a tick of the clock on channel 1 (and, interpolated,
+    /// on channel 2's stamps), a reference count interpolated between freezes, none of the
+    /// plant smoother's own.
+    #[test]
+    fn the_resolution_is_the_rms_of_each_references_quantization() {
+        let (tick, step) = (3.2e-4, 0.02);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+        assert!(close(quantization(ReferenceKind::Plant, tick, step), tick / 12f64.sqrt()));
+        assert!(close(
+            quantization(ReferenceKind::Stamps, tick, step),
+            tick * (5.0 / 3.0 / 12.0f64).sqrt()
+        ));
+        assert!(close(
+            quantization(ReferenceKind::Counts, tick, step),
+            ((tick * tick + step * step * 2.0 / 3.0) / 12.0).sqrt()
+        ));
+        // A 5000-line reference on a 100-line channel 1: 4.7e-3 counts, 37x the tick's.
+        assert!((quantization(ReferenceKind::Counts, tick, step) - 4.715e-3).abs() < 1e-6);
+    }
 }

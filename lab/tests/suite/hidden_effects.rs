@@ -1052,6 +1052,9 @@ fn a_faint_vibration_clearly_above_the_floor_is_not_called_clean() {
     eprintln!("{}", summary(&r));
     assert!(d.rms_left < lab::MIN_RMS && d.rms_left > 2.0 * r.floor, "{}", d.text());
     assert_eq!(d.outcome, "unexplained", "{}", d.text());
+    // No effect of the library gains beyond fitting noise either (a faint one would be named).
+    assert!(d.verdict.starts_with("no effect in the library explains it: "), "{}", d.verdict);
+    assert!(!d.verdict.contains("would explain"), "{}", d.verdict);
     assert!(d.verdict.contains("time (periodic)"), "{}", d.verdict);
 }
 

@@ -15,3 +15,4 @@ mod degenerate_recordings;
 mod estimators;
 mod hidden_effects;
 mod plant_reference;
+mod verdicts;
