@@ -43,8 +43,9 @@ pub fn floor(d: &Edges, r: &[f64]) -> f64 {
 /// where the reference is channel 2's stamps, on the two reference transitions around each,
 /// interpolated linearly between them (weights `1 - λ` and `λ`: on average `2/3` of one
 /// stamp's variance); channel 2's counts are whole reference counts, interpolated between
-/// freezes likewise (`reference_step / √12`, `2/3` of its variance: the reference moves many
-/// counts per cycle, so the count errors of neighbouring freezes are independent); the
+/// freezes likewise (`reference_step / √12`, `2/3` of its variance where the reference moves
+/// many counts per cycle, so that the count errors of neighbouring freezes are independent;
+/// moving under a count per cycle, the error is a sawtooth nearer the whole of it); the
 /// plant smoother has no quantization of its own. The count reference's part is correlated
 /// between the transitions of one cycle, so a floor from neighbouring differences can fall
 /// below it; a floor estimated below this says nothing the recording can resolve.
@@ -74,15 +75,16 @@ fn quantization(kind: ReferenceKind, tick: f64, step: f64) -> f64 {
 /// noise `floor` estimated from the same transitions: a one-sided test at [`FALSE_ALARM_Z`]
 /// standard deviations of the ratio's sampling spread ([`FLOOR_SPREAD`]`/√n` in its
 /// logarithm), so a residual exactly `ratio` times its floor is called above with a
-/// probability of about 5 %, one twice its floor on 1000 transitions almost always.
+/// probability of about 5 % (15 of 300 draws of white noise on 1300 transitions), one twice
+/// its floor always (300 of 300).
 pub fn above(rms: f64, floor: f64, ratio: f64, n: usize) -> bool {
     let spread = FLOOR_SPREAD / (n.max(1) as f64).sqrt();
     rms > ratio * floor * (FALSE_ALARM_Z * spread).exp()
 }
 
 /// The standard deviation of `ln(rms / floor)` of a residual that is noise alone, times
-/// `√n`. Of white Gaussian noise it is 0.66 (the rms and the floor follow the same draw);
-/// of noise whose size swings with the velocity, as a stamp's jitter does in counts, 1.26
+/// `√n`. Of white Gaussian noise it is 0.64-0.66 (the rms and the floor follow the same draw);
+/// of noise whose size swings with the velocity, as a stamp's jitter does in counts, 1.25-1.26
 /// on the lab's motions (20 rad/s swinging by 10: `the_floor_spreads_as_stated`), where the
 /// median of the differences also reads the floor 18 % low. The larger is taken: measured
 /// on the eccentricity's rows, the ratio spread 1.40-1.51 over seeds 7-9 on 1270

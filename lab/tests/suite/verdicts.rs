@@ -46,7 +46,7 @@ fn diagnosed(rec: &recording::Recording) -> (Data, Diagnosis, f64) {
 /// Held to that estimate the round-off would be "clearly above"; held to the recording's
 /// resolution (a tick on channel 1 and, interpolated, on the reference's two stamps around
 /// it: `tick · sqrt(5/3 / 12)`) it is clean. Measured: 6.85e-5 counts left, floor 0, the
-/// resolution 7.07e-5 (a tick 1.90e-4 counts).
+/// resolution 7.07e-5 (a tick 1.90e-4 counts). 0.19 s of CPU.
 #[test]
 fn a_jitter_free_recording_is_held_to_its_ticks_not_to_a_floor_of_nothing() {
     let (data, d, tick) = diagnosed(&recorded(&jitter_free()));
@@ -67,7 +67,7 @@ fn a_jitter_free_recording_is_held_to_its_ticks_not_to_a_floor_of_nothing() {
 /// transitions of one cycle, so neighbouring differences see little of it. The residual is
 /// that quantization, `sqrt((tick² + 2/3 · 0.02²) / 12)` = 4.7e-3 counts, 3.5x the floor
 /// estimate: it reads clean because the verdict holds it to the resolution. Measured: 4.66e-3
-/// left (the resolution 4.72e-3), floor 1.35e-3.
+/// left (the resolution 4.72e-3), floor 1.35e-3. 0.16 s of CPU.
 #[test]
 fn a_reference_of_counts_is_held_to_its_quantization() {
     let (data, d, tick) = diagnosed(&counts_only(&recorded(&jitter_free())));
@@ -90,7 +90,7 @@ fn a_reference_of_counts_is_held_to_its_quantization() {
 /// floor, and eccentricity explains 92 % of it beyond fitting noise but under the 1e-3
 /// counts an effect must explain to be proposed. The verdict names it ("faint"); it used to
 /// say "no effect in the library explains it". Measured: 5.2e-4 left, floor 1.4e-4;
-/// eccentricity 92.1 %, line_errors 72.9 %.
+/// eccentricity 92.1 %, line_errors 72.9 %. 0.29 s of CPU.
 #[test]
 fn a_faint_effect_of_the_library_is_named_not_called_absent() {
     let text = common::scenario_with(
