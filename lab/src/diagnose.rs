@@ -493,7 +493,8 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     let mut left = left_residual(data, model, &proposed).unwrap_or(current);
     let mut rms_left = noise::rms(&left);
     let mut floor = noise::floor(&data.edges, &left);
-    let mut above = clearly_above(data, &left, rms_left, floor);
+    let resolution = noise::resolution(data);
+    let mut above = clearly_above(resolution, &left, rms_left, floor);
     // The load's dynamics are tried when the quasi-static candidates leave more than an
     // estimator can tell, clearly above the floor or (a shaft's smooth ring raises the
     // floor of neighbouring differences with it) naming play or twist.
@@ -504,7 +505,7 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
             left = l;
             rms_left = noise::rms(&left);
             floor = noise::floor(&data.edges, &left);
-            above = clearly_above(data, &left, rms_left, floor);
+            above = clearly_above(resolution, &left, rms_left, floor);
         }
     }
     let left_structure =
@@ -529,14 +530,14 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
 }
 
 /// Whether `left` (of rms `rms_left`) is clearly above the noise `floor` estimated from it:
-/// beyond [`CLEARLY_ABOVE`] times the floor, or times the recording's resolution where the
+/// beyond [`CLEARLY_ABOVE`] times the floor, or times the recording's `resolution` where the
 /// floor estimate falls below what the recording resolves ([`noise::resolution`]: the
 /// reference's counts interpolated between freezes, a recording without jitter), by more
 /// than the ratio's sampling spread over its transitions ([`noise::above`]: a one-sided
 /// test, 5 % false alarms). No absolute size: a residual 4.7x the jitter is not explained
 /// because it is under a thousandth of a count.
-fn clearly_above(data: &Data, left: &[f64], rms_left: f64, floor: f64) -> bool {
-    noise::above(rms_left, floor.max(noise::resolution(data)), CLEARLY_ABOVE, left.len())
+fn clearly_above(resolution: f64, left: &[f64], rms_left: f64, floor: f64) -> bool {
+    noise::above(rms_left, floor.max(resolution), CLEARLY_ABOVE, left.len())
 }
 
 /// The residual left after fitting `effects` (and the model's) jointly on all transitions.

@@ -109,3 +109,39 @@ fn a_faint_effect_of_the_library_is_named_not_called_absent() {
     assert!(d.verdict.contains("eccentricity ("), "{}", d.verdict);
     assert!(d.left_structure.iter().any(|p| p.axis == "angle"), "{:?}", d.left_structure);
 }
+
+/// The 37 Hz mount vibration of `hidden_effects` at 7e-4 counts: the shift, seconds, of a
+/// stamp at time `t` and edge rate `v` (`common::shifted`).
+fn faint_vibration(t: f64, v: f64) -> f64 {
+    if v > 0.0 {
+        -7e-4 * (std::f64::consts::TAU * 37.0 * t).sin() / v
+    } else {
+        0.0
+    }
+}
+
+/// A faint eccentricity (3e-4 counts) under the faint vibration: the eccentricity gains
+/// beyond fitting noise but explains only part of what is left, so the verdict says that no
+/// effect of the library explains most of it, and names the one that explains a part.
+/// Measured: 5.6e-4 left, floor 1.7e-4, eccentricity 14.9 %, 75 % of what is left periodic
+/// at 37.1 Hz. 0.4 s of CPU.
+#[test]
+fn a_faint_effect_under_an_unknown_one_is_named_as_a_part() {
+    let text = common::scenario_with(
+        common::PROFILE,
+        "[encoders.ch1.eccentricity]\namplitude = 3e-4\nphase = 0.7\n",
+        "",
+        7,
+        1.0,
+    );
+    let (_, d, _) = diagnosed(&common::shifted(&recorded(&text), faint_vibration));
+    eprintln!("{}", d.text());
+    assert!(d.candidates.is_empty(), "{}", d.text());
+    assert_eq!(d.outcome, "unexplained", "{}", d.text());
+    assert!(
+        d.verdict.starts_with("no effect in the library explains most of it: "),
+        "{}",
+        d.verdict
+    );
+    assert!(d.verdict.contains("eccentricity ("), "{}", d.verdict);
+}
