@@ -212,12 +212,28 @@ impl Factor {
         }
         fw.z[I] = zi;
         if SLOPES {
-            let mut wi = if I == 1 { 1.0 } else { 0.0 };
-            for k in 0..I {
-                wi -= f.l[I][k] * fw.w[k];
-            }
+            // `L⁻¹ e₁` has `w[0] = 0` and `w[1] = 1` exactly (the pivots are positive and
+            // the factor finite), so its products with them are left out: `x − l · 0` is
+            // `x` for `x = +0`, the only value the sum has there, and `l · 1` is `l`; row 0
+            // adds `0 · 0 / d = +0` to a sum of `+0`. The same bits as the full sums
+            // (`factors_made_with_their_slopes_are_bit_for_bit_those_made_apart`).
+            let wi = match I {
+                0 => 0.0,
+                1 => 1.0,
+                _ => {
+                    let mut wi = 0.0 - f.l[I][1];
+                    for k in 2..I {
+                        wi -= f.l[I][k] * fw.w[k];
+                    }
+                    wi
+                }
+            };
             fw.w[I] = wi;
-            fw.acc += wi * wi * dinv;
+            fw.acc = match I {
+                0 => 0.0,
+                1 => dinv,
+                _ => fw.acc + wi * wi * dinv,
+            };
             f.slope[I] = fw.acc;
         }
         true
