@@ -67,7 +67,8 @@ pub(crate) struct Factor {
     d: [f64; MAX_TERMS],
     /// `1 / d[i]`.
     dinv: [f64; MAX_TERMS],
-    /// `L⁻¹ r`.
+    /// `L⁻¹ r` (beyond `terms`, whatever an earlier factorization left: every reader of a
+    /// factor stops at `terms`).
     z: [f64; MAX_TERMS],
     /// `slope[k]`: `(G⁻¹)₁₁` of the fit with `k + 1` terms (0 for one term).
     slope: [f64; MAX_TERMS],
@@ -80,7 +81,8 @@ pub(crate) struct Factor {
 }
 
 /// The forward substitutions made row by row with a factorization: `L⁻¹ r`, `L⁻¹ e₁`
-/// and the running sum of `(L⁻¹ e₁)² / d`.
+/// and the running sum of `(L⁻¹ e₁)² / d` (each row also stored in the factor as it is
+/// made: no copy of the arrays after the last row).
 #[derive(Default)]
 struct Forward {
     z: [f64; MAX_TERMS],
@@ -170,10 +172,6 @@ impl Factor {
             && self.factor_row::<3, SLOPES>(m, &mut fw)
             && T > 4
             && self.factor_row::<4, SLOPES>(m, &mut fw);
-        self.z = fw.z;
-        if SLOPES {
-            self.slope_w = fw.w;
-        }
     }
 
     /// Row `I` of `L` and `D`, and of the forward substitutions `L⁻¹ r` and (if `SLOPES`)
@@ -211,6 +209,7 @@ impl Factor {
             zi -= f.l[I][k] * fw.z[k];
         }
         fw.z[I] = zi;
+        f.z[I] = zi;
         if SLOPES {
             // `L⁻¹ e₁` has `w[0] = 0` and `w[1] = 1` exactly (the pivots are positive and
             // the factor finite), so its products with them are left out: `x − l · 0` is
@@ -229,6 +228,7 @@ impl Factor {
                 }
             };
             fw.w[I] = wi;
+            f.slope_w[I] = wi;
             fw.acc = match I {
                 0 => 0.0,
                 1 => dinv,
