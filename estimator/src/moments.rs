@@ -63,8 +63,6 @@ impl Moments {
 pub(crate) struct Factor {
     /// Unit lower factor `L`, row-major (rows `..terms`, below the diagonal).
     l: [[f64; MAX_TERMS]; MAX_TERMS],
-    /// `D`, the pivots.
-    d: [f64; MAX_TERMS],
     /// `1 / d[i]`.
     dinv: [f64; MAX_TERMS],
     /// `L⁻¹ r` (beyond `terms`, whatever an earlier factorization left: every reader of a
@@ -85,6 +83,8 @@ pub(crate) struct Factor {
 /// made: no copy of the arrays after the last row).
 #[derive(Default)]
 struct Forward {
+    /// `D`, the pivots (only the rows below read them: the factor keeps `1 / d`).
+    d: [f64; MAX_TERMS],
     z: [f64; MAX_TERMS],
     w: [f64; MAX_TERMS],
     acc: f64,
@@ -114,7 +114,6 @@ impl Factor {
     /// No terms factored.
     pub const EMPTY: Factor = Factor {
         l: [[0.0; MAX_TERMS]; MAX_TERMS],
-        d: [0.0; MAX_TERMS],
         dinv: [0.0; MAX_TERMS],
         z: [0.0; MAX_TERMS],
         slope: [0.0; MAX_TERMS],
@@ -158,20 +157,22 @@ impl Factor {
     #[inline(always)]
     fn factor_terms<const T: usize, const SLOPES: bool>(&mut self, m: &Moments) {
         self.yy = m.yy;
-        self.terms = 0;
         let mut fw = Forward::default();
         // Row by row, each a loop of constant length (unrolled), up to the first degenerate
-        // pivot.
-        let _ = T > 0
-            && self.factor_row::<0, SLOPES>(m, &mut fw)
-            && T > 1
-            && self.factor_row::<1, SLOPES>(m, &mut fw)
-            && T > 2
-            && self.factor_row::<2, SLOPES>(m, &mut fw)
-            && T > 3
-            && self.factor_row::<3, SLOPES>(m, &mut fw)
-            && T > 4
-            && self.factor_row::<4, SLOPES>(m, &mut fw);
+        // pivot; the terms stored once.
+        self.terms = if !(T > 0 && self.factor_row::<0, SLOPES>(m, &mut fw)) {
+            0
+        } else if !(T > 1 && self.factor_row::<1, SLOPES>(m, &mut fw)) {
+            1
+        } else if !(T > 2 && self.factor_row::<2, SLOPES>(m, &mut fw)) {
+            2
+        } else if !(T > 3 && self.factor_row::<3, SLOPES>(m, &mut fw)) {
+            3
+        } else if !(T > 4 && self.factor_row::<4, SLOPES>(m, &mut fw)) {
+            4
+        } else {
+            5
+        };
     }
 
     /// Row `I` of `L` and `D`, and of the forward substitutions `L⁻¹ r` and (if `SLOPES`)
@@ -187,23 +188,22 @@ impl Factor {
         for j in 0..I {
             let mut sum = m.s[I + j];
             for p in 0..j {
-                sum -= f.l[I][p] * f.d[p] * f.l[j][p];
+                sum -= f.l[I][p] * fw.d[p] * f.l[j][p];
             }
             f.l[I][j] = sum * f.dinv[j];
         }
         let mut sum = m.s[2 * I];
         for p in 0..I {
-            sum -= f.l[I][p] * f.d[p] * f.l[I][p];
+            sum -= f.l[I][p] * fw.d[p] * f.l[I][p];
         }
         // Not above the bound, or not a number: one comparison (`NaN` compares false).
         let pivot_holds = sum > DEGENERATE * m.s[2 * I];
         if !pivot_holds {
             return false;
         }
-        f.d[I] = sum;
+        fw.d[I] = sum;
         let dinv = 1.0 / sum;
         f.dinv[I] = dinv;
-        f.terms = I + 1;
         let mut zi = m.r[I];
         for k in 0..I {
             zi -= f.l[I][k] * fw.z[k];
