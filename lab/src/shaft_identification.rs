@@ -327,7 +327,9 @@ fn kept(best: &Play, rigid: &Option<Solved>) -> bool {
 /// at these edges).
 fn standstills_keep(rec: &recording::Recording, data: &Data, (lo, hi): (f64, f64)) -> bool {
     let Some((with, _)) = equations(rec, data, true) else { return false };
-    if !with.stood.contains(&true) {
+    // Only a window that touches a standstill changes the equations: without one they are
+    // the moving bodies' over other windows, which must not decide.
+    if !with.windows.iter().any(|w| w.stood) {
         return false;
     }
     let play = with.with_play(lo, hi).filter(|s| s.motor[3] > 0.0 && s.load[0] > 0.0);

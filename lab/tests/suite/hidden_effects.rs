@@ -131,6 +131,17 @@ macro_rules! play_plant {
 /// reverses (hysteresis).
 const FRICTION_PLAY: &str = play_plant!("viscous = 1e-4\n", "inertia = 1e-6\ncoulomb = 1e-3\n");
 
+/// The friction-held load of [`FRICTION_PLAY`] on a shaft without play, soft enough that the
+/// Coulomb friction holds its twist near the play's half gap (1e-3 N·m over 0.04 N·m/rad:
+/// 0.025 rad), damped alike (ζ as [`FRICTION_PLAY`]'s shaft): a spring preloaded by Coulomb
+/// friction, what play of a load that stands is told apart from.
+const FRICTION_SPRING: &str = concat!(
+    "\n[plant]\nkind = \"dynamics\"\n[plant.motor]\namplifier_gain = 2.0\n",
+    "torque_constant = 0.05\ninertia = 1e-5\nviscous = 1e-4\n",
+    "[plant.load]\ninertia = 1e-6\ncoulomb = 1e-3\n",
+    "[plant.shaft]\nstiffness = 0.04\ndamping = 4.4e-4\nbacklash = 0.0\n"
+);
+
 /// The same play with an inertia-dominated load: the contact follows the torque.
 const INERTIA_PLAY: &str = play_plant!("", "inertia = 1e-5\nviscous = 1e-6\n");
 
@@ -1745,6 +1756,28 @@ fn the_play_of_a_load_that_stands_is_identified_from_its_standstills() {
     assert_eq!(id.play_variant(&data), Some(lab::Variant::Hysteresis), "seed {seed}: {id:?}");
     let shaft = id.motor.stiffness * id.load.inertia_ratio;
     assert!((shaft - truth).abs() <= 0.1 * truth, "seed {seed}: shaft {shaft} for {truth}");
+}
+
+/// The standstills do not invent play: the same friction-held load on a shaft without play
+/// (a spring preloaded by Coulomb friction, the confounder the standstills are there to tell
+/// apart; `FRICTION_SPRING`, hysteresis' motion 0 and seed 8) is identified without a gap.
+/// Measured: the search's edges 2.0 counts apart, not kept by the moving equations (1.71e-11
+/// against the rigid 1.15e-11) nor by the standstills; 4.0e4 per load inertia for 4e4, load
+/// friction 63641 counts/s² for 63662. 0.8-1.3 s of CPU.
+#[test]
+fn a_friction_held_load_on_a_shaft_without_play_gets_no_play_from_its_standstills() {
+    let world = World {
+        motion: Motion::Dynamics { plant: FRICTION_SPRING, commands: &OFFSET_SINES },
+        ch1: "",
+        extra: "",
+        after: After::Nothing,
+    };
+    let r = recording_of(&world, 8, 0);
+    let data = lab::Data::new(&r.rec).unwrap();
+    let id = lab::identify_shaft(&r.rec, &data).expect("identified");
+    eprintln!("friction spring, seed 8, motion 0: {id:?}");
+    assert_eq!(id.motor.gap, 0.0, "{id:?}");
+    assert_eq!(id.play_variant(&data), None, "{id:?}");
 }
 
 /// Where the true play loads leave their residual on the motor model's path (seed 7;
