@@ -561,6 +561,21 @@ mod tests {
             assert_eq!(key(v), key(s.best_velocity(available)), "available {available}");
         }
         assert!(s.best_both(0).0.is_none());
+        // Only +inf and unscored: `<` from +inf picks nothing, so the exact search gives the
+        // first +inf, as `total_cmp`'s `min_by` does.
+        for (i, &(o, k)) in indices.iter().enumerate() {
+            s.score[o][k] = [f64::NAN, f64::INFINITY][i % 2];
+            s.vscore[o][k] = [f64::INFINITY, f64::NAN][i % 2];
+        }
+        for available in [2, 5, 32] {
+            let (p, v) = s.best_both(available);
+            let key = |c: Option<Candidate>| c.map(|c| (c.order, c.stamps));
+            assert_eq!(key(p.map(|p| p.0)), key(s.best_position(available).map(|p| p.0)));
+            assert_eq!(key(v), key(s.best_velocity(available)), "available {available}");
+        }
+        let (p, v) = s.best_both(32);
+        assert_eq!(p.map(|p| p.1), Some(f64::INFINITY));
+        assert!(v.is_some());
     }
 
     #[test]
