@@ -65,6 +65,11 @@ pub struct Edges {
     /// and after a stretch without reference, and nothing is fitted across a change (each
     /// stretch gets its own counter alignment).
     pub segment: Vec<usize>,
+    /// Where the reference is interpolated across a long silence of channel 2 (the body it
+    /// measures stood or turned inside it), the range of the reference's true value less the
+    /// interpolated one, channel-1 counts: the residual there is known only within it
+    /// (`lab/README.md`, "The reference where channel 2 is silent"). Empty or `None`: resolved.
+    pub slack: Vec<Option<[f64; 2]>>,
 }
 
 impl Edges {
@@ -76,6 +81,40 @@ impl Edges {
     /// Whether there is none.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
+    }
+
+    /// The reference's slack at transition `i` ([`Edges::slack`]); `None` where it is resolved.
+    pub fn slack(&self, i: usize) -> Option<[f64; 2]> {
+        self.slack.get(i).copied().flatten()
+    }
+
+    /// Whether the reference is unresolved at some transition ([`Edges::slack`]).
+    pub fn has_unresolved(&self) -> bool {
+        self.slack.iter().any(Option::is_some)
+    }
+
+    /// The transitions where `keep` is true (`keep` one per transition).
+    pub fn select(&self, keep: &[bool]) -> Edges {
+        fn pick<T: Clone>(v: &[T], keep: &[bool]) -> Vec<T> {
+            v.iter().zip(keep).filter(|(_, k)| **k).map(|(x, _)| x.clone()).collect()
+        }
+        Edges {
+            t: pick(&self.t, keep),
+            edge: pick(&self.edge, keep),
+            position: pick(&self.position, keep),
+            reference: pick(&self.reference, keep),
+            velocity: pick(&self.velocity, keep),
+            acceleration: pick(&self.acceleration, keep),
+            command: pick(&self.command, keep),
+            side: pick(&self.side, keep),
+            motion_side: pick(&self.motion_side, keep),
+            sin: pick(&self.sin, keep),
+            cos: pick(&self.cos, keep),
+            near_reversal: pick(&self.near_reversal, keep),
+            cycle: pick(&self.cycle, keep),
+            segment: pick(&self.segment, keep),
+            slack: pick(&self.slack, keep),
+        }
     }
 
     /// The ideal model's residual: measured position minus reference, counts.
@@ -195,8 +234,9 @@ impl Data {
         let cycles = cycles(rec, ReferenceKind::Stamps, &points, 1.0);
         let mut data = Self::finish(rec, ReferenceKind::Stamps, &points, cycles, 1.0)?;
         data.reference = ReferenceKind::Plant;
-        // A smoother has no quantization of its own.
+        // A smoother has no quantization of its own, and no silences: it is not channel 2.
         data.reference_step = 0.0;
+        data.edges.slack.clear();
         Ok(data)
     }
 
@@ -358,6 +398,8 @@ fn edges(
         ReferenceKind::Counts => &per_cycle,
     });
     let reversals = reversal_mask(cycles, rec.meta.servo_hz);
+    let step = ratio_of(rec);
+    let mut silences = crate::reference_silence::Silences::new(ch2, clock, step);
     let mut out = Edges::default();
     let mut k = 0usize;
     let (mut segment, mut in_break) = (0usize, false);
@@ -404,8 +446,19 @@ fn edges(
         out.sin.push(theta.sin());
         out.cos.push(theta.cos());
         out.near_reversal.push(reversals[k]);
+        out.slack.push(match kind {
+            ReferenceKind::Stamps => silences.slack(p.t),
+            ReferenceKind::Counts | ReferenceKind::Plant => None,
+        });
     }
     out
+}
+
+/// One channel-2 count in channel-1 counts (its magnitude).
+fn ratio_of(rec: &Recording) -> f64 {
+    rec.meta
+        .ch2
+        .map_or(0.0, |c| f64::from(rec.meta.ch1.counts_per_rev) / f64::from(c.counts_per_rev))
 }
 
 /// Gives every stretch between losses the first one's counter alignment: after lost

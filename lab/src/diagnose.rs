@@ -123,6 +123,13 @@ pub struct Diagnosis {
     pub left_structure: Vec<Place>,
     /// The verdict.
     pub verdict: String,
+    /// Where the reference is not resolved: channel 2 silent across a transition for at
+    /// least 2 ms, 3x longer than beside it (the body it measures stood or turned), so the
+    /// reference is known there only within the count it stayed in; the residual within
+    /// that count has no weight in the rms, the floor, the verdict and where it lives
+    /// (`None`: resolved everywhere).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unresolved: Option<Unresolved>,
     /// The play identified from the recording alone beside the driven load's fit (only
     /// from [`crate::diagnose_recording`], where the driven load is proposed with play).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -426,7 +433,7 @@ pub fn diagnose(data: &Data, model: &Model) -> Diagnosis {
 pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>) -> Diagnosis {
     let current = residuals(data, model);
     let n = current.len();
-    let rms_before = (current.iter().map(|v| v * v).sum::<f64>() / n.max(1) as f64).sqrt();
+    let rms_before = crate::reference_silence::rms(&data.edges, &current);
     let base: Vec<Effect> = model
         .effects()
         .into_iter()
@@ -491,10 +498,8 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
     let proposed: Vec<Effect> =
         candidates.iter().map(|c| c.effect).filter(|e| *e != Effect::ClockDrift).collect();
     let mut left = left_residual(data, model, &proposed).unwrap_or(current);
-    let mut rms_left = noise::rms(&left);
-    let mut floor = noise::floor(&data.edges, &left);
     let resolution = noise::resolution(data);
-    let mut above = clearly_above(resolution, &left, rms_left, floor);
+    let (mut rms_left, mut floor, mut above) = statistics(data, &left, resolution);
     // The load's dynamics are tried when the quasi-static candidates leave more than an
     // estimator can tell, clearly above the floor or (a shaft's smooth ring raises the
     // floor of neighbouring differences with it) naming play or twist.
@@ -503,13 +508,16 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
         let q = Escalation { data, model, proposed: &proposed, rms_before, rms_left, seed };
         if let Some(l) = q.escalate(&mut candidates, &mut insignificant) {
             left = l;
-            rms_left = noise::rms(&left);
-            floor = noise::floor(&data.edges, &left);
-            above = clearly_above(resolution, &left, rms_left, floor);
+            (rms_left, floor, above) = statistics(data, &left, resolution);
         }
     }
-    let left_structure =
-        if above { noise::structure(&data.edges, &left, data.counts_per_rev) } else { Vec::new() };
+    let heard = crate::reference_silence::heard(&data.edges, &left);
+    let left_structure = match (&heard, above) {
+        (_, false) => Vec::new(),
+        (Some((e, v, _)), true) => noise::structure(e, v, data.counts_per_rev),
+        (None, true) => noise::structure(&data.edges, &left, data.counts_per_rev),
+    };
+    let unresolved = heard.map(|(_, _, set_aside)| unresolved(data, &left, set_aside));
     let explained = 1.0 - (rms_left / rms_before.max(f64::MIN_POSITIVE)).powi(2);
     let (outcome, verdict) =
         verdict(&candidates, &faint, explained, above, rms_left, floor, &left_structure);
@@ -525,8 +533,52 @@ pub(crate) fn diagnose_seeded(data: &Data, model: &Model, seed: Option<Seed<'_>>
         rms_left,
         left_structure,
         verdict,
+        unresolved,
         identified: None,
     }
+}
+
+/// What is left's rms, noise floor, and whether it is clearly above the floor, where the
+/// reference is resolved: at a transition where it is not ([`crate::Edges::slack`]), only
+/// the part beyond the reference's unresolved count counts, and none when there is none
+/// ([`crate::reference_silence::heard`]).
+fn statistics(data: &Data, left: &[f64], resolution: f64) -> (f64, f64, bool) {
+    let heard = crate::reference_silence::heard(&data.edges, left);
+    let (e, v) = match &heard {
+        Some((e, v, _)) => (e, v.as_slice()),
+        None => (&data.edges, left),
+    };
+    let (rms, floor) = (noise::rms(v), noise::floor(e, v));
+    (rms, floor, clearly_above(resolution, v, rms, floor))
+}
+
+/// The transitions whose reference is unresolved, of which `set_aside` lie within it, and
+/// the rms of what is left there.
+fn unresolved(data: &Data, left: &[f64], set_aside: usize) -> Unresolved {
+    let d = &data.edges;
+    let at: Vec<f64> =
+        (0..left.len().min(d.len())).filter(|i| d.slack(*i).is_some()).map(|i| left[i]).collect();
+    Unresolved {
+        transitions: at.len(),
+        fraction: at.len() as f64 / d.len().max(1) as f64,
+        set_aside,
+        rms: noise::rms(&at),
+    }
+}
+
+/// Where the reference is interpolated across a long silence of channel 2 (`lab/README.md`,
+/// "The reference where channel 2 is silent").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Unresolved {
+    /// Transitions whose reference is unresolved.
+    pub transitions: usize,
+    /// Their fraction of all transitions.
+    pub fraction: f64,
+    /// Of those, how many were set aside: what is left there lies within the reference's
+    /// count, the rest (beyond it) was kept, only that part.
+    pub set_aside: usize,
+    /// The rms of what is left at those transitions, counts.
+    pub rms: f64,
 }
 
 /// Whether `left` (of rms `rms_left`) is clearly above the noise `floor` estimated from it:
@@ -891,6 +943,19 @@ impl Diagnosis {
             s += "\n";
         }
         s += &format!("left after the proposed effects: {:.5} counts rms\n", self.rms_left);
+        if let Some(u) = &self.unresolved {
+            s += &format!(
+                "reference unresolved at {} transitions ({:.1} %): channel 2 silent for at least \
+                 2 ms across them, 3x longer than beside them (the body it measures stood or \
+                 turned), known only within the count it stayed in; {} set aside (what is left \
+                 there, {:.5} counts rms, lies within that count), {} kept beyond it\n",
+                u.transitions,
+                100.0 * u.fraction,
+                u.set_aside,
+                u.rms,
+                u.transitions - u.set_aside
+            );
+        }
         for p in &self.left_structure {
             s +=
                 &format!("   lives in {:<16} {:4.0} %  {}\n", p.axis, 100.0 * p.fraction, p.detail);

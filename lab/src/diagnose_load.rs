@@ -7,7 +7,6 @@
 use crate::diagnose::{left_residual, Candidate};
 use crate::driven_load_fit::{self, LoadFit};
 use crate::model::DrivenLoad;
-use crate::noise;
 use crate::{Data, Effect, Model, ReferenceKind, LOAD_TERMS};
 
 /// The driven load is proposed when it leaves at most this fraction of the rms the
@@ -21,7 +20,8 @@ pub(crate) struct Escalation<'a> {
     /// The effects proposed so far (without the clock).
     pub proposed: &'a [Effect],
     pub rms_before: f64,
-    /// What the proposed effects leave, counts rms.
+    /// What the proposed effects leave, counts rms (where the reference is resolved,
+    /// [`crate::reference_silence::rms`]); so is `rms_before`.
     pub rms_left: f64,
     /// A second start for a fit that finds play, from the fitted load (the load identified
     /// from the recording's equations, [`crate::diagnose_recording`]): the fit refined from
@@ -56,14 +56,16 @@ impl Escalation<'_> {
         let others: Vec<Effect> =
             self.proposed.iter().copied().filter(|e| !LOAD_TERMS.contains(e)).collect();
         let y = left_residual(self.data, &base, &others)?;
+        // What the statistics judge: the reference's unresolved counts set aside.
+        let heard_rms = |l: &[f64]| crate::reference_silence::rms(&self.data.edges, l);
         let mut f = driven_load_fit::fit(self.data, &y)?;
         let start = self.seed.filter(|_| f.load.gap > PLAY_GAP).and_then(|seed| seed(&f.load));
         if let Some(g) = start.and_then(|s| driven_load_fit::refine_from(self.data, &y, &s)) {
-            if noise::rms(&g.left) < noise::rms(&f.left) {
+            if heard_rms(&g.left) < heard_rms(&f.left) {
                 f = g;
             }
         }
-        let rms = noise::rms(&f.left);
+        let rms = heard_rms(&f.left);
         if rms.is_nan() || rms > GAIN * self.rms_left {
             return None;
         }

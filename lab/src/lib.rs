@@ -72,6 +72,7 @@ mod noise;
 mod plant_reference;
 #[cfg(feature = "cli")]
 mod progress;
+mod reference_silence;
 mod replay;
 #[cfg(feature = "cli")]
 mod report;
@@ -94,7 +95,9 @@ pub use ::model::{
 pub use compare::{compare, residuals, Comparison, Group, Order, Segment};
 pub use coverage::{Coverage, WARN_BELOW};
 pub use data::{Cycles, Data, Edges, ReferenceKind};
-pub use diagnose::{diagnose, Candidate, Diagnosis, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD};
+pub use diagnose::{
+    diagnose, Candidate, Diagnosis, Unresolved, MIN_EXPLAINED, MIN_RMS, NOISE_FLOOR_METHOD,
+};
 pub use diagnose_identified::{diagnose_recording, IdentifiedPlay};
 pub use driven_load_fit::{LoadFit, Variant, FIT_S, UNDECIDED_PLAY};
 pub use error::LabError;

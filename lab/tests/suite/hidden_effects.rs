@@ -1935,6 +1935,20 @@ fn where_the_true_play_loads_leave_their_residual() {
             );
         }
         let silent_share = silent.iter().filter(|s| **s).count() as f64 / silent.len() as f64;
+        // The lab's own rule (`lab::Edges::slack`: also 3x longer than the interval before or
+        // after the silence) against this one.
+        let flagged: Vec<bool> = (0..silent.len()).map(|i| data.edges.slack(i).is_some()).collect();
+        let both = flagged.iter().zip(&silent).filter(|(f, s)| **f && **s).count();
+        let lab_caught =
+            left.iter().zip(&flagged).filter(|(_, f)| **f).map(|(r, _)| r * r).sum::<f64>()
+                / left.iter().map(|r| r * r).sum::<f64>();
+        eprintln!(
+            "{name}: the lab's reference unresolved at {} transitions ({:.1} % of the true load's \
+             squares), {both} of them among this rule's {}",
+            flagged.iter().filter(|f| **f).count(),
+            100.0 * lab_caught,
+            silent.iter().filter(|s| **s).count()
+        );
         if name == "hysteresis" {
             assert!(caught > 0.85 && true_heard < 2.5, "{caught} of the squares; {true_heard}x");
             let [squares, transitions] = share(&[3, 4]);

@@ -145,3 +145,40 @@ fn a_faint_effect_under_an_unknown_one_is_named_as_a_part() {
     );
     assert!(d.verdict.contains("eccentricity ("), "{}", d.verdict);
 }
+
+/// Where channel 2 is silent across a transition (the body it measures stood or turned
+/// within a count) the reference there is channel 2's straight line across the silence and
+/// is known only within that count (`lab::Edges::slack`): what the residual holds within it
+/// is set aside, what lies beyond is kept. The jitter-free recording's reference moved, at 10
+/// transitions, 0.008 counts off the truth inside a count of ±0.01 (what a line across a
+/// standstill does): "clean", the 10 set aside; without their slack, "unexplained" (the
+/// 0.008 is 7.6e-4 counts rms over the recording, 10x its resolution). Moved 0.05 (beyond the
+/// count), 0.04 of it is kept: not clean. 0.3 s of CPU.
+#[test]
+fn a_reference_interpolated_across_a_silence_is_known_only_within_its_count() {
+    let data = Data::new(&recorded(&jitter_free())).unwrap();
+    assert!(!data.edges.has_unresolved(), "a moving rigid shaft: channel 2 never silent");
+    let moved = |off: f64, slack: bool| {
+        let mut d = data.clone();
+        let at = d.edges.len() / 2..d.edges.len() / 2 + 10;
+        d.edges.slack = vec![None; d.edges.len()];
+        for i in at {
+            d.edges.reference[i] += off;
+            d.edges.slack[i] = slack.then_some([-0.01, 0.01]);
+        }
+        lab::diagnose(&d, &Model::default())
+    };
+    let within = moved(0.008, true);
+    eprintln!("{}", within.text());
+    assert_eq!(within.outcome, "clean", "{}", within.text());
+    let u = within.unresolved.expect("reported");
+    assert_eq!((u.transitions, u.set_aside), (10, 10), "{u:?}");
+    assert!(within.text().contains("reference unresolved at 10 transitions"), "{}", within.text());
+    let unmarked = moved(0.008, false);
+    assert_ne!(unmarked.outcome, "clean", "{}", unmarked.text());
+    assert!(unmarked.unresolved.is_none());
+    let beyond = moved(0.05, true);
+    assert_ne!(beyond.outcome, "clean", "{}", beyond.text());
+    assert!(beyond.rms_left > 0.03 * (10.0 / data.edges.len() as f64).sqrt(), "{}", beyond.text());
+    assert_eq!(beyond.unresolved.map(|u| u.set_aside), Some(0));
+}
