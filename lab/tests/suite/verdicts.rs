@@ -151,9 +151,9 @@ fn a_faint_effect_under_an_unknown_one_is_named_as_a_part() {
 /// is known only within that count (`lab::Edges::slack`): what the residual holds within it
 /// is set aside, what lies beyond is kept. The jitter-free recording's reference moved, at 10
 /// transitions, 0.008 counts off the truth inside a count of ±0.01 (what a line across a
-/// standstill does): "clean", the 10 set aside; without their slack, "unexplained" (the
-/// 0.008 is 7.6e-4 counts rms over the recording, 10x its resolution). Moved 0.05 (beyond the
-/// count), 0.04 of it is kept: not clean. 0.3 s of CPU.
+/// standstill does): "clean", the 10 set aside; without their slack not clean (the 0.008 is
+/// 7.6e-4 counts rms over the recording, 10x its resolution). Moved 0.05 (beyond the count),
+/// 0.04 of it is kept: not clean. 0.3 s of CPU.
 #[test]
 fn a_reference_interpolated_across_a_silence_is_known_only_within_its_count() {
     let data = Data::new(&recorded(&jitter_free())).unwrap();
