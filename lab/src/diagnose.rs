@@ -946,11 +946,13 @@ impl Diagnosis {
         if let Some(u) = &self.unresolved {
             s += &format!(
                 "reference unresolved at {} transitions ({:.1} %): channel 2 silent for at least \
-                 2 ms across them, 3x longer than beside them (the body it measures stood or \
+                 {:.0} ms across them, {:.0}x longer than beside them (the body it measures stood or \
                  turned), known only within the count it stayed in; {} set aside (what is left \
                  there, {:.5} counts rms, lies within that count), {} kept beyond it\n",
                 u.transitions,
                 100.0 * u.fraction,
+                1e3 * crate::reference_silence::SILENCE_S,
+                crate::reference_silence::SLOWER,
                 u.set_aside,
                 u.rms,
                 u.transitions - u.set_aside

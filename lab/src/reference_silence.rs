@@ -29,8 +29,8 @@ pub const SILENCE_S: f64 = 2e-3;
 /// this many times shorter (a steady motion's intervals are alike).
 pub const SLOWER: f64 = 3.0;
 /// Most reference counts across a silence (a little over one, for rounding); more is lost
-/// transitions, not a standstill.
-const COUNTS: f64 = 1.01;
+/// transitions, not a standstill (the identification's standstills use the same).
+pub(crate) const COUNTS: f64 = 1.01;
 
 /// Channel 2's transitions `(tick, position in channel-1 counts)` in time order, and a cursor
 /// for queries in time order.

@@ -64,9 +64,6 @@ impl ShaftIdentification {
 const LOAD_WINDOW_S: f64 = 1e-3;
 /// Fewest channel-2 transitions in that window.
 const LOAD_POINTS: usize = 6;
-/// Most reference counts between channel 2's transitions around a silence for the load to
-/// count as standing ([`standing`]); a little over one, for rounding.
-const STANDING_COUNTS: f64 = 1.01;
 /// Channel-1 transitions on each side of one in its twist's quadratic.
 const TWIST_NEIGHBOURS: usize = 2;
 /// Coulomb's tanh scale as a fraction of the largest reference velocity.
@@ -97,7 +94,9 @@ fn standing(lt: &[f64], lx: &[f64], t: f64, step: f64) -> Option<[f64; 3]> {
     let next = lt.partition_point(|s| *s <= t);
     let prev = next.checked_sub(1)?;
     let (t0, t1, x0, x1) = (lt[prev], *lt.get(next)?, lx[prev], lx[next]);
-    if (x1 - x0).abs() > STANDING_COUNTS * step || t1 - t0 < 2.0 * LOAD_WINDOW_S {
+    // At most one reference count across the silence, as where the diagnosis holds the
+    // reference unresolved (more is lost transitions, not a standstill).
+    if (x1 - x0).abs() > crate::reference_silence::COUNTS * step || t1 - t0 < 2.0 * LOAD_WINDOW_S {
         return None;
     }
     let v = (x1 - x0) / (t1 - t0);
